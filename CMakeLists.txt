@@ -1,0 +1,113 @@
+cmake_minimum_required(VERSION 3.20)
+project(quamo VERSION 0.1.0 LANGUAGES C)
+
+# quamo: QuaMo human-motion filter and a ZeroMQ/protobuf-c middleware around it.
+# Layout: src/<area>/*.c form libquamo; nodes/*.c and tools/*.c are thin main()s,
+# each built as build/bin/quamo-<file name>; tests/test_*.c are one ctest each.
+
+set(CMAKE_C_STANDARD 11)
+set(CMAKE_C_STANDARD_REQUIRED ON)
+set(CMAKE_C_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "Build type" FORCE)
+endif()
+set(CMAKE_C_FLAGS_RELWITHDEBINFO "-O2 -g")
+
+option(QUAMO_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(QUAMO_WERROR "Treat warnings as errors (CI turns this on)" OFF)
+
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+add_compile_options(-Wall -Wextra -D_POSIX_C_SOURCE=200809L -D_DEFAULT_SOURCE)
+if(QUAMO_WERROR)
+  add_compile_options(-Werror)
+endif()
+if(QUAMO_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(ZMQ REQUIRED IMPORTED_TARGET libzmq)
+pkg_check_modules(PROTOBUF_C REQUIRED IMPORTED_TARGET libprotobuf-c)
+pkg_check_modules(LZ4 REQUIRED IMPORTED_TARGET liblz4)
+pkg_check_modules(ZSTD REQUIRED IMPORTED_TARGET libzstd)
+pkg_check_modules(ZLIB REQUIRED IMPORTED_TARGET zlib)
+pkg_check_modules(OPENBLAS REQUIRED IMPORTED_TARGET openblas)
+find_program(PROTOC_C protoc-c REQUIRED)
+
+# --- protobuf: generated C code and an embedded FileDescriptorSet, build tree only ---
+file(GLOB QUAMO_PROTOS CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/proto/*.proto)
+set(QUAMO_GEN_DIR ${CMAKE_BINARY_DIR}/gen)
+file(MAKE_DIRECTORY ${QUAMO_GEN_DIR}/quamo)
+set(QUAMO_GEN_SOURCES)
+if(QUAMO_PROTOS)
+  foreach(proto ${QUAMO_PROTOS})
+    get_filename_component(stem ${proto} NAME_WE)
+    list(APPEND QUAMO_GEN_SOURCES ${QUAMO_GEN_DIR}/quamo/${stem}.pb-c.c)
+    list(APPEND QUAMO_GEN_HEADERS ${QUAMO_GEN_DIR}/quamo/${stem}.pb-c.h)
+  endforeach()
+  add_custom_command(
+    OUTPUT ${QUAMO_GEN_SOURCES} ${QUAMO_GEN_HEADERS} ${QUAMO_GEN_DIR}/quamo.fds
+    COMMAND ${PROTOC_C} --proto_path=${CMAKE_SOURCE_DIR}/proto
+            --c_out=${QUAMO_GEN_DIR}/quamo
+            --descriptor_set_out=${QUAMO_GEN_DIR}/quamo.fds --include_imports
+            ${QUAMO_PROTOS}
+    DEPENDS ${QUAMO_PROTOS}
+    COMMENT "protoc-c: generating C code and descriptor set from proto/")
+  add_custom_command(
+    OUTPUT ${QUAMO_GEN_DIR}/descriptor_set.c
+    COMMAND ${CMAKE_COMMAND} -DIN=${QUAMO_GEN_DIR}/quamo.fds -DOUT=${QUAMO_GEN_DIR}/descriptor_set.c
+            -P ${CMAKE_SOURCE_DIR}/tools/embed_bytes.cmake
+    DEPENDS ${QUAMO_GEN_DIR}/quamo.fds ${CMAKE_SOURCE_DIR}/tools/embed_bytes.cmake
+    COMMENT "embedding the FileDescriptorSet")
+  list(APPEND QUAMO_GEN_SOURCES ${QUAMO_GEN_DIR}/descriptor_set.c)
+endif()
+
+# --- libquamo ---
+file(GLOB QUAMO_LIB_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/*/*.c)
+add_library(quamo STATIC ${QUAMO_LIB_SOURCES} ${QUAMO_GEN_SOURCES})
+target_include_directories(quamo PUBLIC ${CMAKE_SOURCE_DIR}/include ${QUAMO_GEN_DIR}
+                           PRIVATE ${CMAKE_SOURCE_DIR}/src)
+target_link_libraries(quamo PUBLIC PkgConfig::ZMQ PkgConfig::PROTOBUF_C PkgConfig::LZ4
+                      PkgConfig::ZSTD PkgConfig::ZLIB PkgConfig::OPENBLAS m)
+target_compile_definitions(quamo PRIVATE QUAMO_VERSION="${PROJECT_VERSION}" QUAMO_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+# gcc 12 folds a*b+c into FMA under -ffp-contract=fast (its default for GNU C, off for ISO C11);
+# keep contraction off so results are bit-identical on every x86-64.
+target_compile_options(quamo PRIVATE -ffp-contract=off)
+set_source_files_properties(${QUAMO_GEN_SOURCES} PROPERTIES COMPILE_OPTIONS "-w")
+
+# --- executables: nodes/*.c and tools/*.c -> build/bin/quamo-<name> ---
+file(GLOB QUAMO_EXE_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/nodes/*.c ${CMAKE_SOURCE_DIR}/tools/*.c)
+foreach(src ${QUAMO_EXE_SOURCES})
+  get_filename_component(name ${src} NAME_WE)
+  string(REPLACE "_" "-" exe ${name})
+  add_executable(quamo-${exe} ${src})
+  target_link_libraries(quamo-${exe} PRIVATE quamo)
+  target_compile_definitions(quamo-${exe} PRIVATE QUAMO_VERSION="${PROJECT_VERSION}")
+endforeach()
+
+# --- tests: tests/test_*.c, one ctest each; exit 77 = skipped (e.g. shared data absent) ---
+include(CTest)
+if(BUILD_TESTING)
+  file(GLOB QUAMO_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tests/test_*.c)
+  foreach(src ${QUAMO_TEST_SOURCES})
+    get_filename_component(name ${src} NAME_WE)
+    add_executable(${name} ${src})
+    target_link_libraries(${name} PRIVATE quamo)
+    target_include_directories(${name} PRIVATE ${CMAKE_SOURCE_DIR}/tests ${CMAKE_SOURCE_DIR}/src)
+    target_compile_definitions(${name} PRIVATE
+      QUAMO_SOURCE_DIR="${CMAKE_SOURCE_DIR}" QUAMO_BINARY_DIR="${CMAKE_BINARY_DIR}")
+    set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
+    add_test(NAME ${name} COMMAND ${name})
+    set_tests_properties(${name} PROPERTIES TIMEOUT 300 SKIP_RETURN_CODE 77
+      ENVIRONMENT "QUAMO_BIN=${CMAKE_BINARY_DIR}/bin")
+  endforeach()
+  # Script tests: tests/test_*.sh run with bash, same conventions.
+  file(GLOB QUAMO_SCRIPT_TESTS CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tests/test_*.sh)
+  foreach(src ${QUAMO_SCRIPT_TESTS})
+    get_filename_component(name ${src} NAME_WE)
+    add_test(NAME ${name} COMMAND bash ${src})
+    set_tests_properties(${name} PROPERTIES TIMEOUT 300 SKIP_RETURN_CODE 77
+      ENVIRONMENT "QUAMO_BIN=${CMAKE_BINARY_DIR}/bin;QUAMO_SOURCE_DIR=${CMAKE_SOURCE_DIR};QUAMO_BINARY_DIR=${CMAKE_BINARY_DIR}")
+  endforeach()
+endif()

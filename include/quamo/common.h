@@ -1,0 +1,54 @@
+/* quamo/common.h — the one error type and small shared helpers.
+ *
+ * Conventions used across libquamo:
+ *   - Functions that can fail return quamo_err (QUAMO_OK = 0) or NULL from constructors.
+ *   - T *quamo_x_new(...) returns a caller-owned object; quamo_x_destroy(T **self_p) frees it,
+ *     is safe on NULL and on *self_p == NULL, and sets *self_p = NULL.
+ *   - Anything from a file, the wire or the user gets an error code, never an abort; assert()
+ *     is only for programmer errors.
+ */
+#ifndef QUAMO_COMMON_H
+#define QUAMO_COMMON_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+typedef enum {
+    QUAMO_OK = 0,
+    QUAMO_ERR_INVALID = -1,   /* bad argument or value (NaN, out of range, wrong count) */
+    QUAMO_ERR_NOMEM = -2,     /* allocation failed or a size would overflow */
+    QUAMO_ERR_IO = -3,        /* open/read/write failed (errno tells more) */
+    QUAMO_ERR_PARSE = -4,     /* malformed file or message */
+    QUAMO_ERR_TRUNCATED = -5, /* input ended early */
+    QUAMO_ERR_CRC = -6,       /* checksum mismatch */
+    QUAMO_ERR_VERSION = -7,   /* unsupported format version */
+    QUAMO_ERR_UNSUPPORTED = -8, /* valid but not handled here */
+    QUAMO_ERR_AGAIN = -9,     /* nothing available now; try later */
+    QUAMO_ERR_TOO_BIG = -10,  /* a length exceeds a stated bound */
+    QUAMO_ERR_NOT_FOUND = -11,
+} quamo_err;
+
+/* Returns a static English description of err. Never NULL. */
+const char *quamo_strerror(quamo_err err);
+
+/* Thread-local detail for the last error set by libquamo in this thread, e.g.
+ * "02_01.amc:17: expected 'root' followed by 6 numbers". Empty string when none. */
+const char *quamo_last_error(void);
+
+/* Sets the thread-local detail (printf format) and returns err, so that
+ * `return quamo_fail(QUAMO_ERR_PARSE, "%s:%d: ...", file, line);` reads naturally. */
+quamo_err quamo_fail(quamo_err err, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
+
+/* Clears the thread-local detail. */
+void quamo_clear_error(void);
+
+/* Returns the library version string, e.g. "0.1.0". */
+const char *quamo_version(void);
+
+/* Directory of the shared real data (../shared/data beside the checkout), or the value of the
+ * QUAMO_DATA environment variable when set. The path may not exist: check before use. */
+const char *quamo_default_data_dir(void);
+
+#define QUAMO_ARRAY_LEN(a) (sizeof(a) / sizeof((a)[0]))
+
+#endif

@@ -1,0 +1,66 @@
+/* Error strings and the thread-local error detail. */
+#include "quamo/common.h"
+
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+
+#ifndef QUAMO_VERSION
+#define QUAMO_VERSION "0.0.0"
+#endif
+
+static _Thread_local char s_detail[512];
+
+const char *quamo_strerror(quamo_err err)
+{
+    switch (err) {
+    case QUAMO_OK: return "ok";
+    case QUAMO_ERR_INVALID: return "invalid argument or value";
+    case QUAMO_ERR_NOMEM: return "out of memory or size overflow";
+    case QUAMO_ERR_IO: return "input/output error";
+    case QUAMO_ERR_PARSE: return "malformed input";
+    case QUAMO_ERR_TRUNCATED: return "input truncated";
+    case QUAMO_ERR_CRC: return "checksum mismatch";
+    case QUAMO_ERR_VERSION: return "unsupported version";
+    case QUAMO_ERR_UNSUPPORTED: return "unsupported";
+    case QUAMO_ERR_AGAIN: return "try again";
+    case QUAMO_ERR_TOO_BIG: return "length exceeds limit";
+    case QUAMO_ERR_NOT_FOUND: return "not found";
+    }
+    return "unknown error";
+}
+
+const char *quamo_last_error(void)
+{
+    return s_detail;
+}
+
+quamo_err quamo_fail(quamo_err err, const char *fmt, ...)
+{
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(s_detail, sizeof s_detail, fmt, ap);
+    va_end(ap);
+    return err;
+}
+
+void quamo_clear_error(void)
+{
+    s_detail[0] = '\0';
+}
+
+const char *quamo_version(void)
+{
+    return QUAMO_VERSION;
+}
+
+const char *quamo_default_data_dir(void)
+{
+    const char *env = getenv("QUAMO_DATA");
+    if (env && env[0]) return env;
+#ifdef QUAMO_SOURCE_DIR
+    return QUAMO_SOURCE_DIR "/../shared/data";
+#else
+    return "../shared/data";
+#endif
+}

@@ -1,0 +1,28 @@
+#!/usr/bin/env bash
+# Installs what quamo needs to build and test, when missing: Debian 12 packages (as root) and,
+# with --npm, the Node packages of the interop tests. Safe to run again; prints what it does.
+set -euo pipefail
+here=$(cd "$(dirname "$0")/.." && pwd)
+pkgs=(build-essential cmake pkg-config libzmq3-dev libprotobuf-c-dev protobuf-c-compiler
+      liblz4-dev libzstd-dev zlib1g-dev libopenblas-dev libyaml-dev
+      python3 python3-zmq python3-protobuf nodejs npm)
+missing=()
+for p in "${pkgs[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if [ ${#missing[@]} -gt 0 ]; then
+  echo "deps: installing ${missing[*]}"
+  if [ "$(id -u)" -ne 0 ]; then
+    echo "deps: need root to install packages (run as root, or install them: ${missing[*]})" >&2
+    exit 1
+  fi
+  export DEBIAN_FRONTEND=noninteractive
+  apt-get update -qq
+  apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+fi
+if [ "${1:-}" = "--npm" ] && [ -f "$here/tests/node/package.json" ]; then
+  if [ ! -d "$here/tests/node/node_modules" ]; then
+    echo "deps: npm install in tests/node"
+    (cd "$here/tests/node" && npm install --no-audit --no-fund --silent)
+  fi
+fi
