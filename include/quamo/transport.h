@@ -1,0 +1,200 @@
+/* quamo/transport.h — ZeroMQ PUB/SUB for quamo messages.
+ *
+ * Endpoints follow CZMQ: "@url" binds, ">url" connects, a bare url takes the socket's default
+ * (a publisher binds, a subscriber connects). Several endpoints may be given comma-separated:
+ * "@tcp://127.0.0.1:*,>ipc:///tmp/q/x". Every message is two frames, [topic][payload]
+ * (docs/wire.md). All sockets of a process share one ZeroMQ context, so inproc:// works
+ * between any publisher and subscriber of the process.
+ *
+ * The subscriber drains the socket into per-topic buffers on every receive and applies each
+ * topic's slow-consumer policy: QUAMO_POLICY_LATEST keeps only the newest message per
+ * (topic, source, track) and counts the overwritten ones as dropped; QUAMO_POLICY_QUEUE keeps
+ * up to queue_max and drops the oldest beyond. It also bounds payload size (counts and drops
+ * oversized without unpacking), rejects non-two-frame messages, and detects seq gaps,
+ * duplicates, reordering and producer restarts per (topic, source, track_id) by peeking at the
+ * Header. No allocation per message (libzmq's own message buffers are moved, not copied).
+ *
+ * Not thread-safe: one thread per quamo_pub / quamo_sub (ZeroMQ sockets are not either).
+ */
+#ifndef QUAMO_TRANSPORT_H
+#define QUAMO_TRANSPORT_H
+
+#include <signal.h>
+#include <stdint.h>
+
+#include "quamo/common.h"
+#include "quamo/msg.h"
+
+#define QUAMO_TOPIC_MAX 128        /* bytes with the NUL; longer topic frames are malformed */
+#define QUAMO_ENDPOINT_MAX 256     /* bytes with the NUL, per endpoint */
+#define QUAMO_SUB_TOPICS_MAX 32    /* distinct topic subscriptions per subscriber */
+#define QUAMO_DEFAULT_MAX_PAYLOAD (1u << 20) /* 1 MiB */
+#define QUAMO_DEFAULT_QUEUE_MAX 1000
+
+/* ---- shutdown on SIGINT / SIGTERM ---- */
+
+/* Installs SIGINT and SIGTERM handlers that set a process-wide stop flag (no SA_RESTART, so
+ * blocking calls return). Safe to call more than once. */
+void quamo_signal_install(void);
+
+/* 1 once SIGINT or SIGTERM arrived (or quamo_signal_request_stop was called), else 0. Node
+ * loops check it each iteration; quamo_sub_recv returns QUAMO_ERR_AGAIN early when it is set. */
+int quamo_signal_stop_requested(void);
+
+/* Sets the stop flag, as a signal would (tests, or a node that decides to stop). */
+void quamo_signal_request_stop(void);
+
+/* ---- publisher ---- */
+
+typedef struct quamo_pub quamo_pub;
+
+/* Creates a publisher on endpoints (default bind). Caller owns the result; NULL on failure
+ * with quamo_last_error naming the endpoint and ZeroMQ's reason. */
+quamo_pub *quamo_pub_new(const char *endpoints);
+
+/* Closes the socket (linger 0 ms by default: unsent messages are dropped); safe on NULL, sets
+ * *self_p = NULL. */
+void quamo_pub_destroy(quamo_pub **self_p);
+
+/* The resolved endpoint of the last bind, e.g. "tcp://127.0.0.1:43127" for "tcp://127.0.0.1:*"
+ * (ZMQ_LAST_ENDPOINT), or "" when nothing was bound. Valid while self lives. */
+const char *quamo_pub_endpoint(const quamo_pub *self);
+
+/* Sends [topic][payload[size]] without blocking. Returns QUAMO_OK, or QUAMO_ERR_INVALID for a
+ * topic that is empty or longer than QUAMO_TOPIC_MAX-1, or QUAMO_ERR_IO (counted in
+ * quamo_pub_errors). A PUB socket drops silently at its high-water mark; subscribers see the
+ * loss as seq gaps. */
+quamo_err quamo_pub_send(quamo_pub *self, const char *topic, const void *payload, size_t size);
+
+/* Packs msg into the publisher's buffer (grown at most to max_payload, see
+ * quamo_pub_set_max_payload) and sends it on topic. QUAMO_ERR_TOO_BIG when it does not fit. */
+quamo_err quamo_pub_send_msg(quamo_pub *self, const char *topic, const ProtobufCMessage *msg);
+
+/* Bounds quamo_pub_send_msg's packed size (default QUAMO_DEFAULT_MAX_PAYLOAD); reserves the
+ * buffer now, so sending does not allocate. */
+quamo_err quamo_pub_set_max_payload(quamo_pub *self, size_t max_payload);
+
+/* Sets ZMQ_SNDHWM (messages queued per subscriber before PUB drops; ZeroMQ default 1000). */
+quamo_err quamo_pub_set_hwm(quamo_pub *self, int hwm);
+
+uint64_t quamo_pub_sent(const quamo_pub *self);
+uint64_t quamo_pub_errors(const quamo_pub *self);
+
+/* The underlying ZeroMQ socket, for zmq_poll by callers that multiplex. */
+void *quamo_pub_socket(quamo_pub *self);
+
+/* ---- subscriber ---- */
+
+typedef enum {
+    QUAMO_POLICY_QUEUE = 0,  /* keep up to queue_max, drop the oldest beyond */
+    QUAMO_POLICY_LATEST = 1, /* keep only the newest per (topic, source, track) */
+} quamo_policy;
+
+typedef struct {
+    quamo_policy policy;
+    size_t queue_max;   /* QUEUE: messages kept; LATEST: streams (source, track) kept */
+    size_t max_payload; /* larger payloads are dropped and counted as oversized */
+} quamo_topic_opts;
+
+/* Defaults: QUEUE, QUAMO_DEFAULT_QUEUE_MAX, QUAMO_DEFAULT_MAX_PAYLOAD. */
+void quamo_topic_opts_default(quamo_topic_opts *opts);
+
+/* Result of sequence tracking for one received message. */
+typedef enum {
+    QUAMO_SEQ_UNKNOWN = 0,   /* no readable header (payload not checked further) */
+    QUAMO_SEQ_FIRST = 1,     /* first message of this (topic, source, track) */
+    QUAMO_SEQ_OK = 2,        /* seq = last + 1 */
+    QUAMO_SEQ_GAP = 3,       /* seq > last + 1: seq_missing = seq - last - 1 */
+    QUAMO_SEQ_DUPLICATE = 4, /* seq = last */
+    QUAMO_SEQ_OUT_OF_ORDER = 5, /* last - window < seq < last: a late message */
+    QUAMO_SEQ_RESTART = 6,   /* seq = 0, or seq <= last - window: producer restarted */
+} quamo_seq_state;
+
+const char *quamo_seq_state_name(quamo_seq_state s);
+
+/* Per-topic counters (all since the subscription). */
+typedef struct {
+    uint64_t received;      /* messages taken off the socket for this topic */
+    uint64_t delivered;     /* returned by quamo_sub_recv */
+    uint64_t bytes;         /* payload bytes received */
+    uint64_t dropped;       /* slow-consumer drops (latest overwrites, queue overflow) */
+    uint64_t oversized;     /* payload above max_payload, dropped */
+    uint64_t seq_gaps;      /* gap events */
+    uint64_t seq_missing;   /* messages missing in those gaps */
+    uint64_t duplicates;
+    uint64_t out_of_order;
+    uint64_t restarts;
+    uint64_t no_header;     /* payload without a readable Header (seq untracked) */
+} quamo_topic_stats;
+
+/* One received message, valid until the next quamo_sub_recv or quamo_sub_destroy. */
+typedef struct {
+    const char *topic;     /* NUL-terminated */
+    const uint8_t *data;   /* payload bytes */
+    size_t size;
+    int64_t recv_ns;       /* CLOCK_REALTIME when taken off the socket */
+    quamo_header header;   /* peeked (no trace) when seq_state != QUAMO_SEQ_UNKNOWN */
+    quamo_seq_state seq_state;
+    uint64_t seq_missing;  /* for QUAMO_SEQ_GAP */
+} quamo_sub_msg;
+
+typedef struct quamo_sub quamo_sub;
+
+/* Creates a subscriber on endpoints (default connect) with no subscriptions yet. Caller owns
+ * the result; NULL on failure with quamo_last_error naming the endpoint. */
+quamo_sub *quamo_sub_new(const char *endpoints);
+
+/* Closes the socket and frees buffered messages; safe on NULL, sets *self_p = NULL. */
+void quamo_sub_destroy(quamo_sub **self_p);
+
+/* Subscribes to topic with opts (NULL = defaults). Delivery is by exact topic match; topic ""
+ * subscribes to every topic (one shared set of opts and stats under ""). Allocates the
+ * topic's buffers now. Returns QUAMO_ERR_TOO_BIG beyond QUAMO_SUB_TOPICS_MAX topics,
+ * QUAMO_ERR_INVALID for a too-long topic or one already subscribed. */
+quamo_err quamo_sub_subscribe(quamo_sub *self, const char *topic, const quamo_topic_opts *opts);
+
+/* Receives the oldest buffered message, waiting up to timeout_ms (-1 = forever, 0 = poll)
+ * for one. Drains everything the socket holds first, applying each topic's policy. Returns
+ * QUAMO_OK with *out filled, QUAMO_ERR_AGAIN on timeout or when a stop was requested
+ * (signal), QUAMO_ERR_IO on a socket error. Messages that fail the frame checks never reach
+ * the caller; they are counted (quamo_sub_malformed, topic stats). */
+quamo_err quamo_sub_recv(quamo_sub *self, int timeout_ms, quamo_sub_msg *out);
+
+/* Sets the sequence window: a seq within window below the last is "out of order", further
+ * below (or 0) is a producer restart. Default 1000. */
+void quamo_sub_set_seq_window(quamo_sub *self, uint64_t window);
+
+/* Sets ZMQ_RCVHWM (apply before traffic; ZeroMQ default 1000). */
+quamo_err quamo_sub_set_hwm(quamo_sub *self, int hwm);
+
+/* Stats of a subscribed topic, or NULL when topic is not subscribed. */
+const quamo_topic_stats *quamo_sub_stats(const quamo_sub *self, const char *topic);
+
+/* Messages rejected before a topic could be charged: wrong frame count, topic too long, or
+ * a topic nobody subscribed (ZeroMQ prefix match wider than our exact match). */
+uint64_t quamo_sub_malformed(const quamo_sub *self);
+
+/* The resolved endpoint of the last bind ("" when the subscriber only connects). */
+const char *quamo_sub_endpoint(const quamo_sub *self);
+
+/* The underlying ZeroMQ socket, for callers that poll several. Do not read from it directly. */
+void *quamo_sub_socket(quamo_sub *self);
+
+/* ---- forwarder (the bare-hop baseline) ---- */
+
+/* Receives one raw [topic][payload] message from sub's socket (whatever it subscribes to,
+ * bypassing policies and stats) and sends it unchanged on pub: the "no work" hop that
+ * benchmarks compare a node against. Waits up to timeout_ms. Returns QUAMO_OK, QUAMO_ERR_AGAIN
+ * on timeout/stop, QUAMO_ERR_IO. */
+quamo_err quamo_transport_forward_one(quamo_sub *sub, quamo_pub *pub, int timeout_ms);
+
+/* ---- context ---- */
+
+/* The shared ZeroMQ context (created on first use). */
+void *quamo_transport_context(void);
+
+/* Terminates the shared context once every quamo_pub/quamo_sub is destroyed (call at exit;
+ * optional). */
+void quamo_transport_shutdown(void);
+
+#endif
