@@ -1,0 +1,727 @@
+/* transport.c — ZeroMQ PUB/SUB with per-topic slow-consumer policies, payload bounds and
+ * sequence tracking (contract in quamo/transport.h, frame layout in docs/wire.md). */
+#include "quamo/transport.h"
+
+#include <errno.h>
+#include <pthread.h>
+#include <stdlib.h>
+#include <string.h>
+#include <zmq.h>
+
+/* ---- signals ---- */
+
+static volatile sig_atomic_t s_stop;
+
+static void s_on_signal(int sig)
+{
+    (void)sig;
+    s_stop = 1;
+}
+
+void quamo_signal_install(void)
+{
+    struct sigaction sa;
+    memset(&sa, 0, sizeof sa);
+    sa.sa_handler = s_on_signal;
+    sigemptyset(&sa.sa_mask);
+    sa.sa_flags = 0; /* no SA_RESTART: zmq_poll returns EINTR and the loop sees the flag */
+    sigaction(SIGINT, &sa, NULL);
+    sigaction(SIGTERM, &sa, NULL);
+}
+
+int quamo_signal_stop_requested(void)
+{
+    return s_stop != 0;
+}
+
+void quamo_signal_request_stop(void)
+{
+    s_stop = 1;
+}
+
+/* ---- shared context ---- */
+
+static pthread_mutex_t s_ctx_lock = PTHREAD_MUTEX_INITIALIZER;
+static void *s_ctx;
+static int s_sockets; /* live quamo_pub + quamo_sub */
+
+void *quamo_transport_context(void)
+{
+    pthread_mutex_lock(&s_ctx_lock);
+    if (!s_ctx) s_ctx = zmq_ctx_new();
+    void *ctx = s_ctx;
+    pthread_mutex_unlock(&s_ctx_lock);
+    return ctx;
+}
+
+void quamo_transport_shutdown(void)
+{
+    pthread_mutex_lock(&s_ctx_lock);
+    if (s_ctx && s_sockets == 0) {
+        zmq_ctx_term(s_ctx);
+        s_ctx = NULL;
+    }
+    pthread_mutex_unlock(&s_ctx_lock);
+}
+
+static void *s_socket_open(int type)
+{
+    void *ctx = quamo_transport_context();
+    if (!ctx) return NULL;
+    void *sock = zmq_socket(ctx, type);
+    if (!sock) return NULL;
+    int linger = 0;
+    zmq_setsockopt(sock, ZMQ_LINGER, &linger, sizeof linger);
+    pthread_mutex_lock(&s_ctx_lock);
+    s_sockets++;
+    pthread_mutex_unlock(&s_ctx_lock);
+    return sock;
+}
+
+static void s_socket_close(void *sock)
+{
+    if (!sock) return;
+    zmq_close(sock);
+    pthread_mutex_lock(&s_ctx_lock);
+    s_sockets--;
+    pthread_mutex_unlock(&s_ctx_lock);
+}
+
+/* Binds / connects sock to each comma-separated endpoint; records the last bound endpoint in
+ * last[QUAMO_ENDPOINT_MAX]. default_bind says what a bare url does. */
+static quamo_err s_attach(void *sock, const char *endpoints, int default_bind, char *last)
+{
+    last[0] = '\0';
+    if (!endpoints || !*endpoints)
+        return quamo_fail(QUAMO_ERR_INVALID, "no endpoint given (expected e.g. tcp://127.0.0.1:5555)");
+    const char *p = endpoints;
+    int any = 0;
+    while (*p) {
+        while (*p == ' ' || *p == ',') p++;
+        if (!*p) break;
+        size_t n = strcspn(p, ",");
+        while (n > 0 && p[n - 1] == ' ') n--;
+        if (n >= QUAMO_ENDPOINT_MAX)
+            return quamo_fail(QUAMO_ERR_INVALID, "endpoint '%.40s...' longer than %d bytes", p,
+                              QUAMO_ENDPOINT_MAX - 1);
+        char url[QUAMO_ENDPOINT_MAX];
+        memcpy(url, p, n);
+        url[n] = '\0';
+        p += n;
+        int bind = default_bind;
+        const char *u = url;
+        if (*u == '@') bind = 1, u++;
+        else if (*u == '>') bind = 0, u++;
+        if (!strstr(u, "://"))
+            return quamo_fail(QUAMO_ERR_INVALID, "endpoint '%s': expected tcp://, ipc:// or "
+                              "inproc:// (optionally prefixed @ = bind, > = connect)", url);
+        int rc = bind ? zmq_bind(sock, u) : zmq_connect(sock, u);
+        if (rc != 0)
+            return quamo_fail(QUAMO_ERR_IO, "cannot %s '%s': %s", bind ? "bind" : "connect", u,
+                              zmq_strerror(zmq_errno()));
+        if (bind) {
+            size_t len = QUAMO_ENDPOINT_MAX;
+            if (zmq_getsockopt(sock, ZMQ_LAST_ENDPOINT, last, &len) != 0) last[0] = '\0';
+            last[QUAMO_ENDPOINT_MAX - 1] = '\0';
+        }
+        any = 1;
+        while (*p == ' ') p++;
+    }
+    if (!any) return quamo_fail(QUAMO_ERR_INVALID, "no endpoint in '%s'", endpoints);
+    return QUAMO_OK;
+}
+
+/* ---- publisher ---- */
+
+struct quamo_pub {
+    void *sock;
+    char endpoint[QUAMO_ENDPOINT_MAX];
+    uint8_t *buf;
+    size_t max_payload;
+    uint64_t sent;
+    uint64_t errors;
+};
+
+quamo_pub *quamo_pub_new(const char *endpoints)
+{
+    quamo_pub *self = calloc(1, sizeof *self);
+    if (!self) {
+        quamo_fail(QUAMO_ERR_NOMEM, "publisher: out of memory");
+        return NULL;
+    }
+    self->sock = s_socket_open(ZMQ_PUB);
+    if (!self->sock) {
+        quamo_fail(QUAMO_ERR_IO, "publisher socket: %s", zmq_strerror(zmq_errno()));
+        goto fail_sock;
+    }
+    if (s_attach(self->sock, endpoints, 1, self->endpoint) != QUAMO_OK) goto fail_attach;
+    if (quamo_pub_set_max_payload(self, QUAMO_DEFAULT_MAX_PAYLOAD) != QUAMO_OK) goto fail_attach;
+    return self;
+fail_attach:
+    s_socket_close(self->sock);
+fail_sock:
+    free(self);
+    return NULL;
+}
+
+void quamo_pub_destroy(quamo_pub **self_p)
+{
+    if (!self_p || !*self_p) return;
+    quamo_pub *self = *self_p;
+    s_socket_close(self->sock);
+    free(self->buf);
+    free(self);
+    *self_p = NULL;
+}
+
+const char *quamo_pub_endpoint(const quamo_pub *self)
+{
+    return self->endpoint;
+}
+
+static int s_topic_ok(const char *topic, size_t *len)
+{
+    if (!topic) return 0;
+    *len = strlen(topic);
+    return *len > 0 && *len < QUAMO_TOPIC_MAX;
+}
+
+quamo_err quamo_pub_send(quamo_pub *self, const char *topic, const void *payload, size_t size)
+{
+    size_t tlen;
+    if (!s_topic_ok(topic, &tlen))
+        return quamo_fail(QUAMO_ERR_INVALID, "topic must be 1..%d bytes", QUAMO_TOPIC_MAX - 1);
+    int rc;
+    do rc = zmq_send(self->sock, topic, tlen, ZMQ_SNDMORE | ZMQ_DONTWAIT);
+    while (rc < 0 && zmq_errno() == EINTR);
+    if (rc < 0) goto fail;
+    do rc = zmq_send(self->sock, payload, size, ZMQ_DONTWAIT);
+    while (rc < 0 && zmq_errno() == EINTR);
+    if (rc < 0) goto fail;
+    self->sent++;
+    return QUAMO_OK;
+fail:
+    self->errors++;
+    return quamo_fail(QUAMO_ERR_IO, "send on '%s' failed: %s", topic, zmq_strerror(zmq_errno()));
+}
+
+quamo_err quamo_pub_send_msg(quamo_pub *self, const char *topic, const ProtobufCMessage *msg)
+{
+    size_t n;
+    quamo_err err = quamo_msg_pack(msg, self->buf, self->max_payload, &n);
+    if (err != QUAMO_OK) {
+        self->errors++;
+        return err;
+    }
+    return quamo_pub_send(self, topic, self->buf, n);
+}
+
+quamo_err quamo_pub_set_max_payload(quamo_pub *self, size_t max_payload)
+{
+    if (max_payload == 0 || max_payload > ((size_t)1 << 31))
+        return quamo_fail(QUAMO_ERR_INVALID, "max payload %zu: expected 1 .. 2 GiB", max_payload);
+    uint8_t *b = realloc(self->buf, max_payload);
+    if (!b) return quamo_fail(QUAMO_ERR_NOMEM, "publisher buffer of %zu bytes", max_payload);
+    self->buf = b;
+    self->max_payload = max_payload;
+    return QUAMO_OK;
+}
+
+quamo_err quamo_pub_set_hwm(quamo_pub *self, int hwm)
+{
+    if (zmq_setsockopt(self->sock, ZMQ_SNDHWM, &hwm, sizeof hwm) != 0)
+        return quamo_fail(QUAMO_ERR_INVALID, "ZMQ_SNDHWM %d: %s", hwm, zmq_strerror(zmq_errno()));
+    return QUAMO_OK;
+}
+
+uint64_t quamo_pub_sent(const quamo_pub *self)
+{
+    return self->sent;
+}
+
+uint64_t quamo_pub_errors(const quamo_pub *self)
+{
+    return self->errors;
+}
+
+void *quamo_pub_socket(quamo_pub *self)
+{
+    return self->sock;
+}
+
+/* ---- subscriber ---- */
+
+#define LATEST_STREAMS_MAX 64
+#define SEQ_STREAMS 1024 /* (topic, source, track) streams tracked; power of two */
+#define DRAIN_MAX 100000 /* messages drained per receive call, bounding its time */
+
+typedef struct {
+    zmq_msg_t topic;
+    zmq_msg_t payload;
+    int64_t recv_ns;
+    uint64_t order; /* arrival order across topics */
+    uint64_t key;   /* LATEST: hash of (topic, source, track) */
+    int used;       /* LATEST: key assigned; pending says whether a message waits */
+    int pending;
+    quamo_header header;
+    quamo_seq_state seq_state;
+    uint64_t seq_missing;
+} slot;
+
+typedef struct {
+    char name[QUAMO_TOPIC_MAX];
+    size_t len;
+    quamo_topic_opts opts;
+    quamo_topic_stats stats;
+    slot *slots;
+    size_t cap;     /* ring capacity (QUEUE) or stream slots (LATEST) */
+    size_t head;    /* QUEUE ring head */
+    size_t count;   /* QUEUE: messages in the ring; LATEST: pending slots */
+} topic_state;
+
+typedef struct {
+    uint64_t key; /* 0 = empty */
+    uint64_t last_seq;
+} seq_entry;
+
+struct quamo_sub {
+    void *sock;
+    char endpoint[QUAMO_ENDPOINT_MAX];
+    topic_state topics[QUAMO_SUB_TOPICS_MAX];
+    size_t n_topics;
+    int all_index; /* index of the "" subscription, or -1 */
+    seq_entry seq[SEQ_STREAMS];
+    uint64_t seq_window;
+    uint64_t order;
+    uint64_t malformed;
+    zmq_msg_t cur_payload;
+    int has_cur;
+    char cur_topic[QUAMO_TOPIC_MAX];
+};
+
+const char *quamo_seq_state_name(quamo_seq_state s)
+{
+    switch (s) {
+    case QUAMO_SEQ_UNKNOWN: return "unknown";
+    case QUAMO_SEQ_FIRST: return "first";
+    case QUAMO_SEQ_OK: return "ok";
+    case QUAMO_SEQ_GAP: return "gap";
+    case QUAMO_SEQ_DUPLICATE: return "duplicate";
+    case QUAMO_SEQ_OUT_OF_ORDER: return "out_of_order";
+    case QUAMO_SEQ_RESTART: return "restart";
+    }
+    return "unknown";
+}
+
+void quamo_topic_opts_default(quamo_topic_opts *opts)
+{
+    opts->policy = QUAMO_POLICY_QUEUE;
+    opts->queue_max = QUAMO_DEFAULT_QUEUE_MAX;
+    opts->max_payload = QUAMO_DEFAULT_MAX_PAYLOAD;
+}
+
+quamo_sub *quamo_sub_new(const char *endpoints)
+{
+    quamo_sub *self = calloc(1, sizeof *self);
+    if (!self) {
+        quamo_fail(QUAMO_ERR_NOMEM, "subscriber: out of memory");
+        return NULL;
+    }
+    self->all_index = -1;
+    self->seq_window = 1000;
+    self->sock = s_socket_open(ZMQ_SUB);
+    if (!self->sock) {
+        quamo_fail(QUAMO_ERR_IO, "subscriber socket: %s", zmq_strerror(zmq_errno()));
+        goto fail_sock;
+    }
+    if (s_attach(self->sock, endpoints, 0, self->endpoint) != QUAMO_OK) goto fail_attach;
+    return self;
+fail_attach:
+    s_socket_close(self->sock);
+fail_sock:
+    free(self);
+    return NULL;
+}
+
+static void s_slot_release(slot *s)
+{
+    zmq_msg_close(&s->topic);
+    zmq_msg_close(&s->payload);
+    s->pending = 0;
+}
+
+void quamo_sub_destroy(quamo_sub **self_p)
+{
+    if (!self_p || !*self_p) return;
+    quamo_sub *self = *self_p;
+    for (size_t t = 0; t < self->n_topics; t++) {
+        topic_state *ts = &self->topics[t];
+        for (size_t i = 0; i < ts->cap; i++)
+            if (ts->slots[i].pending) s_slot_release(&ts->slots[i]);
+        free(ts->slots);
+    }
+    if (self->has_cur) zmq_msg_close(&self->cur_payload);
+    s_socket_close(self->sock);
+    free(self);
+    *self_p = NULL;
+}
+
+quamo_err quamo_sub_subscribe(quamo_sub *self, const char *topic, const quamo_topic_opts *opts)
+{
+    size_t len = topic ? strlen(topic) : 0;
+    if (!topic || len >= QUAMO_TOPIC_MAX)
+        return quamo_fail(QUAMO_ERR_INVALID, "topic must be 0..%d bytes", QUAMO_TOPIC_MAX - 1);
+    if (self->n_topics >= QUAMO_SUB_TOPICS_MAX)
+        return quamo_fail(QUAMO_ERR_TOO_BIG, "more than %d topics on one subscriber",
+                          QUAMO_SUB_TOPICS_MAX);
+    for (size_t t = 0; t < self->n_topics; t++)
+        if (strcmp(self->topics[t].name, topic) == 0)
+            return quamo_fail(QUAMO_ERR_INVALID, "topic '%s' already subscribed", topic);
+    quamo_topic_opts o;
+    if (opts) o = *opts;
+    else quamo_topic_opts_default(&o);
+    if (o.queue_max == 0 || o.queue_max > 1000000)
+        return quamo_fail(QUAMO_ERR_INVALID, "topic '%s': queue_max %zu, expected 1 .. 1000000",
+                          topic, o.queue_max);
+    if (o.max_payload == 0)
+        return quamo_fail(QUAMO_ERR_INVALID, "topic '%s': max_payload 0", topic);
+    topic_state *ts = &self->topics[self->n_topics];
+    memset(ts, 0, sizeof *ts);
+    memcpy(ts->name, topic, len + 1);
+    ts->len = len;
+    ts->opts = o;
+    ts->cap = o.policy == QUAMO_POLICY_LATEST
+                  ? (o.queue_max < LATEST_STREAMS_MAX ? o.queue_max : LATEST_STREAMS_MAX)
+                  : o.queue_max;
+    ts->slots = calloc(ts->cap, sizeof *ts->slots);
+    if (!ts->slots) return quamo_fail(QUAMO_ERR_NOMEM, "topic '%s': %zu slots", topic, ts->cap);
+    if (zmq_setsockopt(self->sock, ZMQ_SUBSCRIBE, topic, len) != 0) {
+        free(ts->slots);
+        return quamo_fail(QUAMO_ERR_IO, "subscribe '%s': %s", topic, zmq_strerror(zmq_errno()));
+    }
+    if (len == 0) self->all_index = (int)self->n_topics;
+    self->n_topics++;
+    return QUAMO_OK;
+}
+
+void quamo_sub_set_seq_window(quamo_sub *self, uint64_t window)
+{
+    self->seq_window = window ? window : 1;
+}
+
+quamo_err quamo_sub_set_hwm(quamo_sub *self, int hwm)
+{
+    if (zmq_setsockopt(self->sock, ZMQ_RCVHWM, &hwm, sizeof hwm) != 0)
+        return quamo_fail(QUAMO_ERR_INVALID, "ZMQ_RCVHWM %d: %s", hwm, zmq_strerror(zmq_errno()));
+    return QUAMO_OK;
+}
+
+const quamo_topic_stats *quamo_sub_stats(const quamo_sub *self, const char *topic)
+{
+    for (size_t t = 0; t < self->n_topics; t++)
+        if (strcmp(self->topics[t].name, topic) == 0) return &self->topics[t].stats;
+    return NULL;
+}
+
+uint64_t quamo_sub_malformed(const quamo_sub *self)
+{
+    return self->malformed;
+}
+
+const char *quamo_sub_endpoint(const quamo_sub *self)
+{
+    return self->endpoint;
+}
+
+void *quamo_sub_socket(quamo_sub *self)
+{
+    return self->sock;
+}
+
+/* FNV-1a over (topic, source, track); never 0 (0 marks an empty table entry). */
+static uint64_t s_stream_key(const void *topic, size_t tlen, const quamo_header *h)
+{
+    uint64_t x = 1469598103934665603ULL;
+    const uint8_t *p = topic;
+    for (size_t i = 0; i < tlen; i++) x = (x ^ p[i]) * 1099511628211ULL;
+    x = (x ^ 0xff) * 1099511628211ULL;
+    for (const uint8_t *s = (const uint8_t *)h->source; *s; s++) x = (x ^ *s) * 1099511628211ULL;
+    x = (x ^ 0xfe) * 1099511628211ULL;
+    for (int i = 0; i < 4; i++) x = (x ^ ((h->track_id >> (8 * i)) & 0xff)) * 1099511628211ULL;
+    return x ? x : 1;
+}
+
+static quamo_seq_state s_seq_track(quamo_sub *self, topic_state *ts, uint64_t key, uint64_t seq,
+                                   uint64_t *missing)
+{
+    *missing = 0;
+    size_t i = (size_t)(key & (SEQ_STREAMS - 1));
+    for (size_t probe = 0; probe < SEQ_STREAMS; probe++, i = (i + 1) & (SEQ_STREAMS - 1)) {
+        seq_entry *e = &self->seq[i];
+        if (e->key == 0) {
+            e->key = key;
+            e->last_seq = seq;
+            return QUAMO_SEQ_FIRST;
+        }
+        if (e->key != key) continue;
+        uint64_t last = e->last_seq;
+        if (seq == last + 1) {
+            e->last_seq = seq;
+            return QUAMO_SEQ_OK;
+        }
+        if (seq > last) {
+            *missing = seq - last - 1;
+            ts->stats.seq_gaps++;
+            ts->stats.seq_missing += *missing;
+            e->last_seq = seq;
+            return QUAMO_SEQ_GAP;
+        }
+        if (seq == last) {
+            ts->stats.duplicates++;
+            return QUAMO_SEQ_DUPLICATE;
+        }
+        if (seq == 0 || last - seq > self->seq_window) {
+            ts->stats.restarts++;
+            e->last_seq = seq;
+            return QUAMO_SEQ_RESTART;
+        }
+        ts->stats.out_of_order++;
+        return QUAMO_SEQ_OUT_OF_ORDER;
+    }
+    return QUAMO_SEQ_UNKNOWN; /* table full: this stream goes untracked */
+}
+
+/* Files one received message (ownership of t and p moves into the topic's buffers). */
+static void s_file(quamo_sub *self, topic_state *ts, zmq_msg_t *t, zmq_msg_t *p, int64_t now)
+{
+    const uint8_t *data = zmq_msg_data(p);
+    size_t size = zmq_msg_size(p);
+    ts->stats.received++;
+    ts->stats.bytes += size;
+    if (size > ts->opts.max_payload) {
+        ts->stats.oversized++;
+        zmq_msg_close(t);
+        zmq_msg_close(p);
+        return;
+    }
+    quamo_header h;
+    quamo_seq_state st = QUAMO_SEQ_UNKNOWN;
+    uint64_t missing = 0, key = 0;
+    if (quamo_msg_peek_header(data, size, &h) == QUAMO_OK) {
+        key = s_stream_key(zmq_msg_data(t), zmq_msg_size(t), &h);
+        st = s_seq_track(self, ts, key, h.seq, &missing);
+    } else {
+        memset(&h, 0, sizeof h);
+        ts->stats.no_header++;
+        key = s_stream_key(zmq_msg_data(t), zmq_msg_size(t), &h);
+    }
+    slot *s;
+    if (ts->opts.policy == QUAMO_POLICY_LATEST) {
+        slot *free_slot = NULL, *oldest = NULL;
+        s = NULL;
+        for (size_t i = 0; i < ts->cap; i++) {
+            slot *c = &ts->slots[i];
+            if (c->used && c->key == key) {
+                s = c;
+                break;
+            }
+            if (!c->pending && !free_slot) free_slot = c; /* reuse an idle stream's slot */
+            if (c->pending && (!oldest || c->order < oldest->order)) oldest = c;
+        }
+        if (!s) s = free_slot ? free_slot : oldest;
+        if (s->pending) {
+            s_slot_release(s);
+            ts->count--;
+            ts->stats.dropped++;
+        }
+        s->used = 1;
+        s->key = key;
+    } else {
+        if (ts->count == ts->cap) { /* full: drop the oldest */
+            s_slot_release(&ts->slots[ts->head]);
+            ts->head = (ts->head + 1) % ts->cap;
+            ts->count--;
+            ts->stats.dropped++;
+        }
+        s = &ts->slots[(ts->head + ts->count) % ts->cap];
+    }
+    zmq_msg_init(&s->topic);
+    zmq_msg_init(&s->payload);
+    zmq_msg_move(&s->topic, t);
+    zmq_msg_move(&s->payload, p);
+    zmq_msg_close(t);
+    zmq_msg_close(p);
+    s->recv_ns = now;
+    s->order = self->order++;
+    s->header = h;
+    s->seq_state = st;
+    s->seq_missing = missing;
+    s->pending = 1;
+    ts->count++;
+}
+
+static topic_state *s_topic_for(quamo_sub *self, const char *t, size_t len)
+{
+    for (size_t i = 0; i < self->n_topics; i++) {
+        topic_state *ts = &self->topics[i];
+        if (ts->len == len && len && memcmp(ts->name, t, len) == 0) return ts;
+    }
+    return self->all_index >= 0 ? &self->topics[self->all_index] : NULL;
+}
+
+/* Takes everything the socket holds without waiting. Returns messages filed, or -1 on a
+ * socket error. */
+static int s_drain(quamo_sub *self)
+{
+    int filed = 0;
+    for (int n = 0; n < DRAIN_MAX; n++) {
+        zmq_msg_t t, p;
+        zmq_msg_init(&t);
+        if (zmq_msg_recv(&t, self->sock, ZMQ_DONTWAIT) < 0) {
+            int e = zmq_errno();
+            zmq_msg_close(&t);
+            if (e == EAGAIN || e == EINTR) return filed;
+            quamo_fail(QUAMO_ERR_IO, "receive: %s", zmq_strerror(e));
+            return -1;
+        }
+        int64_t now = quamo_clock_realtime_ns();
+        if (!zmq_msg_more(&t)) { /* one frame only */
+            self->malformed++;
+            zmq_msg_close(&t);
+            continue;
+        }
+        zmq_msg_init(&p);
+        if (zmq_msg_recv(&p, self->sock, ZMQ_DONTWAIT) < 0) { /* parts arrive atomically */
+            self->malformed++;
+            zmq_msg_close(&t);
+            zmq_msg_close(&p);
+            continue;
+        }
+        if (zmq_msg_more(&p)) { /* three or more frames: drop them all */
+            self->malformed++;
+            int more = 1;
+            while (more) {
+                zmq_msg_t x;
+                zmq_msg_init(&x);
+                if (zmq_msg_recv(&x, self->sock, ZMQ_DONTWAIT) < 0) more = 0;
+                else more = zmq_msg_more(&x);
+                zmq_msg_close(&x);
+            }
+            zmq_msg_close(&t);
+            zmq_msg_close(&p);
+            continue;
+        }
+        const char *tn = zmq_msg_data(&t);
+        size_t tl = zmq_msg_size(&t);
+        topic_state *ts = NULL;
+        if (tl > 0 && tl < QUAMO_TOPIC_MAX && !memchr(tn, '\0', tl)) ts = s_topic_for(self, tn, tl);
+        if (!ts) {
+            self->malformed++;
+            zmq_msg_close(&t);
+            zmq_msg_close(&p);
+            continue;
+        }
+        s_file(self, ts, &t, &p, now);
+        filed++;
+    }
+    return filed;
+}
+
+/* Moves the oldest pending message into self->cur_* and out. Returns 0, or -1 if none. */
+static int s_deliver(quamo_sub *self, quamo_sub_msg *out)
+{
+    slot *best = NULL;
+    topic_state *best_ts = NULL;
+    for (size_t i = 0; i < self->n_topics; i++) {
+        topic_state *ts = &self->topics[i];
+        if (!ts->count) continue;
+        slot *c = NULL;
+        if (ts->opts.policy == QUAMO_POLICY_QUEUE) {
+            c = &ts->slots[ts->head];
+        } else {
+            for (size_t k = 0; k < ts->cap; k++)
+                if (ts->slots[k].pending && (!c || ts->slots[k].order < c->order))
+                    c = &ts->slots[k];
+        }
+        if (c && (!best || c->order < best->order)) {
+            best = c;
+            best_ts = ts;
+        }
+    }
+    if (!best) return -1;
+    if (self->has_cur) zmq_msg_close(&self->cur_payload);
+    zmq_msg_init(&self->cur_payload);
+    zmq_msg_move(&self->cur_payload, &best->payload);
+    self->has_cur = 1;
+    size_t tl = zmq_msg_size(&best->topic);
+    memcpy(self->cur_topic, zmq_msg_data(&best->topic), tl);
+    self->cur_topic[tl] = '\0';
+    zmq_msg_close(&best->topic);
+    zmq_msg_close(&best->payload);
+    best->pending = 0;
+    best_ts->count--;
+    if (best_ts->opts.policy == QUAMO_POLICY_QUEUE) best_ts->head = (best_ts->head + 1) % best_ts->cap;
+    best_ts->stats.delivered++;
+    out->topic = self->cur_topic;
+    out->data = zmq_msg_data(&self->cur_payload);
+    out->size = zmq_msg_size(&self->cur_payload);
+    out->recv_ns = best->recv_ns;
+    out->header = best->header;
+    out->seq_state = best->seq_state;
+    out->seq_missing = best->seq_missing;
+    return 0;
+}
+
+quamo_err quamo_sub_recv(quamo_sub *self, int timeout_ms, quamo_sub_msg *out)
+{
+    int64_t deadline = timeout_ms < 0 ? INT64_MAX
+                                      : quamo_clock_monotonic_ns() + (int64_t)timeout_ms * 1000000;
+    for (;;) {
+        if (quamo_signal_stop_requested()) return QUAMO_ERR_AGAIN;
+        if (s_drain(self) < 0) return QUAMO_ERR_IO;
+        if (s_deliver(self, out) == 0) return QUAMO_OK;
+        int64_t now = quamo_clock_monotonic_ns();
+        if (now >= deadline) return QUAMO_ERR_AGAIN;
+        /* wait in slices of at most 100 ms so a signal that lands just before zmq_poll is
+         * still seen promptly */
+        int64_t left_ms = (deadline - now + 999999) / 1000000;
+        int wait_ms = left_ms > 100 ? 100 : (int)left_ms;
+        zmq_pollitem_t item = {self->sock, 0, ZMQ_POLLIN, 0};
+        int rc = zmq_poll(&item, 1, wait_ms);
+        if (rc < 0 && zmq_errno() != EINTR)
+            return quamo_fail(QUAMO_ERR_IO, "poll: %s", zmq_strerror(zmq_errno()));
+    }
+}
+
+/* ---- forwarder ---- */
+
+quamo_err quamo_transport_forward_one(quamo_sub *sub, quamo_pub *pub, int timeout_ms)
+{
+    if (quamo_signal_stop_requested()) return QUAMO_ERR_AGAIN;
+    zmq_pollitem_t item = {sub->sock, 0, ZMQ_POLLIN, 0};
+    int rc = zmq_poll(&item, 1, timeout_ms);
+    if (rc < 0) {
+        if (zmq_errno() == EINTR) return QUAMO_ERR_AGAIN;
+        return quamo_fail(QUAMO_ERR_IO, "poll: %s", zmq_strerror(zmq_errno()));
+    }
+    if (rc == 0) return QUAMO_ERR_AGAIN;
+    int more = 1;
+    while (more) {
+        zmq_msg_t m;
+        zmq_msg_init(&m);
+        if (zmq_msg_recv(&m, sub->sock, ZMQ_DONTWAIT) < 0) {
+            zmq_msg_close(&m);
+            return zmq_errno() == EAGAIN ? QUAMO_ERR_AGAIN
+                                         : quamo_fail(QUAMO_ERR_IO, "forward receive: %s",
+                                                      zmq_strerror(zmq_errno()));
+        }
+        more = zmq_msg_more(&m);
+        if (zmq_msg_send(&m, pub->sock, (more ? ZMQ_SNDMORE : 0) | ZMQ_DONTWAIT) < 0) {
+            zmq_msg_close(&m);
+            pub->errors++;
+            return quamo_fail(QUAMO_ERR_IO, "forward send: %s", zmq_strerror(zmq_errno()));
+        }
+    }
+    pub->sent++;
+    return QUAMO_OK;
+}
