@@ -1,0 +1,359 @@
+/* test_transport.c — PUB/SUB over inproc, ipc (temp dir) and tcp (ephemeral port); latest-only
+ * vs queue policies with drop counters; seq gap / duplicate / reorder / restart detection;
+ * payload bound; malformed frames; the forwarder; SIGTERM wakes a blocked receive. */
+#include "check.h"
+
+#include <pthread.h>
+#include <signal.h>
+#include <string.h>
+#include <unistd.h>
+#include <zmq.h>
+
+#include "quamo/transport.h"
+
+static int send_pose(quamo_pub *pub, const char *topic, const char *source, uint32_t track,
+                     uint64_t seq)
+{
+    quamo_pose_msg m;
+    quamo_pose_msg_init(&m);
+    quamo_header_init(&m.header, quamo_clock_realtime_ns(), seq, source, track);
+    uint8_t buf[QUAMO_POSE_MSG_MAX_BYTES];
+    size_t n;
+    if (quamo_pose_msg_encode(&m, buf, sizeof buf, &n) != QUAMO_OK) return -1;
+    return quamo_pub_send(pub, topic, buf, n) == QUAMO_OK ? 0 : -1;
+}
+
+/* Publishes on "sync" until the subscriber sees one (ZeroMQ's slow joiner), then drains. */
+static int sync_pair(quamo_pub *pub, quamo_sub *sub)
+{
+    quamo_sub_msg m;
+    for (int i = 0; i < 500; i++) {
+        quamo_pub_send(pub, "sync", "x", 1);
+        if (quamo_sub_recv(sub, 10, &m) == QUAMO_OK) {
+            while (quamo_sub_recv(sub, 50, &m) == QUAMO_OK) {
+            }
+            return 0;
+        }
+    }
+    return -1;
+}
+
+static void basic_pair(const char *bind_url, const char *label)
+{
+    quamo_pub *pub = quamo_pub_new(bind_url);
+    CHECK(pub != NULL, "%s: pub on %s: %s", label, bind_url, quamo_last_error());
+    if (!pub) return;
+    const char *ep = quamo_pub_endpoint(pub);
+    CHECK(ep[0] != '\0', "%s: bound endpoint reported", label);
+    if (strstr(bind_url, ":*"))
+        CHECK(strstr(ep, ":*") == NULL && strncmp(ep, "tcp://127.0.0.1:", 16) == 0,
+              "%s: ephemeral port resolved: %s", label, ep);
+    char conn[QUAMO_ENDPOINT_MAX + 1];
+    snprintf(conn, sizeof conn, ">%s", ep);
+    quamo_sub *sub = quamo_sub_new(conn);
+    CHECK(sub != NULL, "%s: sub: %s", label, quamo_last_error());
+    if (!sub) goto out;
+    CHECK(quamo_sub_subscribe(sub, "sync", NULL) == QUAMO_OK, "sub sync");
+    CHECK(quamo_sub_subscribe(sub, "pose/raw", NULL) == QUAMO_OK, "sub pose/raw");
+    CHECK(sync_pair(pub, sub) == 0, "%s: pair synchronised", label);
+    for (uint64_t s = 0; s < 50; s++) send_pose(pub, "pose/raw", "t", 0, s);
+    send_pose(pub, "pose/raw2", "t", 0, 0); /* prefix of a subscription: not ours */
+    int got = 0, in_order = 1;
+    quamo_sub_msg m;
+    quamo_arena *arena = quamo_arena_new(65536);
+    int decoded = 0;
+    while (got < 50 && quamo_sub_recv(sub, 2000, &m) == QUAMO_OK) {
+        if (strcmp(m.topic, "pose/raw") != 0) continue;
+        if (m.header.seq != (uint64_t)got) in_order = 0;
+        quamo_pose_msg pm;
+        if (quamo_pose_msg_decode(m.data, m.size, 1 << 20, arena, &pm, NULL) == QUAMO_OK &&
+            pm.header.seq == m.header.seq)
+            decoded++;
+        got++;
+    }
+    quamo_arena_destroy(&arena);
+    CHECK(got == 50 && in_order, "%s: %d of 50 in order (%d)", label, got, in_order);
+    CHECK(decoded == 50, "%s: %d decoded", label, decoded);
+    CHECK(quamo_sub_recv(sub, 100, &m) == QUAMO_ERR_AGAIN, "%s: pose/raw2 not delivered", label);
+    const quamo_topic_stats *st = quamo_sub_stats(sub, "pose/raw");
+    CHECK(st && st->received == 50 && st->delivered == 50 && st->dropped == 0 && st->seq_gaps == 0,
+          "%s: stats", label);
+    CHECK(quamo_sub_malformed(sub) == 1, "%s: unsubscribed prefix counted (%llu)", label,
+          (unsigned long long)quamo_sub_malformed(sub));
+    quamo_sub_destroy(&sub);
+    CHECK(sub == NULL, "destroy nulls");
+    quamo_sub_destroy(&sub);
+out:
+    quamo_pub_destroy(&pub);
+    quamo_pub_destroy(&pub);
+}
+
+static void test_transports(void)
+{
+    basic_pair("@inproc://test-basic", "inproc");
+    char dir[] = "/tmp/quamo-test-XXXXXX";
+    CHECK(mkdtemp(dir) != NULL, "temp dir");
+    char url[256];
+    snprintf(url, sizeof url, "ipc://%s/pose", dir);
+    basic_pair(url, "ipc");
+    char path[256];
+    snprintf(path, sizeof path, "%s/pose", dir);
+    unlink(path);
+    rmdir(dir);
+    basic_pair("tcp://127.0.0.1:*", "tcp");
+}
+
+/* inproc delivers synchronously into the pipe, so after a short wait every message is in
+ * the socket and one receive drains them all: the counts are exact. */
+static void test_policies(void)
+{
+    quamo_pub *pub = quamo_pub_new("@inproc://test-policy");
+    quamo_sub *sub = quamo_sub_new("inproc://test-policy");
+    quamo_topic_opts latest, queue;
+    quamo_topic_opts_default(&latest);
+    latest.policy = QUAMO_POLICY_LATEST;
+    quamo_topic_opts_default(&queue);
+    queue.queue_max = 10;
+    CHECK(quamo_sub_subscribe(sub, "sync", NULL) == QUAMO_OK, "sync");
+    CHECK(quamo_sub_subscribe(sub, "pose/latest", &latest) == QUAMO_OK, "latest");
+    CHECK(quamo_sub_subscribe(sub, "pose/queue", &queue) == QUAMO_OK, "queue");
+    CHECK(quamo_sub_subscribe(sub, "pose/queue", NULL) == QUAMO_ERR_INVALID, "twice refused");
+    CHECK(sync_pair(pub, sub) == 0, "sync");
+
+    for (uint64_t s = 0; s < 100; s++) send_pose(pub, "pose/latest", "p", 0, s);
+    for (uint64_t s = 0; s < 10; s++) /* three tracks interleaved: one latest each */
+        for (uint32_t t = 1; t <= 3; t++) send_pose(pub, "pose/latest", "p", t, 100 + s);
+    for (uint64_t s = 0; s < 100; s++) send_pose(pub, "pose/queue", "p", 0, s);
+    usleep(100000);
+    quamo_sub_msg m;
+    int latest_n = 0, queue_n = 0;
+    uint64_t latest_seq[4] = {0}, first_queue = UINT64_MAX, last_queue = 0;
+    while (quamo_sub_recv(sub, 100, &m) == QUAMO_OK) {
+        if (strcmp(m.topic, "pose/latest") == 0) {
+            latest_n++;
+            if (m.header.track_id < 4) latest_seq[m.header.track_id] = m.header.seq;
+        } else if (strcmp(m.topic, "pose/queue") == 0) {
+            if (queue_n == 0) first_queue = m.header.seq;
+            last_queue = m.header.seq;
+            queue_n++;
+        }
+    }
+    const quamo_topic_stats *ls = quamo_sub_stats(sub, "pose/latest");
+    const quamo_topic_stats *qs = quamo_sub_stats(sub, "pose/queue");
+    CHECK(latest_n == 4, "latest-only delivered %d (one per track)", latest_n);
+    CHECK(latest_seq[0] == 99 && latest_seq[1] == 109 && latest_seq[2] == 109 &&
+              latest_seq[3] == 109,
+          "latest kept the newest: %llu %llu", (unsigned long long)latest_seq[0],
+          (unsigned long long)latest_seq[1]);
+    CHECK(ls->received == 130 && ls->dropped == 126 && ls->delivered == 4,
+          "latest stats: received %llu dropped %llu", (unsigned long long)ls->received,
+          (unsigned long long)ls->dropped);
+    CHECK(ls->seq_gaps == 0, "policy drops are not seq gaps");
+    CHECK(queue_n == 10 && first_queue == 90 && last_queue == 99,
+          "queue kept the newest 10: %d from %llu", queue_n, (unsigned long long)first_queue);
+    CHECK(qs->received == 100 && qs->dropped == 90 && qs->delivered == 10, "queue stats");
+
+    /* a consumer that keeps up loses nothing under either policy */
+    for (uint64_t s = 100; s < 200; s++) {
+        send_pose(pub, "pose/latest", "p", 0, s);
+        send_pose(pub, "pose/queue", "p", 0, s);
+        int ok = quamo_sub_recv(sub, 1000, &m) == QUAMO_OK;
+        ok = ok && quamo_sub_recv(sub, 1000, &m) == QUAMO_OK;
+        if (!ok) CHECK(0, "keeping up: message %llu missing", (unsigned long long)s);
+    }
+    CHECK(ls->dropped == 126 && qs->dropped == 90, "no drops while keeping up");
+    quamo_sub_destroy(&sub);
+    quamo_pub_destroy(&pub);
+}
+
+static void test_seq(void)
+{
+    quamo_pub *pub = quamo_pub_new("@inproc://test-seq");
+    quamo_sub *sub = quamo_sub_new("inproc://test-seq");
+    quamo_sub_subscribe(sub, "sync", NULL);
+    quamo_sub_subscribe(sub, "pose/raw", NULL);
+    quamo_sub_set_seq_window(sub, 100);
+    CHECK(sync_pair(pub, sub) == 0, "sync");
+    struct {
+        uint32_t track;
+        uint64_t seq;
+        quamo_seq_state want;
+        uint64_t missing;
+    } steps[] = {
+        {0, 10, QUAMO_SEQ_FIRST, 0},     {0, 11, QUAMO_SEQ_OK, 0},
+        {0, 12, QUAMO_SEQ_OK, 0},        {0, 15, QUAMO_SEQ_GAP, 2},
+        {0, 16, QUAMO_SEQ_OK, 0},        {0, 16, QUAMO_SEQ_DUPLICATE, 0},
+        {0, 14, QUAMO_SEQ_OUT_OF_ORDER, 0}, {1, 0, QUAMO_SEQ_FIRST, 0},
+        {0, 17, QUAMO_SEQ_OK, 0},        {1, 1, QUAMO_SEQ_OK, 0},
+        {0, 0, QUAMO_SEQ_RESTART, 0},    {0, 1, QUAMO_SEQ_OK, 0},
+        {0, 1000, QUAMO_SEQ_GAP, 998},   {0, 500, QUAMO_SEQ_RESTART, 0},
+        {0, 501, QUAMO_SEQ_OK, 0},
+    };
+    for (size_t i = 0; i < QUAMO_ARRAY_LEN(steps); i++) {
+        send_pose(pub, "pose/raw", "s", steps[i].track, steps[i].seq);
+        quamo_sub_msg m;
+        if (quamo_sub_recv(sub, 1000, &m) != QUAMO_OK) {
+            CHECK(0, "step %zu not received", i);
+            continue;
+        }
+        CHECK(m.seq_state == steps[i].want && m.seq_missing == steps[i].missing,
+              "step %zu (track %u seq %llu): %s missing %llu, expected %s", i, steps[i].track,
+              (unsigned long long)steps[i].seq, quamo_seq_state_name(m.seq_state),
+              (unsigned long long)m.seq_missing, quamo_seq_state_name(steps[i].want));
+    }
+    const quamo_topic_stats *st = quamo_sub_stats(sub, "pose/raw");
+    CHECK(st->seq_gaps == 2 && st->seq_missing == 1000 && st->duplicates == 1 &&
+              st->out_of_order == 1 && st->restarts == 2,
+          "seq stats gaps %llu missing %llu dup %llu ooo %llu restarts %llu",
+          (unsigned long long)st->seq_gaps, (unsigned long long)st->seq_missing,
+          (unsigned long long)st->duplicates, (unsigned long long)st->out_of_order,
+          (unsigned long long)st->restarts);
+    /* another source on the same track is another stream */
+    send_pose(pub, "pose/raw", "other", 0, 7);
+    quamo_sub_msg m;
+    CHECK(quamo_sub_recv(sub, 1000, &m) == QUAMO_OK && m.seq_state == QUAMO_SEQ_FIRST,
+          "per-source streams");
+    quamo_sub_destroy(&sub);
+    quamo_pub_destroy(&pub);
+}
+
+static void test_bad_frames(void)
+{
+    quamo_pub *pub = quamo_pub_new("@inproc://test-bad");
+    quamo_sub *sub = quamo_sub_new("inproc://test-bad");
+    quamo_topic_opts small;
+    quamo_topic_opts_default(&small);
+    small.max_payload = 1000;
+    quamo_sub_subscribe(sub, "sync", NULL);
+    quamo_sub_subscribe(sub, "pose/raw", &small);
+    CHECK(sync_pair(pub, sub) == 0, "sync");
+    void *raw = quamo_pub_socket(pub);
+    zmq_send(raw, "pose/raw", 8, 0);                      /* one frame */
+    zmq_send(raw, "pose/raw", 8, ZMQ_SNDMORE);            /* three frames */
+    zmq_send(raw, "a", 1, ZMQ_SNDMORE);
+    zmq_send(raw, "b", 1, 0);
+    static uint8_t big[5000];
+    memset(big, 0x55, sizeof big);
+    quamo_pub_send(pub, "pose/raw", big, sizeof big);      /* oversized */
+    uint8_t junk[64];
+    for (size_t i = 0; i < sizeof junk; i++) junk[i] = (uint8_t)(i * 37 + 11);
+    quamo_pub_send(pub, "pose/raw", junk, sizeof junk);    /* garbage: delivered, no header */
+    send_pose(pub, "pose/raw", "ok", 0, 1);                /* a valid one after all that */
+    quamo_sub_msg m;
+    int got = 0, valid = 0;
+    quamo_arena *arena = quamo_arena_new(65536);
+    while (quamo_sub_recv(sub, 200, &m) == QUAMO_OK) {
+        got++;
+        quamo_pose_msg pm;
+        quamo_pose_report rep;
+        if (quamo_pose_msg_decode(m.data, m.size, 1000, arena, &pm, &rep) == QUAMO_OK) valid++;
+    }
+    quamo_arena_destroy(&arena);
+    const quamo_topic_stats *st = quamo_sub_stats(sub, "pose/raw");
+    CHECK(quamo_sub_malformed(sub) == 2, "one-frame and three-frame counted: %llu",
+          (unsigned long long)quamo_sub_malformed(sub));
+    CHECK(st->oversized == 1, "oversized counted");
+    CHECK(got == 2 && valid == 1, "garbage delivered (%d), valid decoded (%d)", got, valid);
+    CHECK(st->no_header == 1, "garbage (first key is a group) has no readable header: %llu",
+          (unsigned long long)st->no_header);
+    CHECK(quamo_pub_send(pub, "", "x", 1) == QUAMO_ERR_INVALID, "empty topic refused");
+    char longt[300];
+    memset(longt, 't', sizeof longt - 1);
+    longt[sizeof longt - 1] = 0;
+    CHECK(quamo_pub_send(pub, longt, "x", 1) == QUAMO_ERR_INVALID, "long topic refused");
+    CHECK(quamo_sub_subscribe(sub, longt, NULL) == QUAMO_ERR_INVALID, "long subscription");
+    char name[16];
+    int n_ok = 2;
+    for (int i = 0; i < 40; i++) {
+        snprintf(name, sizeof name, "t%d", i);
+        if (quamo_sub_subscribe(sub, name, NULL) == QUAMO_OK) n_ok++;
+    }
+    CHECK(n_ok == QUAMO_SUB_TOPICS_MAX, "topics bounded at %d (%d)", QUAMO_SUB_TOPICS_MAX, n_ok);
+    quamo_sub_destroy(&sub);
+    quamo_pub_destroy(&pub);
+
+    CHECK(quamo_pub_new("nonsense") == NULL && strstr(quamo_last_error(), "nonsense"),
+          "bad endpoint named: %s", quamo_last_error());
+    CHECK(quamo_pub_new("@tcp://256.0.0.1:1") == NULL, "bad address");
+    CHECK(quamo_sub_new("") == NULL, "empty endpoint");
+}
+
+static void test_all_topics_and_forwarder(void)
+{
+    quamo_pub *src = quamo_pub_new("inproc://fwd-in");
+    quamo_sub *fin = quamo_sub_new("inproc://fwd-in");
+    quamo_pub *fout = quamo_pub_new("tcp://127.0.0.1:*");
+    quamo_sub *end = quamo_sub_new(quamo_pub_endpoint(fout));
+    CHECK(src && fin && fout && end, "forwarder sockets");
+    quamo_sub_subscribe(fin, "", NULL);
+    quamo_sub_subscribe(end, "", NULL);
+    /* sync both legs: keep pushing until the end sees something */
+    quamo_sub_msg m;
+    int synced = 0;
+    for (int i = 0; i < 500 && !synced; i++) {
+        quamo_pub_send(src, "sync", "x", 1);
+        while (quamo_transport_forward_one(fin, fout, 5) == QUAMO_OK) {
+        }
+        if (quamo_sub_recv(end, 5, &m) == QUAMO_OK) synced = 1;
+    }
+    CHECK(synced, "forwarder path synchronised");
+    while (quamo_transport_forward_one(fin, fout, 50) == QUAMO_OK) {
+    }
+    while (quamo_sub_recv(end, 100, &m) == QUAMO_OK) {
+    }
+    send_pose(src, "pose/raw", "fw", 2, 5);
+    send_pose(src, "status/filter", "fw", 0, 1);
+    int fwd = 0;
+    while (fwd < 2 && quamo_transport_forward_one(fin, fout, 1000) == QUAMO_OK) fwd++;
+    CHECK(fwd == 2, "forwarded %d", fwd);
+    int got_pose = 0, got_status = 0;
+    while (quamo_sub_recv(end, 500, &m) == QUAMO_OK) {
+        if (strcmp(m.topic, "pose/raw") == 0 && m.header.seq == 5 && m.header.track_id == 2)
+            got_pose = 1;
+        if (strcmp(m.topic, "status/filter") == 0) got_status = 1;
+    }
+    CHECK(got_pose && got_status, "\"\" subscription delivers every topic unchanged");
+    CHECK(quamo_sub_stats(end, "") != NULL, "stats under \"\"");
+    quamo_sub_destroy(&end);
+    quamo_pub_destroy(&fout);
+    quamo_sub_destroy(&fin);
+    quamo_pub_destroy(&src);
+}
+
+static void *s_kill_later(void *arg)
+{
+    (void)arg;
+    usleep(200000);
+    kill(getpid(), SIGTERM);
+    return NULL;
+}
+
+static void test_signal(void)
+{
+    quamo_signal_install();
+    CHECK(!quamo_signal_stop_requested(), "no stop yet");
+    quamo_sub *sub = quamo_sub_new("inproc://nobody");
+    quamo_sub_subscribe(sub, "", NULL);
+    pthread_t th;
+    pthread_create(&th, NULL, s_kill_later, NULL);
+    int64_t t0 = quamo_clock_monotonic_ns();
+    quamo_sub_msg m;
+    quamo_err e = quamo_sub_recv(sub, -1, &m);
+    double waited = (double)(quamo_clock_monotonic_ns() - t0) / 1e9;
+    pthread_join(th, NULL);
+    CHECK(e == QUAMO_ERR_AGAIN && quamo_signal_stop_requested(), "SIGTERM ends a blocking recv");
+    CHECK(waited > 0.15 && waited < 1.5, "woke after %.3f s", waited);
+    quamo_sub_destroy(&sub);
+}
+
+int main(void)
+{
+    test_transports();
+    test_policies();
+    test_seq();
+    test_bad_frames();
+    test_all_topics_and_forwarder();
+    test_signal(); /* last: the stop flag stays set */
+    quamo_transport_shutdown();
+    return check_report();
+}
