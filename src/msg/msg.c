@@ -577,7 +577,7 @@ static const ProtobufCMessageDescriptor *const s_types[] = {
     &quamo__robot_joint_command__descriptor, &quamo__node_status__descriptor,
     &quamo__filter_diagnostics__descriptor, &quamo__header__descriptor,
     &quamo__trace_hop__descriptor,          &quamo__reject_count__descriptor,
-    &quamo__track_diagnostics__descriptor,
+    &quamo__track_diagnostics__descriptor,  &quamo__event_count__descriptor,
 };
 
 static const struct {
