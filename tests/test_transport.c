@@ -320,6 +320,24 @@ static void test_all_topics_and_forwarder(void)
     quamo_pub_destroy(&src);
 }
 
+/* XPUB makes subscriptions visible: after wait_subscriber the very first message arrives. */
+static void test_wait_subscriber(void)
+{
+    quamo_pub *pub = quamo_pub_new("tcp://127.0.0.1:*");
+    CHECK(quamo_pub_wait_subscriber(pub, 50) == QUAMO_ERR_AGAIN, "no subscriber yet");
+    quamo_sub *sub = quamo_sub_new(quamo_pub_endpoint(pub));
+    quamo_sub_subscribe(sub, "pose/raw", NULL);
+    CHECK(quamo_pub_wait_subscriber(pub, 5000) == QUAMO_OK, "subscriber seen");
+    CHECK(quamo_pub_subscriptions(pub) == 1, "one subscription: %d", quamo_pub_subscriptions(pub));
+    send_pose(pub, "pose/raw", "w", 0, 0);
+    quamo_sub_msg m;
+    CHECK(quamo_sub_recv(sub, 2000, &m) == QUAMO_OK && m.seq_state == QUAMO_SEQ_FIRST &&
+              m.header.seq == 0,
+          "first message after wait_subscriber delivered");
+    quamo_sub_destroy(&sub);
+    quamo_pub_destroy(&pub);
+}
+
 static void *s_kill_later(void *arg)
 {
     (void)arg;
@@ -353,6 +371,7 @@ int main(void)
     test_seq();
     test_bad_frames();
     test_all_topics_and_forwarder();
+    test_wait_subscriber();
     test_signal(); /* last: the stop flag stays set */
     quamo_transport_shutdown();
     return check_report();

@@ -77,6 +77,15 @@ quamo_err quamo_pub_set_max_payload(quamo_pub *self, size_t max_payload);
 /* Sets ZMQ_SNDHWM (messages queued per subscriber before PUB drops; ZeroMQ default 1000). */
 quamo_err quamo_pub_set_hwm(quamo_pub *self, int hwm);
 
+/* Waits up to timeout_ms (-1 = forever) until at least one subscription has reached the
+ * publisher (the socket is an XPUB, so subscriptions are visible): publishing before that loses
+ * messages (ZeroMQ's "slow joiner"). Returns QUAMO_OK, or QUAMO_ERR_AGAIN on timeout or stop. */
+quamo_err quamo_pub_wait_subscriber(quamo_pub *self, int timeout_ms);
+
+/* Distinct topic subscriptions currently known to the publisher (ZeroMQ reports each topic
+ * once, however many subscribers share it). */
+int quamo_pub_subscriptions(const quamo_pub *self);
+
 uint64_t quamo_pub_sent(const quamo_pub *self);
 uint64_t quamo_pub_errors(const quamo_pub *self);
 

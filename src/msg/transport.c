@@ -140,7 +140,21 @@ struct quamo_pub {
     size_t max_payload;
     uint64_t sent;
     uint64_t errors;
+    int64_t subscribers; /* subscribe minus unsubscribe notifications seen (XPUB) */
 };
+
+/* Reads the XPUB socket's pending (un)subscription notifications without waiting; libzmq keeps
+ * them in an unbounded list until read, so the publisher reads them as it goes. */
+static void s_pub_read_subscriptions(quamo_pub *self)
+{
+    uint8_t b[QUAMO_TOPIC_MAX + 1];
+    for (int i = 0; i < 1000; i++) {
+        int n = zmq_recv(self->sock, b, sizeof b, ZMQ_DONTWAIT);
+        if (n < 0) return;
+        if (n >= 1 && b[0] == 1) self->subscribers++;
+        else if (n >= 1 && b[0] == 0) self->subscribers--;
+    }
+}
 
 quamo_pub *quamo_pub_new(const char *endpoints)
 {
@@ -149,7 +163,7 @@ quamo_pub *quamo_pub_new(const char *endpoints)
         quamo_fail(QUAMO_ERR_NOMEM, "publisher: out of memory");
         return NULL;
     }
-    self->sock = s_socket_open(ZMQ_PUB);
+    self->sock = s_socket_open(ZMQ_XPUB); /* XPUB: PUB that also reports subscriptions */
     if (!self->sock) {
         quamo_fail(QUAMO_ERR_IO, "publisher socket: %s", zmq_strerror(zmq_errno()));
         goto fail_sock;
@@ -198,7 +212,7 @@ quamo_err quamo_pub_send(quamo_pub *self, const char *topic, const void *payload
     do rc = zmq_send(self->sock, payload, size, ZMQ_DONTWAIT);
     while (rc < 0 && zmq_errno() == EINTR);
     if (rc < 0) goto fail;
-    self->sent++;
+    if ((++self->sent & 255) == 0) s_pub_read_subscriptions(self);
     return QUAMO_OK;
 fail:
     self->errors++;
@@ -232,6 +246,28 @@ quamo_err quamo_pub_set_hwm(quamo_pub *self, int hwm)
     if (zmq_setsockopt(self->sock, ZMQ_SNDHWM, &hwm, sizeof hwm) != 0)
         return quamo_fail(QUAMO_ERR_INVALID, "ZMQ_SNDHWM %d: %s", hwm, zmq_strerror(zmq_errno()));
     return QUAMO_OK;
+}
+
+quamo_err quamo_pub_wait_subscriber(quamo_pub *self, int timeout_ms)
+{
+    int64_t deadline = quamo_clock_monotonic_ns() + (int64_t)timeout_ms * 1000000;
+    for (;;) {
+        s_pub_read_subscriptions(self);
+        if (self->subscribers > 0) return QUAMO_OK;
+        if (quamo_signal_stop_requested()) return QUAMO_ERR_AGAIN;
+        int64_t left = deadline - quamo_clock_monotonic_ns();
+        if (timeout_ms >= 0 && left <= 0)
+            return quamo_fail(QUAMO_ERR_AGAIN, "no subscriber on '%s' within %d ms",
+                              self->endpoint, timeout_ms);
+        int wait_ms = timeout_ms < 0 || left > 100000000 ? 100 : (int)(left / 1000000) + 1;
+        zmq_pollitem_t item = {self->sock, 0, ZMQ_POLLIN, 0};
+        zmq_poll(&item, 1, wait_ms);
+    }
+}
+
+int quamo_pub_subscriptions(const quamo_pub *self)
+{
+    return self->subscribers > 0 ? (int)self->subscribers : 0;
 }
 
 uint64_t quamo_pub_sent(const quamo_pub *self)
