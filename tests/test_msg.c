@@ -473,6 +473,12 @@ static void test_json_and_topics(void)
     CHECK(strstr(s, "person_confidence") == NULL, "oneof unset omitted");
     free(s);
 
+    r.header.source = "caf\xc3\xa9 \xff\xe2\x82";
+    s = json_of(&r.pose.base, 0);
+    CHECK(strstr(s, "\"source\":\"caf\xc3\xa9 \\ufffd\\ufffd\\ufffd\"") != NULL,
+          "UTF-8 kept, invalid bytes replaced: %.80s", strstr(s, "source"));
+    free(s);
+
     Quamo__NodeStatus st;
     quamo__node_status__init(&st);
     st.state = QUAMO__NODE_STATE__NODE_STATE_DEGRADED;

@@ -107,12 +107,13 @@ int main(int argc, char **argv)
 
     int rc = 1;
     quamo_signal_install();
-    quamo_sub *sub = quamo_sub_new(url);
-    if (!sub) {
+    quamo_sub *sub = quamo_sub_new(NULL);
+    if (!sub || quamo_sub_set_hwm(sub, 100000) != QUAMO_OK ||
+        quamo_sub_attach(sub, url) != QUAMO_OK) {
         fprintf(stderr, "quamo-echo: %s\n", quamo_last_error());
+        quamo_sub_destroy(&sub);
         return 1;
     }
-    quamo_sub_set_hwm(sub, 100000);
     quamo_topic_opts opts;
     quamo_topic_opts_default(&opts);
     opts.queue_max = 100000;

@@ -48,9 +48,13 @@ void quamo_signal_request_stop(void);
 
 typedef struct quamo_pub quamo_pub;
 
-/* Creates a publisher on endpoints (default bind). Caller owns the result; NULL on failure
- * with quamo_last_error naming the endpoint and ZeroMQ's reason. */
+/* Creates a publisher on endpoints (default bind). endpoints = NULL creates it unattached:
+ * set options (quamo_pub_set_hwm) and then call quamo_pub_attach. Caller owns the result; NULL
+ * on failure with quamo_last_error naming the endpoint and ZeroMQ's reason. */
 quamo_pub *quamo_pub_new(const char *endpoints);
+
+/* Binds / connects to more endpoints (same syntax and defaults as quamo_pub_new). */
+quamo_err quamo_pub_attach(quamo_pub *self, const char *endpoints);
 
 /* Closes the socket (linger 0 ms by default: unsent messages are dropped); safe on NULL, sets
  * *self_p = NULL. */
@@ -74,7 +78,9 @@ quamo_err quamo_pub_send_msg(quamo_pub *self, const char *topic, const ProtobufC
  * buffer now, so sending does not allocate. */
 quamo_err quamo_pub_set_max_payload(quamo_pub *self, size_t max_payload);
 
-/* Sets ZMQ_SNDHWM (messages queued per subscriber before PUB drops; ZeroMQ default 1000). */
+/* Sets ZMQ_SNDHWM (messages queued per subscriber before PUB drops; ZeroMQ default 1000;
+ * 0 = no limit). ZeroMQ applies it to endpoints attached AFTER the call only: create with
+ * endpoints = NULL, set, then attach. */
 quamo_err quamo_pub_set_hwm(quamo_pub *self, int hwm);
 
 /* Waits up to timeout_ms (-1 = forever) until at least one subscription has reached the
@@ -149,9 +155,13 @@ typedef struct {
 
 typedef struct quamo_sub quamo_sub;
 
-/* Creates a subscriber on endpoints (default connect) with no subscriptions yet. Caller owns
- * the result; NULL on failure with quamo_last_error naming the endpoint. */
+/* Creates a subscriber on endpoints (default connect) with no subscriptions yet; endpoints =
+ * NULL creates it unattached (set options, then quamo_sub_attach). Caller owns the result;
+ * NULL on failure with quamo_last_error naming the endpoint. */
 quamo_sub *quamo_sub_new(const char *endpoints);
+
+/* Connects / binds to more endpoints (same syntax and defaults as quamo_sub_new). */
+quamo_err quamo_sub_attach(quamo_sub *self, const char *endpoints);
 
 /* Closes the socket and frees buffered messages; safe on NULL, sets *self_p = NULL. */
 void quamo_sub_destroy(quamo_sub **self_p);
@@ -173,7 +183,8 @@ quamo_err quamo_sub_recv(quamo_sub *self, int timeout_ms, quamo_sub_msg *out);
  * below (or 0) is a producer restart. Default 1000. */
 void quamo_sub_set_seq_window(quamo_sub *self, uint64_t window);
 
-/* Sets ZMQ_RCVHWM (apply before traffic; ZeroMQ default 1000). */
+/* Sets ZMQ_RCVHWM (ZeroMQ default 1000; 0 = no limit), for endpoints attached AFTER the call
+ * only (create with endpoints = NULL, set, attach). */
 quamo_err quamo_sub_set_hwm(quamo_sub *self, int hwm);
 
 /* Stats of a subscribed topic, or NULL when topic is not subscribed. */

@@ -70,7 +70,7 @@ quamo_err quamo_header_append_hop(quamo_header *header, const char *node, int64_
 
 quamo_err quamo_header_from_proto(const Quamo__Header *src, quamo_header *dest)
 {
-    memset(dest, 0, sizeof *dest);
+    dest->n_trace = 0;
     dest->stamp_ns = src->stamp_ns;
     dest->seq = src->seq;
     dest->track_id = src->track_id;
@@ -170,7 +170,11 @@ static int s_peek_inner(const uint8_t *p, const uint8_t *end, quamo_header *h)
 
 quamo_err quamo_msg_peek_header(const uint8_t *data, size_t size, quamo_header *dest)
 {
-    memset(dest, 0, sizeof *dest);
+    dest->stamp_ns = 0;
+    dest->seq = 0;
+    dest->source[0] = '\0';
+    dest->track_id = 0;
+    dest->n_trace = 0;
     const uint8_t *p = data, *end = data + size;
     int found = 0;
     while (p < end) {
@@ -393,7 +397,10 @@ quamo_err quamo_pose_msg_from_proto(const Quamo__BodyPose *src, quamo_pose_msg *
         memset(report, 0, sizeof *report);
         report->joint = report->component = -1;
     }
-    quamo_pose_msg_init(dest);
+    /* not quamo_pose_msg_init: clearing the 1.5 KB keypoint array costs more than the checks */
+    dest->has_confidence = dest->has_person_confidence = 0;
+    dest->n_betas = dest->n_keypoints = 0;
+    dest->person_confidence = 0;
     if (!src->header) return s_report(report, QUAMO_REJECT_NO_HEADER, -1, -1, "no header");
     if (quamo_header_from_proto(src->header, &dest->header) != QUAMO_OK)
         return s_report(report, QUAMO_REJECT_MALFORMED, -1, -1, "%s", quamo_last_error());
@@ -449,6 +456,8 @@ quamo_err quamo_pose_msg_from_proto(const Quamo__BodyPose *src, quamo_pose_msg *
         return s_report(report, QUAMO_REJECT_CONFIDENCE, -1, -1,
                         "confidence has %zu values, expected 0 or %d", src->n_confidence,
                         QUAMO_SMPL_JOINTS);
+    if (src->n_confidence == 0)
+        for (int j = 0; j < QUAMO_SMPL_JOINTS; j++) dest->confidence[j] = 1.0f;
     for (size_t i = 0; i < src->n_confidence; i++) {
         float c = src->confidence[i];
         if (!isfinite(c))

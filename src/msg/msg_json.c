@@ -16,8 +16,21 @@ static void s_string(FILE *out, const char *s)
         case '\r': fputs("\\r", out); break;
         case '\t': fputs("\\t", out); break;
         default:
-            if (*p < 0x20) fprintf(out, "\\u%04x", *p);
-            else fputc(*p, out);
+            if (*p < 0x20) {
+                fprintf(out, "\\u%04x", *p);
+            } else if (*p < 0x80) {
+                fputc(*p, out);
+            } else { /* copy a valid UTF-8 sequence; anything else becomes U+FFFD */
+                int n = (*p & 0xe0) == 0xc0 ? 1 : (*p & 0xf0) == 0xe0 ? 2 : (*p & 0xf8) == 0xf0 ? 3 : -1;
+                int ok = n > 0 && !(*p == 0xc0 || *p == 0xc1 || *p > 0xf4);
+                for (int k = 1; ok && k <= n; k++) ok = (p[k] & 0xc0) == 0x80;
+                if (ok) {
+                    fwrite(p, 1, (size_t)n + 1, out);
+                    p += n;
+                } else {
+                    fputs("\\ufffd", out);
+                }
+            }
         }
     }
     fputc('"', out);

@@ -168,7 +168,8 @@ quamo_pub *quamo_pub_new(const char *endpoints)
         quamo_fail(QUAMO_ERR_IO, "publisher socket: %s", zmq_strerror(zmq_errno()));
         goto fail_sock;
     }
-    if (s_attach(self->sock, endpoints, 1, self->endpoint) != QUAMO_OK) goto fail_attach;
+    if (endpoints && s_attach(self->sock, endpoints, 1, self->endpoint) != QUAMO_OK)
+        goto fail_attach;
     if (quamo_pub_set_max_payload(self, QUAMO_DEFAULT_MAX_PAYLOAD) != QUAMO_OK) goto fail_attach;
     return self;
 fail_attach:
@@ -186,6 +187,14 @@ void quamo_pub_destroy(quamo_pub **self_p)
     free(self->buf);
     free(self);
     *self_p = NULL;
+}
+
+quamo_err quamo_pub_attach(quamo_pub *self, const char *endpoints)
+{
+    char last[QUAMO_ENDPOINT_MAX];
+    quamo_err e = s_attach(self->sock, endpoints, 1, last);
+    if (last[0]) memcpy(self->endpoint, last, sizeof last);
+    return e;
 }
 
 const char *quamo_pub_endpoint(const quamo_pub *self)
@@ -370,7 +379,8 @@ quamo_sub *quamo_sub_new(const char *endpoints)
         quamo_fail(QUAMO_ERR_IO, "subscriber socket: %s", zmq_strerror(zmq_errno()));
         goto fail_sock;
     }
-    if (s_attach(self->sock, endpoints, 0, self->endpoint) != QUAMO_OK) goto fail_attach;
+    if (endpoints && s_attach(self->sock, endpoints, 0, self->endpoint) != QUAMO_OK)
+        goto fail_attach;
     return self;
 fail_attach:
     s_socket_close(self->sock);
@@ -462,6 +472,14 @@ const quamo_topic_stats *quamo_sub_stats(const quamo_sub *self, const char *topi
 uint64_t quamo_sub_malformed(const quamo_sub *self)
 {
     return self->malformed;
+}
+
+quamo_err quamo_sub_attach(quamo_sub *self, const char *endpoints)
+{
+    char last[QUAMO_ENDPOINT_MAX];
+    quamo_err e = s_attach(self->sock, endpoints, 0, last);
+    if (last[0]) memcpy(self->endpoint, last, sizeof last);
+    return e;
 }
 
 const char *quamo_sub_endpoint(const quamo_sub *self)

@@ -1,0 +1,98 @@
+#!/usr/bin/env bash
+# quamo-echo, quamo-hz, quamo-pose-pub and quamo-bench-msg as a user meets them: --help,
+# one-line errors on bad arguments, echo decoding over tcp (ephemeral port), hz counting rate
+# and seq gaps over ipc, clean stop on SIGINT, the bare forwarder.
+set -euo pipefail
+BIN=${QUAMO_BIN:?QUAMO_BIN not set}
+tmp=$(mktemp -d /tmp/quamo-tools-XXXXXX)
+pids=()
+cleanup() {
+  for p in "${pids[@]}"; do kill "$p" 2>/dev/null || true; done
+  for p in "${pids[@]}"; do wait "$p" 2>/dev/null || true; done
+  rm -rf "$tmp"
+}
+trap cleanup EXIT
+fail() { echo "FAIL: $*" >&2; exit 1; }
+# endpoint_of FILE PREFIX: waits for "PREFIX<endpoint>" in FILE and prints the endpoint
+endpoint_of() {
+  for _ in $(seq 1 100); do
+    e=$(sed -n "s/^$2//p" "$1" | head -n1)
+    [ -n "$e" ] && { echo "$e"; return 0; }
+    sleep 0.05
+  done
+  return 1
+}
+
+for t in quamo-echo quamo-hz quamo-pose-pub quamo-bench-msg; do
+  "$BIN/$t" --help > "$tmp/help" || fail "$t --help exited $?"
+  grep -q "usage: $t" "$tmp/help" || fail "$t --help has no usage line"
+  set +e
+  "$BIN/$t" --no-such-option > /dev/null 2> "$tmp/err"; rc=$?
+  set -e
+  [ "$rc" -ne 0 ] || fail "$t accepted a bad option"
+  [ "$(wc -l < "$tmp/err")" -eq 1 ] || fail "$t: expected one error line, got: $(cat "$tmp/err")"
+done
+set +e
+"$BIN/quamo-echo" --sub tcp://127.0.0.1:1 --count 0 2> "$tmp/err"; [ $? -eq 2 ] || fail "echo --count 0"
+"$BIN/quamo-hz" 2> "$tmp/err"; [ $? -eq 2 ] || fail "hz without --sub"
+grep -q -- "--sub" "$tmp/err" || fail "hz error names --sub"
+"$BIN/quamo-echo" --sub "bogus" 2> "$tmp/err"; [ $? -eq 1 ] || fail "echo on a bogus endpoint"
+grep -q bogus "$tmp/err" || fail "error names the endpoint: $(cat "$tmp/err")"
+set -e
+
+# echo over tcp, ephemeral port (echo binds, the producer connects)
+timeout 20 "$BIN/quamo-echo" --sub "@tcp://127.0.0.1:*" --count 5 --duration 15 pose/raw \
+  > "$tmp/echo.out" 2> "$tmp/echo.err" &
+echo_pid=$!; pids+=($echo_pid)
+ep=$(endpoint_of "$tmp/echo.err" "quamo-echo: bound ") || fail "echo endpoint: $(cat "$tmp/echo.err")"
+timeout 20 "$BIN/quamo-pose-pub" --pub ">$ep" --count 5 --rate 100 --tracks 2 --wait-sub 10 2>/dev/null \
+  || fail "pose-pub to $ep"
+wait "$echo_pid" || fail "echo exited $?"
+[ "$(wc -l < "$tmp/echo.out")" -eq 5 ] || fail "echo printed $(wc -l < "$tmp/echo.out") lines, expected 5 (--count)"
+grep -c '"type":"quamo.BodyPose"' "$tmp/echo.out" | grep -qx 5 || fail "echo types"
+grep -q '"track_id":1' "$tmp/echo.out" || fail "two tracks"
+grep -q '"rotations":\[' "$tmp/echo.out" || fail "rotations printed"
+
+# echo --type with the wrong type: an error line per message, no crash
+timeout 20 "$BIN/quamo-echo" --sub "@ipc://$tmp/e2" --count 3 --duration 15 --type quamo.NodeStatus \
+  > "$tmp/echo2.out" 2>/dev/null &
+e2=$!; pids+=($e2)
+timeout 20 "$BIN/quamo-pose-pub" --pub ">ipc://$tmp/e2" --count 3 --rate 100 --wait-sub 10 2>/dev/null
+wait "$e2" || fail "echo --type exited $?"
+[ "$(grep -c '"error":"malformed protobuf payload"' "$tmp/echo2.out")" -eq 3 ] \
+  || fail "wrong type should print errors: $(head -c 300 "$tmp/echo2.out")"
+
+# hz over ipc: 100 frames at 100 Hz, every 5th seq left out -> 80 messages and 19 gaps (the
+# 20th, seq 99, is last: no later message reveals it)
+timeout 20 "$BIN/quamo-hz" --sub "@ipc://$tmp/hz" --json --count 80 --duration 15 \
+  > "$tmp/hz.out" 2> "$tmp/hz.err" &
+hz_pid=$!; pids+=($hz_pid)
+timeout 20 "$BIN/quamo-pose-pub" --pub ">ipc://$tmp/hz" --count 100 --rate 100 --skip-every 5 \
+  --wait-sub 10 2>/dev/null
+wait "$hz_pid" || fail "hz exited $?: $(cat "$tmp/hz.err")"
+final=$(grep '"final":true' "$tmp/hz.out") || fail "no final line: $(cat "$tmp/hz.out")"
+echo "$final" | grep -q '"count":80,' || fail "hz count: $final"
+echo "$final" | grep -q '"gaps":19,"missing":19,' || fail "hz gaps: $final"
+rate=$(grep -v final "$tmp/hz.out" | head -n1 | sed 's/.*"rate_hz":\([0-9.]*\).*/\1/')
+awk -v r="$rate" 'BEGIN { exit !(r > 50 && r < 110) }' || fail "hz rate $rate, expected about 80"
+
+# SIGINT stops hz cleanly (exit 0) with its final line
+timeout 20 "$BIN/quamo-hz" --sub "ipc://$tmp/nobody" > "$tmp/hz2.out" 2>&1 &
+h2=$!; pids+=($h2)
+sleep 0.3
+kill -INT "$h2"
+wait "$h2" || fail "hz after SIGINT exited $?"
+
+# the bare forwarder: pose-pub -> forwarder -> echo, messages unchanged
+timeout 20 "$BIN/quamo-echo" --sub "@ipc://$tmp/out" --count 4 --duration 15 > "$tmp/fw.out" 2>/dev/null &
+fe=$!; pids+=($fe)
+timeout 20 "$BIN/quamo-bench-msg" --forward --sub "@ipc://$tmp/in" --pub ">ipc://$tmp/out" --count 4 \
+  2> "$tmp/fw.err" &
+fw=$!; pids+=($fw)
+sleep 0.3
+timeout 20 "$BIN/quamo-pose-pub" --pub ">ipc://$tmp/in" --count 4 --rate 50 --wait-sub 10 2>/dev/null
+wait "$fw" || fail "forwarder exited $?: $(cat "$tmp/fw.err")"
+wait "$fe" || fail "echo behind the forwarder exited $?"
+[ "$(grep -c '"hops"\|"node":"pose-pub"' "$tmp/fw.out")" -eq 4 ] || fail "forwarded: $(cat "$tmp/fw.out" | head -c 300)"
+grep -q '"seq_state":"first"' "$tmp/fw.out" || fail "forwarded seq"
+echo PASS
