@@ -338,6 +338,36 @@ static void test_wait_subscriber(void)
     quamo_pub_destroy(&pub);
 }
 
+/* High-water marks set after attaching still apply (the transport re-attaches), and an
+ * ephemeral port survives it. 20000 messages sent at once all arrive. */
+static void test_hwm_after_attach(void)
+{
+    quamo_pub *pub = quamo_pub_new("tcp://127.0.0.1:*");
+    char before[QUAMO_ENDPOINT_MAX];
+    snprintf(before, sizeof before, "%s", quamo_pub_endpoint(pub));
+    CHECK(quamo_pub_set_hwm(pub, 100000) == QUAMO_OK, "pub hwm: %s", quamo_last_error());
+    CHECK(strcmp(before, quamo_pub_endpoint(pub)) == 0, "endpoint kept");
+    quamo_sub *sub = quamo_sub_new(before);
+    quamo_topic_opts o;
+    quamo_topic_opts_default(&o);
+    o.queue_max = 100000;
+    quamo_sub_subscribe(sub, "pose/raw", &o);
+    CHECK(quamo_sub_set_hwm(sub, 100000) == QUAMO_OK, "sub hwm: %s", quamo_last_error());
+    CHECK(quamo_pub_wait_subscriber(pub, 5000) == QUAMO_OK, "subscriber");
+    usleep(100000);
+    const int n = 20000;
+    uint8_t payload[300];
+    memset(payload, 0, sizeof payload);
+    for (int i = 0; i < n; i++) quamo_pub_send(pub, "pose/raw", payload, sizeof payload);
+    int got = 0;
+    quamo_sub_msg m;
+    while (got < n && quamo_sub_recv(sub, 1000, &m) == QUAMO_OK) got++;
+    CHECK(got == n, "hwm 100000 set after attach: %d of %d arrived (default 1000 would lose most)",
+          got, n);
+    quamo_sub_destroy(&sub);
+    quamo_pub_destroy(&pub);
+}
+
 static void *s_kill_later(void *arg)
 {
     (void)arg;
@@ -372,6 +402,7 @@ int main(void)
     test_bad_frames();
     test_all_topics_and_forwarder();
     test_wait_subscriber();
+    test_hwm_after_attach();
     test_signal(); /* last: the stop flag stays set */
     quamo_transport_shutdown();
     return check_report();

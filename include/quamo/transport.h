@@ -1,8 +1,9 @@
 /* quamo/transport.h — ZeroMQ PUB/SUB for quamo messages.
  *
  * Endpoints follow CZMQ: "@url" binds, ">url" connects, a bare url takes the socket's default
- * (a publisher binds, a subscriber connects). Several endpoints may be given comma-separated:
- * "@tcp://127.0.0.1:*,>ipc:///tmp/q/x". Every message is two frames, [topic][payload]
+ * (a publisher binds, a subscriber connects). Several endpoints may be given comma-separated
+ * (at most 8 per socket): "@tcp://127.0.0.1:*,>ipc:///tmp/q/x". Every message is two frames,
+ * [topic][payload]
  * (docs/wire.md). All sockets of a process share one ZeroMQ context, so inproc:// works
  * between any publisher and subscriber of the process.
  *
@@ -79,8 +80,9 @@ quamo_err quamo_pub_send_msg(quamo_pub *self, const char *topic, const ProtobufC
 quamo_err quamo_pub_set_max_payload(quamo_pub *self, size_t max_payload);
 
 /* Sets ZMQ_SNDHWM (messages queued per subscriber before PUB drops; ZeroMQ default 1000;
- * 0 = no limit). ZeroMQ applies it to endpoints attached AFTER the call only: create with
- * endpoints = NULL, set, then attach. */
+ * 0 = no limit). ZeroMQ applies it only to later binds/connects, so endpoints already attached
+ * are detached and re-attached (same resolved address, ephemeral ports kept; connected peers
+ * reconnect): call it at setup, before traffic — or create with endpoints = NULL, set, attach. */
 quamo_err quamo_pub_set_hwm(quamo_pub *self, int hwm);
 
 /* Waits up to timeout_ms (-1 = forever) until at least one subscription has reached the
@@ -183,8 +185,8 @@ quamo_err quamo_sub_recv(quamo_sub *self, int timeout_ms, quamo_sub_msg *out);
  * below (or 0) is a producer restart. Default 1000. */
 void quamo_sub_set_seq_window(quamo_sub *self, uint64_t window);
 
-/* Sets ZMQ_RCVHWM (ZeroMQ default 1000; 0 = no limit), for endpoints attached AFTER the call
- * only (create with endpoints = NULL, set, attach). */
+/* Sets ZMQ_RCVHWM (ZeroMQ default 1000; 0 = no limit); like quamo_pub_set_hwm it re-attaches
+ * endpoints already attached, so call it at setup, before traffic. */
 quamo_err quamo_sub_set_hwm(quamo_sub *self, int hwm);
 
 /* Stats of a subscribed topic, or NULL when topic is not subscribed. */

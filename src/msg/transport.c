@@ -6,6 +6,7 @@
 #include <pthread.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 #include <zmq.h>
 
 /* ---- signals ---- */
@@ -87,9 +88,20 @@ static void s_socket_close(void *sock)
     pthread_mutex_unlock(&s_ctx_lock);
 }
 
+/* What a socket is attached to, so that options ZeroMQ applies only to later binds/connects
+ * (the high-water marks) can be applied by re-attaching. Binds keep the resolved endpoint, so
+ * an ephemeral port stays the same. */
+#define ATTACHED_MAX 8
+typedef struct {
+    char url[ATTACHED_MAX][QUAMO_ENDPOINT_MAX];
+    int bind[ATTACHED_MAX];
+    int n;
+} endpoint_set;
+
 /* Binds / connects sock to each comma-separated endpoint; records the last bound endpoint in
- * last[QUAMO_ENDPOINT_MAX]. default_bind says what a bare url does. */
-static quamo_err s_attach(void *sock, const char *endpoints, int default_bind, char *last)
+ * last[QUAMO_ENDPOINT_MAX] and every endpoint in set. default_bind says what a bare url does. */
+static quamo_err s_attach(void *sock, const char *endpoints, int default_bind, char *last,
+                          endpoint_set *set)
 {
     last[0] = '\0';
     if (!endpoints || !*endpoints)
@@ -115,19 +127,60 @@ static quamo_err s_attach(void *sock, const char *endpoints, int default_bind, c
         if (!strstr(u, "://"))
             return quamo_fail(QUAMO_ERR_INVALID, "endpoint '%s': expected tcp://, ipc:// or "
                               "inproc:// (optionally prefixed @ = bind, > = connect)", url);
+        if (set->n >= ATTACHED_MAX)
+            return quamo_fail(QUAMO_ERR_TOO_BIG, "more than %d endpoints on one socket at '%s'",
+                              ATTACHED_MAX, url);
         int rc = bind ? zmq_bind(sock, u) : zmq_connect(sock, u);
         if (rc != 0)
             return quamo_fail(QUAMO_ERR_IO, "cannot %s '%s': %s", bind ? "bind" : "connect", u,
                               zmq_strerror(zmq_errno()));
+        char *rec = set->url[set->n];
+        snprintf(rec, QUAMO_ENDPOINT_MAX, "%s", u);
         if (bind) {
             size_t len = QUAMO_ENDPOINT_MAX;
             if (zmq_getsockopt(sock, ZMQ_LAST_ENDPOINT, last, &len) != 0) last[0] = '\0';
             last[QUAMO_ENDPOINT_MAX - 1] = '\0';
+            if (last[0]) memcpy(rec, last, QUAMO_ENDPOINT_MAX);
         }
+        set->bind[set->n++] = bind;
         any = 1;
         while (*p == ' ') p++;
     }
     if (!any) return quamo_fail(QUAMO_ERR_INVALID, "no endpoint in '%s'", endpoints);
+    return QUAMO_OK;
+}
+
+/* Sets an int option that ZeroMQ applies to later binds/connects only, then detaches and
+ * re-attaches every recorded endpoint so that it applies now. */
+static quamo_err s_set_and_reattach(void *sock, int option, int value, const char *what,
+                                    endpoint_set *set)
+{
+    if (zmq_setsockopt(sock, option, &value, sizeof value) != 0)
+        return quamo_fail(QUAMO_ERR_INVALID, "%s %d: %s", what, value, zmq_strerror(zmq_errno()));
+    for (int i = 0; i < set->n; i++) {
+        const char *u = set->url[i];
+        if (set->bind[i]) {
+            /* ZeroMQ closes the old listener asynchronously; until then bind fails (with
+             * EADDRINUSE or ENODEV): retry for up to a second */
+            int rc = zmq_unbind(sock, u);
+            for (int tries = 0, unbound = rc == 0; unbound && tries < 200; tries++) {
+                rc = zmq_bind(sock, u);
+                if (rc == 0) break;
+                struct timespec ts = {0, 5000000};
+                nanosleep(&ts, NULL);
+                int events; /* reading ZMQ_EVENTS makes the socket process pending commands */
+                size_t len = sizeof events;
+                zmq_getsockopt(sock, ZMQ_EVENTS, &events, &len);
+            }
+            if (rc != 0)
+                return quamo_fail(QUAMO_ERR_IO, "%s: re-binding '%s' failed: %s", what, u,
+                                  zmq_strerror(zmq_errno()));
+        } else {
+            if (zmq_disconnect(sock, u) != 0 || zmq_connect(sock, u) != 0)
+                return quamo_fail(QUAMO_ERR_IO, "%s: re-connecting '%s' failed: %s", what, u,
+                                  zmq_strerror(zmq_errno()));
+        }
+    }
     return QUAMO_OK;
 }
 
@@ -136,6 +189,7 @@ static quamo_err s_attach(void *sock, const char *endpoints, int default_bind, c
 struct quamo_pub {
     void *sock;
     char endpoint[QUAMO_ENDPOINT_MAX];
+    endpoint_set attached;
     uint8_t *buf;
     size_t max_payload;
     uint64_t sent;
@@ -168,7 +222,7 @@ quamo_pub *quamo_pub_new(const char *endpoints)
         quamo_fail(QUAMO_ERR_IO, "publisher socket: %s", zmq_strerror(zmq_errno()));
         goto fail_sock;
     }
-    if (endpoints && s_attach(self->sock, endpoints, 1, self->endpoint) != QUAMO_OK)
+    if (endpoints && s_attach(self->sock, endpoints, 1, self->endpoint, &self->attached) != QUAMO_OK)
         goto fail_attach;
     if (quamo_pub_set_max_payload(self, QUAMO_DEFAULT_MAX_PAYLOAD) != QUAMO_OK) goto fail_attach;
     return self;
@@ -192,7 +246,7 @@ void quamo_pub_destroy(quamo_pub **self_p)
 quamo_err quamo_pub_attach(quamo_pub *self, const char *endpoints)
 {
     char last[QUAMO_ENDPOINT_MAX];
-    quamo_err e = s_attach(self->sock, endpoints, 1, last);
+    quamo_err e = s_attach(self->sock, endpoints, 1, last, &self->attached);
     if (last[0]) memcpy(self->endpoint, last, sizeof last);
     return e;
 }
@@ -252,9 +306,7 @@ quamo_err quamo_pub_set_max_payload(quamo_pub *self, size_t max_payload)
 
 quamo_err quamo_pub_set_hwm(quamo_pub *self, int hwm)
 {
-    if (zmq_setsockopt(self->sock, ZMQ_SNDHWM, &hwm, sizeof hwm) != 0)
-        return quamo_fail(QUAMO_ERR_INVALID, "ZMQ_SNDHWM %d: %s", hwm, zmq_strerror(zmq_errno()));
-    return QUAMO_OK;
+    return s_set_and_reattach(self->sock, ZMQ_SNDHWM, hwm, "ZMQ_SNDHWM", &self->attached);
 }
 
 quamo_err quamo_pub_wait_subscriber(quamo_pub *self, int timeout_ms)
@@ -332,6 +384,7 @@ typedef struct {
 struct quamo_sub {
     void *sock;
     char endpoint[QUAMO_ENDPOINT_MAX];
+    endpoint_set attached;
     topic_state topics[QUAMO_SUB_TOPICS_MAX];
     size_t n_topics;
     int all_index; /* index of the "" subscription, or -1 */
@@ -379,7 +432,7 @@ quamo_sub *quamo_sub_new(const char *endpoints)
         quamo_fail(QUAMO_ERR_IO, "subscriber socket: %s", zmq_strerror(zmq_errno()));
         goto fail_sock;
     }
-    if (endpoints && s_attach(self->sock, endpoints, 0, self->endpoint) != QUAMO_OK)
+    if (endpoints && s_attach(self->sock, endpoints, 0, self->endpoint, &self->attached) != QUAMO_OK)
         goto fail_attach;
     return self;
 fail_attach:
@@ -457,9 +510,7 @@ void quamo_sub_set_seq_window(quamo_sub *self, uint64_t window)
 
 quamo_err quamo_sub_set_hwm(quamo_sub *self, int hwm)
 {
-    if (zmq_setsockopt(self->sock, ZMQ_RCVHWM, &hwm, sizeof hwm) != 0)
-        return quamo_fail(QUAMO_ERR_INVALID, "ZMQ_RCVHWM %d: %s", hwm, zmq_strerror(zmq_errno()));
-    return QUAMO_OK;
+    return s_set_and_reattach(self->sock, ZMQ_RCVHWM, hwm, "ZMQ_RCVHWM", &self->attached);
 }
 
 const quamo_topic_stats *quamo_sub_stats(const quamo_sub *self, const char *topic)
@@ -477,7 +528,7 @@ uint64_t quamo_sub_malformed(const quamo_sub *self)
 quamo_err quamo_sub_attach(quamo_sub *self, const char *endpoints)
 {
     char last[QUAMO_ENDPOINT_MAX];
-    quamo_err e = s_attach(self->sock, endpoints, 0, last);
+    quamo_err e = s_attach(self->sock, endpoints, 0, last, &self->attached);
     if (last[0]) memcpy(self->endpoint, last, sizeof last);
     return e;
 }
