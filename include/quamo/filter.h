@@ -3,12 +3,18 @@
  * defines it (physical units; see docs/filter.md).
  *
  * Per joint j (0..23, joint 0 = global orientation) the state is a unit quaternion q_j and an
- * angular velocity ω_j (rad/s); the root has translation r and velocity v (m, m/s). Each step
- * takes the noisy reference pose q̂_t, r̂_t and gains, and advances by dt_s seconds:
+ * angular velocity ω_j (rad/s, parent frame); the root has translation r and velocity v
+ * (m, m/s). Each step takes the noisy reference pose q̂_t, r̂_t and gains, and advances by dt_s:
  *   e = vec(std(q̂_t ⊗ q_t*)), gated to 0 (with a) where any |e_i| > gate;
- *   a = vec(std(q̂_t ⊗ q̂_{t-1}*)) − vec(std(q̂_{t-1} ⊗ q̂_{t-2}*));
- *   ω̇ = κP ⊙ e − κD ⊙ ω + b + κA ⊙ a;  ω ← ω + ω̇ dt;  q ← exp(dt/2 · ω) ⊗ q;
- *   root: v ← v + (κP (r̂ − r) − κD v) dt;  r ← r + v dt.
+ *   d_t = vec(std(q̂_t ⊗ q̂_{t-1}*)),  a = d_t − d_{t-1}  (a per-frame difference);
+ *   ω̇ = κP ⊙ e − κD ⊙ ω + b + κA ⊙ â;  ω ← ω + ω̇ h;  q ← exp(h/2 · ω) ⊗ q;
+ *   root: v ← v + (κP (r̂ − r) − κD v) h;  r ← r + v h.
+ * â is a rescaled to the 25 Hz frame rate the gains are quoted at, so the filter behaves the
+ * same at every rate: â = Δ₀² · 2/(Δ_t+Δ_{t-1}) · (d_t/Δ_t − d_{t-1}/Δ_{t-1}), Δ₀ = 1/25 s,
+ * which is exactly a at 25 Hz (QUAMO_FILTER_KA_REF_DT_S). The step dt_s is split into n equal
+ * sub-steps h = dt_s/n, the reference held constant within them, with n the least that keeps
+ * every joint's linearized loop inside its discrete stability limit (quamo_filter_stable_dt);
+ * n = 1 whenever dt_s is already within the limit, i.e. the paper's single step.
  * No allocation; all state lives in the caller's quamo_filter_state.
  */
 #ifndef QUAMO_FILTER_H
@@ -18,8 +24,20 @@
 
 #define QUAMO_GAIN_ROWS 25 /* 24 joints + root translation (row 24) */
 
-/* Gains per joint and per axis; row 24 is the root translation (x, y, z). Units: kp s⁻²,
- * kd s⁻¹, ka s⁻² (acts on a per-frame reference difference, see docs/filter.md), bias rad/s². */
+/* The gain ranges the filter accepts (inclusive; anything else makes quamo_filter_step fail).
+ * Stability is proven (tests/test_filter.c) for every gain in these ranges at every dt up to
+ * QUAMO_FILTER_MAX_DT_S. */
+#define QUAMO_FILTER_KP_MAX 2000.0  /* s⁻² */
+#define QUAMO_FILTER_KD_MAX 60.0    /* s⁻¹ */
+#define QUAMO_FILTER_KA_MAX 2000.0  /* s⁻² (at 25 Hz, see â above) */
+#define QUAMO_FILTER_BIAS_MAX 100.0 /* |b| bound, rad/s² */
+#define QUAMO_FILTER_MAX_DT_S 1.0   /* longer gaps: reset the track instead */
+#define QUAMO_FILTER_KA_REF_DT_S (1.0 / 25.0) /* Δ₀: frame interval κA is quoted at */
+#define QUAMO_FILTER_DT_MARGIN 0.9  /* sub-steps are at most this fraction of the limit */
+
+/* Gains per joint and per axis (parent-frame axes x, y, z); row 24 is the root translation
+ * (x, y, z), whose ka and bias are unused. Units: kp s⁻², kd s⁻¹, ka s⁻² (on the per-frame
+ * difference a at 25 Hz, see above), bias rad/s². */
 typedef struct {
     double kp[QUAMO_GAIN_ROWS][3];
     double kd[QUAMO_GAIN_ROWS][3];
@@ -28,54 +46,74 @@ typedef struct {
 } quamo_gains;
 
 typedef enum {
-    QUAMO_INTEGRATE_EXACT = 0,    /* q ← exp(dt/2 ω) ⊗ q : stays on S³ (the paper) */
-    QUAMO_INTEGRATE_EULER = 1,    /* ablation: q ← normalize(q + q̇ dt), q̇ = ½ (0,ω) ⊗ q */
-    QUAMO_STATE_EULER_ANGLES = 2, /* ablation: state and PD in Euler angles per joint */
+    QUAMO_INTEGRATE_EXACT = 0,    /* q ← exp(h/2 ω) ⊗ q : stays on S³ (the paper) */
+    QUAMO_INTEGRATE_EULER = 1,    /* ablation: q ← normalize(q + q̇ h), q̇ = ½ (0,ω) ⊗ q */
+    QUAMO_STATE_EULER_ANGLES = 2, /* ablation: state and PD in "ZXY" Euler angles per joint */
 } quamo_integrator;
+
+/* Euler-angle order of QUAMO_STATE_EULER_ANGLES (quamo_quat_from_euler's convention). */
+#define QUAMO_FILTER_EULER_ORDER "ZXY"
 
 typedef struct {
     quamo_integrator integrator;
     int use_accel;      /* 1: κA ⊙ a term on (default); 0: "noaccel" ablation */
     int use_bias;       /* 1: b term on (default); 0: "nobias" ablation */
     double gate;        /* outlier gate on |e_i|, default 0.8; <= 0 disables */
-    double max_substep_s; /* stability: split a step into sub-steps no longer than this; the
-                             library also bounds it by the discrete stability limit of the
-                             gains in use (see quamo_filter_stable_dt) */
+    double max_substep_s; /* when > 0, sub-steps are also no longer than this (default 0: only
+                             the stability limit of the gains in use, quamo_filter_stable_dt) */
 } quamo_filter_config;
 
 typedef struct {
     double q[QUAMO_SMPL_JOINTS][4];
     double omega[QUAMO_SMPL_JOINTS][3];
-    double euler[QUAMO_SMPL_JOINTS][3]; /* only for QUAMO_STATE_EULER_ANGLES */
-    double euler_rate[QUAMO_SMPL_JOINTS][3];
+    double euler[QUAMO_SMPL_JOINTS][3]; /* only for QUAMO_STATE_EULER_ANGLES (rad) */
+    double euler_rate[QUAMO_SMPL_JOINTS][3]; /* rad/s, idem; ω is not kept in that mode */
     double r[3];
     double v[3];
     double ref_prev[QUAMO_SMPL_JOINTS][4];  /* q̂_{t-1} */
     double ref_prev2[QUAMO_SMPL_JOINTS][4]; /* q̂_{t-2} */
+    double dt_prev_s; /* Δ_{t-1}: the interval between q̂_{t-2} and q̂_{t-1} (0: unknown) */
     int ref_count;   /* references seen since init, saturating at 2 */
     int initialized; /* 0 until the first reference */
+    int mode;        /* integrator the state was last stepped with (a change converts it) */
 } quamo_filter_state;
 
-/* Fills cfg with the paper's defaults: exact integrator, accel and bias on, gate 0.8. */
+/* Fills cfg with the paper's defaults: exact integrator, accel and bias on, gate 0.8,
+ * max_substep_s 0. */
 void quamo_filter_config_default(quamo_filter_config *cfg);
 
 /* Marks state uninitialized; the next step starts the track at its reference. */
 void quamo_filter_reset(quamo_filter_state *state);
 
-/* Starts a track at pose with zero velocity (fixed-gain init; InitNet may set ω after). */
+/* Starts a track at pose with zero velocity (fixed-gain init; InitNet may set ω after).
+ * No reference has been seen yet (ref_count 0): the acceleration term stays 0 until two
+ * references precede the current one. pose's rotations must be unit. */
 void quamo_filter_init(quamo_filter_state *state, const quamo_pose *pose);
 
 /* Advances state by dt_s toward ref and writes the filtered pose to out (out may be NULL).
- * An uninitialized state is initialized at ref. Returns 0, or -1 (state untouched) when
- * dt_s is not finite and positive or ref has a non-finite value. */
+ * An uninitialized state is initialized at ref (out = ref). ref's rotations are normalized
+ * when they are off unit length. Returns 0, or -1 with the state untouched when dt_s is not
+ * finite, not > 0 or above QUAMO_FILTER_MAX_DT_S, ref has a non-finite value or a zero
+ * rotation, or a gain is non-finite or outside the QUAMO_FILTER_*_MAX ranges (kp, kd, ka in
+ * [0, max], |bias| <= max). Cost: allocation-free, O(24 · n) with n the sub-step count. */
 int quamo_filter_step(quamo_filter_state *state, const quamo_pose *ref, const quamo_gains *gains,
                       double dt_s, const quamo_filter_config *cfg, quamo_pose *out);
 
 /* Writes the current filtered pose of state to out. */
 void quamo_filter_output(const quamo_filter_state *state, quamo_pose *out);
 
-/* Returns the longest step (seconds) at which the discrete linearized closed loop of one axis
- * with gains (kp, kd) keeps its poles inside the unit circle with margin, for the integrator. */
+/* Returns the longest step (seconds) the filter takes for a rotation axis with gains (kp, kd):
+ * QUAMO_FILTER_DT_MARGIN times the limit h* at which a pole of the linearized discrete loop
+ * (semi-implicit step, stiffness kp/2 because e ≈ θ/2) reaches −1:
+ * h* = 4 / (kd + sqrt(kd² + 2 kp)). INFINITY when kp = kd = 0; 0 for negative or NaN input.
+ * At this margin every real pole is >= −0.8 and complex poles have |z|² = 1 − kd h. */
 double quamo_filter_stable_dt(double kp, double kd);
+
+/* The same for the root translation PD (stiffness kp): 0.9 · 4 / (kd + sqrt(kd² + 4 kp)). */
+double quamo_filter_stable_dt_translation(double kp, double kd);
+
+/* Returns 0 when every gain is finite and inside the accepted ranges, else -1 and sets
+ * quamo_last_error() to the first offending row/axis ("kp[3][1] = 2500, expected 0..2000"). */
+int quamo_gains_check(const quamo_gains *gains);
 
 #endif
