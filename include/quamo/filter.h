@@ -7,14 +7,15 @@
  * (m, m/s). Each step takes the noisy reference pose q̂_t, r̂_t and gains, and advances by dt_s:
  *   e = vec(std(q̂_t ⊗ q_t*)), gated to 0 (with a) where any |e_i| > gate;
  *   d_t = vec(std(q̂_t ⊗ q̂_{t-1}*)),  a = d_t − d_{t-1}  (a per-frame difference);
- *   ω̇ = κP ⊙ e − κD ⊙ ω + b + κA ⊙ â;  ω ← ω + ω̇ h;  q ← exp(h/2 · ω) ⊗ q;
+ *   ω̇ = κP ⊙ e − κD ⊙ ω + b + κA ⊙ â;  ω ← sat(ω + ω̇ h);  q ← exp(h/2 · ω) ⊗ q;
  *   root: v ← v + (κP (r̂ − r) − κD v) h;  r ← r + v h.
  * â is a rescaled to the 25 Hz frame rate the gains are quoted at, so the filter behaves the
  * same at every rate: â = Δ₀² · 2/(Δ_t+Δ_{t-1}) · (d_t/Δ_t − d_{t-1}/Δ_{t-1}), Δ₀ = 1/25 s,
  * which is exactly a at 25 Hz (QUAMO_FILTER_KA_REF_DT_S). The step dt_s is split into n equal
  * sub-steps h = dt_s/n, the reference held constant within them, with n the least that keeps
  * every joint's linearized loop inside its discrete stability limit (quamo_filter_stable_dt);
- * n = 1 whenever dt_s is already within the limit, i.e. the paper's single step.
+ * n = 1 whenever dt_s is already within the limit, i.e. the paper's single step. sat() caps
+ * |ω| at QUAMO_FILTER_OMEGA_MAX (inactive in any human motion).
  * No allocation; all state lives in the caller's quamo_filter_state.
  */
 #ifndef QUAMO_FILTER_H
@@ -34,6 +35,9 @@
 #define QUAMO_FILTER_MAX_DT_S 1.0   /* longer gaps: reset the track instead */
 #define QUAMO_FILTER_KA_REF_DT_S (1.0 / 25.0) /* Δ₀: frame interval κA is quoted at */
 #define QUAMO_FILTER_DT_MARGIN 0.9  /* sub-steps are at most this fraction of the limit */
+#define QUAMO_FILTER_OMEGA_MAX 150.0 /* |ω| saturation, rad/s (fastest human joint motion, a
+                                        pitch's shoulder rotation, is ~120 rad/s): bounds an
+                                        undamped (kd = 0) loop at large angles, see docs */
 
 /* Gains per joint and per axis (parent-frame axes x, y, z); row 24 is the root translation
  * (x, y, z), whose ka and bias are unused. Units: kp s⁻², kd s⁻¹, ka s⁻² (on the per-frame
@@ -59,6 +63,10 @@ typedef struct {
     int use_accel;      /* 1: κA ⊙ a term on (default); 0: "noaccel" ablation */
     int use_bias;       /* 1: b term on (default); 0: "nobias" ablation */
     double gate;        /* outlier gate on |e_i|, default 0.8; <= 0 disables */
+    double gate_release_s; /* a joint gated for longer than this in a row is released (its
+                              reference has stayed away: the state, not the input, is off);
+                              default 0.2 s; <= 0: never (the paper's gate, which can hold a
+                              joint forever once it is > ~106° off, e.g. after a long gap) */
     double max_substep_s; /* when > 0, sub-steps are also no longer than this (default 0: only
                              the stability limit of the gains in use, quamo_filter_stable_dt) */
 } quamo_filter_config;
@@ -76,10 +84,11 @@ typedef struct {
     int ref_count;   /* references seen since init, saturating at 2 */
     int initialized; /* 0 until the first reference */
     int mode;        /* integrator the state was last stepped with (a change converts it) */
+    double gated_s[QUAMO_SMPL_JOINTS]; /* how long each joint has been gated in a row */
 } quamo_filter_state;
 
 /* Fills cfg with the paper's defaults: exact integrator, accel and bias on, gate 0.8,
- * max_substep_s 0. */
+ * max_substep_s 0; and our gate release after 0.2 s (set 0 for the paper's gate). */
 void quamo_filter_config_default(quamo_filter_config *cfg);
 
 /* Marks state uninitialized; the next step starts the track at its reference. */

@@ -15,6 +15,7 @@ void quamo_filter_config_default(quamo_filter_config *cfg)
     cfg->use_accel = 1;
     cfg->use_bias = 1;
     cfg->gate = 0.8;
+    cfg->gate_release_s = 0.2;
     cfg->max_substep_s = 0.0;
 }
 
@@ -213,6 +214,31 @@ static s_accel_weights s_accel_weights_for(double dt, double dt_prev)
     return w;
 }
 
+/* ω ← ω · min(1, OMEGA_MAX / |ω|). */
+static inline void s_saturate(double w[3])
+{
+    double n2 = w[0] * w[0] + w[1] * w[1] + w[2] * w[2];
+    if (n2 > QUAMO_FILTER_OMEGA_MAX * QUAMO_FILTER_OMEGA_MAX) {
+        double k = QUAMO_FILTER_OMEGA_MAX / sqrt(n2);
+        w[0] *= k;
+        w[1] *= k;
+        w[2] *= k;
+    }
+}
+
+/* The outlier gate of joint j for this frame (error e of the frame's first sub-step), with
+ * the release after release_s gated in a row. */
+static inline int s_gate(quamo_filter_state *st, int j, const double e[3], double gate,
+                         double release_s, double dt)
+{
+    if (!(gate > 0.0) || (fabs(e[0]) <= gate && fabs(e[1]) <= gate && fabs(e[2]) <= gate)) {
+        st->gated_s[j] = 0.0;
+        return 0;
+    }
+    st->gated_s[j] += dt;
+    return !(release_s > 0.0) || st->gated_s[j] <= release_s * (1.0 + 1e-9);
+}
+
 static void s_step_quat(quamo_filter_state *st, double refn[QUAMO_SMPL_JOINTS][4],
                         const quamo_gains *g, double dt, const quamo_filter_config *cfg,
                         int n_min, int have_accel, s_accel_weights aw)
@@ -225,7 +251,7 @@ static void s_step_quat(quamo_filter_state *st, double refn[QUAMO_SMPL_JOINTS][4
         double *q = st->q[j], *w = st->omega[j];
         double e[3];
         s_vec_std_mul_conj(qh, q, e);
-        int gated = gate > 0.0 && (fabs(e[0]) > gate || fabs(e[1]) > gate || fabs(e[2]) > gate);
+        int gated = s_gate(st, j, e, gate, cfg->gate_release_s, dt);
         /* constant part of ω̇ over the frame: b + κA ⊙ â */
         double c[3] = {0.0, 0.0, 0.0};
         if (cfg->use_bias)
@@ -243,6 +269,7 @@ static void s_step_quat(quamo_filter_state *st, double refn[QUAMO_SMPL_JOINTS][4
             if (k > 0) s_vec_std_mul_conj(qh, q, e);
             if (gated) e[0] = e[1] = e[2] = 0.0;
             for (int i = 0; i < 3; i++) w[i] += (kp[i] * e[i] - kd[i] * w[i] + c[i]) * h;
+            s_saturate(w);
             double v[3] = {hh * w[0], hh * w[1], hh * w[2]}, p[4];
             if (euler) {
                 /* q + h·½(0,ω)⊗q = (1, v) ⊗ q, then normalize */
@@ -276,7 +303,7 @@ static void s_step_euler_angles(quamo_filter_state *st, double refn[QUAMO_SMPL_J
         double *x = st->euler[j], *xd = st->euler_rate[j];
         double e[3];
         for (int i = 0; i < 3; i++) e[i] = 0.5 * s_wrap_pi(xh[i] - x[i]);
-        int gated = gate > 0.0 && (fabs(e[0]) > gate || fabs(e[1]) > gate || fabs(e[2]) > gate);
+        int gated = s_gate(st, j, e, gate, cfg->gate_release_s, dt);
         double c[3] = {0.0, 0.0, 0.0};
         if (cfg->use_bias)
             for (int i = 0; i < 3; i++) c[i] = g->bias[j][i];
@@ -295,10 +322,9 @@ static void s_step_euler_angles(quamo_filter_state *st, double refn[QUAMO_SMPL_J
             if (k > 0)
                 for (int i = 0; i < 3; i++) e[i] = 0.5 * s_wrap_pi(xh[i] - x[i]);
             if (gated) e[0] = e[1] = e[2] = 0.0;
-            for (int i = 0; i < 3; i++) {
-                xd[i] += (kp[i] * e[i] - kd[i] * xd[i] + c[i]) * h;
-                x[i] = s_wrap_pi(x[i] + xd[i] * h);
-            }
+            for (int i = 0; i < 3; i++) xd[i] += (kp[i] * e[i] - kd[i] * xd[i] + c[i]) * h;
+            s_saturate(xd);
+            for (int i = 0; i < 3; i++) x[i] = s_wrap_pi(x[i] + xd[i] * h);
         }
         quamo_quat_from_euler(x, QUAMO_FILTER_EULER_ORDER, st->q[j]);
     }

@@ -1,0 +1,153 @@
+/* Baseline filters: One Euro on quaternions (VRPN's slerp form) and the slerp EMA. */
+#include "quamo/baselines.h"
+
+#include <math.h>
+#include <string.h>
+
+#include "quamo/common.h"
+#include "quamo/quat.h"
+
+void quamo_oneeuro_config_default(quamo_oneeuro_config *cfg)
+{
+    cfg->rot.min_cutoff_hz = 1.0;
+    cfg->rot.beta = 0.3;
+    cfg->rot.d_cutoff_hz = 1.0;
+    cfg->root.min_cutoff_hz = 1.0;
+    cfg->root.beta = 2.0;
+    cfg->root.d_cutoff_hz = 1.0;
+}
+
+void quamo_oneeuro_reset(quamo_oneeuro_state *state)
+{
+    memset(state, 0, sizeof *state);
+    for (int j = 0; j < QUAMO_SMPL_JOINTS; j++) quamo_quat_identity(state->q[j]);
+}
+
+double quamo_oneeuro_alpha(double cutoff_hz, double dt_s)
+{
+    double tau = 1.0 / (2.0 * M_PI * cutoff_hz);
+    return 1.0 / (1.0 + tau / dt_s);
+}
+
+double quamo_oneeuro_scalar(double *x_f, double *dx_f, double x, double dt_s,
+                            const quamo_oneeuro_params *p, double *cutoff_hz)
+{
+    double dx = (x - *x_f) / dt_s;
+    *dx_f += quamo_oneeuro_alpha(p->d_cutoff_hz, dt_s) * (dx - *dx_f);
+    double fc = p->min_cutoff_hz + p->beta * fabs(*dx_f);
+    *x_f += quamo_oneeuro_alpha(fc, dt_s) * (x - *x_f);
+    if (cutoff_hz) *cutoff_hz = fc;
+    return *x_f;
+}
+
+static int s_params_ok(const quamo_oneeuro_params *p)
+{
+    return p->min_cutoff_hz > 0.0 && isfinite(p->min_cutoff_hz) && p->beta >= 0.0 &&
+           isfinite(p->beta) && p->d_cutoff_hz > 0.0 && isfinite(p->d_cutoff_hz);
+}
+
+/* Normalized copy of ref's rotations; -1 on a non-finite value or a zero rotation. */
+static int s_ref_ok(const quamo_pose *ref, double rot[QUAMO_SMPL_JOINTS][4], double root[3])
+{
+    for (int i = 0; i < 3; i++) {
+        if (!isfinite(ref->root[i])) return -1;
+        root[i] = ref->root[i];
+    }
+    for (int j = 0; j < QUAMO_SMPL_JOINTS; j++) {
+        double n2 = quamo_quat_dot(ref->rot[j], ref->rot[j]);
+        if (!isfinite(n2) || !(n2 > 1e-12)) return -1;
+        quamo_quat_normalize(ref->rot[j], rot[j]);
+    }
+    return 0;
+}
+
+int quamo_oneeuro_step(quamo_oneeuro_state *state, const quamo_pose *ref, double dt_s,
+                       const quamo_oneeuro_config *cfg, quamo_pose *out)
+{
+    double rot[QUAMO_SMPL_JOINTS][4], root[3];
+    if (!(dt_s > 0.0) || !isfinite(dt_s) || !s_params_ok(&cfg->rot) || !s_params_ok(&cfg->root)) {
+        quamo_fail(QUAMO_ERR_INVALID, "oneeuro step: dt_s = %g or parameters out of range", dt_s);
+        return -1;
+    }
+    if (s_ref_ok(ref, rot, root) < 0) {
+        quamo_fail(QUAMO_ERR_INVALID, "oneeuro step: reference has a non-finite value or a "
+                                      "zero rotation");
+        return -1;
+    }
+    if (!state->initialized) {
+        quamo_oneeuro_reset(state);
+        memcpy(state->q, rot, sizeof state->q);
+        for (int i = 0; i < 3; i++) state->r[i] = root[i];
+        for (int j = 0; j < QUAMO_SMPL_JOINTS; j++) state->cutoff_hz[j] = cfg->rot.min_cutoff_hz;
+        for (int i = 0; i < 3; i++) state->r_cutoff_hz[i] = cfg->root.min_cutoff_hz;
+        state->initialized = 1;
+    } else {
+        const quamo_oneeuro_params *p = &cfg->rot;
+        double ad = quamo_oneeuro_alpha(p->d_cutoff_hz, dt_s);
+        for (int j = 0; j < QUAMO_SMPL_JOINTS; j++) {
+            double pc[4], d[4], rv[3];
+            quamo_quat_conj(state->q[j], pc);
+            quamo_quat_mul(rot[j], pc, d);
+            quamo_quat_to_rotvec(d, rv); /* standardizes: the shorter way round */
+            double *w = state->rate[j];
+            for (int i = 0; i < 3; i++) w[i] += ad * (rv[i] / dt_s - w[i]);
+            double speed = sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2]);
+            double fc = p->min_cutoff_hz + p->beta * speed;
+            state->cutoff_hz[j] = fc;
+            quamo_quat_slerp(state->q[j], rot[j], quamo_oneeuro_alpha(fc, dt_s), state->q[j]);
+        }
+        for (int i = 0; i < 3; i++)
+            quamo_oneeuro_scalar(&state->r[i], &state->r_rate[i], root[i], dt_s, &cfg->root,
+                                 &state->r_cutoff_hz[i]);
+    }
+    if (out) {
+        memcpy(out->rot, state->q, sizeof out->rot);
+        for (int i = 0; i < 3; i++) out->root[i] = state->r[i];
+    }
+    return 0;
+}
+
+void quamo_slerp_ema_config_default(quamo_slerp_ema_config *cfg)
+{
+    cfg->tau_rot_s = 0.06;
+    cfg->tau_root_s = 0.06;
+}
+
+void quamo_slerp_ema_reset(quamo_slerp_ema_state *state)
+{
+    memset(state, 0, sizeof *state);
+    for (int j = 0; j < QUAMO_SMPL_JOINTS; j++) quamo_quat_identity(state->q[j]);
+}
+
+int quamo_slerp_ema_step(quamo_slerp_ema_state *state, const quamo_pose *ref, double dt_s,
+                         const quamo_slerp_ema_config *cfg, quamo_pose *out)
+{
+    double rot[QUAMO_SMPL_JOINTS][4], root[3];
+    if (!(dt_s > 0.0) || !isfinite(dt_s) || !(cfg->tau_rot_s > 0.0) ||
+        !isfinite(cfg->tau_rot_s) || !(cfg->tau_root_s > 0.0) || !isfinite(cfg->tau_root_s)) {
+        quamo_fail(QUAMO_ERR_INVALID, "slerp-ema step: dt_s = %g or a time constant not > 0",
+                   dt_s);
+        return -1;
+    }
+    if (s_ref_ok(ref, rot, root) < 0) {
+        quamo_fail(QUAMO_ERR_INVALID, "slerp-ema step: reference has a non-finite value or a "
+                                      "zero rotation");
+        return -1;
+    }
+    if (!state->initialized) {
+        memcpy(state->q, rot, sizeof state->q);
+        for (int i = 0; i < 3; i++) state->r[i] = root[i];
+        state->initialized = 1;
+    } else {
+        double a = -expm1(-dt_s / cfg->tau_rot_s);
+        double b = -expm1(-dt_s / cfg->tau_root_s);
+        for (int j = 0; j < QUAMO_SMPL_JOINTS; j++)
+            quamo_quat_slerp(state->q[j], rot[j], a, state->q[j]);
+        for (int i = 0; i < 3; i++) state->r[i] += b * (root[i] - state->r[i]);
+    }
+    if (out) {
+        memcpy(out->rot, state->q, sizeof out->rot);
+        for (int i = 0; i < 3; i++) out->root[i] = state->r[i];
+    }
+    return 0;
+}
