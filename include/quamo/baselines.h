@@ -1,9 +1,9 @@
 /* quamo/baselines.h — the filters QuaMo is compared against, on the same quamo_pose stream.
  *
  * One Euro (Casiez, Roussel, Vogel, CHI 2012) on quaternions, in VRPN's form: per joint, the
- * rotation rate ω̂ = rotvec(std(q̂_t ⊗ q_{t-1}*)) / dt (rad/s, parent frame; q_{t-1} the
- * previous *filtered* value, as in Casiez's algorithm) is low-passed per component with the
- * derivative cutoff; the cutoff is fc = min_cutoff + beta·|ω̂_filtered|; the output is
+ * rotation rate ω̂ = rotvec(std(q̂_t ⊗ q̂_{t-1}*)) / dt (rad/s, parent frame; from consecutive
+ * raw inputs, as the reference implementation's lastRawValue) is low-passed per component
+ * with the derivative cutoff; the cutoff is fc = min_cutoff + beta·|ω̂_filtered|; the output is
  * q_t = slerp(q_{t-1}, q̂_t, α(fc, dt)) with α = 1 / (1 + 1/(2π fc dt)). The root translation
  * uses the scalar One Euro per axis (its own parameters, speeds in m/s).
  *
@@ -30,13 +30,18 @@ typedef struct {
     quamo_oneeuro_params root; /* defaults: min_cutoff 1.0 Hz, beta 2.0 per m/s, d_cutoff 1 Hz */
 } quamo_oneeuro_config;
 
+/* The scalar One Euro's state: filtered value, low-passed speed, previous raw input, and the
+ * cutoff of the last step. */
+typedef struct {
+    double value, rate, raw_prev, cutoff_hz;
+} quamo_oneeuro_scalar_state;
+
 typedef struct {
     double q[QUAMO_SMPL_JOINTS][4];      /* filtered rotations */
+    double raw_prev[QUAMO_SMPL_JOINTS][4]; /* previous raw input rotations */
     double rate[QUAMO_SMPL_JOINTS][3];   /* low-passed rotation rate, rad/s */
     double cutoff_hz[QUAMO_SMPL_JOINTS]; /* cutoff used at the last step, per joint */
-    double r[3];                         /* filtered root, m */
-    double r_rate[3];                    /* low-passed root speed, m/s */
-    double r_cutoff_hz[3];
+    quamo_oneeuro_scalar_state root[3];  /* root translation x, y, z (m, m/s) */
     int initialized;
 } quamo_oneeuro_state;
 
@@ -52,11 +57,14 @@ void quamo_oneeuro_reset(quamo_oneeuro_state *state);
 int quamo_oneeuro_step(quamo_oneeuro_state *state, const quamo_pose *ref, double dt_s,
                        const quamo_oneeuro_config *cfg, quamo_pose *out);
 
-/* The scalar One Euro on one value: x_f (filtered value), dx_f (filtered speed) and
- * *cutoff_hz (when not NULL) are updated from input x after dt_s; returns the filtered value.
- * The first sample of a track is the caller's (set x_f = x, dx_f = 0). */
-double quamo_oneeuro_scalar(double *x_f, double *dx_f, double x, double dt_s,
-                            const quamo_oneeuro_params *p, double *cutoff_hz);
+/* Starts a scalar track at x (value = raw_prev = x, rate 0, cutoff = min_cutoff). */
+void quamo_oneeuro_scalar_init(quamo_oneeuro_scalar_state *s, double x,
+                               const quamo_oneeuro_params *p);
+
+/* The scalar One Euro: filters input x taken dt_s (> 0, unchecked) after the previous one and
+ * returns the filtered value. */
+double quamo_oneeuro_scalar_step(quamo_oneeuro_scalar_state *s, double x, double dt_s,
+                                 const quamo_oneeuro_params *p);
 
 /* Smoothing factor of a first-order low-pass with cutoff fc at step dt: 1/(1 + 1/(2π fc dt)). */
 double quamo_oneeuro_alpha(double cutoff_hz, double dt_s);

@@ -29,15 +29,24 @@ double quamo_oneeuro_alpha(double cutoff_hz, double dt_s)
     return 1.0 / (1.0 + tau / dt_s);
 }
 
-double quamo_oneeuro_scalar(double *x_f, double *dx_f, double x, double dt_s,
-                            const quamo_oneeuro_params *p, double *cutoff_hz)
+void quamo_oneeuro_scalar_init(quamo_oneeuro_scalar_state *s, double x,
+                               const quamo_oneeuro_params *p)
 {
-    double dx = (x - *x_f) / dt_s;
-    *dx_f += quamo_oneeuro_alpha(p->d_cutoff_hz, dt_s) * (dx - *dx_f);
-    double fc = p->min_cutoff_hz + p->beta * fabs(*dx_f);
-    *x_f += quamo_oneeuro_alpha(fc, dt_s) * (x - *x_f);
-    if (cutoff_hz) *cutoff_hz = fc;
-    return *x_f;
+    s->value = s->raw_prev = x;
+    s->rate = 0.0;
+    s->cutoff_hz = p->min_cutoff_hz;
+}
+
+double quamo_oneeuro_scalar_step(quamo_oneeuro_scalar_state *s, double x, double dt_s,
+                                 const quamo_oneeuro_params *p)
+{
+    double dx = (x - s->raw_prev) / dt_s;
+    s->rate += quamo_oneeuro_alpha(p->d_cutoff_hz, dt_s) * (dx - s->rate);
+    double fc = p->min_cutoff_hz + p->beta * fabs(s->rate);
+    s->value += quamo_oneeuro_alpha(fc, dt_s) * (x - s->value);
+    s->raw_prev = x;
+    s->cutoff_hz = fc;
+    return s->value;
 }
 
 static int s_params_ok(const quamo_oneeuro_params *p)
@@ -77,17 +86,18 @@ int quamo_oneeuro_step(quamo_oneeuro_state *state, const quamo_pose *ref, double
     if (!state->initialized) {
         quamo_oneeuro_reset(state);
         memcpy(state->q, rot, sizeof state->q);
-        for (int i = 0; i < 3; i++) state->r[i] = root[i];
+        memcpy(state->raw_prev, rot, sizeof state->raw_prev);
         for (int j = 0; j < QUAMO_SMPL_JOINTS; j++) state->cutoff_hz[j] = cfg->rot.min_cutoff_hz;
-        for (int i = 0; i < 3; i++) state->r_cutoff_hz[i] = cfg->root.min_cutoff_hz;
+        for (int i = 0; i < 3; i++) quamo_oneeuro_scalar_init(&state->root[i], root[i], &cfg->root);
         state->initialized = 1;
     } else {
         const quamo_oneeuro_params *p = &cfg->rot;
         double ad = quamo_oneeuro_alpha(p->d_cutoff_hz, dt_s);
         for (int j = 0; j < QUAMO_SMPL_JOINTS; j++) {
             double pc[4], d[4], rv[3];
-            quamo_quat_conj(state->q[j], pc);
+            quamo_quat_conj(state->raw_prev[j], pc);
             quamo_quat_mul(rot[j], pc, d);
+            quamo_quat_copy(rot[j], state->raw_prev[j]);
             quamo_quat_to_rotvec(d, rv); /* standardizes: the shorter way round */
             double *w = state->rate[j];
             for (int i = 0; i < 3; i++) w[i] += ad * (rv[i] / dt_s - w[i]);
@@ -96,13 +106,11 @@ int quamo_oneeuro_step(quamo_oneeuro_state *state, const quamo_pose *ref, double
             state->cutoff_hz[j] = fc;
             quamo_quat_slerp(state->q[j], rot[j], quamo_oneeuro_alpha(fc, dt_s), state->q[j]);
         }
-        for (int i = 0; i < 3; i++)
-            quamo_oneeuro_scalar(&state->r[i], &state->r_rate[i], root[i], dt_s, &cfg->root,
-                                 &state->r_cutoff_hz[i]);
+        for (int i = 0; i < 3; i++) quamo_oneeuro_scalar_step(&state->root[i], root[i], dt_s, &cfg->root);
     }
     if (out) {
         memcpy(out->rot, state->q, sizeof out->rot);
-        for (int i = 0; i < 3; i++) out->root[i] = state->r[i];
+        for (int i = 0; i < 3; i++) out->root[i] = state->root[i].value;
     }
     return 0;
 }
