@@ -5,6 +5,9 @@
 
 #include <math.h>
 #include <string.h>
+#ifdef __SSE2__
+#include <emmintrin.h>
+#endif
 
 #include "quamo/common.h"
 #include "quamo/quat.h"
@@ -50,7 +53,7 @@ void quamo_filter_init(quamo_filter_state *state, const quamo_pose *pose)
 
 void quamo_filter_output(const quamo_filter_state *state, quamo_pose *out)
 {
-    for (int j = 0; j < QUAMO_SMPL_JOINTS; j++) quamo_quat_copy(state->q[j], out->rot[j]);
+    memcpy(out->rot, state->q, sizeof out->rot);
     for (int i = 0; i < 3; i++) out->root[i] = state->r[i];
 }
 
@@ -75,8 +78,33 @@ static int s_in(double x, double lo, double hi)
     return x >= lo && x <= hi; /* false for NaN */
 }
 
+/* Range test of n values, two at a time with SSE2 where available (in scalar form the
+ * per-frame gain check was a fifth of the step). NaN fails every comparison. */
+static int s_all_in(const double *x, int n, double lo, double hi)
+{
+    int i = 0, r = 1;
+#ifdef __SSE2__
+    const __m128d l = _mm_set1_pd(lo), h = _mm_set1_pd(hi);
+    __m128d ok = _mm_cmpeq_pd(l, l); /* all ones */
+    for (; i + 2 <= n; i += 2) {
+        __m128d v = _mm_loadu_pd(x + i);
+        ok = _mm_and_pd(ok, _mm_and_pd(_mm_cmpge_pd(v, l), _mm_cmple_pd(v, h)));
+    }
+    r = _mm_movemask_pd(ok) == 3;
+#endif
+    for (; i < n; i++) r &= x[i] >= lo && x[i] <= hi;
+    return r;
+}
+
 int quamo_gains_check(const quamo_gains *g)
 {
+    const int n = QUAMO_GAIN_ROWS * 3;
+    if (s_all_in(&g->kp[0][0], n, 0.0, QUAMO_FILTER_KP_MAX) &
+        s_all_in(&g->kd[0][0], n, 0.0, QUAMO_FILTER_KD_MAX) &
+        s_all_in(&g->ka[0][0], n, 0.0, QUAMO_FILTER_KA_MAX) &
+        s_all_in(&g->bias[0][0], n, -QUAMO_FILTER_BIAS_MAX, QUAMO_FILTER_BIAS_MAX))
+        return 0;
+    /* slow path: name the first offending value */
     for (int r = 0; r < QUAMO_GAIN_ROWS; r++) {
         for (int i = 0; i < 3; i++) {
             if (!s_in(g->kp[r][i], 0.0, QUAMO_FILTER_KP_MAX))
@@ -143,13 +171,14 @@ static inline void s_exp(const double v[3], double p[4])
 }
 
 /* The least n >= n_min such that h = dt/n satisfies (h/margin)² K + 2 (h/margin) kd <= 4, the
- * margin-scaled Jury bound of the semi-implicit PD loop with stiffness K. Bounded: for the
- * accepted gains and dt <= QUAMO_FILTER_MAX_DT_S, n <= 41. */
-static inline int s_substeps(double dt, double stiff, double kd, int n_min)
+ * margin-scaled Jury bound of the semi-implicit PD loop with stiffness K; g1 = dt/margin.
+ * Bounded: for the accepted gains and dt <= QUAMO_FILTER_MAX_DT_S, n <= 41. */
+static inline int s_substeps(double g1, double stiff, double kd, int n_min)
 {
+    if (n_min == 1 && g1 * (g1 * stiff + 2.0 * kd) <= 4.0) return 1;
     int n = n_min;
     for (;;) {
-        double g = dt / ((double)n * QUAMO_FILTER_DT_MARGIN);
+        double g = g1 / (double)n;
         if (g * (g * stiff + 2.0 * kd) <= 4.0) return n;
         n++;
     }
@@ -189,7 +218,7 @@ static void s_root_step(quamo_filter_state *st, const double rhat[3], const quam
 {
     for (int i = 0; i < 3; i++) {
         double kp = g->kp[24][i], kd = g->kd[24][i];
-        int n = s_substeps(dt, kp, kd, n_min);
+        int n = s_substeps(dt / QUAMO_FILTER_DT_MARGIN, kp, kd, n_min);
         double h = dt / n, r = st->r[i], v = st->v[i];
         for (int k = 0; k < n; k++) {
             v += (kp * (rhat[i] - r) - kd * v) * h;
@@ -212,6 +241,12 @@ static s_accel_weights s_accel_weights_for(double dt, double dt_prev)
     double k = d0 * d0 * 2.0 / (dt + dt_prev);
     s_accel_weights w = {k / dt, k / dt_prev};
     return w;
+}
+
+static inline double s_max3(const double x[3])
+{
+    double m = x[0] > x[1] ? x[0] : x[1];
+    return m > x[2] ? m : x[2];
 }
 
 /* ω ← ω · min(1, OMEGA_MAX / |ω|). */
@@ -244,7 +279,7 @@ static void s_step_quat(quamo_filter_state *st, double refn[QUAMO_SMPL_JOINTS][4
                         int n_min, int have_accel, s_accel_weights aw)
 {
     const int euler = cfg->integrator == QUAMO_INTEGRATE_EULER;
-    const double gate = cfg->gate;
+    const double gate = cfg->gate, g1 = dt / QUAMO_FILTER_DT_MARGIN;
     for (int j = 0; j < QUAMO_SMPL_JOINTS; j++) {
         const double *kp = g->kp[j], *kd = g->kd[j];
         const double *qh = refn[j];
@@ -262,8 +297,8 @@ static void s_step_quat(quamo_filter_state *st, double refn[QUAMO_SMPL_JOINTS][4
             s_vec_std_mul_conj(st->ref_prev[j], st->ref_prev2[j], d0);
             for (int i = 0; i < 3; i++) c[i] += g->ka[j][i] * (d1[i] * aw.w_t - d0[i] * aw.w_p);
         }
-        double kpm = fmax(kp[0], fmax(kp[1], kp[2])), kdm = fmax(kd[0], fmax(kd[1], kd[2]));
-        int n = s_substeps(dt, 0.5 * kpm, kdm, n_min);
+        double kpm = s_max3(kp), kdm = s_max3(kd);
+        int n = s_substeps(g1, 0.5 * kpm, kdm, n_min);
         double h = dt / n, hh = 0.5 * h;
         for (int k = 0; k < n; k++) {
             if (k > 0) s_vec_std_mul_conj(qh, q, e);
@@ -295,7 +330,7 @@ static void s_step_euler_angles(quamo_filter_state *st, double refn[QUAMO_SMPL_J
                                 const quamo_gains *g, double dt, const quamo_filter_config *cfg,
                                 int n_min, int have_accel, s_accel_weights aw)
 {
-    const double gate = cfg->gate;
+    const double gate = cfg->gate, g1 = dt / QUAMO_FILTER_DT_MARGIN;
     for (int j = 0; j < QUAMO_SMPL_JOINTS; j++) {
         const double *kp = g->kp[j], *kd = g->kd[j];
         double xh[3], x1[3], x2[3];
@@ -315,8 +350,8 @@ static void s_step_euler_angles(quamo_filter_state *st, double refn[QUAMO_SMPL_J
                 c[i] += g->ka[j][i] * (d1 * aw.w_t - d0 * aw.w_p);
             }
         }
-        double kpm = fmax(kp[0], fmax(kp[1], kp[2])), kdm = fmax(kd[0], fmax(kd[1], kd[2]));
-        int n = s_substeps(dt, 0.5 * kpm, kdm, n_min);
+        double kpm = s_max3(kp), kdm = s_max3(kd);
+        int n = s_substeps(g1, 0.5 * kpm, kdm, n_min);
         double h = dt / n;
         for (int k = 0; k < n; k++) {
             if (k > 0)

@@ -1,0 +1,201 @@
+/* quamo-bench-filter — time quamo_filter_step (24 joints + root) and the baselines, one core.
+ * Prints median and p99 microseconds per frame over many frames of a noisy synthetic motion. */
+#include <math.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include "quamo/baselines.h"
+#include "quamo/filter.h"
+#include "quamo/gains.h"
+#include "quamo/quat.h"
+
+#define SEQ 1024
+
+static void usage(FILE *f)
+{
+    fprintf(f,
+            "usage: quamo-bench-filter [--frames N] [--rate HZ] [--methods a,b,...]\n"
+            "\n"
+            "Times one filter step for a whole SMPL-24 pose (24 joint rotations + root) on a\n"
+            "noisy synthetic motion, single-threaded, and prints median and p99 microseconds per\n"
+            "frame (each frame timed on its own with CLOCK_MONOTONIC; the timer's own cost, also\n"
+            "printed, is included).\n"
+            "\n"
+            "  --frames N    frames timed per method (default 200000)\n"
+            "  --rate HZ     frame rate of the motion, 15..240 (default 25)\n"
+            "  --methods L   comma list of: quamo, quamo-euler-integration, quamo-euler-angles,\n"
+            "                quamo-noaccel, oneeuro, slerp-ema (default: all)\n"
+            "  --help        this text\n"
+            "\n"
+            "quamo uses the committed default fixed gains (gains.h) and the default config.\n");
+}
+
+static double now_ns(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec * 1e9 + (double)ts.tv_nsec;
+}
+
+static int cmp_double(const void *a, const void *b)
+{
+    double x = *(const double *)a, y = *(const double *)b;
+    return (x > y) - (x < y);
+}
+
+static uint64_t s_rng = 88172645463325252ull;
+static double nrand(void)
+{
+    double u[2];
+    for (int i = 0; i < 2; i++) {
+        s_rng ^= s_rng << 13;
+        s_rng ^= s_rng >> 7;
+        s_rng ^= s_rng << 17;
+        u[i] = ((s_rng >> 11) + 0.5) * (1.0 / 9007199254740992.0);
+    }
+    return sqrt(-2.0 * log(u[0])) * cos(2.0 * M_PI * u[1]);
+}
+
+static void make_sequence(quamo_pose *seq, double rate)
+{
+    for (int k = 0; k < SEQ; k++) {
+        double t = k / rate;
+        for (int j = 0; j < QUAMO_SMPL_JOINTS; j++) {
+            double ax[3] = {1.0, 0.1 * j, 0.4}, n[4];
+            quamo_quat_from_axis_angle(ax, 0.9 * sin(2.0 * M_PI * 0.8 * t + j), seq[k].rot[j]);
+            double rv[3] = {0.03 * nrand(), 0.03 * nrand(), 0.03 * nrand()};
+            quamo_quat_from_rotvec(rv, n);
+            quamo_quat_mul(n, seq[k].rot[j], seq[k].rot[j]);
+        }
+        seq[k].root[0] = 0.3 * sin(t) + 0.01 * nrand();
+        seq[k].root[1] = 0.9 + 0.01 * nrand();
+        seq[k].root[2] = 2.0 + 0.05 * nrand();
+    }
+}
+
+typedef enum { M_QUAMO, M_QUAMO_EI, M_QUAMO_EA, M_QUAMO_NOACC, M_ONEEURO, M_EMA, M_COUNT } method;
+static const char *const s_names[M_COUNT] = {"quamo", "quamo-euler-integration",
+                                             "quamo-euler-angles", "quamo-noaccel", "oneeuro",
+                                             "slerp-ema"};
+
+static void run(method m, const quamo_pose *seq, double dt, long frames, double *samples)
+{
+    quamo_gain_groups gg;
+    quamo_gain_groups_default(&gg);
+    quamo_gains gains;
+    quamo_gains_from_groups(&gg, &gains);
+    quamo_filter_config cfg;
+    quamo_filter_config_default(&cfg);
+    if (m == M_QUAMO_EI) cfg.integrator = QUAMO_INTEGRATE_EULER;
+    if (m == M_QUAMO_EA) cfg.integrator = QUAMO_STATE_EULER_ANGLES;
+    if (m == M_QUAMO_NOACC) cfg.use_accel = 0;
+    quamo_filter_state fs;
+    quamo_filter_reset(&fs);
+    quamo_oneeuro_config oc;
+    quamo_oneeuro_config_default(&oc);
+    quamo_oneeuro_state os;
+    quamo_oneeuro_reset(&os);
+    quamo_slerp_ema_config ec;
+    quamo_slerp_ema_config_default(&ec);
+    quamo_slerp_ema_state es;
+    quamo_slerp_ema_reset(&es);
+    quamo_pose out;
+    double sink = 0.0;
+    for (long k = -2000; k < frames; k++) { /* 2000 frames of warm-up */
+        const quamo_pose *ref = &seq[(k + 2000) % SEQ];
+        double t0 = now_ns();
+        if (m == M_ONEEURO)
+            quamo_oneeuro_step(&os, ref, dt, &oc, &out);
+        else if (m == M_EMA)
+            quamo_slerp_ema_step(&es, ref, dt, &ec, &out);
+        else
+            quamo_filter_step(&fs, ref, &gains, dt, &cfg, &out);
+        double t1 = now_ns();
+        sink += out.rot[5][0];
+        if (k >= 0) samples[k] = (t1 - t0) * 1e-3;
+    }
+    if (sink == 12345.678) printf("#"); /* keeps the work observable */
+}
+
+int main(int argc, char **argv)
+{
+    long frames = 200000;
+    double rate = 25.0;
+    int want[M_COUNT];
+    for (int m = 0; m < M_COUNT; m++) want[m] = 1;
+    for (int i = 1; i < argc; i++) {
+        const char *a = argv[i];
+        if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
+            usage(stdout);
+            return 0;
+        } else if (!strcmp(a, "--frames") && i + 1 < argc) {
+            char *end;
+            frames = strtol(argv[++i], &end, 10);
+            if (*end || frames < 100 || frames > 100000000) {
+                fprintf(stderr, "quamo-bench-filter: --frames '%s': expected an integer "
+                                "100..100000000\n", argv[i]);
+                return 2;
+            }
+        } else if (!strcmp(a, "--rate") && i + 1 < argc) {
+            char *end;
+            rate = strtod(argv[++i], &end);
+            if (*end || !(rate >= 15.0 && rate <= 240.0)) {
+                fprintf(stderr, "quamo-bench-filter: --rate '%s': expected a number 15..240\n",
+                        argv[i]);
+                return 2;
+            }
+        } else if (!strcmp(a, "--methods") && i + 1 < argc) {
+            char buf[256];
+            snprintf(buf, sizeof buf, "%s", argv[++i]);
+            for (int m = 0; m < M_COUNT; m++) want[m] = 0;
+            for (char *tok = strtok(buf, ","); tok; tok = strtok(NULL, ",")) {
+                int found = -1;
+                for (int m = 0; m < M_COUNT; m++)
+                    if (!strcmp(tok, s_names[m])) found = m;
+                if (found < 0) {
+                    fprintf(stderr, "quamo-bench-filter: --methods: unknown method '%s' (see "
+                                    "--help)\n", tok);
+                    return 2;
+                }
+                want[found] = 1;
+            }
+        } else {
+            fprintf(stderr, "quamo-bench-filter: unknown or incomplete argument '%s' (see "
+                            "--help)\n", a);
+            return 2;
+        }
+    }
+    quamo_pose *seq = malloc(sizeof *seq * SEQ);
+    double *samples = malloc(sizeof *samples * (size_t)frames);
+    if (!seq || !samples) {
+        fprintf(stderr, "quamo-bench-filter: out of memory for %ld frames\n", frames);
+        free(seq);
+        free(samples);
+        return 1;
+    }
+    make_sequence(seq, rate);
+    /* the timer's own cost */
+    for (long k = 0; k < frames; k++) {
+        double t0 = now_ns(), t1 = now_ns();
+        samples[k] = (t1 - t0) * 1e-3;
+    }
+    qsort(samples, (size_t)frames, sizeof *samples, cmp_double);
+    printf("quamo-bench-filter: %ld frames per method at %.0f Hz, 24 joints + root, one thread\n",
+           frames, rate);
+    printf("timer overhead: median %.3f us (included below)\n\n", samples[frames / 2]);
+    printf("| method | median us/frame | p99 us/frame |\n|---|---|---|\n");
+    for (int m = 0; m < M_COUNT; m++) {
+        if (!want[m]) continue;
+        run((method)m, seq, 1.0 / rate, frames, samples);
+        qsort(samples, (size_t)frames, sizeof *samples, cmp_double);
+        printf("| %s | %.3f | %.3f |\n", s_names[m], samples[frames / 2],
+               samples[(long)(0.99 * (double)(frames - 1))]);
+        fflush(stdout);
+    }
+    free(seq);
+    free(samples);
+    return 0;
+}
