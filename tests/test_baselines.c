@@ -247,8 +247,24 @@ static void test_unit_norm_and_alias(void)
         }
     }
     CHECK(worst < 1e-12, "unit norm kept: %g", worst);
-    CHECK(os.cutoff_hz[6] < 1.0 + 0.3 * 3.0 * 2.0 * M_PI, "a sign flip is no motion: %g Hz",
+    /* a held pose whose sign flips every other frame (q and −q, the same rotation) is no
+     * motion: the cutoff stays at min_cutoff and the output at the rotation */
+    quamo_oneeuro_reset(&os);
+    quamo_slerp_ema_reset(&es);
+    quamo_pose p, o1, o2;
+    sine_pose(0.2, 1.0, 1.0, &p);
+    double off = 0.0;
+    for (int k = 0; k < 50; k++) {
+        for (int j = 0; j < QUAMO_SMPL_JOINTS; j++)
+            for (int i = 0; i < 4; i++) p.rot[j][i] = -p.rot[j][i];
+        quamo_oneeuro_step(&os, &p, 0.04, &oc, &o1);
+        quamo_slerp_ema_step(&es, &p, 0.04, &ec, &o2);
+        off = fmax(off, quamo_quat_angle_between(o1.rot[6], p.rot[6]));
+        off = fmax(off, quamo_quat_angle_between(o2.rot[6], p.rot[6]));
+    }
+    CHECK(fabs(os.cutoff_hz[6] - oc.rot.min_cutoff_hz) < 1e-9, "sign flips are no motion: %g Hz",
           os.cutoff_hz[6]);
+    CHECK(off < 1e-7, "sign flips leave the output: %g rad", off);
 }
 
 int main(void)
