@@ -1,0 +1,582 @@
+/* MCAP writer/reader: round trips per compression, seek and topic filter, truncation at every
+ * byte offset, corrupt lengths and CRCs, random mutations, and the time-based flush that bounds
+ * what a killed recorder loses. */
+#include "check.h"
+#include "quamo/mcap.h"
+
+#include <signal.h>
+#include <stdint.h>
+#include <string.h>
+#include <sys/wait.h>
+#include <time.h>
+#include <unistd.h>
+#include <fcntl.h>
+
+#define N_CHANNELS 3
+static const char *s_topics[N_CHANNELS] = {"pose/raw", "pose/filtered", "diag"};
+static char s_dir[256];
+
+static size_t payload_size(int ch, uint32_t seq)
+{
+    return 1 + (seq * 37u + (uint32_t)ch * 11u) % 300u;
+}
+
+static void payload(int ch, uint32_t seq, uint8_t *out)
+{
+    size_t n = payload_size(ch, seq);
+    for (size_t i = 0; i < n; i++) out[i] = (uint8_t)(seq * 31u + (uint32_t)ch * 7u + i * 13u);
+}
+
+/* Message k of the test stream: channel k % 3, sequence k / 3 + 1... log times mostly rising
+ * with a few steps back (every 7th message 2 ms early) to exercise the reader's sort. */
+static void stream_msg(uint32_t k, int *ch, uint32_t *seq, uint64_t *t)
+{
+    *ch = (int)(k % N_CHANNELS);
+    *seq = k;
+    *t = 1000000000ull + (uint64_t)k * 1000000ull - ((k % 7 == 6) ? 2000000ull : 0);
+}
+
+static const uint8_t s_schema[] = "\x0a\x0bquamo.proto fake descriptor bytes \x00\x01\x02";
+
+/* Writes n messages, closing a chunk every per_chunk messages (0 = by size chunk_size). */
+static int write_file(const char *path, quamo_mcap_compression comp, uint32_t n, uint32_t per_chunk,
+                      size_t chunk_size)
+{
+    quamo_mcap_writer_options o = quamo_mcap_writer_options_default();
+    o.compression = comp;
+    o.chunk_max_age_ns = 0;
+    o.chunk_size = chunk_size;
+    quamo_mcap_writer *w = quamo_mcap_writer_open(path, &o);
+    if (!w) {
+        fprintf(stderr, "open %s: %s\n", path, quamo_last_error());
+        return -1;
+    }
+    uint16_t sid = 0, cid;
+    int rc = quamo_mcap_writer_add_schema(w, "quamo.Pose", "protobuf", s_schema, sizeof s_schema,
+                                          &sid);
+    uint16_t again = 0;
+    rc |= quamo_mcap_writer_add_schema(w, "quamo.Pose", "protobuf", s_schema, sizeof s_schema,
+                                       &again);
+    CHECK(again == sid && sid == 1, "identical schema gets the same id (%u, %u)", sid, again);
+    for (int c = 0; c < N_CHANNELS; c++) {
+        rc |= quamo_mcap_writer_add_channel(w, sid, s_topics[c], "protobuf", &cid);
+        CHECK(cid == c, "channel ids in order");
+    }
+    CHECK(quamo_mcap_writer_add_channel(w, 0, s_topics[0], "json", NULL) == QUAMO_ERR_INVALID,
+          "same topic with another encoding is refused");
+    uint8_t buf[512];
+    for (uint32_t k = 0; k < n; k++) {
+        int ch;
+        uint32_t seq;
+        uint64_t t;
+        stream_msg(k, &ch, &seq, &t);
+        payload(ch, seq, buf);
+        rc |= quamo_mcap_writer_write(w, (uint16_t)ch, seq, t, t + 5, buf, payload_size(ch, seq));
+        if (per_chunk && (k + 1) % per_chunk == 0) rc |= quamo_mcap_writer_flush(w);
+    }
+    quamo_mcap_writer_stats st = quamo_mcap_writer_stats_get(w);
+    CHECK(st.message_count == n, "writer counted %llu", (unsigned long long)st.message_count);
+    rc |= quamo_mcap_writer_close(&w);
+    CHECK(w == NULL, "close nulls the pointer");
+    return rc;
+}
+
+static uint8_t *slurp(const char *path, size_t *size)
+{
+    FILE *f = fopen(path, "rb");
+    if (!f) return NULL;
+    fseek(f, 0, SEEK_END);
+    long n = ftell(f);
+    fseek(f, 0, SEEK_SET);
+    uint8_t *b = malloc((size_t)n + 1);
+    if (b && fread(b, 1, (size_t)n, f) != (size_t)n) {
+        free(b);
+        b = NULL;
+    }
+    fclose(f);
+    *size = (size_t)n;
+    return b;
+}
+
+/* Reads every message; checks order, content and uniqueness. seen must hold n flags. Returns the
+ * count, or -1 on a reader error, -2 on a content error. */
+static long read_all(quamo_mcap_reader *r, uint32_t n, uint8_t *seen, int quiet)
+{
+    memset(seen, 0, n);
+    quamo_mcap_message m;
+    long count = 0;
+    uint64_t last = 0;
+    int rc;
+    uint8_t expect[512];
+    while ((rc = quamo_mcap_reader_next(r, &m)) == 1) {
+        if (m.log_time_ns < last) return -2;
+        last = m.log_time_ns;
+        if (m.sequence >= n || seen[m.sequence]) return -2;
+        seen[m.sequence] = 1;
+        int ch;
+        uint32_t seq;
+        uint64_t t;
+        stream_msg(m.sequence, &ch, &seq, &t);
+        payload(ch, seq, expect);
+        if (m.channel->id != ch || strcmp(m.channel->topic, s_topics[ch]) != 0 || m.log_time_ns != t ||
+            m.publish_time_ns != t + 5 || m.size != payload_size(ch, seq) ||
+            memcmp(m.data, expect, m.size) != 0) {
+            if (!quiet) fprintf(stderr, "content mismatch at seq %u\n", m.sequence);
+            return -2;
+        }
+        count++;
+    }
+    if (rc < 0) {
+        if (!quiet) fprintf(stderr, "reader error: %s\n", quamo_last_error());
+        return -1;
+    }
+    return count;
+}
+
+static void test_round_trip(quamo_mcap_compression comp)
+{
+    char path[512];
+    snprintf(path, sizeof path, "%s/rt_%s.mcap", s_dir, quamo_mcap_compression_name(comp));
+    const uint32_t n = 3000;
+    CHECK(write_file(path, comp, n, 0, 16 * 1024) == QUAMO_OK, "write %s", quamo_last_error());
+    uint8_t *seen = malloc(n);
+    for (int scan = 0; scan < 2; scan++) {
+        quamo_mcap_reader_options o = quamo_mcap_reader_options_default();
+        o.force_scan = scan;
+        quamo_mcap_reader *r = quamo_mcap_reader_open(path, &o);
+        CHECK(r != NULL, "open %s: %s", path, quamo_last_error());
+        if (!r) continue;
+        CHECK(quamo_mcap_reader_indexed(r) == !scan, "indexed mode %d", scan);
+        CHECK(strcmp(quamo_mcap_reader_warning(r), "") == 0, "no warning on a complete file: %s",
+              quamo_mcap_reader_warning(r));
+        quamo_mcap_info info = quamo_mcap_reader_info(r);
+        CHECK(info.message_count == n, "info count %llu", (unsigned long long)info.message_count);
+        CHECK(info.channel_count == 3 && info.schema_count == 1, "channels %zu schemas %zu",
+              info.channel_count, info.schema_count);
+        CHECK(info.chunk_count > 10, "several chunks (%zu)", info.chunk_count);
+        /* k = 0 is the earliest; k = n - 1 (n - 1 not = 6 mod 7) the latest */
+        CHECK(info.message_start_time == 1000000000ull, "start time %llu",
+              (unsigned long long)info.message_start_time);
+        CHECK(info.message_end_time == 1000000000ull + (uint64_t)(n - 1) * 1000000ull,
+              "end time %llu", (unsigned long long)info.message_end_time);
+        CHECK(strcmp(info.profile, "") == 0, "profile empty");
+        const quamo_mcap_schema *s = quamo_mcap_reader_schema(r, 0);
+        CHECK(s && strcmp(s->name, "quamo.Pose") == 0 && strcmp(s->encoding, "protobuf") == 0 &&
+                  s->size == sizeof s_schema && memcmp(s->data, s_schema, s->size) == 0,
+              "schema round trip");
+        const quamo_mcap_channel *c = quamo_mcap_reader_channel_by_topic(r, "diag");
+        CHECK(c && c->schema == s && strcmp(c->message_encoding, "protobuf") == 0, "channel");
+        CHECK(c && quamo_mcap_reader_channel_message_count(r, c->id) == n / 3, "per-channel count");
+        long got = read_all(r, n, seen, 0);
+        CHECK(got == (long)n, "%s scan=%d: read %ld of %u", quamo_mcap_compression_name(comp),
+              scan, got, n);
+        /* rewind gives the same again */
+        quamo_mcap_reader_rewind(r);
+        CHECK(read_all(r, n, seen, 0) == (long)n, "after rewind");
+
+        /* time range [t0, t1) */
+        uint64_t t0 = 1000000000ull + 500 * 1000000ull, t1 = 1000000000ull + 1700 * 1000000ull;
+        quamo_mcap_reader_set_filter(r, t0, t1, NULL, 0);
+        quamo_mcap_message m;
+        long inrange = 0, bad = 0;
+        while (quamo_mcap_reader_next(r, &m) == 1) {
+            inrange++;
+            bad += m.log_time_ns < t0 || m.log_time_ns >= t1;
+        }
+        long expect = 0;
+        for (uint32_t k = 0; k < n; k++) {
+            int ch;
+            uint32_t seq;
+            uint64_t t;
+            stream_msg(k, &ch, &seq, &t);
+            expect += t >= t0 && t < t1;
+        }
+        CHECK(inrange == expect && bad == 0, "time range: %ld of %ld, %ld outside", inrange,
+              expect, bad);
+        /* seek inside the range */
+        quamo_mcap_reader_seek(r, t0 + 600 * 1000000ull);
+        CHECK(quamo_mcap_reader_next(r, &m) == 1 && m.log_time_ns >= t0 + 600 * 1000000ull &&
+                  m.log_time_ns < t0 + 603 * 1000000ull,
+              "seek lands on the first message at or after the time");
+
+        /* topic filter */
+        const char *want[] = {"pose/filtered", "nope"};
+        quamo_mcap_reader_set_filter(r, 0, UINT64_MAX, want, 2);
+        long on = 0, off = 0;
+        while (quamo_mcap_reader_next(r, &m) == 1) {
+            if (strcmp(m.channel->topic, "pose/filtered") == 0) on++;
+            else off++;
+        }
+        CHECK(on == (long)(n / 3) && off == 0, "topic filter: %ld on, %ld off", on, off);
+        quamo_mcap_reader_destroy(&r);
+        CHECK(r == NULL, "destroy nulls");
+    }
+    free(seen);
+}
+
+/* Truncation at every byte offset of a small file: every complete chunk's messages come back. */
+static void test_truncation(quamo_mcap_compression comp, long *offsets_tested)
+{
+    char path[512];
+    snprintf(path, sizeof path, "%s/tr_%s.mcap", s_dir, quamo_mcap_compression_name(comp));
+    const uint32_t n = 60, per_chunk = 6;
+    CHECK(write_file(path, comp, n, per_chunk, 1 << 20) == QUAMO_OK, "write");
+    size_t size = 0;
+    uint8_t *bytes = slurp(path, &size);
+    CHECK(bytes != NULL, "slurp");
+    if (!bytes) return;
+    quamo_mcap_reader *full = quamo_mcap_reader_open_memory(bytes, size, path, NULL);
+    CHECK(full != NULL, "open full");
+    if (!full) return;
+    quamo_mcap_info info = quamo_mcap_reader_info(full);
+    CHECK(info.chunk_count == n / per_chunk, "chunks %zu", info.chunk_count);
+    quamo_mcap_chunk_info chunks[64];
+    for (size_t i = 0; i < info.chunk_count && i < 64; i++)
+        quamo_mcap_reader_chunk(full, i, &chunks[i]);
+    quamo_mcap_reader_destroy(&full);
+    const uint64_t header_end = 8 + 9 + 4 + 4 + strlen("quamo ") + strlen(quamo_version());
+
+    uint8_t seen[64];
+    long failures = 0;
+    for (size_t cut = 0; cut <= size; cut++) {
+        uint8_t *copy = malloc(cut ? cut : 1); /* exact size so ASan sees overreads */
+        memcpy(copy, bytes, cut);
+        quamo_mcap_reader *r = quamo_mcap_reader_open_memory(copy, cut, "cut.mcap", NULL);
+        (*offsets_tested)++;
+        if (cut < header_end) {
+            if (r != NULL) failures++;
+            if (r == NULL && strstr(quamo_last_error(), "cut.mcap") == NULL) failures++;
+            quamo_mcap_reader_destroy(&r);
+            free(copy);
+            continue;
+        }
+        if (!r) {
+            fprintf(stderr, "cut %zu: open failed: %s\n", cut, quamo_last_error());
+            failures++;
+            free(copy);
+            continue;
+        }
+        long expect = 0;
+        for (size_t i = 0; i < info.chunk_count; i++)
+            if (chunks[i].offset + chunks[i].length <= cut) expect += per_chunk;
+        long got = read_all(r, n, seen, 1);
+        quamo_mcap_info ti = quamo_mcap_reader_info(r);
+        int warned = quamo_mcap_reader_warning(r)[0] != '\0';
+        if (got != expect || (long)ti.message_count != expect || warned != (cut != size)) {
+            if (failures < 5)
+                fprintf(stderr, "cut %zu: got %ld, info %llu, expected %ld, warning '%s'\n", cut,
+                        got, (unsigned long long)ti.message_count, expect,
+                        quamo_mcap_reader_warning(r));
+            failures++;
+        }
+        /* all recovered messages are the first ones, in whole chunks */
+        for (long k = 0; k < expect && got == expect; k++)
+            if (!seen[k]) failures++;
+        quamo_mcap_reader_destroy(&r);
+        free(copy);
+    }
+    CHECK(failures == 0, "%s: truncation at every offset 0..%zu: %ld failures",
+          quamo_mcap_compression_name(comp), size, failures);
+    /* and through a real file, at a few offsets */
+    for (size_t cut = header_end; cut < size; cut += size / 7) {
+        char tpath[600];
+        snprintf(tpath, sizeof tpath, "%s/cut.mcap", s_dir);
+        FILE *f = fopen(tpath, "wb");
+        fwrite(bytes, 1, cut, f);
+        fclose(f);
+        quamo_mcap_reader *r = quamo_mcap_reader_open(tpath, NULL);
+        long expect = 0;
+        for (size_t i = 0; i < info.chunk_count; i++)
+            if (chunks[i].offset + chunks[i].length <= cut) expect += per_chunk;
+        CHECK(r && read_all(r, n, seen, 0) == expect, "file cut at %zu", cut);
+        CHECK(r && strstr(quamo_mcap_reader_warning(r), "recovered") != NULL,
+              "warning says what was recovered: '%s'", r ? quamo_mcap_reader_warning(r) : "");
+        quamo_mcap_reader_destroy(&r);
+    }
+    free(bytes);
+}
+
+static void put_u64(uint8_t *p, uint64_t v)
+{
+    for (int i = 0; i < 8; i++) p[i] = (uint8_t)(v >> (8 * i));
+}
+
+static void test_corruption(void)
+{
+    char path[512];
+    snprintf(path, sizeof path, "%s/corrupt.mcap", s_dir);
+    const uint32_t n = 60;
+    CHECK(write_file(path, QUAMO_MCAP_COMPRESSION_LZ4, n, 6, 1 << 20) == QUAMO_OK, "write");
+    size_t size = 0;
+    uint8_t *bytes = slurp(path, &size);
+    quamo_mcap_reader *full = quamo_mcap_reader_open_memory(bytes, size, "x.mcap", NULL);
+    quamo_mcap_chunk_info c2;
+    quamo_mcap_reader_chunk(full, 2, &c2);
+    quamo_mcap_reader_destroy(&full);
+    uint8_t *b = malloc(size);
+    uint8_t seen[64];
+    quamo_mcap_message m;
+
+    /* 1. chunk CRC field flipped: CRC error naming the offset; other chunks still read */
+    memcpy(b, bytes, size);
+    b[c2.offset + 9 + 24] ^= 0x01;
+    for (int scan = 0; scan < 2; scan++) {
+        quamo_mcap_reader_options o = quamo_mcap_reader_options_default();
+        o.force_scan = scan;
+        quamo_mcap_reader *r = quamo_mcap_reader_open_memory(b, size, "x.mcap", &o);
+        CHECK(r != NULL, "open with bad chunk CRC");
+        int rc, errors = 0, crc_err = 0;
+        long count = 0;
+        char msg[600] = "";
+        while ((rc = quamo_mcap_reader_next(r, &m)) != 0) {
+            if (rc < 0) {
+                errors++;
+                crc_err += rc == QUAMO_ERR_CRC;
+                snprintf(msg, sizeof msg, "%s", quamo_last_error());
+                if (errors > 3) break;
+            } else {
+                count++;
+            }
+        }
+        char want[64];
+        snprintf(want, sizeof want, "offset %llu", (unsigned long long)c2.offset);
+        CHECK(errors == 1 && crc_err == 1 && strstr(msg, want) && strstr(msg, "CRC"),
+              "CRC error once, naming %s: '%s'", want, msg);
+        CHECK(count == n - 6, "the other chunks still read (%ld)", count);
+        quamo_mcap_reader_destroy(&r);
+    }
+
+    /* 2. a chunk's record length made huge: indexed -> mismatch error; scan -> stops there */
+    memcpy(b, bytes, size);
+    put_u64(b + c2.offset + 1, 1ull << 40);
+    quamo_mcap_reader *r = quamo_mcap_reader_open_memory(b, size, "x.mcap", NULL);
+    CHECK(r != NULL, "open with bad chunk length");
+    long good = 0;
+    int rc, err_seen = 0;
+    while ((rc = quamo_mcap_reader_next(r, &m)) != 0 && err_seen < 5) {
+        if (rc < 0) err_seen++;
+        else good++;
+    }
+    CHECK(err_seen == 1 && good == n - 6, "bad length: one error (%d), rest read (%ld): %s",
+          err_seen, good, quamo_mcap_reader_warning(r));
+    quamo_mcap_reader_destroy(&r);
+    quamo_mcap_reader_options so = quamo_mcap_reader_options_default();
+    so.force_scan = 1;
+    r = quamo_mcap_reader_open_memory(b, size, "x.mcap", &so);
+    CHECK(r && read_all(r, n, seen, 0) == 12, "scan keeps the 2 chunks before the bad length");
+    CHECK(r && strstr(quamo_mcap_reader_warning(r), "claims") != NULL, "warning names it: %s",
+          r ? quamo_mcap_reader_warning(r) : "");
+    quamo_mcap_reader_destroy(&r);
+
+    /* 3. uncompressed_size beyond the bound: TOO_BIG, no allocation of it */
+    memcpy(b, bytes, size);
+    put_u64(b + c2.offset + 9 + 16, 1ull << 50);
+    r = quamo_mcap_reader_open_memory(b, size, "x.mcap", NULL);
+    int too_big = 0;
+    while ((rc = quamo_mcap_reader_next(r, &m)) != 0)
+        if (rc == QUAMO_ERR_TOO_BIG) too_big++;
+    CHECK(too_big == 1, "uncompressed_size 2^50 refused: %s", quamo_last_error());
+    quamo_mcap_reader_destroy(&r);
+
+    /* 4. summary CRC broken: falls back to a scan, still every message, with a warning */
+    memcpy(b, bytes, size);
+    b[size - 8 - 4] ^= 0xff;
+    r = quamo_mcap_reader_open_memory(b, size, "x.mcap", NULL);
+    CHECK(r && !quamo_mcap_reader_indexed(r), "bad summary CRC -> scan");
+    CHECK(r && strstr(quamo_mcap_reader_warning(r), "summary CRC") != NULL, "warning: %s",
+          r ? quamo_mcap_reader_warning(r) : "");
+    CHECK(r && read_all(r, n, seen, 0) == (long)n, "all messages after fallback");
+    quamo_mcap_reader_destroy(&r);
+
+    /* 5. not an MCAP file / wrong version */
+    memcpy(b, bytes, size);
+    b[1] = 'X';
+    r = quamo_mcap_reader_open_memory(b, size, "x.mcap", NULL);
+    CHECK(r == NULL && strstr(quamo_last_error(), "not an MCAP file"), "magic: %s",
+          quamo_last_error());
+    b[1] = 'M';
+    b[5] = '1';
+    r = quamo_mcap_reader_open_memory(b, size, "x.mcap", NULL);
+    CHECK(r == NULL && strstr(quamo_last_error(), "version"), "version: %s", quamo_last_error());
+    free(b);
+    free(bytes);
+}
+
+static uint64_t s_rng = 0x9e3779b97f4a7c15ull;
+static uint64_t rnd(void)
+{
+    s_rng ^= s_rng << 13;
+    s_rng ^= s_rng >> 7;
+    s_rng ^= s_rng << 17;
+    return s_rng;
+}
+
+/* Random mutations must give errors or fewer messages, never a crash or an endless loop. */
+static void test_fuzz(quamo_mcap_compression comp, int rounds)
+{
+    char path[512];
+    snprintf(path, sizeof path, "%s/fz_%s.mcap", s_dir, quamo_mcap_compression_name(comp));
+    const uint32_t n = 40;
+    write_file(path, comp, n, 5, 1 << 20);
+    size_t size = 0;
+    uint8_t *bytes = slurp(path, &size);
+    long opened = 0, total = 0, bad = 0;
+    for (int i = 0; i < rounds; i++) {
+        size_t len = size;
+        if (rnd() % 4 == 0) len = (size_t)(rnd() % (size + 1));
+        uint8_t *b = malloc(len ? len : 1);
+        memcpy(b, bytes, len);
+        int k = 1 + (int)(rnd() % 8);
+        for (int j = 0; j < k && len; j++) {
+            size_t at = (size_t)(rnd() % len);
+            switch (rnd() % 3) {
+            case 0: b[at] = (uint8_t)rnd(); break;
+            case 1: b[at] ^= (uint8_t)(1u << (rnd() % 8)); break;
+            default: b[at] = (rnd() & 1) ? 0xff : 0x00; break;
+            }
+        }
+        quamo_mcap_reader_options o = quamo_mcap_reader_options_default();
+        o.force_scan = (int)(rnd() % 2);
+        o.max_chunk_bytes = 1 << 20;
+        quamo_mcap_reader *r = quamo_mcap_reader_open_memory(b, len, "fuzz.mcap", &o);
+        if (r) {
+            opened++;
+            quamo_mcap_message m;
+            long count = 0;
+            for (int step = 0; step < 10000; step++) {
+                int rc = quamo_mcap_reader_next(r, &m);
+                if (rc == 0) break;
+                if (rc == 1) {
+                    count++;
+                    volatile uint8_t sink = 0;
+                    for (size_t q = 0; q < m.size; q++) sink ^= m.data[q];
+                    (void)sink;
+                    if (!m.channel || !m.channel->topic) bad++;
+                }
+            }
+            total += count;
+            if (count > (long)n * 2) bad++;
+            quamo_mcap_reader_destroy(&r);
+        }
+        free(b);
+    }
+    CHECK(bad == 0, "fuzz %s: %d rounds, %ld opened, %ld messages, %ld bad",
+          quamo_mcap_compression_name(comp), rounds, opened, total, bad);
+    printf("fuzz %s: %d mutated files, %ld opened, %ld messages read\n",
+           quamo_mcap_compression_name(comp), rounds, opened, total);
+    free(bytes);
+}
+
+/* A chunk closes by age: a quiet writer's message is on disk after tick, before close. */
+static void test_time_flush(void)
+{
+    char path[512];
+    snprintf(path, sizeof path, "%s/age.mcap", s_dir);
+    quamo_mcap_writer_options o = quamo_mcap_writer_options_default();
+    o.chunk_max_age_ns = 50 * 1000000ull;
+    quamo_mcap_writer *w = quamo_mcap_writer_open(path, &o);
+    uint16_t c;
+    quamo_mcap_writer_add_channel(w, 0, "t", "raw", &c);
+    quamo_mcap_writer_write(w, c, 1, 10, 10, "hello", 5);
+    quamo_mcap_writer_tick(w);
+    quamo_mcap_reader *r = quamo_mcap_reader_open(path, NULL);
+    CHECK(r && quamo_mcap_reader_info(r).message_count == 0, "young chunk still open");
+    quamo_mcap_reader_destroy(&r);
+    struct timespec ts = {0, 60 * 1000000};
+    nanosleep(&ts, NULL);
+    quamo_mcap_writer_tick(w);
+    r = quamo_mcap_reader_open(path, NULL);
+    quamo_mcap_message m;
+    CHECK(r && quamo_mcap_reader_next(r, &m) == 1 && m.size == 5 && memcmp(m.data, "hello", 5) == 0,
+          "chunk on disk after tick past its age");
+    quamo_mcap_reader_destroy(&r);
+    quamo_mcap_writer_close(&w);
+}
+
+/* A writer SIGKILLed mid-stream: the recovered messages are a prefix of what it wrote, missing at
+ * most about one chunk age's worth. */
+static void test_sigkill(void)
+{
+    char path[512];
+    snprintf(path, sizeof path, "%s/kill.mcap", s_dir);
+    int fds[2];
+    if (pipe(fds) != 0) return;
+    pid_t pid = fork();
+    if (pid == 0) {
+        close(fds[0]);
+        quamo_mcap_writer_options o = quamo_mcap_writer_options_default();
+        o.chunk_max_age_ns = 100 * 1000000ull;
+        quamo_mcap_writer *w = quamo_mcap_writer_open(path, &o);
+        uint16_t c;
+        quamo_mcap_writer_add_channel(w, 0, "t", "raw", &c);
+        uint8_t data[100] = {0};
+        for (uint32_t k = 0;; k++) {
+            memcpy(data, &k, sizeof k);
+            quamo_mcap_writer_write(w, c, k, k, k, data, sizeof data);
+            if (write(fds[1], &k, sizeof k) != (ssize_t)sizeof k) _exit(2);
+            struct timespec ts = {0, 1000000};
+            nanosleep(&ts, NULL);
+        }
+    }
+    close(fds[1]);
+    struct timespec ts = {0, 600 * 1000000};
+    nanosleep(&ts, NULL);
+    kill(pid, SIGKILL);
+    int status;
+    waitpid(pid, &status, 0);
+    uint32_t k, last = 0;
+    int any = 0;
+    while (read(fds[0], &k, sizeof k) == (ssize_t)sizeof k) {
+        last = k;
+        any = 1;
+    }
+    close(fds[0]);
+    quamo_mcap_reader *r = quamo_mcap_reader_open(path, NULL);
+    CHECK(r != NULL, "open killed file: %s", quamo_last_error());
+    if (!r) return;
+    CHECK(strstr(quamo_mcap_reader_warning(r), "no valid footer") != NULL, "warning: %s",
+          quamo_mcap_reader_warning(r));
+    quamo_mcap_message m;
+    uint32_t expect = 0;
+    int prefix = 1;
+    while (quamo_mcap_reader_next(r, &m) == 1) {
+        if (m.sequence != expect) prefix = 0;
+        expect++;
+    }
+    CHECK(any && prefix && expect > 0, "recovered a prefix of %u messages (last written %u)",
+          expect, last);
+    /* 100 ms of age at ~1 kHz minus scheduling slack: lost well under 300 messages */
+    CHECK(last + 1 - expect < 300, "lost %u messages (chunk age 100 ms)", last + 1 - expect);
+    printf("sigkill: wrote %u, recovered %u\n", last + 1, expect);
+    quamo_mcap_reader_destroy(&r);
+}
+
+int main(void)
+{
+    snprintf(s_dir, sizeof s_dir, "/tmp/quamo_test_mcap_XXXXXX");
+    if (!mkdtemp(s_dir)) {
+        perror("mkdtemp");
+        return 1;
+    }
+    const quamo_mcap_compression modes[] = {QUAMO_MCAP_COMPRESSION_NONE, QUAMO_MCAP_COMPRESSION_LZ4,
+                                            QUAMO_MCAP_COMPRESSION_ZSTD};
+    quamo_mcap_compression parsed;
+    CHECK(quamo_mcap_compression_parse("zstd", &parsed) == QUAMO_OK &&
+              parsed == QUAMO_MCAP_COMPRESSION_ZSTD,
+          "parse zstd");
+    CHECK(quamo_mcap_compression_parse("gzip", &parsed) == QUAMO_ERR_INVALID, "parse gzip fails");
+    long offsets = 0;
+    for (int i = 0; i < 3; i++) {
+        test_round_trip(modes[i]);
+        test_truncation(modes[i], &offsets);
+        test_fuzz(modes[i], 1500);
+    }
+    printf("truncation: %ld byte offsets tested\n", offsets);
+    test_corruption();
+    test_time_flush();
+    test_sigkill();
+    char cmd[300];
+    snprintf(cmd, sizeof cmd, "rm -rf %s", s_dir);
+    if (system(cmd) != 0) fprintf(stderr, "could not remove %s\n", s_dir);
+    return check_report();
+}
