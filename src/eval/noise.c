@@ -1,0 +1,317 @@
+/* noise.c — the estimator-noise model of quamo/noise.h; parameters in docs/noise.md. */
+#include "quamo/noise.h"
+
+#include "quamo/quat.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+
+#define J QUAMO_SMPL_JOINTS
+#define DEG (M_PI / 180.0)
+
+/* ---- generator: xoshiro256** seeded by splitmix64 ---- */
+
+static uint64_t splitmix64(uint64_t *x)
+{
+    uint64_t z = (*x += 0x9E3779B97F4A7C15ULL);
+    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
+    z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
+    return z ^ (z >> 31);
+}
+
+static uint64_t rotl(uint64_t x, int k) { return (x << k) | (x >> (64 - k)); }
+
+static uint64_t next_u64(uint64_t s[4])
+{
+    uint64_t result = rotl(s[1] * 5, 7) * 9, t = s[1] << 17;
+    s[2] ^= s[0];
+    s[3] ^= s[1];
+    s[1] ^= s[2];
+    s[0] ^= s[3];
+    s[2] ^= t;
+    s[3] = rotl(s[3], 45);
+    return result;
+}
+
+/* uniform in (0, 1) */
+static double uniform(uint64_t s[4]) { return ((double)(next_u64(s) >> 11) + 0.5) / 9007199254740992.0; }
+
+static double normal(uint64_t s[4])
+{
+    double u1 = uniform(s), u2 = uniform(s);
+    return sqrt(-2.0 * log(u1)) * cos(2.0 * M_PI * u2);
+}
+
+/* Gamma(k >= 1, 1) by Marsaglia–Tsang */
+static double gamma_k(uint64_t s[4], double k)
+{
+    double d = k - 1.0 / 3.0, c = 1.0 / sqrt(9.0 * d);
+    for (;;) {
+        double x = normal(s), v = 1.0 + c * x;
+        if (v <= 0)
+            continue;
+        v = v * v * v;
+        double u = uniform(s);
+        if (log(u) < 0.5 * x * x + d - d * v + d * log(v))
+            return d * v;
+    }
+}
+
+/* Student-t with nu > 2 degrees of freedom, scaled to unit variance */
+static double student_t(uint64_t s[4], double nu)
+{
+    if (!(nu > 2.0) || nu > 1e6)
+        return normal(s);
+    double chi2 = 2.0 * gamma_k(s, nu / 2.0);
+    return normal(s) / sqrt(chi2 / nu) * sqrt((nu - 2.0) / nu);
+}
+
+static double exponential(uint64_t s[4], double mean) { return -mean * log(uniform(s)); }
+
+static int event(uint64_t s[4], double rate_hz, double dt)
+{
+    if (!(rate_hz > 0) || !(dt > 0))
+        return 0;
+    return uniform(s) < 1.0 - exp(-rate_hz * dt);
+}
+
+/* ---- presets ---- */
+
+/* Per joint multipliers: extremities and the long-lever joints are worse; the spine is
+ * well constrained by the torso's silhouette. */
+static const double default_scale[J] = {
+    /* pelvis */ 0.7, /* hips */ 0.9, 0.9, /* spine1 */ 0.5, /* knees */ 1.0, 1.0,
+    /* spine2 */ 0.4, /* ankles */ 1.3, 1.3, /* spine3 */ 0.4, /* feet */ 1.3, 1.3,
+    /* neck */ 0.7, /* collars */ 0.5, 0.5, /* head */ 1.0, /* shoulders */ 1.0, 1.0,
+    /* elbows */ 1.3, 1.3, /* wrists */ 1.4, 1.4, /* hands */ 1.4, 1.4};
+
+static void preset_common(quamo_noise_params *p)
+{
+    memset(p, 0, sizeof *p);
+    memcpy(p->joint_scale, default_scale, sizeof default_scale);
+    p->bias_tau_s = 1.5;
+    p->jitter_tau_s = 0.02;
+    p->jitter_dof = 3.0;
+    p->burst_duration_s = 0.3;
+    p->flip_duration_s = 0.06;
+    p->root_bias_tau_s = 2.0;
+}
+
+int quamo_noise_preset(const char *name, quamo_noise_params *p)
+{
+    quamo_noise_params q;
+    preset_common(&q);
+    if (name && strcmp(name, "hmr2") == 0) {
+        /* HMR2.0-like: calibrated (docs/noise.md) to raw MPJPE ≈ 47 mm, Accel ≈ 9 mm/f² */
+        q.bias_std_rad = 3.5 * DEG;
+        q.jitter_std_rad = 0.35 * DEG;
+        q.burst_rate_hz = 0.2;
+        q.burst_gain = 2.5;
+        q.flip_rate_hz = 0.05;
+        q.outlier_rate_hz = 0.01;
+        q.outlier_min_rad = 30.0 * DEG;
+        q.outlier_max_rad = 90.0 * DEG;
+        q.drop_prob = 0.01;
+        q.root_bias_std_m[0] = q.root_bias_std_m[1] = 0.02;
+        q.root_bias_std_m[2] = 0.10;
+        q.root_jitter_std_m[0] = q.root_jitter_std_m[1] = 0.004;
+        q.root_jitter_std_m[2] = 0.015;
+    } else if (name && strcmp(name, "trace") == 0) {
+        /* TRACE-like: more jitter and outliers; raw MPJPE ≈ 56 mm, Accel ≈ 19 mm/f² */
+        q.bias_std_rad = 4.0 * DEG;
+        q.jitter_std_rad = 0.7 * DEG;
+        q.burst_rate_hz = 0.4;
+        q.burst_gain = 3.0;
+        q.flip_rate_hz = 0.15;
+        q.outlier_rate_hz = 0.04;
+        q.outlier_min_rad = 30.0 * DEG;
+        q.outlier_max_rad = 120.0 * DEG;
+        q.drop_prob = 0.03;
+        q.root_bias_std_m[0] = q.root_bias_std_m[1] = 0.03;
+        q.root_bias_std_m[2] = 0.15;
+        q.root_jitter_std_m[0] = q.root_jitter_std_m[1] = 0.008;
+        q.root_jitter_std_m[2] = 0.03;
+    } else {
+        return -1;
+    }
+    snprintf(q.name, sizeof q.name, "%s", name);
+    *p = q;
+    return 0;
+}
+
+const char *const *quamo_noise_preset_names(void)
+{
+    static const char *const names[] = {"hmr2", "trace", NULL};
+    return names;
+}
+
+/* ---- the stream ---- */
+
+void quamo_noise_init(quamo_noise_state *st, const quamo_noise_params *p, uint64_t seed)
+{
+    memset(st, 0, sizeof *st);
+    st->p = *p;
+    uint64_t x = seed;
+    for (int i = 0; i < 4; i++)
+        st->rng[i] = splitmix64(&x);
+    for (int j = 0; j < J; j++)
+        for (int k = 0; k < 3; k++) {
+            st->bias_drive[j][k] = M_SQRT2 * p->bias_std_rad * normal(st->rng);
+            st->bias[j][k] = p->bias_std_rad * normal(st->rng);
+            st->jitter[j][k] = p->jitter_std_rad * student_t(st->rng, p->jitter_dof);
+        }
+    for (int k = 0; k < 3; k++)
+    {
+        st->root_bias_drive[k] = M_SQRT2 * p->root_bias_std_m[k] * normal(st->rng);
+        st->root_bias[k] = p->root_bias_std_m[k] * normal(st->rng);
+    }
+}
+
+/* Smooth bias: drive ← OU(√2 σ, τ); b ← low-pass(τ) of drive. The cascade's stationary
+ * variance is σ² (the low-pass halves the OU's 2σ²). */
+static void smooth_bias_step(double *drive, double *b, double sigma, double tau, double dt,
+                             double eps)
+{
+    if (!(tau > 0)) {
+        *drive = *b = sigma * eps;
+        return;
+    }
+    double phi = exp(-dt / tau);
+    *drive = phi * *drive + sqrt(1.0 - phi * phi) * M_SQRT2 * sigma * eps;
+    *b = phi * *b + (1.0 - phi) * *drive;
+}
+
+/* x ← φ x + sqrt(1 − φ²) σ ε, φ = exp(−dt/τ): stationary std σ at every dt */
+static double ou_step(double x, double sigma, double tau, double dt, double eps)
+{
+    if (!(tau > 0))
+        return sigma * eps;
+    double phi = exp(-dt / tau);
+    return phi * x + sqrt(1.0 - phi * phi) * sigma * eps;
+}
+
+/* joints whose rotation moves a child joint (non-leaves), for the single-joint twist flip */
+static const int twist_joints[] = {QUAMO_LEFT_HIP, QUAMO_RIGHT_HIP, QUAMO_LEFT_KNEE, QUAMO_RIGHT_KNEE,
+                                   QUAMO_LEFT_SHOULDER, QUAMO_RIGHT_SHOULDER, QUAMO_LEFT_ELBOW,
+                                   QUAMO_RIGHT_ELBOW, QUAMO_NECK, QUAMO_SPINE3};
+
+static int child_of(int j)
+{
+    for (int c = 1; c < J; c++)
+        if (quamo_smpl_parents[c] == j)
+            return c;
+    return -1;
+}
+
+int quamo_noise_next(quamo_noise_state *st, const quamo_pose *truth, double dt, quamo_pose *out)
+{
+    const quamo_noise_params *p = &st->p;
+    uint64_t *s = st->rng;
+    int advance = dt > 0 && isfinite(dt);
+    if (!advance)
+        dt = 0.0;
+    quamo_pose in = *truth; /* out may alias truth */
+    st->stats.frames++;
+
+    /* processes */
+    if (advance) {
+        for (int j = 0; j < J; j++)
+            for (int k = 0; k < 3; k++) {
+                smooth_bias_step(&st->bias_drive[j][k], &st->bias[j][k], p->bias_std_rad,
+                                 p->bias_tau_s, dt, normal(s));
+                st->jitter[j][k] = ou_step(st->jitter[j][k], p->jitter_std_rad, p->jitter_tau_s, dt,
+                                           student_t(s, p->jitter_dof));
+            }
+        for (int k = 0; k < 3; k++)
+            smooth_bias_step(&st->root_bias_drive[k], &st->root_bias[k], p->root_bias_std_m[k],
+                             p->root_bias_tau_s, dt, normal(s));
+        st->burst_left_s -= dt;
+        st->flip_left_s -= dt;
+        if (st->burst_left_s <= 0 && event(s, p->burst_rate_hz, dt))
+            st->burst_left_s = exponential(s, p->burst_duration_s);
+        if (st->flip_left_s <= 0 && event(s, p->flip_rate_hz, dt)) {
+            /* at least this frame */
+            st->flip_left_s = fmax(exponential(s, p->flip_duration_s), 1e-9);
+            double u = uniform(s);
+            st->flip_kind = u < 0.4 ? 0 : (u < 0.6 ? 1 : 2);
+            st->flip_joint = twist_joints[(int)(uniform(s) * QUAMO_ARRAY_LEN(twist_joints)) %
+                                          (int)QUAMO_ARRAY_LEN(twist_joints)];
+            st->stats.flips++;
+        }
+    }
+    int bursting = st->burst_left_s > 0;
+    int flipping = st->flip_left_s > 0;
+    double gain = bursting ? p->burst_gain : 1.0;
+    if (bursting)
+        st->stats.burst_frames++;
+
+    /* rotations */
+    for (int j = 0; j < J; j++) {
+        double n[3];
+        for (int k = 0; k < 3; k++)
+            n[k] = p->joint_scale[j] * (st->bias[j][k] + gain * st->jitter[j][k]);
+        if (advance && event(s, p->outlier_rate_hz, dt)) {
+            double axis[3] = {normal(s), normal(s), normal(s)};
+            double an = sqrt(axis[0] * axis[0] + axis[1] * axis[1] + axis[2] * axis[2]);
+            double angle = p->outlier_min_rad + (p->outlier_max_rad - p->outlier_min_rad) * uniform(s);
+            for (int k = 0; k < 3; k++)
+                n[k] += an > 0 ? axis[k] / an * angle : 0.0;
+            st->stats.outliers++;
+        }
+        double dq[4], r[4];
+        quamo_quat_from_rotvec(n, dq);
+        quamo_quat_mul(dq, in.rot[j], r);
+        quamo_quat_normalize(r, out->rot[j]);
+    }
+    /* root translation: depth-heavy bias + Student-t jitter */
+    for (int k = 0; k < 3; k++)
+        out->root[k] = in.root[k] + st->root_bias[k] +
+                       gain * p->root_jitter_std_m[k] * student_t(s, p->jitter_dof);
+
+    if (flipping) {
+        st->stats.flip_frames++;
+        if (st->flip_kind == 0) {
+            /* left-right confusion: partners swap their (reflected) local rotations */
+            quamo_pose m = *out;
+            quamo_pose_mirror(out, &m);
+            memcpy(m.rot[0], out->rot[0], sizeof m.rot[0]);
+            memcpy(m.root, out->root, sizeof m.root);
+            *out = m;
+        } else if (st->flip_kind == 1) {
+            double y[3] = {0, 1, 0}, half[4], r[4];
+            quamo_quat_from_axis_angle(y, M_PI, half);
+            quamo_quat_mul(half, out->rot[0], r);
+            memcpy(out->rot[0], r, sizeof r);
+        } else {
+            int j = st->flip_joint, c = child_of(j);
+            double tw[4], r[4];
+            quamo_quat_from_axis_angle(quamo_smpl_offsets_m[c], M_PI, tw);
+            /* twist about the bone in the joint's own frame: q ⊗ twist */
+            quamo_quat_mul(out->rot[j], tw, r);
+            memcpy(out->rot[j], r, sizeof r);
+        }
+    }
+    int present = !(p->drop_prob > 0 && uniform(s) < p->drop_prob);
+    if (!present)
+        st->stats.dropped++;
+    return present;
+}
+
+quamo_clip *quamo_noise_clip(const quamo_clip *truth, const quamo_noise_params *p, uint64_t seed,
+                             quamo_noise_stats *stats)
+{
+    quamo_clip *c = quamo_clip_copy(truth);
+    if (!c)
+        return NULL;
+    quamo_noise_state st;
+    quamo_noise_init(&st, p, seed);
+    for (int t = 0; t < c->frames; t++) {
+        double dt = t > 0 ? c->time_s[t] - c->time_s[t - 1] : 0.0;
+        int present = quamo_noise_next(&st, &truth->poses[t], dt, &c->poses[t]);
+        c->present[t] = (uint8_t)(present && truth->present[t]);
+    }
+    if (stats)
+        *stats = st.stats;
+    return c;
+}
