@@ -1,0 +1,109 @@
+/* quamo/learn.h — learned QuaMo: ControlNet (gains per frame) and InitNet (initial state).
+ *
+ * ControlNet reads the filter state before a step and the step's noisy reference and emits the
+ * gains of include/quamo/filter.h for that step (24 joints + root, 3 axes each, kp/kd/ka/bias).
+ * InitNet reads the first two references of a track and emits the state at the second one.
+ * Architecture (docs/learn.md): Linear(273 → W) → LayerNorm → LeakyReLU → Linear(W → W) →
+ * LayerNorm → LeakyReLU → Linear(W → 300) split into four heads: kp = KPmax σ, kd = KDmax σ,
+ * ka = KAmax σ, b = Bmax tanh, with maxima bounded so that every gain the heads can emit keeps
+ * the discrete closed loop stable at the step's dt (quamo_learn_limits).
+ * Inference is float32 and allocation-free per frame; weights come from a versioned file
+ * (format in docs/learn.md) or from the default weights shipped with the library.
+ */
+#ifndef QUAMO_LEARN_H
+#define QUAMO_LEARN_H
+
+#include "quamo/common.h"
+#include "quamo/filter.h"
+
+#include <stdint.h>
+
+/* Ranges of the heads. Joint kp acts on e ≈ θ/2, so the discrete loop of one axis has
+ * K = kp/2 · dt² and D = kd · dt (root: K = kp · dt²); the heads cap K ≤ k_disc_max and
+ * D ≤ d_disc_max at every dt, a box in which semi-implicit Euler is stable (docs/learn.md). */
+typedef struct {
+    double kp_max_joint; /* s⁻² */
+    double kp_max_root;  /* s⁻² */
+    double kd_max;       /* s⁻¹ */
+    double ka_max_25hz;  /* s⁻² at dt = 1/25 s; scales with (1/(25 dt))² since a is per frame */
+    double bias_max;     /* rad/s² */
+    double k_disc_max;   /* bound on K */
+    double d_disc_max;   /* bound on D */
+    double init_delta_max; /* rad: InitNet's largest correction of the second reference */
+    double init_omega_max; /* rad/s: InitNet's largest initial angular velocity */
+    double init_v_max;     /* m/s: InitNet's largest initial root velocity */
+} quamo_learn_limits;
+
+typedef struct quamo_learn_model quamo_learn_model;
+
+/* Fills lim with the defaults documented in docs/learn.md. */
+void quamo_learn_limits_default(quamo_learn_limits *lim);
+
+/* Returns a model with freshly initialized weights (deterministic for seed); ctrl_width and
+ * init_width in [1, 4096]; lim = NULL takes the defaults. NULL on bad arguments or no memory.
+ * Caller owns the result. */
+quamo_learn_model *quamo_learn_model_new(int ctrl_width, int init_width,
+                                         const quamo_learn_limits *lim, uint64_t seed);
+
+/* Reads a weights file (docs/learn.md: magic "QMOW", version, shapes, limits, float32
+ * parameters, CRC32). NULL with quamo_last_error naming the file and the fault (bad magic,
+ * unsupported version, shapes that do not match this library's nets, truncation, CRC).
+ * Caller owns the result. */
+quamo_learn_model *quamo_learn_model_load(const char *path);
+
+/* Loads the default weights: $QUAMO_WEIGHTS when set, else the weights shipped with the
+ * library (embedded at build time from models/quamo_default.qmw). NULL with quamo_last_error
+ * when neither is available. Caller owns the result. */
+quamo_learn_model *quamo_learn_model_load_default(void);
+
+/* Writes the model to path (written to a temporary file beside it, fsynced, then renamed).
+ * Returns QUAMO_OK or an error with quamo_last_error naming the file. */
+quamo_err quamo_learn_model_save(const quamo_learn_model *model, const char *path);
+
+/* Frees the model and sets *self_p = NULL. Safe on NULL. */
+void quamo_learn_model_destroy(quamo_learn_model **self_p);
+
+/* Hidden width of ControlNet and the total number of float parameters of both nets. */
+int quamo_learn_model_width(const quamo_learn_model *model);
+size_t quamo_learn_model_param_count(const quamo_learn_model *model);
+const quamo_learn_limits *quamo_learn_model_limits(const quamo_learn_model *model);
+
+/* Scratch buffers for inference of up to max_tracks tracks at once. The runner borrows model
+ * (which must outlive it). Caller owns the result. */
+typedef struct quamo_learn_runner quamo_learn_runner;
+quamo_learn_runner *quamo_learn_runner_new(const quamo_learn_model *model, int max_tracks);
+void quamo_learn_runner_destroy(quamo_learn_runner **self_p);
+
+/* ControlNet: gains for the step that will advance st toward ref by dt_s. Allocation-free.
+ * Returns 0, or -1 when dt_s is not finite and positive. */
+int quamo_learn_gains(quamo_learn_runner *runner, const quamo_filter_state *st,
+                      const quamo_pose *ref, double dt_s, quamo_gains *out);
+
+/* The same for n <= max_tracks tracks at once (one sgemm per layer). Returns 0 or -1. */
+int quamo_learn_gains_batch(quamo_learn_runner *runner, int n,
+                            const quamo_filter_state *const st[], const quamo_pose *const ref[],
+                            const double dt_s[], quamo_gains *const out[]);
+
+/* InitNet: sets st to the state at ref1 (ref0 one dt_s earlier): q = exp(δ/2) ⊗ q̂₁, ω, root at
+ * r̂₁ with velocity v, reference history (ref0, ref1). Returns 0 or -1 on bad dt_s. */
+int quamo_learn_init_state(quamo_learn_runner *runner, const quamo_pose *ref0,
+                           const quamo_pose *ref1, double dt_s, quamo_filter_state *st);
+
+/* One learned-QuaMo track: frame 0 passes the reference through, frame 1 sets the state with
+ * InitNet, later frames step the filter with ControlNet's gains. */
+typedef struct {
+    quamo_filter_state st;
+    quamo_pose ref0;
+    int frames;
+} quamo_learn_track;
+
+void quamo_learn_track_reset(quamo_learn_track *track);
+
+/* Advances track by dt_s toward ref and writes the filtered pose to out (may be NULL).
+ * cfg = NULL takes quamo_filter_config_default. Returns 0 or -1 (track untouched) on bad
+ * dt_s or a non-finite ref. Allocation-free. */
+int quamo_learn_track_step(quamo_learn_runner *runner, quamo_learn_track *track,
+                           const quamo_pose *ref, double dt_s, const quamo_filter_config *cfg,
+                           quamo_pose *out);
+
+#endif

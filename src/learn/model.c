@@ -1,0 +1,509 @@
+/* The learned-QuaMo model: weights file, inference runner, gains per frame, learned track. */
+#include "learn/learn_internal.h"
+
+#include "quamo/quat.h"
+
+#include <errno.h>
+#include <fcntl.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+#include <zlib.h>
+
+#if defined(__BYTE_ORDER__) && __BYTE_ORDER__ != __ORDER_LITTLE_ENDIAN__
+#error "the weights file stores float32 little-endian; add byte swapping for this host"
+#endif
+
+#define W_MAGIC "QMOW"
+#define W_VERSION 1u
+#define W_HEADER 136u
+#define W_MAX_WIDTH 4096
+
+void quamo_learn_limits_default(quamo_learn_limits *lim)
+{
+    lim->kp_max_joint = 1000.0;
+    lim->kp_max_root = 400.0;
+    lim->kd_max = 40.0;
+    lim->ka_max_25hz = 2500.0;
+    lim->bias_max = 20.0;
+    lim->k_disc_max = 1.5;
+    lim->d_disc_max = 1.0;
+    lim->init_delta_max = 0.3;
+    lim->init_omega_max = 10.0;
+    lim->init_v_max = 3.0;
+}
+
+static int s_limits_valid(const quamo_learn_limits *l)
+{
+    const double *v = &l->kp_max_joint;
+    for (int i = 0; i < 10; i++)
+        if (!isfinite(v[i]) || v[i] < 0.0) return 0;
+    /* the stability box: K ≤ k_disc, D ≤ d_disc with D ≤ 1 keeps both poles real-or-inside,
+       K < 4 − 2D keeps them inside (docs/learn.md) */
+    return l->d_disc_max <= 1.0 && l->k_disc_max < 4.0 - 2.0 * l->d_disc_max;
+}
+
+static quamo_learn_model *s_model_alloc(int ctrl_width, int init_width,
+                                        const quamo_learn_limits *lim)
+{
+    if (ctrl_width < 1 || ctrl_width > W_MAX_WIDTH || init_width < 1 ||
+        init_width > W_MAX_WIDTH) {
+        quamo_fail(QUAMO_ERR_INVALID, "learn: widths %d, %d outside [1, %d]", ctrl_width,
+                   init_width, W_MAX_WIDTH);
+        return NULL;
+    }
+    quamo_learn_model *m = calloc(1, sizeof *m);
+    if (!m) return NULL;
+    learn_mlp_shape_init(&m->ctrl, LEARN_CTRL_IN, ctrl_width, LEARN_CTRL_OUT);
+    learn_mlp_shape_init(&m->init, LEARN_INIT_IN, init_width, LEARN_INIT_OUT);
+    if (lim)
+        m->lim = *lim;
+    else
+        quamo_learn_limits_default(&m->lim);
+    m->ctrl_w = calloc(m->ctrl.n_params, sizeof(float));
+    m->init_w = calloc(m->init.n_params, sizeof(float));
+    if (!m->ctrl_w || !m->init_w) {
+        quamo_learn_model_destroy(&m);
+        quamo_fail(QUAMO_ERR_NOMEM, "learn: no memory for the weights");
+    }
+    return m;
+}
+
+/* ControlNet's head biases start at gains that already filter: kp ≈ 300, kd ≈ 15 s⁻¹ (root
+ * kp ≈ 100), ka ≈ 0.3 · max, b = 0. */
+static void s_init_head_bias(const learn_mlp_shape *s, double *p)
+{
+    const int n = QUAMO_GAIN_ROWS * 3;
+    for (int i = 0; i < n; i++) {
+        int row = i / 3;
+        double fkp = row < QUAMO_SMPL_JOINTS ? 0.3 : 0.25;
+        p[s->bh + i] = log(fkp / (1.0 - fkp));
+        p[s->bh + n + i] = log(0.375 / 0.625);
+        p[s->bh + 2 * n + i] = log(0.3 / 0.7);
+        p[s->bh + 3 * n + i] = 0.0;
+    }
+}
+
+quamo_learn_model *quamo_learn_model_new(int ctrl_width, int init_width,
+                                         const quamo_learn_limits *lim, uint64_t seed)
+{
+    if (lim && !s_limits_valid(lim)) {
+        quamo_fail(QUAMO_ERR_INVALID, "learn: limits outside the stable box (docs/learn.md)");
+        return NULL;
+    }
+    quamo_learn_model *m = s_model_alloc(ctrl_width, init_width, lim);
+    if (!m) return NULL;
+    unsigned long long rng = seed;
+    size_t n = m->ctrl.n_params > m->init.n_params ? m->ctrl.n_params : m->init.n_params;
+    double *p = malloc(n * sizeof *p);
+    if (!p) {
+        quamo_learn_model_destroy(&m);
+        return NULL;
+    }
+    learn_mlp_init_params(&m->ctrl, p, &rng);
+    s_init_head_bias(&m->ctrl, p);
+    for (size_t k = 0; k < m->ctrl.n_params; k++) m->ctrl_w[k] = (float)p[k];
+    learn_mlp_init_params(&m->init, p, &rng);
+    for (size_t k = 0; k < m->init.n_params; k++) m->init_w[k] = (float)p[k];
+    free(p);
+    return m;
+}
+
+void quamo_learn_model_destroy(quamo_learn_model **self_p)
+{
+    if (!self_p || !*self_p) return;
+    free((*self_p)->ctrl_w);
+    free((*self_p)->init_w);
+    free(*self_p);
+    *self_p = NULL;
+}
+
+int quamo_learn_model_width(const quamo_learn_model *m)
+{
+    return m->ctrl.width;
+}
+
+size_t quamo_learn_model_param_count(const quamo_learn_model *m)
+{
+    return m->ctrl.n_params + m->init.n_params;
+}
+
+const quamo_learn_limits *quamo_learn_model_limits(const quamo_learn_model *m)
+{
+    return &m->lim;
+}
+
+/* ------------------------------------------------------------------ the weights file ---- */
+
+static void s_put32(unsigned char *b, uint32_t v)
+{
+    for (int i = 0; i < 4; i++) b[i] = (unsigned char)(v >> (8 * i));
+}
+static void s_put64(unsigned char *b, uint64_t v)
+{
+    for (int i = 0; i < 8; i++) b[i] = (unsigned char)(v >> (8 * i));
+}
+static uint32_t s_get32(const unsigned char *b)
+{
+    return (uint32_t)b[0] | (uint32_t)b[1] << 8 | (uint32_t)b[2] << 16 | (uint32_t)b[3] << 24;
+}
+static uint64_t s_get64(const unsigned char *b)
+{
+    return (uint64_t)s_get32(b) | (uint64_t)s_get32(b + 4) << 32;
+}
+
+static void s_header(const quamo_learn_model *m, unsigned char h[W_HEADER])
+{
+    memset(h, 0, W_HEADER);
+    memcpy(h, W_MAGIC, 4);
+    s_put32(h + 4, W_VERSION);
+    s_put32(h + 8, W_HEADER);
+    const int dims[6] = {m->ctrl.n_in, m->ctrl.width, m->ctrl.n_out,
+                         m->init.n_in, m->init.width, m->init.n_out};
+    for (int i = 0; i < 6; i++) s_put32(h + 12 + 4 * i, (uint32_t)dims[i]);
+    s_put64(h + 36, m->ctrl.n_params);
+    s_put64(h + 44, m->init.n_params);
+    const double *l = &m->lim.kp_max_joint;
+    for (int i = 0; i < 10; i++) {
+        uint64_t u;
+        memcpy(&u, &l[i], 8);
+        s_put64(h + 52 + 8 * i, u);
+    }
+}
+
+quamo_err quamo_learn_model_save(const quamo_learn_model *m, const char *path)
+{
+    unsigned char h[W_HEADER], c[4];
+    char tmp[4096];
+    if (!m || !path) return quamo_fail(QUAMO_ERR_INVALID, "learn: save: NULL argument");
+    if ((size_t)snprintf(tmp, sizeof tmp, "%s.tmp.%ld", path, (long)getpid()) >= sizeof tmp)
+        return quamo_fail(QUAMO_ERR_INVALID, "%s: path too long", path);
+    s_header(m, h);
+    uLong crc = crc32(0L, Z_NULL, 0);
+    crc = crc32(crc, h, W_HEADER);
+    crc = crc32(crc, (const Bytef *)m->ctrl_w, (uInt)(m->ctrl.n_params * sizeof(float)));
+    crc = crc32(crc, (const Bytef *)m->init_w, (uInt)(m->init.n_params * sizeof(float)));
+    s_put32(c, (uint32_t)crc);
+    FILE *f = fopen(tmp, "wb");
+    if (!f) return quamo_fail(QUAMO_ERR_IO, "%s: cannot create: %s", tmp, strerror(errno));
+    int ok = fwrite(h, 1, W_HEADER, f) == W_HEADER &&
+             fwrite(m->ctrl_w, sizeof(float), m->ctrl.n_params, f) == m->ctrl.n_params &&
+             fwrite(m->init_w, sizeof(float), m->init.n_params, f) == m->init.n_params &&
+             fwrite(c, 1, 4, f) == 4 && fflush(f) == 0 && fsync(fileno(f)) == 0;
+    if (fclose(f) != 0) ok = 0;
+    if (!ok || rename(tmp, path) != 0) {
+        int e = errno;
+        unlink(tmp);
+        return quamo_fail(QUAMO_ERR_IO, "%s: write failed: %s", path, strerror(e));
+    }
+    return QUAMO_OK;
+}
+
+/* Parses a weights image of n bytes; name is used in error messages. */
+static quamo_learn_model *s_parse(const unsigned char *b, size_t n, const char *name)
+{
+    if (n < W_HEADER + 4) {
+        quamo_fail(QUAMO_ERR_TRUNCATED, "%s: %zu bytes, shorter than the %u-byte header", name,
+                   n, W_HEADER + 4);
+        return NULL;
+    }
+    if (memcmp(b, W_MAGIC, 4) != 0) {
+        quamo_fail(QUAMO_ERR_PARSE, "%s: not a quamo weights file (magic is not \"QMOW\")", name);
+        return NULL;
+    }
+    uint32_t version = s_get32(b + 4);
+    if (version != W_VERSION) {
+        quamo_fail(QUAMO_ERR_VERSION, "%s: weights format version %u, this library reads %u",
+                   name, version, W_VERSION);
+        return NULL;
+    }
+    if (s_get32(b + 8) != W_HEADER) {
+        quamo_fail(QUAMO_ERR_PARSE, "%s: header size %u, expected %u", name, s_get32(b + 8),
+                   W_HEADER);
+        return NULL;
+    }
+    uint32_t d[6];
+    for (int i = 0; i < 6; i++) d[i] = s_get32(b + 12 + 4 * i);
+    if (d[0] != LEARN_CTRL_IN || d[2] != LEARN_CTRL_OUT || d[3] != LEARN_INIT_IN ||
+        d[5] != LEARN_INIT_OUT) {
+        quamo_fail(QUAMO_ERR_PARSE,
+                   "%s: net shapes ControlNet %u→%u, InitNet %u→%u; this library's nets are "
+                   "%d→%d and %d→%d",
+                   name, d[0], d[2], d[3], d[5], LEARN_CTRL_IN, LEARN_CTRL_OUT, LEARN_INIT_IN,
+                   LEARN_INIT_OUT);
+        return NULL;
+    }
+    if (d[1] < 1 || d[1] > W_MAX_WIDTH || d[4] < 1 || d[4] > W_MAX_WIDTH) {
+        quamo_fail(QUAMO_ERR_TOO_BIG, "%s: widths %u, %u outside [1, %d]", name, d[1], d[4],
+                   W_MAX_WIDTH);
+        return NULL;
+    }
+    quamo_learn_limits lim;
+    double *l = &lim.kp_max_joint;
+    for (int i = 0; i < 10; i++) {
+        uint64_t u = s_get64(b + 52 + 8 * i);
+        memcpy(&l[i], &u, 8);
+    }
+    learn_mlp_shape cs, is;
+    learn_mlp_shape_init(&cs, (int)d[0], (int)d[1], (int)d[2]);
+    learn_mlp_shape_init(&is, (int)d[3], (int)d[4], (int)d[5]);
+    if (s_get64(b + 36) != cs.n_params || s_get64(b + 44) != is.n_params) {
+        quamo_fail(QUAMO_ERR_PARSE, "%s: parameter counts do not match the layer shapes", name);
+        return NULL;
+    }
+    size_t want = W_HEADER + (cs.n_params + is.n_params) * sizeof(float) + 4;
+    if (n != want) {
+        quamo_fail(n < want ? QUAMO_ERR_TRUNCATED : QUAMO_ERR_PARSE,
+                   "%s: %zu bytes, the header's shapes need exactly %zu", name, n, want);
+        return NULL;
+    }
+    uLong crc = crc32(crc32(0L, Z_NULL, 0), b, (uInt)(n - 4));
+    if ((uint32_t)crc != s_get32(b + n - 4)) {
+        quamo_fail(QUAMO_ERR_CRC, "%s: CRC32 mismatch (file corrupt)", name);
+        return NULL;
+    }
+    if (!s_limits_valid(&lim)) {
+        quamo_fail(QUAMO_ERR_PARSE, "%s: gain limits outside the stable box", name);
+        return NULL;
+    }
+    quamo_learn_model *m = s_model_alloc((int)d[1], (int)d[4], &lim);
+    if (!m) return NULL;
+    memcpy(m->ctrl_w, b + W_HEADER, cs.n_params * sizeof(float));
+    memcpy(m->init_w, b + W_HEADER + cs.n_params * sizeof(float), is.n_params * sizeof(float));
+    for (size_t k = 0; k < cs.n_params; k++)
+        if (!isfinite(m->ctrl_w[k])) {
+            quamo_fail(QUAMO_ERR_PARSE, "%s: ControlNet parameter %zu is not finite", name, k);
+            quamo_learn_model_destroy(&m);
+            return NULL;
+        }
+    for (size_t k = 0; k < is.n_params; k++)
+        if (!isfinite(m->init_w[k])) {
+            quamo_fail(QUAMO_ERR_PARSE, "%s: InitNet parameter %zu is not finite", name, k);
+            quamo_learn_model_destroy(&m);
+            return NULL;
+        }
+    return m;
+}
+
+quamo_learn_model *quamo_learn_model_load(const char *path)
+{
+    if (!path) {
+        quamo_fail(QUAMO_ERR_INVALID, "learn: load: NULL path");
+        return NULL;
+    }
+    FILE *f = fopen(path, "rb");
+    if (!f) {
+        quamo_fail(QUAMO_ERR_IO, "%s: cannot open: %s", path, strerror(errno));
+        return NULL;
+    }
+    /* bounded: two nets of width W_MAX_WIDTH are far below 512 MB */
+    const size_t cap = (size_t)512 << 20;
+    unsigned char *buf = NULL;
+    size_t n = 0, alloc = 0;
+    for (;;) {
+        if (n == alloc) {
+            if (alloc >= cap) {
+                fclose(f);
+                free(buf);
+                quamo_fail(QUAMO_ERR_TOO_BIG, "%s: larger than %zu bytes", path, cap);
+                return NULL;
+            }
+            alloc = alloc ? alloc * 2 : (size_t)1 << 20;
+            unsigned char *nb = realloc(buf, alloc);
+            if (!nb) {
+                fclose(f);
+                free(buf);
+                quamo_fail(QUAMO_ERR_NOMEM, "%s: no memory", path);
+                return NULL;
+            }
+            buf = nb;
+        }
+        size_t r = fread(buf + n, 1, alloc - n, f);
+        n += r;
+        if (r == 0) break;
+    }
+    int err = ferror(f);
+    fclose(f);
+    if (err) {
+        free(buf);
+        quamo_fail(QUAMO_ERR_IO, "%s: read error", path);
+        return NULL;
+    }
+    quamo_learn_model *m = s_parse(buf, n, path);
+    free(buf);
+    return m;
+}
+
+#ifdef QUAMO_HAVE_DEFAULT_WEIGHTS
+/* models/quamo_default.qmw, assembled into the library (CMakeLists.txt sets the path). */
+__asm__(".section .rodata\n"
+        ".balign 16\n"
+        ".global quamo_learn_default_weights\n"
+        "quamo_learn_default_weights:\n"
+        ".incbin \"" QUAMO_DEFAULT_WEIGHTS_PATH "\"\n"
+        ".global quamo_learn_default_weights_end\n"
+        "quamo_learn_default_weights_end:\n"
+        ".previous\n");
+extern const unsigned char quamo_learn_default_weights[];
+extern const unsigned char quamo_learn_default_weights_end[];
+#endif
+
+quamo_learn_model *quamo_learn_model_load_default(void)
+{
+    const char *env = getenv("QUAMO_WEIGHTS");
+    if (env && env[0]) return quamo_learn_model_load(env);
+#ifdef QUAMO_HAVE_DEFAULT_WEIGHTS
+    return s_parse(quamo_learn_default_weights,
+                   (size_t)(quamo_learn_default_weights_end - quamo_learn_default_weights),
+                   "embedded default weights");
+#else
+    quamo_fail(QUAMO_ERR_NOT_FOUND,
+               "learn: no default weights in this build (models/quamo_default.qmw absent at "
+               "build time) and QUAMO_WEIGHTS not set");
+    return NULL;
+#endif
+}
+
+/* ------------------------------------------------------------------ inference ----------- */
+
+struct quamo_learn_runner {
+    const quamo_learn_model *m;
+    int max;
+    float *x, *scratch, *out;
+};
+
+quamo_learn_runner *quamo_learn_runner_new(const quamo_learn_model *m, int max_tracks)
+{
+    if (!m || max_tracks < 1 || max_tracks > 4096) {
+        quamo_fail(QUAMO_ERR_INVALID, "learn: runner needs a model and 1..4096 tracks");
+        return NULL;
+    }
+    quamo_learn_runner *r = calloc(1, sizeof *r);
+    if (!r) return NULL;
+    size_t n = (size_t)max_tracks;
+    size_t w = (size_t)(m->ctrl.width > m->init.width ? m->ctrl.width : m->init.width);
+    r->m = m;
+    r->max = max_tracks;
+    r->x = calloc(n * LEARN_CTRL_IN, sizeof(float));
+    r->scratch = calloc(2 * n * w, sizeof(float));
+    r->out = calloc(n * LEARN_CTRL_OUT, sizeof(float));
+    if (!r->x || !r->scratch || !r->out) quamo_learn_runner_destroy(&r);
+    return r;
+}
+
+void quamo_learn_runner_destroy(quamo_learn_runner **self_p)
+{
+    if (!self_p || !*self_p) return;
+    free((*self_p)->x);
+    free((*self_p)->scratch);
+    free((*self_p)->out);
+    free(*self_p);
+    *self_p = NULL;
+}
+
+static void s_heads_from_float(const quamo_learn_limits *lim, const float *o, double dt,
+                               quamo_gains *g)
+{
+    double out[LEARN_CTRL_OUT];
+    for (int k = 0; k < LEARN_CTRL_OUT; k++) out[k] = (double)o[k];
+    learn_ctrl_heads(lim, out, dt, g);
+}
+
+static void s_features_float(const quamo_filter_state *st, const quamo_pose *ref, double dt,
+                             float *x)
+{
+    double f[LEARN_CTRL_IN];
+    learn_ctrl_features(st, ref, dt, f);
+    for (int k = 0; k < LEARN_CTRL_IN; k++) x[k] = (float)f[k];
+}
+
+int quamo_learn_gains(quamo_learn_runner *r, const quamo_filter_state *st, const quamo_pose *ref,
+                      double dt_s, quamo_gains *out)
+{
+    if (!(isfinite(dt_s) && dt_s > 0.0)) return -1;
+    s_features_float(st, ref, dt_s, r->x);
+    learn_mlp_forward_f1(&r->m->ctrl, r->m->ctrl_w, r->x, r->scratch, r->out);
+    s_heads_from_float(&r->m->lim, r->out, dt_s, out);
+    return 0;
+}
+
+int quamo_learn_gains_batch(quamo_learn_runner *r, int n, const quamo_filter_state *const st[],
+                            const quamo_pose *const ref[], const double dt_s[],
+                            quamo_gains *const out[])
+{
+    if (n < 1 || n > r->max) return -1;
+    for (int i = 0; i < n; i++)
+        if (!(isfinite(dt_s[i]) && dt_s[i] > 0.0)) return -1;
+    if (n == 1) return quamo_learn_gains(r, st[0], ref[0], dt_s[0], out[0]);
+    for (int i = 0; i < n; i++)
+        s_features_float(st[i], ref[i], dt_s[i], r->x + (size_t)i * LEARN_CTRL_IN);
+    learn_mlp_forward_fn(&r->m->ctrl, r->m->ctrl_w, n, r->x, r->scratch, r->out);
+    for (int i = 0; i < n; i++)
+        s_heads_from_float(&r->m->lim, r->out + (size_t)i * LEARN_CTRL_OUT, dt_s[i], out[i]);
+    return 0;
+}
+
+int quamo_learn_init_state(quamo_learn_runner *r, const quamo_pose *ref0, const quamo_pose *ref1,
+                           double dt_s, quamo_filter_state *st)
+{
+    if (!(isfinite(dt_s) && dt_s > 0.0)) return -1;
+    double f[LEARN_INIT_IN], out[LEARN_INIT_OUT];
+    learn_init_features(ref0, ref1, dt_s, f);
+    for (int k = 0; k < LEARN_INIT_IN; k++) r->x[k] = (float)f[k];
+    learn_mlp_forward_f1(&r->m->init, r->m->init_w, r->x, r->scratch, r->out);
+    for (int k = 0; k < LEARN_INIT_OUT; k++) out[k] = (double)r->out[k];
+    learn_init_heads(&r->m->lim, out, ref0, ref1, st);
+    return 0;
+}
+
+/* ------------------------------------------------------------------ a learned track ----- */
+
+void quamo_learn_track_reset(quamo_learn_track *t)
+{
+    memset(t, 0, sizeof *t);
+}
+
+static int s_pose_finite(const quamo_pose *p)
+{
+    for (int k = 0; k < 3; k++)
+        if (!isfinite(p->root[k])) return 0;
+    for (int j = 0; j < QUAMO_SMPL_JOINTS; j++)
+        for (int k = 0; k < 4; k++)
+            if (!isfinite(p->rot[j][k])) return 0;
+    return 1;
+}
+
+static void s_state_output(const quamo_filter_state *st, quamo_pose *out)
+{
+    memcpy(out->root, st->r, sizeof out->root);
+    memcpy(out->rot, st->q, sizeof out->rot);
+}
+
+int quamo_learn_track_step(quamo_learn_runner *r, quamo_learn_track *t, const quamo_pose *ref,
+                           double dt_s, const quamo_filter_config *cfg, quamo_pose *out)
+{
+    int use_accel = cfg ? cfg->use_accel : 1, use_bias = cfg ? cfg->use_bias : 1;
+    double gate = cfg ? cfg->gate : 0.8;
+    if (!s_pose_finite(ref)) return -1;
+    if (t->frames == 0) {
+        t->ref0 = *ref;
+        t->frames = 1;
+        if (out) *out = *ref;
+        return 0;
+    }
+    if (!(isfinite(dt_s) && dt_s > 0.0)) return -1;
+    if (t->frames == 1) {
+        quamo_learn_init_state(r, &t->ref0, ref, dt_s, &t->st);
+        t->frames = 2;
+    } else {
+        quamo_gains g;
+        quamo_learn_gains(r, &t->st, ref, dt_s, &g);
+        /* the step the nets were trained through (src/learn/ops.c), the math of filter.h */
+        learn_step(&t->st, ref, &g, dt_s, use_accel, use_bias, gate);
+        if (t->frames < 1000000) t->frames++;
+    }
+    if (out) s_state_output(&t->st, out);
+    return 0;
+}

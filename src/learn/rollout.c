@@ -1,0 +1,203 @@
+/* Batched rollout of the learned filter with loss and exact gradient (see rollout.h). */
+#include "learn/rollout.h"
+
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#define J QUAMO_SMPL_JOINTS
+
+int learn_rollout_alloc(learn_rollout *r, const learn_mlp_shape *cs, const learn_mlp_shape *is,
+                        const quamo_learn_limits *lim, int B, int T)
+{
+    memset(r, 0, sizeof *r);
+    if (B < 1 || T < 3 || B > 4096 || T > 100000) return -1;
+    size_t n = (size_t)B * (size_t)T;
+    r->B = B;
+    r->T = T;
+    r->cs = cs;
+    r->is = is;
+    r->lim = *lim;
+    r->w_kp = r->w_root = r->w_acc = 1.0;
+    r->use_accel = r->use_bias = 1;
+    r->gate = 0.8;
+    r->dt = calloc((size_t)B, sizeof *r->dt);
+    r->ref = calloc(n, sizeof *r->ref);
+    r->gt_pos = calloc(n, sizeof *r->gt_pos);
+    r->st = calloc(n, sizeof *r->st);
+    r->pos = calloc(n, sizeof *r->pos);
+    r->dpos = calloc(n, sizeof *r->dpos);
+    r->dout = calloc((size_t)B * (size_t)cs->n_out, sizeof(double));
+    r->dx = calloc((size_t)B * (size_t)cs->n_in, sizeof(double));
+    r->idout = calloc((size_t)B * (size_t)is->n_out, sizeof(double));
+    if (!r->dt || !r->ref || !r->gt_pos || !r->st || !r->pos || !r->dpos || !r->dout || !r->dx ||
+        !r->idout || learn_mlp_cache_alloc(&r->cc, cs, (int)n) != 0 ||
+        learn_mlp_cache_alloc(&r->ic, is, B) != 0) {
+        learn_rollout_free(r);
+        return -1;
+    }
+    return 0;
+}
+
+void learn_rollout_free(learn_rollout *r)
+{
+    free(r->dt); free(r->ref); free(r->gt_pos); free(r->st); free(r->pos); free(r->dpos);
+    free(r->dout); free(r->dx); free(r->idout);
+    learn_mlp_cache_free(&r->cc);
+    learn_mlp_cache_free(&r->ic);
+    memset(r, 0, sizeof *r);
+}
+
+/* A view of rows [row0, row0 + rows) of a cache. */
+static learn_mlp_cache s_view(const learn_mlp_cache *c, const learn_mlp_shape *s, int row0)
+{
+    learn_mlp_cache v = *c;
+    size_t w = (size_t)s->width * (size_t)row0;
+    v.x = c->x + (size_t)s->n_in * (size_t)row0;
+    v.n1 = c->n1 + w; v.y1 = c->y1 + w; v.z1 = c->z1 + w;
+    v.n2 = c->n2 + w; v.y2 = c->y2 + w; v.z2 = c->z2 + w;
+    v.rstd1 = c->rstd1 + row0; v.rstd2 = c->rstd2 + row0;
+    v.out = c->out + (size_t)s->n_out * (size_t)row0;
+    v.tmp1 = c->tmp1 + w; v.tmp2 = c->tmp2 + w;
+    return v;
+}
+
+static void s_pose_of_state(const quamo_filter_state *st, double root[3], double rot[][4])
+{
+    memcpy(root, st->r, 3 * sizeof(double));
+    memcpy(rot, st->q, J * 4 * sizeof(double));
+}
+
+learn_loss learn_rollout_forward(learn_rollout *r, const double *cp, const double *ip)
+{
+    const int B = r->B, T = r->T;
+    learn_loss L = {0, 0, 0, 0};
+    /* frame 0: raw reference; frame 1: InitNet */
+    for (int b = 0; b < B; b++) {
+        const quamo_pose *p0 = &r->ref[(size_t)b * T];
+        learn_fk(NULL, p0->root, p0->rot, r->pos[(size_t)b * T]);
+        learn_init_features(p0, p0 + 1, r->dt[b], r->ic.x + (size_t)b * r->is->n_in);
+    }
+    learn_mlp_forward_d(r->is, ip, B, &r->ic);
+    for (int b = 0; b < B; b++) {
+        size_t i = (size_t)b * T + 1;
+        learn_init_heads(&r->lim, r->ic.out + (size_t)b * r->is->n_out, &r->ref[i - 1],
+                         &r->ref[i], &r->st[i]);
+        double root[3], rot[J][4];
+        s_pose_of_state(&r->st[i], root, rot);
+        learn_fk(NULL, root, rot, r->pos[i]);
+    }
+    for (int t = 2; t < T; t++) {
+        learn_mlp_cache v = s_view(&r->cc, r->cs, t * B);
+        for (int b = 0; b < B; b++) {
+            size_t i = (size_t)b * T + (size_t)t;
+            learn_ctrl_features(&r->st[i - 1], &r->ref[i], r->dt[b],
+                                v.x + (size_t)b * r->cs->n_in);
+        }
+        learn_mlp_forward_d(r->cs, cp, B, &v);
+        for (int b = 0; b < B; b++) {
+            size_t i = (size_t)b * T + (size_t)t;
+            quamo_gains g;
+            learn_ctrl_heads(&r->lim, v.out + (size_t)b * r->cs->n_out, r->dt[b], &g);
+            r->st[i] = r->st[i - 1];
+            learn_step(&r->st[i], &r->ref[i], &g, r->dt[b], r->use_accel, r->use_bias, r->gate);
+            double root[3], rot[J][4];
+            s_pose_of_state(&r->st[i], root, rot);
+            learn_fk(NULL, root, rot, r->pos[i]);
+        }
+    }
+    /* loss and its gradient w.r.t. positions (kept for the backward) */
+    memset(r->dpos, 0, (size_t)B * (size_t)T * sizeof *r->dpos);
+    const double nkp = (double)B * (T - 1) * J * 3, nroot = (double)B * (T - 1) * 3,
+                 nacc = (double)B * (T - 2) * J * 3;
+    for (int b = 0; b < B; b++) {
+        for (int t = 1; t < T; t++) {
+            size_t i = (size_t)b * T + (size_t)t;
+            for (int j = 0; j < J; j++)
+                for (int k = 0; k < 3; k++) {
+                    double d = 1000.0 * (r->pos[i][j][k] - r->gt_pos[i][j][k]);
+                    double s = d > 0.0 ? 1.0 : (d < 0.0 ? -1.0 : 0.0);
+                    L.kp_mm += fabs(d) / nkp;
+                    r->dpos[i][j][k] += r->w_kp * 1000.0 * s / nkp;
+                    if (j == 0) {
+                        L.root_mm += fabs(d) / nroot;
+                        r->dpos[i][j][k] += r->w_root * 1000.0 * s / nroot;
+                    }
+                }
+        }
+        for (int t = 1; t < T - 1; t++) {
+            size_t i = (size_t)b * T + (size_t)t;
+            for (int j = 0; j < J; j++)
+                for (int k = 0; k < 3; k++) {
+                    double a = r->pos[i - 1][j][k] - 2.0 * r->pos[i][j][k] + r->pos[i + 1][j][k];
+                    double ag = r->gt_pos[i - 1][j][k] - 2.0 * r->gt_pos[i][j][k] +
+                                r->gt_pos[i + 1][j][k];
+                    double d = 1000.0 * (a - ag);
+                    double s = d > 0.0 ? 1.0 : (d < 0.0 ? -1.0 : 0.0);
+                    L.acc_mm += fabs(d) / nacc;
+                    double gsc = r->w_acc * 1000.0 * s / nacc;
+                    r->dpos[i - 1][j][k] += gsc; /* frame 0 is a constant: ignored below */
+                    r->dpos[i][j][k] -= 2.0 * gsc;
+                    r->dpos[i + 1][j][k] += gsc;
+                }
+        }
+    }
+    L.total = r->w_kp * L.kp_mm + r->w_root * L.root_mm + r->w_acc * L.acc_mm;
+    return L;
+}
+
+typedef struct {
+    double q[J][4], w[J][3], r[3], v[3];
+} s_dstate;
+
+void learn_rollout_backward(learn_rollout *r, const double *cp, const double *ip, int detach,
+                            double *cgrad, double *igrad)
+{
+    const int B = r->B, T = r->T;
+    s_dstate *ds = calloc((size_t)B, sizeof *ds);
+    if (!ds) return; /* training checks for NaN/zero gradients; this cannot corrupt state */
+    for (int t = T - 1; t >= 1; t--) {
+        /* loss at frame t through FK into the state at t */
+        for (int b = 0; b < B; b++) {
+            size_t i = (size_t)b * T + (size_t)t;
+            double root[3], rot[J][4];
+            s_pose_of_state(&r->st[i], root, rot);
+            learn_fk_backward(NULL, rot, r->dpos[i], ds[b].r, ds[b].q);
+        }
+        if (t == 1) {
+            for (int b = 0; b < B; b++) {
+                size_t i = (size_t)b * T + 1;
+                learn_init_heads_backward(&r->lim, r->ic.out + (size_t)b * r->is->n_out,
+                                          &r->ref[i], ds[b].q, ds[b].w, ds[b].v,
+                                          r->idout + (size_t)b * r->is->n_out);
+            }
+            /* InitNet's input is references only: no input gradient needed */
+            learn_mlp_backward_d(r->is, ip, B, &r->ic, r->idout, igrad, NULL);
+            break;
+        }
+        learn_mlp_cache v = s_view(&r->cc, r->cs, t * B);
+        for (int b = 0; b < B; b++) {
+            size_t i = (size_t)b * T + (size_t)t;
+            const double *out = v.out + (size_t)b * r->cs->n_out;
+            quamo_gains g, dg;
+            memset(&dg, 0, sizeof dg);
+            learn_ctrl_heads(&r->lim, out, r->dt[b], &g);
+            learn_step_backward(&r->st[i - 1], &r->ref[i], &g, r->dt[b], r->use_accel,
+                                r->use_bias, r->gate, ds[b].q, ds[b].w, ds[b].r, ds[b].v, &dg);
+            learn_ctrl_heads_backward(&r->lim, out, r->dt[b], &dg,
+                                      r->dout + (size_t)b * r->cs->n_out);
+        }
+        learn_mlp_backward_d(r->cs, cp, B, &v, r->dout, cgrad, detach ? NULL : r->dx);
+        for (int b = 0; b < B; b++) {
+            if (detach) {
+                memset(&ds[b], 0, sizeof ds[b]);
+                continue;
+            }
+            size_t i = (size_t)b * T + (size_t)t;
+            learn_ctrl_features_backward(&r->st[i - 1], &r->ref[i],
+                                         r->dx + (size_t)b * r->cs->n_in, ds[b].q, ds[b].w,
+                                         ds[b].r, ds[b].v);
+        }
+    }
+    free(ds);
+}

@@ -1,0 +1,53 @@
+/* rollout.h — a batch of B sequences × T frames through InitNet, ControlNet, the filter step
+ * and forward kinematics, with the training loss and its exact reverse-mode gradient.
+ *
+ * Frame 0 outputs the raw reference (a constant); frame 1 is InitNet's state from frames 0, 1;
+ * frames t ≥ 2 step the filter from the state at t−1 toward ref_t with ControlNet's gains.
+ * Loss (millimetres): w_kp · mean|P − G| over frames 1..T−1 and 24 joints × 3 axes
+ *                   + w_root · mean|r − r_gt| + w_acc · mean|ΔΔP − ΔΔG| over frames 1..T−2.
+ * There is no β term: the bodies are the neutral SMPL skeleton (docs/learn.md).
+ */
+#ifndef QUAMO_LEARN_ROLLOUT_H
+#define QUAMO_LEARN_ROLLOUT_H
+
+#include "learn/learn_internal.h"
+
+typedef struct {
+    double total, kp_mm, root_mm, acc_mm;
+} learn_loss;
+
+typedef struct {
+    int B, T;
+    const learn_mlp_shape *cs, *is;
+    quamo_learn_limits lim;
+    double w_kp, w_root, w_acc;
+    int use_accel, use_bias;
+    double gate;
+    /* inputs, filled by the caller: row b * T + t */
+    double *dt;                            /* B */
+    quamo_pose *ref;                       /* B × T noisy references */
+    double (*gt_pos)[QUAMO_SMPL_JOINTS][3]; /* B × T ground-truth joint positions (m) */
+    /* work */
+    quamo_filter_state *st;                /* B × T: state at frame t (t ≥ 1) */
+    double (*pos)[QUAMO_SMPL_JOINTS][3];   /* B × T output positions */
+    double (*dpos)[QUAMO_SMPL_JOINTS][3];  /* B × T loss gradient w.r.t. pos */
+    learn_mlp_cache cc;                    /* ControlNet activations, row t * B + b */
+    learn_mlp_cache ic;                    /* InitNet activations, row b */
+    double *dout, *dx, *idout;
+} learn_rollout;
+
+/* Allocates a rollout for B sequences of T >= 3 frames; loss weights and filter switches
+ * are set to the defaults (1, 1, 1; accel and bias on; gate 0.8). Returns 0 or -1. */
+int learn_rollout_alloc(learn_rollout *r, const learn_mlp_shape *cs, const learn_mlp_shape *is,
+                        const quamo_learn_limits *lim, int B, int T);
+void learn_rollout_free(learn_rollout *r);
+
+/* Forward pass with parameters cp (ControlNet) and ip (InitNet); returns the loss. */
+learn_loss learn_rollout_forward(learn_rollout *r, const double *cp, const double *ip);
+
+/* Backward of the last forward: accumulates into cgrad, igrad. detach = 1 cuts the gradient
+ * between frames (each step sees its incoming state as a constant: the warm-up mode). */
+void learn_rollout_backward(learn_rollout *r, const double *cp, const double *ip, int detach,
+                            double *cgrad, double *igrad);
+
+#endif
