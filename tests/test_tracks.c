@@ -612,8 +612,50 @@ static void test_steady_and_no_alloc(void)
     quamo_tracks_destroy(&t);
 }
 
+/* Two producers' track 0 are two tracks; the info view reports per-track counts. */
+static void test_source_keys_and_info(void)
+{
+    quamo_tracks_config cfg;
+    quamo_tracks_config_default(&cfg);
+    s_recorder rec;
+    s_log_capture cap;
+    quamo_tracks *t = s_make(&cfg, &rec, &cap);
+    quamo_track_frame f;
+    quamo_track_result res;
+    int64_t p = 10000000;
+    for (int i = 0; i < 10; i++) {
+        s_frame(&f, 0, (uint64_t)i, T0 + i * p);
+        f.source_key = 111;
+        CHECK(quamo_tracks_push(t, &f, 0, NULL, &res) == QUAMO_OK, "source A frame %d", i);
+        s_frame(&f, 0, (uint64_t)i, T0 + i * p + p / 2); /* interleaved stamps */
+        f.source_key = 222;
+        CHECK(quamo_tracks_push(t, &f, 0, NULL, &res) == QUAMO_OK && (i == 0) == res.started,
+              "source B frame %d not out of order against A", i);
+    }
+    s_frame(&f, 0, 9, T0 + 9 * p);
+    f.source_key = 111;
+    quamo_tracks_push(t, &f, 0, NULL, &res); /* a duplicate on A */
+    quamo_tracks_counters c;
+    quamo_tracks_counters_get(t, &c);
+    CHECK(c.active_tracks == 2 && c.count[QUAMO_TRACK_DROP_OUT_OF_ORDER] == 0, "two tracks");
+    quamo_track_info info[2];
+    CHECK(quamo_tracks_info(t, 0, &info[0]) == 0 && quamo_tracks_info(t, 1, &info[1]) == 0 &&
+              quamo_tracks_info(t, 2, &info[0]) == -1 && quamo_tracks_info(t, -1, &info[0]) == -1,
+          "info by index");
+    quamo_tracks_info(t, 0, &info[0]);
+    CHECK(info[0].source_key == 111 && info[0].frames == 10 && info[0].started == 1 &&
+              info[0].rejected == 1 && fabs(info[0].last_dt_s - p * 1e-9) < 1e-15 &&
+              info[0].gains == &rec.gains && info[0].last_stamp_ns == T0 + 9 * p,
+          "track A info (frames %llu rejected %llu)", (unsigned long long)info[0].frames,
+          (unsigned long long)info[0].rejected);
+    CHECK(info[1].source_key == 222 && info[1].frames == 10 && info[1].rejected == 0,
+          "track B info");
+    quamo_tracks_destroy(&t);
+}
+
 int main(void)
 {
+    test_source_keys_and_info();
     test_config();
     test_dt_from_stamps();
     test_start_and_gap();

@@ -92,6 +92,8 @@ typedef struct {
 /* One frame as the manager sees it, whatever carried it. */
 typedef struct {
     uint32_t track_id;
+    uint64_t source_key; /* with track_id, names the track: e.g. a hash of the producer name,
+                            so two producers' track 0 are two tracks; 0 is a valid key */
     uint64_t seq;      /* producer's sequence number */
     uint64_t epoch;    /* producer instance (e.g. its start time); 0 = unknown, never compared */
     int64_t stamp_ns;  /* capture time, producer's clock */
@@ -174,8 +176,27 @@ void quamo_tracks_note(quamo_tracks *self, quamo_track_event ev, int64_t now_ns,
 /* Copies the counters into dest. */
 void quamo_tracks_counters_get(const quamo_tracks *self, quamo_tracks_counters *dest);
 
-/* The filter state of track_id, or NULL when it has no slot. Valid until the next push. */
+/* The filter state of track_id (source_key 0), or NULL when it has no slot. Valid until the
+ * next push. */
 const quamo_filter_state *quamo_tracks_state(const quamo_tracks *self, uint32_t track_id);
+
+/* What the manager knows about one track, for diagnostics. */
+typedef struct {
+    uint32_t track_id;
+    uint64_t source_key;
+    uint64_t frames;        /* frames output on this track since its slot was taken */
+    uint64_t started;       /* (re)initializations: first frame, gaps, restarts, resyncs */
+    uint64_t rejected;      /* frames dropped or rejected after the slot was found */
+    double last_dt_s;       /* dt of the last step (0 after a start) */
+    int64_t last_stamp_ns;
+    const quamo_gains *gains; /* gains of the last step, NULL before one; valid until the
+                                 next push */
+    const quamo_filter_state *state;
+} quamo_track_info;
+
+/* Fills info for the index-th occupied slot (0 ≤ index < active_tracks, in slot order).
+ * Returns 0, or -1 when index is out of range. */
+int quamo_tracks_info(const quamo_tracks *self, int index, quamo_track_info *info);
 
 /* Forgets every track (counters kept). */
 void quamo_tracks_clear(quamo_tracks *self);

@@ -17,6 +17,10 @@
 typedef struct {
     int used;
     uint32_t id;
+    uint64_t key;
+    uint64_t frames, started, rejected;
+    double last_dt_s;
+    const quamo_gains *gains;
     uint64_t last_seq;
     uint64_t epoch;
     int64_t last_stamp_ns;
@@ -166,8 +170,29 @@ void quamo_tracks_counters_get(const quamo_tracks *self, quamo_tracks_counters *
 const quamo_filter_state *quamo_tracks_state(const quamo_tracks *self, uint32_t track_id)
 {
     for (int i = 0; i < self->cfg.capacity; i++)
-        if (self->tracks[i].used && self->tracks[i].id == track_id) return &self->tracks[i].state;
+        if (self->tracks[i].used && self->tracks[i].id == track_id && self->tracks[i].key == 0)
+            return &self->tracks[i].state;
     return NULL;
+}
+
+int quamo_tracks_info(const quamo_tracks *self, int index, quamo_track_info *info)
+{
+    if (index < 0) return -1;
+    for (int i = 0; i < self->cfg.capacity; i++) {
+        const s_track *t = &self->tracks[i];
+        if (!t->used || index--) continue;
+        info->track_id = t->id;
+        info->source_key = t->key;
+        info->frames = t->frames;
+        info->started = t->started;
+        info->rejected = t->rejected;
+        info->last_dt_s = t->last_dt_s;
+        info->last_stamp_ns = t->last_stamp_ns;
+        info->gains = t->gains;
+        info->state = &t->state;
+        return 0;
+    }
+    return -1;
 }
 
 static int64_t s_log_clock_ns(int64_t now_ns)
@@ -264,10 +289,11 @@ static quamo_track_event s_validate(const quamo_tracks *self, const quamo_pose *
     return verdict;
 }
 
-static s_track *s_find(quamo_tracks *self, uint32_t id)
+static s_track *s_find(quamo_tracks *self, uint32_t id, uint64_t key)
 {
     for (int i = 0; i < self->cfg.capacity; i++)
-        if (self->tracks[i].used && self->tracks[i].id == id) return &self->tracks[i];
+        if (self->tracks[i].used && self->tracks[i].id == id && self->tracks[i].key == key)
+            return &self->tracks[i];
     return NULL;
 }
 
@@ -343,13 +369,14 @@ quamo_err quamo_tracks_push(quamo_tracks *self, const quamo_track_frame *frame, 
     if (r.repaired) s_event(self, QUAMO_TRACK_REPAIR_RENORMALIZED, now_ns, id, seq, NULL);
 
     /* 3. the track; a new one starts at this frame */
-    s_track *t = s_find(self, id);
+    s_track *t = s_find(self, id, frame->source_key);
     int start = 0;
     if (!t) {
         t = s_claim(self, now_ns, id, seq);
         memset(t, 0, sizeof *t);
         t->used = 1;
         t->id = id;
+        t->key = frame->source_key;
         start = 1;
     } else {
         /* 4. producer restarts */
@@ -374,6 +401,7 @@ quamo_err quamo_tracks_push(quamo_tracks *self, const quamo_track_frame *frame, 
         quamo_track_event stale = QUAMO_TRACK_FRAME_FILTERED;
         if (frame->stamp_ns == t->last_stamp_ns) {
             r.outcome = QUAMO_TRACK_DROP_DUPLICATE;
+            t->rejected++;
             s_event(self, r.outcome, now_ns, id, seq, NULL);
             return s_finish(result, &r, QUAMO_ERR_AGAIN);
         }
@@ -390,6 +418,7 @@ quamo_err quamo_tracks_push(quamo_tracks *self, const quamo_track_frame *frame, 
                 start = 1;
             } else {
                 t->stale_streak++;
+                t->rejected++;
                 r.outcome = stale;
                 s_event(self, stale, now_ns, id, seq, NULL);
                 return s_finish(result,
@@ -414,6 +443,9 @@ quamo_err quamo_tracks_push(quamo_tracks *self, const quamo_track_frame *frame, 
         quamo_filter_init(&t->state, &ref);
         if (out) quamo_filter_output(&t->state, out);
         s_accept(self, t, frame, now_ns);
+        t->frames++;
+        t->started++;
+        t->last_dt_s = 0;
         r.started = 1;
         s_event(self, QUAMO_TRACK_FRAME_FILTERED, now_ns, id, seq, NULL);
         return s_finish(result, &r, QUAMO_OK);
@@ -424,15 +456,20 @@ quamo_err quamo_tracks_push(quamo_tracks *self, const quamo_track_frame *frame, 
         self->provider(self->provider_user, id, &t->state, &ref, dt_s, &self->scratch);
     if (!gains) {
         r.outcome = QUAMO_TRACK_REJECT_GAINS;
+        t->rejected++;
         s_event(self, r.outcome, now_ns, id, seq, NULL);
         return s_finish(result, &r, QUAMO_ERR_INVALID);
     }
     if (quamo_filter_step(&t->state, &ref, gains, dt_s, &self->cfg.filter, out) != 0) {
         r.outcome = QUAMO_TRACK_REJECT_FILTER;
+        t->rejected++;
         s_event(self, r.outcome, now_ns, id, seq, NULL);
         return s_finish(result, &r, QUAMO_ERR_INVALID);
     }
     s_accept(self, t, frame, now_ns);
+    t->frames++;
+    t->last_dt_s = dt_s;
+    t->gains = gains;
     r.dt_s = dt_s;
     r.gains = gains;
     s_event(self, QUAMO_TRACK_FRAME_FILTERED, now_ns, id, seq, NULL);
