@@ -1,0 +1,89 @@
+/* quamo/pipeline.h — the glue of the live pose pipeline, shared by quamo-filter, the compare
+ * consumer, the fuzzer and the benchmark so that they decode and encode poses by one code path
+ * (this is what makes "live output = offline filtering of the same input" hold bit for bit).
+ *
+ * It is the one library module where msg/ (the wire) meets filter/ (the track manager): it
+ * turns a BodyPose payload into a quamo_track_frame with *raw* values (no value validation:
+ * NaN, zero and non-unit quaternions are the track manager's to count and repair, with its
+ * tighter renormalization tolerance) and a filtered pose back into a BodyPose with the input's
+ * header, stamp unchanged, and one trace hop appended. Also: a latency recorder with
+ * percentiles for the node's diagnostics and the benchmark. No allocation per message.
+ */
+#ifndef QUAMO_PIPELINE_H
+#define QUAMO_PIPELINE_H
+
+#include "quamo/msg.h"
+#include "quamo/tracks.h"
+
+#include <stddef.h>
+#include <stdint.h>
+
+/* One decoded pose message: the header (with its trace), the frame for the track manager and
+ * the fields passed through to the output unchanged. */
+typedef struct {
+    quamo_header header;
+    quamo_track_frame frame;   /* track_id, source_key, seq, stamp_ns, pose (raw values) */
+    float confidence[QUAMO_SMPL_JOINTS];
+    int has_confidence;        /* 24 values in [0, 1] present (else dropped, not rejected) */
+    float betas[QUAMO_BETAS_MAX];
+    size_t n_betas;
+} quamo_pose_input;
+
+/* Returns the FNV-1a 64-bit hash of source ("" and NULL hash alike): the track manager's
+ * source_key, so that equal names give equal tracks in every process. */
+uint64_t quamo_pipeline_source_key(const char *source);
+
+/* Decodes data[size] (a BodyPose) into dest through arena. Payloads above max_payload are
+ * refused before unpacking. Returns QUAMO_TRACK_FRAME_IN on success, else the wire-level
+ * kind: QUAMO_TRACK_OVERSIZED (payload or arena bound), QUAMO_TRACK_MALFORMED (unpack failed,
+ * no header, header fields too long, root_translation not 3 values),
+ * QUAMO_TRACK_WRONG_JOINT_COUNT (rotations not 96 floats); detail (may be NULL) receives a
+ * one-line reason. dest is unspecified on failure. */
+quamo_track_event quamo_pipeline_decode(quamo_arena *arena, const uint8_t *data, size_t size,
+                                        size_t max_payload, quamo_pose_input *dest,
+                                        char *detail, size_t detail_size);
+
+/* Encodes pose as a BodyPose into buf[capacity]: header = in->header (stamp_ns, seq, source,
+ * track_id, trace copied) plus the hop (node, recv_ns, send time); confidence and betas from
+ * in. When the trace is already full the oldest hop after the producer's is dropped. The send
+ * time is read right before packing and returned in *send_ns (may be NULL).
+ * Returns QUAMO_OK with *size_out set, or QUAMO_ERR_TOO_BIG. */
+quamo_err quamo_pipeline_encode(const quamo_pose_input *in, const quamo_pose *pose,
+                                const char *node, int64_t recv_ns, uint8_t *buf,
+                                size_t capacity, size_t *size_out, int64_t *send_ns);
+
+/* Encodes a producer's message (player, fuzzer): header (stamp_ns, seq, source, track_id)
+ * with the producer's hop (node, stamp_ns, now), pose as floats, no confidence. */
+quamo_err quamo_pipeline_encode_source(const char *source, const char *node, uint32_t track_id,
+                                       uint64_t seq, int64_t stamp_ns, const quamo_pose *pose,
+                                       uint8_t *buf, size_t capacity, size_t *size_out);
+
+/* Rounds every value of src to float32 and back (what the wire does). dest may alias src. */
+void quamo_pipeline_pose_to_float(const quamo_pose *src, quamo_pose *dest);
+
+/* ---- latency recorder ---- */
+
+typedef struct quamo_latency quamo_latency;
+
+/* Keeps up to capacity samples (ns) per period; more are counted but not kept (the percentiles
+ * then describe the first capacity samples of the period). Caller owns the result. */
+quamo_latency *quamo_latency_new(size_t capacity);
+void quamo_latency_destroy(quamo_latency **self_p);
+
+/* Records one sample. No allocation. */
+void quamo_latency_add(quamo_latency *self, int64_t ns);
+
+/* Samples recorded since the last reset. */
+uint64_t quamo_latency_count(const quamo_latency *self);
+
+/* p50, p99 and max (ns) of the samples since the last reset (0 when none); sorts in place, so
+ * call it once per period, not per frame. Any output pointer may be NULL. */
+void quamo_latency_summary(quamo_latency *self, int64_t *p50, int64_t *p99, int64_t *max);
+
+/* The q-quantile (0..1, nearest rank) after quamo_latency_summary sorted the samples. */
+int64_t quamo_latency_quantile(const quamo_latency *self, double q);
+
+/* Forgets the samples. */
+void quamo_latency_reset(quamo_latency *self);
+
+#endif

@@ -1,0 +1,216 @@
+/* Pose pipeline glue: BodyPose <-> track frames with raw values, trace hops, latency stats. */
+#include "quamo/pipeline.h"
+
+#include <math.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+uint64_t quamo_pipeline_source_key(const char *source)
+{
+    uint64_t h = 14695981039346656037ull;
+    for (const unsigned char *p = (const unsigned char *)(source ? source : ""); *p; p++) {
+        h ^= *p;
+        h *= 1099511628211ull;
+    }
+    return h;
+}
+
+static quamo_track_event s_why(quamo_track_event ev, char *detail, size_t n, const char *fmt,
+                               ...) __attribute__((format(printf, 4, 5)));
+static quamo_track_event s_why(quamo_track_event ev, char *detail, size_t n, const char *fmt,
+                               ...)
+{
+    if (detail && n) {
+        va_list ap;
+        va_start(ap, fmt);
+        vsnprintf(detail, n, fmt, ap);
+        va_end(ap);
+    }
+    return ev;
+}
+
+quamo_track_event quamo_pipeline_decode(quamo_arena *arena, const uint8_t *data, size_t size,
+                                        size_t max_payload, quamo_pose_input *dest,
+                                        char *detail, size_t detail_size)
+{
+    if (detail && detail_size) detail[0] = '\0';
+    if (size > max_payload)
+        return s_why(QUAMO_TRACK_OVERSIZED, detail, detail_size,
+                     "payload of %zu bytes, at most %zu accepted", size, max_payload);
+    quamo_err err = QUAMO_OK;
+    Quamo__BodyPose *bp = (Quamo__BodyPose *)quamo_msg_unpack(&quamo__body_pose__descriptor,
+                                                              arena, data, size, &err);
+    if (!bp) {
+        if (err == QUAMO_ERR_TOO_BIG)
+            return s_why(QUAMO_TRACK_OVERSIZED, detail, detail_size,
+                         "payload of %zu bytes needs more than the %zu-byte unpack arena", size,
+                         quamo_arena_capacity(arena));
+        return s_why(QUAMO_TRACK_MALFORMED, detail, detail_size,
+                     "%zu bytes are not a quamo.BodyPose", size);
+    }
+    if (!bp->header)
+        return s_why(QUAMO_TRACK_MALFORMED, detail, detail_size,
+                     "BodyPose without header (%zu bytes)", size);
+    if (quamo_header_from_proto(bp->header, &dest->header) != QUAMO_OK)
+        return s_why(QUAMO_TRACK_MALFORMED, detail, detail_size,
+                     "header: %s", quamo_last_error());
+    if (bp->n_rotations != 4 * QUAMO_SMPL_JOINTS)
+        return s_why(QUAMO_TRACK_WRONG_JOINT_COUNT, detail, detail_size,
+                     "rotations has %zu floats, expected %zu (24 joints x w,x,y,z)",
+                     bp->n_rotations, (size_t)4 * QUAMO_SMPL_JOINTS);
+    if (bp->n_root_translation != 3)
+        return s_why(QUAMO_TRACK_MALFORMED, detail, detail_size,
+                     "root_translation has %zu floats, expected %zu", bp->n_root_translation,
+                     (size_t)3);
+    quamo_track_frame *f = &dest->frame;
+    f->track_id = dest->header.track_id;
+    f->source_key = quamo_pipeline_source_key(dest->header.source);
+    f->seq = dest->header.seq;
+    f->epoch = 0;
+    f->stamp_ns = dest->header.stamp_ns;
+    for (int j = 0; j < QUAMO_SMPL_JOINTS; j++)
+        for (int k = 0; k < 4; k++) f->pose.rot[j][k] = (double)bp->rotations[4 * j + k];
+    for (int k = 0; k < 3; k++) f->pose.root[k] = (double)bp->root_translation[k];
+    dest->has_confidence = 0;
+    if (bp->n_confidence == QUAMO_SMPL_JOINTS) {
+        dest->has_confidence = 1;
+        for (int j = 0; j < QUAMO_SMPL_JOINTS; j++) {
+            float c = bp->confidence[j];
+            if (!(c >= 0.0f && c <= 1.0f)) dest->has_confidence = 0;
+            dest->confidence[j] = c;
+        }
+    }
+    dest->n_betas = 0;
+    if (bp->n_betas <= QUAMO_BETAS_MAX) {
+        int ok = 1;
+        for (size_t i = 0; i < bp->n_betas; i++) ok &= isfinite(bp->betas[i]) != 0;
+        if (ok) {
+            memcpy(dest->betas, bp->betas, bp->n_betas * sizeof(float));
+            dest->n_betas = bp->n_betas;
+        }
+    }
+    return QUAMO_TRACK_FRAME_IN;
+}
+
+void quamo_pipeline_pose_to_float(const quamo_pose *src, quamo_pose *dest)
+{
+    for (int j = 0; j < QUAMO_SMPL_JOINTS; j++)
+        for (int k = 0; k < 4; k++) dest->rot[j][k] = (double)(float)src->rot[j][k];
+    for (int k = 0; k < 3; k++) dest->root[k] = (double)(float)src->root[k];
+}
+
+quamo_err quamo_pipeline_encode(const quamo_pose_input *in, const quamo_pose *pose,
+                                const char *node, int64_t recv_ns, uint8_t *buf,
+                                size_t capacity, size_t *size_out, int64_t *send_ns)
+{
+    quamo_pose_msg m;
+    quamo_pose_msg_init(&m);
+    m.header = in->header;
+    if (m.header.n_trace >= QUAMO_TRACE_MAX) {
+        /* keep the producer's hop (the capture) and the newest ones */
+        memmove(&m.header.trace[1], &m.header.trace[2],
+                (QUAMO_TRACE_MAX - 2) * sizeof m.header.trace[0]);
+        m.header.n_trace = QUAMO_TRACE_MAX - 1;
+    }
+    m.pose = *pose;
+    if (in->has_confidence) {
+        memcpy(m.confidence, in->confidence, sizeof m.confidence);
+        m.has_confidence = 1;
+    }
+    memcpy(m.betas, in->betas, in->n_betas * sizeof(float));
+    m.n_betas = in->n_betas;
+    int64_t now = quamo_clock_realtime_ns();
+    quamo_err err = quamo_header_append_hop(&m.header, node, recv_ns, now);
+    if (err != QUAMO_OK) return err;
+    if (send_ns) *send_ns = now;
+    return quamo_pose_msg_encode(&m, buf, capacity, size_out);
+}
+
+quamo_err quamo_pipeline_encode_source(const char *source, const char *node, uint32_t track_id,
+                                       uint64_t seq, int64_t stamp_ns, const quamo_pose *pose,
+                                       uint8_t *buf, size_t capacity, size_t *size_out)
+{
+    quamo_pose_msg m;
+    quamo_pose_msg_init(&m);
+    quamo_header_init(&m.header, stamp_ns, seq, source, track_id);
+    m.pose = *pose;
+    quamo_err err = quamo_header_append_hop(&m.header, node, stamp_ns, 0);
+    if (err != QUAMO_OK) return err;
+    return quamo_pose_msg_encode(&m, buf, capacity, size_out);
+}
+
+/* ---- latency recorder ---- */
+
+struct quamo_latency {
+    size_t capacity, n;
+    uint64_t count;
+    int64_t max;
+    int64_t v[];
+};
+
+quamo_latency *quamo_latency_new(size_t capacity)
+{
+    if (capacity == 0 || capacity > ((size_t)1 << 28)) {
+        quamo_fail(QUAMO_ERR_INVALID, "latency capacity %zu: expected 1..2^28", capacity);
+        return NULL;
+    }
+    quamo_latency *self = malloc(sizeof *self + capacity * sizeof(int64_t));
+    if (!self) {
+        quamo_fail(QUAMO_ERR_NOMEM, "latency recorder of %zu samples", capacity);
+        return NULL;
+    }
+    self->capacity = capacity;
+    quamo_latency_reset(self);
+    return self;
+}
+
+void quamo_latency_destroy(quamo_latency **self_p)
+{
+    if (!self_p || !*self_p) return;
+    free(*self_p);
+    *self_p = NULL;
+}
+
+void quamo_latency_add(quamo_latency *self, int64_t ns)
+{
+    self->count++;
+    if (ns > self->max) self->max = ns;
+    if (self->n < self->capacity) self->v[self->n++] = ns;
+}
+
+uint64_t quamo_latency_count(const quamo_latency *self)
+{
+    return self->count;
+}
+
+static int s_cmp_i64(const void *a, const void *b)
+{
+    int64_t x = *(const int64_t *)a, y = *(const int64_t *)b;
+    return (x > y) - (x < y);
+}
+
+int64_t quamo_latency_quantile(const quamo_latency *self, double q)
+{
+    if (self->n == 0) return 0;
+    double r = ceil(q * (double)self->n);
+    size_t i = r < 1 ? 0 : (size_t)r - 1;
+    if (i >= self->n) i = self->n - 1;
+    return self->v[i];
+}
+
+void quamo_latency_summary(quamo_latency *self, int64_t *p50, int64_t *p99, int64_t *max)
+{
+    qsort(self->v, self->n, sizeof self->v[0], s_cmp_i64);
+    if (p50) *p50 = quamo_latency_quantile(self, 0.5);
+    if (p99) *p99 = quamo_latency_quantile(self, 0.99);
+    if (max) *max = self->n ? self->max : 0;
+}
+
+void quamo_latency_reset(quamo_latency *self)
+{
+    self->n = 0;
+    self->count = 0;
+    self->max = 0;
+}
