@@ -1,0 +1,73 @@
+/* quamo/mocap.h — real motion-capture files -> SMPL-24 clips (local rotations + root).
+ *
+ * Formats (one reader per file in src/mocap/): BVH (.bvh), ASF/AMC (.amc; the skeleton is the
+ * .asf beside it named by the part before the first '_': 02_09.amc -> 02.asf), DeepMimic
+ * humanoid3d JSON (.txt/.json; offsets from characters/humanoid3d.txt), the AMP humanoid CSV
+ * (.csv with xyzw quaternions; amp_humanoid_skeleton.json beside it) and the plain pose CSV
+ * (quamo/posecsv.h). Every source is converted the same way: the source's own forward
+ * kinematics to world joint positions and segment rotations, its axes and length unit to the
+ * SMPL frame (+y up, metres), a joint correspondence to SMPL-24, then the direction-alignment IK
+ * (quamo/align.h) with a rest-pose calibration. docs/mocap.md lists the correspondences.
+ * Clips keep the file's native rate; resample with quamo_clip_resample.
+ */
+#ifndef QUAMO_MOCAP_H
+#define QUAMO_MOCAP_H
+
+#include "quamo/clip.h"
+#include "quamo/common.h"
+
+typedef struct {
+    double unit_m;   /* metres per file length unit; 0 = from the file (ASF units) or detected
+                        from the rest-pose height (BVH: m, cm, inches, CMU 0.45-inch units) */
+    int skip_frames; /* leading frames to drop; -1 = detect a T-pose lead-in (BVH, AMC) */
+    double rate_hz;  /* AMC only: the take's rate (the file has none); 0 = 120 (CMU) */
+} quamo_mocap_options;
+
+typedef struct {
+    char format[16];        /* "bvh", "amc", "deepmimic", "ampcsv", "posecsv" */
+    double unit_m;          /* length unit used */
+    int up_axis;            /* source up axis before conversion: 1 = +y, 2 = +z */
+    int lead_in_skipped;    /* leading frames dropped */
+    int source_frames;      /* frames in the file */
+    int source_joints;      /* joints in the source skeleton */
+    double source_height_m; /* rest-pose vertical extent of the source's joints, metres */
+    double root_scale;      /* SMPL leg length / source leg length, applied to the root */
+    double max_residual_deg; /* largest per-frame mean residual */
+} quamo_mocap_info;
+
+/* Fills opt with the defaults: unit_m 0, skip_frames -1, rate_hz 0. */
+void quamo_mocap_options_default(quamo_mocap_options *opt);
+
+/* Loads path as an SMPL-24 clip, choosing the reader by extension (.bvh, .amc, .txt/.json =
+ * DeepMimic, .csv = AMP CSV when its header looks like one, else the pose CSV). The clip keeps
+ * the native rate; clip->name is the file stem, clip->residual_deg the mean bone-direction
+ * residual of the conversion. Returns NULL on failure with quamo_last_error naming file:line
+ * and what was expected. Caller owns the result. */
+quamo_clip *quamo_mocap_load(const char *path);
+
+/* As quamo_mocap_load with options (NULL = defaults); info (may be NULL) receives what was
+ * detected. Caller owns the result. */
+quamo_clip *quamo_mocap_load_with(const char *path, const quamo_mocap_options *opt,
+                                  quamo_mocap_info *info);
+
+/* Lists loadable files: path itself when it is a file, else the loadable files in the folder
+ * (not recursive; .bvh, .amc, DeepMimic .txt/.json, .csv except skeleton files), sorted by
+ * name. On success *paths is a caller-owned array of *count caller-owned strings (free with
+ * quamo_mocap_list_free); returns 0, or -1 with quamo_last_error set. */
+int quamo_mocap_list(const char *path, char ***paths, int *count);
+
+/* Frees a list from quamo_mocap_list and sets *paths = NULL. Safe on NULL. */
+void quamo_mocap_list_free(char ***paths, int count);
+
+/* The readers, for callers that know the format. opt/info as above (may be NULL).
+ * asf_path, character_path, skeleton_path: NULL = find beside the file. Caller owns results. */
+quamo_clip *quamo_bvh_load(const char *path, const quamo_mocap_options *opt,
+                           quamo_mocap_info *info);
+quamo_clip *quamo_amc_load(const char *amc_path, const char *asf_path,
+                           const quamo_mocap_options *opt, quamo_mocap_info *info);
+quamo_clip *quamo_deepmimic_load(const char *path, const char *character_path,
+                                 const quamo_mocap_options *opt, quamo_mocap_info *info);
+quamo_clip *quamo_ampcsv_load(const char *path, const char *skeleton_path,
+                              const quamo_mocap_options *opt, quamo_mocap_info *info);
+
+#endif

@@ -1,0 +1,327 @@
+/* Direction-alignment IK: target world joint positions -> SMPL-24 local rotations.
+ * The method is described in quamo/align.h. */
+#include "quamo/align.h"
+#include "quamo/quat.h"
+
+#include <math.h>
+#include <string.h>
+
+#define J QUAMO_SMPL_JOINTS
+#define RAD2DEG (180.0 / 3.14159265358979323846)
+
+/* children of each joint in SMPL order (at most 3) */
+typedef struct {
+    int n;
+    int c[3];
+} kids;
+
+static void s_children(kids out[J])
+{
+    memset(out, 0, sizeof(kids) * J);
+    for (int j = 1; j < J; j++) {
+        kids *k = &out[quamo_smpl_parents[j]];
+        k->c[k->n++] = j;
+    }
+}
+
+static void v_sub(const double a[3], const double b[3], double d[3])
+{
+    for (int k = 0; k < 3; k++) d[k] = a[k] - b[k];
+}
+static void v_add(const double a[3], const double b[3], double d[3])
+{
+    for (int k = 0; k < 3; k++) d[k] = a[k] + b[k];
+}
+static double v_dot(const double a[3], const double b[3])
+{
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+}
+static double v_norm(const double a[3])
+{
+    return sqrt(v_dot(a, a));
+}
+static void v_cross(const double a[3], const double b[3], double d[3])
+{
+    double t[3] = {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2],
+                   a[0] * b[1] - a[1] * b[0]};
+    memcpy(d, t, sizeof t);
+}
+
+/* Orthonormal frame (columns e1, e2, e3) from a primary and a secondary direction.
+ * Returns -1 when they are (nearly) parallel or zero. */
+static int s_frame(const double a[3], const double b[3], double m[9])
+{
+    double na = v_norm(a);
+    if (!(na > 1e-12)) return -1;
+    double e1[3] = {a[0] / na, a[1] / na, a[2] / na};
+    double p = v_dot(b, e1);
+    double e2[3] = {b[0] - p * e1[0], b[1] - p * e1[1], b[2] - p * e1[2]};
+    double n2 = v_norm(e2), nb = v_norm(b);
+    if (!(n2 > 1e-6 * (nb > 1e-12 ? nb : 1.0)) || !(nb > 1e-12)) return -1;
+    for (int k = 0; k < 3; k++) e2[k] /= n2;
+    double e3[3];
+    v_cross(e1, e2, e3);
+    for (int r = 0; r < 3; r++) {
+        m[r * 3 + 0] = e1[r];
+        m[r * 3 + 1] = e2[r];
+        m[r * 3 + 2] = e3[r];
+    }
+    return 0;
+}
+
+/* World rotation g with g*ra ∥ ta exactly and g*rb as close to tb as possible (TRIAD). */
+static int s_two_directions(const double ra[3], const double rb[3], const double ta[3],
+                            const double tb[3], double g[4])
+{
+    double fr[9], ft[9], m[9];
+    if (s_frame(ra, rb, fr) || s_frame(ta, tb, ft)) return -1;
+    for (int r = 0; r < 3; r++)
+        for (int c = 0; c < 3; c++) {
+            double s = 0;
+            for (int k = 0; k < 3; k++) s += ft[r * 3 + k] * fr[c * 3 + k];
+            m[r * 3 + c] = s;
+        }
+    quamo_quat_from_mat3(m, g);
+    return 0;
+}
+
+/* g = (minimal rotation taking base*r to t) ⊗ base. */
+static void s_swing(const double base[4], const double r[3], const double t[3], double g[4])
+{
+    double br[3], s[4];
+    quamo_quat_rotate(base, r, br);
+    if (quamo_quat_from_two_vectors(br, t, s) != 0) {
+        quamo_quat_copy(base, g);
+        return;
+    }
+    quamo_quat_mul(s, base, g);
+    quamo_quat_normalize(g, g);
+}
+
+void quamo_align_target_clear(quamo_align_target *target)
+{
+    memset(target, 0, sizeof *target);
+    for (int j = 0; j < J; j++) quamo_quat_identity(target->hint[j]);
+}
+
+typedef struct {
+    double r[3]; /* rest vector in joint j's local frame */
+    double t[3]; /* target world vector */
+    int side;    /* -1 right, +1 left, 0 centre (from the SMPL mirror table) */
+} bone_target;
+
+static int s_side(int j)
+{
+    if (quamo_smpl_mirror[j] == j) return 0;
+    /* SMPL names: left_* come first in each pair */
+    return strncmp(quamo_smpl_names[j], "left", 4) == 0 ? 1 : -1;
+}
+
+static int s_targets(const double (*off)[3], const quamo_align_target *tg, const kids *ks,
+                     int j, const double start[3], bone_target out[9])
+{
+    int n = 0;
+    for (int i = 0; i < ks[j].n; i++) {
+        int c = ks[j].c[i];
+        if (tg->known[c]) {
+            memcpy(out[n].r, off[c], sizeof out[n].r);
+            v_sub(tg->pos[c], start, out[n].t);
+            out[n].side = s_side(c);
+            n++;
+            continue;
+        }
+        for (int g = 0; g < ks[c].n; g++) {
+            int gc = ks[c].c[g];
+            if (!tg->known[gc]) continue;
+            v_add(off[c], off[gc], out[n].r);
+            v_sub(tg->pos[gc], start, out[n].t);
+            out[n].side = s_side(c) ? s_side(c) : s_side(gc);
+            n++;
+        }
+    }
+    return n;
+}
+
+/* Hinge axis of the joint after j in j's rest frame (knee: +x; left elbow: -y; right: +y), for
+ * the bend-plane twist; 0 when j is not a limb root. */
+static int s_hinge(int j, int *mid, int *end, double axis[3])
+{
+    axis[0] = axis[1] = axis[2] = 0.0;
+    switch (j) {
+    case QUAMO_LEFT_HIP: *mid = QUAMO_LEFT_KNEE; *end = QUAMO_LEFT_ANKLE; axis[0] = 1; return 1;
+    case QUAMO_RIGHT_HIP: *mid = QUAMO_RIGHT_KNEE; *end = QUAMO_RIGHT_ANKLE; axis[0] = 1; return 1;
+    case QUAMO_LEFT_SHOULDER:
+        *mid = QUAMO_LEFT_ELBOW; *end = QUAMO_LEFT_WRIST; axis[1] = -1; return 1;
+    case QUAMO_RIGHT_SHOULDER:
+        *mid = QUAMO_RIGHT_ELBOW; *end = QUAMO_RIGHT_WRIST; axis[1] = 1; return 1;
+    default: return 0;
+    }
+}
+
+quamo_err quamo_align_solve(const quamo_body *body, const quamo_align_target *tg,
+                            quamo_pose *pose, quamo_align_stats *stats)
+{
+    const double(*off)[3] = body ? body->offsets : quamo_smpl_offsets_m;
+    for (int j = 0; j < J; j++) {
+        if (!tg->known[j]) continue;
+        for (int k = 0; k < 3; k++)
+            if (!isfinite(tg->pos[j][k]))
+                return quamo_fail(QUAMO_ERR_INVALID, "align: target %s is not finite",
+                                  quamo_smpl_names[j]);
+    }
+    if (!tg->known[QUAMO_LEFT_HIP] || !tg->known[QUAMO_RIGHT_HIP])
+        return quamo_fail(QUAMO_ERR_INVALID, "align: both hips must be known (pelvis frame)");
+    kids ks[J];
+    s_children(ks);
+    double g[J][4], x[J][3];
+
+    /* pelvis: hip line exact, then the spine direction from the hips' midpoint */
+    {
+        const double *pl = tg->pos[QUAMO_LEFT_HIP], *pr = tg->pos[QUAMO_RIGHT_HIP];
+        double ta[3], ra[3], mid_t[3], mid_r[3], tb[3] = {0, 1, 0}, rb[3] = {0, 1, 0};
+        v_sub(pl, pr, ta);
+        v_sub(off[QUAMO_LEFT_HIP], off[QUAMO_RIGHT_HIP], ra);
+        for (int k = 0; k < 3; k++) {
+            mid_t[k] = 0.5 * (pl[k] + pr[k]);
+            mid_r[k] = 0.5 * (off[QUAMO_LEFT_HIP][k] + off[QUAMO_RIGHT_HIP][k]);
+        }
+        int up = -1; /* spine1, else spine2 through it */
+        if (tg->known[QUAMO_SPINE1]) up = QUAMO_SPINE1;
+        else if (tg->known[QUAMO_SPINE2]) up = QUAMO_SPINE2;
+        if (up >= 0) {
+            v_sub(tg->pos[up], mid_t, tb);
+            double r[3];
+            memcpy(r, off[QUAMO_SPINE1], sizeof r);
+            if (up == QUAMO_SPINE2) v_add(r, off[QUAMO_SPINE2], r);
+            v_sub(r, mid_r, rb);
+        }
+        if (s_two_directions(ra, rb, ta, tb, g[0]) != 0) {
+            if (tg->has_hint[0]) s_swing(tg->hint[0], ra, ta, g[0]);
+            else {
+                double id[4] = {1, 0, 0, 0};
+                s_swing(id, ra, ta, g[0]);
+            }
+        }
+        if (tg->known[0]) memcpy(x[0], tg->pos[0], sizeof x[0]);
+        else {
+            double m[3];
+            quamo_quat_rotate(g[0], mid_r, m);
+            v_sub(mid_t, m, x[0]);
+        }
+    }
+
+    for (int j = 1; j < J; j++) {
+        int p = quamo_smpl_parents[j];
+        double d[3];
+        quamo_quat_rotate(g[p], off[j], d);
+        v_add(x[p], d, x[j]);
+        const double *start = tg->known[j] ? tg->pos[j] : x[j];
+        bone_target bt[9];
+        int n = s_targets(off, tg, ks, j, start, bt);
+        const double *base = tg->has_hint[j] ? tg->hint[j] : g[p];
+        if (n >= 2) {
+            /* main (centre) bone exact, left-right vector for the twist */
+            int c = -1, l = -1, r = -1;
+            for (int i = 0; i < n; i++) {
+                if (bt[i].side == 0 && c < 0) c = i;
+                if (bt[i].side > 0 && l < 0) l = i;
+                if (bt[i].side < 0 && r < 0) r = i;
+            }
+            int ok = -1;
+            if (l >= 0 && r >= 0) {
+                double rl[3], tl[3];
+                v_sub(bt[l].r, bt[r].r, rl);
+                v_sub(bt[l].t, bt[r].t, tl);
+                if (c >= 0) ok = s_two_directions(bt[c].r, rl, bt[c].t, tl, g[j]);
+                else ok = s_two_directions(rl, bt[l].r, tl, bt[l].t, g[j]);
+            } else {
+                ok = s_two_directions(bt[0].r, bt[1].r, bt[0].t, bt[1].t, g[j]);
+            }
+            if (ok != 0) s_swing(base, bt[0].r, bt[0].t, g[j]);
+        } else if (n == 1) {
+            s_swing(base, bt[0].r, bt[0].t, g[j]);
+            int mid, end;
+            double axis[3];
+            if (!tg->has_hint[j] && s_hinge(j, &mid, &end, axis) && tg->known[mid] &&
+                tg->known[end] && tg->known[j]) {
+                /* twist from the bend plane, faded in as the limb bends (straight = ambiguous) */
+                double u[3], v[3], nrm[3];
+                v_sub(tg->pos[mid], tg->pos[j], u);
+                v_sub(tg->pos[end], tg->pos[mid], v);
+                v_cross(u, v, nrm);
+                double nu = v_norm(u), nv = v_norm(v);
+                double s = nu > 0 && nv > 0 ? v_norm(nrm) / (nu * nv) : 0.0;
+                double w = (s - 0.15) / 0.2;
+                if (w > 1) w = 1;
+                if (w > 0) {
+                    double gb[4];
+                    if (s_two_directions(bt[0].r, axis, bt[0].t, nrm, gb) == 0)
+                        quamo_quat_slerp(g[j], gb, w, g[j]);
+                }
+            }
+        } else {
+            quamo_quat_copy(base, g[j]);
+        }
+        quamo_quat_normalize(g[j], g[j]);
+    }
+
+    memcpy(pose->root, x[0], sizeof pose->root);
+    quamo_quat_standardize(g[0], pose->rot[0]);
+    for (int j = 1; j < J; j++) {
+        double inv[4], l[4];
+        quamo_quat_conj(g[quamo_smpl_parents[j]], inv);
+        quamo_quat_mul(inv, g[j], l);
+        quamo_quat_normalize(l, l);
+        quamo_quat_standardize(l, pose->rot[j]);
+    }
+    if (stats) quamo_align_residual(body, tg, pose, stats);
+    return QUAMO_OK;
+}
+
+void quamo_align_residual(const quamo_body *body, const quamo_align_target *tg,
+                          const quamo_pose *pose, quamo_align_stats *stats)
+{
+    double x[J][3];
+    quamo_smpl_fk(body, pose, x, NULL);
+    double sum = 0, mx = 0;
+    int n = 0;
+    for (int j = 1; j < J; j++) {
+        if (!tg->known[j]) continue;
+        int a = quamo_smpl_parents[j];
+        while (a >= 0 && !tg->known[a]) a = quamo_smpl_parents[a];
+        if (a < 0) continue;
+        double t[3], f[3];
+        v_sub(tg->pos[j], tg->pos[a], t);
+        v_sub(x[j], x[a], f);
+        double nt = v_norm(t), nf = v_norm(f);
+        if (nt < 1e-6 || nf < 1e-9) continue;
+        double c = v_dot(t, f) / (nt * nf);
+        if (c > 1) c = 1;
+        if (c < -1) c = -1;
+        double ang = acos(c) * RAD2DEG;
+        sum += ang;
+        if (ang > mx) mx = ang;
+        n++;
+    }
+    stats->bones = n;
+    stats->residual_deg = n ? sum / n : 0.0;
+    stats->max_residual_deg = mx;
+}
+
+void quamo_align_bone_scales(const quamo_align_target *tg, double scale[J])
+{
+    scale[0] = 1.0;
+    for (int j = 1; j < J; j++) {
+        scale[j] = 1.0;
+        int p = quamo_smpl_parents[j];
+        if (!tg->known[j] || !tg->known[p]) continue;
+        double d[3];
+        v_sub(tg->pos[j], tg->pos[p], d);
+        double ref = v_norm(quamo_smpl_offsets_m[j]);
+        if (ref < 1e-9) continue;
+        double s = v_norm(d) / ref;
+        if (s < 0.5) s = 0.5;
+        if (s > 2.0) s = 2.0;
+        scale[j] = s;
+    }
+}

@@ -1,0 +1,262 @@
+/* AMP humanoid CSV (IsaacGymEnvs motions as text) -> SMPL-24 clip.
+ *
+ * "# fps=60 frames=154 ... quaternion order xyzw ..." comment, a header
+ * root_x,root_y,root_z,<body>_qx,<body>_qy,<body>_qz,<body>_qw,... and one row per frame:
+ * root translation (metres, Z-up) and each body's local quaternion in xyzw order (pelvis =
+ * global). The skeleton (names, parents, local translations) is amp_humanoid_skeleton.json
+ * beside the CSV. Z-up, x forward, y to the left.
+ */
+#include "mocap/frames.h"
+#include "mocap/humanoid.h"
+#include "mocap/json.h"
+#include "mocap/retarget.h"
+#include "mocap/text.h"
+#include "quamo/mocap.h"
+#include "quamo/quat.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#define MAX_BODIES 64
+
+typedef struct {
+    char name[64];
+    int parent;
+    double t[3];
+} amp_body;
+
+static int s_skeleton(const char *path, amp_body *bs, int *n)
+{
+    quamo_text t;
+    quamo_json_doc doc;
+    memset(&doc, 0, sizeof doc);
+    int rc = -1;
+    if (quamo_text_open(&t, path) != QUAMO_OK) return -1;
+    if (quamo_json_parse(t.data, t.name, &doc) != QUAMO_OK) goto done;
+    const quamo_json *nm = quamo_json_get(doc.root, "node_names");
+    const quamo_json *pa = quamo_json_get(doc.root, "parent_indices");
+    const quamo_json *tr = quamo_json_get(doc.root, "local_translation_m");
+    if (!nm || !pa || !tr || nm->type != QJ_ARRAY || pa->type != QJ_ARRAY ||
+        tr->type != QJ_ARRAY || nm->count < 2 || nm->count > MAX_BODIES ||
+        pa->count != nm->count || tr->count != nm->count) {
+        quamo_fail(QUAMO_ERR_PARSE,
+                   "%s: expected arrays node_names, parent_indices, local_translation_m of equal "
+                   "length 2..%d",
+                   t.name, MAX_BODIES);
+        goto done;
+    }
+    for (int i = 0; i < nm->count; i++) {
+        const quamo_json *s = quamo_json_at(nm, i), *p = quamo_json_at(pa, i),
+                         *v = quamo_json_at(tr, i);
+        if (s->type != QJ_STRING || p->type != QJ_NUMBER || v->type != QJ_ARRAY || v->count != 3) {
+            quamo_fail(QUAMO_ERR_PARSE, "%s:%d: body %d: expected a name, a parent index and 3 numbers",
+                       t.name, s->line, i);
+            goto done;
+        }
+        int par = (int)p->number;
+        if (par != p->number || par >= i || (i == 0) != (par < 0) || par < -1) {
+            quamo_fail(QUAMO_ERR_PARSE, "%s:%d: body %d: parent %g must come before it (root -1 first)",
+                       t.name, p->line, i, p->number);
+            goto done;
+        }
+        snprintf(bs[i].name, sizeof bs[i].name, "%s", s->string);
+        bs[i].parent = par;
+        for (int k = 0; k < 3; k++) {
+            const quamo_json *c = quamo_json_at(v, k);
+            if (c->type != QJ_NUMBER) {
+                quamo_fail(QUAMO_ERR_PARSE, "%s:%d: body %d translation: expected numbers", t.name,
+                           c->line, i);
+                goto done;
+            }
+            bs[i].t[k] = c->number;
+        }
+    }
+    *n = nm->count;
+    rc = 0;
+done:
+    quamo_json_free(&doc);
+    quamo_text_close(&t);
+    return rc;
+}
+
+/* v: 3 root + 4n xyzw, or NULL for the rest pose */
+static void s_fk(const amp_body *bs, int n, const double *v, double (*pos)[3], double (*rot)[4])
+{
+    for (int i = 0; i < n; i++) {
+        double q[4] = {1, 0, 0, 0};
+        if (v) {
+            const double *x = v + 3 + 4 * i;
+            double wxyz[4] = {x[3], x[0], x[1], x[2]};
+            quamo_quat_normalize(wxyz, q);
+        }
+        int p = bs[i].parent;
+        if (p < 0) {
+            if (v) memcpy(pos[0], v, 3 * sizeof(double));
+            else memcpy(pos[0], bs[0].t, 3 * sizeof(double));
+            quamo_quat_copy(q, rot[0]);
+            continue;
+        }
+        double d[3];
+        quamo_quat_rotate(rot[p], bs[i].t, d);
+        for (int c = 0; c < 3; c++) pos[i][c] = pos[p][c] + d[c];
+        quamo_quat_mul(rot[p], q, rot[i]);
+    }
+}
+
+quamo_clip *quamo_ampcsv_load(const char *path, const char *skeleton_path,
+                              const quamo_mocap_options *opt, quamo_mocap_info *info)
+{
+    quamo_clip *clip = NULL;
+    quamo_text t;
+    memset(&t, 0, sizeof t);
+    quamo_frames fr;
+    memset(&fr, 0, sizeof fr);
+    amp_body bs[MAX_BODIES];
+    double pos[MAX_BODIES][3], rot[MAX_BODIES][4], vals[3 + 4 * MAX_BODIES];
+    char buf[4096];
+    quamo_retarget *rt = malloc(sizeof *rt);
+    int n = 0;
+    if (!rt) {
+        quamo_fail(QUAMO_ERR_NOMEM, "%s: out of memory", path);
+        return NULL;
+    }
+    if (!skeleton_path) {
+        char dir[2048];
+        quamo_text_dirname(path, dir, sizeof dir);
+        snprintf(buf, sizeof buf, "%s/amp_humanoid_skeleton.json", dir);
+        FILE *f = fopen(buf, "rb");
+        if (!f) {
+            quamo_fail(QUAMO_ERR_NOT_FOUND, "%s: missing skeleton: expected %s beside it", path, buf);
+            goto fail;
+        }
+        fclose(f);
+        skeleton_path = buf;
+    }
+    if (s_skeleton(skeleton_path, bs, &n) != 0) goto fail;
+    const char *names[MAX_BODIES];
+    for (int i = 0; i < n; i++) names[i] = bs[i].name;
+    quamo_retarget_init(rt, n);
+    /* Z-up, x forward, y left -> SMPL: x left, y up, z forward */
+    const double m[9] = {0, 1, 0, 0, 0, 1, 1, 0, 0};
+    quamo_quat_from_mat3(m, rt->axes);
+    if (quamo_humanoid_map(rt, names, n, 0, quamo_text_basename(skeleton_path)) != 0) goto fail;
+    s_fk(bs, n, NULL, pos, rot);
+    if (quamo_retarget_calibrate(rt, (const double(*)[3])pos, (const double(*)[4])rot,
+                                 quamo_text_basename(skeleton_path)) != QUAMO_OK)
+        goto fail;
+
+    if (quamo_text_open(&t, path) != QUAMO_OK) goto fail;
+    const char *name = t.name;
+    double rate = opt && opt->rate_hz > 0 ? opt->rate_hz : 0;
+    int width = 3 + 4 * n, header = 0, xyzw = 0;
+    char *line;
+    char *field[3 + 4 * MAX_BODIES + 1];
+    while ((line = quamo_text_next_line(&t))) {
+        char *s = quamo_text_skip_space(line);
+        if (!*s) continue;
+        if (*s == '#') {
+            const char *fps = strstr(s, "fps=");
+            if (fps && !(rate > 0)) rate = strtod(fps + 4, NULL);
+            if (strstr(s, "xyzw")) xyzw = 1;
+            if (strstr(s, "wxyz")) {
+                quamo_fail(QUAMO_ERR_UNSUPPORTED, "%s:%d: says wxyz: this reader expects AMP's xyzw",
+                           name, t.line);
+                goto fail;
+            }
+            continue;
+        }
+        int nf = 0;
+        char *p = s;
+        while (1) {
+            char *comma = strchr(p, ',');
+            if (comma) *comma = '\0';
+            if (nf <= width) field[nf] = quamo_text_skip_space(p);
+            nf++;
+            if (!comma) break;
+            p = comma + 1;
+        }
+        if (!header) {
+            static const char *const root[3] = {"root_x", "root_y", "root_z"};
+            static const char comp[4] = {'x', 'y', 'z', 'w'};
+            for (int c = 0; c < width; c++) {
+                char want[96];
+                if (c < 3) snprintf(want, sizeof want, "%s", root[c]);
+                else snprintf(want, sizeof want, "%s_q%c", bs[(c - 3) / 4].name, comp[(c - 3) % 4]);
+                if (c >= nf || strcmp(field[c], want)) {
+                    quamo_fail(QUAMO_ERR_PARSE, "%s:%d:%d: header: expected column '%s', found '%s'",
+                               name, t.line, c + 1, want, c < nf ? field[c] : "end of line");
+                    goto fail;
+                }
+            }
+            if (nf != width) {
+                quamo_fail(QUAMO_ERR_PARSE, "%s:%d: header has %d columns, expected %d", name,
+                           t.line, nf, width);
+                goto fail;
+            }
+            header = 1;
+            xyzw = 1; /* the column names say so */
+            continue;
+        }
+        if (nf != width) {
+            quamo_fail(QUAMO_ERR_PARSE, "%s:%d: row has %d fields, expected %d", name, t.line, nf,
+                       width);
+            goto fail;
+        }
+        for (int c = 0; c < width; c++)
+            if (quamo_text_parse_double(field[c], &vals[c]) != 0) {
+                quamo_fail(QUAMO_ERR_PARSE, "%s:%d:%d: expected a number, found '%s'", name, t.line,
+                           c + 1, field[c]);
+                goto fail;
+            }
+        for (int b = 0; b < n; b++) {
+            double nq = quamo_quat_norm(vals + 3 + 4 * b);
+            if (fabs(nq - 1) > 0.1) {
+                quamo_fail(QUAMO_ERR_INVALID, "%s:%d:%d: body %s quaternion norm %g: expected unit xyzw",
+                           name, t.line, 4 + 4 * b, bs[b].name, nq);
+                goto fail;
+            }
+        }
+        if (!(rate > 0) || rate > 10000) {
+            quamo_fail(QUAMO_ERR_PARSE, "%s:%d: no frame rate: expected a '# fps=N' comment first",
+                       name, t.line);
+            goto fail;
+        }
+        s_fk(bs, n, vals, pos, rot);
+        quamo_pose pose;
+        double res;
+        if (quamo_retarget_frame(rt, (const double(*)[3])pos, (const double(*)[4])rot, &pose,
+                                 &res) != QUAMO_OK) {
+            quamo_fail(QUAMO_ERR_INVALID, "%s:%d: %s", name, t.line, quamo_last_error());
+            goto fail;
+        }
+        if (quamo_frames_push(&fr, &pose, fr.n / rate, res, 0.0) != 0) {
+            quamo_fail(QUAMO_ERR_NOMEM, "%s: out of memory", name);
+            goto fail;
+        }
+    }
+    if (!header || fr.n == 0) {
+        quamo_fail(QUAMO_ERR_TRUNCATED, "%s:%d: expected a header and at least one row", name, t.line);
+        goto fail;
+    }
+    (void)xyzw;
+    quamo_mocap_options o;
+    quamo_mocap_options_default(&o);
+    if (opt) o = *opt;
+    if (o.skip_frames < 0) o.skip_frames = 0;
+    clip = quamo_frames_to_clip(&fr, path, rate, &o, 0, info);
+    if (clip && info) {
+        snprintf(info->format, sizeof info->format, "ampcsv");
+        info->unit_m = 1.0;
+        info->up_axis = 2;
+        info->source_joints = n;
+        info->source_height_m = rt->source_height_m;
+        info->root_scale = rt->root_scale;
+    }
+fail:
+    free(rt);
+    quamo_frames_free(&fr);
+    quamo_text_close(&t);
+    return clip;
+}

@@ -1,0 +1,478 @@
+/* ASF/AMC reader -> SMPL-24 clip.
+ *
+ * ASF: the :units section (length L: metres = x * 0.0254 / L, CMU's 0.45; angle deg|rad), the
+ * root's order/axis/orientation, per-bone direction, length, axis + order, dof subsets of
+ * rx ry rz, the :hierarchy. A bone's world rotation is G = G_parent C M C^-1 with C the axis
+ * rotation and M the dof rotation, each applied in its written order (first written, first
+ * applied: "XYZ" = Rz Ry Rx); its end = start + G (direction * length). CRLF is fine.
+ * AMC: ":FULLY-SPECIFIED", ":DEGREES"/":RADIANS", then per frame a frame number and one line per
+ * bone with its dof values. The AMC file has no rate: opt->rate_hz, else 120 Hz (CMU).
+ */
+#include "mocap/frames.h"
+#include "mocap/retarget.h"
+#include "mocap/text.h"
+#include "quamo/mocap.h"
+#include "quamo/quat.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#define MAX_BONES 256
+#define NAME_LEN 64
+#define PI 3.14159265358979323846
+
+typedef struct {
+    char name[NAME_LEN];
+    int parent;        /* bone index; 0 = root */
+    double dir[3];     /* unit direction in the world rest frame */
+    double length;     /* ASF units */
+    double c[4], cinv[4];
+    int ndof;
+    int dof[6];        /* 0..2 rx ry rz; 3..5 tx ty tz (root only) */
+    int seen;          /* AMC: seen in the current frame */
+    double val[6];
+} asf_bone;
+
+typedef struct {
+    asf_bone b[MAX_BONES]; /* b[0] = root */
+    int n;
+    double length_unit;    /* ASF "length" */
+    int degrees;
+} asf;
+
+#define PFAIL(...) (quamo_fail(QUAMO_ERR_PARSE, __VA_ARGS__), -1)
+
+static int s_find(const asf *a, const char *name)
+{
+    for (int i = 0; i < a->n; i++)
+        if (!strcmp(a->b[i].name, name)) return i;
+    return -1;
+}
+
+/* rotation from three angles applied in the written axis order (first written, first applied) */
+static int s_euler(const double ang[3], const char *order, int degrees, double q[4])
+{
+    quamo_quat_identity(q);
+    for (int i = 0; i < 3; i++) {
+        char c = order[i];
+        int ax = c == 'X' || c == 'x' ? 0 : c == 'Y' || c == 'y' ? 1 : c == 'Z' || c == 'z' ? 2 : -1;
+        if (ax < 0) return -1;
+        double axis[3] = {0, 0, 0}, r[4];
+        axis[ax] = 1;
+        quamo_quat_from_axis_angle(axis, degrees ? ang[i] * PI / 180.0 : ang[i], r);
+        quamo_quat_mul(r, q, q);
+    }
+    return 0;
+}
+
+static int s_dof_code(const char *s)
+{
+    static const char *const n[6] = {"rx", "ry", "rz", "tx", "ty", "tz"};
+    for (int i = 0; i < 6; i++)
+        if (!strcasecmp(s, n[i])) return i;
+    return -1;
+}
+
+static int s_parse_asf(asf *a, quamo_text *t)
+{
+    memset(a, 0, sizeof *a);
+    a->length_unit = 1.0;
+    a->degrees = 1;
+    a->n = 1;
+    snprintf(a->b[0].name, NAME_LEN, "root");
+    a->b[0].parent = -1;
+    quamo_quat_identity(a->b[0].c);
+    quamo_quat_identity(a->b[0].cinv);
+    /* default root order */
+    a->b[0].ndof = 6;
+    const int def[6] = {3, 4, 5, 0, 1, 2};
+    memcpy(a->b[0].dof, def, sizeof def);
+    char *tok[16];
+    char section[32] = "";
+    asf_bone *cur = NULL;
+    int hier = 0, saw_bonedata = 0, saw_hier = 0;
+    char *line;
+    double root_orient[3] = {0, 0, 0};
+    char root_axis[4] = "XYZ";
+    while ((line = quamo_text_next_line(t))) {
+        char *s = quamo_text_skip_space(line);
+        if (!*s || *s == '#') continue;
+        if (*s == ':') {
+            int m = quamo_text_split(s, tok, 15);
+            snprintf(section, sizeof section, "%s", tok[0] + 1);
+            if (!strcmp(section, "bonedata")) saw_bonedata = 1;
+            if (!strcmp(section, "hierarchy")) saw_hier = 1;
+            if (m >= 2 && !strcmp(section, "name")) continue;
+            continue;
+        }
+        int m = quamo_text_split(s, tok, 15);
+        if (m > 15) m = 15;
+        if (!strcmp(section, "units")) {
+            if (m >= 2 && !strcmp(tok[0], "length")) {
+                if (quamo_text_parse_double(tok[1], &a->length_unit) != 0 || !(a->length_unit > 0))
+                    return PFAIL("%s:%d: expected a positive number after 'length' in :units",
+                                 t->name, t->line);
+            } else if (m >= 2 && !strcmp(tok[0], "angle")) {
+                if (!strcasecmp(tok[1], "deg")) a->degrees = 1;
+                else if (!strcasecmp(tok[1], "rad")) a->degrees = 0;
+                else return PFAIL("%s:%d: expected 'angle deg' or 'angle rad'", t->name, t->line);
+            }
+        } else if (!strcmp(section, "root")) {
+            if (!strcmp(tok[0], "order")) {
+                if (m != 7) return PFAIL("%s:%d: expected 6 entries after root 'order'", t->name, t->line);
+                for (int i = 0; i < 6; i++) {
+                    int c = s_dof_code(tok[i + 1]);
+                    if (c < 0)
+                        return PFAIL("%s:%d: root order: expected TX..RZ, found '%s'", t->name,
+                                     t->line, tok[i + 1]);
+                    a->b[0].dof[i] = c;
+                }
+            } else if (!strcmp(tok[0], "axis")) {
+                if (m != 2 || strlen(tok[1]) != 3)
+                    return PFAIL("%s:%d: expected 'axis XYZ' (3 letters) in :root", t->name, t->line);
+                memcpy(root_axis, tok[1], 4);
+            } else if (!strcmp(tok[0], "orientation")) {
+                if (m != 4 || quamo_text_parse_double(tok[1], &root_orient[0]) ||
+                    quamo_text_parse_double(tok[2], &root_orient[1]) ||
+                    quamo_text_parse_double(tok[3], &root_orient[2]))
+                    return PFAIL("%s:%d: expected 3 numbers after root 'orientation'", t->name, t->line);
+            }
+        } else if (!strcmp(section, "bonedata")) {
+            if (!strcmp(tok[0], "begin")) {
+                if (cur) return PFAIL("%s:%d: 'begin' inside a bone: expected 'end'", t->name, t->line);
+                if (a->n == MAX_BONES)
+                    return PFAIL("%s:%d: more than %d bones", t->name, t->line, MAX_BONES - 1);
+                cur = &a->b[a->n++];
+                memset(cur, 0, sizeof *cur);
+                cur->parent = -1;
+                quamo_quat_identity(cur->c);
+                quamo_quat_identity(cur->cinv);
+                cur->length = -1;
+            } else if (!cur) {
+                return PFAIL("%s:%d: expected 'begin' in :bonedata, found '%s'", t->name, t->line, tok[0]);
+            } else if (!strcmp(tok[0], "end")) {
+                if (!cur->name[0]) return PFAIL("%s:%d: bone without a name", t->name, t->line);
+                if (cur->length < 0)
+                    return PFAIL("%s:%d: bone %s has no length", t->name, t->line, cur->name);
+                cur = NULL;
+            } else if (!strcmp(tok[0], "name")) {
+                if (m != 2) return PFAIL("%s:%d: expected 'name <bone>'", t->name, t->line);
+                if (s_find(a, tok[1]) >= 0)
+                    return PFAIL("%s:%d: bone %s defined twice", t->name, t->line, tok[1]);
+                snprintf(cur->name, NAME_LEN, "%s", tok[1]);
+            } else if (!strcmp(tok[0], "direction")) {
+                double v[3];
+                if (m != 4 || quamo_text_parse_double(tok[1], &v[0]) ||
+                    quamo_text_parse_double(tok[2], &v[1]) || quamo_text_parse_double(tok[3], &v[2]))
+                    return PFAIL("%s:%d: expected 3 numbers after 'direction'", t->name, t->line);
+                double nv = sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+                for (int k = 0; k < 3; k++) cur->dir[k] = nv > 0 ? v[k] / nv : 0;
+            } else if (!strcmp(tok[0], "length")) {
+                if (m != 2 || quamo_text_parse_double(tok[1], &cur->length) || cur->length < 0)
+                    return PFAIL("%s:%d: expected a length >= 0", t->name, t->line);
+            } else if (!strcmp(tok[0], "axis")) {
+                double v[3];
+                if (m != 5 || quamo_text_parse_double(tok[1], &v[0]) ||
+                    quamo_text_parse_double(tok[2], &v[1]) ||
+                    quamo_text_parse_double(tok[3], &v[2]) || strlen(tok[4]) != 3 ||
+                    s_euler(v, tok[4], a->degrees, cur->c) != 0)
+                    return PFAIL("%s:%d: expected 'axis <3 numbers> <order like XYZ>'", t->name, t->line);
+                quamo_quat_conj(cur->c, cur->cinv);
+            } else if (!strcmp(tok[0], "dof")) {
+                if (m < 2 || m > 4)
+                    return PFAIL("%s:%d: expected 1 to 3 of rx ry rz after 'dof'", t->name, t->line);
+                cur->ndof = m - 1;
+                for (int i = 1; i < m; i++) {
+                    int c = s_dof_code(tok[i]);
+                    if (c < 0 || c > 2)
+                        return quamo_fail(QUAMO_ERR_UNSUPPORTED,
+                                          "%s:%d: dof '%s' on bone %s: only rx, ry, rz are supported",
+                                          t->name, t->line, tok[i], cur->name), -1;
+                    for (int k = 1; k < i; k++)
+                        if (cur->dof[k - 1] == c)
+                            return PFAIL("%s:%d: dof %s twice", t->name, t->line, tok[i]);
+                    cur->dof[i - 1] = c;
+                }
+            }
+            /* id, limits and their continuation lines: not needed */
+        } else if (!strcmp(section, "hierarchy")) {
+            if (!strcmp(tok[0], "begin")) {
+                hier = 1;
+                continue;
+            }
+            if (!strcmp(tok[0], "end")) {
+                hier = 0;
+                continue;
+            }
+            if (!hier) return PFAIL("%s:%d: expected 'begin' in :hierarchy", t->name, t->line);
+            int p = s_find(a, tok[0]);
+            if (p < 0)
+                return PFAIL("%s:%d: hierarchy names unknown bone '%s'", t->name, t->line, tok[0]);
+            for (int i = 1; i < m; i++) {
+                int c = s_find(a, tok[i]);
+                if (c <= 0)
+                    return PFAIL("%s:%d: hierarchy names unknown bone '%s'", t->name, t->line, tok[i]);
+                if (a->b[c].parent >= 0)
+                    return PFAIL("%s:%d: bone %s has two parents", t->name, t->line, tok[i]);
+                a->b[c].parent = p;
+            }
+        }
+    }
+    if (cur) return PFAIL("%s:%d: file ends inside a bone (truncated: expected 'end')", t->name, t->line);
+    if (!saw_bonedata || !saw_hier || a->n < 2)
+        return PFAIL("%s:%d: expected :bonedata and :hierarchy sections", t->name, t->line);
+    if (s_euler(root_orient, root_axis, a->degrees, a->b[0].c) != 0)
+        return PFAIL("%s: root axis '%s': expected a permutation of XYZ", t->name, root_axis);
+    quamo_quat_conj(a->b[0].c, a->b[0].cinv);
+    /* every bone reached from the root; parents before children is not guaranteed: order check */
+    for (int i = 1; i < a->n; i++)
+        if (a->b[i].parent < 0)
+            return PFAIL("%s: bone %s is not in the :hierarchy", t->name, a->b[i].name);
+    for (int i = 1; i < a->n; i++) {
+        int d = 0;
+        for (int p = a->b[i].parent; p > 0; p = a->b[p].parent)
+            if (++d > MAX_BONES) return PFAIL("%s: the :hierarchy has a cycle", t->name);
+    }
+    return 0;
+}
+
+/* world FK over bones in an order where parents come first */
+static void s_fk(const asf *a, const int *order, int use_values, int degrees, double (*pos)[3],
+                 double (*rot)[4])
+{
+    for (int oi = 0; oi < a->n; oi++) {
+        int i = order[oi];
+        const asf_bone *b = &a->b[i];
+        double m[4];
+        quamo_quat_identity(m);
+        double tr[3] = {0, 0, 0};
+        if (use_values) {
+            for (int k = 0; k < b->ndof; k++) {
+                int c = b->dof[k];
+                double v = b->val[k];
+                if (c >= 3) {
+                    tr[c - 3] = v;
+                    continue;
+                }
+                double axis[3] = {0, 0, 0}, r[4];
+                axis[c] = 1;
+                quamo_quat_from_axis_angle(axis, degrees ? v * PI / 180.0 : v, r);
+                quamo_quat_mul(r, m, m);
+            }
+        }
+        double l[4];
+        quamo_quat_mul(b->c, m, l);
+        quamo_quat_mul(l, b->cinv, l);
+        if (i == 0) {
+            quamo_quat_copy(l, rot[0]);
+            memcpy(pos[0], tr, sizeof tr);
+            continue;
+        }
+        quamo_quat_mul(rot[b->parent], l, rot[i]);
+        double d[3], v[3] = {b->dir[0] * b->length, b->dir[1] * b->length, b->dir[2] * b->length};
+        quamo_quat_rotate(rot[i], v, d);
+        for (int k = 0; k < 3; k++) pos[i][k] = pos[b->parent][k] + d[k];
+    }
+}
+
+/* CMU ASF -> SMPL-24 (docs/mocap.md): position = end of the named bone ("root" = root). */
+static const char *const s_pos[QUAMO_SMPL_JOINTS] = {
+    "root", "lhipjoint", "rhipjoint", "lowerback", "lfemur", "rfemur", "upperback", "ltibia",
+    "rtibia", "thorax", "lfoot", "rfoot", "lowerneck", "", "", "upperneck", "lclavicle",
+    "rclavicle", "lhumerus", "rhumerus", "lradius", "rradius", "lwrist", "rwrist"};
+static const char *const s_seg[QUAMO_SMPL_JOINTS] = {
+    "root", "lfemur", "rfemur", "upperback", "ltibia", "rtibia", "thorax", "lfoot", "rfoot",
+    "thorax", "ltoes", "rtoes", "upperneck", "lclavicle", "rclavicle", "head", "lhumerus",
+    "rhumerus", "lradius", "rradius", "lwrist", "rwrist", "lhand", "rhand"};
+
+quamo_clip *quamo_amc_load(const char *amc_path, const char *asf_path,
+                           const quamo_mocap_options *opt, quamo_mocap_info *info)
+{
+    quamo_text at, mt;
+    memset(&at, 0, sizeof at);
+    memset(&mt, 0, sizeof mt);
+    quamo_clip *clip = NULL;
+    asf *a = malloc(sizeof *a);
+    quamo_retarget *rt = malloc(sizeof *rt);
+    double(*pos)[3] = malloc(MAX_BONES * sizeof *pos);
+    double(*rot)[4] = malloc(MAX_BONES * sizeof *rot);
+    int *order = malloc(MAX_BONES * sizeof *order);
+    quamo_frames fr;
+    memset(&fr, 0, sizeof fr);
+    char asf_buf[4096];
+    if (!a || !rt || !pos || !rot || !order) {
+        quamo_fail(QUAMO_ERR_NOMEM, "%s: out of memory", amc_path);
+        goto fail;
+    }
+    if (!asf_path) {
+        /* 02_09.amc -> 02.asf beside it */
+        char dir[2048], stem[256];
+        quamo_text_dirname(amc_path, dir, sizeof dir);
+        quamo_text_stem(amc_path, stem, sizeof stem);
+        char *us = strchr(stem, '_');
+        if (us) *us = '\0';
+        snprintf(asf_buf, sizeof asf_buf, "%s/%s.asf", dir, stem);
+        asf_path = asf_buf;
+        FILE *f = fopen(asf_path, "rb");
+        if (!f) {
+            quamo_fail(QUAMO_ERR_NOT_FOUND,
+                       "%s: missing skeleton: expected %s beside it (the AMC's skeleton is the .asf "
+                       "named by the part before the first '_')",
+                       amc_path, asf_path);
+            goto fail;
+        }
+        fclose(f);
+    }
+    if (quamo_text_open(&at, asf_path) != QUAMO_OK) goto fail;
+    if (s_parse_asf(a, &at) != 0) goto fail;
+    /* parents-first order */
+    {
+        int done[MAX_BONES] = {0}, k = 0;
+        order[k++] = 0;
+        done[0] = 1;
+        while (k < a->n)
+            for (int i = 1; i < a->n; i++)
+                if (!done[i] && done[a->b[i].parent]) {
+                    order[k++] = i;
+                    done[i] = 1;
+                }
+    }
+    quamo_retarget_init(rt, a->n);
+    rt->unit_m = opt && opt->unit_m > 0 ? opt->unit_m : 0.0254 / a->length_unit;
+    for (int j = 0; j < QUAMO_SMPL_JOINTS; j++) {
+        if (s_pos[j][0]) rt->corr[j].pos = s_find(a, s_pos[j]);
+        rt->corr[j].seg = s_find(a, s_seg[j]);
+    }
+    s_fk(a, order, 0, 1, pos, rot);
+    if (quamo_retarget_calibrate(rt, (const double(*)[3])pos, (const double(*)[4])rot, at.name) !=
+        QUAMO_OK)
+        goto fail;
+
+    if (quamo_text_open(&mt, amc_path) != QUAMO_OK) goto fail;
+    const char *name = mt.name;
+    double rate = opt && opt->rate_hz > 0 ? opt->rate_hz : 120.0;
+    int degrees = a->degrees, in_frame = 0;
+    long frame_no = 0, nframes = 0;
+    char *tok[16];
+    char *line;
+    double local_rot_sum = 0;
+    int frame_line = 0;
+    /* finishes the current frame: all bones with dofs present, then convert */
+#define FINISH_FRAME()                                                                             \
+    do {                                                                                           \
+        for (int i_ = 0; i_ < a->n; i_++)                                                          \
+            if (a->b[i_].ndof > 0 && !a->b[i_].seen) {                                             \
+                quamo_fail(QUAMO_ERR_TRUNCATED,                                                    \
+                           "%s:%d: frame %ld has no line for bone '%s' (truncated or incomplete "  \
+                           "frame; expected every bone with dofs in %s)",                          \
+                           name, mt.line, frame_no, a->b[i_].name, at.name);                       \
+                goto fail;                                                                         \
+            }                                                                                      \
+        s_fk(a, order, 1, degrees, pos, rot);                                                      \
+        quamo_pose pose_;                                                                          \
+        double res_;                                                                               \
+        if (quamo_retarget_frame(rt, (const double(*)[3])pos, (const double(*)[4])rot, &pose_,     \
+                                 &res_) != QUAMO_OK) {                                             \
+            quamo_fail(QUAMO_ERR_INVALID, "%s:%d: frame %ld: %s", name, frame_line, frame_no,      \
+                       quamo_last_error());                                                        \
+            goto fail;                                                                             \
+        }                                                                                          \
+        if (quamo_frames_push(&fr, &pose_, (double)nframes / rate, res_,                           \
+                              local_rot_sum / (a->n > 1 ? a->n - 1 : 1)) != 0) {                  \
+            quamo_fail(QUAMO_ERR_NOMEM, "%s: out of memory at frame %ld", name, frame_no);         \
+            goto fail;                                                                             \
+        }                                                                                          \
+        nframes++;                                                                                 \
+    } while (0)
+    while ((line = quamo_text_next_line(&mt))) {
+        char *s = quamo_text_skip_space(line);
+        if (!*s || *s == '#') continue;
+        if (*s == ':') {
+            if (!strncasecmp(s, ":RADIANS", 8)) degrees = 0;
+            else if (!strncasecmp(s, ":DEGREES", 8)) degrees = 1;
+            continue;
+        }
+        int m = quamo_text_split(s, tok, 15);
+        if (m == 1) {
+            long no;
+            if (quamo_text_parse_int(tok[0], 0, 1000000000L, &no) != 0) {
+                quamo_fail(QUAMO_ERR_PARSE, "%s:%d: expected a frame number or '<bone> <values>', found '%s'",
+                           name, mt.line, tok[0]);
+                goto fail;
+            }
+            if (in_frame) FINISH_FRAME();
+            if (nframes >= QUAMO_MOCAP_MAX_FRAMES) {
+                quamo_fail(QUAMO_ERR_TOO_BIG, "%s:%d: more than %d frames", name, mt.line,
+                           QUAMO_MOCAP_MAX_FRAMES);
+                goto fail;
+            }
+            in_frame = 1;
+            frame_no = no;
+            frame_line = mt.line;
+            local_rot_sum = 0;
+            for (int i = 0; i < a->n; i++) a->b[i].seen = 0;
+            continue;
+        }
+        if (!in_frame) {
+            quamo_fail(QUAMO_ERR_PARSE, "%s:%d: expected a frame number before bone '%s'", name,
+                       mt.line, tok[0]);
+            goto fail;
+        }
+        int b = s_find(a, tok[0]);
+        if (b < 0) {
+            quamo_fail(QUAMO_ERR_PARSE, "%s:%d: bone '%s' is not in %s", name, mt.line, tok[0], at.name);
+            goto fail;
+        }
+        asf_bone *bone = &a->b[b];
+        if (m - 1 != bone->ndof) {
+            quamo_fail(QUAMO_ERR_PARSE, "%s:%d: bone %s has %d values, expected %d (its dof in %s)",
+                       name, mt.line, bone->name, m > 15 ? 15 : m - 1, bone->ndof, at.name);
+            goto fail;
+        }
+        if (bone->seen) {
+            quamo_fail(QUAMO_ERR_PARSE, "%s:%d: bone %s twice in frame %ld", name, mt.line, bone->name,
+                       frame_no);
+            goto fail;
+        }
+        for (int k = 0; k < bone->ndof; k++)
+            if (quamo_text_parse_double(tok[k + 1], &bone->val[k]) != 0) {
+                quamo_fail(QUAMO_ERR_PARSE, "%s:%d: bone %s value %d: expected a number, found '%s'",
+                           name, mt.line, bone->name, k + 1, tok[k + 1]);
+                goto fail;
+            }
+        bone->seen = 1;
+        if (b > 0) {
+            double sq = 0;
+            for (int k = 0; k < bone->ndof; k++) sq += bone->val[k] * bone->val[k];
+            local_rot_sum += degrees ? sqrt(sq) : sqrt(sq) * 180.0 / PI;
+        }
+    }
+    if (in_frame) FINISH_FRAME();
+#undef FINISH_FRAME
+    if (nframes == 0) {
+        quamo_fail(QUAMO_ERR_TRUNCATED, "%s:%d: no frames: expected a frame number then bone lines",
+                   name, mt.line);
+        goto fail;
+    }
+    clip = quamo_frames_to_clip(&fr, amc_path, rate, opt, 1, info);
+    if (clip && info) {
+        snprintf(info->format, sizeof info->format, "amc");
+        info->unit_m = rt->unit_m;
+        info->up_axis = 1;
+        info->source_joints = a->n;
+        info->source_height_m = rt->source_height_m;
+        info->root_scale = rt->root_scale;
+    }
+fail:
+    quamo_frames_free(&fr);
+    quamo_text_close(&at);
+    quamo_text_close(&mt);
+    free(a);
+    free(rt);
+    free(pos);
+    free(rot);
+    free(order);
+    return clip;
+}

@@ -1,0 +1,490 @@
+/* BVH reader -> SMPL-24 clip.
+ *
+ * Any channel order and any subset of the six channels on any joint (position channels replace
+ * the joint's OFFSET, as exporters that write them on every joint intend); rotations compose
+ * in the listed order (R = R_c1 R_c2 R_c3, intrinsic). Up axis from the rest-pose legs, length
+ * unit from the rest-pose height (or opt->unit_m). Skeleton families (joint names) are matched
+ * to SMPL-24 by the tables below (docs/mocap.md).
+ */
+#include "mocap/frames.h"
+#include "mocap/retarget.h"
+#include "mocap/text.h"
+#include "quamo/mocap.h"
+#include "quamo/quat.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#define MAX_JOINTS 1024
+#define MAX_DEPTH 256
+#define NAME_LEN 64
+#define DEG2RAD (3.14159265358979323846 / 180.0)
+
+typedef struct {
+    char name[NAME_LEN];
+    int parent;
+    double offset[3];
+    int nch;
+    int ch[6];        /* 0..2: X/Y/Z position, 3..5: X/Y/Z rotation */
+    int first;        /* index of the first channel in a frame row */
+    int has_end;
+    double end[3];    /* End Site offset */
+} bvh_joint;
+
+typedef struct {
+    quamo_text t;
+    char *tok[64];
+    int ntok, itok, tok_line;
+    char *linebuf;
+} lexer;
+
+static const char *s_next(lexer *lx)
+{
+    while (lx->itok >= lx->ntok) {
+        char *l = quamo_text_next_line(&lx->t);
+        if (!l) return NULL;
+        lx->ntok = quamo_text_split(l, lx->tok, 63);
+        if (lx->ntok > 63) lx->ntok = 63; /* a hierarchy line never has that many tokens */
+        lx->itok = 0;
+        lx->tok_line = lx->t.line;
+    }
+    return lx->tok[lx->itok++];
+}
+
+#define FAIL(lx, ...) (quamo_fail(QUAMO_ERR_PARSE, __VA_ARGS__), -1)
+
+static int s_expect_numbers(lexer *lx, double *v, int n, const char *what)
+{
+    for (int i = 0; i < n; i++) {
+        const char *s = s_next(lx);
+        if (!s || quamo_text_parse_double(s, &v[i]) != 0)
+            return FAIL(lx, "%s:%d: expected %d numbers after %s, found '%s'", lx->t.name,
+                        lx->t.line, n, what, s ? s : "end of file");
+    }
+    return 0;
+}
+
+static int s_channel_code(const char *s)
+{
+    static const char *const names[6] = {"Xposition", "Yposition", "Zposition",
+                                         "Xrotation", "Yrotation", "Zrotation"};
+    for (int i = 0; i < 6; i++)
+        if (!strcmp(s, names[i])) return i;
+    return -1;
+}
+
+/* Parses the HIERARCHY section. Returns the joint count or -1. */
+static int s_hierarchy(lexer *lx, bvh_joint *js, int *nchannels)
+{
+    const char *s = s_next(lx);
+    if (!s || strcmp(s, "HIERARCHY"))
+        return FAIL(lx, "%s:%d: expected 'HIERARCHY' at the start", lx->t.name, lx->t.line);
+    int n = 0, depth = 0, stack[MAX_DEPTH], total = 0;
+    int cur = -1, in_end = 0;
+    while ((s = s_next(lx))) {
+        if (!strcmp(s, "ROOT") || !strcmp(s, "JOINT")) {
+            int root = s[0] == 'R';
+            if (root != (n == 0))
+                return FAIL(lx, "%s:%d: %s", lx->t.name, lx->t.line,
+                            root ? "a second ROOT: expected one skeleton" : "expected ROOT first");
+            if (n == MAX_JOINTS)
+                return FAIL(lx, "%s:%d: more than %d joints", lx->t.name, lx->t.line, MAX_JOINTS);
+            const char *name = s_next(lx);
+            if (!name) return FAIL(lx, "%s:%d: expected a joint name", lx->t.name, lx->t.line);
+            bvh_joint *j = &js[n];
+            memset(j, 0, sizeof *j);
+            snprintf(j->name, sizeof j->name, "%s", name);
+            j->parent = depth > 0 ? stack[depth - 1] : -1;
+            if (!root && depth == 0)
+                return FAIL(lx, "%s:%d: JOINT outside the ROOT's braces", lx->t.name, lx->t.line);
+            cur = n++;
+            const char *b = s_next(lx);
+            if (!b || strcmp(b, "{"))
+                return FAIL(lx, "%s:%d: expected '{' after joint %s", lx->t.name, lx->t.line,
+                            j->name);
+            if (depth == MAX_DEPTH)
+                return FAIL(lx, "%s:%d: hierarchy deeper than %d", lx->t.name, lx->t.line,
+                            MAX_DEPTH);
+            stack[depth++] = cur;
+        } else if (!strcmp(s, "End")) {
+            const char *site = s_next(lx);
+            const char *b = s_next(lx);
+            if (!site || strcmp(site, "Site") || !b || strcmp(b, "{") || cur < 0)
+                return FAIL(lx, "%s:%d: expected 'End Site {' inside a joint", lx->t.name,
+                            lx->t.line);
+            in_end = 1;
+        } else if (!strcmp(s, "OFFSET")) {
+            double v[3];
+            if (cur < 0)
+                return FAIL(lx, "%s:%d: OFFSET outside a joint", lx->t.name, lx->t.line);
+            if (s_expect_numbers(lx, v, 3, "OFFSET")) return -1;
+            if (in_end) {
+                int o = stack[depth - 1];
+                js[o].has_end = 1;
+                memcpy(js[o].end, v, sizeof v);
+            } else {
+                memcpy(js[stack[depth - 1]].offset, v, sizeof v);
+            }
+        } else if (!strcmp(s, "CHANNELS")) {
+            if (cur < 0 || in_end)
+                return FAIL(lx, "%s:%d: CHANNELS outside a joint", lx->t.name, lx->t.line);
+            bvh_joint *j = &js[stack[depth - 1]];
+            long c;
+            const char *cs = s_next(lx);
+            if (!cs || quamo_text_parse_int(cs, 0, 6, &c) != 0)
+                return FAIL(lx, "%s:%d: expected a channel count 0..6 after CHANNELS, found '%s'",
+                            lx->t.name, lx->t.line, cs ? cs : "end of file");
+            j->nch = (int)c;
+            j->first = total;
+            total += (int)c;
+            for (int i = 0; i < c; i++) {
+                const char *cn = s_next(lx);
+                int code = cn ? s_channel_code(cn) : -1;
+                if (code < 0)
+                    return FAIL(lx,
+                                "%s:%d: expected a channel name (Xposition..Zrotation), found '%s'",
+                                lx->t.name, lx->t.line, cn ? cn : "end of file");
+                for (int k = 0; k < i; k++)
+                    if (j->ch[k] == code)
+                        return FAIL(lx, "%s:%d: channel %s twice on joint %s", lx->t.name,
+                                    lx->t.line, cn, j->name);
+                j->ch[i] = code;
+            }
+        } else if (!strcmp(s, "}")) {
+            if (in_end) in_end = 0;
+            else if (depth > 0) depth--;
+            else return FAIL(lx, "%s:%d: unbalanced '}'", lx->t.name, lx->t.line);
+        } else if (!strcmp(s, "MOTION")) {
+            if (depth != 0 || in_end || n == 0)
+                return FAIL(lx, "%s:%d: MOTION before the hierarchy was closed (missing '}')",
+                            lx->t.name, lx->t.line);
+            *nchannels = total;
+            return n;
+        } else {
+            return FAIL(lx, "%s:%d: unexpected '%s' in HIERARCHY", lx->t.name, lx->t.line, s);
+        }
+    }
+    return FAIL(lx, "%s:%d: file ended before MOTION (truncated hierarchy)", lx->t.name,
+                lx->t.line);
+}
+
+/* local transform of joint j from its channel values (NULL = rest) */
+static void s_local(const bvh_joint *j, const double *v, double t[3], double q[4])
+{
+    memcpy(t, j->offset, sizeof j->offset);
+    quamo_quat_identity(q);
+    if (!v) return;
+    for (int i = 0; i < j->nch; i++) {
+        int c = j->ch[i];
+        double a = v[j->first + i];
+        if (c < 3) {
+            t[c] = a;
+        } else {
+            double axis[3] = {0, 0, 0}, r[4];
+            axis[c - 3] = 1;
+            quamo_quat_from_axis_angle(axis, a * DEG2RAD, r);
+            quamo_quat_mul(q, r, q);
+        }
+    }
+}
+
+static void s_fk(const bvh_joint *js, int n, const double *v, double (*pos)[3], double (*rot)[4],
+                 double (*local)[4])
+{
+    for (int i = 0; i < n; i++) {
+        double t[3], q[4];
+        s_local(&js[i], v, t, q);
+        if (local) quamo_quat_copy(q, local[i]);
+        int p = js[i].parent;
+        if (p < 0) {
+            memcpy(pos[i], t, sizeof pos[i]);
+            quamo_quat_copy(q, rot[i]);
+        } else {
+            double d[3];
+            quamo_quat_rotate(rot[p], t, d);
+            for (int k = 0; k < 3; k++) pos[i][k] = pos[p][k] + d[k];
+            quamo_quat_mul(rot[p], q, rot[i]);
+        }
+    }
+}
+
+/* Correspondence tables: per SMPL joint, position joint names and twist segment names
+ * ('|' = alternatives, "" = none, "@X" = End Site of X). */
+typedef struct {
+    const char *family;
+    const char *detect; /* names that must all exist ('|' separated) */
+    const char *pos[QUAMO_SMPL_JOINTS];
+    const char *seg[QUAMO_SMPL_JOINTS];
+} bvh_table;
+
+static const bvh_table s_tables[] = {
+    {"cmu-cgspeed/mixamo", "LeftUpLeg|LeftArm",
+     {"Hips", "LeftUpLeg", "RightUpLeg", "Spine", "LeftLeg", "RightLeg", "Spine1", "LeftFoot",
+      "RightFoot", "Spine2", "LeftToeBase", "RightToeBase", "Neck1|Neck", "", "", "Head",
+      "LeftArm", "RightArm", "LeftForeArm", "RightForeArm", "LeftHand", "RightHand",
+      "LFingers|LeftHandMiddle1", "RFingers|RightHandMiddle1"},
+     {"Hips", "LeftUpLeg", "RightUpLeg", "Spine", "LeftLeg", "RightLeg", "Spine1", "LeftFoot",
+      "RightFoot", "Spine2|Spine1", "LeftToeBase", "RightToeBase", "Neck1|Neck", "LeftShoulder",
+      "RightShoulder", "Head", "LeftArm", "RightArm", "LeftForeArm", "RightForeArm", "LeftHand",
+      "RightHand", "LeftFingerBase|LeftHand", "RightFingerBase|RightHand"}},
+    {"cmu-bvh11", "LeftHip|LeftKnee|LeftElbow",
+     {"Hips", "LeftHip", "RightHip", "Chest", "LeftKnee", "RightKnee", "Chest2", "LeftAnkle",
+      "RightAnkle", "", "LeftToe", "RightToe", "Neck", "", "", "Head", "LeftShoulder",
+      "RightShoulder", "LeftElbow", "RightElbow", "LeftWrist", "RightWrist", "LFingers",
+      "RFingers"},
+     {"Hips", "LeftHip", "RightHip", "Chest", "LeftKnee", "RightKnee", "Chest2", "LeftAnkle",
+      "RightAnkle", "Chest2", "LeftToe", "RightToe", "Neck", "LeftCollar", "RightCollar", "Head",
+      "LeftShoulder", "RightShoulder", "LeftElbow", "RightElbow", "LeftWrist", "RightWrist",
+      "lhand", "rhand"}},
+    {"second-life", "lThigh|lShldr",
+     {"hip", "lThigh", "rThigh", "abdomen", "lShin", "rShin", "chest", "lFoot", "rFoot", "",
+      "@lFoot", "@rFoot", "neck", "", "", "head", "lShldr", "rShldr", "lForeArm", "rForeArm",
+      "lHand", "rHand", "lMid1", "rMid1"},
+     {"hip", "lThigh", "rThigh", "abdomen", "lShin", "rShin", "chest", "lFoot", "rFoot", "chest",
+      "lFoot", "rFoot", "neck", "lCollar", "rCollar", "head", "lShldr", "rShldr", "lForeArm",
+      "rForeArm", "lHand", "rHand", "lHand", "rHand"}},
+};
+
+static int s_has_all(const char *const *names, int n, const char *list)
+{
+    char buf[256];
+    snprintf(buf, sizeof buf, "%s", list);
+    for (char *save = NULL, *tok = strtok_r(buf, "|", &save); tok; tok = strtok_r(NULL, "|", &save))
+        if (quamo_retarget_find(names, n, tok) < 0) return 0;
+    return 1;
+}
+
+static quamo_err s_map(const bvh_joint *js, int n, const char *name, quamo_retarget *rt,
+                       const char **family)
+{
+    const char *names[MAX_JOINTS];
+    for (int i = 0; i < n; i++) names[i] = js[i].name;
+    for (size_t t = 0; t < QUAMO_ARRAY_LEN(s_tables); t++) {
+        const bvh_table *tb = &s_tables[t];
+        if (!s_has_all(names, n, tb->detect)) continue;
+        for (int j = 0; j < QUAMO_SMPL_JOINTS; j++) {
+            const char *p = tb->pos[j];
+            quamo_corr *c = &rt->corr[j];
+            if (p[0] == '@') {
+                int i = quamo_retarget_find(names, n, p + 1);
+                if (i >= 0 && js[i].has_end) {
+                    c->pos = i;
+                    memcpy(c->off, js[i].end, sizeof c->off);
+                }
+            } else if (p[0]) {
+                c->pos = quamo_retarget_find(names, n, p);
+            }
+            if (tb->seg[j][0]) c->seg = quamo_retarget_find(names, n, tb->seg[j]);
+        }
+        *family = tb->family;
+        return QUAMO_OK;
+    }
+    return quamo_fail(QUAMO_ERR_UNSUPPORTED,
+                      "%s: unknown BVH skeleton (root '%s'): expected joints named like "
+                      "LeftUpLeg/LeftArm (CMU cgspeed, Mixamo), LeftHip/LeftKnee/LeftElbow (bvh11) "
+                      "or lThigh/lShldr (Second Life)",
+                      name, n > 0 ? js[0].name : "?");
+}
+
+/* Up axis from the rest-pose legs (hip -> ankle points down) and the length unit from the
+ * rest-pose height. */
+static quamo_err s_axes_and_unit(const bvh_joint *js, int n, const double (*pos)[3],
+                                 const double (*rot)[4], quamo_retarget *rt,
+                                 const quamo_mocap_options *opt, const char *name, int *up_axis)
+{
+    int hip = rt->corr[QUAMO_LEFT_HIP].pos, ank = rt->corr[QUAMO_LEFT_ANKLE].pos;
+    double leg[3] = {0, -1, 0};
+    if (hip >= 0 && ank >= 0)
+        for (int k = 0; k < 3; k++) leg[k] = pos[ank][k] - pos[hip][k];
+    int ax = 0;
+    for (int k = 1; k < 3; k++)
+        if (fabs(leg[k]) > fabs(leg[ax])) ax = k;
+    double up[3] = {0, 0, 0};
+    up[ax] = leg[ax] < 0 ? 1 : -1;
+    double y[3] = {0, 1, 0};
+    quamo_quat_from_two_vectors(up, y, rt->axes);
+    *up_axis = ax == 1 && up[1] > 0 ? 1 : ax == 2 && up[2] > 0 ? 2 : -(ax + 1);
+    /* height along the up axis, End Sites included */
+    double lo = 1e300, hi = -1e300;
+    for (int i = 0; i < n; i++) {
+        double pts[2][3];
+        int m = 1;
+        memcpy(pts[0], pos[i], sizeof pts[0]);
+        if (js[i].has_end) {
+            double d[3];
+            quamo_quat_rotate(rot[i], js[i].end, d);
+            for (int k = 0; k < 3; k++) pts[1][k] = pos[i][k] + d[k];
+            m = 2;
+        }
+        for (int a = 0; a < m; a++) {
+            double h = pts[a][ax] * up[ax];
+            if (h < lo) lo = h;
+            if (h > hi) hi = h;
+        }
+    }
+    double height = hi - lo;
+    if (opt && opt->unit_m > 0) {
+        rt->unit_m = opt->unit_m;
+        return QUAMO_OK;
+    }
+    if (height >= 0.5 && height < 3.0) rt->unit_m = 1.0;           /* metres */
+    else if (height >= 10 && height < 45) rt->unit_m = 0.0254 / 0.45; /* CMU ASF unit */
+    else if (height >= 45 && height < 100) rt->unit_m = 0.0254;    /* inches */
+    else if (height >= 100 && height < 300) rt->unit_m = 0.01;     /* centimetres */
+    else if (height >= 500 && height < 3000) rt->unit_m = 0.001;   /* millimetres */
+    else
+        return quamo_fail(QUAMO_ERR_UNSUPPORTED,
+                          "%s: cannot tell the length unit from the rest-pose height %g: expected "
+                          "0.5-3 (m), 10-45 (CMU 0.45 in), 45-100 (in), 100-300 (cm), 500-3000 (mm);"
+                          " set unit_m",
+                          name, height);
+    return QUAMO_OK;
+}
+
+quamo_clip *quamo_bvh_load(const char *path, const quamo_mocap_options *opt,
+                           quamo_mocap_info *info)
+{
+    lexer lx;
+    memset(&lx, 0, sizeof lx);
+    quamo_clip *clip = NULL;
+    bvh_joint *js = NULL;
+    double *vals = NULL, (*pos)[3] = NULL, (*rot)[4] = NULL, (*local)[4] = NULL;
+    quamo_frames fr;
+    memset(&fr, 0, sizeof fr);
+    quamo_retarget *rt = NULL;
+    char **tok = NULL;
+    if (quamo_text_open(&lx.t, path) != QUAMO_OK) return NULL;
+    const char *name = lx.t.name;
+    js = malloc(MAX_JOINTS * sizeof *js);
+    rt = malloc(sizeof *rt);
+    if (!js || !rt) {
+        quamo_fail(QUAMO_ERR_NOMEM, "%s: out of memory", name);
+        goto fail;
+    }
+    int nch = 0;
+    int n = s_hierarchy(&lx, js, &nch);
+    if (n < 0) goto fail;
+    /* the rest of the MOTION header: "Frames: N" and "Frame Time: dt" */
+    const char *s = s_next(&lx);
+    long frames = 0;
+    double dt = 0;
+    if (!s || strcmp(s, "Frames:")) {
+        quamo_fail(QUAMO_ERR_PARSE, "%s:%d: expected 'Frames:' after MOTION", name, lx.t.line);
+        goto fail;
+    }
+    s = s_next(&lx);
+    if (!s || quamo_text_parse_int(s, 0, QUAMO_MOCAP_MAX_FRAMES, &frames) != 0) {
+        quamo_fail(QUAMO_ERR_PARSE, "%s:%d: expected a frame count 0..%d after 'Frames:', found '%s'",
+                   name, lx.t.line, QUAMO_MOCAP_MAX_FRAMES, s ? s : "end of file");
+        goto fail;
+    }
+    const char *f1 = s_next(&lx), *f2 = f1 ? s_next(&lx) : NULL;
+    s = f2 ? s_next(&lx) : NULL;
+    if (!f1 || strcmp(f1, "Frame") || !f2 || strcmp(f2, "Time:") || !s ||
+        quamo_text_parse_double(s, &dt) != 0 || !(dt > 0) || dt > 10) {
+        quamo_fail(QUAMO_ERR_PARSE, "%s:%d: expected 'Frame Time: <seconds in (0, 10]>'", name,
+                   lx.t.line);
+        goto fail;
+    }
+    if (lx.itok < lx.ntok) {
+        quamo_fail(QUAMO_ERR_PARSE, "%s:%d: unexpected '%s' after the frame time", name, lx.t.line,
+                   lx.tok[lx.itok]);
+        goto fail;
+    }
+    if (frames == 0) {
+        quamo_fail(QUAMO_ERR_INVALID, "%s:%d: 'Frames: 0': expected at least one frame", name,
+                   lx.t.line);
+        goto fail;
+    }
+    /* a frame row needs at least 2 bytes per number: refuse counts the file cannot hold */
+    if ((double)frames * (nch > 0 ? nch : 1) * 2.0 > (double)quamo_text_remaining(&lx.t) + 2.0) {
+        quamo_fail(QUAMO_ERR_TRUNCATED,
+                   "%s:%d: 'Frames: %ld' x %d channels cannot fit in the %zu bytes left "
+                   "(truncated file or wrong count)",
+                   name, lx.t.line, frames, nch, quamo_text_remaining(&lx.t));
+        goto fail;
+    }
+    vals = calloc((size_t)nch + 1, sizeof *vals);
+    tok = malloc(((size_t)nch + 2) * sizeof *tok);
+    pos = malloc((size_t)n * sizeof *pos);
+    rot = malloc((size_t)n * sizeof *rot);
+    local = malloc((size_t)n * sizeof *local);
+    if (!vals || !tok || !pos || !rot || !local) {
+        quamo_fail(QUAMO_ERR_NOMEM, "%s: out of memory", name);
+        goto fail;
+    }
+    quamo_retarget_init(rt, n);
+    const char *family = "";
+    if (s_map(js, n, name, rt, &family) != QUAMO_OK) goto fail;
+    s_fk(js, n, NULL, pos, rot, NULL);
+    int up_axis = 1;
+    if (s_axes_and_unit(js, n, (const double(*)[3])pos, (const double(*)[4])rot, rt, opt, name,
+                        &up_axis) != QUAMO_OK)
+        goto fail;
+    if (quamo_retarget_calibrate(rt, (const double(*)[3])pos, (const double(*)[4])rot, name) !=
+        QUAMO_OK)
+        goto fail;
+    for (long f = 0; f < frames; f++) {
+        char *l;
+        do {
+            l = quamo_text_next_line(&lx.t);
+        } while (l && !*quamo_text_skip_space(l));
+        if (!l) {
+            quamo_fail(QUAMO_ERR_TRUNCATED,
+                       "%s:%d: file ends after %ld of %ld frames (truncated; expected %d numbers "
+                       "per frame)",
+                       name, lx.t.line, f, frames, nch);
+            goto fail;
+        }
+        int m = quamo_text_split(l, tok, nch);
+        if (m != nch) {
+            quamo_fail(QUAMO_ERR_PARSE,
+                       "%s:%d: frame %ld has %s%d numbers, expected %d (the CHANNELS total)", name,
+                       lx.t.line, f, m > nch ? "more than " : "", m > nch ? nch : m, nch);
+            goto fail;
+        }
+        for (int i = 0; i < nch; i++)
+            if (quamo_text_parse_double(tok[i], &vals[i]) != 0) {
+                quamo_fail(QUAMO_ERR_PARSE, "%s:%d: frame %ld, value %d: expected a number, found '%s'",
+                           name, lx.t.line, f, i + 1, tok[i]);
+                goto fail;
+            }
+        s_fk(js, n, vals, pos, rot, local);
+        quamo_pose pose;
+        double res;
+        if (quamo_retarget_frame(rt, (const double(*)[3])pos, (const double(*)[4])rot, &pose,
+                                 &res) != QUAMO_OK) {
+            quamo_fail(QUAMO_ERR_INVALID, "%s:%d: frame %ld: %s", name, lx.t.line, f,
+                       quamo_last_error());
+            goto fail;
+        }
+        double restdist = n > 1 ? quamo_frames_mean_angle((const double(*)[4])local + 1, n - 1) : 0;
+        if (quamo_frames_push(&fr, &pose, (double)f * dt, res, restdist) != 0) {
+            quamo_fail(QUAMO_ERR_NOMEM, "%s: out of memory at frame %ld", name, f);
+            goto fail;
+        }
+    }
+    clip = quamo_frames_to_clip(&fr, path, 1.0 / dt, opt, 1, info);
+    if (clip && info) {
+        snprintf(info->format, sizeof info->format, "bvh");
+        info->unit_m = rt->unit_m;
+        info->up_axis = up_axis;
+        info->source_joints = n;
+        info->source_height_m = rt->source_height_m;
+        info->root_scale = rt->root_scale;
+    }
+    (void)family;
+fail:
+    quamo_frames_free(&fr);
+    free(vals);
+    free(tok);
+    free(pos);
+    free(rot);
+    free(local);
+    free(js);
+    free(rt);
+    quamo_text_close(&lx.t);
+    return clip;
+}

@@ -1,0 +1,213 @@
+/* The plain pose CSV: read and write. See quamo/posecsv.h and docs/pose-csv.md. */
+#include "mocap/text.h"
+#include "quamo/posecsv.h"
+#include "quamo/quat.h"
+
+#include <errno.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#define NCOL QUAMO_POSECSV_COLUMNS
+
+static void s_column_name(int c, char *buf, size_t n)
+{
+    static const char *const head[4] = {"time_s", "root_x", "root_y", "root_z"};
+    static const char comp[4] = {'w', 'x', 'y', 'z'};
+    if (c < 4) snprintf(buf, n, "%s", head[c]);
+    else snprintf(buf, n, "j%d_%c", (c - 4) / 4, comp[(c - 4) % 4]);
+}
+
+static int s_cmp(const void *a, const void *b)
+{
+    double x = *(const double *)a, y = *(const double *)b;
+    return (x > y) - (x < y);
+}
+
+quamo_clip *quamo_posecsv_read(const char *path)
+{
+    quamo_text t;
+    if (quamo_text_open(&t, path) != QUAMO_OK) return NULL;
+    const char *name = t.name;
+    quamo_clip *clip = NULL;
+    double *rows = NULL, *gaps = NULL;
+    size_t nrows = 0, cap = 0;
+    char *line;
+    int header = 0;
+    while ((line = quamo_text_next_line(&t))) {
+        char *s = quamo_text_skip_space(line);
+        if (!*s || *s == '#') continue;
+        /* fields split on ',', each trimmed */
+        char *field[NCOL + 1];
+        int nf = 0;
+        char *p = s;
+        while (1) {
+            char *comma = strchr(p, ',');
+            if (comma) *comma = '\0';
+            if (nf <= NCOL) {
+                char *f = quamo_text_skip_space(p);
+                char *e = f + strlen(f);
+                while (e > f && (e[-1] == ' ' || e[-1] == '\t')) *--e = '\0';
+                field[nf] = f;
+            }
+            nf++;
+            if (!comma) break;
+            p = comma + 1;
+        }
+        if (!header) {
+            for (int c = 0; c < NCOL; c++) {
+                char want[16];
+                s_column_name(c, want, sizeof want);
+                if (c >= nf || strcmp(field[c], want)) {
+                    quamo_fail(QUAMO_ERR_PARSE,
+                               "%s:%d:%d: header: expected column '%s', found '%s' (the header is "
+                               "time_s,root_x,root_y,root_z,j0_w,...,j23_z)",
+                               name, t.line, c + 1, want, c < nf ? field[c] : "end of line");
+                    goto fail;
+                }
+            }
+            if (nf != NCOL) {
+                quamo_fail(QUAMO_ERR_PARSE, "%s:%d:%d: header has %d columns, expected %d", name,
+                           t.line, NCOL + 1, nf, NCOL);
+                goto fail;
+            }
+            header = 1;
+            continue;
+        }
+        if (nf != NCOL) {
+            quamo_fail(QUAMO_ERR_PARSE, "%s:%d:%d: row has %d fields, expected %d", name, t.line,
+                       nf < NCOL ? nf + 1 : NCOL + 1, nf, NCOL);
+            goto fail;
+        }
+        if (nrows == cap) {
+            size_t nc = cap ? cap * 2 : 1024;
+            if (nc > 10000000) {
+                quamo_fail(QUAMO_ERR_TOO_BIG, "%s:%d: more than 10^7 rows", name, t.line);
+                goto fail;
+            }
+            double *r = realloc(rows, nc * NCOL * sizeof *r);
+            if (!r) {
+                quamo_fail(QUAMO_ERR_NOMEM, "%s: out of memory", name);
+                goto fail;
+            }
+            rows = r;
+            cap = nc;
+        }
+        double *r = rows + nrows * NCOL;
+        for (int c = 0; c < NCOL; c++)
+            if (quamo_text_parse_double(field[c], &r[c]) != 0) {
+                char col[16];
+                s_column_name(c, col, sizeof col);
+                quamo_fail(QUAMO_ERR_PARSE, "%s:%d:%d: %s: expected a finite number, found '%s'",
+                           name, t.line, c + 1, col, field[c]);
+                goto fail;
+            }
+        if (nrows > 0 && r[0] < r[-NCOL]) {
+            quamo_fail(QUAMO_ERR_PARSE,
+                       "%s:%d:1: time_s %.9g is before the previous row's %.9g: expected "
+                       "non-decreasing times",
+                       name, t.line, r[0], r[-NCOL]);
+            goto fail;
+        }
+        for (int j = 0; j < 24; j++) {
+            double *q = r + 4 + 4 * j;
+            double nq = quamo_quat_norm(q);
+            if (fabs(nq - 1.0) > 0.1) {
+                quamo_fail(QUAMO_ERR_INVALID,
+                           "%s:%d:%d: joint %d quaternion has norm %.6g: expected a unit "
+                           "quaternion (w,x,y,z)",
+                           name, t.line, 5 + 4 * j, j, nq);
+                goto fail;
+            }
+            quamo_quat_normalize(q, q);
+        }
+        nrows++;
+    }
+    if (!header) {
+        quamo_fail(QUAMO_ERR_PARSE, "%s:%d: empty file: expected the header time_s,root_x,...",
+                   name, t.line);
+        goto fail;
+    }
+    if (nrows == 0) {
+        quamo_fail(QUAMO_ERR_TRUNCATED, "%s:%d: no rows after the header", name, t.line);
+        goto fail;
+    }
+    double rate = 0;
+    if (nrows > 1) {
+        gaps = malloc((nrows - 1) * sizeof *gaps);
+        if (!gaps) {
+            quamo_fail(QUAMO_ERR_NOMEM, "%s: out of memory", name);
+            goto fail;
+        }
+        size_t ng = 0;
+        for (size_t i = 1; i < nrows; i++) {
+            double d = rows[i * NCOL] - rows[(i - 1) * NCOL];
+            if (d > 0) gaps[ng++] = d;
+        }
+        if (ng) {
+            qsort(gaps, ng, sizeof *gaps, s_cmp);
+            rate = 1.0 / gaps[ng / 2];
+        }
+    }
+    clip = quamo_clip_new((int)nrows, rate > 0 ? rate : 1.0);
+    if (!clip) {
+        quamo_fail(QUAMO_ERR_NOMEM, "%s: out of memory", name);
+        goto fail;
+    }
+    clip->rate_hz = rate;
+    quamo_text_stem(path, clip->name, sizeof clip->name);
+    snprintf(clip->source, sizeof clip->source, "%s", path);
+    for (size_t i = 0; i < nrows; i++) {
+        const double *r = rows + i * NCOL;
+        clip->time_s[i] = r[0];
+        clip->present[i] = 1;
+        memcpy(clip->poses[i].root, r + 1, 3 * sizeof(double));
+        memcpy(clip->poses[i].rot, r + 4, 96 * sizeof(double));
+    }
+fail:
+    free(rows);
+    free(gaps);
+    quamo_text_close(&t);
+    return clip;
+}
+
+quamo_err quamo_posecsv_write(const quamo_clip *clip, const char *path)
+{
+    if (!clip || !path) return quamo_fail(QUAMO_ERR_INVALID, "posecsv: no clip or path");
+    size_t len = strlen(path) + 5;
+    char *tmp = malloc(len);
+    if (!tmp) return quamo_fail(QUAMO_ERR_NOMEM, "%s: out of memory", path);
+    snprintf(tmp, len, "%s.tmp", path);
+    FILE *f = fopen(tmp, "w");
+    if (!f) {
+        quamo_err e = quamo_fail(QUAMO_ERR_IO, "%s: cannot create: %s", tmp, strerror(errno));
+        free(tmp);
+        return e;
+    }
+    for (int c = 0; c < NCOL; c++) {
+        char col[16];
+        s_column_name(c, col, sizeof col);
+        fprintf(f, "%s%s", c ? "," : "", col);
+    }
+    fputc('\n', f);
+    for (int i = 0; i < clip->frames; i++) {
+        if (!clip->present[i]) continue;
+        const quamo_pose *p = &clip->poses[i];
+        fprintf(f, "%.9g,%.9g,%.9g,%.9g", clip->time_s[i], p->root[0], p->root[1], p->root[2]);
+        for (int j = 0; j < 24; j++)
+            fprintf(f, ",%.9g,%.9g,%.9g,%.9g", p->rot[j][0], p->rot[j][1], p->rot[j][2],
+                    p->rot[j][3]);
+        fputc('\n', f);
+    }
+    int bad = ferror(f);
+    if (fclose(f) != 0) bad = 1;
+    if (bad || rename(tmp, path) != 0) {
+        quamo_err e = quamo_fail(QUAMO_ERR_IO, "%s: write failed: %s", path, strerror(errno));
+        remove(tmp);
+        free(tmp);
+        return e;
+    }
+    free(tmp);
+    return QUAMO_OK;
+}

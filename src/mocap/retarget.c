@@ -1,0 +1,144 @@
+/* Source skeleton -> SMPL-24 through correspondences, calibration and the alignment IK.
+ * See mocap/retarget.h. */
+#include "mocap/retarget.h"
+#include "quamo/quat.h"
+
+#include <math.h>
+#include <string.h>
+
+void quamo_retarget_init(quamo_retarget *rt, int n)
+{
+    memset(rt, 0, sizeof *rt);
+    rt->n = n;
+    rt->unit_m = 1.0;
+    rt->root_scale = 1.0;
+    quamo_quat_identity(rt->axes);
+    for (int j = 0; j < QUAMO_SMPL_JOINTS; j++) {
+        rt->corr[j].pos = -1;
+        rt->corr[j].seg = -1;
+        quamo_quat_identity(rt->calib[j]);
+    }
+}
+
+/* world rotation of source joint s in SMPL axes */
+static void s_seg_rot(const quamo_retarget *rt, const double (*rot)[4], int s, double dest[4])
+{
+    quamo_quat_mul(rt->axes, rot[s], dest);
+}
+
+static void s_fill(quamo_retarget *rt, const double (*pos)[3], const double (*rot)[4])
+{
+    quamo_align_target *tg = &rt->tg;
+    for (int j = 0; j < QUAMO_SMPL_JOINTS; j++) {
+        const quamo_corr *c = &rt->corr[j];
+        tg->known[j] = c->pos >= 0;
+        tg->has_hint[j] = 0;
+        if (c->pos < 0) continue;
+        double p[3], o[3];
+        quamo_quat_rotate(rot[c->pos], c->off, o);
+        for (int k = 0; k < 3; k++) p[k] = (pos[c->pos][k] + o[k]) * rt->unit_m;
+        quamo_quat_rotate(rt->axes, p, tg->pos[j]);
+    }
+}
+
+static double s_dist(const double a[3], const double b[3])
+{
+    double d[3] = {a[0] - b[0], a[1] - b[1], a[2] - b[2]};
+    return sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+}
+
+quamo_err quamo_retarget_calibrate(quamo_retarget *rt, const double (*pos)[3],
+                                   const double (*rot)[4], const char *name)
+{
+    if (rt->corr[QUAMO_LEFT_HIP].pos < 0 || rt->corr[QUAMO_RIGHT_HIP].pos < 0)
+        return quamo_fail(QUAMO_ERR_UNSUPPORTED, "%s: skeleton has no joints mapped to the SMPL hips",
+                          name);
+    s_fill(rt, pos, rot);
+    quamo_pose rest;
+    quamo_err err = quamo_align_solve(NULL, &rt->tg, &rest, NULL);
+    if (err) return err;
+    double x[QUAMO_SMPL_JOINTS][3], g[QUAMO_SMPL_JOINTS][4];
+    quamo_smpl_fk(NULL, &rest, x, g);
+    for (int j = 0; j < QUAMO_SMPL_JOINTS; j++) {
+        int s = rt->corr[j].seg;
+        if (s < 0) continue;
+        double sr[4], inv[4];
+        s_seg_rot(rt, rot, s, sr);
+        quamo_quat_conj(sr, inv);
+        quamo_quat_mul(inv, g[j], rt->calib[j]);
+        quamo_quat_normalize(rt->calib[j], rt->calib[j]);
+    }
+    /* root scale from leg length: keeps SMPL's feet on the source's floor */
+    const quamo_align_target *tg = &rt->tg;
+    double src = 0, ref = 0;
+    int legs = 0;
+    const int chain[2][3] = {{QUAMO_LEFT_HIP, QUAMO_LEFT_KNEE, QUAMO_LEFT_ANKLE},
+                             {QUAMO_RIGHT_HIP, QUAMO_RIGHT_KNEE, QUAMO_RIGHT_ANKLE}};
+    for (int l = 0; l < 2; l++) {
+        const int *c = chain[l];
+        if (!tg->known[c[0]] || !tg->known[c[1]] || !tg->known[c[2]]) continue;
+        src += s_dist(tg->pos[c[0]], tg->pos[c[1]]) + s_dist(tg->pos[c[1]], tg->pos[c[2]]);
+        ref += s_dist(x[c[0]], x[c[1]]) + s_dist(x[c[1]], x[c[2]]);
+        legs++;
+    }
+    rt->root_scale = legs && src > 1e-6 ? ref / src : 1.0;
+    /* rest height: the vertical extent of the mapped joints (ankle to head), plus the foot */
+    double lo = 1e300, hi = -1e300;
+    for (int j = 0; j < QUAMO_SMPL_JOINTS; j++) {
+        if (!tg->known[j]) continue;
+        if (tg->pos[j][1] < lo) lo = tg->pos[j][1];
+        if (tg->pos[j][1] > hi) hi = tg->pos[j][1];
+    }
+    rt->source_height_m = hi > lo ? hi - lo : 0.0;
+    return QUAMO_OK;
+}
+
+quamo_err quamo_retarget_frame(quamo_retarget *rt, const double (*pos)[3],
+                               const double (*rot)[4], quamo_pose *out, double *residual_deg)
+{
+    s_fill(rt, pos, rot);
+    for (int j = 0; j < QUAMO_SMPL_JOINTS; j++) {
+        int s = rt->corr[j].seg;
+        if (s < 0) continue;
+        double sr[4];
+        s_seg_rot(rt, rot, s, sr);
+        quamo_quat_mul(sr, rt->calib[j], rt->tg.hint[j]);
+        rt->tg.has_hint[j] = 1;
+    }
+    quamo_align_stats st;
+    quamo_err err = quamo_align_solve(NULL, &rt->tg, out, &st);
+    if (err) return err;
+    /* root from the hips, scaled by the leg-length ratio: the SMPL hips sit where the source's
+     * hips are (scaled), so its feet meet the source's floor whatever the pelvis design */
+    const double *pl = rt->tg.pos[QUAMO_LEFT_HIP], *pr = rt->tg.pos[QUAMO_RIGHT_HIP];
+    double mr[3], m[3];
+    for (int k = 0; k < 3; k++)
+        mr[k] = 0.5 * (quamo_smpl_offsets_m[QUAMO_LEFT_HIP][k] +
+                       quamo_smpl_offsets_m[QUAMO_RIGHT_HIP][k]);
+    quamo_quat_rotate(out->rot[0], mr, m);
+    for (int k = 0; k < 3; k++) out->root[k] = rt->root_scale * 0.5 * (pl[k] + pr[k]) - m[k];
+    if (residual_deg) *residual_deg = st.residual_deg;
+    return QUAMO_OK;
+}
+
+static const char *s_strip(const char *name)
+{
+    const char *c = strrchr(name, ':');
+    return c ? c + 1 : name;
+}
+
+int quamo_retarget_find(const char *const *names, int n, const char *alternatives)
+{
+    const char *a = alternatives;
+    while (*a) {
+        const char *e = strchr(a, '|');
+        size_t len = e ? (size_t)(e - a) : strlen(a);
+        for (int i = 0; i < n; i++) {
+            const char *s = s_strip(names[i]);
+            if (strlen(s) == len && !strncmp(s, a, len)) return i;
+        }
+        if (!e) break;
+        a = e + 1;
+    }
+    return -1;
+}

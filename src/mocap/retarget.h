@@ -1,0 +1,49 @@
+/* mocap/retarget.h — internal: a source skeleton's world joint positions/rotations -> SMPL-24,
+ * through a correspondence table, the axis/unit conversion and the alignment IK.
+ *
+ * Rest-pose calibration: the source's own rest pose (all local rotations zero) is solved once
+ * with the IK, without hints; for each SMPL joint j driven by source segment s this gives
+ * C_j = S_s(rest)^-1 ⊗ G_j(rest), so in every frame the hint G_j ≈ S_s(t) ⊗ C_j carries the
+ * source segment's twist into SMPL while the IK makes the bone directions exact.
+ */
+#ifndef QUAMO_MOCAP_RETARGET_H
+#define QUAMO_MOCAP_RETARGET_H
+
+#include "quamo/align.h"
+#include "quamo/common.h"
+#include "quamo/smpl.h"
+
+typedef struct {
+    int pos;       /* source joint whose world position is this SMPL joint; -1 = unknown */
+    double off[3]; /* offset from that joint in its own frame (source units): virtual points */
+    int seg;       /* source joint whose world rotation gives this joint's twist; -1 = none */
+} quamo_corr;
+
+typedef struct {
+    int n;                          /* source joints */
+    double unit_m;                  /* metres per source length unit */
+    double axes[4];                 /* rotation taking source axes to SMPL axes (+y up) */
+    quamo_corr corr[QUAMO_SMPL_JOINTS];
+    double calib[QUAMO_SMPL_JOINTS][4];
+    double root_scale;              /* SMPL leg length / source leg length */
+    double source_height_m;         /* rest-pose height of the source skeleton, metres */
+    quamo_align_target tg;          /* work */
+} quamo_retarget;
+
+/* Sets every SMPL joint unknown; unit 1, axes identity. */
+void quamo_retarget_init(quamo_retarget *rt, int n);
+
+/* Calibrates from the source's rest-pose world positions (source units/axes) and world
+ * rotations (w,x,y,z). Needs both hips mapped. name is for messages. */
+quamo_err quamo_retarget_calibrate(quamo_retarget *rt, const double (*pos)[3],
+                                   const double (*rot)[4], const char *name);
+
+/* Converts one frame. residual_deg (may be NULL) receives the mean bone-direction residual. */
+quamo_err quamo_retarget_frame(quamo_retarget *rt, const double (*pos)[3],
+                               const double (*rot)[4], quamo_pose *out, double *residual_deg);
+
+/* Looks up a source joint by any of the '|'-separated names in alternatives (a ':' prefix such
+ * as "mixamorig:" in the source names is ignored). Returns the index or -1. */
+int quamo_retarget_find(const char *const *names, int n, const char *alternatives);
+
+#endif

@@ -1,0 +1,168 @@
+/* Internal text scanning for the mocap readers: see mocap/text.h. */
+#include "mocap/text.h"
+
+#include <ctype.h>
+#include <errno.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+const char *quamo_text_basename(const char *path)
+{
+    const char *s = strrchr(path, '/');
+    return s ? s + 1 : path;
+}
+
+quamo_err quamo_text_open(quamo_text *t, const char *path)
+{
+    memset(t, 0, sizeof *t);
+    t->path = path;
+    t->name = quamo_text_basename(path);
+    FILE *f = fopen(path, "rb");
+    if (!f) return quamo_fail(QUAMO_ERR_IO, "%s: cannot open: %s", path, strerror(errno));
+    quamo_err err = QUAMO_OK;
+    if (fseek(f, 0, SEEK_END) != 0) {
+        err = quamo_fail(QUAMO_ERR_IO, "%s: cannot seek: %s", path, strerror(errno));
+        goto done;
+    }
+    long len = ftell(f);
+    if (len < 0) {
+        err = quamo_fail(QUAMO_ERR_IO, "%s: cannot tell size (not a regular file?)", path);
+        goto done;
+    }
+    if ((size_t)len > QUAMO_MOCAP_MAX_FILE_BYTES) {
+        err = quamo_fail(QUAMO_ERR_TOO_BIG, "%s: %ld bytes, more than the %zu-byte limit", path,
+                         len, QUAMO_MOCAP_MAX_FILE_BYTES);
+        goto done;
+    }
+    rewind(f);
+    t->data = malloc((size_t)len + 1);
+    if (!t->data) {
+        err = quamo_fail(QUAMO_ERR_NOMEM, "%s: cannot allocate %ld bytes", path, len);
+        goto done;
+    }
+    if (len > 0 && fread(t->data, 1, (size_t)len, f) != (size_t)len) {
+        err = quamo_fail(QUAMO_ERR_IO, "%s: read failed", path);
+        free(t->data);
+        t->data = NULL;
+        goto done;
+    }
+    t->data[len] = '\0';
+    t->size = (size_t)len;
+    t->pos = t->data;
+    if (memchr(t->data, '\0', (size_t)len)) {
+        err = quamo_fail(QUAMO_ERR_PARSE, "%s: contains NUL bytes: expected a text file", path);
+        free(t->data);
+        t->data = NULL;
+    }
+done:
+    fclose(f);
+    return err;
+}
+
+void quamo_text_close(quamo_text *t)
+{
+    free(t->data);
+    t->data = NULL;
+    t->pos = NULL;
+}
+
+char *quamo_text_next_line(quamo_text *t)
+{
+    if (!t->pos || !*t->pos) return NULL;
+    char *s = t->pos, *e = s;
+    while (*e && *e != '\n' && *e != '\r') e++;
+    char *next = e;
+    if (*next == '\r') next++;
+    if (*next == '\n') next++;
+    *e = '\0';
+    t->pos = next;
+    t->line++;
+    return s;
+}
+
+size_t quamo_text_remaining(const quamo_text *t)
+{
+    if (!t->pos) return 0;
+    return t->size - (size_t)(t->pos - t->data);
+}
+
+char *quamo_text_skip_space(char *s)
+{
+    while (*s == ' ' || *s == '\t' || *s == '\f' || *s == '\v') s++;
+    return s;
+}
+
+int quamo_text_split(char *s, char **tokens, int max)
+{
+    int n = 0;
+    while (1) {
+        while (*s && isspace((unsigned char)*s)) s++;
+        if (!*s) break;
+        if (n == max) return max + 1;
+        tokens[n++] = s;
+        while (*s && !isspace((unsigned char)*s)) s++;
+        if (*s) *s++ = '\0';
+    }
+    return n;
+}
+
+int quamo_text_parse_double(const char *tok, double *out)
+{
+    if (!tok || !*tok) return -1;
+    char *end;
+    errno = 0;
+    double v = strtod(tok, &end);
+    if (end == tok || *end != '\0' || !isfinite(v)) return -1;
+    *out = v;
+    return 0;
+}
+
+int quamo_text_parse_int(const char *tok, long lo, long hi, long *out)
+{
+    if (!tok || !*tok) return -1;
+    char *end;
+    errno = 0;
+    long v = strtol(tok, &end, 10);
+    if (end == tok || *end != '\0' || errno == ERANGE || v < lo || v > hi) return -1;
+    *out = v;
+    return 0;
+}
+
+void quamo_text_stem(const char *path, char *dest, size_t n)
+{
+    const char *b = quamo_text_basename(path);
+    const char *dot = strrchr(b, '.');
+    size_t len = dot && dot != b ? (size_t)(dot - b) : strlen(b);
+    if (n == 0) return;
+    if (len >= n) len = n - 1;
+    memcpy(dest, b, len);
+    dest[len] = '\0';
+}
+
+void quamo_text_ext(const char *path, char *dest, size_t n)
+{
+    const char *b = quamo_text_basename(path);
+    const char *dot = strrchr(b, '.');
+    if (n == 0) return;
+    dest[0] = '\0';
+    if (!dot || dot == b) return;
+    size_t i = 0;
+    for (const char *s = dot + 1; *s && i + 1 < n; s++) dest[i++] = (char)tolower((unsigned char)*s);
+    dest[i] = '\0';
+}
+
+void quamo_text_dirname(const char *path, char *dest, size_t n)
+{
+    const char *s = strrchr(path, '/');
+    if (!s) {
+        snprintf(dest, n, ".");
+        return;
+    }
+    size_t len = (size_t)(s - path);
+    if (len == 0) len = 1; /* "/x" -> "/" */
+    if (len >= n) len = n - 1;
+    memcpy(dest, path, len);
+    dest[len] = '\0';
+}

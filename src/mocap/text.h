@@ -1,0 +1,61 @@
+/* mocap/text.h — internal: whole-file reading, line and token scanning for the mocap readers.
+ *
+ * Every reader loads the file into one NUL-terminated buffer (bounded size), then walks it line
+ * by line so errors can name file:line. CRLF and lone CR are treated as line ends.
+ */
+#ifndef QUAMO_MOCAP_TEXT_H
+#define QUAMO_MOCAP_TEXT_H
+
+#include "quamo/common.h"
+
+#include <stddef.h>
+
+#define QUAMO_MOCAP_MAX_FILE_BYTES ((size_t)512 * 1024 * 1024)
+
+typedef struct {
+    char *data;        /* NUL-terminated file contents (owned) */
+    size_t size;
+    const char *path;  /* for messages (not owned) */
+    const char *name;  /* basename of path, for messages */
+    char *pos;         /* scan position: start of the next line */
+    int line;          /* number of the line last returned (1-based) */
+} quamo_text;
+
+/* Reads path into t. Returns QUAMO_OK or an error with quamo_last_error set. */
+quamo_err quamo_text_open(quamo_text *t, const char *path);
+
+/* Frees the buffer. Safe on a zeroed t. */
+void quamo_text_close(quamo_text *t);
+
+/* Returns the next line (terminator replaced by NUL, modifying the buffer) or NULL at end. */
+char *quamo_text_next_line(quamo_text *t);
+
+/* Returns the bytes not yet scanned (for bounds on counts read from the file). */
+size_t quamo_text_remaining(const quamo_text *t);
+
+/* Returns a pointer to the first non-blank char of s. */
+char *quamo_text_skip_space(char *s);
+
+/* Splits the line s in place into at most max whitespace-separated tokens; returns the count,
+ * or max + 1 when there are more. */
+int quamo_text_split(char *s, char **tokens, int max);
+
+/* Parses a finite double from the whole token tok. Returns 0 or -1. */
+int quamo_text_parse_double(const char *tok, double *out);
+
+/* Parses a decimal integer in [lo, hi] from the whole token tok. Returns 0 or -1. */
+int quamo_text_parse_int(const char *tok, long lo, long hi, long *out);
+
+/* Returns the basename of path without its last extension, copied into dest (size n). */
+void quamo_text_stem(const char *path, char *dest, size_t n);
+
+/* Returns the extension of path's basename (without '.') lowercased into dest, "" if none. */
+void quamo_text_ext(const char *path, char *dest, size_t n);
+
+/* Returns the basename of path (pointer into path). */
+const char *quamo_text_basename(const char *path);
+
+/* Copies path's directory (without trailing '/') into dest; "." when none. */
+void quamo_text_dirname(const char *path, char *dest, size_t n);
+
+#endif
