@@ -295,10 +295,9 @@ void quamo_align_residual(const quamo_body *body, const quamo_align_target *tg,
         v_sub(x[j], x[a], f);
         double nt = v_norm(t), nf = v_norm(f);
         if (nt < 1e-6 || nf < 1e-9) continue;
-        double c = v_dot(t, f) / (nt * nf);
-        if (c > 1) c = 1;
-        if (c < -1) c = -1;
-        double ang = acos(c) * RAD2DEG;
+        double cr[3];
+        v_cross(t, f, cr);
+        double ang = atan2(v_norm(cr), v_dot(t, f)) * RAD2DEG; /* accurate near 0 */
         sum += ang;
         if (ang > mx) mx = ang;
         n++;
