@@ -37,6 +37,9 @@ typedef struct {
     double hint[QUAMO_SMPL_JOINTS][4]; /* optional world orientation for joint j (w,x,y,z), in
                                           SMPL convention: the world rotation joint j would have */
     uint8_t has_hint[QUAMO_SMPL_JOINTS];
+    uint8_t hint_only[QUAMO_SMPL_JOINTS]; /* 1 = take joint j's orientation from its hint (or
+                                             the parent's, without one) and do not aim its bones:
+                                             for source bones whose geometry differs from SMPL's */
 } quamo_align_target;
 
 typedef struct {

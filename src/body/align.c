@@ -219,7 +219,9 @@ quamo_err quamo_align_solve(const quamo_body *body, const quamo_align_target *tg
         bone_target bt[9];
         int n = s_targets(off, tg, ks, j, start, bt);
         const double *base = tg->has_hint[j] ? tg->hint[j] : g[p];
-        if (n >= 2) {
+        if (tg->hint_only[j]) {
+            quamo_quat_copy(base, g[j]);
+        } else if (n >= 2) {
             /* main (centre) bone exact, left-right vector for the twist */
             int c = -1, l = -1, r = -1;
             for (int i = 0; i < n; i++) {

@@ -211,7 +211,10 @@ static void s_fk(const bvh_joint *js, int n, const double *v, double (*pos)[3], 
 }
 
 /* Correspondence tables: per SMPL joint, position joint names and twist segment names
- * ('|' = alternatives, "" = none, "@X" = End Site of X). */
+ * ('|' = alternatives, "" = none, "@X" = End Site of X, "~X" = 71 % of the way from X's
+ * parent to X, "!" = no position: follow the segment's rotation, for collars whose source
+ * geometry (CMU BVH: shoulders hung from the upper back, the thorax bone dropped) would bend
+ * SMPL's collars). */
 typedef struct {
     const char *family;
     const char *detect; /* names that must all exist ('|' separated) */
@@ -221,20 +224,20 @@ typedef struct {
 
 static const bvh_table s_tables[] = {
     {"cmu-cgspeed/mixamo", "LeftUpLeg|LeftArm",
-     {"Hips", "LeftUpLeg", "RightUpLeg", "Spine", "LeftLeg", "RightLeg", "Spine1", "LeftFoot",
-      "RightFoot", "Spine2", "LeftToeBase", "RightToeBase", "Neck1|Neck", "", "", "Head",
+     {"Hips", "LeftUpLeg", "RightUpLeg", "Spine", "LeftLeg", "RightLeg", "~Spine1", "LeftFoot",
+      "RightFoot", "Spine2|Spine1", "LeftToeBase", "RightToeBase", "Neck1|Neck", "!", "!", "Head",
       "LeftArm", "RightArm", "LeftForeArm", "RightForeArm", "LeftHand", "RightHand",
       "LFingers|LeftHandMiddle1", "RFingers|RightHandMiddle1"},
-     {"Hips", "LeftUpLeg", "RightUpLeg", "Spine", "LeftLeg", "RightLeg", "Spine1", "LeftFoot",
+     {"Hips", "LeftUpLeg", "RightUpLeg", "Spine", "LeftLeg", "RightLeg", "Spine", "LeftFoot",
       "RightFoot", "Spine2|Spine1", "LeftToeBase", "RightToeBase", "Neck1|Neck", "LeftShoulder",
       "RightShoulder", "Head", "LeftArm", "RightArm", "LeftForeArm", "RightForeArm", "LeftHand",
       "RightHand", "LeftFingerBase|LeftHand", "RightFingerBase|RightHand"}},
     {"cmu-bvh11", "LeftHip|LeftKnee|LeftElbow",
-     {"Hips", "LeftHip", "RightHip", "Chest", "LeftKnee", "RightKnee", "Chest2", "LeftAnkle",
-      "RightAnkle", "", "LeftToe", "RightToe", "Neck", "", "", "Head", "LeftShoulder",
+     {"Hips", "LeftHip", "RightHip", "Chest", "LeftKnee", "RightKnee", "~Chest2", "LeftAnkle",
+      "RightAnkle", "Chest2", "LeftToe", "RightToe", "Neck", "!", "!", "Head", "LeftShoulder",
       "RightShoulder", "LeftElbow", "RightElbow", "LeftWrist", "RightWrist", "LFingers",
       "RFingers"},
-     {"Hips", "LeftHip", "RightHip", "Chest", "LeftKnee", "RightKnee", "Chest2", "LeftAnkle",
+     {"Hips", "LeftHip", "RightHip", "Chest", "LeftKnee", "RightKnee", "Chest", "LeftAnkle",
       "RightAnkle", "Chest2", "LeftToe", "RightToe", "Neck", "LeftCollar", "RightCollar", "Head",
       "LeftShoulder", "RightShoulder", "LeftElbow", "RightElbow", "LeftWrist", "RightWrist",
       "lhand", "rhand"}},
@@ -267,11 +270,21 @@ static quamo_err s_map(const bvh_joint *js, int n, const char *name, quamo_retar
         for (int j = 0; j < QUAMO_SMPL_JOINTS; j++) {
             const char *p = tb->pos[j];
             quamo_corr *c = &rt->corr[j];
-            if (p[0] == '@') {
+            if (p[0] == '!') {
+                c->rot_only = 1;
+            } else if (p[0] == '@') {
                 int i = quamo_retarget_find(names, n, p + 1);
                 if (i >= 0 && js[i].has_end) {
                     c->pos = i;
                     memcpy(c->off, js[i].end, sizeof c->off);
+                }
+            } else if (p[0] == '~') {
+                /* 71 % of the way from X's parent to X (SMPL's spine2 between spine1 and
+                 * spine3, for skeletons with two spine segments) */
+                int i = quamo_retarget_find(names, n, p + 1);
+                if (i > 0) {
+                    c->pos = js[i].parent;
+                    for (int k = 0; k < 3; k++) c->off[k] = 0.71 * js[i].offset[k];
                 }
             } else if (p[0]) {
                 c->pos = quamo_retarget_find(names, n, p);

@@ -33,6 +33,7 @@ static void s_fill(quamo_retarget *rt, const double (*pos)[3], const double (*ro
         const quamo_corr *c = &rt->corr[j];
         tg->known[j] = c->pos >= 0;
         tg->has_hint[j] = 0;
+        tg->hint_only[j] = (uint8_t)(c->rot_only != 0);
         if (c->pos < 0) continue;
         double p[3], o[3];
         quamo_quat_rotate(rot[c->pos], c->off, o);

@@ -17,6 +17,7 @@ typedef struct {
     int pos;       /* source joint whose world position is this SMPL joint; -1 = unknown */
     double off[3]; /* offset from that joint in its own frame (source units): virtual points */
     int seg;       /* source joint whose world rotation gives this joint's twist; -1 = none */
+    int rot_only;  /* 1 = follow the calibrated segment rotation only (quamo_align hint_only) */
 } quamo_corr;
 
 typedef struct {
