@@ -77,7 +77,12 @@ quamo_clip *quamo_mocap_load_with(const char *path, const quamo_mocap_options *o
     case F_AMPCSV: return quamo_ampcsv_load(path, NULL, opt, info);
     case F_POSECSV: {
         quamo_clip *c = quamo_posecsv_read(path);
-        if (c && info) snprintf(info->format, sizeof info->format, "posecsv");
+        if (c && info) {
+            snprintf(info->format, sizeof info->format, "posecsv");
+            info->source_frames = c->frames;
+            info->unit_m = 1.0;
+            info->up_axis = 1;
+        }
         return c;
     }
     case F_NONE: break;

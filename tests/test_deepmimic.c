@@ -1,0 +1,154 @@
+/* DeepMimic humanoid3d reader: real clips (rates from per-frame dt, Y-up, feet on the floor),
+ * 1-DoF knees/elbows, missing character, corrupt frames. */
+#include "check.h"
+#include "mocap_synth.h"
+#include "quamo/mocap.h"
+#include "quamo/quat.h"
+#include "quamo/smpl.h"
+
+#include <string.h>
+
+static char s_char_path[1024];
+
+/* one frame of 44 numbers: rest pose except the given knee angle (radians) */
+static char *s_frame(char *w, double dt, double knee, double elbow)
+{
+    w += sprintf(w, "[%g, 0, 0.9, 0, 1, 0, 0, 0", dt);
+    /* chest, neck, r_hip, r_knee, r_ankle, r_shoulder, r_elbow, l_hip, l_knee, l_ankle,
+     * l_shoulder, l_elbow */
+    const int kind[12] = {4, 4, 4, 1, 4, 4, 1, 4, 1, 4, 4, 1};
+    for (int i = 0; i < 12; i++) {
+        if (kind[i] == 4) w += sprintf(w, ", 1, 0, 0, 0");
+        else w += sprintf(w, ", %g", i == 8 ? knee : i == 11 ? elbow : 0.0);
+    }
+    w += sprintf(w, "]");
+    return w;
+}
+
+static double s_angle(const double a[3], const double b[3], const double c[3])
+{
+    double u[3], v[3];
+    for (int k = 0; k < 3; k++) {
+        u[k] = b[k] - a[k];
+        v[k] = c[k] - b[k];
+    }
+    double d = u[0] * v[0] + u[1] * v[1] + u[2] * v[2];
+    double nu = sqrt(u[0] * u[0] + u[1] * u[1] + u[2] * u[2]);
+    double nv = sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+    return acos(d / (nu * nv));
+}
+
+static void test_hinges(void)
+{
+    static char buf[1 << 14];
+    char *w = buf + sprintf(buf, "{\"Loop\": \"none\", \"Frames\": [\n");
+    w = s_frame(w, 0.05, -1.0, 0.0);
+    w += sprintf(w, ",\n");
+    w = s_frame(w, 0.05, -0.5, 1.2);
+    w += sprintf(w, ",\n");
+    w = s_frame(w, 0.0, 0.0, 0.3);
+    sprintf(w, "]}\n");
+    quamo_clip *c = quamo_deepmimic_load(synth_write("hinge.txt", buf), s_char_path, NULL, NULL);
+    CHECK(c != NULL, "%s", quamo_last_error());
+    if (!c) return;
+    CHECK(c->frames == 3, "frames %d", c->frames);
+    CHECK_NEAR(c->rate_hz, 20.0, 1e-9);
+    CHECK_NEAR(c->time_s[2], 0.1, 1e-12);
+    const double knee[3] = {1.0, 0.5, 0.0}, elbow[3] = {0.0, 1.2, 0.3};
+    for (int f = 0; f < 3; f++) {
+        double x[QUAMO_SMPL_JOINTS][3];
+        quamo_smpl_fk(NULL, &c->poses[f], x, NULL);
+        double kb = s_angle(x[QUAMO_LEFT_HIP], x[QUAMO_LEFT_KNEE], x[QUAMO_LEFT_ANKLE]);
+        double eb = s_angle(x[QUAMO_LEFT_SHOULDER], x[QUAMO_LEFT_ELBOW], x[QUAMO_LEFT_WRIST]);
+        /* SMPL's rest legs/arms are not straight: compare the change from frame 2's reference */
+        printf("  frame %d: SMPL knee bend %.3f rad (source %.3f), elbow %.3f (source %.3f)\n", f,
+               kb, knee[f], eb, elbow[f]);
+        CHECK(fabs(kb - knee[f]) < 0.03, "knee %g vs %g", kb, knee[f]);
+        CHECK(fabs(eb - elbow[f]) < 0.03, "elbow %g vs %g", eb, elbow[f]);
+        /* the knee bends backwards: the ankle goes behind the knee-hip line (-z) */
+        if (f == 0) CHECK(x[QUAMO_LEFT_ANKLE][2] < x[QUAMO_LEFT_KNEE][2] - 0.1, "knee bends forward");
+    }
+    quamo_clip_destroy(&c);
+}
+
+static void s_bad(const char *file, const char *text, const char *expect)
+{
+    quamo_clip *c = quamo_deepmimic_load(synth_write(file, text), s_char_path, NULL, NULL);
+    CHECK(c == NULL, "%s accepted", file);
+    CHECK(strstr(quamo_last_error(), expect) != NULL, "%s: '%s' lacks '%s'", file,
+          quamo_last_error(), expect);
+    printf("  %-12s -> %s\n", file, quamo_last_error());
+    quamo_clip_destroy(&c);
+}
+
+static void test_corrupt(void)
+{
+    static char buf[1 << 14];
+    char *w = buf + sprintf(buf, "{\"Frames\": [\n");
+    w = s_frame(w, 0.05, -1.0, 0.0);
+    sprintf(w, ",\n[0.1, 2, 3]]}\n");
+    s_bad("width.txt", buf, "width.txt:3: frame 1 has 3 numbers, expected 44");
+    s_bad("trunc.txt", "{\"Frames\": [[0.03, 1, 2,", "trunc.txt:1: expected a JSON value");
+    s_bad("nonnum.txt", "{\"Frames\": [[0.03, \"x\"]]}", "expected 44");
+    s_bad("noframes.txt", "{\"Loop\": \"wrap\"}", "Frames");
+    s_bad("deep.txt",
+          "{\"Frames\": [[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[["
+          "[[[[[[[[[[[[[[[[[[[[[[[[[[[]]]]}",
+          "nested deeper");
+    /* missing character beside the motion */
+    quamo_clip *c = quamo_mocap_load(synth_write("lonely.txt", "{\"Frames\": []}"));
+    CHECK(c == NULL && strstr(quamo_last_error(), "humanoid3d.txt"), "%s", quamo_last_error());
+    printf("  missing character -> %s\n", quamo_last_error());
+}
+
+static void test_real(const char *dir)
+{
+    char p[1024];
+    struct {
+        const char *clip;
+        int frames;
+        double rate;
+    } cases[] = {{"walk", 39, 30}, {"run", 25, 30}, {"backflip", 29, 16}, {"cartwheel", 164, 60},
+                 {"dance_spin", 122, 120}, {"spin", 107, 24}, {"crawl", 177, 60},
+                 {"getup_facedown", 183, 60}};
+    printf("DeepMimic (clip, frames, rate, root y, min foot y, residual):\n");
+    for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
+        snprintf(p, sizeof p, "%s/mocap/deepmimic/motions/humanoid3d_%s.txt", dir, cases[i].clip);
+        quamo_mocap_info info;
+        quamo_clip *c = quamo_mocap_load_with(p, NULL, &info);
+        CHECK(c != NULL, "%s", quamo_last_error());
+        if (!c) continue;
+        double minfoot = 1e9, rooty = 0;
+        for (int f = 0; f < c->frames; f++) {
+            double x[QUAMO_SMPL_JOINTS][3];
+            quamo_smpl_fk(NULL, &c->poses[f], x, NULL);
+            for (int j = QUAMO_LEFT_ANKLE; j <= QUAMO_RIGHT_FOOT; j++)
+                if (j != QUAMO_SPINE3 && x[j][1] < minfoot) minfoot = x[j][1];
+            rooty += c->poses[f].root[1] / c->frames;
+        }
+        printf("  %-16s %4d %6.1f Hz %.2f m %+.3f m %.2f deg\n", c->name, c->frames, c->rate_hz,
+               rooty, minfoot, c->residual_deg);
+        CHECK(c->frames == cases[i].frames, "%s: frames %d", c->name, c->frames);
+        CHECK(fabs(c->rate_hz - cases[i].rate) < 0.5, "%s: rate %g", c->name, c->rate_hz);
+        CHECK(!strcmp(info.format, "deepmimic"), "format %s", info.format);
+        CHECK(minfoot > -0.15 && minfoot < 0.1, "%s: feet at %g m", c->name, minfoot);
+        CHECK(c->residual_deg < 8.0, "%s: residual %g", c->name, c->residual_deg);
+        /* Y-up: standing clips keep the pelvis 0.7-1.1 m up */
+        if (!strcmp(cases[i].clip, "walk") || !strcmp(cases[i].clip, "run"))
+            CHECK(rooty > 0.7 && rooty < 1.1, "%s: root height %g", c->name, rooty);
+        CHECK(info.source_height_m > 1.3 && info.source_height_m < 1.9, "height %g",
+              info.source_height_m);
+        quamo_clip_destroy(&c);
+    }
+}
+
+int main(void)
+{
+    const char *dir = check_data_dir_or_skip("mocap/deepmimic");
+    snprintf(s_char_path, sizeof s_char_path, "%s/mocap/deepmimic/characters/humanoid3d.txt", dir);
+    test_hinges();
+    test_corrupt();
+    test_real(dir);
+    synth_cleanup();
+    return check_report();
+}

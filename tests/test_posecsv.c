@@ -1,0 +1,208 @@
+/* Pose CSV: round trip, dropped rows and irregular times, errors with line and column;
+ * quamo_clip_resample to 25/30/60 Hz. */
+#include "check.h"
+#include "mocap_synth.h"
+#include "quamo/clip.h"
+#include "quamo/mocap.h"
+#include "quamo/posecsv.h"
+#include "quamo/quat.h"
+
+#include <string.h>
+
+static quamo_clip *s_spin_clip(int frames, double rate, double w_rad_s)
+{
+    quamo_clip *c = quamo_clip_new(frames, rate);
+    for (int i = 0; i < frames; i++) {
+        double t = i / rate;
+        for (int j = 0; j < QUAMO_SMPL_JOINTS; j++) {
+            double v[3] = {w_rad_s * t * (j % 3 == 0), w_rad_s * t * (j % 3 == 1),
+                           0.5 * w_rad_s * t * (j % 3 == 2)};
+            quamo_quat_from_rotvec(v, c->poses[i].rot[j]);
+        }
+        c->poses[i].root[0] = 0.5 * t;
+        c->poses[i].root[1] = 0.9;
+        c->poses[i].root[2] = -0.25 * t;
+    }
+    snprintf(c->name, sizeof c->name, "spin");
+    return c;
+}
+
+static void test_round_trip(void)
+{
+    quamo_clip *c = s_spin_clip(50, 30.0, 2.0);
+    c->present[7] = 0; /* a dropped frame is not written */
+    const char *p = synth_path("rt.csv");
+    CHECK(quamo_posecsv_write(c, p) == QUAMO_OK, "%s", quamo_last_error());
+    CHECK(access(synth_path("rt.csv.tmp"), F_OK) != 0, "temp file left behind");
+    quamo_clip *r = quamo_mocap_load(p);
+    CHECK(r != NULL, "%s", quamo_last_error());
+    if (r) {
+        CHECK(r->frames == 49, "frames %d", r->frames);
+        CHECK_NEAR(r->rate_hz, 30.0, 1e-6);
+        CHECK(!strcmp(r->name, "rt"), "name %s", r->name);
+        double m = 0;
+        for (int i = 0, k = 0; i < c->frames; i++) {
+            if (!c->present[i]) continue;
+            CHECK_NEAR(r->time_s[k], c->time_s[i], 1e-8); /* %.9g: 9 significant digits */
+            for (int j = 0; j < QUAMO_SMPL_JOINTS; j++)
+                for (int q = 0; q < 4; q++) {
+                    double d = fabs(r->poses[k].rot[j][q] - c->poses[i].rot[j][q]);
+                    if (d > m) m = d;
+                }
+            for (int q = 0; q < 3; q++) CHECK_NEAR(r->poses[k].root[q], c->poses[i].root[q], 1e-8);
+            k++;
+        }
+        printf("round trip: max quaternion component error %.2g (%%.9g)\n", m);
+        CHECK(m < 1e-8, "round trip error %g", m);
+        /* the gap shows in the times */
+        CHECK_NEAR(r->time_s[7] - r->time_s[6], 2.0 / 30.0, 1e-9);
+    }
+    quamo_clip_destroy(&r);
+    quamo_clip_destroy(&c);
+}
+
+static char *s_header(char *buf)
+{
+    char *w = buf + sprintf(buf, "time_s,root_x,root_y,root_z");
+    for (int j = 0; j < 24; j++) w += sprintf(w, ",j%d_w,j%d_x,j%d_y,j%d_z", j, j, j, j);
+    *w++ = '\n';
+    *w = 0;
+    return w;
+}
+
+static char *s_row(char *w, double t)
+{
+    w += sprintf(w, "%g,0,0.9,0", t);
+    for (int j = 0; j < 24; j++) w += sprintf(w, ",1,0,0,0");
+    *w++ = '\n';
+    *w = 0;
+    return w;
+}
+
+static void s_bad(const char *file, const char *text, const char *expect)
+{
+    quamo_clip *c = quamo_posecsv_read(synth_write(file, text));
+    CHECK(c == NULL, "%s accepted", file);
+    CHECK(strstr(quamo_last_error(), expect) != NULL, "%s: '%s' lacks '%s'", file,
+          quamo_last_error(), expect);
+    printf("  %-14s -> %s\n", file, quamo_last_error());
+    quamo_clip_destroy(&c);
+}
+
+static void test_irregular_and_errors(void)
+{
+    static char buf[1 << 16], t[1 << 16];
+    char *w = s_header(buf);
+    const double times[] = {0.0, 0.04, 0.08, 0.2, 0.21, 0.21, 0.3};
+    for (int i = 0; i < 7; i++) w = s_row(w, times[i]);
+    quamo_clip *c = quamo_posecsv_read(synth_write("irregular.csv", buf));
+    CHECK(c && c->frames == 7, "%s", quamo_last_error());
+    if (c) {
+        CHECK_NEAR(c->time_s[3], 0.2, 0);
+        CHECK(c->rate_hz > 0, "rate %g", c->rate_hz);
+    }
+    quamo_clip_destroy(&c);
+    /* bad header: column 6 misspelt */
+    snprintf(t, sizeof t, "%s", buf);
+    memcpy(strstr(t, "j0_x"), "j0_q", 4);
+    s_bad("header.csv", t, "header.csv:1:6");
+    /* decreasing time on line 4 */
+    w = s_header(t);
+    w = s_row(w, 0.0);
+    w = s_row(w, 0.5);
+    w = s_row(w, 0.25);
+    s_bad("backwards.csv", t, "backwards.csv:4:1");
+    /* a non-number in line 2, column 3 */
+    w = s_header(t);
+    s_row(w, 0.0);
+    char *f = strchr(strchr(strchr(w, ',') + 1, ','), ',') - 3; /* root_y value */
+    f = strchr(w, ',') + 1;
+    f = strchr(f, ',') + 1;
+    f[0] = 'x';
+    s_bad("nonnum.csv", t, "nonnum.csv:2:3");
+    /* too few fields */
+    w = s_header(t);
+    sprintf(w, "0,1,2\n");
+    s_bad("short.csv", t, "short.csv:2:4");
+    /* non-unit quaternion */
+    w = s_header(t);
+    w += sprintf(w, "0,0,0,0,2,0,0,0");
+    for (int j = 1; j < 24; j++) w += sprintf(w, ",1,0,0,0");
+    sprintf(w, "\n");
+    s_bad("norm.csv", t, "norm.csv:2:5");
+    s_bad("empty.csv", "", "empty");
+    s_header(t);
+    s_bad("noheader_rows.csv", t, "no rows");
+}
+
+static void test_resample(void)
+{
+    /* 120 Hz, constant angular velocity: slerp at any time reproduces the analytic rotation */
+    quamo_clip *c = s_spin_clip(241, 120.0, 3.0); /* 2 s */
+    const double rates[] = {25, 30, 60};
+    for (int k = 0; k < 3; k++) {
+        quamo_clip *r = quamo_clip_resample(c, rates[k]);
+        CHECK(r != NULL, "%s", quamo_last_error());
+        if (!r) continue;
+        CHECK(r->frames == (int)(2.0 * rates[k]) + 1, "%g Hz: %d frames", rates[k], r->frames);
+        double m = 0;
+        for (int i = 0; i < r->frames; i++) {
+            double t = r->time_s[i];
+            CHECK_NEAR(t, i / rates[k], 1e-12);
+            for (int j = 0; j < QUAMO_SMPL_JOINTS; j++) {
+                double v[3] = {3.0 * t * (j % 3 == 0), 3.0 * t * (j % 3 == 1),
+                               1.5 * t * (j % 3 == 2)}, q[4];
+                quamo_quat_from_rotvec(v, q);
+                double a = quamo_quat_angle_between(q, r->poses[i].rot[j]);
+                if (a > m) m = a;
+            }
+            CHECK_NEAR(r->poses[i].root[0], 0.5 * t, 1e-12);
+        }
+        printf("resample 120 -> %g Hz: %d frames, max rotation error %.2g rad\n", rates[k],
+               r->frames, m);
+        CHECK(m < 1e-6, "slerp error %g", m); /* quat.c slerp switches to nlerp for close quaternions */
+        quamo_clip_destroy(&r);
+    }
+    /* dropped frames are skipped as samples */
+    c->present[100] = 0;
+    quamo_clip *r = quamo_clip_resample(c, 25);
+    CHECK(r && r->frames == 51, "with a gap");
+    quamo_clip_destroy(&r);
+    CHECK(quamo_clip_resample(c, 0) == NULL, "rate 0 accepted");
+    quamo_clip_destroy(&c);
+}
+
+static void test_real_resample(void)
+{
+    const char *dir = check_data_dir_or_skip("mocap/cmu/asfamc");
+    char p[1024];
+    snprintf(p, sizeof p, "%s/mocap/cmu/asfamc/02_01.amc", dir);
+    quamo_clip *c = quamo_mocap_load(p);
+    CHECK(c != NULL, "%s", quamo_last_error());
+    if (!c) return;
+    quamo_clip *r = quamo_clip_resample(c, 25);
+    CHECK(r && r->frames == (int)floor(342 / 120.0 * 25 + 1e-9) + 1, "02_01 at 25 Hz: %d",
+          r ? r->frames : -1);
+    const char *out = synth_path("02_01_25.csv");
+    CHECK(r && quamo_posecsv_write(r, out) == QUAMO_OK, "%s", quamo_last_error());
+    quamo_clip *back = quamo_mocap_load(out);
+    CHECK(back && back->frames == r->frames && fabs(back->rate_hz - 25) < 1e-6, "re-read");
+    quamo_clip_destroy(&back);
+    quamo_clip_destroy(&r);
+    quamo_clip_destroy(&c);
+}
+
+int main(void)
+{
+    test_round_trip();
+    test_irregular_and_errors();
+    test_resample();
+    int rc = check_report();
+    if (rc) {
+        synth_cleanup();
+        return rc;
+    }
+    test_real_resample();
+    synth_cleanup();
+    return check_report();
+}
