@@ -3,8 +3,9 @@
  *
  * Sinusoids per joint with physiological amplitudes (hip flexion ±25°, knee 5–60°, arm swing
  * ±20°, elbow 15–45°, a right-arm wave every few seconds, spine counter-rotation, head nods),
- * a stride frequency near 0.9 Hz, the pelvis moving forward at about 1.1 m/s along a gently
- * curving path with vertical bob. seed varies the phases, frequencies and amplitudes by a
+ * a stride frequency near 0.9 Hz, along a gently curving path; the root translation is placed
+ * so that the lower foot stays planted on the floor (y = 0) while it is the stance foot, so
+ * the motion walks rather than skates and foot-sliding has contact frames. seed varies the phases, frequencies and amplitudes by a
  * few percent. Deterministic: same arguments, same clip.
  */
 #ifndef QUAMO_SYNTH_H
@@ -18,8 +19,5 @@
  * "embedded". NULL (quamo_last_error set) for rate_hz outside (0, 10000] or seconds outside
  * (0, 3600]. Caller owns the result. */
 quamo_clip *quamo_synth_motion(double rate_hz, double seconds, uint64_t seed);
-
-/* Writes the synthetic pose at time t_s (the same function quamo_synth_motion samples). */
-void quamo_synth_pose(double t_s, uint64_t seed, quamo_pose *pose);
 
 #endif

@@ -26,7 +26,8 @@ static void euler_xyz(double ax, double ay, double az, double q[4])
     quamo_quat_from_euler(a, "XYZ", q);
 }
 
-void quamo_synth_pose(double t, uint64_t seed, quamo_pose *p)
+/* The pose at time t with the root at the origin horizontally (the caller places it). */
+static void synth_pose(double t, uint64_t seed, quamo_pose *p)
 {
     quamo_pose_rest(p);
     const double f = 0.9 * (1.0 + 0.06 * (seeded(seed, 0) - 0.5)); /* stride frequency, Hz */
@@ -34,18 +35,9 @@ void quamo_synth_pose(double t, uint64_t seed, quamo_pose *p)
     const double amp = 1.0 + 0.1 * (seeded(seed, 2) - 0.5);
     const double s = sin(ph), c = cos(ph);
 
-    /* root: forward 1.1 m/s along a path turning ±20° slowly, bob twice per stride */
+    /* heading turns ±20° slowly; the root translation is placed by the caller so that the
+     * stance foot stays planted */
     const double turn_f = 0.05, yaw = 20.0 * DEG * sin(2.0 * M_PI * turn_f * t);
-    /* heading integrates: distance along the path ≈ v t; position from integrating yaw */
-    const double v = 1.1;
-    /* closed form of ∫ v sin/cos(yaw(τ)) dτ is not elementary; use a small-angle expansion
-     * which keeps the path smooth and the speed ≈ v */
-    const double A = 20.0 * DEG, w = 2.0 * M_PI * turn_f;
-    double x = v * A * (1.0 - cos(w * t)) / w;
-    double z = v * t;
-    p->root[0] = x;
-    p->root[1] = 0.93 + 0.025 * cos(2.0 * ph);
-    p->root[2] = z;
     double qyaw[4], qbody[4];
     double yaxis[3] = {0, 1, 0};
     quamo_quat_from_axis_angle(yaxis, yaw, qyaw);
@@ -127,7 +119,25 @@ quamo_clip *quamo_synth_motion(double rate_hz, double seconds, uint64_t seed)
         return NULL;
     snprintf(clip->name, sizeof clip->name, "synth-walk");
     snprintf(clip->source, sizeof clip->source, "embedded");
-    for (int i = 0; i < frames; i++)
-        quamo_synth_pose(clip->time_s[i], seed, &clip->poses[i]);
+    /* Place the root so the lower foot is on the floor (y = 0) and does not slide: the root
+     * moves by minus the stance foot's displacement relative to the pelvis. */
+    double prev[QUAMO_SMPL_JOINTS][3];
+    for (int i = 0; i < frames; i++) {
+        quamo_pose *p = &clip->poses[i];
+        synth_pose(clip->time_s[i], seed, p);
+        double pos[QUAMO_SMPL_JOINTS][3];
+        quamo_smpl_fk(NULL, p, pos, NULL); /* root at the origin */
+        int stance = pos[QUAMO_LEFT_FOOT][1] < pos[QUAMO_RIGHT_FOOT][1] ? QUAMO_LEFT_FOOT : QUAMO_RIGHT_FOOT;
+        double low = fmin(pos[QUAMO_LEFT_FOOT][1], pos[QUAMO_RIGHT_FOOT][1]);
+        if (i == 0) {
+            p->root[0] = p->root[2] = 0.0;
+        } else {
+            const quamo_pose *q = &clip->poses[i - 1];
+            p->root[0] = q->root[0] - (pos[stance][0] - prev[stance][0]);
+            p->root[2] = q->root[2] - (pos[stance][2] - prev[stance][2]);
+        }
+        p->root[1] = -low + 0.02; /* the foot joint sits about 2 cm above the sole */
+        memcpy(prev, pos, sizeof prev);
+    }
     return clip;
 }
