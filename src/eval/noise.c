@@ -103,13 +103,14 @@ int quamo_noise_preset(const char *name, quamo_noise_params *p)
     quamo_noise_params q;
     preset_common(&q);
     if (name && strcmp(name, "hmr2") == 0) {
-        /* HMR2.0-like: calibrated (docs/noise.md) to raw MPJPE ≈ 47 mm, Accel ≈ 9 mm/f² */
-        q.bias_std_rad = 3.5 * DEG;
-        q.jitter_std_rad = 0.35 * DEG;
+        /* HMR2.0-like: bias and jitter std fitted by quamo-noise-calibrate --fit (docs/noise.md) to
+         * raw MPJPE ≈ 47 mm, Accel ≈ 9 mm/frame² at 25 Hz on all shared clips */
+        q.bias_std_rad = 4.24 * DEG;
+        q.jitter_std_rad = 0.225 * DEG;
         q.burst_rate_hz = 0.2;
         q.burst_gain = 2.5;
-        q.flip_rate_hz = 0.05;
-        q.outlier_rate_hz = 0.01;
+        q.flip_rate_hz = 0.03;
+        q.outlier_rate_hz = 0.004;
         q.outlier_min_rad = 30.0 * DEG;
         q.outlier_max_rad = 90.0 * DEG;
         q.drop_prob = 0.01;
@@ -118,16 +119,17 @@ int quamo_noise_preset(const char *name, quamo_noise_params *p)
         q.root_jitter_std_m[0] = q.root_jitter_std_m[1] = 0.004;
         q.root_jitter_std_m[2] = 0.015;
     } else if (name && strcmp(name, "trace") == 0) {
-        /* TRACE-like: more jitter and outliers; raw MPJPE ≈ 56 mm, Accel ≈ 19 mm/f² */
-        q.bias_std_rad = 4.0 * DEG;
-        q.jitter_std_rad = 0.7 * DEG;
+        /* TRACE-like: more jitter, flips, outliers and drops; fitted to raw MPJPE ≈ 56 mm,
+         * Accel ≈ 19 mm/frame² */
+        q.bias_std_rad = 4.95 * DEG;
+        q.jitter_std_rad = 0.38 * DEG;
         q.burst_rate_hz = 0.4;
-        q.burst_gain = 3.0;
-        q.flip_rate_hz = 0.15;
-        q.outlier_rate_hz = 0.04;
+        q.burst_gain = 2.5;
+        q.flip_rate_hz = 0.10;
+        q.outlier_rate_hz = 0.015;
         q.outlier_min_rad = 30.0 * DEG;
         q.outlier_max_rad = 120.0 * DEG;
-        q.drop_prob = 0.03;
+        q.drop_prob = 0.02;
         q.root_bias_std_m[0] = q.root_bias_std_m[1] = 0.03;
         q.root_bias_std_m[2] = 0.15;
         q.root_jitter_std_m[0] = q.root_jitter_std_m[1] = 0.008;
