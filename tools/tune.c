@@ -15,7 +15,7 @@
 #include <time.h>
 
 #define J QUAMO_SMPL_JOINTS
-#define LAMBDA 0.25
+static double LAMBDA = 1.0; /* default weight of the Accel term */
 #define RATE 25.0
 
 static void usage(FILE *f)
@@ -25,7 +25,8 @@ static void usage(FILE *f)
 "\n"
 "Tunes the parameters of every tunable method on the TRAIN split of the shared data\n"
 "(docs/evaluation.md) at 25 Hz under both noise presets (hmr2, trace; seeds 1000 + clip),\n"
-"minimizing  J = mean over presets of  MPJPE/MPJPE_raw + %.2f * Accel/Accel_raw\n"
+"minimizing  J = mean over presets of  MPJPE/MPJPE_raw + lambda * Accel/Accel_raw\n"
+"(lambda default %.2f)\n"
 "by coordinate descent with shrinking multiplicative steps, and writes the result as C to\n"
 "FILE (default: src/eval/tuned_defaults.c; run from the repository root). Rebuild after.\n"
 "  One Euro: rotation min_cutoff and beta; slerp EMA: rotation time constant;\n"
@@ -35,6 +36,7 @@ static void usage(FILE *f)
 "  --out FILE       where to write the C file ('-' = stdout)\n"
 "  --max-seconds S  use at most S seconds of each clip (default 60) to bound CPU\n"
 "  --passes N       coordinate-descent passes (default 3)\n"
+"  --lambda L       weight of the Accel term (default 1.0)\n"
 "  --methods a,b    tune only these (others keep their committed values)\n"
 "  --synth          tune on the embedded synthetic motion instead (a quick dry run)\n"
 "  -h, --help       this help\n",
@@ -219,6 +221,14 @@ int main(int argc, char **argv)
         if (!strcmp(a, "-h") || !strcmp(a, "--help")) {
             usage(stdout);
             return 0;
+        } else if (!strcmp(a, "--lambda") && v) {
+            char *end;
+            LAMBDA = strtod(v, &end);
+            if (*end || !(LAMBDA >= 0 && LAMBDA <= 100)) {
+                fprintf(stderr, "quamo-tune: --lambda %s: expected 0..100\n", v);
+                return 2;
+            }
+            i++;
         } else if (!strcmp(a, "--synth")) {
             synth = 1;
         } else if (!strcmp(a, "--out") && v) {
