@@ -1,0 +1,66 @@
+#!/usr/bin/env bash
+# test_eval_cli.sh — quamo-eval end to end on the embedded motion: table, CSV, dump, plot,
+# pose-CSV round trip through --input, and bad arguments exiting non-zero with one line.
+set -euo pipefail
+bin=${QUAMO_BIN:?}/quamo-eval
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+fail() { echo "FAIL: $*" >&2; exit 1; }
+
+"$bin" --help | grep -q '^usage: quamo-eval' || fail "--help"
+
+"$bin" --seed 3 --csv "$tmp/a.csv" --dump "$tmp/d" --plot "$tmp/p.svg" > "$tmp/out.md"
+grep -q '^| method | MPJPE | PA-MPJPE | Accel | G-MPJPE | FS | µs/frame |$' "$tmp/out.md" || fail "table header"
+header=$(head -1 "$tmp/a.csv")
+[ "$header" = "method,noise,rate_hz,clips,frames,mpjpe_mm,pa_mpjpe_mm,accel_mm_f2,g_mpjpe_mm,fs_mm,us_per_frame" ] || fail "csv header: $header"
+for m in raw oneeuro slerp-ema quamo-fixed quamo-fixed-euler-angles quamo-fixed-euler-integration quamo-fixed-noaccel; do
+  grep -q "^$m,hmr2,25,1,750," "$tmp/a.csv" || fail "csv row for $m"
+  [ -s "$tmp/d/synth-walk/${m}_positions.csv" ] || fail "dump of $m"
+done
+rows=$(($(wc -l < "$tmp/a.csv") - 1))
+[ "$rows" -ge 7 ] || fail "csv has $rows rows"
+# every numeric field finite
+awk -F, 'NR > 1 { for (i = 6; i <= 11; i++) if ($i !~ /^[0-9.]+$/) { print "bad field " $i " in " $0; exit 1 } }' "$tmp/a.csv" || fail "csv values"
+# positions: header and 750 frames x 24 joints for ground truth and every output
+pos="$tmp/d/synth-walk/gt_positions.csv"
+[ "$(head -1 "$pos")" = "frame,joint,x,y,z" ] || fail "positions header"
+[ $(($(wc -l < "$pos") - 1)) -eq $((750 * 24)) ] || fail "gt positions rows"
+[ $(($(wc -l < "$tmp/d/synth-walk/quamo-fixed_positions.csv") - 1)) -eq $((750 * 24)) ] || fail "output rows"
+# input has its dropped frames left out
+in_rows=$(($(wc -l < "$tmp/d/synth-walk/input_positions.csv") - 1))
+[ "$in_rows" -lt $((750 * 24)) ] && [ "$in_rows" -gt $((700 * 24)) ] || fail "input rows $in_rows"
+head -1 "$tmp/d/synth-walk/gt_pose.csv" | grep -q '^time_s,root_x,root_y,root_z,j0_w,j0_x,j0_y,j0_z,' || fail "pose csv header"
+grep -q '<svg' "$tmp/p.svg" && grep -q '<polyline' "$tmp/p.svg" || fail "svg"
+
+# round trip: the dumped ground truth as CLIP and the dumped input as --input reproduce the
+# raw and quamo-fixed rows (same poses, same drops)
+"$bin" -q --methods raw,quamo-fixed --csv "$tmp/b.csv" --input "$tmp/d/synth-walk/input_pose.csv" \
+  "$tmp/d/synth-walk/gt_pose.csv" > /dev/null
+for m in raw quamo-fixed; do
+  a=$(grep "^$m," "$tmp/a.csv" | cut -d, -f6,8)
+  b=$(grep "^$m," "$tmp/b.csv" | cut -d, -f6,8)
+  awk -v a="$a" -v b="$b" 'BEGIN { split(a, x, ","); split(b, y, ",");
+    for (i = 1; i <= 2; i++) if ((x[i] - y[i]) > 0.01 || (y[i] - x[i]) > 0.01) exit 1 }' ||
+    fail "round trip of $m: $a vs $b"
+done
+
+# determinism: the same seed prints the same metrics
+"$bin" -q --seed 3 --methods raw,quamo-fixed --csv "$tmp/c.csv" > /dev/null
+[ "$(grep '^raw,' "$tmp/a.csv" | cut -d, -f1-10)" = "$(grep '^raw,' "$tmp/c.csv" | cut -d, -f1-10)" ] || fail "seed determinism"
+
+# bad arguments: non-zero exit, one line naming the problem
+check_bad() {
+  if "$bin" "$@" > /dev/null 2> "$tmp/err"; then fail "accepted: $*"; fi
+  [ "$(wc -l < "$tmp/err")" -eq 1 ] || fail "not one line for $*: $(cat "$tmp/err")"
+}
+check_bad --rate abc
+check_bad --rate 0
+check_bad --noise vibe
+check_bad --methods raw,nope
+check_bad --seed -1
+check_bad --split everything
+check_bad --frobnicate
+check_bad --csv
+check_bad "$tmp/no-such-file.bvh"
+check_bad --input "$tmp/d/synth-walk/input_pose.csv" --input "$tmp/d/synth-walk/input_pose.csv"
+echo "test_eval_cli: ok"
