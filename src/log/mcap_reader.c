@@ -1052,7 +1052,7 @@ static quamo_mcap_reader *s_open(quamo_mcap_reader *r, const quamo_mcap_reader_o
     if (!r->indexed) {
         if (s_scan(r, footer_missing) != QUAMO_OK) goto fail;
     }
-    qsort(r->segs, r->n_segs, sizeof *r->segs, s_seg_offset_cmp);
+    if (r->n_segs > 1) qsort(r->segs, r->n_segs, sizeof *r->segs, s_seg_offset_cmp);
     /* chan_at indexes survive the sort: they point into seg_chans, not by position */
     r->order = malloc((r->n_segs ? r->n_segs : 1) * sizeof *r->order);
     if (!r->order) {

@@ -1,0 +1,181 @@
+/* quamo-mcap-sample: writes a small MCAP file of protobuf messages with a self-contained schema,
+ * for interop tests (tests/test_mcap_interop.sh reads it with the TypeScript MCAP reader) and as a
+ * usage example of the writer.
+ *
+ * The schema is quamo.test.Sample { uint32 seq = 1; uint64 stamp_ns = 2; repeated double values
+ * = 3; string text = 4; }, its FileDescriptorSet encoded here by hand so the tool needs no
+ * generated code. Message k: topic sample/a (k even) or sample/b (k odd), seq k, log time
+ * 1e9 + k * 1e6 ns, values {k * 0.5, -k, k / 3}, text "msg k".
+ */
+#include "quamo/mcap.h"
+
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+typedef struct {
+    uint8_t b[4096];
+    size_t n;
+} pb;
+
+static void pb_varint(pb *p, uint64_t v)
+{
+    while (v >= 0x80) {
+        p->b[p->n++] = (uint8_t)(v | 0x80);
+        v >>= 7;
+    }
+    p->b[p->n++] = (uint8_t)v;
+}
+
+static void pb_key(pb *p, unsigned field, unsigned wire)
+{
+    pb_varint(p, (uint64_t)(field << 3 | wire));
+}
+
+static void pb_bytes(pb *p, unsigned field, const void *data, size_t n)
+{
+    pb_key(p, field, 2);
+    pb_varint(p, n);
+    memcpy(p->b + p->n, data, n);
+    p->n += n;
+}
+
+static void pb_str(pb *p, unsigned field, const char *s)
+{
+    pb_bytes(p, field, s, strlen(s));
+}
+
+static void pb_uint(pb *p, unsigned field, uint64_t v)
+{
+    pb_key(p, field, 0);
+    pb_varint(p, v);
+}
+
+/* FieldDescriptorProto: name 1, number 3, label 4, type 5, json_name 10 */
+static void field(pb *msg, const char *name, const char *json, int number, int label, int type)
+{
+    pb f = {.n = 0};
+    pb_str(&f, 1, name);
+    pb_uint(&f, 3, (uint64_t)number);
+    pb_uint(&f, 4, (uint64_t)label);
+    pb_uint(&f, 5, (uint64_t)type);
+    pb_str(&f, 10, json);
+    pb_bytes(msg, 2, f.b, f.n);
+}
+
+static size_t sample_descriptor_set(uint8_t *out)
+{
+    pb msg = {.n = 0}, file = {.n = 0}, set = {.n = 0};
+    pb_str(&msg, 1, "Sample");
+    field(&msg, "seq", "seq", 1, 1, 13);           /* optional uint32 */
+    field(&msg, "stamp_ns", "stampNs", 2, 1, 4);   /* optional uint64 */
+    field(&msg, "values", "values", 3, 3, 1);      /* repeated double */
+    field(&msg, "text", "text", 4, 1, 9);          /* optional string */
+    pb_str(&file, 1, "quamo/test/sample.proto");
+    pb_str(&file, 2, "quamo.test");
+    pb_bytes(&file, 4, msg.b, msg.n);
+    pb_str(&file, 12, "proto3");
+    pb_bytes(&set, 1, file.b, file.n);
+    memcpy(out, set.b, set.n);
+    return set.n;
+}
+
+static size_t sample_message(uint32_t k, uint64_t stamp_ns, uint8_t *out)
+{
+    pb m = {.n = 0};
+    if (k) pb_uint(&m, 1, k); /* proto3: default values are not written */
+    pb_uint(&m, 2, stamp_ns);
+    double values[3] = {k * 0.5, -(double)k, k / 3.0};
+    uint8_t packed[24];
+    for (int i = 0; i < 3; i++) {
+        uint64_t bits;
+        memcpy(&bits, &values[i], 8);
+        for (int j = 0; j < 8; j++) packed[8 * i + j] = (uint8_t)(bits >> (8 * j));
+    }
+    pb_bytes(&m, 3, packed, sizeof packed);
+    char text[32];
+    snprintf(text, sizeof text, "msg %u", k);
+    pb_str(&m, 4, text);
+    memcpy(out, m.b, m.n);
+    return m.n;
+}
+
+static void usage(FILE *f)
+{
+    fprintf(f, "usage: quamo-mcap-sample -o FILE.mcap [--compression none|lz4|zstd] [--count N]\n"
+               "                         [--chunk-size BYTES]\n"
+               "Writes N (default 1000) protobuf messages of type quamo.test.Sample on topics\n"
+               "sample/a and sample/b into an MCAP file (default lz4, 64 KiB chunks).\n");
+}
+
+int main(int argc, char **argv)
+{
+    const char *out = NULL;
+    quamo_mcap_writer_options o = quamo_mcap_writer_options_default();
+    o.chunk_size = 64 * 1024;
+    long count = 1000;
+    for (int i = 1; i < argc; i++) {
+        const char *a = argv[i];
+        const char *v = i + 1 < argc ? argv[i + 1] : NULL;
+        if (strcmp(a, "--help") == 0 || strcmp(a, "-h") == 0) {
+            usage(stdout);
+            return 0;
+        } else if ((strcmp(a, "-o") == 0 || strcmp(a, "--output") == 0) && v) {
+            out = v;
+            i++;
+        } else if (strcmp(a, "--compression") == 0 && v) {
+            if (quamo_mcap_compression_parse(v, &o.compression) != QUAMO_OK) {
+                fprintf(stderr, "quamo-mcap-sample: %s\n", quamo_last_error());
+                return 2;
+            }
+            i++;
+        } else if (strcmp(a, "--count") == 0 && v) {
+            char *end;
+            count = strtol(v, &end, 10);
+            if (*end || count < 0 || count > 100000000) {
+                fprintf(stderr, "quamo-mcap-sample: --count %s: expected 0..100000000\n", v);
+                return 2;
+            }
+            i++;
+        } else if (strcmp(a, "--chunk-size") == 0 && v) {
+            char *end;
+            long n = strtol(v, &end, 10);
+            if (*end || n < 1) {
+                fprintf(stderr, "quamo-mcap-sample: --chunk-size %s: expected a positive byte count\n", v);
+                return 2;
+            }
+            o.chunk_size = (size_t)n;
+            i++;
+        } else {
+            fprintf(stderr, "quamo-mcap-sample: unknown or incomplete argument '%s' (see --help)\n", a);
+            return 2;
+        }
+    }
+    if (!out) {
+        fprintf(stderr, "quamo-mcap-sample: -o FILE.mcap is required (see --help)\n");
+        return 2;
+    }
+    quamo_mcap_writer *w = quamo_mcap_writer_open(out, &o);
+    if (!w) {
+        fprintf(stderr, "quamo-mcap-sample: %s\n", quamo_last_error());
+        return 1;
+    }
+    uint8_t fds[2048], msg[256];
+    size_t fds_size = sample_descriptor_set(fds);
+    uint16_t schema, ca, cb;
+    quamo_err err = quamo_mcap_writer_add_schema(w, "quamo.test.Sample", "protobuf", fds, fds_size,
+                                                 &schema);
+    if (!err) err = quamo_mcap_writer_add_channel(w, schema, "sample/a", "protobuf", &ca);
+    if (!err) err = quamo_mcap_writer_add_channel(w, schema, "sample/b", "protobuf", &cb);
+    for (long k = 0; k < count && !err; k++) {
+        uint64_t t = 1000000000ull + (uint64_t)k * 1000000ull;
+        size_t n = sample_message((uint32_t)k, t, msg);
+        err = quamo_mcap_writer_write(w, (k & 1) ? cb : ca, (uint32_t)k, t, t, msg, n);
+    }
+    quamo_err close_err = quamo_mcap_writer_close(&w);
+    if (err || close_err) {
+        fprintf(stderr, "quamo-mcap-sample: %s\n", quamo_last_error());
+        return 1;
+    }
+    return 0;
+}
