@@ -1,0 +1,474 @@
+/* quamo-record — records quamo topics from one or more endpoints into MCAP files.
+ *
+ * The recorder is where msg/ meets log/: every received [topic][payload] becomes one MCAP
+ * message on a channel per topic, with the Schema of the topic's type (docs/wire.md table:
+ * quamo_msg_type_for_topic) carrying the embedded FileDescriptorSet. log_time = receive time
+ * (CLOCK_REALTIME), publish_time = the payload's header.stamp_ns when it has one.
+ * Chunks close by size and at least every second (the writer's age limit, checked every loop
+ * turn), so a SIGKILL loses at most about the last second. */
+#include <errno.h>
+#include <signal.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "quamo/mcap.h"
+#include "quamo/msg.h"
+#include "quamo/transport.h"
+
+#define MAX_TOPICS 256
+
+static volatile sig_atomic_t s_snapshot_requested;
+
+static void s_on_usr1(int sig)
+{
+    (void)sig;
+    s_snapshot_requested = 1;
+}
+
+static void usage(FILE *out)
+{
+    fprintf(out,
+            "usage: quamo-record -o FILE.mcap --sub URL [--sub URL ...] [options] [TOPIC ...]\n"
+            "\n"
+            "Records the given topics (exact names; none = every topic) from the endpoints into an\n"
+            "MCAP file with protobuf schemas (opens in Foxglove and any MCAP reader). Stops on\n"
+            "SIGINT/SIGTERM (or --duration/--count), then writes the summary and prints per topic\n"
+            "messages, bytes and drops on stderr.\n"
+            "\n"
+            "  -o, --output FILE       output file; with splitting or snapshots FILE's stem gets\n"
+            "                          _000, _001, ... (rec.mcap -> rec_000.mcap)\n"
+            "  --sub URL               endpoint to subscribe to (default connect, '@url' binds);\n"
+            "                          repeat for several\n"
+            "  --compression C         none | lz4 | zstd (default lz4)\n"
+            "  --chunk-size BYTES      chunk size before compression (default 1048576)\n"
+            "  --split-size MB         start a new file after this many MB\n"
+            "  --split-duration S      start a new file every S seconds\n"
+            "  --snapshot S            snapshot mode: keep the last S seconds in memory and write\n"
+            "                          them to a new file on SIGUSR1 (nothing else is written)\n"
+            "  --snapshot-mb MB        memory bound of the snapshot buffer (default 256)\n"
+            "  --duration S            stop after S seconds\n"
+            "  --count N               stop after N messages\n"
+            "  --queue N               per-topic receive queue before drops (default 100000)\n"
+            "  --quiet                 no summary\n"
+            "  --help                  this text\n"
+            "Exit 0 on a clean stop, 1 on errors, 2 on bad arguments.\n");
+}
+
+static int bad(const char *fmt, const char *arg)
+{
+    fprintf(stderr, "quamo-record: ");
+    fprintf(stderr, fmt, arg);
+    fprintf(stderr, " (try --help)\n");
+    return 2;
+}
+
+static int num(const char *s, double lo, double hi, double *v)
+{
+    char *end;
+    if (!s || !*s) return -1;
+    errno = 0;
+    *v = strtod(s, &end);
+    return (errno || *end || !(*v >= lo) || !(*v <= hi)) ? -1 : 0;
+}
+
+typedef struct {
+    char name[QUAMO_TOPIC_MAX];
+    uint64_t messages, bytes;
+    uint64_t file_messages; /* in the current file, for splitting */
+} topic_stat;
+
+typedef struct {
+    const char *output;
+    quamo_mcap_writer_options wopt;
+    int split; /* file names get a counter */
+    int file_index;
+    char path[4096];
+    quamo_mcap_writer *w;
+    topic_stat topics[MAX_TOPICS];
+    size_t n_topics;
+    uint64_t total_messages, total_bytes;
+    int files_written;
+} recorder;
+
+static void make_path(recorder *r)
+{
+    if (!r->split) {
+        snprintf(r->path, sizeof r->path, "%s", r->output);
+        return;
+    }
+    const char *dot = strrchr(r->output, '.');
+    const char *slash = strrchr(r->output, '/');
+    int stem = (dot && (!slash || dot > slash)) ? (int)(dot - r->output) : (int)strlen(r->output);
+    snprintf(r->path, sizeof r->path, "%.*s_%03d%s", stem, r->output, r->file_index,
+             (dot && (!slash || dot > slash)) ? dot : ".mcap");
+    r->file_index++;
+}
+
+static int open_file(recorder *r)
+{
+    make_path(r);
+    r->w = quamo_mcap_writer_open(r->path, &r->wopt);
+    if (!r->w) {
+        fprintf(stderr, "quamo-record: %s\n", quamo_last_error());
+        return -1;
+    }
+    for (size_t i = 0; i < r->n_topics; i++) r->topics[i].file_messages = 0;
+    return 0;
+}
+
+static int close_file(recorder *r)
+{
+    if (!r->w) return 0;
+    quamo_err err = quamo_mcap_writer_close(&r->w);
+    if (err != QUAMO_OK) {
+        fprintf(stderr, "quamo-record: %s\n", quamo_last_error());
+        return -1;
+    }
+    r->files_written++;
+    fprintf(stderr, "quamo-record: wrote %s\n", r->path);
+    return 0;
+}
+
+static topic_stat *topic_get(recorder *r, const char *topic)
+{
+    for (size_t i = 0; i < r->n_topics; i++)
+        if (strcmp(r->topics[i].name, topic) == 0) return &r->topics[i];
+    if (r->n_topics == MAX_TOPICS) return NULL;
+    topic_stat *t = &r->topics[r->n_topics++];
+    memset(t, 0, sizeof *t);
+    snprintf(t->name, sizeof t->name, "%s", topic);
+    return t;
+}
+
+/* Writes one message, creating its schema and channel in the current file on first use. */
+static quamo_err write_msg(quamo_mcap_writer *w, const char *topic, uint32_t seq, uint64_t log_ns,
+                           uint64_t pub_ns, const uint8_t *data, size_t size)
+{
+    int id = quamo_mcap_writer_channel_id(w, topic);
+    if (id < 0) {
+        uint16_t schema = 0, channel;
+        const ProtobufCMessageDescriptor *d = quamo_msg_type_for_topic(topic);
+        quamo_err err = QUAMO_OK;
+        if (d)
+            err = quamo_mcap_writer_add_schema(w, d->name, "protobuf", quamo_descriptor_set,
+                                               quamo_descriptor_set_size, &schema);
+        if (err == QUAMO_OK) err = quamo_mcap_writer_add_channel(w, schema, topic, "protobuf", &channel);
+        if (err != QUAMO_OK) return err;
+        id = channel;
+    }
+    return quamo_mcap_writer_write(w, (uint16_t)id, seq, log_ns, pub_ns, data, size);
+}
+
+/* ---- snapshot ring: records laid end to end in one buffer, oldest first ---- */
+
+typedef struct {
+    uint32_t size;  /* payload bytes */
+    uint16_t topic; /* index into recorder topics */
+    uint32_t seq;
+    uint64_t log_ns, pub_ns;
+} ring_head;
+
+typedef struct {
+    uint8_t *buf;
+    size_t cap, head, tail, used; /* head: oldest record; tail: next free byte */
+    size_t wrap_at;               /* tail wrapped: records from head run to wrap_at, then 0 */
+    uint64_t window_ns;
+    uint64_t evicted;
+} ring;
+
+static size_t rec_size(uint32_t payload)
+{
+    return (sizeof(ring_head) + payload + 7) & ~(size_t)7;
+}
+
+static void ring_pop(ring *g)
+{
+    ring_head h;
+    memcpy(&h, g->buf + g->head, sizeof h);
+    size_t n = rec_size(h.size);
+    g->head += n;
+    g->used -= n;
+    if (g->head == g->wrap_at) {
+        g->head = 0;
+        g->wrap_at = SIZE_MAX;
+    }
+    if (g->used == 0) {
+        g->head = g->tail = 0;
+        g->wrap_at = SIZE_MAX;
+    }
+}
+
+static int ring_push(ring *g, const ring_head *h, const uint8_t *data)
+{
+    size_t n = rec_size(h->size);
+    if (n > g->cap) return -1;
+    for (;;) {
+        if (g->used == 0) {
+            g->head = g->tail = 0;
+            g->wrap_at = SIZE_MAX;
+        }
+        if (g->wrap_at == SIZE_MAX) { /* free: [tail, cap) and [0, head) */
+            if (g->cap - g->tail >= n) break;
+            if (g->head >= n) { /* wrap */
+                g->wrap_at = g->tail;
+                g->tail = 0;
+                break;
+            }
+        } else if (g->head - g->tail >= n) { /* free: [tail, head) */
+            break;
+        }
+        ring_pop(g);
+        g->evicted++;
+    }
+    memcpy(g->buf + g->tail, h, sizeof *h);
+    memcpy(g->buf + g->tail + sizeof *h, data, h->size);
+    g->tail += n;
+    g->used += n;
+    return 0;
+}
+
+static void ring_expire(ring *g, uint64_t now_ns)
+{
+    while (g->used) {
+        ring_head h;
+        memcpy(&h, g->buf + g->head, sizeof h);
+        if (h.log_ns + g->window_ns >= now_ns) break;
+        ring_pop(g);
+    }
+}
+
+static int ring_write(ring *g, recorder *r)
+{
+    if (open_file(r) != 0) return -1;
+    size_t at = g->head, left = g->used;
+    uint64_t n = 0;
+    quamo_err err = QUAMO_OK;
+    while (left && err == QUAMO_OK) {
+        if (at == g->wrap_at) at = 0;
+        ring_head h;
+        memcpy(&h, g->buf + at, sizeof h);
+        err = write_msg(r->w, r->topics[h.topic].name, h.seq, h.log_ns, h.pub_ns,
+                        g->buf + at + sizeof h, h.size);
+        at += rec_size(h.size);
+        left -= rec_size(h.size);
+        n++;
+    }
+    if (err != QUAMO_OK) fprintf(stderr, "quamo-record: %s\n", quamo_last_error());
+    fprintf(stderr, "quamo-record: snapshot of %llu messages\n", (unsigned long long)n);
+    return close_file(r) == 0 && err == QUAMO_OK ? 0 : -1;
+}
+
+int main(int argc, char **argv)
+{
+    static recorder r;
+    r.wopt = quamo_mcap_writer_options_default();
+    const char *subs[16];
+    int n_subs = 0;
+    const char *topics[QUAMO_SUB_TOPICS_MAX];
+    int n_topics = 0;
+    double split_mb = 0, split_s = 0, snapshot_s = 0, snapshot_mb = 256, duration = 0, count = 0;
+    double queue = 100000, chunk = 1 << 20;
+    int quiet = 0;
+    for (int i = 1; i < argc; i++) {
+        const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
+        if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
+            usage(stdout);
+            return 0;
+        }
+        if (!strcmp(a, "--quiet")) {
+            quiet = 1;
+            continue;
+        }
+        if (a[0] != '-') {
+            if (n_topics == QUAMO_SUB_TOPICS_MAX) return bad("too many topics (at most 32): %s", a);
+            topics[n_topics++] = a;
+            continue;
+        }
+        if (!v) return bad("%s needs a value", a);
+        i++;
+        if (!strcmp(a, "-o") || !strcmp(a, "--output")) r.output = v;
+        else if (!strcmp(a, "--sub")) {
+            if (n_subs == 16) return bad("too many --sub (at most 16): %s", v);
+            subs[n_subs++] = v;
+        } else if (!strcmp(a, "--compression")) {
+            if (quamo_mcap_compression_parse(v, &r.wopt.compression) != QUAMO_OK)
+                return bad("--compression %s: expected none, lz4 or zstd", v);
+        } else if (!strcmp(a, "--chunk-size")) {
+            if (num(v, 1024, 1 << 30, &chunk)) return bad("--chunk-size %s: expected 1024..2^30", v);
+        } else if (!strcmp(a, "--split-size")) {
+            if (num(v, 0.001, 1e6, &split_mb)) return bad("--split-size %s: expected MB > 0", v);
+        } else if (!strcmp(a, "--split-duration")) {
+            if (num(v, 0.01, 1e7, &split_s)) return bad("--split-duration %s: expected seconds > 0", v);
+        } else if (!strcmp(a, "--snapshot")) {
+            if (num(v, 0.01, 1e6, &snapshot_s)) return bad("--snapshot %s: expected seconds > 0", v);
+        } else if (!strcmp(a, "--snapshot-mb")) {
+            if (num(v, 1, 65536, &snapshot_mb)) return bad("--snapshot-mb %s: expected 1..65536", v);
+        } else if (!strcmp(a, "--duration")) {
+            if (num(v, 0.001, 1e9, &duration)) return bad("--duration %s: expected seconds > 0", v);
+        } else if (!strcmp(a, "--count")) {
+            if (num(v, 1, 1e15, &count)) return bad("--count %s: expected a positive count", v);
+        } else if (!strcmp(a, "--queue")) {
+            if (num(v, 1, 1e8, &queue)) return bad("--queue %s: expected 1..1e8", v);
+        } else {
+            return bad("unknown option %s", a);
+        }
+    }
+    if (!r.output) return bad("%s", "-o FILE.mcap is required");
+    if (n_subs == 0) return bad("%s", "at least one --sub URL is required");
+    r.wopt.chunk_size = (size_t)chunk;
+    r.split = split_mb > 0 || split_s > 0 || snapshot_s > 0;
+
+    char endpoints[16 * QUAMO_ENDPOINT_MAX + 16] = "";
+    for (int i = 0; i < n_subs; i++) {
+        if (i) strcat(endpoints, ",");
+        strncat(endpoints, subs[i], QUAMO_ENDPOINT_MAX - 1);
+    }
+    quamo_signal_install();
+    struct sigaction sa;
+    memset(&sa, 0, sizeof sa);
+    sa.sa_handler = s_on_usr1;
+    sigemptyset(&sa.sa_mask);
+    sigaction(SIGUSR1, &sa, NULL);
+
+    int rc = 0;
+    ring g;
+    memset(&g, 0, sizeof g);
+    quamo_sub *sub = quamo_sub_new(endpoints);
+    if (!sub) {
+        fprintf(stderr, "quamo-record: %s\n", quamo_last_error());
+        return 1;
+    }
+    quamo_sub_set_hwm(sub, 100000);
+    quamo_topic_opts topt;
+    quamo_topic_opts_default(&topt);
+    topt.policy = QUAMO_POLICY_QUEUE;
+    topt.queue_max = (size_t)queue;
+    if (n_topics == 0) topics[n_topics++] = "";
+    for (int i = 0; i < n_topics; i++) {
+        if (quamo_sub_subscribe(sub, topics[i], &topt) != QUAMO_OK) {
+            fprintf(stderr, "quamo-record: subscribe '%s': %s\n", topics[i], quamo_last_error());
+            rc = 1;
+            goto done;
+        }
+    }
+    if (snapshot_s > 0) {
+        g.cap = (size_t)(snapshot_mb * 1048576.0);
+        g.buf = malloc(g.cap);
+        g.wrap_at = SIZE_MAX;
+        g.window_ns = (uint64_t)(snapshot_s * 1e9);
+        if (!g.buf) {
+            fprintf(stderr, "quamo-record: cannot allocate the %.0f MB snapshot buffer\n", snapshot_mb);
+            rc = 1;
+            goto done;
+        }
+    } else if (open_file(&r) != 0) {
+        rc = 1;
+        goto done;
+    }
+    if (!quiet)
+        fprintf(stderr, "quamo-record: recording %s from %s%s\n",
+                topics[0][0] ? "listed topics" : "all topics", endpoints,
+                snapshot_s > 0 ? " (snapshot mode: SIGUSR1 writes)" : "");
+
+    const int64_t t_start = quamo_clock_monotonic_ns();
+    int64_t t_file = t_start;
+    const uint64_t split_bytes = (uint64_t)(split_mb * 1e6);
+    while (!quamo_signal_stop_requested()) {
+        if (duration > 0 && (double)(quamo_clock_monotonic_ns() - t_start) >= duration * 1e9) break;
+        if (count > 0 && (double)r.total_messages >= count) break;
+        if (s_snapshot_requested) {
+            s_snapshot_requested = 0;
+            if (ring_write(&g, &r) != 0) rc = 1;
+        }
+        quamo_sub_msg m;
+        quamo_err err = quamo_sub_recv(sub, 100, &m);
+        if (err == QUAMO_OK) {
+            topic_stat *t = topic_get(&r, m.topic);
+            if (!t) {
+                fprintf(stderr, "quamo-record: more than %d topics; dropping %s\n", MAX_TOPICS, m.topic);
+                continue;
+            }
+            const uint64_t log_ns = (uint64_t)m.recv_ns;
+            const uint64_t pub_ns = m.seq_state != QUAMO_SEQ_UNKNOWN && m.header.stamp_ns > 0
+                                        ? (uint64_t)m.header.stamp_ns
+                                        : log_ns;
+            const uint32_t seq = (uint32_t)m.header.seq;
+            if (snapshot_s > 0) {
+                ring_head h = {(uint32_t)m.size, (uint16_t)(t - r.topics), seq, log_ns, pub_ns};
+                ring_expire(&g, log_ns);
+                if (ring_push(&g, &h, m.data) != 0)
+                    fprintf(stderr, "quamo-record: %zu-byte message larger than the snapshot buffer\n",
+                            m.size);
+            } else if (write_msg(r.w, m.topic, seq, log_ns, pub_ns, m.data, m.size) != QUAMO_OK) {
+                fprintf(stderr, "quamo-record: %s\n", quamo_last_error());
+                rc = 1;
+                break;
+            }
+            t->messages++;
+            t->bytes += m.size;
+            r.total_messages++;
+            r.total_bytes += m.size;
+        } else if (err != QUAMO_ERR_AGAIN) {
+            fprintf(stderr, "quamo-record: receive: %s\n", quamo_last_error());
+            rc = 1;
+            break;
+        }
+        if (r.w) {
+            if (quamo_mcap_writer_tick(r.w) != QUAMO_OK) {
+                fprintf(stderr, "quamo-record: %s\n", quamo_last_error());
+                rc = 1;
+                break;
+            }
+            const int64_t now = quamo_clock_monotonic_ns();
+            quamo_mcap_writer_stats st = quamo_mcap_writer_stats_get(r.w);
+            if ((split_bytes && st.bytes_written >= split_bytes) ||
+                (split_s > 0 && (double)(now - t_file) >= split_s * 1e9)) {
+                if (close_file(&r) != 0 || open_file(&r) != 0) {
+                    rc = 1;
+                    break;
+                }
+                t_file = now;
+            }
+        }
+    }
+    if (s_snapshot_requested && snapshot_s > 0 && ring_write(&g, &r) != 0) rc = 1;
+    if (close_file(&r) != 0) rc = 1;
+    if (!quiet) {
+        fprintf(stderr, "quamo-record: %llu messages, %llu bytes in %d file(s)\n",
+                (unsigned long long)r.total_messages, (unsigned long long)r.total_bytes,
+                r.files_written);
+        fprintf(stderr, "  %-32s %10s %12s %8s %8s\n", "topic", "messages", "bytes", "drops",
+                "missing");
+        for (size_t i = 0; i < r.n_topics; i++) {
+            /* per-topic drops exist when topics were listed; with "all topics" see below */
+            const quamo_topic_stats *s = quamo_sub_stats(sub, r.topics[i].name);
+            char drops[24] = "-", missing[24] = "-";
+            if (s) {
+                snprintf(drops, sizeof drops, "%llu", (unsigned long long)(s->dropped + s->oversized));
+                snprintf(missing, sizeof missing, "%llu", (unsigned long long)s->seq_missing);
+            }
+            fprintf(stderr, "  %-32s %10llu %12llu %8s %8s\n", r.topics[i].name,
+                    (unsigned long long)r.topics[i].messages, (unsigned long long)r.topics[i].bytes,
+                    drops, missing);
+        }
+        for (int i = 0; i < n_topics; i++) {
+            const quamo_topic_stats *s = quamo_sub_stats(sub, topics[i]);
+            if (!s) continue;
+            fprintf(stderr,
+                    "  subscription '%s': received %llu, drops %llu (queue %llu, oversized %llu), "
+                    "missing upstream (seq gaps) %llu\n",
+                    topics[i][0] ? topics[i] : "(all)", (unsigned long long)s->received,
+                    (unsigned long long)(s->dropped + s->oversized), (unsigned long long)s->dropped,
+                    (unsigned long long)s->oversized, (unsigned long long)s->seq_missing);
+        }
+        if (snapshot_s > 0)
+            fprintf(stderr, "  snapshot buffer evicted %llu messages for space\n",
+                    (unsigned long long)g.evicted);
+    }
+done:
+    free(g.buf);
+    quamo_sub_destroy(&sub);
+    quamo_transport_shutdown();
+    return rc;
+}
