@@ -1,0 +1,256 @@
+/* quamo-replay — publishes the messages of an MCAP file on a quamo endpoint, in log-time order,
+ * with the original timing (scaled by --rate) or as fast as the subscribers take them.
+ *
+ * Payloads are sent unchanged (their headers keep the recorded stamps and traces); the topic is
+ * the channel's topic after --remap. Timing: each message is due at start + (log_time -
+ * first_log_time) / rate on CLOCK_MONOTONIC; the replayer sleeps until shortly before and spins
+ * the rest, and reports how late each send was (p50/p99/max). */
+#include <errno.h>
+#include <sched.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+#include <zmq.h>
+
+#include "quamo/mcap.h"
+#include "quamo/msg.h"
+#include "quamo/transport.h"
+
+#define MAX_REMAP 32
+#define MAX_FILTER 32
+#define HIST_BINS 10000 /* 10 us bins up to 100 ms, the last bin collects the rest */
+
+static void usage(FILE *out)
+{
+    fprintf(out,
+            "usage: quamo-replay FILE.mcap --pub URL [options]\n"
+            "\n"
+            "Publishes the file's messages in log-time order as [topic][payload], with the\n"
+            "recorded timing. Payloads are sent unchanged.\n"
+            "\n"
+            "  --pub URL          endpoint(s) (default bind; '>url' connects)\n"
+            "  --rate X           speed factor (default 1; 2 = twice as fast)\n"
+            "  --fast             no timing: as fast as subscribers take it (no drops at the\n"
+            "                     publisher's high-water mark; waits instead)\n"
+            "  --loop             start over at the end, until SIGINT/SIGTERM\n"
+            "  --start S          begin S seconds after the file's first message\n"
+            "  --end S            stop S seconds after the file's first message\n"
+            "  --topic T          replay only topic T (repeat for several; default all)\n"
+            "  --remap FROM=TO    publish topic FROM as TO (repeatable)\n"
+            "  --step             wait for Enter on stdin before each message ('q' quits)\n"
+            "  --wait-sub S       wait up to S seconds for a subscriber first (default 5;\n"
+            "                     0 = publish regardless)\n"
+            "  --realtime         run under SCHED_FIFO (needs root or CAP_SYS_NICE): on a busy\n"
+            "                     machine this is what keeps the timing error p99 under 1 ms\n"
+            "  --quiet            no summary\n"
+            "  --help             this text\n"
+            "Prints a summary on stderr: messages per topic and timing error p50/p99/max.\n"
+            "Exit 0 when done, 1 on errors (file, endpoint, no subscriber), 2 on bad arguments.\n");
+}
+
+static int bad(const char *fmt, const char *arg)
+{
+    fprintf(stderr, "quamo-replay: ");
+    fprintf(stderr, fmt, arg);
+    fprintf(stderr, " (try --help)\n");
+    return 2;
+}
+
+static int num(const char *s, double lo, double hi, double *v)
+{
+    char *end;
+    if (!s || !*s) return -1;
+    errno = 0;
+    *v = strtod(s, &end);
+    return (errno || *end || !(*v >= lo) || !(*v <= hi)) ? -1 : 0;
+}
+
+static void sleep_until(int64_t target_ns)
+{
+    /* sleep to 300 us before, then spin: clock_nanosleep alone wakes 50-100 us late and much
+     * later on a busy machine */
+    const int64_t spin_ns = 300000;
+    int64_t now = quamo_clock_monotonic_ns();
+    if (target_ns - now > spin_ns) {
+        int64_t wake = target_ns - spin_ns;
+        struct timespec ts = {(time_t)(wake / 1000000000), (long)(wake % 1000000000)};
+        while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, NULL) == EINTR)
+            if (quamo_signal_stop_requested()) return;
+    }
+    while (quamo_clock_monotonic_ns() < target_ns && !quamo_signal_stop_requested()) {
+    }
+}
+
+static double hist_pct(const uint64_t *hist, uint64_t n, double p)
+{
+    if (n == 0) return 0;
+    uint64_t want = (uint64_t)(p * (double)n + 0.999999), acc = 0;
+    if (want == 0) want = 1;
+    for (int i = 0; i < HIST_BINS; i++) {
+        acc += hist[i];
+        if (acc >= want) return (i + 1) * 10.0; /* upper edge, us */
+    }
+    return HIST_BINS * 10.0;
+}
+
+int main(int argc, char **argv)
+{
+    const char *file = NULL, *url = NULL;
+    double rate = 1, start_s = 0, end_s = -1, wait_s = 5;
+    int fast = 0, loop = 0, step = 0, quiet = 0, realtime = 0;
+    const char *filter[MAX_FILTER];
+    size_t n_filter = 0;
+    char remap_from[MAX_REMAP][QUAMO_TOPIC_MAX], remap_to[MAX_REMAP][QUAMO_TOPIC_MAX];
+    int n_remap = 0;
+    for (int i = 1; i < argc; i++) {
+        const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
+        if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
+            usage(stdout);
+            return 0;
+        }
+        if (!strcmp(a, "--fast")) fast = 1;
+        else if (!strcmp(a, "--loop")) loop = 1;
+        else if (!strcmp(a, "--step")) step = 1;
+        else if (!strcmp(a, "--quiet")) quiet = 1;
+        else if (!strcmp(a, "--realtime")) realtime = 1;
+        else if (a[0] != '-') {
+            if (file) return bad("more than one file given: %s", a);
+            file = a;
+        } else {
+            if (!v) return bad("%s needs a value", a);
+            i++;
+            if (!strcmp(a, "--pub")) url = v;
+            else if (!strcmp(a, "--rate")) {
+                if (num(v, 1e-3, 1e6, &rate)) return bad("--rate %s: expected 0.001..1e6", v);
+            } else if (!strcmp(a, "--start")) {
+                if (num(v, 0, 1e9, &start_s)) return bad("--start %s: expected seconds >= 0", v);
+            } else if (!strcmp(a, "--end")) {
+                if (num(v, 0, 1e9, &end_s)) return bad("--end %s: expected seconds >= 0", v);
+            } else if (!strcmp(a, "--wait-sub")) {
+                if (num(v, 0, 3600, &wait_s)) return bad("--wait-sub %s: expected 0..3600 s", v);
+            } else if (!strcmp(a, "--topic")) {
+                if (n_filter == MAX_FILTER) return bad("too many --topic (at most 32): %s", v);
+                filter[n_filter++] = v;
+            } else if (!strcmp(a, "--remap")) {
+                const char *eq = strchr(v, '=');
+                if (!eq || eq == v || !eq[1] || (size_t)(eq - v) >= QUAMO_TOPIC_MAX ||
+                    strlen(eq + 1) >= QUAMO_TOPIC_MAX)
+                    return bad("--remap %s: expected FROM=TO (topics of 1..127 bytes)", v);
+                if (n_remap == MAX_REMAP) return bad("too many --remap (at most 32): %s", v);
+                snprintf(remap_from[n_remap], QUAMO_TOPIC_MAX, "%.*s", (int)(eq - v), v);
+                snprintf(remap_to[n_remap], QUAMO_TOPIC_MAX, "%s", eq + 1);
+                n_remap++;
+            } else {
+                return bad("unknown option %s", a);
+            }
+        }
+    }
+    if (!file) return bad("%s", "no FILE.mcap given");
+    if (!url) return bad("%s", "--pub URL is required");
+    if (end_s >= 0 && end_s <= start_s) return bad("%s", "--end must be after --start");
+
+    quamo_mcap_reader *r = quamo_mcap_reader_open(file, NULL);
+    if (!r) {
+        fprintf(stderr, "quamo-replay: %s\n", quamo_last_error());
+        return 1;
+    }
+    if (quamo_mcap_reader_warning(r)[0])
+        fprintf(stderr, "quamo-replay: warning: %s\n", quamo_mcap_reader_warning(r));
+    quamo_mcap_info info = quamo_mcap_reader_info(r);
+    const uint64_t t_first = info.message_start_time + (uint64_t)(start_s * 1e9);
+    const uint64_t t_last = end_s >= 0 ? info.message_start_time + (uint64_t)(end_s * 1e9) : UINT64_MAX;
+    quamo_mcap_reader_set_filter(r, t_first, t_last, filter, n_filter);
+
+    if (realtime) {
+        struct sched_param sp = {.sched_priority = 10};
+        if (sched_setscheduler(0, SCHED_FIFO, &sp) != 0)
+            fprintf(stderr, "quamo-replay: --realtime: SCHED_FIFO refused (%s); timing may suffer "
+                            "on a busy machine\n", strerror(errno));
+    }
+    int rc = 0;
+    static uint64_t hist[HIST_BINS];
+    uint64_t n_timed = 0, sent = 0, send_errors = 0;
+    double max_late_us = 0;
+    quamo_signal_install();
+    quamo_pub *pub = quamo_pub_new(url);
+    if (!pub) {
+        fprintf(stderr, "quamo-replay: %s\n", quamo_last_error());
+        quamo_mcap_reader_destroy(&r);
+        return 1;
+    }
+    quamo_pub_set_hwm(pub, fast ? 1000 : 100000);
+    if (fast) {
+        int one = 1;
+        zmq_setsockopt(quamo_pub_socket(pub), ZMQ_XPUB_NODROP, &one, sizeof one);
+    }
+    if (!quiet) fprintf(stderr, "quamo-replay: endpoint %s\n", quamo_pub_endpoint(pub));
+    if (wait_s > 0 && quamo_pub_wait_subscriber(pub, (int)(wait_s * 1000)) != QUAMO_OK) {
+        if (!quamo_signal_stop_requested())
+            fprintf(stderr, "quamo-replay: no subscriber within %.1f s (use --wait-sub 0 to "
+                            "publish regardless)\n", wait_s);
+        rc = 1;
+        goto done;
+    }
+
+    do {
+        int64_t t0 = quamo_clock_monotonic_ns();
+        quamo_mcap_message m;
+        int k;
+        while (!quamo_signal_stop_requested() && (k = quamo_mcap_reader_next(r, &m)) != 0) {
+            if (k < 0) {
+                fprintf(stderr, "quamo-replay: %s (skipping the chunk)\n", quamo_last_error());
+                rc = 1;
+                continue;
+            }
+            const char *topic = m.channel->topic;
+            for (int i = 0; i < n_remap; i++)
+                if (strcmp(topic, remap_from[i]) == 0) topic = remap_to[i];
+            if (step) {
+                fprintf(stderr, "[%llu] %s seq %u, %zu bytes — Enter to send, q to quit: ",
+                        (unsigned long long)m.log_time_ns, topic, m.sequence, m.size);
+                char line[64];
+                if (!fgets(line, sizeof line, stdin) || line[0] == 'q') break;
+            } else if (!fast) {
+                int64_t due = t0 + (int64_t)((double)(m.log_time_ns - t_first) / rate);
+                sleep_until(due);
+                double late_us = (double)(quamo_clock_monotonic_ns() - due) / 1e3;
+                int bin = late_us <= 0 ? 0 : (int)(late_us / 10.0);
+                hist[bin < HIST_BINS ? bin : HIST_BINS - 1]++;
+                if (late_us > max_late_us) max_late_us = late_us;
+                n_timed++;
+            }
+            quamo_err err;
+            for (;;) {
+                err = quamo_pub_send(pub, topic, m.data, m.size);
+                if (err == QUAMO_OK || !fast || zmq_errno() != EAGAIN) break;
+                if (quamo_signal_stop_requested()) break;
+                zmq_pollitem_t it = {quamo_pub_socket(pub), 0, ZMQ_POLLOUT, 0};
+                zmq_poll(&it, 1, 100);
+            }
+            if (err == QUAMO_OK) sent++;
+            else send_errors++;
+        }
+        if (loop && !quamo_signal_stop_requested()) quamo_mcap_reader_rewind(r);
+    } while (loop && !quamo_signal_stop_requested());
+
+    if (!quiet) {
+        fprintf(stderr, "quamo-replay: sent %llu messages (%llu send errors)\n",
+                (unsigned long long)sent, (unsigned long long)send_errors);
+        if (n_timed)
+            fprintf(stderr, "quamo-replay: timing error p50 %.0f us, p99 %.0f us, max %.0f us "
+                            "(%llu timed sends, rate %g)\n",
+                    hist_pct(hist, n_timed, 0.5), hist_pct(hist, n_timed, 0.99), max_late_us,
+                    (unsigned long long)n_timed, rate);
+    }
+    if (send_errors) rc = 1;
+done:
+    {
+        int linger = 2000; /* let queued messages leave before the socket closes */
+        zmq_setsockopt(quamo_pub_socket(pub), ZMQ_LINGER, &linger, sizeof linger);
+    }
+    quamo_pub_destroy(&pub);
+    quamo_transport_shutdown();
+    quamo_mcap_reader_destroy(&r);
+    return rc;
+}
