@@ -194,7 +194,7 @@ int main(int argc, char **argv)
     }
 
     do {
-        int64_t t0 = quamo_clock_monotonic_ns();
+        int64_t t0 = -1; /* set at the first message, after its chunk is loaded */
         quamo_mcap_message m;
         int k;
         while (!quamo_signal_stop_requested() && (k = quamo_mcap_reader_next(r, &m)) != 0) {
@@ -212,6 +212,7 @@ int main(int argc, char **argv)
                 char line[64];
                 if (!fgets(line, sizeof line, stdin) || line[0] == 'q') break;
             } else if (!fast) {
+                if (t0 < 0) t0 = quamo_clock_monotonic_ns() - (int64_t)((double)(m.log_time_ns - t_first) / rate);
                 int64_t due = t0 + (int64_t)((double)(m.log_time_ns - t_first) / rate);
                 sleep_until(due);
                 double late_us = (double)(quamo_clock_monotonic_ns() - due) / 1e3;
