@@ -1,0 +1,276 @@
+/* quamo-log — look into MCAP logs: info (summary), cat (messages as JSON lines), cut (a time
+ * range and/or topics into a new file). Works on truncated files too (with the reader's
+ * warning on stderr). */
+#include <errno.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include "quamo/mcap.h"
+#include "quamo/msg.h"
+
+#define MAX_TOPICS 64
+
+static void usage(FILE *out)
+{
+    fprintf(out,
+            "usage: quamo-log info FILE.mcap\n"
+            "       quamo-log cat  FILE.mcap [--topic T ...] [--start S] [--end S] [--limit N] [--raw]\n"
+            "       quamo-log cut  FILE.mcap -o OUT.mcap [--topic T ...] [--start S] [--end S]\n"
+            "                      [--compression none|lz4|zstd]\n"
+            "\n"
+            "info  file, summary, per-channel counts and rates, chunk compression.\n"
+            "cat   one JSON object per line, in log-time order: topic, log_time_ns,\n"
+            "      publish_time_ns, sequence, size and the decoded message (by its schema name;\n"
+            "      --raw or an unknown type prints data_hex instead).\n"
+            "cut   copies the selected messages (with their schemas and channels) to OUT.mcap.\n"
+            "--start/--end are seconds after the file's first message; --topic repeats.\n"
+            "Exit 0 on success, 1 on file errors, 2 on bad arguments.\n");
+}
+
+static int bad(const char *fmt, const char *arg)
+{
+    fprintf(stderr, "quamo-log: ");
+    fprintf(stderr, fmt, arg);
+    fprintf(stderr, " (try --help)\n");
+    return 2;
+}
+
+static int num(const char *s, double lo, double hi, double *v)
+{
+    char *end;
+    if (!s || !*s) return -1;
+    errno = 0;
+    *v = strtod(s, &end);
+    return (errno || *end || !(*v >= lo) || !(*v <= hi)) ? -1 : 0;
+}
+
+static void fmt_time(uint64_t ns, char *buf, size_t n)
+{
+    if (ns < 946684800ull * 1000000000ull) { /* before 2000: not an epoch time */
+        snprintf(buf, n, "%llu ns", (unsigned long long)ns);
+        return;
+    }
+    time_t s = (time_t)(ns / 1000000000u);
+    struct tm tm;
+    gmtime_r(&s, &tm);
+    char d[32];
+    strftime(d, sizeof d, "%Y-%m-%dT%H:%M:%S", &tm);
+    snprintf(buf, n, "%s.%09lluZ", d, (unsigned long long)(ns % 1000000000u));
+}
+
+static int cmd_info(quamo_mcap_reader *r, const char *file)
+{
+    quamo_mcap_info in = quamo_mcap_reader_info(r);
+    char a[64], b[64];
+    printf("file:        %s (%llu bytes)\n", file, (unsigned long long)in.file_size);
+    printf("library:     %s; profile \"%s\"\n", in.library, in.profile);
+    printf("index:       %s\n", quamo_mcap_reader_indexed(r) ? "summary (footer, chunk indexes)"
+                                                             : "none used: file scanned");
+    if (quamo_mcap_reader_warning(r)[0]) printf("warning:     %s\n", quamo_mcap_reader_warning(r));
+    fmt_time(in.message_start_time, a, sizeof a);
+    fmt_time(in.message_end_time, b, sizeof b);
+    const double dur = (double)(in.message_end_time - in.message_start_time) / 1e9;
+    printf("messages:    %llu\n", (unsigned long long)in.message_count);
+    printf("start:       %s\nend:         %s\nduration:    %.3f s\n", a, b, dur);
+    uint64_t comp = 0, uncomp = 0;
+    const char *cname = NULL;
+    int mixed = 0;
+    for (size_t i = 0; i < in.chunk_count; i++) {
+        quamo_mcap_chunk_info c;
+        if (quamo_mcap_reader_chunk(r, i, &c) != QUAMO_OK) break;
+        comp += c.compressed_size;
+        uncomp += c.uncompressed_size;
+        if (cname && strcmp(cname, c.compression) != 0) mixed = 1;
+        cname = c.compression;
+    }
+    printf("chunks:      %zu, compression %s, %llu -> %llu bytes (ratio %.3f)\n", in.chunk_count,
+           mixed ? "mixed" : (cname && cname[0] ? cname : "none"), (unsigned long long)uncomp,
+           (unsigned long long)comp, uncomp ? (double)comp / (double)uncomp : 0.0);
+    printf("schemas:     %zu\nchannels:    %zu\n", in.schema_count, in.channel_count);
+    printf("  %-5s %-32s %-24s %-10s %10s %10s\n", "id", "topic", "type", "encoding", "messages",
+           "rate_hz");
+    for (size_t i = 0; i < in.channel_count; i++) {
+        const quamo_mcap_channel *c = quamo_mcap_reader_channel(r, i);
+        uint64_t n = quamo_mcap_reader_channel_message_count(r, c->id);
+        printf("  %-5u %-32s %-24s %-10s %10llu %10.1f\n", (unsigned)c->id, c->topic,
+               c->schema ? c->schema->name : "(no schema)", c->message_encoding,
+               (unsigned long long)n, dur > 0 ? (double)(n > 1 ? n - 1 : 0) / dur : 0.0);
+    }
+    return 0;
+}
+
+static void json_str(const char *s)
+{
+    putchar('"');
+    for (; *s; s++) {
+        unsigned char c = (unsigned char)*s;
+        if (c == '"' || c == '\\') printf("\\%c", c);
+        else if (c < 0x20) printf("\\u%04x", c);
+        else putchar(c);
+    }
+    putchar('"');
+}
+
+static int cmd_cat(quamo_mcap_reader *r, long limit, int raw)
+{
+    quamo_arena *arena = quamo_arena_new(16u << 20);
+    if (!arena) {
+        fprintf(stderr, "quamo-log: %s\n", quamo_last_error());
+        return 1;
+    }
+    quamo_mcap_message m;
+    int k, rc = 0;
+    long n = 0;
+    while ((limit < 0 || n < limit) && (k = quamo_mcap_reader_next(r, &m)) != 0) {
+        if (k < 0) {
+            fprintf(stderr, "quamo-log: %s (chunk skipped)\n", quamo_last_error());
+            rc = 1;
+            continue;
+        }
+        n++;
+        printf("{\"topic\":");
+        json_str(m.channel->topic);
+        printf(",\"log_time_ns\":%llu,\"publish_time_ns\":%llu,\"sequence\":%u,\"size\":%zu",
+               (unsigned long long)m.log_time_ns, (unsigned long long)m.publish_time_ns,
+               m.sequence, m.size);
+        const ProtobufCMessageDescriptor *d = NULL;
+        if (!raw && m.channel->schema && strcmp(m.channel->schema->encoding, "protobuf") == 0)
+            d = quamo_msg_type_by_name(m.channel->schema->name);
+        ProtobufCMessage *pm = NULL;
+        quamo_err err = QUAMO_OK;
+        if (d) pm = quamo_msg_unpack(d, arena, m.data, m.size, &err);
+        if (pm) {
+            printf(",\"message\":");
+            fflush(stdout);
+            quamo_msg_print_json(stdout, pm, 256);
+        } else {
+            if (d) {
+                printf(",\"error\":");
+                json_str(quamo_last_error());
+            }
+            printf(",\"data_hex\":\"");
+            for (size_t i = 0; i < m.size; i++) printf("%02x", m.data[i]);
+            putchar('"');
+        }
+        printf("}\n");
+    }
+    quamo_arena_destroy(&arena);
+    return rc;
+}
+
+static int cmd_cut(quamo_mcap_reader *r, const char *out, quamo_mcap_compression comp)
+{
+    quamo_mcap_writer_options o = quamo_mcap_writer_options_default();
+    o.compression = comp;
+    o.chunk_max_age_ns = 0;
+    quamo_mcap_writer *w = quamo_mcap_writer_open(out, &o);
+    if (!w) {
+        fprintf(stderr, "quamo-log: %s\n", quamo_last_error());
+        return 1;
+    }
+    quamo_mcap_message m;
+    int k, rc = 0;
+    quamo_err err = QUAMO_OK;
+    while (err == QUAMO_OK && (k = quamo_mcap_reader_next(r, &m)) != 0) {
+        if (k < 0) {
+            fprintf(stderr, "quamo-log: %s (chunk skipped)\n", quamo_last_error());
+            rc = 1;
+            continue;
+        }
+        int id = quamo_mcap_writer_channel_id(w, m.channel->topic);
+        if (id < 0) {
+            uint16_t schema = 0, channel = 0;
+            const quamo_mcap_schema *s = m.channel->schema;
+            if (s) err = quamo_mcap_writer_add_schema(w, s->name, s->encoding, s->data, s->size, &schema);
+            if (err == QUAMO_OK)
+                err = quamo_mcap_writer_add_channel(w, schema, m.channel->topic,
+                                                    m.channel->message_encoding, &channel);
+            id = channel;
+        }
+        if (err == QUAMO_OK)
+            err = quamo_mcap_writer_write(w, (uint16_t)id, m.sequence, m.log_time_ns,
+                                          m.publish_time_ns, m.data, m.size);
+    }
+    quamo_mcap_writer_stats st = quamo_mcap_writer_stats_get(w);
+    quamo_err cerr = quamo_mcap_writer_close(&w);
+    if (err != QUAMO_OK || cerr != QUAMO_OK) {
+        fprintf(stderr, "quamo-log: %s\n", quamo_last_error());
+        return 1;
+    }
+    fprintf(stderr, "quamo-log: wrote %llu messages to %s\n", (unsigned long long)st.message_count, out);
+    return rc;
+}
+
+int main(int argc, char **argv)
+{
+    if (argc < 2) return bad("%s", "expected a command: info, cat or cut");
+    if (!strcmp(argv[1], "--help") || !strcmp(argv[1], "-h") || !strcmp(argv[1], "help")) {
+        usage(stdout);
+        return 0;
+    }
+    const char *cmd = argv[1];
+    if (strcmp(cmd, "info") && strcmp(cmd, "cat") && strcmp(cmd, "cut"))
+        return bad("unknown command '%s' (info, cat, cut)", cmd);
+    const char *file = NULL, *out = NULL;
+    const char *topics[MAX_TOPICS];
+    size_t n_topics = 0;
+    double start_s = 0, end_s = -1, limit = -1;
+    int raw = 0;
+    quamo_mcap_compression comp = QUAMO_MCAP_COMPRESSION_LZ4;
+    for (int i = 2; i < argc; i++) {
+        const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
+        if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
+            usage(stdout);
+            return 0;
+        }
+        if (!strcmp(a, "--raw")) {
+            raw = 1;
+            continue;
+        }
+        if (a[0] != '-') {
+            if (file) return bad("more than one input file: %s", a);
+            file = a;
+            continue;
+        }
+        if (!v) return bad("%s needs a value", a);
+        i++;
+        if (!strcmp(a, "-o") || !strcmp(a, "--output")) out = v;
+        else if (!strcmp(a, "--topic")) {
+            if (n_topics == MAX_TOPICS) return bad("too many --topic (at most 64): %s", v);
+            topics[n_topics++] = v;
+        } else if (!strcmp(a, "--start")) {
+            if (num(v, 0, 1e9, &start_s)) return bad("--start %s: expected seconds >= 0", v);
+        } else if (!strcmp(a, "--end")) {
+            if (num(v, 0, 1e9, &end_s)) return bad("--end %s: expected seconds >= 0", v);
+        } else if (!strcmp(a, "--limit")) {
+            if (num(v, 0, 1e15, &limit)) return bad("--limit %s: expected a count >= 0", v);
+        } else if (!strcmp(a, "--compression")) {
+            if (quamo_mcap_compression_parse(v, &comp) != QUAMO_OK)
+                return bad("--compression %s: expected none, lz4 or zstd", v);
+        } else {
+            return bad("unknown option %s", a);
+        }
+    }
+    if (!file) return bad("%s", "no FILE.mcap given");
+    if (!strcmp(cmd, "cut") && !out) return bad("%s", "cut needs -o OUT.mcap");
+    if (end_s >= 0 && end_s <= start_s) return bad("%s", "--end must be after --start");
+    quamo_mcap_reader *r = quamo_mcap_reader_open(file, NULL);
+    if (!r) {
+        fprintf(stderr, "quamo-log: %s\n", quamo_last_error());
+        return 1;
+    }
+    if (strcmp(cmd, "info") && quamo_mcap_reader_warning(r)[0])
+        fprintf(stderr, "quamo-log: warning: %s\n", quamo_mcap_reader_warning(r));
+    quamo_mcap_info in = quamo_mcap_reader_info(r);
+    uint64_t t0 = in.message_start_time + (uint64_t)(start_s * 1e9);
+    uint64_t t1 = end_s >= 0 ? in.message_start_time + (uint64_t)(end_s * 1e9) : UINT64_MAX;
+    quamo_mcap_reader_set_filter(r, t0, t1, topics, n_topics);
+    int rc;
+    if (!strcmp(cmd, "info")) rc = cmd_info(r, file);
+    else if (!strcmp(cmd, "cat")) rc = cmd_cat(r, (long)limit, raw);
+    else rc = cmd_cut(r, out, comp);
+    quamo_mcap_reader_destroy(&r);
+    return rc;
+}
