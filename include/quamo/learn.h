@@ -106,4 +106,16 @@ int quamo_learn_track_step(quamo_learn_runner *runner, quamo_learn_track *track,
                            const quamo_pose *ref, double dt_s, const quamo_filter_config *cfg,
                            quamo_pose *out);
 
+/* Timings (median microseconds on the calling thread; pin it and limit OpenBLAS threads for
+ * one-core figures): ControlNet forward at batch 1 with the library's kernel and with OpenBLAS
+ * sgemv, the filter step alone, the full learned step (features, ControlNet, heads, step), and
+ * per track-frame cost of 8 tracks batched and one by one. */
+typedef struct {
+    double ctrl_axpy_us, ctrl_sgemv_us, filter_only_us, step_us, batch8_us, serial8_us;
+} quamo_learn_bench_result;
+
+/* Runs the timings over frames (>= 10) frames per figure. Returns QUAMO_OK or an error. */
+quamo_err quamo_learn_bench(const quamo_learn_model *model, int frames,
+                            quamo_learn_bench_result *result);
+
 #endif

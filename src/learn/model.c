@@ -403,12 +403,27 @@ void quamo_learn_runner_destroy(quamo_learn_runner **self_p)
     *self_p = NULL;
 }
 
+/* The heads of learn_ctrl_heads in float (expf: the double exp of 300 outputs costs several
+ * microseconds); agrees with the double heads to float rounding (tests/test_learn_nn.c). */
 static void s_heads_from_float(const quamo_learn_limits *lim, const float *o, double dt,
                                quamo_gains *g)
 {
-    double out[LEARN_CTRL_OUT];
-    for (int k = 0; k < LEARN_CTRL_OUT; k++) out[k] = (double)o[k];
-    learn_ctrl_heads(lim, out, dt, g);
+    const int n = QUAMO_GAIN_ROWS * 3;
+    double dt2 = dt * dt, rate = 1.0 / (25.0 * dt);
+    float kdm = (float)fmin(lim->kd_max, lim->d_disc_max / dt);
+    float kam = (float)(lim->ka_max_25hz * rate * rate), bm = (float)lim->bias_max;
+    float kpj = (float)fmin(lim->kp_max_joint, 2.0 * lim->k_disc_max / dt2);
+    float kpr = (float)fmin(lim->kp_max_root, lim->k_disc_max / dt2);
+    for (int r = 0; r < QUAMO_GAIN_ROWS; r++) {
+        float kpm = r < QUAMO_SMPL_JOINTS ? kpj : kpr;
+        for (int k = 0; k < 3; k++) {
+            int i = r * 3 + k;
+            g->kp[r][k] = kpm / (1.0f + expf(-o[i]));
+            g->kd[r][k] = kdm / (1.0f + expf(-o[n + i]));
+            g->ka[r][k] = kam / (1.0f + expf(-o[2 * n + i]));
+            g->bias[r][k] = bm * (2.0f / (1.0f + expf(-2.0f * o[3 * n + i])) - 1.0f);
+        }
+    }
 }
 
 static void s_features_float(const quamo_filter_state *st, const quamo_pose *ref, double dt,

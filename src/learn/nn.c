@@ -68,32 +68,60 @@ void learn_mlp_init_params(const learn_mlp_shape *s, double *p, unsigned long lo
 
 /* ---------------------------------------------------------------- float inference -------- */
 
-/* y = b + x · W with W [n][m] row-major: m-wide contiguous axpys the compiler vectorizes. */
+/* y = b + x · W with W [n][m] row-major: m-wide contiguous axpys the compiler vectorizes
+ * (each y[k] sums over i in the same order at every vector width, so SSE2, AVX2 and AVX-512
+ * clones give bit-identical results; contraction to FMA stays off for the same reason). */
+__attribute__((optimize("O3"), target_clones("avx512f", "avx2", "default")))
 static void s_linear_f1(int n, int m, const float *restrict x, const float *restrict w,
                         const float *restrict b, float *restrict y)
 {
     memcpy(y, b, (size_t)m * sizeof *y);
-    for (int i = 0; i < n; i++) {
+    int i = 0;
+    /* four rows per pass: y is read and written a quarter as often; the additions keep the
+       order of the one-row loop, so the result is the same bit for bit */
+    for (; i + 4 <= n; i += 4) {
+        const float x0 = x[i], x1 = x[i + 1], x2 = x[i + 2], x3 = x[i + 3];
+        const float *restrict r0 = w + (size_t)i * (size_t)m;
+        const float *restrict r1 = r0 + m, *restrict r2 = r1 + m, *restrict r3 = r2 + m;
+        for (int k = 0; k < m; k++)
+            y[k] = (((y[k] + x0 * r0[k]) + x1 * r1[k]) + x2 * r2[k]) + x3 * r3[k];
+    }
+    for (; i < n; i++) {
         const float xi = x[i];
         const float *restrict row = w + (size_t)i * (size_t)m;
         for (int k = 0; k < m; k++) y[k] += xi * row[k];
     }
 }
 
-/* In place: LayerNorm (gain g, bias c) then LeakyReLU. Two-pass statistics in float. */
+/* In place: LayerNorm (gain g, bias c) then LeakyReLU. The statistics use 16 explicit
+ * partial sums, an order fixed in the source, so they vectorize at every width and give the
+ * same bits everywhere. */
+__attribute__((optimize("O3"), target_clones("avx512f", "avx2", "default")))
 static void s_ln_leaky_f(int m, float *restrict y, const float *restrict g,
                          const float *restrict c)
 {
+    float part[16] = {0};
+    int k = 0;
+    for (; k + 16 <= m; k += 16)
+        for (int l = 0; l < 16; l++) part[l] += y[k + l];
     float sum = 0.0f;
-    for (int k = 0; k < m; k++) sum += y[k];
+    for (int l = 0; l < 16; l++) sum += part[l];
+    for (; k < m; k++) sum += y[k];
     const float mean = sum / (float)m;
+    for (int l = 0; l < 16; l++) part[l] = 0.0f;
+    for (k = 0; k + 16 <= m; k += 16)
+        for (int l = 0; l < 16; l++) {
+            float d = y[k + l] - mean;
+            part[l] += d * d;
+        }
     float var = 0.0f;
-    for (int k = 0; k < m; k++) {
+    for (int l = 0; l < 16; l++) var += part[l];
+    for (; k < m; k++) {
         float d = y[k] - mean;
         var += d * d;
     }
     const float rstd = 1.0f / sqrtf(var / (float)m + (float)LEARN_LN_EPS);
-    for (int k = 0; k < m; k++) {
+    for (k = 0; k < m; k++) {
         float v = (y[k] - mean) * rstd * g[k] + c[k];
         y[k] = v > 0.0f ? v : (float)LEARN_LEAK * v;
     }

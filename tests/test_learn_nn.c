@@ -1,0 +1,313 @@
+/* Learned-QuaMo inference: the float32 ControlNet/InitNet against the double-precision
+ * reference path, batch (sgemm) against batch 1 (axpy kernel), the weights file (round trip,
+ * corrupt, truncated, wrong magic/version/shapes), the stability box of the heads, and a
+ * learned track on a moving pose.
+ *
+ * Tolerances: head pre-activations |float − double| ≤ 2e-4 · (1 + |double|) (float32 sums of
+ * 512 products with O(1) terms carry ~1e-5 relative error); gains relative 2e-4.
+ */
+#include "check.h"
+#include "learn/learn_internal.h"
+
+#include "quamo/quat.h"
+
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+static unsigned long long s_rng = 4242;
+
+static void rand_state(quamo_filter_state *st, quamo_pose *ref)
+{
+    memset(st, 0, sizeof *st);
+    for (int j = 0; j < QUAMO_SMPL_JOINTS; j++) {
+        double v[3], d[3];
+        for (int k = 0; k < 3; k++) {
+            v[k] = 0.5 * learn_rng_normal(&s_rng);
+            d[k] = 0.1 * learn_rng_normal(&s_rng);
+            st->omega[j][k] = 2.0 * learn_rng_normal(&s_rng);
+        }
+        quamo_quat_from_rotvec(v, st->q[j]);
+        double dq[4];
+        quamo_quat_from_rotvec(d, dq);
+        quamo_quat_mul(dq, st->q[j], ref->rot[j]);
+        memcpy(st->ref_prev[j], ref->rot[j], sizeof st->ref_prev[j]);
+        memcpy(st->ref_prev2[j], ref->rot[j], sizeof st->ref_prev2[j]);
+    }
+    for (int k = 0; k < 3; k++) {
+        st->r[k] = learn_rng_normal(&s_rng);
+        st->v[k] = learn_rng_normal(&s_rng);
+        ref->root[k] = st->r[k] + 0.05 * learn_rng_normal(&s_rng);
+    }
+    st->ref_count = 2;
+    st->initialized = 1;
+}
+
+static double gains_rel_diff(const quamo_gains *a, const quamo_gains *b)
+{
+    const double *x = &a->kp[0][0], *y = &b->kp[0][0];
+    double worst = 0;
+    for (int i = 0; i < 4 * QUAMO_GAIN_ROWS * 3; i++)
+        worst = fmax(worst, fabs(x[i] - y[i]) / fmax(1.0, fabs(y[i])));
+    return worst;
+}
+
+static void test_float_vs_double(void)
+{
+    quamo_learn_model *m = quamo_learn_model_new(512, 128, NULL, 1);
+    CHECK(m != NULL, "model_new: %s", quamo_last_error());
+    if (!m) return;
+    CHECK(quamo_learn_model_param_count(m) > 550000 && quamo_learn_model_param_count(m) < 650000,
+          "about 0.56 M ControlNet weights plus InitNet: %zu", quamo_learn_model_param_count(m));
+    quamo_learn_runner *r = quamo_learn_runner_new(m, 8);
+    CHECK(r != NULL, "runner");
+    /* a double copy of the float weights: the reference path */
+    double *cp = malloc(m->ctrl.n_params * sizeof *cp);
+    for (size_t k = 0; k < m->ctrl.n_params; k++) cp[k] = m->ctrl_w[k];
+    learn_mlp_cache c;
+    CHECK(learn_mlp_cache_alloc(&c, &m->ctrl, 8) == 0, "cache");
+    quamo_filter_state st[8];
+    quamo_pose ref[8];
+    double dt[8];
+    quamo_gains g1[8], gb[8], gd;
+    const quamo_filter_state *sp[8];
+    const quamo_pose *rp[8];
+    quamo_gains *gp[8];
+    double worst_out = 0, worst_g = 0, worst_batch = 0;
+    for (int i = 0; i < 8; i++) {
+        rand_state(&st[i], &ref[i]);
+        dt[i] = 1.0 / (20 + 5 * i);
+        sp[i] = &st[i];
+        rp[i] = &ref[i];
+        gp[i] = &gb[i];
+        learn_ctrl_features(&st[i], &ref[i], dt[i], c.x + (size_t)i * LEARN_CTRL_IN);
+        CHECK(quamo_learn_gains(r, &st[i], &ref[i], dt[i], &g1[i]) == 0, "gains");
+        /* the float head pre-activations are in the runner's out buffer after a batch-1 call */
+        float out_f[LEARN_CTRL_OUT];
+        float x[LEARN_CTRL_IN], scratch[1024];
+        for (int k = 0; k < LEARN_CTRL_IN; k++) x[k] = (float)c.x[(size_t)i * LEARN_CTRL_IN + k];
+        learn_mlp_forward_f1(&m->ctrl, m->ctrl_w, x, scratch, out_f);
+        learn_mlp_forward_d(&m->ctrl, cp, i + 1, &c);
+        const double *od = c.out + (size_t)i * LEARN_CTRL_OUT;
+        for (int k = 0; k < LEARN_CTRL_OUT; k++)
+            worst_out = fmax(worst_out, fabs(out_f[k] - od[k]) / (1.0 + fabs(od[k])));
+        learn_ctrl_heads(&m->lim, od, dt[i], &gd);
+        worst_g = fmax(worst_g, gains_rel_diff(&g1[i], &gd));
+    }
+    CHECK(quamo_learn_gains_batch(r, 8, sp, rp, dt, gp) == 0, "batch");
+    for (int i = 0; i < 8; i++) worst_batch = fmax(worst_batch, gains_rel_diff(&gb[i], &g1[i]));
+    printf("float vs double: head pre-activations %.2e, gains %.2e; batch vs single %.2e\n",
+           worst_out, worst_g, worst_batch);
+    CHECK(worst_out <= 2e-4, "float head pre-activations differ by %g", worst_out);
+    CHECK(worst_g <= 2e-4, "float gains differ by %g", worst_g);
+    CHECK(worst_batch <= 2e-4, "batched gains differ by %g", worst_batch);
+    CHECK(quamo_learn_gains_batch(r, 9, sp, rp, dt, gp) == -1, "batch larger than the runner");
+    CHECK(quamo_learn_gains(r, &st[0], &ref[0], 0.0, &g1[0]) == -1, "dt = 0 rejected");
+    learn_mlp_cache_free(&c);
+    free(cp);
+    quamo_learn_runner_destroy(&r);
+    quamo_learn_runner_destroy(&r);
+    quamo_learn_model_destroy(&m);
+    quamo_learn_model_destroy(&m);
+    CHECK(m == NULL && r == NULL, "destroy nulls");
+}
+
+static unsigned char *slurp(const char *path, size_t *n)
+{
+    FILE *f = fopen(path, "rb");
+    if (!f) return NULL;
+    fseek(f, 0, SEEK_END);
+    long len = ftell(f);
+    fseek(f, 0, SEEK_SET);
+    unsigned char *b = malloc((size_t)len);
+    *n = fread(b, 1, (size_t)len, f);
+    fclose(f);
+    return b;
+}
+
+static void spit(const char *path, const unsigned char *b, size_t n)
+{
+    FILE *f = fopen(path, "wb");
+    fwrite(b, 1, n, f);
+    fclose(f);
+}
+
+#include <zlib.h>
+static void fix_crc(unsigned char *b, size_t n)
+{
+    uint32_t c = (uint32_t)crc32(crc32(0L, Z_NULL, 0), b, (uInt)(n - 4));
+    for (int i = 0; i < 4; i++) b[n - 4 + i] = (unsigned char)(c >> (8 * i));
+}
+
+static void expect_load_error(const char *path, const char *what, const char *needle)
+{
+    quamo_learn_model *m = quamo_learn_model_load(path);
+    CHECK(m == NULL, "%s: loaded", what);
+    CHECK(strstr(quamo_last_error(), needle) != NULL && strstr(quamo_last_error(), path) != NULL,
+          "%s: error \"%s\" should name the file and say \"%s\"", what, quamo_last_error(),
+          needle);
+    quamo_learn_model_destroy(&m);
+}
+
+static void test_file(void)
+{
+    char path[256], bad[256];
+    snprintf(path, sizeof path, "/tmp/test_learn_nn_%ld.qmw", (long)getpid());
+    snprintf(bad, sizeof bad, "/tmp/test_learn_nn_%ld_bad.qmw", (long)getpid());
+    quamo_learn_model *m = quamo_learn_model_new(64, 32, NULL, 5);
+    CHECK(quamo_learn_model_save(m, path) == QUAMO_OK, "save: %s", quamo_last_error());
+    quamo_learn_model *l = quamo_learn_model_load(path);
+    CHECK(l != NULL, "load: %s", quamo_last_error());
+    if (l) {
+        CHECK(quamo_learn_model_width(l) == 64, "width");
+        CHECK(memcmp(l->ctrl_w, m->ctrl_w, m->ctrl.n_params * sizeof(float)) == 0 &&
+                  memcmp(l->init_w, m->init_w, m->init.n_params * sizeof(float)) == 0 &&
+                  memcmp(&l->lim, &m->lim, sizeof l->lim) == 0,
+              "round trip is bit exact");
+    }
+    size_t n = 0;
+    unsigned char *b = slurp(path, &n);
+    CHECK(b != NULL && n > 1000, "saved file readable");
+    if (!b) return;
+    unsigned char *c = malloc(n);
+    memcpy(c, b, n);
+    c[n / 2] ^= 0x10;
+    spit(bad, c, n);
+    expect_load_error(bad, "flipped bit", "CRC32");
+    spit(bad, b, n - 100);
+    expect_load_error(bad, "truncated", "need exactly");
+    spit(bad, b, 20);
+    expect_load_error(bad, "truncated header", "shorter than");
+    memcpy(c, b, n);
+    c[0] = 'X';
+    spit(bad, c, n);
+    expect_load_error(bad, "bad magic", "magic");
+    memcpy(c, b, n);
+    c[4] = 2;
+    fix_crc(c, n);
+    spit(bad, c, n);
+    expect_load_error(bad, "version 2", "version 2");
+    memcpy(c, b, n);
+    c[12] = 200; /* ControlNet input 200 instead of 273 */
+    fix_crc(c, n);
+    spit(bad, c, n);
+    expect_load_error(bad, "shape mismatch", "net shapes");
+    memcpy(c, b, n);
+    c[16] = 0xff; c[17] = 0xff; /* width 65535 */
+    fix_crc(c, n);
+    spit(bad, c, n);
+    expect_load_error(bad, "huge width", "widths");
+    expect_load_error("/nonexistent/dir/w.qmw", "missing file", "cannot open");
+    CHECK(quamo_learn_model_save(m, "/nonexistent/dir/w.qmw") == QUAMO_ERR_IO, "save to bad dir");
+    unlink(path);
+    unlink(bad);
+    free(b);
+    free(c);
+    quamo_learn_model_destroy(&l);
+    quamo_learn_model_destroy(&m);
+}
+
+/* Every gain the heads can emit keeps the linearized discrete loop of one axis (semi-implicit
+ * Euler: z² − (2 − D − K) z + (1 − D) = 0) inside the unit circle, from 240 Hz to 15 Hz. */
+static double pole_radius(double K, double D)
+{
+    double b = 2.0 - D - K, c = 1.0 - D, disc = b * b - 4.0 * c;
+    if (disc >= 0) {
+        double s = sqrt(disc);
+        return fmax(fabs((b + s) / 2), fabs((b - s) / 2));
+    }
+    return sqrt(c);
+}
+
+static void test_stability(void)
+{
+    quamo_learn_limits lim;
+    quamo_learn_limits_default(&lim);
+    double out[LEARN_CTRL_OUT];
+    double worst = 0;
+    for (int ri = 0; ri <= 40; ri++) {
+        double hz = 15.0 * pow(16.0, ri / 40.0), dt = 1.0 / hz;
+        for (int cs = 0; cs < 9; cs++) {
+            /* corners and midpoints of the head range (σ ∈ {ε, ½, 1−ε}) */
+            double zp = (cs % 3 - 1) * 30.0, zd = (cs / 3 - 1) * 30.0;
+            for (int i = 0; i < LEARN_CTRL_OUT; i++) out[i] = 0;
+            for (int i = 0; i < QUAMO_GAIN_ROWS * 3; i++) {
+                out[i] = zp;
+                out[QUAMO_GAIN_ROWS * 3 + i] = zd;
+            }
+            quamo_gains g;
+            learn_ctrl_heads(&lim, out, dt, &g);
+            double Kj = g.kp[0][0] / 2 * dt * dt, Kr = g.kp[24][0] * dt * dt,
+                   D = g.kd[0][0] * dt;
+            double rj = pole_radius(Kj, D), rr = pole_radius(Kr, D);
+            if (zd > -1 && zp > -1) worst = fmax(worst, fmax(rj, rr)); /* stiff and damped */
+            CHECK(rj < 1.0 + 1e-12 && rr < 1.0 + 1e-12, "poles %g %g at %.1f Hz", rj, rr, hz);
+        }
+    }
+    printf("stability: largest pole radius with σ(kp), σ(kd) ≥ ½: %.4f\n", worst);
+    CHECK(worst < 0.9999, "damped loops keep a margin: %g", worst);
+
+    /* the full nonlinear step with the largest gains tracks a 1-rad step at 15 Hz and 240 Hz */
+    const double rates[2] = {15.0, 240.0};
+    for (int ri = 0; ri < 2; ri++) {
+        double dt = 1.0 / rates[ri];
+        for (int i = 0; i < LEARN_CTRL_OUT; i++)
+            out[i] = i < 2 * QUAMO_GAIN_ROWS * 3 ? 30 : i < 3 * QUAMO_GAIN_ROWS * 3 ? -30 : 0;
+        quamo_gains g;
+        learn_ctrl_heads(&lim, out, dt, &g);
+        quamo_filter_state st;
+        quamo_pose ref;
+        quamo_pose_rest(&ref);
+        memset(&st, 0, sizeof st);
+        for (int j = 0; j < QUAMO_SMPL_JOINTS; j++) quamo_quat_identity(st.q[j]);
+        double v[3] = {0.7, -0.3, 0.5};
+        for (int j = 0; j < QUAMO_SMPL_JOINTS; j++) quamo_quat_from_rotvec(v, ref.rot[j]);
+        ref.root[0] = 1.0;
+        for (int t = 0; t < 4000; t++) learn_step(&st, &ref, &g, dt, 1, 1, 0.0);
+        double ang = quamo_quat_angle_between(st.q[3], ref.rot[3]);
+        CHECK(ang < 1e-3, "converged within 1e-3 rad at %.0f Hz: %g", rates[ri], ang);
+        CHECK(fabs(st.r[0] - 1.0) < 1e-6, "root converged at %.0f Hz: %g", rates[ri], st.r[0]);
+    }
+}
+
+static void test_track(void)
+{
+    quamo_learn_model *m = quamo_learn_model_new(128, 64, NULL, 3);
+    quamo_learn_runner *r = quamo_learn_runner_new(m, 1);
+    quamo_learn_track t;
+    quamo_learn_track_reset(&t);
+    quamo_pose ref, out;
+    int ok = 1;
+    double worst_norm = 0, worst_err = 0;
+    for (int f = 0; f < 300; f++) {
+        double ph = f / 30.0;
+        quamo_pose_rest(&ref);
+        for (int j = 0; j < QUAMO_SMPL_JOINTS; j++) {
+            double v[3] = {0.4 * sin(ph + j), 0.3 * cos(1.3 * ph), 0.2 * sin(0.7 * ph + 2 * j)};
+            quamo_quat_from_rotvec(v, ref.rot[j]);
+        }
+        ref.root[0] = 0.5 * sin(ph);
+        if (quamo_learn_track_step(r, &t, &ref, 1.0 / 30, NULL, &out) != 0) ok = 0;
+        for (int j = 0; j < QUAMO_SMPL_JOINTS; j++) {
+            worst_norm = fmax(worst_norm, fabs(quamo_quat_norm(out.rot[j]) - 1.0));
+            if (f > 60) worst_err = fmax(worst_err, quamo_quat_angle_between(out.rot[j], ref.rot[j]));
+        }
+    }
+    CHECK(ok, "track steps");
+    CHECK(worst_norm < 1e-9, "unit quaternions: %g", worst_norm);
+    /* an untrained net starts at the initial head biases (kp ≈ 300 s⁻²): it still tracks */
+    CHECK(worst_err < 0.2, "tracks a smooth motion within 0.2 rad: %g", worst_err);
+    ref.rot[3][0] = NAN;
+    CHECK(quamo_learn_track_step(r, &t, &ref, 1.0 / 30, NULL, &out) == -1, "NaN reference");
+    quamo_learn_runner_destroy(&r);
+    quamo_learn_model_destroy(&m);
+}
+
+int main(void)
+{
+    test_float_vs_double();
+    test_file();
+    test_stability();
+    test_track();
+    return check_report();
+}
