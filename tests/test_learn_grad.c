@@ -296,6 +296,7 @@ static void rand_state(quamo_filter_state *st, quamo_pose *ref)
         ref->root[k] = st->r[k] + 0.1 * nrand();
     }
     st->ref_count = 2;
+    st->dt_prev_s = 1.0 / 40; /* unequal intervals exercise the â rescaling */
     st->initialized = 1;
 }
 
@@ -316,7 +317,7 @@ static void test_features(void)
 
 /* ------------------------------------------------------------------ filter step --------- */
 
-static int s_use_accel = 1, s_use_bias = 1;
+static quamo_filter_config s_cfg;
 static double c_state[NS];
 
 static double f_step_state(const double *x, void *ctx)
@@ -324,7 +325,7 @@ static double f_step_state(const double *x, void *ctx)
     (void)ctx;
     quamo_filter_state st = s_st;
     unpack(x, &st);
-    learn_step(&st, &s_ref, &s_gains, 1.0 / 25, s_use_accel, s_use_bias, 0.8);
+    learn_step(&st, &s_ref, &s_gains, 1.0 / 25, &s_cfg);
     double y[NS], s = 0;
     pack(&st, y);
     for (int i = 0; i < NS; i++) s += c_state[i] * y[i];
@@ -337,7 +338,7 @@ static double f_step_gains(const double *x, void *ctx)
     quamo_filter_state st = s_st;
     quamo_gains g;
     memcpy(&g, x, sizeof g);
-    learn_step(&st, &s_ref, &g, 1.0 / 25, s_use_accel, s_use_bias, 0.8);
+    learn_step(&st, &s_ref, &g, 1.0 / 25, &s_cfg);
     double y[NS], s = 0;
     pack(&st, y);
     for (int i = 0; i < NS; i++) s += c_state[i] * y[i];
@@ -353,6 +354,9 @@ static void test_step(void)
     double big[3] = {2.0, 0.3, -0.2}, qb[4];
     quamo_quat_from_rotvec(big, qb);
     learn_qmul(qb, s_st.q[7], s_ref.rot[7]);
+    /* joint 8: the same outlier, but gated for 0.19 s already: the gate releases it */
+    learn_qmul(qb, s_st.q[8], s_ref.rot[8]);
+    s_st.gated_s[8] = 0.19;
     double *gv = &s_gains.kp[0][0];
     for (int i = 0; i < QUAMO_GAIN_ROWS * 3; i++) {
         gv[i] = 100 + 500 * urand();                          /* kp */
@@ -362,14 +366,15 @@ static void test_step(void)
     }
     for (int i = 0; i < NS; i++) c_state[i] = nrand();
     for (int mode = 0; mode < 2; mode++) {
-        s_use_accel = s_use_bias = mode == 0;
+        quamo_filter_config_default(&s_cfg);
+        s_cfg.use_accel = s_cfg.use_bias = mode == 0;
         quamo_filter_state d;
         quamo_gains dg;
         memset(&d, 0, sizeof d);
         memset(&dg, 0, sizeof dg);
         unpack(c_state, &d);
-        learn_step_backward(&s_st, &s_ref, &s_gains, 1.0 / 25, s_use_accel, s_use_bias, 0.8,
-                            d.q, d.omega, d.r, d.v, &dg);
+        learn_step_backward(&s_st, &s_ref, &s_gains, 1.0 / 25, &s_cfg, d.q, d.omega, d.r, d.v,
+                            &dg);
         double x[NS], g[NS];
         pack(&s_st, x);
         pack(&d, g);
@@ -383,12 +388,13 @@ static void test_step(void)
         for (int k = 0; k < 3; k++) {
             CHECK(dg.kp[7][k] == 0.0, "gated joint kp gradient %g", dg.kp[7][k]);
             CHECK(dg.ka[7][k] == 0.0, "gated joint ka gradient %g", dg.ka[7][k]);
+            CHECK(dg.kp[8][k] != 0.0, "released joint has a kp gradient");
         }
         if (mode == 1)
             for (int k = 0; k < 3; k++)
                 CHECK(dg.bias[2][k] == 0.0 && dg.ka[2][k] == 0.0, "ablation gains get gradient");
     }
-    s_use_accel = s_use_bias = 1;
+    quamo_filter_config_default(&s_cfg);
 }
 
 /* ------------------------------------------------------------------ InitNet heads ------- */
@@ -398,7 +404,7 @@ static double f_init(const double *x, void *ctx)
 {
     (void)ctx;
     quamo_filter_state st;
-    learn_init_heads(&s_lim, x, &s_ref0, &s_ref, &st);
+    learn_init_heads(&s_lim, x, &s_ref0, &s_ref, 1.0 / 30, &st);
     double y[NS], s = 0;
     pack(&st, y);
     for (int i = 0; i < NS; i++) s += c_state[i] * y[i];
@@ -498,6 +504,7 @@ static void test_rollout(void)
 int main(void)
 {
     quamo_learn_limits_default(&s_lim);
+    quamo_filter_config_default(&s_cfg);
     test_quat_ops();
     test_fk();
     test_mlp();

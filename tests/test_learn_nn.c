@@ -263,11 +263,69 @@ static void test_stability(void)
         double v[3] = {0.7, -0.3, 0.5};
         for (int j = 0; j < QUAMO_SMPL_JOINTS; j++) quamo_quat_from_rotvec(v, ref.rot[j]);
         ref.root[0] = 1.0;
-        for (int t = 0; t < 4000; t++) learn_step(&st, &ref, &g, dt, 1, 1, 0.0);
+        quamo_filter_config cfg;
+        quamo_filter_config_default(&cfg);
+        cfg.gate = 0.0;
+        for (int t = 0; t < 4000; t++) learn_step(&st, &ref, &g, dt, &cfg);
         double ang = quamo_quat_angle_between(st.q[3], ref.rot[3]);
         CHECK(ang < 1e-3, "converged within 1e-3 rad at %.0f Hz: %g", rates[ri], ang);
         CHECK(fabs(st.r[0] - 1.0) < 1e-6, "root converged at %.0f Hz: %g", rates[ri], st.r[0]);
     }
+}
+
+/* learn_step (what training differentiates) and quamo_filter_step (what runs) agree for gains
+ * the heads emit, at several rates, with irregular intervals, outliers (gate and release) and
+ * the ablation switches: |Δq|, |Δω|, |Δr| ≤ 1e-9 after 300 frames. */
+static void test_step_matches_filter(void)
+{
+    quamo_learn_model *m = quamo_learn_model_new(32, 16, NULL, 9);
+    quamo_learn_runner *r = quamo_learn_runner_new(m, 1);
+    const double rates[4] = {20.0, 25.0, 30.0, 60.0};
+    for (int mode = 0; mode < 3; mode++)
+        for (int ri = 0; ri < 4; ri++) {
+            quamo_filter_config cfg;
+            quamo_filter_config_default(&cfg);
+            cfg.use_accel = mode != 1;
+            cfg.use_bias = mode != 2;
+            quamo_filter_state a, b;
+            quamo_pose ref;
+            quamo_pose_rest(&ref);
+            quamo_learn_init_state(r, &ref, &ref, 1.0 / rates[ri], &a);
+            b = a;
+            double worst = 0;
+            int substep_free = 1;
+            for (int f = 0; f < 300; f++) {
+                double dt = (1.0 + (mode == 0 ? 0.2 * sin(f) : 0.0)) / rates[ri];
+                for (int j = 0; j < QUAMO_SMPL_JOINTS; j++) {
+                    double v[3] = {0.5 * sin(0.05 * f + j), 0.3 * cos(0.07 * f), 0.1 * j / 24.0};
+                    if (f % 37 == 5 && j % 5 == 0) v[0] += 2.5; /* outliers */
+                    quamo_quat_from_rotvec(v, ref.rot[j]);
+                }
+                ref.root[2] = 0.2 * sin(0.03 * f);
+                quamo_gains g;
+                quamo_learn_gains(r, &a, &ref, dt, &g);
+                for (int j = 0; j < QUAMO_GAIN_ROWS; j++) {
+                    double K = (j < 24 ? 0.5 : 1.0) * fmax(g.kp[j][0], fmax(g.kp[j][1], g.kp[j][2]));
+                    double kd = fmax(g.kd[j][0], fmax(g.kd[j][1], g.kd[j][2]));
+                    double h = QUAMO_FILTER_DT_MARGIN;
+                    if ((dt / h) * ((dt / h) * K + 2 * kd) > 4.0) substep_free = 0;
+                }
+                learn_step(&a, &ref, &g, dt, &cfg);
+                CHECK(quamo_filter_step(&b, &ref, &g, dt, &cfg, NULL) == 0, "filter step: %s",
+                      quamo_last_error());
+                for (int j = 0; j < QUAMO_SMPL_JOINTS; j++)
+                    for (int k = 0; k < 4; k++) {
+                        worst = fmax(worst, fabs(a.q[j][k] - b.q[j][k]));
+                        if (k < 3) worst = fmax(worst, fabs(a.omega[j][k] - b.omega[j][k]) * 1e-2);
+                    }
+                for (int k = 0; k < 3; k++) worst = fmax(worst, fabs(a.r[k] - b.r[k]));
+            }
+            CHECK(substep_free, "heads' gains need no sub-step at %g Hz", rates[ri]);
+            CHECK(worst < 1e-9, "learn_step vs quamo_filter_step at %g Hz, mode %d: %g",
+                  rates[ri], mode, worst);
+        }
+    quamo_learn_runner_destroy(&r);
+    quamo_learn_model_destroy(&m);
 }
 
 static void test_track(void)
@@ -308,6 +366,7 @@ int main(void)
     test_float_vs_double();
     test_file();
     test_stability();
+    test_step_matches_filter();
     test_track();
     return check_report();
 }

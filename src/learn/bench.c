@@ -82,6 +82,8 @@ quamo_err quamo_learn_bench(const quamo_learn_model *m, int frames, quamo_learn_
         goto done;
     }
     const double dt = 1.0 / 30;
+    quamo_filter_config cfg;
+    quamo_filter_config_default(&cfg);
     float x[LEARN_CTRL_IN], out[LEARN_CTRL_OUT];
     for (int k = 0; k < LEARN_CTRL_IN; k++) x[k] = (float)sin(k * 0.37);
     for (int f = 0; f < frames; f++) {
@@ -131,7 +133,7 @@ quamo_err quamo_learn_bench(const quamo_learn_model *m, int frames, quamo_learn_
         s_moving_ref(&ref, f, dt);
         double t0 = now_us();
         quamo_learn_gains_batch(r, NT, sp, rp, dts, gp);
-        for (int i = 0; i < NT; i++) learn_step(&bt[i].st, &ref, &g[i], dt, 1, 1, 0.8);
+        for (int i = 0; i < NT; i++) quamo_filter_step(&bt[i].st, &ref, &g[i], dt, &cfg, NULL);
         samp[f] = (now_us() - t0) / NT;
     }
     res->batch8_us = median(samp, bf);
@@ -140,7 +142,7 @@ quamo_err quamo_learn_bench(const quamo_learn_model *m, int frames, quamo_learn_
         double t0 = now_us();
         for (int i = 0; i < NT; i++) {
             quamo_learn_gains(r, &bt[i].st, &ref, dt, &g[i]);
-            learn_step(&bt[i].st, &ref, &g[i], dt, 1, 1, 0.8);
+            quamo_filter_step(&bt[i].st, &ref, &g[i], dt, &cfg, NULL);
         }
         samp[f] = (now_us() - t0) / NT;
     }
@@ -149,7 +151,7 @@ quamo_err quamo_learn_bench(const quamo_learn_model *m, int frames, quamo_learn_
     for (int f = 0; f < frames; f++) {
         s_moving_ref(&ref, f, dt);
         double t0 = now_us();
-        learn_step(&bt[0].st, &ref, &g[0], dt, 1, 1, 0.8);
+        quamo_filter_step(&bt[0].st, &ref, &g[0], dt, &cfg, NULL);
         samp[f] = now_us() - t0;
     }
     res->filter_only_us = median(samp, frames);

@@ -94,7 +94,7 @@ void learn_init_features(const quamo_pose *ref0, const quamo_pose *ref1, double 
                          double f[LEARN_INIT_IN]);
 /* InitNet heads: state at the time of ref1 (q = exp(δ/2) ⊗ q̂₁, ω, r = r̂₁, v; ref history set). */
 void learn_init_heads(const quamo_learn_limits *lim, const double *out, const quamo_pose *ref0,
-                      const quamo_pose *ref1, quamo_filter_state *st);
+                      const quamo_pose *ref1, double dt_s, quamo_filter_state *st);
 /* dstate (dq, domega, dv) → dout (overwrites). */
 void learn_init_heads_backward(const quamo_learn_limits *lim, const double *out,
                                const quamo_pose *ref1, const double dq[][4],
@@ -102,19 +102,22 @@ void learn_init_heads_backward(const quamo_learn_limits *lim, const double *out,
 
 /* --- differentiable filter step, forward kinematics, quaternion ops ----------------------- */
 
-/* The filter step of include/quamo/filter.h (exact integrator, no sub-steps), in double:
- * st is advanced in place. use_accel/use_bias/gate as in quamo_filter_config. The reference
- * history (ref_prev, ref_prev2, ref_count) is updated as the library does. */
+/* The filter step of include/quamo/filter.h for the exact integrator in one sub-step (the
+ * heads' stability box makes quamo_filter_step take exactly one; tests/test_learn_nn.c checks
+ * the two agree), in double: st is advanced in place, with the gate and its release, the
+ * reference history and dt_prev_s updated as the library does. cfg's integrator and
+ * max_substep_s are ignored; the |ω| saturation of the library (150 rad/s) is not modelled
+ * (inactive for human motion). */
 void learn_step(quamo_filter_state *st, const quamo_pose *ref, const quamo_gains *g,
-                double dt_s, int use_accel, int use_bias, double gate);
+                double dt_s, const quamo_filter_config *cfg);
 
 /* Backward of learn_step from the state before it (st0, unchanged) — given the gradients of the
  * state after (dq, domega, dr, dv: overwritten in place with the gradients w.r.t. st0) —
  * accumulates the gain gradients into dg. */
 void learn_step_backward(const quamo_filter_state *st0, const quamo_pose *ref,
-                         const quamo_gains *g, double dt_s, int use_accel, int use_bias,
-                         double gate, double dq[][4], double domega[][3], double dr[3],
-                         double dv[3], quamo_gains *dg);
+                         const quamo_gains *g, double dt_s, const quamo_filter_config *cfg,
+                         double dq[][4], double domega[][3], double dr[3], double dv[3],
+                         quamo_gains *dg);
 
 /* FK of (root, rot) on the neutral body (or body), and its backward: dp (24×3) → accumulates
  * droot (3), drot (24×4). */

@@ -26,10 +26,10 @@ void quamo_learn_limits_default(quamo_learn_limits *lim)
     lim->kp_max_joint = 1000.0;
     lim->kp_max_root = 400.0;
     lim->kd_max = 40.0;
-    lim->ka_max_25hz = 2500.0;
+    lim->ka_max_25hz = 2000.0;
     lim->bias_max = 20.0;
-    lim->k_disc_max = 1.5;
-    lim->d_disc_max = 1.0;
+    lim->k_disc_max = 1.2;
+    lim->d_disc_max = 0.9;
     lim->init_delta_max = 0.3;
     lim->init_omega_max = 10.0;
     lim->init_v_max = 3.0;
@@ -40,9 +40,15 @@ static int s_limits_valid(const quamo_learn_limits *l)
     const double *v = &l->kp_max_joint;
     for (int i = 0; i < 10; i++)
         if (!isfinite(v[i]) || v[i] < 0.0) return 0;
-    /* the stability box: K ≤ k_disc, D ≤ d_disc with D ≤ 1 keeps both poles real-or-inside,
-       K < 4 − 2D keeps them inside (docs/learn.md) */
-    return l->d_disc_max <= 1.0 && l->k_disc_max < 4.0 - 2.0 * l->d_disc_max;
+    /* the stability box: D ≤ 1 and K < 4 − 2D keep both poles inside the unit circle; the
+       filter's own margin test, K/m² + 2D/m ≤ 4 with m = QUAMO_FILTER_DT_MARGIN, then holds
+       too, so quamo_filter_step takes one sub-step, the step the nets were trained through */
+    const double m = QUAMO_FILTER_DT_MARGIN;
+    return l->d_disc_max <= 1.0 && l->k_disc_max < 4.0 - 2.0 * l->d_disc_max &&
+           l->k_disc_max / (m * m) + 2.0 * l->d_disc_max / m <= 4.0 &&
+           l->kp_max_joint <= QUAMO_FILTER_KP_MAX && l->kp_max_root <= QUAMO_FILTER_KP_MAX &&
+           l->kd_max <= QUAMO_FILTER_KD_MAX && l->ka_max_25hz <= QUAMO_FILTER_KA_MAX &&
+           l->bias_max <= QUAMO_FILTER_BIAS_MAX;
 }
 
 static quamo_learn_model *s_model_alloc(int ctrl_width, int init_width,
@@ -409,9 +415,9 @@ static void s_heads_from_float(const quamo_learn_limits *lim, const float *o, do
                                quamo_gains *g)
 {
     const int n = QUAMO_GAIN_ROWS * 3;
-    double dt2 = dt * dt, rate = 1.0 / (25.0 * dt);
+    double dt2 = dt * dt;
     float kdm = (float)fmin(lim->kd_max, lim->d_disc_max / dt);
-    float kam = (float)(lim->ka_max_25hz * rate * rate), bm = (float)lim->bias_max;
+    float kam = (float)lim->ka_max_25hz, bm = (float)lim->bias_max;
     float kpj = (float)fmin(lim->kp_max_joint, 2.0 * lim->k_disc_max / dt2);
     float kpr = (float)fmin(lim->kp_max_root, lim->k_disc_max / dt2);
     for (int r = 0; r < QUAMO_GAIN_ROWS; r++) {
@@ -469,7 +475,7 @@ int quamo_learn_init_state(quamo_learn_runner *r, const quamo_pose *ref0, const 
     for (int k = 0; k < LEARN_INIT_IN; k++) r->x[k] = (float)f[k];
     learn_mlp_forward_f1(&r->m->init, r->m->init_w, r->x, r->scratch, r->out);
     for (int k = 0; k < LEARN_INIT_OUT; k++) out[k] = (double)r->out[k];
-    learn_init_heads(&r->m->lim, out, ref0, ref1, st);
+    learn_init_heads(&r->m->lim, out, ref0, ref1, dt_s, st);
     return 0;
 }
 
@@ -499,8 +505,11 @@ static void s_state_output(const quamo_filter_state *st, quamo_pose *out)
 int quamo_learn_track_step(quamo_learn_runner *r, quamo_learn_track *t, const quamo_pose *ref,
                            double dt_s, const quamo_filter_config *cfg, quamo_pose *out)
 {
-    int use_accel = cfg ? cfg->use_accel : 1, use_bias = cfg ? cfg->use_bias : 1;
-    double gate = cfg ? cfg->gate : 0.8;
+    quamo_filter_config def;
+    if (!cfg) {
+        quamo_filter_config_default(&def);
+        cfg = &def;
+    }
     if (!s_pose_finite(ref)) return -1;
     if (t->frames == 0) {
         t->ref0 = *ref;
@@ -515,8 +524,7 @@ int quamo_learn_track_step(quamo_learn_runner *r, quamo_learn_track *t, const qu
     } else {
         quamo_gains g;
         quamo_learn_gains(r, &t->st, ref, dt_s, &g);
-        /* the step the nets were trained through (src/learn/ops.c), the math of filter.h */
-        learn_step(&t->st, ref, &g, dt_s, use_accel, use_bias, gate);
+        if (quamo_filter_step(&t->st, ref, &g, dt_s, cfg, NULL) != 0) return -1;
         if (t->frames < 1000000) t->frames++;
     }
     if (out) s_state_output(&t->st, out);

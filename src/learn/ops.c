@@ -257,8 +257,7 @@ static void s_maxima(const quamo_learn_limits *lim, int row, double dt, double *
     else
         *kp = fmin(lim->kp_max_root, lim->k_disc_max / dt2);
     *kd = fmin(lim->kd_max, lim->d_disc_max / dt);
-    double r = 1.0 / (25.0 * dt);
-    *ka = lim->ka_max_25hz * r * r;
+    *ka = lim->ka_max_25hz; /* the filter rescales â to 25 Hz itself */
 }
 
 void learn_ctrl_heads(const quamo_learn_limits *lim, const double *out, double dt_s,
@@ -328,7 +327,7 @@ void learn_init_features(const quamo_pose *ref0, const quamo_pose *ref1, double 
 }
 
 void learn_init_heads(const quamo_learn_limits *lim, const double *out, const quamo_pose *ref0,
-                      const quamo_pose *ref1, quamo_filter_state *st)
+                      const quamo_pose *ref1, double dt_s, quamo_filter_state *st)
 {
     const int J = QUAMO_SMPL_JOINTS;
     memset(st, 0, sizeof *st);
@@ -349,6 +348,8 @@ void learn_init_heads(const quamo_learn_limits *lim, const double *out, const qu
     for (int k = 0; k < 3; k++) vb[k] = lim->init_v_max * tanh(out[6 * J + k]);
     learn_qrotate(ref1->rot[0], vb, st->v);
     memcpy(st->r, ref1->root, sizeof st->r);
+    st->dt_prev_s = dt_s;
+    st->mode = QUAMO_INTEGRATE_EXACT;
     st->ref_count = 2;
     st->initialized = 1;
 }
@@ -400,13 +401,19 @@ static void s_vec_std(const double q[4], double v[3])
     v[2] = s * q[3];
 }
 
-/* Reference acceleration a (zero until two earlier references exist). */
-static void s_ref_accel(const quamo_filter_state *st, const double ref[4], int j, double a[3])
+/* Reference acceleration â of filter.h (zero until two earlier references exist): the
+ * per-frame difference rescaled to the 25 Hz frame the gains are quoted at,
+ * â = Δ₀² · 2/(Δ_t + Δ_{t-1}) · (d_t/Δ_t − d_{t-1}/Δ_{t-1}). */
+static void s_ref_accel(const quamo_filter_state *st, const double ref[4], int j, double dt,
+                        double a[3])
 {
     if (st->ref_count < 2) {
         a[0] = a[1] = a[2] = 0.0;
         return;
     }
+    double dtp = st->dt_prev_s > 0.0 ? st->dt_prev_s : dt;
+    double k = QUAMO_FILTER_KA_REF_DT_S * QUAMO_FILTER_KA_REF_DT_S * 2.0 / (dt + dtp);
+    double wt = k / dt, wp = k / dtp;
     double c[4], t[4], v1[3], v2[3];
     s_conj(st->ref_prev[j], c);
     learn_qmul(ref, c, t);
@@ -414,36 +421,46 @@ static void s_ref_accel(const quamo_filter_state *st, const double ref[4], int j
     s_conj(st->ref_prev2[j], c);
     learn_qmul(st->ref_prev[j], c, t);
     s_vec_std(t, v2);
-    for (int k = 0; k < 3; k++) a[k] = v1[k] - v2[k];
+    for (int k2 = 0; k2 < 3; k2++) a[k2] = v1[k2] * wt - v2[k2] * wp;
 }
 
-/* Error e = vec(std(q̂ ⊗ q*)) with the std sign; returns 1 if the gate closes. */
-static int s_error(const double qref[4], const double q[4], double gate, double e[3],
-                   double *sign)
+/* The gate of filter.h with its release: closed when some |e_i| > gate, unless the joint has
+ * been gated for longer than release_s in a row. Updates *gated_s when update is set. */
+static int s_gate(double *gated_s, const double e[3], double gate, double release_s, double dt)
+{
+    if (!(gate > 0.0) || (fabs(e[0]) <= gate && fabs(e[1]) <= gate && fabs(e[2]) <= gate)) {
+        *gated_s = 0.0;
+        return 0;
+    }
+    *gated_s += dt;
+    return !(release_s > 0.0) || *gated_s <= release_s * (1.0 + 1e-9);
+}
+
+/* Error e = vec(std(q̂ ⊗ q*)) and the std sign. */
+static void s_error(const double qref[4], const double q[4], double e[3], double *sign)
 {
     double c[4], p[4];
     s_conj(q, c);
     learn_qmul(qref, c, p);
     *sign = s_sign_w(p);
     s_vec_std(p, e);
-    if (gate > 0.0 && (fabs(e[0]) > gate || fabs(e[1]) > gate || fabs(e[2]) > gate)) return 1;
-    return 0;
 }
 
 void learn_step(quamo_filter_state *st, const quamo_pose *ref, const quamo_gains *g,
-                double dt, int use_accel, int use_bias, double gate)
+                double dt, const quamo_filter_config *cfg)
 {
     for (int j = 0; j < QUAMO_SMPL_JOINTS; j++) {
         double e[3], a[3], s, u[3], E[4];
-        s_ref_accel(st, ref->rot[j], j, a);
-        if (s_error(ref->rot[j], st->q[j], gate, e, &s)) {
+        s_ref_accel(st, ref->rot[j], j, dt, a);
+        s_error(ref->rot[j], st->q[j], e, &s);
+        if (s_gate(&st->gated_s[j], e, cfg->gate, cfg->gate_release_s, dt)) {
             e[0] = e[1] = e[2] = 0.0;
             a[0] = a[1] = a[2] = 0.0;
         }
         for (int k = 0; k < 3; k++) {
             double acc = g->kp[j][k] * e[k] - g->kd[j][k] * st->omega[j][k];
-            if (use_bias) acc += g->bias[j][k];
-            if (use_accel) acc += g->ka[j][k] * a[k];
+            if (cfg->use_bias) acc += g->bias[j][k];
+            if (cfg->use_accel) acc += g->ka[j][k] * a[k];
             st->omega[j][k] += acc * dt;
             u[k] = 0.5 * dt * st->omega[j][k];
         }
@@ -459,26 +476,28 @@ void learn_step(quamo_filter_state *st, const quamo_pose *ref, const quamo_gains
         memcpy(st->ref_prev2[j], st->ref_prev[j], sizeof st->ref_prev2[j]);
         memcpy(st->ref_prev[j], ref->rot[j], sizeof st->ref_prev[j]);
     }
+    st->dt_prev_s = dt;
     if (st->ref_count < 2) st->ref_count++;
 }
 
 void learn_step_backward(const quamo_filter_state *st0, const quamo_pose *ref,
-                         const quamo_gains *g, double dt, int use_accel, int use_bias,
-                         double gate, double dq[][4], double domega[][3], double dr[3],
-                         double dv[3], quamo_gains *dg)
+                         const quamo_gains *g, double dt, const quamo_filter_config *cfg,
+                         double dq[][4], double domega[][3], double dr[3], double dv[3],
+                         quamo_gains *dg)
 {
     for (int j = 0; j < QUAMO_SMPL_JOINTS; j++) {
-        double e[3], a[3], s, u[3], E[4], w1[3];
-        s_ref_accel(st0, ref->rot[j], j, a);
-        int gated = s_error(ref->rot[j], st0->q[j], gate, e, &s);
+        double e[3], a[3], s, u[3], E[4], w1[3], gated_s = st0->gated_s[j];
+        s_ref_accel(st0, ref->rot[j], j, dt, a);
+        s_error(ref->rot[j], st0->q[j], e, &s);
+        int gated = s_gate(&gated_s, e, cfg->gate, cfg->gate_release_s, dt);
         if (gated) {
             e[0] = e[1] = e[2] = 0.0;
             a[0] = a[1] = a[2] = 0.0;
         }
         for (int k = 0; k < 3; k++) {
             double acc = g->kp[j][k] * e[k] - g->kd[j][k] * st0->omega[j][k];
-            if (use_bias) acc += g->bias[j][k];
-            if (use_accel) acc += g->ka[j][k] * a[k];
+            if (cfg->use_bias) acc += g->bias[j][k];
+            if (cfg->use_accel) acc += g->ka[j][k] * a[k];
             w1[k] = st0->omega[j][k] + acc * dt;
             u[k] = 0.5 * dt * w1[k];
         }
@@ -493,8 +512,8 @@ void learn_step_backward(const quamo_filter_state *st0, const quamo_pose *ref,
             dacc[k] = dw1 * dt;
             dg->kp[j][k] += dacc[k] * e[k];
             dg->kd[j][k] -= dacc[k] * st0->omega[j][k];
-            if (use_bias) dg->bias[j][k] += dacc[k];
-            if (use_accel) dg->ka[j][k] += dacc[k] * a[k];
+            if (cfg->use_bias) dg->bias[j][k] += dacc[k];
+            if (cfg->use_accel) dg->ka[j][k] += dacc[k] * a[k];
             domega[j][k] = dw1 - g->kd[j][k] * dacc[k];
             de[k] = gated ? 0.0 : g->kp[j][k] * dacc[k];
         }

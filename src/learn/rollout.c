@@ -19,8 +19,7 @@ int learn_rollout_alloc(learn_rollout *r, const learn_mlp_shape *cs, const learn
     r->is = is;
     r->lim = *lim;
     r->w_kp = r->w_root = r->w_acc = 1.0;
-    r->use_accel = r->use_bias = 1;
-    r->gate = 0.8;
+    quamo_filter_config_default(&r->cfg);
     r->dt = calloc((size_t)B, sizeof *r->dt);
     r->ref = calloc(n, sizeof *r->ref);
     r->gt_pos = calloc(n, sizeof *r->gt_pos);
@@ -82,7 +81,7 @@ learn_loss learn_rollout_forward(learn_rollout *r, const double *cp, const doubl
     for (int b = 0; b < B; b++) {
         size_t i = (size_t)b * T + 1;
         learn_init_heads(&r->lim, r->ic.out + (size_t)b * r->is->n_out, &r->ref[i - 1],
-                         &r->ref[i], &r->st[i]);
+                         &r->ref[i], r->dt[b], &r->st[i]);
         double root[3], rot[J][4];
         s_pose_of_state(&r->st[i], root, rot);
         learn_fk(NULL, root, rot, r->pos[i]);
@@ -100,7 +99,7 @@ learn_loss learn_rollout_forward(learn_rollout *r, const double *cp, const doubl
             quamo_gains g;
             learn_ctrl_heads(&r->lim, v.out + (size_t)b * r->cs->n_out, r->dt[b], &g);
             r->st[i] = r->st[i - 1];
-            learn_step(&r->st[i], &r->ref[i], &g, r->dt[b], r->use_accel, r->use_bias, r->gate);
+            learn_step(&r->st[i], &r->ref[i], &g, r->dt[b], &r->cfg);
             double root[3], rot[J][4];
             s_pose_of_state(&r->st[i], root, rot);
             learn_fk(NULL, root, rot, r->pos[i]);
@@ -182,8 +181,8 @@ void learn_rollout_backward(learn_rollout *r, const double *cp, const double *ip
             quamo_gains g, dg;
             memset(&dg, 0, sizeof dg);
             learn_ctrl_heads(&r->lim, out, r->dt[b], &g);
-            learn_step_backward(&r->st[i - 1], &r->ref[i], &g, r->dt[b], r->use_accel,
-                                r->use_bias, r->gate, ds[b].q, ds[b].w, ds[b].r, ds[b].v, &dg);
+            learn_step_backward(&r->st[i - 1], &r->ref[i], &g, r->dt[b], &r->cfg, ds[b].q,
+                                ds[b].w, ds[b].r, ds[b].v, &dg);
             learn_ctrl_heads_backward(&r->lim, out, r->dt[b], &dg,
                                       r->dout + (size_t)b * r->cs->n_out);
         }

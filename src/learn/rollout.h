@@ -21,8 +21,7 @@ typedef struct {
     const learn_mlp_shape *cs, *is;
     quamo_learn_limits lim;
     double w_kp, w_root, w_acc;
-    int use_accel, use_bias;
-    double gate;
+    quamo_filter_config cfg; /* the filter's switches (default: quamo_filter_config_default) */
     /* inputs, filled by the caller: row b * T + t */
     double *dt;                            /* B */
     quamo_pose *ref;                       /* B × T noisy references */
@@ -37,7 +36,7 @@ typedef struct {
 } learn_rollout;
 
 /* Allocates a rollout for B sequences of T >= 3 frames; loss weights and filter switches
- * are set to the defaults (1, 1, 1; accel and bias on; gate 0.8). Returns 0 or -1. */
+ * are set to 1, 1, 1 and cfg to quamo_filter_config_default. Returns 0 or -1. */
 int learn_rollout_alloc(learn_rollout *r, const learn_mlp_shape *cs, const learn_mlp_shape *is,
                         const quamo_learn_limits *lim, int B, int T);
 void learn_rollout_free(learn_rollout *r);
