@@ -6,7 +6,7 @@
  * caps differ), the ControlNet features, the filter step (PD update, exact exp-map integration,
  * standardization with a w < 0 error, the outlier gate with zero gradient where gated, the
  * acceleration term, bias, root PD), InitNet's heads, and a whole rollout of 2 sequences ×
- * 5 frames × 24 joints through InitNet, ControlNet, the filter, FK and the L1 losses.
+ * 5 frames × 24 joints (one frame dropped) through InitNet, ControlNet, the filter, FK and the L1 losses.
  *
  * Tolerance: |analytic − numeric| ≤ tol · max(1, |analytic|, |numeric|), central differences
  * with step h = 1e-6; tol = 1e-6 for the ops, 1e-5 for the whole rollout (its L1 terms have
@@ -487,8 +487,9 @@ static void test_rollout(void)
             learn_fk(NULL, gt.root, gt.rot, c.r.gt_pos[i]);
         }
     }
+    c.r.present[1 * T + 3] = 0; /* a dropped frame: the state is held, the next step is 2 dt */
     learn_rollout_forward(&c.r, c.cp, c.ip);
-    learn_rollout_backward(&c.r, c.cp, c.ip, 0, cg, ig);
+    CHECK(learn_rollout_backward(&c.r, c.cp, c.ip, 0, cg, ig) == 0, "backward");
     c.which = 0;
     fd_check("rollout: ControlNet params", f_roll, &c, c.cp, cg, (int)cs.n_params, 1e-5);
     c.which = 1;
@@ -498,6 +499,36 @@ static void test_rollout(void)
     for (size_t k = 0; k < cs.n_params; k++) n2 += cg[k] * cg[k];
     CHECK(n2 > 1e-6, "ControlNet gradient norm² %g", n2);
     learn_rollout_free(&c.r);
+
+    /* detached mode: with T = 3 ControlNet acts once (frame 2) on InitNet's state, so its
+       detached gradient equals the full one; InitNet's loses the path through frame 2 */
+    learn_rollout r3;
+    CHECK(learn_rollout_alloc(&r3, &cs, &is, &s_lim, 1, 3) == 0, "rollout alloc");
+    for (int t = 0; t < 3; t++) {
+        for (int j = 0; j < QUAMO_SMPL_JOINTS; j++) {
+            rand_unit(r3.ref[t].rot[j], 0.3);
+        }
+        for (int k = 0; k < 3; k++) r3.ref[t].root[k] = 0.1 * nrand();
+        quamo_pose gt = r3.ref[t];
+        learn_fk(NULL, gt.root, gt.rot, r3.gt_pos[t]);
+        for (int j = 0; j < QUAMO_SMPL_JOINTS; j++) r3.gt_pos[t][j][1] += 0.01 * nrand();
+    }
+    r3.dt[0] = 1.0 / 30;
+    double *cg1 = calloc(cs.n_params, sizeof(double)), *cg2 = calloc(cs.n_params, sizeof(double));
+    double *ig1 = calloc(is.n_params, sizeof(double)), *ig2 = calloc(is.n_params, sizeof(double));
+    learn_rollout_forward(&r3, c.cp, c.ip);
+    learn_rollout_backward(&r3, c.cp, c.ip, 0, cg1, ig1);
+    learn_rollout_backward(&r3, c.cp, c.ip, 1, cg2, ig2);
+    double dmax = 0, cmax = 0, idiff = 0;
+    for (size_t k = 0; k < cs.n_params; k++) {
+        dmax = fmax(dmax, fabs(cg1[k] - cg2[k]));
+        cmax = fmax(cmax, fabs(cg1[k]));
+    }
+    for (size_t k = 0; k < is.n_params; k++) idiff = fmax(idiff, fabs(ig1[k] - ig2[k]));
+    CHECK(cmax > 0 && dmax <= 1e-12 * fmax(1.0, cmax), "detached = full for T = 3: %g", dmax);
+    CHECK(idiff > 0, "detached InitNet gradient drops the later frames");
+    learn_rollout_free(&r3);
+    free(cg1); free(cg2); free(ig1); free(ig2);
     free(c.cp); free(c.ip); free(cg); free(ig);
 }
 

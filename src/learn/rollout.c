@@ -21,15 +21,18 @@ int learn_rollout_alloc(learn_rollout *r, const learn_mlp_shape *cs, const learn
     r->w_kp = r->w_root = r->w_acc = 1.0;
     quamo_filter_config_default(&r->cfg);
     r->dt = calloc((size_t)B, sizeof *r->dt);
+    r->present = malloc(n);
+    r->dte = calloc(n, sizeof *r->dte);
+    if (r->present) memset(r->present, 1, n);
     r->ref = calloc(n, sizeof *r->ref);
     r->gt_pos = calloc(n, sizeof *r->gt_pos);
     r->st = calloc(n, sizeof *r->st);
     r->pos = calloc(n, sizeof *r->pos);
     r->dpos = calloc(n, sizeof *r->dpos);
-    r->dout = calloc((size_t)B * (size_t)cs->n_out, sizeof(double));
+    r->dout = calloc(n * (size_t)cs->n_out, sizeof(double));
     r->dx = calloc((size_t)B * (size_t)cs->n_in, sizeof(double));
     r->idout = calloc((size_t)B * (size_t)is->n_out, sizeof(double));
-    if (!r->dt || !r->ref || !r->gt_pos || !r->st || !r->pos || !r->dpos || !r->dout || !r->dx ||
+    if (!r->dt || !r->present || !r->dte || !r->ref || !r->gt_pos || !r->st || !r->pos || !r->dpos || !r->dout || !r->dx ||
         !r->idout || learn_mlp_cache_alloc(&r->cc, cs, (int)n) != 0 ||
         learn_mlp_cache_alloc(&r->ic, is, B) != 0) {
         learn_rollout_free(r);
@@ -40,7 +43,7 @@ int learn_rollout_alloc(learn_rollout *r, const learn_mlp_shape *cs, const learn
 
 void learn_rollout_free(learn_rollout *r)
 {
-    free(r->dt); free(r->ref); free(r->gt_pos); free(r->st); free(r->pos); free(r->dpos);
+    free(r->dt); free(r->present); free(r->dte); free(r->ref); free(r->gt_pos); free(r->st); free(r->pos); free(r->dpos);
     free(r->dout); free(r->dx); free(r->idout);
     learn_mlp_cache_free(&r->cc);
     learn_mlp_cache_free(&r->ic);
@@ -86,20 +89,27 @@ learn_loss learn_rollout_forward(learn_rollout *r, const double *cp, const doubl
         s_pose_of_state(&r->st[i], root, rot);
         learn_fk(NULL, root, rot, r->pos[i]);
     }
+    for (int b = 0; b < B; b++) r->dte[(size_t)b * T] = r->dte[(size_t)b * T + 1] = 0.0;
     for (int t = 2; t < T; t++) {
         learn_mlp_cache v = s_view(&r->cc, r->cs, t * B);
         for (int b = 0; b < B; b++) {
             size_t i = (size_t)b * T + (size_t)t;
-            learn_ctrl_features(&r->st[i - 1], &r->ref[i], r->dt[b],
+            /* interval since the last present frame (frames 0 and 1 always count) */
+            int gap = 1;
+            while (t - gap >= 2 && !r->present[i - (size_t)gap]) gap++;
+            r->dte[i] = r->present[i] ? gap * r->dt[b] : 0.0;
+            learn_ctrl_features(&r->st[i - 1], &r->ref[i], r->present[i] ? r->dte[i] : r->dt[b],
                                 v.x + (size_t)b * r->cs->n_in);
         }
         learn_mlp_forward_d(r->cs, cp, B, &v);
         for (int b = 0; b < B; b++) {
             size_t i = (size_t)b * T + (size_t)t;
-            quamo_gains g;
-            learn_ctrl_heads(&r->lim, v.out + (size_t)b * r->cs->n_out, r->dt[b], &g);
             r->st[i] = r->st[i - 1];
-            learn_step(&r->st[i], &r->ref[i], &g, r->dt[b], &r->cfg);
+            if (r->dte[i] > 0.0) {
+                quamo_gains g;
+                learn_ctrl_heads(&r->lim, v.out + (size_t)b * r->cs->n_out, r->dte[i], &g);
+                learn_step(&r->st[i], &r->ref[i], &g, r->dte[i], &r->cfg);
+            }
             double root[3], rot[J][4];
             s_pose_of_state(&r->st[i], root, rot);
             learn_fk(NULL, root, rot, r->pos[i]);
@@ -107,37 +117,50 @@ learn_loss learn_rollout_forward(learn_rollout *r, const double *cp, const doubl
     }
     /* loss and its gradient w.r.t. positions (kept for the backward) */
     memset(r->dpos, 0, (size_t)B * (size_t)T * sizeof *r->dpos);
-    const double nkp = (double)B * (T - 1) * J * 3, nroot = (double)B * (T - 1) * 3,
-                 nacc = (double)B * (T - 2) * J * 3;
+    const double nkp = (double)B * (T - 1) * (J - 1) * 3, nroot = (double)B * (T - 1) * 3,
+                 nacc = (double)B * (T - 2) * (J - 1) * 3;
     for (int b = 0; b < B; b++) {
         for (int t = 1; t < T; t++) {
             size_t i = (size_t)b * T + (size_t)t;
-            for (int j = 0; j < J; j++)
+            for (int k = 0; k < 3; k++) {
+                double d = 1000.0 * (r->pos[i][0][k] - r->gt_pos[i][0][k]);
+                double s = d > 0.0 ? 1.0 : (d < 0.0 ? -1.0 : 0.0);
+                L.root_mm += fabs(d) / nroot;
+                r->dpos[i][0][k] += r->w_root * 1000.0 * s / nroot;
+            }
+            for (int j = 1; j < J; j++) /* the pelvis term is 0 root-relative */
                 for (int k = 0; k < 3; k++) {
-                    double d = 1000.0 * (r->pos[i][j][k] - r->gt_pos[i][j][k]);
+                    double d = 1000.0 * ((r->pos[i][j][k] - r->pos[i][0][k]) -
+                                         (r->gt_pos[i][j][k] - r->gt_pos[i][0][k]));
                     double s = d > 0.0 ? 1.0 : (d < 0.0 ? -1.0 : 0.0);
                     L.kp_mm += fabs(d) / nkp;
-                    r->dpos[i][j][k] += r->w_kp * 1000.0 * s / nkp;
-                    if (j == 0) {
-                        L.root_mm += fabs(d) / nroot;
-                        r->dpos[i][j][k] += r->w_root * 1000.0 * s / nroot;
-                    }
+                    double gsc = r->w_kp * 1000.0 * s / nkp;
+                    r->dpos[i][j][k] += gsc;
+                    r->dpos[i][0][k] -= gsc;
                 }
         }
         for (int t = 1; t < T - 1; t++) {
             size_t i = (size_t)b * T + (size_t)t;
-            for (int j = 0; j < J; j++)
+            for (int j = 1; j < J; j++)
                 for (int k = 0; k < 3; k++) {
-                    double a = r->pos[i - 1][j][k] - 2.0 * r->pos[i][j][k] + r->pos[i + 1][j][k];
-                    double ag = r->gt_pos[i - 1][j][k] - 2.0 * r->gt_pos[i][j][k] +
-                                r->gt_pos[i + 1][j][k];
+                    double a = 0.0, ag = 0.0;
+                    for (int o = -1; o <= 1; o++) {
+                        double c = o == 0 ? -2.0 : 1.0;
+                        size_t ii = (size_t)((long)i + o);
+                        a += c * (r->pos[ii][j][k] - r->pos[ii][0][k]);
+                        ag += c * (r->gt_pos[ii][j][k] - r->gt_pos[ii][0][k]);
+                    }
                     double d = 1000.0 * (a - ag);
                     double s = d > 0.0 ? 1.0 : (d < 0.0 ? -1.0 : 0.0);
                     L.acc_mm += fabs(d) / nacc;
                     double gsc = r->w_acc * 1000.0 * s / nacc;
-                    r->dpos[i - 1][j][k] += gsc; /* frame 0 is a constant: ignored below */
-                    r->dpos[i][j][k] -= 2.0 * gsc;
-                    r->dpos[i + 1][j][k] += gsc;
+                    for (int o = -1; o <= 1; o++) {
+                        double c = o == 0 ? -2.0 : 1.0;
+                        size_t ii = (size_t)((long)i + o);
+                        /* frame 0 is a constant: its entries are never read */
+                        r->dpos[ii][j][k] += c * gsc;
+                        r->dpos[ii][0][k] -= c * gsc;
+                    }
                 }
         }
     }
@@ -149,12 +172,14 @@ typedef struct {
     double q[J][4], w[J][3], r[3], v[3];
 } s_dstate;
 
-void learn_rollout_backward(learn_rollout *r, const double *cp, const double *ip, int detach,
-                            double *cgrad, double *igrad)
+int learn_rollout_backward(learn_rollout *r, const double *cp, const double *ip, int detach,
+                           double *cgrad, double *igrad)
 {
     const int B = r->B, T = r->T;
+    const int no = r->cs->n_out;
     s_dstate *ds = calloc((size_t)B, sizeof *ds);
-    if (!ds) return; /* training checks for NaN/zero gradients; this cannot corrupt state */
+    if (!ds) return -1;
+    if (detach) memset(r->dout, 0, (size_t)B * (size_t)T * (size_t)no * sizeof(double));
     for (int t = T - 1; t >= 1; t--) {
         /* loss at frame t through FK into the state at t */
         for (int b = 0; b < B; b++) {
@@ -175,28 +200,40 @@ void learn_rollout_backward(learn_rollout *r, const double *cp, const double *ip
             break;
         }
         learn_mlp_cache v = s_view(&r->cc, r->cs, t * B);
+        /* detached: the rows of every frame collect in r->dout for one backward at the end */
+        double *dout = detach ? r->dout + (size_t)t * B * no : r->dout;
         for (int b = 0; b < B; b++) {
             size_t i = (size_t)b * T + (size_t)t;
-            const double *out = v.out + (size_t)b * r->cs->n_out;
-            quamo_gains g, dg;
-            memset(&dg, 0, sizeof dg);
-            learn_ctrl_heads(&r->lim, out, r->dt[b], &g);
-            learn_step_backward(&r->st[i - 1], &r->ref[i], &g, r->dt[b], &r->cfg, ds[b].q,
-                                ds[b].w, ds[b].r, ds[b].v, &dg);
-            learn_ctrl_heads_backward(&r->lim, out, r->dt[b], &dg,
-                                      r->dout + (size_t)b * r->cs->n_out);
-        }
-        learn_mlp_backward_d(r->cs, cp, B, &v, r->dout, cgrad, detach ? NULL : r->dx);
-        for (int b = 0; b < B; b++) {
-            if (detach) {
-                memset(&ds[b], 0, sizeof ds[b]);
+            const double *out = v.out + (size_t)b * no;
+            double *drow = dout + (size_t)b * no;
+            if (!(r->dte[i] > 0.0)) { /* held frame: identity, no gains used */
+                memset(drow, 0, (size_t)no * sizeof *drow);
                 continue;
             }
+            quamo_gains g, dg;
+            memset(&dg, 0, sizeof dg);
+            learn_ctrl_heads(&r->lim, out, r->dte[i], &g);
+            learn_step_backward(&r->st[i - 1], &r->ref[i], &g, r->dte[i], &r->cfg, ds[b].q,
+                                ds[b].w, ds[b].r, ds[b].v, &dg);
+            learn_ctrl_heads_backward(&r->lim, out, r->dte[i], &dg, drow);
+        }
+        if (detach) {
+            memset(ds, 0, (size_t)B * sizeof *ds);
+            continue;
+        }
+        learn_mlp_backward_d(r->cs, cp, B, &v, dout, cgrad, r->dx);
+        for (int b = 0; b < B; b++) {
             size_t i = (size_t)b * T + (size_t)t;
             learn_ctrl_features_backward(&r->st[i - 1], &r->ref[i],
                                          r->dx + (size_t)b * r->cs->n_in, ds[b].q, ds[b].w,
                                          ds[b].r, ds[b].v);
         }
     }
+    if (detach && T > 2) {
+        learn_mlp_cache v = s_view(&r->cc, r->cs, 2 * B);
+        learn_mlp_backward_d(r->cs, cp, (T - 2) * B, &v, r->dout + (size_t)2 * B * no, cgrad,
+                             NULL);
+    }
     free(ds);
+    return 0;
 }

@@ -2,9 +2,12 @@
  * and forward kinematics, with the training loss and its exact reverse-mode gradient.
  *
  * Frame 0 outputs the raw reference (a constant); frame 1 is InitNet's state from frames 0, 1;
- * frames t ≥ 2 step the filter from the state at t−1 toward ref_t with ControlNet's gains.
- * Loss (millimetres): w_kp · mean|P − G| over frames 1..T−1 and 24 joints × 3 axes
- *                   + w_root · mean|r − r_gt| + w_acc · mean|ΔΔP − ΔΔG| over frames 1..T−2.
+ * frames t ≥ 2 step the filter from the state at t−1 toward ref_t with ControlNet's gains,
+ * over dt × (frames since the last present one) — a dropped frame (present = 0) holds the
+ * state, as quamo_method_run does for a method without predict.
+ * Loss (millimetres), on root-relative positions p = P − P_pelvis as the metrics use them:
+ *   w_kp · mean|p − g| over frames 1..T−1 and 24 joints × 3 axes
+ *   + w_root · mean|r − r_gt| + w_acc · mean|ΔΔp − ΔΔg| over frames 1..T−2.
  * There is no β term: the bodies are the neutral SMPL skeleton (docs/learn.md).
  */
 #ifndef QUAMO_LEARN_ROLLOUT_H
@@ -23,13 +26,15 @@ typedef struct {
     double w_kp, w_root, w_acc;
     quamo_filter_config cfg; /* the filter's switches (default: quamo_filter_config_default) */
     /* inputs, filled by the caller: row b * T + t */
-    double *dt;                            /* B */
+    double *dt;                            /* B: the frame interval of each sequence */
+    unsigned char *present;                /* B × T: 0 = dropped (frames 0 and 1 are used) */
     quamo_pose *ref;                       /* B × T noisy references */
     double (*gt_pos)[QUAMO_SMPL_JOINTS][3]; /* B × T ground-truth joint positions (m) */
     /* work */
     quamo_filter_state *st;                /* B × T: state at frame t (t ≥ 1) */
     double (*pos)[QUAMO_SMPL_JOINTS][3];   /* B × T output positions */
     double (*dpos)[QUAMO_SMPL_JOINTS][3];  /* B × T loss gradient w.r.t. pos */
+    double *dte;                           /* B × T: interval of the step at t (0: held) */
     learn_mlp_cache cc;                    /* ControlNet activations, row t * B + b */
     learn_mlp_cache ic;                    /* InitNet activations, row b */
     double *dout, *dx, *idout;
@@ -45,8 +50,9 @@ void learn_rollout_free(learn_rollout *r);
 learn_loss learn_rollout_forward(learn_rollout *r, const double *cp, const double *ip);
 
 /* Backward of the last forward: accumulates into cgrad, igrad. detach = 1 cuts the gradient
- * between frames (each step sees its incoming state as a constant: the warm-up mode). */
-void learn_rollout_backward(learn_rollout *r, const double *cp, const double *ip, int detach,
+ * between frames (each step sees its incoming state as a constant: the warm-up mode; then one
+ * ControlNet backward runs over all B × T rows at once). Returns 0, or -1 on no memory. */
+int learn_rollout_backward(learn_rollout *r, const double *cp, const double *ip, int detach,
                             double *cgrad, double *igrad);
 
 #endif
