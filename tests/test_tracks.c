@@ -267,6 +267,20 @@ static void test_restarts(void)
     CHECK(s_count(t, QUAMO_TRACK_RESTART_SEQ) == 1, "restart counted");
     CHECK(strstr(cap.last, "restart_seq") && strstr(cap.last, "seq went back from 199"),
           "restart logged: %s", cap.last);
+    for (seq = 1; seq <= 100; seq++) {
+        s_frame(&f, 0, seq, T0 + (int64_t)(seq + 1) * p);
+        quamo_tracks_push(t, &f, 0, &out, NULL);
+    }
+    /* a small seq on a frame that is merely late is reordering, not another restart */
+    s_frame(&f, 0, 3, T0 + 100 * p + p / 2);
+    CHECK(quamo_tracks_push(t, &f, 0, &out, &res) == QUAMO_ERR_AGAIN &&
+              res.outcome == QUAMO_TRACK_DROP_OUT_OF_ORDER,
+          "100 -> 3 with a slightly late stamp is a late frame (%s)",
+          quamo_track_event_name(res.outcome));
+    CHECK(s_count(t, QUAMO_TRACK_RESTART_SEQ) == 1, "still one restart");
+    s_frame(&f, 0, 0, T0 + p);
+    CHECK(quamo_tracks_push(t, &f, 0, &out, &res) == QUAMO_OK && res.started,
+          "replaying from the start again (1 s back) restarts");
     s = T0 + p;
     for (seq = 1; seq < 50; seq++) {
         s += p;
@@ -289,7 +303,7 @@ static void test_restarts(void)
     s_frame(&f, 0, 1500, s);
     CHECK(quamo_tracks_push(t, &f, 0, &out, &res) == QUAMO_OK && res.started,
           "seq 2999 -> 1500 is a restart");
-    CHECK(s_count(t, QUAMO_TRACK_RESTART_SEQ) == 2, "second restart counted");
+    CHECK(s_count(t, QUAMO_TRACK_RESTART_SEQ) == 3, "third restart counted");
     /* epochs: a new non-zero epoch restarts; zero never compares */
     s += p;
     s_frame(&f, 0, 1501, s);

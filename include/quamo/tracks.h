@@ -20,9 +20,10 @@
  *      REJECT_STAMP_PAST.
  *   3. the track: a new track id takes a free slot (TRACK_CREATED) or evicts the least recently
  *      updated track (TRACK_EVICTED).
- *   4. restarts: a different non-zero source epoch (RESTART_EPOCH), or seq going backwards to
- *      ≤ seq_restart_max or by more than seq_back_jump (RESTART_SEQ), re-initializes the track
- *      at this frame whatever its stamp.
+ *   4. restarts: a different non-zero source epoch (RESTART_EPOCH), or seq going backwards by
+ *      more than seq_back_jump, or to ≤ seq_restart_max from more than 2·seq_restart_max
+ *      (RESTART_SEQ), re-initializes the track at this frame — unless the frame is merely
+ *      late (stamp ≤ last, by at most gap_timeout_s: then step 5 drops it).
  *   5. order: stamp = last stamp → DROP_DUPLICATE; stamp < last → DROP_OUT_OF_ORDER.
  *   6. jumps: with now_ns ≠ 0, a stamp advance that differs from the arrival-time advance by
  *      more than max_jump_s → REJECT_DT_JUMP (the producer's clock leapt, not the world).

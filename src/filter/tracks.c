@@ -235,10 +235,15 @@ static void s_event(quamo_tracks *self, quamo_track_event ev, int64_t now_ns, ui
         ls->logged = 1;
         ls->last_log_ns = t;
         ls->count_at_log = self->count[ev];
-        s_emit(self, "%s (track %u seq %llu%s%s); further ones are counted and logged at most "
-                     "every %g s",
-               quamo_track_event_name(ev), (unsigned)track_id, (unsigned long long)seq,
-               detail ? ": " : "", detail ? detail : "", self->cfg.log_interval_s);
+        if (ev >= QUAMO_TRACK_MALFORMED) /* wire-level: no track or seq known */
+            s_emit(self, "%s (%s); further ones are counted and logged at most every %g s",
+                   quamo_track_event_name(ev), detail ? detail : "no detail",
+                   self->cfg.log_interval_s);
+        else
+            s_emit(self, "%s (track %u seq %llu%s%s); further ones are counted and logged at "
+                         "most every %g s",
+                   quamo_track_event_name(ev), (unsigned)track_id, (unsigned long long)seq,
+                   detail ? ": " : "", detail ? detail : "", self->cfg.log_interval_s);
         return;
     }
     double since_s = (double)(t - ls->last_log_ns) * 1e-9;
@@ -317,6 +322,16 @@ static s_track *s_claim(quamo_tracks *self, int64_t now_ns, uint32_t id, uint64_
     return lru;
 }
 
+/* A frame less than gap_timeout_s older than the last accepted one is a late frame, whatever
+ * its seq says: a producer restart either stamps with its clock (later) or replays (much
+ * earlier). */
+static int s_slightly_late(const quamo_tracks *self, const s_track *t,
+                           const quamo_track_frame *frame)
+{
+    return frame->stamp_ns <= t->last_stamp_ns &&
+           (double)(t->last_stamp_ns - frame->stamp_ns) * 1e-9 <= self->cfg.gap_timeout_s;
+}
+
 static void s_accept(quamo_tracks *self, s_track *t, const quamo_track_frame *frame,
                      int64_t now_ns)
 {
@@ -386,7 +401,8 @@ quamo_err quamo_tracks_push(quamo_tracks *self, const quamo_track_frame *frame, 
         } else if (seq < t->last_seq &&
                    (t->last_seq - seq > self->cfg.seq_back_jump ||
                     (seq <= self->cfg.seq_restart_max &&
-                     t->last_seq - seq > self->cfg.seq_restart_max))) {
+                     t->last_seq - seq > self->cfg.seq_restart_max)) &&
+                   !s_slightly_late(self, t, frame)) {
             char detail[64];
             snprintf(detail, sizeof detail, "seq went back from %llu",
                      (unsigned long long)t->last_seq);

@@ -1,0 +1,242 @@
+/* quamo-fuzz-pose: a hostile pose producer for the filter node's tests and soak. Each tick it
+ * publishes one valid frame and then one bad message of the next kind in rotation, and at the
+ * end prints how many of each it sent (JSON), so a test can check that the filter counted every
+ * one and still filtered every valid frame. */
+#include "quamo/msg.h"
+#include "quamo/pipeline.h"
+#include "quamo/synth.h"
+#include "quamo/transport.h"
+
+#include <errno.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+static const char *s_usage =
+    "usage: quamo-fuzz-pose --pub URL [options]\n"
+    "\n"
+    "Publishes on pose/raw, per tick, one valid frame (the embedded motion, track 0) followed by\n"
+    "one bad message, cycling through the kinds: random bytes, truncated, oversized, wrong joint\n"
+    "count, NaN, zero quaternion, non-unit quaternion, stamp in the future / zero / in the past,\n"
+    "duplicate, out of order, and (every --reset-every ticks) a producer restart (seq back to 0,\n"
+    "a valid frame the filter must accept). Prints the counts sent as one JSON line on stdout;\n"
+    "'expected_out' is how many frames a correct filter publishes.\n"
+    "\n"
+    "  --pub URL          where to publish (default bind) (required)\n"
+    "  --rate HZ          ticks per second (default 200)\n"
+    "  --duration S       seconds to run (default 5)\n"
+    "  --seed N           seed of the random bytes (default 1)\n"
+    "  --oversize BYTES   size of the oversized messages (default 100000)\n"
+    "  --reset-every N    ticks between producer restarts (default 97; 0 = never)\n"
+    "  --start-delay S    wait after binding so subscribers connect (default 0.5)\n"
+    "  --topic T          default pose/raw\n"
+    "  --help             this text\n";
+
+enum {
+    K_RANDOM, K_TRUNCATED, K_OVERSIZED, K_JOINTS, K_NAN, K_ZERO, K_NON_UNIT, K_FUTURE,
+    K_STAMP_ZERO, K_PAST, K_DUPLICATE, K_OUT_OF_ORDER, K_KINDS
+};
+static const char *const s_kind_names[K_KINDS] = {
+    "random", "truncated", "oversized", "joint_count", "nan", "zero_quat", "non_unit",
+    "stamp_future", "stamp_zero", "stamp_past", "duplicate", "out_of_order"};
+
+static int s_bad(const char *opt, const char *val, const char *expected)
+{
+    fprintf(stderr, "quamo-fuzz-pose: %s %s: expected %s (see --help)\n", opt,
+            val ? val : "(none)", expected);
+    return -1;
+}
+
+static int s_parse_double(const char *opt, const char *val, double lo, double hi, double *dest)
+{
+    char *end = NULL;
+    errno = 0;
+    double v = val ? strtod(val, &end) : NAN;
+    if (!val || end == val || *end || errno || !(v >= lo && v <= hi)) {
+        char what[96];
+        snprintf(what, sizeof what, "a number in [%g, %g]", lo, hi);
+        return s_bad(opt, val, what);
+    }
+    *dest = v;
+    return 0;
+}
+
+static uint64_t s_rng;
+static uint64_t s_next(void)
+{
+    s_rng ^= s_rng << 13;
+    s_rng ^= s_rng >> 7;
+    s_rng ^= s_rng << 17;
+    return s_rng;
+}
+
+/* Encodes a BodyPose with n_rot rotation floats straight through protobuf-c (the codec only
+ * writes well-formed 24-joint poses). */
+static size_t s_encode_raw(int64_t stamp, uint64_t seq, const quamo_pose *pose, size_t n_rot,
+                           uint8_t *buf, size_t cap)
+{
+    static float rot[200];
+    float root[3];
+    for (size_t i = 0; i < n_rot && i < 200; i++) rot[i] = (float)pose->rot[i / 4 % 24][i % 4];
+    for (int k = 0; k < 3; k++) root[k] = (float)pose->root[k];
+    Quamo__Header h;
+    quamo__header__init(&h);
+    h.stamp_ns = stamp;
+    h.seq = seq;
+    h.source = "fuzz";
+    Quamo__BodyPose bp;
+    quamo__body_pose__init(&bp);
+    bp.header = &h;
+    bp.n_rotations = n_rot;
+    bp.rotations = rot;
+    bp.n_root_translation = 3;
+    bp.root_translation = root;
+    size_t n = quamo__body_pose__get_packed_size(&bp);
+    if (n > cap) return 0;
+    return quamo__body_pose__pack(&bp, buf);
+}
+
+static void s_sleep_until(int64_t mono_ns)
+{
+    struct timespec ts = {.tv_sec = mono_ns / 1000000000, .tv_nsec = mono_ns % 1000000000};
+    while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, NULL) == EINTR)
+        if (quamo_signal_stop_requested()) return;
+}
+
+int main(int argc, char **argv)
+{
+    const char *url = NULL, *topic = "pose/raw";
+    double rate = 200, duration = 5, seed = 1, oversize = 100000, reset_every = 97,
+           start_delay = 0.5;
+    for (int i = 1; i < argc; i++) {
+        const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
+        if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
+            fputs(s_usage, stdout);
+            return 0;
+        }
+        if (!v) return s_bad(a, NULL, "a value"), 2;
+        i++;
+        int bad = 0;
+        if (!strcmp(a, "--pub")) url = v;
+        else if (!strcmp(a, "--topic")) topic = v;
+        else if (!strcmp(a, "--rate")) bad = s_parse_double(a, v, 1, 20000, &rate);
+        else if (!strcmp(a, "--duration")) bad = s_parse_double(a, v, 0.01, 1e6, &duration);
+        else if (!strcmp(a, "--seed")) bad = s_parse_double(a, v, 0, 1e15, &seed);
+        else if (!strcmp(a, "--oversize")) bad = s_parse_double(a, v, 1, 64 << 20, &oversize);
+        else if (!strcmp(a, "--reset-every")) bad = s_parse_double(a, v, 0, 1e9, &reset_every);
+        else if (!strcmp(a, "--start-delay")) bad = s_parse_double(a, v, 0, 60, &start_delay);
+        else {
+            fprintf(stderr, "quamo-fuzz-pose: unknown option %s (see --help)\n", a);
+            return 2;
+        }
+        if (bad) return 2;
+    }
+    if (!url) return s_bad("--pub", NULL, "an endpoint URL"), 2;
+    quamo_signal_install();
+    s_rng = 0x9E3779B97F4A7C15ull ^ (uint64_t)seed;
+    quamo_pub *pub = quamo_pub_new(url);
+    if (!pub) {
+        fprintf(stderr, "quamo-fuzz-pose: --pub %s: %s\n", url, quamo_last_error());
+        return 1;
+    }
+    quamo_pub_set_hwm(pub, 100000);
+    uint8_t *big = calloc(1, (size_t)oversize);
+    static uint8_t buf[QUAMO_POSE_MSG_MAX_BYTES], last_valid[QUAMO_POSE_MSG_MAX_BYTES],
+        old_valid[QUAMO_POSE_MSG_MAX_BYTES];
+    size_t last_size = 0, old_size = 0;
+    if (!big) return 1;
+    for (size_t i = 0; i < (size_t)oversize; i++) big[i] = (uint8_t)s_next();
+    s_sleep_until(quamo_clock_monotonic_ns() + (int64_t)(start_delay * 1e9));
+
+    uint64_t sent[K_KINDS] = {0}, valid = 0, resets = 0, errors = 0, seq = 1000;
+    int64_t period = (int64_t)(1e9 / rate), t0 = quamo_clock_monotonic_ns();
+    int64_t r0 = quamo_clock_realtime_ns();
+    long ticks = (long)(duration * rate);
+    for (long i = 0; i < ticks && !quamo_signal_stop_requested(); i++) {
+        s_sleep_until(t0 + i * period);
+        int64_t stamp = r0 + i * period;
+        quamo_pose pose;
+        quamo_synth_pose((double)i / rate, 1, &pose);
+        size_t size;
+        /* the valid frame (every reset_every ticks with seq back to 0: a producer restart) */
+        int reset = reset_every > 0 && i > 0 && i % (long)reset_every == 0;
+        uint64_t s = reset ? 0 : seq++;
+        if (quamo_pipeline_encode_source("fuzz", "fuzz", 0, s, stamp, &pose, buf, sizeof buf,
+                                         &size) != QUAMO_OK ||
+            quamo_pub_send(pub, topic, buf, size) != QUAMO_OK) {
+            errors++;
+            continue;
+        }
+        if (reset) {
+            resets++;
+            seq = 1; /* the producer counts on from 0 */
+        } else {
+            valid++;
+        }
+        if (i % 5 == 0) {
+            memcpy(old_valid, last_valid, last_size);
+            old_size = last_size;
+        }
+        memcpy(last_valid, buf, size);
+        last_size = size;
+        /* one bad message */
+        int kind = (int)(i % K_KINDS);
+        int64_t bad_stamp = stamp + period / 2;
+        quamo_pose bad = pose;
+        size = 0;
+        switch (kind) {
+        case K_RANDOM: {
+            size = 1 + s_next() % 300;
+            for (size_t k = 0; k < size; k++) buf[k] = (uint8_t)s_next();
+            buf[0] = 0; /* field number 0 is never valid: the parse must fail */
+            break;
+        }
+        case K_TRUNCATED:
+            size = last_size / 2; /* inside the packed rotations */
+            memcpy(buf, last_valid, size);
+            break;
+        case K_OVERSIZED: break;
+        case K_JOINTS: size = s_encode_raw(bad_stamp, seq++, &pose, 92, buf, sizeof buf); break;
+        case K_NAN: bad.rot[5][2] = NAN; break;
+        case K_ZERO: memset(bad.rot[11], 0, sizeof bad.rot[11]); break;
+        case K_NON_UNIT:
+            for (int k = 0; k < 4; k++) bad.rot[17][k] *= 1.5;
+            break;
+        case K_FUTURE: bad_stamp = stamp + 3600LL * 1000000000LL; break;
+        case K_STAMP_ZERO: bad_stamp = 0; break;
+        case K_PAST: bad_stamp = stamp - 3600LL * 1000000000LL; break;
+        case K_DUPLICATE:
+            memcpy(buf, last_valid, last_size);
+            size = last_size;
+            break;
+        case K_OUT_OF_ORDER:
+            if (!old_size) continue;
+            memcpy(buf, old_valid, old_size);
+            size = old_size;
+            break;
+        }
+        if (kind >= K_NAN && kind <= K_PAST) {
+            /* values the codec would refuse to write: go through protobuf-c directly */
+            size = s_encode_raw(bad_stamp, seq++, &bad, 96, buf, sizeof buf);
+        }
+        quamo_err err = kind == K_OVERSIZED ? quamo_pub_send(pub, topic, big, (size_t)oversize)
+                                            : quamo_pub_send(pub, topic, buf, size);
+        if (err == QUAMO_OK)
+            sent[kind]++;
+        else
+            errors++;
+    }
+    s_sleep_until(quamo_clock_monotonic_ns() + 300000000);
+    printf("{\"valid\":%llu,\"seq_reset\":%llu,\"expected_out\":%llu,\"send_errors\":%llu",
+           (unsigned long long)valid, (unsigned long long)resets,
+           (unsigned long long)(valid + resets), (unsigned long long)errors);
+    for (int k = 0; k < K_KINDS; k++)
+        printf(",\"%s\":%llu", s_kind_names[k], (unsigned long long)sent[k]);
+    printf("}\n");
+    free(big);
+    quamo_pub_destroy(&pub);
+    quamo_transport_shutdown();
+    return errors ? 1 : 0;
+}
