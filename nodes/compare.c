@@ -128,6 +128,14 @@ typedef struct {
     s_stream streams[S_STREAMS];
 } s_metric;
 
+/* Estimates that arrived before their truth frame (another connection may overtake). */
+#define S_PENDING 64
+typedef struct {
+    int used;
+    int filtered;
+    quamo_pose_input in;
+} s_pending;
+
 /* Offline replay entries: live and offline output of one input frame. */
 typedef struct {
     uint64_t key;
@@ -144,6 +152,8 @@ typedef struct {
     s_truth truth[S_RING];
     size_t truth_next, truth_count;
     s_metric raw, filt;
+    s_pending pending[S_PENDING];
+    size_t pending_next;
     uint64_t n_truth, n_raw, n_filt, n_diag, n_bad;
     double rate_hz_est;
     int64_t last_truth_stamp;
@@ -195,7 +205,12 @@ static void s_add_estimate(s_cmp *c, s_metric *m, const quamo_pose_input *in)
     const s_truth *t = s_find_truth(c, in->frame.source_key, in->frame.track_id,
                                     in->frame.stamp_ns);
     if (!t) {
-        m->unmatched++;
+        s_pending *p = &c->pending[c->pending_next];
+        c->pending_next = (c->pending_next + 1) % S_PENDING;
+        if (p->used) (p->filtered ? &c->filt : &c->raw)->unmatched++;
+        p->used = 1;
+        p->filtered = m == &c->filt;
+        p->in = *in;
         return;
     }
     double est[QUAMO_SMPL_JOINTS][3];
@@ -315,6 +330,14 @@ static void s_on_truth(s_cmp *c, const quamo_pose_input *in)
     t->stamp_ns = in->frame.stamp_ns;
     t->seq = in->frame.seq;
     s_positions_mm(&in->frame.pose, t->pos);
+    for (size_t i = 0; i < S_PENDING; i++) {
+        s_pending *p = &c->pending[i];
+        if (p->used && p->in.frame.stamp_ns == t->stamp_ns && p->in.frame.track_id == t->track &&
+            p->in.frame.source_key == t->key) {
+            p->used = 0;
+            s_add_estimate(c, p->filtered ? &c->filt : &c->raw, &p->in);
+        }
+    }
 }
 
 static void s_on_diag(s_cmp *c, const quamo_sub_msg *m)
@@ -466,6 +489,8 @@ int main(int argc, char **argv)
         else if (!strcmp(m.topic, c->opt.raw)) s_on_raw(c, &in);
         else if (!strcmp(m.topic, c->opt.filtered)) s_on_filtered(c, &in);
     }
+    for (size_t i = 0; i < S_PENDING; i++)
+        if (c->pending[i].used) (c->pending[i].filtered ? &c->filt : &c->raw)->unmatched++;
     s_print(c, (double)(quamo_clock_monotonic_ns() - start) * 1e-9);
     printf("summary at %.0f Hz: raw MPJPE %.1f mm, Accel %.2f mm/f^2 -> filtered MPJPE %.1f mm, "
            "Accel %.2f mm/f^2",
