@@ -1,0 +1,47 @@
+#!/usr/bin/env bash
+# The live demo: quamo-play-mocap (embedded motion + estimator noise) -> quamo-filter ->
+# quamo-compare, over ipc:// in a temporary directory. Prints the running MPJPE and Accel of the
+# raw and the filtered stream against the ground truth, then stops every process cleanly after
+# --seconds (or on Ctrl-C).
+#   launch/demo.sh [--seconds S] [--noise hmr2|trace] [--rate HZ] [--tracks N] [--bin DIR]
+set -euo pipefail
+here=$(cd "$(dirname "$0")/.." && pwd)
+bin="$here/build/bin"
+seconds=8 noise=hmr2 rate=60 tracks=1
+while [ $# -gt 0 ]; do
+    case "$1" in
+    --seconds) seconds=$2; shift 2 ;;
+    --noise) noise=$2; shift 2 ;;
+    --rate) rate=$2; shift 2 ;;
+    --tracks) tracks=$2; shift 2 ;;
+    --bin) bin=$2; shift 2 ;;
+    -h|--help) sed -n '2,7p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    *) echo "demo: unknown option $1 (see --help)" >&2; exit 2 ;;
+    esac
+done
+for exe in quamo-play-mocap quamo-filter quamo-compare; do
+    [ -x "$bin/$exe" ] || { echo "demo: $bin/$exe missing: build first (tools/demo.sh does)" >&2; exit 1; }
+done
+dir=$(mktemp -d /tmp/quamo-demo.XXXXXX)
+pids=()
+stop() {
+    for p in "${pids[@]}"; do kill -TERM "$p" 2>/dev/null || true; done
+    for p in "${pids[@]}"; do wait "$p" 2>/dev/null || true; done
+    rm -rf "$dir"
+}
+trap stop EXIT
+trap 'echo "demo: interrupted, stopping"; exit 130' INT TERM
+
+echo "demo: player -> filter -> compare on ipc://$dir, $seconds s at $rate Hz, noise $noise"
+"$bin/quamo-filter" --sub ">ipc://$dir/raw" --pub "@ipc://$dir/filtered" \
+    --duration "$(awk -v s="$seconds" 'BEGIN{print s+3}')" 2>"$dir/filter.log" &
+pids+=($!)
+"$bin/quamo-compare" --sub ">ipc://$dir/raw,>ipc://$dir/filtered" --check-offline \
+    --duration "$(awk -v s="$seconds" 'BEGIN{print s+1.5}')" &
+pids+=($!)
+cmp=$!
+"$bin/quamo-play-mocap" --pub "@ipc://$dir/raw" --rate "$rate" --noise "$noise" \
+    --tracks "$tracks" --duration "$seconds" --start-delay 1 2>"$dir/player.log" &
+pids+=($!)
+wait "$cmp" || true
+sed 's/^/  /' "$dir/player.log" "$dir/filter.log"
