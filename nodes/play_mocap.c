@@ -179,8 +179,11 @@ int main(int argc, char **argv)
             o.raw_topic, o.truth_topic ? " and " : "", o.truth_topic ? o.truth_topic : "",
             ep && ep[0] ? ep : o.pub_url, o.rate, o.noise, o.tracks,
             clip ? clip->source : "embedded synthetic motion");
-    for (int k = 0; k < o.tracks; k++)
+    static quamo_synth_stream synth[S_MAX_TRACKS];
+    for (int k = 0; k < o.tracks; k++) {
         if (use_noise) quamo_noise_init(&noise[k], &np, o.seed * 1000003u + (uint64_t)k);
+        quamo_synth_stream_init(&synth[k], o.seed + (uint64_t)k);
+    }
 
     s_sleep_until(quamo_clock_monotonic_ns() + (int64_t)(o.start_delay * 1e9));
     int64_t period_ns = (int64_t)llround(1e9 / o.rate);
@@ -200,7 +203,7 @@ int main(int argc, char **argv)
                 truth = clip->poses[i % clip->frames];
                 truth.root[0] += 1.5 * k; /* people side by side */
             } else {
-                quamo_synth_pose((double)i / o.rate, o.seed + (uint64_t)k, &truth);
+                quamo_synth_stream_next(&synth[k], (double)i / o.rate, &truth);
                 truth.root[0] += 1.5 * k;
             }
             size_t size;

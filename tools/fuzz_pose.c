@@ -154,11 +154,13 @@ int main(int argc, char **argv)
     int64_t period = (int64_t)(1e9 / rate), t0 = quamo_clock_monotonic_ns();
     int64_t r0 = quamo_clock_realtime_ns();
     long ticks = (long)(duration * rate);
+    quamo_synth_stream synth;
+    quamo_synth_stream_init(&synth, 1);
     for (long i = 0; i < ticks && !quamo_signal_stop_requested(); i++) {
         s_sleep_until(t0 + i * period);
         int64_t stamp = r0 + i * period;
         quamo_pose pose;
-        quamo_synth_pose((double)i / rate, 1, &pose);
+        quamo_synth_stream_next(&synth, (double)i / rate, &pose);
         size_t size;
         /* the valid frame (every reset_every ticks with seq back to 0: a producer restart) */
         int reset = reset_every > 0 && i > 0 && i % (long)reset_every == 0;

@@ -20,4 +20,19 @@
  * (0, 3600]. Caller owns the result. */
 quamo_clip *quamo_synth_motion(double rate_hz, double seconds, uint64_t seed);
 
+/* Frame-by-frame form of the same motion, for live players: a caller-owned state. */
+typedef struct {
+    uint64_t seed;
+    int started;
+    double prev[QUAMO_SMPL_JOINTS][3];
+    double root[3];
+} quamo_synth_stream;
+
+/* Starts a stream of the motion quamo_synth_motion(…, seed) samples. */
+void quamo_synth_stream_init(quamo_synth_stream *stream, uint64_t seed);
+
+/* Writes the pose at t_s (non-decreasing from call to call): the same sequence as
+ * quamo_synth_motion for the same times and seed. No allocation. */
+void quamo_synth_stream_next(quamo_synth_stream *stream, double t_s, quamo_pose *pose);
+
 #endif

@@ -119,25 +119,36 @@ quamo_clip *quamo_synth_motion(double rate_hz, double seconds, uint64_t seed)
         return NULL;
     snprintf(clip->name, sizeof clip->name, "synth-walk");
     snprintf(clip->source, sizeof clip->source, "embedded");
+    quamo_synth_stream stream;
+    quamo_synth_stream_init(&stream, seed);
+    for (int i = 0; i < frames; i++) quamo_synth_stream_next(&stream, clip->time_s[i], &clip->poses[i]);
+    return clip;
+}
+
+void quamo_synth_stream_init(quamo_synth_stream *stream, uint64_t seed)
+{
+    memset(stream, 0, sizeof *stream);
+    stream->seed = seed;
+}
+
+void quamo_synth_stream_next(quamo_synth_stream *stream, double t_s, quamo_pose *pose)
+{
     /* Place the root so the lower foot is on the floor (y = 0) and does not slide: the root
      * moves by minus the stance foot's displacement relative to the pelvis. */
-    double prev[QUAMO_SMPL_JOINTS][3];
-    for (int i = 0; i < frames; i++) {
-        quamo_pose *p = &clip->poses[i];
-        synth_pose(clip->time_s[i], seed, p);
-        double pos[QUAMO_SMPL_JOINTS][3];
-        quamo_smpl_fk(NULL, p, pos, NULL); /* root at the origin */
-        int stance = pos[QUAMO_LEFT_FOOT][1] < pos[QUAMO_RIGHT_FOOT][1] ? QUAMO_LEFT_FOOT : QUAMO_RIGHT_FOOT;
-        double low = fmin(pos[QUAMO_LEFT_FOOT][1], pos[QUAMO_RIGHT_FOOT][1]);
-        if (i == 0) {
-            p->root[0] = p->root[2] = 0.0;
-        } else {
-            const quamo_pose *q = &clip->poses[i - 1];
-            p->root[0] = q->root[0] - (pos[stance][0] - prev[stance][0]);
-            p->root[2] = q->root[2] - (pos[stance][2] - prev[stance][2]);
-        }
-        p->root[1] = -low + 0.02; /* the foot joint sits about 2 cm above the sole */
-        memcpy(prev, pos, sizeof prev);
+    synth_pose(t_s, stream->seed, pose);
+    double pos[QUAMO_SMPL_JOINTS][3];
+    quamo_smpl_fk(NULL, pose, pos, NULL); /* root at the origin */
+    int stance = pos[QUAMO_LEFT_FOOT][1] < pos[QUAMO_RIGHT_FOOT][1] ? QUAMO_LEFT_FOOT
+                                                                    : QUAMO_RIGHT_FOOT;
+    double low = fmin(pos[QUAMO_LEFT_FOOT][1], pos[QUAMO_RIGHT_FOOT][1]);
+    if (!stream->started) {
+        pose->root[0] = pose->root[2] = 0.0;
+        stream->started = 1;
+    } else {
+        pose->root[0] = stream->root[0] - (pos[stance][0] - stream->prev[stance][0]);
+        pose->root[2] = stream->root[2] - (pos[stance][2] - stream->prev[stance][2]);
     }
-    return clip;
+    pose->root[1] = -low + 0.02; /* the foot joint sits about 2 cm above the sole */
+    memcpy(stream->prev, pos, sizeof stream->prev);
+    memcpy(stream->root, pose->root, sizeof stream->root);
 }
