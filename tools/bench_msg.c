@@ -163,6 +163,36 @@ static int bench_codec(long iters)
            n);
     for (int op = 0; op < N_OPS; op++) printf("  %-38s %9.1f ns\n", names[op], med[op]);
     printf("(median of %d runs x %ld iterations, one core)\n", RUNS, iters);
+
+    /* the transport's own cost: inproc, batches of 500 sent then received, one thread */
+    quamo_pub *pub = quamo_pub_new("@inproc://bench-codec");
+    quamo_sub *sub = quamo_sub_new(NULL);
+    quamo_topic_opts o;
+    quamo_topic_opts_default(&o);
+    int ok = pub && sub && quamo_sub_attach(sub, "inproc://bench-codec") == QUAMO_OK &&
+             quamo_sub_subscribe(sub, "pose/raw", &o) == QUAMO_OK &&
+             quamo_pub_wait_subscriber(pub, 2000) == QUAMO_OK;
+    if (ok) {
+        double runs[RUNS];
+        long batches = iters / 500 > 1 ? iters / 500 : 1;
+        long lost = 0;
+        for (int r = 0; r < RUNS; r++) {
+            int64_t t0 = quamo_clock_monotonic_ns();
+            for (long b = 0; b < batches; b++) {
+                for (int i = 0; i < 500; i++) quamo_pub_send(pub, "pose/raw", buf, n);
+                quamo_sub_msg sm;
+                for (int i = 0; i < 500; i++)
+                    if (quamo_sub_recv(sub, 1000, &sm) != QUAMO_OK) lost++;
+            }
+            runs[r] = (double)(quamo_clock_monotonic_ns() - t0) / (double)(batches * 500);
+        }
+        qsort(runs, RUNS, sizeof runs[0], cmp_double);
+        printf("  %-38s %9.1f ns%s\n", "inproc send + recv (transport only)", runs[RUNS / 2],
+               lost ? " (messages lost!)" : "");
+    }
+    quamo_sub_destroy(&sub);
+    quamo_pub_destroy(&pub);
+    quamo_transport_shutdown();
     quamo_arena_destroy(&arena);
     return 0;
 }

@@ -351,6 +351,7 @@ void *quamo_pub_socket(quamo_pub *self)
 #define LATEST_STREAMS_MAX 64
 #define SEQ_STREAMS 1024 /* (topic, source, track) streams tracked; power of two */
 #define DRAIN_MAX 100000 /* messages drained per receive call, bounding its time */
+#define FRESH_NS 100000  /* buffered messages count as fresh for 100 us after a full drain */
 
 typedef struct {
     zmq_msg_t topic;
@@ -392,6 +393,7 @@ struct quamo_sub {
     uint64_t seq_window;
     uint64_t order;
     uint64_t malformed;
+    int64_t last_full_drain_ns; /* monotonic; when a drain last reached an empty socket */
     zmq_msg_t cur_payload;
     int has_cur;
     char cur_topic[QUAMO_TOPIC_MAX];
@@ -674,18 +676,21 @@ static topic_state *s_topic_for(quamo_sub *self, const char *t, size_t len)
     return self->all_index >= 0 ? &self->topics[self->all_index] : NULL;
 }
 
-/* Takes everything the socket holds without waiting. Returns messages filed, or -1 on a
- * socket error. */
-static int s_drain(quamo_sub *self)
+/* Takes what the socket holds without waiting: everything (max = DRAIN_MAX), or stops after
+ * max messages were filed. Returns messages filed, or -1 on a socket error. */
+static int s_drain(quamo_sub *self, int max)
 {
     int filed = 0;
-    for (int n = 0; n < DRAIN_MAX; n++) {
+    for (int n = 0; n < DRAIN_MAX && filed < max; n++) {
         zmq_msg_t t, p;
         zmq_msg_init(&t);
         if (zmq_msg_recv(&t, self->sock, ZMQ_DONTWAIT) < 0) {
             int e = zmq_errno();
             zmq_msg_close(&t);
-            if (e == EAGAIN || e == EINTR) return filed;
+            if (e == EAGAIN || e == EINTR) {
+                if (e == EAGAIN) self->last_full_drain_ns = quamo_clock_monotonic_ns();
+                return filed;
+            }
             quamo_fail(QUAMO_ERR_IO, "receive: %s", zmq_strerror(e));
             return -1;
         }
@@ -781,10 +786,24 @@ quamo_err quamo_sub_recv(quamo_sub *self, int timeout_ms, quamo_sub_msg *out)
 {
     int64_t deadline = timeout_ms < 0 ? INT64_MAX
                                       : quamo_clock_monotonic_ns() + (int64_t)timeout_ms * 1000000;
+    /* Draining to an empty socket costs a system call in libzmq (its EAGAIN path polls the
+     * command mailbox: ~3 us here). So: with messages buffered, drain again only when the last
+     * full drain is older than FRESH_NS (a latest-only topic delivers the newest message that
+     * arrived until FRESH_NS before the call); after zmq_poll woke us, take just the message
+     * that woke it (anything that came with it is left for the next call's full drain). */
+    int woke = 0;
     for (;;) {
         if (quamo_signal_stop_requested()) return QUAMO_ERR_AGAIN;
-        if (s_drain(self) < 0) return QUAMO_ERR_IO;
+        int buffered = 0;
+        for (size_t t = 0; t < self->n_topics && !buffered; t++) buffered = self->topics[t].count != 0;
+        int rc = 0;
+        if (!buffered)
+            rc = s_drain(self, woke ? 1 : DRAIN_MAX);
+        else if (quamo_clock_monotonic_ns() - self->last_full_drain_ns >= FRESH_NS)
+            rc = s_drain(self, DRAIN_MAX);
+        if (rc < 0) return QUAMO_ERR_IO;
         if (s_deliver(self, out) == 0) return QUAMO_OK;
+        woke = 0;
         int64_t now = quamo_clock_monotonic_ns();
         if (now >= deadline) return QUAMO_ERR_AGAIN;
         /* wait in slices of at most 100 ms so a signal that lands just before zmq_poll is
@@ -792,9 +811,10 @@ quamo_err quamo_sub_recv(quamo_sub *self, int timeout_ms, quamo_sub_msg *out)
         int64_t left_ms = (deadline - now + 999999) / 1000000;
         int wait_ms = left_ms > 100 ? 100 : (int)left_ms;
         zmq_pollitem_t item = {self->sock, 0, ZMQ_POLLIN, 0};
-        int rc = zmq_poll(&item, 1, wait_ms);
+        rc = zmq_poll(&item, 1, wait_ms);
         if (rc < 0 && zmq_errno() != EINTR)
             return quamo_fail(QUAMO_ERR_IO, "poll: %s", zmq_strerror(zmq_errno()));
+        woke = rc > 0;
     }
 }
 
