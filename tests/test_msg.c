@@ -28,18 +28,24 @@ static void random_pose_msg(quamo_pose_msg *m)
     quamo_header_init(&m->header, 1765500000123456789LL, 42, "test-producer", 3);
     for (int j = 0; j < QUAMO_SMPL_JOINTS; j++) {
         double q[4], n = 0;
-        for (int c = 0; c < 4; c++) q[c] = urand() * 2 - 1, n += q[c] * q[c];
+        for (int c = 0; c < 4; c++)
+            q[c] = urand() * 2 - 1, n += q[c] * q[c];
         n = sqrt(n);
-        for (int c = 0; c < 4; c++) m->pose.rot[j][c] = q[c] / n;
+        for (int c = 0; c < 4; c++)
+            m->pose.rot[j][c] = q[c] / n;
     }
-    for (int i = 0; i < 3; i++) m->pose.root[i] = urand() * 4 - 2;
+    for (int i = 0; i < 3; i++)
+        m->pose.root[i] = urand() * 4 - 2;
     m->has_confidence = 1;
-    for (int j = 0; j < QUAMO_SMPL_JOINTS; j++) m->confidence[j] = (float)urand();
+    for (int j = 0; j < QUAMO_SMPL_JOINTS; j++)
+        m->confidence[j] = (float)urand();
     m->n_betas = 10;
-    for (int i = 0; i < 10; i++) m->betas[i] = (float)(urand() * 2 - 1);
+    for (int i = 0; i < 10; i++)
+        m->betas[i] = (float)(urand() * 2 - 1);
     m->n_keypoints = 5;
     for (int k = 0; k < 5; k++)
-        for (int c = 0; c < 3; c++) m->keypoints[k][c] = (float)urand();
+        for (int c = 0; c < 3; c++)
+            m->keypoints[k][c] = (float)urand();
     m->has_person_confidence = 1;
     m->person_confidence = 0.75f;
     quamo_header_append_hop(&m->header, "camera", 1765500000123456789LL, 1765500000123500000LL);
@@ -82,8 +88,10 @@ static void test_round_trip(quamo_arena *arena)
         quamo_err e = quamo_pose_msg_decode(buf, n, 4096, arena, &out, &rep);
         CHECK(e == QUAMO_OK, "decode: %s", rep.detail);
         if (e != QUAMO_OK) return;
-        CHECK(rep.reason == QUAMO_REJECT_NONE && rep.renormalized == 0, "clean input: reason %d "
-              "renormalized %d", rep.reason, rep.renormalized);
+        CHECK(rep.reason == QUAMO_REJECT_NONE && rep.renormalized == 0,
+              "clean input: reason %d "
+              "renormalized %d",
+              rep.reason, rep.renormalized);
         double maxerr = 0;
         for (int j = 0; j < QUAMO_SMPL_JOINTS; j++)
             for (int c = 0; c < 4; c++)
@@ -92,17 +100,20 @@ static void test_round_trip(quamo_arena *arena)
         CHECK(maxerr < 2e-7, "rotation error %g", maxerr);
         for (int j = 0; j < QUAMO_SMPL_JOINTS; j++) {
             double nn = 0;
-            for (int c = 0; c < 4; c++) nn += out.pose.rot[j][c] * out.pose.rot[j][c];
+            for (int c = 0; c < 4; c++)
+                nn += out.pose.rot[j][c] * out.pose.rot[j][c];
             if (fabs(sqrt(nn) - 1) > 1e-12) CHECK(0, "joint %d norm %.17g", j, sqrt(nn));
         }
-        for (int i = 0; i < 3; i++) CHECK_NEAR(out.pose.root[i], in.pose.root[i], 3e-7);
+        for (int i = 0; i < 3; i++)
+            CHECK_NEAR(out.pose.root[i], in.pose.root[i], 3e-7);
         CHECK(out.header.stamp_ns == in.header.stamp_ns, "stamp");
         CHECK(out.header.seq == (uint64_t)iter, "seq");
         CHECK(out.header.track_id == 3 && strcmp(out.header.source, "test-producer") == 0, "ids");
         CHECK(out.header.n_trace == 2 && strcmp(out.header.trace[1].node, "regressor") == 0 &&
                   out.header.trace[0].send_ns == 1765500000123500000LL,
               "trace");
-        CHECK(out.has_confidence && memcmp(out.confidence, in.confidence, sizeof in.confidence) == 0,
+        CHECK(out.has_confidence &&
+                  memcmp(out.confidence, in.confidence, sizeof in.confidence) == 0,
               "confidence");
         CHECK(out.n_betas == 10 && memcmp(out.betas, in.betas, 10 * sizeof(float)) == 0, "betas");
         CHECK(out.n_keypoints == 5 && memcmp(out.keypoints, in.keypoints, 15 * sizeof(float)) == 0,
@@ -169,7 +180,8 @@ static void raw_init(raw_pose *r)
     r->root[0] = 0.1f, r->root[1] = 0.9f, r->root[2] = 0;
     r->pose.root_translation = r->root;
     r->pose.n_root_translation = 3;
-    for (int i = 0; i < 30; i++) r->conf[i] = 0.5f;
+    for (int i = 0; i < 30; i++)
+        r->conf[i] = 0.5f;
     r->pose.confidence = r->conf;
     r->pose.betas = r->betas;
     r->pose.keypoints = r->kp;
@@ -181,8 +193,10 @@ static quamo_reject decode_raw(raw_pose *r, quamo_arena *arena, quamo_pose_msg *
     uint8_t buf[8192];
     size_t n = pack_raw(&r->pose, buf, sizeof buf);
     quamo_err e = quamo_pose_msg_decode(buf, n, sizeof buf, arena, out, rep);
-    if (e == QUAMO_OK) CHECK(rep->reason == QUAMO_REJECT_NONE, "ok but reason %d", rep->reason);
-    else CHECK(rep->reason != QUAMO_REJECT_NONE && rep->detail[0], "error %d without reason", e);
+    if (e == QUAMO_OK)
+        CHECK(rep->reason == QUAMO_REJECT_NONE, "ok but reason %d", rep->reason);
+    else
+        CHECK(rep->reason != QUAMO_REJECT_NONE && rep->detail[0], "error %d without reason", e);
     return rep->reason;
 }
 
@@ -365,10 +379,12 @@ static void test_bounds_and_garbage(quamo_arena *arena)
     static uint8_t big[65536];
     uint8_t hdr[45000];
     size_t hn = 0;
-    for (int i = 0; i < 20000; i++) hdr[hn++] = (5 << 3) | 2, hdr[hn++] = 0;
+    for (int i = 0; i < 20000; i++)
+        hdr[hn++] = (5 << 3) | 2, hdr[hn++] = 0;
     big[big_n++] = (1 << 3) | 2;
     size_t v = hn;
-    while (v >= 0x80) big[big_n++] = (uint8_t)(v | 0x80), v >>= 7;
+    while (v >= 0x80)
+        big[big_n++] = (uint8_t)(v | 0x80), v >>= 7;
     big[big_n++] = (uint8_t)v;
     memcpy(big + big_n, hdr, hn);
     big_n += hn;
@@ -384,23 +400,28 @@ static void test_bounds_and_garbage(quamo_arena *arena)
     static uint8_t rb[2048];
     for (int iter = 0; iter < 20000; iter++) {
         size_t len = (size_t)(rnd() % sizeof rb);
-        for (size_t i = 0; i < len; i++) rb[i] = (uint8_t)rnd();
+        for (size_t i = 0; i < len; i++)
+            rb[i] = (uint8_t)rnd();
         quamo_header h;
         (void)quamo_msg_peek_header(rb, len, &h);
-        if (quamo_pose_msg_decode(rb, len, sizeof rb, arena, &out, &rep) == QUAMO_OK) ok++;
-        else rejected++;
+        if (quamo_pose_msg_decode(rb, len, sizeof rb, arena, &out, &rep) == QUAMO_OK)
+            ok++;
+        else
+            rejected++;
     }
     CHECK(rejected > 19000, "random bytes: %d accepted, %d rejected", ok, rejected);
     int flips_ok = 0;
     for (int iter = 0; iter < 20000; iter++) {
         memcpy(rb, buf, n);
         int nflip = 1 + (int)(rnd() % 4);
-        for (int f = 0; f < nflip; f++) rb[rnd() % n] ^= (uint8_t)(1u << (rnd() % 8));
+        for (int f = 0; f < nflip; f++)
+            rb[rnd() % n] ^= (uint8_t)(1u << (rnd() % 8));
         if (quamo_pose_msg_decode(rb, n, sizeof rb, arena, &out, &rep) == QUAMO_OK) {
             flips_ok++;
             for (int j = 0; j < QUAMO_SMPL_JOINTS; j++) {
                 double nn = 0;
-                for (int c = 0; c < 4; c++) nn += out.pose.rot[j][c] * out.pose.rot[j][c];
+                for (int c = 0; c < 4; c++)
+                    nn += out.pose.rot[j][c] * out.pose.rot[j][c];
                 if (!(fabs(sqrt(nn) - 1) < 1e-9)) CHECK(0, "accepted pose with norm %g", sqrt(nn));
             }
         }
@@ -504,12 +525,10 @@ static void test_json_and_topics(void)
     CHECK(quamo_msg_type_for_topic("pose/filtered") == &quamo__body_pose__descriptor, "filtered");
     CHECK(quamo_msg_type_for_topic("pose") == &quamo__body_pose__descriptor, "pose");
     CHECK(quamo_msg_type_for_topic("poses/x") == NULL, "poses is not pose");
-    CHECK(quamo_msg_type_for_topic("robot/g1/command") ==
-              &quamo__robot_joint_command__descriptor,
+    CHECK(quamo_msg_type_for_topic("robot/g1/command") == &quamo__robot_joint_command__descriptor,
           "robot");
     CHECK(quamo_msg_type_for_topic("status/filter") == &quamo__node_status__descriptor, "status");
-    CHECK(quamo_msg_type_for_topic("diagnostics/filter") ==
-              &quamo__filter_diagnostics__descriptor,
+    CHECK(quamo_msg_type_for_topic("diagnostics/filter") == &quamo__filter_diagnostics__descriptor,
           "diagnostics");
     CHECK(quamo_msg_type_for_topic("image/cam0") == &quamo__image__descriptor, "image");
     CHECK(quamo_msg_type_for_topic("") == NULL && quamo_msg_type_for_topic("x/y") == NULL, "none");

@@ -77,9 +77,9 @@ rate=$(grep -v final "$tmp/hz.out" | head -n1 | sed 's/.*"rate_hz":\([0-9.]*\).*
 awk -v r="$rate" 'BEGIN { exit !(r > 50 && r < 110) }' || fail "hz rate $rate, expected about 80"
 
 # SIGINT stops hz cleanly (exit 0) with its final line
-timeout 20 "$BIN/quamo-hz" --sub "ipc://$tmp/nobody" > "$tmp/hz2.out" 2>&1 &
+timeout 20 "$BIN/quamo-hz" --sub "ipc://$tmp/nobody" > "$tmp/hz2.out" 2> "$tmp/hz2.err" &
 h2=$!; pids+=($h2)
-sleep 0.3
+endpoint_of "$tmp/hz2.err" "quamo-hz: listening on " > /dev/null || fail "hz did not start"
 kill -INT "$h2"
 wait "$h2" || fail "hz after SIGINT exited $?"
 

@@ -56,7 +56,8 @@ static void basic_pair(const char *bind_url, const char *label)
     CHECK(quamo_sub_subscribe(sub, "sync", NULL) == QUAMO_OK, "sub sync");
     CHECK(quamo_sub_subscribe(sub, "pose/raw", NULL) == QUAMO_OK, "sub pose/raw");
     CHECK(sync_pair(pub, sub) == 0, "%s: pair synchronised", label);
-    for (uint64_t s = 0; s < 50; s++) send_pose(pub, "pose/raw", "t", 0, s);
+    for (uint64_t s = 0; s < 50; s++)
+        send_pose(pub, "pose/raw", "t", 0, s);
     send_pose(pub, "pose/raw2", "t", 0, 0); /* prefix of a subscription: not ours */
     int got = 0, in_order = 1;
     quamo_sub_msg m;
@@ -120,10 +121,13 @@ static void test_policies(void)
     CHECK(quamo_sub_subscribe(sub, "pose/queue", NULL) == QUAMO_ERR_INVALID, "twice refused");
     CHECK(sync_pair(pub, sub) == 0, "sync");
 
-    for (uint64_t s = 0; s < 100; s++) send_pose(pub, "pose/latest", "p", 0, s);
+    for (uint64_t s = 0; s < 100; s++)
+        send_pose(pub, "pose/latest", "p", 0, s);
     for (uint64_t s = 0; s < 10; s++) /* three tracks interleaved: one latest each */
-        for (uint32_t t = 1; t <= 3; t++) send_pose(pub, "pose/latest", "p", t, 100 + s);
-    for (uint64_t s = 0; s < 100; s++) send_pose(pub, "pose/queue", "p", 0, s);
+        for (uint32_t t = 1; t <= 3; t++)
+            send_pose(pub, "pose/latest", "p", t, 100 + s);
+    for (uint64_t s = 0; s < 100; s++)
+        send_pose(pub, "pose/queue", "p", 0, s);
     usleep(100000);
     quamo_sub_msg m;
     int latest_n = 0, queue_n = 0;
@@ -180,13 +184,13 @@ static void test_seq(void)
         quamo_seq_state want;
         uint64_t missing;
     } steps[] = {
-        {0, 10, QUAMO_SEQ_FIRST, 0},     {0, 11, QUAMO_SEQ_OK, 0},
-        {0, 12, QUAMO_SEQ_OK, 0},        {0, 15, QUAMO_SEQ_GAP, 2},
-        {0, 16, QUAMO_SEQ_OK, 0},        {0, 16, QUAMO_SEQ_DUPLICATE, 0},
+        {0, 10, QUAMO_SEQ_FIRST, 0},        {0, 11, QUAMO_SEQ_OK, 0},
+        {0, 12, QUAMO_SEQ_OK, 0},           {0, 15, QUAMO_SEQ_GAP, 2},
+        {0, 16, QUAMO_SEQ_OK, 0},           {0, 16, QUAMO_SEQ_DUPLICATE, 0},
         {0, 14, QUAMO_SEQ_OUT_OF_ORDER, 0}, {1, 0, QUAMO_SEQ_FIRST, 0},
-        {0, 17, QUAMO_SEQ_OK, 0},        {1, 1, QUAMO_SEQ_OK, 0},
-        {0, 0, QUAMO_SEQ_RESTART, 0},    {0, 1, QUAMO_SEQ_OK, 0},
-        {0, 1000, QUAMO_SEQ_GAP, 998},   {0, 500, QUAMO_SEQ_RESTART, 0},
+        {0, 17, QUAMO_SEQ_OK, 0},           {1, 1, QUAMO_SEQ_OK, 0},
+        {0, 0, QUAMO_SEQ_RESTART, 0},       {0, 1, QUAMO_SEQ_OK, 0},
+        {0, 1000, QUAMO_SEQ_GAP, 998},      {0, 500, QUAMO_SEQ_RESTART, 0},
         {0, 501, QUAMO_SEQ_OK, 0},
     };
     for (size_t i = 0; i < QUAMO_ARRAY_LEN(steps); i++) {
@@ -228,17 +232,18 @@ static void test_bad_frames(void)
     quamo_sub_subscribe(sub, "pose/raw", &small);
     CHECK(sync_pair(pub, sub) == 0, "sync");
     void *raw = quamo_pub_socket(pub);
-    zmq_send(raw, "pose/raw", 8, 0);                      /* one frame */
-    zmq_send(raw, "pose/raw", 8, ZMQ_SNDMORE);            /* three frames */
+    zmq_send(raw, "pose/raw", 8, 0);           /* one frame */
+    zmq_send(raw, "pose/raw", 8, ZMQ_SNDMORE); /* three frames */
     zmq_send(raw, "a", 1, ZMQ_SNDMORE);
     zmq_send(raw, "b", 1, 0);
     static uint8_t big[5000];
     memset(big, 0x55, sizeof big);
-    quamo_pub_send(pub, "pose/raw", big, sizeof big);      /* oversized */
+    quamo_pub_send(pub, "pose/raw", big, sizeof big); /* oversized */
     uint8_t junk[64];
-    for (size_t i = 0; i < sizeof junk; i++) junk[i] = (uint8_t)(i * 37 + 11);
-    quamo_pub_send(pub, "pose/raw", junk, sizeof junk);    /* garbage: delivered, no header */
-    send_pose(pub, "pose/raw", "ok", 0, 1);                /* a valid one after all that */
+    for (size_t i = 0; i < sizeof junk; i++)
+        junk[i] = (uint8_t)(i * 37 + 11);
+    quamo_pub_send(pub, "pose/raw", junk, sizeof junk); /* garbage: delivered, no header */
+    send_pose(pub, "pose/raw", "ok", 0, 1);             /* a valid one after all that */
     quamo_sub_msg m;
     int got = 0, valid = 0;
     quamo_arena *arena = quamo_arena_new(65536);
@@ -304,7 +309,8 @@ static void test_all_topics_and_forwarder(void)
     send_pose(src, "pose/raw", "fw", 2, 5);
     send_pose(src, "status/filter", "fw", 0, 1);
     int fwd = 0;
-    while (fwd < 2 && quamo_transport_forward_one(fin, fout, 1000) == QUAMO_OK) fwd++;
+    while (fwd < 2 && quamo_transport_forward_one(fin, fout, 1000) == QUAMO_OK)
+        fwd++;
     CHECK(fwd == 2, "forwarded %d", fwd);
     int got_pose = 0, got_status = 0;
     while (quamo_sub_recv(end, 500, &m) == QUAMO_OK) {
@@ -358,10 +364,12 @@ static void test_hwm_after_attach(void)
     const int n = 20000;
     uint8_t payload[300];
     memset(payload, 0, sizeof payload);
-    for (int i = 0; i < n; i++) quamo_pub_send(pub, "pose/raw", payload, sizeof payload);
+    for (int i = 0; i < n; i++)
+        quamo_pub_send(pub, "pose/raw", payload, sizeof payload);
     int got = 0;
     quamo_sub_msg m;
-    while (got < n && quamo_sub_recv(sub, 1000, &m) == QUAMO_OK) got++;
+    while (got < n && quamo_sub_recv(sub, 1000, &m) == QUAMO_OK)
+        got++;
     CHECK(got == n, "hwm 100000 set after attach: %d of %d arrived (default 1000 would lose most)",
           got, n);
     quamo_sub_destroy(&sub);

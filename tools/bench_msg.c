@@ -15,27 +15,28 @@
 
 static void usage(FILE *out)
 {
-    fprintf(out,
-            "usage: quamo-bench-msg [--iterations N]\n"
-            "       quamo-bench-msg --forward --sub URL --pub URL [--count N] [--duration S]\n"
-            "                       [--wait-sub S]\n"
-            "       quamo-bench-msg --hop [--transport ipc|tcp|inproc] [--rate HZ] [--frames N]\n"
-            "\n"
-            "Codec (default): ns per BodyPose for encode (quamo_pose -> floats -> protobuf),\n"
-            "protobuf pack alone, unpack into a bounded arena, unpack with malloc, full decode\n"
-            "(bound + unpack + validate), and the header peek; median of 5 runs of N (default\n"
-            "200000) each.\n"
-            "\n"
-            "--forward: the bare hop. Receives every [topic][payload] message on --sub (default\n"
-            "connect; '@url' binds) and sends it unchanged on --pub (default bind), no decoding, no\n"
-            "trace hop, until --count messages, --duration seconds or SIGINT/SIGTERM. Waits up to\n"
-            "--wait-sub seconds (default 5) for a subscriber on --pub before forwarding.\n"
-            "\n"
-            "--hop: one process, three threads: a producer publishes poses at --rate (default 60;\n"
-            "0 = flat out) for --frames (default 600), a subscriber takes them directly and\n"
-            "another through a bare forwarder thread; prints latency p50/p99/max of both paths\n"
-            "(receive time - producer's send stamp) and what the forwarder hop adds.\n"
-            "  --help   this text\n");
+    fprintf(
+        out,
+        "usage: quamo-bench-msg [--iterations N]\n"
+        "       quamo-bench-msg --forward --sub URL --pub URL [--count N] [--duration S]\n"
+        "                       [--wait-sub S]\n"
+        "       quamo-bench-msg --hop [--transport ipc|tcp|inproc] [--rate HZ] [--frames N]\n"
+        "\n"
+        "Codec (default): ns per BodyPose for encode (quamo_pose -> floats -> protobuf),\n"
+        "protobuf pack alone, unpack into a bounded arena, unpack with malloc, full decode\n"
+        "(bound + unpack + validate), and the header peek; median of 5 runs of N (default\n"
+        "200000) each.\n"
+        "\n"
+        "--forward: the bare hop. Receives every [topic][payload] message on --sub (default\n"
+        "connect; '@url' binds) and sends it unchanged on --pub (default bind), no decoding, no\n"
+        "trace hop, until --count messages, --duration seconds or SIGINT/SIGTERM. Waits up to\n"
+        "--wait-sub seconds (default 5) for a subscriber on --pub before forwarding.\n"
+        "\n"
+        "--hop: one process, three threads: a producer publishes poses at --rate (default 60;\n"
+        "0 = flat out) for --frames (default 600), a subscriber takes them directly and\n"
+        "another through a bare forwarder thread; prints latency p50/p99/max of both paths\n"
+        "(receive time - producer's send stamp) and what the forwarder hop adds.\n"
+        "  --help   this text\n");
 }
 
 static int bad(const char *fmt, const char *arg)
@@ -97,7 +98,8 @@ static int bench_codec(long iters)
     /* a prepared protobuf-c struct, for pack alone */
     float rot[96], root[3] = {0.1f, 0.9f, 2.0f};
     for (int j = 0; j < 24; j++)
-        for (int c = 0; c < 4; c++) rot[4 * j + c] = (float)m.pose.rot[j][c];
+        for (int c = 0; c < 4; c++)
+            rot[4 * j + c] = (float)m.pose.rot[j][c];
     Quamo__Header h;
     quamo__header__init(&h);
     h.stamp_ns = m.header.stamp_ns;
@@ -111,9 +113,12 @@ static int bench_codec(long iters)
     bp.n_root_translation = 3;
     bp.root_translation = root;
 
-    const char *names[] = {"encode (quamo_pose_msg_encode)", "pack (protobuf-c, prepared struct)",
-                           "unpack into arena", "unpack with malloc + free",
-                           "decode (bound + unpack + validate)", "peek header (no unpack)"};
+    const char *names[] = {"encode (quamo_pose_msg_encode)",
+                           "pack (protobuf-c, prepared struct)",
+                           "unpack into arena",
+                           "unpack with malloc + free",
+                           "decode (bound + unpack + validate)",
+                           "peek header (no unpack)"};
     enum { N_OPS = 6, RUNS = 5 };
     double med[N_OPS];
     for (int op = 0; op < N_OPS; op++) {
@@ -129,7 +134,9 @@ static int bench_codec(long iters)
                     s_sink += k;
                     break;
                 }
-                case 1: s_sink += protobuf_c_message_pack(&bp.base, buf); break;
+                case 1:
+                    s_sink += protobuf_c_message_pack(&bp.base, buf);
+                    break;
                 case 2: {
                     ProtobufCMessage *pm =
                         quamo_msg_unpack(&quamo__body_pose__descriptor, arena, buf, n, NULL);
@@ -161,7 +168,8 @@ static int bench_codec(long iters)
     }
     printf("BodyPose: %zu bytes on the wire (24 joints, root, 24 confidences, 10 betas, 1 hop)\n",
            n);
-    for (int op = 0; op < N_OPS; op++) printf("  %-38s %9.1f ns\n", names[op], med[op]);
+    for (int op = 0; op < N_OPS; op++)
+        printf("  %-38s %9.1f ns\n", names[op], med[op]);
     printf("(median of %d runs x %ld iterations, one core)\n", RUNS, iters);
 
     /* the transport's own cost: inproc, batches of 500 sent then received, one thread */
@@ -179,7 +187,8 @@ static int bench_codec(long iters)
         for (int r = 0; r < RUNS; r++) {
             int64_t t0 = quamo_clock_monotonic_ns();
             for (long b = 0; b < batches; b++) {
-                for (int i = 0; i < 500; i++) quamo_pub_send(pub, "pose/raw", buf, n);
+                for (int i = 0; i < 500; i++)
+                    quamo_pub_send(pub, "pose/raw", buf, n);
                 quamo_sub_msg sm;
                 for (int i = 0; i < 500; i++)
                     if (quamo_sub_recv(sub, 1000, &sm) != QUAMO_OK) lost++;
@@ -224,8 +233,10 @@ static int run_forward(const char *sub_url, const char *pub_url, double count, d
     while (!quamo_signal_stop_requested() && (count == 0 || forwarded < (uint64_t)count)) {
         if (deadline && quamo_clock_monotonic_ns() >= deadline) break;
         quamo_err e = quamo_transport_forward_one(sub, pub, 100);
-        if (e == QUAMO_OK) forwarded++;
-        else if (e != QUAMO_ERR_AGAIN) goto fail;
+        if (e == QUAMO_OK)
+            forwarded++;
+        else if (e != QUAMO_ERR_AGAIN)
+            goto fail;
     }
     fprintf(stderr, "quamo-bench-msg: forwarded %llu messages\n", (unsigned long long)forwarded);
     rc = 0;
@@ -259,7 +270,8 @@ typedef struct {
 static void *hop_forwarder(void *arg)
 {
     hop_ctx *c = arg;
-    while (!c->done) quamo_transport_forward_one(c->fwd_sub, c->fwd_pub, 20);
+    while (!c->done)
+        quamo_transport_forward_one(c->fwd_sub, c->fwd_pub, 20);
     return NULL;
 }
 
@@ -294,8 +306,10 @@ static void *hop_consumer(void *arg)
         if (pm.header.seq == UINT64_MAX) continue; /* warm-up / sync frames */
         if (n < c->frames && pm.header.n_trace > 0)
             lat[n++] = (double)(m.recv_ns - pm.header.trace[0].send_ns) / 1e3;
-        if (a->fwd) c->n_fwd = n, c->last_fwd_ns = m.recv_ns;
-        else c->n_direct = n, c->last_direct_ns = m.recv_ns;
+        if (a->fwd)
+            c->n_fwd = n, c->last_fwd_ns = m.recv_ns;
+        else
+            c->n_direct = n, c->last_direct_ns = m.recv_ns;
         if (n == c->frames) break;
     }
     quamo_arena_destroy(&arena);
@@ -386,7 +400,8 @@ static int run_hop(const char *transport, double rate, long frames)
     c.t_end = quamo_clock_monotonic_ns();
     int64_t first_send = c.t_first_send;
     /* let both paths drain (up to 10 s), then stop the threads */
-    for (int i = 0; i < 1000 && (c.n_direct < frames || c.n_fwd < frames); i++) usleep(10000);
+    for (int i = 0; i < 1000 && (c.n_direct < frames || c.n_fwd < frames); i++)
+        usleep(10000);
     c.done = 1;
     pthread_join(td, NULL);
     pthread_join(tw, NULL);
@@ -415,8 +430,10 @@ static int run_hop(const char *transport, double rate, long frames)
                    (double)frames * 1e9 / (double)(c.last_fwd_ns - first_send), c.n_direct,
                    c.n_fwd);
         if (rate <= 0) printf("  (latencies at maximum rate are queueing delay, not hop cost)\n");
-        printf("  direct PUB->SUB        p50 %8.1f us  p99 %8.1f us  max %8.1f us\n", d50, d99, dmx);
-        printf("  via bare forwarder     p50 %8.1f us  p99 %8.1f us  max %8.1f us\n", f50, f99, fmx);
+        printf("  direct PUB->SUB        p50 %8.1f us  p99 %8.1f us  max %8.1f us\n", d50, d99,
+               dmx);
+        printf("  via bare forwarder     p50 %8.1f us  p99 %8.1f us  max %8.1f us\n", f50, f99,
+               fmx);
         printf("  forwarder adds         p50 %8.1f us  (ratio %.2f)\n", f50 - d50, f50 / d50);
     }
     free(c.lat_direct);
@@ -460,8 +477,10 @@ int main(int argc, char **argv)
             return bad("unknown option '%s'", a);
         if (!v) return bad("%s needs a value", a);
         i++;
-        if (strcmp(a, "--sub") == 0) sub = v;
-        else if (strcmp(a, "--pub") == 0) pub = v;
+        if (strcmp(a, "--sub") == 0)
+            sub = v;
+        else if (strcmp(a, "--pub") == 0)
+            pub = v;
         else if (strcmp(a, "--transport") == 0) {
             if (strcmp(v, "ipc") && strcmp(v, "tcp") && strcmp(v, "inproc"))
                 return bad("--transport: expected ipc, tcp or inproc, got '%s'", v);

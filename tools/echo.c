@@ -10,28 +10,30 @@
 
 static void usage(FILE *out)
 {
-    fprintf(out,
-            "usage: quamo-echo --sub URL [TOPIC ...] [options]\n"
-            "       quamo-echo --descriptors > quamo.fds\n"
-            "\n"
-            "Subscribes to URL and prints every message of the TOPICs (all topics when none is\n"
-            "given) as one JSON object per line:\n"
-            "  {\"topic\":..,\"type\":..,\"bytes\":..,\"recv_ns\":..,\"seq_state\":..,\"message\":{..}}\n"
-            "The type comes from the topic's first segment (pose/ -> quamo.BodyPose, image/,\n"
-            "robot/, status/, diagnostics/; see docs/wire.md) or from --type. Undecodable\n"
-            "payloads print an \"error\" field instead of \"message\".\n"
-            "\n"
-            "  --sub URL         endpoint(s); default connect, '@url' binds, '>url' connects\n"
-            "                    (e.g. tcp://127.0.0.1:5555, ipc:///tmp/q/pose, @tcp://127.0.0.1:*)\n"
-            "  --count N         exit after N messages\n"
-            "  --duration S      exit after S seconds (decimal)\n"
-            "  --type NAME       decode every topic as NAME (e.g. quamo.BodyPose)\n"
-            "  --max-bytes N     print at most N bytes of each bytes field (default 64; 0 = all)\n"
-            "  --max-payload N   drop payloads above N bytes (default 16777216)\n"
-            "  --descriptors     write the embedded FileDescriptorSet to stdout and exit\n"
-            "  --help            this text\n"
-            "Stops cleanly on SIGINT / SIGTERM. Exit 0 on a normal stop, 1 on a socket error,\n"
-            "2 on bad arguments.\n");
+    fprintf(
+        out,
+        "usage: quamo-echo --sub URL [TOPIC ...] [options]\n"
+        "       quamo-echo --descriptors > quamo.fds\n"
+        "\n"
+        "Subscribes to URL and prints every message of the TOPICs (all topics when none is\n"
+        "given) as one JSON object per line:\n"
+        "  "
+        "{\"topic\":..,\"type\":..,\"bytes\":..,\"recv_ns\":..,\"seq_state\":..,\"message\":{..}}\n"
+        "The type comes from the topic's first segment (pose/ -> quamo.BodyPose, image/,\n"
+        "robot/, status/, diagnostics/; see docs/wire.md) or from --type. Undecodable\n"
+        "payloads print an \"error\" field instead of \"message\".\n"
+        "\n"
+        "  --sub URL         endpoint(s); default connect, '@url' binds, '>url' connects\n"
+        "                    (e.g. tcp://127.0.0.1:5555, ipc:///tmp/q/pose, @tcp://127.0.0.1:*)\n"
+        "  --count N         exit after N messages\n"
+        "  --duration S      exit after S seconds (decimal)\n"
+        "  --type NAME       decode every topic as NAME (e.g. quamo.BodyPose)\n"
+        "  --max-bytes N     print at most N bytes of each bytes field (default 64; 0 = all)\n"
+        "  --max-payload N   drop payloads above N bytes (default 16777216)\n"
+        "  --descriptors     write the embedded FileDescriptorSet to stdout and exit\n"
+        "  --help            this text\n"
+        "Stops cleanly on SIGINT / SIGTERM. Exit 0 on a normal stop, 1 on a socket error,\n"
+        "2 on bad arguments.\n");
 }
 
 static int bad(const char *fmt, const char *arg)
@@ -72,7 +74,8 @@ int main(int argc, char **argv)
             url = argv[++i];
         } else if (strcmp(a, "--count") == 0) {
             if (!has_next || parse_u64(argv[i + 1], &count) != 0 || count == 0)
-                return bad("--count needs a positive integer, got '%s'", has_next ? argv[i + 1] : "");
+                return bad("--count needs a positive integer, got '%s'",
+                           has_next ? argv[i + 1] : "");
             i++;
         } else if (strcmp(a, "--duration") == 0) {
             char *end = NULL;
@@ -134,6 +137,7 @@ int main(int argc, char **argv)
     }
     if (quamo_sub_endpoint(sub)[0])
         fprintf(stderr, "quamo-echo: bound %s\n", quamo_sub_endpoint(sub));
+    fprintf(stderr, "quamo-echo: listening on %s\n", url); /* handlers are installed by now */
     const ProtobufCMessageDescriptor *forced = type_name ? quamo_msg_type_by_name(type_name) : NULL;
     int64_t deadline = duration > 0 ? quamo_clock_monotonic_ns() + (int64_t)(duration * 1e9) : 0;
     unsigned long long printed = 0;
@@ -161,18 +165,19 @@ int main(int argc, char **argv)
         }
         printf("\",\"type\":\"%s\",\"bytes\":%zu,\"recv_ns\":%lld,\"seq_state\":\"%s\"",
                d ? d->name : "", m.size, (long long)m.recv_ns, quamo_seq_state_name(m.seq_state));
-        if (m.seq_state == QUAMO_SEQ_GAP) printf(",\"seq_missing\":%llu",
-                                                 (unsigned long long)m.seq_missing);
+        if (m.seq_state == QUAMO_SEQ_GAP)
+            printf(",\"seq_missing\":%llu", (unsigned long long)m.seq_missing);
         if (!d) {
-            fputs(",\"error\":\"no message type for this topic (see docs/wire.md or use --type)\"}\n",
-                  stdout);
+            fputs(
+                ",\"error\":\"no message type for this topic (see docs/wire.md or use --type)\"}\n",
+                stdout);
         } else {
             quamo_err ue;
             ProtobufCMessage *msg = quamo_msg_unpack(d, arena, m.data, m.size, &ue);
             if (!msg) {
                 printf(",\"error\":\"%s\"}\n", ue == QUAMO_ERR_TOO_BIG
-                                                  ? "message needs more memory than the arena"
-                                                  : "malformed protobuf payload");
+                                                   ? "message needs more memory than the arena"
+                                                   : "malformed protobuf payload");
             } else {
                 fputs(",\"message\":", stdout);
                 quamo_msg_print_json(stdout, msg, (size_t)max_bytes);

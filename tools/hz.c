@@ -14,7 +14,7 @@ typedef struct {
     char name[QUAMO_TOPIC_MAX];
     /* this period */
     uint64_t n, bytes, gaps, missing, dups, late, restarts;
-    int64_t last_ns;       /* previous arrival (any period) */
+    int64_t last_ns;        /* previous arrival (any period) */
     double sum_dt, sum_dt2; /* inter-arrival, seconds */
     uint64_t n_dt;
     /* since start */
@@ -54,7 +54,8 @@ static void report(topic_acc *t, double period_s, int json, int final)
 {
     double rate = final ? 0 : (double)t->n / period_s;
     double mean = t->n_dt ? t->sum_dt / (double)t->n_dt : 0;
-    double var = t->n_dt > 1 ? (t->sum_dt2 - (double)t->n_dt * mean * mean) / (double)(t->n_dt - 1) : 0;
+    double var =
+        t->n_dt > 1 ? (t->sum_dt2 - (double)t->n_dt * mean * mean) / (double)(t->n_dt - 1) : 0;
     double jitter_ms = var > 0 ? sqrt(var) * 1e3 : 0;
     double bw = final ? 0 : (double)t->bytes / period_s;
     if (json) {
@@ -117,15 +118,18 @@ int main(int argc, char **argv)
             errno = 0;
             if (has_next && argv[i + 1][0] != '-') count = strtoull(argv[i + 1], &end, 10);
             if (!has_next || !end || *end || errno || count == 0)
-                return bad("--count needs a positive integer, got '%s'", has_next ? argv[i + 1] : "");
+                return bad("--count needs a positive integer, got '%s'",
+                           has_next ? argv[i + 1] : "");
             i++;
         } else if (strcmp(a, "--duration") == 0 || strcmp(a, "--period") == 0) {
             char *end = NULL;
             double v = has_next ? strtod(argv[i + 1], &end) : 0;
             if (!has_next || *end || !(v > 0) || v > 1e7)
                 return bad("needs seconds > 0, got '%s'", has_next ? argv[i + 1] : "");
-            if (a[2] == 'd') duration = v;
-            else period = v;
+            if (a[2] == 'd')
+                duration = v;
+            else
+                period = v;
             i++;
         } else if (a[0] == '-' && a[1] == '-') {
             return bad("unknown option '%s'", a);
@@ -157,6 +161,9 @@ int main(int argc, char **argv)
             return 1;
         }
     }
+    if (quamo_sub_endpoint(sub)[0])
+        fprintf(stderr, "quamo-hz: bound %s\n", quamo_sub_endpoint(sub));
+    fprintf(stderr, "quamo-hz: listening on %s\n", url); /* handlers are installed by now */
     static topic_acc acc[TOPICS_MAX];
     int n_acc = 0, rc = 0;
     uint64_t seen = 0, untracked = 0;
@@ -169,7 +176,8 @@ int main(int argc, char **argv)
         if (deadline && now >= deadline) break;
         if (now >= next_report) {
             double ps = (double)(now - period_start) / 1e9;
-            for (int t = 0; t < n_acc; t++) report(&acc[t], ps, json, 0);
+            for (int t = 0; t < n_acc; t++)
+                report(&acc[t], ps, json, 0);
             fflush(stdout);
             period_start = now;
             next_report += (int64_t)(period * 1e9);
@@ -212,10 +220,17 @@ int main(int argc, char **argv)
             t->gaps++, t->total_gaps++;
             t->missing += m.seq_missing, t->total_missing += m.seq_missing;
             break;
-        case QUAMO_SEQ_DUPLICATE: t->dups++, t->total_dups++; break;
-        case QUAMO_SEQ_OUT_OF_ORDER: t->late++, t->total_late++; break;
-        case QUAMO_SEQ_RESTART: t->restarts++, t->total_restarts++; break;
-        default: break;
+        case QUAMO_SEQ_DUPLICATE:
+            t->dups++, t->total_dups++;
+            break;
+        case QUAMO_SEQ_OUT_OF_ORDER:
+            t->late++, t->total_late++;
+            break;
+        case QUAMO_SEQ_RESTART:
+            t->restarts++, t->total_restarts++;
+            break;
+        default:
+            break;
         }
     }
     double ps = (double)(quamo_clock_monotonic_ns() - period_start) / 1e9;
@@ -223,8 +238,9 @@ int main(int argc, char **argv)
         if (acc[t].n) report(&acc[t], ps > 1e-3 ? ps : 1e-3, json, 0);
         report(&acc[t], 1, json, 1);
     }
-    if (untracked) fprintf(stderr, "quamo-hz: %llu messages on more than %d topics not counted\n",
-                           (unsigned long long)untracked, TOPICS_MAX);
+    if (untracked)
+        fprintf(stderr, "quamo-hz: %llu messages on more than %d topics not counted\n",
+                (unsigned long long)untracked, TOPICS_MAX);
     fflush(stdout);
     quamo_sub_destroy(&sub);
     quamo_transport_shutdown();

@@ -12,26 +12,27 @@
 
 static void usage(FILE *out)
 {
-    fprintf(out,
-            "usage: quamo-pose-pub --pub URL [options]\n"
-            "\n"
-            "Publishes synthetic poses (every joint swinging slowly about its own axis, the root\n"
-            "walking along +z) as quamo.BodyPose, stamped with CLOCK_REALTIME, seq from 0 per\n"
-            "track, one trace hop (node \"pose-pub\"). Prints the bound endpoint on stderr.\n"
-            "\n"
-            "  --pub URL          endpoint(s); default bind, '>url' connects (tcp://127.0.0.1:*\n"
-            "                     picks a free port)\n"
-            "  --topic T          topic (default pose/raw)\n"
-            "  --rate HZ          frames per second per track (default 60; 0 = as fast as possible)\n"
-            "  --count N          frames per track, then exit (default 100; 0 = until stopped)\n"
-            "  --tracks K         tracks 0..K-1 interleaved (default 1)\n"
-            "  --source NAME      header.source (default pose-pub)\n"
-            "  --skip-every N     leave out every N-th seq (to produce seq gaps; default 0 = none)\n"
-            "  --wait-sub S       wait up to S seconds for a subscriber before publishing\n"
-            "                     (default 5; 0 = do not wait)\n"
-            "  --help             this text\n"
-            "Stops cleanly on SIGINT / SIGTERM. Exit 0 when done, 1 on errors (including no\n"
-            "subscriber within --wait-sub), 2 on bad arguments.\n");
+    fprintf(
+        out,
+        "usage: quamo-pose-pub --pub URL [options]\n"
+        "\n"
+        "Publishes synthetic poses (every joint swinging slowly about its own axis, the root\n"
+        "walking along +z) as quamo.BodyPose, stamped with CLOCK_REALTIME, seq from 0 per\n"
+        "track, one trace hop (node \"pose-pub\"). Prints the bound endpoint on stderr.\n"
+        "\n"
+        "  --pub URL          endpoint(s); default bind, '>url' connects (tcp://127.0.0.1:*\n"
+        "                     picks a free port)\n"
+        "  --topic T          topic (default pose/raw)\n"
+        "  --rate HZ          frames per second per track (default 60; 0 = as fast as possible)\n"
+        "  --count N          frames per track, then exit (default 100; 0 = until stopped)\n"
+        "  --tracks K         tracks 0..K-1 interleaved (default 1)\n"
+        "  --source NAME      header.source (default pose-pub)\n"
+        "  --skip-every N     leave out every N-th seq (to produce seq gaps; default 0 = none)\n"
+        "  --wait-sub S       wait up to S seconds for a subscriber before publishing\n"
+        "                     (default 5; 0 = do not wait)\n"
+        "  --help             this text\n"
+        "Stops cleanly on SIGINT / SIGTERM. Exit 0 when done, 1 on errors (including no\n"
+        "subscriber within --wait-sub), 2 on bad arguments.\n");
 }
 
 static int bad(const char *fmt, const char *arg)
@@ -58,7 +59,8 @@ static void synth_pose(double t, uint32_t track, quamo_pose *p)
         double a = 0.3 * sin(2 * M_PI * 0.5 * t + 0.4 * j + track);
         double axis[3] = {j % 3 == 0, j % 3 == 1, j % 3 == 2};
         p->rot[j][0] = cos(a / 2);
-        for (int c = 0; c < 3; c++) p->rot[j][c + 1] = sin(a / 2) * axis[c];
+        for (int c = 0; c < 3; c++)
+            p->rot[j][c + 1] = sin(a / 2) * axis[c];
     }
     p->root[0] = 0.5 * track;
     p->root[1] = 0.9 + 0.02 * sin(2 * M_PI * 1.8 * t);
@@ -77,7 +79,8 @@ int main(int argc, char **argv)
         }
         if (!v) return bad("%s needs a value", a);
         i++;
-        if (strcmp(a, "--pub") == 0) url = v;
+        if (strcmp(a, "--pub") == 0)
+            url = v;
         else if (strcmp(a, "--topic") == 0) {
             if (!*v || strlen(v) >= QUAMO_TOPIC_MAX) return bad("--topic: bad topic '%s'", v);
             topic = v;
@@ -112,9 +115,9 @@ int main(int argc, char **argv)
     fprintf(stderr, "quamo-pose-pub: endpoint %s\n", quamo_pub_endpoint(pub));
     int rc = 0;
     if (wait_s > 0 && quamo_pub_wait_subscriber(pub, (int)(wait_s * 1000)) != QUAMO_OK) {
-        fprintf(stderr, "quamo-pose-pub: %s\n", quamo_signal_stop_requested()
-                                                    ? "stopped while waiting for a subscriber"
-                                                    : quamo_last_error());
+        fprintf(stderr, "quamo-pose-pub: %s\n",
+                quamo_signal_stop_requested() ? "stopped while waiting for a subscriber"
+                                              : quamo_last_error());
         rc = 1;
         goto out;
     }

@@ -58,7 +58,7 @@ def main():
     wire = quamo_wire.Wire(args.descriptors)
     ctx = zmq.Context.instance()
     sock = ctx.socket(zmq.XPUB)  # an XPUB shows when a subscriber arrived (no slow-joiner loss)
-    sock.setsockopt(zmq.LINGER, 1000)
+    sock.setsockopt(zmq.LINGER, 5000)  # at exit, up to 5 s for the last messages to leave
     bound = quamo_wire.attach(sock, args.pub, default_bind=True)
     if bound:
         print("py-producer: endpoint", bound, file=sys.stderr, flush=True)

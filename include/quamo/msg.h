@@ -145,8 +145,8 @@ const char *quamo_reject_name(quamo_reject r);
 /* A decoded, validated body pose with everything BodyPose carries, in fixed storage. */
 typedef struct {
     quamo_header header;
-    quamo_pose pose;                            /* rotations unit length after validation */
-    float confidence[QUAMO_SMPL_JOINTS];        /* all 1 when the message had none */
+    quamo_pose pose;                     /* rotations unit length after validation */
+    float confidence[QUAMO_SMPL_JOINTS]; /* all 1 when the message had none */
     int has_confidence;
     float betas[QUAMO_BETAS_MAX];
     size_t n_betas;

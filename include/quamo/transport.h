@@ -26,9 +26,9 @@
 #include "quamo/common.h"
 #include "quamo/msg.h"
 
-#define QUAMO_TOPIC_MAX 128        /* bytes with the NUL; longer topic frames are malformed */
-#define QUAMO_ENDPOINT_MAX 256     /* bytes with the NUL, per endpoint */
-#define QUAMO_SUB_TOPICS_MAX 32    /* distinct topic subscriptions per subscriber */
+#define QUAMO_TOPIC_MAX 128     /* bytes with the NUL; longer topic frames are malformed */
+#define QUAMO_ENDPOINT_MAX 256  /* bytes with the NUL, per endpoint */
+#define QUAMO_SUB_TOPICS_MAX 32 /* distinct topic subscriptions per subscriber */
 #define QUAMO_DEFAULT_MAX_PAYLOAD (1u << 20) /* 1 MiB */
 #define QUAMO_DEFAULT_QUEUE_MAX 1000
 
@@ -57,8 +57,8 @@ quamo_pub *quamo_pub_new(const char *endpoints);
 /* Binds / connects to more endpoints (same syntax and defaults as quamo_pub_new). */
 quamo_err quamo_pub_attach(quamo_pub *self, const char *endpoints);
 
-/* Closes the socket (linger 0 ms by default: unsent messages are dropped); safe on NULL, sets
- * *self_p = NULL. */
+/* Closes the socket; messages not yet handed to the network get up to 1 s more (ZMQ_LINGER
+ * 1000 ms, spent in quamo_transport_shutdown at exit). Safe on NULL, sets *self_p = NULL. */
 void quamo_pub_destroy(quamo_pub **self_p);
 
 /* The resolved endpoint of the last bind, e.g. "tcp://127.0.0.1:43127" for "tcp://127.0.0.1:*"
@@ -118,41 +118,41 @@ void quamo_topic_opts_default(quamo_topic_opts *opts);
 
 /* Result of sequence tracking for one received message. */
 typedef enum {
-    QUAMO_SEQ_UNKNOWN = 0,   /* no readable header (payload not checked further) */
-    QUAMO_SEQ_FIRST = 1,     /* first message of this (topic, source, track) */
-    QUAMO_SEQ_OK = 2,        /* seq = last + 1 */
-    QUAMO_SEQ_GAP = 3,       /* seq > last + 1: seq_missing = seq - last - 1 */
-    QUAMO_SEQ_DUPLICATE = 4, /* seq = last */
+    QUAMO_SEQ_UNKNOWN = 0,      /* no readable header (payload not checked further) */
+    QUAMO_SEQ_FIRST = 1,        /* first message of this (topic, source, track) */
+    QUAMO_SEQ_OK = 2,           /* seq = last + 1 */
+    QUAMO_SEQ_GAP = 3,          /* seq > last + 1: seq_missing = seq - last - 1 */
+    QUAMO_SEQ_DUPLICATE = 4,    /* seq = last */
     QUAMO_SEQ_OUT_OF_ORDER = 5, /* last - window < seq < last: a late message */
-    QUAMO_SEQ_RESTART = 6,   /* seq = 0, or seq <= last - window: producer restarted */
+    QUAMO_SEQ_RESTART = 6,      /* seq = 0, or seq <= last - window: producer restarted */
 } quamo_seq_state;
 
 const char *quamo_seq_state_name(quamo_seq_state s);
 
 /* Per-topic counters (all since the subscription). */
 typedef struct {
-    uint64_t received;      /* messages taken off the socket for this topic */
-    uint64_t delivered;     /* returned by quamo_sub_recv */
-    uint64_t bytes;         /* payload bytes received */
-    uint64_t dropped;       /* slow-consumer drops (latest overwrites, queue overflow) */
-    uint64_t oversized;     /* payload above max_payload, dropped */
-    uint64_t seq_gaps;      /* gap events */
-    uint64_t seq_missing;   /* messages missing in those gaps */
+    uint64_t received;    /* messages taken off the socket for this topic */
+    uint64_t delivered;   /* returned by quamo_sub_recv */
+    uint64_t bytes;       /* payload bytes received */
+    uint64_t dropped;     /* slow-consumer drops (latest overwrites, queue overflow) */
+    uint64_t oversized;   /* payload above max_payload, dropped */
+    uint64_t seq_gaps;    /* gap events */
+    uint64_t seq_missing; /* messages missing in those gaps */
     uint64_t duplicates;
     uint64_t out_of_order;
     uint64_t restarts;
-    uint64_t no_header;     /* payload without a readable Header (seq untracked) */
+    uint64_t no_header; /* payload without a readable Header (seq untracked) */
 } quamo_topic_stats;
 
 /* One received message, valid until the next quamo_sub_recv or quamo_sub_destroy. */
 typedef struct {
-    const char *topic;     /* NUL-terminated */
-    const uint8_t *data;   /* payload bytes */
+    const char *topic;   /* NUL-terminated */
+    const uint8_t *data; /* payload bytes */
     size_t size;
-    int64_t recv_ns;       /* CLOCK_REALTIME when taken off the socket */
-    quamo_header header;   /* peeked (no trace) when seq_state != QUAMO_SEQ_UNKNOWN */
+    int64_t recv_ns;     /* CLOCK_REALTIME when taken off the socket */
+    quamo_header header; /* peeked (no trace) when seq_state != QUAMO_SEQ_UNKNOWN */
     quamo_seq_state seq_state;
-    uint64_t seq_missing;  /* for QUAMO_SEQ_GAP */
+    uint64_t seq_missing; /* for QUAMO_SEQ_GAP */
 } quamo_sub_msg;
 
 typedef struct quamo_sub quamo_sub;

@@ -76,8 +76,8 @@ quamo_err quamo_header_from_proto(const Quamo__Header *src, quamo_header *dest)
     dest->track_id = src->track_id;
     size_t n = src->source ? strlen(src->source) : 0;
     if (n >= QUAMO_SOURCE_MAX)
-        return quamo_fail(QUAMO_ERR_TOO_BIG, "header.source has %zu bytes, expected at most %d",
-                          n, QUAMO_SOURCE_MAX - 1);
+        return quamo_fail(QUAMO_ERR_TOO_BIG, "header.source has %zu bytes, expected at most %d", n,
+                          QUAMO_SOURCE_MAX - 1);
     s_copy_name(dest->source, sizeof dest->source, src->source);
     if (src->n_trace > QUAMO_TRACE_MAX)
         return quamo_fail(QUAMO_ERR_TOO_BIG, "header.trace has %zu hops, expected at most %d",
@@ -121,7 +121,8 @@ static int s_skip(const uint8_t **p, const uint8_t *end, unsigned wt, const uint
 {
     uint64_t v;
     switch (wt) {
-    case 0: return s_varint(p, end, &v);
+    case 0:
+        return s_varint(p, end, &v);
     case 1:
         if (end - *p < 8) return -1;
         *p += 8;
@@ -136,7 +137,8 @@ static int s_skip(const uint8_t **p, const uint8_t *end, unsigned wt, const uint
         if (len) *len = (size_t)v;
         *p += v;
         return 0;
-    default: return -1; /* groups (wire types 3 and 4) are not used by quamo; 6 and 7 are invalid */
+    default:
+        return -1; /* groups (wire types 3 and 4) are not used by quamo; 6 and 7 are invalid */
     }
 }
 
@@ -151,9 +153,12 @@ static int s_peek_inner(const uint8_t *p, const uint8_t *end, quamo_header *h)
         if (wt == 0 && (field == 1 || field == 2 || field == 4)) {
             uint64_t v;
             if (s_varint(&p, end, &v) != 0) return -1;
-            if (field == 1) h->stamp_ns = (int64_t)v;
-            else if (field == 2) h->seq = v;
-            else h->track_id = (uint32_t)v;
+            if (field == 1)
+                h->stamp_ns = (int64_t)v;
+            else if (field == 2)
+                h->seq = v;
+            else
+                h->track_id = (uint32_t)v;
         } else if (wt == 2 && field == 3) {
             const uint8_t *s;
             size_t n;
@@ -187,8 +192,10 @@ quamo_err quamo_msg_peek_header(const uint8_t *data, size_t size, quamo_header *
         const uint8_t *val = NULL;
         size_t len = 0;
         if (s_skip(&p, end, wt, &val, &len) != 0)
-            return quamo_fail(QUAMO_ERR_PARSE, "payload: field %llu (wire type %u) runs past "
-                              "the end or is invalid", (unsigned long long)field, wt);
+            return quamo_fail(QUAMO_ERR_PARSE,
+                              "payload: field %llu (wire type %u) runs past "
+                              "the end or is invalid",
+                              (unsigned long long)field, wt);
         if (field == 1 && wt == 2) {
             /* repeated occurrences merge field by field, as protobuf does */
             if (s_peek_inner(val, val + len, dest) != 0)
@@ -239,8 +246,8 @@ quamo_arena *quamo_arena_new(size_t capacity_bytes)
     }
     quamo_arena *a = calloc(1, sizeof *a);
     if (!a) goto fail;
-    a->buf = aligned_alloc(ARENA_ALIGN, (capacity_bytes + ARENA_ALIGN - 1) &
-                                            ~(size_t)(ARENA_ALIGN - 1));
+    a->buf =
+        aligned_alloc(ARENA_ALIGN, (capacity_bytes + ARENA_ALIGN - 1) & ~(size_t)(ARENA_ALIGN - 1));
     if (!a->buf) goto fail_buf;
     a->capacity = capacity_bytes;
     a->allocator.alloc = s_arena_alloc;
@@ -325,23 +332,40 @@ quamo_err quamo_msg_pack(const ProtobufCMessage *msg, uint8_t *buf, size_t capac
 const char *quamo_reject_name(quamo_reject r)
 {
     switch (r) {
-    case QUAMO_REJECT_NONE: return "none";
-    case QUAMO_REJECT_MALFORMED: return "malformed";
-    case QUAMO_REJECT_OVERSIZED: return "oversized";
-    case QUAMO_REJECT_ARENA: return "arena";
-    case QUAMO_REJECT_NO_HEADER: return "no_header";
-    case QUAMO_REJECT_JOINT_COUNT: return "joint_count";
-    case QUAMO_REJECT_NON_FINITE: return "non_finite";
-    case QUAMO_REJECT_ZERO_QUATERNION: return "zero_quaternion";
-    case QUAMO_REJECT_NON_UNIT_QUATERNION: return "non_unit_quaternion";
-    case QUAMO_REJECT_ROOT: return "root";
-    case QUAMO_REJECT_CONFIDENCE: return "confidence";
-    case QUAMO_REJECT_BAD_STAMP: return "bad_stamp";
-    case QUAMO_REJECT_DUPLICATE: return "duplicate";
-    case QUAMO_REJECT_OUT_OF_ORDER: return "out_of_order";
-    case QUAMO_REJECT_SHAPE: return "shape";
-    case QUAMO_RENORMALIZED: return "renormalized";
-    case QUAMO_REJECT_KINDS: break;
+    case QUAMO_REJECT_NONE:
+        return "none";
+    case QUAMO_REJECT_MALFORMED:
+        return "malformed";
+    case QUAMO_REJECT_OVERSIZED:
+        return "oversized";
+    case QUAMO_REJECT_ARENA:
+        return "arena";
+    case QUAMO_REJECT_NO_HEADER:
+        return "no_header";
+    case QUAMO_REJECT_JOINT_COUNT:
+        return "joint_count";
+    case QUAMO_REJECT_NON_FINITE:
+        return "non_finite";
+    case QUAMO_REJECT_ZERO_QUATERNION:
+        return "zero_quaternion";
+    case QUAMO_REJECT_NON_UNIT_QUATERNION:
+        return "non_unit_quaternion";
+    case QUAMO_REJECT_ROOT:
+        return "root";
+    case QUAMO_REJECT_CONFIDENCE:
+        return "confidence";
+    case QUAMO_REJECT_BAD_STAMP:
+        return "bad_stamp";
+    case QUAMO_REJECT_DUPLICATE:
+        return "duplicate";
+    case QUAMO_REJECT_OUT_OF_ORDER:
+        return "out_of_order";
+    case QUAMO_REJECT_SHAPE:
+        return "shape";
+    case QUAMO_RENORMALIZED:
+        return "renormalized";
+    case QUAMO_REJECT_KINDS:
+        break;
     }
     return "unknown";
 }
@@ -352,7 +376,8 @@ void quamo_pose_msg_init(quamo_pose_msg *msg)
 {
     memset(msg, 0, sizeof *msg);
     quamo_pose_rest(&msg->pose);
-    for (int j = 0; j < QUAMO_SMPL_JOINTS; j++) msg->confidence[j] = 1.0f;
+    for (int j = 0; j < QUAMO_SMPL_JOINTS; j++)
+        msg->confidence[j] = 1.0f;
 }
 
 static quamo_err s_report(quamo_pose_report *r, quamo_reject reason, int joint, int component,
@@ -444,8 +469,8 @@ quamo_err quamo_pose_msg_from_proto(const Quamo__BodyPose *src, quamo_pose_msg *
     for (int i = 0; i < 3; i++) {
         float v = src->root_translation[i];
         if (!isfinite(v))
-            return s_report(report, QUAMO_REJECT_NON_FINITE, -1, i,
-                            "root_translation[%d] is %s", i, isnan(v) ? "NaN" : "Inf");
+            return s_report(report, QUAMO_REJECT_NON_FINITE, -1, i, "root_translation[%d] is %s", i,
+                            isnan(v) ? "NaN" : "Inf");
         if (fabs(v) > ROOT_MAX_M)
             return s_report(report, QUAMO_REJECT_ROOT, -1, i,
                             "root_translation[%d] = %g m, expected within +-%g m", i, (double)v,
@@ -457,12 +482,13 @@ quamo_err quamo_pose_msg_from_proto(const Quamo__BodyPose *src, quamo_pose_msg *
                         "confidence has %zu values, expected 0 or %d", src->n_confidence,
                         QUAMO_SMPL_JOINTS);
     if (src->n_confidence == 0)
-        for (int j = 0; j < QUAMO_SMPL_JOINTS; j++) dest->confidence[j] = 1.0f;
+        for (int j = 0; j < QUAMO_SMPL_JOINTS; j++)
+            dest->confidence[j] = 1.0f;
     for (size_t i = 0; i < src->n_confidence; i++) {
         float c = src->confidence[i];
         if (!isfinite(c))
-            return s_report(report, QUAMO_REJECT_NON_FINITE, (int)i, -1,
-                            "confidence[%zu] is %s", i, isnan(c) ? "NaN" : "Inf");
+            return s_report(report, QUAMO_REJECT_NON_FINITE, (int)i, -1, "confidence[%zu] is %s", i,
+                            isnan(c) ? "NaN" : "Inf");
         if (c < 0.0f || c > 1.0f)
             return s_report(report, QUAMO_REJECT_CONFIDENCE, (int)i, -1,
                             "confidence[%zu] = %g, expected within [0, 1]", i, (double)c);
@@ -470,8 +496,10 @@ quamo_err quamo_pose_msg_from_proto(const Quamo__BodyPose *src, quamo_pose_msg *
     }
     dest->has_confidence = src->n_confidence != 0;
     if (src->n_betas > QUAMO_BETAS_MAX)
-        return s_report(report, QUAMO_REJECT_SHAPE, -1, -1, "betas has %zu values, expected at "
-                        "most %d", src->n_betas, QUAMO_BETAS_MAX);
+        return s_report(report, QUAMO_REJECT_SHAPE, -1, -1,
+                        "betas has %zu values, expected at "
+                        "most %d",
+                        src->n_betas, QUAMO_BETAS_MAX);
     long bad = s_first_nonfinite(src->betas, src->n_betas);
     if (bad >= 0)
         return s_report(report, QUAMO_REJECT_NON_FINITE, -1, (int)bad, "betas[%ld] is not finite",
@@ -479,9 +507,10 @@ quamo_err quamo_pose_msg_from_proto(const Quamo__BodyPose *src, quamo_pose_msg *
     if (src->n_betas) memcpy(dest->betas, src->betas, src->n_betas * sizeof(float));
     dest->n_betas = src->n_betas;
     if (src->n_keypoints % 3 != 0 || src->n_keypoints / 3 > QUAMO_KEYPOINTS_MAX)
-        return s_report(report, QUAMO_REJECT_SHAPE, -1, -1, "keypoints has %zu floats, expected "
-                        "3 per point and at most %d points", src->n_keypoints,
-                        QUAMO_KEYPOINTS_MAX);
+        return s_report(report, QUAMO_REJECT_SHAPE, -1, -1,
+                        "keypoints has %zu floats, expected "
+                        "3 per point and at most %d points",
+                        src->n_keypoints, QUAMO_KEYPOINTS_MAX);
     bad = s_first_nonfinite(src->keypoints, src->n_keypoints);
     if (bad >= 0)
         return s_report(report, QUAMO_REJECT_NON_FINITE, (int)(bad / 3), (int)(bad % 3),
@@ -502,16 +531,17 @@ quamo_err quamo_pose_msg_from_proto(const Quamo__BodyPose *src, quamo_pose_msg *
 }
 
 quamo_err quamo_pose_msg_decode(const uint8_t *data, size_t size, size_t max_payload,
-                                quamo_arena *arena, quamo_pose_msg *dest,
-                                quamo_pose_report *report)
+                                quamo_arena *arena, quamo_pose_msg *dest, quamo_pose_report *report)
 {
     if (report) {
         memset(report, 0, sizeof *report);
         report->joint = report->component = -1;
     }
     if (size > max_payload) {
-        s_report(report, QUAMO_REJECT_OVERSIZED, -1, -1, "payload of %zu bytes, expected at most "
-                 "%zu", size, max_payload);
+        s_report(report, QUAMO_REJECT_OVERSIZED, -1, -1,
+                 "payload of %zu bytes, expected at most "
+                 "%zu",
+                 size, max_payload);
         return QUAMO_ERR_TOO_BIG;
     }
     quamo_err err;
@@ -533,8 +563,10 @@ quamo_err quamo_pose_msg_encode(const quamo_pose_msg *src, uint8_t *buf, size_t 
 {
     float rot[4 * QUAMO_SMPL_JOINTS], root[3];
     for (int j = 0; j < QUAMO_SMPL_JOINTS; j++)
-        for (int c = 0; c < 4; c++) rot[4 * j + c] = (float)src->pose.rot[j][c];
-    for (int i = 0; i < 3; i++) root[i] = (float)src->pose.root[i];
+        for (int c = 0; c < 4; c++)
+            rot[4 * j + c] = (float)src->pose.rot[j][c];
+    for (int i = 0; i < 3; i++)
+        root[i] = (float)src->pose.root[i];
 
     Quamo__TraceHop hops[QUAMO_TRACE_MAX];
     Quamo__TraceHop *hop_ptrs[QUAMO_TRACE_MAX];
@@ -582,11 +614,11 @@ quamo_err quamo_pose_msg_encode(const quamo_pose_msg *src, uint8_t *buf, size_t 
 /* ---- topics and types ---- */
 
 static const ProtobufCMessageDescriptor *const s_types[] = {
-    &quamo__body_pose__descriptor,          &quamo__image__descriptor,
+    &quamo__body_pose__descriptor,           &quamo__image__descriptor,
     &quamo__robot_joint_command__descriptor, &quamo__node_status__descriptor,
-    &quamo__filter_diagnostics__descriptor, &quamo__header__descriptor,
-    &quamo__trace_hop__descriptor,          &quamo__reject_count__descriptor,
-    &quamo__track_diagnostics__descriptor,  &quamo__event_count__descriptor,
+    &quamo__filter_diagnostics__descriptor,  &quamo__header__descriptor,
+    &quamo__trace_hop__descriptor,           &quamo__reject_count__descriptor,
+    &quamo__track_diagnostics__descriptor,   &quamo__event_count__descriptor,
 };
 
 static const struct {

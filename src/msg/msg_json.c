@@ -10,20 +10,34 @@ static void s_string(FILE *out, const char *s)
     fputc('"', out);
     for (const unsigned char *p = (const unsigned char *)(s ? s : ""); *p; p++) {
         switch (*p) {
-        case '"': fputs("\\\"", out); break;
-        case '\\': fputs("\\\\", out); break;
-        case '\n': fputs("\\n", out); break;
-        case '\r': fputs("\\r", out); break;
-        case '\t': fputs("\\t", out); break;
+        case '"':
+            fputs("\\\"", out);
+            break;
+        case '\\':
+            fputs("\\\\", out);
+            break;
+        case '\n':
+            fputs("\\n", out);
+            break;
+        case '\r':
+            fputs("\\r", out);
+            break;
+        case '\t':
+            fputs("\\t", out);
+            break;
         default:
             if (*p < 0x20) {
                 fprintf(out, "\\u%04x", *p);
             } else if (*p < 0x80) {
                 fputc(*p, out);
             } else { /* copy a valid UTF-8 sequence; anything else becomes U+FFFD */
-                int n = (*p & 0xe0) == 0xc0 ? 1 : (*p & 0xf0) == 0xe0 ? 2 : (*p & 0xf8) == 0xf0 ? 3 : -1;
+                int n = (*p & 0xe0) == 0xc0   ? 1
+                        : (*p & 0xf0) == 0xe0 ? 2
+                        : (*p & 0xf8) == 0xf0 ? 3
+                                              : -1;
                 int ok = n > 0 && !(*p == 0xc0 || *p == 0xc1 || *p > 0xf4);
-                for (int k = 1; ok && k <= n; k++) ok = (p[k] & 0xc0) == 0x80;
+                for (int k = 1; ok && k <= n; k++)
+                    ok = (p[k] & 0xc0) == 0x80;
                 if (ok) {
                     fwrite(p, 1, (size_t)n + 1, out);
                     p += n;
@@ -65,9 +79,12 @@ static void s_base64(FILE *out, const uint8_t *d, size_t n)
 
 static void s_real(FILE *out, double v, int digits)
 {
-    if (isnan(v)) fputs("\"NaN\"", out);
-    else if (isinf(v)) fputs(v > 0 ? "\"Infinity\"" : "\"-Infinity\"", out);
-    else fprintf(out, "%.*g", digits, v);
+    if (isnan(v))
+        fputs("\"NaN\"", out);
+    else if (isinf(v))
+        fputs(v > 0 ? "\"Infinity\"" : "\"-Infinity\"", out);
+    else
+        fprintf(out, "%.*g", digits, v);
 }
 
 static size_t s_elem_size(ProtobufCType t)
@@ -79,17 +96,23 @@ static size_t s_elem_size(ProtobufCType t)
     case PROTOBUF_C_TYPE_UINT32:
     case PROTOBUF_C_TYPE_FIXED32:
     case PROTOBUF_C_TYPE_FLOAT:
-    case PROTOBUF_C_TYPE_ENUM: return 4;
+    case PROTOBUF_C_TYPE_ENUM:
+        return 4;
     case PROTOBUF_C_TYPE_INT64:
     case PROTOBUF_C_TYPE_SINT64:
     case PROTOBUF_C_TYPE_SFIXED64:
     case PROTOBUF_C_TYPE_UINT64:
     case PROTOBUF_C_TYPE_FIXED64:
-    case PROTOBUF_C_TYPE_DOUBLE: return 8;
-    case PROTOBUF_C_TYPE_BOOL: return sizeof(protobuf_c_boolean);
-    case PROTOBUF_C_TYPE_STRING: return sizeof(char *);
-    case PROTOBUF_C_TYPE_BYTES: return sizeof(ProtobufCBinaryData);
-    case PROTOBUF_C_TYPE_MESSAGE: return sizeof(ProtobufCMessage *);
+    case PROTOBUF_C_TYPE_DOUBLE:
+        return 8;
+    case PROTOBUF_C_TYPE_BOOL:
+        return sizeof(protobuf_c_boolean);
+    case PROTOBUF_C_TYPE_STRING:
+        return sizeof(char *);
+    case PROTOBUF_C_TYPE_BYTES:
+        return sizeof(ProtobufCBinaryData);
+    case PROTOBUF_C_TYPE_MESSAGE:
+        return sizeof(ProtobufCMessage *);
     }
     return 0;
 }
@@ -102,28 +125,44 @@ static void s_value(FILE *out, const ProtobufCFieldDescriptor *f, const void *p,
     switch (f->type) {
     case PROTOBUF_C_TYPE_INT32:
     case PROTOBUF_C_TYPE_SINT32:
-    case PROTOBUF_C_TYPE_SFIXED32: fprintf(out, "%d", *(const int32_t *)p); break;
+    case PROTOBUF_C_TYPE_SFIXED32:
+        fprintf(out, "%d", *(const int32_t *)p);
+        break;
     case PROTOBUF_C_TYPE_UINT32:
-    case PROTOBUF_C_TYPE_FIXED32: fprintf(out, "%u", *(const uint32_t *)p); break;
+    case PROTOBUF_C_TYPE_FIXED32:
+        fprintf(out, "%u", *(const uint32_t *)p);
+        break;
     case PROTOBUF_C_TYPE_INT64:
     case PROTOBUF_C_TYPE_SINT64:
-    case PROTOBUF_C_TYPE_SFIXED64: fprintf(out, "%lld", (long long)*(const int64_t *)p); break;
+    case PROTOBUF_C_TYPE_SFIXED64:
+        fprintf(out, "%lld", (long long)*(const int64_t *)p);
+        break;
     case PROTOBUF_C_TYPE_UINT64:
     case PROTOBUF_C_TYPE_FIXED64:
         fprintf(out, "%llu", (unsigned long long)*(const uint64_t *)p);
         break;
-    case PROTOBUF_C_TYPE_FLOAT: s_real(out, *(const float *)p, 9); break;
-    case PROTOBUF_C_TYPE_DOUBLE: s_real(out, *(const double *)p, 17); break;
-    case PROTOBUF_C_TYPE_BOOL: fputs(*(const protobuf_c_boolean *)p ? "true" : "false", out); break;
+    case PROTOBUF_C_TYPE_FLOAT:
+        s_real(out, *(const float *)p, 9);
+        break;
+    case PROTOBUF_C_TYPE_DOUBLE:
+        s_real(out, *(const double *)p, 17);
+        break;
+    case PROTOBUF_C_TYPE_BOOL:
+        fputs(*(const protobuf_c_boolean *)p ? "true" : "false", out);
+        break;
     case PROTOBUF_C_TYPE_ENUM: {
         int v = *(const int *)p;
         const ProtobufCEnumValue *ev =
             protobuf_c_enum_descriptor_get_value((const ProtobufCEnumDescriptor *)f->descriptor, v);
-        if (ev) s_string(out, ev->name);
-        else fprintf(out, "%d", v); /* a newer producer's value: keep the number */
+        if (ev)
+            s_string(out, ev->name);
+        else
+            fprintf(out, "%d", v); /* a newer producer's value: keep the number */
         break;
     }
-    case PROTOBUF_C_TYPE_STRING: s_string(out, *(char *const *)p); break;
+    case PROTOBUF_C_TYPE_STRING:
+        s_string(out, *(char *const *)p);
+        break;
     case PROTOBUF_C_TYPE_BYTES: {
         const ProtobufCBinaryData *b = p;
         if (max_bytes && b->len > max_bytes) {
@@ -137,8 +176,10 @@ static void s_value(FILE *out, const ProtobufCFieldDescriptor *f, const void *p,
     }
     case PROTOBUF_C_TYPE_MESSAGE: {
         const ProtobufCMessage *sub = *(ProtobufCMessage *const *)p;
-        if (sub) s_message(out, sub, max_bytes, depth + 1);
-        else fputs("null", out);
+        if (sub)
+            s_message(out, sub, max_bytes, depth + 1);
+        else
+            fputs("null", out);
         break;
     }
     }

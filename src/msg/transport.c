@@ -71,7 +71,9 @@ static void *s_socket_open(int type)
     if (!ctx) return NULL;
     void *sock = zmq_socket(ctx, type);
     if (!sock) return NULL;
-    int linger = 0;
+    /* a publisher's last messages get up to 1 s to leave at exit (quamo_transport_shutdown
+     * waits that long at most); a subscriber has nothing to flush */
+    int linger = type == ZMQ_SUB ? 0 : 1000;
     zmq_setsockopt(sock, ZMQ_LINGER, &linger, sizeof linger);
     pthread_mutex_lock(&s_ctx_lock);
     s_sockets++;
@@ -105,14 +107,17 @@ static quamo_err s_attach(void *sock, const char *endpoints, int default_bind, c
 {
     last[0] = '\0';
     if (!endpoints || !*endpoints)
-        return quamo_fail(QUAMO_ERR_INVALID, "no endpoint given (expected e.g. tcp://127.0.0.1:5555)");
+        return quamo_fail(QUAMO_ERR_INVALID,
+                          "no endpoint given (expected e.g. tcp://127.0.0.1:5555)");
     const char *p = endpoints;
     int any = 0;
     while (*p) {
-        while (*p == ' ' || *p == ',') p++;
+        while (*p == ' ' || *p == ',')
+            p++;
         if (!*p) break;
         size_t n = strcspn(p, ",");
-        while (n > 0 && p[n - 1] == ' ') n--;
+        while (n > 0 && p[n - 1] == ' ')
+            n--;
         if (n >= QUAMO_ENDPOINT_MAX)
             return quamo_fail(QUAMO_ERR_INVALID, "endpoint '%.40s...' longer than %d bytes", p,
                               QUAMO_ENDPOINT_MAX - 1);
@@ -122,11 +127,15 @@ static quamo_err s_attach(void *sock, const char *endpoints, int default_bind, c
         p += n;
         int bind = default_bind;
         const char *u = url;
-        if (*u == '@') bind = 1, u++;
-        else if (*u == '>') bind = 0, u++;
+        if (*u == '@')
+            bind = 1, u++;
+        else if (*u == '>')
+            bind = 0, u++;
         if (!strstr(u, "://"))
-            return quamo_fail(QUAMO_ERR_INVALID, "endpoint '%s': expected tcp://, ipc:// or "
-                              "inproc:// (optionally prefixed @ = bind, > = connect)", url);
+            return quamo_fail(QUAMO_ERR_INVALID,
+                              "endpoint '%s': expected tcp://, ipc:// or "
+                              "inproc:// (optionally prefixed @ = bind, > = connect)",
+                              url);
         if (set->n >= ATTACHED_MAX)
             return quamo_fail(QUAMO_ERR_TOO_BIG, "more than %d endpoints on one socket at '%s'",
                               ATTACHED_MAX, url);
@@ -144,7 +153,8 @@ static quamo_err s_attach(void *sock, const char *endpoints, int default_bind, c
         }
         set->bind[set->n++] = bind;
         any = 1;
-        while (*p == ' ') p++;
+        while (*p == ' ')
+            p++;
     }
     if (!any) return quamo_fail(QUAMO_ERR_INVALID, "no endpoint in '%s'", endpoints);
     return QUAMO_OK;
@@ -205,8 +215,10 @@ static void s_pub_read_subscriptions(quamo_pub *self)
     for (int i = 0; i < 1000; i++) {
         int n = zmq_recv(self->sock, b, sizeof b, ZMQ_DONTWAIT);
         if (n < 0) return;
-        if (n >= 1 && b[0] == 1) self->subscribers++;
-        else if (n >= 1 && b[0] == 0) self->subscribers--;
+        if (n >= 1 && b[0] == 1)
+            self->subscribers++;
+        else if (n >= 1 && b[0] == 0)
+            self->subscribers--;
     }
 }
 
@@ -222,7 +234,8 @@ quamo_pub *quamo_pub_new(const char *endpoints)
         quamo_fail(QUAMO_ERR_IO, "publisher socket: %s", zmq_strerror(zmq_errno()));
         goto fail_sock;
     }
-    if (endpoints && s_attach(self->sock, endpoints, 1, self->endpoint, &self->attached) != QUAMO_OK)
+    if (endpoints &&
+        s_attach(self->sock, endpoints, 1, self->endpoint, &self->attached) != QUAMO_OK)
         goto fail_attach;
     if (quamo_pub_set_max_payload(self, QUAMO_DEFAULT_MAX_PAYLOAD) != QUAMO_OK) goto fail_attach;
     return self;
@@ -269,10 +282,12 @@ quamo_err quamo_pub_send(quamo_pub *self, const char *topic, const void *payload
     if (!s_topic_ok(topic, &tlen))
         return quamo_fail(QUAMO_ERR_INVALID, "topic must be 1..%d bytes", QUAMO_TOPIC_MAX - 1);
     int rc;
-    do rc = zmq_send(self->sock, topic, tlen, ZMQ_SNDMORE | ZMQ_DONTWAIT);
+    do
+        rc = zmq_send(self->sock, topic, tlen, ZMQ_SNDMORE | ZMQ_DONTWAIT);
     while (rc < 0 && zmq_errno() == EINTR);
     if (rc < 0) goto fail;
-    do rc = zmq_send(self->sock, payload, size, ZMQ_DONTWAIT);
+    do
+        rc = zmq_send(self->sock, payload, size, ZMQ_DONTWAIT);
     while (rc < 0 && zmq_errno() == EINTR);
     if (rc < 0) goto fail;
     if ((++self->sent & 255) == 0) s_pub_read_subscriptions(self);
@@ -318,8 +333,8 @@ quamo_err quamo_pub_wait_subscriber(quamo_pub *self, int timeout_ms)
         if (quamo_signal_stop_requested()) return QUAMO_ERR_AGAIN;
         int64_t left = deadline - quamo_clock_monotonic_ns();
         if (timeout_ms >= 0 && left <= 0)
-            return quamo_fail(QUAMO_ERR_AGAIN, "no subscriber on '%s' within %d ms",
-                              self->endpoint, timeout_ms);
+            return quamo_fail(QUAMO_ERR_AGAIN, "no subscriber on '%s' within %d ms", self->endpoint,
+                              timeout_ms);
         int wait_ms = timeout_ms < 0 || left > 100000000 ? 100 : (int)(left / 1000000) + 1;
         zmq_pollitem_t item = {self->sock, 0, ZMQ_POLLIN, 0};
         zmq_poll(&item, 1, wait_ms);
@@ -372,9 +387,9 @@ typedef struct {
     quamo_topic_opts opts;
     quamo_topic_stats stats;
     slot *slots;
-    size_t cap;     /* ring capacity (QUEUE) or stream slots (LATEST) */
-    size_t head;    /* QUEUE ring head */
-    size_t count;   /* QUEUE: messages in the ring; LATEST: pending slots */
+    size_t cap;   /* ring capacity (QUEUE) or stream slots (LATEST) */
+    size_t head;  /* QUEUE ring head */
+    size_t count; /* QUEUE: messages in the ring; LATEST: pending slots */
 } topic_state;
 
 typedef struct {
@@ -402,13 +417,20 @@ struct quamo_sub {
 const char *quamo_seq_state_name(quamo_seq_state s)
 {
     switch (s) {
-    case QUAMO_SEQ_UNKNOWN: return "unknown";
-    case QUAMO_SEQ_FIRST: return "first";
-    case QUAMO_SEQ_OK: return "ok";
-    case QUAMO_SEQ_GAP: return "gap";
-    case QUAMO_SEQ_DUPLICATE: return "duplicate";
-    case QUAMO_SEQ_OUT_OF_ORDER: return "out_of_order";
-    case QUAMO_SEQ_RESTART: return "restart";
+    case QUAMO_SEQ_UNKNOWN:
+        return "unknown";
+    case QUAMO_SEQ_FIRST:
+        return "first";
+    case QUAMO_SEQ_OK:
+        return "ok";
+    case QUAMO_SEQ_GAP:
+        return "gap";
+    case QUAMO_SEQ_DUPLICATE:
+        return "duplicate";
+    case QUAMO_SEQ_OUT_OF_ORDER:
+        return "out_of_order";
+    case QUAMO_SEQ_RESTART:
+        return "restart";
     }
     return "unknown";
 }
@@ -434,7 +456,8 @@ quamo_sub *quamo_sub_new(const char *endpoints)
         quamo_fail(QUAMO_ERR_IO, "subscriber socket: %s", zmq_strerror(zmq_errno()));
         goto fail_sock;
     }
-    if (endpoints && s_attach(self->sock, endpoints, 0, self->endpoint, &self->attached) != QUAMO_OK)
+    if (endpoints &&
+        s_attach(self->sock, endpoints, 0, self->endpoint, &self->attached) != QUAMO_OK)
         goto fail_attach;
     return self;
 fail_attach:
@@ -479,8 +502,10 @@ quamo_err quamo_sub_subscribe(quamo_sub *self, const char *topic, const quamo_to
         if (strcmp(self->topics[t].name, topic) == 0)
             return quamo_fail(QUAMO_ERR_INVALID, "topic '%s' already subscribed", topic);
     quamo_topic_opts o;
-    if (opts) o = *opts;
-    else quamo_topic_opts_default(&o);
+    if (opts)
+        o = *opts;
+    else
+        quamo_topic_opts_default(&o);
     if (o.queue_max == 0 || o.queue_max > 1000000)
         return quamo_fail(QUAMO_ERR_INVALID, "topic '%s': queue_max %zu, expected 1 .. 1000000",
                           topic, o.queue_max);
@@ -550,11 +575,14 @@ static uint64_t s_stream_key(const void *topic, size_t tlen, const quamo_header 
 {
     uint64_t x = 1469598103934665603ULL;
     const uint8_t *p = topic;
-    for (size_t i = 0; i < tlen; i++) x = (x ^ p[i]) * 1099511628211ULL;
+    for (size_t i = 0; i < tlen; i++)
+        x = (x ^ p[i]) * 1099511628211ULL;
     x = (x ^ 0xff) * 1099511628211ULL;
-    for (const uint8_t *s = (const uint8_t *)h->source; *s; s++) x = (x ^ *s) * 1099511628211ULL;
+    for (const uint8_t *s = (const uint8_t *)h->source; *s; s++)
+        x = (x ^ *s) * 1099511628211ULL;
     x = (x ^ 0xfe) * 1099511628211ULL;
-    for (int i = 0; i < 4; i++) x = (x ^ ((h->track_id >> (8 * i)) & 0xff)) * 1099511628211ULL;
+    for (int i = 0; i < 4; i++)
+        x = (x ^ ((h->track_id >> (8 * i)) & 0xff)) * 1099511628211ULL;
     return x ? x : 1;
 }
 
@@ -713,8 +741,10 @@ static int s_drain(quamo_sub *self, int max)
             while (more) {
                 zmq_msg_t x;
                 zmq_msg_init(&x);
-                if (zmq_msg_recv(&x, self->sock, ZMQ_DONTWAIT) < 0) more = 0;
-                else more = zmq_msg_more(&x);
+                if (zmq_msg_recv(&x, self->sock, ZMQ_DONTWAIT) < 0)
+                    more = 0;
+                else
+                    more = zmq_msg_more(&x);
                 zmq_msg_close(&x);
             }
             zmq_msg_close(&t);
@@ -770,7 +800,8 @@ static int s_deliver(quamo_sub *self, quamo_sub_msg *out)
     zmq_msg_close(&best->payload);
     best->pending = 0;
     best_ts->count--;
-    if (best_ts->opts.policy == QUAMO_POLICY_QUEUE) best_ts->head = (best_ts->head + 1) % best_ts->cap;
+    if (best_ts->opts.policy == QUAMO_POLICY_QUEUE)
+        best_ts->head = (best_ts->head + 1) % best_ts->cap;
     best_ts->stats.delivered++;
     out->topic = self->cur_topic;
     out->data = zmq_msg_data(&self->cur_payload);
@@ -784,8 +815,8 @@ static int s_deliver(quamo_sub *self, quamo_sub_msg *out)
 
 quamo_err quamo_sub_recv(quamo_sub *self, int timeout_ms, quamo_sub_msg *out)
 {
-    int64_t deadline = timeout_ms < 0 ? INT64_MAX
-                                      : quamo_clock_monotonic_ns() + (int64_t)timeout_ms * 1000000;
+    int64_t deadline =
+        timeout_ms < 0 ? INT64_MAX : quamo_clock_monotonic_ns() + (int64_t)timeout_ms * 1000000;
     /* Draining to an empty socket costs a system call in libzmq (its EAGAIN path polls the
      * command mailbox: ~3 us here). So: with messages buffered, drain again only when the last
      * full drain is older than FRESH_NS (a latest-only topic delivers the newest message that
@@ -795,7 +826,8 @@ quamo_err quamo_sub_recv(quamo_sub *self, int timeout_ms, quamo_sub_msg *out)
     for (;;) {
         if (quamo_signal_stop_requested()) return QUAMO_ERR_AGAIN;
         int buffered = 0;
-        for (size_t t = 0; t < self->n_topics && !buffered; t++) buffered = self->topics[t].count != 0;
+        for (size_t t = 0; t < self->n_topics && !buffered; t++)
+            buffered = self->topics[t].count != 0;
         int rc = 0;
         if (!buffered)
             rc = s_drain(self, woke ? 1 : DRAIN_MAX);
@@ -836,9 +868,9 @@ quamo_err quamo_transport_forward_one(quamo_sub *sub, quamo_pub *pub, int timeou
         zmq_msg_init(&m);
         if (zmq_msg_recv(&m, sub->sock, ZMQ_DONTWAIT) < 0) {
             zmq_msg_close(&m);
-            return zmq_errno() == EAGAIN ? QUAMO_ERR_AGAIN
-                                         : quamo_fail(QUAMO_ERR_IO, "forward receive: %s",
-                                                      zmq_strerror(zmq_errno()));
+            return zmq_errno() == EAGAIN
+                       ? QUAMO_ERR_AGAIN
+                       : quamo_fail(QUAMO_ERR_IO, "forward receive: %s", zmq_strerror(zmq_errno()));
         }
         more = zmq_msg_more(&m);
         if (zmq_msg_send(&m, pub->sock, (more ? ZMQ_SNDMORE : 0) | ZMQ_DONTWAIT) < 0) {
