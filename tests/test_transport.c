@@ -376,6 +376,55 @@ static void test_hwm_after_attach(void)
     quamo_pub_destroy(&pub);
 }
 
+static long rss_kb(void)
+{
+    FILE *f = fopen("/proc/self/statm", "r");
+    long pages = 0, resident = 0;
+    if (f) {
+        if (fscanf(f, "%ld %ld", &pages, &resident) != 2) resident = 0;
+        fclose(f);
+    }
+    return resident * (sysconf(_SC_PAGESIZE) / 1024);
+}
+
+/* No growth per message: 300 000 poses through pub -> sub (inproc, batches of 100, both
+ * policies) leave the resident size where 20 000 left it. */
+static void test_memory_flat(void)
+{
+    quamo_pub *pub = quamo_pub_new("@inproc://test-soak");
+    quamo_sub *sub = quamo_sub_new("inproc://test-soak");
+    quamo_topic_opts latest;
+    quamo_topic_opts_default(&latest);
+    latest.policy = QUAMO_POLICY_LATEST;
+    quamo_sub_subscribe(sub, "pose/q", NULL);
+    quamo_sub_subscribe(sub, "pose/l", &latest);
+    CHECK(quamo_pub_wait_subscriber(pub, 2000) == QUAMO_OK, "soak subscriber");
+    quamo_pose_msg m;
+    quamo_pose_msg_init(&m);
+    uint8_t buf[QUAMO_POSE_MSG_MAX_BYTES];
+    long rss_warm = 0;
+    uint64_t delivered = 0;
+    for (int b = 0; b < 3000; b++) {
+        for (int i = 0; i < 100; i++) {
+            quamo_header_init(&m.header, quamo_clock_realtime_ns(), (uint64_t)(b * 100 + i), "soak",
+                              (uint32_t)(i % 4));
+            size_t n;
+            quamo_pose_msg_encode(&m, buf, sizeof buf, &n);
+            quamo_pub_send(pub, (i & 1) ? "pose/l" : "pose/q", buf, n);
+        }
+        quamo_sub_msg sm;
+        while (quamo_sub_recv(sub, 0, &sm) == QUAMO_OK) delivered++;
+        if (b == 200) rss_warm = rss_kb();
+    }
+    long rss_end = rss_kb();
+    printf("soak: 300000 sent, %llu delivered, rss %ld kB after 20000, %ld kB after 300000\n",
+           (unsigned long long)delivered, rss_warm, rss_end);
+    CHECK(rss_end - rss_warm < 1024, "resident size grew %ld kB", rss_end - rss_warm);
+    CHECK(delivered > 150000, "queue topic delivered (%llu)", (unsigned long long)delivered);
+    quamo_sub_destroy(&sub);
+    quamo_pub_destroy(&pub);
+}
+
 static void *s_kill_later(void *arg)
 {
     (void)arg;
@@ -411,6 +460,7 @@ int main(void)
     test_all_topics_and_forwarder();
     test_wait_subscriber();
     test_hwm_after_attach();
+    test_memory_flat();
     test_signal(); /* last: the stop flag stays set */
     quamo_transport_shutdown();
     return check_report();

@@ -178,7 +178,9 @@ quamo_err quamo_sub_subscribe(quamo_sub *self, const char *topic, const quamo_to
  * for one. Drains everything the socket holds first, applying each topic's policy. Returns
  * QUAMO_OK with *out filled, QUAMO_ERR_AGAIN on timeout or when a stop was requested
  * (signal), QUAMO_ERR_IO on a socket error. Messages that fail the frame checks never reach
- * the caller; they are counted (quamo_sub_malformed, topic stats). */
+ * the caller; they are counted (quamo_sub_malformed, topic stats). Duplicates, late messages
+ * and payloads without a readable header ARE delivered, flagged in out->seq_state: the
+ * consumer decides. */
 quamo_err quamo_sub_recv(quamo_sub *self, int timeout_ms, quamo_sub_msg *out);
 
 /* Sets the sequence window: a seq within window below the last is "out of order", further
