@@ -419,7 +419,12 @@ static void test_memory_flat(void)
     long rss_end = rss_kb();
     printf("soak: 300000 sent, %llu delivered, rss %ld kB after 20000, %ld kB after 300000\n",
            (unsigned long long)delivered, rss_warm, rss_end);
+#ifdef __SANITIZE_ADDRESS__
+    /* ASan keeps freed blocks in quarantine (256 MB by default): RSS says nothing there */
+    printf("soak: resident-size check skipped under AddressSanitizer\n");
+#else
     CHECK(rss_end - rss_warm < 1024, "resident size grew %ld kB", rss_end - rss_warm);
+#endif
     CHECK(delivered > 150000, "queue topic delivered (%llu)", (unsigned long long)delivered);
     quamo_sub_destroy(&sub);
     quamo_pub_destroy(&pub);
