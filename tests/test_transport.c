@@ -166,6 +166,24 @@ static void test_policies(void)
         if (!ok) CHECK(0, "keeping up: message %llu missing", (unsigned long long)s);
     }
     CHECK(ls->dropped == 126 && qs->dropped == 90, "no drops while keeping up");
+
+    /* more streams than latest-only slots: the oldest pending stream gives way, counted */
+    quamo_topic_opts two;
+    quamo_topic_opts_default(&two);
+    two.policy = QUAMO_POLICY_LATEST;
+    two.queue_max = 2;
+    CHECK(quamo_sub_subscribe(sub, "pose/two", &two) == QUAMO_OK, "two-stream topic");
+    usleep(50000); /* the new subscription reaches the publisher */
+    for (uint32_t t = 0; t < 3; t++) send_pose(pub, "pose/two", "p", t, 0);
+    usleep(100000);
+    uint32_t seen_tracks = 0;
+    int two_n = 0;
+    while (quamo_sub_recv(sub, 100, &m) == QUAMO_OK)
+        if (strcmp(m.topic, "pose/two") == 0) two_n++, seen_tracks |= 1u << m.header.track_id;
+    const quamo_topic_stats *ts2 = quamo_sub_stats(sub, "pose/two");
+    CHECK(two_n == 2 && seen_tracks == 6u && ts2->dropped == 1,
+          "3 streams in 2 slots: delivered %d (tracks mask %u), dropped %llu", two_n, seen_tracks,
+          (unsigned long long)ts2->dropped);
     quamo_sub_destroy(&sub);
     quamo_pub_destroy(&pub);
 }
