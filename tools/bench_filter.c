@@ -18,6 +18,7 @@ static void usage(FILE *f)
 {
     fprintf(f,
             "usage: quamo-bench-filter [--frames N] [--rate HZ] [--methods a,b,...]\n"
+            "                          [--gains KP,KD,KA]\n"
             "\n"
             "Times one filter step for a whole SMPL-24 pose (24 joint rotations + root) on a\n"
             "noisy synthetic motion, single-threaded, and prints median and p99 microseconds per\n"
@@ -28,6 +29,8 @@ static void usage(FILE *f)
             "  --rate HZ     frame rate of the motion, 15..240 (default 25)\n"
             "  --methods L   comma list of: quamo, quamo-euler-integration, quamo-euler-angles,\n"
             "                quamo-noaccel, oneeuro, slerp-ema (default: all)\n"
+            "  --gains G     KP,KD,KA for every joint group instead of the defaults, e.g.\n"
+            "                1000,30,600 (one sub-step at 25 Hz; the defaults take two)\n"
             "  --help        this text\n"
             "\n"
             "quamo uses the committed default fixed gains (gains.h) and the default config.\n");
@@ -81,10 +84,15 @@ static const char *const s_names[M_COUNT] = {"quamo", "quamo-euler-integration",
                                              "quamo-euler-angles", "quamo-noaccel", "oneeuro",
                                              "slerp-ema"};
 
+static double s_gains[3] = {-1.0, -1.0, -1.0}; /* --gains, or < 0: the defaults */
+
 static void run(method m, const quamo_pose *seq, double dt, long frames, double *samples)
 {
     quamo_gain_groups gg;
     quamo_gain_groups_default(&gg);
+    if (s_gains[0] >= 0.0)
+        for (int g = 0; g < QUAMO_GAIN_GROUPS_JOINT; g++)
+            quamo_gain_group_set(&gg, g, s_gains[0], s_gains[1], s_gains[2], 0.0);
     quamo_gains gains;
     quamo_gains_from_groups(&gg, &gains);
     quamo_filter_config cfg;
@@ -147,6 +155,18 @@ int main(int argc, char **argv)
                         argv[i]);
                 return 2;
             }
+        } else if (!strcmp(a, "--gains") && i + 1 < argc) {
+            char tail;
+            if (sscanf(argv[++i], "%lf,%lf,%lf%c", &s_gains[0], &s_gains[1], &s_gains[2],
+                       &tail) != 3 ||
+                !(s_gains[0] >= 0 && s_gains[0] <= QUAMO_FILTER_KP_MAX) ||
+                !(s_gains[1] >= 0 && s_gains[1] <= QUAMO_FILTER_KD_MAX) ||
+                !(s_gains[2] >= 0 && s_gains[2] <= QUAMO_FILTER_KA_MAX)) {
+                fprintf(stderr, "quamo-bench-filter: --gains '%s': expected KP,KD,KA within "
+                                "0..%g, 0..%g, 0..%g\n", argv[i], QUAMO_FILTER_KP_MAX,
+                        QUAMO_FILTER_KD_MAX, QUAMO_FILTER_KA_MAX);
+                return 2;
+            }
         } else if (!strcmp(a, "--methods") && i + 1 < argc) {
             char buf[256];
             snprintf(buf, sizeof buf, "%s", argv[++i]);
@@ -185,6 +205,12 @@ int main(int argc, char **argv)
     qsort(samples, (size_t)frames, sizeof *samples, cmp_double);
     printf("quamo-bench-filter: %ld frames per method at %.0f Hz, 24 joints + root, one thread\n",
            frames, rate);
+    if (s_gains[0] >= 0.0)
+        printf("gains: kp %g kd %g ka %g on every joint group (%d sub-step(s) per frame)\n",
+               s_gains[0], s_gains[1], s_gains[2],
+               (int)ceil((1.0 / rate) / quamo_filter_stable_dt(s_gains[0], s_gains[1]) - 1e-12));
+    else
+        printf("gains: the committed defaults (gains.c)\n");
     printf("timer overhead: median %.3f us (included below)\n\n", samples[frames / 2]);
     printf("| method | median us/frame | p99 us/frame |\n|---|---|---|\n");
     for (int m = 0; m < M_COUNT; m++) {

@@ -280,12 +280,11 @@ static void s_step_quat(quamo_filter_state *st, double refn[QUAMO_SMPL_JOINTS][4
 {
     const int euler = cfg->integrator == QUAMO_INTEGRATE_EULER;
     const double gate = cfg->gate, g1 = dt / QUAMO_FILTER_DT_MARGIN;
+    const double wmax2 = QUAMO_FILTER_OMEGA_MAX * QUAMO_FILTER_OMEGA_MAX;
     for (int j = 0; j < QUAMO_SMPL_JOINTS; j++) {
-        const double *kp = g->kp[j], *kd = g->kd[j];
         const double *qh = refn[j];
-        double *q = st->q[j], *w = st->omega[j];
         double e[3];
-        s_vec_std_mul_conj(qh, q, e);
+        s_vec_std_mul_conj(qh, st->q[j], e);
         int gated = s_gate(st, j, e, gate, cfg->gate_release_s, dt);
         /* constant part of ω̇ over the frame: b + κA ⊙ â */
         double c[3] = {0.0, 0.0, 0.0};
@@ -297,29 +296,76 @@ static void s_step_quat(quamo_filter_state *st, double refn[QUAMO_SMPL_JOINTS][4
             s_vec_std_mul_conj(st->ref_prev[j], st->ref_prev2[j], d0);
             for (int i = 0; i < 3; i++) c[i] += g->ka[j][i] * (d1[i] * aw.w_t - d0[i] * aw.w_p);
         }
-        double kpm = s_max3(kp), kdm = s_max3(kd);
-        int n = s_substeps(g1, 0.5 * kpm, kdm, n_min);
-        double h = dt / n, hh = 0.5 * h;
+        const double *kp = g->kp[j], *kd = g->kd[j];
+        int n = s_substeps(g1, 0.5 * s_max3(kp), s_max3(kd), n_min);
+        const double h = dt / n, hh = 0.5 * h;
+        /* the sub-step loop on scalars (kept in registers); the gate zeroes the error term */
+        const double ge = gated ? 0.0 : 1.0;
+        const double p0 = ge * kp[0] * h, p1 = ge * kp[1] * h, p2 = ge * kp[2] * h;
+        const double d0 = 1.0 - kd[0] * h, d1 = 1.0 - kd[1] * h, d2 = 1.0 - kd[2] * h;
+        const double c0 = c[0] * h, c1 = c[1] * h, c2 = c[2] * h;
+        const double a0 = qh[0], a1 = qh[1], a2 = qh[2], a3 = qh[3];
+        double q0 = st->q[j][0], q1 = st->q[j][1], q2 = st->q[j][2], q3 = st->q[j][3];
+        double w0 = st->omega[j][0], w1 = st->omega[j][1], w2 = st->omega[j][2];
+        double e0 = e[0], e1 = e[1], e2 = e[2];
         for (int k = 0; k < n; k++) {
-            if (k > 0) s_vec_std_mul_conj(qh, q, e);
-            if (gated) e[0] = e[1] = e[2] = 0.0;
-            for (int i = 0; i < 3; i++) w[i] += (kp[i] * e[i] - kd[i] * w[i] + c[i]) * h;
-            s_saturate(w);
-            double v[3] = {hh * w[0], hh * w[1], hh * w[2]}, p[4];
-            if (euler) {
-                /* q + h·½(0,ω)⊗q = (1, v) ⊗ q, then normalize */
-                p[0] = 1.0;
-                p[1] = v[0];
-                p[2] = v[1];
-                p[3] = v[2];
-                s_premul(p, q);
-                double inv = 1.0 / sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
-                for (int i = 0; i < 4; i++) q[i] *= inv;
-            } else {
-                s_exp(v, p);
-                s_premul(p, q);
+            if (k > 0) {
+                /* e = vec(std(q̂ ⊗ q*)) */
+                double ew = a0 * q0 + a1 * q1 + a2 * q2 + a3 * q3;
+                double sg = ew < 0.0 ? -1.0 : 1.0;
+                e0 = sg * (-a0 * q1 + a1 * q0 - a2 * q3 + a3 * q2);
+                e1 = sg * (-a0 * q2 + a1 * q3 + a2 * q0 - a3 * q1);
+                e2 = sg * (-a0 * q3 - a1 * q2 + a2 * q1 + a3 * q0);
             }
+            /* ω ← ω + (κP e − κD ω + c) h, written as d ω + p e + c h */
+            w0 = d0 * w0 + p0 * e0 + c0;
+            w1 = d1 * w1 + p1 * e1 + c1;
+            w2 = d2 * w2 + p2 * e2 + c2;
+            double n2 = w0 * w0 + w1 * w1 + w2 * w2;
+            if (n2 > wmax2) {
+                double sc = QUAMO_FILTER_OMEGA_MAX / sqrt(n2);
+                w0 *= sc;
+                w1 *= sc;
+                w2 *= sc;
+            }
+            double v0 = hh * w0, v1 = hh * w1, v2 = hh * w2, r0, r1, r2, r3;
+            if (euler) {
+                /* q + h·½(0,ω)⊗q = (1, v) ⊗ q, normalized below */
+                r0 = 1.0;
+                r1 = v0;
+                r2 = v1;
+                r3 = v2;
+            } else {
+                double pv[4], vv[3] = {v0, v1, v2};
+                s_exp(vv, pv);
+                r0 = pv[0];
+                r1 = pv[1];
+                r2 = pv[2];
+                r3 = pv[3];
+            }
+            double nq0 = r0 * q0 - r1 * q1 - r2 * q2 - r3 * q3;
+            double nq1 = r0 * q1 + r1 * q0 + r2 * q3 - r3 * q2;
+            double nq2 = r0 * q2 - r1 * q3 + r2 * q0 + r3 * q1;
+            double nq3 = r0 * q3 + r1 * q2 - r2 * q1 + r3 * q0;
+            if (euler) {
+                double inv = 1.0 / sqrt(nq0 * nq0 + nq1 * nq1 + nq2 * nq2 + nq3 * nq3);
+                nq0 *= inv;
+                nq1 *= inv;
+                nq2 *= inv;
+                nq3 *= inv;
+            }
+            q0 = nq0;
+            q1 = nq1;
+            q2 = nq2;
+            q3 = nq3;
         }
+        st->q[j][0] = q0;
+        st->q[j][1] = q1;
+        st->q[j][2] = q2;
+        st->q[j][3] = q3;
+        st->omega[j][0] = w0;
+        st->omega[j][1] = w1;
+        st->omega[j][2] = w2;
     }
 }
 

@@ -36,20 +36,22 @@ const int quamo_gain_group_of_joint[QUAMO_SMPL_JOINTS] = {
 };
 
 /* THE DEFAULT TABLE — one row per group, the same value on every axis: kp (s⁻²), kd (s⁻¹),
- * ka (s⁻², at 25 Hz), bias (rad/s²). Initial hand-set values (natural frequency
- * sqrt(kp/2) ≈ 3-3.5 Hz, damping ratio ≈ 0.75, ka ≈ 0.5 of the reference acceleration
- * feed-forward at 25 Hz); the tuning command of docs/eval.md overwrites this table. */
+ * ka (s⁻², at 25 Hz), bias (rad/s²). Hand-picked from a small grid (kp 400..5000, kd 8..60,
+ * ka 0..800, all groups alike) with the eval's quamo-eval on the TRAIN split at 25 Hz, both
+ * noise presets: kp 2000 / kd 35 was best (stiffer gains did not help; kd below ~30 rings,
+ * ka above ~300 feeds the input's jitter forward). 2 sub-steps at 25 Hz. The tuning command
+ * of docs/evaluation.md (quamo-tune) overwrites the values the evaluation uses. */
 static const double s_default_table[QUAMO_GAIN_GROUPS][4] = {
-    /*                  kp      kd     ka     bias */
-    [QUAMO_GROUP_ROOT_ORIENT] = {800.0, 30.0, 600.0, 0.0},
-    [QUAMO_GROUP_SPINE] = {800.0, 30.0, 600.0, 0.0},
-    [QUAMO_GROUP_NECK_HEAD] = {800.0, 30.0, 600.0, 0.0},
-    [QUAMO_GROUP_SHOULDERS] = {800.0, 30.0, 600.0, 0.0},
-    [QUAMO_GROUP_ARMS] = {900.0, 32.0, 600.0, 0.0},
-    [QUAMO_GROUP_HANDS] = {800.0, 30.0, 600.0, 0.0},
-    [QUAMO_GROUP_HIPS] = {900.0, 32.0, 600.0, 0.0},
-    [QUAMO_GROUP_KNEES] = {900.0, 32.0, 600.0, 0.0},
-    [QUAMO_GROUP_FEET] = {900.0, 32.0, 600.0, 0.0},
+    /*                           kp      kd     ka     bias */
+    [QUAMO_GROUP_ROOT_ORIENT] = {2000.0, 35.0, 150.0, 0.0},
+    [QUAMO_GROUP_SPINE] = {2000.0, 35.0, 150.0, 0.0},
+    [QUAMO_GROUP_NECK_HEAD] = {2000.0, 35.0, 150.0, 0.0},
+    [QUAMO_GROUP_SHOULDERS] = {2000.0, 35.0, 150.0, 0.0},
+    [QUAMO_GROUP_ARMS] = {2000.0, 35.0, 150.0, 0.0},
+    [QUAMO_GROUP_HANDS] = {2000.0, 35.0, 150.0, 0.0},
+    [QUAMO_GROUP_HIPS] = {2000.0, 35.0, 150.0, 0.0},
+    [QUAMO_GROUP_KNEES] = {2000.0, 35.0, 150.0, 0.0},
+    [QUAMO_GROUP_FEET] = {2000.0, 35.0, 150.0, 0.0},
     /* root translation: kp, kd (ka, bias unused) */
     [QUAMO_GROUP_ROOT_TRANS] = {400.0, 30.0, 0.0, 0.0},
 };
