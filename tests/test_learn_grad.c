@@ -6,7 +6,7 @@
  * caps differ), the ControlNet features, the filter step (PD update, exact exp-map integration,
  * standardization with a w < 0 error, the outlier gate with zero gradient where gated, the
  * acceleration term, bias, root PD), InitNet's heads, and a whole rollout of 2 sequences ×
- * 5 frames × 24 joints through InitNet, ControlNet, the filter, FK and the L1 losses.
+ * 5 frames × 24 joints (one frame dropped) through InitNet, ControlNet, the filter, FK and the L1 losses.
  *
  * Tolerance: |analytic − numeric| ≤ tol · max(1, |analytic|, |numeric|), central differences
  * with step h = 1e-6; tol = 1e-6 for the ops, 1e-5 for the whole rollout (its L1 terms have
@@ -296,6 +296,7 @@ static void rand_state(quamo_filter_state *st, quamo_pose *ref)
         ref->root[k] = st->r[k] + 0.1 * nrand();
     }
     st->ref_count = 2;
+    st->dt_prev_s = 1.0 / 40; /* unequal intervals exercise the â rescaling */
     st->initialized = 1;
 }
 
@@ -316,7 +317,7 @@ static void test_features(void)
 
 /* ------------------------------------------------------------------ filter step --------- */
 
-static int s_use_accel = 1, s_use_bias = 1;
+static quamo_filter_config s_cfg;
 static double c_state[NS];
 
 static double f_step_state(const double *x, void *ctx)
@@ -324,7 +325,7 @@ static double f_step_state(const double *x, void *ctx)
     (void)ctx;
     quamo_filter_state st = s_st;
     unpack(x, &st);
-    learn_step(&st, &s_ref, &s_gains, 1.0 / 25, s_use_accel, s_use_bias, 0.8);
+    learn_step(&st, &s_ref, &s_gains, 1.0 / 25, &s_cfg);
     double y[NS], s = 0;
     pack(&st, y);
     for (int i = 0; i < NS; i++) s += c_state[i] * y[i];
@@ -337,7 +338,7 @@ static double f_step_gains(const double *x, void *ctx)
     quamo_filter_state st = s_st;
     quamo_gains g;
     memcpy(&g, x, sizeof g);
-    learn_step(&st, &s_ref, &g, 1.0 / 25, s_use_accel, s_use_bias, 0.8);
+    learn_step(&st, &s_ref, &g, 1.0 / 25, &s_cfg);
     double y[NS], s = 0;
     pack(&st, y);
     for (int i = 0; i < NS; i++) s += c_state[i] * y[i];
@@ -353,6 +354,9 @@ static void test_step(void)
     double big[3] = {2.0, 0.3, -0.2}, qb[4];
     quamo_quat_from_rotvec(big, qb);
     learn_qmul(qb, s_st.q[7], s_ref.rot[7]);
+    /* joint 8: the same outlier, but gated for 0.19 s already: the gate releases it */
+    learn_qmul(qb, s_st.q[8], s_ref.rot[8]);
+    s_st.gated_s[8] = 0.19;
     double *gv = &s_gains.kp[0][0];
     for (int i = 0; i < QUAMO_GAIN_ROWS * 3; i++) {
         gv[i] = 100 + 500 * urand();                          /* kp */
@@ -362,14 +366,15 @@ static void test_step(void)
     }
     for (int i = 0; i < NS; i++) c_state[i] = nrand();
     for (int mode = 0; mode < 2; mode++) {
-        s_use_accel = s_use_bias = mode == 0;
+        quamo_filter_config_default(&s_cfg);
+        s_cfg.use_accel = s_cfg.use_bias = mode == 0;
         quamo_filter_state d;
         quamo_gains dg;
         memset(&d, 0, sizeof d);
         memset(&dg, 0, sizeof dg);
         unpack(c_state, &d);
-        learn_step_backward(&s_st, &s_ref, &s_gains, 1.0 / 25, s_use_accel, s_use_bias, 0.8,
-                            d.q, d.omega, d.r, d.v, &dg);
+        learn_step_backward(&s_st, &s_ref, &s_gains, 1.0 / 25, &s_cfg, d.q, d.omega, d.r, d.v,
+                            &dg);
         double x[NS], g[NS];
         pack(&s_st, x);
         pack(&d, g);
@@ -383,12 +388,13 @@ static void test_step(void)
         for (int k = 0; k < 3; k++) {
             CHECK(dg.kp[7][k] == 0.0, "gated joint kp gradient %g", dg.kp[7][k]);
             CHECK(dg.ka[7][k] == 0.0, "gated joint ka gradient %g", dg.ka[7][k]);
+            CHECK(dg.kp[8][k] != 0.0, "released joint has a kp gradient");
         }
         if (mode == 1)
             for (int k = 0; k < 3; k++)
                 CHECK(dg.bias[2][k] == 0.0 && dg.ka[2][k] == 0.0, "ablation gains get gradient");
     }
-    s_use_accel = s_use_bias = 1;
+    quamo_filter_config_default(&s_cfg);
 }
 
 /* ------------------------------------------------------------------ InitNet heads ------- */
@@ -398,7 +404,7 @@ static double f_init(const double *x, void *ctx)
 {
     (void)ctx;
     quamo_filter_state st;
-    learn_init_heads(&s_lim, x, &s_ref0, &s_ref, &st);
+    learn_init_heads(&s_lim, x, &s_ref0, &s_ref, 1.0 / 30, &st);
     double y[NS], s = 0;
     pack(&st, y);
     for (int i = 0; i < NS; i++) s += c_state[i] * y[i];
@@ -481,8 +487,9 @@ static void test_rollout(void)
             learn_fk(NULL, gt.root, gt.rot, c.r.gt_pos[i]);
         }
     }
+    c.r.present[1 * T + 3] = 0; /* a dropped frame: the state is held, the next step is 2 dt */
     learn_rollout_forward(&c.r, c.cp, c.ip);
-    learn_rollout_backward(&c.r, c.cp, c.ip, 0, cg, ig);
+    CHECK(learn_rollout_backward(&c.r, c.cp, c.ip, 0, cg, ig) == 0, "backward");
     c.which = 0;
     fd_check("rollout: ControlNet params", f_roll, &c, c.cp, cg, (int)cs.n_params, 1e-5);
     c.which = 1;
@@ -492,12 +499,43 @@ static void test_rollout(void)
     for (size_t k = 0; k < cs.n_params; k++) n2 += cg[k] * cg[k];
     CHECK(n2 > 1e-6, "ControlNet gradient norm² %g", n2);
     learn_rollout_free(&c.r);
+
+    /* detached mode: with T = 3 ControlNet acts once (frame 2) on InitNet's state, so its
+       detached gradient equals the full one; InitNet's loses the path through frame 2 */
+    learn_rollout r3;
+    CHECK(learn_rollout_alloc(&r3, &cs, &is, &s_lim, 1, 3) == 0, "rollout alloc");
+    for (int t = 0; t < 3; t++) {
+        for (int j = 0; j < QUAMO_SMPL_JOINTS; j++) {
+            rand_unit(r3.ref[t].rot[j], 0.3);
+        }
+        for (int k = 0; k < 3; k++) r3.ref[t].root[k] = 0.1 * nrand();
+        quamo_pose gt = r3.ref[t];
+        learn_fk(NULL, gt.root, gt.rot, r3.gt_pos[t]);
+        for (int j = 0; j < QUAMO_SMPL_JOINTS; j++) r3.gt_pos[t][j][1] += 0.01 * nrand();
+    }
+    r3.dt[0] = 1.0 / 30;
+    double *cg1 = calloc(cs.n_params, sizeof(double)), *cg2 = calloc(cs.n_params, sizeof(double));
+    double *ig1 = calloc(is.n_params, sizeof(double)), *ig2 = calloc(is.n_params, sizeof(double));
+    learn_rollout_forward(&r3, c.cp, c.ip);
+    learn_rollout_backward(&r3, c.cp, c.ip, 0, cg1, ig1);
+    learn_rollout_backward(&r3, c.cp, c.ip, 1, cg2, ig2);
+    double dmax = 0, cmax = 0, idiff = 0;
+    for (size_t k = 0; k < cs.n_params; k++) {
+        dmax = fmax(dmax, fabs(cg1[k] - cg2[k]));
+        cmax = fmax(cmax, fabs(cg1[k]));
+    }
+    for (size_t k = 0; k < is.n_params; k++) idiff = fmax(idiff, fabs(ig1[k] - ig2[k]));
+    CHECK(cmax > 0 && dmax <= 1e-12 * fmax(1.0, cmax), "detached = full for T = 3: %g", dmax);
+    CHECK(idiff > 0, "detached InitNet gradient drops the later frames");
+    learn_rollout_free(&r3);
+    free(cg1); free(cg2); free(ig1); free(ig2);
     free(c.cp); free(c.ip); free(cg); free(ig);
 }
 
 int main(void)
 {
     quamo_learn_limits_default(&s_lim);
+    quamo_filter_config_default(&s_cfg);
     test_quat_ops();
     test_fk();
     test_mlp();
