@@ -274,18 +274,86 @@ static inline int s_gate(quamo_filter_state *st, int j, const double e[3], doubl
     return !(release_s > 0.0) || st->gated_s[j] <= release_s * (1.0 + 1e-9);
 }
 
+/* One joint's per-frame constants of the sub-step recursion ω ← d ⊙ ω + p ⊙ e + c. */
+typedef struct {
+    double p[3], d[3], c[3], e0[3], hh;
+    int n;
+} s_joint_plan;
+
+/* One sub-step of joint q, w toward qh; e is the error at q when given (the first sub-step). */
+static inline void s_substep(const s_joint_plan *jp, const double qh[4], double q[4],
+                             double w[3], const double *e_given, int euler)
+{
+    const double a0 = qh[0], a1 = qh[1], a2 = qh[2], a3 = qh[3];
+    double q0 = q[0], q1 = q[1], q2 = q[2], q3 = q[3];
+    double e0, e1, e2;
+    if (e_given) {
+        e0 = e_given[0];
+        e1 = e_given[1];
+        e2 = e_given[2];
+    } else {
+        /* e = vec(std(q̂ ⊗ q*)) */
+        double ew = a0 * q0 + a1 * q1 + a2 * q2 + a3 * q3;
+        double sg = ew < 0.0 ? -1.0 : 1.0;
+        e0 = sg * (-a0 * q1 + a1 * q0 - a2 * q3 + a3 * q2);
+        e1 = sg * (-a0 * q2 + a1 * q3 + a2 * q0 - a3 * q1);
+        e2 = sg * (-a0 * q3 - a1 * q2 + a2 * q1 + a3 * q0);
+    }
+    /* ω ← ω + (κP e − κD ω + c) h, written as d ω + p e + c h */
+    double w0 = jp->d[0] * w[0] + jp->p[0] * e0 + jp->c[0];
+    double w1 = jp->d[1] * w[1] + jp->p[1] * e1 + jp->c[1];
+    double w2 = jp->d[2] * w[2] + jp->p[2] * e2 + jp->c[2];
+    double n2 = w0 * w0 + w1 * w1 + w2 * w2;
+    if (n2 > QUAMO_FILTER_OMEGA_MAX * QUAMO_FILTER_OMEGA_MAX) {
+        double sc = QUAMO_FILTER_OMEGA_MAX / sqrt(n2);
+        w0 *= sc;
+        w1 *= sc;
+        w2 *= sc;
+    }
+    double v[3] = {jp->hh * w0, jp->hh * w1, jp->hh * w2}, r[4];
+    if (euler) {
+        /* q + h·½(0,ω)⊗q = (1, v) ⊗ q, normalized below */
+        r[0] = 1.0;
+        r[1] = v[0];
+        r[2] = v[1];
+        r[3] = v[2];
+    } else {
+        s_exp(v, r);
+    }
+    double nq0 = r[0] * q0 - r[1] * q1 - r[2] * q2 - r[3] * q3;
+    double nq1 = r[0] * q1 + r[1] * q0 + r[2] * q3 - r[3] * q2;
+    double nq2 = r[0] * q2 - r[1] * q3 + r[2] * q0 + r[3] * q1;
+    double nq3 = r[0] * q3 + r[1] * q2 - r[2] * q1 + r[3] * q0;
+    if (euler) {
+        double inv = 1.0 / sqrt(nq0 * nq0 + nq1 * nq1 + nq2 * nq2 + nq3 * nq3);
+        nq0 *= inv;
+        nq1 *= inv;
+        nq2 *= inv;
+        nq3 *= inv;
+    }
+    q[0] = nq0;
+    q[1] = nq1;
+    q[2] = nq2;
+    q[3] = nq3;
+    w[0] = w0;
+    w[1] = w1;
+    w[2] = w2;
+}
+
 static void s_step_quat(quamo_filter_state *st, double refn[QUAMO_SMPL_JOINTS][4],
                         const quamo_gains *g, double dt, const quamo_filter_config *cfg,
                         int n_min, int have_accel, s_accel_weights aw)
 {
     const int euler = cfg->integrator == QUAMO_INTEGRATE_EULER;
     const double gate = cfg->gate, g1 = dt / QUAMO_FILTER_DT_MARGIN;
-    const double wmax2 = QUAMO_FILTER_OMEGA_MAX * QUAMO_FILTER_OMEGA_MAX;
+    s_joint_plan plan[QUAMO_SMPL_JOINTS];
+    int n_max = 1;
+    /* phase 1, per joint: error, gate, feed-forward, sub-step count */
     for (int j = 0; j < QUAMO_SMPL_JOINTS; j++) {
+        s_joint_plan *jp = &plan[j];
         const double *qh = refn[j];
-        double e[3];
-        s_vec_std_mul_conj(qh, st->q[j], e);
-        int gated = s_gate(st, j, e, gate, cfg->gate_release_s, dt);
+        s_vec_std_mul_conj(qh, st->q[j], jp->e0);
+        int gated = s_gate(st, j, jp->e0, gate, cfg->gate_release_s, dt);
         /* constant part of ω̇ over the frame: b + κA ⊙ â */
         double c[3] = {0.0, 0.0, 0.0};
         if (cfg->use_bias)
@@ -298,75 +366,22 @@ static void s_step_quat(quamo_filter_state *st, double refn[QUAMO_SMPL_JOINTS][4
         }
         const double *kp = g->kp[j], *kd = g->kd[j];
         int n = s_substeps(g1, 0.5 * s_max3(kp), s_max3(kd), n_min);
-        const double h = dt / n, hh = 0.5 * h;
-        /* the sub-step loop on scalars (kept in registers); the gate zeroes the error term */
-        const double ge = gated ? 0.0 : 1.0;
-        const double p0 = ge * kp[0] * h, p1 = ge * kp[1] * h, p2 = ge * kp[2] * h;
-        const double d0 = 1.0 - kd[0] * h, d1 = 1.0 - kd[1] * h, d2 = 1.0 - kd[2] * h;
-        const double c0 = c[0] * h, c1 = c[1] * h, c2 = c[2] * h;
-        const double a0 = qh[0], a1 = qh[1], a2 = qh[2], a3 = qh[3];
-        double q0 = st->q[j][0], q1 = st->q[j][1], q2 = st->q[j][2], q3 = st->q[j][3];
-        double w0 = st->omega[j][0], w1 = st->omega[j][1], w2 = st->omega[j][2];
-        double e0 = e[0], e1 = e[1], e2 = e[2];
-        for (int k = 0; k < n; k++) {
-            if (k > 0) {
-                /* e = vec(std(q̂ ⊗ q*)) */
-                double ew = a0 * q0 + a1 * q1 + a2 * q2 + a3 * q3;
-                double sg = ew < 0.0 ? -1.0 : 1.0;
-                e0 = sg * (-a0 * q1 + a1 * q0 - a2 * q3 + a3 * q2);
-                e1 = sg * (-a0 * q2 + a1 * q3 + a2 * q0 - a3 * q1);
-                e2 = sg * (-a0 * q3 - a1 * q2 + a2 * q1 + a3 * q0);
-            }
-            /* ω ← ω + (κP e − κD ω + c) h, written as d ω + p e + c h */
-            w0 = d0 * w0 + p0 * e0 + c0;
-            w1 = d1 * w1 + p1 * e1 + c1;
-            w2 = d2 * w2 + p2 * e2 + c2;
-            double n2 = w0 * w0 + w1 * w1 + w2 * w2;
-            if (n2 > wmax2) {
-                double sc = QUAMO_FILTER_OMEGA_MAX / sqrt(n2);
-                w0 *= sc;
-                w1 *= sc;
-                w2 *= sc;
-            }
-            double v0 = hh * w0, v1 = hh * w1, v2 = hh * w2, r0, r1, r2, r3;
-            if (euler) {
-                /* q + h·½(0,ω)⊗q = (1, v) ⊗ q, normalized below */
-                r0 = 1.0;
-                r1 = v0;
-                r2 = v1;
-                r3 = v2;
-            } else {
-                double pv[4], vv[3] = {v0, v1, v2};
-                s_exp(vv, pv);
-                r0 = pv[0];
-                r1 = pv[1];
-                r2 = pv[2];
-                r3 = pv[3];
-            }
-            double nq0 = r0 * q0 - r1 * q1 - r2 * q2 - r3 * q3;
-            double nq1 = r0 * q1 + r1 * q0 + r2 * q3 - r3 * q2;
-            double nq2 = r0 * q2 - r1 * q3 + r2 * q0 + r3 * q1;
-            double nq3 = r0 * q3 + r1 * q2 - r2 * q1 + r3 * q0;
-            if (euler) {
-                double inv = 1.0 / sqrt(nq0 * nq0 + nq1 * nq1 + nq2 * nq2 + nq3 * nq3);
-                nq0 *= inv;
-                nq1 *= inv;
-                nq2 *= inv;
-                nq3 *= inv;
-            }
-            q0 = nq0;
-            q1 = nq1;
-            q2 = nq2;
-            q3 = nq3;
+        const double h = dt / n, ge = gated ? 0.0 : 1.0; /* the gate zeroes the error term */
+        for (int i = 0; i < 3; i++) {
+            jp->p[i] = ge * kp[i] * h;
+            jp->d[i] = 1.0 - kd[i] * h;
+            jp->c[i] = c[i] * h;
         }
-        st->q[j][0] = q0;
-        st->q[j][1] = q1;
-        st->q[j][2] = q2;
-        st->q[j][3] = q3;
-        st->omega[j][0] = w0;
-        st->omega[j][1] = w1;
-        st->omega[j][2] = w2;
+        jp->hh = 0.5 * h;
+        jp->n = n;
+        if (n > n_max) n_max = n;
     }
+    /* phase 2: sub-steps, all joints in each pass (independent: the CPU overlaps them) */
+    for (int j = 0; j < QUAMO_SMPL_JOINTS; j++)
+        s_substep(&plan[j], refn[j], st->q[j], st->omega[j], plan[j].e0, euler);
+    for (int k = 1; k < n_max; k++)
+        for (int j = 0; j < QUAMO_SMPL_JOINTS; j++)
+            if (k < plan[j].n) s_substep(&plan[j], refn[j], st->q[j], st->omega[j], NULL, euler);
 }
 
 /* Ablation: state x (Euler angles, QUAMO_FILTER_EULER_ORDER) and rates ẋ per joint; the PD
