@@ -56,6 +56,7 @@ static void synth_cleanup(void)
     char cmd[300];
     snprintf(cmd, sizeof cmd, "rm -rf '%s'", synth_dir_);
     if (system(cmd) != 0) fprintf(stderr, "cleanup of %s failed\n", synth_dir_);
+    synth_dir_[0] = '\0'; /* a later synth_dir() makes a fresh one */
 }
 
 #endif

@@ -162,6 +162,27 @@ static void test_bend_plane(void)
     CHECK(err < 10.0 / 57.2958, "hip rotation off by %g deg", err * 57.2958);
 }
 
+/* torso twist without hints: spread over spine1..3 instead of piling up at spine3 */
+static void test_spine_twist(void)
+{
+    quamo_pose truth, got;
+    quamo_pose_rest(&truth);
+    double tw[3] = {0, 0.3, 0}; /* 17 deg about the vertical at each spine joint */
+    quamo_quat_from_rotvec(tw, truth.rot[QUAMO_SPINE1]);
+    quamo_quat_from_rotvec(tw, truth.rot[QUAMO_SPINE2]);
+    quamo_quat_from_rotvec(tw, truth.rot[QUAMO_SPINE3]);
+    quamo_align_target t;
+    s_target(NULL, &truth, &t, 0);
+    CHECK(quamo_align_solve(NULL, &t, &got, NULL) == QUAMO_OK, "%s", quamo_last_error());
+    double worst = 0;
+    for (int j = QUAMO_SPINE1; j <= QUAMO_SPINE3; j += 3) {
+        double a = quamo_quat_angle_between(got.rot[j], truth.rot[j]) * 57.2958;
+        if (a > worst) worst = a;
+    }
+    printf("spine twist 3 x 17 deg, no hints: worst spine joint error %.2f deg\n", worst);
+    CHECK(worst < 3.0, "spine twist not spread: %g deg", worst);
+}
+
 static void test_bad_input(void)
 {
     quamo_pose p;
@@ -188,6 +209,7 @@ int main(void)
     test_scaled_body();
     test_partial();
     test_bend_plane();
+    test_spine_twist();
     test_bad_input();
     return check_report();
 }

@@ -197,11 +197,9 @@ int main(void)
     test_round_trip();
     test_irregular_and_errors();
     test_resample();
+    synth_cleanup();
     int rc = check_report();
-    if (rc) {
-        synth_cleanup();
-        return rc;
-    }
+    if (rc) return rc;
     test_real_resample();
     synth_cleanup();
     return check_report();

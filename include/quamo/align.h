@@ -47,6 +47,8 @@ typedef struct {
     double max_residual_deg; /* largest single-bone angle */
     int bones;               /* bones measured: joints with a known target whose nearest
                                 ancestor with a known target exists and is not coincident */
+    double bone_deg[QUAMO_SMPL_JOINTS]; /* per bone (indexed by its end joint), -1 = not
+                                           measured; bone_deg[0] = -1 */
 } quamo_align_stats;
 
 /* Marks every joint unknown and without hint. */

@@ -33,6 +33,8 @@ typedef struct {
     double source_height_m; /* rest-pose vertical extent of the source's joints, metres */
     double root_scale;      /* SMPL leg length / source leg length, applied to the root */
     double max_residual_deg; /* largest per-frame mean residual */
+    double bone_residual_deg[24]; /* mean per SMPL bone (by end joint) over all frames of the
+                                     file, -1 = unmeasured */
 } quamo_mocap_info;
 
 /* Fills opt with the defaults: unit_m 0, skip_frames -1, rate_hz 0. */

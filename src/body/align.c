@@ -175,7 +175,10 @@ quamo_err quamo_align_solve(const quamo_body *body, const quamo_align_target *tg
     s_children(ks);
     double g[J][4], x[J][3];
 
-    /* pelvis: hip line exact, then the spine direction from the hips' midpoint */
+    /* pelvis: hip line exact, then the spine direction from the hips' midpoint (not from the
+     * pelvis target: where a source puts its root varies most between skeletons; measured on
+     * CMU, pelvis -> spine1 as the second direction costs 16 deg more on the hip bones than it
+     * saves on the spine) */
     {
         const double *pl = tg->pos[QUAMO_LEFT_HIP], *pr = tg->pos[QUAMO_RIGHT_HIP];
         double ta[3], ra[3], mid_t[3], mid_r[3], tb[3] = {0, 1, 0}, rb[3] = {0, 1, 0};
@@ -210,6 +213,33 @@ quamo_err quamo_align_solve(const quamo_body *body, const quamo_align_target *tg
         }
     }
 
+    /* chest estimate for spreading the torso twist over spine1..3 when they have no hints:
+     * the neck direction from the lowest known spine joint and the shoulder (or collar) line */
+    double chest[4];
+    int have_chest = 0;
+    if (!tg->has_hint[QUAMO_SPINE1] || !tg->has_hint[QUAMO_SPINE2]) {
+        int l = -1, r = -1;
+        if (tg->known[QUAMO_LEFT_SHOULDER] && tg->known[QUAMO_RIGHT_SHOULDER])
+            l = QUAMO_LEFT_SHOULDER, r = QUAMO_RIGHT_SHOULDER;
+        else if (tg->known[QUAMO_LEFT_COLLAR] && tg->known[QUAMO_RIGHT_COLLAR])
+            l = QUAMO_LEFT_COLLAR, r = QUAMO_RIGHT_COLLAR;
+        int base = tg->known[QUAMO_SPINE3] ? QUAMO_SPINE3
+                   : tg->known[QUAMO_SPINE2] ? QUAMO_SPINE2
+                   : tg->known[QUAMO_SPINE1] ? QUAMO_SPINE1 : -1;
+        if (l >= 0 && base >= 0 && tg->known[QUAMO_NECK]) {
+            /* rest vectors in the chest frame: left - right, and base -> neck */
+            double rl[3] = {0, 0, 0}, rrt[3] = {0, 0, 0}, rr[3], ra[3] = {0, 0, 0};
+            for (int a = l; a != QUAMO_SPINE3; a = quamo_smpl_parents[a]) v_add(rl, off[a], rl);
+            for (int a = r; a != QUAMO_SPINE3; a = quamo_smpl_parents[a]) v_add(rrt, off[a], rrt);
+            v_sub(rl, rrt, rr);
+            for (int a = QUAMO_NECK; a != base; a = quamo_smpl_parents[a]) v_add(ra, off[a], ra);
+            double tl[3], tax[3];
+            v_sub(tg->pos[l], tg->pos[r], tl);
+            v_sub(tg->pos[QUAMO_NECK], tg->pos[base], tax);
+            have_chest = s_two_directions(ra, rr, tax, tl, chest) == 0;
+        }
+    }
+
     for (int j = 1; j < J; j++) {
         int p = quamo_smpl_parents[j];
         double d[3];
@@ -219,6 +249,12 @@ quamo_err quamo_align_solve(const quamo_body *body, const quamo_align_target *tg
         bone_target bt[9];
         int n = s_targets(off, tg, ks, j, start, bt);
         const double *base = tg->has_hint[j] ? tg->hint[j] : g[p];
+        double spread[4];
+        if (!tg->has_hint[j] && have_chest && (j == QUAMO_SPINE1 || j == QUAMO_SPINE2)) {
+            /* a third / two thirds of the way from the pelvis to the chest */
+            quamo_quat_slerp(g[0], chest, j == QUAMO_SPINE1 ? 1.0 / 3.0 : 2.0 / 3.0, spread);
+            base = spread;
+        }
         if (tg->hint_only[j]) {
             quamo_quat_copy(base, g[j]);
         } else if (n >= 2) {
@@ -287,6 +323,7 @@ void quamo_align_residual(const quamo_body *body, const quamo_align_target *tg,
     quamo_smpl_fk(body, pose, x, NULL);
     double sum = 0, mx = 0;
     int n = 0;
+    for (int j = 0; j < J; j++) stats->bone_deg[j] = -1.0;
     for (int j = 1; j < J; j++) {
         if (!tg->known[j]) continue;
         int a = quamo_smpl_parents[j];
@@ -301,6 +338,7 @@ void quamo_align_residual(const quamo_body *body, const quamo_align_target *tg,
         v_cross(t, f, cr);
         double ang = atan2(v_norm(cr), v_dot(t, f)) * RAD2DEG; /* accurate near 0 */
         sum += ang;
+        stats->bone_deg[j] = ang;
         if (ang > mx) mx = ang;
         n++;
     }

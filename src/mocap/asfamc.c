@@ -464,6 +464,7 @@ quamo_clip *quamo_amc_load(const char *amc_path, const char *asf_path,
         info->source_joints = a->n;
         info->source_height_m = rt->source_height_m;
         info->root_scale = rt->root_scale;
+        quamo_retarget_bone_means(rt, info->bone_residual_deg);
     }
 fail:
     quamo_frames_free(&fr);

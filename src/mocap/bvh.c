@@ -487,6 +487,7 @@ quamo_clip *quamo_bvh_load(const char *path, const quamo_mocap_options *opt,
         info->source_joints = n;
         info->source_height_m = rt->source_height_m;
         info->root_scale = rt->root_scale;
+        quamo_retarget_bone_means(rt, info->bone_residual_deg);
     }
     (void)family;
 fail:

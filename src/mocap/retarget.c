@@ -119,7 +119,18 @@ quamo_err quamo_retarget_frame(quamo_retarget *rt, const double (*pos)[3],
     quamo_quat_rotate(out->rot[0], mr, m);
     for (int k = 0; k < 3; k++) out->root[k] = rt->root_scale * 0.5 * (pl[k] + pr[k]) - m[k];
     if (residual_deg) *residual_deg = st.residual_deg;
+    for (int j = 0; j < QUAMO_SMPL_JOINTS; j++)
+        if (st.bone_deg[j] >= 0) {
+            rt->bone_sum[j] += st.bone_deg[j];
+            rt->bone_n[j]++;
+        }
     return QUAMO_OK;
+}
+
+void quamo_retarget_bone_means(const quamo_retarget *rt, double dest[QUAMO_SMPL_JOINTS])
+{
+    for (int j = 0; j < QUAMO_SMPL_JOINTS; j++)
+        dest[j] = rt->bone_n[j] ? rt->bone_sum[j] / rt->bone_n[j] : -1.0;
 }
 
 static const char *s_strip(const char *name)

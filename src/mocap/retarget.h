@@ -29,7 +29,12 @@ typedef struct {
     double root_scale;              /* SMPL leg length / source leg length */
     double source_height_m;         /* rest-pose height of the source skeleton, metres */
     quamo_align_target tg;          /* work */
+    double bone_sum[QUAMO_SMPL_JOINTS]; /* per-bone residual sums over converted frames */
+    int bone_n[QUAMO_SMPL_JOINTS];
 } quamo_retarget;
+
+/* Copies the per-bone clip means into dest (-1 where never measured). */
+void quamo_retarget_bone_means(const quamo_retarget *rt, double dest[QUAMO_SMPL_JOINTS]);
 
 /* Sets every SMPL joint unknown; unit 1, axes identity. */
 void quamo_retarget_init(quamo_retarget *rt, int n);
