@@ -84,6 +84,7 @@ int main(void)
         CHECK(c->frames == cases[i].frames, "%s: %d frames", c->name, c->frames);
         CHECK_NEAR(c->rate_hz, cases[i].rate, 1e-9);
         CHECK(minfoot > -0.15 && minfoot < 0.1, "%s: feet at %g", c->name, minfoot);
+        CHECK(quamo_clip_check(c, 1e-9) == 0, "%s", quamo_last_error());
         /* Z-up became Y-up: the walking pelvis is 0.7-1.1 m above the floor */
         if (!strcmp(cases[i].clip, "walk")) CHECK(rooty > 0.7 && rooty < 1.1, "root y %g", rooty);
         quamo_clip_destroy(&c);

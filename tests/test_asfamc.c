@@ -314,6 +314,16 @@ static void test_real(const char *dir)
               info.source_height_m);
         CHECK(minfoot > -0.06 && minfoot < 0.08, "%s: feet at %g", c->name, minfoot);
         CHECK(c->residual_deg < 8.0, "%s: residual %g", c->name, c->residual_deg);
+        CHECK(quamo_clip_check(c, 1e-9) == 0, "%s", quamo_last_error());
+        /* per-subject bone scales: thigh and shin lengths relative to neutral SMPL */
+        for (int j = QUAMO_LEFT_KNEE; j <= QUAMO_RIGHT_ANKLE; j++)
+            if (j != QUAMO_SPINE2)
+                CHECK(info.bone_scale[j] > 0.8 && info.bone_scale[j] < 1.3, "%s: bone %s scale %g",
+                      c->name, quamo_smpl_names[j], info.bone_scale[j]);
+        if (i == 1)
+            printf("  02 bone scales: thigh %.3f shin %.3f upper arm %.3f forearm %.3f\n",
+                   info.bone_scale[QUAMO_LEFT_KNEE], info.bone_scale[QUAMO_LEFT_ANKLE],
+                   info.bone_scale[QUAMO_LEFT_ELBOW], info.bone_scale[QUAMO_LEFT_WRIST]);
         quamo_clip_destroy(&c);
     }
 }

@@ -284,6 +284,13 @@ static void test_corrupt(void)
     s_bad("no_hierarchy.bvh", "MOTION\nFrames: 1\n", "HIERARCHY");
     s_bad("unbalanced.bvh", "HIERARCHY\nROOT Hips\n{\nOFFSET 0 0 0\n}\n}\n", "unbalanced");
     s_bad("empty.bvh", "", "HIERARCHY");
+    {
+        char one[4096], *w = one;
+        w += sprintf(w, "HIERARCHY\nROOT Hips { OFFSET 0 0 0");
+        for (int i = 0; i < 30; i++) w += sprintf(w, " JOINT J%d { OFFSET 0 1 0", i);
+        sprintf(w, "\n");
+        s_bad("one_line.bvh", one, "more than 63 words");
+    }
     s_bad("zero_dt.bvh",
           "HIERARCHY\nROOT Hips\n{\nOFFSET 0 0 0\nCHANNELS 3 Zrotation Yrotation Xrotation\n"
           "}\nMOTION\nFrames: 1\nFrame Time: 0\n0 0 0\n",

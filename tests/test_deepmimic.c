@@ -133,6 +133,7 @@ static void test_real(const char *dir)
         CHECK(!strcmp(info.format, "deepmimic"), "format %s", info.format);
         CHECK(minfoot > -0.15 && minfoot < 0.1, "%s: feet at %g m", c->name, minfoot);
         CHECK(c->residual_deg < 8.0, "%s: residual %g", c->name, c->residual_deg);
+        CHECK(quamo_clip_check(c, 1e-9) == 0, "%s", quamo_last_error());
         /* Y-up: standing clips keep the pelvis 0.7-1.1 m up */
         if (!strcmp(cases[i].clip, "walk") || !strcmp(cases[i].clip, "run"))
             CHECK(rooty > 0.7 && rooty < 1.1, "%s: root height %g", c->name, rooty);

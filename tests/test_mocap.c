@@ -49,6 +49,14 @@ static void test_list(const char *dir)
     CHECK(quamo_mocap_list(p, &v, &n) == 0 && n == 1 && !strcmp(v[0], p), "single file");
     quamo_mocap_list_free(&v, n);
     CHECK(quamo_mocap_list(synth_path("nope"), &v, &n) == -1 && v == NULL && n == 0, "missing");
+    /* an AMC without its ASF is not loadable, so not listed */
+    synth_write("09_01.amc", "1\n");
+    synth_write("10_01.amc", "1\n");
+    synth_write("10.asf", ":bonedata\n");
+    synth_write("notes.txt", "hello");
+    CHECK(quamo_mocap_list(synth_dir(), &v, &n) == 0 && n == 1 && strstr(v[0], "10_01.amc"),
+          "temp dir lists %d", n);
+    quamo_mocap_list_free(&v, n);
 }
 
 /* facing (pelvis +z) against the root velocity: ~1 for a walk, so left and right are not

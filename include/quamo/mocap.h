@@ -20,7 +20,8 @@ typedef struct {
     double unit_m;   /* metres per file length unit; 0 = from the file (ASF units) or detected
                         from the rest-pose height (BVH: m, cm, inches, CMU 0.45-inch units) */
     int skip_frames; /* leading frames to drop; -1 = detect a T-pose lead-in (BVH, AMC) */
-    double rate_hz;  /* AMC only: the take's rate (the file has none); 0 = 120 (CMU) */
+    double rate_hz;  /* AMC: the take's rate (the file has none; 0 = 120 Hz, CMU); AMP CSV:
+                        overrides the '# fps=' comment; ignored elsewhere */
 } quamo_mocap_options;
 
 typedef struct {
@@ -35,6 +36,9 @@ typedef struct {
     double max_residual_deg; /* largest per-frame mean residual */
     double bone_residual_deg[24]; /* mean per SMPL bone (by end joint) over all frames of the
                                      file, -1 = unmeasured */
+    double bone_scale[24];  /* per-subject bone lengths / neutral SMPL lengths from the source
+                               rest pose (quamo_align_bone_scales; 1 = unknown): pass to
+                               quamo_body_scale_bones for a subject-sized body */
 } quamo_mocap_info;
 
 /* Fills opt with the defaults: unit_m 0, skip_frames -1, rate_hz 0. */
@@ -53,7 +57,8 @@ quamo_clip *quamo_mocap_load_with(const char *path, const quamo_mocap_options *o
                                   quamo_mocap_info *info);
 
 /* Lists loadable files: path itself when it is a file, else the loadable files in the folder
- * (not recursive; .bvh, .amc, DeepMimic .txt/.json, .csv except skeleton files), sorted by
+ * (not recursive; .bvh, .amc with its .asf beside it, DeepMimic .txt/.json with "Frames",
+ * .csv; skeleton/character files are not listed), sorted by
  * name. On success *paths is a caller-owned array of *count caller-owned strings (free with
  * quamo_mocap_list_free); returns 0, or -1 with quamo_last_error set. */
 int quamo_mocap_list(const char *path, char ***paths, int *count);
@@ -61,14 +66,28 @@ int quamo_mocap_list(const char *path, char ***paths, int *count);
 /* Frees a list from quamo_mocap_list and sets *paths = NULL. Safe on NULL. */
 void quamo_mocap_list_free(char ***paths, int count);
 
-/* The readers, for callers that know the format. opt/info as above (may be NULL).
- * asf_path, character_path, skeleton_path: NULL = find beside the file. Caller owns results. */
+/* The readers, for callers that know the format. opt and info as for quamo_mocap_load_with
+ * (either may be NULL). Each returns NULL with quamo_last_error naming file:line and what was
+ * expected. Caller owns the result. */
+
+/* BVH: any channel order, position channels on any joint, unit and up axis detected (or
+ * opt->unit_m), T-pose lead-in detected (or opt->skip_frames). Skeletons named like CMU
+ * cgspeed / Mixamo, bvh11 (CMU 131) or Second Life (docs/mocap.md). */
 quamo_clip *quamo_bvh_load(const char *path, const quamo_mocap_options *opt,
                            quamo_mocap_info *info);
+
+/* ASF/AMC: asf_path NULL = the .asf beside amc_path named by the part before the first '_'.
+ * Rate opt->rate_hz or 120 Hz. */
 quamo_clip *quamo_amc_load(const char *amc_path, const char *asf_path,
                            const quamo_mocap_options *opt, quamo_mocap_info *info);
+
+/* DeepMimic humanoid3d JSON: character_path NULL = humanoid3d.txt beside the motion or in
+ * ../characters/. Times from the per-frame dt; rate = 1 / median dt. */
 quamo_clip *quamo_deepmimic_load(const char *path, const char *character_path,
                                  const quamo_mocap_options *opt, quamo_mocap_info *info);
+
+/* AMP humanoid CSV (xyzw, Z-up): skeleton_path NULL = amp_humanoid_skeleton.json beside it.
+ * Rate from the '# fps=' comment (or opt->rate_hz). */
 quamo_clip *quamo_ampcsv_load(const char *path, const char *skeleton_path,
                               const quamo_mocap_options *opt, quamo_mocap_info *info);
 

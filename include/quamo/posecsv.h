@@ -14,9 +14,8 @@
 
 #define QUAMO_POSECSV_COLUMNS (4 + 4 * 24)
 
-/* Reads a pose CSV: one clip frame per row (all present), time_s as written (shifted so the
- * first row is 0 is NOT done: times are kept), rate_hz = 1 / median row spacing (0 for a single
- * row). Dropped frames are simply absent rows: time_s says where the gaps are. Quaternions are
+/* Reads a pose CSV: one clip frame per row (all present), time_s exactly as written (not
+ * shifted to start at 0), rate_hz = 1 / median positive row spacing (0 for a single row). Dropped frames are simply absent rows: time_s says where the gaps are. Quaternions are
  * normalized; one whose norm is off by more than 10 % is an error. Returns NULL with quamo_last_error
  * naming file:line:column and what was expected. Caller owns the result. */
 quamo_clip *quamo_posecsv_read(const char *path);

@@ -254,6 +254,7 @@ quamo_clip *quamo_ampcsv_load(const char *path, const char *skeleton_path,
         info->source_height_m = rt->source_height_m;
         info->root_scale = rt->root_scale;
         quamo_retarget_bone_means(rt, info->bone_residual_deg);
+        memcpy(info->bone_scale, rt->bone_scale, sizeof info->bone_scale);
     }
 fail:
     free(rt);

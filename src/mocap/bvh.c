@@ -37,7 +37,7 @@ typedef struct {
     quamo_text t;
     char *tok[64];
     int ntok, itok, tok_line;
-    char *linebuf;
+    int too_long; /* a line had too many words: the message is already set */
 } lexer;
 
 static const char *s_next(lexer *lx)
@@ -46,7 +46,15 @@ static const char *s_next(lexer *lx)
         char *l = quamo_text_next_line(&lx->t);
         if (!l) return NULL;
         lx->ntok = quamo_text_split(l, lx->tok, 63);
-        if (lx->ntok > 63) lx->ntok = 63; /* a hierarchy line never has that many tokens */
+        if (lx->ntok > 63) {
+            /* a hierarchy line never has that many tokens: report it, do not misparse */
+            quamo_fail(QUAMO_ERR_PARSE, "%s:%d: more than 63 words on one hierarchy line",
+                       lx->t.name, lx->t.line);
+            lx->ntok = 0;
+            lx->too_long = 1;
+            lx->t.pos = NULL; /* ends the scan */
+            return NULL;
+        }
         lx->itok = 0;
         lx->tok_line = lx->t.line;
     }
@@ -59,6 +67,7 @@ static int s_expect_numbers(lexer *lx, double *v, int n, const char *what)
 {
     for (int i = 0; i < n; i++) {
         const char *s = s_next(lx);
+        if (!s && lx->too_long) return -1;
         if (!s || quamo_text_parse_double(s, &v[i]) != 0)
             return FAIL(lx, "%s:%d: expected %d numbers after %s, found '%s'", lx->t.name,
                         lx->t.line, n, what, s ? s : "end of file");
@@ -166,6 +175,7 @@ static int s_hierarchy(lexer *lx, bvh_joint *js, int *nchannels)
             return FAIL(lx, "%s:%d: unexpected '%s' in HIERARCHY", lx->t.name, lx->t.line, s);
         }
     }
+    if (lx->too_long) return -1;
     return FAIL(lx, "%s:%d: file ended before MOTION (truncated hierarchy)", lx->t.name,
                 lx->t.line);
 }
@@ -488,6 +498,7 @@ quamo_clip *quamo_bvh_load(const char *path, const quamo_mocap_options *opt,
         info->source_height_m = rt->source_height_m;
         info->root_scale = rt->root_scale;
         quamo_retarget_bone_means(rt, info->bone_residual_deg);
+        memcpy(info->bone_scale, rt->bone_scale, sizeof info->bone_scale);
     }
     (void)family;
 fail:

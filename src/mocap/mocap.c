@@ -99,6 +99,22 @@ quamo_clip *quamo_mocap_load(const char *path)
     return quamo_mocap_load_with(path, NULL, NULL);
 }
 
+/* An AMC is only loadable with its ASF beside it (02_09.amc -> 02.asf). */
+static int s_loadable(const char *path)
+{
+    fmt f = s_format(path);
+    if (f == F_NONE) return 0;
+    if (f != F_AMC) return 1;
+    char dir[2048], stem[256], asf[2400];
+    quamo_text_dirname(path, dir, sizeof dir);
+    quamo_text_stem(path, stem, sizeof stem);
+    char *us = strchr(stem, '_');
+    if (us) *us = '\0';
+    snprintf(asf, sizeof asf, "%s/%s.asf", dir, stem);
+    struct stat st;
+    return stat(asf, &st) == 0 && S_ISREG(st.st_mode);
+}
+
 static int s_cmp(const void *a, const void *b)
 {
     return strcmp(*(char *const *)a, *(char *const *)b);
@@ -151,7 +167,7 @@ int quamo_mocap_list(const char *path, char ***paths, int *count)
         if (!full) goto nomem;
         snprintf(full, len, "%s/%s", path, e->d_name);
         struct stat fs;
-        if (stat(full, &fs) != 0 || !S_ISREG(fs.st_mode) || s_format(full) == F_NONE) {
+        if (stat(full, &fs) != 0 || !S_ISREG(fs.st_mode) || !s_loadable(full)) {
             free(full);
             continue;
         }

@@ -91,6 +91,7 @@ quamo_err quamo_retarget_calibrate(quamo_retarget *rt, const double (*pos)[3],
         if (tg->pos[j][1] > hi) hi = tg->pos[j][1];
     }
     rt->source_height_m = hi > lo ? hi - lo : 0.0;
+    quamo_align_bone_scales(tg, rt->bone_scale);
     return QUAMO_OK;
 }
 

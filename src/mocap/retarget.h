@@ -28,6 +28,7 @@ typedef struct {
     double calib[QUAMO_SMPL_JOINTS][4];
     double root_scale;              /* SMPL leg length / source leg length */
     double source_height_m;         /* rest-pose height of the source skeleton, metres */
+    double bone_scale[QUAMO_SMPL_JOINTS]; /* source / neutral SMPL bone lengths at rest */
     quamo_align_target tg;          /* work */
     double bone_sum[QUAMO_SMPL_JOINTS]; /* per-bone residual sums over converted frames */
     int bone_n[QUAMO_SMPL_JOINTS];
