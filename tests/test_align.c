@@ -146,7 +146,8 @@ static void test_partial(void)
     printf("spine3, collars, pelvis unknown: mean residual %.3f deg\n", sum / n);
 }
 
-/* bend plane: with no hints, a bent knee's twist is found from the thigh-shin plane */
+/* bend plane: with no hints, a limb root's twist is the one that makes the next joint a pure
+ * hinge (knee about x, elbows about -y/+y) */
 static void test_bend_plane(void)
 {
     quamo_pose truth, got;
@@ -159,7 +160,34 @@ static void test_bend_plane(void)
     CHECK(quamo_align_solve(NULL, &t, &got, NULL) == QUAMO_OK, "%s", quamo_last_error());
     double err = quamo_quat_angle_between(got.rot[QUAMO_LEFT_HIP], truth.rot[QUAMO_LEFT_HIP]);
     printf("bend-plane hip twist error %.2f deg (hip twist 34 deg, knee 69 deg)\n", err * 57.2958);
-    CHECK(err < 10.0 / 57.2958, "hip rotation off by %g deg", err * 57.2958);
+    CHECK(err < 0.01 / 57.2958, "hip rotation off by %g deg", err * 57.2958);
+    /* random hips/shoulders with hinge-only knees/elbows bent 40-115 deg: all four limb roots
+     * recovered without hints */
+    double worst = 0;
+    for (int trial = 0; trial < 200; trial++) {
+        quamo_pose_rest(&truth);
+        const int root[4] = {QUAMO_LEFT_HIP, QUAMO_RIGHT_HIP, QUAMO_LEFT_SHOULDER,
+                             QUAMO_RIGHT_SHOULDER};
+        const int mid[4] = {QUAMO_LEFT_KNEE, QUAMO_RIGHT_KNEE, QUAMO_LEFT_ELBOW,
+                            QUAMO_RIGHT_ELBOW};
+        const double ax[4][3] = {{1, 0, 0}, {1, 0, 0}, {0, -1, 0}, {0, 1, 0}};
+        for (int l = 0; l < 4; l++) {
+            double v[3] = {0.8 * s_rand(), 0.8 * s_rand(), 0.8 * s_rand()};
+            quamo_quat_from_rotvec(v, truth.rot[root[l]]);
+            quamo_quat_from_axis_angle(ax[l], 0.7 + 1.3 * fabs(s_rand()), truth.rot[mid[l]]);
+        }
+        s_target(NULL, &truth, &t, 0);
+        CHECK(quamo_align_solve(NULL, &t, &got, NULL) == QUAMO_OK, "%s", quamo_last_error());
+        for (int l = 0; l < 4; l++) {
+            double e = quamo_quat_angle_between(got.rot[root[l]], truth.rot[root[l]]);
+            if (e > worst) worst = e;
+            e = quamo_quat_angle_between(got.rot[mid[l]], truth.rot[mid[l]]);
+            if (e > worst) worst = e;
+        }
+    }
+    printf("hinge twist, 200 random limbs: worst hip/shoulder/knee/elbow error %.3g deg\n",
+           worst * 57.2958);
+    CHECK(worst < 0.01 / 57.2958, "worst %g deg", worst * 57.2958);
 }
 
 /* torso twist without hints: spread over spine1..3 instead of piling up at spine3 */

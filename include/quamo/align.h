@@ -15,8 +15,11 @@
  *     a full frame from the main child's bone (exact) and the left-right vector;
  *   - a joint with one target: the minimal rotation that takes the SMPL rest direction to the
  *     target direction, applied on top of a twist reference: the joint's orientation hint when
- *     given (e.g. the source skeleton's own segment rotation, calibrated), else, for a limb
- *     root whose next joint bends (hip, shoulder) the bend plane, else the parent's frame;
+ *     given (e.g. the source skeleton's own segment rotation, calibrated), else: spine1/2
+ *     a third/two thirds of the way from the pelvis to the chest (neck + shoulder line);
+ *     hips/shoulders the twist that makes the knee/elbow a pure hinge (knee about +x, left
+ *     elbow about -y, right +y; faded out as the limb straightens); knees/elbows a bend about
+ *     that axis; else the parent's frame;
  *   - a joint with no known descendants: its hint, else the parent's orientation (identity
  *     local rotation).
  * Bone directions use the target start position when known, else the FK position so far.

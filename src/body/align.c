@@ -158,6 +158,85 @@ static int s_hinge(int j, int *mid, int *end, double axis[3])
     }
 }
 
+/* Knees bend about +x, the left elbow about -y, the right about +y (rest frame). */
+static int s_is_hinge(int j, double axis[3])
+{
+    axis[0] = axis[1] = axis[2] = 0.0;
+    switch (j) {
+    case QUAMO_LEFT_KNEE:
+    case QUAMO_RIGHT_KNEE: axis[0] = 1; return 1;
+    case QUAMO_LEFT_ELBOW: axis[1] = -1; return 1;
+    case QUAMO_RIGHT_ELBOW: axis[1] = 1; return 1;
+    default: return 0;
+    }
+}
+
+/* parent ⊗ R_axis(θ) with θ the bend that best takes rest r to world t (in the plane normal
+ * to the axis). Returns -1 when t is along the axis. */
+static int s_hinge_base(const double gp[4], const double axis[3], const double r[3],
+                        const double t[3], double out[4])
+{
+    double inv[4], d[3];
+    quamo_quat_conj(gp, inv);
+    quamo_quat_rotate(inv, t, d);
+    double ra = v_dot(r, axis), da = v_dot(d, axis);
+    double rp[3] = {r[0] - ra * axis[0], r[1] - ra * axis[1], r[2] - ra * axis[2]};
+    double dp[3] = {d[0] - da * axis[0], d[1] - da * axis[1], d[2] - da * axis[2]};
+    if (v_norm(rp) < 1e-9 || v_norm(dp) < 1e-9 * (v_norm(d) + 1e-300)) return -1;
+    double x[3];
+    v_cross(rp, dp, x);
+    double theta = atan2(v_dot(x, axis), v_dot(rp, dp)), q[4];
+    quamo_quat_from_axis_angle(axis, theta, q);
+    quamo_quat_mul(gp, q, out);
+    return 0;
+}
+
+/* Twist about the limb's first bone that makes the next joint a pure hinge: gs maps the rest
+ * bone onto t1 (any twist); find φ with (R_t1(φ) gs)^-1 t2 · axis = rest2 · axis (a hinge keeps
+ * the axis component of the bone after it), choosing the root whose bend is positive (knees
+ * back, elbows forward). Returns -1 when there is no such twist (keep gs). */
+static int s_hinge_twist(const double gs[4], const double t1[3], const double t2[3],
+                         const double axis[3], const double rest2[3], double out[4])
+{
+    double u[3], ts[3], b[3], r2[3];
+    double nu = v_norm(t1), nt = v_norm(t2), nr = v_norm(rest2);
+    if (nu < 1e-12 || nt < 1e-12 || nr < 1e-12) return -1;
+    for (int k = 0; k < 3; k++) {
+        u[k] = t1[k] / nu;
+        ts[k] = t2[k] / nt;
+        r2[k] = rest2[k] / nr;
+    }
+    quamo_quat_rotate(gs, axis, b);
+    double bu = v_dot(b, u);
+    double bp[3] = {b[0] - bu * u[0], b[1] - bu * u[1], b[2] - bu * u[2]}, ub[3];
+    v_cross(u, bp, ub);
+    double C = bu * v_dot(ts, u), A = v_dot(ts, bp), B = v_dot(ts, ub);
+    double k = v_dot(r2, axis), R = sqrt(A * A + B * B);
+    if (R < 1e-9) return -1;
+    double c = (k - C) / R;
+    if (c > 1) c = 1;
+    if (c < -1) c = -1;
+    double phi0 = atan2(B, A), dphi = acos(c);
+    double best = -1e300;
+    int found = -1;
+    for (int sgn = -1; sgn <= 1; sgn += 2) {
+        double phi = phi0 + sgn * dphi, q[4], g[4], inv[4], d[3], x[3];
+        quamo_quat_from_axis_angle(u, phi, q);
+        quamo_quat_mul(q, gs, g);
+        quamo_quat_conj(g, inv);
+        quamo_quat_rotate(inv, ts, d);
+        /* signed bend about the axis from the rest direction to d */
+        v_cross(r2, d, x);
+        double bend = v_dot(x, axis);
+        if (bend > best) {
+            best = bend;
+            quamo_quat_copy(g, out);
+            found = 0;
+        }
+    }
+    return found;
+}
+
 quamo_err quamo_align_solve(const quamo_body *body, const quamo_align_target *tg,
                             quamo_pose *pose, quamo_align_stats *stats)
 {
@@ -277,6 +356,10 @@ quamo_err quamo_align_solve(const quamo_body *body, const quamo_align_target *tg
             }
             if (ok != 0) s_swing(base, bt[0].r, bt[0].t, g[j]);
         } else if (n == 1) {
+            double hinge_axis[3], hb[4];
+            if (!tg->has_hint[j] && s_is_hinge(j, hinge_axis) &&
+                s_hinge_base(g[p], hinge_axis, bt[0].r, bt[0].t, hb) == 0)
+                base = hb; /* knee/elbow: bend about the hinge, no twist of its own */
             s_swing(base, bt[0].r, bt[0].t, g[j]);
             int mid, end;
             double axis[3];
@@ -291,11 +374,9 @@ quamo_err quamo_align_solve(const quamo_body *body, const quamo_align_target *tg
                 double s = nu > 0 && nv > 0 ? v_norm(nrm) / (nu * nv) : 0.0;
                 double w = (s - 0.15) / 0.2;
                 if (w > 1) w = 1;
-                if (w > 0) {
-                    double gb[4];
-                    if (s_two_directions(bt[0].r, axis, bt[0].t, nrm, gb) == 0)
-                        quamo_quat_slerp(g[j], gb, w, g[j]);
-                }
+                double gb[4];
+                if (w > 0 && s_hinge_twist(g[j], bt[0].t, v, axis, off[end], gb) == 0)
+                    quamo_quat_slerp(g[j], gb, w, g[j]);
             }
         } else {
             quamo_quat_copy(base, g[j]);
