@@ -211,6 +211,39 @@ static void test_spine_twist(void)
     CHECK(worst < 3.0, "spine twist not spread: %g deg", worst);
 }
 
+/* noisy and degenerate landmarks (the vision path): always finite unit rotations */
+static void test_noisy_degenerate(void)
+{
+    int bad = 0;
+    for (int trial = 0; trial < 2000; trial++) {
+        quamo_pose truth, got;
+        s_random_pose(&truth, 2.0);
+        quamo_align_target t;
+        s_target(NULL, &truth, &t, 0);
+        double noise = trial < 1000 ? 0.05 : 0.0;
+        for (int j = 0; j < QUAMO_SMPL_JOINTS; j++) {
+            for (int k = 0; k < 3; k++) t.pos[j][k] += noise * s_rand();
+            if (s_rand() > 0.6 && j != QUAMO_LEFT_HIP && j != QUAMO_RIGHT_HIP) t.known[j] = 0;
+            if (trial >= 1000 && s_rand() > 0.5) /* collapse onto the pelvis or a line */
+                for (int k = 0; k < 3; k++) t.pos[j][k] = k == 1 ? 0.1 * (j % 3) : 0.0;
+        }
+        if (trial % 7 == 0) memcpy(t.pos[QUAMO_LEFT_HIP], t.pos[QUAMO_RIGHT_HIP], sizeof t.pos[0]);
+        quamo_align_stats st;
+        if (quamo_align_solve(NULL, &t, &got, &st) != QUAMO_OK) {
+            bad++;
+            continue;
+        }
+        for (int j = 0; j < QUAMO_SMPL_JOINTS; j++) {
+            double n = quamo_quat_norm(got.rot[j]);
+            if (!(fabs(n - 1) < 1e-9)) bad++;
+        }
+        for (int k = 0; k < 3; k++)
+            if (!isfinite(got.root[k])) bad++;
+        if (!isfinite(st.residual_deg)) bad++;
+    }
+    CHECK(bad == 0, "%d non-finite or non-unit results", bad);
+}
+
 static void test_bad_input(void)
 {
     quamo_pose p;
@@ -238,6 +271,7 @@ int main(void)
     test_partial();
     test_bend_plane();
     test_spine_twist();
+    test_noisy_degenerate();
     test_bad_input();
     return check_report();
 }

@@ -269,6 +269,39 @@ static void test_corrupt(void)
     free(amc);
 }
 
+static int s_load_amc(const char *path)
+{
+    quamo_clear_error();
+    quamo_clip *c = quamo_mocap_load(path);
+    int silent = !c && !quamo_last_error()[0];
+    quamo_clip_destroy(&c);
+    return silent;
+}
+
+/* mutated AMC and ASF files never crash and always explain a refusal */
+static void test_fuzz(void)
+{
+    char *amc = s_strip_cr(s_amc_head), *asf = s_strip_cr(s_asf);
+    synth_write("12.asf", asf);
+    CHECK(synth_fuzz("12_01.amc", amc, 300, 11, s_load_amc) == 0, "silent AMC refusal");
+    synth_write("13_01.amc", amc);
+    int silent = 0;
+    unsigned seed = 5;
+    for (int k = 0; k < 120; k++) {
+        char *t = strdup(asf);
+        size_t n = strlen(t);
+        for (int m = 0; m < 1 + rand_r(&seed) % 10; m++)
+            t[rand_r(&seed) % (int)n] = "0123456789.- \nabcxyz:()"[rand_r(&seed) % 24];
+        if (rand_r(&seed) % 2) t[rand_r(&seed) % (int)n] = 0;
+        synth_write("13.asf", t);
+        silent += s_load_amc(synth_path("13_01.amc"));
+        free(t);
+    }
+    CHECK(silent == 0, "%d silent ASF refusals", silent);
+    free(amc);
+    free(asf);
+}
+
 /* bone directions of an SMPL pose (23 bones, unit vectors) */
 static void s_dirs(const quamo_pose *p, double d[QUAMO_SMPL_JOINTS][3])
 {
@@ -391,6 +424,7 @@ int main(void)
     test_units();
     test_axis_and_dofs();
     test_corrupt();
+    test_fuzz();
     test_real(dir);
     test_cross_check(dir);
     free(s_asf);

@@ -101,6 +101,28 @@ static void test_corrupt(void)
     printf("  missing character -> %s\n", quamo_last_error());
 }
 
+static int s_load_dm(const char *path)
+{
+    quamo_clear_error();
+    quamo_clip *c = quamo_deepmimic_load(path, s_char_path, NULL, NULL);
+    int silent = !c && !quamo_last_error()[0];
+    quamo_clip_destroy(&c);
+    return silent;
+}
+
+static void test_fuzz(const char *dir)
+{
+    char p[1024];
+    snprintf(p, sizeof p, "%s/mocap/deepmimic/motions/humanoid3d_walk.txt", dir);
+    FILE *f = fopen(p, "rb");
+    static char buf[1 << 16];
+    size_t n = f ? fread(buf, 1, sizeof buf - 1, f) : 0;
+    if (f) fclose(f);
+    buf[n] = 0;
+    CHECK(n > 1000, "walk clip not read");
+    CHECK(synth_fuzz("fuzz.txt", buf, 150, 3, s_load_dm) == 0, "silent refusal");
+}
+
 static void test_real(const char *dir)
 {
     char p[1024];
@@ -149,6 +171,7 @@ int main(void)
     snprintf(s_char_path, sizeof s_char_path, "%s/mocap/deepmimic/characters/humanoid3d.txt", dir);
     test_hinges();
     test_corrupt();
+    test_fuzz(dir);
     test_real(dir);
     synth_cleanup();
     return check_report();

@@ -135,6 +135,23 @@ static void test_irregular_and_errors(void)
     s_bad("noheader_rows.csv", t, "no rows");
 }
 
+static int s_load_csv(const char *path)
+{
+    quamo_clear_error();
+    quamo_clip *c = quamo_posecsv_read(path);
+    int silent = !c && !quamo_last_error()[0];
+    quamo_clip_destroy(&c);
+    return silent;
+}
+
+static void test_fuzz(void)
+{
+    static char buf[1 << 16];
+    char *w = s_header(buf);
+    for (int i = 0; i < 5; i++) w = s_row(w, 0.04 * i);
+    CHECK(synth_fuzz("fuzz.csv", buf, 300, 9, s_load_csv) == 0, "silent refusal");
+}
+
 static void test_resample(void)
 {
     /* 120 Hz, constant angular velocity: slerp at any time reproduces the analytic rotation */
@@ -196,6 +213,7 @@ int main(void)
 {
     test_round_trip();
     test_irregular_and_errors();
+    test_fuzz();
     test_resample();
     synth_cleanup();
     int rc = check_report();
