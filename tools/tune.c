@@ -31,7 +31,8 @@ static void usage(FILE *f)
 "FILE (default: src/eval/tuned_defaults.c; run from the repository root). Rebuild after.\n"
 "  One Euro: rotation min_cutoff and beta; slerp EMA: rotation time constant;\n"
 "  quamo-fixed and each ablation: kp, kd, ka per joint group (9 groups; ka not for noaccel).\n"
-"  Root-translation parameters are not tuned (the objective is root-relative).\n"
+"  Then the root-translation parameters (One Euro root min_cutoff/beta, EMA root tau,\n"
+"  QuaMo root_trans kp/kd) on J_root = mean over presets of G-MPJPE/G-MPJPE_raw.\n"
 "\n"
 "  --out FILE       where to write the C file ('-' = stdout)\n"
 "  --max-seconds S  use at most S seconds of each clip (default 60) to bound CPU\n"
@@ -58,9 +59,21 @@ static long s_evals;
 
 /* MPJPE and Accel sums (root-relative), as quamo/metrics.h defines them */
 static void score(const double (*g)[J][3], const double (*e)[J][3], int n, double *m, long *mc,
-                  double *a, long *ac)
+                  double *a, long *ac, double *gs)
 {
+    double shift[3] = {0, 0, 0};
+    if (n > 0)
+        for (int k = 0; k < 3; k++)
+            shift[k] = g[0][0][k] - e[0][0][k];
     for (int t = 0; t < n; t++) {
+        for (int j = 0; j < J; j++) {
+            double d2 = 0;
+            for (int k = 0; k < 3; k++) {
+                double d = e[t][j][k] + shift[k] - g[t][j][k];
+                d2 += d * d;
+            }
+            *gs += sqrt(d2);
+        }
         for (int j = 1; j < J; j++) {
             double d2 = 0;
             for (int k = 0; k < 3; k++) {
@@ -88,20 +101,24 @@ static void score(const double (*g)[J][3], const double (*e)[J][3], int n, doubl
 }
 
 /* Mean MPJPE and Accel of method with params under preset p over all clips. */
+static double s_last_g, s_raw_g[2];
+static int s_root_objective; /* 1: J = mean G-MPJPE / G_raw (root parameters) */
+
 static int evaluate(const quamo_method *m, const void *params, int p, double *mpjpe, double *accel)
 {
-    double ms = 0, as = 0;
+    double ms = 0, as = 0, gs = 0;
     long mc = 0, ac = 0;
     for (int c = 0; c < s_nclips; c++) {
         quamo_clip *out = quamo_method_run(m, params, s_clips[c].noisy[p], NULL);
         if (!out)
             return -1;
         quamo_clip_positions_mm(out, NULL, s_buf);
-        score((const double (*)[J][3])s_clips[c].gt_pos, (const double (*)[J][3])s_buf, out->frames, &ms, &mc, &as, &ac);
+        score((const double (*)[J][3])s_clips[c].gt_pos, (const double (*)[J][3])s_buf, out->frames, &ms, &mc, &as, &ac, &gs);
         quamo_clip_destroy(&out);
     }
     *mpjpe = ms / (double)mc;
     *accel = as / (double)ac;
+    s_last_g = gs / (double)mc;
     return 0;
 }
 
@@ -117,7 +134,10 @@ static double objective(const quamo_method *m, const void *params, double out[4]
             out[2 * p] = mm;
             out[2 * p + 1] = aa;
         }
-        j += 0.5 * (mm / s_raw_m[p] + LAMBDA * aa / s_raw_a[p]);
+        if (s_root_objective)
+            j += 0.5 * s_last_g / s_raw_g[p];
+        else
+            j += 0.5 * (mm / s_raw_m[p] + LAMBDA * aa / s_raw_a[p]);
     }
     return j;
 }
@@ -179,7 +199,7 @@ static double descend(const quamo_method *m, void *params, apply_fn apply, param
 static int apply_fixed(void *params)
 {
     quamo_fixed_params *p = params;
-    for (int g = 0; g < QUAMO_GAIN_GROUPS_JOINT; g++)
+    for (int g = 0; g < QUAMO_GAIN_GROUPS; g++)
         for (int k = 1; k < 3; k++) {
             p->groups.g[g].kp[k] = p->groups.g[g].kp[0];
             p->groups.g[g].kd[k] = p->groups.g[g].kd[0];
@@ -296,8 +316,10 @@ int main(int argc, char **argv)
         return 1;
     s_buf = malloc((size_t)maxf * sizeof *s_buf);
     const quamo_method *raw = quamo_method_find("raw");
-    for (int p = 0; p < 2; p++)
+    for (int p = 0; p < 2; p++) {
         evaluate(raw, NULL, p, &s_raw_m[p], &s_raw_a[p]);
+        s_raw_g[p] = s_last_g;
+    }
     fprintf(stderr, "quamo-tune: %d TRAIN clips%s, %ld frames at 25 Hz (≤ %g s each); raw MPJPE/Accel: "
             "hmr2 %.1f/%.2f, trace %.1f/%.2f\n", s_nclips, synth ? " (synthetic)" : "", frames, max_seconds,
             s_raw_m[0], s_raw_a[0], s_raw_m[1], s_raw_a[1]);
@@ -314,14 +336,23 @@ int main(int argc, char **argv)
         if (t.oneeuro.rot.beta == 0)
             t.oneeuro.rot.beta = 0.1;
         double jv = descend(m, &t.oneeuro, NULL, ps, 2, passes + 2);
-        REPORT("oneeuro: min_cutoff %.3g Hz, beta %.3g, J %.4f\n", t.oneeuro.rot.min_cutoff_hz, t.oneeuro.rot.beta, jv);
+        s_root_objective = 1;
+        param pr[] = {{&t.oneeuro.root.min_cutoff_hz, 0.05, 30, "root min_cutoff"}, {&t.oneeuro.root.beta, 0.0, 100, "root beta"}};
+        double jr = descend(m, &t.oneeuro, NULL, pr, 2, passes + 1);
+        s_root_objective = 0;
+        REPORT("oneeuro: min_cutoff %.3g Hz, beta %.3g, J %.4f; root min_cutoff %.3g Hz, beta %.3g, J_root %.4f\n",
+               t.oneeuro.rot.min_cutoff_hz, t.oneeuro.rot.beta, jv, t.oneeuro.root.min_cutoff_hz, t.oneeuro.root.beta, jr);
     }
     if (selected(only, "slerp-ema")) {
         const quamo_method *m = quamo_method_find("slerp-ema");
         fprintf(stderr, "tuning slerp-ema\n");
         param ps[] = {{&t.slerp_ema.tau_rot_s, 0.001, 2.0, "tau"}};
         double jv = descend(m, &t.slerp_ema, NULL, ps, 1, passes + 3);
-        REPORT("slerp-ema: tau %.4g s, J %.4f\n", t.slerp_ema.tau_rot_s, jv);
+        s_root_objective = 1;
+        param pr[] = {{&t.slerp_ema.tau_root_s, 0.001, 2.0, "root tau"}};
+        double jr = descend(m, &t.slerp_ema, NULL, pr, 1, passes + 2);
+        s_root_objective = 0;
+        REPORT("slerp-ema: tau %.4g s, J %.4f; root tau %.4g s, J_root %.4f\n", t.slerp_ema.tau_rot_s, jv, t.slerp_ema.tau_root_s, jr);
     }
     static const char *const fixed_names[4] = {"quamo-fixed", "quamo-fixed-euler-angles",
                                                "quamo-fixed-euler-integration", "quamo-fixed-noaccel"};
@@ -346,6 +377,11 @@ int main(int argc, char **argv)
         }
         /* descent moves axis x; apply_fixed copies it to y and z (one value per group) */
         double jv = descend(m, &fp, apply_fixed, ps, np_, passes);
+        s_root_objective = 1;
+        quamo_group_gains *rg = &fp.groups.g[QUAMO_GROUP_ROOT_TRANS];
+        param pr[] = {{&rg->kp[0], 1.0, QUAMO_FILTER_KP_MAX, "root kp"}, {&rg->kd[0], 0.5, QUAMO_FILTER_KD_MAX, "root kd"}};
+        double jr = descend(m, &fp, apply_fixed, pr, 2, passes + 1);
+        s_root_objective = 0;
         for (int g = 0; g < QUAMO_GAIN_GROUPS_JOINT; g++)
             quamo_gain_group_set(&fp.groups, g, fp.groups.g[g].kp[0], fp.groups.g[g].kd[0],
                                  v == 3 ? 0.0 : fp.groups.g[g].ka[0], 0.0);
@@ -353,7 +389,8 @@ int main(int argc, char **argv)
         double mo[4];
         apply_fixed(&fp);
         objective(m, &fp, mo);
-        REPORT("%s: J %.4f (train hmr2 %.1f/%.2f, trace %.1f/%.2f)\n", fixed_names[v], jv, mo[0], mo[1], mo[2], mo[3]);
+        REPORT("%s: J %.4f (train hmr2 %.1f/%.2f, trace %.1f/%.2f), J_root %.4f\n", fixed_names[v], jv, mo[0], mo[1],
+               mo[2], mo[3], jr);
     }
     double cpu = (double)(clock() - c0) / CLOCKS_PER_SEC;
     fprintf(stderr, "%s", report);
