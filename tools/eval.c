@@ -180,7 +180,7 @@ static int write_plot(const char *path, const quamo_clip *gt, const quamo_clip *
     fprintf(f, "<rect x='%g' y='%g' width='%g' height='%g' fill='none' stroke='#888'/>\n", L, T1, W - L - R, H1);
     for (int k = 0; k <= 4; k++) {
         double v = lo + (hi - lo) * k / 4.0, y = T1 + H1 - H1 * k / 4.0;
-        snprintf(buf, sizeof buf, "%.0f", v);
+        snprintf(buf, sizeof buf, "%.0f", fabs(v) < 0.5 ? 0.0 : v); /* no "-0" */
         svg_text(f, L - 6, y + 4, "end", 11, buf);
         double ts = tmax * k / 4.0, x = L + (W - L - R) * k / 4.0;
         snprintf(buf, sizeof buf, "%.1f s", ts);
