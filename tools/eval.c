@@ -514,7 +514,7 @@ int main(int argc, char **argv)
                    secs > 0 ? nstats_total.flips / secs : 0.0, secs > 0 ? nstats_total.outliers / secs : 0.0);
         }
         printf("Methods: %s. Metrics in mm (Accel in mm/frame² at %g Hz; FS = foot slide per ground-truth "
-               "contact frame); µs/frame = method time per frame on this machine.\n\n",
+               "contact frame); µs/frame = method CPU time per frame on this machine.\n\n",
                quamo_tuned.provenance, rate);
     }
     printf("| method | MPJPE | PA-MPJPE | Accel | G-MPJPE | FS | µs/frame |\n");
@@ -528,6 +528,27 @@ int main(int argc, char **argv)
         fmt_cell(c5, sizeof c5, res[i].fs_mm, 2);
         fmt_cell(c6, sizeof c6, runs[i].us_frames ? runs[i].us_sum / (double)runs[i].us_frames : NAN, 2);
         printf("| %s | %s | %s | %s | %s | %s | %s |\n", runs[i].m->name, c1, c2, c3, c4, c5, c6);
+    }
+
+    /* one line of reading for a newcomer: the filter against raw and One Euro */
+    if (!quiet) {
+        int ir = -1, iq = -1, io = -1;
+        for (int i = 0; i < nruns; i++) {
+            if (!strcmp(runs[i].m->name, "raw"))
+                ir = i;
+            else if (!strcmp(runs[i].m->name, "quamo-fixed"))
+                iq = i;
+            else if (!strcmp(runs[i].m->name, "oneeuro"))
+                io = i;
+        }
+        if (ir >= 0 && iq >= 0 && res[ir].mpjpe_mm > 0 && res[ir].accel_mm_f2 > 0) {
+            printf("\nquamo-fixed vs raw: MPJPE %+.1f %%, Accel %+.1f %%", 100.0 * (res[iq].mpjpe_mm / res[ir].mpjpe_mm - 1.0),
+                   100.0 * (res[iq].accel_mm_f2 / res[ir].accel_mm_f2 - 1.0));
+            if (io >= 0)
+                printf("; vs oneeuro: MPJPE %+.1f mm, Accel %+.2f mm/frame²", res[iq].mpjpe_mm - res[io].mpjpe_mm,
+                       res[iq].accel_mm_f2 - res[io].accel_mm_f2);
+            printf(".\n");
+        }
     }
 
     int rc = failures ? 1 : 0;

@@ -81,7 +81,7 @@ const quamo_method *quamo_method_at(int i);
 /* Runs method over input with params (NULL: the method's defaults). Returns the output clip
  * (every frame present, same times and name as input), or NULL with quamo_last_error set
  * (no present frame, a step failed, no memory). us_per_frame, when not NULL, receives the
- * mean wall time of step/predict calls in microseconds. Caller owns the result. */
+ * CPU time (this thread) of the run loop per frame in microseconds. Caller owns the result. */
 quamo_clip *quamo_method_run(const quamo_method *method, const void *params,
                              const quamo_clip *input, double *us_per_frame);
 

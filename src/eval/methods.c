@@ -229,7 +229,7 @@ const quamo_method *quamo_method_at(int i)
 static double now_s(void)
 {
     struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts); /* CPU time: other processes on a shared machine do not count */
     return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
 
@@ -262,8 +262,9 @@ quamo_clip *quamo_method_run(const quamo_method *m, const void *params, const qu
     double t_last = in->time_s[first], elapsed = 0.0;
     quamo_pose last = in->poses[first];
     int started = 0;
+    /* one CPU-clock read per run (the thread CPU clock is a system call, too slow per frame) */
+    double t0 = now_s();
     for (int t = 0; t < in->frames && rc == 0; t++) {
-        double t0 = now_s();
         if (t < first) {
             out->poses[t] = in->poses[first];
         } else if (in->present[t]) {
@@ -284,9 +285,9 @@ quamo_clip *quamo_method_run(const quamo_method *m, const void *params, const qu
             else
                 out->poses[t] = last;
         }
-        elapsed += now_s() - t0;
         out->present[t] = 1;
     }
+    elapsed = now_s() - t0;
     free(state);
     if (rc != 0) {
         quamo_clip_destroy(&out);
