@@ -255,6 +255,27 @@ static void fmt_cell(char *buf, size_t n, double v, int decimals)
         snprintf(buf, n, "n/a");
 }
 
+/* Everything main() allocates, freed at exit on every path (error exits included). */
+static method_run s_runs[MAX_METHODS];
+static char **s_paths;
+static int s_npaths;
+static quamo_clip *s_plot_gt, *s_plot_noisy;
+
+static void cleanup(void)
+{
+    for (int i = 0; i < MAX_METHODS; i++) {
+        free(s_runs[i].plot);
+        s_runs[i].plot = NULL;
+    }
+    quamo_clip_destroy(&s_plot_gt);
+    quamo_clip_destroy(&s_plot_noisy);
+    for (int i = 0; i < s_npaths; i++)
+        free(s_paths[i]);
+    free(s_paths);
+    s_paths = NULL;
+    s_npaths = 0;
+}
+
 int main(int argc, char **argv)
 {
     double rate = 25.0;
@@ -264,10 +285,10 @@ int main(int argc, char **argv)
     int quiet = 0;
     const char *inputs[MAX_INPUTS];
     int ninputs = 0;
-    const char **clip_args = calloc((size_t)argc + 1, sizeof *clip_args);
+    /* CLIP arguments are compacted to the front of argv (their index never exceeds i) */
+    char **clip_args = argv;
     int nclip_args = 0;
-    if (!clip_args)
-        return 1;
+    atexit(cleanup);
     for (int i = 1; i < argc; i++) {
         const char *a = argv[i];
         const char *v = i + 1 < argc ? argv[i + 1] : NULL;
@@ -325,14 +346,13 @@ int main(int argc, char **argv)
         } else if (a[0] == '-' && a[1]) {
             return die("unknown option %s (see --help)", a);
         } else {
-            clip_args[nclip_args++] = a;
+            clip_args[nclip_args++] = argv[i];
         }
     }
 
     /* methods */
-    method_run runs[MAX_METHODS];
+    method_run *runs = s_runs;
     int nruns = 0;
-    memset(runs, 0, sizeof runs);
     if (methods_arg) {
         char buf[4096];
         snprintf(buf, sizeof buf, "%s", methods_arg);
@@ -354,16 +374,14 @@ int main(int argc, char **argv)
     }
 
     /* clips */
-    char **paths = NULL;
-    int npaths = 0;
     {
         if (split_arg) {
             quamo_split sp;
             quamo_split_parse(split_arg, &sp);
             int missing = 0;
-            if (quamo_split_list(sp, NULL, &paths, &npaths, &missing) != 0)
+            if (quamo_split_list(sp, NULL, &s_paths, &s_npaths, &missing) != 0)
                 return die("%s", quamo_last_error());
-            if (npaths == 0)
+            if (s_npaths == 0)
                 return die("--split: no files found under %s (set QUAMO_DATA)", quamo_default_data_dir());
             if (missing && !quiet)
                 fprintf(stderr, "quamo-eval: warning: %d file(s) of the %s split missing\n", missing, split_arg);
@@ -373,37 +391,36 @@ int main(int argc, char **argv)
             int nsub = 0;
             if (quamo_eval_list_clips(clip_args[c], &sub, &nsub) != 0)
                 return die("%s", quamo_last_error());
-            char **grown = realloc(paths, (size_t)(npaths + nsub + 1) * sizeof *paths);
+            char **grown = realloc(s_paths, (size_t)(s_npaths + nsub + 1) * sizeof *s_paths);
             if (!grown)
                 return die("%s", "no memory");
-            paths = grown;
+            s_paths = grown;
             for (int k = 0; k < nsub; k++)
-                paths[npaths++] = sub[k];
+                s_paths[s_npaths++] = sub[k];
             free(sub);
         }
     }
-    if (ninputs > 0 && ninputs != (npaths ? npaths : 1))
-        return die("--input: %s", ninputs > (npaths ? npaths : 1)
+    if (ninputs > 0 && ninputs != (s_npaths ? s_npaths : 1))
+        return die("--input: %s", ninputs > (s_npaths ? s_npaths : 1)
                                       ? "more --input files than clips (give one per CLIP, in order)"
                                       : "fewer --input files than clips (give one per CLIP, in order)");
 
     quamo_noise_params noise;
     quamo_noise_preset(noise_name, &noise);
-    int nclips = npaths > 0 ? npaths : 1;
+    int nclips = s_npaths > 0 ? s_npaths : 1;
     quamo_metrics noisy_metrics;
     quamo_metrics_reset(&noisy_metrics);
     quamo_noise_stats nstats_total;
     memset(&nstats_total, 0, sizeof nstats_total);
     double residual_sum = 0;
     int residual_n = 0;
-    quamo_clip *plot_gt = NULL, *plot_noisy = NULL;
     long total_steps = (long)nclips * nruns, done_steps = 0;
     int failures = 0;
 
     for (int c = 0; c < nclips; c++) {
-        quamo_clip *gt = npaths ? quamo_eval_load_clip(paths[c], rate) : quamo_synth_motion(rate, SYNTH_SECONDS, seed);
+        quamo_clip *gt = s_npaths ? quamo_eval_load_clip(s_paths[c], rate) : quamo_synth_motion(rate, SYNTH_SECONDS, seed);
         if (!gt) {
-            fprintf(stderr, "quamo-eval: %s: %s\n", npaths ? paths[c] : "synth", quamo_last_error());
+            fprintf(stderr, "quamo-eval: %s: %s\n", s_npaths ? s_paths[c] : "synth", quamo_last_error());
             failures++;
             done_steps += nruns;
             continue;
@@ -458,8 +475,8 @@ int main(int argc, char **argv)
             }
         }
         if (c == 0) {
-            plot_gt = quamo_clip_copy(gt);
-            plot_noisy = quamo_clip_copy(noisy);
+            s_plot_gt = quamo_clip_copy(gt);
+            s_plot_noisy = quamo_clip_copy(noisy);
         }
         for (int i = 0; i < nruns; i++) {
             char label[200];
@@ -498,7 +515,7 @@ int main(int argc, char **argv)
     if (!quiet) {
         printf("# quamo-eval: %d clip(s), %ld frames at %g Hz, noise %s, seed %llu\n\n",
                nres.clips, nres.frames + noisy_metrics.absent, rate, ninputs ? "from --input" : noise_name, seed);
-        if (npaths == 0)
+        if (s_npaths == 0)
             printf("Ground truth: embedded synthetic walk with a right-arm wave (%g s); give CLIP files "
                    "or --split test for real mocap.\n", SYNTH_SECONDS);
         if (residual_n)
@@ -569,16 +586,8 @@ int main(int argc, char **argv)
             return 1;
         }
     }
-    if (plot_path && plot_gt &&
-        write_plot(plot_path, plot_gt, plot_noisy, runs, nruns, res, ninputs ? "user" : noise_name, rate) != 0)
+    if (plot_path && s_plot_gt &&
+        write_plot(plot_path, s_plot_gt, s_plot_noisy, runs, nruns, res, ninputs ? "user" : noise_name, rate) != 0)
         rc = 1;
-    for (int i = 0; i < nruns; i++)
-        free(runs[i].plot);
-    quamo_clip_destroy(&plot_gt);
-    quamo_clip_destroy(&plot_noisy);
-    for (int i = 0; i < npaths; i++)
-        free(paths[i]);
-    free(paths);
-    free(clip_args);
     return rc;
 }
