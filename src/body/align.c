@@ -219,7 +219,9 @@ quamo_err quamo_align_solve(const quamo_body *body, const quamo_align_target *tg
         bone_target bt[9];
         int n = s_targets(off, tg, ks, j, start, bt);
         const double *base = tg->has_hint[j] ? tg->hint[j] : g[p];
-        if (n >= 2) {
+        if (tg->hint_only[j]) {
+            quamo_quat_copy(base, g[j]);
+        } else if (n >= 2) {
             /* main (centre) bone exact, left-right vector for the twist */
             int c = -1, l = -1, r = -1;
             for (int i = 0; i < n; i++) {
@@ -295,10 +297,9 @@ void quamo_align_residual(const quamo_body *body, const quamo_align_target *tg,
         v_sub(x[j], x[a], f);
         double nt = v_norm(t), nf = v_norm(f);
         if (nt < 1e-6 || nf < 1e-9) continue;
-        double c = v_dot(t, f) / (nt * nf);
-        if (c > 1) c = 1;
-        if (c < -1) c = -1;
-        double ang = acos(c) * RAD2DEG;
+        double cr[3];
+        v_cross(t, f, cr);
+        double ang = atan2(v_norm(cr), v_dot(t, f)) * RAD2DEG; /* accurate near 0 */
         sum += ang;
         if (ang > mx) mx = ang;
         n++;
