@@ -11,6 +11,8 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
+#include <zmq.h>
 
 #include "quamo/mcap.h"
 #include "quamo/msg.h"
@@ -323,6 +325,7 @@ int main(int argc, char **argv)
     for (int i = 0; i < n_subs; i++) {
         if (i) strcat(endpoints, ",");
         strncat(endpoints, subs[i], QUAMO_ENDPOINT_MAX - 1);
+        if (!strstr(subs[i], "://")) return bad("--sub %s: expected tcp://, ipc:// or inproc://", subs[i]);
     }
     quamo_signal_install();
     struct sigaction sa;
@@ -334,12 +337,30 @@ int main(int argc, char **argv)
     int rc = 0;
     ring g;
     memset(&g, 0, sizeof g);
-    quamo_sub *sub = quamo_sub_new(endpoints);
+    /* ZeroMQ applies a high-water mark to pipes made after it is set, and quamo_sub_new
+     * attaches at once: so the subscriber starts on a private inproc endpoint, takes a deep
+     * receive queue (a recorder must absorb scheduling stalls, not drop), and only then
+     * attaches to the real endpoints. */
+    char own[64];
+    snprintf(own, sizeof own, "@inproc://quamo-record-%d", (int)getpid());
+    quamo_sub *sub = quamo_sub_new(own);
     if (!sub) {
         fprintf(stderr, "quamo-record: %s\n", quamo_last_error());
         return 1;
     }
-    quamo_sub_set_hwm(sub, 100000);
+    quamo_sub_set_hwm(sub, 1000000);
+    for (int i = 0; i < n_subs; i++) {
+        const char *u = subs[i];
+        int bind = u[0] == '@';
+        if (u[0] == '@' || u[0] == '>') u++;
+        int zrc = bind ? zmq_bind(quamo_sub_socket(sub), u) : zmq_connect(quamo_sub_socket(sub), u);
+        if (zrc != 0) {
+            fprintf(stderr, "quamo-record: cannot %s '%s': %s\n", bind ? "bind" : "connect", u,
+                    zmq_strerror(zmq_errno()));
+            quamo_sub_destroy(&sub);
+            return 1;
+        }
+    }
     quamo_topic_opts topt;
     quamo_topic_opts_default(&topt);
     topt.policy = QUAMO_POLICY_QUEUE;
