@@ -11,6 +11,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
+#include <unistd.h>
 #include <zmq.h>
 
 #include "quamo/mcap.h"
@@ -150,6 +151,7 @@ int main(int argc, char **argv)
     if (!url) return bad("%s", "--pub URL is required");
     if (end_s >= 0 && end_s <= start_s) return bad("%s", "--end must be after --start");
 
+    int rc = 0;
     quamo_mcap_reader *r = quamo_mcap_reader_open(file, NULL);
     if (!r) {
         fprintf(stderr, "quamo-replay: %s\n", quamo_last_error());
@@ -168,23 +170,54 @@ int main(int argc, char **argv)
             fprintf(stderr, "quamo-replay: --realtime: SCHED_FIFO refused (%s); timing may suffer "
                             "on a busy machine\n", strerror(errno));
     }
-    int rc = 0;
     static uint64_t hist[HIST_BINS];
     uint64_t n_timed = 0, sent = 0, send_errors = 0;
     double max_late_us = 0;
     quamo_signal_install();
-    quamo_pub *pub = quamo_pub_new(url);
+    /* ZeroMQ copies the high-water mark into each bind/connect when it is made, and
+     * quamo_pub_new attaches at once: so the publisher starts on a private inproc endpoint,
+     * takes a deep send queue (a replay burst must not drop while the I/O thread waits for a
+     * core), and then attaches to the real endpoints (bare url = bind). */
+    char own[64], bound[QUAMO_ENDPOINT_MAX] = "";
+    snprintf(own, sizeof own, "inproc://quamo-replay-%d", (int)getpid());
+    quamo_pub *pub = quamo_pub_new(own);
     if (!pub) {
         fprintf(stderr, "quamo-replay: %s\n", quamo_last_error());
         quamo_mcap_reader_destroy(&r);
         return 1;
     }
-    quamo_pub_set_hwm(pub, fast ? 1000 : 100000);
+    quamo_pub_set_hwm(pub, fast ? 1000 : 1000000);
+    for (const char *p = url; *p;) {
+        size_t n = strcspn(p, ",");
+        char one[QUAMO_ENDPOINT_MAX];
+        if (n == 0 || n >= sizeof one) {
+            fprintf(stderr, "quamo-replay: --pub '%s': empty or too long endpoint\n", url);
+            rc = 1;
+            goto done;
+        }
+        memcpy(one, p, n);
+        one[n] = '\0';
+        p += n + (p[n] == ',');
+        const char *u = one;
+        int bind = u[0] != '>';
+        if (u[0] == '@' || u[0] == '>') u++;
+        void *sock = quamo_pub_socket(pub);
+        if ((bind ? zmq_bind(sock, u) : zmq_connect(sock, u)) != 0) {
+            fprintf(stderr, "quamo-replay: cannot %s '%s': %s\n", bind ? "bind" : "connect", u,
+                    zmq_strerror(zmq_errno()));
+            rc = 1;
+            goto done;
+        }
+        if (bind) {
+            size_t len = sizeof bound;
+            if (zmq_getsockopt(sock, ZMQ_LAST_ENDPOINT, bound, &len) != 0) bound[0] = '\0';
+        }
+    }
     if (fast) {
         int one = 1;
         zmq_setsockopt(quamo_pub_socket(pub), ZMQ_XPUB_NODROP, &one, sizeof one);
     }
-    if (!quiet) fprintf(stderr, "quamo-replay: endpoint %s\n", quamo_pub_endpoint(pub));
+    if (!quiet) fprintf(stderr, "quamo-replay: endpoint %s\n", bound[0] ? bound : url);
     if (wait_s > 0 && quamo_pub_wait_subscriber(pub, (int)(wait_s * 1000)) != QUAMO_OK) {
         if (!quamo_signal_stop_requested())
             fprintf(stderr, "quamo-replay: no subscriber within %.1f s (use --wait-sub 0 to "
