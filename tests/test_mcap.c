@@ -551,6 +551,114 @@ static void test_sigkill(void)
     quamo_mcap_reader_destroy(&r);
 }
 
+/* ---- a hand-built file in the style of other writers: bare messages outside chunks, a Channel
+ * inside a chunk, no MessageIndex, no summary ---- */
+typedef struct {
+    uint8_t b[4096];
+    size_t n;
+} bytes_out;
+static void bo_u8(bytes_out *o, uint8_t v) { o->b[o->n++] = v; }
+static void bo_le(bytes_out *o, uint64_t v, int k)
+{
+    for (int i = 0; i < k; i++) o->b[o->n++] = (uint8_t)(v >> (8 * i));
+}
+static void bo_str(bytes_out *o, const char *s)
+{
+    bo_le(o, strlen(s), 4);
+    memcpy(o->b + o->n, s, strlen(s));
+    o->n += strlen(s);
+}
+static size_t bo_begin(bytes_out *o, uint8_t op)
+{
+    bo_u8(o, op);
+    size_t at = o->n;
+    bo_le(o, 0, 8);
+    return at;
+}
+static void bo_end(bytes_out *o, size_t at)
+{
+    uint64_t len = o->n - at - 8;
+    for (int i = 0; i < 8; i++) o->b[at + i] = (uint8_t)(len >> (8 * i));
+}
+static void bo_channel(bytes_out *o, uint16_t id, const char *topic)
+{
+    size_t at = bo_begin(o, 0x04);
+    bo_le(o, id, 2);
+    bo_le(o, 0, 2);
+    bo_str(o, topic);
+    bo_str(o, "raw");
+    bo_le(o, 0, 4);
+    bo_end(o, at);
+}
+static void bo_message(bytes_out *o, uint16_t ch, uint32_t seq, uint64_t t)
+{
+    size_t at = bo_begin(o, 0x05);
+    bo_le(o, ch, 2);
+    bo_le(o, seq, 4);
+    bo_le(o, t, 8);
+    bo_le(o, t, 8);
+    bo_le(o, seq * 1000u, 4); /* payload: 4 bytes */
+    bo_end(o, at);
+}
+
+static void test_foreign_layout(void)
+{
+    bytes_out o = {.n = 0};
+    memcpy(o.b, "\x89MCAP0\r\n", 8);
+    o.n = 8;
+    size_t at = bo_begin(&o, 0x01);
+    bo_str(&o, "");
+    bo_str(&o, "hand");
+    bo_end(&o, at);
+    bo_channel(&o, 7, "bare");
+    bo_message(&o, 7, 1, 300);
+    bo_message(&o, 7, 2, 100);
+    bytes_out inner = {.n = 0};
+    bo_channel(&inner, 9, "chunked");
+    bo_message(&inner, 9, 3, 200);
+    bo_message(&inner, 9, 4, 50);
+    at = bo_begin(&o, 0x06);
+    bo_le(&o, 50, 8);
+    bo_le(&o, 200, 8);
+    bo_le(&o, inner.n, 8);
+    bo_le(&o, 0, 4); /* no CRC */
+    bo_str(&o, "");
+    bo_le(&o, inner.n, 8);
+    memcpy(o.b + o.n, inner.b, inner.n);
+    o.n += inner.n;
+    bo_end(&o, at);
+    at = bo_begin(&o, 0x0F);
+    bo_le(&o, 0, 4);
+    bo_end(&o, at);
+    at = bo_begin(&o, 0x02);
+    bo_le(&o, 0, 8);
+    bo_le(&o, 0, 8);
+    bo_le(&o, 0, 4);
+    bo_end(&o, at);
+    memcpy(o.b + o.n, "\x89MCAP0\r\n", 8);
+    o.n += 8;
+    quamo_mcap_reader *r = quamo_mcap_reader_open_memory(o.b, o.n, "hand.mcap", NULL);
+    CHECK(r != NULL, "open hand-built file: %s", quamo_last_error());
+    if (!r) return;
+    CHECK(!quamo_mcap_reader_indexed(r) && quamo_mcap_reader_warning(r)[0] == '\0',
+          "no summary (summary_start 0) is not a warning: '%s'", quamo_mcap_reader_warning(r));
+    CHECK(quamo_mcap_reader_info(r).message_count == 4, "4 messages counted (%llu)",
+          (unsigned long long)quamo_mcap_reader_info(r).message_count);
+    quamo_mcap_message m;
+    uint32_t order[4] = {0};
+    int n = 0;
+    while (n < 4 && quamo_mcap_reader_next(r, &m) == 1) order[n++] = m.sequence;
+    CHECK(n == 4 && order[0] == 4 && order[1] == 2 && order[2] == 3 && order[3] == 1,
+          "bare and chunked messages merged in log-time order: %u %u %u %u", order[0], order[1],
+          order[2], order[3]);
+    const char *want[] = {"chunked"};
+    quamo_mcap_reader_set_filter(r, 0, UINT64_MAX, want, 1);
+    n = 0;
+    while (quamo_mcap_reader_next(r, &m) == 1) n += strcmp(m.channel->topic, "chunked") == 0 ? 1 : 100;
+    CHECK(n == 2, "topic filter on a channel defined inside a chunk (%d)", n);
+    quamo_mcap_reader_destroy(&r);
+}
+
 int main(void)
 {
     snprintf(s_dir, sizeof s_dir, "/tmp/quamo_test_mcap_XXXXXX");
@@ -573,6 +681,7 @@ int main(void)
     }
     printf("truncation: %ld byte offsets tested\n", offsets);
     test_corruption();
+    test_foreign_layout();
     test_time_flush();
     test_sigkill();
     char cmd[300];

@@ -945,15 +945,16 @@ static quamo_err s_scan(quamo_mcap_reader *r, int footer_missing)
     }
     if (!clean && at == r->size && !stop[0])
         snprintf(stop, sizeof stop, "the file ends at byte %" PRIu64 " without DataEnd", at);
-    /* The last chunk's MessageIndex run may be cut short: take back what its records counted
-     * and count the chunk from its body instead. */
+    /* A chunk whose MessageIndex run may be cut short (the last one of a truncated file) or
+     * missing (other writers): take back what its records counted and count its body. */
     for (size_t i = 0; i < r->n_segs; i++) {
         segment *s = &r->segs[i];
         if (s->bare) continue;
-        if (s->index_complete) {
-            s->has_messages = s->n_chan > 0;
+        if (s->index_complete && s->n_chan > 0) {
+            s->has_messages = 1;
             continue;
         }
+        /* else: its MessageIndex run may be cut short, or the writer wrote none */
         for (size_t k = 0; k < s->n_chan; k++) {
             rchannel *rc = s_channel(r, r->seg_chans[s->chan_at + k]);
             if (rc) rc->count -= r->seg_chan_counts[s->chan_at + k];
