@@ -14,6 +14,7 @@
 #define QUAMO_LEARN_H
 
 #include "quamo/common.h"
+#include "quamo/clip.h"
 #include "quamo/filter.h"
 
 #include <stdint.h>
@@ -105,6 +106,57 @@ void quamo_learn_track_reset(quamo_learn_track *track);
 int quamo_learn_track_step(quamo_learn_runner *runner, quamo_learn_track *track,
                            const quamo_pose *ref, double dt_s, const quamo_filter_config *cfg,
                            quamo_pose *out);
+
+/* ------------------------------------------------------------------ training ----------- */
+
+#include <stdio.h>
+
+/* What quamo_learn_train does (docs/learn.md). Defaults: quamo_learn_train_options_default. */
+typedef struct {
+    const char *const *clips; /* mocap files or folders; n_clips = 0: the TRAIN split */
+    int n_clips;
+    const char *data_dir;        /* NULL: quamo_default_data_dir() */
+    const char *validation_clip; /* NULL: the VALIDATION split's clip */
+    double validation_rate_hz;   /* 25 */
+    const char *out_path;        /* final weights ("quamo_weights.qmw") */
+    const char *checkpoint_path; /* NULL: out_path + ".ckpt"; written after every epoch */
+    int resume;                  /* 1: continue from the checkpoint when it exists */
+    long stop_after_steps;       /* > 0: stop (checkpoint and weights written) at this step */
+    int epochs, warmup_epochs, batches_per_epoch; /* 12, 2 (detached state), 40 */
+    int batch, frames;           /* sequences per batch, frames per rollout: 16, 100 */
+    int ctrl_width, init_width;  /* 512, 128 */
+    uint64_t seed;               /* 1: everything (init, data, noise) follows from it */
+    double lr, weight_decay, clip_norm;   /* AdamW 5e-4 (cosine to 10 %), 0.02, 0.8 */
+    double w_kp, w_root, w_acc;           /* loss weights 1, 1, 4 */
+    double rate_min_hz, rate_max_hz;      /* frame rate drawn per sequence: 20..60 */
+    double mirror_prob;                   /* 0.5 */
+    int progress;                /* 1: progress bar on stderr */
+    FILE *log;                   /* one line per epoch also goes here (may be NULL) */
+} quamo_learn_train_options;
+
+typedef struct {
+    int clips;
+    double train_seconds_of_motion;
+    long steps, resumed_step;
+    double seconds, seconds_per_batch;
+    double final_loss, final_kp_mm, final_acc_mm;
+    double val_mpjpe_mm, val_accel, val_raw_mpjpe_mm, val_raw_accel; /* first preset */
+} quamo_learn_train_report;
+
+void quamo_learn_train_options_default(quamo_learn_train_options *opt);
+
+/* Trains both nets and writes opt->out_path (and the checkpoint after every epoch); prints
+ * one line per epoch on stdout. Deterministic for opt->seed (and the OpenBLAS thread count).
+ * Returns QUAMO_OK or an error with quamo_last_error set. */
+quamo_err quamo_learn_train(const quamo_learn_train_options *opt,
+                            quamo_learn_train_report *report);
+
+/* Runs the learned filter over input as quamo-eval drives a method: a dropped frame holds the
+ * output, a present frame steps over the time since the last present one, a gap over 1 s
+ * restarts the track. cfg = NULL: quamo_filter_config_default. NULL on failure.
+ * Caller owns the result. */
+quamo_clip *quamo_learn_run_clip(const quamo_learn_model *model, const quamo_clip *input,
+                                 const quamo_filter_config *cfg);
 
 /* Timings (median microseconds on the calling thread; pin it and limit OpenBLAS threads for
  * one-core figures): ControlNet forward at batch 1 with the library's kernel and with OpenBLAS

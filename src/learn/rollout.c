@@ -73,7 +73,7 @@ static void s_pose_of_state(const quamo_filter_state *st, double root[3], double
 learn_loss learn_rollout_forward(learn_rollout *r, const double *cp, const double *ip)
 {
     const int B = r->B, T = r->T;
-    learn_loss L = {0, 0, 0, 0};
+    learn_loss L = {0, 0, 0, 0, 0, 0};
     /* frame 0: raw reference; frame 1: InitNet */
     for (int b = 0; b < B; b++) {
         const quamo_pose *p0 = &r->ref[(size_t)b * T];
@@ -161,6 +161,32 @@ learn_loss learn_rollout_forward(learn_rollout *r, const double *cp, const doubl
                         r->dpos[ii][j][k] += c * gsc;
                         r->dpos[ii][0][k] -= c * gsc;
                     }
+                }
+        }
+    }
+    /* the noisy input's own errors, for scale (positions in dpos-free scratch: recomputed) */
+    for (int b = 0; b < B; b++) {
+        double prev[2][J][3];
+        for (int t = 0; t < T; t++) {
+            size_t i = (size_t)b * T + (size_t)t;
+            double p[J][3];
+            learn_fk(NULL, r->ref[i].root, r->ref[i].rot, p);
+            for (int j = 1; j < J; j++)
+                for (int k = 0; k < 3; k++) {
+                    double rel = p[j][k] - p[0][k];
+                    if (t >= 1)
+                        L.raw_kp_mm += 1000.0 * fabs(rel - (r->gt_pos[i][j][k] - r->gt_pos[i][0][k])) / nkp;
+                    if (t >= 2) {
+                        double a = prev[0][j][k] - 2.0 * prev[1][j][k] + rel, ag = 0.0;
+                        for (int o = -2; o <= 0; o++) {
+                            double c = o == -1 ? -2.0 : 1.0;
+                            size_t ii = (size_t)((long)i + o);
+                            ag += c * (r->gt_pos[ii][j][k] - r->gt_pos[ii][0][k]);
+                        }
+                        L.raw_acc_mm += 1000.0 * fabs(a - ag) / nacc;
+                    }
+                    prev[0][j][k] = prev[1][j][k];
+                    prev[1][j][k] = rel;
                 }
         }
     }

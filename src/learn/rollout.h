@@ -17,6 +17,7 @@
 
 typedef struct {
     double total, kp_mm, root_mm, acc_mm;
+    double raw_kp_mm, raw_acc_mm; /* the same terms for the noisy input itself (diagnostic) */
 } learn_loss;
 
 typedef struct {

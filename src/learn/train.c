@@ -1,0 +1,584 @@
+/* quamo_learn_train: ControlNet + InitNet by backpropagation through 100-frame rollouts of the
+ * filter and forward kinematics, on SMPL-24 windows of the TRAIN clips with the estimator-noise
+ * model (preset, seed and frame rate drawn per sequence) and left-right mirroring; AdamW with
+ * global-norm gradient clipping; detached warm-up epochs; checkpoints (resumable, deterministic
+ * for a seed); validation on the VALIDATION clip. */
+#include "learn/rollout.h"
+
+#include "quamo/metrics.h"
+#include "quamo/mocap.h"
+#include "quamo/noise.h"
+#include "quamo/quat.h"
+#include "quamo/splits.h"
+
+#include <errno.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+#include <unistd.h>
+#include <zlib.h>
+
+void quamo_learn_train_options_default(quamo_learn_train_options *o)
+{
+    memset(o, 0, sizeof *o);
+    o->out_path = "quamo_weights.qmw";
+    o->epochs = 12;
+    o->warmup_epochs = 2;
+    o->batches_per_epoch = 40;
+    o->batch = 16;
+    o->frames = 100;
+    o->ctrl_width = 512;
+    o->init_width = 128;
+    o->seed = 1;
+    o->lr = 5e-4;
+    o->weight_decay = 0.02;
+    o->clip_norm = 0.8;
+    o->w_kp = 1.0;
+    o->w_root = 1.0;
+    o->w_acc = 4.0;
+    o->rate_min_hz = 20.0;
+    o->rate_max_hz = 60.0;
+    o->mirror_prob = 0.5;
+    o->validation_rate_hz = 25.0;
+}
+
+/* ------------------------------------------------------------------ data ---------------- */
+
+typedef struct {
+    quamo_clip **clips;
+    int n;
+    double *dur; /* seconds */
+    double total;
+} s_data;
+
+static void s_data_free(s_data *d)
+{
+    for (int i = 0; i < d->n; i++) quamo_clip_destroy(&d->clips[i]);
+    free(d->clips);
+    free(d->dur);
+    memset(d, 0, sizeof *d);
+}
+
+static quamo_err s_data_add_path(s_data *d, const char *path, double min_dur)
+{
+    char **files = NULL;
+    int count = 0;
+    if (quamo_mocap_list(path, &files, &count) != 0)
+        return quamo_fail(QUAMO_ERR_NOT_FOUND, "%s", quamo_last_error());
+    quamo_err err = QUAMO_OK;
+    for (int i = 0; i < count && err == QUAMO_OK; i++) {
+        quamo_clip *c = quamo_mocap_load(files[i]);
+        if (!c) {
+            err = quamo_fail(QUAMO_ERR_PARSE, "%s", quamo_last_error());
+            break;
+        }
+        double dur = c->time_s[c->frames - 1] - c->time_s[0];
+        if (dur < min_dur) { /* too short for one window at the highest rate */
+            quamo_clip_destroy(&c);
+            continue;
+        }
+        quamo_clip **nc = realloc(d->clips, (size_t)(d->n + 1) * sizeof *nc);
+        double *nd = realloc(d->dur, (size_t)(d->n + 1) * sizeof *nd);
+        if (nc) d->clips = nc;
+        if (nd) d->dur = nd;
+        if (!nc || !nd) {
+            quamo_clip_destroy(&c);
+            err = quamo_fail(QUAMO_ERR_NOMEM, "train: no memory for clips");
+            break;
+        }
+        d->clips[d->n] = c;
+        d->dur[d->n] = dur;
+        d->total += dur;
+        d->n++;
+    }
+    quamo_mocap_list_free(&files, count);
+    return err;
+}
+
+/* Pose of clip at time t (seconds from its start): slerp/lerp between the bracketing frames. */
+static void s_sample_pose(const quamo_clip *c, double t, quamo_pose *p)
+{
+    double t0 = c->time_s[0] + t;
+    int lo = 0, hi = c->frames - 1;
+    while (hi - lo > 1) {
+        int mid = (lo + hi) / 2;
+        if (c->time_s[mid] <= t0)
+            lo = mid;
+        else
+            hi = mid;
+    }
+    double span = c->time_s[hi] - c->time_s[lo];
+    double a = span > 0 ? (t0 - c->time_s[lo]) / span : 0.0;
+    if (a < 0) a = 0;
+    if (a > 1) a = 1;
+    const quamo_pose *p0 = &c->poses[lo], *p1 = &c->poses[hi];
+    for (int k = 0; k < 3; k++) p->root[k] = (1 - a) * p0->root[k] + a * p1->root[k];
+    for (int j = 0; j < QUAMO_SMPL_JOINTS; j++) quamo_quat_slerp(p0->rot[j], p1->rot[j], a, p->rot[j]);
+}
+
+/* Fills sequence b of the rollout from the draw of rng: a window of T frames of a clip
+ * (chosen in proportion to duration) at a rate drawn in [rate_min, rate_max], mirrored with
+ * mirror_prob, and its noisy version from a preset and seed drawn too. */
+static void s_fill_sequence(learn_rollout *r, int b, const s_data *d,
+                            const quamo_learn_train_options *o, unsigned long long *rng)
+{
+    const int T = r->T;
+    double rate = 0, t0 = 0;
+    int ci = 0;
+    for (int tries = 0; tries < 1000; tries++) {
+        double u = learn_rng_uniform(rng) * d->total;
+        ci = 0;
+        while (ci < d->n - 1 && u >= d->dur[ci]) u -= d->dur[ci++];
+        rate = o->rate_min_hz + (o->rate_max_hz - o->rate_min_hz) * learn_rng_uniform(rng);
+        double need = (T - 1) / rate;
+        if (need > d->dur[ci]) {
+            rate = (T - 1) / d->dur[ci] * 1.0001; /* a short clip: the slowest rate that fits */
+            if (rate > o->rate_max_hz) continue;
+            need = (T - 1) / rate;
+        }
+        t0 = learn_rng_uniform(rng) * (d->dur[ci] - need);
+        break;
+    }
+    int mirror = learn_rng_uniform(rng) < o->mirror_prob;
+    const char *const *presets = quamo_noise_preset_names();
+    int np = 0;
+    while (presets[np]) np++;
+    quamo_noise_params np_params;
+    quamo_noise_preset(presets[(int)(learn_rng_uniform(rng) * np) % np], &np_params);
+    quamo_noise_state ns;
+    quamo_noise_init(&ns, &np_params, learn_rng_next(rng));
+    double dt = 1.0 / rate;
+    r->dt[b] = dt;
+    for (int t = 0; t < T; t++) {
+        size_t i = (size_t)b * T + (size_t)t;
+        quamo_pose gt;
+        s_sample_pose(d->clips[ci], t0 + t * dt, &gt);
+        if (mirror) quamo_pose_mirror(&gt, &gt);
+        learn_fk(NULL, gt.root, gt.rot, r->gt_pos[i]);
+        int present = quamo_noise_next(&ns, &gt, t == 0 ? 0.0 : dt, &r->ref[i]);
+        r->present[i] = (unsigned char)(present || t < 2);
+        for (int j = 0; j < QUAMO_SMPL_JOINTS; j++) quamo_quat_normalize(r->ref[i].rot[j], r->ref[i].rot[j]);
+    }
+}
+
+/* ------------------------------------------------------------------ validation ---------- */
+
+/* Runs the model over input as quamo_method_run drives a method without predict: absent
+ * frames hold the output, a present frame steps over the time since the last present one,
+ * a gap over 1 s restarts the track. Returns the output clip or NULL. Caller owns it. */
+quamo_clip *quamo_learn_run_clip(const quamo_learn_model *m, const quamo_clip *input,
+                                 const quamo_filter_config *cfg)
+{
+    quamo_learn_runner *r = quamo_learn_runner_new(m, 1);
+    quamo_clip *out = quamo_clip_copy(input);
+    if (!r || !out) {
+        quamo_learn_runner_destroy(&r);
+        quamo_clip_destroy(&out);
+        return NULL;
+    }
+    quamo_learn_track tr;
+    quamo_learn_track_reset(&tr);
+    int first = -1, last = -1;
+    for (int t = 0; t < input->frames; t++) {
+        out->present[t] = 1;
+        if (!input->present[t]) {
+            if (last >= 0) out->poses[t] = out->poses[last];
+            continue;
+        }
+        double dt = last >= 0 ? input->time_s[t] - input->time_s[last] : 0.0;
+        if (last >= 0 && dt > 1.0) quamo_learn_track_reset(&tr);
+        if (quamo_learn_track_step(r, &tr, &input->poses[t], dt > 0 ? dt : 1.0 / input->rate_hz,
+                                   cfg, &out->poses[t]) != 0) {
+            quamo_learn_runner_destroy(&r);
+            quamo_clip_destroy(&out);
+            return NULL;
+        }
+        if (first < 0) first = t;
+        last = t;
+    }
+    for (int t = 0; t < first; t++) out->poses[t] = out->poses[first];
+    quamo_learn_runner_destroy(&r);
+    return out;
+}
+
+typedef struct {
+    quamo_clip *gt[2], *noisy[2]; /* per preset */
+    int n;
+} s_val;
+
+static void s_val_free(s_val *v)
+{
+    for (int i = 0; i < 2; i++) {
+        quamo_clip_destroy(&v->gt[i]);
+        quamo_clip_destroy(&v->noisy[i]);
+    }
+}
+
+static int s_val_metrics(const quamo_learn_model *m, const s_val *v, int which,
+                         quamo_metrics_result *res, quamo_metrics_result *raw)
+{
+    quamo_metrics acc, accr;
+    quamo_metrics_reset(&acc);
+    quamo_metrics_reset(&accr);
+    quamo_clip *o = quamo_learn_run_clip(m, v->noisy[which], NULL);
+    if (!o) return -1;
+    quamo_metrics_add_clip(&acc, v->gt[which], o, NULL);
+    quamo_metrics_finish(&acc, res);
+    if (raw) {
+        quamo_clip *h = quamo_clip_copy(v->noisy[which]);
+        int last = -1;
+        for (int t = 0; h && t < h->frames; t++) {
+            if (h->present[t]) last = t;
+            else if (last >= 0) h->poses[t] = h->poses[last];
+            h->present[t] = 1;
+        }
+        if (h) quamo_metrics_add_clip(&accr, v->gt[which], h, NULL);
+        quamo_metrics_finish(&accr, raw);
+        quamo_clip_destroy(&h);
+    }
+    quamo_clip_destroy(&o);
+    return 0;
+}
+
+/* ------------------------------------------------------------------ checkpoint ---------- */
+
+#define C_MAGIC "QMOC"
+#define C_VERSION 1u
+#define C_HEADER 64u
+
+typedef struct {
+    uint64_t step;
+    size_t n;
+    double *p, *m, *v;
+} s_opt;
+
+static quamo_err s_ckpt_save(const char *path, const quamo_learn_train_options *o,
+                             const s_opt *opt, const quamo_learn_limits *lim)
+{
+    char tmp[4096];
+    if ((size_t)snprintf(tmp, sizeof tmp, "%s.tmp.%ld", path, (long)getpid()) >= sizeof tmp)
+        return quamo_fail(QUAMO_ERR_INVALID, "%s: path too long", path);
+    unsigned char h[C_HEADER];
+    memset(h, 0, sizeof h);
+    memcpy(h, C_MAGIC, 4);
+    uint32_t u32[6] = {C_VERSION, (uint32_t)o->ctrl_width, (uint32_t)o->init_width,
+                       (uint32_t)o->batch, (uint32_t)o->frames, 0};
+    memcpy(h + 4, u32, sizeof u32);
+    uint64_t u64[4] = {o->seed, opt->step, (uint64_t)opt->n, sizeof *lim};
+    memcpy(h + 28, u64, sizeof u64);
+    FILE *f = fopen(tmp, "wb");
+    if (!f) return quamo_fail(QUAMO_ERR_IO, "%s: cannot create: %s", tmp, strerror(errno));
+    uLong crc = crc32(0L, Z_NULL, 0);
+    crc = crc32(crc, h, C_HEADER);
+    crc = crc32(crc, (const Bytef *)lim, sizeof *lim);
+    int ok = fwrite(h, 1, C_HEADER, f) == C_HEADER && fwrite(lim, sizeof *lim, 1, f) == 1;
+    const double *arr[3] = {opt->p, opt->m, opt->v};
+    for (int a = 0; a < 3 && ok; a++) {
+        ok = fwrite(arr[a], sizeof(double), opt->n, f) == opt->n;
+        crc = crc32(crc, (const Bytef *)arr[a], (uInt)(opt->n * sizeof(double)));
+    }
+    uint32_t c = (uint32_t)crc;
+    ok = ok && fwrite(&c, 4, 1, f) == 1 && fflush(f) == 0 && fsync(fileno(f)) == 0;
+    if (fclose(f) != 0) ok = 0;
+    if (!ok || rename(tmp, path) != 0) {
+        unlink(tmp);
+        return quamo_fail(QUAMO_ERR_IO, "%s: write failed", path);
+    }
+    return QUAMO_OK;
+}
+
+static quamo_err s_ckpt_load(const char *path, const quamo_learn_train_options *o, s_opt *opt,
+                             quamo_learn_limits *lim)
+{
+    FILE *f = fopen(path, "rb");
+    if (!f) return quamo_fail(QUAMO_ERR_IO, "%s: cannot open: %s", path, strerror(errno));
+    unsigned char h[C_HEADER];
+    quamo_err err = QUAMO_OK;
+    if (fread(h, 1, C_HEADER, f) != C_HEADER) {
+        err = quamo_fail(QUAMO_ERR_TRUNCATED, "%s: truncated header", path);
+        goto done;
+    }
+    uint32_t u32[6];
+    uint64_t u64[4];
+    memcpy(u32, h + 4, sizeof u32);
+    memcpy(u64, h + 28, sizeof u64);
+    if (memcmp(h, C_MAGIC, 4) != 0 || u32[0] != C_VERSION) {
+        err = quamo_fail(QUAMO_ERR_VERSION, "%s: not a version-%u quamo checkpoint", path,
+                         C_VERSION);
+        goto done;
+    }
+    if (u32[1] != (uint32_t)o->ctrl_width || u32[2] != (uint32_t)o->init_width ||
+        u32[3] != (uint32_t)o->batch || u32[4] != (uint32_t)o->frames || u64[0] != o->seed ||
+        u64[2] != opt->n || u64[3] != sizeof *lim) {
+        err = quamo_fail(QUAMO_ERR_INVALID,
+                         "%s: made with width %u/%u, batch %u, frames %u, seed %llu; this run "
+                         "has %d/%d, %d, %d, %llu",
+                         path, u32[1], u32[2], u32[3], u32[4], (unsigned long long)u64[0],
+                         o->ctrl_width, o->init_width, o->batch, o->frames,
+                         (unsigned long long)o->seed);
+        goto done;
+    }
+    uLong crc = crc32(crc32(0L, Z_NULL, 0), h, C_HEADER);
+    quamo_learn_limits l;
+    uint32_t c;
+    int ok = fread(&l, sizeof l, 1, f) == 1;
+    crc = crc32(crc, (const Bytef *)&l, sizeof l);
+    double *arr[3] = {opt->p, opt->m, opt->v};
+    for (int a = 0; a < 3 && ok; a++) {
+        ok = fread(arr[a], sizeof(double), opt->n, f) == opt->n;
+        crc = crc32(crc, (const Bytef *)arr[a], (uInt)(opt->n * sizeof(double)));
+    }
+    ok = ok && fread(&c, 4, 1, f) == 1;
+    if (!ok) {
+        err = quamo_fail(QUAMO_ERR_TRUNCATED, "%s: truncated", path);
+        goto done;
+    }
+    if (c != (uint32_t)crc) {
+        err = quamo_fail(QUAMO_ERR_CRC, "%s: CRC32 mismatch (file corrupt)", path);
+        goto done;
+    }
+    *lim = l;
+    opt->step = u64[1];
+done:
+    fclose(f);
+    return err;
+}
+
+/* ------------------------------------------------------------------ the loop ------------ */
+
+static double s_now(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + (double)ts.tv_nsec * 1e-9;
+}
+
+static void s_fmt_time(double s, char *buf, size_t n)
+{
+    if (!(s >= 0) || s > 1e7) s = 0;
+    snprintf(buf, n, "%d:%02d", (int)s / 60, (int)s % 60);
+}
+
+/* Weight decay applies to the weight matrices only (not LayerNorm gains or biases). */
+static int s_decayed(const learn_mlp_shape *s, size_t k)
+{
+    return (k >= s->w1 && k < s->b1) || (k >= s->w2 && k < s->b2) || (k >= s->wh && k < s->bh);
+}
+
+static void s_export(const s_opt *opt, const learn_mlp_shape *cs, quamo_learn_model *m)
+{
+    for (size_t k = 0; k < cs->n_params; k++) m->ctrl_w[k] = (float)opt->p[k];
+    for (size_t k = 0; k < m->init.n_params; k++) m->init_w[k] = (float)opt->p[cs->n_params + k];
+}
+
+quamo_err quamo_learn_train(const quamo_learn_train_options *o, quamo_learn_train_report *rep)
+{
+    quamo_err err = QUAMO_OK;
+    s_data data = {0};
+    s_val val = {0};
+    learn_rollout roll;
+    int roll_ok = 0;
+    s_opt opt = {0};
+    double *grad = NULL;
+    quamo_learn_model *model = NULL;
+    char ckpt[4096];
+    memset(rep, 0, sizeof *rep);
+    if (o->epochs < 1 || o->warmup_epochs < 0 || o->batches_per_epoch < 1 || o->batch < 1 ||
+        o->frames < 3 || !(o->lr > 0) || !(o->rate_min_hz > 0) ||
+        !(o->rate_max_hz >= o->rate_min_hz) || !o->out_path)
+        return quamo_fail(QUAMO_ERR_INVALID, "train: bad options");
+    snprintf(ckpt, sizeof ckpt, "%s", o->checkpoint_path ? o->checkpoint_path : "");
+    if (!o->checkpoint_path) snprintf(ckpt, sizeof ckpt, "%s.ckpt", o->out_path);
+
+    /* clips */
+    double min_dur = (o->frames - 1) / o->rate_max_hz;
+    if (o->n_clips > 0) {
+        for (int i = 0; i < o->n_clips && err == QUAMO_OK; i++)
+            err = s_data_add_path(&data, o->clips[i], min_dur);
+    } else {
+        char **files = NULL;
+        int count = 0, missing = 0;
+        if (quamo_split_list(QUAMO_SPLIT_TRAIN, o->data_dir, &files, &count, &missing) != 0) {
+            err = quamo_fail(QUAMO_ERR_NOMEM, "train: cannot list the TRAIN split");
+        }
+        for (int i = 0; i < count && err == QUAMO_OK; i++)
+            err = s_data_add_path(&data, files[i], min_dur);
+        quamo_split_free(&files, count);
+    }
+    if (err != QUAMO_OK) goto done;
+    if (data.n == 0) {
+        err = quamo_fail(QUAMO_ERR_NOT_FOUND, "train: no clip of at least %.2f s found (TRAIN "
+                                              "split under %s, or --clips)",
+                         min_dur, o->data_dir ? o->data_dir : quamo_default_data_dir());
+        goto done;
+    }
+    rep->clips = data.n;
+    rep->train_seconds_of_motion = data.total;
+
+    /* validation: the VALIDATION clip (or o->validation_clip) at the validation rate */
+    {
+        char **files = NULL;
+        int count = 0, missing = 0;
+        const char *vpath = o->validation_clip;
+        if (!vpath && quamo_split_list(QUAMO_SPLIT_VALIDATION, o->data_dir, &files, &count,
+                                       &missing) == 0 && count > 0)
+            vpath = files[0];
+        if (vpath) {
+            quamo_clip *c = quamo_mocap_load(vpath);
+            quamo_clip *rs = c ? quamo_clip_resample(c, o->validation_rate_hz) : NULL;
+            const char *const *presets = quamo_noise_preset_names();
+            for (int p = 0; rs && p < 2 && presets[p]; p++) {
+                quamo_noise_params np;
+                quamo_noise_preset(presets[p], &np);
+                val.gt[p] = quamo_clip_copy(rs);
+                val.noisy[p] = quamo_noise_clip(rs, &np, 1000 + (uint64_t)p, NULL);
+                if (val.gt[p] && val.noisy[p]) val.n = p + 1;
+            }
+            quamo_clip_destroy(&c);
+            quamo_clip_destroy(&rs);
+        }
+        quamo_split_free(&files, count);
+    }
+
+    /* model, parameters, optimizer */
+    model = quamo_learn_model_new(o->ctrl_width, o->init_width, NULL, o->seed);
+    if (!model) {
+        err = QUAMO_ERR_INVALID;
+        goto done;
+    }
+    const learn_mlp_shape *cs = &model->ctrl, *is = &model->init;
+    opt.n = cs->n_params + is->n_params;
+    opt.p = malloc(opt.n * sizeof(double));
+    opt.m = calloc(opt.n, sizeof(double));
+    opt.v = calloc(opt.n, sizeof(double));
+    grad = malloc(opt.n * sizeof(double));
+    if (!opt.p || !opt.m || !opt.v || !grad ||
+        learn_rollout_alloc(&roll, cs, is, &model->lim, o->batch, o->frames) != 0) {
+        err = quamo_fail(QUAMO_ERR_NOMEM, "train: no memory");
+        goto done;
+    }
+    roll_ok = 1;
+    roll.w_kp = o->w_kp;
+    roll.w_root = o->w_root;
+    roll.w_acc = o->w_acc;
+    for (size_t k = 0; k < cs->n_params; k++) opt.p[k] = model->ctrl_w[k];
+    for (size_t k = 0; k < is->n_params; k++) opt.p[cs->n_params + k] = model->init_w[k];
+    if (o->resume && access(ckpt, F_OK) == 0) {
+        err = s_ckpt_load(ckpt, o, &opt, &model->lim);
+        if (err != QUAMO_OK) goto done;
+        roll.lim = model->lim;
+        rep->resumed_step = (long)opt.step;
+    }
+
+    const uint64_t total = (uint64_t)o->epochs * (uint64_t)o->batches_per_epoch;
+    const double b1 = 0.9, b2 = 0.999, eps = 1e-8;
+    double t_start = s_now(), ema = NAN;
+    uint64_t step0 = opt.step;
+    learn_loss last = {0, 0, 0, 0, 0, 0};
+    while (opt.step < total) {
+        if (o->stop_after_steps > 0 && opt.step >= (uint64_t)o->stop_after_steps) {
+            err = s_ckpt_save(ckpt, o, &opt, &model->lim);
+            if (err != QUAMO_OK) goto done;
+            break;
+        }
+        int epoch = (int)(opt.step / (uint64_t)o->batches_per_epoch);
+        int detach = epoch < o->warmup_epochs;
+        /* the batch is a function of (seed, step) alone: resuming replays the same data */
+        unsigned long long rng = o->seed * 0x9E3779B97F4A7C15ULL + (opt.step + 1) * 0xD1B54A32D192ED03ULL;
+        for (int b = 0; b < o->batch; b++) s_fill_sequence(&roll, b, &data, o, &rng);
+        last = learn_rollout_forward(&roll, opt.p, opt.p + cs->n_params);
+        memset(grad, 0, opt.n * sizeof(double));
+        if (learn_rollout_backward(&roll, opt.p, opt.p + cs->n_params, detach, grad,
+                                   grad + cs->n_params) != 0) {
+            err = quamo_fail(QUAMO_ERR_NOMEM, "train: no memory");
+            goto done;
+        }
+        double g2 = 0;
+        for (size_t k = 0; k < opt.n; k++) g2 += grad[k] * grad[k];
+        double gn = sqrt(g2);
+        if (!isfinite(gn) || !isfinite(last.total)) {
+            err = quamo_fail(QUAMO_ERR_INVALID, "train: non-finite loss or gradient at step %llu",
+                             (unsigned long long)opt.step);
+            goto done;
+        }
+        double sc = gn > o->clip_norm ? o->clip_norm / gn : 1.0;
+        /* cosine decay to 10 % of lr over the run */
+        double prog = (double)opt.step / (double)total;
+        double lr = o->lr * (0.1 + 0.9 * 0.5 * (1.0 + cos(M_PI * prog)));
+        opt.step++;
+        double bc1 = 1.0 - pow(b1, (double)opt.step), bc2 = 1.0 - pow(b2, (double)opt.step);
+        for (size_t k = 0; k < opt.n; k++) {
+            double g = grad[k] * sc;
+            opt.m[k] = b1 * opt.m[k] + (1 - b1) * g;
+            opt.v[k] = b2 * opt.v[k] + (1 - b2) * g * g;
+            int dec = k < cs->n_params ? s_decayed(cs, k) : s_decayed(is, k - cs->n_params);
+            if (dec) opt.p[k] -= lr * o->weight_decay * opt.p[k];
+            opt.p[k] -= lr * (opt.m[k] / bc1) / (sqrt(opt.v[k] / bc2) + eps);
+        }
+        ema = isnan(ema) ? last.total : 0.95 * ema + 0.05 * last.total;
+        double el = s_now() - t_start;
+        double per = el / (double)(opt.step - step0);
+        char eta[32], elapsed[32];
+        s_fmt_time(per * (double)(total - opt.step), eta, sizeof eta);
+        s_fmt_time(el, elapsed, sizeof elapsed);
+        if (o->progress) {
+            int w = 30, fill = (int)(w * (double)opt.step / (double)total);
+            fprintf(stderr, "\r[%.*s%*s] %llu/%llu ep %d%s loss %.2f (kp %.1f root %.1f acc %.2f mm) "
+                            "%.2f s/batch ETA %s ",
+                    fill, "##############################", w - fill, "",
+                    (unsigned long long)opt.step, (unsigned long long)total, epoch + 1,
+                    detach ? " warm-up" : "", ema, last.kp_mm, last.root_mm, last.acc_mm, per, eta);
+            fflush(stderr);
+        }
+        if (opt.step % (uint64_t)o->batches_per_epoch == 0 || opt.step == total) {
+            s_export(&opt, cs, model);
+            quamo_metrics_result vr[2] = {{0}}, raw[2] = {{0}};
+            for (int p = 0; p < val.n; p++) s_val_metrics(model, &val, p, &vr[p], &raw[p]);
+            if (val.n > 0) {
+                rep->val_mpjpe_mm = vr[0].mpjpe_mm;
+                rep->val_accel = vr[0].accel_mm_f2;
+                rep->val_raw_mpjpe_mm = raw[0].mpjpe_mm;
+                rep->val_raw_accel = raw[0].accel_mm_f2;
+            }
+            char line[768];
+            snprintf(line, sizeof line,
+                     "epoch %d/%d step %llu%s: loss %.3f (batch: kp %.2f root %.2f acc %.3f mm; input kp %.2f acc %.3f) "
+                     "|g| %.3g lr %.2g | val %s MPJPE %.1f Accel %.2f (raw %.1f / %.2f)"
+                     "%s%s MPJPE %.1f Accel %.2f (raw %.1f / %.2f) | %s elapsed",
+                     epoch + 1, o->epochs, (unsigned long long)opt.step,
+                     detach ? " warm-up" : "", ema, last.kp_mm, last.root_mm, last.acc_mm,
+                     last.raw_kp_mm, last.raw_acc_mm, gn, lr,
+                     val.n > 0 ? quamo_noise_preset_names()[0] : "-", vr[0].mpjpe_mm,
+                     vr[0].accel_mm_f2, raw[0].mpjpe_mm, raw[0].accel_mm_f2,
+                     val.n > 1 ? ", " : "", val.n > 1 ? quamo_noise_preset_names()[1] : "",
+                     vr[1].mpjpe_mm, vr[1].accel_mm_f2, raw[1].mpjpe_mm, raw[1].accel_mm_f2,
+                     elapsed);
+            if (o->progress) fprintf(stderr, "\r%*s\r", 150, "");
+            printf("%s\n", line);
+            fflush(stdout);
+            if (o->log) {
+                fprintf(o->log, "%s\n", line);
+                fflush(o->log);
+            }
+            err = s_ckpt_save(ckpt, o, &opt, &model->lim);
+            if (err != QUAMO_OK) goto done;
+        }
+    }
+    s_export(&opt, cs, model);
+    err = quamo_learn_model_save(model, o->out_path);
+    rep->steps = (long)opt.step;
+    rep->seconds = s_now() - t_start;
+    rep->final_loss = ema;
+    rep->final_kp_mm = last.kp_mm;
+    rep->final_acc_mm = last.acc_mm;
+    rep->seconds_per_batch = opt.step > step0 ? rep->seconds / (double)(opt.step - step0) : 0;
+done:
+    if (roll_ok) learn_rollout_free(&roll);
+    free(opt.p); free(opt.m); free(opt.v); free(grad);
+    quamo_learn_model_destroy(&model);
+    s_val_free(&val);
+    s_data_free(&data);
+    return err;
+}

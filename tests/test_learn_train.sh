@@ -1,0 +1,36 @@
+#!/bin/bash
+# quamo-train end to end on the shared clips (skipped without them): a short run trains and
+# writes weights that load; the same seed gives the same bytes; stopping after epoch 1 and
+# resuming from the checkpoint gives the same bytes as running straight through; bad
+# arguments exit non-zero with one line.
+set -u
+data="${QUAMO_DATA:-$QUAMO_SOURCE_DIR/../shared/data}"
+if [ ! -d "$data/mocap/cmu" ]; then echo "SKIP: shared data not found at $data"; exit 77; fi
+tmp=$(mktemp -d); trap 'rm -rf "$tmp"' EXIT
+train="$QUAMO_BIN/quamo-train"
+fail=0
+check() { if eval "$2"; then echo "ok: $1"; else echo "FAIL: $1"; fail=1; fi; }
+small="--width 32 --init-width 16 --batch 2 --frames 20 --batches 2 --epochs 2 --warmup 1 --seed 7 --quiet --data $data"
+
+"$train" $small --out "$tmp/a.qmw" > "$tmp/a.out" 2>&1
+check "training runs and writes weights" "[ -s '$tmp/a.qmw' ] && grep -q 'validation MPJPE' '$tmp/a.out'"
+check "one line per epoch with validation metrics" "[ \$(grep -c '^epoch ' '$tmp/a.out') -eq 2 ]"
+"$train" $small --out "$tmp/b.qmw" > /dev/null 2>&1
+check "same seed, same bytes" "cmp -s '$tmp/a.qmw' '$tmp/b.qmw'"
+"$train" $small --stop-after 3 --out "$tmp/c.qmw" --checkpoint "$tmp/c.ckpt" > /dev/null 2>&1
+"$train" $small --out "$tmp/c.qmw" --checkpoint "$tmp/c.ckpt" --resume > "$tmp/c.out" 2>&1
+check "resumed run equals the straight run" "cmp -s '$tmp/a.qmw' '$tmp/c.qmw' && grep -q '(3 resumed)' '$tmp/c.out'"
+"$train" ${small/--seed 7/--seed 8} --out "$tmp/d.qmw" > /dev/null 2>&1
+check "another seed, other weights" "! cmp -s '$tmp/a.qmw' '$tmp/d.qmw'"
+"$train" ${small/--width 32/--width 16} --out "$tmp/c.qmw" --checkpoint "$tmp/c.ckpt" --resume > "$tmp/e.out" 2>&1
+check "a checkpoint of another shape is refused" "[ \$? -ne 0 ] && grep -q 'made with width' '$tmp/e.out'"
+printf 'garbage' > "$tmp/bad.ckpt"
+"$train" $small --out "$tmp/f.qmw" --checkpoint "$tmp/bad.ckpt" --resume > "$tmp/f.out" 2>&1
+check "a corrupt checkpoint is refused" "[ \$? -ne 0 ] && grep -q 'bad.ckpt' '$tmp/f.out'"
+"$train" --epochs 0 > "$tmp/g.out" 2>&1
+check "bad argument exits non-zero with a reason" "[ \$? -ne 0 ] && [ \$(wc -l < '$tmp/g.out') -eq 1 ]"
+"$train" --help > "$tmp/h.out" 2>&1
+check "--help exits 0" "[ \$? -eq 0 ] && grep -q usage '$tmp/h.out'"
+"$QUAMO_BIN/quamo-bench-learn" --bogus > /dev/null 2>&1
+check "bench: bad argument exits non-zero" "[ \$? -ne 0 ]"
+exit $fail
