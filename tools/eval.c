@@ -1,6 +1,7 @@
 /* quamo-eval — compares filtering methods on ground-truth motion with estimator-like noise.
  * Thin main(): parses arguments, calls libquamo (noise, methods, metrics), prints. */
 #include "quamo/evaluate.h"
+#include "quamo/learn.h"
 #include "quamo/methods.h"
 #include "quamo/metrics.h"
 #include "quamo/noise.h"
@@ -42,6 +43,7 @@ static void usage(FILE *f)
         fprintf(f, "                       %-30s %s\n", quamo_method_at(i)->name,
                 quamo_method_at(i)->description);
     fprintf(f,
+"  --weights FILE     learned-QuaMo weights for the quamo* rows (default: the shipped ones)\n"
 "  --split NAME       evaluate a split of the shared data: test, train or validation\n"
 "                     (docs/evaluation.md; data dir %s)\n"
 "  --input FILE       a pose CSV used as the noisy input of the next CLIP instead of the\n"
@@ -268,6 +270,13 @@ int main(int argc, char **argv)
     int nclip_args = 0;
     if (!clip_args)
         return 1;
+    /* learned QuaMo (docs/learn.md): --weights FILE, else the default weights */
+    const char *weights = NULL;
+    for (int i = 1; i + 1 < argc; i++)
+        if (!strcmp(argv[i], "--weights")) weights = argv[i + 1];
+    /* without --weights and without shipped weights the quamo* rows are simply absent */
+    if (quamo_learn_register_methods(weights) != 0 && weights)
+        return die("--weights: %s", quamo_last_error());
     for (int i = 1; i < argc; i++) {
         const char *a = argv[i];
         const char *v = i + 1 < argc ? argv[i + 1] : NULL;
@@ -286,6 +295,8 @@ int main(int argc, char **argv)
             NEED_VALUE;
             if (parse_double(v, &rate) || !(rate >= 1 && rate <= 1000))
                 return die("--rate %s: expected a frame rate in Hz between 1 and 1000", v);
+        } else if (!strcmp(a, "--weights")) {
+            NEED_VALUE; /* registered above */
         } else if (!strcmp(a, "--noise")) {
             NEED_VALUE;
             quamo_noise_params tmp;

@@ -158,6 +158,13 @@ quamo_err quamo_learn_train(const quamo_learn_train_options *opt,
 quamo_clip *quamo_learn_run_clip(const quamo_learn_model *model, const quamo_clip *input,
                                  const quamo_filter_config *cfg);
 
+/* Registers "quamo", "quamo-noaccel" and "quamo-nobias" in the method registry
+ * (quamo/methods.h), all using the weights at weights_path (NULL: the default weights). The
+ * model stays loaded until exit. The ablations switch the filter's term off at inference
+ * with the same nets (the paper's ablations retrain; docs/learn.md). Returns 0, or -1 with
+ * quamo_last_error set (no weights, already registered). */
+int quamo_learn_register_methods(const char *weights_path);
+
 /* Timings (median microseconds on the calling thread; pin it and limit OpenBLAS threads for
  * one-core figures): ControlNet forward at batch 1 with the library's kernel and with OpenBLAS
  * sgemv, the filter step alone, the full learned step (features, ControlNet, heads, step), and

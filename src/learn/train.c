@@ -433,7 +433,7 @@ quamo_err quamo_learn_train(const quamo_learn_train_options *o, quamo_learn_trai
                 quamo_noise_params np;
                 quamo_noise_preset(presets[p], &np);
                 val.gt[p] = quamo_clip_copy(rs);
-                val.noisy[p] = quamo_noise_clip(rs, &np, 1000 + (uint64_t)p, NULL);
+                val.noisy[p] = quamo_noise_clip(rs, &np, 1, NULL); /* quamo-eval's seed */
                 if (val.gt[p] && val.noisy[p]) val.n = p + 1;
             }
             quamo_clip_destroy(&c);

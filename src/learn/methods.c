@@ -1,0 +1,75 @@
+/* The learned-QuaMo rows of the method registry (quamo/methods.h): "quamo", "quamo-noaccel",
+ * "quamo-nobias", all driven by one loaded model. */
+#include "learn/learn_internal.h"
+
+#include "quamo/methods.h"
+
+#include <string.h>
+
+/* One model and one inference runner for the process: quamo_method_run drives one method at
+ * a time (the registry itself is process-wide), so the batch-1 scratch can be shared. Kept
+ * until exit, like the registry. */
+static quamo_learn_model *s_model;
+static quamo_learn_runner *s_runner;
+
+typedef struct {
+    quamo_filter_config cfg;
+} s_params;
+
+static s_params s_variant[3];
+
+static int s_reset(void *state, const void *params)
+{
+    (void)params;
+    quamo_learn_track_reset(state);
+    return 0;
+}
+
+static int s_step(void *state, const quamo_pose *ref, double dt_s, const void *params,
+                  quamo_pose *out)
+{
+    const s_params *p = params;
+    quamo_learn_track *t = state;
+    /* the registry passes dt_s = 0 on a track's first frame, which the track ignores */
+    if (t->frames > 0 && !(dt_s > 0.0))
+        return quamo_fail(QUAMO_ERR_INVALID, "quamo: dt_s = %g after the first frame", dt_s);
+    if (quamo_learn_track_step(s_runner, t, ref, dt_s > 0.0 ? dt_s : 1.0, &p->cfg, out) != 0)
+        return quamo_fail(QUAMO_ERR_INVALID, "quamo: step failed: %s", quamo_last_error());
+    return 0;
+}
+
+int quamo_learn_register_methods(const char *weights_path)
+{
+    if (s_model) return quamo_fail(QUAMO_ERR_INVALID, "learned methods already registered");
+    quamo_learn_model *m =
+        weights_path ? quamo_learn_model_load(weights_path) : quamo_learn_model_load_default();
+    if (!m) return -1;
+    quamo_learn_runner *r = quamo_learn_runner_new(m, 1);
+    if (!r) {
+        quamo_learn_model_destroy(&m);
+        return -1;
+    }
+    s_model = m;
+    s_runner = r;
+    static const char *const names[3] = {"quamo", "quamo-noaccel", "quamo-nobias"};
+    static const char *const desc[3] = {
+        "QuaMo with learned gains per frame (ControlNet + InitNet, docs/learn.md)",
+        "learned QuaMo, ablation: no reference-acceleration term",
+        "learned QuaMo, ablation: no bias term"};
+    for (int i = 0; i < 3; i++) {
+        quamo_filter_config_default(&s_variant[i].cfg);
+        s_variant[i].cfg.use_accel = i != 1;
+        s_variant[i].cfg.use_bias = i != 2;
+        quamo_method mm;
+        memset(&mm, 0, sizeof mm);
+        strcpy(mm.name, names[i]);
+        mm.description = desc[i];
+        mm.state_size = sizeof(quamo_learn_track);
+        mm.reset = s_reset;
+        mm.step = s_step;
+        mm.predict = NULL; /* hold the last output on a dropped frame (as in training) */
+        mm.params = &s_variant[i];
+        if (quamo_method_register(&mm) != 0) return -1;
+    }
+    return 0;
+}
