@@ -75,6 +75,17 @@ target_compile_definitions(quamo PRIVATE QUAMO_VERSION="${PROJECT_VERSION}" QUAM
 # keep contraction off so results are bit-identical on every x86-64.
 target_compile_options(quamo PRIVATE -ffp-contract=off)
 set_source_files_properties(${QUAMO_GEN_SOURCES} PROPERTIES COMPILE_OPTIONS "-w")
+# learned QuaMo: the default weights (models/quamo_default.qmw, docs/learn.md) are assembled
+# into libquamo by src/learn/model.c with .incbin when the file exists.
+set(QUAMO_DEFAULT_WEIGHTS ${CMAKE_SOURCE_DIR}/models/quamo_default.qmw)
+if(EXISTS ${QUAMO_DEFAULT_WEIGHTS})
+  set_property(SOURCE ${CMAKE_SOURCE_DIR}/src/learn/model.c APPEND PROPERTY COMPILE_DEFINITIONS
+               QUAMO_HAVE_DEFAULT_WEIGHTS QUAMO_DEFAULT_WEIGHTS_PATH="${QUAMO_DEFAULT_WEIGHTS}")
+  set_property(SOURCE ${CMAKE_SOURCE_DIR}/src/learn/model.c APPEND PROPERTY OBJECT_DEPENDS
+               ${QUAMO_DEFAULT_WEIGHTS})
+  set_property(SOURCE ${CMAKE_SOURCE_DIR}/tests/test_learn_nn.c APPEND PROPERTY
+               COMPILE_DEFINITIONS QUAMO_TEST_HAVE_DEFAULT_WEIGHTS)
+endif()
 
 # --- executables: nodes/*.c and tools/*.c -> build/bin/quamo-<name> ---
 file(GLOB QUAMO_EXE_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/nodes/*.c ${CMAKE_SOURCE_DIR}/tools/*.c)

@@ -361,8 +361,34 @@ static void test_track(void)
     quamo_learn_model_destroy(&m);
 }
 
+/* The shipped weights (embedded at build time) load, and QUAMO_WEIGHTS overrides them. */
+static void test_default_weights(void)
+{
+    char path[256];
+    snprintf(path, sizeof path, "/tmp/test_learn_nn_%ld_env.qmw", (long)getpid());
+    quamo_learn_model *m = quamo_learn_model_load_default();
+#ifdef QUAMO_TEST_HAVE_DEFAULT_WEIGHTS
+    CHECK(m != NULL, "default weights: %s", quamo_last_error());
+#endif
+    if (!m) printf("no default weights in this build: %s\n", quamo_last_error());
+    quamo_learn_model_destroy(&m);
+    quamo_learn_model *w = quamo_learn_model_new(24, 8, NULL, 11);
+    quamo_learn_model_save(w, path);
+    setenv("QUAMO_WEIGHTS", path, 1);
+    m = quamo_learn_model_load_default();
+    CHECK(m && quamo_learn_model_width(m) == 24, "QUAMO_WEIGHTS overrides the default");
+    setenv("QUAMO_WEIGHTS", "/nonexistent.qmw", 1);
+    quamo_learn_model *bad = quamo_learn_model_load_default();
+    CHECK(bad == NULL && strstr(quamo_last_error(), "/nonexistent.qmw"), "bad QUAMO_WEIGHTS named");
+    unsetenv("QUAMO_WEIGHTS");
+    unlink(path);
+    quamo_learn_model_destroy(&m);
+    quamo_learn_model_destroy(&w);
+}
+
 int main(void)
 {
+    test_default_weights();
     test_float_vs_double();
     test_file();
     test_stability();
