@@ -2,6 +2,7 @@
  * filtered poses (stamp unchanged, one trace hop appended), a diagnostics topic and a
  * heartbeat. Bad input is counted and logged (rate-limited), never fatal. */
 #include "quamo/gains.h"
+#include "quamo/learn.h"
 #include "quamo/msg.h"
 #include "quamo/pipeline.h"
 #include "quamo/quat.h"
@@ -30,7 +31,9 @@ static const char *s_usage =
     "  --in TOPIC           input topic (default pose/raw)\n"
     "  --out TOPIC          output topic (default pose/filtered)\n"
     "  --name NAME          node name for trace hops and topics (default filter)\n"
-    "  --gains fixed        gain source: the fixed per-joint-group gains (the only one so far)\n"
+    "  --gains fixed|learned  gain source: fixed per-joint-group gains (default), or learned\n"
+    "                       QuaMo's ControlNet per frame (docs/learn.md)\n"
+    "  --weights FILE       weights for --gains learned (default: the shipped ones)\n"
     "  --gap-timeout S      a track silent longer than S seconds restarts (default 0.5)\n"
     "  --max-future S       reject stamps more than S ahead of this clock (default 2; 0 off)\n"
     "  --max-age S          reject stamps more than S old (default 10; 0 off)\n"
@@ -45,6 +48,7 @@ static const char *s_usage =
 
 typedef struct {
     const char *sub_url, *pub_url, *in_topic, *out_topic, *name, *gains, *summary;
+    const char *weights; /* --gains learned */
     double gap_timeout, max_future, max_age, period, duration;
     int tracks, queue, latest;
     long max_payload;
@@ -92,8 +96,10 @@ static int s_parse_args(int argc, char **argv, s_options *o)
         else if (!strcmp(a, "--name")) o->name = v;
         else if (!strcmp(a, "--summary")) o->summary = v;
         else if (!strcmp(a, "--gains")) {
-            if (strcmp(v, "fixed")) return s_bad(a, v, "'fixed'");
+            if (strcmp(v, "fixed") && strcmp(v, "learned")) return s_bad(a, v, "fixed or learned");
             o->gains = v;
+        } else if (!strcmp(a, "--weights")) {
+            o->weights = v;
         } else if (!strcmp(a, "--policy")) {
             if (strcmp(v, "queue") && strcmp(v, "latest")) return s_bad(a, v, "queue or latest");
             o->latest = !strcmp(v, "latest");
@@ -144,6 +150,8 @@ typedef struct {
     quamo_arena *arena;
     quamo_latency *latency;
     quamo_gains gains;
+    quamo_learn_model *model;   /* --gains learned */
+    quamo_learn_runner *runner;
     uint8_t out_buf[QUAMO_POSE_MSG_MAX_BYTES];
     int64_t start_mono_ns;
     uint64_t frames_in, frames_out, frames_rejected, send_errors, status_seq;
@@ -261,7 +269,18 @@ static int s_setup(s_node *n)
                 quamo_last_error());
         return -1;
     }
-    n->tracks = quamo_tracks_new(&cfg, quamo_tracks_fixed_gains, &n->gains);
+    if (!strcmp(n->opt.gains, "learned")) {
+        n->model = n->opt.weights ? quamo_learn_model_load(n->opt.weights)
+                                  : quamo_learn_model_load_default();
+        n->runner = n->model ? quamo_learn_runner_new(n->model, 1) : NULL;
+        if (!n->runner) {
+            fprintf(stderr, "quamo-filter: --gains learned: %s\n", quamo_last_error());
+            return -1;
+        }
+        n->tracks = quamo_tracks_new(&cfg, quamo_learn_tracks_gains, n->runner);
+    } else {
+        n->tracks = quamo_tracks_new(&cfg, quamo_tracks_fixed_gains, &n->gains);
+    }
     n->arena = quamo_arena_new((size_t)n->opt.max_payload * 2 + 65536);
     n->latency = quamo_latency_new(1 << 16);
     n->cap_sources = 2 * n->opt.tracks;
@@ -327,6 +346,8 @@ static void s_teardown(s_node *n)
     quamo_sub_destroy(&n->sub);
     quamo_pub_destroy(&n->pub);
     quamo_tracks_destroy(&n->tracks);
+    quamo_learn_runner_destroy(&n->runner);
+    quamo_learn_model_destroy(&n->model);
     quamo_arena_destroy(&n->arena);
     quamo_latency_destroy(&n->latency);
     free(n->sources);

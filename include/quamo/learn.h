@@ -158,6 +158,14 @@ quamo_err quamo_learn_train(const quamo_learn_train_options *opt,
 quamo_clip *quamo_learn_run_clip(const quamo_learn_model *model, const quamo_clip *input,
                                  const quamo_filter_config *cfg);
 
+/* A gains provider for quamo/tracks.h (quamo_gains_provider's signature, without including
+ * it): user is a quamo_learn_runner; fills scratch with ControlNet's gains and returns it, or
+ * NULL on a bad dt. Tracks start at their reference (no InitNet) as the tracks module does. */
+const quamo_gains *quamo_learn_tracks_gains(void *user, uint32_t track_id,
+                                            const quamo_filter_state *state,
+                                            const quamo_pose *ref, double dt_s,
+                                            quamo_gains *scratch);
+
 /* Registers "quamo", "quamo-noaccel" and "quamo-nobias" in the method registry
  * (quamo/methods.h), all using the weights at weights_path (NULL: the default weights). The
  * model stays loaded until exit. The ablations switch the filter's term off at inference

@@ -479,6 +479,16 @@ int quamo_learn_init_state(quamo_learn_runner *r, const quamo_pose *ref0, const 
     return 0;
 }
 
+const quamo_gains *quamo_learn_tracks_gains(void *user, uint32_t track_id,
+                                            const quamo_filter_state *state,
+                                            const quamo_pose *ref, double dt_s,
+                                            quamo_gains *scratch)
+{
+    (void)track_id;
+    if (!user || quamo_learn_gains(user, state, ref, dt_s, scratch) != 0) return NULL;
+    return scratch;
+}
+
 /* ------------------------------------------------------------------ a learned track ----- */
 
 void quamo_learn_track_reset(quamo_learn_track *t)
