@@ -386,8 +386,52 @@ static void test_default_weights(void)
     quamo_learn_model_destroy(&w);
 }
 
+/* The tracks module with learned gains: every frame after the first is filtered with
+ * ControlNet's gains, equal to quamo_learn_gains on the track's state. */
+#include "quamo/tracks.h"
+static void test_tracks_provider(void)
+{
+    quamo_learn_model *m = quamo_learn_model_new(32, 16, NULL, 13);
+    quamo_learn_runner *r = quamo_learn_runner_new(m, 1);
+    quamo_tracks_config cfg;
+    quamo_tracks_config_default(&cfg);
+    quamo_tracks *t = quamo_tracks_new(&cfg, quamo_learn_tracks_gains, r);
+    CHECK(t != NULL, "tracks: %s", quamo_last_error());
+    if (!t) return;
+    quamo_track_frame fr;
+    memset(&fr, 0, sizeof fr);
+    int filtered = 0, same = 1;
+    for (int f = 0; f < 60; f++) {
+        quamo_pose_rest(&fr.pose);
+        for (int j = 0; j < QUAMO_SMPL_JOINTS; j++) {
+            double v[3] = {0.3 * sin(0.1 * f + j), 0.2, 0.1 * cos(0.2 * f)};
+            quamo_quat_from_rotvec(v, fr.pose.rot[j]);
+        }
+        fr.seq = (uint64_t)f + 1;
+        fr.stamp_ns = 1000000000 + (int64_t)f * 33333333;
+        quamo_filter_state before;
+        const quamo_filter_state *sp = quamo_tracks_state(t, 0);
+        if (sp) before = *sp;
+        quamo_pose out;
+        quamo_track_result res;
+        if (quamo_tracks_push(t, &fr, 0, &out, &res) == QUAMO_OK && res.gains && sp) {
+            filtered++;
+            quamo_gains g;
+            quamo_learn_gains(r, &before, &fr.pose, res.dt_s, &g);
+            if (memcmp(&g, res.gains, sizeof g) != 0) same = 0;
+        }
+    }
+    CHECK(filtered >= 58, "learned frames through tracks: %d", filtered);
+    CHECK(same, "tracks used ControlNet's gains");
+    CHECK(quamo_learn_tracks_gains(NULL, 0, NULL, NULL, 0.1, NULL) == NULL, "NULL runner");
+    quamo_tracks_destroy(&t);
+    quamo_learn_runner_destroy(&r);
+    quamo_learn_model_destroy(&m);
+}
+
 int main(void)
 {
+    test_tracks_provider();
     test_default_weights();
     test_float_vs_double();
     test_file();
