@@ -157,8 +157,10 @@ static inline void s_exp(const double v[3], double p[4])
     double t2 = v[0] * v[0] + v[1] * v[1] + v[2] * v[2];
     double c, s;
     if (t2 < 0.04) {
-        c = 1.0 + t2 * (-1.0 / 2 + t2 * (1.0 / 24 + t2 * (-1.0 / 720 + t2 * (1.0 / 40320))));
-        s = 1.0 + t2 * (-1.0 / 6 + t2 * (1.0 / 120 + t2 * (-1.0 / 5040 + t2 * (1.0 / 362880))));
+        /* Estrin's scheme: shorter dependency chains than Horner */
+        double t4 = t2 * t2;
+        c = (1.0 - t2 * 0.5) + t4 * ((1.0 / 24 - t2 * (1.0 / 720)) + t4 * (1.0 / 40320));
+        s = (1.0 - t2 * (1.0 / 6)) + t4 * ((1.0 / 120 - t2 * (1.0 / 5040)) + t4 * (1.0 / 362880));
     } else {
         double t = sqrt(t2);
         c = cos(t);
