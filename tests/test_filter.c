@@ -817,8 +817,127 @@ static void test_gain_groups(void)
     CHECK(quamo_gains_from_groups(&gg, &g) == -1, "invalid group gain rejected");
 }
 
+/* A direct transcription of DESIGN.md's step (per-frame a, no sub-steps unless n > 1 is
+ * given: then n plain steps of dt/n toward the held reference, a and b per frame), written
+ * with quat.h calls, as the reference the library must match. a is rescaled by (Δ₀/Δ)² as
+ * filter.h defines (1 at 25 Hz). */
+typedef struct {
+    double q[QUAMO_SMPL_JOINTS][4], w[QUAMO_SMPL_JOINTS][3], r[3], v[3];
+    double prev[QUAMO_SMPL_JOINTS][4], prev2[QUAMO_SMPL_JOINTS][4];
+    int seen;
+} ref_impl;
+
+static void vec_std(const double a[4], const double b[4], double d[3])
+{
+    double bc[4], m[4];
+    quamo_quat_conj(b, bc);
+    quamo_quat_mul(a, bc, m);
+    quamo_quat_standardize(m, m);
+    d[0] = m[1];
+    d[1] = m[2];
+    d[2] = m[3];
+}
+
+static void ref_impl_step(ref_impl *s, const quamo_pose *p, const quamo_gains *g, double dt,
+                          int n, double gate)
+{
+    if (s->seen == 0) {
+        for (int j = 0; j < QUAMO_SMPL_JOINTS; j++) {
+            quamo_quat_copy(p->rot[j], s->q[j]);
+            quamo_quat_copy(p->rot[j], s->prev[j]);
+            s->w[j][0] = s->w[j][1] = s->w[j][2] = 0.0;
+        }
+        for (int i = 0; i < 3; i++) s->r[i] = p->root[i], s->v[i] = 0.0;
+        s->seen = 1;
+        return;
+    }
+    double scale = pow(QUAMO_FILTER_KA_REF_DT_S / dt, 2.0), h = dt / n;
+    for (int j = 0; j < QUAMO_SMPL_JOINTS; j++) {
+        double e[3], a[3] = {0, 0, 0}, d1[3], d0[3];
+        vec_std(p->rot[j], s->q[j], e);
+        int gated = fabs(e[0]) > gate || fabs(e[1]) > gate || fabs(e[2]) > gate;
+        if (s->seen >= 2 && !gated) {
+            vec_std(p->rot[j], s->prev[j], d1);
+            vec_std(s->prev[j], s->prev2[j], d0);
+            for (int i = 0; i < 3; i++) a[i] = (d1[i] - d0[i]) * scale;
+        }
+        for (int k = 0; k < n; k++) {
+            if (k > 0) vec_std(p->rot[j], s->q[j], e);
+            for (int i = 0; i < 3; i++) {
+                double ee = gated ? 0.0 : e[i];
+                s->w[j][i] += (g->kp[j][i] * ee - g->kd[j][i] * s->w[j][i] + g->bias[j][i] +
+                               g->ka[j][i] * a[i]) * h;
+            }
+            double u[3] = {0.5 * h * s->w[j][0], 0.5 * h * s->w[j][1], 0.5 * h * s->w[j][2]};
+            double x[4];
+            quamo_quat_exp(u, x);
+            quamo_quat_mul(x, s->q[j], s->q[j]);
+        }
+    }
+    /* the root translation has its own limit (stiffness kp, not kp/2): its own count */
+    for (int i = 0; i < 3; i++) {
+        int nr = (int)ceil(dt / quamo_filter_stable_dt_translation(g->kp[24][i], g->kd[24][i]) -
+                           1e-12);
+        if (nr < 1) nr = 1;
+        double hr = dt / nr;
+        for (int k = 0; k < nr; k++) {
+            s->v[i] += (g->kp[24][i] * (p->root[i] - s->r[i]) - g->kd[24][i] * s->v[i]) * hr;
+            s->r[i] += s->v[i] * hr;
+        }
+    }
+    memcpy(s->prev2, s->prev, sizeof s->prev);
+    for (int j = 0; j < QUAMO_SMPL_JOINTS; j++) quamo_quat_copy(p->rot[j], s->prev[j]);
+    if (s->seen < 2) s->seen++;
+}
+
+static void test_matches_design_transcription(void)
+{
+    /* 25 Hz, gains inside the single-step limit: the library step is DESIGN.md's step; 15 Hz
+     * with kp 2000 kd 35: two held sub-steps (n from the stability rule) */
+    const double rates[] = {25.0, 15.0}, kps[] = {1000.0, 2000.0}, kds[] = {30.0, 35.0};
+    const int ns[] = {1, 2};
+    for (int c = 0; c < 2; c++) {
+        quamo_gains g;
+        gains_uniform(&g, kps[c], kds[c], 600.0, 0.0);
+        for (int j = 0; j < QUAMO_SMPL_JOINTS; j++) g.bias[j][1] = 5.0 - 0.4 * j;
+        g.kp[24][0] = 300.0;
+        g.kd[24][2] = 20.0;
+        double dt = 1.0 / rates[c];
+        int n_lib = (int)ceil(dt / quamo_filter_stable_dt(kps[c], kds[c]) - 1e-12);
+        CHECK(n_lib == ns[c], "sub-step count %d, expected %d", n_lib, ns[c]);
+        quamo_filter_config cfg;
+        quamo_filter_config_default(&cfg);
+        cfg.gate_release_s = 0.0; /* the paper's gate */
+        quamo_filter_state st;
+        quamo_filter_reset(&st);
+        ref_impl ri;
+        memset(&ri, 0, sizeof ri);
+        double worst = 0.0, worst_root = 0.0;
+        int gated_frames = 0;
+        for (int k = 0; k < 200; k++) {
+            quamo_pose p, out;
+            smooth_pose(k * dt, 1.0, 0.7, &p);
+            add_noise(&p, 0.03, 0.03);
+            quamo_filter_step(&st, &p, &g, dt, &cfg, &out);
+            ref_impl_step(&ri, &p, &g, dt, ns[c], cfg.gate);
+            for (int j = 0; j < QUAMO_SMPL_JOINTS; j++) {
+                worst = fmax(worst, quamo_quat_angle_between(out.rot[j], ri.q[j]));
+                if (st.gated_s[j] > 0.0) gated_frames++;
+            }
+            for (int i = 0; i < 3; i++) worst_root = fmax(worst_root, fabs(out.root[i] - ri.r[i]));
+        }
+        printf("vs DESIGN.md transcription at %.0f Hz (n = %d, %d joint-frames gated): max "
+               "difference %.2g rad, root %.2g m\n", rates[c], ns[c], gated_frames, worst,
+               worst_root);
+        CHECK(gated_frames > 0, "the run exercises the gate");
+        CHECK(worst < 1e-9, "rotation differs from the transcription by %g rad", worst);
+        CHECK(worst_root < 1e-12, "root differs by %g m", worst_root);
+    }
+}
+
 int main(void)
 {
+    test_matches_design_transcription();
     test_stable_dt();
     test_substeps_fix_divergence();
     test_constant_reference_converges();
