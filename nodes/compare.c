@@ -90,7 +90,7 @@ static int s_parse_args(int argc, char **argv, s_options *o)
         } else if (!strcmp(a, "--period")) {
             if (s_parse_double(a, v, 0, 3600, &o->period)) return -1;
         } else if (!strcmp(a, "--gap-timeout")) {
-            if (s_parse_double(a, v, 1e-3, 3600, &o->gap_timeout)) return -1;
+            if (s_parse_double(a, v, 1e-3, QUAMO_FILTER_MAX_DT_S, &o->gap_timeout)) return -1;
         } else {
             fprintf(stderr, "quamo-compare: unknown option %s (see --help)\n", a);
             return -1;

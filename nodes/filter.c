@@ -31,7 +31,8 @@ static const char *s_usage =
     "  --out TOPIC          output topic (default pose/filtered)\n"
     "  --name NAME          node name for trace hops and topics (default filter)\n"
     "  --gains fixed        gain source: the fixed per-joint-group gains (the only one so far)\n"
-    "  --gap-timeout S      a track silent longer than S seconds restarts (default 0.5)\n"
+    "  --gap-timeout S      a track silent longer than S seconds restarts (default 0.5, at\n"
+    "                       most 1: the filter's longest step)\n"
     "  --max-future S       reject stamps more than S ahead of this clock (default 2; 0 off)\n"
     "  --max-age S          reject stamps more than S old (default 10; 0 off)\n"
     "  --tracks N           track table size, least recently updated evicted (default 64)\n"
@@ -98,7 +99,7 @@ static int s_parse_args(int argc, char **argv, s_options *o)
             if (strcmp(v, "queue") && strcmp(v, "latest")) return s_bad(a, v, "queue or latest");
             o->latest = !strcmp(v, "latest");
         } else if (!strcmp(a, "--gap-timeout")) {
-            if (s_parse_double(a, v, 1e-3, 3600, &o->gap_timeout)) return -1;
+            if (s_parse_double(a, v, 1e-3, QUAMO_FILTER_MAX_DT_S, &o->gap_timeout)) return -1;
         } else if (!strcmp(a, "--max-future")) {
             if (s_parse_double(a, v, 0, 1e6, &o->max_future)) return -1;
         } else if (!strcmp(a, "--max-age")) {

@@ -108,6 +108,9 @@ static void test_config(void)
     bad = cfg;
     bad.gap_timeout_s = NAN;
     CHECK(quamo_tracks_new(&bad, s_record, &rec) == NULL, "NaN gap timeout refused");
+    bad.gap_timeout_s = QUAMO_FILTER_MAX_DT_S * 1.5;
+    CHECK(quamo_tracks_new(&bad, s_record, &rec) == NULL,
+          "a gap timeout above the filter's longest step refused (a track would stall)");
     CHECK(quamo_tracks_new(&cfg, NULL, NULL) == NULL, "provider required");
     quamo_tracks *t = quamo_tracks_new(&cfg, s_record, &rec);
     CHECK(t != NULL, "default config accepted");

@@ -121,7 +121,8 @@ typedef void (*quamo_tracks_log_fn)(void *user, const char *line);
 
 typedef struct {
     int capacity;            /* tracks in the table, 1..4096; default 64 */
-    double gap_timeout_s;    /* dt above this re-initializes the track; default 0.5 */
+    double gap_timeout_s;    /* dt above this re-initializes the track; default 0.5, at most
+                                QUAMO_FILTER_MAX_DT_S (the filter refuses longer steps) */
     double max_future_s;     /* stamp ahead of now_ns by more → rejected; default 2; <= 0 off */
     double max_age_s;        /* stamp behind now_ns by more → rejected; default 10; <= 0 off */
     double max_jump_s;       /* |stamp advance − arrival advance| above → rejected; default 2;

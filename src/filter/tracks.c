@@ -116,9 +116,9 @@ quamo_tracks *quamo_tracks_new(const quamo_tracks_config *cfg, quamo_gains_provi
         quamo_fail(QUAMO_ERR_INVALID, "tracks capacity %d: expected 1..4096", cfg->capacity);
         return NULL;
     }
-    if (!(cfg->gap_timeout_s > 0) || !isfinite(cfg->gap_timeout_s)) {
-        quamo_fail(QUAMO_ERR_INVALID, "gap timeout %g s: expected a finite value > 0",
-                   cfg->gap_timeout_s);
+    if (!(cfg->gap_timeout_s > 0 && cfg->gap_timeout_s <= QUAMO_FILTER_MAX_DT_S)) {
+        quamo_fail(QUAMO_ERR_INVALID, "gap timeout %g s: expected (0, %g] (the filter's longest "
+                   "step)", cfg->gap_timeout_s, QUAMO_FILTER_MAX_DT_S);
         return NULL;
     }
     if (!(cfg->renorm_tol > 0 && cfg->renorm_tol < 0.5)) {
