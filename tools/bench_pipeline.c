@@ -461,14 +461,21 @@ int main(int argc, char **argv)
     s_reset(b);
     long warm = nmem / 10 > 50000 ? nmem / 10 : 50000;
     s_unpaced(b, b->to_filter, warm, 8, 256);
-    long rss0 = s_rss_kb(fpid);
-    s_reset(b);
-    s_unpaced(b, b->to_filter, nmem, 8, 256);
-    long rss1 = s_rss_kb(fpid);
-    printf("\nmemory of the filter (VmRSS): %ld kB after %ld frames, %ld kB after %ld more "
-           "(%+ld kB; %+.1f kB per 10^6 frames extrapolated); %llu of those frames came out\n",
-           rss0, warm, rss1, nmem, rss1 - rss0, (double)(rss1 - rss0) * 1e6 / (double)nmem,
-           (unsigned long long)b->got_filter);
+    long rss0 = s_rss_kb(fpid), rss[4];
+    uint64_t out_frames = 0;
+    for (int q = 0; q < 4; q++) {
+        s_reset(b);
+        s_unpaced(b, b->to_filter, nmem / 4, 8, 256);
+        out_frames += b->got_filter;
+        rss[q] = s_rss_kb(fpid);
+    }
+    printf("\nmemory of the filter (VmRSS, kB): %ld after a %ld-frame warm-up, then after each "
+           "quarter of %ld frames: %ld %ld %ld %ld\n",
+           rss0, warm, nmem, rss[0], rss[1], rss[2], rss[3]);
+    printf("  growth over the last three quarters: %+ld kB (%+.1f kB per 10^6 frames "
+           "extrapolated); %llu of %ld frames came out\n",
+           rss[3] - rss[0], (double)(rss[3] - rss[0]) * 1e6 / (0.75 * (double)nmem),
+           (unsigned long long)out_frames, nmem / 4 * 4);
 
     printf("\nin-process work (no sockets), 20000 frames:\n");
     s_in_process(1, 20000);
