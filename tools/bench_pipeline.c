@@ -64,14 +64,15 @@ static void s_sleep_until_mono(int64_t mono_ns)
 static int s_forwarder(const char *sub_url, const char *pub_url)
 {
     quamo_signal_install();
-    quamo_sub *sub = quamo_sub_new(sub_url);
-    quamo_pub *pub = quamo_pub_new(pub_url);
-    if (!sub || !pub || quamo_sub_subscribe(sub, "", NULL) != QUAMO_OK) {
+    quamo_sub *sub = quamo_sub_new(NULL);
+    quamo_pub *pub = quamo_pub_new(NULL);
+    if (!sub || !pub || quamo_sub_set_hwm(sub, 200000) != QUAMO_OK ||
+        quamo_pub_set_hwm(pub, 200000) != QUAMO_OK || quamo_sub_attach(sub, sub_url) != QUAMO_OK ||
+        quamo_pub_attach(pub, pub_url) != QUAMO_OK ||
+        quamo_sub_subscribe(sub, "", NULL) != QUAMO_OK) {
         fprintf(stderr, "quamo-bench-pipeline --forwarder: %s\n", quamo_last_error());
         return 1;
     }
-    quamo_sub_set_hwm(sub, 200000);
-    quamo_pub_set_hwm(pub, 200000);
     while (!quamo_signal_stop_requested()) {
         quamo_err err = quamo_transport_forward_one(sub, pub, 100);
         if (err != QUAMO_OK && err != QUAMO_ERR_AGAIN) break;
@@ -104,6 +105,8 @@ typedef struct {
     uint8_t buf[QUAMO_POSE_MSG_MAX_BYTES];
     quamo_arena *arena;
     uint64_t seq[8];
+    quamo_synth_stream synth; /* one motion for every phase: its time only moves forward */
+    double synth_t;
     int64_t last_stamp[2][8]; /* per path and track: each frame advances by one period */
 } s_bench;
 
@@ -132,6 +135,12 @@ static void s_drain(s_bench *b, int timeout_ms)
             quamo_latency_add(b->hop_fwd, m.recv_ns - h->trace[0].send_ns);
         }
     }
+}
+
+static void s_next_pose(s_bench *b, double rate_hz, quamo_pose *pose)
+{
+    b->synth_t += 1.0 / rate_hz;
+    quamo_synth_stream_next(&b->synth, b->synth_t, pose);
 }
 
 static int s_send(s_bench *b, quamo_pub *pub, int track, long i, double rate_hz,
@@ -186,7 +195,7 @@ static long s_paced(s_bench *b, quamo_pub *pub, long frames, double rate_hz, int
     long sent = 0;
     for (long i = 0; i < frames && !quamo_signal_stop_requested(); i++) {
         s_sleep_until_mono(t0 + i * period);
-        quamo_synth_pose((double)i / rate_hz, 1, &pose);
+        s_next_pose(b, rate_hz, &pose);
         for (int k = 0; k < tracks; k++) sent += s_send(b, pub, k, i, rate_hz, &pose) == 0;
         /* wait for the answer, but never past the next frame's time */
         s_drain_until(b, got, (uint64_t)sent, t0 + (i + 1) * period - period / 10);
@@ -206,7 +215,7 @@ static long s_unpaced(s_bench *b, quamo_pub *pub, long frames, int tracks, long 
     b->first_send = s_now();
     int64_t give_up = quamo_clock_monotonic_ns() + 60000000000LL;
     for (long i = 0; sent < frames && !quamo_signal_stop_requested(); i++) {
-        quamo_synth_pose((double)i / 1000.0, 1, &pose);
+        s_next_pose(b, 1000.0, &pose);
         for (int k = 0; k < tracks && sent < frames; k++) {
             while (sent - (long)*got >= window && quamo_clock_monotonic_ns() < give_up)
                 s_drain(b, 1);
@@ -234,12 +243,14 @@ static void s_in_process(int tracks, long frames)
     static quamo_pose pose, out;
     uint64_t seq[8] = {0};
     int64_t base = s_now();
+    quamo_synth_stream synth;
+    quamo_synth_stream_init(&synth, 1);
     if (!t || !arena || !lat) return;
     int64_t start = quamo_clock_monotonic_ns();
     for (long i = 0; i < frames; i++) {
         int k = (int)(i % tracks);
         long f = i / tracks;
-        quamo_synth_pose((double)f / 60.0, 1, &pose);
+        if (k == 0) quamo_synth_stream_next(&synth, (double)f / 60.0, &pose);
         size_t size, osize;
         quamo_pipeline_encode_source("bench", "bench", (uint32_t)k, seq[k]++,
                                      base + (int64_t)(f * 16666667LL), &pose, in_buf,
@@ -364,11 +375,12 @@ int main(int argc, char **argv)
     s_bench *b = &bench;
     int rc = 1;
     pid_t fpid = -1, wpid = -1;
-    b->to_filter = quamo_pub_new(u_fin);
-    b->to_forwarder = quamo_pub_new(u_win);
+    quamo_synth_stream_init(&b->synth, 1);
+    b->to_filter = quamo_pub_new(NULL);
+    b->to_forwarder = quamo_pub_new(NULL);
     char both[600];
     snprintf(both, sizeof both, ">%s,>%s", s_fout, s_wout);
-    b->from_both = quamo_sub_new(both);
+    b->from_both = quamo_sub_new(NULL);
     b->proc = quamo_latency_new(1 << 21);
     b->hop_filter = quamo_latency_new(1 << 21);
     b->hop_fwd = quamo_latency_new(1 << 21);
@@ -377,14 +389,17 @@ int main(int argc, char **argv)
     quamo_topic_opts_default(&topts);
     topts.queue_max = 200000;
     if (!b->to_filter || !b->to_forwarder || !b->from_both || !b->proc || !b->arena ||
+        quamo_pub_set_hwm(b->to_filter, 200000) != QUAMO_OK ||
+        quamo_pub_set_hwm(b->to_forwarder, 200000) != QUAMO_OK ||
+        quamo_sub_set_hwm(b->from_both, 200000) != QUAMO_OK ||
+        quamo_pub_attach(b->to_filter, u_fin) != QUAMO_OK ||
+        quamo_pub_attach(b->to_forwarder, u_win) != QUAMO_OK ||
+        quamo_sub_attach(b->from_both, both) != QUAMO_OK ||
         quamo_sub_subscribe(b->from_both, "pose/filtered", &topts) != QUAMO_OK ||
         quamo_sub_subscribe(b->from_both, "pose/raw", &topts) != QUAMO_OK) {
         fprintf(stderr, "quamo-bench-pipeline: setup: %s\n", quamo_last_error());
         goto done;
     }
-    quamo_pub_set_hwm(b->to_filter, 200000);
-    quamo_pub_set_hwm(b->to_forwarder, 200000);
-    quamo_sub_set_hwm(b->from_both, 200000);
     {
         char *fargv[] = {(char *)filter_exe, "--sub", s_fin, "--pub", u_fout, "--queue",
                          "1000", "--max-age", "0", "--max-future", "0", "--gap-timeout", "1",
@@ -402,7 +417,7 @@ int main(int argc, char **argv)
 
     /* warm-up, also proves both paths are connected */
     static quamo_pose pose;
-    quamo_synth_pose(0, 1, &pose);
+    s_next_pose(b, 60, &pose);
     for (int tries = 0; tries < 50 && (!b->got_filter || !b->got_fwd); tries++) {
         s_send(b, b->to_filter, 0, tries, 60, &pose);
         s_send(b, b->to_forwarder, 0, tries, 60, &pose);

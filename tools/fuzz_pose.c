@@ -136,12 +136,12 @@ int main(int argc, char **argv)
     if (!url) return s_bad("--pub", NULL, "an endpoint URL"), 2;
     quamo_signal_install();
     s_rng = 0x9E3779B97F4A7C15ull ^ (uint64_t)seed;
-    quamo_pub *pub = quamo_pub_new(url);
-    if (!pub) {
+    quamo_pub *pub = quamo_pub_new(NULL); /* the HWM applies to endpoints attached after it */
+    if (!pub || quamo_pub_set_hwm(pub, 100000) != QUAMO_OK || quamo_pub_attach(pub, url) != QUAMO_OK) {
         fprintf(stderr, "quamo-fuzz-pose: --pub %s: %s\n", url, quamo_last_error());
+        quamo_pub_destroy(&pub);
         return 1;
     }
-    quamo_pub_set_hwm(pub, 100000);
     uint8_t *big = calloc(1, (size_t)oversize);
     static uint8_t buf[QUAMO_POSE_MSG_MAX_BYTES], last_valid[QUAMO_POSE_MSG_MAX_BYTES],
         old_valid[QUAMO_POSE_MSG_MAX_BYTES];
