@@ -2,6 +2,7 @@
  * pose/raw (the estimator-noise model, frames it drops are not sent) and the ground truth on
  * pose/truth, both with the same capture stamp. */
 #include "quamo/clip.h"
+#include "quamo/mocap.h"
 #include "quamo/msg.h"
 #include "quamo/noise.h"
 #include "quamo/pipeline.h"
@@ -26,7 +27,8 @@ static const char *s_usage =
     "URL: tcp://, ipc://, inproc://; '@url' binds (the default), '>url' connects.\n"
     "\n"
     "  --pub URL          where to publish (required)\n"
-    "  --clip FILE        play a clip file instead of the embedded motion (see docs/mocap.md)\n"
+    "  --clip FILE        play a clip file (BVH, AMC, DeepMimic, pose CSV: any format\n"
+    "                     quamo-convert reads, see docs/mocap.md) instead of the embedded motion\n"
     "  --rate HZ          frames per second, 1..10000 (default 60)\n"
     "  --noise KIND       hmr2 (default), trace, or none\n"
     "  --seed N           noise and motion seed (default 1)\n"
@@ -124,11 +126,10 @@ static int s_parse_args(int argc, char **argv, s_options *o)
 
 static quamo_clip *s_load_clip(const s_options *o)
 {
-    if (!o->clip) return NULL;
-    fprintf(stderr, "quamo-play-mocap: --clip %s: this build reads no clip files yet (the mocap "
-                    "readers are not merged); omit --clip for the embedded motion\n",
-            o->clip);
-    return NULL;
+    quamo_clip *clip = quamo_mocap_load(o->clip);
+    if (!clip)
+        fprintf(stderr, "quamo-play-mocap: --clip %s: %s\n", o->clip, quamo_last_error());
+    return clip;
 }
 
 static void s_sleep_until(int64_t mono_ns)

@@ -140,4 +140,23 @@ if "$B/quamo-play-mocap" --pub "@ipc://$D/z" --noise loud 2>"$D/e2.log"; then
 else
     ok "bad --noise refused: $(cat "$D/e2.log")"
 fi
+# ---- 5. a real mocap clip (shared data; this part is skipped when it is absent) -----------
+echo "[t=${SECONDS}s] section 5"
+data=${QUAMO_DATA:-${QUAMO_SOURCE_DIR:-.}/../shared/data}
+clip=$(ls "$data"/mocap/cmu/bvh/*.bvh 2>/dev/null | head -1 || true)
+if [ -n "$clip" ]; then
+    timeout 20 "$B/quamo-filter" --sub ">ipc://$D/craw" --pub "@ipc://$D/cfilt" --duration 4 \
+        2>"$D/f5.log" & pids+=($!)
+    timeout 20 "$B/quamo-compare" --sub ">ipc://$D/craw,>ipc://$D/cfilt" --duration 3.5 --period 0 \
+        --check-offline --json "$D/c5.json" >/dev/null 2>"$D/c5.log" & pids+=($!)
+    cpid=$!
+    timeout 20 "$B/quamo-play-mocap" --pub "@ipc://$D/craw" --clip "$clip" --rate 60 --duration 1.5 \
+        --start-delay 1 2>"$D/p5.log" || bad "player --clip $clip failed: $(cat "$D/p5.log")"
+    wait "$cpid" || bad "clip compare exited non-zero"
+    raw5=$(sed -n 's/.*played: \([0-9]*\) raw.*/\1/p' "$D/p5.log")
+    expect_eq "clip $(basename "$clip"): filtered frames" "$(jget "$D/c5.json" filtered_frames)" "$raw5"
+    expect_eq "clip: live = offline mismatches" "$(jget "$D/c5.json" offline_mismatched)" 0
+else
+    echo "skip: no shared mocap data at $data (set QUAMO_DATA): --clip not exercised"
+fi
 exit $fail
