@@ -186,22 +186,28 @@ static void s_drain_until(s_bench *b, const uint64_t *got, uint64_t want, int64_
     s_drain(b, 0);
 }
 
-/* One paced phase through one path (filter or forwarder). Returns frames sent. */
-static long s_paced(s_bench *b, quamo_pub *pub, long frames, double rate_hz, int tracks)
+/* One paced phase: each path gets frames at rate_hz, the two interleaved half a period apart
+ * (forwarder, filter, forwarder, ...) so that both see the same machine load. Returns the
+ * frames sent per path in sent[0] (forwarder) and sent[1] (filter). */
+static void s_paced(s_bench *b, long frames, double rate_hz, long sent[2])
 {
     static quamo_pose pose;
-    uint64_t *got = pub == b->to_filter ? &b->got_filter : &b->got_fwd;
-    int64_t period = (int64_t)(1e9 / rate_hz), t0 = quamo_clock_monotonic_ns();
-    long sent = 0;
-    for (long i = 0; i < frames && !quamo_signal_stop_requested(); i++) {
-        s_sleep_until_mono(t0 + i * period);
-        s_next_pose(b, rate_hz, &pose);
-        for (int k = 0; k < tracks; k++) sent += s_send(b, pub, k, i, rate_hz, &pose) == 0;
-        /* wait for the answer, but never past the next frame's time */
-        s_drain_until(b, got, (uint64_t)sent, t0 + (i + 1) * period - period / 10);
+    int64_t tick = (int64_t)(1e9 / rate_hz / 2), t0 = quamo_clock_monotonic_ns();
+    sent[0] = sent[1] = 0;
+    for (long i = 0; i < 2 * frames && !quamo_signal_stop_requested(); i++) {
+        int path = (int)(i % 2);
+        quamo_pub *pub = path ? b->to_filter : b->to_forwarder;
+        uint64_t *got = path ? &b->got_filter : &b->got_fwd;
+        s_sleep_until_mono(t0 + i * tick);
+        if (path == 0) s_next_pose(b, rate_hz, &pose);
+        sent[path] += s_send(b, pub, 0, i, rate_hz, &pose) == 0;
+        /* wait for the answer (up to 50 ms: a late one must not be read only at the next
+         * tick, which would quantize the hop latency); on a loaded machine the next send may
+         * then be late, which the frame stamps do not notice */
+        s_drain_until(b, got, (uint64_t)sent[path], quamo_clock_monotonic_ns() + 50000000LL);
     }
-    s_drain_until(b, got, (uint64_t)sent, quamo_clock_monotonic_ns() + 1000000000LL);
-    return sent;
+    s_drain_until(b, &b->got_filter, (uint64_t)sent[1], quamo_clock_monotonic_ns() + 1000000000LL);
+    s_drain_until(b, &b->got_fwd, (uint64_t)sent[0], quamo_clock_monotonic_ns() + 1000000000LL);
 }
 
 /* Unpaced: sends as fast as the path drains, keeping at most window frames in flight (a
@@ -434,10 +440,12 @@ int main(int argc, char **argv)
     const long counts[2] = {n60, n1k};
     for (int r = 0; r < 2; r++) {
         s_reset(b);
-        long sw = s_paced(b, b->to_forwarder, counts[r], rates[r], 1);
+        long sent[2];
+        s_paced(b, counts[r], rates[r], sent);
+        long sw = sent[0], sf = sent[1];
         uint64_t got_w = b->got_fwd;
-        long sf = s_paced(b, b->to_filter, counts[r], rates[r], 1);
-        printf("\n%g Hz, 1 track, %ld frames per path:\n", rates[r], counts[r]);
+        printf("\n%g Hz, 1 track, %ld frames per path (paths interleaved half a period apart):\n",
+               rates[r], counts[r]);
         s_print_lat("filter processing (recv -> send)", b->proc);
         s_print_lat("hop latency through the filter", b->hop_filter);
         s_print_lat("hop latency through the forwarder", b->hop_fwd);
@@ -474,7 +482,7 @@ int main(int argc, char **argv)
      * touched: the input queue wraps after 1000 frames, the per-period latency samples fill
      * within a period at full rate), then after nmem more frames */
     s_reset(b);
-    long warm = nmem / 10 > 50000 ? nmem / 10 : 50000;
+    long warm = nmem / 10 > 50000 ? nmem / 10 : nmem < 50000 ? nmem : 50000;
     s_unpaced(b, b->to_filter, warm, 8, 256);
     long rss0 = s_rss_kb(fpid), rss[4];
     uint64_t out_frames = 0;

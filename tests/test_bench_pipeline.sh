@@ -1,0 +1,21 @@
+#!/usr/bin/env bash
+# Keeps the pipeline benchmark working: a tiny run must print every section, lose no frame on
+# either path, and get every frame of the memory phase through. (The numbers themselves are
+# only meaningful from a full run; see docs/architecture.md.)
+set -euo pipefail
+B=${QUAMO_BIN:?QUAMO_BIN not set}
+out=$(mktemp)
+trap 'rm -f "$out"' EXIT
+timeout 60 "$B/quamo-bench-pipeline" --frames-60hz 20 --frames-1khz 200 --frames-max 500 \
+    --frames-memory 2000 >"$out" 2>/dev/null
+cat "$out"
+fail=0
+for s in "60 Hz, 1 track" "1000 Hz, 1 track" "maximum rate, 1 track" "maximum rate, 8 tracks" \
+         "memory of the filter" "in-process work"; do
+    grep -q "$s" "$out" || { echo "FAIL: section '$s' missing"; fail=1; }
+done
+grep -q "frames lost: filter 0 of 20, forwarder 0 of 20" "$out" || { echo "FAIL: loss at 60 Hz"; fail=1; }
+grep -q "frames lost: filter 0 of 200, forwarder 0 of 200" "$out" || { echo "FAIL: loss at 1 kHz"; fail=1; }
+[ "$(grep -c "sustained, 0 lost" "$out")" = 4 ] || { echo "FAIL: loss at maximum rate"; fail=1; }
+grep -q "2000 of 2000 frames came out" "$out" || { echo "FAIL: memory phase lost frames"; fail=1; }
+exit $fail
