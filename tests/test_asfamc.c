@@ -269,6 +269,39 @@ static void test_corrupt(void)
     free(amc);
 }
 
+static int s_load_amc(const char *path)
+{
+    quamo_clear_error();
+    quamo_clip *c = quamo_mocap_load(path);
+    int silent = !c && !quamo_last_error()[0];
+    quamo_clip_destroy(&c);
+    return silent;
+}
+
+/* mutated AMC and ASF files never crash and always explain a refusal */
+static void test_fuzz(void)
+{
+    char *amc = s_strip_cr(s_amc_head), *asf = s_strip_cr(s_asf);
+    synth_write("12.asf", asf);
+    CHECK(synth_fuzz("12_01.amc", amc, 300, 11, s_load_amc) == 0, "silent AMC refusal");
+    synth_write("13_01.amc", amc);
+    int silent = 0;
+    unsigned seed = 5;
+    for (int k = 0; k < 120; k++) {
+        char *t = strdup(asf);
+        size_t n = strlen(t);
+        for (int m = 0; m < 1 + rand_r(&seed) % 10; m++)
+            t[rand_r(&seed) % (int)n] = "0123456789.- \nabcxyz:()"[rand_r(&seed) % 24];
+        if (rand_r(&seed) % 2) t[rand_r(&seed) % (int)n] = 0;
+        synth_write("13.asf", t);
+        silent += s_load_amc(synth_path("13_01.amc"));
+        free(t);
+    }
+    CHECK(silent == 0, "%d silent ASF refusals", silent);
+    free(amc);
+    free(asf);
+}
+
 /* bone directions of an SMPL pose (23 bones, unit vectors) */
 static void s_dirs(const quamo_pose *p, double d[QUAMO_SMPL_JOINTS][3])
 {
@@ -314,6 +347,16 @@ static void test_real(const char *dir)
               info.source_height_m);
         CHECK(minfoot > -0.06 && minfoot < 0.08, "%s: feet at %g", c->name, minfoot);
         CHECK(c->residual_deg < 8.0, "%s: residual %g", c->name, c->residual_deg);
+        CHECK(quamo_clip_check(c, 1e-9) == 0, "%s", quamo_last_error());
+        /* per-subject bone scales: thigh and shin lengths relative to neutral SMPL */
+        for (int j = QUAMO_LEFT_KNEE; j <= QUAMO_RIGHT_ANKLE; j++)
+            if (j != QUAMO_SPINE2)
+                CHECK(info.bone_scale[j] > 0.8 && info.bone_scale[j] < 1.3, "%s: bone %s scale %g",
+                      c->name, quamo_smpl_names[j], info.bone_scale[j]);
+        if (i == 1)
+            printf("  02 bone scales: thigh %.3f shin %.3f upper arm %.3f forearm %.3f\n",
+                   info.bone_scale[QUAMO_LEFT_KNEE], info.bone_scale[QUAMO_LEFT_ANKLE],
+                   info.bone_scale[QUAMO_LEFT_ELBOW], info.bone_scale[QUAMO_LEFT_WRIST]);
         quamo_clip_destroy(&c);
     }
 }
@@ -381,6 +424,7 @@ int main(void)
     test_units();
     test_axis_and_dofs();
     test_corrupt();
+    test_fuzz();
     test_real(dir);
     test_cross_check(dir);
     free(s_asf);
