@@ -409,6 +409,7 @@ struct quamo_sub {
     uint64_t order;
     uint64_t malformed;
     int64_t last_full_drain_ns; /* monotonic; when a drain last reached an empty socket */
+    int forward_hot;            /* quamo_transport_forward_one: the last call forwarded */
     zmq_msg_t cur_payload;
     int has_cur;
     char cur_topic[QUAMO_TOPIC_MAX];
@@ -855,23 +856,39 @@ quamo_err quamo_sub_recv(quamo_sub *self, int timeout_ms, quamo_sub_msg *out)
 quamo_err quamo_transport_forward_one(quamo_sub *sub, quamo_pub *pub, int timeout_ms)
 {
     if (quamo_signal_stop_requested()) return QUAMO_ERR_AGAIN;
-    zmq_pollitem_t item = {sub->sock, 0, ZMQ_POLLIN, 0};
-    int rc = zmq_poll(&item, 1, timeout_ms);
-    if (rc < 0) {
-        if (zmq_errno() == EINTR) return QUAMO_ERR_AGAIN;
-        return quamo_fail(QUAMO_ERR_IO, "poll: %s", zmq_strerror(zmq_errno()));
+    /* In a burst (the last call forwarded something) try the socket first: a pending message
+     * costs no system call. Otherwise, or once that finds nothing, wait in zmq_poll: when
+     * messages arrive one by one the extra "nothing pending" check then happens while idle,
+     * not between a message's arrival and its forwarding. */
+    zmq_msg_t m;
+    zmq_msg_init(&m);
+    int have = 0;
+    if (sub->forward_hot) {
+        have = zmq_msg_recv(&m, sub->sock, ZMQ_DONTWAIT) >= 0;
+        if (!have && zmq_errno() != EAGAIN && zmq_errno() != EINTR) {
+            zmq_msg_close(&m);
+            return quamo_fail(QUAMO_ERR_IO, "forward receive: %s", zmq_strerror(zmq_errno()));
+        }
+        sub->forward_hot = have;
     }
-    if (rc == 0) return QUAMO_ERR_AGAIN;
+    if (!have) {
+        zmq_pollitem_t item = {sub->sock, 0, ZMQ_POLLIN, 0};
+        int rc = zmq_poll(&item, 1, timeout_ms);
+        if (rc <= 0) {
+            zmq_msg_close(&m);
+            if (rc == 0 || zmq_errno() == EINTR) return QUAMO_ERR_AGAIN;
+            return quamo_fail(QUAMO_ERR_IO, "poll: %s", zmq_strerror(zmq_errno()));
+        }
+    }
     int more = 1;
     while (more) {
-        zmq_msg_t m;
-        zmq_msg_init(&m);
-        if (zmq_msg_recv(&m, sub->sock, ZMQ_DONTWAIT) < 0) {
+        if (!have && zmq_msg_recv(&m, sub->sock, ZMQ_DONTWAIT) < 0) {
             zmq_msg_close(&m);
             return zmq_errno() == EAGAIN
                        ? QUAMO_ERR_AGAIN
                        : quamo_fail(QUAMO_ERR_IO, "forward receive: %s", zmq_strerror(zmq_errno()));
         }
+        have = 0;
         more = zmq_msg_more(&m);
         if (zmq_msg_send(&m, pub->sock, (more ? ZMQ_SNDMORE : 0) | ZMQ_DONTWAIT) < 0) {
             zmq_msg_close(&m);
@@ -879,6 +896,8 @@ quamo_err quamo_transport_forward_one(quamo_sub *sub, quamo_pub *pub, int timeou
             return quamo_fail(QUAMO_ERR_IO, "forward send: %s", zmq_strerror(zmq_errno()));
         }
     }
+    zmq_msg_close(&m);
+    sub->forward_hot = 1;
     pub->sent++;
     return QUAMO_OK;
 }
