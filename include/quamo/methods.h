@@ -11,10 +11,10 @@
  *     longer than QUAMO_METHOD_MAX_GAP_S calls reset first (the track restarts);
  *   - an absent frame calls predict(dt since the last present frame), which must not change
  *     the state; without predict the method holds its last output.
- * Built-ins: raw (holds the last measurement), oneeuro, slerp-ema (hold on drops), and
- * quamo-fixed, quamo-fixed-euler-angles, quamo-fixed-euler-integration, quamo-fixed-noaccel
- * (predict: the filter stepped on a copy of its state toward its own output with the
- * acceleration term off, i.e. the state coasts under damping only). Their parameters are the
+ * Built-ins: raw (holds the last measurement), slerp-ema (holds its output on drops),
+ * oneeuro and quamo-fixed, quamo-fixed-euler-angles, quamo-fixed-euler-integration,
+ * quamo-fixed-noaccel (predict: a constant-velocity coast on the method's own angular and root
+ * velocity estimates for at most QUAMO_METHOD_COAST_S, then hold). Their parameters are the
  * committed tuned defaults (src/eval/tuned_defaults.c, written by quamo-tune).
  */
 #ifndef QUAMO_METHODS_H
@@ -30,6 +30,7 @@
 #define QUAMO_METHOD_MAX 32
 #define QUAMO_METHOD_NAME_MAX 48
 #define QUAMO_METHOD_MAX_GAP_S 1.0
+#define QUAMO_METHOD_COAST_S 0.1 /* longest constant-velocity prediction over a drop */
 
 typedef struct {
     char name[QUAMO_METHOD_NAME_MAX]; /* as --methods takes it and the CSV prints it */

@@ -1,6 +1,8 @@
 /* methods.c — the method registry and the built-in methods of quamo/methods.h. */
 #include "quamo/methods.h"
 
+#include "quamo/quat.h"
+
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -44,6 +46,23 @@ static int oneeuro_step(void *state, const quamo_pose *ref, double dt, const voi
     if (!s->initialized || !(dt > 0))
         quamo_oneeuro_reset(s);
     return quamo_oneeuro_step(s, ref, dt > 0 ? dt : 1.0 / 25.0, params, out);
+}
+
+/* Drops: coast on One Euro's own low-passed rotation rate (and root speed) for at most
+ * QUAMO_METHOD_COAST_S, like the QuaMo predict, so neither gets an edge from the drop rule. */
+static int oneeuro_predict(const void *state, double dt, const void *params, quamo_pose *out)
+{
+    (void)params;
+    const quamo_oneeuro_state *s = state;
+    double h = dt > 0 ? (dt < QUAMO_METHOD_COAST_S ? dt : QUAMO_METHOD_COAST_S) : 0.0;
+    for (int j = 0; j < QUAMO_SMPL_JOINTS; j++) {
+        double v[3] = {0.5 * h * s->rate[j][0], 0.5 * h * s->rate[j][1], 0.5 * h * s->rate[j][2]}, dq[4];
+        quamo_quat_exp(v, dq);
+        quamo_quat_mul(dq, s->q[j], out->rot[j]);
+    }
+    for (int k = 0; k < 3; k++)
+        out->root[k] = s->root[k].value + s->root[k].rate * h;
+    return 0;
 }
 
 static int ema_reset(void *state, const void *params)
@@ -109,22 +128,33 @@ static int fixed_step(void *state, const quamo_pose *ref, double dt, const void 
     return quamo_filter_step(s, ref, &p->gains, dt, &p->cfg, out);
 }
 
-/* Coast a copy: step toward its own output with no acceleration term, so the PD sees e = 0
- * at the start and only damps ω. */
+/* Constant-velocity coast for at most QUAMO_METHOD_COAST_S (then hold): each joint turns on
+ * at its current angular velocity (exact exp map; Euler rates in the Euler-angle ablation),
+ * the root moves at its velocity. The state is not touched. */
 static int fixed_predict(const void *state, double dt, const void *params, quamo_pose *out)
 {
     const quamo_fixed_params *p = params;
-    quamo_filter_state copy = *(const quamo_filter_state *)state;
-    quamo_filter_config cfg = p->cfg;
-    cfg.use_accel = 0;
-    cfg.gate = 0.0;
-    quamo_pose self;
-    quamo_filter_output(&copy, &self);
-    if (!(dt > 0) || dt > QUAMO_FILTER_MAX_DT_S) {
-        *out = self;
+    const quamo_filter_state *st = state;
+    quamo_filter_output(st, out);
+    if (!(dt > 0))
         return 0;
+    double h = dt < QUAMO_METHOD_COAST_S ? dt : QUAMO_METHOD_COAST_S;
+    for (int j = 0; j < QUAMO_SMPL_JOINTS; j++) {
+        if (p->cfg.integrator == QUAMO_STATE_EULER_ANGLES) {
+            double e[3];
+            for (int k = 0; k < 3; k++)
+                e[k] = st->euler[j][k] + st->euler_rate[j][k] * h;
+            quamo_quat_from_euler(e, QUAMO_FILTER_EULER_ORDER, out->rot[j]);
+        } else {
+            double v[3] = {0.5 * h * st->omega[j][0], 0.5 * h * st->omega[j][1], 0.5 * h * st->omega[j][2]};
+            double dq[4];
+            quamo_quat_exp(v, dq);
+            quamo_quat_mul(dq, st->q[j], out->rot[j]);
+        }
     }
-    return quamo_filter_step(&copy, &self, &p->gains, dt, &cfg, out);
+    for (int k = 0; k < 3; k++)
+        out->root[k] = st->r[k] + st->v[k] * h;
+    return 0;
 }
 
 /* ---- the registry ---- */
@@ -160,6 +190,7 @@ static void s_builtins(void)
     m.state_size = sizeof(quamo_oneeuro_state);
     m.reset = oneeuro_reset;
     m.step = oneeuro_step;
+    m.predict = oneeuro_predict;
     m.params = &quamo_tuned.oneeuro;
     quamo_method_register(&m);
 
