@@ -132,6 +132,26 @@ int main(void)
             CHECK_NEAR(r.mpjpe_mm, 0, 1e-9);
         quamo_clip_destroy(&o);
     }
+    /* drops: quamo-fixed and oneeuro coast at constant velocity, so on a steady spin the
+     * predicted frames are nearer the truth than a hold would be */
+    {
+        quamo_clip *spin = quamo_clip_new(60, 25.0);
+        double y[3] = {0, 1, 0};
+        for (int t = 0; t < 60; t++)
+            quamo_quat_from_axis_angle(y, 3.0 * spin->time_s[t], spin->poses[t].rot[0]);
+        quamo_clip *in2 = quamo_clip_copy(spin);
+        in2->present[40] = in2->present[41] = 0;
+        static const char *const coasting[] = {"quamo-fixed", "oneeuro"};
+        for (int i = 0; i < 2; i++) {
+            quamo_clip *o = quamo_method_run(quamo_method_find(coasting[i]), NULL, in2, NULL);
+            double pred = quamo_quat_angle_between(o->poses[41].rot[0], spin->poses[41].rot[0]);
+            double hold = quamo_quat_angle_between(o->poses[39].rot[0], spin->poses[41].rot[0]);
+            CHECK(pred < 0.5 * hold, "%s: predicted error %g rad, a hold would give %g", coasting[i], pred, hold);
+            quamo_clip_destroy(&o);
+        }
+        quamo_clip_destroy(&in2);
+        quamo_clip_destroy(&spin);
+    }
     /* fixed params: a bad name is refused */
     quamo_fixed_params fp;
     CHECK(quamo_fixed_params_init(&fp, "quamo-learned", NULL) == -1, "unknown variant accepted");
