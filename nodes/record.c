@@ -7,6 +7,7 @@
  * Chunks close by size and at least every second (the writer's age limit, checked every loop
  * turn), so a SIGKILL loses at most about the last second. */
 #include <errno.h>
+#include <sched.h>
 #include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -52,6 +53,8 @@ static void usage(FILE *out)
             "  --duration S            stop after S seconds\n"
             "  --count N               stop after N messages\n"
             "  --queue N               per-topic receive queue before drops (default 100000)\n"
+            "  --realtime              run under SCHED_FIFO (root or CAP_SYS_NICE), so a busy\n"
+            "                          machine cannot starve the receiving threads\n"
             "  --quiet                 no summary\n"
             "  --help                  this text\n"
             "Exit 0 on a clean stop, 1 on errors, 2 on bad arguments.\n");
@@ -271,7 +274,7 @@ int main(int argc, char **argv)
     int n_topics = 0;
     double split_mb = 0, split_s = 0, snapshot_s = 0, snapshot_mb = 256, duration = 0, count = 0;
     double queue = 100000, chunk = 1 << 20;
-    int quiet = 0;
+    int quiet = 0, realtime = 0;
     for (int i = 1; i < argc; i++) {
         const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
         if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
@@ -280,6 +283,10 @@ int main(int argc, char **argv)
         }
         if (!strcmp(a, "--quiet")) {
             quiet = 1;
+            continue;
+        }
+        if (!strcmp(a, "--realtime")) {
+            realtime = 1;
             continue;
         }
         if (a[0] != '-') {
@@ -326,6 +333,11 @@ int main(int argc, char **argv)
         if (i) strcat(endpoints, ",");
         strncat(endpoints, subs[i], QUAMO_ENDPOINT_MAX - 1);
         if (!strstr(subs[i], "://")) return bad("--sub %s: expected tcp://, ipc:// or inproc://", subs[i]);
+    }
+    if (realtime) { /* before the ZeroMQ context exists, so its I/O threads inherit it */
+        struct sched_param sp = {.sched_priority = 10};
+        if (sched_setscheduler(0, SCHED_FIFO, &sp) != 0)
+            fprintf(stderr, "quamo-record: --realtime: SCHED_FIFO refused (%s)\n", strerror(errno));
     }
     quamo_signal_install();
     struct sigaction sa;
