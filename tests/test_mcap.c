@@ -139,6 +139,16 @@ static void test_round_trip(quamo_mcap_compression comp)
     snprintf(path, sizeof path, "%s/rt_%s.mcap", s_dir, quamo_mcap_compression_name(comp));
     const uint32_t n = 3000;
     CHECK(write_file(path, comp, n, 0, 16 * 1024) == QUAMO_OK, "write %s", quamo_last_error());
+    /* with chunk_max_age_ns = 0 the output depends only on the input: bit-identical files */
+    char path2[600];
+    snprintf(path2, sizeof path2, "%s.again", path);
+    CHECK(write_file(path2, comp, n, 0, 16 * 1024) == QUAMO_OK, "write again");
+    size_t s1 = 0, s2 = 0;
+    uint8_t *b1 = slurp(path, &s1), *b2 = slurp(path2, &s2);
+    CHECK(b1 && b2 && s1 == s2 && memcmp(b1, b2, s1) == 0, "%s: two writes are bit-identical",
+          quamo_mcap_compression_name(comp));
+    free(b1);
+    free(b2);
     uint8_t *seen = malloc(n);
     for (int scan = 0; scan < 2; scan++) {
         quamo_mcap_reader_options o = quamo_mcap_reader_options_default();
