@@ -14,8 +14,6 @@
 #include <zlib.h>
 #include <zstd.h>
 
-#define NO_INDEX (-1)
-#define CHANNEL_IDS 65536
 #define MAX_COMPRESSION_NAME 32
 #define BARE_RUN_MAX (4u << 20) /* a run of bare records is loaded as one piece of at most this */
 
@@ -54,6 +52,7 @@ typedef struct {
 typedef struct {
     quamo_mcap_channel pub;
     uint64_t count;
+    int wanted; /* passes the topic filter */
 } rchannel;
 
 struct quamo_mcap_reader {
@@ -71,8 +70,6 @@ struct quamo_mcap_reader {
     size_t n_schemas;
     rchannel **channels; /* sorted by id */
     size_t n_channels;
-    int32_t *channel_by_id; /* CHANNEL_IDS entries: index into channels, or NO_INDEX */
-    uint8_t *wanted;        /* CHANNEL_IDS entries */
 
     segment *segs; /* file order */
     size_t n_segs;
@@ -311,6 +308,20 @@ static quamo_err s_add_schema(quamo_mcap_reader *r, uint64_t offset, const uint8
     return QUAMO_OK;
 }
 
+/* Channel by id (binary search: channels are kept sorted by id), or NULL. */
+static rchannel *s_channel(const quamo_mcap_reader *r, uint16_t id)
+{
+    size_t lo = 0, hi = r->n_channels;
+    while (lo < hi) {
+        size_t mid = (lo + hi) / 2;
+        uint16_t m = r->channels[mid]->pub.id;
+        if (m == id) return r->channels[mid];
+        if (m < id) lo = mid + 1;
+        else hi = mid;
+    }
+    return NULL;
+}
+
 static quamo_err s_add_channel(quamo_mcap_reader *r, uint64_t offset, const uint8_t *p, size_t n)
 {
     cursor c = {p, n, NULL};
@@ -321,7 +332,7 @@ static quamo_err s_add_channel(quamo_mcap_reader *r, uint64_t offset, const uint
     const uint8_t *enc = c_bytes32(&c, &enc_len, "message_encoding");
     (void)c_bytes32(&c, &meta_len, "metadata");
     if (c.field) return s_field_error(r, offset, MCAP_OP_CHANNEL, &c);
-    if (r->channel_by_id[id] != NO_INDEX) return QUAMO_OK;
+    if (s_channel(r, id)) return QUAMO_OK;
     rchannel *ch = malloc(sizeof *ch + topic_len + 1 + enc_len + 1);
     rchannel **grown = realloc(r->channels, (r->n_channels + 1) * sizeof *grown);
     if (grown) r->channels = grown;
@@ -347,17 +358,10 @@ static quamo_err s_add_channel(quamo_mcap_reader *r, uint64_t offset, const uint
     }
     r->channels[at] = ch;
     r->n_channels++;
-    for (size_t i = 0; i < r->n_channels; i++)
-        r->channel_by_id[r->channels[i]->pub.id] = (int32_t)i;
-    r->wanted[id] = (uint8_t)s_topic_wanted(r, ch->pub.topic);
+    ch->wanted = s_topic_wanted(r, ch->pub.topic);
     return QUAMO_OK;
 }
 
-static rchannel *s_channel(const quamo_mcap_reader *r, uint16_t id)
-{
-    int32_t i = r->channel_by_id[id];
-    return i == NO_INDEX ? NULL : r->channels[i];
-}
 
 /* ---- segments ---- */
 
@@ -626,7 +630,7 @@ static quamo_err s_load(quamo_mcap_reader *r, size_t si, slot *sl, int counting)
             if (counting) {
                 rc->count++;
                 r->message_count++;
-            } else if (r->wanted[ch] && t >= r->filter_start && t < r->filter_end) {
+            } else if (rc->wanted && t >= r->filter_start && t < r->filter_end) {
                 if (sl->n_msgs == sl->cap_msgs) {
                     size_t cap = sl->cap_msgs ? 2 * sl->cap_msgs : 256;
                     msg_ref *m = realloc(sl->msgs, cap * sizeof *m);
@@ -661,7 +665,6 @@ static void s_reset_contents(quamo_mcap_reader *r)
     for (size_t i = 0; i < r->n_schemas; i++) free(r->schemas[i]);
     for (size_t i = 0; i < r->n_channels; i++) free(r->channels[i]);
     r->n_schemas = r->n_channels = 0;
-    for (size_t i = 0; i < CHANNEL_IDS; i++) r->channel_by_id[i] = NO_INDEX;
     r->n_segs = 0;
     r->n_seg_chans = 0;
     r->message_count = r->message_start = r->message_end = 0;
@@ -1028,14 +1031,6 @@ static quamo_mcap_reader *s_open(quamo_mcap_reader *r, const quamo_mcap_reader_o
     if (r->opt.max_record_bytes > SIZE_MAX / 2) r->opt.max_record_bytes = SIZE_MAX / 2;
     r->filter_start = 0;
     r->filter_end = UINT64_MAX;
-    r->channel_by_id = malloc(CHANNEL_IDS * sizeof *r->channel_by_id);
-    r->wanted = malloc(CHANNEL_IDS);
-    if (!r->channel_by_id || !r->wanted) {
-        quamo_fail(QUAMO_ERR_NOMEM, "%s: out of memory", r->name);
-        goto fail;
-    }
-    for (size_t i = 0; i < CHANNEL_IDS; i++) r->channel_by_id[i] = NO_INDEX;
-    memset(r->wanted, 1, CHANNEL_IDS);
     if (s_read_header(r) != QUAMO_OK) goto fail;
 
     quamo_err err = QUAMO_ERR_NOT_FOUND;
@@ -1121,11 +1116,9 @@ void quamo_mcap_reader_destroy(quamo_mcap_reader **self_p)
     if (!self_p || !*self_p) return;
     quamo_mcap_reader *r = *self_p;
     *self_p = NULL;
-    if (r->channel_by_id) s_reset_contents(r);
+    s_reset_contents(r);
     free(r->schemas);
     free(r->channels);
-    free(r->channel_by_id);
-    free(r->wanted);
     free(r->segs);
     free(r->order);
     free(r->seg_chans);
@@ -1249,9 +1242,8 @@ quamo_err quamo_mcap_reader_set_filter(quamo_mcap_reader *r, uint64_t start_ns, 
             r->n_topics++;
         }
     }
-    memset(r->wanted, 1, CHANNEL_IDS);
     for (size_t i = 0; i < r->n_channels; i++)
-        r->wanted[r->channels[i]->pub.id] = (uint8_t)s_topic_wanted(r, r->channels[i]->pub.topic);
+        r->channels[i]->wanted = s_topic_wanted(r, r->channels[i]->pub.topic);
     r->filter_start = start_ns;
     r->filter_end = end_ns;
     return quamo_mcap_reader_rewind(r);
@@ -1269,8 +1261,10 @@ static int s_segment_wanted(const quamo_mcap_reader *r, const segment *s)
     if (!s->has_messages) return 0;
     if (s->end_time < r->filter_start || s->start_time >= r->filter_end) return 0;
     if (r->n_topics == 0 || s->n_chan == SIZE_MAX) return 1;
-    for (size_t i = 0; i < s->n_chan; i++)
-        if (r->wanted[r->seg_chans[s->chan_at + i]]) return 1;
+    for (size_t i = 0; i < s->n_chan; i++) {
+        const rchannel *c = s_channel(r, r->seg_chans[s->chan_at + i]);
+        if (!c || c->wanted) return 1; /* unknown yet: it may be defined inside the chunk */
+    }
     return 0;
 }
 
