@@ -26,9 +26,11 @@ static double now_s(void)
 static void usage(FILE *f)
 {
     fprintf(f, "usage: quamo-bench-log [--mb N] [--message-bytes B] [--compression all|none|lz4|zstd]\n"
-               "                       [--dir DIR] [--keep]\n"
+               "                       [--dir DIR] [--keep] [--from FILE.mcap] [--level N]\n"
                "Measures MCAP write throughput (message payload MB/s into a file, page cache; and\n"
-               "with a final fsync) and read throughput, default 256 MiB of 1024-byte messages.\n");
+               "with a final fsync) and read throughput, default 256 MiB of 1024-byte messages.\n"
+               "Payloads are pose-like floats with noise, or with --from the payloads of a\n"
+               "recording (e.g. quamo-record output) laid end to end into messages of the size.\n");
 }
 
 static int parse_long(const char *s, long lo, long hi, long *out)
@@ -42,8 +44,8 @@ static int parse_long(const char *s, long lo, long hi, long *out)
 
 int main(int argc, char **argv)
 {
-    long mb = 256, msg_bytes = 1024;
-    const char *dir = "/tmp", *which = "all";
+    long mb = 256, msg_bytes = 1024, level = 0;
+    const char *dir = "/tmp", *which = "all", *from = NULL;
     int keep = 0;
     for (int i = 1; i < argc; i++) {
         const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
@@ -73,6 +75,15 @@ int main(int argc, char **argv)
         } else if (!strcmp(a, "--dir") && v) {
             dir = v;
             i++;
+        } else if (!strcmp(a, "--level") && v) {
+            if (parse_long(v, -100, 22, &level)) {
+                fprintf(stderr, "quamo-bench-log: --level %s: expected -100..22 (0 = default)\n", v);
+                return 2;
+            }
+            i++;
+        } else if (!strcmp(a, "--from") && v) {
+            from = v;
+            i++;
         } else if (!strcmp(a, "--keep")) {
             keep = 1;
         } else {
@@ -96,6 +107,33 @@ int main(int argc, char **argv)
         }
         for (size_t i = size & ~(size_t)3; i < size; i++) bank[b * size + i] = (unsigned char)b;
     }
+    if (from) { /* real payloads, end to end */
+        quamo_mcap_reader *src = quamo_mcap_reader_open(from, NULL);
+        if (!src) {
+            fprintf(stderr, "quamo-bench-log: %s\n", quamo_last_error());
+            return 1;
+        }
+        size_t at = 0, total = (size_t)BANK * size;
+        quamo_mcap_message msg;
+        while (at < total) {
+            int k = quamo_mcap_reader_next(src, &msg);
+            if (k == 0 && at == 0) break;
+            if (k == 0) {
+                quamo_mcap_reader_rewind(src);
+                continue;
+            }
+            if (k < 0) continue;
+            size_t n = msg.size < total - at ? msg.size : total - at;
+            memcpy(bank + at, msg.data, n);
+            at += n;
+        }
+        quamo_mcap_reader_destroy(&src);
+        if (at == 0) {
+            fprintf(stderr, "quamo-bench-log: %s has no messages\n", from);
+            return 1;
+        }
+        printf("quamo-bench-log: payloads from %s\n", from);
+    }
     const char *names[] = {"none", "lz4", "zstd"};
     printf("quamo-bench-log: %ld messages of %zu bytes (%ld MiB payload), 8 topics, 1 MiB chunks\n",
            count, size, mb);
@@ -106,6 +144,7 @@ int main(int argc, char **argv)
         snprintf(path, sizeof path, "%s/quamo_bench_%s_%d.mcap", dir, names[m], (int)getpid());
         quamo_mcap_writer_options o = quamo_mcap_writer_options_default();
         quamo_mcap_compression_parse(names[m], &o.compression);
+        o.compression_level = (int)level;
         double t0 = now_s();
         quamo_mcap_writer *w = quamo_mcap_writer_open(path, &o);
         if (!w) {
