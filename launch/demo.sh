@@ -41,7 +41,7 @@ pids+=($!)
 pids+=($!)
 cmp=$!
 "$bin/quamo-play-mocap" --pub "@ipc://$dir/raw" --rate "$rate" --noise "$noise" \
-    --tracks "$tracks" --duration "$seconds" --start-delay 1 2>"$dir/player.log" &
+    --tracks "$tracks" --duration "$seconds" --start-delay 1.5 2>"$dir/player.log" &
 pids+=($!)
 wait "$cmp" || true
 sed 's/^/  /' "$dir/player.log" "$dir/filter.log"

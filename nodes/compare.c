@@ -31,13 +31,15 @@ static const char *s_usage =
     "  --duration S       stop after S seconds (default: until SIGINT)\n"
     "  --period S         print every S seconds (default 1; 0 = only the summary)\n"
     "  --check-offline    re-filter the received raw frames here (same code, stamps -> same dt)\n"
-    "                     and count live frames that differ in any bit\n"
+    "                     and count live frames that differ in any bit (tracks whose first raw\n"
+    "                     frame seen here is not seq 0 are skipped: joined after their start)\n"
     "  --gap-timeout S    the filter's --gap-timeout, for --check-offline (default 0.5)\n"
+    "  --gains G          the filter's --gains, for --check-offline (default fixed)\n"
     "  --json FILE        write the summary as one JSON object to FILE\n"
     "  --help             this text\n";
 
 typedef struct {
-    const char *sub_url, *raw, *filtered, *truth, *diag, *json;
+    const char *sub_url, *raw, *filtered, *truth, *diag, *json, *gains;
     double duration, period, gap_timeout;
     int check_offline;
 } s_options;
@@ -66,7 +68,8 @@ static int s_parse_double(const char *opt, const char *val, double lo, double hi
 static int s_parse_args(int argc, char **argv, s_options *o)
 {
     *o = (s_options){.raw = "pose/raw", .filtered = "pose/filtered", .truth = "pose/truth",
-                     .diag = "diagnostics/filter", .period = 1, .gap_timeout = 0.5};
+                     .diag = "diagnostics/filter", .period = 1, .gap_timeout = 0.5,
+                     .gains = "fixed"};
     for (int i = 1; i < argc; i++) {
         const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
         if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
@@ -85,6 +88,7 @@ static int s_parse_args(int argc, char **argv, s_options *o)
         else if (!strcmp(a, "--truth")) o->truth = v;
         else if (!strcmp(a, "--diagnostics")) o->diag = v;
         else if (!strcmp(a, "--json")) o->json = v;
+        else if (!strcmp(a, "--gains")) o->gains = v;
         else if (!strcmp(a, "--duration")) {
             if (s_parse_double(a, v, 0.001, 1e7, &o->duration)) return -1;
         } else if (!strcmp(a, "--period")) {
@@ -162,7 +166,15 @@ typedef struct {
     quamo_gains gains;
     s_pair pairs[S_RING];
     size_t pair_next;
-    uint64_t compared, mismatched, unpaired_live, offline_rejected;
+    uint64_t compared, mismatched, unpaired_live, offline_rejected, offline_skipped;
+    /* streams whose first raw frame seen here was not seq 0: this consumer joined after the
+     * filter had started the track, so an offline replay cannot reproduce it */
+    struct {
+        uint64_t key;
+        uint32_t track;
+        int late;
+    } joined[S_STREAMS];
+    int n_joined;
     /* the filter's last diagnostics */
     char diag_json[8192];
 } s_cmp;
@@ -293,6 +305,24 @@ static void s_on_raw(s_cmp *c, const quamo_pose_input *in)
     c->n_raw++;
     s_add_estimate(c, &c->raw, in);
     if (!c->tracks) return;
+    int j;
+    for (j = 0; j < c->n_joined; j++)
+        if (c->joined[j].key == in->frame.source_key && c->joined[j].track == in->frame.track_id)
+            break;
+    if (j == c->n_joined && j < S_STREAMS) {
+        c->joined[j].key = in->frame.source_key;
+        c->joined[j].track = in->frame.track_id;
+        c->joined[j].late = in->frame.seq != 0;
+        c->n_joined++;
+        if (c->joined[j].late)
+            fprintf(stderr, "quamo-compare: joined track %u at seq %llu, after its start: its "
+                            "frames are not checked against the offline replay\n",
+                    (unsigned)in->frame.track_id, (unsigned long long)in->frame.seq);
+    }
+    if (j == S_STREAMS || c->joined[j].late) {
+        c->offline_skipped++;
+        return;
+    }
     quamo_pose out;
     /* offline: no arrival clock (now 0), exactly the node's decode and track manager */
     if (quamo_tracks_push(c->tracks, &in->frame, 0, &out, NULL) != QUAMO_OK) {
@@ -414,9 +444,9 @@ static int s_write_json(const s_cmp *c, const char *path)
             (unsigned long long)c->raw.unmatched, (unsigned long long)c->filt.unmatched);
     if (c->tracks)
         fprintf(f, ",\"offline_compared\":%llu,\"offline_mismatched\":%llu,"
-                   "\"offline_rejected\":%llu",
+                   "\"offline_rejected\":%llu,\"offline_skipped_late_join\":%llu",
                 (unsigned long long)c->compared, (unsigned long long)c->mismatched,
-                (unsigned long long)c->offline_rejected);
+                (unsigned long long)c->offline_rejected, (unsigned long long)c->offline_skipped);
     fprintf(f, ",\"diagnostics\":%s}\n", c->diag_json[0] ? c->diag_json : "null");
     return fclose(f) == 0 ? 0 : -1;
 }
@@ -448,9 +478,10 @@ int main(int argc, char **argv)
         quamo_tracks_config_default(&cfg);
         cfg.gap_timeout_s = c->opt.gap_timeout;
         cfg.log_prefix = "quamo-compare (offline filter)";
-        quamo_gain_groups groups;
-        quamo_gain_groups_default(&groups);
-        quamo_gains_from_groups(&groups, &c->gains);
+        if (quamo_pipeline_gains(c->opt.gains, &c->gains) != 0) {
+            fprintf(stderr, "quamo-compare: --gains %s: %s\n", c->opt.gains, quamo_last_error());
+            goto done;
+        }
         c->tracks = quamo_tracks_new(&cfg, quamo_tracks_fixed_gains, &c->gains);
         if (!c->tracks) {
             fprintf(stderr, "quamo-compare: %s\n", quamo_last_error());

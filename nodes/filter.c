@@ -30,7 +30,8 @@ static const char *s_usage =
     "  --in TOPIC           input topic (default pose/raw)\n"
     "  --out TOPIC          output topic (default pose/filtered)\n"
     "  --name NAME          node name for trace hops and topics (default filter)\n"
-    "  --gains fixed        gain source: the fixed per-joint-group gains (the only one so far)\n"
+    "  --gains fixed|untuned  fixed per-joint-group gains: 'fixed' (default) the tuned set\n"
+    "                       quamo-eval reports as quamo-fixed, 'untuned' the plain table\n"
     "  --gap-timeout S      a track silent longer than S seconds restarts (default 0.5, at\n"
     "                       most 1: the filter's longest step)\n"
     "  --max-future S       reject stamps more than S ahead of this clock (default 2; 0 off)\n"
@@ -93,7 +94,7 @@ static int s_parse_args(int argc, char **argv, s_options *o)
         else if (!strcmp(a, "--name")) o->name = v;
         else if (!strcmp(a, "--summary")) o->summary = v;
         else if (!strcmp(a, "--gains")) {
-            if (strcmp(v, "fixed")) return s_bad(a, v, "'fixed'");
+            if (strcmp(v, "fixed") && strcmp(v, "untuned")) return s_bad(a, v, "fixed or untuned");
             o->gains = v;
         } else if (!strcmp(a, "--policy")) {
             if (strcmp(v, "queue") && strcmp(v, "latest")) return s_bad(a, v, "queue or latest");
@@ -255,11 +256,8 @@ static int s_setup(s_node *n)
     cfg.log = s_log_line;
     cfg.log_user = n;
     cfg.log_prefix = "quamo-filter";
-    quamo_gain_groups groups;
-    quamo_gain_groups_default(&groups);
-    if (quamo_gains_from_groups(&groups, &n->gains) != 0) {
-        fprintf(stderr, "quamo-filter: the fixed gains are out of range: %s\n",
-                quamo_last_error());
+    if (quamo_pipeline_gains(n->opt.gains, &n->gains) != 0) {
+        fprintf(stderr, "quamo-filter: --gains %s: %s\n", n->opt.gains, quamo_last_error());
         return -1;
     }
     n->tracks = quamo_tracks_new(&cfg, quamo_tracks_fixed_gains, &n->gains);

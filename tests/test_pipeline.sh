@@ -38,7 +38,7 @@ timeout 20 "$B/quamo-compare" --sub ">ipc://$D/raw,>ipc://$D/filt" --duration 5.
     --check-offline --json "$D/c1.json" >"$D/c1.out" 2>"$D/c1.log" & pids+=($!)
 cpid=$!
 timeout 20 "$B/quamo-play-mocap" --pub "@ipc://$D/raw" --rate 100 --duration 3 --noise trace \
-    --seed 7 --start-delay 1 2>"$D/p1.log"
+    --seed 7 --start-delay 1.5 2>"$D/p1.log"
 wait "$cpid" || bad "compare exited non-zero"
 sleep 0.5
 raw_sent=$(sed -n 's/.*played: \([0-9]*\) raw.*/\1/p' "$D/p1.log")
@@ -93,7 +93,7 @@ fpid=$!
 timeout 30 "$B/quamo-compare" --sub ">ipc://$D/fzout" --duration 10.5 --period 0 \
     --json "$D/c3.json" >"$D/c3.out" 2>"$D/c3.log" & pids+=($!)
 cpid=$!
-timeout 30 "$B/quamo-fuzz-pose" --pub "@ipc://$D/fz" --rate 400 --duration 8 --start-delay 1 \
+timeout 30 "$B/quamo-fuzz-pose" --pub "@ipc://$D/fz" --rate 400 --duration 8 --start-delay 1.5 \
     --seed 3 >"$D/fz.json" 2>"$D/fz.log"
 kill -0 "$fpid" 2>/dev/null && ok "filter still running after the fuzz soak" \
     || bad "filter died during the fuzz soak"

@@ -237,10 +237,8 @@ static void s_in_process(int tracks, long frames)
 {
     quamo_tracks_config cfg;
     quamo_tracks_config_default(&cfg);
-    quamo_gain_groups groups;
     quamo_gains gains;
-    quamo_gain_groups_default(&groups);
-    quamo_gains_from_groups(&groups, &gains);
+    quamo_pipeline_gains("fixed", &gains);
     quamo_tracks *t = quamo_tracks_new(&cfg, quamo_tracks_fixed_gains, &gains);
     quamo_arena *arena = quamo_arena_new(1 << 20);
     quamo_latency *lat = quamo_latency_new((size_t)frames);

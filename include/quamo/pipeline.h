@@ -58,6 +58,11 @@ quamo_err quamo_pipeline_encode_source(const char *source, const char *node, uin
                                        uint64_t seq, int64_t stamp_ns, const quamo_pose *pose,
                                        uint8_t *buf, size_t capacity, size_t *size_out);
 
+/* Fills dest with the named gain set: "fixed" = the tuned fixed gains quamo-eval reports as
+ * quamo-fixed (src/eval/tuned_defaults.c), "untuned" = the plain table of src/filter/gains.c.
+ * Returns 0, or -1 for an unknown name or gains out of range (quamo_last_error says which). */
+int quamo_pipeline_gains(const char *name, quamo_gains *dest);
+
 /* Rounds every value of src to float32 and back (what the wire does). dest may alias src. */
 void quamo_pipeline_pose_to_float(const quamo_pose *src, quamo_pose *dest);
 

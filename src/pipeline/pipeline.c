@@ -1,6 +1,9 @@
 /* Pose pipeline glue: BodyPose <-> track frames with raw values, trace hops, latency stats. */
 #include "quamo/pipeline.h"
 
+#include "quamo/gains.h"
+#include "quamo/methods.h"
+
 #include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
@@ -92,6 +95,20 @@ quamo_track_event quamo_pipeline_decode(quamo_arena *arena, const uint8_t *data,
         }
     }
     return QUAMO_TRACK_FRAME_IN;
+}
+
+int quamo_pipeline_gains(const char *name, quamo_gains *dest)
+{
+    quamo_gain_groups groups;
+    if (name && !strcmp(name, "fixed")) {
+        groups = quamo_tuned.fixed;
+    } else if (name && !strcmp(name, "untuned")) {
+        quamo_gain_groups_default(&groups);
+    } else {
+        quamo_fail(QUAMO_ERR_INVALID, "gains '%s': expected fixed or untuned", name ? name : "");
+        return -1;
+    }
+    return quamo_gains_from_groups(&groups, dest) == 0 ? 0 : -1;
 }
 
 void quamo_pipeline_pose_to_float(const quamo_pose *src, quamo_pose *dest)
