@@ -99,7 +99,7 @@ static long s_rss_kb(pid_t pid)
 typedef struct {
     quamo_pub *to_filter, *to_forwarder;
     quamo_sub *from_both;
-    quamo_latency *proc, *hop_filter, *hop_fwd;
+    quamo_latency *proc, *hop_filter, *hop_fwd, *hop_in, *hop_out;
     uint64_t got_filter, got_fwd;
     int64_t first_send, last_recv;
     uint8_t buf[QUAMO_POSE_MSG_MAX_BYTES];
@@ -128,6 +128,8 @@ static void s_drain(s_bench *b, int timeout_ms)
             if (h->n_trace >= 2) {
                 const quamo_trace_hop *f = &h->trace[h->n_trace - 1];
                 quamo_latency_add(b->proc, f->send_ns - f->recv_ns);
+                quamo_latency_add(b->hop_in, f->recv_ns - h->trace[0].send_ns);
+                quamo_latency_add(b->hop_out, m.recv_ns - f->send_ns);
             }
             quamo_latency_add(b->hop_filter, m.recv_ns - h->trace[0].send_ns);
         } else {
@@ -160,6 +162,8 @@ static void s_reset(s_bench *b)
     quamo_latency_reset(b->proc);
     quamo_latency_reset(b->hop_filter);
     quamo_latency_reset(b->hop_fwd);
+    quamo_latency_reset(b->hop_in);
+    quamo_latency_reset(b->hop_out);
     b->got_filter = b->got_fwd = 0;
     b->first_send = b->last_recv = 0;
 }
@@ -388,6 +392,8 @@ int main(int argc, char **argv)
     b->proc = quamo_latency_new(1 << 21);
     b->hop_filter = quamo_latency_new(1 << 21);
     b->hop_fwd = quamo_latency_new(1 << 21);
+    b->hop_in = quamo_latency_new(1 << 21);
+    b->hop_out = quamo_latency_new(1 << 21);
     b->arena = quamo_arena_new(1 << 20);
     quamo_topic_opts topts;
     quamo_topic_opts_default(&topts);
@@ -446,6 +452,8 @@ int main(int argc, char **argv)
                rates[r], counts[r]);
         s_print_lat("filter processing (recv -> send)", b->proc);
         s_print_lat("hop latency through the filter", b->hop_filter);
+        s_print_lat("  of which producer -> filter recv", b->hop_in);
+        s_print_lat("  of which filter send -> consumer", b->hop_out);
         s_print_lat("hop latency through the forwarder", b->hop_fwd);
         int64_t pf = quamo_latency_quantile(b->hop_filter, 0.5);
         int64_t pw = quamo_latency_quantile(b->hop_fwd, 0.5);
@@ -511,6 +519,8 @@ done:
     quamo_latency_destroy(&b->proc);
     quamo_latency_destroy(&b->hop_filter);
     quamo_latency_destroy(&b->hop_fwd);
+    quamo_latency_destroy(&b->hop_in);
+    quamo_latency_destroy(&b->hop_out);
     quamo_arena_destroy(&b->arena);
     quamo_transport_shutdown();
     char cmd[300];
