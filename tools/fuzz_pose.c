@@ -32,6 +32,9 @@ static const char *s_usage =
     "  --reset-every N    ticks between producer restarts (default 97; 0 = never)\n"
     "  --start-delay S    wait after binding so subscribers connect (default 0.5)\n"
     "  --topic T          default pose/raw\n"
+    "  --pure-random      random bytes without the invalid first byte: some then parse as a\n"
+    "                     BodyPose with odd fields (stronger fuzzing; the kinds they are\n"
+    "                     counted under are then not predictable)\n"
     "  --help             this text\n";
 
 enum {
@@ -110,11 +113,16 @@ int main(int argc, char **argv)
     const char *url = NULL, *topic = "pose/raw";
     double rate = 200, duration = 5, seed = 1, oversize = 100000, reset_every = 97,
            start_delay = 0.5;
+    int pure_random = 0;
     for (int i = 1; i < argc; i++) {
         const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
         if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
             fputs(s_usage, stdout);
             return 0;
+        }
+        if (!strcmp(a, "--pure-random")) {
+            pure_random = 1;
+            continue;
         }
         if (!v) return s_bad(a, NULL, "a value"), 2;
         i++;
@@ -192,7 +200,7 @@ int main(int argc, char **argv)
         case K_RANDOM: {
             size = 1 + s_next() % 300;
             for (size_t k = 0; k < size; k++) buf[k] = (uint8_t)s_next();
-            buf[0] = 0; /* field number 0 is never valid: the parse must fail */
+            if (!pure_random) buf[0] = 0; /* field number 0 is never valid: the parse fails */
             break;
         }
         case K_TRUNCATED:

@@ -89,7 +89,7 @@ quamo_track_event quamo_pipeline_decode(quamo_arena *arena, const uint8_t *data,
     if (bp->n_betas <= QUAMO_BETAS_MAX) {
         int ok = 1;
         for (size_t i = 0; i < bp->n_betas; i++) ok &= isfinite(bp->betas[i]) != 0;
-        if (ok) {
+        if (ok && bp->n_betas) {
             memcpy(dest->betas, bp->betas, bp->n_betas * sizeof(float));
             dest->n_betas = bp->n_betas;
         }
@@ -136,7 +136,7 @@ quamo_err quamo_pipeline_encode(const quamo_pose_input *in, const quamo_pose *po
         memcpy(m.confidence, in->confidence, sizeof m.confidence);
         m.has_confidence = 1;
     }
-    memcpy(m.betas, in->betas, in->n_betas * sizeof(float));
+    if (in->n_betas) memcpy(m.betas, in->betas, in->n_betas * sizeof(float));
     m.n_betas = in->n_betas;
     int64_t now = quamo_clock_realtime_ns();
     quamo_err err = quamo_header_append_hop(&m.header, node, recv_ns, now);
