@@ -44,6 +44,16 @@ typedef struct {
     int check_offline;
 } s_options;
 
+static const char *const s_value_options[] = {"--diagnostics", "--duration", "--filtered", "--gains", "--gap-timeout", "--json", "--period", "--raw", "--sub", "--truth", NULL};
+
+/* 1 when a is an option that takes a value (unknown options get their own message). */
+static int s_takes_value(const char *a)
+{
+    for (const char *const *o = s_value_options; *o; o++)
+        if (!strcmp(a, *o)) return 1;
+    return 0;
+}
+
 static int s_bad(const char *opt, const char *val, const char *expected)
 {
     fprintf(stderr, "quamo-compare: %s %s: expected %s (see --help)\n", opt, val ? val : "(none)",
@@ -79,6 +89,10 @@ static int s_parse_args(int argc, char **argv, s_options *o)
         if (!strcmp(a, "--check-offline")) {
             o->check_offline = 1;
             continue;
+        }
+        if (!s_takes_value(a)) {
+            fprintf(stderr, "quamo-compare: unknown option %s (see --help)\n", a);
+            return -1;
         }
         if (!v) return s_bad(a, NULL, "a value");
         i++;

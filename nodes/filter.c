@@ -52,6 +52,16 @@ typedef struct {
     long max_payload;
 } s_options;
 
+static const char *const s_value_options[] = {"--duration", "--gains", "--gap-timeout", "--in", "--max-age", "--max-future", "--max-payload", "--name", "--out", "--period", "--policy", "--pub", "--queue", "--sub", "--summary", "--tracks", NULL};
+
+/* 1 when a is an option that takes a value (unknown options get their own message). */
+static int s_takes_value(const char *a)
+{
+    for (const char *const *o = s_value_options; *o; o++)
+        if (!strcmp(a, *o)) return 1;
+    return 0;
+}
+
 static int s_bad(const char *opt, const char *val, const char *expected)
 {
     fprintf(stderr, "quamo-filter: %s %s: expected %s (see --help)\n", opt, val ? val : "(none)",
@@ -84,6 +94,10 @@ static int s_parse_args(int argc, char **argv, s_options *o)
         if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
             fputs(s_usage, stdout);
             exit(0);
+        }
+        if (!s_takes_value(a)) {
+            fprintf(stderr, "quamo-filter: unknown option %s (see --help)\n", a);
+            return -1;
         }
         if (!v) return s_bad(a, NULL, "a value");
         i++;

@@ -50,6 +50,16 @@ typedef struct {
     uint64_t seed;
 } s_options;
 
+static const char *const s_value_options[] = {"--clip", "--duration", "--noise", "--pub", "--rate", "--raw-topic", "--seed", "--source", "--start-delay", "--tracks", "--truth-topic", NULL};
+
+/* 1 when a is an option that takes a value (unknown options get their own message). */
+static int s_takes_value(const char *a)
+{
+    for (const char *const *o = s_value_options; *o; o++)
+        if (!strcmp(a, *o)) return 1;
+    return 0;
+}
+
 static int s_bad(const char *opt, const char *val, const char *expected)
 {
     fprintf(stderr, "quamo-play-mocap: %s %s: expected %s (see --help)\n", opt,
@@ -86,6 +96,10 @@ static int s_parse_args(int argc, char **argv, s_options *o)
         if (!strcmp(a, "--loop")) {
             o->loop = 1;
             continue;
+        }
+        if (!s_takes_value(a)) {
+            fprintf(stderr, "quamo-play-mocap: unknown option %s (see --help)\n", a);
+            return -1;
         }
         if (!v) return s_bad(a, NULL, "a value");
         i++;

@@ -135,6 +135,12 @@ if "$B/quamo-filter" --sub ">ipc://$D/x" --pub "@ipc://$D/y" --gap-timeout abc 2
 else
     grep -q "gap-timeout" "$D/e.log" && ok "bad --gap-timeout refused with a reason" || bad "no reason"
 fi
+for exe in quamo-play-mocap quamo-compare quamo-fuzz-pose quamo-bench-pipeline; do
+    "$B/$exe" --help | grep -q "^usage: $exe" && ok "$exe --help" || bad "$exe --help"
+    if "$B/$exe" --bogus-option 2>"$D/e3.log"; then bad "$exe accepted --bogus-option"
+    elif [ "$(wc -l <"$D/e3.log")" = 1 ]; then ok "$exe: $(cat "$D/e3.log")"
+    else bad "$exe: no one-line reason for a bad option"; fi
+done
 if "$B/quamo-play-mocap" --pub "@ipc://$D/z" --noise loud 2>"$D/e2.log"; then
     bad "bad --noise accepted"
 else

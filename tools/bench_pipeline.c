@@ -304,6 +304,16 @@ static void s_reap(pid_t pid)
     waitpid(pid, NULL, 0);
 }
 
+static const char *const s_value_options[] = {"--filter", "--frames-1khz", "--frames-60hz", "--frames-max", "--frames-memory", "--pub", "--sub", NULL};
+
+/* 1 when a is an option that takes a value (unknown options get their own message). */
+static int s_takes_value(const char *a)
+{
+    for (const char *const *o = s_value_options; *o; o++)
+        if (!strcmp(a, *o)) return 1;
+    return 0;
+}
+
 static long s_parse_long(const char *opt, const char *v, long lo, long hi)
 {
     char *end = NULL;
@@ -330,6 +340,10 @@ int main(int argc, char **argv)
         if (!strcmp(a, "--forwarder")) {
             forwarder = 1;
             continue;
+        }
+        if (!s_takes_value(a)) {
+            fprintf(stderr, "quamo-bench-pipeline: unknown option %s (see --help)\n", a);
+            return 2;
         }
         if (!v) {
             fprintf(stderr, "quamo-bench-pipeline: %s: expected a value (see --help)\n", a);

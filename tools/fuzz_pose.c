@@ -45,6 +45,16 @@ static const char *const s_kind_names[K_KINDS] = {
     "random", "truncated", "oversized", "joint_count", "nan", "zero_quat", "non_unit",
     "stamp_future", "stamp_zero", "stamp_past", "duplicate", "out_of_order"};
 
+static const char *const s_value_options[] = {"--duration", "--oversize", "--pub", "--rate", "--reset-every", "--seed", "--start-delay", "--topic", NULL};
+
+/* 1 when a is an option that takes a value (unknown options get their own message). */
+static int s_takes_value(const char *a)
+{
+    for (const char *const *o = s_value_options; *o; o++)
+        if (!strcmp(a, *o)) return 1;
+    return 0;
+}
+
 static int s_bad(const char *opt, const char *val, const char *expected)
 {
     fprintf(stderr, "quamo-fuzz-pose: %s %s: expected %s (see --help)\n", opt,
@@ -123,6 +133,10 @@ int main(int argc, char **argv)
         if (!strcmp(a, "--pure-random")) {
             pure_random = 1;
             continue;
+        }
+        if (!s_takes_value(a)) {
+            fprintf(stderr, "quamo-fuzz-pose: unknown option %s (see --help)\n", a);
+            return 2;
         }
         if (!v) return s_bad(a, NULL, "a value"), 2;
         i++;
