@@ -487,7 +487,10 @@ static void test_values(void)
     s += p;
     s_frame(&f, 5, 52, s);
     for (int j = 0; j < QUAMO_SMPL_JOINTS; j++)
-        for (int k = 0; k < 4; k++) f.pose.rot[j][k] = (double)(float)f.pose.rot[j][k];
+        for (int k = 0; k < 4; k++) {
+            volatile float r = (float)f.pose.rot[j][k]; /* volatile: see s_round_float */
+            f.pose.rot[j][k] = r;
+        }
     CHECK(quamo_tracks_push(t, &f, 0, &out, &res) == QUAMO_OK && !res.repaired,
           "float-rounded input is not counted as repaired");
     /* the gains provider failing rejects the frame without touching state */

@@ -81,8 +81,9 @@ void quamo_latency_add(quamo_latency *self, int64_t ns);
 /* Samples recorded since the last reset. */
 uint64_t quamo_latency_count(const quamo_latency *self);
 
-/* p50, p99 and max (ns) of the samples since the last reset (0 when none); sorts in place, so
- * call it once per period, not per frame. Any output pointer may be NULL. */
+/* p50, p99 and max (ns) of the samples since the last reset (0 when none); sorts in place
+ * (O(n log n), no allocation), so call it once per period, not per frame. Any output pointer
+ * may be NULL. */
 void quamo_latency_summary(quamo_latency *self, int64_t *p50, int64_t *p99, int64_t *max);
 
 /* The q-quantile (0..1, nearest rank) after quamo_latency_summary sorted the samples. */

@@ -111,11 +111,20 @@ int quamo_pipeline_gains(const char *name, quamo_gains *dest)
     return quamo_gains_from_groups(&groups, dest) == 0 ? 0 : -1;
 }
 
+/* x rounded to float32. The volatile is not decoration: gcc 12.2 -O2 (Debian bookworm)
+ * SLP-vectorizes a plain `(double)(float)` of the three root values into a copy that skips the
+ * rounding (test_pipeline_glue catches it). */
+static double s_round_float(double x)
+{
+    volatile float f = (float)x;
+    return (double)f;
+}
+
 void quamo_pipeline_pose_to_float(const quamo_pose *src, quamo_pose *dest)
 {
     for (int j = 0; j < QUAMO_SMPL_JOINTS; j++)
-        for (int k = 0; k < 4; k++) dest->rot[j][k] = (double)(float)src->rot[j][k];
-    for (int k = 0; k < 3; k++) dest->root[k] = (double)(float)src->root[k];
+        for (int k = 0; k < 4; k++) dest->rot[j][k] = s_round_float(src->rot[j][k]);
+    for (int k = 0; k < 3; k++) dest->root[k] = s_round_float(src->root[k]);
 }
 
 quamo_err quamo_pipeline_encode(const quamo_pose_input *in, const quamo_pose *pose,
@@ -202,10 +211,33 @@ uint64_t quamo_latency_count(const quamo_latency *self)
     return self->count;
 }
 
-static int s_cmp_i64(const void *a, const void *b)
+/* In-place heapsort: glibc's qsort allocates a merge buffer (n × 8 bytes) on every call,
+ * which made the node's heap grow with the largest period; this allocates nothing. */
+static void s_sift_down(int64_t *v, size_t start, size_t n)
 {
-    int64_t x = *(const int64_t *)a, y = *(const int64_t *)b;
-    return (x > y) - (x < y);
+    size_t root = start;
+    for (;;) {
+        size_t child = 2 * root + 1;
+        if (child >= n) return;
+        if (child + 1 < n && v[child] < v[child + 1]) child++;
+        if (v[root] >= v[child]) return;
+        int64_t t = v[root];
+        v[root] = v[child];
+        v[child] = t;
+        root = child;
+    }
+}
+
+static void s_sort_i64(int64_t *v, size_t n)
+{
+    if (n < 2) return;
+    for (size_t i = n / 2; i-- > 0;) s_sift_down(v, i, n);
+    for (size_t end = n - 1; end > 0; end--) {
+        int64_t t = v[0];
+        v[0] = v[end];
+        v[end] = t;
+        s_sift_down(v, 0, end);
+    }
 }
 
 int64_t quamo_latency_quantile(const quamo_latency *self, double q)
@@ -219,7 +251,7 @@ int64_t quamo_latency_quantile(const quamo_latency *self, double q)
 
 void quamo_latency_summary(quamo_latency *self, int64_t *p50, int64_t *p99, int64_t *max)
 {
-    qsort(self->v, self->n, sizeof self->v[0], s_cmp_i64);
+    s_sort_i64(self->v, self->n);
     if (p50) *p50 = quamo_latency_quantile(self, 0.5);
     if (p99) *p99 = quamo_latency_quantile(self, 0.99);
     if (max) *max = self->n ? self->max : 0;
