@@ -188,6 +188,9 @@ quamo_latency *quamo_latency_new(size_t capacity)
         return NULL;
     }
     self->capacity = capacity;
+    /* touch every page now: a node's memory then stays flat instead of creeping up each time a
+     * period holds more samples than any before */
+    memset(self->v, 0, capacity * sizeof(int64_t));
     quamo_latency_reset(self);
     return self;
 }
