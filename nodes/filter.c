@@ -2,6 +2,7 @@
  * filtered poses (stamp unchanged, one trace hop appended), a diagnostics topic and a
  * heartbeat. Bad input is counted and logged (rate-limited), never fatal. */
 #include "quamo/gains.h"
+#include "quamo/learn.h"
 #include "quamo/msg.h"
 #include "quamo/pipeline.h"
 #include "quamo/quat.h"
@@ -30,8 +31,11 @@ static const char *s_usage =
     "  --in TOPIC           input topic (default pose/raw)\n"
     "  --out TOPIC          output topic (default pose/filtered)\n"
     "  --name NAME          node name for trace hops and topics (default filter)\n"
-    "  --gains fixed|untuned  fixed per-joint-group gains: 'fixed' (default) the tuned set\n"
-    "                       quamo-eval reports as quamo-fixed, 'untuned' the plain table\n"
+    "  --gains G            gain source: 'fixed' (default) the tuned per-joint-group gains\n"
+    "                       quamo-eval reports as quamo-fixed, 'untuned' the plain table of\n"
+    "                       src/filter/gains.c, 'learned' QuaMo's ControlNet per frame\n"
+    "                       (docs/learn.md)\n"
+    "  --weights FILE       weights for --gains learned (default: the shipped ones)\n"
     "  --gap-timeout S      a track silent longer than S seconds restarts (default 0.5, at\n"
     "                       most 1: the filter's longest step)\n"
     "  --max-future S       reject stamps more than S ahead of this clock (default 2; 0 off)\n"
@@ -47,12 +51,16 @@ static const char *s_usage =
 
 typedef struct {
     const char *sub_url, *pub_url, *in_topic, *out_topic, *name, *gains, *summary;
+    const char *weights; /* --gains learned */
     double gap_timeout, max_future, max_age, period, duration;
     int tracks, queue, latest;
     long max_payload;
 } s_options;
 
-static const char *const s_value_options[] = {"--duration", "--gains", "--gap-timeout", "--in", "--max-age", "--max-future", "--max-payload", "--name", "--out", "--period", "--policy", "--pub", "--queue", "--sub", "--summary", "--tracks", NULL};
+static const char *const s_value_options[] = {
+    "--duration", "--gains", "--gap-timeout", "--in", "--max-age", "--max-future", "--max-
+    payload", "--name", "--out", "--period", "--policy", "--pub", "--queue", "--sub", "--
+    summary", "--tracks", "--weights", NULL};
 
 /* 1 when a is an option that takes a value (unknown options get their own message). */
 static int s_takes_value(const char *a)
@@ -108,8 +116,11 @@ static int s_parse_args(int argc, char **argv, s_options *o)
         else if (!strcmp(a, "--name")) o->name = v;
         else if (!strcmp(a, "--summary")) o->summary = v;
         else if (!strcmp(a, "--gains")) {
-            if (strcmp(v, "fixed") && strcmp(v, "untuned")) return s_bad(a, v, "fixed or untuned");
+            if (strcmp(v, "fixed") && strcmp(v, "untuned") && strcmp(v, "learned"))
+                return s_bad(a, v, "fixed, untuned or learned");
             o->gains = v;
+        } else if (!strcmp(a, "--weights")) {
+            o->weights = v;
         } else if (!strcmp(a, "--policy")) {
             if (strcmp(v, "queue") && strcmp(v, "latest")) return s_bad(a, v, "queue or latest");
             o->latest = !strcmp(v, "latest");
@@ -160,6 +171,8 @@ typedef struct {
     quamo_arena *arena;
     quamo_latency *latency;
     quamo_gains gains;
+    quamo_learn_model *model;   /* --gains learned */
+    quamo_learn_runner *runner;
     uint8_t out_buf[QUAMO_POSE_MSG_MAX_BYTES];
     int64_t start_mono_ns;
     uint64_t frames_in, frames_out, frames_rejected, send_errors, status_seq;
@@ -270,11 +283,24 @@ static int s_setup(s_node *n)
     cfg.log = s_log_line;
     cfg.log_user = n;
     cfg.log_prefix = "quamo-filter";
-    if (quamo_pipeline_gains(n->opt.gains, &n->gains) != 0) {
+    /* fixed gains also stand in the diagnostics until a learned track has taken a step */
+    if (quamo_pipeline_gains(strcmp(n->opt.gains, "learned") ? n->opt.gains : "fixed",
+                             &n->gains) != 0) {
         fprintf(stderr, "quamo-filter: --gains %s: %s\n", n->opt.gains, quamo_last_error());
         return -1;
     }
-    n->tracks = quamo_tracks_new(&cfg, quamo_tracks_fixed_gains, &n->gains);
+    if (!strcmp(n->opt.gains, "learned")) {
+        n->model = n->opt.weights ? quamo_learn_model_load(n->opt.weights)
+                                  : quamo_learn_model_load_default();
+        n->runner = n->model ? quamo_learn_runner_new(n->model, 1) : NULL;
+        if (!n->runner) {
+            fprintf(stderr, "quamo-filter: --gains learned: %s\n", quamo_last_error());
+            return -1;
+        }
+        n->tracks = quamo_tracks_new(&cfg, quamo_learn_tracks_gains, n->runner);
+    } else {
+        n->tracks = quamo_tracks_new(&cfg, quamo_tracks_fixed_gains, &n->gains);
+    }
     n->arena = quamo_arena_new((size_t)n->opt.max_payload * 2 + 65536);
     n->latency = quamo_latency_new(1 << 16);
     n->cap_sources = 2 * n->opt.tracks;
@@ -340,6 +366,8 @@ static void s_teardown(s_node *n)
     quamo_sub_destroy(&n->sub);
     quamo_pub_destroy(&n->pub);
     quamo_tracks_destroy(&n->tracks);
+    quamo_learn_runner_destroy(&n->runner);
+    quamo_learn_model_destroy(&n->model);
     quamo_arena_destroy(&n->arena);
     quamo_latency_destroy(&n->latency);
     free(n->sources);
@@ -393,7 +421,7 @@ static void s_publish_periodic(s_node *n)
     n->diag.node = (char *)n->opt.name;
     n->diag.frames_in = n->frames_in;
     n->diag.frames_out = n->frames_out;
-    n->diag.gains_mode = (char *)n->opt.gains;
+    n->diag.gains_mode = (char *)(strcmp(n->opt.gains, "learned") ? n->opt.gains : "network");
     uint64_t rejects[QUAMO_REJECT_KINDS] = {0};
     for (int i = 0; i < QUAMO_TRACK_EVENT_COUNT + S_TRANSPORT_EVENTS; i++) {
         quamo_reject r = s_reject_of(i);

@@ -50,7 +50,9 @@ typedef struct {
     uint64_t seed;
 } s_options;
 
-static const char *const s_value_options[] = {"--clip", "--duration", "--noise", "--pub", "--rate", "--raw-topic", "--seed", "--source", "--start-delay", "--tracks", "--truth-topic", NULL};
+static const char *const s_value_options[] = {
+    "--clip", "--duration", "--noise", "--pub", "--rate", "--raw-topic", "--seed", "--source", "
+    --start-delay", "--tracks", "--truth-topic", NULL};
 
 /* 1 when a is an option that takes a value (unknown options get their own message). */
 static int s_takes_value(const char *a)

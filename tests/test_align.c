@@ -146,7 +146,8 @@ static void test_partial(void)
     printf("spine3, collars, pelvis unknown: mean residual %.3f deg\n", sum / n);
 }
 
-/* bend plane: with no hints, a bent knee's twist is found from the thigh-shin plane */
+/* bend plane: with no hints, a limb root's twist is the one that makes the next joint a pure
+ * hinge (knee about x, elbows about -y/+y) */
 static void test_bend_plane(void)
 {
     quamo_pose truth, got;
@@ -159,7 +160,88 @@ static void test_bend_plane(void)
     CHECK(quamo_align_solve(NULL, &t, &got, NULL) == QUAMO_OK, "%s", quamo_last_error());
     double err = quamo_quat_angle_between(got.rot[QUAMO_LEFT_HIP], truth.rot[QUAMO_LEFT_HIP]);
     printf("bend-plane hip twist error %.2f deg (hip twist 34 deg, knee 69 deg)\n", err * 57.2958);
-    CHECK(err < 10.0 / 57.2958, "hip rotation off by %g deg", err * 57.2958);
+    CHECK(err < 0.01 / 57.2958, "hip rotation off by %g deg", err * 57.2958);
+    /* random hips/shoulders with hinge-only knees/elbows bent 40-115 deg: all four limb roots
+     * recovered without hints */
+    double worst = 0;
+    for (int trial = 0; trial < 200; trial++) {
+        quamo_pose_rest(&truth);
+        const int root[4] = {QUAMO_LEFT_HIP, QUAMO_RIGHT_HIP, QUAMO_LEFT_SHOULDER,
+                             QUAMO_RIGHT_SHOULDER};
+        const int mid[4] = {QUAMO_LEFT_KNEE, QUAMO_RIGHT_KNEE, QUAMO_LEFT_ELBOW,
+                            QUAMO_RIGHT_ELBOW};
+        const double ax[4][3] = {{1, 0, 0}, {1, 0, 0}, {0, -1, 0}, {0, 1, 0}};
+        for (int l = 0; l < 4; l++) {
+            double v[3] = {0.8 * s_rand(), 0.8 * s_rand(), 0.8 * s_rand()};
+            quamo_quat_from_rotvec(v, truth.rot[root[l]]);
+            quamo_quat_from_axis_angle(ax[l], 0.7 + 1.3 * fabs(s_rand()), truth.rot[mid[l]]);
+        }
+        s_target(NULL, &truth, &t, 0);
+        CHECK(quamo_align_solve(NULL, &t, &got, NULL) == QUAMO_OK, "%s", quamo_last_error());
+        for (int l = 0; l < 4; l++) {
+            double e = quamo_quat_angle_between(got.rot[root[l]], truth.rot[root[l]]);
+            if (e > worst) worst = e;
+            e = quamo_quat_angle_between(got.rot[mid[l]], truth.rot[mid[l]]);
+            if (e > worst) worst = e;
+        }
+    }
+    printf("hinge twist, 200 random limbs: worst hip/shoulder/knee/elbow error %.3g deg\n",
+           worst * 57.2958);
+    CHECK(worst < 0.01 / 57.2958, "worst %g deg", worst * 57.2958);
+}
+
+/* torso twist without hints: spread over spine1..3 instead of piling up at spine3 */
+static void test_spine_twist(void)
+{
+    quamo_pose truth, got;
+    quamo_pose_rest(&truth);
+    double tw[3] = {0, 0.3, 0}; /* 17 deg about the vertical at each spine joint */
+    quamo_quat_from_rotvec(tw, truth.rot[QUAMO_SPINE1]);
+    quamo_quat_from_rotvec(tw, truth.rot[QUAMO_SPINE2]);
+    quamo_quat_from_rotvec(tw, truth.rot[QUAMO_SPINE3]);
+    quamo_align_target t;
+    s_target(NULL, &truth, &t, 0);
+    CHECK(quamo_align_solve(NULL, &t, &got, NULL) == QUAMO_OK, "%s", quamo_last_error());
+    double worst = 0;
+    for (int j = QUAMO_SPINE1; j <= QUAMO_SPINE3; j += 3) {
+        double a = quamo_quat_angle_between(got.rot[j], truth.rot[j]) * 57.2958;
+        if (a > worst) worst = a;
+    }
+    printf("spine twist 3 x 17 deg, no hints: worst spine joint error %.2f deg\n", worst);
+    CHECK(worst < 3.0, "spine twist not spread: %g deg", worst);
+}
+
+/* noisy and degenerate landmarks (the vision path): always finite unit rotations */
+static void test_noisy_degenerate(void)
+{
+    int bad = 0;
+    for (int trial = 0; trial < 2000; trial++) {
+        quamo_pose truth, got;
+        s_random_pose(&truth, 2.0);
+        quamo_align_target t;
+        s_target(NULL, &truth, &t, 0);
+        double noise = trial < 1000 ? 0.05 : 0.0;
+        for (int j = 0; j < QUAMO_SMPL_JOINTS; j++) {
+            for (int k = 0; k < 3; k++) t.pos[j][k] += noise * s_rand();
+            if (s_rand() > 0.6 && j != QUAMO_LEFT_HIP && j != QUAMO_RIGHT_HIP) t.known[j] = 0;
+            if (trial >= 1000 && s_rand() > 0.5) /* collapse onto the pelvis or a line */
+                for (int k = 0; k < 3; k++) t.pos[j][k] = k == 1 ? 0.1 * (j % 3) : 0.0;
+        }
+        if (trial % 7 == 0) memcpy(t.pos[QUAMO_LEFT_HIP], t.pos[QUAMO_RIGHT_HIP], sizeof t.pos[0]);
+        quamo_align_stats st;
+        if (quamo_align_solve(NULL, &t, &got, &st) != QUAMO_OK) {
+            bad++;
+            continue;
+        }
+        for (int j = 0; j < QUAMO_SMPL_JOINTS; j++) {
+            double n = quamo_quat_norm(got.rot[j]);
+            if (!(fabs(n - 1) < 1e-9)) bad++;
+        }
+        for (int k = 0; k < 3; k++)
+            if (!isfinite(got.root[k])) bad++;
+        if (!isfinite(st.residual_deg)) bad++;
+    }
+    CHECK(bad == 0, "%d non-finite or non-unit results", bad);
 }
 
 static void test_bad_input(void)
@@ -188,6 +270,8 @@ int main(void)
     test_scaled_body();
     test_partial();
     test_bend_plane();
+    test_spine_twist();
+    test_noisy_degenerate();
     test_bad_input();
     return check_report();
 }
