@@ -45,8 +45,8 @@ typedef struct {
 } s_options;
 
 static const char *const s_value_options[] = {
-    "--diagnostics", "--duration", "--filtered", "--gains", "--gap-timeout", "--json", "--
-    period", "--raw", "--sub", "--truth", NULL};
+    "--diagnostics", "--duration", "--filtered", "--gains", "--gap-timeout", "--json",
+    "--period", "--raw", "--sub", "--truth", NULL};
 
 /* 1 when a is an option that takes a value (unknown options get their own message). */
 static int s_takes_value(const char *a)

@@ -58,9 +58,9 @@ typedef struct {
 } s_options;
 
 static const char *const s_value_options[] = {
-    "--duration", "--gains", "--gap-timeout", "--in", "--max-age", "--max-future", "--max-
-    payload", "--name", "--out", "--period", "--policy", "--pub", "--queue", "--sub", "--
-    summary", "--tracks", "--weights", NULL};
+    "--duration", "--gains", "--gap-timeout", "--in", "--max-age", "--max-future",
+    "--max-payload", "--name", "--out", "--period", "--policy", "--pub", "--queue", "--sub",
+    "--summary", "--tracks", "--weights", NULL};
 
 /* 1 when a is an option that takes a value (unknown options get their own message). */
 static int s_takes_value(const char *a)
