@@ -31,8 +31,10 @@ static const char *s_usage =
     "  --in TOPIC           input topic (default pose/raw)\n"
     "  --out TOPIC          output topic (default pose/filtered)\n"
     "  --name NAME          node name for trace hops and topics (default filter)\n"
-    "  --gains fixed|learned  gain source: fixed per-joint-group gains (default), or learned\n"
-    "                       QuaMo's ControlNet per frame (docs/learn.md)\n"
+    "  --gains G            gain source: 'fixed' (default) the tuned per-joint-group gains\n"
+    "                       quamo-eval reports as quamo-fixed, 'untuned' the plain table of\n"
+    "                       src/filter/gains.c, 'learned' QuaMo's ControlNet per frame\n"
+    "                       (docs/learn.md)\n"
     "  --weights FILE       weights for --gains learned (default: the shipped ones)\n"
     "  --gap-timeout S      a track silent longer than S seconds restarts (default 0.5, at\n"
     "                       most 1: the filter's longest step)\n"
@@ -54,6 +56,19 @@ typedef struct {
     int tracks, queue, latest;
     long max_payload;
 } s_options;
+
+static const char *const s_value_options[] = {
+    "--duration", "--gains", "--gap-timeout", "--in", "--max-age", "--max-future",
+    "--max-payload", "--name", "--out", "--period", "--policy", "--pub", "--queue", "--sub",
+    "--summary", "--tracks", "--weights", NULL};
+
+/* 1 when a is an option that takes a value (unknown options get their own message). */
+static int s_takes_value(const char *a)
+{
+    for (const char *const *o = s_value_options; *o; o++)
+        if (!strcmp(a, *o)) return 1;
+    return 0;
+}
 
 static int s_bad(const char *opt, const char *val, const char *expected)
 {
@@ -88,6 +103,10 @@ static int s_parse_args(int argc, char **argv, s_options *o)
             fputs(s_usage, stdout);
             exit(0);
         }
+        if (!s_takes_value(a)) {
+            fprintf(stderr, "quamo-filter: unknown option %s (see --help)\n", a);
+            return -1;
+        }
         if (!v) return s_bad(a, NULL, "a value");
         i++;
         if (!strcmp(a, "--sub")) o->sub_url = v;
@@ -97,7 +116,8 @@ static int s_parse_args(int argc, char **argv, s_options *o)
         else if (!strcmp(a, "--name")) o->name = v;
         else if (!strcmp(a, "--summary")) o->summary = v;
         else if (!strcmp(a, "--gains")) {
-            if (strcmp(v, "fixed") && strcmp(v, "learned")) return s_bad(a, v, "fixed or learned");
+            if (strcmp(v, "fixed") && strcmp(v, "untuned") && strcmp(v, "learned"))
+                return s_bad(a, v, "fixed, untuned or learned");
             o->gains = v;
         } else if (!strcmp(a, "--weights")) {
             o->weights = v;
@@ -263,11 +283,10 @@ static int s_setup(s_node *n)
     cfg.log = s_log_line;
     cfg.log_user = n;
     cfg.log_prefix = "quamo-filter";
-    quamo_gain_groups groups;
-    quamo_gain_groups_default(&groups);
-    if (quamo_gains_from_groups(&groups, &n->gains) != 0) {
-        fprintf(stderr, "quamo-filter: the fixed gains are out of range: %s\n",
-                quamo_last_error());
+    /* fixed gains also stand in the diagnostics until a learned track has taken a step */
+    if (quamo_pipeline_gains(strcmp(n->opt.gains, "learned") ? n->opt.gains : "fixed",
+                             &n->gains) != 0) {
+        fprintf(stderr, "quamo-filter: --gains %s: %s\n", n->opt.gains, quamo_last_error());
         return -1;
     }
     if (!strcmp(n->opt.gains, "learned")) {
@@ -402,7 +421,7 @@ static void s_publish_periodic(s_node *n)
     n->diag.node = (char *)n->opt.name;
     n->diag.frames_in = n->frames_in;
     n->diag.frames_out = n->frames_out;
-    n->diag.gains_mode = (char *)n->opt.gains;
+    n->diag.gains_mode = (char *)(strcmp(n->opt.gains, "learned") ? n->opt.gains : "network");
     uint64_t rejects[QUAMO_REJECT_KINDS] = {0};
     for (int i = 0; i < QUAMO_TRACK_EVENT_COUNT + S_TRANSPORT_EVENTS; i++) {
         quamo_reject r = s_reject_of(i);

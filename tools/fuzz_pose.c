@@ -32,6 +32,9 @@ static const char *s_usage =
     "  --reset-every N    ticks between producer restarts (default 97; 0 = never)\n"
     "  --start-delay S    wait after binding so subscribers connect (default 0.5)\n"
     "  --topic T          default pose/raw\n"
+    "  --pure-random      random bytes without the invalid first byte: some then parse as a\n"
+    "                     BodyPose with odd fields (stronger fuzzing; the kinds they are\n"
+    "                     counted under are then not predictable)\n"
     "  --help             this text\n";
 
 enum {
@@ -41,6 +44,18 @@ enum {
 static const char *const s_kind_names[K_KINDS] = {
     "random", "truncated", "oversized", "joint_count", "nan", "zero_quat", "non_unit",
     "stamp_future", "stamp_zero", "stamp_past", "duplicate", "out_of_order"};
+
+static const char *const s_value_options[] = {
+    "--duration", "--oversize", "--pub", "--rate", "--reset-every", "--seed", "--start-delay", "
+    --topic", NULL};
+
+/* 1 when a is an option that takes a value (unknown options get their own message). */
+static int s_takes_value(const char *a)
+{
+    for (const char *const *o = s_value_options; *o; o++)
+        if (!strcmp(a, *o)) return 1;
+    return 0;
+}
 
 static int s_bad(const char *opt, const char *val, const char *expected)
 {
@@ -110,11 +125,20 @@ int main(int argc, char **argv)
     const char *url = NULL, *topic = "pose/raw";
     double rate = 200, duration = 5, seed = 1, oversize = 100000, reset_every = 97,
            start_delay = 0.5;
+    int pure_random = 0;
     for (int i = 1; i < argc; i++) {
         const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
         if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
             fputs(s_usage, stdout);
             return 0;
+        }
+        if (!strcmp(a, "--pure-random")) {
+            pure_random = 1;
+            continue;
+        }
+        if (!s_takes_value(a)) {
+            fprintf(stderr, "quamo-fuzz-pose: unknown option %s (see --help)\n", a);
+            return 2;
         }
         if (!v) return s_bad(a, NULL, "a value"), 2;
         i++;
@@ -192,7 +216,7 @@ int main(int argc, char **argv)
         case K_RANDOM: {
             size = 1 + s_next() % 300;
             for (size_t k = 0; k < size; k++) buf[k] = (uint8_t)s_next();
-            buf[0] = 0; /* field number 0 is never valid: the parse must fail */
+            if (!pure_random) buf[0] = 0; /* field number 0 is never valid: the parse fails */
             break;
         }
         case K_TRUNCATED:
