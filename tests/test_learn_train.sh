@@ -15,6 +15,9 @@ small="--width 32 --init-width 16 --batch 2 --frames 20 --batches 2 --epochs 2 -
 "$train" $small --out "$tmp/a.qmw" > "$tmp/a.out" 2>&1
 check "training runs and writes weights" "[ -s '$tmp/a.qmw' ] && grep -q 'validation MPJPE' '$tmp/a.out'"
 check "one line per epoch with validation metrics" "[ \$(grep -c '^epoch ' '$tmp/a.out') -eq 2 ]"
+check "the first epoch is selected on validation" "grep -q '^epoch 1/2.*score [0-9.]* (best, saved)' '$tmp/a.out'"
+"$train" $small --no-select --out "$tmp/n.qmw" > /dev/null 2>&1
+check "--no-select writes the last epoch" "[ -s '$tmp/n.qmw' ]"
 "$train" $small --out "$tmp/b.qmw" > /dev/null 2>&1
 check "same seed, same bytes" "cmp -s '$tmp/a.qmw' '$tmp/b.qmw'"
 "$train" $small --stop-after 3 --out "$tmp/c.qmw" --checkpoint "$tmp/c.ckpt" > /dev/null 2>&1

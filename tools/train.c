@@ -34,6 +34,8 @@ static void usage(FILE *f)
             "  --rates LO,HI      frame-rate range drawn per sequence, Hz (default %g,%g)\n"
             "  --threads N        OpenBLAS threads (default 1: deterministic, polite)\n"
             "  --log FILE         append one line per epoch to FILE\n"
+            "  --no-select        write the last epoch's weights (default: the epoch with the\n"
+            "                     best validation score, sum over presets of MPJPE/raw+Accel/raw)\n"
             "  --quiet            no progress bar\n",
             d.out_path, d.epochs, d.warmup_epochs, d.batches_per_epoch, d.batch, d.frames,
             d.ctrl_width, d.init_width, (unsigned long long)d.seed, d.lr, d.weight_decay,
@@ -87,6 +89,9 @@ int main(int argc, char **argv)
             continue;
         } else if (!strcmp(a, "--quiet")) {
             o.progress = 0;
+            continue;
+        } else if (!strcmp(a, "--no-select")) {
+            o.select_on_validation = 0;
             continue;
         }
         if (!v) {
@@ -160,10 +165,11 @@ int main(int argc, char **argv)
     }
     printf("trained %ld steps (%ld resumed) on %d clips (%.0f s of motion) in %.0f s "
            "(%.2f s/batch): loss %.3f; validation MPJPE %.1f mm Accel %.2f mm/f^2 "
-           "(raw input %.1f / %.2f); wrote %s\n",
+           "(raw input %.1f / %.2f); wrote %s (weights of step %ld)\n",
            rep.steps, rep.resumed_step, rep.clips, rep.train_seconds_of_motion, rep.seconds,
            rep.seconds_per_batch, rep.final_loss, rep.val_mpjpe_mm, rep.val_accel,
-           rep.val_raw_mpjpe_mm, rep.val_raw_accel, o.out_path);
+           rep.val_raw_mpjpe_mm, rep.val_raw_accel, o.out_path,
+           rep.best_step > 0 ? rep.best_step : rep.steps);
     rc = 0;
 out:
     if (o.log) fclose(o.log);

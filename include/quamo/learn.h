@@ -118,11 +118,13 @@ typedef struct {
     const char *data_dir;        /* NULL: quamo_default_data_dir() */
     const char *validation_clip; /* NULL: the VALIDATION split's clip */
     double validation_rate_hz;   /* 25 */
+    int select_on_validation;    /* 1 (default): out_path holds the epoch with the best
+                                    validation score Σ_presets MPJPE/raw + Accel/raw */
     const char *out_path;        /* final weights ("quamo_weights.qmw") */
     const char *checkpoint_path; /* NULL: out_path + ".ckpt"; written after every epoch */
     int resume;                  /* 1: continue from the checkpoint when it exists */
     long stop_after_steps;       /* > 0: stop (checkpoint and weights written) at this step */
-    int epochs, warmup_epochs, batches_per_epoch; /* 12, 2 (detached state), 40 */
+    int epochs, warmup_epochs, batches_per_epoch; /* 15, 1 (detached state), 100 */
     int batch, frames;           /* sequences per batch, frames per rollout: 16, 100 */
     int ctrl_width, init_width;  /* 512, 128 */
     uint64_t seed;               /* 1: everything (init, data, noise) follows from it */
@@ -137,10 +139,11 @@ typedef struct {
 typedef struct {
     int clips;
     double train_seconds_of_motion;
-    long steps, resumed_step;
+    long steps, resumed_step, best_step; /* best_step: the selected epoch's last step */
     double seconds, seconds_per_batch;
     double final_loss, final_kp_mm, final_acc_mm;
-    double val_mpjpe_mm, val_accel, val_raw_mpjpe_mm, val_raw_accel; /* first preset */
+    double val_mpjpe_mm, val_accel, val_raw_mpjpe_mm, val_raw_accel; /* first preset (of the
+                                                                         selected epoch) */
 } quamo_learn_train_report;
 
 void quamo_learn_train_options_default(quamo_learn_train_options *opt);

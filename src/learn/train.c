@@ -24,9 +24,9 @@ void quamo_learn_train_options_default(quamo_learn_train_options *o)
 {
     memset(o, 0, sizeof *o);
     o->out_path = "quamo_weights.qmw";
-    o->epochs = 12;
-    o->warmup_epochs = 2;
-    o->batches_per_epoch = 40;
+    o->epochs = 15;
+    o->warmup_epochs = 1;
+    o->batches_per_epoch = 100;
     o->batch = 16;
     o->frames = 100;
     o->ctrl_width = 512;
@@ -42,6 +42,7 @@ void quamo_learn_train_options_default(quamo_learn_train_options *o)
     o->rate_max_hz = 60.0;
     o->mirror_prob = 0.5;
     o->validation_rate_hz = 25.0;
+    o->select_on_validation = 1;
 }
 
 /* ------------------------------------------------------------------ data ---------------- */
@@ -246,12 +247,14 @@ static int s_val_metrics(const quamo_learn_model *m, const s_val *v, int which,
 
 #define C_MAGIC "QMOC"
 #define C_VERSION 1u
-#define C_HEADER 64u
+#define C_HEADER 80u
 
 typedef struct {
     uint64_t step;
     size_t n;
     double *p, *m, *v;
+    double best_score; /* validation selection (INFINITY: none yet) */
+    uint64_t best_step;
 } s_opt;
 
 static quamo_err s_ckpt_save(const char *path, const quamo_learn_train_options *o,
@@ -268,6 +271,8 @@ static quamo_err s_ckpt_save(const char *path, const quamo_learn_train_options *
     memcpy(h + 4, u32, sizeof u32);
     uint64_t u64[4] = {o->seed, opt->step, (uint64_t)opt->n, sizeof *lim};
     memcpy(h + 28, u64, sizeof u64);
+    memcpy(h + 60, &opt->best_score, 8);
+    memcpy(h + 68, &opt->best_step, 8);
     FILE *f = fopen(tmp, "wb");
     if (!f) return quamo_fail(QUAMO_ERR_IO, "%s: cannot create: %s", tmp, strerror(errno));
     uLong crc = crc32(0L, Z_NULL, 0);
@@ -341,6 +346,8 @@ static quamo_err s_ckpt_load(const char *path, const quamo_learn_train_options *
     }
     *lim = l;
     opt->step = u64[1];
+    memcpy(&opt->best_score, h + 60, 8);
+    memcpy(&opt->best_step, h + 68, 8);
 done:
     fclose(f);
     return err;
@@ -460,6 +467,7 @@ quamo_err quamo_learn_train(const quamo_learn_train_options *o, quamo_learn_trai
         goto done;
     }
     roll_ok = 1;
+    opt.best_score = INFINITY;
     roll.w_kp = o->w_kp;
     roll.w_root = o->w_root;
     roll.w_acc = o->w_acc;
@@ -536,7 +544,7 @@ quamo_err quamo_learn_train(const quamo_learn_train_options *o, quamo_learn_trai
             s_export(&opt, cs, model);
             quamo_metrics_result vr[2] = {{0}}, raw[2] = {{0}};
             for (int p = 0; p < val.n; p++) s_val_metrics(model, &val, p, &vr[p], &raw[p]);
-            if (val.n > 0) {
+            if (val.n > 0 && !o->select_on_validation) {
                 rep->val_mpjpe_mm = vr[0].mpjpe_mm;
                 rep->val_accel = vr[0].accel_mm_f2;
                 rep->val_raw_mpjpe_mm = raw[0].mpjpe_mm;
@@ -555,6 +563,26 @@ quamo_err quamo_learn_train(const quamo_learn_train_options *o, quamo_learn_trai
                      val.n > 1 ? ", " : "", val.n > 1 ? quamo_noise_preset_names()[1] : "",
                      vr[1].mpjpe_mm, vr[1].accel_mm_f2, raw[1].mpjpe_mm, raw[1].accel_mm_f2,
                      elapsed);
+            /* selection on VALIDATION: Σ over presets of MPJPE/raw + Accel/raw, lower is better;
+               the weights file holds the best epoch so far */
+            double score = NAN;
+            if (o->select_on_validation && val.n > 0) {
+                score = 0;
+                for (int p = 0; p < val.n; p++)
+                    score += vr[p].mpjpe_mm / raw[p].mpjpe_mm + vr[p].accel_mm_f2 / raw[p].accel_mm_f2;
+                if (score < opt.best_score) {
+                    opt.best_score = score;
+                    opt.best_step = opt.step;
+                    err = quamo_learn_model_save(model, o->out_path);
+                    if (err != QUAMO_OK) goto done;
+                    rep->val_mpjpe_mm = vr[0].mpjpe_mm;
+                    rep->val_accel = vr[0].accel_mm_f2;
+                }
+            }
+            size_t ll = strlen(line);
+            if (!isnan(score))
+                snprintf(line + ll, sizeof line - ll, " | score %.3f%s", score,
+                         opt.best_step == opt.step ? " (best, saved)" : "");
             if (o->progress) fprintf(stderr, "\r%*s\r", 150, "");
             printf("%s\n", line);
             fflush(stdout);
@@ -567,7 +595,9 @@ quamo_err quamo_learn_train(const quamo_learn_train_options *o, quamo_learn_trai
         }
     }
     s_export(&opt, cs, model);
-    err = quamo_learn_model_save(model, o->out_path);
+    if (!(o->select_on_validation && opt.best_score < INFINITY))
+        err = quamo_learn_model_save(model, o->out_path);
+    rep->best_step = (long)opt.best_step;
     rep->steps = (long)opt.step;
     rep->seconds = s_now() - t_start;
     rep->final_loss = ema;
