@@ -577,6 +577,8 @@ quamo_err quamo_learn_train(const quamo_learn_train_options *o, quamo_learn_trai
                     if (err != QUAMO_OK) goto done;
                     rep->val_mpjpe_mm = vr[0].mpjpe_mm;
                     rep->val_accel = vr[0].accel_mm_f2;
+                    rep->val_raw_mpjpe_mm = raw[0].mpjpe_mm;
+                    rep->val_raw_accel = raw[0].accel_mm_f2;
                 }
             }
             size_t ll = strlen(line);
