@@ -80,6 +80,7 @@ static int num(const char *s, double lo, double hi, double *v)
 typedef struct {
     char name[QUAMO_TOPIC_MAX];
     uint64_t messages, bytes;
+    uint64_t missing;       /* seq gaps seen on this topic: lost before the recorder */
     uint64_t file_messages; /* in the current file, for splitting */
 } topic_stat;
 
@@ -440,6 +441,7 @@ int main(int argc, char **argv)
             }
             t->messages++;
             t->bytes += m.size;
+            if (m.seq_state == QUAMO_SEQ_GAP) t->missing += m.seq_missing;
             r.total_messages++;
             r.total_bytes += m.size;
         } else if (err != QUAMO_ERR_AGAIN) {
@@ -476,11 +478,10 @@ int main(int argc, char **argv)
         for (size_t i = 0; i < r.n_topics; i++) {
             /* per-topic drops exist when topics were listed; with "all topics" see below */
             const quamo_topic_stats *s = quamo_sub_stats(sub, r.topics[i].name);
-            char drops[24] = "-", missing[24] = "-";
-            if (s) {
+            char drops[24] = "-", missing[24];
+            if (s)
                 snprintf(drops, sizeof drops, "%llu", (unsigned long long)(s->dropped + s->oversized));
-                snprintf(missing, sizeof missing, "%llu", (unsigned long long)s->seq_missing);
-            }
+            snprintf(missing, sizeof missing, "%llu", (unsigned long long)r.topics[i].missing);
             fprintf(stderr, "  %-32s %10llu %12llu %8s %8s\n", r.topics[i].name,
                     (unsigned long long)r.topics[i].messages, (unsigned long long)r.topics[i].bytes,
                     drops, missing);
