@@ -91,6 +91,19 @@ static int s_parse_double(const char *opt, const char *val, double lo, double hi
     return 0;
 }
 
+/* Like s_parse_double for a whole number; one message naming `expected` on failure. */
+static int s_parse_whole(const char *opt, const char *val, double lo, double hi,
+                         const char *expected, double *dest)
+{
+    char *end = NULL;
+    errno = 0;
+    double v = val ? strtod(val, &end) : NAN;
+    if (!val || end == val || *end || errno || !(v >= lo && v <= hi) || v != floor(v))
+        return s_bad(opt, val, expected);
+    *dest = v;
+    return 0;
+}
+
 static int s_parse_args(int argc, char **argv, s_options *o)
 {
     *o = (s_options){.in_topic = "pose/raw", .out_topic = "pose/filtered", .name = "filter",
@@ -135,16 +148,13 @@ static int s_parse_args(int argc, char **argv, s_options *o)
         } else if (!strcmp(a, "--duration")) {
             if (s_parse_double(a, v, 0, 1e7, &o->duration)) return -1;
         } else if (!strcmp(a, "--tracks")) {
-            if (s_parse_double(a, v, 1, 4096, &d) || d != floor(d))
-                return s_bad(a, v, "an integer in [1, 4096]");
+            if (s_parse_whole(a, v, 1, 4096, "an integer in [1, 4096]", &d)) return -1;
             o->tracks = (int)d;
         } else if (!strcmp(a, "--queue")) {
-            if (s_parse_double(a, v, 1, 1e6, &d) || d != floor(d))
-                return s_bad(a, v, "an integer in [1, 1000000]");
+            if (s_parse_whole(a, v, 1, 1e6, "an integer in [1, 1000000]", &d)) return -1;
             o->queue = (int)d;
         } else if (!strcmp(a, "--max-payload")) {
-            if (s_parse_double(a, v, 1024, 64 << 20, &d) || d != floor(d))
-                return s_bad(a, v, "an integer number of bytes in [1024, 64 MiB]");
+            if (s_parse_whole(a, v, 1024, 64 << 20, "an integer number of bytes in [1024, 64 MiB]", &d)) return -1;
             o->max_payload = (long)d;
         } else {
             fprintf(stderr, "quamo-filter: unknown option %s (see --help)\n", a);

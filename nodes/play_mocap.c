@@ -51,8 +51,8 @@ typedef struct {
 } s_options;
 
 static const char *const s_value_options[] = {
-    "--clip", "--duration", "--noise", "--pub", "--rate", "--raw-topic", "--seed", "--source", "
-    --start-delay", "--tracks", "--truth-topic", NULL};
+    "--clip", "--duration", "--noise", "--pub", "--rate", "--raw-topic", "--seed", "--source",
+    "--start-delay", "--tracks", "--truth-topic", NULL};
 
 /* 1 when a is an option that takes a value (unknown options get their own message). */
 static int s_takes_value(const char *a)
@@ -79,6 +79,19 @@ static int s_parse_double(const char *opt, const char *val, double lo, double hi
         snprintf(what, sizeof what, "a number in [%g, %g]", lo, hi);
         return s_bad(opt, val, what);
     }
+    *dest = v;
+    return 0;
+}
+
+/* Like s_parse_double for a whole number; one message naming `expected` on failure. */
+static int s_parse_whole(const char *opt, const char *val, double lo, double hi,
+                         const char *expected, double *dest)
+{
+    char *end = NULL;
+    errno = 0;
+    double v = val ? strtod(val, &end) : NAN;
+    if (!val || end == val || *end || errno || !(v >= lo && v <= hi) || v != floor(v))
+        return s_bad(opt, val, expected);
     *dest = v;
     return 0;
 }
@@ -123,12 +136,10 @@ static int s_parse_args(int argc, char **argv, s_options *o)
         } else if (!strcmp(a, "--start-delay")) {
             if (s_parse_double(a, v, 0, 60, &o->start_delay)) return -1;
         } else if (!strcmp(a, "--seed")) {
-            if (s_parse_double(a, v, 0, 9007199254740992.0, &d) || d != floor(d))
-                return s_bad(a, v, "a non-negative integer");
+            if (s_parse_whole(a, v, 0, 9007199254740992.0, "a non-negative integer", &d)) return -1;
             o->seed = (uint64_t)d;
         } else if (!strcmp(a, "--tracks")) {
-            if (s_parse_double(a, v, 1, S_MAX_TRACKS, &d) || d != floor(d))
-                return s_bad(a, v, "an integer in [1, 64]");
+            if (s_parse_whole(a, v, 1, S_MAX_TRACKS, "an integer in [1, 64]", &d)) return -1;
             o->tracks = (int)d;
         } else {
             fprintf(stderr, "quamo-play-mocap: unknown option %s (see --help)\n", a);

@@ -305,8 +305,8 @@ static void s_reap(pid_t pid)
 }
 
 static const char *const s_value_options[] = {
-    "--filter", "--frames-1khz", "--frames-60hz", "--frames-max", "--frames-memory", "--pub", "
-    --sub", NULL};
+    "--filter", "--frames-1khz", "--frames-60hz", "--frames-max", "--frames-memory", "--pub",
+    "--sub", NULL};
 
 /* 1 when a is an option that takes a value (unknown options get their own message). */
 static int s_takes_value(const char *a)

@@ -46,8 +46,8 @@ static const char *const s_kind_names[K_KINDS] = {
     "stamp_future", "stamp_zero", "stamp_past", "duplicate", "out_of_order"};
 
 static const char *const s_value_options[] = {
-    "--duration", "--oversize", "--pub", "--rate", "--reset-every", "--seed", "--start-delay", "
-    --topic", NULL};
+    "--duration", "--oversize", "--pub", "--rate", "--reset-every", "--seed", "--start-delay",
+    "--topic", NULL};
 
 /* 1 when a is an option that takes a value (unknown options get their own message). */
 static int s_takes_value(const char *a)
