@@ -15,9 +15,12 @@
 #include <unistd.h>
 #include <zmq.h>
 
+#include "quamo/cli.h"
 #include "quamo/mcap.h"
 #include "quamo/msg.h"
 #include "quamo/transport.h"
+
+#define PROG "quamo-record"
 
 #define MAX_TOPICS 256
 
@@ -58,23 +61,6 @@ static void usage(FILE *out)
             "  --quiet                 no summary\n"
             "  --help                  this text\n"
             "Exit 0 on a clean stop, 1 on errors, 2 on bad arguments.\n");
-}
-
-static int bad(const char *fmt, const char *arg)
-{
-    fprintf(stderr, "quamo-record: ");
-    fprintf(stderr, fmt, arg);
-    fprintf(stderr, " (try --help)\n");
-    return 2;
-}
-
-static int num(const char *s, double lo, double hi, double *v)
-{
-    char *end;
-    if (!s || !*s) return -1;
-    errno = 0;
-    *v = strtod(s, &end);
-    return (errno || *end || !(*v >= lo) || !(*v <= hi)) ? -1 : 0;
 }
 
 typedef struct {
@@ -291,41 +277,50 @@ int main(int argc, char **argv)
             continue;
         }
         if (a[0] != '-') {
-            if (n_topics == QUAMO_SUB_TOPICS_MAX) return bad("too many topics (at most 32): %s", a);
+            if (n_topics == QUAMO_SUB_TOPICS_MAX)
+                return quamo_cli_error(PROG, "too many topics (at most 32): %s", a);
             topics[n_topics++] = a;
             continue;
         }
-        if (!v) return bad("%s needs a value", a);
+        if (!v) return quamo_cli_bad_value(PROG, a, NULL, "a value");
         i++;
         if (!strcmp(a, "-o") || !strcmp(a, "--output")) r.output = v;
         else if (!strcmp(a, "--sub")) {
-            if (n_subs == 16) return bad("too many --sub (at most 16): %s", v);
+            if (n_subs == 16) return quamo_cli_error(PROG, "too many --sub (at most 16): %s", v);
             subs[n_subs++] = v;
         } else if (!strcmp(a, "--compression")) {
             if (quamo_mcap_compression_parse(v, &r.wopt.compression) != QUAMO_OK)
-                return bad("--compression %s: expected none, lz4 or zstd", v);
+                return quamo_cli_error(PROG, "--compression %s: expected none, lz4 or zstd", v);
         } else if (!strcmp(a, "--chunk-size")) {
-            if (num(v, 1024, 1 << 30, &chunk)) return bad("--chunk-size %s: expected 1024..2^30", v);
+            if (quamo_cli_parse_number(PROG, a, v, 1024, 1 << 30, "1024..2^30", &chunk))
+                return QUAMO_CLI_BAD_ARGS;
         } else if (!strcmp(a, "--split-size")) {
-            if (num(v, 0.001, 1e6, &split_mb)) return bad("--split-size %s: expected MB > 0", v);
+            if (quamo_cli_parse_number(PROG, a, v, 0.001, 1e6, "MB > 0", &split_mb))
+                return QUAMO_CLI_BAD_ARGS;
         } else if (!strcmp(a, "--split-duration")) {
-            if (num(v, 0.01, 1e7, &split_s)) return bad("--split-duration %s: expected seconds > 0", v);
+            if (quamo_cli_parse_number(PROG, a, v, 0.01, 1e7, "seconds > 0", &split_s))
+                return QUAMO_CLI_BAD_ARGS;
         } else if (!strcmp(a, "--snapshot")) {
-            if (num(v, 0.01, 1e6, &snapshot_s)) return bad("--snapshot %s: expected seconds > 0", v);
+            if (quamo_cli_parse_number(PROG, a, v, 0.01, 1e6, "seconds > 0", &snapshot_s))
+                return QUAMO_CLI_BAD_ARGS;
         } else if (!strcmp(a, "--snapshot-mb")) {
-            if (num(v, 1, 65536, &snapshot_mb)) return bad("--snapshot-mb %s: expected 1..65536", v);
+            if (quamo_cli_parse_number(PROG, a, v, 1, 65536, "1..65536", &snapshot_mb))
+                return QUAMO_CLI_BAD_ARGS;
         } else if (!strcmp(a, "--duration")) {
-            if (num(v, 0.001, 1e9, &duration)) return bad("--duration %s: expected seconds > 0", v);
+            if (quamo_cli_parse_number(PROG, a, v, 0.001, 1e9, "seconds > 0", &duration))
+                return QUAMO_CLI_BAD_ARGS;
         } else if (!strcmp(a, "--count")) {
-            if (num(v, 1, 1e15, &count)) return bad("--count %s: expected a positive count", v);
+            if (quamo_cli_parse_number(PROG, a, v, 1, 1e15, "a positive count", &count))
+                return QUAMO_CLI_BAD_ARGS;
         } else if (!strcmp(a, "--queue")) {
-            if (num(v, 1, 1e8, &queue)) return bad("--queue %s: expected 1..1e8", v);
+            if (quamo_cli_parse_number(PROG, a, v, 1, 1e8, "1..1e8", &queue))
+                return QUAMO_CLI_BAD_ARGS;
         } else {
-            return bad("unknown option %s", a);
+            return quamo_cli_error(PROG, "unknown option %s", a);
         }
     }
-    if (!r.output) return bad("%s", "-o FILE.mcap is required");
-    if (n_subs == 0) return bad("%s", "at least one --sub URL is required");
+    if (!r.output) return quamo_cli_error(PROG, "-o FILE.mcap is required");
+    if (n_subs == 0) return quamo_cli_error(PROG, "at least one --sub URL is required");
     r.wopt.chunk_size = (size_t)chunk;
     r.split = split_mb > 0 || split_s > 0 || snapshot_s > 0;
 
@@ -333,7 +328,8 @@ int main(int argc, char **argv)
     for (int i = 0; i < n_subs; i++) {
         if (i) strcat(endpoints, ",");
         strncat(endpoints, subs[i], QUAMO_ENDPOINT_MAX - 1);
-        if (!strstr(subs[i], "://")) return bad("--sub %s: expected tcp://, ipc:// or inproc://", subs[i]);
+        if (!strstr(subs[i], "://"))
+            return quamo_cli_error(PROG, "--sub %s: expected tcp://, ipc:// or inproc://", subs[i]);
     }
     if (realtime) { /* before the ZeroMQ context exists, so its I/O threads inherit it */
         struct sched_param sp = {.sched_priority = 10};

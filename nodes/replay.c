@@ -14,9 +14,12 @@
 #include <unistd.h>
 #include <zmq.h>
 
+#include "quamo/cli.h"
 #include "quamo/mcap.h"
 #include "quamo/msg.h"
 #include "quamo/transport.h"
+
+#define PROG "quamo-replay"
 
 #define MAX_REMAP 32
 #define MAX_FILTER 32
@@ -48,39 +51,6 @@ static void usage(FILE *out)
             "  --help             this text\n"
             "Prints a summary on stderr: messages per topic and timing error p50/p99/max.\n"
             "Exit 0 when done, 1 on errors (file, endpoint, no subscriber), 2 on bad arguments.\n");
-}
-
-static int bad(const char *fmt, const char *arg)
-{
-    fprintf(stderr, "quamo-replay: ");
-    fprintf(stderr, fmt, arg);
-    fprintf(stderr, " (try --help)\n");
-    return 2;
-}
-
-static int num(const char *s, double lo, double hi, double *v)
-{
-    char *end;
-    if (!s || !*s) return -1;
-    errno = 0;
-    *v = strtod(s, &end);
-    return (errno || *end || !(*v >= lo) || !(*v <= hi)) ? -1 : 0;
-}
-
-static void sleep_until(int64_t target_ns)
-{
-    /* sleep to 300 us before, then spin: clock_nanosleep alone wakes 50-100 us late and much
-     * later on a busy machine */
-    const int64_t spin_ns = 300000;
-    int64_t now = quamo_clock_monotonic_ns();
-    if (target_ns - now > spin_ns) {
-        int64_t wake = target_ns - spin_ns;
-        struct timespec ts = {(time_t)(wake / 1000000000), (long)(wake % 1000000000)};
-        while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, NULL) == EINTR)
-            if (quamo_signal_stop_requested()) return;
-    }
-    while (quamo_clock_monotonic_ns() < target_ns && !quamo_signal_stop_requested()) {
-    }
 }
 
 static double hist_pct(const uint64_t *hist, uint64_t n, double p)
@@ -116,40 +86,47 @@ int main(int argc, char **argv)
         else if (!strcmp(a, "--quiet")) quiet = 1;
         else if (!strcmp(a, "--realtime")) realtime = 1;
         else if (a[0] != '-') {
-            if (file) return bad("more than one file given: %s", a);
+            if (file) return quamo_cli_error(PROG, "more than one file given: %s", a);
             file = a;
         } else {
-            if (!v) return bad("%s needs a value", a);
+            if (!v) return quamo_cli_bad_value(PROG, a, NULL, "a value");
             i++;
             if (!strcmp(a, "--pub")) url = v;
             else if (!strcmp(a, "--rate")) {
-                if (num(v, 1e-3, 1e6, &rate)) return bad("--rate %s: expected 0.001..1e6", v);
+                if (quamo_cli_parse_number(PROG, a, v, 1e-3, 1e6, "0.001..1e6", &rate))
+                    return QUAMO_CLI_BAD_ARGS;
             } else if (!strcmp(a, "--start")) {
-                if (num(v, 0, 1e9, &start_s)) return bad("--start %s: expected seconds >= 0", v);
+                if (quamo_cli_parse_number(PROG, a, v, 0, 1e9, "seconds >= 0", &start_s))
+                    return QUAMO_CLI_BAD_ARGS;
             } else if (!strcmp(a, "--end")) {
-                if (num(v, 0, 1e9, &end_s)) return bad("--end %s: expected seconds >= 0", v);
+                if (quamo_cli_parse_number(PROG, a, v, 0, 1e9, "seconds >= 0", &end_s))
+                    return QUAMO_CLI_BAD_ARGS;
             } else if (!strcmp(a, "--wait-sub")) {
-                if (num(v, 0, 3600, &wait_s)) return bad("--wait-sub %s: expected 0..3600 s", v);
+                if (quamo_cli_parse_number(PROG, a, v, 0, 3600, "0..3600 s", &wait_s))
+                    return QUAMO_CLI_BAD_ARGS;
             } else if (!strcmp(a, "--topic")) {
-                if (n_filter == MAX_FILTER) return bad("too many --topic (at most 32): %s", v);
+                if (n_filter == MAX_FILTER)
+                    return quamo_cli_error(PROG, "too many --topic (at most 32): %s", v);
                 filter[n_filter++] = v;
             } else if (!strcmp(a, "--remap")) {
                 const char *eq = strchr(v, '=');
                 if (!eq || eq == v || !eq[1] || (size_t)(eq - v) >= QUAMO_TOPIC_MAX ||
                     strlen(eq + 1) >= QUAMO_TOPIC_MAX)
-                    return bad("--remap %s: expected FROM=TO (topics of 1..127 bytes)", v);
-                if (n_remap == MAX_REMAP) return bad("too many --remap (at most 32): %s", v);
+                    return quamo_cli_error(
+                        PROG, "--remap %s: expected FROM=TO (topics of 1..127 bytes)", v);
+                if (n_remap == MAX_REMAP)
+                    return quamo_cli_error(PROG, "too many --remap (at most 32): %s", v);
                 snprintf(remap_from[n_remap], QUAMO_TOPIC_MAX, "%.*s", (int)(eq - v), v);
                 snprintf(remap_to[n_remap], QUAMO_TOPIC_MAX, "%s", eq + 1);
                 n_remap++;
             } else {
-                return bad("unknown option %s", a);
+                return quamo_cli_error(PROG, "unknown option %s", a);
             }
         }
     }
-    if (!file) return bad("%s", "no FILE.mcap given");
-    if (!url) return bad("%s", "--pub URL is required");
-    if (end_s >= 0 && end_s <= start_s) return bad("%s", "--end must be after --start");
+    if (!file) return quamo_cli_error(PROG, "no FILE.mcap given");
+    if (!url) return quamo_cli_error(PROG, "--pub URL is required");
+    if (end_s >= 0 && end_s <= start_s) return quamo_cli_error(PROG, "--end must be after --start");
 
     int rc = 0;
     quamo_mcap_reader *r = quamo_mcap_reader_open(file, NULL);
@@ -247,7 +224,7 @@ int main(int argc, char **argv)
             } else if (!fast) {
                 if (t0 < 0) t0 = quamo_clock_monotonic_ns() - (int64_t)((double)(m.log_time_ns - t_first) / rate);
                 int64_t due = t0 + (int64_t)((double)(m.log_time_ns - t_first) / rate);
-                sleep_until(due);
+                quamo_cli_sleep_until(due, 300000); /* sleep, spin the last 300 us */
                 double late_us = (double)(quamo_clock_monotonic_ns() - due) / 1e3;
                 int bin = late_us <= 0 ? 0 : (int)(late_us / 10.0);
                 hist[bin < HIST_BINS ? bin : HIST_BINS - 1]++;

@@ -10,8 +10,11 @@
 #include <time.h>
 #include <unistd.h>
 
+#include "quamo/cli.h"
 #include "quamo/msg.h"
 #include "quamo/transport.h"
+
+#define PROG "quamo-bench-msg"
 
 static void usage(FILE *out)
 {
@@ -37,23 +40,6 @@ static void usage(FILE *out)
         "another through a bare forwarder thread; prints latency p50/p99/max of both paths\n"
         "(receive time - producer's send stamp) and what the forwarder hop adds.\n"
         "  --help   this text\n");
-}
-
-static int bad(const char *fmt, const char *arg)
-{
-    fprintf(stderr, "quamo-bench-msg: ");
-    fprintf(stderr, fmt, arg);
-    fprintf(stderr, " (try --help)\n");
-    return 2;
-}
-
-static int num(const char *s, double lo, double hi, double *v)
-{
-    char *end;
-    if (!s || !*s) return -1;
-    errno = 0;
-    *v = strtod(s, &end);
-    return (errno || *end || !(*v >= lo) || !(*v <= hi)) ? -1 : 0;
 }
 
 static int cmp_double(const void *a, const void *b)
@@ -474,8 +460,8 @@ int main(int argc, char **argv)
             (strcmp(a, "--sub") && strcmp(a, "--pub") && strcmp(a, "--iterations") &&
              strcmp(a, "--count") && strcmp(a, "--duration") && strcmp(a, "--wait-sub") &&
              strcmp(a, "--rate") && strcmp(a, "--frames") && strcmp(a, "--transport")))
-            return bad("unknown option '%s'", a);
-        if (!v) return bad("%s needs a value", a);
+            return quamo_cli_error(PROG, "unknown option '%s'", a);
+        if (!v) return quamo_cli_bad_value(PROG, a, NULL, "a value");
         i++;
         if (strcmp(a, "--sub") == 0)
             sub = v;
@@ -483,19 +469,25 @@ int main(int argc, char **argv)
             pub = v;
         else if (strcmp(a, "--transport") == 0) {
             if (strcmp(v, "ipc") && strcmp(v, "tcp") && strcmp(v, "inproc"))
-                return bad("--transport: expected ipc, tcp or inproc, got '%s'", v);
+                return quamo_cli_error(PROG, "--transport: expected ipc, tcp or inproc, got '%s'",
+                                       v);
             transport = v;
-        } else if (strcmp(a, "--iterations") == 0 ? num(v, 1, 1e9, &iters)
-                   : strcmp(a, "--count") == 0    ? num(v, 0, 1e15, &count)
-                   : strcmp(a, "--duration") == 0 ? num(v, 0, 1e7, &duration)
-                   : strcmp(a, "--wait-sub") == 0 ? num(v, 0, 3600, &wait_s)
-                   : strcmp(a, "--rate") == 0     ? num(v, 0, 1e6, &rate)
-                                                  : num(v, 2, 1e7, &frames))
-            return bad("bad number '%s'", v);
+        } else if (strcmp(a, "--iterations") == 0
+                       ? quamo_cli_parse_number(PROG, a, v, 1, 1e9, NULL, &iters)
+                   : strcmp(a, "--count") == 0
+                       ? quamo_cli_parse_number(PROG, a, v, 0, 1e15, NULL, &count)
+                   : strcmp(a, "--duration") == 0
+                       ? quamo_cli_parse_number(PROG, a, v, 0, 1e7, NULL, &duration)
+                   : strcmp(a, "--wait-sub") == 0
+                       ? quamo_cli_parse_number(PROG, a, v, 0, 3600, NULL, &wait_s)
+                   : strcmp(a, "--rate") == 0
+                       ? quamo_cli_parse_number(PROG, a, v, 0, 1e6, NULL, &rate)
+                       : quamo_cli_parse_number(PROG, a, v, 2, 1e7, NULL, &frames))
+            return QUAMO_CLI_BAD_ARGS;
     }
-    if (forward && hop) return bad("%s", "--forward and --hop exclude each other");
+    if (forward && hop) return quamo_cli_error(PROG, "--forward and --hop exclude each other");
     if (forward) {
-        if (!sub || !pub) return bad("%s", "--forward needs --sub URL and --pub URL");
+        if (!sub || !pub) return quamo_cli_error(PROG, "--forward needs --sub URL and --pub URL");
         return run_forward(sub, pub, count, duration, wait_s);
     }
     if (hop) return run_hop(transport, rate, (long)frames);

@@ -5,8 +5,11 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "quamo/cli.h"
 #include "quamo/msg.h"
 #include "quamo/transport.h"
+
+#define PROG "quamo-echo"
 
 static void usage(FILE *out)
 {
@@ -36,33 +39,16 @@ static void usage(FILE *out)
         "2 on bad arguments.\n");
 }
 
-static int bad(const char *fmt, const char *arg)
-{
-    fprintf(stderr, "quamo-echo: ");
-    fprintf(stderr, fmt, arg);
-    fprintf(stderr, " (try --help)\n");
-    return 2;
-}
-
-static int parse_u64(const char *s, unsigned long long *v)
-{
-    char *end;
-    errno = 0;
-    if (!s || !*s || *s == '-') return -1;
-    *v = strtoull(s, &end, 10);
-    return errno || *end ? -1 : 0;
-}
-
 int main(int argc, char **argv)
 {
     const char *url = NULL, *type_name = NULL;
     const char *topics[QUAMO_SUB_TOPICS_MAX];
     int n_topics = 0;
-    unsigned long long count = 0, max_bytes = 64, max_payload = 16u << 20;
+    uint64_t count = 0, max_bytes = 64, max_payload = 16u << 20;
     double duration = 0;
     for (int i = 1; i < argc; i++) {
         const char *a = argv[i];
-        int has_next = i + 1 < argc;
+        const char *v = i + 1 < argc ? argv[i + 1] : NULL;
         if (strcmp(a, "--help") == 0 || strcmp(a, "-h") == 0) {
             usage(stdout);
             return 0;
@@ -70,43 +56,41 @@ int main(int argc, char **argv)
             fwrite(quamo_descriptor_set, 1, quamo_descriptor_set_size, stdout);
             return fflush(stdout) == 0 ? 0 : 1;
         } else if (strcmp(a, "--sub") == 0) {
-            if (!has_next) return bad("%s needs a URL", a);
+            if (!v) return quamo_cli_bad_value(PROG, a, v, "an endpoint URL");
             url = argv[++i];
         } else if (strcmp(a, "--count") == 0) {
-            if (!has_next || parse_u64(argv[i + 1], &count) != 0 || count == 0)
-                return bad("--count needs a positive integer, got '%s'",
-                           has_next ? argv[i + 1] : "");
+            if (quamo_cli_parse_u64(PROG, a, v, 1, UINT64_MAX, "a positive integer", &count))
+                return QUAMO_CLI_BAD_ARGS;
             i++;
         } else if (strcmp(a, "--duration") == 0) {
-            char *end = NULL;
-            if (has_next) duration = strtod(argv[i + 1], &end);
-            if (!has_next || *end || !(duration > 0))
-                return bad("--duration needs seconds > 0, got '%s'", has_next ? argv[i + 1] : "");
+            if (quamo_cli_parse_number(PROG, a, v, 1e-9, 1e9, "seconds in (0, 1e9]", &duration))
+                return QUAMO_CLI_BAD_ARGS;
             i++;
         } else if (strcmp(a, "--type") == 0) {
-            if (!has_next) return bad("%s needs a message name", a);
+            if (!v) return quamo_cli_bad_value(PROG, a, v, "a message name");
             type_name = argv[++i];
             if (!quamo_msg_type_by_name(type_name))
-                return bad("--type: unknown message '%s' (e.g. quamo.BodyPose)", type_name);
+                return quamo_cli_error(PROG, "--type: unknown message '%s' (e.g. quamo.BodyPose)",
+                                       type_name);
         } else if (strcmp(a, "--max-bytes") == 0) {
-            if (!has_next || parse_u64(argv[i + 1], &max_bytes) != 0)
-                return bad("--max-bytes needs an integer, got '%s'", has_next ? argv[i + 1] : "");
+            if (quamo_cli_parse_u64(PROG, a, v, 0, UINT64_MAX, "an integer >= 0", &max_bytes))
+                return QUAMO_CLI_BAD_ARGS;
             i++;
         } else if (strcmp(a, "--max-payload") == 0) {
-            if (!has_next || parse_u64(argv[i + 1], &max_payload) != 0 || max_payload == 0 ||
-                max_payload > (1ull << 30))
-                return bad("--max-payload needs 1 .. 1073741824 bytes, got '%s'",
-                           has_next ? argv[i + 1] : "");
+            if (quamo_cli_parse_u64(PROG, a, v, 1, 1u << 30, NULL, &max_payload))
+                return QUAMO_CLI_BAD_ARGS;
             i++;
         } else if (a[0] == '-' && a[1] == '-') {
-            return bad("unknown option '%s'", a);
+            return quamo_cli_error(PROG, "unknown option '%s'", a);
         } else {
-            if (n_topics >= QUAMO_SUB_TOPICS_MAX) return bad("more than 32 topics at '%s'", a);
-            if (strlen(a) >= QUAMO_TOPIC_MAX) return bad("topic '%s' too long", a);
+            if (n_topics >= QUAMO_SUB_TOPICS_MAX)
+                return quamo_cli_error(PROG, "more than 32 topics at '%s'", a);
+            if (strlen(a) >= QUAMO_TOPIC_MAX)
+                return quamo_cli_error(PROG, "topic '%s' too long", a);
             topics[n_topics++] = a;
         }
     }
-    if (!url) return bad("%s", "--sub URL is required");
+    if (!url) return quamo_cli_error(PROG, "--sub URL is required");
 
     int rc = 1;
     quamo_signal_install();

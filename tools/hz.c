@@ -5,8 +5,11 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "quamo/cli.h"
 #include "quamo/msg.h"
 #include "quamo/transport.h"
+
+#define PROG "quamo-hz"
 
 #define TOPICS_MAX 64
 
@@ -40,14 +43,6 @@ static void usage(FILE *out)
             "  --help           this text\n"
             "Stops cleanly on SIGINT / SIGTERM. Exit 0 on a normal stop, 1 on a socket error,\n"
             "2 on bad arguments.\n");
-}
-
-static int bad(const char *fmt, const char *arg)
-{
-    fprintf(stderr, "quamo-hz: ");
-    fprintf(stderr, fmt, arg);
-    fprintf(stderr, " (try --help)\n");
-    return 2;
 }
 
 static void report(topic_acc *t, double period_s, int json, int final)
@@ -100,46 +95,39 @@ int main(int argc, char **argv)
     const char *url = NULL;
     const char *topics[QUAMO_SUB_TOPICS_MAX];
     int n_topics = 0, json = 0;
-    unsigned long long count = 0;
+    uint64_t count = 0;
     double duration = 0, period = 1.0;
     for (int i = 1; i < argc; i++) {
         const char *a = argv[i];
-        int has_next = i + 1 < argc;
+        const char *v = i + 1 < argc ? argv[i + 1] : NULL;
         if (strcmp(a, "--help") == 0 || strcmp(a, "-h") == 0) {
             usage(stdout);
             return 0;
         } else if (strcmp(a, "--sub") == 0) {
-            if (!has_next) return bad("%s needs a URL", a);
+            if (!v) return quamo_cli_bad_value(PROG, a, v, "an endpoint URL");
             url = argv[++i];
         } else if (strcmp(a, "--json") == 0) {
             json = 1;
         } else if (strcmp(a, "--count") == 0) {
-            char *end = NULL;
-            errno = 0;
-            if (has_next && argv[i + 1][0] != '-') count = strtoull(argv[i + 1], &end, 10);
-            if (!has_next || !end || *end || errno || count == 0)
-                return bad("--count needs a positive integer, got '%s'",
-                           has_next ? argv[i + 1] : "");
+            if (quamo_cli_parse_u64(PROG, a, v, 1, UINT64_MAX, "a positive integer", &count))
+                return QUAMO_CLI_BAD_ARGS;
             i++;
         } else if (strcmp(a, "--duration") == 0 || strcmp(a, "--period") == 0) {
-            char *end = NULL;
-            double v = has_next ? strtod(argv[i + 1], &end) : 0;
-            if (!has_next || *end || !(v > 0) || v > 1e7)
-                return bad("needs seconds > 0, got '%s'", has_next ? argv[i + 1] : "");
-            if (a[2] == 'd')
-                duration = v;
-            else
-                period = v;
+            if (quamo_cli_parse_number(PROG, a, v, 1e-9, 1e7, "seconds in (0, 1e7]",
+                                       a[2] == 'd' ? &duration : &period))
+                return QUAMO_CLI_BAD_ARGS;
             i++;
         } else if (a[0] == '-' && a[1] == '-') {
-            return bad("unknown option '%s'", a);
+            return quamo_cli_error(PROG, "unknown option '%s'", a);
         } else {
-            if (n_topics >= QUAMO_SUB_TOPICS_MAX) return bad("more than 32 topics at '%s'", a);
-            if (strlen(a) >= QUAMO_TOPIC_MAX) return bad("topic '%s' too long", a);
+            if (n_topics >= QUAMO_SUB_TOPICS_MAX)
+                return quamo_cli_error(PROG, "more than 32 topics at '%s'", a);
+            if (strlen(a) >= QUAMO_TOPIC_MAX)
+                return quamo_cli_error(PROG, "topic '%s' too long", a);
             topics[n_topics++] = a;
         }
     }
-    if (!url) return bad("%s", "--sub URL is required");
+    if (!url) return quamo_cli_error(PROG, "--sub URL is required");
 
     quamo_signal_install();
     quamo_sub *sub = quamo_sub_new(NULL);

@@ -7,8 +7,11 @@
 #include <string.h>
 #include <time.h>
 
+#include "quamo/cli.h"
 #include "quamo/mcap.h"
 #include "quamo/msg.h"
+
+#define PROG "quamo-log"
 
 #define MAX_TOPICS 64
 
@@ -27,23 +30,6 @@ static void usage(FILE *out)
             "cut   copies the selected messages (with their schemas and channels) to OUT.mcap.\n"
             "--start/--end are seconds after the file's first message; --topic repeats.\n"
             "Exit 0 on success, 1 on file errors, 2 on bad arguments.\n");
-}
-
-static int bad(const char *fmt, const char *arg)
-{
-    fprintf(stderr, "quamo-log: ");
-    fprintf(stderr, fmt, arg);
-    fprintf(stderr, " (try --help)\n");
-    return 2;
-}
-
-static int num(const char *s, double lo, double hi, double *v)
-{
-    char *end;
-    if (!s || !*s) return -1;
-    errno = 0;
-    *v = strtod(s, &end);
-    return (errno || *end || !(*v >= lo) || !(*v <= hi)) ? -1 : 0;
 }
 
 static void fmt_time(uint64_t ns, char *buf, size_t n)
@@ -205,14 +191,14 @@ static int cmd_cut(quamo_mcap_reader *r, const char *out, quamo_mcap_compression
 
 int main(int argc, char **argv)
 {
-    if (argc < 2) return bad("%s", "expected a command: info, cat or cut");
+    if (argc < 2) return quamo_cli_error(PROG, "expected a command: info, cat or cut");
     if (!strcmp(argv[1], "--help") || !strcmp(argv[1], "-h") || !strcmp(argv[1], "help")) {
         usage(stdout);
         return 0;
     }
     const char *cmd = argv[1];
     if (strcmp(cmd, "info") && strcmp(cmd, "cat") && strcmp(cmd, "cut"))
-        return bad("unknown command '%s' (info, cat, cut)", cmd);
+        return quamo_cli_error(PROG, "unknown command '%s' (info, cat, cut)", cmd);
     const char *file = NULL, *out = NULL;
     const char *topics[MAX_TOPICS];
     size_t n_topics = 0;
@@ -230,32 +216,36 @@ int main(int argc, char **argv)
             continue;
         }
         if (a[0] != '-') {
-            if (file) return bad("more than one input file: %s", a);
+            if (file) return quamo_cli_error(PROG, "more than one input file: %s", a);
             file = a;
             continue;
         }
-        if (!v) return bad("%s needs a value", a);
+        if (!v) return quamo_cli_bad_value(PROG, a, NULL, "a value");
         i++;
         if (!strcmp(a, "-o") || !strcmp(a, "--output")) out = v;
         else if (!strcmp(a, "--topic")) {
-            if (n_topics == MAX_TOPICS) return bad("too many --topic (at most 64): %s", v);
+            if (n_topics == MAX_TOPICS)
+                return quamo_cli_error(PROG, "too many --topic (at most 64): %s", v);
             topics[n_topics++] = v;
         } else if (!strcmp(a, "--start")) {
-            if (num(v, 0, 1e9, &start_s)) return bad("--start %s: expected seconds >= 0", v);
+            if (quamo_cli_parse_number(PROG, a, v, 0, 1e9, "seconds >= 0", &start_s))
+                return QUAMO_CLI_BAD_ARGS;
         } else if (!strcmp(a, "--end")) {
-            if (num(v, 0, 1e9, &end_s)) return bad("--end %s: expected seconds >= 0", v);
+            if (quamo_cli_parse_number(PROG, a, v, 0, 1e9, "seconds >= 0", &end_s))
+                return QUAMO_CLI_BAD_ARGS;
         } else if (!strcmp(a, "--limit")) {
-            if (num(v, 0, 1e15, &limit)) return bad("--limit %s: expected a count >= 0", v);
+            if (quamo_cli_parse_number(PROG, a, v, 0, 1e15, "a count >= 0", &limit))
+                return QUAMO_CLI_BAD_ARGS;
         } else if (!strcmp(a, "--compression")) {
             if (quamo_mcap_compression_parse(v, &comp) != QUAMO_OK)
-                return bad("--compression %s: expected none, lz4 or zstd", v);
+                return quamo_cli_error(PROG, "--compression %s: expected none, lz4 or zstd", v);
         } else {
-            return bad("unknown option %s", a);
+            return quamo_cli_error(PROG, "unknown option %s", a);
         }
     }
-    if (!file) return bad("%s", "no FILE.mcap given");
-    if (!strcmp(cmd, "cut") && !out) return bad("%s", "cut needs -o OUT.mcap");
-    if (end_s >= 0 && end_s <= start_s) return bad("%s", "--end must be after --start");
+    if (!file) return quamo_cli_error(PROG, "no FILE.mcap given");
+    if (!strcmp(cmd, "cut") && !out) return quamo_cli_error(PROG, "cut needs -o OUT.mcap");
+    if (end_s >= 0 && end_s <= start_s) return quamo_cli_error(PROG, "--end must be after --start");
     quamo_mcap_reader *r = quamo_mcap_reader_open(file, NULL);
     if (!r) {
         fprintf(stderr, "quamo-log: %s\n", quamo_last_error());

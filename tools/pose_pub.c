@@ -7,8 +7,11 @@
 #include <string.h>
 #include <time.h>
 
+#include "quamo/cli.h"
 #include "quamo/msg.h"
 #include "quamo/transport.h"
+
+#define PROG "quamo-pose-pub"
 
 static void usage(FILE *out)
 {
@@ -33,23 +36,6 @@ static void usage(FILE *out)
         "  --help             this text\n"
         "Stops cleanly on SIGINT / SIGTERM. Exit 0 when done, 1 on errors (including no\n"
         "subscriber within --wait-sub), 2 on bad arguments.\n");
-}
-
-static int bad(const char *fmt, const char *arg)
-{
-    fprintf(stderr, "quamo-pose-pub: ");
-    fprintf(stderr, fmt, arg);
-    fprintf(stderr, " (try --help)\n");
-    return 2;
-}
-
-static int num(const char *s, double lo, double hi, double *v)
-{
-    char *end;
-    if (!s) return -1;
-    errno = 0;
-    *v = strtod(s, &end);
-    return (errno || *end || !*s || !(*v >= lo) || !(*v <= hi)) ? -1 : 0;
 }
 
 static void synth_pose(double t, uint32_t track, quamo_pose *p)
@@ -77,34 +63,38 @@ int main(int argc, char **argv)
             usage(stdout);
             return 0;
         }
-        if (!v) return bad("%s needs a value", a);
+        if (!v) return quamo_cli_bad_value(PROG, a, NULL, "a value");
         i++;
         if (strcmp(a, "--pub") == 0)
             url = v;
         else if (strcmp(a, "--topic") == 0) {
-            if (!*v || strlen(v) >= QUAMO_TOPIC_MAX) return bad("--topic: bad topic '%s'", v);
+            if (!*v || strlen(v) >= QUAMO_TOPIC_MAX)
+                return quamo_cli_bad_value(PROG, a, v, "a topic of 1..127 bytes");
             topic = v;
         } else if (strcmp(a, "--source") == 0) {
-            if (strlen(v) >= QUAMO_SOURCE_MAX) return bad("--source: '%s' too long", v);
+            if (strlen(v) >= QUAMO_SOURCE_MAX)
+                return quamo_cli_bad_value(PROG, a, v, "at most 63 bytes");
             source = v;
         } else if (strcmp(a, "--rate") == 0) {
-            if (num(v, 0, 1e6, &rate)) return bad("--rate needs 0 .. 1000000 Hz, got '%s'", v);
+            if (quamo_cli_parse_number(PROG, a, v, 0, 1e6, "0 .. 1000000 Hz", &rate))
+                return QUAMO_CLI_BAD_ARGS;
         } else if (strcmp(a, "--count") == 0) {
-            if (num(v, 0, 1e12, &count) || count != floor(count))
-                return bad("--count needs an integer >= 0, got '%s'", v);
+            if (quamo_cli_number(v, 0, 1e12, &count) || count != floor(count))
+                return quamo_cli_bad_value(PROG, a, v, "an integer >= 0");
         } else if (strcmp(a, "--tracks") == 0) {
-            if (num(v, 1, 1024, &tracks) || tracks != floor(tracks))
-                return bad("--tracks needs 1 .. 1024, got '%s'", v);
+            if (quamo_cli_number(v, 1, 1024, &tracks) || tracks != floor(tracks))
+                return quamo_cli_bad_value(PROG, a, v, "an integer in [1, 1024]");
         } else if (strcmp(a, "--skip-every") == 0) {
-            if (num(v, 0, 1e12, &skip) || skip == 1 || skip != floor(skip))
-                return bad("--skip-every needs 0 or an integer >= 2, got '%s'", v);
+            if (quamo_cli_number(v, 0, 1e12, &skip) || skip == 1 || skip != floor(skip))
+                return quamo_cli_bad_value(PROG, a, v, "0 or an integer >= 2");
         } else if (strcmp(a, "--wait-sub") == 0) {
-            if (num(v, 0, 3600, &wait_s)) return bad("--wait-sub needs 0 .. 3600 s, got '%s'", v);
+            if (quamo_cli_parse_number(PROG, a, v, 0, 3600, "0 .. 3600 s", &wait_s))
+                return QUAMO_CLI_BAD_ARGS;
         } else {
-            return bad("unknown option '%s'", a);
+            return quamo_cli_error(PROG, "unknown option '%s'", a);
         }
     }
-    if (!url) return bad("%s", "--pub URL is required");
+    if (!url) return quamo_cli_error(PROG, "--pub URL is required");
 
     quamo_signal_install();
     quamo_pub *pub = quamo_pub_new(url);
