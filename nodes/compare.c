@@ -2,6 +2,7 @@
  * (source, track, stamp) and prints the running MPJPE and Accel of each against the truth;
  * optionally re-runs the filter offline on the received raw frames and checks that the live
  * output is bit-identical; reports the filter's last diagnostics counters. */
+#include "quamo/cli.h"
 #include "quamo/gains.h"
 #include "quamo/msg.h"
 #include "quamo/pipeline.h"
@@ -13,6 +14,8 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+
+#define PROG "quamo-compare"
 
 static const char *s_usage =
     "usage: quamo-compare --sub URL [options]\n"
@@ -48,35 +51,6 @@ static const char *const s_value_options[] = {
     "--diagnostics", "--duration", "--filtered", "--gains", "--gap-timeout", "--json",
     "--period", "--raw", "--sub", "--truth", NULL};
 
-/* 1 when a is an option that takes a value (unknown options get their own message). */
-static int s_takes_value(const char *a)
-{
-    for (const char *const *o = s_value_options; *o; o++)
-        if (!strcmp(a, *o)) return 1;
-    return 0;
-}
-
-static int s_bad(const char *opt, const char *val, const char *expected)
-{
-    fprintf(stderr, "quamo-compare: %s %s: expected %s (see --help)\n", opt, val ? val : "(none)",
-            expected);
-    return -1;
-}
-
-static int s_parse_double(const char *opt, const char *val, double lo, double hi, double *dest)
-{
-    char *end = NULL;
-    errno = 0;
-    double v = val ? strtod(val, &end) : NAN;
-    if (!val || end == val || *end || errno || !(v >= lo && v <= hi)) {
-        char what[96];
-        snprintf(what, sizeof what, "a number in [%g, %g]", lo, hi);
-        return s_bad(opt, val, what);
-    }
-    *dest = v;
-    return 0;
-}
-
 static int s_parse_args(int argc, char **argv, s_options *o)
 {
     *o = (s_options){.raw = "pose/raw", .filtered = "pose/filtered", .truth = "pose/truth",
@@ -92,11 +66,10 @@ static int s_parse_args(int argc, char **argv, s_options *o)
             o->check_offline = 1;
             continue;
         }
-        if (!s_takes_value(a)) {
-            fprintf(stderr, "quamo-compare: unknown option %s (see --help)\n", a);
-            return -1;
+        if (!quamo_cli_takes_value(s_value_options, a)) {
+            return quamo_cli_error(PROG, "unknown option %s", a);
         }
-        if (!v) return s_bad(a, NULL, "a value");
+        if (!v) return quamo_cli_bad_value(PROG, a, NULL, "a value");
         i++;
         if (!strcmp(a, "--sub")) o->sub_url = v;
         else if (!strcmp(a, "--raw")) o->raw = v;
@@ -106,17 +79,20 @@ static int s_parse_args(int argc, char **argv, s_options *o)
         else if (!strcmp(a, "--json")) o->json = v;
         else if (!strcmp(a, "--gains")) o->gains = v;
         else if (!strcmp(a, "--duration")) {
-            if (s_parse_double(a, v, 0.001, 1e7, &o->duration)) return -1;
+            if (quamo_cli_parse_number(PROG, a, v, 0.001, 1e7, NULL, &o->duration)) return -1;
         } else if (!strcmp(a, "--period")) {
-            if (s_parse_double(a, v, 0, 3600, &o->period)) return -1;
+            if (quamo_cli_parse_number(PROG, a, v, 0, 3600, NULL, &o->period)) return -1;
         } else if (!strcmp(a, "--gap-timeout")) {
-            if (s_parse_double(a, v, 1e-3, QUAMO_FILTER_MAX_DT_S, &o->gap_timeout)) return -1;
+            if (quamo_cli_parse_number(PROG, a, v, 1e-3, QUAMO_FILTER_MAX_DT_S, NULL,
+                                       &o->gap_timeout))
+                return -1;
         } else {
-            fprintf(stderr, "quamo-compare: unknown option %s (see --help)\n", a);
-            return -1;
+            return quamo_cli_error(PROG, "unknown option %s", a);
         }
     }
-    if (!o->sub_url) return s_bad("--sub", NULL, "an endpoint URL, e.g. >ipc:///tmp/quamo/raw");
+    if (!o->sub_url)
+        return quamo_cli_bad_value(PROG, "--sub", NULL,
+                                   "an endpoint URL, e.g. >ipc:///tmp/quamo/raw");
     return 0;
 }
 

@@ -1,6 +1,7 @@
 /* quamo-play-mocap: plays a motion in real time as a pose estimator would: the noisy pose on
  * pose/raw (the estimator-noise model, frames it drops are not sent) and the ground truth on
  * pose/truth, both with the same capture stamp. */
+#include "quamo/cli.h"
 #include "quamo/clip.h"
 #include "quamo/mocap.h"
 #include "quamo/msg.h"
@@ -15,6 +16,8 @@
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
+
+#define PROG "quamo-play-mocap"
 
 #define S_MAX_TRACKS 64
 
@@ -54,48 +57,6 @@ static const char *const s_value_options[] = {
     "--clip", "--duration", "--noise", "--pub", "--rate", "--raw-topic", "--seed", "--source",
     "--start-delay", "--tracks", "--truth-topic", NULL};
 
-/* 1 when a is an option that takes a value (unknown options get their own message). */
-static int s_takes_value(const char *a)
-{
-    for (const char *const *o = s_value_options; *o; o++)
-        if (!strcmp(a, *o)) return 1;
-    return 0;
-}
-
-static int s_bad(const char *opt, const char *val, const char *expected)
-{
-    fprintf(stderr, "quamo-play-mocap: %s %s: expected %s (see --help)\n", opt,
-            val ? val : "(none)", expected);
-    return -1;
-}
-
-static int s_parse_double(const char *opt, const char *val, double lo, double hi, double *dest)
-{
-    char *end = NULL;
-    errno = 0;
-    double v = val ? strtod(val, &end) : NAN;
-    if (!val || end == val || *end || errno || !(v >= lo && v <= hi)) {
-        char what[96];
-        snprintf(what, sizeof what, "a number in [%g, %g]", lo, hi);
-        return s_bad(opt, val, what);
-    }
-    *dest = v;
-    return 0;
-}
-
-/* Like s_parse_double for a whole number; one message naming `expected` on failure. */
-static int s_parse_whole(const char *opt, const char *val, double lo, double hi,
-                         const char *expected, double *dest)
-{
-    char *end = NULL;
-    errno = 0;
-    double v = val ? strtod(val, &end) : NAN;
-    if (!val || end == val || *end || errno || !(v >= lo && v <= hi) || v != floor(v))
-        return s_bad(opt, val, expected);
-    *dest = v;
-    return 0;
-}
-
 static int s_parse_args(int argc, char **argv, s_options *o)
 {
     *o = (s_options){.noise = "hmr2", .source = "play-mocap", .raw_topic = "pose/raw",
@@ -103,7 +64,7 @@ static int s_parse_args(int argc, char **argv, s_options *o)
                      .seed = 1};
     for (int i = 1; i < argc; i++) {
         const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
-        double d;
+        uint64_t u;
         if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
             fputs(s_usage, stdout);
             exit(0);
@@ -112,11 +73,10 @@ static int s_parse_args(int argc, char **argv, s_options *o)
             o->loop = 1;
             continue;
         }
-        if (!s_takes_value(a)) {
-            fprintf(stderr, "quamo-play-mocap: unknown option %s (see --help)\n", a);
-            return -1;
+        if (!quamo_cli_takes_value(s_value_options, a)) {
+            return quamo_cli_error(PROG, "unknown option %s", a);
         }
-        if (!v) return s_bad(a, NULL, "a value");
+        if (!v) return quamo_cli_bad_value(PROG, a, NULL, "a value");
         i++;
         if (!strcmp(a, "--pub")) o->pub_url = v;
         else if (!strcmp(a, "--clip")) o->clip = v;
@@ -126,27 +86,28 @@ static int s_parse_args(int argc, char **argv, s_options *o)
         else if (!strcmp(a, "--noise")) {
             quamo_noise_params p;
             if (strcmp(v, "none") && quamo_noise_preset(v, &p) != 0)
-                return s_bad(a, v, "hmr2, trace or none");
+                return quamo_cli_bad_value(PROG, a, v, "hmr2, trace or none");
             o->noise = v;
         } else if (!strcmp(a, "--rate")) {
-            if (s_parse_double(a, v, 1, 10000, &o->rate)) return -1;
+            if (quamo_cli_parse_number(PROG, a, v, 1, 10000, NULL, &o->rate)) return -1;
         } else if (!strcmp(a, "--duration")) {
-            if (s_parse_double(a, v, 0.001, 1e7, &o->duration)) return -1;
+            if (quamo_cli_parse_number(PROG, a, v, 0.001, 1e7, NULL, &o->duration)) return -1;
             o->duration_given = 1;
         } else if (!strcmp(a, "--start-delay")) {
-            if (s_parse_double(a, v, 0, 60, &o->start_delay)) return -1;
+            if (quamo_cli_parse_number(PROG, a, v, 0, 60, NULL, &o->start_delay)) return -1;
         } else if (!strcmp(a, "--seed")) {
-            if (s_parse_whole(a, v, 0, 9007199254740992.0, "a non-negative integer", &d)) return -1;
-            o->seed = (uint64_t)d;
+            if (quamo_cli_parse_u64(PROG, a, v, 0, 1ull << 53, "a non-negative integer", &o->seed))
+                return -1;
         } else if (!strcmp(a, "--tracks")) {
-            if (s_parse_whole(a, v, 1, S_MAX_TRACKS, "an integer in [1, 64]", &d)) return -1;
-            o->tracks = (int)d;
+            if (quamo_cli_parse_u64(PROG, a, v, 1, S_MAX_TRACKS, NULL, &u)) return -1;
+            o->tracks = (int)u;
         } else {
-            fprintf(stderr, "quamo-play-mocap: unknown option %s (see --help)\n", a);
-            return -1;
+            return quamo_cli_error(PROG, "unknown option %s", a);
         }
     }
-    if (!o->pub_url) return s_bad("--pub", NULL, "an endpoint URL, e.g. @ipc:///tmp/quamo/raw");
+    if (!o->pub_url)
+        return quamo_cli_bad_value(PROG, "--pub", NULL,
+                                   "an endpoint URL, e.g. @ipc:///tmp/quamo/raw");
     if (!strcmp(o->truth_topic, "none")) o->truth_topic = NULL;
     return 0;
 }
@@ -157,13 +118,6 @@ static quamo_clip *s_load_clip(const s_options *o)
     if (!clip)
         fprintf(stderr, "quamo-play-mocap: --clip %s: %s\n", o->clip, quamo_last_error());
     return clip;
-}
-
-static void s_sleep_until(int64_t mono_ns)
-{
-    struct timespec ts = {.tv_sec = mono_ns / 1000000000, .tv_nsec = mono_ns % 1000000000};
-    while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, NULL) == EINTR)
-        if (quamo_signal_stop_requested()) return;
 }
 
 int main(int argc, char **argv)
@@ -213,7 +167,7 @@ int main(int argc, char **argv)
         quamo_synth_stream_init(&synth[k], o.seed + (uint64_t)k);
     }
 
-    s_sleep_until(quamo_clock_monotonic_ns() + (int64_t)(o.start_delay * 1e9));
+    quamo_cli_sleep_until(quamo_clock_monotonic_ns() + (int64_t)(o.start_delay * 1e9), 0);
     int64_t period_ns = (int64_t)llround(1e9 / o.rate);
     int64_t t0_mono = quamo_clock_monotonic_ns();
     int64_t t0_real = quamo_clock_realtime_ns();
@@ -222,7 +176,7 @@ int main(int argc, char **argv)
     static uint8_t buf[QUAMO_POSE_MSG_MAX_BYTES];
     long i;
     for (i = 0; i < frames && !quamo_signal_stop_requested(); i++) {
-        s_sleep_until(t0_mono + i * period_ns);
+        quamo_cli_sleep_until(t0_mono + i * period_ns, 0);
         if (quamo_signal_stop_requested()) break;
         int64_t stamp = t0_real + i * period_ns;
         for (int k = 0; k < o.tracks; k++) {
@@ -271,7 +225,7 @@ int main(int argc, char **argv)
             (unsigned long long)dropped, (unsigned long long)errors);
     rc = errors ? 1 : 0;
     /* the publisher drops unsent messages on close: give the last frames time to leave */
-    s_sleep_until(quamo_clock_monotonic_ns() + 200000000);
+    quamo_cli_sleep_until(quamo_clock_monotonic_ns() + 200000000, 0);
 done:
     quamo_pub_destroy(&pub);
     quamo_clip_destroy(&clip);

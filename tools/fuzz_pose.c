@@ -2,6 +2,7 @@
  * publishes one valid frame and then one bad message of the next kind in rotation, and at the
  * end prints how many of each it sent (JSON), so a test can check that the filter counted every
  * one and still filtered every valid frame. */
+#include "quamo/cli.h"
 #include "quamo/msg.h"
 #include "quamo/pipeline.h"
 #include "quamo/synth.h"
@@ -13,6 +14,8 @@
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
+
+#define PROG "quamo-fuzz-pose"
 
 static const char *s_usage =
     "usage: quamo-fuzz-pose --pub URL [options]\n"
@@ -49,35 +52,6 @@ static const char *const s_value_options[] = {
     "--duration", "--oversize", "--pub", "--rate", "--reset-every", "--seed", "--start-delay",
     "--topic", NULL};
 
-/* 1 when a is an option that takes a value (unknown options get their own message). */
-static int s_takes_value(const char *a)
-{
-    for (const char *const *o = s_value_options; *o; o++)
-        if (!strcmp(a, *o)) return 1;
-    return 0;
-}
-
-static int s_bad(const char *opt, const char *val, const char *expected)
-{
-    fprintf(stderr, "quamo-fuzz-pose: %s %s: expected %s (see --help)\n", opt,
-            val ? val : "(none)", expected);
-    return -1;
-}
-
-static int s_parse_double(const char *opt, const char *val, double lo, double hi, double *dest)
-{
-    char *end = NULL;
-    errno = 0;
-    double v = val ? strtod(val, &end) : NAN;
-    if (!val || end == val || *end || errno || !(v >= lo && v <= hi)) {
-        char what[96];
-        snprintf(what, sizeof what, "a number in [%g, %g]", lo, hi);
-        return s_bad(opt, val, what);
-    }
-    *dest = v;
-    return 0;
-}
-
 static uint64_t s_rng;
 static uint64_t s_next(void)
 {
@@ -113,13 +87,6 @@ static size_t s_encode_raw(int64_t stamp, uint64_t seq, const quamo_pose *pose, 
     return quamo__body_pose__pack(&bp, buf);
 }
 
-static void s_sleep_until(int64_t mono_ns)
-{
-    struct timespec ts = {.tv_sec = mono_ns / 1000000000, .tv_nsec = mono_ns % 1000000000};
-    while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, NULL) == EINTR)
-        if (quamo_signal_stop_requested()) return;
-}
-
 int main(int argc, char **argv)
 {
     const char *url = NULL, *topic = "pose/raw";
@@ -136,28 +103,32 @@ int main(int argc, char **argv)
             pure_random = 1;
             continue;
         }
-        if (!s_takes_value(a)) {
-            fprintf(stderr, "quamo-fuzz-pose: unknown option %s (see --help)\n", a);
-            return 2;
+        if (!quamo_cli_takes_value(s_value_options, a)) {
+            return quamo_cli_error(PROG, "unknown option %s", a);
         }
-        if (!v) return s_bad(a, NULL, "a value"), 2;
+        if (!v) return quamo_cli_bad_value(PROG, a, NULL, "a value");
         i++;
         int bad = 0;
         if (!strcmp(a, "--pub")) url = v;
         else if (!strcmp(a, "--topic")) topic = v;
-        else if (!strcmp(a, "--rate")) bad = s_parse_double(a, v, 1, 20000, &rate);
-        else if (!strcmp(a, "--duration")) bad = s_parse_double(a, v, 0.01, 1e6, &duration);
-        else if (!strcmp(a, "--seed")) bad = s_parse_double(a, v, 0, 1e15, &seed);
-        else if (!strcmp(a, "--oversize")) bad = s_parse_double(a, v, 1, 64 << 20, &oversize);
-        else if (!strcmp(a, "--reset-every")) bad = s_parse_double(a, v, 0, 1e9, &reset_every);
-        else if (!strcmp(a, "--start-delay")) bad = s_parse_double(a, v, 0, 60, &start_delay);
+        else if (!strcmp(a, "--rate"))
+            bad = quamo_cli_parse_number(PROG, a, v, 1, 20000, NULL, &rate);
+        else if (!strcmp(a, "--duration"))
+            bad = quamo_cli_parse_number(PROG, a, v, 0.01, 1e6, NULL, &duration);
+        else if (!strcmp(a, "--seed"))
+            bad = quamo_cli_parse_number(PROG, a, v, 0, 1e15, NULL, &seed);
+        else if (!strcmp(a, "--oversize"))
+            bad = quamo_cli_parse_number(PROG, a, v, 1, 64 << 20, NULL, &oversize);
+        else if (!strcmp(a, "--reset-every"))
+            bad = quamo_cli_parse_number(PROG, a, v, 0, 1e9, NULL, &reset_every);
+        else if (!strcmp(a, "--start-delay"))
+            bad = quamo_cli_parse_number(PROG, a, v, 0, 60, NULL, &start_delay);
         else {
-            fprintf(stderr, "quamo-fuzz-pose: unknown option %s (see --help)\n", a);
-            return 2;
+            return quamo_cli_error(PROG, "unknown option %s", a);
         }
         if (bad) return 2;
     }
-    if (!url) return s_bad("--pub", NULL, "an endpoint URL"), 2;
+    if (!url) return quamo_cli_bad_value(PROG, "--pub", NULL, "an endpoint URL");
     quamo_signal_install();
     s_rng = 0x9E3779B97F4A7C15ull ^ (uint64_t)seed;
     quamo_pub *pub = quamo_pub_new(NULL); /* the HWM applies to endpoints attached after it */
@@ -172,7 +143,7 @@ int main(int argc, char **argv)
     size_t last_size = 0, old_size = 0;
     if (!big) return 1;
     for (size_t i = 0; i < (size_t)oversize; i++) big[i] = (uint8_t)s_next();
-    s_sleep_until(quamo_clock_monotonic_ns() + (int64_t)(start_delay * 1e9));
+    quamo_cli_sleep_until(quamo_clock_monotonic_ns() + (int64_t)(start_delay * 1e9), 0);
 
     uint64_t sent[K_KINDS] = {0}, valid = 0, resets = 0, errors = 0, seq = 1000;
     int64_t period = (int64_t)(1e9 / rate), t0 = quamo_clock_monotonic_ns();
@@ -181,7 +152,7 @@ int main(int argc, char **argv)
     quamo_synth_stream synth;
     quamo_synth_stream_init(&synth, 1);
     for (long i = 0; i < ticks && !quamo_signal_stop_requested(); i++) {
-        s_sleep_until(t0 + i * period);
+        quamo_cli_sleep_until(t0 + i * period, 0);
         int64_t stamp = r0 + i * period;
         quamo_pose pose;
         quamo_synth_stream_next(&synth, (double)i / rate, &pose);
@@ -254,7 +225,7 @@ int main(int argc, char **argv)
         else
             errors++;
     }
-    s_sleep_until(quamo_clock_monotonic_ns() + 300000000);
+    quamo_cli_sleep_until(quamo_clock_monotonic_ns() + 300000000, 0);
     printf("{\"valid\":%llu,\"seq_reset\":%llu,\"expected_out\":%llu,\"send_errors\":%llu",
            (unsigned long long)valid, (unsigned long long)resets,
            (unsigned long long)(valid + resets), (unsigned long long)errors);
