@@ -1,5 +1,6 @@
 /* quamo-convert: import a mocap file (BVH, ASF/AMC, DeepMimic, AMP CSV, pose CSV) as an SMPL-24
  * clip and write it as a pose CSV (docs/pose-csv.md). */
+#include "quamo/cli.h"
 #include "quamo/clip.h"
 #include "quamo/mocap.h"
 #include "quamo/posecsv.h"
@@ -7,6 +8,8 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+
+#define PROG "quamo-convert"
 
 static void s_usage(FILE *f)
 {
@@ -25,19 +28,6 @@ static void s_usage(FILE *f)
             "  --help         this text\n");
 }
 
-static int s_number(const char *opt, const char *v, double lo, double hi, double *out)
-{
-    char *end;
-    double x = v ? strtod(v, &end) : 0;
-    if (!v || end == v || *end || !(x >= lo && x <= hi)) {
-        fprintf(stderr, "quamo-convert: %s needs a number in [%g, %g], got '%s'\n", opt, lo, hi,
-                v ? v : "nothing");
-        return -1;
-    }
-    *out = x;
-    return 0;
-}
-
 int main(int argc, char **argv)
 {
     const char *in = NULL, *out = NULL;
@@ -50,27 +40,29 @@ int main(int argc, char **argv)
             s_usage(stdout);
             return 0;
         } else if (!strcmp(a, "--rate")) {
-            if (s_number(a, i + 1 < argc ? argv[++i] : NULL, 1, 10000, &rate)) return 2;
+            if (quamo_cli_parse_number(PROG, a, i + 1 < argc ? argv[++i] : NULL, 1, 10000, NULL,
+                                       &rate))
+                return QUAMO_CLI_BAD_ARGS;
         } else if (!strcmp(a, "--unit")) {
-            if (s_number(a, i + 1 < argc ? argv[++i] : NULL, 1e-6, 1e3, &opt.unit_m)) return 2;
+            if (quamo_cli_parse_number(PROG, a, i + 1 < argc ? argv[++i] : NULL, 1e-6, 1e3, NULL,
+                                       &opt.unit_m))
+                return QUAMO_CLI_BAD_ARGS;
         } else if (!strcmp(a, "--skip")) {
-            if (s_number(a, i + 1 < argc ? argv[++i] : NULL, 0, 1e7, &v)) return 2;
+            if (quamo_cli_parse_number(PROG, a, i + 1 < argc ? argv[++i] : NULL, 0, 1e7, NULL, &v))
+                return QUAMO_CLI_BAD_ARGS;
             opt.skip_frames = (int)v;
         } else if (a[0] == '-' && a[1]) {
-            fprintf(stderr, "quamo-convert: unknown option '%s' (see --help)\n", a);
-            return 2;
+            return quamo_cli_error(PROG, "unknown option '%s'", a);
         } else if (!in) {
             in = a;
         } else if (!out) {
             out = a;
         } else {
-            fprintf(stderr, "quamo-convert: one input and one output, got extra '%s'\n", a);
-            return 2;
+            return quamo_cli_error(PROG, "one input and one output, got extra '%s'", a);
         }
     }
     if (!in || !out) {
-        fprintf(stderr, "quamo-convert: need IN and OUT.csv (see --help)\n");
-        return 2;
+        return quamo_cli_error(PROG, "need IN and OUT.csv");
     }
     quamo_mocap_info info;
     quamo_clip *clip = quamo_mocap_load_with(in, &opt, &info);

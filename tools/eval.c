@@ -1,5 +1,6 @@
 /* quamo-eval — compares filtering methods on ground-truth motion with estimator-like noise.
  * Thin main(): parses arguments, calls libquamo (noise, methods, metrics), prints. */
+#include "quamo/cli.h"
 #include "quamo/evaluate.h"
 #include "quamo/learn.h"
 #include "quamo/methods.h"
@@ -16,6 +17,8 @@
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
+
+#define PROG "quamo-eval"
 
 #define MAX_METHODS QUAMO_METHOD_MAX
 #define MAX_INPUTS 1024
@@ -79,17 +82,6 @@ typedef struct {
     long us_frames;
     double *plot; /* angle of PLOT_JOINT in degrees, first clip */
 } method_run;
-
-static int parse_double(const char *s, double *out)
-{
-    char *end;
-    errno = 0;
-    double v = strtod(s, &end);
-    if (errno || end == s || *end || !isfinite(v))
-        return -1;
-    *out = v;
-    return 0;
-}
 
 static double joint_angle_deg(const quamo_pose *p, int j)
 {
@@ -314,7 +306,7 @@ int main(int argc, char **argv)
             quiet = 1;
         } else if (!strcmp(a, "--rate")) {
             NEED_VALUE;
-            if (parse_double(v, &rate) || !(rate >= 1 && rate <= 1000))
+            if (quamo_cli_number(v, 1, 1000, &rate))
                 return die("--rate %s: expected a frame rate in Hz between 1 and 1000", v);
         } else if (!strcmp(a, "--weights")) {
             NEED_VALUE; /* registered above */
@@ -326,11 +318,10 @@ int main(int argc, char **argv)
             noise_name = v;
         } else if (!strcmp(a, "--seed")) {
             NEED_VALUE;
-            char *end;
-            errno = 0;
-            seed = strtoull(v, &end, 10);
-            if (errno || end == v || *end || v[0] == '-')
-                return die("--seed %s: expected a non-negative integer", v);
+            uint64_t u;
+            if (quamo_cli_parse_u64(PROG, a, v, 0, UINT64_MAX, "a non-negative integer", &u))
+                return QUAMO_CLI_BAD_ARGS;
+            seed = u;
         } else if (!strcmp(a, "--methods")) {
             NEED_VALUE;
             methods_arg = v;

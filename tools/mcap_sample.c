@@ -7,11 +7,15 @@
  * generated code. Message k: topic sample/a (k even) or sample/b (k odd), seq k, log time
  * 1e9 + k * 1e6 ns, values {k * 0.5, -k, k / 3}, text "msg k".
  */
+#include "quamo/cli.h"
 #include "quamo/mcap.h"
 
+#include <limits.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+
+#define PROG "quamo-mcap-sample"
 
 typedef struct {
     uint8_t b[4096];
@@ -130,20 +134,14 @@ int main(int argc, char **argv)
             }
             i++;
         } else if (strcmp(a, "--count") == 0 && v) {
-            char *end;
-            count = strtol(v, &end, 10);
-            if (*end || count < 0 || count > 100000000) {
-                fprintf(stderr, "quamo-mcap-sample: --count %s: expected 0..100000000\n", v);
-                return 2;
-            }
+            uint64_t n;
+            if (quamo_cli_parse_u64(PROG, a, v, 0, 100000000, NULL, &n)) return QUAMO_CLI_BAD_ARGS;
+            count = (long)n;
             i++;
         } else if (strcmp(a, "--chunk-size") == 0 && v) {
-            char *end;
-            long n = strtol(v, &end, 10);
-            if (*end || n < 1) {
-                fprintf(stderr, "quamo-mcap-sample: --chunk-size %s: expected a positive byte count\n", v);
-                return 2;
-            }
+            uint64_t n;
+            if (quamo_cli_parse_u64(PROG, a, v, 1, LONG_MAX, "a positive byte count", &n))
+                return QUAMO_CLI_BAD_ARGS;
             o.chunk_size = (size_t)n;
             i++;
         } else {

@@ -1,5 +1,6 @@
 /* quamo-noise-calibrate — measures (and with --fit, fits) the raw figures of the noise presets
  * on the shared clips at 25 Hz, the calibration table of docs/noise.md. */
+#include "quamo/cli.h"
 #include "quamo/evaluate.h"
 #include "quamo/methods.h"
 #include "quamo/metrics.h"
@@ -10,6 +11,8 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+
+#define PROG "quamo-noise-calibrate"
 
 static void usage(FILE *f)
 {
@@ -55,13 +58,11 @@ int main(int argc, char **argv)
         } else if (!strcmp(argv[i], "--fit")) {
             fit = 1;
         } else if (!strcmp(argv[i], "--seeds") && i + 1 < argc) {
-            char *end;
-            long v = strtol(argv[++i], &end, 10);
-            if (*end || v < 1 || v > 100) {
-                fprintf(stderr, "quamo-noise-calibrate: --seeds %s: expected 1..100\n", argv[i]);
-                return 2;
-            }
+            uint64_t v;
+            if (quamo_cli_parse_u64(PROG, argv[i], argv[i + 1], 1, 100, NULL, &v))
+                return QUAMO_CLI_BAD_ARGS;
             seeds = (int)v;
+            i++;
         } else {
             fprintf(stderr, "quamo-noise-calibrate: unknown argument %s (see --help)\n", argv[i]);
             return 2;

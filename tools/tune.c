@@ -1,5 +1,6 @@
 /* quamo-tune — tunes every tunable method on the TRAIN split and writes the committed defaults
  * (src/eval/tuned_defaults.c). Thin main() over libquamo: noise, methods, FK. */
+#include "quamo/cli.h"
 #include "quamo/evaluate.h"
 #include "quamo/methods.h"
 #include "quamo/metrics.h"
@@ -13,6 +14,8 @@
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
+
+#define PROG "quamo-tune"
 
 #define J QUAMO_SMPL_JOINTS
 static double LAMBDA = 1.0; /* default weight of the Accel term */
@@ -242,12 +245,8 @@ int main(int argc, char **argv)
             usage(stdout);
             return 0;
         } else if (!strcmp(a, "--lambda") && v) {
-            char *end;
-            LAMBDA = strtod(v, &end);
-            if (*end || !(LAMBDA >= 0 && LAMBDA <= 100)) {
-                fprintf(stderr, "quamo-tune: --lambda %s: expected 0..100\n", v);
-                return 2;
-            }
+            if (quamo_cli_parse_number(PROG, a, v, 0, 100, NULL, &LAMBDA))
+                return QUAMO_CLI_BAD_ARGS;
             i++;
         } else if (!strcmp(a, "--synth")) {
             synth = 1;
@@ -256,20 +255,12 @@ int main(int argc, char **argv)
         } else if (!strcmp(a, "--methods") && v) {
             only = argv[++i];
         } else if (!strcmp(a, "--max-seconds") && v) {
-            char *end;
-            max_seconds = strtod(v, &end);
-            if (*end || !(max_seconds > 1)) {
-                fprintf(stderr, "quamo-tune: --max-seconds %s: expected seconds > 1\n", v);
-                return 2;
-            }
+            if (quamo_cli_parse_number(PROG, a, v, 1.000001, 1e9, "seconds > 1", &max_seconds))
+                return QUAMO_CLI_BAD_ARGS;
             i++;
         } else if (!strcmp(a, "--passes") && v) {
-            char *end;
-            long n = strtol(v, &end, 10);
-            if (*end || n < 1 || n > 20) {
-                fprintf(stderr, "quamo-tune: --passes %s: expected 1..20\n", v);
-                return 2;
-            }
+            uint64_t n;
+            if (quamo_cli_parse_u64(PROG, a, v, 1, 20, NULL, &n)) return QUAMO_CLI_BAD_ARGS;
             passes = (int)n;
             i++;
         } else {
