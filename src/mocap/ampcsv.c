@@ -136,15 +136,13 @@ quamo_clip *quamo_ampcsv_load(const char *path, const char *skeleton_path,
     }
     if (s_skeleton(skeleton_path, bs, &n) != 0) goto fail;
     const char *names[MAX_BODIES];
-    for (int i = 0; i < n; i++) names[i] = bs[i].name;
-    quamo_retarget_init(rt, n);
+    for (int i = 0; i < n; i++)
+        names[i] = bs[i].name;
     /* Z-up, x forward, y left -> SMPL: x left, y up, z forward */
     const double m[9] = {0, 1, 0, 0, 0, 1, 1, 0, 0};
-    quamo_quat_from_mat3(m, rt->axes);
-    if (quamo_humanoid_map(rt, names, n, 0, quamo_text_basename(skeleton_path)) != 0) goto fail;
     s_fk(bs, n, NULL, pos, rot);
-    if (quamo_retarget_calibrate(rt, (const double(*)[3])pos, (const double(*)[4])rot,
-                                 quamo_text_basename(skeleton_path)) != QUAMO_OK)
+    if (quamo_humanoid_setup(rt, names, n, 0, m, (const double(*)[3])pos, (const double(*)[4])rot,
+                             quamo_text_basename(skeleton_path)) != 0)
         goto fail;
 
     if (quamo_text_open(&t, path) != QUAMO_OK) goto fail;
@@ -246,16 +244,7 @@ quamo_clip *quamo_ampcsv_load(const char *path, const char *skeleton_path,
     if (opt) o = *opt;
     if (o.skip_frames < 0) o.skip_frames = 0;
     clip = quamo_frames_to_clip(&fr, path, rate, &o, 0, info);
-    if (clip && info) {
-        snprintf(info->format, sizeof info->format, "ampcsv");
-        info->unit_m = 1.0;
-        info->up_axis = 2;
-        info->source_joints = n;
-        info->source_height_m = rt->source_height_m;
-        info->root_scale = rt->root_scale;
-        quamo_retarget_bone_means(rt, info->bone_residual_deg);
-        memcpy(info->bone_scale, rt->bone_scale, sizeof info->bone_scale);
-    }
+    if (clip) quamo_retarget_fill_info(rt, "ampcsv", 2, n, info);
 fail:
     free(rt);
     quamo_frames_free(&fr);

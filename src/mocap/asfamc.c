@@ -457,16 +457,7 @@ quamo_clip *quamo_amc_load(const char *amc_path, const char *asf_path,
         goto fail;
     }
     clip = quamo_frames_to_clip(&fr, amc_path, rate, opt, 1, info);
-    if (clip && info) {
-        snprintf(info->format, sizeof info->format, "amc");
-        info->unit_m = rt->unit_m;
-        info->up_axis = 1;
-        info->source_joints = a->n;
-        info->source_height_m = rt->source_height_m;
-        info->root_scale = rt->root_scale;
-        quamo_retarget_bone_means(rt, info->bone_residual_deg);
-        memcpy(info->bone_scale, rt->bone_scale, sizeof info->bone_scale);
-    }
+    if (clip) quamo_retarget_fill_info(rt, "amc", 1, a->n, info);
 fail:
     quamo_frames_free(&fr);
     quamo_text_close(&at);

@@ -490,16 +490,7 @@ quamo_clip *quamo_bvh_load(const char *path, const quamo_mocap_options *opt,
         }
     }
     clip = quamo_frames_to_clip(&fr, path, 1.0 / dt, opt, 1, info);
-    if (clip && info) {
-        snprintf(info->format, sizeof info->format, "bvh");
-        info->unit_m = rt->unit_m;
-        info->up_axis = up_axis;
-        info->source_joints = n;
-        info->source_height_m = rt->source_height_m;
-        info->root_scale = rt->root_scale;
-        quamo_retarget_bone_means(rt, info->bone_residual_deg);
-        memcpy(info->bone_scale, rt->bone_scale, sizeof info->bone_scale);
-    }
+    if (clip) quamo_retarget_fill_info(rt, "bvh", up_axis, n, info);
     (void)family;
 fail:
     quamo_frames_free(&fr);

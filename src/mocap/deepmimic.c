@@ -188,15 +188,13 @@ quamo_clip *quamo_deepmimic_load(const char *path, const char *character_path,
     int width = 8;
     for (int i = 1; i < n; i++) width += js[i].type == T_SPHERICAL ? 4 : js[i].type == T_REVOLUTE;
     const char *names[MAX_JOINTS];
-    for (int i = 0; i < n; i++) names[i] = js[i].name;
-    quamo_retarget_init(rt, n);
+    for (int i = 0; i < n; i++)
+        names[i] = js[i].name;
     /* Y-up, x forward, z right -> SMPL: x left, y up, z forward */
     const double m[9] = {0, 0, -1, 0, 1, 0, 1, 0, 0};
-    quamo_quat_from_mat3(m, rt->axes);
-    if (quamo_humanoid_map(rt, names, n, 1, quamo_text_basename(character_path)) != 0) goto fail;
     s_fk(js, n, NULL, pos, rot);
-    if (quamo_retarget_calibrate(rt, (const double(*)[3])pos, (const double(*)[4])rot,
-                                 quamo_text_basename(character_path)) != QUAMO_OK)
+    if (quamo_humanoid_setup(rt, names, n, 1, m, (const double(*)[3])pos, (const double(*)[4])rot,
+                             quamo_text_basename(character_path)) != 0)
         goto fail;
 
     if (quamo_text_open(&t, path) != QUAMO_OK) goto fail;
@@ -277,16 +275,7 @@ quamo_clip *quamo_deepmimic_load(const char *path, const char *character_path,
     if (opt) o = *opt;
     if (o.skip_frames < 0) o.skip_frames = 0; /* no lead-ins in these clips */
     clip = quamo_frames_to_clip(&fr, path, rate, &o, 0, info);
-    if (clip && info) {
-        snprintf(info->format, sizeof info->format, "deepmimic");
-        info->unit_m = 1.0;
-        info->up_axis = 1;
-        info->source_joints = n;
-        info->source_height_m = rt->source_height_m;
-        info->root_scale = rt->root_scale;
-        quamo_retarget_bone_means(rt, info->bone_residual_deg);
-        memcpy(info->bone_scale, rt->bone_scale, sizeof info->bone_scale);
-    }
+    if (clip) quamo_retarget_fill_info(rt, "deepmimic", 1, n, info);
 fail:
     free(dts);
     free(rt);

@@ -4,6 +4,7 @@
  * root, close to SMPL's 0.26 m), the head point is the head body's centre, the toe point the
  * ball of the foot box, the hand point 8 cm past the (fixed) wrist along the forearm. */
 #include "mocap/humanoid.h"
+#include "quamo/quat.h"
 
 #include <string.h>
 
@@ -70,4 +71,14 @@ int quamo_humanoid_map(quamo_retarget *rt, const char *const *names, int n, int 
         c->seg = quamo_retarget_find(names, n, s);
     }
     return 0;
+}
+
+int quamo_humanoid_setup(quamo_retarget *rt, const char *const *names, int n, int dm,
+                         const double axes_m[9], const double (*rest_pos)[3],
+                         const double (*rest_rot)[4], const char *file)
+{
+    quamo_retarget_init(rt, n);
+    quamo_quat_from_mat3(axes_m, rt->axes);
+    if (quamo_humanoid_map(rt, names, n, dm, file) != 0) return -1;
+    return quamo_retarget_calibrate(rt, rest_pos, rest_rot, file) == QUAMO_OK ? 0 : -1;
 }

@@ -13,4 +13,12 @@
 int quamo_humanoid_map(quamo_retarget *rt, const char *const *names, int n, int dm,
                        const char *file);
 
+/* Sets rt up for an n-joint humanoid from its rest pose: init, the axis change axes_m (row-major
+ * 3x3 taking source axes to SMPL's x left, y up, z forward), quamo_humanoid_map (names, dm,
+ * file as there) and the calibration from the rest-pose world positions and rotations (w,x,y,z)
+ * of every joint. Returns 0, or -1 with the error set. */
+int quamo_humanoid_setup(quamo_retarget *rt, const char *const *names, int n, int dm,
+                         const double axes_m[9], const double (*rest_pos)[3],
+                         const double (*rest_rot)[4], const char *file);
+
 #endif

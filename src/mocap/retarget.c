@@ -4,6 +4,7 @@
 #include "quamo/quat.h"
 
 #include <math.h>
+#include <stdio.h>
 #include <string.h>
 
 void quamo_retarget_init(quamo_retarget *rt, int n)
@@ -132,6 +133,20 @@ void quamo_retarget_bone_means(const quamo_retarget *rt, double dest[QUAMO_SMPL_
 {
     for (int j = 0; j < QUAMO_SMPL_JOINTS; j++)
         dest[j] = rt->bone_n[j] ? rt->bone_sum[j] / rt->bone_n[j] : -1.0;
+}
+
+void quamo_retarget_fill_info(const quamo_retarget *rt, const char *format, int up_axis,
+                              int source_joints, quamo_mocap_info *info)
+{
+    if (!info) return;
+    snprintf(info->format, sizeof info->format, "%s", format);
+    info->unit_m = rt->unit_m;
+    info->up_axis = up_axis;
+    info->source_joints = source_joints;
+    info->source_height_m = rt->source_height_m;
+    info->root_scale = rt->root_scale;
+    quamo_retarget_bone_means(rt, info->bone_residual_deg);
+    memcpy(info->bone_scale, rt->bone_scale, sizeof info->bone_scale);
 }
 
 static const char *s_strip(const char *name)

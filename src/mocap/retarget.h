@@ -11,6 +11,7 @@
 
 #include "quamo/align.h"
 #include "quamo/common.h"
+#include "quamo/mocap.h"
 #include "quamo/smpl.h"
 
 typedef struct {
@@ -36,6 +37,12 @@ typedef struct {
 
 /* Copies the per-bone clip means into dest (-1 where never measured). */
 void quamo_retarget_bone_means(const quamo_retarget *rt, double dest[QUAMO_SMPL_JOINTS]);
+
+/* Fills what a reader's info says about the conversion: format (e.g. "bvh"), rt->unit_m,
+ * up_axis (1 = +y, 2 = +z), source_joints, and the rest-pose height, root and bone scales and
+ * per-bone mean residuals from rt. info NULL: nothing. */
+void quamo_retarget_fill_info(const quamo_retarget *rt, const char *format, int up_axis,
+                              int source_joints, quamo_mocap_info *info);
 
 /* Sets every SMPL joint unknown; unit 1, axes identity. */
 void quamo_retarget_init(quamo_retarget *rt, int n);
