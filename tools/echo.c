@@ -83,35 +83,16 @@ int main(int argc, char **argv)
         } else if (a[0] == '-' && a[1] == '-') {
             return quamo_cli_error(PROG, "unknown option '%s'", a);
         } else {
-            if (n_topics >= QUAMO_SUB_TOPICS_MAX)
-                return quamo_cli_error(PROG, "more than 32 topics at '%s'", a);
-            if (strlen(a) >= QUAMO_TOPIC_MAX)
-                return quamo_cli_error(PROG, "topic '%s' too long", a);
-            topics[n_topics++] = a;
+            if (quamo_cli_add_topic(PROG, topics, &n_topics, a)) return QUAMO_CLI_BAD_ARGS;
         }
     }
     if (!url) return quamo_cli_error(PROG, "--sub URL is required");
 
     int rc = 1;
     quamo_signal_install();
-    quamo_sub *sub = quamo_sub_new(NULL);
-    if (!sub || quamo_sub_set_hwm(sub, 100000) != QUAMO_OK ||
-        quamo_sub_attach(sub, url) != QUAMO_OK) {
-        fprintf(stderr, "quamo-echo: %s\n", quamo_last_error());
-        quamo_sub_destroy(&sub);
-        return 1;
-    }
-    quamo_topic_opts opts;
-    quamo_topic_opts_default(&opts);
-    opts.queue_max = 100000;
-    opts.max_payload = (size_t)max_payload;
-    if (n_topics == 0) topics[n_topics++] = "";
-    for (int t = 0; t < n_topics; t++) {
-        if (quamo_sub_subscribe(sub, topics[t], &opts) != QUAMO_OK) {
-            fprintf(stderr, "quamo-echo: %s\n", quamo_last_error());
-            goto fail_sub;
-        }
-    }
+    quamo_sub *sub =
+        quamo_cli_subscribe(PROG, url, topics, n_topics, 100000, 100000, (size_t)max_payload);
+    if (!sub) return 1;
     /* protobuf-c needs about the payload size plus per-field structs; 2x + 1 MiB bounds
      * quamo's messages; anything needing more is reported, not allocated */
     quamo_arena *arena = quamo_arena_new(2 * (size_t)max_payload + (1u << 20));

@@ -120,35 +120,14 @@ int main(int argc, char **argv)
         } else if (a[0] == '-' && a[1] == '-') {
             return quamo_cli_error(PROG, "unknown option '%s'", a);
         } else {
-            if (n_topics >= QUAMO_SUB_TOPICS_MAX)
-                return quamo_cli_error(PROG, "more than 32 topics at '%s'", a);
-            if (strlen(a) >= QUAMO_TOPIC_MAX)
-                return quamo_cli_error(PROG, "topic '%s' too long", a);
-            topics[n_topics++] = a;
+            if (quamo_cli_add_topic(PROG, topics, &n_topics, a)) return QUAMO_CLI_BAD_ARGS;
         }
     }
     if (!url) return quamo_cli_error(PROG, "--sub URL is required");
 
     quamo_signal_install();
-    quamo_sub *sub = quamo_sub_new(NULL);
-    if (!sub || quamo_sub_set_hwm(sub, 100000) != QUAMO_OK ||
-        quamo_sub_attach(sub, url) != QUAMO_OK) {
-        fprintf(stderr, "quamo-hz: %s\n", quamo_last_error());
-        quamo_sub_destroy(&sub);
-        return 1;
-    }
-    quamo_topic_opts opts;
-    quamo_topic_opts_default(&opts);
-    opts.queue_max = 100000;
-    opts.max_payload = 64u << 20;
-    if (n_topics == 0) topics[n_topics++] = "";
-    for (int t = 0; t < n_topics; t++) {
-        if (quamo_sub_subscribe(sub, topics[t], &opts) != QUAMO_OK) {
-            fprintf(stderr, "quamo-hz: %s\n", quamo_last_error());
-            quamo_sub_destroy(&sub);
-            return 1;
-        }
-    }
+    quamo_sub *sub = quamo_cli_subscribe(PROG, url, topics, n_topics, 100000, 100000, 64u << 20);
+    if (!sub) return 1;
     if (quamo_sub_endpoint(sub)[0])
         fprintf(stderr, "quamo-hz: bound %s\n", quamo_sub_endpoint(sub));
     fprintf(stderr, "quamo-hz: listening on %s\n", url); /* handlers are installed by now */

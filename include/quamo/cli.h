@@ -10,7 +10,10 @@
 #ifndef QUAMO_CLI_H
 #define QUAMO_CLI_H
 
+#include <stddef.h>
 #include <stdint.h>
+
+#include "quamo/transport.h"
 
 #define QUAMO_CLI_BAD_ARGS 2
 
@@ -48,5 +51,17 @@ int quamo_cli_takes_value(const char *const *table, const char *arg);
  * wakes 50-100 us late, much later on a busy machine); 0 only sleeps. Returns early once
  * quamo_signal_stop_requested() (a signal interrupting the sleep is when it is checked). */
 void quamo_cli_sleep_until(int64_t mono_ns, int64_t spin_ns);
+
+/* Appends the positional TOPIC argument arg to topics[0..*n) (room for QUAMO_SUB_TOPICS_MAX).
+ * Returns 0, or reports "too many topics" / "topic too long" (QUAMO_TOPIC_MAX) and returns
+ * QUAMO_CLI_BAD_ARGS. */
+int quamo_cli_add_topic(const char *prog, const char **topics, int *n, const char *arg);
+
+/* Opens the subscriber a tool's --sub URL asks for: high-water mark hwm, attached to url, and
+ * subscribed to each of topics[0..n_topics) (every topic when n_topics is 0) with queue_max
+ * and max_payload. Returns the caller-owned subscriber, or NULL after printing
+ * "PROG: <reason>" on stderr. */
+quamo_sub *quamo_cli_subscribe(const char *prog, const char *url, const char *const *topics,
+                               int n_topics, int hwm, size_t queue_max, size_t max_payload);
 
 #endif

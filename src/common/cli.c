@@ -96,3 +96,33 @@ void quamo_cli_sleep_until(int64_t mono_ns, int64_t spin_ns)
     while (quamo_clock_monotonic_ns() < mono_ns && !quamo_signal_stop_requested()) {
     }
 }
+
+int quamo_cli_add_topic(const char *prog, const char **topics, int *n, const char *arg)
+{
+    if (*n >= QUAMO_SUB_TOPICS_MAX)
+        return quamo_cli_error(prog, "more than %d topics at '%s'", QUAMO_SUB_TOPICS_MAX, arg);
+    if (strlen(arg) >= QUAMO_TOPIC_MAX)
+        return quamo_cli_error(prog, "topic '%s' too long: expected at most %d bytes", arg,
+                               QUAMO_TOPIC_MAX - 1);
+    topics[(*n)++] = arg;
+    return 0;
+}
+
+quamo_sub *quamo_cli_subscribe(const char *prog, const char *url, const char *const *topics,
+                               int n_topics, int hwm, size_t queue_max, size_t max_payload)
+{
+    quamo_sub *sub = quamo_sub_new(NULL);
+    int ok =
+        sub && quamo_sub_set_hwm(sub, hwm) == QUAMO_OK && quamo_sub_attach(sub, url) == QUAMO_OK;
+    quamo_topic_opts opts;
+    quamo_topic_opts_default(&opts);
+    opts.queue_max = queue_max;
+    opts.max_payload = max_payload;
+    for (int t = 0; ok && t < (n_topics ? n_topics : 1); t++)
+        ok = quamo_sub_subscribe(sub, n_topics ? topics[t] : "", &opts) == QUAMO_OK;
+    if (!ok) {
+        fprintf(stderr, "%s: %s\n", prog, quamo_last_error());
+        quamo_sub_destroy(&sub);
+    }
+    return sub;
+}
