@@ -3,11 +3,15 @@
  * CHECK(cond, fmt, ...) records a failure with file:line and a message and goes on;
  * CHECK_NEAR(a, b, tol) compares doubles. A test's main() ends with `return check_report();`,
  * which prints "N passed, N failed" and returns 0 or 1. Exit 77 means "skipped" (ctest).
+ * Also: a seeded xorshift64 generator (check_rng_*) and fresh temp directories
+ * (check_temp_dir / check_remove_tree), so tests do not each carry a copy.
  */
 #ifndef QUAMO_TESTS_CHECK_H
 #define QUAMO_TESTS_CHECK_H
 
 #include <math.h>
+#include <stddef.h>
+#include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <sys/stat.h>
@@ -53,6 +57,46 @@ static inline const char *check_data_dir_or_skip(const char *sub)
         exit(77);
     }
     return dir;
+}
+
+/* Advances the xorshift64 state *state (must be non-zero; 0x9E3779B97F4A7C15 is the usual
+ * seed) and returns it: the same seed gives the same sequence on every machine. */
+static inline uint64_t check_rng_next(uint64_t *state)
+{
+    uint64_t x = *state;
+    x ^= x << 13;
+    x ^= x >> 7;
+    x ^= x << 17;
+    return *state = x;
+}
+
+/* A uniform double in [0, 1) from the top 53 bits of check_rng_next(state). */
+static inline double check_rng_uniform(uint64_t *state)
+{
+    return (double)(check_rng_next(state) >> 11) / 9007199254740992.0;
+}
+
+/* Creates a fresh directory /tmp/quamo_<tag>_XXXXXX, writes its path to buf (n bytes, at least
+ * 64) and returns buf; exits 1 with the reason when it cannot. */
+static inline char *check_temp_dir(const char *tag, char *buf, size_t n)
+{
+    snprintf(buf, n, "/tmp/quamo_%s_XXXXXX", tag);
+    if (!mkdtemp(buf)) {
+        perror("mkdtemp");
+        exit(1);
+    }
+    return buf;
+}
+
+/* Removes dir and everything below it (a check_temp_dir path: no quotes in it). Returns 0, or
+ * -1 after a message on stderr. */
+static inline int check_remove_tree(const char *dir)
+{
+    char cmd[600];
+    snprintf(cmd, sizeof cmd, "rm -rf '%s'", dir);
+    if (system(cmd) == 0) return 0;
+    fprintf(stderr, "could not remove %s\n", dir);
+    return -1;
 }
 
 #endif

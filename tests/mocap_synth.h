@@ -3,6 +3,7 @@
 #ifndef QUAMO_TESTS_MOCAP_SYNTH_H
 #define QUAMO_TESTS_MOCAP_SYNTH_H
 
+#include "check.h"
 #include "quamo/quat.h"
 
 #include <stdio.h>
@@ -16,11 +17,7 @@ static char synth_dir_[256];
 static inline const char *synth_dir(void)
 {
     if (!synth_dir_[0]) {
-        snprintf(synth_dir_, sizeof synth_dir_, "/tmp/quamo_mocap_XXXXXX");
-        if (!mkdtemp(synth_dir_)) {
-            perror("mkdtemp");
-            exit(1);
-        }
+        check_temp_dir("mocap", synth_dir_, sizeof synth_dir_);
     }
     return synth_dir_;
 }
@@ -77,9 +74,7 @@ static inline int synth_fuzz(const char *name, const char *base, int iterations,
 static inline void synth_cleanup(void)
 {
     if (!synth_dir_[0]) return;
-    char cmd[300];
-    snprintf(cmd, sizeof cmd, "rm -rf '%s'", synth_dir_);
-    if (system(cmd) != 0) fprintf(stderr, "cleanup of %s failed\n", synth_dir_);
+    check_remove_tree(synth_dir_);
     synth_dir_[0] = '\0'; /* a later synth_dir() makes a fresh one */
 }
 

@@ -10,12 +10,9 @@
 #include "quamo/quat.h"
 
 static uint64_t s_rng = 0x9E3779B97F4A7C15ull;
-static double urand(void)
+static double urand(void) /* (0, 1): log() below never sees 0 */
 {
-    s_rng ^= s_rng << 13;
-    s_rng ^= s_rng >> 7;
-    s_rng ^= s_rng << 17;
-    return ((s_rng >> 11) + 0.5) * (1.0 / 9007199254740992.0);
+    return ((check_rng_next(&s_rng) >> 11) + 0.5) * (1.0 / 9007199254740992.0);
 }
 static double nrand(void)
 {

@@ -10,10 +10,7 @@
 static uint64_t rng = 0x1234567ULL;
 static double urand(void)
 {
-    rng ^= rng << 13;
-    rng ^= rng >> 7;
-    rng ^= rng << 17;
-    return (double)(rng >> 11) / 9007199254740992.0 * 2.0 - 1.0;
+    return check_rng_uniform(&rng) * 2.0 - 1.0;
 }
 
 static void check_svd(const double a[9], double tol)

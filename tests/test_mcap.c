@@ -415,10 +415,7 @@ static void test_corruption(void)
 static uint64_t s_rng = 0x9e3779b97f4a7c15ull;
 static uint64_t rnd(void)
 {
-    s_rng ^= s_rng << 13;
-    s_rng ^= s_rng >> 7;
-    s_rng ^= s_rng << 17;
-    return s_rng;
+    return check_rng_next(&s_rng);
 }
 
 /* Random mutations must give errors or fewer messages, never a crash or an endless loop. */
@@ -671,11 +668,7 @@ static void test_foreign_layout(void)
 
 int main(void)
 {
-    snprintf(s_dir, sizeof s_dir, "/tmp/quamo_test_mcap_XXXXXX");
-    if (!mkdtemp(s_dir)) {
-        perror("mkdtemp");
-        return 1;
-    }
+    check_temp_dir("test_mcap", s_dir, sizeof s_dir);
     const quamo_mcap_compression modes[] = {QUAMO_MCAP_COMPRESSION_NONE, QUAMO_MCAP_COMPRESSION_LZ4,
                                             QUAMO_MCAP_COMPRESSION_ZSTD};
     quamo_mcap_compression parsed;
@@ -694,8 +687,6 @@ int main(void)
     test_foreign_layout();
     test_time_flush();
     test_sigkill();
-    char cmd[300];
-    snprintf(cmd, sizeof cmd, "rm -rf %s", s_dir);
-    if (system(cmd) != 0) fprintf(stderr, "could not remove %s\n", s_dir);
+    check_remove_tree(s_dir);
     return check_report();
 }

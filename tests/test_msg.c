@@ -12,14 +12,11 @@
 static uint64_t s_rng = 0x9e3779b97f4a7c15ULL;
 static uint64_t rnd(void)
 {
-    s_rng ^= s_rng << 13;
-    s_rng ^= s_rng >> 7;
-    s_rng ^= s_rng << 17;
-    return s_rng;
+    return check_rng_next(&s_rng);
 }
 static double urand(void)
 {
-    return (double)(rnd() >> 11) / 9007199254740992.0;
+    return check_rng_uniform(&s_rng);
 }
 
 static void random_pose_msg(quamo_pose_msg *m)

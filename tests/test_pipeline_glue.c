@@ -9,13 +9,10 @@
 #include <malloc.h>
 #include <string.h>
 
-static unsigned long long s_rng = 88172645463325252ull;
-static unsigned long long s_next(void)
+static uint64_t s_rng = 88172645463325252ull;
+static uint64_t s_next(void)
 {
-    s_rng ^= s_rng << 13;
-    s_rng ^= s_rng >> 7;
-    s_rng ^= s_rng << 17;
-    return s_rng;
+    return check_rng_next(&s_rng);
 }
 
 static int s_cmp(const void *a, const void *b)

@@ -6,13 +6,10 @@
 
 #include <string.h>
 
-static unsigned long long s_rng = 0x9E3779B97F4A7C15ull;
+static uint64_t s_rng = 0x9E3779B97F4A7C15ull;
 static double urand(void)
 {
-    s_rng ^= s_rng << 13;
-    s_rng ^= s_rng >> 7;
-    s_rng ^= s_rng << 17;
-    return (double)(s_rng >> 11) / 9007199254740992.0;
+    return check_rng_uniform(&s_rng);
 }
 static double srand1(void) { return 2.0 * urand() - 1.0; }
 static void rand_quat(double q[4])

@@ -92,15 +92,12 @@ out:
 static void test_transports(void)
 {
     basic_pair("@inproc://test-basic", "inproc");
-    char dir[] = "/tmp/quamo-test-XXXXXX";
-    CHECK(mkdtemp(dir) != NULL, "temp dir");
+    char dir[64];
+    check_temp_dir("test_transport", dir, sizeof dir);
     char url[256];
     snprintf(url, sizeof url, "ipc://%s/pose", dir);
     basic_pair(url, "ipc");
-    char path[256];
-    snprintf(path, sizeof path, "%s/pose", dir);
-    unlink(path);
-    rmdir(dir);
+    check_remove_tree(dir);
     basic_pair("tcp://127.0.0.1:*", "tcp");
 }
 
