@@ -4,8 +4,11 @@
 #define QUAMO_TESTS_MOCAP_SYNTH_H
 
 #include "check.h"
+#include "quamo/clip.h"
 #include "quamo/quat.h"
+#include "quamo/smpl.h"
 
+#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -76,6 +79,42 @@ static inline void synth_cleanup(void)
     if (!synth_dir_[0]) return;
     check_remove_tree(synth_dir_);
     synth_dir_[0] = '\0'; /* a later synth_dir() makes a fresh one */
+}
+
+/* Largest joint-rotation angle (rad) and, in *root (may be NULL), largest root-coordinate
+ * difference between the first n frames of a and b. */
+static inline double synth_clip_max_diff(const quamo_clip *a, const quamo_clip *b, int n,
+                                         double *root)
+{
+    double m = 0, r = 0;
+    for (int f = 0; f < n; f++) {
+        for (int j = 0; j < QUAMO_SMPL_JOINTS; j++) {
+            double d = quamo_quat_angle_between(a->poses[f].rot[j], b->poses[f].rot[j]);
+            if (d > m) m = d;
+        }
+        for (int k = 0; k < 3; k++) {
+            double d = fabs(a->poses[f].root[k] - b->poses[f].root[k]);
+            if (d > r) r = d;
+        }
+    }
+    if (root) *root = r;
+    return m;
+}
+
+/* Lowest height (y, metres) of the SMPL ankle and foot joints over the clip, and in *root_y
+ * the mean root height: "is the converted clip standing on a floor at y = 0". */
+static inline double synth_clip_min_foot(const quamo_clip *c, double *root_y)
+{
+    double minfoot = 1e9, rooty = 0;
+    for (int f = 0; f < c->frames; f++) {
+        double x[QUAMO_SMPL_JOINTS][3];
+        quamo_smpl_fk(NULL, &c->poses[f], x, NULL);
+        for (int j = QUAMO_LEFT_ANKLE; j <= QUAMO_RIGHT_FOOT; j++)
+            if (j != QUAMO_SPINE3 && x[j][1] < minfoot) minfoot = x[j][1];
+        rooty += c->poses[f].root[1] / c->frames;
+    }
+    if (root_y) *root_y = rooty;
+    return minfoot;
 }
 
 #endif

@@ -37,20 +37,7 @@ static char *s_strip_cr(const char *s)
 
 static double s_max_diff(const quamo_clip *a, const quamo_clip *b, double *root)
 {
-    double m = 0, r = 0;
-    int n = a->frames < b->frames ? a->frames : b->frames;
-    for (int f = 0; f < n; f++) {
-        for (int j = 0; j < QUAMO_SMPL_JOINTS; j++) {
-            double d = quamo_quat_angle_between(a->poses[f].rot[j], b->poses[f].rot[j]);
-            if (d > m) m = d;
-        }
-        for (int k = 0; k < 3; k++) {
-            double d = fabs(a->poses[f].root[k] - b->poses[f].root[k]);
-            if (d > r) r = d;
-        }
-    }
-    if (root) *root = r;
-    return m;
+    return synth_clip_max_diff(a, b, a->frames < b->frames ? a->frames : b->frames, root);
 }
 
 /* A few frames of 02_01.amc (CRLF as shipped), written beside a copy of 02.asf. */

@@ -122,20 +122,8 @@ static const char *s_write_bvh(const char *file, const synth_opts *o)
 
 static double s_max_diff(const quamo_clip *a, const quamo_clip *b, double *root_diff)
 {
-    double m = 0, r = 0;
     if (a->frames != b->frames) return 1e9;
-    for (int f = 0; f < a->frames; f++) {
-        for (int j = 0; j < QUAMO_SMPL_JOINTS; j++) {
-            double d = quamo_quat_angle_between(a->poses[f].rot[j], b->poses[f].rot[j]);
-            if (d > m) m = d;
-        }
-        for (int k = 0; k < 3; k++) {
-            double d = fabs(a->poses[f].root[k] - b->poses[f].root[k]);
-            if (d > r) r = d;
-        }
-    }
-    if (root_diff) *root_diff = r;
-    return m;
+    return synth_clip_max_diff(a, b, a->frames, root_diff);
 }
 
 static quamo_clip *s_load(const char *path, quamo_mocap_info *info)

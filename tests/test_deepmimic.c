@@ -140,14 +140,7 @@ static void test_real(const char *dir)
         quamo_clip *c = quamo_mocap_load_with(p, NULL, &info);
         CHECK(c != NULL, "%s", quamo_last_error());
         if (!c) continue;
-        double minfoot = 1e9, rooty = 0;
-        for (int f = 0; f < c->frames; f++) {
-            double x[QUAMO_SMPL_JOINTS][3];
-            quamo_smpl_fk(NULL, &c->poses[f], x, NULL);
-            for (int j = QUAMO_LEFT_ANKLE; j <= QUAMO_RIGHT_FOOT; j++)
-                if (j != QUAMO_SPINE3 && x[j][1] < minfoot) minfoot = x[j][1];
-            rooty += c->poses[f].root[1] / c->frames;
-        }
+        double rooty, minfoot = synth_clip_min_foot(c, &rooty);
         printf("  %-16s %4d %6.1f Hz %.2f m %+.3f m %.2f deg\n", c->name, c->frames, c->rate_hz,
                rooty, minfoot, c->residual_deg);
         CHECK(c->frames == cases[i].frames, "%s: frames %d", c->name, c->frames);
