@@ -12,15 +12,8 @@ if ! $PY -c 'import zmq, google.protobuf' 2>/dev/null; then
   echo "SKIP: $PY lacks python3-zmq / python3-protobuf (bash tools/deps.sh installs them)"
   exit 77
 fi
-tmp=$(mktemp -d /tmp/quamo-pyinterop-XXXXXX)
-pids=()
-cleanup() {
-  for p in "${pids[@]}"; do kill "$p" 2>/dev/null || true; done
-  for p in "${pids[@]}"; do wait "$p" 2>/dev/null || true; done
-  rm -rf "$tmp"
-}
-trap cleanup EXIT
-fail() { echo "FAIL: $*" >&2; exit 1; }
+. "$SRC/tests/lib.sh"
+quamo_test_tmp pyinterop
 
 "$BIN/quamo-echo" --descriptors > "$tmp/quamo.fds"
 [ -s "$tmp/quamo.fds" ] || fail "quamo-echo --descriptors wrote nothing"
@@ -56,13 +49,8 @@ PYEOF
 timeout 30 "$BIN/quamo-pose-pub" --pub "tcp://127.0.0.1:*" --count 30 --rate 200 --wait-sub 20 \
   2> "$tmp/cpub.err" &
 pub_pid=$!; pids+=($pub_pid)
-ep=""
-for _ in $(seq 1 100); do
-  ep=$(sed -n 's/^quamo-pose-pub: endpoint //p' "$tmp/cpub.err")
-  [ -n "$ep" ] && break
-  sleep 0.05
-done
-[ -n "$ep" ] || fail "quamo-pose-pub did not report its endpoint: $(cat "$tmp/cpub.err")"
+ep=$(endpoint_of "$tmp/cpub.err" "quamo-pose-pub: endpoint ") \
+  || fail "quamo-pose-pub did not report its endpoint: $(cat "$tmp/cpub.err")"
 case "$ep" in tcp://127.0.0.1:[0-9]*) ;; *) fail "unexpected endpoint '$ep'";; esac
 timeout 30 $PY "$EX/consumer.py" --sub "$ep" pose/raw --count 30 --timeout 20 --full \
   --descriptors "$tmp/quamo.fds" > "$tmp/cons.out" 2> "$tmp/cons.err" \

@@ -4,24 +4,8 @@
 # and seq gaps over ipc, clean stop on SIGINT, the bare forwarder.
 set -euo pipefail
 BIN=${QUAMO_BIN:?QUAMO_BIN not set}
-tmp=$(mktemp -d /tmp/quamo-tools-XXXXXX)
-pids=()
-cleanup() {
-  for p in "${pids[@]}"; do kill "$p" 2>/dev/null || true; done
-  for p in "${pids[@]}"; do wait "$p" 2>/dev/null || true; done
-  rm -rf "$tmp"
-}
-trap cleanup EXIT
-fail() { echo "FAIL: $*" >&2; exit 1; }
-# endpoint_of FILE PREFIX: waits for "PREFIX<endpoint>" in FILE and prints the endpoint
-endpoint_of() {
-  for _ in $(seq 1 100); do
-    e=$(sed -n "s/^$2//p" "$1" | head -n1)
-    [ -n "$e" ] && { echo "$e"; return 0; }
-    sleep 0.05
-  done
-  return 1
-}
+. "$(dirname "${BASH_SOURCE[0]}")/lib.sh"
+quamo_test_tmp tools
 
 for t in quamo-echo quamo-hz quamo-pose-pub quamo-bench-msg; do
   "$BIN/$t" --help > "$tmp/help" || fail "$t --help exited $?"
