@@ -77,8 +77,19 @@ static void s_linear_f1(int n, int m, const float *restrict x, const float *rest
 {
     memcpy(y, b, (size_t)m * sizeof *y);
     int i = 0;
-    /* four rows per pass: y is read and written a quarter as often; the additions keep the
+    /* eight, then four rows per pass: y is read and written less often; the additions keep the
        order of the one-row loop, so the result is the same bit for bit */
+    for (; i + 8 <= n; i += 8) {
+        const float x0 = x[i], x1 = x[i + 1], x2 = x[i + 2], x3 = x[i + 3];
+        const float x4 = x[i + 4], x5 = x[i + 5], x6 = x[i + 6], x7 = x[i + 7];
+        const float *restrict r0 = w + (size_t)i * (size_t)m;
+        const float *restrict r1 = r0 + m, *restrict r2 = r1 + m, *restrict r3 = r2 + m;
+        const float *restrict r4 = r3 + m, *restrict r5 = r4 + m, *restrict r6 = r5 + m;
+        const float *restrict r7 = r6 + m;
+        for (int k = 0; k < m; k++)
+            y[k] = (((((((y[k] + x0 * r0[k]) + x1 * r1[k]) + x2 * r2[k]) + x3 * r3[k]) +
+                      x4 * r4[k]) + x5 * r5[k]) + x6 * r6[k]) + x7 * r7[k];
+    }
     for (; i + 4 <= n; i += 4) {
         const float x0 = x[i], x1 = x[i + 1], x2 = x[i + 2], x3 = x[i + 3];
         const float *restrict r0 = w + (size_t)i * (size_t)m;
