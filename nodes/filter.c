@@ -31,10 +31,13 @@ static const char *s_usage =
     "  --in TOPIC           input topic (default pose/raw)\n"
     "  --out TOPIC          output topic (default pose/filtered)\n"
     "  --name NAME          node name for trace hops and topics (default filter)\n"
-    "  --gains fixed|learned  gain source: fixed per-joint-group gains (default), or learned\n"
-    "                       QuaMo's ControlNet per frame (docs/learn.md)\n"
+    "  --gains G            gain source: 'fixed' (default) the tuned per-joint-group gains\n"
+    "                       quamo-eval reports as quamo-fixed, 'untuned' the plain table of\n"
+    "                       src/filter/gains.c, 'learned' QuaMo's ControlNet per frame\n"
+    "                       (docs/learn.md)\n"
     "  --weights FILE       weights for --gains learned (default: the shipped ones)\n"
-    "  --gap-timeout S      a track silent longer than S seconds restarts (default 0.5)\n"
+    "  --gap-timeout S      a track silent longer than S seconds restarts (default 0.5, at\n"
+    "                       most 1: the filter's longest step)\n"
     "  --max-future S       reject stamps more than S ahead of this clock (default 2; 0 off)\n"
     "  --max-age S          reject stamps more than S old (default 10; 0 off)\n"
     "  --tracks N           track table size, least recently updated evicted (default 64)\n"
@@ -53,6 +56,19 @@ typedef struct {
     int tracks, queue, latest;
     long max_payload;
 } s_options;
+
+static const char *const s_value_options[] = {
+    "--duration", "--gains", "--gap-timeout", "--in", "--max-age", "--max-future",
+    "--max-payload", "--name", "--out", "--period", "--policy", "--pub", "--queue", "--sub",
+    "--summary", "--tracks", "--weights", NULL};
+
+/* 1 when a is an option that takes a value (unknown options get their own message). */
+static int s_takes_value(const char *a)
+{
+    for (const char *const *o = s_value_options; *o; o++)
+        if (!strcmp(a, *o)) return 1;
+    return 0;
+}
 
 static int s_bad(const char *opt, const char *val, const char *expected)
 {
@@ -75,6 +91,19 @@ static int s_parse_double(const char *opt, const char *val, double lo, double hi
     return 0;
 }
 
+/* Like s_parse_double for a whole number; one message naming `expected` on failure. */
+static int s_parse_whole(const char *opt, const char *val, double lo, double hi,
+                         const char *expected, double *dest)
+{
+    char *end = NULL;
+    errno = 0;
+    double v = val ? strtod(val, &end) : NAN;
+    if (!val || end == val || *end || errno || !(v >= lo && v <= hi) || v != floor(v))
+        return s_bad(opt, val, expected);
+    *dest = v;
+    return 0;
+}
+
 static int s_parse_args(int argc, char **argv, s_options *o)
 {
     *o = (s_options){.in_topic = "pose/raw", .out_topic = "pose/filtered", .name = "filter",
@@ -87,6 +116,10 @@ static int s_parse_args(int argc, char **argv, s_options *o)
             fputs(s_usage, stdout);
             exit(0);
         }
+        if (!s_takes_value(a)) {
+            fprintf(stderr, "quamo-filter: unknown option %s (see --help)\n", a);
+            return -1;
+        }
         if (!v) return s_bad(a, NULL, "a value");
         i++;
         if (!strcmp(a, "--sub")) o->sub_url = v;
@@ -96,7 +129,8 @@ static int s_parse_args(int argc, char **argv, s_options *o)
         else if (!strcmp(a, "--name")) o->name = v;
         else if (!strcmp(a, "--summary")) o->summary = v;
         else if (!strcmp(a, "--gains")) {
-            if (strcmp(v, "fixed") && strcmp(v, "learned")) return s_bad(a, v, "fixed or learned");
+            if (strcmp(v, "fixed") && strcmp(v, "untuned") && strcmp(v, "learned"))
+                return s_bad(a, v, "fixed, untuned or learned");
             o->gains = v;
         } else if (!strcmp(a, "--weights")) {
             o->weights = v;
@@ -104,7 +138,7 @@ static int s_parse_args(int argc, char **argv, s_options *o)
             if (strcmp(v, "queue") && strcmp(v, "latest")) return s_bad(a, v, "queue or latest");
             o->latest = !strcmp(v, "latest");
         } else if (!strcmp(a, "--gap-timeout")) {
-            if (s_parse_double(a, v, 1e-3, 3600, &o->gap_timeout)) return -1;
+            if (s_parse_double(a, v, 1e-3, QUAMO_FILTER_MAX_DT_S, &o->gap_timeout)) return -1;
         } else if (!strcmp(a, "--max-future")) {
             if (s_parse_double(a, v, 0, 1e6, &o->max_future)) return -1;
         } else if (!strcmp(a, "--max-age")) {
@@ -114,16 +148,13 @@ static int s_parse_args(int argc, char **argv, s_options *o)
         } else if (!strcmp(a, "--duration")) {
             if (s_parse_double(a, v, 0, 1e7, &o->duration)) return -1;
         } else if (!strcmp(a, "--tracks")) {
-            if (s_parse_double(a, v, 1, 4096, &d) || d != floor(d))
-                return s_bad(a, v, "an integer in [1, 4096]");
+            if (s_parse_whole(a, v, 1, 4096, "an integer in [1, 4096]", &d)) return -1;
             o->tracks = (int)d;
         } else if (!strcmp(a, "--queue")) {
-            if (s_parse_double(a, v, 1, 1e6, &d) || d != floor(d))
-                return s_bad(a, v, "an integer in [1, 1000000]");
+            if (s_parse_whole(a, v, 1, 1e6, "an integer in [1, 1000000]", &d)) return -1;
             o->queue = (int)d;
         } else if (!strcmp(a, "--max-payload")) {
-            if (s_parse_double(a, v, 1024, 64 << 20, &d) || d != floor(d))
-                return s_bad(a, v, "an integer number of bytes in [1024, 64 MiB]");
+            if (s_parse_whole(a, v, 1024, 64 << 20, "an integer number of bytes in [1024, 64 MiB]", &d)) return -1;
             o->max_payload = (long)d;
         } else {
             fprintf(stderr, "quamo-filter: unknown option %s (see --help)\n", a);
@@ -262,11 +293,10 @@ static int s_setup(s_node *n)
     cfg.log = s_log_line;
     cfg.log_user = n;
     cfg.log_prefix = "quamo-filter";
-    quamo_gain_groups groups;
-    quamo_gain_groups_default(&groups);
-    if (quamo_gains_from_groups(&groups, &n->gains) != 0) {
-        fprintf(stderr, "quamo-filter: the fixed gains are out of range: %s\n",
-                quamo_last_error());
+    /* fixed gains also stand in the diagnostics until a learned track has taken a step */
+    if (quamo_pipeline_gains(strcmp(n->opt.gains, "learned") ? n->opt.gains : "fixed",
+                             &n->gains) != 0) {
+        fprintf(stderr, "quamo-filter: --gains %s: %s\n", n->opt.gains, quamo_last_error());
         return -1;
     }
     if (!strcmp(n->opt.gains, "learned")) {
@@ -401,7 +431,7 @@ static void s_publish_periodic(s_node *n)
     n->diag.node = (char *)n->opt.name;
     n->diag.frames_in = n->frames_in;
     n->diag.frames_out = n->frames_out;
-    n->diag.gains_mode = (char *)n->opt.gains;
+    n->diag.gains_mode = (char *)(strcmp(n->opt.gains, "learned") ? n->opt.gains : "network");
     uint64_t rejects[QUAMO_REJECT_KINDS] = {0};
     for (int i = 0; i < QUAMO_TRACK_EVENT_COUNT + S_TRANSPORT_EVENTS; i++) {
         quamo_reject r = s_reject_of(i);

@@ -2,6 +2,7 @@
  * pose/raw (the estimator-noise model, frames it drops are not sent) and the ground truth on
  * pose/truth, both with the same capture stamp. */
 #include "quamo/clip.h"
+#include "quamo/mocap.h"
 #include "quamo/msg.h"
 #include "quamo/noise.h"
 #include "quamo/pipeline.h"
@@ -26,7 +27,8 @@ static const char *s_usage =
     "URL: tcp://, ipc://, inproc://; '@url' binds (the default), '>url' connects.\n"
     "\n"
     "  --pub URL          where to publish (required)\n"
-    "  --clip FILE        play a clip file instead of the embedded motion (see docs/mocap.md)\n"
+    "  --clip FILE        play a clip file (BVH, AMC, DeepMimic, pose CSV: any format\n"
+    "                     quamo-convert reads, see docs/mocap.md) instead of the embedded motion\n"
     "  --rate HZ          frames per second, 1..10000 (default 60)\n"
     "  --noise KIND       hmr2 (default), trace, or none\n"
     "  --seed N           noise and motion seed (default 1)\n"
@@ -47,6 +49,18 @@ typedef struct {
     int loop, tracks, duration_given;
     uint64_t seed;
 } s_options;
+
+static const char *const s_value_options[] = {
+    "--clip", "--duration", "--noise", "--pub", "--rate", "--raw-topic", "--seed", "--source",
+    "--start-delay", "--tracks", "--truth-topic", NULL};
+
+/* 1 when a is an option that takes a value (unknown options get their own message). */
+static int s_takes_value(const char *a)
+{
+    for (const char *const *o = s_value_options; *o; o++)
+        if (!strcmp(a, *o)) return 1;
+    return 0;
+}
 
 static int s_bad(const char *opt, const char *val, const char *expected)
 {
@@ -69,6 +83,19 @@ static int s_parse_double(const char *opt, const char *val, double lo, double hi
     return 0;
 }
 
+/* Like s_parse_double for a whole number; one message naming `expected` on failure. */
+static int s_parse_whole(const char *opt, const char *val, double lo, double hi,
+                         const char *expected, double *dest)
+{
+    char *end = NULL;
+    errno = 0;
+    double v = val ? strtod(val, &end) : NAN;
+    if (!val || end == val || *end || errno || !(v >= lo && v <= hi) || v != floor(v))
+        return s_bad(opt, val, expected);
+    *dest = v;
+    return 0;
+}
+
 static int s_parse_args(int argc, char **argv, s_options *o)
 {
     *o = (s_options){.noise = "hmr2", .source = "play-mocap", .raw_topic = "pose/raw",
@@ -84,6 +111,10 @@ static int s_parse_args(int argc, char **argv, s_options *o)
         if (!strcmp(a, "--loop")) {
             o->loop = 1;
             continue;
+        }
+        if (!s_takes_value(a)) {
+            fprintf(stderr, "quamo-play-mocap: unknown option %s (see --help)\n", a);
+            return -1;
         }
         if (!v) return s_bad(a, NULL, "a value");
         i++;
@@ -105,12 +136,10 @@ static int s_parse_args(int argc, char **argv, s_options *o)
         } else if (!strcmp(a, "--start-delay")) {
             if (s_parse_double(a, v, 0, 60, &o->start_delay)) return -1;
         } else if (!strcmp(a, "--seed")) {
-            if (s_parse_double(a, v, 0, 9007199254740992.0, &d) || d != floor(d))
-                return s_bad(a, v, "a non-negative integer");
+            if (s_parse_whole(a, v, 0, 9007199254740992.0, "a non-negative integer", &d)) return -1;
             o->seed = (uint64_t)d;
         } else if (!strcmp(a, "--tracks")) {
-            if (s_parse_double(a, v, 1, S_MAX_TRACKS, &d) || d != floor(d))
-                return s_bad(a, v, "an integer in [1, 64]");
+            if (s_parse_whole(a, v, 1, S_MAX_TRACKS, "an integer in [1, 64]", &d)) return -1;
             o->tracks = (int)d;
         } else {
             fprintf(stderr, "quamo-play-mocap: unknown option %s (see --help)\n", a);
@@ -124,11 +153,10 @@ static int s_parse_args(int argc, char **argv, s_options *o)
 
 static quamo_clip *s_load_clip(const s_options *o)
 {
-    if (!o->clip) return NULL;
-    fprintf(stderr, "quamo-play-mocap: --clip %s: this build reads no clip files yet (the mocap "
-                    "readers are not merged); omit --clip for the embedded motion\n",
-            o->clip);
-    return NULL;
+    quamo_clip *clip = quamo_mocap_load(o->clip);
+    if (!clip)
+        fprintf(stderr, "quamo-play-mocap: --clip %s: %s\n", o->clip, quamo_last_error());
+    return clip;
 }
 
 static void s_sleep_until(int64_t mono_ns)
@@ -179,8 +207,11 @@ int main(int argc, char **argv)
             o.raw_topic, o.truth_topic ? " and " : "", o.truth_topic ? o.truth_topic : "",
             ep && ep[0] ? ep : o.pub_url, o.rate, o.noise, o.tracks,
             clip ? clip->source : "embedded synthetic motion");
-    for (int k = 0; k < o.tracks; k++)
+    static quamo_synth_stream synth[S_MAX_TRACKS];
+    for (int k = 0; k < o.tracks; k++) {
         if (use_noise) quamo_noise_init(&noise[k], &np, o.seed * 1000003u + (uint64_t)k);
+        quamo_synth_stream_init(&synth[k], o.seed + (uint64_t)k);
+    }
 
     s_sleep_until(quamo_clock_monotonic_ns() + (int64_t)(o.start_delay * 1e9));
     int64_t period_ns = (int64_t)llround(1e9 / o.rate);
@@ -200,7 +231,7 @@ int main(int argc, char **argv)
                 truth = clip->poses[i % clip->frames];
                 truth.root[0] += 1.5 * k; /* people side by side */
             } else {
-                quamo_synth_pose((double)i / o.rate, o.seed + (uint64_t)k, &truth);
+                quamo_synth_stream_next(&synth[k], (double)i / o.rate, &truth);
                 truth.root[0] += 1.5 * k;
             }
             size_t size;

@@ -7,10 +7,13 @@
  * Chunks close by size and at least every second (the writer's age limit, checked every loop
  * turn), so a SIGKILL loses at most about the last second. */
 #include <errno.h>
+#include <sched.h>
 #include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
+#include <zmq.h>
 
 #include "quamo/mcap.h"
 #include "quamo/msg.h"
@@ -50,6 +53,8 @@ static void usage(FILE *out)
             "  --duration S            stop after S seconds\n"
             "  --count N               stop after N messages\n"
             "  --queue N               per-topic receive queue before drops (default 100000)\n"
+            "  --realtime              run under SCHED_FIFO (root or CAP_SYS_NICE), so a busy\n"
+            "                          machine cannot starve the receiving threads\n"
             "  --quiet                 no summary\n"
             "  --help                  this text\n"
             "Exit 0 on a clean stop, 1 on errors, 2 on bad arguments.\n");
@@ -75,6 +80,7 @@ static int num(const char *s, double lo, double hi, double *v)
 typedef struct {
     char name[QUAMO_TOPIC_MAX];
     uint64_t messages, bytes;
+    uint64_t missing;       /* seq gaps seen on this topic: lost before the recorder */
     uint64_t file_messages; /* in the current file, for splitting */
 } topic_stat;
 
@@ -269,7 +275,7 @@ int main(int argc, char **argv)
     int n_topics = 0;
     double split_mb = 0, split_s = 0, snapshot_s = 0, snapshot_mb = 256, duration = 0, count = 0;
     double queue = 100000, chunk = 1 << 20;
-    int quiet = 0;
+    int quiet = 0, realtime = 0;
     for (int i = 1; i < argc; i++) {
         const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
         if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
@@ -278,6 +284,10 @@ int main(int argc, char **argv)
         }
         if (!strcmp(a, "--quiet")) {
             quiet = 1;
+            continue;
+        }
+        if (!strcmp(a, "--realtime")) {
+            realtime = 1;
             continue;
         }
         if (a[0] != '-') {
@@ -323,6 +333,12 @@ int main(int argc, char **argv)
     for (int i = 0; i < n_subs; i++) {
         if (i) strcat(endpoints, ",");
         strncat(endpoints, subs[i], QUAMO_ENDPOINT_MAX - 1);
+        if (!strstr(subs[i], "://")) return bad("--sub %s: expected tcp://, ipc:// or inproc://", subs[i]);
+    }
+    if (realtime) { /* before the ZeroMQ context exists, so its I/O threads inherit it */
+        struct sched_param sp = {.sched_priority = 10};
+        if (sched_setscheduler(0, SCHED_FIFO, &sp) != 0)
+            fprintf(stderr, "quamo-record: --realtime: SCHED_FIFO refused (%s)\n", strerror(errno));
     }
     quamo_signal_install();
     struct sigaction sa;
@@ -334,12 +350,30 @@ int main(int argc, char **argv)
     int rc = 0;
     ring g;
     memset(&g, 0, sizeof g);
-    quamo_sub *sub = quamo_sub_new(endpoints);
+    /* ZeroMQ applies a high-water mark to pipes made after it is set, and quamo_sub_new
+     * attaches at once: so the subscriber starts on a private inproc endpoint, takes a deep
+     * receive queue (a recorder must absorb scheduling stalls, not drop), and only then
+     * attaches to the real endpoints. */
+    char own[64];
+    snprintf(own, sizeof own, "@inproc://quamo-record-%d", (int)getpid());
+    quamo_sub *sub = quamo_sub_new(own);
     if (!sub) {
         fprintf(stderr, "quamo-record: %s\n", quamo_last_error());
         return 1;
     }
-    quamo_sub_set_hwm(sub, 100000);
+    quamo_sub_set_hwm(sub, 1000000);
+    for (int i = 0; i < n_subs; i++) {
+        const char *u = subs[i];
+        int bind = u[0] == '@';
+        if (u[0] == '@' || u[0] == '>') u++;
+        int zrc = bind ? zmq_bind(quamo_sub_socket(sub), u) : zmq_connect(quamo_sub_socket(sub), u);
+        if (zrc != 0) {
+            fprintf(stderr, "quamo-record: cannot %s '%s': %s\n", bind ? "bind" : "connect", u,
+                    zmq_strerror(zmq_errno()));
+            quamo_sub_destroy(&sub);
+            return 1;
+        }
+    }
     quamo_topic_opts topt;
     quamo_topic_opts_default(&topt);
     topt.policy = QUAMO_POLICY_QUEUE;
@@ -407,6 +441,7 @@ int main(int argc, char **argv)
             }
             t->messages++;
             t->bytes += m.size;
+            if (m.seq_state == QUAMO_SEQ_GAP) t->missing += m.seq_missing;
             r.total_messages++;
             r.total_bytes += m.size;
         } else if (err != QUAMO_ERR_AGAIN) {
@@ -443,11 +478,10 @@ int main(int argc, char **argv)
         for (size_t i = 0; i < r.n_topics; i++) {
             /* per-topic drops exist when topics were listed; with "all topics" see below */
             const quamo_topic_stats *s = quamo_sub_stats(sub, r.topics[i].name);
-            char drops[24] = "-", missing[24] = "-";
-            if (s) {
+            char drops[24] = "-", missing[24];
+            if (s)
                 snprintf(drops, sizeof drops, "%llu", (unsigned long long)(s->dropped + s->oversized));
-                snprintf(missing, sizeof missing, "%llu", (unsigned long long)s->seq_missing);
-            }
+            snprintf(missing, sizeof missing, "%llu", (unsigned long long)r.topics[i].missing);
             fprintf(stderr, "  %-32s %10llu %12llu %8s %8s\n", r.topics[i].name,
                     (unsigned long long)r.topics[i].messages, (unsigned long long)r.topics[i].bytes,
                     drops, missing);

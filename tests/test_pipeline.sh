@@ -38,7 +38,7 @@ timeout 20 "$B/quamo-compare" --sub ">ipc://$D/raw,>ipc://$D/filt" --duration 5.
     --check-offline --json "$D/c1.json" >"$D/c1.out" 2>"$D/c1.log" & pids+=($!)
 cpid=$!
 timeout 20 "$B/quamo-play-mocap" --pub "@ipc://$D/raw" --rate 100 --duration 3 --noise trace \
-    --seed 7 --start-delay 1 2>"$D/p1.log"
+    --seed 7 --start-delay 1.5 2>"$D/p1.log"
 wait "$cpid" || bad "compare exited non-zero"
 sleep 0.5
 raw_sent=$(sed -n 's/.*played: \([0-9]*\) raw.*/\1/p' "$D/p1.log")
@@ -93,7 +93,7 @@ fpid=$!
 timeout 30 "$B/quamo-compare" --sub ">ipc://$D/fzout" --duration 10.5 --period 0 \
     --json "$D/c3.json" >"$D/c3.out" 2>"$D/c3.log" & pids+=($!)
 cpid=$!
-timeout 30 "$B/quamo-fuzz-pose" --pub "@ipc://$D/fz" --rate 400 --duration 8 --start-delay 1 \
+timeout 30 "$B/quamo-fuzz-pose" --pub "@ipc://$D/fz" --rate 400 --duration 8 --start-delay 1.5 \
     --seed 3 >"$D/fz.json" 2>"$D/fz.log"
 kill -0 "$fpid" 2>/dev/null && ok "filter still running after the fuzz soak" \
     || bad "filter died during the fuzz soak"
@@ -135,9 +135,34 @@ if "$B/quamo-filter" --sub ">ipc://$D/x" --pub "@ipc://$D/y" --gap-timeout abc 2
 else
     grep -q "gap-timeout" "$D/e.log" && ok "bad --gap-timeout refused with a reason" || bad "no reason"
 fi
+for exe in quamo-play-mocap quamo-compare quamo-fuzz-pose quamo-bench-pipeline; do
+    "$B/$exe" --help | grep -q "^usage: $exe" && ok "$exe --help" || bad "$exe --help"
+    if "$B/$exe" --bogus-option 2>"$D/e3.log"; then bad "$exe accepted --bogus-option"
+    elif [ "$(wc -l <"$D/e3.log")" = 1 ]; then ok "$exe: $(cat "$D/e3.log")"
+    else bad "$exe: no one-line reason for a bad option"; fi
+done
 if "$B/quamo-play-mocap" --pub "@ipc://$D/z" --noise loud 2>"$D/e2.log"; then
     bad "bad --noise accepted"
 else
     ok "bad --noise refused: $(cat "$D/e2.log")"
+fi
+# ---- 5. a real mocap clip (shared data; this part is skipped when it is absent) -----------
+echo "[t=${SECONDS}s] section 5"
+data=${QUAMO_DATA:-${QUAMO_SOURCE_DIR:-.}/../shared/data}
+clip=$(ls "$data"/mocap/cmu/bvh/*.bvh 2>/dev/null | head -1 || true)
+if [ -n "$clip" ]; then
+    timeout 20 "$B/quamo-filter" --sub ">ipc://$D/craw" --pub "@ipc://$D/cfilt" --duration 4 \
+        2>"$D/f5.log" & pids+=($!)
+    timeout 20 "$B/quamo-compare" --sub ">ipc://$D/craw,>ipc://$D/cfilt" --duration 3.5 --period 0 \
+        --check-offline --json "$D/c5.json" >/dev/null 2>"$D/c5.log" & pids+=($!)
+    cpid=$!
+    timeout 20 "$B/quamo-play-mocap" --pub "@ipc://$D/craw" --clip "$clip" --rate 60 --duration 1.5 \
+        --start-delay 1 2>"$D/p5.log" || bad "player --clip $clip failed: $(cat "$D/p5.log")"
+    wait "$cpid" || bad "clip compare exited non-zero"
+    raw5=$(sed -n 's/.*played: \([0-9]*\) raw.*/\1/p' "$D/p5.log")
+    expect_eq "clip $(basename "$clip"): filtered frames" "$(jget "$D/c5.json" filtered_frames)" "$raw5"
+    expect_eq "clip: live = offline mismatches" "$(jget "$D/c5.json" offline_mismatched)" 0
+else
+    echo "skip: no shared mocap data at $data (set QUAMO_DATA): --clip not exercised"
 fi
 exit $fail

@@ -108,6 +108,9 @@ static void test_config(void)
     bad = cfg;
     bad.gap_timeout_s = NAN;
     CHECK(quamo_tracks_new(&bad, s_record, &rec) == NULL, "NaN gap timeout refused");
+    bad.gap_timeout_s = QUAMO_FILTER_MAX_DT_S * 1.5;
+    CHECK(quamo_tracks_new(&bad, s_record, &rec) == NULL,
+          "a gap timeout above the filter's longest step refused (a track would stall)");
     CHECK(quamo_tracks_new(&cfg, NULL, NULL) == NULL, "provider required");
     quamo_tracks *t = quamo_tracks_new(&cfg, s_record, &rec);
     CHECK(t != NULL, "default config accepted");
@@ -484,7 +487,10 @@ static void test_values(void)
     s += p;
     s_frame(&f, 5, 52, s);
     for (int j = 0; j < QUAMO_SMPL_JOINTS; j++)
-        for (int k = 0; k < 4; k++) f.pose.rot[j][k] = (double)(float)f.pose.rot[j][k];
+        for (int k = 0; k < 4; k++) {
+            volatile float r = (float)f.pose.rot[j][k]; /* volatile: see s_round_float */
+            f.pose.rot[j][k] = r;
+        }
     CHECK(quamo_tracks_push(t, &f, 0, &out, &res) == QUAMO_OK && !res.repaired,
           "float-rounded input is not counted as repaired");
     /* the gains provider failing rejects the frame without touching state */

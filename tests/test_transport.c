@@ -56,7 +56,8 @@ static void basic_pair(const char *bind_url, const char *label)
     CHECK(quamo_sub_subscribe(sub, "sync", NULL) == QUAMO_OK, "sub sync");
     CHECK(quamo_sub_subscribe(sub, "pose/raw", NULL) == QUAMO_OK, "sub pose/raw");
     CHECK(sync_pair(pub, sub) == 0, "%s: pair synchronised", label);
-    for (uint64_t s = 0; s < 50; s++) send_pose(pub, "pose/raw", "t", 0, s);
+    for (uint64_t s = 0; s < 50; s++)
+        send_pose(pub, "pose/raw", "t", 0, s);
     send_pose(pub, "pose/raw2", "t", 0, 0); /* prefix of a subscription: not ours */
     int got = 0, in_order = 1;
     quamo_sub_msg m;
@@ -120,10 +121,13 @@ static void test_policies(void)
     CHECK(quamo_sub_subscribe(sub, "pose/queue", NULL) == QUAMO_ERR_INVALID, "twice refused");
     CHECK(sync_pair(pub, sub) == 0, "sync");
 
-    for (uint64_t s = 0; s < 100; s++) send_pose(pub, "pose/latest", "p", 0, s);
+    for (uint64_t s = 0; s < 100; s++)
+        send_pose(pub, "pose/latest", "p", 0, s);
     for (uint64_t s = 0; s < 10; s++) /* three tracks interleaved: one latest each */
-        for (uint32_t t = 1; t <= 3; t++) send_pose(pub, "pose/latest", "p", t, 100 + s);
-    for (uint64_t s = 0; s < 100; s++) send_pose(pub, "pose/queue", "p", 0, s);
+        for (uint32_t t = 1; t <= 3; t++)
+            send_pose(pub, "pose/latest", "p", t, 100 + s);
+    for (uint64_t s = 0; s < 100; s++)
+        send_pose(pub, "pose/queue", "p", 0, s);
     usleep(100000);
     quamo_sub_msg m;
     int latest_n = 0, queue_n = 0;
@@ -162,6 +166,24 @@ static void test_policies(void)
         if (!ok) CHECK(0, "keeping up: message %llu missing", (unsigned long long)s);
     }
     CHECK(ls->dropped == 126 && qs->dropped == 90, "no drops while keeping up");
+
+    /* more streams than latest-only slots: the oldest pending stream gives way, counted */
+    quamo_topic_opts two;
+    quamo_topic_opts_default(&two);
+    two.policy = QUAMO_POLICY_LATEST;
+    two.queue_max = 2;
+    CHECK(quamo_sub_subscribe(sub, "pose/two", &two) == QUAMO_OK, "two-stream topic");
+    usleep(50000); /* the new subscription reaches the publisher */
+    for (uint32_t t = 0; t < 3; t++) send_pose(pub, "pose/two", "p", t, 0);
+    usleep(100000);
+    uint32_t seen_tracks = 0;
+    int two_n = 0;
+    while (quamo_sub_recv(sub, 100, &m) == QUAMO_OK)
+        if (strcmp(m.topic, "pose/two") == 0) two_n++, seen_tracks |= 1u << m.header.track_id;
+    const quamo_topic_stats *ts2 = quamo_sub_stats(sub, "pose/two");
+    CHECK(two_n == 2 && seen_tracks == 6u && ts2->dropped == 1,
+          "3 streams in 2 slots: delivered %d (tracks mask %u), dropped %llu", two_n, seen_tracks,
+          (unsigned long long)ts2->dropped);
     quamo_sub_destroy(&sub);
     quamo_pub_destroy(&pub);
 }
@@ -180,13 +202,13 @@ static void test_seq(void)
         quamo_seq_state want;
         uint64_t missing;
     } steps[] = {
-        {0, 10, QUAMO_SEQ_FIRST, 0},     {0, 11, QUAMO_SEQ_OK, 0},
-        {0, 12, QUAMO_SEQ_OK, 0},        {0, 15, QUAMO_SEQ_GAP, 2},
-        {0, 16, QUAMO_SEQ_OK, 0},        {0, 16, QUAMO_SEQ_DUPLICATE, 0},
+        {0, 10, QUAMO_SEQ_FIRST, 0},        {0, 11, QUAMO_SEQ_OK, 0},
+        {0, 12, QUAMO_SEQ_OK, 0},           {0, 15, QUAMO_SEQ_GAP, 2},
+        {0, 16, QUAMO_SEQ_OK, 0},           {0, 16, QUAMO_SEQ_DUPLICATE, 0},
         {0, 14, QUAMO_SEQ_OUT_OF_ORDER, 0}, {1, 0, QUAMO_SEQ_FIRST, 0},
-        {0, 17, QUAMO_SEQ_OK, 0},        {1, 1, QUAMO_SEQ_OK, 0},
-        {0, 0, QUAMO_SEQ_RESTART, 0},    {0, 1, QUAMO_SEQ_OK, 0},
-        {0, 1000, QUAMO_SEQ_GAP, 998},   {0, 500, QUAMO_SEQ_RESTART, 0},
+        {0, 17, QUAMO_SEQ_OK, 0},           {1, 1, QUAMO_SEQ_OK, 0},
+        {0, 0, QUAMO_SEQ_RESTART, 0},       {0, 1, QUAMO_SEQ_OK, 0},
+        {0, 1000, QUAMO_SEQ_GAP, 998},      {0, 500, QUAMO_SEQ_RESTART, 0},
         {0, 501, QUAMO_SEQ_OK, 0},
     };
     for (size_t i = 0; i < QUAMO_ARRAY_LEN(steps); i++) {
@@ -228,17 +250,18 @@ static void test_bad_frames(void)
     quamo_sub_subscribe(sub, "pose/raw", &small);
     CHECK(sync_pair(pub, sub) == 0, "sync");
     void *raw = quamo_pub_socket(pub);
-    zmq_send(raw, "pose/raw", 8, 0);                      /* one frame */
-    zmq_send(raw, "pose/raw", 8, ZMQ_SNDMORE);            /* three frames */
+    zmq_send(raw, "pose/raw", 8, 0);           /* one frame */
+    zmq_send(raw, "pose/raw", 8, ZMQ_SNDMORE); /* three frames */
     zmq_send(raw, "a", 1, ZMQ_SNDMORE);
     zmq_send(raw, "b", 1, 0);
     static uint8_t big[5000];
     memset(big, 0x55, sizeof big);
-    quamo_pub_send(pub, "pose/raw", big, sizeof big);      /* oversized */
+    quamo_pub_send(pub, "pose/raw", big, sizeof big); /* oversized */
     uint8_t junk[64];
-    for (size_t i = 0; i < sizeof junk; i++) junk[i] = (uint8_t)(i * 37 + 11);
-    quamo_pub_send(pub, "pose/raw", junk, sizeof junk);    /* garbage: delivered, no header */
-    send_pose(pub, "pose/raw", "ok", 0, 1);                /* a valid one after all that */
+    for (size_t i = 0; i < sizeof junk; i++)
+        junk[i] = (uint8_t)(i * 37 + 11);
+    quamo_pub_send(pub, "pose/raw", junk, sizeof junk); /* garbage: delivered, no header */
+    send_pose(pub, "pose/raw", "ok", 0, 1);             /* a valid one after all that */
     quamo_sub_msg m;
     int got = 0, valid = 0;
     quamo_arena *arena = quamo_arena_new(65536);
@@ -304,7 +327,8 @@ static void test_all_topics_and_forwarder(void)
     send_pose(src, "pose/raw", "fw", 2, 5);
     send_pose(src, "status/filter", "fw", 0, 1);
     int fwd = 0;
-    while (fwd < 2 && quamo_transport_forward_one(fin, fout, 1000) == QUAMO_OK) fwd++;
+    while (fwd < 2 && quamo_transport_forward_one(fin, fout, 1000) == QUAMO_OK)
+        fwd++;
     CHECK(fwd == 2, "forwarded %d", fwd);
     int got_pose = 0, got_status = 0;
     while (quamo_sub_recv(end, 500, &m) == QUAMO_OK) {
@@ -334,6 +358,92 @@ static void test_wait_subscriber(void)
     CHECK(quamo_sub_recv(sub, 2000, &m) == QUAMO_OK && m.seq_state == QUAMO_SEQ_FIRST &&
               m.header.seq == 0,
           "first message after wait_subscriber delivered");
+    quamo_sub_destroy(&sub);
+    quamo_pub_destroy(&pub);
+}
+
+/* High-water marks set after attaching still apply (the transport re-attaches), and an
+ * ephemeral port survives it. 20000 messages sent at once all arrive. */
+static void test_hwm_after_attach(void)
+{
+    quamo_pub *pub = quamo_pub_new("tcp://127.0.0.1:*");
+    char before[QUAMO_ENDPOINT_MAX];
+    snprintf(before, sizeof before, "%s", quamo_pub_endpoint(pub));
+    CHECK(quamo_pub_set_hwm(pub, 100000) == QUAMO_OK, "pub hwm: %s", quamo_last_error());
+    CHECK(strcmp(before, quamo_pub_endpoint(pub)) == 0, "endpoint kept");
+    quamo_sub *sub = quamo_sub_new(before);
+    quamo_topic_opts o;
+    quamo_topic_opts_default(&o);
+    o.queue_max = 100000;
+    quamo_sub_subscribe(sub, "pose/raw", &o);
+    CHECK(quamo_sub_set_hwm(sub, 100000) == QUAMO_OK, "sub hwm: %s", quamo_last_error());
+    CHECK(quamo_pub_wait_subscriber(pub, 5000) == QUAMO_OK, "subscriber");
+    usleep(100000);
+    const int n = 20000;
+    uint8_t payload[300];
+    memset(payload, 0, sizeof payload);
+    for (int i = 0; i < n; i++)
+        quamo_pub_send(pub, "pose/raw", payload, sizeof payload);
+    int got = 0;
+    quamo_sub_msg m;
+    while (got < n && quamo_sub_recv(sub, 1000, &m) == QUAMO_OK)
+        got++;
+    CHECK(got == n, "hwm 100000 set after attach: %d of %d arrived (default 1000 would lose most)",
+          got, n);
+    quamo_sub_destroy(&sub);
+    quamo_pub_destroy(&pub);
+}
+
+static long rss_kb(void)
+{
+    FILE *f = fopen("/proc/self/statm", "r");
+    long pages = 0, resident = 0;
+    if (f) {
+        if (fscanf(f, "%ld %ld", &pages, &resident) != 2) resident = 0;
+        fclose(f);
+    }
+    return resident * (sysconf(_SC_PAGESIZE) / 1024);
+}
+
+/* No growth per message: 300 000 poses through pub -> sub (inproc, batches of 100, both
+ * policies) leave the resident size where 20 000 left it. */
+static void test_memory_flat(void)
+{
+    quamo_pub *pub = quamo_pub_new("@inproc://test-soak");
+    quamo_sub *sub = quamo_sub_new("inproc://test-soak");
+    quamo_topic_opts latest;
+    quamo_topic_opts_default(&latest);
+    latest.policy = QUAMO_POLICY_LATEST;
+    quamo_sub_subscribe(sub, "pose/q", NULL);
+    quamo_sub_subscribe(sub, "pose/l", &latest);
+    CHECK(quamo_pub_wait_subscriber(pub, 2000) == QUAMO_OK, "soak subscriber");
+    quamo_pose_msg m;
+    quamo_pose_msg_init(&m);
+    uint8_t buf[QUAMO_POSE_MSG_MAX_BYTES];
+    long rss_warm = 0;
+    uint64_t delivered = 0;
+    for (int b = 0; b < 3000; b++) {
+        for (int i = 0; i < 100; i++) {
+            quamo_header_init(&m.header, quamo_clock_realtime_ns(), (uint64_t)(b * 100 + i), "soak",
+                              (uint32_t)(i % 4));
+            size_t n;
+            quamo_pose_msg_encode(&m, buf, sizeof buf, &n);
+            quamo_pub_send(pub, (i & 1) ? "pose/l" : "pose/q", buf, n);
+        }
+        quamo_sub_msg sm;
+        while (quamo_sub_recv(sub, 0, &sm) == QUAMO_OK) delivered++;
+        if (b == 200) rss_warm = rss_kb();
+    }
+    long rss_end = rss_kb();
+    printf("soak: 300000 sent, %llu delivered, rss %ld kB after 20000, %ld kB after 300000\n",
+           (unsigned long long)delivered, rss_warm, rss_end);
+#ifdef __SANITIZE_ADDRESS__
+    /* ASan keeps freed blocks in quarantine (256 MB by default): RSS says nothing there */
+    printf("soak: resident-size check skipped under AddressSanitizer\n");
+#else
+    CHECK(rss_end - rss_warm < 1024, "resident size grew %ld kB", rss_end - rss_warm);
+#endif
+    CHECK(delivered > 150000, "queue topic delivered (%llu)", (unsigned long long)delivered);
     quamo_sub_destroy(&sub);
     quamo_pub_destroy(&pub);
 }
@@ -372,6 +482,8 @@ int main(void)
     test_bad_frames();
     test_all_topics_and_forwarder();
     test_wait_subscriber();
+    test_hwm_after_attach();
+    test_memory_flat();
     test_signal(); /* last: the stop flag stays set */
     quamo_transport_shutdown();
     return check_report();

@@ -32,6 +32,9 @@ static const char *s_usage =
     "  --reset-every N    ticks between producer restarts (default 97; 0 = never)\n"
     "  --start-delay S    wait after binding so subscribers connect (default 0.5)\n"
     "  --topic T          default pose/raw\n"
+    "  --pure-random      random bytes without the invalid first byte: some then parse as a\n"
+    "                     BodyPose with odd fields (stronger fuzzing; the kinds they are\n"
+    "                     counted under are then not predictable)\n"
     "  --help             this text\n";
 
 enum {
@@ -41,6 +44,18 @@ enum {
 static const char *const s_kind_names[K_KINDS] = {
     "random", "truncated", "oversized", "joint_count", "nan", "zero_quat", "non_unit",
     "stamp_future", "stamp_zero", "stamp_past", "duplicate", "out_of_order"};
+
+static const char *const s_value_options[] = {
+    "--duration", "--oversize", "--pub", "--rate", "--reset-every", "--seed", "--start-delay",
+    "--topic", NULL};
+
+/* 1 when a is an option that takes a value (unknown options get their own message). */
+static int s_takes_value(const char *a)
+{
+    for (const char *const *o = s_value_options; *o; o++)
+        if (!strcmp(a, *o)) return 1;
+    return 0;
+}
 
 static int s_bad(const char *opt, const char *val, const char *expected)
 {
@@ -110,11 +125,20 @@ int main(int argc, char **argv)
     const char *url = NULL, *topic = "pose/raw";
     double rate = 200, duration = 5, seed = 1, oversize = 100000, reset_every = 97,
            start_delay = 0.5;
+    int pure_random = 0;
     for (int i = 1; i < argc; i++) {
         const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
         if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
             fputs(s_usage, stdout);
             return 0;
+        }
+        if (!strcmp(a, "--pure-random")) {
+            pure_random = 1;
+            continue;
+        }
+        if (!s_takes_value(a)) {
+            fprintf(stderr, "quamo-fuzz-pose: unknown option %s (see --help)\n", a);
+            return 2;
         }
         if (!v) return s_bad(a, NULL, "a value"), 2;
         i++;
@@ -136,12 +160,12 @@ int main(int argc, char **argv)
     if (!url) return s_bad("--pub", NULL, "an endpoint URL"), 2;
     quamo_signal_install();
     s_rng = 0x9E3779B97F4A7C15ull ^ (uint64_t)seed;
-    quamo_pub *pub = quamo_pub_new(url);
-    if (!pub) {
+    quamo_pub *pub = quamo_pub_new(NULL); /* the HWM applies to endpoints attached after it */
+    if (!pub || quamo_pub_set_hwm(pub, 100000) != QUAMO_OK || quamo_pub_attach(pub, url) != QUAMO_OK) {
         fprintf(stderr, "quamo-fuzz-pose: --pub %s: %s\n", url, quamo_last_error());
+        quamo_pub_destroy(&pub);
         return 1;
     }
-    quamo_pub_set_hwm(pub, 100000);
     uint8_t *big = calloc(1, (size_t)oversize);
     static uint8_t buf[QUAMO_POSE_MSG_MAX_BYTES], last_valid[QUAMO_POSE_MSG_MAX_BYTES],
         old_valid[QUAMO_POSE_MSG_MAX_BYTES];
@@ -154,11 +178,13 @@ int main(int argc, char **argv)
     int64_t period = (int64_t)(1e9 / rate), t0 = quamo_clock_monotonic_ns();
     int64_t r0 = quamo_clock_realtime_ns();
     long ticks = (long)(duration * rate);
+    quamo_synth_stream synth;
+    quamo_synth_stream_init(&synth, 1);
     for (long i = 0; i < ticks && !quamo_signal_stop_requested(); i++) {
         s_sleep_until(t0 + i * period);
         int64_t stamp = r0 + i * period;
         quamo_pose pose;
-        quamo_synth_pose((double)i / rate, 1, &pose);
+        quamo_synth_stream_next(&synth, (double)i / rate, &pose);
         size_t size;
         /* the valid frame (every reset_every ticks with seq back to 0: a producer restart) */
         int reset = reset_every > 0 && i > 0 && i % (long)reset_every == 0;
@@ -190,7 +216,7 @@ int main(int argc, char **argv)
         case K_RANDOM: {
             size = 1 + s_next() % 300;
             for (size_t k = 0; k < size; k++) buf[k] = (uint8_t)s_next();
-            buf[0] = 0; /* field number 0 is never valid: the parse must fail */
+            if (!pure_random) buf[0] = 0; /* field number 0 is never valid: the parse fails */
             break;
         }
         case K_TRUNCATED:

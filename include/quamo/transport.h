@@ -1,8 +1,9 @@
 /* quamo/transport.h — ZeroMQ PUB/SUB for quamo messages.
  *
  * Endpoints follow CZMQ: "@url" binds, ">url" connects, a bare url takes the socket's default
- * (a publisher binds, a subscriber connects). Several endpoints may be given comma-separated:
- * "@tcp://127.0.0.1:*,>ipc:///tmp/q/x". Every message is two frames, [topic][payload]
+ * (a publisher binds, a subscriber connects). Several endpoints may be given comma-separated
+ * (at most 8 per socket): "@tcp://127.0.0.1:*,>ipc:///tmp/q/x". Every message is two frames,
+ * [topic][payload]
  * (docs/wire.md). All sockets of a process share one ZeroMQ context, so inproc:// works
  * between any publisher and subscriber of the process.
  *
@@ -25,9 +26,9 @@
 #include "quamo/common.h"
 #include "quamo/msg.h"
 
-#define QUAMO_TOPIC_MAX 128        /* bytes with the NUL; longer topic frames are malformed */
-#define QUAMO_ENDPOINT_MAX 256     /* bytes with the NUL, per endpoint */
-#define QUAMO_SUB_TOPICS_MAX 32    /* distinct topic subscriptions per subscriber */
+#define QUAMO_TOPIC_MAX 128     /* bytes with the NUL; longer topic frames are malformed */
+#define QUAMO_ENDPOINT_MAX 256  /* bytes with the NUL, per endpoint */
+#define QUAMO_SUB_TOPICS_MAX 32 /* distinct topic subscriptions per subscriber */
 #define QUAMO_DEFAULT_MAX_PAYLOAD (1u << 20) /* 1 MiB */
 #define QUAMO_DEFAULT_QUEUE_MAX 1000
 
@@ -56,8 +57,8 @@ quamo_pub *quamo_pub_new(const char *endpoints);
 /* Binds / connects to more endpoints (same syntax and defaults as quamo_pub_new). */
 quamo_err quamo_pub_attach(quamo_pub *self, const char *endpoints);
 
-/* Closes the socket (linger 0 ms by default: unsent messages are dropped); safe on NULL, sets
- * *self_p = NULL. */
+/* Closes the socket; messages not yet handed to the network get up to 1 s more (ZMQ_LINGER
+ * 1000 ms, spent in quamo_transport_shutdown at exit). Safe on NULL, sets *self_p = NULL. */
 void quamo_pub_destroy(quamo_pub **self_p);
 
 /* The resolved endpoint of the last bind, e.g. "tcp://127.0.0.1:43127" for "tcp://127.0.0.1:*"
@@ -79,8 +80,9 @@ quamo_err quamo_pub_send_msg(quamo_pub *self, const char *topic, const ProtobufC
 quamo_err quamo_pub_set_max_payload(quamo_pub *self, size_t max_payload);
 
 /* Sets ZMQ_SNDHWM (messages queued per subscriber before PUB drops; ZeroMQ default 1000;
- * 0 = no limit). ZeroMQ applies it to endpoints attached AFTER the call only: create with
- * endpoints = NULL, set, then attach. */
+ * 0 = no limit). ZeroMQ applies it only to later binds/connects, so endpoints already attached
+ * are detached and re-attached (same resolved address, ephemeral ports kept; connected peers
+ * reconnect): call it at setup, before traffic — or create with endpoints = NULL, set, attach. */
 quamo_err quamo_pub_set_hwm(quamo_pub *self, int hwm);
 
 /* Waits up to timeout_ms (-1 = forever) until at least one subscription has reached the
@@ -116,41 +118,41 @@ void quamo_topic_opts_default(quamo_topic_opts *opts);
 
 /* Result of sequence tracking for one received message. */
 typedef enum {
-    QUAMO_SEQ_UNKNOWN = 0,   /* no readable header (payload not checked further) */
-    QUAMO_SEQ_FIRST = 1,     /* first message of this (topic, source, track) */
-    QUAMO_SEQ_OK = 2,        /* seq = last + 1 */
-    QUAMO_SEQ_GAP = 3,       /* seq > last + 1: seq_missing = seq - last - 1 */
-    QUAMO_SEQ_DUPLICATE = 4, /* seq = last */
+    QUAMO_SEQ_UNKNOWN = 0,      /* no readable header (payload not checked further) */
+    QUAMO_SEQ_FIRST = 1,        /* first message of this (topic, source, track) */
+    QUAMO_SEQ_OK = 2,           /* seq = last + 1 */
+    QUAMO_SEQ_GAP = 3,          /* seq > last + 1: seq_missing = seq - last - 1 */
+    QUAMO_SEQ_DUPLICATE = 4,    /* seq = last */
     QUAMO_SEQ_OUT_OF_ORDER = 5, /* last - window < seq < last: a late message */
-    QUAMO_SEQ_RESTART = 6,   /* seq = 0, or seq <= last - window: producer restarted */
+    QUAMO_SEQ_RESTART = 6,      /* seq = 0, or seq <= last - window: producer restarted */
 } quamo_seq_state;
 
 const char *quamo_seq_state_name(quamo_seq_state s);
 
 /* Per-topic counters (all since the subscription). */
 typedef struct {
-    uint64_t received;      /* messages taken off the socket for this topic */
-    uint64_t delivered;     /* returned by quamo_sub_recv */
-    uint64_t bytes;         /* payload bytes received */
-    uint64_t dropped;       /* slow-consumer drops (latest overwrites, queue overflow) */
-    uint64_t oversized;     /* payload above max_payload, dropped */
-    uint64_t seq_gaps;      /* gap events */
-    uint64_t seq_missing;   /* messages missing in those gaps */
+    uint64_t received;    /* messages taken off the socket for this topic */
+    uint64_t delivered;   /* returned by quamo_sub_recv */
+    uint64_t bytes;       /* payload bytes received */
+    uint64_t dropped;     /* slow-consumer drops (latest overwrites, queue overflow) */
+    uint64_t oversized;   /* payload above max_payload, dropped */
+    uint64_t seq_gaps;    /* gap events */
+    uint64_t seq_missing; /* messages missing in those gaps */
     uint64_t duplicates;
     uint64_t out_of_order;
     uint64_t restarts;
-    uint64_t no_header;     /* payload without a readable Header (seq untracked) */
+    uint64_t no_header; /* payload without a readable Header (seq untracked) */
 } quamo_topic_stats;
 
 /* One received message, valid until the next quamo_sub_recv or quamo_sub_destroy. */
 typedef struct {
-    const char *topic;     /* NUL-terminated */
-    const uint8_t *data;   /* payload bytes */
+    const char *topic;   /* NUL-terminated */
+    const uint8_t *data; /* payload bytes */
     size_t size;
-    int64_t recv_ns;       /* CLOCK_REALTIME when taken off the socket */
-    quamo_header header;   /* peeked (no trace) when seq_state != QUAMO_SEQ_UNKNOWN */
+    int64_t recv_ns;     /* CLOCK_REALTIME when taken off the socket */
+    quamo_header header; /* peeked (no trace) when seq_state != QUAMO_SEQ_UNKNOWN */
     quamo_seq_state seq_state;
-    uint64_t seq_missing;  /* for QUAMO_SEQ_GAP */
+    uint64_t seq_missing; /* for QUAMO_SEQ_GAP */
 } quamo_sub_msg;
 
 typedef struct quamo_sub quamo_sub;
@@ -176,15 +178,17 @@ quamo_err quamo_sub_subscribe(quamo_sub *self, const char *topic, const quamo_to
  * for one. Drains everything the socket holds first, applying each topic's policy. Returns
  * QUAMO_OK with *out filled, QUAMO_ERR_AGAIN on timeout or when a stop was requested
  * (signal), QUAMO_ERR_IO on a socket error. Messages that fail the frame checks never reach
- * the caller; they are counted (quamo_sub_malformed, topic stats). */
+ * the caller; they are counted (quamo_sub_malformed, topic stats). Duplicates, late messages
+ * and payloads without a readable header ARE delivered, flagged in out->seq_state: the
+ * consumer decides. */
 quamo_err quamo_sub_recv(quamo_sub *self, int timeout_ms, quamo_sub_msg *out);
 
 /* Sets the sequence window: a seq within window below the last is "out of order", further
  * below (or 0) is a producer restart. Default 1000. */
 void quamo_sub_set_seq_window(quamo_sub *self, uint64_t window);
 
-/* Sets ZMQ_RCVHWM (ZeroMQ default 1000; 0 = no limit), for endpoints attached AFTER the call
- * only (create with endpoints = NULL, set, attach). */
+/* Sets ZMQ_RCVHWM (ZeroMQ default 1000; 0 = no limit); like quamo_pub_set_hwm it re-attaches
+ * endpoints already attached, so call it at setup, before traffic. */
 quamo_err quamo_sub_set_hwm(quamo_sub *self, int hwm);
 
 /* Stats of a subscribed topic, or NULL when topic is not subscribed. */
