@@ -183,10 +183,10 @@ static void test_file(void)
     spit(bad, c, n);
     expect_load_error(bad, "bad magic", "magic");
     memcpy(c, b, n);
-    c[4] = 2;
+    c[4] = 3;
     fix_crc(c, n);
     spit(bad, c, n);
-    expect_load_error(bad, "version 2", "version 2");
+    expect_load_error(bad, "version 3", "version 3");
     memcpy(c, b, n);
     c[12] = 200; /* ControlNet input 200 instead of 273 */
     fix_crc(c, n);
@@ -328,6 +328,55 @@ static void test_step_matches_filter(void)
     quamo_learn_model_destroy(&m);
 }
 
+/* The root's lag bound: kd ≤ root_lag_s · kp for every head output, so a root moving at
+ * constant velocity v is trailed by at most about root_lag_s · v; and the root-error features
+ * saturate (a large lag cannot push ControlNet's input out of its training range). A 1 m/s
+ * walk for 20 s with the slowest root gains the heads allow stays within 0.25 m. */
+static void test_root_lag(void)
+{
+    quamo_learn_limits lim;
+    quamo_learn_limits_default(&lim);
+    unsigned long long rng = 77;
+    double out[LEARN_CTRL_OUT];
+    int ok = 1;
+    for (int trial = 0; trial < 200; trial++) {
+        for (int i = 0; i < LEARN_CTRL_OUT; i++) out[i] = 4.0 * learn_rng_normal(&rng);
+        quamo_gains g;
+        learn_ctrl_heads(&lim, out, 1.0 / (20 + trial % 41), &g);
+        for (int k = 0; k < 3; k++)
+            if (g.kd[24][k] > lim.root_lag_s * g.kp[24][k] * (1 + 1e-12)) ok = 0;
+    }
+    CHECK(ok, "root kd <= root_lag_s * kp");
+    /* slowest stiffness the heads give with the largest damping allowed for it */
+    for (int i = 0; i < LEARN_CTRL_OUT; i++) out[i] = 0;
+    for (int k = 0; k < 3; k++) {
+        out[24 * 3 + k] = -3.0;                          /* kp σ ≈ 0.05 */
+        out[QUAMO_GAIN_ROWS * 3 + 24 * 3 + k] = 30.0;    /* kd at its cap */
+    }
+    quamo_gains g;
+    const double dt = 1.0 / 30;
+    learn_ctrl_heads(&lim, out, dt, &g);
+    quamo_filter_state st;
+    quamo_pose ref;
+    quamo_pose_rest(&ref);
+    memset(&st, 0, sizeof st);
+    for (int j = 0; j < QUAMO_SMPL_JOINTS; j++) quamo_quat_identity(st.q[j]);
+    quamo_filter_config cfg;
+    quamo_filter_config_default(&cfg);
+    for (int t = 0; t < 600; t++) {
+        ref.root[2] = 1.0 * t * dt;
+        learn_step(&st, &ref, &g, dt, &cfg);
+    }
+    double lag = ref.root[2] - st.r[2];
+    printf("root lag at 1 m/s with kp %.1f, kd %.2f: %.3f m\n", g.kp[24][2], g.kd[24][2], lag);
+    CHECK(lag > 0 && lag < 0.25, "root lag %g m", lag);
+    quamo_filter_state s2 = st;
+    s2.r[0] = 5.0; /* 5 m off */
+    double f[LEARN_CTRL_IN];
+    learn_ctrl_features(&s2, &ref, dt, f);
+    CHECK(fabs(f[0]) <= 3.0 && fabs(f[1]) <= 3.0 && fabs(f[2]) <= 3.0, "root features saturate");
+}
+
 static void test_track(void)
 {
     quamo_learn_model *m = quamo_learn_model_new(128, 64, NULL, 3);
@@ -437,6 +486,7 @@ int main(void)
     test_file();
     test_stability();
     test_step_matches_filter();
+    test_root_lag();
     test_track();
     return check_report();
 }

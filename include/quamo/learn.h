@@ -33,6 +33,8 @@ typedef struct {
     double init_delta_max; /* rad: InitNet's largest correction of the second reference */
     double init_omega_max; /* rad/s: InitNet's largest initial angular velocity */
     double init_v_max;     /* m/s: InitNet's largest initial root velocity */
+    double root_lag_s;     /* root kd ≤ root_lag_s · kp: bounds the PD's lag behind a moving
+                              root (kd/kp · v) to this many seconds of motion; 0 = no tie */
 } quamo_learn_limits;
 
 typedef struct quamo_learn_model quamo_learn_model;

@@ -17,8 +17,8 @@
 #endif
 
 #define W_MAGIC "QMOW"
-#define W_VERSION 1u
-#define W_HEADER 136u
+#define W_VERSION 2u
+#define W_HEADER 144u
 #define W_MAX_WIDTH 4096
 
 void quamo_learn_limits_default(quamo_learn_limits *lim)
@@ -33,12 +33,13 @@ void quamo_learn_limits_default(quamo_learn_limits *lim)
     lim->init_delta_max = 0.3;
     lim->init_omega_max = 10.0;
     lim->init_v_max = 3.0;
+    lim->root_lag_s = 0.2;
 }
 
 static int s_limits_valid(const quamo_learn_limits *l)
 {
     const double *v = &l->kp_max_joint;
-    for (int i = 0; i < 10; i++)
+    for (int i = 0; i < 11; i++)
         if (!isfinite(v[i]) || v[i] < 0.0) return 0;
     /* the stability box: D ≤ 1 and K < 4 − 2D keep both poles inside the unit circle; the
        filter's own margin test, K/m² + 2D/m ≤ 4 with m = QUAMO_FILTER_DT_MARGIN, then holds
@@ -172,7 +173,7 @@ static void s_header(const quamo_learn_model *m, unsigned char h[W_HEADER])
     s_put64(h + 36, m->ctrl.n_params);
     s_put64(h + 44, m->init.n_params);
     const double *l = &m->lim.kp_max_joint;
-    for (int i = 0; i < 10; i++) {
+    for (int i = 0; i < 11; i++) {
         uint64_t u;
         memcpy(&u, &l[i], 8);
         s_put64(h + 52 + 8 * i, u);
@@ -248,7 +249,7 @@ static quamo_learn_model *s_parse(const unsigned char *b, size_t n, const char *
     }
     quamo_learn_limits lim;
     double *l = &lim.kp_max_joint;
-    for (int i = 0; i < 10; i++) {
+    for (int i = 0; i < 11; i++) {
         uint64_t u = s_get64(b + 52 + 8 * i);
         memcpy(&l[i], &u, 8);
     }
@@ -424,8 +425,12 @@ static void s_heads_from_float(const quamo_learn_limits *lim, const float *o, do
         float kpm = r < QUAMO_SMPL_JOINTS ? kpj : kpr;
         for (int k = 0; k < 3; k++) {
             int i = r * 3 + k;
-            g->kp[r][k] = kpm / (1.0f + expf(-o[i]));
-            g->kd[r][k] = kdm / (1.0f + expf(-o[n + i]));
+            float kp = kpm / (1.0f + expf(-o[i]));
+            float cap = kdm;
+            if (r == QUAMO_SMPL_JOINTS && lim->root_lag_s > 0.0)
+                cap = fminf(kdm, (float)lim->root_lag_s * kp);
+            g->kp[r][k] = kp;
+            g->kd[r][k] = cap / (1.0f + expf(-o[n + i]));
             g->ka[r][k] = kam / (1.0f + expf(-o[2 * n + i]));
             g->bias[r][k] = bm * (2.0f / (1.0f + expf(-2.0f * o[3 * n + i])) - 1.0f);
         }

@@ -173,7 +173,8 @@ void learn_fk_backward(const quamo_body *body, const double rot[][4], const doub
 
 /* ------------------------------------------------------------------ ControlNet I/O ------ */
 
-#define F_ROOT_SCALE 10.0 /* r − r̂ in units of 10 cm */
+#define F_ROOT_SCALE 10.0 /* r − r̂ in units of 10 cm near 0 ... */
+#define F_ROOT_SAT 3.0    /* ... saturating at ±3 (30 cm): a large lag stays in-distribution */
 #define F_OMEGA_SCALE 0.1
 
 void learn_ctrl_features(const quamo_filter_state *st, const quamo_pose *ref, double dt_s,
@@ -186,7 +187,7 @@ void learn_ctrl_features(const quamo_filter_state *st, const quamo_pose *ref, do
     /* root, in the pelvis frame of the state: yaw-invariant */
     for (int k = 0; k < 3; k++) d[k] = st->r[k] - ref->root[k];
     s_rotate_inv(q0, d, f);
-    for (int k = 0; k < 3; k++) f[k] *= F_ROOT_SCALE;
+    for (int k = 0; k < 3; k++) f[k] = F_ROOT_SAT * tanh(f[k] * (F_ROOT_SCALE / F_ROOT_SAT));
     s_rotate_inv(q0, st->v, f + 3);
     f[6] = 25.0 * dt_s;
     for (int j = 0; j < QUAMO_SMPL_JOINTS; j++) {
@@ -218,8 +219,13 @@ void learn_ctrl_features_backward(const quamo_filter_state *st, const quamo_pose
 {
     const double *q0 = st->q[0];
     double d[3], g[3];
+    double dl[3];
     for (int k = 0; k < 3; k++) d[k] = st->r[k] - ref->root[k];
-    for (int k = 0; k < 3; k++) g[k] = F_ROOT_SCALE * df[k];
+    s_rotate_inv(q0, d, dl);
+    for (int k = 0; k < 3; k++) {
+        double t = tanh(dl[k] * (F_ROOT_SCALE / F_ROOT_SAT));
+        g[k] = F_ROOT_SCALE * (1.0 - t * t) * df[k];
+    }
     s_rotate_inv_backward(q0, d, g, dq[0], dr);
     s_rotate_inv_backward(q0, st->v, df + 3, dq[0], dv);
     for (int j = 0; j < QUAMO_SMPL_JOINTS; j++) {
@@ -260,6 +266,8 @@ static void s_maxima(const quamo_learn_limits *lim, int row, double dt, double *
     *ka = lim->ka_max_25hz; /* the filter rescales â to 25 Hz itself */
 }
 
+/* The root's damping is capped at root_lag_s · kp as well: the root PD has no velocity
+ * reference, so it trails a constant velocity v by (kd/kp) · v; the cap bounds that lag. */
 void learn_ctrl_heads(const quamo_learn_limits *lim, const double *out, double dt_s,
                       quamo_gains *g)
 {
@@ -270,7 +278,10 @@ void learn_ctrl_heads(const quamo_learn_limits *lim, const double *out, double d
         for (int k = 0; k < 3; k++) {
             int i = r * 3 + k;
             g->kp[r][k] = kpm * s_sigmoid(out[i]);
-            g->kd[r][k] = kdm * s_sigmoid(out[n + i]);
+            double cap = kdm;
+            if (r == QUAMO_SMPL_JOINTS && lim->root_lag_s > 0.0)
+                cap = fmin(kdm, lim->root_lag_s * g->kp[r][k]);
+            g->kd[r][k] = cap * s_sigmoid(out[n + i]);
             g->ka[r][k] = kam * s_sigmoid(out[2 * n + i]);
             g->bias[r][k] = lim->bias_max * tanh(out[3 * n + i]);
         }
@@ -286,12 +297,18 @@ void learn_ctrl_heads_backward(const quamo_learn_limits *lim, const double *out,
         s_maxima(lim, r, dt_s, &kpm, &kdm, &kam);
         for (int k = 0; k < 3; k++) {
             int i = r * 3 + k;
-            double s;
-            s = s_sigmoid(out[i]);
-            dout[i] = dg->kp[r][k] * kpm * s * (1.0 - s);
-            s = s_sigmoid(out[n + i]);
-            dout[n + i] = dg->kd[r][k] * kdm * s * (1.0 - s);
-            s = s_sigmoid(out[2 * n + i]);
+            double sp = s_sigmoid(out[i]), sd = s_sigmoid(out[n + i]);
+            double kp = kpm * sp, dkp = dg->kp[r][k];
+            double cap = kdm;
+            int tied = 0;
+            if (r == QUAMO_SMPL_JOINTS && lim->root_lag_s > 0.0 && lim->root_lag_s * kp < kdm) {
+                cap = lim->root_lag_s * kp;
+                tied = 1;
+            }
+            dout[n + i] = dg->kd[r][k] * cap * sd * (1.0 - sd);
+            if (tied) dkp += dg->kd[r][k] * sd * lim->root_lag_s; /* kd = lag · kp · σ */
+            dout[i] = dkp * kpm * sp * (1.0 - sp);
+            double s = s_sigmoid(out[2 * n + i]);
             dout[2 * n + i] = dg->ka[r][k] * kam * s * (1.0 - s);
             double t = tanh(out[3 * n + i]);
             dout[3 * n + i] = dg->bias[r][k] * lim->bias_max * (1.0 - t * t);
