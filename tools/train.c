@@ -164,11 +164,16 @@ int main(int argc, char **argv)
         goto out;
     }
     printf("trained %ld steps (%ld resumed) on %d clips (%.0f s of motion) in %.0f s "
-           "(%.2f s/batch): loss %.3f; validation MPJPE %.1f mm Accel %.2f mm/f^2 "
-           "(raw input %.1f / %.2f); wrote %s (weights of step %ld)\n",
+           "(%.2f s/batch): loss %.3f; ",
            rep.steps, rep.resumed_step, rep.clips, rep.train_seconds_of_motion, rep.seconds,
-           rep.seconds_per_batch, rep.final_loss, rep.val_mpjpe_mm, rep.val_accel,
-           rep.val_raw_mpjpe_mm, rep.val_raw_accel, o.out_path,
+           rep.seconds_per_batch, rep.final_loss);
+    if (rep.best_step > 0 && rep.best_step <= rep.resumed_step)
+        printf("selected step %ld, before the resume (its validation line is in the log); ",
+               rep.best_step);
+    else
+        printf("validation MPJPE %.1f mm Accel %.2f mm/f^2 (raw input %.1f / %.2f); ",
+               rep.val_mpjpe_mm, rep.val_accel, rep.val_raw_mpjpe_mm, rep.val_raw_accel);
+    printf("wrote %s (weights of step %ld)\n", o.out_path,
            rep.best_step > 0 ? rep.best_step : rep.steps);
     rc = 0;
 out:
