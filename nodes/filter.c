@@ -4,6 +4,7 @@
 #include "quamo/gains.h"
 #include "quamo/learn.h"
 #include "quamo/msg.h"
+#include "quamo/offline.h"
 #include "quamo/pipeline.h"
 #include "quamo/quat.h"
 #include "quamo/tracks.h"
@@ -18,6 +19,7 @@
 
 static const char *s_usage =
     "usage: quamo-filter --sub URL --pub URL [options]\n"
+    "       quamo-filter --in IN.mcap --out OUT.mcap [options]   (offline)\n"
     "\n"
     "Runs the QuaMo filter on every track of a pose stream: receives quamo.BodyPose on the input\n"
     "topic, publishes the filtered pose on the output topic with the same stamp_ns, seq, source\n"
@@ -25,11 +27,19 @@ static const char *s_usage =
     "time) and status/<name> (heartbeat) about once per period.\n"
     "URLs: tcp://, ipc://, inproc://; '@url' binds, '>url' connects (default: --sub connects,\n"
     "--pub binds); several comma-separated.\n"
+    "Offline (no --sub/--pub): the same processing from an MCAP log to an MCAP log, in log-time\n"
+    "order, with the log times as the clock: the output is the same bytes on every run\n"
+    "(docs/log.md). Other input topics are copied through. Exit 1 only when nothing of the\n"
+    "input could be read (a damaged log is used as far as it goes, with a warning).\n"
     "\n"
     "  --sub URL            where the noisy poses come from (required)\n"
     "  --pub URL            where filtered poses, diagnostics and status go (required)\n"
-    "  --in TOPIC           input topic (default pose/raw)\n"
-    "  --out TOPIC          output topic (default pose/filtered)\n"
+    "  --in TOPIC           input topic (default pose/raw); offline: the input MCAP file\n"
+    "  --out TOPIC          output topic (default pose/filtered); offline: the output file\n"
+    "  --in-topic TOPIC     input topic (both modes; default pose/raw)\n"
+    "  --out-topic TOPIC    output topic (both modes; default pose/filtered)\n"
+    "  --no-copy            offline: do not copy the other input topics\n"
+    "  --compression C      offline: output chunks none|lz4|zstd (default lz4)\n"
     "  --name NAME          node name for trace hops and topics (default filter)\n"
     "  --gains G            gain source: 'fixed' (default) the tuned per-joint-group gains\n"
     "                       quamo-eval reports as quamo-fixed, 'untuned' the plain table of\n"
@@ -42,25 +52,28 @@ static const char *s_usage =
     "  --max-age S          reject stamps more than S old (default 10; 0 off)\n"
     "  --tracks N           track table size, least recently updated evicted (default 64)\n"
     "  --max-payload BYTES  larger input messages are dropped and counted (default 65536)\n"
-    "  --policy queue|latest  slow-consumer policy of the input (default queue)\n"
-    "  --queue N            input queue bound for --policy queue (default 1000)\n"
-    "  --period S           diagnostics and status period (default 1)\n"
-    "  --duration S         stop after S seconds (default: run until SIGINT/SIGTERM)\n"
+    "  --policy queue|latest  slow-consumer policy of the input (default queue; live only)\n"
+    "  --queue N            input queue bound for --policy queue (default 1000; live only)\n"
+    "  --period S           diagnostics and status period (default 1; offline: of log time)\n"
+    "  --duration S         stop after S seconds (default: run until SIGINT/SIGTERM; live)\n"
     "  --summary FILE       at exit write every counter as one JSON object to FILE\n"
     "  --help               this text\n";
 
 typedef struct {
     const char *sub_url, *pub_url, *in_topic, *out_topic, *name, *gains, *summary;
     const char *weights; /* --gains learned */
+    const char *in_arg, *out_arg, *in_topic_arg, *out_topic_arg; /* as given */
+    int offline, no_copy, live_only_given, compression_given;
+    quamo_mcap_compression compression;
     double gap_timeout, max_future, max_age, period, duration;
     int tracks, queue, latest;
     long max_payload;
 } s_options;
 
 static const char *const s_value_options[] = {
-    "--duration", "--gains", "--gap-timeout", "--in", "--max-age", "--max-future",
-    "--max-payload", "--name", "--out", "--period", "--policy", "--pub", "--queue", "--sub",
-    "--summary", "--tracks", "--weights", NULL};
+    "--compression", "--duration", "--gains", "--gap-timeout", "--in", "--in-topic",
+    "--max-age", "--max-future", "--max-payload", "--name", "--out", "--out-topic", "--period",
+    "--policy", "--pub", "--queue", "--sub", "--summary", "--tracks", "--weights", NULL};
 
 /* 1 when a is an option that takes a value (unknown options get their own message). */
 static int s_takes_value(const char *a)
@@ -108,13 +121,18 @@ static int s_parse_args(int argc, char **argv, s_options *o)
 {
     *o = (s_options){.in_topic = "pose/raw", .out_topic = "pose/filtered", .name = "filter",
                      .gains = "fixed", .gap_timeout = 0.5, .max_future = 2, .max_age = 10,
-                     .period = 1, .tracks = 64, .queue = 1000, .max_payload = 65536};
+                     .period = 1, .tracks = 64, .queue = 1000, .max_payload = 65536,
+                     .compression = QUAMO_MCAP_COMPRESSION_LZ4};
     for (int i = 1; i < argc; i++) {
         const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
         double d;
         if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
             fputs(s_usage, stdout);
             exit(0);
+        }
+        if (!strcmp(a, "--no-copy")) {
+            o->no_copy = 1;
+            continue;
         }
         if (!s_takes_value(a)) {
             fprintf(stderr, "quamo-filter: unknown option %s (see --help)\n", a);
@@ -124,8 +142,15 @@ static int s_parse_args(int argc, char **argv, s_options *o)
         i++;
         if (!strcmp(a, "--sub")) o->sub_url = v;
         else if (!strcmp(a, "--pub")) o->pub_url = v;
-        else if (!strcmp(a, "--in")) o->in_topic = v;
-        else if (!strcmp(a, "--out")) o->out_topic = v;
+        else if (!strcmp(a, "--in")) o->in_arg = v;
+        else if (!strcmp(a, "--out")) o->out_arg = v;
+        else if (!strcmp(a, "--in-topic")) o->in_topic_arg = v;
+        else if (!strcmp(a, "--out-topic")) o->out_topic_arg = v;
+        else if (!strcmp(a, "--compression")) {
+            if (quamo_mcap_compression_parse(v, &o->compression) != QUAMO_OK)
+                return s_bad(a, v, "none, lz4 or zstd");
+            o->compression_given = 1;
+        }
         else if (!strcmp(a, "--name")) o->name = v;
         else if (!strcmp(a, "--summary")) o->summary = v;
         else if (!strcmp(a, "--gains")) {
@@ -137,6 +162,7 @@ static int s_parse_args(int argc, char **argv, s_options *o)
         } else if (!strcmp(a, "--policy")) {
             if (strcmp(v, "queue") && strcmp(v, "latest")) return s_bad(a, v, "queue or latest");
             o->latest = !strcmp(v, "latest");
+            o->live_only_given = 1;
         } else if (!strcmp(a, "--gap-timeout")) {
             if (s_parse_double(a, v, 1e-3, QUAMO_FILTER_MAX_DT_S, &o->gap_timeout)) return -1;
         } else if (!strcmp(a, "--max-future")) {
@@ -147,12 +173,14 @@ static int s_parse_args(int argc, char **argv, s_options *o)
             if (s_parse_double(a, v, 0.01, 3600, &o->period)) return -1;
         } else if (!strcmp(a, "--duration")) {
             if (s_parse_double(a, v, 0, 1e7, &o->duration)) return -1;
+            o->live_only_given = 1;
         } else if (!strcmp(a, "--tracks")) {
             if (s_parse_whole(a, v, 1, 4096, "an integer in [1, 4096]", &d)) return -1;
             o->tracks = (int)d;
         } else if (!strcmp(a, "--queue")) {
             if (s_parse_whole(a, v, 1, 1e6, "an integer in [1, 1000000]", &d)) return -1;
             o->queue = (int)d;
+            o->live_only_given = 1;
         } else if (!strcmp(a, "--max-payload")) {
             if (s_parse_whole(a, v, 1024, 64 << 20, "an integer number of bytes in [1024, 64 MiB]", &d)) return -1;
             o->max_payload = (long)d;
@@ -161,8 +189,27 @@ static int s_parse_args(int argc, char **argv, s_options *o)
             return -1;
         }
     }
-    if (!o->sub_url) return s_bad("--sub", NULL, "an endpoint URL, e.g. >ipc:///tmp/quamo/raw");
-    if (!o->pub_url) return s_bad("--pub", NULL, "an endpoint URL, e.g. @ipc:///tmp/quamo/filt");
+    /* no endpoint at all but --in/--out: offline, and those two name files */
+    o->offline = !o->sub_url && !o->pub_url && (o->in_arg || o->out_arg);
+    if (o->offline) {
+        if (!o->in_arg) return s_bad("--in", NULL, "the input MCAP file (offline mode)");
+        if (!o->out_arg) return s_bad("--out", NULL, "the output MCAP file (offline mode)");
+        if (o->live_only_given)
+            return s_bad("--policy/--queue/--duration", "", "no such option offline");
+    } else {
+        if ((o->in_arg && o->in_topic_arg) || (o->out_arg && o->out_topic_arg))
+            return s_bad("--in/--out", "", "either --in/--out or --in-topic/--out-topic");
+        if (o->no_copy || o->compression_given)
+            return s_bad("--no-copy/--compression", "", "offline mode (--in IN.mcap --out OUT.mcap)");
+        if (o->in_arg) o->in_topic = o->in_arg;
+        if (o->out_arg) o->out_topic = o->out_arg;
+    }
+    if (o->in_topic_arg) o->in_topic = o->in_topic_arg;
+    if (o->out_topic_arg) o->out_topic = o->out_topic_arg;
+    if (!o->offline && !o->sub_url)
+        return s_bad("--sub", NULL, "an endpoint URL, e.g. >ipc:///tmp/quamo/raw (or --in FILE.mcap)");
+    if (!o->offline && !o->pub_url)
+        return s_bad("--pub", NULL, "an endpoint URL, e.g. @ipc:///tmp/quamo/filt");
     if (strlen(o->name) >= QUAMO_NODE_NAME_MAX) return s_bad("--name", o->name, "at most 31 bytes");
     return 0;
 }
@@ -177,6 +224,7 @@ typedef struct {
     s_options opt;
     quamo_sub *sub;
     quamo_pub *pub;
+    quamo_offline *off;  /* offline mode: input and output instead of sub and pub */
     quamo_tracks *tracks;
     quamo_arena *arena;
     quamo_latency *latency;
@@ -216,9 +264,9 @@ static void s_event_values(const s_node *n, uint64_t values[QUAMO_TRACK_EVENT_CO
     quamo_tracks_counters c;
     quamo_tracks_counters_get(n->tracks, &c);
     for (int e = 0; e < QUAMO_TRACK_EVENT_COUNT; e++) values[e] = c.count[e];
-    const quamo_topic_stats *st = quamo_sub_stats(n->sub, n->opt.in_topic);
+    const quamo_topic_stats *st = n->sub ? quamo_sub_stats(n->sub, n->opt.in_topic) : NULL;
     uint64_t *t = values + QUAMO_TRACK_EVENT_COUNT;
-    t[0] = quamo_sub_malformed(n->sub);
+    t[0] = n->sub ? quamo_sub_malformed(n->sub) : 0;
     t[1] = st ? st->oversized : 0;
     t[2] = st ? st->dropped : 0;
     t[3] = st ? st->seq_gaps : 0;
@@ -325,6 +373,28 @@ static int s_setup(s_node *n)
         fprintf(stderr, "quamo-filter: setup failed: %s\n", quamo_last_error());
         return -1;
     }
+    snprintf(n->topic_status, sizeof n->topic_status, "status/%s", n->opt.name);
+    snprintf(n->topic_diag, sizeof n->topic_diag, "diagnostics/%s", n->opt.name);
+    if (n->opt.offline) {
+        const char *own[3] = {n->opt.out_topic, n->topic_diag, n->topic_status};
+        quamo_offline_options oo;
+        quamo_offline_options_default(&oo);
+        oo.in_path = n->opt.in_arg;
+        oo.out_path = n->opt.out_arg;
+        oo.in_topic = n->opt.in_topic;
+        oo.own_topics = own;
+        oo.n_own_topics = 3;
+        oo.copy_others = !n->opt.no_copy;
+        oo.period_ns = (int64_t)(n->opt.period * 1e9);
+        oo.compression = n->opt.compression;
+        oo.log_prefix = "quamo-filter";
+        n->off = quamo_offline_open(&oo);
+        if (!n->off) {
+            fprintf(stderr, "quamo-filter: %s\n", quamo_last_error());
+            return -1;
+        }
+        goto skeleton;
+    }
     n->sub = quamo_sub_new(n->opt.sub_url);
     if (!n->sub) {
         fprintf(stderr, "quamo-filter: --sub %s: %s\n", n->opt.sub_url, quamo_last_error());
@@ -345,8 +415,7 @@ static int s_setup(s_node *n)
         return -1;
     }
     quamo_pub_set_max_payload(n->pub, 1 << 20);
-    snprintf(n->topic_status, sizeof n->topic_status, "status/%s", n->opt.name);
-    snprintf(n->topic_diag, sizeof n->topic_diag, "diagnostics/%s", n->opt.name);
+skeleton:
     /* diagnostics message skeleton */
     quamo__filter_diagnostics__init(&n->diag);
     quamo__header__init(&n->diag_header);
@@ -364,9 +433,10 @@ static int s_setup(s_node *n)
         quamo__track_diagnostics__init(&n->track_msgs[i]);
         n->track_ptrs[i] = &n->track_msgs[i];
     }
-    const char *ep = quamo_pub_endpoint(n->pub);
+    const char *ep = n->pub ? quamo_pub_endpoint(n->pub) : NULL;
     fprintf(stderr, "quamo-filter: %s -> %s on %s (gains %s, gap timeout %g s)\n",
-            n->opt.in_topic, n->opt.out_topic, ep && ep[0] ? ep : n->opt.pub_url, n->opt.gains,
+            n->opt.in_topic, n->opt.out_topic,
+            ep && ep[0] ? ep : n->opt.offline ? n->opt.out_arg : n->opt.pub_url, n->opt.gains,
             n->opt.gap_timeout);
     return 0;
 }
@@ -375,6 +445,7 @@ static void s_teardown(s_node *n)
 {
     quamo_sub_destroy(&n->sub);
     quamo_pub_destroy(&n->pub);
+    quamo_offline_close(&n->off); /* after a failed run: removes the partial output */
     quamo_tracks_destroy(&n->tracks);
     quamo_learn_runner_destroy(&n->runner);
     quamo_learn_model_destroy(&n->model);
@@ -387,41 +458,64 @@ static void s_teardown(s_node *n)
     free(n->track_sources);
 }
 
-static void s_handle(s_node *n, const quamo_sub_msg *m)
+/* Publishes (live) or writes at log time at_ns (offline) one message. */
+static quamo_err s_send(s_node *n, const char *topic, const ProtobufCMessageDescriptor *desc,
+                        int64_t at_ns, const uint8_t *data, size_t size)
+{
+    if (n->off) return quamo_offline_write(n->off, topic, desc, at_ns, data, size);
+    return quamo_pub_send(n->pub, topic, data, size);
+}
+
+static quamo_err s_send_msg(s_node *n, const char *topic, const ProtobufCMessage *msg,
+                            int64_t at_ns)
+{
+    if (n->off) return quamo_offline_write_msg(n->off, topic, msg, at_ns);
+    return quamo_pub_send_msg(n->pub, topic, msg);
+}
+
+/* One input message, received at recv_ns (live: the socket's clock; offline: its log time,
+ * which is then also the send time, so processing takes 0 ns there). */
+static void s_handle(s_node *n, const uint8_t *data, size_t msg_size, int64_t recv_ns)
 {
     static quamo_pose_input in;
     char detail[160];
     n->frames_in++;
-    quamo_track_event ev = quamo_pipeline_decode(n->arena, m->data, m->size,
+    quamo_track_event ev = quamo_pipeline_decode(n->arena, data, msg_size,
                                                  (size_t)n->opt.max_payload, &in, detail,
                                                  sizeof detail);
     if (ev != QUAMO_TRACK_FRAME_IN) {
         n->frames_rejected++;
-        quamo_tracks_note(n->tracks, ev, m->recv_ns, detail);
+        quamo_tracks_note(n->tracks, ev, recv_ns, detail);
         return;
     }
     quamo_pose out;
     quamo_track_result res;
-    if (quamo_tracks_push(n->tracks, &in.frame, m->recv_ns, &out, &res) != QUAMO_OK) {
+    if (quamo_tracks_push(n->tracks, &in.frame, recv_ns, &out, &res) != QUAMO_OK) {
         n->frames_rejected++;
         return;
     }
     s_remember_source(n, &in);
     size_t size = 0;
     int64_t send_ns = 0;
-    if (quamo_pipeline_encode(&in, &out, n->opt.name, m->recv_ns, n->out_buf, sizeof n->out_buf,
-                              &size, &send_ns) != QUAMO_OK ||
-        quamo_pub_send(n->pub, n->opt.out_topic, n->out_buf, size) != QUAMO_OK) {
+    if (quamo_pipeline_encode_at(&in, &out, n->opt.name, recv_ns, n->off ? recv_ns : 0,
+                                 n->out_buf, sizeof n->out_buf, &size, &send_ns) != QUAMO_OK ||
+        s_send(n, n->opt.out_topic, &quamo__body_pose__descriptor, recv_ns, n->out_buf, size) !=
+            QUAMO_OK) {
         n->send_errors++;
         return;
     }
     n->frames_out++;
-    quamo_latency_add(n->latency, send_ns - m->recv_ns);
+    quamo_latency_add(n->latency, send_ns - recv_ns);
 }
 
-static void s_publish_periodic(s_node *n)
+static void s_offline_handle(void *user, const uint8_t *data, size_t size, int64_t recv_ns)
 {
-    int64_t now = quamo_clock_realtime_ns();
+    s_handle(user, data, size, recv_ns);
+}
+
+/* Diagnostics and status as of now (live: the realtime clock; offline: a log time). */
+static void s_publish_periodic(s_node *n, int64_t now)
+{
     uint64_t values[QUAMO_TRACK_EVENT_COUNT + S_TRANSPORT_EVENTS];
     s_event_values(n, values);
     /* diagnostics */
@@ -490,7 +584,7 @@ static void s_publish_periodic(s_node *n)
     n->diag.processing_p99_ns = (uint64_t)p99;
     n->diag.processing_max_ns = (uint64_t)max;
     quamo_latency_reset(n->latency);
-    if (quamo_pub_send_msg(n->pub, n->topic_diag, &n->diag.base) != QUAMO_OK) n->send_errors++;
+    if (s_send_msg(n, n->topic_diag, &n->diag.base, now) != QUAMO_OK) n->send_errors++;
 
     /* status */
     Quamo__NodeStatus st;
@@ -504,16 +598,16 @@ static void s_publish_periodic(s_node *n)
     st.node = (char *)n->opt.name;
     st.state = n->frames_rejected > n->rejected_at_last_status ? QUAMO__NODE_STATE__NODE_STATE_DEGRADED
                                                                : QUAMO__NODE_STATE__NODE_STATE_RUNNING;
-    st.uptime_ns = quamo_clock_monotonic_ns() - n->start_mono_ns;
+    st.uptime_ns = n->off ? now - quamo_offline_start_ns(n->off) : quamo_clock_monotonic_ns() - n->start_mono_ns;
     st.messages_in = n->frames_in;
     st.messages_out = n->frames_out;
     st.messages_dropped = values[QUAMO_TRACK_EVENT_COUNT + 2];
     st.messages_rejected = n->frames_rejected + values[QUAMO_TRACK_EVENT_COUNT + 0] +
                            values[QUAMO_TRACK_EVENT_COUNT + 1];
     st.detail = n->last_detail;
-    st.pid = (int32_t)getpid();
+    st.pid = n->off ? 0 : (int32_t)getpid(); /* offline output must not depend on the run */
     st.tracks_active = (uint32_t)nt;
-    if (quamo_pub_send_msg(n->pub, n->topic_status, &st.base) != QUAMO_OK) n->send_errors++;
+    if (s_send_msg(n, n->topic_status, &st.base, now) != QUAMO_OK) n->send_errors++;
     n->rejected_at_last_status = n->frames_rejected;
     n->status_seq++;
 }
@@ -543,6 +637,35 @@ static int s_write_summary(const s_node *n, const char *path)
     return 0;
 }
 
+static void s_offline_periodic(void *user, int64_t now_ns)
+{
+    s_publish_periodic(user, now_ns);
+}
+
+/* Offline: the whole input log through the same s_handle / s_publish_periodic. Exit code 0
+ * unless nothing could be read or the output could not be written. */
+static int s_run_offline(s_node *n)
+{
+    quamo_offline_stats st;
+    quamo_err err = quamo_offline_run(n->off, s_offline_handle, s_offline_periodic, n, &st);
+    fprintf(stderr, "quamo-filter: offline: %llu messages read, %llu on %s -> %llu filtered, "
+                    "%llu rejected; %llu copied, %llu written%s\n",
+            (unsigned long long)st.read, (unsigned long long)st.handled, n->opt.in_topic,
+            (unsigned long long)n->frames_out, (unsigned long long)n->frames_rejected,
+            (unsigned long long)st.copied, (unsigned long long)st.written,
+            st.damaged || st.recovered ? " (input damaged: see the warnings)" : "");
+    if (err != QUAMO_OK) {
+        fprintf(stderr, "quamo-filter: --in %s: %s\n", n->opt.in_arg, quamo_last_error());
+        return 1;
+    }
+    if (quamo_offline_close(&n->off) != QUAMO_OK) {
+        fprintf(stderr, "quamo-filter: --out %s: %s\n", n->opt.out_arg, quamo_last_error());
+        return 1;
+    }
+    if (n->opt.summary && s_write_summary(n, n->opt.summary) != 0) return 1;
+    return 0;
+}
+
 int main(int argc, char **argv)
 {
     static s_node node;
@@ -551,6 +674,10 @@ int main(int argc, char **argv)
     quamo_signal_install();
     int rc = 1;
     if (s_setup(n) != 0) goto done;
+    if (n->off) {
+        rc = s_run_offline(n);
+        goto done;
+    }
     n->start_mono_ns = quamo_clock_monotonic_ns();
     int64_t period_ns = (int64_t)(n->opt.period * 1e9);
     int64_t next_periodic = n->start_mono_ns + period_ns;
@@ -559,7 +686,7 @@ int main(int argc, char **argv)
         int64_t now = quamo_clock_monotonic_ns();
         if (end && now >= end) break;
         if (now >= next_periodic) {
-            s_publish_periodic(n);
+            s_publish_periodic(n, quamo_clock_realtime_ns());
             next_periodic += period_ns;
             if (next_periodic < now) next_periodic = now + period_ns;
         }
@@ -568,13 +695,13 @@ int main(int argc, char **argv)
         quamo_sub_msg m;
         quamo_err err = quamo_sub_recv(n->sub, wait_ms, &m);
         if (err == QUAMO_OK) {
-            s_handle(n, &m);
+            s_handle(n, m.data, m.size, m.recv_ns);
         } else if (err != QUAMO_ERR_AGAIN) {
             fprintf(stderr, "quamo-filter: receive failed: %s\n", quamo_last_error());
             break;
         }
     }
-    s_publish_periodic(n);
+    s_publish_periodic(n, quamo_clock_realtime_ns());
     fprintf(stderr, "quamo-filter: stopping: %llu in, %llu out, %llu rejected\n",
             (unsigned long long)n->frames_in, (unsigned long long)n->frames_out,
             (unsigned long long)n->frames_rejected);

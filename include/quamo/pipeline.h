@@ -52,6 +52,13 @@ quamo_err quamo_pipeline_encode(const quamo_pose_input *in, const quamo_pose *po
                                 const char *node, int64_t recv_ns, uint8_t *buf,
                                 size_t capacity, size_t *size_out, int64_t *send_ns);
 
+/* Same with the send time given: at_ns (0 = read the clock as above). Offline processing passes
+ * the input's log time so that the output does not depend on when it was computed. */
+quamo_err quamo_pipeline_encode_at(const quamo_pose_input *in, const quamo_pose *pose,
+                                   const char *node, int64_t recv_ns, int64_t at_ns,
+                                   uint8_t *buf, size_t capacity, size_t *size_out,
+                                   int64_t *send_ns);
+
 /* Encodes a producer's message (player, fuzzer): header (stamp_ns, seq, source, track_id)
  * with the producer's hop (node, stamp_ns, now), pose as floats, no confidence. */
 quamo_err quamo_pipeline_encode_source(const char *source, const char *node, uint32_t track_id,

@@ -131,6 +131,15 @@ quamo_err quamo_pipeline_encode(const quamo_pose_input *in, const quamo_pose *po
                                 const char *node, int64_t recv_ns, uint8_t *buf,
                                 size_t capacity, size_t *size_out, int64_t *send_ns)
 {
+    return quamo_pipeline_encode_at(in, pose, node, recv_ns, 0, buf, capacity, size_out,
+                                    send_ns);
+}
+
+quamo_err quamo_pipeline_encode_at(const quamo_pose_input *in, const quamo_pose *pose,
+                                   const char *node, int64_t recv_ns, int64_t at_ns,
+                                   uint8_t *buf, size_t capacity, size_t *size_out,
+                                   int64_t *send_ns)
+{
     quamo_pose_msg m;
     quamo_pose_msg_init(&m);
     m.header = in->header;
@@ -147,7 +156,7 @@ quamo_err quamo_pipeline_encode(const quamo_pose_input *in, const quamo_pose *po
     }
     if (in->n_betas) memcpy(m.betas, in->betas, in->n_betas * sizeof(float));
     m.n_betas = in->n_betas;
-    int64_t now = quamo_clock_realtime_ns();
+    int64_t now = at_ns ? at_ns : quamo_clock_realtime_ns();
     quamo_err err = quamo_header_append_hop(&m.header, node, recv_ns, now);
     if (err != QUAMO_OK) return err;
     if (send_ns) *send_ns = now;

@@ -1,0 +1,267 @@
+/* Log-to-log processing: MCAP in, a node's handler, MCAP out. See include/quamo/offline.h. */
+#include "quamo/offline.h"
+
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#define S_PACK_MAX ((size_t)1 << 20)
+
+struct quamo_offline {
+    quamo_offline_options opt;
+    quamo_mcap_reader *reader;
+    quamo_mcap_writer *writer;
+    char *tmp_path;
+    uint8_t *pack_buf;
+    quamo_err write_err; /* first write error */
+    int failed;          /* run found nothing readable */
+    quamo_offline_stats stats;
+};
+
+void quamo_offline_options_default(quamo_offline_options *opt)
+{
+    memset(opt, 0, sizeof *opt);
+    opt->copy_others = 1;
+    opt->period_ns = 1000000000;
+    opt->compression = QUAMO_MCAP_COMPRESSION_LZ4;
+    opt->log_prefix = "quamo-offline";
+}
+
+quamo_offline *quamo_offline_open(const quamo_offline_options *opt)
+{
+    if (!opt || !opt->in_path || !opt->out_path || !opt->in_topic || !opt->in_topic[0] ||
+        opt->period_ns <= 0) {
+        quamo_fail(QUAMO_ERR_INVALID, "offline: input, output, input topic and a period > 0 "
+                                      "are required");
+        return NULL;
+    }
+    quamo_offline *self = calloc(1, sizeof *self);
+    if (!self) goto fail_nomem;
+    self->opt = *opt;
+    if (!self->opt.log_prefix) self->opt.log_prefix = "quamo-offline";
+    size_t n = strlen(opt->out_path) + 5;
+    self->tmp_path = malloc(n);
+    self->pack_buf = malloc(S_PACK_MAX);
+    if (!self->tmp_path || !self->pack_buf) goto fail_nomem;
+    snprintf(self->tmp_path, n, "%s.tmp", opt->out_path);
+
+    quamo_mcap_reader_options ropt = quamo_mcap_reader_options_default();
+    self->reader = quamo_mcap_reader_open(opt->in_path, &ropt);
+    if (!self->reader) goto fail; /* the reader's error names file and offset */
+    if (quamo_mcap_reader_warning(self->reader)[0]) {
+        fprintf(stderr, "%s: warning: %s\n", self->opt.log_prefix,
+                quamo_mcap_reader_warning(self->reader));
+    }
+    self->stats.recovered = !quamo_mcap_reader_indexed(self->reader);
+    if (!opt->copy_others) {
+        const char *topics[1] = {opt->in_topic};
+        if (quamo_mcap_reader_set_filter(self->reader, 0, UINT64_MAX, topics, 1) != QUAMO_OK)
+            goto fail;
+    }
+
+    quamo_mcap_writer_options wopt = quamo_mcap_writer_options_default();
+    wopt.compression = opt->compression;
+    wopt.chunk_max_age_ns = 0; /* by size only: chunk boundaries must not depend on the clock */
+    self->writer = quamo_mcap_writer_open(self->tmp_path, &wopt);
+    if (!self->writer) goto fail;
+    return self;
+
+fail_nomem:
+    quamo_fail(QUAMO_ERR_NOMEM, "offline: out of memory at setup");
+fail:
+    if (self) {
+        quamo_mcap_reader_destroy(&self->reader);
+        free(self->tmp_path);
+        free(self->pack_buf);
+        free(self);
+    }
+    return NULL;
+}
+
+int64_t quamo_offline_start_ns(const quamo_offline *self)
+{
+    return self->stats.first_log_ns;
+}
+
+static int s_is_own_topic(const quamo_offline *self, const char *topic)
+{
+    for (size_t i = 0; i < self->opt.n_own_topics; i++)
+        if (self->opt.own_topics[i] && !strcmp(self->opt.own_topics[i], topic)) return 1;
+    return 0;
+}
+
+static quamo_err s_note_write(quamo_offline *self, quamo_err err)
+{
+    if (err == QUAMO_OK) {
+        self->stats.written++;
+    } else if (self->write_err == QUAMO_OK) {
+        self->write_err = err;
+        fprintf(stderr, "%s: %s: %s\n", self->opt.log_prefix, self->opt.out_path,
+                quamo_last_error());
+    }
+    return err;
+}
+
+/* Channel id of topic in the output, made on first use with the input's schema (copy) or with
+ * desc and the embedded FileDescriptorSet. Returns -1 with the error noted. */
+static int s_channel(quamo_offline *self, const char *topic, const quamo_mcap_channel *from,
+                     const ProtobufCMessageDescriptor *desc)
+{
+    int id = quamo_mcap_writer_channel_id(self->writer, topic);
+    if (id >= 0) return id;
+    uint16_t schema = 0, channel = 0;
+    quamo_err err = QUAMO_OK;
+    const char *encoding = "protobuf";
+    if (from) {
+        encoding = from->message_encoding;
+        if (from->schema)
+            err = quamo_mcap_writer_add_schema(self->writer, from->schema->name,
+                                               from->schema->encoding, from->schema->data,
+                                               from->schema->size, &schema);
+    } else if (desc) {
+        err = quamo_mcap_writer_add_schema(self->writer, desc->name, "protobuf",
+                                           quamo_descriptor_set, quamo_descriptor_set_size,
+                                           &schema);
+    }
+    if (err == QUAMO_OK)
+        err = quamo_mcap_writer_add_channel(self->writer, schema, topic, encoding, &channel);
+    if (err != QUAMO_OK) {
+        s_note_write(self, err);
+        return -1;
+    }
+    return channel;
+}
+
+quamo_err quamo_offline_write(quamo_offline *self, const char *topic,
+                              const ProtobufCMessageDescriptor *desc, int64_t log_ns,
+                              const uint8_t *data, size_t size)
+{
+    if (self->write_err != QUAMO_OK) return self->write_err;
+    int id = s_channel(self, topic, NULL, desc);
+    if (id < 0) return self->write_err;
+    quamo_header h;
+    uint32_t seq = 0;
+    uint64_t pub_ns = (uint64_t)log_ns;
+    if (quamo_msg_peek_header(data, size, &h) == QUAMO_OK) {
+        seq = (uint32_t)h.seq;
+        if (h.stamp_ns > 0) pub_ns = (uint64_t)h.stamp_ns;
+    }
+    return s_note_write(self, quamo_mcap_writer_write(self->writer, (uint16_t)id, seq,
+                                                      (uint64_t)log_ns, pub_ns, data, size));
+}
+
+quamo_err quamo_offline_write_msg(quamo_offline *self, const char *topic,
+                                  const ProtobufCMessage *msg, int64_t log_ns)
+{
+    size_t size = 0;
+    quamo_err err = quamo_msg_pack(msg, self->pack_buf, S_PACK_MAX, &size);
+    if (err != QUAMO_OK) return s_note_write(self, err);
+    return quamo_offline_write(self, topic, msg->descriptor, log_ns, self->pack_buf, size);
+}
+
+static void s_copy(quamo_offline *self, const quamo_mcap_message *m)
+{
+    if (self->write_err != QUAMO_OK) return;
+    int id = s_channel(self, m->channel->topic, m->channel, NULL);
+    if (id < 0) return;
+    if (s_note_write(self, quamo_mcap_writer_write(self->writer, (uint16_t)id, m->sequence,
+                                                   m->log_time_ns, m->publish_time_ns, m->data,
+                                                   m->size)) == QUAMO_OK)
+        self->stats.copied++;
+}
+
+quamo_err quamo_offline_run(quamo_offline *self, quamo_offline_handle_fn handle,
+                            quamo_offline_periodic_fn periodic, void *user,
+                            quamo_offline_stats *stats)
+{
+    quamo_offline_stats *st = &self->stats;
+    const int64_t period = self->opt.period_ns;
+    int64_t next = 0;
+    quamo_err last_read_err = QUAMO_OK;
+    int warned_shadow = 0;
+    for (;;) {
+        quamo_mcap_message m;
+        int r = quamo_mcap_reader_next(self->reader, &m);
+        if (r == 0) break;
+        if (r < 0) {
+            st->damaged++;
+            last_read_err = (quamo_err)r;
+            fprintf(stderr, "%s: warning: %s: %s (skipping the chunk)\n", self->opt.log_prefix,
+                    self->opt.in_path, quamo_last_error());
+            if (st->damaged > 1000000) break; /* cannot happen with a finite chunk list */
+            continue;
+        }
+        const int64_t t = m.log_time_ns > (uint64_t)INT64_MAX ? INT64_MAX : (int64_t)m.log_time_ns;
+        if (st->read++ == 0) {
+            st->first_log_ns = t;
+            next = t > INT64_MAX - period ? INT64_MAX : t + period;
+        }
+        st->last_log_ns = t;
+        int idle = 0;
+        while (periodic && t >= next) {
+            if (idle++ == QUAMO_OFFLINE_MAX_IDLE_PERIODS)
+                next += (t - next) / period * period; /* to the last boundary <= t */
+            periodic(user, next);
+            st->periodic++;
+            if (next > INT64_MAX - period) break;
+            next += period;
+        }
+        const char *topic = m.channel ? m.channel->topic : "";
+        if (!strcmp(topic, self->opt.in_topic)) {
+            st->handled++;
+            if (handle) handle(user, m.data, m.size, t);
+        } else if (s_is_own_topic(self, topic)) {
+            st->shadowed++;
+            if (!warned_shadow++)
+                fprintf(stderr, "%s: warning: %s: input topic %s is one this node writes; its "
+                                "input messages are not copied\n",
+                        self->opt.log_prefix, self->opt.in_path, topic);
+        } else if (self->opt.copy_others) {
+            s_copy(self, &m);
+        }
+        if (self->write_err != QUAMO_OK) break;
+    }
+    if (periodic && st->read > 0 && self->write_err == QUAMO_OK) {
+        periodic(user, st->last_log_ns);
+        st->periodic++;
+    }
+    quamo_err rc = self->write_err;
+    if (rc == QUAMO_OK && st->read == 0) {
+        if (st->damaged || st->recovered) {
+            self->failed = 1;
+            rc = last_read_err != QUAMO_OK ? last_read_err : QUAMO_ERR_PARSE;
+            quamo_fail(rc, "%s: damaged and no message could be read", self->opt.in_path);
+        } else {
+            fprintf(stderr, "%s: warning: %s holds no messages\n", self->opt.log_prefix,
+                    self->opt.in_path);
+        }
+    } else if (rc == QUAMO_OK && st->handled == 0) {
+        fprintf(stderr, "%s: warning: %s: no message on %s (%llu on other topics)\n",
+                self->opt.log_prefix, self->opt.in_path, self->opt.in_topic,
+                (unsigned long long)st->read);
+    }
+    if (stats) *stats = *st;
+    return rc;
+}
+
+quamo_err quamo_offline_close(quamo_offline **self_p)
+{
+    if (!self_p || !*self_p) return QUAMO_OK;
+    quamo_offline *self = *self_p;
+    quamo_err err = quamo_mcap_writer_close(&self->writer);
+    if (self->write_err != QUAMO_OK) err = self->write_err;
+    if (err == QUAMO_OK && !self->failed) {
+        if (rename(self->tmp_path, self->opt.out_path) != 0)
+            err = quamo_fail(QUAMO_ERR_IO, "%s: cannot rename %s into place", self->opt.out_path,
+                             self->tmp_path);
+    } else {
+        if (err == QUAMO_OK) err = QUAMO_ERR_PARSE;
+        remove(self->tmp_path);
+    }
+    quamo_mcap_reader_destroy(&self->reader);
+    free(self->tmp_path);
+    free(self->pack_buf);
+    free(self);
+    *self_p = NULL;
+    return err;
+}
