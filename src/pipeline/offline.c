@@ -186,8 +186,8 @@ quamo_err quamo_offline_run(quamo_offline *self, quamo_offline_handle_fn handle,
         if (r < 0) {
             st->damaged++;
             last_read_err = (quamo_err)r;
-            fprintf(stderr, "%s: warning: %s: %s (skipping the chunk)\n", self->opt.log_prefix,
-                    self->opt.in_path, quamo_last_error());
+            fprintf(stderr, "%s: warning: %s (skipping the chunk)\n", self->opt.log_prefix,
+                    quamo_last_error());
             if (st->damaged > 1000000) break; /* cannot happen with a finite chunk list */
             continue;
         }
