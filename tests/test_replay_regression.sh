@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
-# Replay regression: the committed golden input log (tests/golden/walk2.mcap, quamo-play-mocap
-# recorded by quamo-record) is filtered offline and compared, decoded, with the committed
-# expected output (tests/golden/walk2.<gains>.expected.mcap, made by tools/regen_golden.sh).
+# Replay regression: each committed golden input log (tests/golden/walk2.mcap: quamo-play-mocap,
+# 2 tracks; tests/golden/fuzz.mcap: quamo-fuzz-pose, every bad-input kind; both recorded by
+# quamo-record) is filtered offline and compared, decoded, with the committed expected output
+# (tests/golden/NAME.<gains>.expected.mcap, made by tools/regen_golden.sh with the options in
+# NAME.args).
 #
 # Tolerance: float fields within 1e-6 * max(1, |expected|) (quaternion components and a root
 # near the origin: 1e-6 absolute, i.e. about 8-16 float32 ulps). Not exact bits because another
@@ -26,43 +28,52 @@ pass=0; fail=0
 ok()  { pass=$((pass+1)); echo "ok   $*"; }
 bad() { fail=$((fail+1)); echo "FAIL $*"; }
 
-filter() { # gains out [extra args]
-  local gains=$1 out=$2; shift 2
-  "$B/quamo-filter" --in "$IN" --out "$out" --gains "$gains" "${GOLDEN_FILTER_ARGS[@]}" "$@" \
+filter_golden() { # input gains out [extra args]
+  local in=$1 gains=$2 out=$3; shift 3
+  "$B/quamo-filter" --in "$in" --out "$out" --gains "$gains" "${GOLDEN_FILTER_ARGS[@]}" "$@" \
     2>"$out.err"
 }
+filter() { filter_golden "$IN" "$@"; } # walk2, for the perturbations below
 
 [ -f "$IN" ] || { echo "FAIL golden input $IN missing"; exit 1; }
 
-for gains in fixed learned; do
-  exp="$G/walk2.$gains.expected.mcap"
-  if [ ! -f "$exp" ]; then
-    [ "$gains" = fixed ] && bad "golden expected file $exp missing"
-    [ "$gains" = learned ] && echo "skip learned gains: no $exp (no default weights when the golden files were made)"
-    continue
-  fi
-  if ! filter "$gains" "$tmp/$gains.mcap"; then
-    if [ "$gains" = learned ] && grep -q 'no default weights' "$tmp/$gains.mcap.err"; then
-      echo "skip learned gains: this build has no default weights"; continue
+for in in "$G"/*.mcap; do
+  case "$in" in *.expected.mcap) continue ;; esac
+  name=$(basename "$in" .mcap)
+  extra=()
+  [ -s "$G/$name.args" ] && read -r -a extra <"$G/$name.args"
+  for gains in fixed learned; do
+    exp="$G/$name.$gains.expected.mcap"
+    what="$name, --gains $gains${extra[*]:+ ${extra[*]}}"
+    if [ ! -f "$exp" ]; then
+      [ "$gains" = fixed ] && bad "golden expected file $exp missing (tools/regen_golden.sh makes it)"
+      [ "$gains" = learned ] && echo "skip $name, learned gains: no $(basename "$exp") (no default weights when the golden files were made)"
+      continue
     fi
-    bad "quamo-filter --gains $gains on the golden input failed: $(tail -1 "$tmp/$gains.mcap.err")"
-    continue
-  fi
-  if "$B/quamo-log-diff" "$exp" "$tmp/$gains.mcap" --tol 1e-6 >"$tmp/$gains.diff"; then
-    ok "--gains $gains: offline output equals $(basename "$exp") within 1e-6"
-    sed 's/^/     /' "$tmp/$gains.diff"
-  else
-    bad "REPLAY REGRESSION (--gains $gains): the filter's output on tests/golden/walk2.mcap changed:"
-    sed 's/^/     /' "$tmp/$gains.diff"
-    echo "     If the change is intended, run tools/regen_golden.sh, check what it prints and commit"
-    echo "     tests/golden/ with a message that says why the output moved."
-  fi
-  filter "$gains" "$tmp/$gains.again.mcap"
-  if cmp -s "$tmp/$gains.mcap" "$tmp/$gains.again.mcap"; then
-    ok "--gains $gains: two offline runs give byte-identical files ($(stat -c %s "$tmp/$gains.mcap") bytes)"
-  else
-    bad "--gains $gains: two offline runs differ (cmp: $(cmp "$tmp/$gains.mcap" "$tmp/$gains.again.mcap" 2>&1))"
-  fi
+    out="$tmp/$name.$gains.mcap"
+    if ! filter_golden "$in" "$gains" "$out" "${extra[@]}"; then
+      if [ "$gains" = learned ] && grep -q 'no default weights' "$out.err"; then
+        echo "skip $name, learned gains: this build has no default weights"; continue
+      fi
+      bad "$what: quamo-filter on the golden input failed: $(tail -1 "$out.err")"
+      continue
+    fi
+    if "$B/quamo-log-diff" "$exp" "$out" --tol 1e-6 >"$out.diff"; then
+      ok "$what: offline output equals $(basename "$exp") within 1e-6"
+      sed 's/^/     /' "$out.diff"
+    else
+      bad "REPLAY REGRESSION ($what): the filter's output on tests/golden/$name.mcap changed:"
+      sed 's/^/     /' "$out.diff"
+      echo "     If the change is intended, run tools/regen_golden.sh, check what it prints and commit"
+      echo "     tests/golden/ with a message that says why the output moved."
+    fi
+    filter_golden "$in" "$gains" "$out.again.mcap" "${extra[@]}"
+    if cmp -s "$out" "$out.again.mcap"; then
+      ok "$what: two offline runs give byte-identical files ($(stat -c %s "$out") bytes)"
+    else
+      bad "$what: two offline runs differ ($(cmp "$out" "$out.again.mcap" 2>&1))"
+    fi
+  done
 done
 
 # --- the check can fail -------------------------------------------------------------------
@@ -108,6 +119,16 @@ if [ "$rc" = 1 ] && grep -q '^DIFFERS pose/filtered: 179 vs [0-9]* messages, 0 d
   ok "a truncated expected file is caught: $(cut -c1-70 "$tmp/short.diff" | head -1)"
 else
   bad "a truncated expected file not caught (rc $rc): $(cat "$tmp/short.diff")"
+fi
+
+# 4. a changed reject path with unchanged poses: the fuzz log without its --max-payload 4096,
+# so the 5000-byte messages are random bytes (malformed) instead of oversized
+filter_golden "$G/fuzz.mcap" fixed "$tmp/fuzz_mp.mcap"
+"$B/quamo-log-diff" "$G/fuzz.fixed.expected.mcap" "$tmp/fuzz_mp.mcap" >"$tmp/fuzz_mp.diff"; rc=$?
+if [ "$rc" = 1 ] && grep -q '^DIFFERS diagnostics/filter' "$tmp/fuzz_mp.diff" && grep -q '^same    pose/filtered' "$tmp/fuzz_mp.diff"; then
+  ok "changed reject counting (poses unchanged) is caught in the diagnostics: $(grep '^DIFFERS diagnostics' "$tmp/fuzz_mp.diff" | grep -o 'first: .*' | cut -c1-110)"
+else
+  bad "changed reject counting not caught (rc $rc):"; cat "$tmp/fuzz_mp.diff"
 fi
 
 echo "$pass passed, $fail failed"
