@@ -199,8 +199,10 @@ static void test_order_copy_periodic(void)
 
     /* copy_others = 0: only the node's output */
     CHECK(s_run(in, out3, 0, 1000000000, &r, &st) == QUAMO_OK, "no-copy run");
-    CHECK(st.handled == 25 && st.copied == 0 && st.read == 25, "no-copy: read %llu copied %llu",
+    CHECK(st.handled == 25 && st.copied == 0 && st.read == 53, "no-copy: read %llu copied %llu",
           (unsigned long long)st.read, (unsigned long long)st.copied);
+    CHECK(r.n_periodic == 3 && r.periodic[0] == 11000000000ll && r.periodic[2] == 12450000000ll,
+          "no-copy: the same periodic times (the grid does not depend on what is copied)");
 }
 
 static void test_long_silence(void)

@@ -6,8 +6,8 @@
  * file order), hands every message on the input topic to the node's handler with
  * recv_ns = the message's log time, calls the node's periodic callback on a grid of
  * period_ns in log time (from the first message's log time, as the live node does from its
- * start), and once more at the end, and copies every other input topic through unchanged
- * (log time, publish time, sequence, schema) unless told not to.
+ * start; every topic counts, copied or not), and once more at the end, and copies every other
+ * input topic through unchanged (log time, publish time, sequence, schema) unless told not to.
  *
  * Determinism: nothing here reads a clock. The output writer closes chunks by size only
  * (chunk_max_age_ns = 0) and the file is written to OUT.tmp and renamed at close, so the same

@@ -53,11 +53,8 @@ quamo_offline *quamo_offline_open(const quamo_offline_options *opt)
                 quamo_mcap_reader_warning(self->reader));
     }
     self->stats.recovered = !quamo_mcap_reader_indexed(self->reader);
-    if (!opt->copy_others) {
-        const char *topics[1] = {opt->in_topic};
-        if (quamo_mcap_reader_set_filter(self->reader, 0, UINT64_MAX, topics, 1) != QUAMO_OK)
-            goto fail;
-    }
+    /* every topic is read even when none is copied: the periodic grid starts at the log's
+     * first message, so --no-copy must not move the diagnostics' times */
 
     quamo_mcap_writer_options wopt = quamo_mcap_writer_options_default();
     wopt.compression = opt->compression;
