@@ -194,13 +194,22 @@ static int s_parse_args(int argc, char **argv, s_options *o)
     if (o->offline) {
         if (!o->in_arg) return s_bad("--in", NULL, "the input MCAP file (offline mode)");
         if (!o->out_arg) return s_bad("--out", NULL, "the output MCAP file (offline mode)");
-        if (o->live_only_given)
-            return s_bad("--policy/--queue/--duration", "", "no such option offline");
+        if (o->live_only_given) {
+            fprintf(stderr, "quamo-filter: --policy, --queue and --duration are live options; "
+                            "offline the whole input log is read (see --help)\n");
+            return -1;
+        }
     } else {
-        if ((o->in_arg && o->in_topic_arg) || (o->out_arg && o->out_topic_arg))
-            return s_bad("--in/--out", "", "either --in/--out or --in-topic/--out-topic");
-        if (o->no_copy || o->compression_given)
-            return s_bad("--no-copy/--compression", "", "offline mode (--in IN.mcap --out OUT.mcap)");
+        if ((o->in_arg && o->in_topic_arg) || (o->out_arg && o->out_topic_arg)) {
+            fprintf(stderr, "quamo-filter: give a topic either as --in/--out or as "
+                            "--in-topic/--out-topic, not both (see --help)\n");
+            return -1;
+        }
+        if (o->no_copy || o->compression_given) {
+            fprintf(stderr, "quamo-filter: --no-copy and --compression are offline options "
+                            "(--in IN.mcap --out OUT.mcap without --sub/--pub)\n");
+            return -1;
+        }
         if (o->in_arg) o->in_topic = o->in_arg;
         if (o->out_arg) o->out_topic = o->out_arg;
     }
