@@ -94,6 +94,22 @@ check "truncated input (2/3): exit 0, warning, $ntr of $n_raw poses from the com
 "$B/quamo-log-diff" "$tmp/a.mcap" "$tmp/tr.mcap" --topic pose/filtered >"$tmp/tr.diff"
 check "truncated input: the recovered poses equal the full run's first $ntr ($(cut -c1-60 "$tmp/tr.diff"))" \
   grep -q "^DIFFERS pose/filtered: $n_raw vs $ntr messages, 0 differ" "$tmp/tr.diff"
+# truncated at 40 offsets across the file: never a crash; exit 1 exactly when no pose came out;
+# the poses recovered never decrease as the cut moves later
+prev=0; mono=1; crash=0; rule=1
+for k in $(seq 1 40); do
+  cut=$((size * k / 41))
+  head -c "$cut" "$IN" >"$tmp/tk.mcap"
+  "$B/quamo-filter" --in "$tmp/tk.mcap" --out "$tmp/tk_out.mcap" 2>/dev/null; rc=$?
+  [ "$rc" -gt 1 ] && crash=$((crash+1))
+  nk=0; [ "$rc" = 0 ] && nk=$(count "$tmp/tk_out.mcap" pose/filtered)
+  nk=${nk:-0}
+  [ "$rc" = 1 ] && [ -e "$tmp/tk_out.mcap" ] && rule=0
+  [ "$nk" -lt "$prev" ] && mono=0
+  prev=$nk; rm -f "$tmp/tk_out.mcap"
+done
+check "40 truncation offsets: no crash ($crash), exit 1 only with nothing read, poses non-decreasing (last $prev)" \
+  test "$crash" = 0 -a "$mono" = 1 -a "$rule" = 1
 head -c 200 "$IN" >"$tmp/tiny.mcap"
 "$B/quamo-filter" --in "$tmp/tiny.mcap" --out "$tmp/tiny_out.mcap" 2>"$tmp/tiny.err"; rc=$?
 check "input cut after 200 bytes (nothing readable): exit 1 with a reason, no output file" \
