@@ -7,6 +7,7 @@
  * the origin), relative above (gains, nanosecond-free quantities). Prints one line per topic:
  * message counts, messages that differ, the largest difference per field, the first
  * difference. Exit 0 when equal within tolerance, 1 when not, 2 on bad arguments or files. */
+#include "quamo/cli.h"
 #include "quamo/mcap.h"
 #include "quamo/msg.h"
 
@@ -16,6 +17,8 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+
+#define PROG "quamo-log-diff"
 
 #define S_MAX_TOPICS 64
 #define S_MAX_IGNORE 32
@@ -227,12 +230,6 @@ static void s_message(s_cmp *c, const char *prefix, const ProtobufCMessage *a,
     }
 }
 
-static int s_bad(const char *what, const char *arg)
-{
-    fprintf(stderr, "quamo-log-diff: %s%s%s (see --help)\n", what, arg ? " " : "", arg ? arg : "");
-    return 2;
-}
-
 /* Adds every topic of r to topics (deduplicated). */
 static int s_collect(const quamo_mcap_reader *r, const char **topics, int *n)
 {
@@ -337,29 +334,28 @@ int main(int argc, char **argv)
         } else if (!strcmp(a, "--quiet")) {
             quiet = 1;
         } else if (!strcmp(a, "--topic") || !strcmp(a, "--ignore") || !strcmp(a, "--tol")) {
-            if (!v) return s_bad(a, "needs a value");
+            if (!v) return quamo_cli_bad_value(PROG, a, NULL, "a value");
             i++;
             if (!strcmp(a, "--tol")) {
-                char *end;
-                errno = 0;
-                tol = strtod(v, &end);
-                if (errno || *end || end == v || !(tol >= 0 && tol <= 1))
-                    return s_bad("--tol: expected a number in [0, 1], got", v);
+                if (quamo_cli_parse_number(PROG, a, v, 0, 1, NULL, &tol)) return QUAMO_CLI_BAD_ARGS;
             } else if (!strcmp(a, "--topic")) {
-                if (n_topics == S_MAX_TOPICS) return s_bad("too many --topic", NULL);
+                if (n_topics == S_MAX_TOPICS)
+                    return quamo_cli_error(PROG, "too many --topic (at most %d)", S_MAX_TOPICS);
                 topics[n_topics++] = v;
             } else {
-                if (n_ignore == S_MAX_IGNORE) return s_bad("too many --ignore", NULL);
+                if (n_ignore == S_MAX_IGNORE)
+                    return quamo_cli_error(PROG, "too many --ignore (at most %d)", S_MAX_IGNORE);
                 ignore[n_ignore++] = v;
             }
         } else if (a[0] == '-') {
-            return s_bad("unknown option", a);
+            return quamo_cli_error(PROG, "unknown option %s", a);
         } else {
-            if (n_files == 2) return s_bad("expected two files, got a third:", a);
+            if (n_files == 2)
+                return quamo_cli_error(PROG, "expected two files, got a third: %s", a);
             files[n_files++] = a;
         }
     }
-    if (n_files != 2) return s_bad("expected EXPECTED.mcap ACTUAL.mcap", NULL);
+    if (n_files != 2) return quamo_cli_error(PROG, "expected EXPECTED.mcap ACTUAL.mcap");
     quamo_mcap_reader_options ro = quamo_mcap_reader_options_default();
     quamo_mcap_reader *ra = quamo_mcap_reader_open(files[0], &ro);
     if (!ra) {
