@@ -138,8 +138,11 @@ static void svg_text(FILE *f, double x, double y, const char *anchor, int size, 
             size, s);
 }
 
+/* Ground truth black, input grey, then 13 colours distinct from both and from each other. */
 static const char *const palette[] = {"#000000", "#bbbbbb", "#1f77b4", "#ff7f0e", "#2ca02c",
-                                      "#d62728", "#9467bd", "#8c564b", "#e377c2", "#17becf"};
+                                      "#d62728", "#9467bd", "#8c564b", "#e377c2", "#17becf",
+                                      "#bcbd22", "#0b3d91", "#f5a3c7", "#6b8e23", "#ffbf00"};
+#define PALETTE_METHODS ((int)QUAMO_ARRAY_LEN(palette) - 2) /* colours after truth and input */
 
 static int write_plot(const char *path, const quamo_clip *gt, const quamo_clip *noisy,
                       method_run *runs, int nruns, const quamo_metrics_result *res,
@@ -150,7 +153,7 @@ static int write_plot(const char *path, const quamo_clip *gt, const quamo_clip *
         fprintf(stderr, "quamo-eval: %s: %s\n", path, strerror(errno));
         return -1;
     }
-    const double W = 1000, H = 760, L = 70, R = 200, T1 = 50, H1 = 340, T2 = 480, H2 = 220;
+    const double W = 1080, H = 820, L = 70, R = 280, T1 = 50, H1 = 340, T2 = 480, H2 = 220;
     int n = gt->frames;
     double tmax = n > 1 ? gt->time_s[n - 1] - gt->time_s[0] : 1.0;
     if (tmax > 10.0)
@@ -183,7 +186,7 @@ static int write_plot(const char *path, const quamo_clip *gt, const quamo_clip *
     /* series: gt, noisy, then methods */
     int series = 2 + nruns;
     for (int s = 0; s < series; s++) {
-        const char *color = palette[s % (int)QUAMO_ARRAY_LEN(palette)];
+        const char *color = s < 2 ? palette[s] : palette[2 + (s - 2) % PALETTE_METHODS];
         const char *name = s == 0 ? "ground truth" : s == 1 ? "noisy input" : runs[s - 2].m->name;
         if (s >= 2 && (strcmp(name, "raw") == 0 || !runs[s - 2].plot))
             continue; /* raw = the noisy input, drawn already */
@@ -226,7 +229,7 @@ static int write_plot(const char *path, const quamo_clip *gt, const quamo_clip *
                 v = 0;
             double h = H2 * v / vmax, x = x0 + i * bw;
             fprintf(f, "<rect x='%.1f' y='%.1f' width='%.1f' height='%.1f' fill='%s'/>\n", x + 2,
-                    T2 + H2 - h, bw - 4, h, palette[(i + 2) % (int)QUAMO_ARRAY_LEN(palette)]);
+                    T2 + H2 - h, bw - 4, h, palette[2 + i % PALETTE_METHODS]);
             snprintf(buf, sizeof buf, "%.1f", v);
             svg_text(f, x + bw / 2, T2 + H2 - h - 3, "middle", 10, buf);
             fprintf(f, "<text transform='translate(%.1f,%.1f) rotate(35)' font-size='10'>%s</text>\n",
