@@ -10,6 +10,7 @@
 #include "quamo/baselines.h"
 #include "quamo/filter.h"
 #include "quamo/gains.h"
+#include "quamo/methods.h"
 #include "quamo/quat.h"
 
 #define SEQ 1024
@@ -30,7 +31,9 @@ static void usage(FILE *f)
             "  --methods L   comma list of: quamo, quamo-euler-integration, quamo-euler-angles,\n"
             "                quamo-noaccel, oneeuro, slerp-ema (default: all)\n"
             "  --gains G     KP,KD,KA for every joint group instead of the defaults, e.g.\n"
-            "                1000,30,600 (one sub-step at 25 Hz; the defaults take two)\n"
+            "                1000,30,600 (one sub-step at 25 Hz; the defaults take two), or\n"
+            "                'tuned': quamo-fixed's gains of the evaluation (tuned_defaults.c;\n"
+            "                at 25 Hz 10 of the 24 joints take two sub-steps)\n"
             "  --help        this text\n"
             "\n"
             "quamo uses the committed default fixed gains (gains.h) and the default config.\n");
@@ -85,11 +88,13 @@ static const char *const s_names[M_COUNT] = {"quamo", "quamo-euler-integration",
                                              "slerp-ema"};
 
 static double s_gains[3] = {-1.0, -1.0, -1.0}; /* --gains, or < 0: the defaults */
+static int s_tuned;                              /* --gains tuned: quamo-fixed's gains */
 
 static void run(method m, const quamo_pose *seq, double dt, long frames, double *samples)
 {
     quamo_gain_groups gg;
     quamo_gain_groups_default(&gg);
+    if (s_tuned) gg = quamo_tuned.fixed;
     if (s_gains[0] >= 0.0)
         for (int g = 0; g < QUAMO_GAIN_GROUPS_JOINT; g++)
             quamo_gain_group_set(&gg, g, s_gains[0], s_gains[1], s_gains[2], 0.0);
@@ -157,6 +162,11 @@ int main(int argc, char **argv)
             }
         } else if (!strcmp(a, "--gains") && i + 1 < argc) {
             char tail;
+            if (!strcmp(argv[i + 1], "tuned")) {
+                s_tuned = 1;
+                i++;
+                continue;
+            }
             if (sscanf(argv[++i], "%lf,%lf,%lf%c", &s_gains[0], &s_gains[1], &s_gains[2],
                        &tail) != 3 ||
                 !(s_gains[0] >= 0 && s_gains[0] <= QUAMO_FILTER_KP_MAX) ||
@@ -209,6 +219,9 @@ int main(int argc, char **argv)
         printf("gains: kp %g kd %g ka %g on every joint group (%d sub-step(s) per frame)\n",
                s_gains[0], s_gains[1], s_gains[2],
                (int)ceil((1.0 / rate) / quamo_filter_stable_dt(s_gains[0], s_gains[1]) - 1e-12));
+    else if (s_tuned)
+        printf("gains: quamo-fixed's tuned gains (src/eval/tuned_defaults.c), as the evaluation "
+               "uses them\n");
     else
         printf("gains: the committed defaults (gains.c)\n");
     printf("timer overhead: median %.3f us (included below)\n\n", samples[frames / 2]);

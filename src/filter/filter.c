@@ -125,53 +125,6 @@ int quamo_gains_check(const quamo_gains *g)
     return 0;
 }
 
-/* d = vec(std(a ⊗ b*)) for unit a, b: the imaginary part of the shorter of ±(a ⊗ b*). */
-static inline void s_vec_std_mul_conj(const double a[4], const double b[4], double d[3])
-{
-    double w = a[0] * b[0] + a[1] * b[1] + a[2] * b[2] + a[3] * b[3];
-    double x = -a[0] * b[1] + a[1] * b[0] - a[2] * b[3] + a[3] * b[2];
-    double y = -a[0] * b[2] + a[1] * b[3] + a[2] * b[0] - a[3] * b[1];
-    double z = -a[0] * b[3] - a[1] * b[2] + a[2] * b[1] + a[3] * b[0];
-    double s = w < 0.0 ? -1.0 : 1.0;
-    d[0] = s * x;
-    d[1] = s * y;
-    d[2] = s * z;
-}
-
-/* q ← p ⊗ q. */
-static inline void s_premul(const double p[4], double q[4])
-{
-    double w = p[0] * q[0] - p[1] * q[1] - p[2] * q[2] - p[3] * q[3];
-    double x = p[0] * q[1] + p[1] * q[0] + p[2] * q[3] - p[3] * q[2];
-    double y = p[0] * q[2] - p[1] * q[3] + p[2] * q[0] + p[3] * q[1];
-    double z = p[0] * q[3] + p[1] * q[2] - p[2] * q[1] + p[3] * q[0];
-    q[0] = w;
-    q[1] = x;
-    q[2] = y;
-    q[3] = z;
-}
-
-/* p = exp((0, v)) exactly: a degree-8 polynomial (error < 3e-20) below |v| = 0.2, trig above. */
-static inline void s_exp(const double v[3], double p[4])
-{
-    double t2 = v[0] * v[0] + v[1] * v[1] + v[2] * v[2];
-    double c, s;
-    if (t2 < 0.04) {
-        /* Estrin's scheme: shorter dependency chains than Horner */
-        double t4 = t2 * t2;
-        c = (1.0 - t2 * 0.5) + t4 * ((1.0 / 24 - t2 * (1.0 / 720)) + t4 * (1.0 / 40320));
-        s = (1.0 - t2 * (1.0 / 6)) + t4 * ((1.0 / 120 - t2 * (1.0 / 5040)) + t4 * (1.0 / 362880));
-    } else {
-        double t = sqrt(t2);
-        c = cos(t);
-        s = sin(t) / t;
-    }
-    p[0] = c;
-    p[1] = s * v[0];
-    p[2] = s * v[1];
-    p[3] = s * v[2];
-}
-
 /* The least n >= n_min such that h = dt/n satisfies (h/margin)² K + 2 (h/margin) kd <= 4, the
  * margin-scaled Jury bound of the semi-implicit PD loop with stiffness K; g1 = dt/margin.
  * Bounded: for the accepted gains and dt <= QUAMO_FILTER_MAX_DT_S, n <= 41. */
@@ -276,114 +229,52 @@ static inline int s_gate(quamo_filter_state *st, int j, const double e[3], doubl
     return !(release_s > 0.0) || st->gated_s[j] <= release_s * (1.0 + 1e-9);
 }
 
-/* One joint's per-frame constants of the sub-step recursion ω ← d ⊙ ω + p ⊙ e + c. */
+/* ---- the quaternion step: several joints per vector (src/filter/filter_step.inc) ---- */
+/* The frame's working set, component-major: x[c][j] is component c of joint j. */
 typedef struct {
-    double p[3], d[3], c[3], e0[3], hh;
-    int n;
-} s_joint_plan;
+    double q[4][QUAMO_SMPL_JOINTS], w[3][QUAMO_SMPL_JOINTS], a[4][QUAMO_SMPL_JOINTS];
+    double e0[3][QUAMO_SMPL_JOINTS], d1[3][QUAMO_SMPL_JOINTS], d0[3][QUAMO_SMPL_JOINTS];
+    /* per joint, the recursion ω ← d ⊙ ω + p ⊙ e + c over n sub-steps of h = 2 hh */
+    double p[3][QUAMO_SMPL_JOINTS], d[3][QUAMO_SMPL_JOINTS], c[3][QUAMO_SMPL_JOINTS];
+    double hh[QUAMO_SMPL_JOINTS], n[QUAMO_SMPL_JOINTS];
+} s_soa;
 
-/* One sub-step of joint q, w toward qh; e is the error at q when given (the first sub-step). */
-static inline void s_substep(const s_joint_plan *jp, const double qh[4], double q[4],
-                             double w[3], const double *e_given, int euler)
-{
-    const double a0 = qh[0], a1 = qh[1], a2 = qh[2], a3 = qh[3];
-    double q0 = q[0], q1 = q[1], q2 = q[2], q3 = q[3];
-    double e0, e1, e2;
-    if (e_given) {
-        e0 = e_given[0];
-        e1 = e_given[1];
-        e2 = e_given[2];
-    } else {
-        /* e = vec(std(q̂ ⊗ q*)) */
-        double ew = a0 * q0 + a1 * q1 + a2 * q2 + a3 * q3;
-        double sg = ew < 0.0 ? -1.0 : 1.0;
-        e0 = sg * (-a0 * q1 + a1 * q0 - a2 * q3 + a3 * q2);
-        e1 = sg * (-a0 * q2 + a1 * q3 + a2 * q0 - a3 * q1);
-        e2 = sg * (-a0 * q3 - a1 * q2 + a2 * q1 + a3 * q0);
-    }
-    /* ω ← ω + (κP e − κD ω + c) h, written as d ω + p e + c h */
-    double w0 = jp->d[0] * w[0] + jp->p[0] * e0 + jp->c[0];
-    double w1 = jp->d[1] * w[1] + jp->p[1] * e1 + jp->c[1];
-    double w2 = jp->d[2] * w[2] + jp->p[2] * e2 + jp->c[2];
-    double n2 = w0 * w0 + w1 * w1 + w2 * w2;
-    if (n2 > QUAMO_FILTER_OMEGA_MAX * QUAMO_FILTER_OMEGA_MAX) {
-        double sc = QUAMO_FILTER_OMEGA_MAX / sqrt(n2);
-        w0 *= sc;
-        w1 *= sc;
-        w2 *= sc;
-    }
-    double v[3] = {jp->hh * w0, jp->hh * w1, jp->hh * w2}, r[4];
-    if (euler) {
-        /* q + h·½(0,ω)⊗q = (1, v) ⊗ q, normalized below */
-        r[0] = 1.0;
-        r[1] = v[0];
-        r[2] = v[1];
-        r[3] = v[2];
-    } else {
-        s_exp(v, r);
-    }
-    double nq0 = r[0] * q0 - r[1] * q1 - r[2] * q2 - r[3] * q3;
-    double nq1 = r[0] * q1 + r[1] * q0 + r[2] * q3 - r[3] * q2;
-    double nq2 = r[0] * q2 - r[1] * q3 + r[2] * q0 + r[3] * q1;
-    double nq3 = r[0] * q3 + r[1] * q2 - r[2] * q1 + r[3] * q0;
-    if (euler) {
-        double inv = 1.0 / sqrt(nq0 * nq0 + nq1 * nq1 + nq2 * nq2 + nq3 * nq3);
-        nq0 *= inv;
-        nq1 *= inv;
-        nq2 *= inv;
-        nq3 *= inv;
-    }
-    q[0] = nq0;
-    q[1] = nq1;
-    q[2] = nq2;
-    q[3] = nq3;
-    w[0] = w0;
-    w[1] = w1;
-    w[2] = w2;
-}
+_Static_assert(QUAMO_SMPL_JOINTS % 4 == 0, "joints go in groups of four (and of two)");
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wpsabi" /* vectors only passed between always-inlined helpers */
+#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
+#define S_X86_DISPATCH 1
+/* AVX2: four joints per instruction (no FMA, so the same roundings as the baseline). */
+#define S_W 4
+#define S_N(x) x##_avx2
+#define S_TARGET __attribute__((target("avx2")))
+#include "filter_step.inc"
+#undef S_W
+#undef S_N
+#undef S_TARGET
+#endif
+/* The baseline (SSE2 on x86-64): two joints per instruction. */
+#define S_W 2
+#define S_N(x) x##_base
+#define S_TARGET
+#include "filter_step.inc"
+#undef S_W
+#undef S_N
+#undef S_TARGET
+#pragma GCC diagnostic pop
 
+/* Picks the widest variant the CPU runs; all give identical results. */
 static void s_step_quat(quamo_filter_state *st, double refn[QUAMO_SMPL_JOINTS][4],
                         const quamo_gains *g, double dt, const quamo_filter_config *cfg,
                         int n_min, int have_accel, s_accel_weights aw)
 {
-    const int euler = cfg->integrator == QUAMO_INTEGRATE_EULER;
-    const double gate = cfg->gate, g1 = dt / QUAMO_FILTER_DT_MARGIN;
-    s_joint_plan plan[QUAMO_SMPL_JOINTS];
-    int n_max = 1;
-    /* phase 1, per joint: error, gate, feed-forward, sub-step count */
-    for (int j = 0; j < QUAMO_SMPL_JOINTS; j++) {
-        s_joint_plan *jp = &plan[j];
-        const double *qh = refn[j];
-        s_vec_std_mul_conj(qh, st->q[j], jp->e0);
-        int gated = s_gate(st, j, jp->e0, gate, cfg->gate_release_s, dt);
-        /* constant part of ω̇ over the frame: b + κA ⊙ â */
-        double c[3] = {0.0, 0.0, 0.0};
-        if (cfg->use_bias)
-            for (int i = 0; i < 3; i++) c[i] = g->bias[j][i];
-        if (have_accel && !gated) {
-            double d1[3], d0[3];
-            s_vec_std_mul_conj(qh, st->ref_prev[j], d1);
-            s_vec_std_mul_conj(st->ref_prev[j], st->ref_prev2[j], d0);
-            for (int i = 0; i < 3; i++) c[i] += g->ka[j][i] * (d1[i] * aw.w_t - d0[i] * aw.w_p);
-        }
-        const double *kp = g->kp[j], *kd = g->kd[j];
-        int n = s_substeps(g1, 0.5 * s_max3(kp), s_max3(kd), n_min);
-        const double h = dt / n, ge = gated ? 0.0 : 1.0; /* the gate zeroes the error term */
-        for (int i = 0; i < 3; i++) {
-            jp->p[i] = ge * kp[i] * h;
-            jp->d[i] = 1.0 - kd[i] * h;
-            jp->c[i] = c[i] * h;
-        }
-        jp->hh = 0.5 * h;
-        jp->n = n;
-        if (n > n_max) n_max = n;
+#if defined(S_X86_DISPATCH) && !defined(QUAMO_FILTER_BASELINE_ONLY)
+    if (__builtin_cpu_supports("avx2")) {
+        s_step_quat_avx2(st, refn, g, dt, cfg, n_min, have_accel, aw);
+        return;
     }
-    /* phase 2: sub-steps, all joints in each pass (independent: the CPU overlaps them) */
-    for (int j = 0; j < QUAMO_SMPL_JOINTS; j++)
-        s_substep(&plan[j], refn[j], st->q[j], st->omega[j], plan[j].e0, euler);
-    for (int k = 1; k < n_max; k++)
-        for (int j = 0; j < QUAMO_SMPL_JOINTS; j++)
-            if (k < plan[j].n) s_substep(&plan[j], refn[j], st->q[j], st->omega[j], NULL, euler);
+#endif
+    s_step_quat_base(st, refn, g, dt, cfg, n_min, have_accel, aw);
 }
 
 /* Ablation: state x (Euler angles, QUAMO_FILTER_EULER_ORDER) and rates ẋ per joint; the PD
