@@ -188,6 +188,51 @@ static void test_policies(void)
     quamo_pub_destroy(&pub);
 }
 
+/* A QUEUE topic's ring keeps FIFO order and counts drops exactly whatever slot it stands at when
+ * it empties (an emptied ring restarts at slot 0) and when a burst then overflows it. */
+static void test_queue_ring(void)
+{
+    quamo_pub *pub = quamo_pub_new("@inproc://test-queue-ring");
+    quamo_sub *sub = quamo_sub_new("inproc://test-queue-ring");
+    quamo_topic_opts q;
+    quamo_topic_opts_default(&q);
+    q.queue_max = 4;
+    CHECK(quamo_sub_subscribe(sub, "sync", NULL) == QUAMO_OK, "sync");
+    CHECK(quamo_sub_subscribe(sub, "pose/q", &q) == QUAMO_OK, "queue of 4");
+    CHECK(sync_pair(pub, sub) == 0, "sync");
+    const quamo_topic_stats *st = quamo_sub_stats(sub, "pose/q");
+    uint64_t seq = 0, dropped = 0;
+    int order_ok = 1, count_ok = 1;
+    quamo_sub_msg m;
+    /* rounds: send a burst of b, take k (k <= b), then drain the rest; b > 4 overflows */
+    static const int burst[] = {1, 3, 2, 5, 1, 7, 4, 6, 2, 9};
+    static const int take[] = {1, 1, 2, 0, 1, 3, 4, 1, 1, 2};
+    for (int r = 0; r < 10; r++) {
+        uint64_t first = seq;
+        for (int i = 0; i < burst[r]; i++) send_pose(pub, "pose/q", "p", 0, seq++);
+        usleep(20000);
+        int kept = burst[r] < 4 ? burst[r] : 4;
+        dropped += (uint64_t)(burst[r] - kept);
+        uint64_t expect = first + (uint64_t)(burst[r] - kept); /* the newest 4 remain */
+        int got = 0;
+        for (int i = 0; i < take[r] && quamo_sub_recv(sub, 1000, &m) == QUAMO_OK; i++, got++)
+            if (m.header.seq != expect++) order_ok = 0;
+        while (quamo_sub_recv(sub, 20, &m) == QUAMO_OK) {
+            if (m.header.seq != expect++) order_ok = 0;
+            got++;
+        }
+        if (got != kept) count_ok = 0;
+    }
+    CHECK(order_ok, "queue delivered in order after emptying at every ring position");
+    CHECK(count_ok, "queue delivered the newest 4 of each burst");
+    CHECK(st->dropped == dropped && st->delivered == st->received - dropped,
+          "drops counted: %llu (expected %llu), delivered %llu of %llu",
+          (unsigned long long)st->dropped, (unsigned long long)dropped,
+          (unsigned long long)st->delivered, (unsigned long long)st->received);
+    quamo_sub_destroy(&sub);
+    quamo_pub_destroy(&pub);
+}
+
 static void test_seq(void)
 {
     quamo_pub *pub = quamo_pub_new("@inproc://test-seq");
@@ -478,6 +523,7 @@ int main(void)
 {
     test_transports();
     test_policies();
+    test_queue_ring();
     test_seq();
     test_bad_frames();
     test_all_topics_and_forwarder();

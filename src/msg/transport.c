@@ -801,8 +801,12 @@ static int s_deliver(quamo_sub *self, quamo_sub_msg *out)
     zmq_msg_close(&best->payload);
     best->pending = 0;
     best_ts->count--;
+    /* An emptied queue restarts at slot 0: a paced stream (each message delivered before the
+     * next arrives) then reuses one warm slot instead of walking the whole ring (queue_max
+     * slots of ~1 KB: a cold slot, and a first-touch page fault every few frames until it
+     * wrapped, cost ~20 us in 1 of 4 frames at 60 Hz). FIFO order and drops are unchanged. */
     if (best_ts->opts.policy == QUAMO_POLICY_QUEUE)
-        best_ts->head = (best_ts->head + 1) % best_ts->cap;
+        best_ts->head = best_ts->count ? (best_ts->head + 1) % best_ts->cap : 0;
     best_ts->stats.delivered++;
     out->topic = self->cur_topic;
     out->data = zmq_msg_data(&self->cur_payload);
