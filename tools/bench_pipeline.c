@@ -105,6 +105,8 @@ typedef struct {
     uint8_t buf[QUAMO_POSE_MSG_MAX_BYTES];
     quamo_arena *arena;
     uint64_t seq[8];
+    uint64_t seq_floor[8]; /* per track: answers to frames sent before the phase began */
+    uint64_t stale;        /* such answers seen (and not counted) in this phase */
     quamo_synth_stream synth; /* one motion for every phase: its time only moves forward */
     double synth_t;
     int64_t last_stamp[2][8]; /* per path and track: each frame advances by one period */
@@ -122,6 +124,12 @@ static void s_drain(s_bench *b, int timeout_ms)
             continue;
         const quamo_header *h = &in.header;
         if (h->n_trace < 1) continue;
+        if (h->track_id < 8 && h->seq < b->seq_floor[h->track_id]) {
+            /* a late answer of an earlier phase (e.g. the warm-up): counting it would put the
+             * phase one frame ahead, so each later answer would only be read at the next tick */
+            b->stale++;
+            continue;
+        }
         b->last_recv = m.recv_ns;
         if (!strcmp(m.topic, "pose/filtered")) {
             b->got_filter++;
@@ -166,6 +174,8 @@ static void s_reset(s_bench *b)
     quamo_latency_reset(b->hop_out);
     b->got_filter = b->got_fwd = 0;
     b->first_send = b->last_recv = 0;
+    memcpy(b->seq_floor, b->seq, sizeof b->seq_floor);
+    b->stale = 0;
 }
 
 static void s_print_lat(const char *what, quamo_latency *l)
@@ -477,6 +487,9 @@ int main(int argc, char **argv)
                pw ? (double)pf / (double)pw : NAN);
         printf("  frames lost: filter %ld of %ld, forwarder %ld of %ld\n",
                sf - (long)b->got_filter, sf, sw - (long)got_w, sw);
+        if (b->stale)
+            printf("  (%llu late answers to earlier frames ignored)\n",
+                   (unsigned long long)b->stale);
     }
 
     const int track_counts[2] = {1, 8};
