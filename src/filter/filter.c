@@ -240,8 +240,10 @@ typedef struct {
 } s_soa;
 
 _Static_assert(QUAMO_SMPL_JOINTS % 4 == 0, "joints go in groups of four (and of two)");
+#if defined(__GNUC__) && !defined(__clang__)
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wpsabi" /* vectors only passed between always-inlined helpers */
+#endif
 #if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
 #define S_X86_DISPATCH 1
 /* AVX2: four joints per instruction (no FMA, so the same roundings as the baseline). */
@@ -261,7 +263,9 @@ _Static_assert(QUAMO_SMPL_JOINTS % 4 == 0, "joints go in groups of four (and of 
 #undef S_W
 #undef S_N
 #undef S_TARGET
+#if defined(__GNUC__) && !defined(__clang__)
 #pragma GCC diagnostic pop
+#endif
 
 /* Picks the widest variant the CPU runs; all give identical results. */
 static void s_step_quat(quamo_filter_state *st, double refn[QUAMO_SMPL_JOINTS][4],
