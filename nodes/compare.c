@@ -4,6 +4,7 @@
  * output is bit-identical; reports the filter's last diagnostics counters. */
 #include "quamo/cli.h"
 #include "quamo/gains.h"
+#include "quamo/learn.h"
 #include "quamo/msg.h"
 #include "quamo/pipeline.h"
 #include "quamo/tracks.h"
@@ -37,7 +38,7 @@ static const char *s_usage =
     "                     and count live frames that differ in any bit (tracks whose first raw\n"
     "                     frame seen here is not seq 0 are skipped: joined after their start)\n"
     "  --gap-timeout S    the filter's --gap-timeout, for --check-offline (default 0.5)\n"
-    "  --gains G          the filter's --gains, for --check-offline (default fixed)\n"
+    "  --gains G          the filter's --gains, for --check-offline (default learned)\n"
     "  --json FILE        write the summary as one JSON object to FILE\n"
     "  --help             this text\n";
 
@@ -55,7 +56,7 @@ static int s_parse_args(int argc, char **argv, s_options *o)
 {
     *o = (s_options){.raw = "pose/raw", .filtered = "pose/filtered", .truth = "pose/truth",
                      .diag = "diagnostics/filter", .period = 1, .gap_timeout = 0.5,
-                     .gains = "fixed"};
+                     .gains = "learned"};
     for (int i = 1; i < argc; i++) {
         const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
         if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
@@ -156,6 +157,8 @@ typedef struct {
     /* offline check */
     quamo_tracks *tracks;
     quamo_gains gains;
+    quamo_learn_model *model;   /* --gains learned */
+    quamo_learn_runner *runner;
     s_pair pairs[S_RING];
     size_t pair_next;
     uint64_t compared, mismatched, unpaired_live, offline_rejected, offline_skipped;
@@ -470,11 +473,22 @@ int main(int argc, char **argv)
         quamo_tracks_config_default(&cfg);
         cfg.gap_timeout_s = c->opt.gap_timeout;
         cfg.log_prefix = "quamo-compare (offline filter)";
-        if (quamo_pipeline_gains(c->opt.gains, &c->gains) != 0) {
+        int learned = !strcmp(c->opt.gains, "learned");
+        if (quamo_pipeline_gains(learned ? "fixed" : c->opt.gains, &c->gains) != 0) {
             fprintf(stderr, "quamo-compare: --gains %s: %s\n", c->opt.gains, quamo_last_error());
             goto done;
         }
-        c->tracks = quamo_tracks_new(&cfg, quamo_tracks_fixed_gains, &c->gains);
+        if (learned) { /* the same provider quamo-filter --gains learned uses */
+            c->model = quamo_learn_model_load_default();
+            c->runner = c->model ? quamo_learn_runner_new(c->model, 1) : NULL;
+            if (!c->runner) {
+                fprintf(stderr, "quamo-compare: --gains learned: %s\n", quamo_last_error());
+                goto done;
+            }
+            c->tracks = quamo_tracks_new(&cfg, quamo_learn_tracks_gains, c->runner);
+        } else {
+            c->tracks = quamo_tracks_new(&cfg, quamo_tracks_fixed_gains, &c->gains);
+        }
         if (!c->tracks) {
             fprintf(stderr, "quamo-compare: %s\n", quamo_last_error());
             goto done;
@@ -529,6 +543,8 @@ int main(int argc, char **argv)
     if (c->opt.json && s_write_json(c, c->opt.json) != 0) rc = 1;
 done:
     quamo_tracks_destroy(&c->tracks);
+    quamo_learn_runner_destroy(&c->runner);
+    quamo_learn_model_destroy(&c->model);
     quamo_sub_destroy(&c->sub);
     quamo_arena_destroy(&c->arena);
     quamo_transport_shutdown();

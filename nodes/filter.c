@@ -41,10 +41,10 @@ static const char *s_usage =
     "  --no-copy            offline: do not copy the other input topics\n"
     "  --compression C      offline: output chunks none|lz4|zstd (default lz4)\n"
     "  --name NAME          node name for trace hops and topics (default filter)\n"
-    "  --gains G            gain source: 'fixed' (default) the tuned per-joint-group gains\n"
-    "                       quamo-eval reports as quamo-fixed, 'untuned' the plain table of\n"
-    "                       src/filter/gains.c, 'learned' QuaMo's ControlNet per frame\n"
-    "                       (docs/learn.md)\n"
+    "  --gains G            gain source: 'learned' (default) QuaMo's ControlNet per frame with\n"
+    "                       the shipped weights (docs/learn.md), 'fixed' the tuned\n"
+    "                       per-joint-group gains quamo-eval reports as quamo-fixed,\n"
+    "                       'untuned' the plain table of src/filter/gains.c\n"
     "  --weights FILE       weights for --gains learned (default: the shipped ones)\n"
     "  --gap-timeout S      a track silent longer than S seconds restarts (default 0.5, at\n"
     "                       most 1: the filter's longest step)\n"
@@ -120,7 +120,7 @@ static int s_parse_whole(const char *opt, const char *val, double lo, double hi,
 static int s_parse_args(int argc, char **argv, s_options *o)
 {
     *o = (s_options){.in_topic = "pose/raw", .out_topic = "pose/filtered", .name = "filter",
-                     .gains = "fixed", .gap_timeout = 0.5, .max_future = 2, .max_age = 10,
+                     .gains = "learned", .gap_timeout = 0.5, .max_future = 2, .max_age = 10,
                      .period = 1, .tracks = 64, .queue = 1000, .max_payload = 65536,
                      .compression = QUAMO_MCAP_COMPRESSION_LZ4};
     for (int i = 1; i < argc; i++) {

@@ -439,7 +439,7 @@ int main(int argc, char **argv)
     {
         char *fargv[] = {(char *)filter_exe, "--sub", s_fin, "--pub", u_fout, "--queue",
                          "1000", "--max-age", "0", "--max-future", "0", "--gap-timeout", "1",
-                         "--duration", "3600", NULL};
+                         "--duration", "3600", "--gains", "fixed", NULL};
         char *wargv[] = {self, "--forwarder", "--sub", s_win, "--pub", u_wout, NULL};
         fpid = s_spawn(fargv);
         wpid = s_spawn(wargv);
