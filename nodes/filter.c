@@ -624,7 +624,8 @@ static void s_publish_periodic(s_node *n, int64_t now)
 static int s_write_summary(const s_node *n, const char *path)
 {
     char tmp[4096];
-    snprintf(tmp, sizeof tmp, "%s.tmp", path);
+    const int in_place = quamo_path_write_in_place(path); /* e.g. /dev/stdout: no rename */
+    snprintf(tmp, sizeof tmp, in_place ? "%s" : "%s.tmp", path);
     FILE *f = fopen(tmp, "w");
     if (!f) {
         fprintf(stderr, "quamo-filter: --summary %s: cannot write: %s\n", tmp, strerror(errno));
@@ -639,7 +640,7 @@ static int s_write_summary(const s_node *n, const char *path)
     for (int i = 0; i < QUAMO_TRACK_EVENT_COUNT + S_TRANSPORT_EVENTS; i++)
         fprintf(f, ",\"%s\":%llu", s_event_value_name(i), (unsigned long long)values[i]);
     fprintf(f, "}\n");
-    if (fclose(f) != 0 || rename(tmp, path) != 0) {
+    if (fclose(f) != 0 || (!in_place && rename(tmp, path) != 0)) {
         fprintf(stderr, "quamo-filter: --summary %s: %s\n", path, strerror(errno));
         return -1;
     }

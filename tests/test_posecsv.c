@@ -8,6 +8,8 @@
 #include "quamo/quat.h"
 
 #include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
 
 static quamo_clip *s_spin_clip(int frames, double rate, double w_rad_s)
 {
@@ -86,6 +88,27 @@ static void s_bad(const char *file, const char *text, const char *expect)
     CHECK(strstr(quamo_last_error(), expect) != NULL, "%s: '%s' lacks '%s'", file,
           quamo_last_error(), expect);
     printf("  %-14s -> %s\n", file, quamo_last_error());
+    quamo_clip_destroy(&c);
+}
+
+/* Writing through a symlink (or to a device like /dev/stdout) must write the target, not
+ * rename a temp file over the link: `quamo-convert in.bvh /dev/stdout` as root used to replace
+ * /dev/stdout with a regular file. */
+static void test_write_through_symlink(void)
+{
+    quamo_clip *c = s_spin_clip(20, 30.0, 1.0);
+    const char *target = synth_path("target.csv"), *link = synth_path("link.csv");
+    FILE *f = fopen(target, "w");
+    CHECK(f != NULL, "create %s", target);
+    if (f) fclose(f);
+    CHECK(symlink(target, link) == 0, "symlink %s", link);
+    CHECK(quamo_posecsv_write(c, link) == QUAMO_OK, "%s", quamo_last_error());
+    struct stat st;
+    CHECK(lstat(link, &st) == 0 && S_ISLNK(st.st_mode), "the symlink was replaced by a file");
+    quamo_clip *r = quamo_mocap_load(target);
+    CHECK(r && r->frames == 20, "target not written through the link: %s", quamo_last_error());
+    CHECK(access(synth_path("link.csv.tmp"), F_OK) != 0, "temp file left behind");
+    quamo_clip_destroy(&r);
     quamo_clip_destroy(&c);
 }
 
@@ -212,6 +235,7 @@ static void test_real_resample(void)
 int main(void)
 {
     test_round_trip();
+    test_write_through_symlink();
     test_irregular_and_errors();
     test_fuzz();
     test_resample();

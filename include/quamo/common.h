@@ -49,6 +49,11 @@ const char *quamo_version(void);
  * QUAMO_DATA environment variable when set. The path may not exist: check before use. */
 const char *quamo_default_data_dir(void);
 
+/* 1 when path exists and is not a regular file (a device such as /dev/stdout or /dev/null, a
+ * FIFO, a symlink), else 0. Writers that go through "path.tmp" + rename() must write such a
+ * path in place instead: renaming over it would replace the device or link itself. */
+int quamo_path_write_in_place(const char *path);
+
 #define QUAMO_ARRAY_LEN(a) (sizeof(a) / sizeof((a)[0]))
 
 #endif

@@ -4,6 +4,7 @@
 #include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
+#include <sys/stat.h>
 
 #ifndef QUAMO_VERSION
 #define QUAMO_VERSION "0.0.0"
@@ -63,4 +64,10 @@ const char *quamo_default_data_dir(void)
 #else
     return "../shared/data";
 #endif
+}
+
+int quamo_path_write_in_place(const char *path)
+{
+    struct stat st;
+    return path && lstat(path, &st) == 0 && !S_ISREG(st.st_mode);
 }

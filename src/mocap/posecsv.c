@@ -178,7 +178,8 @@ quamo_err quamo_posecsv_write(const quamo_clip *clip, const char *path)
     size_t len = strlen(path) + 5;
     char *tmp = malloc(len);
     if (!tmp) return quamo_fail(QUAMO_ERR_NOMEM, "%s: out of memory", path);
-    snprintf(tmp, len, "%s.tmp", path);
+    const int in_place = quamo_path_write_in_place(path); /* e.g. /dev/stdout: no rename */
+    snprintf(tmp, len, in_place ? "%s" : "%s.tmp", path);
     FILE *f = fopen(tmp, "w");
     if (!f) {
         quamo_err e = quamo_fail(QUAMO_ERR_IO, "%s: cannot create: %s", tmp, strerror(errno));
@@ -202,9 +203,9 @@ quamo_err quamo_posecsv_write(const quamo_clip *clip, const char *path)
     }
     int bad = ferror(f);
     if (fclose(f) != 0) bad = 1;
-    if (bad || rename(tmp, path) != 0) {
+    if (bad || (!in_place && rename(tmp, path) != 0)) {
         quamo_err e = quamo_fail(QUAMO_ERR_IO, "%s: write failed: %s", path, strerror(errno));
-        remove(tmp);
+        if (!in_place) remove(tmp);
         free(tmp);
         return e;
     }

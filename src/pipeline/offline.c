@@ -12,6 +12,7 @@ struct quamo_offline {
     quamo_mcap_reader *reader;
     quamo_mcap_writer *writer;
     char *tmp_path;
+    int in_place; /* out_path is a device/FIFO/link: written directly, never renamed over */
     uint8_t *pack_buf;
     quamo_err write_err; /* first write error */
     int failed;          /* run found nothing readable */
@@ -43,7 +44,8 @@ quamo_offline *quamo_offline_open(const quamo_offline_options *opt)
     self->tmp_path = malloc(n);
     self->pack_buf = malloc(S_PACK_MAX);
     if (!self->tmp_path || !self->pack_buf) goto fail_nomem;
-    snprintf(self->tmp_path, n, "%s.tmp", opt->out_path);
+    self->in_place = quamo_path_write_in_place(opt->out_path); /* e.g. /dev/stdout */
+    snprintf(self->tmp_path, n, self->in_place ? "%s" : "%s.tmp", opt->out_path);
 
     quamo_mcap_reader_options ropt = quamo_mcap_reader_options_default();
     self->reader = quamo_mcap_reader_open(opt->in_path, &ropt);
@@ -248,12 +250,12 @@ quamo_err quamo_offline_close(quamo_offline **self_p)
     quamo_err err = quamo_mcap_writer_close(&self->writer);
     if (self->write_err != QUAMO_OK) err = self->write_err;
     if (err == QUAMO_OK && !self->failed) {
-        if (rename(self->tmp_path, self->opt.out_path) != 0)
+        if (!self->in_place && rename(self->tmp_path, self->opt.out_path) != 0)
             err = quamo_fail(QUAMO_ERR_IO, "%s: cannot rename %s into place", self->opt.out_path,
                              self->tmp_path);
     } else {
         if (err == QUAMO_OK) err = QUAMO_ERR_PARSE;
-        remove(self->tmp_path);
+        if (!self->in_place) remove(self->tmp_path);
     }
     quamo_mcap_reader_destroy(&self->reader);
     free(self->tmp_path);
