@@ -3,12 +3,17 @@
 # quamo-compare, over ipc:// in a temporary directory. Prints the running MPJPE and Accel of the
 # raw and the filtered stream against the ground truth, then stops every process cleanly after
 # --seconds (or on Ctrl-C).
-#   launch/demo.sh [--seconds S] [--noise hmr2|trace] [--rate HZ] [--tracks N] [--bin DIR]
+#   launch/demo.sh [--seconds S] [--noise hmr2|trace|none] [--rate HZ] [--tracks N] [--bin DIR]
+#   defaults: --seconds 8 --noise hmr2 --rate 60 --tracks 1 --bin build/bin
 set -euo pipefail
 here=$(cd "$(dirname "$0")/.." && pwd)
 bin="$here/build/bin"
 seconds=8 noise=hmr2 rate=60 tracks=1
 while [ $# -gt 0 ]; do
+    case "$1" in
+    --seconds|--noise|--rate|--tracks|--bin)
+        [ $# -ge 2 ] || { echo "demo: $1 needs a value (see --help)" >&2; exit 2; } ;;
+    esac
     case "$1" in
     --seconds) seconds=$2; shift 2 ;;
     --noise) noise=$2; shift 2 ;;
@@ -19,6 +24,12 @@ while [ $# -gt 0 ]; do
     *) echo "demo: unknown option $1 (see --help)" >&2; exit 2 ;;
     esac
 done
+# checked here so a typo fails at once with one line, not after a run that printed NaNs
+num() { [[ "$2" =~ ^[0-9]+([.][0-9]+)?$ ]] && awk -v v="$2" 'BEGIN{exit !(v > 0)}' ||
+    { echo "demo: $1 $2: expected a positive number (see --help)" >&2; exit 2; }; }
+num --seconds "$seconds"; num --rate "$rate"
+[[ "$tracks" =~ ^[1-9][0-9]*$ ]] || { echo "demo: --tracks $tracks: expected a positive integer (see --help)" >&2; exit 2; }
+case "$noise" in hmr2|trace|none) ;; *) echo "demo: --noise $noise: expected hmr2, trace or none (see --help)" >&2; exit 2 ;; esac
 for exe in quamo-play-mocap quamo-filter quamo-compare; do
     [ -x "$bin/$exe" ] || { echo "demo: $bin/$exe missing: build first (tools/demo.sh does)" >&2; exit 1; }
 done

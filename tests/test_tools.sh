@@ -22,6 +22,14 @@ set +e
 grep -q -- "--sub" "$tmp/err" || fail "hz error names --sub"
 "$BIN/quamo-echo" --sub "bogus" 2> "$tmp/err"; [ $? -eq 1 ] || fail "echo on a bogus endpoint"
 grep -q bogus "$tmp/err" || fail "error names the endpoint: $(cat "$tmp/err")"
+# the README's main command with a typo fails at once with one line (it used to run the whole
+# demo, print NaNs and exit 0)
+for a in "--noise foo" "--seconds abc" "--seconds" "--rate 0" "--tracks 1.5" "--bogus"; do
+  timeout 10 bash "$QUAMO_SOURCE_DIR/launch/demo.sh" --bin "$BIN" $a > /dev/null 2> "$tmp/err"
+  rc=$?
+  [ "$rc" -eq 2 ] || fail "launch/demo.sh $a exited $rc, expected 2"
+  [ "$(wc -l < "$tmp/err")" -eq 1 ] || fail "launch/demo.sh $a: not one line: $(cat "$tmp/err")"
+done
 set -e
 
 # echo over tcp, ephemeral port (echo binds, the producer connects)
