@@ -251,6 +251,11 @@ static int ring_write(ring *g, recorder *r)
     return close_file(r) == 0 && err == QUAMO_OK ? 0 : -1;
 }
 
+static const char *const s_value_opts[] = {
+    "-o",           "--output",         "--sub",      "--compression", "--chunk-size",
+    "--split-size", "--split-duration", "--snapshot", "--snapshot-mb", "--duration",
+    "--count",      "--queue",          NULL};
+
 int main(int argc, char **argv)
 {
     static recorder r;
@@ -282,6 +287,8 @@ int main(int argc, char **argv)
             topics[n_topics++] = a;
             continue;
         }
+        if (!quamo_cli_takes_value(s_value_opts, a))
+            return quamo_cli_error(PROG, "unknown option %s", a);
         if (!v) return quamo_cli_bad_value(PROG, a, NULL, "a value");
         i++;
         if (!strcmp(a, "-o") || !strcmp(a, "--output")) r.output = v;

@@ -65,6 +65,9 @@ static double hist_pct(const uint64_t *hist, uint64_t n, double p)
     return HIST_BINS * 10.0;
 }
 
+static const char *const s_value_opts[] = {"--pub",      "--rate",  "--start", "--end",
+                                           "--wait-sub", "--topic", "--remap", NULL};
+
 int main(int argc, char **argv)
 {
     const char *file = NULL, *url = NULL;
@@ -89,6 +92,8 @@ int main(int argc, char **argv)
             if (file) return quamo_cli_error(PROG, "more than one file given: %s", a);
             file = a;
         } else {
+            if (!quamo_cli_takes_value(s_value_opts, a))
+                return quamo_cli_error(PROG, "unknown option %s", a);
             if (!v) return quamo_cli_bad_value(PROG, a, NULL, "a value");
             i++;
             if (!strcmp(a, "--pub")) url = v;

@@ -16,6 +16,13 @@ for t in quamo-echo quamo-hz quamo-pose-pub quamo-bench-msg; do
   [ "$rc" -ne 0 ] || fail "$t accepted a bad option"
   [ "$(wc -l < "$tmp/err")" -eq 1 ] || fail "$t: expected one error line, got: $(cat "$tmp/err")"
 done
+# an unknown option given last is "unknown", not "expected a value"
+for t in quamo-echo quamo-hz quamo-pose-pub quamo-bench-msg quamo-record quamo-replay; do
+  set +e
+  "$BIN/$t" --no-such-option > /dev/null 2> "$tmp/err"
+  set -e
+  grep -q "unknown option" "$tmp/err" || fail "$t --no-such-option: $(cat "$tmp/err")"
+done
 set +e
 "$BIN/quamo-echo" --sub tcp://127.0.0.1:1 --count 0 2> "$tmp/err"; [ $? -eq 2 ] || fail "echo --count 0"
 "$BIN/quamo-hz" 2> "$tmp/err"; [ $? -eq 2 ] || fail "hz without --sub"

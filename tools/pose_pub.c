@@ -53,6 +53,10 @@ static void synth_pose(double t, uint32_t track, quamo_pose *p)
     p->root[2] = 1.1 * t;
 }
 
+static const char *const s_value_opts[] = {"--pub",        "--topic",    "--source",
+                                           "--rate",       "--count",    "--tracks",
+                                           "--skip-every", "--wait-sub", NULL};
+
 int main(int argc, char **argv)
 {
     const char *url = NULL, *topic = "pose/raw", *source = "pose-pub";
@@ -63,6 +67,8 @@ int main(int argc, char **argv)
             usage(stdout);
             return 0;
         }
+        if (!quamo_cli_takes_value(s_value_opts, a))
+            return quamo_cli_error(PROG, "unknown option %s", a);
         if (!v) return quamo_cli_bad_value(PROG, a, NULL, "a value");
         i++;
         if (strcmp(a, "--pub") == 0)
