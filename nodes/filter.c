@@ -245,6 +245,7 @@ typedef struct {
     uint64_t frames_in, frames_out, frames_rejected, send_errors, status_seq;
     uint64_t rejected_at_last_status;
     char topic_status[QUAMO_TOPIC_MAX], topic_diag[QUAMO_TOPIC_MAX];
+    const char *own_topics[3]; /* offline: quamo_offline keeps this pointer until closed */
     char last_detail[160];
     /* source names by key, for the per-track diagnostics */
     struct {
@@ -385,13 +386,15 @@ static int s_setup(s_node *n)
     snprintf(n->topic_status, sizeof n->topic_status, "status/%s", n->opt.name);
     snprintf(n->topic_diag, sizeof n->topic_diag, "diagnostics/%s", n->opt.name);
     if (n->opt.offline) {
-        const char *own[3] = {n->opt.out_topic, n->topic_diag, n->topic_status};
+        n->own_topics[0] = n->opt.out_topic;
+        n->own_topics[1] = n->topic_diag;
+        n->own_topics[2] = n->topic_status;
         quamo_offline_options oo;
         quamo_offline_options_default(&oo);
         oo.in_path = n->opt.in_arg;
         oo.out_path = n->opt.out_arg;
         oo.in_topic = n->opt.in_topic;
-        oo.own_topics = own;
+        oo.own_topics = n->own_topics;
         oo.n_own_topics = 3;
         oo.copy_others = !n->opt.no_copy;
         oo.period_ns = (int64_t)(n->opt.period * 1e9);

@@ -37,7 +37,8 @@ typedef struct {
     const char *out_path;       /* output MCAP (required), written as out_path.tmp then renamed */
     const char *in_topic;       /* the topic handed to the handler (required) */
     const char *const *own_topics; /* topics the node writes (n_own_topics of them): input
-                                      messages on them are not copied (counted as shadowed) */
+                                      messages on them are not copied (counted as shadowed);
+                                      the array is not copied: it must outlive the object */
     size_t n_own_topics;
     int copy_others;            /* 1: other input topics are copied to the output */
     int64_t period_ns;          /* periodic callback period in log time (> 0) */
