@@ -1,6 +1,7 @@
 /* quamo-filter: subscribes to noisy poses, runs the QuaMo filter per track, publishes the
  * filtered poses (stamp unchanged, one trace hop appended), a diagnostics topic and a
  * heartbeat. Bad input is counted and logged (rate-limited), never fatal. */
+#include "quamo/cli.h"
 #include "quamo/gains.h"
 #include "quamo/learn.h"
 #include "quamo/msg.h"
@@ -75,53 +76,33 @@ static const char *const s_value_options[] = {
     "--max-age", "--max-future", "--max-payload", "--name", "--out", "--out-topic", "--period",
     "--policy", "--pub", "--queue", "--sub", "--summary", "--tracks", "--weights", NULL};
 
-/* 1 when a is an option that takes a value (unknown options get their own message). */
-static int s_takes_value(const char *a)
-{
-    for (const char *const *o = s_value_options; *o; o++)
-        if (!strcmp(a, *o)) return 1;
-    return 0;
-}
+#define PROG "quamo-filter"
 
-static int s_bad(const char *opt, const char *val, const char *expected)
-{
-    fprintf(stderr, "quamo-filter: %s %s: expected %s (see --help)\n", opt, val ? val : "(none)",
-            expected);
-    return -1;
-}
-
-static int s_parse_double(const char *opt, const char *val, double lo, double hi, double *dest)
-{
-    char *end = NULL;
-    errno = 0;
-    double v = val ? strtod(val, &end) : NAN;
-    if (!val || end == val || *end || errno || !(v >= lo && v <= hi)) {
-        char what[96];
-        snprintf(what, sizeof what, "a number in [%g, %g]", lo, hi);
-        return s_bad(opt, val, what);
-    }
-    *dest = v;
-    return 0;
-}
-
-/* Like s_parse_double for a whole number; one message naming `expected` on failure. */
+/* Like quamo_cli_parse_number for a whole number (strtod syntax, so "1e3" is 1000); one
+ * message naming `expected` on failure. */
 static int s_parse_whole(const char *opt, const char *val, double lo, double hi,
                          const char *expected, double *dest)
 {
-    char *end = NULL;
-    errno = 0;
-    double v = val ? strtod(val, &end) : NAN;
-    if (!val || end == val || *end || errno || !(v >= lo && v <= hi) || v != floor(v))
-        return s_bad(opt, val, expected);
+    double v;
+    if (quamo_cli_number(val, lo, hi, &v) || v != floor(v))
+        return quamo_cli_bad_value(PROG, opt, val, expected);
     *dest = v;
     return 0;
 }
 
 static int s_parse_args(int argc, char **argv, s_options *o)
 {
-    *o = (s_options){.in_topic = "pose/raw", .out_topic = "pose/filtered", .name = "filter",
-                     .gains = "learned", .gap_timeout = 0.5, .max_future = 2, .max_age = 10,
-                     .period = 1, .tracks = 64, .queue = 1000, .max_payload = 65536,
+    *o = (s_options){.in_topic = "pose/raw",
+                     .out_topic = "pose/filtered",
+                     .name = "filter",
+                     .gains = "learned",
+                     .gap_timeout = 0.5,
+                     .max_future = 2,
+                     .max_age = 10,
+                     .period = 1,
+                     .tracks = 64,
+                     .queue = 1000,
+                     .max_payload = 65536,
                      .compression = QUAMO_MCAP_COMPRESSION_LZ4};
     for (int i = 1; i < argc; i++) {
         const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
@@ -134,81 +115,89 @@ static int s_parse_args(int argc, char **argv, s_options *o)
             o->no_copy = 1;
             continue;
         }
-        if (!s_takes_value(a)) {
-            fprintf(stderr, "quamo-filter: unknown option %s (see --help)\n", a);
-            return -1;
-        }
-        if (!v) return s_bad(a, NULL, "a value");
+        if (!quamo_cli_takes_value(s_value_options, a))
+            return quamo_cli_error(PROG, "unknown option %s", a);
+        if (!v) return quamo_cli_bad_value(PROG, a, NULL, "a value");
         i++;
-        if (!strcmp(a, "--sub")) o->sub_url = v;
-        else if (!strcmp(a, "--pub")) o->pub_url = v;
-        else if (!strcmp(a, "--in")) o->in_arg = v;
-        else if (!strcmp(a, "--out")) o->out_arg = v;
-        else if (!strcmp(a, "--in-topic")) o->in_topic_arg = v;
-        else if (!strcmp(a, "--out-topic")) o->out_topic_arg = v;
+        if (!strcmp(a, "--sub"))
+            o->sub_url = v;
+        else if (!strcmp(a, "--pub"))
+            o->pub_url = v;
+        else if (!strcmp(a, "--in"))
+            o->in_arg = v;
+        else if (!strcmp(a, "--out"))
+            o->out_arg = v;
+        else if (!strcmp(a, "--in-topic"))
+            o->in_topic_arg = v;
+        else if (!strcmp(a, "--out-topic"))
+            o->out_topic_arg = v;
         else if (!strcmp(a, "--compression")) {
             if (quamo_mcap_compression_parse(v, &o->compression) != QUAMO_OK)
-                return s_bad(a, v, "none, lz4 or zstd");
+                return quamo_cli_bad_value(PROG, a, v, "none, lz4 or zstd");
             o->compression_given = 1;
-        }
-        else if (!strcmp(a, "--name")) o->name = v;
-        else if (!strcmp(a, "--summary")) o->summary = v;
+        } else if (!strcmp(a, "--name"))
+            o->name = v;
+        else if (!strcmp(a, "--summary"))
+            o->summary = v;
         else if (!strcmp(a, "--gains")) {
             if (strcmp(v, "fixed") && strcmp(v, "untuned") && strcmp(v, "learned"))
-                return s_bad(a, v, "fixed, untuned or learned");
+                return quamo_cli_bad_value(PROG, a, v, "fixed, untuned or learned");
             o->gains = v;
         } else if (!strcmp(a, "--weights")) {
             o->weights = v;
         } else if (!strcmp(a, "--policy")) {
-            if (strcmp(v, "queue") && strcmp(v, "latest")) return s_bad(a, v, "queue or latest");
+            if (strcmp(v, "queue") && strcmp(v, "latest"))
+                return quamo_cli_bad_value(PROG, a, v, "queue or latest");
             o->latest = !strcmp(v, "latest");
             o->live_only_given = 1;
         } else if (!strcmp(a, "--gap-timeout")) {
-            if (s_parse_double(a, v, 1e-3, QUAMO_FILTER_MAX_DT_S, &o->gap_timeout)) return -1;
+            if (quamo_cli_parse_number(PROG, a, v, 1e-3, QUAMO_FILTER_MAX_DT_S, NULL,
+                                       &o->gap_timeout))
+                return 2;
         } else if (!strcmp(a, "--max-future")) {
-            if (s_parse_double(a, v, 0, 1e6, &o->max_future)) return -1;
+            if (quamo_cli_parse_number(PROG, a, v, 0, 1e6, NULL, &o->max_future)) return 2;
         } else if (!strcmp(a, "--max-age")) {
-            if (s_parse_double(a, v, 0, 1e6, &o->max_age)) return -1;
+            if (quamo_cli_parse_number(PROG, a, v, 0, 1e6, NULL, &o->max_age)) return 2;
         } else if (!strcmp(a, "--period")) {
-            if (s_parse_double(a, v, 0.01, 3600, &o->period)) return -1;
+            if (quamo_cli_parse_number(PROG, a, v, 0.01, 3600, NULL, &o->period)) return 2;
         } else if (!strcmp(a, "--duration")) {
-            if (s_parse_double(a, v, 0, 1e7, &o->duration)) return -1;
+            if (quamo_cli_parse_number(PROG, a, v, 0, 1e7, NULL, &o->duration)) return 2;
             o->live_only_given = 1;
         } else if (!strcmp(a, "--tracks")) {
-            if (s_parse_whole(a, v, 1, 4096, "an integer in [1, 4096]", &d)) return -1;
+            if (s_parse_whole(a, v, 1, 4096, "an integer in [1, 4096]", &d)) return 2;
             o->tracks = (int)d;
         } else if (!strcmp(a, "--queue")) {
-            if (s_parse_whole(a, v, 1, 1e6, "an integer in [1, 1000000]", &d)) return -1;
+            if (s_parse_whole(a, v, 1, 1e6, "an integer in [1, 1000000]", &d)) return 2;
             o->queue = (int)d;
             o->live_only_given = 1;
         } else if (!strcmp(a, "--max-payload")) {
-            if (s_parse_whole(a, v, 1024, 64 << 20, "an integer number of bytes in [1024, 64 MiB]", &d)) return -1;
+            if (s_parse_whole(a, v, 1024, 64 << 20, "an integer number of bytes in [1024, 64 MiB]",
+                              &d))
+                return 2;
             o->max_payload = (long)d;
         } else {
-            fprintf(stderr, "quamo-filter: unknown option %s (see --help)\n", a);
-            return -1;
+            return quamo_cli_error(PROG, "unknown option %s", a);
         }
     }
     /* no endpoint at all but --in/--out: offline, and those two name files */
     o->offline = !o->sub_url && !o->pub_url && (o->in_arg || o->out_arg);
     if (o->offline) {
-        if (!o->in_arg) return s_bad("--in", NULL, "the input MCAP file (offline mode)");
-        if (!o->out_arg) return s_bad("--out", NULL, "the output MCAP file (offline mode)");
+        if (!o->in_arg)
+            return quamo_cli_bad_value(PROG, "--in", NULL, "the input MCAP file (offline mode)");
+        if (!o->out_arg)
+            return quamo_cli_bad_value(PROG, "--out", NULL, "the output MCAP file (offline mode)");
         if (o->live_only_given) {
-            fprintf(stderr, "quamo-filter: --policy, --queue and --duration are live options; "
-                            "offline the whole input log is read (see --help)\n");
-            return -1;
+            return quamo_cli_error(PROG, "--policy, --queue and --duration are live options; "
+                                         "offline the whole input log is read");
         }
     } else {
         if ((o->in_arg && o->in_topic_arg) || (o->out_arg && o->out_topic_arg)) {
-            fprintf(stderr, "quamo-filter: give a topic either as --in/--out or as "
-                            "--in-topic/--out-topic, not both (see --help)\n");
-            return -1;
+            return quamo_cli_error(PROG, "give a topic either as --in/--out or as "
+                                         "--in-topic/--out-topic, not both");
         }
         if (o->no_copy || o->compression_given) {
-            fprintf(stderr, "quamo-filter: --no-copy and --compression are offline options "
-                            "(--in IN.mcap --out OUT.mcap without --sub/--pub)\n");
-            return -1;
+            return quamo_cli_error(PROG, "--no-copy and --compression are offline options "
+                                         "(--in IN.mcap --out OUT.mcap without --sub/--pub)");
         }
         if (o->in_arg) o->in_topic = o->in_arg;
         if (o->out_arg) o->out_topic = o->out_arg;
@@ -216,10 +205,13 @@ static int s_parse_args(int argc, char **argv, s_options *o)
     if (o->in_topic_arg) o->in_topic = o->in_topic_arg;
     if (o->out_topic_arg) o->out_topic = o->out_topic_arg;
     if (!o->offline && !o->sub_url)
-        return s_bad("--sub", NULL, "an endpoint URL, e.g. >ipc:///tmp/quamo/raw (or --in FILE.mcap)");
+        return quamo_cli_bad_value(
+            PROG, "--sub", NULL, "an endpoint URL, e.g. >ipc:///tmp/quamo/raw (or --in FILE.mcap)");
     if (!o->offline && !o->pub_url)
-        return s_bad("--pub", NULL, "an endpoint URL, e.g. @ipc:///tmp/quamo/filt");
-    if (strlen(o->name) >= QUAMO_NODE_NAME_MAX) return s_bad("--name", o->name, "at most 31 bytes");
+        return quamo_cli_bad_value(PROG, "--pub", NULL,
+                                   "an endpoint URL, e.g. @ipc:///tmp/quamo/filt");
+    if (strlen(o->name) >= QUAMO_NODE_NAME_MAX)
+        return quamo_cli_bad_value(PROG, "--name", o->name, "at most 31 bytes");
     return 0;
 }
 
