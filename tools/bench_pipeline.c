@@ -12,6 +12,7 @@
  *   - in-process compute: decode + track manager + encode per frame, no sockets.
  * All times are CLOCK_REALTIME ns from the messages' trace hops and the transport's receive
  * stamps, so the same numbers a deployed pipeline reports. */
+#include "quamo/cli.h"
 #include "quamo/gains.h"
 #include "quamo/msg.h"
 #include "quamo/pipeline.h"
@@ -19,7 +20,6 @@
 #include "quamo/tracks.h"
 #include "quamo/transport.h"
 
-#include <errno.h>
 #include <math.h>
 #include <signal.h>
 #include <spawn.h>
@@ -52,13 +52,6 @@ static const char *s_usage =
 static int64_t s_now(void)
 {
     return quamo_clock_realtime_ns();
-}
-
-static void s_sleep_until_mono(int64_t mono_ns)
-{
-    struct timespec ts = {.tv_sec = mono_ns / 1000000000, .tv_nsec = mono_ns % 1000000000};
-    while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, NULL) == EINTR)
-        if (quamo_signal_stop_requested()) return;
 }
 
 static int s_forwarder(const char *sub_url, const char *pub_url)
@@ -212,7 +205,7 @@ static void s_paced(s_bench *b, long frames, double rate_hz, long sent[2])
         int path = (int)(i % 2);
         quamo_pub *pub = path ? b->to_filter : b->to_forwarder;
         uint64_t *got = path ? &b->got_filter : &b->got_fwd;
-        s_sleep_until_mono(t0 + i * tick);
+        quamo_cli_sleep_until(t0 + i * tick, 0);
         if (path == 0) s_next_pose(b, rate_hz, &pose);
         sent[path] += s_send(b, pub, 0, i, rate_hz, &pose) == 0;
         /* wait for the answer (up to 50 ms: a late one must not be read only at the next
@@ -318,25 +311,7 @@ static const char *const s_value_options[] = {
     "--filter", "--frames-1khz", "--frames-60hz", "--frames-max", "--frames-memory", "--pub",
     "--sub", NULL};
 
-/* 1 when a is an option that takes a value (unknown options get their own message). */
-static int s_takes_value(const char *a)
-{
-    for (const char *const *o = s_value_options; *o; o++)
-        if (!strcmp(a, *o)) return 1;
-    return 0;
-}
-
-static long s_parse_long(const char *opt, const char *v, long lo, long hi)
-{
-    char *end = NULL;
-    long x = v ? strtol(v, &end, 10) : 0;
-    if (!v || end == v || *end || x < lo || x > hi) {
-        fprintf(stderr, "quamo-bench-pipeline: %s %s: expected an integer in [%ld, %ld]\n", opt,
-                v ? v : "(none)", lo, hi);
-        exit(2);
-    }
-    return x;
-}
+#define PROG "quamo-bench-pipeline"
 
 int main(int argc, char **argv)
 {
@@ -353,32 +328,35 @@ int main(int argc, char **argv)
             forwarder = 1;
             continue;
         }
-        if (!s_takes_value(a)) {
-            fprintf(stderr, "quamo-bench-pipeline: unknown option %s (see --help)\n", a);
-            return 2;
-        }
-        if (!v) {
-            fprintf(stderr, "quamo-bench-pipeline: %s: expected a value (see --help)\n", a);
-            return 2;
-        }
+        if (!quamo_cli_takes_value(s_value_options, a))
+            return quamo_cli_error(PROG, "unknown option %s", a);
+        if (!v) return quamo_cli_bad_value(PROG, a, NULL, "a value");
         i++;
-        if (!strcmp(a, "--frames-60hz")) n60 = s_parse_long(a, v, 10, 100000);
-        else if (!strcmp(a, "--frames-1khz")) n1k = s_parse_long(a, v, 10, 1000000);
-        else if (!strcmp(a, "--frames-max")) nmax = s_parse_long(a, v, 100, 10000000);
-        else if (!strcmp(a, "--frames-memory")) nmem = s_parse_long(a, v, 1000, 100000000);
-        else if (!strcmp(a, "--filter")) filter_exe = v;
-        else if (!strcmp(a, "--sub")) fw_sub = v;
-        else if (!strcmp(a, "--pub")) fw_pub = v;
-        else {
-            fprintf(stderr, "quamo-bench-pipeline: unknown option %s (see --help)\n", a);
-            return 2;
-        }
+        uint64_t u;
+        if (!strcmp(a, "--frames-60hz")) {
+            if (quamo_cli_parse_u64(PROG, a, v, 10, 100000, NULL, &u)) return 2;
+            n60 = (long)u;
+        } else if (!strcmp(a, "--frames-1khz")) {
+            if (quamo_cli_parse_u64(PROG, a, v, 10, 1000000, NULL, &u)) return 2;
+            n1k = (long)u;
+        } else if (!strcmp(a, "--frames-max")) {
+            if (quamo_cli_parse_u64(PROG, a, v, 100, 10000000, NULL, &u)) return 2;
+            nmax = (long)u;
+        } else if (!strcmp(a, "--frames-memory")) {
+            if (quamo_cli_parse_u64(PROG, a, v, 1000, 100000000, NULL, &u)) return 2;
+            nmem = (long)u;
+        } else if (!strcmp(a, "--filter"))
+            filter_exe = v;
+        else if (!strcmp(a, "--sub"))
+            fw_sub = v;
+        else if (!strcmp(a, "--pub"))
+            fw_pub = v;
+        else
+            return quamo_cli_error(PROG, "unknown option %s", a);
     }
     if (forwarder) {
-        if (!fw_sub || !fw_pub) {
-            fprintf(stderr, "quamo-bench-pipeline --forwarder: --sub and --pub required\n");
-            return 2;
-        }
+        if (!fw_sub || !fw_pub)
+            return quamo_cli_error(PROG, "--forwarder needs --sub URL and --pub URL");
         return s_forwarder(fw_sub, fw_pub);
     }
     quamo_signal_install();
@@ -445,7 +423,7 @@ int main(int argc, char **argv)
         wpid = s_spawn(wargv);
         if (fpid < 0 || wpid < 0) goto done;
     }
-    s_sleep_until_mono(quamo_clock_monotonic_ns() + 1500000000LL); /* connect */
+    quamo_cli_sleep_until(quamo_clock_monotonic_ns() + 1500000000LL, 0); /* connect */
     for (int k = 0; k < 8; k++) b->last_stamp[0][k] = b->last_stamp[1][k] = s_now();
     printf("quamo-bench-pipeline: filter %s (pid %d) and a bare forwarder (pid %d), ipc:// in %s\n"
            "Times are CLOCK_REALTIME ns from trace hops; this machine is shared: compare ratios.\n",
