@@ -8,12 +8,14 @@
 #include <time.h>
 
 #include "quamo/baselines.h"
+#include "quamo/cli.h"
 #include "quamo/filter.h"
 #include "quamo/gains.h"
 #include "quamo/methods.h"
 #include "quamo/quat.h"
 
 #define SEQ 1024
+#define PROG "quamo-bench-filter"
 
 static void usage(FILE *f)
 {
@@ -139,63 +141,53 @@ int main(int argc, char **argv)
     double rate = 25.0;
     int want[M_COUNT];
     for (int m = 0; m < M_COUNT; m++) want[m] = 1;
+    static const char *const value_options[] = {"--frames", "--gains", "--methods", "--rate",
+                                                NULL};
     for (int i = 1; i < argc; i++) {
-        const char *a = argv[i];
+        const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
         if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
             usage(stdout);
             return 0;
-        } else if (!strcmp(a, "--frames") && i + 1 < argc) {
-            char *end;
-            frames = strtol(argv[++i], &end, 10);
-            if (*end || frames < 100 || frames > 100000000) {
-                fprintf(stderr, "quamo-bench-filter: --frames '%s': expected an integer "
-                                "100..100000000\n", argv[i]);
+        }
+        if (!quamo_cli_takes_value(value_options, a))
+            return quamo_cli_error(PROG, "unknown option %s", a);
+        if (!v) return quamo_cli_bad_value(PROG, a, NULL, "a value");
+        i++;
+        if (!strcmp(a, "--frames")) {
+            uint64_t u;
+            if (quamo_cli_parse_u64(PROG, a, v, 100, 100000000, NULL, &u)) return 2;
+            frames = (long)u;
+        } else if (!strcmp(a, "--rate")) {
+            if (quamo_cli_parse_number(PROG, a, v, 15.0, 240.0, "a number in [15, 240] Hz", &rate))
                 return 2;
-            }
-        } else if (!strcmp(a, "--rate") && i + 1 < argc) {
-            char *end;
-            rate = strtod(argv[++i], &end);
-            if (*end || !(rate >= 15.0 && rate <= 240.0)) {
-                fprintf(stderr, "quamo-bench-filter: --rate '%s': expected a number 15..240\n",
-                        argv[i]);
-                return 2;
-            }
-        } else if (!strcmp(a, "--gains") && i + 1 < argc) {
-            char tail;
-            if (!strcmp(argv[i + 1], "tuned")) {
+        } else if (!strcmp(a, "--gains")) {
+            char tail, what[128];
+            if (!strcmp(v, "tuned")) {
                 s_tuned = 1;
-                i++;
                 continue;
             }
-            if (sscanf(argv[++i], "%lf,%lf,%lf%c", &s_gains[0], &s_gains[1], &s_gains[2],
-                       &tail) != 3 ||
+            if (sscanf(v, "%lf,%lf,%lf%c", &s_gains[0], &s_gains[1], &s_gains[2], &tail) != 3 ||
                 !(s_gains[0] >= 0 && s_gains[0] <= QUAMO_FILTER_KP_MAX) ||
                 !(s_gains[1] >= 0 && s_gains[1] <= QUAMO_FILTER_KD_MAX) ||
                 !(s_gains[2] >= 0 && s_gains[2] <= QUAMO_FILTER_KA_MAX)) {
-                fprintf(stderr, "quamo-bench-filter: --gains '%s': expected KP,KD,KA within "
-                                "0..%g, 0..%g, 0..%g\n", argv[i], QUAMO_FILTER_KP_MAX,
-                        QUAMO_FILTER_KD_MAX, QUAMO_FILTER_KA_MAX);
-                return 2;
+                snprintf(what, sizeof what, "tuned or KP,KD,KA within [0, %g], [0, %g], [0, %g]",
+                         QUAMO_FILTER_KP_MAX, QUAMO_FILTER_KD_MAX, QUAMO_FILTER_KA_MAX);
+                return quamo_cli_bad_value(PROG, a, v, what);
             }
-        } else if (!strcmp(a, "--methods") && i + 1 < argc) {
+        } else if (!strcmp(a, "--methods")) {
             char buf[256];
-            snprintf(buf, sizeof buf, "%s", argv[++i]);
+            snprintf(buf, sizeof buf, "%s", v);
             for (int m = 0; m < M_COUNT; m++) want[m] = 0;
             for (char *tok = strtok(buf, ","); tok; tok = strtok(NULL, ",")) {
                 int found = -1;
                 for (int m = 0; m < M_COUNT; m++)
                     if (!strcmp(tok, s_names[m])) found = m;
-                if (found < 0) {
-                    fprintf(stderr, "quamo-bench-filter: --methods: unknown method '%s' (see "
-                                    "--help)\n", tok);
-                    return 2;
-                }
+                if (found < 0)
+                    return quamo_cli_error(PROG, "--methods %s: unknown method '%s'", v, tok);
                 want[found] = 1;
             }
         } else {
-            fprintf(stderr, "quamo-bench-filter: unknown or incomplete argument '%s' (see "
-                            "--help)\n", a);
-            return 2;
+            return quamo_cli_error(PROG, "unknown option %s", a);
         }
     }
     quamo_pose *seq = malloc(sizeof *seq * SEQ);

@@ -1,6 +1,7 @@
 /* quamo-bench-learn: cost of learned QuaMo per frame — ControlNet inference plus the filter
  * step for 24 joints, on one core — and per-frame cost of 8 tracks batched. */
 #define _GNU_SOURCE
+#include "quamo/cli.h"
 #include "quamo/learn.h"
 
 #include <sched.h>
@@ -8,7 +9,11 @@
 #include <stdlib.h>
 #include <string.h>
 
+#define PROG "quamo-bench-learn"
+
 void openblas_set_num_threads(int num_threads);
+
+static const char *const s_value_options[] = {"--frames", "--weights", "--width", NULL};
 
 static void usage(FILE *f)
 {
@@ -29,28 +34,30 @@ int main(int argc, char **argv)
     const char *weights = NULL;
     int width = 512, frames = 3000, random = 0;
     for (int i = 1; i < argc; i++) {
-        if (!strcmp(argv[i], "--help") || !strcmp(argv[i], "-h")) {
+        const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
+        if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
             usage(stdout);
             return 0;
-        } else if (!strcmp(argv[i], "--weights") && i + 1 < argc) {
-            weights = argv[++i];
-        } else if (!strcmp(argv[i], "--random")) {
+        }
+        if (!strcmp(a, "--random")) {
             random = 1;
-        } else if (!strcmp(argv[i], "--width") && i + 1 < argc) {
-            width = atoi(argv[++i]);
-            if (width < 1 || width > 4096) {
-                fprintf(stderr, "quamo-bench-learn: --width must be 1..4096\n");
-                return 2;
-            }
-        } else if (!strcmp(argv[i], "--frames") && i + 1 < argc) {
-            frames = atoi(argv[++i]);
-            if (frames < 10 || frames > 10000000) {
-                fprintf(stderr, "quamo-bench-learn: --frames must be 10..10000000\n");
-                return 2;
-            }
+            continue;
+        }
+        if (!quamo_cli_takes_value(s_value_options, a))
+            return quamo_cli_error(PROG, "unknown option %s", a);
+        if (!v) return quamo_cli_bad_value(PROG, a, NULL, "a value");
+        i++;
+        uint64_t u;
+        if (!strcmp(a, "--weights")) {
+            weights = v;
+        } else if (!strcmp(a, "--width")) {
+            if (quamo_cli_parse_u64(PROG, a, v, 1, 4096, NULL, &u)) return 2;
+            width = (int)u;
+        } else if (!strcmp(a, "--frames")) {
+            if (quamo_cli_parse_u64(PROG, a, v, 10, 10000000, NULL, &u)) return 2;
+            frames = (int)u;
         } else {
-            fprintf(stderr, "quamo-bench-learn: unknown argument '%s' (try --help)\n", argv[i]);
-            return 2;
+            return quamo_cli_error(PROG, "unknown option %s", a);
         }
     }
     openblas_set_num_threads(1);
