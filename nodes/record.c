@@ -22,6 +22,12 @@
 
 #define PROG "quamo-record"
 
+/* Options that take a value (an unknown option gets its own message, even as the last one). */
+static const char *const s_value_options[] = {
+    "-o",           "--output",         "--sub",      "--compression", "--chunk-size",
+    "--split-size", "--split-duration", "--snapshot", "--snapshot-mb", "--duration",
+    "--count",      "--queue",          NULL};
+
 #define MAX_TOPICS 256
 
 static volatile sig_atomic_t s_snapshot_requested;
@@ -282,6 +288,8 @@ int main(int argc, char **argv)
             topics[n_topics++] = a;
             continue;
         }
+        if (!quamo_cli_takes_value(s_value_options, a))
+            return quamo_cli_error(PROG, "unknown option %s", a);
         if (!v) return quamo_cli_bad_value(PROG, a, NULL, "a value");
         i++;
         if (!strcmp(a, "-o") || !strcmp(a, "--output")) r.output = v;

@@ -21,6 +21,10 @@
 
 #define PROG "quamo-replay"
 
+/* Options that take a value (an unknown option gets its own message, even as the last one). */
+static const char *const s_value_options[] = {"--end",   "--pub",   "--rate",     "--remap",
+                                              "--start", "--topic", "--wait-sub", NULL};
+
 #define MAX_REMAP 32
 #define MAX_FILTER 32
 #define HIST_BINS 10000 /* 10 us bins up to 100 ms, the last bin collects the rest */
@@ -88,6 +92,8 @@ int main(int argc, char **argv)
         else if (a[0] != '-') {
             if (file) return quamo_cli_error(PROG, "more than one file given: %s", a);
             file = a;
+        } else if (!quamo_cli_takes_value(s_value_options, a)) {
+            return quamo_cli_error(PROG, "unknown option %s", a);
         } else {
             if (!v) return quamo_cli_bad_value(PROG, a, NULL, "a value");
             i++;

@@ -13,6 +13,11 @@
 
 #define PROG "quamo-pose-pub"
 
+/* Options that take a value (an unknown option gets its own message, even as the last one). */
+static const char *const s_value_options[] = {"--count",      "--pub",      "--rate",
+                                              "--skip-every", "--source",   "--topic",
+                                              "--tracks",     "--wait-sub", NULL};
+
 static void usage(FILE *out)
 {
     fprintf(
@@ -63,6 +68,8 @@ int main(int argc, char **argv)
             usage(stdout);
             return 0;
         }
+        if (!quamo_cli_takes_value(s_value_options, a))
+            return quamo_cli_error(PROG, "unknown option %s", a);
         if (!v) return quamo_cli_bad_value(PROG, a, NULL, "a value");
         i++;
         if (strcmp(a, "--pub") == 0)
@@ -91,7 +98,7 @@ int main(int argc, char **argv)
             if (quamo_cli_parse_number(PROG, a, v, 0, 3600, "0 .. 3600 s", &wait_s))
                 return QUAMO_CLI_BAD_ARGS;
         } else {
-            return quamo_cli_error(PROG, "unknown option '%s'", a);
+            return quamo_cli_error(PROG, "unknown option %s", a);
         }
     }
     if (!url) return quamo_cli_error(PROG, "--pub URL is required");
