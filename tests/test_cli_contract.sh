@@ -1,0 +1,68 @@
+#!/usr/bin/env bash
+# The command-line contract of docs/cli.md, for every build/bin/quamo-*: --help prints a usage
+# on stdout and exits 0; an unknown option (also as the last argument, after a valid one) or a
+# bad number exits 2 with one line on stderr naming the option. Nothing here runs long: every
+# call is refused while parsing arguments (timeout 10 s guards against one that starts work).
+set -uo pipefail
+source "$QUAMO_SOURCE_DIR/tests/lib.sh"
+quamo_test_tmp cli-contract
+cd "$QUAMO_BIN" || fail "no $QUAMO_BIN"
+n=0
+
+# run NAME ARGS...: rc in $rc, stdout in $tmp/out, stderr in $tmp/err
+run() {
+  timeout 10 "./$1" "${@:2}" >"$tmp/out" 2>"$tmp/err"
+  rc=$?
+}
+# refused WHAT GREP NAME ARGS...: exit 2, exactly one stderr line, containing GREP (fixed text)
+refused() {
+  local what=$1 want=$2
+  shift 2
+  run "$@"
+  [ "$rc" -eq 2 ] || fail "$1 $what: exit $rc, expected 2 ($(head -c 200 "$tmp/err"))"
+  [ "$(wc -l <"$tmp/err")" -eq 1 ] || fail "$1 $what: stderr is not one line: $(cat "$tmp/err")"
+  grep -qF -- "$want" "$tmp/err" || fail "$1 $what: '$want' not in: $(cat "$tmp/err")"
+  n=$((n + 1))
+}
+
+for b in quamo-*; do
+  [ -x "$b" ] || continue
+  run "$b" --help
+  [ "$rc" -eq 0 ] || fail "$b --help: exit $rc"
+  grep -qi usage "$tmp/out" || fail "$b --help: no usage on stdout"
+  refused "unknown option" --no-such-option "$b" --no-such-option
+done
+
+# The programs on quamo/cli.h: the same wording everywhere, and an unknown option as the last
+# argument is "unknown option", not "expected a value".
+uniform=(quamo-filter quamo-bench-pipeline quamo-bench-learn quamo-bench-filter quamo-record
+         quamo-replay quamo-pose-pub)
+for b in "${uniform[@]}"; do
+  refused "unknown option" "$b: unknown option --no-such-option (see --help)" "$b" --no-such-option
+done
+refused "unknown last" "unknown option --no-such-option" quamo-record -o x.mcap --no-such-option
+refused "unknown last" "unknown option --no-such-option" quamo-replay --pub x --no-such-option
+refused "unknown last" "unknown option --no-such-option" quamo-pose-pub --pub x --no-such-option
+refused "unknown last" "unknown option --no-such-option" quamo-filter --sub x --no-such-option
+refused "unknown last" "unknown option --no-such-option" quamo-bench-learn --random --no-such-option
+
+# one bad number each: "OPT VALUE: expected ..." (and a missing value: "OPT (none): expected a value")
+refused "bad number" "--tracks 1.5: expected an integer in [1, 4096]" quamo-filter --tracks 1.5
+refused "bad number" "--gap-timeout 7: expected a number in [0.001, 1]" quamo-filter --gap-timeout 7
+refused "bad number" "--frames-60hz 5: expected an integer in [10, 100000]" \
+  quamo-bench-pipeline --frames-60hz 5
+refused "bad number" "--frames-max 1e3: expected an integer" quamo-bench-pipeline --frames-max 1e3
+refused "bad number" "--width 12x: expected an integer in [1, 4096]" quamo-bench-learn --width 12x
+refused "bad number" "--frames 5: expected an integer in [100, 100000000]" quamo-bench-filter --frames 5
+refused "bad number" "--rate 300: expected a number in [15, 240]" quamo-bench-filter --rate 300
+refused "bad number" "--queue 0: expected" quamo-record --queue 0
+refused "bad number" "--rate abc: expected" quamo-replay --rate abc
+refused "bad number" "--tracks 0: expected an integer in [1, 1024]" quamo-pose-pub --tracks 0
+for b in "${uniform[@]}"; do
+  opt=$(case $b in
+    quamo-filter) echo --tracks ;; quamo-bench-pipeline) echo --frames-1khz ;;
+    quamo-bench-learn | quamo-bench-filter) echo --frames ;; quamo-record) echo --count ;;
+    *) echo --rate ;; esac)
+  refused "missing value" "$opt (none): expected a value" "$b" "$opt"
+done
+echo "ok: $n refusals, every one one line and exit 2"
