@@ -22,6 +22,12 @@
 
 #define PROG "quamo-record"
 
+/* Options that take a value (an unknown option gets its own message, even as the last one). */
+static const char *const s_value_options[] = {
+    "-o",           "--output",         "--sub",      "--compression", "--chunk-size",
+    "--split-size", "--split-duration", "--snapshot", "--snapshot-mb", "--duration",
+    "--count",      "--queue",          NULL};
+
 #define MAX_TOPICS 256
 
 static volatile sig_atomic_t s_snapshot_requested;
@@ -251,11 +257,6 @@ static int ring_write(ring *g, recorder *r)
     return close_file(r) == 0 && err == QUAMO_OK ? 0 : -1;
 }
 
-static const char *const s_value_opts[] = {
-    "-o",           "--output",         "--sub",      "--compression", "--chunk-size",
-    "--split-size", "--split-duration", "--snapshot", "--snapshot-mb", "--duration",
-    "--count",      "--queue",          NULL};
-
 int main(int argc, char **argv)
 {
     static recorder r;
@@ -287,7 +288,7 @@ int main(int argc, char **argv)
             topics[n_topics++] = a;
             continue;
         }
-        if (!quamo_cli_takes_value(s_value_opts, a))
+        if (!quamo_cli_takes_value(s_value_options, a))
             return quamo_cli_error(PROG, "unknown option %s", a);
         if (!v) return quamo_cli_bad_value(PROG, a, NULL, "a value");
         i++;

@@ -21,6 +21,10 @@
 
 #define PROG "quamo-replay"
 
+/* Options that take a value (an unknown option gets its own message, even as the last one). */
+static const char *const s_value_options[] = {"--end",   "--pub",   "--rate",     "--remap",
+                                              "--start", "--topic", "--wait-sub", NULL};
+
 #define MAX_REMAP 32
 #define MAX_FILTER 32
 #define HIST_BINS 10000 /* 10 us bins up to 100 ms, the last bin collects the rest */
@@ -65,9 +69,6 @@ static double hist_pct(const uint64_t *hist, uint64_t n, double p)
     return HIST_BINS * 10.0;
 }
 
-static const char *const s_value_opts[] = {"--pub",      "--rate",  "--start", "--end",
-                                           "--wait-sub", "--topic", "--remap", NULL};
-
 int main(int argc, char **argv)
 {
     const char *file = NULL, *url = NULL;
@@ -91,9 +92,9 @@ int main(int argc, char **argv)
         else if (a[0] != '-') {
             if (file) return quamo_cli_error(PROG, "more than one file given: %s", a);
             file = a;
+        } else if (!quamo_cli_takes_value(s_value_options, a)) {
+            return quamo_cli_error(PROG, "unknown option %s", a);
         } else {
-            if (!quamo_cli_takes_value(s_value_opts, a))
-                return quamo_cli_error(PROG, "unknown option %s", a);
             if (!v) return quamo_cli_bad_value(PROG, a, NULL, "a value");
             i++;
             if (!strcmp(a, "--pub")) url = v;

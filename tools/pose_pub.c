@@ -13,6 +13,11 @@
 
 #define PROG "quamo-pose-pub"
 
+/* Options that take a value (an unknown option gets its own message, even as the last one). */
+static const char *const s_value_options[] = {"--count",      "--pub",      "--rate",
+                                              "--skip-every", "--source",   "--topic",
+                                              "--tracks",     "--wait-sub", NULL};
+
 static void usage(FILE *out)
 {
     fprintf(
@@ -53,10 +58,6 @@ static void synth_pose(double t, uint32_t track, quamo_pose *p)
     p->root[2] = 1.1 * t;
 }
 
-static const char *const s_value_opts[] = {"--pub",        "--topic",    "--source",
-                                           "--rate",       "--count",    "--tracks",
-                                           "--skip-every", "--wait-sub", NULL};
-
 int main(int argc, char **argv)
 {
     const char *url = NULL, *topic = "pose/raw", *source = "pose-pub";
@@ -67,7 +68,7 @@ int main(int argc, char **argv)
             usage(stdout);
             return 0;
         }
-        if (!quamo_cli_takes_value(s_value_opts, a))
+        if (!quamo_cli_takes_value(s_value_options, a))
             return quamo_cli_error(PROG, "unknown option %s", a);
         if (!v) return quamo_cli_bad_value(PROG, a, NULL, "a value");
         i++;
@@ -97,7 +98,7 @@ int main(int argc, char **argv)
             if (quamo_cli_parse_number(PROG, a, v, 0, 3600, "0 .. 3600 s", &wait_s))
                 return QUAMO_CLI_BAD_ARGS;
         } else {
-            return quamo_cli_error(PROG, "unknown option '%s'", a);
+            return quamo_cli_error(PROG, "unknown option %s", a);
         }
     }
     if (!url) return quamo_cli_error(PROG, "--pub URL is required");
