@@ -400,6 +400,14 @@ static double s_mean(double sum, uint64_t n)
 
 static void s_print(const s_cmp *c, double t_s)
 {
+    if (!c->raw.frames && !c->filt.frames) { /* nothing paired with the truth yet: no NaNs */
+        printf("t=%5.1f s  waiting for frames paired with the truth | frames raw %llu filtered "
+               "%llu truth %llu\n",
+               t_s, (unsigned long long)c->n_raw, (unsigned long long)c->n_filt,
+               (unsigned long long)c->n_truth);
+        fflush(stdout);
+        return;
+    }
     printf("t=%5.1f s  raw: MPJPE %6.1f mm  Accel %6.2f mm/f^2 | filtered: MPJPE %6.1f mm  "
            "Accel %6.2f mm/f^2 | frames raw %llu filtered %llu truth %llu\n",
            t_s, s_mean(c->raw.mpjpe_sum, c->raw.frames),

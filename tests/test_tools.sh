@@ -30,6 +30,10 @@ for a in "--noise foo" "--seconds abc" "--seconds" "--rate 0" "--tracks 1.5" "--
   [ "$rc" -eq 2 ] || fail "launch/demo.sh $a exited $rc, expected 2"
   [ "$(wc -l < "$tmp/err")" -eq 1 ] || fail "launch/demo.sh $a: not one line: $(cat "$tmp/err")"
 done
+# quamo-compare before any frame arrives says it is waiting, not "MPJPE nan"
+timeout 10 "$BIN/quamo-compare" --sub ">ipc://$tmp/nobody" --duration 1.3 --period 1 > "$tmp/cmp"
+grep -q "waiting for frames" "$tmp/cmp" || fail "compare with no frames: $(cat "$tmp/cmp")"
+grep "^t=" "$tmp/cmp" | grep -qi nan && fail "compare printed NaN: $(cat "$tmp/cmp")"
 set -e
 
 # echo over tcp, ephemeral port (echo binds, the producer connects)
