@@ -8,6 +8,14 @@
 #include <stdlib.h>
 #include <string.h>
 
+/* gcc: compile the hot kernels at -O3 (vectorized loops) whatever the build type; clang has no
+ * per-function optimize attribute and vectorizes these loops at -O2 already. */
+#if defined(__GNUC__) && !defined(__clang__)
+#define QUAMO_HOT_O3 __attribute__((optimize("O3")))
+#else
+#define QUAMO_HOT_O3
+#endif
+
 int learn_mlp_shape_init(learn_mlp_shape *s, int n_in, int width, int n_out)
 {
     if (n_in < 1 || n_in > 65536 || width < 1 || width > 65536 || n_out < 1 || n_out > 65536)
@@ -71,7 +79,7 @@ void learn_mlp_init_params(const learn_mlp_shape *s, double *p, unsigned long lo
 /* y = b + x · W with W [n][m] row-major: m-wide contiguous axpys the compiler vectorizes
  * (each y[k] sums over i in the same order at every vector width, so SSE2, AVX2 and AVX-512
  * clones give bit-identical results; contraction to FMA stays off for the same reason). */
-__attribute__((optimize("O3"), target_clones("avx512f", "avx2", "default")))
+QUAMO_HOT_O3 __attribute__((target_clones("avx512f", "avx2", "default")))
 static void s_linear_f1(int n, int m, const float *restrict x, const float *restrict w,
                         const float *restrict b, float *restrict y)
 {
@@ -107,7 +115,7 @@ static void s_linear_f1(int n, int m, const float *restrict x, const float *rest
 /* In place: LayerNorm (gain g, bias c) then LeakyReLU. The statistics use 16 explicit
  * partial sums, an order fixed in the source, so they vectorize at every width and give the
  * same bits everywhere. */
-__attribute__((optimize("O3"), target_clones("avx512f", "avx2", "default")))
+QUAMO_HOT_O3 __attribute__((target_clones("avx512f", "avx2", "default")))
 static void s_ln_leaky_f(int m, float *restrict y, const float *restrict g,
                          const float *restrict c)
 {
