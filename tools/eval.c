@@ -420,13 +420,18 @@ int main(int argc, char **argv)
     double residual_sum = 0;
     int residual_n = 0;
     long total_steps = (long)nclips * nruns, done_steps = 0;
-    int failures = 0;
+    int failures = 0, load_failures = 0;
 
     for (int c = 0; c < nclips; c++) {
         quamo_clip *gt = s_npaths ? quamo_eval_load_clip(s_paths[c], rate) : quamo_synth_motion(rate, SYNTH_SECONDS, seed);
         if (!gt) {
-            fprintf(stderr, "quamo-eval: %s: %s\n", s_npaths ? s_paths[c] : "synth", quamo_last_error());
+            const char *what = s_npaths ? s_paths[c] : "synth", *msg = quamo_last_error();
+            if (!strncmp(msg, what, strlen(what)))  /* the readers' messages name the file already */
+                fprintf(stderr, "quamo-eval: %s\n", msg);
+            else
+                fprintf(stderr, "quamo-eval: %s: %s\n", what, msg);
             failures++;
+            load_failures++;
             done_steps += nruns;
             continue;
         }
@@ -511,6 +516,10 @@ int main(int argc, char **argv)
         quamo_clip_destroy(&gt);
     }
     quamo_eval_progress("done", total_steps, total_steps);
+    if (load_failures == nclips) {
+        fprintf(stderr, "quamo-eval: none of the %d clip(s) could be read; nothing to evaluate\n", nclips);
+        return 1;
+    }
 
     quamo_metrics_result res[MAX_METHODS], nres;
     for (int i = 0; i < nruns; i++)

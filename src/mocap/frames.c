@@ -104,13 +104,13 @@ quamo_clip *quamo_frames_to_clip(const quamo_frames *f, const char *path, double
     if (skip < 0) skip = detect ? s_detect_leadin(f) : 0;
     if (skip >= f->n) {
         quamo_fail(QUAMO_ERR_INVALID, "%s: %d frames, none left after skipping %d",
-                   quamo_text_basename(path), f->n, skip);
+                   path, f->n, skip);
         return NULL;
     }
     int n = f->n - skip;
     quamo_clip *c = quamo_clip_new(n, rate_hz);
     if (!c) {
-        quamo_fail(QUAMO_ERR_NOMEM, "%s: cannot allocate %d frames", quamo_text_basename(path), n);
+        quamo_fail(QUAMO_ERR_NOMEM, "%s: cannot allocate %d frames", path, n);
         return NULL;
     }
     quamo_text_stem(path, c->name, sizeof c->name);

@@ -18,7 +18,7 @@ quamo_err quamo_text_open(quamo_text *t, const char *path)
 {
     memset(t, 0, sizeof *t);
     t->path = path;
-    t->name = quamo_text_basename(path);
+    t->name = path;
     FILE *f = fopen(path, "rb");
     if (!f) return quamo_fail(QUAMO_ERR_IO, "%s: cannot open: %s", path, strerror(errno));
     quamo_err err = QUAMO_OK;

@@ -16,7 +16,7 @@ typedef struct {
     char *data;        /* NUL-terminated file contents (owned) */
     size_t size;
     const char *path;  /* for messages (not owned) */
-    const char *name;  /* basename of path, for messages */
+    const char *name;  /* the path as given, for messages (file:line) */
     char *pos;         /* scan position: start of the next line */
     int line;          /* number of the line last returned (1-based) */
 } quamo_text;
