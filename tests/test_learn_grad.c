@@ -397,6 +397,45 @@ static void test_step(void)
     quamo_filter_config_default(&s_cfg);
 }
 
+/* ------------------------------------------------------------------ drop coast ---------- */
+
+#define COAST_H 0.07 /* s: under QUAMO_METHOD_COAST_S, at |ω| up to ~6 rad/s a real turn */
+
+static double f_coast(const double *x, void *ctx)
+{
+    (void)ctx;
+    quamo_filter_state st = s_st;
+    unpack(x, &st);
+    double root[3], rot[QUAMO_SMPL_JOINTS][4], s = 0;
+    learn_coast(&st, COAST_H, root, rot);
+    for (int k = 0; k < 3; k++) s += c_vec[k] * root[k];
+    for (int j = 0; j < QUAMO_SMPL_JOINTS; j++)
+        for (int k = 0; k < 4; k++) s += c_vec[3 + 4 * j + k] * rot[j][k];
+    return s;
+}
+
+static void test_coast(void)
+{
+    rand_state(&s_st, &s_ref);
+    for (int i = 0; i < 3 + 4 * QUAMO_SMPL_JOINTS; i++) c_vec[i] = nrand();
+    double drot[QUAMO_SMPL_JOINTS][4];
+    memcpy(drot, c_vec + 3, sizeof drot);
+    quamo_filter_state d;
+    memset(&d, 0, sizeof d);
+    learn_coast_backward(&s_st, COAST_H, c_vec, (const double(*)[4])drot, d.q, d.omega, d.r, d.v);
+    double x[NS], g[NS];
+    pack(&s_st, x);
+    pack(&d, g);
+    fd_check("drop coast: state", f_coast, NULL, x, g, NS, 1e-6);
+    /* h = 0 shows the state itself */
+    double root[3], rot[QUAMO_SMPL_JOINTS][4];
+    learn_coast(&s_st, 0.0, root, rot);
+    double dmax = 0;
+    for (int j = 0; j < QUAMO_SMPL_JOINTS; j++)
+        for (int k = 0; k < 4; k++) dmax = fmax(dmax, fabs(rot[j][k] - s_st.q[j][k]));
+    CHECK(dmax <= 1e-15, "coast over 0 s moves a joint by %g", dmax);
+}
+
 /* ------------------------------------------------------------------ InitNet heads ------- */
 
 static quamo_pose s_ref0;
@@ -487,13 +526,20 @@ static void test_rollout(void)
             learn_fk(NULL, gt.root, gt.rot, c.r.gt_pos[i]);
         }
     }
-    c.r.present[1 * T + 3] = 0; /* a dropped frame: the state is held, the next step is 2 dt */
-    learn_rollout_forward(&c.r, c.cp, c.ip);
-    CHECK(learn_rollout_backward(&c.r, c.cp, c.ip, 0, cg, ig) == 0, "backward");
-    c.which = 0;
-    fd_check("rollout: ControlNet params", f_roll, &c, c.cp, cg, (int)cs.n_params, 1e-5);
-    c.which = 1;
-    fd_check("rollout: InitNet params", f_roll, &c, c.ip, ig, (int)is.n_params, 1e-5);
+    c.r.present[1 * T + 3] = 0; /* a dropped frame: the state is kept, the next step is 2 dt */
+    for (int coast = 1; coast >= 0; coast--) { /* the dropped frame shows the coast, or holds */
+        c.r.coast_drops = coast;
+        memset(cg, 0, cs.n_params * sizeof(double));
+        memset(ig, 0, is.n_params * sizeof(double));
+        learn_rollout_forward(&c.r, c.cp, c.ip);
+        CHECK(learn_rollout_backward(&c.r, c.cp, c.ip, 0, cg, ig) == 0, "backward");
+        c.which = 0;
+        fd_check(coast ? "rollout: ControlNet params" : "rollout (hold): ControlNet", f_roll, &c,
+                 c.cp, cg, (int)cs.n_params, 1e-5);
+        c.which = 1;
+        fd_check(coast ? "rollout: InitNet params" : "rollout (hold): InitNet", f_roll, &c, c.ip,
+                 ig, (int)is.n_params, 1e-5);
+    }
     /* the rollout's gradient is not trivially zero */
     double n2 = 0;
     for (size_t k = 0; k < cs.n_params; k++) n2 += cg[k] * cg[k];
@@ -538,6 +584,7 @@ int main(void)
     quamo_filter_config_default(&s_cfg);
     test_quat_ops();
     test_fk();
+    test_coast();
     test_mlp();
     test_heads();
     test_features();

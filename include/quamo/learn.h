@@ -109,6 +109,13 @@ int quamo_learn_track_step(quamo_learn_runner *runner, quamo_learn_track *track,
                            const quamo_pose *ref, double dt_s, const quamo_filter_config *cfg,
                            quamo_pose *out);
 
+/* The pose to show h_s seconds after the track's last measurement when the next one is
+ * missing: the constant-velocity coast of the filter state (each joint turning at its
+ * angular velocity, the root moving at its velocity) over min(h_s, QUAMO_METHOD_COAST_S),
+ * the same drop rule the fixed-gain methods use. The track is not changed. Returns 0, or -1
+ * (out untouched) before the track has a filter state (its first two frames). */
+int quamo_learn_track_coast(const quamo_learn_track *track, double h_s, quamo_pose *out);
+
 /* ------------------------------------------------------------------ training ----------- */
 
 #include <stdio.h>
@@ -120,6 +127,8 @@ typedef struct {
     const char *data_dir;        /* NULL: quamo_default_data_dir() */
     const char *validation_clip; /* NULL: the VALIDATION split's clip */
     double validation_rate_hz;   /* 25 */
+    int validation_seeds;        /* 4: noise seeds 1..N per preset, pooled (one seed's rare
+                                    events made the selection a lottery) */
     int select_on_validation;    /* 1 (default): out_path holds the epoch with the best
                                     validation score Σ_presets MPJPE/raw + Accel/raw */
     const char *out_path;        /* final weights ("quamo_weights.qmw") */

@@ -119,6 +119,15 @@ void learn_step_backward(const quamo_filter_state *st0, const quamo_pose *ref,
                          double dq[][4], double domega[][3], double dr[3], double dv[3],
                          quamo_gains *dg);
 
+/* The pose shown on a dropped frame h seconds after the last measurement (the coast of
+ * quamo-eval's drop rule, QUAMO_METHOD_COAST_S): each joint turns on at its angular velocity,
+ * rot_j = exp(h ω_j / 2) ⊗ q_j, and root = r + h v. st is not touched. The backward
+ * accumulates into the state gradients (dq, domega, dr, dv) from those of the pose. */
+void learn_coast(const quamo_filter_state *st, double h, double root[3], double rot[][4]);
+void learn_coast_backward(const quamo_filter_state *st, double h, const double droot[3],
+                          const double drot[][4], double dq[][4], double domega[][3],
+                          double dr[3], double dv[3]);
+
 /* FK of (root, rot) on the neutral body (or body), and its backward: dp (24×3) → accumulates
  * droot (3), drot (24×4). */
 void learn_fk(const quamo_body *body, const double root[3], const double rot[][4],

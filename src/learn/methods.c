@@ -38,6 +38,16 @@ static int s_step(void *state, const quamo_pose *ref, double dt_s, const void *p
     return 0;
 }
 
+/* A dropped frame shows the state's constant-velocity coast, as the fixed-gain methods do
+ * and as training saw it (rollout.h); before the track has a state it holds. */
+static int s_predict(const void *state, double dt_s, const void *params, quamo_pose *out)
+{
+    (void)params;
+    const quamo_learn_track *t = state;
+    if (quamo_learn_track_coast(t, dt_s, out) != 0) *out = t->ref0; /* frame 0's output */
+    return 0;
+}
+
 int quamo_learn_register_methods(const char *weights_path)
 {
     if (s_model) return quamo_fail(QUAMO_ERR_INVALID, "learned methods already registered");
@@ -67,7 +77,7 @@ int quamo_learn_register_methods(const char *weights_path)
         mm.state_size = sizeof(quamo_learn_track);
         mm.reset = s_reset;
         mm.step = s_step;
-        mm.predict = NULL; /* hold the last output on a dropped frame (as in training) */
+        mm.predict = s_predict;
         mm.params = &s_variant[i];
         if (quamo_method_register(&mm) != 0) return -1;
     }

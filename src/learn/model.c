@@ -1,6 +1,7 @@
 /* The learned-QuaMo model: weights file, inference runner, gains per frame, learned track. */
 #include "learn/learn_internal.h"
 
+#include "quamo/methods.h"
 #include "quamo/quat.h"
 
 #include <errno.h>
@@ -543,5 +544,13 @@ int quamo_learn_track_step(quamo_learn_runner *r, quamo_learn_track *t, const qu
         if (t->frames < 1000000) t->frames++;
     }
     if (out) s_state_output(&t->st, out);
+    return 0;
+}
+
+int quamo_learn_track_coast(const quamo_learn_track *t, double h_s, quamo_pose *out)
+{
+    if (t->frames < 2 || !(h_s >= 0.0)) return -1;
+    double h = h_s < QUAMO_METHOD_COAST_S ? h_s : QUAMO_METHOD_COAST_S;
+    learn_coast(&t->st, h, out->root, out->rot);
     return 0;
 }

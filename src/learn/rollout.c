@@ -1,6 +1,8 @@
 /* Batched rollout of the learned filter with loss and exact gradient (see rollout.h). */
 #include "learn/rollout.h"
 
+#include "quamo/methods.h"
+
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -23,6 +25,8 @@ int learn_rollout_alloc(learn_rollout *r, const learn_mlp_shape *cs, const learn
     r->dt = calloc((size_t)B, sizeof *r->dt);
     r->present = malloc(n);
     r->dte = calloc(n, sizeof *r->dte);
+    r->coast = calloc(n, sizeof *r->coast);
+    r->coast_drops = 1;
     if (r->present) memset(r->present, 1, n);
     r->ref = calloc(n, sizeof *r->ref);
     r->gt_pos = calloc(n, sizeof *r->gt_pos);
@@ -32,7 +36,7 @@ int learn_rollout_alloc(learn_rollout *r, const learn_mlp_shape *cs, const learn
     r->dout = calloc(n * (size_t)cs->n_out, sizeof(double));
     r->dx = calloc((size_t)B * (size_t)cs->n_in, sizeof(double));
     r->idout = calloc((size_t)B * (size_t)is->n_out, sizeof(double));
-    if (!r->dt || !r->present || !r->dte || !r->ref || !r->gt_pos || !r->st || !r->pos || !r->dpos || !r->dout || !r->dx ||
+    if (!r->dt || !r->present || !r->dte || !r->coast || !r->ref || !r->gt_pos || !r->st || !r->pos || !r->dpos || !r->dout || !r->dx ||
         !r->idout || learn_mlp_cache_alloc(&r->cc, cs, (int)n) != 0 ||
         learn_mlp_cache_alloc(&r->ic, is, B) != 0) {
         learn_rollout_free(r);
@@ -43,7 +47,7 @@ int learn_rollout_alloc(learn_rollout *r, const learn_mlp_shape *cs, const learn
 
 void learn_rollout_free(learn_rollout *r)
 {
-    free(r->dt); free(r->present); free(r->dte); free(r->ref); free(r->gt_pos); free(r->st); free(r->pos); free(r->dpos);
+    free(r->dt); free(r->present); free(r->dte); free(r->coast); free(r->ref); free(r->gt_pos); free(r->st); free(r->pos); free(r->dpos);
     free(r->dout); free(r->dx); free(r->idout);
     learn_mlp_cache_free(&r->cc);
     learn_mlp_cache_free(&r->ic);
@@ -98,6 +102,8 @@ learn_loss learn_rollout_forward(learn_rollout *r, const double *cp, const doubl
             int gap = 1;
             while (t - gap >= 2 && !r->present[i - (size_t)gap]) gap++;
             r->dte[i] = r->present[i] ? gap * r->dt[b] : 0.0;
+            double h = gap * r->dt[b];
+            r->coast[i] = r->present[i] || !r->coast_drops ? 0.0 : (h < QUAMO_METHOD_COAST_S ? h : QUAMO_METHOD_COAST_S);
             learn_ctrl_features(&r->st[i - 1], &r->ref[i], r->present[i] ? r->dte[i] : r->dt[b],
                                 v.x + (size_t)b * r->cs->n_in);
         }
@@ -111,7 +117,10 @@ learn_loss learn_rollout_forward(learn_rollout *r, const double *cp, const doubl
                 learn_step(&r->st[i], &r->ref[i], &g, r->dte[i], &r->cfg);
             }
             double root[3], rot[J][4];
-            s_pose_of_state(&r->st[i], root, rot);
+            if (r->coast[i] > 0.0)
+                learn_coast(&r->st[i], r->coast[i], root, rot);
+            else
+                s_pose_of_state(&r->st[i], root, rot);
             learn_fk(NULL, root, rot, r->pos[i]);
         }
     }
@@ -211,6 +220,15 @@ int learn_rollout_backward(learn_rollout *r, const double *cp, const double *ip,
         for (int b = 0; b < B; b++) {
             size_t i = (size_t)b * T + (size_t)t;
             double root[3], rot[J][4];
+            if (t >= 2 && r->coast[i] > 0.0) { /* the shown pose is the state's coast */
+                double droot[3] = {0, 0, 0}, drot[J][4];
+                memset(drot, 0, sizeof drot);
+                learn_coast(&r->st[i], r->coast[i], root, rot);
+                learn_fk_backward(NULL, rot, r->dpos[i], droot, drot);
+                learn_coast_backward(&r->st[i], r->coast[i], droot, (const double(*)[4])drot,
+                                     ds[b].q, ds[b].w, ds[b].r, ds[b].v);
+                continue;
+            }
             s_pose_of_state(&r->st[i], root, rot);
             learn_fk_backward(NULL, rot, r->dpos[i], ds[b].r, ds[b].q);
         }

@@ -3,8 +3,10 @@
  *
  * Frame 0 outputs the raw reference (a constant); frame 1 is InitNet's state from frames 0, 1;
  * frames t ≥ 2 step the filter from the state at t−1 toward ref_t with ControlNet's gains,
- * over dt × (frames since the last present one) — a dropped frame (present = 0) holds the
- * state, as quamo_method_run does for a method without predict.
+ * over dt × (frames since the last present one) — a dropped frame (present = 0) keeps the
+ * state and shows its constant-velocity coast (learn_coast over the time since the last
+ * present frame, at most QUAMO_METHOD_COAST_S), as quamo_method_run does with the learned
+ * methods' predict; coast_drops = 0 shows the held state instead.
  * Loss (millimetres), on root-relative positions p = P − P_pelvis as the metrics use them:
  *   w_kp · mean|p − g| over frames 1..T−1 and 24 joints × 3 axes
  *   + w_root · mean|r − r_gt| + w_acc · mean|ΔΔp − ΔΔg| over frames 1..T−2.
@@ -36,13 +38,15 @@ typedef struct {
     double (*pos)[QUAMO_SMPL_JOINTS][3];   /* B × T output positions */
     double (*dpos)[QUAMO_SMPL_JOINTS][3];  /* B × T loss gradient w.r.t. pos */
     double *dte;                           /* B × T: interval of the step at t (0: held) */
+    double *coast;                         /* B × T: coast time shown at a dropped frame */
+    int coast_drops;                       /* 1 (default): coast over drops; 0: hold */
     learn_mlp_cache cc;                    /* ControlNet activations, row t * B + b */
     learn_mlp_cache ic;                    /* InitNet activations, row b */
     double *dout, *dx, *idout;
 } learn_rollout;
 
 /* Allocates a rollout for B sequences of T >= 3 frames; loss weights and filter switches
- * are set to 1, 1, 1 and cfg to quamo_filter_config_default. Returns 0 or -1. */
+ * are set to 1, 1, 1, cfg to quamo_filter_config_default, coast_drops to 1. Returns 0 or -1. */
 int learn_rollout_alloc(learn_rollout *r, const learn_mlp_shape *cs, const learn_mlp_shape *is,
                         const quamo_learn_limits *lim, int B, int T);
 void learn_rollout_free(learn_rollout *r);

@@ -42,6 +42,7 @@ void quamo_learn_train_options_default(quamo_learn_train_options *o)
     o->rate_max_hz = 60.0;
     o->mirror_prob = 0.5;
     o->validation_rate_hz = 25.0;
+    o->validation_seeds = 4;
     o->select_on_validation = 1;
 }
 
@@ -166,9 +167,10 @@ static void s_fill_sequence(learn_rollout *r, int b, const s_data *d,
 
 /* ------------------------------------------------------------------ validation ---------- */
 
-/* Runs the model over input as quamo_method_run drives a method without predict: absent
- * frames hold the output, a present frame steps over the time since the last present one,
- * a gap over 1 s restarts the track. Returns the output clip or NULL. Caller owns it. */
+/* Runs the model over input as quamo_method_run drives the learned methods: an absent frame
+ * shows the coast of the state (quamo_learn_track_coast), a present frame steps over the time
+ * since the last present one, a gap over 1 s restarts the track. Returns the output clip or
+ * NULL. Caller owns it. */
 quamo_clip *quamo_learn_run_clip(const quamo_learn_model *m, const quamo_clip *input,
                                  const quamo_filter_config *cfg)
 {
@@ -185,7 +187,9 @@ quamo_clip *quamo_learn_run_clip(const quamo_learn_model *m, const quamo_clip *i
     for (int t = 0; t < input->frames; t++) {
         out->present[t] = 1;
         if (!input->present[t]) {
-            if (last >= 0) out->poses[t] = out->poses[last];
+            if (last >= 0 &&
+                quamo_learn_track_coast(&tr, input->time_s[t] - input->time_s[last], &out->poses[t]) != 0)
+                out->poses[t] = out->poses[last];
             continue;
         }
         double dt = last >= 0 ? input->time_s[t] - input->time_s[last] : 0.0;
@@ -204,42 +208,47 @@ quamo_clip *quamo_learn_run_clip(const quamo_learn_model *m, const quamo_clip *i
     return out;
 }
 
+#define VAL_MAX_SEEDS 16
+
 typedef struct {
-    quamo_clip *gt[2], *noisy[2]; /* per preset */
-    int n;
+    quamo_clip *gt;                       /* the validation clip at the validation rate */
+    quamo_clip *noisy[2][VAL_MAX_SEEDS];  /* per preset and noise seed 1..seeds */
+    int n, seeds;                         /* presets ready, seeds per preset */
 } s_val;
 
 static void s_val_free(s_val *v)
 {
-    for (int i = 0; i < 2; i++) {
-        quamo_clip_destroy(&v->gt[i]);
-        quamo_clip_destroy(&v->noisy[i]);
-    }
+    quamo_clip_destroy(&v->gt);
+    for (int i = 0; i < 2; i++)
+        for (int k = 0; k < VAL_MAX_SEEDS; k++) quamo_clip_destroy(&v->noisy[i][k]);
 }
 
+/* The model's and the raw input's metrics on preset `which`, pooled over the noise seeds
+ * (frame-weighted, as quamo-eval pools clips). Returns 0 or -1 (no memory). */
 static int s_val_metrics(const quamo_learn_model *m, const s_val *v, int which,
                          quamo_metrics_result *res, quamo_metrics_result *raw)
 {
     quamo_metrics acc, accr;
     quamo_metrics_reset(&acc);
     quamo_metrics_reset(&accr);
-    quamo_clip *o = quamo_learn_run_clip(m, v->noisy[which], NULL);
-    if (!o) return -1;
-    quamo_metrics_add_clip(&acc, v->gt[which], o, NULL);
-    quamo_metrics_finish(&acc, res);
-    if (raw) {
-        quamo_clip *h = quamo_clip_copy(v->noisy[which]);
+    for (int k = 0; k < v->seeds; k++) {
+        quamo_clip *o = quamo_learn_run_clip(m, v->noisy[which][k], NULL);
+        if (!o) return -1;
+        quamo_metrics_add_clip(&acc, v->gt, o, NULL);
+        quamo_clip_destroy(&o);
+        quamo_clip *h = quamo_clip_copy(v->noisy[which][k]);
         int last = -1;
         for (int t = 0; h && t < h->frames; t++) {
             if (h->present[t]) last = t;
             else if (last >= 0) h->poses[t] = h->poses[last];
             h->present[t] = 1;
         }
-        if (h) quamo_metrics_add_clip(&accr, v->gt[which], h, NULL);
-        quamo_metrics_finish(&accr, raw);
+        if (!h) return -1;
+        quamo_metrics_add_clip(&accr, v->gt, h, NULL);
         quamo_clip_destroy(&h);
     }
-    quamo_clip_destroy(&o);
+    quamo_metrics_finish(&acc, res);
+    quamo_metrics_finish(&accr, raw);
     return 0;
 }
 
@@ -394,7 +403,8 @@ quamo_err quamo_learn_train(const quamo_learn_train_options *o, quamo_learn_trai
     memset(rep, 0, sizeof *rep);
     if (o->epochs < 1 || o->warmup_epochs < 0 || o->batches_per_epoch < 1 || o->batch < 1 ||
         o->frames < 3 || !(o->lr > 0) || !(o->rate_min_hz > 0) ||
-        !(o->rate_max_hz >= o->rate_min_hz) || !o->out_path)
+        !(o->rate_max_hz >= o->rate_min_hz) || !o->out_path || o->validation_seeds < 1 ||
+        o->validation_seeds > VAL_MAX_SEEDS)
         return quamo_fail(QUAMO_ERR_INVALID, "train: bad options");
     snprintf(ckpt, sizeof ckpt, "%s", o->checkpoint_path ? o->checkpoint_path : "");
     if (!o->checkpoint_path) snprintf(ckpt, sizeof ckpt, "%s.ckpt", o->out_path);
@@ -436,15 +446,17 @@ quamo_err quamo_learn_train(const quamo_learn_train_options *o, quamo_learn_trai
             quamo_clip *c = quamo_mocap_load(vpath);
             quamo_clip *rs = c ? quamo_clip_resample(c, o->validation_rate_hz) : NULL;
             const char *const *presets = quamo_noise_preset_names();
+            val.seeds = o->validation_seeds;
             for (int p = 0; rs && p < 2 && presets[p]; p++) {
                 quamo_noise_params np;
                 quamo_noise_preset(presets[p], &np);
-                val.gt[p] = quamo_clip_copy(rs);
-                val.noisy[p] = quamo_noise_clip(rs, &np, 1, NULL); /* quamo-eval's seed */
-                if (val.gt[p] && val.noisy[p]) val.n = p + 1;
+                int ok = 1;
+                for (int k = 0; k < val.seeds; k++) /* seed 1 is quamo-eval's default */
+                    ok &= (val.noisy[p][k] = quamo_noise_clip(rs, &np, 1 + (uint64_t)k, NULL)) != NULL;
+                if (ok) val.n = p + 1;
             }
+            val.gt = rs;
             quamo_clip_destroy(&c);
-            quamo_clip_destroy(&rs);
         }
         quamo_split_free(&files, count);
     }
