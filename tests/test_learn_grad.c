@@ -527,6 +527,18 @@ static void test_rollout(void)
         }
     }
     c.r.present[1 * T + 3] = 0; /* a dropped frame: the state is kept, the next step is 2 dt */
+    c.r.measured[1 * QUAMO_SMPL_JOINTS + 22] = 0; /* an unmeasured hand: no loss on it */
+    {
+        double l0 = learn_rollout_forward(&c.r, c.cp, c.ip).total;
+        for (int t = 0; t < T; t++) c.r.gt_pos[1 * T + t][22][0] += 0.3;
+        double l1 = learn_rollout_forward(&c.r, c.cp, c.ip).total;
+        for (int t = 0; t < T; t++) c.r.gt_pos[1 * T + t][22][0] -= 0.3;
+        CHECK(l1 == l0, "an unmeasured joint's ground truth moved the loss: %.17g -> %.17g", l0, l1);
+        for (int t = 0; t < T; t++) c.r.gt_pos[0 * T + t][22][0] += 0.3;
+        double l2 = learn_rollout_forward(&c.r, c.cp, c.ip).total;
+        for (int t = 0; t < T; t++) c.r.gt_pos[0 * T + t][22][0] -= 0.3;
+        CHECK(l2 > l0, "a measured joint's ground truth did not move the loss");
+    }
     for (int coast = 1; coast >= 0; coast--) { /* the dropped frame shows the coast, or holds */
         c.r.coast_drops = coast;
         memset(cg, 0, cs.n_params * sizeof(double));

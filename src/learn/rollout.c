@@ -27,6 +27,8 @@ int learn_rollout_alloc(learn_rollout *r, const learn_mlp_shape *cs, const learn
     r->dte = calloc(n, sizeof *r->dte);
     r->coast = calloc(n, sizeof *r->coast);
     r->coast_drops = 1;
+    r->measured = malloc((size_t)B * J);
+    if (r->measured) memset(r->measured, 1, (size_t)B * J);
     if (r->present) memset(r->present, 1, n);
     r->ref = calloc(n, sizeof *r->ref);
     r->gt_pos = calloc(n, sizeof *r->gt_pos);
@@ -36,7 +38,7 @@ int learn_rollout_alloc(learn_rollout *r, const learn_mlp_shape *cs, const learn
     r->dout = calloc(n * (size_t)cs->n_out, sizeof(double));
     r->dx = calloc((size_t)B * (size_t)cs->n_in, sizeof(double));
     r->idout = calloc((size_t)B * (size_t)is->n_out, sizeof(double));
-    if (!r->dt || !r->present || !r->dte || !r->coast || !r->ref || !r->gt_pos || !r->st || !r->pos || !r->dpos || !r->dout || !r->dx ||
+    if (!r->dt || !r->present || !r->dte || !r->coast || !r->measured || !r->ref || !r->gt_pos || !r->st || !r->pos || !r->dpos || !r->dout || !r->dx ||
         !r->idout || learn_mlp_cache_alloc(&r->cc, cs, (int)n) != 0 ||
         learn_mlp_cache_alloc(&r->ic, is, B) != 0) {
         learn_rollout_free(r);
@@ -47,7 +49,7 @@ int learn_rollout_alloc(learn_rollout *r, const learn_mlp_shape *cs, const learn
 
 void learn_rollout_free(learn_rollout *r)
 {
-    free(r->dt); free(r->present); free(r->dte); free(r->coast); free(r->ref); free(r->gt_pos); free(r->st); free(r->pos); free(r->dpos);
+    free(r->dt); free(r->present); free(r->dte); free(r->coast); free(r->measured); free(r->ref); free(r->gt_pos); free(r->st); free(r->pos); free(r->dpos);
     free(r->dout); free(r->dx); free(r->idout);
     learn_mlp_cache_free(&r->cc);
     learn_mlp_cache_free(&r->ic);
@@ -138,7 +140,7 @@ learn_loss learn_rollout_forward(learn_rollout *r, const double *cp, const doubl
                 r->dpos[i][0][k] += r->w_root * 1000.0 * s / nroot;
             }
             for (int j = 1; j < J; j++) /* the pelvis term is 0 root-relative */
-                for (int k = 0; k < 3; k++) {
+                for (int k = 0; k < 3 && r->measured[b * J + j]; k++) {
                     double d = 1000.0 * ((r->pos[i][j][k] - r->pos[i][0][k]) -
                                          (r->gt_pos[i][j][k] - r->gt_pos[i][0][k]));
                     double s = d > 0.0 ? 1.0 : (d < 0.0 ? -1.0 : 0.0);
@@ -151,7 +153,7 @@ learn_loss learn_rollout_forward(learn_rollout *r, const double *cp, const doubl
         for (int t = 1; t < T - 1; t++) {
             size_t i = (size_t)b * T + (size_t)t;
             for (int j = 1; j < J; j++)
-                for (int k = 0; k < 3; k++) {
+                for (int k = 0; k < 3 && r->measured[b * J + j]; k++) {
                     double a = 0.0, ag = 0.0;
                     for (int o = -1; o <= 1; o++) {
                         double c = o == 0 ? -2.0 : 1.0;

@@ -8,7 +8,8 @@
  * present frame, at most QUAMO_METHOD_COAST_S), as quamo_method_run does with the learned
  * methods' predict; coast_drops = 0 shows the held state instead.
  * Loss (millimetres), on root-relative positions p = P − P_pelvis as the metrics use them:
- *   w_kp · mean|p − g| over frames 1..T−1 and 24 joints × 3 axes
+ *   w_kp · mean|p − g| over frames 1..T−1 and 24 joints × 3 axes (joints with measured = 0
+ *   left out, the mean's count unchanged)
  *   + w_root · mean|r − r_gt| + w_acc · mean|ΔΔp − ΔΔg| over frames 1..T−2.
  * There is no β term: the bodies are the neutral SMPL skeleton (docs/learn.md).
  */
@@ -33,6 +34,8 @@ typedef struct {
     unsigned char *present;                /* B × T: 0 = dropped (frames 0 and 1 are used) */
     quamo_pose *ref;                       /* B × T noisy references */
     double (*gt_pos)[QUAMO_SMPL_JOINTS][3]; /* B × T ground-truth joint positions (m) */
+    unsigned char *measured;               /* B × 24: 0 = no loss on that joint's position (the
+                                              source does not measure it); default 1 */
     /* work */
     quamo_filter_state *st;                /* B × T: state at frame t (t ≥ 1) */
     double (*pos)[QUAMO_SMPL_JOINTS][3];   /* B × T output positions */

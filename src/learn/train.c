@@ -52,6 +52,7 @@ typedef struct {
     quamo_clip **clips;
     int n;
     double *dur; /* seconds */
+    unsigned char (*measured)[QUAMO_SMPL_JOINTS]; /* per clip: see s_measured_joints */
     double total;
 } s_data;
 
@@ -60,7 +61,31 @@ static void s_data_free(s_data *d)
     for (int i = 0; i < d->n; i++) quamo_clip_destroy(&d->clips[i]);
     free(d->clips);
     free(d->dur);
+    free(d->measured);
     memset(d, 0, sizeof *d);
+}
+
+/* Which joint positions of clip c are measured by its source: a leaf (feet, head, hands)
+ * whose parent's local rotation never moves by more than 0.5° is not — it is a fixed point
+ * the importer placed on the parent bone (the DeepMimic/AMP humanoids have no wrists: SMPL's
+ * hand sits 8 cm along the forearm). Supervising such a hand taught ControlNet that wrists
+ * never flex, and its bias head pulled real wrists (CMU) toward the rest pose. */
+static void s_measured_joints(const quamo_clip *c, unsigned char measured[QUAMO_SMPL_JOINTS])
+{
+    for (int j = 0; j < QUAMO_SMPL_JOINTS; j++) {
+        measured[j] = 1;
+        int leaf = 1;
+        for (int k = 0; k < QUAMO_SMPL_JOINTS; k++) leaf &= quamo_smpl_parents[k] != j;
+        int p = quamo_smpl_parents[j];
+        if (!leaf || p <= 0) continue;
+        double cmin = 1.0;
+        for (int t = 1; t < c->frames; t++) {
+            const double *a = c->poses[0].rot[p], *b = c->poses[t].rot[p];
+            double d = fabs(a[0] * b[0] + a[1] * b[1] + a[2] * b[2] + a[3] * b[3]);
+            if (d < cmin) cmin = d;
+        }
+        if (2.0 * acos(cmin > 1.0 ? 1.0 : cmin) < 0.5 * M_PI / 180.0) measured[j] = 0;
+    }
 }
 
 static quamo_err s_data_add_path(s_data *d, const char *path, double min_dur)
@@ -83,15 +108,18 @@ static quamo_err s_data_add_path(s_data *d, const char *path, double min_dur)
         }
         quamo_clip **nc = realloc(d->clips, (size_t)(d->n + 1) * sizeof *nc);
         double *nd = realloc(d->dur, (size_t)(d->n + 1) * sizeof *nd);
+        unsigned char(*nm)[QUAMO_SMPL_JOINTS] = realloc(d->measured, (size_t)(d->n + 1) * sizeof *nm);
         if (nc) d->clips = nc;
         if (nd) d->dur = nd;
-        if (!nc || !nd) {
+        if (nm) d->measured = nm;
+        if (!nc || !nd || !nm) {
             quamo_clip_destroy(&c);
             err = quamo_fail(QUAMO_ERR_NOMEM, "train: no memory for clips");
             break;
         }
         d->clips[d->n] = c;
         d->dur[d->n] = dur;
+        s_measured_joints(c, d->measured[d->n]);
         d->total += dur;
         d->n++;
     }
@@ -153,6 +181,8 @@ static void s_fill_sequence(learn_rollout *r, int b, const s_data *d,
     quamo_noise_init(&ns, &np_params, learn_rng_next(rng));
     double dt = 1.0 / rate;
     r->dt[b] = dt;
+    for (int j = 0; j < QUAMO_SMPL_JOINTS; j++)
+        r->measured[b * QUAMO_SMPL_JOINTS + j] = d->measured[ci][mirror ? quamo_smpl_mirror[j] : j];
     for (int t = 0; t < T; t++) {
         size_t i = (size_t)b * T + (size_t)t;
         quamo_pose gt;
