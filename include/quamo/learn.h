@@ -143,12 +143,15 @@ typedef struct {
     double w_kp, w_root, w_acc;           /* loss weights 1, 1, 4 */
     double rate_min_hz, rate_max_hz;      /* frame rate drawn per sequence: 20..60 */
     double mirror_prob;                   /* 0.5 */
+    double weight_ema;                    /* 0.99: validation and the weights file use an
+                                             exponential average of the parameters with
+                                             this decay per step (0: the raw parameters) */
     int progress;                /* 1: progress bar on stderr */
     FILE *log;                   /* one line per epoch also goes here (may be NULL) */
 } quamo_learn_train_options;
 
 typedef struct {
-    int clips;
+    int clips, clips_unmeasured; /* clips_unmeasured: with a leaf joint left out of the loss */
     double train_seconds_of_motion;
     long steps, resumed_step, best_step; /* best_step: the selected epoch's last step */
     double seconds, seconds_per_batch;

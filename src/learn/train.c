@@ -41,6 +41,7 @@ void quamo_learn_train_options_default(quamo_learn_train_options *o)
     o->rate_min_hz = 20.0;
     o->rate_max_hz = 60.0;
     o->mirror_prob = 0.5;
+    o->weight_ema = 0.99;
     o->validation_rate_hz = 25.0;
     o->validation_seeds = 4;
     o->select_on_validation = 1;
@@ -288,10 +289,18 @@ static int s_val_metrics(const quamo_learn_model *m, const s_val *v, int which,
 #define C_VERSION 1u
 #define C_HEADER 80u
 
+/* The weight-EMA decay as the checkpoint header stores it (millionths; 0 = off, as in the
+ * checkpoints written before the option existed). */
+static uint32_t s_ema_code(const quamo_learn_train_options *o)
+{
+    return o->weight_ema > 0.0 ? (uint32_t)lround(o->weight_ema * 1e6) : 0u;
+}
+
 typedef struct {
     uint64_t step;
     size_t n;
     double *p, *m, *v;
+    double *avg;       /* exponential average of p (NULL: off) */
     double best_score; /* validation selection (INFINITY: none yet) */
     uint64_t best_step;
 } s_opt;
@@ -306,7 +315,7 @@ static quamo_err s_ckpt_save(const char *path, const quamo_learn_train_options *
     memset(h, 0, sizeof h);
     memcpy(h, C_MAGIC, 4);
     uint32_t u32[6] = {C_VERSION, (uint32_t)o->ctrl_width, (uint32_t)o->init_width,
-                       (uint32_t)o->batch, (uint32_t)o->frames, 0};
+                       (uint32_t)o->batch, (uint32_t)o->frames, s_ema_code(o)};
     memcpy(h + 4, u32, sizeof u32);
     uint64_t u64[4] = {o->seed, opt->step, (uint64_t)opt->n, sizeof *lim};
     memcpy(h + 28, u64, sizeof u64);
@@ -318,8 +327,8 @@ static quamo_err s_ckpt_save(const char *path, const quamo_learn_train_options *
     crc = crc32(crc, h, C_HEADER);
     crc = crc32(crc, (const Bytef *)lim, sizeof *lim);
     int ok = fwrite(h, 1, C_HEADER, f) == C_HEADER && fwrite(lim, sizeof *lim, 1, f) == 1;
-    const double *arr[3] = {opt->p, opt->m, opt->v};
-    for (int a = 0; a < 3 && ok; a++) {
+    const double *arr[4] = {opt->p, opt->m, opt->v, opt->avg};
+    for (int a = 0; a < (opt->avg ? 4 : 3) && ok; a++) {
         ok = fwrite(arr[a], sizeof(double), opt->n, f) == opt->n;
         crc = crc32(crc, (const Bytef *)arr[a], (uInt)(opt->n * sizeof(double)));
     }
@@ -355,13 +364,13 @@ static quamo_err s_ckpt_load(const char *path, const quamo_learn_train_options *
     }
     if (u32[1] != (uint32_t)o->ctrl_width || u32[2] != (uint32_t)o->init_width ||
         u32[3] != (uint32_t)o->batch || u32[4] != (uint32_t)o->frames || u64[0] != o->seed ||
-        u64[2] != opt->n || u64[3] != sizeof *lim) {
+        u32[5] != s_ema_code(o) || u64[2] != opt->n || u64[3] != sizeof *lim) {
         err = quamo_fail(QUAMO_ERR_INVALID,
-                         "%s: made with width %u/%u, batch %u, frames %u, seed %llu; this run "
-                         "has %d/%d, %d, %d, %llu",
+                         "%s: made with width %u/%u, batch %u, frames %u, seed %llu, weight EMA "
+                         "%g; this run has %d/%d, %d, %d, %llu, %g",
                          path, u32[1], u32[2], u32[3], u32[4], (unsigned long long)u64[0],
-                         o->ctrl_width, o->init_width, o->batch, o->frames,
-                         (unsigned long long)o->seed);
+                         u32[5] * 1e-6, o->ctrl_width, o->init_width, o->batch, o->frames,
+                         (unsigned long long)o->seed, s_ema_code(o) * 1e-6);
         goto done;
     }
     uLong crc = crc32(crc32(0L, Z_NULL, 0), h, C_HEADER);
@@ -369,8 +378,8 @@ static quamo_err s_ckpt_load(const char *path, const quamo_learn_train_options *
     uint32_t c;
     int ok = fread(&l, sizeof l, 1, f) == 1;
     crc = crc32(crc, (const Bytef *)&l, sizeof l);
-    double *arr[3] = {opt->p, opt->m, opt->v};
-    for (int a = 0; a < 3 && ok; a++) {
+    double *arr[4] = {opt->p, opt->m, opt->v, opt->avg};
+    for (int a = 0; a < (opt->avg ? 4 : 3) && ok; a++) {
         ok = fread(arr[a], sizeof(double), opt->n, f) == opt->n;
         crc = crc32(crc, (const Bytef *)arr[a], (uInt)(opt->n * sizeof(double)));
     }
@@ -413,10 +422,12 @@ static int s_decayed(const learn_mlp_shape *s, size_t k)
     return (k >= s->w1 && k < s->b1) || (k >= s->w2 && k < s->b2) || (k >= s->wh && k < s->bh);
 }
 
+/* The model's float weights from the averaged parameters (or the raw ones without EMA). */
 static void s_export(const s_opt *opt, const learn_mlp_shape *cs, quamo_learn_model *m)
 {
-    for (size_t k = 0; k < cs->n_params; k++) m->ctrl_w[k] = (float)opt->p[k];
-    for (size_t k = 0; k < m->init.n_params; k++) m->init_w[k] = (float)opt->p[cs->n_params + k];
+    const double *p = opt->avg ? opt->avg : opt->p;
+    for (size_t k = 0; k < cs->n_params; k++) m->ctrl_w[k] = (float)p[k];
+    for (size_t k = 0; k < m->init.n_params; k++) m->init_w[k] = (float)p[cs->n_params + k];
 }
 
 quamo_err quamo_learn_train(const quamo_learn_train_options *o, quamo_learn_train_report *rep)
@@ -434,6 +445,7 @@ quamo_err quamo_learn_train(const quamo_learn_train_options *o, quamo_learn_trai
     if (o->epochs < 1 || o->warmup_epochs < 0 || o->batches_per_epoch < 1 || o->batch < 1 ||
         o->frames < 3 || !(o->lr > 0) || !(o->rate_min_hz > 0) ||
         !(o->rate_max_hz >= o->rate_min_hz) || !o->out_path || o->validation_seeds < 1 ||
+        !(o->weight_ema >= 0.0 && o->weight_ema < 1.0) ||
         o->validation_seeds > VAL_MAX_SEEDS)
         return quamo_fail(QUAMO_ERR_INVALID, "train: bad options");
     snprintf(ckpt, sizeof ckpt, "%s", o->checkpoint_path ? o->checkpoint_path : "");
@@ -462,6 +474,11 @@ quamo_err quamo_learn_train(const quamo_learn_train_options *o, quamo_learn_trai
         goto done;
     }
     rep->clips = data.n;
+    for (int i = 0; i < data.n; i++) {
+        int all = 1;
+        for (int j = 0; j < QUAMO_SMPL_JOINTS; j++) all &= data.measured[i][j];
+        rep->clips_unmeasured += !all;
+    }
     rep->train_seconds_of_motion = data.total;
 
     /* validation: the VALIDATION clip (or o->validation_clip) at the validation rate */
@@ -503,7 +520,8 @@ quamo_err quamo_learn_train(const quamo_learn_train_options *o, quamo_learn_trai
     opt.m = calloc(opt.n, sizeof(double));
     opt.v = calloc(opt.n, sizeof(double));
     grad = malloc(opt.n * sizeof(double));
-    if (!opt.p || !opt.m || !opt.v || !grad ||
+    if (o->weight_ema > 0.0) opt.avg = malloc(opt.n * sizeof(double));
+    if (!opt.p || !opt.m || !opt.v || !grad || (o->weight_ema > 0.0 && !opt.avg) ||
         learn_rollout_alloc(&roll, cs, is, &model->lim, o->batch, o->frames) != 0) {
         err = quamo_fail(QUAMO_ERR_NOMEM, "train: no memory");
         goto done;
@@ -515,6 +533,7 @@ quamo_err quamo_learn_train(const quamo_learn_train_options *o, quamo_learn_trai
     roll.w_acc = o->w_acc;
     for (size_t k = 0; k < cs->n_params; k++) opt.p[k] = model->ctrl_w[k];
     for (size_t k = 0; k < is->n_params; k++) opt.p[cs->n_params + k] = model->init_w[k];
+    if (opt.avg) memcpy(opt.avg, opt.p, opt.n * sizeof(double));
     if (o->resume && access(ckpt, F_OK) == 0) {
         err = s_ckpt_load(ckpt, o, &opt, &model->lim);
         if (err != QUAMO_OK) goto done;
@@ -566,6 +585,11 @@ quamo_err quamo_learn_train(const quamo_learn_train_options *o, quamo_learn_trai
             int dec = k < cs->n_params ? s_decayed(cs, k) : s_decayed(is, k - cs->n_params);
             if (dec) opt.p[k] -= lr * o->weight_decay * opt.p[k];
             opt.p[k] -= lr * (opt.m[k] / bc1) / (sqrt(opt.v[k] / bc2) + eps);
+        }
+        /* parameter averaging: starts at the initial parameters, decay weight_ema per step */
+        if (opt.avg) {
+            const double d = o->weight_ema;
+            for (size_t k = 0; k < opt.n; k++) opt.avg[k] = d * opt.avg[k] + (1.0 - d) * opt.p[k];
         }
         ema = isnan(ema) ? last.total : 0.95 * ema + 0.05 * last.total;
         double el = s_now() - t_start;
@@ -650,7 +674,7 @@ quamo_err quamo_learn_train(const quamo_learn_train_options *o, quamo_learn_trai
     rep->seconds_per_batch = opt.step > step0 ? rep->seconds / (double)(opt.step - step0) : 0;
 done:
     if (roll_ok) learn_rollout_free(&roll);
-    free(opt.p); free(opt.m); free(opt.v); free(grad);
+    free(opt.p); free(opt.m); free(opt.v); free(opt.avg); free(grad);
     quamo_learn_model_destroy(&model);
     s_val_free(&val);
     s_data_free(&data);
