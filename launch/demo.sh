@@ -54,5 +54,7 @@ cmp=$!
 "$bin/quamo-play-mocap" --pub "@ipc://$dir/raw" --rate "$rate" --noise "$noise" \
     --tracks "$tracks" --duration "$seconds" --start-delay 1.5 2>"$dir/player.log" &
 pids+=($!)
-wait "$cmp" || true
+rc=0
+wait "$cmp" || rc=$? # compare exits 1 when no frame reached it: the demo did not work
 sed 's/^/  /' "$dir/player.log" "$dir/filter.log"
+exit "$rc"

@@ -24,7 +24,8 @@ static const char *s_usage =
     "Subscribes to the raw, filtered and truth pose topics, pairs every estimate with the truth\n"
     "frame of the same source, track and stamp_ns, and prints once per period the running\n"
     "MPJPE (root-relative, mm) and Accel (mm/frame^2 at the stream's rate) of raw and filtered.\n"
-    "Stops after --duration or on SIGINT/SIGTERM, then prints a summary.\n"
+    "Stops after --duration or on SIGINT/SIGTERM, then prints a summary; exits 1 (one line\n"
+    "on stderr, no summary) when no frame was ever paired with the truth.\n"
     "\n"
     "  --sub URL          endpoints to connect to, comma-separated (e.g. the player's and the\n"
     "                     filter's publishers) (required)\n"
@@ -536,6 +537,16 @@ int main(int argc, char **argv)
     }
     for (size_t i = 0; i < S_PENDING; i++)
         if (c->pending[i].used) (c->pending[i].filtered ? &c->filt : &c->raw)->unmatched++;
+    if (!c->raw.frames && !c->filt.frames) { /* no figures to give: a summary would be NaN */
+        fprintf(stderr, "quamo-compare: no frame was compared with the truth: nothing paired "
+                        "on --sub %s (topics %s, %s with %s; received raw %llu, filtered %llu, "
+                        "truth %llu)\n",
+                c->opt.sub_url, c->opt.raw, c->opt.filtered, c->opt.truth,
+                (unsigned long long)c->n_raw, (unsigned long long)c->n_filt,
+                (unsigned long long)c->n_truth);
+        if (c->opt.json) s_write_json(c, c->opt.json); /* the counts, figures null */
+        goto done;
+    }
     s_print(c, (double)(quamo_clock_monotonic_ns() - start) * 1e-9);
     printf("summary at %.0f Hz: raw MPJPE %.1f mm, Accel %.2f mm/f^2 -> filtered MPJPE %.1f mm, "
            "Accel %.2f mm/f^2",

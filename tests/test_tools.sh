@@ -30,10 +30,19 @@ for a in "--noise foo" "--seconds abc" "--seconds" "--rate 0" "--tracks 1.5" "--
   [ "$rc" -eq 2 ] || fail "launch/demo.sh $a exited $rc, expected 2"
   [ "$(wc -l < "$tmp/err")" -eq 1 ] || fail "launch/demo.sh $a: not one line: $(cat "$tmp/err")"
 done
-# quamo-compare before any frame arrives says it is waiting, not "MPJPE nan"
-timeout 10 "$BIN/quamo-compare" --sub ">ipc://$tmp/nobody" --duration 1.3 --period 1 > "$tmp/cmp"
+# quamo-compare before any frame arrives says it is waiting, not "MPJPE nan"; when it ends
+# with nothing compared it says so in one line naming the URL and topics and exits 1 (it used
+# to exit 0 with a summary of NaNs)
+timeout 10 "$BIN/quamo-compare" --sub ">ipc://$tmp/nobody" --duration 1.3 --period 1 \
+  > "$tmp/cmp" 2> "$tmp/cmp.err"
+rc=$?
 grep -q "waiting for frames" "$tmp/cmp" || fail "compare with no frames: $(cat "$tmp/cmp")"
-grep "^t=" "$tmp/cmp" | grep -qi nan && fail "compare printed NaN: $(cat "$tmp/cmp")"
+grep -qi nan "$tmp/cmp" && fail "compare printed NaN: $(cat "$tmp/cmp")"
+[ "$rc" -eq 1 ] || fail "compare with no frames exited $rc, expected 1"
+[ "$(wc -l < "$tmp/cmp.err")" -eq 1 ] || fail "compare with no frames, not one line: $(cat "$tmp/cmp.err")"
+grep -q "no frame was compared" "$tmp/cmp.err" || fail "compare with no frames: $(cat "$tmp/cmp.err")"
+grep -qF ">ipc://$tmp/nobody" "$tmp/cmp.err" || fail "compare: URL not named: $(cat "$tmp/cmp.err")"
+grep -q "pose/raw, pose/filtered with pose/truth" "$tmp/cmp.err" || fail "compare: topics not named"
 set -e
 
 # echo over tcp, ephemeral port (echo binds, the producer connects)
