@@ -13,12 +13,18 @@ if "$bin" "$tmp/x.bvh" "$tmp/o.csv" 2>"$tmp/err"; then echo "garbage accepted"; 
 grep -q "x.bvh:1: expected 'HIERARCHY'" "$tmp/err"
 data="${QUAMO_DATA:-$QUAMO_SOURCE_DIR/../shared/data}"
 if [ ! -d "$data/mocap/cmu/asfamc" ]; then echo "SKIP: no shared data"; exit 77; fi
-"$bin" "$data/mocap/cmu/asfamc/02_01.amc" "$tmp/a.csv" --rate 25 | tee "$tmp/out"
+"$bin" "$data/mocap/cmu/asfamc/02_01.amc" "$tmp/a.csv" --rate 25 2> "$tmp/out" > "$tmp/stdout"
+cat "$tmp/out"
 grep -q "86 frames\|72 frames" "$tmp/out"
 grep -q "residual" "$tmp/out"
+[ ! -s "$tmp/stdout" ] || { echo "info on stdout: $(cat "$tmp/stdout")"; exit 1; }
 head -1 "$tmp/a.csv" | grep -q "^time_s,root_x,root_y,root_z,j0_w,j0_x,j0_y,j0_z,"
 rows=$(($(wc -l < "$tmp/a.csv") - 1))
 [ "$rows" -eq 72 ] || { echo "expected 72 rows at 25 Hz, got $rows"; exit 1; }
 # the written pose CSV converts again, unchanged in frame count
-"$bin" "$tmp/a.csv" "$tmp/b.csv" | grep -q "72 frames at 25.000 Hz"
+"$bin" "$tmp/a.csv" "$tmp/b.csv" 2>&1 | grep -q "72 frames at 25.000 Hz"
+# OUT /dev/stdout: stdout is the CSV alone (the info line used to be printed into it)
+"$bin" "$data/mocap/cmu/asfamc/02_01.amc" /dev/stdout --rate 25 2> "$tmp/info" | cat > "$tmp/s.csv"
+cmp -s "$tmp/a.csv" "$tmp/s.csv" || { echo "CSV on stdout differs: $(grep -v '^[-0-9t]' "$tmp/s.csv")"; exit 1; }
+grep -q "72 frames" "$tmp/info"
 echo ok
