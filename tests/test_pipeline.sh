@@ -97,7 +97,12 @@ timeout 30 "$B/quamo-fuzz-pose" --pub "@ipc://$D/fz" --rate 400 --duration 8 --s
     --seed 3 >"$D/fz.json" 2>"$D/fz.log"
 kill -0 "$fpid" 2>/dev/null && ok "filter still running after the fuzz soak" \
     || bad "filter died during the fuzz soak"
-wait "$cpid" || bad "fuzz compare exited non-zero"
+# no truth on this stream (compare is here for its counts and the diagnostics it saw): it
+# compares nothing, says so and exits 1, its --json still written
+crc=0; wait "$cpid" || crc=$?
+[ "$crc" -eq 1 ] && grep -q "no frame was compared" "$D/c3.log" \
+    && ok "fuzz compare: nothing compared without truth (exit 1)" \
+    || bad "fuzz compare exited $crc: $(cat "$D/c3.log")"
 wait "$fpid" || bad "filter exited non-zero after the soak"
 cat "$D/fz.json"
 F="$D/f3.json"; Z="$D/fz.json"
