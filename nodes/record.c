@@ -336,8 +336,8 @@ int main(int argc, char **argv)
     for (int i = 0; i < n_subs; i++) {
         if (i) strcat(endpoints, ",");
         strncat(endpoints, subs[i], QUAMO_ENDPOINT_MAX - 1);
-        if (!strstr(subs[i], "://"))
-            return quamo_cli_error(PROG, "--sub %s: expected tcp://, ipc:// or inproc://", subs[i]);
+        if (quamo_endpoint_check(subs[i]) != QUAMO_OK)
+            return quamo_cli_error(PROG, "--sub %s: %s", subs[i], quamo_last_error());
     }
     if (realtime) { /* before the ZeroMQ context exists, so its I/O threads inherit it */
         struct sched_param sp = {.sched_priority = 10};
@@ -372,8 +372,8 @@ int main(int argc, char **argv)
         if (u[0] == '@' || u[0] == '>') u++;
         int zrc = bind ? zmq_bind(quamo_sub_socket(sub), u) : zmq_connect(quamo_sub_socket(sub), u);
         if (zrc != 0) {
-            fprintf(stderr, "quamo-record: cannot %s '%s': %s\n", bind ? "bind" : "connect", u,
-                    zmq_strerror(zmq_errno()));
+            fprintf(stderr, "quamo-record: --sub %s: cannot %s '%s': %s\n", subs[i],
+                    bind ? "bind" : "connect", u, zmq_strerror(zmq_errno()));
             quamo_sub_destroy(&sub);
             return 1;
         }

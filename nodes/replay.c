@@ -181,13 +181,18 @@ int main(int argc, char **argv)
         memcpy(one, p, n);
         one[n] = '\0';
         p += n + (p[n] == ',');
+        if (quamo_endpoint_check(one) != QUAMO_OK) {
+            fprintf(stderr, "quamo-replay: --pub %s: %s\n", url, quamo_last_error());
+            rc = 1;
+            goto done;
+        }
         const char *u = one;
         int bind = u[0] != '>';
         if (u[0] == '@' || u[0] == '>') u++;
         void *sock = quamo_pub_socket(pub);
         if ((bind ? zmq_bind(sock, u) : zmq_connect(sock, u)) != 0) {
-            fprintf(stderr, "quamo-replay: cannot %s '%s': %s\n", bind ? "bind" : "connect", u,
-                    zmq_strerror(zmq_errno()));
+            fprintf(stderr, "quamo-replay: --pub %s: cannot %s '%s': %s\n", url,
+                    bind ? "bind" : "connect", u, zmq_strerror(zmq_errno()));
             rc = 1;
             goto done;
         }

@@ -43,6 +43,24 @@ grep -qi nan "$tmp/cmp" && fail "compare printed NaN: $(cat "$tmp/cmp")"
 grep -q "no frame was compared" "$tmp/cmp.err" || fail "compare with no frames: $(cat "$tmp/cmp.err")"
 grep -qF ">ipc://$tmp/nobody" "$tmp/cmp.err" || fail "compare: URL not named: $(cat "$tmp/cmp.err")"
 grep -q "pose/raw, pose/filtered with pose/truth" "$tmp/cmp.err" || fail "compare: topics not named"
+# a bad endpoint URL: one line naming the option, the URL and what was expected, non-zero
+# (replay, record said neither the option nor what was wrong: "cannot bind 'tcp://': Invalid
+# argument"; "--pub >" gave "cannot connect ''")
+"$BIN/quamo-mcap-sample" -o "$tmp/s.mcap" --count 10 > /dev/null 2>&1 || fail "mcap-sample"
+for url in "foo://x" "tcp://" "tcp://127.0.0.1" "ipc://" ">"; do
+  for cmd in "quamo-replay $tmp/s.mcap --pub" "quamo-record -o $tmp/r.mcap --duration 1 --sub" \
+             "quamo-filter --pub @ipc://$tmp/fok --duration 1 --sub" \
+             "quamo-filter --sub >ipc://$tmp/fx --duration 1 --pub" "quamo-play-mocap --duration 1 --pub"; do
+    set -- $cmd
+    opt=${!#}
+    timeout 10 "$BIN/$1" "${@:2}" "$url" > /dev/null 2> "$tmp/err"
+    rc=$?
+    [ "$rc" -ne 0 ] && [ "$rc" -ne 124 ] || fail "$1 $opt '$url' exited $rc"
+    [ "$(wc -l < "$tmp/err")" -eq 1 ] || fail "$1 $opt '$url': not one line: $(cat "$tmp/err")"
+    grep -qF -- "$1: $opt $url: endpoint '$url': expected " "$tmp/err" \
+      || fail "$1 $opt '$url': option, URL or reason missing: $(cat "$tmp/err")"
+  done
+done
 set -e
 
 # echo over tcp, ephemeral port (echo binds, the producer connects)

@@ -343,6 +343,30 @@ static void test_bad_frames(void)
     CHECK(quamo_sub_new("") == NULL, "empty endpoint");
 }
 
+/* Endpoint syntax is refused before ZeroMQ sees it, with a reason ZeroMQ does not give
+ * ("Invalid argument" for tcp:// or a missing port). */
+static void test_endpoint_check(void)
+{
+    const char *good[] = {"tcp://127.0.0.1:5555", "@tcp://127.0.0.1:*", ">tcp://[::1]:1",
+                          "ipc:///tmp/q/x", ">ipc://rel", "inproc://x", "tcp://*:80"};
+    for (size_t i = 0; i < sizeof good / sizeof *good; i++)
+        CHECK(quamo_endpoint_check(good[i]) == QUAMO_OK, "%s accepted: %s", good[i],
+              quamo_last_error());
+    const char *bad[] = {"foo://x", "tcp://", "tcp://127.0.0.1", "tcp://:5555", "tcp://h:5x",
+                         "tcp://[::1]", "ipc://", ">inproc://", ">", "", "nonsense"};
+    for (size_t i = 0; i < sizeof bad / sizeof *bad; i++) {
+        CHECK(quamo_endpoint_check(bad[i]) == QUAMO_ERR_INVALID, "%s refused", bad[i]);
+        char named[64];
+        snprintf(named, sizeof named, "endpoint '%s': expected ", bad[i]);
+        CHECK(strstr(quamo_last_error(), named) != NULL, "%s: reason given: %s", bad[i],
+              quamo_last_error());
+    }
+    CHECK(quamo_endpoint_check(NULL) == QUAMO_ERR_INVALID, "NULL refused");
+    CHECK(quamo_pub_new("@tcp://127.0.0.1") == NULL &&
+              strstr(quamo_last_error(), "HOST:PORT") != NULL,
+          "attach checks too: %s", quamo_last_error());
+}
+
 static void test_all_topics_and_forwarder(void)
 {
     quamo_pub *src = quamo_pub_new("inproc://fwd-in");
@@ -523,6 +547,7 @@ int main(void)
     test_queue_ring();
     test_seq();
     test_bad_frames();
+    test_endpoint_check();
     test_all_topics_and_forwarder();
     test_wait_subscriber();
     test_hwm_after_attach();

@@ -45,6 +45,15 @@ int quamo_signal_stop_requested(void);
 /* Sets the stop flag, as a signal would (tests, or a node that decides to stop). */
 void quamo_signal_request_stop(void);
 
+/* ---- endpoints ---- */
+
+/* Checks the syntax of ONE endpoint, "@url", ">url" or a bare url, without attaching
+ * anything: the scheme is tcp://, ipc:// or inproc://, a tcp address is HOST:PORT with PORT
+ * digits or "*", an ipc path or inproc name is not empty. Returns QUAMO_OK, or
+ * QUAMO_ERR_INVALID with quamo_last_error naming the endpoint and what was expected.
+ * Every attach runs it; a tool that binds a raw socket itself calls it first. */
+quamo_err quamo_endpoint_check(const char *endpoint);
+
 /* ---- publisher ---- */
 
 typedef struct quamo_pub quamo_pub;

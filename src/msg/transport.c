@@ -100,6 +100,36 @@ typedef struct {
     int n;
 } endpoint_set;
 
+quamo_err quamo_endpoint_check(const char *endpoint)
+{
+    const char *url = endpoint ? endpoint : "";
+    const char *u = url + (*url == '@' || *url == '>');
+    const char *addr = NULL;
+    if (!strncmp(u, "tcp://", 6) || !strncmp(u, "ipc://", 6))
+        addr = u + 6;
+    else if (!strncmp(u, "inproc://", 9))
+        addr = u + 9;
+    if (!addr)
+        return quamo_fail(QUAMO_ERR_INVALID,
+                          "endpoint '%s': expected tcp://, ipc:// or "
+                          "inproc:// (optionally prefixed @ = bind, > = connect)",
+                          url);
+    if (u[0] == 't') { /* HOST:PORT, PORT digits or "*" (an ephemeral port) */
+        const char *colon = strrchr(addr, ':');
+        const char *port = colon ? colon + 1 : "";
+        if (!colon || colon == addr ||
+            !(!strcmp(port, "*") || (*port && strspn(port, "0123456789") == strlen(port))))
+            return quamo_fail(QUAMO_ERR_INVALID,
+                              "endpoint '%s': expected tcp://HOST:PORT, PORT a number or * "
+                              "(e.g. tcp://127.0.0.1:5555)",
+                              url);
+    } else if (!*addr) {
+        return quamo_fail(QUAMO_ERR_INVALID, "endpoint '%s': expected a %s after %.*s", url,
+                          addr - u == 6 ? "path" : "name", (int)(addr - u), u);
+    }
+    return QUAMO_OK;
+}
+
 /* Binds / connects sock to each comma-separated endpoint; records the last bound endpoint in
  * last[QUAMO_ENDPOINT_MAX] and every endpoint in set. default_bind says what a bare url does. */
 static quamo_err s_attach(void *sock, const char *endpoints, int default_bind, char *last,
@@ -131,11 +161,8 @@ static quamo_err s_attach(void *sock, const char *endpoints, int default_bind, c
             bind = 1, u++;
         else if (*u == '>')
             bind = 0, u++;
-        if (!strstr(u, "://"))
-            return quamo_fail(QUAMO_ERR_INVALID,
-                              "endpoint '%s': expected tcp://, ipc:// or "
-                              "inproc:// (optionally prefixed @ = bind, > = connect)",
-                              url);
+        quamo_err bad = quamo_endpoint_check(url);
+        if (bad != QUAMO_OK) return bad;
         if (set->n >= ATTACHED_MAX)
             return quamo_fail(QUAMO_ERR_TOO_BIG, "more than %d endpoints on one socket at '%s'",
                               ATTACHED_MAX, url);
