@@ -1,8 +1,8 @@
 #!/bin/bash
 # quamo-train end to end on the shared clips (skipped without them): a short run trains and
 # writes weights that load; the same seed gives the same bytes; stopping after epoch 1 and
-# resuming from the checkpoint gives the same bytes as running straight through; bad
-# arguments exit non-zero with one line.
+# resuming from the checkpoint gives the same bytes as running straight through; without
+# validation data it says so (no zero figures); bad arguments exit non-zero with one line.
 set -u
 data="${QUAMO_DATA:-$QUAMO_SOURCE_DIR/../shared/data}"
 if [ ! -d "$data/mocap/cmu" ]; then echo "SKIP: shared data not found at $data"; exit 77; fi
@@ -30,6 +30,12 @@ check "a checkpoint of another shape is refused" "[ \$? -ne 0 ] && grep -q 'made
 printf 'garbage' > "$tmp/bad.ckpt"
 "$train" $small --out "$tmp/f.qmw" --checkpoint "$tmp/bad.ckpt" --resume > "$tmp/f.out" 2>&1
 check "a corrupt checkpoint is refused" "[ \$? -ne 0 ] && grep -q 'bad.ckpt' '$tmp/f.out'"
+mkdir "$tmp/nodata"
+"$train" ${small/--data $data/--data $tmp/nodata} --epochs 1 --clips "$data/mocap/cmu/asfamc/02_01.amc" \
+  --out "$tmp/v.qmw" > "$tmp/v.out" 2>&1
+check "no validation data is said, not printed as zeros" "[ \$? -eq 0 ] && [ -s '$tmp/v.qmw' ] &&
+  grep -q '| no validation data |' '$tmp/v.out' && ! grep -q 'MPJPE 0.0' '$tmp/v.out' &&
+  grep -q 'no validation data (no VALIDATION clip read under $tmp/nodata), so no selection: the last epoch is kept' '$tmp/v.out'"
 "$train" --epochs 0 > "$tmp/g.out" 2>&1
 check "bad argument exits non-zero with a reason" "[ \$? -ne 0 ] && [ \$(wc -l < '$tmp/g.out') -eq 1 ]"
 "$train" --help > "$tmp/h.out" 2>&1

@@ -35,7 +35,9 @@ static void usage(FILE *f)
             "  --threads N        OpenBLAS threads (default 1: deterministic, polite)\n"
             "  --log FILE         append one line per epoch to FILE\n"
             "  --no-select        write the last epoch's weights (default: the epoch with the\n"
-            "                     best validation score, sum over presets of MPJPE/raw+Accel/raw)\n"
+            "                     best validation score, sum over presets of MPJPE/raw+Accel/raw,\n"
+            "                     on the VALIDATION clip under --data, also with --clips; the\n"
+            "                     last epoch too when there is none)\n"
             "  --quiet            no progress bar\n",
             d.out_path, d.epochs, d.warmup_epochs, d.batches_per_epoch, d.batch, d.frames,
             d.ctrl_width, d.init_width, (unsigned long long)d.seed, d.lr, d.weight_decay,
@@ -167,7 +169,11 @@ int main(int argc, char **argv)
            "(%.2f s/batch): loss %.3f; ",
            rep.steps, rep.resumed_step, rep.clips, rep.train_seconds_of_motion, rep.seconds,
            rep.seconds_per_batch, rep.final_loss);
-    if (rep.best_step > 0 && rep.best_step <= rep.resumed_step)
+    if (rep.val_presets == 0) /* nothing measured: no figures, and nothing to select on */
+        printf("no validation data (no VALIDATION clip read under %s), so no selection: the "
+               "last epoch is kept; ",
+               o.data_dir ? o.data_dir : quamo_default_data_dir());
+    else if (rep.best_step > 0 && rep.best_step <= rep.resumed_step)
         printf("selected step %ld, before the resume (its validation line is in the log); ",
                rep.best_step);
     else

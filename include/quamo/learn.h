@@ -146,6 +146,8 @@ typedef struct {
     double final_loss, final_kp_mm, final_acc_mm;
     double val_mpjpe_mm, val_accel, val_raw_mpjpe_mm, val_raw_accel; /* first preset (of the
                                                                          selected epoch) */
+    int val_presets; /* noise presets validated on; 0: no validation data, so the val_ figures
+                        were not measured (zero) and out_path holds the last epoch */
 } quamo_learn_train_report;
 
 void quamo_learn_train_options_default(quamo_learn_train_options *opt);

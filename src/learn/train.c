@@ -448,6 +448,7 @@ quamo_err quamo_learn_train(const quamo_learn_train_options *o, quamo_learn_trai
         }
         quamo_split_free(&files, count);
     }
+    rep->val_presets = val.n;
 
     /* model, parameters, optimizer */
     model = quamo_learn_model_new(o->ctrl_width, o->init_width, NULL, o->seed);
@@ -550,19 +551,20 @@ quamo_err quamo_learn_train(const quamo_learn_train_options *o, quamo_learn_trai
                 rep->val_raw_mpjpe_mm = raw[0].mpjpe_mm;
                 rep->val_raw_accel = raw[0].accel_mm_f2;
             }
+            /* only the presets measured: without validation data there are no figures */
+            char val_text[256] = "no validation data";
+            for (int p = 0, vl = 0; p < val.n && vl >= 0 && (size_t)vl < sizeof val_text; p++)
+                vl += snprintf(val_text + vl, sizeof val_text - (size_t)vl,
+                               "%s%s MPJPE %.1f Accel %.2f (raw %.1f / %.2f)", p ? ", " : "val ",
+                               quamo_noise_preset_names()[p], vr[p].mpjpe_mm, vr[p].accel_mm_f2,
+                               raw[p].mpjpe_mm, raw[p].accel_mm_f2);
             char line[768];
             snprintf(line, sizeof line,
                      "epoch %d/%d step %llu%s: loss %.3f (batch: kp %.2f root %.2f acc %.3f mm; input kp %.2f acc %.3f) "
-                     "|g| %.3g lr %.2g | val %s MPJPE %.1f Accel %.2f (raw %.1f / %.2f)"
-                     "%s%s MPJPE %.1f Accel %.2f (raw %.1f / %.2f) | %s elapsed",
+                     "|g| %.3g lr %.2g | %s | %s elapsed",
                      epoch + 1, o->epochs, (unsigned long long)opt.step,
                      detach ? " warm-up" : "", ema, last.kp_mm, last.root_mm, last.acc_mm,
-                     last.raw_kp_mm, last.raw_acc_mm, gn, lr,
-                     val.n > 0 ? quamo_noise_preset_names()[0] : "-", vr[0].mpjpe_mm,
-                     vr[0].accel_mm_f2, raw[0].mpjpe_mm, raw[0].accel_mm_f2,
-                     val.n > 1 ? ", " : "", val.n > 1 ? quamo_noise_preset_names()[1] : "",
-                     vr[1].mpjpe_mm, vr[1].accel_mm_f2, raw[1].mpjpe_mm, raw[1].accel_mm_f2,
-                     elapsed);
+                     last.raw_kp_mm, last.raw_acc_mm, gn, lr, val_text, elapsed);
             /* selection on VALIDATION: Σ over presets of MPJPE/raw + Accel/raw, lower is better;
                the weights file holds the best epoch so far */
             double score = NAN;
