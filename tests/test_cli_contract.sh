@@ -36,7 +36,7 @@ done
 # The programs on quamo/cli.h: the same wording everywhere, and an unknown option as the last
 # argument is "unknown option", not "expected a value".
 uniform=(quamo-filter quamo-bench-pipeline quamo-bench-learn quamo-bench-filter quamo-record
-         quamo-replay quamo-pose-pub)
+         quamo-replay quamo-pose-pub quamo-train)
 for b in "${uniform[@]}"; do
   refused "unknown option" "$b: unknown option --no-such-option (see --help)" "$b" --no-such-option
 done
@@ -45,6 +45,7 @@ refused "unknown last" "unknown option --no-such-option" quamo-replay --pub x --
 refused "unknown last" "unknown option --no-such-option" quamo-pose-pub --pub x --no-such-option
 refused "unknown last" "unknown option --no-such-option" quamo-filter --sub x --no-such-option
 refused "unknown last" "unknown option --no-such-option" quamo-bench-learn --random --no-such-option
+refused "unknown last" "unknown option --no-such-option" quamo-train --epochs 2 --no-such-option
 
 # one bad number each: "OPT VALUE: expected ..." (and a missing value: "OPT (none): expected a value")
 refused "bad number" "--tracks 1.5: expected an integer in [1, 4096]" quamo-filter --tracks 1.5
@@ -58,10 +59,14 @@ refused "bad number" "--rate 300: expected a number in [15, 240]" quamo-bench-fi
 refused "bad number" "--queue 0: expected" quamo-record --queue 0
 refused "bad number" "--rate abc: expected" quamo-replay --rate abc
 refused "bad number" "--tracks 0: expected an integer in [1, 1024]" quamo-pose-pub --tracks 0
+refused "bad number" "--epochs 1.5: expected an integer in [1, 100000]" quamo-train --epochs 1.5
+refused "bad number" "--lr abc: expected a number in [1e-09, 1]" quamo-train --lr abc
+refused "bad number" "--rates 20,300: expected LO,HI" quamo-train --rates 20,300
 for b in "${uniform[@]}"; do
   opt=$(case $b in
     quamo-filter) echo --tracks ;; quamo-bench-pipeline) echo --frames-1khz ;;
     quamo-bench-learn | quamo-bench-filter) echo --frames ;; quamo-record) echo --count ;;
+    quamo-train) echo --epochs ;;
     *) echo --rate ;; esac)
   refused "missing value" "$opt (none): expected a value" "$b" "$opt"
 done

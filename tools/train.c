@@ -1,10 +1,15 @@
 /* quamo-train: trains learned QuaMo's ControlNet and InitNet (docs/learn.md). */
+#include "quamo/cli.h"
 #include "quamo/learn.h"
 
+#include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <unistd.h>
+
+#define PROG "quamo-train"
+#define S_CLIPS_MAX 64 /* --clips paths */
 
 void openblas_set_num_threads(int num_threads);
 
@@ -44,30 +49,38 @@ static void usage(FILE *f)
             d.clip_norm, d.w_acc, d.rate_min_hz, d.rate_max_hz);
 }
 
-static int parse_int(const char *s, int lo, int hi, const char *name, int *out)
+static const char *const s_value_options[] = {
+    "--batch", "--batches", "--checkpoint", "--clip", "--clips", "--data", "--epochs",
+    "--frames", "--init-width", "--log", "--lr", "--out", "--rates", "--seed", "--stop-after",
+    "--threads", "--w-acc", "--warmup", "--weight-decay", "--width", NULL};
+
+/* An integer option's value in [lo, hi] into *dest; reports and returns QUAMO_CLI_BAD_ARGS. */
+static int s_int(const char *opt, const char *v, int lo, int hi, int *dest)
 {
-    char *end;
-    long v = strtol(s, &end, 10);
-    if (*s == '\0' || *end != '\0' || v < lo || v > hi) {
-        fprintf(stderr, "quamo-train: %s must be an integer in [%d, %d], got '%s'\n", name, lo,
-                hi, s);
-        return -1;
-    }
-    *out = (int)v;
+    uint64_t u;
+    if (quamo_cli_parse_u64(PROG, opt, v, (uint64_t)lo, (uint64_t)hi, NULL, &u))
+        return QUAMO_CLI_BAD_ARGS;
+    *dest = (int)u;
     return 0;
 }
 
-static int parse_double(const char *s, double lo, double hi, const char *name, double *out)
+/* --rates LO,HI: two numbers with 5 <= LO <= HI <= 240; reports and returns
+ * QUAMO_CLI_BAD_ARGS. */
+static int s_rates(const char *opt, const char *v, double *lo, double *hi)
 {
-    char *end;
-    double v = strtod(s, &end);
-    if (*s == '\0' || *end != '\0' || !(v >= lo && v <= hi)) {
-        fprintf(stderr, "quamo-train: %s must be a number in [%g, %g], got '%s'\n", name, lo, hi,
-                s);
-        return -1;
+    const char *comma = strchr(v, ',');
+    char first[64];
+    double l, h;
+    if (comma && (size_t)(comma - v) < sizeof first) {
+        snprintf(first, sizeof first, "%.*s", (int)(comma - v), v);
+        if (quamo_cli_number(first, 5, 240, &l) == 0 &&
+            quamo_cli_number(comma + 1, l, 240, &h) == 0) {
+            *lo = l;
+            *hi = h;
+            return 0;
+        }
     }
-    *out = v;
-    return 0;
+    return quamo_cli_bad_value(PROG, opt, v, "LO,HI in Hz with 5 <= LO <= HI <= 240");
 }
 
 int main(int argc, char **argv)
@@ -77,7 +90,7 @@ int main(int argc, char **argv)
     o.progress = isatty(2);
     int threads = 1, rc = 2;
     char *clips_buf = NULL;
-    const char *clips[64];
+    const char *clips[S_CLIPS_MAX];
     const char *log_path = NULL;
     for (int i = 1; i < argc; i++) {
         const char *a = argv[i];
@@ -96,54 +109,61 @@ int main(int argc, char **argv)
             o.select_on_validation = 0;
             continue;
         }
+        if (!quamo_cli_takes_value(s_value_options, a)) {
+            if (a[0] == '-') quamo_cli_error(PROG, "unknown option %s", a);
+            else quamo_cli_error(PROG, "unexpected argument %s", a);
+            goto out;
+        }
         if (!v) {
-            fprintf(stderr, "quamo-train: unknown argument or missing value: '%s' (try --help)\n", a);
+            quamo_cli_bad_value(PROG, a, NULL, "a value");
             goto out;
         }
         i++;
         if (!strcmp(a, "--clips")) {
             free(clips_buf);
             clips_buf = strdup(v);
+            if (!clips_buf) {
+                fprintf(stderr, "quamo-train: out of memory\n");
+                rc = 1;
+                goto out;
+            }
             o.n_clips = 0;
-            for (char *t = strtok(clips_buf, ","); t && o.n_clips < 64; t = strtok(NULL, ","))
-                clips[o.n_clips++] = t;
+            for (char *t = strtok(clips_buf, ","); t && !r; t = strtok(NULL, ",")) {
+                if (o.n_clips == S_CLIPS_MAX)
+                    r = quamo_cli_error(PROG, "--clips: more than %d paths", S_CLIPS_MAX);
+                else
+                    clips[o.n_clips++] = t;
+            }
+            if (!r && o.n_clips == 0) r = quamo_cli_bad_value(PROG, a, v, "PATH[,PATH...]");
             o.clips = clips;
         } else if (!strcmp(a, "--data")) o.data_dir = v;
         else if (!strcmp(a, "--out")) o.out_path = v;
         else if (!strcmp(a, "--checkpoint")) o.checkpoint_path = v;
         else if (!strcmp(a, "--log")) log_path = v;
-        else if (!strcmp(a, "--epochs")) r = parse_int(v, 1, 100000, a, &o.epochs);
-        else if (!strcmp(a, "--warmup")) r = parse_int(v, 0, 100000, a, &o.warmup_epochs);
-        else if (!strcmp(a, "--batches")) r = parse_int(v, 1, 1000000, a, &o.batches_per_epoch);
-        else if (!strcmp(a, "--batch")) r = parse_int(v, 1, 4096, a, &o.batch);
-        else if (!strcmp(a, "--frames")) r = parse_int(v, 3, 10000, a, &o.frames);
-        else if (!strcmp(a, "--width")) r = parse_int(v, 1, 4096, a, &o.ctrl_width);
-        else if (!strcmp(a, "--init-width")) r = parse_int(v, 1, 4096, a, &o.init_width);
-        else if (!strcmp(a, "--threads")) r = parse_int(v, 1, 256, a, &threads);
+        else if (!strcmp(a, "--epochs")) r = s_int(a, v, 1, 100000, &o.epochs);
+        else if (!strcmp(a, "--warmup")) r = s_int(a, v, 0, 100000, &o.warmup_epochs);
+        else if (!strcmp(a, "--batches")) r = s_int(a, v, 1, 1000000, &o.batches_per_epoch);
+        else if (!strcmp(a, "--batch")) r = s_int(a, v, 1, 4096, &o.batch);
+        else if (!strcmp(a, "--frames")) r = s_int(a, v, 3, 10000, &o.frames);
+        else if (!strcmp(a, "--width")) r = s_int(a, v, 1, 4096, &o.ctrl_width);
+        else if (!strcmp(a, "--init-width")) r = s_int(a, v, 1, 4096, &o.init_width);
+        else if (!strcmp(a, "--threads")) r = s_int(a, v, 1, 256, &threads);
         else if (!strcmp(a, "--stop-after")) {
             int n = 0;
-            r = parse_int(v, 1, 1000000000, a, &n);
+            r = s_int(a, v, 1, 1000000000, &n);
             o.stop_after_steps = n;
-        }
-        else if (!strcmp(a, "--seed")) {
-            char *end;
-            o.seed = strtoull(v, &end, 10);
-            if (*end) {
-                fprintf(stderr, "quamo-train: --seed must be a non-negative integer\n");
-                goto out;
-            }
-        } else if (!strcmp(a, "--lr")) r = parse_double(v, 1e-9, 1.0, a, &o.lr);
-        else if (!strcmp(a, "--weight-decay")) r = parse_double(v, 0, 1.0, a, &o.weight_decay);
-        else if (!strcmp(a, "--clip")) r = parse_double(v, 1e-9, 1e9, a, &o.clip_norm);
-        else if (!strcmp(a, "--w-acc")) r = parse_double(v, 0, 1e6, a, &o.w_acc);
-        else if (!strcmp(a, "--rates")) {
-            if (sscanf(v, "%lf,%lf", &o.rate_min_hz, &o.rate_max_hz) != 2 ||
-                !(o.rate_min_hz >= 5 && o.rate_max_hz <= 240 && o.rate_min_hz <= o.rate_max_hz)) {
-                fprintf(stderr, "quamo-train: --rates wants LO,HI in Hz with 5 <= LO <= HI <= 240\n");
-                goto out;
-            }
-        } else {
-            fprintf(stderr, "quamo-train: unknown argument '%s' (try --help)\n", a);
+        } else if (!strcmp(a, "--seed"))
+            r = quamo_cli_parse_u64(PROG, a, v, 0, UINT64_MAX, "a non-negative integer", &o.seed);
+        else if (!strcmp(a, "--lr")) r = quamo_cli_parse_number(PROG, a, v, 1e-9, 1.0, NULL, &o.lr);
+        else if (!strcmp(a, "--weight-decay"))
+            r = quamo_cli_parse_number(PROG, a, v, 0, 1.0, NULL, &o.weight_decay);
+        else if (!strcmp(a, "--clip"))
+            r = quamo_cli_parse_number(PROG, a, v, 1e-9, 1e9, NULL, &o.clip_norm);
+        else if (!strcmp(a, "--w-acc"))
+            r = quamo_cli_parse_number(PROG, a, v, 0, 1e6, NULL, &o.w_acc);
+        else if (!strcmp(a, "--rates")) r = s_rates(a, v, &o.rate_min_hz, &o.rate_max_hz);
+        else {
+            quamo_cli_error(PROG, "unknown option %s", a);
             goto out;
         }
         if (r) goto out;
