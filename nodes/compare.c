@@ -538,9 +538,10 @@ int main(int argc, char **argv)
     for (size_t i = 0; i < S_PENDING; i++)
         if (c->pending[i].used) (c->pending[i].filtered ? &c->filt : &c->raw)->unmatched++;
     if (!c->raw.frames && !c->filt.frames) { /* no figures to give: a summary would be NaN */
-        fprintf(stderr, "quamo-compare: no frame was compared with the truth: nothing paired "
-                        "on --sub %s (topics %s, %s with %s; received raw %llu, filtered %llu, "
-                        "truth %llu)\n",
+        fprintf(stderr,
+                "quamo-compare: no frame was compared with the truth: nothing paired "
+                "on --sub %s (topics %s, %s with %s; received raw %llu, filtered %llu, "
+                "truth %llu)\n",
                 c->opt.sub_url, c->opt.raw, c->opt.filtered, c->opt.truth,
                 (unsigned long long)c->n_raw, (unsigned long long)c->n_filt,
                 (unsigned long long)c->n_truth);
