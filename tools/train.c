@@ -37,6 +37,9 @@ static void usage(FILE *f)
             "  --lr X --weight-decay X --clip X   AdamW (default %g, %g, clip %g)\n"
             "  --w-acc X          weight of the L1 acceleration loss (default %g)\n"
             "  --rates LO,HI      frame-rate range drawn per sequence, Hz (default %g,%g)\n"
+            "  --weight-ema X     validate and save an exponential average of the weights,\n"
+            "                     decay X per step (default %g; 0 = the raw weights)\n"
+            "  --val-seeds N      validation noise seeds 1..N per preset, pooled (default %d)\n"
             "  --threads N        OpenBLAS threads (default 1: deterministic, polite)\n"
             "  --log FILE         append one line per epoch to FILE\n"
             "  --no-select        write the last epoch's weights (default: the epoch with the\n"
@@ -46,13 +49,14 @@ static void usage(FILE *f)
             "  --quiet            no progress bar\n",
             d.out_path, d.epochs, d.warmup_epochs, d.batches_per_epoch, d.batch, d.frames,
             d.ctrl_width, d.init_width, (unsigned long long)d.seed, d.lr, d.weight_decay,
-            d.clip_norm, d.w_acc, d.rate_min_hz, d.rate_max_hz);
+            d.clip_norm, d.w_acc, d.rate_min_hz, d.rate_max_hz, d.weight_ema, d.validation_seeds);
 }
 
 static const char *const s_value_options[] = {
     "--batch", "--batches", "--checkpoint", "--clip", "--clips", "--data", "--epochs",
     "--frames", "--init-width", "--log", "--lr", "--out", "--rates", "--seed", "--stop-after",
-    "--threads", "--w-acc", "--warmup", "--weight-decay", "--width", NULL};
+    "--threads", "--val-seeds", "--w-acc", "--warmup", "--weight-decay", "--weight-ema",
+    "--width", NULL};
 
 /* An integer option's value in [lo, hi] into *dest; reports and returns QUAMO_CLI_BAD_ARGS. */
 static int s_int(const char *opt, const char *v, int lo, int hi, int *dest)
@@ -162,6 +166,9 @@ int main(int argc, char **argv)
         else if (!strcmp(a, "--w-acc"))
             r = quamo_cli_parse_number(PROG, a, v, 0, 1e6, NULL, &o.w_acc);
         else if (!strcmp(a, "--rates")) r = s_rates(a, v, &o.rate_min_hz, &o.rate_max_hz);
+        else if (!strcmp(a, "--weight-ema"))
+            r = quamo_cli_parse_number(PROG, a, v, 0, 0.999999, NULL, &o.weight_ema);
+        else if (!strcmp(a, "--val-seeds")) r = s_int(a, v, 1, 16, &o.validation_seeds);
         else {
             quamo_cli_error(PROG, "unknown option %s", a);
             goto out;
@@ -185,10 +192,10 @@ int main(int argc, char **argv)
         rc = 1;
         goto out;
     }
-    printf("trained %ld steps (%ld resumed) on %d clips (%.0f s of motion) in %.0f s "
-           "(%.2f s/batch): loss %.3f; ",
-           rep.steps, rep.resumed_step, rep.clips, rep.train_seconds_of_motion, rep.seconds,
-           rep.seconds_per_batch, rep.final_loss);
+    printf("trained %ld steps (%ld resumed) on %d clips (%.0f s of motion; %d with an "
+           "unmeasured leaf left out of the loss) in %.0f s (%.2f s/batch): loss %.3f; ",
+           rep.steps, rep.resumed_step, rep.clips, rep.train_seconds_of_motion,
+           rep.clips_unmeasured, rep.seconds, rep.seconds_per_batch, rep.final_loss);
     if (rep.val_presets == 0) /* nothing measured: no figures, and nothing to select on */
         printf("no validation data (no VALIDATION clip read under %s), so no selection: the "
                "last epoch is kept; ",
