@@ -25,7 +25,7 @@ static const char *s_usage =
     "frame of the same source, track and stamp_ns, and prints once per period the running\n"
     "MPJPE (root-relative, mm) and Accel (mm/frame^2 at the stream's rate) of raw and filtered.\n"
     "Stops after --duration or on SIGINT/SIGTERM, then prints a summary; exits 1 (one line\n"
-    "on stderr, no summary) when no frame was ever paired with the truth.\n"
+    "on stderr, no summary) when no raw or no filtered frame was ever paired with the truth.\n"
     "\n"
     "  --sub URL          endpoints to connect to, comma-separated (e.g. the player's and the\n"
     "                     filter's publishers) (required)\n"
@@ -399,6 +399,15 @@ static double s_mean(double sum, uint64_t n)
     return n ? sum / (double)n : NAN;
 }
 
+/* v with the given decimals into dest (16 bytes), or "-" when v is not finite. */
+static void s_fig(char dest[16], double v, int decimals)
+{
+    if (isfinite(v))
+        snprintf(dest, 16, "%.*f", decimals, v);
+    else
+        snprintf(dest, 16, "-");
+}
+
 static void s_print(const s_cmp *c, double t_s)
 {
     if (!c->raw.frames && !c->filt.frames) { /* nothing paired with the truth yet: no NaNs */
@@ -409,12 +418,14 @@ static void s_print(const s_cmp *c, double t_s)
         fflush(stdout);
         return;
     }
-    printf("t=%5.1f s  raw: MPJPE %6.1f mm  Accel %6.2f mm/f^2 | filtered: MPJPE %6.1f mm  "
-           "Accel %6.2f mm/f^2 | frames raw %llu filtered %llu truth %llu\n",
-           t_s, s_mean(c->raw.mpjpe_sum, c->raw.frames),
-           s_mean(c->raw.accel_sum, c->raw.accel_frames),
-           s_mean(c->filt.mpjpe_sum, c->filt.frames),
-           s_mean(c->filt.accel_sum, c->filt.accel_frames), (unsigned long long)c->n_raw,
+    char f[4][16]; /* a side with no paired frame yet reads "-", not nan */
+    s_fig(f[0], s_mean(c->raw.mpjpe_sum, c->raw.frames), 1);
+    s_fig(f[1], s_mean(c->raw.accel_sum, c->raw.accel_frames), 2);
+    s_fig(f[2], s_mean(c->filt.mpjpe_sum, c->filt.frames), 1);
+    s_fig(f[3], s_mean(c->filt.accel_sum, c->filt.accel_frames), 2);
+    printf("t=%5.1f s  raw: MPJPE %6s mm  Accel %6s mm/f^2 | filtered: MPJPE %6s mm  "
+           "Accel %6s mm/f^2 | frames raw %llu filtered %llu truth %llu\n",
+           t_s, f[0], f[1], f[2], f[3], (unsigned long long)c->n_raw,
            (unsigned long long)c->n_filt, (unsigned long long)c->n_truth);
     fflush(stdout);
 }
@@ -537,11 +548,14 @@ int main(int argc, char **argv)
     }
     for (size_t i = 0; i < S_PENDING; i++)
         if (c->pending[i].used) (c->pending[i].filtered ? &c->filt : &c->raw)->unmatched++;
-    if (!c->raw.frames && !c->filt.frames) { /* no figures to give: a summary would be NaN */
+    if (!c->raw.frames || !c->filt.frames) { /* no comparison to give: a summary would be NaN */
         fprintf(stderr,
-                "quamo-compare: no frame was compared with the truth: nothing paired "
+                "quamo-compare: no frame was compared with the truth: %s paired "
                 "on --sub %s (topics %s, %s with %s; received raw %llu, filtered %llu, "
                 "truth %llu)\n",
+                !c->raw.frames && !c->filt.frames ? "nothing"
+                : !c->raw.frames                  ? "no raw frame"
+                                                  : "no filtered frame (is the filter running?)",
                 c->opt.sub_url, c->opt.raw, c->opt.filtered, c->opt.truth,
                 (unsigned long long)c->n_raw, (unsigned long long)c->n_filt,
                 (unsigned long long)c->n_truth);

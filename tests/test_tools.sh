@@ -43,6 +43,18 @@ grep -qi nan "$tmp/cmp" && fail "compare printed NaN: $(cat "$tmp/cmp")"
 grep -q "no frame was compared" "$tmp/cmp.err" || fail "compare with no frames: $(cat "$tmp/cmp.err")"
 grep -qF ">ipc://$tmp/nobody" "$tmp/cmp.err" || fail "compare: URL not named: $(cat "$tmp/cmp.err")"
 grep -q "pose/raw, pose/filtered with pose/truth" "$tmp/cmp.err" || fail "compare: topics not named"
+# a player but no filter: raw is paired, filtered never is; that is no comparison either (it
+# printed "filtered: MPJPE nan" and exited 0), and the running lines show "-", not nan
+"$BIN/quamo-play-mocap" --pub "@ipc://$tmp/player" --duration 3 > /dev/null 2>&1 &
+player=$!
+timeout 10 "$BIN/quamo-compare" --sub ">ipc://$tmp/player" --duration 1.5 --period 0.5 \
+  > "$tmp/cmp" 2> "$tmp/cmp.err"
+rc=$?
+kill $player 2> /dev/null; wait $player 2> /dev/null
+[ "$rc" -eq 1 ] || fail "compare without a filter exited $rc, expected 1: $(cat "$tmp/cmp")"
+grep -q "no filtered frame" "$tmp/cmp.err" || fail "compare without a filter: $(cat "$tmp/cmp.err")"
+grep -qi nan "$tmp/cmp" && fail "compare without a filter printed NaN: $(cat "$tmp/cmp")"
+grep -q "raw: MPJPE" "$tmp/cmp" || fail "compare without a filter: no running raw figures: $(cat "$tmp/cmp")"
 # a bad endpoint URL: one line naming the option, the URL and what was expected, non-zero
 # (replay, record said neither the option nor what was wrong: "cannot bind 'tcp://': Invalid
 # argument"; "--pub >" gave "cannot connect ''")
