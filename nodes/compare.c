@@ -550,13 +550,13 @@ int main(int argc, char **argv)
         if (c->pending[i].used) (c->pending[i].filtered ? &c->filt : &c->raw)->unmatched++;
     if (!c->raw.frames || !c->filt.frames) { /* no comparison to give: a summary would be NaN */
         fprintf(stderr,
-                "quamo-compare: no frame was compared with the truth: %s paired "
-                "on --sub %s (topics %s, %s with %s; received raw %llu, filtered %llu, "
-                "truth %llu)\n",
-                !c->raw.frames && !c->filt.frames ? "nothing"
-                : !c->raw.frames                  ? "no raw frame"
-                                                  : "no filtered frame (is the filter running?)",
-                c->opt.sub_url, c->opt.raw, c->opt.filtered, c->opt.truth,
+                "quamo-compare: no frame was compared with the truth on --sub %s: %s "
+                "(topics %s, %s with %s; received raw %llu, filtered %llu, truth %llu)\n",
+                c->opt.sub_url,
+                !c->raw.frames && !c->filt.frames ? "nothing paired"
+                : !c->raw.frames                  ? "no raw frame paired"
+                                                  : "no filtered frame paired, is a filter running?",
+                c->opt.raw, c->opt.filtered, c->opt.truth,
                 (unsigned long long)c->n_raw, (unsigned long long)c->n_filt,
                 (unsigned long long)c->n_truth);
         if (c->opt.json) s_write_json(c, c->opt.json); /* the counts, figures null */
