@@ -94,7 +94,20 @@ static void test_float_vs_double(void)
         learn_ctrl_heads(&m->lim, od, dt[i], &gd);
         worst_g = fmax(worst_g, gains_rel_diff(&g1[i], &gd));
     }
+    /* leaves (feet 10, 11, head 15, hands 22, 23) take their parent's gains and no bias, in
+       the float path, the batch path and the double heads alike */
+    static const int leaf[5] = {10, 11, 15, 22, 23}, parent[5] = {7, 8, 12, 20, 21};
+    for (int l = 0; l < 5; l++)
+        for (int k = 0; k < 3; k++) {
+            CHECK(g1[0].kp[leaf[l]][k] == g1[0].kp[parent[l]][k] &&
+                      g1[0].kd[leaf[l]][k] == g1[0].kd[parent[l]][k] &&
+                      g1[0].ka[leaf[l]][k] == g1[0].ka[parent[l]][k] && g1[0].bias[leaf[l]][k] == 0.0,
+                  "leaf %d axis %d is not tied to joint %d", leaf[l], k, parent[l]);
+            CHECK(gd.kp[leaf[l]][k] == gd.kp[parent[l]][k] && gd.bias[leaf[l]][k] == 0.0,
+                  "double heads: leaf %d not tied", leaf[l]);
+        }
     CHECK(quamo_learn_gains_batch(r, 8, sp, rp, dt, gp) == 0, "batch");
+    CHECK(gb[3].kp[22][1] == gb[3].kp[20][1] && gb[3].bias[15][0] == 0.0, "batch: leaves not tied");
     for (int i = 0; i < 8; i++) worst_batch = fmax(worst_batch, gains_rel_diff(&gb[i], &g1[i]));
     printf("float vs double: head pre-activations %.2e, gains %.2e; batch vs single %.2e\n",
            worst_out, worst_g, worst_batch);
@@ -435,6 +448,61 @@ static void test_default_weights(void)
     quamo_learn_model_destroy(&w);
 }
 
+/* The shipped weights on the embedded motion with hmr2 noise: no joint's rotation comes out
+ * much worse than the input's. Leaves (feet, head, hands) once drifted 20-80° from the truth
+ * (mean; input 8-13°) because no loss depends on their rotation; now they are tied to their
+ * parent's gains (learn_tie_leaves). Bound: mean error ≤ 1.25 × the input's + 1°. */
+#include "quamo/noise.h"
+#include "quamo/synth.h"
+static double s_angle_deg(const double a[4], const double b[4])
+{
+    double d = fabs(a[0] * b[0] + a[1] * b[1] + a[2] * b[2] + a[3] * b[3]);
+    return 2.0 * acos(d > 1.0 ? 1.0 : d) * 180.0 / M_PI;
+}
+
+static void test_default_rotations(void)
+{
+    quamo_learn_model *m = quamo_learn_model_load_default();
+    if (!m) {
+        printf("no default weights in this build: rotation check skipped\n");
+        return;
+    }
+    quamo_clip *gt = quamo_synth_motion(25.0, 20.0, 3);
+    quamo_noise_params np;
+    quamo_noise_preset("hmr2", &np);
+    quamo_clip *in = gt ? quamo_noise_clip(gt, &np, 1, NULL) : NULL;
+    quamo_clip *out = in ? quamo_learn_run_clip(m, in, NULL) : NULL;
+    CHECK(out != NULL, "run the default model: %s", quamo_last_error());
+    if (out) {
+        double worst = 0.0;
+        int worst_j = -1;
+        for (int j = 0; j < QUAMO_SMPL_JOINTS; j++) {
+            double ein = 0.0, eout = 0.0;
+            int n = 0;
+            for (int t = 0; t < gt->frames; t++) {
+                if (!in->present[t]) continue;
+                ein += s_angle_deg(in->poses[t].rot[j], gt->poses[t].rot[j]);
+                eout += s_angle_deg(out->poses[t].rot[j], gt->poses[t].rot[j]);
+                n++;
+            }
+            ein /= n;
+            eout /= n;
+            CHECK(eout <= 1.25 * ein + 1.0, "joint %d: mean rotation error %.1f° vs the input's %.1f°",
+                  j, eout, ein);
+            if (eout - ein > worst || worst_j < 0) {
+                worst = eout - ein;
+                worst_j = j;
+            }
+        }
+        printf("default weights on the embedded motion (hmr2): worst joint %d, output - input "
+               "rotation error %+.2f°\n", worst_j, worst);
+    }
+    quamo_clip_destroy(&out);
+    quamo_clip_destroy(&in);
+    quamo_clip_destroy(&gt);
+    quamo_learn_model_destroy(&m);
+}
+
 /* The tracks module with learned gains: every frame after the first is filtered with
  * ControlNet's gains, equal to quamo_learn_gains on the track's state. */
 #include "quamo/tracks.h"
@@ -482,6 +550,7 @@ int main(void)
 {
     test_tracks_provider();
     test_default_weights();
+    test_default_rotations();
     test_float_vs_double();
     test_file();
     test_stability();

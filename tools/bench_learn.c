@@ -25,14 +25,14 @@ static void usage(FILE *f)
             "batched through sgemm (us per track-frame).\n"
             "  --weights FILE  weights file (default: the default weights)\n"
             "  --random        a freshly initialized model instead (same cost)\n"
-            "  --width N       hidden width of the --random ControlNet (default 512)\n"
+            "  --width N       hidden width of the --random ControlNet (default 256)\n"
             "  --frames N      timed frames per measurement (default 3000)\n");
 }
 
 int main(int argc, char **argv)
 {
     const char *weights = NULL;
-    int width = 512, frames = 3000, random = 0;
+    int width = 256, frames = 3000, random = 0;
     for (int i = 1; i < argc; i++) {
         const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
         if (!strcmp(a, "--help") || !strcmp(a, "-h")) {

@@ -137,7 +137,7 @@ typedef struct {
     long stop_after_steps;       /* > 0: stop (checkpoint and weights written) at this step */
     int epochs, warmup_epochs, batches_per_epoch; /* 15, 1 (detached state), 100 */
     int batch, frames;           /* sequences per batch, frames per rollout: 16, 100 */
-    int ctrl_width, init_width;  /* 512, 128 */
+    int ctrl_width, init_width;  /* 256 (the paper: 512), 128 */
     uint64_t seed;               /* 1: everything (init, data, noise) follows from it */
     double lr, weight_decay, clip_norm;   /* AdamW 5e-4 (cosine to 10 %), 0.02, 0.8 */
     double w_kp, w_root, w_acc;           /* loss weights 1, 1, 4 */

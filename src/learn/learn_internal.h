@@ -119,6 +119,14 @@ void learn_step_backward(const quamo_filter_state *st0, const quamo_pose *ref,
                          double dq[][4], double domega[][3], double dr[3], double dv[3],
                          quamo_gains *dg);
 
+/* Leaf joints (feet, head, hands: no child) have rotations no joint position depends on, so
+ * no loss ever saw ControlNet's rows for them, and they drifted (20-80° mean, up to 180°,
+ * against the input's 8-13°). learn_tie_leaves gives each leaf its parent's learned kp, kd,
+ * ka and no bias: filtered like the bone it hangs from. The backward moves a leaf's gain
+ * gradient onto its parent's row (in place). */
+void learn_tie_leaves(quamo_gains *g);
+void learn_tie_leaves_backward(quamo_gains *dg);
+
 /* The pose shown on a dropped frame h seconds after the last measurement (the coast of
  * quamo-eval's drop rule, QUAMO_METHOD_COAST_S): each joint turns on at its angular velocity,
  * rot_j = exp(h ω_j / 2) ⊗ q_j, and root = r + h v. st is not touched. The backward

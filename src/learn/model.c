@@ -436,6 +436,7 @@ static void s_heads_from_float(const quamo_learn_limits *lim, const float *o, do
             g->bias[r][k] = bm * (2.0f / (1.0f + expf(-2.0f * o[3 * n + i])) - 1.0f);
         }
     }
+    learn_tie_leaves(g);
 }
 
 static void s_features_float(const quamo_filter_state *st, const quamo_pose *ref, double dt,

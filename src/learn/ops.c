@@ -266,6 +266,42 @@ static void s_maxima(const quamo_learn_limits *lim, int row, double dt, double *
     *ka = lim->ka_max_25hz; /* the filter rescales â to 25 Hz itself */
 }
 
+static int s_is_leaf(int j)
+{
+    for (int k = 0; k < QUAMO_SMPL_JOINTS; k++)
+        if (quamo_smpl_parents[k] == j) return 0;
+    return j > 0;
+}
+
+void learn_tie_leaves(quamo_gains *g)
+{
+    for (int j = 1; j < QUAMO_SMPL_JOINTS; j++) {
+        if (!s_is_leaf(j)) continue;
+        int p = quamo_smpl_parents[j];
+        for (int k = 0; k < 3; k++) {
+            g->kp[j][k] = g->kp[p][k];
+            g->kd[j][k] = g->kd[p][k];
+            g->ka[j][k] = g->ka[p][k];
+            g->bias[j][k] = 0.0;
+        }
+    }
+}
+
+void learn_tie_leaves_backward(quamo_gains *dg)
+{
+    /* a leaf's parent is never a leaf, so one pass moves every leaf's gradient */
+    for (int j = 1; j < QUAMO_SMPL_JOINTS; j++) {
+        if (!s_is_leaf(j)) continue;
+        int p = quamo_smpl_parents[j];
+        for (int k = 0; k < 3; k++) {
+            dg->kp[p][k] += dg->kp[j][k];
+            dg->kd[p][k] += dg->kd[j][k];
+            dg->ka[p][k] += dg->ka[j][k];
+            dg->kp[j][k] = dg->kd[j][k] = dg->ka[j][k] = dg->bias[j][k] = 0.0;
+        }
+    }
+}
+
 /* The root's damping is capped at root_lag_s · kp as well: the root PD has no velocity
  * reference, so it trails a constant velocity v by (kd/kp) · v; the cap bounds that lag. */
 void learn_ctrl_heads(const quamo_learn_limits *lim, const double *out, double dt_s,
@@ -286,12 +322,15 @@ void learn_ctrl_heads(const quamo_learn_limits *lim, const double *out, double d
             g->bias[r][k] = lim->bias_max * tanh(out[3 * n + i]);
         }
     }
+    learn_tie_leaves(g);
 }
 
 void learn_ctrl_heads_backward(const quamo_learn_limits *lim, const double *out, double dt_s,
-                               const quamo_gains *dg, double *dout)
+                               const quamo_gains *dg_in, double *dout)
 {
     const int n = QUAMO_GAIN_ROWS * 3;
+    quamo_gains tied = *dg_in, *dg = &tied;
+    learn_tie_leaves_backward(dg);
     for (int r = 0; r < QUAMO_GAIN_ROWS; r++) {
         double kpm, kdm, kam;
         s_maxima(lim, r, dt_s, &kpm, &kdm, &kam);
