@@ -524,8 +524,11 @@ static void test_rollout(void)
                 c.r.ref[i].root[k] = gt.root[k] + 0.01 * nrand();
             }
             learn_fk(NULL, gt.root, gt.rot, c.r.gt_pos[i]);
+            memcpy(c.r.gt_rot[i], gt.rot, sizeof c.r.gt_rot[i]);
         }
     }
+    c.r.w_rot = 0.3;
+    c.r.rot_measured[0 * QUAMO_SMPL_JOINTS + 5] = 0; /* a joint without a rotation loss */
     c.r.present[1 * T + 3] = 0; /* a dropped frame: the state is kept, the next step is 2 dt */
     c.r.measured[1 * QUAMO_SMPL_JOINTS + 22] = 0; /* an unmeasured hand: no loss on it */
     {
@@ -543,7 +546,8 @@ static void test_rollout(void)
         c.r.coast_drops = coast;
         memset(cg, 0, cs.n_params * sizeof(double));
         memset(ig, 0, is.n_params * sizeof(double));
-        learn_rollout_forward(&c.r, c.cp, c.ip);
+        learn_loss L = learn_rollout_forward(&c.r, c.cp, c.ip);
+        CHECK(L.rot > 0.0, "the rotation term is active (%g)", L.rot);
         CHECK(learn_rollout_backward(&c.r, c.cp, c.ip, 0, cg, ig) == 0, "backward");
         c.which = 0;
         fd_check(coast ? "rollout: ControlNet params" : "rollout (hold): ControlNet", f_roll, &c,

@@ -449,8 +449,8 @@ static void test_default_weights(void)
 }
 
 /* The shipped weights on the embedded motion with hmr2 noise: no joint's rotation comes out
- * much worse than the input's. Leaves (feet, head, hands) once drifted 20-80° from the truth
- * (mean; input 8-13°) because no loss depends on their rotation; now they are tied to their
+ * much worse than the input's. Leaves (feet, head, hands) once drifted 19-98° from the truth
+ * (mean, on TEST clips; input 7-14°) because no loss depends on their rotation; now they are tied to their
  * parent's gains (learn_tie_leaves). Bound: mean error ≤ 1.25 × the input's + 1°. */
 #include "quamo/noise.h"
 #include "quamo/synth.h"

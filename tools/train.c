@@ -36,6 +36,7 @@ static void usage(FILE *f)
             "  --seed N           seed of init, data, noise (default %llu)\n"
             "  --lr X --weight-decay X --clip X   AdamW (default %g, %g, clip %g)\n"
             "  --w-acc X          weight of the L1 acceleration loss (default %g)\n"
+            "  --w-rot X          weight of the L1 local-rotation loss (default %g)\n"
             "  --rates LO,HI      frame-rate range drawn per sequence, Hz (default %g,%g)\n"
             "  --weight-ema X     validate and save an exponential average of the weights,\n"
             "                     decay X per step (default %g; 0 = the raw weights)\n"
@@ -49,13 +50,13 @@ static void usage(FILE *f)
             "  --quiet            no progress bar\n",
             d.out_path, d.epochs, d.warmup_epochs, d.batches_per_epoch, d.batch, d.frames,
             d.ctrl_width, d.init_width, (unsigned long long)d.seed, d.lr, d.weight_decay,
-            d.clip_norm, d.w_acc, d.rate_min_hz, d.rate_max_hz, d.weight_ema, d.validation_seeds);
+            d.clip_norm, d.w_acc, d.w_rot, d.rate_min_hz, d.rate_max_hz, d.weight_ema, d.validation_seeds);
 }
 
 static const char *const s_value_options[] = {
     "--batch", "--batches", "--checkpoint", "--clip", "--clips", "--data", "--epochs",
     "--frames", "--init-width", "--log", "--lr", "--out", "--rates", "--seed", "--stop-after",
-    "--threads", "--val-seeds", "--w-acc", "--warmup", "--weight-decay", "--weight-ema",
+    "--threads", "--val-seeds", "--w-acc", "--w-rot", "--warmup", "--weight-decay", "--weight-ema",
     "--width", NULL};
 
 /* An integer option's value in [lo, hi] into *dest; reports and returns QUAMO_CLI_BAD_ARGS. */
@@ -165,6 +166,8 @@ int main(int argc, char **argv)
             r = quamo_cli_parse_number(PROG, a, v, 1e-9, 1e9, NULL, &o.clip_norm);
         else if (!strcmp(a, "--w-acc"))
             r = quamo_cli_parse_number(PROG, a, v, 0, 1e6, NULL, &o.w_acc);
+        else if (!strcmp(a, "--w-rot"))
+            r = quamo_cli_parse_number(PROG, a, v, 0, 1e6, NULL, &o.w_rot);
         else if (!strcmp(a, "--rates")) r = s_rates(a, v, &o.rate_min_hz, &o.rate_max_hz);
         else if (!strcmp(a, "--weight-ema"))
             r = quamo_cli_parse_number(PROG, a, v, 0, 0.999999, NULL, &o.weight_ema);

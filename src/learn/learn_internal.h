@@ -120,8 +120,8 @@ void learn_step_backward(const quamo_filter_state *st0, const quamo_pose *ref,
                          quamo_gains *dg);
 
 /* Leaf joints (feet, head, hands: no child) have rotations no joint position depends on, so
- * no loss ever saw ControlNet's rows for them, and they drifted (20-80° mean, up to 180°,
- * against the input's 8-13°). learn_tie_leaves gives each leaf its parent's learned kp, kd,
+ * no loss ever saw ControlNet's rows for them, and they drifted (19-98° mean on TEST clips,
+ * up to 180°, against the input's 7-14°). learn_tie_leaves gives each leaf its parent's learned kp, kd,
  * ka and no bias: filtered like the bone it hangs from. The backward moves a leaf's gain
  * gradient onto its parent's row (in place). */
 void learn_tie_leaves(quamo_gains *g);

@@ -21,6 +21,7 @@ int learn_rollout_alloc(learn_rollout *r, const learn_mlp_shape *cs, const learn
     r->is = is;
     r->lim = *lim;
     r->w_kp = r->w_root = r->w_acc = 1.0;
+    r->w_rot = 0.0;
     quamo_filter_config_default(&r->cfg);
     r->dt = calloc((size_t)B, sizeof *r->dt);
     r->present = malloc(n);
@@ -29,6 +30,10 @@ int learn_rollout_alloc(learn_rollout *r, const learn_mlp_shape *cs, const learn
     r->coast_drops = 1;
     r->measured = malloc((size_t)B * J);
     if (r->measured) memset(r->measured, 1, (size_t)B * J);
+    r->rot_measured = malloc((size_t)B * J);
+    if (r->rot_measured) memset(r->rot_measured, 1, (size_t)B * J);
+    r->gt_rot = calloc(n, sizeof *r->gt_rot);
+    r->drot = calloc(n, sizeof *r->drot);
     if (r->present) memset(r->present, 1, n);
     r->ref = calloc(n, sizeof *r->ref);
     r->gt_pos = calloc(n, sizeof *r->gt_pos);
@@ -38,7 +43,7 @@ int learn_rollout_alloc(learn_rollout *r, const learn_mlp_shape *cs, const learn
     r->dout = calloc(n * (size_t)cs->n_out, sizeof(double));
     r->dx = calloc((size_t)B * (size_t)cs->n_in, sizeof(double));
     r->idout = calloc((size_t)B * (size_t)is->n_out, sizeof(double));
-    if (!r->dt || !r->present || !r->dte || !r->coast || !r->measured || !r->ref || !r->gt_pos || !r->st || !r->pos || !r->dpos || !r->dout || !r->dx ||
+    if (!r->dt || !r->present || !r->dte || !r->coast || !r->measured || !r->rot_measured || !r->gt_rot || !r->drot || !r->ref || !r->gt_pos || !r->st || !r->pos || !r->dpos || !r->dout || !r->dx ||
         !r->idout || learn_mlp_cache_alloc(&r->cc, cs, (int)n) != 0 ||
         learn_mlp_cache_alloc(&r->ic, is, B) != 0) {
         learn_rollout_free(r);
@@ -49,7 +54,7 @@ int learn_rollout_alloc(learn_rollout *r, const learn_mlp_shape *cs, const learn
 
 void learn_rollout_free(learn_rollout *r)
 {
-    free(r->dt); free(r->present); free(r->dte); free(r->coast); free(r->measured); free(r->ref); free(r->gt_pos); free(r->st); free(r->pos); free(r->dpos);
+    free(r->dt); free(r->present); free(r->dte); free(r->coast); free(r->measured); free(r->rot_measured); free(r->gt_rot); free(r->drot); free(r->ref); free(r->gt_pos); free(r->st); free(r->pos); free(r->dpos);
     free(r->dout); free(r->dx); free(r->idout);
     learn_mlp_cache_free(&r->cc);
     learn_mlp_cache_free(&r->ic);
@@ -79,7 +84,7 @@ static void s_pose_of_state(const quamo_filter_state *st, double root[3], double
 learn_loss learn_rollout_forward(learn_rollout *r, const double *cp, const double *ip)
 {
     const int B = r->B, T = r->T;
-    learn_loss L = {0, 0, 0, 0, 0, 0};
+    learn_loss L = {0, 0, 0, 0, 0, 0, 0};
     /* frame 0: raw reference; frame 1: InitNet */
     for (int b = 0; b < B; b++) {
         const quamo_pose *p0 = &r->ref[(size_t)b * T];
@@ -175,6 +180,32 @@ learn_loss learn_rollout_forward(learn_rollout *r, const double *cp, const doubl
                 }
         }
     }
+    /* rotation term: chordal L1 of the shown local rotation against the truth's */
+    memset(r->drot, 0, (size_t)B * (size_t)T * sizeof *r->drot);
+    if (r->w_rot > 0.0) {
+        const double nrot = (double)B * (T - 1) * J;
+        for (int b = 0; b < B; b++)
+            for (int t = 1; t < T; t++) {
+                size_t i = (size_t)b * T + (size_t)t;
+                double root[3], rot[J][4];
+                if (t >= 2 && r->coast[i] > 0.0)
+                    learn_coast(&r->st[i], r->coast[i], root, rot);
+                else
+                    s_pose_of_state(&r->st[i], root, rot);
+                for (int j = 0; j < J; j++) {
+                    if (!r->rot_measured[b * J + j]) continue;
+                    const double *g = r->gt_rot[i][j];
+                    double dot = rot[j][0] * g[0] + rot[j][1] * g[1] + rot[j][2] * g[2] + rot[j][3] * g[3];
+                    double sg = dot >= 0.0 ? 1.0 : -1.0;
+                    for (int k = 0; k < 4; k++) {
+                        double d = sg * rot[j][k] - g[k];
+                        double sd = d > 0.0 ? 1.0 : (d < 0.0 ? -1.0 : 0.0);
+                        L.rot += 1000.0 * fabs(d) / nrot;
+                        r->drot[i][j][k] = r->w_rot * 1000.0 * sg * sd / nrot;
+                    }
+                }
+            }
+    }
     /* the noisy input's own errors, for scale (positions in dpos-free scratch: recomputed) */
     for (int b = 0; b < B; b++) {
         double prev[2][J][3];
@@ -201,7 +232,7 @@ learn_loss learn_rollout_forward(learn_rollout *r, const double *cp, const doubl
                 }
         }
     }
-    L.total = r->w_kp * L.kp_mm + r->w_root * L.root_mm + r->w_acc * L.acc_mm;
+    L.total = r->w_kp * L.kp_mm + r->w_root * L.root_mm + r->w_acc * L.acc_mm + r->w_rot * L.rot;
     return L;
 }
 
@@ -227,12 +258,16 @@ int learn_rollout_backward(learn_rollout *r, const double *cp, const double *ip,
                 memset(drot, 0, sizeof drot);
                 learn_coast(&r->st[i], r->coast[i], root, rot);
                 learn_fk_backward(NULL, rot, r->dpos[i], droot, drot);
+                for (int j = 0; j < J; j++)
+                    for (int k = 0; k < 4; k++) drot[j][k] += r->drot[i][j][k];
                 learn_coast_backward(&r->st[i], r->coast[i], droot, (const double(*)[4])drot,
                                      ds[b].q, ds[b].w, ds[b].r, ds[b].v);
                 continue;
             }
             s_pose_of_state(&r->st[i], root, rot);
             learn_fk_backward(NULL, rot, r->dpos[i], ds[b].r, ds[b].q);
+            for (int j = 0; j < J; j++)
+                for (int k = 0; k < 4; k++) ds[b].q[j][k] += r->drot[i][j][k];
         }
         if (t == 1) {
             for (int b = 0; b < B; b++) {

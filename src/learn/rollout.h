@@ -10,7 +10,11 @@
  * Loss (millimetres), on root-relative positions p = P − P_pelvis as the metrics use them:
  *   w_kp · mean|p − g| over frames 1..T−1 and 24 joints × 3 axes (joints with measured = 0
  *   left out, the mean's count unchanged)
- *   + w_root · mean|r − r_gt| + w_acc · mean|ΔΔp − ΔΔg| over frames 1..T−2.
+ *   + w_root · mean|r − r_gt| + w_acc · mean|ΔΔp − ΔΔg| over frames 1..T−2
+ *   + w_rot · 1000 · mean over frames 1..T−1 and joints of Σ_k |s q_k − g_k| (the local
+ *   rotation against the truth's, s = ±1 its hemisphere; joints with rot_measured = 0 left
+ *   out): positions do not see a joint's twist about its only child's bone (wrists, ankles,
+ *   neck), nor any leaf's rotation, and those drifted without it.
  * There is no β term: the bodies are the neutral SMPL skeleton (docs/learn.md).
  */
 #ifndef QUAMO_LEARN_ROLLOUT_H
@@ -21,13 +25,14 @@
 typedef struct {
     double total, kp_mm, root_mm, acc_mm;
     double raw_kp_mm, raw_acc_mm; /* the same terms for the noisy input itself (diagnostic) */
+    double rot;                   /* the rotation term, milli-units of |Δq|₁ */
 } learn_loss;
 
 typedef struct {
     int B, T;
     const learn_mlp_shape *cs, *is;
     quamo_learn_limits lim;
-    double w_kp, w_root, w_acc;
+    double w_kp, w_root, w_acc, w_rot;
     quamo_filter_config cfg; /* the filter's switches (default: quamo_filter_config_default) */
     /* inputs, filled by the caller: row b * T + t */
     double *dt;                            /* B: the frame interval of each sequence */
@@ -36,6 +41,9 @@ typedef struct {
     double (*gt_pos)[QUAMO_SMPL_JOINTS][3]; /* B × T ground-truth joint positions (m) */
     unsigned char *measured;               /* B × 24: 0 = no loss on that joint's position (the
                                               source does not measure it); default 1 */
+    double (*gt_rot)[QUAMO_SMPL_JOINTS][4]; /* B × T ground-truth local rotations */
+    unsigned char *rot_measured;           /* B × 24: 0 = no rotation loss on that joint; default 1 */
+    double (*drot)[QUAMO_SMPL_JOINTS][4];  /* B × T rotation-loss gradient w.r.t. the output */
     /* work */
     quamo_filter_state *st;                /* B × T: state at frame t (t ≥ 1) */
     double (*pos)[QUAMO_SMPL_JOINTS][3];   /* B × T output positions */
@@ -49,7 +57,7 @@ typedef struct {
 } learn_rollout;
 
 /* Allocates a rollout for B sequences of T >= 3 frames; loss weights and filter switches
- * are set to 1, 1, 1, cfg to quamo_filter_config_default, coast_drops to 1. Returns 0 or -1. */
+ * are set to 1, 1, 1 (w_rot 0), cfg to quamo_filter_config_default, coast_drops to 1. Returns 0 or -1. */
 int learn_rollout_alloc(learn_rollout *r, const learn_mlp_shape *cs, const learn_mlp_shape *is,
                         const quamo_learn_limits *lim, int B, int T);
 void learn_rollout_free(learn_rollout *r);

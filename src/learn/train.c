@@ -38,6 +38,7 @@ void quamo_learn_train_options_default(quamo_learn_train_options *o)
     o->w_kp = 1.0;
     o->w_root = 1.0;
     o->w_acc = 4.0;
+    o->w_rot = 0.05;
     o->rate_min_hz = 20.0;
     o->rate_max_hz = 60.0;
     o->mirror_prob = 0.5;
@@ -54,6 +55,7 @@ typedef struct {
     int n;
     double *dur; /* seconds */
     unsigned char (*measured)[QUAMO_SMPL_JOINTS]; /* per clip: see s_measured_joints */
+    unsigned char (*rot_measured)[QUAMO_SMPL_JOINTS]; /* per clip: joints whose rotation moves */
     double total;
 } s_data;
 
@@ -63,6 +65,7 @@ static void s_data_free(s_data *d)
     free(d->clips);
     free(d->dur);
     free(d->measured);
+    free(d->rot_measured);
     memset(d, 0, sizeof *d);
 }
 
@@ -71,8 +74,20 @@ static void s_data_free(s_data *d)
  * the importer placed on the parent bone (the DeepMimic/AMP humanoids have no wrists: SMPL's
  * hand sits 8 cm along the forearm). Supervising such a hand taught ControlNet that wrists
  * never flex, and its bias head pulled real wrists (CMU) toward the rest pose. */
-static void s_measured_joints(const quamo_clip *c, unsigned char measured[QUAMO_SMPL_JOINTS])
+static void s_measured_joints(const quamo_clip *c, unsigned char measured[QUAMO_SMPL_JOINTS],
+                              unsigned char rot_measured[QUAMO_SMPL_JOINTS])
 {
+    /* a joint whose own local rotation never moves by more than 0.5° is a constant the
+       importer set (no source segment drives it): no rotation loss on it either */
+    for (int j = 0; j < QUAMO_SMPL_JOINTS; j++) {
+        double cmin = 1.0;
+        for (int t = 1; t < c->frames; t++) {
+            const double *a = c->poses[0].rot[j], *b = c->poses[t].rot[j];
+            double d = fabs(a[0] * b[0] + a[1] * b[1] + a[2] * b[2] + a[3] * b[3]);
+            if (d < cmin) cmin = d;
+        }
+        rot_measured[j] = 2.0 * acos(cmin > 1.0 ? 1.0 : cmin) >= 0.5 * M_PI / 180.0;
+    }
     for (int j = 0; j < QUAMO_SMPL_JOINTS; j++) {
         measured[j] = 1;
         int leaf = 1;
@@ -110,17 +125,20 @@ static quamo_err s_data_add_path(s_data *d, const char *path, double min_dur)
         quamo_clip **nc = realloc(d->clips, (size_t)(d->n + 1) * sizeof *nc);
         double *nd = realloc(d->dur, (size_t)(d->n + 1) * sizeof *nd);
         unsigned char(*nm)[QUAMO_SMPL_JOINTS] = realloc(d->measured, (size_t)(d->n + 1) * sizeof *nm);
+        if (nm) d->measured = nm;
+        unsigned char(*nr)[QUAMO_SMPL_JOINTS] =
+            realloc(d->rot_measured, (size_t)(d->n + 1) * sizeof *nr);
         if (nc) d->clips = nc;
         if (nd) d->dur = nd;
-        if (nm) d->measured = nm;
-        if (!nc || !nd || !nm) {
+        if (nr) d->rot_measured = nr;
+        if (!nc || !nd || !nm || !nr) {
             quamo_clip_destroy(&c);
             err = quamo_fail(QUAMO_ERR_NOMEM, "train: no memory for clips");
             break;
         }
         d->clips[d->n] = c;
         d->dur[d->n] = dur;
-        s_measured_joints(c, d->measured[d->n]);
+        s_measured_joints(c, d->measured[d->n], d->rot_measured[d->n]);
         d->total += dur;
         d->n++;
     }
@@ -182,14 +200,18 @@ static void s_fill_sequence(learn_rollout *r, int b, const s_data *d,
     quamo_noise_init(&ns, &np_params, learn_rng_next(rng));
     double dt = 1.0 / rate;
     r->dt[b] = dt;
-    for (int j = 0; j < QUAMO_SMPL_JOINTS; j++)
-        r->measured[b * QUAMO_SMPL_JOINTS + j] = d->measured[ci][mirror ? quamo_smpl_mirror[j] : j];
+    for (int j = 0; j < QUAMO_SMPL_JOINTS; j++) {
+        int jj = mirror ? quamo_smpl_mirror[j] : j;
+        r->measured[b * QUAMO_SMPL_JOINTS + j] = d->measured[ci][jj];
+        r->rot_measured[b * QUAMO_SMPL_JOINTS + j] = d->rot_measured[ci][jj];
+    }
     for (int t = 0; t < T; t++) {
         size_t i = (size_t)b * T + (size_t)t;
         quamo_pose gt;
         s_sample_pose(d->clips[ci], t0 + t * dt, &gt);
         if (mirror) quamo_pose_mirror(&gt, &gt);
         learn_fk(NULL, gt.root, gt.rot, r->gt_pos[i]);
+        memcpy(r->gt_rot[i], gt.rot, sizeof r->gt_rot[i]);
         int present = quamo_noise_next(&ns, &gt, t == 0 ? 0.0 : dt, &r->ref[i]);
         r->present[i] = (unsigned char)(present || t < 2);
         for (int j = 0; j < QUAMO_SMPL_JOINTS; j++) quamo_quat_normalize(r->ref[i].rot[j], r->ref[i].rot[j]);
@@ -532,6 +554,7 @@ quamo_err quamo_learn_train(const quamo_learn_train_options *o, quamo_learn_trai
     roll.w_kp = o->w_kp;
     roll.w_root = o->w_root;
     roll.w_acc = o->w_acc;
+    roll.w_rot = o->w_rot;
     for (size_t k = 0; k < cs->n_params; k++) opt.p[k] = model->ctrl_w[k];
     for (size_t k = 0; k < is->n_params; k++) opt.p[cs->n_params + k] = model->init_w[k];
     if (opt.avg) memcpy(opt.avg, opt.p, opt.n * sizeof(double));
@@ -546,7 +569,7 @@ quamo_err quamo_learn_train(const quamo_learn_train_options *o, quamo_learn_trai
     const double b1 = 0.9, b2 = 0.999, eps = 1e-8;
     double t_start = s_now(), ema = NAN;
     uint64_t step0 = opt.step;
-    learn_loss last = {0, 0, 0, 0, 0, 0};
+    learn_loss last = {0, 0, 0, 0, 0, 0, 0};
     while (opt.step < total) {
         if (o->stop_after_steps > 0 && opt.step >= (uint64_t)o->stop_after_steps) {
             err = s_ckpt_save(ckpt, o, &opt, &model->lim);
