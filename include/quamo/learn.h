@@ -141,7 +141,7 @@ typedef struct {
     uint64_t seed;               /* 1: everything (init, data, noise) follows from it */
     double lr, weight_decay, clip_norm;   /* AdamW 5e-4 (cosine to 10 %), 0.02, 0.8 */
     double w_kp, w_root, w_acc;           /* loss weights 1, 1, 4 */
-    double w_rot;                         /* rotation loss weight 0.05 (rollout.h) */
+    double w_rot;                         /* rotation loss weight 0.2 (rollout.h) */
     double rate_min_hz, rate_max_hz;      /* frame rate drawn per sequence: 20..60 */
     double mirror_prob;                   /* 0.5 */
     double weight_ema;                    /* 0.99: validation and the weights file use an

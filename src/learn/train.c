@@ -38,7 +38,7 @@ void quamo_learn_train_options_default(quamo_learn_train_options *o)
     o->w_kp = 1.0;
     o->w_root = 1.0;
     o->w_acc = 4.0;
-    o->w_rot = 0.05;
+    o->w_rot = 0.2;
     o->rate_min_hz = 20.0;
     o->rate_max_hz = 60.0;
     o->mirror_prob = 0.5;
