@@ -43,7 +43,8 @@ int learn_rollout_alloc(learn_rollout *r, const learn_mlp_shape *cs, const learn
     r->dout = calloc(n * (size_t)cs->n_out, sizeof(double));
     r->dx = calloc((size_t)B * (size_t)cs->n_in, sizeof(double));
     r->idout = calloc((size_t)B * (size_t)is->n_out, sizeof(double));
-    if (!r->dt || !r->present || !r->dte || !r->coast || !r->measured || !r->rot_measured || !r->gt_rot || !r->drot || !r->ref || !r->gt_pos || !r->st || !r->pos || !r->dpos || !r->dout || !r->dx ||
+    if (!r->dt || !r->present || !r->dte || !r->coast || !r->measured || !r->rot_measured ||
+        !r->gt_rot || !r->drot || !r->ref || !r->gt_pos || !r->st || !r->pos || !r->dpos || !r->dout || !r->dx ||
         !r->idout || learn_mlp_cache_alloc(&r->cc, cs, (int)n) != 0 ||
         learn_mlp_cache_alloc(&r->ic, is, B) != 0) {
         learn_rollout_free(r);
@@ -54,7 +55,8 @@ int learn_rollout_alloc(learn_rollout *r, const learn_mlp_shape *cs, const learn
 
 void learn_rollout_free(learn_rollout *r)
 {
-    free(r->dt); free(r->present); free(r->dte); free(r->coast); free(r->measured); free(r->rot_measured); free(r->gt_rot); free(r->drot); free(r->ref); free(r->gt_pos); free(r->st); free(r->pos); free(r->dpos);
+    free(r->dt); free(r->present); free(r->dte); free(r->ref); free(r->gt_pos); free(r->st); free(r->pos); free(r->dpos);
+    free(r->coast); free(r->measured); free(r->rot_measured); free(r->gt_rot); free(r->drot);
     free(r->dout); free(r->dx); free(r->idout);
     learn_mlp_cache_free(&r->cc);
     learn_mlp_cache_free(&r->ic);
@@ -79,6 +81,15 @@ static void s_pose_of_state(const quamo_filter_state *st, double root[3], double
 {
     memcpy(root, st->r, 3 * sizeof(double));
     memcpy(rot, st->q, J * 4 * sizeof(double));
+}
+
+/* The pose frame i (t of its sequence) shows: the state, or on a dropped frame its coast. */
+static void s_shown_pose(const learn_rollout *r, size_t i, int t, double root[3], double rot[][4])
+{
+    if (t >= 2 && r->coast[i] > 0.0)
+        learn_coast(&r->st[i], r->coast[i], root, rot);
+    else
+        s_pose_of_state(&r->st[i], root, rot);
 }
 
 learn_loss learn_rollout_forward(learn_rollout *r, const double *cp, const double *ip)
@@ -124,10 +135,7 @@ learn_loss learn_rollout_forward(learn_rollout *r, const double *cp, const doubl
                 learn_step(&r->st[i], &r->ref[i], &g, r->dte[i], &r->cfg);
             }
             double root[3], rot[J][4];
-            if (r->coast[i] > 0.0)
-                learn_coast(&r->st[i], r->coast[i], root, rot);
-            else
-                s_pose_of_state(&r->st[i], root, rot);
+            s_shown_pose(r, i, t, root, rot);
             learn_fk(NULL, root, rot, r->pos[i]);
         }
     }
@@ -188,10 +196,7 @@ learn_loss learn_rollout_forward(learn_rollout *r, const double *cp, const doubl
             for (int t = 1; t < T; t++) {
                 size_t i = (size_t)b * T + (size_t)t;
                 double root[3], rot[J][4];
-                if (t >= 2 && r->coast[i] > 0.0)
-                    learn_coast(&r->st[i], r->coast[i], root, rot);
-                else
-                    s_pose_of_state(&r->st[i], root, rot);
+                s_shown_pose(r, i, t, root, rot);
                 for (int j = 0; j < J; j++) {
                     if (!r->rot_measured[b * J + j]) continue;
                     const double *g = r->gt_rot[i][j];
@@ -256,7 +261,7 @@ int learn_rollout_backward(learn_rollout *r, const double *cp, const double *ip,
             if (t >= 2 && r->coast[i] > 0.0) { /* the shown pose is the state's coast */
                 double droot[3] = {0, 0, 0}, drot[J][4];
                 memset(drot, 0, sizeof drot);
-                learn_coast(&r->st[i], r->coast[i], root, rot);
+                s_shown_pose(r, i, t, root, rot);
                 learn_fk_backward(NULL, rot, r->dpos[i], droot, drot);
                 for (int j = 0; j < J; j++)
                     for (int k = 0; k < 4; k++) drot[j][k] += r->drot[i][j][k];
