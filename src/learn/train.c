@@ -69,16 +69,16 @@ static void s_data_free(s_data *d)
     memset(d, 0, sizeof *d);
 }
 
-/* Which joint positions of clip c are measured by its source: a leaf (feet, head, hands)
- * whose parent's local rotation never moves by more than 0.5° is not — it is a fixed point
- * the importer placed on the parent bone (the DeepMimic/AMP humanoids have no wrists: SMPL's
- * hand sits 8 cm along the forearm). Supervising such a hand taught ControlNet that wrists
- * never flex, and its bias head pulled real wrists (CMU) toward the rest pose. */
+/* Which joints of clip c its source measures. A local rotation that never moves by more than
+ * 0.5° from frame 0 is a constant the importer set (no source segment drives it): no rotation
+ * loss on that joint. A leaf (feet, head, hands) whose parent never moves is a fixed point the
+ * importer placed on the parent bone (the DeepMimic/AMP humanoids have no wrists: SMPL's hand
+ * sits 8 cm along the forearm): no position loss on it. Supervising such a hand taught
+ * ControlNet that wrists never flex, and its bias head pulled real wrists (CMU) toward the
+ * rest pose. */
 static void s_measured_joints(const quamo_clip *c, unsigned char measured[QUAMO_SMPL_JOINTS],
                               unsigned char rot_measured[QUAMO_SMPL_JOINTS])
 {
-    /* a joint whose own local rotation never moves by more than 0.5° is a constant the
-       importer set (no source segment drives it): no rotation loss on it either */
     for (int j = 0; j < QUAMO_SMPL_JOINTS; j++) {
         double cmin = 1.0;
         for (int t = 1; t < c->frames; t++) {
@@ -89,18 +89,9 @@ static void s_measured_joints(const quamo_clip *c, unsigned char measured[QUAMO_
         rot_measured[j] = 2.0 * acos(cmin > 1.0 ? 1.0 : cmin) >= 0.5 * M_PI / 180.0;
     }
     for (int j = 0; j < QUAMO_SMPL_JOINTS; j++) {
-        measured[j] = 1;
-        int leaf = 1;
-        for (int k = 0; k < QUAMO_SMPL_JOINTS; k++) leaf &= quamo_smpl_parents[k] != j;
-        int p = quamo_smpl_parents[j];
-        if (!leaf || p <= 0) continue;
-        double cmin = 1.0;
-        for (int t = 1; t < c->frames; t++) {
-            const double *a = c->poses[0].rot[p], *b = c->poses[t].rot[p];
-            double d = fabs(a[0] * b[0] + a[1] * b[1] + a[2] * b[2] + a[3] * b[3]);
-            if (d < cmin) cmin = d;
-        }
-        if (2.0 * acos(cmin > 1.0 ? 1.0 : cmin) < 0.5 * M_PI / 180.0) measured[j] = 0;
+        int leaf = 1, p = quamo_smpl_parents[j];
+        for (int k = 0; k < QUAMO_SMPL_JOINTS; k++) leaf &= p >= 0 && quamo_smpl_parents[k] != j;
+        measured[j] = !(leaf && p > 0 && !rot_measured[p]);
     }
 }
 
