@@ -425,8 +425,8 @@ static void s_print(const s_cmp *c, double t_s)
     s_fig(f[3], s_mean(c->filt.accel_sum, c->filt.accel_frames), 2);
     printf("t=%5.1f s  raw: MPJPE %6s mm  Accel %6s mm/f^2 | filtered: MPJPE %6s mm  "
            "Accel %6s mm/f^2 | frames raw %llu filtered %llu truth %llu\n",
-           t_s, f[0], f[1], f[2], f[3], (unsigned long long)c->n_raw,
-           (unsigned long long)c->n_filt, (unsigned long long)c->n_truth);
+           t_s, f[0], f[1], f[2], f[3], (unsigned long long)c->n_raw, (unsigned long long)c->n_filt,
+           (unsigned long long)c->n_truth);
     fflush(stdout);
 }
 
@@ -555,10 +555,9 @@ int main(int argc, char **argv)
                 c->opt.sub_url,
                 !c->raw.frames && !c->filt.frames ? "nothing paired"
                 : !c->raw.frames                  ? "no raw frame paired"
-                                                  : "no filtered frame paired, is a filter running?",
-                c->opt.raw, c->opt.filtered, c->opt.truth,
-                (unsigned long long)c->n_raw, (unsigned long long)c->n_filt,
-                (unsigned long long)c->n_truth);
+                                 : "no filtered frame paired, is a filter running?",
+                c->opt.raw, c->opt.filtered, c->opt.truth, (unsigned long long)c->n_raw,
+                (unsigned long long)c->n_filt, (unsigned long long)c->n_truth);
         if (c->opt.json) s_write_json(c, c->opt.json); /* the counts, figures null */
         goto done;
     }

@@ -408,16 +408,19 @@ static double f_coast(const double *x, void *ctx)
     unpack(x, &st);
     double root[3], rot[QUAMO_SMPL_JOINTS][4], s = 0;
     learn_coast(&st, COAST_H, root, rot);
-    for (int k = 0; k < 3; k++) s += c_vec[k] * root[k];
+    for (int k = 0; k < 3; k++)
+        s += c_vec[k] * root[k];
     for (int j = 0; j < QUAMO_SMPL_JOINTS; j++)
-        for (int k = 0; k < 4; k++) s += c_vec[3 + 4 * j + k] * rot[j][k];
+        for (int k = 0; k < 4; k++)
+            s += c_vec[3 + 4 * j + k] * rot[j][k];
     return s;
 }
 
 static void test_coast(void)
 {
     rand_state(&s_st, &s_ref);
-    for (int i = 0; i < 3 + 4 * QUAMO_SMPL_JOINTS; i++) c_vec[i] = nrand();
+    for (int i = 0; i < 3 + 4 * QUAMO_SMPL_JOINTS; i++)
+        c_vec[i] = nrand();
     double drot[QUAMO_SMPL_JOINTS][4];
     memcpy(drot, c_vec + 3, sizeof drot);
     quamo_filter_state d;
@@ -432,7 +435,8 @@ static void test_coast(void)
     learn_coast(&s_st, 0.0, root, rot);
     double dmax = 0;
     for (int j = 0; j < QUAMO_SMPL_JOINTS; j++)
-        for (int k = 0; k < 4; k++) dmax = fmax(dmax, fabs(rot[j][k] - s_st.q[j][k]));
+        for (int k = 0; k < 4; k++)
+            dmax = fmax(dmax, fabs(rot[j][k] - s_st.q[j][k]));
     CHECK(dmax <= 1e-15, "coast over 0 s moves a joint by %g", dmax);
 }
 
@@ -533,13 +537,18 @@ static void test_rollout(void)
     c.r.measured[1 * QUAMO_SMPL_JOINTS + 22] = 0; /* an unmeasured hand: no loss on it */
     {
         double l0 = learn_rollout_forward(&c.r, c.cp, c.ip).total;
-        for (int t = 0; t < T; t++) c.r.gt_pos[1 * T + t][22][0] += 0.3;
+        for (int t = 0; t < T; t++)
+            c.r.gt_pos[1 * T + t][22][0] += 0.3;
         double l1 = learn_rollout_forward(&c.r, c.cp, c.ip).total;
-        for (int t = 0; t < T; t++) c.r.gt_pos[1 * T + t][22][0] -= 0.3;
-        CHECK(l1 == l0, "an unmeasured joint's ground truth moved the loss: %.17g -> %.17g", l0, l1);
-        for (int t = 0; t < T; t++) c.r.gt_pos[0 * T + t][22][0] += 0.3;
+        for (int t = 0; t < T; t++)
+            c.r.gt_pos[1 * T + t][22][0] -= 0.3;
+        CHECK(l1 == l0, "an unmeasured joint's ground truth moved the loss: %.17g -> %.17g", l0,
+              l1);
+        for (int t = 0; t < T; t++)
+            c.r.gt_pos[0 * T + t][22][0] += 0.3;
         double l2 = learn_rollout_forward(&c.r, c.cp, c.ip).total;
-        for (int t = 0; t < T; t++) c.r.gt_pos[0 * T + t][22][0] -= 0.3;
+        for (int t = 0; t < T; t++)
+            c.r.gt_pos[0 * T + t][22][0] -= 0.3;
         CHECK(l2 > l0, "a measured joint's ground truth did not move the loss");
     }
     for (int coast = 1; coast >= 0; coast--) { /* the dropped frame shows the coast, or holds */

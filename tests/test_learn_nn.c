@@ -101,7 +101,8 @@ static void test_float_vs_double(void)
         for (int k = 0; k < 3; k++) {
             CHECK(g1[0].kp[leaf[l]][k] == g1[0].kp[parent[l]][k] &&
                       g1[0].kd[leaf[l]][k] == g1[0].kd[parent[l]][k] &&
-                      g1[0].ka[leaf[l]][k] == g1[0].ka[parent[l]][k] && g1[0].bias[leaf[l]][k] == 0.0,
+                      g1[0].ka[leaf[l]][k] == g1[0].ka[parent[l]][k] &&
+                      g1[0].bias[leaf[l]][k] == 0.0,
                   "leaf %d axis %d is not tied to joint %d", leaf[l], k, parent[l]);
             CHECK(gd.kp[leaf[l]][k] == gd.kp[parent[l]][k] && gd.bias[leaf[l]][k] == 0.0,
                   "double heads: leaf %d not tied", leaf[l]);
@@ -450,8 +451,8 @@ static void test_default_weights(void)
 
 /* The shipped weights on the embedded motion with hmr2 noise: no joint's rotation comes out
  * much worse than the input's. Leaves (feet, head, hands) once drifted 19-98° from the truth
- * (mean, on TEST clips; input 7-14°) because no loss depends on their rotation; now they are tied to their
- * parent's gains (learn_tie_leaves). Bound: mean error ≤ 1.25 × the input's + 1°. */
+ * (mean, on TEST clips; input 7-14°) because no loss depends on their rotation; now they are tied
+ * to their parent's gains (learn_tie_leaves). Bound: mean error ≤ 1.25 × the input's + 1°. */
 #include "quamo/noise.h"
 #include "quamo/synth.h"
 static double s_angle_deg(const double a[4], const double b[4])
@@ -487,15 +488,16 @@ static void test_default_rotations(void)
             }
             ein /= n;
             eout /= n;
-            CHECK(eout <= 1.25 * ein + 1.0, "joint %d: mean rotation error %.1f° vs the input's %.1f°",
-                  j, eout, ein);
+            CHECK(eout <= 1.25 * ein + 1.0,
+                  "joint %d: mean rotation error %.1f° vs the input's %.1f°", j, eout, ein);
             if (eout - ein > worst || worst_j < 0) {
                 worst = eout - ein;
                 worst_j = j;
             }
         }
         printf("default weights on the embedded motion (hmr2): worst joint %d, output - input "
-               "rotation error %+.2f°\n", worst_j, worst);
+               "rotation error %+.2f°\n",
+               worst_j, worst);
     }
     quamo_clip_destroy(&out);
     quamo_clip_destroy(&in);

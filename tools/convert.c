@@ -13,20 +13,19 @@
 
 static void s_usage(FILE *f)
 {
-    fprintf(f,
-            "usage: quamo-convert IN OUT.csv [--rate HZ] [--unit METRES] [--skip N]\n"
-            "\n"
-            "Imports a motion-capture file as SMPL-24 local rotations + root translation and\n"
-            "writes it as a pose CSV (header time_s,root_x,root_y,root_z,j0_w,...,j23_z).\n"
-            "IN: .bvh, .amc (its skeleton is the .asf beside it: 02_09.amc -> 02.asf), a\n"
-            "DeepMimic .txt/.json, an AMP .csv or a pose .csv. OUT may be /dev/stdout. Prints\n"
-            "frames, rate and the retarget residual (mean angle between SMPL and source bone\n"
-            "directions) on stderr.\n"
-            "\n"
-            "  --rate HZ      resample to HZ (slerp), e.g. 25, 30 or 60; default: native rate\n"
-            "  --unit METRES  BVH/ASF length unit in metres (default: detected / from the ASF)\n"
-            "  --skip N       drop N leading frames (default: detect a T-pose lead-in)\n"
-            "  --help         this text\n");
+    fprintf(f, "usage: quamo-convert IN OUT.csv [--rate HZ] [--unit METRES] [--skip N]\n"
+               "\n"
+               "Imports a motion-capture file as SMPL-24 local rotations + root translation and\n"
+               "writes it as a pose CSV (header time_s,root_x,root_y,root_z,j0_w,...,j23_z).\n"
+               "IN: .bvh, .amc (its skeleton is the .asf beside it: 02_09.amc -> 02.asf), a\n"
+               "DeepMimic .txt/.json, an AMP .csv or a pose .csv. OUT may be /dev/stdout. Prints\n"
+               "frames, rate and the retarget residual (mean angle between SMPL and source bone\n"
+               "directions) on stderr.\n"
+               "\n"
+               "  --rate HZ      resample to HZ (slerp), e.g. 25, 30 or 60; default: native rate\n"
+               "  --unit METRES  BVH/ASF length unit in metres (default: detected / from the ASF)\n"
+               "  --skip N       drop N leading frames (default: detect a T-pose lead-in)\n"
+               "  --help         this text\n");
 }
 
 int main(int argc, char **argv)
@@ -89,8 +88,9 @@ int main(int argc, char **argv)
         goto done;
     }
     /* on stderr: stdout may be the data (OUT /dev/stdout) */
-    fprintf(stderr, "%s: %s, %d frames at %.3f Hz (native %.3f Hz, %d source frames, %d lead-in "
-                    "skipped), unit %.6g m, residual %.2f deg (worst frame %.2f) -> %s\n",
+    fprintf(stderr,
+            "%s: %s, %d frames at %.3f Hz (native %.3f Hz, %d source frames, %d lead-in "
+            "skipped), unit %.6g m, residual %.2f deg (worst frame %.2f) -> %s\n",
             clip->name, info.format, clip->frames, clip->rate_hz, native, info.source_frames,
             info.lead_in_skipped, info.unit_m, clip->residual_deg, info.max_residual_deg, out);
 done:

@@ -426,7 +426,7 @@ int main(int argc, char **argv)
         quamo_clip *gt = s_npaths ? quamo_eval_load_clip(s_paths[c], rate) : quamo_synth_motion(rate, SYNTH_SECONDS, seed);
         if (!gt) {
             const char *what = s_npaths ? s_paths[c] : "synth", *msg = quamo_last_error();
-            if (!strncmp(msg, what, strlen(what)))  /* the readers' messages name the file already */
+            if (!strncmp(msg, what, strlen(what))) /* the readers' messages name the file already */
                 fprintf(stderr, "quamo-eval: %s\n", msg);
             else
                 fprintf(stderr, "quamo-eval: %s: %s\n", what, msg);
@@ -517,7 +517,8 @@ int main(int argc, char **argv)
     }
     quamo_eval_progress("done", total_steps, total_steps);
     if (load_failures == nclips) {
-        fprintf(stderr, "quamo-eval: none of the %d clip(s) could be read; nothing to evaluate\n", nclips);
+        fprintf(stderr, "quamo-eval: none of the %d clip(s) could be read; nothing to evaluate\n",
+                nclips);
         return 1;
     }
 

@@ -50,14 +50,15 @@ static void usage(FILE *f)
             "  --quiet            no progress bar\n",
             d.out_path, d.epochs, d.warmup_epochs, d.batches_per_epoch, d.batch, d.frames,
             d.ctrl_width, d.init_width, (unsigned long long)d.seed, d.lr, d.weight_decay,
-            d.clip_norm, d.w_acc, d.w_rot, d.rate_min_hz, d.rate_max_hz, d.weight_ema, d.validation_seeds);
+            d.clip_norm, d.w_acc, d.w_rot, d.rate_min_hz, d.rate_max_hz, d.weight_ema,
+            d.validation_seeds);
 }
 
 static const char *const s_value_options[] = {
     "--batch", "--batches", "--checkpoint", "--clip", "--clips", "--data", "--epochs",
     "--frames", "--init-width", "--log", "--lr", "--out", "--rates", "--seed", "--stop-after",
-    "--threads", "--val-seeds", "--w-acc", "--w-rot", "--warmup", "--weight-decay", "--weight-ema",
-    "--width", NULL};
+    "--threads", "--val-seeds", "--w-acc", "--w-rot", "--warmup", "--weight-decay",
+    "--weight-ema", "--width", NULL};
 
 /* An integer option's value in [lo, hi] into *dest; reports and returns QUAMO_CLI_BAD_ARGS. */
 static int s_int(const char *opt, const char *v, int lo, int hi, int *dest)

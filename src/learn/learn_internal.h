@@ -121,8 +121,8 @@ void learn_step_backward(const quamo_filter_state *st0, const quamo_pose *ref,
 
 /* Leaf joints (feet, head, hands: no child) have rotations no joint position depends on, so
  * no loss ever saw ControlNet's rows for them, and they drifted (19-98° mean on TEST clips,
- * up to 180°, against the input's 7-14°). learn_tie_leaves gives each leaf its parent's learned kp, kd,
- * ka and no bias: filtered like the bone it hangs from. The backward moves a leaf's gain
+ * up to 180°, against the input's 7-14°). learn_tie_leaves gives each leaf its parent's learned kp,
+ * kd, ka and no bias: filtered like the bone it hangs from. The backward moves a leaf's gain
  * gradient onto its parent's row (in place). */
 void learn_tie_leaves(quamo_gains *g);
 void learn_tie_leaves_backward(quamo_gains *dg);
@@ -133,8 +133,8 @@ void learn_tie_leaves_backward(quamo_gains *dg);
  * accumulates into the state gradients (dq, domega, dr, dv) from those of the pose. */
 void learn_coast(const quamo_filter_state *st, double h, double root[3], double rot[][4]);
 void learn_coast_backward(const quamo_filter_state *st, double h, const double droot[3],
-                          const double drot[][4], double dq[][4], double domega[][3],
-                          double dr[3], double dv[3]);
+                          const double drot[][4], double dq[][4], double domega[][3], double dr[3],
+                          double dv[3]);
 
 /* FK of (root, rot) on the neutral body (or body), and its backward: dp (24×3) → accumulates
  * droot (3), drot (24×4). */

@@ -505,25 +505,29 @@ static void s_error(const double qref[4], const double q[4], double e[3], double
 void learn_coast(const quamo_filter_state *st, double h, double root[3], double rot[][4])
 {
     for (int j = 0; j < QUAMO_SMPL_JOINTS; j++) {
-        double u[3] = {0.5 * h * st->omega[j][0], 0.5 * h * st->omega[j][1], 0.5 * h * st->omega[j][2]};
+        double u[3] = {0.5 * h * st->omega[j][0], 0.5 * h * st->omega[j][1],
+                       0.5 * h * st->omega[j][2]};
         double E[4];
         learn_qexp(u, E);
         learn_qmul(E, st->q[j], rot[j]);
     }
-    for (int k = 0; k < 3; k++) root[k] = st->r[k] + h * st->v[k];
+    for (int k = 0; k < 3; k++)
+        root[k] = st->r[k] + h * st->v[k];
 }
 
 void learn_coast_backward(const quamo_filter_state *st, double h, const double droot[3],
-                          const double drot[][4], double dq[][4], double domega[][3],
-                          double dr[3], double dv[3])
+                          const double drot[][4], double dq[][4], double domega[][3], double dr[3],
+                          double dv[3])
 {
     for (int j = 0; j < QUAMO_SMPL_JOINTS; j++) {
-        double u[3] = {0.5 * h * st->omega[j][0], 0.5 * h * st->omega[j][1], 0.5 * h * st->omega[j][2]};
+        double u[3] = {0.5 * h * st->omega[j][0], 0.5 * h * st->omega[j][1],
+                       0.5 * h * st->omega[j][2]};
         double E[4], dE[4] = {0, 0, 0, 0}, du[3] = {0, 0, 0};
         learn_qexp(u, E);
         learn_qmul_backward(E, st->q[j], drot[j], dE, dq[j]);
         learn_qexp_backward(u, dE, du);
-        for (int k = 0; k < 3; k++) domega[j][k] += 0.5 * h * du[k];
+        for (int k = 0; k < 3; k++)
+            domega[j][k] += 0.5 * h * du[k];
     }
     for (int k = 0; k < 3; k++) {
         dr[k] += droot[k];

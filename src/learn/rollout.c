@@ -44,8 +44,8 @@ int learn_rollout_alloc(learn_rollout *r, const learn_mlp_shape *cs, const learn
     r->dx = calloc((size_t)B * (size_t)cs->n_in, sizeof(double));
     r->idout = calloc((size_t)B * (size_t)is->n_out, sizeof(double));
     if (!r->dt || !r->present || !r->dte || !r->coast || !r->measured || !r->rot_measured ||
-        !r->gt_rot || !r->drot || !r->ref || !r->gt_pos || !r->st || !r->pos || !r->dpos || !r->dout || !r->dx ||
-        !r->idout || learn_mlp_cache_alloc(&r->cc, cs, (int)n) != 0 ||
+        !r->gt_rot || !r->drot || !r->ref || !r->gt_pos || !r->st || !r->pos || !r->dpos ||
+        !r->dout || !r->dx || !r->idout || learn_mlp_cache_alloc(&r->cc, cs, (int)n) != 0 ||
         learn_mlp_cache_alloc(&r->ic, is, B) != 0) {
         learn_rollout_free(r);
         return -1;
@@ -56,7 +56,11 @@ int learn_rollout_alloc(learn_rollout *r, const learn_mlp_shape *cs, const learn
 void learn_rollout_free(learn_rollout *r)
 {
     free(r->dt); free(r->present); free(r->dte); free(r->ref); free(r->gt_pos); free(r->st); free(r->pos); free(r->dpos);
-    free(r->coast); free(r->measured); free(r->rot_measured); free(r->gt_rot); free(r->drot);
+    free(r->coast);
+    free(r->measured);
+    free(r->rot_measured);
+    free(r->gt_rot);
+    free(r->drot);
     free(r->dout); free(r->dx); free(r->idout);
     learn_mlp_cache_free(&r->cc);
     learn_mlp_cache_free(&r->ic);
@@ -121,7 +125,9 @@ learn_loss learn_rollout_forward(learn_rollout *r, const double *cp, const doubl
             while (t - gap >= 2 && !r->present[i - (size_t)gap]) gap++;
             r->dte[i] = r->present[i] ? gap * r->dt[b] : 0.0;
             double h = gap * r->dt[b];
-            r->coast[i] = r->present[i] || !r->coast_drops ? 0.0 : (h < QUAMO_METHOD_COAST_S ? h : QUAMO_METHOD_COAST_S);
+            r->coast[i] = r->present[i] || !r->coast_drops
+                              ? 0.0
+                              : (h < QUAMO_METHOD_COAST_S ? h : QUAMO_METHOD_COAST_S);
             learn_ctrl_features(&r->st[i - 1], &r->ref[i], r->present[i] ? r->dte[i] : r->dt[b],
                                 v.x + (size_t)b * r->cs->n_in);
         }
@@ -200,7 +206,8 @@ learn_loss learn_rollout_forward(learn_rollout *r, const double *cp, const doubl
                 for (int j = 0; j < J; j++) {
                     if (!r->rot_measured[b * J + j]) continue;
                     const double *g = r->gt_rot[i][j];
-                    double dot = rot[j][0] * g[0] + rot[j][1] * g[1] + rot[j][2] * g[2] + rot[j][3] * g[3];
+                    double dot =
+                        rot[j][0] * g[0] + rot[j][1] * g[1] + rot[j][2] * g[2] + rot[j][3] * g[3];
                     double sg = dot >= 0.0 ? 1.0 : -1.0;
                     for (int k = 0; k < 4; k++) {
                         double d = sg * rot[j][k] - g[k];
@@ -264,7 +271,8 @@ int learn_rollout_backward(learn_rollout *r, const double *cp, const double *ip,
                 s_shown_pose(r, i, t, root, rot);
                 learn_fk_backward(NULL, rot, r->dpos[i], droot, drot);
                 for (int j = 0; j < J; j++)
-                    for (int k = 0; k < 4; k++) drot[j][k] += r->drot[i][j][k];
+                    for (int k = 0; k < 4; k++)
+                        drot[j][k] += r->drot[i][j][k];
                 learn_coast_backward(&r->st[i], r->coast[i], droot, (const double(*)[4])drot,
                                      ds[b].q, ds[b].w, ds[b].r, ds[b].v);
                 continue;
@@ -272,7 +280,8 @@ int learn_rollout_backward(learn_rollout *r, const double *cp, const double *ip,
             s_pose_of_state(&r->st[i], root, rot);
             learn_fk_backward(NULL, rot, r->dpos[i], ds[b].r, ds[b].q);
             for (int j = 0; j < J; j++)
-                for (int k = 0; k < 4; k++) ds[b].q[j][k] += r->drot[i][j][k];
+                for (int k = 0; k < 4; k++)
+                    ds[b].q[j][k] += r->drot[i][j][k];
         }
         if (t == 1) {
             for (int b = 0; b < B; b++) {

@@ -39,11 +39,11 @@ typedef struct {
     unsigned char *present;                /* B × T: 0 = dropped (frames 0 and 1 are used) */
     quamo_pose *ref;                       /* B × T noisy references */
     double (*gt_pos)[QUAMO_SMPL_JOINTS][3]; /* B × T ground-truth joint positions (m) */
-    unsigned char *measured;               /* B × 24: 0 = no loss on that joint's position (the
-                                              source does not measure it); default 1 */
+    unsigned char *measured;                /* B × 24: 0 = no loss on that joint's position (the
+                                               source does not measure it); default 1 */
     double (*gt_rot)[QUAMO_SMPL_JOINTS][4]; /* B × T ground-truth local rotations */
-    unsigned char *rot_measured;           /* B × 24: 0 = no rotation loss on that joint; default 1 */
-    double (*drot)[QUAMO_SMPL_JOINTS][4];  /* B × T rotation-loss gradient w.r.t. the output */
+    unsigned char *rot_measured; /* B × 24: 0 = no rotation loss on that joint; default 1 */
+    double (*drot)[QUAMO_SMPL_JOINTS][4]; /* B × T rotation-loss gradient w.r.t. the output */
     /* work */
     quamo_filter_state *st;                /* B × T: state at frame t (t ≥ 1) */
     double (*pos)[QUAMO_SMPL_JOINTS][3];   /* B × T output positions */
@@ -57,7 +57,8 @@ typedef struct {
 } learn_rollout;
 
 /* Allocates a rollout for B sequences of T >= 3 frames; loss weights and filter switches
- * are set to 1, 1, 1 (w_rot 0), cfg to quamo_filter_config_default, coast_drops to 1. Returns 0 or -1. */
+ * are set to 1, 1, 1 (w_rot 0), cfg to quamo_filter_config_default, coast_drops to 1. Returns 0 or
+ * -1. */
 int learn_rollout_alloc(learn_rollout *r, const learn_mlp_shape *cs, const learn_mlp_shape *is,
                         const quamo_learn_limits *lim, int B, int T);
 void learn_rollout_free(learn_rollout *r);

@@ -54,7 +54,7 @@ typedef struct {
     quamo_clip **clips;
     int n;
     double *dur; /* seconds */
-    unsigned char (*measured)[QUAMO_SMPL_JOINTS]; /* per clip: see s_measured_joints */
+    unsigned char (*measured)[QUAMO_SMPL_JOINTS];     /* per clip: see s_measured_joints */
     unsigned char (*rot_measured)[QUAMO_SMPL_JOINTS]; /* per clip: joints whose rotation moves */
     double total;
 } s_data;
@@ -90,7 +90,8 @@ static void s_measured_joints(const quamo_clip *c, unsigned char measured[QUAMO_
     }
     for (int j = 0; j < QUAMO_SMPL_JOINTS; j++) {
         int leaf = 1, p = quamo_smpl_parents[j];
-        for (int k = 0; k < QUAMO_SMPL_JOINTS; k++) leaf &= p >= 0 && quamo_smpl_parents[k] != j;
+        for (int k = 0; k < QUAMO_SMPL_JOINTS; k++)
+            leaf &= p >= 0 && quamo_smpl_parents[k] != j;
         measured[j] = !(leaf && p > 0 && !rot_measured[p]);
     }
 }
@@ -115,7 +116,8 @@ static quamo_err s_data_add_path(s_data *d, const char *path, double min_dur)
         }
         quamo_clip **nc = realloc(d->clips, (size_t)(d->n + 1) * sizeof *nc);
         double *nd = realloc(d->dur, (size_t)(d->n + 1) * sizeof *nd);
-        unsigned char(*nm)[QUAMO_SMPL_JOINTS] = realloc(d->measured, (size_t)(d->n + 1) * sizeof *nm);
+        unsigned char(*nm)[QUAMO_SMPL_JOINTS] =
+            realloc(d->measured, (size_t)(d->n + 1) * sizeof *nm);
         if (nm) d->measured = nm;
         unsigned char(*nr)[QUAMO_SMPL_JOINTS] =
             realloc(d->rot_measured, (size_t)(d->n + 1) * sizeof *nr);
@@ -231,8 +233,8 @@ quamo_clip *quamo_learn_run_clip(const quamo_learn_model *m, const quamo_clip *i
     for (int t = 0; t < input->frames; t++) {
         out->present[t] = 1;
         if (!input->present[t]) {
-            if (last >= 0 &&
-                quamo_learn_track_coast(&tr, input->time_s[t] - input->time_s[last], &out->poses[t]) != 0)
+            if (last >= 0 && quamo_learn_track_coast(&tr, input->time_s[t] - input->time_s[last],
+                                                     &out->poses[t]) != 0)
                 out->poses[t] = out->poses[last];
             continue;
         }
@@ -255,16 +257,17 @@ quamo_clip *quamo_learn_run_clip(const quamo_learn_model *m, const quamo_clip *i
 #define VAL_MAX_SEEDS 16
 
 typedef struct {
-    quamo_clip *gt;                       /* the validation clip at the validation rate */
-    quamo_clip *noisy[2][VAL_MAX_SEEDS];  /* per preset and noise seed 1..seeds */
-    int n, seeds;                         /* presets ready, seeds per preset */
+    quamo_clip *gt;                      /* the validation clip at the validation rate */
+    quamo_clip *noisy[2][VAL_MAX_SEEDS]; /* per preset and noise seed 1..seeds */
+    int n, seeds;                        /* presets ready, seeds per preset */
 } s_val;
 
 static void s_val_free(s_val *v)
 {
     quamo_clip_destroy(&v->gt);
     for (int i = 0; i < 2; i++)
-        for (int k = 0; k < VAL_MAX_SEEDS; k++) quamo_clip_destroy(&v->noisy[i][k]);
+        for (int k = 0; k < VAL_MAX_SEEDS; k++)
+            quamo_clip_destroy(&v->noisy[i][k]);
 }
 
 /* The model's and the raw input's metrics on preset `which`, pooled over the noise seeds
@@ -327,8 +330,8 @@ static quamo_err s_ckpt_save(const char *path, const quamo_learn_train_options *
     unsigned char h[C_HEADER];
     memset(h, 0, sizeof h);
     memcpy(h, C_MAGIC, 4);
-    uint32_t u32[6] = {C_VERSION, (uint32_t)o->ctrl_width, (uint32_t)o->init_width,
-                       (uint32_t)o->batch, (uint32_t)o->frames, s_ema_code(o)};
+    uint32_t u32[6] = {C_VERSION,          (uint32_t)o->ctrl_width, (uint32_t)o->init_width,
+                       (uint32_t)o->batch, (uint32_t)o->frames,     s_ema_code(o)};
     memcpy(h + 4, u32, sizeof u32);
     uint64_t u64[4] = {o->seed, opt->step, (uint64_t)opt->n, sizeof *lim};
     memcpy(h + 28, u64, sizeof u64);
@@ -439,8 +442,10 @@ static int s_decayed(const learn_mlp_shape *s, size_t k)
 static void s_export(const s_opt *opt, const learn_mlp_shape *cs, quamo_learn_model *m)
 {
     const double *p = opt->avg ? opt->avg : opt->p;
-    for (size_t k = 0; k < cs->n_params; k++) m->ctrl_w[k] = (float)p[k];
-    for (size_t k = 0; k < m->init.n_params; k++) m->init_w[k] = (float)p[cs->n_params + k];
+    for (size_t k = 0; k < cs->n_params; k++)
+        m->ctrl_w[k] = (float)p[k];
+    for (size_t k = 0; k < m->init.n_params; k++)
+        m->init_w[k] = (float)p[cs->n_params + k];
 }
 
 quamo_err quamo_learn_train(const quamo_learn_train_options *o, quamo_learn_train_report *rep)
@@ -458,8 +463,7 @@ quamo_err quamo_learn_train(const quamo_learn_train_options *o, quamo_learn_trai
     if (o->epochs < 1 || o->warmup_epochs < 0 || o->batches_per_epoch < 1 || o->batch < 1 ||
         o->frames < 3 || !(o->lr > 0) || !(o->rate_min_hz > 0) ||
         !(o->rate_max_hz >= o->rate_min_hz) || !o->out_path || o->validation_seeds < 1 ||
-        !(o->weight_ema >= 0.0 && o->weight_ema < 1.0) ||
-        o->validation_seeds > VAL_MAX_SEEDS)
+        !(o->weight_ema >= 0.0 && o->weight_ema < 1.0) || o->validation_seeds > VAL_MAX_SEEDS)
         return quamo_fail(QUAMO_ERR_INVALID, "train: bad options");
     snprintf(ckpt, sizeof ckpt, "%s", o->checkpoint_path ? o->checkpoint_path : "");
     if (!o->checkpoint_path) snprintf(ckpt, sizeof ckpt, "%s.ckpt", o->out_path);
@@ -489,7 +493,8 @@ quamo_err quamo_learn_train(const quamo_learn_train_options *o, quamo_learn_trai
     rep->clips = data.n;
     for (int i = 0; i < data.n; i++) {
         int all = 1;
-        for (int j = 0; j < QUAMO_SMPL_JOINTS; j++) all &= data.measured[i][j];
+        for (int j = 0; j < QUAMO_SMPL_JOINTS; j++)
+            all &= data.measured[i][j];
         rep->clips_unmeasured += !all;
     }
     rep->train_seconds_of_motion = data.total;
@@ -512,7 +517,8 @@ quamo_err quamo_learn_train(const quamo_learn_train_options *o, quamo_learn_trai
                 quamo_noise_preset(presets[p], &np);
                 int ok = 1;
                 for (int k = 0; k < val.seeds; k++) /* seed 1 is quamo-eval's default */
-                    ok &= (val.noisy[p][k] = quamo_noise_clip(rs, &np, 1 + (uint64_t)k, NULL)) != NULL;
+                    ok &= (val.noisy[p][k] = quamo_noise_clip(rs, &np, 1 + (uint64_t)k, NULL)) !=
+                          NULL;
                 if (ok) val.n = p + 1;
             }
             val.gt = rs;
@@ -604,7 +610,8 @@ quamo_err quamo_learn_train(const quamo_learn_train_options *o, quamo_learn_trai
         /* parameter averaging: starts at the initial parameters, decay weight_ema per step */
         if (opt.avg) {
             const double d = o->weight_ema;
-            for (size_t k = 0; k < opt.n; k++) opt.avg[k] = d * opt.avg[k] + (1.0 - d) * opt.p[k];
+            for (size_t k = 0; k < opt.n; k++)
+                opt.avg[k] = d * opt.avg[k] + (1.0 - d) * opt.p[k];
         }
         ema = isnan(ema) ? last.total : 0.95 * ema + 0.05 * last.total;
         double el = s_now() - t_start;
@@ -640,11 +647,12 @@ quamo_err quamo_learn_train(const quamo_learn_train_options *o, quamo_learn_trai
                                raw[p].mpjpe_mm, raw[p].accel_mm_f2);
             char line[768];
             snprintf(line, sizeof line,
-                     "epoch %d/%d step %llu%s: loss %.3f (batch: kp %.2f root %.2f acc %.3f mm; input kp %.2f acc %.3f) "
+                     "epoch %d/%d step %llu%s: loss %.3f (batch: kp %.2f root %.2f acc %.3f mm; "
+                     "input kp %.2f acc %.3f) "
                      "|g| %.3g lr %.2g | %s | %s elapsed",
-                     epoch + 1, o->epochs, (unsigned long long)opt.step,
-                     detach ? " warm-up" : "", ema, last.kp_mm, last.root_mm, last.acc_mm,
-                     last.raw_kp_mm, last.raw_acc_mm, gn, lr, val_text, elapsed);
+                     epoch + 1, o->epochs, (unsigned long long)opt.step, detach ? " warm-up" : "",
+                     ema, last.kp_mm, last.root_mm, last.acc_mm, last.raw_kp_mm, last.raw_acc_mm,
+                     gn, lr, val_text, elapsed);
             /* selection on VALIDATION: Σ over presets of MPJPE/raw + Accel/raw, lower is better;
                the weights file holds the best epoch so far */
             double score = NAN;
@@ -690,7 +698,11 @@ quamo_err quamo_learn_train(const quamo_learn_train_options *o, quamo_learn_trai
     rep->seconds_per_batch = opt.step > step0 ? rep->seconds / (double)(opt.step - step0) : 0;
 done:
     if (roll_ok) learn_rollout_free(&roll);
-    free(opt.p); free(opt.m); free(opt.v); free(opt.avg); free(grad);
+    free(opt.p);
+    free(opt.m);
+    free(opt.v);
+    free(opt.avg);
+    free(grad);
     quamo_learn_model_destroy(&model);
     s_val_free(&val);
     s_data_free(&data);

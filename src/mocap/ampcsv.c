@@ -181,7 +181,9 @@ quamo_clip *quamo_ampcsv_load(const char *path, const char *skeleton_path,
             for (int c = 0; c < width; c++) {
                 char want[96];
                 if (c < 3) snprintf(want, sizeof want, "%s", root[c]);
-                else snprintf(want, sizeof want, "%.63s_q%c", bs[(c - 3) / 4].name, comp[(c - 3) % 4]);
+                else
+                    snprintf(want, sizeof want, "%.63s_q%c", bs[(c - 3) / 4].name,
+                             comp[(c - 3) % 4]);
                 if (c >= nf || strcmp(field[c], want)) {
                     quamo_fail(QUAMO_ERR_PARSE, "%s:%d:%d: header: expected column '%s', found '%s'",
                                name, t.line, c + 1, want, c < nf ? field[c] : "end of line");

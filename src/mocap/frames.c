@@ -103,8 +103,8 @@ quamo_clip *quamo_frames_to_clip(const quamo_frames *f, const char *path, double
     int skip = opt ? opt->skip_frames : -1;
     if (skip < 0) skip = detect ? s_detect_leadin(f) : 0;
     if (skip >= f->n) {
-        quamo_fail(QUAMO_ERR_INVALID, "%s: %d frames, none left after skipping %d",
-                   path, f->n, skip);
+        quamo_fail(QUAMO_ERR_INVALID, "%s: %d frames, none left after skipping %d", path, f->n,
+                   skip);
         return NULL;
     }
     int n = f->n - skip;
