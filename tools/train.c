@@ -38,7 +38,6 @@ static void usage(FILE *f)
             "  --w-acc X          weight of the L1 acceleration loss (default %g)\n"
             "  --w-rot X          weight of the L1 local-rotation loss (default %g)\n"
             "  --rates LO,HI      frame-rate range drawn per sequence, Hz (default %g,%g)\n"
-            "  --speeds LO,HI     playback-speed range drawn per sequence (default %g,%g)\n"
             "  --weight-ema X     validate and save an exponential average of the weights,\n"
             "                     decay X per step (default %g; 0 = the raw weights)\n"
             "  --val-seeds N      validation noise seeds 1..N per preset, pooled (default %d)\n"
@@ -51,15 +50,14 @@ static void usage(FILE *f)
             "  --quiet            no progress bar\n",
             d.out_path, d.epochs, d.warmup_epochs, d.batches_per_epoch, d.batch, d.frames,
             d.ctrl_width, d.init_width, (unsigned long long)d.seed, d.lr, d.weight_decay,
-            d.clip_norm, d.w_acc, d.w_rot, d.rate_min_hz, d.rate_max_hz, d.speed_min, d.speed_max,
-            d.weight_ema,
+            d.clip_norm, d.w_acc, d.w_rot, d.rate_min_hz, d.rate_max_hz, d.weight_ema,
             d.validation_seeds);
 }
 
 static const char *const s_value_options[] = {
     "--batch", "--batches", "--checkpoint", "--clip", "--clips", "--data", "--epochs",
     "--frames", "--init-width", "--log", "--lr", "--out", "--rates", "--seed", "--stop-after",
-    "--speeds", "--threads", "--val-seeds", "--w-acc", "--w-rot", "--warmup", "--weight-decay",
+    "--threads", "--val-seeds", "--w-acc", "--w-rot", "--warmup", "--weight-decay",
     "--weight-ema", "--width", NULL};
 
 /* An integer option's value in [lo, hi] into *dest; reports and returns QUAMO_CLI_BAD_ARGS. */
@@ -72,24 +70,23 @@ static int s_int(const char *opt, const char *v, int lo, int hi, int *dest)
     return 0;
 }
 
-/* A "LO,HI" value: two numbers with min <= LO <= HI <= max; reports (what = the expected
- * form) and returns QUAMO_CLI_BAD_ARGS. --rates (Hz, 5..240) and --speeds (0.25..4). */
-static int s_range(const char *opt, const char *v, double min, double max, const char *what,
-                   double *lo, double *hi)
+/* --rates LO,HI: two numbers with 5 <= LO <= HI <= 240; reports and returns
+ * QUAMO_CLI_BAD_ARGS. */
+static int s_rates(const char *opt, const char *v, double *lo, double *hi)
 {
     const char *comma = strchr(v, ',');
     char first[64];
     double l, h;
     if (comma && (size_t)(comma - v) < sizeof first) {
         snprintf(first, sizeof first, "%.*s", (int)(comma - v), v);
-        if (quamo_cli_number(first, min, max, &l) == 0 &&
-            quamo_cli_number(comma + 1, l, max, &h) == 0) {
+        if (quamo_cli_number(first, 5, 240, &l) == 0 &&
+            quamo_cli_number(comma + 1, l, 240, &h) == 0) {
             *lo = l;
             *hi = h;
             return 0;
         }
     }
-    return quamo_cli_bad_value(PROG, opt, v, what);
+    return quamo_cli_bad_value(PROG, opt, v, "LO,HI in Hz with 5 <= LO <= HI <= 240");
 }
 
 int main(int argc, char **argv)
@@ -172,12 +169,7 @@ int main(int argc, char **argv)
             r = quamo_cli_parse_number(PROG, a, v, 0, 1e6, NULL, &o.w_acc);
         else if (!strcmp(a, "--w-rot"))
             r = quamo_cli_parse_number(PROG, a, v, 0, 1e6, NULL, &o.w_rot);
-        else if (!strcmp(a, "--rates"))
-            r = s_range(a, v, 5, 240, "LO,HI in Hz with 5 <= LO <= HI <= 240", &o.rate_min_hz,
-                        &o.rate_max_hz);
-        else if (!strcmp(a, "--speeds"))
-            r = s_range(a, v, 0.25, 4, "LO,HI with 0.25 <= LO <= HI <= 4", &o.speed_min,
-                        &o.speed_max);
+        else if (!strcmp(a, "--rates")) r = s_rates(a, v, &o.rate_min_hz, &o.rate_max_hz);
         else if (!strcmp(a, "--weight-ema"))
             r = quamo_cli_parse_number(PROG, a, v, 0, 0.999999, NULL, &o.weight_ema);
         else if (!strcmp(a, "--val-seeds")) r = s_int(a, v, 1, 16, &o.validation_seeds);

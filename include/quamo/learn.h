@@ -144,8 +144,6 @@ typedef struct {
     double w_rot;                         /* rotation loss weight 0.2 (rollout.h) */
     double rate_min_hz, rate_max_hz;      /* frame rate drawn per sequence: 20..60 */
     double mirror_prob;                   /* 0.5 */
-    double speed_min, speed_max;          /* playback speed drawn per sequence, log-uniform
-                                             (1, 1: off) */
     double weight_ema;                    /* 0.99: validation and the weights file use an
                                              exponential average of the parameters with
                                              this decay per step (0: the raw parameters) */

@@ -42,7 +42,6 @@ void quamo_learn_train_options_default(quamo_learn_train_options *o)
     o->rate_min_hz = 20.0;
     o->rate_max_hz = 60.0;
     o->mirror_prob = 0.5;
-    o->speed_min = o->speed_max = 1.0;
     o->weight_ema = 0.99;
     o->validation_rate_hz = 25.0;
     o->validation_seeds = 4;
@@ -168,22 +167,18 @@ static void s_fill_sequence(learn_rollout *r, int b, const s_data *d,
                             const quamo_learn_train_options *o, unsigned long long *rng)
 {
     const int T = r->T;
-    double rate = 0, t0 = 0, speed = 1.0;
+    double rate = 0, t0 = 0;
     int ci = 0;
     for (int tries = 0; tries < 1000; tries++) {
         double u = learn_rng_uniform(rng) * d->total;
         ci = 0;
         while (ci < d->n - 1 && u >= d->dur[ci]) u -= d->dur[ci++];
         rate = o->rate_min_hz + (o->rate_max_hz - o->rate_min_hz) * learn_rng_uniform(rng);
-        speed = 1.0; /* no draw at the default range, so the default data are unchanged */
-        if (o->speed_max > o->speed_min)
-            speed = o->speed_min * pow(o->speed_max / o->speed_min, learn_rng_uniform(rng));
-        double need = (T - 1) / rate * speed; /* seconds of the clip the window covers */
+        double need = (T - 1) / rate;
         if (need > d->dur[ci]) {
-            /* a short clip: the slowest rate that fits */
-            rate = (T - 1) * speed / d->dur[ci] * 1.0001;
+            rate = (T - 1) / d->dur[ci] * 1.0001; /* a short clip: the slowest rate that fits */
             if (rate > o->rate_max_hz) continue;
-            need = (T - 1) / rate * speed;
+            need = (T - 1) / rate;
         }
         t0 = learn_rng_uniform(rng) * (d->dur[ci] - need);
         break;
@@ -206,7 +201,7 @@ static void s_fill_sequence(learn_rollout *r, int b, const s_data *d,
     for (int t = 0; t < T; t++) {
         size_t i = (size_t)b * T + (size_t)t;
         quamo_pose gt;
-        s_sample_pose(d->clips[ci], t0 + t * dt * speed, &gt);
+        s_sample_pose(d->clips[ci], t0 + t * dt, &gt);
         if (mirror) quamo_pose_mirror(&gt, &gt);
         learn_fk(NULL, gt.root, gt.rot, r->gt_pos[i]);
         memcpy(r->gt_rot[i], gt.rot, sizeof r->gt_rot[i]);
@@ -468,8 +463,7 @@ quamo_err quamo_learn_train(const quamo_learn_train_options *o, quamo_learn_trai
     if (o->epochs < 1 || o->warmup_epochs < 0 || o->batches_per_epoch < 1 || o->batch < 1 ||
         o->frames < 3 || !(o->lr > 0) || !(o->rate_min_hz > 0) ||
         !(o->rate_max_hz >= o->rate_min_hz) || !o->out_path || o->validation_seeds < 1 ||
-        !(o->weight_ema >= 0.0 && o->weight_ema < 1.0) || !(o->speed_min > 0.0) ||
-        !(o->speed_max >= o->speed_min) || o->validation_seeds > VAL_MAX_SEEDS)
+        !(o->weight_ema >= 0.0 && o->weight_ema < 1.0) || o->validation_seeds > VAL_MAX_SEEDS)
         return quamo_fail(QUAMO_ERR_INVALID, "train: bad options");
     snprintf(ckpt, sizeof ckpt, "%s", o->checkpoint_path ? o->checkpoint_path : "");
     if (!o->checkpoint_path) snprintf(ckpt, sizeof ckpt, "%s.ckpt", o->out_path);
