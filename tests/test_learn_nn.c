@@ -97,6 +97,15 @@ static void test_float_vs_double(void)
     /* leaves (feet 10, 11, head 15, hands 22, 23) take their parent's gains and no bias, in
        the float path, the batch path and the double heads alike */
     static const int leaf[5] = {10, 11, 15, 22, 23}, parent[5] = {7, 8, 12, 20, 21};
+    for (int j = 1, n = 0; j < QUAMO_SMPL_JOINTS; j++) { /* exactly the childless joints */
+        int childless = 1;
+        for (int k = 0; k < QUAMO_SMPL_JOINTS; k++) childless &= quamo_smpl_parents[k] != j;
+        if (childless) {
+            CHECK(n < 5 && leaf[n] == j && parent[n] == quamo_smpl_parents[j],
+                  "joint %d is a leaf the tie does not know", j);
+            n++;
+        }
+    }
     for (int l = 0; l < 5; l++)
         for (int k = 0; k < 3; k++) {
             CHECK(g1[0].kp[leaf[l]][k] == g1[0].kp[parent[l]][k] &&
@@ -337,6 +346,15 @@ static void test_step_matches_filter(void)
             CHECK(substep_free, "heads' gains need no sub-step at %g Hz", rates[ri]);
             CHECK(worst < 1e-9, "learn_step vs quamo_filter_step at %g Hz, mode %d: %g",
                   rates[ri], mode, worst);
+            /* the drop coast training differentiates is the one evaluation shows */
+            quamo_pose cl;
+            double croot[3], crot[QUAMO_SMPL_JOINTS][4], cworst = 0.0;
+            quamo_filter_coast(&b, 0.08, &cl);
+            learn_coast(&b, 0.08, croot, crot);
+            for (int j = 0; j < QUAMO_SMPL_JOINTS; j++)
+                for (int k = 0; k < 4; k++) cworst = fmax(cworst, fabs(cl.rot[j][k] - crot[j][k]));
+            for (int k = 0; k < 3; k++) cworst = fmax(cworst, fabs(cl.root[k] - croot[k]));
+            CHECK(cworst < 1e-12, "learn_coast vs quamo_filter_coast: %g", cworst);
         }
     quamo_learn_runner_destroy(&r);
     quamo_learn_model_destroy(&m);
@@ -457,8 +475,7 @@ static void test_default_weights(void)
 #include "quamo/synth.h"
 static double s_angle_deg(const double a[4], const double b[4])
 {
-    double d = fabs(a[0] * b[0] + a[1] * b[1] + a[2] * b[2] + a[3] * b[3]);
-    return 2.0 * acos(d > 1.0 ? 1.0 : d) * 180.0 / M_PI;
+    return quamo_quat_angle_between(a, b) * 180.0 / M_PI;
 }
 
 static void test_default_rotations(void)

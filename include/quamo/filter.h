@@ -111,6 +111,13 @@ int quamo_filter_step(quamo_filter_state *state, const quamo_pose *ref, const qu
 /* Writes the current filtered pose of state to out. */
 void quamo_filter_output(const quamo_filter_state *state, quamo_pose *out);
 
+/* Writes the pose the state predicts h_s >= 0 seconds ahead, a constant-velocity coast: each
+ * joint turns at its angular velocity, rot_j = exp(h ω_j / 2) ⊗ q_j (exact exp map), and the
+ * root moves at its velocity, root = r + h v. The state is not changed. What the evaluation
+ * shows on a dropped frame (quamo/methods.h caps h at QUAMO_METHOD_COAST_S). Quaternion
+ * state only: the Euler-angle ablation coasts its own angles. */
+void quamo_filter_coast(const quamo_filter_state *state, double h_s, quamo_pose *out);
+
 /* Returns the longest step (seconds) the filter takes for a rotation axis with gains (kp, kd):
  * QUAMO_FILTER_DT_MARGIN times the limit h* at which a pole of the linearized discrete loop
  * (semi-implicit step, stiffness kp/2 because e ≈ θ/2) reaches −1:

@@ -139,21 +139,14 @@ static int fixed_predict(const void *state, double dt, const void *params, quamo
     if (!(dt > 0))
         return 0;
     double h = dt < QUAMO_METHOD_COAST_S ? dt : QUAMO_METHOD_COAST_S;
-    for (int j = 0; j < QUAMO_SMPL_JOINTS; j++) {
-        if (p->cfg.integrator == QUAMO_STATE_EULER_ANGLES) {
+    quamo_filter_coast(st, h, out);
+    if (p->cfg.integrator == QUAMO_STATE_EULER_ANGLES)
+        for (int j = 0; j < QUAMO_SMPL_JOINTS; j++) {
             double e[3];
             for (int k = 0; k < 3; k++)
                 e[k] = st->euler[j][k] + st->euler_rate[j][k] * h;
             quamo_quat_from_euler(e, QUAMO_FILTER_EULER_ORDER, out->rot[j]);
-        } else {
-            double v[3] = {0.5 * h * st->omega[j][0], 0.5 * h * st->omega[j][1], 0.5 * h * st->omega[j][2]};
-            double dq[4];
-            quamo_quat_exp(v, dq);
-            quamo_quat_mul(dq, st->q[j], out->rot[j]);
         }
-    }
-    for (int k = 0; k < 3; k++)
-        out->root[k] = st->r[k] + st->v[k] * h;
     return 0;
 }
 

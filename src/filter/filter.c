@@ -57,6 +57,18 @@ void quamo_filter_output(const quamo_filter_state *state, quamo_pose *out)
     for (int i = 0; i < 3; i++) out->root[i] = state->r[i];
 }
 
+void quamo_filter_coast(const quamo_filter_state *state, double h_s, quamo_pose *out)
+{
+    for (int j = 0; j < QUAMO_SMPL_JOINTS; j++) {
+        double v[3] = {0.5 * h_s * state->omega[j][0], 0.5 * h_s * state->omega[j][1],
+                       0.5 * h_s * state->omega[j][2]};
+        double dq[4];
+        quamo_quat_exp(v, dq);
+        quamo_quat_mul(dq, state->q[j], out->rot[j]);
+    }
+    for (int k = 0; k < 3; k++) out->root[k] = state->r[k] + state->v[k] * h_s;
+}
+
 double quamo_filter_stable_dt(double kp, double kd)
 {
     if (!(kp >= 0.0) || !(kd >= 0.0)) return 0.0;

@@ -134,7 +134,8 @@ S_FN void S_N(s_vsubstep)(s_soa *S, int j, int k, int euler)
     nq[2] = r[0] * q[2] - r[1] * q[3] + r[2] * q[0] + r[3] * q[1];
     nq[3] = r[0] * q[3] + r[1] * q[2] - r[2] * q[1] + r[3] * q[0];
     if (euler) {
-        S_VD m2 = nq[0] * nq[0] + nq[1] * nq[1] + nq[2] * nq[2] + nq[3] * nq[3], inv;
+        /* inv starts as m2 only to quiet gcc's -Wmaybe-uninitialized: every lane is set */
+        S_VD m2 = nq[0] * nq[0] + nq[1] * nq[1] + nq[2] * nq[2] + nq[3] * nq[3], inv = m2;
         for (int l = 0; l < S_W; l++) inv[l] = 1.0 / sqrt(m2[l]);
         for (int i = 0; i < 4; i++) nq[i] *= inv;
     }

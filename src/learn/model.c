@@ -551,7 +551,6 @@ int quamo_learn_track_step(quamo_learn_runner *r, quamo_learn_track *t, const qu
 int quamo_learn_track_coast(const quamo_learn_track *t, double h_s, quamo_pose *out)
 {
     if (t->frames < 2 || !(h_s >= 0.0)) return -1;
-    double h = h_s < QUAMO_METHOD_COAST_S ? h_s : QUAMO_METHOD_COAST_S;
-    learn_coast(&t->st, h, out->root, out->rot);
+    quamo_filter_coast(&t->st, h_s < QUAMO_METHOD_COAST_S ? h_s : QUAMO_METHOD_COAST_S, out);
     return 0;
 }

@@ -266,18 +266,15 @@ static void s_maxima(const quamo_learn_limits *lim, int row, double dt, double *
     *ka = lim->ka_max_25hz; /* the filter rescales â to 25 Hz itself */
 }
 
-static int s_is_leaf(int j)
-{
-    for (int k = 0; k < QUAMO_SMPL_JOINTS; k++)
-        if (quamo_smpl_parents[k] == j) return 0;
-    return j > 0;
-}
+/* The SMPL-24 joints without a child (feet, head, hands); test_learn_nn checks the list
+ * against quamo_smpl_parents. A constant table: the heads run every frame. */
+static const int s_leaves[] = {10, 11, 15, 22, 23};
+#define N_LEAVES ((int)(sizeof s_leaves / sizeof *s_leaves))
 
 void learn_tie_leaves(quamo_gains *g)
 {
-    for (int j = 1; j < QUAMO_SMPL_JOINTS; j++) {
-        if (!s_is_leaf(j)) continue;
-        int p = quamo_smpl_parents[j];
+    for (int l = 0; l < N_LEAVES; l++) {
+        int j = s_leaves[l], p = quamo_smpl_parents[j];
         for (int k = 0; k < 3; k++) {
             g->kp[j][k] = g->kp[p][k];
             g->kd[j][k] = g->kd[p][k];
@@ -290,9 +287,8 @@ void learn_tie_leaves(quamo_gains *g)
 void learn_tie_leaves_backward(quamo_gains *dg)
 {
     /* a leaf's parent is never a leaf, so one pass moves every leaf's gradient */
-    for (int j = 1; j < QUAMO_SMPL_JOINTS; j++) {
-        if (!s_is_leaf(j)) continue;
-        int p = quamo_smpl_parents[j];
+    for (int l = 0; l < N_LEAVES; l++) {
+        int j = s_leaves[l], p = quamo_smpl_parents[j];
         for (int k = 0; k < 3; k++) {
             dg->kp[p][k] += dg->kp[j][k];
             dg->kd[p][k] += dg->kd[j][k];

@@ -80,13 +80,10 @@ static void s_measured_joints(const quamo_clip *c, unsigned char measured[QUAMO_
                               unsigned char rot_measured[QUAMO_SMPL_JOINTS])
 {
     for (int j = 0; j < QUAMO_SMPL_JOINTS; j++) {
-        double cmin = 1.0;
-        for (int t = 1; t < c->frames; t++) {
-            const double *a = c->poses[0].rot[j], *b = c->poses[t].rot[j];
-            double d = fabs(a[0] * b[0] + a[1] * b[1] + a[2] * b[2] + a[3] * b[3]);
-            if (d < cmin) cmin = d;
-        }
-        rot_measured[j] = 2.0 * acos(cmin > 1.0 ? 1.0 : cmin) >= 0.5 * M_PI / 180.0;
+        double moved = 0.0;
+        for (int t = 1; t < c->frames; t++)
+            moved = fmax(moved, quamo_quat_angle_between(c->poses[0].rot[j], c->poses[t].rot[j]));
+        rot_measured[j] = moved >= 0.5 * M_PI / 180.0;
     }
     for (int j = 0; j < QUAMO_SMPL_JOINTS; j++) {
         int leaf = 1, p = quamo_smpl_parents[j];
