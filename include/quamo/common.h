@@ -36,7 +36,9 @@ const char *quamo_strerror(quamo_err err);
 const char *quamo_last_error(void);
 
 /* Sets the thread-local detail (printf format) and returns err, so that
- * `return quamo_fail(QUAMO_ERR_PARSE, "%s:%d: ...", file, line);` reads naturally. */
+ * `return quamo_fail(QUAMO_ERR_PARSE, "%s:%d: ...", file, line);` reads naturally. An argument
+ * may be quamo_last_error() itself, to prefix an inner error with its context:
+ * `quamo_fail(err, "%s:%d: %s", file, line, quamo_last_error())`. Messages are cut at 511 bytes. */
 quamo_err quamo_fail(quamo_err err, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
 
 /* Clears the thread-local detail. */

@@ -4,6 +4,7 @@
 #include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
+#include <string.h>
 #include <sys/stat.h>
 
 #ifndef QUAMO_VERSION
@@ -36,12 +37,18 @@ const char *quamo_last_error(void)
     return s_detail;
 }
 
+/* Formats into a temporary first: a caller may pass quamo_last_error() itself as an argument
+ * ("%s:%d: %s", file, line, quamo_last_error()) to prefix the inner error with its context,
+ * and vsnprintf into the buffer it reads from is undefined. */
 quamo_err quamo_fail(quamo_err err, const char *fmt, ...)
 {
+    char tmp[sizeof s_detail];
     va_list ap;
     va_start(ap, fmt);
-    vsnprintf(s_detail, sizeof s_detail, fmt, ap);
+    int n = vsnprintf(tmp, sizeof tmp, fmt, ap);
     va_end(ap);
+    if (n < 0) tmp[0] = '\0';
+    memcpy(s_detail, tmp, sizeof s_detail);
     return err;
 }
 

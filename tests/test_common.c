@@ -1,0 +1,50 @@
+/* tests/test_common.c — quamo_fail / quamo_last_error / quamo_strerror. */
+#include "check.h"
+
+#include "quamo/common.h"
+
+#include <string.h>
+
+/* What a reader does when an inner step fails: prefix the inner message with its context,
+ * passing quamo_last_error() (the buffer quamo_fail writes) as an argument. */
+static void test_fail_from_previous_error(void)
+{
+    quamo_err e = quamo_fail(QUAMO_ERR_INVALID, "joint %s: expected a unit quaternion", "left_knee");
+    CHECK(e == QUAMO_ERR_INVALID, "quamo_fail returns its code, got %d", e);
+    e = quamo_fail(QUAMO_ERR_PARSE, "%s:%d: frame %d: %s", "walk.bvh", 17, 3, quamo_last_error());
+    CHECK(e == QUAMO_ERR_PARSE, "second code returned, got %d", e);
+    const char *want = "walk.bvh:17: frame 3: joint left_knee: expected a unit quaternion";
+    CHECK(!strcmp(quamo_last_error(), want), "message intact: '%s'", quamo_last_error());
+
+    /* the previous error last, first, and twice */
+    quamo_fail(QUAMO_ERR_IO, "inner");
+    quamo_fail(QUAMO_ERR_IO, "%s, then %s", quamo_last_error(), quamo_last_error());
+    CHECK(!strcmp(quamo_last_error(), "inner, then inner"), "twice: '%s'", quamo_last_error());
+
+    /* a message longer than the buffer is cut, still terminated */
+    char big[2000];
+    memset(big, 'x', sizeof big - 1);
+    big[sizeof big - 1] = '\0';
+    quamo_fail(QUAMO_ERR_IO, "%s", big);
+    quamo_fail(QUAMO_ERR_IO, "ctx: %s", quamo_last_error());
+    size_t n = strlen(quamo_last_error());
+    CHECK(n > 100 && n < sizeof big, "cut to the buffer, length %zu", n);
+    CHECK(!strncmp(quamo_last_error(), "ctx: xxx", 8), "prefix kept: '%.12s'", quamo_last_error());
+
+    quamo_clear_error();
+    CHECK(quamo_last_error()[0] == '\0', "cleared");
+}
+
+static void test_strerror(void)
+{
+    for (int e = QUAMO_OK; e >= QUAMO_ERR_NOT_FOUND; e--)
+        CHECK(strcmp(quamo_strerror((quamo_err)e), "unknown error") != 0, "code %d described", e);
+    CHECK(!strcmp(quamo_strerror((quamo_err)-99), "unknown error"), "unknown code");
+}
+
+int main(void)
+{
+    test_fail_from_previous_error();
+    test_strerror();
+    return check_report();
+}
