@@ -69,7 +69,6 @@ void quamo_learn_model_destroy(quamo_learn_model **self_p);
 /* Hidden width of ControlNet and the total number of float parameters of both nets. */
 int quamo_learn_model_width(const quamo_learn_model *model);
 size_t quamo_learn_model_param_count(const quamo_learn_model *model);
-const quamo_learn_limits *quamo_learn_model_limits(const quamo_learn_model *model);
 
 /* Scratch buffers for inference of up to max_tracks tracks at once. The runner borrows model
  * (which must outlive it). Caller owns the result. */

@@ -85,11 +85,6 @@ quamo_err quamo_mcap_writer_write(quamo_mcap_writer *self, uint16_t channel_id, 
                                   uint64_t log_time_ns, uint64_t publish_time_ns,
                                   const void *data, size_t size);
 
-/* Same, by topic (the channel must exist). */
-quamo_err quamo_mcap_writer_write_topic(quamo_mcap_writer *self, const char *topic,
-                                        uint32_t sequence, uint64_t log_time_ns,
-                                        uint64_t publish_time_ns, const void *data, size_t size);
-
 /* Closes the open chunk if its first message is at least chunk_max_age_ns old (monotonic
  * clock). A recorder calls this from its poll loop so a quiet stream is still on disk within
  * about a second. Returns QUAMO_OK or QUAMO_ERR_IO. */
@@ -109,9 +104,6 @@ typedef struct {
 
 /* Returns counters so far. */
 quamo_mcap_writer_stats quamo_mcap_writer_stats_get(const quamo_mcap_writer *self);
-
-/* Per-channel message count so far (0 for an unknown id). */
-uint64_t quamo_mcap_writer_channel_count(const quamo_mcap_writer *self, uint16_t channel_id);
 
 /* Closes the open chunk, writes DataEnd, the summary, SummaryOffsets, Footer and magic, closes
  * the file and frees the writer; *self_p becomes NULL (safe on NULL). Returns the first error

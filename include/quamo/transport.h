@@ -75,8 +75,7 @@ void quamo_pub_destroy(quamo_pub **self_p);
 const char *quamo_pub_endpoint(const quamo_pub *self);
 
 /* Sends [topic][payload[size]] without blocking. Returns QUAMO_OK, or QUAMO_ERR_INVALID for a
- * topic that is empty or longer than QUAMO_TOPIC_MAX-1, or QUAMO_ERR_IO (counted in
- * quamo_pub_errors). A PUB socket drops silently at its high-water mark; subscribers see the
+ * topic that is empty or longer than QUAMO_TOPIC_MAX-1, or QUAMO_ERR_IO. A PUB socket drops silently at its high-water mark; subscribers see the
  * loss as seq gaps. */
 quamo_err quamo_pub_send(quamo_pub *self, const char *topic, const void *payload, size_t size);
 
@@ -103,8 +102,6 @@ quamo_err quamo_pub_wait_subscriber(quamo_pub *self, int timeout_ms);
  * once, however many subscribers share it). */
 int quamo_pub_subscriptions(const quamo_pub *self);
 
-uint64_t quamo_pub_sent(const quamo_pub *self);
-uint64_t quamo_pub_errors(const quamo_pub *self);
 
 /* The underlying ZeroMQ socket, for zmq_poll by callers that multiplex. */
 void *quamo_pub_socket(quamo_pub *self);

@@ -138,11 +138,6 @@ size_t quamo_learn_model_param_count(const quamo_learn_model *m)
     return m->ctrl.n_params + m->init.n_params;
 }
 
-const quamo_learn_limits *quamo_learn_model_limits(const quamo_learn_model *m)
-{
-    return &m->lim;
-}
-
 /* ------------------------------------------------------------------ the weights file ---- */
 
 static void s_put32(unsigned char *b, uint32_t v)

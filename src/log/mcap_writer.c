@@ -653,18 +653,6 @@ quamo_err quamo_mcap_writer_write(quamo_mcap_writer *w, uint16_t channel_id, uin
     return quamo_mcap_writer_tick(w);
 }
 
-quamo_err quamo_mcap_writer_write_topic(quamo_mcap_writer *w, const char *topic, uint32_t sequence,
-                                        uint64_t log_time_ns, uint64_t publish_time_ns,
-                                        const void *data, size_t size)
-{
-    int id = quamo_mcap_writer_channel_id(w, topic);
-    if (id < 0)
-        return quamo_fail(QUAMO_ERR_INVALID, "%s: no channel for topic %s",
-                          w ? w->path : "(null)", topic ? topic : "(null)");
-    return quamo_mcap_writer_write(w, (uint16_t)id, sequence, log_time_ns, publish_time_ns, data,
-                                   size);
-}
-
 quamo_err quamo_mcap_writer_tick(quamo_mcap_writer *w)
 {
     if (!w) return quamo_fail(QUAMO_ERR_INVALID, "quamo_mcap_writer_tick: NULL writer");
@@ -678,12 +666,6 @@ quamo_mcap_writer_stats quamo_mcap_writer_stats_get(const quamo_mcap_writer *w)
     quamo_mcap_writer_stats s = w->stats;
     s.bytes_written = w->written;
     return s;
-}
-
-uint64_t quamo_mcap_writer_channel_count(const quamo_mcap_writer *w, uint16_t channel_id)
-{
-    if (!w || channel_id >= w->n_channels) return 0;
-    return w->channels[channel_id].message_count;
 }
 
 /* Writes DataEnd, summary, summary offsets, footer and magic. */

@@ -148,7 +148,7 @@ quamo_clip *quamo_ampcsv_load(const char *path, const char *skeleton_path,
     if (quamo_text_open(&t, path) != QUAMO_OK) goto fail;
     const char *name = t.name;
     double rate = opt && opt->rate_hz > 0 ? opt->rate_hz : 0;
-    int width = 3 + 4 * n, header = 0, xyzw = 0;
+    int width = 3 + 4 * n, header = 0;
     char *line;
     char *field[3 + 4 * MAX_BODIES + 1];
     while ((line = quamo_text_next_line(&t))) {
@@ -157,7 +157,6 @@ quamo_clip *quamo_ampcsv_load(const char *path, const char *skeleton_path,
         if (*s == '#') {
             const char *fps = strstr(s, "fps=");
             if (fps && !(rate > 0)) rate = strtod(fps + 4, NULL);
-            if (strstr(s, "xyzw")) xyzw = 1;
             if (strstr(s, "wxyz")) {
                 quamo_fail(QUAMO_ERR_UNSUPPORTED, "%s:%d: says wxyz: this reader expects AMP's xyzw",
                            name, t.line);
@@ -196,7 +195,6 @@ quamo_clip *quamo_ampcsv_load(const char *path, const char *skeleton_path,
                 goto fail;
             }
             header = 1;
-            xyzw = 1; /* the column names say so */
             continue;
         }
         if (nf != width) {
@@ -240,7 +238,6 @@ quamo_clip *quamo_ampcsv_load(const char *path, const char *skeleton_path,
         quamo_fail(QUAMO_ERR_TRUNCATED, "%s:%d: expected a header and at least one row", name, t.line);
         goto fail;
     }
-    (void)xyzw;
     quamo_mocap_options o;
     quamo_mocap_options_default(&o);
     if (opt) o = *opt;

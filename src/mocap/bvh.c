@@ -226,14 +226,14 @@ static void s_fk(const bvh_joint *js, int n, const double *v, double (*pos)[3], 
  * geometry (CMU BVH: shoulders hung from the upper back, the thorax bone dropped) would bend
  * SMPL's collars). */
 typedef struct {
-    const char *family;
     const char *detect; /* names that must all exist ('|' separated) */
     const char *pos[QUAMO_SMPL_JOINTS];
     const char *seg[QUAMO_SMPL_JOINTS];
 } bvh_table;
 
 static const bvh_table s_tables[] = {
-    {"cmu-cgspeed/mixamo", "LeftUpLeg|LeftArm",
+    /* cmu-cgspeed/mixamo */
+    {"LeftUpLeg|LeftArm",
      {"Hips", "LeftUpLeg", "RightUpLeg", "Spine", "LeftLeg", "RightLeg", "~Spine1", "LeftFoot",
       "RightFoot", "Spine2|Spine1", "LeftToeBase", "RightToeBase", "Neck1|Neck", "!", "!", "Head",
       "LeftArm", "RightArm", "LeftForeArm", "RightForeArm", "LeftHand", "RightHand",
@@ -242,7 +242,8 @@ static const bvh_table s_tables[] = {
       "RightFoot", "Spine2|Spine1", "LeftToeBase", "RightToeBase", "Neck1|Neck", "LeftShoulder",
       "RightShoulder", "Head", "LeftArm", "RightArm", "LeftForeArm", "RightForeArm", "LeftHand",
       "RightHand", "LeftFingerBase|LeftHand", "RightFingerBase|RightHand"}},
-    {"cmu-bvh11", "LeftHip|LeftKnee|LeftElbow",
+    /* cmu-bvh11 */
+    {"LeftHip|LeftKnee|LeftElbow",
      {"Hips", "LeftHip", "RightHip", "Chest", "LeftKnee", "RightKnee", "~Chest2", "LeftAnkle",
       "RightAnkle", "Chest2", "LeftToe", "RightToe", "Neck", "!", "!", "Head", "LeftShoulder",
       "RightShoulder", "LeftElbow", "RightElbow", "LeftWrist", "RightWrist", "LFingers",
@@ -251,7 +252,8 @@ static const bvh_table s_tables[] = {
       "RightAnkle", "Chest2", "LeftToe", "RightToe", "Neck", "LeftCollar", "RightCollar", "Head",
       "LeftShoulder", "RightShoulder", "LeftElbow", "RightElbow", "LeftWrist", "RightWrist",
       "lhand", "rhand"}},
-    {"second-life", "lThigh|lShldr",
+    /* second-life */
+    {"lThigh|lShldr",
      {"hip", "lThigh", "rThigh", "abdomen", "lShin", "rShin", "chest", "lFoot", "rFoot", "",
       "@lFoot", "@rFoot", "neck", "", "", "head", "lShldr", "rShldr", "lForeArm", "rForeArm",
       "lHand", "rHand", "lMid1", "rMid1"},
@@ -269,8 +271,7 @@ static int s_has_all(const char *const *names, int n, const char *list)
     return 1;
 }
 
-static quamo_err s_map(const bvh_joint *js, int n, const char *name, quamo_retarget *rt,
-                       const char **family)
+static quamo_err s_map(const bvh_joint *js, int n, const char *name, quamo_retarget *rt)
 {
     const char *names[MAX_JOINTS];
     for (int i = 0; i < n; i++) names[i] = js[i].name;
@@ -301,7 +302,6 @@ static quamo_err s_map(const bvh_joint *js, int n, const char *name, quamo_retar
             }
             if (tb->seg[j][0]) c->seg = quamo_retarget_find(names, n, tb->seg[j]);
         }
-        *family = tb->family;
         return QUAMO_OK;
     }
     return quamo_fail(QUAMO_ERR_UNSUPPORTED,
@@ -439,8 +439,7 @@ quamo_clip *quamo_bvh_load(const char *path, const quamo_mocap_options *opt,
         goto fail;
     }
     quamo_retarget_init(rt, n);
-    const char *family = "";
-    if (s_map(js, n, name, rt, &family) != QUAMO_OK) goto fail;
+    if (s_map(js, n, name, rt) != QUAMO_OK) goto fail;
     s_fk(js, n, NULL, pos, rot, NULL);
     int up_axis = 1;
     if (s_axes_and_unit(js, n, (const double(*)[3])pos, (const double(*)[4])rot, rt, opt, name,
@@ -491,7 +490,6 @@ quamo_clip *quamo_bvh_load(const char *path, const quamo_mocap_options *opt,
     }
     clip = quamo_frames_to_clip(&fr, path, 1.0 / dt, opt, 1, info);
     if (clip) quamo_retarget_fill_info(rt, "bvh", up_axis, n, info);
-    (void)family;
 fail:
     quamo_frames_free(&fr);
     free(vals);

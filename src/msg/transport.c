@@ -229,8 +229,7 @@ struct quamo_pub {
     endpoint_set attached;
     uint8_t *buf;
     size_t max_payload;
-    uint64_t sent;
-    uint64_t errors;
+    uint64_t sent; /* successful sends: every 256th re-reads the subscriptions */
     int64_t subscribers; /* subscribe minus unsubscribe notifications seen (XPUB) */
 };
 
@@ -320,7 +319,6 @@ quamo_err quamo_pub_send(quamo_pub *self, const char *topic, const void *payload
     if ((++self->sent & 255) == 0) s_pub_read_subscriptions(self);
     return QUAMO_OK;
 fail:
-    self->errors++;
     return quamo_fail(QUAMO_ERR_IO, "send on '%s' failed: %s", topic, zmq_strerror(zmq_errno()));
 }
 
@@ -328,10 +326,7 @@ quamo_err quamo_pub_send_msg(quamo_pub *self, const char *topic, const ProtobufC
 {
     size_t n;
     quamo_err err = quamo_msg_pack(msg, self->buf, self->max_payload, &n);
-    if (err != QUAMO_OK) {
-        self->errors++;
-        return err;
-    }
+    if (err != QUAMO_OK) return err;
     return quamo_pub_send(self, topic, self->buf, n);
 }
 
@@ -371,16 +366,6 @@ quamo_err quamo_pub_wait_subscriber(quamo_pub *self, int timeout_ms)
 int quamo_pub_subscriptions(const quamo_pub *self)
 {
     return self->subscribers > 0 ? (int)self->subscribers : 0;
-}
-
-uint64_t quamo_pub_sent(const quamo_pub *self)
-{
-    return self->sent;
-}
-
-uint64_t quamo_pub_errors(const quamo_pub *self)
-{
-    return self->errors;
 }
 
 void *quamo_pub_socket(quamo_pub *self)
@@ -923,7 +908,6 @@ quamo_err quamo_transport_forward_one(quamo_sub *sub, quamo_pub *pub, int timeou
         more = zmq_msg_more(&m);
         if (zmq_msg_send(&m, pub->sock, (more ? ZMQ_SNDMORE : 0) | ZMQ_DONTWAIT) < 0) {
             zmq_msg_close(&m);
-            pub->errors++;
             return quamo_fail(QUAMO_ERR_IO, "forward send: %s", zmq_strerror(zmq_errno()));
         }
     }
