@@ -87,10 +87,6 @@ void quamo_arena_destroy(quamo_arena **self_p);
 /* Forgets every allocation (messages unpacked into it become invalid). */
 void quamo_arena_reset(quamo_arena *self);
 
-/* The allocator to pass to protobuf-c: alloc is a bump allocation (16-byte aligned) that
- * returns NULL when the arena is full (and counts a failure); free is a no-op. */
-ProtobufCAllocator *quamo_arena_allocator(quamo_arena *self);
-
 size_t quamo_arena_used(const quamo_arena *self);
 size_t quamo_arena_capacity(const quamo_arena *self);
 /* Allocation requests refused since creation. */

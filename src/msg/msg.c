@@ -274,11 +274,6 @@ void quamo_arena_reset(quamo_arena *self)
     self->used = 0;
 }
 
-ProtobufCAllocator *quamo_arena_allocator(quamo_arena *self)
-{
-    return &self->allocator;
-}
-
 size_t quamo_arena_used(const quamo_arena *self)
 {
     return self->used;
