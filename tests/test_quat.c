@@ -141,15 +141,17 @@ int main(void)
         quamo_quat_mul(a, b, t);
         quamo_quat_mul(t, c, t);
         CHECK(qdist(t, q) < 1e-15, "ZXY composition");
-        CHECK(quamo_quat_from_euler(e, "XXY", q) == -1, "bad axes rejected");
-        CHECK(quamo_quat_to_euler(q, "XYX", e) == -1, "proper Euler not supported by to_euler");
+        CHECK(quamo_quat_from_euler(e, "XXY", q) == QUAMO_ERR_INVALID, "bad axes rejected");
+        CHECK(quamo_quat_to_euler(q, "XYX", e) == QUAMO_ERR_INVALID,
+              "proper Euler not supported by to_euler");
     }
     /* degenerate and small-angle cases */
     {
         double z[4] = {0, 0, 0, 0}, t[4], v[3] = {1e-9, -2e-9, 3e-9}, l[3];
-        CHECK(quamo_quat_normalize(z, t) == -1 && t[0] == 1.0, "zero normalizes to identity");
+        CHECK(quamo_quat_normalize(z, t) == QUAMO_ERR_INVALID && t[0] == 1.0,
+              "zero normalizes to identity");
         double nan4[4] = {NAN, 0, 0, 0};
-        CHECK(quamo_quat_normalize(nan4, t) == -1, "NaN rejected");
+        CHECK(quamo_quat_normalize(nan4, t) == QUAMO_ERR_INVALID, "NaN rejected");
         quamo_quat_exp(v, t);
         CHECK_NEAR(quamo_quat_norm(t), 1.0, 1e-15);
         quamo_quat_log(t, l);

@@ -11,6 +11,8 @@
 #ifndef QUAMO_QUAT_H
 #define QUAMO_QUAT_H
 
+#include "quamo/common.h"
+
 /* dest = (1, 0, 0, 0). */
 void quamo_quat_identity(double dest[4]);
 
@@ -29,8 +31,9 @@ double quamo_quat_dot(const double p[4], const double q[4]);
 /* Returns |q|. */
 double quamo_quat_norm(const double q[4]);
 
-/* dest = q / |q|. Returns 0, or -1 when |q| is zero or not finite (dest = identity). */
-int quamo_quat_normalize(const double q[4], double dest[4]);
+/* dest = q / |q|. Returns QUAMO_OK, or QUAMO_ERR_INVALID when |q| is zero or not finite
+ * (dest = identity, quamo_last_error gives the norm). */
+quamo_err quamo_quat_normalize(const double q[4], double dest[4]);
 
 /* Hemisphere standardization: dest = q if w >= 0 else -q (same rotation). */
 void quamo_quat_standardize(const double q[4], double dest[4]);
@@ -69,17 +72,19 @@ void quamo_quat_from_mat3(const double m[9], double dest[4]);
 void quamo_quat_slerp(const double p[4], const double q[4], double t, double dest[4]);
 
 /* The smallest rotation taking direction a to direction b (both non-zero, need not be unit).
- * For opposite directions it turns π about an axis perpendicular to a. Returns -1 (identity)
- * when a or b is zero. */
-int quamo_quat_from_two_vectors(const double a[3], const double b[3], double dest[4]);
+ * For opposite directions it turns π about an axis perpendicular to a. Returns QUAMO_OK, or
+ * QUAMO_ERR_INVALID (dest = identity) when a or b is zero. */
+quamo_err quamo_quat_from_two_vectors(const double a[3], const double b[3], double dest[4]);
 
 /* Euler angles. axes is a 3-letter string over "XYZ" with no two equal neighbours, e.g. "ZXY"
  * (BVH channel order) or "XYZ": dest = R_axes[0](a[0]) ⊗ R_axes[1](a[1]) ⊗ R_axes[2](a[2]),
- * i.e. intrinsic rotations in the written order. Angles in radians. Returns -1 on a bad axes. */
-int quamo_quat_from_euler(const double angles_rad[3], const char *axes, double dest[4]);
+ * i.e. intrinsic rotations in the written order. Angles in radians. Returns QUAMO_OK, or
+ * QUAMO_ERR_INVALID (dest = identity, quamo_last_error naming axes) on a bad axes string. */
+quamo_err quamo_quat_from_euler(const double angles_rad[3], const char *axes, double dest[4]);
 
 /* Inverse of quamo_quat_from_euler for Tait-Bryan orders (three different axes); the middle
- * angle is in [-π/2, π/2]. At gimbal lock the first angle takes it all. Returns -1 on bad axes. */
-int quamo_quat_to_euler(const double q[4], const char *axes, double angles_rad[3]);
+ * angle is in [-π/2, π/2]. At gimbal lock the first angle takes it all. Returns QUAMO_OK, or
+ * QUAMO_ERR_INVALID (angles_rad untouched) on a bad or proper-Euler axes string. */
+quamo_err quamo_quat_to_euler(const double q[4], const char *axes, double angles_rad[3]);
 
 #endif

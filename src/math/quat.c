@@ -45,16 +45,16 @@ double quamo_quat_norm(const double q[4])
     return sqrt(quamo_quat_dot(q, q));
 }
 
-int quamo_quat_normalize(const double q[4], double dest[4])
+quamo_err quamo_quat_normalize(const double q[4], double dest[4])
 {
     double n = quamo_quat_norm(q);
     if (!(n > 0.0) || !isfinite(n)) {
         quamo_quat_identity(dest);
-        return -1;
+        return quamo_fail(QUAMO_ERR_INVALID, "quaternion norm %g: expected finite and > 0", n);
     }
     double inv = 1.0 / n;
     for (int i = 0; i < 4; i++) dest[i] = q[i] * inv;
-    return 0;
+    return QUAMO_OK;
 }
 
 void quamo_quat_standardize(const double q[4], double dest[4])
@@ -226,13 +226,14 @@ void quamo_quat_slerp(const double p[4], const double q[4], double t, double des
     quamo_quat_normalize(r, dest);
 }
 
-int quamo_quat_from_two_vectors(const double a[3], const double b[3], double dest[4])
+quamo_err quamo_quat_from_two_vectors(const double a[3], const double b[3], double dest[4])
 {
     double na = sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2]);
     double nb = sqrt(b[0] * b[0] + b[1] * b[1] + b[2] * b[2]);
     if (!(na > 0.0) || !(nb > 0.0)) {
         quamo_quat_identity(dest);
-        return -1;
+        return quamo_fail(QUAMO_ERR_INVALID,
+                          "direction lengths %g and %g: expected two non-zero vectors", na, nb);
     }
     double u[3] = {a[0] / na, a[1] / na, a[2] / na};
     double v[3] = {b[0] / nb, b[1] / nb, b[2] / nb};
@@ -247,14 +248,14 @@ int quamo_quat_from_two_vectors(const double a[3], const double b[3], double des
             ax[0] = -u[2]; ax[1] = 0.0; ax[2] = u[0]; /* u × ŷ */
         }
         quamo_quat_from_axis_angle(ax, M_PI, dest);
-        return 0;
+        return QUAMO_OK;
     }
     q[0] = 1.0 + d;
     q[1] = u[1] * v[2] - u[2] * v[1];
     q[2] = u[2] * v[0] - u[0] * v[2];
     q[3] = u[0] * v[1] - u[1] * v[0];
     quamo_quat_normalize(q, dest);
-    return 0;
+    return QUAMO_OK;
 }
 
 static int s_axis_index(char c)
@@ -267,24 +268,27 @@ static int s_axis_index(char c)
     return -1;
 }
 
-static int s_parse_axes(const char *axes, int idx[3])
+/* tait_bryan: also refuse proper Euler orders (first axis = last axis). */
+static quamo_err s_parse_axes(const char *axes, int idx[3], int tait_bryan)
 {
-    if (!axes) return -1;
-    for (int i = 0; i < 3; i++) {
-        if (!axes[i]) return -1;
-        idx[i] = s_axis_index(axes[i]);
-        if (idx[i] < 0) return -1;
+    int ok = axes != NULL;
+    for (int i = 0; ok && i < 3; i++) {
+        idx[i] = axes[i] ? s_axis_index(axes[i]) : -1;
+        ok = idx[i] >= 0;
     }
-    if (axes[3] != '\0' || idx[0] == idx[1] || idx[1] == idx[2]) return -1;
-    return 0;
+    ok = ok && axes[3] == '\0' && idx[0] != idx[1] && idx[1] != idx[2];
+    if (ok && (!tait_bryan || idx[0] != idx[2])) return QUAMO_OK;
+    return quamo_fail(QUAMO_ERR_INVALID, "Euler axes '%.8s': expected 3 letters over XYZ, no two "
+                      "equal neighbours%s", axes ? axes : "(null)",
+                      tait_bryan ? ", three different" : "");
 }
 
-int quamo_quat_from_euler(const double angles_rad[3], const char *axes, double dest[4])
+quamo_err quamo_quat_from_euler(const double angles_rad[3], const char *axes, double dest[4])
 {
     int idx[3];
-    if (s_parse_axes(axes, idx) < 0) {
+    if (s_parse_axes(axes, idx, 0) != QUAMO_OK) {
         quamo_quat_identity(dest);
-        return -1;
+        return QUAMO_ERR_INVALID;
     }
     double r[4], e[4];
     quamo_quat_identity(r);
@@ -295,13 +299,13 @@ int quamo_quat_from_euler(const double angles_rad[3], const char *axes, double d
         quamo_quat_mul(r, e, r);
     }
     quamo_quat_copy(r, dest);
-    return 0;
+    return QUAMO_OK;
 }
 
-int quamo_quat_to_euler(const double q[4], const char *axes, double angles_rad[3])
+quamo_err quamo_quat_to_euler(const double q[4], const char *axes, double angles_rad[3])
 {
     int idx[3];
-    if (s_parse_axes(axes, idx) < 0 || idx[0] == idx[2]) return -1;
+    if (s_parse_axes(axes, idx, 1) != QUAMO_OK) return QUAMO_ERR_INVALID;
     int i = idx[0], j = idx[1], k = idx[2];
     /* parity +1 for cyclic orders (XYZ, YZX, ZXY) */
     double s = ((j - i + 3) % 3 == 1) ? 1.0 : -1.0;
@@ -324,5 +328,5 @@ int quamo_quat_to_euler(const double q[4], const char *axes, double angles_rad[3
     angles_rad[0] = a;
     angles_rad[1] = b;
     angles_rad[2] = c;
-    return 0;
+    return QUAMO_OK;
 }
