@@ -22,14 +22,15 @@ typedef struct {
     double residual_deg; /* import: mean bone-direction residual after retargeting; 0 if n/a */
 } quamo_clip;
 
-/* Allocates a clip of frames poses (rest pose, present, time i/rate_hz).
- * Returns NULL on bad arguments or allocation failure. Caller owns the result. */
+/* Allocates a clip of frames poses (rest pose, present, time i/rate_hz). Returns NULL with
+ * quamo_last_error set on bad arguments or allocation failure. Caller owns the result. */
 quamo_clip *quamo_clip_new(int frames, double rate_hz);
 
 /* Frees the clip and sets *self_p = NULL. Safe on NULL. */
 void quamo_clip_destroy(quamo_clip **self_p);
 
-/* Returns a deep copy, or NULL. Caller owns the result. */
+/* Returns a deep copy, or NULL with quamo_last_error set (out of memory). Caller owns the
+ * result. */
 quamo_clip *quamo_clip_copy(const quamo_clip *src);
 
 /* Resamples src to rate_hz on a uniform grid from src's first to last time: slerp for
@@ -37,8 +38,8 @@ quamo_clip *quamo_clip_copy(const quamo_clip *src);
  * Returns NULL (with quamo_last_error set) on bad arguments. Caller owns the result. */
 quamo_clip *quamo_clip_resample(const quamo_clip *src, double rate_hz);
 
-/* Returns 0 if every pose is finite with unit quaternions (|1 - |q|| < tol), else -1 with
- * quamo_last_error naming frame and joint. */
-int quamo_clip_check(const quamo_clip *clip, double tol);
+/* Returns QUAMO_OK if every present pose is finite with unit quaternions (|1 - |q|| <= tol),
+ * else QUAMO_ERR_INVALID with quamo_last_error naming the clip, frame and joint. */
+quamo_err quamo_clip_check(const quamo_clip *clip, double tol);
 
 #endif

@@ -14,13 +14,15 @@ quamo_clip *quamo_clip_new(int frames, double rate_hz)
         return NULL;
     }
     quamo_clip *c = calloc(1, sizeof *c);
-    if (!c) return NULL;
     size_t n = frames > 0 ? (size_t)frames : 1;
-    c->time_s = calloc(n, sizeof *c->time_s);
-    c->present = calloc(n, sizeof *c->present);
-    c->poses = calloc(n, sizeof *c->poses);
-    if (!c->time_s || !c->present || !c->poses) {
+    if (c) {
+        c->time_s = calloc(n, sizeof *c->time_s);
+        c->present = calloc(n, sizeof *c->present);
+        c->poses = calloc(n, sizeof *c->poses);
+    }
+    if (!c || !c->time_s || !c->present || !c->poses) {
         quamo_clip_destroy(&c);
+        quamo_fail(QUAMO_ERR_NOMEM, "clip: out of memory for %d frames", frames);
         return NULL;
     }
     c->frames = frames;
@@ -111,24 +113,23 @@ quamo_clip *quamo_clip_resample(const quamo_clip *src, double rate_hz)
     return c;
 }
 
-int quamo_clip_check(const quamo_clip *clip, double tol)
+quamo_err quamo_clip_check(const quamo_clip *clip, double tol)
 {
     for (int i = 0; i < clip->frames; i++) {
         if (!clip->present[i]) continue;
         const quamo_pose *p = &clip->poses[i];
         for (int k = 0; k < 3; k++)
-            if (!isfinite(p->root[k])) {
-                quamo_fail(QUAMO_ERR_INVALID, "clip '%s' frame %d: root not finite", clip->name, i);
-                return -1;
-            }
+            if (!isfinite(p->root[k]))
+                return quamo_fail(QUAMO_ERR_INVALID,
+                                  "clip '%s' frame %d: root[%d] = %g, expected finite", clip->name,
+                                  i, k, p->root[k]);
         for (int j = 0; j < QUAMO_SMPL_JOINTS; j++) {
             double n = quamo_quat_norm(p->rot[j]);
-            if (!isfinite(n) || fabs(n - 1.0) > tol) {
-                quamo_fail(QUAMO_ERR_INVALID, "clip '%s' frame %d joint %s: |q| = %g", clip->name,
-                           i, quamo_smpl_names[j], n);
-                return -1;
-            }
+            if (!isfinite(n) || fabs(n - 1.0) > tol)
+                return quamo_fail(QUAMO_ERR_INVALID,
+                                  "clip '%s' frame %d joint %s: |q| = %g, expected 1 within %g",
+                                  clip->name, i, quamo_smpl_names[j], n, tol);
         }
     }
-    return 0;
+    return QUAMO_OK;
 }
