@@ -48,7 +48,8 @@ static void test_list(const char *dir)
     snprintf(p, sizeof p, "%s/mocap/cmu/bvh/131_01_scaled_m.bvh", dir);
     CHECK(quamo_mocap_list(p, &v, &n) == 0 && n == 1 && !strcmp(v[0], p), "single file");
     quamo_mocap_list_free(&v, n);
-    CHECK(quamo_mocap_list(synth_path("nope"), &v, &n) == -1 && v == NULL && n == 0, "missing");
+    CHECK(quamo_mocap_list(synth_path("nope"), &v, &n) == QUAMO_ERR_IO && v == NULL && n == 0,
+          "missing");
     /* an AMC without its ASF is not loadable, so not listed */
     synth_write("09_01.amc", "1\n");
     synth_write("10_01.amc", "1\n");

@@ -60,8 +60,10 @@ quamo_clip *quamo_mocap_load_with(const char *path, const quamo_mocap_options *o
  * (not recursive; .bvh, .amc with its .asf beside it, DeepMimic .txt/.json with "Frames",
  * .csv; skeleton/character files are not listed), sorted by
  * name. On success *paths is a caller-owned array of *count caller-owned strings (free with
- * quamo_mocap_list_free); returns 0, or -1 with quamo_last_error set. */
-int quamo_mocap_list(const char *path, char ***paths, int *count);
+ * quamo_mocap_list_free) and the return is QUAMO_OK; else *paths = NULL, *count = 0 and the
+ * return is QUAMO_ERR_IO (path missing or unreadable), QUAMO_ERR_UNSUPPORTED (a file of no
+ * known format) or QUAMO_ERR_NOMEM, with quamo_last_error naming the path. */
+quamo_err quamo_mocap_list(const char *path, char ***paths, int *count);
 
 /* Frees a list from quamo_mocap_list and sets *paths = NULL. Safe on NULL. */
 void quamo_mocap_list_free(char ***paths, int count);

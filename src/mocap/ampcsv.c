@@ -230,7 +230,7 @@ quamo_clip *quamo_ampcsv_load(const char *path, const char *skeleton_path,
             goto fail;
         }
         if (quamo_frames_push(&fr, &pose, fr.n / rate, res, 0.0) != 0) {
-            quamo_fail(QUAMO_ERR_NOMEM, "%s: out of memory", name);
+            quamo_fail(QUAMO_ERR_NOMEM, "%s: %s", name, quamo_last_error());
             goto fail;
         }
     }

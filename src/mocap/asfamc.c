@@ -381,7 +381,7 @@ quamo_clip *quamo_amc_load(const char *amc_path, const char *asf_path,
         }                                                                                          \
         if (quamo_frames_push(&fr, &pose_, (double)nframes / rate, res_,                           \
                               local_rot_sum / (a->n > 1 ? a->n - 1 : 1)) != 0) {                  \
-            quamo_fail(QUAMO_ERR_NOMEM, "%s: out of memory at frame %ld", name, frame_no);         \
+            quamo_fail(QUAMO_ERR_NOMEM, "%s: frame %ld: %s", name, frame_no, quamo_last_error()); \
             goto fail;                                                                             \
         }                                                                                          \
         nframes++;                                                                                 \

@@ -484,7 +484,7 @@ quamo_clip *quamo_bvh_load(const char *path, const quamo_mocap_options *opt,
         }
         double restdist = n > 1 ? quamo_frames_mean_angle((const double(*)[4])local + 1, n - 1) : 0;
         if (quamo_frames_push(&fr, &pose, (double)f * dt, res, restdist) != 0) {
-            quamo_fail(QUAMO_ERR_NOMEM, "%s: out of memory at frame %ld", name, f);
+            quamo_fail(QUAMO_ERR_NOMEM, "%s: frame %ld: %s", name, f, quamo_last_error());
             goto fail;
         }
     }

@@ -245,7 +245,7 @@ quamo_clip *quamo_deepmimic_load(const char *path, const char *character_path,
             goto fail;
         }
         if (quamo_frames_push(&fr, &pose, time, res, 0.0) != 0) {
-            quamo_fail(QUAMO_ERR_NOMEM, "%s: out of memory", name);
+            quamo_fail(QUAMO_ERR_NOMEM, "%s: %s", name, quamo_last_error());
             goto fail;
         }
         dts[fi] = vals[0];

@@ -10,21 +10,22 @@
 
 #define RAD2DEG (180.0 / 3.14159265358979323846)
 
-int quamo_frames_push(quamo_frames *f, const quamo_pose *pose, double time_s, double residual,
-                      double restdist_deg)
+quamo_err quamo_frames_push(quamo_frames *f, const quamo_pose *pose, double time_s,
+                            double residual, double restdist_deg)
 {
     if (f->n == f->cap) {
-        if (f->cap >= QUAMO_MOCAP_MAX_FRAMES) return -1;
+        if (f->cap >= QUAMO_MOCAP_MAX_FRAMES)
+            return quamo_fail(QUAMO_ERR_TOO_BIG, "more than %d frames", QUAMO_MOCAP_MAX_FRAMES);
         int cap = f->cap ? f->cap * 2 : 256;
         if (cap > QUAMO_MOCAP_MAX_FRAMES) cap = QUAMO_MOCAP_MAX_FRAMES;
         quamo_pose *p = realloc(f->poses, (size_t)cap * sizeof *p);
-        if (!p) return -1;
+        if (!p) return quamo_fail(QUAMO_ERR_NOMEM, "out of memory for %d frames", cap);
         f->poses = p;
         double *t = realloc(f->time_s, (size_t)cap * sizeof *t);
-        if (!t) return -1;
+        if (!t) return quamo_fail(QUAMO_ERR_NOMEM, "out of memory for %d frames", cap);
         f->time_s = t;
         double *r = realloc(f->residual, (size_t)cap * sizeof *r);
-        if (!r) return -1;
+        if (!r) return quamo_fail(QUAMO_ERR_NOMEM, "out of memory for %d frames", cap);
         f->residual = r;
         f->cap = cap;
     }
@@ -33,7 +34,7 @@ int quamo_frames_push(quamo_frames *f, const quamo_pose *pose, double time_s, do
     f->residual[f->n] = residual;
     if (f->n < QUAMO_MOCAP_LEADIN_PROBE) f->restdist[f->n] = restdist_deg;
     f->n++;
-    return 0;
+    return QUAMO_OK;
 }
 
 void quamo_frames_free(quamo_frames *f)

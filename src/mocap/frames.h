@@ -18,9 +18,11 @@ typedef struct {
 } quamo_frames;
 
 /* Appends a frame (grows the arrays). restdist_deg: mean angle of the source's non-root local
- * rotations from its rest pose (for lead-in detection). Returns 0 or -1 (out of memory). */
-int quamo_frames_push(quamo_frames *f, const quamo_pose *pose, double time_s, double residual,
-                      double restdist_deg);
+ * rotations from its rest pose (for lead-in detection). Returns QUAMO_OK, QUAMO_ERR_TOO_BIG
+ * beyond QUAMO_MOCAP_MAX_FRAMES or QUAMO_ERR_NOMEM, with quamo_last_error set (the caller
+ * prefixes the file name). */
+quamo_err quamo_frames_push(quamo_frames *f, const quamo_pose *pose, double time_s,
+                            double residual, double restdist_deg);
 
 void quamo_frames_free(quamo_frames *f);
 

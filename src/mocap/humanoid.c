@@ -42,7 +42,7 @@ static const row s_rows[QUAMO_SMPL_JOINTS] = {
     {"right_wrist", "right_hand", {0, -0.08, 0}, "right_elbow", "right_hand"},
 };
 
-int quamo_humanoid_map(quamo_retarget *rt, const char *const *names, int n, int dm,
+quamo_err quamo_humanoid_map(quamo_retarget *rt, const char *const *names, int n, int dm,
                        const char *file)
 {
     for (int j = 0; j < QUAMO_SMPL_JOINTS; j++) {
@@ -51,11 +51,10 @@ int quamo_humanoid_map(quamo_retarget *rt, const char *const *names, int n, int 
         quamo_corr *c = &rt->corr[j];
         if (p[0]) {
             c->pos = quamo_retarget_find(names, n, p);
-            if (c->pos < 0) {
-                quamo_fail(QUAMO_ERR_PARSE, "%s: skeleton has no joint '%s' (expected the %s humanoid)",
-                           file, p, dm ? "DeepMimic humanoid3d" : "AMP");
-                return -1;
-            }
+            if (c->pos < 0)
+                return quamo_fail(QUAMO_ERR_PARSE,
+                                  "%s: skeleton has no joint '%s' (expected the %s humanoid)",
+                                  file, p, dm ? "DeepMimic humanoid3d" : "AMP");
             if (dm) memcpy(c->off, r->off_y, sizeof c->off);
             else {
                 /* Y-up (x fwd, y up, z right) -> Z-up (x fwd, y left, z up) */
@@ -70,15 +69,16 @@ int quamo_humanoid_map(quamo_retarget *rt, const char *const *names, int n, int 
             s = j == QUAMO_LEFT_WRIST || j == QUAMO_LEFT_HAND ? "left_wrist" : "right_wrist";
         c->seg = quamo_retarget_find(names, n, s);
     }
-    return 0;
+    return QUAMO_OK;
 }
 
-int quamo_humanoid_setup(quamo_retarget *rt, const char *const *names, int n, int dm,
+quamo_err quamo_humanoid_setup(quamo_retarget *rt, const char *const *names, int n, int dm,
                          const double axes_m[9], const double (*rest_pos)[3],
                          const double (*rest_rot)[4], const char *file)
 {
     quamo_retarget_init(rt, n);
     quamo_quat_from_mat3(axes_m, rt->axes);
-    if (quamo_humanoid_map(rt, names, n, dm, file) != 0) return -1;
-    return quamo_retarget_calibrate(rt, rest_pos, rest_rot, file) == QUAMO_OK ? 0 : -1;
+    quamo_err err = quamo_humanoid_map(rt, names, n, dm, file);
+    if (err != QUAMO_OK) return err;
+    return quamo_retarget_calibrate(rt, rest_pos, rest_rot, file);
 }

@@ -128,35 +128,30 @@ void quamo_mocap_list_free(char ***paths, int count)
     *paths = NULL;
 }
 
-int quamo_mocap_list(const char *path, char ***paths, int *count)
+quamo_err quamo_mocap_list(const char *path, char ***paths, int *count)
 {
     *paths = NULL;
     *count = 0;
     struct stat st;
-    if (!path || stat(path, &st) != 0) {
-        quamo_fail(QUAMO_ERR_IO, "%s: cannot open: %s", path ? path : "(null)", strerror(errno));
-        return -1;
-    }
+    if (!path || stat(path, &st) != 0)
+        return quamo_fail(QUAMO_ERR_IO, "%s: cannot open: %s", path ? path : "(null)",
+                          strerror(errno));
     if (S_ISREG(st.st_mode)) {
-        if (s_format(path) == F_NONE) {
-            quamo_fail(QUAMO_ERR_UNSUPPORTED, "%s: not a motion file this library reads", path);
-            return -1;
-        }
+        if (s_format(path) == F_NONE)
+            return quamo_fail(QUAMO_ERR_UNSUPPORTED,
+                              "%s: not a motion file this library reads (expected .bvh, .amc, "
+                              ".txt/.json or .csv)", path);
         char **v = malloc(sizeof *v);
         if (!v || !(v[0] = strdup(path))) {
             free(v);
-            quamo_fail(QUAMO_ERR_NOMEM, "%s: out of memory", path);
-            return -1;
+            return quamo_fail(QUAMO_ERR_NOMEM, "%s: out of memory", path);
         }
         *paths = v;
         *count = 1;
-        return 0;
+        return QUAMO_OK;
     }
     DIR *d = opendir(path);
-    if (!d) {
-        quamo_fail(QUAMO_ERR_IO, "%s: cannot list: %s", path, strerror(errno));
-        return -1;
-    }
+    if (!d) return quamo_fail(QUAMO_ERR_IO, "%s: cannot list: %s", path, strerror(errno));
     char **v = NULL;
     int n = 0, cap = 0;
     struct dirent *e;
@@ -187,10 +182,9 @@ int quamo_mocap_list(const char *path, char ***paths, int *count)
     if (n) qsort(v, (size_t)n, sizeof *v, s_cmp);
     *paths = v;
     *count = n;
-    return 0;
+    return QUAMO_OK;
 nomem:
     closedir(d);
     quamo_mocap_list_free(&v, n);
-    quamo_fail(QUAMO_ERR_NOMEM, "%s: out of memory listing", path);
-    return -1;
+    return quamo_fail(QUAMO_ERR_NOMEM, "%s: out of memory listing", path);
 }

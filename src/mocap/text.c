@@ -108,26 +108,26 @@ int quamo_text_split(char *s, char **tokens, int max)
     return n;
 }
 
-int quamo_text_parse_double(const char *tok, double *out)
+quamo_err quamo_text_parse_double(const char *tok, double *out)
 {
-    if (!tok || !*tok) return -1;
+    if (!tok || !*tok) return QUAMO_ERR_PARSE;
     char *end;
     errno = 0;
     double v = strtod(tok, &end);
-    if (end == tok || *end != '\0' || !isfinite(v)) return -1;
+    if (end == tok || *end != '\0' || !isfinite(v)) return QUAMO_ERR_PARSE;
     *out = v;
-    return 0;
+    return QUAMO_OK;
 }
 
-int quamo_text_parse_int(const char *tok, long lo, long hi, long *out)
+quamo_err quamo_text_parse_int(const char *tok, long lo, long hi, long *out)
 {
-    if (!tok || !*tok) return -1;
+    if (!tok || !*tok) return QUAMO_ERR_PARSE;
     char *end;
     errno = 0;
     long v = strtol(tok, &end, 10);
-    if (end == tok || *end != '\0' || errno == ERANGE || v < lo || v > hi) return -1;
+    if (end == tok || *end != '\0' || errno == ERANGE || v < lo || v > hi) return QUAMO_ERR_PARSE;
     *out = v;
-    return 0;
+    return QUAMO_OK;
 }
 
 void quamo_text_stem(const char *path, char *dest, size_t n)

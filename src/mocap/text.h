@@ -40,11 +40,13 @@ char *quamo_text_skip_space(char *s);
  * or max + 1 when there are more. */
 int quamo_text_split(char *s, char **tokens, int max);
 
-/* Parses a finite double from the whole token tok. Returns 0 or -1. */
-int quamo_text_parse_double(const char *tok, double *out);
+/* Parses a finite double from the whole token tok. Returns QUAMO_OK, or QUAMO_ERR_PARSE with
+ * *out untouched and no message: the caller knows the file, line and field and says them. */
+quamo_err quamo_text_parse_double(const char *tok, double *out);
 
-/* Parses a decimal integer in [lo, hi] from the whole token tok. Returns 0 or -1. */
-int quamo_text_parse_int(const char *tok, long lo, long hi, long *out);
+/* Parses a decimal integer in [lo, hi] from the whole token tok. Returns QUAMO_OK, or
+ * QUAMO_ERR_PARSE as quamo_text_parse_double. */
+quamo_err quamo_text_parse_int(const char *tok, long lo, long hi, long *out);
 
 /* Returns the basename of path without its last extension, copied into dest (size n). */
 void quamo_text_stem(const char *path, char *dest, size_t n);
