@@ -196,25 +196,29 @@ static void test_bad_input(void)
     quamo_slerp_ema_state eb = es;
     const double bad_dt[] = {0.0, -1.0, NAN, INFINITY};
     for (size_t i = 0; i < sizeof bad_dt / sizeof bad_dt[0]; i++) {
-        CHECK(quamo_oneeuro_step(&os, &p, bad_dt[i], &oc, NULL) == -1, "oneeuro dt %g", bad_dt[i]);
-        CHECK(quamo_slerp_ema_step(&es, &p, bad_dt[i], &ec, NULL) == -1, "ema dt %g", bad_dt[i]);
+        CHECK(quamo_oneeuro_step(&os, &p, bad_dt[i], &oc, NULL) == QUAMO_ERR_INVALID,
+              "oneeuro dt %g", bad_dt[i]);
+        CHECK(quamo_slerp_ema_step(&es, &p, bad_dt[i], &ec, NULL) == QUAMO_ERR_INVALID, "ema dt %g",
+              bad_dt[i]);
     }
     quamo_pose bad = p;
     bad.rot[4][1] = NAN;
-    CHECK(quamo_oneeuro_step(&os, &bad, 0.04, &oc, NULL) == -1, "oneeuro NaN ref");
-    CHECK(quamo_slerp_ema_step(&es, &bad, 0.04, &ec, NULL) == -1, "ema NaN ref");
+    CHECK(quamo_oneeuro_step(&os, &bad, 0.04, &oc, NULL) == QUAMO_ERR_INVALID, "oneeuro NaN ref");
+    CHECK(quamo_slerp_ema_step(&es, &bad, 0.04, &ec, NULL) == QUAMO_ERR_INVALID, "ema NaN ref");
     bad = p;
     memset(bad.rot[2], 0, sizeof bad.rot[2]);
-    CHECK(quamo_oneeuro_step(&os, &bad, 0.04, &oc, NULL) == -1, "oneeuro zero rotation");
-    CHECK(quamo_slerp_ema_step(&es, &bad, 0.04, &ec, NULL) == -1, "ema zero rotation");
+    CHECK(quamo_oneeuro_step(&os, &bad, 0.04, &oc, NULL) == QUAMO_ERR_INVALID,
+          "oneeuro zero rotation");
+    CHECK(quamo_slerp_ema_step(&es, &bad, 0.04, &ec, NULL) == QUAMO_ERR_INVALID,
+          "ema zero rotation");
     quamo_oneeuro_config ocb = oc;
     ocb.rot.min_cutoff_hz = 0.0;
-    CHECK(quamo_oneeuro_step(&os, &p, 0.04, &ocb, NULL) == -1, "min_cutoff 0");
+    CHECK(quamo_oneeuro_step(&os, &p, 0.04, &ocb, NULL) == QUAMO_ERR_INVALID, "min_cutoff 0");
     ocb = oc;
     ocb.root.beta = -1.0;
-    CHECK(quamo_oneeuro_step(&os, &p, 0.04, &ocb, NULL) == -1, "beta < 0");
+    CHECK(quamo_oneeuro_step(&os, &p, 0.04, &ocb, NULL) == QUAMO_ERR_INVALID, "beta < 0");
     quamo_slerp_ema_config ecb = {0.0, 0.1};
-    CHECK(quamo_slerp_ema_step(&es, &p, 0.04, &ecb, NULL) == -1, "tau 0");
+    CHECK(quamo_slerp_ema_step(&es, &p, 0.04, &ecb, NULL) == QUAMO_ERR_INVALID, "tau 0");
     CHECK(memcmp(&os, &ob, sizeof os) == 0, "oneeuro state untouched");
     CHECK(memcmp(&es, &eb, sizeof es) == 0, "ema state untouched");
 }

@@ -665,36 +665,44 @@ static void test_bad_input_untouched(void)
     quamo_filter_state before = st;
     const double bad_dt[] = {0.0, -0.01, NAN, INFINITY, QUAMO_FILTER_MAX_DT_S * 1.5};
     for (size_t i = 0; i < QUAMO_ARRAY_LEN(bad_dt); i++) {
-        CHECK(quamo_filter_step(&st, &p, &g, bad_dt[i], &cfg, NULL) == -1, "dt %g accepted",
-              bad_dt[i]);
+        CHECK(quamo_filter_step(&st, &p, &g, bad_dt[i], &cfg, NULL) == QUAMO_ERR_INVALID,
+              "dt %g accepted", bad_dt[i]);
         CHECK(memcmp(&st, &before, sizeof st) == 0, "state changed on dt %g", bad_dt[i]);
     }
     quamo_pose bad = p;
     bad.rot[3][2] = NAN;
-    CHECK(quamo_filter_step(&st, &bad, &g, 0.04, &cfg, NULL) == -1, "NaN ref accepted");
+    CHECK(quamo_filter_step(&st, &bad, &g, 0.04, &cfg, NULL) == QUAMO_ERR_INVALID,
+          "NaN ref accepted");
     bad = p;
     bad.root[1] = INFINITY;
-    CHECK(quamo_filter_step(&st, &bad, &g, 0.04, &cfg, NULL) == -1, "inf root accepted");
+    CHECK(quamo_filter_step(&st, &bad, &g, 0.04, &cfg, NULL) == QUAMO_ERR_INVALID,
+          "inf root accepted");
     bad = p;
     memset(bad.rot[7], 0, sizeof bad.rot[7]);
-    CHECK(quamo_filter_step(&st, &bad, &g, 0.04, &cfg, NULL) == -1, "zero rotation accepted");
+    CHECK(quamo_filter_step(&st, &bad, &g, 0.04, &cfg, NULL) == QUAMO_ERR_INVALID,
+          "zero rotation accepted");
     quamo_gains gb = g;
     gb.kp[3][1] = QUAMO_FILTER_KP_MAX * 1.01;
-    CHECK(quamo_filter_step(&st, &p, &gb, 0.04, &cfg, NULL) == -1, "kp over range accepted");
+    CHECK(quamo_filter_step(&st, &p, &gb, 0.04, &cfg, NULL) == QUAMO_ERR_INVALID,
+          "kp over range accepted");
     CHECK(strstr(quamo_last_error(), "kp[3][1]") != NULL, "error names the gain: %s",
           quamo_last_error());
     gb = g;
     gb.kd[24][0] = -1.0;
-    CHECK(quamo_filter_step(&st, &p, &gb, 0.04, &cfg, NULL) == -1, "negative kd accepted");
+    CHECK(quamo_filter_step(&st, &p, &gb, 0.04, &cfg, NULL) == QUAMO_ERR_INVALID,
+          "negative kd accepted");
     gb = g;
     gb.ka[0][0] = NAN;
-    CHECK(quamo_filter_step(&st, &p, &gb, 0.04, &cfg, NULL) == -1, "NaN ka accepted");
+    CHECK(quamo_filter_step(&st, &p, &gb, 0.04, &cfg, NULL) == QUAMO_ERR_INVALID,
+          "NaN ka accepted");
     gb = g;
     gb.bias[0][0] = -QUAMO_FILTER_BIAS_MAX * 2;
-    CHECK(quamo_filter_step(&st, &p, &gb, 0.04, &cfg, NULL) == -1, "bias over range accepted");
+    CHECK(quamo_filter_step(&st, &p, &gb, 0.04, &cfg, NULL) == QUAMO_ERR_INVALID,
+          "bias over range accepted");
     quamo_filter_config cb = cfg;
     cb.integrator = (quamo_integrator)7;
-    CHECK(quamo_filter_step(&st, &p, &g, 0.04, &cb, NULL) == -1, "unknown integrator accepted");
+    CHECK(quamo_filter_step(&st, &p, &g, 0.04, &cb, NULL) == QUAMO_ERR_INVALID,
+          "unknown integrator accepted");
     CHECK(memcmp(&st, &before, sizeof st) == 0, "state changed on bad input");
     /* the accepted extremes */
     gb = g;
@@ -811,7 +819,7 @@ static void test_gain_groups(void)
               quamo_gain_group_of_joint[QUAMO_RIGHT_HAND] == QUAMO_GROUP_HANDS,
           "group map");
     gg.g[QUAMO_GROUP_SPINE].kp[0] = -1.0;
-    CHECK(quamo_gains_from_groups(&gg, &g) == -1, "invalid group gain rejected");
+    CHECK(quamo_gains_from_groups(&gg, &g) == QUAMO_ERR_INVALID, "invalid group gain rejected");
 }
 
 /* A direct transcription of DESIGN.md's step (per-frame a, no sub-steps unless n > 1 is

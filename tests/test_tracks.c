@@ -660,7 +660,8 @@ static void test_source_keys_and_info(void)
     CHECK(c.active_tracks == 2 && c.count[QUAMO_TRACK_DROP_OUT_OF_ORDER] == 0, "two tracks");
     quamo_track_info info[2];
     CHECK(quamo_tracks_info(t, 0, &info[0]) == 0 && quamo_tracks_info(t, 1, &info[1]) == 0 &&
-              quamo_tracks_info(t, 2, &info[0]) == -1 && quamo_tracks_info(t, -1, &info[0]) == -1,
+              quamo_tracks_info(t, 2, &info[0]) == QUAMO_ERR_INVALID &&
+              quamo_tracks_info(t, -1, &info[0]) == QUAMO_ERR_INVALID,
           "info by index");
     quamo_tracks_info(t, 0, &info[0]);
     CHECK(info[0].source_key == 111 && info[0].frames == 10 && info[0].started == 1 &&

@@ -15,6 +15,7 @@
 #ifndef QUAMO_BASELINES_H
 #define QUAMO_BASELINES_H
 
+#include "quamo/common.h"
 #include "quamo/smpl.h"
 
 /* --- One Euro ---------------------------------------------------------------------------- */
@@ -52,10 +53,11 @@ void quamo_oneeuro_config_default(quamo_oneeuro_config *cfg);
 void quamo_oneeuro_reset(quamo_oneeuro_state *state);
 
 /* Filters one frame ref taken dt_s after the previous one; writes the result to out (may be
- * NULL; may alias ref). Returns 0, or -1 with state untouched when dt_s is not finite and > 0,
- * ref has a non-finite value or zero rotation, or a parameter is out of range. */
-int quamo_oneeuro_step(quamo_oneeuro_state *state, const quamo_pose *ref, double dt_s,
-                       const quamo_oneeuro_config *cfg, quamo_pose *out);
+ * NULL; may alias ref). Returns QUAMO_OK, or QUAMO_ERR_INVALID with state untouched and
+ * quamo_last_error saying which when dt_s is not finite and > 0, ref has a non-finite value or
+ * zero rotation, or a parameter is out of range. */
+quamo_err quamo_oneeuro_step(quamo_oneeuro_state *state, const quamo_pose *ref, double dt_s,
+                             const quamo_oneeuro_config *cfg, quamo_pose *out);
 
 /* Starts a scalar track at x (value = raw_prev = x, rate 0, cutoff = min_cutoff). */
 void quamo_oneeuro_scalar_init(quamo_oneeuro_scalar_state *s, double x,
@@ -85,8 +87,9 @@ typedef struct {
 void quamo_slerp_ema_config_default(quamo_slerp_ema_config *cfg);
 void quamo_slerp_ema_reset(quamo_slerp_ema_state *state);
 
-/* As quamo_oneeuro_step, for the slerp EMA. */
-int quamo_slerp_ema_step(quamo_slerp_ema_state *state, const quamo_pose *ref, double dt_s,
-                         const quamo_slerp_ema_config *cfg, quamo_pose *out);
+/* As quamo_oneeuro_step, for the slerp EMA (QUAMO_ERR_INVALID also for a time constant not
+ * finite and > 0). */
+quamo_err quamo_slerp_ema_step(quamo_slerp_ema_state *state, const quamo_pose *ref, double dt_s,
+                               const quamo_slerp_ema_config *cfg, quamo_pose *out);
 
 #endif

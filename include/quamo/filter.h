@@ -21,6 +21,7 @@
 #ifndef QUAMO_FILTER_H
 #define QUAMO_FILTER_H
 
+#include "quamo/common.h"
 #include "quamo/smpl.h"
 
 #define QUAMO_GAIN_ROWS 25 /* 24 joints + root translation (row 24) */
@@ -101,12 +102,15 @@ void quamo_filter_init(quamo_filter_state *state, const quamo_pose *pose);
 
 /* Advances state by dt_s toward ref and writes the filtered pose to out (out may be NULL).
  * An uninitialized state is initialized at ref (out = ref). ref's rotations are normalized
- * when they are off unit length. Returns 0, or -1 with the state untouched when dt_s is not
- * finite, not > 0 or above QUAMO_FILTER_MAX_DT_S, ref has a non-finite value or a zero
- * rotation, or a gain is non-finite or outside the QUAMO_FILTER_*_MAX ranges (kp, kd, ka in
- * [0, max], |bias| <= max). Cost: allocation-free, O(24 · n) with n the sub-step count. */
-int quamo_filter_step(quamo_filter_state *state, const quamo_pose *ref, const quamo_gains *gains,
-                      double dt_s, const quamo_filter_config *cfg, quamo_pose *out);
+ * when they are off unit length. Returns QUAMO_OK, or QUAMO_ERR_INVALID with the state untouched
+ * and quamo_last_error saying which: dt_s not finite, not > 0 or above QUAMO_FILTER_MAX_DT_S,
+ * ref with a non-finite value or a zero rotation, a gain non-finite or outside the
+ * QUAMO_FILTER_*_MAX ranges (kp, kd, ka in [0, max], |bias| <= max; named as by
+ * quamo_gains_check), or an unknown integrator. Cost: allocation-free, O(24 · n) with n the
+ * sub-step count. */
+quamo_err quamo_filter_step(quamo_filter_state *state, const quamo_pose *ref,
+                            const quamo_gains *gains, double dt_s, const quamo_filter_config *cfg,
+                            quamo_pose *out);
 
 /* Writes the current filtered pose of state to out. */
 void quamo_filter_output(const quamo_filter_state *state, quamo_pose *out);
@@ -128,8 +132,9 @@ double quamo_filter_stable_dt(double kp, double kd);
 /* The same for the root translation PD (stiffness kp): 0.9 · 4 / (kd + sqrt(kd² + 4 kp)). */
 double quamo_filter_stable_dt_translation(double kp, double kd);
 
-/* Returns 0 when every gain is finite and inside the accepted ranges, else -1 and sets
- * quamo_last_error() to the first offending row/axis ("kp[3][1] = 2500, expected 0..2000"). */
-int quamo_gains_check(const quamo_gains *gains);
+/* Returns QUAMO_OK when every gain is finite and inside the accepted ranges, else
+ * QUAMO_ERR_INVALID with quamo_last_error naming the first offending row/axis
+ * ("kp[3][1] = 2500, expected 0..2000"). */
+quamo_err quamo_gains_check(const quamo_gains *gains);
 
 #endif

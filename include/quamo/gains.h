@@ -53,8 +53,8 @@ void quamo_gain_group_set(quamo_gain_groups *groups, int g, double kp, double kd
                           double bias);
 
 /* Expands groups to per-joint, per-axis gains: row j takes its joint's group, row 24 the root
- * translation group. Returns 0, or -1 (gains still written) when a value falls outside the
- * ranges quamo_filter_step accepts (see quamo_gains_check, which names the value). */
-int quamo_gains_from_groups(const quamo_gain_groups *groups, quamo_gains *gains);
+ * translation group. Returns QUAMO_OK, or QUAMO_ERR_INVALID (gains still written) when a value
+ * falls outside the ranges quamo_filter_step accepts, named as by quamo_gains_check. */
+quamo_err quamo_gains_from_groups(const quamo_gain_groups *groups, quamo_gains *gains);
 
 #endif

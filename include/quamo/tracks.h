@@ -197,8 +197,8 @@ typedef struct {
 } quamo_track_info;
 
 /* Fills info for the index-th occupied slot (0 ≤ index < active_tracks, in slot order).
- * Returns 0, or -1 when index is out of range. */
-int quamo_tracks_info(const quamo_tracks *self, int index, quamo_track_info *info);
+ * Returns QUAMO_OK, or QUAMO_ERR_INVALID (info untouched) when index is out of range. */
+quamo_err quamo_tracks_info(const quamo_tracks *self, int index, quamo_track_info *info);
 
 /* Forgets every track (counters kept). */
 void quamo_tracks_clear(quamo_tracks *self);

@@ -70,18 +70,20 @@ static int s_ref_ok(const quamo_pose *ref, double rot[QUAMO_SMPL_JOINTS][4], dou
     return 0;
 }
 
-int quamo_oneeuro_step(quamo_oneeuro_state *state, const quamo_pose *ref, double dt_s,
-                       const quamo_oneeuro_config *cfg, quamo_pose *out)
+quamo_err quamo_oneeuro_step(quamo_oneeuro_state *state, const quamo_pose *ref, double dt_s,
+                             const quamo_oneeuro_config *cfg, quamo_pose *out)
 {
     double rot[QUAMO_SMPL_JOINTS][4], root[3];
     if (!(dt_s > 0.0) || !isfinite(dt_s) || !s_params_ok(&cfg->rot) || !s_params_ok(&cfg->root)) {
-        quamo_fail(QUAMO_ERR_INVALID, "oneeuro step: dt_s = %g or parameters out of range", dt_s);
-        return -1;
+        return quamo_fail(QUAMO_ERR_INVALID,
+                          "oneeuro step: dt_s = %g, expected finite and > 0, with min_cutoff_hz "
+                          "and d_cutoff_hz > 0 and beta >= 0 (rot and root)",
+                          dt_s);
     }
     if (s_ref_ok(ref, rot, root) < 0) {
-        quamo_fail(QUAMO_ERR_INVALID, "oneeuro step: reference has a non-finite value or a "
-                                      "zero rotation");
-        return -1;
+        return quamo_fail(QUAMO_ERR_INVALID,
+                          "oneeuro step: reference pose has a non-finite value or a zero rotation, "
+                          "expected finite values and non-zero quaternions");
     }
     if (!state->initialized) {
         quamo_oneeuro_reset(state);
@@ -112,7 +114,7 @@ int quamo_oneeuro_step(quamo_oneeuro_state *state, const quamo_pose *ref, double
         memcpy(out->rot, state->q, sizeof out->rot);
         for (int i = 0; i < 3; i++) out->root[i] = state->root[i].value;
     }
-    return 0;
+    return QUAMO_OK;
 }
 
 void quamo_slerp_ema_config_default(quamo_slerp_ema_config *cfg)
@@ -127,20 +129,21 @@ void quamo_slerp_ema_reset(quamo_slerp_ema_state *state)
     for (int j = 0; j < QUAMO_SMPL_JOINTS; j++) quamo_quat_identity(state->q[j]);
 }
 
-int quamo_slerp_ema_step(quamo_slerp_ema_state *state, const quamo_pose *ref, double dt_s,
-                         const quamo_slerp_ema_config *cfg, quamo_pose *out)
+quamo_err quamo_slerp_ema_step(quamo_slerp_ema_state *state, const quamo_pose *ref, double dt_s,
+                               const quamo_slerp_ema_config *cfg, quamo_pose *out)
 {
     double rot[QUAMO_SMPL_JOINTS][4], root[3];
     if (!(dt_s > 0.0) || !isfinite(dt_s) || !(cfg->tau_rot_s > 0.0) ||
         !isfinite(cfg->tau_rot_s) || !(cfg->tau_root_s > 0.0) || !isfinite(cfg->tau_root_s)) {
-        quamo_fail(QUAMO_ERR_INVALID, "slerp-ema step: dt_s = %g or a time constant not > 0",
-                   dt_s);
-        return -1;
+        return quamo_fail(QUAMO_ERR_INVALID,
+                          "slerp-ema step: dt_s = %g, tau_rot_s = %g, tau_root_s = %g: expected "
+                          "all finite and > 0",
+                          dt_s, cfg->tau_rot_s, cfg->tau_root_s);
     }
     if (s_ref_ok(ref, rot, root) < 0) {
-        quamo_fail(QUAMO_ERR_INVALID, "slerp-ema step: reference has a non-finite value or a "
-                                      "zero rotation");
-        return -1;
+        return quamo_fail(QUAMO_ERR_INVALID,
+                          "slerp-ema step: reference pose has a non-finite value or a zero "
+                          "rotation, expected finite values and non-zero quaternions");
     }
     if (!state->initialized) {
         memcpy(state->q, rot, sizeof state->q);
@@ -157,5 +160,5 @@ int quamo_slerp_ema_step(quamo_slerp_ema_state *state, const quamo_pose *ref, do
         memcpy(out->rot, state->q, sizeof out->rot);
         for (int i = 0; i < 3; i++) out->root[i] = state->r[i];
     }
-    return 0;
+    return QUAMO_OK;
 }

@@ -108,33 +108,32 @@ static int s_all_in(const double *x, int n, double lo, double hi)
     return r;
 }
 
-int quamo_gains_check(const quamo_gains *g)
+quamo_err quamo_gains_check(const quamo_gains *g)
 {
     const int n = QUAMO_GAIN_ROWS * 3;
     if (s_all_in(&g->kp[0][0], n, 0.0, QUAMO_FILTER_KP_MAX) &
         s_all_in(&g->kd[0][0], n, 0.0, QUAMO_FILTER_KD_MAX) &
         s_all_in(&g->ka[0][0], n, 0.0, QUAMO_FILTER_KA_MAX) &
         s_all_in(&g->bias[0][0], n, -QUAMO_FILTER_BIAS_MAX, QUAMO_FILTER_BIAS_MAX))
-        return 0;
+        return QUAMO_OK;
     /* slow path: name the first offending value */
     for (int r = 0; r < QUAMO_GAIN_ROWS; r++) {
         for (int i = 0; i < 3; i++) {
             if (!s_in(g->kp[r][i], 0.0, QUAMO_FILTER_KP_MAX))
                 return quamo_fail(QUAMO_ERR_INVALID, "kp[%d][%d] = %g, expected 0..%g", r, i,
-                                  g->kp[r][i], QUAMO_FILTER_KP_MAX), -1;
+                                  g->kp[r][i], QUAMO_FILTER_KP_MAX);
             if (!s_in(g->kd[r][i], 0.0, QUAMO_FILTER_KD_MAX))
                 return quamo_fail(QUAMO_ERR_INVALID, "kd[%d][%d] = %g, expected 0..%g", r, i,
-                                  g->kd[r][i], QUAMO_FILTER_KD_MAX), -1;
+                                  g->kd[r][i], QUAMO_FILTER_KD_MAX);
             if (!s_in(g->ka[r][i], 0.0, QUAMO_FILTER_KA_MAX))
                 return quamo_fail(QUAMO_ERR_INVALID, "ka[%d][%d] = %g, expected 0..%g", r, i,
-                                  g->ka[r][i], QUAMO_FILTER_KA_MAX), -1;
+                                  g->ka[r][i], QUAMO_FILTER_KA_MAX);
             if (!s_in(g->bias[r][i], -QUAMO_FILTER_BIAS_MAX, QUAMO_FILTER_BIAS_MAX))
-                return quamo_fail(QUAMO_ERR_INVALID, "bias[%d][%d] = %g, expected -%g..%g", r,
-                                  i, g->bias[r][i], QUAMO_FILTER_BIAS_MAX,
-                                  QUAMO_FILTER_BIAS_MAX), -1;
+                return quamo_fail(QUAMO_ERR_INVALID, "bias[%d][%d] = %g, expected -%g..%g", r, i,
+                                  g->bias[r][i], QUAMO_FILTER_BIAS_MAX, QUAMO_FILTER_BIAS_MAX);
         }
     }
-    return 0;
+    return QUAMO_OK;
 }
 
 /* The least n >= n_min such that h = dt/n satisfies (h/margin)² K + 2 (h/margin) kd <= 4, the
@@ -351,32 +350,31 @@ static void s_start_at(quamo_filter_state *st, double refn[QUAMO_SMPL_JOINTS][4]
     st->mode = mode;
 }
 
-int quamo_filter_step(quamo_filter_state *state, const quamo_pose *ref, const quamo_gains *gains,
-                      double dt_s, const quamo_filter_config *cfg, quamo_pose *out)
+quamo_err quamo_filter_step(quamo_filter_state *state, const quamo_pose *ref,
+                            const quamo_gains *gains, double dt_s, const quamo_filter_config *cfg,
+                            quamo_pose *out)
 {
     if (!(dt_s > 0.0) || !(dt_s <= QUAMO_FILTER_MAX_DT_S)) {
-        quamo_fail(QUAMO_ERR_INVALID, "filter step: dt_s = %g, expected 0 < dt_s <= %g", dt_s,
-                   QUAMO_FILTER_MAX_DT_S);
-        return -1;
+        return quamo_fail(QUAMO_ERR_INVALID, "filter step: dt_s = %g, expected 0 < dt_s <= %g",
+                          dt_s, QUAMO_FILTER_MAX_DT_S);
     }
     double refn[QUAMO_SMPL_JOINTS][4];
     if (s_check_ref(ref, refn) < 0) {
-        quamo_fail(QUAMO_ERR_INVALID, "filter step: reference pose has a non-finite value or "
-                                      "a zero rotation");
-        return -1;
+        return quamo_fail(QUAMO_ERR_INVALID,
+                          "filter step: reference pose has a non-finite value or a zero rotation, "
+                          "expected finite values and non-zero quaternions");
     }
-    if (quamo_gains_check(gains) < 0) return -1;
+    if (quamo_gains_check(gains) != QUAMO_OK) return QUAMO_ERR_INVALID;
     int mode = cfg->integrator;
     if (mode != QUAMO_INTEGRATE_EXACT && mode != QUAMO_INTEGRATE_EULER &&
         mode != QUAMO_STATE_EULER_ANGLES) {
-        quamo_fail(QUAMO_ERR_INVALID, "filter step: integrator %d unknown", mode);
-        return -1;
+        return quamo_fail(QUAMO_ERR_INVALID, "filter step: integrator %d unknown", mode);
     }
 
     if (!state->initialized) {
         s_start_at(state, refn, ref->root, mode);
         if (out) quamo_filter_output(state, out);
-        return 0;
+        return QUAMO_OK;
     }
     if (mode != state->mode) {
         /* switching representation mid-track: carry the orientation, restart the rates */
@@ -409,5 +407,5 @@ int quamo_filter_step(quamo_filter_state *state, const quamo_pose *ref, const qu
     state->dt_prev_s = dt_s;
     if (state->ref_count < 2) state->ref_count++;
     if (out) quamo_filter_output(state, out);
-    return 0;
+    return QUAMO_OK;
 }

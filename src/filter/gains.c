@@ -83,7 +83,7 @@ void quamo_gain_groups_default(quamo_gain_groups *groups)
                              s_default_table[g][2], s_default_table[g][3]);
 }
 
-int quamo_gains_from_groups(const quamo_gain_groups *groups, quamo_gains *gains)
+quamo_err quamo_gains_from_groups(const quamo_gain_groups *groups, quamo_gains *gains)
 {
     for (int r = 0; r < QUAMO_GAIN_ROWS; r++) {
         int g = r < QUAMO_SMPL_JOINTS ? quamo_gain_group_of_joint[r] : QUAMO_GROUP_ROOT_TRANS;

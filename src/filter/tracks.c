@@ -175,9 +175,9 @@ const quamo_filter_state *quamo_tracks_state(const quamo_tracks *self, uint32_t 
     return NULL;
 }
 
-int quamo_tracks_info(const quamo_tracks *self, int index, quamo_track_info *info)
+quamo_err quamo_tracks_info(const quamo_tracks *self, int index, quamo_track_info *info)
 {
-    if (index < 0) return -1;
+    if (index < 0) return quamo_fail(QUAMO_ERR_INVALID, "track index %d: expected >= 0", index);
     for (int i = 0; i < self->cfg.capacity; i++) {
         const s_track *t = &self->tracks[i];
         if (!t->used || index--) continue;
@@ -190,9 +190,10 @@ int quamo_tracks_info(const quamo_tracks *self, int index, quamo_track_info *inf
         info->last_stamp_ns = t->last_stamp_ns;
         info->gains = t->gains;
         info->state = &t->state;
-        return 0;
+        return QUAMO_OK;
     }
-    return -1;
+    return quamo_fail(QUAMO_ERR_INVALID, "track index %d: expected below the active track count",
+                      index);
 }
 
 static int64_t s_log_clock_ns(int64_t now_ns)
