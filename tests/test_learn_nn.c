@@ -124,8 +124,10 @@ static void test_float_vs_double(void)
     CHECK(worst_out <= 2e-4, "float head pre-activations differ by %g", worst_out);
     CHECK(worst_g <= 2e-4, "float gains differ by %g", worst_g);
     CHECK(worst_batch <= 2e-4, "batched gains differ by %g", worst_batch);
-    CHECK(quamo_learn_gains_batch(r, 9, sp, rp, dt, gp) == -1, "batch larger than the runner");
-    CHECK(quamo_learn_gains(r, &st[0], &ref[0], 0.0, &g1[0]) == -1, "dt = 0 rejected");
+    CHECK(quamo_learn_gains_batch(r, 9, sp, rp, dt, gp) == QUAMO_ERR_INVALID,
+          "batch larger than the runner");
+    CHECK(quamo_learn_gains(r, &st[0], &ref[0], 0.0, &g1[0]) == QUAMO_ERR_INVALID,
+          "dt = 0 rejected");
     learn_mlp_cache_free(&c);
     free(cp);
     quamo_learn_runner_destroy(&r);
@@ -437,7 +439,13 @@ static void test_track(void)
     /* an untrained net starts at the initial head biases (kp ≈ 300 s⁻²): it still tracks */
     CHECK(worst_err < 0.2, "tracks a smooth motion within 0.2 rad: %g", worst_err);
     ref.rot[3][0] = NAN;
-    CHECK(quamo_learn_track_step(r, &t, &ref, 1.0 / 30, NULL, &out) == -1, "NaN reference");
+    CHECK(quamo_learn_track_step(r, &t, &ref, 1.0 / 30, NULL, &out) == QUAMO_ERR_INVALID,
+          "NaN reference");
+    CHECK(strstr(quamo_last_error(), "non-finite") != NULL, "message says why: %s",
+          quamo_last_error());
+    CHECK(quamo_learn_track_coast(&t, -1.0, &out) == QUAMO_ERR_INVALID, "negative coast");
+    quamo_learn_track_reset(&t);
+    CHECK(quamo_learn_track_coast(&t, 0.04, &out) == QUAMO_ERR_AGAIN, "no state to coast yet");
     quamo_learn_runner_destroy(&r);
     quamo_learn_model_destroy(&m);
 }

@@ -43,8 +43,8 @@ typedef struct quamo_learn_model quamo_learn_model;
 void quamo_learn_limits_default(quamo_learn_limits *lim);
 
 /* Returns a model with freshly initialized weights (deterministic for seed); ctrl_width and
- * init_width in [1, 4096]; lim = NULL takes the defaults. NULL on bad arguments or no memory.
- * Caller owns the result. */
+ * init_width in [1, 4096]; lim = NULL takes the defaults. NULL with quamo_last_error set on bad
+ * arguments or no memory. Caller owns the result. */
 quamo_learn_model *quamo_learn_model_new(int ctrl_width, int init_width,
                                          const quamo_learn_limits *lim, uint64_t seed);
 
@@ -70,26 +70,31 @@ void quamo_learn_model_destroy(quamo_learn_model **self_p);
 int quamo_learn_model_width(const quamo_learn_model *model);
 size_t quamo_learn_model_param_count(const quamo_learn_model *model);
 
-/* Scratch buffers for inference of up to max_tracks tracks at once. The runner borrows model
- * (which must outlive it). Caller owns the result. */
+/* Scratch buffers for inference of up to max_tracks (1..4096) tracks at once. The runner
+ * borrows model (which must outlive it). NULL with quamo_last_error set on bad arguments or no
+ * memory. Caller owns the result. */
 typedef struct quamo_learn_runner quamo_learn_runner;
 quamo_learn_runner *quamo_learn_runner_new(const quamo_learn_model *model, int max_tracks);
 void quamo_learn_runner_destroy(quamo_learn_runner **self_p);
 
 /* ControlNet: gains for the step that will advance st toward ref by dt_s. Allocation-free.
- * Returns 0, or -1 when dt_s is not finite and positive. */
-int quamo_learn_gains(quamo_learn_runner *runner, const quamo_filter_state *st,
-                      const quamo_pose *ref, double dt_s, quamo_gains *out);
+ * Returns QUAMO_OK, or QUAMO_ERR_INVALID (quamo_last_error set) when dt_s is not finite and
+ * positive. */
+quamo_err quamo_learn_gains(quamo_learn_runner *runner, const quamo_filter_state *st,
+                            const quamo_pose *ref, double dt_s, quamo_gains *out);
 
-/* The same for n <= max_tracks tracks at once (one sgemm per layer). Returns 0 or -1. */
-int quamo_learn_gains_batch(quamo_learn_runner *runner, int n,
-                            const quamo_filter_state *const st[], const quamo_pose *const ref[],
-                            const double dt_s[], quamo_gains *const out[]);
+/* The same for n <= max_tracks tracks at once (one sgemm per layer). Returns QUAMO_OK, or
+ * QUAMO_ERR_INVALID for n outside 1..max_tracks or a bad dt_s[i]. */
+quamo_err quamo_learn_gains_batch(quamo_learn_runner *runner, int n,
+                                  const quamo_filter_state *const st[],
+                                  const quamo_pose *const ref[], const double dt_s[],
+                                  quamo_gains *const out[]);
 
 /* InitNet: sets st to the state at ref1 (ref0 one dt_s earlier): q = exp(δ/2) ⊗ q̂₁, ω, root at
- * r̂₁ with velocity v, reference history (ref0, ref1). Returns 0 or -1 on bad dt_s. */
-int quamo_learn_init_state(quamo_learn_runner *runner, const quamo_pose *ref0,
-                           const quamo_pose *ref1, double dt_s, quamo_filter_state *st);
+ * r̂₁ with velocity v, reference history (ref0, ref1). Returns QUAMO_OK, or QUAMO_ERR_INVALID
+ * (st untouched) on a dt_s not finite and > 0. */
+quamo_err quamo_learn_init_state(quamo_learn_runner *runner, const quamo_pose *ref0,
+                                 const quamo_pose *ref1, double dt_s, quamo_filter_state *st);
 
 /* One learned-QuaMo track: frame 0 passes the reference through, frame 1 sets the state with
  * InitNet, later frames step the filter with ControlNet's gains. */
@@ -102,18 +107,20 @@ typedef struct {
 void quamo_learn_track_reset(quamo_learn_track *track);
 
 /* Advances track by dt_s toward ref and writes the filtered pose to out (may be NULL).
- * cfg = NULL takes quamo_filter_config_default. Returns 0 or -1 (track untouched) on bad
- * dt_s or a non-finite ref. Allocation-free. */
-int quamo_learn_track_step(quamo_learn_runner *runner, quamo_learn_track *track,
-                           const quamo_pose *ref, double dt_s, const quamo_filter_config *cfg,
-                           quamo_pose *out);
+ * cfg = NULL takes quamo_filter_config_default. Returns QUAMO_OK, or QUAMO_ERR_INVALID (track
+ * untouched, quamo_last_error saying which) on a dt_s not finite and > 0, a non-finite ref or
+ * a filter step that refused (quamo_filter_step). Allocation-free. */
+quamo_err quamo_learn_track_step(quamo_learn_runner *runner, quamo_learn_track *track,
+                                 const quamo_pose *ref, double dt_s, const quamo_filter_config *cfg,
+                                 quamo_pose *out);
 
 /* The pose to show h_s seconds after the track's last measurement when the next one is
  * missing: the constant-velocity coast of the filter state (each joint turning at its
  * angular velocity, the root moving at its velocity) over min(h_s, QUAMO_METHOD_COAST_S),
- * the same drop rule the fixed-gain methods use. The track is not changed. Returns 0, or -1
- * (out untouched) before the track has a filter state (its first two frames). */
-int quamo_learn_track_coast(const quamo_learn_track *track, double h_s, quamo_pose *out);
+ * the same drop rule the fixed-gain methods use. The track is not changed. Returns QUAMO_OK,
+ * QUAMO_ERR_AGAIN (out untouched) before the track has a filter state (its first two frames),
+ * or QUAMO_ERR_INVALID for h_s not >= 0. */
+quamo_err quamo_learn_track_coast(const quamo_learn_track *track, double h_s, quamo_pose *out);
 
 /* ------------------------------------------------------------------ training ----------- */
 

@@ -63,7 +63,10 @@ static quamo_learn_model *s_model_alloc(int ctrl_width, int init_width,
         return NULL;
     }
     quamo_learn_model *m = calloc(1, sizeof *m);
-    if (!m) return NULL;
+    if (!m) {
+        quamo_fail(QUAMO_ERR_NOMEM, "learn: no memory for the model");
+        return NULL;
+    }
     learn_mlp_shape_init(&m->ctrl, LEARN_CTRL_IN, ctrl_width, LEARN_CTRL_OUT);
     learn_mlp_shape_init(&m->init, LEARN_INIT_IN, init_width, LEARN_INIT_OUT);
     if (lim)
@@ -108,6 +111,7 @@ quamo_learn_model *quamo_learn_model_new(int ctrl_width, int init_width,
     double *p = malloc(n * sizeof *p);
     if (!p) {
         quamo_learn_model_destroy(&m);
+        quamo_fail(QUAMO_ERR_NOMEM, "learn: no memory to initialize %zu weights", n);
         return NULL;
     }
     learn_mlp_init_params(&m->ctrl, p, &rng);
@@ -384,7 +388,10 @@ quamo_learn_runner *quamo_learn_runner_new(const quamo_learn_model *m, int max_t
         return NULL;
     }
     quamo_learn_runner *r = calloc(1, sizeof *r);
-    if (!r) return NULL;
+    if (!r) {
+        quamo_fail(QUAMO_ERR_NOMEM, "learn: no memory for a runner of %d tracks", max_tracks);
+        return NULL;
+    }
     size_t n = (size_t)max_tracks;
     size_t w = (size_t)(m->ctrl.width > m->init.width ? m->ctrl.width : m->init.width);
     r->m = m;
@@ -392,7 +399,10 @@ quamo_learn_runner *quamo_learn_runner_new(const quamo_learn_model *m, int max_t
     r->x = calloc(n * LEARN_CTRL_IN, sizeof(float));
     r->scratch = calloc(2 * n * w, sizeof(float));
     r->out = calloc(n * LEARN_CTRL_OUT, sizeof(float));
-    if (!r->x || !r->scratch || !r->out) quamo_learn_runner_destroy(&r);
+    if (!r->x || !r->scratch || !r->out) {
+        quamo_learn_runner_destroy(&r);
+        quamo_fail(QUAMO_ERR_NOMEM, "learn: no memory for a runner of %d tracks", max_tracks);
+    }
     return r;
 }
 
@@ -442,43 +452,53 @@ static void s_features_float(const quamo_filter_state *st, const quamo_pose *ref
     for (int k = 0; k < LEARN_CTRL_IN; k++) x[k] = (float)f[k];
 }
 
-int quamo_learn_gains(quamo_learn_runner *r, const quamo_filter_state *st, const quamo_pose *ref,
-                      double dt_s, quamo_gains *out)
+static quamo_err s_bad_dt(const char *what, double dt_s)
 {
-    if (!(isfinite(dt_s) && dt_s > 0.0)) return -1;
+    return quamo_fail(QUAMO_ERR_INVALID, "%s: dt_s = %g, expected finite and > 0", what, dt_s);
+}
+
+quamo_err quamo_learn_gains(quamo_learn_runner *r, const quamo_filter_state *st,
+                            const quamo_pose *ref, double dt_s, quamo_gains *out)
+{
+    if (!(isfinite(dt_s) && dt_s > 0.0)) return s_bad_dt("learned gains", dt_s);
     s_features_float(st, ref, dt_s, r->x);
     learn_mlp_forward_f1(&r->m->ctrl, r->m->ctrl_w, r->x, r->scratch, r->out);
     s_heads_from_float(&r->m->lim, r->out, dt_s, out);
-    return 0;
+    return QUAMO_OK;
 }
 
-int quamo_learn_gains_batch(quamo_learn_runner *r, int n, const quamo_filter_state *const st[],
-                            const quamo_pose *const ref[], const double dt_s[],
-                            quamo_gains *const out[])
+quamo_err quamo_learn_gains_batch(quamo_learn_runner *r, int n,
+                                  const quamo_filter_state *const st[],
+                                  const quamo_pose *const ref[], const double dt_s[],
+                                  quamo_gains *const out[])
 {
-    if (n < 1 || n > r->max) return -1;
+    if (n < 1 || n > r->max)
+        return quamo_fail(QUAMO_ERR_INVALID,
+                          "learned gains: batch of %d, expected 1..%d (the "
+                          "runner's max_tracks)",
+                          n, r->max);
     for (int i = 0; i < n; i++)
-        if (!(isfinite(dt_s[i]) && dt_s[i] > 0.0)) return -1;
+        if (!(isfinite(dt_s[i]) && dt_s[i] > 0.0)) return s_bad_dt("learned gains", dt_s[i]);
     if (n == 1) return quamo_learn_gains(r, st[0], ref[0], dt_s[0], out[0]);
     for (int i = 0; i < n; i++)
         s_features_float(st[i], ref[i], dt_s[i], r->x + (size_t)i * LEARN_CTRL_IN);
     learn_mlp_forward_fn(&r->m->ctrl, r->m->ctrl_w, n, r->x, r->scratch, r->out);
     for (int i = 0; i < n; i++)
         s_heads_from_float(&r->m->lim, r->out + (size_t)i * LEARN_CTRL_OUT, dt_s[i], out[i]);
-    return 0;
+    return QUAMO_OK;
 }
 
-int quamo_learn_init_state(quamo_learn_runner *r, const quamo_pose *ref0, const quamo_pose *ref1,
-                           double dt_s, quamo_filter_state *st)
+quamo_err quamo_learn_init_state(quamo_learn_runner *r, const quamo_pose *ref0,
+                                 const quamo_pose *ref1, double dt_s, quamo_filter_state *st)
 {
-    if (!(isfinite(dt_s) && dt_s > 0.0)) return -1;
+    if (!(isfinite(dt_s) && dt_s > 0.0)) return s_bad_dt("InitNet", dt_s);
     double f[LEARN_INIT_IN], out[LEARN_INIT_OUT];
     learn_init_features(ref0, ref1, dt_s, f);
     for (int k = 0; k < LEARN_INIT_IN; k++) r->x[k] = (float)f[k];
     learn_mlp_forward_f1(&r->m->init, r->m->init_w, r->x, r->scratch, r->out);
     for (int k = 0; k < LEARN_INIT_OUT; k++) out[k] = (double)r->out[k];
     learn_init_heads(&r->m->lim, out, ref0, ref1, dt_s, st);
-    return 0;
+    return QUAMO_OK;
 }
 
 const quamo_gains *quamo_learn_tracks_gains(void *user, uint32_t track_id,
@@ -487,7 +507,7 @@ const quamo_gains *quamo_learn_tracks_gains(void *user, uint32_t track_id,
                                             quamo_gains *scratch)
 {
     (void)track_id;
-    if (!user || quamo_learn_gains(user, state, ref, dt_s, scratch) != 0) return NULL;
+    if (!user || quamo_learn_gains(user, state, ref, dt_s, scratch) != QUAMO_OK) return NULL;
     return scratch;
 }
 
@@ -514,38 +534,45 @@ static void s_state_output(const quamo_filter_state *st, quamo_pose *out)
     memcpy(out->rot, st->q, sizeof out->rot);
 }
 
-int quamo_learn_track_step(quamo_learn_runner *r, quamo_learn_track *t, const quamo_pose *ref,
-                           double dt_s, const quamo_filter_config *cfg, quamo_pose *out)
+quamo_err quamo_learn_track_step(quamo_learn_runner *r, quamo_learn_track *t, const quamo_pose *ref,
+                                 double dt_s, const quamo_filter_config *cfg, quamo_pose *out)
 {
     quamo_filter_config def;
     if (!cfg) {
         quamo_filter_config_default(&def);
         cfg = &def;
     }
-    if (!s_pose_finite(ref)) return -1;
+    if (!s_pose_finite(ref))
+        return quamo_fail(QUAMO_ERR_INVALID, "learned track: reference pose has a non-finite "
+                                             "value, expected finite root and rotations");
     if (t->frames == 0) {
         t->ref0 = *ref;
         t->frames = 1;
         if (out) *out = *ref;
-        return 0;
+        return QUAMO_OK;
     }
-    if (!(isfinite(dt_s) && dt_s > 0.0)) return -1;
+    if (!(isfinite(dt_s) && dt_s > 0.0)) return s_bad_dt("learned track", dt_s);
     if (t->frames == 1) {
         quamo_learn_init_state(r, &t->ref0, ref, dt_s, &t->st);
         t->frames = 2;
     } else {
         quamo_gains g;
         quamo_learn_gains(r, &t->st, ref, dt_s, &g);
-        if (quamo_filter_step(&t->st, ref, &g, dt_s, cfg, NULL) != 0) return -1;
+        quamo_err err = quamo_filter_step(&t->st, ref, &g, dt_s, cfg, NULL);
+        if (err != QUAMO_OK) return err;
         if (t->frames < 1000000) t->frames++;
     }
     if (out) s_state_output(&t->st, out);
-    return 0;
+    return QUAMO_OK;
 }
 
-int quamo_learn_track_coast(const quamo_learn_track *t, double h_s, quamo_pose *out)
+quamo_err quamo_learn_track_coast(const quamo_learn_track *t, double h_s, quamo_pose *out)
 {
-    if (t->frames < 2 || !(h_s >= 0.0)) return -1;
+    if (t->frames < 2)
+        return quamo_fail(QUAMO_ERR_AGAIN, "learned track: no filter state to coast before "
+                                           "its second frame");
+    if (!(h_s >= 0.0))
+        return quamo_fail(QUAMO_ERR_INVALID, "learned track: coast h_s = %g, expected >= 0", h_s);
     quamo_filter_coast(&t->st, h_s < QUAMO_METHOD_COAST_S ? h_s : QUAMO_METHOD_COAST_S, out);
-    return 0;
+    return QUAMO_OK;
 }
