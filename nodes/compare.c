@@ -49,6 +49,13 @@ typedef struct {
     int check_offline;
 } s_options;
 
+/* The offline filter's rate-limited event lines (quamo/tracks.h). */
+static void s_log_stderr(void *user, const char *line)
+{
+    (void)user;
+    fprintf(stderr, "%s\n", line);
+}
+
 static const char *const s_value_options[] = {
     "--diagnostics", "--duration", "--filtered", "--gains", "--gap-timeout", "--json",
     "--period", "--raw", "--sub", "--truth", NULL};
@@ -492,6 +499,7 @@ int main(int argc, char **argv)
         quamo_tracks_config cfg;
         quamo_tracks_config_default(&cfg);
         cfg.gap_timeout_s = c->opt.gap_timeout;
+        cfg.log = s_log_stderr;
         cfg.log_prefix = "quamo-compare (offline filter)";
         int learned = !strcmp(c->opt.gains, "learned");
         if (quamo_pipeline_gains(learned ? "fixed" : c->opt.gains, &c->gains) != 0) {

@@ -36,7 +36,8 @@
  * A (re)initialized track outputs the frame's own pose (the filter's start), dt_s = 0.
  *
  * Logging: the first occurrence of each event kind that is a drop, reject, repair or restart
- * is logged, then at most once per log_interval_s with the count since the last line.
+ * is logged, then at most once per log_interval_s with the count since the last line. The
+ * lines go to cfg.log (the library prints nothing itself); without one only the counters count.
  */
 #ifndef QUAMO_TRACKS_H
 #define QUAMO_TRACKS_H
@@ -133,7 +134,7 @@ typedef struct {
     double renorm_tol;       /* renormalize when | |q| − 1 | < this; default 1e-3 */
     double log_interval_s;   /* at most one log line per event kind per this; default 10 */
     quamo_filter_config filter; /* passed to quamo_filter_step; default quamo_filter_config_default */
-    quamo_tracks_log_fn log; /* NULL = stderr, prefixed "quamo-tracks: " */
+    quamo_tracks_log_fn log; /* NULL = no lines (the counters still count) */
     void *log_user;
     const char *log_prefix;  /* e.g. "quamo-filter"; NULL = "quamo-tracks" */
 } quamo_tracks_config;

@@ -208,6 +208,7 @@ static void s_emit(const quamo_tracks *self, const char *fmt, ...)
     __attribute__((format(printf, 2, 3)));
 static void s_emit(const quamo_tracks *self, const char *fmt, ...)
 {
+    if (!self->cfg.log) return;
     char line[384];
     int n = snprintf(line, sizeof line, "%s: ",
                      self->cfg.log_prefix ? self->cfg.log_prefix : "quamo-tracks");
@@ -216,10 +217,7 @@ static void s_emit(const quamo_tracks *self, const char *fmt, ...)
     va_start(ap, fmt);
     vsnprintf(line + n, sizeof line - (size_t)n, fmt, ap);
     va_end(ap);
-    if (self->cfg.log)
-        self->cfg.log(self->cfg.log_user, line);
-    else
-        fprintf(stderr, "%s\n", line);
+    self->cfg.log(self->cfg.log_user, line);
 }
 
 /* Counts ev and logs it when due: the first time, then at most once per log_interval_s. */
