@@ -24,23 +24,23 @@ static void s_children(kids out[J])
     }
 }
 
-static void v_sub(const double a[3], const double b[3], double d[3])
+static void s_v_sub(const double a[3], const double b[3], double d[3])
 {
     for (int k = 0; k < 3; k++) d[k] = a[k] - b[k];
 }
-static void v_add(const double a[3], const double b[3], double d[3])
+static void s_v_add(const double a[3], const double b[3], double d[3])
 {
     for (int k = 0; k < 3; k++) d[k] = a[k] + b[k];
 }
-static double v_dot(const double a[3], const double b[3])
+static double s_v_dot(const double a[3], const double b[3])
 {
     return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
 }
-static double v_norm(const double a[3])
+static double s_v_norm(const double a[3])
 {
-    return sqrt(v_dot(a, a));
+    return sqrt(s_v_dot(a, a));
 }
-static void v_cross(const double a[3], const double b[3], double d[3])
+static void s_v_cross(const double a[3], const double b[3], double d[3])
 {
     double t[3] = {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2],
                    a[0] * b[1] - a[1] * b[0]};
@@ -51,16 +51,16 @@ static void v_cross(const double a[3], const double b[3], double d[3])
  * Returns -1 when they are (nearly) parallel or zero. */
 static int s_frame(const double a[3], const double b[3], double m[9])
 {
-    double na = v_norm(a);
+    double na = s_v_norm(a);
     if (!(na > 1e-12)) return -1;
     double e1[3] = {a[0] / na, a[1] / na, a[2] / na};
-    double p = v_dot(b, e1);
+    double p = s_v_dot(b, e1);
     double e2[3] = {b[0] - p * e1[0], b[1] - p * e1[1], b[2] - p * e1[2]};
-    double n2 = v_norm(e2), nb = v_norm(b);
+    double n2 = s_v_norm(e2), nb = s_v_norm(b);
     if (!(n2 > 1e-6 * (nb > 1e-12 ? nb : 1.0)) || !(nb > 1e-12)) return -1;
     for (int k = 0; k < 3; k++) e2[k] /= n2;
     double e3[3];
-    v_cross(e1, e2, e3);
+    s_v_cross(e1, e2, e3);
     for (int r = 0; r < 3; r++) {
         m[r * 3 + 0] = e1[r];
         m[r * 3 + 1] = e2[r];
@@ -125,7 +125,7 @@ static int s_targets(const double (*off)[3], const quamo_align_target *tg, const
         int c = ks[j].c[i];
         if (tg->known[c]) {
             memcpy(out[n].r, off[c], sizeof out[n].r);
-            v_sub(tg->pos[c], start, out[n].t);
+            s_v_sub(tg->pos[c], start, out[n].t);
             out[n].side = s_side(c);
             n++;
             continue;
@@ -133,8 +133,8 @@ static int s_targets(const double (*off)[3], const quamo_align_target *tg, const
         for (int g = 0; g < ks[c].n; g++) {
             int gc = ks[c].c[g];
             if (!tg->known[gc]) continue;
-            v_add(off[c], off[gc], out[n].r);
-            v_sub(tg->pos[gc], start, out[n].t);
+            s_v_add(off[c], off[gc], out[n].r);
+            s_v_sub(tg->pos[gc], start, out[n].t);
             out[n].side = s_side(c) ? s_side(c) : s_side(gc);
             n++;
         }
@@ -179,13 +179,13 @@ static int s_hinge_base(const double gp[4], const double axis[3], const double r
     double inv[4], d[3];
     quamo_quat_conj(gp, inv);
     quamo_quat_rotate(inv, t, d);
-    double ra = v_dot(r, axis), da = v_dot(d, axis);
+    double ra = s_v_dot(r, axis), da = s_v_dot(d, axis);
     double rp[3] = {r[0] - ra * axis[0], r[1] - ra * axis[1], r[2] - ra * axis[2]};
     double dp[3] = {d[0] - da * axis[0], d[1] - da * axis[1], d[2] - da * axis[2]};
-    if (v_norm(rp) < 1e-9 || v_norm(dp) < 1e-9 * (v_norm(d) + 1e-300)) return -1;
+    if (s_v_norm(rp) < 1e-9 || s_v_norm(dp) < 1e-9 * (s_v_norm(d) + 1e-300)) return -1;
     double x[3];
-    v_cross(rp, dp, x);
-    double theta = atan2(v_dot(x, axis), v_dot(rp, dp)), q[4];
+    s_v_cross(rp, dp, x);
+    double theta = atan2(s_v_dot(x, axis), s_v_dot(rp, dp)), q[4];
     quamo_quat_from_axis_angle(axis, theta, q);
     quamo_quat_mul(gp, q, out);
     return 0;
@@ -199,7 +199,7 @@ static int s_hinge_twist(const double gs[4], const double t1[3], const double t2
                          const double axis[3], const double rest2[3], double out[4])
 {
     double u[3], ts[3], b[3], r2[3];
-    double nu = v_norm(t1), nt = v_norm(t2), nr = v_norm(rest2);
+    double nu = s_v_norm(t1), nt = s_v_norm(t2), nr = s_v_norm(rest2);
     if (nu < 1e-12 || nt < 1e-12 || nr < 1e-12) return -1;
     for (int k = 0; k < 3; k++) {
         u[k] = t1[k] / nu;
@@ -207,11 +207,11 @@ static int s_hinge_twist(const double gs[4], const double t1[3], const double t2
         r2[k] = rest2[k] / nr;
     }
     quamo_quat_rotate(gs, axis, b);
-    double bu = v_dot(b, u);
+    double bu = s_v_dot(b, u);
     double bp[3] = {b[0] - bu * u[0], b[1] - bu * u[1], b[2] - bu * u[2]}, ub[3];
-    v_cross(u, bp, ub);
-    double C = bu * v_dot(ts, u), A = v_dot(ts, bp), B = v_dot(ts, ub);
-    double k = v_dot(r2, axis), R = sqrt(A * A + B * B);
+    s_v_cross(u, bp, ub);
+    double C = bu * s_v_dot(ts, u), A = s_v_dot(ts, bp), B = s_v_dot(ts, ub);
+    double k = s_v_dot(r2, axis), R = sqrt(A * A + B * B);
     if (R < 1e-9) return -1;
     double c = (k - C) / R;
     if (c > 1) c = 1;
@@ -226,8 +226,8 @@ static int s_hinge_twist(const double gs[4], const double t1[3], const double t2
         quamo_quat_conj(g, inv);
         quamo_quat_rotate(inv, ts, d);
         /* signed bend about the axis from the rest direction to d */
-        v_cross(r2, d, x);
-        double bend = v_dot(x, axis);
+        s_v_cross(r2, d, x);
+        double bend = s_v_dot(x, axis);
         if (bend > best) {
             best = bend;
             quamo_quat_copy(g, out);
@@ -261,8 +261,8 @@ quamo_err quamo_align_solve(const quamo_body *body, const quamo_align_target *tg
     {
         const double *pl = tg->pos[QUAMO_LEFT_HIP], *pr = tg->pos[QUAMO_RIGHT_HIP];
         double ta[3], ra[3], mid_t[3], mid_r[3], tb[3] = {0, 1, 0}, rb[3] = {0, 1, 0};
-        v_sub(pl, pr, ta);
-        v_sub(off[QUAMO_LEFT_HIP], off[QUAMO_RIGHT_HIP], ra);
+        s_v_sub(pl, pr, ta);
+        s_v_sub(off[QUAMO_LEFT_HIP], off[QUAMO_RIGHT_HIP], ra);
         for (int k = 0; k < 3; k++) {
             mid_t[k] = 0.5 * (pl[k] + pr[k]);
             mid_r[k] = 0.5 * (off[QUAMO_LEFT_HIP][k] + off[QUAMO_RIGHT_HIP][k]);
@@ -271,11 +271,11 @@ quamo_err quamo_align_solve(const quamo_body *body, const quamo_align_target *tg
         if (tg->known[QUAMO_SPINE1]) up = QUAMO_SPINE1;
         else if (tg->known[QUAMO_SPINE2]) up = QUAMO_SPINE2;
         if (up >= 0) {
-            v_sub(tg->pos[up], mid_t, tb);
+            s_v_sub(tg->pos[up], mid_t, tb);
             double r[3];
             memcpy(r, off[QUAMO_SPINE1], sizeof r);
-            if (up == QUAMO_SPINE2) v_add(r, off[QUAMO_SPINE2], r);
-            v_sub(r, mid_r, rb);
+            if (up == QUAMO_SPINE2) s_v_add(r, off[QUAMO_SPINE2], r);
+            s_v_sub(r, mid_r, rb);
         }
         if (s_two_directions(ra, rb, ta, tb, g[0]) != 0) {
             if (tg->has_hint[0]) s_swing(tg->hint[0], ra, ta, g[0]);
@@ -288,7 +288,7 @@ quamo_err quamo_align_solve(const quamo_body *body, const quamo_align_target *tg
         else {
             double m[3];
             quamo_quat_rotate(g[0], mid_r, m);
-            v_sub(mid_t, m, x[0]);
+            s_v_sub(mid_t, m, x[0]);
         }
     }
 
@@ -308,13 +308,13 @@ quamo_err quamo_align_solve(const quamo_body *body, const quamo_align_target *tg
         if (l >= 0 && base >= 0 && tg->known[QUAMO_NECK]) {
             /* rest vectors in the chest frame: left - right, and base -> neck */
             double rl[3] = {0, 0, 0}, rrt[3] = {0, 0, 0}, rr[3], ra[3] = {0, 0, 0};
-            for (int a = l; a != QUAMO_SPINE3; a = quamo_smpl_parents[a]) v_add(rl, off[a], rl);
-            for (int a = r; a != QUAMO_SPINE3; a = quamo_smpl_parents[a]) v_add(rrt, off[a], rrt);
-            v_sub(rl, rrt, rr);
-            for (int a = QUAMO_NECK; a != base; a = quamo_smpl_parents[a]) v_add(ra, off[a], ra);
+            for (int a = l; a != QUAMO_SPINE3; a = quamo_smpl_parents[a]) s_v_add(rl, off[a], rl);
+            for (int a = r; a != QUAMO_SPINE3; a = quamo_smpl_parents[a]) s_v_add(rrt, off[a], rrt);
+            s_v_sub(rl, rrt, rr);
+            for (int a = QUAMO_NECK; a != base; a = quamo_smpl_parents[a]) s_v_add(ra, off[a], ra);
             double tl[3], tax[3];
-            v_sub(tg->pos[l], tg->pos[r], tl);
-            v_sub(tg->pos[QUAMO_NECK], tg->pos[base], tax);
+            s_v_sub(tg->pos[l], tg->pos[r], tl);
+            s_v_sub(tg->pos[QUAMO_NECK], tg->pos[base], tax);
             have_chest = s_two_directions(ra, rr, tax, tl, chest) == 0;
         }
     }
@@ -323,7 +323,7 @@ quamo_err quamo_align_solve(const quamo_body *body, const quamo_align_target *tg
         int p = quamo_smpl_parents[j];
         double d[3];
         quamo_quat_rotate(g[p], off[j], d);
-        v_add(x[p], d, x[j]);
+        s_v_add(x[p], d, x[j]);
         const double *start = tg->known[j] ? tg->pos[j] : x[j];
         bone_target bt[9];
         int n = s_targets(off, tg, ks, j, start, bt);
@@ -347,8 +347,8 @@ quamo_err quamo_align_solve(const quamo_body *body, const quamo_align_target *tg
             int ok = -1;
             if (l >= 0 && r >= 0) {
                 double rl[3], tl[3];
-                v_sub(bt[l].r, bt[r].r, rl);
-                v_sub(bt[l].t, bt[r].t, tl);
+                s_v_sub(bt[l].r, bt[r].r, rl);
+                s_v_sub(bt[l].t, bt[r].t, tl);
                 if (c >= 0) ok = s_two_directions(bt[c].r, rl, bt[c].t, tl, g[j]);
                 else ok = s_two_directions(rl, bt[l].r, tl, bt[l].t, g[j]);
             } else {
@@ -367,11 +367,11 @@ quamo_err quamo_align_solve(const quamo_body *body, const quamo_align_target *tg
                 tg->known[end] && tg->known[j]) {
                 /* twist from the bend plane, faded in as the limb bends (straight = ambiguous) */
                 double u[3], v[3], nrm[3];
-                v_sub(tg->pos[mid], tg->pos[j], u);
-                v_sub(tg->pos[end], tg->pos[mid], v);
-                v_cross(u, v, nrm);
-                double nu = v_norm(u), nv = v_norm(v);
-                double s = nu > 0 && nv > 0 ? v_norm(nrm) / (nu * nv) : 0.0;
+                s_v_sub(tg->pos[mid], tg->pos[j], u);
+                s_v_sub(tg->pos[end], tg->pos[mid], v);
+                s_v_cross(u, v, nrm);
+                double nu = s_v_norm(u), nv = s_v_norm(v);
+                double s = nu > 0 && nv > 0 ? s_v_norm(nrm) / (nu * nv) : 0.0;
                 double w = (s - 0.15) / 0.2;
                 if (w > 1) w = 1;
                 double gb[4];
@@ -411,13 +411,13 @@ void quamo_align_residual(const quamo_body *body, const quamo_align_target *tg,
         while (a >= 0 && !tg->known[a]) a = quamo_smpl_parents[a];
         if (a < 0) continue;
         double t[3], f[3];
-        v_sub(tg->pos[j], tg->pos[a], t);
-        v_sub(x[j], x[a], f);
-        double nt = v_norm(t), nf = v_norm(f);
+        s_v_sub(tg->pos[j], tg->pos[a], t);
+        s_v_sub(x[j], x[a], f);
+        double nt = s_v_norm(t), nf = s_v_norm(f);
         if (nt < 1e-6 || nf < 1e-9) continue;
         double cr[3];
-        v_cross(t, f, cr);
-        double ang = atan2(v_norm(cr), v_dot(t, f)) * RAD2DEG; /* accurate near 0 */
+        s_v_cross(t, f, cr);
+        double ang = atan2(s_v_norm(cr), s_v_dot(t, f)) * RAD2DEG; /* accurate near 0 */
         sum += ang;
         stats->bone_deg[j] = ang;
         if (ang > mx) mx = ang;
@@ -436,10 +436,10 @@ void quamo_align_bone_scales(const quamo_align_target *tg, double scale[J])
         int p = quamo_smpl_parents[j];
         if (!tg->known[j] || !tg->known[p]) continue;
         double d[3];
-        v_sub(tg->pos[j], tg->pos[p], d);
-        double ref = v_norm(quamo_smpl_offsets_m[j]);
+        s_v_sub(tg->pos[j], tg->pos[p], d);
+        double ref = s_v_norm(quamo_smpl_offsets_m[j]);
         if (ref < 1e-9) continue;
-        double s = v_norm(d) / ref;
+        double s = s_v_norm(d) / ref;
         if (s < 0.5) s = 0.5;
         if (s > 2.0) s = 2.0;
         scale[j] = s;
