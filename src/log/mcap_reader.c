@@ -176,7 +176,7 @@ typedef struct {
     const char *field; /* the field that did not fit */
 } cursor;
 
-static int c_need(cursor *c, size_t k, const char *field)
+static int s_c_need(cursor *c, size_t k, const char *field)
 {
     if (c->field) return 0;
     if (c->n < k) {
@@ -185,45 +185,45 @@ static int c_need(cursor *c, size_t k, const char *field)
     }
     return 1;
 }
-static uint16_t c_u16(cursor *c, const char *f)
+static uint16_t s_c_u16(cursor *c, const char *f)
 {
-    if (!c_need(c, 2, f)) return 0;
+    if (!s_c_need(c, 2, f)) return 0;
     uint16_t v = mcap_get_u16(c->p);
     c->p += 2;
     c->n -= 2;
     return v;
 }
-static uint32_t c_u32(cursor *c, const char *f)
+static uint32_t s_c_u32(cursor *c, const char *f)
 {
-    if (!c_need(c, 4, f)) return 0;
+    if (!s_c_need(c, 4, f)) return 0;
     uint32_t v = mcap_get_u32(c->p);
     c->p += 4;
     c->n -= 4;
     return v;
 }
-static uint64_t c_u64(cursor *c, const char *f)
+static uint64_t s_c_u64(cursor *c, const char *f)
 {
-    if (!c_need(c, 8, f)) return 0;
+    if (!s_c_need(c, 8, f)) return 0;
     uint64_t v = mcap_get_u64(c->p);
     c->p += 8;
     c->n -= 8;
     return v;
 }
 /* A u32-length-prefixed byte run (strings, schema data, maps); *len gets its length. */
-static const uint8_t *c_bytes32(cursor *c, size_t *len, const char *f)
+static const uint8_t *s_c_bytes32(cursor *c, size_t *len, const char *f)
 {
-    uint32_t k = c_u32(c, f);
-    if (!c_need(c, k, f)) return NULL;
+    uint32_t k = s_c_u32(c, f);
+    if (!s_c_need(c, k, f)) return NULL;
     const uint8_t *p = c->p;
     c->p += k;
     c->n -= k;
     *len = k;
     return p;
 }
-static char *c_strdup(cursor *c, const char *f)
+static char *s_c_strdup(cursor *c, const char *f)
 {
     size_t len = 0;
-    const uint8_t *p = c_bytes32(c, &len, f);
+    const uint8_t *p = s_c_bytes32(c, &len, f);
     if (!p) return NULL;
     char *s = malloc(len + 1);
     if (!s) return NULL;
@@ -266,11 +266,11 @@ static int s_topic_wanted(const quamo_mcap_reader *r, const char *topic)
 static quamo_err s_add_schema(quamo_mcap_reader *r, uint64_t offset, const uint8_t *p, size_t n)
 {
     cursor c = {p, n, NULL};
-    uint16_t id = c_u16(&c, "id");
+    uint16_t id = s_c_u16(&c, "id");
     size_t name_len = 0, enc_len = 0, data_len = 0;
-    const uint8_t *name = c_bytes32(&c, &name_len, "name");
-    const uint8_t *enc = c_bytes32(&c, &enc_len, "encoding");
-    const uint8_t *data = c_bytes32(&c, &data_len, "data");
+    const uint8_t *name = s_c_bytes32(&c, &name_len, "name");
+    const uint8_t *enc = s_c_bytes32(&c, &enc_len, "encoding");
+    const uint8_t *data = s_c_bytes32(&c, &data_len, "data");
     if (c.field) return s_field_error(r, offset, MCAP_OP_SCHEMA, &c);
     if (id == 0)
         return quamo_fail(QUAMO_ERR_PARSE, "%s: offset %" PRIu64 ": Schema record: id 0 is "
@@ -325,12 +325,12 @@ static rchannel *s_channel(const quamo_mcap_reader *r, uint16_t id)
 static quamo_err s_add_channel(quamo_mcap_reader *r, uint64_t offset, const uint8_t *p, size_t n)
 {
     cursor c = {p, n, NULL};
-    uint16_t id = c_u16(&c, "id");
-    uint16_t schema_id = c_u16(&c, "schema_id");
+    uint16_t id = s_c_u16(&c, "id");
+    uint16_t schema_id = s_c_u16(&c, "schema_id");
     size_t topic_len = 0, enc_len = 0, meta_len = 0;
-    const uint8_t *topic = c_bytes32(&c, &topic_len, "topic");
-    const uint8_t *enc = c_bytes32(&c, &enc_len, "message_encoding");
-    (void)c_bytes32(&c, &meta_len, "metadata");
+    const uint8_t *topic = s_c_bytes32(&c, &topic_len, "topic");
+    const uint8_t *enc = s_c_bytes32(&c, &enc_len, "message_encoding");
+    (void)s_c_bytes32(&c, &meta_len, "metadata");
     if (c.field) return s_field_error(r, offset, MCAP_OP_CHANNEL, &c);
     if (s_channel(r, id)) return QUAMO_OK;
     rchannel *ch = malloc(sizeof *ch + topic_len + 1 + enc_len + 1);
@@ -449,22 +449,22 @@ static quamo_err s_chunk_header(quamo_mcap_reader *r, uint64_t offset, uint64_t 
     memset(s, 0, sizeof *s);
     s->offset = offset;
     s->length = MCAP_RECORD_HEADER_SIZE + length;
-    s->start_time = c_u64(&c, "message_start_time");
-    s->end_time = c_u64(&c, "message_end_time");
-    s->uncompressed_size = c_u64(&c, "uncompressed_size");
-    *crc = c_u32(&c, "uncompressed_crc");
-    uint32_t clen = c_u32(&c, "compression");
+    s->start_time = s_c_u64(&c, "message_start_time");
+    s->end_time = s_c_u64(&c, "message_end_time");
+    s->uncompressed_size = s_c_u64(&c, "uncompressed_size");
+    *crc = s_c_u32(&c, "uncompressed_crc");
+    uint32_t clen = s_c_u32(&c, "compression");
     if (!c.field && clen > MAX_COMPRESSION_NAME)
         return quamo_fail(QUAMO_ERR_PARSE, "%s: offset %" PRIu64 ": Chunk record: compression "
                           "name of %u bytes (at most %d expected)", r->name, offset, clen,
                           MAX_COMPRESSION_NAME);
-    if (c_need(&c, clen, "compression")) {
+    if (s_c_need(&c, clen, "compression")) {
         memcpy(s->compression_name, c.p, clen);
         s->compression_name[clen] = '\0';
         c.p += clen;
         c.n -= clen;
     }
-    s->compressed_size = c_u64(&c, "records length");
+    s->compressed_size = s_c_u64(&c, "records length");
     if (c.field) return s_field_error(r, offset, MCAP_OP_CHUNK, &c);
     uint64_t fixed = MCAP_CHUNK_FIXED_SIZE + 4 + (uint64_t)clen + 8;
     if (s->compressed_size != length - fixed)
@@ -697,8 +697,8 @@ static quamo_err s_read_header(quamo_mcap_reader *r)
     err = s_record_content(r, MCAP_MAGIC_SIZE, opcode, length);
     if (err != QUAMO_OK) return err;
     cursor c = {r->tmp, (size_t)length, NULL};
-    r->profile = c_strdup(&c, "profile");
-    r->library = c_strdup(&c, "library");
+    r->profile = s_c_strdup(&c, "profile");
+    r->library = s_c_strdup(&c, "library");
     if (c.field) return s_field_error(r, MCAP_MAGIC_SIZE, MCAP_OP_HEADER, &c);
     if (!r->profile || !r->library) return quamo_fail(QUAMO_ERR_NOMEM, "%s: out of memory", r->name);
     r->header_end = MCAP_MAGIC_SIZE + MCAP_RECORD_HEADER_SIZE + length;
@@ -766,16 +766,16 @@ static quamo_err s_read_summary(quamo_mcap_reader *r)
         } else if (opcode == MCAP_OP_CHANNEL) {
             err = s_add_channel(r, at, p, (size_t)length);
         } else if (opcode == MCAP_OP_STATISTICS) {
-            r->message_count = c_u64(&c, "message_count");
-            (void)c_u16(&c, "schema_count");
-            (void)c_u32(&c, "channel_count");
-            (void)c_u32(&c, "attachment_count");
-            (void)c_u32(&c, "metadata_count");
-            (void)c_u32(&c, "chunk_count");
-            r->message_start = c_u64(&c, "message_start_time");
-            r->message_end = c_u64(&c, "message_end_time");
+            r->message_count = s_c_u64(&c, "message_count");
+            (void)s_c_u16(&c, "schema_count");
+            (void)s_c_u32(&c, "channel_count");
+            (void)s_c_u32(&c, "attachment_count");
+            (void)s_c_u32(&c, "metadata_count");
+            (void)s_c_u32(&c, "chunk_count");
+            r->message_start = s_c_u64(&c, "message_start_time");
+            r->message_end = s_c_u64(&c, "message_end_time");
             size_t map_len = 0;
-            const uint8_t *map = c_bytes32(&c, &map_len, "channel_message_counts");
+            const uint8_t *map = s_c_bytes32(&c, &map_len, "channel_message_counts");
             if (c.field) return s_field_error(r, at, opcode, &c);
             if (map_len % 10 != 0)
                 return quamo_fail(QUAMO_ERR_PARSE, "%s: offset %" PRIu64 ": Statistics: "
@@ -790,17 +790,17 @@ static quamo_err s_read_summary(quamo_mcap_reader *r)
         } else if (opcode == MCAP_OP_CHUNK_INDEX) {
             segment s;
             memset(&s, 0, sizeof s);
-            s.start_time = c_u64(&c, "message_start_time");
-            s.end_time = c_u64(&c, "message_end_time");
-            s.offset = c_u64(&c, "chunk_start_offset");
-            s.length = c_u64(&c, "chunk_length");
+            s.start_time = s_c_u64(&c, "message_start_time");
+            s.end_time = s_c_u64(&c, "message_end_time");
+            s.offset = s_c_u64(&c, "chunk_start_offset");
+            s.length = s_c_u64(&c, "chunk_length");
             size_t map_len = 0;
-            const uint8_t *map = c_bytes32(&c, &map_len, "message_index_offsets");
-            (void)c_u64(&c, "message_index_length");
+            const uint8_t *map = s_c_bytes32(&c, &map_len, "message_index_offsets");
+            (void)s_c_u64(&c, "message_index_length");
             size_t name_len = 0;
-            const uint8_t *name = c_bytes32(&c, &name_len, "compression");
-            s.compressed_size = c_u64(&c, "compressed_size");
-            s.uncompressed_size = c_u64(&c, "uncompressed_size");
+            const uint8_t *name = s_c_bytes32(&c, &name_len, "compression");
+            s.compressed_size = s_c_u64(&c, "compressed_size");
+            s.uncompressed_size = s_c_u64(&c, "uncompressed_size");
             if (c.field) return s_field_error(r, at, opcode, &c);
             if (map_len % 10 != 0 || name_len > MAX_COMPRESSION_NAME)
                 return quamo_fail(QUAMO_ERR_PARSE, "%s: offset %" PRIu64 ": ChunkIndex: "
@@ -879,9 +879,9 @@ static quamo_err s_scan(quamo_mcap_reader *r, int footer_missing)
         } else if (opcode == MCAP_OP_MESSAGE_INDEX) {
             err = s_record_content(r, at, opcode, length);
             cursor c = {r->tmp, (size_t)length, NULL};
-            uint16_t ch = c_u16(&c, "channel_id");
+            uint16_t ch = s_c_u16(&c, "channel_id");
             size_t len = 0;
-            (void)c_bytes32(&c, &len, "records");
+            (void)s_c_bytes32(&c, &len, "records");
             if (err == QUAMO_OK && c.field) err = s_field_error(r, at, opcode, &c);
             if (err == QUAMO_OK && len % 16 != 0)
                 err = quamo_fail(QUAMO_ERR_PARSE, "%s: offset %" PRIu64 ": MessageIndex: records "

@@ -22,7 +22,7 @@ typedef struct {
     size_t size, cap;
 } mbuf;
 
-static int mbuf_reserve(mbuf *b, size_t extra)
+static int s_mbuf_reserve(mbuf *b, size_t extra)
 {
     if (extra > SIZE_MAX - b->size) return -1;
     size_t need = b->size + extra;
@@ -42,72 +42,72 @@ static int mbuf_reserve(mbuf *b, size_t extra)
     return 0;
 }
 
-static int mbuf_append(mbuf *b, const void *src, size_t n)
+static int s_mbuf_append(mbuf *b, const void *src, size_t n)
 {
-    if (mbuf_reserve(b, n) != 0) return -1;
+    if (s_mbuf_reserve(b, n) != 0) return -1;
     if (n) memcpy(b->data + b->size, src, n);
     b->size += n;
     return 0;
 }
 
 /* Returns a pointer to n new bytes at the end, or NULL. */
-static uint8_t *mbuf_grow(mbuf *b, size_t n)
+static uint8_t *s_mbuf_grow(mbuf *b, size_t n)
 {
-    if (mbuf_reserve(b, n) != 0) return NULL;
+    if (s_mbuf_reserve(b, n) != 0) return NULL;
     uint8_t *p = b->data + b->size;
     b->size += n;
     return p;
 }
 
-static int mbuf_u8(mbuf *b, uint8_t v)
+static int s_mbuf_u8(mbuf *b, uint8_t v)
 {
-    return mbuf_append(b, &v, 1);
+    return s_mbuf_append(b, &v, 1);
 }
-static int mbuf_u16(mbuf *b, uint16_t v)
+static int s_mbuf_u16(mbuf *b, uint16_t v)
 {
-    uint8_t *p = mbuf_grow(b, 2);
+    uint8_t *p = s_mbuf_grow(b, 2);
     if (!p) return -1;
     mcap_put_u16(p, v);
     return 0;
 }
-static int mbuf_u32(mbuf *b, uint32_t v)
+static int s_mbuf_u32(mbuf *b, uint32_t v)
 {
-    uint8_t *p = mbuf_grow(b, 4);
+    uint8_t *p = s_mbuf_grow(b, 4);
     if (!p) return -1;
     mcap_put_u32(p, v);
     return 0;
 }
-static int mbuf_u64(mbuf *b, uint64_t v)
+static int s_mbuf_u64(mbuf *b, uint64_t v)
 {
-    uint8_t *p = mbuf_grow(b, 8);
+    uint8_t *p = s_mbuf_grow(b, 8);
     if (!p) return -1;
     mcap_put_u64(p, v);
     return 0;
 }
-static int mbuf_str(mbuf *b, const char *s)
+static int s_mbuf_str(mbuf *b, const char *s)
 {
     size_t n = strlen(s);
     if (n > UINT32_MAX) return -1;
-    if (mbuf_u32(b, (uint32_t)n) != 0) return -1;
-    return mbuf_append(b, s, n);
+    if (s_mbuf_u32(b, (uint32_t)n) != 0) return -1;
+    return s_mbuf_append(b, s, n);
 }
 
 /* Starts a record: writes the opcode and a placeholder length; returns the offset of the
- * length field for mbuf_end_record. */
-static size_t mbuf_begin_record(mbuf *b, uint8_t opcode, int *fail)
+ * length field for s_mbuf_end_record. */
+static size_t s_mbuf_begin_record(mbuf *b, uint8_t opcode, int *fail)
 {
-    if (mbuf_u8(b, opcode) != 0) *fail = 1;
+    if (s_mbuf_u8(b, opcode) != 0) *fail = 1;
     size_t at = b->size;
-    if (mbuf_u64(b, 0) != 0) *fail = 1;
+    if (s_mbuf_u64(b, 0) != 0) *fail = 1;
     return at;
 }
 
-static void mbuf_end_record(mbuf *b, size_t length_at)
+static void s_mbuf_end_record(mbuf *b, size_t length_at)
 {
     mcap_put_u64(b->data + length_at, (uint64_t)(b->size - length_at - 8));
 }
 
-static void mbuf_free(mbuf *b)
+static void s_mbuf_free(mbuf *b)
 {
     free(b->data);
     memset(b, 0, sizeof *b);
@@ -247,7 +247,7 @@ static quamo_err s_writev_all(quamo_mcap_writer *w, struct iovec *iov, int n)
 /* Queues bytes that belong to the data section (updates the data CRC). */
 static quamo_err s_queue_data(quamo_mcap_writer *w, const mbuf *rec)
 {
-    if (mbuf_append(&w->pending, rec->data, rec->size) != 0) return s_nomem(w);
+    if (s_mbuf_append(&w->pending, rec->data, rec->size) != 0) return s_nomem(w);
     w->data_crc = crc32_z(w->data_crc, rec->data, rec->size);
     w->offset += rec->size;
     return QUAMO_OK;
@@ -305,18 +305,18 @@ quamo_mcap_writer *quamo_mcap_writer_open(const char *path, const quamo_mcap_wri
     snprintf(library, sizeof library, "quamo %s", QUAMO_VERSION);
     mbuf rec = {0};
     int fail = 0;
-    if (mbuf_append(&rec, mcap_magic, MCAP_MAGIC_SIZE) != 0) fail = 1;
-    size_t at = mbuf_begin_record(&rec, MCAP_OP_HEADER, &fail);
-    if (mbuf_str(&rec, w->opt.profile ? w->opt.profile : "") != 0) fail = 1;
-    if (mbuf_str(&rec, w->opt.library ? w->opt.library : library) != 0) fail = 1;
+    if (s_mbuf_append(&rec, mcap_magic, MCAP_MAGIC_SIZE) != 0) fail = 1;
+    size_t at = s_mbuf_begin_record(&rec, MCAP_OP_HEADER, &fail);
+    if (s_mbuf_str(&rec, w->opt.profile ? w->opt.profile : "") != 0) fail = 1;
+    if (s_mbuf_str(&rec, w->opt.library ? w->opt.library : library) != 0) fail = 1;
     if (fail) {
-        mbuf_free(&rec);
+        s_mbuf_free(&rec);
         quamo_fail(QUAMO_ERR_NOMEM, "%s: out of memory", path);
         goto fail_file;
     }
-    mbuf_end_record(&rec, at);
+    s_mbuf_end_record(&rec, at);
     quamo_err err = s_queue_data(w, &rec);
-    mbuf_free(&rec);
+    s_mbuf_free(&rec);
     if (err == QUAMO_OK) err = s_write_pending(w);
     if (err != QUAMO_OK) goto fail_file;
     w->opt.profile = NULL; /* not owned; not needed after the Header */
@@ -376,15 +376,16 @@ quamo_err quamo_mcap_writer_add_schema(quamo_mcap_writer *w, const char *name, c
 
     mbuf rec = {0};
     int fail = 0;
-    size_t at = mbuf_begin_record(&rec, MCAP_OP_SCHEMA, &fail);
-    fail = fail || mbuf_u16(&rec, s->id) || mbuf_str(&rec, name) || mbuf_str(&rec, encoding) ||
-            mbuf_u32(&rec, (uint32_t)size) || mbuf_append(&rec, data, size);
+    size_t at = s_mbuf_begin_record(&rec, MCAP_OP_SCHEMA, &fail);
+    fail = fail || s_mbuf_u16(&rec, s->id) || s_mbuf_str(&rec, name) ||
+           s_mbuf_str(&rec, encoding) || s_mbuf_u32(&rec, (uint32_t)size) ||
+           s_mbuf_append(&rec, data, size);
     quamo_err err = fail ? s_nomem(w) : QUAMO_OK;
     if (!fail) {
-        mbuf_end_record(&rec, at);
+        s_mbuf_end_record(&rec, at);
         err = s_queue_data(w, &rec);
     }
-    mbuf_free(&rec);
+    s_mbuf_free(&rec);
     if (err == QUAMO_OK && schema_id_out) *schema_id_out = s->id;
     return err;
 }
@@ -438,15 +439,16 @@ quamo_err quamo_mcap_writer_add_channel(quamo_mcap_writer *w, uint16_t schema_id
 
     mbuf rec = {0};
     int fail = 0;
-    size_t at = mbuf_begin_record(&rec, MCAP_OP_CHANNEL, &fail);
-    fail = fail || mbuf_u16(&rec, c->id) || mbuf_u16(&rec, schema_id) || mbuf_str(&rec, topic) ||
-            mbuf_str(&rec, message_encoding) || mbuf_u32(&rec, 0); /* empty metadata map */
+    size_t at = s_mbuf_begin_record(&rec, MCAP_OP_CHANNEL, &fail);
+    fail = fail || s_mbuf_u16(&rec, c->id) || s_mbuf_u16(&rec, schema_id) ||
+           s_mbuf_str(&rec, topic) || s_mbuf_str(&rec, message_encoding) ||
+           s_mbuf_u32(&rec, 0); /* empty metadata map */
     quamo_err err = fail ? s_nomem(w) : QUAMO_OK;
     if (!fail) {
-        mbuf_end_record(&rec, at);
+        s_mbuf_end_record(&rec, at);
         err = s_queue_data(w, &rec);
     }
-    mbuf_free(&rec);
+    s_mbuf_free(&rec);
     if (err == QUAMO_OK && channel_id_out) *channel_id_out = c->id;
     return err;
 }
@@ -476,7 +478,7 @@ static quamo_err s_compress(quamo_mcap_writer *w)
         prefs.frameInfo.contentSize = n;
         prefs.compressionLevel = w->opt.compression_level;
         size_t bound = LZ4F_compressBound(n, &prefs) + LZ4F_HEADER_SIZE_MAX;
-        if (mbuf_reserve(&w->comp, bound) != 0) return s_nomem(w);
+        if (s_mbuf_reserve(&w->comp, bound) != 0) return s_nomem(w);
         size_t pos = LZ4F_compressBegin(w->lz4, w->comp.data, w->comp.cap, &prefs);
         if (LZ4F_isError(pos)) goto lz4_fail;
         size_t k = LZ4F_compressUpdate(w->lz4, w->comp.data + pos, w->comp.cap - pos,
@@ -492,7 +494,7 @@ static quamo_err s_compress(quamo_mcap_writer *w)
     }
     if (w->opt.compression == QUAMO_MCAP_COMPRESSION_ZSTD) {
         size_t bound = ZSTD_compressBound(n);
-        if (mbuf_reserve(&w->comp, bound) != 0) return s_nomem(w);
+        if (s_mbuf_reserve(&w->comp, bound) != 0) return s_nomem(w);
         int level = w->opt.compression_level ? w->opt.compression_level : 1;
         size_t k = ZSTD_compressCCtx(w->zstd, w->comp.data, w->comp.cap, w->chunk.data, n, level);
         if (ZSTD_isError(k))
@@ -520,10 +522,11 @@ quamo_err quamo_mcap_writer_flush(quamo_mcap_writer *w)
     const uint64_t chunk_start = w->offset;
     const size_t header_at = w->pending.size;
     int fail = 0;
-    size_t at = mbuf_begin_record(&w->pending, MCAP_OP_CHUNK, &fail);
-    fail = fail || mbuf_u64(&w->pending, w->chunk_start_time) || mbuf_u64(&w->pending, w->chunk_end_time) ||
-            mbuf_u64(&w->pending, w->chunk.size) || mbuf_u32(&w->pending, crc) ||
-            mbuf_str(&w->pending, cname) || mbuf_u64(&w->pending, body_size);
+    size_t at = s_mbuf_begin_record(&w->pending, MCAP_OP_CHUNK, &fail);
+    fail = fail || s_mbuf_u64(&w->pending, w->chunk_start_time) ||
+           s_mbuf_u64(&w->pending, w->chunk_end_time) || s_mbuf_u64(&w->pending, w->chunk.size) ||
+           s_mbuf_u32(&w->pending, crc) || s_mbuf_str(&w->pending, cname) ||
+           s_mbuf_u64(&w->pending, body_size);
     if (fail) return s_nomem(w);
     const size_t header_size = w->pending.size - header_at;
     mcap_put_u64(w->pending.data + at, (uint64_t)(header_size - MCAP_RECORD_HEADER_SIZE + body_size));
@@ -540,11 +543,11 @@ quamo_err quamo_mcap_writer_flush(quamo_mcap_writer *w)
         for (size_t j = 1; j < c->n_entries && sorted; j++)
             if (c->entries[j].log_time < c->entries[j - 1].log_time) sorted = 0;
         if (!sorted) qsort(c->entries, c->n_entries, sizeof *c->entries, s_entry_cmp);
-        fail = fail || mbuf_u16(&map, c->id) || mbuf_u64(&map, index_start + w->index.size);
-        size_t rat = mbuf_begin_record(&w->index, MCAP_OP_MESSAGE_INDEX, &fail);
-        fail = fail || mbuf_u16(&w->index, c->id);
-        fail = fail || mbuf_u32(&w->index, (uint32_t)(c->n_entries * 16));
-        uint8_t *p = mbuf_grow(&w->index, c->n_entries * 16);
+        fail = fail || s_mbuf_u16(&map, c->id) || s_mbuf_u64(&map, index_start + w->index.size);
+        size_t rat = s_mbuf_begin_record(&w->index, MCAP_OP_MESSAGE_INDEX, &fail);
+        fail = fail || s_mbuf_u16(&w->index, c->id);
+        fail = fail || s_mbuf_u32(&w->index, (uint32_t)(c->n_entries * 16));
+        uint8_t *p = s_mbuf_grow(&w->index, c->n_entries * 16);
         if (!p) {
             fail = 1;
             break;
@@ -553,11 +556,11 @@ quamo_err quamo_mcap_writer_flush(quamo_mcap_writer *w)
             mcap_put_u64(p + 16 * j, c->entries[j].log_time);
             mcap_put_u64(p + 16 * j + 8, c->entries[j].offset);
         }
-        mbuf_end_record(&w->index, rat);
+        s_mbuf_end_record(&w->index, rat);
         c->n_entries = 0;
     }
     if (fail) {
-        mbuf_free(&map);
+        s_mbuf_free(&map);
         return s_nomem(w);
     }
 
@@ -576,16 +579,17 @@ quamo_err quamo_mcap_writer_flush(quamo_mcap_writer *w)
         err = s_err(w, quamo_fail(QUAMO_ERR_IO, "%s: fdatasync: %s", w->path, strerror(errno)));
 
     /* ChunkIndex for the summary */
-    at = mbuf_begin_record(&w->chunk_indexes, MCAP_OP_CHUNK_INDEX, &fail);
-    fail = fail || mbuf_u64(&w->chunk_indexes, w->chunk_start_time) ||
-            mbuf_u64(&w->chunk_indexes, w->chunk_end_time) ||
-            mbuf_u64(&w->chunk_indexes, chunk_start) || mbuf_u64(&w->chunk_indexes, chunk_length) ||
-            mbuf_u32(&w->chunk_indexes, (uint32_t)map.size) ||
-            mbuf_append(&w->chunk_indexes, map.data, map.size) ||
-            mbuf_u64(&w->chunk_indexes, w->index.size) || mbuf_str(&w->chunk_indexes, cname) ||
-            mbuf_u64(&w->chunk_indexes, body_size) || mbuf_u64(&w->chunk_indexes, w->chunk.size);
-    mbuf_end_record(&w->chunk_indexes, at);
-    mbuf_free(&map);
+    at = s_mbuf_begin_record(&w->chunk_indexes, MCAP_OP_CHUNK_INDEX, &fail);
+    fail = fail || s_mbuf_u64(&w->chunk_indexes, w->chunk_start_time) ||
+           s_mbuf_u64(&w->chunk_indexes, w->chunk_end_time) ||
+           s_mbuf_u64(&w->chunk_indexes, chunk_start) ||
+           s_mbuf_u64(&w->chunk_indexes, chunk_length) ||
+           s_mbuf_u32(&w->chunk_indexes, (uint32_t)map.size) ||
+           s_mbuf_append(&w->chunk_indexes, map.data, map.size) ||
+           s_mbuf_u64(&w->chunk_indexes, w->index.size) || s_mbuf_str(&w->chunk_indexes, cname) ||
+           s_mbuf_u64(&w->chunk_indexes, body_size) || s_mbuf_u64(&w->chunk_indexes, w->chunk.size);
+    s_mbuf_end_record(&w->chunk_indexes, at);
+    s_mbuf_free(&map);
     if (fail && err == QUAMO_OK) err = s_nomem(w);
 
     w->stats.chunk_count++;
@@ -615,7 +619,7 @@ quamo_err quamo_mcap_writer_write(quamo_mcap_writer *w, uint16_t channel_id, uin
         c->entries = e;
         c->cap_entries = cap;
     }
-    uint8_t *p = mbuf_grow(&w->chunk, MCAP_RECORD_HEADER_SIZE + MCAP_MESSAGE_PREFIX_SIZE + size);
+    uint8_t *p = s_mbuf_grow(&w->chunk, MCAP_RECORD_HEADER_SIZE + MCAP_MESSAGE_PREFIX_SIZE + size);
     if (!p) return s_nomem(w);
     const uint64_t offset = (uint64_t)(p - w->chunk.data);
     p[0] = MCAP_OP_MESSAGE;
@@ -675,9 +679,9 @@ static quamo_err s_finish(quamo_mcap_writer *w)
     if (err != QUAMO_OK) return err;
     mbuf out = {0};
     int fail = 0;
-    size_t at = mbuf_begin_record(&out, MCAP_OP_DATA_END, &fail);
-    fail = fail || mbuf_u32(&out, (uint32_t)w->data_crc);
-    mbuf_end_record(&out, at);
+    size_t at = s_mbuf_begin_record(&out, MCAP_OP_DATA_END, &fail);
+    fail = fail || s_mbuf_u32(&out, (uint32_t)w->data_crc);
+    s_mbuf_end_record(&out, at);
 
     const uint64_t summary_start = w->offset + out.size;
     const size_t summary_at = out.size;
@@ -690,10 +694,11 @@ static quamo_err s_finish(quamo_mcap_writer *w)
     uint64_t group_start = summary_start;
     for (size_t i = 0; i < w->n_schemas; i++) {
         wschema *s = &w->schemas[i];
-        at = mbuf_begin_record(&out, MCAP_OP_SCHEMA, &fail);
-        fail = fail || mbuf_u16(&out, s->id) || mbuf_str(&out, s->name) || mbuf_str(&out, s->encoding) ||
-                mbuf_u32(&out, (uint32_t)s->size) || mbuf_append(&out, s->data, s->size);
-        mbuf_end_record(&out, at);
+        at = s_mbuf_begin_record(&out, MCAP_OP_SCHEMA, &fail);
+        fail = fail || s_mbuf_u16(&out, s->id) || s_mbuf_str(&out, s->name) ||
+               s_mbuf_str(&out, s->encoding) || s_mbuf_u32(&out, (uint32_t)s->size) ||
+               s_mbuf_append(&out, s->data, s->size);
+        s_mbuf_end_record(&out, at);
     }
     if (w->n_schemas) {
         groups[n_groups].opcode = MCAP_OP_SCHEMA;
@@ -704,10 +709,10 @@ static quamo_err s_finish(quamo_mcap_writer *w)
     group_start = summary_start + (out.size - summary_at);
     for (size_t i = 0; i < w->n_channels; i++) {
         wchannel *c = &w->channels[i];
-        at = mbuf_begin_record(&out, MCAP_OP_CHANNEL, &fail);
-        fail = fail || mbuf_u16(&out, c->id) || mbuf_u16(&out, c->schema_id) || mbuf_str(&out, c->topic) ||
-                mbuf_str(&out, c->encoding) || mbuf_u32(&out, 0);
-        mbuf_end_record(&out, at);
+        at = s_mbuf_begin_record(&out, MCAP_OP_CHANNEL, &fail);
+        fail = fail || s_mbuf_u16(&out, c->id) || s_mbuf_u16(&out, c->schema_id) ||
+               s_mbuf_str(&out, c->topic) || s_mbuf_str(&out, c->encoding) || s_mbuf_u32(&out, 0);
+        s_mbuf_end_record(&out, at);
     }
     if (w->n_channels) {
         groups[n_groups].opcode = MCAP_OP_CHANNEL;
@@ -716,21 +721,24 @@ static quamo_err s_finish(quamo_mcap_writer *w)
         n_groups++;
     }
     group_start = summary_start + (out.size - summary_at);
-    at = mbuf_begin_record(&out, MCAP_OP_STATISTICS, &fail);
-    fail = fail || mbuf_u64(&out, w->stats.message_count) || mbuf_u16(&out, (uint16_t)w->n_schemas) ||
-            mbuf_u32(&out, (uint32_t)w->n_channels) || mbuf_u32(&out, 0) || mbuf_u32(&out, 0) ||
-            mbuf_u32(&out, (uint32_t)w->stats.chunk_count) ||
-            mbuf_u64(&out, w->stats.message_start_time) || mbuf_u64(&out, w->stats.message_end_time);
-    fail = fail || mbuf_u32(&out, (uint32_t)(w->n_channels * 10));
+    at = s_mbuf_begin_record(&out, MCAP_OP_STATISTICS, &fail);
+    fail = fail || s_mbuf_u64(&out, w->stats.message_count) ||
+           s_mbuf_u16(&out, (uint16_t)w->n_schemas) || s_mbuf_u32(&out, (uint32_t)w->n_channels) ||
+           s_mbuf_u32(&out, 0) || s_mbuf_u32(&out, 0) ||
+           s_mbuf_u32(&out, (uint32_t)w->stats.chunk_count) ||
+           s_mbuf_u64(&out, w->stats.message_start_time) ||
+           s_mbuf_u64(&out, w->stats.message_end_time);
+    fail = fail || s_mbuf_u32(&out, (uint32_t)(w->n_channels * 10));
     for (size_t i = 0; i < w->n_channels; i++)
-        fail = fail || mbuf_u16(&out, w->channels[i].id) || mbuf_u64(&out, w->channels[i].message_count);
-    mbuf_end_record(&out, at);
+        fail = fail || s_mbuf_u16(&out, w->channels[i].id) ||
+               s_mbuf_u64(&out, w->channels[i].message_count);
+    s_mbuf_end_record(&out, at);
     groups[n_groups].opcode = MCAP_OP_STATISTICS;
     groups[n_groups].start = group_start;
     groups[n_groups].length = summary_start + (out.size - summary_at) - group_start;
     n_groups++;
     group_start = summary_start + (out.size - summary_at);
-    fail = fail || mbuf_append(&out, w->chunk_indexes.data, w->chunk_indexes.size);
+    fail = fail || s_mbuf_append(&out, w->chunk_indexes.data, w->chunk_indexes.size);
     if (w->chunk_indexes.size) {
         groups[n_groups].opcode = MCAP_OP_CHUNK_INDEX;
         groups[n_groups].start = group_start;
@@ -739,27 +747,27 @@ static quamo_err s_finish(quamo_mcap_writer *w)
     }
     const uint64_t summary_offset_start = summary_start + (out.size - summary_at);
     for (int g = 0; g < n_groups; g++) {
-        at = mbuf_begin_record(&out, MCAP_OP_SUMMARY_OFFSET, &fail);
-        fail = fail || mbuf_u8(&out, groups[g].opcode) || mbuf_u64(&out, groups[g].start) ||
-                mbuf_u64(&out, groups[g].length);
-        mbuf_end_record(&out, at);
+        at = s_mbuf_begin_record(&out, MCAP_OP_SUMMARY_OFFSET, &fail);
+        fail = fail || s_mbuf_u8(&out, groups[g].opcode) || s_mbuf_u64(&out, groups[g].start) ||
+               s_mbuf_u64(&out, groups[g].length);
+        s_mbuf_end_record(&out, at);
     }
     /* Footer: the summary CRC covers the summary from its first byte through the footer's
      * summary_offset_start field (opcode and length included), not the CRC itself. */
-    fail = fail || mbuf_u8(&out, MCAP_OP_FOOTER) || mbuf_u64(&out, MCAP_FOOTER_CONTENT_SIZE) ||
-           mbuf_u64(&out, summary_start) || mbuf_u64(&out, summary_offset_start);
+    fail = fail || s_mbuf_u8(&out, MCAP_OP_FOOTER) || s_mbuf_u64(&out, MCAP_FOOTER_CONTENT_SIZE) ||
+           s_mbuf_u64(&out, summary_start) || s_mbuf_u64(&out, summary_offset_start);
     if (!fail) {
         uLong crc = crc32_z(crc32(0L, Z_NULL, 0), out.data + summary_at, out.size - summary_at);
-        fail = fail || mbuf_u32(&out, (uint32_t)crc);
+        fail = fail || s_mbuf_u32(&out, (uint32_t)crc);
     }
-    fail = fail || mbuf_append(&out, mcap_magic, MCAP_MAGIC_SIZE);
+    fail = fail || s_mbuf_append(&out, mcap_magic, MCAP_MAGIC_SIZE);
     if (fail) {
-        mbuf_free(&out);
+        s_mbuf_free(&out);
         return s_nomem(w);
     }
     struct iovec iov = {out.data, out.size};
     err = s_writev_all(w, &iov, 1);
-    mbuf_free(&out);
+    s_mbuf_free(&out);
     return err;
 }
 
@@ -785,11 +793,11 @@ quamo_err quamo_mcap_writer_close(quamo_mcap_writer **self_p)
     free(w->schemas);
     free(w->channels);
     free(w->chunk_channels);
-    mbuf_free(&w->pending);
-    mbuf_free(&w->chunk);
-    mbuf_free(&w->comp);
-    mbuf_free(&w->index);
-    mbuf_free(&w->chunk_indexes);
+    s_mbuf_free(&w->pending);
+    s_mbuf_free(&w->chunk);
+    s_mbuf_free(&w->comp);
+    s_mbuf_free(&w->index);
+    s_mbuf_free(&w->chunk_indexes);
     if (w->lz4) LZ4F_freeCompressionContext(w->lz4);
     if (w->zstd) ZSTD_freeCCtx(w->zstd);
     free(w->path);
