@@ -9,26 +9,26 @@
 #include <string.h>
 #include <time.h>
 
-static double now_us(void)
+static double s_now_us(void)
 {
     struct timespec ts;
     clock_gettime(CLOCK_MONOTONIC, &ts);
     return (double)ts.tv_sec * 1e6 + (double)ts.tv_nsec * 1e-3;
 }
 
-static int cmp_d(const void *a, const void *b)
+static int s_cmp_d(const void *a, const void *b)
 {
     double x = *(const double *)a, y = *(const double *)b;
     return x < y ? -1 : x > y;
 }
 
-static double median(double *v, int n)
+static double s_median(double *v, int n)
 {
-    qsort(v, (size_t)n, sizeof *v, cmp_d);
+    qsort(v, (size_t)n, sizeof *v, s_cmp_d);
     return v[n / 2];
 }
 
-static void ln_leaky(int m, float *y, const float *g, const float *c)
+static void s_ln_leaky(int m, float *y, const float *g, const float *c)
 {
     float sum = 0, var = 0;
     for (int k = 0; k < m; k++) sum += y[k];
@@ -42,16 +42,16 @@ static void ln_leaky(int m, float *y, const float *g, const float *c)
 }
 
 /* batch-1 forward through OpenBLAS sgemv, for comparison with the axpy kernel */
-static void forward_sgemv(const learn_mlp_shape *s, const float *p, const float *x, float *h1,
-                          float *h2, float *out)
+static void s_forward_sgemv(const learn_mlp_shape *s, const float *p, const float *x, float *h1,
+                            float *h2, float *out)
 {
     int w = s->width;
     memcpy(h1, p + s->b1, (size_t)w * sizeof(float));
     cblas_sgemv(CblasRowMajor, CblasTrans, s->n_in, w, 1.0f, p + s->w1, w, x, 1, 1.0f, h1, 1);
-    ln_leaky(w, h1, p + s->g1, p + s->c1);
+    s_ln_leaky(w, h1, p + s->g1, p + s->c1);
     memcpy(h2, p + s->b2, (size_t)w * sizeof(float));
     cblas_sgemv(CblasRowMajor, CblasTrans, w, w, 1.0f, p + s->w2, w, h1, 1, 1.0f, h2, 1);
-    ln_leaky(w, h2, p + s->g2, p + s->c2);
+    s_ln_leaky(w, h2, p + s->g2, p + s->c2);
     memcpy(out, p + s->bh, (size_t)s->n_out * sizeof(float));
     cblas_sgemv(CblasRowMajor, CblasTrans, w, s->n_out, 1.0f, p + s->wh, s->n_out, h2, 1, 1.0f,
                 out, 1);
@@ -87,30 +87,30 @@ quamo_err quamo_learn_bench(const quamo_learn_model *m, int frames, quamo_learn_
     float x[LEARN_CTRL_IN], out[LEARN_CTRL_OUT];
     for (int k = 0; k < LEARN_CTRL_IN; k++) x[k] = (float)sin(k * 0.37);
     for (int f = 0; f < frames; f++) {
-        double t0 = now_us();
+        double t0 = s_now_us();
         learn_mlp_forward_f1(&m->ctrl, m->ctrl_w, x, scratch, out);
-        samp[f] = now_us() - t0;
+        samp[f] = s_now_us() - t0;
         x[f % LEARN_CTRL_IN] += out[f % LEARN_CTRL_OUT] * 1e-6f;
     }
-    res->ctrl_axpy_us = median(samp, frames);
+    res->ctrl_axpy_us = s_median(samp, frames);
     for (int f = 0; f < frames; f++) {
-        double t0 = now_us();
-        forward_sgemv(&m->ctrl, m->ctrl_w, x, h1, h2, out);
-        samp[f] = now_us() - t0;
+        double t0 = s_now_us();
+        s_forward_sgemv(&m->ctrl, m->ctrl_w, x, h1, h2, out);
+        samp[f] = s_now_us() - t0;
         x[f % LEARN_CTRL_IN] += out[f % LEARN_CTRL_OUT] * 1e-6f;
     }
-    res->ctrl_sgemv_us = median(samp, frames);
+    res->ctrl_sgemv_us = s_median(samp, frames);
 
     quamo_learn_track tr;
     quamo_pose ref, o;
     quamo_learn_track_reset(&tr);
     for (int f = 0; f < frames + 2; f++) {
         s_moving_ref(&ref, f, dt);
-        double t0 = now_us();
+        double t0 = s_now_us();
         quamo_learn_track_step(r, &tr, &ref, dt, NULL, &o);
-        if (f >= 2) samp[f - 2] = now_us() - t0;
+        if (f >= 2) samp[f - 2] = s_now_us() - t0;
     }
-    res->step_us = median(samp, frames);
+    res->step_us = s_median(samp, frames);
 
     quamo_learn_track bt[NT];
     quamo_gains g[NT];
@@ -131,30 +131,30 @@ quamo_err quamo_learn_bench(const quamo_learn_model *m, int frames, quamo_learn_
     int bf = frames / 4 > 10 ? frames / 4 : 10;
     for (int f = 0; f < bf; f++) {
         s_moving_ref(&ref, f, dt);
-        double t0 = now_us();
+        double t0 = s_now_us();
         quamo_learn_gains_batch(r, NT, sp, rp, dts, gp);
         for (int i = 0; i < NT; i++) quamo_filter_step(&bt[i].st, &ref, &g[i], dt, &cfg, NULL);
-        samp[f] = (now_us() - t0) / NT;
+        samp[f] = (s_now_us() - t0) / NT;
     }
-    res->batch8_us = median(samp, bf);
+    res->batch8_us = s_median(samp, bf);
     for (int f = 0; f < bf; f++) {
         s_moving_ref(&ref, f, dt);
-        double t0 = now_us();
+        double t0 = s_now_us();
         for (int i = 0; i < NT; i++) {
             quamo_learn_gains(r, &bt[i].st, &ref, dt, &g[i]);
             quamo_filter_step(&bt[i].st, &ref, &g[i], dt, &cfg, NULL);
         }
-        samp[f] = (now_us() - t0) / NT;
+        samp[f] = (s_now_us() - t0) / NT;
     }
-    res->serial8_us = median(samp, bf);
+    res->serial8_us = s_median(samp, bf);
     /* the filter step alone, for the split of the cost */
     for (int f = 0; f < frames; f++) {
         s_moving_ref(&ref, f, dt);
-        double t0 = now_us();
+        double t0 = s_now_us();
         quamo_filter_step(&bt[0].st, &ref, &g[0], dt, &cfg, NULL);
-        samp[f] = now_us() - t0;
+        samp[f] = s_now_us() - t0;
     }
-    res->filter_only_us = median(samp, frames);
+    res->filter_only_us = s_median(samp, frames);
 done:
     free(samp); free(scratch); free(h1); free(h2);
     quamo_learn_runner_destroy(&r);
