@@ -24,8 +24,9 @@ typedef struct {
     size_t w1, b1, g1, c1, w2, b2, g2, c2, wh, bh; /* offsets into the flat parameter array */
 } learn_mlp_shape;
 
-/* Fills shape for the given sizes. Returns 0, or -1 if a size is not in [1, 65536]. */
-int learn_mlp_shape_init(learn_mlp_shape *shape, int n_in, int width, int n_out);
+/* Fills shape for the given sizes. Returns QUAMO_OK, or QUAMO_ERR_INVALID if a size is not in
+ * [1, 65536]. */
+quamo_err learn_mlp_shape_init(learn_mlp_shape *shape, int n_in, int width, int n_out);
 
 /* Deterministic initialization (PyTorch-like: U(±1/√fan_in) weights, LN gain 1, bias 0). */
 void learn_mlp_init_params(const learn_mlp_shape *s, double *params, unsigned long long *rng);
@@ -51,7 +52,9 @@ typedef struct {
     double *tmp1, *tmp2;       /* n × width, backward scratch */
 } learn_mlp_cache;
 
-int learn_mlp_cache_alloc(learn_mlp_cache *c, const learn_mlp_shape *s, int rows);
+/* Allocates c for up to rows (1..2^20) rows of s. Returns QUAMO_OK, QUAMO_ERR_INVALID or
+ * QUAMO_ERR_NOMEM (c then holds nothing to free). */
+quamo_err learn_mlp_cache_alloc(learn_mlp_cache *c, const learn_mlp_shape *s, int rows);
 void learn_mlp_cache_free(learn_mlp_cache *c);
 
 /* Double forward of n rows (n <= cache cap) with dgemm; the reference path for the float code.

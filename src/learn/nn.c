@@ -16,10 +16,11 @@
 #define QUAMO_HOT_O3
 #endif
 
-int learn_mlp_shape_init(learn_mlp_shape *s, int n_in, int width, int n_out)
+quamo_err learn_mlp_shape_init(learn_mlp_shape *s, int n_in, int width, int n_out)
 {
     if (n_in < 1 || n_in > 65536 || width < 1 || width > 65536 || n_out < 1 || n_out > 65536)
-        return -1;
+        return quamo_fail(QUAMO_ERR_INVALID, "net shape %d-%d-%d: expected sizes in 1..65536", n_in,
+                          width, n_out);
     size_t i = (size_t)n_in, w = (size_t)width, o = (size_t)n_out, at = 0;
     s->n_in = n_in;
     s->width = width;
@@ -35,7 +36,7 @@ int learn_mlp_shape_init(learn_mlp_shape *s, int n_in, int width, int n_out)
     s->wh = at; at += w * o;
     s->bh = at; at += o;
     s->n_params = at;
-    return 0;
+    return QUAMO_OK;
 }
 
 unsigned long long learn_rng_next(unsigned long long *s)
@@ -180,10 +181,11 @@ void learn_mlp_forward_fn(const learn_mlp_shape *s, const float *p, int n, const
 
 /* ---------------------------------------------------------------- double training path --- */
 
-int learn_mlp_cache_alloc(learn_mlp_cache *c, const learn_mlp_shape *s, int rows)
+quamo_err learn_mlp_cache_alloc(learn_mlp_cache *c, const learn_mlp_shape *s, int rows)
 {
     memset(c, 0, sizeof *c);
-    if (rows < 1 || rows > (1 << 20)) return -1;
+    if (rows < 1 || rows > (1 << 20))
+        return quamo_fail(QUAMO_ERR_INVALID, "net cache of %d rows: expected 1..%d", rows, 1 << 20);
     size_t n = (size_t)rows, w = (size_t)s->width;
     c->cap = rows;
     c->x = calloc(n * (size_t)s->n_in, sizeof(double));
@@ -201,9 +203,9 @@ int learn_mlp_cache_alloc(learn_mlp_cache *c, const learn_mlp_shape *s, int rows
     if (!c->x || !c->n1 || !c->y1 || !c->z1 || !c->n2 || !c->y2 || !c->z2 || !c->rstd1 ||
         !c->rstd2 || !c->out || !c->tmp1 || !c->tmp2) {
         learn_mlp_cache_free(c);
-        return -1;
+        return quamo_fail(QUAMO_ERR_NOMEM, "no memory for a net cache of %d rows", rows);
     }
-    return 0;
+    return QUAMO_OK;
 }
 
 void learn_mlp_cache_free(learn_mlp_cache *c)

@@ -9,11 +9,16 @@
 
 #define J QUAMO_SMPL_JOINTS
 
-int learn_rollout_alloc(learn_rollout *r, const learn_mlp_shape *cs, const learn_mlp_shape *is,
-                        const quamo_learn_limits *lim, int B, int T)
+quamo_err learn_rollout_alloc(learn_rollout *r, const learn_mlp_shape *cs,
+                              const learn_mlp_shape *is, const quamo_learn_limits *lim, int B,
+                              int T)
 {
     memset(r, 0, sizeof *r);
-    if (B < 1 || T < 3 || B > 4096 || T > 100000) return -1;
+    if (B < 1 || T < 3 || B > 4096 || T > 100000)
+        return quamo_fail(QUAMO_ERR_INVALID,
+                          "rollout of %d sequences x %d frames: expected "
+                          "1..4096 x 3..100000",
+                          B, T);
     size_t n = (size_t)B * (size_t)T;
     r->B = B;
     r->T = T;
@@ -48,9 +53,9 @@ int learn_rollout_alloc(learn_rollout *r, const learn_mlp_shape *cs, const learn
         !r->dout || !r->dx || !r->idout || learn_mlp_cache_alloc(&r->cc, cs, (int)n) != 0 ||
         learn_mlp_cache_alloc(&r->ic, is, B) != 0) {
         learn_rollout_free(r);
-        return -1;
+        return quamo_fail(QUAMO_ERR_NOMEM, "no memory for a rollout of %d x %d frames", B, T);
     }
-    return 0;
+    return QUAMO_OK;
 }
 
 void learn_rollout_free(learn_rollout *r)
@@ -252,13 +257,13 @@ typedef struct {
     double q[J][4], w[J][3], r[3], v[3];
 } s_dstate;
 
-int learn_rollout_backward(learn_rollout *r, const double *cp, const double *ip, int detach,
-                           double *cgrad, double *igrad)
+quamo_err learn_rollout_backward(learn_rollout *r, const double *cp, const double *ip, int detach,
+                                 double *cgrad, double *igrad)
 {
     const int B = r->B, T = r->T;
     const int no = r->cs->n_out;
     s_dstate *ds = calloc((size_t)B, sizeof *ds);
-    if (!ds) return -1;
+    if (!ds) return quamo_fail(QUAMO_ERR_NOMEM, "no memory for the backward of %d sequences", B);
     if (detach) memset(r->dout, 0, (size_t)B * (size_t)T * (size_t)no * sizeof(double));
     for (int t = T - 1; t >= 1; t--) {
         /* loss at frame t through FK into the state at t */
@@ -330,5 +335,5 @@ int learn_rollout_backward(learn_rollout *r, const double *cp, const double *ip,
                              NULL);
     }
     free(ds);
-    return 0;
+    return QUAMO_OK;
 }

@@ -57,10 +57,11 @@ typedef struct {
 } learn_rollout;
 
 /* Allocates a rollout for B sequences of T >= 3 frames; loss weights and filter switches
- * are set to 1, 1, 1 (w_rot 0), cfg to quamo_filter_config_default, coast_drops to 1. Returns 0 or
- * -1. */
-int learn_rollout_alloc(learn_rollout *r, const learn_mlp_shape *cs, const learn_mlp_shape *is,
-                        const quamo_learn_limits *lim, int B, int T);
+ * are set to 1, 1, 1 (w_rot 0), cfg to quamo_filter_config_default, coast_drops to 1. Returns
+ * QUAMO_OK, QUAMO_ERR_INVALID (B not in 1..4096, T not in 3..100000) or QUAMO_ERR_NOMEM. */
+quamo_err learn_rollout_alloc(learn_rollout *r, const learn_mlp_shape *cs,
+                              const learn_mlp_shape *is, const quamo_learn_limits *lim, int B,
+                              int T);
 void learn_rollout_free(learn_rollout *r);
 
 /* Forward pass with parameters cp (ControlNet) and ip (InitNet); returns the loss. */
@@ -68,8 +69,9 @@ learn_loss learn_rollout_forward(learn_rollout *r, const double *cp, const doubl
 
 /* Backward of the last forward: accumulates into cgrad, igrad. detach = 1 cuts the gradient
  * between frames (each step sees its incoming state as a constant: the warm-up mode; then one
- * ControlNet backward runs over all B × T rows at once). Returns 0, or -1 on no memory. */
-int learn_rollout_backward(learn_rollout *r, const double *cp, const double *ip, int detach,
-                            double *cgrad, double *igrad);
+ * ControlNet backward runs over all B × T rows at once). Returns QUAMO_OK, or
+ * QUAMO_ERR_NOMEM. */
+quamo_err learn_rollout_backward(learn_rollout *r, const double *cp, const double *ip, int detach,
+                                 double *cgrad, double *igrad);
 
 #endif
