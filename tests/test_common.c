@@ -9,7 +9,8 @@
  * passing quamo_last_error() (the buffer quamo_fail writes) as an argument. */
 static void test_fail_from_previous_error(void)
 {
-    quamo_err e = quamo_fail(QUAMO_ERR_INVALID, "joint %s: expected a unit quaternion", "left_knee");
+    quamo_err e =
+        quamo_fail(QUAMO_ERR_INVALID, "joint %s: expected a unit quaternion", "left_knee");
     CHECK(e == QUAMO_ERR_INVALID, "quamo_fail returns its code, got %d", e);
     e = quamo_fail(QUAMO_ERR_PARSE, "%s:%d: frame %d: %s", "walk.bvh", 17, 3, quamo_last_error());
     CHECK(e == QUAMO_ERR_PARSE, "second code returned, got %d", e);

@@ -75,7 +75,8 @@ void quamo_pub_destroy(quamo_pub **self_p);
 const char *quamo_pub_endpoint(const quamo_pub *self);
 
 /* Sends [topic][payload[size]] without blocking. Returns QUAMO_OK, or QUAMO_ERR_INVALID for a
- * topic that is empty or longer than QUAMO_TOPIC_MAX-1, or QUAMO_ERR_IO. A PUB socket drops silently at its high-water mark; subscribers see the
+ * topic that is empty or longer than QUAMO_TOPIC_MAX-1, or QUAMO_ERR_IO (quamo_last_error
+ * naming the topic). A PUB socket drops silently at its high-water mark; subscribers see the
  * loss as seq gaps. */
 quamo_err quamo_pub_send(quamo_pub *self, const char *topic, const void *payload, size_t size);
 
