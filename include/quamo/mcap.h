@@ -228,7 +228,9 @@ quamo_err quamo_mcap_reader_rewind(quamo_mcap_reader *self);
 
 /* Next message in log-time order (ties: file order). Returns 1 with *dest filled, 0 at the end,
  * or a negative quamo_err for a damaged chunk (CRC, bad length, bad compression: the error names
- * the offset); calling again continues with the next chunk. */
+ * the offset); calling again continues with the next chunk. An iterator's three outcomes, so
+ * an int rather than a quamo_err: loop `while ((rc = quamo_mcap_reader_next(r, &m)) != 0)` and
+ * treat rc < 0 as the error. */
 int quamo_mcap_reader_next(quamo_mcap_reader *self, quamo_mcap_message *dest);
 
 #endif
