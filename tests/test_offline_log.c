@@ -51,6 +51,8 @@ static int s_write_log(const char *path, const s_spec *specs, size_t n)
 
 typedef struct {
     quamo_offline *off;
+    int n_warnings;
+    char warning[8][512];
     int64_t handled[64];
     int n_handled;
     int64_t periodic[2048];
@@ -73,6 +75,21 @@ static void s_periodic(void *user, int64_t now_ns)
     if (r->n_periodic < 2048) r->periodic[r->n_periodic++] = now_ns;
 }
 
+/* The library prints nothing: its warnings come here. */
+static void s_warn(void *user, const char *line)
+{
+    s_rec *r = user;
+    if (r->n_warnings < 8) snprintf(r->warning[r->n_warnings], sizeof r->warning[0], "%s", line);
+    r->n_warnings++;
+}
+
+static int s_warned(const s_rec *r, const char *text)
+{
+    for (int i = 0; i < r->n_warnings && i < 8; i++)
+        if (strstr(r->warning[i], text)) return 1;
+    return 0;
+}
+
 static quamo_err s_run(const char *in, const char *out, int copy, int64_t period_ns, s_rec *r,
                        quamo_offline_stats *st)
 {
@@ -86,7 +103,8 @@ static quamo_err s_run(const char *in, const char *out, int copy, int64_t period
     o.n_own_topics = 2;
     o.copy_others = copy;
     o.period_ns = period_ns;
-    o.log_prefix = "test_offline_log";
+    o.warn = s_warn;
+    o.warn_user = r;
     memset(r, 0, sizeof *r);
     r->off = quamo_offline_open(&o);
     if (!r->off) return QUAMO_ERR_IO;
@@ -149,6 +167,10 @@ static void test_order_copy_periodic(void)
           (long long)r.periodic[1], (long long)r.periodic[2]);
     CHECK(st.first_log_ns == 10000000000ll && st.last_log_ns == 12450000000ll, "first/last");
     CHECK(st.written == 50, "written %llu (25 handled + 25 copied)", (unsigned long long)st.written);
+    CHECK(r.n_warnings == 1 && st.warnings == 1 &&
+              s_warned(&r, "input topic pose/filtered is one this node writes"),
+          "one warning (own topic in the input), handed to the callback: %d '%s'", r.n_warnings,
+          r.warning[0]);
 
     /* the output: copied topic with its times and sequences, the node's topic with a schema */
     quamo_mcap_reader *rd = quamo_mcap_reader_open(out, NULL);
@@ -251,6 +273,11 @@ static void test_damaged_and_empty(void)
     quamo_err err = s_run(cut, out, 1, 1000000000, &r, &st);
     CHECK(err != QUAMO_OK && st.read == 0, "nothing readable: error %d, read %llu", (int)err,
           (unsigned long long)st.read);
+    CHECK(strstr(quamo_last_error(), "damaged and no message could be read") != NULL,
+          "the error says why: %s", quamo_last_error());
+    CHECK(r.n_warnings >= 1 && s_warned(&r, "no valid footer"),
+          "the recovery warning reached the callback (%d warnings, first '%s')", r.n_warnings,
+          r.warning[0]);
     snprintf(tmp, sizeof tmp, "%s.tmp", out);
     CHECK(access(out, F_OK) != 0 && access(tmp, F_OK) != 0, "no output left behind");
 
@@ -262,6 +289,8 @@ static void test_damaged_and_empty(void)
     err = s_run(empty, eout, 1, 1000000000, &r, &st);
     CHECK(err == QUAMO_OK && st.read == 0 && r.n_periodic == 0 && access(eout, F_OK) == 0,
           "empty log: ok, no periodic call, output written (err %d)", (int)err);
+    CHECK(r.n_warnings == 1 && s_warned(&r, "holds no messages"), "empty log warned: '%s'",
+          r.warning[0]);
 }
 
 int main(void)

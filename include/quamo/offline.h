@@ -9,11 +9,14 @@
  * start; every topic counts, copied or not), and once more at the end, and copies every other
  * input topic through unchanged (log time, publish time, sequence, schema) unless told not to.
  *
+ * The output goes through the recorder (quamo/recorder.h), so its channels and schemas are
+ * made by the same rule as quamo-record's.
+ *
  * Determinism: nothing here reads a clock. The output writer closes chunks by size only
  * (chunk_max_age_ns = 0) and the file is written to OUT.tmp and renamed at close, so the same
  * input, options and build give a byte-identical file. Damaged input: every complete chunk is
- * used, each loss is warned about on stderr, and quamo_offline_run fails only when nothing at
- * all could be read.
+ * used, each loss is reported to the warn callback (nothing is printed here), and
+ * quamo_offline_run fails only when nothing at all could be read.
  */
 #ifndef QUAMO_OFFLINE_H
 #define QUAMO_OFFLINE_H
@@ -32,6 +35,10 @@
 
 typedef struct quamo_offline quamo_offline;
 
+/* Receives one warning (no newline, no program name), e.g. "x.mcap: no message on pose/raw
+ * (359 on other topics)"; the caller decides how to show it. */
+typedef void (*quamo_offline_warn_fn)(void *user, const char *warning);
+
 typedef struct {
     const char *in_path;        /* input MCAP (required) */
     const char *out_path;       /* output MCAP (required), written as out_path.tmp then renamed */
@@ -43,11 +50,11 @@ typedef struct {
     int copy_others;            /* 1: other input topics are copied to the output */
     int64_t period_ns;          /* periodic callback period in log time (> 0) */
     quamo_mcap_compression compression; /* output chunk compression */
-    const char *log_prefix;     /* warnings on stderr start with this, e.g. "quamo-filter" */
+    quamo_offline_warn_fn warn; /* damaged or surprising input; NULL = not reported */
+    void *warn_user;
 } quamo_offline_options;
 
-/* Fills opt with: copy_others 1, period 1 s, compression lz4, prefix "quamo-offline", the
- * rest NULL / 0. */
+/* Fills opt with: copy_others 1, period 1 s, compression lz4, the rest NULL / 0. */
 void quamo_offline_options_default(quamo_offline_options *opt);
 
 /* What a run did. */
@@ -59,12 +66,12 @@ typedef struct {
     uint64_t written;     /* messages in the output */
     uint64_t periodic;    /* periodic calls */
     uint64_t damaged;     /* damaged chunks skipped while reading */
+    uint64_t warnings;    /* warnings reported */
     int recovered;        /* 1: the input had no intact summary (a scan recovered it) */
     int64_t first_log_ns, last_log_ns; /* 0 when nothing was read */
 } quamo_offline_stats;
 
-/* Opens the input (recovering a truncated file, with a warning on stderr) and creates the
- * output. Returns NULL with quamo_last_error naming the file when the input cannot be opened at
+/* Opens the input (recovering a truncated file, with a warning) and creates the output. Returns NULL with quamo_last_error naming the file when the input cannot be opened at
  * all or the output cannot be created. Caller owns the result (quamo_offline_close). */
 quamo_offline *quamo_offline_open(const quamo_offline_options *opt);
 
@@ -78,7 +85,7 @@ typedef void (*quamo_offline_handle_fn)(void *user, const uint8_t *data, size_t 
 typedef void (*quamo_offline_periodic_fn)(void *user, int64_t now_ns);
 
 /* Reads the whole input, calling handle and periodic (see the top). The callbacks write their
- * output with quamo_offline_write / _write_msg. Returns QUAMO_OK when at least one message
+ * output with quamo_offline_write. Returns QUAMO_OK when at least one message
  * could be read or the input is a valid log without messages; QUAMO_ERR_PARSE (or the
  * reader's error) when the input was damaged and nothing could be read; QUAMO_ERR_IO when
  * writing failed. stats (may be NULL) is filled in every case. */
@@ -97,10 +104,6 @@ int64_t quamo_offline_start_ns(const quamo_offline *self);
 quamo_err quamo_offline_write(quamo_offline *self, const char *topic,
                               const ProtobufCMessageDescriptor *desc, int64_t log_ns,
                               const uint8_t *data, size_t size);
-
-/* Packs msg (into a buffer owned by self, at most max_bytes = 1 MiB) and writes it as above. */
-quamo_err quamo_offline_write_msg(quamo_offline *self, const char *topic,
-                                  const ProtobufCMessage *msg, int64_t log_ns);
 
 /* Finishes the output (summary, footer), renames it into place and frees everything; *self_p
  * becomes NULL (safe on NULL). On an earlier write error the temporary file is removed and the

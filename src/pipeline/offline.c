@@ -1,20 +1,21 @@
 /* Log-to-log processing: MCAP in, a node's handler, MCAP out. See include/quamo/offline.h. */
 #include "quamo/offline.h"
 
+#include "quamo/recorder.h"
+
+#include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
-#define S_PACK_MAX ((size_t)1 << 20)
-
 struct quamo_offline {
     quamo_offline_options opt;
     quamo_mcap_reader *reader;
-    quamo_mcap_writer *writer;
+    quamo_recorder *out;
     char *tmp_path;
     int in_place; /* out_path is a device/FIFO/link: written directly, never renamed over */
-    uint8_t *pack_buf;
     quamo_err write_err; /* first write error */
+    char write_why[512]; /* and its message, for quamo_offline_run / _close */
     int failed;          /* run found nothing readable */
     quamo_offline_stats stats;
 };
@@ -25,7 +26,19 @@ void quamo_offline_options_default(quamo_offline_options *opt)
     opt->copy_others = 1;
     opt->period_ns = 1000000000;
     opt->compression = QUAMO_MCAP_COMPRESSION_LZ4;
-    opt->log_prefix = "quamo-offline";
+}
+
+static void s_warn(quamo_offline *self, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
+static void s_warn(quamo_offline *self, const char *fmt, ...)
+{
+    self->stats.warnings++;
+    if (!self->opt.warn) return;
+    char line[1024];
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(line, sizeof line, fmt, ap);
+    va_end(ap);
+    self->opt.warn(self->opt.warn_user, line);
 }
 
 quamo_offline *quamo_offline_open(const quamo_offline_options *opt)
@@ -39,30 +52,28 @@ quamo_offline *quamo_offline_open(const quamo_offline_options *opt)
     quamo_offline *self = calloc(1, sizeof *self);
     if (!self) goto fail_nomem;
     self->opt = *opt;
-    if (!self->opt.log_prefix) self->opt.log_prefix = "quamo-offline";
     size_t n = strlen(opt->out_path) + 5;
     self->tmp_path = malloc(n);
-    self->pack_buf = malloc(S_PACK_MAX);
-    if (!self->tmp_path || !self->pack_buf) goto fail_nomem;
+    if (!self->tmp_path) goto fail_nomem;
     self->in_place = quamo_path_write_in_place(opt->out_path); /* e.g. /dev/stdout */
     snprintf(self->tmp_path, n, self->in_place ? "%s" : "%s.tmp", opt->out_path);
 
     quamo_mcap_reader_options ropt = quamo_mcap_reader_options_default();
     self->reader = quamo_mcap_reader_open(opt->in_path, &ropt);
     if (!self->reader) goto fail; /* the reader's error names file and offset */
-    if (quamo_mcap_reader_warning(self->reader)[0]) {
-        fprintf(stderr, "%s: warning: %s\n", self->opt.log_prefix,
-                quamo_mcap_reader_warning(self->reader));
-    }
+    if (quamo_mcap_reader_warning(self->reader)[0])
+        s_warn(self, "%s", quamo_mcap_reader_warning(self->reader));
     self->stats.recovered = !quamo_mcap_reader_indexed(self->reader);
     /* every topic is read even when none is copied: the periodic grid starts at the log's
      * first message, so --no-copy must not move the diagnostics' times */
 
-    quamo_mcap_writer_options wopt = quamo_mcap_writer_options_default();
-    wopt.compression = opt->compression;
-    wopt.chunk_max_age_ns = 0; /* by size only: chunk boundaries must not depend on the clock */
-    self->writer = quamo_mcap_writer_open(self->tmp_path, &wopt);
-    if (!self->writer) goto fail;
+    quamo_recorder_options ro;
+    quamo_recorder_options_default(&ro);
+    ro.path = self->tmp_path;
+    ro.writer.compression = opt->compression;
+    ro.writer.chunk_max_age_ns = 0; /* by size only: chunk boundaries must not depend on the clock */
+    self->out = quamo_recorder_open(&ro);
+    if (!self->out) goto fail;
     return self;
 
 fail_nomem:
@@ -71,7 +82,6 @@ fail:
     if (self) {
         quamo_mcap_reader_destroy(&self->reader);
         free(self->tmp_path);
-        free(self->pack_buf);
         free(self);
     }
     return NULL;
@@ -95,40 +105,10 @@ static quamo_err s_note_write(quamo_offline *self, quamo_err err)
         self->stats.written++;
     } else if (self->write_err == QUAMO_OK) {
         self->write_err = err;
-        fprintf(stderr, "%s: %s: %s\n", self->opt.log_prefix, self->opt.out_path,
-                quamo_last_error());
+        snprintf(self->write_why, sizeof self->write_why, "%s: %s", self->opt.out_path,
+                 quamo_last_error());
     }
     return err;
-}
-
-/* Channel id of topic in the output, made on first use with the input's schema (copy) or with
- * desc and the embedded FileDescriptorSet. Returns -1 with the error noted. */
-static int s_channel(quamo_offline *self, const char *topic, const quamo_mcap_channel *from,
-                     const ProtobufCMessageDescriptor *desc)
-{
-    int id = quamo_mcap_writer_channel_id(self->writer, topic);
-    if (id >= 0) return id;
-    uint16_t schema = 0, channel = 0;
-    quamo_err err = QUAMO_OK;
-    const char *encoding = "protobuf";
-    if (from) {
-        encoding = from->message_encoding;
-        if (from->schema)
-            err = quamo_mcap_writer_add_schema(self->writer, from->schema->name,
-                                               from->schema->encoding, from->schema->data,
-                                               from->schema->size, &schema);
-    } else if (desc) {
-        err = quamo_mcap_writer_add_schema(self->writer, desc->name, "protobuf",
-                                           quamo_descriptor_set, quamo_descriptor_set_size,
-                                           &schema);
-    }
-    if (err == QUAMO_OK)
-        err = quamo_mcap_writer_add_channel(self->writer, schema, topic, encoding, &channel);
-    if (err != QUAMO_OK) {
-        s_note_write(self, err);
-        return -1;
-    }
-    return channel;
 }
 
 quamo_err quamo_offline_write(quamo_offline *self, const char *topic,
@@ -136,36 +116,22 @@ quamo_err quamo_offline_write(quamo_offline *self, const char *topic,
                               const uint8_t *data, size_t size)
 {
     if (self->write_err != QUAMO_OK) return self->write_err;
-    int id = s_channel(self, topic, NULL, desc);
-    if (id < 0) return self->write_err;
+    quamo_recorder_msg m = {.topic = topic, .type = desc, .log_time_ns = (uint64_t)log_ns,
+                            .publish_time_ns = (uint64_t)log_ns, .data = data, .size = size};
     quamo_header h;
-    uint32_t seq = 0;
-    uint64_t pub_ns = (uint64_t)log_ns;
     if (quamo_msg_peek_header(data, size, &h) == QUAMO_OK) {
-        seq = (uint32_t)h.seq;
-        if (h.stamp_ns > 0) pub_ns = (uint64_t)h.stamp_ns;
+        m.sequence = (uint32_t)h.seq;
+        if (h.stamp_ns > 0) m.publish_time_ns = (uint64_t)h.stamp_ns;
     }
-    return s_note_write(self, quamo_mcap_writer_write(self->writer, (uint16_t)id, seq,
-                                                      (uint64_t)log_ns, pub_ns, data, size));
-}
-
-quamo_err quamo_offline_write_msg(quamo_offline *self, const char *topic,
-                                  const ProtobufCMessage *msg, int64_t log_ns)
-{
-    size_t size = 0;
-    quamo_err err = quamo_msg_pack(msg, self->pack_buf, S_PACK_MAX, &size);
-    if (err != QUAMO_OK) return s_note_write(self, err);
-    return quamo_offline_write(self, topic, msg->descriptor, log_ns, self->pack_buf, size);
+    return s_note_write(self, quamo_recorder_write(self->out, &m));
 }
 
 static void s_copy(quamo_offline *self, const quamo_mcap_message *m)
 {
     if (self->write_err != QUAMO_OK) return;
-    int id = s_channel(self, m->channel->topic, m->channel, NULL);
-    if (id < 0) return;
-    if (s_note_write(self, quamo_mcap_writer_write(self->writer, (uint16_t)id, m->sequence,
-                                                   m->log_time_ns, m->publish_time_ns, m->data,
-                                                   m->size)) == QUAMO_OK)
+    const quamo_recorder_msg rm = {m->channel->topic, m->channel, NULL, m->sequence,
+                                   m->log_time_ns, m->publish_time_ns, m->data, m->size, 0};
+    if (s_note_write(self, quamo_recorder_write(self->out, &rm)) == QUAMO_OK)
         self->stats.copied++;
 }
 
@@ -185,8 +151,7 @@ quamo_err quamo_offline_run(quamo_offline *self, quamo_offline_handle_fn handle,
         if (r < 0) {
             st->damaged++;
             last_read_err = (quamo_err)r;
-            fprintf(stderr, "%s: warning: %s (skipping the chunk)\n", self->opt.log_prefix,
-                    quamo_last_error());
+            s_warn(self, "%s (skipping the chunk)", quamo_last_error());
             if (st->damaged > 1000000) break; /* cannot happen with a finite chunk list */
             continue;
         }
@@ -212,9 +177,9 @@ quamo_err quamo_offline_run(quamo_offline *self, quamo_offline_handle_fn handle,
         } else if (s_is_own_topic(self, topic)) {
             st->shadowed++;
             if (!warned_shadow++)
-                fprintf(stderr, "%s: warning: %s: input topic %s is one this node writes; its "
-                                "input messages are not copied\n",
-                        self->opt.log_prefix, self->opt.in_path, topic);
+                s_warn(self, "%s: input topic %s is one this node writes; its input messages "
+                             "are not copied",
+                       self->opt.in_path, topic);
         } else if (self->opt.copy_others) {
             s_copy(self, &m);
         }
@@ -225,19 +190,18 @@ quamo_err quamo_offline_run(quamo_offline *self, quamo_offline_handle_fn handle,
         st->periodic++;
     }
     quamo_err rc = self->write_err;
+    if (rc != QUAMO_OK) quamo_fail(rc, "%s", self->write_why);
     if (rc == QUAMO_OK && st->read == 0) {
         if (st->damaged || st->recovered) {
             self->failed = 1;
             rc = last_read_err != QUAMO_OK ? last_read_err : QUAMO_ERR_PARSE;
             quamo_fail(rc, "%s: damaged and no message could be read", self->opt.in_path);
         } else {
-            fprintf(stderr, "%s: warning: %s holds no messages\n", self->opt.log_prefix,
-                    self->opt.in_path);
+            s_warn(self, "%s holds no messages", self->opt.in_path);
         }
     } else if (rc == QUAMO_OK && st->handled == 0) {
-        fprintf(stderr, "%s: warning: %s: no message on %s (%llu on other topics)\n",
-                self->opt.log_prefix, self->opt.in_path, self->opt.in_topic,
-                (unsigned long long)st->read);
+        s_warn(self, "%s: no message on %s (%llu on other topics)", self->opt.in_path,
+               self->opt.in_topic, (unsigned long long)st->read);
     }
     if (stats) *stats = *st;
     return rc;
@@ -247,8 +211,8 @@ quamo_err quamo_offline_close(quamo_offline **self_p)
 {
     if (!self_p || !*self_p) return QUAMO_OK;
     quamo_offline *self = *self_p;
-    quamo_err err = quamo_mcap_writer_close(&self->writer);
-    if (self->write_err != QUAMO_OK) err = self->write_err;
+    quamo_err err = quamo_recorder_close(&self->out);
+    if (self->write_err != QUAMO_OK) err = quamo_fail(self->write_err, "%s", self->write_why);
     if (err == QUAMO_OK && !self->failed) {
         if (!self->in_place && rename(self->tmp_path, self->opt.out_path) != 0)
             err = quamo_fail(QUAMO_ERR_IO, "%s: cannot rename %s into place", self->opt.out_path,
@@ -259,7 +223,6 @@ quamo_err quamo_offline_close(quamo_offline **self_p)
     }
     quamo_mcap_reader_destroy(&self->reader);
     free(self->tmp_path);
-    free(self->pack_buf);
     free(self);
     *self_p = NULL;
     return err;

@@ -1,0 +1,375 @@
+/* The core of quamo-filter, live and offline. See include/quamo/filter_node.h. */
+#include "quamo/filter_node.h"
+
+#include "quamo/gains.h"
+#include "quamo/learn.h"
+#include "quamo/pipeline.h"
+#include "quamo/transport.h"
+
+#include <errno.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+struct quamo_filter_node {
+    quamo_filter_node_options opt;
+    char name[QUAMO_NODE_NAME_MAX];
+    char log_prefix[64];
+    quamo_sub *sub;
+    quamo_pub *pub;
+    char *pub_endpoints; /* as given, for the start line when the publisher only connects */
+    quamo_offline *off;  /* offline: input and output instead of sub and pub */
+    quamo_tracks *tracks;
+    quamo_arena *arena;
+    quamo_latency *latency;
+    quamo_gains gains;        /* fixed gains; learned: shown until a track has stepped */
+    quamo_learn_model *model; /* learned */
+    quamo_learn_runner *runner;
+    quamo_diagnostics *diag;
+    quamo_diagnostics_counters count;
+    uint8_t out_buf[QUAMO_POSE_MSG_MAX_BYTES];
+    quamo_pose_input in; /* decode target, reused */
+    int64_t start_mono_ns;
+    char topic_status[QUAMO_TOPIC_MAX], topic_diag[QUAMO_TOPIC_MAX];
+    const char *own_topics[3]; /* offline: quamo_offline keeps this pointer until closed */
+    char last_detail[160];     /* the track manager's last line: the status detail */
+};
+
+static void s_log(const quamo_filter_node *self, const char *fmt, ...)
+    __attribute__((format(printf, 2, 3)));
+static void s_log(const quamo_filter_node *self, const char *fmt, ...)
+{
+    if (!self->opt.log) return;
+    char line[1024];
+    int n = snprintf(line, sizeof line, "%s: ", self->log_prefix);
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(line + n, sizeof line - (size_t)n, fmt, ap);
+    va_end(ap);
+    self->opt.log(self->opt.log_user, line);
+}
+
+/* The track manager's lines (already prefixed): kept as the status detail, passed on. */
+static void s_track_line(void *user, const char *line)
+{
+    quamo_filter_node *self = user;
+    snprintf(self->last_detail, sizeof self->last_detail, "%s", line);
+    if (self->opt.log) self->opt.log(self->opt.log_user, line);
+}
+
+static void s_offline_warn(void *user, const char *warning)
+{
+    s_log(user, "warning: %s", warning);
+}
+
+/* Gains and the track manager that uses them. */
+static quamo_err s_make_tracks(quamo_filter_node *self)
+{
+    const quamo_filter_node_options *o = &self->opt;
+    quamo_tracks_config cfg;
+    quamo_tracks_config_default(&cfg);
+    cfg.capacity = o->tracks;
+    cfg.gap_timeout_s = o->gap_timeout_s;
+    cfg.max_future_s = o->max_future_s;
+    cfg.max_age_s = o->max_age_s;
+    cfg.log = s_track_line;
+    cfg.log_user = self;
+    cfg.log_prefix = self->log_prefix;
+    const int learned = !strcmp(o->gains, "learned");
+    /* fixed gains also stand in the diagnostics until a learned track has taken a step */
+    if (quamo_pipeline_gains(learned ? "fixed" : o->gains, &self->gains) != 0)
+        return QUAMO_ERR_INVALID;
+    if (!learned) {
+        self->tracks = quamo_tracks_new(&cfg, quamo_tracks_fixed_gains, &self->gains);
+        return self->tracks ? QUAMO_OK : QUAMO_ERR_NOMEM;
+    }
+    self->model =
+        o->weights ? quamo_learn_model_load(o->weights) : quamo_learn_model_load_default();
+    self->runner = self->model ? quamo_learn_runner_new(self->model, 1) : NULL;
+    if (!self->runner) {
+        char why[256];
+        snprintf(why, sizeof why, "%s", quamo_last_error());
+        return quamo_fail(QUAMO_ERR_INVALID, "gains learned: %s", why);
+    }
+    self->tracks = quamo_tracks_new(&cfg, quamo_learn_tracks_gains, self->runner);
+    return self->tracks ? QUAMO_OK : QUAMO_ERR_NOMEM;
+}
+
+quamo_filter_node *quamo_filter_node_new(const quamo_filter_node_options *opt)
+{
+    if (!opt || !opt->name || strlen(opt->name) >= QUAMO_NODE_NAME_MAX || !opt->gains ||
+        !opt->in_topic || !opt->out_topic || opt->tracks < 1 || opt->period_s <= 0) {
+        quamo_fail(QUAMO_ERR_INVALID,
+                   "filter node: a name (< %d bytes), gains, topics, "
+                   "tracks >= 1 and a period > 0 are required",
+                   QUAMO_NODE_NAME_MAX);
+        return NULL;
+    }
+    quamo_filter_node *self = calloc(1, sizeof *self);
+    if (!self) {
+        quamo_fail(QUAMO_ERR_NOMEM, "filter node: out of memory");
+        return NULL;
+    }
+    self->opt = *opt;
+    snprintf(self->name, sizeof self->name, "%s", opt->name);
+    self->opt.name = self->name;
+    snprintf(self->log_prefix, sizeof self->log_prefix, "%s",
+             opt->log_prefix ? opt->log_prefix : "quamo-filter");
+    snprintf(self->topic_status, sizeof self->topic_status, "status/%s", self->name);
+    snprintf(self->topic_diag, sizeof self->topic_diag, "diagnostics/%s", self->name);
+    if (s_make_tracks(self) != QUAMO_OK) goto fail;
+    self->arena = quamo_arena_new(opt->max_payload * 2 + 65536);
+    self->latency = quamo_latency_new(1 << 16);
+    self->diag =
+        quamo_diagnostics_new(self->name, !strcmp(opt->gains, "learned") ? "network" : opt->gains,
+                              &self->gains, opt->tracks);
+    if (!self->arena || !self->latency || !self->diag) goto fail;
+    return self;
+fail:
+    quamo_filter_node_destroy(&self);
+    return NULL;
+}
+
+void quamo_filter_node_destroy(quamo_filter_node **self_p)
+{
+    if (!self_p || !*self_p) return;
+    quamo_filter_node *self = *self_p;
+    quamo_sub_destroy(&self->sub);
+    quamo_pub_destroy(&self->pub);
+    free(self->pub_endpoints);
+    quamo_offline_close(&self->off); /* after a failed run: removes the partial output */
+    quamo_tracks_destroy(&self->tracks);
+    quamo_learn_runner_destroy(&self->runner);
+    quamo_learn_model_destroy(&self->model);
+    quamo_arena_destroy(&self->arena);
+    quamo_latency_destroy(&self->latency);
+    quamo_diagnostics_destroy(&self->diag);
+    free(self);
+    *self_p = NULL;
+}
+
+/* Publishes (live) or writes at log time at_ns (offline) one message. */
+static quamo_err s_send(quamo_filter_node *self, const char *topic,
+                        const ProtobufCMessageDescriptor *desc, int64_t at_ns, const uint8_t *data,
+                        size_t size)
+{
+    if (self->off) return quamo_offline_write(self->off, topic, desc, at_ns, data, size);
+    return quamo_pub_send(self->pub, topic, data, size);
+}
+
+/* One input message, received at recv_ns (live: the socket's clock; offline: its log time,
+ * which is then also the send time, so processing takes 0 ns there). */
+static void s_handle(quamo_filter_node *self, const uint8_t *data, size_t size, int64_t recv_ns)
+{
+    quamo_diagnostics_counters *c = &self->count;
+    quamo_pose_input *in = &self->in;
+    char detail[160];
+    c->frames_in++;
+    quamo_track_event ev = quamo_pipeline_decode(self->arena, data, size, self->opt.max_payload, in,
+                                                 detail, sizeof detail);
+    if (ev != QUAMO_TRACK_FRAME_IN) {
+        c->frames_rejected++;
+        quamo_tracks_note(self->tracks, ev, recv_ns, detail);
+        return;
+    }
+    quamo_pose out;
+    quamo_track_result res;
+    if (quamo_tracks_push(self->tracks, &in->frame, recv_ns, &out, &res) != QUAMO_OK) {
+        c->frames_rejected++;
+        return;
+    }
+    quamo_diagnostics_note_source(self->diag, in->frame.source_key, in->header.source);
+    size_t n = 0;
+    int64_t send_ns = 0;
+    if (quamo_pipeline_encode_at(in, &out, self->name, recv_ns, self->off ? recv_ns : 0,
+                                 self->out_buf, sizeof self->out_buf, &n, &send_ns) != QUAMO_OK ||
+        s_send(self, self->opt.out_topic, &quamo__body_pose__descriptor, recv_ns, self->out_buf,
+               n) != QUAMO_OK) {
+        c->send_errors++;
+        return;
+    }
+    c->frames_out++;
+    quamo_latency_add(self->latency, send_ns - recv_ns);
+}
+
+void quamo_filter_node_counters_get(const quamo_filter_node *self, quamo_diagnostics_counters *dest)
+{
+    *dest = self->count;
+    const quamo_topic_stats *st = self->sub ? quamo_sub_stats(self->sub, self->opt.in_topic) : NULL;
+    uint64_t *t = dest->transport;
+    t[QUAMO_DIAG_TRANSPORT_MALFORMED] = self->sub ? quamo_sub_malformed(self->sub) : 0;
+    t[QUAMO_DIAG_TRANSPORT_OVERSIZED] = st ? st->oversized : 0;
+    t[QUAMO_DIAG_TRANSPORT_DROPPED] = st ? st->dropped : 0;
+    t[QUAMO_DIAG_TRANSPORT_SEQ_GAPS] = st ? st->seq_gaps : 0;
+    t[QUAMO_DIAG_TRANSPORT_SEQ_MISSING] = st ? st->seq_missing : 0;
+    t[QUAMO_DIAG_TRANSPORT_NO_HEADER] = st ? st->no_header : 0;
+}
+
+/* Diagnostics and status as of now (live: the realtime clock; offline: a log time). */
+static void s_periodic(quamo_filter_node *self, int64_t now)
+{
+    quamo_diagnostics_counters c;
+    quamo_filter_node_counters_get(self, &c);
+    const quamo_diagnostics_input in = {
+        .tracks = self->tracks,
+        .latency = self->latency,
+        .counters = &c,
+        .now_ns = now,
+        .uptime_ns = self->off ? now - quamo_offline_start_ns(self->off)
+                               : quamo_clock_monotonic_ns() - self->start_mono_ns,
+        .pid = self->off ? 0 : (int32_t)getpid(),
+        .detail = self->last_detail};
+    quamo_diagnostics_payloads p;
+    quamo_diagnostics_encode(self->diag, &in, &p);
+    if (!p.diagnostics || s_send(self, self->topic_diag, &quamo__filter_diagnostics__descriptor,
+                                 now, p.diagnostics, p.diagnostics_size) != QUAMO_OK)
+        self->count.send_errors++;
+    if (!p.status || s_send(self, self->topic_status, &quamo__node_status__descriptor, now,
+                            p.status, p.status_size) != QUAMO_OK)
+        self->count.send_errors++;
+}
+
+static void s_started(const quamo_filter_node *self, const char *where)
+{
+    s_log(self, "%s -> %s on %s (gains %s, gap timeout %g s)", self->opt.in_topic,
+          self->opt.out_topic, where, self->opt.gains, self->opt.gap_timeout_s);
+}
+
+quamo_err quamo_filter_node_subscribe(quamo_filter_node *self, const char *endpoints, int latest,
+                                      int queue)
+{
+    quamo_sub_destroy(&self->sub);
+    self->sub = quamo_sub_new(endpoints);
+    if (!self->sub) return QUAMO_ERR_INVALID; /* the message names the endpoint */
+    quamo_topic_opts topts;
+    quamo_topic_opts_default(&topts);
+    topts.policy = latest ? QUAMO_POLICY_LATEST : QUAMO_POLICY_QUEUE;
+    topts.queue_max = latest ? (size_t)self->opt.tracks : (size_t)queue;
+    topts.max_payload = self->opt.max_payload;
+    quamo_err err = quamo_sub_subscribe(self->sub, self->opt.in_topic, &topts);
+    if (err != QUAMO_OK) {
+        char why[256];
+        snprintf(why, sizeof why, "%s", quamo_last_error());
+        return quamo_fail(err, "input topic %s: %s", self->opt.in_topic, why);
+    }
+    return QUAMO_OK;
+}
+
+quamo_err quamo_filter_node_publish(quamo_filter_node *self, const char *endpoints)
+{
+    quamo_pub_destroy(&self->pub);
+    free(self->pub_endpoints);
+    self->pub_endpoints = strdup(endpoints ? endpoints : "");
+    if (!self->pub_endpoints) return quamo_fail(QUAMO_ERR_NOMEM, "filter node: out of memory");
+    self->pub = quamo_pub_new(endpoints);
+    if (!self->pub) return QUAMO_ERR_INVALID; /* the message names the endpoint */
+    return quamo_pub_set_max_payload(self->pub, 1 << 20);
+}
+
+quamo_err quamo_filter_node_run_live(quamo_filter_node *self, double duration_s)
+{
+    if (!self->sub || !self->pub)
+        return quamo_fail(QUAMO_ERR_INVALID, "filter node: subscribe and publish before running");
+    const char *ep = quamo_pub_endpoint(self->pub);
+    s_started(self, ep && ep[0] ? ep : self->pub_endpoints);
+    self->start_mono_ns = quamo_clock_monotonic_ns();
+    const int64_t period_ns = (int64_t)(self->opt.period_s * 1e9);
+    int64_t next_periodic = self->start_mono_ns + period_ns;
+    const int64_t end = duration_s > 0 ? self->start_mono_ns + (int64_t)(duration_s * 1e9) : 0;
+    quamo_err err = QUAMO_OK;
+    while (!quamo_signal_stop_requested()) {
+        int64_t now = quamo_clock_monotonic_ns();
+        if (end && now >= end) break;
+        if (now >= next_periodic) {
+            s_periodic(self, quamo_clock_realtime_ns());
+            next_periodic += period_ns;
+            if (next_periodic < now) next_periodic = now + period_ns;
+        }
+        int wait_ms = (int)((next_periodic - now) / 1000000) + 1;
+        if (wait_ms > 100) wait_ms = 100;
+        quamo_sub_msg m;
+        err = quamo_sub_recv(self->sub, wait_ms, &m);
+        if (err == QUAMO_OK) {
+            s_handle(self, m.data, m.size, m.recv_ns);
+        } else if (err != QUAMO_ERR_AGAIN) {
+            char why[256];
+            snprintf(why, sizeof why, "%s", quamo_last_error());
+            quamo_fail(err, "receive failed: %s", why);
+            break;
+        }
+        err = QUAMO_OK;
+    }
+    s_periodic(self, quamo_clock_realtime_ns());
+    s_log(self, "stopping: %llu in, %llu out, %llu rejected",
+          (unsigned long long)self->count.frames_in, (unsigned long long)self->count.frames_out,
+          (unsigned long long)self->count.frames_rejected);
+    return err;
+}
+
+static void s_offline_handle(void *user, const uint8_t *data, size_t size, int64_t recv_ns)
+{
+    s_handle(user, data, size, recv_ns);
+}
+
+static void s_offline_periodic(void *user, int64_t now_ns)
+{
+    s_periodic(user, now_ns);
+}
+
+quamo_err quamo_filter_node_run_offline(quamo_filter_node *self, const quamo_offline_options *opt,
+                                        quamo_offline_stats *stats)
+{
+    quamo_offline_options oo = *opt;
+    self->own_topics[0] = self->opt.out_topic;
+    self->own_topics[1] = self->topic_diag;
+    self->own_topics[2] = self->topic_status;
+    oo.in_topic = self->opt.in_topic;
+    oo.own_topics = self->own_topics;
+    oo.n_own_topics = 3;
+    oo.period_ns = (int64_t)(self->opt.period_s * 1e9);
+    oo.warn = s_offline_warn;
+    oo.warn_user = self;
+    quamo_offline_close(&self->off);
+    self->off = quamo_offline_open(&oo);
+    if (!self->off) return QUAMO_ERR_IO; /* the message names the file */
+    s_started(self, oo.out_path);
+    quamo_offline_stats st;
+    quamo_err err = quamo_offline_run(self->off, s_offline_handle, s_offline_periodic, self, &st);
+    s_log(self,
+          "offline: %llu messages read, %llu on %s -> %llu filtered, %llu rejected; "
+          "%llu copied, %llu written%s",
+          (unsigned long long)st.read, (unsigned long long)st.handled, self->opt.in_topic,
+          (unsigned long long)self->count.frames_out,
+          (unsigned long long)self->count.frames_rejected, (unsigned long long)st.copied,
+          (unsigned long long)st.written,
+          st.damaged || st.recovered ? " (input damaged: see the warnings)" : "");
+    if (stats) *stats = st;
+    if (err != QUAMO_OK) return err;
+    return quamo_offline_close(&self->off);
+}
+
+quamo_err quamo_filter_node_write_summary(const quamo_filter_node *self, const char *path)
+{
+    char tmp[4096];
+    const int in_place = quamo_path_write_in_place(path); /* e.g. /dev/stdout: no rename */
+    snprintf(tmp, sizeof tmp, in_place ? "%s" : "%s.tmp", path);
+    FILE *f = fopen(tmp, "w");
+    if (!f) return quamo_fail(QUAMO_ERR_IO, "%s: cannot write: %s", tmp, strerror(errno));
+    quamo_diagnostics_counters c;
+    quamo_filter_node_counters_get(self, &c);
+    uint64_t values[QUAMO_DIAG_EVENT_COUNT];
+    quamo_diagnostics_events(self->tracks, &c, values);
+    fprintf(f,
+            "{\"node\":\"%s\",\"messages_in\":%llu,\"messages_out\":%llu,"
+            "\"messages_rejected\":%llu,\"send_errors\":%llu",
+            self->name, (unsigned long long)c.frames_in, (unsigned long long)c.frames_out,
+            (unsigned long long)c.frames_rejected, (unsigned long long)c.send_errors);
+    for (int i = 0; i < QUAMO_DIAG_EVENT_COUNT; i++)
+        fprintf(f, ",\"%s\":%llu", quamo_diagnostics_event_name(i), (unsigned long long)values[i]);
+    fprintf(f, "}\n");
+    if (fclose(f) != 0 || (!in_place && rename(tmp, path) != 0))
+        return quamo_fail(QUAMO_ERR_IO, "%s: %s", path, strerror(errno));
+    return QUAMO_OK;
+}
