@@ -10,6 +10,7 @@
 #include "quamo/cli.h"
 #include "quamo/mcap.h"
 #include "quamo/msg.h"
+#include "quamo/recorder.h"
 
 #define PROG "quamo-log"
 
@@ -148,11 +149,13 @@ static int cmd_cat(quamo_mcap_reader *r, long limit, int raw)
 
 static int cmd_cut(quamo_mcap_reader *r, const char *out, quamo_mcap_compression comp)
 {
-    quamo_mcap_writer_options o = quamo_mcap_writer_options_default();
-    o.compression = comp;
-    o.chunk_max_age_ns = 0;
-    quamo_mcap_writer *w = quamo_mcap_writer_open(out, &o);
-    if (!w) {
+    quamo_recorder_options o;
+    quamo_recorder_options_default(&o);
+    o.path = out;
+    o.writer.compression = comp;
+    o.writer.chunk_max_age_ns = 0;
+    quamo_recorder *rec = quamo_recorder_open(&o);
+    if (!rec) {
         fprintf(stderr, "quamo-log: %s\n", quamo_last_error());
         return 1;
     }
@@ -165,27 +168,17 @@ static int cmd_cut(quamo_mcap_reader *r, const char *out, quamo_mcap_compression
             rc = 1;
             continue;
         }
-        int id = quamo_mcap_writer_channel_id(w, m.channel->topic);
-        if (id < 0) {
-            uint16_t schema = 0, channel = 0;
-            const quamo_mcap_schema *s = m.channel->schema;
-            if (s) err = quamo_mcap_writer_add_schema(w, s->name, s->encoding, s->data, s->size, &schema);
-            if (err == QUAMO_OK)
-                err = quamo_mcap_writer_add_channel(w, schema, m.channel->topic,
-                                                    m.channel->message_encoding, &channel);
-            id = channel;
-        }
-        if (err == QUAMO_OK)
-            err = quamo_mcap_writer_write(w, (uint16_t)id, m.sequence, m.log_time_ns,
-                                          m.publish_time_ns, m.data, m.size);
+        const quamo_recorder_msg rm = {m.channel->topic, m.channel, NULL, m.sequence,
+                                       m.log_time_ns, m.publish_time_ns, m.data, m.size, 0};
+        err = quamo_recorder_write(rec, &rm);
     }
-    quamo_mcap_writer_stats st = quamo_mcap_writer_stats_get(w);
-    quamo_err cerr = quamo_mcap_writer_close(&w);
+    const uint64_t n = quamo_recorder_stats_get(rec).messages;
+    quamo_err cerr = quamo_recorder_close(&rec);
     if (err != QUAMO_OK || cerr != QUAMO_OK) {
         fprintf(stderr, "quamo-log: %s\n", quamo_last_error());
         return 1;
     }
-    fprintf(stderr, "quamo-log: wrote %llu messages to %s\n", (unsigned long long)st.message_count, out);
+    fprintf(stderr, "quamo-log: wrote %llu messages to %s\n", (unsigned long long)n, out);
     return rc;
 }
 

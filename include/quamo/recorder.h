@@ -2,9 +2,9 @@
  * made the first time the topic is written to a file, file rotation by size or time, a
  * snapshot ring that keeps the last seconds in memory, and per-topic counts.
  *
- * Used by quamo-record (live messages off a socket) and by offline processing
- * (src/pipeline/offline.c: a node's output and the copied input topics), so a live recording
- * and an offline output make their channels by one rule:
+ * Used by quamo-record (live messages off a socket), by offline processing
+ * (src/pipeline/offline.c: a node's output and the copied input topics) and by quamo-log cut,
+ * so every file we write makes its channels by one rule:
  *   - a message copied from another MCAP file (from != NULL) gets that channel's schema and
  *     message encoding;
  *   - else a protobuf type (type, or quamo_msg_type_for_topic(topic) when type is NULL) gets a
@@ -105,12 +105,6 @@ quamo_recorder_stats quamo_recorder_stats_get(const quamo_recorder *self);
  * sight; NULL beyond). Valid until quamo_recorder_close. */
 size_t quamo_recorder_topic_count(const quamo_recorder *self);
 const quamo_recorder_topic *quamo_recorder_topic_get(const quamo_recorder *self, size_t index);
-
-/* Writes the channel for msg's topic into w if w has none yet (the rule at the top) and returns
- * its id in *channel_id. For tools that copy between files with their own writer (quamo-log
- * cut). Returns QUAMO_OK or the writer's error. */
-quamo_err quamo_recorder_channel(quamo_mcap_writer *w, const quamo_recorder_msg *msg,
-                                 uint16_t *channel_id);
 
 /* ---- live capture (quamo-record) ---- */
 

@@ -160,8 +160,9 @@ static quamo_err s_close_file(quamo_recorder *self)
     return QUAMO_OK;
 }
 
-quamo_err quamo_recorder_channel(quamo_mcap_writer *w, const quamo_recorder_msg *msg,
-                                 uint16_t *channel_id)
+/* The id of msg's channel in w, written on first use by the rule of recorder.h. */
+static quamo_err s_channel(quamo_mcap_writer *w, const quamo_recorder_msg *msg,
+                           uint16_t *channel_id)
 {
     int id = quamo_mcap_writer_channel_id(w, msg->topic);
     if (id >= 0) {
@@ -190,7 +191,7 @@ quamo_err quamo_recorder_channel(quamo_mcap_writer *w, const quamo_recorder_msg 
 static quamo_err s_write_file(quamo_mcap_writer *w, const quamo_recorder_msg *m)
 {
     uint16_t id = 0;
-    quamo_err err = quamo_recorder_channel(w, m, &id);
+    quamo_err err = s_channel(w, m, &id);
     if (err != QUAMO_OK) return err;
     return quamo_mcap_writer_write(w, id, m->sequence, m->log_time_ns, m->publish_time_ns, m->data,
                                    m->size);
