@@ -1,11 +1,11 @@
 /* quamo-record — records quamo topics from one or more endpoints into MCAP files.
  *
- * The recorder is where msg/ meets log/: every received [topic][payload] becomes one MCAP
- * message on a channel per topic, with the Schema of the topic's type (docs/wire.md table:
- * quamo_msg_type_for_topic) carrying the embedded FileDescriptorSet. log_time = receive time
- * (CLOCK_REALTIME), publish_time = the payload's header.stamp_ns when it has one.
- * Chunks close by size and at least every second (the writer's age limit, checked every loop
- * turn), so a SIGKILL loses at most about the last second. */
+ * The recording is the library's (quamo/recorder.h: a channel per topic with the Schema of the
+ * topic's type and the embedded FileDescriptorSet, rotation, the snapshot ring, the capture
+ * loop: log_time = receive time, publish_time = the payload's header.stamp_ns when it has
+ * one). Chunks close by size and at least every second (the writer's age limit, checked every
+ * loop turn), so a SIGKILL loses at most about the last second. This file parses the options,
+ * calls the recorder and prints what it reports. */
 #include <errno.h>
 #include <sched.h>
 #include <signal.h>
