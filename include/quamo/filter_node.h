@@ -73,10 +73,6 @@ quamo_err quamo_filter_node_run_live(quamo_filter_node *self, double duration_s)
 quamo_err quamo_filter_node_run_offline(quamo_filter_node *self, const quamo_offline_options *opt,
                                         quamo_offline_stats *st);
 
-/* The node's counters (transport ones as of now). */
-void quamo_filter_node_counters_get(const quamo_filter_node *self,
-                                    quamo_diagnostics_counters *dest);
-
 /* Writes every counter as one JSON object (node, messages_in/out/rejected, send_errors, then
  * each event counter by name) to path: through path.tmp and a rename, or in place for a
  * device such as /dev/stdout. Returns QUAMO_OK or QUAMO_ERR_IO with quamo_last_error naming

@@ -2,12 +2,13 @@
  * consumer, the fuzzer and the benchmark so that they decode and encode poses by one code path
  * (this is what makes "live output = offline filtering of the same input" hold bit for bit).
  *
- * It is the one library module where msg/ (the wire) meets filter/ (the track manager): it
- * turns a BodyPose payload into a quamo_track_frame with *raw* values (no value validation:
- * NaN, zero and non-unit quaternions are the track manager's to count and repair, with its
- * tighter renormalization tolerance) and a filtered pose back into a BodyPose with the input's
- * header, stamp unchanged, and one trace hop appended. Also: a latency recorder with
- * percentiles for the node's diagnostics and the benchmark. No allocation per message.
+ * With diagnostics.h (the node's reports) and filter_node.h (the node itself) it is where msg/
+ * (the wire) meets filter/ (the track manager): it turns a BodyPose payload into a
+ * quamo_track_frame with *raw* values (no value validation: NaN, zero and non-unit quaternions
+ * are the track manager's to count and repair, with its tighter renormalization tolerance) and
+ * a filtered pose back into a BodyPose with the input's header, stamp unchanged, and one trace
+ * hop appended. Also: a latency recorder with percentiles for the node's diagnostics and the
+ * benchmark. No allocation per message.
  */
 #ifndef QUAMO_PIPELINE_H
 #define QUAMO_PIPELINE_H

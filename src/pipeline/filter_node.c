@@ -194,7 +194,8 @@ static void s_handle(quamo_filter_node *self, const uint8_t *data, size_t size, 
     quamo_latency_add(self->latency, send_ns - recv_ns);
 }
 
-void quamo_filter_node_counters_get(const quamo_filter_node *self, quamo_diagnostics_counters *dest)
+/* The node's counters, the transport's as of now. */
+static void s_counters(const quamo_filter_node *self, quamo_diagnostics_counters *dest)
 {
     *dest = self->count;
     const quamo_topic_stats *st = self->sub ? quamo_sub_stats(self->sub, self->opt.in_topic) : NULL;
@@ -211,7 +212,7 @@ void quamo_filter_node_counters_get(const quamo_filter_node *self, quamo_diagnos
 static void s_periodic(quamo_filter_node *self, int64_t now)
 {
     quamo_diagnostics_counters c;
-    quamo_filter_node_counters_get(self, &c);
+    s_counters(self, &c);
     const quamo_diagnostics_input in = {
         .tracks = self->tracks,
         .latency = self->latency,
@@ -358,7 +359,7 @@ quamo_err quamo_filter_node_write_summary(const quamo_filter_node *self, const c
     FILE *f = fopen(tmp, "w");
     if (!f) return quamo_fail(QUAMO_ERR_IO, "%s: cannot write: %s", tmp, strerror(errno));
     quamo_diagnostics_counters c;
-    quamo_filter_node_counters_get(self, &c);
+    s_counters(self, &c);
     uint64_t values[QUAMO_DIAG_EVENT_COUNT];
     quamo_diagnostics_events(self->tracks, &c, values);
     fprintf(f,
