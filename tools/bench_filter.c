@@ -8,6 +8,7 @@
 #include <time.h>
 
 #include "quamo/baselines.h"
+#include "quamo/clock.h"
 #include "quamo/cli.h"
 #include "quamo/filter.h"
 #include "quamo/gains.h"
@@ -43,9 +44,7 @@ static void usage(FILE *f)
 
 static double now_ns(void)
 {
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (double)ts.tv_sec * 1e9 + (double)ts.tv_nsec;
+    return (double)quamo_clock_monotonic_ns();
 }
 
 static int cmp_double(const void *a, const void *b)
@@ -212,7 +211,7 @@ int main(int argc, char **argv)
                s_gains[0], s_gains[1], s_gains[2],
                (int)ceil((1.0 / rate) / quamo_filter_stable_dt(s_gains[0], s_gains[1]) - 1e-12));
     else if (s_tuned)
-        printf("gains: quamo-fixed's tuned gains (src/eval/tuned_defaults.c), as the evaluation "
+        printf("gains: quamo-fixed's tuned gains (src/filter/tuned_defaults.c), as the evaluation "
                "uses them\n");
     else
         printf("gains: the committed defaults (gains.c)\n");

@@ -6,6 +6,7 @@
  * of slow sinusoids plus noise, so lz4 and zstd see realistic, only partly compressible data.
  * Prints one line per compression; the target for lz4 writes is >= 300 MB/s.
  */
+#include "quamo/clock.h"
 #include "quamo/mcap.h"
 
 #include <math.h>
@@ -18,9 +19,7 @@
 
 static double now_s(void)
 {
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+    return (double)quamo_clock_monotonic_ns() / QUAMO_NS_PER_S;
 }
 
 static void usage(FILE *f)

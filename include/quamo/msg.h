@@ -1,4 +1,4 @@
-/* quamo/msg.h — the protobuf-c glue: clocks, headers and trace hops, a bounded arena for
+/* quamo/msg.h — the protobuf-c glue: headers and trace hops, a bounded arena for
  * unpacking, BodyPose <-> quamo_pose with validation, a topic -> message type table, a
  * header peek that needs no unpack, and a generic JSON printer over protobuf-c reflection.
  *
@@ -12,6 +12,7 @@
 #include <stdint.h>
 #include <stdio.h>
 
+#include "quamo/clock.h" /* quamo_clock_*: the ground floor's clocks, the wire's time base */
 #include "quamo/common.h"
 #include "quamo/smpl.h"
 #include "quamo/quamo.pb-c.h"
@@ -20,14 +21,6 @@
  * records and for other languages' readers (quamo-echo --descriptors writes it out). */
 extern const unsigned char quamo_descriptor_set[];
 extern const size_t quamo_descriptor_set_size;
-
-/* ---- clocks ---- */
-
-/* CLOCK_REALTIME in nanoseconds since the Unix epoch: the clock of every *_ns on the wire. */
-int64_t quamo_clock_realtime_ns(void);
-
-/* CLOCK_MONOTONIC in nanoseconds: for intervals and timeouts inside one process. */
-int64_t quamo_clock_monotonic_ns(void);
 
 /* ---- header and trace ---- */
 

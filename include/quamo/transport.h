@@ -25,25 +25,13 @@
 
 #include "quamo/common.h"
 #include "quamo/msg.h"
+#include "quamo/signals.h" /* quamo_signal_*: moved to the ground floor, kept visible here */
 
 #define QUAMO_TOPIC_MAX 128     /* bytes with the NUL; longer topic frames are malformed */
 #define QUAMO_ENDPOINT_MAX 256  /* bytes with the NUL, per endpoint */
 #define QUAMO_SUB_TOPICS_MAX 32 /* distinct topic subscriptions per subscriber */
 #define QUAMO_DEFAULT_MAX_PAYLOAD (1u << 20) /* 1 MiB */
 #define QUAMO_DEFAULT_QUEUE_MAX 1000
-
-/* ---- shutdown on SIGINT / SIGTERM ---- */
-
-/* Installs SIGINT and SIGTERM handlers that set a process-wide stop flag (no SA_RESTART, so
- * blocking calls return). Safe to call more than once. */
-void quamo_signal_install(void);
-
-/* 1 once SIGINT or SIGTERM arrived (or quamo_signal_request_stop was called), else 0. Node
- * loops check it each iteration; quamo_sub_recv returns QUAMO_ERR_AGAIN early when it is set. */
-int quamo_signal_stop_requested(void);
-
-/* Sets the stop flag, as a signal would (tests, or a node that decides to stop). */
-void quamo_signal_request_stop(void);
 
 /* ---- endpoints ---- */
 

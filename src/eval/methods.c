@@ -1,5 +1,6 @@
 /* methods.c — the method registry and the built-in methods of quamo/methods.h. */
 #include "quamo/methods.h"
+#include "quamo/clock.h"
 
 #include "quamo/quat.h"
 
@@ -252,9 +253,8 @@ const quamo_method *quamo_method_at(int i)
 
 static double now_s(void)
 {
-    struct timespec ts;
-    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts); /* CPU time: other processes on a shared machine do not count */
-    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+    /* CPU time: other processes on a shared machine do not count */
+    return (double)quamo_clock_thread_cpu_ns() / QUAMO_NS_PER_S;
 }
 
 quamo_clip *quamo_method_run(const quamo_method *m, const void *params, const quamo_clip *in,

@@ -1,6 +1,7 @@
 /* The track manager: per-track QuaMo state behind input validation and stamp bookkeeping.
  * See include/quamo/tracks.h for the order of checks; docs/architecture.md for the why. */
 #include "quamo/tracks.h"
+#include "quamo/clock.h"
 
 #include <math.h>
 #include <stdarg.h>
@@ -197,10 +198,7 @@ int quamo_tracks_info(const quamo_tracks *self, int index, quamo_track_info *inf
 
 static int64_t s_log_clock_ns(int64_t now_ns)
 {
-    if (now_ns) return now_ns;
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (int64_t)ts.tv_sec * 1000000000 + ts.tv_nsec;
+    return now_ns ? now_ns : quamo_clock_monotonic_ns();
 }
 
 static void s_emit(const quamo_tracks *self, const char *fmt, ...)

@@ -1,6 +1,7 @@
 /* Timing of learned QuaMo per frame (quamo_learn_bench, used by tools/bench_learn.c). */
 #include "learn/learn_internal.h"
 
+#include "quamo/clock.h"
 #include "quamo/quat.h"
 
 #include <cblas.h>
@@ -11,9 +12,7 @@
 
 static double now_us(void)
 {
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (double)ts.tv_sec * 1e6 + (double)ts.tv_nsec * 1e-3;
+    return (double)quamo_clock_monotonic_ns() / QUAMO_NS_PER_US;
 }
 
 static int cmp_d(const void *a, const void *b)

@@ -1,6 +1,8 @@
 /* MCAP writer: chunked, indexed, with a summary. See include/quamo/mcap.h and docs/log.md. */
 #include "mcap_internal.h"
 
+#include "quamo/clock.h"
+
 #include <errno.h>
 #include <fcntl.h>
 #include <stdio.h>
@@ -166,9 +168,7 @@ struct quamo_mcap_writer {
 
 static uint64_t s_monotonic_ns(void)
 {
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (uint64_t)ts.tv_sec * 1000000000u + (uint64_t)ts.tv_nsec;
+    return (uint64_t)quamo_clock_monotonic_ns();
 }
 
 quamo_err quamo_mcap_compression_parse(const char *name, quamo_mcap_compression *dest)

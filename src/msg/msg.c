@@ -1,4 +1,4 @@
-/* msg.c — clocks, headers, header peek, bounded arena, BodyPose codec, topic table.
+/* msg.c — headers, header peek, bounded arena, BodyPose codec, topic table.
  * The JSON printer lives in msg_json.c (same public header, quamo/msg.h). */
 #include "quamo/msg.h"
 
@@ -15,25 +15,6 @@ _Static_assert((int)QUAMO_RENORMALIZED == (int)QUAMO__REJECT_REASON__RENORMALIZE
 _Static_assert((int)QUAMO_REJECT_NON_UNIT_QUATERNION ==
                    (int)QUAMO__REJECT_REASON__REJECT_NON_UNIT_QUATERNION,
                "quamo_reject must equal quamo.RejectReason");
-
-/* ---- clocks ---- */
-
-static int64_t s_clock_ns(clockid_t id)
-{
-    struct timespec ts;
-    clock_gettime(id, &ts);
-    return (int64_t)ts.tv_sec * 1000000000LL + ts.tv_nsec;
-}
-
-int64_t quamo_clock_realtime_ns(void)
-{
-    return s_clock_ns(CLOCK_REALTIME);
-}
-
-int64_t quamo_clock_monotonic_ns(void)
-{
-    return s_clock_ns(CLOCK_MONOTONIC);
-}
 
 /* ---- header ---- */
 

@@ -3,7 +3,7 @@
  * quamo message type. Not part of ctest (needs clang's libFuzzer); build and run:
  *
  *   clang -g -O1 -fsanitize=fuzzer,address,undefined -Iinclude -Ibuild/gen \
- *     tests/fuzz/fuzz_msg.c src/msg/msg.c src/msg/msg_json.c src/common/common.c \
+ *     tests/fuzz/fuzz_msg.c src/msg/msg.c src/msg/msg_json.c src/common/common.c src/common/clock.c \
  *     src/body/smpl.c src/math/quat.c build/gen/quamo/quamo.pb-c.c build/gen/descriptor_set.c \
  *     -lprotobuf-c -lm \
  *     -o build/fuzz_msg && build/fuzz_msg -max_total_time=60 -max_len=4096
