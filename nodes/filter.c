@@ -2,6 +2,7 @@
  * filtered poses (stamp unchanged, one trace hop appended), a diagnostics topic and a
  * heartbeat. Bad input is counted and logged (rate-limited), never fatal. */
 #include "quamo/cli.h"
+#include "quamo/filecommit.h"
 #include "quamo/gains.h"
 #include "quamo/learn.h"
 #include "quamo/msg.h"
@@ -618,12 +619,10 @@ static void s_publish_periodic(s_node *n, int64_t now)
 
 static int s_write_summary(const s_node *n, const char *path)
 {
-    char tmp[4096];
-    const int in_place = quamo_path_write_in_place(path); /* e.g. /dev/stdout: no rename */
-    snprintf(tmp, sizeof tmp, in_place ? "%s" : "%s.tmp", path);
-    FILE *f = fopen(tmp, "w");
+    quamo_filecommit fc;
+    FILE *f = quamo_filecommit_open(&fc, path, "w");
     if (!f) {
-        fprintf(stderr, "quamo-filter: --summary %s: cannot write: %s\n", tmp, strerror(errno));
+        fprintf(stderr, "quamo-filter: --summary: %s\n", quamo_last_error());
         return -1;
     }
     uint64_t values[QUAMO_TRACK_EVENT_COUNT + S_TRANSPORT_EVENTS];
@@ -635,8 +634,8 @@ static int s_write_summary(const s_node *n, const char *path)
     for (int i = 0; i < QUAMO_TRACK_EVENT_COUNT + S_TRANSPORT_EVENTS; i++)
         fprintf(f, ",\"%s\":%llu", s_event_value_name(i), (unsigned long long)values[i]);
     fprintf(f, "}\n");
-    if (fclose(f) != 0 || (!in_place && rename(tmp, path) != 0)) {
-        fprintf(stderr, "quamo-filter: --summary %s: %s\n", path, strerror(errno));
+    if (quamo_filecommit_finish(&fc) != QUAMO_OK) {
+        fprintf(stderr, "quamo-filter: --summary: %s\n", quamo_last_error());
         return -1;
     }
     return 0;

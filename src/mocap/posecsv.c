@@ -1,9 +1,9 @@
 /* The plain pose CSV: read and write. See quamo/posecsv.h and docs/pose-csv.md. */
 #include "mocap/text.h"
+#include "quamo/filecommit.h"
 #include "quamo/posecsv.h"
 #include "quamo/quat.h"
 
-#include <errno.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -175,17 +175,9 @@ fail:
 quamo_err quamo_posecsv_write(const quamo_clip *clip, const char *path)
 {
     if (!clip || !path) return quamo_fail(QUAMO_ERR_INVALID, "posecsv: no clip or path");
-    size_t len = strlen(path) + 5;
-    char *tmp = malloc(len);
-    if (!tmp) return quamo_fail(QUAMO_ERR_NOMEM, "%s: out of memory", path);
-    const int in_place = quamo_path_write_in_place(path); /* e.g. /dev/stdout: no rename */
-    snprintf(tmp, len, in_place ? "%s" : "%s.tmp", path);
-    FILE *f = fopen(tmp, "w");
-    if (!f) {
-        quamo_err e = quamo_fail(QUAMO_ERR_IO, "%s: cannot create: %s", tmp, strerror(errno));
-        free(tmp);
-        return e;
-    }
+    quamo_filecommit fc;
+    FILE *f = quamo_filecommit_open(&fc, path, "w");
+    if (!f) return QUAMO_ERR_IO;
     for (int c = 0; c < NCOL; c++) {
         char col[16];
         s_column_name(c, col, sizeof col);
@@ -201,14 +193,5 @@ quamo_err quamo_posecsv_write(const quamo_clip *clip, const char *path)
                     p->rot[j][3]);
         fputc('\n', f);
     }
-    int bad = ferror(f);
-    if (fclose(f) != 0) bad = 1;
-    if (bad || (!in_place && rename(tmp, path) != 0)) {
-        quamo_err e = quamo_fail(QUAMO_ERR_IO, "%s: write failed: %s", path, strerror(errno));
-        if (!in_place) remove(tmp);
-        free(tmp);
-        return e;
-    }
-    free(tmp);
-    return QUAMO_OK;
+    return quamo_filecommit_finish(&fc);
 }

@@ -1,6 +1,8 @@
 /* Log-to-log processing: MCAP in, a node's handler, MCAP out. See include/quamo/offline.h. */
 #include "quamo/offline.h"
 
+#include "quamo/filecommit.h"
+
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -11,8 +13,7 @@ struct quamo_offline {
     quamo_offline_options opt;
     quamo_mcap_reader *reader;
     quamo_mcap_writer *writer;
-    char *tmp_path;
-    int in_place; /* out_path is a device/FIFO/link: written directly, never renamed over */
+    quamo_filecommit out; /* out_path through out.write_path ("out.tmp", or in place) */
     uint8_t *pack_buf;
     quamo_err write_err; /* first write error */
     int failed;          /* run found nothing readable */
@@ -40,12 +41,9 @@ quamo_offline *quamo_offline_open(const quamo_offline_options *opt)
     if (!self) goto fail_nomem;
     self->opt = *opt;
     if (!self->opt.log_prefix) self->opt.log_prefix = "quamo-offline";
-    size_t n = strlen(opt->out_path) + 5;
-    self->tmp_path = malloc(n);
     self->pack_buf = malloc(S_PACK_MAX);
-    if (!self->tmp_path || !self->pack_buf) goto fail_nomem;
-    self->in_place = quamo_path_write_in_place(opt->out_path); /* e.g. /dev/stdout */
-    snprintf(self->tmp_path, n, self->in_place ? "%s" : "%s.tmp", opt->out_path);
+    if (!self->pack_buf) goto fail_nomem;
+    if (quamo_filecommit_begin(&self->out, opt->out_path) != QUAMO_OK) goto fail;
 
     quamo_mcap_reader_options ropt = quamo_mcap_reader_options_default();
     self->reader = quamo_mcap_reader_open(opt->in_path, &ropt);
@@ -61,7 +59,7 @@ quamo_offline *quamo_offline_open(const quamo_offline_options *opt)
     quamo_mcap_writer_options wopt = quamo_mcap_writer_options_default();
     wopt.compression = opt->compression;
     wopt.chunk_max_age_ns = 0; /* by size only: chunk boundaries must not depend on the clock */
-    self->writer = quamo_mcap_writer_open(self->tmp_path, &wopt);
+    self->writer = quamo_mcap_writer_open(self->out.write_path, &wopt);
     if (!self->writer) goto fail;
     return self;
 
@@ -70,7 +68,6 @@ fail_nomem:
 fail:
     if (self) {
         quamo_mcap_reader_destroy(&self->reader);
-        free(self->tmp_path);
         free(self->pack_buf);
         free(self);
     }
@@ -250,15 +247,12 @@ quamo_err quamo_offline_close(quamo_offline **self_p)
     quamo_err err = quamo_mcap_writer_close(&self->writer);
     if (self->write_err != QUAMO_OK) err = self->write_err;
     if (err == QUAMO_OK && !self->failed) {
-        if (!self->in_place && rename(self->tmp_path, self->opt.out_path) != 0)
-            err = quamo_fail(QUAMO_ERR_IO, "%s: cannot rename %s into place", self->opt.out_path,
-                             self->tmp_path);
+        err = quamo_filecommit_finish(&self->out);
     } else {
         if (err == QUAMO_OK) err = QUAMO_ERR_PARSE;
-        if (!self->in_place) remove(self->tmp_path);
+        quamo_filecommit_abort(&self->out);
     }
     quamo_mcap_reader_destroy(&self->reader);
-    free(self->tmp_path);
     free(self->pack_buf);
     free(self);
     *self_p = NULL;
