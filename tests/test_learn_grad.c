@@ -21,9 +21,9 @@
 #include <stdlib.h>
 #include <string.h>
 
-static unsigned long long s_rng = 12345;
-static double nrand(void) { return learn_rng_normal(&s_rng); }
-static double urand(void) { return learn_rng_uniform(&s_rng); }
+static uint64_t s_rng = 12345;
+static double nrand(void) { return quamo_rng_splitmix64_normal(&s_rng); }
+static double urand(void) { return quamo_rng_splitmix64_uniform(&s_rng); }
 
 static void rand_unit(double q[4], double spread)
 {
@@ -191,7 +191,7 @@ static void test_mlp(void)
     m.input = malloc((size_t)m.n * 7 * sizeof(double));
     m.coef = malloc((size_t)m.n * 5 * sizeof(double));
     double dx[21];
-    unsigned long long r = 7;
+    uint64_t r = 7;
     learn_mlp_init_params(&m.s, m.params, &r);
     /* non-trivial LayerNorm gains and biases */
     for (int k = 0; k < 6; k++) {
@@ -499,7 +499,7 @@ static void test_rollout(void)
     c.cp = malloc(cs.n_params * sizeof(double));
     c.ip = malloc(is.n_params * sizeof(double));
     double *cg = calloc(cs.n_params, sizeof(double)), *ig = calloc(is.n_params, sizeof(double));
-    unsigned long long r = 99;
+    uint64_t r = 99;
     learn_mlp_init_params(&cs, c.cp, &r);
     learn_mlp_init_params(&is, c.ip, &r);
     /* larger head weights so every gain and the init state depend visibly on the inputs */

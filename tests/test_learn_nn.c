@@ -15,7 +15,7 @@
 #include <string.h>
 #include <unistd.h>
 
-static unsigned long long s_rng = 4242;
+static uint64_t s_rng = 4242;
 
 static void rand_state(quamo_filter_state *st, quamo_pose *ref)
 {
@@ -23,9 +23,9 @@ static void rand_state(quamo_filter_state *st, quamo_pose *ref)
     for (int j = 0; j < QUAMO_SMPL_JOINTS; j++) {
         double v[3], d[3];
         for (int k = 0; k < 3; k++) {
-            v[k] = 0.5 * learn_rng_normal(&s_rng);
-            d[k] = 0.1 * learn_rng_normal(&s_rng);
-            st->omega[j][k] = 2.0 * learn_rng_normal(&s_rng);
+            v[k] = 0.5 * quamo_rng_splitmix64_normal(&s_rng);
+            d[k] = 0.1 * quamo_rng_splitmix64_normal(&s_rng);
+            st->omega[j][k] = 2.0 * quamo_rng_splitmix64_normal(&s_rng);
         }
         quamo_quat_from_rotvec(v, st->q[j]);
         double dq[4];
@@ -35,9 +35,9 @@ static void rand_state(quamo_filter_state *st, quamo_pose *ref)
         memcpy(st->ref_prev2[j], ref->rot[j], sizeof st->ref_prev2[j]);
     }
     for (int k = 0; k < 3; k++) {
-        st->r[k] = learn_rng_normal(&s_rng);
-        st->v[k] = learn_rng_normal(&s_rng);
-        ref->root[k] = st->r[k] + 0.05 * learn_rng_normal(&s_rng);
+        st->r[k] = quamo_rng_splitmix64_normal(&s_rng);
+        st->v[k] = quamo_rng_splitmix64_normal(&s_rng);
+        ref->root[k] = st->r[k] + 0.05 * quamo_rng_splitmix64_normal(&s_rng);
     }
     st->ref_count = 2;
     st->initialized = 1;
@@ -368,11 +368,11 @@ static void test_root_lag(void)
 {
     quamo_learn_limits lim;
     quamo_learn_limits_default(&lim);
-    unsigned long long rng = 77;
+    uint64_t rng = 77;
     double out[LEARN_CTRL_OUT];
     int ok = 1;
     for (int trial = 0; trial < 200; trial++) {
-        for (int i = 0; i < LEARN_CTRL_OUT; i++) out[i] = 4.0 * learn_rng_normal(&rng);
+        for (int i = 0; i < LEARN_CTRL_OUT; i++) out[i] = 4.0 * quamo_rng_splitmix64_normal(&rng);
         quamo_gains g;
         learn_ctrl_heads(&lim, out, 1.0 / (20 + trial % 41), &g);
         for (int k = 0; k < 3; k++)

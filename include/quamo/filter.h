@@ -114,8 +114,10 @@ void quamo_filter_output(const quamo_filter_state *state, quamo_pose *out);
 /* Writes the pose the state predicts h_s >= 0 seconds ahead, a constant-velocity coast: each
  * joint turns at its angular velocity, rot_j = exp(h ω_j / 2) ⊗ q_j (exact exp map), and the
  * root moves at its velocity, root = r + h v. The state is not changed. What the evaluation
- * shows on a dropped frame (quamo/methods.h caps h at QUAMO_METHOD_COAST_S). Quaternion
- * state only: the Euler-angle ablation coasts its own angles. */
+ * shows on a dropped frame, h capped at QUAMO_FILTER_COAST_S by every caller (the evaluation's
+ * methods, the learned path, the live node). Quaternion state only: the Euler-angle ablation
+ * coasts its own angles. */
+#define QUAMO_FILTER_COAST_S 0.1 /* longest constant-velocity prediction over a drop, seconds */
 void quamo_filter_coast(const quamo_filter_state *state, double h_s, quamo_pose *out);
 
 /* Returns the longest step (seconds) the filter takes for a rotation axis with gains (kp, kd):

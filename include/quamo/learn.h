@@ -111,7 +111,7 @@ int quamo_learn_track_step(quamo_learn_runner *runner, quamo_learn_track *track,
 
 /* The pose to show h_s seconds after the track's last measurement when the next one is
  * missing: the constant-velocity coast of the filter state (each joint turning at its
- * angular velocity, the root moving at its velocity) over min(h_s, QUAMO_METHOD_COAST_S),
+ * angular velocity, the root moving at its velocity) over min(h_s, QUAMO_FILTER_COAST_S),
  * the same drop rule the fixed-gain methods use. The track is not changed. Returns 0, or -1
  * (out untouched) before the track has a filter state (its first two frames). */
 int quamo_learn_track_coast(const quamo_learn_track *track, double h_s, quamo_pose *out);

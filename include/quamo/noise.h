@@ -26,6 +26,7 @@
 #define QUAMO_NOISE_H
 
 #include "quamo/clip.h"
+#include "quamo/rng.h"
 #include "quamo/smpl.h"
 
 #include <stdint.h>
@@ -49,7 +50,7 @@ typedef struct {
 
 typedef struct {
     quamo_noise_params p;
-    uint64_t rng[4];
+    quamo_rng rng;
     double bias_drive[QUAMO_SMPL_JOINTS][3]; /* first (OU) stage of the bias */
     double bias[QUAMO_SMPL_JOINTS][3];
     double jitter[QUAMO_SMPL_JOINTS][3];

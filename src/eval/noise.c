@@ -2,6 +2,7 @@
 #include "quamo/noise.h"
 
 #include "quamo/quat.h"
+#include "quamo/rng.h"
 
 #include <math.h>
 #include <stdio.h>
@@ -10,70 +11,39 @@
 #define J QUAMO_SMPL_JOINTS
 #define DEG (M_PI / 180.0)
 
-/* ---- generator: xoshiro256** seeded by splitmix64 ---- */
-
-static uint64_t splitmix64(uint64_t *x)
-{
-    uint64_t z = (*x += 0x9E3779B97F4A7C15ULL);
-    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
-    z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
-    return z ^ (z >> 31);
-}
-
-static uint64_t rotl(uint64_t x, int k) { return (x << k) | (x >> (64 - k)); }
-
-static uint64_t next_u64(uint64_t s[4])
-{
-    uint64_t result = rotl(s[1] * 5, 7) * 9, t = s[1] << 17;
-    s[2] ^= s[0];
-    s[3] ^= s[1];
-    s[1] ^= s[2];
-    s[0] ^= s[3];
-    s[2] ^= t;
-    s[3] = rotl(s[3], 45);
-    return result;
-}
-
-/* uniform in (0, 1) */
-static double uniform(uint64_t s[4]) { return ((double)(next_u64(s) >> 11) + 0.5) / 9007199254740992.0; }
-
-static double normal(uint64_t s[4])
-{
-    double u1 = uniform(s), u2 = uniform(s);
-    return sqrt(-2.0 * log(u1)) * cos(2.0 * M_PI * u2);
-}
+/* ---- distributions over the xoshiro256** stream of quamo/rng.h ---- */
 
 /* Gamma(k >= 1, 1) by Marsaglia–Tsang */
-static double gamma_k(uint64_t s[4], double k)
+static double gamma_k(quamo_rng *s, double k)
 {
     double d = k - 1.0 / 3.0, c = 1.0 / sqrt(9.0 * d);
     for (;;) {
-        double x = normal(s), v = 1.0 + c * x;
+        double x = quamo_rng_normal(s), v = 1.0 + c * x;
         if (v <= 0)
             continue;
         v = v * v * v;
-        double u = uniform(s);
+        double u = quamo_rng_uniform(s);
         if (log(u) < 0.5 * x * x + d - d * v + d * log(v))
             return d * v;
     }
 }
 
 /* Student-t with nu > 2 degrees of freedom, scaled to unit variance */
-static double student_t(uint64_t s[4], double nu)
+static double student_t(quamo_rng *s, double nu)
 {
     if (!(nu > 2.0) || nu > 1e6)
-        return normal(s);
+        return quamo_rng_normal(s);
     double chi2 = 2.0 * gamma_k(s, nu / 2.0);
-    return normal(s) / sqrt(chi2 / nu) * sqrt((nu - 2.0) / nu);
+    return quamo_rng_normal(s) / sqrt(chi2 / nu) * sqrt((nu - 2.0) / nu);
 }
 
-static double exponential(uint64_t s[4], double mean) { return -mean * log(uniform(s)); }
+static double exponential(quamo_rng *s, double mean) { return -mean * log(quamo_rng_uniform(s)); }
 
-static int event(uint64_t s[4], double rate_hz, double dt)
+static int event(quamo_rng *s, double rate_hz, double dt)
 {
     if (!(rate_hz > 0) || !(dt > 0))
         return 0;
-    return uniform(s) < 1.0 - exp(-rate_hz * dt);
+    return quamo_rng_uniform(s) < 1.0 - exp(-rate_hz * dt);
 }
 
 /* ---- presets ---- */
@@ -154,19 +124,17 @@ void quamo_noise_init(quamo_noise_state *st, const quamo_noise_params *p, uint64
 {
     memset(st, 0, sizeof *st);
     st->p = *p;
-    uint64_t x = seed;
-    for (int i = 0; i < 4; i++)
-        st->rng[i] = splitmix64(&x);
+    quamo_rng_seed(&st->rng, seed);
     for (int j = 0; j < J; j++)
         for (int k = 0; k < 3; k++) {
-            st->bias_drive[j][k] = M_SQRT2 * p->bias_std_rad * normal(st->rng);
-            st->bias[j][k] = p->bias_std_rad * normal(st->rng);
-            st->jitter[j][k] = p->jitter_std_rad * student_t(st->rng, p->jitter_dof);
+            st->bias_drive[j][k] = M_SQRT2 * p->bias_std_rad * quamo_rng_normal(&st->rng);
+            st->bias[j][k] = p->bias_std_rad * quamo_rng_normal(&st->rng);
+            st->jitter[j][k] = p->jitter_std_rad * student_t(&st->rng, p->jitter_dof);
         }
     for (int k = 0; k < 3; k++)
     {
-        st->root_bias_drive[k] = M_SQRT2 * p->root_bias_std_m[k] * normal(st->rng);
-        st->root_bias[k] = p->root_bias_std_m[k] * normal(st->rng);
+        st->root_bias_drive[k] = M_SQRT2 * p->root_bias_std_m[k] * quamo_rng_normal(&st->rng);
+        st->root_bias[k] = p->root_bias_std_m[k] * quamo_rng_normal(&st->rng);
     }
 }
 
@@ -209,7 +177,7 @@ static int child_of(int j)
 int quamo_noise_next(quamo_noise_state *st, const quamo_pose *truth, double dt, quamo_pose *out)
 {
     const quamo_noise_params *p = &st->p;
-    uint64_t *s = st->rng;
+    quamo_rng *s = &st->rng;
     int advance = dt > 0 && isfinite(dt);
     if (!advance)
         dt = 0.0;
@@ -221,13 +189,13 @@ int quamo_noise_next(quamo_noise_state *st, const quamo_pose *truth, double dt, 
         for (int j = 0; j < J; j++)
             for (int k = 0; k < 3; k++) {
                 smooth_bias_step(&st->bias_drive[j][k], &st->bias[j][k], p->bias_std_rad,
-                                 p->bias_tau_s, dt, normal(s));
+                                 p->bias_tau_s, dt, quamo_rng_normal(s));
                 st->jitter[j][k] = ou_step(st->jitter[j][k], p->jitter_std_rad, p->jitter_tau_s, dt,
                                            student_t(s, p->jitter_dof));
             }
         for (int k = 0; k < 3; k++)
             smooth_bias_step(&st->root_bias_drive[k], &st->root_bias[k], p->root_bias_std_m[k],
-                             p->root_bias_tau_s, dt, normal(s));
+                             p->root_bias_tau_s, dt, quamo_rng_normal(s));
         st->burst_left_s -= dt;
         st->flip_left_s -= dt;
         if (st->burst_left_s <= 0 && event(s, p->burst_rate_hz, dt))
@@ -235,9 +203,9 @@ int quamo_noise_next(quamo_noise_state *st, const quamo_pose *truth, double dt, 
         if (st->flip_left_s <= 0 && event(s, p->flip_rate_hz, dt)) {
             /* at least this frame */
             st->flip_left_s = fmax(exponential(s, p->flip_duration_s), 1e-9);
-            double u = uniform(s);
+            double u = quamo_rng_uniform(s);
             st->flip_kind = u < 0.4 ? 0 : (u < 0.6 ? 1 : 2);
-            st->flip_joint = twist_joints[(int)(uniform(s) * QUAMO_ARRAY_LEN(twist_joints)) %
+            st->flip_joint = twist_joints[(int)(quamo_rng_uniform(s) * QUAMO_ARRAY_LEN(twist_joints)) %
                                           (int)QUAMO_ARRAY_LEN(twist_joints)];
             st->stats.flips++;
         }
@@ -254,9 +222,9 @@ int quamo_noise_next(quamo_noise_state *st, const quamo_pose *truth, double dt, 
         for (int k = 0; k < 3; k++)
             n[k] = p->joint_scale[j] * (st->bias[j][k] + gain * st->jitter[j][k]);
         if (advance && event(s, p->outlier_rate_hz, dt)) {
-            double axis[3] = {normal(s), normal(s), normal(s)};
+            double axis[3] = {quamo_rng_normal(s), quamo_rng_normal(s), quamo_rng_normal(s)};
             double an = sqrt(axis[0] * axis[0] + axis[1] * axis[1] + axis[2] * axis[2]);
-            double angle = p->outlier_min_rad + (p->outlier_max_rad - p->outlier_min_rad) * uniform(s);
+            double angle = p->outlier_min_rad + (p->outlier_max_rad - p->outlier_min_rad) * quamo_rng_uniform(s);
             for (int k = 0; k < 3; k++)
                 n[k] += an > 0 ? axis[k] / an * angle : 0.0;
             st->stats.outliers++;
@@ -294,7 +262,7 @@ int quamo_noise_next(quamo_noise_state *st, const quamo_pose *truth, double dt, 
             memcpy(out->rot[j], r, sizeof r);
         }
     }
-    int present = !(p->drop_prob > 0 && uniform(s) < p->drop_prob);
+    int present = !(p->drop_prob > 0 && quamo_rng_uniform(s) < p->drop_prob);
     if (!present)
         st->stats.dropped++;
     return present;

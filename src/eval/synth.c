@@ -2,6 +2,7 @@
 #include "quamo/synth.h"
 
 #include "quamo/quat.h"
+#include "quamo/rng.h"
 
 #include <math.h>
 #include <stdio.h>
@@ -9,14 +10,11 @@
 
 #define DEG (M_PI / 180.0)
 
-/* A few seeded per-motion constants (splitmix64 → [0,1)). */
+/* A few seeded per-motion constants: draw k + 1 of the splitmix64 stream from seed, in [0,1). */
 static double seeded(uint64_t seed, int k)
 {
-    uint64_t z = seed + 0x9E3779B97F4A7C15ULL * (uint64_t)(k + 1);
-    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
-    z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
-    z ^= z >> 31;
-    return (double)(z >> 11) / 9007199254740992.0;
+    uint64_t state = seed + 0x9E3779B97F4A7C15ULL * (uint64_t)k;
+    return quamo_rng_splitmix64_uniform(&state);
 }
 
 /* q = Rx(ax) ⊗ Ry(ay) ⊗ Rz(az) (intrinsic XYZ). */

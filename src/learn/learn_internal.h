@@ -12,6 +12,7 @@
 
 #include "quamo/filter.h"
 #include "quamo/learn.h"
+#include "quamo/rng.h"
 
 #include <stddef.h>
 
@@ -28,7 +29,7 @@ typedef struct {
 int learn_mlp_shape_init(learn_mlp_shape *shape, int n_in, int width, int n_out);
 
 /* Deterministic initialization (PyTorch-like: U(±1/√fan_in) weights, LN gain 1, bias 0). */
-void learn_mlp_init_params(const learn_mlp_shape *s, double *params, unsigned long long *rng);
+void learn_mlp_init_params(const learn_mlp_shape *s, double *params, uint64_t *rng);
 
 /* Float inference for one input, allocation-free: scratch holds 2 * width floats.
  * x (n_in) and out (n_out) must not alias scratch. */
@@ -128,7 +129,7 @@ void learn_tie_leaves(quamo_gains *g);
 void learn_tie_leaves_backward(quamo_gains *dg);
 
 /* The pose shown on a dropped frame h seconds after the last measurement (the coast of
- * quamo-eval's drop rule, QUAMO_METHOD_COAST_S): each joint turns on at its angular velocity,
+ * quamo-eval's drop rule, QUAMO_FILTER_COAST_S): each joint turns on at its angular velocity,
  * rot_j = exp(h ω_j / 2) ⊗ q_j, and root = r + h v. st is not touched. The backward
  * accumulates into the state gradients (dq, domega, dr, dv) from those of the pose. */
 void learn_coast(const quamo_filter_state *st, double h, double root[3], double rot[][4]);
@@ -159,10 +160,5 @@ struct quamo_learn_model {
     quamo_learn_limits lim;
     float *ctrl_w, *init_w; /* inference parameters */
 };
-
-/* Deterministic xorshift-style generator used by init and training. */
-unsigned long long learn_rng_next(unsigned long long *s);
-double learn_rng_uniform(unsigned long long *s); /* [0, 1) */
-double learn_rng_normal(unsigned long long *s);
 
 #endif

@@ -1,7 +1,7 @@
 /* The learned-QuaMo model: weights file, inference runner, gains per frame, learned track. */
 #include "learn/learn_internal.h"
 
-#include "quamo/methods.h"
+#include "quamo/filecommit.h"
 #include "quamo/quat.h"
 
 #include <errno.h>
@@ -103,7 +103,7 @@ quamo_learn_model *quamo_learn_model_new(int ctrl_width, int init_width,
     }
     quamo_learn_model *m = s_model_alloc(ctrl_width, init_width, lim);
     if (!m) return NULL;
-    unsigned long long rng = seed;
+    uint64_t rng = seed;
     size_t n = m->ctrl.n_params > m->init.n_params ? m->ctrl.n_params : m->init.n_params;
     double *p = malloc(n * sizeof *p);
     if (!p) {
@@ -184,29 +184,26 @@ static void s_header(const quamo_learn_model *m, unsigned char h[W_HEADER])
 quamo_err quamo_learn_model_save(const quamo_learn_model *m, const char *path)
 {
     unsigned char h[W_HEADER], c[4];
-    char tmp[4096];
     if (!m || !path) return quamo_fail(QUAMO_ERR_INVALID, "learn: save: NULL argument");
-    if ((size_t)snprintf(tmp, sizeof tmp, "%s.tmp.%ld", path, (long)getpid()) >= sizeof tmp)
-        return quamo_fail(QUAMO_ERR_INVALID, "%s: path too long", path);
     s_header(m, h);
     uLong crc = crc32(0L, Z_NULL, 0);
     crc = crc32(crc, h, W_HEADER);
     crc = crc32(crc, (const Bytef *)m->ctrl_w, (uInt)(m->ctrl.n_params * sizeof(float)));
     crc = crc32(crc, (const Bytef *)m->init_w, (uInt)(m->init.n_params * sizeof(float)));
     s_put32(c, (uint32_t)crc);
-    FILE *f = fopen(tmp, "wb");
-    if (!f) return quamo_fail(QUAMO_ERR_IO, "%s: cannot create: %s", tmp, strerror(errno));
+    quamo_filecommit fc;
+    FILE *f = quamo_filecommit_open(&fc, path, "wb");
+    if (!f) return QUAMO_ERR_IO;
     int ok = fwrite(h, 1, W_HEADER, f) == W_HEADER &&
              fwrite(m->ctrl_w, sizeof(float), m->ctrl.n_params, f) == m->ctrl.n_params &&
              fwrite(m->init_w, sizeof(float), m->init.n_params, f) == m->init.n_params &&
-             fwrite(c, 1, 4, f) == 4 && fflush(f) == 0 && fsync(fileno(f)) == 0;
-    if (fclose(f) != 0) ok = 0;
-    if (!ok || rename(tmp, path) != 0) {
+             fwrite(c, 1, 4, f) == 4;
+    if (!ok) {
         int e = errno;
-        unlink(tmp);
+        quamo_filecommit_abort(&fc);
         return quamo_fail(QUAMO_ERR_IO, "%s: write failed: %s", path, strerror(e));
     }
-    return QUAMO_OK;
+    return quamo_filecommit_finish(&fc);
 }
 
 /* Parses a weights image of n bytes; name is used in error messages. */
@@ -551,6 +548,6 @@ int quamo_learn_track_step(quamo_learn_runner *r, quamo_learn_track *t, const qu
 int quamo_learn_track_coast(const quamo_learn_track *t, double h_s, quamo_pose *out)
 {
     if (t->frames < 2 || !(h_s >= 0.0)) return -1;
-    quamo_filter_coast(&t->st, h_s < QUAMO_METHOD_COAST_S ? h_s : QUAMO_METHOD_COAST_S, out);
+    quamo_filter_coast(&t->st, h_s < QUAMO_FILTER_COAST_S ? h_s : QUAMO_FILTER_COAST_S, out);
     return 0;
 }

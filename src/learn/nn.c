@@ -38,33 +38,12 @@ int learn_mlp_shape_init(learn_mlp_shape *s, int n_in, int width, int n_out)
     return 0;
 }
 
-unsigned long long learn_rng_next(unsigned long long *s)
+static void s_fill_uniform(double *p, size_t n, double a, uint64_t *rng)
 {
-    /* splitmix64: tiny, fast, identical on every platform */
-    unsigned long long z = (*s += 0x9E3779B97F4A7C15ULL);
-    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
-    z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
-    return z ^ (z >> 31);
+    for (size_t k = 0; k < n; k++) p[k] = (2.0 * quamo_rng_splitmix64_uniform(rng) - 1.0) * a;
 }
 
-double learn_rng_uniform(unsigned long long *s)
-{
-    return (double)(learn_rng_next(s) >> 11) * (1.0 / 9007199254740992.0);
-}
-
-double learn_rng_normal(unsigned long long *s)
-{
-    double u1 = learn_rng_uniform(s), u2 = learn_rng_uniform(s);
-    if (u1 < 1e-300) u1 = 1e-300;
-    return sqrt(-2.0 * log(u1)) * cos(6.283185307179586 * u2);
-}
-
-static void s_fill_uniform(double *p, size_t n, double a, unsigned long long *rng)
-{
-    for (size_t k = 0; k < n; k++) p[k] = (2.0 * learn_rng_uniform(rng) - 1.0) * a;
-}
-
-void learn_mlp_init_params(const learn_mlp_shape *s, double *p, unsigned long long *rng)
+void learn_mlp_init_params(const learn_mlp_shape *s, double *p, uint64_t *rng)
 {
     size_t w = (size_t)s->width;
     memset(p, 0, s->n_params * sizeof *p);

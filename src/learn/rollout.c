@@ -1,8 +1,6 @@
 /* Batched rollout of the learned filter with loss and exact gradient (see rollout.h). */
 #include "learn/rollout.h"
 
-#include "quamo/methods.h"
-
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -127,7 +125,7 @@ learn_loss learn_rollout_forward(learn_rollout *r, const double *cp, const doubl
             double h = gap * r->dt[b];
             r->coast[i] = r->present[i] || !r->coast_drops
                               ? 0.0
-                              : (h < QUAMO_METHOD_COAST_S ? h : QUAMO_METHOD_COAST_S);
+                              : (h < QUAMO_FILTER_COAST_S ? h : QUAMO_FILTER_COAST_S);
             learn_ctrl_features(&r->st[i - 1], &r->ref[i], r->present[i] ? r->dte[i] : r->dt[b],
                                 v.x + (size_t)b * r->cs->n_in);
         }

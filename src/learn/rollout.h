@@ -5,7 +5,7 @@
  * frames t ≥ 2 step the filter from the state at t−1 toward ref_t with ControlNet's gains,
  * over dt × (frames since the last present one) — a dropped frame (present = 0) keeps the
  * state and shows its constant-velocity coast (learn_coast over the time since the last
- * present frame, at most QUAMO_METHOD_COAST_S), as quamo_method_run does with the learned
+ * present frame, at most QUAMO_FILTER_COAST_S), as quamo_method_run does with the learned
  * methods' predict; coast_drops = 0 shows the held state instead.
  * Loss (millimetres), on root-relative positions p = P − P_pelvis as the metrics use them:
  *   w_kp · mean|p − g| over frames 1..T−1 and 24 joints × 3 axes (joints with measured = 0

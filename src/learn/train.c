@@ -4,6 +4,8 @@
  * global-norm gradient clipping; detached warm-up epochs; checkpoints (resumable, deterministic
  * for a seed); validation on the VALIDATION clip. */
 #include "learn/rollout.h"
+#include "quamo/clock.h"
+#include "quamo/filecommit.h"
 
 #include "quamo/metrics.h"
 #include "quamo/mocap.h"
@@ -161,33 +163,33 @@ static void s_sample_pose(const quamo_clip *c, double t, quamo_pose *p)
  * (chosen in proportion to duration) at a rate drawn in [rate_min, rate_max], mirrored with
  * mirror_prob, and its noisy version from a preset and seed drawn too. */
 static void s_fill_sequence(learn_rollout *r, int b, const s_data *d,
-                            const quamo_learn_train_options *o, unsigned long long *rng)
+                            const quamo_learn_train_options *o, uint64_t *rng)
 {
     const int T = r->T;
     double rate = 0, t0 = 0;
     int ci = 0;
     for (int tries = 0; tries < 1000; tries++) {
-        double u = learn_rng_uniform(rng) * d->total;
+        double u = quamo_rng_splitmix64_uniform(rng) * d->total;
         ci = 0;
         while (ci < d->n - 1 && u >= d->dur[ci]) u -= d->dur[ci++];
-        rate = o->rate_min_hz + (o->rate_max_hz - o->rate_min_hz) * learn_rng_uniform(rng);
+        rate = o->rate_min_hz + (o->rate_max_hz - o->rate_min_hz) * quamo_rng_splitmix64_uniform(rng);
         double need = (T - 1) / rate;
         if (need > d->dur[ci]) {
             rate = (T - 1) / d->dur[ci] * 1.0001; /* a short clip: the slowest rate that fits */
             if (rate > o->rate_max_hz) continue;
             need = (T - 1) / rate;
         }
-        t0 = learn_rng_uniform(rng) * (d->dur[ci] - need);
+        t0 = quamo_rng_splitmix64_uniform(rng) * (d->dur[ci] - need);
         break;
     }
-    int mirror = learn_rng_uniform(rng) < o->mirror_prob;
+    int mirror = quamo_rng_splitmix64_uniform(rng) < o->mirror_prob;
     const char *const *presets = quamo_noise_preset_names();
     int np = 0;
     while (presets[np]) np++;
     quamo_noise_params np_params;
-    quamo_noise_preset(presets[(int)(learn_rng_uniform(rng) * np) % np], &np_params);
+    quamo_noise_preset(presets[(int)(quamo_rng_splitmix64_uniform(rng) * np) % np], &np_params);
     quamo_noise_state ns;
-    quamo_noise_init(&ns, &np_params, learn_rng_next(rng));
+    quamo_noise_init(&ns, &np_params, quamo_rng_splitmix64(rng));
     double dt = 1.0 / rate;
     r->dt[b] = dt;
     for (int j = 0; j < QUAMO_SMPL_JOINTS; j++) {
@@ -321,9 +323,6 @@ typedef struct {
 static quamo_err s_ckpt_save(const char *path, const quamo_learn_train_options *o,
                              const s_opt *opt, const quamo_learn_limits *lim)
 {
-    char tmp[4096];
-    if ((size_t)snprintf(tmp, sizeof tmp, "%s.tmp.%ld", path, (long)getpid()) >= sizeof tmp)
-        return quamo_fail(QUAMO_ERR_INVALID, "%s: path too long", path);
     unsigned char h[C_HEADER];
     memset(h, 0, sizeof h);
     memcpy(h, C_MAGIC, 4);
@@ -334,8 +333,9 @@ static quamo_err s_ckpt_save(const char *path, const quamo_learn_train_options *
     memcpy(h + 28, u64, sizeof u64);
     memcpy(h + 60, &opt->best_score, 8);
     memcpy(h + 68, &opt->best_step, 8);
-    FILE *f = fopen(tmp, "wb");
-    if (!f) return quamo_fail(QUAMO_ERR_IO, "%s: cannot create: %s", tmp, strerror(errno));
+    quamo_filecommit fc;
+    FILE *f = quamo_filecommit_open(&fc, path, "wb");
+    if (!f) return QUAMO_ERR_IO;
     uLong crc = crc32(0L, Z_NULL, 0);
     crc = crc32(crc, h, C_HEADER);
     crc = crc32(crc, (const Bytef *)lim, sizeof *lim);
@@ -346,13 +346,12 @@ static quamo_err s_ckpt_save(const char *path, const quamo_learn_train_options *
         crc = crc32(crc, (const Bytef *)arr[a], (uInt)(opt->n * sizeof(double)));
     }
     uint32_t c = (uint32_t)crc;
-    ok = ok && fwrite(&c, 4, 1, f) == 1 && fflush(f) == 0 && fsync(fileno(f)) == 0;
-    if (fclose(f) != 0) ok = 0;
-    if (!ok || rename(tmp, path) != 0) {
-        unlink(tmp);
+    ok = ok && fwrite(&c, 4, 1, f) == 1;
+    if (!ok) {
+        quamo_filecommit_abort(&fc);
         return quamo_fail(QUAMO_ERR_IO, "%s: write failed", path);
     }
-    return QUAMO_OK;
+    return quamo_filecommit_finish(&fc);
 }
 
 static quamo_err s_ckpt_load(const char *path, const quamo_learn_train_options *o, s_opt *opt,
@@ -418,9 +417,7 @@ done:
 
 static double s_now(void)
 {
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (double)ts.tv_sec + (double)ts.tv_nsec * 1e-9;
+    return (double)quamo_clock_monotonic_ns() / QUAMO_NS_PER_S;
 }
 
 static void s_fmt_time(double s, char *buf, size_t n)
@@ -573,7 +570,7 @@ quamo_err quamo_learn_train(const quamo_learn_train_options *o, quamo_learn_trai
         int epoch = (int)(opt.step / (uint64_t)o->batches_per_epoch);
         int detach = epoch < o->warmup_epochs;
         /* the batch is a function of (seed, step) alone: resuming replays the same data */
-        unsigned long long rng = o->seed * 0x9E3779B97F4A7C15ULL + (opt.step + 1) * 0xD1B54A32D192ED03ULL;
+        uint64_t rng = o->seed * 0x9E3779B97F4A7C15ULL + (opt.step + 1) * 0xD1B54A32D192ED03ULL;
         for (int b = 0; b < o->batch; b++) s_fill_sequence(&roll, b, &data, o, &rng);
         last = learn_rollout_forward(&roll, opt.p, opt.p + cs->n_params);
         memset(grad, 0, opt.n * sizeof(double));
