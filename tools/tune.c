@@ -1,5 +1,5 @@
 /* quamo-tune — tunes every tunable method on the TRAIN split and writes the committed defaults
- * (src/eval/tuned_defaults.c). Thin main() over libquamo: noise, methods, FK. */
+ * (src/filter/tuned_defaults.c). Thin main() over libquamo: noise, methods, FK. */
 #include "quamo/cli.h"
 #include "quamo/evaluate.h"
 #include "quamo/methods.h"
@@ -31,7 +31,7 @@ static void usage(FILE *f)
 "minimizing  J = mean over presets of  MPJPE/MPJPE_raw + lambda * Accel/Accel_raw\n"
 "(lambda default %.2f)\n"
 "by coordinate descent with shrinking multiplicative steps, and writes the result as C to\n"
-"FILE (default: src/eval/tuned_defaults.c; run from the repository root). Rebuild after.\n"
+"FILE (default: src/filter/tuned_defaults.c; run from the repository root). Rebuild after.\n"
 "  One Euro: rotation min_cutoff and beta; slerp EMA: rotation time constant;\n"
 "  quamo-fixed and each ablation: kp, kd, ka per joint group (9 groups; ka not for noaccel).\n"
 "  Then the root-translation parameters (One Euro root min_cutoff/beta, EMA root tau,\n"
@@ -236,7 +236,7 @@ static int selected(const char *list, const char *name)
 
 int main(int argc, char **argv)
 {
-    const char *out_path = "src/eval/tuned_defaults.c", *only = NULL;
+    const char *out_path = "src/filter/tuned_defaults.c", *only = NULL;
     double max_seconds = 60;
     int passes = 3, synth = 0;
     for (int i = 1; i < argc; i++) {
@@ -399,7 +399,7 @@ int main(int argc, char **argv)
     fprintf(f, " * %ld evaluations, %.0f s CPU. Results:\n", s_evals, cpu);
     for (char *line = strtok(report, "\n"); line; line = strtok(NULL, "\n"))
         fprintf(f, " *   %s\n", line);
-    fprintf(f, " */\n#include \"quamo/methods.h\"\n\nconst quamo_tuned_defaults quamo_tuned = {\n");
+    fprintf(f, " */\n#include \"quamo/tuned_defaults.h\"\n\nconst quamo_tuned_defaults quamo_tuned = {\n");
     fprintf(f, "    .oneeuro = {.rot = {%.6g, %.6g, %.6g}, .root = {%.6g, %.6g, %.6g}},\n", t.oneeuro.rot.min_cutoff_hz,
             t.oneeuro.rot.beta, t.oneeuro.rot.d_cutoff_hz, t.oneeuro.root.min_cutoff_hz, t.oneeuro.root.beta,
             t.oneeuro.root.d_cutoff_hz);

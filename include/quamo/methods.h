@@ -15,7 +15,7 @@
  * oneeuro and quamo-fixed, quamo-fixed-euler-angles, quamo-fixed-euler-integration,
  * quamo-fixed-noaccel (predict: a constant-velocity coast on the method's own angular and root
  * velocity estimates for at most QUAMO_METHOD_COAST_S, then hold). Their parameters are the
- * committed tuned defaults (src/eval/tuned_defaults.c, written by quamo-tune).
+ * committed tuned defaults (src/filter/tuned_defaults.c, written by quamo-tune).
  */
 #ifndef QUAMO_METHODS_H
 #define QUAMO_METHODS_H
@@ -24,13 +24,14 @@
 #include "quamo/clip.h"
 #include "quamo/filter.h"
 #include "quamo/gains.h"
+#include "quamo/tuned_defaults.h" /* quamo_tuned: the methods' parameters */
 
 #include <stddef.h>
 
 #define QUAMO_METHOD_MAX 32
 #define QUAMO_METHOD_NAME_MAX 48
 #define QUAMO_METHOD_MAX_GAP_S 1.0
-#define QUAMO_METHOD_COAST_S 0.1 /* longest constant-velocity prediction over a drop */
+#define QUAMO_METHOD_COAST_S QUAMO_FILTER_COAST_S /* the filter's coast cap (filter.h) */
 
 typedef struct {
     char name[QUAMO_METHOD_NAME_MAX]; /* as --methods takes it and the CSV prints it */
@@ -55,18 +56,6 @@ typedef struct {
     quamo_filter_config cfg;
 } quamo_fixed_params;
 
-/* The committed tuned defaults (src/eval/tuned_defaults.c, written by quamo-tune). */
-typedef struct {
-    quamo_oneeuro_config oneeuro;
-    quamo_slerp_ema_config slerp_ema;
-    quamo_gain_groups fixed;                 /* quamo-fixed */
-    quamo_gain_groups fixed_euler_angles;    /* quamo-fixed-euler-angles */
-    quamo_gain_groups fixed_euler_integration; /* quamo-fixed-euler-integration */
-    quamo_gain_groups fixed_noaccel;         /* quamo-fixed-noaccel */
-    const char *provenance;                  /* how they were made: command, split, objective */
-} quamo_tuned_defaults;
-
-extern const quamo_tuned_defaults quamo_tuned;
 
 /* Registers a method (copied). Returns 0, or -1 when the name is taken, empty or too long,
  * a required callback (reset, step) is missing, or the registry is full. */

@@ -66,7 +66,7 @@ quamo_err quamo_pipeline_encode_source(const char *source, const char *node, uin
                                        uint8_t *buf, size_t capacity, size_t *size_out);
 
 /* Fills dest with the named gain set: "fixed" = the tuned fixed gains quamo-eval reports as
- * quamo-fixed (src/eval/tuned_defaults.c), "untuned" = the plain table of src/filter/gains.c.
+ * quamo-fixed (src/filter/tuned_defaults.c), "untuned" = the plain table of src/filter/gains.c.
  * Returns 0, or -1 for an unknown name or gains out of range (quamo_last_error says which). */
 int quamo_pipeline_gains(const char *name, quamo_gains *dest);
 

@@ -9,7 +9,7 @@
  *   quamo-fixed-euler-integration: J 1.7771 (train hmr2 47.6/7.47, trace 56.3/13.63), J_root 0.9943
  *   quamo-fixed-noaccel: J 1.7453 (train hmr2 48.0/7.28, trace 56.5/12.61), J_root 0.9956
  */
-#include "quamo/methods.h"
+#include "quamo/tuned_defaults.h"
 
 const quamo_tuned_defaults quamo_tuned = {
     .oneeuro = {.rot = {10.1823, 2.797, 1}, .root = {9.32331, 26.5271, 1}},

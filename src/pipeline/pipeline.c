@@ -2,7 +2,7 @@
 #include "quamo/pipeline.h"
 
 #include "quamo/gains.h"
-#include "quamo/methods.h"
+#include "quamo/tuned_defaults.h"
 
 #include <math.h>
 #include <stdarg.h>
