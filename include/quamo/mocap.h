@@ -15,34 +15,7 @@
 
 #include "quamo/clip.h"
 #include "quamo/common.h"
-
-typedef struct {
-    double unit_m;   /* metres per file length unit; 0 = from the file (ASF units) or detected
-                        from the rest-pose height (BVH: m, cm, inches, CMU 0.45-inch units) */
-    int skip_frames; /* leading frames to drop; -1 = detect a T-pose lead-in (BVH, AMC) */
-    double rate_hz;  /* AMC: the take's rate (the file has none; 0 = 120 Hz, CMU); AMP CSV:
-                        overrides the '# fps=' comment; ignored elsewhere */
-} quamo_mocap_options;
-
-typedef struct {
-    char format[16];        /* "bvh", "amc", "deepmimic", "ampcsv", "posecsv" */
-    double unit_m;          /* length unit used */
-    int up_axis;            /* source up axis before conversion: 1 = +y, 2 = +z */
-    int lead_in_skipped;    /* leading frames dropped */
-    int source_frames;      /* frames in the file */
-    int source_joints;      /* joints in the source skeleton */
-    double source_height_m; /* rest-pose vertical extent of the source's joints, metres */
-    double root_scale;      /* SMPL leg length / source leg length, applied to the root */
-    double max_residual_deg; /* largest per-frame mean residual */
-    double bone_residual_deg[24]; /* mean per SMPL bone (by end joint) over all frames of the
-                                     file, -1 = unmeasured */
-    double bone_scale[24];  /* per-subject bone lengths / neutral SMPL lengths from the source
-                               rest pose (quamo_align_bone_scales; 1 = unknown): pass to
-                               quamo_body_scale_bones for a subject-sized body */
-} quamo_mocap_info;
-
-/* Fills opt with the defaults: unit_m 0, skip_frames -1, rate_hz 0. */
-void quamo_mocap_options_default(quamo_mocap_options *opt);
+#include "quamo/mocap_options.h" /* the readers' options and the info they fill */
 
 /* Loads path as an SMPL-24 clip, choosing the reader by extension (.bvh, .amc, .txt/.json =
  * DeepMimic, .csv = AMP CSV when its header looks like one, else the pose CSV). The clip keeps

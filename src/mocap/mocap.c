@@ -10,13 +10,6 @@
 #include <string.h>
 #include <sys/stat.h>
 
-void quamo_mocap_options_default(quamo_mocap_options *opt)
-{
-    opt->unit_m = 0.0;
-    opt->skip_frames = -1;
-    opt->rate_hz = 0.0;
-}
-
 typedef enum { F_NONE, F_BVH, F_AMC, F_DEEPMIMIC, F_AMPCSV, F_POSECSV } fmt;
 
 /* Reads up to n-1 bytes of the file's start. Returns the count or -1. */
