@@ -2,8 +2,8 @@ cmake_minimum_required(VERSION 3.20)
 project(quamo VERSION 0.1.0 LANGUAGES C)
 
 # quamo: QuaMo human-motion filter and a ZeroMQ/protobuf-c middleware around it.
-# Layout: src/<area>/*.c form libquamo; nodes/*.c and tools/*.c are thin main()s,
-# each built as build/bin/quamo-<file name>; tests/test_*.c are one ctest each.
+# Layout: src/<area>/*.c form libquamo, one static library per floor; nodes/*.c and tools/*.c
+# are thin main()s, each built as build/bin/quamo-<file name>; tests/test_*.c are one ctest each.
 
 set(CMAKE_C_STANDARD 11)
 set(CMAKE_C_STANDARD_REQUIRED ON)
@@ -63,20 +63,51 @@ if(QUAMO_PROTOS)
   list(APPEND QUAMO_GEN_SOURCES ${QUAMO_GEN_DIR}/descriptor_set.c)
 endif()
 
-# --- libquamo ---
-file(GLOB QUAMO_LIB_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/*/*.c)
-add_library(quamo STATIC ${QUAMO_LIB_SOURCES} ${QUAMO_GEN_SOURCES})
-target_include_directories(quamo PUBLIC ${CMAKE_SOURCE_DIR}/include ${QUAMO_GEN_DIR}
-                           PRIVATE ${CMAKE_SOURCE_DIR}/src)
-target_link_libraries(quamo PUBLIC PkgConfig::ZMQ PkgConfig::PROTOBUF_C PkgConfig::LZ4
-                      PkgConfig::ZSTD PkgConfig::ZLIB PkgConfig::OPENBLAS m)
-target_compile_definitions(quamo PRIVATE QUAMO_VERSION="${PROJECT_VERSION}" QUAMO_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
-# gcc 12 folds a*b+c into FMA under -ffp-contract=fast (its default for GNU C, off for ISO C11);
-# keep contraction off so results are bit-identical on every x86-64.
-target_compile_options(quamo PRIVATE -ffp-contract=off)
+# --- libquamo: one static library per floor (docs/architecture.md "Floors") ---
+# Each floor links only the floors it may use, so a call from a lower floor into a higher one
+# has no library to resolve it; tools/check_floors.sh checks the include graph and, given this
+# build directory, each library's undefined quamo_* symbols (CI and test_floors run it).
+# quamo_floor(NAME FOLDERS dir... [FLOORS lower...] [LIBS external...] [SOURCES extra...])
+function(quamo_floor name)
+  cmake_parse_arguments(F "" "" "FOLDERS;FLOORS;LIBS;SOURCES" ${ARGN})
+  set(srcs ${F_SOURCES})
+  foreach(dir ${F_FOLDERS})
+    file(GLOB dir_srcs CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/${dir}/*.c)
+    list(APPEND srcs ${dir_srcs})
+  endforeach()
+  set(floors)
+  foreach(floor ${F_FLOORS})
+    list(APPEND floors quamo_${floor})
+  endforeach()
+  add_library(quamo_${name} STATIC ${srcs})
+  target_include_directories(quamo_${name} PUBLIC ${CMAKE_SOURCE_DIR}/include
+                             PRIVATE ${CMAKE_SOURCE_DIR}/src)
+  target_link_libraries(quamo_${name} PUBLIC ${floors} ${F_LIBS})
+  # gcc 12 folds a*b+c into FMA under -ffp-contract=fast (its default for GNU C, off for ISO C11);
+  # keep contraction off so results are bit-identical on every x86-64.
+  target_compile_options(quamo_${name} PRIVATE -ffp-contract=off)
+endfunction()
+
+quamo_floor(common FOLDERS common)                                   # 0
+quamo_floor(math FOLDERS math FLOORS common LIBS m)                  # 1
+quamo_floor(body FOLDERS body FLOORS math)                           # 2
+quamo_floor(mocap FOLDERS mocap FLOORS body)                         # 3
+quamo_floor(filter FOLDERS filter FLOORS body)                       # 3
+quamo_floor(eval FOLDERS eval FLOORS mocap filter)                   # 4
+quamo_floor(learn FOLDERS learn FLOORS eval LIBS PkgConfig::OPENBLAS PkgConfig::ZLIB) # 4b
+quamo_floor(msg FOLDERS msg SOURCES ${QUAMO_GEN_SOURCES} FLOORS body # 3' (body: the pose type)
+            LIBS PkgConfig::ZMQ PkgConfig::PROTOBUF_C)
+quamo_floor(log FOLDERS log FLOORS common LIBS PkgConfig::LZ4 PkgConfig::ZSTD PkgConfig::ZLIB) # 3'
+quamo_floor(pipeline FOLDERS pipeline FLOORS learn msg log)          # 5
+quamo_floor(cli FOLDERS cli FLOORS msg)                              # 6: executables only
+target_include_directories(quamo_msg PUBLIC ${QUAMO_GEN_DIR})
 set_source_files_properties(${QUAMO_GEN_SOURCES} PROPERTIES COMPILE_OPTIONS "-w")
+# the version goes into quamo_version() and every MCAP header's library field
+target_compile_definitions(quamo_common PRIVATE QUAMO_VERSION="${PROJECT_VERSION}"
+                           QUAMO_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+target_compile_definitions(quamo_log PRIVATE QUAMO_VERSION="${PROJECT_VERSION}")
 # learned QuaMo: the default weights (models/quamo_default.qmw, docs/learn.md) are assembled
-# into libquamo by src/learn/model.c with .incbin when the file exists.
+# into quamo_learn by src/learn/model.c with .incbin when the file exists.
 set(QUAMO_DEFAULT_WEIGHTS ${CMAKE_SOURCE_DIR}/models/quamo_default.qmw)
 if(EXISTS ${QUAMO_DEFAULT_WEIGHTS})
   set_property(SOURCE ${CMAKE_SOURCE_DIR}/src/learn/model.c APPEND PROPERTY COMPILE_DEFINITIONS
@@ -86,6 +117,9 @@ if(EXISTS ${QUAMO_DEFAULT_WEIGHTS})
   set_property(SOURCE ${CMAKE_SOURCE_DIR}/tests/test_learn_nn.c APPEND PROPERTY
                COMPILE_DEFINITIONS QUAMO_TEST_HAVE_DEFAULT_WEIGHTS)
 endif()
+# the umbrella every executable and test links: all floors, cli on top
+add_library(quamo INTERFACE)
+target_link_libraries(quamo INTERFACE quamo_cli quamo_pipeline)
 
 # --- executables: nodes/*.c and tools/*.c -> build/bin/quamo-<name> ---
 file(GLOB QUAMO_EXE_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/nodes/*.c ${CMAKE_SOURCE_DIR}/tools/*.c)
