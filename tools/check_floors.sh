@@ -62,6 +62,7 @@ for n in "${names[@]}"; do
 done
 
 label() { echo "${1} (floor ${floor_id[$1]})"; }
+uses_of() { local u=${allowed[$1]# }; u=${u% }; echo "${u:-nothing}"; }
 may_use() { # may_use FROM TO HEADER -> 0 when allowed
   [ "$1" = "$2" ] && return 0
   case "${allowed[$1]}" in *" $2 "*|*" $2:$3 "*) return 0 ;; esac
@@ -116,7 +117,7 @@ while IFS=$'\t' read -r file line inc; do
     continue
   fi
   may_use "$self" "$owner" "$header" ||
-    report "$file:$line: #include \"$inc\": $(label "$self") may not include $(label "$owner"); $self may use:${allowed[$self]% }"
+    report "$file:$line: #include \"$inc\": $(label "$self") may not include $(label "$owner"); $self may use: $(uses_of "$self")"
 done < <(awk '/^[[:space:]]*#[[:space:]]*include[[:space:]]*"/ {
              inc = $0; sub(/^[^"]*"/, "", inc); sub(/".*/, "", inc); print FILENAME "\t" FNR "\t" inc }' \
            "${files[@]}")
@@ -142,7 +143,7 @@ if [ -n "$build" ]; then
         report "$lib: $sym is undefined and no floor library defines it"
       else
         w=${where# }; w=${w%% *}
-        report "$lib: $sym: $(label "$n") uses a symbol defined only in $(label "$w"); $n may use:${allowed[$n]% }"
+        report "$lib: $sym: $(label "$n") uses a symbol defined only in $(label "$w"); $n may use: $(uses_of "$n")"
       fi
     done < <(nm -u "$lib" 2>/dev/null | awk '$2 ~ /^quamo/ {print $2}' | sort -u)
   done

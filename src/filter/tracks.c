@@ -8,7 +8,6 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <time.h>
 
 /* A unit quaternion rounded to float32 has | |q| − 1 | up to a few 1e-7: renormalizing that is
  * not a repair worth counting. Only deviations above this count as REPAIR_RENORMALIZED. */

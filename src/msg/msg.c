@@ -6,7 +6,6 @@
 #include <stdarg.h>
 #include <stdlib.h>
 #include <string.h>
-#include <time.h>
 
 _Static_assert((int)QUAMO_REJECT_SHAPE == (int)QUAMO__REJECT_REASON__REJECT_SHAPE,
                "quamo_reject must equal quamo.RejectReason");
