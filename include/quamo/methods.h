@@ -56,7 +56,6 @@ typedef struct {
     quamo_filter_config cfg;
 } quamo_fixed_params;
 
-
 /* Registers a method (copied). Returns 0, or -1 when the name is taken, empty or too long,
  * a required callback (reset, step) is missing, or the registry is full. */
 int quamo_method_register(const quamo_method *method);

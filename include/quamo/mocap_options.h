@@ -13,20 +13,20 @@ typedef struct {
 } quamo_mocap_options;
 
 typedef struct {
-    char format[16];        /* "bvh", "amc", "deepmimic", "ampcsv", "posecsv" */
-    double unit_m;          /* length unit used */
-    int up_axis;            /* source up axis before conversion: 1 = +y, 2 = +z */
-    int lead_in_skipped;    /* leading frames dropped */
-    int source_frames;      /* frames in the file */
-    int source_joints;      /* joints in the source skeleton */
-    double source_height_m; /* rest-pose vertical extent of the source's joints, metres */
-    double root_scale;      /* SMPL leg length / source leg length, applied to the root */
-    double max_residual_deg; /* largest per-frame mean residual */
+    char format[16];              /* "bvh", "amc", "deepmimic", "ampcsv", "posecsv" */
+    double unit_m;                /* length unit used */
+    int up_axis;                  /* source up axis before conversion: 1 = +y, 2 = +z */
+    int lead_in_skipped;          /* leading frames dropped */
+    int source_frames;            /* frames in the file */
+    int source_joints;            /* joints in the source skeleton */
+    double source_height_m;       /* rest-pose vertical extent of the source's joints, metres */
+    double root_scale;            /* SMPL leg length / source leg length, applied to the root */
+    double max_residual_deg;      /* largest per-frame mean residual */
     double bone_residual_deg[24]; /* mean per SMPL bone (by end joint) over all frames of the
                                      file, -1 = unmeasured */
-    double bone_scale[24];  /* per-subject bone lengths / neutral SMPL lengths from the source
-                               rest pose (quamo_align_bone_scales; 1 = unknown): pass to
-                               quamo_body_scale_bones for a subject-sized body */
+    double bone_scale[24];        /* per-subject bone lengths / neutral SMPL lengths from the source
+                                     rest pose (quamo_align_bone_scales; 1 = unknown): pass to
+                                     quamo_body_scale_bones for a subject-sized body */
 } quamo_mocap_info;
 
 /* Fills opt with the defaults: unit_m 0, skip_frames -1, rate_hz 0. */

@@ -11,11 +11,11 @@
 typedef struct {
     quamo_oneeuro_config oneeuro;
     quamo_slerp_ema_config slerp_ema;
-    quamo_gain_groups fixed;                 /* quamo-fixed */
-    quamo_gain_groups fixed_euler_angles;    /* quamo-fixed-euler-angles */
+    quamo_gain_groups fixed;                   /* quamo-fixed */
+    quamo_gain_groups fixed_euler_angles;      /* quamo-fixed-euler-angles */
     quamo_gain_groups fixed_euler_integration; /* quamo-fixed-euler-integration */
-    quamo_gain_groups fixed_noaccel;         /* quamo-fixed-noaccel */
-    const char *provenance;                  /* how they were made: command, split, objective */
+    quamo_gain_groups fixed_noaccel;           /* quamo-fixed-noaccel */
+    const char *provenance;                    /* how they were made: command, split, objective */
 } quamo_tuned_defaults;
 
 /* The committed values; constant, read by any thread. */

@@ -29,7 +29,8 @@ double quamo_rng_splitmix64_normal(uint64_t *state)
 void quamo_rng_seed(quamo_rng *self, uint64_t seed)
 {
     uint64_t x = seed;
-    for (int i = 0; i < 4; i++) self->s[i] = quamo_rng_splitmix64(&x);
+    for (int i = 0; i < 4; i++)
+        self->s[i] = quamo_rng_splitmix64(&x);
 }
 
 static uint64_t s_rotl(uint64_t x, int k)

@@ -31,13 +31,15 @@ static double gamma_k(quamo_rng *s, double k)
 /* Student-t with nu > 2 degrees of freedom, scaled to unit variance */
 static double student_t(quamo_rng *s, double nu)
 {
-    if (!(nu > 2.0) || nu > 1e6)
-        return quamo_rng_normal(s);
+    if (!(nu > 2.0) || nu > 1e6) return quamo_rng_normal(s);
     double chi2 = 2.0 * gamma_k(s, nu / 2.0);
     return quamo_rng_normal(s) / sqrt(chi2 / nu) * sqrt((nu - 2.0) / nu);
 }
 
-static double exponential(quamo_rng *s, double mean) { return -mean * log(quamo_rng_uniform(s)); }
+static double exponential(quamo_rng *s, double mean)
+{
+    return -mean * log(quamo_rng_uniform(s));
+}
 
 static int event(quamo_rng *s, double rate_hz, double dt)
 {
@@ -205,8 +207,9 @@ int quamo_noise_next(quamo_noise_state *st, const quamo_pose *truth, double dt, 
             st->flip_left_s = fmax(exponential(s, p->flip_duration_s), 1e-9);
             double u = quamo_rng_uniform(s);
             st->flip_kind = u < 0.4 ? 0 : (u < 0.6 ? 1 : 2);
-            st->flip_joint = twist_joints[(int)(quamo_rng_uniform(s) * QUAMO_ARRAY_LEN(twist_joints)) %
-                                          (int)QUAMO_ARRAY_LEN(twist_joints)];
+            st->flip_joint =
+                twist_joints[(int)(quamo_rng_uniform(s) * QUAMO_ARRAY_LEN(twist_joints)) %
+                             (int)QUAMO_ARRAY_LEN(twist_joints)];
             st->stats.flips++;
         }
     }
@@ -224,7 +227,8 @@ int quamo_noise_next(quamo_noise_state *st, const quamo_pose *truth, double dt, 
         if (advance && event(s, p->outlier_rate_hz, dt)) {
             double axis[3] = {quamo_rng_normal(s), quamo_rng_normal(s), quamo_rng_normal(s)};
             double an = sqrt(axis[0] * axis[0] + axis[1] * axis[1] + axis[2] * axis[2]);
-            double angle = p->outlier_min_rad + (p->outlier_max_rad - p->outlier_min_rad) * quamo_rng_uniform(s);
+            double angle = p->outlier_min_rad +
+                           (p->outlier_max_rad - p->outlier_min_rad) * quamo_rng_uniform(s);
             for (int k = 0; k < 3; k++)
                 n[k] += an > 0 ? axis[k] / an * angle : 0.0;
             st->stats.outliers++;

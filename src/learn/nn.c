@@ -40,7 +40,8 @@ int learn_mlp_shape_init(learn_mlp_shape *s, int n_in, int width, int n_out)
 
 static void s_fill_uniform(double *p, size_t n, double a, uint64_t *rng)
 {
-    for (size_t k = 0; k < n; k++) p[k] = (2.0 * quamo_rng_splitmix64_uniform(rng) - 1.0) * a;
+    for (size_t k = 0; k < n; k++)
+        p[k] = (2.0 * quamo_rng_splitmix64_uniform(rng) - 1.0) * a;
 }
 
 void learn_mlp_init_params(const learn_mlp_shape *s, double *p, uint64_t *rng)

@@ -171,7 +171,8 @@ static void s_fill_sequence(learn_rollout *r, int b, const s_data *d,
         double u = quamo_rng_splitmix64_uniform(rng) * d->total;
         ci = 0;
         while (ci < d->n - 1 && u >= d->dur[ci]) u -= d->dur[ci++];
-        rate = o->rate_min_hz + (o->rate_max_hz - o->rate_min_hz) * quamo_rng_splitmix64_uniform(rng);
+        rate =
+            o->rate_min_hz + (o->rate_max_hz - o->rate_min_hz) * quamo_rng_splitmix64_uniform(rng);
         double need = (T - 1) / rate;
         if (need > d->dur[ci]) {
             rate = (T - 1) / d->dur[ci] * 1.0001; /* a short clip: the slowest rate that fits */

@@ -200,7 +200,7 @@ quamo_mcap_writer_options quamo_mcap_writer_options_default(void)
     memset(&o, 0, sizeof o);
     o.compression = QUAMO_MCAP_COMPRESSION_LZ4;
     o.chunk_size = 1u << 20;
-    o.chunk_max_age_ns = 1000000000u;
+    o.chunk_max_age_ns = (uint64_t)QUAMO_NS_PER_S;
     return o;
 }
 

@@ -322,7 +322,7 @@ quamo_err quamo_pub_set_hwm(quamo_pub *self, int hwm)
 
 quamo_err quamo_pub_wait_subscriber(quamo_pub *self, int timeout_ms)
 {
-    int64_t deadline = quamo_clock_monotonic_ns() + (int64_t)timeout_ms * 1000000;
+    int64_t deadline = quamo_clock_monotonic_ns() + (int64_t)timeout_ms * QUAMO_NS_PER_MS;
     for (;;) {
         s_pub_read_subscriptions(self);
         if (self->subscribers > 0) return QUAMO_OK;
@@ -331,7 +331,9 @@ quamo_err quamo_pub_wait_subscriber(quamo_pub *self, int timeout_ms)
         if (timeout_ms >= 0 && left <= 0)
             return quamo_fail(QUAMO_ERR_AGAIN, "no subscriber on '%s' within %d ms", self->endpoint,
                               timeout_ms);
-        int wait_ms = timeout_ms < 0 || left > 100000000 ? 100 : (int)(left / 1000000) + 1;
+        int wait_ms = timeout_ms < 0 || left > 100 * QUAMO_NS_PER_MS
+                          ? 100
+                          : (int)(left / QUAMO_NS_PER_MS) + 1;
         zmq_pollitem_t item = {self->sock, 0, ZMQ_POLLIN, 0};
         zmq_poll(&item, 1, wait_ms);
     }
@@ -816,8 +818,9 @@ static int s_deliver(quamo_sub *self, quamo_sub_msg *out)
 
 quamo_err quamo_sub_recv(quamo_sub *self, int timeout_ms, quamo_sub_msg *out)
 {
-    int64_t deadline =
-        timeout_ms < 0 ? INT64_MAX : quamo_clock_monotonic_ns() + (int64_t)timeout_ms * 1000000;
+    int64_t deadline = timeout_ms < 0
+                           ? INT64_MAX
+                           : quamo_clock_monotonic_ns() + (int64_t)timeout_ms * QUAMO_NS_PER_MS;
     /* Draining to an empty socket costs a system call in libzmq (its EAGAIN path polls the
      * command mailbox: ~3 us here). So: with messages buffered, drain again only when the last
      * full drain is older than FRESH_NS (a latest-only topic delivers the newest message that
@@ -841,7 +844,7 @@ quamo_err quamo_sub_recv(quamo_sub *self, int timeout_ms, quamo_sub_msg *out)
         if (now >= deadline) return QUAMO_ERR_AGAIN;
         /* wait in slices of at most 100 ms so a signal that lands just before zmq_poll is
          * still seen promptly */
-        int64_t left_ms = (deadline - now + 999999) / 1000000;
+        int64_t left_ms = (deadline - now + QUAMO_NS_PER_MS - 1) / QUAMO_NS_PER_MS;
         int wait_ms = left_ms > 100 ? 100 : (int)left_ms;
         zmq_pollitem_t item = {self->sock, 0, ZMQ_POLLIN, 0};
         rc = zmq_poll(&item, 1, wait_ms);

@@ -24,7 +24,7 @@ void quamo_offline_options_default(quamo_offline_options *opt)
 {
     memset(opt, 0, sizeof *opt);
     opt->copy_others = 1;
-    opt->period_ns = 1000000000;
+    opt->period_ns = QUAMO_NS_PER_S;
     opt->compression = QUAMO_MCAP_COMPRESSION_LZ4;
     opt->log_prefix = "quamo-offline";
 }
