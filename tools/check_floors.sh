@@ -3,9 +3,9 @@
 #
 # The floors, what each holds and who may use whom are the table in docs/floors.md (the one
 # place they are written; this script reads it). Two checks:
-#   1. the include graph of src/ and include/quamo/: every quoted #include is mapped to the floor
-#      of its header (a header or folder the table does not list is an error, so a new module
-#      must declare its floor); an include of a floor the including file's floor may not use, or
+#   1. the include graph of src/ and include/quamo/: every "x" or <quamo/x> include is mapped to
+#      the floor of its header (a header or folder the table does not list is an error, so a new
+#      module must declare its floor); an include of a floor the including file's floor may not use, or
 #      of anything in nodes/ or tools/, fails with file:line, the include and the two floors;
 #   2. with a build directory: each floor library build/libquamo_<name>.a may have no undefined
 #      quamo_* symbol that only a floor it may not use, or no floor library, defines (nm).
@@ -88,7 +88,7 @@ for file in "${files[@]}"; do
   esac
   file_floor[$file]=$self
 done
-# every quoted include, as file TAB line TAB included path
+# every quoted include and every <quamo/...> one, as file TAB line TAB included path
 while IFS=$'\t' read -r file line inc; do
   self=${file_floor[$file]}
   [ -n "$self" ] || continue
@@ -118,8 +118,8 @@ while IFS=$'\t' read -r file line inc; do
   fi
   may_use "$self" "$owner" "$header" ||
     report "$file:$line: #include \"$inc\": $(label "$self") may not include $(label "$owner"); $self may use: $(uses_of "$self")"
-done < <(awk '/^[[:space:]]*#[[:space:]]*include[[:space:]]*"/ {
-             inc = $0; sub(/^[^"]*"/, "", inc); sub(/".*/, "", inc); print FILENAME "\t" FNR "\t" inc }' \
+done < <(awk '/^[[:space:]]*#[[:space:]]*include[[:space:]]*("|<quamo\/)/ {
+             inc = $0; sub(/^[^"<]*["<]/, "", inc); sub(/[">].*/, "", inc); print FILENAME "\t" FNR "\t" inc }' \
            "${files[@]}")
 
 # ---- 2. the floor libraries' undefined symbols ----
