@@ -5,8 +5,8 @@
 # place they are written; this script reads it). Two checks:
 #   1. the include graph of src/ and include/quamo/: every "x" or <quamo/x> include is mapped to
 #      the floor of its header (a header or folder the table does not list is an error, so a new
-#      module must declare its floor); an include of a floor the including file's floor may not use, or
-#      of anything in nodes/ or tools/, fails with file:line, the include and the two floors;
+#      module must declare its floor); an include of a floor the including file's floor may not
+#      use, or of anything in nodes/ or tools/, fails with file:line, the include and the floors;
 #   2. with a build directory: each floor library build/libquamo_<name>.a may have no undefined
 #      quamo_* symbol that only a floor it may not use, or no floor library, defines (nm).
 #
