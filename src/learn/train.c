@@ -4,9 +4,9 @@
  * global-norm gradient clipping; detached warm-up epochs; checkpoints (resumable, deterministic
  * for a seed); validation on the VALIDATION clip. */
 #include "learn/rollout.h"
+
 #include "quamo/clock.h"
 #include "quamo/filecommit.h"
-
 #include "quamo/metrics.h"
 #include "quamo/mocap.h"
 #include "quamo/noise.h"
