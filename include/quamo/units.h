@@ -6,6 +6,5 @@
 #define QUAMO_NS_PER_S 1000000000LL /* nanoseconds in one second */
 #define QUAMO_NS_PER_MS 1000000LL   /* nanoseconds in one millisecond */
 #define QUAMO_NS_PER_US 1000LL      /* nanoseconds in one microsecond */
-#define QUAMO_S_PER_NS 1e-9         /* seconds in one nanosecond: (double)x_ns * QUAMO_S_PER_NS */
 
 #endif

@@ -1,6 +1,7 @@
 /* The track manager: per-track QuaMo state behind input validation and stamp bookkeeping.
  * See include/quamo/tracks.h for the order of checks; docs/architecture.md for the why. */
 #include "quamo/tracks.h"
+
 #include "quamo/clock.h"
 
 #include <math.h>
@@ -243,7 +244,7 @@ static void s_event(quamo_tracks *self, quamo_track_event ev, int64_t now_ns, ui
                    detail ? ": " : "", detail ? detail : "", self->cfg.log_interval_s);
         return;
     }
-    double since_s = (double)(t - ls->last_log_ns) * QUAMO_S_PER_NS;
+    double since_s = (double)(t - ls->last_log_ns) * 1e-9;
     if (since_s >= self->cfg.log_interval_s || since_s < 0) {
         s_emit(self, "%s: %llu more in the last %.1f s (total %llu)", quamo_track_event_name(ev),
                (unsigned long long)(self->count[ev] - ls->count_at_log), since_s < 0 ? 0 : since_s,
@@ -326,7 +327,7 @@ static int s_slightly_late(const quamo_tracks *self, const s_track *t,
                            const quamo_track_frame *frame)
 {
     return frame->stamp_ns <= t->last_stamp_ns &&
-           (double)(t->last_stamp_ns - frame->stamp_ns) * QUAMO_S_PER_NS <= self->cfg.gap_timeout_s;
+           (double)(t->last_stamp_ns - frame->stamp_ns) * 1e-9 <= self->cfg.gap_timeout_s;
 }
 
 static void s_accept(quamo_tracks *self, s_track *t, const quamo_track_frame *frame,
@@ -368,10 +369,10 @@ quamo_err quamo_tracks_push(quamo_tracks *self, const quamo_track_frame *frame, 
     if (frame->stamp_ns <= 0)
         stamp_bad = QUAMO_TRACK_REJECT_STAMP_INVALID;
     else if (now_ns && self->cfg.max_future_s > 0 &&
-             (double)(frame->stamp_ns - now_ns) * QUAMO_S_PER_NS > self->cfg.max_future_s)
+             (double)(frame->stamp_ns - now_ns) * 1e-9 > self->cfg.max_future_s)
         stamp_bad = QUAMO_TRACK_REJECT_STAMP_FUTURE;
     else if (now_ns && self->cfg.max_age_s > 0 &&
-             (double)(now_ns - frame->stamp_ns) * QUAMO_S_PER_NS > self->cfg.max_age_s)
+             (double)(now_ns - frame->stamp_ns) * 1e-9 > self->cfg.max_age_s)
         stamp_bad = QUAMO_TRACK_REJECT_STAMP_PAST;
     if (stamp_bad != QUAMO_TRACK_FRAME_FILTERED) {
         r.outcome = stamp_bad;
@@ -421,8 +422,8 @@ quamo_err quamo_tracks_push(quamo_tracks *self, const quamo_track_frame *frame, 
         if (frame->stamp_ns < t->last_stamp_ns)
             stale = QUAMO_TRACK_DROP_OUT_OF_ORDER;
         else if (now_ns && t->last_arrival_ns && self->cfg.max_jump_s > 0 &&
-                 (double)(frame->stamp_ns - t->last_stamp_ns) * QUAMO_S_PER_NS -
-                         (double)(now_ns - t->last_arrival_ns) * QUAMO_S_PER_NS >
+                 (double)(frame->stamp_ns - t->last_stamp_ns) * 1e-9 -
+                         (double)(now_ns - t->last_arrival_ns) * 1e-9 >
                      self->cfg.max_jump_s)
             stale = QUAMO_TRACK_REJECT_DT_JUMP;
         if (stale != QUAMO_TRACK_FRAME_FILTERED) {
@@ -442,7 +443,7 @@ quamo_err quamo_tracks_push(quamo_tracks *self, const quamo_track_frame *frame, 
     }
     if (!start) {
         /* 7. gaps */
-        dt_s = (double)(frame->stamp_ns - t->last_stamp_ns) * QUAMO_S_PER_NS;
+        dt_s = (double)(frame->stamp_ns - t->last_stamp_ns) * 1e-9;
         if (dt_s > self->cfg.gap_timeout_s) {
             char detail[48];
             snprintf(detail, sizeof detail, "%.3f s without frames", dt_s);
