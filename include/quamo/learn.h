@@ -116,7 +116,7 @@ quamo_err quamo_learn_track_step(quamo_learn_runner *runner, quamo_learn_track *
 
 /* The pose to show h_s seconds after the track's last measurement when the next one is
  * missing: the constant-velocity coast of the filter state (each joint turning at its
- * angular velocity, the root moving at its velocity) over min(h_s, QUAMO_METHOD_COAST_S),
+ * angular velocity, the root moving at its velocity) over min(h_s, QUAMO_FILTER_COAST_S),
  * the same drop rule the fixed-gain methods use. The track is not changed. Returns QUAMO_OK,
  * QUAMO_ERR_AGAIN (out untouched) before the track has a filter state (its first two frames),
  * or QUAMO_ERR_INVALID for h_s not >= 0. */

@@ -2,12 +2,13 @@
  * See include/quamo/tracks.h for the order of checks; docs/architecture.md for the why. */
 #include "quamo/tracks.h"
 
+#include "quamo/clock.h"
+
 #include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <time.h>
 
 /* A unit quaternion rounded to float32 has | |q| − 1 | up to a few 1e-7: renormalizing that is
  * not a repair worth counting. Only deviations above this count as REPAIR_RENORMALIZED. */
@@ -198,10 +199,7 @@ quamo_err quamo_tracks_info(const quamo_tracks *self, int index, quamo_track_inf
 
 static int64_t s_log_clock_ns(int64_t now_ns)
 {
-    if (now_ns) return now_ns;
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (int64_t)ts.tv_sec * 1000000000 + ts.tv_nsec;
+    return now_ns ? now_ns : quamo_clock_monotonic_ns();
 }
 
 static void s_emit(const quamo_tracks *self, const char *fmt, ...)

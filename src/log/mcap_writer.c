@@ -1,11 +1,12 @@
 /* MCAP writer: chunked, indexed, with a summary. See include/quamo/mcap.h and docs/log.md. */
 #include "mcap_internal.h"
 
+#include "quamo/clock.h"
+
 #include <errno.h>
 #include <fcntl.h>
 #include <stdio.h>
 #include <sys/uio.h>
-#include <time.h>
 #include <unistd.h>
 
 #include <lz4frame.h>
@@ -166,9 +167,7 @@ struct quamo_mcap_writer {
 
 static uint64_t s_monotonic_ns(void)
 {
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (uint64_t)ts.tv_sec * 1000000000u + (uint64_t)ts.tv_nsec;
+    return (uint64_t)quamo_clock_monotonic_ns();
 }
 
 quamo_err quamo_mcap_compression_parse(const char *name, quamo_mcap_compression *dest)
@@ -201,7 +200,7 @@ quamo_mcap_writer_options quamo_mcap_writer_options_default(void)
     memset(&o, 0, sizeof o);
     o.compression = QUAMO_MCAP_COMPRESSION_LZ4;
     o.chunk_size = 1u << 20;
-    o.chunk_max_age_ns = 1000000000u;
+    o.chunk_max_age_ns = (uint64_t)QUAMO_NS_PER_S;
     return o;
 }
 

@@ -9,37 +9,6 @@
 #include <time.h>
 #include <zmq.h>
 
-/* ---- signals ---- */
-
-static volatile sig_atomic_t s_stop;
-
-static void s_on_signal(int sig)
-{
-    (void)sig;
-    s_stop = 1;
-}
-
-void quamo_signal_install(void)
-{
-    struct sigaction sa;
-    memset(&sa, 0, sizeof sa);
-    sa.sa_handler = s_on_signal;
-    sigemptyset(&sa.sa_mask);
-    sa.sa_flags = 0; /* no SA_RESTART: zmq_poll returns EINTR and the loop sees the flag */
-    sigaction(SIGINT, &sa, NULL);
-    sigaction(SIGTERM, &sa, NULL);
-}
-
-int quamo_signal_stop_requested(void)
-{
-    return s_stop != 0;
-}
-
-void quamo_signal_request_stop(void)
-{
-    s_stop = 1;
-}
-
 /* ---- shared context ---- */
 
 static pthread_mutex_t s_ctx_lock = PTHREAD_MUTEX_INITIALIZER;
@@ -348,7 +317,7 @@ quamo_err quamo_pub_set_hwm(quamo_pub *self, int hwm)
 
 quamo_err quamo_pub_wait_subscriber(quamo_pub *self, int timeout_ms)
 {
-    int64_t deadline = quamo_clock_monotonic_ns() + (int64_t)timeout_ms * 1000000;
+    int64_t deadline = quamo_clock_monotonic_ns() + (int64_t)timeout_ms * QUAMO_NS_PER_MS;
     for (;;) {
         s_pub_read_subscriptions(self);
         if (self->subscribers > 0) return QUAMO_OK;
@@ -357,7 +326,9 @@ quamo_err quamo_pub_wait_subscriber(quamo_pub *self, int timeout_ms)
         if (timeout_ms >= 0 && left <= 0)
             return quamo_fail(QUAMO_ERR_AGAIN, "no subscriber on '%s' within %d ms", self->endpoint,
                               timeout_ms);
-        int wait_ms = timeout_ms < 0 || left > 100000000 ? 100 : (int)(left / 1000000) + 1;
+        int wait_ms = timeout_ms < 0 || left > 100 * QUAMO_NS_PER_MS
+                          ? 100
+                          : (int)(left / QUAMO_NS_PER_MS) + 1;
         zmq_pollitem_t item = {self->sock, 0, ZMQ_POLLIN, 0};
         zmq_poll(&item, 1, wait_ms);
     }
@@ -832,8 +803,9 @@ static int s_deliver(quamo_sub *self, quamo_sub_msg *out)
 
 quamo_err quamo_sub_recv(quamo_sub *self, int timeout_ms, quamo_sub_msg *out)
 {
-    int64_t deadline =
-        timeout_ms < 0 ? INT64_MAX : quamo_clock_monotonic_ns() + (int64_t)timeout_ms * 1000000;
+    int64_t deadline = timeout_ms < 0
+                           ? INT64_MAX
+                           : quamo_clock_monotonic_ns() + (int64_t)timeout_ms * QUAMO_NS_PER_MS;
     /* Draining to an empty socket costs a system call in libzmq (its EAGAIN path polls the
      * command mailbox: ~3 us here). So: with messages buffered, drain again only when the last
      * full drain is older than FRESH_NS (a latest-only topic delivers the newest message that
@@ -857,7 +829,7 @@ quamo_err quamo_sub_recv(quamo_sub *self, int timeout_ms, quamo_sub_msg *out)
         if (now >= deadline) return QUAMO_ERR_AGAIN;
         /* wait in slices of at most 100 ms so a signal that lands just before zmq_poll is
          * still seen promptly */
-        int64_t left_ms = (deadline - now + 999999) / 1000000;
+        int64_t left_ms = (deadline - now + QUAMO_NS_PER_MS - 1) / QUAMO_NS_PER_MS;
         int wait_ms = left_ms > 100 ? 100 : (int)left_ms;
         zmq_pollitem_t item = {self->sock, 0, ZMQ_POLLIN, 0};
         rc = zmq_poll(&item, 1, wait_ms);

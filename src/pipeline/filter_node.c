@@ -1,12 +1,12 @@
 /* The core of quamo-filter, live and offline. See include/quamo/filter_node.h. */
 #include "quamo/filter_node.h"
 
+#include "quamo/filecommit.h"
 #include "quamo/gains.h"
 #include "quamo/learn.h"
 #include "quamo/pipeline.h"
 #include "quamo/transport.h"
 
-#include <errno.h>
 #include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -353,11 +353,9 @@ quamo_err quamo_filter_node_run_offline(quamo_filter_node *self, const quamo_off
 
 quamo_err quamo_filter_node_write_summary(const quamo_filter_node *self, const char *path)
 {
-    char tmp[4096];
-    const int in_place = quamo_path_write_in_place(path); /* e.g. /dev/stdout: no rename */
-    snprintf(tmp, sizeof tmp, in_place ? "%s" : "%s.tmp", path);
-    FILE *f = fopen(tmp, "w");
-    if (!f) return quamo_fail(QUAMO_ERR_IO, "%s: cannot write: %s", tmp, strerror(errno));
+    quamo_filecommit fc;
+    FILE *f = quamo_filecommit_open(&fc, path, "w");
+    if (!f) return QUAMO_ERR_IO;
     quamo_diagnostics_counters c;
     s_counters(self, &c);
     uint64_t values[QUAMO_DIAG_EVENT_COUNT];
@@ -370,7 +368,5 @@ quamo_err quamo_filter_node_write_summary(const quamo_filter_node *self, const c
     for (int i = 0; i < QUAMO_DIAG_EVENT_COUNT; i++)
         fprintf(f, ",\"%s\":%llu", quamo_diagnostics_event_name(i), (unsigned long long)values[i]);
     fprintf(f, "}\n");
-    if (fclose(f) != 0 || (!in_place && rename(tmp, path) != 0))
-        return quamo_fail(QUAMO_ERR_IO, "%s: %s", path, strerror(errno));
-    return QUAMO_OK;
+    return quamo_filecommit_finish(&fc);
 }

@@ -1,6 +1,7 @@
 /* Log-to-log processing: MCAP in, a node's handler, MCAP out. See include/quamo/offline.h. */
 #include "quamo/offline.h"
 
+#include "quamo/filecommit.h"
 #include "quamo/recorder.h"
 
 #include <stdarg.h>
@@ -12,8 +13,7 @@ struct quamo_offline {
     quamo_offline_options opt;
     quamo_mcap_reader *reader;
     quamo_recorder *out;
-    char *tmp_path;
-    int in_place; /* out_path is a device/FIFO/link: written directly, never renamed over */
+    quamo_filecommit commit; /* out_path through commit.write_path ("out.tmp", or in place) */
     quamo_err write_err; /* first write error */
     char write_why[512]; /* and its message, for quamo_offline_run / _close */
     int failed;          /* run found nothing readable */
@@ -24,7 +24,7 @@ void quamo_offline_options_default(quamo_offline_options *opt)
 {
     memset(opt, 0, sizeof *opt);
     opt->copy_others = 1;
-    opt->period_ns = 1000000000;
+    opt->period_ns = QUAMO_NS_PER_S;
     opt->compression = QUAMO_MCAP_COMPRESSION_LZ4;
 }
 
@@ -52,11 +52,7 @@ quamo_offline *quamo_offline_open(const quamo_offline_options *opt)
     quamo_offline *self = calloc(1, sizeof *self);
     if (!self) goto fail_nomem;
     self->opt = *opt;
-    size_t n = strlen(opt->out_path) + 5;
-    self->tmp_path = malloc(n);
-    if (!self->tmp_path) goto fail_nomem;
-    self->in_place = quamo_path_write_in_place(opt->out_path); /* e.g. /dev/stdout */
-    snprintf(self->tmp_path, n, self->in_place ? "%s" : "%s.tmp", opt->out_path);
+    if (quamo_filecommit_begin(&self->commit, opt->out_path) != QUAMO_OK) goto fail;
 
     quamo_mcap_reader_options ropt = quamo_mcap_reader_options_default();
     self->reader = quamo_mcap_reader_open(opt->in_path, &ropt);
@@ -69,7 +65,7 @@ quamo_offline *quamo_offline_open(const quamo_offline_options *opt)
 
     quamo_recorder_options ro;
     quamo_recorder_options_default(&ro);
-    ro.path = self->tmp_path;
+    ro.path = self->commit.write_path;
     ro.writer.compression = opt->compression;
     ro.writer.chunk_max_age_ns = 0; /* by size only: chunk boundaries must not depend on the clock */
     self->out = quamo_recorder_open(&ro);
@@ -81,7 +77,6 @@ fail_nomem:
 fail:
     if (self) {
         quamo_mcap_reader_destroy(&self->reader);
-        free(self->tmp_path);
         free(self);
     }
     return NULL;
@@ -214,15 +209,12 @@ quamo_err quamo_offline_close(quamo_offline **self_p)
     quamo_err err = quamo_recorder_close(&self->out);
     if (self->write_err != QUAMO_OK) err = quamo_fail(self->write_err, "%s", self->write_why);
     if (err == QUAMO_OK && !self->failed) {
-        if (!self->in_place && rename(self->tmp_path, self->opt.out_path) != 0)
-            err = quamo_fail(QUAMO_ERR_IO, "%s: cannot rename %s into place", self->opt.out_path,
-                             self->tmp_path);
+        err = quamo_filecommit_finish(&self->commit);
     } else {
         if (err == QUAMO_OK) err = QUAMO_ERR_PARSE;
-        if (!self->in_place) remove(self->tmp_path);
+        quamo_filecommit_abort(&self->commit);
     }
     quamo_mcap_reader_destroy(&self->reader);
-    free(self->tmp_path);
     free(self);
     *self_p = NULL;
     return err;
