@@ -489,7 +489,10 @@ static void test_default_rotations(void)
     quamo_noise_params np;
     quamo_noise_preset("hmr2", &np);
     quamo_clip *in = gt ? quamo_noise_clip(gt, &np, 1, NULL) : NULL;
-    quamo_clip *out = in ? quamo_learn_run_clip(m, in, NULL) : NULL;
+    quamo_learn_method_params lp = {.runner = quamo_learn_runner_new(m, 1)};
+    quamo_filter_config_default(&lp.cfg);
+    quamo_clip *out = in && lp.runner ? quamo_method_run(quamo_learn_method(), &lp, in, NULL) : NULL;
+    quamo_learn_runner_destroy(&lp.runner);
     CHECK(out != NULL, "run the default model: %s", quamo_last_error());
     if (out) {
         double worst = 0.0;

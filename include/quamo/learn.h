@@ -16,6 +16,7 @@
 #include "quamo/common.h"
 #include "quamo/clip.h"
 #include "quamo/filter.h"
+#include "quamo/methods.h"
 
 #include <stdint.h>
 
@@ -171,13 +172,6 @@ void quamo_learn_train_options_default(quamo_learn_train_options *opt);
 quamo_err quamo_learn_train(const quamo_learn_train_options *opt,
                             quamo_learn_train_report *report);
 
-/* Runs the learned filter over input as quamo-eval drives a method: a dropped frame holds the
- * output, a present frame steps over the time since the last present one, a gap over 1 s
- * restarts the track. cfg = NULL: quamo_filter_config_default. NULL on failure.
- * Caller owns the result. */
-quamo_clip *quamo_learn_run_clip(const quamo_learn_model *model, const quamo_clip *input,
-                                 const quamo_filter_config *cfg);
-
 /* A gains provider for quamo/tracks.h (quamo_gains_provider's signature, without including
  * it): user is a quamo_learn_runner; fills scratch with ControlNet's gains and returns it, or
  * NULL on a bad dt. Tracks start at their reference (no InitNet) as the tracks module does. */
@@ -185,6 +179,19 @@ const quamo_gains *quamo_learn_tracks_gains(void *user, uint32_t track_id,
                                             const quamo_filter_state *state,
                                             const quamo_pose *ref, double dt_s,
                                             quamo_gains *scratch);
+
+/* Parameters of the learned-QuaMo method: the runner of the model to use (borrowed) and the
+ * filter switches (the ablations turn use_accel or use_bias off). */
+typedef struct {
+    quamo_learn_runner *runner;
+    quamo_filter_config cfg;
+} quamo_learn_method_params;
+
+/* The learned-QuaMo method (quamo/methods.h, registered or not): quamo_method_run drives it
+ * with a quamo_learn_method_params (its own default params are NULL: pass them), exactly as
+ * it drives the registered "quamo" rows; training validation runs the model being trained
+ * this way. Static storage. */
+const quamo_method *quamo_learn_method(void);
 
 /* Registers "quamo", "quamo-noaccel" and "quamo-nobias" in the method registry
  * (quamo/methods.h), all using the weights at weights_path (NULL: the default weights). The

@@ -79,6 +79,11 @@ const quamo_method *quamo_method_find(const char *name);
 int quamo_method_count(void);
 const quamo_method *quamo_method_at(int i);
 
+/* The methods named in list ("a,b,c"; NULL: every registered method, in registration order)
+ * into out[0..*n), at most max. Returns QUAMO_OK, or QUAMO_ERR_INVALID with quamo_last_error
+ * saying which name is unknown or given twice, or that the list names none. */
+quamo_err quamo_method_parse_list(const char *list, const quamo_method **out, int max, int *n);
+
 /* Runs method over input with params (NULL: the method's defaults). Returns the output clip
  * (every frame present, same times and name as input), or NULL with quamo_last_error set
  * (no present frame, a step failed, no memory). us_per_frame, when not NULL, receives the

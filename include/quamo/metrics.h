@@ -56,6 +56,43 @@ int quamo_metrics_add_positions(quamo_metrics *m, const double (*gt)[QUAMO_SMPL_
                                 const double (*est)[QUAMO_SMPL_JOINTS][3],
                                 const uint8_t *present, int frames, double rate_hz);
 
+/* Which metrics quamo_metrics_add_positions_only computes: MPJPE, Accel and G-MPJPE always;
+ * PA-MPJPE (a Procrustes fit per frame) and FS on request. */
+#define QUAMO_METRICS_PA 1u
+#define QUAMO_METRICS_FS 2u
+#define QUAMO_METRICS_ALL (QUAMO_METRICS_PA | QUAMO_METRICS_FS)
+
+/* As quamo_metrics_add_positions, computing only the metrics in which (the others' sums and
+ * counts stay as they were): a tuner's inner loop needs MPJPE, Accel and G-MPJPE only. */
+int quamo_metrics_add_positions_only(quamo_metrics *m, const double (*gt)[QUAMO_SMPL_JOINTS][3],
+                                     const double (*est)[QUAMO_SMPL_JOINTS][3],
+                                     const uint8_t *present, int frames, double rate_hz,
+                                     unsigned which);
+
+/* The streaming form of MPJPE and Accel, for a consumer that sees one frame at a time (a live
+ * comparison against the truth). One quamo_metrics_stream per stream (clip, track) holds the
+ * last two frames; the sums go into a quamo_metrics shared by any number of streams, so
+ * quamo_metrics_finish gives the same frame-weighted means as the batch form (PA-MPJPE,
+ * G-MPJPE and FS need the whole clip and stay at no count). Fed the present frames of a clip
+ * with index = frame number, the sums equal quamo_metrics_add_positions' on that clip (the
+ * same code computes each frame's terms); an Accel window needs indices t−2, t−1, t in a row. */
+typedef struct {
+    int n;                                 /* frames held (0..2) */
+    long index[2];                         /* their indices, older first */
+    double est[2][QUAMO_SMPL_JOINTS][3];   /* root-relative, mm */
+    double gt[2][QUAMO_SMPL_JOINTS][3];
+} quamo_metrics_stream;
+
+/* Empties the history (a new stream). */
+void quamo_metrics_stream_reset(quamo_metrics_stream *s);
+
+/* Adds one present frame of a stream: gt and est are global joint positions in mm, index the
+ * frame's number in its stream. Returns 0, or -1 when a position is not finite (m and s
+ * unchanged). */
+int quamo_metrics_stream_add(quamo_metrics *m, quamo_metrics_stream *s,
+                             const double gt[QUAMO_SMPL_JOINTS][3],
+                             const double est[QUAMO_SMPL_JOINTS][3], long index);
+
 /* Adds one clip: runs FK on body (NULL: neutral) for gt and est (same frame count; est's
  * present flags say which output frames exist). Allocates temporary position buffers.
  * Returns 0, or a quamo_err with quamo_last_error set (frame counts differ, no memory). */

@@ -56,11 +56,15 @@ quamo_clip *quamo_mocap_load(const char *path);
 quamo_clip *quamo_mocap_load_with(const char *path, const quamo_mocap_options *opt,
                                   quamo_mocap_info *info);
 
-/* Lists loadable files: path itself when it is a file, else the loadable files in the folder
- * (not recursive; .bvh, .amc with its .asf beside it, DeepMimic .txt/.json with "Frames",
- * .csv; skeleton/character files are not listed), sorted by
- * name. On success *paths is a caller-owned array of *count caller-owned strings (free with
- * quamo_mocap_list_free); returns 0, or -1 with quamo_last_error set. */
+/* The one clip lister (quamo-eval's CLIP folders, the data splits, quamo-train's --clips).
+ * Rule: path itself when it is a file of a format above (refused otherwise); for a folder,
+ * every loadable file in it and its sub-folders (to depth 8; names starting with '.' are
+ * skipped), where loadable means quamo_mocap_load picks a reader by the file alone: .bvh;
+ * .amc with its .asf beside it; .txt/.json that is a DeepMimic object with "Frames" (so
+ * character, skeleton and licence files are not listed); .csv (AMP or pose CSV). The list is
+ * sorted by full path (strcmp). On success *paths is a caller-owned array of *count
+ * caller-owned strings (free with quamo_mocap_list_free; an empty folder gives 0 files);
+ * returns 0, or -1 with quamo_last_error set. */
 int quamo_mocap_list(const char *path, char ***paths, int *count);
 
 /* Frees a list from quamo_mocap_list and sets *paths = NULL. Safe on NULL. */

@@ -6,8 +6,8 @@
  *   VALIDATION  mocap/cmu/asfamc/02_08.amc
  *   TRAIN       everything else: mocap/cmu/asfamc/{02_02,02_04,02_06,01_01}.amc,
  *               mocap/cmu/bvh/{01_01_fairmotion,131_01_scaled_m,60_01_salsa_scaled,
- *               61_01_salsa_scaled}.bvh, every .txt in mocap/deepmimic/motions and every
- *               amp_humanoid_*.csv in mocap/amp_cmu/csv (found by listing those folders).
+ *               61_01_salsa_scaled}.bvh, and every clip in mocap/deepmimic/motions and
+ *               mocap/amp_cmu/csv (found by the one clip lister, quamo_mocap_list).
  * Tuning uses TRAIN only; VALIDATION is for choosing among tuned variants; TEST is reported.
  */
 #ifndef QUAMO_SPLITS_H

@@ -4,6 +4,7 @@
 #include "quamo/quat.h"
 
 #include <math.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
@@ -248,6 +249,33 @@ const quamo_method *quamo_method_at(int i)
 {
     s_builtins();
     return i >= 0 && i < s_count ? &s_methods[i] : NULL;
+}
+
+quamo_err quamo_method_parse_list(const char *list, const quamo_method **out, int max, int *n)
+{
+    *n = 0;
+    if (!list) {
+        for (int i = 0; i < quamo_method_count() && *n < max; i++)
+            out[(*n)++] = quamo_method_at(i);
+        return QUAMO_OK;
+    }
+    char buf[4096];
+    snprintf(buf, sizeof buf, "%s", list);
+    char *save = NULL;
+    for (char *tok = strtok_r(buf, ",", &save); tok; tok = strtok_r(NULL, ",", &save)) {
+        const quamo_method *m = quamo_method_find(tok);
+        if (!m)
+            return quamo_fail(QUAMO_ERR_INVALID, "--methods: unknown method '%s' (see --help for the list)", tok);
+        for (int k = 0; k < *n; k++)
+            if (out[k] == m)
+                return quamo_fail(QUAMO_ERR_INVALID, "--methods: '%s' given twice", tok);
+        if (*n < max)
+            out[(*n)++] = m;
+    }
+    if (*n == 0)
+        return quamo_fail(QUAMO_ERR_INVALID,
+                          "--methods '%s': expected a comma-separated list of method names", list);
+    return QUAMO_OK;
 }
 
 static double now_s(void)

@@ -17,9 +17,73 @@ static double dist3(const double a[3], const double b[3])
     return sqrt(dx * dx + dy * dy + dz * dz);
 }
 
+/* The shared definitions of MPJPE and Accel: one frame's root-relative positions r[j] = P_j − P_0,
+ * each joint's term added to *sum in joint order (the batch and the streaming form both call
+ * these, so they agree to the last bit on the same frames). */
+static void s_rel(const double p[J][3], double r[J][3])
+{
+    for (int j = 0; j < J; j++)
+        for (int k = 0; k < 3; k++)
+            r[j][k] = p[j][k] - p[0][k];
+}
+
+static void s_mpjpe_add(double *sum, const double e_rel[J][3], const double g_rel[J][3])
+{
+    for (int j = 0; j < J; j++)
+        *sum += dist3(e_rel[j], g_rel[j]);
+}
+
+/* Accel over the window (a, b, c) = root-relative positions at t−1, t, t+1. */
+static void s_accel_add(double *sum, const double (*ea)[3], const double (*eb)[3],
+                        const double (*ec)[3], const double (*ga)[3], const double (*gb)[3],
+                        const double (*gc)[3])
+{
+    for (int j = 0; j < J; j++) {
+        double d[3];
+        for (int k = 0; k < 3; k++) {
+            double pe = ea[j][k] - 2.0 * eb[j][k] + ec[j][k];
+            double pg = ga[j][k] - 2.0 * gb[j][k] + gc[j][k];
+            d[k] = pe - pg;
+        }
+        *sum += sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+    }
+}
+
+static int s_finite(const double p[J][3])
+{
+    for (int j = 0; j < J; j++)
+        if (!isfinite(p[j][0]) || !isfinite(p[j][1]) || !isfinite(p[j][2]))
+            return 0;
+    return 1;
+}
+
+/* Foot sliding of frame t (t−1 present) into acc. */
+static void s_fs_add(quamo_metrics *acc, const double (*gt)[J][3], const double (*est)[J][3],
+                     int t, double floor_mm, double max_step_mm)
+{
+    static const int feet[2] = {QUAMO_LEFT_FOOT, QUAMO_RIGHT_FOOT};
+    for (int f = 0; f < 2; f++) {
+        const double *g0 = gt[t - 1][feet[f]], *g1 = gt[t][feet[f]];
+        if (g1[1] - floor_mm > QUAMO_FS_HEIGHT_M * 1000.0 || dist3(g0, g1) > max_step_mm)
+            continue;
+        const double *e0 = est[t - 1][feet[f]], *e1 = est[t][feet[f]];
+        double dx = e1[0] - e0[0], dz = e1[2] - e0[2];
+        acc->fs_sum += sqrt(dx * dx + dz * dz);
+        acc->fs_count++;
+    }
+}
+
 int quamo_metrics_add_positions(quamo_metrics *m, const double (*gt)[J][3],
                                 const double (*est)[J][3], const uint8_t *present, int frames,
                                 double rate_hz)
+{
+    return quamo_metrics_add_positions_only(m, gt, est, present, frames, rate_hz,
+                                            QUAMO_METRICS_ALL);
+}
+
+int quamo_metrics_add_positions_only(quamo_metrics *m, const double (*gt)[J][3],
+                                     const double (*est)[J][3], const uint8_t *present,
+                                     int frames, double rate_hz, unsigned which)
 {
     if (!m || !gt || !est || frames < 0 || !(rate_hz > 0))
         return -1;
@@ -34,12 +98,11 @@ int quamo_metrics_add_positions(quamo_metrics *m, const double (*gt)[J][3],
             break;
         }
     /* floor height for FS: lowest ground-truth foot height over the clip */
-    static const int feet[2] = {QUAMO_LEFT_FOOT, QUAMO_RIGHT_FOOT};
     double floor_mm = INFINITY;
-    for (int t = 0; t < frames; t++)
-        for (int f = 0; f < 2; f++)
-            if (gt[t][feet[f]][1] < floor_mm)
-                floor_mm = gt[t][feet[f]][1];
+    for (int t = 0; t < frames; t++) {
+        floor_mm = fmin(floor_mm, gt[t][QUAMO_LEFT_FOOT][1]);
+        floor_mm = fmin(floor_mm, gt[t][QUAMO_RIGHT_FOOT][1]);
+    }
     const double max_step_mm = QUAMO_FS_SPEED_MPS * 1000.0 / rate_hz;
 
     for (int t = 0; t < frames; t++) {
@@ -48,54 +111,70 @@ int quamo_metrics_add_positions(quamo_metrics *m, const double (*gt)[J][3],
             continue;
         }
         acc.frames++;
-        double e_rel[J][3], g_rel[J][3];
-        for (int j = 0; j < J; j++)
-            for (int k = 0; k < 3; k++) {
-                e_rel[j][k] = est[t][j][k] - est[t][0][k];
-                g_rel[j][k] = gt[t][j][k] - gt[t][0][k];
-            }
-        double aligned[J][3], s, r[9], tr[3];
-        quamo_procrustes((const double (*)[3])est[t], (const double (*)[3])gt[t], J, &s, r, tr);
-        quamo_procrustes_apply((const double (*)[3])est[t], J, s, r, tr, aligned);
+        double e_rel[3][J][3], g_rel[3][J][3]; /* frames t−1, t, t+1 */
+        s_rel(est[t], e_rel[1]);
+        s_rel(gt[t], g_rel[1]);
+        s_mpjpe_add(&acc.mpjpe_sum, (const double (*)[3])e_rel[1], (const double (*)[3])g_rel[1]);
+        if (which & QUAMO_METRICS_PA) {
+            double aligned[J][3], s, r[9], tr[3];
+            quamo_procrustes((const double (*)[3])est[t], (const double (*)[3])gt[t], J, &s, r, tr);
+            quamo_procrustes_apply((const double (*)[3])est[t], J, s, r, tr, aligned);
+            for (int j = 0; j < J; j++)
+                acc.pa_sum += dist3(aligned[j], gt[t][j]);
+        }
         for (int j = 0; j < J; j++) {
-            acc.mpjpe_sum += dist3(e_rel[j], g_rel[j]);
-            acc.pa_sum += dist3(aligned[j], gt[t][j]);
             double pg[3] = {est[t][j][0] + shift[0], est[t][j][1] + shift[1],
                             est[t][j][2] + shift[2]};
             acc.g_sum += dist3(pg, gt[t][j]);
         }
         acc.joint_frames += J;
         if (t >= 1 && t + 1 < frames && PRESENT(t - 1) && PRESENT(t + 1)) {
-            for (int j = 0; j < J; j++) {
-                double d[3];
-                for (int k = 0; k < 3; k++) {
-                    double pe = (est[t - 1][j][k] - est[t - 1][0][k]) -
-                                2.0 * (est[t][j][k] - est[t][0][k]) +
-                                (est[t + 1][j][k] - est[t + 1][0][k]);
-                    double pg = (gt[t - 1][j][k] - gt[t - 1][0][k]) -
-                                2.0 * (gt[t][j][k] - gt[t][0][k]) +
-                                (gt[t + 1][j][k] - gt[t + 1][0][k]);
-                    d[k] = pe - pg;
-                }
-                acc.accel_sum += sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
-            }
+            s_rel(est[t - 1], e_rel[0]);
+            s_rel(gt[t - 1], g_rel[0]);
+            s_rel(est[t + 1], e_rel[2]);
+            s_rel(gt[t + 1], g_rel[2]);
+            s_accel_add(&acc.accel_sum, (const double (*)[3])e_rel[0], (const double (*)[3])e_rel[1],
+                        (const double (*)[3])e_rel[2], (const double (*)[3])g_rel[0],
+                        (const double (*)[3])g_rel[1], (const double (*)[3])g_rel[2]);
             acc.accel_count += J;
         }
-        if (t >= 1 && PRESENT(t - 1)) {
-            for (int f = 0; f < 2; f++) {
-                const double *g0 = gt[t - 1][feet[f]], *g1 = gt[t][feet[f]];
-                if (g1[1] - floor_mm > QUAMO_FS_HEIGHT_M * 1000.0 || dist3(g0, g1) > max_step_mm)
-                    continue;
-                const double *e0 = est[t - 1][feet[f]], *e1 = est[t][feet[f]];
-                double dx = e1[0] - e0[0], dz = e1[2] - e0[2];
-                acc.fs_sum += sqrt(dx * dx + dz * dz);
-                acc.fs_count++;
-            }
-        }
+        if ((which & QUAMO_METRICS_FS) && t >= 1 && PRESENT(t - 1))
+            s_fs_add(&acc, gt, est, t, floor_mm, max_step_mm);
     }
 #undef PRESENT
     acc.clips++;
     *m = acc;
+    return 0;
+}
+
+void quamo_metrics_stream_reset(quamo_metrics_stream *s) { memset(s, 0, sizeof *s); }
+
+int quamo_metrics_stream_add(quamo_metrics *m, quamo_metrics_stream *s, const double gt[J][3],
+                             const double est[J][3], long index)
+{
+    if (!m || !s || !s_finite(gt) || !s_finite(est))
+        return -1;
+    double e_rel[J][3], g_rel[J][3];
+    s_rel(est, e_rel);
+    s_rel(gt, g_rel);
+    s_mpjpe_add(&m->mpjpe_sum, (const double (*)[3])e_rel, (const double (*)[3])g_rel);
+    m->joint_frames += J;
+    m->frames++;
+    if (s->n == 2 && s->index[1] == index - 1 && s->index[0] == index - 2) {
+        s_accel_add(&m->accel_sum, (const double (*)[3])s->est[0], (const double (*)[3])s->est[1],
+                    (const double (*)[3])e_rel, (const double (*)[3])s->gt[0],
+                    (const double (*)[3])s->gt[1], (const double (*)[3])g_rel);
+        m->accel_count += J;
+    }
+    if (s->n == 2) {
+        memcpy(s->est[0], s->est[1], sizeof s->est[0]);
+        memcpy(s->gt[0], s->gt[1], sizeof s->gt[0]);
+        s->index[0] = s->index[1];
+    }
+    int slot = s->n == 2 ? 1 : s->n++;
+    memcpy(s->est[slot], e_rel, sizeof e_rel);
+    memcpy(s->gt[slot], g_rel, sizeof g_rel);
+    s->index[slot] = index;
     return 0;
 }
 

@@ -2,8 +2,8 @@
 #include "quamo/splits.h"
 
 #include "quamo/common.h"
+#include "quamo/mocap.h"
 
-#include <dirent.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -76,6 +76,12 @@ static int push(list *l, const char *dir, const char *rel)
     return 0;
 }
 
+static int exists_dir(const char *path)
+{
+    struct stat st;
+    return stat(path, &st) == 0 && S_ISDIR(st.st_mode);
+}
+
 static int exists(const char *dir, const char *rel)
 {
     char buf[4096];
@@ -84,35 +90,18 @@ static int exists(const char *dir, const char *rel)
     return stat(buf, &st) == 0 && S_ISREG(st.st_mode);
 }
 
-static int cmp_str(const void *a, const void *b)
-{
-    return strcmp(*(char *const *)a, *(char *const *)b);
-}
-
-/* adds every file in data_dir/sub whose name starts with prefix and ends with suffix */
-static int push_dir(list *l, const char *data_dir, const char *sub, const char *prefix,
-                    const char *suffix)
+/* adds every clip the one lister (quamo_mocap_list) finds under data_dir/sub */
+static int push_dir(list *l, const char *data_dir, const char *sub)
 {
     char path[4096];
     snprintf(path, sizeof path, "%s/%s", data_dir, sub);
-    DIR *d = opendir(path);
-    if (!d)
-        return 0;
-    struct dirent *e;
-    int rc = 0;
-    size_t start = (size_t)l->n;
-    while ((e = readdir(d)) && rc == 0) {
-        size_t n = strlen(e->d_name), ns = strlen(suffix);
-        if (strncmp(e->d_name, prefix, strlen(prefix)) != 0 || n < ns ||
-            strcmp(e->d_name + n - ns, suffix) != 0)
-            continue;
-        char rel[1024];
-        snprintf(rel, sizeof rel, "%s/%s", sub, e->d_name);
-        if (exists(data_dir, rel))
-            rc = push(l, data_dir, rel);
-    }
-    closedir(d);
-    qsort(l->v + start, (size_t)l->n - start, sizeof *l->v, cmp_str);
+    char **v = NULL;
+    int n = 0, rc = 0;
+    if (!exists_dir(path) || quamo_mocap_list(path, &v, &n) != 0)
+        return 0; /* a folder that is not there holds no clips of the split */
+    for (int i = 0; i < n && rc == 0; i++)
+        rc = push(l, data_dir, v[i] + strlen(data_dir) + 1);
+    quamo_mocap_list_free(&v, n);
     return rc;
 }
 
@@ -134,17 +123,9 @@ int quamo_split_list(quamo_split split, const char *data_dir, char ***paths, int
             miss++;
     }
     if (split == QUAMO_SPLIT_TRAIN && rc == 0) {
-        rc = push_dir(&l, data_dir, "mocap/deepmimic/motions", "", ".txt");
+        rc = push_dir(&l, data_dir, "mocap/deepmimic/motions");
         if (rc == 0)
-            rc = push_dir(&l, data_dir, "mocap/amp_cmu/csv", "amp_humanoid_", ".csv");
-        /* the skeleton file is not a motion */
-        for (int i = 0; i < l.n; i++)
-            if (strstr(l.v[i], "amp_humanoid_skeleton")) {
-                free(l.v[i]);
-                memmove(&l.v[i], &l.v[i + 1], (size_t)(l.n - i - 1) * sizeof *l.v);
-                l.n--;
-                i--;
-            }
+            rc = push_dir(&l, data_dir, "mocap/amp_cmu/csv");
     }
     if (rc != 0) {
         quamo_split_free(&l.v, l.n);

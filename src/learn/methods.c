@@ -4,19 +4,15 @@
 
 #include "quamo/methods.h"
 
+#include <stdio.h>
 #include <string.h>
 
-/* One model and one inference runner for the process: quamo_method_run drives one method at
- * a time (the registry itself is process-wide), so the batch-1 scratch can be shared. Kept
+/* The registered rows share one model and one batch-1 runner for the process:
+ * quamo_method_run drives one method at a time (the registry itself is process-wide). Kept
  * until exit, like the registry. */
 static quamo_learn_model *s_model;
 static quamo_learn_runner *s_runner;
-
-typedef struct {
-    quamo_filter_config cfg;
-} s_params;
-
-static s_params s_variant[3];
+static quamo_learn_method_params s_variant[3];
 
 static int s_reset(void *state, const void *params)
 {
@@ -28,12 +24,14 @@ static int s_reset(void *state, const void *params)
 static int s_step(void *state, const quamo_pose *ref, double dt_s, const void *params,
                   quamo_pose *out)
 {
-    const s_params *p = params;
+    const quamo_learn_method_params *p = params;
     quamo_learn_track *t = state;
-    /* the registry passes dt_s = 0 on a track's first frame, which the track ignores */
+    if (!p || !p->runner)
+        return quamo_fail(QUAMO_ERR_INVALID, "quamo: no model (quamo_learn_method_params)");
+    /* the driver passes dt_s = 0 on a track's first frame, which the track ignores */
     if (t->frames > 0 && !(dt_s > 0.0))
         return quamo_fail(QUAMO_ERR_INVALID, "quamo: dt_s = %g after the first frame", dt_s);
-    if (quamo_learn_track_step(s_runner, t, ref, dt_s > 0.0 ? dt_s : 1.0, &p->cfg, out) != 0)
+    if (quamo_learn_track_step(p->runner, t, ref, dt_s > 0.0 ? dt_s : 1.0, &p->cfg, out) != 0)
         return quamo_fail(QUAMO_ERR_INVALID, "quamo: step failed: %s", quamo_last_error());
     return 0;
 }
@@ -46,6 +44,20 @@ static int s_predict(const void *state, double dt_s, const void *params, quamo_p
     const quamo_learn_track *t = state;
     if (quamo_learn_track_coast(t, dt_s, out) != 0) *out = t->ref0; /* frame 0's output */
     return 0;
+}
+
+static const quamo_method s_method = {
+    .name = "quamo",
+    .description = "QuaMo with learned gains per frame (ControlNet + InitNet, docs/learn.md)",
+    .state_size = sizeof(quamo_learn_track),
+    .reset = s_reset,
+    .step = s_step,
+    .predict = s_predict,
+};
+
+const quamo_method *quamo_learn_method(void)
+{
+    return &s_method;
 }
 
 int quamo_learn_register_methods(const char *weights_path)
@@ -67,17 +79,13 @@ int quamo_learn_register_methods(const char *weights_path)
         "learned QuaMo, ablation: no reference-acceleration term",
         "learned QuaMo, ablation: no bias term"};
     for (int i = 0; i < 3; i++) {
+        s_variant[i].runner = r;
         quamo_filter_config_default(&s_variant[i].cfg);
         s_variant[i].cfg.use_accel = i != 1;
         s_variant[i].cfg.use_bias = i != 2;
-        quamo_method mm;
-        memset(&mm, 0, sizeof mm);
-        strcpy(mm.name, names[i]);
+        quamo_method mm = s_method;
+        snprintf(mm.name, sizeof mm.name, "%s", names[i]);
         mm.description = desc[i];
-        mm.state_size = sizeof(quamo_learn_track);
-        mm.reset = s_reset;
-        mm.step = s_step;
-        mm.predict = s_predict;
         mm.params = &s_variant[i];
         if (quamo_method_register(&mm) != 0) return -1;
     }

@@ -8,6 +8,7 @@
 #include "quamo/metrics.h"
 #include "quamo/mocap.h"
 #include "quamo/noise.h"
+#include "quamo/protocol.h"
 #include "quamo/quat.h"
 #include "quamo/splits.h"
 
@@ -210,89 +211,56 @@ static void s_fill_sequence(learn_rollout *r, int b, const s_data *d,
 
 /* ------------------------------------------------------------------ validation ---------- */
 
-/* Runs the model over input as quamo_method_run drives the learned methods: an absent frame
- * shows the coast of the state (quamo_learn_track_coast), a present frame steps over the time
- * since the last present one, a gap over 1 s restarts the track. Returns the output clip or
- * NULL. Caller owns it. */
-quamo_clip *quamo_learn_run_clip(const quamo_learn_model *m, const quamo_clip *input,
-                                 const quamo_filter_config *cfg)
-{
-    quamo_learn_runner *r = quamo_learn_runner_new(m, 1);
-    quamo_clip *out = quamo_clip_copy(input);
-    if (!r || !out) {
-        quamo_learn_runner_destroy(&r);
-        quamo_clip_destroy(&out);
-        return NULL;
-    }
-    quamo_learn_track tr;
-    quamo_learn_track_reset(&tr);
-    int first = -1, last = -1;
-    for (int t = 0; t < input->frames; t++) {
-        out->present[t] = 1;
-        if (!input->present[t]) {
-            if (last >= 0 && quamo_learn_track_coast(&tr, input->time_s[t] - input->time_s[last],
-                                                     &out->poses[t]) != 0)
-                out->poses[t] = out->poses[last];
-            continue;
-        }
-        double dt = last >= 0 ? input->time_s[t] - input->time_s[last] : 0.0;
-        if (last >= 0 && dt > 1.0) quamo_learn_track_reset(&tr);
-        if (quamo_learn_track_step(r, &tr, &input->poses[t], dt > 0 ? dt : 1.0 / input->rate_hz,
-                                   cfg, &out->poses[t]) != 0) {
-            quamo_learn_runner_destroy(&r);
-            quamo_clip_destroy(&out);
-            return NULL;
-        }
-        if (first < 0) first = t;
-        last = t;
-    }
-    for (int t = 0; t < first; t++) out->poses[t] = out->poses[first];
-    quamo_learn_runner_destroy(&r);
-    return out;
-}
-
 #define VAL_MAX_SEEDS 16
 
+/* The VALIDATION protocol (quamo/protocol.h): one clip at the validation rate, both presets,
+ * o->validation_seeds pooled passes from base seed 1 (streams 1..N, quamo-eval's seed 1
+ * first). The raw input's figures do not change between epochs, so they are measured once. */
 typedef struct {
-    quamo_clip *gt;                      /* the validation clip at the validation rate */
-    quamo_clip *noisy[2][VAL_MAX_SEEDS]; /* per preset and noise seed 1..seeds */
-    int n, seeds;                        /* presets ready, seeds per preset */
+    quamo_clip_set set;
+    quamo_input_set in[2];      /* per preset */
+    quamo_metrics_result raw[2];
+    int n;                      /* presets ready */
+    quamo_learn_runner *runner; /* of the model being trained (borrowed weights) */
 } s_val;
 
 static void s_val_free(s_val *v)
 {
-    quamo_clip_destroy(&v->gt);
-    for (int i = 0; i < 2; i++)
-        for (int k = 0; k < VAL_MAX_SEEDS; k++)
-            quamo_clip_destroy(&v->noisy[i][k]);
+    for (int i = 0; i < 2; i++) quamo_input_set_free(&v->in[i]);
+    quamo_clip_set_free(&v->set);
+    quamo_learn_runner_destroy(&v->runner);
 }
 
-/* The model's and the raw input's metrics on preset `which`, pooled over the noise seeds
- * (frame-weighted, as quamo-eval pools clips). Returns 0 or -1 (no memory). */
-static int s_val_metrics(const quamo_learn_model *m, const s_val *v, int which,
-                         quamo_metrics_result *res, quamo_metrics_result *raw)
+/* Loads path (NULL: nothing to validate on) and makes the inputs and the raw figures. */
+static void s_val_setup(s_val *v, const char *path, const quamo_learn_train_options *o)
 {
-    quamo_metrics acc, accr;
-    quamo_metrics_reset(&acc);
-    quamo_metrics_reset(&accr);
-    for (int k = 0; k < v->seeds; k++) {
-        quamo_clip *o = quamo_learn_run_clip(m, v->noisy[which][k], NULL);
-        if (!o) return -1;
-        quamo_metrics_add_clip(&acc, v->gt, o, NULL);
-        quamo_clip_destroy(&o);
-        quamo_clip *h = quamo_clip_copy(v->noisy[which][k]);
-        int last = -1;
-        for (int t = 0; h && t < h->frames; t++) {
-            if (h->present[t]) last = t;
-            else if (last >= 0) h->poses[t] = h->poses[last];
-            h->present[t] = 1;
-        }
-        if (!h) return -1;
-        quamo_metrics_add_clip(&accr, v->gt, h, NULL);
-        quamo_clip_destroy(&h);
+    quamo_clip_set_init(&v->set, o->validation_rate_hz);
+    if (!path || quamo_clip_set_load(&v->set, path, 0) != QUAMO_OK) return;
+    const char *const *presets = quamo_noise_preset_names();
+    const quamo_method *raw = quamo_method_find("raw");
+    for (int p = 0; p < 2 && presets[p]; p++) {
+        quamo_noise_params np;
+        quamo_protocol_result r;
+        quamo_noise_preset(presets[p], &np);
+        if (quamo_input_set_noise(&v->in[p], &v->set, &np, 1, o->validation_seeds) != QUAMO_OK ||
+            quamo_protocol_run(&v->set, &v->in[p], raw, NULL, NULL, &r) != QUAMO_OK)
+            return;
+        quamo_metrics_finish(&r.metrics, &v->raw[p]);
+        v->n = p + 1;
     }
-    quamo_metrics_finish(&acc, res);
-    quamo_metrics_finish(&accr, raw);
+}
+
+/* The model's metrics on preset `which`, pooled over the noise seeds (frame-weighted, as
+ * quamo-eval pools clips), driven as quamo-eval drives the learned method. */
+static int s_val_metrics(const s_val *v, int which, quamo_metrics_result *res)
+{
+    quamo_learn_method_params lp = {.runner = v->runner};
+    quamo_filter_config_default(&lp.cfg);
+    quamo_protocol_result r;
+    if (quamo_protocol_run(&v->set, &v->in[which], quamo_learn_method(), &lp, NULL, &r) != QUAMO_OK ||
+        r.failures)
+        return -1;
+    quamo_metrics_finish(&r.metrics, res);
     return 0;
 }
 
@@ -504,23 +472,7 @@ quamo_err quamo_learn_train(const quamo_learn_train_options *o, quamo_learn_trai
         if (!vpath && quamo_split_list(QUAMO_SPLIT_VALIDATION, o->data_dir, &files, &count,
                                        &missing) == 0 && count > 0)
             vpath = files[0];
-        if (vpath) {
-            quamo_clip *c = quamo_mocap_load(vpath);
-            quamo_clip *rs = c ? quamo_clip_resample(c, o->validation_rate_hz) : NULL;
-            const char *const *presets = quamo_noise_preset_names();
-            val.seeds = o->validation_seeds;
-            for (int p = 0; rs && p < 2 && presets[p]; p++) {
-                quamo_noise_params np;
-                quamo_noise_preset(presets[p], &np);
-                int ok = 1;
-                for (int k = 0; k < val.seeds; k++) /* seed 1 is quamo-eval's default */
-                    ok &= (val.noisy[p][k] = quamo_noise_clip(rs, &np, 1 + (uint64_t)k, NULL)) !=
-                          NULL;
-                if (ok) val.n = p + 1;
-            }
-            val.gt = rs;
-            quamo_clip_destroy(&c);
-        }
+        s_val_setup(&val, vpath, o);
         quamo_split_free(&files, count);
     }
     rep->val_presets = val.n;
@@ -544,6 +496,10 @@ quamo_err quamo_learn_train(const quamo_learn_train_options *o, quamo_learn_trai
         goto done;
     }
     roll_ok = 1;
+    if (val.n > 0 && !(val.runner = quamo_learn_runner_new(model, 1))) {
+        err = quamo_fail(QUAMO_ERR_NOMEM, "train: no memory");
+        goto done;
+    }
     opt.best_score = INFINITY;
     roll.w_kp = o->w_kp;
     roll.w_root = o->w_root;
@@ -627,8 +583,9 @@ quamo_err quamo_learn_train(const quamo_learn_train_options *o, quamo_learn_trai
         }
         if (opt.step % (uint64_t)o->batches_per_epoch == 0 || opt.step == total) {
             s_export(&opt, cs, model);
-            quamo_metrics_result vr[2] = {{0}}, raw[2] = {{0}};
-            for (int p = 0; p < val.n; p++) s_val_metrics(model, &val, p, &vr[p], &raw[p]);
+            quamo_metrics_result vr[2] = {{0}};
+            const quamo_metrics_result *raw = val.raw;
+            for (int p = 0; p < val.n; p++) s_val_metrics(&val, p, &vr[p]);
             if (val.n > 0 && !o->select_on_validation) {
                 rep->val_mpjpe_mm = vr[0].mpjpe_mm;
                 rep->val_accel = vr[0].accel_mm_f2;

@@ -128,6 +128,53 @@ void quamo_mocap_list_free(char ***paths, int count)
     *paths = NULL;
 }
 
+typedef struct {
+    char **v;
+    int n, cap;
+} s_list;
+
+static int s_push(s_list *l, const char *s)
+{
+    if (l->n == l->cap) {
+        int cap = l->cap ? 2 * l->cap : 16;
+        char **v = realloc(l->v, (size_t)cap * sizeof *v);
+        if (!v) return -1;
+        l->v = v;
+        l->cap = cap;
+    }
+    if (!(l->v[l->n] = strdup(s))) return -1;
+    l->n++;
+    return 0;
+}
+
+/* The loadable files under dir, sub-folders to depth 8; names starting with '.' skipped. */
+static int s_walk(s_list *l, const char *dir, int depth)
+{
+    DIR *d = depth <= 8 ? opendir(dir) : NULL;
+    if (!d) {
+        if (depth > 0) return 0; /* an unreadable sub-folder holds no clips */
+        quamo_fail(QUAMO_ERR_IO, "%s: cannot list: %s", dir, strerror(errno));
+        return -1;
+    }
+    struct dirent *e;
+    int rc = 0;
+    while (rc == 0 && (e = readdir(d))) {
+        if (e->d_name[0] == '.') continue;
+        char full[4096];
+        if ((size_t)snprintf(full, sizeof full, "%s/%s", dir, e->d_name) >= sizeof full) continue;
+        struct stat fs;
+        if (stat(full, &fs) != 0) continue;
+        if (S_ISDIR(fs.st_mode))
+            rc = s_walk(l, full, depth + 1);
+        else if (S_ISREG(fs.st_mode) && s_loadable(full) && s_push(l, full) != 0) {
+            quamo_fail(QUAMO_ERR_NOMEM, "%s: out of memory listing", dir);
+            rc = -1;
+        }
+    }
+    closedir(d);
+    return rc;
+}
+
 int quamo_mocap_list(const char *path, char ***paths, int *count)
 {
     *paths = NULL;
@@ -137,60 +184,19 @@ int quamo_mocap_list(const char *path, char ***paths, int *count)
         quamo_fail(QUAMO_ERR_IO, "%s: cannot open: %s", path ? path : "(null)", strerror(errno));
         return -1;
     }
-    if (S_ISREG(st.st_mode)) {
-        if (s_format(path) == F_NONE) {
-            quamo_fail(QUAMO_ERR_UNSUPPORTED, "%s: not a motion file this library reads", path);
-            return -1;
-        }
-        char **v = malloc(sizeof *v);
-        if (!v || !(v[0] = strdup(path))) {
-            free(v);
-            quamo_fail(QUAMO_ERR_NOMEM, "%s: out of memory", path);
-            return -1;
-        }
-        *paths = v;
-        *count = 1;
-        return 0;
-    }
-    DIR *d = opendir(path);
-    if (!d) {
-        quamo_fail(QUAMO_ERR_IO, "%s: cannot list: %s", path, strerror(errno));
+    if (S_ISREG(st.st_mode) && s_format(path) == F_NONE) {
+        quamo_fail(QUAMO_ERR_UNSUPPORTED, "%s: not a motion file this library reads", path);
         return -1;
     }
-    char **v = NULL;
-    int n = 0, cap = 0;
-    struct dirent *e;
-    while ((e = readdir(d))) {
-        if (e->d_name[0] == '.') continue;
-        size_t len = strlen(path) + strlen(e->d_name) + 2;
-        char *full = malloc(len);
-        if (!full) goto nomem;
-        snprintf(full, len, "%s/%s", path, e->d_name);
-        struct stat fs;
-        if (stat(full, &fs) != 0 || !S_ISREG(fs.st_mode) || !s_loadable(full)) {
-            free(full);
-            continue;
-        }
-        if (n == cap) {
-            int nc = cap ? cap * 2 : 16;
-            char **nv = realloc(v, (size_t)nc * sizeof *nv);
-            if (!nv) {
-                free(full);
-                goto nomem;
-            }
-            v = nv;
-            cap = nc;
-        }
-        v[n++] = full;
+    s_list l = {0};
+    int rc = S_ISREG(st.st_mode) ? s_push(&l, path) : s_walk(&l, path, 0);
+    if (rc != 0) {
+        if (S_ISREG(st.st_mode)) quamo_fail(QUAMO_ERR_NOMEM, "%s: out of memory", path);
+        quamo_mocap_list_free(&l.v, l.n);
+        return -1;
     }
-    closedir(d);
-    if (n) qsort(v, (size_t)n, sizeof *v, s_cmp);
-    *paths = v;
-    *count = n;
+    if (l.n > 1) qsort(l.v, (size_t)l.n, sizeof *l.v, s_cmp);
+    *paths = l.v;
+    *count = l.n;
     return 0;
-nomem:
-    closedir(d);
-    quamo_mocap_list_free(&v, n);
-    quamo_fail(QUAMO_ERR_NOMEM, "%s: out of memory listing", path);
-    return -1;
 }
