@@ -2,10 +2,7 @@
  * differ from the exact exp map? Runs quamo-fixed with its tuned gains twice, changing only
  * the integrator, on constant spins of growing speed and on given clips, at several rates;
  * prints the output difference between the two and each one's error. */
-#include "quamo/evaluate.h"
-#include "quamo/methods.h"
-#include "quamo/metrics.h"
-#include "quamo/noise.h"
+#include "quamo/protocol.h"
 #include "quamo/quat.h"
 
 #include <math.h>
@@ -41,34 +38,112 @@ static double clip_diff(const quamo_clip *a, const quamo_clip *b, double *max_de
     return n ? s / (double)n : 0;
 }
 
-static double mpjpe(const quamo_clip *gt, const quamo_clip *o)
+/* One output kept per clip of a run (the output hook). */
+static int s_keep(void *user, int c, int pass, const quamo_clip *out)
 {
-    quamo_metrics m;
-    quamo_metrics_result r;
-    quamo_metrics_reset(&m);
-    quamo_metrics_add_clip(&m, gt, o, NULL);
-    quamo_metrics_finish(&m, &r);
-    return r.mpjpe_mm;
+    (void)pass;
+    quamo_clip **kept = user;
+    return out && (kept[c] = quamo_clip_copy(out)) ? 0 : -1;
 }
 
-static void run_case(const char *label, double rate, const quamo_clip *gt, const quamo_clip *in)
+/* quamo-fixed with the exact and the non-manifold integrator on every input of in; one table
+ * row per clip (labels[c]). */
+static void run_cases(const char *const *labels, double rate, const quamo_clip_set *set,
+                      const quamo_input_set *in)
 {
-    quamo_fixed_params exact, euler;
-    quamo_fixed_params_init(&exact, "quamo-fixed", NULL);
-    euler = exact;
-    euler.cfg.integrator = QUAMO_INTEGRATE_EULER;
-    const quamo_method *m = quamo_method_find("quamo-fixed");
-    quamo_clip *a = quamo_method_run(m, &exact, in, NULL), *b = quamo_method_run(m, &euler, in, NULL);
-    if (!a || !b) {
-        fprintf(stderr, "quamo-integrator-ablation: %s: %s\n", label, quamo_last_error());
-        quamo_clip_destroy(&a);
-        quamo_clip_destroy(&b);
-        return;
+    quamo_fixed_params par[2];
+    quamo_fixed_params_init(&par[0], "quamo-fixed", NULL);
+    par[1] = par[0];
+    par[1].cfg.integrator = QUAMO_INTEGRATE_EULER;
+    quamo_clip **out[2] = {calloc((size_t)set->n, sizeof(quamo_clip *)), calloc((size_t)set->n, sizeof(quamo_clip *))};
+    quamo_metrics *pc[2] = {calloc((size_t)set->n, sizeof(quamo_metrics)), calloc((size_t)set->n, sizeof(quamo_metrics))};
+    for (int v = 0; v < 2 && out[v] && pc[v]; v++) {
+        quamo_protocol_hooks h = {.user = out[v], .output = s_keep, .per_clip = pc[v]};
+        quamo_protocol_result r;
+        if (quamo_protocol_run(set, in, quamo_method_find("quamo-fixed"), &par[v], &h, &r) != QUAMO_OK)
+            fprintf(stderr, "quamo-integrator-ablation: %s\n", quamo_last_error());
     }
-    double mx, mean = clip_diff(a, b, &mx);
-    printf("| %s | %g | %.4f | %.3f | %.2f | %.2f |\n", label, rate, mean, mx, mpjpe(gt, a), mpjpe(gt, b));
-    quamo_clip_destroy(&a);
-    quamo_clip_destroy(&b);
+    for (int c = 0; c < set->n; c++) {
+        if (!out[0] || !out[1] || !pc[0] || !pc[1] || !out[0][c] || !out[1][c])
+            continue;
+        quamo_metrics_result ra, rb;
+        quamo_metrics_finish(&pc[0][c], &ra);
+        quamo_metrics_finish(&pc[1][c], &rb);
+        double mx, mean = clip_diff(out[0][c], out[1][c], &mx);
+        printf("| %s | %g | %.4f | %.3f | %.2f | %.2f |\n", labels[c], rate, mean, mx, ra.mpjpe_mm, rb.mpjpe_mm);
+    }
+    for (int v = 0; v < 2; v++) {
+        for (int c = 0; out[v] && c < set->n; c++)
+            quamo_clip_destroy(&out[v][c]);
+        free(out[v]);
+        free(pc[v]);
+    }
+}
+
+/* The spins of growing speed about the vertical, 5 s each: clean, then with 0.3 s drops. */
+static void run_spins(double rate)
+{
+    static const double speeds[4] = {2, 6, 12, 20};
+    char text[8][64];
+    const char *labels[8];
+    quamo_clip_set set;
+    quamo_input_set in;
+    quamo_clip_set_init(&set, rate);
+    if (quamo_input_set_alloc(&in, 8, 1) != QUAMO_OK)
+        return;
+    for (int s = 0; s < 4; s++)
+        for (int drops = 0; drops < 2; drops++) {
+            quamo_clip *gt = quamo_clip_new((int)(5 * rate), rate);
+            double y[3] = {0, 1, 0};
+            for (int t = 0; gt && t < gt->frames; t++)
+                quamo_quat_from_axis_angle(y, speeds[s] * gt->time_s[t], gt->poses[t].rot[0]);
+            quamo_clip *x = gt ? quamo_clip_copy(gt) : NULL;
+            for (int t = 0; drops && x && t < x->frames; t++)
+                x->present[t] = fmod(x->time_s[t], 1.0) < 0.7;
+            int c = set.n;
+            if (!x || quamo_clip_set_add(&set, gt, 0) != QUAMO_OK) {
+                quamo_clip_destroy(&x);
+                continue;
+            }
+            in.in[c] = x;
+            snprintf(text[c], sizeof text[c], "spin %g rad/s, %s", speeds[s], drops ? "0.3 s drops" : "clean");
+            labels[c] = text[c];
+        }
+    in.clips = set.n;
+    run_cases(labels, rate, &set, &in);
+    quamo_input_set_free(&in);
+    quamo_clip_set_free(&set);
+}
+
+/* The given clips with the noise preset (quamo/protocol.h's seed policy, base 1) or clean. */
+static int run_clips(char *const *paths, int n, double rate, const char *noise)
+{
+    quamo_clip_set set;
+    quamo_input_set in = {0};
+    quamo_noise_params p;
+    quamo_clip_set_init(&set, rate);
+    int rc = 0;
+    for (int c = 0; c < n && rc == 0; c++)
+        if (quamo_clip_set_load(&set, paths[c], 0) != QUAMO_OK) {
+            fprintf(stderr, "quamo-integrator-ablation: %s\n", quamo_last_error());
+            rc = 1;
+        }
+    if (rc == 0 && strcmp(noise, "none") && !quamo_noise_preset(noise, &p))
+        rc = quamo_input_set_noise(&in, &set, &p, 1, 1) != QUAMO_OK;
+    else if (rc == 0 && (rc = quamo_input_set_alloc(&in, set.n, 1) != QUAMO_OK) == 0)
+        for (int c = 0; c < set.n; c++)
+            rc |= !(in.in[c] = quamo_clip_copy(set.gt[c]));
+    char text[256][200];
+    const char *labels[256];
+    for (int c = 0; rc == 0 && c < set.n && c < 256; c++) {
+        snprintf(text[c], sizeof text[c], "%s, %s", set.gt[c]->name, noise);
+        labels[c] = text[c];
+    }
+    if (rc == 0 && set.n <= 256)
+        run_cases(labels, rate, &set, &in);
+    quamo_input_set_free(&in);
+    quamo_clip_set_free(&set);
+    return rc;
 }
 
 int main(int argc, char **argv)
@@ -112,38 +187,9 @@ int main(int argc, char **argv)
     printf("| case | rate Hz | mean diff (deg) | max diff (deg) | MPJPE exact | MPJPE non-manifold |\n");
     printf("|---|---:|---:|---:|---:|---:|\n");
     for (int r = 0; r < nrates; r++) {
-        const double speeds[4] = {2, 6, 12, 20};
-        for (int s = 0; s < 4; s++) {
-            quamo_clip *gt = quamo_clip_new((int)(5 * rates[r]), rates[r]);
-            double y[3] = {0, 1, 0};
-            for (int t = 0; t < gt->frames; t++)
-                quamo_quat_from_axis_angle(y, speeds[s] * gt->time_s[t], gt->poses[t].rot[0]);
-            quamo_clip *in = quamo_clip_copy(gt);
-            char label[64];
-            snprintf(label, sizeof label, "spin %g rad/s, clean", speeds[s]);
-            run_case(label, rates[r], gt, in);
-            for (int t = 0; t < in->frames; t++)
-                in->present[t] = fmod(in->time_s[t], 1.0) < 0.7;
-            snprintf(label, sizeof label, "spin %g rad/s, 0.3 s drops", speeds[s]);
-            run_case(label, rates[r], gt, in);
-            quamo_clip_destroy(&in);
-            quamo_clip_destroy(&gt);
-        }
-        for (int c = first_clip; c < argc; c++) {
-            quamo_clip *gt = quamo_eval_load_clip(argv[c], rates[r]);
-            if (!gt) {
-                fprintf(stderr, "quamo-integrator-ablation: %s: %s\n", argv[c], quamo_last_error());
-                return 1;
-            }
-            quamo_noise_params p;
-            quamo_clip *in = strcmp(noise, "none") && !quamo_noise_preset(noise, &p) ? quamo_noise_clip(gt, &p, 1, NULL)
-                                                                                   : quamo_clip_copy(gt);
-            char label[200];
-            snprintf(label, sizeof label, "%s, %s", gt->name, noise);
-            run_case(label, rates[r], gt, in);
-            quamo_clip_destroy(&in);
-            quamo_clip_destroy(&gt);
-        }
+        run_spins(rates[r]);
+        if (run_clips(argv + first_clip, argc - first_clip, rates[r], noise) != 0)
+            return 1;
     }
     return 0;
 }

@@ -1,11 +1,8 @@
 /* quamo-noise-calibrate — measures (and with --fit, fits) the raw figures of the noise presets
  * on the shared clips at 25 Hz, the calibration table of docs/noise.md. */
 #include "quamo/cli.h"
-#include "quamo/evaluate.h"
-#include "quamo/methods.h"
-#include "quamo/metrics.h"
-#include "quamo/noise.h"
-#include "quamo/splits.h"
+#include "quamo/mocap.h"
+#include "quamo/protocol.h"
 
 #include <math.h>
 #include <stdio.h>
@@ -20,32 +17,33 @@ static void usage(FILE *f)
 "usage: quamo-noise-calibrate [--seeds N] [--fit]\n"
 "\n"
 "Loads every shared clip (TRAIN, VALIDATION and TEST splits) at 25 Hz, corrupts each with the\n"
-"hmr2 and trace presets (seeds 1..N, default 5) and prints the raw metrics (the 'raw' method:\n"
+"hmr2 and trace presets (N pooled passes from base seed 1, default 5: pass p, clip c gets\n"
+"seed 1 + p*clips + c, docs/evaluation.md) and prints the raw metrics (the 'raw' method:\n"
 "the noisy input, holding the last measurement on drops) next to the published targets\n"
 "(hmr2: MPJPE 47 mm, Accel 9 mm/frame^2; trace: 56 mm, 19). With --fit it also adjusts the\n"
 "bias and jitter standard deviations of each preset (all else fixed) until the raw figures\n"
 "hit the targets, and prints the fitted values to paste into src/eval/noise.c.\n");
 }
 
-typedef struct {
-    quamo_clip **clips;
-    int n;
-} clipset;
-
-static void measure(const clipset *cs, const quamo_noise_params *p, int seeds, quamo_metrics_result *r)
+/* The raw method's metrics under p, pooled over `seeds` passes from base 1 (quamo/protocol.h:
+ * every (pass, clip) its own noise stream). */
+static int measure(const quamo_clip_set *set, const quamo_noise_params *p, int seeds,
+                   quamo_metrics_result *r)
 {
-    quamo_metrics m;
-    quamo_metrics_reset(&m);
-    const quamo_method *raw = quamo_method_find("raw");
-    for (int s = 1; s <= seeds; s++)
-        for (int c = 0; c < cs->n; c++) {
-            quamo_clip *noisy = quamo_noise_clip(cs->clips[c], p, (uint64_t)(s * 1000 + c), NULL);
-            quamo_clip *out = quamo_method_run(raw, NULL, noisy, NULL);
-            quamo_metrics_add_clip(&m, cs->clips[c], out, NULL);
-            quamo_clip_destroy(&out);
-            quamo_clip_destroy(&noisy);
-        }
-    quamo_metrics_finish(&m, r);
+    quamo_input_set in;
+    quamo_protocol_result res;
+    if (quamo_input_set_noise(&in, set, p, 1, seeds) != QUAMO_OK)
+        return -1;
+    quamo_err err = quamo_protocol_run(set, &in, quamo_method_find("raw"), NULL, NULL, &res);
+    quamo_input_set_free(&in);
+    quamo_metrics_finish(&res.metrics, r);
+    return err == QUAMO_OK ? 0 : -1;
+}
+
+static void s_skipped(void *user, const char *message)
+{
+    (void)user;
+    fprintf(stderr, "skipping: %s\n", message);
 }
 
 int main(int argc, char **argv)
@@ -68,29 +66,22 @@ int main(int argc, char **argv)
             return 2;
         }
     }
-    clipset cs = {calloc(256, sizeof(quamo_clip *)), 0};
+    static const quamo_split all[3] = {QUAMO_SPLIT_TRAIN, QUAMO_SPLIT_VALIDATION, QUAMO_SPLIT_TEST};
+    char **paths = NULL;
+    int npaths = 0;
+    quamo_clip_set cs;
+    quamo_clip_set_init(&cs, 25.0);
+    if (quamo_protocol_list(all, 3, NULL, 0, &paths, &npaths, NULL) == QUAMO_OK)
+        quamo_clip_set_load_list(&cs, paths, npaths, 0, s_skipped, NULL);
+    quamo_mocap_list_free(&paths, npaths);
     long frames = 0;
-    for (int sp = 0; sp < 3; sp++) {
-        char **paths;
-        int n;
-        if (quamo_split_list((quamo_split)sp, NULL, &paths, &n, NULL) != 0)
-            continue;
-        for (int i = 0; i < n && cs.n < 256; i++) {
-            quamo_clip *c = quamo_eval_load_clip(paths[i], 25.0);
-            if (!c) {
-                fprintf(stderr, "skipping %s: %s\n", paths[i], quamo_last_error());
-                continue;
-            }
-            frames += c->frames;
-            cs.clips[cs.n++] = c;
-        }
-        quamo_split_free(&paths, n);
-    }
+    for (int c = 0; c < cs.n; c++)
+        frames += cs.gt[c]->frames;
     if (cs.n == 0) {
         fprintf(stderr, "quamo-noise-calibrate: no shared clips under %s (set QUAMO_DATA)\n", quamo_default_data_dir());
         return 1;
     }
-    printf("%d clips, %ld frames at 25 Hz, seeds 1..%d\n\n", cs.n, frames, seeds);
+    printf("%d clips, %ld frames at 25 Hz, %d pooled passes (seeds 1..%d)\n\n", cs.n, frames, seeds, seeds * cs.n);
     printf("| preset | bias std (deg) | jitter std (deg) | raw MPJPE (target) | raw PA-MPJPE | raw Accel (target) | raw G-MPJPE |\n");
     printf("|---|---:|---:|---:|---:|---:|---:|\n");
     const char *names[2] = {"hmr2", "trace"};
@@ -111,8 +102,6 @@ int main(int argc, char **argv)
                p.bias_std_rad * 180 / M_PI, p.jitter_std_rad * 180 / M_PI, r.mpjpe_mm, tm[k], r.pa_mpjpe_mm,
                r.accel_mm_f2, ta[k], r.g_mpjpe_mm);
     }
-    for (int c = 0; c < cs.n; c++)
-        quamo_clip_destroy(&cs.clips[c]);
-    free(cs.clips);
+    quamo_clip_set_free(&cs);
     return 0;
 }

@@ -118,8 +118,9 @@ typedef struct {
      * (quamo_last_error says why; the run goes on and counts the failure). A nonzero return
      * stops the run with QUAMO_ERR_IO. */
     int (*output)(void *user, int clip, int pass, const quamo_clip *out);
-    /* Metrics computed (QUAMO_METRICS_* of quamo/metrics.h; 0 = all). */
-    unsigned metrics;
+    /* Metrics not computed (QUAMO_METRICS_PA, QUAMO_METRICS_FS of quamo/metrics.h; 0: all);
+     * a tuner's inner loop skips both. */
+    unsigned skip;
     /* When not NULL, per_clip[c] also receives clip c's metrics (summed over passes); the
      * caller resets them. */
     quamo_metrics *per_clip;

@@ -266,7 +266,7 @@ quamo_err quamo_protocol_run(const quamo_clip_set *set, const quamo_input_set *i
         return quamo_fail(QUAMO_ERR_INVALID, "protocol: %s", method ? "inputs not made for this clip set" : "no method");
     static const quamo_protocol_hooks none = {0};
     const quamo_protocol_hooks *h = hooks ? hooks : &none;
-    unsigned which = h->metrics ? h->metrics : QUAMO_METRICS_ALL;
+    unsigned which = QUAMO_METRICS_ALL & ~h->skip;
     double (*buf)[J][3] = malloc((size_t)s_max_frames(set) * sizeof *buf);
     if (!buf)
         return quamo_fail(QUAMO_ERR_NOMEM, "protocol: no memory");
