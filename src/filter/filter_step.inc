@@ -6,8 +6,8 @@
  * Each lane performs the scalar recursion's operations in the scalar order (no FMA: neither
  * x86-64's baseline nor target("avx2") enables it, and the floating-point expressions are the
  * ones of the scalar step), so every joint's result is bit for bit what one-joint-at-a-time
- * code gives (tests/test_filter_identity.c compares against the previous scalar step with
- * memcmp). The rare branches (trig exp above 0.2 rad, |ω| saturation, the Euler ablation's
+ * code gives. tests/test_filter_reference.c checks the step against a plain reference written
+ * from docs/filter.md's math (within 1e-9 rad per step). The rare branches (trig exp above 0.2 rad, |ω| saturation, the Euler ablation's
  * renormalization) run per lane in scalar code. */
 #define S_FN static inline __attribute__((always_inline)) S_TARGET
 typedef double S_N(s_vd) __attribute__((vector_size(8 * S_W)));
@@ -106,7 +106,8 @@ S_FN void S_N(s_vsubstep)(s_soa *S, int j, int k, int euler)
         r[2] = v[1];
         r[3] = v[2];
     } else {
-        /* p = exp((0, v)) exactly: a degree-8 polynomial (error < 3e-20) below |v| = 0.2
+        /* p = exp((0, v)): a degree-8 polynomial below |v| = 0.2 (its truncation error is below
+         * 1e-16 under |v| = 0.1 and reaches 3e-14 at 0.2, the norm drift of the exact path)
          * (Estrin's scheme), trig per lane above */
         S_VD t2 = v[0] * v[0] + v[1] * v[1] + v[2] * v[2];
         S_VD t4 = t2 * t2;
