@@ -231,11 +231,20 @@ static void s_val_free(s_val *v)
     quamo_learn_runner_destroy(&v->runner);
 }
 
-/* Loads path (NULL: nothing to validate on) and makes the inputs and the raw figures. */
-static void s_val_setup(s_val *v, const char *path, const quamo_learn_train_options *o)
+/* Loads the VALIDATION clip (or o->validation_clip; none: nothing to validate on) at the
+ * validation rate and makes the inputs and the raw figures. */
+static void s_val_setup(s_val *v, const quamo_learn_train_options *o)
 {
+    char **files = NULL;
+    int count = 0, missing = 0;
+    const char *path = o->validation_clip;
+    if (!path && quamo_split_list(QUAMO_SPLIT_VALIDATION, o->data_dir, &files, &count, &missing) == 0 &&
+        count > 0)
+        path = files[0];
     quamo_clip_set_init(&v->set, o->validation_rate_hz);
-    if (!path || quamo_clip_set_load(&v->set, path, 0) != QUAMO_OK) return;
+    int ok = path && quamo_clip_set_load(&v->set, path, 0) == QUAMO_OK;
+    quamo_split_free(&files, count);
+    if (!ok) return;
     const char *const *presets = quamo_noise_preset_names();
     const quamo_method *raw = quamo_method_find("raw");
     for (int p = 0; p < 2 && presets[p]; p++) {
@@ -413,6 +422,173 @@ static void s_export(const s_opt *opt, const learn_mlp_shape *cs, quamo_learn_mo
         m->init_w[k] = (float)p[cs->n_params + k];
 }
 
+/* The training progress bar on stderr (o->progress). */
+static void s_progress_bar(const s_opt *opt, uint64_t total, int epoch, int detach, double ema,
+                           const learn_loss *last, double per, const char *eta)
+{
+    int w = 30, fill = (int)(w * (double)opt->step / (double)total);
+    fprintf(stderr, "\r[%.*s%*s] %llu/%llu ep %d%s loss %.2f (kp %.1f root %.1f acc %.2f mm) "
+                    "%.2f s/batch ETA %s ",
+            fill, "##############################", w - fill, "",
+            (unsigned long long)opt->step, (unsigned long long)total, epoch + 1,
+            detach ? " warm-up" : "", ema, last->kp_mm, last->root_mm, last->acc_mm, per, eta);
+    fflush(stderr);
+}
+
+/* One AdamW step (β 0.9, 0.999, ε 1e-8; decoupled weight decay on the weight matrices) on the
+ * clipped gradient grad·sc, then the parameter average. opt->step is the step just taken. */
+static void s_adamw(s_opt *opt, const double *grad, double sc, double lr, const learn_mlp_shape *cs,
+                    const learn_mlp_shape *is, const quamo_learn_train_options *o)
+{
+    const double b1 = 0.9, b2 = 0.999, eps = 1e-8;
+    double bc1 = 1.0 - pow(b1, (double)opt->step), bc2 = 1.0 - pow(b2, (double)opt->step);
+    for (size_t k = 0; k < opt->n; k++) {
+        double g = grad[k] * sc;
+        opt->m[k] = b1 * opt->m[k] + (1 - b1) * g;
+        opt->v[k] = b2 * opt->v[k] + (1 - b2) * g * g;
+        int dec = k < cs->n_params ? s_decayed(cs, k) : s_decayed(is, k - cs->n_params);
+        if (dec) opt->p[k] -= lr * o->weight_decay * opt->p[k];
+        opt->p[k] -= lr * (opt->m[k] / bc1) / (sqrt(opt->v[k] / bc2) + eps);
+    }
+    /* parameter averaging: starts at the initial parameters, decay weight_ema per step */
+    if (opt->avg) {
+        const double d = o->weight_ema;
+        for (size_t k = 0; k < opt->n; k++)
+            opt->avg[k] = d * opt->avg[k] + (1.0 - d) * opt->p[k];
+    }
+}
+
+static int s_options_ok(const quamo_learn_train_options *o)
+{
+    return o->epochs >= 1 && o->warmup_epochs >= 0 && o->batches_per_epoch >= 1 && o->batch >= 1 &&
+           o->frames >= 3 && o->lr > 0 && o->rate_min_hz > 0 && o->rate_max_hz >= o->rate_min_hz &&
+           o->out_path && o->validation_seeds >= 1 && o->weight_ema >= 0.0 && o->weight_ema < 1.0 &&
+           o->validation_seeds <= VAL_MAX_SEEDS;
+}
+
+/* The optimizer's arrays for model's parameters (copied into opt->p and the average) and the
+ * gradient buffer. Returns 0, or -1 on no memory (the caller frees what was allocated). */
+static int s_opt_init(s_opt *opt, const quamo_learn_model *model, const quamo_learn_train_options *o,
+                      double **grad)
+{
+    const learn_mlp_shape *cs = &model->ctrl, *is = &model->init;
+    opt->n = cs->n_params + is->n_params;
+    opt->p = malloc(opt->n * sizeof(double));
+    opt->m = calloc(opt->n, sizeof(double));
+    opt->v = calloc(opt->n, sizeof(double));
+    *grad = malloc(opt->n * sizeof(double));
+    if (o->weight_ema > 0.0) opt->avg = malloc(opt->n * sizeof(double));
+    if (!opt->p || !opt->m || !opt->v || !*grad || (o->weight_ema > 0.0 && !opt->avg)) return -1;
+    opt->best_score = INFINITY;
+    for (size_t k = 0; k < cs->n_params; k++) opt->p[k] = model->ctrl_w[k];
+    for (size_t k = 0; k < is->n_params; k++) opt->p[cs->n_params + k] = model->init_w[k];
+    if (opt->avg) memcpy(opt->avg, opt->p, opt->n * sizeof(double));
+    return 0;
+}
+
+/* The training clips (o->clips, or the TRAIN split) into data; the report's clip figures. */
+static quamo_err s_load_train_data(const quamo_learn_train_options *o, s_data *data,
+                                   quamo_learn_train_report *rep)
+{
+    quamo_err err = QUAMO_OK;
+    double min_dur = (o->frames - 1) / o->rate_max_hz;
+    if (o->n_clips > 0) {
+        for (int i = 0; i < o->n_clips && err == QUAMO_OK; i++)
+            err = s_data_add_path(data, o->clips[i], min_dur);
+    } else {
+        char **files = NULL;
+        int count = 0, missing = 0;
+        if (quamo_split_list(QUAMO_SPLIT_TRAIN, o->data_dir, &files, &count, &missing) != 0) {
+            err = quamo_fail(QUAMO_ERR_NOMEM, "train: cannot list the TRAIN split");
+        }
+        for (int i = 0; i < count && err == QUAMO_OK; i++)
+            err = s_data_add_path(data, files[i], min_dur);
+        quamo_split_free(&files, count);
+    }
+    if (err != QUAMO_OK) return err;
+    if (data->n == 0) {
+        err = quamo_fail(QUAMO_ERR_NOT_FOUND, "train: no clip of at least %.2f s found (TRAIN "
+                                              "split under %s, or --clips)",
+                         min_dur, o->data_dir ? o->data_dir : quamo_default_data_dir());
+        return err;
+    }
+    rep->clips = data->n;
+    for (int i = 0; i < data->n; i++) {
+        int all = 1;
+        for (int j = 0; j < QUAMO_SMPL_JOINTS; j++)
+            all &= data->measured[i][j];
+        rep->clips_unmeasured += !all;
+    }
+    rep->train_seconds_of_motion = data->total;
+    return QUAMO_OK;
+}
+
+/* The end of an epoch: validation (the protocol), selection (the weights file holds the best
+ * epoch so far), the epoch's line on stdout and o->log, the checkpoint. */
+static quamo_err s_epoch_end(const quamo_learn_train_options *o, s_opt *opt,
+                             const learn_mlp_shape *cs, quamo_learn_model *model, const s_val *val,
+                             quamo_learn_train_report *rep, const char *ckpt, double ema,
+                             const learn_loss *last, double gn, double lr, const char *elapsed)
+{
+    int epoch = (int)((opt->step - 1) / (uint64_t)o->batches_per_epoch);
+    int detach = epoch < o->warmup_epochs;
+    s_export(opt, cs, model);
+    quamo_metrics_result vr[2] = {{0}};
+    const quamo_metrics_result *raw = val->raw;
+    for (int p = 0; p < val->n; p++) s_val_metrics(val, p, &vr[p]);
+    if (val->n > 0 && !o->select_on_validation) {
+        rep->val_mpjpe_mm = vr[0].mpjpe_mm;
+        rep->val_accel = vr[0].accel_mm_f2;
+        rep->val_raw_mpjpe_mm = raw[0].mpjpe_mm;
+        rep->val_raw_accel = raw[0].accel_mm_f2;
+    }
+    /* only the presets measured: without validation data there are no figures */
+    char val_text[256] = "no validation data";
+    for (int p = 0, vl = 0; p < val->n && vl >= 0 && (size_t)vl < sizeof val_text; p++)
+        vl += snprintf(val_text + vl, sizeof val_text - (size_t)vl,
+                       "%s%s MPJPE %.1f Accel %.2f (raw %.1f / %.2f)", p ? ", " : "val ",
+                       quamo_noise_preset_names()[p], vr[p].mpjpe_mm, vr[p].accel_mm_f2,
+                       raw[p].mpjpe_mm, raw[p].accel_mm_f2);
+    char line[768];
+    snprintf(line, sizeof line,
+             "epoch %d/%d step %llu%s: loss %.3f (batch: kp %.2f root %.2f acc %.3f mm; "
+             "input kp %.2f acc %.3f) "
+             "|g| %.3g lr %.2g | %s | %s elapsed",
+             epoch + 1, o->epochs, (unsigned long long)opt->step, detach ? " warm-up" : "",
+             ema, last->kp_mm, last->root_mm, last->acc_mm, last->raw_kp_mm, last->raw_acc_mm,
+             gn, lr, val_text, elapsed);
+    /* selection on VALIDATION: Σ over presets of MPJPE/raw + Accel/raw, lower is better;
+       the weights file holds the best epoch so far */
+    double score = NAN;
+    if (o->select_on_validation && val->n > 0) {
+        score = 0;
+        for (int p = 0; p < val->n; p++)
+            score += vr[p].mpjpe_mm / raw[p].mpjpe_mm + vr[p].accel_mm_f2 / raw[p].accel_mm_f2;
+        if (score < opt->best_score) {
+            opt->best_score = score;
+            opt->best_step = opt->step;
+            quamo_err err = quamo_learn_model_save(model, o->out_path);
+            if (err != QUAMO_OK) return err;
+            rep->val_mpjpe_mm = vr[0].mpjpe_mm;
+            rep->val_accel = vr[0].accel_mm_f2;
+            rep->val_raw_mpjpe_mm = raw[0].mpjpe_mm;
+            rep->val_raw_accel = raw[0].accel_mm_f2;
+        }
+    }
+    size_t ll = strlen(line);
+    if (!isnan(score))
+        snprintf(line + ll, sizeof line - ll, " | score %.3f%s", score,
+                 opt->best_step == opt->step ? " (best, saved)" : "");
+    if (o->progress) fprintf(stderr, "\r%*s\r", 150, "");
+    printf("%s\n", line);
+    fflush(stdout);
+    if (o->log) {
+        fprintf(o->log, "%s\n", line);
+        fflush(o->log);
+    }
+    return s_ckpt_save(ckpt, o, opt, &model->lim);
+}
+
 quamo_err quamo_learn_train(const quamo_learn_train_options *o, quamo_learn_train_report *rep)
 {
     quamo_err err = QUAMO_OK;
@@ -425,56 +601,15 @@ quamo_err quamo_learn_train(const quamo_learn_train_options *o, quamo_learn_trai
     quamo_learn_model *model = NULL;
     char ckpt[4096];
     memset(rep, 0, sizeof *rep);
-    if (o->epochs < 1 || o->warmup_epochs < 0 || o->batches_per_epoch < 1 || o->batch < 1 ||
-        o->frames < 3 || !(o->lr > 0) || !(o->rate_min_hz > 0) ||
-        !(o->rate_max_hz >= o->rate_min_hz) || !o->out_path || o->validation_seeds < 1 ||
-        !(o->weight_ema >= 0.0 && o->weight_ema < 1.0) || o->validation_seeds > VAL_MAX_SEEDS)
+    if (!s_options_ok(o))
         return quamo_fail(QUAMO_ERR_INVALID, "train: bad options");
     snprintf(ckpt, sizeof ckpt, "%s", o->checkpoint_path ? o->checkpoint_path : "");
     if (!o->checkpoint_path) snprintf(ckpt, sizeof ckpt, "%s.ckpt", o->out_path);
 
-    /* clips */
-    double min_dur = (o->frames - 1) / o->rate_max_hz;
-    if (o->n_clips > 0) {
-        for (int i = 0; i < o->n_clips && err == QUAMO_OK; i++)
-            err = s_data_add_path(&data, o->clips[i], min_dur);
-    } else {
-        char **files = NULL;
-        int count = 0, missing = 0;
-        if (quamo_split_list(QUAMO_SPLIT_TRAIN, o->data_dir, &files, &count, &missing) != 0) {
-            err = quamo_fail(QUAMO_ERR_NOMEM, "train: cannot list the TRAIN split");
-        }
-        for (int i = 0; i < count && err == QUAMO_OK; i++)
-            err = s_data_add_path(&data, files[i], min_dur);
-        quamo_split_free(&files, count);
-    }
+    err = s_load_train_data(o, &data, rep);
     if (err != QUAMO_OK) goto done;
-    if (data.n == 0) {
-        err = quamo_fail(QUAMO_ERR_NOT_FOUND, "train: no clip of at least %.2f s found (TRAIN "
-                                              "split under %s, or --clips)",
-                         min_dur, o->data_dir ? o->data_dir : quamo_default_data_dir());
-        goto done;
-    }
-    rep->clips = data.n;
-    for (int i = 0; i < data.n; i++) {
-        int all = 1;
-        for (int j = 0; j < QUAMO_SMPL_JOINTS; j++)
-            all &= data.measured[i][j];
-        rep->clips_unmeasured += !all;
-    }
-    rep->train_seconds_of_motion = data.total;
 
-    /* validation: the VALIDATION clip (or o->validation_clip) at the validation rate */
-    {
-        char **files = NULL;
-        int count = 0, missing = 0;
-        const char *vpath = o->validation_clip;
-        if (!vpath && quamo_split_list(QUAMO_SPLIT_VALIDATION, o->data_dir, &files, &count,
-                                       &missing) == 0 && count > 0)
-            vpath = files[0];
-        s_val_setup(&val, vpath, o);
-        quamo_split_free(&files, count);
-    }
+    s_val_setup(&val, o); /* the VALIDATION clip (or o->validation_clip) */
     rep->val_presets = val.n;
 
     /* model, parameters, optimizer */
@@ -484,13 +619,7 @@ quamo_err quamo_learn_train(const quamo_learn_train_options *o, quamo_learn_trai
         goto done;
     }
     const learn_mlp_shape *cs = &model->ctrl, *is = &model->init;
-    opt.n = cs->n_params + is->n_params;
-    opt.p = malloc(opt.n * sizeof(double));
-    opt.m = calloc(opt.n, sizeof(double));
-    opt.v = calloc(opt.n, sizeof(double));
-    grad = malloc(opt.n * sizeof(double));
-    if (o->weight_ema > 0.0) opt.avg = malloc(opt.n * sizeof(double));
-    if (!opt.p || !opt.m || !opt.v || !grad || (o->weight_ema > 0.0 && !opt.avg) ||
+    if (s_opt_init(&opt, model, o, &grad) != 0 ||
         learn_rollout_alloc(&roll, cs, is, &model->lim, o->batch, o->frames) != 0) {
         err = quamo_fail(QUAMO_ERR_NOMEM, "train: no memory");
         goto done;
@@ -500,14 +629,10 @@ quamo_err quamo_learn_train(const quamo_learn_train_options *o, quamo_learn_trai
         err = quamo_fail(QUAMO_ERR_NOMEM, "train: no memory");
         goto done;
     }
-    opt.best_score = INFINITY;
     roll.w_kp = o->w_kp;
     roll.w_root = o->w_root;
     roll.w_acc = o->w_acc;
     roll.w_rot = o->w_rot;
-    for (size_t k = 0; k < cs->n_params; k++) opt.p[k] = model->ctrl_w[k];
-    for (size_t k = 0; k < is->n_params; k++) opt.p[cs->n_params + k] = model->init_w[k];
-    if (opt.avg) memcpy(opt.avg, opt.p, opt.n * sizeof(double));
     if (o->resume && access(ckpt, F_OK) == 0) {
         err = s_ckpt_load(ckpt, o, &opt, &model->lim);
         if (err != QUAMO_OK) goto done;
@@ -516,7 +641,6 @@ quamo_err quamo_learn_train(const quamo_learn_train_options *o, quamo_learn_trai
     }
 
     const uint64_t total = (uint64_t)o->epochs * (uint64_t)o->batches_per_epoch;
-    const double b1 = 0.9, b2 = 0.999, eps = 1e-8;
     double t_start = s_now(), ema = NAN;
     uint64_t step0 = opt.step;
     learn_loss last = {0, 0, 0, 0, 0, 0, 0};
@@ -551,92 +675,16 @@ quamo_err quamo_learn_train(const quamo_learn_train_options *o, quamo_learn_trai
         double prog = (double)opt.step / (double)total;
         double lr = o->lr * (0.1 + 0.9 * 0.5 * (1.0 + cos(M_PI * prog)));
         opt.step++;
-        double bc1 = 1.0 - pow(b1, (double)opt.step), bc2 = 1.0 - pow(b2, (double)opt.step);
-        for (size_t k = 0; k < opt.n; k++) {
-            double g = grad[k] * sc;
-            opt.m[k] = b1 * opt.m[k] + (1 - b1) * g;
-            opt.v[k] = b2 * opt.v[k] + (1 - b2) * g * g;
-            int dec = k < cs->n_params ? s_decayed(cs, k) : s_decayed(is, k - cs->n_params);
-            if (dec) opt.p[k] -= lr * o->weight_decay * opt.p[k];
-            opt.p[k] -= lr * (opt.m[k] / bc1) / (sqrt(opt.v[k] / bc2) + eps);
-        }
-        /* parameter averaging: starts at the initial parameters, decay weight_ema per step */
-        if (opt.avg) {
-            const double d = o->weight_ema;
-            for (size_t k = 0; k < opt.n; k++)
-                opt.avg[k] = d * opt.avg[k] + (1.0 - d) * opt.p[k];
-        }
+        s_adamw(&opt, grad, sc, lr, cs, is, o);
         ema = isnan(ema) ? last.total : 0.95 * ema + 0.05 * last.total;
         double el = s_now() - t_start;
         double per = el / (double)(opt.step - step0);
         char eta[32], elapsed[32];
         s_fmt_time(per * (double)(total - opt.step), eta, sizeof eta);
         s_fmt_time(el, elapsed, sizeof elapsed);
-        if (o->progress) {
-            int w = 30, fill = (int)(w * (double)opt.step / (double)total);
-            fprintf(stderr, "\r[%.*s%*s] %llu/%llu ep %d%s loss %.2f (kp %.1f root %.1f acc %.2f mm) "
-                            "%.2f s/batch ETA %s ",
-                    fill, "##############################", w - fill, "",
-                    (unsigned long long)opt.step, (unsigned long long)total, epoch + 1,
-                    detach ? " warm-up" : "", ema, last.kp_mm, last.root_mm, last.acc_mm, per, eta);
-            fflush(stderr);
-        }
+        if (o->progress) s_progress_bar(&opt, total, epoch, detach, ema, &last, per, eta);
         if (opt.step % (uint64_t)o->batches_per_epoch == 0 || opt.step == total) {
-            s_export(&opt, cs, model);
-            quamo_metrics_result vr[2] = {{0}};
-            const quamo_metrics_result *raw = val.raw;
-            for (int p = 0; p < val.n; p++) s_val_metrics(&val, p, &vr[p]);
-            if (val.n > 0 && !o->select_on_validation) {
-                rep->val_mpjpe_mm = vr[0].mpjpe_mm;
-                rep->val_accel = vr[0].accel_mm_f2;
-                rep->val_raw_mpjpe_mm = raw[0].mpjpe_mm;
-                rep->val_raw_accel = raw[0].accel_mm_f2;
-            }
-            /* only the presets measured: without validation data there are no figures */
-            char val_text[256] = "no validation data";
-            for (int p = 0, vl = 0; p < val.n && vl >= 0 && (size_t)vl < sizeof val_text; p++)
-                vl += snprintf(val_text + vl, sizeof val_text - (size_t)vl,
-                               "%s%s MPJPE %.1f Accel %.2f (raw %.1f / %.2f)", p ? ", " : "val ",
-                               quamo_noise_preset_names()[p], vr[p].mpjpe_mm, vr[p].accel_mm_f2,
-                               raw[p].mpjpe_mm, raw[p].accel_mm_f2);
-            char line[768];
-            snprintf(line, sizeof line,
-                     "epoch %d/%d step %llu%s: loss %.3f (batch: kp %.2f root %.2f acc %.3f mm; "
-                     "input kp %.2f acc %.3f) "
-                     "|g| %.3g lr %.2g | %s | %s elapsed",
-                     epoch + 1, o->epochs, (unsigned long long)opt.step, detach ? " warm-up" : "",
-                     ema, last.kp_mm, last.root_mm, last.acc_mm, last.raw_kp_mm, last.raw_acc_mm,
-                     gn, lr, val_text, elapsed);
-            /* selection on VALIDATION: Σ over presets of MPJPE/raw + Accel/raw, lower is better;
-               the weights file holds the best epoch so far */
-            double score = NAN;
-            if (o->select_on_validation && val.n > 0) {
-                score = 0;
-                for (int p = 0; p < val.n; p++)
-                    score += vr[p].mpjpe_mm / raw[p].mpjpe_mm + vr[p].accel_mm_f2 / raw[p].accel_mm_f2;
-                if (score < opt.best_score) {
-                    opt.best_score = score;
-                    opt.best_step = opt.step;
-                    err = quamo_learn_model_save(model, o->out_path);
-                    if (err != QUAMO_OK) goto done;
-                    rep->val_mpjpe_mm = vr[0].mpjpe_mm;
-                    rep->val_accel = vr[0].accel_mm_f2;
-                    rep->val_raw_mpjpe_mm = raw[0].mpjpe_mm;
-                    rep->val_raw_accel = raw[0].accel_mm_f2;
-                }
-            }
-            size_t ll = strlen(line);
-            if (!isnan(score))
-                snprintf(line + ll, sizeof line - ll, " | score %.3f%s", score,
-                         opt.best_step == opt.step ? " (best, saved)" : "");
-            if (o->progress) fprintf(stderr, "\r%*s\r", 150, "");
-            printf("%s\n", line);
-            fflush(stdout);
-            if (o->log) {
-                fprintf(o->log, "%s\n", line);
-                fflush(o->log);
-            }
-            err = s_ckpt_save(ckpt, o, &opt, &model->lim);
+            err = s_epoch_end(o, &opt, cs, model, &val, rep, ckpt, ema, &last, gn, lr, elapsed);
             if (err != QUAMO_OK) goto done;
         }
     }
