@@ -2,8 +2,10 @@
  * other modules extend (e.g. the learned-gain QuaMo registers "quamo", "quamo-noaccel",
  * "quamo-nobias").
  *
- * A method is a state of state_size bytes plus callbacks. quamo_method_run drives it over an
- * input clip whose frames may be absent (dropped) and whose times may be irregular:
+ * A method is a state of state_size bytes plus callbacks. quamo_method_run is the one driver
+ * of every method (quamo-eval, the protocol of quamo/protocol.h, training validation through
+ * quamo_learn_method): it drives it over an input clip whose frames may be absent (dropped)
+ * and whose times may be irregular:
  *   - before the first present frame, every output frame is the first present input (there
  *     is nothing earlier to show);
  *   - a present frame calls step(ref, dt) with dt = time since the last *present* frame, so
@@ -29,7 +31,7 @@
 
 #define QUAMO_METHOD_MAX 32
 #define QUAMO_METHOD_NAME_MAX 48
-#define QUAMO_METHOD_MAX_GAP_S 1.0
+#define QUAMO_METHOD_MAX_GAP_S 1.0 /* the driver restarts a track after a longer gap */
 #define QUAMO_METHOD_COAST_S 0.1 /* longest constant-velocity prediction over a drop */
 
 typedef struct {
