@@ -1,5 +1,6 @@
-/* quamo_mocap_load / quamo_mocap_list: format dispatch, folder listing, and the left/right
- * correspondence (walks face their direction of travel) on the shared data. */
+/* quamo_mocap_load / quamo_mocap_list: format dispatch, folder listing (the one clip lister,
+ * recursive), and the left/right correspondence (walks face their direction of travel) on
+ * the shared data. */
 #include "check.h"
 #include "mocap_synth.h"
 #include "quamo/mocap.h"
@@ -41,6 +42,15 @@ static void test_list(const char *dir)
     quamo_mocap_list_free(&v, n);
     snprintf(p, sizeof p, "%s/mocap/deepmimic/motions", dir);
     CHECK(quamo_mocap_list(p, &v, &n) == 0 && n == 20, "deepmimic: %d", n);
+    quamo_mocap_list_free(&v, n);
+    /* folders are searched recursively with the same rule: every shared clip, and the
+     * DeepMimic motions without the character file beside them */
+    snprintf(p, sizeof p, "%s/mocap", dir);
+    CHECK(quamo_mocap_list(p, &v, &n) == 0 && n == 41, "mocap (recursive): %d", n);
+    for (int i = 1; i < n; i++) CHECK(strcmp(v[i - 1], v[i]) < 0, "not sorted");
+    quamo_mocap_list_free(&v, n);
+    snprintf(p, sizeof p, "%s/mocap/deepmimic", dir);
+    CHECK(quamo_mocap_list(p, &v, &n) == 0 && n == 20, "deepmimic (recursive): %d", n);
     quamo_mocap_list_free(&v, n);
     snprintf(p, sizeof p, "%s/mocap/deepmimic/characters", dir);
     CHECK(quamo_mocap_list(p, &v, &n) == 0 && n == 0, "characters folder lists %d", n);
