@@ -2,8 +2,10 @@
  * other modules extend (e.g. the learned-gain QuaMo registers "quamo", "quamo-noaccel",
  * "quamo-nobias").
  *
- * A method is a state of state_size bytes plus callbacks. quamo_method_run drives it over an
- * input clip whose frames may be absent (dropped) and whose times may be irregular:
+ * A method is a state of state_size bytes plus callbacks. quamo_method_run is the one driver
+ * of every method (quamo-eval, the protocol of quamo/protocol.h, training validation through
+ * quamo_learn_method): it drives it over an input clip whose frames may be absent (dropped)
+ * and whose times may be irregular:
  *   - before the first present frame, every output frame is the first present input (there
  *     is nothing earlier to show);
  *   - a present frame calls step(ref, dt) with dt = time since the last *present* frame, so
@@ -30,7 +32,7 @@
 
 #define QUAMO_METHOD_MAX 32
 #define QUAMO_METHOD_NAME_MAX 48
-#define QUAMO_METHOD_MAX_GAP_S 1.0
+#define QUAMO_METHOD_MAX_GAP_S 1.0 /* the driver restarts a track after a longer gap */
 #define QUAMO_METHOD_COAST_S QUAMO_FILTER_COAST_S /* the filter's coast cap (filter.h) */
 
 typedef struct {
@@ -66,6 +68,11 @@ const quamo_method *quamo_method_find(const char *name);
 /* Number of registered methods and the i-th (registration order, built-ins first). */
 int quamo_method_count(void);
 const quamo_method *quamo_method_at(int i);
+
+/* The methods named in list ("a,b,c"; NULL: every registered method, in registration order)
+ * into out[0..*n), at most max. Returns QUAMO_OK, or QUAMO_ERR_INVALID with quamo_last_error
+ * saying which name is unknown or given twice, or that the list names none. */
+quamo_err quamo_method_parse_list(const char *list, const quamo_method **out, int max, int *n);
 
 /* Runs method over input with params (NULL: the method's defaults). Returns the output clip
  * (every frame present, same times and name as input), or NULL with quamo_last_error set
