@@ -20,7 +20,7 @@ set +e
 "$BIN/quamo-echo" --sub tcp://127.0.0.1:1 --count 0 2> "$tmp/err"; [ $? -eq 2 ] || fail "echo --count 0"
 "$BIN/quamo-hz" 2> "$tmp/err"; [ $? -eq 2 ] || fail "hz without --sub"
 grep -q -- "--sub" "$tmp/err" || fail "hz error names --sub"
-"$BIN/quamo-echo" --sub "bogus" 2> "$tmp/err"; [ $? -eq 1 ] || fail "echo on a bogus endpoint"
+"$BIN/quamo-echo" --sub "bogus" 2> "$tmp/err"; [ $? -eq 2 ] || fail "echo on a bogus endpoint"
 grep -q bogus "$tmp/err" || fail "error names the endpoint: $(cat "$tmp/err")"
 # the README's main command with a typo fails at once with one line (it used to run the whole
 # demo, print NaNs and exit 0)

@@ -11,84 +11,68 @@
 
 #define PROG "quamo-echo"
 
-static void usage(FILE *out)
-{
-    fprintf(
-        out,
-        "usage: quamo-echo --sub URL [TOPIC ...] [options]\n"
-        "       quamo-echo --descriptors > quamo.fds\n"
-        "\n"
-        "Subscribes to URL and prints every message of the TOPICs (all topics when none is\n"
-        "given) as one JSON object per line:\n"
-        "  "
-        "{\"topic\":..,\"type\":..,\"bytes\":..,\"recv_ns\":..,\"seq_state\":..,\"message\":{..}}\n"
-        "The type comes from the topic's first segment (pose/ -> quamo.BodyPose, image/,\n"
-        "robot/, status/, diagnostics/; see docs/wire.md) or from --type. Undecodable\n"
-        "payloads print an \"error\" field instead of \"message\".\n"
-        "\n"
-        "  --sub URL         endpoint(s); default connect, '@url' binds, '>url' connects\n"
-        "                    (e.g. tcp://127.0.0.1:5555, ipc:///tmp/q/pose, @tcp://127.0.0.1:*)\n"
-        "  --count N         exit after N messages\n"
-        "  --duration S      exit after S seconds (decimal)\n"
-        "  --type NAME       decode every topic as NAME (e.g. quamo.BodyPose)\n"
-        "  --max-bytes N     print at most N bytes of each bytes field (default 64; 0 = all)\n"
-        "  --max-payload N   drop payloads above N bytes (default 16777216)\n"
-        "  --descriptors     write the embedded FileDescriptorSet to stdout and exit\n"
-        "  --help            this text\n"
-        "Stops cleanly on SIGINT / SIGTERM. Exit 0 on a normal stop, 1 on a socket error,\n"
-        "2 on bad arguments.\n");
-}
+static const char s_about[] =
+    "Subscribes to URL and prints every message of the TOPICs (all topics when none is\n"
+    "given) as one JSON object per line:\n"
+    "  {\"topic\":..,\"type\":..,\"bytes\":..,\"recv_ns\":..,\"seq_state\":..,\"message\":{..}}\n"
+    "The type comes from the topic's first segment (pose/ -> quamo.BodyPose, image/,\n"
+    "robot/, status/, diagnostics/; see docs/wire.md) or from --type. Undecodable\n"
+    "payloads print an \"error\" field instead of \"message\".";
 
 int main(int argc, char **argv)
 {
     const char *url = NULL, *type_name = NULL;
     const char *topics[QUAMO_SUB_TOPICS_MAX];
-    int n_topics = 0;
+    int n_topics = 0, descriptors = 0;
     uint64_t count = 0, max_bytes = 64, max_payload = 16u << 20;
     double duration = 0;
-    for (int i = 1; i < argc; i++) {
-        const char *a = argv[i];
-        const char *v = i + 1 < argc ? argv[i + 1] : NULL;
-        if (strcmp(a, "--help") == 0 || strcmp(a, "-h") == 0) {
-            usage(stdout);
-            return 0;
-        } else if (strcmp(a, "--descriptors") == 0) {
-            fwrite(quamo_descriptor_set, 1, quamo_descriptor_set_size, stdout);
-            return fflush(stdout) == 0 ? 0 : 1;
-        } else if (strcmp(a, "--sub") == 0) {
-            if (!v) return quamo_cli_bad_value(PROG, a, v, "an endpoint URL");
-            url = argv[++i];
-        } else if (strcmp(a, "--count") == 0) {
-            if (quamo_cli_parse_u64(PROG, a, v, 1, UINT64_MAX, "a positive integer", &count))
-                return QUAMO_CLI_BAD_ARGS;
-            i++;
-        } else if (strcmp(a, "--duration") == 0) {
-            if (quamo_cli_parse_number(PROG, a, v, 1e-9, 1e9, "seconds in (0, 1e9]", &duration))
-                return QUAMO_CLI_BAD_ARGS;
-            i++;
-        } else if (strcmp(a, "--type") == 0) {
-            if (!v) return quamo_cli_bad_value(PROG, a, v, "a message name");
-            type_name = argv[++i];
-            if (!quamo_msg_type_by_name(type_name))
-                return quamo_cli_error(PROG, "--type: unknown message '%s' (e.g. quamo.BodyPose)",
-                                       type_name);
-        } else if (strcmp(a, "--max-bytes") == 0) {
-            if (quamo_cli_parse_u64(PROG, a, v, 0, UINT64_MAX, "an integer >= 0", &max_bytes))
-                return QUAMO_CLI_BAD_ARGS;
-            i++;
-        } else if (strcmp(a, "--max-payload") == 0) {
-            if (quamo_cli_parse_u64(PROG, a, v, 1, 1u << 30, NULL, &max_payload))
-                return QUAMO_CLI_BAD_ARGS;
-            i++;
-        } else if (a[0] == '-' && a[1] == '-') {
-            return quamo_cli_error(PROG, "unknown option '%s'", a);
-        } else {
-            if (quamo_cli_add_topic(PROG, topics, &n_topics, a)) return QUAMO_CLI_BAD_ARGS;
-        }
+    quamo_cli_opt opts[] = {
+        QUAMO_CLI_POSITIONAL("TOPIC", topics, &n_topics, 0, "topics to print (default: all)",
+                             .max_len = QUAMO_TOPIC_MAX),
+        QUAMO_CLI_OPT_ENDPOINT(
+            "--sub", &url,
+            "endpoint(s); default connect, '@url' binds, '>url' connects\n"
+            "(e.g. tcp://127.0.0.1:5555, ipc:///tmp/q/pose, @tcp://127.0.0.1:*)"),
+        QUAMO_CLI_OPT_UINT("--count", &count, 1, UINT64_MAX, "N", "exit after N messages",
+                           .def = "until stopped"),
+        QUAMO_CLI_OPT_DOUBLE("--duration", &duration, 1e-9, 1e9, "S", "exit after S seconds",
+                             .def = "until stopped"),
+        QUAMO_CLI_OPT_STRING("--type", &type_name, "NAME",
+                             "decode every topic as NAME (e.g. quamo.BodyPose)"),
+        QUAMO_CLI_OPT_UINT("--max-bytes", &max_bytes, 0, UINT64_MAX, "N",
+                           "print at most N bytes of each bytes field (0 = all)"),
+        QUAMO_CLI_OPT_UINT("--max-payload", &max_payload, 1, 1u << 30, "N",
+                           "drop payloads above N bytes"),
+        QUAMO_CLI_OPT_FLAG("--descriptors", &descriptors,
+                           "write the embedded FileDescriptorSet to stdout and exit"),
+        QUAMO_CLI_END,
+    };
+    const quamo_cli_rel rels[] = {
+        {QUAMO_CLI_CONFLICT, "--descriptors", "--sub", NULL},
+        QUAMO_CLI_REL_END,
+    };
+    const quamo_cli_spec spec = {
+        .prog = PROG,
+        .usage = "--sub URL [TOPIC ...] [options]\n--descriptors > quamo.fds",
+        .about = s_about,
+        .notes =
+            "Stops cleanly on SIGINT / SIGTERM. Exit 0 on a normal stop, 1 on a socket error,\n"
+            "2 on bad arguments.",
+        .opts = opts,
+        .rels = rels,
+    };
+    int rc;
+    if (!quamo_cli_parse(&spec, argc, argv, &rc)) return rc;
+    if (descriptors) {
+        fwrite(quamo_descriptor_set, 1, quamo_descriptor_set_size, stdout);
+        return fflush(stdout) == 0 ? 0 : 1;
     }
     if (!url) return quamo_cli_error(PROG, "--sub URL is required");
+    if (type_name && !quamo_msg_type_by_name(type_name))
+        return quamo_cli_bad_value(PROG, "--type", type_name,
+                                   "a message name (e.g. quamo.BodyPose)");
 
-    int rc = 1;
+    rc = 1;
     quamo_signal_install();
     quamo_sub *sub =
         quamo_cli_subscribe(PROG, url, topics, n_topics, 100000, 100000, (size_t)max_payload);

@@ -1,21 +1,159 @@
-/* quamo/cli.h — small helpers shared by the command-line programs (nodes/, tools/).
+/* quamo/cli.h — the command-line side of every quamo executable (nodes/, tools/): a declarative
+ * option table, the parser and the --help generated from it, and a few helpers the mains share.
  *
  * Conventions of every quamo executable (docs/cli.md):
- *   - `--help` prints the usage on stdout and exits 0;
+ *   - `--help` (`-h`) prints the usage on stdout and exits 0;
  *   - a bad argument prints ONE line on stderr, "PROG: <what was wrong>: expected <what>
- *     (see --help)", and exits 2 (QUAMO_CLI_BAD_ARGS).
- * The reporting helpers return QUAMO_CLI_BAD_ARGS so that `return quamo_cli_error(...)` works
- * straight from main and `if (quamo_cli_parse_number(...)) return ...;` reads as a test.
- * Nothing here allocates; all output goes to stderr. */
+ *     (see --help)", and exits 2 (QUAMO_CLI_BAD_ARGS);
+ *   - an option given twice is refused (except repeatable ones); `--` ends the options.
+ * Executables only: the library (src/ below cli/) never includes this header. Nothing here
+ * allocates; all messages go to stderr, --help to stdout. */
 #ifndef QUAMO_CLI_H
 #define QUAMO_CLI_H
 
 #include <stddef.h>
 #include <stdint.h>
+#include <stdio.h>
 
 #include "quamo/transport.h"
 
 #define QUAMO_CLI_BAD_ARGS 2
+
+/* ---- the option table ---- */
+
+typedef enum {
+    QUAMO_CLI_FLAG,     /* int *: set to 1 when given; takes no value */
+    QUAMO_CLI_STRING,   /* const char **: the argument itself, at least min bytes */
+    QUAMO_CLI_DOUBLE,   /* double *: a number (strtod syntax) in [lo, hi], not NaN */
+    QUAMO_CLI_UINT,     /* uint64_t *: digits only (no sign, exponent, spaces) in [min, max] */
+    QUAMO_CLI_INT,      /* int *: digits only in [min, max] (max at most INT_MAX) */
+    QUAMO_CLI_CHOICE,   /* int *: index of the value in choices[] (NULL-terminated names) */
+    QUAMO_CLI_ENDPOINT, /* const char **: one or more comma-separated endpoints, each passing
+                           quamo_endpoint_check and shorter than QUAMO_ENDPOINT_MAX */
+    QUAMO_CLI_LIST,     /* const char **dest[max], int *count: each occurrence appends one */
+} quamo_cli_type;
+
+/* One option, or (name without a leading '-', e.g. "TOPIC") the positional arguments: these
+ * fill dest[0..max) and *count, at least min of them. Build entries with the QUAMO_CLI_*
+ * macros below, which check the destination's type; extra fields go after them as designated
+ * initializers (.short_name = 'o', .def = "all", .max_len = 64, .required = 1). */
+typedef struct {
+    const char *name; /* "--rate" */
+    char short_name;  /* 'o' for -o; 0: none */
+    quamo_cli_type type;
+    void *dest;                 /* typed by the macros */
+    int *count;                 /* LIST and positional: how many were stored */
+    double lo, hi;              /* DOUBLE range */
+    uint64_t min, max;          /* UINT/INT range, STRING min length, LIST/positional count */
+    size_t max_len;             /* STRING and LIST items: shorter than this; 0: any length */
+    const char *const *choices; /* CHOICE names, NULL-terminated */
+    const char *metavar;        /* "HZ" in "--rate HZ"; NULL for a flag */
+    const char *help;           /* one line (a '\n' continues it, indented) */
+    const char *def;            /* default shown in --help; NULL: the destination's initial
+                                   value (numbers, choices, non-NULL strings), "" for none */
+    const char *expected;       /* replaces the generated "expected ..." text */
+    int required;               /* refused when absent */
+    int given;                  /* written by the parser: how many times it was given */
+} quamo_cli_opt;
+
+#define QUAMO_CLI_TYPED(p, T) ((void *)(1 ? (p) : (T *)0))
+#define QUAMO_CLI_OPT_FLAG(n, p, h, ...)                                                           \
+    {                                                                                              \
+        .name = (n), .type = QUAMO_CLI_FLAG, .dest = QUAMO_CLI_TYPED(p, int), .help = (h),         \
+        __VA_ARGS__                                                                                \
+    }
+#define QUAMO_CLI_OPT_STRING(n, p, mv, h, ...)                                                     \
+    {                                                                                              \
+        .name = (n), .type = QUAMO_CLI_STRING, .dest = QUAMO_CLI_TYPED(p, const char *),           \
+        .metavar = (mv), .help = (h), __VA_ARGS__                                                  \
+    }
+#define QUAMO_CLI_OPT_DOUBLE(n, p, l, u, mv, h, ...)                                               \
+    {                                                                                              \
+        .name = (n), .type = QUAMO_CLI_DOUBLE, .dest = QUAMO_CLI_TYPED(p, double), .lo = (l),      \
+        .hi = (u), .metavar = (mv), .help = (h), __VA_ARGS__                                       \
+    }
+#define QUAMO_CLI_OPT_UINT(n, p, l, u, mv, h, ...)                                                 \
+    {                                                                                              \
+        .name = (n), .type = QUAMO_CLI_UINT, .dest = QUAMO_CLI_TYPED(p, uint64_t), .min = (l),     \
+        .max = (u), .metavar = (mv), .help = (h), __VA_ARGS__                                      \
+    }
+#define QUAMO_CLI_OPT_INT(n, p, l, u, mv, h, ...)                                                  \
+    {                                                                                              \
+        .name = (n), .type = QUAMO_CLI_INT, .dest = QUAMO_CLI_TYPED(p, int), .min = (l),           \
+        .max = (u), .metavar = (mv), .help = (h), __VA_ARGS__                                      \
+    }
+#define QUAMO_CLI_OPT_CHOICE(n, p, names, mv, h, ...)                                              \
+    {                                                                                              \
+        .name = (n), .type = QUAMO_CLI_CHOICE, .dest = QUAMO_CLI_TYPED(p, int),                    \
+        .choices = (names), .metavar = (mv), .help = (h), __VA_ARGS__                              \
+    }
+#define QUAMO_CLI_OPT_ENDPOINT(n, p, h, ...)                                                       \
+    {                                                                                              \
+        .name = (n), .type = QUAMO_CLI_ENDPOINT, .dest = QUAMO_CLI_TYPED(p, const char *),         \
+        .metavar = "URL", .help = (h), __VA_ARGS__                                                 \
+    }
+#define QUAMO_CLI_OPT_LIST(n, arr, cnt, mv, h, ...)                                                \
+    {                                                                                              \
+        .name = (n), .type = QUAMO_CLI_LIST, .dest = QUAMO_CLI_TYPED(arr, const char *),           \
+        .count = (cnt), .max = sizeof(arr) / sizeof((arr)[0]), .metavar = (mv), .help = (h),       \
+        __VA_ARGS__                                                                                \
+    }
+/* positional arguments: between lo and (the array size) of them */
+#define QUAMO_CLI_POSITIONAL(n, arr, cnt, l, h, ...)                                               \
+    {                                                                                              \
+        .name = (n), .type = QUAMO_CLI_LIST, .dest = QUAMO_CLI_TYPED(arr, const char *),           \
+        .count = (cnt), .min = (l), .max = sizeof(arr) / sizeof((arr)[0]), .metavar = (n),         \
+        .help = (h), __VA_ARGS__                                                                   \
+    }
+#define QUAMO_CLI_END                                                                              \
+    {                                                                                              \
+        .name = NULL                                                                               \
+    }
+
+/* A declared relation between options. CONFLICT: a and b together are refused
+ * ("--a and --b conflict: expected one of them"). NEEDS: a without b is refused ("--a has no
+ * effect without --b"); b may be "--opt=NAME" (a CHOICE or STRING given with exactly that
+ * value) or several alternatives "--x|--y"; why (optional) names the mode, e.g. "live mode". */
+typedef enum { QUAMO_CLI_CONFLICT, QUAMO_CLI_NEEDS } quamo_cli_relation;
+typedef struct {
+    quamo_cli_relation kind;
+    const char *a, *b;
+    const char *why;
+} quamo_cli_rel;
+#define QUAMO_CLI_REL_END                                                                          \
+    {                                                                                              \
+        .a = NULL                                                                                  \
+    }
+
+/* Everything a main declares about its command line. usage: the synopses after the program
+ * name, one per line ("--sub URL [TOPIC ...] [options]"); about: the paragraph under them;
+ * notes (optional): printed after the options (examples, exit codes). opts ends with
+ * QUAMO_CLI_END, rels (optional) with QUAMO_CLI_REL_END. --help / -h is implicit. */
+typedef struct {
+    const char *prog;
+    const char *usage;
+    const char *about;
+    const char *notes;
+    quamo_cli_opt *opts;
+    const quamo_cli_rel *rels;
+} quamo_cli_spec;
+
+/* Parses argv[1..argc) against spec: stores each value through its entry's dest (untouched
+ * options keep the main's defaults), counts spec->opts[k].given, then checks required options,
+ * positional counts and the relations. Returns 1 when the main should go on; 0 when it should
+ * stop and return *exit_code: 0 after --help was printed on stdout, QUAMO_CLI_BAD_ARGS after
+ * one line on stderr. Unknown options, missing or bad values and repeats are refused. */
+int quamo_cli_parse(const quamo_cli_spec *spec, int argc, char **argv, int *exit_code);
+
+/* Writes the --help text generated from spec to out (the defaults are the destinations'
+ * current values, so call it before parsing changes them). */
+void quamo_cli_help(const quamo_cli_spec *spec, FILE *out);
+
+/* 1 when the option called name was given on the command line (after quamo_cli_parse), else
+ * 0; also 0 for a name the table does not hold. */
+int quamo_cli_given(const quamo_cli_spec *spec, const char *name);
+
+/* ---- reporting and small parsers, for checks a table cannot state ---- */
 
 /* Prints "PROG: <fmt ...> (see --help)" as one line on stderr (newlines and other control
  * characters in the text, e.g. from a user's argument, become spaces) and returns
@@ -31,31 +169,25 @@ int quamo_cli_bad_value(const char *prog, const char *opt, const char *val, cons
  * of range. */
 int quamo_cli_number(const char *s, double lo, double hi, double *v);
 
-/* Like quamo_cli_number, but on failure reports "OPT VAL: expected EXPECTED" through
- * quamo_cli_bad_value (expected NULL: "a number in [lo, hi]") and returns QUAMO_CLI_BAD_ARGS;
- * *dest is written only on success. */
-int quamo_cli_parse_number(const char *prog, const char *opt, const char *val, double lo,
-                           double hi, const char *expected, double *dest);
+/* Parses "LO,HI" (two numbers with lo <= LO <= HI <= hi) into *a, *b. No output. Returns 0,
+ * or -1 with *a, *b untouched. */
+int quamo_cli_number_pair(const char *s, double lo, double hi, double *a, double *b);
 
-/* Parses val as an unsigned decimal integer (digits only: no sign, no spaces, no exponent) in
- * [lo, hi] into *dest. On failure reports through quamo_cli_bad_value (expected NULL: "an
- * integer in [lo, hi]") and returns QUAMO_CLI_BAD_ARGS; *dest is written only on success. */
+/* TRANSITIONAL */
+int quamo_cli_parse_number(const char *prog, const char *opt, const char *val, double lo, double hi,
+                           const char *expected, double *dest);
 int quamo_cli_parse_u64(const char *prog, const char *opt, const char *val, uint64_t lo,
                         uint64_t hi, const char *expected, uint64_t *dest);
-
-/* 1 when arg is one of the NULL-terminated table of options that take a value, else 0. */
 int quamo_cli_takes_value(const char *const *table, const char *arg);
+int quamo_cli_add_topic(const char *prog, const char **topics, int *n, const char *arg);
+
+/* ---- runtime helpers ---- */
 
 /* Sleeps until CLOCK_MONOTONIC reaches mono_ns (quamo_clock_monotonic_ns() time base).
  * spin_ns > 0 sleeps only to spin_ns before and busy-waits the rest (clock_nanosleep alone
  * wakes 50-100 us late, much later on a busy machine); 0 only sleeps. Returns early once
  * quamo_signal_stop_requested() (a signal interrupting the sleep is when it is checked). */
 void quamo_cli_sleep_until(int64_t mono_ns, int64_t spin_ns);
-
-/* Appends the positional TOPIC argument arg to topics[0..*n) (room for QUAMO_SUB_TOPICS_MAX).
- * Returns 0, or reports "too many topics" / "topic too long" (QUAMO_TOPIC_MAX) and returns
- * QUAMO_CLI_BAD_ARGS. */
-int quamo_cli_add_topic(const char *prog, const char **topics, int *n, const char *arg);
 
 /* Opens the subscriber a tool's --sub URL asks for: high-water mark hwm, attached to url, and
  * subscribed to each of topics[0..n_topics) (every topic when n_topics is 0) with queue_max

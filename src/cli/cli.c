@@ -1,7 +1,9 @@
-/* Command-line helpers shared by nodes/ and tools/ (contract in quamo/cli.h). */
+/* The command-line side of the executables: the option table parser, the generated --help,
+ * the one-line reports (contract in quamo/cli.h). */
 #include "quamo/cli.h"
 
 #include <errno.h>
+#include <limits.h>
 #include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -10,6 +12,9 @@
 
 #include "quamo/msg.h"
 #include "quamo/transport.h"
+
+#define HELP_COLUMN 24
+#define HELP_WIDTH 98
 
 int quamo_cli_error(const char *prog, const char *fmt, ...)
 {
@@ -40,8 +45,441 @@ int quamo_cli_number(const char *s, double lo, double hi, double *v)
     return 0;
 }
 
-int quamo_cli_parse_number(const char *prog, const char *opt, const char *val, double lo,
-                           double hi, const char *expected, double *dest)
+int quamo_cli_number_pair(const char *s, double lo, double hi, double *a, double *b)
+{
+    const char *comma = s ? strchr(s, ',') : NULL;
+    char first[64];
+    double x, y;
+    if (!comma || (size_t)(comma - s) >= sizeof first) return -1;
+    memcpy(first, s, (size_t)(comma - s));
+    first[comma - s] = '\0';
+    if (quamo_cli_number(first, lo, hi, &x) || quamo_cli_number(comma + 1, x, hi, &y)) return -1;
+    *a = x;
+    *b = y;
+    return 0;
+}
+
+/* ---- the table ---- */
+
+static int s_is_positional(const quamo_cli_opt *o)
+{
+    return o->name[0] != '-';
+}
+
+static quamo_cli_opt *s_find(quamo_cli_opt *opts, const char *arg)
+{
+    for (quamo_cli_opt *o = opts; o->name; o++) {
+        if (s_is_positional(o)) continue;
+        if (!strcmp(o->name, arg)) return o;
+        if (o->short_name && arg[0] == '-' && arg[1] == o->short_name && !arg[2]) return o;
+    }
+    return NULL;
+}
+
+static quamo_cli_opt *s_positional(quamo_cli_opt *opts)
+{
+    for (quamo_cli_opt *o = opts; o->name; o++)
+        if (s_is_positional(o)) return o;
+    return NULL;
+}
+
+/* "what a good value looks like", for messages and --help */
+static const char *s_expected(const quamo_cli_opt *o, char *buf, size_t n)
+{
+    if (o->expected) return o->expected;
+    switch (o->type) {
+    case QUAMO_CLI_DOUBLE:
+        snprintf(buf, n, "a number in [%.15g, %.15g]", o->lo, o->hi);
+        break;
+    case QUAMO_CLI_UINT:
+    case QUAMO_CLI_INT:
+        if (o->max == UINT64_MAX)
+            snprintf(buf, n, "an integer >= %llu", (unsigned long long)o->min);
+        else
+            snprintf(buf, n, "an integer in [%llu, %llu]", (unsigned long long)o->min,
+                     (unsigned long long)o->max);
+        break;
+    case QUAMO_CLI_CHOICE: {
+        size_t len = (size_t)snprintf(buf, n, "one of");
+        for (int k = 0; o->choices[k] && len < n; k++)
+            len += (size_t)snprintf(buf + len, n - len, "%s %s", k ? "," : "", o->choices[k]);
+        break;
+    }
+    case QUAMO_CLI_ENDPOINT:
+        snprintf(buf, n, "an endpoint URL");
+        break;
+    default:
+        if (o->max_len)
+            snprintf(buf, n, "a value of %llu to %zu bytes", (unsigned long long)o->min,
+                     o->max_len - 1);
+        else
+            snprintf(buf, n, "%s", o->min ? "a non-empty value" : "a value");
+    }
+    return buf;
+}
+
+static int s_bad(const char *prog, const quamo_cli_opt *o, const char *v)
+{
+    char buf[256];
+    return quamo_cli_bad_value(prog, o->name, v, s_expected(o, buf, sizeof buf));
+}
+
+/* all of s as decimal digits, no sign */
+static int s_digits(const char *s, uint64_t *u)
+{
+    if (!s || *s < '0' || *s > '9') return -1;
+    char *end;
+    errno = 0;
+    unsigned long long x = strtoull(s, &end, 10);
+    if (errno || *end) return -1;
+    *u = (uint64_t)x;
+    return 0;
+}
+
+static int s_check_endpoints(const char *prog, const quamo_cli_opt *o, const char *v)
+{
+    if (!*v) return s_bad(prog, o, v);
+    for (const char *p = v; *p;) {
+        size_t n = strcspn(p, ",");
+        char one[QUAMO_ENDPOINT_MAX];
+        if (n == 0 || n >= sizeof one)
+            return quamo_cli_error(prog, "%s %s: %s endpoint: expected one of at most %d bytes",
+                                   o->name, v, n ? "too long an" : "an empty",
+                                   QUAMO_ENDPOINT_MAX - 1);
+        memcpy(one, p, n);
+        one[n] = '\0';
+        p += n + (p[n] == ',');
+        if (quamo_endpoint_check(one) != QUAMO_OK)
+            return quamo_cli_error(prog, "%s %s: %s", o->name, v, quamo_last_error());
+    }
+    return 0;
+}
+
+/* Stores v through o (one occurrence). Returns 0, or QUAMO_CLI_BAD_ARGS after the report. */
+static int s_store(const char *prog, quamo_cli_opt *o, const char *v)
+{
+    uint64_t u;
+    double d;
+    size_t len = strlen(v);
+    switch (o->type) {
+    case QUAMO_CLI_DOUBLE:
+        if (quamo_cli_number(v, o->lo, o->hi, &d)) return s_bad(prog, o, v);
+        *(double *)o->dest = d;
+        return 0;
+    case QUAMO_CLI_UINT:
+    case QUAMO_CLI_INT:
+        if (s_digits(v, &u) || u < o->min || u > o->max) return s_bad(prog, o, v);
+        if (o->type == QUAMO_CLI_UINT)
+            *(uint64_t *)o->dest = u;
+        else
+            *(int *)o->dest = u > INT_MAX ? INT_MAX : (int)u;
+        return 0;
+    case QUAMO_CLI_CHOICE:
+        for (int k = 0; o->choices[k]; k++)
+            if (!strcmp(o->choices[k], v)) {
+                *(int *)o->dest = k;
+                return 0;
+            }
+        return s_bad(prog, o, v);
+    case QUAMO_CLI_ENDPOINT:
+        if (s_check_endpoints(prog, o, v)) return QUAMO_CLI_BAD_ARGS;
+        *(const char **)o->dest = v;
+        return 0;
+    case QUAMO_CLI_LIST:
+        if (*o->count >= (int)o->max)
+            return quamo_cli_error(prog, "%s %s: one too many: expected at most %d", o->name, v,
+                                   (int)o->max);
+        /* fall through */
+    default:
+        if (len < o->min || (o->max_len && len >= o->max_len)) return s_bad(prog, o, v);
+        if (o->type == QUAMO_CLI_LIST)
+            ((const char **)o->dest)[(*o->count)++] = v;
+        else
+            *(const char **)o->dest = v;
+        return 0;
+    }
+}
+
+/* 1 when one of the alternatives "--x|--y=NAME" holds: the option was given (with exactly
+ * that value, for "=NAME") */
+static int s_holds(const quamo_cli_spec *spec, const char *alts)
+{
+    for (const char *p = alts; *p;) {
+        size_t n = strcspn(p, "|");
+        const char *eq = memchr(p, '=', n);
+        size_t name_len = eq ? (size_t)(eq - p) : n;
+        for (const quamo_cli_opt *o = spec->opts; o->name; o++) {
+            if (strlen(o->name) != name_len || strncmp(o->name, p, name_len) || !o->given) continue;
+            if (!eq) return 1;
+            const char *val = NULL;
+            if (o->type == QUAMO_CLI_CHOICE)
+                val = o->choices[*(const int *)o->dest];
+            else if (o->type == QUAMO_CLI_STRING || o->type == QUAMO_CLI_ENDPOINT)
+                val = *(const char *const *)o->dest;
+            if (val && strlen(val) == n - name_len - 1 && !strncmp(val, eq + 1, n - name_len - 1))
+                return 1;
+        }
+        p += n + (p[n] == '|');
+    }
+    return 0;
+}
+
+/* alternatives "--x|--y" as "--x or --y" */
+static const char *s_alternatives(const char *alts, char *buf, size_t n)
+{
+    size_t k = 0;
+    for (const char *c = alts; *c && k + 5 < n; c++) {
+        if (*c == '|') {
+            memcpy(buf + k, " or ", 4);
+            k += 4;
+        } else {
+            buf[k++] = *c;
+        }
+    }
+    buf[k] = '\0';
+    return buf;
+}
+
+static int s_check_after(const quamo_cli_spec *spec)
+{
+    const char *prog = spec->prog;
+    for (const quamo_cli_opt *o = spec->opts; o->name; o++) {
+        if (s_is_positional(o)) {
+            if (*o->count < (int)o->min)
+                return quamo_cli_error(prog, "missing %s: expected at least %d %s argument%s",
+                                       o->name, (int)o->min, o->name, o->min > 1 ? "s" : "");
+        } else if (o->required && !o->given) {
+            return quamo_cli_error(prog, "%s is required: expected %s %s", o->name, o->name,
+                                   o->metavar ? o->metavar : "");
+        }
+    }
+    for (const quamo_cli_rel *r = spec->rels; r && r->a; r++) {
+        char b[160];
+        if (!s_holds(spec, r->a)) continue;
+        if (r->kind == QUAMO_CLI_CONFLICT && s_holds(spec, r->b))
+            return quamo_cli_error(prog, "%s and %s conflict: expected one of them", r->a, r->b);
+        if (r->kind == QUAMO_CLI_NEEDS && !s_holds(spec, r->b))
+            return quamo_cli_error(prog,
+                                   "%s has no effect without %s%s%s%s: expected it only with %s",
+                                   r->a, s_alternatives(r->b, b, sizeof b), r->why ? " (" : "",
+                                   r->why ? r->why : "", r->why ? ")" : "", b);
+    }
+    return 0;
+}
+
+/* a refusal already reported: quamo_cli_parse returns 0 ("stop") */
+static int s_stop(int reported)
+{
+    (void)reported;
+    return 0;
+}
+
+int quamo_cli_parse(const quamo_cli_spec *spec, int argc, char **argv, int *exit_code)
+{
+    *exit_code = QUAMO_CLI_BAD_ARGS;
+    for (int i = 1; i < argc && strcmp(argv[i], "--"); i++)
+        if (!strcmp(argv[i], "--help") || !strcmp(argv[i], "-h")) {
+            quamo_cli_help(spec, stdout);
+            *exit_code = fflush(stdout) == 0 ? 0 : 1;
+            return 0;
+        }
+    for (quamo_cli_opt *o = spec->opts; o->name; o++) {
+        o->given = 0;
+        if (o->count) *o->count = 0;
+    }
+    int options_done = 0;
+    for (int i = 1; i < argc; i++) {
+        const char *a = argv[i];
+        if (!options_done && !strcmp(a, "--")) {
+            options_done = 1;
+            continue;
+        }
+        if (options_done || a[0] != '-' || !a[1]) { /* "-" alone is an argument (stdin) */
+            quamo_cli_opt *p = s_positional(spec->opts);
+            if (!p)
+                return s_stop(quamo_cli_error(spec->prog,
+                                              "unexpected argument %s: expected options only", a));
+            if (s_store(spec->prog, p, a)) return 0;
+            p->given++;
+            continue;
+        }
+        quamo_cli_opt *o = s_find(spec->opts, a);
+        if (!o) return s_stop(quamo_cli_error(spec->prog, "unknown option %s", a));
+        if (o->given && o->type != QUAMO_CLI_LIST)
+            return s_stop(quamo_cli_error(spec->prog, "%s given twice: expected it once", o->name));
+        o->given++;
+        if (o->type == QUAMO_CLI_FLAG) {
+            *(int *)o->dest = 1;
+            continue;
+        }
+        if (i + 1 >= argc) return s_stop(s_bad(spec->prog, o, NULL));
+        if (s_store(spec->prog, o, argv[++i])) return 0;
+    }
+    if (s_check_after(spec)) return 0;
+    *exit_code = 0;
+    return 1;
+}
+
+int quamo_cli_given(const quamo_cli_spec *spec, const char *name)
+{
+    for (const quamo_cli_opt *o = spec->opts; o->name; o++)
+        if (!strcmp(o->name, name)) return o->given > 0;
+    return 0;
+}
+
+/* ---- --help ---- */
+
+/* the default shown for o: its .def, else the destination's current value */
+static const char *s_default(const quamo_cli_opt *o, char *buf, size_t n)
+{
+    if (o->def) return o->def[0] ? o->def : NULL;
+    switch (o->type) {
+    case QUAMO_CLI_DOUBLE:
+        snprintf(buf, n, "%.10g", *(const double *)o->dest);
+        return buf;
+    case QUAMO_CLI_UINT:
+        snprintf(buf, n, "%llu", (unsigned long long)*(const uint64_t *)o->dest);
+        return buf;
+    case QUAMO_CLI_INT:
+        snprintf(buf, n, "%d", *(const int *)o->dest);
+        return buf;
+    case QUAMO_CLI_CHOICE: {
+        int k = *(const int *)o->dest, m = 0;
+        while (o->choices[m])
+            m++;
+        return k >= 0 && k < m ? o->choices[k] : NULL;
+    }
+    case QUAMO_CLI_STRING:
+    case QUAMO_CLI_ENDPOINT:
+        return *(const char *const *)o->dest;
+    default:
+        return NULL;
+    }
+}
+
+/* prints text from column col, continuing lines ('\n' in text) at HELP_COLUMN; returns the
+ * column after it */
+static int s_put_indented(FILE *out, const char *text, int col)
+{
+    for (const char *c = text; *c; c++) {
+        if (*c == '\n') {
+            fprintf(out, "\n%*s", HELP_COLUMN, "");
+            col = HELP_COLUMN;
+        } else {
+            fputc(*c, out);
+            col++;
+        }
+    }
+    return col;
+}
+
+static void s_help_option(FILE *out, const quamo_cli_opt *o)
+{
+    char left[96], def[64], exp[256], tail[400];
+    char alias[8] = "";
+    if (o->short_name) snprintf(alias, sizeof alias, "-%c, ", o->short_name);
+    const char *meta = s_is_positional(o) || !o->metavar ? "" : o->metavar;
+    int w = snprintf(left, sizeof left, "  %s%s%s%s%s", alias, o->name, *meta ? " " : "", meta,
+                     o->type == QUAMO_CLI_LIST ? " ..." : "");
+    fputs(left, out);
+    if (w >= HELP_COLUMN - 1)
+        fprintf(out, "\n%*s", HELP_COLUMN, "");
+    else
+        fprintf(out, "%*s", HELP_COLUMN - w, "");
+    int col = s_put_indented(out, o->help ? o->help : "", HELP_COLUMN);
+    const char *d = s_default(o, def, sizeof def);
+    const char *e = o->type == QUAMO_CLI_FLAG || o->type == QUAMO_CLI_STRING ||
+                            o->type == QUAMO_CLI_ENDPOINT || o->type == QUAMO_CLI_LIST
+                        ? NULL
+                        : s_expected(o, exp, sizeof exp);
+    tail[0] = '\0';
+    if (d || e || o->required)
+        snprintf(tail, sizeof tail, "(%s%s%s%s%s%s)", o->required ? "required" : "",
+                 o->required && (d || e) ? "; " : "", d ? "default " : "", d ? d : "",
+                 d && e ? "; " : "", e ? e : "");
+    if (tail[0]) {
+        if (col + 1 + (int)strlen(tail) > HELP_WIDTH)
+            fprintf(out, "\n%*s%s", HELP_COLUMN, "", tail);
+        else
+            fprintf(out, "%s%s", col > HELP_COLUMN ? " " : "", tail);
+    }
+    fputc('\n', out);
+}
+
+void quamo_cli_help(const quamo_cli_spec *spec, FILE *out)
+{
+    const char *u = spec->usage ? spec->usage : "[options]";
+    for (int line = 0; *u; line++) {
+        size_t n = strcspn(u, "\n");
+        fprintf(out, "%s%s %.*s\n", line ? "       " : "usage: ", spec->prog, (int)n, u);
+        u += n + (u[n] == '\n');
+    }
+    if (spec->about)
+        fprintf(out, "\n%s%s", spec->about,
+                spec->about[strlen(spec->about) - 1] == '\n' ? "" : "\n");
+    fputs("\n", out);
+    for (const quamo_cli_opt *o = spec->opts; o->name; o++)
+        if (s_is_positional(o)) {
+            fputs("arguments:\n", out);
+            s_help_option(out, o);
+        }
+    fputs("options:\n", out);
+    for (const quamo_cli_opt *o = spec->opts; o->name; o++)
+        if (!s_is_positional(o)) s_help_option(out, o);
+    fprintf(out, "  -h, --help%*sthis text\n", HELP_COLUMN - 12, "");
+    for (const quamo_cli_rel *r = spec->rels; r && r->a; r++) {
+        char b[160];
+        if (r == spec->rels) fputs("\n", out);
+        if (r->kind == QUAMO_CLI_CONFLICT)
+            fprintf(out, "%s and %s exclude each other.\n", r->a, r->b);
+        else
+            fprintf(out, "%s applies only with %s%s%s%s.\n", r->a,
+                    s_alternatives(r->b, b, sizeof b), r->why ? " (" : "", r->why ? r->why : "",
+                    r->why ? ")" : "");
+    }
+    if (spec->notes)
+        fprintf(out, "\n%s%s", spec->notes,
+                spec->notes[strlen(spec->notes) - 1] == '\n' ? "" : "\n");
+}
+
+/* ---- runtime helpers ---- */
+
+void quamo_cli_sleep_until(int64_t mono_ns, int64_t spin_ns)
+{
+    if (spin_ns < 0) spin_ns = 0;
+    if (mono_ns - quamo_clock_monotonic_ns() > spin_ns) {
+        const int64_t wake = mono_ns - spin_ns;
+        struct timespec ts = {(time_t)(wake / 1000000000), (long)(wake % 1000000000)};
+        while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, NULL) == EINTR)
+            if (quamo_signal_stop_requested()) return;
+    }
+    if (spin_ns == 0) return;
+    while (quamo_clock_monotonic_ns() < mono_ns && !quamo_signal_stop_requested()) {
+    }
+}
+
+quamo_sub *quamo_cli_subscribe(const char *prog, const char *url, const char *const *topics,
+                               int n_topics, int hwm, size_t queue_max, size_t max_payload)
+{
+    quamo_sub *sub = quamo_sub_new(NULL);
+    int ok =
+        sub && quamo_sub_set_hwm(sub, hwm) == QUAMO_OK && quamo_sub_attach(sub, url) == QUAMO_OK;
+    quamo_topic_opts opts;
+    quamo_topic_opts_default(&opts);
+    opts.queue_max = queue_max;
+    opts.max_payload = max_payload;
+    for (int t = 0; ok && t < (n_topics ? n_topics : 1); t++)
+        ok = quamo_sub_subscribe(sub, n_topics ? topics[t] : "", &opts) == QUAMO_OK;
+    if (!ok) {
+        fprintf(stderr, "%s: %s\n", prog, quamo_last_error());
+        quamo_sub_destroy(&sub);
+    }
+    return sub;
+}
+
+/* TRANSITIONAL */
+int quamo_cli_parse_number(const char *prog, const char *opt, const char *val, double lo, double hi,
+                           const char *expected, double *dest)
 {
     if (quamo_cli_number(val, lo, hi, dest) == 0) return 0;
     char what[96];
@@ -83,20 +521,6 @@ int quamo_cli_takes_value(const char *const *table, const char *arg)
     return 0;
 }
 
-void quamo_cli_sleep_until(int64_t mono_ns, int64_t spin_ns)
-{
-    if (spin_ns < 0) spin_ns = 0;
-    if (mono_ns - quamo_clock_monotonic_ns() > spin_ns) {
-        const int64_t wake = mono_ns - spin_ns;
-        struct timespec ts = {(time_t)(wake / 1000000000), (long)(wake % 1000000000)};
-        while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, NULL) == EINTR)
-            if (quamo_signal_stop_requested()) return;
-    }
-    if (spin_ns == 0) return;
-    while (quamo_clock_monotonic_ns() < mono_ns && !quamo_signal_stop_requested()) {
-    }
-}
-
 int quamo_cli_add_topic(const char *prog, const char **topics, int *n, const char *arg)
 {
     if (*n >= QUAMO_SUB_TOPICS_MAX)
@@ -106,23 +530,4 @@ int quamo_cli_add_topic(const char *prog, const char **topics, int *n, const cha
                                QUAMO_TOPIC_MAX - 1);
     topics[(*n)++] = arg;
     return 0;
-}
-
-quamo_sub *quamo_cli_subscribe(const char *prog, const char *url, const char *const *topics,
-                               int n_topics, int hwm, size_t queue_max, size_t max_payload)
-{
-    quamo_sub *sub = quamo_sub_new(NULL);
-    int ok =
-        sub && quamo_sub_set_hwm(sub, hwm) == QUAMO_OK && quamo_sub_attach(sub, url) == QUAMO_OK;
-    quamo_topic_opts opts;
-    quamo_topic_opts_default(&opts);
-    opts.queue_max = queue_max;
-    opts.max_payload = max_payload;
-    for (int t = 0; ok && t < (n_topics ? n_topics : 1); t++)
-        ok = quamo_sub_subscribe(sub, n_topics ? topics[t] : "", &opts) == QUAMO_OK;
-    if (!ok) {
-        fprintf(stderr, "%s: %s\n", prog, quamo_last_error());
-        quamo_sub_destroy(&sub);
-    }
-    return sub;
 }
