@@ -24,26 +24,12 @@ typedef struct {
     uint64_t total, total_bytes, total_gaps, total_missing, total_dups, total_late, total_restarts;
 } topic_acc;
 
-static void usage(FILE *out)
-{
-    fprintf(out,
-            "usage: quamo-hz --sub URL [TOPIC ...] [options]\n"
-            "\n"
-            "Subscribes to URL and prints, every second and per topic (all topics when none is\n"
-            "given): message rate (Hz), arrival jitter (standard deviation of the inter-arrival\n"
-            "time, ms), seq gaps (events and messages missing, from the header's seq per source\n"
-            "and track), duplicates / late / restarts, and bandwidth (payload bytes per second).\n"
-            "A final line per topic with totals is printed at exit.\n"
-            "\n"
-            "  --sub URL        endpoint(s); default connect, '@url' binds, '>url' connects\n"
-            "  --count N        exit after N messages (all topics together)\n"
-            "  --duration S     exit after S seconds (decimal)\n"
-            "  --period S       report period in seconds (default 1)\n"
-            "  --json           one JSON object per topic and period instead of text\n"
-            "  --help           this text\n"
-            "Stops cleanly on SIGINT / SIGTERM. Exit 0 on a normal stop, 1 on a socket error,\n"
-            "2 on bad arguments.\n");
-}
+static const char s_about[] =
+    "Subscribes to URL and prints, every second and per topic (all topics when none is\n"
+    "given): message rate (Hz), arrival jitter (standard deviation of the inter-arrival\n"
+    "time, ms), seq gaps (events and messages missing, from the header's seq per source\n"
+    "and track), duplicates / late / restarts, and bandwidth (payload bytes per second).\n"
+    "A final line per topic with totals is printed at exit.";
 
 static void report(topic_acc *t, double period_s, int json, int final)
 {
@@ -97,33 +83,31 @@ int main(int argc, char **argv)
     int n_topics = 0, json = 0;
     uint64_t count = 0;
     double duration = 0, period = 1.0;
-    for (int i = 1; i < argc; i++) {
-        const char *a = argv[i];
-        const char *v = i + 1 < argc ? argv[i + 1] : NULL;
-        if (strcmp(a, "--help") == 0 || strcmp(a, "-h") == 0) {
-            usage(stdout);
-            return 0;
-        } else if (strcmp(a, "--sub") == 0) {
-            if (!v) return quamo_cli_bad_value(PROG, a, v, "an endpoint URL");
-            url = argv[++i];
-        } else if (strcmp(a, "--json") == 0) {
-            json = 1;
-        } else if (strcmp(a, "--count") == 0) {
-            if (quamo_cli_parse_u64(PROG, a, v, 1, UINT64_MAX, "a positive integer", &count))
-                return QUAMO_CLI_BAD_ARGS;
-            i++;
-        } else if (strcmp(a, "--duration") == 0 || strcmp(a, "--period") == 0) {
-            if (quamo_cli_parse_number(PROG, a, v, 1e-9, 1e7, "seconds in (0, 1e7]",
-                                       a[2] == 'd' ? &duration : &period))
-                return QUAMO_CLI_BAD_ARGS;
-            i++;
-        } else if (a[0] == '-' && a[1] == '-') {
-            return quamo_cli_error(PROG, "unknown option '%s'", a);
-        } else {
-            if (quamo_cli_add_topic(PROG, topics, &n_topics, a)) return QUAMO_CLI_BAD_ARGS;
-        }
-    }
-    if (!url) return quamo_cli_error(PROG, "--sub URL is required");
+    quamo_cli_opt opts[] = {
+        QUAMO_CLI_POSITIONAL("TOPIC", topics, &n_topics, 0, "topics to count (default: all)",
+                             .max_len = QUAMO_TOPIC_MAX),
+        QUAMO_CLI_OPT_ENDPOINT("--sub", &url,
+                               "endpoint(s); default connect, '@url' binds, '>url' connects",
+                               .required = 1),
+        QUAMO_CLI_OPT_UINT("--count", &count, 1, UINT64_MAX, "N",
+                           "exit after N messages (all topics together)", .def = "until stopped"),
+        QUAMO_CLI_OPT_DOUBLE("--duration", &duration, 1e-9, 1e7, "S", "exit after S seconds",
+                             .def = "until stopped"),
+        QUAMO_CLI_OPT_DOUBLE("--period", &period, 1e-9, 1e7, "S", "report period in seconds"),
+        QUAMO_CLI_OPT_FLAG("--json", &json, "one JSON object per topic and period instead of text"),
+        QUAMO_CLI_END,
+    };
+    const quamo_cli_spec spec = {
+        .prog = PROG,
+        .usage = "--sub URL [TOPIC ...] [options]",
+        .about = s_about,
+        .notes =
+            "Stops cleanly on SIGINT / SIGTERM. Exit 0 on a normal stop, 1 on a socket error,\n"
+            "2 on bad arguments.",
+        .opts = opts,
+    };
+    int rc;
+    if (!quamo_cli_parse(&spec, argc, argv, &rc)) return rc;
 
     quamo_signal_install();
     quamo_sub *sub = quamo_cli_subscribe(PROG, url, topics, n_topics, 100000, 100000, 64u << 20);
@@ -132,7 +116,8 @@ int main(int argc, char **argv)
         fprintf(stderr, "quamo-hz: bound %s\n", quamo_sub_endpoint(sub));
     fprintf(stderr, "quamo-hz: listening on %s\n", url); /* handlers are installed by now */
     static topic_acc acc[TOPICS_MAX];
-    int n_acc = 0, rc = 0;
+    int n_acc = 0;
+    rc = 0;
     uint64_t seen = 0, untracked = 0;
     int64_t start = quamo_clock_monotonic_ns();
     int64_t next_report = start + (int64_t)(period * 1e9);

@@ -15,22 +15,14 @@
 
 #define MAX_TOPICS 64
 
-static void usage(FILE *out)
-{
-    fprintf(out,
-            "usage: quamo-log info FILE.mcap\n"
-            "       quamo-log cat  FILE.mcap [--topic T ...] [--start S] [--end S] [--limit N] [--raw]\n"
-            "       quamo-log cut  FILE.mcap -o OUT.mcap [--topic T ...] [--start S] [--end S]\n"
-            "                      [--compression none|lz4|zstd]\n"
-            "\n"
-            "info  file, summary, per-channel counts and rates, chunk compression.\n"
-            "cat   one JSON object per line, in log-time order: topic, log_time_ns,\n"
-            "      publish_time_ns, sequence, size and the decoded message (by its schema name;\n"
-            "      --raw or an unknown type prints data_hex instead).\n"
-            "cut   copies the selected messages (with their schemas and channels) to OUT.mcap.\n"
-            "--start/--end are seconds after the file's first message; --topic repeats.\n"
-            "Exit 0 on success, 1 on file errors, 2 on bad arguments.\n");
-}
+static const char s_about[] =
+    "info  file, summary, per-channel counts and rates, chunk compression.\n"
+    "cat   one JSON object per line, in log-time order: topic, log_time_ns,\n"
+    "      publish_time_ns, sequence, size and the decoded message (by its schema name;\n"
+    "      --raw or an unknown type prints data_hex instead).\n"
+    "cut   copies the selected messages (with their schemas and channels) to OUT.mcap.";
+static const char *const s_commands[] = {"info", "cat", "cut", NULL};
+static const char *const s_compressions[] = {"none", "lz4", "zstd", NULL};
 
 static void fmt_time(uint64_t ns, char *buf, size_t n)
 {
@@ -92,9 +84,12 @@ static void json_str(const char *s)
     putchar('"');
     for (; *s; s++) {
         unsigned char c = (unsigned char)*s;
-        if (c == '"' || c == '\\') printf("\\%c", c);
-        else if (c < 0x20) printf("\\u%04x", c);
-        else putchar(c);
+        if (c == '"' || c == '\\')
+            printf("\\%c", c);
+        else if (c < 0x20)
+            printf("\\u%04x", c);
+        else
+            putchar(c);
     }
     putchar('"');
 }
@@ -119,8 +114,8 @@ static int cmd_cat(quamo_mcap_reader *r, long limit, int raw)
         printf("{\"topic\":");
         json_str(m.channel->topic);
         printf(",\"log_time_ns\":%llu,\"publish_time_ns\":%llu,\"sequence\":%u,\"size\":%zu",
-               (unsigned long long)m.log_time_ns, (unsigned long long)m.publish_time_ns,
-               m.sequence, m.size);
+               (unsigned long long)m.log_time_ns, (unsigned long long)m.publish_time_ns, m.sequence,
+               m.size);
         const ProtobufCMessageDescriptor *d = NULL;
         if (!raw && m.channel->schema && strcmp(m.channel->schema->encoding, "protobuf") == 0)
             d = quamo_msg_type_by_name(m.channel->schema->name);
@@ -137,7 +132,8 @@ static int cmd_cat(quamo_mcap_reader *r, long limit, int raw)
                 json_str(quamo_last_error());
             }
             printf(",\"data_hex\":\"");
-            for (size_t i = 0; i < m.size; i++) printf("%02x", m.data[i]);
+            for (size_t i = 0; i < m.size; i++)
+                printf("%02x", m.data[i]);
             putchar('"');
         }
         printf("}\n");
@@ -169,7 +165,9 @@ static int cmd_cut(quamo_mcap_reader *r, const char *out, quamo_mcap_compression
         if (id < 0) {
             uint16_t schema = 0, channel = 0;
             const quamo_mcap_schema *s = m.channel->schema;
-            if (s) err = quamo_mcap_writer_add_schema(w, s->name, s->encoding, s->data, s->size, &schema);
+            if (s)
+                err = quamo_mcap_writer_add_schema(w, s->name, s->encoding, s->data, s->size,
+                                                   &schema);
             if (err == QUAMO_OK)
                 err = quamo_mcap_writer_add_channel(w, schema, m.channel->topic,
                                                     m.channel->message_encoding, &channel);
@@ -185,82 +183,80 @@ static int cmd_cut(quamo_mcap_reader *r, const char *out, quamo_mcap_compression
         fprintf(stderr, "quamo-log: %s\n", quamo_last_error());
         return 1;
     }
-    fprintf(stderr, "quamo-log: wrote %llu messages to %s\n", (unsigned long long)st.message_count, out);
+    fprintf(stderr, "quamo-log: wrote %llu messages to %s\n", (unsigned long long)st.message_count,
+            out);
     return rc;
 }
 
 int main(int argc, char **argv)
 {
-    if (argc < 2) return quamo_cli_error(PROG, "expected a command: info, cat or cut");
-    if (!strcmp(argv[1], "--help") || !strcmp(argv[1], "-h") || !strcmp(argv[1], "help")) {
-        usage(stdout);
-        return 0;
-    }
-    const char *cmd = argv[1];
-    if (strcmp(cmd, "info") && strcmp(cmd, "cat") && strcmp(cmd, "cut"))
-        return quamo_cli_error(PROG, "unknown command '%s' (info, cat, cut)", cmd);
-    const char *file = NULL, *out = NULL;
+    const char *files[1], *out = NULL;
     const char *topics[MAX_TOPICS];
-    size_t n_topics = 0;
+    int cmd = 0, n_files = 0, n_topics = 0, raw = 0, comp_k = 1;
     double start_s = 0, end_s = -1, limit = -1;
-    int raw = 0;
+    quamo_cli_opt opts[] = {
+        QUAMO_CLI_OPT_CHOICE("COMMAND", &cmd, s_commands, NULL, "what to do", .def = "",
+                             .required = 1),
+        QUAMO_CLI_POSITIONAL("FILE.mcap", files, &n_files, 1, "the log to read"),
+        QUAMO_CLI_OPT_STRING("--output", &out, "OUT.mcap", "cut: the file to write",
+                             .short_name = 'o'),
+        QUAMO_CLI_OPT_LIST("--topic", topics, &n_topics, "T", "only topic T (repeats)"),
+        QUAMO_CLI_OPT_DOUBLE("--start", &start_s, 0, 1e9, "S",
+                             "from S seconds after the file's first message"),
+        QUAMO_CLI_OPT_DOUBLE("--end", &end_s, 0, 1e9, "S",
+                             "up to S seconds after the file's first message", .def = "the end"),
+        QUAMO_CLI_OPT_DOUBLE("--limit", &limit, 0, 1e15, "N", "cat: at most N messages",
+                             .def = "all"),
+        QUAMO_CLI_OPT_FLAG("--raw", &raw, "cat: data_hex instead of the decoded message"),
+        QUAMO_CLI_OPT_CHOICE("--compression", &comp_k, s_compressions, "C",
+                             "cut: chunk compression of OUT.mcap"),
+        QUAMO_CLI_END,
+    };
+    const quamo_cli_rel rels[] = {
+        {QUAMO_CLI_NEEDS, "--output", "COMMAND=cut", NULL},
+        {QUAMO_CLI_NEEDS, "--compression", "COMMAND=cut", NULL},
+        {QUAMO_CLI_NEEDS, "--limit", "COMMAND=cat", NULL},
+        {QUAMO_CLI_NEEDS, "--raw", "COMMAND=cat", NULL},
+        {QUAMO_CLI_NEEDS, "--topic", "COMMAND=cat|COMMAND=cut", NULL},
+        {QUAMO_CLI_NEEDS, "--start", "COMMAND=cat|COMMAND=cut", NULL},
+        {QUAMO_CLI_NEEDS, "--end", "COMMAND=cat|COMMAND=cut", NULL},
+        QUAMO_CLI_REL_END,
+    };
+    const quamo_cli_spec spec = {
+        .prog = PROG,
+        .usage = "info FILE.mcap\n"
+                 "cat  FILE.mcap [--topic T ...] [--start S] [--end S] [--limit N] [--raw]\n"
+                 "cut  FILE.mcap -o OUT.mcap [--topic T ...] [--start S] [--end S]\n"
+                 "               [--compression none|lz4|zstd]",
+        .about = s_about,
+        .notes = "Exit 0 on success, 1 on file errors, 2 on bad arguments.",
+        .opts = opts,
+        .rels = rels,
+    };
+    int rc;
+    if (!quamo_cli_parse(&spec, argc, argv, &rc)) return rc;
+    const char *file = files[0];
     quamo_mcap_compression comp = QUAMO_MCAP_COMPRESSION_LZ4;
-    for (int i = 2; i < argc; i++) {
-        const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
-        if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
-            usage(stdout);
-            return 0;
-        }
-        if (!strcmp(a, "--raw")) {
-            raw = 1;
-            continue;
-        }
-        if (a[0] != '-') {
-            if (file) return quamo_cli_error(PROG, "more than one input file: %s", a);
-            file = a;
-            continue;
-        }
-        if (!v) return quamo_cli_bad_value(PROG, a, NULL, "a value");
-        i++;
-        if (!strcmp(a, "-o") || !strcmp(a, "--output")) out = v;
-        else if (!strcmp(a, "--topic")) {
-            if (n_topics == MAX_TOPICS)
-                return quamo_cli_error(PROG, "too many --topic (at most 64): %s", v);
-            topics[n_topics++] = v;
-        } else if (!strcmp(a, "--start")) {
-            if (quamo_cli_parse_number(PROG, a, v, 0, 1e9, "seconds >= 0", &start_s))
-                return QUAMO_CLI_BAD_ARGS;
-        } else if (!strcmp(a, "--end")) {
-            if (quamo_cli_parse_number(PROG, a, v, 0, 1e9, "seconds >= 0", &end_s))
-                return QUAMO_CLI_BAD_ARGS;
-        } else if (!strcmp(a, "--limit")) {
-            if (quamo_cli_parse_number(PROG, a, v, 0, 1e15, "a count >= 0", &limit))
-                return QUAMO_CLI_BAD_ARGS;
-        } else if (!strcmp(a, "--compression")) {
-            if (quamo_mcap_compression_parse(v, &comp) != QUAMO_OK)
-                return quamo_cli_error(PROG, "--compression %s: expected none, lz4 or zstd", v);
-        } else {
-            return quamo_cli_error(PROG, "unknown option %s", a);
-        }
-    }
-    if (!file) return quamo_cli_error(PROG, "no FILE.mcap given");
-    if (!strcmp(cmd, "cut") && !out) return quamo_cli_error(PROG, "cut needs -o OUT.mcap");
+    quamo_mcap_compression_parse(s_compressions[comp_k], &comp);
+    if (cmd == 2 && !out) return quamo_cli_error(PROG, "cut needs -o OUT.mcap");
     if (end_s >= 0 && end_s <= start_s) return quamo_cli_error(PROG, "--end must be after --start");
     quamo_mcap_reader *r = quamo_mcap_reader_open(file, NULL);
     if (!r) {
         fprintf(stderr, "quamo-log: %s\n", quamo_last_error());
         return 1;
     }
-    if (strcmp(cmd, "info") && quamo_mcap_reader_warning(r)[0])
+    if (cmd != 0 && quamo_mcap_reader_warning(r)[0])
         fprintf(stderr, "quamo-log: warning: %s\n", quamo_mcap_reader_warning(r));
     quamo_mcap_info in = quamo_mcap_reader_info(r);
     uint64_t t0 = in.message_start_time + (uint64_t)(start_s * 1e9);
     uint64_t t1 = end_s >= 0 ? in.message_start_time + (uint64_t)(end_s * 1e9) : UINT64_MAX;
-    quamo_mcap_reader_set_filter(r, t0, t1, topics, n_topics);
-    int rc;
-    if (!strcmp(cmd, "info")) rc = cmd_info(r, file);
-    else if (!strcmp(cmd, "cat")) rc = cmd_cat(r, (long)limit, raw);
-    else rc = cmd_cut(r, out, comp);
+    quamo_mcap_reader_set_filter(r, t0, t1, topics, (size_t)n_topics);
+    if (cmd == 0)
+        rc = cmd_info(r, file);
+    else if (cmd == 1)
+        rc = cmd_cat(r, (long)limit, raw);
+    else
+        rc = cmd_cut(r, out, comp);
     quamo_mcap_reader_destroy(&r);
     return rc;
 }

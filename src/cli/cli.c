@@ -76,11 +76,23 @@ static quamo_cli_opt *s_find(quamo_cli_opt *opts, const char *arg)
     return NULL;
 }
 
+/* the positional entry the next argument goes to: entries fill in table order, a LIST up to
+ * its max, any other type once */
 static quamo_cli_opt *s_positional(quamo_cli_opt *opts)
 {
-    for (quamo_cli_opt *o = opts; o->name; o++)
-        if (s_is_positional(o)) return o;
+    for (quamo_cli_opt *o = opts; o->name; o++) {
+        if (!s_is_positional(o)) continue;
+        if (o->type == QUAMO_CLI_LIST ? *o->count < (int)o->max : !o->given) return o;
+    }
     return NULL;
+}
+
+static int s_positional_max(const quamo_cli_opt *opts)
+{
+    int n = 0;
+    for (const quamo_cli_opt *o = opts; o->name; o++)
+        if (s_is_positional(o)) n += o->type == QUAMO_CLI_LIST ? (int)o->max : 1;
+    return n;
 }
 
 /* "what a good value looks like", for messages and --help */
@@ -214,6 +226,8 @@ static int s_holds(const quamo_cli_spec *spec, const char *alts)
             const char *val = NULL;
             if (o->type == QUAMO_CLI_CHOICE)
                 val = o->choices[*(const int *)o->dest];
+            else if (o->type == QUAMO_CLI_LIST)
+                val = ((const char *const *)o->dest)[0];
             else if (o->type == QUAMO_CLI_STRING || o->type == QUAMO_CLI_ENDPOINT)
                 val = *(const char *const *)o->dest;
             if (val && strlen(val) == n - name_len - 1 && !strncmp(val, eq + 1, n - name_len - 1))
@@ -244,7 +258,12 @@ static int s_check_after(const quamo_cli_spec *spec)
 {
     const char *prog = spec->prog;
     for (const quamo_cli_opt *o = spec->opts; o->name; o++) {
-        if (s_is_positional(o)) {
+        char exp[256];
+        if (s_is_positional(o) && o->type != QUAMO_CLI_LIST) {
+            if (o->required && !o->given)
+                return quamo_cli_error(prog, "missing %s: expected %s", o->name,
+                                       s_expected(o, exp, sizeof exp));
+        } else if (s_is_positional(o)) {
             if (*o->count < (int)o->min)
                 return quamo_cli_error(prog, "missing %s: expected at least %d %s argument%s",
                                        o->name, (int)o->min, o->name, o->min > 1 ? "s" : "");
@@ -297,8 +316,8 @@ int quamo_cli_parse(const quamo_cli_spec *spec, int argc, char **argv, int *exit
         if (options_done || a[0] != '-' || !a[1]) { /* "-" alone is an argument (stdin) */
             quamo_cli_opt *p = s_positional(spec->opts);
             if (!p)
-                return s_stop(quamo_cli_error(spec->prog,
-                                              "unexpected argument %s: expected options only", a));
+                return s_stop(quamo_cli_error(spec->prog, "extra argument %s: expected at most %d",
+                                              a, s_positional_max(spec->opts)));
             if (s_store(spec->prog, p, a)) return 0;
             p->given++;
             continue;
@@ -380,7 +399,7 @@ static void s_help_option(FILE *out, const quamo_cli_opt *o)
     if (o->short_name) snprintf(alias, sizeof alias, "-%c, ", o->short_name);
     const char *meta = s_is_positional(o) || !o->metavar ? "" : o->metavar;
     int w = snprintf(left, sizeof left, "  %s%s%s%s%s", alias, o->name, *meta ? " " : "", meta,
-                     o->type == QUAMO_CLI_LIST ? " ..." : "");
+                     o->type == QUAMO_CLI_LIST && o->max > 1 ? " ..." : "");
     fputs(left, out);
     if (w >= HELP_COLUMN - 1)
         fprintf(out, "\n%*s", HELP_COLUMN, "");
@@ -411,19 +430,23 @@ void quamo_cli_help(const quamo_cli_spec *spec, FILE *out)
     const char *u = spec->usage ? spec->usage : "[options]";
     for (int line = 0; *u; line++) {
         size_t n = strcspn(u, "\n");
-        fprintf(out, "%s%s %.*s\n", line ? "       " : "usage: ", spec->prog, (int)n, u);
+        if (*u == ' ') /* a continued synopsis */
+            fprintf(out, "       %*s%.*s\n", (int)strlen(spec->prog), "", (int)n, u);
+        else
+            fprintf(out, "%s%s %.*s\n", line ? "       " : "usage: ", spec->prog, (int)n, u);
         u += n + (u[n] == '\n');
     }
     if (spec->about)
         fprintf(out, "\n%s%s", spec->about,
                 spec->about[strlen(spec->about) - 1] == '\n' ? "" : "\n");
     fputs("\n", out);
+    int args = 0;
     for (const quamo_cli_opt *o = spec->opts; o->name; o++)
         if (s_is_positional(o)) {
-            fputs("arguments:\n", out);
+            if (!args++) fputs("arguments:\n", out);
             s_help_option(out, o);
         }
-    fputs("options:\n", out);
+    fputs(args ? "\noptions:\n" : "options:\n", out);
     for (const quamo_cli_opt *o = spec->opts; o->name; o++)
         if (!s_is_positional(o)) s_help_option(out, o);
     fprintf(out, "  -h, --help%*sthis text\n", HELP_COLUMN - 12, "");
