@@ -11,66 +11,45 @@
 
 #define PROG "quamo-convert"
 
-static void s_usage(FILE *f)
-{
-    fprintf(f, "usage: quamo-convert IN OUT.csv [--rate HZ] [--unit METRES] [--skip N]\n"
-               "\n"
-               "Imports a motion-capture file as SMPL-24 local rotations + root translation and\n"
-               "writes it as a pose CSV (header time_s,root_x,root_y,root_z,j0_w,...,j23_z).\n"
-               "IN: .bvh, .amc (its skeleton is the .asf beside it: 02_09.amc -> 02.asf), a\n"
-               "DeepMimic .txt/.json, an AMP .csv or a pose .csv. OUT may be /dev/stdout. Prints\n"
-               "frames, rate and the retarget residual (mean angle between SMPL and source bone\n"
-               "directions) on stderr.\n"
-               "\n"
-               "  --rate HZ      resample to HZ (slerp), e.g. 25, 30 or 60; default: native rate\n"
-               "  --unit METRES  BVH/ASF length unit in metres (default: detected / from the ASF)\n"
-               "  --skip N       drop N leading frames (default: detect a T-pose lead-in)\n"
-               "  --help         this text\n");
-}
+static const char s_about[] =
+    "Imports a motion-capture file as SMPL-24 local rotations + root translation and\n"
+    "writes it as a pose CSV (header time_s,root_x,root_y,root_z,j0_w,...,j23_z).\n"
+    "IN: .bvh, .amc (its skeleton is the .asf beside it: 02_09.amc -> 02.asf), a\n"
+    "DeepMimic .txt/.json, an AMP .csv or a pose .csv. OUT may be /dev/stdout. Prints\n"
+    "frames, rate and the retarget residual (mean angle between SMPL and source bone\n"
+    "directions) on stderr.";
 
 int main(int argc, char **argv)
 {
-    const char *in = NULL, *out = NULL;
-    double rate = 0, v;
+    const char *files[2];
+    int n_files = 0;
+    double rate = 0;
     quamo_mocap_options opt;
     quamo_mocap_options_default(&opt);
-    for (int i = 1; i < argc; i++) {
-        const char *a = argv[i];
-        if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
-            s_usage(stdout);
-            return 0;
-        } else if (!strcmp(a, "--rate")) {
-            if (quamo_cli_parse_number(PROG, a, i + 1 < argc ? argv[++i] : NULL, 1, 10000, NULL,
-                                       &rate))
-                return QUAMO_CLI_BAD_ARGS;
-        } else if (!strcmp(a, "--unit")) {
-            if (quamo_cli_parse_number(PROG, a, i + 1 < argc ? argv[++i] : NULL, 1e-6, 1e3, NULL,
-                                       &opt.unit_m))
-                return QUAMO_CLI_BAD_ARGS;
-        } else if (!strcmp(a, "--skip")) {
-            if (quamo_cli_parse_number(PROG, a, i + 1 < argc ? argv[++i] : NULL, 0, 1e7, NULL, &v))
-                return QUAMO_CLI_BAD_ARGS;
-            opt.skip_frames = (int)v;
-        } else if (a[0] == '-' && a[1]) {
-            return quamo_cli_error(PROG, "unknown option '%s'", a);
-        } else if (!in) {
-            in = a;
-        } else if (!out) {
-            out = a;
-        } else {
-            return quamo_cli_error(PROG, "one input and one output, got extra '%s'", a);
-        }
-    }
-    if (!in || !out) {
-        return quamo_cli_error(PROG, "need IN and OUT.csv");
-    }
+    quamo_cli_opt opts[] = {
+        QUAMO_CLI_POSITIONAL("FILE", files, &n_files, 2, "IN, then OUT.csv"),
+        QUAMO_CLI_OPT_DOUBLE("--rate", &rate, 1, 10000, "HZ",
+                             "resample to HZ (slerp), e.g. 25, 30 or 60", .def = "native rate"),
+        QUAMO_CLI_OPT_DOUBLE("--unit", &opt.unit_m, 1e-6, 1e3, "METRES",
+                             "BVH/ASF length unit in metres", .def = "detected / from the ASF"),
+        QUAMO_CLI_OPT_INT("--skip", &opt.skip_frames, 0, 10000000, "N", "drop N leading frames",
+                          .def = "detect a T-pose lead-in"),
+        QUAMO_CLI_END,
+    };
+    const quamo_cli_spec spec = {.prog = PROG,
+                                 .usage = "IN OUT.csv [--rate HZ] [--unit METRES] [--skip N]",
+                                 .about = s_about,
+                                 .opts = opts};
+    int rc;
+    if (!quamo_cli_parse(&spec, argc, argv, &rc)) return rc;
+    const char *in = files[0], *out = files[1];
     quamo_mocap_info info;
     quamo_clip *clip = quamo_mocap_load_with(in, &opt, &info);
     if (!clip) {
         fprintf(stderr, "quamo-convert: %s\n", quamo_last_error());
         return 1;
     }
-    int rc = 0;
+    rc = 0;
     double native = clip->rate_hz;
     if (rate > 0) {
         quamo_clip *r = quamo_clip_resample(clip, rate);

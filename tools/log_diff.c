@@ -25,22 +25,11 @@
 #define S_MAX_PATHS 96
 #define S_PATH_MAX 128
 
-static const char *s_usage =
-    "usage: quamo-log-diff EXPECTED.mcap ACTUAL.mcap [options]\n"
-    "\n"
+static const char s_about[] =
     "Compares two logs per topic, message by message in log-time order, decoding each message\n"
     "with its schema (quamo types). Floats may differ by TOL * max(1, |expected|); everything\n"
     "else must be equal. One line per topic: counts, differing messages, the largest\n"
-    "difference per field and the first difference.\n"
-    "\n"
-    "  --topic T        compare only topic T (repeatable; default every topic of either file)\n"
-    "  --tol X          float tolerance (default 1e-6)\n"
-    "  --ignore F       skip field F: a message field path such as header.trace or\n"
-    "                   uptime_ns (a prefix covers its sub-fields), or the record fields\n"
-    "                   log_time, publish_time, sequence (repeatable)\n"
-    "  --quiet          print only topics that differ\n"
-    "  --help           this text\n"
-    "Exit 0 equal within tolerance, 1 different, 2 bad arguments or unreadable files.\n";
+    "difference per field and the first difference.";
 
 typedef struct {
     char path[S_PATH_MAX];
@@ -107,8 +96,8 @@ static void s_real(s_cmp *c, const char *path, size_t k, double a, double b)
     if (d > p->max_diff) p->max_diff = d;
     double lim = c->tol * fmax(1.0, fabs(a));
     if (d > lim)
-        s_mismatch(c, path, "[%zu] expected %.9g, got %.9g (|diff| %.3g > tolerance %.3g)", k, a,
-                   b, d, lim);
+        s_mismatch(c, path, "[%zu] expected %.9g, got %.9g (|diff| %.3g > tolerance %.3g)", k, a, b,
+                   d, lim);
 }
 
 static void s_message(s_cmp *c, const char *prefix, const ProtobufCMessage *a,
@@ -122,13 +111,20 @@ static size_t s_elem_size(ProtobufCType t)
     case PROTOBUF_C_TYPE_SFIXED64:
     case PROTOBUF_C_TYPE_UINT64:
     case PROTOBUF_C_TYPE_FIXED64:
-    case PROTOBUF_C_TYPE_DOUBLE: return 8;
-    case PROTOBUF_C_TYPE_BOOL: return sizeof(protobuf_c_boolean);
-    case PROTOBUF_C_TYPE_ENUM: return sizeof(int);
-    case PROTOBUF_C_TYPE_STRING: return sizeof(char *);
-    case PROTOBUF_C_TYPE_BYTES: return sizeof(ProtobufCBinaryData);
-    case PROTOBUF_C_TYPE_MESSAGE: return sizeof(ProtobufCMessage *);
-    default: return 4;
+    case PROTOBUF_C_TYPE_DOUBLE:
+        return 8;
+    case PROTOBUF_C_TYPE_BOOL:
+        return sizeof(protobuf_c_boolean);
+    case PROTOBUF_C_TYPE_ENUM:
+        return sizeof(int);
+    case PROTOBUF_C_TYPE_STRING:
+        return sizeof(char *);
+    case PROTOBUF_C_TYPE_BYTES:
+        return sizeof(ProtobufCBinaryData);
+    case PROTOBUF_C_TYPE_MESSAGE:
+        return sizeof(ProtobufCMessage *);
+    default:
+        return 4;
     }
 }
 
@@ -175,8 +171,7 @@ static void s_value(s_cmp *c, const char *path, const ProtobufCFieldDescriptor *
         memcpy(&y, pb, es);
         if (x != y) {
             if (es == 8)
-                s_mismatch(c, path, "[%zu] expected %lld, got %lld", k, (long long)x,
-                           (long long)y);
+                s_mismatch(c, path, "[%zu] expected %lld, got %lld", k, (long long)x, (long long)y);
             else
                 s_mismatch(c, path, "[%zu] expected %d, got %d", k, (int)(int32_t)x,
                            (int)(int32_t)y);
@@ -214,10 +209,12 @@ static void s_message(s_cmp *c, const char *prefix, const ProtobufCMessage *a,
         if (f->label == PROTOBUF_C_LABEL_REPEATED) {
             size_t na = *(const size_t *)(ba + f->quantifier_offset);
             size_t nb = *(const size_t *)(bb + f->quantifier_offset);
-            const char *xa = *(char *const *)(ba + f->offset), *xb = *(char *const *)(bb + f->offset);
+            const char *xa = *(char *const *)(ba + f->offset),
+                       *xb = *(char *const *)(bb + f->offset);
             if (na != nb) s_mismatch(c, path, "expected %zu values, got %zu", na, nb);
             size_t es = s_elem_size(f->type), n = na < nb ? na : nb;
-            for (size_t k = 0; k < n; k++) s_value(c, path, f, xa + k * es, xb + k * es, k, depth);
+            for (size_t k = 0; k < n; k++)
+                s_value(c, path, f, xa + k * es, xb + k * es, k, depth);
             continue;
         }
         int pa = s_present(f, ba), pb = s_present(f, bb);
@@ -237,7 +234,8 @@ static int s_collect(const quamo_mcap_reader *r, const char **topics, int *n)
     for (size_t i = 0; i < in.channel_count; i++) {
         const quamo_mcap_channel *ch = quamo_mcap_reader_channel(r, i);
         int seen = 0;
-        for (int k = 0; k < *n; k++) seen |= !strcmp(topics[k], ch->topic);
+        for (int k = 0; k < *n; k++)
+            seen |= !strcmp(topics[k], ch->topic);
         if (seen) continue;
         if (*n == S_MAX_TOPICS) return -1;
         topics[(*n)++] = ch->topic;
@@ -276,8 +274,12 @@ static int s_topic(quamo_mcap_reader *ra, quamo_mcap_reader *rb, const char *top
             /* count the rest */
             quamo_mcap_message m;
             int g;
-            if (ga) while ((g = quamo_mcap_reader_next(ra, &m)) != 0) na += g > 0;
-            if (gb) while ((g = quamo_mcap_reader_next(rb, &m)) != 0) nb += g > 0;
+            if (ga)
+                while ((g = quamo_mcap_reader_next(ra, &m)) != 0)
+                    na += g > 0;
+            if (gb)
+                while ((g = quamo_mcap_reader_next(rb, &m)) != 0)
+                    nb += g > 0;
             break;
         }
         c->msg_differs = 0;
@@ -286,7 +288,8 @@ static int s_topic(quamo_mcap_reader *ra, quamo_mcap_reader *rb, const char *top
                        (unsigned long long)mb.log_time_ns);
         if (!ign_pub && ma.publish_time_ns != mb.publish_time_ns)
             s_mismatch(c, "publish_time", "expected %llu, got %llu",
-                       (unsigned long long)ma.publish_time_ns, (unsigned long long)mb.publish_time_ns);
+                       (unsigned long long)ma.publish_time_ns,
+                       (unsigned long long)mb.publish_time_ns);
         if (!ign_seq && ma.sequence != mb.sequence)
             s_mismatch(c, "sequence", "expected %u, got %u", ma.sequence, mb.sequence);
         const ProtobufCMessageDescriptor *da =
@@ -312,7 +315,8 @@ static int s_topic(quamo_mcap_reader *ra, quamo_mcap_reader *rb, const char *top
     int any = 0;
     for (int i = 0; i < c->n_paths; i++)
         if (c->paths[i].max_diff >= 0) {
-            printf("%s%s %.3g", any ? ", " : "; max |diff| ", c->paths[i].path, c->paths[i].max_diff);
+            printf("%s%s %.3g", any ? ", " : "; max |diff| ", c->paths[i].path,
+                   c->paths[i].max_diff);
             any = 1;
         }
     if (c->first[0]) printf("; first: %s", c->first);
@@ -326,36 +330,27 @@ int main(int argc, char **argv)
     const char *topics[S_MAX_TOPICS], *ignore[S_MAX_IGNORE];
     int n_topics = 0, n_ignore = 0, quiet = 0, n_files = 0;
     double tol = 1e-6;
-    for (int i = 1; i < argc; i++) {
-        const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
-        if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
-            fputs(s_usage, stdout);
-            return 0;
-        } else if (!strcmp(a, "--quiet")) {
-            quiet = 1;
-        } else if (!strcmp(a, "--topic") || !strcmp(a, "--ignore") || !strcmp(a, "--tol")) {
-            if (!v) return quamo_cli_bad_value(PROG, a, NULL, "a value");
-            i++;
-            if (!strcmp(a, "--tol")) {
-                if (quamo_cli_parse_number(PROG, a, v, 0, 1, NULL, &tol)) return QUAMO_CLI_BAD_ARGS;
-            } else if (!strcmp(a, "--topic")) {
-                if (n_topics == S_MAX_TOPICS)
-                    return quamo_cli_error(PROG, "too many --topic (at most %d)", S_MAX_TOPICS);
-                topics[n_topics++] = v;
-            } else {
-                if (n_ignore == S_MAX_IGNORE)
-                    return quamo_cli_error(PROG, "too many --ignore (at most %d)", S_MAX_IGNORE);
-                ignore[n_ignore++] = v;
-            }
-        } else if (a[0] == '-') {
-            return quamo_cli_error(PROG, "unknown option %s", a);
-        } else {
-            if (n_files == 2)
-                return quamo_cli_error(PROG, "expected two files, got a third: %s", a);
-            files[n_files++] = a;
-        }
-    }
-    if (n_files != 2) return quamo_cli_error(PROG, "expected EXPECTED.mcap ACTUAL.mcap");
+    quamo_cli_opt opts[] = {
+        QUAMO_CLI_POSITIONAL("FILE", files, &n_files, 2, "EXPECTED.mcap, then ACTUAL.mcap"),
+        QUAMO_CLI_OPT_LIST("--topic", topics, &n_topics, "T",
+                           "compare only topic T (repeatable; default every topic of either file)"),
+        QUAMO_CLI_OPT_DOUBLE("--tol", &tol, 0, 1, "X", "float tolerance"),
+        QUAMO_CLI_OPT_LIST("--ignore", ignore, &n_ignore, "F",
+                           "skip field F: a message field path such as header.trace or\n"
+                           "uptime_ns (a prefix covers its sub-fields), or the record fields\n"
+                           "log_time, publish_time, sequence (repeatable)"),
+        QUAMO_CLI_OPT_FLAG("--quiet", &quiet, "print only topics that differ"),
+        QUAMO_CLI_END,
+    };
+    const quamo_cli_spec spec = {
+        .prog = PROG,
+        .usage = "EXPECTED.mcap ACTUAL.mcap [options]",
+        .about = s_about,
+        .notes = "Exit 0 equal within tolerance, 1 different, 2 bad arguments or unreadable files.",
+        .opts = opts,
+    };
+    int rc;
+    if (!quamo_cli_parse(&spec, argc, argv, &rc)) return rc;
     quamo_mcap_reader_options ro = quamo_mcap_reader_options_default();
     quamo_mcap_reader *ra = quamo_mcap_reader_open(files[0], &ro);
     if (!ra) {
@@ -373,7 +368,7 @@ int main(int argc, char **argv)
         if (quamo_mcap_reader_warning(r)[0])
             fprintf(stderr, "quamo-log-diff: warning: %s\n", quamo_mcap_reader_warning(r));
     }
-    int rc = 0;
+    rc = 0;
     if (n_topics == 0) {
         if (s_collect(ra, topics, &n_topics) || s_collect(rb, topics, &n_topics)) {
             fprintf(stderr, "quamo-log-diff: more than %d topics\n", S_MAX_TOPICS);
@@ -387,7 +382,8 @@ int main(int argc, char **argv)
     c.n_ignore = n_ignore;
     c.tol = tol;
     int differ = 0;
-    for (int i = 0; i < n_topics; i++) differ += s_topic(ra, rb, topics[i], &c, quiet);
+    for (int i = 0; i < n_topics; i++)
+        differ += s_topic(ra, rb, topics[i], &c, quiet);
     if (differ) {
         printf("%d of %d topics differ (tolerance %g)\n", differ, n_topics, tol);
         rc = 1;

@@ -203,7 +203,8 @@ static int s_store(const char *prog, quamo_cli_opt *o, const char *v)
                                    (int)o->max);
         /* fall through */
     default:
-        if (len < o->min || (o->max_len && len >= o->max_len)) return s_bad(prog, o, v);
+        if ((o->type == QUAMO_CLI_STRING && len < o->min) || (o->max_len && len >= o->max_len))
+            return s_bad(prog, o, v);
         if (o->type == QUAMO_CLI_LIST)
             ((const char **)o->dest)[(*o->count)++] = v;
         else
