@@ -13,35 +13,12 @@
 
 #define PROG "quamo-pose-pub"
 
-/* Options that take a value (an unknown option gets its own message, even as the last one). */
-static const char *const s_value_options[] = {"--count",      "--pub",      "--rate",
-                                              "--skip-every", "--source",   "--topic",
-                                              "--tracks",     "--wait-sub", NULL};
 
-static void usage(FILE *out)
-{
-    fprintf(
-        out,
-        "usage: quamo-pose-pub --pub URL [options]\n"
-        "\n"
-        "Publishes synthetic poses (every joint swinging slowly about its own axis, the root\n"
-        "walking along +z) as quamo.BodyPose, stamped with CLOCK_REALTIME, seq from 0 per\n"
-        "track, one trace hop (node \"pose-pub\"). Prints the bound endpoint on stderr.\n"
-        "\n"
-        "  --pub URL          endpoint(s); default bind, '>url' connects (tcp://127.0.0.1:*\n"
-        "                     picks a free port)\n"
-        "  --topic T          topic (default pose/raw)\n"
-        "  --rate HZ          frames per second per track (default 60; 0 = as fast as possible)\n"
-        "  --count N          frames per track, then exit (default 100; 0 = until stopped)\n"
-        "  --tracks K         tracks 0..K-1 interleaved (default 1)\n"
-        "  --source NAME      header.source (default pose-pub)\n"
-        "  --skip-every N     leave out every N-th seq (to produce seq gaps; default 0 = none)\n"
-        "  --wait-sub S       wait up to S seconds for a subscriber before publishing\n"
-        "                     (default 5; 0 = do not wait)\n"
-        "  --help             this text\n"
-        "Stops cleanly on SIGINT / SIGTERM. Exit 0 when done, 1 on errors (including no\n"
-        "subscriber within --wait-sub), 2 on bad arguments.\n");
-}
+
+static const char s_about[] =
+    "Publishes synthetic poses (every joint swinging slowly about its own axis, the root\n"
+    "walking along +z) as quamo.BodyPose, stamped with CLOCK_REALTIME, seq from 0 per\n"
+    "track, one trace hop (node \"pose-pub\"). Prints the bound endpoint on stderr.";
 
 static void synth_pose(double t, uint32_t track, quamo_pose *p)
 {
@@ -61,47 +38,41 @@ static void synth_pose(double t, uint32_t track, quamo_pose *p)
 int main(int argc, char **argv)
 {
     const char *url = NULL, *topic = "pose/raw", *source = "pose-pub";
-    double rate = 60, count = 100, tracks = 1, skip = 0, wait_s = 5;
-    for (int i = 1; i < argc; i++) {
-        const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
-        if (strcmp(a, "--help") == 0 || strcmp(a, "-h") == 0) {
-            usage(stdout);
-            return 0;
-        }
-        if (!quamo_cli_takes_value(s_value_options, a))
-            return quamo_cli_error(PROG, "unknown option %s", a);
-        if (!v) return quamo_cli_bad_value(PROG, a, NULL, "a value");
-        i++;
-        if (strcmp(a, "--pub") == 0)
-            url = v;
-        else if (strcmp(a, "--topic") == 0) {
-            if (!*v || strlen(v) >= QUAMO_TOPIC_MAX)
-                return quamo_cli_bad_value(PROG, a, v, "a topic of 1..127 bytes");
-            topic = v;
-        } else if (strcmp(a, "--source") == 0) {
-            if (strlen(v) >= QUAMO_SOURCE_MAX)
-                return quamo_cli_bad_value(PROG, a, v, "at most 63 bytes");
-            source = v;
-        } else if (strcmp(a, "--rate") == 0) {
-            if (quamo_cli_parse_number(PROG, a, v, 0, 1e6, "0 .. 1000000 Hz", &rate))
-                return QUAMO_CLI_BAD_ARGS;
-        } else if (strcmp(a, "--count") == 0) {
-            if (quamo_cli_number(v, 0, 1e12, &count) || count != floor(count))
-                return quamo_cli_bad_value(PROG, a, v, "an integer >= 0");
-        } else if (strcmp(a, "--tracks") == 0) {
-            if (quamo_cli_number(v, 1, 1024, &tracks) || tracks != floor(tracks))
-                return quamo_cli_bad_value(PROG, a, v, "an integer in [1, 1024]");
-        } else if (strcmp(a, "--skip-every") == 0) {
-            if (quamo_cli_number(v, 0, 1e12, &skip) || skip == 1 || skip != floor(skip))
-                return quamo_cli_bad_value(PROG, a, v, "0 or an integer >= 2");
-        } else if (strcmp(a, "--wait-sub") == 0) {
-            if (quamo_cli_parse_number(PROG, a, v, 0, 3600, "0 .. 3600 s", &wait_s))
-                return QUAMO_CLI_BAD_ARGS;
-        } else {
-            return quamo_cli_error(PROG, "unknown option %s", a);
-        }
-    }
-    if (!url) return quamo_cli_error(PROG, "--pub URL is required");
+    double rate = 60, wait_s = 5;
+    uint64_t count = 100, skip = 0;
+    int tracks = 1;
+    quamo_cli_opt opts[] = {
+        QUAMO_CLI_OPT_ENDPOINT("--pub", &url,
+                               "endpoint(s); default bind, '>url' connects (tcp://127.0.0.1:*\n"
+                               "picks a free port)",
+                               .required = 1),
+        QUAMO_CLI_OPT_STRING("--topic", &topic, "T", "topic", .min = 1, .max_len = QUAMO_TOPIC_MAX),
+        QUAMO_CLI_OPT_DOUBLE("--rate", &rate, 0, 1e6, "HZ",
+                             "frames per second per track (0 = as fast as possible)"),
+        QUAMO_CLI_OPT_UINT("--count", &count, 0, 1000000000000, "N",
+                           "frames per track, then exit (0 = until stopped)"),
+        QUAMO_CLI_OPT_INT("--tracks", &tracks, 1, 1024, "K", "tracks 0..K-1 interleaved"),
+        QUAMO_CLI_OPT_STRING("--source", &source, "NAME", "header.source",
+                             .max_len = QUAMO_SOURCE_MAX),
+        QUAMO_CLI_OPT_UINT("--skip-every", &skip, 0, 1000000000000, "N",
+                           "leave out every N-th seq (to produce seq gaps; 0 = none)",
+                           .expected = "0 or an integer >= 2"),
+        QUAMO_CLI_OPT_DOUBLE("--wait-sub", &wait_s, 0, 3600, "S",
+                             "wait up to S seconds for a subscriber before publishing\n"
+                             "(0 = do not wait)"),
+        QUAMO_CLI_END,
+    };
+    const quamo_cli_spec spec = {
+        .prog = PROG,
+        .usage = "--pub URL [options]",
+        .about = s_about,
+        .notes = "Stops cleanly on SIGINT / SIGTERM. Exit 0 when done, 1 on errors (including no\n"
+                 "subscriber within --wait-sub), 2 on bad arguments.",
+        .opts = opts,
+    };
+    int rc;
+    if (!quamo_cli_parse(&spec, argc, argv, &rc)) return rc;
+    if (skip == 1) return quamo_cli_bad_value(PROG, "--skip-every", "1", "0 or an integer >= 2");
 
     quamo_signal_install();
     quamo_pub *pub = quamo_pub_new(url);
@@ -110,7 +81,7 @@ int main(int argc, char **argv)
         return 1;
     }
     fprintf(stderr, "quamo-pose-pub: endpoint %s\n", quamo_pub_endpoint(pub));
-    int rc = 0;
+    rc = 0;
     if (wait_s > 0 && quamo_pub_wait_subscriber(pub, (int)(wait_s * 1000)) != QUAMO_OK) {
         fprintf(stderr, "quamo-pose-pub: %s\n",
                 quamo_signal_stop_requested() ? "stopped while waiting for a subscriber"
