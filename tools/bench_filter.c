@@ -17,29 +17,11 @@
 #define SEQ 1024
 #define PROG "quamo-bench-filter"
 
-static void usage(FILE *f)
-{
-    fprintf(f,
-            "usage: quamo-bench-filter [--frames N] [--rate HZ] [--methods a,b,...]\n"
-            "                          [--gains KP,KD,KA]\n"
-            "\n"
-            "Times one filter step for a whole SMPL-24 pose (24 joint rotations + root) on a\n"
-            "noisy synthetic motion, single-threaded, and prints median and p99 microseconds per\n"
-            "frame (each frame timed on its own with CLOCK_MONOTONIC; the timer's own cost, also\n"
-            "printed, is included).\n"
-            "\n"
-            "  --frames N    frames timed per method (default 200000)\n"
-            "  --rate HZ     frame rate of the motion, 15..240 (default 25)\n"
-            "  --methods L   comma list of: quamo, quamo-euler-integration, quamo-euler-angles,\n"
-            "                quamo-noaccel, oneeuro, slerp-ema (default: all)\n"
-            "  --gains G     KP,KD,KA for every joint group instead of the defaults, e.g.\n"
-            "                1000,30,600 (one sub-step at 25 Hz; the defaults take two), or\n"
-            "                'tuned': quamo-fixed's gains of the evaluation (tuned_defaults.c;\n"
-            "                at 25 Hz 10 of the 24 joints take two sub-steps)\n"
-            "  --help        this text\n"
-            "\n"
-            "quamo uses the committed default fixed gains (gains.h) and the default config.\n");
-}
+static const char s_about[] =
+    "Times one filter step for a whole SMPL-24 pose (24 joint rotations + root) on a\n"
+    "noisy synthetic motion, single-threaded, and prints median and p99 microseconds per\n"
+    "frame (each frame timed on its own with CLOCK_MONOTONIC; the timer's own cost, also\n"
+    "printed, is included).";
 
 static double now_ns(void)
 {
@@ -137,57 +119,59 @@ static void run(method m, const quamo_pose *seq, double dt, long frames, double 
 
 int main(int argc, char **argv)
 {
-    long frames = 200000;
+    uint64_t frames_u = 200000;
     double rate = 25.0;
+    const char *gains = NULL, *methods = NULL;
     int want[M_COUNT];
     for (int m = 0; m < M_COUNT; m++) want[m] = 1;
-    static const char *const value_options[] = {"--frames", "--gains", "--methods", "--rate",
-                                                NULL};
-    for (int i = 1; i < argc; i++) {
-        const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
-        if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
-            usage(stdout);
-            return 0;
+    quamo_cli_opt opts[] = {
+        QUAMO_CLI_OPT_UINT("--frames", &frames_u, 100, 100000000, "N", "frames timed per method"),
+        QUAMO_CLI_OPT_DOUBLE("--rate", &rate, 15.0, 240.0, "HZ", "frame rate of the motion"),
+        QUAMO_CLI_OPT_STRING("--methods", &methods, "L",
+                             "comma list of: quamo, quamo-euler-integration, quamo-euler-angles,\n"
+                             "quamo-noaccel, oneeuro, slerp-ema",
+                             .def = "all"),
+        QUAMO_CLI_OPT_STRING("--gains", &gains, "G",
+                             "KP,KD,KA for every joint group instead of the defaults, e.g.\n"
+                             "1000,30,600 (one sub-step at 25 Hz; the defaults take two), or\n"
+                             "'tuned': quamo-fixed's gains of the evaluation (tuned_defaults.c;\n"
+                             "at 25 Hz 10 of the 24 joints take two sub-steps)"),
+        QUAMO_CLI_END,
+    };
+    const quamo_cli_spec spec = {
+        .prog = PROG,
+        .usage = "[--frames N] [--rate HZ] [--methods a,b,...] [--gains KP,KD,KA]",
+        .about = s_about,
+        .notes = "quamo uses the committed default fixed gains (gains.h) and the default config.",
+        .opts = opts,
+    };
+    int rc;
+    if (!quamo_cli_parse(&spec, argc, argv, &rc)) return rc;
+    long frames = (long)frames_u;
+    if (gains && !strcmp(gains, "tuned")) {
+        s_tuned = 1;
+    } else if (gains) {
+        char tail, what[128];
+        if (sscanf(gains, "%lf,%lf,%lf%c", &s_gains[0], &s_gains[1], &s_gains[2], &tail) != 3 ||
+            !(s_gains[0] >= 0 && s_gains[0] <= QUAMO_FILTER_KP_MAX) ||
+            !(s_gains[1] >= 0 && s_gains[1] <= QUAMO_FILTER_KD_MAX) ||
+            !(s_gains[2] >= 0 && s_gains[2] <= QUAMO_FILTER_KA_MAX)) {
+            snprintf(what, sizeof what, "tuned or KP,KD,KA within [0, %g], [0, %g], [0, %g]",
+                     QUAMO_FILTER_KP_MAX, QUAMO_FILTER_KD_MAX, QUAMO_FILTER_KA_MAX);
+            return quamo_cli_bad_value(PROG, "--gains", gains, what);
         }
-        if (!quamo_cli_takes_value(value_options, a))
-            return quamo_cli_error(PROG, "unknown option %s", a);
-        if (!v) return quamo_cli_bad_value(PROG, a, NULL, "a value");
-        i++;
-        if (!strcmp(a, "--frames")) {
-            uint64_t u;
-            if (quamo_cli_parse_u64(PROG, a, v, 100, 100000000, NULL, &u)) return 2;
-            frames = (long)u;
-        } else if (!strcmp(a, "--rate")) {
-            if (quamo_cli_parse_number(PROG, a, v, 15.0, 240.0, "a number in [15, 240] Hz", &rate))
-                return 2;
-        } else if (!strcmp(a, "--gains")) {
-            char tail, what[128];
-            if (!strcmp(v, "tuned")) {
-                s_tuned = 1;
-                continue;
-            }
-            if (sscanf(v, "%lf,%lf,%lf%c", &s_gains[0], &s_gains[1], &s_gains[2], &tail) != 3 ||
-                !(s_gains[0] >= 0 && s_gains[0] <= QUAMO_FILTER_KP_MAX) ||
-                !(s_gains[1] >= 0 && s_gains[1] <= QUAMO_FILTER_KD_MAX) ||
-                !(s_gains[2] >= 0 && s_gains[2] <= QUAMO_FILTER_KA_MAX)) {
-                snprintf(what, sizeof what, "tuned or KP,KD,KA within [0, %g], [0, %g], [0, %g]",
-                         QUAMO_FILTER_KP_MAX, QUAMO_FILTER_KD_MAX, QUAMO_FILTER_KA_MAX);
-                return quamo_cli_bad_value(PROG, a, v, what);
-            }
-        } else if (!strcmp(a, "--methods")) {
-            char buf[256];
-            snprintf(buf, sizeof buf, "%s", v);
-            for (int m = 0; m < M_COUNT; m++) want[m] = 0;
-            for (char *tok = strtok(buf, ","); tok; tok = strtok(NULL, ",")) {
-                int found = -1;
-                for (int m = 0; m < M_COUNT; m++)
-                    if (!strcmp(tok, s_names[m])) found = m;
-                if (found < 0)
-                    return quamo_cli_error(PROG, "--methods %s: unknown method '%s'", v, tok);
-                want[found] = 1;
-            }
-        } else {
-            return quamo_cli_error(PROG, "unknown option %s", a);
+    }
+    if (methods) {
+        char buf[256];
+        snprintf(buf, sizeof buf, "%s", methods);
+        for (int m = 0; m < M_COUNT; m++) want[m] = 0;
+        for (char *tok = strtok(buf, ","); tok; tok = strtok(NULL, ",")) {
+            int found = -1;
+            for (int m = 0; m < M_COUNT; m++)
+                if (!strcmp(tok, s_names[m])) found = m;
+            if (found < 0)
+                return quamo_cli_error(PROG, "--methods %s: unknown method '%s'", methods, tok);
+            want[found] = 1;
         }
     }
     quamo_pose *seq = malloc(sizeof *seq * SEQ);

@@ -13,53 +13,38 @@
 
 void openblas_set_num_threads(int num_threads);
 
-static const char *const s_value_options[] = {"--frames", "--weights", "--width", NULL};
 
-static void usage(FILE *f)
-{
-    fprintf(f,
-            "usage: quamo-bench-learn [--weights FILE | --random] [--width N] [--frames N]\n"
-            "Times learned QuaMo on one core (OpenBLAS limited to 1 thread, pinned to CPU 0):\n"
-            "ControlNet forward at batch 1 (own axpy kernel, and OpenBLAS sgemv to compare), the\n"
-            "full filter step with ControlNet for 24 joints (median us/frame), and 8 tracks\n"
-            "batched through sgemm (us per track-frame).\n"
-            "  --weights FILE  weights file (default: the default weights)\n"
-            "  --random        a freshly initialized model instead (same cost)\n"
-            "  --width N       hidden width of the --random ControlNet (default 256)\n"
-            "  --frames N      timed frames per measurement (default 3000)\n");
-}
+
+static const char s_about[] =
+    "Times learned QuaMo on one core (OpenBLAS limited to 1 thread, pinned to CPU 0):\n"
+    "ControlNet forward at batch 1 (own axpy kernel, and OpenBLAS sgemv to compare), the\n"
+    "full filter step with ControlNet for 24 joints (median us/frame), and 8 tracks\n"
+    "batched through sgemm (us per track-frame).";
 
 int main(int argc, char **argv)
 {
     const char *weights = NULL;
     int width = 256, frames = 3000, random = 0;
-    for (int i = 1; i < argc; i++) {
-        const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
-        if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
-            usage(stdout);
-            return 0;
-        }
-        if (!strcmp(a, "--random")) {
-            random = 1;
-            continue;
-        }
-        if (!quamo_cli_takes_value(s_value_options, a))
-            return quamo_cli_error(PROG, "unknown option %s", a);
-        if (!v) return quamo_cli_bad_value(PROG, a, NULL, "a value");
-        i++;
-        uint64_t u;
-        if (!strcmp(a, "--weights")) {
-            weights = v;
-        } else if (!strcmp(a, "--width")) {
-            if (quamo_cli_parse_u64(PROG, a, v, 1, 4096, NULL, &u)) return 2;
-            width = (int)u;
-        } else if (!strcmp(a, "--frames")) {
-            if (quamo_cli_parse_u64(PROG, a, v, 10, 10000000, NULL, &u)) return 2;
-            frames = (int)u;
-        } else {
-            return quamo_cli_error(PROG, "unknown option %s", a);
-        }
-    }
+    quamo_cli_opt opts[] = {
+        QUAMO_CLI_OPT_STRING("--weights", &weights, "FILE", "weights file",
+                             .def = "the default weights"),
+        QUAMO_CLI_OPT_FLAG("--random", &random, "a freshly initialized model instead (same cost)"),
+        QUAMO_CLI_OPT_INT("--width", &width, 1, 4096, "N", "hidden width of the --random ControlNet"),
+        QUAMO_CLI_OPT_INT("--frames", &frames, 10, 10000000, "N", "timed frames per measurement"),
+        QUAMO_CLI_END,
+    };
+    const quamo_cli_rel rels[] = {
+        {QUAMO_CLI_CONFLICT, "--weights", "--random", NULL},
+        {QUAMO_CLI_NEEDS, "--width", "--random", "a loaded model has its own width"},
+        QUAMO_CLI_REL_END,
+    };
+    const quamo_cli_spec spec = {.prog = PROG,
+                                 .usage = "[--weights FILE | --random] [--width N] [--frames N]",
+                                 .about = s_about,
+                                 .opts = opts,
+                                 .rels = rels};
+    int rc;
+    if (!quamo_cli_parse(&spec, argc, argv, &rc)) return rc;
     openblas_set_num_threads(1);
     cpu_set_t set;
     CPU_ZERO(&set);
