@@ -6,6 +6,7 @@
  * of slow sinusoids plus noise, so lz4 and zstd see realistic, only partly compressible data.
  * Prints one line per compression; the target for lz4 writes is >= 300 MB/s.
  */
+#include "quamo/cli.h"
 #include "quamo/mcap.h"
 
 #include <math.h>
@@ -16,6 +17,8 @@
 #include <time.h>
 #include <unistd.h>
 
+#define PROG "quamo-bench-log"
+
 static double now_s(void)
 {
     struct timespec ts;
@@ -23,74 +26,39 @@ static double now_s(void)
     return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
 
-static void usage(FILE *f)
-{
-    fprintf(f, "usage: quamo-bench-log [--mb N] [--message-bytes B] [--compression all|none|lz4|zstd]\n"
-               "                       [--dir DIR] [--keep] [--from FILE.mcap] [--level N]\n"
-               "Measures MCAP write throughput (message payload MB/s into a file, page cache; and\n"
-               "with a final fsync) and read throughput, default 256 MiB of 1024-byte messages.\n"
-               "Payloads are pose-like floats with noise, or with --from the payloads of a\n"
-               "recording (e.g. quamo-record output) laid end to end into messages of the size.\n");
-}
-
-static int parse_long(const char *s, long lo, long hi, long *out)
-{
-    char *end;
-    long v = strtol(s, &end, 10);
-    if (!*s || *end || v < lo || v > hi) return -1;
-    *out = v;
-    return 0;
-}
+static const char s_about[] =
+    "Measures MCAP write throughput (message payload MB/s into a file, page cache; and\n"
+    "with a final fsync) and read throughput. Payloads are pose-like floats with noise, or\n"
+    "with --from the payloads of a recording (e.g. quamo-record output) laid end to end\n"
+    "into messages of the size.";
+static const char *const s_which[] = {"all", "none", "lz4", "zstd", NULL};
 
 int main(int argc, char **argv)
 {
-    long mb = 256, msg_bytes = 1024, level = 0;
-    const char *dir = "/tmp", *which = "all", *from = NULL;
+    int mb_i = 256, msg_bytes_i = 1024, level_i = 0, which_k = 0;
+    const char *dir = "/tmp", *from = NULL;
     int keep = 0;
-    for (int i = 1; i < argc; i++) {
-        const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
-        if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
-            usage(stdout);
-            return 0;
-        } else if (!strcmp(a, "--mb") && v) {
-            if (parse_long(v, 1, 65536, &mb)) {
-                fprintf(stderr, "quamo-bench-log: --mb %s: expected 1..65536\n", v);
-                return 2;
-            }
-            i++;
-        } else if (!strcmp(a, "--message-bytes") && v) {
-            if (parse_long(v, 1, 16 << 20, &msg_bytes)) {
-                fprintf(stderr, "quamo-bench-log: --message-bytes %s: expected 1..16777216\n", v);
-                return 2;
-            }
-            i++;
-        } else if (!strcmp(a, "--compression") && v) {
-            quamo_mcap_compression c;
-            if (strcmp(v, "all") != 0 && quamo_mcap_compression_parse(v, &c) != QUAMO_OK) {
-                fprintf(stderr, "quamo-bench-log: --compression %s: expected all, none, lz4 or zstd\n", v);
-                return 2;
-            }
-            which = v;
-            i++;
-        } else if (!strcmp(a, "--dir") && v) {
-            dir = v;
-            i++;
-        } else if (!strcmp(a, "--level") && v) {
-            if (parse_long(v, -100, 22, &level)) {
-                fprintf(stderr, "quamo-bench-log: --level %s: expected -100..22 (0 = default)\n", v);
-                return 2;
-            }
-            i++;
-        } else if (!strcmp(a, "--from") && v) {
-            from = v;
-            i++;
-        } else if (!strcmp(a, "--keep")) {
-            keep = 1;
-        } else {
-            fprintf(stderr, "quamo-bench-log: unknown or incomplete argument '%s' (see --help)\n", a);
-            return 2;
-        }
-    }
+    quamo_cli_opt opts[] = {
+        QUAMO_CLI_OPT_INT("--mb", &mb_i, 1, 65536, "N", "MiB of message payload to write"),
+        QUAMO_CLI_OPT_INT("--message-bytes", &msg_bytes_i, 1, 16 << 20, "B", "bytes per message"),
+        QUAMO_CLI_OPT_CHOICE("--compression", &which_k, s_which, "C", "chunk compression(s) to time"),
+        QUAMO_CLI_OPT_STRING("--dir", &dir, "DIR", "where the test files go"),
+        QUAMO_CLI_OPT_FLAG("--keep", &keep, "keep the files"),
+        QUAMO_CLI_OPT_STRING("--from", &from, "FILE.mcap", "payloads from this recording"),
+        QUAMO_CLI_OPT_INT("--level", &level_i, -100, 22, "N", "compression level (0 = default)"),
+        QUAMO_CLI_END,
+    };
+    const quamo_cli_spec spec = {
+        .prog = PROG,
+        .usage = "[--mb N] [--message-bytes B] [--compression all|none|lz4|zstd]\n"
+                 "[--dir DIR] [--keep] [--from FILE.mcap] [--level N]",
+        .about = s_about,
+        .opts = opts,
+    };
+    int rc;
+    if (!quamo_cli_parse(&spec, argc, argv, &rc)) return rc;
+    long mb = mb_i, msg_bytes = msg_bytes_i, level = level_i;
+    const char *which = s_which[which_k];
     const size_t size = (size_t)msg_bytes;
     const long count = (long)((uint64_t)mb * 1048576u / size);
     /* a bank of 4096 distinct payloads so compression sees varied, not repeated, data */
@@ -137,7 +105,7 @@ int main(int argc, char **argv)
     const char *names[] = {"none", "lz4", "zstd"};
     printf("quamo-bench-log: %ld messages of %zu bytes (%ld MiB payload), 8 topics, 1 MiB chunks\n",
            count, size, mb);
-    int rc = 0;
+    rc = 0;
     for (int m = 0; m < 3; m++) {
         if (strcmp(which, "all") != 0 && strcmp(which, names[m]) != 0) continue;
         char path[4096];

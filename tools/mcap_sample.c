@@ -104,55 +104,35 @@ static size_t sample_message(uint32_t k, uint64_t stamp_ns, uint8_t *out)
     return m.n;
 }
 
-static void usage(FILE *f)
-{
-    fprintf(f, "usage: quamo-mcap-sample -o FILE.mcap [--compression none|lz4|zstd] [--count N]\n"
-               "                         [--chunk-size BYTES]\n"
-               "Writes N (default 1000) protobuf messages of type quamo.test.Sample on topics\n"
-               "sample/a and sample/b into an MCAP file (default lz4, 64 KiB chunks).\n");
-}
+static const char *const s_compressions[] = {"none", "lz4", "zstd", NULL};
 
 int main(int argc, char **argv)
 {
     const char *out = NULL;
     quamo_mcap_writer_options o = quamo_mcap_writer_options_default();
     o.chunk_size = 64 * 1024;
-    long count = 1000;
-    for (int i = 1; i < argc; i++) {
-        const char *a = argv[i];
-        const char *v = i + 1 < argc ? argv[i + 1] : NULL;
-        if (strcmp(a, "--help") == 0 || strcmp(a, "-h") == 0) {
-            usage(stdout);
-            return 0;
-        } else if ((strcmp(a, "-o") == 0 || strcmp(a, "--output") == 0) && v) {
-            out = v;
-            i++;
-        } else if (strcmp(a, "--compression") == 0 && v) {
-            if (quamo_mcap_compression_parse(v, &o.compression) != QUAMO_OK) {
-                fprintf(stderr, "quamo-mcap-sample: %s\n", quamo_last_error());
-                return 2;
-            }
-            i++;
-        } else if (strcmp(a, "--count") == 0 && v) {
-            uint64_t n;
-            if (quamo_cli_parse_u64(PROG, a, v, 0, 100000000, NULL, &n)) return QUAMO_CLI_BAD_ARGS;
-            count = (long)n;
-            i++;
-        } else if (strcmp(a, "--chunk-size") == 0 && v) {
-            uint64_t n;
-            if (quamo_cli_parse_u64(PROG, a, v, 1, LONG_MAX, "a positive byte count", &n))
-                return QUAMO_CLI_BAD_ARGS;
-            o.chunk_size = (size_t)n;
-            i++;
-        } else {
-            fprintf(stderr, "quamo-mcap-sample: unknown or incomplete argument '%s' (see --help)\n", a);
-            return 2;
-        }
-    }
-    if (!out) {
-        fprintf(stderr, "quamo-mcap-sample: -o FILE.mcap is required (see --help)\n");
-        return 2;
-    }
+    uint64_t count_u = 1000, chunk = o.chunk_size;
+    int comp_k = 1;
+    quamo_cli_opt opts[] = {
+        QUAMO_CLI_OPT_STRING("--output", &out, "FILE.mcap", "the file to write", .short_name = 'o',
+                             .required = 1),
+        QUAMO_CLI_OPT_CHOICE("--compression", &comp_k, s_compressions, "C", "chunk compression"),
+        QUAMO_CLI_OPT_UINT("--count", &count_u, 0, 100000000, "N", "messages to write"),
+        QUAMO_CLI_OPT_UINT("--chunk-size", &chunk, 1, LONG_MAX, "BYTES", "chunk size"),
+        QUAMO_CLI_END,
+    };
+    const quamo_cli_spec spec = {
+        .prog = PROG,
+        .usage = "-o FILE.mcap [--compression none|lz4|zstd] [--count N] [--chunk-size BYTES]",
+        .about = "Writes N protobuf messages of type quamo.test.Sample on topics sample/a and\n"
+                 "sample/b into an MCAP file.",
+        .opts = opts,
+    };
+    int rc;
+    if (!quamo_cli_parse(&spec, argc, argv, &rc)) return rc;
+    quamo_mcap_compression_parse(s_compressions[comp_k], &o.compression);
+    o.chunk_size = (size_t)chunk;
+    long count = (long)count_u;
     quamo_mcap_writer *w = quamo_mcap_writer_open(out, &o);
     if (!w) {
         fprintf(stderr, "quamo-mcap-sample: %s\n", quamo_last_error());

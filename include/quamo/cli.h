@@ -26,7 +26,7 @@ typedef enum {
     QUAMO_CLI_STRING,   /* const char **: the argument itself, at least min bytes */
     QUAMO_CLI_DOUBLE,   /* double *: a number (strtod syntax) in [lo, hi], not NaN */
     QUAMO_CLI_UINT,     /* uint64_t *: digits only (no sign, exponent, spaces) in [min, max] */
-    QUAMO_CLI_INT,      /* int *: digits only in [min, max] (max at most INT_MAX) */
+    QUAMO_CLI_INT,      /* int *: digits with an optional '-', in [min, max] (int range) */
     QUAMO_CLI_CHOICE,   /* int *: index of the value in choices[] (NULL-terminated names) */
     QUAMO_CLI_ENDPOINT, /* const char **: one or more comma-separated endpoints, each passing
                            quamo_endpoint_check and shorter than QUAMO_ENDPOINT_MAX */
@@ -41,11 +41,12 @@ typedef struct {
     const char *name; /* "--rate" */
     char short_name;  /* 'o' for -o; 0: none */
     quamo_cli_type type;
-    void *dest;                 /* typed by the macros */
-    int *count;                 /* LIST and positional: how many were stored */
-    double lo, hi;              /* DOUBLE range */
-    uint64_t min, max;          /* UINT/INT range, STRING min length, LIST/positional count */
-    size_t max_len;             /* STRING and LIST items: shorter than this; 0: any length */
+    void *dest;    /* typed by the macros */
+    int *count;    /* LIST and positional: how many were stored */
+    double lo, hi; /* DOUBLE range */
+    uint64_t min,
+        max;        /* UINT range (INT: int64 values), STRING min length, LIST/positional count */
+    size_t max_len; /* STRING and LIST items: shorter than this; 0: any length */
     const char *const *choices; /* CHOICE names, NULL-terminated */
     const char *metavar;        /* "HZ" in "--rate HZ"; NULL for a flag */
     const char *help;           /* one line (a '\n' continues it, indented) */
@@ -79,8 +80,9 @@ typedef struct {
     }
 #define QUAMO_CLI_OPT_INT(n, p, l, u, mv, h, ...)                                                  \
     {                                                                                              \
-        .name = (n), .type = QUAMO_CLI_INT, .dest = QUAMO_CLI_TYPED(p, int), .min = (l),           \
-        .max = (u), .metavar = (mv), .help = (h), __VA_ARGS__                                      \
+        .name = (n), .type = QUAMO_CLI_INT, .dest = QUAMO_CLI_TYPED(p, int),                       \
+        .min = (uint64_t)(int64_t)(l), .max = (uint64_t)(int64_t)(u), .metavar = (mv),             \
+        .help = (h), __VA_ARGS__                                                                   \
     }
 #define QUAMO_CLI_OPT_CHOICE(n, p, names, mv, h, ...)                                              \
     {                                                                                              \

@@ -104,12 +104,15 @@ static const char *s_expected(const quamo_cli_opt *o, char *buf, size_t n)
         snprintf(buf, n, "a number in [%.15g, %.15g]", o->lo, o->hi);
         break;
     case QUAMO_CLI_UINT:
-    case QUAMO_CLI_INT:
         if (o->max == UINT64_MAX)
             snprintf(buf, n, "an integer >= %llu", (unsigned long long)o->min);
         else
             snprintf(buf, n, "an integer in [%llu, %llu]", (unsigned long long)o->min,
                      (unsigned long long)o->max);
+        break;
+    case QUAMO_CLI_INT:
+        snprintf(buf, n, "an integer in [%lld, %lld]", (long long)(int64_t)o->min,
+                 (long long)(int64_t)o->max);
         break;
     case QUAMO_CLI_CHOICE: {
         size_t len = (size_t)snprintf(buf, n, "one of");
@@ -179,12 +182,14 @@ static int s_store(const char *prog, quamo_cli_opt *o, const char *v)
         *(double *)o->dest = d;
         return 0;
     case QUAMO_CLI_UINT:
-    case QUAMO_CLI_INT:
         if (s_digits(v, &u) || u < o->min || u > o->max) return s_bad(prog, o, v);
-        if (o->type == QUAMO_CLI_UINT)
-            *(uint64_t *)o->dest = u;
-        else
-            *(int *)o->dest = u > INT_MAX ? INT_MAX : (int)u;
+        *(uint64_t *)o->dest = u;
+        return 0;
+    case QUAMO_CLI_INT: /* min, max hold int64 values; an optional '-' */
+        if (s_digits(v + (*v == '-'), &u) || u > (uint64_t)INT64_MAX) return s_bad(prog, o, v);
+        int64_t x = *v == '-' ? -(int64_t)u : (int64_t)u;
+        if (x < (int64_t)o->min || x > (int64_t)o->max) return s_bad(prog, o, v);
+        *(int *)o->dest = (int)x;
         return 0;
     case QUAMO_CLI_CHOICE:
         for (int k = 0; o->choices[k]; k++)
