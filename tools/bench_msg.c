@@ -16,31 +16,22 @@
 
 #define PROG "quamo-bench-msg"
 
-static void usage(FILE *out)
-{
-    fprintf(
-        out,
-        "usage: quamo-bench-msg [--iterations N]\n"
-        "       quamo-bench-msg --forward --sub URL --pub URL [--count N] [--duration S]\n"
-        "                       [--wait-sub S]\n"
-        "       quamo-bench-msg --hop [--transport ipc|tcp|inproc] [--rate HZ] [--frames N]\n"
-        "\n"
-        "Codec (default): ns per BodyPose for encode (quamo_pose -> floats -> protobuf),\n"
-        "protobuf pack alone, unpack into a bounded arena, unpack with malloc, full decode\n"
-        "(bound + unpack + validate), the header peek, and the transport's own cost (inproc\n"
-        "send + receive); median of 5 runs of N (default 200000) each.\n"
-        "\n"
-        "--forward: the bare hop. Receives every [topic][payload] message on --sub (default\n"
-        "connect; '@url' binds) and sends it unchanged on --pub (default bind), no decoding, no\n"
-        "trace hop, until --count messages, --duration seconds or SIGINT/SIGTERM. Waits up to\n"
-        "--wait-sub seconds (default 5) for a subscriber on --pub before forwarding.\n"
-        "\n"
-        "--hop: one process, three threads: a producer publishes poses at --rate (default 60;\n"
-        "0 = flat out) for --frames (default 600), a subscriber takes them directly and\n"
-        "another through a bare forwarder thread; prints latency p50/p99/max of both paths\n"
-        "(receive time - producer's send stamp) and what the forwarder hop adds.\n"
-        "  --help   this text\n");
-}
+static const char s_about[] =
+    "Codec (default): ns per BodyPose for encode (quamo_pose -> floats -> protobuf),\n"
+    "protobuf pack alone, unpack into a bounded arena, unpack with malloc, full decode\n"
+    "(bound + unpack + validate), the header peek, and the transport's own cost (inproc\n"
+    "send + receive); median of 5 runs of N each.\n"
+    "\n"
+    "--forward: the bare hop. Receives every [topic][payload] message on --sub (default\n"
+    "connect; '@url' binds) and sends it unchanged on --pub (default bind), no decoding, no\n"
+    "trace hop, until --count messages, --duration seconds or SIGINT/SIGTERM. Waits up to\n"
+    "--wait-sub seconds for a subscriber on --pub before forwarding.\n"
+    "\n"
+    "--hop: one process, three threads: a producer publishes poses at --rate (0 = flat out)\n"
+    "for --frames, a subscriber takes them directly and another through a bare forwarder\n"
+    "thread; prints latency p50/p99/max of both paths (receive time - producer's send\n"
+    "stamp) and what the forwarder hop adds.";
+static const char *const s_transports[] = {"ipc", "tcp", "inproc", NULL};
 
 static int cmp_double(const void *a, const void *b)
 {
@@ -441,55 +432,54 @@ static int run_hop(const char *transport, double rate, long frames)
 
 int main(int argc, char **argv)
 {
-    int forward = 0, hop = 0;
-    const char *sub = NULL, *pub = NULL, *transport = "ipc";
+    int forward = 0, hop = 0, transport_k = 0;
+    const char *sub = NULL, *pub = NULL;
     double iters = 200000, count = 0, duration = 0, wait_s = 5, rate = 60, frames = 600;
-    for (int i = 1; i < argc; i++) {
-        const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
-        if (strcmp(a, "--help") == 0 || strcmp(a, "-h") == 0) {
-            usage(stdout);
-            return 0;
-        } else if (strcmp(a, "--forward") == 0) {
-            forward = 1;
-            continue;
-        } else if (strcmp(a, "--hop") == 0) {
-            hop = 1;
-            continue;
-        }
-        if (strncmp(a, "--", 2) != 0 ||
-            (strcmp(a, "--sub") && strcmp(a, "--pub") && strcmp(a, "--iterations") &&
-             strcmp(a, "--count") && strcmp(a, "--duration") && strcmp(a, "--wait-sub") &&
-             strcmp(a, "--rate") && strcmp(a, "--frames") && strcmp(a, "--transport")))
-            return quamo_cli_error(PROG, "unknown option '%s'", a);
-        if (!v) return quamo_cli_bad_value(PROG, a, NULL, "a value");
-        i++;
-        if (strcmp(a, "--sub") == 0)
-            sub = v;
-        else if (strcmp(a, "--pub") == 0)
-            pub = v;
-        else if (strcmp(a, "--transport") == 0) {
-            if (strcmp(v, "ipc") && strcmp(v, "tcp") && strcmp(v, "inproc"))
-                return quamo_cli_error(PROG, "--transport: expected ipc, tcp or inproc, got '%s'",
-                                       v);
-            transport = v;
-        } else if (strcmp(a, "--iterations") == 0
-                       ? quamo_cli_parse_number(PROG, a, v, 1, 1e9, NULL, &iters)
-                   : strcmp(a, "--count") == 0
-                       ? quamo_cli_parse_number(PROG, a, v, 0, 1e15, NULL, &count)
-                   : strcmp(a, "--duration") == 0
-                       ? quamo_cli_parse_number(PROG, a, v, 0, 1e7, NULL, &duration)
-                   : strcmp(a, "--wait-sub") == 0
-                       ? quamo_cli_parse_number(PROG, a, v, 0, 3600, NULL, &wait_s)
-                   : strcmp(a, "--rate") == 0
-                       ? quamo_cli_parse_number(PROG, a, v, 0, 1e6, NULL, &rate)
-                       : quamo_cli_parse_number(PROG, a, v, 2, 1e7, NULL, &frames))
-            return QUAMO_CLI_BAD_ARGS;
-    }
-    if (forward && hop) return quamo_cli_error(PROG, "--forward and --hop exclude each other");
+    quamo_cli_opt opts[] = {
+        QUAMO_CLI_OPT_DOUBLE("--iterations", &iters, 1, 1e9, "N", "codec: poses per run"),
+        QUAMO_CLI_OPT_FLAG("--forward", &forward, "run the bare forwarder"),
+        QUAMO_CLI_OPT_ENDPOINT("--sub", &sub, "forward: receive here"),
+        QUAMO_CLI_OPT_ENDPOINT("--pub", &pub, "forward: send here"),
+        QUAMO_CLI_OPT_DOUBLE("--count", &count, 0, 1e15, "N",
+                             "forward: stop after N messages (0 = no limit)"),
+        QUAMO_CLI_OPT_DOUBLE("--duration", &duration, 0, 1e7, "S",
+                             "forward: stop after S seconds (0 = no limit)"),
+        QUAMO_CLI_OPT_DOUBLE("--wait-sub", &wait_s, 0, 3600, "S",
+                             "forward: wait up to S seconds for a subscriber"),
+        QUAMO_CLI_OPT_FLAG("--hop", &hop, "measure the latency a forwarder hop adds"),
+        QUAMO_CLI_OPT_CHOICE("--transport", &transport_k, s_transports, "T", "hop: the transport"),
+        QUAMO_CLI_OPT_DOUBLE("--rate", &rate, 0, 1e6, "HZ", "hop: producer rate (0 = flat out)"),
+        QUAMO_CLI_OPT_DOUBLE("--frames", &frames, 2, 1e7, "N", "hop: frames to send"),
+        QUAMO_CLI_END,
+    };
+    const quamo_cli_rel rels[] = {
+        {QUAMO_CLI_CONFLICT, "--forward", "--hop", NULL},
+        {QUAMO_CLI_CONFLICT, "--iterations", "--forward|--hop", "codec mode"},
+        {QUAMO_CLI_NEEDS, "--sub", "--forward", NULL},
+        {QUAMO_CLI_NEEDS, "--pub", "--forward", NULL},
+        {QUAMO_CLI_NEEDS, "--count", "--forward", NULL},
+        {QUAMO_CLI_NEEDS, "--duration", "--forward", NULL},
+        {QUAMO_CLI_NEEDS, "--wait-sub", "--forward", NULL},
+        {QUAMO_CLI_NEEDS, "--transport", "--hop", NULL},
+        {QUAMO_CLI_NEEDS, "--rate", "--hop", NULL},
+        {QUAMO_CLI_NEEDS, "--frames", "--hop", NULL},
+        QUAMO_CLI_REL_END,
+    };
+    const quamo_cli_spec spec = {
+        .prog = PROG,
+        .usage = "[--iterations N]\n"
+                 "--forward --sub URL --pub URL [--count N] [--duration S] [--wait-sub S]\n"
+                 "--hop [--transport ipc|tcp|inproc] [--rate HZ] [--frames N]",
+        .about = s_about,
+        .opts = opts,
+        .rels = rels,
+    };
+    int rc;
+    if (!quamo_cli_parse(&spec, argc, argv, &rc)) return rc;
     if (forward) {
         if (!sub || !pub) return quamo_cli_error(PROG, "--forward needs --sub URL and --pub URL");
         return run_forward(sub, pub, count, duration, wait_s);
     }
-    if (hop) return run_hop(transport, rate, (long)frames);
+    if (hop) return run_hop(s_transports[transport_k], rate, (long)frames);
     return bench_codec((long)iters);
 }

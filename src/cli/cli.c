@@ -282,7 +282,8 @@ static int s_check_after(const quamo_cli_spec *spec)
         char b[160];
         if (!s_holds(spec, r->a)) continue;
         if (r->kind == QUAMO_CLI_CONFLICT && s_holds(spec, r->b))
-            return quamo_cli_error(prog, "%s and %s conflict: expected one of them", r->a, r->b);
+            return quamo_cli_error(prog, "%s and %s conflict: expected one of them", r->a,
+                                   s_alternatives(r->b, b, sizeof b));
         if (r->kind == QUAMO_CLI_NEEDS && !s_holds(spec, r->b))
             return quamo_cli_error(prog,
                                    "%s has no effect without %s%s%s%s: expected it only with %s",
@@ -460,7 +461,8 @@ void quamo_cli_help(const quamo_cli_spec *spec, FILE *out)
         char b[160];
         if (r == spec->rels) fputs("\n", out);
         if (r->kind == QUAMO_CLI_CONFLICT)
-            fprintf(out, "%s and %s exclude each other.\n", r->a, r->b);
+            fprintf(out, "%s and %s exclude each other.\n", r->a,
+                    s_alternatives(r->b, b, sizeof b));
         else
             fprintf(out, "%s applies only with %s%s%s%s.\n", r->a,
                     s_alternatives(r->b, b, sizeof b), r->why ? " (" : "", r->why ? r->why : "",
