@@ -32,22 +32,11 @@
 
 extern char **environ;
 
-static const char *s_usage =
-    "usage: quamo-bench-pipeline [options]\n"
-    "\n"
+static const char s_about[] =
     "Benchmarks the quamo-filter node against a bare ZeroMQ forwarder in the same run (both as\n"
     "child processes over ipc:// in a temp dir) and prints processing time (p50/p99/max, from\n"
     "the filter's trace hop), the latency each hop adds, throughput for 1 and 8 tracks, frames\n"
-    "lost at 1 kHz and the filter's memory over many frames. Takes about 30 s with defaults.\n"
-    "\n"
-    "  --frames-60hz N     frames in each 60 Hz phase (default 300 = 5 s)\n"
-    "  --frames-1khz N     frames in the 1 kHz phase (default 3000 = 3 s)\n"
-    "  --frames-max N      frames in each unpaced throughput phase (default 20000)\n"
-    "  --frames-memory N   frames in the memory phase after a 50000-frame warm-up (default\n"
-    "                      200000; 1000000 for the full claim, about 30 s more CPU)\n"
-    "  --filter PATH       the filter executable (default: quamo-filter beside this program)\n"
-    "  --help              this text\n"
-    "  (--forwarder --sub URL --pub URL runs the bare forwarder child)\n";
+    "lost at 1 kHz and the filter's memory over many frames. Takes about 30 s with defaults.";
 
 static int64_t s_now(void)
 {
@@ -307,53 +296,47 @@ static void s_reap(pid_t pid)
     waitpid(pid, NULL, 0);
 }
 
-static const char *const s_value_options[] = {
-    "--filter", "--frames-1khz", "--frames-60hz", "--frames-max", "--frames-memory", "--pub",
-    "--sub", NULL};
-
 #define PROG "quamo-bench-pipeline"
 
 int main(int argc, char **argv)
 {
-    long n60 = 300, n1k = 3000, nmax = 20000, nmem = 200000;
+    int n60_i = 300, n1k_i = 3000, nmax_i = 20000, nmem_i = 200000;
     const char *filter_exe = NULL, *fw_sub = NULL, *fw_pub = NULL;
     int forwarder = 0;
-    for (int i = 1; i < argc; i++) {
-        const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
-        if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
-            fputs(s_usage, stdout);
-            return 0;
-        }
-        if (!strcmp(a, "--forwarder")) {
-            forwarder = 1;
-            continue;
-        }
-        if (!quamo_cli_takes_value(s_value_options, a))
-            return quamo_cli_error(PROG, "unknown option %s", a);
-        if (!v) return quamo_cli_bad_value(PROG, a, NULL, "a value");
-        i++;
-        uint64_t u;
-        if (!strcmp(a, "--frames-60hz")) {
-            if (quamo_cli_parse_u64(PROG, a, v, 10, 100000, NULL, &u)) return 2;
-            n60 = (long)u;
-        } else if (!strcmp(a, "--frames-1khz")) {
-            if (quamo_cli_parse_u64(PROG, a, v, 10, 1000000, NULL, &u)) return 2;
-            n1k = (long)u;
-        } else if (!strcmp(a, "--frames-max")) {
-            if (quamo_cli_parse_u64(PROG, a, v, 100, 10000000, NULL, &u)) return 2;
-            nmax = (long)u;
-        } else if (!strcmp(a, "--frames-memory")) {
-            if (quamo_cli_parse_u64(PROG, a, v, 1000, 100000000, NULL, &u)) return 2;
-            nmem = (long)u;
-        } else if (!strcmp(a, "--filter"))
-            filter_exe = v;
-        else if (!strcmp(a, "--sub"))
-            fw_sub = v;
-        else if (!strcmp(a, "--pub"))
-            fw_pub = v;
-        else
-            return quamo_cli_error(PROG, "unknown option %s", a);
-    }
+    quamo_cli_opt opts[] = {
+        QUAMO_CLI_OPT_INT("--frames-60hz", &n60_i, 10, 100000, "N",
+                          "frames in each 60 Hz phase (300 = 5 s)"),
+        QUAMO_CLI_OPT_INT("--frames-1khz", &n1k_i, 10, 1000000, "N",
+                          "frames in the 1 kHz phase (3000 = 3 s)"),
+        QUAMO_CLI_OPT_INT("--frames-max", &nmax_i, 100, 10000000, "N",
+                          "frames in each unpaced throughput phase"),
+        QUAMO_CLI_OPT_INT("--frames-memory", &nmem_i, 1000, 100000000, "N",
+                          "frames in the memory phase after a 50000-frame warm-up\n"
+                          "(1000000 for the full claim, about 30 s more CPU)"),
+        QUAMO_CLI_OPT_STRING("--filter", &filter_exe, "PATH", "the filter executable",
+                             .def = "quamo-filter beside this program"),
+        QUAMO_CLI_OPT_FLAG("--forwarder", &forwarder, "run the bare forwarder child"),
+        QUAMO_CLI_OPT_ENDPOINT("--sub", &fw_sub, "forwarder: receive here"),
+        QUAMO_CLI_OPT_ENDPOINT("--pub", &fw_pub, "forwarder: send here"),
+        QUAMO_CLI_END,
+    };
+    const quamo_cli_rel rels[] = {
+        {QUAMO_CLI_NEEDS, "--sub", "--forwarder", NULL},
+        {QUAMO_CLI_NEEDS, "--pub", "--forwarder", NULL},
+        {QUAMO_CLI_CONFLICT, "--forwarder", "--filter|--frames-60hz|--frames-1khz", NULL},
+        {QUAMO_CLI_CONFLICT, "--forwarder", "--frames-max|--frames-memory", NULL},
+        QUAMO_CLI_REL_END,
+    };
+    const quamo_cli_spec spec = {
+        .prog = PROG,
+        .usage = "[options]\n--forwarder --sub URL --pub URL",
+        .about = s_about,
+        .opts = opts,
+        .rels = rels,
+    };
+    int rc;
+    if (!quamo_cli_parse(&spec, argc, argv, &rc)) return rc;
+    long n60 = n60_i, n1k = n1k_i, nmax = nmax_i, nmem = nmem_i;
     if (forwarder) {
         if (!fw_sub || !fw_pub)
             return quamo_cli_error(PROG, "--forwarder needs --sub URL and --pub URL");
@@ -385,7 +368,7 @@ int main(int argc, char **argv)
 
     static s_bench bench;
     s_bench *b = &bench;
-    int rc = 1;
+    rc = 1;
     pid_t fpid = -1, wpid = -1;
     quamo_synth_stream_init(&b->synth, 1);
     b->to_filter = quamo_pub_new(NULL);
