@@ -17,28 +17,13 @@
 
 #define PROG "quamo-fuzz-pose"
 
-static const char *s_usage =
-    "usage: quamo-fuzz-pose --pub URL [options]\n"
-    "\n"
+static const char s_about[] =
     "Publishes on pose/raw, per tick, one valid frame (the embedded motion, track 0) followed by\n"
     "one bad message, cycling through the kinds: random bytes, truncated, oversized, wrong joint\n"
     "count, NaN, zero quaternion, non-unit quaternion, stamp in the future / zero / in the past,\n"
     "duplicate, out of order, and (every --reset-every ticks) a producer restart (seq back to 0,\n"
     "a valid frame the filter must accept). Prints the counts sent as one JSON line on stdout;\n"
-    "'expected_out' is how many frames a correct filter publishes.\n"
-    "\n"
-    "  --pub URL          where to publish (default bind) (required)\n"
-    "  --rate HZ          ticks per second (default 200)\n"
-    "  --duration S       seconds to run (default 5)\n"
-    "  --seed N           seed of the random bytes (default 1)\n"
-    "  --oversize BYTES   size of the oversized messages (default 100000)\n"
-    "  --reset-every N    ticks between producer restarts (default 97; 0 = never)\n"
-    "  --start-delay S    wait after binding so subscribers connect (default 0.5)\n"
-    "  --topic T          default pose/raw\n"
-    "  --pure-random      random bytes without the invalid first byte: some then parse as a\n"
-    "                     BodyPose with odd fields (stronger fuzzing; the kinds they are\n"
-    "                     counted under are then not predictable)\n"
-    "  --help             this text\n";
+    "'expected_out' is how many frames a correct filter publishes.";
 
 enum {
     K_RANDOM, K_TRUNCATED, K_OVERSIZED, K_JOINTS, K_NAN, K_ZERO, K_NON_UNIT, K_FUTURE,
@@ -48,9 +33,7 @@ static const char *const s_kind_names[K_KINDS] = {
     "random", "truncated", "oversized", "joint_count", "nan", "zero_quat", "non_unit",
     "stamp_future", "stamp_zero", "stamp_past", "duplicate", "out_of_order"};
 
-static const char *const s_value_options[] = {
-    "--duration", "--oversize", "--pub", "--rate", "--reset-every", "--seed", "--start-delay",
-    "--topic", NULL};
+
 
 static uint64_t s_rng;
 static uint64_t s_next(void)
@@ -93,42 +76,29 @@ int main(int argc, char **argv)
     double rate = 200, duration = 5, seed = 1, oversize = 100000, reset_every = 97,
            start_delay = 0.5;
     int pure_random = 0;
-    for (int i = 1; i < argc; i++) {
-        const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
-        if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
-            fputs(s_usage, stdout);
-            return 0;
-        }
-        if (!strcmp(a, "--pure-random")) {
-            pure_random = 1;
-            continue;
-        }
-        if (!quamo_cli_takes_value(s_value_options, a)) {
-            return quamo_cli_error(PROG, "unknown option %s", a);
-        }
-        if (!v) return quamo_cli_bad_value(PROG, a, NULL, "a value");
-        i++;
-        int bad = 0;
-        if (!strcmp(a, "--pub")) url = v;
-        else if (!strcmp(a, "--topic")) topic = v;
-        else if (!strcmp(a, "--rate"))
-            bad = quamo_cli_parse_number(PROG, a, v, 1, 20000, NULL, &rate);
-        else if (!strcmp(a, "--duration"))
-            bad = quamo_cli_parse_number(PROG, a, v, 0.01, 1e6, NULL, &duration);
-        else if (!strcmp(a, "--seed"))
-            bad = quamo_cli_parse_number(PROG, a, v, 0, 1e15, NULL, &seed);
-        else if (!strcmp(a, "--oversize"))
-            bad = quamo_cli_parse_number(PROG, a, v, 1, 64 << 20, NULL, &oversize);
-        else if (!strcmp(a, "--reset-every"))
-            bad = quamo_cli_parse_number(PROG, a, v, 0, 1e9, NULL, &reset_every);
-        else if (!strcmp(a, "--start-delay"))
-            bad = quamo_cli_parse_number(PROG, a, v, 0, 60, NULL, &start_delay);
-        else {
-            return quamo_cli_error(PROG, "unknown option %s", a);
-        }
-        if (bad) return 2;
-    }
-    if (!url) return quamo_cli_bad_value(PROG, "--pub", NULL, "an endpoint URL");
+    quamo_cli_opt opts[] = {
+        QUAMO_CLI_OPT_ENDPOINT("--pub", &url, "where to publish (default bind)", .required = 1),
+        QUAMO_CLI_OPT_DOUBLE("--rate", &rate, 1, 20000, "HZ", "ticks per second"),
+        QUAMO_CLI_OPT_DOUBLE("--duration", &duration, 0.01, 1e6, "S", "seconds to run"),
+        QUAMO_CLI_OPT_DOUBLE("--seed", &seed, 0, 1e15, "N", "seed of the random bytes"),
+        QUAMO_CLI_OPT_DOUBLE("--oversize", &oversize, 1, 64 << 20, "BYTES",
+                             "size of the oversized messages"),
+        QUAMO_CLI_OPT_DOUBLE("--reset-every", &reset_every, 0, 1e9, "N",
+                             "ticks between producer restarts (0 = never)"),
+        QUAMO_CLI_OPT_DOUBLE("--start-delay", &start_delay, 0, 60, "S",
+                             "wait after binding so subscribers connect"),
+        QUAMO_CLI_OPT_STRING("--topic", &topic, "T", "topic", .min = 1,
+                             .max_len = QUAMO_TOPIC_MAX),
+        QUAMO_CLI_OPT_FLAG("--pure-random", &pure_random,
+                           "random bytes without the invalid first byte: some then parse as a\n"
+                           "BodyPose with odd fields (stronger fuzzing; the kinds they are\n"
+                           "counted under are then not predictable)"),
+        QUAMO_CLI_END,
+    };
+    const quamo_cli_spec spec = {
+        .prog = PROG, .usage = "--pub URL [options]", .about = s_about, .opts = opts};
+    int rc;
+    if (!quamo_cli_parse(&spec, argc, argv, &rc)) return rc;
     quamo_signal_install();
     s_rng = 0x9E3779B97F4A7C15ull ^ (uint64_t)seed;
     quamo_pub *pub = quamo_pub_new(NULL); /* the HWM applies to endpoints attached after it */
