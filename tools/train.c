@@ -13,171 +13,98 @@
 
 void openblas_set_num_threads(int num_threads);
 
-static void usage(FILE *f)
-{
-    quamo_learn_train_options d;
-    quamo_learn_train_options_default(&d);
-    fprintf(f,
-            "usage: quamo-train [options]\n"
-            "Trains the learned-gain QuaMo filter (ControlNet + InitNet) by backpropagation\n"
-            "through rollouts of the filter and forward kinematics on noisy mocap windows.\n"
-            "Data: the TRAIN split of the shared mocap (docs/evaluation.md), or --clips.\n"
-            "  --clips PATH[,PATH...]  mocap files or folders instead of the TRAIN split\n"
-            "  --data DIR         shared data directory (default $QUAMO_DATA or ../shared/data)\n"
-            "  --out FILE         weights to write (default %s)\n"
-            "  --checkpoint FILE  checkpoint (default FILE.ckpt of --out), written every epoch\n"
-            "  --resume           continue from the checkpoint if it exists\n"
-            "  --stop-after N     stop at step N (checkpoint written; --resume continues)\n"
-            "  --epochs N         epochs (default %d); --warmup N detached epochs (default %d)\n"
-            "  --batches N        batches per epoch (default %d)\n"
-            "  --batch N          sequences per batch (default %d)\n"
-            "  --frames N         frames per rollout (default %d)\n"
-            "  --width N          ControlNet hidden width (default %d); --init-width N (%d)\n"
-            "  --seed N           seed of init, data, noise (default %llu)\n"
-            "  --lr X --weight-decay X --clip X   AdamW (default %g, %g, clip %g)\n"
-            "  --w-acc X          weight of the L1 acceleration loss (default %g)\n"
-            "  --w-rot X          weight of the L1 local-rotation loss (default %g)\n"
-            "  --rates LO,HI      frame-rate range drawn per sequence, Hz (default %g,%g)\n"
-            "  --weight-ema X     validate and save an exponential average of the weights,\n"
-            "                     decay X per step (default %g; 0 = the raw weights)\n"
-            "  --val-seeds N      validation noise seeds 1..N per preset, pooled (default %d)\n"
-            "  --threads N        OpenBLAS threads (default 1: deterministic, polite)\n"
-            "  --log FILE         append one line per epoch to FILE\n"
-            "  --no-select        write the last epoch's weights (default: the epoch with the\n"
-            "                     best validation score, sum over presets of MPJPE/raw+Accel/raw,\n"
-            "                     on the VALIDATION clip under --data, also with --clips; the\n"
-            "                     last epoch too when there is none)\n"
-            "  --quiet            no progress bar\n",
-            d.out_path, d.epochs, d.warmup_epochs, d.batches_per_epoch, d.batch, d.frames,
-            d.ctrl_width, d.init_width, (unsigned long long)d.seed, d.lr, d.weight_decay,
-            d.clip_norm, d.w_acc, d.w_rot, d.rate_min_hz, d.rate_max_hz, d.weight_ema,
-            d.validation_seeds);
-}
+static const char s_about[] =
+    "Trains the learned-gain QuaMo filter (ControlNet + InitNet) by backpropagation\n"
+    "through rollouts of the filter and forward kinematics on noisy mocap windows.\n"
+    "Data: the TRAIN split of the shared mocap (docs/evaluation.md), or --clips.";
 
-static const char *const s_value_options[] = {
-    "--batch", "--batches", "--checkpoint", "--clip", "--clips", "--data", "--epochs",
-    "--frames", "--init-width", "--log", "--lr", "--out", "--rates", "--seed", "--stop-after",
-    "--threads", "--val-seeds", "--w-acc", "--w-rot", "--warmup", "--weight-decay",
-    "--weight-ema", "--width", NULL};
-
-/* An integer option's value in [lo, hi] into *dest; reports and returns QUAMO_CLI_BAD_ARGS. */
-static int s_int(const char *opt, const char *v, int lo, int hi, int *dest)
+/* --clips PATH[,PATH...] into clips[] (o->clips) within buf; 0 or QUAMO_CLI_BAD_ARGS */
+static int s_clips(const char *v, char *buf, const char **clips, quamo_learn_train_options *o)
 {
-    uint64_t u;
-    if (quamo_cli_parse_u64(PROG, opt, v, (uint64_t)lo, (uint64_t)hi, NULL, &u))
-        return QUAMO_CLI_BAD_ARGS;
-    *dest = (int)u;
+    o->n_clips = 0;
+    for (char *t = strtok(buf, ","); t; t = strtok(NULL, ",")) {
+        if (o->n_clips == S_CLIPS_MAX)
+            return quamo_cli_error(PROG, "--clips: more than %d paths", S_CLIPS_MAX);
+        clips[o->n_clips++] = t;
+    }
+    if (o->n_clips == 0) return quamo_cli_bad_value(PROG, "--clips", v, "PATH[,PATH...]");
+    o->clips = clips;
     return 0;
 }
 
-/* --rates LO,HI: two numbers with 5 <= LO <= HI <= 240; reports and returns
- * QUAMO_CLI_BAD_ARGS. */
-static int s_rates(const char *opt, const char *v, double *lo, double *hi)
-{
-    const char *comma = strchr(v, ',');
-    char first[64];
-    double l, h;
-    if (comma && (size_t)(comma - v) < sizeof first) {
-        snprintf(first, sizeof first, "%.*s", (int)(comma - v), v);
-        if (quamo_cli_number(first, 5, 240, &l) == 0 &&
-            quamo_cli_number(comma + 1, l, 240, &h) == 0) {
-            *lo = l;
-            *hi = h;
-            return 0;
-        }
-    }
-    return quamo_cli_bad_value(PROG, opt, v, "LO,HI in Hz with 5 <= LO <= HI <= 240");
-}
 
+
+/* An integer option's value in [lo, hi] into *dest; reports and returns QUAMO_CLI_BAD_ARGS. */
 int main(int argc, char **argv)
 {
     quamo_learn_train_options o;
     quamo_learn_train_options_default(&o);
     o.progress = isatty(2);
-    int threads = 1, rc = 2;
+    int threads = 1, rc = 2, quiet = 0, no_select = 0, stop_after = 0;
     char *clips_buf = NULL;
     const char *clips[S_CLIPS_MAX];
-    const char *log_path = NULL;
-    for (int i = 1; i < argc; i++) {
-        const char *a = argv[i];
-        const char *v = i + 1 < argc ? argv[i + 1] : NULL;
-        int r = 0;
-        if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
-            usage(stdout);
-            return 0;
-        } else if (!strcmp(a, "--resume")) {
-            o.resume = 1;
-            continue;
-        } else if (!strcmp(a, "--quiet")) {
-            o.progress = 0;
-            continue;
-        } else if (!strcmp(a, "--no-select")) {
-            o.select_on_validation = 0;
-            continue;
+    const char *log_path = NULL, *clips_arg = NULL, *rates = NULL;
+    char rates_def[64];
+    snprintf(rates_def, sizeof rates_def, "%g,%g", o.rate_min_hz, o.rate_max_hz);
+    quamo_cli_opt opts[] = {
+        QUAMO_CLI_OPT_STRING("--clips", &clips_arg, "PATH[,PATH...]",
+                             "mocap files or folders instead of the TRAIN split"),
+        QUAMO_CLI_OPT_STRING("--data", &o.data_dir, "DIR", "shared data directory",
+                             .def = "$QUAMO_DATA or ../shared/data"),
+        QUAMO_CLI_OPT_STRING("--out", &o.out_path, "FILE", "weights to write"),
+        QUAMO_CLI_OPT_STRING("--checkpoint", &o.checkpoint_path, "FILE",
+                             "checkpoint, written every epoch", .def = "FILE.ckpt of --out"),
+        QUAMO_CLI_OPT_FLAG("--resume", &o.resume, "continue from the checkpoint if it exists"),
+        QUAMO_CLI_OPT_INT("--stop-after", &stop_after, 1, 1000000000, "N",
+                          "stop at step N (checkpoint written; --resume continues)", .def = ""),
+        QUAMO_CLI_OPT_INT("--epochs", &o.epochs, 1, 100000, "N", "epochs"),
+        QUAMO_CLI_OPT_INT("--warmup", &o.warmup_epochs, 0, 100000, "N", "detached epochs"),
+        QUAMO_CLI_OPT_INT("--batches", &o.batches_per_epoch, 1, 1000000, "N", "batches per epoch"),
+        QUAMO_CLI_OPT_INT("--batch", &o.batch, 1, 4096, "N", "sequences per batch"),
+        QUAMO_CLI_OPT_INT("--frames", &o.frames, 3, 10000, "N", "frames per rollout"),
+        QUAMO_CLI_OPT_INT("--width", &o.ctrl_width, 1, 4096, "N", "ControlNet hidden width"),
+        QUAMO_CLI_OPT_INT("--init-width", &o.init_width, 1, 4096, "N", "InitNet hidden width"),
+        QUAMO_CLI_OPT_UINT("--seed", &o.seed, 0, UINT64_MAX, "N", "seed of init, data, noise"),
+        QUAMO_CLI_OPT_DOUBLE("--lr", &o.lr, 1e-9, 1.0, "X", "AdamW learning rate"),
+        QUAMO_CLI_OPT_DOUBLE("--weight-decay", &o.weight_decay, 0, 1.0, "X", "AdamW weight decay"),
+        QUAMO_CLI_OPT_DOUBLE("--clip", &o.clip_norm, 1e-9, 1e9, "X", "gradient norm clip"),
+        QUAMO_CLI_OPT_DOUBLE("--w-acc", &o.w_acc, 0, 1e6, "X",
+                             "weight of the L1 acceleration loss"),
+        QUAMO_CLI_OPT_DOUBLE("--w-rot", &o.w_rot, 0, 1e6, "X",
+                             "weight of the L1 local-rotation loss"),
+        QUAMO_CLI_OPT_STRING("--rates", &rates, "LO,HI", "frame-rate range drawn per sequence, Hz",
+                             .def = rates_def),
+        QUAMO_CLI_OPT_DOUBLE("--weight-ema", &o.weight_ema, 0, 0.999999, "X",
+                             "validate and save an exponential average of the weights,\n"
+                             "decay X per step (0 = the raw weights)"),
+        QUAMO_CLI_OPT_INT("--val-seeds", &o.validation_seeds, 1, 16, "N",
+                          "validation noise seeds 1..N per preset, pooled"),
+        QUAMO_CLI_OPT_INT("--threads", &threads, 1, 256, "N",
+                          "OpenBLAS threads (1: deterministic, polite)"),
+        QUAMO_CLI_OPT_STRING("--log", &log_path, "FILE", "append one line per epoch to FILE"),
+        QUAMO_CLI_OPT_FLAG("--no-select", &no_select,
+                           "write the last epoch's weights (default: the epoch with the\n"
+                           "best validation score, sum over presets of MPJPE/raw+Accel/raw,\n"
+                           "on the VALIDATION clip under --data, also with --clips; the\n"
+                           "last epoch too when there is none)"),
+        QUAMO_CLI_OPT_FLAG("--quiet", &quiet, "no progress bar"),
+        QUAMO_CLI_END,
+    };
+    const quamo_cli_spec spec = {.prog = PROG, .usage = "[options]", .about = s_about, .opts = opts};
+    if (!quamo_cli_parse(&spec, argc, argv, &rc)) return rc;
+    rc = 2;
+    if (quiet) o.progress = 0;
+    if (no_select) o.select_on_validation = 0;
+    o.stop_after_steps = stop_after;
+    if (rates && quamo_cli_number_pair(rates, 5, 240, &o.rate_min_hz, &o.rate_max_hz))
+        return quamo_cli_bad_value(PROG, "--rates", rates, "LO,HI in Hz with 5 <= LO <= HI <= 240");
+    if (clips_arg) {
+        clips_buf = strdup(clips_arg);
+        if (!clips_buf) {
+            fprintf(stderr, "quamo-train: out of memory\n");
+            return 1;
         }
-        if (!quamo_cli_takes_value(s_value_options, a)) {
-            if (a[0] == '-') quamo_cli_error(PROG, "unknown option %s", a);
-            else quamo_cli_error(PROG, "unexpected argument %s", a);
-            goto out;
-        }
-        if (!v) {
-            quamo_cli_bad_value(PROG, a, NULL, "a value");
-            goto out;
-        }
-        i++;
-        if (!strcmp(a, "--clips")) {
-            free(clips_buf);
-            clips_buf = strdup(v);
-            if (!clips_buf) {
-                fprintf(stderr, "quamo-train: out of memory\n");
-                rc = 1;
-                goto out;
-            }
-            o.n_clips = 0;
-            for (char *t = strtok(clips_buf, ","); t && !r; t = strtok(NULL, ",")) {
-                if (o.n_clips == S_CLIPS_MAX)
-                    r = quamo_cli_error(PROG, "--clips: more than %d paths", S_CLIPS_MAX);
-                else
-                    clips[o.n_clips++] = t;
-            }
-            if (!r && o.n_clips == 0) r = quamo_cli_bad_value(PROG, a, v, "PATH[,PATH...]");
-            o.clips = clips;
-        } else if (!strcmp(a, "--data")) o.data_dir = v;
-        else if (!strcmp(a, "--out")) o.out_path = v;
-        else if (!strcmp(a, "--checkpoint")) o.checkpoint_path = v;
-        else if (!strcmp(a, "--log")) log_path = v;
-        else if (!strcmp(a, "--epochs")) r = s_int(a, v, 1, 100000, &o.epochs);
-        else if (!strcmp(a, "--warmup")) r = s_int(a, v, 0, 100000, &o.warmup_epochs);
-        else if (!strcmp(a, "--batches")) r = s_int(a, v, 1, 1000000, &o.batches_per_epoch);
-        else if (!strcmp(a, "--batch")) r = s_int(a, v, 1, 4096, &o.batch);
-        else if (!strcmp(a, "--frames")) r = s_int(a, v, 3, 10000, &o.frames);
-        else if (!strcmp(a, "--width")) r = s_int(a, v, 1, 4096, &o.ctrl_width);
-        else if (!strcmp(a, "--init-width")) r = s_int(a, v, 1, 4096, &o.init_width);
-        else if (!strcmp(a, "--threads")) r = s_int(a, v, 1, 256, &threads);
-        else if (!strcmp(a, "--stop-after")) {
-            int n = 0;
-            r = s_int(a, v, 1, 1000000000, &n);
-            o.stop_after_steps = n;
-        } else if (!strcmp(a, "--seed"))
-            r = quamo_cli_parse_u64(PROG, a, v, 0, UINT64_MAX, "a non-negative integer", &o.seed);
-        else if (!strcmp(a, "--lr")) r = quamo_cli_parse_number(PROG, a, v, 1e-9, 1.0, NULL, &o.lr);
-        else if (!strcmp(a, "--weight-decay"))
-            r = quamo_cli_parse_number(PROG, a, v, 0, 1.0, NULL, &o.weight_decay);
-        else if (!strcmp(a, "--clip"))
-            r = quamo_cli_parse_number(PROG, a, v, 1e-9, 1e9, NULL, &o.clip_norm);
-        else if (!strcmp(a, "--w-acc"))
-            r = quamo_cli_parse_number(PROG, a, v, 0, 1e6, NULL, &o.w_acc);
-        else if (!strcmp(a, "--w-rot"))
-            r = quamo_cli_parse_number(PROG, a, v, 0, 1e6, NULL, &o.w_rot);
-        else if (!strcmp(a, "--rates")) r = s_rates(a, v, &o.rate_min_hz, &o.rate_max_hz);
-        else if (!strcmp(a, "--weight-ema"))
-            r = quamo_cli_parse_number(PROG, a, v, 0, 0.999999, NULL, &o.weight_ema);
-        else if (!strcmp(a, "--val-seeds")) r = s_int(a, v, 1, 16, &o.validation_seeds);
-        else {
-            quamo_cli_error(PROG, "unknown option %s", a);
-            goto out;
-        }
-        if (r) goto out;
+        if (s_clips(clips_arg, clips_buf, clips, &o)) goto out;
     }
     if (o.warmup_epochs > o.epochs) o.warmup_epochs = o.epochs;
     openblas_set_num_threads(threads);

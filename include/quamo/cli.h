@@ -5,7 +5,8 @@
  *   - `--help` (`-h`) prints the usage on stdout and exits 0;
  *   - a bad argument prints ONE line on stderr, "PROG: <what was wrong>: expected <what>
  *     (see --help)", and exits 2 (QUAMO_CLI_BAD_ARGS);
- *   - an option given twice is refused (except repeatable ones); `--` ends the options.
+ *   - a single-value option given twice: the last one wins (scripts append overrides);
+ *     repeatable options append; `--` ends the options.
  * Executables only: the library (src/ below cli/) never includes this header. Nothing here
  * allocates; all messages go to stderr, --help to stdout. */
 #ifndef QUAMO_CLI_H
@@ -142,9 +143,9 @@ typedef struct {
 
 /* Parses argv[1..argc) against spec: stores each value through its entry's dest (untouched
  * options keep the main's defaults), counts spec->opts[k].given, then checks required options,
- * positional counts and the relations. Returns 1 when the main should go on; 0 when it should
+ * positional counts and the relations (on the last value given). Returns 1 when the main should go on; 0 when it should
  * stop and return *exit_code: 0 after --help was printed on stdout, QUAMO_CLI_BAD_ARGS after
- * one line on stderr. Unknown options, missing or bad values and repeats are refused. */
+ * one line on stderr. Unknown options, missing or bad values are refused. */
 int quamo_cli_parse(const quamo_cli_spec *spec, int argc, char **argv, int *exit_code);
 
 /* Writes the --help text generated from spec to out (the defaults are the destinations'

@@ -331,8 +331,6 @@ int quamo_cli_parse(const quamo_cli_spec *spec, int argc, char **argv, int *exit
         }
         quamo_cli_opt *o = s_find(spec->opts, a);
         if (!o) return s_stop(quamo_cli_error(spec->prog, "unknown option %s", a));
-        if (o->given && o->type != QUAMO_CLI_LIST)
-            return s_stop(quamo_cli_error(spec->prog, "%s given twice: expected it once", o->name));
         o->given++;
         if (o->type == QUAMO_CLI_FLAG) {
             *(int *)o->dest = 1;
