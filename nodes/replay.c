@@ -22,40 +22,15 @@
 #define PROG "quamo-replay"
 
 /* Options that take a value (an unknown option gets its own message, even as the last one). */
-static const char *const s_value_options[] = {"--end",   "--pub",   "--rate",     "--remap",
-                                              "--start", "--topic", "--wait-sub", NULL};
+
 
 #define MAX_REMAP 32
 #define MAX_FILTER 32
 #define HIST_BINS 10000 /* 10 us bins up to 100 ms, the last bin collects the rest */
 
-static void usage(FILE *out)
-{
-    fprintf(out,
-            "usage: quamo-replay FILE.mcap --pub URL [options]\n"
-            "\n"
-            "Publishes the file's messages in log-time order as [topic][payload], with the\n"
-            "recorded timing. Payloads are sent unchanged.\n"
-            "\n"
-            "  --pub URL          endpoint(s) (default bind; '>url' connects)\n"
-            "  --rate X           speed factor (default 1; 2 = twice as fast)\n"
-            "  --fast             no timing: as fast as subscribers take it (no drops at the\n"
-            "                     publisher's high-water mark; waits instead)\n"
-            "  --loop             start over at the end, until SIGINT/SIGTERM\n"
-            "  --start S          begin S seconds after the file's first message\n"
-            "  --end S            stop S seconds after the file's first message\n"
-            "  --topic T          replay only topic T (repeat for several; default all)\n"
-            "  --remap FROM=TO    publish topic FROM as TO (repeatable)\n"
-            "  --step             wait for Enter on stdin before each message ('q' quits)\n"
-            "  --wait-sub S       wait up to S seconds for a subscriber first (default 5;\n"
-            "                     0 = publish regardless)\n"
-            "  --realtime         run under SCHED_FIFO (needs root or CAP_SYS_NICE): on a busy\n"
-            "                     machine this is what keeps the timing error p99 under 1 ms\n"
-            "  --quiet            no summary\n"
-            "  --help             this text\n"
-            "Prints a summary on stderr: messages per topic and timing error p50/p99/max.\n"
-            "Exit 0 when done, 1 on errors (file, endpoint, no subscriber), 2 on bad arguments.\n");
-}
+static const char s_about[] =
+    "Publishes the file's messages in log-time order as [topic][payload], with the\n"
+    "recorded timing. Payloads are sent unchanged.";
 
 static double hist_pct(const uint64_t *hist, uint64_t n, double p)
 {
@@ -71,70 +46,67 @@ static double hist_pct(const uint64_t *hist, uint64_t n, double p)
 
 int main(int argc, char **argv)
 {
-    const char *file = NULL, *url = NULL;
+    const char *files[1], *url = NULL;
     double rate = 1, start_s = 0, end_s = -1, wait_s = 5;
-    int fast = 0, loop = 0, step = 0, quiet = 0, realtime = 0;
-    const char *filter[MAX_FILTER];
-    size_t n_filter = 0;
+    int fast = 0, loop = 0, step = 0, quiet = 0, realtime = 0, n_files = 0;
+    const char *filter[MAX_FILTER], *remaps[MAX_REMAP];
+    int n_filter = 0, n_remaps = 0;
     char remap_from[MAX_REMAP][QUAMO_TOPIC_MAX], remap_to[MAX_REMAP][QUAMO_TOPIC_MAX];
     int n_remap = 0;
-    for (int i = 1; i < argc; i++) {
-        const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
-        if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
-            usage(stdout);
-            return 0;
-        }
-        if (!strcmp(a, "--fast")) fast = 1;
-        else if (!strcmp(a, "--loop")) loop = 1;
-        else if (!strcmp(a, "--step")) step = 1;
-        else if (!strcmp(a, "--quiet")) quiet = 1;
-        else if (!strcmp(a, "--realtime")) realtime = 1;
-        else if (a[0] != '-') {
-            if (file) return quamo_cli_error(PROG, "more than one file given: %s", a);
-            file = a;
-        } else if (!quamo_cli_takes_value(s_value_options, a)) {
-            return quamo_cli_error(PROG, "unknown option %s", a);
-        } else {
-            if (!v) return quamo_cli_bad_value(PROG, a, NULL, "a value");
-            i++;
-            if (!strcmp(a, "--pub")) url = v;
-            else if (!strcmp(a, "--rate")) {
-                if (quamo_cli_parse_number(PROG, a, v, 1e-3, 1e6, "0.001..1e6", &rate))
-                    return QUAMO_CLI_BAD_ARGS;
-            } else if (!strcmp(a, "--start")) {
-                if (quamo_cli_parse_number(PROG, a, v, 0, 1e9, "seconds >= 0", &start_s))
-                    return QUAMO_CLI_BAD_ARGS;
-            } else if (!strcmp(a, "--end")) {
-                if (quamo_cli_parse_number(PROG, a, v, 0, 1e9, "seconds >= 0", &end_s))
-                    return QUAMO_CLI_BAD_ARGS;
-            } else if (!strcmp(a, "--wait-sub")) {
-                if (quamo_cli_parse_number(PROG, a, v, 0, 3600, "0..3600 s", &wait_s))
-                    return QUAMO_CLI_BAD_ARGS;
-            } else if (!strcmp(a, "--topic")) {
-                if (n_filter == MAX_FILTER)
-                    return quamo_cli_error(PROG, "too many --topic (at most 32): %s", v);
-                filter[n_filter++] = v;
-            } else if (!strcmp(a, "--remap")) {
-                const char *eq = strchr(v, '=');
-                if (!eq || eq == v || !eq[1] || (size_t)(eq - v) >= QUAMO_TOPIC_MAX ||
-                    strlen(eq + 1) >= QUAMO_TOPIC_MAX)
-                    return quamo_cli_error(
-                        PROG, "--remap %s: expected FROM=TO (topics of 1..127 bytes)", v);
-                if (n_remap == MAX_REMAP)
-                    return quamo_cli_error(PROG, "too many --remap (at most 32): %s", v);
-                snprintf(remap_from[n_remap], QUAMO_TOPIC_MAX, "%.*s", (int)(eq - v), v);
-                snprintf(remap_to[n_remap], QUAMO_TOPIC_MAX, "%s", eq + 1);
-                n_remap++;
-            } else {
-                return quamo_cli_error(PROG, "unknown option %s", a);
-            }
-        }
+    quamo_cli_opt opts[] = {
+        QUAMO_CLI_POSITIONAL("FILE.mcap", files, &n_files, 1, "the recording to replay"),
+        QUAMO_CLI_OPT_ENDPOINT("--pub", &url, "endpoint(s) (default bind; '>url' connects)",
+                               .required = 1),
+        QUAMO_CLI_OPT_DOUBLE("--rate", &rate, 1e-3, 1e6, "X", "speed factor (2 = twice as fast)"),
+        QUAMO_CLI_OPT_FLAG("--fast", &fast,
+                           "no timing: as fast as subscribers take it (no drops at the\n"
+                           "publisher's high-water mark; waits instead)"),
+        QUAMO_CLI_OPT_FLAG("--loop", &loop, "start over at the end, until SIGINT/SIGTERM"),
+        QUAMO_CLI_OPT_DOUBLE("--start", &start_s, 0, 1e9, "S",
+                             "begin S seconds after the file's first message"),
+        QUAMO_CLI_OPT_DOUBLE("--end", &end_s, 0, 1e9, "S",
+                             "stop S seconds after the file's first message", .def = "the end"),
+        QUAMO_CLI_OPT_LIST("--topic", filter, &n_filter, "T",
+                           "replay only topic T (repeat for several; default all)"),
+        QUAMO_CLI_OPT_LIST("--remap", remaps, &n_remaps, "FROM=TO",
+                           "publish topic FROM as TO (repeatable)"),
+        QUAMO_CLI_OPT_FLAG("--step", &step,
+                           "wait for Enter on stdin before each message ('q' quits)"),
+        QUAMO_CLI_OPT_DOUBLE("--wait-sub", &wait_s, 0, 3600, "S",
+                             "wait up to S seconds for a subscriber first (0 = publish regardless)"),
+        QUAMO_CLI_OPT_FLAG("--realtime", &realtime,
+                           "run under SCHED_FIFO (needs root or CAP_SYS_NICE): on a busy\n"
+                           "machine this is what keeps the timing error p99 under 1 ms"),
+        QUAMO_CLI_OPT_FLAG("--quiet", &quiet, "no summary"),
+        QUAMO_CLI_END,
+    };
+    const quamo_cli_rel rels[] = {
+        {QUAMO_CLI_CONFLICT, "--fast", "--rate", "no timing to scale"},
+        QUAMO_CLI_REL_END,
+    };
+    const quamo_cli_spec spec = {
+        .prog = PROG,
+        .usage = "FILE.mcap --pub URL [options]",
+        .about = s_about,
+        .notes = "Prints a summary on stderr: messages per topic and timing error p50/p99/max.\n"
+                 "Exit 0 when done, 1 on errors (file, endpoint, no subscriber), 2 on bad arguments.",
+        .opts = opts,
+        .rels = rels,
+    };
+    int rc;
+    if (!quamo_cli_parse(&spec, argc, argv, &rc)) return rc;
+    const char *file = files[0];
+    for (; n_remap < n_remaps; n_remap++) {
+        const char *v = remaps[n_remap], *eq = strchr(v, '=');
+        if (!eq || eq == v || !eq[1] || (size_t)(eq - v) >= QUAMO_TOPIC_MAX ||
+            strlen(eq + 1) >= QUAMO_TOPIC_MAX)
+            return quamo_cli_bad_value(PROG, "--remap", v, "FROM=TO (topics of 1..127 bytes)");
+        snprintf(remap_from[n_remap], QUAMO_TOPIC_MAX, "%.*s", (int)(eq - v), v);
+        snprintf(remap_to[n_remap], QUAMO_TOPIC_MAX, "%s", eq + 1);
     }
-    if (!file) return quamo_cli_error(PROG, "no FILE.mcap given");
-    if (!url) return quamo_cli_error(PROG, "--pub URL is required");
     if (end_s >= 0 && end_s <= start_s) return quamo_cli_error(PROG, "--end must be after --start");
 
-    int rc = 0;
+    rc = 0;
     quamo_mcap_reader *r = quamo_mcap_reader_open(file, NULL);
     if (!r) {
         fprintf(stderr, "quamo-replay: %s\n", quamo_last_error());
@@ -145,7 +117,7 @@ int main(int argc, char **argv)
     quamo_mcap_info info = quamo_mcap_reader_info(r);
     const uint64_t t_first = info.message_start_time + (uint64_t)(start_s * 1e9);
     const uint64_t t_last = end_s >= 0 ? info.message_start_time + (uint64_t)(end_s * 1e9) : UINT64_MAX;
-    quamo_mcap_reader_set_filter(r, t_first, t_last, filter, n_filter);
+    quamo_mcap_reader_set_filter(r, t_first, t_last, filter, (size_t)n_filter);
 
     if (realtime) {
         struct sched_param sp = {.sched_priority = 10};
