@@ -21,30 +21,11 @@
 
 #define S_MAX_TRACKS 64
 
-static const char *s_usage =
-    "usage: quamo-play-mocap --pub URL [options]\n"
-    "\n"
+static const char s_about[] =
     "Publishes a motion in real time: the pose with estimator-like noise on pose/raw and the\n"
     "ground truth on pose/truth (quamo.BodyPose, same stamp_ns = capture time on this clock).\n"
     "Without --clip it plays the embedded synthetic walking motion (no data needed).\n"
-    "URL: tcp://, ipc://, inproc://; '@url' binds (the default), '>url' connects.\n"
-    "\n"
-    "  --pub URL          where to publish (required)\n"
-    "  --clip FILE        play a clip file (BVH, AMC, DeepMimic, pose CSV: any format\n"
-    "                     quamo-convert reads, see docs/mocap.md) instead of the embedded motion\n"
-    "  --rate HZ          frames per second, 1..10000 (default 60)\n"
-    "  --noise KIND       hmr2 (default), trace, or none\n"
-    "  --seed N           noise and motion seed (default 1)\n"
-    "  --tracks N         people in the stream, track ids 0..N-1, each its own motion and\n"
-    "                     noise seed (default 1, at most 64)\n"
-    "  --duration S       stop after S seconds (default: the clip once, 10 s for the embedded\n"
-    "                     motion; with --loop until SIGINT unless given)\n"
-    "  --loop             restart the clip at its end (stamps keep increasing)\n"
-    "  --source NAME      header.source (default play-mocap)\n"
-    "  --raw-topic T      default pose/raw\n"
-    "  --truth-topic T    default pose/truth; 'none' to publish no truth\n"
-    "  --start-delay S    wait S seconds after binding so subscribers can connect (default 0.5)\n"
-    "  --help             this text\n";
+    "URL: tcp://, ipc://, inproc://; '@url' binds (the default), '>url' connects.";
 
 typedef struct {
     const char *pub_url, *clip, *noise, *source, *raw_topic, *truth_topic;
@@ -53,63 +34,49 @@ typedef struct {
     uint64_t seed;
 } s_options;
 
-static const char *const s_value_options[] = {
-    "--clip", "--duration", "--noise", "--pub", "--rate", "--raw-topic", "--seed", "--source",
-    "--start-delay", "--tracks", "--truth-topic", NULL};
 
-static int s_parse_args(int argc, char **argv, s_options *o)
+
+/* Fills *o from argv; returns 1 to go on, else 0 with *exit_code (help shown or refused). */
+static int s_parse_args(int argc, char **argv, s_options *o, int *exit_code)
 {
     *o = (s_options){.noise = "hmr2", .source = "play-mocap", .raw_topic = "pose/raw",
                      .truth_topic = "pose/truth", .rate = 60, .start_delay = 0.5, .tracks = 1,
                      .seed = 1};
-    for (int i = 1; i < argc; i++) {
-        const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
-        uint64_t u;
-        if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
-            fputs(s_usage, stdout);
-            exit(0);
-        }
-        if (!strcmp(a, "--loop")) {
-            o->loop = 1;
-            continue;
-        }
-        if (!quamo_cli_takes_value(s_value_options, a)) {
-            return quamo_cli_error(PROG, "unknown option %s", a);
-        }
-        if (!v) return quamo_cli_bad_value(PROG, a, NULL, "a value");
-        i++;
-        if (!strcmp(a, "--pub")) o->pub_url = v;
-        else if (!strcmp(a, "--clip")) o->clip = v;
-        else if (!strcmp(a, "--source")) o->source = v;
-        else if (!strcmp(a, "--raw-topic")) o->raw_topic = v;
-        else if (!strcmp(a, "--truth-topic")) o->truth_topic = v;
-        else if (!strcmp(a, "--noise")) {
-            quamo_noise_params p;
-            if (strcmp(v, "none") && quamo_noise_preset(v, &p) != 0)
-                return quamo_cli_bad_value(PROG, a, v, "hmr2, trace or none");
-            o->noise = v;
-        } else if (!strcmp(a, "--rate")) {
-            if (quamo_cli_parse_number(PROG, a, v, 1, 10000, NULL, &o->rate)) return -1;
-        } else if (!strcmp(a, "--duration")) {
-            if (quamo_cli_parse_number(PROG, a, v, 0.001, 1e7, NULL, &o->duration)) return -1;
-            o->duration_given = 1;
-        } else if (!strcmp(a, "--start-delay")) {
-            if (quamo_cli_parse_number(PROG, a, v, 0, 60, NULL, &o->start_delay)) return -1;
-        } else if (!strcmp(a, "--seed")) {
-            if (quamo_cli_parse_u64(PROG, a, v, 0, 1ull << 53, "a non-negative integer", &o->seed))
-                return -1;
-        } else if (!strcmp(a, "--tracks")) {
-            if (quamo_cli_parse_u64(PROG, a, v, 1, S_MAX_TRACKS, NULL, &u)) return -1;
-            o->tracks = (int)u;
-        } else {
-            return quamo_cli_error(PROG, "unknown option %s", a);
-        }
+    quamo_cli_opt opts[] = {
+        QUAMO_CLI_OPT_ENDPOINT("--pub", &o->pub_url, "where to publish", .required = 1),
+        QUAMO_CLI_OPT_STRING("--clip", &o->clip, "FILE",
+                             "play a clip file (BVH, AMC, DeepMimic, pose CSV: any format\n"
+                             "quamo-convert reads, see docs/mocap.md) instead of the embedded motion"),
+        QUAMO_CLI_OPT_DOUBLE("--rate", &o->rate, 1, 10000, "HZ", "frames per second"),
+        QUAMO_CLI_OPT_STRING("--noise", &o->noise, "KIND", "hmr2, trace, or none"),
+        QUAMO_CLI_OPT_UINT("--seed", &o->seed, 0, 1ull << 53, "N", "noise and motion seed"),
+        QUAMO_CLI_OPT_INT("--tracks", &o->tracks, 1, S_MAX_TRACKS, "N",
+                          "people in the stream, track ids 0..N-1, each its own motion and\n"
+                          "noise seed"),
+        QUAMO_CLI_OPT_DOUBLE("--duration", &o->duration, 0.001, 1e7, "S",
+                             "stop after S seconds (default: the clip once, 10 s for the embedded\n"
+                             "motion; with --loop until SIGINT unless given)",
+                             .def = ""),
+        QUAMO_CLI_OPT_FLAG("--loop", &o->loop, "restart the clip at its end (stamps keep increasing)"),
+        QUAMO_CLI_OPT_STRING("--source", &o->source, "NAME", "header.source"),
+        QUAMO_CLI_OPT_STRING("--raw-topic", &o->raw_topic, "T", "topic of the noisy poses"),
+        QUAMO_CLI_OPT_STRING("--truth-topic", &o->truth_topic, "T",
+                             "topic of the ground truth; 'none' to publish no truth"),
+        QUAMO_CLI_OPT_DOUBLE("--start-delay", &o->start_delay, 0, 60, "S",
+                             "wait S seconds after binding so subscribers can connect"),
+        QUAMO_CLI_END,
+    };
+    const quamo_cli_spec spec = {
+        .prog = PROG, .usage = "--pub URL [options]", .about = s_about, .opts = opts};
+    if (!quamo_cli_parse(&spec, argc, argv, exit_code)) return 0;
+    o->duration_given = quamo_cli_given(&spec, "--duration");
+    quamo_noise_params p;
+    if (strcmp(o->noise, "none") && quamo_noise_preset(o->noise, &p) != 0) {
+        *exit_code = quamo_cli_bad_value(PROG, "--noise", o->noise, "hmr2, trace or none");
+        return 0;
     }
-    if (!o->pub_url)
-        return quamo_cli_bad_value(PROG, "--pub", NULL,
-                                   "an endpoint URL, e.g. @ipc:///tmp/quamo/raw");
     if (!strcmp(o->truth_topic, "none")) o->truth_topic = NULL;
-    return 0;
+    return 1;
 }
 
 static quamo_clip *s_load_clip(const s_options *o)
@@ -123,7 +90,8 @@ static quamo_clip *s_load_clip(const s_options *o)
 int main(int argc, char **argv)
 {
     s_options o;
-    if (s_parse_args(argc, argv, &o) != 0) return 2;
+    int exit_code;
+    if (!s_parse_args(argc, argv, &o, &exit_code)) return exit_code;
     quamo_signal_install();
     int rc = 1;
     quamo_clip *clip = NULL;
