@@ -18,10 +18,7 @@
 #include <string.h>
 #include <unistd.h>
 
-static const char *s_usage =
-    "usage: quamo-filter --sub URL --pub URL [options]\n"
-    "       quamo-filter --in IN.mcap --out OUT.mcap [options]   (offline)\n"
-    "\n"
+static const char s_about[] =
     "Runs the QuaMo filter on every track of a pose stream: receives quamo.BodyPose on the input\n"
     "topic, publishes the filtered pose on the output topic with the same stamp_ns, seq, source\n"
     "and track id and one more trace hop, plus diagnostics/<name> (counters, gains, processing\n"
@@ -31,34 +28,7 @@ static const char *s_usage =
     "Offline (no --sub/--pub): the same processing from an MCAP log to an MCAP log, in log-time\n"
     "order, with the log times as the clock: the output is the same bytes on every run\n"
     "(docs/log.md). Other input topics are copied through. Exit 1 only when nothing of the\n"
-    "input could be read (a damaged log is used as far as it goes, with a warning).\n"
-    "\n"
-    "  --sub URL            where the noisy poses come from (required)\n"
-    "  --pub URL            where filtered poses, diagnostics and status go (required)\n"
-    "  --in TOPIC           input topic (default pose/raw); offline: the input MCAP file\n"
-    "  --out TOPIC          output topic (default pose/filtered); offline: the output file\n"
-    "  --in-topic TOPIC     input topic (both modes; default pose/raw)\n"
-    "  --out-topic TOPIC    output topic (both modes; default pose/filtered)\n"
-    "  --no-copy            offline: do not copy the other input topics\n"
-    "  --compression C      offline: output chunks none|lz4|zstd (default lz4)\n"
-    "  --name NAME          node name for trace hops and topics (default filter)\n"
-    "  --gains G            gain source: 'learned' (default) QuaMo's ControlNet per frame with\n"
-    "                       the shipped weights (docs/learn.md), 'fixed' the tuned\n"
-    "                       per-joint-group gains quamo-eval reports as quamo-fixed,\n"
-    "                       'untuned' the plain table of src/filter/gains.c\n"
-    "  --weights FILE       weights for --gains learned (default: the shipped ones)\n"
-    "  --gap-timeout S      a track silent longer than S seconds restarts (default 0.5, at\n"
-    "                       most 1: the filter's longest step)\n"
-    "  --max-future S       reject stamps more than S ahead of this clock (default 2; 0 off)\n"
-    "  --max-age S          reject stamps more than S old (default 10; 0 off)\n"
-    "  --tracks N           track table size, least recently updated evicted (default 64)\n"
-    "  --max-payload BYTES  larger input messages are dropped and counted (default 65536)\n"
-    "  --policy queue|latest  slow-consumer policy of the input (default queue; live only)\n"
-    "  --queue N            input queue bound for --policy queue (default 1000; live only)\n"
-    "  --period S           diagnostics and status period (default 1; offline: of log time)\n"
-    "  --duration S         stop after S seconds (default: run until SIGINT/SIGTERM; live)\n"
-    "  --summary FILE       at exit write every counter as one JSON object to FILE\n"
-    "  --help               this text\n";
+    "input could be read (a damaged log is used as far as it goes, with a warning).";
 
 typedef struct {
     const char *sub_url, *pub_url, *in_topic, *out_topic, *name, *gains, *summary;
@@ -71,24 +41,11 @@ typedef struct {
     long max_payload;
 } s_options;
 
-static const char *const s_value_options[] = {
-    "--compression", "--duration", "--gains", "--gap-timeout", "--in", "--in-topic",
-    "--max-age", "--max-future", "--max-payload", "--name", "--out", "--out-topic", "--period",
-    "--policy", "--pub", "--queue", "--sub", "--summary", "--tracks", "--weights", NULL};
-
 #define PROG "quamo-filter"
 
-/* Like quamo_cli_parse_number for a whole number (strtod syntax, so "1e3" is 1000); one
- * message naming `expected` on failure. */
-static int s_parse_whole(const char *opt, const char *val, double lo, double hi,
-                         const char *expected, double *dest)
-{
-    double v;
-    if (quamo_cli_number(val, lo, hi, &v) || v != floor(v))
-        return quamo_cli_bad_value(PROG, opt, val, expected);
-    *dest = v;
-    return 0;
-}
+static const char *const s_gain_names[] = {"learned", "fixed", "untuned", NULL};
+static const char *const s_policies[] = {"queue", "latest", NULL};
+static const char *const s_compressions[] = {"none", "lz4", "zstd", NULL};
 
 static int s_parse_args(int argc, char **argv, s_options *o)
 {
@@ -104,81 +61,79 @@ static int s_parse_args(int argc, char **argv, s_options *o)
                      .queue = 1000,
                      .max_payload = 65536,
                      .compression = QUAMO_MCAP_COMPRESSION_LZ4};
-    for (int i = 1; i < argc; i++) {
-        const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
-        double d;
-        if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
-            fputs(s_usage, stdout);
-            exit(0);
-        }
-        if (!strcmp(a, "--no-copy")) {
-            o->no_copy = 1;
-            continue;
-        }
-        if (!quamo_cli_takes_value(s_value_options, a))
-            return quamo_cli_error(PROG, "unknown option %s", a);
-        if (!v) return quamo_cli_bad_value(PROG, a, NULL, "a value");
-        i++;
-        if (!strcmp(a, "--sub"))
-            o->sub_url = v;
-        else if (!strcmp(a, "--pub"))
-            o->pub_url = v;
-        else if (!strcmp(a, "--in"))
-            o->in_arg = v;
-        else if (!strcmp(a, "--out"))
-            o->out_arg = v;
-        else if (!strcmp(a, "--in-topic"))
-            o->in_topic_arg = v;
-        else if (!strcmp(a, "--out-topic"))
-            o->out_topic_arg = v;
-        else if (!strcmp(a, "--compression")) {
-            if (quamo_mcap_compression_parse(v, &o->compression) != QUAMO_OK)
-                return quamo_cli_bad_value(PROG, a, v, "none, lz4 or zstd");
-            o->compression_given = 1;
-        } else if (!strcmp(a, "--name"))
-            o->name = v;
-        else if (!strcmp(a, "--summary"))
-            o->summary = v;
-        else if (!strcmp(a, "--gains")) {
-            if (strcmp(v, "fixed") && strcmp(v, "untuned") && strcmp(v, "learned"))
-                return quamo_cli_bad_value(PROG, a, v, "fixed, untuned or learned");
-            o->gains = v;
-        } else if (!strcmp(a, "--weights")) {
-            o->weights = v;
-        } else if (!strcmp(a, "--policy")) {
-            if (strcmp(v, "queue") && strcmp(v, "latest"))
-                return quamo_cli_bad_value(PROG, a, v, "queue or latest");
-            o->latest = !strcmp(v, "latest");
-            o->live_only_given = 1;
-        } else if (!strcmp(a, "--gap-timeout")) {
-            if (quamo_cli_parse_number(PROG, a, v, 1e-3, QUAMO_FILTER_MAX_DT_S, NULL,
-                                       &o->gap_timeout))
-                return 2;
-        } else if (!strcmp(a, "--max-future")) {
-            if (quamo_cli_parse_number(PROG, a, v, 0, 1e6, NULL, &o->max_future)) return 2;
-        } else if (!strcmp(a, "--max-age")) {
-            if (quamo_cli_parse_number(PROG, a, v, 0, 1e6, NULL, &o->max_age)) return 2;
-        } else if (!strcmp(a, "--period")) {
-            if (quamo_cli_parse_number(PROG, a, v, 0.01, 3600, NULL, &o->period)) return 2;
-        } else if (!strcmp(a, "--duration")) {
-            if (quamo_cli_parse_number(PROG, a, v, 0, 1e7, NULL, &o->duration)) return 2;
-            o->live_only_given = 1;
-        } else if (!strcmp(a, "--tracks")) {
-            if (s_parse_whole(a, v, 1, 4096, "an integer in [1, 4096]", &d)) return 2;
-            o->tracks = (int)d;
-        } else if (!strcmp(a, "--queue")) {
-            if (s_parse_whole(a, v, 1, 1e6, "an integer in [1, 1000000]", &d)) return 2;
-            o->queue = (int)d;
-            o->live_only_given = 1;
-        } else if (!strcmp(a, "--max-payload")) {
-            if (s_parse_whole(a, v, 1024, 64 << 20, "an integer number of bytes in [1024, 64 MiB]",
-                              &d))
-                return 2;
-            o->max_payload = (long)d;
-        } else {
-            return quamo_cli_error(PROG, "unknown option %s", a);
-        }
+    int gains_k = 0, policy_k = 0, comp_k = 1, rc;
+    uint64_t max_payload = 65536;
+    quamo_cli_opt opts[] = {
+        QUAMO_CLI_OPT_ENDPOINT("--sub", &o->sub_url, "where the noisy poses come from (live)"),
+        QUAMO_CLI_OPT_ENDPOINT("--pub", &o->pub_url,
+                               "where filtered poses, diagnostics and status go (live)"),
+        QUAMO_CLI_OPT_STRING("--in", &o->in_arg, "TOPIC",
+                             "input topic (default pose/raw); offline: the input MCAP file"),
+        QUAMO_CLI_OPT_STRING("--out", &o->out_arg, "TOPIC",
+                             "output topic (default pose/filtered); offline: the output file"),
+        QUAMO_CLI_OPT_STRING("--in-topic", &o->in_topic_arg, "TOPIC", "input topic (both modes)",
+                             .def = "pose/raw"),
+        QUAMO_CLI_OPT_STRING("--out-topic", &o->out_topic_arg, "TOPIC",
+                             "output topic (both modes)", .def = "pose/filtered"),
+        QUAMO_CLI_OPT_FLAG("--no-copy", &o->no_copy, "offline: do not copy the other input topics"),
+        QUAMO_CLI_OPT_CHOICE("--compression", &comp_k, s_compressions, "C",
+                             "offline: output chunk compression"),
+        QUAMO_CLI_OPT_STRING("--name", &o->name, "NAME", "node name for trace hops and topics",
+                             .max_len = QUAMO_NODE_NAME_MAX),
+        QUAMO_CLI_OPT_CHOICE("--gains", &gains_k, s_gain_names, "G",
+                             "gain source: 'learned' QuaMo's ControlNet per frame with\n"
+                             "the shipped weights (docs/learn.md), 'fixed' the tuned\n"
+                             "per-joint-group gains quamo-eval reports as quamo-fixed,\n"
+                             "'untuned' the plain table of src/filter/gains.c"),
+        QUAMO_CLI_OPT_STRING("--weights", &o->weights, "FILE", "weights for --gains learned",
+                             .def = "the shipped ones"),
+        QUAMO_CLI_OPT_DOUBLE("--gap-timeout", &o->gap_timeout, 1e-3, QUAMO_FILTER_MAX_DT_S, "S",
+                             "a track silent longer than S seconds restarts"),
+        QUAMO_CLI_OPT_DOUBLE("--max-future", &o->max_future, 0, 1e6, "S",
+                             "reject stamps more than S ahead of this clock (0 off)"),
+        QUAMO_CLI_OPT_DOUBLE("--max-age", &o->max_age, 0, 1e6, "S",
+                             "reject stamps more than S old (0 off)"),
+        QUAMO_CLI_OPT_INT("--tracks", &o->tracks, 1, 4096, "N",
+                          "track table size, least recently updated evicted"),
+        QUAMO_CLI_OPT_UINT("--max-payload", &max_payload, 1024, 64 << 20, "BYTES",
+                           "larger input messages are dropped and counted"),
+        QUAMO_CLI_OPT_CHOICE("--policy", &policy_k, s_policies, "P",
+                             "slow-consumer policy of the input (live)"),
+        QUAMO_CLI_OPT_INT("--queue", &o->queue, 1, 1000000, "N",
+                          "input queue bound for --policy queue (live)"),
+        QUAMO_CLI_OPT_DOUBLE("--period", &o->period, 0.01, 3600, "S",
+                             "diagnostics and status period (offline: of log time)"),
+        QUAMO_CLI_OPT_DOUBLE("--duration", &o->duration, 0, 1e7, "S", "stop after S seconds (live)",
+                             .def = "run until SIGINT/SIGTERM"),
+        QUAMO_CLI_OPT_STRING("--summary", &o->summary, "FILE",
+                             "at exit write every counter as one JSON object to FILE"),
+        QUAMO_CLI_END,
+    };
+    const quamo_cli_rel rels[] = {
+        {QUAMO_CLI_CONFLICT, "--no-copy", "--sub|--pub", "offline only"},
+        {QUAMO_CLI_CONFLICT, "--compression", "--sub|--pub", "offline only"},
+        {QUAMO_CLI_NEEDS, "--policy", "--sub|--pub", "live mode"},
+        {QUAMO_CLI_NEEDS, "--queue", "--sub|--pub", "live mode"},
+        {QUAMO_CLI_NEEDS, "--duration", "--sub|--pub", "live mode"},
+        {QUAMO_CLI_CONFLICT, "--queue", "--policy=latest", NULL},
+        {QUAMO_CLI_CONFLICT, "--weights", "--gains=fixed|--gains=untuned", NULL},
+        QUAMO_CLI_REL_END,
+    };
+    const quamo_cli_spec spec = {
+        .prog = PROG,
+        .usage = "--sub URL --pub URL [options]\n--in IN.mcap --out OUT.mcap [options]   (offline)",
+        .about = s_about,
+        .opts = opts,
+        .rels = rels,
+    };
+    if (!quamo_cli_parse(&spec, argc, argv, &rc)) {
+        if (rc == 0) exit(0);
+        return rc;
     }
+    o->gains = s_gain_names[gains_k];
+    o->latest = policy_k == 1;
+    o->max_payload = (long)max_payload;
+    quamo_mcap_compression_parse(s_compressions[comp_k], &o->compression);
     /* no endpoint at all but --in/--out: offline, and those two name files */
     o->offline = !o->sub_url && !o->pub_url && (o->in_arg || o->out_arg);
     if (o->offline) {
@@ -186,18 +141,10 @@ static int s_parse_args(int argc, char **argv, s_options *o)
             return quamo_cli_bad_value(PROG, "--in", NULL, "the input MCAP file (offline mode)");
         if (!o->out_arg)
             return quamo_cli_bad_value(PROG, "--out", NULL, "the output MCAP file (offline mode)");
-        if (o->live_only_given) {
-            return quamo_cli_error(PROG, "--policy, --queue and --duration are live options; "
-                                         "offline the whole input log is read");
-        }
     } else {
         if ((o->in_arg && o->in_topic_arg) || (o->out_arg && o->out_topic_arg)) {
             return quamo_cli_error(PROG, "give a topic either as --in/--out or as "
                                          "--in-topic/--out-topic, not both");
-        }
-        if (o->no_copy || o->compression_given) {
-            return quamo_cli_error(PROG, "--no-copy and --compression are offline options "
-                                         "(--in IN.mcap --out OUT.mcap without --sub/--pub)");
         }
         if (o->in_arg) o->in_topic = o->in_arg;
         if (o->out_arg) o->out_topic = o->out_arg;
@@ -210,8 +157,6 @@ static int s_parse_args(int argc, char **argv, s_options *o)
     if (!o->offline && !o->pub_url)
         return quamo_cli_bad_value(PROG, "--pub", NULL,
                                    "an endpoint URL, e.g. @ipc:///tmp/quamo/filt");
-    if (strlen(o->name) >= QUAMO_NODE_NAME_MAX)
-        return quamo_cli_bad_value(PROG, "--name", o->name, "at most 31 bytes");
     return 0;
 }
 
