@@ -38,8 +38,123 @@ static int s_lines(const char *s)
     return n;
 }
 
+/* The option table: one spec exercising every type, parsed from a NULL-terminated argv. */
+typedef struct {
+    int flag, k, n_items, n_pos, level;
+    double rate;
+    uint64_t count;
+    const char *name, *url, *items[2], *pos[3];
+} s_opts;
+
+static const char *const s_modes[] = {"live", "offline", NULL};
+
+/* parses args (after the program name) into *o; returns quamo_cli_parse's result, the exit
+ * code in *code and stderr in buf */
+static int s_parse(s_opts *o, const char *const *args, int *code, char *buf, size_t n)
+{
+    *o = (s_opts){.rate = 60, .count = 5, .name = "x", .level = 1};
+    quamo_cli_opt opts[] = {
+        QUAMO_CLI_POSITIONAL("FILE", o->pos, &o->n_pos, 1, "inputs"),
+        QUAMO_CLI_OPT_FLAG("--quiet", &o->flag, "quiet", .short_name = 'q'),
+        QUAMO_CLI_OPT_DOUBLE("--rate", &o->rate, 1, 1000, "HZ", "rate"),
+        QUAMO_CLI_OPT_UINT("--count", &o->count, 1, 64, "N", "count"),
+        QUAMO_CLI_OPT_INT("--level", &o->level, -5, 5, "N", "level"),
+        QUAMO_CLI_OPT_STRING("--name", &o->name, "S", "name", .min = 1, .max_len = 4),
+        QUAMO_CLI_OPT_CHOICE("--mode", &o->k, s_modes, "M", "mode"),
+        QUAMO_CLI_OPT_ENDPOINT("--pub", &o->url, "endpoint"),
+        QUAMO_CLI_OPT_LIST("--item", o->items, &o->n_items, "T", "items"),
+        QUAMO_CLI_END,
+    };
+    const quamo_cli_rel rels[] = {
+        {QUAMO_CLI_CONFLICT, "--quiet", "--count|--level", NULL},
+        {QUAMO_CLI_NEEDS, "--pub", "--mode=live", "live mode"},
+        QUAMO_CLI_REL_END,
+    };
+    const quamo_cli_spec spec = {.prog = "quamo-x", .usage = "FILE ...", .opts = opts, .rels = rels};
+    char *argv[32] = {"quamo-x"};
+    int argc = 1;
+    for (; args[argc - 1]; argc++) argv[argc] = (char *)args[argc - 1];
+    s_capture_begin();
+    int go = quamo_cli_parse(&spec, argc, argv, code);
+    s_capture_end(buf, n);
+    return go;
+}
+
+static void s_table_tests(void)
+{
+    s_opts o;
+    int code;
+    char buf[2048];
+    const char *good[] = {"a", "-q", "--rate", "2.5", "--mode", "live", "--pub", "tcp://h:1,ipc://p",
+                          "--item", "t1", "--item", "t2", "--name", "abc", "b", NULL};
+    CHECK(s_parse(&o, good, &code, buf, sizeof buf) == 1 && code == 0 && !buf[0], "good: %s", buf);
+    CHECK(o.flag == 1 && o.rate == 2.5 && o.k == 0 && o.n_items == 2 && !strcmp(o.items[1], "t2"),
+          "values stored");
+    CHECK(o.n_pos == 2 && !strcmp(o.pos[0], "a") && !strcmp(o.pos[1], "b"), "positionals");
+    CHECK(o.count == 5 && !strcmp(o.name, "abc"), "untouched default, string");
+    const char *dashdash[] = {"--", "--rate", NULL};
+    CHECK(s_parse(&o, dashdash, &code, buf, sizeof buf) == 1 && o.n_pos == 1 &&
+              !strcmp(o.pos[0], "--rate") && o.rate == 60,
+          "after --, options are arguments");
+    const char *last[] = {"a", "--rate", "5", "--rate", "7", NULL};
+    CHECK(s_parse(&o, last, &code, buf, sizeof buf) == 1 && o.rate == 7, "the last value wins");
+    const char *neg[] = {"a", "--level", "-5", NULL};
+    CHECK(s_parse(&o, neg, &code, buf, sizeof buf) == 1 && o.level == -5, "signed int");
+    const char *help[] = {"--rate", "bad", "--help", NULL};
+    fflush(stdout);
+    FILE *saved = stdout;
+    stdout = tmpfile();
+    int go = s_parse(&o, help, &code, buf, sizeof buf);
+    rewind(stdout);
+    char out[4096];
+    size_t got = fread(out, 1, sizeof out - 1, stdout);
+    out[got] = 0;
+    fclose(stdout);
+    stdout = saved;
+    CHECK(go == 0 && code == 0 && !buf[0], "--help: stop, exit 0, nothing on stderr");
+    CHECK(strstr(out, "usage: quamo-x FILE ...") && strstr(out, "-q, --quiet") &&
+              strstr(out, "--rate HZ") && strstr(out, "default 60; a number in [1, 1000]") &&
+              strstr(out, "one of live, offline") && strstr(out, "--item T ..."),
+          "help text: %s", out);
+
+    struct {
+        const char *args[8];
+        const char *want;
+    } bad[] = {
+        {{"a", "--rate", "0.5", NULL}, "quamo-x: --rate 0.5: expected a number in [1, 1000] (see --help)\n"},
+        {{"a", "--rate", NULL}, "quamo-x: --rate (none): expected a number in [1, 1000] (see --help)\n"},
+        {{"a", "--count", "65", NULL}, "--count 65: expected an integer in [1, 64]"},
+        {{"a", "--count", "1e1", NULL}, "--count 1e1: expected an integer in [1, 64]"},
+        {{"a", "--level", "6", NULL}, "--level 6: expected an integer in [-5, 5]"},
+        {{"a", "--name", "", NULL}, "--name : expected"},
+        {{"a", "--name", "abcd", NULL}, "--name abcd: expected a value of 1 to 3 bytes"},
+        {{"a", "--mode", "x", NULL}, "--mode x: expected one of live, offline"},
+        {{"a", "--pub", "tcp://h:1,foo", NULL}, "--pub tcp://h:1,foo: endpoint 'foo': expected"},
+        {{"a", "--item", "1", "--item", "2", "--item", "3", NULL}, "--item 3: one too many"},
+        {{"a", "--bogus", NULL}, "quamo-x: unknown option --bogus (see --help)\n"},
+        {{NULL}, "quamo-x: missing FILE: expected at least 1 FILE argument (see --help)\n"},
+        {{"a", "b", "c", "d", NULL}, "extra argument d: expected at most 3"},
+        {{"a", "-q", "--level", "1", NULL},
+         "quamo-x: --quiet and --count or --level conflict: expected one of them (see --help)\n"},
+        {{"a", "--pub", "tcp://h:1", NULL},
+         "quamo-x: --pub has no effect without --mode=live (live mode): expected it only with "
+         "--mode=live (see --help)\n"},
+        {{"a", "--pub", "tcp://h:1", "--mode", "offline", NULL}, "--pub has no effect without"},
+    };
+    for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {
+        go = s_parse(&o, bad[i].args, &code, buf, sizeof buf);
+        CHECK(go == 0 && code == QUAMO_CLI_BAD_ARGS && s_lines(buf) == 1 && strstr(buf, bad[i].want),
+              "case %zu: want '%s', got '%s'", i, bad[i].want, buf);
+    }
+    double a = 0, b = 0;
+    CHECK(quamo_cli_number_pair("20,60", 5, 240, &a, &b) == 0 && a == 20 && b == 60, "pair");
+    CHECK(quamo_cli_number_pair("60,20", 5, 240, &a, &b) == -1 && a == 20, "pair out of order");
+    CHECK(quamo_cli_number_pair("20", 5, 240, &a, &b) == -1, "pair without comma");
+}
+
 int main(void)
 {
+    s_table_tests();
     double d = -1;
     CHECK(quamo_cli_number("2.5", 0, 3, &d) == 0 && d == 2.5, "2.5 in [0,3]: %g", d);
     CHECK(quamo_cli_number("1e3", 0, 1000, &d) == 0 && d == 1000, "1e3: %g", d);

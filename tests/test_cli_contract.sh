@@ -41,9 +41,9 @@ for b in "${uniform[@]}"; do
   refused "unknown option" "$b: unknown option --no-such-option (see --help)" "$b" --no-such-option
 done
 refused "unknown last" "unknown option --no-such-option" quamo-record -o x.mcap --no-such-option
-refused "unknown last" "unknown option --no-such-option" quamo-replay --pub x --no-such-option
-refused "unknown last" "unknown option --no-such-option" quamo-pose-pub --pub x --no-such-option
-refused "unknown last" "unknown option --no-such-option" quamo-filter --sub x --no-such-option
+refused "unknown last" "unknown option --no-such-option" quamo-replay --pub tcp://127.0.0.1:1 --no-such-option
+refused "unknown last" "unknown option --no-such-option" quamo-pose-pub --pub tcp://127.0.0.1:1 --no-such-option
+refused "unknown last" "unknown option --no-such-option" quamo-filter --sub tcp://127.0.0.1:1 --no-such-option
 refused "unknown last" "unknown option --no-such-option" quamo-bench-learn --random --no-such-option
 refused "unknown last" "unknown option --no-such-option" quamo-train --epochs 2 --no-such-option
 
@@ -68,6 +68,39 @@ for b in "${uniform[@]}"; do
     quamo-bench-learn | quamo-bench-filter) echo --frames ;; quamo-record) echo --count ;;
     quamo-train) echo --epochs ;;
     *) echo --rate ;; esac)
-  refused "missing value" "$opt (none): expected a value" "$b" "$opt"
+  refused "missing value" "$opt (none): expected " "$b" "$opt"
 done
+
+# The programs on the option table: --help lists every option of the table (every "--name"
+# string in the main's source), a declared conflict and an option without effect in the mode
+# chosen are refused with one line.
+for b in quamo-echo quamo-hz quamo-log quamo-log-diff quamo-convert quamo-pose-pub \
+         quamo-bench-filter quamo-bench-learn quamo-bench-log quamo-bench-msg \
+         quamo-bench-pipeline quamo-mcap-sample quamo-fuzz-pose quamo-train quamo-replay \
+         quamo-play-mocap quamo-filter; do
+  src=${b#quamo-}; src=${src//-/_}
+  f=$QUAMO_SOURCE_DIR/tools/$src.c; [ -f "$f" ] || f=$QUAMO_SOURCE_DIR/nodes/$src.c
+  run "$b" --help
+  for opt in $(grep -o 'QUAMO_CLI_OPT_[A-Z]*("--[a-z0-9-]*"' "$f" | grep -o -- '--[a-z0-9-]*'); do
+    grep -qF -- "$opt" "$tmp/out" || fail "$b --help does not list $opt"
+  done
+done
+refused "conflict" "--weights and --random conflict: expected one of them" \
+  quamo-bench-learn --weights w.qmw --random
+refused "conflict" "--descriptors and --sub conflict" quamo-echo --descriptors --sub tcp://127.0.0.1:1
+refused "conflict" "--queue and --policy=latest conflict" \
+  quamo-filter --sub tcp://127.0.0.1:1 --pub tcp://127.0.0.1:2 --policy latest --queue 5
+refused "conflict" "--no-copy and --sub or --pub conflict" \
+  quamo-filter --in a.mcap --out b.mcap --sub tcp://127.0.0.1:1 --no-copy
+refused "conflict" "--fast and --rate conflict" quamo-replay x.mcap --pub tcp://127.0.0.1:1 --fast --rate 2
+refused "no effect" "--duration has no effect without --sub or --pub (live mode)" \
+  quamo-filter --in a.mcap --out b.mcap --duration 3
+refused "no effect" "--width has no effect without --random" quamo-bench-learn --width 16
+refused "no effect" "--raw has no effect without COMMAND=cat" quamo-log info x.mcap --raw
+refused "no effect" "--rate has no effect without --hop" quamo-bench-msg --rate 5
+refused "no effect" "--sub has no effect without --forwarder" quamo-bench-pipeline --sub tcp://127.0.0.1:1
+refused "extra argument" "extra argument c: expected at most 2" quamo-log-diff a b c
+refused "missing positional" "missing FILE: expected at least 2" quamo-convert a
+refused "bad choice" "--compression x: expected one of all, none, lz4, zstd" quamo-bench-log --compression x
+refused "bad endpoint" "--pub tcp://: endpoint 'tcp://': expected" quamo-pose-pub --pub tcp://
 echo "ok: $n refusals, every one one line and exit 2"
