@@ -22,11 +22,7 @@
 
 #define PROG "quamo-record"
 
-/* Options that take a value (an unknown option gets its own message, even as the last one). */
-static const char *const s_value_options[] = {
-    "-o",           "--output",         "--sub",      "--compression", "--chunk-size",
-    "--split-size", "--split-duration", "--snapshot", "--snapshot-mb", "--duration",
-    "--count",      "--queue",          NULL};
+
 
 #define MAX_TOPICS 256
 
@@ -38,36 +34,12 @@ static void s_on_usr1(int sig)
     s_snapshot_requested = 1;
 }
 
-static void usage(FILE *out)
-{
-    fprintf(out,
-            "usage: quamo-record -o FILE.mcap --sub URL [--sub URL ...] [options] [TOPIC ...]\n"
-            "\n"
-            "Records the given topics (exact names; none = every topic) from the endpoints into an\n"
-            "MCAP file with protobuf schemas (opens in Foxglove and any MCAP reader). Stops on\n"
-            "SIGINT/SIGTERM (or --duration/--count), then writes the summary and prints per topic\n"
-            "messages, bytes and drops on stderr.\n"
-            "\n"
-            "  -o, --output FILE       output file; with splitting or snapshots FILE's stem gets\n"
-            "                          _000, _001, ... (rec.mcap -> rec_000.mcap)\n"
-            "  --sub URL               endpoint to subscribe to (default connect, '@url' binds);\n"
-            "                          repeat for several\n"
-            "  --compression C         none | lz4 | zstd (default lz4)\n"
-            "  --chunk-size BYTES      chunk size before compression (default 1048576)\n"
-            "  --split-size MB         start a new file after this many MB\n"
-            "  --split-duration S      start a new file every S seconds\n"
-            "  --snapshot S            snapshot mode: keep the last S seconds in memory and write\n"
-            "                          them to a new file on SIGUSR1 (nothing else is written)\n"
-            "  --snapshot-mb MB        memory bound of the snapshot buffer (default 256)\n"
-            "  --duration S            stop after S seconds\n"
-            "  --count N               stop after N messages\n"
-            "  --queue N               per-topic receive queue before drops (default 100000)\n"
-            "  --realtime              run under SCHED_FIFO (root or CAP_SYS_NICE), so a busy\n"
-            "                          machine cannot starve the receiving threads\n"
-            "  --quiet                 no summary\n"
-            "  --help                  this text\n"
-            "Exit 0 on a clean stop, 1 on errors, 2 on bad arguments.\n");
-}
+static const char s_about[] =
+    "Records the given topics (exact names; none = every topic) from the endpoints into an\n"
+    "MCAP file with protobuf schemas (opens in Foxglove and any MCAP reader). Stops on\n"
+    "SIGINT/SIGTERM (or --duration/--count), then writes the summary and prints per topic\n"
+    "messages, bytes and drops on stderr.";
+static const char *const s_compressions[] = {"none", "lz4", "zstd", NULL};
 
 typedef struct {
     char name[QUAMO_TOPIC_MAX];
@@ -267,67 +239,57 @@ int main(int argc, char **argv)
     int n_topics = 0;
     double split_mb = 0, split_s = 0, snapshot_s = 0, snapshot_mb = 256, duration = 0, count = 0;
     double queue = 100000, chunk = 1 << 20;
-    int quiet = 0, realtime = 0;
-    for (int i = 1; i < argc; i++) {
-        const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
-        if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
-            usage(stdout);
-            return 0;
-        }
-        if (!strcmp(a, "--quiet")) {
-            quiet = 1;
-            continue;
-        }
-        if (!strcmp(a, "--realtime")) {
-            realtime = 1;
-            continue;
-        }
-        if (a[0] != '-') {
-            if (n_topics == QUAMO_SUB_TOPICS_MAX)
-                return quamo_cli_error(PROG, "too many topics (at most 32): %s", a);
-            topics[n_topics++] = a;
-            continue;
-        }
-        if (!quamo_cli_takes_value(s_value_options, a))
-            return quamo_cli_error(PROG, "unknown option %s", a);
-        if (!v) return quamo_cli_bad_value(PROG, a, NULL, "a value");
-        i++;
-        if (!strcmp(a, "-o") || !strcmp(a, "--output")) r.output = v;
-        else if (!strcmp(a, "--sub")) {
-            if (n_subs == 16) return quamo_cli_error(PROG, "too many --sub (at most 16): %s", v);
-            subs[n_subs++] = v;
-        } else if (!strcmp(a, "--compression")) {
-            if (quamo_mcap_compression_parse(v, &r.wopt.compression) != QUAMO_OK)
-                return quamo_cli_error(PROG, "--compression %s: expected none, lz4 or zstd", v);
-        } else if (!strcmp(a, "--chunk-size")) {
-            if (quamo_cli_parse_number(PROG, a, v, 1024, 1 << 30, "1024..2^30", &chunk))
-                return QUAMO_CLI_BAD_ARGS;
-        } else if (!strcmp(a, "--split-size")) {
-            if (quamo_cli_parse_number(PROG, a, v, 0.001, 1e6, "MB > 0", &split_mb))
-                return QUAMO_CLI_BAD_ARGS;
-        } else if (!strcmp(a, "--split-duration")) {
-            if (quamo_cli_parse_number(PROG, a, v, 0.01, 1e7, "seconds > 0", &split_s))
-                return QUAMO_CLI_BAD_ARGS;
-        } else if (!strcmp(a, "--snapshot")) {
-            if (quamo_cli_parse_number(PROG, a, v, 0.01, 1e6, "seconds > 0", &snapshot_s))
-                return QUAMO_CLI_BAD_ARGS;
-        } else if (!strcmp(a, "--snapshot-mb")) {
-            if (quamo_cli_parse_number(PROG, a, v, 1, 65536, "1..65536", &snapshot_mb))
-                return QUAMO_CLI_BAD_ARGS;
-        } else if (!strcmp(a, "--duration")) {
-            if (quamo_cli_parse_number(PROG, a, v, 0.001, 1e9, "seconds > 0", &duration))
-                return QUAMO_CLI_BAD_ARGS;
-        } else if (!strcmp(a, "--count")) {
-            if (quamo_cli_parse_number(PROG, a, v, 1, 1e15, "a positive count", &count))
-                return QUAMO_CLI_BAD_ARGS;
-        } else if (!strcmp(a, "--queue")) {
-            if (quamo_cli_parse_number(PROG, a, v, 1, 1e8, "1..1e8", &queue))
-                return QUAMO_CLI_BAD_ARGS;
-        } else {
-            return quamo_cli_error(PROG, "unknown option %s", a);
-        }
-    }
-    if (!r.output) return quamo_cli_error(PROG, "-o FILE.mcap is required");
+    int quiet = 0, realtime = 0, comp_k = 1;
+    quamo_cli_opt opts[] = {
+        QUAMO_CLI_POSITIONAL("TOPIC", topics, &n_topics, 0, "topics to record (default: all)",
+                             .max_len = QUAMO_TOPIC_MAX),
+        QUAMO_CLI_OPT_STRING("--output", &r.output, "FILE",
+                             "output file; with splitting or snapshots FILE's stem gets\n"
+                             "_000, _001, ... (rec.mcap -> rec_000.mcap)",
+                             .short_name = 'o', .required = 1),
+        QUAMO_CLI_OPT_LIST("--sub", subs, &n_subs, "URL",
+                           "endpoint to subscribe to (default connect, '@url' binds);\n"
+                           "repeat for several"),
+        QUAMO_CLI_OPT_CHOICE("--compression", &comp_k, s_compressions, "C", "chunk compression"),
+        QUAMO_CLI_OPT_DOUBLE("--chunk-size", &chunk, 1024, 1 << 30, "BYTES",
+                             "chunk size before compression"),
+        QUAMO_CLI_OPT_DOUBLE("--split-size", &split_mb, 0.001, 1e6, "MB",
+                             "start a new file after this many MB", .def = ""),
+        QUAMO_CLI_OPT_DOUBLE("--split-duration", &split_s, 0.01, 1e7, "S",
+                             "start a new file every S seconds", .def = ""),
+        QUAMO_CLI_OPT_DOUBLE("--snapshot", &snapshot_s, 0.01, 1e6, "S",
+                             "snapshot mode: keep the last S seconds in memory and write\n"
+                             "them to a new file on SIGUSR1 (nothing else is written)",
+                             .def = ""),
+        QUAMO_CLI_OPT_DOUBLE("--snapshot-mb", &snapshot_mb, 1, 65536, "MB",
+                             "memory bound of the snapshot buffer"),
+        QUAMO_CLI_OPT_DOUBLE("--duration", &duration, 0.001, 1e9, "S", "stop after S seconds",
+                             .def = ""),
+        QUAMO_CLI_OPT_DOUBLE("--count", &count, 1, 1e15, "N", "stop after N messages", .def = ""),
+        QUAMO_CLI_OPT_DOUBLE("--queue", &queue, 1, 1e8, "N",
+                             "per-topic receive queue before drops"),
+        QUAMO_CLI_OPT_FLAG("--realtime", &realtime,
+                           "run under SCHED_FIFO (root or CAP_SYS_NICE), so a busy\n"
+                           "machine cannot starve the receiving threads"),
+        QUAMO_CLI_OPT_FLAG("--quiet", &quiet, "no summary"),
+        QUAMO_CLI_END,
+    };
+    const quamo_cli_rel rels[] = {
+        {QUAMO_CLI_CONFLICT, "--snapshot", "--split-size|--split-duration", NULL},
+        {QUAMO_CLI_NEEDS, "--snapshot-mb", "--snapshot", NULL},
+        QUAMO_CLI_REL_END,
+    };
+    const quamo_cli_spec spec = {
+        .prog = PROG,
+        .usage = "-o FILE.mcap --sub URL [--sub URL ...] [options] [TOPIC ...]",
+        .about = s_about,
+        .notes = "Exit 0 on a clean stop, 1 on errors, 2 on bad arguments.",
+        .opts = opts,
+        .rels = rels,
+    };
+    int rc;
+    if (!quamo_cli_parse(&spec, argc, argv, &rc)) return rc;
+    quamo_mcap_compression_parse(s_compressions[comp_k], &r.wopt.compression);
     if (n_subs == 0) return quamo_cli_error(PROG, "at least one --sub URL is required");
     r.wopt.chunk_size = (size_t)chunk;
     r.split = split_mb > 0 || split_s > 0 || snapshot_s > 0;
@@ -351,7 +313,7 @@ int main(int argc, char **argv)
     sigemptyset(&sa.sa_mask);
     sigaction(SIGUSR1, &sa, NULL);
 
-    int rc = 0;
+    rc = 0;
     ring g;
     memset(&g, 0, sizeof g);
     /* ZeroMQ applies a high-water mark to pipes made after it is set, and quamo_sub_new
