@@ -25,47 +25,33 @@
 #define PLOT_JOINT QUAMO_LEFT_KNEE
 #define SYNTH_SECONDS 30.0
 
-static void usage(FILE *f)
+static char s_about[1024], s_notes[8192];
+
+/* --help's texts that depend on the build: the embedded motion's length, the data folder and
+ * the registered methods */
+static void s_help_texts(void)
 {
-    fprintf(f,
-"usage: quamo-eval [options] [CLIP ...]\n"
-"\n"
-"Compares motion filters on ground-truth SMPL-24 motion: each CLIP (a mocap file -- .amc with\n"
-"its .asf beside it, .bvh, DeepMimic .txt, AMP .csv -- a pose CSV, or a folder of them) is\n"
-"resampled to --rate, corrupted by the seeded estimator-noise model (docs/noise.md), and\n"
-"filtered by every method; the metrics (docs/evaluation.md) are aggregated over all clips,\n"
-"frame-weighted. With no CLIP it uses an embedded %g s walking-and-waving motion.\n"
-"\n"
-"options:\n"
-"  --rate HZ          frame rate of the evaluation (default 25)\n"
-"  --noise NAME       noise preset: hmr2 (default) or trace\n"
-"  --seed N           noise seed (default 1); clip i uses seed N + i\n"
-"  --methods a,b,...  methods to run (default: all registered), of:\n",
-            SYNTH_SECONDS);
-    for (int i = 0; i < quamo_method_count(); i++)
-        fprintf(f, "                       %-30s %s\n", quamo_method_at(i)->name,
-                quamo_method_at(i)->description);
-    fprintf(f,
-"  --weights FILE     learned-QuaMo weights for the quamo* rows (default: the shipped ones)\n"
-"  --split NAME       evaluate a split of the shared data: test, train or validation\n"
-"                     (docs/evaluation.md; data dir %s)\n"
-"  --input FILE       a pose CSV used as the noisy input of the next CLIP instead of the\n"
-"                     noise model (give one per CLIP, in order; rows may be missing)\n"
-"  --csv FILE         write one row per method: method,noise,rate_hz,clips,frames,mpjpe_mm,\n"
-"                     pa_mpjpe_mm,accel_mm_f2,g_mpjpe_mm,fs_mm,us_per_frame\n"
-"  --plot FILE.svg    draw the left knee's angle over time (first clip) and the metrics\n"
-"  --dump DIR         write per clip DIR/<clip>/{gt,input,<method>}_positions.csv\n"
-"                     (frame,joint,x,y,z in mm) and gt_pose.csv, input_pose.csv (pose CSV)\n"
-"  -q, --quiet        only the table\n"
-"  -h, --help         this help\n"
-"\n"
-"examples:\n"
-"  quamo-eval                                   # embedded motion, all methods\n"
-"  quamo-eval --split test --noise trace --csv out.csv\n"
-"  quamo-eval --rate 15 --methods quamo-fixed,quamo-fixed-euler-integration \\\n"
-"             ../shared/data/mocap/deepmimic/motions/humanoid3d_spin.txt\n",
-            quamo_default_data_dir());
+    snprintf(s_about, sizeof s_about,
+             "Compares motion filters on ground-truth SMPL-24 motion: each CLIP (a mocap file -- .amc with\n"
+             "its .asf beside it, .bvh, DeepMimic .txt, AMP .csv -- a pose CSV, or a folder of them) is\n"
+             "resampled to --rate, corrupted by the seeded estimator-noise model (docs/noise.md), and\n"
+             "filtered by every method; the metrics (docs/evaluation.md) are aggregated over all clips,\n"
+             "frame-weighted. With no CLIP it uses an embedded %g s walking-and-waving motion.\n"
+             "Shared data (--split) under %s.",
+             SYNTH_SECONDS, quamo_default_data_dir());
+    size_t n = (size_t)snprintf(s_notes, sizeof s_notes, "methods (--methods):\n");
+    for (int i = 0; i < quamo_method_count() && n < sizeof s_notes; i++)
+        n += (size_t)snprintf(s_notes + n, sizeof s_notes - n, "  %-30s %s\n",
+                              quamo_method_at(i)->name, quamo_method_at(i)->description);
+    if (n < sizeof s_notes)
+        snprintf(s_notes + n, sizeof s_notes - n,
+                 "\nexamples:\n"
+                 "  quamo-eval                                   # embedded motion, all methods\n"
+                 "  quamo-eval --split test --noise trace --csv out.csv\n"
+                 "  quamo-eval --rate 15 --methods quamo-fixed,quamo-fixed-euler-integration \\\n"
+                 "             ../shared/data/mocap/deepmimic/motions/humanoid3d_spin.txt");
 }
+static const char *const s_splits[] = {"test", "train", "validation", "val", NULL};
 
 static int die(const char *fmt, const char *arg)
 {
@@ -293,67 +279,53 @@ int main(int argc, char **argv)
     /* without --weights and without shipped weights the quamo* rows are simply absent */
     if (quamo_learn_register_methods(weights) != 0 && weights)
         return die("--weights: %s", quamo_last_error());
-    for (int i = 1; i < argc; i++) {
-        const char *a = argv[i];
-        const char *v = i + 1 < argc ? argv[i + 1] : NULL;
-#define NEED_VALUE                                                                             \
-    do {                                                                                       \
-        if (!v)                                                                                \
-            return die("%s needs a value (see --help)", a);                                  \
-        i++;                                                                                   \
-    } while (0)
-        if (!strcmp(a, "-h") || !strcmp(a, "--help")) {
-            usage(stdout);
-            return 0;
-        } else if (!strcmp(a, "-q") || !strcmp(a, "--quiet")) {
-            quiet = 1;
-        } else if (!strcmp(a, "--rate")) {
-            NEED_VALUE;
-            if (quamo_cli_number(v, 1, 1000, &rate))
-                return die("--rate %s: expected a frame rate in Hz between 1 and 1000", v);
-        } else if (!strcmp(a, "--weights")) {
-            NEED_VALUE; /* registered above */
-        } else if (!strcmp(a, "--noise")) {
-            NEED_VALUE;
-            quamo_noise_params tmp;
-            if (quamo_noise_preset(v, &tmp))
-                return die("--noise %s: expected hmr2 or trace", v);
-            noise_name = v;
-        } else if (!strcmp(a, "--seed")) {
-            NEED_VALUE;
-            uint64_t u;
-            if (quamo_cli_parse_u64(PROG, a, v, 0, UINT64_MAX, "a non-negative integer", &u))
-                return QUAMO_CLI_BAD_ARGS;
-            seed = u;
-        } else if (!strcmp(a, "--methods")) {
-            NEED_VALUE;
-            methods_arg = v;
-        } else if (!strcmp(a, "--csv")) {
-            NEED_VALUE;
-            csv_path = v;
-        } else if (!strcmp(a, "--plot")) {
-            NEED_VALUE;
-            plot_path = v;
-        } else if (!strcmp(a, "--dump")) {
-            NEED_VALUE;
-            dump_dir = v;
-        } else if (!strcmp(a, "--split")) {
-            NEED_VALUE;
-            quamo_split sp;
-            if (quamo_split_parse(v, &sp))
-                return die("--split %s: expected test, train or validation", v);
-            split_arg = v;
-        } else if (!strcmp(a, "--input")) {
-            NEED_VALUE;
-            if (ninputs >= MAX_INPUTS)
-                return die("--input %s: too many inputs", v);
-            inputs[ninputs++] = v;
-        } else if (a[0] == '-' && a[1]) {
-            return die("unknown option %s (see --help)", a);
-        } else {
-            clip_args[nclip_args++] = argv[i];
-        }
-    }
+    int split_k = -1;
+    uint64_t seed_u = 1;
+    s_help_texts();
+    quamo_cli_opt opts[] = {
+        {.name = "CLIP", .type = QUAMO_CLI_LIST, .dest = clip_args, .count = &nclip_args,
+         .max = (uint64_t)argc, .metavar = "CLIP", .help = "clips or folders of clips",
+         .def = "the embedded motion"},
+        QUAMO_CLI_OPT_DOUBLE("--rate", &rate, 1, 1000, "HZ", "frame rate of the evaluation"),
+        QUAMO_CLI_OPT_STRING("--noise", &noise_name, "NAME", "noise preset: hmr2 or trace"),
+        QUAMO_CLI_OPT_UINT("--seed", &seed_u, 0, UINT64_MAX, "N", "noise seed; clip i uses seed N + i"),
+        QUAMO_CLI_OPT_STRING("--methods", &methods_arg, "a,b,...", "methods to run (below)",
+                             .def = "all registered"),
+        QUAMO_CLI_OPT_STRING("--weights", &weights, "FILE",
+                             "learned-QuaMo weights for the quamo* rows", .def = "the shipped ones"),
+        QUAMO_CLI_OPT_CHOICE("--split", &split_k, s_splits, "NAME",
+                             "evaluate a split of the shared data (docs/evaluation.md)", .def = ""),
+        QUAMO_CLI_OPT_LIST("--input", inputs, &ninputs, "FILE",
+                           "a pose CSV used as the noisy input of the next CLIP instead of the\n"
+                           "noise model (give one per CLIP, in order; rows may be missing)"),
+        QUAMO_CLI_OPT_STRING("--csv", &csv_path, "FILE",
+                             "write one row per method: method,noise,rate_hz,clips,frames,mpjpe_mm,\n"
+                             "pa_mpjpe_mm,accel_mm_f2,g_mpjpe_mm,fs_mm,us_per_frame"),
+        QUAMO_CLI_OPT_STRING("--plot", &plot_path, "FILE.svg",
+                             "draw the left knee's angle over time (first clip) and the metrics"),
+        QUAMO_CLI_OPT_STRING("--dump", &dump_dir, "DIR",
+                             "write per clip DIR/<clip>/{gt,input,<method>}_positions.csv\n"
+                             "(frame,joint,x,y,z in mm) and gt_pose.csv, input_pose.csv (pose CSV)"),
+        QUAMO_CLI_OPT_FLAG("--quiet", &quiet, "only the table", .short_name = 'q'),
+        QUAMO_CLI_END,
+    };
+    const quamo_cli_rel rels[] = {
+        {QUAMO_CLI_CONFLICT, "--input", "--noise", "the input replaces the noise model"},
+        QUAMO_CLI_REL_END,
+    };
+    const quamo_cli_spec spec = {.prog = PROG,
+                                 .usage = "[options] [CLIP ...]",
+                                 .about = s_about,
+                                 .notes = s_notes,
+                                 .opts = opts,
+                                 .rels = rels};
+    int cli_rc;
+    if (!quamo_cli_parse(&spec, argc, argv, &cli_rc)) return cli_rc;
+    seed = seed_u;
+    quamo_noise_params tmp;
+    if (quamo_noise_preset(noise_name, &tmp))
+        return quamo_cli_bad_value(PROG, "--noise", noise_name, "hmr2 or trace");
+    if (split_k >= 0) split_arg = s_splits[split_k];
 
     /* methods */
     method_run *runs = s_runs;
