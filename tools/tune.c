@@ -21,31 +21,16 @@
 static double LAMBDA = 1.0; /* default weight of the Accel term */
 #define RATE 25.0
 
-static void usage(FILE *f)
-{
-    fprintf(f,
-"usage: quamo-tune [--out FILE] [--max-seconds S] [--passes N] [--synth] [--methods a,b]\n"
-"\n"
-"Tunes the parameters of every tunable method on the TRAIN split of the shared data\n"
-"(docs/evaluation.md) at 25 Hz under both noise presets (hmr2, trace; seeds 1000 + clip),\n"
-"minimizing  J = mean over presets of  MPJPE/MPJPE_raw + lambda * Accel/Accel_raw\n"
-"(lambda default %.2f)\n"
-"by coordinate descent with shrinking multiplicative steps, and writes the result as C to\n"
-"FILE (default: src/eval/tuned_defaults.c; run from the repository root). Rebuild after.\n"
-"  One Euro: rotation min_cutoff and beta; slerp EMA: rotation time constant;\n"
-"  quamo-fixed and each ablation: kp, kd, ka per joint group (9 groups; ka not for noaccel).\n"
-"  Then the root-translation parameters (One Euro root min_cutoff/beta, EMA root tau,\n"
-"  QuaMo root_trans kp/kd) on J_root = mean over presets of G-MPJPE/G-MPJPE_raw.\n"
-"\n"
-"  --out FILE       where to write the C file ('-' = stdout)\n"
-"  --max-seconds S  use at most S seconds of each clip (default 60) to bound CPU\n"
-"  --passes N       coordinate-descent passes (default 3)\n"
-"  --lambda L       weight of the Accel term (default 1.0)\n"
-"  --methods a,b    tune only these (others keep their committed values)\n"
-"  --synth          tune on the embedded synthetic motion instead (a quick dry run)\n"
-"  -h, --help       this help\n",
-            LAMBDA);
-}
+static const char s_about[] =
+    "Tunes the parameters of every tunable method on the TRAIN split of the shared data\n"
+    "(docs/evaluation.md) at 25 Hz under both noise presets (hmr2, trace; seeds 1000 + clip),\n"
+    "minimizing  J = mean over presets of  MPJPE/MPJPE_raw + lambda * Accel/Accel_raw\n"
+    "by coordinate descent with shrinking multiplicative steps, and writes the result as C to\n"
+    "FILE (run from the repository root). Rebuild after.\n"
+    "  One Euro: rotation min_cutoff and beta; slerp EMA: rotation time constant;\n"
+    "  quamo-fixed and each ablation: kp, kd, ka per joint group (9 groups; ka not for noaccel).\n"
+    "  Then the root-translation parameters (One Euro root min_cutoff/beta, EMA root tau,\n"
+    "  QuaMo root_trans kp/kd) on J_root = mean over presets of G-MPJPE/G-MPJPE_raw.";
 
 typedef struct {
     quamo_clip *gt;
@@ -239,35 +224,27 @@ int main(int argc, char **argv)
     const char *out_path = "src/eval/tuned_defaults.c", *only = NULL;
     double max_seconds = 60;
     int passes = 3, synth = 0;
-    for (int i = 1; i < argc; i++) {
-        const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
-        if (!strcmp(a, "-h") || !strcmp(a, "--help")) {
-            usage(stdout);
-            return 0;
-        } else if (!strcmp(a, "--lambda") && v) {
-            if (quamo_cli_parse_number(PROG, a, v, 0, 100, NULL, &LAMBDA))
-                return QUAMO_CLI_BAD_ARGS;
-            i++;
-        } else if (!strcmp(a, "--synth")) {
-            synth = 1;
-        } else if (!strcmp(a, "--out") && v) {
-            out_path = argv[++i];
-        } else if (!strcmp(a, "--methods") && v) {
-            only = argv[++i];
-        } else if (!strcmp(a, "--max-seconds") && v) {
-            if (quamo_cli_parse_number(PROG, a, v, 1.000001, 1e9, "seconds > 1", &max_seconds))
-                return QUAMO_CLI_BAD_ARGS;
-            i++;
-        } else if (!strcmp(a, "--passes") && v) {
-            uint64_t n;
-            if (quamo_cli_parse_u64(PROG, a, v, 1, 20, NULL, &n)) return QUAMO_CLI_BAD_ARGS;
-            passes = (int)n;
-            i++;
-        } else {
-            fprintf(stderr, "quamo-tune: unknown or incomplete argument %s (see --help)\n", a);
-            return 2;
-        }
-    }
+    quamo_cli_opt opts[] = {
+        QUAMO_CLI_OPT_STRING("--out", &out_path, "FILE", "where to write the C file ('-' = stdout)"),
+        QUAMO_CLI_OPT_DOUBLE("--max-seconds", &max_seconds, 1.000001, 1e9, "S",
+                             "use at most S seconds of each clip to bound CPU"),
+        QUAMO_CLI_OPT_INT("--passes", &passes, 1, 20, "N", "coordinate-descent passes"),
+        QUAMO_CLI_OPT_DOUBLE("--lambda", &LAMBDA, 0, 100, "L", "weight of the Accel term"),
+        QUAMO_CLI_OPT_STRING("--methods", &only, "a,b",
+                             "tune only these (others keep their committed values)",
+                             .def = "all tunable"),
+        QUAMO_CLI_OPT_FLAG("--synth", &synth,
+                           "tune on the embedded synthetic motion instead (a quick dry run)"),
+        QUAMO_CLI_END,
+    };
+    const quamo_cli_spec spec = {
+        .prog = PROG,
+        .usage = "[--out FILE] [--max-seconds S] [--passes N] [--lambda L] [--synth] [--methods a,b]",
+        .about = s_about,
+        .opts = opts,
+    };
+    int cli_rc;
+    if (!quamo_cli_parse(&spec, argc, argv, &cli_rc)) return cli_rc;
     clock_t c0 = clock();
     /* load TRAIN at 25 Hz, cut to max_seconds, make the noisy inputs */
     char **paths = NULL;
