@@ -2,6 +2,7 @@
  * differ from the exact exp map? Runs quamo-fixed with its tuned gains twice, changing only
  * the integrator, on constant spins of growing speed and on given clips, at several rates;
  * prints the output difference between the two and each one's error. */
+#include "quamo/cli.h"
 #include "quamo/evaluate.h"
 #include "quamo/methods.h"
 #include "quamo/metrics.h"
@@ -13,18 +14,15 @@
 #include <stdlib.h>
 #include <string.h>
 
-static void usage(FILE *f)
-{
-    fprintf(f,
-"usage: quamo-integrator-ablation [--rates 15,25,60] [--noise hmr2|trace|none] [CLIP ...]\n"
-"\n"
-"Runs quamo-fixed (committed tuned gains) with the exact exp-map integrator and with the\n"
-"non-manifold one (q + q'dt, renormalized), same gains, same input, and prints per case:\n"
-"the mean and max angle between the two outputs over all joints and frames (deg), and each\n"
-"one's MPJPE (mm). Cases: a pelvis spinning about the vertical at 2, 6, 12 and 20 rad/s\n"
-"(5 s, clean input, then 0.3 s of dropped frames every second so the filter coasts), and\n"
-"each CLIP (e.g. the DeepMimic spin and flip clips) with the noise preset (default hmr2).\n");
-}
+#define PROG "quamo-integrator-ablation"
+
+static const char s_about[] =
+    "Runs quamo-fixed (committed tuned gains) with the exact exp-map integrator and with the\n"
+    "non-manifold one (q + q'dt, renormalized), same gains, same input, and prints per case:\n"
+    "the mean and max angle between the two outputs over all joints and frames (deg), and each\n"
+    "one's MPJPE (mm). Cases: a pelvis spinning about the vertical at 2, 6, 12 and 20 rad/s\n"
+    "(5 s, clean input, then 0.3 s of dropped frames every second so the filter coasts), and\n"
+    "each CLIP (e.g. the DeepMimic spin and flip clips) with the noise preset.";
 
 static double clip_diff(const quamo_clip *a, const quamo_clip *b, double *max_deg)
 {
@@ -75,40 +73,40 @@ int main(int argc, char **argv)
 {
     double rates[8] = {15, 25, 60};
     int nrates = 3;
-    const char *noise = "hmr2";
-    int first_clip = argc;
-    for (int i = 1; i < argc; i++) {
-        if (!strcmp(argv[i], "-h") || !strcmp(argv[i], "--help")) {
-            usage(stdout);
-            return 0;
-        } else if (!strcmp(argv[i], "--rates") && i + 1 < argc) {
-            nrates = 0;
-            char buf[256];
-            snprintf(buf, sizeof buf, "%s", argv[++i]);
-            for (char *tok = strtok(buf, ","); tok && nrates < 8; tok = strtok(NULL, ",")) {
-                char *end;
-                double r = strtod(tok, &end);
-                if (*end || !(r >= 5 && r <= 1000)) {
-                    fprintf(stderr, "quamo-integrator-ablation: --rates: '%s' is not a rate in 5..1000 Hz\n", tok);
-                    return 2;
-                }
-                rates[nrates++] = r;
-            }
-        } else if (!strcmp(argv[i], "--noise") && i + 1 < argc) {
-            noise = argv[++i];
-            quamo_noise_params p;
-            if (strcmp(noise, "none") && quamo_noise_preset(noise, &p)) {
-                fprintf(stderr, "quamo-integrator-ablation: --noise %s: expected hmr2, trace or none\n", noise);
-                return 2;
-            }
-        } else if (argv[i][0] == '-') {
-            fprintf(stderr, "quamo-integrator-ablation: unknown argument %s (see --help)\n", argv[i]);
-            return 2;
-        } else {
-            first_clip = i;
-            break;
-        }
+    const char *noise = "hmr2", *rates_arg = NULL;
+    const char *clips[256];
+    int first_clip = argc, n_clips = 0;
+    quamo_cli_opt opts[] = {
+        QUAMO_CLI_POSITIONAL("CLIP", clips, &n_clips, 0, "clips to run besides the spin cases"),
+        QUAMO_CLI_OPT_STRING("--rates", &rates_arg, "R1,R2,...",
+                             "frame rates in 5..1000 Hz (at most 8)", .def = "15,25,60"),
+        QUAMO_CLI_OPT_STRING("--noise", &noise, "NAME", "noise preset of the CLIPs: hmr2, trace or none"),
+        QUAMO_CLI_END,
+    };
+    const quamo_cli_spec spec = {
+        .prog = PROG,
+        .usage = "[--rates 15,25,60] [--noise hmr2|trace|none] [CLIP ...]",
+        .about = s_about,
+        .opts = opts,
+    };
+    int cli_rc;
+    if (!quamo_cli_parse(&spec, argc, argv, &cli_rc)) return cli_rc;
+    if (rates_arg) {
+        nrates = 0;
+        char buf[256];
+        snprintf(buf, sizeof buf, "%s", rates_arg);
+        for (char *tok = strtok(buf, ","); tok; tok = strtok(NULL, ","))
+            if (nrates == 8 || quamo_cli_number(tok, 5, 1000, &rates[nrates++]))
+                return quamo_cli_bad_value(PROG, "--rates", rates_arg,
+                                           "at most 8 comma-separated rates in [5, 1000] Hz");
+        if (nrates == 0)
+            return quamo_cli_bad_value(PROG, "--rates", rates_arg, "comma-separated rates in Hz");
     }
+    quamo_noise_params p;
+    if (strcmp(noise, "none") && quamo_noise_preset(noise, &p))
+        return quamo_cli_bad_value(PROG, "--noise", noise, "hmr2, trace or none");
+    for (int k = 0; k < n_clips; k++) argv[argc - n_clips + k] = (char *)clips[k];
+    first_clip = argc - n_clips;
     printf("| case | rate Hz | mean diff (deg) | max diff (deg) | MPJPE exact | MPJPE non-manifold |\n");
     printf("|---|---:|---:|---:|---:|---:|\n");
     for (int r = 0; r < nrates; r++) {

@@ -14,18 +14,13 @@
 
 #define PROG "quamo-noise-calibrate"
 
-static void usage(FILE *f)
-{
-    fprintf(f,
-"usage: quamo-noise-calibrate [--seeds N] [--fit]\n"
-"\n"
-"Loads every shared clip (TRAIN, VALIDATION and TEST splits) at 25 Hz, corrupts each with the\n"
-"hmr2 and trace presets (seeds 1..N, default 5) and prints the raw metrics (the 'raw' method:\n"
-"the noisy input, holding the last measurement on drops) next to the published targets\n"
-"(hmr2: MPJPE 47 mm, Accel 9 mm/frame^2; trace: 56 mm, 19). With --fit it also adjusts the\n"
-"bias and jitter standard deviations of each preset (all else fixed) until the raw figures\n"
-"hit the targets, and prints the fitted values to paste into src/eval/noise.c.\n");
-}
+static const char s_about[] =
+    "Loads every shared clip (TRAIN, VALIDATION and TEST splits) at 25 Hz, corrupts each with the\n"
+    "hmr2 and trace presets (seeds 1..N) and prints the raw metrics (the 'raw' method:\n"
+    "the noisy input, holding the last measurement on drops) next to the published targets\n"
+    "(hmr2: MPJPE 47 mm, Accel 9 mm/frame^2; trace: 56 mm, 19). With --fit it also adjusts the\n"
+    "bias and jitter standard deviations of each preset (all else fixed) until the raw figures\n"
+    "hit the targets, and prints the fitted values to paste into src/eval/noise.c.";
 
 typedef struct {
     quamo_clip **clips;
@@ -51,23 +46,15 @@ static void measure(const clipset *cs, const quamo_noise_params *p, int seeds, q
 int main(int argc, char **argv)
 {
     int seeds = 5, fit = 0;
-    for (int i = 1; i < argc; i++) {
-        if (!strcmp(argv[i], "-h") || !strcmp(argv[i], "--help")) {
-            usage(stdout);
-            return 0;
-        } else if (!strcmp(argv[i], "--fit")) {
-            fit = 1;
-        } else if (!strcmp(argv[i], "--seeds") && i + 1 < argc) {
-            uint64_t v;
-            if (quamo_cli_parse_u64(PROG, argv[i], argv[i + 1], 1, 100, NULL, &v))
-                return QUAMO_CLI_BAD_ARGS;
-            seeds = (int)v;
-            i++;
-        } else {
-            fprintf(stderr, "quamo-noise-calibrate: unknown argument %s (see --help)\n", argv[i]);
-            return 2;
-        }
-    }
+    quamo_cli_opt opts[] = {
+        QUAMO_CLI_OPT_INT("--seeds", &seeds, 1, 100, "N", "noise seeds 1..N per preset"),
+        QUAMO_CLI_OPT_FLAG("--fit", &fit, "fit each preset's bias and jitter to the targets"),
+        QUAMO_CLI_END,
+    };
+    const quamo_cli_spec spec = {.prog = PROG, .usage = "[--seeds N] [--fit]", .about = s_about,
+                                 .opts = opts};
+    int cli_rc;
+    if (!quamo_cli_parse(&spec, argc, argv, &cli_rc)) return cli_rc;
     clipset cs = {calloc(256, sizeof(quamo_clip *)), 0};
     long frames = 0;
     for (int sp = 0; sp < 3; sp++) {
