@@ -18,30 +18,12 @@
 
 #define PROG "quamo-compare"
 
-static const char *s_usage =
-    "usage: quamo-compare --sub URL [options]\n"
-    "\n"
+static const char s_about[] =
     "Subscribes to the raw, filtered and truth pose topics, pairs every estimate with the truth\n"
     "frame of the same source, track and stamp_ns, and prints once per period the running\n"
     "MPJPE (root-relative, mm) and Accel (mm/frame^2 at the stream's rate) of raw and filtered.\n"
     "Stops after --duration or on SIGINT/SIGTERM, then prints a summary; exits 1 (one line\n"
-    "on stderr, no summary) when no raw or no filtered frame was ever paired with the truth.\n"
-    "\n"
-    "  --sub URL          endpoints to connect to, comma-separated (e.g. the player's and the\n"
-    "                     filter's publishers) (required)\n"
-    "  --raw T            default pose/raw\n"
-    "  --filtered T       default pose/filtered\n"
-    "  --truth T          default pose/truth\n"
-    "  --diagnostics T    the filter's diagnostics topic (default diagnostics/filter)\n"
-    "  --duration S       stop after S seconds (default: until SIGINT)\n"
-    "  --period S         print every S seconds (default 1; 0 = only the summary)\n"
-    "  --check-offline    re-filter the received raw frames here (same code, stamps -> same dt)\n"
-    "                     and count live frames that differ in any bit (tracks whose first raw\n"
-    "                     frame seen here is not seq 0 are skipped: joined after their start)\n"
-    "  --gap-timeout S    the filter's --gap-timeout, for --check-offline (default 0.5)\n"
-    "  --gains G          the filter's --gains, for --check-offline (default learned)\n"
-    "  --json FILE        write the summary as one JSON object to FILE\n"
-    "  --help             this text\n";
+    "on stderr, no summary) when no raw or no filtered frame was ever paired with the truth.";
 
 typedef struct {
     const char *sub_url, *raw, *filtered, *truth, *diag, *json, *gains;
@@ -49,52 +31,53 @@ typedef struct {
     int check_offline;
 } s_options;
 
-static const char *const s_value_options[] = {
-    "--diagnostics", "--duration", "--filtered", "--gains", "--gap-timeout", "--json",
-    "--period", "--raw", "--sub", "--truth", NULL};
+static const char *const s_gain_names[] = {"learned", "fixed", "untuned", NULL};
 
 static int s_parse_args(int argc, char **argv, s_options *o)
 {
     *o = (s_options){.raw = "pose/raw", .filtered = "pose/filtered", .truth = "pose/truth",
                      .diag = "diagnostics/filter", .period = 1, .gap_timeout = 0.5,
                      .gains = "learned"};
-    for (int i = 1; i < argc; i++) {
-        const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
-        if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
-            fputs(s_usage, stdout);
-            exit(0);
-        }
-        if (!strcmp(a, "--check-offline")) {
-            o->check_offline = 1;
-            continue;
-        }
-        if (!quamo_cli_takes_value(s_value_options, a)) {
-            return quamo_cli_error(PROG, "unknown option %s", a);
-        }
-        if (!v) return quamo_cli_bad_value(PROG, a, NULL, "a value");
-        i++;
-        if (!strcmp(a, "--sub")) o->sub_url = v;
-        else if (!strcmp(a, "--raw")) o->raw = v;
-        else if (!strcmp(a, "--filtered")) o->filtered = v;
-        else if (!strcmp(a, "--truth")) o->truth = v;
-        else if (!strcmp(a, "--diagnostics")) o->diag = v;
-        else if (!strcmp(a, "--json")) o->json = v;
-        else if (!strcmp(a, "--gains")) o->gains = v;
-        else if (!strcmp(a, "--duration")) {
-            if (quamo_cli_parse_number(PROG, a, v, 0.001, 1e7, NULL, &o->duration)) return -1;
-        } else if (!strcmp(a, "--period")) {
-            if (quamo_cli_parse_number(PROG, a, v, 0, 3600, NULL, &o->period)) return -1;
-        } else if (!strcmp(a, "--gap-timeout")) {
-            if (quamo_cli_parse_number(PROG, a, v, 1e-3, QUAMO_FILTER_MAX_DT_S, NULL,
-                                       &o->gap_timeout))
-                return -1;
-        } else {
-            return quamo_cli_error(PROG, "unknown option %s", a);
-        }
+    int gains_k = 0, rc;
+    quamo_cli_opt opts[] = {
+        QUAMO_CLI_OPT_ENDPOINT("--sub", &o->sub_url,
+                               "endpoints to connect to, comma-separated (e.g. the player's and\n"
+                               "the filter's publishers)",
+                               .required = 1),
+        QUAMO_CLI_OPT_STRING("--raw", &o->raw, "T", "topic of the noisy poses"),
+        QUAMO_CLI_OPT_STRING("--filtered", &o->filtered, "T", "topic of the filtered poses"),
+        QUAMO_CLI_OPT_STRING("--truth", &o->truth, "T", "topic of the ground truth"),
+        QUAMO_CLI_OPT_STRING("--diagnostics", &o->diag, "T", "the filter's diagnostics topic"),
+        QUAMO_CLI_OPT_DOUBLE("--duration", &o->duration, 0.001, 1e7, "S", "stop after S seconds",
+                             .def = "until SIGINT"),
+        QUAMO_CLI_OPT_DOUBLE("--period", &o->period, 0, 3600, "S",
+                             "print every S seconds (0 = only the summary)"),
+        QUAMO_CLI_OPT_FLAG("--check-offline", &o->check_offline,
+                           "re-filter the received raw frames here (same code, stamps -> same dt)\n"
+                           "and count live frames that differ in any bit (tracks whose first raw\n"
+                           "frame seen here is not seq 0 are skipped: joined after their start)"),
+        QUAMO_CLI_OPT_DOUBLE("--gap-timeout", &o->gap_timeout, 1e-3, QUAMO_FILTER_MAX_DT_S, "S",
+                             "the filter's --gap-timeout, for --check-offline"),
+        QUAMO_CLI_OPT_CHOICE("--gains", &gains_k, s_gain_names, "G",
+                             "the filter's --gains, for --check-offline"),
+        QUAMO_CLI_OPT_STRING("--json", &o->json, "FILE", "write the summary as one JSON object to FILE"),
+        QUAMO_CLI_END,
+    };
+    const quamo_cli_rel rels[] = {
+        {QUAMO_CLI_NEEDS, "--gap-timeout", "--check-offline", NULL},
+        {QUAMO_CLI_NEEDS, "--gains", "--check-offline", NULL},
+        QUAMO_CLI_REL_END,
+    };
+    const quamo_cli_spec spec = {.prog = PROG,
+                                 .usage = "--sub URL [options]",
+                                 .about = s_about,
+                                 .opts = opts,
+                                 .rels = rels};
+    if (!quamo_cli_parse(&spec, argc, argv, &rc)) {
+        if (rc == 0) exit(0);
+        return rc;
     }
-    if (!o->sub_url)
-        return quamo_cli_bad_value(PROG, "--sub", NULL,
-                                   "an endpoint URL, e.g. >ipc:///tmp/quamo/raw");
+    o->gains = s_gain_names[gains_k];
     return 0;
 }
 
