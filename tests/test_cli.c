@@ -34,7 +34,8 @@ static const char *s_capture_end(char *buf, size_t n)
 static int s_lines(const char *s)
 {
     int n = 0;
-    for (; *s; s++) n += *s == '\n';
+    for (; *s; s++)
+        n += *s == '\n';
     return n;
 }
 
@@ -70,10 +71,12 @@ static int s_parse(s_opts *o, const char *const *args, int *code, char *buf, siz
         {QUAMO_CLI_NEEDS, "--pub", "--mode=live", "live mode"},
         QUAMO_CLI_REL_END,
     };
-    const quamo_cli_spec spec = {.prog = "quamo-x", .usage = "FILE ...", .opts = opts, .rels = rels};
+    const quamo_cli_spec spec = {
+        .prog = "quamo-x", .usage = "FILE ...", .opts = opts, .rels = rels};
     char *argv[32] = {"quamo-x"};
     int argc = 1;
-    for (; args[argc - 1]; argc++) argv[argc] = (char *)args[argc - 1];
+    for (; args[argc - 1]; argc++)
+        argv[argc] = (char *)args[argc - 1];
     s_capture_begin();
     int go = quamo_cli_parse(&spec, argc, argv, code);
     s_capture_end(buf, n);
@@ -85,8 +88,9 @@ static void s_table_tests(void)
     s_opts o;
     int code;
     char buf[2048];
-    const char *good[] = {"a", "-q", "--rate", "2.5", "--mode", "live", "--pub", "tcp://h:1,ipc://p",
-                          "--item", "t1", "--item", "t2", "--name", "abc", "b", NULL};
+    const char *good[] = {
+        "a",      "-q", "--rate", "2.5", "--mode", "live", "--pub", "tcp://h:1,ipc://p",
+        "--item", "t1", "--item", "t2",  "--name", "abc",  "b",     NULL};
     CHECK(s_parse(&o, good, &code, buf, sizeof buf) == 1 && code == 0 && !buf[0], "good: %s", buf);
     CHECK(o.flag == 1 && o.rate == 2.5 && o.k == 0 && o.n_items == 2 && !strcmp(o.items[1], "t2"),
           "values stored");
@@ -121,8 +125,10 @@ static void s_table_tests(void)
         const char *args[8];
         const char *want;
     } bad[] = {
-        {{"a", "--rate", "0.5", NULL}, "quamo-x: --rate 0.5: expected a number in [1, 1000] (see --help)\n"},
-        {{"a", "--rate", NULL}, "quamo-x: --rate (none): expected a number in [1, 1000] (see --help)\n"},
+        {{"a", "--rate", "0.5", NULL},
+         "quamo-x: --rate 0.5: expected a number in [1, 1000] (see --help)\n"},
+        {{"a", "--rate", NULL},
+         "quamo-x: --rate (none): expected a number in [1, 1000] (see --help)\n"},
         {{"a", "--count", "65", NULL}, "--count 65: expected an integer in [1, 64]"},
         {{"a", "--count", "1e1", NULL}, "--count 1e1: expected an integer in [1, 64]"},
         {{"a", "--level", "6", NULL}, "--level 6: expected an integer in [-5, 5]"},
@@ -143,7 +149,8 @@ static void s_table_tests(void)
     };
     for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {
         go = s_parse(&o, bad[i].args, &code, buf, sizeof buf);
-        CHECK(go == 0 && code == QUAMO_CLI_BAD_ARGS && s_lines(buf) == 1 && strstr(buf, bad[i].want),
+        CHECK(go == 0 && code == QUAMO_CLI_BAD_ARGS && s_lines(buf) == 1 &&
+                  strstr(buf, bad[i].want),
               "case %zu: want '%s', got '%s'", i, bad[i].want, buf);
     }
     double a = 0, b = 0;
@@ -169,39 +176,21 @@ int main(void)
     CHECK(quamo_cli_number("1e999", 0, INFINITY, &d) == -1, "overflow");
 
     char buf[2048];
-    s_capture_begin();
-    int rc = quamo_cli_parse_number("quamo-x", "--rate", "fast", 1, 1000, NULL, &d);
-    s_capture_end(buf, sizeof buf);
-    CHECK(rc == QUAMO_CLI_BAD_ARGS, "rc %d", rc);
-    CHECK(!strcmp(buf, "quamo-x: --rate fast: expected a number in [1, 1000] (see --help)\n"),
-          "message: %s", buf);
-
-    s_capture_begin();
-    rc = quamo_cli_parse_number("quamo-x", "--rate", NULL, 1, 1000, "a rate in Hz", &d);
-    s_capture_end(buf, sizeof buf);
-    CHECK(rc == QUAMO_CLI_BAD_ARGS && strstr(buf, "--rate (none): expected a rate in Hz"),
-          "missing value: %s", buf);
-
-    s_capture_begin();
-    rc = quamo_cli_parse_number("quamo-x", "--rate", "250", 1, 1000, NULL, &d);
-    s_capture_end(buf, sizeof buf);
-    CHECK(rc == 0 && d == 250 && buf[0] == 0, "good value is silent: rc %d, '%s'", rc, buf);
-
-    uint64_t u = 0;
-    CHECK(quamo_cli_parse_u64("p", "--n", "18446744073709551615", 0, UINT64_MAX, NULL, &u) == 0 &&
-              u == UINT64_MAX,
-          "full u64 range: %llu", (unsigned long long)u);
-    CHECK(quamo_cli_parse_u64("p", "--n", "64", 1, 64, NULL, &u) == 0 && u == 64, "64 in [1,64]");
-    const char *rejects[] = {"65", "0", "-1", "+3", " 3", "3 ", "1e3", "2.0", "", "18446744073709551616"};
+    int rc;
+    /* integers are digits only, the whole string, within the range */
+    s_opts o;
+    const char *rejects[] = {"65", "0",   "-1",  "+3", " 3",
+                             "3 ", "1e3", "2.0", "",   "18446744073709551616"};
     for (size_t i = 0; i < QUAMO_ARRAY_LEN(rejects); i++) {
-        u = 99;
-        s_capture_begin();
-        rc = quamo_cli_parse_u64("quamo-x", "--tracks", rejects[i], 1, 64, NULL, &u);
-        s_capture_end(buf, sizeof buf);
-        CHECK(rc == QUAMO_CLI_BAD_ARGS && u == 99, "'%s' rejected, untouched", rejects[i]);
-        CHECK(s_lines(buf) == 1 && strstr(buf, "--tracks") && strstr(buf, "an integer in [1, 64]"),
+        const char *args[] = {"a", "--count", rejects[i], NULL};
+        int go = s_parse(&o, args, &rc, buf, sizeof buf);
+        CHECK(go == 0 && rc == QUAMO_CLI_BAD_ARGS && o.count == 5, "'%s' rejected, untouched",
+              rejects[i]);
+        CHECK(s_lines(buf) == 1 && strstr(buf, "--count") && strstr(buf, "an integer in [1, 64]"),
               "'%s': %s", rejects[i], buf);
     }
+    const char *top[] = {"a", "--count", "64", NULL};
+    CHECK(s_parse(&o, top, &rc, buf, sizeof buf) == 1 && o.count == 64, "64 in [1, 64]");
 
     /* user text with a newline still gives exactly one line */
     s_capture_begin();
@@ -209,11 +198,6 @@ int main(void)
     s_capture_end(buf, sizeof buf);
     CHECK(rc == QUAMO_CLI_BAD_ARGS && s_lines(buf) == 1, "one line: %s", buf);
     CHECK(!strcmp(buf, "quamo-x: unknown option --a b  (see --help)\n"), "'%s'", buf);
-
-    static const char *const table[] = {"--pub", "--rate", NULL};
-    CHECK(quamo_cli_takes_value(table, "--rate") == 1, "--rate takes a value");
-    CHECK(quamo_cli_takes_value(table, "--loop") == 0, "--loop does not");
-    CHECK(quamo_cli_takes_value(table, "--pu") == 0, "no prefix match");
 
     /* sleeping: never early; with a spin close to the target */
     for (int spin = 0; spin < 2; spin++) {

@@ -143,9 +143,10 @@ typedef struct {
 
 /* Parses argv[1..argc) against spec: stores each value through its entry's dest (untouched
  * options keep the main's defaults), counts spec->opts[k].given, then checks required options,
- * positional counts and the relations (on the last value given). Returns 1 when the main should go on; 0 when it should
- * stop and return *exit_code: 0 after --help was printed on stdout, QUAMO_CLI_BAD_ARGS after
- * one line on stderr. Unknown options, missing or bad values are refused. */
+ * positional counts and the relations (on the last value given). Returns 1 when the main should go
+ * on; 0 when it should stop and return *exit_code: 0 after --help was printed on stdout,
+ * QUAMO_CLI_BAD_ARGS after one line on stderr. Unknown options, missing or bad values are refused.
+ */
 int quamo_cli_parse(const quamo_cli_spec *spec, int argc, char **argv, int *exit_code);
 
 /* Writes the --help text generated from spec to out (the defaults are the destinations'
@@ -175,14 +176,6 @@ int quamo_cli_number(const char *s, double lo, double hi, double *v);
 /* Parses "LO,HI" (two numbers with lo <= LO <= HI <= hi) into *a, *b. No output. Returns 0,
  * or -1 with *a, *b untouched. */
 int quamo_cli_number_pair(const char *s, double lo, double hi, double *a, double *b);
-
-/* TRANSITIONAL */
-int quamo_cli_parse_number(const char *prog, const char *opt, const char *val, double lo, double hi,
-                           const char *expected, double *dest);
-int quamo_cli_parse_u64(const char *prog, const char *opt, const char *val, uint64_t lo,
-                        uint64_t hi, const char *expected, uint64_t *dest);
-int quamo_cli_takes_value(const char *const *table, const char *arg);
-int quamo_cli_add_topic(const char *prog, const char **topics, int *n, const char *arg);
 
 /* ---- runtime helpers ---- */
 

@@ -123,12 +123,13 @@ static const char *s_expected(const quamo_cli_opt *o, char *buf, size_t n)
     case QUAMO_CLI_ENDPOINT:
         snprintf(buf, n, "an endpoint URL");
         break;
-    default:
+    default: { /* STRING, LIST: min is a length only for a STRING */
+        unsigned long long min = o->type == QUAMO_CLI_STRING ? o->min : 0;
         if (o->max_len)
-            snprintf(buf, n, "a value of %llu to %zu bytes", (unsigned long long)o->min,
-                     o->max_len - 1);
+            snprintf(buf, n, "a value of %llu to %zu bytes", min, o->max_len - 1);
         else
-            snprintf(buf, n, "%s", o->min ? "a non-empty value" : "a value");
+            snprintf(buf, n, "%s", min ? "a non-empty value" : "a value");
+    }
     }
     return buf;
 }
@@ -504,59 +505,4 @@ quamo_sub *quamo_cli_subscribe(const char *prog, const char *url, const char *co
         quamo_sub_destroy(&sub);
     }
     return sub;
-}
-
-/* TRANSITIONAL */
-int quamo_cli_parse_number(const char *prog, const char *opt, const char *val, double lo, double hi,
-                           const char *expected, double *dest)
-{
-    if (quamo_cli_number(val, lo, hi, dest) == 0) return 0;
-    char what[96];
-    if (!expected) {
-        snprintf(what, sizeof what, "a number in [%.15g, %.15g]", lo, hi);
-        expected = what;
-    }
-    return quamo_cli_bad_value(prog, opt, val, expected);
-}
-
-int quamo_cli_parse_u64(const char *prog, const char *opt, const char *val, uint64_t lo,
-                        uint64_t hi, const char *expected, uint64_t *dest)
-{
-    int ok = val && *val >= '0' && *val <= '9';
-    unsigned long long x = 0;
-    if (ok) {
-        char *end;
-        errno = 0;
-        x = strtoull(val, &end, 10);
-        ok = !errno && !*end && x >= lo && x <= hi;
-    }
-    if (ok) {
-        *dest = (uint64_t)x;
-        return 0;
-    }
-    char what[96];
-    if (!expected) {
-        snprintf(what, sizeof what, "an integer in [%llu, %llu]", (unsigned long long)lo,
-                 (unsigned long long)hi);
-        expected = what;
-    }
-    return quamo_cli_bad_value(prog, opt, val, expected);
-}
-
-int quamo_cli_takes_value(const char *const *table, const char *arg)
-{
-    for (const char *const *o = table; *o; o++)
-        if (!strcmp(arg, *o)) return 1;
-    return 0;
-}
-
-int quamo_cli_add_topic(const char *prog, const char **topics, int *n, const char *arg)
-{
-    if (*n >= QUAMO_SUB_TOPICS_MAX)
-        return quamo_cli_error(prog, "more than %d topics at '%s'", QUAMO_SUB_TOPICS_MAX, arg);
-    if (strlen(arg) >= QUAMO_TOPIC_MAX)
-        return quamo_cli_error(prog, "topic '%s' too long: expected at most %d bytes", arg,
-                               QUAMO_TOPIC_MAX - 1);
-    topics[(*n)++] = arg;
-    return 0;
 }
