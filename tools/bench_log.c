@@ -33,19 +33,55 @@ static const char s_about[] =
     "into messages of the size.";
 static const char *const s_which[] = {"all", "none", "lz4", "zstd", NULL};
 
-int main(int argc, char **argv)
+/* Fills bank[0..total) with the payloads of the recording `from`, end to end (rewinding at
+ * its end). Returns 0, or 1 after a message. */
+static int s_load_payloads(const char *from, unsigned char *bank, size_t total)
 {
-    int mb_i = 256, msg_bytes_i = 1024, level_i = 0, which_k = 0;
-    const char *dir = "/tmp", *from = NULL;
-    int keep = 0;
+    quamo_mcap_reader *src = quamo_mcap_reader_open(from, NULL);
+    if (!src) {
+        fprintf(stderr, "quamo-bench-log: %s\n", quamo_last_error());
+        return 1;
+    }
+    size_t at = 0;
+    quamo_mcap_message msg;
+    while (at < total) {
+        int k = quamo_mcap_reader_next(src, &msg);
+        if (k == 0 && at == 0) break;
+        if (k == 0) {
+            quamo_mcap_reader_rewind(src);
+            continue;
+        }
+        if (k < 0) continue;
+        size_t n = msg.size < total - at ? msg.size : total - at;
+        memcpy(bank + at, msg.data, n);
+        at += n;
+    }
+    quamo_mcap_reader_destroy(&src);
+    if (at == 0) {
+        fprintf(stderr, "quamo-bench-log: %s has no messages\n", from);
+        return 1;
+    }
+    return 0;
+}
+
+typedef struct {
+    int mb, msg_bytes, level, which, keep;
+    const char *dir, *from;
+} s_args;
+
+/* Fills *a from argv: 1 to go on, else 0 with the exit code in *rc. */
+static int s_parse_args(int argc, char **argv, s_args *a, int *rc)
+{
+    *a = (s_args){.mb = 256, .msg_bytes = 1024, .dir = "/tmp"};
     quamo_cli_opt opts[] = {
-        QUAMO_CLI_OPT_INT("--mb", &mb_i, 1, 65536, "N", "MiB of message payload to write"),
-        QUAMO_CLI_OPT_INT("--message-bytes", &msg_bytes_i, 1, 16 << 20, "B", "bytes per message"),
-        QUAMO_CLI_OPT_CHOICE("--compression", &which_k, s_which, "C", "chunk compression(s) to time"),
-        QUAMO_CLI_OPT_STRING("--dir", &dir, "DIR", "where the test files go"),
-        QUAMO_CLI_OPT_FLAG("--keep", &keep, "keep the files"),
-        QUAMO_CLI_OPT_STRING("--from", &from, "FILE.mcap", "payloads from this recording"),
-        QUAMO_CLI_OPT_INT("--level", &level_i, -100, 22, "N", "compression level (0 = default)"),
+        QUAMO_CLI_OPT_INT("--mb", &a->mb, 1, 65536, "N", "MiB of message payload to write"),
+        QUAMO_CLI_OPT_INT("--message-bytes", &a->msg_bytes, 1, 16 << 20, "B", "bytes per message"),
+        QUAMO_CLI_OPT_CHOICE("--compression", &a->which, s_which, "C",
+                             "chunk compression(s) to time"),
+        QUAMO_CLI_OPT_STRING("--dir", &a->dir, "DIR", "where the test files go"),
+        QUAMO_CLI_OPT_FLAG("--keep", &a->keep, "keep the files"),
+        QUAMO_CLI_OPT_STRING("--from", &a->from, "FILE.mcap", "payloads from this recording"),
+        QUAMO_CLI_OPT_INT("--level", &a->level, -100, 22, "N", "compression level (0 = default)"),
         QUAMO_CLI_END,
     };
     const quamo_cli_spec spec = {
@@ -55,10 +91,17 @@ int main(int argc, char **argv)
         .about = s_about,
         .opts = opts,
     };
+    return quamo_cli_parse(&spec, argc, argv, rc);
+}
+
+int main(int argc, char **argv)
+{
+    s_args a;
     int rc;
-    if (!quamo_cli_parse(&spec, argc, argv, &rc)) return rc;
-    long mb = mb_i, msg_bytes = msg_bytes_i, level = level_i;
-    const char *which = s_which[which_k];
+    if (!s_parse_args(argc, argv, &a, &rc)) return rc;
+    long mb = a.mb, msg_bytes = a.msg_bytes, level = a.level;
+    const char *which = s_which[a.which], *dir = a.dir, *from = a.from;
+    int keep = a.keep;
     const size_t size = (size_t)msg_bytes;
     const long count = (long)((uint64_t)mb * 1048576u / size);
     /* a bank of 4096 distinct payloads so compression sees varied, not repeated, data */
@@ -76,30 +119,7 @@ int main(int argc, char **argv)
         for (size_t i = size & ~(size_t)3; i < size; i++) bank[b * size + i] = (unsigned char)b;
     }
     if (from) { /* real payloads, end to end */
-        quamo_mcap_reader *src = quamo_mcap_reader_open(from, NULL);
-        if (!src) {
-            fprintf(stderr, "quamo-bench-log: %s\n", quamo_last_error());
-            return 1;
-        }
-        size_t at = 0, total = (size_t)BANK * size;
-        quamo_mcap_message msg;
-        while (at < total) {
-            int k = quamo_mcap_reader_next(src, &msg);
-            if (k == 0 && at == 0) break;
-            if (k == 0) {
-                quamo_mcap_reader_rewind(src);
-                continue;
-            }
-            if (k < 0) continue;
-            size_t n = msg.size < total - at ? msg.size : total - at;
-            memcpy(bank + at, msg.data, n);
-            at += n;
-        }
-        quamo_mcap_reader_destroy(&src);
-        if (at == 0) {
-            fprintf(stderr, "quamo-bench-log: %s has no messages\n", from);
-            return 1;
-        }
+        if (s_load_payloads(from, bank, (size_t)BANK * size)) return 1;
         printf("quamo-bench-log: payloads from %s\n", from);
     }
     const char *names[] = {"none", "lz4", "zstd"};

@@ -18,6 +18,13 @@ static const char s_about[] =
     "The type comes from the topic's first segment (pose/ -> quamo.BodyPose, image/,\n"
     "robot/, status/, diagnostics/; see docs/wire.md) or from --type. Undecodable\n"
     "payloads print an \"error\" field instead of \"message\".";
+static const char s_notes[] =
+    "Stops cleanly on SIGINT / SIGTERM. Exit 0 on a normal stop, 1 on a socket error,\n"
+    "2 on bad arguments.";
+static const quamo_cli_rel s_rels[] = {
+    {QUAMO_CLI_CONFLICT, "--descriptors", "--sub", NULL},
+    QUAMO_CLI_REL_END,
+};
 
 int main(int argc, char **argv)
 {
@@ -47,19 +54,13 @@ int main(int argc, char **argv)
                            "write the embedded FileDescriptorSet to stdout and exit"),
         QUAMO_CLI_END,
     };
-    const quamo_cli_rel rels[] = {
-        {QUAMO_CLI_CONFLICT, "--descriptors", "--sub", NULL},
-        QUAMO_CLI_REL_END,
-    };
     const quamo_cli_spec spec = {
         .prog = PROG,
         .usage = "--sub URL [TOPIC ...] [options]\n--descriptors > quamo.fds",
         .about = s_about,
-        .notes =
-            "Stops cleanly on SIGINT / SIGTERM. Exit 0 on a normal stop, 1 on a socket error,\n"
-            "2 on bad arguments.",
+        .notes = s_notes,
         .opts = opts,
-        .rels = rels,
+        .rels = s_rels,
     };
     int rc;
     if (!quamo_cli_parse(&spec, argc, argv, &rc)) return rc;

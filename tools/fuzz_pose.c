@@ -70,26 +70,31 @@ static size_t s_encode_raw(int64_t stamp, uint64_t seq, const quamo_pose *pose, 
     return quamo__body_pose__pack(&bp, buf);
 }
 
-int main(int argc, char **argv)
+typedef struct {
+    const char *url, *topic;
+    double rate, duration, seed, oversize, reset_every, start_delay;
+    int pure_random;
+} s_args;
+
+/* Fills *a from argv: 1 to go on, else 0 with the exit code in *rc. */
+static int s_parse_args(int argc, char **argv, s_args *a, int *rc)
 {
-    const char *url = NULL, *topic = "pose/raw";
-    double rate = 200, duration = 5, seed = 1, oversize = 100000, reset_every = 97,
-           start_delay = 0.5;
-    int pure_random = 0;
+    *a = (s_args){.topic = "pose/raw", .rate = 200, .duration = 5, .seed = 1,
+                  .oversize = 100000, .reset_every = 97, .start_delay = 0.5};
     quamo_cli_opt opts[] = {
-        QUAMO_CLI_OPT_ENDPOINT("--pub", &url, "where to publish (default bind)", .required = 1),
-        QUAMO_CLI_OPT_DOUBLE("--rate", &rate, 1, 20000, "HZ", "ticks per second"),
-        QUAMO_CLI_OPT_DOUBLE("--duration", &duration, 0.01, 1e6, "S", "seconds to run"),
-        QUAMO_CLI_OPT_DOUBLE("--seed", &seed, 0, 1e15, "N", "seed of the random bytes"),
-        QUAMO_CLI_OPT_DOUBLE("--oversize", &oversize, 1, 64 << 20, "BYTES",
+        QUAMO_CLI_OPT_ENDPOINT("--pub", &a->url, "where to publish (default bind)", .required = 1),
+        QUAMO_CLI_OPT_DOUBLE("--rate", &a->rate, 1, 20000, "HZ", "ticks per second"),
+        QUAMO_CLI_OPT_DOUBLE("--duration", &a->duration, 0.01, 1e6, "S", "seconds to run"),
+        QUAMO_CLI_OPT_DOUBLE("--seed", &a->seed, 0, 1e15, "N", "seed of the random bytes"),
+        QUAMO_CLI_OPT_DOUBLE("--oversize", &a->oversize, 1, 64 << 20, "BYTES",
                              "size of the oversized messages"),
-        QUAMO_CLI_OPT_DOUBLE("--reset-every", &reset_every, 0, 1e9, "N",
+        QUAMO_CLI_OPT_DOUBLE("--reset-every", &a->reset_every, 0, 1e9, "N",
                              "ticks between producer restarts (0 = never)"),
-        QUAMO_CLI_OPT_DOUBLE("--start-delay", &start_delay, 0, 60, "S",
+        QUAMO_CLI_OPT_DOUBLE("--start-delay", &a->start_delay, 0, 60, "S",
                              "wait after binding so subscribers connect"),
-        QUAMO_CLI_OPT_STRING("--topic", &topic, "T", "topic", .min = 1,
+        QUAMO_CLI_OPT_STRING("--topic", &a->topic, "T", "topic", .min = 1,
                              .max_len = QUAMO_TOPIC_MAX),
-        QUAMO_CLI_OPT_FLAG("--pure-random", &pure_random,
+        QUAMO_CLI_OPT_FLAG("--pure-random", &a->pure_random,
                            "random bytes without the invalid first byte: some then parse as a\n"
                            "BodyPose with odd fields (stronger fuzzing; the kinds they are\n"
                            "counted under are then not predictable)"),
@@ -97,8 +102,18 @@ int main(int argc, char **argv)
     };
     const quamo_cli_spec spec = {
         .prog = PROG, .usage = "--pub URL [options]", .about = s_about, .opts = opts};
+    return quamo_cli_parse(&spec, argc, argv, rc);
+}
+
+int main(int argc, char **argv)
+{
+    s_args a;
     int rc;
-    if (!quamo_cli_parse(&spec, argc, argv, &rc)) return rc;
+    if (!s_parse_args(argc, argv, &a, &rc)) return rc;
+    const char *url = a.url, *topic = a.topic;
+    double rate = a.rate, duration = a.duration, seed = a.seed, oversize = a.oversize,
+           reset_every = a.reset_every, start_delay = a.start_delay;
+    int pure_random = a.pure_random;
     quamo_signal_install();
     s_rng = 0x9E3779B97F4A7C15ull ^ (uint64_t)seed;
     quamo_pub *pub = quamo_pub_new(NULL); /* the HWM applies to endpoints attached after it */

@@ -75,6 +75,9 @@ static void report(topic_acc *t, double period_s, int json, int final)
     t->sum_dt = t->sum_dt2 = 0;
     t->n_dt = 0;
 }
+static const char s_notes[] =
+    "Stops cleanly on SIGINT / SIGTERM. Exit 0 on a normal stop, 1 on a socket error,\n"
+    "2 on bad arguments.";
 
 int main(int argc, char **argv)
 {
@@ -101,9 +104,7 @@ int main(int argc, char **argv)
         .prog = PROG,
         .usage = "--sub URL [TOPIC ...] [options]",
         .about = s_about,
-        .notes =
-            "Stops cleanly on SIGINT / SIGTERM. Exit 0 on a normal stop, 1 on a socket error,\n"
-            "2 on bad arguments.",
+        .notes = s_notes,
         .opts = opts,
     };
     int rc;
