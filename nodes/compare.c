@@ -31,8 +31,6 @@ typedef struct {
     int check_offline;
 } s_options;
 
-static const char *const s_gain_names[] = {"learned", "fixed", "untuned", NULL};
-
 static int s_parse_args(int argc, char **argv, s_options *o)
 {
     *o = (s_options){.raw = "pose/raw", .filtered = "pose/filtered", .truth = "pose/truth",
@@ -58,9 +56,10 @@ static int s_parse_args(int argc, char **argv, s_options *o)
                            "frame seen here is not seq 0 are skipped: joined after their start)"),
         QUAMO_CLI_OPT_DOUBLE("--gap-timeout", &o->gap_timeout, 1e-3, QUAMO_FILTER_MAX_DT_S, "S",
                              "the filter's --gap-timeout, for --check-offline"),
-        QUAMO_CLI_OPT_CHOICE("--gains", &gains_k, s_gain_names, "G",
+        QUAMO_CLI_OPT_CHOICE("--gains", &gains_k, quamo_cli_gain_names, "G",
                              "the filter's --gains, for --check-offline"),
-        QUAMO_CLI_OPT_STRING("--json", &o->json, "FILE", "write the summary as one JSON object to FILE"),
+        QUAMO_CLI_OPT_STRING("--json", &o->json, "FILE",
+                             "write the summary as one JSON object to FILE"),
         QUAMO_CLI_END,
     };
     const quamo_cli_rel rels[] = {
@@ -68,16 +67,13 @@ static int s_parse_args(int argc, char **argv, s_options *o)
         {QUAMO_CLI_NEEDS, "--gains", "--check-offline", NULL},
         QUAMO_CLI_REL_END,
     };
-    const quamo_cli_spec spec = {.prog = PROG,
-                                 .usage = "--sub URL [options]",
-                                 .about = s_about,
-                                 .opts = opts,
-                                 .rels = rels};
+    const quamo_cli_spec spec = {
+        .prog = PROG, .usage = "--sub URL [options]", .about = s_about, .opts = opts, .rels = rels};
     if (!quamo_cli_parse(&spec, argc, argv, &rc)) {
         if (rc == 0) exit(0);
         return rc;
     }
-    o->gains = s_gain_names[gains_k];
+    o->gains = quamo_cli_gain_names[gains_k];
     return 0;
 }
 

@@ -43,9 +43,7 @@ typedef struct {
 
 #define PROG "quamo-filter"
 
-static const char *const s_gain_names[] = {"learned", "fixed", "untuned", NULL};
 static const char *const s_policies[] = {"queue", "latest", NULL};
-static const char *const s_compressions[] = {"none", "lz4", "zstd", NULL};
 
 static int s_parse_args(int argc, char **argv, s_options *o)
 {
@@ -73,14 +71,14 @@ static int s_parse_args(int argc, char **argv, s_options *o)
                              "output topic (default pose/filtered); offline: the output file"),
         QUAMO_CLI_OPT_STRING("--in-topic", &o->in_topic_arg, "TOPIC", "input topic (both modes)",
                              .def = "pose/raw"),
-        QUAMO_CLI_OPT_STRING("--out-topic", &o->out_topic_arg, "TOPIC",
-                             "output topic (both modes)", .def = "pose/filtered"),
+        QUAMO_CLI_OPT_STRING("--out-topic", &o->out_topic_arg, "TOPIC", "output topic (both modes)",
+                             .def = "pose/filtered"),
         QUAMO_CLI_OPT_FLAG("--no-copy", &o->no_copy, "offline: do not copy the other input topics"),
-        QUAMO_CLI_OPT_CHOICE("--compression", &comp_k, s_compressions, "C",
+        QUAMO_CLI_OPT_CHOICE("--compression", &comp_k, quamo_cli_compression_names, "C",
                              "offline: output chunk compression"),
         QUAMO_CLI_OPT_STRING("--name", &o->name, "NAME", "node name for trace hops and topics",
                              .max_len = QUAMO_NODE_NAME_MAX),
-        QUAMO_CLI_OPT_CHOICE("--gains", &gains_k, s_gain_names, "G",
+        QUAMO_CLI_OPT_CHOICE("--gains", &gains_k, quamo_cli_gain_names, "G",
                              "gain source: 'learned' QuaMo's ControlNet per frame with\n"
                              "the shipped weights (docs/learn.md), 'fixed' the tuned\n"
                              "per-joint-group gains quamo-eval reports as quamo-fixed,\n"
@@ -130,10 +128,10 @@ static int s_parse_args(int argc, char **argv, s_options *o)
         if (rc == 0) exit(0);
         return rc;
     }
-    o->gains = s_gain_names[gains_k];
+    o->gains = quamo_cli_gain_names[gains_k];
     o->latest = policy_k == 1;
     o->max_payload = (long)max_payload;
-    quamo_mcap_compression_parse(s_compressions[comp_k], &o->compression);
+    quamo_mcap_compression_parse(quamo_cli_compression_names[comp_k], &o->compression);
     /* no endpoint at all but --in/--out: offline, and those two name files */
     o->offline = !o->sub_url && !o->pub_url && (o->in_arg || o->out_arg);
     if (o->offline) {

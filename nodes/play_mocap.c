@@ -34,8 +34,6 @@ typedef struct {
     uint64_t seed;
 } s_options;
 
-
-
 /* Fills *o from argv; returns 1 to go on, else 0 with *exit_code (help shown or refused). */
 static int s_parse_args(int argc, char **argv, s_options *o, int *exit_code)
 {
@@ -44,9 +42,10 @@ static int s_parse_args(int argc, char **argv, s_options *o, int *exit_code)
                      .seed = 1};
     quamo_cli_opt opts[] = {
         QUAMO_CLI_OPT_ENDPOINT("--pub", &o->pub_url, "where to publish", .required = 1),
-        QUAMO_CLI_OPT_STRING("--clip", &o->clip, "FILE",
-                             "play a clip file (BVH, AMC, DeepMimic, pose CSV: any format\n"
-                             "quamo-convert reads, see docs/mocap.md) instead of the embedded motion"),
+        QUAMO_CLI_OPT_STRING(
+            "--clip", &o->clip, "FILE",
+            "play a clip file (BVH, AMC, DeepMimic, pose CSV: any format\n"
+            "quamo-convert reads, see docs/mocap.md) instead of the embedded motion"),
         QUAMO_CLI_OPT_DOUBLE("--rate", &o->rate, 1, 10000, "HZ", "frames per second"),
         QUAMO_CLI_OPT_STRING("--noise", &o->noise, "KIND", "hmr2, trace, or none"),
         QUAMO_CLI_OPT_UINT("--seed", &o->seed, 0, 1ull << 53, "N", "noise and motion seed"),
@@ -57,7 +56,8 @@ static int s_parse_args(int argc, char **argv, s_options *o, int *exit_code)
                              "stop after S seconds (default: the clip once, 10 s for the embedded\n"
                              "motion; with --loop until SIGINT unless given)",
                              .def = ""),
-        QUAMO_CLI_OPT_FLAG("--loop", &o->loop, "restart the clip at its end (stamps keep increasing)"),
+        QUAMO_CLI_OPT_FLAG("--loop", &o->loop,
+                           "restart the clip at its end (stamps keep increasing)"),
         QUAMO_CLI_OPT_STRING("--source", &o->source, "NAME", "header.source"),
         QUAMO_CLI_OPT_STRING("--raw-topic", &o->raw_topic, "T", "topic of the noisy poses"),
         QUAMO_CLI_OPT_STRING("--truth-topic", &o->truth_topic, "T",

@@ -22,8 +22,6 @@
 
 #define PROG "quamo-record"
 
-
-
 #define MAX_TOPICS 256
 
 static volatile sig_atomic_t s_snapshot_requested;
@@ -39,7 +37,6 @@ static const char s_about[] =
     "MCAP file with protobuf schemas (opens in Foxglove and any MCAP reader). Stops on\n"
     "SIGINT/SIGTERM (or --duration/--count), then writes the summary and prints per topic\n"
     "messages, bytes and drops on stderr.";
-static const char *const s_compressions[] = {"none", "lz4", "zstd", NULL};
 
 typedef struct {
     char name[QUAMO_TOPIC_MAX];
@@ -250,7 +247,8 @@ int main(int argc, char **argv)
         QUAMO_CLI_OPT_LIST("--sub", subs, &n_subs, "URL",
                            "endpoint to subscribe to (default connect, '@url' binds);\n"
                            "repeat for several"),
-        QUAMO_CLI_OPT_CHOICE("--compression", &comp_k, s_compressions, "C", "chunk compression"),
+        QUAMO_CLI_OPT_CHOICE("--compression", &comp_k, quamo_cli_compression_names, "C",
+                             "chunk compression"),
         QUAMO_CLI_OPT_DOUBLE("--chunk-size", &chunk, 1024, 1 << 30, "BYTES",
                              "chunk size before compression"),
         QUAMO_CLI_OPT_DOUBLE("--split-size", &split_mb, 0.001, 1e6, "MB",
@@ -289,7 +287,7 @@ int main(int argc, char **argv)
     };
     int rc;
     if (!quamo_cli_parse(&spec, argc, argv, &rc)) return rc;
-    quamo_mcap_compression_parse(s_compressions[comp_k], &r.wopt.compression);
+    quamo_mcap_compression_parse(quamo_cli_compression_names[comp_k], &r.wopt.compression);
     if (n_subs == 0) return quamo_cli_error(PROG, "at least one --sub URL is required");
     r.wopt.chunk_size = (size_t)chunk;
     r.split = split_mb > 0 || split_s > 0 || snapshot_s > 0;

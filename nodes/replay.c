@@ -23,7 +23,6 @@
 
 /* Options that take a value (an unknown option gets its own message, even as the last one). */
 
-
 #define MAX_REMAP 32
 #define MAX_FILTER 32
 #define HIST_BINS 10000 /* 10 us bins up to 100 ms, the last bin collects the rest */
@@ -72,8 +71,9 @@ int main(int argc, char **argv)
                            "publish topic FROM as TO (repeatable)"),
         QUAMO_CLI_OPT_FLAG("--step", &step,
                            "wait for Enter on stdin before each message ('q' quits)"),
-        QUAMO_CLI_OPT_DOUBLE("--wait-sub", &wait_s, 0, 3600, "S",
-                             "wait up to S seconds for a subscriber first (0 = publish regardless)"),
+        QUAMO_CLI_OPT_DOUBLE(
+            "--wait-sub", &wait_s, 0, 3600, "S",
+            "wait up to S seconds for a subscriber first (0 = publish regardless)"),
         QUAMO_CLI_OPT_FLAG("--realtime", &realtime,
                            "run under SCHED_FIFO (needs root or CAP_SYS_NICE): on a busy\n"
                            "machine this is what keeps the timing error p99 under 1 ms"),
@@ -88,8 +88,9 @@ int main(int argc, char **argv)
         .prog = PROG,
         .usage = "FILE.mcap --pub URL [options]",
         .about = s_about,
-        .notes = "Prints a summary on stderr: messages per topic and timing error p50/p99/max.\n"
-                 "Exit 0 when done, 1 on errors (file, endpoint, no subscriber), 2 on bad arguments.",
+        .notes =
+            "Prints a summary on stderr: messages per topic and timing error p50/p99/max.\n"
+            "Exit 0 when done, 1 on errors (file, endpoint, no subscriber), 2 on bad arguments.",
         .opts = opts,
         .rels = rels,
     };

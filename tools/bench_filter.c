@@ -164,7 +164,8 @@ int main(int argc, char **argv)
     if (methods) {
         char buf[256];
         snprintf(buf, sizeof buf, "%s", methods);
-        for (int m = 0; m < M_COUNT; m++) want[m] = 0;
+        for (int m = 0; m < M_COUNT; m++)
+            want[m] = 0;
         for (char *tok = strtok(buf, ","); tok; tok = strtok(NULL, ",")) {
             int found = -1;
             for (int m = 0; m < M_COUNT; m++)

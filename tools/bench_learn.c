@@ -13,8 +13,6 @@
 
 void openblas_set_num_threads(int num_threads);
 
-
-
 static const char s_about[] =
     "Times learned QuaMo on one core (OpenBLAS limited to 1 thread, pinned to CPU 0):\n"
     "ControlNet forward at batch 1 (own axpy kernel, and OpenBLAS sgemv to compare), the\n"
@@ -29,7 +27,8 @@ int main(int argc, char **argv)
         QUAMO_CLI_OPT_STRING("--weights", &weights, "FILE", "weights file",
                              .def = "the default weights"),
         QUAMO_CLI_OPT_FLAG("--random", &random, "a freshly initialized model instead (same cost)"),
-        QUAMO_CLI_OPT_INT("--width", &width, 1, 4096, "N", "hidden width of the --random ControlNet"),
+        QUAMO_CLI_OPT_INT("--width", &width, 1, 4096, "N",
+                          "hidden width of the --random ControlNet"),
         QUAMO_CLI_OPT_INT("--frames", &frames, 10, 10000000, "N", "timed frames per measurement"),
         QUAMO_CLI_END,
     };

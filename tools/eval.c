@@ -32,12 +32,12 @@ static char s_about[1024], s_notes[8192];
 static void s_help_texts(void)
 {
     snprintf(s_about, sizeof s_about,
-             "Compares motion filters on ground-truth SMPL-24 motion: each CLIP (a mocap file -- .amc with\n"
-             "its .asf beside it, .bvh, DeepMimic .txt, AMP .csv -- a pose CSV, or a folder of them) is\n"
-             "resampled to --rate, corrupted by the seeded estimator-noise model (docs/noise.md), and\n"
-             "filtered by every method; the metrics (docs/evaluation.md) are aggregated over all clips,\n"
-             "frame-weighted. With no CLIP it uses an embedded %g s walking-and-waving motion.\n"
-             "Shared data (--split) under %s.",
+             "Compares motion filters on ground-truth SMPL-24 motion: each CLIP (a mocap file --\n"
+             ".amc with its .asf beside it, .bvh, DeepMimic .txt, AMP .csv -- a pose CSV, or a\n"
+             "folder of them) is resampled to --rate, corrupted by the seeded estimator-noise\n"
+             "model (docs/noise.md), and filtered by every method; the metrics\n"
+             "(docs/evaluation.md) are aggregated over all clips, frame-weighted. With no CLIP it\n"
+             "uses an embedded %g s walking-and-waving motion. Shared data (--split) under %s.",
              SYNTH_SECONDS, quamo_default_data_dir());
     size_t n = (size_t)snprintf(s_notes, sizeof s_notes, "methods (--methods):\n");
     for (int i = 0; i < quamo_method_count() && n < sizeof s_notes; i++)
@@ -283,29 +283,38 @@ int main(int argc, char **argv)
     uint64_t seed_u = 1;
     s_help_texts();
     quamo_cli_opt opts[] = {
-        {.name = "CLIP", .type = QUAMO_CLI_LIST, .dest = clip_args, .count = &nclip_args,
-         .max = (uint64_t)argc, .metavar = "CLIP", .help = "clips or folders of clips",
+        {.name = "CLIP",
+         .type = QUAMO_CLI_LIST,
+         .dest = clip_args,
+         .count = &nclip_args,
+         .max = (uint64_t)argc,
+         .metavar = "CLIP",
+         .help = "clips or folders of clips",
          .def = "the embedded motion"},
         QUAMO_CLI_OPT_DOUBLE("--rate", &rate, 1, 1000, "HZ", "frame rate of the evaluation"),
         QUAMO_CLI_OPT_STRING("--noise", &noise_name, "NAME", "noise preset: hmr2 or trace"),
-        QUAMO_CLI_OPT_UINT("--seed", &seed_u, 0, UINT64_MAX, "N", "noise seed; clip i uses seed N + i"),
+        QUAMO_CLI_OPT_UINT("--seed", &seed_u, 0, UINT64_MAX, "N",
+                           "noise seed; clip i uses seed N + i"),
         QUAMO_CLI_OPT_STRING("--methods", &methods_arg, "a,b,...", "methods to run (below)",
                              .def = "all registered"),
         QUAMO_CLI_OPT_STRING("--weights", &weights, "FILE",
-                             "learned-QuaMo weights for the quamo* rows", .def = "the shipped ones"),
+                             "learned-QuaMo weights for the quamo* rows",
+                             .def = "the shipped ones"),
         QUAMO_CLI_OPT_CHOICE("--split", &split_k, s_splits, "NAME",
                              "evaluate a split of the shared data (docs/evaluation.md)", .def = ""),
         QUAMO_CLI_OPT_LIST("--input", inputs, &ninputs, "FILE",
                            "a pose CSV used as the noisy input of the next CLIP instead of the\n"
                            "noise model (give one per CLIP, in order; rows may be missing)"),
-        QUAMO_CLI_OPT_STRING("--csv", &csv_path, "FILE",
-                             "write one row per method: method,noise,rate_hz,clips,frames,mpjpe_mm,\n"
-                             "pa_mpjpe_mm,accel_mm_f2,g_mpjpe_mm,fs_mm,us_per_frame"),
+        QUAMO_CLI_OPT_STRING(
+            "--csv", &csv_path, "FILE",
+            "write one row per method: method,noise,rate_hz,clips,frames,mpjpe_mm,\n"
+            "pa_mpjpe_mm,accel_mm_f2,g_mpjpe_mm,fs_mm,us_per_frame"),
         QUAMO_CLI_OPT_STRING("--plot", &plot_path, "FILE.svg",
                              "draw the left knee's angle over time (first clip) and the metrics"),
-        QUAMO_CLI_OPT_STRING("--dump", &dump_dir, "DIR",
-                             "write per clip DIR/<clip>/{gt,input,<method>}_positions.csv\n"
-                             "(frame,joint,x,y,z in mm) and gt_pose.csv, input_pose.csv (pose CSV)"),
+        QUAMO_CLI_OPT_STRING(
+            "--dump", &dump_dir, "DIR",
+            "write per clip DIR/<clip>/{gt,input,<method>}_positions.csv\n"
+            "(frame,joint,x,y,z in mm) and gt_pose.csv, input_pose.csv (pose CSV)"),
         QUAMO_CLI_OPT_FLAG("--quiet", &quiet, "only the table", .short_name = 'q'),
         QUAMO_CLI_END,
     };

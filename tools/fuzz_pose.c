@@ -33,8 +33,6 @@ static const char *const s_kind_names[K_KINDS] = {
     "random", "truncated", "oversized", "joint_count", "nan", "zero_quat", "non_unit",
     "stamp_future", "stamp_zero", "stamp_past", "duplicate", "out_of_order"};
 
-
-
 static uint64_t s_rng;
 static uint64_t s_next(void)
 {
@@ -79,8 +77,13 @@ typedef struct {
 /* Fills *a from argv: 1 to go on, else 0 with the exit code in *rc. */
 static int s_parse_args(int argc, char **argv, s_args *a, int *rc)
 {
-    *a = (s_args){.topic = "pose/raw", .rate = 200, .duration = 5, .seed = 1,
-                  .oversize = 100000, .reset_every = 97, .start_delay = 0.5};
+    *a = (s_args){.topic = "pose/raw",
+                  .rate = 200,
+                  .duration = 5,
+                  .seed = 1,
+                  .oversize = 100000,
+                  .reset_every = 97,
+                  .start_delay = 0.5};
     quamo_cli_opt opts[] = {
         QUAMO_CLI_OPT_ENDPOINT("--pub", &a->url, "where to publish (default bind)", .required = 1),
         QUAMO_CLI_OPT_DOUBLE("--rate", &a->rate, 1, 20000, "HZ", "ticks per second"),

@@ -80,7 +80,8 @@ int main(int argc, char **argv)
         QUAMO_CLI_POSITIONAL("CLIP", clips, &n_clips, 0, "clips to run besides the spin cases"),
         QUAMO_CLI_OPT_STRING("--rates", &rates_arg, "R1,R2,...",
                              "frame rates in 5..1000 Hz (at most 8)", .def = "15,25,60"),
-        QUAMO_CLI_OPT_STRING("--noise", &noise, "NAME", "noise preset of the CLIPs: hmr2, trace or none"),
+        QUAMO_CLI_OPT_STRING("--noise", &noise, "NAME",
+                             "noise preset of the CLIPs: hmr2, trace or none"),
         QUAMO_CLI_END,
     };
     const quamo_cli_spec spec = {
@@ -105,7 +106,8 @@ int main(int argc, char **argv)
     quamo_noise_params p;
     if (strcmp(noise, "none") && quamo_noise_preset(noise, &p))
         return quamo_cli_bad_value(PROG, "--noise", noise, "hmr2, trace or none");
-    for (int k = 0; k < n_clips; k++) argv[argc - n_clips + k] = (char *)clips[k];
+    for (int k = 0; k < n_clips; k++)
+        argv[argc - n_clips + k] = (char *)clips[k];
     first_clip = argc - n_clips;
     printf("| case | rate Hz | mean diff (deg) | max diff (deg) | MPJPE exact | MPJPE non-manifold |\n");
     printf("|---|---:|---:|---:|---:|---:|\n");

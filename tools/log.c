@@ -22,7 +22,6 @@ static const char s_about[] =
     "      --raw or an unknown type prints data_hex instead).\n"
     "cut   copies the selected messages (with their schemas and channels) to OUT.mcap.";
 static const char *const s_commands[] = {"info", "cat", "cut", NULL};
-static const char *const s_compressions[] = {"none", "lz4", "zstd", NULL};
 
 static void fmt_time(uint64_t ns, char *buf, size_t n)
 {
@@ -208,7 +207,7 @@ int main(int argc, char **argv)
         QUAMO_CLI_OPT_DOUBLE("--limit", &limit, 0, 1e15, "N", "cat: at most N messages",
                              .def = "all"),
         QUAMO_CLI_OPT_FLAG("--raw", &raw, "cat: data_hex instead of the decoded message"),
-        QUAMO_CLI_OPT_CHOICE("--compression", &comp_k, s_compressions, "C",
+        QUAMO_CLI_OPT_CHOICE("--compression", &comp_k, quamo_cli_compression_names, "C",
                              "cut: chunk compression of OUT.mcap"),
         QUAMO_CLI_END,
     };
@@ -237,7 +236,7 @@ int main(int argc, char **argv)
     if (!quamo_cli_parse(&spec, argc, argv, &rc)) return rc;
     const char *file = files[0];
     quamo_mcap_compression comp = QUAMO_MCAP_COMPRESSION_LZ4;
-    quamo_mcap_compression_parse(s_compressions[comp_k], &comp);
+    quamo_mcap_compression_parse(quamo_cli_compression_names[comp_k], &comp);
     if (cmd == 2 && !out) return quamo_cli_error(PROG, "cut needs -o OUT.mcap");
     if (end_s >= 0 && end_s <= start_s) return quamo_cli_error(PROG, "--end must be after --start");
     quamo_mcap_reader *r = quamo_mcap_reader_open(file, NULL);

@@ -104,8 +104,6 @@ static size_t sample_message(uint32_t k, uint64_t stamp_ns, uint8_t *out)
     return m.n;
 }
 
-static const char *const s_compressions[] = {"none", "lz4", "zstd", NULL};
-
 int main(int argc, char **argv)
 {
     const char *out = NULL;
@@ -116,7 +114,8 @@ int main(int argc, char **argv)
     quamo_cli_opt opts[] = {
         QUAMO_CLI_OPT_STRING("--output", &out, "FILE.mcap", "the file to write", .short_name = 'o',
                              .required = 1),
-        QUAMO_CLI_OPT_CHOICE("--compression", &comp_k, s_compressions, "C", "chunk compression"),
+        QUAMO_CLI_OPT_CHOICE("--compression", &comp_k, quamo_cli_compression_names, "C",
+                             "chunk compression"),
         QUAMO_CLI_OPT_UINT("--count", &count_u, 0, 100000000, "N", "messages to write"),
         QUAMO_CLI_OPT_UINT("--chunk-size", &chunk, 1, LONG_MAX, "BYTES", "chunk size"),
         QUAMO_CLI_END,
@@ -130,7 +129,7 @@ int main(int argc, char **argv)
     };
     int rc;
     if (!quamo_cli_parse(&spec, argc, argv, &rc)) return rc;
-    quamo_mcap_compression_parse(s_compressions[comp_k], &o.compression);
+    quamo_mcap_compression_parse(quamo_cli_compression_names[comp_k], &o.compression);
     o.chunk_size = (size_t)chunk;
     long count = (long)count_u;
     quamo_mcap_writer *w = quamo_mcap_writer_open(out, &o);

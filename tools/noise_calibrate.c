@@ -51,8 +51,8 @@ int main(int argc, char **argv)
         QUAMO_CLI_OPT_FLAG("--fit", &fit, "fit each preset's bias and jitter to the targets"),
         QUAMO_CLI_END,
     };
-    const quamo_cli_spec spec = {.prog = PROG, .usage = "[--seeds N] [--fit]", .about = s_about,
-                                 .opts = opts};
+    const quamo_cli_spec spec = {
+        .prog = PROG, .usage = "[--seeds N] [--fit]", .about = s_about, .opts = opts};
     int cli_rc;
     if (!quamo_cli_parse(&spec, argc, argv, &cli_rc)) return cli_rc;
     clipset cs = {calloc(256, sizeof(quamo_clip *)), 0};

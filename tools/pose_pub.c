@@ -13,8 +13,6 @@
 
 #define PROG "quamo-pose-pub"
 
-
-
 static const char s_about[] =
     "Publishes synthetic poses (every joint swinging slowly about its own axis, the root\n"
     "walking along +z) as quamo.BodyPose, stamped with CLOCK_REALTIME, seq from 0 per\n"

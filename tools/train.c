@@ -32,8 +32,6 @@ static int s_clips(const char *v, char *buf, const char **clips, quamo_learn_tra
     return 0;
 }
 
-
-
 /* An integer option's value in [lo, hi] into *dest; reports and returns QUAMO_CLI_BAD_ARGS. */
 int main(int argc, char **argv)
 {
@@ -90,7 +88,8 @@ int main(int argc, char **argv)
         QUAMO_CLI_OPT_FLAG("--quiet", &quiet, "no progress bar"),
         QUAMO_CLI_END,
     };
-    const quamo_cli_spec spec = {.prog = PROG, .usage = "[options]", .about = s_about, .opts = opts};
+    const quamo_cli_spec spec = {
+        .prog = PROG, .usage = "[options]", .about = s_about, .opts = opts};
     if (!quamo_cli_parse(&spec, argc, argv, &rc)) return rc;
     rc = 2;
     if (quiet) o.progress = 0;

@@ -225,7 +225,8 @@ int main(int argc, char **argv)
     double max_seconds = 60;
     int passes = 3, synth = 0;
     quamo_cli_opt opts[] = {
-        QUAMO_CLI_OPT_STRING("--out", &out_path, "FILE", "where to write the C file ('-' = stdout)"),
+        QUAMO_CLI_OPT_STRING("--out", &out_path, "FILE",
+                             "where to write the C file ('-' = stdout)"),
         QUAMO_CLI_OPT_DOUBLE("--max-seconds", &max_seconds, 1.000001, 1e9, "S",
                              "use at most S seconds of each clip to bound CPU"),
         QUAMO_CLI_OPT_INT("--passes", &passes, 1, 20, "N", "coordinate-descent passes"),
@@ -239,7 +240,8 @@ int main(int argc, char **argv)
     };
     const quamo_cli_spec spec = {
         .prog = PROG,
-        .usage = "[--out FILE] [--max-seconds S] [--passes N] [--lambda L] [--synth] [--methods a,b]",
+        .usage =
+            "[--out FILE] [--max-seconds S] [--passes N] [--lambda L] [--synth] [--methods a,b]",
         .about = s_about,
         .opts = opts,
     };

@@ -141,6 +141,12 @@ typedef struct {
     const quamo_cli_rel *rels;
 } quamo_cli_spec;
 
+/* Choice lists several executables share: the MCAP chunk compressions ("none", "lz4", "zstd";
+ * turn the chosen name into the enum with quamo_mcap_compression_parse) and the filter's gain
+ * sources ("learned", "fixed", "untuned", as quamo-filter --gains takes them). */
+extern const char *const quamo_cli_compression_names[];
+extern const char *const quamo_cli_gain_names[];
+
 /* Parses argv[1..argc) against spec: stores each value through its entry's dest (untouched
  * options keep the main's defaults), counts spec->opts[k].given, then checks required options,
  * positional counts and the relations (on the last value given). Returns 1 when the main should go

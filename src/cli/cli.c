@@ -61,6 +61,9 @@ int quamo_cli_number_pair(const char *s, double lo, double hi, double *a, double
 
 /* ---- the table ---- */
 
+const char *const quamo_cli_compression_names[] = {"none", "lz4", "zstd", NULL};
+const char *const quamo_cli_gain_names[] = {"learned", "fixed", "untuned", NULL};
+
 static int s_is_positional(const quamo_cli_opt *o)
 {
     return o->name[0] != '-';
@@ -323,9 +326,13 @@ int quamo_cli_parse(const quamo_cli_spec *spec, int argc, char **argv, int *exit
         }
         if (options_done || a[0] != '-' || !a[1]) { /* "-" alone is an argument (stdin) */
             quamo_cli_opt *p = s_positional(spec->opts);
+            int most = s_positional_max(spec->opts);
+            if (!p && !most)
+                return s_stop(quamo_cli_error(spec->prog,
+                                              "unexpected argument %s: expected options only", a));
             if (!p)
-                return s_stop(quamo_cli_error(spec->prog, "extra argument %s: expected at most %d",
-                                              a, s_positional_max(spec->opts)));
+                return s_stop(
+                    quamo_cli_error(spec->prog, "extra argument %s: expected at most %d", a, most));
             if (s_store(spec->prog, p, a)) return 0;
             p->given++;
             continue;
