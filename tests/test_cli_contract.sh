@@ -1,8 +1,11 @@
 #!/usr/bin/env bash
 # The command-line contract of docs/cli.md, for every build/bin/quamo-*: --help prints a usage
 # on stdout and exits 0; an unknown option (also as the last argument, after a valid one) or a
-# bad number exits 2 with one line on stderr naming the option. Nothing here runs long: every
-# call is refused while parsing arguments (timeout 10 s guards against one that starts work).
+# bad number exits 2 with one line on stderr naming the option; for the programs on the option
+# table (quamo/cli.h) --help lists every option of the table, and declared conflicts, options
+# without effect in the mode chosen, bad choices, extra and missing arguments are refused the
+# same way. Nothing here runs long: every call is refused while parsing arguments (timeout 10 s
+# guards against one that starts work).
 set -uo pipefail
 source "$QUAMO_SOURCE_DIR/tests/lib.sh"
 quamo_test_tmp cli-contract
@@ -30,16 +33,13 @@ for b in quamo-*; do
   run "$b" --help
   [ "$rc" -eq 0 ] || fail "$b --help: exit $rc"
   grep -qi usage "$tmp/out" || fail "$b --help: no usage on stdout"
-  refused "unknown option" --no-such-option "$b" --no-such-option
-done
-
-# The programs on quamo/cli.h: the same wording everywhere, and an unknown option as the last
-# argument is "unknown option", not "expected a value".
-uniform=(quamo-filter quamo-bench-pipeline quamo-bench-learn quamo-bench-filter quamo-record
-         quamo-replay quamo-pose-pub quamo-train)
-for b in "${uniform[@]}"; do
   refused "unknown option" "$b: unknown option --no-such-option (see --help)" "$b" --no-such-option
 done
+
+# The same wording everywhere, and an unknown option as the last argument is "unknown option",
+# not "expected a value".
+uniform=(quamo-filter quamo-bench-pipeline quamo-bench-learn quamo-bench-filter quamo-record
+         quamo-replay quamo-pose-pub quamo-train)
 refused "unknown last" "unknown option --no-such-option" quamo-record -o x.mcap --no-such-option
 refused "unknown last" "unknown option --no-such-option" quamo-replay --pub tcp://127.0.0.1:1 --no-such-option
 refused "unknown last" "unknown option --no-such-option" quamo-pose-pub --pub tcp://127.0.0.1:1 --no-such-option
@@ -100,6 +100,7 @@ refused "no effect" "--raw has no effect without COMMAND=cat" quamo-log info x.m
 refused "no effect" "--rate has no effect without --hop" quamo-bench-msg --rate 5
 refused "no effect" "--sub has no effect without --forwarder" quamo-bench-pipeline --sub tcp://127.0.0.1:1
 refused "extra argument" "extra argument c: expected at most 2" quamo-log-diff a b c
+refused "stray argument" "unexpected argument x: expected options only" quamo-train x
 refused "missing positional" "missing FILE: expected at least 2" quamo-convert a
 refused "bad choice" "--compression x: expected one of all, none, lz4, zstd" quamo-bench-log --compression x
 refused "bad endpoint" "--pub tcp://: endpoint 'tcp://': expected" quamo-pose-pub --pub tcp://
