@@ -49,9 +49,8 @@ int main(int argc, char **argv)
     double rate = 1, start_s = 0, end_s = -1, wait_s = 5;
     int fast = 0, loop = 0, step = 0, quiet = 0, realtime = 0, n_files = 0;
     const char *filter[MAX_FILTER], *remaps[MAX_REMAP];
-    int n_filter = 0, n_remaps = 0;
+    int n_filter = 0, n_remaps = 0, n_remap = 0;
     char remap_from[MAX_REMAP][QUAMO_TOPIC_MAX], remap_to[MAX_REMAP][QUAMO_TOPIC_MAX];
-    int n_remap = 0;
     quamo_cli_opt opts[] = {
         QUAMO_CLI_POSITIONAL("FILE.mcap", files, &n_files, 1, "the recording to replay"),
         QUAMO_CLI_OPT_ENDPOINT("--pub", &url, "endpoint(s) (default bind; '>url' connects)",
