@@ -6,6 +6,7 @@
  * of slow sinusoids plus noise, so lz4 and zstd see realistic, only partly compressible data.
  * Prints one line per compression; the target for lz4 writes is >= 300 MB/s.
  */
+#include "quamo/cli.h"
 #include "quamo/clock.h"
 #include "quamo/mcap.h"
 
@@ -16,79 +17,89 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#define PROG "quamo-bench-log"
+
 static double now_s(void)
 {
     return (double)quamo_clock_monotonic_ns() / QUAMO_NS_PER_S;
 }
 
-static void usage(FILE *f)
+static const char s_about[] =
+    "Measures MCAP write throughput (message payload MB/s into a file, page cache; and\n"
+    "with a final fsync) and read throughput. Payloads are pose-like floats with noise, or\n"
+    "with --from the payloads of a recording (e.g. quamo-record output) laid end to end\n"
+    "into messages of the size.";
+static const char *const s_which[] = {"all", "none", "lz4", "zstd", NULL};
+
+/* Fills bank[0..total) with the payloads of the recording `from`, end to end (rewinding at
+ * its end). Returns 0, or 1 after a message. */
+static int s_load_payloads(const char *from, unsigned char *bank, size_t total)
 {
-    fprintf(f, "usage: quamo-bench-log [--mb N] [--message-bytes B] [--compression all|none|lz4|zstd]\n"
-               "                       [--dir DIR] [--keep] [--from FILE.mcap] [--level N]\n"
-               "Measures MCAP write throughput (message payload MB/s into a file, page cache; and\n"
-               "with a final fsync) and read throughput, default 256 MiB of 1024-byte messages.\n"
-               "Payloads are pose-like floats with noise, or with --from the payloads of a\n"
-               "recording (e.g. quamo-record output) laid end to end into messages of the size.\n");
+    quamo_mcap_reader *src = quamo_mcap_reader_open(from, NULL);
+    if (!src) {
+        fprintf(stderr, "quamo-bench-log: %s\n", quamo_last_error());
+        return 1;
+    }
+    size_t at = 0;
+    quamo_mcap_message msg;
+    while (at < total) {
+        int k = quamo_mcap_reader_next(src, &msg);
+        if (k == 0 && at == 0) break;
+        if (k == 0) {
+            quamo_mcap_reader_rewind(src);
+            continue;
+        }
+        if (k < 0) continue;
+        size_t n = msg.size < total - at ? msg.size : total - at;
+        memcpy(bank + at, msg.data, n);
+        at += n;
+    }
+    quamo_mcap_reader_destroy(&src);
+    if (at == 0) {
+        fprintf(stderr, "quamo-bench-log: %s has no messages\n", from);
+        return 1;
+    }
+    return 0;
 }
 
-static int parse_long(const char *s, long lo, long hi, long *out)
+typedef struct {
+    int mb, msg_bytes, level, which, keep;
+    const char *dir, *from;
+} s_args;
+
+/* Fills *a from argv: 1 to go on, else 0 with the exit code in *rc. */
+static int s_parse_args(int argc, char **argv, s_args *a, int *rc)
 {
-    char *end;
-    long v = strtol(s, &end, 10);
-    if (!*s || *end || v < lo || v > hi) return -1;
-    *out = v;
-    return 0;
+    *a = (s_args){.mb = 256, .msg_bytes = 1024, .dir = "/tmp"};
+    quamo_cli_opt opts[] = {
+        QUAMO_CLI_OPT_INT("--mb", &a->mb, 1, 65536, "N", "MiB of message payload to write"),
+        QUAMO_CLI_OPT_INT("--message-bytes", &a->msg_bytes, 1, 16 << 20, "B", "bytes per message"),
+        QUAMO_CLI_OPT_CHOICE("--compression", &a->which, s_which, "C",
+                             "chunk compression(s) to time"),
+        QUAMO_CLI_OPT_STRING("--dir", &a->dir, "DIR", "where the test files go"),
+        QUAMO_CLI_OPT_FLAG("--keep", &a->keep, "keep the files"),
+        QUAMO_CLI_OPT_STRING("--from", &a->from, "FILE.mcap", "payloads from this recording"),
+        QUAMO_CLI_OPT_INT("--level", &a->level, -100, 22, "N", "compression level (0 = default)"),
+        QUAMO_CLI_END,
+    };
+    const quamo_cli_spec spec = {
+        .prog = PROG,
+        .usage = "[--mb N] [--message-bytes B] [--compression all|none|lz4|zstd]\n"
+                 "[--dir DIR] [--keep] [--from FILE.mcap] [--level N]",
+        .about = s_about,
+        .opts = opts,
+    };
+    return quamo_cli_parse(&spec, argc, argv, rc);
 }
 
 int main(int argc, char **argv)
 {
-    long mb = 256, msg_bytes = 1024, level = 0;
-    const char *dir = "/tmp", *which = "all", *from = NULL;
-    int keep = 0;
-    for (int i = 1; i < argc; i++) {
-        const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
-        if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
-            usage(stdout);
-            return 0;
-        } else if (!strcmp(a, "--mb") && v) {
-            if (parse_long(v, 1, 65536, &mb)) {
-                fprintf(stderr, "quamo-bench-log: --mb %s: expected 1..65536\n", v);
-                return 2;
-            }
-            i++;
-        } else if (!strcmp(a, "--message-bytes") && v) {
-            if (parse_long(v, 1, 16 << 20, &msg_bytes)) {
-                fprintf(stderr, "quamo-bench-log: --message-bytes %s: expected 1..16777216\n", v);
-                return 2;
-            }
-            i++;
-        } else if (!strcmp(a, "--compression") && v) {
-            quamo_mcap_compression c;
-            if (strcmp(v, "all") != 0 && quamo_mcap_compression_parse(v, &c) != QUAMO_OK) {
-                fprintf(stderr, "quamo-bench-log: --compression %s: expected all, none, lz4 or zstd\n", v);
-                return 2;
-            }
-            which = v;
-            i++;
-        } else if (!strcmp(a, "--dir") && v) {
-            dir = v;
-            i++;
-        } else if (!strcmp(a, "--level") && v) {
-            if (parse_long(v, -100, 22, &level)) {
-                fprintf(stderr, "quamo-bench-log: --level %s: expected -100..22 (0 = default)\n", v);
-                return 2;
-            }
-            i++;
-        } else if (!strcmp(a, "--from") && v) {
-            from = v;
-            i++;
-        } else if (!strcmp(a, "--keep")) {
-            keep = 1;
-        } else {
-            fprintf(stderr, "quamo-bench-log: unknown or incomplete argument '%s' (see --help)\n", a);
-            return 2;
-        }
-    }
+    s_args a;
+    int rc;
+    if (!s_parse_args(argc, argv, &a, &rc)) return rc;
+    long mb = a.mb, msg_bytes = a.msg_bytes, level = a.level;
+    const char *which = s_which[a.which], *dir = a.dir, *from = a.from;
+    int keep = a.keep;
     const size_t size = (size_t)msg_bytes;
     const long count = (long)((uint64_t)mb * 1048576u / size);
     /* a bank of 4096 distinct payloads so compression sees varied, not repeated, data */
@@ -106,36 +117,13 @@ int main(int argc, char **argv)
         for (size_t i = size & ~(size_t)3; i < size; i++) bank[b * size + i] = (unsigned char)b;
     }
     if (from) { /* real payloads, end to end */
-        quamo_mcap_reader *src = quamo_mcap_reader_open(from, NULL);
-        if (!src) {
-            fprintf(stderr, "quamo-bench-log: %s\n", quamo_last_error());
-            return 1;
-        }
-        size_t at = 0, total = (size_t)BANK * size;
-        quamo_mcap_message msg;
-        while (at < total) {
-            int k = quamo_mcap_reader_next(src, &msg);
-            if (k == 0 && at == 0) break;
-            if (k == 0) {
-                quamo_mcap_reader_rewind(src);
-                continue;
-            }
-            if (k < 0) continue;
-            size_t n = msg.size < total - at ? msg.size : total - at;
-            memcpy(bank + at, msg.data, n);
-            at += n;
-        }
-        quamo_mcap_reader_destroy(&src);
-        if (at == 0) {
-            fprintf(stderr, "quamo-bench-log: %s has no messages\n", from);
-            return 1;
-        }
+        if (s_load_payloads(from, bank, (size_t)BANK * size)) return 1;
         printf("quamo-bench-log: payloads from %s\n", from);
     }
     const char *names[] = {"none", "lz4", "zstd"};
     printf("quamo-bench-log: %ld messages of %zu bytes (%ld MiB payload), 8 topics, 1 MiB chunks\n",
            count, size, mb);
-    int rc = 0;
+    rc = 0;
     for (int m = 0; m < 3; m++) {
         if (strcmp(which, "all") != 0 && strcmp(which, names[m]) != 0) continue;
         char path[4096];

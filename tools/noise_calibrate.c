@@ -11,19 +11,14 @@
 
 #define PROG "quamo-noise-calibrate"
 
-static void usage(FILE *f)
-{
-    fprintf(f,
-"usage: quamo-noise-calibrate [--seeds N] [--fit]\n"
-"\n"
-"Loads every shared clip (TRAIN, VALIDATION and TEST splits) at 25 Hz, corrupts each with the\n"
-"hmr2 and trace presets (N pooled passes from base seed 1, default 5: pass p, clip c gets\n"
-"seed 1 + p*clips + c, docs/evaluation.md) and prints the raw metrics (the 'raw' method:\n"
-"the noisy input, holding the last measurement on drops) next to the published targets\n"
-"(hmr2: MPJPE 47 mm, Accel 9 mm/frame^2; trace: 56 mm, 19). With --fit it also adjusts the\n"
-"bias and jitter standard deviations of each preset (all else fixed) until the raw figures\n"
-"hit the targets, and prints the fitted values to paste into src/eval/noise.c.\n");
-}
+static const char s_about[] =
+    "Loads every shared clip (TRAIN, VALIDATION and TEST splits) at 25 Hz, corrupts each with the\n"
+    "hmr2 and trace presets (N pooled passes from base seed 1, default 5: pass p, clip c gets\n"
+    "seed 1 + p*clips + c, docs/evaluation.md) and prints the raw metrics (the 'raw' method:\n"
+    "the noisy input, holding the last measurement on drops) next to the published targets\n"
+    "(hmr2: MPJPE 47 mm, Accel 9 mm/frame^2; trace: 56 mm, 19). With --fit it also adjusts the\n"
+    "bias and jitter standard deviations of each preset (all else fixed) until the raw figures\n"
+    "hit the targets, and prints the fitted values to paste into src/eval/noise.c.";
 
 /* The raw method's metrics under p, pooled over `seeds` passes from base 1 (quamo/protocol.h:
  * every (pass, clip) its own noise stream). */
@@ -49,23 +44,15 @@ static void s_skipped(void *user, const char *message)
 int main(int argc, char **argv)
 {
     int seeds = 5, fit = 0;
-    for (int i = 1; i < argc; i++) {
-        if (!strcmp(argv[i], "-h") || !strcmp(argv[i], "--help")) {
-            usage(stdout);
-            return 0;
-        } else if (!strcmp(argv[i], "--fit")) {
-            fit = 1;
-        } else if (!strcmp(argv[i], "--seeds") && i + 1 < argc) {
-            uint64_t v;
-            if (quamo_cli_parse_u64(PROG, argv[i], argv[i + 1], 1, 100, NULL, &v))
-                return QUAMO_CLI_BAD_ARGS;
-            seeds = (int)v;
-            i++;
-        } else {
-            fprintf(stderr, "quamo-noise-calibrate: unknown argument %s (see --help)\n", argv[i]);
-            return 2;
-        }
-    }
+    quamo_cli_opt opts[] = {
+        QUAMO_CLI_OPT_INT("--seeds", &seeds, 1, 100, "N", "pooled noise passes per preset"),
+        QUAMO_CLI_OPT_FLAG("--fit", &fit, "fit each preset's bias and jitter to the targets"),
+        QUAMO_CLI_END,
+    };
+    const quamo_cli_spec spec = {
+        .prog = PROG, .usage = "[--seeds N] [--fit]", .about = s_about, .opts = opts};
+    int cli_rc;
+    if (!quamo_cli_parse(&spec, argc, argv, &cli_rc)) return cli_rc;
     static const quamo_split all[3] = {QUAMO_SPLIT_TRAIN, QUAMO_SPLIT_VALIDATION, QUAMO_SPLIT_TEST};
     char **paths = NULL;
     int npaths = 0;
