@@ -237,10 +237,9 @@ static int s_hinge_twist(const double gs[4], const double t1[3], const double t2
     return found;
 }
 
-quamo_err quamo_align_solve(const quamo_body *body, const quamo_align_target *tg,
-                            quamo_pose *pose, quamo_align_stats *stats)
+/* Refuses a target with a non-finite known position or without both hips. */
+static quamo_err s_check_target(const quamo_align_target *tg)
 {
-    const double(*off)[3] = body ? body->offsets : quamo_smpl_offsets_m;
     for (int j = 0; j < J; j++) {
         if (!tg->known[j]) continue;
         for (int k = 0; k < 3; k++)
@@ -250,140 +249,171 @@ quamo_err quamo_align_solve(const quamo_body *body, const quamo_align_target *tg
     }
     if (!tg->known[QUAMO_LEFT_HIP] || !tg->known[QUAMO_RIGHT_HIP])
         return quamo_fail(QUAMO_ERR_INVALID, "align: both hips must be known (pelvis frame)");
-    kids ks[J];
-    s_children(ks);
-    double g[J][4], x[J][3];
+    return QUAMO_OK;
+}
 
+/* Solves the pelvis: its global rotation g0 and its position x0. */
+static void s_solve_pelvis(const double (*off)[3], const quamo_align_target *tg, double g0[4],
+                           double x0[3])
+{
     /* pelvis: hip line exact, then the spine direction from the hips' midpoint (not from the
      * pelvis target: where a source puts its root varies most between skeletons; measured on
      * CMU, pelvis -> spine1 as the second direction costs 16 deg more on the hip bones than it
      * saves on the spine) */
-    {
-        const double *pl = tg->pos[QUAMO_LEFT_HIP], *pr = tg->pos[QUAMO_RIGHT_HIP];
-        double ta[3], ra[3], mid_t[3], mid_r[3], tb[3] = {0, 1, 0}, rb[3] = {0, 1, 0};
-        s_v_sub(pl, pr, ta);
-        s_v_sub(off[QUAMO_LEFT_HIP], off[QUAMO_RIGHT_HIP], ra);
-        for (int k = 0; k < 3; k++) {
-            mid_t[k] = 0.5 * (pl[k] + pr[k]);
-            mid_r[k] = 0.5 * (off[QUAMO_LEFT_HIP][k] + off[QUAMO_RIGHT_HIP][k]);
-        }
-        int up = -1; /* spine1, else spine2 through it */
-        if (tg->known[QUAMO_SPINE1]) up = QUAMO_SPINE1;
-        else if (tg->known[QUAMO_SPINE2]) up = QUAMO_SPINE2;
-        if (up >= 0) {
-            s_v_sub(tg->pos[up], mid_t, tb);
-            double r[3];
-            memcpy(r, off[QUAMO_SPINE1], sizeof r);
-            if (up == QUAMO_SPINE2) s_v_add(r, off[QUAMO_SPINE2], r);
-            s_v_sub(r, mid_r, rb);
-        }
-        if (s_two_directions(ra, rb, ta, tb, g[0]) != 0) {
-            if (tg->has_hint[0]) s_swing(tg->hint[0], ra, ta, g[0]);
-            else {
-                double id[4] = {1, 0, 0, 0};
-                s_swing(id, ra, ta, g[0]);
-            }
-        }
-        if (tg->known[0]) memcpy(x[0], tg->pos[0], sizeof x[0]);
+    const double *pl = tg->pos[QUAMO_LEFT_HIP], *pr = tg->pos[QUAMO_RIGHT_HIP];
+    double ta[3], ra[3], mid_t[3], mid_r[3], tb[3] = {0, 1, 0}, rb[3] = {0, 1, 0};
+    s_v_sub(pl, pr, ta);
+    s_v_sub(off[QUAMO_LEFT_HIP], off[QUAMO_RIGHT_HIP], ra);
+    for (int k = 0; k < 3; k++) {
+        mid_t[k] = 0.5 * (pl[k] + pr[k]);
+        mid_r[k] = 0.5 * (off[QUAMO_LEFT_HIP][k] + off[QUAMO_RIGHT_HIP][k]);
+    }
+    int up = -1; /* spine1, else spine2 through it */
+    if (tg->known[QUAMO_SPINE1]) up = QUAMO_SPINE1;
+    else if (tg->known[QUAMO_SPINE2]) up = QUAMO_SPINE2;
+    if (up >= 0) {
+        s_v_sub(tg->pos[up], mid_t, tb);
+        double r[3];
+        memcpy(r, off[QUAMO_SPINE1], sizeof r);
+        if (up == QUAMO_SPINE2) s_v_add(r, off[QUAMO_SPINE2], r);
+        s_v_sub(r, mid_r, rb);
+    }
+    if (s_two_directions(ra, rb, ta, tb, g0) != 0) {
+        if (tg->has_hint[0]) s_swing(tg->hint[0], ra, ta, g0);
         else {
-            double m[3];
-            quamo_quat_rotate(g[0], mid_r, m);
-            s_v_sub(mid_t, m, x[0]);
+            double id[4] = {1, 0, 0, 0};
+            s_swing(id, ra, ta, g0);
         }
     }
+    if (tg->known[0]) memcpy(x0, tg->pos[0], sizeof(double) * 3);
+    else {
+        double m[3];
+        quamo_quat_rotate(g0, mid_r, m);
+        s_v_sub(mid_t, m, x0);
+    }
+}
 
-    /* chest estimate for spreading the torso twist over spine1..3 when they have no hints:
-     * the neck direction from the lowest known spine joint and the shoulder (or collar) line */
+/* Estimates the chest rotation for spreading the torso twist over spine1..3 when they have no
+ * hints; returns 1 when `chest` was set. */
+static int s_chest_estimate(const double (*off)[3], const quamo_align_target *tg,
+                            double chest[4])
+{
+    /* the neck direction from the lowest known spine joint and the shoulder (or collar) line */
+    if (tg->has_hint[QUAMO_SPINE1] && tg->has_hint[QUAMO_SPINE2]) return 0;
+    int l = -1, r = -1;
+    if (tg->known[QUAMO_LEFT_SHOULDER] && tg->known[QUAMO_RIGHT_SHOULDER])
+        l = QUAMO_LEFT_SHOULDER, r = QUAMO_RIGHT_SHOULDER;
+    else if (tg->known[QUAMO_LEFT_COLLAR] && tg->known[QUAMO_RIGHT_COLLAR])
+        l = QUAMO_LEFT_COLLAR, r = QUAMO_RIGHT_COLLAR;
+    int base = tg->known[QUAMO_SPINE3] ? QUAMO_SPINE3
+               : tg->known[QUAMO_SPINE2] ? QUAMO_SPINE2
+               : tg->known[QUAMO_SPINE1] ? QUAMO_SPINE1 : -1;
+    if (l < 0 || base < 0 || !tg->known[QUAMO_NECK]) return 0;
+    /* rest vectors in the chest frame: left - right, and base -> neck */
+    double rl[3] = {0, 0, 0}, rrt[3] = {0, 0, 0}, rr[3], ra[3] = {0, 0, 0};
+    for (int a = l; a != QUAMO_SPINE3; a = quamo_smpl_parents[a]) s_v_add(rl, off[a], rl);
+    for (int a = r; a != QUAMO_SPINE3; a = quamo_smpl_parents[a]) s_v_add(rrt, off[a], rrt);
+    s_v_sub(rl, rrt, rr);
+    for (int a = QUAMO_NECK; a != base; a = quamo_smpl_parents[a]) s_v_add(ra, off[a], ra);
+    double tl[3], tax[3];
+    s_v_sub(tg->pos[l], tg->pos[r], tl);
+    s_v_sub(tg->pos[QUAMO_NECK], tg->pos[base], tax);
+    return s_two_directions(ra, rr, tax, tl, chest) == 0;
+}
+
+/* Joint j with two or more bone targets: the main (centre) bone exact, the left-right vector
+ * for the twist; falls back to a swing from `base`. */
+static void s_solve_multi(const bone_target *bt, int n, const double base[4], double gj[4])
+{
+    int c = -1, l = -1, r = -1;
+    for (int i = 0; i < n; i++) {
+        if (bt[i].side == 0 && c < 0) c = i;
+        if (bt[i].side > 0 && l < 0) l = i;
+        if (bt[i].side < 0 && r < 0) r = i;
+    }
+    int ok = -1;
+    if (l >= 0 && r >= 0) {
+        double rl[3], tl[3];
+        s_v_sub(bt[l].r, bt[r].r, rl);
+        s_v_sub(bt[l].t, bt[r].t, tl);
+        if (c >= 0) ok = s_two_directions(bt[c].r, rl, bt[c].t, tl, gj);
+        else ok = s_two_directions(rl, bt[l].r, tl, bt[l].t, gj);
+    } else {
+        ok = s_two_directions(bt[0].r, bt[1].r, bt[0].t, bt[1].t, gj);
+    }
+    if (ok != 0) s_swing(base, bt[0].r, bt[0].t, gj);
+}
+
+/* Joint j with one bone target: a swing (about the hinge for knees and elbows), then the twist
+ * from the bend plane faded in as the limb bends. */
+static void s_solve_single(const double (*off)[3], const quamo_align_target *tg, int j,
+                           const double gp[4], const bone_target *bt, const double *base,
+                           double gj[4])
+{
+    double hinge_axis[3], hb[4];
+    if (!tg->has_hint[j] && s_is_hinge(j, hinge_axis) &&
+        s_hinge_base(gp, hinge_axis, bt[0].r, bt[0].t, hb) == 0)
+        base = hb; /* knee/elbow: bend about the hinge, no twist of its own */
+    s_swing(base, bt[0].r, bt[0].t, gj);
+    int mid, end;
+    double axis[3];
+    if (!tg->has_hint[j] && s_hinge(j, &mid, &end, axis) && tg->known[mid] &&
+        tg->known[end] && tg->known[j]) {
+        /* twist from the bend plane, faded in as the limb bends (straight = ambiguous) */
+        double u[3], v[3], nrm[3];
+        s_v_sub(tg->pos[mid], tg->pos[j], u);
+        s_v_sub(tg->pos[end], tg->pos[mid], v);
+        s_v_cross(u, v, nrm);
+        double nu = s_v_norm(u), nv = s_v_norm(v);
+        double s = nu > 0 && nv > 0 ? s_v_norm(nrm) / (nu * nv) : 0.0;
+        double w = (s - 0.15) / 0.2;
+        if (w > 1) w = 1;
+        double gb[4];
+        if (w > 0 && s_hinge_twist(gj, bt[0].t, v, axis, off[end], gb) == 0)
+            quamo_quat_slerp(gj, gb, w, gj);
+    }
+}
+
+/* Solves joint j (j >= 1) given its parent's global rotation and position: sets x[j], g[j]. */
+static void s_solve_joint(const double (*off)[3], const quamo_align_target *tg, const kids *ks,
+                          int j, const double *chest, double g[J][4], double x[J][3])
+{
+    int p = quamo_smpl_parents[j];
+    double d[3];
+    quamo_quat_rotate(g[p], off[j], d);
+    s_v_add(x[p], d, x[j]);
+    const double *start = tg->known[j] ? tg->pos[j] : x[j];
+    bone_target bt[9];
+    int n = s_targets(off, tg, ks, j, start, bt);
+    const double *base = tg->has_hint[j] ? tg->hint[j] : g[p];
+    double spread[4];
+    if (!tg->has_hint[j] && chest && (j == QUAMO_SPINE1 || j == QUAMO_SPINE2)) {
+        /* a third / two thirds of the way from the pelvis to the chest */
+        quamo_quat_slerp(g[0], chest, j == QUAMO_SPINE1 ? 1.0 / 3.0 : 2.0 / 3.0, spread);
+        base = spread;
+    }
+    if (tg->hint_only[j]) quamo_quat_copy(base, g[j]);
+    else if (n >= 2) s_solve_multi(bt, n, base, g[j]);
+    else if (n == 1) s_solve_single(off, tg, j, g[p], bt, base, g[j]);
+    else quamo_quat_copy(base, g[j]);
+    quamo_quat_normalize(g[j], g[j]);
+}
+
+quamo_err quamo_align_solve(const quamo_body *body, const quamo_align_target *tg,
+                            quamo_pose *pose, quamo_align_stats *stats)
+{
+    const double(*off)[3] = body ? body->offsets : quamo_smpl_offsets_m;
+    quamo_err rc = s_check_target(tg);
+    if (rc != QUAMO_OK) return rc;
+    kids ks[J];
+    s_children(ks);
+    double g[J][4], x[J][3];
+    s_solve_pelvis(off, tg, g[0], x[0]);
     double chest[4];
-    int have_chest = 0;
-    if (!tg->has_hint[QUAMO_SPINE1] || !tg->has_hint[QUAMO_SPINE2]) {
-        int l = -1, r = -1;
-        if (tg->known[QUAMO_LEFT_SHOULDER] && tg->known[QUAMO_RIGHT_SHOULDER])
-            l = QUAMO_LEFT_SHOULDER, r = QUAMO_RIGHT_SHOULDER;
-        else if (tg->known[QUAMO_LEFT_COLLAR] && tg->known[QUAMO_RIGHT_COLLAR])
-            l = QUAMO_LEFT_COLLAR, r = QUAMO_RIGHT_COLLAR;
-        int base = tg->known[QUAMO_SPINE3] ? QUAMO_SPINE3
-                   : tg->known[QUAMO_SPINE2] ? QUAMO_SPINE2
-                   : tg->known[QUAMO_SPINE1] ? QUAMO_SPINE1 : -1;
-        if (l >= 0 && base >= 0 && tg->known[QUAMO_NECK]) {
-            /* rest vectors in the chest frame: left - right, and base -> neck */
-            double rl[3] = {0, 0, 0}, rrt[3] = {0, 0, 0}, rr[3], ra[3] = {0, 0, 0};
-            for (int a = l; a != QUAMO_SPINE3; a = quamo_smpl_parents[a]) s_v_add(rl, off[a], rl);
-            for (int a = r; a != QUAMO_SPINE3; a = quamo_smpl_parents[a]) s_v_add(rrt, off[a], rrt);
-            s_v_sub(rl, rrt, rr);
-            for (int a = QUAMO_NECK; a != base; a = quamo_smpl_parents[a]) s_v_add(ra, off[a], ra);
-            double tl[3], tax[3];
-            s_v_sub(tg->pos[l], tg->pos[r], tl);
-            s_v_sub(tg->pos[QUAMO_NECK], tg->pos[base], tax);
-            have_chest = s_two_directions(ra, rr, tax, tl, chest) == 0;
-        }
-    }
+    int have_chest = s_chest_estimate(off, tg, chest);
+    for (int j = 1; j < J; j++) s_solve_joint(off, tg, ks, j, have_chest ? chest : NULL, g, x);
 
-    for (int j = 1; j < J; j++) {
-        int p = quamo_smpl_parents[j];
-        double d[3];
-        quamo_quat_rotate(g[p], off[j], d);
-        s_v_add(x[p], d, x[j]);
-        const double *start = tg->known[j] ? tg->pos[j] : x[j];
-        bone_target bt[9];
-        int n = s_targets(off, tg, ks, j, start, bt);
-        const double *base = tg->has_hint[j] ? tg->hint[j] : g[p];
-        double spread[4];
-        if (!tg->has_hint[j] && have_chest && (j == QUAMO_SPINE1 || j == QUAMO_SPINE2)) {
-            /* a third / two thirds of the way from the pelvis to the chest */
-            quamo_quat_slerp(g[0], chest, j == QUAMO_SPINE1 ? 1.0 / 3.0 : 2.0 / 3.0, spread);
-            base = spread;
-        }
-        if (tg->hint_only[j]) {
-            quamo_quat_copy(base, g[j]);
-        } else if (n >= 2) {
-            /* main (centre) bone exact, left-right vector for the twist */
-            int c = -1, l = -1, r = -1;
-            for (int i = 0; i < n; i++) {
-                if (bt[i].side == 0 && c < 0) c = i;
-                if (bt[i].side > 0 && l < 0) l = i;
-                if (bt[i].side < 0 && r < 0) r = i;
-            }
-            int ok = -1;
-            if (l >= 0 && r >= 0) {
-                double rl[3], tl[3];
-                s_v_sub(bt[l].r, bt[r].r, rl);
-                s_v_sub(bt[l].t, bt[r].t, tl);
-                if (c >= 0) ok = s_two_directions(bt[c].r, rl, bt[c].t, tl, g[j]);
-                else ok = s_two_directions(rl, bt[l].r, tl, bt[l].t, g[j]);
-            } else {
-                ok = s_two_directions(bt[0].r, bt[1].r, bt[0].t, bt[1].t, g[j]);
-            }
-            if (ok != 0) s_swing(base, bt[0].r, bt[0].t, g[j]);
-        } else if (n == 1) {
-            double hinge_axis[3], hb[4];
-            if (!tg->has_hint[j] && s_is_hinge(j, hinge_axis) &&
-                s_hinge_base(g[p], hinge_axis, bt[0].r, bt[0].t, hb) == 0)
-                base = hb; /* knee/elbow: bend about the hinge, no twist of its own */
-            s_swing(base, bt[0].r, bt[0].t, g[j]);
-            int mid, end;
-            double axis[3];
-            if (!tg->has_hint[j] && s_hinge(j, &mid, &end, axis) && tg->known[mid] &&
-                tg->known[end] && tg->known[j]) {
-                /* twist from the bend plane, faded in as the limb bends (straight = ambiguous) */
-                double u[3], v[3], nrm[3];
-                s_v_sub(tg->pos[mid], tg->pos[j], u);
-                s_v_sub(tg->pos[end], tg->pos[mid], v);
-                s_v_cross(u, v, nrm);
-                double nu = s_v_norm(u), nv = s_v_norm(v);
-                double s = nu > 0 && nv > 0 ? s_v_norm(nrm) / (nu * nv) : 0.0;
-                double w = (s - 0.15) / 0.2;
-                if (w > 1) w = 1;
-                double gb[4];
-                if (w > 0 && s_hinge_twist(g[j], bt[0].t, v, axis, off[end], gb) == 0)
-                    quamo_quat_slerp(g[j], gb, w, g[j]);
-            }
-        } else {
-            quamo_quat_copy(base, g[j]);
-        }
-        quamo_quat_normalize(g[j], g[j]);
-    }
-
+    /* global rotations to local ones */
     memcpy(pose->root, x[0], sizeof pose->root);
     quamo_quat_standardize(g[0], pose->rot[0]);
     for (int j = 1; j < J; j++) {

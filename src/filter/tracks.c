@@ -348,6 +348,135 @@ static quamo_err s_finish(quamo_track_result *result, quamo_track_result *r, qua
     return err;
 }
 
+/* Check 2: the frame's stamp against the arrival clock; FRAME_FILTERED when it passes. */
+static quamo_track_event s_check_stamp(const quamo_tracks *self, const quamo_track_frame *frame,
+                                       int64_t now_ns)
+{
+    if (frame->stamp_ns <= 0) return QUAMO_TRACK_REJECT_STAMP_INVALID;
+    if (now_ns && self->cfg.max_future_s > 0 &&
+        (double)(frame->stamp_ns - now_ns) * 1e-9 > self->cfg.max_future_s)
+        return QUAMO_TRACK_REJECT_STAMP_FUTURE;
+    if (now_ns && self->cfg.max_age_s > 0 &&
+        (double)(now_ns - frame->stamp_ns) * 1e-9 > self->cfg.max_age_s)
+        return QUAMO_TRACK_REJECT_STAMP_PAST;
+    return QUAMO_TRACK_FRAME_FILTERED;
+}
+
+/* Checks 3 and 4: finds the frame's track, or claims a new one, and tells whether the track
+ * starts at this frame (new track, producer restart by epoch or by seq). */
+static s_track *s_track_for(quamo_tracks *self, const quamo_track_frame *frame, int64_t now_ns,
+                            int *start)
+{
+    const uint32_t id = frame->track_id;
+    const uint64_t seq = frame->seq;
+    s_track *t = s_find(self, id, frame->source_key);
+    *start = 0;
+    if (!t) {
+        t = s_claim(self, now_ns, id, seq);
+        memset(t, 0, sizeof *t);
+        t->used = 1;
+        t->id = id;
+        t->key = frame->source_key;
+        *start = 1;
+    } else if (frame->epoch && t->epoch && frame->epoch != t->epoch) {
+        s_event(self, QUAMO_TRACK_RESTART_EPOCH, now_ns, id, seq, NULL);
+        *start = 1;
+    } else if (seq < t->last_seq &&
+               (t->last_seq - seq > self->cfg.seq_back_jump ||
+                (seq <= self->cfg.seq_restart_max &&
+                 t->last_seq - seq > self->cfg.seq_restart_max)) &&
+               !s_slightly_late(self, t, frame)) {
+        char detail[64];
+        snprintf(detail, sizeof detail, "seq went back from %llu", (unsigned long long)t->last_seq);
+        s_event(self, QUAMO_TRACK_RESTART_SEQ, now_ns, id, seq, detail);
+        *start = 1;
+    }
+    return t;
+}
+
+/* Checks 5 and 6: duplicates, out-of-order frames and stamp jumps on a running track. Returns 0
+ * to go on, 1 to restart the track (resync after a streak of stale frames), or -1 when the frame
+ * is dropped (r->outcome and *err set). */
+static int s_check_order(quamo_tracks *self, s_track *t, const quamo_track_frame *frame,
+                         int64_t now_ns, quamo_track_result *r, quamo_err *err)
+{
+    const uint32_t id = frame->track_id;
+    const uint64_t seq = frame->seq;
+    quamo_track_event stale = QUAMO_TRACK_FRAME_FILTERED;
+    if (frame->stamp_ns == t->last_stamp_ns) {
+        r->outcome = QUAMO_TRACK_DROP_DUPLICATE;
+        t->rejected++;
+        s_event(self, r->outcome, now_ns, id, seq, NULL);
+        *err = QUAMO_ERR_AGAIN;
+        return -1;
+    }
+    if (frame->stamp_ns < t->last_stamp_ns)
+        stale = QUAMO_TRACK_DROP_OUT_OF_ORDER;
+    else if (now_ns && t->last_arrival_ns && self->cfg.max_jump_s > 0 &&
+             (double)(frame->stamp_ns - t->last_stamp_ns) * 1e-9 -
+                     (double)(now_ns - t->last_arrival_ns) * 1e-9 >
+                 self->cfg.max_jump_s)
+        stale = QUAMO_TRACK_REJECT_DT_JUMP;
+    if (stale == QUAMO_TRACK_FRAME_FILTERED) return 0;
+    if (t->stale_streak >= self->cfg.resync_after) {
+        s_event(self, QUAMO_TRACK_RESYNC, now_ns, id, seq, NULL);
+        return 1;
+    }
+    t->stale_streak++;
+    t->rejected++;
+    r->outcome = stale;
+    s_event(self, stale, now_ns, id, seq, NULL);
+    *err = stale == QUAMO_TRACK_DROP_OUT_OF_ORDER ? QUAMO_ERR_AGAIN : QUAMO_ERR_INVALID;
+    return -1;
+}
+
+/* Starts (or restarts) track t at this frame's reference pose. */
+static void s_start_track(quamo_tracks *self, s_track *t, const quamo_track_frame *frame,
+                          const quamo_pose *ref, int64_t now_ns, quamo_pose *out,
+                          quamo_track_result *r)
+{
+    quamo_filter_reset(&t->state);
+    quamo_filter_init(&t->state, ref);
+    if (out) quamo_filter_output(&t->state, out);
+    s_accept(self, t, frame, now_ns);
+    t->frames++;
+    t->started++;
+    t->last_dt_s = 0;
+    r->started = 1;
+    s_event(self, QUAMO_TRACK_FRAME_FILTERED, now_ns, frame->track_id, frame->seq, NULL);
+}
+
+/* Check 8: one filter step of dt_s on track t with the provider's gains. */
+static quamo_err s_step_track(quamo_tracks *self, s_track *t, const quamo_track_frame *frame,
+                              const quamo_pose *ref, double dt_s, int64_t now_ns,
+                              quamo_pose *out, quamo_track_result *r)
+{
+    const uint32_t id = frame->track_id;
+    const uint64_t seq = frame->seq;
+    const quamo_gains *gains =
+        self->provider(self->provider_user, id, &t->state, ref, dt_s, &self->scratch);
+    if (!gains) {
+        r->outcome = QUAMO_TRACK_REJECT_GAINS;
+        t->rejected++;
+        s_event(self, r->outcome, now_ns, id, seq, NULL);
+        return QUAMO_ERR_INVALID;
+    }
+    if (quamo_filter_step(&t->state, ref, gains, dt_s, &self->cfg.filter, out) != 0) {
+        r->outcome = QUAMO_TRACK_REJECT_FILTER;
+        t->rejected++;
+        s_event(self, r->outcome, now_ns, id, seq, NULL);
+        return QUAMO_ERR_INVALID;
+    }
+    s_accept(self, t, frame, now_ns);
+    t->frames++;
+    t->last_dt_s = dt_s;
+    t->gains = gains;
+    r->dt_s = dt_s;
+    r->gains = gains;
+    s_event(self, QUAMO_TRACK_FRAME_FILTERED, now_ns, id, seq, NULL);
+    return QUAMO_OK;
+}
+
 quamo_err quamo_tracks_push(quamo_tracks *self, const quamo_track_frame *frame, int64_t now_ns,
                             quamo_pose *out, quamo_track_result *result)
 {
@@ -366,15 +495,7 @@ quamo_err quamo_tracks_push(quamo_tracks *self, const quamo_track_frame *frame, 
     }
 
     /* 2. stamps against the arrival clock */
-    quamo_track_event stamp_bad = QUAMO_TRACK_FRAME_FILTERED;
-    if (frame->stamp_ns <= 0)
-        stamp_bad = QUAMO_TRACK_REJECT_STAMP_INVALID;
-    else if (now_ns && self->cfg.max_future_s > 0 &&
-             (double)(frame->stamp_ns - now_ns) * 1e-9 > self->cfg.max_future_s)
-        stamp_bad = QUAMO_TRACK_REJECT_STAMP_FUTURE;
-    else if (now_ns && self->cfg.max_age_s > 0 &&
-             (double)(now_ns - frame->stamp_ns) * 1e-9 > self->cfg.max_age_s)
-        stamp_bad = QUAMO_TRACK_REJECT_STAMP_PAST;
+    quamo_track_event stamp_bad = s_check_stamp(self, frame, now_ns);
     if (stamp_bad != QUAMO_TRACK_FRAME_FILTERED) {
         r.outcome = stamp_bad;
         s_event(self, stamp_bad, now_ns, id, seq, NULL);
@@ -382,65 +503,17 @@ quamo_err quamo_tracks_push(quamo_tracks *self, const quamo_track_frame *frame, 
     }
     if (r.repaired) s_event(self, QUAMO_TRACK_REPAIR_RENORMALIZED, now_ns, id, seq, NULL);
 
-    /* 3. the track; a new one starts at this frame */
-    s_track *t = s_find(self, id, frame->source_key);
-    int start = 0;
-    if (!t) {
-        t = s_claim(self, now_ns, id, seq);
-        memset(t, 0, sizeof *t);
-        t->used = 1;
-        t->id = id;
-        t->key = frame->source_key;
-        start = 1;
-    } else {
-        /* 4. producer restarts */
-        if (frame->epoch && t->epoch && frame->epoch != t->epoch) {
-            s_event(self, QUAMO_TRACK_RESTART_EPOCH, now_ns, id, seq, NULL);
-            start = 1;
-        } else if (seq < t->last_seq &&
-                   (t->last_seq - seq > self->cfg.seq_back_jump ||
-                    (seq <= self->cfg.seq_restart_max &&
-                     t->last_seq - seq > self->cfg.seq_restart_max)) &&
-                   !s_slightly_late(self, t, frame)) {
-            char detail[64];
-            snprintf(detail, sizeof detail, "seq went back from %llu",
-                     (unsigned long long)t->last_seq);
-            s_event(self, QUAMO_TRACK_RESTART_SEQ, now_ns, id, seq, detail);
-            start = 1;
-        }
-    }
+    /* 3. the track; a new one starts at this frame; 4. producer restarts */
+    int start;
+    s_track *t = s_track_for(self, frame, now_ns, &start);
 
     double dt_s = 0;
     if (!start) {
         /* 5. order, 6. jumps */
-        quamo_track_event stale = QUAMO_TRACK_FRAME_FILTERED;
-        if (frame->stamp_ns == t->last_stamp_ns) {
-            r.outcome = QUAMO_TRACK_DROP_DUPLICATE;
-            t->rejected++;
-            s_event(self, r.outcome, now_ns, id, seq, NULL);
-            return s_finish(result, &r, QUAMO_ERR_AGAIN);
-        }
-        if (frame->stamp_ns < t->last_stamp_ns)
-            stale = QUAMO_TRACK_DROP_OUT_OF_ORDER;
-        else if (now_ns && t->last_arrival_ns && self->cfg.max_jump_s > 0 &&
-                 (double)(frame->stamp_ns - t->last_stamp_ns) * 1e-9 -
-                         (double)(now_ns - t->last_arrival_ns) * 1e-9 >
-                     self->cfg.max_jump_s)
-            stale = QUAMO_TRACK_REJECT_DT_JUMP;
-        if (stale != QUAMO_TRACK_FRAME_FILTERED) {
-            if (t->stale_streak >= self->cfg.resync_after) {
-                s_event(self, QUAMO_TRACK_RESYNC, now_ns, id, seq, NULL);
-                start = 1;
-            } else {
-                t->stale_streak++;
-                t->rejected++;
-                r.outcome = stale;
-                s_event(self, stale, now_ns, id, seq, NULL);
-                return s_finish(result,
-                                &r, stale == QUAMO_TRACK_DROP_OUT_OF_ORDER ? QUAMO_ERR_AGAIN
-                                                                           : QUAMO_ERR_INVALID);
-            }
-        }
+        quamo_err err = QUAMO_OK;
+        int order = s_check_order(self, t, frame, now_ns, &r, &err);
+        if (order < 0) return s_finish(result, &r, err);
+        start = order;
     }
     if (!start) {
         /* 7. gaps */
@@ -454,39 +527,11 @@ quamo_err quamo_tracks_push(quamo_tracks *self, const quamo_track_frame *frame, 
     }
 
     if (start) {
-        quamo_filter_reset(&t->state);
-        quamo_filter_init(&t->state, &ref);
-        if (out) quamo_filter_output(&t->state, out);
-        s_accept(self, t, frame, now_ns);
-        t->frames++;
-        t->started++;
-        t->last_dt_s = 0;
-        r.started = 1;
-        s_event(self, QUAMO_TRACK_FRAME_FILTERED, now_ns, id, seq, NULL);
+        s_start_track(self, t, frame, &ref, now_ns, out, &r);
         return s_finish(result, &r, QUAMO_OK);
     }
 
     /* 8. the step */
-    const quamo_gains *gains =
-        self->provider(self->provider_user, id, &t->state, &ref, dt_s, &self->scratch);
-    if (!gains) {
-        r.outcome = QUAMO_TRACK_REJECT_GAINS;
-        t->rejected++;
-        s_event(self, r.outcome, now_ns, id, seq, NULL);
-        return s_finish(result, &r, QUAMO_ERR_INVALID);
-    }
-    if (quamo_filter_step(&t->state, &ref, gains, dt_s, &self->cfg.filter, out) != 0) {
-        r.outcome = QUAMO_TRACK_REJECT_FILTER;
-        t->rejected++;
-        s_event(self, r.outcome, now_ns, id, seq, NULL);
-        return s_finish(result, &r, QUAMO_ERR_INVALID);
-    }
-    s_accept(self, t, frame, now_ns);
-    t->frames++;
-    t->last_dt_s = dt_s;
-    t->gains = gains;
-    r.dt_s = dt_s;
-    r.gains = gains;
-    s_event(self, QUAMO_TRACK_FRAME_FILTERED, now_ns, id, seq, NULL);
-    return s_finish(result, &r, QUAMO_OK);
+    quamo_err err = s_step_track(self, t, frame, &ref, dt_s, now_ns, out, &r);
+    return s_finish(result, &r, err);
 }
