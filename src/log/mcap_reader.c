@@ -705,47 +705,141 @@ static quamo_err s_read_header(quamo_mcap_reader *r)
     return QUAMO_OK;
 }
 
-/* Tries the footer and summary. Returns QUAMO_OK when the summary was loaded, QUAMO_ERR_NOT_FOUND
- * when the file has none (summary_start 0), other errors when it is damaged or absent. */
-static quamo_err s_read_summary(quamo_mcap_reader *r)
+/* Reads and checks the footer at the end of the file: sets the summary's bounds and CRC and
+ * copies the footer record into f. QUAMO_ERR_NOT_FOUND when the file has no summary. */
+static quamo_err s_read_footer(quamo_mcap_reader *r, uint8_t *f, size_t f_size,
+                               uint64_t *footer_at, uint64_t *summary_start,
+                               uint64_t *summary_offset_start, uint32_t *summary_crc)
 {
     const uint64_t tail = MCAP_RECORD_HEADER_SIZE + MCAP_FOOTER_CONTENT_SIZE + MCAP_MAGIC_SIZE;
     if (r->size < r->header_end + tail)
         return quamo_fail(QUAMO_ERR_TRUNCATED, "%s: no footer (file ends at byte %" PRIu64 ")",
                           r->name, r->size);
-    uint8_t f[MCAP_RECORD_HEADER_SIZE + MCAP_FOOTER_CONTENT_SIZE + MCAP_MAGIC_SIZE];
-    const uint64_t footer_at = r->size - tail;
-    quamo_err err = s_read(r, footer_at, f, sizeof f);
+    *footer_at = r->size - tail;
+    quamo_err err = s_read(r, *footer_at, f, f_size);
     if (err != QUAMO_OK) return err;
     if (memcmp(f + tail - MCAP_MAGIC_SIZE, mcap_magic, MCAP_MAGIC_SIZE) != 0 ||
         f[0] != MCAP_OP_FOOTER || mcap_get_u64(f + 1) != MCAP_FOOTER_CONTENT_SIZE)
         return quamo_fail(QUAMO_ERR_TRUNCATED, "%s: no footer and closing magic at the end "
-                          "(offset %" PRIu64 ")", r->name, footer_at);
-    const uint64_t summary_start = mcap_get_u64(f + 9);
-    const uint64_t summary_offset_start = mcap_get_u64(f + 17);
-    const uint32_t summary_crc = mcap_get_u32(f + 25);
-    if (summary_start == 0) return QUAMO_ERR_NOT_FOUND;
-    if (summary_start < r->header_end || summary_start > footer_at ||
-        (summary_offset_start != 0 &&
-         (summary_offset_start < summary_start || summary_offset_start > footer_at)))
+                          "(offset %" PRIu64 ")", r->name, *footer_at);
+    *summary_start = mcap_get_u64(f + 9);
+    *summary_offset_start = mcap_get_u64(f + 17);
+    *summary_crc = mcap_get_u32(f + 25);
+    if (*summary_start == 0) return QUAMO_ERR_NOT_FOUND;
+    if (*summary_start < r->header_end || *summary_start > *footer_at ||
+        (*summary_offset_start != 0 &&
+         (*summary_offset_start < *summary_start || *summary_offset_start > *footer_at)))
         return quamo_fail(QUAMO_ERR_PARSE, "%s: offset %" PRIu64 ": Footer: summary_start %" PRIu64
                           " / summary_offset_start %" PRIu64 " outside the file's summary area",
-                          r->name, footer_at, summary_start, summary_offset_start);
+                          r->name, *footer_at, *summary_start, *summary_offset_start);
+    return QUAMO_OK;
+}
+
+/* Checks the summary's CRC32 (the summary section plus the footer's first fields) against the
+ * footer's. */
+static quamo_err s_check_summary_crc(quamo_mcap_reader *r, const uint8_t *f, uint64_t footer_at,
+                                     uint64_t summary_start, uint32_t summary_crc)
+{
+    uLong crc = crc32(0L, Z_NULL, 0);
+    uint8_t block[65536];
+    for (uint64_t at = summary_start; at < footer_at;) {
+        size_t k = footer_at - at < sizeof block ? (size_t)(footer_at - at) : sizeof block;
+        quamo_err err = s_read(r, at, block, k);
+        if (err != QUAMO_OK) return err;
+        crc = crc32_z(crc, block, k);
+        at += k;
+    }
+    crc = crc32_z(crc, f, MCAP_RECORD_HEADER_SIZE + 16);
+    if ((uint32_t)crc != summary_crc)
+        return quamo_fail(QUAMO_ERR_CRC, "%s: offset %" PRIu64 ": Footer: summary CRC32 is "
+                          "%08x, the footer says %08x", r->name, footer_at, (unsigned)crc,
+                          summary_crc);
+    return QUAMO_OK;
+}
+
+/* The summary's Statistics record (at `at`, content in c): message count, time range and the
+ * per-channel counts. */
+static quamo_err s_summary_statistics(quamo_mcap_reader *r, uint64_t at, unsigned opcode,
+                                      cursor *c)
+{
+    r->message_count = s_c_u64(c, "message_count");
+    (void)s_c_u16(c, "schema_count");
+    (void)s_c_u32(c, "channel_count");
+    (void)s_c_u32(c, "attachment_count");
+    (void)s_c_u32(c, "metadata_count");
+    (void)s_c_u32(c, "chunk_count");
+    r->message_start = s_c_u64(c, "message_start_time");
+    r->message_end = s_c_u64(c, "message_end_time");
+    size_t map_len = 0;
+    const uint8_t *map = s_c_bytes32(c, &map_len, "channel_message_counts");
+    if (c->field) return s_field_error(r, at, opcode, c);
+    if (map_len % 10 != 0)
+        return quamo_fail(QUAMO_ERR_PARSE, "%s: offset %" PRIu64 ": Statistics: "
+                          "channel_message_counts of %zu bytes (a multiple of 10 "
+                          "expected)", r->name, at, map_len);
+    /* counts are applied after all channels are known */
+    for (size_t i = 0; i + 10 <= map_len; i += 10) {
+        rchannel *ch = s_channel(r, mcap_get_u16(map + i));
+        if (ch) ch->count = mcap_get_u64(map + i + 2);
+    }
+    r->have_stats = 1;
+    return QUAMO_OK;
+}
+
+/* The summary's ChunkIndex record (at `at`, content in c): one segment with its channels. */
+static quamo_err s_summary_chunk_index(quamo_mcap_reader *r, uint64_t at, unsigned opcode,
+                                       cursor *c, uint64_t summary_start)
+{
+    segment s;
+    memset(&s, 0, sizeof s);
+    s.start_time = s_c_u64(c, "message_start_time");
+    s.end_time = s_c_u64(c, "message_end_time");
+    s.offset = s_c_u64(c, "chunk_start_offset");
+    s.length = s_c_u64(c, "chunk_length");
+    size_t map_len = 0;
+    const uint8_t *map = s_c_bytes32(c, &map_len, "message_index_offsets");
+    (void)s_c_u64(c, "message_index_length");
+    size_t name_len = 0;
+    const uint8_t *name = s_c_bytes32(c, &name_len, "compression");
+    s.compressed_size = s_c_u64(c, "compressed_size");
+    s.uncompressed_size = s_c_u64(c, "uncompressed_size");
+    if (c->field) return s_field_error(r, at, opcode, c);
+    if (map_len % 10 != 0 || name_len > MAX_COMPRESSION_NAME)
+        return quamo_fail(QUAMO_ERR_PARSE, "%s: offset %" PRIu64 ": ChunkIndex: "
+                          "message_index_offsets of %zu bytes or compression name of %zu "
+                          "bytes", r->name, at, map_len, name_len);
+    if (s.offset < r->header_end || s.offset > summary_start ||
+        s.length > summary_start - s.offset || s.length < MCAP_RECORD_HEADER_SIZE)
+        return quamo_fail(QUAMO_ERR_PARSE, "%s: offset %" PRIu64 ": ChunkIndex: chunk at %"
+                          PRIu64 " of %" PRIu64 " bytes lies outside the data section",
+                          r->name, at, s.offset, s.length);
+    memcpy(s.compression_name, name, name_len);
+    s.compression_name[name_len] = '\0';
+    s.compression = s_compression_code(s.compression_name);
+    s.has_messages = map_len > 0;
+    s.index_complete = 1;
+    s.chan_at = r->n_seg_chans;
+    s.n_chan = map_len / 10;
+    for (size_t i = 0; i + 10 <= map_len; i += 10) {
+        quamo_err err = s_push_seg_chan(r, mcap_get_u16(map + i), 0);
+        if (err != QUAMO_OK) return err;
+    }
+    return s_push_segment(r, &s);
+}
+
+/* Tries the footer and summary. Returns QUAMO_OK when the summary was loaded, QUAMO_ERR_NOT_FOUND
+ * when the file has none (summary_start 0), other errors when it is damaged or absent. */
+static quamo_err s_read_summary(quamo_mcap_reader *r)
+{
+    uint8_t f[MCAP_RECORD_HEADER_SIZE + MCAP_FOOTER_CONTENT_SIZE + MCAP_MAGIC_SIZE];
+    uint64_t footer_at = 0, summary_start = 0, summary_offset_start = 0;
+    uint32_t summary_crc = 0;
+    quamo_err err = s_read_footer(r, f, sizeof f, &footer_at, &summary_start,
+                                  &summary_offset_start, &summary_crc);
+    if (err != QUAMO_OK) return err;
     if (summary_crc != 0) {
-        uLong crc = crc32(0L, Z_NULL, 0);
-        uint8_t block[65536];
-        for (uint64_t at = summary_start; at < footer_at;) {
-            size_t k = footer_at - at < sizeof block ? (size_t)(footer_at - at) : sizeof block;
-            err = s_read(r, at, block, k);
-            if (err != QUAMO_OK) return err;
-            crc = crc32_z(crc, block, k);
-            at += k;
-        }
-        crc = crc32_z(crc, f, MCAP_RECORD_HEADER_SIZE + 16);
-        if ((uint32_t)crc != summary_crc)
-            return quamo_fail(QUAMO_ERR_CRC, "%s: offset %" PRIu64 ": Footer: summary CRC32 is "
-                              "%08x, the footer says %08x", r->name, footer_at, (unsigned)crc,
-                              summary_crc);
+        err = s_check_summary_crc(r, f, footer_at, summary_start, summary_crc);
+        if (err != QUAMO_OK) return err;
     }
     const uint64_t end = summary_offset_start ? summary_offset_start : footer_at;
     int n_chunk_indexes = 0;
@@ -766,64 +860,10 @@ static quamo_err s_read_summary(quamo_mcap_reader *r)
         } else if (opcode == MCAP_OP_CHANNEL) {
             err = s_add_channel(r, at, p, (size_t)length);
         } else if (opcode == MCAP_OP_STATISTICS) {
-            r->message_count = s_c_u64(&c, "message_count");
-            (void)s_c_u16(&c, "schema_count");
-            (void)s_c_u32(&c, "channel_count");
-            (void)s_c_u32(&c, "attachment_count");
-            (void)s_c_u32(&c, "metadata_count");
-            (void)s_c_u32(&c, "chunk_count");
-            r->message_start = s_c_u64(&c, "message_start_time");
-            r->message_end = s_c_u64(&c, "message_end_time");
-            size_t map_len = 0;
-            const uint8_t *map = s_c_bytes32(&c, &map_len, "channel_message_counts");
-            if (c.field) return s_field_error(r, at, opcode, &c);
-            if (map_len % 10 != 0)
-                return quamo_fail(QUAMO_ERR_PARSE, "%s: offset %" PRIu64 ": Statistics: "
-                                  "channel_message_counts of %zu bytes (a multiple of 10 "
-                                  "expected)", r->name, at, map_len);
-            /* counts are applied after all channels are known */
-            for (size_t i = 0; i + 10 <= map_len; i += 10) {
-                rchannel *ch = s_channel(r, mcap_get_u16(map + i));
-                if (ch) ch->count = mcap_get_u64(map + i + 2);
-            }
-            r->have_stats = 1;
+            err = s_summary_statistics(r, at, opcode, &c);
         } else if (opcode == MCAP_OP_CHUNK_INDEX) {
-            segment s;
-            memset(&s, 0, sizeof s);
-            s.start_time = s_c_u64(&c, "message_start_time");
-            s.end_time = s_c_u64(&c, "message_end_time");
-            s.offset = s_c_u64(&c, "chunk_start_offset");
-            s.length = s_c_u64(&c, "chunk_length");
-            size_t map_len = 0;
-            const uint8_t *map = s_c_bytes32(&c, &map_len, "message_index_offsets");
-            (void)s_c_u64(&c, "message_index_length");
-            size_t name_len = 0;
-            const uint8_t *name = s_c_bytes32(&c, &name_len, "compression");
-            s.compressed_size = s_c_u64(&c, "compressed_size");
-            s.uncompressed_size = s_c_u64(&c, "uncompressed_size");
-            if (c.field) return s_field_error(r, at, opcode, &c);
-            if (map_len % 10 != 0 || name_len > MAX_COMPRESSION_NAME)
-                return quamo_fail(QUAMO_ERR_PARSE, "%s: offset %" PRIu64 ": ChunkIndex: "
-                                  "message_index_offsets of %zu bytes or compression name of %zu "
-                                  "bytes", r->name, at, map_len, name_len);
-            if (s.offset < r->header_end || s.offset > summary_start ||
-                s.length > summary_start - s.offset || s.length < MCAP_RECORD_HEADER_SIZE)
-                return quamo_fail(QUAMO_ERR_PARSE, "%s: offset %" PRIu64 ": ChunkIndex: chunk at %"
-                                  PRIu64 " of %" PRIu64 " bytes lies outside the data section",
-                                  r->name, at, s.offset, s.length);
-            memcpy(s.compression_name, name, name_len);
-            s.compression_name[name_len] = '\0';
-            s.compression = s_compression_code(s.compression_name);
-            s.has_messages = map_len > 0;
-            s.index_complete = 1;
-            s.chan_at = r->n_seg_chans;
-            s.n_chan = map_len / 10;
-            for (size_t i = 0; i + 10 <= map_len; i += 10) {
-                err = s_push_seg_chan(r, mcap_get_u16(map + i), 0);
-                if (err != QUAMO_OK) return err;
-            }
-            err = s_push_segment(r, &s);
-            n_chunk_indexes++;
+            err = s_summary_chunk_index(r, at, opcode, &c, summary_start);
+            if (err == QUAMO_OK) n_chunk_indexes++;
         }
         if (err != QUAMO_OK) return err;
         at += MCAP_RECORD_HEADER_SIZE + length;
@@ -834,122 +874,129 @@ static quamo_err s_read_summary(quamo_mcap_reader *r)
     return QUAMO_OK;
 }
 
-/* Scans the data section record by record, skipping chunk bodies. Stops at the first incomplete
- * or invalid record, keeping everything before it; the reason goes into the warning when
- * footer_missing (or when it is not a clean end). */
-static quamo_err s_scan(quamo_mcap_reader *r, int footer_missing)
+/* Scan of a Chunk record: its header becomes a segment, and the last chunk seen. Sets *stopped
+ * when the scan stops here (the reason in quamo_last_error()). */
+static void s_scan_chunk(quamo_mcap_reader *r, uint64_t at, uint64_t length, ssize_t *last_chunk,
+                         int *stopped)
 {
-    uint64_t at = r->header_end;
-    segment *bare = NULL; /* the open run of bare messages, as the last segment */
-    ssize_t last_chunk = -1;
-    int clean = 0;
-    quamo_err err = QUAMO_OK;
-    char stop[400] = "";
-    while (at < r->size) {
-        unsigned opcode;
-        uint64_t length;
-        err = s_record_header(r, at, r->size, &opcode, &length);
-        if (err != QUAMO_OK) {
-            snprintf(stop, sizeof stop, "%s", quamo_last_error());
-            break;
-        }
-        const uint64_t next = at + MCAP_RECORD_HEADER_SIZE + length;
-        if (opcode != MCAP_OP_MESSAGE_INDEX && last_chunk >= 0)
-            r->segs[last_chunk].index_complete = 1;
-        if (opcode != MCAP_OP_MESSAGE) bare = NULL;
-        if (opcode == MCAP_OP_DATA_END || opcode == MCAP_OP_FOOTER) {
-            clean = 1;
-            break;
-        }
-        if (opcode == MCAP_OP_CHUNK) {
-            segment s;
-            uint64_t records_at;
-            uint32_t crc;
-            err = s_chunk_header(r, at, length, &s, &records_at, &crc);
-            if (err == QUAMO_OK) {
-                s.chan_at = r->n_seg_chans;
-                s.n_chan = 0;
-                err = s_push_segment(r, &s);
-            }
-            if (err != QUAMO_OK) {
-                snprintf(stop, sizeof stop, "%s", quamo_last_error());
-                break;
-            }
-            last_chunk = (ssize_t)(r->n_segs - 1);
-        } else if (opcode == MCAP_OP_MESSAGE_INDEX) {
-            err = s_record_content(r, at, opcode, length);
-            cursor c = {r->tmp, (size_t)length, NULL};
-            uint16_t ch = s_c_u16(&c, "channel_id");
-            size_t len = 0;
-            (void)s_c_bytes32(&c, &len, "records");
-            if (err == QUAMO_OK && c.field) err = s_field_error(r, at, opcode, &c);
-            if (err == QUAMO_OK && len % 16 != 0)
-                err = quamo_fail(QUAMO_ERR_PARSE, "%s: offset %" PRIu64 ": MessageIndex: records "
-                                 "of %zu bytes (a multiple of 16 expected)", r->name, at, len);
-            if (err != QUAMO_OK) {
-                snprintf(stop, sizeof stop, "%s", quamo_last_error());
-                break;
-            }
-            if (last_chunk >= 0 && !r->segs[last_chunk].index_complete) {
-                segment *s = &r->segs[last_chunk];
-                if (s_push_seg_chan(r, ch, len / 16) != QUAMO_OK) return QUAMO_ERR_NOMEM;
-                s->n_chan++;
-                rchannel *rc = s_channel(r, ch);
-                if (rc) rc->count += len / 16;
-                r->message_count += len / 16;
-            }
-        } else if (opcode == MCAP_OP_SCHEMA || opcode == MCAP_OP_CHANNEL) {
-            err = s_record_content(r, at, opcode, length);
-            if (err == QUAMO_OK)
-                err = opcode == MCAP_OP_SCHEMA ? s_add_schema(r, at, r->tmp, (size_t)length)
-                                               : s_add_channel(r, at, r->tmp, (size_t)length);
-            if (err != QUAMO_OK) {
-                snprintf(stop, sizeof stop, "%s", quamo_last_error());
-                break;
-            }
-        } else if (opcode == MCAP_OP_MESSAGE) {
-            uint8_t h[MCAP_MESSAGE_PREFIX_SIZE];
-            err = length < MCAP_MESSAGE_PREFIX_SIZE
-                      ? quamo_fail(QUAMO_ERR_PARSE, "%s: offset %" PRIu64 ": Message of %" PRIu64
-                                   " bytes is shorter than its 22 fixed bytes", r->name, at, length)
-                      : s_read(r, at + MCAP_RECORD_HEADER_SIZE, h, sizeof h);
-            if (err != QUAMO_OK) {
-                snprintf(stop, sizeof stop, "%s", quamo_last_error());
-                break;
-            }
-            uint64_t t = mcap_get_u64(h + 6);
-            rchannel *rc = s_channel(r, mcap_get_u16(h));
-            if (!rc) {
-                quamo_fail(QUAMO_ERR_PARSE, "%s: offset %" PRIu64 ": Message on channel %u, which "
-                           "no Channel record defines", r->name, at, (unsigned)mcap_get_u16(h));
-                snprintf(stop, sizeof stop, "%s", quamo_last_error());
-                break;
-            }
-            if (bare && next - bare->offset > BARE_RUN_MAX) bare = NULL;
-            if (!bare) {
-                segment s;
-                memset(&s, 0, sizeof s);
-                s.offset = at;
-                s.bare = 1;
-                s.has_messages = 1;
-                s.index_complete = 1;
-                s.start_time = s.end_time = t;
-                s.n_chan = SIZE_MAX;
-                if (s_push_segment(r, &s) != QUAMO_OK) return QUAMO_ERR_NOMEM;
-                bare = &r->segs[r->n_segs - 1];
-            }
-            bare->length = next - bare->offset;
-            if (t < bare->start_time) bare->start_time = t;
-            if (t > bare->end_time) bare->end_time = t;
-            rc->count++;
-            r->message_count++;
-        }
-        at = next;
+    segment s;
+    uint64_t records_at;
+    uint32_t crc;
+    quamo_err err = s_chunk_header(r, at, length, &s, &records_at, &crc);
+    if (err == QUAMO_OK) {
+        s.chan_at = r->n_seg_chans;
+        s.n_chan = 0;
+        err = s_push_segment(r, &s);
     }
-    if (!clean && at == r->size && !stop[0])
-        snprintf(stop, sizeof stop, "the file ends at byte %" PRIu64 " without DataEnd", at);
-    /* A chunk whose MessageIndex run may be cut short (the last one of a truncated file) or
-     * missing (other writers): take back what its records counted and count its body. */
+    if (err != QUAMO_OK) {
+        *stopped = 1;
+        return;
+    }
+    *last_chunk = (ssize_t)(r->n_segs - 1);
+}
+
+/* Scan of a MessageIndex record: counts the messages of the chunk it follows, per channel. Sets
+ * *stopped when the scan stops here; an error return gives up the scan. */
+static quamo_err s_scan_message_index(quamo_mcap_reader *r, uint64_t at, unsigned opcode,
+                                      uint64_t length, ssize_t last_chunk, int *stopped)
+{
+    quamo_err err = s_record_content(r, at, opcode, length);
+    cursor c = {r->tmp, (size_t)length, NULL};
+    uint16_t ch = s_c_u16(&c, "channel_id");
+    size_t len = 0;
+    (void)s_c_bytes32(&c, &len, "records");
+    if (err == QUAMO_OK && c.field) err = s_field_error(r, at, opcode, &c);
+    if (err == QUAMO_OK && len % 16 != 0)
+        err = quamo_fail(QUAMO_ERR_PARSE, "%s: offset %" PRIu64 ": MessageIndex: records "
+                         "of %zu bytes (a multiple of 16 expected)", r->name, at, len);
+    if (err != QUAMO_OK) {
+        *stopped = 1;
+        return QUAMO_OK;
+    }
+    if (last_chunk >= 0 && !r->segs[last_chunk].index_complete) {
+        segment *s = &r->segs[last_chunk];
+        if (s_push_seg_chan(r, ch, len / 16) != QUAMO_OK) return QUAMO_ERR_NOMEM;
+        s->n_chan++;
+        rchannel *rc = s_channel(r, ch);
+        if (rc) rc->count += len / 16;
+        r->message_count += len / 16;
+    }
+    return QUAMO_OK;
+}
+
+/* Scan of a bare Message record (ending at `next`): extends the open run of bare messages in
+ * *bare, or opens one. Sets *stopped when the scan stops here; an error return gives up. */
+static quamo_err s_scan_message(quamo_mcap_reader *r, uint64_t at, uint64_t length,
+                                uint64_t next, segment **bare, int *stopped)
+{
+    uint8_t h[MCAP_MESSAGE_PREFIX_SIZE];
+    quamo_err err = length < MCAP_MESSAGE_PREFIX_SIZE
+                        ? quamo_fail(QUAMO_ERR_PARSE, "%s: offset %" PRIu64 ": Message of %" PRIu64
+                                     " bytes is shorter than its 22 fixed bytes", r->name, at,
+                                     length)
+                        : s_read(r, at + MCAP_RECORD_HEADER_SIZE, h, sizeof h);
+    if (err != QUAMO_OK) {
+        *stopped = 1;
+        return QUAMO_OK;
+    }
+    uint64_t t = mcap_get_u64(h + 6);
+    rchannel *rc = s_channel(r, mcap_get_u16(h));
+    if (!rc) {
+        quamo_fail(QUAMO_ERR_PARSE, "%s: offset %" PRIu64 ": Message on channel %u, which "
+                   "no Channel record defines", r->name, at, (unsigned)mcap_get_u16(h));
+        *stopped = 1;
+        return QUAMO_OK;
+    }
+    if (*bare && next - (*bare)->offset > BARE_RUN_MAX) *bare = NULL;
+    if (!*bare) {
+        segment s;
+        memset(&s, 0, sizeof s);
+        s.offset = at;
+        s.bare = 1;
+        s.has_messages = 1;
+        s.index_complete = 1;
+        s.start_time = s.end_time = t;
+        s.n_chan = SIZE_MAX;
+        if (s_push_segment(r, &s) != QUAMO_OK) return QUAMO_ERR_NOMEM;
+        *bare = &r->segs[r->n_segs - 1];
+    }
+    (*bare)->length = next - (*bare)->offset;
+    if (t < (*bare)->start_time) (*bare)->start_time = t;
+    if (t > (*bare)->end_time) (*bare)->end_time = t;
+    rc->count++;
+    r->message_count++;
+    return QUAMO_OK;
+}
+
+/* Scan of one data-section record other than DataEnd and Footer (others are skipped). Sets
+ * *stopped when the scan stops here (the reason in quamo_last_error()); an error return gives
+ * up the scan. */
+static quamo_err s_scan_record(quamo_mcap_reader *r, uint64_t at, unsigned opcode,
+                               uint64_t length, segment **bare, ssize_t *last_chunk,
+                               int *stopped)
+{
+    const uint64_t next = at + MCAP_RECORD_HEADER_SIZE + length;
+    if (opcode == MCAP_OP_CHUNK) {
+        s_scan_chunk(r, at, length, last_chunk, stopped);
+    } else if (opcode == MCAP_OP_MESSAGE_INDEX) {
+        return s_scan_message_index(r, at, opcode, length, *last_chunk, stopped);
+    } else if (opcode == MCAP_OP_SCHEMA || opcode == MCAP_OP_CHANNEL) {
+        quamo_err err = s_record_content(r, at, opcode, length);
+        if (err == QUAMO_OK)
+            err = opcode == MCAP_OP_SCHEMA ? s_add_schema(r, at, r->tmp, (size_t)length)
+                                           : s_add_channel(r, at, r->tmp, (size_t)length);
+        if (err != QUAMO_OK) *stopped = 1;
+    } else if (opcode == MCAP_OP_MESSAGE) {
+        return s_scan_message(r, at, length, next, bare, stopped);
+    }
+    return QUAMO_OK;
+}
+
+/* After the scan: a chunk whose MessageIndex run may be cut short (the last one of a truncated
+ * file) or missing (other writers) has what its records counted taken back and its body
+ * counted. */
+static void s_recount_chunks(quamo_mcap_reader *r)
+{
     for (size_t i = 0; i < r->n_segs; i++) {
         segment *s = &r->segs[i];
         if (s->bare) continue;
@@ -967,7 +1014,7 @@ static quamo_err s_scan(quamo_mcap_reader *r, int footer_missing)
         uint64_t before = r->message_count;
         slot sl;
         memset(&sl, 0, sizeof sl);
-        err = s_load(r, i, &sl, 1);
+        quamo_err err = s_load(r, i, &sl, 1);
         free(sl.raw);
         free(sl.buf);
         free(sl.msgs);
@@ -977,6 +1024,11 @@ static quamo_err s_scan(quamo_mcap_reader *r, int footer_missing)
         }
         s->has_messages = r->message_count > before;
     }
+}
+
+/* The time range of the messages, from the segments that have any. */
+static void s_message_times(quamo_mcap_reader *r)
+{
     r->message_start = r->message_end = 0;
     int first = 1;
     for (size_t i = 0; i < r->n_segs; i++) {
@@ -986,6 +1038,46 @@ static quamo_err s_scan(quamo_mcap_reader *r, int footer_missing)
         if (first || s->end_time > r->message_end) r->message_end = s->end_time;
         first = 0;
     }
+}
+
+/* Scans the data section record by record, skipping chunk bodies. Stops at the first incomplete
+ * or invalid record, keeping everything before it; the reason goes into the warning when
+ * footer_missing (or when it is not a clean end). */
+static quamo_err s_scan(quamo_mcap_reader *r, int footer_missing)
+{
+    uint64_t at = r->header_end;
+    segment *bare = NULL; /* the open run of bare messages, as the last segment */
+    ssize_t last_chunk = -1;
+    int clean = 0;
+    char stop[400] = "";
+    while (at < r->size) {
+        unsigned opcode;
+        uint64_t length;
+        quamo_err err = s_record_header(r, at, r->size, &opcode, &length);
+        if (err != QUAMO_OK) {
+            snprintf(stop, sizeof stop, "%s", quamo_last_error());
+            break;
+        }
+        if (opcode != MCAP_OP_MESSAGE_INDEX && last_chunk >= 0)
+            r->segs[last_chunk].index_complete = 1;
+        if (opcode != MCAP_OP_MESSAGE) bare = NULL;
+        if (opcode == MCAP_OP_DATA_END || opcode == MCAP_OP_FOOTER) {
+            clean = 1;
+            break;
+        }
+        int stopped = 0;
+        err = s_scan_record(r, at, opcode, length, &bare, &last_chunk, &stopped);
+        if (err != QUAMO_OK) return err;
+        if (stopped) {
+            snprintf(stop, sizeof stop, "%s", quamo_last_error());
+            break;
+        }
+        at += MCAP_RECORD_HEADER_SIZE + length;
+    }
+    if (!clean && at == r->size && !stop[0])
+        snprintf(stop, sizeof stop, "the file ends at byte %" PRIu64 " without DataEnd", at);
+    s_recount_chunks(r);
+    s_message_times(r);
     size_t n_chunks = 0;
     for (size_t i = 0; i < r->n_segs; i++) n_chunks += !r->segs[i].bare;
     if (footer_missing || !clean)
