@@ -105,6 +105,127 @@ static void s_fk(const amp_body *bs, int n, const double *v, double (*pos)[3], d
     }
 }
 
+/* The skeleton beside the CSV (amp_humanoid_skeleton.json in its folder), written into buf;
+ * QUAMO_ERR_NOT_FOUND when there is none. */
+static quamo_err s_default_skeleton(const char *path, char *buf, size_t buf_size)
+{
+    char dir[2048];
+    quamo_text_dirname(path, dir, sizeof dir);
+    snprintf(buf, buf_size, "%s/amp_humanoid_skeleton.json", dir);
+    FILE *f = fopen(buf, "rb");
+    if (!f)
+        return quamo_fail(QUAMO_ERR_NOT_FOUND, "%s: missing skeleton: expected %s beside it",
+                          path, buf);
+    fclose(f);
+    return QUAMO_OK;
+}
+
+/* Reads the skeleton (n bodies into bs) and sets up the retargeter from its rest pose. Returns 0,
+ * or -1 with the error set. */
+static int s_setup(quamo_retarget *rt, const char *skeleton_path, amp_body *bs, int *n)
+{
+    double pos[MAX_BODIES][3], rot[MAX_BODIES][4];
+    if (s_skeleton(skeleton_path, bs, n) != 0) return -1;
+    const char *names[MAX_BODIES];
+    for (int i = 0; i < *n; i++)
+        names[i] = bs[i].name;
+    /* Z-up, x forward, y left -> SMPL: x left, y up, z forward */
+    const double m[9] = {0, 1, 0, 0, 0, 1, 1, 0, 0};
+    s_fk(bs, *n, NULL, pos, rot);
+    if (quamo_humanoid_setup(rt, names, *n, 0, m, (const double(*)[3])pos, (const double(*)[4])rot,
+                             quamo_text_basename(skeleton_path)) != 0)
+        return -1;
+    return 0;
+}
+
+/* A '#' comment: the frame rate (fps=, unless the options set one) and the quaternion order. */
+static quamo_err s_comment(const char *name, int line, const char *s, double *rate)
+{
+    const char *fps = strstr(s, "fps=");
+    if (fps && !(*rate > 0)) *rate = strtod(fps + 4, NULL);
+    if (strstr(s, "wxyz"))
+        return quamo_fail(QUAMO_ERR_UNSUPPORTED, "%s:%d: says wxyz: this reader expects AMP's xyzw",
+                          name, line);
+    return QUAMO_OK;
+}
+
+/* Splits s at commas in place; keeps the first width + 1 fields, returns how many there are. */
+static int s_split(char *s, char **field, int width)
+{
+    int nf = 0;
+    char *p = s;
+    while (1) {
+        char *comma = strchr(p, ',');
+        if (comma) *comma = '\0';
+        if (nf <= width) field[nf] = quamo_text_skip_space(p);
+        nf++;
+        if (!comma) break;
+        p = comma + 1;
+    }
+    return nf;
+}
+
+/* The header: root_x,root_y,root_z then <body>_qx,_qy,_qz,_qw for each body in order. */
+static quamo_err s_check_header(const char *name, int line, char **field, int nf, int width,
+                                const amp_body *bs)
+{
+    static const char *const root[3] = {"root_x", "root_y", "root_z"};
+    static const char comp[4] = {'x', 'y', 'z', 'w'};
+    for (int c = 0; c < width; c++) {
+        char want[96];
+        if (c < 3) snprintf(want, sizeof want, "%s", root[c]);
+        else
+            snprintf(want, sizeof want, "%.63s_q%c", bs[(c - 3) / 4].name, comp[(c - 3) % 4]);
+        if (c >= nf || strcmp(field[c], want))
+            return quamo_fail(QUAMO_ERR_PARSE, "%s:%d:%d: header: expected column '%s', found '%s'",
+                              name, line, c + 1, want, c < nf ? field[c] : "end of line");
+    }
+    if (nf != width)
+        return quamo_fail(QUAMO_ERR_PARSE, "%s:%d: header has %d columns, expected %d", name, line,
+                          nf, width);
+    return QUAMO_OK;
+}
+
+/* One row into vals: width numbers, each body's quaternion of unit norm, a known frame rate. */
+static quamo_err s_parse_row(const char *name, int line, char **field, int nf, int width,
+                             const amp_body *bs, int n, double rate, double *vals)
+{
+    if (nf != width)
+        return quamo_fail(QUAMO_ERR_PARSE, "%s:%d: row has %d fields, expected %d", name, line, nf,
+                          width);
+    for (int c = 0; c < width; c++)
+        if (quamo_text_parse_double(field[c], &vals[c]) != 0)
+            return quamo_fail(QUAMO_ERR_PARSE, "%s:%d:%d: expected a number, found '%s'", name,
+                              line, c + 1, field[c]);
+    for (int b = 0; b < n; b++) {
+        double nq = quamo_quat_norm(vals + 3 + 4 * b);
+        if (fabs(nq - 1) > 0.1)
+            return quamo_fail(QUAMO_ERR_INVALID,
+                              "%s:%d:%d: body %s quaternion norm %g: expected unit xyzw", name,
+                              line, 4 + 4 * b, bs[b].name, nq);
+    }
+    if (!(rate > 0) || rate > 10000)
+        return quamo_fail(QUAMO_ERR_PARSE,
+                          "%s:%d: no frame rate: expected a '# fps=N' comment first", name, line);
+    return QUAMO_OK;
+}
+
+/* Retargets one parsed row (vals) and appends the pose to fr. */
+static quamo_err s_push_row(quamo_retarget *rt, const amp_body *bs, int n, const double *vals,
+                            double rate, const char *name, int line, quamo_frames *fr)
+{
+    double pos[MAX_BODIES][3], rot[MAX_BODIES][4];
+    s_fk(bs, n, vals, pos, rot);
+    quamo_pose pose;
+    double res;
+    if (quamo_retarget_frame(rt, (const double(*)[3])pos, (const double(*)[4])rot, &pose, &res) !=
+        QUAMO_OK)
+        return quamo_fail(QUAMO_ERR_INVALID, "%s:%d: %s", name, line, quamo_last_error());
+    if (quamo_frames_push(fr, &pose, fr->n / rate, res, 0.0) != 0)
+        return quamo_fail(QUAMO_ERR_NOMEM, "%s: %s", name, quamo_last_error());
+    return QUAMO_OK;
+}
+
 quamo_clip *quamo_ampcsv_load(const char *path, const char *skeleton_path,
                               const quamo_mocap_options *opt, quamo_mocap_info *info)
 {
@@ -114,7 +235,7 @@ quamo_clip *quamo_ampcsv_load(const char *path, const char *skeleton_path,
     quamo_frames fr;
     memset(&fr, 0, sizeof fr);
     amp_body bs[MAX_BODIES];
-    double pos[MAX_BODIES][3], rot[MAX_BODIES][4], vals[3 + 4 * MAX_BODIES];
+    double vals[3 + 4 * MAX_BODIES];
     char buf[4096];
     quamo_retarget *rt = malloc(sizeof *rt);
     int n = 0;
@@ -123,27 +244,10 @@ quamo_clip *quamo_ampcsv_load(const char *path, const char *skeleton_path,
         return NULL;
     }
     if (!skeleton_path) {
-        char dir[2048];
-        quamo_text_dirname(path, dir, sizeof dir);
-        snprintf(buf, sizeof buf, "%s/amp_humanoid_skeleton.json", dir);
-        FILE *f = fopen(buf, "rb");
-        if (!f) {
-            quamo_fail(QUAMO_ERR_NOT_FOUND, "%s: missing skeleton: expected %s beside it", path, buf);
-            goto fail;
-        }
-        fclose(f);
+        if (s_default_skeleton(path, buf, sizeof buf) != QUAMO_OK) goto fail;
         skeleton_path = buf;
     }
-    if (s_skeleton(skeleton_path, bs, &n) != 0) goto fail;
-    const char *names[MAX_BODIES];
-    for (int i = 0; i < n; i++)
-        names[i] = bs[i].name;
-    /* Z-up, x forward, y left -> SMPL: x left, y up, z forward */
-    const double m[9] = {0, 1, 0, 0, 0, 1, 1, 0, 0};
-    s_fk(bs, n, NULL, pos, rot);
-    if (quamo_humanoid_setup(rt, names, n, 0, m, (const double(*)[3])pos, (const double(*)[4])rot,
-                             quamo_text_basename(skeleton_path)) != 0)
-        goto fail;
+    if (s_setup(rt, skeleton_path, bs, &n) != 0) goto fail;
 
     if (quamo_text_open(&t, path) != QUAMO_OK) goto fail;
     const char *name = t.name;
@@ -155,84 +259,18 @@ quamo_clip *quamo_ampcsv_load(const char *path, const char *skeleton_path,
         char *s = quamo_text_skip_space(line);
         if (!*s) continue;
         if (*s == '#') {
-            const char *fps = strstr(s, "fps=");
-            if (fps && !(rate > 0)) rate = strtod(fps + 4, NULL);
-            if (strstr(s, "wxyz")) {
-                quamo_fail(QUAMO_ERR_UNSUPPORTED, "%s:%d: says wxyz: this reader expects AMP's xyzw",
-                           name, t.line);
-                goto fail;
-            }
+            if (s_comment(name, t.line, s, &rate) != QUAMO_OK) goto fail;
             continue;
         }
-        int nf = 0;
-        char *p = s;
-        while (1) {
-            char *comma = strchr(p, ',');
-            if (comma) *comma = '\0';
-            if (nf <= width) field[nf] = quamo_text_skip_space(p);
-            nf++;
-            if (!comma) break;
-            p = comma + 1;
-        }
+        int nf = s_split(s, field, width);
         if (!header) {
-            static const char *const root[3] = {"root_x", "root_y", "root_z"};
-            static const char comp[4] = {'x', 'y', 'z', 'w'};
-            for (int c = 0; c < width; c++) {
-                char want[96];
-                if (c < 3) snprintf(want, sizeof want, "%s", root[c]);
-                else
-                    snprintf(want, sizeof want, "%.63s_q%c", bs[(c - 3) / 4].name,
-                             comp[(c - 3) % 4]);
-                if (c >= nf || strcmp(field[c], want)) {
-                    quamo_fail(QUAMO_ERR_PARSE, "%s:%d:%d: header: expected column '%s', found '%s'",
-                               name, t.line, c + 1, want, c < nf ? field[c] : "end of line");
-                    goto fail;
-                }
-            }
-            if (nf != width) {
-                quamo_fail(QUAMO_ERR_PARSE, "%s:%d: header has %d columns, expected %d", name,
-                           t.line, nf, width);
-                goto fail;
-            }
+            if (s_check_header(name, t.line, field, nf, width, bs) != QUAMO_OK) goto fail;
             header = 1;
             continue;
         }
-        if (nf != width) {
-            quamo_fail(QUAMO_ERR_PARSE, "%s:%d: row has %d fields, expected %d", name, t.line, nf,
-                       width);
+        if (s_parse_row(name, t.line, field, nf, width, bs, n, rate, vals) != QUAMO_OK ||
+            s_push_row(rt, bs, n, vals, rate, name, t.line, &fr) != QUAMO_OK)
             goto fail;
-        }
-        for (int c = 0; c < width; c++)
-            if (quamo_text_parse_double(field[c], &vals[c]) != 0) {
-                quamo_fail(QUAMO_ERR_PARSE, "%s:%d:%d: expected a number, found '%s'", name, t.line,
-                           c + 1, field[c]);
-                goto fail;
-            }
-        for (int b = 0; b < n; b++) {
-            double nq = quamo_quat_norm(vals + 3 + 4 * b);
-            if (fabs(nq - 1) > 0.1) {
-                quamo_fail(QUAMO_ERR_INVALID, "%s:%d:%d: body %s quaternion norm %g: expected unit xyzw",
-                           name, t.line, 4 + 4 * b, bs[b].name, nq);
-                goto fail;
-            }
-        }
-        if (!(rate > 0) || rate > 10000) {
-            quamo_fail(QUAMO_ERR_PARSE, "%s:%d: no frame rate: expected a '# fps=N' comment first",
-                       name, t.line);
-            goto fail;
-        }
-        s_fk(bs, n, vals, pos, rot);
-        quamo_pose pose;
-        double res;
-        if (quamo_retarget_frame(rt, (const double(*)[3])pos, (const double(*)[4])rot, &pose,
-                                 &res) != QUAMO_OK) {
-            quamo_fail(QUAMO_ERR_INVALID, "%s:%d: %s", name, t.line, quamo_last_error());
-            goto fail;
-        }
-        if (quamo_frames_push(&fr, &pose, fr.n / rate, res, 0.0) != 0) {
-            quamo_fail(QUAMO_ERR_NOMEM, "%s: %s", name, quamo_last_error());
-            goto fail;
-        }
     }
     if (!header || fr.n == 0) {
         quamo_fail(QUAMO_ERR_TRUNCATED, "%s:%d: expected a header and at least one row", name, t.line);
