@@ -75,7 +75,8 @@ static int s_dof_code(const char *s)
     return -1;
 }
 
-static int s_parse_asf(asf *a, quamo_text *t)
+/* An empty skeleton: the root alone with its default dof order (TX TY TZ RX RY RZ). */
+static void s_asf_init(asf *a)
 {
     memset(a, 0, sizeof *a);
     a->length_unit = 1.0;
@@ -89,140 +90,161 @@ static int s_parse_asf(asf *a, quamo_text *t)
     a->b[0].ndof = 6;
     const int def[6] = {3, 4, 5, 0, 1, 2};
     memcpy(a->b[0].dof, def, sizeof def);
-    char *tok[16];
-    char section[32] = "";
-    asf_bone *cur = NULL;
-    int hier = 0, saw_bonedata = 0, saw_hier = 0;
-    char *line;
-    double root_orient[3] = {0, 0, 0};
-    char root_axis[4] = "XYZ";
-    while ((line = quamo_text_next_line(t))) {
-        char *s = quamo_text_skip_space(line);
-        if (!*s || *s == '#') continue;
-        if (*s == ':') {
-            int m = quamo_text_split(s, tok, 15);
-            snprintf(section, sizeof section, "%s", tok[0] + 1);
-            if (!strcmp(section, "bonedata")) saw_bonedata = 1;
-            if (!strcmp(section, "hierarchy")) saw_hier = 1;
-            if (m >= 2 && !strcmp(section, "name")) continue;
-            continue;
-        }
-        int m = quamo_text_split(s, tok, 15);
-        if (m > 15) m = 15;
-        if (!strcmp(section, "units")) {
-            if (m >= 2 && !strcmp(tok[0], "length")) {
-                if (quamo_text_parse_double(tok[1], &a->length_unit) != 0 || !(a->length_unit > 0))
-                    return PFAIL("%s:%d: expected a positive number after 'length' in :units",
-                                 t->name, t->line);
-            } else if (m >= 2 && !strcmp(tok[0], "angle")) {
-                if (!strcasecmp(tok[1], "deg")) a->degrees = 1;
-                else if (!strcasecmp(tok[1], "rad")) a->degrees = 0;
-                else return PFAIL("%s:%d: expected 'angle deg' or 'angle rad'", t->name, t->line);
-            }
-        } else if (!strcmp(section, "root")) {
-            if (!strcmp(tok[0], "order")) {
-                if (m != 7) return PFAIL("%s:%d: expected 6 entries after root 'order'", t->name, t->line);
-                for (int i = 0; i < 6; i++) {
-                    int c = s_dof_code(tok[i + 1]);
-                    if (c < 0)
-                        return PFAIL("%s:%d: root order: expected TX..RZ, found '%s'", t->name,
-                                     t->line, tok[i + 1]);
-                    a->b[0].dof[i] = c;
-                }
-            } else if (!strcmp(tok[0], "axis")) {
-                if (m != 2 || strlen(tok[1]) != 3)
-                    return PFAIL("%s:%d: expected 'axis XYZ' (3 letters) in :root", t->name, t->line);
-                memcpy(root_axis, tok[1], 4);
-            } else if (!strcmp(tok[0], "orientation")) {
-                if (m != 4 || quamo_text_parse_double(tok[1], &root_orient[0]) ||
-                    quamo_text_parse_double(tok[2], &root_orient[1]) ||
-                    quamo_text_parse_double(tok[3], &root_orient[2]))
-                    return PFAIL("%s:%d: expected 3 numbers after root 'orientation'", t->name, t->line);
-            }
-        } else if (!strcmp(section, "bonedata")) {
-            if (!strcmp(tok[0], "begin")) {
-                if (cur) return PFAIL("%s:%d: 'begin' inside a bone: expected 'end'", t->name, t->line);
-                if (a->n == MAX_BONES)
-                    return PFAIL("%s:%d: more than %d bones", t->name, t->line, MAX_BONES - 1);
-                cur = &a->b[a->n++];
-                memset(cur, 0, sizeof *cur);
-                cur->parent = -1;
-                quamo_quat_identity(cur->c);
-                quamo_quat_identity(cur->cinv);
-                cur->length = -1;
-            } else if (!cur) {
-                return PFAIL("%s:%d: expected 'begin' in :bonedata, found '%s'", t->name, t->line, tok[0]);
-            } else if (!strcmp(tok[0], "end")) {
-                if (!cur->name[0]) return PFAIL("%s:%d: bone without a name", t->name, t->line);
-                if (cur->length < 0)
-                    return PFAIL("%s:%d: bone %s has no length", t->name, t->line, cur->name);
-                cur = NULL;
-            } else if (!strcmp(tok[0], "name")) {
-                if (m != 2) return PFAIL("%s:%d: expected 'name <bone>'", t->name, t->line);
-                if (s_find(a, tok[1]) >= 0)
-                    return PFAIL("%s:%d: bone %s defined twice", t->name, t->line, tok[1]);
-                snprintf(cur->name, NAME_LEN, "%s", tok[1]);
-            } else if (!strcmp(tok[0], "direction")) {
-                double v[3];
-                if (m != 4 || quamo_text_parse_double(tok[1], &v[0]) ||
-                    quamo_text_parse_double(tok[2], &v[1]) || quamo_text_parse_double(tok[3], &v[2]))
-                    return PFAIL("%s:%d: expected 3 numbers after 'direction'", t->name, t->line);
-                double nv = sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
-                for (int k = 0; k < 3; k++) cur->dir[k] = nv > 0 ? v[k] / nv : 0;
-            } else if (!strcmp(tok[0], "length")) {
-                if (m != 2 || quamo_text_parse_double(tok[1], &cur->length) || cur->length < 0)
-                    return PFAIL("%s:%d: expected a length >= 0", t->name, t->line);
-            } else if (!strcmp(tok[0], "axis")) {
-                double v[3];
-                if (m != 5 || quamo_text_parse_double(tok[1], &v[0]) ||
-                    quamo_text_parse_double(tok[2], &v[1]) ||
-                    quamo_text_parse_double(tok[3], &v[2]) || strlen(tok[4]) != 3 ||
-                    s_euler(v, tok[4], a->degrees, cur->c) != 0)
-                    return PFAIL("%s:%d: expected 'axis <3 numbers> <order like XYZ>'", t->name, t->line);
-                quamo_quat_conj(cur->c, cur->cinv);
-            } else if (!strcmp(tok[0], "dof")) {
-                if (m < 2 || m > 4)
-                    return PFAIL("%s:%d: expected 1 to 3 of rx ry rz after 'dof'", t->name, t->line);
-                cur->ndof = m - 1;
-                for (int i = 1; i < m; i++) {
-                    int c = s_dof_code(tok[i]);
-                    if (c < 0 || c > 2)
-                        return quamo_fail(QUAMO_ERR_UNSUPPORTED,
-                                          "%s:%d: dof '%s' on bone %s: only rx, ry, rz are supported",
-                                          t->name, t->line, tok[i], cur->name), -1;
-                    for (int k = 1; k < i; k++)
-                        if (cur->dof[k - 1] == c)
-                            return PFAIL("%s:%d: dof %s twice", t->name, t->line, tok[i]);
-                    cur->dof[i - 1] = c;
-                }
-            }
-            /* id, limits and their continuation lines: not needed */
-        } else if (!strcmp(section, "hierarchy")) {
-            if (!strcmp(tok[0], "begin")) {
-                hier = 1;
-                continue;
-            }
-            if (!strcmp(tok[0], "end")) {
-                hier = 0;
-                continue;
-            }
-            if (!hier) return PFAIL("%s:%d: expected 'begin' in :hierarchy", t->name, t->line);
-            int p = s_find(a, tok[0]);
-            if (p < 0)
-                return PFAIL("%s:%d: hierarchy names unknown bone '%s'", t->name, t->line, tok[0]);
-            for (int i = 1; i < m; i++) {
-                int c = s_find(a, tok[i]);
-                if (c <= 0)
-                    return PFAIL("%s:%d: hierarchy names unknown bone '%s'", t->name, t->line, tok[i]);
-                if (a->b[c].parent >= 0)
-                    return PFAIL("%s:%d: bone %s has two parents", t->name, t->line, tok[i]);
-                a->b[c].parent = p;
-            }
-        }
+}
+
+/* A line of :units: length and angle. Returns 0, or -1 with the error set. */
+static int s_asf_units(asf *a, const quamo_text *t, char **tok, int m)
+{
+    if (m >= 2 && !strcmp(tok[0], "length")) {
+        if (quamo_text_parse_double(tok[1], &a->length_unit) != 0 || !(a->length_unit > 0))
+            return PFAIL("%s:%d: expected a positive number after 'length' in :units", t->name,
+                         t->line);
+    } else if (m >= 2 && !strcmp(tok[0], "angle")) {
+        if (!strcasecmp(tok[1], "deg")) a->degrees = 1;
+        else if (!strcasecmp(tok[1], "rad")) a->degrees = 0;
+        else return PFAIL("%s:%d: expected 'angle deg' or 'angle rad'", t->name, t->line);
     }
-    if (cur) return PFAIL("%s:%d: file ends inside a bone (truncated: expected 'end')", t->name, t->line);
-    if (!saw_bonedata || !saw_hier || a->n < 2)
-        return PFAIL("%s:%d: expected :bonedata and :hierarchy sections", t->name, t->line);
+    return 0;
+}
+
+/* A line of :root: order, axis, orientation (the last two applied at the end). Returns 0, or -1
+ * with the error set. */
+static int s_asf_root(asf *a, const quamo_text *t, char **tok, int m, double root_orient[3],
+                      char root_axis[4])
+{
+    if (!strcmp(tok[0], "order")) {
+        if (m != 7) return PFAIL("%s:%d: expected 6 entries after root 'order'", t->name, t->line);
+        for (int i = 0; i < 6; i++) {
+            int c = s_dof_code(tok[i + 1]);
+            if (c < 0)
+                return PFAIL("%s:%d: root order: expected TX..RZ, found '%s'", t->name, t->line,
+                             tok[i + 1]);
+            a->b[0].dof[i] = c;
+        }
+    } else if (!strcmp(tok[0], "axis")) {
+        if (m != 2 || strlen(tok[1]) != 3)
+            return PFAIL("%s:%d: expected 'axis XYZ' (3 letters) in :root", t->name, t->line);
+        memcpy(root_axis, tok[1], 4);
+    } else if (!strcmp(tok[0], "orientation")) {
+        if (m != 4 || quamo_text_parse_double(tok[1], &root_orient[0]) ||
+            quamo_text_parse_double(tok[2], &root_orient[1]) ||
+            quamo_text_parse_double(tok[3], &root_orient[2]))
+            return PFAIL("%s:%d: expected 3 numbers after root 'orientation'", t->name, t->line);
+    }
+    return 0;
+}
+
+/* A bone's 'dof' line: 1 to 3 distinct rotations. Returns 0, or -1 with the error set. */
+static int s_asf_dof(asf_bone *cur, const quamo_text *t, char **tok, int m)
+{
+    if (m < 2 || m > 4)
+        return PFAIL("%s:%d: expected 1 to 3 of rx ry rz after 'dof'", t->name, t->line);
+    cur->ndof = m - 1;
+    for (int i = 1; i < m; i++) {
+        int c = s_dof_code(tok[i]);
+        if (c < 0 || c > 2)
+            return quamo_fail(QUAMO_ERR_UNSUPPORTED,
+                              "%s:%d: dof '%s' on bone %s: only rx, ry, rz are supported",
+                              t->name, t->line, tok[i], cur->name), -1;
+        for (int k = 1; k < i; k++)
+            if (cur->dof[k - 1] == c) return PFAIL("%s:%d: dof %s twice", t->name, t->line, tok[i]);
+        cur->dof[i - 1] = c;
+    }
+    return 0;
+}
+
+/* A bone's direction, length or axis line. Returns 0, or -1 with the error set. */
+static int s_asf_bone_field(asf_bone *cur, const quamo_text *t, char **tok, int m, int degrees)
+{
+    if (!strcmp(tok[0], "direction")) {
+        double v[3];
+        if (m != 4 || quamo_text_parse_double(tok[1], &v[0]) ||
+            quamo_text_parse_double(tok[2], &v[1]) || quamo_text_parse_double(tok[3], &v[2]))
+            return PFAIL("%s:%d: expected 3 numbers after 'direction'", t->name, t->line);
+        double nv = sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+        for (int k = 0; k < 3; k++) cur->dir[k] = nv > 0 ? v[k] / nv : 0;
+    } else if (!strcmp(tok[0], "length")) {
+        if (m != 2 || quamo_text_parse_double(tok[1], &cur->length) || cur->length < 0)
+            return PFAIL("%s:%d: expected a length >= 0", t->name, t->line);
+    } else if (!strcmp(tok[0], "axis")) {
+        double v[3];
+        if (m != 5 || quamo_text_parse_double(tok[1], &v[0]) ||
+            quamo_text_parse_double(tok[2], &v[1]) || quamo_text_parse_double(tok[3], &v[2]) ||
+            strlen(tok[4]) != 3 || s_euler(v, tok[4], degrees, cur->c) != 0)
+            return PFAIL("%s:%d: expected 'axis <3 numbers> <order like XYZ>'", t->name, t->line);
+        quamo_quat_conj(cur->c, cur->cinv);
+    }
+    return 0;
+}
+
+/* A line of :bonedata; *cur is the bone between 'begin' and 'end'. Returns 0, or -1 with the
+ * error set. */
+static int s_asf_bonedata(asf *a, const quamo_text *t, char **tok, int m, asf_bone **cur)
+{
+    if (!strcmp(tok[0], "begin")) {
+        if (*cur) return PFAIL("%s:%d: 'begin' inside a bone: expected 'end'", t->name, t->line);
+        if (a->n == MAX_BONES)
+            return PFAIL("%s:%d: more than %d bones", t->name, t->line, MAX_BONES - 1);
+        *cur = &a->b[a->n++];
+        memset(*cur, 0, sizeof **cur);
+        (*cur)->parent = -1;
+        quamo_quat_identity((*cur)->c);
+        quamo_quat_identity((*cur)->cinv);
+        (*cur)->length = -1;
+        return 0;
+    }
+    if (!*cur)
+        return PFAIL("%s:%d: expected 'begin' in :bonedata, found '%s'", t->name, t->line, tok[0]);
+    if (!strcmp(tok[0], "end")) {
+        if (!(*cur)->name[0]) return PFAIL("%s:%d: bone without a name", t->name, t->line);
+        if ((*cur)->length < 0)
+            return PFAIL("%s:%d: bone %s has no length", t->name, t->line, (*cur)->name);
+        *cur = NULL;
+    } else if (!strcmp(tok[0], "name")) {
+        if (m != 2) return PFAIL("%s:%d: expected 'name <bone>'", t->name, t->line);
+        if (s_find(a, tok[1]) >= 0)
+            return PFAIL("%s:%d: bone %s defined twice", t->name, t->line, tok[1]);
+        snprintf((*cur)->name, NAME_LEN, "%s", tok[1]);
+    } else if (!strcmp(tok[0], "dof")) {
+        return s_asf_dof(*cur, t, tok, m);
+    } else {
+        return s_asf_bone_field(*cur, t, tok, m, a->degrees);
+    }
+    /* id, limits and their continuation lines: not needed */
+    return 0;
+}
+
+/* A line of :hierarchy: 'begin', 'end', or a parent followed by its children. Returns 0, or -1
+ * with the error set. */
+static int s_asf_hierarchy(asf *a, const quamo_text *t, char **tok, int m, int *hier)
+{
+    if (!strcmp(tok[0], "begin")) {
+        *hier = 1;
+        return 0;
+    }
+    if (!strcmp(tok[0], "end")) {
+        *hier = 0;
+        return 0;
+    }
+    if (!*hier) return PFAIL("%s:%d: expected 'begin' in :hierarchy", t->name, t->line);
+    int p = s_find(a, tok[0]);
+    if (p < 0) return PFAIL("%s:%d: hierarchy names unknown bone '%s'", t->name, t->line, tok[0]);
+    for (int i = 1; i < m; i++) {
+        int c = s_find(a, tok[i]);
+        if (c <= 0)
+            return PFAIL("%s:%d: hierarchy names unknown bone '%s'", t->name, t->line, tok[i]);
+        if (a->b[c].parent >= 0)
+            return PFAIL("%s:%d: bone %s has two parents", t->name, t->line, tok[i]);
+        a->b[c].parent = p;
+    }
+    return 0;
+}
+
+/* After the last line: the sections present, the root's axis, every bone in the hierarchy and
+ * no cycle. Returns 0, or -1 with the error set. */
+static int s_asf_check(asf *a, const quamo_text *t, const double root_orient[3],
+                       const char root_axis[4])
+{
     if (s_euler(root_orient, root_axis, a->degrees, a->b[0].c) != 0)
         return PFAIL("%s: root axis '%s': expected a permutation of XYZ", t->name, root_axis);
     quamo_quat_conj(a->b[0].c, a->b[0].cinv);
@@ -236,6 +258,43 @@ static int s_parse_asf(asf *a, quamo_text *t)
             if (++d > MAX_BONES) return PFAIL("%s: the :hierarchy has a cycle", t->name);
     }
     return 0;
+}
+
+static int s_parse_asf(asf *a, quamo_text *t)
+{
+    s_asf_init(a);
+    char *tok[16];
+    char section[32] = "";
+    asf_bone *cur = NULL;
+    int hier = 0, saw_bonedata = 0, saw_hier = 0;
+    char *line;
+    double root_orient[3] = {0, 0, 0};
+    char root_axis[4] = "XYZ";
+    while ((line = quamo_text_next_line(t))) {
+        char *s = quamo_text_skip_space(line);
+        if (!*s || *s == '#') continue;
+        if (*s == ':') {
+            quamo_text_split(s, tok, 15);
+            snprintf(section, sizeof section, "%s", tok[0] + 1);
+            if (!strcmp(section, "bonedata")) saw_bonedata = 1;
+            if (!strcmp(section, "hierarchy")) saw_hier = 1;
+            continue;
+        }
+        int m = quamo_text_split(s, tok, 15);
+        if (m > 15) m = 15;
+        int rc = 0;
+        if (!strcmp(section, "units")) rc = s_asf_units(a, t, tok, m);
+        else if (!strcmp(section, "root")) rc = s_asf_root(a, t, tok, m, root_orient, root_axis);
+        else if (!strcmp(section, "bonedata")) rc = s_asf_bonedata(a, t, tok, m, &cur);
+        else if (!strcmp(section, "hierarchy")) rc = s_asf_hierarchy(a, t, tok, m, &hier);
+        if (rc != 0) return rc;
+    }
+    if (cur)
+        return PFAIL("%s:%d: file ends inside a bone (truncated: expected 'end')", t->name,
+                     t->line);
+    if (!saw_bonedata || !saw_hier || a->n < 2)
+        return PFAIL("%s:%d: expected :bonedata and :hierarchy sections", t->name, t->line);
+    return s_asf_check(a, t, root_orient, root_axis);
 }
 
 /* world FK over bones in an order where parents come first */
@@ -287,6 +346,162 @@ static const char *const s_seg[QUAMO_SMPL_JOINTS] = {
     "thorax", "ltoes", "rtoes", "upperneck", "lclavicle", "rclavicle", "head", "lhumerus",
     "rhumerus", "lradius", "rradius", "lwrist", "rwrist", "lhand", "rhand"};
 
+/* The AMC's skeleton beside it: 02_09.amc -> 02.asf, written into buf; QUAMO_ERR_NOT_FOUND when
+ * there is none. */
+static quamo_err s_default_asf(const char *amc_path, char *buf, size_t buf_size)
+{
+    char dir[2048], stem[256];
+    quamo_text_dirname(amc_path, dir, sizeof dir);
+    quamo_text_stem(amc_path, stem, sizeof stem);
+    char *us = strchr(stem, '_');
+    if (us) *us = '\0';
+    snprintf(buf, buf_size, "%s/%s.asf", dir, stem);
+    FILE *f = fopen(buf, "rb");
+    if (!f)
+        return quamo_fail(QUAMO_ERR_NOT_FOUND,
+                          "%s: missing skeleton: expected %s beside it (the AMC's skeleton is the "
+                          ".asf named by the part before the first '_')",
+                          amc_path, buf);
+    fclose(f);
+    return QUAMO_OK;
+}
+
+/* The bones in an order where parents come first (the root first). */
+static void s_parents_first(const asf *a, int *order)
+{
+    int done[MAX_BONES] = {0}, k = 0;
+    order[k++] = 0;
+    done[0] = 1;
+    while (k < a->n)
+        for (int i = 1; i < a->n; i++)
+            if (!done[i] && done[a->b[i].parent]) {
+                order[k++] = i;
+                done[i] = 1;
+            }
+}
+
+/* The AMC reader's state: the skeleton, the retargeter and the frame being read. */
+typedef struct {
+    asf *a;
+    quamo_retarget *rt;
+    const int *order;
+    double (*pos)[3];
+    double (*rot)[4];
+    quamo_frames *fr;
+    const char *name;     /* the AMC file */
+    const char *asf_name; /* its skeleton */
+    double rate;
+    int degrees, in_frame, frame_line;
+    long frame_no, nframes;
+    double local_rot_sum;
+} amc_reader;
+
+/* Finishes the current frame: all bones with dofs present, then convert and append it. `line`
+ * is where the reader is. Returns 0, or -1 with the error set. */
+static int s_amc_finish_frame(amc_reader *r, int line)
+{
+    const asf *a = r->a;
+    for (int i = 0; i < a->n; i++)
+        if (a->b[i].ndof > 0 && !a->b[i].seen)
+            return quamo_fail(QUAMO_ERR_TRUNCATED,
+                              "%s:%d: frame %ld has no line for bone '%s' (truncated or "
+                              "incomplete frame; expected every bone with dofs in %s)",
+                              r->name, line, r->frame_no, a->b[i].name, r->asf_name), -1;
+    s_fk(a, r->order, 1, r->degrees, r->pos, r->rot);
+    quamo_pose pose;
+    double res;
+    if (quamo_retarget_frame(r->rt, (const double(*)[3])r->pos, (const double(*)[4])r->rot, &pose,
+                             &res) != QUAMO_OK)
+        return quamo_fail(QUAMO_ERR_INVALID, "%s:%d: frame %ld: %s", r->name, r->frame_line,
+                          r->frame_no, quamo_last_error()), -1;
+    if (quamo_frames_push(r->fr, &pose, (double)r->nframes / r->rate, res,
+                          r->local_rot_sum / (a->n > 1 ? a->n - 1 : 1)) != 0)
+        return quamo_fail(QUAMO_ERR_NOMEM, "%s: frame %ld: %s", r->name, r->frame_no,
+                          quamo_last_error()), -1;
+    r->nframes++;
+    return 0;
+}
+
+/* A frame-number line: finishes the frame before it and opens frame `no`. Returns 0, or -1 with
+ * the error set. */
+static int s_amc_frame_start(amc_reader *r, const char *tok0, int line)
+{
+    long no;
+    if (quamo_text_parse_int(tok0, 0, 1000000000L, &no) != 0)
+        return quamo_fail(QUAMO_ERR_PARSE,
+                          "%s:%d: expected a frame number or '<bone> <values>', found '%s'",
+                          r->name, line, tok0), -1;
+    if (r->in_frame && s_amc_finish_frame(r, line) != 0) return -1;
+    if (r->nframes >= QUAMO_MOCAP_MAX_FRAMES)
+        return quamo_fail(QUAMO_ERR_TOO_BIG, "%s:%d: more than %d frames", r->name, line,
+                          QUAMO_MOCAP_MAX_FRAMES), -1;
+    r->in_frame = 1;
+    r->frame_no = no;
+    r->frame_line = line;
+    r->local_rot_sum = 0;
+    for (int i = 0; i < r->a->n; i++) r->a->b[i].seen = 0;
+    return 0;
+}
+
+/* A bone line '<bone> <values>' of the current frame (m tokens). Returns 0, or -1 with the error
+ * set. */
+static int s_amc_bone_line(amc_reader *r, char **tok, int m, int line)
+{
+    const char *name = r->name;
+    if (!r->in_frame)
+        return quamo_fail(QUAMO_ERR_PARSE, "%s:%d: expected a frame number before bone '%s'",
+                          name, line, tok[0]), -1;
+    int b = s_find(r->a, tok[0]);
+    if (b < 0)
+        return quamo_fail(QUAMO_ERR_PARSE, "%s:%d: bone '%s' is not in %s", name, line, tok[0],
+                          r->asf_name), -1;
+    asf_bone *bone = &r->a->b[b];
+    if (m - 1 != bone->ndof)
+        return quamo_fail(QUAMO_ERR_PARSE, "%s:%d: bone %s has %d values, expected %d (its dof "
+                          "in %s)", name, line, bone->name, m > 15 ? 15 : m - 1, bone->ndof,
+                          r->asf_name), -1;
+    if (bone->seen)
+        return quamo_fail(QUAMO_ERR_PARSE, "%s:%d: bone %s twice in frame %ld", name, line,
+                          bone->name, r->frame_no), -1;
+    for (int k = 0; k < bone->ndof; k++)
+        if (quamo_text_parse_double(tok[k + 1], &bone->val[k]) != 0)
+            return quamo_fail(QUAMO_ERR_PARSE, "%s:%d: bone %s value %d: expected a number, "
+                              "found '%s'", name, line, bone->name, k + 1, tok[k + 1]), -1;
+    bone->seen = 1;
+    if (b > 0) {
+        double sq = 0;
+        for (int k = 0; k < bone->ndof; k++) sq += bone->val[k] * bone->val[k];
+        r->local_rot_sum += r->degrees ? sqrt(sq) : sqrt(sq) * 180.0 / PI;
+    }
+    return 0;
+}
+
+/* Reads the AMC's frames from mt into r->fr. Returns 0, or -1 with the error set. */
+static int s_amc_frames(amc_reader *r, quamo_text *mt)
+{
+    char *tok[16];
+    char *line;
+    while ((line = quamo_text_next_line(mt))) {
+        char *s = quamo_text_skip_space(line);
+        if (!*s || *s == '#') continue;
+        if (*s == ':') {
+            if (!strncasecmp(s, ":RADIANS", 8)) r->degrees = 0;
+            else if (!strncasecmp(s, ":DEGREES", 8)) r->degrees = 1;
+            continue;
+        }
+        int m = quamo_text_split(s, tok, 15);
+        int rc = m == 1 ? s_amc_frame_start(r, tok[0], mt->line)
+                        : s_amc_bone_line(r, tok, m, mt->line);
+        if (rc != 0) return rc;
+    }
+    if (r->in_frame && s_amc_finish_frame(r, mt->line) != 0) return -1;
+    if (r->nframes == 0)
+        return quamo_fail(QUAMO_ERR_TRUNCATED,
+                          "%s:%d: no frames: expected a frame number then bone lines", r->name,
+                          mt->line), -1;
+    return 0;
+}
+
 quamo_clip *quamo_amc_load(const char *amc_path, const char *asf_path,
                            const quamo_mocap_options *opt, quamo_mocap_info *info)
 {
@@ -307,38 +522,12 @@ quamo_clip *quamo_amc_load(const char *amc_path, const char *asf_path,
         goto fail;
     }
     if (!asf_path) {
-        /* 02_09.amc -> 02.asf beside it */
-        char dir[2048], stem[256];
-        quamo_text_dirname(amc_path, dir, sizeof dir);
-        quamo_text_stem(amc_path, stem, sizeof stem);
-        char *us = strchr(stem, '_');
-        if (us) *us = '\0';
-        snprintf(asf_buf, sizeof asf_buf, "%s/%s.asf", dir, stem);
+        if (s_default_asf(amc_path, asf_buf, sizeof asf_buf) != QUAMO_OK) goto fail;
         asf_path = asf_buf;
-        FILE *f = fopen(asf_path, "rb");
-        if (!f) {
-            quamo_fail(QUAMO_ERR_NOT_FOUND,
-                       "%s: missing skeleton: expected %s beside it (the AMC's skeleton is the .asf "
-                       "named by the part before the first '_')",
-                       amc_path, asf_path);
-            goto fail;
-        }
-        fclose(f);
     }
     if (quamo_text_open(&at, asf_path) != QUAMO_OK) goto fail;
     if (s_parse_asf(a, &at) != 0) goto fail;
-    /* parents-first order */
-    {
-        int done[MAX_BONES] = {0}, k = 0;
-        order[k++] = 0;
-        done[0] = 1;
-        while (k < a->n)
-            for (int i = 1; i < a->n; i++)
-                if (!done[i] && done[a->b[i].parent]) {
-                    order[k++] = i;
-                    done[i] = 1;
-                }
-    }
+    s_parents_first(a, order);
     quamo_retarget_init(rt, a->n);
     rt->unit_m = opt && opt->unit_m > 0 ? opt->unit_m : 0.0254 / a->length_unit;
     for (int j = 0; j < QUAMO_SMPL_JOINTS; j++) {
@@ -351,112 +540,11 @@ quamo_clip *quamo_amc_load(const char *amc_path, const char *asf_path,
         goto fail;
 
     if (quamo_text_open(&mt, amc_path) != QUAMO_OK) goto fail;
-    const char *name = mt.name;
-    double rate = opt && opt->rate_hz > 0 ? opt->rate_hz : 120.0;
-    int degrees = a->degrees, in_frame = 0;
-    long frame_no = 0, nframes = 0;
-    char *tok[16];
-    char *line;
-    double local_rot_sum = 0;
-    int frame_line = 0;
-    /* finishes the current frame: all bones with dofs present, then convert */
-#define FINISH_FRAME()                                                                             \
-    do {                                                                                           \
-        for (int i_ = 0; i_ < a->n; i_++)                                                          \
-            if (a->b[i_].ndof > 0 && !a->b[i_].seen) {                                             \
-                quamo_fail(QUAMO_ERR_TRUNCATED,                                                    \
-                           "%s:%d: frame %ld has no line for bone '%s' (truncated or incomplete "  \
-                           "frame; expected every bone with dofs in %s)",                          \
-                           name, mt.line, frame_no, a->b[i_].name, at.name);                       \
-                goto fail;                                                                         \
-            }                                                                                      \
-        s_fk(a, order, 1, degrees, pos, rot);                                                      \
-        quamo_pose pose_;                                                                          \
-        double res_;                                                                               \
-        if (quamo_retarget_frame(rt, (const double(*)[3])pos, (const double(*)[4])rot, &pose_,     \
-                                 &res_) != QUAMO_OK) {                                             \
-            quamo_fail(QUAMO_ERR_INVALID, "%s:%d: frame %ld: %s", name, frame_line, frame_no,      \
-                       quamo_last_error());                                                        \
-            goto fail;                                                                             \
-        }                                                                                          \
-        if (quamo_frames_push(&fr, &pose_, (double)nframes / rate, res_,                           \
-                              local_rot_sum / (a->n > 1 ? a->n - 1 : 1)) != 0) {                  \
-            quamo_fail(QUAMO_ERR_NOMEM, "%s: frame %ld: %s", name, frame_no, quamo_last_error()); \
-            goto fail;                                                                             \
-        }                                                                                          \
-        nframes++;                                                                                 \
-    } while (0)
-    while ((line = quamo_text_next_line(&mt))) {
-        char *s = quamo_text_skip_space(line);
-        if (!*s || *s == '#') continue;
-        if (*s == ':') {
-            if (!strncasecmp(s, ":RADIANS", 8)) degrees = 0;
-            else if (!strncasecmp(s, ":DEGREES", 8)) degrees = 1;
-            continue;
-        }
-        int m = quamo_text_split(s, tok, 15);
-        if (m == 1) {
-            long no;
-            if (quamo_text_parse_int(tok[0], 0, 1000000000L, &no) != 0) {
-                quamo_fail(QUAMO_ERR_PARSE, "%s:%d: expected a frame number or '<bone> <values>', found '%s'",
-                           name, mt.line, tok[0]);
-                goto fail;
-            }
-            if (in_frame) FINISH_FRAME();
-            if (nframes >= QUAMO_MOCAP_MAX_FRAMES) {
-                quamo_fail(QUAMO_ERR_TOO_BIG, "%s:%d: more than %d frames", name, mt.line,
-                           QUAMO_MOCAP_MAX_FRAMES);
-                goto fail;
-            }
-            in_frame = 1;
-            frame_no = no;
-            frame_line = mt.line;
-            local_rot_sum = 0;
-            for (int i = 0; i < a->n; i++) a->b[i].seen = 0;
-            continue;
-        }
-        if (!in_frame) {
-            quamo_fail(QUAMO_ERR_PARSE, "%s:%d: expected a frame number before bone '%s'", name,
-                       mt.line, tok[0]);
-            goto fail;
-        }
-        int b = s_find(a, tok[0]);
-        if (b < 0) {
-            quamo_fail(QUAMO_ERR_PARSE, "%s:%d: bone '%s' is not in %s", name, mt.line, tok[0], at.name);
-            goto fail;
-        }
-        asf_bone *bone = &a->b[b];
-        if (m - 1 != bone->ndof) {
-            quamo_fail(QUAMO_ERR_PARSE, "%s:%d: bone %s has %d values, expected %d (its dof in %s)",
-                       name, mt.line, bone->name, m > 15 ? 15 : m - 1, bone->ndof, at.name);
-            goto fail;
-        }
-        if (bone->seen) {
-            quamo_fail(QUAMO_ERR_PARSE, "%s:%d: bone %s twice in frame %ld", name, mt.line, bone->name,
-                       frame_no);
-            goto fail;
-        }
-        for (int k = 0; k < bone->ndof; k++)
-            if (quamo_text_parse_double(tok[k + 1], &bone->val[k]) != 0) {
-                quamo_fail(QUAMO_ERR_PARSE, "%s:%d: bone %s value %d: expected a number, found '%s'",
-                           name, mt.line, bone->name, k + 1, tok[k + 1]);
-                goto fail;
-            }
-        bone->seen = 1;
-        if (b > 0) {
-            double sq = 0;
-            for (int k = 0; k < bone->ndof; k++) sq += bone->val[k] * bone->val[k];
-            local_rot_sum += degrees ? sqrt(sq) : sqrt(sq) * 180.0 / PI;
-        }
-    }
-    if (in_frame) FINISH_FRAME();
-#undef FINISH_FRAME
-    if (nframes == 0) {
-        quamo_fail(QUAMO_ERR_TRUNCATED, "%s:%d: no frames: expected a frame number then bone lines",
-                   name, mt.line);
-        goto fail;
-    }
-    clip = quamo_frames_to_clip(&fr, amc_path, rate, opt, 1, info);
+    amc_reader r = {.a = a, .rt = rt, .order = order, .pos = pos, .rot = rot, .fr = &fr,
+                    .name = mt.name, .asf_name = at.name, .degrees = a->degrees,
+                    .rate = opt && opt->rate_hz > 0 ? opt->rate_hz : 120.0};
+    if (s_amc_frames(&r, &mt) != 0) goto fail;
+    clip = quamo_frames_to_clip(&fr, amc_path, r.rate, opt, 1, info);
     if (clip) quamo_retarget_fill_info(rt, "amc", 1, a->n, info);
 fail:
     quamo_frames_free(&fr);
