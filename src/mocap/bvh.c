@@ -366,6 +366,86 @@ static quamo_err s_axes_and_unit(const bvh_joint *js, int n, const double (*pos)
     return QUAMO_OK;
 }
 
+/* The rest of the MOTION header, "Frames: N" and "Frame Time: dt", and whether the file can
+ * hold N rows of nch numbers. */
+static quamo_err s_motion_header(lexer *lx, const char *name, int nch, long *frames, double *dt)
+{
+    const char *s = s_next(lx);
+    if (!s || strcmp(s, "Frames:"))
+        return quamo_fail(QUAMO_ERR_PARSE, "%s:%d: expected 'Frames:' after MOTION", name,
+                          lx->t.line);
+    s = s_next(lx);
+    if (!s || quamo_text_parse_int(s, 0, QUAMO_MOCAP_MAX_FRAMES, frames) != 0)
+        return quamo_fail(QUAMO_ERR_PARSE,
+                          "%s:%d: expected a frame count 0..%d after 'Frames:', found '%s'", name,
+                          lx->t.line, QUAMO_MOCAP_MAX_FRAMES, s ? s : "end of file");
+    const char *f1 = s_next(lx), *f2 = f1 ? s_next(lx) : NULL;
+    s = f2 ? s_next(lx) : NULL;
+    if (!f1 || strcmp(f1, "Frame") || !f2 || strcmp(f2, "Time:") || !s ||
+        quamo_text_parse_double(s, dt) != 0 || !(*dt > 0) || *dt > 10)
+        return quamo_fail(QUAMO_ERR_PARSE, "%s:%d: expected 'Frame Time: <seconds in (0, 10]>'",
+                          name, lx->t.line);
+    if (lx->itok < lx->ntok)
+        return quamo_fail(QUAMO_ERR_PARSE, "%s:%d: unexpected '%s' after the frame time", name,
+                          lx->t.line, lx->tok[lx->itok]);
+    if (*frames == 0)
+        return quamo_fail(QUAMO_ERR_INVALID, "%s:%d: 'Frames: 0': expected at least one frame",
+                          name, lx->t.line);
+    /* a frame row needs at least 2 bytes per number: refuse counts the file cannot hold */
+    if ((double)*frames * (nch > 0 ? nch : 1) * 2.0 > (double)quamo_text_remaining(&lx->t) + 2.0)
+        return quamo_fail(QUAMO_ERR_TRUNCATED,
+                          "%s:%d: 'Frames: %ld' x %d channels cannot fit in the %zu bytes left "
+                          "(truncated file or wrong count)",
+                          name, lx->t.line, *frames, nch, quamo_text_remaining(&lx->t));
+    return QUAMO_OK;
+}
+
+/* Frame f of `frames`: the next non-blank line, nch numbers into vals (tok: nch + 2 slots). */
+static quamo_err s_read_frame(lexer *lx, const char *name, long f, long frames, int nch,
+                              char **tok, double *vals)
+{
+    char *l;
+    do {
+        l = quamo_text_next_line(&lx->t);
+    } while (l && !*quamo_text_skip_space(l));
+    if (!l)
+        return quamo_fail(QUAMO_ERR_TRUNCATED,
+                          "%s:%d: file ends after %ld of %ld frames (truncated; expected %d "
+                          "numbers per frame)",
+                          name, lx->t.line, f, frames, nch);
+    int m = quamo_text_split(l, tok, nch);
+    if (m != nch)
+        return quamo_fail(QUAMO_ERR_PARSE,
+                          "%s:%d: frame %ld has %s%d numbers, expected %d (the CHANNELS total)",
+                          name, lx->t.line, f, m > nch ? "more than " : "", m > nch ? nch : m,
+                          nch);
+    for (int i = 0; i < nch; i++)
+        if (quamo_text_parse_double(tok[i], &vals[i]) != 0)
+            return quamo_fail(QUAMO_ERR_PARSE,
+                              "%s:%d: frame %ld, value %d: expected a number, found '%s'", name,
+                              lx->t.line, f, i + 1, tok[i]);
+    return QUAMO_OK;
+}
+
+/* Poses frame f (channel values vals), retargets it and appends it to fr; pos, rot and local are
+ * n-joint scratch. `line` is the frame's line. */
+static quamo_err s_push_frame(const bvh_joint *js, int n, const double *vals, quamo_retarget *rt,
+                              double (*pos)[3], double (*rot)[4], double (*local)[4],
+                              const char *name, int line, long f, double dt, quamo_frames *fr)
+{
+    s_fk(js, n, vals, pos, rot, local);
+    quamo_pose pose;
+    double res;
+    if (quamo_retarget_frame(rt, (const double(*)[3])pos, (const double(*)[4])rot, &pose, &res) !=
+        QUAMO_OK)
+        return quamo_fail(QUAMO_ERR_INVALID, "%s:%d: frame %ld: %s", name, line, f,
+                          quamo_last_error());
+    double restdist = n > 1 ? quamo_frames_mean_angle((const double(*)[4])local + 1, n - 1) : 0;
+    if (quamo_frames_push(fr, &pose, (double)f * dt, res, restdist) != 0)
+        return quamo_fail(QUAMO_ERR_NOMEM, "%s: frame %ld: %s", name, f, quamo_last_error());
+    return QUAMO_OK;
+}
+
 quamo_clip *quamo_bvh_load(const char *path, const quamo_mocap_options *opt,
                            quamo_mocap_info *info)
 {
@@ -389,46 +469,9 @@ quamo_clip *quamo_bvh_load(const char *path, const quamo_mocap_options *opt,
     int nch = 0;
     int n = s_hierarchy(&lx, js, &nch);
     if (n < 0) goto fail;
-    /* the rest of the MOTION header: "Frames: N" and "Frame Time: dt" */
-    const char *s = s_next(&lx);
     long frames = 0;
     double dt = 0;
-    if (!s || strcmp(s, "Frames:")) {
-        quamo_fail(QUAMO_ERR_PARSE, "%s:%d: expected 'Frames:' after MOTION", name, lx.t.line);
-        goto fail;
-    }
-    s = s_next(&lx);
-    if (!s || quamo_text_parse_int(s, 0, QUAMO_MOCAP_MAX_FRAMES, &frames) != 0) {
-        quamo_fail(QUAMO_ERR_PARSE, "%s:%d: expected a frame count 0..%d after 'Frames:', found '%s'",
-                   name, lx.t.line, QUAMO_MOCAP_MAX_FRAMES, s ? s : "end of file");
-        goto fail;
-    }
-    const char *f1 = s_next(&lx), *f2 = f1 ? s_next(&lx) : NULL;
-    s = f2 ? s_next(&lx) : NULL;
-    if (!f1 || strcmp(f1, "Frame") || !f2 || strcmp(f2, "Time:") || !s ||
-        quamo_text_parse_double(s, &dt) != 0 || !(dt > 0) || dt > 10) {
-        quamo_fail(QUAMO_ERR_PARSE, "%s:%d: expected 'Frame Time: <seconds in (0, 10]>'", name,
-                   lx.t.line);
-        goto fail;
-    }
-    if (lx.itok < lx.ntok) {
-        quamo_fail(QUAMO_ERR_PARSE, "%s:%d: unexpected '%s' after the frame time", name, lx.t.line,
-                   lx.tok[lx.itok]);
-        goto fail;
-    }
-    if (frames == 0) {
-        quamo_fail(QUAMO_ERR_INVALID, "%s:%d: 'Frames: 0': expected at least one frame", name,
-                   lx.t.line);
-        goto fail;
-    }
-    /* a frame row needs at least 2 bytes per number: refuse counts the file cannot hold */
-    if ((double)frames * (nch > 0 ? nch : 1) * 2.0 > (double)quamo_text_remaining(&lx.t) + 2.0) {
-        quamo_fail(QUAMO_ERR_TRUNCATED,
-                   "%s:%d: 'Frames: %ld' x %d channels cannot fit in the %zu bytes left "
-                   "(truncated file or wrong count)",
-                   name, lx.t.line, frames, nch, quamo_text_remaining(&lx.t));
-        goto fail;
-    }
+    if (s_motion_header(&lx, name, nch, &frames, &dt) != QUAMO_OK) goto fail;
     vals = calloc((size_t)nch + 1, sizeof *vals);
     tok = malloc(((size_t)nch + 2) * sizeof *tok);
     pos = malloc((size_t)n * sizeof *pos);
@@ -448,46 +491,11 @@ quamo_clip *quamo_bvh_load(const char *path, const quamo_mocap_options *opt,
     if (quamo_retarget_calibrate(rt, (const double(*)[3])pos, (const double(*)[4])rot, name) !=
         QUAMO_OK)
         goto fail;
-    for (long f = 0; f < frames; f++) {
-        char *l;
-        do {
-            l = quamo_text_next_line(&lx.t);
-        } while (l && !*quamo_text_skip_space(l));
-        if (!l) {
-            quamo_fail(QUAMO_ERR_TRUNCATED,
-                       "%s:%d: file ends after %ld of %ld frames (truncated; expected %d numbers "
-                       "per frame)",
-                       name, lx.t.line, f, frames, nch);
+    for (long f = 0; f < frames; f++)
+        if (s_read_frame(&lx, name, f, frames, nch, tok, vals) != QUAMO_OK ||
+            s_push_frame(js, n, vals, rt, pos, rot, local, name, lx.t.line, f, dt, &fr) !=
+                QUAMO_OK)
             goto fail;
-        }
-        int m = quamo_text_split(l, tok, nch);
-        if (m != nch) {
-            quamo_fail(QUAMO_ERR_PARSE,
-                       "%s:%d: frame %ld has %s%d numbers, expected %d (the CHANNELS total)", name,
-                       lx.t.line, f, m > nch ? "more than " : "", m > nch ? nch : m, nch);
-            goto fail;
-        }
-        for (int i = 0; i < nch; i++)
-            if (quamo_text_parse_double(tok[i], &vals[i]) != 0) {
-                quamo_fail(QUAMO_ERR_PARSE, "%s:%d: frame %ld, value %d: expected a number, found '%s'",
-                           name, lx.t.line, f, i + 1, tok[i]);
-                goto fail;
-            }
-        s_fk(js, n, vals, pos, rot, local);
-        quamo_pose pose;
-        double res;
-        if (quamo_retarget_frame(rt, (const double(*)[3])pos, (const double(*)[4])rot, &pose,
-                                 &res) != QUAMO_OK) {
-            quamo_fail(QUAMO_ERR_INVALID, "%s:%d: frame %ld: %s", name, lx.t.line, f,
-                       quamo_last_error());
-            goto fail;
-        }
-        double restdist = n > 1 ? quamo_frames_mean_angle((const double(*)[4])local + 1, n - 1) : 0;
-        if (quamo_frames_push(&fr, &pose, (double)f * dt, res, restdist) != 0) {
-            quamo_fail(QUAMO_ERR_NOMEM, "%s: frame %ld: %s", name, f, quamo_last_error());
-            goto fail;
-        }
-    }
     clip = quamo_frames_to_clip(&fr, path, 1.0 / dt, opt, 1, info);
     if (clip) quamo_retarget_fill_info(rt, "bvh", up_axis, n, info);
 fail:
