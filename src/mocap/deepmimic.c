@@ -143,6 +143,101 @@ static int s_cmp(const void *a, const void *b)
     return (x > y) - (x < y);
 }
 
+/* The character beside the motion: humanoid3d.txt in its folder, in ../characters/ or in
+ * characters/, written into buf; QUAMO_ERR_NOT_FOUND when there is none. */
+static quamo_err s_default_character(const char *path, char *buf, size_t buf_size)
+{
+    char dir[2048];
+    quamo_text_dirname(path, dir, sizeof dir);
+    const char *tries[3] = {"%s/humanoid3d.txt", "%s/../characters/humanoid3d.txt",
+                            "%s/characters/humanoid3d.txt"};
+    for (int i = 0; i < 3; i++) {
+        snprintf(buf, buf_size, tries[i], dir);
+        FILE *f = fopen(buf, "rb");
+        if (f) {
+            fclose(f);
+            return QUAMO_OK;
+        }
+    }
+    return quamo_fail(QUAMO_ERR_NOT_FOUND,
+                      "%s: missing character: expected humanoid3d.txt beside it or in "
+                      "../characters/",
+                      path);
+}
+
+/* Reads the character (n joints into js, the frame width) and sets up the retargeter from its
+ * rest pose. Returns 0, or -1 with the error set. */
+static int s_setup(quamo_retarget *rt, const char *character_path, dm_joint *js, int *n,
+                   int *width)
+{
+    double pos[MAX_JOINTS][3], rot[MAX_JOINTS][4];
+    if (s_character(character_path, js, n) != 0) return -1;
+    *width = 8;
+    for (int i = 1; i < *n; i++) *width += js[i].type == T_SPHERICAL ? 4 : js[i].type == T_REVOLUTE;
+    const char *names[MAX_JOINTS];
+    for (int i = 0; i < *n; i++)
+        names[i] = js[i].name;
+    /* Y-up, x forward, z right -> SMPL: x left, y up, z forward */
+    const double m[9] = {0, 0, -1, 0, 1, 0, 1, 0, 0};
+    s_fk(js, *n, NULL, pos, rot);
+    if (quamo_humanoid_setup(rt, names, *n, 1, m, (const double(*)[3])pos, (const double(*)[4])rot,
+                             quamo_text_basename(character_path)) != 0)
+        return -1;
+    return 0;
+}
+
+/* Frame fi (the JSON array f) into vals: width numbers, the first a dt of 0..10 s. */
+static quamo_err s_parse_frame(const quamo_json *f, int fi, int width, const char *name,
+                               const char *character_path, double *vals)
+{
+    if (f->type != QJ_ARRAY || f->count != width)
+        return quamo_fail(QUAMO_ERR_PARSE, "%s:%d: frame %d has %d numbers, expected %d (dt, root "
+                          "position, root quaternion, then the joints of %s)",
+                          name, f->line, fi, f->type == QJ_ARRAY ? f->count : 0, width,
+                          quamo_text_basename(character_path));
+    int k = 0;
+    for (const quamo_json *v = f->child; v; v = v->next, k++) {
+        if (v->type != QJ_NUMBER)
+            return quamo_fail(QUAMO_ERR_PARSE, "%s:%d: frame %d value %d: expected a number",
+                              name, v->line, fi, k);
+        vals[k] = v->number;
+    }
+    if (vals[0] < 0 || vals[0] > 10)
+        return quamo_fail(QUAMO_ERR_PARSE, "%s:%d: frame %d: dt %g: expected 0..10 s", name,
+                          f->line, fi, vals[0]);
+    return QUAMO_OK;
+}
+
+/* Poses frame fi (values vals, at line), retargets it and appends it to fr at time_s. */
+static quamo_err s_push_frame(const dm_joint *js, int n, const double *vals, quamo_retarget *rt,
+                              const char *name, int line, int fi, double time_s,
+                              quamo_frames *fr)
+{
+    double pos[MAX_JOINTS][3], rot[MAX_JOINTS][4];
+    s_fk(js, n, vals, pos, rot);
+    quamo_pose pose;
+    double res;
+    if (quamo_retarget_frame(rt, (const double(*)[3])pos, (const double(*)[4])rot, &pose, &res) !=
+        QUAMO_OK)
+        return quamo_fail(QUAMO_ERR_INVALID, "%s:%d: frame %d: %s", name, line, fi,
+                          quamo_last_error());
+    if (quamo_frames_push(fr, &pose, time_s, res, 0.0) != 0)
+        return quamo_fail(QUAMO_ERR_NOMEM, "%s: %s", name, quamo_last_error());
+    return QUAMO_OK;
+}
+
+/* The nominal rate: 1 / the median positive dt of the n frames (0 when none is positive).
+ * Reorders dts. */
+static double s_nominal_rate(double *dts, int n)
+{
+    int m2 = 0;
+    for (int i = 0; i < n; i++)
+        if (dts[i] > 0) dts[m2++] = dts[i];
+    if (!m2) return 0;
+    qsort(dts, (size_t)m2, sizeof *dts, s_cmp);
+    return 1.0 / dts[m2 / 2];
+}
+
 quamo_clip *quamo_deepmimic_load(const char *path, const char *character_path,
                                  const quamo_mocap_options *opt, quamo_mocap_info *info)
 {
@@ -154,48 +249,20 @@ quamo_clip *quamo_deepmimic_load(const char *path, const char *character_path,
     quamo_frames fr;
     memset(&fr, 0, sizeof fr);
     dm_joint js[MAX_JOINTS];
-    double pos[MAX_JOINTS][3], rot[MAX_JOINTS][4], vals[MAX_JOINTS * 4 + 8];
+    double vals[MAX_JOINTS * 4 + 8];
     double *dts = NULL;
     quamo_retarget *rt = malloc(sizeof *rt);
     char buf[4096];
-    int n = 0;
+    int n = 0, width = 8;
     if (!rt) {
         quamo_fail(QUAMO_ERR_NOMEM, "%s: out of memory", path);
         return NULL;
     }
     if (!character_path) {
-        char dir[2048];
-        quamo_text_dirname(path, dir, sizeof dir);
-        const char *tries[3] = {"%s/humanoid3d.txt", "%s/../characters/humanoid3d.txt",
-                                "%s/characters/humanoid3d.txt"};
-        for (int i = 0; i < 3 && !character_path; i++) {
-            snprintf(buf, sizeof buf, tries[i], dir);
-            FILE *f = fopen(buf, "rb");
-            if (f) {
-                fclose(f);
-                character_path = buf;
-            }
-        }
-        if (!character_path) {
-            quamo_fail(QUAMO_ERR_NOT_FOUND,
-                       "%s: missing character: expected humanoid3d.txt beside it or in "
-                       "../characters/",
-                       path);
-            goto fail;
-        }
+        if (s_default_character(path, buf, sizeof buf) != QUAMO_OK) goto fail;
+        character_path = buf;
     }
-    if (s_character(character_path, js, &n) != 0) goto fail;
-    int width = 8;
-    for (int i = 1; i < n; i++) width += js[i].type == T_SPHERICAL ? 4 : js[i].type == T_REVOLUTE;
-    const char *names[MAX_JOINTS];
-    for (int i = 0; i < n; i++)
-        names[i] = js[i].name;
-    /* Y-up, x forward, z right -> SMPL: x left, y up, z forward */
-    const double m[9] = {0, 0, -1, 0, 1, 0, 1, 0, 0};
-    s_fk(js, n, NULL, pos, rot);
-    if (quamo_humanoid_setup(rt, names, n, 1, m, (const double(*)[3])pos, (const double(*)[4])rot,
-                             quamo_text_basename(character_path)) != 0)
-        goto fail;
+    if (s_setup(rt, character_path, js, &n, &width) != 0) goto fail;
 
     if (quamo_text_open(&t, path) != QUAMO_OK) goto fail;
     const char *name = t.name;
@@ -214,54 +281,13 @@ quamo_clip *quamo_deepmimic_load(const char *path, const char *character_path,
     double time = 0;
     int fi = 0;
     for (const quamo_json *f = frames->child; f; f = f->next, fi++) {
-        if (f->type != QJ_ARRAY || f->count != width) {
-            quamo_fail(QUAMO_ERR_PARSE, "%s:%d: frame %d has %d numbers, expected %d (dt, root "
-                       "position, root quaternion, then the joints of %s)",
-                       name, f->line, fi, f->type == QJ_ARRAY ? f->count : 0, width,
-                       quamo_text_basename(character_path));
+        if (s_parse_frame(f, fi, width, name, character_path, vals) != QUAMO_OK ||
+            s_push_frame(js, n, vals, rt, name, f->line, fi, time, &fr) != QUAMO_OK)
             goto fail;
-        }
-        int k = 0;
-        for (const quamo_json *v = f->child; v; v = v->next, k++) {
-            if (v->type != QJ_NUMBER) {
-                quamo_fail(QUAMO_ERR_PARSE, "%s:%d: frame %d value %d: expected a number", name,
-                           v->line, fi, k);
-                goto fail;
-            }
-            vals[k] = v->number;
-        }
-        if (vals[0] < 0 || vals[0] > 10) {
-            quamo_fail(QUAMO_ERR_PARSE, "%s:%d: frame %d: dt %g: expected 0..10 s", name, f->line,
-                       fi, vals[0]);
-            goto fail;
-        }
-        s_fk(js, n, vals, pos, rot);
-        quamo_pose pose;
-        double res;
-        if (quamo_retarget_frame(rt, (const double(*)[3])pos, (const double(*)[4])rot, &pose,
-                                 &res) != QUAMO_OK) {
-            quamo_fail(QUAMO_ERR_INVALID, "%s:%d: frame %d: %s", name, f->line, fi,
-                       quamo_last_error());
-            goto fail;
-        }
-        if (quamo_frames_push(&fr, &pose, time, res, 0.0) != 0) {
-            quamo_fail(QUAMO_ERR_NOMEM, "%s: %s", name, quamo_last_error());
-            goto fail;
-        }
         dts[fi] = vals[0];
         time += vals[0];
     }
-    /* nominal rate: median positive dt */
-    double rate = 0;
-    {
-        int m2 = 0;
-        for (int i = 0; i < fi; i++)
-            if (dts[i] > 0) dts[m2++] = dts[i];
-        if (m2) {
-            qsort(dts, (size_t)m2, sizeof *dts, s_cmp);
-            rate = 1.0 / dts[m2 / 2];
-        }
-    }
+    double rate = s_nominal_rate(dts, fi);
     if (!(rate > 0)) {
         quamo_fail(QUAMO_ERR_INVALID, "%s: every frame has dt 0: expected positive frame durations",
                    name);
