@@ -135,7 +135,7 @@ int main(int argc, char **argv)
         quamo_synth_stream_init(&synth[k], o.seed + (uint64_t)k);
     }
 
-    quamo_cli_sleep_until(quamo_clock_monotonic_ns() + (int64_t)(o.start_delay * 1e9), 0);
+    quamo_clock_sleep_until(quamo_clock_monotonic_ns() + (int64_t)(o.start_delay * 1e9), 0);
     int64_t period_ns = (int64_t)llround(1e9 / o.rate);
     int64_t t0_mono = quamo_clock_monotonic_ns();
     int64_t t0_real = quamo_clock_realtime_ns();
@@ -144,7 +144,7 @@ int main(int argc, char **argv)
     static uint8_t buf[QUAMO_POSE_MSG_MAX_BYTES];
     long i;
     for (i = 0; i < frames && !quamo_signal_stop_requested(); i++) {
-        quamo_cli_sleep_until(t0_mono + i * period_ns, 0);
+        quamo_clock_sleep_until(t0_mono + i * period_ns, 0);
         if (quamo_signal_stop_requested()) break;
         int64_t stamp = t0_real + i * period_ns;
         for (int k = 0; k < o.tracks; k++) {
@@ -193,7 +193,7 @@ int main(int argc, char **argv)
             (unsigned long long)dropped, (unsigned long long)errors);
     rc = errors ? 1 : 0;
     /* the publisher drops unsent messages on close: give the last frames time to leave */
-    quamo_cli_sleep_until(quamo_clock_monotonic_ns() + 200000000, 0);
+    quamo_clock_sleep_until(quamo_clock_monotonic_ns() + 200000000, 0);
 done:
     quamo_pub_destroy(&pub);
     quamo_clip_destroy(&clip);

@@ -207,7 +207,7 @@ int main(int argc, char **argv)
             } else if (!fast) {
                 if (t0 < 0) t0 = quamo_clock_monotonic_ns() - (int64_t)((double)(m.log_time_ns - t_first) / rate);
                 int64_t due = t0 + (int64_t)((double)(m.log_time_ns - t_first) / rate);
-                quamo_cli_sleep_until(due, 300000); /* sleep, spin the last 300 us */
+                quamo_clock_sleep_until(due, 300000); /* sleep, spin the last 300 us */
                 double late_us = (double)(quamo_clock_monotonic_ns() - due) / 1e3;
                 int bin = late_us <= 0 ? 0 : (int)(late_us / 10.0);
                 hist[bin < HIST_BINS ? bin : HIST_BINS - 1]++;

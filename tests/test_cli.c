@@ -199,16 +199,5 @@ int main(void)
     CHECK(rc == QUAMO_CLI_BAD_ARGS && s_lines(buf) == 1, "one line: %s", buf);
     CHECK(!strcmp(buf, "quamo-x: unknown option --a b  (see --help)\n"), "'%s'", buf);
 
-    /* sleeping: never early; with a spin close to the target */
-    for (int spin = 0; spin < 2; spin++) {
-        int64_t t0 = quamo_clock_monotonic_ns(), target = t0 + 5000000;
-        quamo_cli_sleep_until(target, spin ? 300000 : 0);
-        int64_t late = quamo_clock_monotonic_ns() - target;
-        CHECK(late >= 0, "woke %lld ns early (spin %d)", (long long)-late, spin);
-        CHECK(late < 500000000, "woke %lld ns late (spin %d)", (long long)late, spin);
-    }
-    int64_t t0 = quamo_clock_monotonic_ns();
-    quamo_cli_sleep_until(t0 - 1000000000, 300000); /* past target: returns at once */
-    CHECK(quamo_clock_monotonic_ns() - t0 < 100000000, "past target returns at once");
     return check_report();
 }

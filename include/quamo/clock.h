@@ -20,4 +20,11 @@ int64_t quamo_clock_monotonic_ns(void);
  * per-frame cost figures that should not count other processes. */
 int64_t quamo_clock_thread_cpu_ns(void);
 
+/* Sleeps until CLOCK_MONOTONIC reaches mono_ns (quamo_clock_monotonic_ns() time base).
+ * spin_ns > 0 sleeps only to spin_ns before and busy-waits the rest (clock_nanosleep alone
+ * wakes 50-100 us late, much later on a busy machine); 0 only sleeps. Returns at once for a
+ * time already past, and early once quamo_signal_stop_requested() (quamo/signals.h; a signal
+ * interrupting the sleep is when it is checked). */
+void quamo_clock_sleep_until(int64_t mono_ns, int64_t spin_ns);
+
 #endif

@@ -481,20 +481,6 @@ void quamo_cli_help(const quamo_cli_spec *spec, FILE *out)
 
 /* ---- runtime helpers ---- */
 
-void quamo_cli_sleep_until(int64_t mono_ns, int64_t spin_ns)
-{
-    if (spin_ns < 0) spin_ns = 0;
-    if (mono_ns - quamo_clock_monotonic_ns() > spin_ns) {
-        const int64_t wake = mono_ns - spin_ns;
-        struct timespec ts = {(time_t)(wake / 1000000000), (long)(wake % 1000000000)};
-        while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, NULL) == EINTR)
-            if (quamo_signal_stop_requested()) return;
-    }
-    if (spin_ns == 0) return;
-    while (quamo_clock_monotonic_ns() < mono_ns && !quamo_signal_stop_requested()) {
-    }
-}
-
 quamo_sub *quamo_cli_subscribe(const char *prog, const char *url, const char *const *topics,
                                int n_topics, int hwm, size_t queue_max, size_t max_payload)
 {
