@@ -4,7 +4,6 @@
  * output is bit-identical (all three: quamo/compare.h); reports the filter's diagnostics. */
 #include "quamo/cli.h"
 #include "quamo/compare.h"
-#include "quamo/learn.h"
 #include "quamo/msg.h"
 #include "quamo/pipeline.h"
 #include "quamo/transport.h"
@@ -87,10 +86,7 @@ typedef struct {
     quamo_arena *arena;
     quamo_compare *cmp; /* the joining, streaming metrics and replay check */
     uint64_t n_diag, n_bad;
-    quamo_tracks *tracks; /* --check-offline, with its gains (learned: model and runner) */
-    quamo_gains gains;
-    quamo_learn_model *model;
-    quamo_learn_runner *runner;
+    quamo_pipeline_tracks *offline; /* --check-offline: what quamo-filter would run */
     char diag_json[8192]; /* the filter's last diagnostics */
 } s_cmp;
 
@@ -140,9 +136,7 @@ static int s_free(s_cmp *c, const char *what, int rc)
 {
     if (what) fprintf(stderr, "quamo-compare: %s%s%s\n", what, what[0] ? ": " : "", quamo_last_error());
     quamo_compare_destroy(&c->cmp);
-    quamo_tracks_destroy(&c->tracks);
-    quamo_learn_runner_destroy(&c->runner);
-    quamo_learn_model_destroy(&c->model);
+    quamo_pipeline_tracks_destroy(&c->offline);
     quamo_sub_destroy(&c->sub);
     quamo_arena_destroy(&c->arena);
     quamo_transport_shutdown();
@@ -157,13 +151,8 @@ static int s_offline_tracks(s_cmp *c)
     quamo_tracks_config_default(&cfg);
     cfg.gap_timeout_s = c->opt.gap_timeout, cfg.log_prefix = "quamo-compare (offline filter)";
     cfg.log = s_log_stderr;
-    int learned = !strcmp(c->opt.gains, "learned");
-    if (quamo_pipeline_gains(learned ? "fixed" : c->opt.gains, &c->gains) != 0) return -1;
-    if (learned && (!(c->model = quamo_learn_model_load_default()) || !(c->runner = quamo_learn_runner_new(c->model, 1))))
-        return -1;
-    c->tracks = learned ? quamo_tracks_new(&cfg, quamo_learn_tracks_gains, c->runner)
-                        : quamo_tracks_new(&cfg, quamo_tracks_fixed_gains, &c->gains);
-    return c->tracks ? 0 : -1;
+    c->offline = quamo_pipeline_tracks_new(c->opt.gains, NULL, &cfg);
+    return c->offline ? 0 : -1;
 }
 
 /* One message: diagnostics, truth or an estimate. */
@@ -201,7 +190,7 @@ int main(int argc, char **argv)
             return snprintf(what, sizeof what, "topic %s", topics[i]), s_free(c, what, 1);
     snprintf(what, sizeof what, "--gains %s", c->opt.gains);
     if (c->opt.check_offline && s_offline_tracks(c) != 0) return s_free(c, what, 1);
-    if (!(c->cmp = quamo_compare_new(c->tracks))) return s_free(c, "", 1);
+    if (!(c->cmp = quamo_compare_new(c->offline ? c->offline->tracks : NULL))) return s_free(c, "", 1);
     int64_t start = quamo_clock_monotonic_ns(), end = c->opt.duration > 0 ? start + (int64_t)(c->opt.duration * 1e9) : 0;
     int64_t period_ns = (int64_t)(c->opt.period * 1e9), next_print = start + period_ns;
     static quamo_pose_input in;

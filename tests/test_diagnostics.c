@@ -47,7 +47,7 @@ static void s_quiet(void *user, const char *line)
 int main(void)
 {
     quamo_gains gains;
-    CHECK(quamo_pipeline_gains("untuned", &gains) == 0, "gains: %s", quamo_last_error());
+    CHECK(quamo_pipeline_gains("untuned", &gains) == QUAMO_OK, "gains: %s", quamo_last_error());
     quamo_tracks_config cfg;
     quamo_tracks_config_default(&cfg);
     cfg.capacity = 4;

@@ -1,7 +1,7 @@
 /* The pipeline glue without sockets: a BodyPose round trip keeps stamp, seq, source, track and
  * trace and appends one hop; raw values reach the track manager unvalidated; every wire-level
  * reject kind is classified; the latency recorder's percentiles match a sorted reference and
- * it allocates nothing. */
+ * it allocates nothing; the track manager made by gain name. */
 #include "check.h"
 #include "quamo/pipeline.h"
 #include "quamo/quat.h"
@@ -19,6 +19,43 @@ static int s_cmp(const void *a, const void *b)
 {
     int64_t x = *(const int64_t *)a, y = *(const int64_t *)b;
     return (x > y) - (x < y);
+}
+
+/* The filter's track manager by gain name: fixed sets own their gains and no model; learned
+ * has a model and a runner (when the default weights are built in) and shows the fixed set;
+ * a bad name or weights file gives NULL and says which. */
+static void s_test_tracks(void)
+{
+    quamo_tracks_config cfg;
+    quamo_tracks_config_default(&cfg);
+    quamo_gains fixed, untuned;
+    quamo_pipeline_gains("fixed", &fixed);
+    quamo_pipeline_gains("untuned", &untuned);
+    CHECK(memcmp(&fixed, &untuned, sizeof fixed) != 0, "fixed and untuned differ");
+    const char *names[] = {"fixed", "untuned"};
+    const quamo_gains *want[] = {&fixed, &untuned};
+    for (int i = 0; i < 2; i++) {
+        quamo_pipeline_tracks *pt = quamo_pipeline_tracks_new(names[i], "/ignored", &cfg);
+        CHECK(pt && pt->tracks && !pt->model && !pt->runner &&
+                  !memcmp(&pt->gains, want[i], sizeof fixed),
+              "%s: %s", names[i], quamo_last_error());
+        quamo_pipeline_tracks_destroy(&pt);
+        CHECK(pt == NULL, "destroy nulls");
+    }
+    quamo_pipeline_tracks *pt = quamo_pipeline_tracks_new("learned", NULL, &cfg);
+    if (pt)
+        CHECK(pt->tracks && pt->model && pt->runner && !memcmp(&pt->gains, &fixed, sizeof fixed),
+              "learned: model, runner, and the fixed set shown");
+    else
+        CHECK(quamo_last_error()[0], "learned without default weights says why");
+    quamo_pipeline_tracks_destroy(&pt);
+    pt = quamo_pipeline_tracks_new("learned", "/nonexistent/w.qmw", &cfg);
+    CHECK(!pt && strstr(quamo_last_error(), "/nonexistent/w.qmw"), "weights named: %s",
+          quamo_last_error());
+    pt = quamo_pipeline_tracks_new("nope", NULL, &cfg);
+    CHECK(!pt && strstr(quamo_last_error(), "gains 'nope'"), "name named: %s",
+          quamo_last_error());
+    quamo_pipeline_tracks_destroy(&pt);
 }
 
 int main(void)
@@ -135,10 +172,11 @@ int main(void)
         if (ev == QUAMO_TRACK_FRAME_IN) misclassified++;
     }
     CHECK(misclassified == 0, "%d random/truncated inputs decoded as a pose", misclassified);
-    CHECK(quamo_pipeline_gains("fixed", &(quamo_gains){0}) == 0 &&
-              quamo_pipeline_gains("untuned", &(quamo_gains){0}) == 0 &&
-              quamo_pipeline_gains("nope", &(quamo_gains){0}) == -1,
+    CHECK(quamo_pipeline_gains("fixed", &(quamo_gains){0}) == QUAMO_OK &&
+              quamo_pipeline_gains("untuned", &(quamo_gains){0}) == QUAMO_OK &&
+              quamo_pipeline_gains("nope", &(quamo_gains){0}) == QUAMO_ERR_INVALID,
           "gain sets by name");
+    s_test_tracks();
 
     /* latency percentiles against qsort, and no allocation */
     quamo_latency *lat = quamo_latency_new(5000);

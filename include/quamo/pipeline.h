@@ -13,6 +13,7 @@
 #ifndef QUAMO_PIPELINE_H
 #define QUAMO_PIPELINE_H
 
+#include "quamo/learn.h"
 #include "quamo/msg.h"
 #include "quamo/tracks.h"
 
@@ -68,8 +69,31 @@ quamo_err quamo_pipeline_encode_source(const char *source, const char *node, uin
 
 /* Fills dest with the named gain set: "fixed" = the tuned fixed gains quamo-eval reports as
  * quamo-fixed (src/filter/tuned_defaults.c), "untuned" = the plain table of src/filter/gains.c.
- * Returns 0, or -1 for an unknown name or gains out of range (quamo_last_error says which). */
-int quamo_pipeline_gains(const char *name, quamo_gains *dest);
+ * Returns QUAMO_OK, or QUAMO_ERR_INVALID for an unknown name or gains out of range
+ * (quamo_last_error says which). */
+quamo_err quamo_pipeline_gains(const char *name, quamo_gains *dest);
+
+/* ---- the filter's track manager with its gains ---- */
+
+/* What quamo-filter filters with, made by one function so that the live node, offline
+ * filtering and quamo-compare --check-offline cannot differ: the track manager and the gains
+ * it steps with. Fields are read-only for the caller and owned by the struct. */
+typedef struct {
+    quamo_gains gains;          /* the named set; learned: "fixed", shown until a track steps */
+    quamo_learn_model *model;   /* learned only, else NULL */
+    quamo_learn_runner *runner; /* learned only: each track's gains (quamo_learn_tracks_gains) */
+    quamo_tracks *tracks;       /* made with cfg */
+} quamo_pipeline_tracks;
+
+/* Makes the track manager of cfg for gains "learned" (the ControlNet of the weights file, NULL
+ * = the shipped weights), "fixed" or "untuned" (quamo_pipeline_gains, the same for every
+ * track). Returns NULL with quamo_last_error from the part that failed (the gain name, the
+ * weights, the track table), for the caller to put in context. Caller owns the result. */
+quamo_pipeline_tracks *quamo_pipeline_tracks_new(const char *gains, const char *weights,
+                                                 const quamo_tracks_config *cfg);
+
+/* Frees the track manager, then the runner and model; *self_p becomes NULL (safe on NULL). */
+void quamo_pipeline_tracks_destroy(quamo_pipeline_tracks **self_p);
 
 /* Rounds every value of src to float32 and back (what the wire does). dest may alias src. */
 void quamo_pipeline_pose_to_float(const quamo_pose *src, quamo_pose *dest);

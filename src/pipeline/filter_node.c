@@ -2,8 +2,6 @@
 #include "quamo/filter_node.h"
 
 #include "quamo/filecommit.h"
-#include "quamo/gains.h"
-#include "quamo/learn.h"
 #include "quamo/pipeline.h"
 #include "quamo/transport.h"
 
@@ -21,12 +19,9 @@ struct quamo_filter_node {
     quamo_pub *pub;
     char *pub_endpoints; /* as given, for the start line when the publisher only connects */
     quamo_offline *off;  /* offline: input and output instead of sub and pub */
-    quamo_tracks *tracks;
+    quamo_pipeline_tracks *filter; /* the track manager, its gains (learned: model, runner) */
     quamo_arena *arena;
     quamo_latency *latency;
-    quamo_gains gains;        /* fixed gains; learned: shown until a track has stepped */
-    quamo_learn_model *model; /* learned */
-    quamo_learn_runner *runner;
     quamo_diagnostics *diag;
     quamo_diagnostics_counters count;
     uint8_t out_buf[QUAMO_POSE_MSG_MAX_BYTES];
@@ -64,7 +59,8 @@ static void s_offline_warn(void *user, const char *warning)
     s_log(user, "warning: %s", warning);
 }
 
-/* Gains and the track manager that uses them. */
+/* Gains and the track manager that uses them (fixed gains also stand in the diagnostics
+ * until a learned track has taken a step). */
 static quamo_err s_make_tracks(quamo_filter_node *self)
 {
     const quamo_filter_node_options *o = &self->opt;
@@ -77,24 +73,10 @@ static quamo_err s_make_tracks(quamo_filter_node *self)
     cfg.log = s_track_line;
     cfg.log_user = self;
     cfg.log_prefix = self->log_prefix;
-    const int learned = !strcmp(o->gains, "learned");
-    /* fixed gains also stand in the diagnostics until a learned track has taken a step */
-    if (quamo_pipeline_gains(learned ? "fixed" : o->gains, &self->gains) != 0)
-        return QUAMO_ERR_INVALID;
-    if (!learned) {
-        self->tracks = quamo_tracks_new(&cfg, quamo_tracks_fixed_gains, &self->gains);
-        return self->tracks ? QUAMO_OK : QUAMO_ERR_NOMEM;
-    }
-    self->model =
-        o->weights ? quamo_learn_model_load(o->weights) : quamo_learn_model_load_default();
-    self->runner = self->model ? quamo_learn_runner_new(self->model, 1) : NULL;
-    if (!self->runner) {
-        char why[256];
-        snprintf(why, sizeof why, "%s", quamo_last_error());
-        return quamo_fail(QUAMO_ERR_INVALID, "gains learned: %s", why);
-    }
-    self->tracks = quamo_tracks_new(&cfg, quamo_learn_tracks_gains, self->runner);
-    return self->tracks ? QUAMO_OK : QUAMO_ERR_NOMEM;
+    self->filter = quamo_pipeline_tracks_new(o->gains, o->weights, &cfg);
+    if (self->filter) return QUAMO_OK;
+    if (strcmp(o->gains, "learned")) return QUAMO_ERR_INVALID;
+    return quamo_fail(QUAMO_ERR_INVALID, "gains learned: %s", quamo_last_error());
 }
 
 quamo_filter_node *quamo_filter_node_new(const quamo_filter_node_options *opt)
@@ -124,7 +106,7 @@ quamo_filter_node *quamo_filter_node_new(const quamo_filter_node_options *opt)
     self->latency = quamo_latency_new(1 << 16);
     self->diag =
         quamo_diagnostics_new(self->name, !strcmp(opt->gains, "learned") ? "network" : opt->gains,
-                              &self->gains, opt->tracks);
+                              &self->filter->gains, opt->tracks);
     if (!self->arena || !self->latency || !self->diag) goto fail;
     return self;
 fail:
@@ -140,9 +122,7 @@ void quamo_filter_node_destroy(quamo_filter_node **self_p)
     quamo_pub_destroy(&self->pub);
     free(self->pub_endpoints);
     quamo_offline_close(&self->off); /* after a failed run: removes the partial output */
-    quamo_tracks_destroy(&self->tracks);
-    quamo_learn_runner_destroy(&self->runner);
-    quamo_learn_model_destroy(&self->model);
+    quamo_pipeline_tracks_destroy(&self->filter);
     quamo_arena_destroy(&self->arena);
     quamo_latency_destroy(&self->latency);
     quamo_diagnostics_destroy(&self->diag);
@@ -171,12 +151,12 @@ static void s_handle(quamo_filter_node *self, const uint8_t *data, size_t size, 
                                                  detail, sizeof detail);
     if (ev != QUAMO_TRACK_FRAME_IN) {
         c->frames_rejected++;
-        quamo_tracks_note(self->tracks, ev, recv_ns, detail);
+        quamo_tracks_note(self->filter->tracks, ev, recv_ns, detail);
         return;
     }
     quamo_pose out;
     quamo_track_result res;
-    if (quamo_tracks_push(self->tracks, &in->frame, recv_ns, &out, &res) != QUAMO_OK) {
+    if (quamo_tracks_push(self->filter->tracks, &in->frame, recv_ns, &out, &res) != QUAMO_OK) {
         c->frames_rejected++;
         return;
     }
@@ -214,7 +194,7 @@ static void s_periodic(quamo_filter_node *self, int64_t now)
     quamo_diagnostics_counters c;
     s_counters(self, &c);
     const quamo_diagnostics_input in = {
-        .tracks = self->tracks,
+        .tracks = self->filter->tracks,
         .latency = self->latency,
         .counters = &c,
         .now_ns = now,
@@ -359,7 +339,7 @@ quamo_err quamo_filter_node_write_summary(const quamo_filter_node *self, const c
     quamo_diagnostics_counters c;
     s_counters(self, &c);
     uint64_t values[QUAMO_DIAG_EVENT_COUNT];
-    quamo_diagnostics_events(self->tracks, &c, values);
+    quamo_diagnostics_events(self->filter->tracks, &c, values);
     fprintf(f,
             "{\"node\":\"%s\",\"messages_in\":%llu,\"messages_out\":%llu,"
             "\"messages_rejected\":%llu,\"send_errors\":%llu",

@@ -2,6 +2,7 @@
 #include "quamo/pipeline.h"
 
 #include "quamo/gains.h"
+#include "quamo/learn.h"
 #include "quamo/tuned_defaults.h"
 
 #include <math.h>
@@ -97,18 +98,52 @@ quamo_track_event quamo_pipeline_decode(quamo_arena *arena, const uint8_t *data,
     return QUAMO_TRACK_FRAME_IN;
 }
 
-int quamo_pipeline_gains(const char *name, quamo_gains *dest)
+quamo_err quamo_pipeline_gains(const char *name, quamo_gains *dest)
 {
     quamo_gain_groups groups;
-    if (name && !strcmp(name, "fixed")) {
+    if (name && !strcmp(name, "fixed"))
         groups = quamo_tuned.fixed;
-    } else if (name && !strcmp(name, "untuned")) {
+    else if (name && !strcmp(name, "untuned"))
         quamo_gain_groups_default(&groups);
-    } else {
-        quamo_fail(QUAMO_ERR_INVALID, "gains '%s': expected fixed or untuned", name ? name : "");
-        return -1;
+    else
+        return quamo_fail(QUAMO_ERR_INVALID, "gains '%s': expected fixed or untuned",
+                          name ? name : "");
+    return quamo_gains_from_groups(&groups, dest) == QUAMO_OK ? QUAMO_OK : QUAMO_ERR_INVALID;
+}
+
+quamo_pipeline_tracks *quamo_pipeline_tracks_new(const char *gains, const char *weights,
+                                                 const quamo_tracks_config *cfg)
+{
+    quamo_pipeline_tracks *self = calloc(1, sizeof *self);
+    if (!self) {
+        quamo_fail(QUAMO_ERR_NOMEM, "track manager: out of memory");
+        return NULL;
     }
-    return quamo_gains_from_groups(&groups, dest) == 0 ? 0 : -1;
+    const int learned = gains && !strcmp(gains, "learned");
+    if (quamo_pipeline_gains(learned ? "fixed" : gains, &self->gains) != QUAMO_OK) goto fail;
+    if (learned) {
+        self->model = weights ? quamo_learn_model_load(weights) : quamo_learn_model_load_default();
+        self->runner = self->model ? quamo_learn_runner_new(self->model, 1) : NULL;
+        if (!self->runner) goto fail;
+        self->tracks = quamo_tracks_new(cfg, quamo_learn_tracks_gains, self->runner);
+    } else {
+        self->tracks = quamo_tracks_new(cfg, quamo_tracks_fixed_gains, &self->gains);
+    }
+    if (self->tracks) return self;
+fail:
+    quamo_pipeline_tracks_destroy(&self);
+    return NULL;
+}
+
+void quamo_pipeline_tracks_destroy(quamo_pipeline_tracks **self_p)
+{
+    if (!self_p || !*self_p) return;
+    quamo_pipeline_tracks *self = *self_p;
+    quamo_tracks_destroy(&self->tracks);
+    quamo_learn_runner_destroy(&self->runner);
+    quamo_learn_model_destroy(&self->model);
+    free(self);
+    *self_p = NULL;
 }
 
 /* x rounded to float32. The volatile is not decoration: gcc 12.2 -O2 (Debian bookworm)
