@@ -32,12 +32,43 @@ static int s_clips(const char *v, char *buf, const char **clips, quamo_learn_tra
     return 0;
 }
 
-/* An integer option's value in [lo, hi] into *dest; reports and returns QUAMO_CLI_BAD_ARGS. */
+/* What training reports: a progress bar on stderr (a terminal, without --quiet), each epoch's
+ * line on stdout and appended to the --log file. */
+typedef struct {
+    int bar;
+    FILE *log;
+} s_report;
+
+static void s_progress(void *user, const quamo_learn_train_progress *p)
+{
+    if (!((const s_report *)user)->bar) return;
+    int w = 30, fill = (int)(w * (double)p->step / (double)p->total);
+    fprintf(stderr, "\r[%.*s%*s] %llu/%llu ep %d%s loss %.2f (kp %.1f root %.1f acc %.2f mm) "
+                    "%.2f s/batch ETA %s ",
+            fill, "##############################", w - fill, "", (unsigned long long)p->step,
+            (unsigned long long)p->total, p->epoch + 1, p->warmup ? " warm-up" : "", p->loss_ema,
+            p->kp_mm, p->root_mm, p->acc_mm, p->seconds_per_batch, p->eta);
+    fflush(stderr);
+}
+
+static void s_epoch(void *user, const char *line)
+{
+    const s_report *r = user;
+    if (r->bar) fprintf(stderr, "\r%*s\r", 150, "");
+    printf("%s\n", line);
+    fflush(stdout);
+    if (r->log) {
+        fprintf(r->log, "%s\n", line);
+        fflush(r->log);
+    }
+}
+
 int main(int argc, char **argv)
 {
     quamo_learn_train_options o;
     quamo_learn_train_options_default(&o);
-    o.progress = isatty(2);
+    s_report report = {isatty(2), NULL};
+    o.on_progress = s_progress, o.on_epoch = s_epoch, o.user = &report;
     int threads = 1, rc = 2, quiet = 0, no_select = 0, stop_after = 0;
     char *clips_buf = NULL;
     const char *clips[S_CLIPS_MAX];
@@ -92,7 +123,7 @@ int main(int argc, char **argv)
         .prog = PROG, .usage = "[options]", .about = s_about, .opts = opts};
     if (!quamo_cli_parse(&spec, argc, argv, &rc)) return rc;
     rc = 2;
-    if (quiet) o.progress = 0;
+    if (quiet) report.bar = 0;
     if (no_select) o.select_on_validation = 0;
     o.stop_after_steps = stop_after;
     if (rates && quamo_cli_number_pair(rates, 5, 240, &o.rate_min_hz, &o.rate_max_hz))
@@ -108,8 +139,8 @@ int main(int argc, char **argv)
     if (o.warmup_epochs > o.epochs) o.warmup_epochs = o.epochs;
     openblas_set_num_threads(threads);
     if (log_path) {
-        o.log = fopen(log_path, "a");
-        if (!o.log) {
+        report.log = fopen(log_path, "a");
+        if (!report.log) {
             fprintf(stderr, "quamo-train: %s: cannot open for appending\n", log_path);
             rc = 1;
             goto out;
@@ -140,7 +171,7 @@ int main(int argc, char **argv)
            rep.best_step > 0 ? rep.best_step : rep.steps);
     rc = 0;
 out:
-    if (o.log) fclose(o.log);
+    if (report.log) fclose(report.log);
     free(clips_buf);
     return rc;
 }

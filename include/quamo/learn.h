@@ -128,6 +128,17 @@ quamo_err quamo_learn_track_coast(const quamo_learn_track *track, double h_s, qu
 #include <stdio.h>
 
 /* What quamo_learn_train does (docs/learn.md). Defaults: quamo_learn_train_options_default. */
+/* One training step's progress, for quamo_learn_train_options.on_progress. */
+typedef struct {
+    uint64_t step, total;  /* steps taken (this one included) and the run's total */
+    int epoch;             /* 0-based */
+    int warmup;            /* 1: a detached-state (warm-up) epoch */
+    double loss_ema;       /* exponential average of the batch loss */
+    double kp_mm, root_mm, acc_mm; /* the last batch's loss terms */
+    double seconds_per_batch;
+    char eta[16];          /* time left at that pace, "m:ss" */
+} quamo_learn_train_progress;
+
 typedef struct {
     const char *const *clips; /* mocap files or folders; n_clips = 0: the TRAIN split */
     int n_clips;
@@ -154,8 +165,11 @@ typedef struct {
     double weight_ema;                    /* 0.99: validation and the weights file use an
                                              exponential average of the parameters with
                                              this decay per step (0: the raw parameters) */
-    int progress;                /* 1: progress bar on stderr */
-    FILE *log;                   /* one line per epoch also goes here (may be NULL) */
+    /* What training reports (the library prints nothing): on_progress after every step,
+     * on_epoch with the epoch's one-line summary; either may be NULL. */
+    void (*on_progress)(void *user, const quamo_learn_train_progress *progress);
+    void (*on_epoch)(void *user, const char *line);
+    void *user;
 } quamo_learn_train_options;
 
 typedef struct {
@@ -172,8 +186,8 @@ typedef struct {
 
 void quamo_learn_train_options_default(quamo_learn_train_options *opt);
 
-/* Trains both nets and writes opt->out_path (and the checkpoint after every epoch); prints
- * one line per epoch on stdout. Deterministic for opt->seed (and the OpenBLAS thread count).
+/* Trains both nets and writes opt->out_path (and the checkpoint after every epoch); reports
+ * through opt->on_progress and opt->on_epoch (it prints nothing). Deterministic for opt->seed (and the OpenBLAS thread count).
  * Returns QUAMO_OK or an error with quamo_last_error set. */
 quamo_err quamo_learn_train(const quamo_learn_train_options *opt,
                             quamo_learn_train_report *report);

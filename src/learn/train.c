@@ -419,19 +419,6 @@ static void s_export(const s_opt *opt, const learn_mlp_shape *cs, quamo_learn_mo
         m->init_w[k] = (float)p[cs->n_params + k];
 }
 
-/* The training progress bar on stderr (o->progress). */
-static void s_progress_bar(const s_opt *opt, uint64_t total, int epoch, int detach, double ema,
-                           const learn_loss *last, double per, const char *eta)
-{
-    int w = 30, fill = (int)(w * (double)opt->step / (double)total);
-    fprintf(stderr, "\r[%.*s%*s] %llu/%llu ep %d%s loss %.2f (kp %.1f root %.1f acc %.2f mm) "
-                    "%.2f s/batch ETA %s ",
-            fill, "##############################", w - fill, "",
-            (unsigned long long)opt->step, (unsigned long long)total, epoch + 1,
-            detach ? " warm-up" : "", ema, last->kp_mm, last->root_mm, last->acc_mm, per, eta);
-    fflush(stderr);
-}
-
 /* One AdamW step (β 0.9, 0.999, ε 1e-8; decoupled weight decay on the weight matrices) on the
  * clipped gradient grad·sc, then the parameter average. opt->step is the step just taken. */
 static void s_adamw(s_opt *opt, const double *grad, double sc, double lr, const learn_mlp_shape *cs,
@@ -521,7 +508,7 @@ static quamo_err s_load_train_data(const quamo_learn_train_options *o, s_data *d
 }
 
 /* The end of an epoch: validation (the protocol), selection (the weights file holds the best
- * epoch so far), the epoch's line on stdout and o->log, the checkpoint. */
+ * epoch so far), the epoch's line to o->on_epoch, the checkpoint. */
 static quamo_err s_epoch_end(const quamo_learn_train_options *o, s_opt *opt,
                              const learn_mlp_shape *cs, quamo_learn_model *model, const s_val *val,
                              quamo_learn_train_report *rep, const char *ckpt, double ema,
@@ -576,13 +563,7 @@ static quamo_err s_epoch_end(const quamo_learn_train_options *o, s_opt *opt,
     if (!isnan(score))
         snprintf(line + ll, sizeof line - ll, " | score %.3f%s", score,
                  opt->best_step == opt->step ? " (best, saved)" : "");
-    if (o->progress) fprintf(stderr, "\r%*s\r", 150, "");
-    printf("%s\n", line);
-    fflush(stdout);
-    if (o->log) {
-        fprintf(o->log, "%s\n", line);
-        fflush(o->log);
-    }
+    if (o->on_epoch) o->on_epoch(o->user, line);
     return s_ckpt_save(ckpt, o, opt, &model->lim);
 }
 
@@ -676,10 +657,14 @@ quamo_err quamo_learn_train(const quamo_learn_train_options *o, quamo_learn_trai
         ema = isnan(ema) ? last.total : 0.95 * ema + 0.05 * last.total;
         double el = s_now() - t_start;
         double per = el / (double)(opt.step - step0);
-        char eta[32], elapsed[32];
-        s_fmt_time(per * (double)(total - opt.step), eta, sizeof eta);
+        char elapsed[32];
         s_fmt_time(el, elapsed, sizeof elapsed);
-        if (o->progress) s_progress_bar(&opt, total, epoch, detach, ema, &last, per, eta);
+        if (o->on_progress) {
+            quamo_learn_train_progress pr = {opt.step, total, epoch, detach, ema, last.kp_mm,
+                                              last.root_mm, last.acc_mm, per, ""};
+            s_fmt_time(per * (double)(total - opt.step), pr.eta, sizeof pr.eta);
+            o->on_progress(o->user, &pr);
+        }
         if (opt.step % (uint64_t)o->batches_per_epoch == 0 || opt.step == total) {
             err = s_epoch_end(o, &opt, cs, model, &val, rep, ckpt, ema, &last, gn, lr, elapsed);
             if (err != QUAMO_OK) goto done;
