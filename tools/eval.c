@@ -44,7 +44,7 @@ static void s_help_texts(void)
 }
 static const char *const s_splits[] = {"test", "train", "validation", "val", NULL};
 
-static int die(const char *fmt, const char *arg)
+static int s_die(const char *fmt, const char *arg)
 {
     fprintf(stderr, "quamo-eval: ");
     fprintf(stderr, fmt, arg);
@@ -54,7 +54,7 @@ static int die(const char *fmt, const char *arg)
 
 static quamo_eval_session s_session; /* freed at exit on every path */
 
-static void cleanup(void)
+static void s_cleanup(void)
 {
     quamo_eval_session_free(&s_session);
 }
@@ -93,7 +93,7 @@ int main(int argc, char **argv)
         if (!strcmp(argv[i], "--weights")) weights = argv[i + 1];
     /* without --weights and without shipped weights the quamo* rows are simply absent */
     if (quamo_learn_register_methods(weights) != 0 && weights)
-        return die("--weights: %s", quamo_last_error());
+        return s_die("--weights: %s", quamo_last_error());
     int split_k = -1;
     uint64_t seed_u = 1;
     s_help_texts();
@@ -151,7 +151,7 @@ int main(int argc, char **argv)
         return quamo_cli_bad_value(PROG, "--noise", noise_name, "hmr2 or trace");
     if (split_k >= 0) split_arg = s_splits[split_k];
 
-    atexit(cleanup);
+    atexit(s_cleanup);
     quamo_eval_spec es = {rate, noise_name, seed, split_arg, (const char *const *)clip_args, nclip_args,
                             inputs, ninputs, methods_arg, dump_dir, SYNTH_SECONDS, NULL, s_notice, s_progress};
     quamo_eval_session *s = &s_session;
@@ -159,7 +159,7 @@ int main(int argc, char **argv)
     if (isatty(2))
         fprintf(stderr, "\r%*s\r", 70, ""); /* the progress bar gone */
     if (err != QUAMO_OK && s->usage_error)
-        return die("%s", quamo_last_error());
+        return s_die("%s", quamo_last_error());
     if (err != QUAMO_OK)
         return fprintf(stderr, PROG ": %s\n", quamo_last_error()), 1;
     quamo_eval_run_info info = {rate, ninputs ? NULL : noise_name, seed, nclip_args == 0 && !split_arg,

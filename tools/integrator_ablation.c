@@ -21,7 +21,7 @@ static const char s_about[] =
     "(5 s, clean input, then 0.3 s of dropped frames every second so the filter coasts), and\n"
     "each CLIP (e.g. the DeepMimic spin and flip clips) with the noise preset.";
 
-static double clip_diff(const quamo_clip *a, const quamo_clip *b, double *max_deg)
+static double s_clip_diff(const quamo_clip *a, const quamo_clip *b, double *max_deg)
 {
     double s = 0, mx = 0;
     long n = 0;
@@ -46,7 +46,7 @@ static int s_keep(void *user, int c, int pass, const quamo_clip *out)
 
 /* quamo-fixed with the exact and the non-manifold integrator on every input of in; one table
  * row per clip (labels[c]). */
-static void run_cases(const char *const *labels, double rate, const quamo_clip_set *set,
+static void s_run_cases(const char *const *labels, double rate, const quamo_clip_set *set,
                       const quamo_input_set *in)
 {
     quamo_fixed_params par[2];
@@ -67,7 +67,7 @@ static void run_cases(const char *const *labels, double rate, const quamo_clip_s
         quamo_metrics_result ra, rb;
         quamo_metrics_finish(&pc[0][c], &ra);
         quamo_metrics_finish(&pc[1][c], &rb);
-        double mx, mean = clip_diff(out[0][c], out[1][c], &mx);
+        double mx, mean = s_clip_diff(out[0][c], out[1][c], &mx);
         printf("| %s | %g | %.4f | %.3f | %.2f | %.2f |\n", labels[c], rate, mean, mx, ra.mpjpe_mm, rb.mpjpe_mm);
     }
     for (int v = 0; v < 2; v++) {
@@ -79,7 +79,7 @@ static void run_cases(const char *const *labels, double rate, const quamo_clip_s
 }
 
 /* The spins of growing speed about the vertical, 5 s each: clean, then with 0.3 s drops. */
-static void run_spins(double rate)
+static void s_run_spins(double rate)
 {
     static const double speeds[4] = {2, 6, 12, 20};
     char text[8][64];
@@ -108,13 +108,13 @@ static void run_spins(double rate)
             labels[c] = text[c];
         }
     in.clips = set.n;
-    run_cases(labels, rate, &set, &in);
+    s_run_cases(labels, rate, &set, &in);
     quamo_input_set_free(&in);
     quamo_clip_set_free(&set);
 }
 
 /* The given clips with the noise preset (quamo/protocol.h's seed policy, base 1) or clean. */
-static int run_clips(char *const *paths, int n, double rate, const char *noise)
+static int s_run_clips(char *const *paths, int n, double rate, const char *noise)
 {
     quamo_clip_set set;
     quamo_input_set in = {0};
@@ -138,7 +138,7 @@ static int run_clips(char *const *paths, int n, double rate, const char *noise)
         labels[c] = text[c];
     }
     if (rc == 0 && set.n <= 256)
-        run_cases(labels, rate, &set, &in);
+        s_run_cases(labels, rate, &set, &in);
     quamo_input_set_free(&in);
     quamo_clip_set_free(&set);
     return rc;
@@ -187,8 +187,8 @@ int main(int argc, char **argv)
     printf("| case | rate Hz | mean diff (deg) | max diff (deg) | MPJPE exact | MPJPE non-manifold |\n");
     printf("|---|---:|---:|---:|---:|---:|\n");
     for (int r = 0; r < nrates; r++) {
-        run_spins(rates[r]);
-        if (run_clips(argv + first_clip, argc - first_clip, rates[r], noise) != 0)
+        s_run_spins(rates[r]);
+        if (s_run_clips(argv + first_clip, argc - first_clip, rates[r], noise) != 0)
             return 1;
     }
     return 0;

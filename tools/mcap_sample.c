@@ -22,7 +22,7 @@ typedef struct {
     size_t n;
 } pb;
 
-static void pb_varint(pb *p, uint64_t v)
+static void s_pb_varint(pb *p, uint64_t v)
 {
     while (v >= 0x80) {
         p->b[p->n++] = (uint8_t)(v | 0x80);
@@ -31,64 +31,64 @@ static void pb_varint(pb *p, uint64_t v)
     p->b[p->n++] = (uint8_t)v;
 }
 
-static void pb_key(pb *p, unsigned field, unsigned wire)
+static void s_pb_key(pb *p, unsigned number, unsigned wire)
 {
-    pb_varint(p, (uint64_t)(field << 3 | wire));
+    s_pb_varint(p, (uint64_t)(number << 3 | wire));
 }
 
-static void pb_bytes(pb *p, unsigned field, const void *data, size_t n)
+static void s_pb_bytes(pb *p, unsigned number, const void *data, size_t n)
 {
-    pb_key(p, field, 2);
-    pb_varint(p, n);
+    s_pb_key(p, number, 2);
+    s_pb_varint(p, n);
     memcpy(p->b + p->n, data, n);
     p->n += n;
 }
 
-static void pb_str(pb *p, unsigned field, const char *s)
+static void s_pb_str(pb *p, unsigned number, const char *s)
 {
-    pb_bytes(p, field, s, strlen(s));
+    s_pb_bytes(p, number, s, strlen(s));
 }
 
-static void pb_uint(pb *p, unsigned field, uint64_t v)
+static void s_pb_uint(pb *p, unsigned number, uint64_t v)
 {
-    pb_key(p, field, 0);
-    pb_varint(p, v);
+    s_pb_key(p, number, 0);
+    s_pb_varint(p, v);
 }
 
 /* FieldDescriptorProto: name 1, number 3, label 4, type 5, json_name 10 */
-static void field(pb *msg, const char *name, const char *json, int number, int label, int type)
+static void s_field(pb *msg, const char *name, const char *json, int number, int label, int type)
 {
     pb f = {.n = 0};
-    pb_str(&f, 1, name);
-    pb_uint(&f, 3, (uint64_t)number);
-    pb_uint(&f, 4, (uint64_t)label);
-    pb_uint(&f, 5, (uint64_t)type);
-    pb_str(&f, 10, json);
-    pb_bytes(msg, 2, f.b, f.n);
+    s_pb_str(&f, 1, name);
+    s_pb_uint(&f, 3, (uint64_t)number);
+    s_pb_uint(&f, 4, (uint64_t)label);
+    s_pb_uint(&f, 5, (uint64_t)type);
+    s_pb_str(&f, 10, json);
+    s_pb_bytes(msg, 2, f.b, f.n);
 }
 
-static size_t sample_descriptor_set(uint8_t *out)
+static size_t s_sample_descriptor_set(uint8_t *out)
 {
     pb msg = {.n = 0}, file = {.n = 0}, set = {.n = 0};
-    pb_str(&msg, 1, "Sample");
-    field(&msg, "seq", "seq", 1, 1, 13);           /* optional uint32 */
-    field(&msg, "stamp_ns", "stampNs", 2, 1, 4);   /* optional uint64 */
-    field(&msg, "values", "values", 3, 3, 1);      /* repeated double */
-    field(&msg, "text", "text", 4, 1, 9);          /* optional string */
-    pb_str(&file, 1, "quamo/test/sample.proto");
-    pb_str(&file, 2, "quamo.test");
-    pb_bytes(&file, 4, msg.b, msg.n);
-    pb_str(&file, 12, "proto3");
-    pb_bytes(&set, 1, file.b, file.n);
+    s_pb_str(&msg, 1, "Sample");
+    s_field(&msg, "seq", "seq", 1, 1, 13);           /* optional uint32 */
+    s_field(&msg, "stamp_ns", "stampNs", 2, 1, 4);   /* optional uint64 */
+    s_field(&msg, "values", "values", 3, 3, 1);      /* repeated double */
+    s_field(&msg, "text", "text", 4, 1, 9);          /* optional string */
+    s_pb_str(&file, 1, "quamo/test/sample.proto");
+    s_pb_str(&file, 2, "quamo.test");
+    s_pb_bytes(&file, 4, msg.b, msg.n);
+    s_pb_str(&file, 12, "proto3");
+    s_pb_bytes(&set, 1, file.b, file.n);
     memcpy(out, set.b, set.n);
     return set.n;
 }
 
-static size_t sample_message(uint32_t k, uint64_t stamp_ns, uint8_t *out)
+static size_t s_sample_message(uint32_t k, uint64_t stamp_ns, uint8_t *out)
 {
     pb m = {.n = 0};
-    if (k) pb_uint(&m, 1, k); /* proto3: default values are not written */
-    pb_uint(&m, 2, stamp_ns);
+    if (k) s_pb_uint(&m, 1, k); /* proto3: default values are not written */
+    s_pb_uint(&m, 2, stamp_ns);
     double values[3] = {k * 0.5, -(double)k, k / 3.0};
     uint8_t packed[24];
     for (int i = 0; i < 3; i++) {
@@ -96,10 +96,10 @@ static size_t sample_message(uint32_t k, uint64_t stamp_ns, uint8_t *out)
         memcpy(&bits, &values[i], 8);
         for (int j = 0; j < 8; j++) packed[8 * i + j] = (uint8_t)(bits >> (8 * j));
     }
-    pb_bytes(&m, 3, packed, sizeof packed);
+    s_pb_bytes(&m, 3, packed, sizeof packed);
     char text[32];
     snprintf(text, sizeof text, "msg %u", k);
-    pb_str(&m, 4, text);
+    s_pb_str(&m, 4, text);
     memcpy(out, m.b, m.n);
     return m.n;
 }
@@ -138,7 +138,7 @@ int main(int argc, char **argv)
         return 1;
     }
     uint8_t fds[2048], msg[256];
-    size_t fds_size = sample_descriptor_set(fds);
+    size_t fds_size = s_sample_descriptor_set(fds);
     uint16_t schema, ca, cb;
     quamo_err err = quamo_mcap_writer_add_schema(w, "quamo.test.Sample", "protobuf", fds, fds_size,
                                                  &schema);
@@ -146,7 +146,7 @@ int main(int argc, char **argv)
     if (!err) err = quamo_mcap_writer_add_channel(w, schema, "sample/b", "protobuf", &cb);
     for (long k = 0; k < count && !err; k++) {
         uint64_t t = 1000000000ull + (uint64_t)k * 1000000ull;
-        size_t n = sample_message((uint32_t)k, t, msg);
+        size_t n = s_sample_message((uint32_t)k, t, msg);
         err = quamo_mcap_writer_write(w, (k & 1) ? cb : ca, (uint32_t)k, t, t, msg, n);
     }
     quamo_err close_err = quamo_mcap_writer_close(&w);

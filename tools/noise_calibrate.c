@@ -22,7 +22,7 @@ static const char s_about[] =
 
 /* The raw method's metrics under p, pooled over `seeds` passes from base 1 (quamo/protocol.h:
  * every (pass, clip) its own noise stream). */
-static int measure(const quamo_clip_set *set, const quamo_noise_params *p, int seeds,
+static int s_measure(const quamo_clip_set *set, const quamo_noise_params *p, int seeds,
                    quamo_metrics_result *r)
 {
     quamo_input_set in;
@@ -77,12 +77,12 @@ int main(int argc, char **argv)
         quamo_noise_params p;
         quamo_noise_preset(names[k], &p);
         quamo_metrics_result r;
-        measure(&cs, &p, seeds, &r);
+        s_measure(&cs, &p, seeds, &r);
         if (fit) {
             for (int it = 0; it < 8; it++) {
                 p.bias_std_rad *= pow(tm[k] / r.mpjpe_mm, 1.1);
                 p.jitter_std_rad *= pow(ta[k] / r.accel_mm_f2, 1.3);
-                measure(&cs, &p, seeds, &r);
+                s_measure(&cs, &p, seeds, &r);
             }
         }
         printf("| %s%s | %.3f | %.3f | %.1f (%.0f) | %.1f | %.2f (%.0f) | %.1f |\n", names[k], fit ? " (fitted)" : "",

@@ -18,7 +18,7 @@ static const char s_about[] =
     "walking along +z) as quamo.BodyPose, stamped with CLOCK_REALTIME, seq from 0 per\n"
     "track, one trace hop (node \"pose-pub\"). Prints the bound endpoint on stderr.";
 
-static void synth_pose(double t, uint32_t track, quamo_pose *p)
+static void s_synth_pose(double t, uint32_t track, quamo_pose *p)
 {
     quamo_pose_rest(p);
     for (int j = 0; j < QUAMO_SMPL_JOINTS; j++) {
@@ -107,7 +107,7 @@ int main(int argc, char **argv)
             quamo_pose_msg_init(&m);
             int64_t stamp = quamo_clock_realtime_ns();
             quamo_header_init(&m.header, stamp, f, source, k);
-            synth_pose(rate > 0 ? (double)f / rate : (double)f / 60.0, k, &m.pose);
+            s_synth_pose(rate > 0 ? (double)f / rate : (double)f / 60.0, k, &m.pose);
             quamo_header_append_hop(&m.header, "pose-pub", stamp, 0);
             size_t n;
             if (quamo_pose_msg_encode(&m, buf, sizeof buf, &n) != QUAMO_OK ||

@@ -15,14 +15,14 @@ typedef struct {
     quamo_pose last;
 } raw_state;
 
-static int raw_reset(void *state, const void *params)
+static int s_raw_reset(void *state, const void *params)
 {
     (void)params;
     memset(state, 0, sizeof(raw_state));
     return 0;
 }
 
-static int raw_step(void *state, const quamo_pose *ref, double dt, const void *params, quamo_pose *out)
+static int s_raw_step(void *state, const quamo_pose *ref, double dt, const void *params, quamo_pose *out)
 {
     (void)dt;
     (void)params;
@@ -34,14 +34,14 @@ static int raw_step(void *state, const quamo_pose *ref, double dt, const void *p
 
 /* ---- One Euro and slerp EMA (quamo/baselines.h) ---- */
 
-static int oneeuro_reset(void *state, const void *params)
+static int s_oneeuro_reset(void *state, const void *params)
 {
     (void)params;
     quamo_oneeuro_reset(state);
     return 0;
 }
 
-static int oneeuro_step(void *state, const quamo_pose *ref, double dt, const void *params, quamo_pose *out)
+static int s_oneeuro_step(void *state, const quamo_pose *ref, double dt, const void *params, quamo_pose *out)
 {
     quamo_oneeuro_state *s = state;
     if (!s->initialized || !(dt > 0))
@@ -51,7 +51,7 @@ static int oneeuro_step(void *state, const quamo_pose *ref, double dt, const voi
 
 /* Drops: coast on One Euro's own low-passed rotation rate (and root speed) for at most
  * QUAMO_METHOD_COAST_S, like the QuaMo predict, so neither gets an edge from the drop rule. */
-static int oneeuro_predict(const void *state, double dt, const void *params, quamo_pose *out)
+static int s_oneeuro_predict(const void *state, double dt, const void *params, quamo_pose *out)
 {
     (void)params;
     const quamo_oneeuro_state *s = state;
@@ -66,14 +66,14 @@ static int oneeuro_predict(const void *state, double dt, const void *params, qua
     return 0;
 }
 
-static int ema_reset(void *state, const void *params)
+static int s_ema_reset(void *state, const void *params)
 {
     (void)params;
     quamo_slerp_ema_reset(state);
     return 0;
 }
 
-static int ema_step(void *state, const quamo_pose *ref, double dt, const void *params, quamo_pose *out)
+static int s_ema_step(void *state, const quamo_pose *ref, double dt, const void *params, quamo_pose *out)
 {
     quamo_slerp_ema_state *s = state;
     if (!s->initialized || !(dt > 0))
@@ -111,14 +111,14 @@ int quamo_fixed_params_init(quamo_fixed_params *p, const char *name, const quamo
     return quamo_gains_from_groups(&p->groups, &p->gains);
 }
 
-static int fixed_reset(void *state, const void *params)
+static int s_fixed_reset(void *state, const void *params)
 {
     (void)params;
     quamo_filter_reset(state);
     return 0;
 }
 
-static int fixed_step(void *state, const quamo_pose *ref, double dt, const void *params, quamo_pose *out)
+static int s_fixed_step(void *state, const quamo_pose *ref, double dt, const void *params, quamo_pose *out)
 {
     const quamo_fixed_params *p = params;
     quamo_filter_state *s = state;
@@ -132,7 +132,7 @@ static int fixed_step(void *state, const quamo_pose *ref, double dt, const void 
 /* Constant-velocity coast for at most QUAMO_METHOD_COAST_S (then hold): each joint turns on
  * at its current angular velocity (exact exp map; Euler rates in the Euler-angle ablation),
  * the root moves at its velocity. The state is not touched. */
-static int fixed_predict(const void *state, double dt, const void *params, quamo_pose *out)
+static int s_fixed_predict(const void *state, double dt, const void *params, quamo_pose *out)
 {
     const quamo_fixed_params *p = params;
     const quamo_filter_state *st = state;
@@ -174,17 +174,17 @@ static void s_builtins(void)
     strcpy(m.name, "raw");
     m.description = "the noisy input itself (holds the last measurement on drops)";
     m.state_size = sizeof(raw_state);
-    m.reset = raw_reset;
-    m.step = raw_step;
+    m.reset = s_raw_reset;
+    m.step = s_raw_step;
     quamo_method_register(&m);
 
     memset(&m, 0, sizeof m);
     strcpy(m.name, "oneeuro");
     m.description = "One Euro on quaternions (slerp low-pass, adaptive cutoff)";
     m.state_size = sizeof(quamo_oneeuro_state);
-    m.reset = oneeuro_reset;
-    m.step = oneeuro_step;
-    m.predict = oneeuro_predict;
+    m.reset = s_oneeuro_reset;
+    m.step = s_oneeuro_step;
+    m.predict = s_oneeuro_predict;
     m.params = &quamo_tuned.oneeuro;
     quamo_method_register(&m);
 
@@ -192,8 +192,8 @@ static void s_builtins(void)
     strcpy(m.name, "slerp-ema");
     m.description = "slerp exponential moving average (time constant in seconds)";
     m.state_size = sizeof(quamo_slerp_ema_state);
-    m.reset = ema_reset;
-    m.step = ema_step;
+    m.reset = s_ema_reset;
+    m.step = s_ema_step;
     m.params = &quamo_tuned.slerp_ema;
     quamo_method_register(&m);
 
@@ -203,9 +203,9 @@ static void s_builtins(void)
         strcpy(m.name, fixed_names[i]);
         m.description = fixed_desc[i];
         m.state_size = sizeof(quamo_filter_state);
-        m.reset = fixed_reset;
-        m.step = fixed_step;
-        m.predict = fixed_predict;
+        m.reset = s_fixed_reset;
+        m.step = s_fixed_step;
+        m.predict = s_fixed_predict;
         m.params = &s_fixed[i];
         quamo_method_register(&m);
     }
@@ -278,7 +278,7 @@ quamo_err quamo_method_parse_list(const char *list, const quamo_method **out, in
     return QUAMO_OK;
 }
 
-static double now_s(void)
+static double s_now_s(void)
 {
     /* CPU time: other processes on a shared machine do not count */
     return (double)quamo_clock_thread_cpu_ns() / QUAMO_NS_PER_S;
@@ -314,7 +314,7 @@ quamo_clip *quamo_method_run(const quamo_method *m, const void *params, const qu
     quamo_pose last = in->poses[first];
     int started = 0;
     /* one CPU-clock read per run (the thread CPU clock is a system call, too slow per frame) */
-    double t0 = now_s();
+    double t0 = s_now_s();
     for (int t = 0; t < in->frames && rc == 0; t++) {
         if (t < first) {
             out->poses[t] = in->poses[first];
@@ -338,7 +338,7 @@ quamo_clip *quamo_method_run(const quamo_method *m, const void *params, const qu
         }
         out->present[t] = 1;
     }
-    elapsed = now_s() - t0;
+    elapsed = s_now_s() - t0;
     free(state);
     if (rc != 0) {
         quamo_clip_destroy(&out);

@@ -11,7 +11,7 @@
 
 void quamo_metrics_reset(quamo_metrics *m) { memset(m, 0, sizeof *m); }
 
-static double dist3(const double a[3], const double b[3])
+static double s_dist3(const double a[3], const double b[3])
 {
     double dx = a[0] - b[0], dy = a[1] - b[1], dz = a[2] - b[2];
     return sqrt(dx * dx + dy * dy + dz * dz);
@@ -30,7 +30,7 @@ static void s_rel(const double p[J][3], double r[J][3])
 static void s_mpjpe_add(double *sum, const double e_rel[J][3], const double g_rel[J][3])
 {
     for (int j = 0; j < J; j++)
-        *sum += dist3(e_rel[j], g_rel[j]);
+        *sum += s_dist3(e_rel[j], g_rel[j]);
 }
 
 /* Accel over the window (a, b, c) = root-relative positions at t−1, t, t+1. */
@@ -64,7 +64,7 @@ static void s_fs_add(quamo_metrics *acc, const double (*gt)[J][3], const double 
     static const int feet[2] = {QUAMO_LEFT_FOOT, QUAMO_RIGHT_FOOT};
     for (int f = 0; f < 2; f++) {
         const double *g0 = gt[t - 1][feet[f]], *g1 = gt[t][feet[f]];
-        if (g1[1] - floor_mm > QUAMO_FS_HEIGHT_M * 1000.0 || dist3(g0, g1) > max_step_mm)
+        if (g1[1] - floor_mm > QUAMO_FS_HEIGHT_M * 1000.0 || s_dist3(g0, g1) > max_step_mm)
             continue;
         const double *e0 = est[t - 1][feet[f]], *e1 = est[t][feet[f]];
         double dx = e1[0] - e0[0], dz = e1[2] - e0[2];
@@ -120,12 +120,12 @@ int quamo_metrics_add_positions_only(quamo_metrics *m, const double (*gt)[J][3],
             quamo_procrustes((const double (*)[3])est[t], (const double (*)[3])gt[t], J, &s, r, tr);
             quamo_procrustes_apply((const double (*)[3])est[t], J, s, r, tr, aligned);
             for (int j = 0; j < J; j++)
-                acc.pa_sum += dist3(aligned[j], gt[t][j]);
+                acc.pa_sum += s_dist3(aligned[j], gt[t][j]);
         }
         for (int j = 0; j < J; j++) {
             double pg[3] = {est[t][j][0] + shift[0], est[t][j][1] + shift[1],
                             est[t][j][2] + shift[2]};
-            acc.g_sum += dist3(pg, gt[t][j]);
+            acc.g_sum += s_dist3(pg, gt[t][j]);
         }
         acc.joint_frames += J;
         if (t >= 1 && t + 1 < frames && PRESENT(t - 1) && PRESENT(t + 1)) {

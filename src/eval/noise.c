@@ -14,7 +14,7 @@
 /* ---- distributions over the xoshiro256** stream of quamo/rng.h ---- */
 
 /* Gamma(k >= 1, 1) by Marsaglia–Tsang */
-static double gamma_k(quamo_rng *s, double k)
+static double s_gamma_k(quamo_rng *s, double k)
 {
     double d = k - 1.0 / 3.0, c = 1.0 / sqrt(9.0 * d);
     for (;;) {
@@ -29,19 +29,19 @@ static double gamma_k(quamo_rng *s, double k)
 }
 
 /* Student-t with nu > 2 degrees of freedom, scaled to unit variance */
-static double student_t(quamo_rng *s, double nu)
+static double s_student_t(quamo_rng *s, double nu)
 {
     if (!(nu > 2.0) || nu > 1e6) return quamo_rng_normal(s);
-    double chi2 = 2.0 * gamma_k(s, nu / 2.0);
+    double chi2 = 2.0 * s_gamma_k(s, nu / 2.0);
     return quamo_rng_normal(s) / sqrt(chi2 / nu) * sqrt((nu - 2.0) / nu);
 }
 
-static double exponential(quamo_rng *s, double mean)
+static double s_exponential(quamo_rng *s, double mean)
 {
     return -mean * log(quamo_rng_uniform(s));
 }
 
-static int event(quamo_rng *s, double rate_hz, double dt)
+static int s_event(quamo_rng *s, double rate_hz, double dt)
 {
     if (!(rate_hz > 0) || !(dt > 0))
         return 0;
@@ -52,16 +52,16 @@ static int event(quamo_rng *s, double rate_hz, double dt)
 
 /* Per joint multipliers: extremities and the long-lever joints are worse; the spine is
  * well constrained by the torso's silhouette. */
-static const double default_scale[J] = {
+static const double s_default_scale[J] = {
     /* pelvis */ 0.7, /* hips */ 0.9, 0.9, /* spine1 */ 0.5, /* knees */ 1.0, 1.0,
     /* spine2 */ 0.4, /* ankles */ 1.3, 1.3, /* spine3 */ 0.4, /* feet */ 1.3, 1.3,
     /* neck */ 0.7, /* collars */ 0.5, 0.5, /* head */ 1.0, /* shoulders */ 1.0, 1.0,
     /* elbows */ 1.3, 1.3, /* wrists */ 1.4, 1.4, /* hands */ 1.4, 1.4};
 
-static void preset_common(quamo_noise_params *p)
+static void s_preset_common(quamo_noise_params *p)
 {
     memset(p, 0, sizeof *p);
-    memcpy(p->joint_scale, default_scale, sizeof default_scale);
+    memcpy(p->joint_scale, s_default_scale, sizeof s_default_scale);
     p->bias_tau_s = 1.5;
     p->jitter_tau_s = 0.02;
     p->jitter_dof = 3.0;
@@ -73,7 +73,7 @@ static void preset_common(quamo_noise_params *p)
 int quamo_noise_preset(const char *name, quamo_noise_params *p)
 {
     quamo_noise_params q;
-    preset_common(&q);
+    s_preset_common(&q);
     if (name && strcmp(name, "hmr2") == 0) {
         /* HMR2.0-like: bias and jitter std fitted by quamo-noise-calibrate --fit (docs/noise.md) to
          * raw MPJPE ≈ 47 mm, Accel ≈ 9 mm/frame² at 25 Hz on all shared clips */
@@ -131,7 +131,7 @@ void quamo_noise_init(quamo_noise_state *st, const quamo_noise_params *p, uint64
         for (int k = 0; k < 3; k++) {
             st->bias_drive[j][k] = M_SQRT2 * p->bias_std_rad * quamo_rng_normal(&st->rng);
             st->bias[j][k] = p->bias_std_rad * quamo_rng_normal(&st->rng);
-            st->jitter[j][k] = p->jitter_std_rad * student_t(&st->rng, p->jitter_dof);
+            st->jitter[j][k] = p->jitter_std_rad * s_student_t(&st->rng, p->jitter_dof);
         }
     for (int k = 0; k < 3; k++)
     {
@@ -142,7 +142,7 @@ void quamo_noise_init(quamo_noise_state *st, const quamo_noise_params *p, uint64
 
 /* Smooth bias: drive ← OU(√2 σ, τ); b ← low-pass(τ) of drive. The cascade's stationary
  * variance is σ² (the low-pass halves the OU's 2σ²). */
-static void smooth_bias_step(double *drive, double *b, double sigma, double tau, double dt,
+static void s_smooth_bias_step(double *drive, double *b, double sigma, double tau, double dt,
                              double eps)
 {
     if (!(tau > 0)) {
@@ -155,7 +155,7 @@ static void smooth_bias_step(double *drive, double *b, double sigma, double tau,
 }
 
 /* x ← φ x + sqrt(1 − φ²) σ ε, φ = exp(−dt/τ): stationary std σ at every dt */
-static double ou_step(double x, double sigma, double tau, double dt, double eps)
+static double s_ou_step(double x, double sigma, double tau, double dt, double eps)
 {
     if (!(tau > 0))
         return sigma * eps;
@@ -164,11 +164,11 @@ static double ou_step(double x, double sigma, double tau, double dt, double eps)
 }
 
 /* joints whose rotation moves a child joint (non-leaves), for the single-joint twist flip */
-static const int twist_joints[] = {QUAMO_LEFT_HIP, QUAMO_RIGHT_HIP, QUAMO_LEFT_KNEE, QUAMO_RIGHT_KNEE,
+static const int s_twist_joints[] = {QUAMO_LEFT_HIP, QUAMO_RIGHT_HIP, QUAMO_LEFT_KNEE, QUAMO_RIGHT_KNEE,
                                    QUAMO_LEFT_SHOULDER, QUAMO_RIGHT_SHOULDER, QUAMO_LEFT_ELBOW,
                                    QUAMO_RIGHT_ELBOW, QUAMO_NECK, QUAMO_SPINE3};
 
-static int child_of(int j)
+static int s_child_of(int j)
 {
     for (int c = 1; c < J; c++)
         if (quamo_smpl_parents[c] == j)
@@ -190,26 +190,26 @@ int quamo_noise_next(quamo_noise_state *st, const quamo_pose *truth, double dt, 
     if (advance) {
         for (int j = 0; j < J; j++)
             for (int k = 0; k < 3; k++) {
-                smooth_bias_step(&st->bias_drive[j][k], &st->bias[j][k], p->bias_std_rad,
+                s_smooth_bias_step(&st->bias_drive[j][k], &st->bias[j][k], p->bias_std_rad,
                                  p->bias_tau_s, dt, quamo_rng_normal(s));
-                st->jitter[j][k] = ou_step(st->jitter[j][k], p->jitter_std_rad, p->jitter_tau_s, dt,
-                                           student_t(s, p->jitter_dof));
+                st->jitter[j][k] = s_ou_step(st->jitter[j][k], p->jitter_std_rad, p->jitter_tau_s, dt,
+                                           s_student_t(s, p->jitter_dof));
             }
         for (int k = 0; k < 3; k++)
-            smooth_bias_step(&st->root_bias_drive[k], &st->root_bias[k], p->root_bias_std_m[k],
+            s_smooth_bias_step(&st->root_bias_drive[k], &st->root_bias[k], p->root_bias_std_m[k],
                              p->root_bias_tau_s, dt, quamo_rng_normal(s));
         st->burst_left_s -= dt;
         st->flip_left_s -= dt;
-        if (st->burst_left_s <= 0 && event(s, p->burst_rate_hz, dt))
-            st->burst_left_s = exponential(s, p->burst_duration_s);
-        if (st->flip_left_s <= 0 && event(s, p->flip_rate_hz, dt)) {
+        if (st->burst_left_s <= 0 && s_event(s, p->burst_rate_hz, dt))
+            st->burst_left_s = s_exponential(s, p->burst_duration_s);
+        if (st->flip_left_s <= 0 && s_event(s, p->flip_rate_hz, dt)) {
             /* at least this frame */
-            st->flip_left_s = fmax(exponential(s, p->flip_duration_s), 1e-9);
+            st->flip_left_s = fmax(s_exponential(s, p->flip_duration_s), 1e-9);
             double u = quamo_rng_uniform(s);
             st->flip_kind = u < 0.4 ? 0 : (u < 0.6 ? 1 : 2);
             st->flip_joint =
-                twist_joints[(int)(quamo_rng_uniform(s) * QUAMO_ARRAY_LEN(twist_joints)) %
-                             (int)QUAMO_ARRAY_LEN(twist_joints)];
+                s_twist_joints[(int)(quamo_rng_uniform(s) * QUAMO_ARRAY_LEN(s_twist_joints)) %
+                             (int)QUAMO_ARRAY_LEN(s_twist_joints)];
             st->stats.flips++;
         }
     }
@@ -224,7 +224,7 @@ int quamo_noise_next(quamo_noise_state *st, const quamo_pose *truth, double dt, 
         double n[3];
         for (int k = 0; k < 3; k++)
             n[k] = p->joint_scale[j] * (st->bias[j][k] + gain * st->jitter[j][k]);
-        if (advance && event(s, p->outlier_rate_hz, dt)) {
+        if (advance && s_event(s, p->outlier_rate_hz, dt)) {
             double axis[3] = {quamo_rng_normal(s), quamo_rng_normal(s), quamo_rng_normal(s)};
             double an = sqrt(axis[0] * axis[0] + axis[1] * axis[1] + axis[2] * axis[2]);
             double angle = p->outlier_min_rad +
@@ -241,7 +241,7 @@ int quamo_noise_next(quamo_noise_state *st, const quamo_pose *truth, double dt, 
     /* root translation: depth-heavy bias + Student-t jitter */
     for (int k = 0; k < 3; k++)
         out->root[k] = in.root[k] + st->root_bias[k] +
-                       gain * p->root_jitter_std_m[k] * student_t(s, p->jitter_dof);
+                       gain * p->root_jitter_std_m[k] * s_student_t(s, p->jitter_dof);
 
     if (flipping) {
         st->stats.flip_frames++;
@@ -258,7 +258,7 @@ int quamo_noise_next(quamo_noise_state *st, const quamo_pose *truth, double dt, 
             quamo_quat_mul(half, out->rot[0], r);
             memcpy(out->rot[0], r, sizeof r);
         } else {
-            int j = st->flip_joint, c = child_of(j);
+            int j = st->flip_joint, c = s_child_of(j);
             double tw[4], r[4];
             quamo_quat_from_axis_angle(quamo_smpl_offsets_m[c], M_PI, tw);
             /* twist about the bone in the joint's own frame: q ⊗ twist */

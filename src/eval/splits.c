@@ -57,7 +57,7 @@ typedef struct {
     int n, cap;
 } list;
 
-static int push(list *l, const char *dir, const char *rel)
+static int s_push(list *l, const char *dir, const char *rel)
 {
     if (l->n == l->cap) {
         int cap = l->cap ? 2 * l->cap : 16;
@@ -76,13 +76,13 @@ static int push(list *l, const char *dir, const char *rel)
     return 0;
 }
 
-static int exists_dir(const char *path)
+static int s_exists_dir(const char *path)
 {
     struct stat st;
     return stat(path, &st) == 0 && S_ISDIR(st.st_mode);
 }
 
-static int exists(const char *dir, const char *rel)
+static int s_exists(const char *dir, const char *rel)
 {
     char buf[4096];
     struct stat st;
@@ -91,16 +91,16 @@ static int exists(const char *dir, const char *rel)
 }
 
 /* adds every clip the one lister (quamo_mocap_list) finds under data_dir/sub */
-static int push_dir(list *l, const char *data_dir, const char *sub)
+static int s_push_dir(list *l, const char *data_dir, const char *sub)
 {
     char path[4096];
     snprintf(path, sizeof path, "%s/%s", data_dir, sub);
     char **v = NULL;
     int n = 0, rc = 0;
-    if (!exists_dir(path) || quamo_mocap_list(path, &v, &n) != 0)
+    if (!s_exists_dir(path) || quamo_mocap_list(path, &v, &n) != 0)
         return 0; /* a folder that is not there holds no clips of the split */
     for (int i = 0; i < n && rc == 0; i++)
-        rc = push(l, data_dir, v[i] + strlen(data_dir) + 1);
+        rc = s_push(l, data_dir, v[i] + strlen(data_dir) + 1);
     quamo_mocap_list_free(&v, n);
     return rc;
 }
@@ -117,15 +117,15 @@ int quamo_split_list(quamo_split split, const char *data_dir, char ***paths, int
                     : split == QUAMO_SPLIT_VALIDATION ? QUAMO_ARRAY_LEN(s_validation)
                                                       : QUAMO_ARRAY_LEN(s_train_fixed);
     for (size_t i = 0; i < nfixed && rc == 0; i++) {
-        if (exists(data_dir, fixed[i]))
-            rc = push(&l, data_dir, fixed[i]);
+        if (s_exists(data_dir, fixed[i]))
+            rc = s_push(&l, data_dir, fixed[i]);
         else
             miss++;
     }
     if (split == QUAMO_SPLIT_TRAIN && rc == 0) {
-        rc = push_dir(&l, data_dir, "mocap/deepmimic/motions");
+        rc = s_push_dir(&l, data_dir, "mocap/deepmimic/motions");
         if (rc == 0)
-            rc = push_dir(&l, data_dir, "mocap/amp_cmu/csv");
+            rc = s_push_dir(&l, data_dir, "mocap/amp_cmu/csv");
     }
     if (rc != 0) {
         quamo_split_free(&l.v, l.n);

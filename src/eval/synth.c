@@ -11,26 +11,26 @@
 #define DEG (M_PI / 180.0)
 
 /* A few seeded per-motion constants: draw k + 1 of the splitmix64 stream from seed, in [0,1). */
-static double seeded(uint64_t seed, int k)
+static double s_seeded(uint64_t seed, int k)
 {
     uint64_t state = seed + 0x9E3779B97F4A7C15ULL * (uint64_t)k;
     return quamo_rng_splitmix64_uniform(&state);
 }
 
 /* q = Rx(ax) ⊗ Ry(ay) ⊗ Rz(az) (intrinsic XYZ). */
-static void euler_xyz(double ax, double ay, double az, double q[4])
+static void s_euler_xyz(double ax, double ay, double az, double q[4])
 {
     double a[3] = {ax, ay, az};
     quamo_quat_from_euler(a, "XYZ", q);
 }
 
 /* The pose at time t with the root at the origin horizontally (the caller places it). */
-static void synth_pose(double t, uint64_t seed, quamo_pose *p)
+static void s_synth_pose(double t, uint64_t seed, quamo_pose *p)
 {
     quamo_pose_rest(p);
-    const double f = 0.9 * (1.0 + 0.06 * (seeded(seed, 0) - 0.5)); /* stride frequency, Hz */
-    const double ph = 2.0 * M_PI * f * t + 2.0 * M_PI * seeded(seed, 1);
-    const double amp = 1.0 + 0.1 * (seeded(seed, 2) - 0.5);
+    const double f = 0.9 * (1.0 + 0.06 * (s_seeded(seed, 0) - 0.5)); /* stride frequency, Hz */
+    const double ph = 2.0 * M_PI * f * t + 2.0 * M_PI * s_seeded(seed, 1);
+    const double amp = 1.0 + 0.1 * (s_seeded(seed, 2) - 0.5);
     const double s = sin(ph), c = cos(ph);
 
     /* heading turns ±20° slowly; the root translation is placed by the caller so that the
@@ -39,7 +39,7 @@ static void synth_pose(double t, uint64_t seed, quamo_pose *p)
     double qyaw[4], qbody[4];
     double yaxis[3] = {0, 1, 0};
     quamo_quat_from_axis_angle(yaxis, yaw, qyaw);
-    euler_xyz(3.0 * DEG + 2.0 * DEG * cos(2.0 * ph), 6.0 * DEG * s, 3.0 * DEG * c, qbody);
+    s_euler_xyz(3.0 * DEG + 2.0 * DEG * cos(2.0 * ph), 6.0 * DEG * s, 3.0 * DEG * c, qbody);
     quamo_quat_mul(qyaw, qbody, p->rot[QUAMO_PELVIS]);
 
     /* legs: flexion about x (negative = thigh forward); the right leg is half a cycle behind */
@@ -55,25 +55,25 @@ static void synth_pose(double t, uint64_t seed, quamo_pose *p)
         double kp = 0.5 * (1.0 + sin(phs - 0.9));
         double knee_flex = amp * (5.0 * DEG + 55.0 * DEG * kp * kp);
         double ankle_flex = -amp * 10.0 * DEG * sin(phs - 1.8);
-        euler_xyz(hip_flex, sg * 4.0 * DEG * c, sg * 3.0 * DEG, p->rot[hip]);
-        euler_xyz(knee_flex, 0, 0, p->rot[knee]);
-        euler_xyz(ankle_flex, 0, 0, p->rot[ankle]);
-        euler_xyz(-5.0 * DEG * kp, 0, 0, p->rot[foot]);
+        s_euler_xyz(hip_flex, sg * 4.0 * DEG * c, sg * 3.0 * DEG, p->rot[hip]);
+        s_euler_xyz(knee_flex, 0, 0, p->rot[knee]);
+        s_euler_xyz(ankle_flex, 0, 0, p->rot[ankle]);
+        s_euler_xyz(-5.0 * DEG * kp, 0, 0, p->rot[foot]);
     }
 
     /* spine counter-rotates against the pelvis; slight forward lean */
-    euler_xyz(2.0 * DEG, -3.0 * DEG * s, 0, p->rot[QUAMO_SPINE1]);
-    euler_xyz(2.0 * DEG, -3.0 * DEG * s, -1.5 * DEG * c, p->rot[QUAMO_SPINE2]);
-    euler_xyz(1.0 * DEG, -2.0 * DEG * s, 0, p->rot[QUAMO_SPINE3]);
+    s_euler_xyz(2.0 * DEG, -3.0 * DEG * s, 0, p->rot[QUAMO_SPINE1]);
+    s_euler_xyz(2.0 * DEG, -3.0 * DEG * s, -1.5 * DEG * c, p->rot[QUAMO_SPINE2]);
+    s_euler_xyz(1.0 * DEG, -2.0 * DEG * s, 0, p->rot[QUAMO_SPINE3]);
     /* head: looks around slowly, nods */
-    euler_xyz(-3.0 * DEG + 6.0 * DEG * sin(2.0 * M_PI * 0.3 * t + 1.0),
+    s_euler_xyz(-3.0 * DEG + 6.0 * DEG * sin(2.0 * M_PI * 0.3 * t + 1.0),
               25.0 * DEG * sin(2.0 * M_PI * 0.13 * t), 0, p->rot[QUAMO_NECK]);
-    euler_xyz(4.0 * DEG * sin(2.0 * M_PI * 0.3 * t), 5.0 * DEG * sin(2.0 * M_PI * 0.2 * t), 0,
+    s_euler_xyz(4.0 * DEG * sin(2.0 * M_PI * 0.3 * t), 5.0 * DEG * sin(2.0 * M_PI * 0.2 * t), 0,
               p->rot[QUAMO_HEAD]);
 
     /* arms: down from the T-pose (about z), swing opposite to the legs (about x) */
     /* the right arm waves during the first 2.5 s of every 6 s: raised and oscillating */
-    double cyc = fmod(t + 6.0 * seeded(seed, 3), 6.0);
+    double cyc = fmod(t + 6.0 * s_seeded(seed, 3), 6.0);
     double wave = 0.0;
     if (cyc < 2.5)
         wave = sin(M_PI * cyc / 2.5);
@@ -93,12 +93,12 @@ static void synth_pose(double t, uint64_t seed, quamo_pose *p)
         quamo_quat_from_axis_angle(zaxis, lift, qz);
         quamo_quat_from_axis_angle(xaxis, swing, qx);
         quamo_quat_mul(qx, qz, p->rot[sh]);
-        euler_xyz(0, 0, sg * 3.0 * DEG * c, p->rot[collar]);
+        s_euler_xyz(0, 0, sg * 3.0 * DEG * c, p->rot[collar]);
         /* elbow flexion about the upper arm's local y bends the forearm forward (+z) */
         double flex = 15.0 * DEG + 10.0 * DEG * (0.5 + 0.5 * sg * s);
         double wflex = w * (50.0 * DEG + 30.0 * DEG * sin(2.0 * M_PI * 1.6 * t));
-        euler_xyz(0, -sg * (flex + wflex), 0, p->rot[el]);
-        euler_xyz(0, 0, sg * 8.0 * DEG * sin(2.0 * M_PI * 0.7 * t + side), p->rot[wr]);
+        s_euler_xyz(0, -sg * (flex + wflex), 0, p->rot[el]);
+        s_euler_xyz(0, 0, sg * 8.0 * DEG * sin(2.0 * M_PI * 0.7 * t + side), p->rot[wr]);
     }
 }
 
@@ -133,7 +133,7 @@ void quamo_synth_stream_next(quamo_synth_stream *stream, double t_s, quamo_pose 
 {
     /* Place the root so the lower foot is on the floor (y = 0) and does not slide: the root
      * moves by minus the stance foot's displacement relative to the pelvis. */
-    synth_pose(t_s, stream->seed, pose);
+    s_synth_pose(t_s, stream->seed, pose);
     double pos[QUAMO_SMPL_JOINTS][3];
     quamo_smpl_fk(NULL, pose, pos, NULL); /* root at the origin */
     int stance = pos[QUAMO_LEFT_FOOT][1] < pos[QUAMO_RIGHT_FOOT][1] ? QUAMO_LEFT_FOOT
