@@ -9,6 +9,7 @@
 
 #include "quamo/cli.h"
 #include "quamo/mcap.h"
+#include "quamo/mcap_file.h"
 #include "quamo/msg.h"
 
 #define PROG "quamo-log"
@@ -48,55 +49,34 @@ static void fmt_time(uint64_t ns, char *buf, size_t n)
 
 static int cmd_info(quamo_mcap_reader *r, const char *file)
 {
-    quamo_mcap_info in = quamo_mcap_reader_info(r);
+    quamo_mcap_summary su;
+    quamo_mcap_summarize(r, &su);
+    const quamo_mcap_info *in = &su.info;
     char a[64], b[64];
-    printf("file:        %s (%llu bytes)\n", file, (unsigned long long)in.file_size);
-    printf("library:     %s; profile \"%s\"\n", in.library, in.profile);
+    printf("file:        %s (%llu bytes)\n", file, (unsigned long long)in->file_size);
+    printf("library:     %s; profile \"%s\"\n", in->library, in->profile);
     printf("index:       %s\n", quamo_mcap_reader_indexed(r) ? "summary (footer, chunk indexes)"
                                                              : "none used: file scanned");
     if (quamo_mcap_reader_warning(r)[0]) printf("warning:     %s\n", quamo_mcap_reader_warning(r));
-    fmt_time(in.message_start_time, a, sizeof a);
-    fmt_time(in.message_end_time, b, sizeof b);
-    const double dur = (double)(in.message_end_time - in.message_start_time) / 1e9;
-    printf("messages:    %llu\n", (unsigned long long)in.message_count);
-    printf("start:       %s\nend:         %s\nduration:    %.3f s\n", a, b, dur);
-    uint64_t comp = 0, uncomp = 0;
-    const char *cname = NULL;
-    int mixed = 0;
-    for (size_t i = 0; i < in.chunk_count; i++) {
-        quamo_mcap_chunk_info c;
-        if (quamo_mcap_reader_chunk(r, i, &c) != QUAMO_OK) break;
-        comp += c.compressed_size;
-        uncomp += c.uncompressed_size;
-        if (cname && strcmp(cname, c.compression) != 0) mixed = 1;
-        cname = c.compression;
-    }
-    printf("chunks:      %zu, compression %s, %llu -> %llu bytes (ratio %.3f)\n", in.chunk_count,
-           mixed ? "mixed" : (cname && cname[0] ? cname : "none"), (unsigned long long)uncomp,
-           (unsigned long long)comp, uncomp ? (double)comp / (double)uncomp : 0.0);
-    printf("schemas:     %zu\nchannels:    %zu\n", in.schema_count, in.channel_count);
+    fmt_time(in->message_start_time, a, sizeof a);
+    fmt_time(in->message_end_time, b, sizeof b);
+    printf("messages:    %llu\n", (unsigned long long)in->message_count);
+    printf("start:       %s\nend:         %s\nduration:    %.3f s\n", a, b, su.duration_s);
+    uint64_t comp = su.chunk_compressed_bytes, uncomp = su.chunk_uncompressed_bytes;
+    printf("chunks:      %zu, compression %s, %llu -> %llu bytes (ratio %.3f)\n", in->chunk_count,
+           su.compression, (unsigned long long)uncomp, (unsigned long long)comp,
+           uncomp ? (double)comp / (double)uncomp : 0.0);
+    printf("schemas:     %zu\nchannels:    %zu\n", in->schema_count, in->channel_count);
     printf("  %-5s %-32s %-24s %-10s %10s %10s\n", "id", "topic", "type", "encoding", "messages",
            "rate_hz");
-    for (size_t i = 0; i < in.channel_count; i++) {
+    for (size_t i = 0; i < in->channel_count; i++) {
         const quamo_mcap_channel *c = quamo_mcap_reader_channel(r, i);
         uint64_t n = quamo_mcap_reader_channel_message_count(r, c->id);
         printf("  %-5u %-32s %-24s %-10s %10llu %10.1f\n", (unsigned)c->id, c->topic,
                c->schema ? c->schema->name : "(no schema)", c->message_encoding,
-               (unsigned long long)n, dur > 0 ? (double)(n > 1 ? n - 1 : 0) / dur : 0.0);
+               (unsigned long long)n, quamo_mcap_summary_rate_hz(&su, n));
     }
     return 0;
-}
-
-static void json_str(const char *s)
-{
-    putchar('"');
-    for (; *s; s++) {
-        unsigned char c = (unsigned char)*s;
-        if (c == '"' || c == '\\') printf("\\%c", c);
-        else if (c < 0x20) printf("\\u%04x", c);
-        else putchar(c);
-    }
-    putchar('"');
 }
 
 static int cmd_cat(quamo_mcap_reader *r, long limit, int raw)
@@ -117,7 +97,7 @@ static int cmd_cat(quamo_mcap_reader *r, long limit, int raw)
         }
         n++;
         printf("{\"topic\":");
-        json_str(m.channel->topic);
+        quamo_msg_print_json_string(stdout, m.channel->topic);
         printf(",\"log_time_ns\":%llu,\"publish_time_ns\":%llu,\"sequence\":%u,\"size\":%zu",
                (unsigned long long)m.log_time_ns, (unsigned long long)m.publish_time_ns,
                m.sequence, m.size);
@@ -134,7 +114,7 @@ static int cmd_cat(quamo_mcap_reader *r, long limit, int raw)
         } else {
             if (d) {
                 printf(",\"error\":");
-                json_str(quamo_last_error());
+                quamo_msg_print_json_string(stdout, quamo_last_error());
             }
             printf(",\"data_hex\":\"");
             for (size_t i = 0; i < m.size; i++) printf("%02x", m.data[i]);
@@ -146,47 +126,22 @@ static int cmd_cat(quamo_mcap_reader *r, long limit, int raw)
     return rc;
 }
 
-static int cmd_cut(quamo_mcap_reader *r, const char *out, quamo_mcap_compression comp)
+static int cmd_cut(quamo_mcap_reader *r, const char *in, const char *out,
+                   quamo_mcap_compression comp)
 {
-    quamo_mcap_writer_options o = quamo_mcap_writer_options_default();
-    o.compression = comp;
-    o.chunk_max_age_ns = 0;
-    quamo_mcap_writer *w = quamo_mcap_writer_open(out, &o);
-    if (!w) {
+    quamo_mcap_cut_result res;
+    quamo_err err = quamo_mcap_cut(r, in, out, comp, &res);
+    if (res.chunks_skipped) fprintf(stderr, "quamo-log: %s (chunk skipped)\n", res.first_skip);
+    if (res.chunks_skipped > 1)
+        fprintf(stderr, "quamo-log: %llu more damaged chunks skipped\n",
+                (unsigned long long)res.chunks_skipped - 1);
+    if (err != QUAMO_OK) {
         fprintf(stderr, "quamo-log: %s\n", quamo_last_error());
         return 1;
     }
-    quamo_mcap_message m;
-    int k, rc = 0;
-    quamo_err err = QUAMO_OK;
-    while (err == QUAMO_OK && (k = quamo_mcap_reader_next(r, &m)) != 0) {
-        if (k < 0) {
-            fprintf(stderr, "quamo-log: %s (chunk skipped)\n", quamo_last_error());
-            rc = 1;
-            continue;
-        }
-        int id = quamo_mcap_writer_channel_id(w, m.channel->topic);
-        if (id < 0) {
-            uint16_t schema = 0, channel = 0;
-            const quamo_mcap_schema *s = m.channel->schema;
-            if (s) err = quamo_mcap_writer_add_schema(w, s->name, s->encoding, s->data, s->size, &schema);
-            if (err == QUAMO_OK)
-                err = quamo_mcap_writer_add_channel(w, schema, m.channel->topic,
-                                                    m.channel->message_encoding, &channel);
-            id = channel;
-        }
-        if (err == QUAMO_OK)
-            err = quamo_mcap_writer_write(w, (uint16_t)id, m.sequence, m.log_time_ns,
-                                          m.publish_time_ns, m.data, m.size);
-    }
-    quamo_mcap_writer_stats st = quamo_mcap_writer_stats_get(w);
-    quamo_err cerr = quamo_mcap_writer_close(&w);
-    if (err != QUAMO_OK || cerr != QUAMO_OK) {
-        fprintf(stderr, "quamo-log: %s\n", quamo_last_error());
-        return 1;
-    }
-    fprintf(stderr, "quamo-log: wrote %llu messages to %s\n", (unsigned long long)st.message_count, out);
-    return rc;
+    fprintf(stderr, "quamo-log: wrote %llu messages to %s\n", (unsigned long long)res.messages,
+            out);
+    return res.chunks_skipped ? 1 : 0;
 }
 
 int main(int argc, char **argv)
@@ -260,7 +215,7 @@ int main(int argc, char **argv)
     int rc;
     if (!strcmp(cmd, "info")) rc = cmd_info(r, file);
     else if (!strcmp(cmd, "cat")) rc = cmd_cat(r, (long)limit, raw);
-    else rc = cmd_cut(r, out, comp);
+    else rc = cmd_cut(r, file, out, comp);
     quamo_mcap_reader_destroy(&r);
     return rc;
 }

@@ -214,4 +214,8 @@ const ProtobufCMessageDescriptor *quamo_msg_type_by_name(const char *name);
  * "…(N bytes)" noted); max_bytes = 0 prints them whole. Returns QUAMO_OK or QUAMO_ERR_IO. */
 quamo_err quamo_msg_print_json(FILE *out, const ProtobufCMessage *msg, size_t max_bytes);
 
+/* Writes s (NULL = "") as one JSON string with the quotes, escaped as quamo_msg_print_json
+ * escapes strings (control characters escaped, invalid UTF-8 as U+FFFD). */
+void quamo_msg_print_json_string(FILE *out, const char *s);
+
 #endif

@@ -233,3 +233,8 @@ quamo_err quamo_msg_print_json(FILE *out, const ProtobufCMessage *msg, size_t ma
     if (ferror(out)) return quamo_fail(QUAMO_ERR_IO, "writing JSON failed");
     return QUAMO_OK;
 }
+
+void quamo_msg_print_json_string(FILE *out, const char *s)
+{
+    s_string(out, s);
+}

@@ -1,0 +1,89 @@
+/* Whole-file operations on MCAP logs: summary, copy, cut (quamo/mcap_file.h). */
+#include "quamo/mcap_file.h"
+
+#include <stdio.h>
+#include <string.h>
+#include <sys/stat.h>
+
+void quamo_mcap_summarize(const quamo_mcap_reader *r, quamo_mcap_summary *dest)
+{
+    memset(dest, 0, sizeof *dest);
+    dest->info = quamo_mcap_reader_info(r);
+    const quamo_mcap_info *in = &dest->info;
+    dest->duration_s = (double)(in->message_end_time - in->message_start_time) / 1e9;
+    const char *name = NULL;
+    int mixed = 0;
+    for (size_t i = 0; i < in->chunk_count; i++) {
+        quamo_mcap_chunk_info c;
+        if (quamo_mcap_reader_chunk(r, i, &c) != QUAMO_OK) break;
+        dest->chunk_compressed_bytes += c.compressed_size;
+        dest->chunk_uncompressed_bytes += c.uncompressed_size;
+        if (name && strcmp(name, c.compression) != 0) mixed = 1;
+        name = c.compression;
+    }
+    dest->compression = mixed ? "mixed" : name && name[0] ? name : "none";
+}
+
+double quamo_mcap_summary_rate_hz(const quamo_mcap_summary *s, uint64_t n)
+{
+    return s->duration_s > 0 ? (double)(n > 1 ? n - 1 : 0) / s->duration_s : 0.0;
+}
+
+quamo_err quamo_mcap_copy_message(quamo_mcap_writer *w, const quamo_mcap_message *m)
+{
+    quamo_err err = QUAMO_OK;
+    int id = quamo_mcap_writer_channel_id(w, m->channel->topic);
+    if (id < 0) {
+        uint16_t schema = 0, channel = 0;
+        const quamo_mcap_schema *s = m->channel->schema;
+        if (s)
+            err = quamo_mcap_writer_add_schema(w, s->name, s->encoding, s->data, s->size, &schema);
+        if (err == QUAMO_OK)
+            err = quamo_mcap_writer_add_channel(w, schema, m->channel->topic,
+                                                m->channel->message_encoding, &channel);
+        id = channel;
+    }
+    if (err == QUAMO_OK)
+        err = quamo_mcap_writer_write(w, (uint16_t)id, m->sequence, m->log_time_ns,
+                                      m->publish_time_ns, m->data, m->size);
+    return err;
+}
+
+/* 1 when a and b name the same existing file (also through links), else 0 */
+static int s_same_file(const char *a, const char *b)
+{
+    struct stat sa, sb;
+    if (stat(a, &sa) != 0 || stat(b, &sb) != 0) return 0;
+    return sa.st_dev == sb.st_dev && sa.st_ino == sb.st_ino;
+}
+
+quamo_err quamo_mcap_cut(quamo_mcap_reader *r, const char *in_path, const char *out_path,
+                         quamo_mcap_compression compression, quamo_mcap_cut_result *dest)
+{
+    memset(dest, 0, sizeof *dest);
+    if (in_path && s_same_file(in_path, out_path))
+        return quamo_fail(QUAMO_ERR_INVALID, "%s: is the input file; expected a new file",
+                          out_path);
+    quamo_mcap_writer_options o = quamo_mcap_writer_options_default();
+    o.compression = compression;
+    o.chunk_max_age_ns = 0;
+    quamo_mcap_writer *w = quamo_mcap_writer_open(out_path, &o);
+    if (!w) return QUAMO_ERR_IO; /* quamo_last_error names the file */
+    quamo_mcap_message m;
+    int k;
+    quamo_err err = QUAMO_OK;
+    while (err == QUAMO_OK && (k = quamo_mcap_reader_next(r, &m)) != 0) {
+        if (k < 0) {
+            if (!dest->chunks_skipped++)
+                snprintf(dest->first_skip, sizeof dest->first_skip, "%s", quamo_last_error());
+            continue;
+        }
+        err = quamo_mcap_copy_message(w, &m);
+    }
+    dest->messages = quamo_mcap_writer_stats_get(w).message_count;
+    char detail[512];
+    snprintf(detail, sizeof detail, "%s", quamo_last_error());
+    quamo_err cerr = quamo_mcap_writer_close(&w);
+    if (err != QUAMO_OK) return quamo_fail(err, "%s", detail);
+    return cerr;
+}
