@@ -7,20 +7,18 @@
  * Prints one line per compression; the target for lz4 writes is >= 300 MB/s.
  */
 #include "quamo/mcap.h"
+#include "quamo/mcap_bench.h"
+#include "quamo/msg.h"
 
-#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
-#include <time.h>
 #include <unistd.h>
 
 static double now_s(void)
 {
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+    return (double)quamo_clock_monotonic_ns() * 1e-9;
 }
 
 static void usage(FILE *f)
@@ -40,6 +38,46 @@ static int parse_long(const char *s, long lo, long hi, long *out)
     if (!*s || *end || v < lo || v > hi) return -1;
     *out = v;
     return 0;
+}
+
+/* One compression: write, fsync, read back; prints the line. Returns 0, 1 when not every
+ * message read back, 2 when the write failed (the run stops). */
+static int s_run(const char *name, const char *dir, long level, const uint8_t *bank, size_t size,
+                 long count, int keep)
+{
+    char path[4096];
+    snprintf(path, sizeof path, "%s/quamo_bench_%s_%d.mcap", dir, name, (int)getpid());
+    quamo_mcap_writer_options o = quamo_mcap_writer_options_default();
+    quamo_mcap_compression_parse(name, &o.compression);
+    o.compression_level = (int)level;
+    quamo_mcap_writer_stats st;
+    double t0 = now_s();
+    quamo_err err = quamo_mcap_bench_write(path, &o, bank, size, count, &st);
+    double t1 = now_s();
+    if (err) {
+        fprintf(stderr, "quamo-bench-log: %s\n", quamo_last_error());
+        return 2;
+    }
+    quamo_mcap_bench_sync(path);
+    double t2 = now_s();
+    struct stat sb;
+    stat(path, &sb);
+    const double payload_mb = (double)st.message_bytes / 1e6;
+    double r0 = now_s();
+    long got = 0;
+    if (quamo_mcap_bench_read(path, &got) != QUAMO_OK)
+        fprintf(stderr, "quamo-bench-log: read: %s\n", quamo_last_error());
+    double r1 = now_s();
+    printf("%-5s write %7.0f MB/s (page cache), %7.0f MB/s incl. fsync; read %7.0f MB/s; "
+           "file %.1f MB (ratio %.2f); %s\n",
+           name, payload_mb / (t1 - t0), payload_mb / (t2 - t0), payload_mb / (r1 - r0),
+           (double)sb.st_size / 1e6, (double)sb.st_size / (double)st.message_bytes,
+           got == count ? "all messages read back" : "READ MISMATCH");
+    if (!keep)
+        unlink(path);
+    else
+        printf("      kept %s\n", path);
+    return got == count ? 0 : 1;
 }
 
 int main(int argc, char **argv)
@@ -93,118 +131,21 @@ int main(int argc, char **argv)
     }
     const size_t size = (size_t)msg_bytes;
     const long count = (long)((uint64_t)mb * 1048576u / size);
-    /* a bank of 4096 distinct payloads so compression sees varied, not repeated, data */
-    enum { BANK = 4096 }; /* 4 MiB: more than a chunk, so no chunk sees a payload twice */
-    unsigned char *bank = malloc(BANK * size);
-    if (!bank) return 1;
-    unsigned rng = 12345;
-    for (int b = 0; b < BANK; b++) {
-        for (size_t i = 0; i + 4 <= size; i += 4) {
-            rng = rng * 1103515245u + 12345u;
-            float v = (float)(sin(0.01 * (double)(b * 1000 + (long)i)) +
-                              1e-3 * (double)((rng >> 16) & 1023));
-            memcpy(bank + b * size + i, &v, 4);
-        }
-        for (size_t i = size & ~(size_t)3; i < size; i++) bank[b * size + i] = (unsigned char)b;
+    uint8_t *bank;
+    if (quamo_mcap_bench_payloads(size, from, &bank) != QUAMO_OK) {
+        fprintf(stderr, "quamo-bench-log: %s\n", quamo_last_error());
+        return 1;
     }
-    if (from) { /* real payloads, end to end */
-        quamo_mcap_reader *src = quamo_mcap_reader_open(from, NULL);
-        if (!src) {
-            fprintf(stderr, "quamo-bench-log: %s\n", quamo_last_error());
-            return 1;
-        }
-        size_t at = 0, total = (size_t)BANK * size;
-        quamo_mcap_message msg;
-        while (at < total) {
-            int k = quamo_mcap_reader_next(src, &msg);
-            if (k == 0 && at == 0) break;
-            if (k == 0) {
-                quamo_mcap_reader_rewind(src);
-                continue;
-            }
-            if (k < 0) continue;
-            size_t n = msg.size < total - at ? msg.size : total - at;
-            memcpy(bank + at, msg.data, n);
-            at += n;
-        }
-        quamo_mcap_reader_destroy(&src);
-        if (at == 0) {
-            fprintf(stderr, "quamo-bench-log: %s has no messages\n", from);
-            return 1;
-        }
-        printf("quamo-bench-log: payloads from %s\n", from);
-    }
+    if (from) printf("quamo-bench-log: payloads from %s\n", from);
     const char *names[] = {"none", "lz4", "zstd"};
     printf("quamo-bench-log: %ld messages of %zu bytes (%ld MiB payload), 8 topics, 1 MiB chunks\n",
            count, size, mb);
     int rc = 0;
     for (int m = 0; m < 3; m++) {
         if (strcmp(which, "all") != 0 && strcmp(which, names[m]) != 0) continue;
-        char path[4096];
-        snprintf(path, sizeof path, "%s/quamo_bench_%s_%d.mcap", dir, names[m], (int)getpid());
-        quamo_mcap_writer_options o = quamo_mcap_writer_options_default();
-        quamo_mcap_compression_parse(names[m], &o.compression);
-        o.compression_level = (int)level;
-        double t0 = now_s();
-        quamo_mcap_writer *w = quamo_mcap_writer_open(path, &o);
-        if (!w) {
-            fprintf(stderr, "quamo-bench-log: %s\n", quamo_last_error());
-            return 1;
-        }
-        uint16_t ch[8];
-        for (int c = 0; c < 8; c++) {
-            char topic[32];
-            snprintf(topic, sizeof topic, "bench/track%d", c);
-            quamo_mcap_writer_add_channel(w, 0, topic, "protobuf", &ch[c]);
-        }
-        quamo_err err = QUAMO_OK;
-        for (long k = 0; k < count && !err; k++) {
-            uint64_t t = 1000000ull * (uint64_t)k;
-            err = quamo_mcap_writer_write(w, ch[k & 7], (uint32_t)k, t, t, bank + (k % BANK) * size,
-                                          size);
-        }
-        quamo_mcap_writer_stats st = quamo_mcap_writer_stats_get(w);
-        quamo_err cerr = quamo_mcap_writer_close(&w);
-        double t1 = now_s();
-        if (err || cerr) {
-            fprintf(stderr, "quamo-bench-log: write: %s\n", quamo_last_error());
-            unlink(path);
-            return 1;
-        }
-        FILE *f = fopen(path, "rb+");
-        if (f) {
-            fsync(fileno(f));
-            fclose(f);
-        }
-        double t2 = now_s();
-        struct stat sb;
-        stat(path, &sb);
-        const double payload_mb = (double)st.message_bytes / 1e6;
-
-        double r0 = now_s();
-        quamo_mcap_reader *r = quamo_mcap_reader_open(path, NULL);
-        long got = 0;
-        unsigned long sum = 0;
-        if (r) {
-            quamo_mcap_message msg;
-            int k;
-            while ((k = quamo_mcap_reader_next(r, &msg)) == 1) {
-                got++;
-                for (size_t i = 0; i < msg.size; i += 64) sum += msg.data[i];
-            }
-            if (k < 0) fprintf(stderr, "quamo-bench-log: read: %s\n", quamo_last_error());
-        }
-        quamo_mcap_reader_destroy(&r);
-        double r1 = now_s();
-        printf("%-5s write %7.0f MB/s (page cache), %7.0f MB/s incl. fsync; read %7.0f MB/s; "
-               "file %.1f MB (ratio %.2f); %s\n",
-               names[m], payload_mb / (t1 - t0), payload_mb / (t2 - t0), payload_mb / (r1 - r0),
-               (double)sb.st_size / 1e6, (double)sb.st_size / (double)st.message_bytes,
-               got == count ? "all messages read back" : "READ MISMATCH");
-        if (got != count) rc = 1;
-        (void)sum;
-        if (!keep) unlink(path);
-        else printf("      kept %s\n", path);
+        int r = s_run(names[m], dir, level, bank, size, count, keep);
+        if (r) rc = 1;
+        if (r == 2) break;
     }
     free(bank);
     return rc;
