@@ -12,15 +12,17 @@ static void s_forwarder(void)
 {
     quamo_sub *fsub;
     quamo_pub *fpub;
-    CHECK(quamo_msg_bench_forwarder_open("inproc://t-in", "@inproc://t-out", 1000, &fsub,
-                                         &fpub) == QUAMO_OK, "open: %s", quamo_last_error());
+    CHECK(quamo_msg_bench_forwarder_open("inproc://t-in", "@inproc://t-out", 1000, &fsub, &fpub) ==
+              QUAMO_OK,
+          "open: %s", quamo_last_error());
     quamo_pub *src = quamo_pub_new("@inproc://t-in");
     quamo_sub *dst = quamo_sub_new(">inproc://t-out");
     CHECK(src && dst && quamo_sub_subscribe(dst, "a/b", NULL) == QUAMO_OK, "ends");
     CHECK(quamo_pub_wait_subscriber(fpub, 2000) == QUAMO_OK, "dst subscribed");
     CHECK(quamo_pub_wait_subscriber(src, 2000) == QUAMO_OK, "forwarder subscribed");
     const uint8_t payload[5] = {1, 2, 3, 4, 5};
-    for (int i = 0; i < 3; i++) quamo_pub_send(src, "a/b", payload, sizeof payload);
+    for (int i = 0; i < 3; i++)
+        quamo_pub_send(src, "a/b", payload, sizeof payload);
     uint64_t n = 0;
     int64_t deadline = quamo_clock_monotonic_ns() + 3000000000LL;
     CHECK(quamo_msg_bench_forward(fsub, fpub, 3, deadline, &n) == QUAMO_OK && n == 3,
@@ -33,7 +35,9 @@ static void s_forwarder(void)
     }
     /* nothing more to forward: the deadline ends it */
     CHECK(quamo_msg_bench_forward(fsub, fpub, 0, quamo_clock_monotonic_ns() + 200000000LL, &n) ==
-                  QUAMO_OK && n == 0, "deadline stop, %llu forwarded", (unsigned long long)n);
+                  QUAMO_OK &&
+              n == 0,
+          "deadline stop, %llu forwarded", (unsigned long long)n);
     quamo_sub_destroy(&dst);
     quamo_pub_destroy(&src);
     quamo_sub_destroy(&fsub);
@@ -56,7 +60,8 @@ int main(void)
     CHECK(quamo_msg_bench_hop("inproc", 0, 50, &h) == QUAMO_OK, "hop: %s", quamo_last_error());
     CHECK(h.n_direct == 50 && h.n_fwd == 50, "received %ld / %ld of 50", h.n_direct, h.n_fwd);
     CHECK(h.direct_us.n == 50 && h.direct_us.p50 <= h.direct_us.p99 &&
-              h.direct_us.p99 <= h.direct_us.max && h.direct_us.p50 > 0, "direct figures");
+              h.direct_us.p99 <= h.direct_us.max && h.direct_us.p50 > 0,
+          "direct figures");
     CHECK(h.fwd_us.p50 <= h.fwd_us.max && h.fwd_s > 0 && h.send_s > 0, "forwarded figures");
     return check_report();
 }

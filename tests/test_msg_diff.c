@@ -29,7 +29,8 @@ static void s_make(s_pose *p)
     p->hops[0] = &p->hop;
     p->h.n_trace = 1;
     p->h.trace = p->hops;
-    for (int i = 0; i < 96; i++) p->rot[i] = 0.01f * (float)i;
+    for (int i = 0; i < 96; i++)
+        p->rot[i] = 0.01f * (float)i;
     p->root[0] = 0.5f, p->root[1] = 120.0f, p->root[2] = -3.0f;
     p->bp.header = &p->h;
     p->bp.n_rotations = 96;

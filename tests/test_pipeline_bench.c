@@ -14,8 +14,9 @@ int main(void)
     CHECK(r.tracks == 8 && r.frames == 400 && r.latency.n == 400, "n %llu",
           (unsigned long long)r.latency.n);
     CHECK(r.latency.p50_ns > 0 && r.latency.p50_ns <= r.latency.p99_ns &&
-              r.latency.p99_ns <= r.latency.max_ns, "p50 %lld p99 %lld max %lld",
-          (long long)r.latency.p50_ns, (long long)r.latency.p99_ns, (long long)r.latency.max_ns);
+              r.latency.p99_ns <= r.latency.max_ns,
+          "p50 %lld p99 %lld max %lld", (long long)r.latency.p50_ns, (long long)r.latency.p99_ns,
+          (long long)r.latency.max_ns);
     CHECK(r.frames_per_s > 0, "rate %g", r.frames_per_s);
     CHECK(quamo_pipeline_bench_compute(9, 400, &r) == QUAMO_ERR_INVALID, "9 tracks refused");
     CHECK(quamo_pipeline_bench_compute(1, 0, &r) == QUAMO_ERR_INVALID, "0 frames refused");

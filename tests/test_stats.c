@@ -11,7 +11,8 @@
 int main(void)
 {
     static double ref[N], v[N], keep[N];
-    for (int i = 0; i < N; i++) ref[i] = 0.5 * i - 100.0; /* ascending, negatives included */
+    for (int i = 0; i < N; i++)
+        ref[i] = 0.5 * i - 100.0; /* ascending, negatives included */
     memcpy(v, ref, sizeof v);
     uint64_t rng = 12345;
     for (int i = N - 1; i > 0; i--) { /* Fisher-Yates with xorshift */

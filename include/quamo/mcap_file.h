@@ -12,12 +12,12 @@
 #include <stdint.h>
 
 typedef struct {
-    quamo_mcap_info info;               /* quamo_mcap_reader_info */
-    double duration_s;                  /* last message time - first, 0 when none */
-    uint64_t chunk_compressed_bytes;    /* sums over the chunks */
+    quamo_mcap_info info;            /* quamo_mcap_reader_info */
+    double duration_s;               /* last message time - first, 0 when none */
+    uint64_t chunk_compressed_bytes; /* sums over the chunks */
     uint64_t chunk_uncompressed_bytes;
-    const char *compression;            /* every chunk's, "mixed", or "none" (uncompressed / no
-                                           chunks); static or owned by the reader */
+    const char *compression; /* every chunk's, "mixed", or "none" (uncompressed / no
+                                chunks); static or owned by the reader */
 } quamo_mcap_summary;
 
 /* Fills dest from r's summary (or scan) and chunk list; does not read message data. */

@@ -17,13 +17,13 @@
 #define QUAMO_MSG_BENCH_RUNS 5
 
 typedef struct {
-    size_t wire_bytes;                      /* the BodyPose timed (24 confidences, 10 betas) */
-    long iterations;                        /* per run */
+    size_t wire_bytes; /* the BodyPose timed (24 confidences, 10 betas) */
+    long iterations;   /* per run */
     const char *names[QUAMO_MSG_BENCH_CODEC_OPS];
-    double ns[QUAMO_MSG_BENCH_CODEC_OPS];   /* median over QUAMO_MSG_BENCH_RUNS runs, ns/msg */
-    int transport_measured;                 /* 0 when the inproc pair could not be set up */
-    double transport_ns;                    /* inproc send + receive, median ns per message */
-    long transport_lost;                    /* messages not received within 1 s */
+    double ns[QUAMO_MSG_BENCH_CODEC_OPS]; /* median over QUAMO_MSG_BENCH_RUNS runs, ns/msg */
+    int transport_measured;               /* 0 when the inproc pair could not be set up */
+    double transport_ns;                  /* inproc send + receive, median ns per message */
+    long transport_lost;                  /* messages not received within 1 s */
 } quamo_msg_bench_codec_result;
 
 /* Times encode, pack, unpack (arena and malloc), full decode and the header peek, iterations
@@ -45,11 +45,11 @@ quamo_err quamo_msg_bench_forward(quamo_sub *sub, quamo_pub *pub, uint64_t count
                                   int64_t deadline_mono_ns, uint64_t *forwarded);
 
 typedef struct {
-    long frames;             /* sent */
-    long n_direct, n_fwd;    /* received on each path */
-    double send_s;           /* the producer's time for all frames */
-    double direct_s, fwd_s;  /* first send stamp to the last arrival of each path */
-    quamo_stats direct_us;   /* latency, receive time - producer's send stamp */
+    long frames;            /* sent */
+    long n_direct, n_fwd;   /* received on each path */
+    double send_s;          /* the producer's time for all frames */
+    double direct_s, fwd_s; /* first send stamp to the last arrival of each path */
+    quamo_stats direct_us;  /* latency, receive time - producer's send stamp */
     quamo_stats fwd_us;
 } quamo_msg_bench_hop_result;
 

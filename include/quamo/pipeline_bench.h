@@ -44,7 +44,7 @@ quamo_err quamo_pipeline_bench_warm_up(quamo_pipeline_bench *self);
 
 typedef struct {
     double rate_hz;
-    long frames;                         /* asked for, per path */
+    long frames; /* asked for, per path */
     long sent_filter, sent_forwarder;
     uint64_t got_filter, got_forwarder;
     uint64_t stale;                      /* late answers to earlier phases, not counted */
@@ -66,8 +66,8 @@ typedef struct {
     long frames;
     long sent_filter, sent_forwarder;
     uint64_t got_filter, got_forwarder;
-    double secs_filter, secs_forwarder;  /* first send to last receive */
-    quamo_latency_figures processing;    /* the filter's, includes queueing inside the node */
+    double secs_filter, secs_forwarder; /* first send to last receive */
+    quamo_latency_figures processing;   /* the filter's, includes queueing inside the node */
 } quamo_pipeline_bench_unpaced_result;
 
 /* Unpaced: the forwarder, then the filter, each sent frames as fast as it drains with at most
@@ -77,9 +77,9 @@ void quamo_pipeline_bench_unpaced(quamo_pipeline_bench *self, int tracks, long f
 
 typedef struct {
     long warm_frames, frames;
-    long rss_warm_kb;     /* the filter's VmRSS after the warm-up */
-    long rss_kb[4];       /* after each quarter of frames */
-    uint64_t out_frames;  /* frames that came out during the quarters */
+    long rss_warm_kb;    /* the filter's VmRSS after the warm-up */
+    long rss_kb[4];      /* after each quarter of frames */
+    uint64_t out_frames; /* frames that came out during the quarters */
 } quamo_pipeline_bench_memory_result;
 
 /* The filter's memory: VmRSS after a warm-up of max(frames / 10, min(frames, 50000)) frames

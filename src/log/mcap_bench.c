@@ -18,7 +18,8 @@ static void s_synthetic(uint8_t *bank, size_t size)
                               1e-3 * (double)((rng >> 16) & 1023));
             memcpy(bank + b * size + i, &v, 4);
         }
-        for (size_t i = size & ~(size_t)3; i < size; i++) bank[b * size + i] = (uint8_t)b;
+        for (size_t i = size & ~(size_t)3; i < size; i++)
+            bank[b * size + i] = (uint8_t)b;
     }
 }
 
@@ -52,8 +53,9 @@ quamo_err quamo_mcap_bench_payloads(size_t size, const char *from_path, uint8_t 
     if (size == 0 || size > SIZE_MAX / QUAMO_MCAP_BENCH_BANK)
         return quamo_fail(QUAMO_ERR_INVALID, "payload size %zu", size);
     uint8_t *b = malloc(QUAMO_MCAP_BENCH_BANK * size);
-    if (!b) return quamo_fail(QUAMO_ERR_NOMEM, "no memory for %d payloads of %zu bytes",
-                              QUAMO_MCAP_BENCH_BANK, size);
+    if (!b)
+        return quamo_fail(QUAMO_ERR_NOMEM, "no memory for %d payloads of %zu bytes",
+                          QUAMO_MCAP_BENCH_BANK, size);
     s_synthetic(b, size);
     quamo_err err = from_path ? s_from_file(b, size, from_path) : QUAMO_OK;
     if (err != QUAMO_OK) {
@@ -118,7 +120,8 @@ quamo_err quamo_mcap_bench_read(const char *path, long *messages)
     int k;
     while ((k = quamo_mcap_reader_next(r, &msg)) == 1) {
         ++*messages;
-        for (size_t i = 0; i < msg.size; i += 64) sum += msg.data[i];
+        for (size_t i = 0; i < msg.size; i += 64)
+            sum += msg.data[i];
     }
     s_sink += sum;
     quamo_mcap_reader_destroy(&r);

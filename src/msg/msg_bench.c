@@ -55,7 +55,9 @@ static void s_codec_op(s_codec *c, int op, long i)
         s_sink += k;
         break;
     }
-    case 1: s_sink += protobuf_c_message_pack(&c->bp.base, c->buf); break;
+    case 1:
+        s_sink += protobuf_c_message_pack(&c->bp.base, c->buf);
+        break;
     case 2: {
         ProtobufCMessage *pm =
             quamo_msg_unpack(&quamo__body_pose__descriptor, c->arena, c->buf, c->n, NULL);
@@ -84,7 +86,8 @@ static void s_codec_prepare(s_codec *c)
     s_sample_pose(&c->m, 1);
     quamo_pose_msg_encode(&c->m, c->buf, sizeof c->buf, &c->n);
     for (int j = 0; j < 24; j++)
-        for (int k = 0; k < 4; k++) c->rot[4 * j + k] = (float)c->m.pose.rot[j][k];
+        for (int k = 0; k < 4; k++)
+            c->rot[4 * j + k] = (float)c->m.pose.rot[j][k];
     c->root[0] = 0.1f, c->root[1] = 0.9f, c->root[2] = 2.0f;
     quamo__header__init(&c->h);
     c->h.stamp_ns = c->m.header.stamp_ns;
@@ -115,7 +118,8 @@ static void s_transport_cost(const s_codec *c, long iters, quamo_msg_bench_codec
         for (int r = 0; r < QUAMO_MSG_BENCH_RUNS; r++) {
             int64_t t0 = quamo_clock_monotonic_ns();
             for (long b = 0; b < batches; b++) {
-                for (int i = 0; i < 500; i++) quamo_pub_send(pub, "pose/raw", c->buf, c->n);
+                for (int i = 0; i < 500; i++)
+                    quamo_pub_send(pub, "pose/raw", c->buf, c->n);
                 quamo_sub_msg sm;
                 for (int i = 0; i < 500; i++)
                     if (quamo_sub_recv(sub, 1000, &sm) != QUAMO_OK) dest->transport_lost++;
@@ -132,9 +136,12 @@ static void s_transport_cost(const s_codec *c, long iters, quamo_msg_bench_codec
 quamo_err quamo_msg_bench_codec(long iters, quamo_msg_bench_codec_result *dest)
 {
     static const char *const names[QUAMO_MSG_BENCH_CODEC_OPS] = {
-        "encode (quamo_pose_msg_encode)",     "pack (protobuf-c, prepared struct)",
-        "unpack into arena",                  "unpack with malloc + free",
-        "decode (bound + unpack + validate)", "peek header (no unpack)"};
+        "encode (quamo_pose_msg_encode)",
+        "pack (protobuf-c, prepared struct)",
+        "unpack into arena",
+        "unpack with malloc + free",
+        "decode (bound + unpack + validate)",
+        "peek header (no unpack)"};
     memset(dest, 0, sizeof *dest);
     static s_codec c;
     c.arena = quamo_arena_new(64 * 1024);
@@ -145,7 +152,8 @@ quamo_err quamo_msg_bench_codec(long iters, quamo_msg_bench_codec_result *dest)
         double runs[QUAMO_MSG_BENCH_RUNS];
         for (int r = 0; r < QUAMO_MSG_BENCH_RUNS; r++) {
             int64_t t0 = quamo_clock_monotonic_ns();
-            for (long i = 0; i < iters; i++) s_codec_op(&c, op, i);
+            for (long i = 0; i < iters; i++)
+                s_codec_op(&c, op, i);
             runs[r] = (double)(quamo_clock_monotonic_ns() - t0) / (double)iters;
             if (op <= 1) quamo_pose_msg_encode(&c.m, c.buf, sizeof c.buf, &c.n); /* restore */
         }
@@ -206,7 +214,7 @@ typedef struct {
     double *lat_direct, *lat_fwd;
     volatile long n_direct, n_fwd;
     int64_t last_direct_ns, last_fwd_ns; /* realtime of the last arrival */
-    quamo_pub *pub, *fwd_pub; /* created before the threads so they can connect */
+    quamo_pub *pub, *fwd_pub;            /* created before the threads so they can connect */
     quamo_sub *fwd_sub;
     char dir[32]; /* ipc: the temp dir, else "" */
 } s_hop;
@@ -219,7 +227,8 @@ typedef struct {
 static void *s_hop_forwarder(void *arg)
 {
     s_hop *c = arg;
-    while (!c->done) quamo_transport_forward_one(c->fwd_sub, c->fwd_pub, 20);
+    while (!c->done)
+        quamo_transport_forward_one(c->fwd_sub, c->fwd_pub, 20);
     return NULL;
 }
 
@@ -373,7 +382,8 @@ quamo_err quamo_msg_bench_hop(const char *transport, double rate, long frames,
     pthread_create(&tw, NULL, s_hop_consumer, &aw);
     int64_t first_send = s_hop_produce(&c, rate, &dest->send_s);
     /* let both paths drain (up to 10 s), then stop the threads */
-    for (int i = 0; i < 1000 && (c.n_direct < frames || c.n_fwd < frames); i++) usleep(10000);
+    for (int i = 0; i < 1000 && (c.n_direct < frames || c.n_fwd < frames); i++)
+        usleep(10000);
     c.done = 1;
     pthread_join(td, NULL);
     pthread_join(tw, NULL);

@@ -28,8 +28,8 @@ struct quamo_pipeline_bench {
     uint8_t buf[QUAMO_POSE_MSG_MAX_BYTES];
     quamo_arena *arena;
     uint64_t seq[8];
-    uint64_t seq_floor[8]; /* per track: answers to frames sent before the phase began */
-    uint64_t stale;        /* such answers seen (and not counted) in this phase */
+    uint64_t seq_floor[8];    /* per track: answers to frames sent before the phase began */
+    uint64_t stale;           /* such answers seen (and not counted) in this phase */
     quamo_synth_stream synth; /* one motion for every phase: its time only moves forward */
     double synth_t;
     int64_t last_stamp[2][8]; /* per path and track: each frame advances by one period */
@@ -177,9 +177,24 @@ static quamo_err s_start_children(quamo_pipeline_bench *b, const char *filter_ex
     s_url(fout, sizeof fout, "@", b->dir, "fout");
     s_url(win, sizeof win, ">", b->dir, "win");
     s_url(wout, sizeof wout, "@", b->dir, "wout");
-    char *fargv[] = {(char *)filter_exe, "--sub", fin, "--pub", fout, "--queue", "1000",
-                     "--max-age", "0", "--max-future", "0", "--gap-timeout", "1",
-                     "--duration", "3600", "--gains", "fixed", NULL};
+    char *fargv[] = {(char *)filter_exe,
+                     "--sub",
+                     fin,
+                     "--pub",
+                     fout,
+                     "--queue",
+                     "1000",
+                     "--max-age",
+                     "0",
+                     "--max-future",
+                     "0",
+                     "--gap-timeout",
+                     "1",
+                     "--duration",
+                     "3600",
+                     "--gains",
+                     "fixed",
+                     NULL};
     char *wargv[] = {(char *)forwarder_exe, "--forwarder", "--sub", win, "--pub", wout, NULL};
     quamo_err err = quamo_process_spawn(fargv, &b->filter_pid);
     if (err == QUAMO_OK) err = quamo_process_spawn(wargv, &b->forwarder_pid);
@@ -202,13 +217,15 @@ quamo_pipeline_bench *quamo_pipeline_bench_new(const char *filter_exe, const cha
         return NULL;
     }
     quamo_synth_stream_init(&b->synth, 1);
-    if (s_open_sockets(b) != QUAMO_OK || s_start_children(b, filter_exe, forwarder_exe) != QUAMO_OK) {
+    if (s_open_sockets(b) != QUAMO_OK ||
+        s_start_children(b, filter_exe, forwarder_exe) != QUAMO_OK) {
         quamo_pipeline_bench_destroy(&b);
         return NULL;
     }
     s_sleep_until(quamo_clock_monotonic_ns() + 1500000000LL); /* connect */
     int64_t now = quamo_clock_realtime_ns();
-    for (int k = 0; k < 8; k++) b->last_stamp[0][k] = b->last_stamp[1][k] = now;
+    for (int k = 0; k < 8; k++)
+        b->last_stamp[0][k] = b->last_stamp[1][k] = now;
     return b;
 }
 
@@ -312,8 +329,7 @@ void quamo_pipeline_bench_paced(quamo_pipeline_bench *b, double rate_hz, long fr
 /* Sends as fast as the path drains, keeping at most window frames in flight (a producer that
  * outruns a PUB/SUB path only measures the high-water marks). Stamps advance 1 ms per frame
  * and track, whatever the real rate. */
-static long s_unpaced(quamo_pipeline_bench *b, quamo_pub *pub, long frames, int tracks,
-                      long window)
+static long s_unpaced(quamo_pipeline_bench *b, quamo_pub *pub, long frames, int tracks, long window)
 {
     long sent = 0;
     uint64_t *got = pub == b->to_filter ? &b->got_filter : &b->got_fwd;
@@ -425,8 +441,7 @@ quamo_err quamo_pipeline_bench_compute(int tracks, long frames,
     } else {
         int64_t start = quamo_clock_monotonic_ns();
         s_compute_run(t, arena, lat, tracks, frames, c);
-        dest->frames_per_s =
-            (double)frames / ((double)(quamo_clock_monotonic_ns() - start) * 1e-9);
+        dest->frames_per_s = (double)frames / ((double)(quamo_clock_monotonic_ns() - start) * 1e-9);
         s_figures(lat, &dest->latency);
     }
     free(c);
