@@ -1,28 +1,13 @@
 /* quamo-hz — per-topic rate, arrival jitter, seq gaps and bandwidth, printed every second. */
-#include <errno.h>
-#include <math.h>
 #include <stdio.h>
-#include <stdlib.h>
 #include <string.h>
 
 #include "quamo/cli.h"
 #include "quamo/msg.h"
+#include "quamo/topic_rates.h"
 #include "quamo/transport.h"
 
 #define PROG "quamo-hz"
-
-#define TOPICS_MAX 64
-
-typedef struct {
-    char name[QUAMO_TOPIC_MAX];
-    /* this period */
-    uint64_t n, bytes, gaps, missing, dups, late, restarts;
-    int64_t last_ns;        /* previous arrival (any period) */
-    double sum_dt, sum_dt2; /* inter-arrival, seconds */
-    uint64_t n_dt;
-    /* since start */
-    uint64_t total, total_bytes, total_gaps, total_missing, total_dups, total_late, total_restarts;
-} topic_acc;
 
 static void usage(FILE *out)
 {
@@ -45,49 +30,48 @@ static void usage(FILE *out)
             "2 on bad arguments.\n");
 }
 
-static void report(topic_acc *t, double period_s, int json, int final)
+static void s_report_final(const quamo_topic_rate *t, int json)
 {
-    double rate = final ? 0 : (double)t->n / period_s;
-    double mean = t->n_dt ? t->sum_dt / (double)t->n_dt : 0;
-    double var =
-        t->n_dt > 1 ? (t->sum_dt2 - (double)t->n_dt * mean * mean) / (double)(t->n_dt - 1) : 0;
-    double jitter_ms = var > 0 ? sqrt(var) * 1e3 : 0;
-    double bw = final ? 0 : (double)t->bytes / period_s;
-    if (json) {
-        if (final)
-            printf("{\"topic\":\"%s\",\"final\":true,\"count\":%llu,\"bytes\":%llu,\"gaps\":%llu,"
-                   "\"missing\":%llu,\"duplicates\":%llu,\"late\":%llu,\"restarts\":%llu}\n",
-                   t->name, (unsigned long long)t->total, (unsigned long long)t->total_bytes,
-                   (unsigned long long)t->total_gaps, (unsigned long long)t->total_missing,
-                   (unsigned long long)t->total_dups, (unsigned long long)t->total_late,
-                   (unsigned long long)t->total_restarts);
-        else
-            printf("{\"topic\":\"%s\",\"period_s\":%.3f,\"count\":%llu,\"rate_hz\":%.3f,"
-                   "\"mean_interval_ms\":%.4f,\"jitter_ms\":%.4f,\"gaps\":%llu,\"missing\":%llu,"
-                   "\"duplicates\":%llu,\"late\":%llu,\"restarts\":%llu,\"bytes_per_s\":%.1f,"
-                   "\"total\":%llu}\n",
-                   t->name, period_s, (unsigned long long)t->n, rate, mean * 1e3, jitter_ms,
-                   (unsigned long long)t->gaps, (unsigned long long)t->missing,
-                   (unsigned long long)t->dups, (unsigned long long)t->late,
-                   (unsigned long long)t->restarts, bw, (unsigned long long)t->total);
-    } else {
-        if (final)
-            printf("%-24s total %llu msgs, %llu bytes, gaps %llu (%llu missing), dup %llu, late "
-                   "%llu, restarts %llu\n",
-                   t->name, (unsigned long long)t->total, (unsigned long long)t->total_bytes,
-                   (unsigned long long)t->total_gaps, (unsigned long long)t->total_missing,
-                   (unsigned long long)t->total_dups, (unsigned long long)t->total_late,
-                   (unsigned long long)t->total_restarts);
-        else
-            printf("%-24s %9.2f Hz  jitter %8.3f ms  gaps %llu (%llu missing)  dup %llu  late %llu"
-                   "  %10.1f B/s  total %llu\n",
-                   t->name, rate, jitter_ms, (unsigned long long)t->gaps,
-                   (unsigned long long)t->missing, (unsigned long long)t->dups,
-                   (unsigned long long)t->late, bw, (unsigned long long)t->total);
-    }
-    t->n = t->bytes = t->gaps = t->missing = t->dups = t->late = t->restarts = 0;
-    t->sum_dt = t->sum_dt2 = 0;
-    t->n_dt = 0;
+    const quamo_topic_counts *c = &t->total;
+    if (json)
+        printf("{\"topic\":\"%s\",\"final\":true,\"count\":%llu,\"bytes\":%llu,\"gaps\":%llu,"
+               "\"missing\":%llu,\"duplicates\":%llu,\"late\":%llu,\"restarts\":%llu}\n",
+               t->name, (unsigned long long)c->count, (unsigned long long)c->bytes,
+               (unsigned long long)c->gaps, (unsigned long long)c->missing,
+               (unsigned long long)c->duplicates, (unsigned long long)c->late,
+               (unsigned long long)c->restarts);
+    else
+        printf("%-24s total %llu msgs, %llu bytes, gaps %llu (%llu missing), dup %llu, late "
+               "%llu, restarts %llu\n",
+               t->name, (unsigned long long)c->count, (unsigned long long)c->bytes,
+               (unsigned long long)c->gaps, (unsigned long long)c->missing,
+               (unsigned long long)c->duplicates, (unsigned long long)c->late,
+               (unsigned long long)c->restarts);
+}
+
+/* One period's line for t, then a new period. */
+static void s_report(quamo_topic_rate *t, double period_s, int json)
+{
+    quamo_topic_figures f;
+    quamo_topic_rate_figures(t, period_s, &f);
+    const quamo_topic_counts *c = &t->period;
+    if (json)
+        printf("{\"topic\":\"%s\",\"period_s\":%.3f,\"count\":%llu,\"rate_hz\":%.3f,"
+               "\"mean_interval_ms\":%.4f,\"jitter_ms\":%.4f,\"gaps\":%llu,\"missing\":%llu,"
+               "\"duplicates\":%llu,\"late\":%llu,\"restarts\":%llu,\"bytes_per_s\":%.1f,"
+               "\"total\":%llu}\n",
+               t->name, period_s, (unsigned long long)c->count, f.rate_hz,
+               f.mean_interval_s * 1e3, f.jitter_s * 1e3, (unsigned long long)c->gaps,
+               (unsigned long long)c->missing, (unsigned long long)c->duplicates,
+               (unsigned long long)c->late, (unsigned long long)c->restarts, f.bytes_per_s,
+               (unsigned long long)t->total.count);
+    else
+        printf("%-24s %9.2f Hz  jitter %8.3f ms  gaps %llu (%llu missing)  dup %llu  late %llu"
+               "  %10.1f B/s  total %llu\n",
+               t->name, f.rate_hz, f.jitter_s * 1e3, (unsigned long long)c->gaps,
+               (unsigned long long)c->missing, (unsigned long long)c->duplicates,
+               (unsigned long long)c->late, f.bytes_per_s, (unsigned long long)t->total.count);
+    quamo_topic_rate_next_period(t);
 }
 
 int main(int argc, char **argv)
@@ -131,9 +115,9 @@ int main(int argc, char **argv)
     if (quamo_sub_endpoint(sub)[0])
         fprintf(stderr, "quamo-hz: bound %s\n", quamo_sub_endpoint(sub));
     fprintf(stderr, "quamo-hz: listening on %s\n", url); /* handlers are installed by now */
-    static topic_acc acc[TOPICS_MAX];
-    int n_acc = 0, rc = 0;
-    uint64_t seen = 0, untracked = 0;
+    static quamo_topic_rates table;
+    int rc = 0;
+    uint64_t seen = 0;
     int64_t start = quamo_clock_monotonic_ns();
     int64_t next_report = start + (int64_t)(period * 1e9);
     int64_t deadline = duration > 0 ? start + (int64_t)(duration * 1e9) : 0;
@@ -143,8 +127,7 @@ int main(int argc, char **argv)
         if (deadline && now >= deadline) break;
         if (now >= next_report) {
             double ps = (double)(now - period_start) / 1e9;
-            for (int t = 0; t < n_acc; t++)
-                report(&acc[t], ps, json, 0);
+            for (int t = 0; t < table.n_topics; t++) s_report(&table.topics[t], ps, json);
             fflush(stdout);
             period_start = now;
             next_report += (int64_t)(period * 1e9);
@@ -162,52 +145,16 @@ int main(int argc, char **argv)
             break;
         }
         seen++;
-        topic_acc *t = NULL;
-        for (int k = 0; k < n_acc; k++)
-            if (strcmp(acc[k].name, m.topic) == 0) t = &acc[k];
-        if (!t) {
-            if (n_acc == TOPICS_MAX) {
-                untracked++;
-                continue;
-            }
-            t = &acc[n_acc++];
-            snprintf(t->name, sizeof t->name, "%s", m.topic);
-        }
-        if (t->last_ns) {
-            double dt = (double)(m.recv_ns - t->last_ns) / 1e9;
-            t->sum_dt += dt;
-            t->sum_dt2 += dt * dt;
-            t->n_dt++;
-        }
-        t->last_ns = m.recv_ns;
-        t->n++, t->total++;
-        t->bytes += m.size, t->total_bytes += m.size;
-        switch (m.seq_state) {
-        case QUAMO_SEQ_GAP:
-            t->gaps++, t->total_gaps++;
-            t->missing += m.seq_missing, t->total_missing += m.seq_missing;
-            break;
-        case QUAMO_SEQ_DUPLICATE:
-            t->dups++, t->total_dups++;
-            break;
-        case QUAMO_SEQ_OUT_OF_ORDER:
-            t->late++, t->total_late++;
-            break;
-        case QUAMO_SEQ_RESTART:
-            t->restarts++, t->total_restarts++;
-            break;
-        default:
-            break;
-        }
+        quamo_topic_rates_add(&table, &m);
     }
     double ps = (double)(quamo_clock_monotonic_ns() - period_start) / 1e9;
-    for (int t = 0; t < n_acc; t++) {
-        if (acc[t].n) report(&acc[t], ps > 1e-3 ? ps : 1e-3, json, 0);
-        report(&acc[t], 1, json, 1);
+    for (int t = 0; t < table.n_topics; t++) {
+        if (table.topics[t].period.count) s_report(&table.topics[t], ps > 1e-3 ? ps : 1e-3, json);
+        s_report_final(&table.topics[t], json);
     }
-    if (untracked)
+    if (table.untracked)
         fprintf(stderr, "quamo-hz: %llu messages on more than %d topics not counted\n",
-                (unsigned long long)untracked, TOPICS_MAX);
+                (unsigned long long)table.untracked, QUAMO_TOPIC_RATES_MAX);
     fflush(stdout);
     quamo_sub_destroy(&sub);
     quamo_transport_shutdown();
