@@ -5,14 +5,15 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <time.h>
 
 #include "quamo/baselines.h"
 #include "quamo/cli.h"
 #include "quamo/filter.h"
 #include "quamo/gains.h"
 #include "quamo/methods.h"
+#include "quamo/msg.h"
 #include "quamo/quat.h"
+#include "quamo/stats.h"
 
 #define SEQ 1024
 #define PROG "quamo-bench-filter"
@@ -43,15 +44,7 @@ static void usage(FILE *f)
 
 static double now_ns(void)
 {
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (double)ts.tv_sec * 1e9 + (double)ts.tv_nsec;
-}
-
-static int cmp_double(const void *a, const void *b)
-{
-    double x = *(const double *)a, y = *(const double *)b;
-    return (x > y) - (x < y);
+    return (double)quamo_clock_monotonic_ns();
 }
 
 static uint64_t s_rng = 88172645463325252ull;
@@ -204,7 +197,7 @@ int main(int argc, char **argv)
         double t0 = now_ns(), t1 = now_ns();
         samples[k] = (t1 - t0) * 1e-3;
     }
-    qsort(samples, (size_t)frames, sizeof *samples, cmp_double);
+    double timer_median = quamo_stats_median(samples, (size_t)frames);
     printf("quamo-bench-filter: %ld frames per method at %.0f Hz, 24 joints + root, one thread\n",
            frames, rate);
     if (s_gains[0] >= 0.0)
@@ -216,14 +209,14 @@ int main(int argc, char **argv)
                "uses them\n");
     else
         printf("gains: the committed defaults (gains.c)\n");
-    printf("timer overhead: median %.3f us (included below)\n\n", samples[frames / 2]);
+    printf("timer overhead: median %.3f us (included below)\n\n", timer_median);
     printf("| method | median us/frame | p99 us/frame |\n|---|---|---|\n");
     for (int m = 0; m < M_COUNT; m++) {
         if (!want[m]) continue;
         run((method)m, seq, 1.0 / rate, frames, samples);
-        qsort(samples, (size_t)frames, sizeof *samples, cmp_double);
-        printf("| %s | %.3f | %.3f |\n", s_names[m], samples[frames / 2],
-               samples[(long)(0.99 * (double)(frames - 1))]);
+        quamo_stats st;
+        quamo_stats_of(samples, (size_t)frames, &st);
+        printf("| %s | %.3f | %.3f |\n", s_names[m], st.p50, st.p99);
         fflush(stdout);
     }
     free(seq);
