@@ -1,11 +1,9 @@
 /* quamo-pose-pub — publishes synthetic BodyPose messages at a fixed rate: a C producer for the
  * interop and tool tests, and a quick live source without mocap data. */
-#include <errno.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <time.h>
 
 #include "quamo/cli.h"
 #include "quamo/msg.h"
@@ -124,15 +122,8 @@ int main(int argc, char **argv)
     uint64_t frames = 0;
     for (uint64_t f = 0; (count == 0 || f < (uint64_t)count) && !quamo_signal_stop_requested();
          f++) {
-        if (rate > 0) { /* absolute schedule: no drift */
-            int64_t due = t0 + (int64_t)((double)f * 1e9 / rate);
-            int64_t now = quamo_clock_monotonic_ns();
-            if (due > now) {
-                struct timespec ts = {(time_t)((due - now) / 1000000000),
-                                      (long)((due - now) % 1000000000)};
-                nanosleep(&ts, NULL);
-            }
-        }
+        if (rate > 0) /* absolute schedule: no drift */
+            quamo_cli_sleep_until(t0 + (int64_t)((double)f * 1e9 / rate), 0);
         if (skip > 0 && f % (uint64_t)skip == (uint64_t)skip - 1) continue;
         for (uint32_t k = 0; k < (uint32_t)tracks; k++) {
             quamo_pose_msg_init(&m);
