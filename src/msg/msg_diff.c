@@ -1,6 +1,8 @@
 /* Field-by-field comparison of protobuf-c messages with a float tolerance (quamo/msg_diff.h). */
 #include "quamo/msg_diff.h"
 
+#include "msg/msg_internal.h"
+
 #include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
@@ -80,31 +82,6 @@ static void s_real(quamo_msg_diff *c, const char *path, size_t k, double a, doub
 static void s_message(quamo_msg_diff *c, const char *prefix, const ProtobufCMessage *a,
                       const ProtobufCMessage *b, int depth);
 
-static size_t s_elem_size(ProtobufCType t)
-{
-    switch (t) {
-    case PROTOBUF_C_TYPE_INT64:
-    case PROTOBUF_C_TYPE_SINT64:
-    case PROTOBUF_C_TYPE_SFIXED64:
-    case PROTOBUF_C_TYPE_UINT64:
-    case PROTOBUF_C_TYPE_FIXED64:
-    case PROTOBUF_C_TYPE_DOUBLE:
-        return 8;
-    case PROTOBUF_C_TYPE_BOOL:
-        return sizeof(protobuf_c_boolean);
-    case PROTOBUF_C_TYPE_ENUM:
-        return sizeof(int);
-    case PROTOBUF_C_TYPE_STRING:
-        return sizeof(char *);
-    case PROTOBUF_C_TYPE_BYTES:
-        return sizeof(ProtobufCBinaryData);
-    case PROTOBUF_C_TYPE_MESSAGE:
-        return sizeof(ProtobufCMessage *);
-    default:
-        return 4;
-    }
-}
-
 /* One value of field f at pa / pb, element k. */
 static void s_value(quamo_msg_diff *c, const char *path, const ProtobufCFieldDescriptor *f,
                     const void *pa, const void *pb, size_t k, int depth)
@@ -143,7 +120,7 @@ static void s_value(quamo_msg_diff *c, const char *path, const ProtobufCFieldDes
         return;
     }
     default: {
-        size_t es = s_elem_size(f->type);
+        size_t es = msg_field_elem_size(f->type);
         uint64_t x = 0, y = 0;
         memcpy(&x, pa, es);
         memcpy(&y, pb, es);
@@ -191,7 +168,7 @@ static void s_message(quamo_msg_diff *c, const char *prefix, const ProtobufCMess
             const char *xa = *(char *const *)(ba + f->offset),
                        *xb = *(char *const *)(bb + f->offset);
             if (na != nb) quamo_msg_diff_note(c, path, "expected %zu values, got %zu", na, nb);
-            size_t es = s_elem_size(f->type), n = na < nb ? na : nb;
+            size_t es = msg_field_elem_size(f->type), n = na < nb ? na : nb;
             for (size_t k = 0; k < n; k++)
                 s_value(c, path, f, xa + k * es, xb + k * es, k, depth);
             continue;

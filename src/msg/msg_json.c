@@ -2,6 +2,8 @@
  * through ProtobufCMessageDescriptor reflection (declared in quamo/msg.h). */
 #include "quamo/msg.h"
 
+#include "msg/msg_internal.h"
+
 #include <math.h>
 #include <string.h>
 
@@ -85,36 +87,6 @@ static void s_real(FILE *out, double v, int digits)
         fputs(v > 0 ? "\"Infinity\"" : "\"-Infinity\"", out);
     else
         fprintf(out, "%.*g", digits, v);
-}
-
-static size_t s_elem_size(ProtobufCType t)
-{
-    switch (t) {
-    case PROTOBUF_C_TYPE_INT32:
-    case PROTOBUF_C_TYPE_SINT32:
-    case PROTOBUF_C_TYPE_SFIXED32:
-    case PROTOBUF_C_TYPE_UINT32:
-    case PROTOBUF_C_TYPE_FIXED32:
-    case PROTOBUF_C_TYPE_FLOAT:
-    case PROTOBUF_C_TYPE_ENUM:
-        return 4;
-    case PROTOBUF_C_TYPE_INT64:
-    case PROTOBUF_C_TYPE_SINT64:
-    case PROTOBUF_C_TYPE_SFIXED64:
-    case PROTOBUF_C_TYPE_UINT64:
-    case PROTOBUF_C_TYPE_FIXED64:
-    case PROTOBUF_C_TYPE_DOUBLE:
-        return 8;
-    case PROTOBUF_C_TYPE_BOOL:
-        return sizeof(protobuf_c_boolean);
-    case PROTOBUF_C_TYPE_STRING:
-        return sizeof(char *);
-    case PROTOBUF_C_TYPE_BYTES:
-        return sizeof(ProtobufCBinaryData);
-    case PROTOBUF_C_TYPE_MESSAGE:
-        return sizeof(ProtobufCMessage *);
-    }
-    return 0;
 }
 
 static void s_message(FILE *out, const ProtobufCMessage *m, size_t max_bytes, int depth);
@@ -202,7 +174,7 @@ static void s_message(FILE *out, const ProtobufCMessage *m, size_t max_bytes, in
             size_t n = *(const size_t *)(base + f->quantifier_offset);
             const char *arr = *(char *const *)p;
             fprintf(out, "%s\"%s\":[", first ? "" : ",", f->name);
-            size_t es = s_elem_size(f->type);
+            size_t es = msg_field_elem_size(f->type);
             for (size_t k = 0; k < n; k++) {
                 if (k) fputc(',', out);
                 s_value(out, f, arr + k * es, max_bytes, depth);
