@@ -67,9 +67,10 @@ int main(void)
     CHECK(fabs(quamo_mcap_summary_rate_hz(&s, 50) - 49 / 0.99) < 1e-9, "rate");
     CHECK(quamo_mcap_summary_rate_hz(&s, 1) == 0, "one message has no rate");
 
-    /* cut a/x in [1.2 s, 1.5 s): messages 20, 22, ..., 48 */
+    /* cut a/x in [0.2 s, 0.5 s) after the first message: messages 20, 22, ..., 48 */
     const char *topics[] = {"a/x"};
-    quamo_mcap_reader_set_filter(r, 1200000000ull, 1500000000ull, topics, 1);
+    /* select is relative to the first message at 1 s */
+    CHECK(quamo_mcap_select(r, 0.2, 0.5, topics, 1) == QUAMO_OK, "select");
     quamo_mcap_cut_result cr;
     CHECK(quamo_mcap_cut(r, in, out, QUAMO_MCAP_COMPRESSION_NONE, &cr) == QUAMO_OK, "cut: %s",
           quamo_last_error());
@@ -109,6 +110,12 @@ int main(void)
     CHECK(symlink(in, link) == 0, "symlink");
     CHECK(quamo_mcap_cut(r, in, link, QUAMO_MCAP_COMPRESSION_LZ4, &cr) == QUAMO_ERR_INVALID,
           "cut through a link to the input accepted");
+    /* to the end: a/x from 0.9 s is messages 90, 92, ..., 98 */
+    quamo_mcap_select(r, 0.9, -1, topics, 1);
+    quamo_mcap_message m;
+    int n = 0;
+    while (quamo_mcap_reader_next(r, &m) == 1) n += m.sequence >= 90 && m.sequence % 2 == 0;
+    CHECK(n == 5, "select to the end: %d", n);
     quamo_mcap_reader_destroy(&r);
     check_remove_tree(dir);
     return check_report();

@@ -208,10 +208,7 @@ int main(int argc, char **argv)
     }
     if (strcmp(cmd, "info") && quamo_mcap_reader_warning(r)[0])
         fprintf(stderr, "quamo-log: warning: %s\n", quamo_mcap_reader_warning(r));
-    quamo_mcap_info in = quamo_mcap_reader_info(r);
-    uint64_t t0 = in.message_start_time + (uint64_t)(start_s * 1e9);
-    uint64_t t1 = end_s >= 0 ? in.message_start_time + (uint64_t)(end_s * 1e9) : UINT64_MAX;
-    quamo_mcap_reader_set_filter(r, t0, t1, topics, n_topics);
+    quamo_mcap_select(r, start_s, end_s, topics, n_topics);
     int rc;
     if (!strcmp(cmd, "info")) rc = cmd_info(r, file);
     else if (!strcmp(cmd, "cat")) rc = cmd_cat(r, (long)limit, raw);

@@ -26,6 +26,12 @@ void quamo_mcap_summarize(const quamo_mcap_reader *r, quamo_mcap_summary *dest);
 /* Rate of a channel of n messages in summary s: (n - 1) / duration, 0 for n < 2 or no duration. */
 double quamo_mcap_summary_rate_hz(const quamo_mcap_summary *s, uint64_t n);
 
+/* Restricts r (quamo_mcap_reader_set_filter) to the messages logged from start_s to end_s
+ * seconds after the file's first message (end_s < 0: to the end) on topics[0..n_topics) (0:
+ * every topic), and rewinds. Returns QUAMO_OK or the reader's error. */
+quamo_err quamo_mcap_select(quamo_mcap_reader *r, double start_s, double end_s,
+                            const char *const *topics, size_t n_topics);
+
 /* Writes m (read from another file) to w with its record fields unchanged, adding m's schema
  * and channel to w the first time its topic is seen. Returns QUAMO_OK or the writer's error. */
 quamo_err quamo_mcap_copy_message(quamo_mcap_writer *w, const quamo_mcap_message *m);

@@ -29,6 +29,15 @@ double quamo_mcap_summary_rate_hz(const quamo_mcap_summary *s, uint64_t n)
     return s->duration_s > 0 ? (double)(n > 1 ? n - 1 : 0) / s->duration_s : 0.0;
 }
 
+quamo_err quamo_mcap_select(quamo_mcap_reader *r, double start_s, double end_s,
+                            const char *const *topics, size_t n_topics)
+{
+    uint64_t first = quamo_mcap_reader_info(r).message_start_time;
+    uint64_t t0 = first + (uint64_t)(start_s * 1e9);
+    uint64_t t1 = end_s >= 0 ? first + (uint64_t)(end_s * 1e9) : UINT64_MAX;
+    return quamo_mcap_reader_set_filter(r, t0, t1, topics, n_topics);
+}
+
 quamo_err quamo_mcap_copy_message(quamo_mcap_writer *w, const quamo_mcap_message *m)
 {
     quamo_err err = QUAMO_OK;
