@@ -113,9 +113,12 @@ int main(void)
     /* to the end: a/x from 0.9 s is messages 90, 92, ..., 98 */
     quamo_mcap_select(r, 0.9, -1, topics, 1);
     quamo_mcap_message m;
-    int n = 0;
-    while (quamo_mcap_reader_next(r, &m) == 1) n += m.sequence >= 90 && m.sequence % 2 == 0;
-    CHECK(n == 5, "select to the end: %d", n);
+    int n = 0, all = 0;
+    while (quamo_mcap_reader_next(r, &m) == 1) {
+        all++;
+        n += m.sequence >= 90 && m.sequence % 2 == 0;
+    }
+    CHECK(n == 5 && all == 5, "select to the end: %d of %d", n, all);
     quamo_mcap_reader_destroy(&r);
     check_remove_tree(dir);
     return check_report();
