@@ -211,6 +211,7 @@ typedef struct {
     char in_url[256], out_url[256];
     long frames;
     volatile int done;
+    volatile int warm[2]; /* a warm-up frame arrived directly / through the forwarder */
     double *lat_direct, *lat_fwd;
     volatile long n_direct, n_fwd;
     int64_t last_direct_ns, last_fwd_ns; /* realtime of the last arrival */
@@ -255,7 +256,10 @@ static void *s_hop_consumer(void *arg)
         }
         quamo_pose_msg pm;
         if (quamo_pose_msg_decode(m.data, m.size, 1 << 20, arena, &pm, NULL) != QUAMO_OK) continue;
-        if (pm.header.seq == UINT64_MAX) continue; /* warm-up / sync frames */
+        if (pm.header.seq == UINT64_MAX) { /* warm-up / sync frames */
+            c->warm[a->fwd] = 1;
+            continue;
+        }
         if (n < c->frames && pm.header.n_trace > 0)
             lat[n++] = (double)(m.recv_ns - pm.header.trace[0].send_ns) / 1e3;
         if (a->fwd)
@@ -327,14 +331,14 @@ static void s_hop_close(s_hop *c)
     }
 }
 
-/* Warm-up (seq UINT64_MAX frames until both paths are connected), then frames paced at
- * rate_hz. Returns the realtime stamp of frame 0; *secs the time sending took. */
+/* Warm-up (seq UINT64_MAX frames every 10 ms for 1 s, longer until both paths have seen
+ * one, at most 10 s), then frames paced at rate_hz. Returns the realtime stamp of frame 0; *secs the time sending took. */
 static int64_t s_hop_produce(s_hop *c, double rate, double *secs)
 {
     quamo_pose_msg m;
     uint8_t buf[QUAMO_POSE_MSG_MAX_BYTES];
     size_t n;
-    for (int i = 0; i < 100; i++) {
+    for (int i = 0; i < 1000 && (i < 100 || !c->warm[0] || !c->warm[1]); i++) {
         s_sample_pose(&m, 0);
         m.header.seq = UINT64_MAX;
         quamo_pose_msg_encode(&m, buf, sizeof buf, &n);
