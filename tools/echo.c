@@ -39,6 +39,38 @@ static void usage(FILE *out)
         "2 on bad arguments.\n");
 }
 
+/* One message as a JSON line: the transport's facts, then the message decoded as type d. */
+static void s_print(const quamo_sub_msg *m, const ProtobufCMessageDescriptor *d, quamo_arena *arena,
+                    size_t max_bytes)
+{
+    fputs("{\"topic\":\"", stdout);
+    for (const char *c = m->topic; *c; c++) {
+        if (*c == '"' || *c == '\\') putchar('\\');
+        if ((unsigned char)*c >= 0x20) putchar(*c);
+    }
+    printf("\",\"type\":\"%s\",\"bytes\":%zu,\"recv_ns\":%lld,\"seq_state\":\"%s\"",
+           d ? d->name : "", m->size, (long long)m->recv_ns, quamo_seq_state_name(m->seq_state));
+    if (m->seq_state == QUAMO_SEQ_GAP)
+        printf(",\"seq_missing\":%llu", (unsigned long long)m->seq_missing);
+    if (!d) {
+        fputs(",\"error\":\"no message type for this topic (see docs/wire.md or use --type)\"}\n",
+              stdout);
+    } else {
+        quamo_err ue;
+        ProtobufCMessage *msg = quamo_msg_unpack(d, arena, m->data, m->size, &ue);
+        if (!msg) {
+            printf(",\"error\":\"%s\"}\n", ue == QUAMO_ERR_TOO_BIG
+                                               ? "message needs more memory than the arena"
+                                               : "malformed protobuf payload");
+        } else {
+            fputs(",\"message\":", stdout);
+            quamo_msg_print_json(stdout, msg, max_bytes);
+            fputs("}\n", stdout);
+        }
+        quamo_arena_reset(arena);
+    }
+}
+
 int main(int argc, char **argv)
 {
     const char *url = NULL, *type_name = NULL;
@@ -122,34 +154,8 @@ int main(int argc, char **argv)
             rc = 1;
             break;
         }
-        const ProtobufCMessageDescriptor *d = forced ? forced : quamo_msg_type_for_topic(m.topic);
-        fputs("{\"topic\":\"", stdout);
-        for (const char *c = m.topic; *c; c++) {
-            if (*c == '"' || *c == '\\') putchar('\\');
-            if ((unsigned char)*c >= 0x20) putchar(*c);
-        }
-        printf("\",\"type\":\"%s\",\"bytes\":%zu,\"recv_ns\":%lld,\"seq_state\":\"%s\"",
-               d ? d->name : "", m.size, (long long)m.recv_ns, quamo_seq_state_name(m.seq_state));
-        if (m.seq_state == QUAMO_SEQ_GAP)
-            printf(",\"seq_missing\":%llu", (unsigned long long)m.seq_missing);
-        if (!d) {
-            fputs(
-                ",\"error\":\"no message type for this topic (see docs/wire.md or use --type)\"}\n",
-                stdout);
-        } else {
-            quamo_err ue;
-            ProtobufCMessage *msg = quamo_msg_unpack(d, arena, m.data, m.size, &ue);
-            if (!msg) {
-                printf(",\"error\":\"%s\"}\n", ue == QUAMO_ERR_TOO_BIG
-                                                   ? "message needs more memory than the arena"
-                                                   : "malformed protobuf payload");
-            } else {
-                fputs(",\"message\":", stdout);
-                quamo_msg_print_json(stdout, msg, (size_t)max_bytes);
-                fputs("}\n", stdout);
-            }
-            quamo_arena_reset(arena);
-        }
+        s_print(&m, forced ? forced : quamo_msg_type_for_topic(m.topic), arena,
+                (size_t)max_bytes);
         fflush(stdout);
         printed++;
     }
