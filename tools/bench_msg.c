@@ -74,11 +74,10 @@ static int s_forward(const char *sub_url, const char *pub_url, double count, dou
     uint64_t forwarded = 0;
     if (wait_s > 0 && quamo_pub_wait_subscriber(pub, (int)(wait_s * 1000)) != QUAMO_OK)
         fprintf(stderr, "quamo-bench-msg: no subscriber on the output within %.1f s\n", wait_s);
-    else if (quamo_msg_bench_forward(sub, pub, (uint64_t)count,
-                                     duration > 0 ? quamo_clock_monotonic_ns() +
-                                                        (int64_t)(duration * 1e9)
-                                                  : 0,
-                                     &forwarded) != QUAMO_OK)
+    else if (quamo_msg_bench_forward(
+                 sub, pub, (uint64_t)count,
+                 duration > 0 ? quamo_clock_monotonic_ns() + (int64_t)(duration * 1e9) : 0,
+                 &forwarded) != QUAMO_OK)
         fprintf(stderr, "quamo-bench-msg: %s\n", quamo_last_error());
     else {
         fprintf(stderr, "quamo-bench-msg: forwarded %llu messages\n",
@@ -106,8 +105,7 @@ static int s_hop(const char *transport, double rate, long frames)
                "all received in %.3f s direct (%.0f frames/s), %.3f s via the forwarder "
                "(%.0f frames/s); received: direct %ld, forwarded %ld\n",
                transport, frames, r.send_s, (double)frames / r.send_s, r.direct_s,
-               (double)frames / r.direct_s, r.fwd_s, (double)frames / r.fwd_s, r.n_direct,
-               r.n_fwd);
+               (double)frames / r.direct_s, r.fwd_s, (double)frames / r.fwd_s, r.n_direct, r.n_fwd);
     if (rate <= 0) printf("  (latencies at maximum rate are queueing delay, not hop cost)\n");
     printf("  direct PUB->SUB        p50 %8.1f us  p99 %8.1f us  max %8.1f us\n", r.direct_us.p50,
            r.direct_us.p99, r.direct_us.max);

@@ -66,8 +66,8 @@ static void s_paced(quamo_pipeline_bench *b, double rate, long frames)
 {
     quamo_pipeline_bench_paced_result r;
     quamo_pipeline_bench_paced(b, rate, frames, &r);
-    printf("\n%g Hz, 1 track, %ld frames per path (paths interleaved half a period apart):\n",
-           rate, frames);
+    printf("\n%g Hz, 1 track, %ld frames per path (paths interleaved half a period apart):\n", rate,
+           frames);
     s_print_lat("filter processing (recv -> send)", &r.processing);
     s_print_lat("hop latency through the filter", &r.hop_filter);
     s_print_lat("  of which producer -> filter recv", &r.hop_in);
@@ -181,7 +181,8 @@ int main(int argc, char **argv)
     quamo_signal_install();
     char self[4096], filt[4096];
     if (quamo_process_self_path(self, sizeof self) != QUAMO_OK ||
-        (!filter_exe && quamo_process_sibling_path("quamo-filter", filt, sizeof filt) != QUAMO_OK)) {
+        (!filter_exe &&
+         quamo_process_sibling_path("quamo-filter", filt, sizeof filt) != QUAMO_OK)) {
         fprintf(stderr, "quamo-bench-pipeline: %s\n", quamo_last_error());
         return 1;
     }

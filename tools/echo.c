@@ -154,8 +154,7 @@ int main(int argc, char **argv)
             rc = 1;
             break;
         }
-        s_print(&m, forced ? forced : quamo_msg_type_for_topic(m.topic), arena,
-                (size_t)max_bytes);
+        s_print(&m, forced ? forced : quamo_msg_type_for_topic(m.topic), arena, (size_t)max_bytes);
         fflush(stdout);
         printed++;
     }

@@ -60,11 +60,10 @@ static void s_report(quamo_topic_rate *t, double period_s, int json)
                "\"mean_interval_ms\":%.4f,\"jitter_ms\":%.4f,\"gaps\":%llu,\"missing\":%llu,"
                "\"duplicates\":%llu,\"late\":%llu,\"restarts\":%llu,\"bytes_per_s\":%.1f,"
                "\"total\":%llu}\n",
-               t->name, period_s, (unsigned long long)c->count, f.rate_hz,
-               f.mean_interval_s * 1e3, f.jitter_s * 1e3, (unsigned long long)c->gaps,
-               (unsigned long long)c->missing, (unsigned long long)c->duplicates,
-               (unsigned long long)c->late, (unsigned long long)c->restarts, f.bytes_per_s,
-               (unsigned long long)t->total.count);
+               t->name, period_s, (unsigned long long)c->count, f.rate_hz, f.mean_interval_s * 1e3,
+               f.jitter_s * 1e3, (unsigned long long)c->gaps, (unsigned long long)c->missing,
+               (unsigned long long)c->duplicates, (unsigned long long)c->late,
+               (unsigned long long)c->restarts, f.bytes_per_s, (unsigned long long)t->total.count);
     else
         printf("%-24s %9.2f Hz  jitter %8.3f ms  gaps %llu (%llu missing)  dup %llu  late %llu"
                "  %10.1f B/s  total %llu\n",
@@ -127,7 +126,8 @@ int main(int argc, char **argv)
         if (deadline && now >= deadline) break;
         if (now >= next_report) {
             double ps = (double)(now - period_start) / 1e9;
-            for (int t = 0; t < table.n_topics; t++) s_report(&table.topics[t], ps, json);
+            for (int t = 0; t < table.n_topics; t++)
+                s_report(&table.topics[t], ps, json);
             fflush(stdout);
             period_start = now;
             next_report += (int64_t)(period * 1e9);
