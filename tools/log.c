@@ -212,8 +212,7 @@ int main(int argc, char **argv)
     int rc;
     if (!strcmp(cmd, "info")) rc = cmd_info(r, file);
     else if (!strcmp(cmd, "cat")) rc = cmd_cat(r, (long)limit, raw);
-    else
-        rc = cmd_cut(r, file, out, comp);
+    else rc = cmd_cut(r, file, out, comp);
     quamo_mcap_reader_destroy(&r);
     return rc;
 }
