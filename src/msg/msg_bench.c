@@ -143,26 +143,30 @@ quamo_err quamo_msg_bench_codec(long iters, quamo_msg_bench_codec_result *dest)
         "decode (bound + unpack + validate)",
         "peek header (no unpack)"};
     memset(dest, 0, sizeof *dest);
-    static s_codec c;
-    c.arena = quamo_arena_new(64 * 1024);
-    if (!c.arena) return quamo_fail(QUAMO_ERR_NOMEM, "bench: no memory for the arena");
-    s_codec_prepare(&c);
+    s_codec *c = calloc(1, sizeof *c);
+    if (c) c->arena = quamo_arena_new(64 * 1024);
+    if (!c || !c->arena) {
+        free(c);
+        return quamo_fail(QUAMO_ERR_NOMEM, "bench: out of memory for the codec run");
+    }
+    s_codec_prepare(c);
     dest->iterations = iters;
     for (int op = 0; op < QUAMO_MSG_BENCH_CODEC_OPS; op++) {
         double runs[QUAMO_MSG_BENCH_RUNS];
         for (int r = 0; r < QUAMO_MSG_BENCH_RUNS; r++) {
             int64_t t0 = quamo_clock_monotonic_ns();
             for (long i = 0; i < iters; i++)
-                s_codec_op(&c, op, i);
+                s_codec_op(c, op, i);
             runs[r] = (double)(quamo_clock_monotonic_ns() - t0) / (double)iters;
-            if (op <= 1) quamo_pose_msg_encode(&c.m, c.buf, sizeof c.buf, &c.n); /* restore */
+            if (op <= 1) quamo_pose_msg_encode(&c->m, c->buf, sizeof c->buf, &c->n); /* restore */
         }
         dest->names[op] = names[op];
         dest->ns[op] = quamo_stats_median(runs, QUAMO_MSG_BENCH_RUNS);
     }
-    dest->wire_bytes = c.n;
-    s_transport_cost(&c, iters, dest);
-    quamo_arena_destroy(&c.arena);
+    dest->wire_bytes = c->n;
+    s_transport_cost(c, iters, dest);
+    quamo_arena_destroy(&c->arena);
+    free(c);
     return QUAMO_OK;
 }
 
@@ -371,7 +375,7 @@ quamo_err quamo_msg_bench_hop(const char *transport, double rate, long frames,
                               quamo_msg_bench_hop_result *dest)
 {
     memset(dest, 0, sizeof *dest);
-    static s_hop c;
+    s_hop c;
     memset(&c, 0, sizeof c);
     c.frames = dest->frames = frames;
     quamo_err err = s_hop_open(&c, transport);
@@ -381,9 +385,16 @@ quamo_err quamo_msg_bench_hop(const char *transport, double rate, long frames,
     }
     pthread_t tf, td, tw;
     s_consumer_arg ad = {&c, 0}, aw = {&c, 1};
-    pthread_create(&tf, NULL, s_hop_forwarder, &c);
-    pthread_create(&td, NULL, s_hop_consumer, &ad);
-    pthread_create(&tw, NULL, s_hop_consumer, &aw);
+    int started = pthread_create(&tf, NULL, s_hop_forwarder, &c) == 0;
+    started += started == 1 && pthread_create(&td, NULL, s_hop_consumer, &ad) == 0;
+    started += started == 2 && pthread_create(&tw, NULL, s_hop_consumer, &aw) == 0;
+    if (started < 3) {
+        c.done = 1;
+        if (started > 1) pthread_join(td, NULL);
+        if (started > 0) pthread_join(tf, NULL);
+        s_hop_close(&c);
+        return quamo_fail(QUAMO_ERR_NOMEM, "hop: cannot start the threads");
+    }
     int64_t first_send = s_hop_produce(&c, rate, &dest->send_s);
     /* let both paths drain (up to 10 s), then stop the threads */
     for (int i = 0; i < 1000 && (c.n_direct < frames || c.n_fwd < frames); i++)
