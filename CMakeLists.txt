@@ -97,7 +97,7 @@ quamo_floor(eval FOLDERS eval FLOORS mocap filter)                   # 4
 quamo_floor(learn FOLDERS learn FLOORS eval LIBS PkgConfig::OPENBLAS PkgConfig::ZLIB) # 4b
 quamo_floor(msg FOLDERS msg SOURCES ${QUAMO_GEN_SOURCES} FLOORS body # 3' (body: the pose type)
             LIBS PkgConfig::ZMQ PkgConfig::PROTOBUF_C)
-quamo_floor(log FOLDERS log FLOORS common LIBS PkgConfig::LZ4 PkgConfig::ZSTD PkgConfig::ZLIB) # 3'
+quamo_floor(log FOLDERS log FLOORS common LIBS PkgConfig::LZ4 PkgConfig::ZSTD PkgConfig::ZLIB m) # 3'
 quamo_floor(pipeline FOLDERS pipeline FLOORS learn msg log)          # 5
 quamo_floor(cli FOLDERS cli FLOORS msg)                              # 6: executables only
 target_include_directories(quamo_msg PUBLIC ${QUAMO_GEN_DIR})
