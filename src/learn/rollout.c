@@ -99,10 +99,11 @@ static void s_shown_pose(const learn_rollout *r, size_t i, int t, double root[3]
         s_pose_of_state(&r->st[i], root, rot);
 }
 
-learn_loss learn_rollout_forward(learn_rollout *r, const double *cp, const double *ip)
+/* The forward pass of the states: frame 0 the raw reference, frame 1 InitNet's state, then
+ * ControlNet's gains and a filter step per present frame (a drop coasts); positions by FK. */
+static void s_forward_states(learn_rollout *r, const double *cp, const double *ip)
 {
     const int B = r->B, T = r->T;
-    learn_loss L = {0, 0, 0, 0, 0, 0, 0};
     /* frame 0: raw reference; frame 1: InitNet */
     for (int b = 0; b < B; b++) {
         const quamo_pose *p0 = &r->ref[(size_t)b * T];
@@ -148,6 +149,13 @@ learn_loss learn_rollout_forward(learn_rollout *r, const double *cp, const doubl
             learn_fk(NULL, root, rot, r->pos[i]);
         }
     }
+}
+
+/* The keypoint, root and acceleration L1 terms into *L, and their gradient w.r.t. positions
+ * into r->dpos (kept for the backward). */
+static void s_loss_positions(learn_rollout *r, learn_loss *L)
+{
+    const int B = r->B, T = r->T;
     /* loss and its gradient w.r.t. positions (kept for the backward) */
     memset(r->dpos, 0, (size_t)B * (size_t)T * sizeof *r->dpos);
     const double nkp = (double)B * (T - 1) * (J - 1) * 3, nroot = (double)B * (T - 1) * 3,
@@ -158,7 +166,7 @@ learn_loss learn_rollout_forward(learn_rollout *r, const double *cp, const doubl
             for (int k = 0; k < 3; k++) {
                 double d = 1000.0 * (r->pos[i][0][k] - r->gt_pos[i][0][k]);
                 double s = d > 0.0 ? 1.0 : (d < 0.0 ? -1.0 : 0.0);
-                L.root_mm += fabs(d) / nroot;
+                L->root_mm += fabs(d) / nroot;
                 r->dpos[i][0][k] += r->w_root * 1000.0 * s / nroot;
             }
             for (int j = 1; j < J; j++) /* the pelvis term is 0 root-relative */
@@ -166,7 +174,7 @@ learn_loss learn_rollout_forward(learn_rollout *r, const double *cp, const doubl
                     double d = 1000.0 * ((r->pos[i][j][k] - r->pos[i][0][k]) -
                                          (r->gt_pos[i][j][k] - r->gt_pos[i][0][k]));
                     double s = d > 0.0 ? 1.0 : (d < 0.0 ? -1.0 : 0.0);
-                    L.kp_mm += fabs(d) / nkp;
+                    L->kp_mm += fabs(d) / nkp;
                     double gsc = r->w_kp * 1000.0 * s / nkp;
                     r->dpos[i][j][k] += gsc;
                     r->dpos[i][0][k] -= gsc;
@@ -185,7 +193,7 @@ learn_loss learn_rollout_forward(learn_rollout *r, const double *cp, const doubl
                     }
                     double d = 1000.0 * (a - ag);
                     double s = d > 0.0 ? 1.0 : (d < 0.0 ? -1.0 : 0.0);
-                    L.acc_mm += fabs(d) / nacc;
+                    L->acc_mm += fabs(d) / nacc;
                     double gsc = r->w_acc * 1000.0 * s / nacc;
                     for (int o = -1; o <= 1; o++) {
                         double c = o == 0 ? -2.0 : 1.0;
@@ -197,6 +205,12 @@ learn_loss learn_rollout_forward(learn_rollout *r, const double *cp, const doubl
                 }
         }
     }
+}
+
+/* The rotation term into *L and its gradient into r->drot. */
+static void s_loss_rotations(learn_rollout *r, learn_loss *L)
+{
+    const int B = r->B, T = r->T;
     /* rotation term: chordal L1 of the shown local rotation against the truth's */
     memset(r->drot, 0, (size_t)B * (size_t)T * sizeof *r->drot);
     if (r->w_rot > 0.0) {
@@ -215,12 +229,19 @@ learn_loss learn_rollout_forward(learn_rollout *r, const double *cp, const doubl
                     for (int k = 0; k < 4; k++) {
                         double d = sg * rot[j][k] - g[k];
                         double sd = d > 0.0 ? 1.0 : (d < 0.0 ? -1.0 : 0.0);
-                        L.rot += 1000.0 * fabs(d) / nrot;
+                        L->rot += 1000.0 * fabs(d) / nrot;
                         r->drot[i][j][k] = r->w_rot * 1000.0 * sg * sd / nrot;
                     }
                 }
             }
     }
+}
+
+/* The noisy input's own keypoint and acceleration errors, for scale. */
+static void s_input_errors(const learn_rollout *r, learn_loss *L)
+{
+    const int B = r->B, T = r->T;
+    const double nkp = (double)B * (T - 1) * (J - 1) * 3, nacc = (double)B * (T - 2) * (J - 1) * 3;
     /* the noisy input's own errors, for scale (positions in dpos-free scratch: recomputed) */
     for (int b = 0; b < B; b++) {
         double prev[2][J][3];
@@ -232,7 +253,7 @@ learn_loss learn_rollout_forward(learn_rollout *r, const double *cp, const doubl
                 for (int k = 0; k < 3; k++) {
                     double rel = p[j][k] - p[0][k];
                     if (t >= 1)
-                        L.raw_kp_mm += 1000.0 * fabs(rel - (r->gt_pos[i][j][k] - r->gt_pos[i][0][k])) / nkp;
+                        L->raw_kp_mm += 1000.0 * fabs(rel - (r->gt_pos[i][j][k] - r->gt_pos[i][0][k])) / nkp;
                     if (t >= 2) {
                         double a = prev[0][j][k] - 2.0 * prev[1][j][k] + rel, ag = 0.0;
                         for (int o = -2; o <= 0; o++) {
@@ -240,13 +261,22 @@ learn_loss learn_rollout_forward(learn_rollout *r, const double *cp, const doubl
                             size_t ii = (size_t)((long)i + o);
                             ag += c * (r->gt_pos[ii][j][k] - r->gt_pos[ii][0][k]);
                         }
-                        L.raw_acc_mm += 1000.0 * fabs(a - ag) / nacc;
+                        L->raw_acc_mm += 1000.0 * fabs(a - ag) / nacc;
                     }
                     prev[0][j][k] = prev[1][j][k];
                     prev[1][j][k] = rel;
                 }
         }
     }
+}
+
+learn_loss learn_rollout_forward(learn_rollout *r, const double *cp, const double *ip)
+{
+    learn_loss L = {0, 0, 0, 0, 0, 0, 0};
+    s_forward_states(r, cp, ip);
+    s_loss_positions(r, &L);
+    s_loss_rotations(r, &L);
+    s_input_errors(r, &L);
     L.total = r->w_kp * L.kp_mm + r->w_root * L.root_mm + r->w_acc * L.acc_mm + r->w_rot * L.rot;
     return L;
 }

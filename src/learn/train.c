@@ -567,6 +567,36 @@ static quamo_err s_epoch_end(const quamo_learn_train_options *o, s_opt *opt,
     return s_ckpt_save(ckpt, o, opt, &model->lim);
 }
 
+/* One optimisation step: the batch of step opt->step (a function of the seed and the step
+ * alone, so resuming replays the same data), forward, backward, the clipped AdamW update with
+ * the cosine learning rate. Fills *last, *gn (gradient norm) and *lr. */
+static quamo_err s_train_step(const quamo_learn_train_options *o, s_opt *opt, learn_rollout *roll,
+                              const s_data *data, const learn_mlp_shape *cs,
+                              const learn_mlp_shape *is, uint64_t total, int detach, double *grad,
+                              learn_loss *last, double *gn, double *lr)
+{
+    uint64_t rng = o->seed * 0x9E3779B97F4A7C15ULL + (opt->step + 1) * 0xD1B54A32D192ED03ULL;
+    for (int b = 0; b < o->batch; b++) s_fill_sequence(roll, b, data, o, &rng);
+    *last = learn_rollout_forward(roll, opt->p, opt->p + cs->n_params);
+    memset(grad, 0, opt->n * sizeof(double));
+    if (learn_rollout_backward(roll, opt->p, opt->p + cs->n_params, detach, grad,
+                               grad + cs->n_params) != 0)
+        return quamo_fail(QUAMO_ERR_NOMEM, "train: no memory");
+    double g2 = 0;
+    for (size_t k = 0; k < opt->n; k++) g2 += grad[k] * grad[k];
+    *gn = sqrt(g2);
+    if (!isfinite(*gn) || !isfinite(last->total))
+        return quamo_fail(QUAMO_ERR_INVALID, "train: non-finite loss or gradient at step %llu",
+                          (unsigned long long)opt->step);
+    double sc = *gn > o->clip_norm ? o->clip_norm / *gn : 1.0;
+    /* cosine decay to 10 % of lr over the run */
+    double prog = (double)opt->step / (double)total;
+    *lr = o->lr * (0.1 + 0.9 * 0.5 * (1.0 + cos(M_PI * prog)));
+    opt->step++;
+    s_adamw(opt, grad, sc, *lr, cs, is, o);
+    return QUAMO_OK;
+}
+
 quamo_err quamo_learn_train(const quamo_learn_train_options *o, quamo_learn_train_report *rep)
 {
     quamo_err err = QUAMO_OK;
@@ -630,30 +660,9 @@ quamo_err quamo_learn_train(const quamo_learn_train_options *o, quamo_learn_trai
         }
         int epoch = (int)(opt.step / (uint64_t)o->batches_per_epoch);
         int detach = epoch < o->warmup_epochs;
-        /* the batch is a function of (seed, step) alone: resuming replays the same data */
-        uint64_t rng = o->seed * 0x9E3779B97F4A7C15ULL + (opt.step + 1) * 0xD1B54A32D192ED03ULL;
-        for (int b = 0; b < o->batch; b++) s_fill_sequence(&roll, b, &data, o, &rng);
-        last = learn_rollout_forward(&roll, opt.p, opt.p + cs->n_params);
-        memset(grad, 0, opt.n * sizeof(double));
-        if (learn_rollout_backward(&roll, opt.p, opt.p + cs->n_params, detach, grad,
-                                   grad + cs->n_params) != 0) {
-            err = quamo_fail(QUAMO_ERR_NOMEM, "train: no memory");
-            goto done;
-        }
-        double g2 = 0;
-        for (size_t k = 0; k < opt.n; k++) g2 += grad[k] * grad[k];
-        double gn = sqrt(g2);
-        if (!isfinite(gn) || !isfinite(last.total)) {
-            err = quamo_fail(QUAMO_ERR_INVALID, "train: non-finite loss or gradient at step %llu",
-                             (unsigned long long)opt.step);
-            goto done;
-        }
-        double sc = gn > o->clip_norm ? o->clip_norm / gn : 1.0;
-        /* cosine decay to 10 % of lr over the run */
-        double prog = (double)opt.step / (double)total;
-        double lr = o->lr * (0.1 + 0.9 * 0.5 * (1.0 + cos(M_PI * prog)));
-        opt.step++;
-        s_adamw(&opt, grad, sc, lr, cs, is, o);
+        double gn = 0, lr = 0;
+        err = s_train_step(o, &opt, &roll, &data, cs, is, total, detach, grad, &last, &gn, &lr);
+        if (err != QUAMO_OK) goto done;
         ema = isnan(ema) ? last.total : 0.95 * ema + 0.05 * last.total;
         double el = s_now() - t_start;
         double per = el / (double)(opt.step - step0);
