@@ -79,7 +79,11 @@ int main(int argc, char **argv)
     }
     quamo_fuzz_pose *fz =
         quamo_fuzz_pose_new((uint64_t)seed, (size_t)oversize, pure_random, (long)reset_every);
-    if (!fz) return 1;
+    if (!fz) {
+        fprintf(stderr, "quamo-fuzz-pose: %s\n", quamo_last_error());
+        quamo_pub_destroy(&pub);
+        return 1;
+    }
     quamo_cli_sleep_until(quamo_clock_monotonic_ns() + (int64_t)(start_delay * 1e9), 0);
 
     uint64_t sent[QUAMO_FUZZ_KINDS] = {0}, valid = 0, resets = 0, errors = 0;
