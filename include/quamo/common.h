@@ -41,6 +41,15 @@ const char *quamo_last_error(void);
  * `quamo_fail(err, "%s:%d: %s", file, line, quamo_last_error())`. Messages are cut at 511 bytes. */
 quamo_err quamo_fail(quamo_err err, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
 
+/* Where the library's human-readable lines go (it never prints): one line, no newline. The
+ * caller supplies the function and its user pointer, and decides where the line is shown. */
+typedef void (*quamo_line_fn)(void *user, const char *line);
+
+/* Formats one line (printf format, cut at 1023 bytes) and hands it to fn(user, line); does
+ * nothing when fn is NULL. */
+void quamo_report(quamo_line_fn fn, void *user, const char *fmt, ...)
+    __attribute__((format(printf, 3, 4)));
+
 /* Clears the thread-local detail. */
 void quamo_clear_error(void);
 

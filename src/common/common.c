@@ -78,3 +78,14 @@ int quamo_path_write_in_place(const char *path)
     struct stat st;
     return path && lstat(path, &st) == 0 && !S_ISREG(st.st_mode);
 }
+
+void quamo_report(quamo_line_fn fn, void *user, const char *fmt, ...)
+{
+    if (!fn) return;
+    char line[1024];
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(line, sizeof line, fmt, ap);
+    va_end(ap);
+    fn(user, line);
+}

@@ -24,18 +24,6 @@ typedef struct {
     long evals;
 } s_tune;
 
-static void s_log(const s_tune *t, const char *fmt, ...)
-{
-    if (!t->o->log)
-        return;
-    char line[1024];
-    va_list ap;
-    va_start(ap, fmt);
-    vsnprintf(line, sizeof line, fmt, ap);
-    va_end(ap);
-    t->o->log(t->o->user, line);
-}
-
 /* Mean MPJPE and Accel of method with params under preset p over all clips (G-MPJPE in
  * t->last_g); PA-MPJPE and FS are not computed. */
 static int s_evaluate(s_tune *t, const quamo_method *m, const void *params, int p, double *mpjpe,
@@ -121,7 +109,7 @@ static double s_descend(s_tune *t, const quamo_method *m, void *params, apply_fn
                     break; /* moved up: do not also try down */
             }
         }
-        s_log(t, "  pass %d: J = %.4f (step x%.2f, %ld evaluations)", pass + 1, best, f, t->evals);
+        quamo_report(t->o->log, t->o->user, "  pass %d: J = %.4f (step x%.2f, %ld evaluations)", pass + 1, best, f, t->evals);
         f = sqrt(f);
     }
     return best;
@@ -178,7 +166,7 @@ static quamo_err s_setup(s_tune *t)
         err = quamo_protocol_list(&train, 1, NULL, 0, &paths, &n, NULL);
         for (int c = 0; c < n && err == QUAMO_OK; c++)
             if (quamo_clip_set_load(&t->set, paths[c], o->max_seconds) != QUAMO_OK)
-                s_log(t, "quamo-tune: skipping %s", quamo_last_error());
+                quamo_report(t->o->log, t->o->user, "quamo-tune: skipping %s", quamo_last_error());
         quamo_mocap_list_free(&paths, n);
     }
     if (err == QUAMO_OK && t->set.n == 0)
@@ -206,7 +194,7 @@ static void s_tune_baselines(s_tune *t, quamo_tuned_defaults *d, quamo_tune_resu
     const int passes = t->o->passes;
     if (s_selected(t->o->methods, "oneeuro")) {
         const quamo_method *m = quamo_method_find("oneeuro");
-        s_log(t, "tuning oneeuro");
+        quamo_report(t->o->log, t->o->user, "tuning oneeuro");
         param ps[] = {{&d->oneeuro.rot.min_cutoff_hz, 0.05, 30, "min_cutoff"}, {&d->oneeuro.rot.beta, 0.0, 50, "beta"}};
         if (d->oneeuro.rot.beta == 0)
             d->oneeuro.rot.beta = 0.1;
@@ -220,7 +208,7 @@ static void s_tune_baselines(s_tune *t, quamo_tuned_defaults *d, quamo_tune_resu
     }
     if (s_selected(t->o->methods, "slerp-ema")) {
         const quamo_method *m = quamo_method_find("slerp-ema");
-        s_log(t, "tuning slerp-ema");
+        quamo_report(t->o->log, t->o->user, "tuning slerp-ema");
         param ps[] = {{&d->slerp_ema.tau_rot_s, 0.001, 2.0, "tau"}};
         double jv = s_descend(t, m, &d->slerp_ema, NULL, ps, 1, passes + 3);
         t->root_objective = 1;
@@ -246,7 +234,7 @@ static quamo_err s_tune_fixed(s_tune *t, quamo_tuned_defaults *d, quamo_tune_res
         quamo_fixed_params fp;
         if (quamo_fixed_params_init(&fp, fixed_names[v], targets[v]) != 0)
             return quamo_fail(QUAMO_ERR_INVALID, "committed gains of %s out of range: %s", fixed_names[v], quamo_last_error());
-        s_log(t, "tuning %s", fixed_names[v]);
+        quamo_report(t->o->log, t->o->user, "tuning %s", fixed_names[v]);
         param ps[3 * QUAMO_GAIN_GROUPS_JOINT];
         int np_ = 0;
         for (int g = 0; g < QUAMO_GAIN_GROUPS_JOINT; g++) {
@@ -298,7 +286,7 @@ quamo_err quamo_tune_run(const quamo_tune_options *o, quamo_tune_result *r)
             r->raw_mpjpe_mm[p] = t.raw_m[p];
             r->raw_accel[p] = t.raw_a[p];
         }
-        s_log(&t, "quamo-tune: %d TRAIN clips%s, %ld frames at 25 Hz (≤ %g s each); raw MPJPE/Accel: "
+        quamo_report(t.o->log, t.o->user, "quamo-tune: %d TRAIN clips%s, %ld frames at 25 Hz (≤ %g s each); raw MPJPE/Accel: "
                   "hmr2 %.1f/%.2f, trace %.1f/%.2f", r->clips, o->synth ? " (synthetic)" : "", r->frames,
               o->max_seconds, t.raw_m[0], t.raw_a[0], t.raw_m[1], t.raw_a[1]);
         r->tuned = quamo_tuned;

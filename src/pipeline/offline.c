@@ -28,18 +28,9 @@ void quamo_offline_options_default(quamo_offline_options *opt)
     opt->compression = QUAMO_MCAP_COMPRESSION_LZ4;
 }
 
-static void s_warn(quamo_offline *self, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
-static void s_warn(quamo_offline *self, const char *fmt, ...)
-{
-    self->stats.warnings++;
-    if (!self->opt.warn) return;
-    char line[1024];
-    va_list ap;
-    va_start(ap, fmt);
-    vsnprintf(line, sizeof line, fmt, ap);
-    va_end(ap);
-    self->opt.warn(self->opt.warn_user, line);
-}
+/* A warning: counted, and handed to the caller's opt.warn. */
+#define s_warn(self, ...) \
+    ((self)->stats.warnings++, quamo_report((self)->opt.warn, (self)->opt.warn_user, __VA_ARGS__))
 
 quamo_offline *quamo_offline_open(const quamo_offline_options *opt)
 {

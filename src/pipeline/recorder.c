@@ -110,19 +110,6 @@ static void s_ring_expire(s_ring *g, uint64_t now_ns)
     }
 }
 
-static void s_log(const quamo_recorder *self, const char *fmt, ...)
-    __attribute__((format(printf, 2, 3)));
-static void s_log(const quamo_recorder *self, const char *fmt, ...)
-{
-    if (!self->opt.log) return;
-    char line[512];
-    va_list ap;
-    va_start(ap, fmt);
-    vsnprintf(line, sizeof line, fmt, ap);
-    va_end(ap);
-    self->opt.log(self->opt.log_user, line);
-}
-
 /* ---- files ---- */
 
 static void s_make_path(quamo_recorder *self)
@@ -156,7 +143,7 @@ static quamo_err s_close_file(quamo_recorder *self)
     quamo_err err = quamo_mcap_writer_close(&self->w);
     if (err != QUAMO_OK) return err;
     self->stats.files++;
-    s_log(self, "wrote %s", self->path);
+    quamo_report(self->opt.log, self->opt.log_user, "wrote %s", self->path);
     return QUAMO_OK;
 }
 
@@ -400,7 +387,7 @@ static void s_capture_snapshot(quamo_recorder *self, quamo_err *first, char *why
         *first = err;
         snprintf(why, n, "%s", quamo_last_error());
     }
-    s_log(self, "snapshot of %llu messages", (unsigned long long)count);
+    quamo_report(self->opt.log, self->opt.log_user, "snapshot of %llu messages", (unsigned long long)count);
 }
 
 /* One received message to the recorder; QUAMO_ERR_TOO_BIG is reported and skipped. */
@@ -418,7 +405,7 @@ static quamo_err s_capture_one(quamo_recorder *self, const quamo_sub_msg *m)
                                    .missing = m->seq_state == QUAMO_SEQ_GAP ? m->seq_missing : 0};
     quamo_err err = quamo_recorder_write(self, &rm);
     if (err == QUAMO_ERR_TOO_BIG) {
-        s_log(self, "%s", quamo_last_error());
+        quamo_report(self->opt.log, self->opt.log_user, "%s", quamo_last_error());
         return QUAMO_OK;
     }
     return err;
