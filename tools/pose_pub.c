@@ -1,11 +1,9 @@
 /* quamo-pose-pub — publishes synthetic BodyPose messages at a fixed rate: a C producer for the
  * interop and tool tests, and a quick live source without mocap data. */
-#include <errno.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <time.h>
 
 #include "quamo/cli.h"
 #include "quamo/msg.h"
@@ -18,7 +16,7 @@ static const char s_about[] =
     "walking along +z) as quamo.BodyPose, stamped with CLOCK_REALTIME, seq from 0 per\n"
     "track, one trace hop (node \"pose-pub\"). Prints the bound endpoint on stderr.";
 
-static void synth_pose(double t, uint32_t track, quamo_pose *p)
+static void s_synth_pose(double t, uint32_t track, quamo_pose *p)
 {
     quamo_pose_rest(p);
     for (int j = 0; j < QUAMO_SMPL_JOINTS; j++) {
@@ -93,21 +91,14 @@ int main(int argc, char **argv)
     uint64_t frames = 0;
     for (uint64_t f = 0; (count == 0 || f < (uint64_t)count) && !quamo_signal_stop_requested();
          f++) {
-        if (rate > 0) { /* absolute schedule: no drift */
-            int64_t due = t0 + (int64_t)((double)f * 1e9 / rate);
-            int64_t now = quamo_clock_monotonic_ns();
-            if (due > now) {
-                struct timespec ts = {(time_t)((due - now) / 1000000000),
-                                      (long)((due - now) % 1000000000)};
-                nanosleep(&ts, NULL);
-            }
-        }
+        if (rate > 0) /* absolute schedule: no drift */
+            quamo_cli_sleep_until(t0 + (int64_t)((double)f * 1e9 / rate), 0);
         if (skip > 0 && f % (uint64_t)skip == (uint64_t)skip - 1) continue;
         for (uint32_t k = 0; k < (uint32_t)tracks; k++) {
             quamo_pose_msg_init(&m);
             int64_t stamp = quamo_clock_realtime_ns();
             quamo_header_init(&m.header, stamp, f, source, k);
-            synth_pose(rate > 0 ? (double)f / rate : (double)f / 60.0, k, &m.pose);
+            s_synth_pose(rate > 0 ? (double)f / rate : (double)f / 60.0, k, &m.pose);
             quamo_header_append_hop(&m.header, "pose-pub", stamp, 0);
             size_t n;
             if (quamo_pose_msg_encode(&m, buf, sizeof buf, &n) != QUAMO_OK ||

@@ -419,19 +419,6 @@ static void s_export(const s_opt *opt, const learn_mlp_shape *cs, quamo_learn_mo
         m->init_w[k] = (float)p[cs->n_params + k];
 }
 
-/* The training progress bar on stderr (o->progress). */
-static void s_progress_bar(const s_opt *opt, uint64_t total, int epoch, int detach, double ema,
-                           const learn_loss *last, double per, const char *eta)
-{
-    int w = 30, fill = (int)(w * (double)opt->step / (double)total);
-    fprintf(stderr, "\r[%.*s%*s] %llu/%llu ep %d%s loss %.2f (kp %.1f root %.1f acc %.2f mm) "
-                    "%.2f s/batch ETA %s ",
-            fill, "##############################", w - fill, "",
-            (unsigned long long)opt->step, (unsigned long long)total, epoch + 1,
-            detach ? " warm-up" : "", ema, last->kp_mm, last->root_mm, last->acc_mm, per, eta);
-    fflush(stderr);
-}
-
 /* One AdamW step (β 0.9, 0.999, ε 1e-8; decoupled weight decay on the weight matrices) on the
  * clipped gradient grad·sc, then the parameter average. opt->step is the step just taken. */
 static void s_adamw(s_opt *opt, const double *grad, double sc, double lr, const learn_mlp_shape *cs,
@@ -521,7 +508,7 @@ static quamo_err s_load_train_data(const quamo_learn_train_options *o, s_data *d
 }
 
 /* The end of an epoch: validation (the protocol), selection (the weights file holds the best
- * epoch so far), the epoch's line on stdout and o->log, the checkpoint. */
+ * epoch so far), the epoch's line to o->on_epoch, the checkpoint. */
 static quamo_err s_epoch_end(const quamo_learn_train_options *o, s_opt *opt,
                              const learn_mlp_shape *cs, quamo_learn_model *model, const s_val *val,
                              quamo_learn_train_report *rep, const char *ckpt, double ema,
@@ -576,14 +563,38 @@ static quamo_err s_epoch_end(const quamo_learn_train_options *o, s_opt *opt,
     if (!isnan(score))
         snprintf(line + ll, sizeof line - ll, " | score %.3f%s", score,
                  opt->best_step == opt->step ? " (best, saved)" : "");
-    if (o->progress) fprintf(stderr, "\r%*s\r", 150, "");
-    printf("%s\n", line);
-    fflush(stdout);
-    if (o->log) {
-        fprintf(o->log, "%s\n", line);
-        fflush(o->log);
-    }
+    if (o->on_epoch) o->on_epoch(o->user, line);
     return s_ckpt_save(ckpt, o, opt, &model->lim);
+}
+
+/* One optimisation step: the batch of step opt->step (a function of the seed and the step
+ * alone, so resuming replays the same data), forward, backward, the clipped AdamW update with
+ * the cosine learning rate. Fills *last, *gn (gradient norm) and *lr. */
+static quamo_err s_train_step(const quamo_learn_train_options *o, s_opt *opt, learn_rollout *roll,
+                              const s_data *data, const learn_mlp_shape *cs,
+                              const learn_mlp_shape *is, uint64_t total, int detach, double *grad,
+                              learn_loss *last, double *gn, double *lr)
+{
+    uint64_t rng = o->seed * 0x9E3779B97F4A7C15ULL + (opt->step + 1) * 0xD1B54A32D192ED03ULL;
+    for (int b = 0; b < o->batch; b++) s_fill_sequence(roll, b, data, o, &rng);
+    *last = learn_rollout_forward(roll, opt->p, opt->p + cs->n_params);
+    memset(grad, 0, opt->n * sizeof(double));
+    if (learn_rollout_backward(roll, opt->p, opt->p + cs->n_params, detach, grad,
+                               grad + cs->n_params) != 0)
+        return quamo_fail(QUAMO_ERR_NOMEM, "train: no memory");
+    double g2 = 0;
+    for (size_t k = 0; k < opt->n; k++) g2 += grad[k] * grad[k];
+    *gn = sqrt(g2);
+    if (!isfinite(*gn) || !isfinite(last->total))
+        return quamo_fail(QUAMO_ERR_INVALID, "train: non-finite loss or gradient at step %llu",
+                          (unsigned long long)opt->step);
+    double sc = *gn > o->clip_norm ? o->clip_norm / *gn : 1.0;
+    /* cosine decay to 10 % of lr over the run */
+    double prog = (double)opt->step / (double)total;
+    *lr = o->lr * (0.1 + 0.9 * 0.5 * (1.0 + cos(M_PI * prog)));
+    opt->step++;
+    s_adamw(opt, grad, sc, *lr, cs, is, o);
+    return QUAMO_OK;
 }
 
 quamo_err quamo_learn_train(const quamo_learn_train_options *o, quamo_learn_train_report *rep)
@@ -649,37 +660,20 @@ quamo_err quamo_learn_train(const quamo_learn_train_options *o, quamo_learn_trai
         }
         int epoch = (int)(opt.step / (uint64_t)o->batches_per_epoch);
         int detach = epoch < o->warmup_epochs;
-        /* the batch is a function of (seed, step) alone: resuming replays the same data */
-        uint64_t rng = o->seed * 0x9E3779B97F4A7C15ULL + (opt.step + 1) * 0xD1B54A32D192ED03ULL;
-        for (int b = 0; b < o->batch; b++) s_fill_sequence(&roll, b, &data, o, &rng);
-        last = learn_rollout_forward(&roll, opt.p, opt.p + cs->n_params);
-        memset(grad, 0, opt.n * sizeof(double));
-        if (learn_rollout_backward(&roll, opt.p, opt.p + cs->n_params, detach, grad,
-                                   grad + cs->n_params) != 0) {
-            err = quamo_fail(QUAMO_ERR_NOMEM, "train: no memory");
-            goto done;
-        }
-        double g2 = 0;
-        for (size_t k = 0; k < opt.n; k++) g2 += grad[k] * grad[k];
-        double gn = sqrt(g2);
-        if (!isfinite(gn) || !isfinite(last.total)) {
-            err = quamo_fail(QUAMO_ERR_INVALID, "train: non-finite loss or gradient at step %llu",
-                             (unsigned long long)opt.step);
-            goto done;
-        }
-        double sc = gn > o->clip_norm ? o->clip_norm / gn : 1.0;
-        /* cosine decay to 10 % of lr over the run */
-        double prog = (double)opt.step / (double)total;
-        double lr = o->lr * (0.1 + 0.9 * 0.5 * (1.0 + cos(M_PI * prog)));
-        opt.step++;
-        s_adamw(&opt, grad, sc, lr, cs, is, o);
+        double gn = 0, lr = 0;
+        err = s_train_step(o, &opt, &roll, &data, cs, is, total, detach, grad, &last, &gn, &lr);
+        if (err != QUAMO_OK) goto done;
         ema = isnan(ema) ? last.total : 0.95 * ema + 0.05 * last.total;
         double el = s_now() - t_start;
         double per = el / (double)(opt.step - step0);
-        char eta[32], elapsed[32];
-        s_fmt_time(per * (double)(total - opt.step), eta, sizeof eta);
+        char elapsed[32];
         s_fmt_time(el, elapsed, sizeof elapsed);
-        if (o->progress) s_progress_bar(&opt, total, epoch, detach, ema, &last, per, eta);
+        if (o->on_progress) {
+            quamo_learn_train_progress pr = {opt.step, total, epoch, detach, ema, last.kp_mm,
+                                              last.root_mm, last.acc_mm, per, ""};
+            s_fmt_time(per * (double)(total - opt.step), pr.eta, sizeof pr.eta);
+            o->on_progress(o->user, &pr);
+        }
         if (opt.step % (uint64_t)o->batches_per_epoch == 0 || opt.step == total) {
             err = s_epoch_end(o, &opt, cs, model, &val, rep, ckpt, ema, &last, gn, lr, elapsed);
             if (err != QUAMO_OK) goto done;
