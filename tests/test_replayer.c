@@ -2,7 +2,8 @@
  * fast, every message arrives once in log-time order (the file is written out of order) with
  * its payload and its topic after the remap; the topic filter and the time range select what
  * the reader selects; the step callback sees the published topic and ends the replay; loop
- * starts over; the schedule is scaled by the rate (never early, and not at the file's pace). */
+ * starts over; the schedule is scaled by the rate (never early, and not at the file's pace); a
+ * damaged chunk is logged, skipped and reported. */
 #include "check.h"
 #include "quamo/clock.h"
 #include "quamo/replayer.h"
@@ -14,7 +15,7 @@
 #define GAP_NS 50000000ull /* 50 ms of log time between messages: the file spans 1 s */
 #define T0_NS 1700000000000000000ull
 
-static char s_path[256];
+static char s_path[256], s_bad_path[256];
 
 /* Message i: topic a/x (even i) or b/y (odd i), log time T0 + i * GAP, payload "msg-<i>". */
 static void s_write_file(void)
@@ -178,6 +179,47 @@ static void test_rate(void)
     quamo_replayer_destroy(&r);
 }
 
+static void s_count_line(void *user, const char *line)
+{
+    *(int *)user += strstr(line, "(skipping the chunk)") != NULL;
+}
+
+/* A damaged chunk is logged and skipped, the rest is sent, and the run says so. The copy is
+ * written with small chunks, and one byte flipped inside the second chunk. */
+static void test_bad_chunk(void)
+{
+    quamo_mcap_writer_options wo = quamo_mcap_writer_options_default();
+    wo.chunk_size = 64, wo.compression = QUAMO_MCAP_COMPRESSION_NONE;
+    quamo_mcap_writer *w = quamo_mcap_writer_open(s_bad_path, &wo);
+    uint16_t ch = 0;
+    CHECK(w && quamo_mcap_writer_add_channel(w, 0, "a/x", "raw", &ch) == QUAMO_OK, "file");
+    for (int i = 0; i < N_MSG && w; i++)
+        quamo_mcap_writer_write(w, ch, (uint32_t)i, T0_NS + (uint64_t)i, 0, "0123456789", 10);
+    CHECK(quamo_mcap_writer_close(&w) == QUAMO_OK, "close");
+    quamo_mcap_reader *rd = quamo_mcap_reader_open(s_bad_path, NULL);
+    quamo_mcap_chunk_info c;
+    CHECK(rd && quamo_mcap_reader_chunk(rd, 1, &c) == QUAMO_OK, "a second chunk");
+    quamo_mcap_reader_destroy(&rd);
+    FILE *f = fopen(s_bad_path, "r+b");
+    CHECK(f && fseek(f, (long)(c.offset + c.length - 3), SEEK_SET) == 0, "seek");
+    int byte = f ? fgetc(f) : EOF;
+    if (f) fseek(f, -1, SEEK_CUR), fputc(byte ^ 0x5a, f), fclose(f);
+
+    quamo_replayer_options o;
+    quamo_replayer_options_default(&o);
+    int lines = 0;
+    o.fast = 1, o.log = s_count_line, o.log_user = &lines;
+    quamo_replayer *r = quamo_replayer_open(s_bad_path, &o);
+    quamo_replayer_stats st;
+    CHECK(r && quamo_replayer_publish(r, "@inproc://replayer-bad") == QUAMO_OK &&
+              quamo_replayer_run(r, &st) == QUAMO_ERR_PARSE,
+          "a damaged chunk fails the run: %s", quamo_last_error());
+    CHECK(st.bad_chunks == 1 && lines == 1 && st.sent > 0 && st.sent < N_MSG,
+          "%llu bad chunks, %d lines, %llu of %d sent", (unsigned long long)st.bad_chunks, lines,
+          (unsigned long long)st.sent, N_MSG);
+    quamo_replayer_destroy(&r);
+}
+
 static void test_errors(void)
 {
     quamo_replayer_options o;
@@ -202,11 +244,13 @@ int main(void)
     char dir[64];
     check_temp_dir("test_replayer", dir, sizeof dir);
     snprintf(s_path, sizeof s_path, "%s/in.mcap", dir);
+    snprintf(s_bad_path, sizeof s_bad_path, "%s/bad.mcap", dir);
     s_write_file();
     test_fast_remap();
     test_selection();
     test_step_loop();
     test_rate();
+    test_bad_chunk();
     test_errors();
     quamo_transport_shutdown();
     check_remove_tree(dir);

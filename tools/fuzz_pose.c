@@ -84,7 +84,7 @@ int main(int argc, char **argv)
         quamo_pub_destroy(&pub);
         return 1;
     }
-    quamo_cli_sleep_until(quamo_clock_monotonic_ns() + (int64_t)(start_delay * 1e9), 0);
+    quamo_clock_sleep_until(quamo_clock_monotonic_ns() + (int64_t)(start_delay * 1e9), 0);
 
     uint64_t sent[QUAMO_FUZZ_KINDS] = {0}, valid = 0, resets = 0, errors = 0;
     int64_t period = (int64_t)(1e9 / rate), t0 = quamo_clock_monotonic_ns();
@@ -93,7 +93,7 @@ int main(int argc, char **argv)
     quamo_synth_stream synth;
     quamo_synth_stream_init(&synth, 1);
     for (long i = 0; i < ticks && !quamo_signal_stop_requested(); i++) {
-        quamo_cli_sleep_until(t0 + i * period, 0);
+        quamo_clock_sleep_until(t0 + i * period, 0);
         int64_t stamp = r0 + i * period;
         quamo_pose pose;
         quamo_synth_stream_next(&synth, (double)i / rate, &pose);
@@ -113,7 +113,7 @@ int main(int argc, char **argv)
         else
             errors++;
     }
-    quamo_cli_sleep_until(quamo_clock_monotonic_ns() + 300000000, 0);
+    quamo_clock_sleep_until(quamo_clock_monotonic_ns() + 300000000, 0);
     printf("{\"valid\":%llu,\"seq_reset\":%llu,\"expected_out\":%llu,\"send_errors\":%llu",
            (unsigned long long)valid, (unsigned long long)resets,
            (unsigned long long)(valid + resets), (unsigned long long)errors);

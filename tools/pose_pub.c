@@ -92,7 +92,7 @@ int main(int argc, char **argv)
     for (uint64_t f = 0; (count == 0 || f < (uint64_t)count) && !quamo_signal_stop_requested();
          f++) {
         if (rate > 0) /* absolute schedule: no drift */
-            quamo_cli_sleep_until(t0 + (int64_t)((double)f * 1e9 / rate), 0);
+            quamo_clock_sleep_until(t0 + (int64_t)((double)f * 1e9 / rate), 0);
         if (skip > 0 && f % (uint64_t)skip == (uint64_t)skip - 1) continue;
         for (uint32_t k = 0; k < (uint32_t)tracks; k++) {
             quamo_pose_msg_init(&m);

@@ -16,7 +16,6 @@
 #include <stdint.h>
 #include <stdio.h>
 
-#include "quamo/clock.h"
 #include "quamo/transport.h"
 
 #define QUAMO_CLI_BAD_ARGS 2
@@ -185,13 +184,6 @@ int quamo_cli_number(const char *s, double lo, double hi, double *v);
 int quamo_cli_number_pair(const char *s, double lo, double hi, double *a, double *b);
 
 /* ---- runtime helpers ---- */
-
-/* The former name of quamo_clock_sleep_until (quamo/clock.h), kept only until the last callers
- * in tools/ (bench_pipeline.c, fuzz_pose.c, reworked on another branch) use that name. */
-static inline void quamo_cli_sleep_until(int64_t mono_ns, int64_t spin_ns)
-{
-    quamo_clock_sleep_until(mono_ns, spin_ns);
-}
 
 /* Opens the subscriber a tool's --sub URL asks for: high-water mark hwm, attached to url, and
  * subscribed to each of topics[0..n_topics) (every topic when n_topics is 0) with queue_max

@@ -25,9 +25,6 @@ typedef struct quamo_replayer quamo_replayer;
  * Returns 1 to send it, 0 to end the replay without sending it. */
 typedef int (*quamo_replayer_step_fn)(void *user, const char *topic, const quamo_mcap_message *m);
 
-/* Receives one line (no newline, no prefix) about a problem the replay goes on after. */
-typedef void (*quamo_replayer_log_fn)(void *user, const char *line);
-
 typedef struct {
     double rate;           /* speed factor > 0 (2 = twice as fast); ignored with fast or step */
     int fast;              /* no timing: as fast as the subscribers take the messages */
@@ -40,7 +37,7 @@ typedef struct {
     size_t n_remaps;
     quamo_replayer_step_fn step; /* NULL = no stepping */
     void *step_user;
-    quamo_replayer_log_fn log; /* NULL = lines are dropped */
+    quamo_line_fn log; /* lines (no prefix) about problems it goes on after; NULL = dropped */
     void *log_user;
 } quamo_replayer_options;
 

@@ -13,7 +13,6 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <time.h>
 #include <unistd.h>
 
 #define S_HWM 200000
@@ -38,14 +37,6 @@ struct quamo_pipeline_bench {
     char dir[32];
     pid_t filter_pid, forwarder_pid;
 };
-
-/* Sleeps until the monotonic time mono_ns, or until a stop is requested. */
-static void s_sleep_until(int64_t mono_ns)
-{
-    struct timespec ts = {(time_t)(mono_ns / 1000000000), (long)(mono_ns % 1000000000)};
-    while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, NULL) == EINTR)
-        if (quamo_signal_stop_requested()) return;
-}
 
 static void s_figures(quamo_latency *l, quamo_latency_figures *dest)
 {
@@ -222,7 +213,7 @@ quamo_pipeline_bench *quamo_pipeline_bench_new(const char *filter_exe, const cha
         quamo_pipeline_bench_destroy(&b);
         return NULL;
     }
-    s_sleep_until(quamo_clock_monotonic_ns() + 1500000000LL); /* connect */
+    quamo_clock_sleep_until(quamo_clock_monotonic_ns() + 1500000000LL, 0); /* connect */
     int64_t now = quamo_clock_realtime_ns();
     for (int k = 0; k < 8; k++)
         b->last_stamp[0][k] = b->last_stamp[1][k] = now;
@@ -304,7 +295,7 @@ void quamo_pipeline_bench_paced(quamo_pipeline_bench *b, double rate_hz, long fr
         int path = (int)(i % 2); /* forwarder, filter, forwarder, ... */
         quamo_pub *pub = path ? b->to_filter : b->to_forwarder;
         uint64_t *got = path ? &b->got_filter : &b->got_fwd;
-        s_sleep_until(t0 + i * tick);
+        quamo_clock_sleep_until(t0 + i * tick, 0);
         if (path == 0) s_next_pose(b, rate_hz);
         sent[path] += s_send(b, pub, 0, rate_hz) == 0;
         /* wait for the answer (up to 50 ms: a late one must not be read only at the next

@@ -6,7 +6,6 @@
 #include "quamo/transport.h"
 
 #include <errno.h>
-#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <zmq.h>
@@ -137,11 +136,7 @@ static int s_pass(quamo_replayer *self, quamo_replayer_stats *st)
     while (!quamo_signal_stop_requested() && (k = quamo_mcap_reader_next(self->reader, &m)) != 0) {
         if (k < 0) {
             st->bad_chunks++;
-            if (o->log) {
-                char line[600];
-                snprintf(line, sizeof line, "%s (skipping the chunk)", quamo_last_error());
-                o->log(o->log_user, line);
-            }
+            quamo_report(o->log, o->log_user, "%s (skipping the chunk)", quamo_last_error());
             continue;
         }
         const char *topic = m.channel->topic;
