@@ -2,6 +2,7 @@
 #include "quamo/replayer.h"
 
 #include "quamo/clock.h"
+#include "quamo/mcap_file.h"
 #include "quamo/signals.h"
 #include "quamo/transport.h"
 
@@ -41,11 +42,11 @@ quamo_replayer *quamo_replayer_open(const char *path, const quamo_replayer_optio
     self->opt = *opt;
     self->reader = quamo_mcap_reader_open(path, NULL);
     if (!self->reader) goto fail;
-    const uint64_t start = quamo_mcap_reader_info(self->reader).message_start_time;
-    self->first_ns = start + (uint64_t)(opt->start_s * 1e9);
-    const uint64_t end = opt->end_s >= 0 ? start + (uint64_t)(opt->end_s * 1e9) : UINT64_MAX;
-    if (quamo_mcap_reader_set_filter(self->reader, self->first_ns, end, opt->topics,
-                                     opt->n_topics) != QUAMO_OK)
+    /* the schedule's origin: where quamo_mcap_select starts the range */
+    self->first_ns =
+        quamo_mcap_reader_info(self->reader).message_start_time + (uint64_t)(opt->start_s * 1e9);
+    if (quamo_mcap_select(self->reader, opt->start_s, opt->end_s, opt->topics, opt->n_topics) !=
+        QUAMO_OK)
         goto fail;
     return self;
 fail:
