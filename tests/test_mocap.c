@@ -6,7 +6,11 @@
 #include "quamo/mocap.h"
 #include "quamo/quat.h"
 
+#include "quamo/posecsv.h"
+
 #include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
 
 static void test_dispatch(void)
 {
@@ -23,6 +27,45 @@ static void test_dispatch(void)
     c = quamo_mocap_load(synth_write("est.csv", "a,b,c\n"));
     CHECK(c == NULL && strstr(quamo_last_error(), "est.csv:1:1: header"), "%s", quamo_last_error());
     CHECK(quamo_mocap_load(NULL) == NULL, "NULL path");
+}
+
+/* A FIFO (or any file that is not regular) given to a reader directly is refused at once:
+ * opening a FIFO without a writer blocked forever. */
+static void test_fifo(void)
+{
+    const char *names[] = {"f.bvh", "f.csv", "f_01.amc", "f.asf", "f.txt", "humanoid3d.txt"};
+    for (size_t i = 0; i < QUAMO_ARRAY_LEN(names); i++)
+        CHECK(mkfifo(synth_path(names[i]), 0600) == 0, "mkfifo %s", names[i]);
+    alarm(20); /* a blocking open would hang the test: let the alarm fail it */
+    quamo_clip *c = quamo_bvh_load(synth_path("f.bvh"), NULL, NULL);
+    CHECK(c == NULL && strstr(quamo_last_error(), "f.bvh: a FIFO, not a regular file"), "%s",
+          quamo_last_error());
+    c = quamo_posecsv_read(synth_path("f.csv"));
+    CHECK(c == NULL && strstr(quamo_last_error(), "f.csv: a FIFO, not a regular file"), "%s",
+          quamo_last_error());
+    c = quamo_amc_load(synth_write("g_01.amc", "1\n"), synth_path("f.asf"), NULL, NULL);
+    CHECK(c == NULL && strstr(quamo_last_error(), "f.asf: a FIFO, not a regular file"), "%s",
+          quamo_last_error());
+    c = quamo_amc_load(synth_path("f_01.amc"), NULL, NULL, NULL); /* f.asf beside it: a FIFO */
+    CHECK(c == NULL && strstr(quamo_last_error(), "missing skeleton"), "%s", quamo_last_error());
+    c = quamo_ampcsv_load(synth_write("a.csv", "root_x\n"), synth_path("f.txt"), NULL, NULL);
+    CHECK(c == NULL && strstr(quamo_last_error(), "f.txt: a FIFO, not a regular file"), "%s",
+          quamo_last_error());
+    /* the character beside the motion is a FIFO: not taken for one */
+    c = quamo_deepmimic_load(synth_write("m.txt", "{\"Frames\": [[0]]}"), NULL, NULL, NULL);
+    CHECK(c == NULL && strstr(quamo_last_error(), "missing character"), "%s", quamo_last_error());
+    c = quamo_mocap_load(synth_path("f.txt"));
+    CHECK(c == NULL && strstr(quamo_last_error(), "a FIFO, not a regular file"), "%s",
+          quamo_last_error());
+    CHECK(quamo_file_check_regular(synth_path("f.txt")) == QUAMO_ERR_INVALID, "FIFO regular");
+    CHECK(quamo_file_check_regular(synth_path("m.txt")) == QUAMO_OK, "%s", quamo_last_error());
+    CHECK(quamo_file_check_regular(synth_path("none")) == QUAMO_ERR_NOT_FOUND, "missing file");
+    FILE *f = quamo_file_open_regular("/dev/zero");
+    CHECK(f == NULL && strstr(quamo_last_error(), "/dev/zero: a character device"), "%s",
+          quamo_last_error());
+    if (f) fclose(f);
+    alarm(0);
+    printf("FIFO inputs refused: %s\n", quamo_last_error());
 }
 
 static void test_list(const char *dir)
@@ -114,6 +157,7 @@ static void test_walks_face_forward(const char *dir)
 int main(void)
 {
     test_dispatch();
+    test_fifo();
     synth_cleanup();
     int rc = check_report();
     if (rc) return rc;

@@ -12,6 +12,7 @@
 
 #include <stddef.h>
 #include <stdint.h>
+#include <stdio.h>
 
 typedef enum {
     QUAMO_OK = 0,
@@ -64,6 +65,19 @@ const char *quamo_default_data_dir(void);
  * FIFO, a symlink), else 0. Writers that go through "path.tmp" + rename() must write such a
  * path in place instead: renaming over it would replace the device or link itself. */
 int quamo_path_write_in_place(const char *path);
+
+/* QUAMO_OK when path names a regular file (after symlinks); else QUAMO_ERR_NOT_FOUND when it
+ * does not exist ("path: cannot open: <errno text>") or QUAMO_ERR_INVALID for a FIFO, device,
+ * socket or directory ("path: a FIFO, not a regular file: expected a file"), with the detail
+ * set. Never opens path, so never blocks: for probes ("is there a skeleton beside it?"). */
+quamo_err quamo_file_check_regular(const char *path);
+
+/* Opens path for reading ("rb") only when it is a regular file: opened with O_NONBLOCK (a FIFO
+ * without a writer would block a plain open forever), checked with fstat, then switched back to
+ * blocking. Every file input of the library goes through here. Returns the stream (caller
+ * fcloses it), or NULL with the detail set as quamo_file_check_regular's (QUAMO_ERR_IO for other
+ * open failures). */
+FILE *quamo_file_open_regular(const char *path);
 
 #define QUAMO_ARRAY_LEN(a) (sizeof(a) / sizeof((a)[0]))
 

@@ -5,7 +5,10 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <errno.h>
+#include <fcntl.h>
 #include <sys/stat.h>
+#include <unistd.h>
 
 #ifndef QUAMO_VERSION
 #define QUAMO_VERSION "0.0.0"
@@ -88,4 +91,63 @@ void quamo_report(quamo_line_fn fn, void *user, const char *fmt, ...)
     vsnprintf(line, sizeof line, fmt, ap);
     va_end(ap);
     fn(user, line);
+}
+
+/* What st is when it is not a regular file, for the message. */
+static const char *s_kind(const struct stat *st)
+{
+    if (S_ISFIFO(st->st_mode)) return "a FIFO";
+    if (S_ISDIR(st->st_mode)) return "a directory";
+    if (S_ISCHR(st->st_mode)) return "a character device";
+    if (S_ISBLK(st->st_mode)) return "a block device";
+    if (S_ISSOCK(st->st_mode)) return "a socket";
+    return "a special file";
+}
+
+static quamo_err s_not_regular(const char *path, const struct stat *st)
+{
+    return quamo_fail(QUAMO_ERR_INVALID, "%s: %s, not a regular file: expected a file", path,
+                      s_kind(st));
+}
+
+quamo_err quamo_file_check_regular(const char *path)
+{
+    struct stat st;
+    if (!path || !path[0]) return quamo_fail(QUAMO_ERR_INVALID, "no file name");
+    if (stat(path, &st) != 0)
+        return quamo_fail(errno == ENOENT ? QUAMO_ERR_NOT_FOUND : QUAMO_ERR_IO,
+                          "%s: cannot open: %s", path, strerror(errno));
+    return S_ISREG(st.st_mode) ? QUAMO_OK : s_not_regular(path, &st);
+}
+
+FILE *quamo_file_open_regular(const char *path)
+{
+    if (!path || !path[0]) {
+        quamo_fail(QUAMO_ERR_INVALID, "no file name");
+        return NULL;
+    }
+    int fd = open(path, O_RDONLY | O_NONBLOCK | O_CLOEXEC);
+    if (fd < 0) {
+        quamo_fail(errno == ENOENT ? QUAMO_ERR_NOT_FOUND : QUAMO_ERR_IO, "%s: cannot open: %s",
+                   path, strerror(errno));
+        return NULL;
+    }
+    struct stat st;
+    if (fstat(fd, &st) != 0) {
+        quamo_fail(QUAMO_ERR_IO, "%s: cannot stat: %s", path, strerror(errno));
+        close(fd);
+        return NULL;
+    }
+    if (!S_ISREG(st.st_mode)) {
+        s_not_regular(path, &st);
+        close(fd);
+        return NULL;
+    }
+    int fl = fcntl(fd, F_GETFL);
+    FILE *f = fl < 0 || fcntl(fd, F_SETFL, fl & ~O_NONBLOCK) != 0 ? NULL : fdopen(fd, "rb");
+    if (!f) {
+        quamo_fail(QUAMO_ERR_IO, "%s: cannot open: %s", path, strerror(errno));
+        close(fd);
+    }
+    return f;
 }

@@ -15,7 +15,7 @@ typedef enum { F_NONE, F_BVH, F_AMC, F_DEEPMIMIC, F_AMPCSV, F_POSECSV } fmt;
 /* Reads up to n-1 bytes of the file's start. Returns the count or -1. */
 static int s_peek(const char *path, char *buf, size_t n)
 {
-    FILE *f = fopen(path, "rb");
+    FILE *f = quamo_file_open_regular(path);
     if (!f) return -1;
     size_t got = fread(buf, 1, n - 1, f);
     fclose(f);
@@ -54,15 +54,7 @@ quamo_clip *quamo_mocap_load_with(const char *path, const quamo_mocap_options *o
         return NULL;
     }
     if (info) memset(info, 0, sizeof *info);
-    struct stat st;
-    if (stat(path, &st) != 0) {
-        quamo_fail(QUAMO_ERR_IO, "%s: cannot open: %s", path, strerror(errno));
-        return NULL;
-    }
-    if (!S_ISREG(st.st_mode)) {
-        quamo_fail(QUAMO_ERR_INVALID, "%s: not a regular file", path);
-        return NULL;
-    }
+    if (quamo_file_check_regular(path) != QUAMO_OK) return NULL;
     switch (s_format(path)) {
     case F_BVH: return quamo_bvh_load(path, opt, info);
     case F_AMC: return quamo_amc_load(path, NULL, opt, info);
@@ -104,8 +96,7 @@ static int s_loadable(const char *path)
     char *us = strchr(stem, '_');
     if (us) *us = '\0';
     snprintf(asf, sizeof asf, "%s/%s.asf", dir, stem);
-    struct stat st;
-    return stat(asf, &st) == 0 && S_ISREG(st.st_mode);
+    return quamo_file_check_regular(asf) == QUAMO_OK;
 }
 
 static int s_cmp(const void *a, const void *b)

@@ -19,8 +19,8 @@ quamo_err quamo_text_open(quamo_text *t, const char *path)
     memset(t, 0, sizeof *t);
     t->path = path;
     t->name = path;
-    FILE *f = fopen(path, "rb");
-    if (!f) return quamo_fail(QUAMO_ERR_IO, "%s: cannot open: %s", path, strerror(errno));
+    FILE *f = quamo_file_open_regular(path); /* a FIFO or device would block or never end */
+    if (!f) return QUAMO_ERR_IO;
     quamo_err err = QUAMO_OK;
     if (fseek(f, 0, SEEK_END) != 0) {
         err = quamo_fail(QUAMO_ERR_IO, "%s: cannot seek: %s", path, strerror(errno));
