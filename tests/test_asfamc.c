@@ -247,7 +247,30 @@ static void test_corrupt(void)
     synth_write("05.asf", ":units\n  length 0.45\n:bonedata\n  begin\n  name a\n  length 1\n");
     s_bad("05_01.amc", "1\n", "truncated");
     synth_write("06.asf", ":units\n  length -1\n");
-    s_bad("06_01.amc", "1\n", "positive number");
+    s_bad("06_01.amc", "1\n", "06.asf:2: 'length -1' in :units: expected a number in 0.001..1000");
+    /* the real skeleton with 1e-308 file units per inch: every length becomes ~1e306 m */
+    char *asf = s_strip_cr(s_asf);
+    char *t2 = malloc(strlen(asf) + 64);
+    char *u = strstr(asf, "length 0.45");
+    sprintf(t2, "%.*slength 1e-308%s", (int)(u - asf), asf, u + 11);
+    synth_write("09.asf", t2);
+    s_bad("09_01.amc", amc, "09.asf:7: 'length 1e-308' in :units: expected a number in");
+    /* a zero bone direction has no direction (it was kept as 0 0 0: a bone of no extent) */
+    u = strstr(asf, "direction ");
+    sprintf(t2, "%.*sdirection 0 0 0%s", (int)(u - asf), asf, strchr(u, '\n'));
+    synth_write("10.asf", t2);
+    s_bad("10_01.amc", amc, "10.asf:21: bone lhipjoint direction 0 0 0: expected a non-zero vector");
+    free(t2);
+    free(asf);
+    /* frame numbers repeated or out of order: poses were put at the wrong times */
+    snprintf(t, n + 256, "%s", amc);
+    l = strstr(t, "\n2\n");
+    l[1] = '1';
+    s_bad("02_97.amc", t, "frame number 1 after frame 1: expected increasing frame numbers");
+    snprintf(t, n + 256, "%s", amc);
+    l = strstr(t, "\n4\n");
+    l[1] = '2';
+    s_bad("02_98.amc", t, "frame number 2 after frame 3: expected increasing frame numbers");
     synth_write("07.asf", ":bonedata\n begin\n name a\n direction 0 1 0\n length 1\n dof rx ry rz ry\n end\n");
     s_bad("07_01.amc", "1\n", "dof");
     synth_write("08.asf", ":bonedata\n begin\n name a\n direction 0 1 0\n length 1\n end\n:hierarchy\n begin\n root b\n end\n");

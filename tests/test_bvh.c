@@ -283,6 +283,32 @@ static void test_corrupt(void)
           "HIERARCHY\nROOT Hips\n{\nOFFSET 0 0 0\nCHANNELS 3 Zrotation Yrotation Xrotation\n"
           "}\nMOTION\nFrames: 1\nFrame Time: 0\n0 0 0\n",
           "Frame Time");
+    /* OFFSET or CHANNELS after the root's closing brace: no joint is open (stack[depth - 1]
+       read index -1: a sanitizer build failed, a plain one put the offset into another joint
+       and converted the file) */
+    {
+        char *mo = strstr(buf, "MOTION");
+        snprintf(t, sizeof t, "%.*sOFFSET 1 2 3\n%s", (int)(mo - buf), buf, mo);
+        s_bad("offset_after_root.bvh", t, ": OFFSET outside a joint");
+        snprintf(t, sizeof t, "%.*sCHANNELS 1 Zrotation\n%s", (int)(mo - buf), buf, mo);
+        s_bad("channels_after_root.bvh", t, ": CHANNELS outside a joint");
+        snprintf(t, sizeof t, "%.*sEnd Site { OFFSET 0 1 0 }\n%s", (int)(mo - buf), buf, mo);
+        s_bad("endsite_after_root.bvh", t, "expected 'End Site {' inside a joint");
+    }
+    /* a value that converts to inf (root x of 1e308 m): refused, naming frame and column */
+    snprintf(t, sizeof t, "%s", buf);
+    l3 = strstr(strstr(t, "Frame Time"), "\n") + 1;
+    sp = strchr(l3, ' ');
+    snprintf(t, sizeof t, "%.*s1e308%s", (int)(l3 - t), buf, buf + (sp - t));
+    s_bad("huge_value.bvh", t, ": frame 0: channel root_x is not finite");
+    /* absurd frame times: 1e-300 s (1e300 Hz) and 100 s */
+    {
+        char *ft = strstr(buf, "Frame Time: ");
+        snprintf(t, sizeof t, "%.*sFrame Time: 1e-300%s", (int)(ft - buf), buf, strchr(ft, '\n'));
+        s_bad("tiny_dt.bvh", t, "expected 'Frame Time: <seconds in [0.0001, 10]>', found '1e-300'");
+        snprintf(t, sizeof t, "%.*sFrame Time: 100%s", (int)(ft - buf), buf, strchr(ft, '\n'));
+        s_bad("huge_dt.bvh", t, "found '100'");
+    }
     s_bad("unknown_skel.bvh",
           "HIERARCHY\nROOT Root\n{\nOFFSET 0 0 0\nCHANNELS 3 Zrotation Yrotation Xrotation\n"
           "End Site\n{\nOFFSET 0 1 0\n}\n}\nMOTION\nFrames: 1\nFrame Time: 0.01\n0 0 0\n",

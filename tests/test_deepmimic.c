@@ -95,6 +95,31 @@ static void test_corrupt(void)
           "{\"Frames\": [[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[["
           "[[[[[[[[[[[[[[[[[[[[[[[[[[[]]]]}",
           "nested deeper");
+    /* a string that ends the file after '\\' or inside '\\u12': the reader stepped past the
+       terminating NUL and read beyond the buffer (a sanitizer build failed, a plain one printed
+       bytes from past the end) */
+    s_bad("esc_eof.txt", "{\"Frames\": \"\\", "expected an escape after '\\', found 'end of file'");
+    s_bad("u12_eof.txt", "{\"Frames\": \"\\u12",
+          "u12_eof.txt:1: expected 4 hex digits after \\u, found 'end of file'");
+    s_bad("u12_bad.txt", "{\"Frames\": \"\\u12zz\"}", "expected 4 hex digits after \\u, found 'zz");
+    /* an all-zero quaternion is no rotation (the root's, then the chest's) */
+    w = buf + sprintf(buf, "{\"Frames\": [\n");
+    w = s_frame(w, 0.05, -1.0, 0.0);
+    sprintf(w, "]}\n");
+    char *q = strstr(buf, "1, 0, 0, 0");
+    memcpy(q, "0, 0, 0, 0", 10);
+    s_bad("zero_root_q.txt", buf, "zero_root_q.txt:2: frame 0 value 4: joint root quaternion has norm 0");
+    memcpy(q, "1, 0, 0, 0", 10);
+    q = strstr(q + 10, "1, 0, 0, 0");
+    memcpy(q, "0, 0, 0, 0", 10);
+    s_bad("zero_chest_q.txt", buf, "frame 0 value 8: joint chest quaternion has norm 0");
+    /* frame durations of 1e-300 s: a rate of 1e300 Hz */
+    w = buf + sprintf(buf, "{\"Frames\": [\n");
+    w = s_frame(w, 1e-300, -1.0, 0.0);
+    w += sprintf(w, ",\n");
+    w = s_frame(w, 1e-300, -1.0, 0.0);
+    sprintf(w, "]}\n");
+    s_bad("tiny_dt.txt", buf, "Hz: expected 0.1..10000 Hz");
     /* missing character beside the motion */
     quamo_clip *c = quamo_mocap_load(synth_write("lonely.txt", "{\"Frames\": []}"));
     CHECK(c == NULL && strstr(quamo_last_error(), "humanoid3d.txt"), "%s", quamo_last_error());

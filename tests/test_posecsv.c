@@ -112,6 +112,28 @@ static void test_write_through_symlink(void)
     quamo_clip_destroy(&c);
 }
 
+/* A clip with a value that is not finite is refused by the writer (nothing written): the
+ * converter wrote "inf" into the CSV and exited 0. */
+static void test_write_refuses_nonfinite(void)
+{
+    quamo_clip *c = s_spin_clip(5, 30.0, 1.0);
+    const char *p = synth_path("inf.csv");
+    c->poses[3].root[1] = INFINITY;
+    quamo_err e = quamo_posecsv_write(c, p);
+    CHECK(e == QUAMO_ERR_INVALID && strstr(quamo_last_error(), "inf.csv: frame 3: root_y is inf"),
+          "%d %s", e, quamo_last_error());
+    CHECK(access(p, F_OK) != 0 && access(synth_path("inf.csv.tmp"), F_OK) != 0,
+          "a file was written");
+    c->poses[3].root[1] = 0;
+    c->poses[2].rot[5][2] = NAN;
+    CHECK(quamo_posecsv_write(c, p) == QUAMO_ERR_INVALID &&
+              strstr(quamo_last_error(), "frame 2: j5_y is"),
+          "%s", quamo_last_error());
+    c->present[2] = 0; /* absent frames are not written: their values do not matter */
+    CHECK(quamo_posecsv_write(c, p) == QUAMO_OK, "%s", quamo_last_error());
+    quamo_clip_destroy(&c);
+}
+
 static void test_irregular_and_errors(void)
 {
     static char buf[1 << 16], t[1 << 16];
@@ -153,6 +175,12 @@ static void test_irregular_and_errors(void)
     for (int j = 1; j < 24; j++) w += sprintf(w, ",1,0,0,0");
     sprintf(w, "\n");
     s_bad("norm.csv", t, "norm.csv:2:5");
+    /* an absurd nominal rate: rows 1e-300 s apart */
+    w = s_header(t);
+    w = s_row(w, 0.0);
+    w = s_row(w, 1e-300);
+    s_bad("tiny_step.csv", t, "tiny_step.csv: median time step 1e-300 s (1e+300 Hz): expected a "
+                              "frame rate of 0.1..10000 Hz");
     s_bad("empty.csv", "", "empty");
     s_header(t);
     s_bad("noheader_rows.csv", t, "no rows");
@@ -236,6 +264,7 @@ int main(void)
 {
     test_round_trip();
     test_write_through_symlink();
+    test_write_refuses_nonfinite();
     test_irregular_and_errors();
     test_fuzz();
     test_resample();

@@ -17,6 +17,11 @@
 #include "quamo/common.h"
 #include "quamo/mocap_options.h" /* the readers' options and the info they fill */
 
+/* Frame rates every reader accepts (a file's own rate or opt->rate_hz; BVH 'Frame Time' 1e-4
+ * to 10 s): outside, the file is refused with the rate and the range (docs/mocap.md). */
+#define QUAMO_MOCAP_MIN_RATE_HZ 0.1
+#define QUAMO_MOCAP_MAX_RATE_HZ 10000.0
+
 /* Loads path as an SMPL-24 clip, choosing the reader by extension (.bvh, .amc, .txt/.json =
  * DeepMimic, .csv = AMP CSV when its header looks like one, else the pose CSV). The clip keeps
  * the native rate; clip->name is the file stem, clip->residual_deg the mean bone-direction

@@ -21,7 +21,9 @@
 quamo_clip *quamo_posecsv_read(const char *path);
 
 /* Writes the present frames of clip to path (%.9g), to path.tmp first and then renamed, so a
- * reader never sees half a file. Returns QUAMO_OK or an error with quamo_last_error set. */
+ * reader never sees half a file. Refuses (QUAMO_ERR_INVALID, naming frame and column, nothing
+ * written) a clip with a value that is not finite in a present frame. Returns QUAMO_OK or an
+ * error with quamo_last_error set. */
 quamo_err quamo_posecsv_write(const quamo_clip *clip, const char *path);
 
 #endif

@@ -112,11 +112,9 @@ static quamo_err s_default_skeleton(const char *path, char *buf, size_t buf_size
     char dir[2048];
     quamo_text_dirname(path, dir, sizeof dir);
     snprintf(buf, buf_size, "%s/amp_humanoid_skeleton.json", dir);
-    FILE *f = fopen(buf, "rb");
-    if (!f)
+    if (quamo_file_check_regular(buf) != QUAMO_OK)
         return quamo_fail(QUAMO_ERR_NOT_FOUND, "%s: missing skeleton: expected %s beside it",
                           path, buf);
-    fclose(f);
     return QUAMO_OK;
 }
 
@@ -221,8 +219,10 @@ static quamo_err s_push_row(quamo_retarget *rt, const amp_body *bs, int n, const
     if (quamo_retarget_frame(rt, (const double(*)[3])pos, (const double(*)[4])rot, &pose, &res) !=
         QUAMO_OK)
         return quamo_fail(QUAMO_ERR_INVALID, "%s:%d: %s", name, line, quamo_last_error());
-    if (quamo_frames_push(fr, &pose, fr->n / rate, res, 0.0) != 0)
-        return quamo_fail(QUAMO_ERR_NOMEM, "%s: %s", name, quamo_last_error());
+    int fi = fr->n;
+    quamo_err e = quamo_frames_push(fr, &pose, fr->n / rate, res, 0.0);
+    if (e != QUAMO_OK)
+        return quamo_fail(e, "%s:%d: frame %d: %s", name, line, fi, quamo_last_error());
     return QUAMO_OK;
 }
 

@@ -22,6 +22,12 @@
 #define MAX_BONES 256
 #define NAME_LEN 64
 #define PI 3.14159265358979323846
+/* :units length L (metres = x * 0.0254 / L): 0.0254 is metres, 1 inches, 25.4 millimetres;
+ * CMU writes 0.45. Outside this range the file is refused. */
+#define ASF_LENGTH_UNIT_MIN 0.001
+#define ASF_LENGTH_UNIT_MAX 1000.0
+/* a bone's length in ASF units (CMU: up to about 10) */
+#define ASF_BONE_LENGTH_MAX 1e6
 
 typedef struct {
     char name[NAME_LEN];
@@ -96,9 +102,11 @@ static void s_asf_init(asf *a)
 static int s_asf_units(asf *a, const quamo_text *t, char **tok, int m)
 {
     if (m >= 2 && !strcmp(tok[0], "length")) {
-        if (quamo_text_parse_double(tok[1], &a->length_unit) != 0 || !(a->length_unit > 0))
-            return PFAIL("%s:%d: expected a positive number after 'length' in :units", t->name,
-                         t->line);
+        if (quamo_text_parse_double(tok[1], &a->length_unit) != 0 ||
+            !(a->length_unit >= ASF_LENGTH_UNIT_MIN && a->length_unit <= ASF_LENGTH_UNIT_MAX))
+            return PFAIL("%s:%d: 'length %s' in :units: expected a number in %g..%g (file units "
+                         "per inch; CMU 0.45)",
+                         t->name, t->line, tok[1], ASF_LENGTH_UNIT_MIN, ASF_LENGTH_UNIT_MAX);
     } else if (m >= 2 && !strcmp(tok[0], "angle")) {
         if (!strcasecmp(tok[1], "deg")) a->degrees = 1;
         else if (!strcasecmp(tok[1], "rad")) a->degrees = 0;
@@ -162,10 +170,16 @@ static int s_asf_bone_field(asf_bone *cur, const quamo_text *t, char **tok, int 
             quamo_text_parse_double(tok[2], &v[1]) || quamo_text_parse_double(tok[3], &v[2]))
             return PFAIL("%s:%d: expected 3 numbers after 'direction'", t->name, t->line);
         double nv = sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
-        for (int k = 0; k < 3; k++) cur->dir[k] = nv > 0 ? v[k] / nv : 0;
+        if (!(nv > 1e-9) || !isfinite(nv))
+            return PFAIL("%s:%d: bone %s direction %s %s %s: expected a non-zero vector",
+                         t->name, t->line, cur->name[0] ? cur->name : "(unnamed)", tok[1], tok[2],
+                         tok[3]);
+        for (int k = 0; k < 3; k++) cur->dir[k] = v[k] / nv;
     } else if (!strcmp(tok[0], "length")) {
-        if (m != 2 || quamo_text_parse_double(tok[1], &cur->length) || cur->length < 0)
-            return PFAIL("%s:%d: expected a length >= 0", t->name, t->line);
+        if (m != 2 || quamo_text_parse_double(tok[1], &cur->length) || cur->length < 0 ||
+            cur->length > ASF_BONE_LENGTH_MAX)
+            return PFAIL("%s:%d: expected a length in 0..%g", t->name, t->line,
+                         ASF_BONE_LENGTH_MAX);
     } else if (!strcmp(tok[0], "axis")) {
         double v[3];
         if (m != 5 || quamo_text_parse_double(tok[1], &v[0]) ||
@@ -356,13 +370,11 @@ static quamo_err s_default_asf(const char *amc_path, char *buf, size_t buf_size)
     char *us = strchr(stem, '_');
     if (us) *us = '\0';
     snprintf(buf, buf_size, "%s/%s.asf", dir, stem);
-    FILE *f = fopen(buf, "rb");
-    if (!f)
+    if (quamo_file_check_regular(buf) != QUAMO_OK)
         return quamo_fail(QUAMO_ERR_NOT_FOUND,
                           "%s: missing skeleton: expected %s beside it (the AMC's skeleton is the "
                           ".asf named by the part before the first '_')",
                           amc_path, buf);
-    fclose(f);
     return QUAMO_OK;
 }
 
@@ -414,9 +426,10 @@ static int s_amc_finish_frame(amc_reader *r, int line)
                              &res) != QUAMO_OK)
         return quamo_fail(QUAMO_ERR_INVALID, "%s:%d: frame %ld: %s", r->name, r->frame_line,
                           r->frame_no, quamo_last_error()), -1;
-    if (quamo_frames_push(r->fr, &pose, (double)r->nframes / r->rate, res,
-                          r->local_rot_sum / (a->n > 1 ? a->n - 1 : 1)) != 0)
-        return quamo_fail(QUAMO_ERR_NOMEM, "%s: frame %ld: %s", r->name, r->frame_no,
+    quamo_err e = quamo_frames_push(r->fr, &pose, (double)r->nframes / r->rate, res,
+                                    r->local_rot_sum / (a->n > 1 ? a->n - 1 : 1));
+    if (e != QUAMO_OK)
+        return quamo_fail(e, "%s:%d: frame %ld: %s", r->name, r->frame_line, r->frame_no,
                           quamo_last_error()), -1;
     r->nframes++;
     return 0;
@@ -431,6 +444,13 @@ static int s_amc_frame_start(amc_reader *r, const char *tok0, int line)
         return quamo_fail(QUAMO_ERR_PARSE,
                           "%s:%d: expected a frame number or '<bone> <values>', found '%s'",
                           r->name, line, tok0), -1;
+    /* times come from the count of frames read: a frame number out of order or repeated
+       would put a pose at the wrong time */
+    if (r->in_frame && no <= r->frame_no)
+        return quamo_fail(QUAMO_ERR_PARSE,
+                          "%s:%d: frame number %ld after frame %ld: expected increasing frame "
+                          "numbers",
+                          r->name, line, no, r->frame_no), -1;
     if (r->in_frame && s_amc_finish_frame(r, line) != 0) return -1;
     if (r->nframes >= QUAMO_MOCAP_MAX_FRAMES)
         return quamo_fail(QUAMO_ERR_TOO_BIG, "%s:%d: more than %d frames", r->name, line,

@@ -120,13 +120,14 @@ static int s_hierarchy(lexer *lx, bvh_joint *js, int *nchannels)
         } else if (!strcmp(s, "End")) {
             const char *site = s_next(lx);
             const char *b = s_next(lx);
-            if (!site || strcmp(site, "Site") || !b || strcmp(b, "{") || cur < 0)
+            if (!site || strcmp(site, "Site") || !b || strcmp(b, "{") || depth == 0 || in_end)
                 return FAIL(lx, "%s:%d: expected 'End Site {' inside a joint", lx->t.name,
                             lx->t.line);
             in_end = 1;
         } else if (!strcmp(s, "OFFSET")) {
             double v[3];
-            if (cur < 0)
+            /* depth 0: before the ROOT or after its closing brace (stack[depth - 1] is no joint) */
+            if (depth == 0)
                 return FAIL(lx, "%s:%d: OFFSET outside a joint", lx->t.name, lx->t.line);
             if (s_expect_numbers(lx, v, 3, "OFFSET")) return -1;
             if (in_end) {
@@ -137,7 +138,7 @@ static int s_hierarchy(lexer *lx, bvh_joint *js, int *nchannels)
                 memcpy(js[stack[depth - 1]].offset, v, sizeof v);
             }
         } else if (!strcmp(s, "CHANNELS")) {
-            if (cur < 0 || in_end)
+            if (depth == 0 || in_end)
                 return FAIL(lx, "%s:%d: CHANNELS outside a joint", lx->t.name, lx->t.line);
             bvh_joint *j = &js[stack[depth - 1]];
             long c;
@@ -382,9 +383,12 @@ static quamo_err s_motion_header(lexer *lx, const char *name, int nch, long *fra
     const char *f1 = s_next(lx), *f2 = f1 ? s_next(lx) : NULL;
     s = f2 ? s_next(lx) : NULL;
     if (!f1 || strcmp(f1, "Frame") || !f2 || strcmp(f2, "Time:") || !s ||
-        quamo_text_parse_double(s, dt) != 0 || !(*dt > 0) || *dt > 10)
-        return quamo_fail(QUAMO_ERR_PARSE, "%s:%d: expected 'Frame Time: <seconds in (0, 10]>'",
-                          name, lx->t.line);
+        quamo_text_parse_double(s, dt) != 0 || !(*dt >= 1.0 / QUAMO_MOCAP_MAX_RATE_HZ) ||
+        *dt > 1.0 / QUAMO_MOCAP_MIN_RATE_HZ)
+        return quamo_fail(QUAMO_ERR_PARSE,
+                          "%s:%d: expected 'Frame Time: <seconds in [%g, %g]>', found '%s'", name,
+                          lx->t.line, 1.0 / QUAMO_MOCAP_MAX_RATE_HZ,
+                          1.0 / QUAMO_MOCAP_MIN_RATE_HZ, s ? s : "end of line");
     if (lx->itok < lx->ntok)
         return quamo_fail(QUAMO_ERR_PARSE, "%s:%d: unexpected '%s' after the frame time", name,
                           lx->t.line, lx->tok[lx->itok]);
@@ -441,8 +445,9 @@ static quamo_err s_push_frame(const bvh_joint *js, int n, const double *vals, qu
         return quamo_fail(QUAMO_ERR_INVALID, "%s:%d: frame %ld: %s", name, line, f,
                           quamo_last_error());
     double restdist = n > 1 ? quamo_frames_mean_angle((const double(*)[4])local + 1, n - 1) : 0;
-    if (quamo_frames_push(fr, &pose, (double)f * dt, res, restdist) != 0)
-        return quamo_fail(QUAMO_ERR_NOMEM, "%s: frame %ld: %s", name, f, quamo_last_error());
+    quamo_err e = quamo_frames_push(fr, &pose, (double)f * dt, res, restdist);
+    if (e != QUAMO_OK)
+        return quamo_fail(e, "%s:%d: frame %ld: %s", name, line, f, quamo_last_error());
     return QUAMO_OK;
 }
 

@@ -153,11 +153,7 @@ static quamo_err s_default_character(const char *path, char *buf, size_t buf_siz
                             "%s/characters/humanoid3d.txt"};
     for (int i = 0; i < 3; i++) {
         snprintf(buf, buf_size, tries[i], dir);
-        FILE *f = fopen(buf, "rb");
-        if (f) {
-            fclose(f);
-            return QUAMO_OK;
-        }
+        if (quamo_file_check_regular(buf) == QUAMO_OK) return QUAMO_OK;
     }
     return quamo_fail(QUAMO_ERR_NOT_FOUND,
                       "%s: missing character: expected humanoid3d.txt beside it or in "
@@ -208,6 +204,31 @@ static quamo_err s_parse_frame(const quamo_json *f, int fi, int width, const cha
     return QUAMO_OK;
 }
 
+/* The quaternions of frame fi (root, then each spherical joint) must be rotations: each is
+ * normalized, so any norm in DM_QUAT_NORM_MIN..MAX is accepted (the shared motions have
+ * 0.58..1.12), but an all-zero (or absurd) one has no direction. */
+#define DM_QUAT_NORM_MIN 0.1
+#define DM_QUAT_NORM_MAX 10.0
+static quamo_err s_check_quats(const dm_joint *js, int n, const double *vals, const char *name,
+                               int line, int fi)
+{
+    for (int i = 0, k = 4; i < n; i++) {
+        if (i > 0 && js[i].type != T_SPHERICAL) {
+            k += js[i].type == T_REVOLUTE;
+            continue;
+        }
+        double nq = quamo_quat_norm(vals + k);
+        if (!(nq >= DM_QUAT_NORM_MIN && nq <= DM_QUAT_NORM_MAX))
+            return quamo_fail(QUAMO_ERR_INVALID,
+                              "%s:%d: frame %d value %d: joint %s quaternion has norm %g: "
+                              "expected a rotation (norm %g..%g, w x y z)",
+                              name, line, fi, k, js[i].name, nq, DM_QUAT_NORM_MIN,
+                              DM_QUAT_NORM_MAX);
+        k = i == 0 ? 8 : k + 4;
+    }
+    return QUAMO_OK;
+}
+
 /* Poses frame fi (values vals, at line), retargets it and appends it to fr at time_s. */
 static quamo_err s_push_frame(const dm_joint *js, int n, const double *vals, quamo_retarget *rt,
                               const char *name, int line, int fi, double time_s,
@@ -221,8 +242,9 @@ static quamo_err s_push_frame(const dm_joint *js, int n, const double *vals, qua
         QUAMO_OK)
         return quamo_fail(QUAMO_ERR_INVALID, "%s:%d: frame %d: %s", name, line, fi,
                           quamo_last_error());
-    if (quamo_frames_push(fr, &pose, time_s, res, 0.0) != 0)
-        return quamo_fail(QUAMO_ERR_NOMEM, "%s: %s", name, quamo_last_error());
+    quamo_err e = quamo_frames_push(fr, &pose, time_s, res, 0.0);
+    if (e != QUAMO_OK)
+        return quamo_fail(e, "%s:%d: frame %d: %s", name, line, fi, quamo_last_error());
     return QUAMO_OK;
 }
 
@@ -282,6 +304,7 @@ quamo_clip *quamo_deepmimic_load(const char *path, const char *character_path,
     int fi = 0;
     for (const quamo_json *f = frames->child; f; f = f->next, fi++) {
         if (s_parse_frame(f, fi, width, name, character_path, vals) != QUAMO_OK ||
+            s_check_quats(js, n, vals, name, f->line, fi) != QUAMO_OK ||
             s_push_frame(js, n, vals, rt, name, f->line, fi, time, &fr) != QUAMO_OK)
             goto fail;
         dts[fi] = vals[0];

@@ -10,9 +10,29 @@
 
 #define RAD2DEG (180.0 / 3.14159265358979323846)
 
+/* The first value of pose (or time_s) that is not finite, as its pose CSV column name
+ * (time_s, root_x..root_z, j<J>_w..j<J>_z) into col; 0 when all are finite. */
+static int s_nonfinite(const quamo_pose *pose, double time_s, char *col, size_t n)
+{
+    static const char comp[4] = {'w', 'x', 'y', 'z'};
+    if (!isfinite(time_s)) return snprintf(col, n, "time_s"), 1;
+    for (int k = 0; k < 3; k++)
+        if (!isfinite(pose->root[k])) return snprintf(col, n, "root_%c", comp[k + 1]), 1;
+    for (int j = 0; j < QUAMO_SMPL_JOINTS; j++)
+        for (int k = 0; k < 4; k++)
+            if (!isfinite(pose->rot[j][k])) return snprintf(col, n, "j%d_%c", j, comp[k]), 1;
+    return 0;
+}
+
 quamo_err quamo_frames_push(quamo_frames *f, const quamo_pose *pose, double time_s,
                             double residual, double restdist_deg)
 {
+    char col[16];
+    if (s_nonfinite(pose, time_s, col, sizeof col))
+        return quamo_fail(QUAMO_ERR_INVALID,
+                          "channel %s is not finite after conversion (values too large in the "
+                          "source?)",
+                          col);
     if (f->n == f->cap) {
         if (f->cap >= QUAMO_MOCAP_MAX_FRAMES)
             return quamo_fail(QUAMO_ERR_TOO_BIG, "more than %d frames", QUAMO_MOCAP_MAX_FRAMES);
@@ -101,6 +121,11 @@ quamo_clip *quamo_frames_to_clip(const quamo_frames *f, const char *path, double
                                  const quamo_mocap_options *opt, int detect,
                                  quamo_mocap_info *info)
 {
+    if (!(rate_hz >= QUAMO_MOCAP_MIN_RATE_HZ && rate_hz <= QUAMO_MOCAP_MAX_RATE_HZ)) {
+        quamo_fail(QUAMO_ERR_INVALID, "%s: frame rate %g Hz: expected %g..%g Hz", path, rate_hz,
+                   QUAMO_MOCAP_MIN_RATE_HZ, QUAMO_MOCAP_MAX_RATE_HZ);
+        return NULL;
+    }
     int skip = opt ? opt->skip_frames : -1;
     if (skip < 0) skip = detect ? s_detect_leadin(f) : 0;
     if (skip >= f->n) {

@@ -1,6 +1,7 @@
 /* Internal strict JSON reader: see mocap/json.h. */
 #include "mocap/json.h"
 
+#include <ctype.h>
 #include <errno.h>
 #include <math.h>
 #include <stdlib.h>
@@ -74,6 +75,11 @@ static char *s_string(parser *ps)
             return NULL;
         }
         if (c == '\\') {
+            /* never step past the terminating NUL: s_fail and the caller read from ps->p */
+            if (!*ps->p) {
+                s_fail(ps, "an escape after '\\'");
+                return NULL;
+            }
             char e = *ps->p++;
             switch (e) {
             case '"': c = '"'; break;
@@ -86,8 +92,8 @@ static char *s_string(parser *ps)
             case 't': c = '\t'; break;
             case 'u':
                 /* names here are ASCII; keep \uXXXX as '?' */
-                for (int i = 0; i < 4; i++)
-                    if (!*ps->p++) {
+                for (int i = 0; i < 4; i++, ps->p++)
+                    if (!isxdigit((unsigned char)*ps->p)) {
                         s_fail(ps, "4 hex digits after \\u");
                         return NULL;
                     }

@@ -1,6 +1,7 @@
 /* The plain pose CSV: read and write. See quamo/posecsv.h and docs/pose-csv.md. */
 #include "mocap/text.h"
 #include "quamo/filecommit.h"
+#include "quamo/mocap.h"
 #include "quamo/posecsv.h"
 #include "quamo/quat.h"
 
@@ -127,6 +128,11 @@ static quamo_err s_nominal_rate(const double *rows, size_t nrows, const char *na
         *rate = 1.0 / gaps[ng / 2];
     }
     free(gaps);
+    if (ng && !(*rate >= QUAMO_MOCAP_MIN_RATE_HZ && *rate <= QUAMO_MOCAP_MAX_RATE_HZ))
+        return quamo_fail(QUAMO_ERR_INVALID,
+                          "%s: median time step %g s (%g Hz): expected a frame rate of %g..%g Hz",
+                          name, 1.0 / *rate, *rate, QUAMO_MOCAP_MIN_RATE_HZ,
+                          QUAMO_MOCAP_MAX_RATE_HZ);
     return QUAMO_OK;
 }
 
@@ -201,9 +207,31 @@ fail:
     return clip;
 }
 
+/* QUAMO_OK when every value of the rows written is finite, else the error naming the first
+ * (the reader would refuse the file: never write one). */
+static quamo_err s_check_finite(const quamo_clip *clip, const char *path)
+{
+    for (int i = 0; i < clip->frames; i++) {
+        if (!clip->present[i]) continue;
+        const quamo_pose *p = &clip->poses[i];
+        for (int c = 0; c < NCOL; c++) {
+            double v = c == 0 ? clip->time_s[i] : c < 4 ? p->root[c - 1]
+                                                        : p->rot[(c - 4) / 4][(c - 4) % 4];
+            if (isfinite(v)) continue;
+            char col[16];
+            s_column_name(c, col, sizeof col);
+            return quamo_fail(QUAMO_ERR_INVALID, "%s: frame %d: %s is %g: refusing to write a "
+                              "value that is not finite", path, i, col, v);
+        }
+    }
+    return QUAMO_OK;
+}
+
 quamo_err quamo_posecsv_write(const quamo_clip *clip, const char *path)
 {
     if (!clip || !path) return quamo_fail(QUAMO_ERR_INVALID, "posecsv: no clip or path");
+    quamo_err err = s_check_finite(clip, path);
+    if (err != QUAMO_OK) return err;
     quamo_filecommit fc;
     FILE *f = quamo_filecommit_open(&fc, path, "w");
     if (!f) return QUAMO_ERR_IO;
