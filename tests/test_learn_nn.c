@@ -13,6 +13,7 @@
 
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 static uint64_t s_rng = 4242;
@@ -222,6 +223,33 @@ static void test_file(void)
     fix_crc(c, n);
     spit(bad, c, n);
     expect_load_error(bad, "huge width", "widths");
+    /* a valid CRC over absurd limits: refused at load, naming the field (it loaded, and then
+       every frame failed) */
+    {
+        static const struct {
+            int field;
+            const char *needle;
+        } lims[] = {{0, "limit kp_max_joint = 1e+300: expected 0..2000"},
+                    {7, "limit init_delta_max = 1e+300: expected 0..3.14159"},
+                    {8, "limit init_omega_max = 1e+300: expected 0..100"},
+                    {9, "limit init_v_max = 1e+300: expected 0..20"},
+                    {10, "limit root_lag_s = 1e+300: expected 0..2"}};
+        for (size_t i = 0; i < sizeof lims / sizeof lims[0]; i++) {
+            memcpy(c, b, n);
+            double huge = 1e300;
+            memcpy(c + 52 + 8 * lims[i].field, &huge, 8);
+            fix_crc(c, n);
+            spit(bad, c, n);
+            expect_load_error(bad, lims[i].needle, lims[i].needle);
+        }
+    }
+    /* a FIFO without a writer as the weights file: refused at once (it blocked forever) */
+    unlink(bad);
+    CHECK(mkfifo(bad, 0600) == 0, "mkfifo %s", bad);
+    alarm(20); /* a blocking open would hang the test: let the alarm fail it */
+    expect_load_error(bad, "FIFO", "a FIFO, not a regular file");
+    expect_load_error("/tmp", "directory", "a directory, not a regular file");
+    alarm(0);
     expect_load_error("/nonexistent/dir/w.qmw", "missing file", "cannot open");
     CHECK(quamo_learn_model_save(m, "/nonexistent/dir/w.qmw") == QUAMO_ERR_IO, "save to bad dir");
     unlink(path);

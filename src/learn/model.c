@@ -37,20 +37,41 @@ void quamo_learn_limits_default(quamo_learn_limits *lim)
     lim->root_lag_s = 0.2;
 }
 
-static int s_limits_valid(const quamo_learn_limits *l)
+/* The largest value each field of quamo_learn_limits may take (docs/learn.md), in field order:
+ * the filter's own gain bounds, the stability box's sides, half a turn for the reference
+ * correction, and generous physical bounds for the initial velocities and the root lag. */
+static const struct {
+    const char *name;
+    double max;
+} s_limit_max[11] = {
+    {"kp_max_joint", QUAMO_FILTER_KP_MAX}, {"kp_max_root", QUAMO_FILTER_KP_MAX},
+    {"kd_max", QUAMO_FILTER_KD_MAX},       {"ka_max_25hz", QUAMO_FILTER_KA_MAX},
+    {"bias_max", QUAMO_FILTER_BIAS_MAX},   {"k_disc_max", 4.0},
+    {"d_disc_max", 1.0},                   {"init_delta_max", 3.14159265358979323846},
+    {"init_omega_max", 100.0},             {"init_v_max", 20.0},
+    {"root_lag_s", 2.0},
+};
+
+/* QUAMO_OK when every limit is in 0..its maximum and (k_disc_max, d_disc_max) in the stability
+ * box; else QUAMO_ERR_INVALID naming who (the file) and the field. */
+static quamo_err s_check_limits(const quamo_learn_limits *l, const char *who)
 {
     const double *v = &l->kp_max_joint;
     for (int i = 0; i < 11; i++)
-        if (!isfinite(v[i]) || v[i] < 0.0) return 0;
+        if (!(v[i] >= 0.0 && v[i] <= s_limit_max[i].max))
+            return quamo_fail(QUAMO_ERR_INVALID, "%s: limit %s = %g: expected 0..%g", who,
+                              s_limit_max[i].name, v[i], s_limit_max[i].max);
     /* the stability box: D ≤ 1 and K < 4 − 2D keep both poles inside the unit circle; the
        filter's own margin test, K/m² + 2D/m ≤ 4 with m = QUAMO_FILTER_DT_MARGIN, then holds
        too, so quamo_filter_step takes one sub-step, the step the nets were trained through */
     const double m = QUAMO_FILTER_DT_MARGIN;
-    return l->d_disc_max <= 1.0 && l->k_disc_max < 4.0 - 2.0 * l->d_disc_max &&
-           l->k_disc_max / (m * m) + 2.0 * l->d_disc_max / m <= 4.0 &&
-           l->kp_max_joint <= QUAMO_FILTER_KP_MAX && l->kp_max_root <= QUAMO_FILTER_KP_MAX &&
-           l->kd_max <= QUAMO_FILTER_KD_MAX && l->ka_max_25hz <= QUAMO_FILTER_KA_MAX &&
-           l->bias_max <= QUAMO_FILTER_BIAS_MAX;
+    if (!(l->k_disc_max < 4.0 - 2.0 * l->d_disc_max &&
+          l->k_disc_max / (m * m) + 2.0 * l->d_disc_max / m <= 4.0))
+        return quamo_fail(QUAMO_ERR_INVALID,
+                          "%s: limits k_disc_max = %g, d_disc_max = %g: outside the stable box "
+                          "(K < 4 - 2D, K/%g^2 + 2D/%g <= 4)",
+                          who, l->k_disc_max, l->d_disc_max, m, m);
+    return QUAMO_OK;
 }
 
 static quamo_learn_model *s_model_alloc(int ctrl_width, int init_width,
@@ -100,10 +121,7 @@ static void s_init_head_bias(const learn_mlp_shape *s, double *p)
 quamo_learn_model *quamo_learn_model_new(int ctrl_width, int init_width,
                                          const quamo_learn_limits *lim, uint64_t seed)
 {
-    if (lim && !s_limits_valid(lim)) {
-        quamo_fail(QUAMO_ERR_INVALID, "learn: limits outside the stable box (docs/learn.md)");
-        return NULL;
-    }
+    if (lim && s_check_limits(lim, "learn: new model") != QUAMO_OK) return NULL;
     quamo_learn_model *m = s_model_alloc(ctrl_width, init_width, lim);
     if (!m) return NULL;
     uint64_t rng = seed;
@@ -268,10 +286,7 @@ static quamo_learn_model *s_parse(const unsigned char *b, size_t n, const char *
         quamo_fail(QUAMO_ERR_CRC, "%s: CRC32 mismatch (file corrupt)", name);
         return NULL;
     }
-    if (!s_limits_valid(&lim)) {
-        quamo_fail(QUAMO_ERR_PARSE, "%s: gain limits outside the stable box", name);
-        return NULL;
-    }
+    if (s_check_limits(&lim, name) != QUAMO_OK) return NULL;
     quamo_learn_model *m = s_model_alloc((int)d[1], (int)d[4], &lim);
     if (!m) return NULL;
     memcpy(m->ctrl_w, b + W_HEADER, cs.n_params * sizeof(float));
@@ -297,11 +312,8 @@ quamo_learn_model *quamo_learn_model_load(const char *path)
         quamo_fail(QUAMO_ERR_INVALID, "learn: load: NULL path");
         return NULL;
     }
-    FILE *f = fopen(path, "rb");
-    if (!f) {
-        quamo_fail(QUAMO_ERR_IO, "%s: cannot open: %s", path, strerror(errno));
-        return NULL;
-    }
+    FILE *f = quamo_file_open_regular(path); /* a FIFO as --weights would block forever */
+    if (!f) return NULL;
     /* bounded: two nets of width W_MAX_WIDTH are far below 512 MB */
     const size_t cap = (size_t)512 << 20;
     unsigned char *buf = NULL;
