@@ -292,6 +292,11 @@ static void test_corrupt(void)
         s_bad("offset_after_root.bvh", t, ": OFFSET outside a joint");
         snprintf(t, sizeof t, "%.*sCHANNELS 1 Zrotation\n%s", (int)(mo - buf), buf, mo);
         s_bad("channels_after_root.bvh", t, ": CHANNELS outside a joint");
+        /* a second CHANNELS line on one joint counted its channels twice: every later column
+           shifted */
+        char *ch = strstr(buf, "CHANNELS");
+        snprintf(t, sizeof t, "%.*sCHANNELS 1 Zrotation\n%s", (int)(ch - buf), buf, ch);
+        s_bad("channels_twice.bvh", t, ": a second CHANNELS line for joint Hips");
         snprintf(t, sizeof t, "%.*sEnd Site { OFFSET 0 1 0 }\n%s", (int)(mo - buf), buf, mo);
         s_bad("endsite_after_root.bvh", t, "expected 'End Site {' inside a joint");
     }

@@ -29,6 +29,7 @@ typedef struct {
     int nch;
     int ch[6];        /* 0..2: X/Y/Z position, 3..5: X/Y/Z rotation */
     int first;        /* index of the first channel in a frame row */
+    int has_channels; /* a CHANNELS line was read (a second would shift every column after) */
     int has_end;
     double end[3];    /* End Site offset */
 } bvh_joint;
@@ -141,6 +142,10 @@ static int s_hierarchy(lexer *lx, bvh_joint *js, int *nchannels)
             if (depth == 0 || in_end)
                 return FAIL(lx, "%s:%d: CHANNELS outside a joint", lx->t.name, lx->t.line);
             bvh_joint *j = &js[stack[depth - 1]];
+            if (j->has_channels)
+                return FAIL(lx, "%s:%d: a second CHANNELS line for joint %s", lx->t.name,
+                            lx->t.line, j->name);
+            j->has_channels = 1;
             long c;
             const char *cs = s_next(lx);
             if (!cs || quamo_text_parse_int(cs, 0, 6, &c) != 0)
