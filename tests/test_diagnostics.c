@@ -179,6 +179,7 @@ int main(void)
     /* 1000 tracks do not fit 1 MiB: refused, the status still encoded */
     quamo_tracks_destroy(&tracks);
     cfg.capacity = 1000;
+    cfg.new_tracks_per_s = 0; /* 1000 new tracks from one source at once */
     tracks = quamo_tracks_new(&cfg, quamo_tracks_fixed_gains, &gains);
     dg = quamo_diagnostics_new("filt", "fixed", &gains, 1000);
     for (uint32_t id = 0; tracks && id < 1000; id++) {

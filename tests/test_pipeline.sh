@@ -93,8 +93,11 @@ fpid=$!
 timeout 30 "$B/quamo-compare" --sub ">ipc://$D/fzout" --duration 10.5 --period 0 \
     --json "$D/c3.json" >"$D/c3.out" 2>"$D/c3.log" & pids+=($!)
 cpid=$!
+# --reset-every 0: a producer that sets its seq back to 0 while it goes on sending looks exactly
+# like a second producer claiming its track, and is refused until the old seq is stale
+# (track_contested; test_tracks and test_tracks_forged cover restarts and claimants)
 timeout 30 "$B/quamo-fuzz-pose" --pub "@ipc://$D/fz" --rate 400 --duration 8 --start-delay 1.5 \
-    --seed 3 >"$D/fz.json" 2>"$D/fz.log"
+    --seed 3 --reset-every 0 >"$D/fz.json" 2>"$D/fz.log"
 kill -0 "$fpid" 2>/dev/null && ok "filter still running after the fuzz soak" \
     || bad "filter died during the fuzz soak"
 # no truth on this stream (compare is here for its counts and the diagnostics it saw): it
@@ -121,6 +124,7 @@ expect_eq "fuzz: stamp in the past" "$(jget "$F" reject_stamp_past)" "$(jget "$Z
 expect_eq "fuzz: duplicates" "$(jget "$F" drop_duplicate)" "$(jget "$Z" duplicate)"
 expect_eq "fuzz: out of order" "$(jget "$F" drop_out_of_order)" "$(jget "$Z" out_of_order)"
 expect_eq "fuzz: producer restarts" "$(jget "$F" restart_seq)" "$(jget "$Z" seq_reset)"
+expect_eq "fuzz: no bad-input kind mistaken for a second producer" "$(jget "$F" track_contested)" 0
 # the same counts reached the wire: the last diagnostics message the consumer saw
 C="$D/c3.json"
 expect_eq "diagnostics topic: duplicates" "$(jget "$C" diagnostics.drop_duplicate)" "$(jget "$Z" duplicate)"

@@ -1,5 +1,6 @@
 /* The track manager: every drop/reject/repair/restart kind, dt from stamps under jittery
- * arrival, gap re-initialization, LRU eviction, the rate-limited log, and no allocation per
+ * arrival, gap re-initialization, refusal when full and stale-slot reuse, the new-track rate,
+ * producer restarts against a live holder, the rate-limited log, and no allocation per
  * frame. The filter's numerics are tested in test_filter; here a recording gains provider
  * observes exactly which steps the manager takes. */
 #include "check.h"
@@ -246,6 +247,8 @@ static void test_duplicates_out_of_order(void)
     quamo_tracks_destroy(&t);
 }
 
+/* Producer restarts: the holder keeps its track while it is live (a claimant is refused as
+ * contested), a restarted producer takes it back once the old instance is stale. */
 static void test_restarts(void)
 {
     quamo_tracks_config cfg;
@@ -263,17 +266,22 @@ static void test_restarts(void)
         s_frame(&f, 0, seq, s);
         quamo_tracks_push(t, &f, 0, &out, NULL);
     }
-    /* producer restart: seq back to 0, stamps replayed from the start (older) */
-    s_frame(&f, 0, 0, T0 + p);
-    CHECK(quamo_tracks_push(t, &f, 0, &out, &res) == QUAMO_OK && res.started,
-          "seq reset to 0 with old stamps re-initializes instead of dropping");
-    CHECK(s_count(t, QUAMO_TRACK_RESTART_SEQ) == 1, "restart counted");
-    CHECK(strstr(cap.last, "restart_seq") && strstr(cap.last, "seq went back from 199"),
-          "restart logged: %s", cap.last);
-    for (seq = 1; seq <= 100; seq++) {
+    /* offline replay from the start (seq back to 0, stamps 2 s older): refused while the run
+     * of replayed frames spans up to gap_timeout_s (the old holder could still be sending),
+     * then the replay takes the track over */
+    int contested = 0, first_started = -1;
+    for (seq = 0; seq <= 100; seq++) {
         s_frame(&f, 0, seq, T0 + (int64_t)(seq + 1) * p);
-        quamo_tracks_push(t, &f, 0, &out, NULL);
+        quamo_err err = quamo_tracks_push(t, &f, 0, &out, &res);
+        if (err == QUAMO_ERR_INVALID && res.outcome == QUAMO_TRACK_CONTESTED) contested++;
+        if (err == QUAMO_OK && res.started && first_started < 0) first_started = (int)seq;
     }
+    CHECK(contested == 51 && first_started == 51,
+          "replay refused for 0.5 s of its stamps, then followed (%d contested, started at %d)",
+          contested, first_started);
+    CHECK(s_count(t, QUAMO_TRACK_RESTART_SEQ) == 1, "restart counted");
+    CHECK(strstr(cap.last, "restart_seq") && strstr(cap.last, "seq 51 after 199"),
+          "restart logged: %s", cap.last);
     /* a small seq on a frame that is merely late is reordering, not another restart */
     s_frame(&f, 0, 3, T0 + 100 * p + p / 2);
     CHECK(quamo_tracks_push(t, &f, 0, &out, &res) == QUAMO_ERR_AGAIN &&
@@ -281,32 +289,41 @@ static void test_restarts(void)
           "100 -> 3 with a slightly late stamp is a late frame (%s)",
           quamo_track_event_name(res.outcome));
     CHECK(s_count(t, QUAMO_TRACK_RESTART_SEQ) == 1, "still one restart");
-    s_frame(&f, 0, 0, T0 + p);
-    CHECK(quamo_tracks_push(t, &f, 0, &out, &res) == QUAMO_OK && res.started,
-          "replaying from the start again (1 s back) restarts");
-    s = T0 + p;
-    for (seq = 1; seq < 50; seq++) {
+    s = T0 + 101 * p;
+    for (seq = 101; seq < 150; seq++) {
         s += p;
         s_frame(&f, 0, seq, s);
         CHECK(quamo_tracks_push(t, &f, 0, &out, &res) == QUAMO_OK && !res.started,
               "steps after restart");
     }
     /* a small backwards seq (reordering) is not a restart: dropped by stamp */
-    s_frame(&f, 0, 45, s - 4 * p);
+    s_frame(&f, 0, 145, s - 4 * p);
     CHECK(quamo_tracks_push(t, &f, 0, &out, &res) == QUAMO_ERR_AGAIN &&
               res.outcome == QUAMO_TRACK_DROP_OUT_OF_ORDER,
-          "seq 49 -> 45 is reordering, not a restart (%s)", quamo_track_event_name(res.outcome));
-    /* seq back by more than seq_back_jump, even to a large number, is a restart */
-    for (seq = 50; seq < 3000; seq += 1) {
+          "seq 149 -> 145 is reordering, not a restart (%s)",
+          quamo_track_event_name(res.outcome));
+    /* seq back by 1000 with time going on, or ahead by more than seq_back_jump: another
+     * producer while the holder is live; once the holder has been silent for more than the
+     * gap timeout, the same frame restarts the track */
+    for (seq = 150; seq < 3000; seq++) {
         s += p;
         s_frame(&f, 0, seq, s);
         quamo_tracks_push(t, &f, 0, &out, NULL);
     }
-    s += p;
+    s_frame(&f, 0, 1500, s + p);
+    CHECK(quamo_tracks_push(t, &f, 0, &out, &res) == QUAMO_ERR_INVALID &&
+              res.outcome == QUAMO_TRACK_CONTESTED,
+          "seq 2999 -> 1500 with the holder live is contested (%s)",
+          quamo_track_event_name(res.outcome));
+    s_frame(&f, 0, 2999 + 1001, s + 2 * p);
+    CHECK(quamo_tracks_push(t, &f, 0, &out, &res) == QUAMO_ERR_INVALID &&
+              res.outcome == QUAMO_TRACK_CONTESTED,
+          "seq ahead by 1001 is contested (%s)", quamo_track_event_name(res.outcome));
+    s += 600000000; /* the holder has stopped for 0.6 s */
     s_frame(&f, 0, 1500, s);
     CHECK(quamo_tracks_push(t, &f, 0, &out, &res) == QUAMO_OK && res.started,
-          "seq 2999 -> 1500 is a restart");
-    CHECK(s_count(t, QUAMO_TRACK_RESTART_SEQ) == 3, "third restart counted");
+          "seq 2999 -> 1500 after the holder went stale is a restart");
+    CHECK(s_count(t, QUAMO_TRACK_RESTART_SEQ) == 2, "second restart counted");
     /* epochs: a new non-zero epoch restarts; zero never compares */
     s += p;
     s_frame(&f, 0, 1501, s);
@@ -324,6 +341,47 @@ static void test_restarts(void)
     CHECK(quamo_tracks_push(t, &f, 0, &out, &res) == QUAMO_OK && res.started,
           "a new epoch restarts");
     CHECK(s_count(t, QUAMO_TRACK_RESTART_EPOCH) == 1, "epoch restart counted");
+    quamo_tracks_destroy(&t);
+}
+
+/* Live: a producer restarted 0.2 s after its old instance stopped is refused until the old one
+ * has been silent for the gap timeout by the node's clock, then followed; one restarted after
+ * 2 s is followed at once. */
+static void test_restart_live(void)
+{
+    quamo_tracks_config cfg;
+    quamo_tracks_config_default(&cfg);
+    s_recorder rec;
+    s_log_capture cap;
+    quamo_tracks *t = s_make(&cfg, &rec, &cap);
+    quamo_track_frame f;
+    quamo_track_result res;
+    int64_t p = 16666667, s = T0;
+    for (uint64_t seq = 5000; seq < 5100; seq++) {
+        s += p;
+        s_frame(&f, 4, seq, s);
+        quamo_tracks_push(t, &f, s + 1000000, NULL, NULL);
+    }
+    const int64_t last_arrival = s + 1000000;
+    s += 200000000; /* restarted 0.2 s later, counting from 0 */
+    int contested = 0, started_at = -1;
+    for (uint64_t seq = 0; seq < 40 && started_at < 0; seq++) {
+        s += p;
+        s_frame(&f, 4, seq, s);
+        quamo_err err = quamo_tracks_push(t, &f, s + 1000000, NULL, &res);
+        if (err == QUAMO_ERR_INVALID && res.outcome == QUAMO_TRACK_CONTESTED) contested++;
+        if (err == QUAMO_OK && res.started) started_at = (int)seq;
+    }
+    double waited = (double)(s + 1000000 - last_arrival) * 1e-9;
+    CHECK(started_at > 0 && waited > cfg.gap_timeout_s && waited < cfg.gap_timeout_s + 2e-2 &&
+              contested == started_at,
+          "restart followed once the old instance was stale (after %.3f s, %d refused)", waited,
+          contested);
+    s += 2000000000LL; /* restarted again 2 s later */
+    s_frame(&f, 4, 0, s);
+    CHECK(quamo_tracks_push(t, &f, s + 1000000, NULL, &res) == QUAMO_OK && res.started,
+          "a restart after 2 s of silence is followed at once");
+    CHECK(s_count(t, QUAMO_TRACK_RESTART_SEQ) == 2, "two restarts");
     quamo_tracks_destroy(&t);
 }
 
@@ -511,6 +569,7 @@ static void test_values(void)
     quamo_tracks_destroy(&t);
 }
 
+/* A full table refuses new tracks while every track is live; a stale track's slot is reused. */
 static void test_eviction(void)
 {
     quamo_tracks_config cfg;
@@ -527,34 +586,121 @@ static void test_eviction(void)
         s_frame(&f, id, 0, s);
         quamo_tracks_push(t, &f, 0, NULL, NULL);
     }
-    /* touch 10, 12, 13 again: 11 is now the least recently updated */
+    quamo_tracks_counters c;
+    quamo_tracks_counters_get(t, &c);
+    CHECK(c.active_tracks == 4 && c.capacity == 4 && c.count[QUAMO_TRACK_EVICTED] == 0,
+          "4 tracks, none evicted");
+    for (uint32_t id = 90; id < 170; id++) { /* 80 new ids while all 4 are live */
+        s_frame(&f, id, 0, s + p);
+        CHECK(quamo_tracks_push(t, &f, 0, NULL, &res) == QUAMO_ERR_INVALID &&
+                  res.outcome == QUAMO_TRACK_REFUSED_FULL,
+              "new track %u refused while the table is full of live tracks (%s)", id,
+              quamo_track_event_name(res.outcome));
+    }
+    CHECK(quamo_tracks_state(t, 10) && quamo_tracks_state(t, 11) && quamo_tracks_state(t, 12) &&
+              quamo_tracks_state(t, 13) && !quamo_tracks_state(t, 99),
+          "the live tracks kept");
+    CHECK(strstr(cap.last, "track_refused_full") != NULL, "refusal logged: %s", cap.last);
+    /* 10, 12, 13 go on 0.6 s later; 11 has been silent longer than the gap timeout */
+    s += 600000000;
     uint32_t touch[] = {10, 12, 13};
     for (size_t i = 0; i < 3; i++) {
         s += p;
         s_frame(&f, touch[i], 1, s);
         quamo_tracks_push(t, &f, 0, NULL, NULL);
     }
-    quamo_tracks_counters c;
-    quamo_tracks_counters_get(t, &c);
-    CHECK(c.active_tracks == 4 && c.capacity == 4 && c.count[QUAMO_TRACK_EVICTED] == 0,
-          "4 tracks, none evicted");
     s += p;
     s_frame(&f, 99, 0, s);
     CHECK(quamo_tracks_push(t, &f, 0, NULL, &res) == QUAMO_OK && res.started, "new track in");
-    CHECK(quamo_tracks_state(t, 11) == NULL, "LRU track 11 evicted");
+    CHECK(quamo_tracks_state(t, 11) == NULL, "stale track 11 gave its slot");
     CHECK(quamo_tracks_state(t, 10) && quamo_tracks_state(t, 12) && quamo_tracks_state(t, 13) &&
               quamo_tracks_state(t, 99),
           "the others kept");
     quamo_tracks_counters_get(t, &c);
     CHECK(c.active_tracks == 4 && c.count[QUAMO_TRACK_EVICTED] == 1 &&
-              c.count[QUAMO_TRACK_CREATED] == 5,
-          "eviction counted (active %d evicted %llu)", c.active_tracks,
-          (unsigned long long)c.count[QUAMO_TRACK_EVICTED]);
-    CHECK(strstr(cap.last, "evicted track 11") != NULL, "eviction logged: %s", cap.last);
+              c.count[QUAMO_TRACK_CREATED] == 5 && c.count[QUAMO_TRACK_REFUSED_FULL] == 80,
+          "eviction and refusals counted (active %d evicted %llu refused %llu)",
+          c.active_tracks, (unsigned long long)c.count[QUAMO_TRACK_EVICTED],
+          (unsigned long long)c.count[QUAMO_TRACK_REFUSED_FULL]);
+    CHECK(strstr(cap.last, "evicted stale track 11") != NULL, "eviction logged: %s", cap.last);
+    /* live: staleness by the node's clock, whatever the stamps say */
+    uint32_t live[] = {10, 12, 13, 99};
+    s += p;
+    for (size_t i = 0; i < 4; i++) {
+        s_frame(&f, live[i], 2, s);
+        quamo_tracks_push(t, &f, s, NULL, NULL);
+    }
+    s_frame(&f, 200, 0, s + 1500000000LL); /* stamped 1.5 s later, arrived at once */
+    CHECK(quamo_tracks_push(t, &f, s + p, NULL, &res) == QUAMO_ERR_INVALID &&
+              res.outcome == QUAMO_TRACK_REFUSED_FULL,
+          "live, a far stamp does not make live tracks stale (%s)",
+          quamo_track_event_name(res.outcome));
     quamo_tracks_clear(t);
     quamo_tracks_counters_get(t, &c);
     CHECK(c.active_tracks == 0 && c.count[QUAMO_TRACK_EVICTED] == 1, "clear keeps counters");
     quamo_tracks_destroy(&t);
+}
+
+/* Per source, at most new_tracks_per_s new tracks per second (one second's burst). */
+static void test_new_track_rate(void)
+{
+    quamo_tracks_config cfg;
+    quamo_tracks_config_default(&cfg);
+    CHECK(cfg.new_tracks_per_s == 16, "default 16 new tracks per source per second");
+    cfg.new_tracks_per_s = 4;
+    s_recorder rec;
+    s_log_capture cap;
+    quamo_tracks *t = s_make(&cfg, &rec, &cap);
+    quamo_track_frame f;
+    quamo_track_result res;
+    int64_t now = T0;
+    int ok = 0, refused = 0;
+    for (uint32_t id = 0; id < 10; id++) {
+        s_frame(&f, id, 0, now);
+        f.source_key = 1;
+        quamo_err err = quamo_tracks_push(t, &f, now, NULL, &res);
+        if (err == QUAMO_OK) ok++;
+        if (err == QUAMO_ERR_INVALID && res.outcome == QUAMO_TRACK_REFUSED_RATE) refused++;
+    }
+    CHECK(ok == 4 && refused == 6, "a burst of 4 new tracks, then refused (%d ok, %d refused)",
+          ok, refused);
+    s_frame(&f, 50, 0, now);
+    f.source_key = 2;
+    CHECK(quamo_tracks_push(t, &f, now, NULL, &res) == QUAMO_OK, "another source has its own");
+    s_frame(&f, 3, 1, now + 10000000);
+    f.source_key = 1;
+    CHECK(quamo_tracks_push(t, &f, now + 10000000, NULL, &res) == QUAMO_OK && !res.started,
+          "existing tracks of the limited source go on");
+    s_frame(&f, 20, 0, now + 250000000);
+    f.source_key = 1;
+    CHECK(quamo_tracks_push(t, &f, now + 250000000, NULL, &res) == QUAMO_OK,
+          "0.25 s later one more");
+    s_frame(&f, 21, 0, now + 260000000);
+    f.source_key = 1;
+    CHECK(quamo_tracks_push(t, &f, now + 260000000, NULL, &res) == QUAMO_ERR_INVALID &&
+              res.outcome == QUAMO_TRACK_REFUSED_RATE,
+          "but not two");
+    ok = 0;
+    for (uint32_t id = 30; id < 40; id++) { /* 100 s later: still a burst of 4 only */
+        s_frame(&f, id, 0, now + 100000000000LL);
+        f.source_key = 1;
+        if (quamo_tracks_push(t, &f, now + 100000000000LL, NULL, &res) == QUAMO_OK) ok++;
+    }
+    CHECK(ok == 4, "the bucket holds one second's worth (%d)", ok);
+    CHECK(s_count(t, QUAMO_TRACK_REFUSED_RATE) == 13 && strstr(cap.last, "track_refused_rate"),
+          "refusals counted and logged: %s", cap.last);
+    quamo_tracks_destroy(&t);
+    cfg.new_tracks_per_s = 0;
+    t = s_make(&cfg, &rec, &cap);
+    ok = 0;
+    for (uint32_t id = 0; id < 64; id++) {
+        s_frame(&f, id, 0, now);
+        if (quamo_tracks_push(t, &f, now, NULL, &res) == QUAMO_OK) ok++;
+    }
+    CHECK(ok == 64, "new_tracks_per_s 0: no limit (%d)", ok);
+    quamo_tracks_destroy(&t);
+    cfg.new_tracks_per_s = NAN;
+    CHECK(quamo_tracks_new(&cfg, s_record, &rec) == NULL, "NaN rate refused");
 }
 
 static void test_rate_limited_log(void)
@@ -682,9 +828,11 @@ int main(void)
     test_start_and_gap();
     test_duplicates_out_of_order();
     test_restarts();
+    test_restart_live();
     test_absurd_stamps();
     test_values();
     test_eviction();
+    test_new_track_rate();
     test_rate_limited_log();
     test_steady_and_no_alloc();
     return check_report();

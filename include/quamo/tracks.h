@@ -18,18 +18,31 @@
  *   2. stamps: stamp_ns ≤ 0 → REJECT_STAMP_INVALID; with now_ns ≠ 0, stamp more than
  *      max_future_s ahead of now_ns → REJECT_STAMP_FUTURE, more than max_age_s behind →
  *      REJECT_STAMP_PAST.
- *   3. the track: a new track id takes a free slot (TRACK_CREATED) or evicts the least recently
- *      updated track (TRACK_EVICTED).
- *   4. restarts: a different non-zero source epoch (RESTART_EPOCH), or seq going backwards by
- *      more than seq_back_jump, or to ≤ seq_restart_max from more than 2·seq_restart_max
- *      (RESTART_SEQ), re-initializes the track at this frame — unless the frame is merely
- *      late (stamp ≤ last, by at most gap_timeout_s: then step 5 drops it).
+ *   3. the track: a new (source, track id) takes a free slot (TRACK_CREATED), else the slot of
+ *      a stale track (TRACK_EVICTED); a live track is never evicted: with no free or stale slot
+ *      the frame is refused (TRACK_REFUSED_FULL). A source may create at most
+ *      new_tracks_per_s tracks per second (token bucket holding one second's worth, at least
+ *      one); beyond that the frame is refused (TRACK_REFUSED_RATE).
+ *   4. the holder: a frame continues the track's holder when its seq is ahead of the last
+ *      accepted seq by at most seq_back_jump, or when it is merely late (seq not ahead, stamp at
+ *      most gap_timeout_s older than the last accepted: step 5 drops it). Any other frame — seq
+ *      repeated or going back while time goes on, seq leaping forward, old stamps replayed —
+ *      comes from another producer claiming the track. While the holder is live, that frame is
+ *      refused (TRACK_CONTESTED): the first holder keeps the track. Once the holder is stale it
+ *      re-initializes the track at this frame (RESTART_SEQ): a producer that restarted takes
+ *      its track back gap_timeout_s after its old instance stopped. A different non-zero source
+ *      epoch always restarts (RESTART_EPOCH; the wire carries none).
+ *      Stale: with now_ns ≠ 0, no frame accepted on the track for more than gap_timeout_s of
+ *      arrival time (a forger cannot move our clock); offline (now_ns = 0), the frame's stamp
+ *      more than gap_timeout_s after the last accepted one, or a run of claimant frames (seq
+ *      and stamp rising, no accepted frame in between) spanning more than gap_timeout_s.
  *   5. order: stamp = last stamp → DROP_DUPLICATE; stamp < last → DROP_OUT_OF_ORDER.
  *   6. jumps: with now_ns ≠ 0, a stamp advance that differs from the arrival-time advance by
  *      more than max_jump_s → REJECT_DT_JUMP (the producer's clock leapt, not the world).
- *      After resync_after consecutive DROP_OUT_OF_ORDER / REJECT_DT_JUMP on one track, the next
- *      such frame re-initializes it instead (RESYNC): a producer whose clock stepped is
- *      followed again after a few frames rather than dropped forever.
+ *      After resync_after consecutive DROP_OUT_OF_ORDER / REJECT_DT_JUMP on one track with seq
+ *      ahead of the last accepted, the next such frame re-initializes it instead (RESYNC): a
+ *      producer whose clock stepped is followed again after a few frames rather than dropped
+ *      forever. Late frames (seq not ahead) never count towards a resync.
  *   7. gaps: dt > gap_timeout_s → the track re-initializes at this frame (REINIT_GAP).
  *   8. the step: gains from the provider (failure → REJECT_GAINS), then quamo_filter_step
  *      (failure → REJECT_FILTER, state untouched). Success → FRAME_FILTERED.
@@ -38,6 +51,10 @@
  * Logging: the first occurrence of each event kind that is a drop, reject, repair or restart
  * is logged, then at most once per log_interval_s with the count since the last line. The
  * lines go to cfg.log (the library prints nothing itself); without one only the counters count.
+ *
+ * What this does not stop: without authentication (CURVE), a producer that reads the real
+ * stream and sends seq just ahead of it with plausible stamps is indistinguishable from the
+ * holder; the real frames then show up as TRACK_CONTESTED, so the attempt is still counted.
  */
 #ifndef QUAMO_TRACKS_H
 #define QUAMO_TRACKS_H
@@ -57,7 +74,7 @@ typedef enum {
     QUAMO_TRACK_FRAME_IN = 0,        /* frames offered to quamo_tracks_push */
     QUAMO_TRACK_FRAME_FILTERED,      /* frames that produced an output pose */
     QUAMO_TRACK_CREATED,             /* a new track took a free slot */
-    QUAMO_TRACK_EVICTED,             /* the least recently updated track gave its slot away */
+    QUAMO_TRACK_EVICTED,             /* a stale track gave its slot to a new one */
     QUAMO_TRACK_REINIT_GAP,          /* dt > gap_timeout_s: restarted at the frame */
     QUAMO_TRACK_RESTART_SEQ,         /* producer restart seen from seq */
     QUAMO_TRACK_RESTART_EPOCH,       /* producer restart seen from a new source epoch */
@@ -74,6 +91,9 @@ typedef enum {
     QUAMO_TRACK_REPAIR_RENORMALIZED, /* frames with at least one quaternion renormalized */
     QUAMO_TRACK_REJECT_GAINS,        /* the gains provider failed */
     QUAMO_TRACK_REJECT_FILTER,       /* quamo_filter_step refused the frame */
+    QUAMO_TRACK_REFUSED_FULL,        /* new track refused: every slot holds a live track */
+    QUAMO_TRACK_REFUSED_RATE,        /* new track refused: its source's new_tracks_per_s spent */
+    QUAMO_TRACK_CONTESTED,           /* a second producer's frame on a live track, refused */
     QUAMO_TRACK_MALFORMED,           /* wire: not a decodable message */
     QUAMO_TRACK_WRONG_JOINT_COUNT,   /* wire: rotation array of the wrong length */
     QUAMO_TRACK_OVERSIZED,           /* wire: message larger than the node accepts */
@@ -128,8 +148,8 @@ typedef struct {
     double max_age_s;        /* stamp behind now_ns by more → rejected; default 10; <= 0 off */
     double max_jump_s;       /* |stamp advance − arrival advance| above → rejected; default 2;
                                 <= 0 off */
-    uint64_t seq_restart_max; /* seq going back to ≤ this is a restart; default 16 */
-    uint64_t seq_back_jump;  /* seq going back by more than this is a restart; default 1000 */
+    uint64_t seq_back_jump;  /* seq ahead by more than this is not the holder's; default 1000 */
+    double new_tracks_per_s; /* new tracks per source per second; default 16; <= 0 off */
     int resync_after;        /* consecutive stale frames before following them; default 5 */
     double renorm_tol;       /* renormalize when | |q| − 1 | < this; default 1e-3 */
     double log_interval_s;   /* at most one log line per event kind per this; default 10 */

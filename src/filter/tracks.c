@@ -28,8 +28,20 @@ typedef struct {
     int64_t last_arrival_ns; /* 0 when the last accepted frame came without now_ns */
     uint64_t tick;           /* manager tick of the last accepted frame (LRU) */
     int stale_streak;        /* consecutive out-of-order / dt-jump rejections */
+    /* the latest run of frames from another producer claiming this track (offline staleness) */
+    int claim_active;
+    uint64_t claim_seq;
+    int64_t claim_first_ns, claim_last_ns;
     quamo_filter_state state;
 } s_track;
+
+/* A source's token bucket for new tracks. */
+typedef struct {
+    int used;
+    uint64_t key;
+    double tokens;
+    int64_t last_ns;
+} s_source_rate;
 
 typedef struct {
     int logged;              /* first occurrence logged */
@@ -42,6 +54,7 @@ struct quamo_tracks {
     quamo_gains_provider provider;
     void *provider_user;
     s_track *tracks;
+    s_source_rate *rates; /* capacity buckets, least recently used reused */
     int active;
     uint64_t tick;
     uint64_t count[QUAMO_TRACK_EVENT_COUNT];
@@ -70,6 +83,9 @@ static const char *const s_event_names[QUAMO_TRACK_EVENT_COUNT] = {
     [QUAMO_TRACK_REPAIR_RENORMALIZED] = "repair_renormalized",
     [QUAMO_TRACK_REJECT_GAINS] = "reject_gains",
     [QUAMO_TRACK_REJECT_FILTER] = "reject_filter",
+    [QUAMO_TRACK_REFUSED_FULL] = "track_refused_full",
+    [QUAMO_TRACK_REFUSED_RATE] = "track_refused_rate",
+    [QUAMO_TRACK_CONTESTED] = "track_contested",
     [QUAMO_TRACK_MALFORMED] = "malformed",
     [QUAMO_TRACK_WRONG_JOINT_COUNT] = "wrong_joint_count",
     [QUAMO_TRACK_OVERSIZED] = "oversized",
@@ -98,8 +114,8 @@ void quamo_tracks_config_default(quamo_tracks_config *cfg)
     cfg->max_future_s = 2.0;
     cfg->max_age_s = 10.0;
     cfg->max_jump_s = 2.0;
-    cfg->seq_restart_max = 16;
     cfg->seq_back_jump = 1000;
+    cfg->new_tracks_per_s = 16;
     cfg->resync_after = 5;
     cfg->renorm_tol = 1e-3;
     cfg->log_interval_s = 10.0;
@@ -127,6 +143,14 @@ quamo_tracks *quamo_tracks_new(const quamo_tracks_config *cfg, quamo_gains_provi
                    cfg->renorm_tol);
         return NULL;
     }
+    if (isnan(cfg->new_tracks_per_s)) {
+        quamo_fail(QUAMO_ERR_INVALID, "new tracks per second NaN: expected a number (<= 0: off)");
+        return NULL;
+    }
+    if (cfg->seq_back_jump < 1) {
+        quamo_fail(QUAMO_ERR_INVALID, "seq_back_jump 0: expected >= 1");
+        return NULL;
+    }
     if (cfg->resync_after < 1) {
         quamo_fail(QUAMO_ERR_INVALID, "resync_after %d: expected >= 1", cfg->resync_after);
         return NULL;
@@ -134,13 +158,16 @@ quamo_tracks *quamo_tracks_new(const quamo_tracks_config *cfg, quamo_gains_provi
     quamo_tracks *self = calloc(1, sizeof *self);
     if (!self) goto fail_self;
     self->tracks = calloc((size_t)cfg->capacity, sizeof *self->tracks);
-    if (!self->tracks) goto fail_tracks;
+    self->rates = calloc((size_t)cfg->capacity, sizeof *self->rates);
+    if (!self->tracks || !self->rates) goto fail_tracks;
     self->cfg = *cfg;
     self->provider = provider;
     self->provider_user = provider_user;
     return self;
 
 fail_tracks:
+    free(self->tracks);
+    free(self->rates);
     free(self);
 fail_self:
     quamo_fail(QUAMO_ERR_NOMEM, "quamo_tracks_new: out of memory for %d tracks", cfg->capacity);
@@ -151,6 +178,7 @@ void quamo_tracks_destroy(quamo_tracks **self_p)
 {
     if (!self_p || !*self_p) return;
     free((*self_p)->tracks);
+    free((*self_p)->rates);
     free(*self_p);
     *self_p = NULL;
 }
@@ -158,6 +186,7 @@ void quamo_tracks_destroy(quamo_tracks **self_p)
 void quamo_tracks_clear(quamo_tracks *self)
 {
     memset(self->tracks, 0, (size_t)self->cfg.capacity * sizeof *self->tracks);
+    memset(self->rates, 0, (size_t)self->cfg.capacity * sizeof *self->rates);
     self->active = 0;
 }
 
@@ -299,24 +328,89 @@ static s_track *s_find(quamo_tracks *self, uint32_t id, uint64_t key)
     return NULL;
 }
 
-/* A free slot, or the least recently updated one (evicted, counted). */
-static s_track *s_claim(quamo_tracks *self, int64_t now_ns, uint32_t id, uint64_t seq)
+/* Stale: no frame accepted on t for more than gap_timeout_s, by the arrival clock when there is
+ * one (a producer cannot move it), else by frame's stamp. */
+static int s_stale(const quamo_tracks *self, const s_track *t, const quamo_track_frame *frame,
+                   int64_t now_ns)
+{
+    if (now_ns && t->last_arrival_ns)
+        return (double)(now_ns - t->last_arrival_ns) * 1e-9 > self->cfg.gap_timeout_s;
+    return (double)(frame->stamp_ns - t->last_stamp_ns) * 1e-9 > self->cfg.gap_timeout_s;
+}
+
+/* A free slot, else the least recently updated stale one (evicted, counted), else NULL: a live
+ * track never gives its slot away. */
+static s_track *s_claim(quamo_tracks *self, const quamo_track_frame *frame, int64_t now_ns)
 {
     s_track *lru = NULL;
     for (int i = 0; i < self->cfg.capacity; i++) {
         s_track *t = &self->tracks[i];
         if (!t->used) {
             self->active++;
-            s_event(self, QUAMO_TRACK_CREATED, now_ns, id, seq, NULL);
             return t;
         }
-        if (!lru || t->tick < lru->tick) lru = t;
+        if (s_stale(self, t, frame, now_ns) && (!lru || t->tick < lru->tick)) lru = t;
     }
+    if (!lru) return NULL;
     char detail[48];
-    snprintf(detail, sizeof detail, "evicted track %u", (unsigned)lru->id);
-    s_event(self, QUAMO_TRACK_EVICTED, now_ns, id, seq, detail);
-    s_event(self, QUAMO_TRACK_CREATED, now_ns, id, seq, NULL);
+    snprintf(detail, sizeof detail, "evicted stale track %u", (unsigned)lru->id);
+    s_event(self, QUAMO_TRACK_EVICTED, now_ns, frame->track_id, frame->seq, detail);
     return lru;
+}
+
+/* The new-track bucket of frame's source, refilled to now; a least recently used bucket is
+ * reused for a source not seen (a fresh bucket is full, so losing one only forgives). */
+static s_source_rate *s_rate_of(quamo_tracks *self, const quamo_track_frame *frame,
+                                int64_t now_ns)
+{
+    const int64_t t = now_ns ? now_ns : frame->stamp_ns;
+    const double burst = self->cfg.new_tracks_per_s < 1 ? 1 : self->cfg.new_tracks_per_s;
+    s_source_rate *b = NULL;
+    for (int i = 0; i < self->cfg.capacity && !b; i++)
+        if (self->rates[i].used && self->rates[i].key == frame->source_key) b = &self->rates[i];
+    if (!b) {
+        for (int i = 0; i < self->cfg.capacity; i++)
+            if (!b || !self->rates[i].used ||
+                (b->used && self->rates[i].last_ns < b->last_ns))
+                b = &self->rates[i];
+        *b = (s_source_rate){.used = 1, .key = frame->source_key, .tokens = burst, .last_ns = t};
+    }
+    if (t > b->last_ns) {
+        b->tokens += (double)(t - b->last_ns) * 1e-9 * self->cfg.new_tracks_per_s;
+        if (b->tokens > burst) b->tokens = burst;
+        b->last_ns = t;
+    }
+    return b;
+}
+
+/* Check 3 for a frame without a track: a slot for it, or NULL with the refusal counted. */
+static s_track *s_new_track(quamo_tracks *self, const quamo_track_frame *frame, int64_t now_ns,
+                            quamo_track_result *r)
+{
+    s_source_rate *b = NULL;
+    if (self->cfg.new_tracks_per_s > 0) {
+        b = s_rate_of(self, frame, now_ns);
+        if (b->tokens < 1) {
+            r->outcome = QUAMO_TRACK_REFUSED_RATE;
+            s_event(self, QUAMO_TRACK_REFUSED_RATE, now_ns, frame->track_id, frame->seq,
+                    "its source's new tracks per second spent");
+            return NULL;
+        }
+    }
+    s_track *t = s_claim(self, frame, now_ns);
+    if (!t) {
+        r->outcome = QUAMO_TRACK_REFUSED_FULL;
+        s_event(self, QUAMO_TRACK_REFUSED_FULL, now_ns, frame->track_id, frame->seq,
+                "every slot holds a live track");
+        return NULL;
+    }
+    if (b) b->tokens -= 1;
+    s_event(self, QUAMO_TRACK_CREATED, now_ns, frame->track_id, frame->seq, NULL);
+    memset(t, 0, sizeof *t);
+    t->used = 1;
+    t->id = frame->track_id;
+    t->key = frame->source_key;
+    return t;
 }
 
 /* A frame less than gap_timeout_s older than the last accepted one is a late frame, whatever
@@ -329,6 +423,27 @@ static int s_slightly_late(const quamo_tracks *self, const s_track *t,
            (double)(t->last_stamp_ns - frame->stamp_ns) * 1e-9 <= self->cfg.gap_timeout_s;
 }
 
+/* Whether frame continues t's holder: seq ahead by at most seq_back_jump, or merely late. */
+static int s_from_holder(const quamo_tracks *self, const s_track *t,
+                         const quamo_track_frame *frame)
+{
+    if (frame->seq > t->last_seq) return frame->seq - t->last_seq <= self->cfg.seq_back_jump;
+    return s_slightly_late(self, t, frame);
+}
+
+/* Notes a claimant frame in t's claim run; returns whether the run (seq and stamps rising, no
+ * accepted frame in between) now spans more than gap_timeout_s: offline, the holder is stale. */
+static int s_claim_run(const quamo_tracks *self, s_track *t, const quamo_track_frame *frame)
+{
+    if (!t->claim_active || frame->seq <= t->claim_seq || frame->stamp_ns <= t->claim_last_ns) {
+        t->claim_active = 1;
+        t->claim_first_ns = frame->stamp_ns;
+    }
+    t->claim_seq = frame->seq;
+    t->claim_last_ns = frame->stamp_ns;
+    return (double)(frame->stamp_ns - t->claim_first_ns) * 1e-9 > self->cfg.gap_timeout_s;
+}
+
 static void s_accept(quamo_tracks *self, s_track *t, const quamo_track_frame *frame,
                      int64_t now_ns)
 {
@@ -338,6 +453,7 @@ static void s_accept(quamo_tracks *self, s_track *t, const quamo_track_frame *fr
     t->last_arrival_ns = now_ns;
     t->tick = ++self->tick;
     t->stale_streak = 0;
+    t->claim_active = 0;
 }
 
 static quamo_err s_finish(quamo_track_result *result, quamo_track_result *r, quamo_err err)
@@ -361,35 +477,39 @@ static quamo_track_event s_check_stamp(const quamo_tracks *self, const quamo_tra
 }
 
 /* Checks 3 and 4: finds the frame's track, or claims a new one, and tells whether the track
- * starts at this frame (new track, producer restart by epoch or by seq). */
+ * starts at this frame (new track, producer restart by epoch, a new holder after a stale one).
+ * NULL when the frame is refused (r->outcome set, counted). */
 static s_track *s_track_for(quamo_tracks *self, const quamo_track_frame *frame, int64_t now_ns,
-                            int *start)
+                            int *start, quamo_track_result *r)
 {
     const uint32_t id = frame->track_id;
     const uint64_t seq = frame->seq;
     s_track *t = s_find(self, id, frame->source_key);
     *start = 0;
     if (!t) {
-        t = s_claim(self, now_ns, id, seq);
-        memset(t, 0, sizeof *t);
-        t->used = 1;
-        t->id = id;
-        t->key = frame->source_key;
+        t = s_new_track(self, frame, now_ns, r);
         *start = 1;
-    } else if (frame->epoch && t->epoch && frame->epoch != t->epoch) {
+        return t;
+    }
+    if (frame->epoch && t->epoch && frame->epoch != t->epoch) {
         s_event(self, QUAMO_TRACK_RESTART_EPOCH, now_ns, id, seq, NULL);
         *start = 1;
-    } else if (seq < t->last_seq &&
-               (t->last_seq - seq > self->cfg.seq_back_jump ||
-                (seq <= self->cfg.seq_restart_max &&
-                 t->last_seq - seq > self->cfg.seq_restart_max)) &&
-               !s_slightly_late(self, t, frame)) {
-        char detail[64];
-        snprintf(detail, sizeof detail, "seq went back from %llu", (unsigned long long)t->last_seq);
+        return t;
+    }
+    if (s_from_holder(self, t, frame)) return t;
+    char detail[80];
+    snprintf(detail, sizeof detail, "seq %llu after %llu", (unsigned long long)seq,
+             (unsigned long long)t->last_seq);
+    int run_ripe = s_claim_run(self, t, frame);
+    if (s_stale(self, t, frame, now_ns) || (!now_ns && run_ripe)) {
         s_event(self, QUAMO_TRACK_RESTART_SEQ, now_ns, id, seq, detail);
         *start = 1;
+        return t;
     }
-    return t;
+    t->rejected++;
+    r->outcome = QUAMO_TRACK_CONTESTED;
+    s_event(self, QUAMO_TRACK_CONTESTED, now_ns, id, seq, detail);
+    return NULL;
 }
 
 /* Checks 5 and 6: duplicates, out-of-order frames and stamp jumps on a running track. Returns 0
@@ -416,11 +536,12 @@ static int s_check_order(quamo_tracks *self, s_track *t, const quamo_track_frame
                  self->cfg.max_jump_s)
         stale = QUAMO_TRACK_REJECT_DT_JUMP;
     if (stale == QUAMO_TRACK_FRAME_FILTERED) return 0;
-    if (t->stale_streak >= self->cfg.resync_after) {
+    const int ahead = seq > t->last_seq; /* a late frame (seq not ahead) never resyncs */
+    if (ahead && t->stale_streak >= self->cfg.resync_after) {
         s_event(self, QUAMO_TRACK_RESYNC, now_ns, id, seq, NULL);
         return 1;
     }
-    t->stale_streak++;
+    if (ahead) t->stale_streak++;
     t->rejected++;
     r->outcome = stale;
     s_event(self, stale, now_ns, id, seq, NULL);
@@ -503,7 +624,8 @@ quamo_err quamo_tracks_push(quamo_tracks *self, const quamo_track_frame *frame, 
 
     /* 3. the track; a new one starts at this frame; 4. producer restarts */
     int start;
-    s_track *t = s_track_for(self, frame, now_ns, &start);
+    s_track *t = s_track_for(self, frame, now_ns, &start, &r);
+    if (!t) return s_finish(result, &r, QUAMO_ERR_INVALID);
 
     double dt_s = 0;
     if (!start) {
