@@ -27,7 +27,7 @@ typedef struct {
     const char *in_arg, *out_arg, *in_topic_arg, *out_topic_arg; /* as given */
     int offline, no_copy, live_only_given, compression_given;
     quamo_mcap_compression compression;
-    double gap_timeout, max_future, max_age, period, duration;
+    double gap_timeout, max_future, max_age, new_tracks, period, duration;
     int tracks, queue, latest;
     long max_payload;
 } s_options;
@@ -45,6 +45,7 @@ static int s_parse_args(int argc, char **argv, s_options *o)
                      .gap_timeout = 0.5,
                      .max_future = 2,
                      .max_age = 10,
+                     .new_tracks = 16,
                      .period = 1,
                      .tracks = 64,
                      .queue = 1000,
@@ -83,7 +84,9 @@ static int s_parse_args(int argc, char **argv, s_options *o)
         QUAMO_CLI_OPT_DOUBLE("--max-age", &o->max_age, 0, 1e6, "S",
                              "reject stamps more than S old (0 off)"),
         QUAMO_CLI_OPT_INT("--tracks", &o->tracks, 1, 4096, "N",
-                          "track table size, least recently updated evicted"),
+                          "track table size; full of live tracks, new ones are refused"),
+        QUAMO_CLI_OPT_DOUBLE("--new-tracks-per-s", &o->new_tracks, 0, 1e6, "N",
+                             "new tracks per source per second, more refused (0 off)"),
         QUAMO_CLI_OPT_UINT("--max-payload", &max_payload, 1024, 64 << 20, "BYTES",
                            "larger input messages are dropped and counted"),
         QUAMO_CLI_OPT_CHOICE("--policy", &policy_k, s_policies, "P",
@@ -182,6 +185,7 @@ int main(int argc, char **argv)
     const quamo_filter_node_options fo = {.name = o.name, .gains = o.gains, .weights = o.weights,
         .in_topic = o.in_topic, .out_topic = o.out_topic, .gap_timeout_s = o.gap_timeout,
         .max_future_s = o.max_future, .max_age_s = o.max_age, .period_s = o.period, .log = s_print,
+        .new_tracks_per_s = o.new_tracks > 0 ? o.new_tracks : -1,
         .tracks = o.tracks, .max_payload = (size_t)o.max_payload, .log_prefix = PROG};
     quamo_filter_node *n = quamo_filter_node_new(&fo);
     int rc = n ? s_run(n, &o) : s_fail(NULL, NULL);

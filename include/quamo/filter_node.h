@@ -36,7 +36,9 @@ typedef struct {
     double max_future_s;          /* live: reject stamps further ahead of the clock (0 = off) */
     double max_age_s;             /* live: reject stamps older than this (0 = off) */
     double period_s;              /* diagnostics and status period (offline: of log time) */
-    int tracks;                   /* track table size (least recently updated evicted) */
+    int tracks;                   /* track table size (live tracks never evicted) */
+    double new_tracks_per_s;      /* new tracks per source per second; 0 = the default (16),
+                                     < 0 = no limit */
     size_t max_payload;           /* larger input messages are dropped and counted */
     quamo_filter_node_log_fn log; /* NULL = lines are dropped */
     void *log_user;

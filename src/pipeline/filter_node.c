@@ -74,6 +74,7 @@ static quamo_err s_make_tracks(quamo_filter_node *self)
     cfg.gap_timeout_s = o->gap_timeout_s;
     cfg.max_future_s = o->max_future_s;
     cfg.max_age_s = o->max_age_s;
+    if (o->new_tracks_per_s) cfg.new_tracks_per_s = o->new_tracks_per_s;
     cfg.log = s_track_line;
     cfg.log_user = self;
     cfg.log_prefix = self->log_prefix;
