@@ -18,14 +18,16 @@ static const char s_about[] =
     "--pub binds); several comma-separated.\n"
     "Offline (no --sub/--pub): the same processing from an MCAP log to an MCAP log, in log-time\n"
     "order, with the log times as the clock: the output is the same bytes on every run\n"
-    "(docs/log.md). Other input topics are copied through. Exit 1 only when nothing of the\n"
-    "input could be read (a damaged log is used as far as it goes, with a warning).";
+    "(docs/log.md). Every input topic is copied through (the input topic too, so raw and\n"
+    "filtered can be compared from one file; --drop-input leaves it out). The output may not\n"
+    "be the input file. Exit 1 when nothing of the input could be read (a damaged log is used\n"
+    "as far as it goes, with a warning).";
 
 typedef struct {
     const char *sub_url, *pub_url, *in_topic, *out_topic, *name, *gains, *summary;
     const char *weights; /* --gains learned */
     const char *in_arg, *out_arg, *in_topic_arg, *out_topic_arg; /* as given */
-    int offline, no_copy, live_only_given, compression_given;
+    int offline, no_copy, drop_input, live_only_given, compression_given;
     quamo_mcap_compression compression;
     double gap_timeout, max_future, max_age, period, duration;
     int tracks, queue, latest;
@@ -65,6 +67,8 @@ static int s_parse_args(int argc, char **argv, s_options *o)
         QUAMO_CLI_OPT_STRING("--out-topic", &o->out_topic_arg, "TOPIC", "output topic (both modes)",
                              .def = "pose/filtered"),
         QUAMO_CLI_OPT_FLAG("--no-copy", &o->no_copy, "offline: do not copy the other input topics"),
+        QUAMO_CLI_OPT_FLAG("--drop-input", &o->drop_input,
+                           "offline: do not copy the input topic's messages"),
         QUAMO_CLI_OPT_CHOICE("--compression", &comp_k, quamo_cli_compression_names, "C",
                              "offline: output chunk compression"),
         QUAMO_CLI_OPT_STRING("--name", &o->name, "NAME", "node name for trace hops and topics",
@@ -100,6 +104,7 @@ static int s_parse_args(int argc, char **argv, s_options *o)
     };
     const quamo_cli_rel rels[] = {
         {QUAMO_CLI_CONFLICT, "--no-copy", "--sub|--pub", "offline only"},
+        {QUAMO_CLI_CONFLICT, "--drop-input", "--sub|--pub", "offline only"},
         {QUAMO_CLI_CONFLICT, "--compression", "--sub|--pub", "offline only"},
         {QUAMO_CLI_NEEDS, "--policy", "--sub|--pub", "live mode"},
         {QUAMO_CLI_NEEDS, "--queue", "--sub|--pub", "live mode"},
@@ -166,7 +171,7 @@ static int s_fail(const char *opt, const char *value)
 static int s_run(quamo_filter_node *n, const s_options *o)
 {
     const quamo_offline_options oo = {.in_path = o->in_arg, .out_path = o->out_arg,
-                                      .copy_others = !o->no_copy, .compression = o->compression};
+                                      .copy_others = !o->no_copy, .drop_input = o->drop_input, .compression = o->compression};
     if (o->offline) return quamo_filter_node_run_offline(n, &oo, NULL) ? s_fail(NULL, NULL) : 0;
     if (quamo_filter_node_subscribe(n, o->sub_url, o->latest, o->queue) != QUAMO_OK)
         return s_fail("--sub", o->sub_url);

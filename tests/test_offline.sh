@@ -51,6 +51,22 @@ check "summary counts every input frame" grep -q "\"messages_in\":$n_raw," "$tmp
 check "second run: byte-identical file" cmp -s "$tmp/a.mcap" "$tmp/b.mcap"
 "$B/quamo-filter" --in "$IN" --out "$tmp/nc.mcap" --no-copy 2>/dev/null
 check "--no-copy: no pose/truth" test -z "$(count "$tmp/nc.mcap" pose/truth)"
+check "pose/raw copied by default: raw and filtered in one file ($n_raw)" \
+  test "$(count "$tmp/a.mcap" pose/raw)" = "$n_raw"
+check "copied pose/raw is bit-identical to the input's" \
+  "$B/quamo-log-diff" "$IN" "$tmp/a.mcap" --topic pose/raw --tol 0 --quiet
+"$B/quamo-filter" --in "$IN" --out "$tmp/di.mcap" --drop-input 2>/dev/null
+check "--drop-input: no pose/raw, pose/truth and pose/filtered kept" \
+  bash -c "test -z '$(count "$tmp/di.mcap" pose/raw)' -a '$(count "$tmp/di.mcap" pose/truth)' = '$n_truth' -a '$(count "$tmp/di.mcap" pose/filtered)' = '$n_raw'"
+"$B/quamo-filter" --sub ">ipc://$tmp/none" --pub "@ipc://$tmp/none2" --drop-input 2>"$tmp/e"; rc=$?
+check "--drop-input live: exit 2" test "$rc" = 2 -a -s "$tmp/e"
+# the output may not be the input: by name, through a symbolic link, through a hard link
+cp "$IN" "$tmp/self.mcap"; ln -s self.mcap "$tmp/self.sym.mcap"; ln "$tmp/self.mcap" "$tmp/self.hard.mcap"
+for o in self self.sym self.hard; do
+  "$B/quamo-filter" --in "$tmp/self.mcap" --out "$tmp/$o.mcap" 2>"$tmp/e"; rc=$?
+  check "--out $o.mcap = the input: exit 1, one line ($(head -c 90 "$tmp/e")), input untouched" \
+    bash -c "test $rc = 1 && test \$(wc -l <'$tmp/e') = 1 && grep -q 'is the input file' '$tmp/e' && cmp -s '$IN' '$tmp/self.mcap' && test -L '$tmp/self.sym.mcap'"
+done
 # trace hop of the filter: recv = send = the input's log time (deterministic)
 first_log=$("$B/quamo-log" cat "$IN" --topic pose/raw --limit 1 | grep -o '"log_time_ns":[0-9]*' | cut -d: -f2)
 check "offline hop: recv_ns = send_ns = input log time" \

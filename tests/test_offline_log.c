@@ -90,6 +90,7 @@ static int s_warned(const s_rec *r, const char *text)
     return 0;
 }
 
+/* copy: bit 0 copy_others, bit 1 the input topic too (else drop_input) */
 static quamo_err s_run(const char *in, const char *out, int copy, int64_t period_ns, s_rec *r,
                        quamo_offline_stats *st)
 {
@@ -101,7 +102,8 @@ static quamo_err s_run(const char *in, const char *out, int copy, int64_t period
     o.in_topic = "pose/raw";
     o.own_topics = own;
     o.n_own_topics = 2;
-    o.copy_others = copy;
+    o.copy_others = copy & 1;
+    o.drop_input = !(copy & 2);
     o.period_ns = period_ns;
     o.warn = s_warn;
     o.warn_user = r;
@@ -225,6 +227,38 @@ static void test_order_copy_periodic(void)
           (unsigned long long)st.read, (unsigned long long)st.copied);
     CHECK(r.n_periodic == 3 && r.periodic[0] == 11000000000ll && r.periodic[2] == 12450000000ll,
           "no-copy: the same periodic times (the grid does not depend on what is copied)");
+
+    /* the default (drop_input 0): the input topic is copied as well, as in the input */
+    quamo_offline_options def;
+    quamo_offline_options_default(&def);
+    CHECK(def.copy_others == 1 && def.drop_input == 0, "default: every input topic copied");
+    CHECK(s_run(in, out3, 3, 1000000000, &r, &st) == QUAMO_OK, "copy-all run");
+    CHECK(st.handled == 25 && st.copied == 50 && st.written == 75,
+          "copy-all: handled %llu copied %llu written %llu", (unsigned long long)st.handled,
+          (unsigned long long)st.copied, (unsigned long long)st.written);
+    rd = quamo_mcap_reader_open(out3, NULL);
+    CHECK(rd != NULL, "open copy-all output: %s", quamo_last_error());
+    if (rd) {
+        const quamo_mcap_channel *rc = quamo_mcap_reader_channel_by_topic(rd, "pose/raw");
+        CHECK(rc && !strcmp(rc->message_encoding, "raw"), "input topic copied as in the input");
+        quamo_mcap_message m;
+        int n_raw = 0, good = 1;
+        while (quamo_mcap_reader_next(rd, &m) > 0)
+            if (!strcmp(m.channel->topic, "pose/raw"))
+                good &= m.log_time_ns == 10000000000ull + m.sequence * 100000000ull, n_raw++;
+        CHECK(good && n_raw == 25, "copied input: %d messages, times and sequences kept %d", n_raw,
+              good);
+        quamo_mcap_reader_destroy(&rd);
+    }
+
+    /* an output that is the input is refused before anything is written */
+    long before = s_file(in, &a);
+    free(a);
+    CHECK(s_run(in, in, 3, 1000000000, &r, &st) != QUAMO_OK &&
+              strstr(quamo_last_error(), "is the input file"),
+          "output = input refused: %s", quamo_last_error());
+    CHECK(s_file(in, &a) == before, "the input kept its %ld bytes", before);
+    free(a);
 }
 
 static void test_long_silence(void)

@@ -6,8 +6,10 @@
  * file order), hands every message on the input topic to the node's handler with
  * recv_ns = the message's log time, calls the node's periodic callback on a grid of
  * period_ns in log time (from the first message's log time, as the live node does from its
- * start; every topic counts, copied or not), and once more at the end, and copies every other
- * input topic through unchanged (log time, publish time, sequence, schema) unless told not to.
+ * start; every topic counts, copied or not), and once more at the end, and copies every input
+ * topic through unchanged (log time, publish time, sequence, schema): the input topic unless
+ * drop_input (so raw and processed can be compared from one file; each input message is
+ * written before what the handler writes for it), the others unless copy_others is 0.
  *
  * The output goes through the recorder (quamo/recorder.h), so its channels and schemas are
  * made by the same rule as quamo-record's.
@@ -48,13 +50,15 @@ typedef struct {
                                       the array is not copied: it must outlive the object */
     size_t n_own_topics;
     int copy_others;            /* 1: other input topics are copied to the output */
+    int drop_input;             /* 1: the in_topic messages are not copied (0: they are) */
     int64_t period_ns;          /* periodic callback period in log time (> 0) */
     quamo_mcap_compression compression; /* output chunk compression */
     quamo_offline_warn_fn warn; /* damaged or surprising input; NULL = not reported */
     void *warn_user;
 } quamo_offline_options;
 
-/* Fills opt with: copy_others 1, period 1 s, compression lz4, the rest NULL / 0. */
+/* Fills opt with: copy_others 1 (and drop_input 0), period 1 s, compression lz4, the rest
+ * NULL / 0. */
 void quamo_offline_options_default(quamo_offline_options *opt);
 
 /* What a run did. */
@@ -71,8 +75,10 @@ typedef struct {
     int64_t first_log_ns, last_log_ns; /* 0 when nothing was read */
 } quamo_offline_stats;
 
-/* Opens the input (recovering a truncated file, with a warning) and creates the output. Returns NULL with quamo_last_error naming the file when the input cannot be opened at
- * all or the output cannot be created. Caller owns the result (quamo_offline_close). */
+/* Opens the input (recovering a truncated file, with a warning) and creates the output.
+ * Returns NULL with quamo_last_error naming the file when out_path is the input file (by
+ * inode: also through a symbolic or hard link, quamo_mcap_check_new_output), the input cannot
+ * be opened at all or the output cannot be created. Caller owns the result (quamo_offline_close). */
 quamo_offline *quamo_offline_open(const quamo_offline_options *opt);
 
 /* The handler: one input-topic message, payload data[size] (valid during the call), recv_ns =

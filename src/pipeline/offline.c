@@ -2,6 +2,7 @@
 #include "quamo/offline.h"
 
 #include "quamo/filecommit.h"
+#include "quamo/mcap_file.h"
 #include "quamo/recorder.h"
 
 #include <stdarg.h>
@@ -40,6 +41,8 @@ quamo_offline *quamo_offline_open(const quamo_offline_options *opt)
                                       "are required");
         return NULL;
     }
+    /* the output replaces its path at close: one that is the input would lose the input */
+    if (quamo_mcap_check_new_output(opt->in_path, opt->out_path) != QUAMO_OK) return NULL;
     quamo_offline *self = calloc(1, sizeof *self);
     if (!self) goto fail_nomem;
     self->opt = *opt;
@@ -159,6 +162,7 @@ quamo_err quamo_offline_run(quamo_offline *self, quamo_offline_handle_fn handle,
         const char *topic = m.channel ? m.channel->topic : "";
         if (!strcmp(topic, self->opt.in_topic)) {
             st->handled++;
+            if (!self->opt.drop_input && !s_is_own_topic(self, topic)) s_copy(self, &m); /* before the handler's output */
             if (handle) handle(user, m.data, m.size, t);
         } else if (s_is_own_topic(self, topic)) {
             st->shadowed++;
