@@ -67,6 +67,17 @@ for o in self self.sym self.hard; do
   check "--out $o.mcap = the input: exit 1, one line ($(head -c 90 "$tmp/e")), input untouched" \
     bash -c "test $rc = 1 && test \$(wc -l <'$tmp/e') = 1 && grep -q 'is the input file' '$tmp/e' && cmp -s '$IN' '$tmp/self.mcap' && test -L '$tmp/self.sym.mcap'"
 done
+# safe temporaries: a stale out.mcap.tmp (a crash) and a planted link at the first temporary
+# name are left alone; the output is created 0640 (& ~umask); an output link is refused
+printf 'stale\n' >"$tmp/st.mcap.tmp"; printf 'victim\n' >"$tmp/victim.txt"
+ln -s victim.txt "$tmp/st.mcap.tmp.$$.0" # not our pid: only shows a foreign name is harmless
+(umask 022; "$B/quamo-filter" --in "$IN" --out "$tmp/st.mcap" 2>/dev/null); rc=$?
+check "stale temporaries beside the output: exit 0, output 0640, stale file and link target untouched" \
+  bash -c "test $rc = 0 && cmp -s '$tmp/a.mcap' '$tmp/st.mcap' && test \$(stat -c %a '$tmp/st.mcap') = 640 && test \"\$(cat '$tmp/st.mcap.tmp')\" = stale && test \"\$(cat '$tmp/victim.txt')\" = victim"
+ln -s victim.txt "$tmp/out.link.mcap"
+"$B/quamo-filter" --in "$IN" --out "$tmp/out.link.mcap" 2>"$tmp/e"; rc=$?
+check "--out a symbolic link: exit 1, one line ($(head -c 90 "$tmp/e")), target untouched" \
+  bash -c "test $rc = 1 && test \$(wc -l <'$tmp/e') = 1 && grep -q 'symbolic link' '$tmp/e' && test \"\$(cat '$tmp/victim.txt')\" = victim"
 # trace hop of the filter: recv = send = the input's log time (deterministic)
 first_log=$("$B/quamo-log" cat "$IN" --topic pose/raw --limit 1 | grep -o '"log_time_ns":[0-9]*' | cut -d: -f2)
 check "offline hop: recv_ns = send_ns = input log time" \

@@ -9,6 +9,7 @@
 #include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
+#include <glob.h>
 #include <string.h>
 #include <unistd.h>
 
@@ -91,6 +92,17 @@ static int s_warned(const s_rec *r, const char *text)
 }
 
 /* copy: bit 0 copy_others, bit 1 the input topic too (else drop_input) */
+/* 1 when a temporary of out (out.tmp*) is left in its folder */
+static int s_temp_left(const char *out)
+{
+    char pattern[340];
+    snprintf(pattern, sizeof pattern, "%s.tmp*", out);
+    glob_t g;
+    int left = glob(pattern, 0, NULL, &g) == 0 && g.gl_pathc > 0;
+    globfree(&g);
+    return left;
+}
+
 static quamo_err s_run(const char *in, const char *out, int copy, int64_t period_ns, s_rec *r,
                        quamo_offline_stats *st)
 {
@@ -208,9 +220,7 @@ static void test_order_copy_periodic(void)
               n_other, n_filt, good);
         quamo_mcap_reader_destroy(&rd);
     }
-    char tmp[320];
-    snprintf(tmp, sizeof tmp, "%s.tmp", out);
-    CHECK(access(tmp, F_OK) != 0, "no temporary file left");
+    CHECK(!s_temp_left(out), "no temporary file left");
 
     /* byte-identical on a second run */
     CHECK(s_run(in, out2, 1, 1000000000, &r, &st) == QUAMO_OK, "second run");
@@ -289,7 +299,7 @@ static void test_damaged_and_empty(void)
     s_spec specs[40];
     for (int k = 0; k < 40; k++)
         specs[k] = (s_spec){"pose/raw", (uint32_t)k, 1000000000ull + (uint64_t)k * 10000000ull};
-    char in[300], cut[300], out[300], tmp[320];
+    char in[300], cut[300], out[300];
     s_path(in, sizeof in, "full.mcap");
     s_path(cut, sizeof cut, "cut.mcap");
     s_path(out, sizeof out, "cut_out.mcap");
@@ -312,8 +322,7 @@ static void test_damaged_and_empty(void)
     CHECK(r.n_warnings >= 1 && s_warned(&r, "no valid footer"),
           "the recovery warning reached the callback (%d warnings, first '%s')", r.n_warnings,
           r.warning[0]);
-    snprintf(tmp, sizeof tmp, "%s.tmp", out);
-    CHECK(access(out, F_OK) != 0 && access(tmp, F_OK) != 0, "no output left behind");
+    CHECK(access(out, F_OK) != 0 && !s_temp_left(out), "no output left behind");
 
     /* an intact log without messages is not an error */
     char empty[300], eout[300];

@@ -161,5 +161,21 @@ printf '\n\n\nq\n' | timeout 30 "$B/quamo-replay" "$tmp/rec.mcap" --pub "ipc://$
 sleep 0.3; kill -INT "$rp"; wait "$rp"
 check "--step sends one message per Enter until q (3)" test "$(count "$tmp/step.mcap")" = 3
 
+# safe outputs: a log is created 0640 (& ~umask); an output that is a symbolic link is refused
+# (never written through), a link to a device is written in place
+(umask 022; "$B/quamo-record" -o "$tmp/mode.mcap" --sub "ipc://$tmp/p11" --duration 0.2 --quiet 2>/dev/null)
+check "recording created 0640 under umask 022 ($(stat -c %a "$tmp/mode.mcap"))" test "$(stat -c %a "$tmp/mode.mcap")" = 640
+printf 'victim\n' >"$tmp/victim.txt"; ln -s victim.txt "$tmp/link.mcap"
+"$B/quamo-record" -o "$tmp/link.mcap" --sub "ipc://$tmp/p11" --duration 0.2 --quiet 2>"$tmp/err"; rc=$?
+check "record -o a symbolic link: exit 1, one line ($(head -c 90 "$tmp/err")), target untouched" \
+  bash -c "test $rc = 1 && test \$(wc -l <'$tmp/err') = 1 && grep -q 'symbolic link' '$tmp/err' && test \"\$(cat '$tmp/victim.txt')\" = victim"
+ln -s /dev/null "$tmp/null.mcap"
+"$B/quamo-record" -o "$tmp/null.mcap" --sub "ipc://$tmp/p11" --duration 0.2 --quiet 2>"$tmp/err"; rc=$?
+check "record -o a link to /dev/null: written in place, exit 0 ($(head -c 80 "$tmp/err"))" \
+  bash -c "test $rc = 0 && test -L '$tmp/null.mcap'"
+"$B/quamo-log" cut "$tmp/rec.mcap" -o "$tmp/link.mcap" 2>"$tmp/err"; rc=$?
+check "cut -o a symbolic link: exit 1, target untouched" \
+  bash -c "test $rc = 1 && grep -q 'symbolic link' '$tmp/err' && test \"\$(cat '$tmp/victim.txt')\" = victim"
+
 echo "$pass passed, $fail failed"
 [ "$fail" -eq 0 ]

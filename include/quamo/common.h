@@ -60,9 +60,11 @@ const char *quamo_version(void);
  * QUAMO_DATA environment variable when set. The path may not exist: check before use. */
 const char *quamo_default_data_dir(void);
 
-/* 1 when path exists and is not a regular file (a device such as /dev/stdout or /dev/null, a
- * FIFO, a symlink), else 0. Writers that go through "path.tmp" + rename() must write such a
- * path in place instead: renaming over it would replace the device or link itself. */
+/* 1 when path is a device or FIFO (such as /dev/null), or a symbolic link to one or under
+ * /dev/ (/dev/stdout, /dev/fd/N, also when it leads to a redirected file), else 0 (a regular
+ * file, a folder, another link, a missing path). Writers that go through a temporary +
+ * rename() must write such a path in place instead: renaming over it would replace the
+ * device itself. Other links are not in place: final outputs are never written through them. */
 int quamo_path_write_in_place(const char *path);
 
 #define QUAMO_ARRAY_LEN(a) (sizeof(a) / sizeof((a)[0]))

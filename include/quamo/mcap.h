@@ -50,12 +50,20 @@ typedef struct {
     int sync_each_chunk;                /* 1: fdatasync after each chunk (power-loss safety) */
     const char *profile;                /* Header profile; NULL = "" */
     const char *library;                /* Header library; NULL = "quamo <version>" */
+    unsigned file_mode;                 /* permissions of a new file (& ~umask); 0 =
+                                           QUAMO_MCAP_FILE_MODE */
 } quamo_mcap_writer_options;
+
+/* Permissions a log is created with unless asked (umask can narrow them further): owner
+ * read/write, group read, nothing for others (docs/log.md). */
+#define QUAMO_MCAP_FILE_MODE 0640
 
 /* Returns the defaults listed above. */
 quamo_mcap_writer_options quamo_mcap_writer_options_default(void);
 
-/* Creates (truncates) path and writes the magic and the Header. options may be NULL for the
+/* Creates (truncates) path and writes the magic and the Header. path is opened with
+ * O_NOFOLLOW (a symbolic link is refused: "path: is a symbolic link; ...") unless it is a
+ * device or FIFO (quamo_path_write_in_place, e.g. /dev/stdout), which is written in place. options may be NULL for the
  * defaults. Returns NULL with quamo_last_error set on failure. Caller owns the result and
  * must call quamo_mcap_writer_close. */
 quamo_mcap_writer *quamo_mcap_writer_open(const char *path, const quamo_mcap_writer_options *options);

@@ -76,7 +76,11 @@ const char *quamo_default_data_dir(void)
 int quamo_path_write_in_place(const char *path)
 {
     struct stat st;
-    return path && lstat(path, &st) == 0 && !S_ISREG(st.st_mode);
+    if (!path || lstat(path, &st) != 0 || S_ISREG(st.st_mode) || S_ISDIR(st.st_mode)) return 0;
+    if (!S_ISLNK(st.st_mode)) return 1; /* a device, FIFO or socket itself */
+    /* a link: only to a device or FIFO, or one of /dev's (/dev/stdout to a redirected file) */
+    return !strncmp(path, "/dev/", 5) || (stat(path, &st) == 0 && !S_ISREG(st.st_mode) &&
+                                          !S_ISDIR(st.st_mode));
 }
 
 void quamo_report(quamo_line_fn fn, void *user, const char *fmt, ...)

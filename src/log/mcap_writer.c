@@ -293,9 +293,17 @@ quamo_mcap_writer *quamo_mcap_writer_open(const char *path, const quamo_mcap_wri
             goto fail_codec;
         }
     }
-    w->fd = open(path, O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+    const int flags = quamo_path_write_in_place(path) ? O_WRONLY | O_CLOEXEC
+                                                      : O_WRONLY | O_CREAT | O_TRUNC |
+                                                            O_NOFOLLOW | O_CLOEXEC;
+    w->fd = open(path, flags, (mode_t)(w->opt.file_mode ? w->opt.file_mode : QUAMO_MCAP_FILE_MODE));
     if (w->fd < 0) {
-        quamo_fail(QUAMO_ERR_IO, "%s: cannot create: %s", path, strerror(errno));
+        if (errno == ELOOP)
+            quamo_fail(QUAMO_ERR_IO, "%s: is a symbolic link; expected a new file or a device "
+                                     "(give the link's target)",
+                       path);
+        else
+            quamo_fail(QUAMO_ERR_IO, "%s: cannot create: %s", path, strerror(errno));
         goto fail_codec;
     }
 

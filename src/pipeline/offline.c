@@ -46,7 +46,7 @@ quamo_offline *quamo_offline_open(const quamo_offline_options *opt)
     quamo_offline *self = calloc(1, sizeof *self);
     if (!self) goto fail_nomem;
     self->opt = *opt;
-    if (quamo_filecommit_begin(&self->commit, opt->out_path) != QUAMO_OK) goto fail;
+    if (quamo_filecommit_begin(&self->commit, opt->out_path, QUAMO_MCAP_FILE_MODE) != QUAMO_OK) goto fail;
 
     quamo_mcap_reader_options ropt = quamo_mcap_reader_options_default();
     self->reader = quamo_mcap_reader_open(opt->in_path, &ropt);
@@ -70,6 +70,7 @@ fail_nomem:
     quamo_fail(QUAMO_ERR_NOMEM, "offline: out of memory at setup");
 fail:
     if (self) {
+        quamo_filecommit_abort(&self->commit);
         quamo_mcap_reader_destroy(&self->reader);
         free(self);
     }
