@@ -140,6 +140,14 @@ static int s_parse_args(int argc, char **argv, s_options *o)
             return quamo_cli_error(PROG, "give a topic either as --in/--out or as "
                                          "--in-topic/--out-topic, not both");
         }
+        for (int k = 0; k < 2; k++) { /* a log's name is not a topic: live and offline mixed */
+            const char *v = k ? o->out_arg : o->in_arg;
+            size_t n = v ? strlen(v) : 0;
+            if (n >= 5 && !strcmp(v + n - 5, ".mcap"))
+                return quamo_cli_bad_value(PROG, k ? "--out" : "--in", v,
+                                           "a topic with --sub/--pub (live); for a log to log "
+                                           "run leave out --sub and --pub");
+        }
         if (o->in_arg) o->in_topic = o->in_arg;
         if (o->out_arg) o->out_topic = o->out_arg;
     }

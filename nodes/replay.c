@@ -21,8 +21,6 @@
 
 #define PROG "quamo-replay"
 
-/* Options that take a value (an unknown option gets its own message, even as the last one). */
-
 #define MAX_REMAP 32
 #define MAX_FILTER 32
 #define HIST_BINS 10000 /* 10 us bins up to 100 ms, the last bin collects the rest */
@@ -114,6 +112,12 @@ int main(int argc, char **argv)
     }
     if (quamo_mcap_reader_warning(r)[0])
         fprintf(stderr, "quamo-replay: warning: %s\n", quamo_mcap_reader_warning(r));
+    for (int i = 0; i < n_filter; i++)
+        if (!quamo_mcap_reader_channel_by_topic(r, filter[i])) {
+            fprintf(stderr, PROG ": --topic %s: no such channel in %s\n", filter[i], file);
+            quamo_mcap_reader_destroy(&r);
+            return 1;
+        }
     quamo_mcap_info info = quamo_mcap_reader_info(r);
     const uint64_t t_first = info.message_start_time + (uint64_t)(start_s * 1e9);
     const uint64_t t_last = end_s >= 0 ? info.message_start_time + (uint64_t)(end_s * 1e9) : UINT64_MAX;
@@ -133,7 +137,7 @@ int main(int argc, char **argv)
      * quamo_pub_new attaches at once: so the publisher starts on a private inproc endpoint,
      * takes a deep send queue (a replay burst must not drop while the I/O thread waits for a
      * core), and then attaches to the real endpoints (bare url = bind). */
-    char own[64], bound[QUAMO_ENDPOINT_MAX] = "";
+    char own[64];
     snprintf(own, sizeof own, "inproc://quamo-replay-%d", (int)getpid());
     quamo_pub *pub = quamo_pub_new(own);
     if (!pub) {
@@ -142,42 +146,17 @@ int main(int argc, char **argv)
         return 1;
     }
     quamo_pub_set_hwm(pub, fast ? 1000 : 1000000);
-    for (const char *p = url; *p;) {
-        size_t n = strcspn(p, ",");
-        char one[QUAMO_ENDPOINT_MAX];
-        if (n == 0 || n >= sizeof one) {
-            fprintf(stderr, "quamo-replay: --pub '%s': empty or too long endpoint\n", url);
-            rc = 1;
-            goto done;
-        }
-        memcpy(one, p, n);
-        one[n] = '\0';
-        p += n + (p[n] == ',');
-        if (quamo_endpoint_check(one) != QUAMO_OK) {
-            fprintf(stderr, "quamo-replay: --pub %s: %s\n", url, quamo_last_error());
-            rc = 1;
-            goto done;
-        }
-        const char *u = one;
-        int bind = u[0] != '>';
-        if (u[0] == '@' || u[0] == '>') u++;
-        void *sock = quamo_pub_socket(pub);
-        if ((bind ? zmq_bind(sock, u) : zmq_connect(sock, u)) != 0) {
-            fprintf(stderr, "quamo-replay: --pub %s: cannot %s '%s': %s\n", url,
-                    bind ? "bind" : "connect", u, zmq_strerror(zmq_errno()));
-            rc = 1;
-            goto done;
-        }
-        if (bind) {
-            size_t len = sizeof bound;
-            if (zmq_getsockopt(sock, ZMQ_LAST_ENDPOINT, bound, &len) != 0) bound[0] = '\0';
-        }
+    if (quamo_pub_attach(pub, url) != QUAMO_OK) { /* bare url = bind */
+        fprintf(stderr, "quamo-replay: --pub %s: %s\n", url, quamo_last_error());
+        rc = 1;
+        goto done;
     }
+    const char *bound = quamo_pub_endpoint(pub);
     if (fast) {
         int one = 1;
         zmq_setsockopt(quamo_pub_socket(pub), ZMQ_XPUB_NODROP, &one, sizeof one);
     }
-    if (!quiet) fprintf(stderr, "quamo-replay: endpoint %s\n", bound[0] ? bound : url);
+    if (!quiet) fprintf(stderr, "quamo-replay: endpoint %s\n", strcmp(bound, own) ? bound : url);
     if (wait_s > 0 && quamo_pub_wait_subscriber(pub, (int)(wait_s * 1000)) != QUAMO_OK) {
         if (!quamo_signal_stop_requested())
             fprintf(stderr, "quamo-replay: no subscriber within %.1f s (use --wait-sub 0 to "

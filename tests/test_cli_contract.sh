@@ -104,4 +104,29 @@ refused "stray argument" "unexpected argument x: expected options only" quamo-tr
 refused "missing positional" "missing FILE: expected at least 2" quamo-convert a
 refused "bad choice" "--compression x: expected one of all, none, lz4, zstd" quamo-bench-log --compression x
 refused "bad endpoint" "--pub tcp://: endpoint 'tcp://': expected" quamo-pose-pub --pub tcp://
+# issue 9, options accepted that should be refused: a port beyond 1..65535 (ZeroMQ would take
+# :99999 as :34463), live and offline options together (a log name taken as a topic), and the
+# refusals that landed with the option table
+refused "port out of range" "expected a PORT of 1..65535 or *, not 99999" \
+  quamo-record -o x.mcap --sub tcp://127.0.0.1:99999
+refused "port 0" "expected a PORT of 1..65535 or *, not 0" quamo-pose-pub --pub tcp://127.0.0.1:0
+refused "port out of range" "not 65536" quamo-replay x.mcap --pub tcp://127.0.0.1:65536
+refused "port out of range" "not 123456789012" quamo-filter --sub tcp://127.0.0.1:123456789012 --pub tcp://127.0.0.1:2
+refused "log name as a live topic" "--in rec.mcap: expected a topic with --sub/--pub (live)" \
+  quamo-filter --sub tcp://127.0.0.1:1 --pub tcp://127.0.0.1:2 --in rec.mcap
+refused "log name as a live topic" "--out b.mcap: expected a topic" \
+  quamo-filter --sub tcp://127.0.0.1:1 --pub tcp://127.0.0.1:2 --out b.mcap
+refused "offline with --sub" "--in a.mcap: expected a topic" \
+  quamo-filter --in a.mcap --out b.mcap --sub tcp://127.0.0.1:1
+refused "conflict" "--drop-input and --sub or --pub conflict" \
+  quamo-filter --sub tcp://127.0.0.1:1 --pub tcp://127.0.0.1:2 --drop-input
+refused "conflict" "--weights and --gains=fixed or --gains=untuned conflict" \
+  quamo-filter --in a.mcap --out b.mcap --gains fixed --weights w.qmw
+refused "conflict" "--snapshot and --split-size or --split-duration conflict" \
+  quamo-record -o x.mcap --sub tcp://127.0.0.1:1 --snapshot 1 --split-size 1
+refused "conflict" "--snapshot and --split-size or --split-duration conflict" \
+  quamo-record -o x.mcap --sub tcp://127.0.0.1:1 --snapshot 1 --split-duration 1
+run quamo-record -o x.mcap --sub tcp://127.0.0.1:65535 --duration 0.01 --quiet
+[ "$rc" -eq 0 ] || fail "port 65535 refused: $(cat "$tmp/err")"
+rm -f x.mcap
 echo "ok: $n refusals, every one one line and exit 2"

@@ -22,6 +22,27 @@ set +e
 grep -q -- "--sub" "$tmp/err" || fail "hz error names --sub"
 "$BIN/quamo-echo" --sub "bogus" 2> "$tmp/err"; [ $? -eq 2 ] || fail "echo on a bogus endpoint"
 grep -q bogus "$tmp/err" || fail "error names the endpoint: $(cat "$tmp/err")"
+# runtime errors exit 1 with one line (bad arguments 2): an unresolvable host (.invalid never
+# resolves, and fails without the network), replay --topic of no channel, a missing file
+onerr() { # WHAT GREP CMD...: exit 1, one stderr line containing GREP
+  local what=$1 want=$2; shift 2
+  timeout 10 "$@" > /dev/null 2> "$tmp/err"; local rc=$?
+  [ "$rc" -eq 1 ] || fail "$what: exit $rc, expected 1 ($(cat "$tmp/err"))"
+  [ "$(wc -l < "$tmp/err")" -eq 1 ] || fail "$what: not one line: $(cat "$tmp/err")"
+  grep -qF -- "$want" "$tmp/err" || fail "$what: '$want' not in: $(cat "$tmp/err")"
+}
+onerr "echo from an unresolvable host" "host 'no-such-host.invalid' does not resolve" \
+  "$BIN/quamo-echo" --sub tcp://no-such-host.invalid:5555 --count 1
+onerr "record from an unresolvable host" "host 'no-such-host.invalid' does not resolve" \
+  "$BIN/quamo-record" -o "$tmp/h.mcap" --sub tcp://no-such-host.invalid:5555 --duration 1 --quiet
+onerr "replay to an unresolvable host" "host 'no-such-host.invalid' does not resolve" \
+  "$BIN/quamo-replay" "$QUAMO_SOURCE_DIR/tests/golden/walk2.mcap" --pub ">tcp://no-such-host.invalid:5555"
+timeout 10 "$BIN/quamo-echo" --sub tcp://localhost:1 --count 1 --duration 0.2 > /dev/null 2> "$tmp/err"
+[ $? -ne 1 ] || ! grep -q "does not resolve" "$tmp/err" || fail "localhost refused: $(cat "$tmp/err")"
+onerr "replay --topic no/such" "--topic no/such: no such channel in" \
+  "$BIN/quamo-replay" "$QUAMO_SOURCE_DIR/tests/golden/walk2.mcap" --pub "ipc://$tmp/r" --topic pose/raw --topic no/such
+onerr "eval on a missing clip" "no-such-clip.bvh: cannot open" "$BIN/quamo-eval" "$tmp/no-such-clip.bvh"
+onerr "eval with missing weights" "--weights:" "$BIN/quamo-eval" --weights "$tmp/no-such.qmw"
 # the README's main command with a typo fails at once with one line (it used to run the whole
 # demo, print NaNs and exit 0)
 for a in "--noise foo" "--seconds abc" "--seconds" "--rate 0" "--tracks 1.5" "--bogus"; do

@@ -348,12 +348,15 @@ static void test_bad_frames(void)
 static void test_endpoint_check(void)
 {
     const char *good[] = {"tcp://127.0.0.1:5555", "@tcp://127.0.0.1:*", ">tcp://[::1]:1",
-                          "ipc:///tmp/q/x", ">ipc://rel", "inproc://x", "tcp://*:80"};
+                          "ipc:///tmp/q/x", ">ipc://rel", "inproc://x", "tcp://*:80",
+                          "tcp://127.0.0.1:65535", "tcp://no-such-host.invalid:1"};
     for (size_t i = 0; i < sizeof good / sizeof *good; i++)
         CHECK(quamo_endpoint_check(good[i]) == QUAMO_OK, "%s accepted: %s", good[i],
               quamo_last_error());
     const char *bad[] = {"foo://x", "tcp://", "tcp://127.0.0.1", "tcp://:5555", "tcp://h:5x",
-                         "tcp://[::1]", "ipc://", ">inproc://", ">", "", "nonsense"};
+                         "tcp://[::1]", "ipc://", ">inproc://", ">", "", "nonsense",
+                         "tcp://127.0.0.1:99999", "tcp://h:0", "tcp://h:65536",
+                         "tcp://h:000000080"};
     for (size_t i = 0; i < sizeof bad / sizeof *bad; i++) {
         CHECK(quamo_endpoint_check(bad[i]) == QUAMO_ERR_INVALID, "%s refused", bad[i]);
         char named[64];
@@ -362,6 +365,13 @@ static void test_endpoint_check(void)
               quamo_last_error());
     }
     CHECK(quamo_endpoint_check(NULL) == QUAMO_ERR_INVALID, "NULL refused");
+    /* the syntax check does not look names up; a connect does, and refuses one that fails */
+    CHECK(quamo_sub_new(">tcp://no-such-host.invalid:5555") == NULL &&
+              strstr(quamo_last_error(), "host 'no-such-host.invalid' does not resolve"),
+          "unresolvable connect refused: %s", quamo_last_error());
+    quamo_sub *local = quamo_sub_new(">tcp://localhost:5555");
+    CHECK(local != NULL, "localhost resolves: %s", quamo_last_error());
+    quamo_sub_destroy(&local);
     CHECK(quamo_pub_new("@tcp://127.0.0.1") == NULL &&
               strstr(quamo_last_error(), "HOST:PORT") != NULL,
           "attach checks too: %s", quamo_last_error());

@@ -77,7 +77,7 @@ static int s_run(const char *name, const char *dir, long level, const uint8_t *b
     double t1 = now_s();
     if (err) {
         fprintf(stderr, "quamo-bench-log: %s\n", quamo_last_error());
-        return 2;
+        return 1; /* a runtime error (the file), not an argument */
     }
     quamo_mcap_bench_sync(path);
     double t2 = now_s();

@@ -92,8 +92,8 @@ int main(int argc, char **argv)
     for (int i = 1; i + 1 < argc; i++)
         if (!strcmp(argv[i], "--weights")) weights = argv[i + 1];
     /* without --weights and without shipped weights the quamo* rows are simply absent */
-    if (quamo_learn_register_methods(weights) != 0 && weights)
-        return s_die("--weights: %s", quamo_last_error());
+    if (quamo_learn_register_methods(weights) != 0 && weights) /* a file problem: runtime */
+        return fprintf(stderr, PROG ": --weights: %s\n", quamo_last_error()), 1;
     int split_k = -1;
     uint64_t seed_u = 1;
     s_help_texts();
@@ -158,7 +158,8 @@ int main(int argc, char **argv)
     quamo_err err = quamo_eval_session_run(s, &es);
     if (isatty(2))
         fprintf(stderr, "\r%*s\r", 70, ""); /* the progress bar gone */
-    if (err != QUAMO_OK && s->usage_error)
+    /* a CLIP that cannot be opened is a runtime error (1) like any file, not a bad argument */
+    if (err != QUAMO_OK && s->usage_error && err != QUAMO_ERR_IO && err != QUAMO_ERR_NOT_FOUND)
         return s_die("%s", quamo_last_error());
     if (err != QUAMO_OK)
         return fprintf(stderr, PROG ": %s\n", quamo_last_error()), 1;

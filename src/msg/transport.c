@@ -3,8 +3,11 @@
 #include "quamo/transport.h"
 
 #include <errno.h>
+#include <netdb.h>
 #include <pthread.h>
+#include <stdio.h>
 #include <stdlib.h>
+#include <sys/socket.h>
 #include <string.h>
 #include <time.h>
 #include <zmq.h>
@@ -92,10 +95,36 @@ quamo_err quamo_endpoint_check(const char *endpoint)
                               "endpoint '%s': expected tcp://HOST:PORT, PORT a number or * "
                               "(e.g. tcp://127.0.0.1:5555)",
                               url);
+        /* ZeroMQ keeps the port modulo 65536: :99999 would bind :34463 */
+        if (strcmp(port, "*") && (strlen(port) > 5 || atol(port) < 1 || atol(port) > 65535))
+            return quamo_fail(QUAMO_ERR_INVALID,
+                              "endpoint '%s': expected a PORT of 1..65535 or *, not %s", url,
+                              port);
     } else if (!*addr) {
         return quamo_fail(QUAMO_ERR_INVALID, "endpoint '%s': expected a %s after %.*s", url,
                           addr - u == 6 ? "path" : "name", (int)(addr - u), u);
     }
+    return QUAMO_OK;
+}
+
+/* QUAMO_OK when the host of a tcp connect address "[SOURCE;]HOST:PORT" resolves (ZeroMQ
+ * would accept a name that never does and retry it silently forever), else QUAMO_ERR_INVALID
+ * naming url. Looks the name up as the system does (/etc/hosts, then DNS). */
+static quamo_err s_resolve(const char *url, const char *addr)
+{
+    const char *semi = strchr(addr, ';');
+    if (semi) addr = semi + 1;
+    char host[QUAMO_ENDPOINT_MAX];
+    const char *colon = strrchr(addr, ':');
+    size_t n = colon ? (size_t)(colon - addr) : strlen(addr);
+    if (n >= 2 && addr[0] == '[' && addr[n - 1] == ']') addr++, n -= 2; /* [::1] */
+    snprintf(host, sizeof host, "%.*s", (int)n, addr);
+    struct addrinfo hints = {.ai_family = AF_UNSPEC, .ai_socktype = SOCK_STREAM}, *res = NULL;
+    int rc = getaddrinfo(host, NULL, &hints, &res);
+    if (res) freeaddrinfo(res);
+    if (rc != 0)
+        return quamo_fail(QUAMO_ERR_INVALID, "endpoint '%s': host '%s' does not resolve (%s)", url,
+                          host, gai_strerror(rc));
     return QUAMO_OK;
 }
 
@@ -135,6 +164,8 @@ static quamo_err s_attach(void *sock, const char *endpoints, int default_bind, c
         if (set->n >= ATTACHED_MAX)
             return quamo_fail(QUAMO_ERR_TOO_BIG, "more than %d endpoints on one socket at '%s'",
                               ATTACHED_MAX, url);
+        if (!bind && !strncmp(u, "tcp://", 6) && s_resolve(url, u + 6) != QUAMO_OK)
+            return QUAMO_ERR_INVALID;
         int rc = bind ? zmq_bind(sock, u) : zmq_connect(sock, u);
         if (rc != 0)
             return quamo_fail(QUAMO_ERR_IO, "cannot %s '%s': %s", bind ? "bind" : "connect", u,
