@@ -91,24 +91,29 @@ static void s_bad(const char *file, const char *text, const char *expect)
     quamo_clip_destroy(&c);
 }
 
-/* Writing through a symlink (or to a device like /dev/stdout) must write the target, not
- * rename a temp file over the link: `quamo-convert in.bvh /dev/stdout` as root used to replace
- * /dev/stdout with a regular file. */
+/* A device (also behind a link, like /dev/stdout) is written in place, never renamed over:
+ * `quamo-convert in.bvh /dev/stdout` as root used to replace /dev/stdout with a regular file.
+ * A link to a regular file is refused (no output is written through a link): the link and its
+ * target stay as they were. */
 static void test_write_through_symlink(void)
 {
     quamo_clip *c = s_spin_clip(20, 30.0, 1.0);
     const char *target = synth_path("target.csv"), *link = synth_path("link.csv");
+    const char *dev = synth_path("null.csv");
     FILE *f = fopen(target, "w");
     CHECK(f != NULL, "create %s", target);
     if (f) fclose(f);
     CHECK(symlink(target, link) == 0, "symlink %s", link);
-    CHECK(quamo_posecsv_write(c, link) == QUAMO_OK, "%s", quamo_last_error());
+    CHECK(quamo_posecsv_write(c, link) != QUAMO_OK &&
+              strstr(quamo_last_error(), "is a symbolic link"),
+          "a link to a file refused: %s", quamo_last_error());
     struct stat st;
     CHECK(lstat(link, &st) == 0 && S_ISLNK(st.st_mode), "the symlink was replaced by a file");
-    quamo_clip *r = quamo_mocap_load(target);
-    CHECK(r && r->frames == 20, "target not written through the link: %s", quamo_last_error());
-    CHECK(access(synth_path("link.csv.tmp"), F_OK) != 0, "temp file left behind");
-    quamo_clip_destroy(&r);
+    CHECK(stat(target, &st) == 0 && st.st_size == 0, "the target was written through the link");
+    CHECK(symlink("/dev/null", dev) == 0, "symlink %s", dev);
+    CHECK(quamo_posecsv_write(c, dev) == QUAMO_OK, "a link to /dev/null: %s", quamo_last_error());
+    CHECK(lstat(dev, &st) == 0 && S_ISLNK(st.st_mode), "the link to a device was replaced");
+    CHECK(stat("/dev/null", &st) == 0 && S_ISCHR(st.st_mode), "/dev/null is still a device");
     quamo_clip_destroy(&c);
 }
 
