@@ -38,6 +38,43 @@ typedef struct {
 
 static const char *const s_policies[] = {"queue", "latest", NULL};
 
+/* Live or offline from the options given; what --in/--out name in each. 0, or 2 with a reason. */
+static int s_mode(s_options *o)
+{
+    /* no endpoint at all but --in/--out: offline, and those two name files */
+    o->offline = !o->sub_url && !o->pub_url && (o->in_arg || o->out_arg);
+    if (o->offline) {
+        if (!o->in_arg)
+            return quamo_cli_bad_value(PROG, "--in", NULL, "the input MCAP file (offline mode)");
+        if (!o->out_arg)
+            return quamo_cli_bad_value(PROG, "--out", NULL, "the output MCAP file (offline mode)");
+    } else {
+        if ((o->in_arg && o->in_topic_arg) || (o->out_arg && o->out_topic_arg)) {
+            return quamo_cli_error(PROG, "give a topic either as --in/--out or as "
+                                         "--in-topic/--out-topic, not both");
+        }
+        for (int k = 0; k < 2; k++) { /* a log's name is not a topic: live and offline mixed */
+            const char *v = k ? o->out_arg : o->in_arg;
+            size_t n = v ? strlen(v) : 0;
+            if (n >= 5 && !strcmp(v + n - 5, ".mcap"))
+                return quamo_cli_bad_value(PROG, k ? "--out" : "--in", v,
+                                           "a topic with --sub/--pub (live); for a log to log "
+                                           "run leave out --sub and --pub");
+        }
+        if (o->in_arg) o->in_topic = o->in_arg;
+        if (o->out_arg) o->out_topic = o->out_arg;
+    }
+    if (o->in_topic_arg) o->in_topic = o->in_topic_arg;
+    if (o->out_topic_arg) o->out_topic = o->out_topic_arg;
+    if (!o->offline && !o->sub_url)
+        return quamo_cli_bad_value(
+            PROG, "--sub", NULL, "an endpoint URL, e.g. >ipc:///tmp/quamo/raw (or --in FILE.mcap)");
+    if (!o->offline && !o->pub_url)
+        return quamo_cli_bad_value(PROG, "--pub", NULL,
+                                   "an endpoint URL, e.g. @ipc:///tmp/quamo/filt");
+    return 0;
+}
+
 static int s_parse_args(int argc, char **argv, s_options *o)
 {
     *o = (s_options){.in_topic = "pose/raw",
@@ -128,38 +165,7 @@ static int s_parse_args(int argc, char **argv, s_options *o)
     o->latest = policy_k == 1;
     o->max_payload = (long)max_payload;
     quamo_mcap_compression_parse(quamo_cli_compression_names[comp_k], &o->compression);
-    /* no endpoint at all but --in/--out: offline, and those two name files */
-    o->offline = !o->sub_url && !o->pub_url && (o->in_arg || o->out_arg);
-    if (o->offline) {
-        if (!o->in_arg)
-            return quamo_cli_bad_value(PROG, "--in", NULL, "the input MCAP file (offline mode)");
-        if (!o->out_arg)
-            return quamo_cli_bad_value(PROG, "--out", NULL, "the output MCAP file (offline mode)");
-    } else {
-        if ((o->in_arg && o->in_topic_arg) || (o->out_arg && o->out_topic_arg)) {
-            return quamo_cli_error(PROG, "give a topic either as --in/--out or as "
-                                         "--in-topic/--out-topic, not both");
-        }
-        for (int k = 0; k < 2; k++) { /* a log's name is not a topic: live and offline mixed */
-            const char *v = k ? o->out_arg : o->in_arg;
-            size_t n = v ? strlen(v) : 0;
-            if (n >= 5 && !strcmp(v + n - 5, ".mcap"))
-                return quamo_cli_bad_value(PROG, k ? "--out" : "--in", v,
-                                           "a topic with --sub/--pub (live); for a log to log "
-                                           "run leave out --sub and --pub");
-        }
-        if (o->in_arg) o->in_topic = o->in_arg;
-        if (o->out_arg) o->out_topic = o->out_arg;
-    }
-    if (o->in_topic_arg) o->in_topic = o->in_topic_arg;
-    if (o->out_topic_arg) o->out_topic = o->out_topic_arg;
-    if (!o->offline && !o->sub_url)
-        return quamo_cli_bad_value(
-            PROG, "--sub", NULL, "an endpoint URL, e.g. >ipc:///tmp/quamo/raw (or --in FILE.mcap)");
-    if (!o->offline && !o->pub_url)
-        return quamo_cli_bad_value(PROG, "--pub", NULL,
-                                   "an endpoint URL, e.g. @ipc:///tmp/quamo/filt");
-    return 0;
+    return s_mode(o);
 }
 
 static void s_print(void *user, const char *line)
