@@ -1,18 +1,37 @@
-/* fuzz_msg.c — libFuzzer target for every wire parser of src/msg: the header peek, the BodyPose
- * decode (bound + arena unpack + validation), and the generic unpack + JSON printer for every
- * quamo message type. Not part of ctest (needs clang's libFuzzer); build and run:
- *
- *   clang -g -O1 -fsanitize=fuzzer,address,undefined -Iinclude -Ibuild/gen \
- *     tests/fuzz/fuzz_msg.c src/msg/msg.c src/msg/msg_json.c src/common/common.c src/common/clock.c \
- *     src/body/smpl.c src/math/quat.c build/gen/quamo/quamo.pb-c.c build/gen/descriptor_set.c \
- *     -lprotobuf-c -lm \
- *     -o build/fuzz_msg && build/fuzz_msg -max_total_time=60 -max_len=4096
- */
-#include <stdio.h>
-
+/* fuzz_msg.c — libFuzzer target for every wire parser of src/msg and the pipeline's decode: the
+ * header peek, the BodyPose decode (bound + arena unpack + validation) and its re-encode, the
+ * live node's quamo_pipeline_decode (what quamo-filter runs on every payload), and the generic
+ * unpack + JSON printer for every quamo message type. Built with -DQUAMO_FUZZ=ON
+ * (docs/fuzzing.md); tools/fuzz.sh runs it. With QUAMO_FUZZ_SEED_OUT=DIR the target first
+ * writes a valid BodyPose (identity pose, two-hop trace) to DIR/pose.bin as a seed. */
+#include "fuzz_util.h"
 #include "quamo/msg.h"
+#include "quamo/pipeline.h"
 
-int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size);
+int LLVMFuzzerInitialize(int *argc, char ***argv);
+
+int LLVMFuzzerInitialize(int *argc, char ***argv)
+{
+    (void)argc;
+    (void)argv;
+    const char *dir = getenv("QUAMO_FUZZ_SEED_OUT");
+    if (!dir || !dir[0]) return 0;
+    quamo_pose pose;
+    memset(&pose, 0, sizeof pose);
+    for (int j = 0; j < QUAMO_SMPL_JOINTS; j++) pose.rot[j][0] = 1.0;
+    pose.root[1] = 0.9;
+    uint8_t buf[QUAMO_POSE_MSG_MAX_BYTES];
+    size_t n;
+    if (quamo_pipeline_encode_source("seed", "fuzz", 7, 3, 1000, &pose, buf, sizeof buf, &n) !=
+        QUAMO_OK)
+        abort();
+    char path[4096];
+    snprintf(path, sizeof path, "%s/pose.bin", dir);
+    fuzz_file(0, ".bin", buf, n); /* registers the cleanup; the seed goes to path */
+    FILE *f = fopen(path, "wb");
+    if (!f || fwrite(buf, 1, n, f) != n || fclose(f) != 0) abort();
+    return 0;
+}
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 {
@@ -20,6 +39,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     static FILE *sink;
     if (!arena) arena = quamo_arena_new(64 * 1024);
     if (!sink) sink = fopen("/dev/null", "w");
+    if (!arena || !sink) abort();
     quamo_header h;
     (void)quamo_msg_peek_header(data, size, &h);
     quamo_pose_msg pm;
@@ -29,12 +49,27 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         size_t n;
         if (quamo_pose_msg_encode(&pm, out, sizeof out, &n) != QUAMO_OK) __builtin_trap();
     }
-    const char *types[] = {"BodyPose", "Image", "RobotJointCommand", "NodeStatus",
-                           "FilterDiagnostics"};
+    quamo_arena_reset(arena);
+    quamo_pose_input in;
+    char detail[256];
+    if (quamo_pipeline_decode(arena, data, size, 1 << 16, &in, detail, sizeof detail) ==
+        QUAMO_TRACK_FRAME_IN) {
+        uint8_t out[QUAMO_POSE_MSG_MAX_BYTES];
+        size_t n;
+        if (quamo_pipeline_encode_at(&in, &in.frame.pose, "fuzz", 1, 2, out, sizeof out, &n,
+                                     NULL) != QUAMO_OK)
+            __builtin_trap(); /* a decoded pose always fits the maximum message */
+    }
+    quamo_arena_reset(arena);
+    static const char *const types[] = {"BodyPose",         "Image",        "RobotJointCommand",
+                                        "NodeStatus",       "FilterDiagnostics", "Header",
+                                        "TraceHop",         "RejectCount",  "TrackDiagnostics",
+                                        "EventCount"};
     for (size_t i = 0; i < sizeof types / sizeof types[0]; i++) {
+        const ProtobufCMessageDescriptor *d = quamo_msg_type_by_name(types[i]);
+        if (!d) __builtin_trap();
         quamo_err err;
-        ProtobufCMessage *m =
-            quamo_msg_unpack(quamo_msg_type_by_name(types[i]), arena, data, size, &err);
+        ProtobufCMessage *m = quamo_msg_unpack(d, arena, data, size, &err);
         if (m) quamo_msg_print_json(sink, m, 64);
         quamo_arena_reset(arena);
     }

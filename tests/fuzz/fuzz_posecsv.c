@@ -1,0 +1,10 @@
+/* fuzz_posecsv.c — libFuzzer target: the pose CSV reader (quamo_posecsv_read) on any bytes. */
+#include "fuzz_util.h"
+#include "quamo/posecsv.h"
+
+int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
+{
+    quamo_clip *c = quamo_posecsv_read(fuzz_file(0, ".csv", data, size));
+    quamo_clip_destroy(&c);
+    return 0;
+}

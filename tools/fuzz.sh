@@ -1,0 +1,168 @@
+#!/usr/bin/env bash
+# Builds the libFuzzer targets of tests/fuzz/ (clang, ASan+UBSan, its own build dir) and runs
+# each for SECONDS (default 30), then prints a report: per target the executions, seconds,
+# coverage (libFuzzer's final cov:), corpus size and crashes. docs/fuzzing.md explains it.
+#   tools/fuzz.sh [SECONDS] [--report FILE] [--only a,b] [--build DIR] [--keep]
+# The corpus of each target lives in BUILD/corpus/NAME (kept between runs: a second run starts
+# where the first stopped; --keep is implied, delete the folder to start over); seeds are made
+# at run time in BUILD/seeds/NAME from ../shared/data (or $QUAMO_DATA) when present, the golden
+# MCAP logs of tests/golden and small inputs written here. Crash inputs go to BUILD/crashes/.
+# Exit status: 0 when every target ran without a crash, 1 when one crashed, 2 on a setup error.
+set -euo pipefail
+here=$(cd "$(dirname "$0")/.." && pwd)
+secs=30 report="" only="" build="$here/build-fuzz"
+while [ $# -gt 0 ]; do
+  case "$1" in
+    --report) report=$2; shift 2 ;;
+    --only) only=$2; shift 2 ;;
+    --build) build=$2; shift 2 ;;
+    --keep) shift ;;
+    [0-9]*) secs=$1; shift ;;
+    *) echo "fuzz.sh: unknown argument '$1' (expected SECONDS, --report FILE, --only a,b, --build DIR)" >&2; exit 2 ;;
+  esac
+done
+command -v clang >/dev/null 2>&1 || { echo "fuzz.sh: clang not found (tools/deps.sh installs it)" >&2; exit 2; }
+cmake -S "$here" -B "$build" -DCMAKE_C_COMPILER=clang -DQUAMO_FUZZ=ON -DQUAMO_WERROR=ON \
+      -DBUILD_TESTING=OFF >/dev/null
+cmake --build "$build" -j"$(nproc)" --target fuzz >/dev/null
+
+data=${QUAMO_DATA:-$here/../shared/data}
+[ -d "$data" ] || data=/work/shared/data
+seeds=$build/seeds
+rm -rf "$seeds"
+mkdir -p "$seeds" "$build/corpus" "$build/crashes" "$build/logs"
+for t in "$build"/fuzz/fuzz_*; do mkdir -p "$seeds/$(basename "$t" | sed 's/^fuzz_//')"; done
+
+# --- seeds: the shared files cut to a few frames (a 3 MB BVH makes every execution slow),
+#     the golden logs, and small inputs written here ---
+QUAMO_FUZZ_DATA=$data QUAMO_FUZZ_SEEDS=$seeds QUAMO_FUZZ_SRC=$here python3 - <<'PY'
+import glob, json, os, re
+data, seeds, src = (os.environ[k] for k in ("QUAMO_FUZZ_DATA", "QUAMO_FUZZ_SEEDS", "QUAMO_FUZZ_SRC"))
+SEP = "\n--quamo-fuzz-split--\n"  # tests/fuzz/fuzz_util.h FUZZ_SEP
+def put(target, name, text):
+    mode = "wb" if isinstance(text, bytes) else "w"
+    with open(os.path.join(seeds, target, name), mode) as f:
+        f.write(text)
+def read(p):
+    with open(p, errors="replace") as f:
+        return f.read()
+def bvh_cut(text, n=6):
+    head, _, motion = text.partition("MOTION")
+    lines = motion.strip().splitlines()
+    frames = [l for l in lines[2:] if l.strip()][:n]
+    return head + "MOTION\nFrames: %d\n%s\n%s\n" % (len(frames), lines[1], "\n".join(frames))
+def amc_cut(text, n=4):
+    out, frames = [], 0
+    for line in text.splitlines():
+        if re.fullmatch(r"\s*\d+\s*", line):
+            frames += 1
+            if frames > n: break
+        out.append(line)
+    return "\n".join(out) + "\n"
+# BVH
+put("bvh", "tiny.bvh", """HIERARCHY
+ROOT Hips
+{
+  OFFSET 0 0 0
+  CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation
+  JOINT Spine
+  {
+    OFFSET 0 10 0
+    CHANNELS 3 Zrotation Xrotation Yrotation
+    End Site
+    {
+      OFFSET 0 10 0
+    }
+  }
+}
+MOTION
+Frames: 2
+Frame Time: 0.033333
+0 90 0 0 0 0 0 0 0
+1 90 0 10 0 0 5 0 0
+""")
+for p in sorted(glob.glob(os.path.join(data, "mocap/cmu/bvh/*.bvh"))):
+    put("bvh", os.path.basename(p), bvh_cut(read(p)))
+# ASF + AMC
+for asf in sorted(glob.glob(os.path.join(data, "mocap/cmu/asfamc/*.asf"))):
+    stem = os.path.basename(asf)[:-4]
+    for amc in sorted(glob.glob(os.path.join(os.path.dirname(asf), stem + "_*.amc")))[:2]:
+        put("asfamc", os.path.basename(amc) + ".pair", read(asf) + SEP + amc_cut(read(amc)))
+# DeepMimic: character + motion of a few frames
+chars = os.path.join(data, "mocap/deepmimic/characters/humanoid3d.txt")
+if os.path.exists(chars):
+    for p in sorted(glob.glob(os.path.join(data, "mocap/deepmimic/motions/*.txt")))[:6]:
+        m = json.loads(read(p))
+        m["Frames"] = m["Frames"][:4]
+        put("deepmimic", os.path.basename(p) + ".pair", read(chars) + SEP + json.dumps(m))
+# AMP CSV: skeleton + a few rows
+skel = os.path.join(data, "mocap/amp_cmu/csv/amp_humanoid_skeleton.json")
+if os.path.exists(skel):
+    for p in sorted(glob.glob(os.path.join(data, "mocap/amp_cmu/csv/amp_humanoid_*.csv")))[:4]:
+        rows = read(p).splitlines()[:7]
+        put("ampcsv", os.path.basename(p) + ".pair", read(skel) + SEP + "\n".join(rows) + "\n")
+# pose CSV: identity poses, one dropped frame
+cols = ["time_s", "root_x", "root_y", "root_z"] + \
+       ["j%d_%s" % (j, c) for j in range(24) for c in "wxyz"]
+body = lambda t: ",".join([repr(t), "0", "0.9", "0"] + ["1", "0", "0", "0"] * 24)
+put("posecsv", "tiny.csv", "# seed\n" + ",".join(cols) + "\n" +
+    "\n".join(body(t) for t in (0.0, 1 / 30, 3 / 30)) + "\n")
+# MCAP: the golden logs
+for p in sorted(glob.glob(os.path.join(src, "tests/golden/*.mcap"))):
+    with open(p, "rb") as f:
+        put("mcap", os.path.basename(p), f.read())
+PY
+# the two binary formats' seeds come from the library itself (the targets' seed writers)
+QUAMO_FUZZ_SEED_OUT=$seeds/weights "$build/fuzz/fuzz_weights" -runs=0 "$seeds/weights" >/dev/null 2>&1
+QUAMO_FUZZ_SEED_OUT=$seeds/msg "$build/fuzz/fuzz_msg" -runs=0 "$seeds/msg" >/dev/null 2>&1
+
+# --- runs ---
+max_len() { case "$1" in msg) echo 4096 ;; mcap) echo 131072 ;; *) echo 65536 ;; esac; }
+rows=() crashed=0
+for t in "$build"/fuzz/fuzz_*; do
+  name=$(basename "$t" | sed 's/^fuzz_//')
+  if [ -n "$only" ] && ! [[ ",$only," == *",$name,"* ]]; then continue; fi
+  corpus=$build/corpus/$name art=$build/crashes/$name log=$build/logs/$name.log
+  mkdir -p "$corpus" "$art"
+  before=$(ls "$art" | wc -l)
+  start=$(date +%s)
+  set +e
+  UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+  "$t" -max_total_time="$secs" -max_len="$(max_len "$name")" -timeout=25 -rss_limit_mb=2048 \
+       -print_final_stats=1 -artifact_prefix="$art/" "$corpus" "$seeds/$name" >"$log" 2>&1
+  rc=$?
+  set -e
+  took=$(( $(date +%s) - start ))
+  execs=$(sed -n 's/^stat::number_of_executed_units: *//p' "$log" | tail -1)
+  cov=$(grep -o 'cov: [0-9]*' "$log" | tail -1 | sed 's/cov: //')
+  ft=$(grep -o 'ft: [0-9]*' "$log" | tail -1 | sed 's/ft: //')
+  found=$(( $(ls "$art" | wc -l) - before ))
+  what=""
+  if [ "$rc" -ne 0 ]; then
+    crashed=1
+    [ "$found" -gt 0 ] || found=1
+    what=$(grep -m1 -oE 'ERROR: (AddressSanitizer|LeakSanitizer|libFuzzer): [a-z-]+( [a-z-]+)?|runtime error: .*' "$log" | head -1)
+    what="$what ($(ls -t "$art" | head -1))"
+  fi
+  rows+=("| $name | ${execs:-?} | $took | ${cov:-?} | ${ft:-?} | $(ls "$corpus" | wc -l) | $found | $what |")
+  echo "fuzz: $name: ${execs:-?} executions in ${took} s, cov ${cov:-?}, crashes $found $what" >&2
+done
+out=$(
+  echo "| target | executions | seconds | cov | ft | corpus | crashes | first crash (input in crashes/) |"
+  echo "|---|---:|---:|---:|---:|---:|---:|---|"
+  printf '%s\n' "${rows[@]}"
+)
+echo "$out"
+if [ -n "$report" ]; then
+  {
+    echo "# Fuzz report"
+    echo
+    echo "$(date -u +'%Y-%m-%d %H:%M UTC'), commit $(git -C "$here" rev-parse --short HEAD 2>/dev/null || echo '?'),"
+    echo "\`tools/fuzz.sh $secs\` on $(nproc) cores, clang $(clang -dumpversion), ASan+UBSan; cov = libFuzzer's"
+    echo "final \`cov:\` (edges reached), ft = features, corpus = inputs kept."
+    echo
+    echo "$out"
+  } >"$report"
+  echo "fuzz: report written to $report" >&2
+fi
+exit "$crashed"
