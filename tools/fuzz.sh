@@ -116,7 +116,8 @@ PY
 QUAMO_FUZZ_SEED_OUT=$seeds/weights "$build/fuzz/fuzz_weights" -runs=0 "$seeds/weights" >/dev/null 2>&1
 QUAMO_FUZZ_SEED_OUT=$seeds/msg "$build/fuzz/fuzz_msg" -runs=0 "$seeds/msg" >/dev/null 2>&1
 
-# --- runs ---
+# --- runs --- (the targets write each input to a file: in memory when /dev/shm is there)
+if [ -z "${TMPDIR:-}" ] && [ -d /dev/shm ] && [ -w /dev/shm ]; then export TMPDIR=/dev/shm; fi
 max_len() { case "$1" in msg) echo 4096 ;; mcap) echo 131072 ;; *) echo 65536 ;; esac; }
 rows=() crashed=0
 for t in "$build"/fuzz/fuzz_*; do
