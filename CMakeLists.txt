@@ -166,6 +166,23 @@ if(BUILD_TESTING)
     set_tests_properties(${name} PROPERTIES TIMEOUT 300 SKIP_RETURN_CODE 77
       ENVIRONMENT "QUAMO_BIN=${CMAKE_BINARY_DIR}/bin;QUAMO_SOURCE_DIR=${CMAKE_SOURCE_DIR};QUAMO_BINARY_DIR=${CMAKE_BINARY_DIR}")
   endforeach()
+  # Fuzz regressions: tests/fuzz/regress/NAME/ holds inputs that once crashed fuzz target NAME;
+  # fuzz_replay_NAME runs them through the target's entry point (no libFuzzer needed), so the
+  # sanitizer build (QUAMO_SANITIZE, CI) fails again if the bug comes back.
+  file(GLOB QUAMO_FUZZ_REGRESS LIST_DIRECTORIES true CONFIGURE_DEPENDS
+       ${CMAKE_SOURCE_DIR}/tests/fuzz/regress/*)
+  foreach(dir ${QUAMO_FUZZ_REGRESS})
+    get_filename_component(name ${dir} NAME)
+    if(IS_DIRECTORY ${dir} AND EXISTS ${CMAKE_SOURCE_DIR}/tests/fuzz/fuzz_${name}.c)
+      add_executable(fuzz_replay_${name} ${CMAKE_SOURCE_DIR}/tests/fuzz/fuzz_${name}.c
+                     ${CMAKE_SOURCE_DIR}/tests/fuzz/replay_main.c)
+      target_link_libraries(fuzz_replay_${name} PRIVATE quamo PkgConfig::ZLIB)
+      set_target_properties(fuzz_replay_${name} PROPERTIES
+                            RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
+      add_test(NAME fuzz_replay_${name} COMMAND fuzz_replay_${name} ${dir})
+      set_tests_properties(fuzz_replay_${name} PROPERTIES TIMEOUT 300)
+    endif()
+  endforeach()
 endif()
 
 # --- fuzz targets: tests/fuzz/fuzz_*.c -> build/fuzz/fuzz_<name> (-DQUAMO_FUZZ=ON, clang) ---

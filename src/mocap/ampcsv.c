@@ -55,7 +55,7 @@ static int s_skeleton(const char *path, amp_body *bs, int *n)
                        t.name, s->line, i);
             goto done;
         }
-        int par = (int)p->number;
+        int par = p->number >= -1 && p->number < i ? (int)p->number : -2; /* no UB cast */
         if (par != p->number || par >= i || (i == 0) != (par < 0) || par < -1) {
             quamo_fail(QUAMO_ERR_PARSE, "%s:%d: body %d: parent %g must come before it (root -1 first)",
                        t.name, p->line, i, p->number);
