@@ -1,11 +1,21 @@
 #!/usr/bin/env bash
 # Installs what quamo needs to build and test, when missing: Debian 12 packages (as root) and,
-# with --npm, the Node packages of the interop tests. Safe to run again; prints what it does.
+# with --npm, the Node packages of the interop tests; with --clang, clang and its sanitizer and
+# libFuzzer runtimes (libclang-rt-14-dev: ASan/UBSan builds with clang, tools/fuzz.sh). Safe to
+# run again; prints what it does.
 set -euo pipefail
 here=$(cd "$(dirname "$0")/.." && pwd)
 pkgs=(build-essential cmake pkg-config libzmq3-dev libprotobuf-c-dev protobuf-c-compiler
       liblz4-dev libzstd-dev zlib1g-dev libopenblas-dev libyaml-dev
       python3 python3-zmq python3-protobuf)
+npm=0
+for a in "$@"; do
+  case "$a" in
+    --npm) npm=1 ;;
+    --clang) pkgs+=(clang libclang-rt-14-dev) ;;
+    *) echo "deps: unknown option '$a' (expected --npm, --clang)" >&2; exit 2 ;;
+  esac
+done
 missing=()
 for p in "${pkgs[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
@@ -24,7 +34,7 @@ if [ ${#missing[@]} -gt 0 ]; then
   apt-get update -qq
   apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
 fi
-if [ "${1:-}" = "--npm" ] && [ -f "$here/tests/node/package.json" ]; then
+if [ "$npm" = 1 ] && [ -f "$here/tests/node/package.json" ]; then
   if [ ! -d "$here/tests/node/node_modules" ]; then
     echo "deps: npm install in tests/node"
     (cd "$here/tests/node" && npm install --no-audit --no-fund --silent)
