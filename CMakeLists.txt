@@ -144,6 +144,13 @@ endforeach()
 
 # --- tests: tests/test_*.c, one ctest each; exit 77 = skipped (e.g. shared data absent) ---
 include(CTest)
+# ASan+UBSan run the suite 2-5x slower (test_mcap's soak and crash tests most): a longer timeout
+# there rather than lighter tests
+if(QUAMO_SANITIZE)
+  set(QUAMO_TEST_TIMEOUT 900)
+else()
+  set(QUAMO_TEST_TIMEOUT 300)
+endif()
 if(BUILD_TESTING)
   file(GLOB QUAMO_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tests/test_*.c)
   foreach(src ${QUAMO_TEST_SOURCES})
@@ -155,15 +162,18 @@ if(BUILD_TESTING)
       QUAMO_SOURCE_DIR="${CMAKE_SOURCE_DIR}" QUAMO_BINARY_DIR="${CMAKE_BINARY_DIR}")
     set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
     add_test(NAME ${name} COMMAND ${name})
-    set_tests_properties(${name} PROPERTIES TIMEOUT 300 SKIP_RETURN_CODE 77
+    set_tests_properties(${name} PROPERTIES TIMEOUT ${QUAMO_TEST_TIMEOUT} SKIP_RETURN_CODE 77
       ENVIRONMENT "QUAMO_BIN=${CMAKE_BINARY_DIR}/bin")
+    if(QUAMO_SANITIZE) # gcc says so with __SANITIZE_ADDRESS__, clang 14 does not
+      target_compile_definitions(${name} PRIVATE QUAMO_SANITIZE=1)
+    endif()
   endforeach()
   # Script tests: tests/test_*.sh run with bash, same conventions.
   file(GLOB QUAMO_SCRIPT_TESTS CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tests/test_*.sh)
   foreach(src ${QUAMO_SCRIPT_TESTS})
     get_filename_component(name ${src} NAME_WE)
     add_test(NAME ${name} COMMAND bash ${src})
-    set_tests_properties(${name} PROPERTIES TIMEOUT 300 SKIP_RETURN_CODE 77
+    set_tests_properties(${name} PROPERTIES TIMEOUT ${QUAMO_TEST_TIMEOUT} SKIP_RETURN_CODE 77
       ENVIRONMENT "QUAMO_BIN=${CMAKE_BINARY_DIR}/bin;QUAMO_SOURCE_DIR=${CMAKE_SOURCE_DIR};QUAMO_BINARY_DIR=${CMAKE_BINARY_DIR}")
   endforeach()
   # Fuzz regressions: tests/fuzz/regress/NAME/ holds inputs that once crashed fuzz target NAME;
@@ -180,7 +190,7 @@ if(BUILD_TESTING)
       set_target_properties(fuzz_replay_${name} PROPERTIES
                             RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
       add_test(NAME fuzz_replay_${name} COMMAND fuzz_replay_${name} ${dir})
-      set_tests_properties(fuzz_replay_${name} PROPERTIES TIMEOUT 300)
+      set_tests_properties(fuzz_replay_${name} PROPERTIES TIMEOUT ${QUAMO_TEST_TIMEOUT})
     endif()
   endforeach()
 endif()

@@ -503,7 +503,7 @@ static void test_memory_flat(void)
     long rss_end = rss_kb();
     printf("soak: 300000 sent, %llu delivered, rss %ld kB after 20000, %ld kB after 300000\n",
            (unsigned long long)delivered, rss_warm, rss_end);
-#ifdef __SANITIZE_ADDRESS__
+#if defined(__SANITIZE_ADDRESS__) || defined(QUAMO_SANITIZE)
     /* ASan keeps freed blocks in quarantine (256 MB by default): RSS says nothing there */
     printf("soak: resident-size check skipped under AddressSanitizer\n");
 #else
