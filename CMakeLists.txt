@@ -15,6 +15,7 @@ set(CMAKE_C_FLAGS_RELWITHDEBINFO "-O2 -g")
 
 option(QUAMO_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(QUAMO_WERROR "Treat warnings as errors (CI turns this on)" OFF)
+option(QUAMO_FUZZ "Build the libFuzzer targets of tests/fuzz/ (clang; docs/fuzzing.md)" OFF)
 
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 add_compile_options(-Wall -Wextra -D_POSIX_C_SOURCE=200809L -D_DEFAULT_SOURCE)
@@ -23,6 +24,16 @@ if(QUAMO_WERROR)
 endif()
 if(QUAMO_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+if(QUAMO_FUZZ)
+  if(NOT CMAKE_C_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "QUAMO_FUZZ needs clang (libFuzzer): -DCMAKE_C_COMPILER=clang")
+  endif()
+  # everything instrumented for coverage and checked by ASan+UBSan; only the fuzz targets link
+  # libFuzzer's main (tools/fuzz.sh builds the "fuzz" target alone)
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer
+                      -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
@@ -133,6 +144,13 @@ endforeach()
 
 # --- tests: tests/test_*.c, one ctest each; exit 77 = skipped (e.g. shared data absent) ---
 include(CTest)
+# ASan+UBSan run the suite 2-5x slower (test_mcap's soak and crash tests most): a longer timeout
+# there rather than lighter tests
+if(QUAMO_SANITIZE)
+  set(QUAMO_TEST_TIMEOUT 900)
+else()
+  set(QUAMO_TEST_TIMEOUT 300)
+endif()
 if(BUILD_TESTING)
   file(GLOB QUAMO_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tests/test_*.c)
   foreach(src ${QUAMO_TEST_SOURCES})
@@ -144,15 +162,49 @@ if(BUILD_TESTING)
       QUAMO_SOURCE_DIR="${CMAKE_SOURCE_DIR}" QUAMO_BINARY_DIR="${CMAKE_BINARY_DIR}")
     set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
     add_test(NAME ${name} COMMAND ${name})
-    set_tests_properties(${name} PROPERTIES TIMEOUT 300 SKIP_RETURN_CODE 77
+    set_tests_properties(${name} PROPERTIES TIMEOUT ${QUAMO_TEST_TIMEOUT} SKIP_RETURN_CODE 77
       ENVIRONMENT "QUAMO_BIN=${CMAKE_BINARY_DIR}/bin")
+    if(QUAMO_SANITIZE) # gcc says so with __SANITIZE_ADDRESS__, clang 14 does not
+      target_compile_definitions(${name} PRIVATE QUAMO_SANITIZE=1)
+    endif()
   endforeach()
   # Script tests: tests/test_*.sh run with bash, same conventions.
   file(GLOB QUAMO_SCRIPT_TESTS CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tests/test_*.sh)
   foreach(src ${QUAMO_SCRIPT_TESTS})
     get_filename_component(name ${src} NAME_WE)
     add_test(NAME ${name} COMMAND bash ${src})
-    set_tests_properties(${name} PROPERTIES TIMEOUT 300 SKIP_RETURN_CODE 77
+    set_tests_properties(${name} PROPERTIES TIMEOUT ${QUAMO_TEST_TIMEOUT} SKIP_RETURN_CODE 77
       ENVIRONMENT "QUAMO_BIN=${CMAKE_BINARY_DIR}/bin;QUAMO_SOURCE_DIR=${CMAKE_SOURCE_DIR};QUAMO_BINARY_DIR=${CMAKE_BINARY_DIR}")
+  endforeach()
+  # Fuzz regressions: tests/fuzz/regress/NAME/ holds inputs that once crashed fuzz target NAME;
+  # fuzz_replay_NAME runs them through the target's entry point (no libFuzzer needed), so the
+  # sanitizer build (QUAMO_SANITIZE, CI) fails again if the bug comes back.
+  file(GLOB QUAMO_FUZZ_REGRESS LIST_DIRECTORIES true CONFIGURE_DEPENDS
+       ${CMAKE_SOURCE_DIR}/tests/fuzz/regress/*)
+  foreach(dir ${QUAMO_FUZZ_REGRESS})
+    get_filename_component(name ${dir} NAME)
+    if(IS_DIRECTORY ${dir} AND EXISTS ${CMAKE_SOURCE_DIR}/tests/fuzz/fuzz_${name}.c)
+      add_executable(fuzz_replay_${name} ${CMAKE_SOURCE_DIR}/tests/fuzz/fuzz_${name}.c
+                     ${CMAKE_SOURCE_DIR}/tests/fuzz/replay_main.c)
+      target_link_libraries(fuzz_replay_${name} PRIVATE quamo PkgConfig::ZLIB)
+      set_target_properties(fuzz_replay_${name} PROPERTIES
+                            RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
+      add_test(NAME fuzz_replay_${name} COMMAND fuzz_replay_${name} ${dir})
+      set_tests_properties(fuzz_replay_${name} PROPERTIES TIMEOUT ${QUAMO_TEST_TIMEOUT})
+    endif()
+  endforeach()
+endif()
+
+# --- fuzz targets: tests/fuzz/fuzz_*.c -> build/fuzz/fuzz_<name> (-DQUAMO_FUZZ=ON, clang) ---
+if(QUAMO_FUZZ)
+  file(GLOB QUAMO_FUZZ_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tests/fuzz/fuzz_*.c)
+  add_custom_target(fuzz)
+  foreach(src ${QUAMO_FUZZ_SOURCES})
+    get_filename_component(name ${src} NAME_WE)
+    add_executable(${name} ${src})
+    target_link_libraries(${name} PRIVATE quamo PkgConfig::ZLIB)
+    target_link_options(${name} PRIVATE -fsanitize=fuzzer)
+    set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/fuzz)
+    add_dependencies(fuzz ${name})
   endforeach()
 endif()
