@@ -63,4 +63,22 @@ check_bad --frobnicate
 check_bad --csv
 check_bad "$tmp/no-such-file.bvh"
 check_bad --input "$tmp/d/synth-walk/input_pose.csv" --input "$tmp/d/synth-walk/input_pose.csv"
+
+# clip caps (docs/evaluation.md): three rows then a 100 000 s gap, about 3 KB, once cost 12 GB;
+# now refused before any allocation (under a 1 GiB address-space limit, so a regression fails
+# fast), naming the file and the span
+gt="$tmp/d/synth-walk/gt_pose.csv"
+{ head -3 "$gt"; sed -n 4p "$gt" | sed 's/^[^,]*,/100000,/'; } > "$tmp/gap.csv"
+[ "$(wc -c < "$tmp/gap.csv")" -lt 6000 ] || fail "gap.csv is not small"
+if (ulimit -v 1048576; "$bin" -q --methods raw "$tmp/gap.csv") > /dev/null 2> "$tmp/err"; then
+  fail "a 100000 s clip accepted"
+fi
+grep -q 'gap.csv: clip spans 100000 s.*cap of 3600 s' "$tmp/err" || fail "gap.csv: $(cat "$tmp/err")"
+# the cap is an option: the 30 s walk refused under 5 s, read under the default
+if "$bin" -q --methods raw --max-clip-seconds 5 "$gt" > /dev/null 2> "$tmp/err"; then
+  fail "--max-clip-seconds 5 accepted a 30 s clip"
+fi
+grep -q 'gt_pose.csv: clip spans 29.96 s.*cap of 5 s' "$tmp/err" || fail "--max-clip-seconds: $(cat "$tmp/err")"
+"$bin" -q --methods raw --max-clip-seconds 60 "$gt" > /dev/null || fail "--max-clip-seconds 60"
+check_bad --max-clip-seconds 0
 echo "test_eval_cli: ok"

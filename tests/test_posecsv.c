@@ -3,12 +3,15 @@
 #include "check.h"
 #include "mocap_synth.h"
 #include "quamo/clip.h"
+#include "quamo/evaluate.h"
 #include "quamo/mocap.h"
 #include "quamo/posecsv.h"
 #include "quamo/quat.h"
 
 #include <string.h>
+#include <sys/resource.h>
 #include <sys/stat.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 static quamo_clip *s_spin_clip(int frames, double rate, double w_rad_s)
@@ -212,6 +215,69 @@ static void test_resample(void)
     quamo_clip_destroy(&c);
 }
 
+/* The 3 KB file of the bound report: three rows, then a 100 000 s gap. Resampled to 25 Hz it
+ * used to become 2.5 M frames (gigabytes); now refused before any allocation, naming the file
+ * and the span. Run in a child under a 1 GiB address-space limit so that a build without the
+ * cap fails quickly (out of memory, a message without the span) instead of swapping. */
+static void test_clip_caps(void)
+{
+    static char text[8192];
+    char *w = s_header(text);
+    w = s_row(w, 0.0);
+    w = s_row(w, 0.04);
+    w = s_row(w, 0.08);
+    s_row(w, 100000.0);
+    const char *path = synth_write("gap.csv", text);
+    CHECK(strlen(text) < 4096, "the reproducer is about 3 KB (%zu bytes)", strlen(text));
+    pid_t pid = fork();
+    if (pid == 0) {
+#if !defined(__SANITIZE_ADDRESS__)
+        struct rlimit lim = {1u << 30, 1u << 30};
+        setrlimit(RLIMIT_AS, &lim);
+#endif
+        quamo_clip *c = quamo_eval_load_clip(path, 25.0, NULL);
+        const char *e = quamo_last_error();
+        int ok = c == NULL && strstr(e, "gap.csv") && strstr(e, "100000") && strstr(e, "3600");
+        if (!ok) fprintf(stderr, "gap.csv: %s -> '%s'\n", c ? "accepted" : "refused", e);
+        else printf("  gap.csv -> %s\n", e), fflush(stdout);
+        _exit(ok ? 0 : 1);
+    }
+    int status = 0;
+    CHECK(pid > 0 && waitpid(pid, &status, 0) == pid && WIFEXITED(status) &&
+              WEXITSTATUS(status) == 0,
+          "a 100 000 s gap is refused with the file and the span (status %d)", status);
+
+    /* the caps can be moved: 10 s of clip against 5 s and 20 s, and a frame cap */
+    quamo_clip *c = s_spin_clip(301, 30.0, 1.0);
+    snprintf(c->source, sizeof c->source, "ten.csv");
+    quamo_clip_limits lim = quamo_clip_limits_default();
+    lim.max_seconds = 5;
+    CHECK(quamo_clip_resample_limited(c, 25, &lim) == NULL &&
+              strstr(quamo_last_error(), "ten.csv") && strstr(quamo_last_error(), "cap of 5 s"),
+          "10 s over a 5 s cap: '%s'", quamo_last_error());
+    lim.max_seconds = 20;
+    quamo_clip *r = quamo_clip_resample_limited(c, 25, &lim);
+    CHECK(r && r->frames == 251, "10 s under a 20 s cap: %d frames", r ? r->frames : -1);
+    quamo_clip_destroy(&r);
+    lim.max_frames = 250;
+    CHECK(quamo_clip_resample_limited(c, 25, &lim) == NULL &&
+              strstr(quamo_last_error(), "251 frames"),
+          "251 frames over a 250-frame cap: '%s'", quamo_last_error());
+    /* a huge rate or time cannot overflow the frame count */
+    CHECK(quamo_clip_resample(c, 1e300) == NULL && strstr(quamo_last_error(), "frames"),
+          "1e300 Hz: '%s'", quamo_last_error());
+    c->time_s[0] = -1e308;
+    c->time_s[300] = 1e308;
+    CHECK(quamo_clip_resample(c, 25) == NULL && strstr(quamo_last_error(), "spans inf"),
+          "a span of inf: '%s'", quamo_last_error());
+    quamo_clip_destroy(&c);
+    /* a time step too small for a finite rate names the file */
+    w = s_header(text);
+    w = s_row(w, 0.0);
+    s_row(w, 1e-320);
+    s_bad("tiny_step.csv", text, "tiny_step.csv: median time step");
+}
+
 static void test_real_resample(void)
 {
     const char *dir = check_data_dir_or_skip("mocap/cmu/asfamc");
@@ -239,6 +305,7 @@ int main(void)
     test_irregular_and_errors();
     test_fuzz();
     test_resample();
+    test_clip_caps();
     synth_cleanup();
     int rc = check_report();
     if (rc) return rc;

@@ -77,7 +77,7 @@ static void s_progress(void *user, const char *clip, const char *method, long do
 
 int main(int argc, char **argv)
 {
-    double rate = 25.0;
+    double rate = 25.0, max_clip_seconds = QUAMO_CLIP_MAX_SECONDS;
     const char *noise_name = "hmr2", *methods_arg = NULL, *csv_path = NULL, *plot_path = NULL;
     const char *dump_dir = NULL, *split_arg = NULL;
     unsigned long long seed = 1;
@@ -107,6 +107,8 @@ int main(int argc, char **argv)
          .help = "clips or folders of clips",
          .def = "the embedded motion"},
         QUAMO_CLI_OPT_DOUBLE("--rate", &rate, 1, 1000, "HZ", "frame rate of the evaluation"),
+        QUAMO_CLI_OPT_DOUBLE("--max-clip-seconds", &max_clip_seconds, 1, 1e7, "S",
+                             "refuse a clip longer than S (docs/evaluation.md, clip caps)"),
         QUAMO_CLI_OPT_STRING("--noise", &noise_name, "NAME", "noise preset: hmr2 or trace"),
         QUAMO_CLI_OPT_UINT("--seed", &seed_u, 0, UINT64_MAX, "N",
                            "noise seed; clip i uses seed N + i"),
@@ -153,7 +155,8 @@ int main(int argc, char **argv)
 
     atexit(s_cleanup);
     quamo_eval_spec es = {rate, noise_name, seed, split_arg, (const char *const *)clip_args, nclip_args,
-                            inputs, ninputs, methods_arg, dump_dir, SYNTH_SECONDS, NULL, s_notice, s_progress};
+                            inputs, ninputs, methods_arg, dump_dir, SYNTH_SECONDS, NULL, s_notice, s_progress,
+                            max_clip_seconds};
     quamo_eval_session *s = &s_session;
     quamo_err err = quamo_eval_session_run(s, &es);
     if (isatty(2))

@@ -33,9 +33,31 @@ void quamo_clip_destroy(quamo_clip **self_p);
  * result. */
 quamo_clip *quamo_clip_copy(const quamo_clip *src);
 
+/* Caps on a clip made by resampling outside data (docs/evaluation.md, "Clip caps"): a file's
+ * time stamps decide how many frames a resampled clip has, so a tiny file with one huge time gap
+ * would otherwise cost gigabytes. The defaults are generous for real mocap (an hour, 10^7
+ * frames: 2.8 h at 1 kHz); quamo_clip_new's own ceiling is 10^8 frames. */
+#define QUAMO_CLIP_MAX_SECONDS 3600.0
+#define QUAMO_CLIP_MAX_FRAMES 10000000L
+
+typedef struct {
+    double max_seconds; /* longest span first..last present time; QUAMO_CLIP_MAX_SECONDS */
+    long max_frames;    /* most frames of the result; QUAMO_CLIP_MAX_FRAMES */
+} quamo_clip_limits;
+
+/* Returns the defaults listed above. */
+quamo_clip_limits quamo_clip_limits_default(void);
+
 /* Resamples src to rate_hz on a uniform grid from src's first to last time: slerp for
  * rotations, linear for the root. Frames marked absent in src are skipped as samples.
- * Returns NULL (with quamo_last_error set) on bad arguments. Caller owns the result. */
+ * Returns NULL (with quamo_last_error set) on bad arguments, and before allocating anything
+ * when the span exceeds limits->max_seconds or the grid would exceed limits->max_frames
+ * (QUAMO_ERR_TOO_BIG, naming src->source and the value). limits NULL: the defaults. Caller
+ * owns the result. */
+quamo_clip *quamo_clip_resample_limited(const quamo_clip *src, double rate_hz,
+                                        const quamo_clip_limits *limits);
+
+/* quamo_clip_resample_limited with the default limits. */
 quamo_clip *quamo_clip_resample(const quamo_clip *src, double rate_hz);
 
 /* Returns QUAMO_OK if every present pose is finite with unit quaternions (|1 - |q|| <= tol),

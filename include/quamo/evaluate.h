@@ -15,10 +15,11 @@
 #define QUAMO_EVAL_PLOT_JOINT QUAMO_LEFT_KNEE
 
 /* Loads a ground-truth clip from path: any format quamo_mocap_load reads (mocap files and the
- * pose CSV of quamo/posecsv.h), then resamples it to
- * rate_hz with slerp (quamo_clip_resample). Returns NULL with quamo_last_error naming the
- * file. Caller owns the result. */
-quamo_clip *quamo_eval_load_clip(const char *path, double rate_hz);
+ * pose CSV of quamo/posecsv.h), then resamples it to rate_hz with slerp within limits (NULL:
+ * the defaults; quamo_clip_resample_limited). Returns NULL with quamo_last_error naming the
+ * file (a clip over a cap: its span or frame count). Caller owns the result. */
+quamo_clip *quamo_eval_load_clip(const char *path, double rate_hz,
+                                  const quamo_clip_limits *limits);
 
 /* Maps a user's input clip (rows may be missing, times irregular) onto gt's frames: frame t of
  * the result is the input row whose time is nearest gt->time_s[t] within half of gt's frame
@@ -104,6 +105,8 @@ typedef struct {
     void (*notice)(void *user, const char *message);
     /* Before each (method, clip) run. May be NULL. */
     void (*progress)(void *user, const char *clip, const char *method, long done, long total);
+    double max_clip_seconds;         /* --max-clip-seconds: a clip's cap; 0 = the default
+                                        QUAMO_CLIP_MAX_SECONDS (quamo/clip.h) */
 } quamo_eval_spec;
 
 typedef struct {

@@ -43,6 +43,8 @@ uint64_t quamo_protocol_pass_base(uint64_t base, int pass, int clips);
 
 typedef struct {
     double rate_hz;                         /* every clip's rate */
+    quamo_clip_limits limits;               /* caps on a loaded clip (quamo/clip.h); init sets
+                                               the defaults, the caller may change them */
     int n, cap;
     quamo_clip **gt;                        /* n clips */
     double (**gt_mm)[QUAMO_SMPL_JOINTS][3]; /* their FK positions (mm, neutral body) */
@@ -52,7 +54,7 @@ typedef struct {
     int residual_n;
 } quamo_clip_set;
 
-/* An empty set at rate_hz. */
+/* An empty set at rate_hz, with the default clip limits. */
 void quamo_clip_set_init(quamo_clip_set *set, double rate_hz);
 
 /* Frees every clip; the set is empty after. Safe twice. */
@@ -64,7 +66,7 @@ void quamo_clip_set_free(quamo_clip_set *set);
 quamo_err quamo_clip_set_add(quamo_clip_set *set, quamo_clip *gt, double max_seconds);
 
 /* Loads one clip file (quamo_eval_load_clip: any format quamo_mocap_load reads, resampled to
- * the set's rate) and adds it. Returns QUAMO_OK, or an error with quamo_last_error naming the
+ * the set's rate within the set's limits) and adds it. Returns QUAMO_OK, or an error with quamo_last_error naming the
  * file (the set unchanged). */
 quamo_err quamo_clip_set_load(quamo_clip_set *set, const char *path, double max_seconds);
 

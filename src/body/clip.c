@@ -61,12 +61,44 @@ quamo_clip *quamo_clip_copy(const quamo_clip *src)
     return c;
 }
 
+quamo_clip_limits quamo_clip_limits_default(void)
+{
+    quamo_clip_limits l = {QUAMO_CLIP_MAX_SECONDS, QUAMO_CLIP_MAX_FRAMES};
+    return l;
+}
+
+/* The frame count of a grid at rate_hz over [t0, t1] into *n, or an error naming the clip when
+ * it passes a limit (computed in double, so a huge span or rate cannot overflow an int). */
+static quamo_err s_grid_frames(const quamo_clip *src, double t0, double t1, double rate_hz,
+                               const quamo_clip_limits *lim, int *n)
+{
+    const char *file = src->source[0] ? src->source : src->name;
+    double span = t1 - t0;
+    if (!isfinite(span) || span > lim->max_seconds)
+        return quamo_fail(QUAMO_ERR_TOO_BIG, "%s: clip spans %.9g s (time %.9g to %.9g), more "
+                          "than the cap of %g s", file, span, t0, t1, lim->max_seconds);
+    double frames = floor(span * rate_hz + 1e-9) + 1.0;
+    double cap = (double)lim->max_frames < 1e8 ? (double)lim->max_frames : 1e8;
+    if (!(frames <= cap))
+        return quamo_fail(QUAMO_ERR_TOO_BIG, "%s: %.9g s at %g Hz is %.0f frames, more than the "
+                          "cap of %.0f frames", file, span, rate_hz, frames, cap);
+    *n = (int)frames;
+    return QUAMO_OK;
+}
+
 quamo_clip *quamo_clip_resample(const quamo_clip *src, double rate_hz)
 {
-    if (!src || !(rate_hz > 0.0)) {
+    return quamo_clip_resample_limited(src, rate_hz, NULL);
+}
+
+quamo_clip *quamo_clip_resample_limited(const quamo_clip *src, double rate_hz,
+                                        const quamo_clip_limits *limits)
+{
+    if (!src || !(rate_hz > 0.0) || !isfinite(rate_hz)) {
         quamo_fail(QUAMO_ERR_INVALID, "resample: bad clip or rate %g Hz", rate_hz);
         return NULL;
     }
+    quamo_clip_limits lim = limits ? *limits : quamo_clip_limits_default();
     int first = -1, last = -1;
     for (int i = 0; i < src->frames; i++)
         if (src->present[i]) {
@@ -78,7 +110,8 @@ quamo_clip *quamo_clip_resample(const quamo_clip *src, double rate_hz)
         return NULL;
     }
     double t0 = src->time_s[first], t1 = src->time_s[last];
-    int n = (int)floor((t1 - t0) * rate_hz + 1e-9) + 1;
+    int n = 0;
+    if (s_grid_frames(src, t0, t1, rate_hz, &lim, &n) != QUAMO_OK) return NULL;
     quamo_clip *c = quamo_clip_new(n, rate_hz);
     if (!c) return NULL;
     memcpy(c->name, src->name, sizeof c->name);

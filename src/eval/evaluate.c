@@ -15,12 +15,13 @@
 #include <string.h>
 #include <sys/stat.h>
 
-quamo_clip *quamo_eval_load_clip(const char *path, double rate_hz)
+quamo_clip *quamo_eval_load_clip(const char *path, double rate_hz,
+                                  const quamo_clip_limits *limits)
 {
     quamo_clip *raw = quamo_mocap_load(path); /* dispatches pose CSV too */
     if (!raw)
         return NULL;
-    quamo_clip *c = quamo_clip_resample(raw, rate_hz);
+    quamo_clip *c = quamo_clip_resample_limited(raw, rate_hz, limits);
     if (c) {
         memcpy(c->name, raw->name, sizeof c->name);
         memcpy(c->source, raw->source, sizeof c->source);
@@ -410,6 +411,8 @@ static quamo_err s_list(quamo_eval_session *s, const quamo_eval_spec *spec, char
 static quamo_err s_load(quamo_eval_session *s, const quamo_eval_spec *spec, char **paths, int n)
 {
     quamo_clip_set_init(&s->set, spec->rate_hz);
+    if (spec->max_clip_seconds > 0)
+        s->set.limits.max_seconds = spec->max_clip_seconds;
     int failed = n ? quamo_clip_set_load_list(&s->set, paths, n, 0, s_skipped, (void *)spec)
                    : quamo_clip_set_add(&s->set, quamo_synth_motion(spec->rate_hz, spec->embedded_seconds,
                                                                     spec->seed), 0) ? 1 : 0;

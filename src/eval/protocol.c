@@ -27,6 +27,7 @@ void quamo_clip_set_init(quamo_clip_set *set, double rate_hz)
 {
     memset(set, 0, sizeof *set);
     set->rate_hz = rate_hz;
+    set->limits = quamo_clip_limits_default();
 }
 
 void quamo_clip_set_free(quamo_clip_set *set)
@@ -38,7 +39,9 @@ void quamo_clip_set_free(quamo_clip_set *set)
     free(set->gt);
     free(set->gt_mm);
     free(set->origin);
+    quamo_clip_limits limits = set->limits;
     quamo_clip_set_init(set, set->rate_hz);
+    set->limits = limits;
 }
 
 quamo_err quamo_clip_set_add(quamo_clip_set *set, quamo_clip *gt, double max_seconds)
@@ -83,7 +86,7 @@ quamo_err quamo_clip_set_add(quamo_clip_set *set, quamo_clip *gt, double max_sec
 
 quamo_err quamo_clip_set_load(quamo_clip_set *set, const char *path, double max_seconds)
 {
-    quamo_clip *gt = quamo_eval_load_clip(path, set->rate_hz);
+    quamo_clip *gt = quamo_eval_load_clip(path, set->rate_hz, &set->limits);
     if (!gt)
         return QUAMO_ERR_PARSE;
     return quamo_clip_set_add(set, gt, max_seconds);

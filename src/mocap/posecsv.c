@@ -126,7 +126,11 @@ static quamo_err s_nominal_rate(const double *rows, size_t nrows, const char *na
         qsort(gaps, ng, sizeof *gaps, s_cmp);
         *rate = 1.0 / gaps[ng / 2];
     }
+    double step = ng ? gaps[ng / 2] : 0;
     free(gaps);
+    if (!isfinite(*rate))
+        return quamo_fail(QUAMO_ERR_INVALID, "%s: median time step %g s gives no finite frame "
+                          "rate", name, step);
     return QUAMO_OK;
 }
 
@@ -136,7 +140,7 @@ static quamo_clip *s_to_clip(const double *rows, size_t nrows, double rate, cons
 {
     quamo_clip *clip = quamo_clip_new((int)nrows, rate > 0 ? rate : 1.0);
     if (!clip) {
-        quamo_fail(QUAMO_ERR_NOMEM, "%s: out of memory", name);
+        quamo_fail(QUAMO_ERR_NOMEM, "%s: %s", name, quamo_last_error());
         return NULL;
     }
     clip->rate_hz = rate;
