@@ -7,10 +7,13 @@
 #include <signal.h>
 #include <stdint.h>
 #include <string.h>
+#include <sys/resource.h>
 #include <sys/wait.h>
 #include <time.h>
 #include <unistd.h>
 #include <fcntl.h>
+
+#include <zstd.h>
 
 #define N_CHANNELS 3
 static const char *s_topics[N_CHANNELS] = {"pose/raw", "pose/filtered", "diag"};
@@ -666,6 +669,147 @@ static void test_foreign_layout(void)
     quamo_mcap_reader_destroy(&r);
 }
 
+/* ---- the decompression bomb of the bound report: a small file of overlapping zstd chunks,
+ * each one Message of `payload` zero bytes, no index, no summary ---- */
+static void fle(FILE *f, uint64_t v, int k)
+{
+    for (int i = 0; i < k; i++) fputc((int)(uint8_t)(v >> (8 * i)), f);
+}
+
+/* The zstd frame of a Message record (channel 1, log_time t) with payload zero bytes, streamed
+ * so that writing a 250 MiB chunk costs no 250 MiB. *n gets its size; caller frees. */
+static uint8_t *s_bomb_chunk(uint64_t payload, uint64_t t, size_t *n)
+{
+    uint8_t head[9 + 22], zeros[1 << 16];
+    memset(zeros, 0, sizeof zeros);
+    head[0] = 0x05;
+    for (int i = 0; i < 8; i++) head[1 + i] = (uint8_t)((22 + payload) >> (8 * i));
+    memset(head + 9, 0, 22);
+    head[9] = 1; /* channel 1 */
+    for (int i = 0; i < 8; i++) head[9 + 6 + i] = head[9 + 14 + i] = (uint8_t)(t >> (8 * i));
+    ZSTD_CCtx *z = ZSTD_createCCtx();
+    ZSTD_CCtx_setPledgedSrcSize(z, sizeof head + payload);
+    size_t cap = 1 << 20, len = 0;
+    uint8_t *out = malloc(cap);
+    for (uint64_t fed = 0; z && out;) {
+        ZSTD_inBuffer in = {zeros, 0, 0};
+        if (fed == 0) in.src = head, in.size = sizeof head;
+        else in.size = payload - (fed - sizeof head) < sizeof zeros ? payload - (fed - sizeof head) : sizeof zeros;
+        int last = fed + in.size == sizeof head + payload;
+        size_t left;
+        do {
+            if (cap - len < (1 << 16)) out = realloc(out, cap *= 2);
+            ZSTD_outBuffer o = {out, cap, len};
+            left = ZSTD_compressStream2(z, &o, &in, last ? ZSTD_e_end : ZSTD_e_continue);
+            len = o.pos;
+        } while (!ZSTD_isError(left) && (last ? left != 0 : in.pos < in.size));
+        fed += in.size;
+        if (last || ZSTD_isError(left)) break;
+    }
+    ZSTD_freeCCtx(z);
+    *n = len;
+    return out;
+}
+
+static void s_bomb_file(const char *path, int chunks, uint64_t payload)
+{
+    FILE *f = fopen(path, "wb");
+    fwrite("\x89MCAP0\r\n", 1, 8, f);
+    fputc(0x01, f), fle(f, 4 + 0 + 4 + 4, 8), fle(f, 0, 4), fle(f, 4, 4), fputs("bomb", f);
+    fputc(0x04, f), fle(f, 2 + 2 + 4 + 4 + 4 + 3 + 4, 8), fle(f, 1, 2), fle(f, 0, 2);
+    fle(f, 4, 4), fputs("bomb", f), fle(f, 3, 4), fputs("raw", f), fle(f, 0, 4);
+    for (int c = 0; c < chunks; c++) {
+        size_t n = 0;
+        uint8_t *z = s_bomb_chunk(payload, 100 + (uint64_t)c, &n);
+        fputc(0x06, f), fle(f, 8 + 8 + 8 + 4 + 4 + 4 + 8 + n, 8);
+        fle(f, 0, 8), fle(f, 1000, 8), fle(f, 9 + 22 + payload, 8), fle(f, 0, 4); /* no CRC */
+        fle(f, 4, 4), fputs("zstd", f), fle(f, n, 8);
+        fwrite(z, 1, n, f);
+        free(z);
+    }
+    fputc(0x0F, f), fle(f, 4, 8), fle(f, 0, 4);
+    fputc(0x02, f), fle(f, 20, 8), fle(f, 0, 8), fle(f, 0, 8), fle(f, 0, 4);
+    fwrite("\x89MCAP0\r\n", 1, 8, f);
+    fclose(f);
+}
+
+/* Reads every message of path with opt: messages read, errors met. */
+static void s_read_counts(quamo_mcap_reader *r, long *msgs, long *errors)
+{
+    quamo_mcap_message m;
+    int k;
+    *msgs = *errors = 0;
+    while ((k = quamo_mcap_reader_next(r, &m)) != 0) {
+        if (k < 0) ++*errors;
+        else ++*msgs;
+    }
+}
+
+static void test_decompression_budget(void)
+{
+    char path[512];
+    snprintf(path, sizeof path, "%s/bomb_small.mcap", s_dir);
+    s_bomb_file(path, 6, 8u << 20);
+    quamo_mcap_reader_options o = quamo_mcap_reader_options_default();
+    CHECK(o.max_held_bytes == 256u << 20, "default budget 256 MiB");
+    o.max_held_bytes = 20u << 20;
+    quamo_mcap_reader *r = quamo_mcap_reader_open(path, &o);
+    CHECK(r != NULL, "open the small bomb: %s", quamo_last_error());
+    if (!r) return;
+    long msgs, errors;
+    s_read_counts(r, &msgs, &errors);
+    quamo_mcap_info info = quamo_mcap_reader_info(r);
+    CHECK(msgs == 2 && errors == 4 && info.chunks_over_budget == 4,
+          "6 overlapping chunks of 8 MiB under a 20 MiB budget: %ld read, %ld refused (%llu "
+          "counted)", msgs, errors, (unsigned long long)info.chunks_over_budget);
+    CHECK(info.held_bytes_peak <= o.max_held_bytes && info.held_bytes_peak >= (16u << 20),
+          "peak held %llu bytes", (unsigned long long)info.held_bytes_peak);
+    CHECK(strstr(quamo_mcap_reader_warning(r), "max_held_bytes") != NULL,
+          "the warning names the budget: '%s'", quamo_mcap_reader_warning(r));
+    printf("budget: %s\n", quamo_mcap_reader_warning(r));
+    quamo_mcap_reader_destroy(&r);
+
+    /* the report's file: 6 chunks of 250 MiB (1.5 GB held at once before), default options, in
+     * a child whose peak RSS the parent reads */
+    snprintf(path, sizeof path, "%s/bomb.mcap", s_dir);
+    s_bomb_file(path, 6, 250u << 20);
+    struct stat st;
+    CHECK(stat(path, &st) == 0 && st.st_size < 100000, "the bomb is small (%lld bytes)",
+          (long long)st.st_size);
+    /* the child's RSS high-water mark starts at the RSS it inherits: the reader's part is the
+     * growth, which the child writes to a pipe */
+    int fds[2];
+    CHECK(pipe(fds) == 0, "pipe");
+    pid_t pid = fork();
+    if (pid == 0) {
+        struct rusage before, after;
+        getrusage(RUSAGE_SELF, &before);
+        quamo_mcap_reader *b = quamo_mcap_reader_open(path, NULL);
+        if (!b) _exit(2);
+        s_read_counts(b, &msgs, &errors);
+        int ok = msgs == 1 && errors == 5 && quamo_mcap_reader_info(b).chunks_over_budget == 5;
+        if (!ok) fprintf(stderr, "bomb: %ld read, %ld refused\n", msgs, errors);
+        quamo_mcap_reader_destroy(&b);
+        getrusage(RUSAGE_SELF, &after);
+        long grew = after.ru_maxrss - before.ru_maxrss;
+        if (write(fds[1], &grew, sizeof grew) != (ssize_t)sizeof grew) ok = 0;
+        _exit(ok ? 0 : 1);
+    }
+    close(fds[1]);
+    long grew = -1;
+    if (read(fds[0], &grew, sizeof grew) != (ssize_t)sizeof grew) grew = -1;
+    close(fds[0]);
+    int status = 0;
+    CHECK(pid > 0 && waitpid(pid, &status, 0) == pid && WIFEXITED(status) &&
+              WEXITSTATUS(status) == 0,
+          "bomb: one chunk read, five refused (status %d)", status);
+#if !defined(__SANITIZE_ADDRESS__)
+    CHECK(grew >= 0 && grew < 256L * 1024, "bomb: the reader's peak RSS %ld KiB, expected under "
+          "256 MiB", grew);
+#endif
+    printf("bomb: %lld-byte file, the reader's peak RSS %ld KiB\n", (long long)st.st_size, grew);
+}
+
 int main(void)
 {
     check_temp_dir("test_mcap", s_dir, sizeof s_dir);
@@ -687,6 +831,7 @@ int main(void)
     test_foreign_layout();
     test_time_flush();
     test_sigkill();
+    test_decompression_budget();
     check_remove_tree(s_dir);
     return check_report();
 }

@@ -144,6 +144,11 @@ typedef struct {
 typedef struct {
     uint64_t max_chunk_bytes;  /* bound on a chunk's compressed and uncompressed size; 256 MiB */
     uint64_t max_record_bytes; /* bound on any other record; 64 MiB */
+    uint64_t max_held_bytes;   /* budget of every chunk buffer held at once (chunks whose times
+                                  overlap are merged, so held together): compressed bytes read,
+                                  decompressed records and message lists; 256 MiB. A chunk
+                                  that would pass it is refused like a damaged one
+                                  (quamo_mcap_reader_next's error, the warning, a counter) */
     int force_scan;            /* 1: ignore the summary and scan the file (testing, repair) */
 } quamo_mcap_reader_options;
 
@@ -183,6 +188,8 @@ typedef struct {
     uint64_t file_size;
     const char *profile;
     const char *library;
+    uint64_t held_bytes_peak;    /* most bytes of chunk buffers held at once so far */
+    uint64_t chunks_over_budget; /* chunks refused so far: over max_held_bytes */
 } quamo_mcap_info;
 
 /* Summary facts. For a scanned file message_count counts messages of complete chunks (their

@@ -89,6 +89,9 @@ struct quamo_mcap_reader {
     slot *slots;
     size_t n_slots;
 
+    uint64_t held_peak;          /* most bytes the slots held at once (s_admit) */
+    uint64_t chunks_over_budget; /* chunks refused by s_admit */
+
     uint8_t *tmp; /* one record's content */
     size_t tmp_cap;
     LZ4F_dctx *lz4;
@@ -113,6 +116,7 @@ quamo_mcap_reader_options quamo_mcap_reader_options_default(void)
     memset(&o, 0, sizeof o);
     o.max_chunk_bytes = 256u << 20;
     o.max_record_bytes = 64u << 20;
+    o.max_held_bytes = 256u << 20;
     return o;
 }
 
@@ -156,11 +160,21 @@ static quamo_err s_read(quamo_mcap_reader *r, uint64_t offset, void *dst, size_t
     return QUAMO_OK;
 }
 
+/* The capacity s_reserve grows *cap to for n bytes: doubling from 4 KiB up to 1 MiB, then n
+ * rounded up to 64 KiB (a 250 MiB chunk takes 250 MiB, not 256). */
+static size_t s_grown(size_t cap, size_t n)
+{
+    if (n <= cap) return cap;
+    if (n > (1u << 20)) return n > SIZE_MAX - 0xffff ? n : (n + 0xffff) & ~(size_t)0xffff;
+    size_t c = cap ? cap : 4096;
+    while (c < n) c *= 2;
+    return c;
+}
+
 static int s_reserve(uint8_t **buf, size_t *cap, size_t n)
 {
     if (n <= *cap) return 0;
-    size_t c = *cap ? *cap : 4096;
-    while (c < n) c = c > SIZE_MAX / 2 ? n : c * 2;
+    size_t c = s_grown(*cap, n);
     uint8_t *p = realloc(*buf, c);
     if (!p) return -1;
     *buf = p;
@@ -535,6 +549,58 @@ static int s_ref_cmp(const void *a, const void *b)
     return (x->offset > y->offset) - (x->offset < y->offset);
 }
 
+/* ---- the decompression budget: every slot's buffers together within opt.max_held_bytes ---- */
+
+static uint64_t s_slot_bytes(const slot *sl)
+{
+    return (uint64_t)sl->raw_cap + sl->buf_cap + (uint64_t)sl->cap_msgs * sizeof(msg_ref);
+}
+
+/* Admits sl growing to `want` bytes: QUAMO_OK when all slots then hold at most the budget (the
+ * buffers of idle slots are freed first when they are in the way), else QUAMO_ERR_TOO_BIG
+ * naming the chunk and what holds the rest, counted in chunks_over_budget. */
+static quamo_err s_admit(quamo_mcap_reader *r, slot *sl, const segment *s, uint64_t want)
+{
+    uint64_t others = 0;
+    size_t merging = 0;
+    for (int pass = 0; pass < 2; pass++) {
+        others = merging = 0;
+        for (size_t i = 0; i < r->n_slots; i++) {
+            slot *o = &r->slots[i];
+            if (o == sl) continue;
+            if (pass == 1 && !o->active) { /* idle: its buffers only wait for reuse */
+                free(o->raw), free(o->buf), free(o->msgs);
+                o->raw = o->buf = NULL;
+                o->msgs = NULL;
+                o->raw_cap = o->buf_cap = o->cap_msgs = 0;
+            }
+            others += s_slot_bytes(o);
+            merging += o->active != 0;
+        }
+        if (others <= r->opt.max_held_bytes && want <= r->opt.max_held_bytes - others) {
+            if (others + want > r->held_peak) r->held_peak = others + want;
+            return QUAMO_OK;
+        }
+    }
+    r->chunks_over_budget++;
+    return quamo_fail(QUAMO_ERR_TOO_BIG, "%s: offset %" PRIu64 ": chunk needs %" PRIu64 " bytes "
+                      "(%" PRIu64 " uncompressed) while %zu overlapping chunk(s) hold %" PRIu64
+                      ": over the reader's budget of %" PRIu64 " bytes (max_held_bytes)", r->name,
+                      s->offset, want, s->uncompressed_size, merging, others,
+                      r->opt.max_held_bytes);
+}
+
+/* Admits sl for segment s (its sizes fresh from the Chunk header): raw bytes read from a file,
+ * the decompressed records, the message list it has. */
+static quamo_err s_admit_segment(quamo_mcap_reader *r, slot *sl, const segment *s, uint64_t size)
+{
+    uint64_t raw = r->mem ? sl->raw_cap : s_grown(sl->raw_cap, size ? (size_t)size : 1);
+    uint64_t buf = sl->buf_cap;
+    if (!s->bare && s->compression != SEG_NONE)
+        buf = s_grown(sl->buf_cap, s->uncompressed_size ? (size_t)s->uncompressed_size : 1);
+    return s_admit(r, sl, s, raw + buf + (uint64_t)sl->cap_msgs * sizeof(msg_ref));
+}
+
 /* Loads segment si into sl. With counting set, adds every message to its channel's count and
  * the totals instead of applying the filter. */
 static quamo_err s_load(quamo_mcap_reader *r, size_t si, slot *sl, int counting)
@@ -573,6 +639,8 @@ static quamo_err s_load(quamo_mcap_reader *r, size_t si, slot *sl, int counting)
     if (size > r->opt.max_chunk_bytes)
         return quamo_fail(QUAMO_ERR_TOO_BIG, "%s: offset %" PRIu64 ": %" PRIu64 " bytes exceed "
                           "the limit of %" PRIu64, r->name, s->offset, size, r->opt.max_chunk_bytes);
+    err = s_admit_segment(r, sl, s, size);
+    if (err != QUAMO_OK) return err;
     if (r->mem) {
         sl->records = r->mem + records_at; /* bounded by s_chunk_header / the scan */
     } else {
@@ -633,6 +701,9 @@ static quamo_err s_load(quamo_mcap_reader *r, size_t si, slot *sl, int counting)
             } else if (rc->wanted && t >= r->filter_start && t < r->filter_end) {
                 if (sl->n_msgs == sl->cap_msgs) {
                     size_t cap = sl->cap_msgs ? 2 * sl->cap_msgs : 256;
+                    err = s_admit(r, sl, s, (uint64_t)sl->raw_cap + sl->buf_cap +
+                                                (uint64_t)cap * sizeof(msg_ref));
+                    if (err != QUAMO_OK) return err;
                     msg_ref *m = realloc(sl->msgs, cap * sizeof *m);
                     if (!m) return quamo_fail(QUAMO_ERR_NOMEM, "%s: out of memory", r->name);
                     sl->msgs = m;
@@ -1119,6 +1190,7 @@ static quamo_mcap_reader *s_open(quamo_mcap_reader *r, const quamo_mcap_reader_o
     r->opt = options ? *options : quamo_mcap_reader_options_default();
     if (r->opt.max_chunk_bytes == 0) r->opt.max_chunk_bytes = 256u << 20;
     if (r->opt.max_record_bytes == 0) r->opt.max_record_bytes = 64u << 20;
+    if (r->opt.max_held_bytes == 0) r->opt.max_held_bytes = 256u << 20;
     if (r->opt.max_chunk_bytes > SIZE_MAX / 2) r->opt.max_chunk_bytes = SIZE_MAX / 2;
     if (r->opt.max_record_bytes > SIZE_MAX / 2) r->opt.max_record_bytes = SIZE_MAX / 2;
     r->filter_start = 0;
@@ -1258,6 +1330,8 @@ quamo_mcap_info quamo_mcap_reader_info(const quamo_mcap_reader *r)
     info.file_size = r->size;
     info.profile = r->profile;
     info.library = r->library;
+    info.held_bytes_peak = r->held_peak;
+    info.chunks_over_budget = r->chunks_over_budget;
     return info;
 }
 
