@@ -601,6 +601,26 @@ static quamo_err s_admit_segment(quamo_mcap_reader *r, slot *sl, const segment *
     return s_admit(r, sl, s, raw + buf + (uint64_t)sl->cap_msgs * sizeof(msg_ref));
 }
 
+/* Appends the message at pos (log time t) to sl's list, growing it within the budget. */
+static quamo_err s_push_ref(quamo_mcap_reader *r, slot *sl, const segment *s, uint64_t t,
+                            size_t pos)
+{
+    if (sl->n_msgs == sl->cap_msgs) {
+        size_t cap = sl->cap_msgs ? 2 * sl->cap_msgs : 256;
+        quamo_err err = s_admit(r, sl, s, (uint64_t)sl->raw_cap + sl->buf_cap +
+                                              (uint64_t)cap * sizeof(msg_ref));
+        if (err != QUAMO_OK) return err;
+        msg_ref *m = realloc(sl->msgs, cap * sizeof *m);
+        if (!m) return quamo_fail(QUAMO_ERR_NOMEM, "%s: out of memory", r->name);
+        sl->msgs = m;
+        sl->cap_msgs = cap;
+    }
+    sl->msgs[sl->n_msgs].log_time = t;
+    sl->msgs[sl->n_msgs].offset = pos;
+    sl->n_msgs++;
+    return QUAMO_OK;
+}
+
 /* Loads segment si into sl. With counting set, adds every message to its channel's count and
  * the totals instead of applying the filter. */
 static quamo_err s_load(quamo_mcap_reader *r, size_t si, slot *sl, int counting)
@@ -699,19 +719,8 @@ static quamo_err s_load(quamo_mcap_reader *r, size_t si, slot *sl, int counting)
                 rc->count++;
                 r->message_count++;
             } else if (rc->wanted && t >= r->filter_start && t < r->filter_end) {
-                if (sl->n_msgs == sl->cap_msgs) {
-                    size_t cap = sl->cap_msgs ? 2 * sl->cap_msgs : 256;
-                    err = s_admit(r, sl, s, (uint64_t)sl->raw_cap + sl->buf_cap +
-                                                (uint64_t)cap * sizeof(msg_ref));
-                    if (err != QUAMO_OK) return err;
-                    msg_ref *m = realloc(sl->msgs, cap * sizeof *m);
-                    if (!m) return quamo_fail(QUAMO_ERR_NOMEM, "%s: out of memory", r->name);
-                    sl->msgs = m;
-                    sl->cap_msgs = cap;
-                }
-                sl->msgs[sl->n_msgs].log_time = t;
-                sl->msgs[sl->n_msgs].offset = pos;
-                sl->n_msgs++;
+                err = s_push_ref(r, sl, s, t, pos);
+                if (err != QUAMO_OK) return err;
             }
         } else if (opcode == MCAP_OP_SCHEMA && !s->bare) {
             err = s_add_schema(r, s->offset, content, (size_t)length);
