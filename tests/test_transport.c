@@ -543,8 +543,7 @@ static long hwm_kb(int reset)
 }
 
 /* A 64 MiB message against a 64 KiB bound, from another process over tcp: ZeroMQ refuses it
- * as it arrives (ZMQ_MAXMSGSIZE from the topic's max_payload), so it never costs 64 MiB here
- * (a 100 kB one before it, within the slack, is taken in and counted as oversized);
+ * as it arrives (ZMQ_MAXMSGSIZE from the topic's max_payload), so it never costs 64 MiB here;
  * the drop of that connection is counted, the sender reconnects and its later messages
  * arrive. */
 static void test_oversized_refused(void)
@@ -569,9 +568,6 @@ static void test_oversized_refused(void)
         usleep(300000); /* the subscription reaches the publisher */
         size_t big = 64u << 20;
         char *payload = calloc(1, big);
-        zmq_send(pub, "pose/raw", 8, ZMQ_SNDMORE); /* within the slack: counted, kept */
-        zmq_send(pub, payload, 100000, 0);
-        usleep(100000);
         zmq_send(pub, "pose/raw", 8, ZMQ_SNDMORE);
         zmq_send(pub, payload, big, 0);
         free(payload);
@@ -600,9 +596,7 @@ static void test_oversized_refused(void)
           largest);
     CHECK(quamo_sub_disconnects(sub) >= 1, "the dropped connection counted (%llu)",
           (unsigned long long)quamo_sub_disconnects(sub));
-    CHECK(quamo_sub_stats(sub, "pose/raw")->oversized == 1, "100 kB over 64 KiB taken in and "
-          "counted as oversized (%llu), 64 MiB refused before",
-          (unsigned long long)quamo_sub_stats(sub, "pose/raw")->oversized);
+    CHECK(quamo_sub_stats(sub, "pose/raw")->oversized == 0, "nothing oversized got this far");
 #ifndef __SANITIZE_ADDRESS__
     CHECK(grew < 16 * 1024, "a 64 MiB message raised the resident peak by %ld kB", grew);
 #endif

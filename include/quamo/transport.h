@@ -31,7 +31,6 @@
 #define QUAMO_ENDPOINT_MAX 256  /* bytes with the NUL, per endpoint */
 #define QUAMO_SUB_TOPICS_MAX 32 /* distinct topic subscriptions per subscriber */
 #define QUAMO_DEFAULT_MAX_PAYLOAD (1u << 20) /* 1 MiB */
-#define QUAMO_SUB_FRAME_SLACK (1u << 20) /* ZMQ_MAXMSGSIZE over the bound: quamo_sub_disconnects */
 #define QUAMO_DEFAULT_QUEUE_MAX 1000
 
 /* ---- endpoints ---- */
@@ -195,14 +194,14 @@ const quamo_topic_stats *quamo_sub_stats(const quamo_sub *self, const char *topi
 uint64_t quamo_sub_malformed(const quamo_sub *self);
 
 /* Connections ZeroMQ closed under the subscriber (tcp and ipc). Every subscriber sets
- * ZMQ_MAXMSGSIZE to its largest topic max_payload + QUAMO_TOPIC_MAX + QUAMO_SUB_FRAME_SLACK
- * (re-attaching when a subscription changes it), so a frame far above every bound is refused
- * as it arrives, before it is taken in: ZeroMQ then drops that peer's connection (what it had
- * queued on it is lost; a peer that connected reconnects after ZMQ_RECONNECT_IVL, 100 ms, and
- * later messages arrive again). Each such drop, and a peer going away, counts here: ZeroMQ
- * does not tell the two apart. A payload less than the slack over a topic's bound still
- * arrives and is counted in that topic's oversized, the connection kept. inproc peers are not
- * checked (their messages are already in memory). */
+ * ZMQ_MAXMSGSIZE to its largest topic max_payload plus QUAMO_TOPIC_MAX (re-attaching when a
+ * subscription changes it), so a frame above every bound is refused as it arrives, before it
+ * is taken in: ZeroMQ then drops that peer's connection (what it had queued on it is lost; a
+ * peer that connected reconnects after ZMQ_RECONNECT_IVL, 100 ms, and later messages arrive
+ * again). Each such drop, and a peer going away, counts here: ZeroMQ does not tell the two
+ * apart. Payloads between the largest bound and a smaller topic's bound still arrive and are
+ * counted in that topic's oversized. inproc peers are not checked (their messages are
+ * already in memory). */
 uint64_t quamo_sub_disconnects(quamo_sub *self);
 
 /* The resolved endpoint of the last bind ("" when the subscriber only connects). */

@@ -464,18 +464,15 @@ void quamo_topic_opts_default(quamo_topic_opts *opts)
 }
 
 /* The ZMQ_MAXMSGSIZE of a subscriber: its largest topic bound (the default one before any
- * subscription) plus the topic frame plus 1 MiB of slack. ZeroMQ checks every frame against it
- * as it arrives, so a payload far above every bound is refused before it is taken in (and the
- * peer disconnected); one at most 1 MiB over is taken in and counted as oversized, without
- * costing the connection (a producer slightly over the bound does not lose its stream). */
+ * subscription) plus the topic frame. ZeroMQ checks every frame against it as it arrives, so a
+ * payload above every bound is refused before it is taken in (and the peer disconnected). */
 static int64_t s_frame_bound(const quamo_sub *self)
 {
     size_t m = self->n_topics ? 0 : QUAMO_DEFAULT_MAX_PAYLOAD;
     for (size_t t = 0; t < self->n_topics; t++)
         if (self->topics[t].opts.max_payload > m) m = self->topics[t].opts.max_payload;
-    const size_t extra = QUAMO_TOPIC_MAX + QUAMO_SUB_FRAME_SLACK;
-    if (m > (size_t)INT64_MAX - extra) return -1; /* no bound ZeroMQ could hold */
-    return (int64_t)(m + extra);
+    if (m > (size_t)(INT64_MAX - QUAMO_TOPIC_MAX)) return -1; /* no bound ZeroMQ could hold */
+    return (int64_t)m + QUAMO_TOPIC_MAX;
 }
 
 quamo_sub *quamo_sub_new(const char *endpoints)
