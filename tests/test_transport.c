@@ -5,9 +5,7 @@
 
 #include <pthread.h>
 #include <signal.h>
-#include <stdlib.h>
 #include <string.h>
-#include <sys/wait.h>
 #include <unistd.h>
 #include <zmq.h>
 
@@ -526,85 +524,6 @@ static void test_memory_flat(void)
     quamo_pub_destroy(&pub);
 }
 
-/* The resident high-water mark in kB, reset first when reset is set (Linux clear_refs 5). */
-static long hwm_kb(int reset)
-{
-    if (reset) {
-        FILE *c = fopen("/proc/self/clear_refs", "w");
-        if (c) fputs("5", c), fclose(c);
-    }
-    FILE *f = fopen("/proc/self/status", "r");
-    char line[256];
-    long kb = 0;
-    while (f && fgets(line, sizeof line, f))
-        if (sscanf(line, "VmHWM: %ld kB", &kb) == 1) break;
-    if (f) fclose(f);
-    return kb;
-}
-
-/* A 64 MiB message against a 64 KiB bound, from another process over tcp: ZeroMQ refuses it
- * as it arrives (ZMQ_MAXMSGSIZE from the topic's max_payload), so it never costs 64 MiB here;
- * the drop of that connection is counted, the sender reconnects and its later messages
- * arrive. */
-static void test_oversized_refused(void)
-{
-    quamo_sub *sub = quamo_sub_new("@tcp://127.0.0.1:*");
-    quamo_topic_opts o;
-    quamo_topic_opts_default(&o);
-    o.max_payload = 65536;
-    CHECK(sub && quamo_sub_subscribe(sub, "pose/raw", &o) == QUAMO_OK, "subscribe: %s",
-          quamo_last_error());
-    if (!sub) return;
-    char ep[QUAMO_ENDPOINT_MAX];
-    snprintf(ep, sizeof ep, "%s", quamo_sub_endpoint(sub));
-    long before = hwm_kb(1);
-    pid_t pid = fork();
-    if (pid == 0) { /* its own context: nothing of the parent's ZeroMQ state is touched */
-        void *ctx = zmq_ctx_new();
-        void *pub = zmq_socket(ctx, ZMQ_PUB);
-        int linger = 2000;
-        zmq_setsockopt(pub, ZMQ_LINGER, &linger, sizeof linger);
-        if (zmq_connect(pub, ep) != 0) _exit(2);
-        usleep(300000); /* the subscription reaches the publisher */
-        size_t big = 64u << 20;
-        char *payload = calloc(1, big);
-        zmq_send(pub, "pose/raw", 8, ZMQ_SNDMORE);
-        zmq_send(pub, payload, big, 0);
-        free(payload);
-        for (int i = 0; i < 60; i++) { /* after the drop: small ones, on a new connection */
-            usleep(50000);
-            zmq_send(pub, "pose/raw", 8, ZMQ_SNDMORE);
-            zmq_send(pub, "small", 5, 0);
-        }
-        zmq_close(pub);
-        zmq_ctx_term(ctx);
-        _exit(0);
-    }
-    int got = 0;
-    size_t largest = 0;
-    quamo_sub_msg m;
-    for (int i = 0; i < 100 && got < 3; i++)
-        if (quamo_sub_recv(sub, 50, &m) == QUAMO_OK) {
-            got++;
-            if (m.size > largest) largest = m.size;
-        }
-    long grew = hwm_kb(0) - before;
-    int status = 0;
-    waitpid(pid, &status, 0);
-    CHECK(WIFEXITED(status) && WEXITSTATUS(status) == 0, "sender status %d", status);
-    CHECK(got == 3 && largest == 5, "small messages after the big one: %d, largest %zu", got,
-          largest);
-    CHECK(quamo_sub_disconnects(sub) >= 1, "the dropped connection counted (%llu)",
-          (unsigned long long)quamo_sub_disconnects(sub));
-    CHECK(quamo_sub_stats(sub, "pose/raw")->oversized == 0, "nothing oversized got this far");
-#ifndef __SANITIZE_ADDRESS__
-    CHECK(grew < 16 * 1024, "a 64 MiB message raised the resident peak by %ld kB", grew);
-#endif
-    printf("oversized: 64 MiB refused by a 64 KiB bound, peak grew %ld kB, %llu disconnect(s), "
-           "%d later messages\n", grew, (unsigned long long)quamo_sub_disconnects(sub), got);
-    quamo_sub_destroy(&sub);
-}
-
 static void *s_kill_later(void *arg)
 {
     (void)arg;
@@ -633,7 +552,6 @@ static void test_signal(void)
 
 int main(void)
 {
-    test_oversized_refused(); /* first: before this process holds other sockets */
     test_transports();
     test_policies();
     test_queue_ring();

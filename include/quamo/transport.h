@@ -193,17 +193,6 @@ const quamo_topic_stats *quamo_sub_stats(const quamo_sub *self, const char *topi
  * a topic nobody subscribed (ZeroMQ prefix match wider than our exact match). */
 uint64_t quamo_sub_malformed(const quamo_sub *self);
 
-/* Connections ZeroMQ closed under the subscriber (tcp and ipc). Every subscriber sets
- * ZMQ_MAXMSGSIZE to its largest topic max_payload plus QUAMO_TOPIC_MAX (re-attaching when a
- * subscription changes it), so a frame above every bound is refused as it arrives, before it
- * is taken in: ZeroMQ then drops that peer's connection (what it had queued on it is lost; a
- * peer that connected reconnects after ZMQ_RECONNECT_IVL, 100 ms, and later messages arrive
- * again). Each such drop, and a peer going away, counts here: ZeroMQ does not tell the two
- * apart. Payloads between the largest bound and a smaller topic's bound still arrive and are
- * counted in that topic's oversized. inproc peers are not checked (their messages are
- * already in memory). */
-uint64_t quamo_sub_disconnects(quamo_sub *self);
-
 /* The resolved endpoint of the last bind ("" when the subscriber only connects). */
 const char *quamo_sub_endpoint(const quamo_sub *self);
 

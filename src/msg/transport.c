@@ -187,15 +187,13 @@ static quamo_err s_attach(void *sock, const char *endpoints, int default_bind, c
     return QUAMO_OK;
 }
 
-/* Sets an option (value of size bytes, shown as `shown` in errors) that ZeroMQ applies to later
- * binds/connects only, then detaches and re-attaches every recorded endpoint so that it
- * applies now. */
-static quamo_err s_set_and_reattach(void *sock, int option, const void *value, size_t size,
-                                    long long shown, const char *what, endpoint_set *set)
+/* Sets an int option that ZeroMQ applies to later binds/connects only, then detaches and
+ * re-attaches every recorded endpoint so that it applies now. */
+static quamo_err s_set_and_reattach(void *sock, int option, int value, const char *what,
+                                    endpoint_set *set)
 {
-    if (zmq_setsockopt(sock, option, value, size) != 0)
-        return quamo_fail(QUAMO_ERR_INVALID, "%s %lld: %s", what, shown,
-                          zmq_strerror(zmq_errno()));
+    if (zmq_setsockopt(sock, option, &value, sizeof value) != 0)
+        return quamo_fail(QUAMO_ERR_INVALID, "%s %d: %s", what, value, zmq_strerror(zmq_errno()));
     for (int i = 0; i < set->n; i++) {
         const char *u = set->url[i];
         if (set->bind[i]) {
@@ -345,8 +343,7 @@ quamo_err quamo_pub_set_max_payload(quamo_pub *self, size_t max_payload)
 
 quamo_err quamo_pub_set_hwm(quamo_pub *self, int hwm)
 {
-    return s_set_and_reattach(self->sock, ZMQ_SNDHWM, &hwm, sizeof hwm, hwm, "ZMQ_SNDHWM",
-                              &self->attached);
+    return s_set_and_reattach(self->sock, ZMQ_SNDHWM, hwm, "ZMQ_SNDHWM", &self->attached);
 }
 
 quamo_err quamo_pub_wait_subscriber(quamo_pub *self, int timeout_ms)
@@ -425,9 +422,6 @@ struct quamo_sub {
     uint64_t seq_window;
     uint64_t order;
     uint64_t malformed;
-    int64_t max_frame; /* the ZMQ_MAXMSGSIZE set on the socket (s_frame_bound) */
-    void *monitor;     /* PAIR socket getting sock's ZMQ_EVENT_DISCONNECTED events */
-    uint64_t disconnects;
     int64_t last_full_drain_ns; /* monotonic; when a drain last reached an empty socket */
     int forward_hot;            /* quamo_transport_forward_one: the last call forwarded */
     zmq_msg_t cur_payload;
@@ -463,18 +457,6 @@ void quamo_topic_opts_default(quamo_topic_opts *opts)
     opts->max_payload = QUAMO_DEFAULT_MAX_PAYLOAD;
 }
 
-/* The ZMQ_MAXMSGSIZE of a subscriber: its largest topic bound (the default one before any
- * subscription) plus the topic frame. ZeroMQ checks every frame against it as it arrives, so a
- * payload above every bound is refused before it is taken in (and the peer disconnected). */
-static int64_t s_frame_bound(const quamo_sub *self)
-{
-    size_t m = self->n_topics ? 0 : QUAMO_DEFAULT_MAX_PAYLOAD;
-    for (size_t t = 0; t < self->n_topics; t++)
-        if (self->topics[t].opts.max_payload > m) m = self->topics[t].opts.max_payload;
-    if (m > (size_t)(INT64_MAX - QUAMO_TOPIC_MAX)) return -1; /* no bound ZeroMQ could hold */
-    return (int64_t)m + QUAMO_TOPIC_MAX;
-}
-
 quamo_sub *quamo_sub_new(const char *endpoints)
 {
     quamo_sub *self = calloc(1, sizeof *self);
@@ -489,30 +471,11 @@ quamo_sub *quamo_sub_new(const char *endpoints)
         quamo_fail(QUAMO_ERR_IO, "subscriber socket: %s", zmq_strerror(zmq_errno()));
         goto fail_sock;
     }
-    self->max_frame = s_frame_bound(self);
-    if (zmq_setsockopt(self->sock, ZMQ_MAXMSGSIZE, &self->max_frame, sizeof self->max_frame)) {
-        quamo_fail(QUAMO_ERR_IO, "subscriber ZMQ_MAXMSGSIZE: %s", zmq_strerror(zmq_errno()));
-        goto fail_attach;
-    }
-    static unsigned long monitors; /* a fresh inproc name each time: a closed monitor's name
-                                      is released asynchronously */
-    pthread_mutex_lock(&s_ctx_lock);
-    unsigned long id = ++monitors;
-    pthread_mutex_unlock(&s_ctx_lock);
-    char mon[64];
-    snprintf(mon, sizeof mon, "inproc://quamo-sub-monitor-%lu", id);
-    if (zmq_socket_monitor(self->sock, mon, ZMQ_EVENT_DISCONNECTED) != 0 ||
-        !(self->monitor = s_socket_open(ZMQ_PAIR)) || zmq_connect(self->monitor, mon) != 0) {
-        quamo_fail(QUAMO_ERR_IO, "subscriber monitor: %s", zmq_strerror(zmq_errno()));
-        goto fail_attach;
-    }
     if (endpoints &&
         s_attach(self->sock, endpoints, 0, self->endpoint, &self->attached) != QUAMO_OK)
         goto fail_attach;
     return self;
 fail_attach:
-    if (self->monitor) zmq_socket_monitor(self->sock, NULL, 0);
-    s_socket_close(self->monitor);
     s_socket_close(self->sock);
 fail_sock:
     free(self);
@@ -537,8 +500,6 @@ void quamo_sub_destroy(quamo_sub **self_p)
         free(ts->slots);
     }
     if (self->has_cur) zmq_msg_close(&self->cur_payload);
-    zmq_socket_monitor(self->sock, NULL, 0);
-    s_socket_close(self->monitor);
     s_socket_close(self->sock);
     free(self);
     *self_p = NULL;
@@ -581,11 +542,7 @@ quamo_err quamo_sub_subscribe(quamo_sub *self, const char *topic, const quamo_to
     }
     if (len == 0) self->all_index = (int)self->n_topics;
     self->n_topics++;
-    int64_t bound = s_frame_bound(self);
-    if (bound == self->max_frame) return QUAMO_OK;
-    self->max_frame = bound;
-    return s_set_and_reattach(self->sock, ZMQ_MAXMSGSIZE, &bound, sizeof bound, (long long)bound,
-                              "ZMQ_MAXMSGSIZE", &self->attached);
+    return QUAMO_OK;
 }
 
 void quamo_sub_set_seq_window(quamo_sub *self, uint64_t window)
@@ -595,8 +552,7 @@ void quamo_sub_set_seq_window(quamo_sub *self, uint64_t window)
 
 quamo_err quamo_sub_set_hwm(quamo_sub *self, int hwm)
 {
-    return s_set_and_reattach(self->sock, ZMQ_RCVHWM, &hwm, sizeof hwm, hwm, "ZMQ_RCVHWM",
-                              &self->attached);
+    return s_set_and_reattach(self->sock, ZMQ_RCVHWM, hwm, "ZMQ_RCVHWM", &self->attached);
 }
 
 const quamo_topic_stats *quamo_sub_stats(const quamo_sub *self, const char *topic)
@@ -765,39 +721,8 @@ static topic_state *s_topic_for(quamo_sub *self, const char *t, size_t len)
 
 /* Takes what the socket holds without waiting: everything (max = DRAIN_MAX), or stops after
  * max messages were filed. Returns messages filed, or -1 on a socket error. */
-/* Counts the connections ZeroMQ dropped since the last call (the monitor's events: two frames
- * each, the event id first). */
-static void s_count_disconnects(quamo_sub *self)
-{
-    for (;;) {
-        zmq_msg_t ev;
-        zmq_msg_init(&ev);
-        if (zmq_msg_recv(&ev, self->monitor, ZMQ_DONTWAIT) < 0) {
-            zmq_msg_close(&ev);
-            return;
-        }
-        const uint8_t *d = zmq_msg_data(&ev);
-        if (zmq_msg_size(&ev) >= 2 && (d[0] | d[1] << 8) == ZMQ_EVENT_DISCONNECTED)
-            self->disconnects++;
-        int more = zmq_msg_more(&ev);
-        zmq_msg_close(&ev);
-        if (more) { /* the endpoint frame */
-            zmq_msg_init(&ev);
-            zmq_msg_recv(&ev, self->monitor, 0);
-            zmq_msg_close(&ev);
-        }
-    }
-}
-
-uint64_t quamo_sub_disconnects(quamo_sub *self)
-{
-    s_count_disconnects(self);
-    return self->disconnects;
-}
-
 static int s_drain(quamo_sub *self, int max)
 {
-    s_count_disconnects(self);
     int filed = 0;
     for (int n = 0; n < DRAIN_MAX && filed < max; n++) {
         zmq_msg_t t, p;
