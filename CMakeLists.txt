@@ -174,7 +174,7 @@ if(BUILD_TESTING)
     get_filename_component(name ${src} NAME_WE)
     add_test(NAME ${name} COMMAND bash ${src})
     set_tests_properties(${name} PROPERTIES TIMEOUT ${QUAMO_TEST_TIMEOUT} SKIP_RETURN_CODE 77
-      ENVIRONMENT "QUAMO_BIN=${CMAKE_BINARY_DIR}/bin;QUAMO_SOURCE_DIR=${CMAKE_SOURCE_DIR};QUAMO_BINARY_DIR=${CMAKE_BINARY_DIR}")
+      ENVIRONMENT "QUAMO_BIN=${CMAKE_BINARY_DIR}/bin;QUAMO_SOURCE_DIR=${CMAKE_SOURCE_DIR};QUAMO_BINARY_DIR=${CMAKE_BINARY_DIR};QUAMO_SANITIZE=$<BOOL:${QUAMO_SANITIZE}>")
   endforeach()
   # Fuzz regressions: tests/fuzz/regress/NAME/ holds inputs that once crashed fuzz target NAME;
   # fuzz_replay_NAME runs them through the target's entry point (no libFuzzer needed), so the

@@ -70,7 +70,9 @@ check_bad --input "$tmp/d/synth-walk/input_pose.csv" --input "$tmp/d/synth-walk/
 gt="$tmp/d/synth-walk/gt_pose.csv"
 { head -6 "$gt"; sed -n 7p "$gt" | sed 's/^[^,]*,/100000,/'; } > "$tmp/gap.csv"
 [ "$(wc -c < "$tmp/gap.csv")" -lt 12000 ] || fail "gap.csv is not a few kB"
-if (ulimit -v 1048576; "$bin" -q --methods raw "$tmp/gap.csv") > /dev/null 2> "$tmp/err"; then
+# (the address-space limit only outside the sanitizer build: ASan reserves terabytes of shadow)
+limit_as() { if [ "${QUAMO_SANITIZE:-0}" = 1 ]; then "$@"; else (ulimit -v 1048576; "$@"); fi; }
+if limit_as "$bin" -q --methods raw "$tmp/gap.csv" > /dev/null 2> "$tmp/err"; then
   fail "a 100000 s clip accepted"
 fi
 grep -q 'gap.csv: clip spans 100000 s.*cap of 3600 s' "$tmp/err" || fail "gap.csv: $(cat "$tmp/err")"

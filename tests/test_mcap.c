@@ -803,7 +803,7 @@ static void test_decompression_budget(void)
     CHECK(pid > 0 && waitpid(pid, &status, 0) == pid && WIFEXITED(status) &&
               WEXITSTATUS(status) == 0,
           "bomb: one chunk read, five refused (status %d)", status);
-#if !defined(__SANITIZE_ADDRESS__)
+#if !defined(__SANITIZE_ADDRESS__) && !defined(QUAMO_SANITIZE)
     CHECK(grew >= 0 && grew < 256L * 1024, "bomb: the reader's peak RSS %ld KiB, expected under "
           "256 MiB", grew);
 #endif

@@ -264,7 +264,7 @@ static void test_clip_caps(void)
     CHECK(strlen(text) < 4096, "the reproducer is about 3 KB (%zu bytes)", strlen(text));
     pid_t pid = fork();
     if (pid == 0) {
-#if !defined(__SANITIZE_ADDRESS__)
+#if !defined(__SANITIZE_ADDRESS__) && !defined(QUAMO_SANITIZE)
         struct rlimit lim = {1u << 30, 1u << 30};
         setrlimit(RLIMIT_AS, &lim);
 #endif
