@@ -6,14 +6,9 @@
 # none may come out, the real track must never restart, and every real frame must come out.
 set -euo pipefail
 B=${QUAMO_BIN:?QUAMO_BIN not set}
-D=$(mktemp -d /tmp/quamo-test-forged.XXXXXX)
-pids=()
-cleanup() {
-    for p in "${pids[@]}"; do kill "$p" 2>/dev/null || true; done
-    for p in "${pids[@]}"; do wait "$p" 2>/dev/null || true; done
-    rm -rf "$D"
-}
-trap cleanup EXIT
+. "$(dirname "${BASH_SOURCE[0]}")/lib.sh"
+quamo_test_tmp test-forged # $tmp, and every pid in pids killed and reaped at exit
+D=$tmp
 fail=0
 ok() { echo "ok: $*"; }
 bad() { echo "FAIL: $*"; fail=1; }
