@@ -2,6 +2,7 @@
 #include "learn/learn_internal.h"
 
 #include "quamo/clock.h"
+#include "quamo/stats.h"
 #include "quamo/quat.h"
 
 #include <cblas.h>
@@ -12,18 +13,6 @@
 static double s_now_us(void)
 {
     return (double)quamo_clock_monotonic_ns() / QUAMO_NS_PER_US;
-}
-
-static int s_cmp_d(const void *a, const void *b)
-{
-    double x = *(const double *)a, y = *(const double *)b;
-    return x < y ? -1 : x > y;
-}
-
-static double s_median(double *v, int n)
-{
-    qsort(v, (size_t)n, sizeof *v, s_cmp_d);
-    return v[n / 2];
 }
 
 static void s_ln_leaky(int m, float *y, const float *g, const float *c)
@@ -90,14 +79,14 @@ quamo_err quamo_learn_bench(const quamo_learn_model *m, int frames, quamo_learn_
         samp[f] = s_now_us() - t0;
         x[f % LEARN_CTRL_IN] += out[f % LEARN_CTRL_OUT] * 1e-6f;
     }
-    res->ctrl_axpy_us = s_median(samp, frames);
+    res->ctrl_axpy_us = quamo_stats_median(samp, (size_t)frames);
     for (int f = 0; f < frames; f++) {
         double t0 = s_now_us();
         s_forward_sgemv(&m->ctrl, m->ctrl_w, x, h1, h2, out);
         samp[f] = s_now_us() - t0;
         x[f % LEARN_CTRL_IN] += out[f % LEARN_CTRL_OUT] * 1e-6f;
     }
-    res->ctrl_sgemv_us = s_median(samp, frames);
+    res->ctrl_sgemv_us = quamo_stats_median(samp, (size_t)frames);
 
     quamo_learn_track tr;
     quamo_pose ref, o;
@@ -108,7 +97,7 @@ quamo_err quamo_learn_bench(const quamo_learn_model *m, int frames, quamo_learn_
         quamo_learn_track_step(r, &tr, &ref, dt, NULL, &o);
         if (f >= 2) samp[f - 2] = s_now_us() - t0;
     }
-    res->step_us = s_median(samp, frames);
+    res->step_us = quamo_stats_median(samp, (size_t)frames);
 
     quamo_learn_track bt[NT];
     quamo_gains g[NT];
@@ -134,7 +123,7 @@ quamo_err quamo_learn_bench(const quamo_learn_model *m, int frames, quamo_learn_
         for (int i = 0; i < NT; i++) quamo_filter_step(&bt[i].st, &ref, &g[i], dt, &cfg, NULL);
         samp[f] = (s_now_us() - t0) / NT;
     }
-    res->batch8_us = s_median(samp, bf);
+    res->batch8_us = quamo_stats_median(samp, (size_t)bf);
     for (int f = 0; f < bf; f++) {
         s_moving_ref(&ref, f, dt);
         double t0 = s_now_us();
@@ -144,7 +133,7 @@ quamo_err quamo_learn_bench(const quamo_learn_model *m, int frames, quamo_learn_
         }
         samp[f] = (s_now_us() - t0) / NT;
     }
-    res->serial8_us = s_median(samp, bf);
+    res->serial8_us = quamo_stats_median(samp, (size_t)bf);
     /* the filter step alone, for the split of the cost */
     for (int f = 0; f < frames; f++) {
         s_moving_ref(&ref, f, dt);
@@ -152,7 +141,7 @@ quamo_err quamo_learn_bench(const quamo_learn_model *m, int frames, quamo_learn_
         quamo_filter_step(&bt[0].st, &ref, &g[0], dt, &cfg, NULL);
         samp[f] = s_now_us() - t0;
     }
-    res->filter_only_us = s_median(samp, frames);
+    res->filter_only_us = quamo_stats_median(samp, (size_t)frames);
 done:
     free(samp); free(scratch); free(h1); free(h2);
     quamo_learn_runner_destroy(&r);
