@@ -6,8 +6,8 @@
 set -euo pipefail
 here=$(cd "$(dirname "$0")/.." && pwd)
 pkgs=(build-essential cmake pkg-config libzmq3-dev libprotobuf-c-dev protobuf-c-compiler
-      liblz4-dev libzstd-dev zlib1g-dev libopenblas-dev libyaml-dev
-      python3 python3-zmq python3-protobuf)
+      liblz4-dev libzstd-dev zlib1g-dev libopenblas-dev libyaml-dev libxml2-dev
+      liblo-dev liblo-tools python3 python3-zmq python3-protobuf)
 npm=0
 for a in "$@"; do
   case "$a" in
