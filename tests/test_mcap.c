@@ -47,7 +47,7 @@ static int write_file(const char *path, quamo_mcap_compression comp, uint32_t n,
 {
     quamo_mcap_writer_options o = quamo_mcap_writer_options_default();
     o.compression = comp;
-    o.chunk_max_age_ns = 0;
+    o.chunk_duration_ns = 0;
     o.chunk_size = chunk_size;
     quamo_mcap_writer *w = quamo_mcap_writer_open(path, &o);
     if (!w) {
@@ -142,7 +142,7 @@ static void test_round_trip(quamo_mcap_compression comp)
     snprintf(path, sizeof path, "%s/rt_%s.mcap", s_dir, quamo_mcap_compression_name(comp));
     const uint32_t n = 3000;
     CHECK(write_file(path, comp, n, 0, 16 * 1024) == QUAMO_OK, "write %s", quamo_last_error());
-    /* with chunk_max_age_ns = 0 the output depends only on the input: bit-identical files */
+    /* with chunk_duration_ns = 0 the output depends only on the input: bit-identical files */
     char path2[600];
     snprintf(path2, sizeof path2, "%s.again", path);
     CHECK(write_file(path2, comp, n, 0, 16 * 1024) == QUAMO_OK, "write again");
@@ -227,7 +227,87 @@ static void test_round_trip(quamo_mcap_compression comp)
     free(seen);
 }
 
-/* Truncation at every byte offset of a small file: every complete chunk's messages come back. */
+/* ---- what the reader must give back of a chunk the end of a file cuts, worked out from the
+ * bytes here (the frame formats), not by the reader's code ---- */
+
+/* Bytes of uncompressed records held by the whole blocks among the first avail bytes of a
+ * chunk's compressed records z (total: the chunk's uncompressed size). The writer compresses
+ * QUAMO_MCAP_BLOCK_BYTES of records per block, so a whole compressed block stands for that
+ * many (the last for the rest); raw and RLE zstd blocks say their size. Uncompressed: avail. */
+static size_t s_whole_block_bytes(const uint8_t *z, size_t avail, quamo_mcap_compression comp,
+                                  size_t total)
+{
+    if (comp == QUAMO_MCAP_COMPRESSION_NONE) return avail < total ? avail : total;
+    size_t got = 0, pos;
+    if (comp == QUAMO_MCAP_COMPRESSION_LZ4) { /* magic, FLG, BD, [size 8], [dict 4], HC */
+        if (avail < 7) return 0;
+        const uint8_t flg = z[4];
+        pos = 6 + ((flg & 0x08) ? 8 : 0) + ((flg & 0x01) ? 4 : 0) + 1;
+        for (;;) {
+            if (pos + 4 > avail) return got;
+            uint32_t h = (uint32_t)z[pos] | (uint32_t)z[pos + 1] << 8 |
+                         (uint32_t)z[pos + 2] << 16 | (uint32_t)z[pos + 3] << 24;
+            if (h == 0) return got; /* EndMark */
+            size_t end = pos + 4 + (h & 0x7fffffffu) + ((flg & 0x10) ? 4 : 0);
+            if (end > avail) return got;
+            got += total - got < QUAMO_MCAP_BLOCK_BYTES ? total - got : QUAMO_MCAP_BLOCK_BYTES;
+            pos = end;
+        }
+    }
+    /* zstd: magic, FHD, [window], [dict id], [content size], blocks of a 3-byte header */
+    if (avail < 5) return 0;
+    const uint8_t fhd = z[4];
+    static const size_t dict[4] = {0, 1, 2, 4}, fcs[4] = {0, 2, 4, 8};
+    const int single = (fhd >> 5) & 1;
+    pos = 5 + (single ? 0 : 1) + dict[fhd & 3] + ((fhd >> 6) == 0 ? (size_t)single : fcs[fhd >> 6]);
+    for (;;) {
+        if (pos + 3 > avail) return got;
+        uint32_t h = (uint32_t)z[pos] | (uint32_t)z[pos + 1] << 8 | (uint32_t)z[pos + 2] << 16;
+        const unsigned type = (h >> 1) & 3;
+        const size_t size = h >> 3, content = type == 1 ? 1 : size;
+        if (pos + 3 + content > avail) return got;
+        if (type == 2)
+            got += total - got < QUAMO_MCAP_BLOCK_BYTES ? total - got : QUAMO_MCAP_BLOCK_BYTES;
+        else
+            got += size;
+        if (h & 1) return got; /* the last block */
+        pos += 3 + content;
+    }
+}
+
+/* Messages that the reader must recover of a file cut at `cut`: every message of the chunks
+ * that end before it, and of the chunk the cut falls in the first ones whose records lie
+ * whole in the bytes its whole blocks hold. sizes[k] is the record size (9 + 22 + payload) of
+ * the k-th message in file order; chunks in file order. */
+static long s_expected_at(const uint8_t *file, size_t cut, const quamo_mcap_chunk_info *chunks,
+                          size_t n_chunks, const size_t *sizes, const size_t *per_chunk,
+                          quamo_mcap_compression comp)
+{
+    long expect = 0;
+    size_t k = 0;
+    for (size_t c = 0; c < n_chunks; k += per_chunk[c], c++) {
+        const quamo_mcap_chunk_info *ch = &chunks[c];
+        if (ch->offset + ch->length <= cut) {
+            expect += (long)per_chunk[c];
+            continue;
+        }
+        const uint64_t records_at =
+            ch->offset + 9 + 28 + 4 + strlen(quamo_mcap_compression_name(comp)) + 8;
+        if (cut <= records_at) return expect;
+        const size_t have = s_whole_block_bytes(file + records_at, cut - (size_t)records_at, comp,
+                                                (size_t)ch->uncompressed_size);
+        size_t used = 0;
+        for (size_t j = 0; j < per_chunk[c] && used + sizes[k + j] <= have; j++) {
+            used += sizes[k + j];
+            expect++;
+        }
+        return expect;
+    }
+    return expect;
+}
+
+/* Truncation at every byte offset of a small file: every complete chunk's messages come back,
+ * and those of the cut chunk that lie in its whole blocks (all of its records, uncompressed). */
 static void test_truncation(quamo_mcap_compression comp, long *offsets_tested)
 {
     char path[512];
@@ -248,6 +328,9 @@ static void test_truncation(quamo_mcap_compression comp, long *offsets_tested)
         quamo_mcap_reader_chunk(full, i, &chunks[i]);
     quamo_mcap_reader_destroy(&full);
     const uint64_t header_end = 8 + 9 + 4 + 4 + strlen("quamo ") + strlen(quamo_version());
+    size_t sizes[64], pc[64];
+    for (uint32_t k = 0; k < n; k++) sizes[k] = 9 + 22 + payload_size((int)(k % N_CHANNELS), k);
+    for (size_t i = 0; i < 64; i++) pc[i] = per_chunk;
 
     uint8_t seen[64];
     long failures = 0;
@@ -269,9 +352,7 @@ static void test_truncation(quamo_mcap_compression comp, long *offsets_tested)
             free(copy);
             continue;
         }
-        long expect = 0;
-        for (size_t i = 0; i < info.chunk_count; i++)
-            if (chunks[i].offset + chunks[i].length <= cut) expect += per_chunk;
+        const long expect = s_expected_at(bytes, cut, chunks, info.chunk_count, sizes, pc, comp);
         long got = read_all(r, n, seen, 1);
         quamo_mcap_info ti = quamo_mcap_reader_info(r);
         int warned = quamo_mcap_reader_warning(r)[0] != '\0';
@@ -282,7 +363,7 @@ static void test_truncation(quamo_mcap_compression comp, long *offsets_tested)
                         quamo_mcap_reader_warning(r));
             failures++;
         }
-        /* all recovered messages are the first ones, in whole chunks */
+        /* all recovered messages are the first ones */
         for (long k = 0; k < expect && got == expect; k++)
             if (!seen[k]) failures++;
         quamo_mcap_reader_destroy(&r);
@@ -298,15 +379,105 @@ static void test_truncation(quamo_mcap_compression comp, long *offsets_tested)
         fwrite(bytes, 1, cut, f);
         fclose(f);
         quamo_mcap_reader *r = quamo_mcap_reader_open(tpath, NULL);
-        long expect = 0;
-        for (size_t i = 0; i < info.chunk_count; i++)
-            if (chunks[i].offset + chunks[i].length <= cut) expect += per_chunk;
+        const long expect = s_expected_at(bytes, cut, chunks, info.chunk_count, sizes, pc, comp);
         CHECK(r && read_all(r, n, seen, 0) == expect, "file cut at %zu", cut);
         CHECK(r && strstr(quamo_mcap_reader_warning(r), "recovered") != NULL,
               "warning says what was recovered: '%s'", r ? quamo_mcap_reader_warning(r) : "");
         quamo_mcap_reader_destroy(&r);
     }
     free(bytes);
+}
+
+/* A real recording (the golden walk2 log, recorded live by quamo-record) written again in
+ * `comp` with 1 s chunks, then cut at points inside its first chunk: the reader gives back
+ * exactly the messages whose records lie in the whole blocks before the cut (s_expected_at),
+ * byte for byte the original ones. Before, such a file gave back nothing. */
+static void test_cut_first_chunk(quamo_mcap_compression comp)
+{
+    const char *name = quamo_mcap_compression_name(comp);
+    quamo_mcap_reader *in = quamo_mcap_reader_open(QUAMO_SOURCE_DIR "/tests/golden/walk2.mcap", NULL);
+    CHECK(in != NULL, "open walk2: %s", quamo_last_error());
+    if (!in) return;
+    char path[512];
+    snprintf(path, sizeof path, "%s/walk_%s.mcap", s_dir, name[0] ? name : "none");
+    quamo_mcap_writer_options o = quamo_mcap_writer_options_default();
+    o.compression = comp;
+    o.chunk_duration_ns = 1000000000ull; /* by log time: the recording's own 1 s chunks */
+    quamo_mcap_writer *w = quamo_mcap_writer_open(path, &o);
+    const quamo_mcap_info ii = quamo_mcap_reader_info(in);
+    for (size_t i = 0; w && i < ii.channel_count; i++) {
+        const quamo_mcap_channel *c = quamo_mcap_reader_channel(in, i);
+        uint16_t sid = 0, cid = 0;
+        quamo_mcap_writer_add_schema(w, c->schema->name, c->schema->encoding, c->schema->data,
+                                     c->schema->size, &sid);
+        quamo_mcap_writer_add_channel(w, sid, c->topic, c->message_encoding, &cid);
+        CHECK(cid == c->id, "channel ids kept");
+    }
+    enum { MAX_MSGS = 400 };
+    static quamo_mcap_message all[MAX_MSGS];
+    static uint8_t *data[MAX_MSGS];
+    static size_t sizes[MAX_MSGS];
+    size_t n = 0;
+    quamo_mcap_message m;
+    while (w && n < MAX_MSGS && quamo_mcap_reader_next(in, &m) == 1) {
+        quamo_mcap_writer_write(w, m.channel->id, m.sequence, m.log_time_ns, m.publish_time_ns,
+                                m.data, m.size);
+        all[n] = m;
+        data[n] = malloc(m.size ? m.size : 1);
+        memcpy(data[n], m.data, m.size);
+        sizes[n] = 9 + 22 + m.size;
+        n++;
+    }
+    CHECK(w && quamo_mcap_writer_close(&w) == QUAMO_OK && n == 359, "rewrote walk2 (%zu)", n);
+    size_t size = 0;
+    uint8_t *bytes = slurp(path, &size);
+    quamo_mcap_reader *full = bytes ? quamo_mcap_reader_open_memory(bytes, size, path, NULL) : NULL;
+    quamo_mcap_chunk_info chunks[16];
+    size_t per_chunk[16], n_chunks = full ? quamo_mcap_reader_info(full).chunk_count : 0;
+    CHECK(n_chunks == 3, "%s: 3 chunks of 1 s (%zu)", name, n_chunks);
+    for (size_t i = 0, k = 0; i < n_chunks && i < 16; i++) {
+        quamo_mcap_reader_chunk(full, i, &chunks[i]);
+        per_chunk[i] = 0;
+        while (k < n && all[k].log_time_ns <= chunks[i].message_end_time) per_chunk[i]++, k++;
+    }
+    quamo_mcap_reader_destroy(&full);
+    long first_nonzero = -1, cuts = 0, bad = 0;
+    for (int f = 1; n_chunks == 3 && f <= 19; f++) {
+        const size_t cut = (size_t)(chunks[0].offset + chunks[0].length * (uint64_t)f / 20);
+        const long expect = s_expected_at(bytes, cut, chunks, n_chunks, sizes, per_chunk, comp);
+        char tpath[600];
+        snprintf(tpath, sizeof tpath, "%s.cut", path);
+        FILE *fo = fopen(tpath, "wb");
+        fwrite(bytes, 1, cut, fo);
+        fclose(fo);
+        quamo_mcap_reader *r = quamo_mcap_reader_open(tpath, NULL);
+        long got = 0, same = 0;
+        while (r && quamo_mcap_reader_next(r, &m) == 1) {
+            const size_t j = (size_t)got++;
+            same += j < n && m.channel->id == all[j].channel->id && m.sequence == all[j].sequence &&
+                    m.log_time_ns == all[j].log_time_ns &&
+                    m.publish_time_ns == all[j].publish_time_ns && m.size == all[j].size &&
+                    memcmp(m.data, data[j], m.size) == 0;
+        }
+        if (got != expect || same != got ||
+            (r && (long)quamo_mcap_reader_info(r).message_count != expect)) {
+            fprintf(stderr, "%s cut %zu: recovered %ld (%ld identical), expected %ld: %s\n", name,
+                    cut, got, same, expect, r ? quamo_mcap_reader_warning(r) : quamo_last_error());
+            bad++;
+        }
+        if (expect > 0 && first_nonzero < 0) first_nonzero = (long)cut;
+        if (f == 12) printf("cut %s: at %zu of %zu bytes (first chunk %llu bytes): %ld of %zu messages\n",
+                            name, cut, size, (unsigned long long)chunks[0].length, got, n);
+        cuts++;
+        quamo_mcap_reader_destroy(&r);
+    }
+    CHECK(bad == 0 && cuts == 19, "%s: %ld cuts inside the first chunk, %ld wrong", name, cuts, bad);
+    CHECK(first_nonzero >= 0 && first_nonzero < (long)(chunks[0].offset + chunks[0].length / 2),
+          "%s: messages come back from a cut before the first chunk's middle (first at %ld)",
+          name, first_nonzero);
+    for (size_t i = 0; i < n; i++) free(data[i]);
+    free(bytes);
+    quamo_mcap_reader_destroy(&in);
 }
 
 static void put_u64(uint8_t *p, uint64_t v)
@@ -483,7 +654,7 @@ static void test_time_flush(void)
     char path[512];
     snprintf(path, sizeof path, "%s/age.mcap", s_dir);
     quamo_mcap_writer_options o = quamo_mcap_writer_options_default();
-    o.chunk_max_age_ns = 50 * 1000000ull;
+    o.chunk_duration_ns = 50 * 1000000ull;
     quamo_mcap_writer *w = quamo_mcap_writer_open(path, &o);
     uint16_t c;
     quamo_mcap_writer_add_channel(w, 0, "t", "raw", &c);
@@ -515,7 +686,7 @@ static void test_sigkill(void)
     if (pid == 0) {
         close(fds[0]);
         quamo_mcap_writer_options o = quamo_mcap_writer_options_default();
-        o.chunk_max_age_ns = 100 * 1000000ull;
+        o.chunk_duration_ns = 100 * 1000000ull;
         quamo_mcap_writer *w = quamo_mcap_writer_open(path, &o);
         uint16_t c;
         quamo_mcap_writer_add_channel(w, 0, "t", "raw", &c);
@@ -824,6 +995,7 @@ int main(void)
     for (int i = 0; i < 3; i++) {
         test_round_trip(modes[i]);
         test_truncation(modes[i], &offsets);
+        test_cut_first_chunk(modes[i]);
         test_fuzz(modes[i], 1500);
     }
     printf("truncation: %ld byte offsets tested\n", offsets);

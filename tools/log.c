@@ -130,7 +130,7 @@ static int cmd_cut(quamo_mcap_reader *r, const char *in, const char *out,
     quamo_recorder_options_default(&o);
     o.path = out;
     o.writer.compression = comp;
-    o.writer.chunk_max_age_ns = 0;
+    o.writer.chunk_duration_ns = 0;
     quamo_recorder *rec = quamo_recorder_open(&o);
     if (!rec) {
         fprintf(stderr, "quamo-log: %s\n", quamo_last_error());

@@ -8,8 +8,10 @@
  *   (summary CRC32) and the closing magic. Times are nanoseconds (log_time, publish_time).
  *
  * Crash story: a chunk is handed to the kernel with write(2) as soon as it closes (by size, by
- * age >= chunk_max_age_ns, or by quamo_mcap_writer_flush), so a killed process loses at most the
- * open chunk; the reader recovers every complete chunk of a file without footer.
+ * a log-time span or an age of chunk_duration_ns, or by quamo_mcap_writer_flush), so a killed
+ * process loses at most the open chunk; the reader recovers every complete chunk of a file
+ * without footer, and of the chunk the end of the file cuts every record of its whole
+ * compression blocks (QUAMO_MCAP_BLOCK_BYTES; uncompressed: every complete record).
  *
  * The reader streams: it keeps only the summary (or an index of chunk positions built by
  * skipping through the file) and the chunks it is merging, and it bounds every length it reads.
@@ -45,8 +47,10 @@ typedef struct {
     quamo_mcap_compression compression; /* default lz4 */
     int compression_level;              /* 0 = library default (lz4: fast, zstd: 1) */
     size_t chunk_size;                  /* close a chunk when its records reach this; 1 MiB */
-    uint64_t chunk_max_age_ns;          /* close a chunk this long after its first message;
-                                           1 s; 0 = only by size */
+    uint64_t chunk_duration_ns;         /* close a chunk when its log times span this (on
+                                           write) or this long after its first message
+                                           (monotonic clock, on write and tick); 250 ms;
+                                           0 = only by size */
     int sync_each_chunk;                /* 1: fdatasync after each chunk (power-loss safety) */
     const char *profile;                /* Header profile; NULL = "" */
     const char *library;                /* Header library; NULL = "quamo <version>" */
@@ -57,6 +61,10 @@ typedef struct {
 /* Permissions a log is created with unless asked (umask can narrow them further): owner
  * read/write, group read, nothing for others (docs/log.md). */
 #define QUAMO_MCAP_FILE_MODE 0640
+
+/* A chunk's records are compressed in blocks of this many bytes (LZ4 frame blocks, linked;
+ * zstd blocks, one frame): the unit a reader recovers of a chunk that a file's end cuts. */
+#define QUAMO_MCAP_BLOCK_BYTES 8192
 
 /* Returns the defaults listed above. */
 quamo_mcap_writer_options quamo_mcap_writer_options_default(void);
@@ -85,18 +93,23 @@ quamo_err quamo_mcap_writer_add_channel(quamo_mcap_writer *self, uint16_t schema
 /* Returns the channel id of topic, or -1 when it has none. */
 int quamo_mcap_writer_channel_id(const quamo_mcap_writer *self, const char *topic);
 
-/* Appends one message to the open chunk (copying data) and closes the chunk when it is full or
- * older than chunk_max_age_ns. sequence is the publisher's counter (0 if unknown). Log times
+/* Appends one message to the open chunk (copying data) and closes the chunk when it is full,
+ * its log times span chunk_duration_ns or it is that old. sequence is the publisher's counter (0 if unknown). Log times
  * need not be ordered; the reader sorts. Returns QUAMO_OK, QUAMO_ERR_INVALID (unknown channel),
  * QUAMO_ERR_IO or QUAMO_ERR_NOMEM. No allocation once buffers have grown to the chunk size. */
 quamo_err quamo_mcap_writer_write(quamo_mcap_writer *self, uint16_t channel_id, uint32_t sequence,
                                   uint64_t log_time_ns, uint64_t publish_time_ns,
                                   const void *data, size_t size);
 
-/* Closes the open chunk if its first message is at least chunk_max_age_ns old (monotonic
+/* Closes the open chunk if its first message is at least chunk_duration_ns old (monotonic
  * clock). A recorder calls this from its poll loop so a quiet stream is still on disk within
- * about a second. Returns QUAMO_OK or QUAMO_ERR_IO. */
+ * a chunk duration. Returns QUAMO_OK or QUAMO_ERR_IO. */
 quamo_err quamo_mcap_writer_tick(quamo_mcap_writer *self);
+
+/* Nanoseconds (monotonic clock) until the open chunk is due for quamo_mcap_writer_tick: 0 when
+ * it is due now, INT64_MAX when no chunk is open or chunk_duration_ns is 0. A poll loop waits
+ * at most this long so that no chunk stays open longer than its duration. */
+int64_t quamo_mcap_writer_due_ns(const quamo_mcap_writer *self);
 
 /* Closes the open chunk now (no-op when empty) and hands it to the kernel. */
 quamo_err quamo_mcap_writer_flush(quamo_mcap_writer *self);

@@ -15,7 +15,7 @@
  * made by the same rule as quamo-record's.
  *
  * Determinism: nothing here reads a clock. The output writer closes chunks by size only
- * (chunk_max_age_ns = 0) and the file is written to OUT.tmp and renamed at close, so the same
+ * (chunk_duration_ns = 0) and the file is written to OUT.tmp and renamed at close, so the same
  * input, options and build give a byte-identical file. Damaged input: every complete chunk is
  * used, each loss is reported to the warn callback (nothing is printed here), and
  * quamo_offline_run fails only when nothing at all could be read.

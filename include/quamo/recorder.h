@@ -12,7 +12,7 @@
  *     encoding "protobuf";
  *   - else a channel without schema, encoding "protobuf".
  * Nothing here reads a clock except quamo_recorder_tick (rotation by time, chunk age), so with
- * chunk_max_age_ns = 0 and no tick the output depends only on what is written.
+ * chunk_duration_ns = 0 and no tick the output depends only on what is written.
  */
 #ifndef QUAMO_RECORDER_H
 #define QUAMO_RECORDER_H
@@ -89,7 +89,7 @@ quamo_recorder *quamo_recorder_open(const quamo_recorder_options *opt);
  * comes from the file (the recorder should be closed). quamo_last_error names topic or file. */
 quamo_err quamo_recorder_write(quamo_recorder *self, const quamo_recorder_msg *m);
 
-/* Live upkeep, once per loop turn: closes a chunk older than the writer's chunk_max_age_ns and
+/* Live upkeep, once per loop turn: closes a chunk older than the writer's chunk_duration_ns and
  * starts the next file when split_bytes or split_ns is reached. QUAMO_OK or the file's error. */
 quamo_err quamo_recorder_tick(quamo_recorder *self);
 

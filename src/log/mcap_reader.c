@@ -27,6 +27,8 @@ typedef struct {
     int bare;
     int has_messages;       /* 0: known to hold no message */
     int index_complete;     /* scan: its MessageIndex run was followed by another record */
+    int partial;            /* a Chunk cut by the end of the file: length and the records are
+                               what remains; compressed_size is what the chunk claims */
     size_t chan_at, n_chan; /* ids in r->seg_chans; n_chan == SIZE_MAX: unknown */
     char compression_name[MAX_COMPRESSION_NAME + 1];
 } segment;
@@ -89,6 +91,7 @@ struct quamo_mcap_reader {
     slot *slots;
     size_t n_slots;
 
+    uint64_t partial_messages;   /* scan: messages recovered from a Chunk cut by the end */
     uint64_t held_peak;          /* most bytes the slots held at once (s_admit) */
     uint64_t chunks_over_budget; /* chunks refused by s_admit */
 
@@ -457,6 +460,8 @@ static quamo_err s_chunk_header(quamo_mcap_reader *r, uint64_t offset, uint64_t 
 {
     uint8_t h[MCAP_CHUNK_FIXED_SIZE + 4 + MAX_COMPRESSION_NAME + 8];
     size_t n = length < sizeof h ? (size_t)length : sizeof h;
+    const uint64_t left = r->size - offset - MCAP_RECORD_HEADER_SIZE; /* a cut chunk: less */
+    if (n > left) n = (size_t)left;
     quamo_err err = s_read(r, offset + MCAP_RECORD_HEADER_SIZE, h, n);
     if (err != QUAMO_OK) return err;
     cursor c = {h, n, NULL};
@@ -503,43 +508,91 @@ static quamo_err s_chunk_header(quamo_mcap_reader *r, uint64_t offset, uint64_t 
 
 /* ---- loading a segment into a slot ---- */
 
-static quamo_err s_decompress(quamo_mcap_reader *r, const segment *s, const uint8_t *in, slot *sl)
+/* zstd: one call for a whole chunk; a chunk cut by the end of the file is streamed, so the
+ * decoder gives every whole block it has (zstd blocks are at most 128 KiB), with a context of
+ * its own whose window is held to the chunk's size (the budget counts it, s_admit_segment). */
+static quamo_err s_unzstd(quamo_mcap_reader *r, const segment *s, const uint8_t *in,
+                          size_t in_size, uint8_t *dst, size_t out, size_t *out_n)
+{
+    if (!s->partial) {
+        if (!r->zstd && !(r->zstd = ZSTD_createDCtx()))
+            return quamo_fail(QUAMO_ERR_NOMEM, "%s: cannot create a zstd context", r->name);
+        size_t k = ZSTD_decompressDCtx(r->zstd, dst, out, in, in_size);
+        if (ZSTD_isError(k) || k != out)
+            return quamo_fail(QUAMO_ERR_PARSE, "%s: offset %" PRIu64 ": Chunk record: zstd data "
+                              "does not decompress to %zu bytes (%s)", r->name, s->offset, out,
+                              ZSTD_isError(k) ? ZSTD_getErrorName(k) : "size differs");
+        *out_n = k;
+        return QUAMO_OK;
+    }
+    ZSTD_DCtx *z = ZSTD_createDCtx();
+    int log = 10;
+    while (log < 27 && ((size_t)1 << log) < out) log++;
+    if (!z || ZSTD_isError(ZSTD_DCtx_setParameter(z, ZSTD_d_windowLogMax, log))) {
+        ZSTD_freeDCtx(z);
+        return quamo_fail(QUAMO_ERR_NOMEM, "%s: cannot create a zstd context", r->name);
+    }
+    ZSTD_inBuffer ib = {in, in_size, 0};
+    ZSTD_outBuffer ob = {dst, out, 0};
+    size_t k = 1;
+    while (ib.pos < ib.size && ob.pos < ob.size && k != 0) {
+        const size_t in_was = ib.pos, out_was = ob.pos;
+        k = ZSTD_decompressStream(z, &ob, &ib);
+        if (ZSTD_isError(k) || (ib.pos == in_was && ob.pos == out_was)) break;
+    }
+    ZSTD_freeDCtx(z);
+    *out_n = ob.pos;
+    if (ZSTD_isError(k))
+        return quamo_fail(QUAMO_ERR_PARSE, "%s: offset %" PRIu64 ": truncated Chunk record: bad "
+                          "zstd data after %zu bytes: %s", r->name, s->offset, ob.pos,
+                          ZSTD_getErrorName(k));
+    return QUAMO_OK;
+}
+
+/* LZ4 frame, streamed: a whole chunk must be exactly one complete frame; of a chunk cut by the
+ * end of the file the decoder gives its whole blocks (our writer's are 64 KiB). */
+static quamo_err s_unlz4(quamo_mcap_reader *r, const segment *s, const uint8_t *in,
+                         size_t in_size, uint8_t *dst, size_t out, size_t *out_n)
+{
+    if (!r->lz4 && LZ4F_isError(LZ4F_createDecompressionContext(&r->lz4, LZ4F_VERSION)))
+        return quamo_fail(QUAMO_ERR_NOMEM, "%s: cannot create an LZ4 context", r->name);
+    LZ4F_resetDecompressionContext(r->lz4);
+    size_t in_pos = 0, out_pos = 0;
+    size_t hint = 1;
+    while (in_pos < in_size && hint != 0) {
+        size_t in_n = in_size - in_pos, out_n = out - out_pos;
+        hint = LZ4F_decompress(r->lz4, dst + out_pos, &out_n, in + in_pos, &in_n, NULL);
+        if (LZ4F_isError(hint))
+            return quamo_fail(QUAMO_ERR_PARSE, "%s: offset %" PRIu64 ": %sChunk record: bad LZ4 "
+                              "frame after %zu bytes: %s", r->name, s->offset,
+                              s->partial ? "truncated " : "", out_pos, LZ4F_getErrorName(hint));
+        in_pos += in_n;
+        out_pos += out_n;
+        if (in_n == 0 && out_n == 0) break; /* no progress: output full */
+    }
+    *out_n = out_pos;
+    if (!s->partial && (hint != 0 || out_pos != out || in_pos != in_size))
+        return quamo_fail(QUAMO_ERR_PARSE, "%s: offset %" PRIu64 ": Chunk record: LZ4 frame gives "
+                          "%zu bytes (%zu expected)%s", r->name, s->offset, out_pos, out,
+                          hint != 0 ? ", frame incomplete" : "");
+    return QUAMO_OK;
+}
+
+/* Decompresses the in_size bytes at in (the chunk's records, or what the file kept of them)
+ * into sl->buf, never more than uncompressed_size; sl->records_size gets what came out. */
+static quamo_err s_decompress(quamo_mcap_reader *r, const segment *s, const uint8_t *in,
+                              size_t in_size, slot *sl)
 {
     size_t out = (size_t)s->uncompressed_size;
     if (s_reserve(&sl->buf, &sl->buf_cap, out ? out : 1) != 0)
         return quamo_fail(QUAMO_ERR_NOMEM, "%s: out of memory for a chunk of %zu bytes", r->name,
                           out);
-    if (s->compression == SEG_ZSTD) {
-        if (!r->zstd && !(r->zstd = ZSTD_createDCtx()))
-            return quamo_fail(QUAMO_ERR_NOMEM, "%s: cannot create a zstd context", r->name);
-        size_t k = ZSTD_decompressDCtx(r->zstd, sl->buf, out, in, (size_t)s->compressed_size);
-        if (ZSTD_isError(k) || k != out)
-            return quamo_fail(QUAMO_ERR_PARSE, "%s: offset %" PRIu64 ": Chunk record: zstd data "
-                              "does not decompress to %zu bytes (%s)", r->name, s->offset, out,
-                              ZSTD_isError(k) ? ZSTD_getErrorName(k) : "size differs");
-        return QUAMO_OK;
-    }
-    /* LZ4 frame */
-    if (!r->lz4 && LZ4F_isError(LZ4F_createDecompressionContext(&r->lz4, LZ4F_VERSION)))
-        return quamo_fail(QUAMO_ERR_NOMEM, "%s: cannot create an LZ4 context", r->name);
-    LZ4F_resetDecompressionContext(r->lz4);
-    size_t in_pos = 0, out_pos = 0, in_size = (size_t)s->compressed_size;
-    size_t hint = 1;
-    while (in_pos < in_size && hint != 0) {
-        size_t in_n = in_size - in_pos, out_n = out - out_pos;
-        hint = LZ4F_decompress(r->lz4, sl->buf + out_pos, &out_n, in + in_pos, &in_n, NULL);
-        if (LZ4F_isError(hint))
-            return quamo_fail(QUAMO_ERR_PARSE, "%s: offset %" PRIu64 ": Chunk record: bad LZ4 "
-                              "frame: %s", r->name, s->offset, LZ4F_getErrorName(hint));
-        in_pos += in_n;
-        out_pos += out_n;
-        if (in_n == 0 && out_n == 0) break; /* no progress: output full */
-    }
-    if (hint != 0 || out_pos != out || in_pos != in_size)
-        return quamo_fail(QUAMO_ERR_PARSE, "%s: offset %" PRIu64 ": Chunk record: LZ4 frame gives "
-                          "%zu bytes (%zu expected)%s", r->name, s->offset, out_pos, out,
-                          hint != 0 ? ", frame incomplete" : "");
-    return QUAMO_OK;
+    size_t got = 0;
+    quamo_err err = s->compression == SEG_ZSTD ? s_unzstd(r, s, in, in_size, sl->buf, out, &got)
+                                               : s_unlz4(r, s, in, in_size, sl->buf, out, &got);
+    sl->records = sl->buf;
+    sl->records_size = got;
+    return err;
 }
 
 static int s_ref_cmp(const void *a, const void *b)
@@ -598,6 +651,7 @@ static quamo_err s_admit_segment(quamo_mcap_reader *r, slot *sl, const segment *
     uint64_t buf = sl->buf_cap;
     if (!s->bare && s->compression != SEG_NONE)
         buf = s_grown(sl->buf_cap, s->uncompressed_size ? (size_t)s->uncompressed_size : 1);
+    if (s->partial && s->compression == SEG_ZSTD) buf += s->uncompressed_size; /* its window */
     return s_admit(r, sl, s, raw + buf + (uint64_t)sl->cap_msgs * sizeof(msg_ref));
 }
 
@@ -621,81 +675,58 @@ static quamo_err s_push_ref(quamo_mcap_reader *r, slot *sl, const segment *s, ui
     return QUAMO_OK;
 }
 
-/* Loads segment si into sl. With counting set, adds every message to its channel's count and
- * the totals instead of applying the filter. */
-static quamo_err s_load(quamo_mcap_reader *r, size_t si, slot *sl, int counting)
+/* Reads the Chunk record of segment si again (a ChunkIndex only repeats its header; the sizes
+ * come fresh from the chunk): *records_at, *size (the records' bytes in the file; of a chunk
+ * cut by the end of the file, what remains) and *crc. */
+static quamo_err s_load_chunk_header(quamo_mcap_reader *r, size_t si, uint64_t *records_at,
+                                     uint64_t *size, uint32_t *crc)
 {
     const segment *s = &r->segs[si];
-    sl->n_msgs = sl->pos = 0;
-    sl->seg = si;
-    uint64_t records_at = s->offset;
-    uint64_t size = s->length;
-    uint32_t crc = 0;
-    quamo_err err;
-    if (!s->bare) {
-        unsigned opcode;
-        uint64_t length;
-        err = s_record_header(r, s->offset, r->size, &opcode, &length);
-        if (err != QUAMO_OK) return err;
-        if (opcode != MCAP_OP_CHUNK || MCAP_RECORD_HEADER_SIZE + length != s->length) {
-            char nb[16];
-            return quamo_fail(QUAMO_ERR_PARSE, "%s: offset %" PRIu64 ": expected a Chunk record of "
-                              "%" PRIu64 " bytes (from the ChunkIndex), found %s of %" PRIu64,
-                              r->name, s->offset, s->length, quamo_mcap_opcode_name(opcode, nb),
-                              MCAP_RECORD_HEADER_SIZE + length);
-        }
-        segment fresh;
-        err = s_chunk_header(r, s->offset, length, &fresh, &records_at, &crc);
-        if (err != QUAMO_OK) return err;
-        if (fresh.compression == SEG_UNKNOWN)
-            return quamo_fail(QUAMO_ERR_UNSUPPORTED, "%s: offset %" PRIu64 ": Chunk record: "
-                              "unsupported compression '%s' (none, lz4, zstd are)", r->name,
-                              s->offset, fresh.compression_name);
-        r->segs[si].compression = fresh.compression;
-        r->segs[si].compressed_size = fresh.compressed_size;
-        r->segs[si].uncompressed_size = fresh.uncompressed_size;
-        size = fresh.compressed_size;
-    }
-    if (size > r->opt.max_chunk_bytes)
-        return quamo_fail(QUAMO_ERR_TOO_BIG, "%s: offset %" PRIu64 ": %" PRIu64 " bytes exceed "
-                          "the limit of %" PRIu64, r->name, s->offset, size, r->opt.max_chunk_bytes);
-    err = s_admit_segment(r, sl, s, size);
+    unsigned opcode;
+    uint64_t length;
+    quamo_err err = s_record_header(r, s->offset, s->partial ? UINT64_MAX : r->size, &opcode,
+                                    &length);
     if (err != QUAMO_OK) return err;
-    if (r->mem) {
-        sl->records = r->mem + records_at; /* bounded by s_chunk_header / the scan */
-    } else {
-        if (s_reserve(&sl->raw, &sl->raw_cap, size ? (size_t)size : 1) != 0)
-            return quamo_fail(QUAMO_ERR_NOMEM, "%s: out of memory for a chunk", r->name);
-        err = s_read(r, records_at, sl->raw, (size_t)size);
-        if (err != QUAMO_OK) return err;
-        sl->records = sl->raw;
+    if (opcode != MCAP_OP_CHUNK || (!s->partial && MCAP_RECORD_HEADER_SIZE + length != s->length)) {
+        char nb[16];
+        return quamo_fail(QUAMO_ERR_PARSE, "%s: offset %" PRIu64 ": expected a Chunk record of "
+                          "%" PRIu64 " bytes (from the ChunkIndex), found %s of %" PRIu64,
+                          r->name, s->offset, s->length, quamo_mcap_opcode_name(opcode, nb),
+                          MCAP_RECORD_HEADER_SIZE + length);
     }
-    sl->records_size = (size_t)size;
-    if (!s->bare && s->compression != SEG_NONE) {
-        err = s_decompress(r, s, sl->records, sl);
-        if (err != QUAMO_OK) return err;
-        sl->records = sl->buf;
-        sl->records_size = (size_t)s->uncompressed_size;
-    }
-    if (!s->bare && crc != 0) {
-        uint32_t got = (uint32_t)crc32_z(crc32(0L, Z_NULL, 0), sl->records, sl->records_size);
-        if (got != crc)
-            return quamo_fail(QUAMO_ERR_CRC, "%s: offset %" PRIu64 ": Chunk record: CRC32 of the "
-                              "uncompressed records is %08x, the chunk says %08x", r->name,
-                              s->offset, got, crc);
-    }
+    segment fresh;
+    err = s_chunk_header(r, s->offset, length, &fresh, records_at, crc);
+    if (err != QUAMO_OK) return err;
+    if (fresh.compression == SEG_UNKNOWN)
+        return quamo_fail(QUAMO_ERR_UNSUPPORTED, "%s: offset %" PRIu64 ": Chunk record: "
+                          "unsupported compression '%s' (none, lz4, zstd are)", r->name,
+                          s->offset, fresh.compression_name);
+    r->segs[si].compression = fresh.compression;
+    r->segs[si].compressed_size = fresh.compressed_size;
+    r->segs[si].uncompressed_size = fresh.uncompressed_size;
+    *size = s->partial ? r->size - *records_at : fresh.compressed_size;
+    return QUAMO_OK;
+}
 
-    /* Walk the records. */
+/* Walks the records of sl (loaded from segment s): messages into its list (or, counting, into
+ * the counts), Schema and Channel records of a chunk into the reader. A chunk cut by the end of
+ * the file ends at its first incomplete record; anywhere else that is an error. */
+static quamo_err s_walk(quamo_mcap_reader *r, const segment *s, slot *sl, int counting)
+{
     const uint8_t *p = sl->records;
     size_t n = sl->records_size, pos = 0;
     const char *where = s->bare ? "record" : "record inside the Chunk";
+    quamo_err err;
     while (pos < n) {
-        if (n - pos < MCAP_RECORD_HEADER_SIZE)
+        if (n - pos < MCAP_RECORD_HEADER_SIZE) {
+            if (s->partial) break;
             return quamo_fail(QUAMO_ERR_PARSE, "%s: offset %" PRIu64 "+%zu: %s header runs past "
                               "the end (%zu bytes left)", r->name, s->offset, pos, where, n - pos);
+        }
         unsigned opcode = p[pos];
         uint64_t length = mcap_get_u64(p + pos + 1);
         if (length > n - pos - MCAP_RECORD_HEADER_SIZE) {
+            if (s->partial) break;
             char nb[16];
             return quamo_fail(QUAMO_ERR_PARSE, "%s: offset %" PRIu64 "+%zu: %s %s claims %" PRIu64
                               " bytes, %zu left", r->name, s->offset, pos, where,
@@ -736,6 +767,48 @@ static quamo_err s_load(quamo_mcap_reader *r, size_t si, slot *sl, int counting)
         if (sl->msgs[i].log_time < sl->msgs[i - 1].log_time) sorted = 0;
     if (!sorted) qsort(sl->msgs, sl->n_msgs, sizeof *sl->msgs, s_ref_cmp);
     return QUAMO_OK;
+}
+
+/* Loads segment si into sl. With counting set, adds every message to its channel's count and
+ * the totals instead of applying the filter. */
+static quamo_err s_load(quamo_mcap_reader *r, size_t si, slot *sl, int counting)
+{
+    const segment *s = &r->segs[si];
+    sl->n_msgs = sl->pos = 0;
+    sl->seg = si;
+    uint64_t records_at = s->offset;
+    uint64_t size = s->length;
+    uint32_t crc = 0;
+    quamo_err err = s->bare ? QUAMO_OK : s_load_chunk_header(r, si, &records_at, &size, &crc);
+    if (err != QUAMO_OK) return err;
+    if (size > r->opt.max_chunk_bytes)
+        return quamo_fail(QUAMO_ERR_TOO_BIG, "%s: offset %" PRIu64 ": %" PRIu64 " bytes exceed "
+                          "the limit of %" PRIu64, r->name, s->offset, size, r->opt.max_chunk_bytes);
+    err = s_admit_segment(r, sl, s, size);
+    if (err != QUAMO_OK) return err;
+    if (r->mem) {
+        sl->records = r->mem + records_at; /* bounded by s_chunk_header / the scan */
+    } else {
+        if (s_reserve(&sl->raw, &sl->raw_cap, size ? (size_t)size : 1) != 0)
+            return quamo_fail(QUAMO_ERR_NOMEM, "%s: out of memory for a chunk", r->name);
+        err = s_read(r, records_at, sl->raw, (size_t)size);
+        if (err != QUAMO_OK) return err;
+        sl->records = sl->raw;
+    }
+    sl->records_size = (size_t)size;
+    if (!s->bare && s->compression != SEG_NONE) {
+        err = s_decompress(r, s, sl->records, (size_t)size, sl);
+        if (err != QUAMO_OK) return err;
+    }
+    /* the CRC covers the whole records: of a cut chunk only when all of them came out */
+    if (!s->bare && crc != 0 && sl->records_size == s->uncompressed_size) {
+        uint32_t got = (uint32_t)crc32_z(crc32(0L, Z_NULL, 0), sl->records, sl->records_size);
+        if (got != crc)
+            return quamo_fail(QUAMO_ERR_CRC, "%s: offset %" PRIu64 ": Chunk record: CRC32 of the "
+                              "uncompressed records is %08x, the chunk says %08x", r->name,
+                              s->offset, got, crc);
+    }
+    return s_walk(r, s, sl, counting);
 }
 
 /* ---- opening ---- */
@@ -975,6 +1048,22 @@ static void s_scan_chunk(quamo_mcap_reader *r, uint64_t at, uint64_t length, ssi
     *last_chunk = (ssize_t)(r->n_segs - 1);
 }
 
+/* Scan of a Chunk record that the end of the file cuts (at, claiming length bytes): when its
+ * header is whole it becomes a partial segment, whose complete records s_load recovers. */
+static void s_scan_partial_chunk(quamo_mcap_reader *r, uint64_t at, uint64_t length)
+{
+    segment s;
+    uint64_t records_at;
+    uint32_t crc;
+    if (s_chunk_header(r, at, length, &s, &records_at, &crc) != QUAMO_OK || records_at > r->size)
+        return; /* the scan's reason stands: the cut is inside the chunk's header */
+    s.partial = 1;
+    s.length = r->size - at;
+    s.chan_at = r->n_seg_chans;
+    s.n_chan = 0;
+    if (s_push_segment(r, &s) != QUAMO_OK) return;
+}
+
 /* Scan of a MessageIndex record: counts the messages of the chunk it follows, per channel. Sets
  * *stopped when the scan stops here; an error return gives up the scan. */
 static quamo_err s_scan_message_index(quamo_mcap_reader *r, uint64_t at, unsigned opcode,
@@ -1103,6 +1192,7 @@ static void s_recount_chunks(quamo_mcap_reader *r)
             continue;
         }
         s->has_messages = r->message_count > before;
+        if (s->partial) r->partial_messages = r->message_count - before;
     }
 }
 
@@ -1136,6 +1226,9 @@ static quamo_err s_scan(quamo_mcap_reader *r, int footer_missing)
         quamo_err err = s_record_header(r, at, r->size, &opcode, &length);
         if (err != QUAMO_OK) {
             snprintf(stop, sizeof stop, "%s", quamo_last_error());
+            if (err == QUAMO_ERR_TRUNCATED && r->size - at >= MCAP_RECORD_HEADER_SIZE &&
+                opcode == MCAP_OP_CHUNK)
+                s_scan_partial_chunk(r, at, length);
             break;
         }
         if (opcode != MCAP_OP_MESSAGE_INDEX && last_chunk >= 0)
@@ -1158,12 +1251,21 @@ static quamo_err s_scan(quamo_mcap_reader *r, int footer_missing)
         snprintf(stop, sizeof stop, "the file ends at byte %" PRIu64 " without DataEnd", at);
     s_recount_chunks(r);
     s_message_times(r);
-    size_t n_chunks = 0;
-    for (size_t i = 0; i < r->n_segs; i++) n_chunks += !r->segs[i].bare;
+    size_t n_chunks = 0, n_partial = 0;
+    for (size_t i = 0; i < r->n_segs; i++) {
+        n_chunks += !r->segs[i].bare && !r->segs[i].partial;
+        n_partial += r->segs[i].partial;
+    }
+    char cut[96] = "";
+    if (n_partial)
+        snprintf(cut, sizeof cut, " and %" PRIu64 " of the chunk the end of the file cuts",
+                 r->partial_messages);
     if (footer_missing || !clean)
-        s_warn(r, "%s: %srecovered %" PRIu64 " messages in %zu complete chunks; scan stopped: %s",
-               r->name, footer_missing ? "no valid footer (file truncated or writer killed): " : "",
-               r->message_count, n_chunks, stop[0] ? stop : "at DataEnd");
+        s_warn(r, "%s: %srecovered %" PRIu64 " messages (%" PRIu64 " in %zu complete chunks%s); "
+               "scan stopped: %s", r->name,
+               footer_missing ? "no valid footer (file truncated or writer killed): " : "",
+               r->message_count, r->message_count - r->partial_messages, n_chunks, cut,
+               stop[0] ? stop : "at DataEnd");
     return QUAMO_OK;
 }
 

@@ -200,7 +200,7 @@ quamo_mcap_writer_options quamo_mcap_writer_options_default(void)
     memset(&o, 0, sizeof o);
     o.compression = QUAMO_MCAP_COMPRESSION_LZ4;
     o.chunk_size = 1u << 20;
-    o.chunk_max_age_ns = (uint64_t)QUAMO_NS_PER_S;
+    o.chunk_duration_ns = 250 * (uint64_t)QUAMO_NS_PER_MS;
     return o;
 }
 
@@ -473,41 +473,66 @@ static int s_u16_cmp(const void *a, const void *b)
     return (x > y) - (x < y);
 }
 
-/* Compresses w->chunk into w->comp. Returns QUAMO_OK or an error. */
+/* Compresses w->chunk into w->comp, in blocks of QUAMO_MCAP_BLOCK_BYTES of records (LZ4
+ * frame blocks linked, zstd blocks of one window): a reader recovers every whole block of a
+ * chunk that the end of a file cuts. Returns QUAMO_OK or an error. */
 static quamo_err s_compress(quamo_mcap_writer *w)
 {
-    const size_t n = w->chunk.size;
+    const size_t n = w->chunk.size, piece = QUAMO_MCAP_BLOCK_BYTES;
     w->comp.size = 0;
     if (w->opt.compression == QUAMO_MCAP_COMPRESSION_LZ4) {
         LZ4F_preferences_t prefs;
         memset(&prefs, 0, sizeof prefs);
-        prefs.frameInfo.blockSizeID = LZ4F_max4MB;
+        prefs.frameInfo.blockSizeID = LZ4F_max64KB;
+        prefs.frameInfo.blockMode = LZ4F_blockLinked; /* each block sees the previous 64 KiB */
         prefs.frameInfo.contentSize = n;
         prefs.compressionLevel = w->opt.compression_level;
-        size_t bound = LZ4F_compressBound(n, &prefs) + LZ4F_HEADER_SIZE_MAX;
-        if (s_mbuf_reserve(&w->comp, bound) != 0) return s_nomem(w);
-        size_t pos = LZ4F_compressBegin(w->lz4, w->comp.data, w->comp.cap, &prefs);
-        if (LZ4F_isError(pos)) goto lz4_fail;
-        size_t k = LZ4F_compressUpdate(w->lz4, w->comp.data + pos, w->comp.cap - pos,
-                                       w->chunk.data, n, NULL);
-        if (LZ4F_isError(k)) goto lz4_fail;
-        pos += k;
-        k = LZ4F_compressEnd(w->lz4, w->comp.data + pos, w->comp.cap - pos, NULL);
-        if (LZ4F_isError(k)) goto lz4_fail;
-        w->comp.size = pos + k;
+        prefs.autoFlush = 1; /* one block per update */
+        if (s_mbuf_reserve(&w->comp, LZ4F_HEADER_SIZE_MAX) != 0) return s_nomem(w);
+        size_t k = LZ4F_compressBegin(w->lz4, w->comp.data, w->comp.cap, &prefs);
+        for (size_t at = 0; !LZ4F_isError(k); at += piece) {
+            w->comp.size += k;
+            const size_t len = n - at < piece ? n - at : piece;
+            if (s_mbuf_reserve(&w->comp, LZ4F_compressBound(len, &prefs)) != 0) return s_nomem(w);
+            uint8_t *dst = w->comp.data + w->comp.size;
+            const size_t cap = w->comp.cap - w->comp.size;
+            if (at >= n) {
+                k = LZ4F_compressEnd(w->lz4, dst, cap, NULL);
+                if (!LZ4F_isError(k)) w->comp.size += k;
+                break;
+            }
+            k = LZ4F_compressUpdate(w->lz4, dst, cap, w->chunk.data + at, len, NULL);
+        }
+        if (LZ4F_isError(k))
+            return s_err(w, quamo_fail(QUAMO_ERR_IO, "%s: LZ4 compression failed: %s", w->path,
+                                       LZ4F_getErrorName(k)));
         return QUAMO_OK;
-    lz4_fail:
-        return s_err(w, quamo_fail(QUAMO_ERR_IO, "%s: LZ4 compression failed", w->path));
     }
     if (w->opt.compression == QUAMO_MCAP_COMPRESSION_ZSTD) {
-        size_t bound = ZSTD_compressBound(n);
-        if (s_mbuf_reserve(&w->comp, bound) != 0) return s_nomem(w);
-        int level = w->opt.compression_level ? w->opt.compression_level : 1;
-        size_t k = ZSTD_compressCCtx(w->zstd, w->comp.data, w->comp.cap, w->chunk.data, n, level);
+        if (s_mbuf_reserve(&w->comp, ZSTD_compressBound(n) + (n / piece + 1) * 8) != 0)
+            return s_nomem(w);
+        const int level = w->opt.compression_level ? w->opt.compression_level : 1;
+        ZSTD_CCtx_reset(w->zstd, ZSTD_reset_session_and_parameters);
+        size_t k = ZSTD_CCtx_setParameter(w->zstd, ZSTD_c_compressionLevel, level);
+        if (!ZSTD_isError(k)) k = ZSTD_CCtx_setPledgedSrcSize(w->zstd, n);
+        ZSTD_outBuffer out = {w->comp.data, w->comp.cap, 0};
+        for (size_t at = 0; !ZSTD_isError(k);) {
+            const size_t len = n - at < piece ? n - at : piece;
+            const ZSTD_EndDirective end = at + len >= n ? ZSTD_e_end : ZSTD_e_flush;
+            ZSTD_inBuffer in = {w->chunk.data + at, len, 0};
+            do /* flush and end return 0 once all the input is out */
+                k = ZSTD_compressStream2(w->zstd, &out, &in, end);
+            while (!ZSTD_isError(k) && k != 0 && out.pos < out.size);
+            if (ZSTD_isError(k) || k != 0) break; /* k != 0: over the bound, cannot happen */
+            at += len;
+            if (end == ZSTD_e_end) break;
+        }
+        if (!ZSTD_isError(k) && k != 0)
+            return s_err(w, quamo_fail(QUAMO_ERR_IO, "%s: zstd output passed its bound", w->path));
         if (ZSTD_isError(k))
             return s_err(w, quamo_fail(QUAMO_ERR_IO, "%s: zstd compression failed: %s", w->path,
                                        ZSTD_getErrorName(k)));
-        w->comp.size = k;
+        w->comp.size = out.pos;
         return QUAMO_OK;
     }
     return QUAMO_OK;
@@ -660,16 +685,25 @@ quamo_err quamo_mcap_writer_write(quamo_mcap_writer *w, uint16_t channel_id, uin
     w->stats.message_count++;
     w->stats.message_bytes += size;
 
-    if (w->chunk.size >= w->opt.chunk_size) return quamo_mcap_writer_flush(w);
+    const uint64_t d = w->opt.chunk_duration_ns;
+    if (w->chunk.size >= w->opt.chunk_size || (d && w->chunk_end_time - w->chunk_start_time >= d))
+        return quamo_mcap_writer_flush(w);
     return quamo_mcap_writer_tick(w);
+}
+
+int64_t quamo_mcap_writer_due_ns(const quamo_mcap_writer *w)
+{
+    if (!w || w->chunk_messages == 0 || w->opt.chunk_duration_ns == 0) return INT64_MAX;
+    const uint64_t age = s_monotonic_ns() - w->chunk_opened_ns;
+    if (age >= w->opt.chunk_duration_ns) return 0;
+    const uint64_t left = w->opt.chunk_duration_ns - age;
+    return left > (uint64_t)INT64_MAX ? INT64_MAX : (int64_t)left;
 }
 
 quamo_err quamo_mcap_writer_tick(quamo_mcap_writer *w)
 {
     if (!w) return quamo_fail(QUAMO_ERR_INVALID, "quamo_mcap_writer_tick: NULL writer");
-    if (w->chunk_messages == 0 || w->opt.chunk_max_age_ns == 0) return QUAMO_OK;
-    if (s_monotonic_ns() - w->chunk_opened_ns < w->opt.chunk_max_age_ns) return QUAMO_OK;
-    return quamo_mcap_writer_flush(w);
+    return quamo_mcap_writer_due_ns(w) == 0 ? quamo_mcap_writer_flush(w) : QUAMO_OK;
 }
 
 quamo_mcap_writer_stats quamo_mcap_writer_stats_get(const quamo_mcap_writer *w)

@@ -61,7 +61,7 @@ quamo_offline *quamo_offline_open(const quamo_offline_options *opt)
     quamo_recorder_options_default(&ro);
     ro.path = self->commit.write_path;
     ro.writer.compression = opt->compression;
-    ro.writer.chunk_max_age_ns = 0; /* by size only: chunk boundaries must not depend on the clock */
+    ro.writer.chunk_duration_ns = 0; /* by size only: chunk boundaries must not depend on the clock */
     self->out = quamo_recorder_open(&ro);
     if (!self->out) goto fail;
     return self;
