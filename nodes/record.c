@@ -103,7 +103,7 @@ int main(int argc, char **argv)
     const char *topics[QUAMO_SUB_TOPICS_MAX];
     int n_topics = 0;
     double split_mb = 0, split_s = 0, snapshot_s = 0, snapshot_mb = 256, duration = 0, count = 0;
-    double queue = 100000, chunk = 1 << 20;
+    double queue = 100000, chunk = 1 << 20, chunk_ms = 250;
     int quiet = 0, realtime = 0, comp_k = 1;
     quamo_cli_opt opts[] = {
         QUAMO_CLI_POSITIONAL("TOPIC", topics, &n_topics, 0, "topics to record (default: all)",
@@ -119,6 +119,10 @@ int main(int argc, char **argv)
                              "chunk compression"),
         QUAMO_CLI_OPT_DOUBLE("--chunk-size", &chunk, 1024, 1 << 30, "BYTES",
                              "chunk size before compression"),
+        QUAMO_CLI_OPT_DOUBLE("--chunk-ms", &chunk_ms, 0, 3600e3, "MS",
+                             "close a chunk when its messages span MS ms of log time, or\n"
+                             "MS ms after its first message (a stream gone quiet): what a\n"
+                             "killed recorder can lose at most; 0 = by size only"),
         QUAMO_CLI_OPT_DOUBLE("--split-size", &split_mb, 0.001, 1e6, "MB",
                              "start a new file after this many MB", .def = ""),
         QUAMO_CLI_OPT_DOUBLE("--split-duration", &split_s, 0.01, 1e7, "S",
@@ -158,6 +162,7 @@ int main(int argc, char **argv)
     quamo_mcap_compression_parse(quamo_cli_compression_names[comp_k], &r.wopt.compression);
     if (n_subs == 0) return quamo_cli_error(PROG, "at least one --sub URL is required");
     r.wopt.chunk_size = (size_t)chunk;
+    r.wopt.chunk_duration_ns = (uint64_t)(chunk_ms * 1e6);
 
     char endpoints[16 * QUAMO_ENDPOINT_MAX + 16] = "";
     for (int i = 0; i < n_subs; i++) {

@@ -162,6 +162,7 @@ int main(int argc, char **argv)
         goto done;
     }
     rc = quamo_replayer_run(r, &st) != QUAMO_OK;
+    if (rc) fprintf(stderr, "quamo-replay: %s\n", quamo_last_error());
     if (!a->quiet) {
         fprintf(stderr, "quamo-replay: sent %llu messages (%llu send errors)\n",
                 (unsigned long long)st.sent, (unsigned long long)st.send_errors);

@@ -922,7 +922,8 @@ static void test_decompression_budget(void)
     snprintf(path, sizeof path, "%s/bomb_small.mcap", s_dir);
     s_bomb_file(path, 6, 8u << 20);
     quamo_mcap_reader_options o = quamo_mcap_reader_options_default();
-    CHECK(o.max_held_bytes == 256u << 20, "default budget 256 MiB");
+    CHECK(o.max_held_bytes == 192u << 20 && o.max_record_bytes == 16u << 20,
+          "default budget 192 MiB, messages up to 16 MiB");
     o.max_held_bytes = 20u << 20;
     quamo_mcap_reader *r = quamo_mcap_reader_open(path, &o);
     CHECK(r != NULL, "open the small bomb: %s", quamo_last_error());
@@ -940,8 +941,13 @@ static void test_decompression_budget(void)
     printf("budget: %s\n", quamo_mcap_reader_warning(r));
     quamo_mcap_reader_destroy(&r);
 
-    /* the report's file: 6 chunks of 250 MiB (1.5 GB held at once before), default options, in
-     * a child whose peak RSS the parent reads */
+    /* the report's file: 6 chunks of 250 MiB (1.5 GB held at once before, then 250 MiB with a
+     * budget of 256 MiB), default options, in a child whose peak RSS the parent reads; and one
+     * chunk of 180 MiB that the budget admits, holding a 180 MiB message (a tool copying it
+     * held 2 x 250 MiB before: the message is skipped) */
+    char path180[600];
+    snprintf(path180, sizeof path180, "%s/bomb180.mcap", s_dir);
+    s_bomb_file(path180, 1, 180u << 20);
     snprintf(path, sizeof path, "%s/bomb.mcap", s_dir);
     s_bomb_file(path, 6, 250u << 20);
     struct stat st;
@@ -958,8 +964,19 @@ static void test_decompression_budget(void)
         quamo_mcap_reader *b = quamo_mcap_reader_open(path, NULL);
         if (!b) _exit(2);
         s_read_counts(b, &msgs, &errors);
-        int ok = msgs == 1 && errors == 5 && quamo_mcap_reader_info(b).chunks_over_budget == 5;
+        int ok = msgs == 0 && errors == 6 && quamo_mcap_reader_info(b).chunks_over_budget >= 6;
         if (!ok) fprintf(stderr, "bomb: %ld read, %ld refused\n", msgs, errors);
+        quamo_mcap_reader_destroy(&b);
+        b = quamo_mcap_reader_open(path180, NULL);
+        if (!b) _exit(2);
+        s_read_counts(b, &msgs, &errors);
+        const quamo_mcap_info i180 = quamo_mcap_reader_info(b);
+        if (msgs != 0 || errors != 0 || i180.messages_too_big != 1 || i180.chunks_over_budget ||
+            !strstr(quamo_mcap_reader_warning(b), "max_record_bytes")) {
+            fprintf(stderr, "bomb180: %ld read, %ld errors, %llu too big: %s\n", msgs, errors,
+                    (unsigned long long)i180.messages_too_big, quamo_mcap_reader_warning(b));
+            ok = 0;
+        }
         quamo_mcap_reader_destroy(&b);
         getrusage(RUSAGE_SELF, &after);
         long grew = after.ru_maxrss - before.ru_maxrss;
@@ -973,7 +990,8 @@ static void test_decompression_budget(void)
     int status = 0;
     CHECK(pid > 0 && waitpid(pid, &status, 0) == pid && WIFEXITED(status) &&
               WEXITSTATUS(status) == 0,
-          "bomb: one chunk read, five refused (status %d)", status);
+          "bomb: six chunks refused by the budget, the 180 MiB message skipped (status %d)",
+          status);
 #if !defined(__SANITIZE_ADDRESS__) && !defined(QUAMO_SANITIZE)
     CHECK(grew >= 0 && grew < 256L * 1024, "bomb: the reader's peak RSS %ld KiB, expected under "
           "256 MiB", grew);

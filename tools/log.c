@@ -216,6 +216,11 @@ int main(int argc, char **argv)
         fprintf(stderr, "quamo-log: %s\n", quamo_last_error());
         return 1;
     }
+    if (quamo_mcap_check_recovered(r) != QUAMO_OK) { /* nothing to show, cat or cut */
+        fprintf(stderr, "quamo-log: %s\n", quamo_last_error());
+        quamo_mcap_reader_destroy(&r);
+        return 1;
+    }
     if (cmd != 0 && quamo_mcap_reader_warning(r)[0])
         fprintf(stderr, "quamo-log: warning: %s\n", quamo_mcap_reader_warning(r));
     quamo_mcap_select(r, start_s, end_s, topics, (size_t)n_topics);

@@ -164,12 +164,17 @@ typedef struct {
 
 typedef struct {
     uint64_t max_chunk_bytes;  /* bound on a chunk's compressed and uncompressed size; 256 MiB */
-    uint64_t max_record_bytes; /* bound on any other record; 64 MiB */
+    uint64_t max_record_bytes; /* bound on any other record, a Message inside a chunk too
+                                  (a larger one is skipped, counted and warned about: no
+                                  caller copies one on top of the chunk held); 16 MiB */
     uint64_t max_held_bytes;   /* budget of every chunk buffer held at once (chunks whose times
                                   overlap are merged, so held together): compressed bytes read,
-                                  decompressed records and message lists; 256 MiB. A chunk
+                                  decompressed records and message lists; 192 MiB. A chunk
                                   that would pass it is refused like a damaged one
-                                  (quamo_mcap_reader_next's error, the warning, a counter) */
+                                  (quamo_mcap_reader_next's error, the warning, a counter).
+                                  The defaults keep a tool that copies what it reads (budget
+                                  + a message and its compressed copy + ~20 MiB of its own)
+                                  under 256 MiB on any file (docs/log.md) */
     int force_scan;            /* 1: ignore the summary and scan the file (testing, repair) */
 } quamo_mcap_reader_options;
 
@@ -211,6 +216,8 @@ typedef struct {
     const char *library;
     uint64_t held_bytes_peak;    /* most bytes of chunk buffers held at once so far */
     uint64_t chunks_over_budget; /* chunks refused so far: over max_held_bytes */
+    uint64_t messages_too_big;   /* messages skipped so far (each once): over
+                                    max_record_bytes */
 } quamo_mcap_info;
 
 /* Summary facts. For a scanned file message_count counts messages of complete chunks (their

@@ -33,6 +33,11 @@ double quamo_mcap_summary_rate_hz(const quamo_mcap_summary *s, uint64_t n);
 quamo_err quamo_mcap_select(quamo_mcap_reader *r, double start_s, double end_s,
                             const char *const *topics, size_t n_topics);
 
+/* QUAMO_OK when r was read whole or gave back messages; else (a damaged or cut file from
+ * which no message could be recovered) QUAMO_ERR_TRUNCATED with "no message could be read:
+ * <the reader's warning, which names the file and where it stopped>". The tools exit 1 on it instead of doing nothing with exit 0. */
+quamo_err quamo_mcap_check_recovered(const quamo_mcap_reader *r);
+
 /* Checks that out_path may be written as a new file next to the reader of in_path: the MCAP
  * writer truncates its path first, so an out_path that is the same file as in_path (also
  * through a link) is refused. Returns QUAMO_OK, or QUAMO_ERR_INVALID ("OUT: is the input file;

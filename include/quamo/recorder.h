@@ -89,7 +89,7 @@ quamo_recorder *quamo_recorder_open(const quamo_recorder_options *opt);
  * comes from the file (the recorder should be closed). quamo_last_error names topic or file. */
 quamo_err quamo_recorder_write(quamo_recorder *self, const quamo_recorder_msg *m);
 
-/* Live upkeep, once per loop turn: closes a chunk older than the writer's chunk_duration_ns and
+/* Live upkeep, once per loop turn: closes a chunk open for the writer's chunk_duration_ns and
  * starts the next file when split_bytes or split_ns is reached. QUAMO_OK or the file's error. */
 quamo_err quamo_recorder_tick(quamo_recorder *self);
 
@@ -126,7 +126,8 @@ typedef struct {
 /* Records what sub receives until a stop is requested (quamo_signal_stop_requested), the
  * duration or the count: log time = receive time (CLOCK_REALTIME), publish time = the
  * payload's header.stamp_ns when it has one, sequence = header.seq; quamo_recorder_tick every
- * loop turn (at most 100 ms apart); a requested snapshot is taken at the next turn and at the
+ * loop turn (at most 100 ms apart, and the wait for a message ends when the open chunk's
+ * chunk_duration_ns is up, so a quiet stream's chunk is on disk on time); a requested snapshot is taken at the next turn and at the
  * end. A message that cannot be recorded is reported through log and skipped. Returns QUAMO_OK,
  * or the error that ended the capture (receive, file) or, after a clean end, that of a failed
  * snapshot. */

@@ -55,7 +55,8 @@ typedef struct {
 
 /* Opens path and selects the range and topics of opt (copied; see the remap arrays). Returns
  * the replayer, or NULL with quamo_last_error naming the file (QUAMO_ERR_NOT_FOUND: a topic of
- * opt matches no channel of the file). Caller owns the result. */
+ * opt matches no channel of the file; QUAMO_ERR_TRUNCATED: a damaged or cut file from which no
+ * message could be recovered, quamo_mcap_check_recovered). Caller owns the result. */
 quamo_replayer *quamo_replayer_open(const char *path, const quamo_replayer_options *opt);
 
 /* The reader's warning about the file (e.g. no summary: scanned), or "" when none. */

@@ -53,3 +53,10 @@ quamo_err quamo_mcap_check_new_output(const char *in_path, const char *out_path)
                           out_path);
     return QUAMO_OK;
 }
+
+quamo_err quamo_mcap_check_recovered(const quamo_mcap_reader *r)
+{
+    const char *warning = quamo_mcap_reader_warning(r);
+    if (!warning[0] || quamo_mcap_reader_info(r).message_count > 0) return QUAMO_OK;
+    return quamo_fail(QUAMO_ERR_TRUNCATED, "no message could be read: %s", warning);
+}

@@ -27,6 +27,7 @@ typedef struct {
     int bare;
     int has_messages;       /* 0: known to hold no message */
     int index_complete;     /* scan: its MessageIndex run was followed by another record */
+    int too_big_counted;    /* its messages over max_record_bytes are in messages_too_big */
     int partial;            /* a Chunk cut by the end of the file: length and the records are
                                what remains; compressed_size is what the chunk claims */
     size_t chan_at, n_chan; /* ids in r->seg_chans; n_chan == SIZE_MAX: unknown */
@@ -59,6 +60,7 @@ typedef struct {
 
 struct quamo_mcap_reader {
     char *name;
+    FILE *file; /* opened by quamo_file_open_regular; fd is its descriptor (pread) */
     int fd;
     const uint8_t *mem;
     uint64_t size;
@@ -92,6 +94,8 @@ struct quamo_mcap_reader {
     size_t n_slots;
 
     uint64_t partial_messages;   /* scan: messages recovered from a Chunk cut by the end */
+    uint64_t messages_too_big;   /* messages skipped: over max_record_bytes */
+    int warned_too_big;
     uint64_t held_peak;          /* most bytes the slots held at once (s_admit) */
     uint64_t chunks_over_budget; /* chunks refused by s_admit */
 
@@ -118,8 +122,8 @@ quamo_mcap_reader_options quamo_mcap_reader_options_default(void)
     quamo_mcap_reader_options o;
     memset(&o, 0, sizeof o);
     o.max_chunk_bytes = 256u << 20;
-    o.max_record_bytes = 64u << 20;
-    o.max_held_bytes = 256u << 20;
+    o.max_record_bytes = 16u << 20;
+    o.max_held_bytes = 192u << 20;
     return o;
 }
 
@@ -708,6 +712,19 @@ static quamo_err s_load_chunk_header(quamo_mcap_reader *r, size_t si, uint64_t *
     return QUAMO_OK;
 }
 
+/* A Message record of length bytes at pos in segment s over max_record_bytes, as a Message
+ * outside a chunk would be: skipped, so that no caller copies a payload of up to a chunk's
+ * size on top of the chunk the reader holds; counted while iterating, warned once. */
+static void s_too_big(quamo_mcap_reader *r, const segment *s, size_t pos, uint64_t length)
+{
+    if (s->too_big_counted) return;
+    r->messages_too_big++;
+    if (r->warned_too_big++) return;
+    s_warn(r, "%s: offset %" PRIu64 "+%zu: Message record of %" PRIu64 " bytes exceeds the "
+           "limit of %" PRIu64 " (max_record_bytes): skipped", r->name, s->offset, pos, length,
+           r->opt.max_record_bytes);
+}
+
 /* Walks the records of sl (loaded from segment s): messages into its list (or, counting, into
  * the counts), Schema and Channel records of a chunk into the reader. A chunk cut by the end of
  * the file ends at its first incomplete record; anywhere else that is an error. */
@@ -734,7 +751,9 @@ static quamo_err s_walk(quamo_mcap_reader *r, const segment *s, slot *sl, int co
                               n - pos - MCAP_RECORD_HEADER_SIZE);
         }
         const uint8_t *content = p + pos + MCAP_RECORD_HEADER_SIZE;
-        if (opcode == MCAP_OP_MESSAGE) {
+        if (opcode == MCAP_OP_MESSAGE && length > r->opt.max_record_bytes) {
+            s_too_big(r, s, pos, length); /* skipped before anyone copies it */
+        } else if (opcode == MCAP_OP_MESSAGE) {
             if (length < MCAP_MESSAGE_PREFIX_SIZE)
                 return quamo_fail(QUAMO_ERR_PARSE, "%s: offset %" PRIu64 "+%zu: Message of %"
                                   PRIu64 " bytes is shorter than its 22 fixed bytes", r->name,
@@ -808,7 +827,9 @@ static quamo_err s_load(quamo_mcap_reader *r, size_t si, slot *sl, int counting)
                               "uncompressed records is %08x, the chunk says %08x", r->name,
                               s->offset, got, crc);
     }
-    return s_walk(r, s, sl, counting);
+    err = s_walk(r, s, sl, counting);
+    r->segs[si].too_big_counted = 1; /* counted once, not again at each load */
+    return err;
 }
 
 /* ---- opening ---- */
@@ -1300,8 +1321,8 @@ static quamo_mcap_reader *s_open(quamo_mcap_reader *r, const quamo_mcap_reader_o
 {
     r->opt = options ? *options : quamo_mcap_reader_options_default();
     if (r->opt.max_chunk_bytes == 0) r->opt.max_chunk_bytes = 256u << 20;
-    if (r->opt.max_record_bytes == 0) r->opt.max_record_bytes = 64u << 20;
-    if (r->opt.max_held_bytes == 0) r->opt.max_held_bytes = 256u << 20;
+    if (r->opt.max_record_bytes == 0) r->opt.max_record_bytes = 16u << 20;
+    if (r->opt.max_held_bytes == 0) r->opt.max_held_bytes = 192u << 20;
     if (r->opt.max_chunk_bytes > SIZE_MAX / 2) r->opt.max_chunk_bytes = SIZE_MAX / 2;
     if (r->opt.max_record_bytes > SIZE_MAX / 2) r->opt.max_record_bytes = SIZE_MAX / 2;
     r->filter_start = 0;
@@ -1350,18 +1371,17 @@ quamo_mcap_reader *quamo_mcap_reader_open(const char *path, const quamo_mcap_rea
         quamo_fail(QUAMO_ERR_NOMEM, "%s: out of memory", path);
         return NULL;
     }
-    r->fd = open(path, O_RDONLY | O_CLOEXEC);
+    /* a FIFO, device or folder is refused before anything is read (a FIFO without a writer
+     * would block a plain open; /dev/zero would never end); a link loop fails to open */
+    r->fd = -1;
+    r->file = quamo_file_open_regular(path);
     struct stat st;
-    if (r->fd < 0 || fstat(r->fd, &st) != 0) {
-        quamo_fail(QUAMO_ERR_IO, "%s: cannot open: %s", path, strerror(errno));
+    if (!r->file || fstat(fileno(r->file), &st) != 0) {
+        if (r->file) quamo_fail(QUAMO_ERR_IO, "%s: cannot stat: %s", path, strerror(errno));
         quamo_mcap_reader_destroy(&r);
         return NULL;
     }
-    if (!S_ISREG(st.st_mode)) {
-        quamo_fail(QUAMO_ERR_IO, "%s: not a regular file", path);
-        quamo_mcap_reader_destroy(&r);
-        return NULL;
-    }
+    r->fd = fileno(r->file);
     r->size = (uint64_t)st.st_size;
     return s_open(r, options);
 }
@@ -1409,7 +1429,8 @@ void quamo_mcap_reader_destroy(quamo_mcap_reader **self_p)
     free(r->tmp);
     if (r->lz4) LZ4F_freeDecompressionContext(r->lz4);
     if (r->zstd) ZSTD_freeDCtx(r->zstd);
-    if (r->fd >= 0) close(r->fd);
+    if (r->file) fclose(r->file); /* and its fd */
+    else if (r->fd >= 0) close(r->fd);
     free(r->profile);
     free(r->library);
     free(r->name);
@@ -1443,6 +1464,7 @@ quamo_mcap_info quamo_mcap_reader_info(const quamo_mcap_reader *r)
     info.library = r->library;
     info.held_bytes_peak = r->held_peak;
     info.chunks_over_budget = r->chunks_over_budget;
+    info.messages_too_big = r->messages_too_big;
     return info;
 }
 

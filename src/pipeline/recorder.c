@@ -411,6 +411,16 @@ static quamo_err s_capture_one(quamo_recorder *self, const quamo_sub_msg *m)
     return err;
 }
 
+/* How long the capture loop may wait for a message: 100 ms, or less so that the open chunk is
+ * closed when its duration is up (rounded up to the next millisecond: a chunk is never open
+ * more than a millisecond past its duration, plus scheduling). */
+static int s_poll_ms(const quamo_recorder *self)
+{
+    const int64_t due = quamo_mcap_writer_due_ns(self->w); /* INT64_MAX without a chunk */
+    if (due >= 100 * QUAMO_NS_PER_MS) return 100;
+    return (int)((due + QUAMO_NS_PER_MS - 1) / QUAMO_NS_PER_MS);
+}
+
 quamo_err quamo_recorder_capture(quamo_recorder *self, quamo_sub *sub,
                                  const quamo_recorder_capture_options *opt)
 {
@@ -428,7 +438,7 @@ quamo_err quamo_recorder_capture(quamo_recorder *self, quamo_sub *sub,
             s_capture_snapshot(self, &snap_err, snap_why, sizeof snap_why);
         }
         quamo_sub_msg m;
-        err = quamo_sub_recv(sub, 100, &m);
+        err = quamo_sub_recv(sub, s_poll_ms(self), &m);
         if (err == QUAMO_OK) {
             err = s_capture_one(self, &m);
         } else if (err == QUAMO_ERR_AGAIN) {

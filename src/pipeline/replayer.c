@@ -41,7 +41,7 @@ quamo_replayer *quamo_replayer_open(const char *path, const quamo_replayer_optio
     }
     self->opt = *opt;
     self->reader = quamo_mcap_reader_open(path, NULL);
-    if (!self->reader) goto fail;
+    if (!self->reader || quamo_mcap_check_recovered(self->reader) != QUAMO_OK) goto fail;
     for (size_t i = 0; i < opt->n_topics; i++)
         if (!quamo_mcap_reader_channel_by_topic(self->reader, opt->topics[i])) {
             quamo_fail(QUAMO_ERR_NOT_FOUND, "topic %s: no such channel in %s", opt->topics[i],
