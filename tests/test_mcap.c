@@ -232,7 +232,7 @@ static void test_round_trip(quamo_mcap_compression comp)
 
 /* Bytes of uncompressed records held by the whole blocks among the first avail bytes of a
  * chunk's compressed records z (total: the chunk's uncompressed size). The writer compresses
- * QUAMO_MCAP_BLOCK_BYTES of records per block, so a whole compressed block stands for that
+ * QUAMO_MCAP_LZ4_BLOCK_BYTES / _ZSTD_BLOCK_BYTES of records per block, so a whole compressed block stands for that
  * many (the last for the rest); raw and RLE zstd blocks say their size. Uncompressed: avail. */
 static size_t s_whole_block_bytes(const uint8_t *z, size_t avail, quamo_mcap_compression comp,
                                   size_t total)
@@ -250,7 +250,8 @@ static size_t s_whole_block_bytes(const uint8_t *z, size_t avail, quamo_mcap_com
             if (h == 0) return got; /* EndMark */
             size_t end = pos + 4 + (h & 0x7fffffffu) + ((flg & 0x10) ? 4 : 0);
             if (end > avail) return got;
-            got += total - got < QUAMO_MCAP_BLOCK_BYTES ? total - got : QUAMO_MCAP_BLOCK_BYTES;
+            got += total - got < QUAMO_MCAP_LZ4_BLOCK_BYTES ? total - got
+                                                            : QUAMO_MCAP_LZ4_BLOCK_BYTES;
             pos = end;
         }
     }
@@ -267,7 +268,8 @@ static size_t s_whole_block_bytes(const uint8_t *z, size_t avail, quamo_mcap_com
         const size_t size = h >> 3, content = type == 1 ? 1 : size;
         if (pos + 3 + content > avail) return got;
         if (type == 2)
-            got += total - got < QUAMO_MCAP_BLOCK_BYTES ? total - got : QUAMO_MCAP_BLOCK_BYTES;
+            got += total - got < QUAMO_MCAP_ZSTD_BLOCK_BYTES ? total - got
+                                                             : QUAMO_MCAP_ZSTD_BLOCK_BYTES;
         else
             got += size;
         if (h & 1) return got; /* the last block */
@@ -472,8 +474,9 @@ static void test_cut_first_chunk(quamo_mcap_compression comp)
         quamo_mcap_reader_destroy(&r);
     }
     CHECK(bad == 0 && cuts == 19, "%s: %ld cuts inside the first chunk, %ld wrong", name, cuts, bad);
-    CHECK(first_nonzero >= 0 && first_nonzero < (long)(chunks[0].offset + chunks[0].length / 2),
-          "%s: messages come back from a cut before the first chunk's middle (first at %ld)",
+    CHECK(first_nonzero >= 0 &&
+              first_nonzero < (long)(chunks[0].offset + chunks[0].length * 3 / 4),
+          "%s: messages come back from a cut in the first 3/4 of the first chunk (first at %ld)",
           name, first_nonzero);
     for (size_t i = 0; i < n; i++) free(data[i]);
     free(bytes);

@@ -71,6 +71,7 @@ static int s_run(const char *name, const char *dir, long level, const uint8_t *b
     quamo_mcap_writer_options o = quamo_mcap_writer_options_default();
     quamo_mcap_compression_parse(name, &o.compression);
     o.compression_level = (int)level;
+    o.chunk_duration_ns = 0; /* 1 MiB chunks by size: the bench's log times are not a stream's */
     quamo_mcap_writer_stats st;
     double t0 = now_s();
     quamo_err err = quamo_mcap_bench_write(path, &o, bank, size, count, &st);

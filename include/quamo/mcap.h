@@ -11,7 +11,7 @@
  * a log-time span or an age of chunk_duration_ns, or by quamo_mcap_writer_flush), so a killed
  * process loses at most the open chunk; the reader recovers every complete chunk of a file
  * without footer, and of the chunk the end of the file cuts every record of its whole
- * compression blocks (QUAMO_MCAP_BLOCK_BYTES; uncompressed: every complete record).
+ * compression blocks (QUAMO_MCAP_*_BLOCK_BYTES; uncompressed: every complete record).
  *
  * The reader streams: it keeps only the summary (or an index of chunk positions built by
  * skipping through the file) and the chunks it is merging, and it bounds every length it reads.
@@ -63,8 +63,11 @@ typedef struct {
 #define QUAMO_MCAP_FILE_MODE 0640
 
 /* A chunk's records are compressed in blocks of this many bytes (LZ4 frame blocks, linked;
- * zstd blocks, one frame): the unit a reader recovers of a chunk that a file's end cuts. */
-#define QUAMO_MCAP_BLOCK_BYTES 8192
+ * zstd blocks flushed inside one frame): the unit a reader recovers of a chunk that a file's
+ * end cuts. Smaller blocks cost speed (1 MiB of BodyPose records, CPU time: LZ4 8 KiB blocks
+ * -14 %, 16 KiB -2 %; zstd level 1 16 KiB -22 %, 32 KiB -8 %, against one block per chunk). */
+#define QUAMO_MCAP_LZ4_BLOCK_BYTES 16384
+#define QUAMO_MCAP_ZSTD_BLOCK_BYTES 32768
 
 /* Returns the defaults listed above. */
 quamo_mcap_writer_options quamo_mcap_writer_options_default(void);

@@ -473,12 +473,13 @@ static int s_u16_cmp(const void *a, const void *b)
     return (x > y) - (x < y);
 }
 
-/* Compresses w->chunk into w->comp, in blocks of QUAMO_MCAP_BLOCK_BYTES of records (LZ4
- * frame blocks linked, zstd blocks of one window): a reader recovers every whole block of a
+/* Compresses w->chunk into w->comp, in blocks of QUAMO_MCAP_LZ4_BLOCK_BYTES or
+ * QUAMO_MCAP_ZSTD_BLOCK_BYTES of records (LZ4 frame blocks linked, zstd blocks of one frame): a reader recovers every whole block of a
  * chunk that the end of a file cuts. Returns QUAMO_OK or an error. */
 static quamo_err s_compress(quamo_mcap_writer *w)
 {
-    const size_t n = w->chunk.size, piece = QUAMO_MCAP_BLOCK_BYTES;
+    const size_t n = w->chunk.size;
+    size_t piece = QUAMO_MCAP_LZ4_BLOCK_BYTES;
     w->comp.size = 0;
     if (w->opt.compression == QUAMO_MCAP_COMPRESSION_LZ4) {
         LZ4F_preferences_t prefs;
@@ -488,6 +489,9 @@ static quamo_err s_compress(quamo_mcap_writer *w)
         prefs.frameInfo.contentSize = n;
         prefs.compressionLevel = w->opt.compression_level;
         prefs.autoFlush = 1; /* one block per update */
+        /* the chunk stays put while it is compressed: LZ4F need not copy the 64 KiB it links
+         * each block to (without this, every block costs a 64 KiB copy: 4x slower at 8 KiB) */
+        const LZ4F_compressOptions_t stable = {.stableSrc = 1};
         if (s_mbuf_reserve(&w->comp, LZ4F_HEADER_SIZE_MAX) != 0) return s_nomem(w);
         size_t k = LZ4F_compressBegin(w->lz4, w->comp.data, w->comp.cap, &prefs);
         for (size_t at = 0; !LZ4F_isError(k); at += piece) {
@@ -501,7 +505,7 @@ static quamo_err s_compress(quamo_mcap_writer *w)
                 if (!LZ4F_isError(k)) w->comp.size += k;
                 break;
             }
-            k = LZ4F_compressUpdate(w->lz4, dst, cap, w->chunk.data + at, len, NULL);
+            k = LZ4F_compressUpdate(w->lz4, dst, cap, w->chunk.data + at, len, &stable);
         }
         if (LZ4F_isError(k))
             return s_err(w, quamo_fail(QUAMO_ERR_IO, "%s: LZ4 compression failed: %s", w->path,
@@ -509,6 +513,7 @@ static quamo_err s_compress(quamo_mcap_writer *w)
         return QUAMO_OK;
     }
     if (w->opt.compression == QUAMO_MCAP_COMPRESSION_ZSTD) {
+        piece = QUAMO_MCAP_ZSTD_BLOCK_BYTES;
         if (s_mbuf_reserve(&w->comp, ZSTD_compressBound(n) + (n / piece + 1) * 8) != 0)
             return s_nomem(w);
         const int level = w->opt.compression_level ? w->opt.compression_level : 1;
