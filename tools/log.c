@@ -224,12 +224,17 @@ int main(int argc, char **argv)
     if (cmd != 0 && quamo_mcap_reader_warning(r)[0])
         fprintf(stderr, "quamo-log: warning: %s\n", quamo_mcap_reader_warning(r));
     quamo_mcap_select(r, start_s, end_s, topics, (size_t)n_topics);
+    const uint64_t big = quamo_mcap_reader_info(r).messages_too_big; /* met by the scan */
     if (cmd == 0)
         rc = cmd_info(r, file);
     else if (cmd == 1)
         rc = cmd_cat(r, (long)limit, raw);
     else
         rc = cmd_cut(r, file, out, comp);
+    const uint64_t skipped = quamo_mcap_reader_info(r).messages_too_big - big;
+    if (cmd != 0 && skipped) /* found while iterating: chunk errors are printed, these not */
+        fprintf(stderr, "quamo-log: warning: %llu messages over the reader's record limit "
+                "skipped (max_record_bytes)\n", (unsigned long long)skipped);
     quamo_mcap_reader_destroy(&r);
     return rc;
 }
