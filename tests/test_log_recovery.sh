@@ -32,7 +32,7 @@ seq_times() {
 # SIGKILLed at T. Lost = messages the reference received before T with a seq after the last
 # one the victim's file gives back. Slack: the two recorders' receive times differ by the
 # scheduling of a shared 2-core machine (a few ms), and the victim may not have taken the last
-# ms of messages off its socket when killed: 50 ms of the stream.
+# ms of messages off its socket when killed: 50 ms of the stream (150 ms in the sanitizer build).
 "$B/quamo-record" -o "$tmp/ref.mcap" --sub "ipc://$tmp/k" --duration 30 --quiet &
 ref=$!; pids+=("$ref")
 "$B/quamo-record" -o "$tmp/kill.mcap" --sub "ipc://$tmp/k" --duration 30 --quiet &
@@ -58,13 +58,15 @@ last=$(awk 'NR == 1 || $1 > m {m = $1} END {print m + 0}' "$tmp/vic.txt")
 first=$(awk 'NR == 1 || $1 < m {m = $1} END {print m + 0}' "$tmp/vic.txt")
 lost=$(awk -v last="$last" -v t="$t_kill" '$1 > last && $2 <= t' "$tmp/ref.txt" | wc -l)
 rate=$(awk -v t="$t_kill" '$2 <= t && $2 > t - 1000000000' "$tmp/ref.txt" | wc -l)
-bound=$(( rate * 250 / 1000 + rate * 50 / 1000 ))
+slack_ms=50
+[ "${QUAMO_SANITIZE:-0}" = 1 ] && slack_ms=150 # ASan's recorder runs a few times slower
+bound=$(( rate * 250 / 1000 + rate * slack_ms / 1000 ))
 echo "     SIGKILL: stream at $rate msg/s, the file gave back $got (seq $first..$last), lost $lost (bound $bound)"
 check "the killed file is a gap-free run of the stream ($got = seq $first..$last)" \
   test "$got" -gt 0 -a "$got" = $((last - first + 1))
 check "the stream ran at about 1 kHz ($rate msg/s in the last second before the kill)" \
   test "$rate" -ge 500
-check "SIGKILL lost $lost messages <= $bound (rate x 250 ms + 50 ms of slack)" test "$lost" -le "$bound"
+check "SIGKILL lost $lost messages <= $bound (rate x 250 ms + $slack_ms ms of slack)" test "$lost" -le "$bound"
 
 # a quiet stream: 359 messages replayed in ~0.3 s, then nothing; 0.5 s later (the 250 ms
 # duration + 250 ms of slack) the killed recorder's file holds all of them, closed by the wall
