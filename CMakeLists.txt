@@ -45,6 +45,7 @@ pkg_check_modules(ZSTD REQUIRED IMPORTED_TARGET libzstd)
 pkg_check_modules(ZLIB REQUIRED IMPORTED_TARGET zlib)
 pkg_check_modules(OPENBLAS REQUIRED IMPORTED_TARGET openblas)
 pkg_check_modules(LIBXML2 REQUIRED IMPORTED_TARGET libxml-2.0)
+pkg_check_modules(YAML REQUIRED IMPORTED_TARGET yaml-0.1)
 find_program(PROTOC_C protoc-c REQUIRED)
 
 # --- protobuf: generated C code and an embedded FileDescriptorSet, build tree only ---
@@ -105,7 +106,7 @@ quamo_floor(math FOLDERS math FLOORS common LIBS m)                  # 1
 quamo_floor(body FOLDERS body FLOORS math)                           # 2
 quamo_floor(mocap FOLDERS mocap FLOORS body)                         # 3
 quamo_floor(filter FOLDERS filter FLOORS body)                       # 3
-quamo_floor(robot FOLDERS robot FLOORS body LIBS PkgConfig::LIBXML2) # 3
+quamo_floor(robot FOLDERS robot FLOORS body LIBS PkgConfig::LIBXML2 PkgConfig::YAML) # 3
 quamo_floor(eval FOLDERS eval FLOORS mocap filter robot)             # 4
 quamo_floor(learn FOLDERS learn FLOORS eval LIBS PkgConfig::OPENBLAS PkgConfig::ZLIB) # 4b
 quamo_floor(msg FOLDERS msg SOURCES ${QUAMO_GEN_SOURCES} FLOORS body # 3' (body: the pose type)
@@ -119,6 +120,8 @@ set_source_files_properties(${QUAMO_GEN_SOURCES} PROPERTIES COMPILE_OPTIONS "-w"
 target_compile_definitions(quamo_common PRIVATE QUAMO_VERSION="${PROJECT_VERSION}"
                            QUAMO_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 target_compile_definitions(quamo_log PRIVATE QUAMO_VERSION="${PROJECT_VERSION}")
+# the mapping files of --robot g1|h1 are found in the source tree (data/robots/)
+target_compile_definitions(quamo_robot PRIVATE QUAMO_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 # learned QuaMo: the default weights (models/quamo_default.qmw, docs/learn.md) are assembled
 # into quamo_learn by src/learn/model.c with .incbin when the file exists.
 set(QUAMO_DEFAULT_WEIGHTS ${CMAKE_SOURCE_DIR}/models/quamo_default.qmw)
