@@ -146,7 +146,8 @@ quamo_err quamo_robot_resolve(const char *name_or_path, const char *data_dir, ch
  * dest may alias p. */
 void quamo_robot_to_smpl_point(const double p[3], double dest[3]);
 
-/* The inverse: dest = (p.z, p.x, p.y) in the robot frame for p in the SMPL frame. dest may alias p. */
+/* The inverse: dest = (p.z, p.x, p.y) in the robot frame for p in the SMPL frame. dest may
+ * alias p. */
 void quamo_robot_from_smpl_point(const double p[3], double dest[3]);
 
 /* A rotation expressed in the robot frame to the same physical rotation in the SMPL frame
