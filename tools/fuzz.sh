@@ -107,6 +107,27 @@ cols = ["time_s", "root_x", "root_y", "root_z"] + \
 body = lambda t: ",".join([repr(t), "0", "0.9", "0"] + ["1", "0", "0", "0"] * 24)
 put("posecsv", "tiny.csv", "# seed\n" + ",".join(cols) + "\n" +
     "\n".join(body(t) for t in (0.0, 1 / 30, 3 / 30)) + "\n")
+# URDF: the shared robot models and small trees (a chain with every joint type, a branch)
+for p in sorted(glob.glob(os.path.join(data, "robots/*/*.urdf"))):
+    put("urdf", os.path.basename(p), read(p))
+put("urdf", "chain.urdf", """<?xml version="1.0"?>
+<robot name="chain">
+  <link name="base"/><link name="l1"/><link name="l2"/><link name="l3"/><link name="tip"/>
+  <joint name="j1" type="revolute"><origin xyz="0 0 0.1" rpy="0.1 -0.2 0.3"/>
+    <parent link="base"/><child link="l1"/><axis xyz="0 0 1"/>
+    <limit lower="-1" upper="1" velocity="2" effort="10"/></joint>
+  <joint name="j2" type="continuous"><origin xyz="0.3 0 0"/><parent link="l1"/>
+    <child link="l2"/><axis xyz="0 1 1"/></joint>
+  <joint name="j3" type="prismatic"><parent link="l2"/><child link="l3"/><axis xyz="1 0 0"/>
+    <limit lower="-0.1" upper="0.2" velocity="0.5" effort="100"/></joint>
+  <joint name="jt" type="fixed"><origin xyz="0.1 0 0"/><parent link="l3"/><child link="tip"/>
+  </joint>
+</robot>
+""")
+put("urdf", "branch.urdf", "<robot name='b'><link name='p'/><link name='a'/><link name='c'/>"
+    "<joint name='ja' type='revolute'><parent link='p'/><child link='a'/>"
+    "<limit lower='-1' upper='1' velocity='1' effort='1'/></joint>"
+    "<joint name='jc' type='fixed'><parent link='p'/><child link='c'/></joint></robot>\n")
 # MCAP: the golden logs
 for p in sorted(glob.glob(os.path.join(src, "tests/golden/*.mcap"))):
     with open(p, "rb") as f:
