@@ -410,13 +410,15 @@ static quamo_err s_home(const s_tree *t, int i, const quamo_robot *robot, quamo_
 }
 
 /* Every home angle inside the limits with the margin (a range narrower than twice the margin
- * has its midpoint as the one allowed value). */
+ * has its midpoint as the one allowed value; prismatic joints have no margin). */
 static quamo_err s_check_home(const quamo_robot *robot, quamo_robot_map *map, int line,
                               const char *where)
 {
     for (int d = 0; d < map->dof; d++) {
         const quamo_robot_limits *l = quamo_robot_dof_limits(robot, d);
-        double lo = l->lower + map->limit_margin_rad, hi = l->upper - map->limit_margin_rad;
+        double m = robot->links[robot->dof_link[d]].type == QUAMO_ROBOT_PRISMATIC
+                       ? 0 : map->limit_margin_rad; /* an angle: not for sliders */
+        double lo = l->lower + m, hi = l->upper - m;
         if (lo > hi) lo = hi = 0.5 * (l->lower + l->upper);
         if (map->home[d] < lo - 1e-9 || map->home[d] > hi + 1e-9)
             return quamo_fail(QUAMO_ERR_INVALID, "%s:%d: home_deg: %s = %g rad, expected %g to %g "

@@ -123,7 +123,7 @@ static double s_third(const double D[4], const double u[3][3], double t1, double
 
 /* Three axes: D = exp(u1 t1) exp(u2 t2) exp(u3 t3). Subproblem 2 on p = u3 (which u3 leaves
  * fixed): exp(u1 t1) exp(u2 t2) u3 = D u3, two branches (±γ), the nearer to prev; then t3.
- * Returns 1 when inside the gimbal-lock band (t1 faded to its previous value). */
+ * Returns 1 when inside the gimbal-lock band (t1 held or faded to its previous value). */
 static int s_decompose3(const double D[4], const double u[3][3], const double prev[3],
                         double sin_lock, double out[3])
 {
@@ -153,9 +153,13 @@ static int s_decompose3(const double D[4], const double u[3][3], const double pr
         if (dist < best_dist) best_dist = dist, memcpy(best, t, sizeof best);
         if (gamma == 0.0) break;
     }
-    int held = lock_s < sin_lock;
-    if (held) { /* the first angle fades to its previous value; the last takes the remainder */
-        best[0] = prev[0] + (lock_s / sin_lock) * (best[0] - prev[0]);
+    /* Within sin_lock of the lock the first angle holds its previous value (there it is
+     * decided by noise); between sin_lock and 2 sin_lock it fades to the exact one. The last
+     * angle takes the remainder. */
+    double w = sin_lock > 0 ? lock_s / sin_lock - 1.0 : 1.0;
+    int held = w < 1.0;
+    if (held) {
+        best[0] = prev[0] + (w > 0 ? w : 0.0) * (best[0] - prev[0]);
         best[2] = s_unwrap(s_third(D, u, best[0], best[1]), prev[2]);
     }
     memcpy(out, best, sizeof best);
@@ -454,7 +458,9 @@ quamo_robot_solver *quamo_robot_solver_new(const quamo_robot *robot, const quamo
     s->robot = robot, s->map = map, s->opt = opt, s->n = map->dof;
     for (int d = 0; d < s->n; d++) {
         const quamo_robot_limits *l = quamo_robot_dof_limits(robot, d);
-        s->lo[d] = l->lower + map->limit_margin_rad, s->hi[d] = l->upper - map->limit_margin_rad;
+        double m = robot->links[robot->dof_link[d]].type == QUAMO_ROBOT_PRISMATIC
+                       ? 0 : map->limit_margin_rad; /* an angle: not for sliders */
+        s->lo[d] = l->lower + m, s->hi[d] = l->upper - m;
         if (s->lo[d] > s->hi[d]) s->lo[d] = s->hi[d] = 0.5 * (l->lower + l->upper);
         s->vel[d] = l->velocity * opt.velocity_scale;
     }
