@@ -128,6 +128,15 @@ put("urdf", "branch.urdf", "<robot name='b'><link name='p'/><link name='a'/><lin
     "<joint name='ja' type='revolute'><parent link='p'/><child link='a'/>"
     "<limit lower='-1' upper='1' velocity='1' effort='1'/></joint>"
     "<joint name='jc' type='fixed'><parent link='p'/><child link='c'/></joint></robot>\n")
+# mapping files: the repo's G1 and H1 maps with their URDFs, and the toy map of
+# tests/robot_toy.h alone (the target checks YAML without a URDF part against that toy robot)
+for name, urdf in (("g1", "unitree_g1/g1_29dof_rev_1_0.urdf"), ("h1", "unitree_h1/h1.urdf")):
+    u, y = os.path.join(data, "robots", urdf), os.path.join(src, "data/robots", name + ".yaml")
+    if os.path.exists(u) and os.path.exists(y):
+        put("robot_map", name + ".pair", read(u) + SEP + read(y))
+toy = read(os.path.join(src, "tests/robot_toy.h")).split("toy_map[] =", 1)[1].split(";", 1)[0]
+put("robot_map", "toy.yaml", "".join(bytes(m, "ascii").decode("unicode_escape")
+                                     for m in re.findall(r'"((?:[^"\\]|\\.)*)"', toy)))
 # MCAP: the golden logs
 for p in sorted(glob.glob(os.path.join(src, "tests/golden/*.mcap"))):
     with open(p, "rb") as f:
