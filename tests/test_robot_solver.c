@@ -404,6 +404,10 @@ static void test_step_refusals(void)
     quamo_robot_map other = s_map;
     other.dof = 3;
     CHECK(quamo_robot_solver_new(&s_robot, &other, NULL) == NULL, "a map of another robot");
+    other = s_map;
+    other.bodies[0].link = 500;
+    CHECK(quamo_robot_solver_new(&s_robot, &other, NULL) == NULL, "a link outside the robot");
+    CHECK(strstr(quamo_last_error(), "outside robot 'toy'") != NULL, "%s", quamo_last_error());
     quamo_robot_solver_destroy(&s);
     quamo_robot_solver_destroy(&t);
     quamo_robot_solver_destroy(&s);

@@ -431,6 +431,27 @@ static quamo_err s_check_options(const quamo_robot_solver_options *o)
     return QUAMO_OK;
 }
 
+/* The indices of a map filled by hand (or checked on another robot of the same dof count)
+ * must still be inside this robot. */
+static quamo_err s_check_map(const quamo_robot *robot, const quamo_robot_map *map)
+{
+    int bad = map->n_chains < 0 || map->n_chains > QUAMO_ROBOT_MAP_MAX_CHAINS ||
+              map->n_bodies < 0 || map->n_bodies > QUAMO_ROBOT_MAP_MAX_BODIES;
+    for (int c = 0; !bad && c < map->n_chains; c++) {
+        const quamo_robot_map_chain *mc = &map->chains[c];
+        bad = mc->n < 1 || mc->n > QUAMO_ROBOT_MAP_CHAIN_DOF || mc->smpl < 1 ||
+              mc->smpl >= QUAMO_SMPL_JOINTS || mc->from < 0 || mc->from >= QUAMO_SMPL_JOINTS;
+        for (int k = 0; !bad && k < mc->n; k++) bad = mc->dofs[k] < 0 || mc->dofs[k] >= map->dof;
+    }
+    for (int b = 0; !bad && b < map->n_bodies; b++)
+        bad = map->bodies[b].link < 1 || map->bodies[b].link >= quamo_robot_links(robot) ||
+              map->bodies[b].smpl < 0 || map->bodies[b].smpl >= QUAMO_SMPL_JOINTS;
+    if (bad)
+        return quamo_fail(QUAMO_ERR_INVALID, "solver: the map's joint, link or SMPL indices are "
+                          "outside robot '%s': expected a map loaded for it", robot->name);
+    return QUAMO_OK;
+}
+
 quamo_robot_solver *quamo_robot_solver_new(const quamo_robot *robot, const quamo_robot_map *map,
                                            const quamo_robot_solver_options *options)
 {
@@ -446,7 +467,7 @@ quamo_robot_solver *quamo_robot_solver_new(const quamo_robot *robot, const quamo
                    "has %d: expected the robot it was loaded for", map->dof, quamo_robot_dof(robot));
         return NULL;
     }
-    if (s_check_options(&opt)) return NULL;
+    if (s_check_options(&opt) || s_check_map(robot, map)) return NULL;
     quamo_robot_solver *s = calloc(1, sizeof *s);
     quamo_robot_frames *f0 = malloc(sizeof *f0);
     if (!s || !f0) {
