@@ -42,8 +42,11 @@ if [ -f "$clip" ]; then
 fi
 
 "$bench" --data "$data" --seconds 2 --passes 1 >"$tmp/b" || fail "bench"
-grep -q '^retargeting solver step, wall time' "$tmp/b" || fail "bench header: $(cat "$tmp/b")"
-grep -Eq '^  g1   29 dof  p50 +[0-9.]+ us  p99 +[0-9.]+ us  max +[0-9.]+ us  \(60 solves' "$tmp/b" ||
-  fail "bench g1: $(cat "$tmp/b")"
-grep -q '^  h1   19 dof' "$tmp/b" || fail "bench h1"
+grep -q '^retargeting solver step; .*, [0-9]* online CPU(s), pinned to CPU [0-9]*; ' "$tmp/b" ||
+  fail "bench header: $(cat "$tmp/b")"
+for clock in cpu wall; do
+  grep -Eq "^  g1   29 dof  $clock +p50 +[0-9.]+ us  p99 +[0-9.]+ us  max +[0-9.]+ us  \(60 solves" \
+    "$tmp/b" || fail "bench g1 $clock: $(cat "$tmp/b")"
+  grep -q "^  h1   19 dof  $clock" "$tmp/b" || fail "bench h1 $clock"
+done
 echo "ok"

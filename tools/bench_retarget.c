@@ -18,9 +18,10 @@
 static const char s_about[] =
     "Times quamo_robot_solver_step (decomposition, damped-least-squares refinement, limits,\n"
     "velocity scaling) per frame on the embedded walking-and-waving motion (or the CLIPs\n"
-    "given), pinned to CPU 0, each step timed on its own with CLOCK_MONOTONIC (wall time:\n"
-    "preemption on a loaded machine shows in p99 and max; --cpu-time for the thread's CPU\n"
-    "time). Prints p50, p99 and max microseconds per robot, and the machine.";
+    "given), pinned to one CPU, each step timed on its own twice over: one run with the\n"
+    "thread's CPU clock (the solver's own cost) and one with CLOCK_MONOTONIC (wall time:\n"
+    "preemption on a loaded machine shows in its p99 and max). Prints p50, p99 and max\n"
+    "microseconds per robot and clock, and the machine.";
 
 /* "model name" of /proc/cpuinfo, or "unknown CPU". */
 static void s_machine(char *buf, size_t n)
@@ -43,7 +44,8 @@ static void s_machine(char *buf, size_t n)
 int main(int argc, char **argv)
 {
     const char *robots[MAX_ROBOTS];
-    int nrobots = 0, nclips = 0, cpu_time = 0, passes = 10;
+    int nrobots = 0, nclips = 0, passes = 10;
+    int cpu = (int)sysconf(_SC_NPROCESSORS_ONLN) - 1; /* the other benches pin to CPU 0 */
     const char *data_dir = NULL;
     double rate = 30.0, seconds = 30.0;
     char **clips = argv; /* positionals are compacted to the front of argv */
@@ -65,7 +67,8 @@ int main(int argc, char **argv)
                              "length of the embedded motion"),
         QUAMO_CLI_OPT_INT("--passes", &passes, 1, 1000, "N",
                           "solve the motion N times (each from a reset)"),
-        QUAMO_CLI_OPT_FLAG("--cpu-time", &cpu_time, "time with the thread's CPU clock instead"),
+        QUAMO_CLI_OPT_INT("--cpu", &cpu, 0, 1023, "N", "the CPU to pin to",
+                          .def = "the last online CPU"),
         QUAMO_CLI_END,
     };
     const quamo_cli_rel rels[] = {
@@ -86,39 +89,40 @@ int main(int argc, char **argv)
     }
     cpu_set_t set;
     CPU_ZERO(&set);
-    CPU_SET(0, &set);
+    CPU_SET(cpu, &set);
     const int pinned = sched_setaffinity(0, sizeof set, &set) == 0;
 
     char machine[256];
     s_machine(machine, sizeof machine);
-    printf("retargeting solver step, %s; %s, %ld online CPU(s), %s; %s at %g Hz, %d pass(es)\n",
-           cpu_time ? "thread CPU time" : "wall time (CLOCK_MONOTONIC)", machine,
-           sysconf(_SC_NPROCESSORS_ONLN), pinned ? "pinned to CPU 0" : "not pinned",
-           nclips ? "the given clips" : "the embedded motion", rate, passes);
+    printf("retargeting solver step; %s, %ld online CPU(s), %s %d; %s at %g Hz, %d pass(es)\n",
+           machine, sysconf(_SC_NPROCESSORS_ONLN), pinned ? "pinned to CPU" : "NOT pinned to CPU",
+           cpu, nclips ? "the given clips" : "the embedded motion", rate, passes);
     static quamo_robot robot;
     int over = 0;
-    for (int i = 0; i < nrobots; i++) {
-        quamo_robot_eval_spec es = {.robot = robots[i],
-                                    .data_dir = data_dir,
-                                    .clips = (const char *const *)clips,
-                                    .nclips = nclips,
-                                    .rate_hz = rate,
-                                    .embedded_seconds = seconds,
-                                    .seed = 1,
-                                    .passes = passes,
-                                    .wall_clock = !cpu_time};
-        quamo_robot_eval_result r;
-        if (quamo_robot_eval_run(&es, &robot, &r, NULL, NULL) != QUAMO_OK) {
-            fprintf(stderr, PROG ": --robot %s: %s\n", robots[i], quamo_last_error());
-            return 1;
+    for (int i = 0; i < nrobots; i++)
+        for (int wall = 0; wall < 2; wall++) {
+            quamo_robot_eval_spec es = {.robot = robots[i],
+                                        .data_dir = data_dir,
+                                        .clips = (const char *const *)clips,
+                                        .nclips = nclips,
+                                        .rate_hz = rate,
+                                        .embedded_seconds = seconds,
+                                        .seed = 1,
+                                        .passes = passes,
+                                        .wall_clock = wall};
+            quamo_robot_eval_result r;
+            if (quamo_robot_eval_run(&es, &robot, &r, NULL, NULL) != QUAMO_OK) {
+                fprintf(stderr, PROG ": --robot %s: %s\n", robots[i], quamo_last_error());
+                return 1;
+            }
+            printf("  %-4s %2d dof  %-4s p50 %7.1f us  p99 %7.1f us  max %8.1f us  (%zu solves; "
+                   "p99 %.0fx under GMR's 15 ms)\n",
+                   robots[i], quamo_robot_dof(&robot), wall ? "wall" : "cpu", r.solve_us.p50,
+                   r.solve_us.p99, r.solve_us.max, r.solve_us.n, GMR_FAST_US / r.solve_us.p99);
+            over += strcmp(robots[i], "g1") == 0 && r.solve_us.p99 > P99_BOUND_US;
         }
-        printf("  %-4s %2d dof  p50 %7.1f us  p99 %7.1f us  max %8.1f us  (%zu solves; "
-               "%.0fx under GMR's 15 ms at p99)\n",
-               robots[i], quamo_robot_dof(&robot), r.solve_us.p50, r.solve_us.p99,
-               r.solve_us.max, r.solve_us.n, GMR_FAST_US / r.solve_us.p99);
-        over += strcmp(robots[i], "g1") == 0 && r.solve_us.p99 > P99_BOUND_US;
-    }
     if (over)
-        printf("  the G1's p99 is above the %.0f us bound\n", P99_BOUND_US);
+        printf("  the G1's p99 is above the %.0f us bound (%s)\n", P99_BOUND_US,
+               over == 1 ? "in wall time only: preemption" : "in CPU time too");
     return 0;
 }
