@@ -26,6 +26,9 @@ void *realloc(void *p, size_t n) { s_allocs++; return __libc_realloc(p, n); }
 void free(void *p) { __libc_free(p); }
 #endif
 
+#define HEAD "robot: toy\nurdf: toy\nroot: pelvis\nbase: floating\n"
+#define HEAD_TOY HEAD
+
 static quamo_robot s_robot;
 static quamo_robot_map s_map;
 static quamo_robot_frames s_f, s_frest;
@@ -413,9 +416,58 @@ static void test_step_refusals(void)
     quamo_robot_solver_destroy(&s);
 }
 
+/* Keypoint targets: in the rest pose every target is the body's rest-matched point (so the
+ * refinement leaves the rest pose alone); a hand anchored on the elbow moves by scale times
+ * the human hand's displacement relative to the elbow, and the elbow target stays put when
+ * only the forearm moves. */
+static void test_targets(void)
+{
+    static const char text[] = HEAD_TOY
+        "chains:\n  - joints: [l_sh_pitch, l_sh_roll, l_sh_yaw]\n    smpl: left_shoulder\n"
+        "    from: spine3\n    rest_deg: [0, 90, 0]\n  - {joints: [l_elbow_j], smpl: left_elbow}\n"
+        "bodies:\n  - {link: l_elbow, smpl: left_elbow, position_weight: 1, scale: 0.9}\n"
+        "  - {link: l_hand, smpl: left_hand, position_weight: 1, scale: 0.5, anchor: l_elbow}\n";
+    quamo_robot_map map;
+    CHECK(quamo_robot_map_parse(&map, &s_robot, text, strlen(text), "targets.yaml") == QUAMO_OK,
+          "%s", quamo_last_error());
+    CHECK(map.bodies[1].anchor == 0 && map.bodies[0].anchor == -1, "anchors");
+    quamo_robot_solver *s = quamo_robot_solver_new(&s_robot, &map, NULL);
+    if (!s) return;
+    quamo_pose pose;
+    quamo_robot_solution sol;
+    double q_rest[QUAMO_ROBOT_MAX_DOF], pe[3], ph[3], pe2[3], ph2[3];
+    quamo_robot_solver_rest_pose(s, q_rest);
+    quamo_robot_fk(&s_robot, q_rest, &s_frest);
+    quamo_pose_rest(&pose);
+    CHECK(quamo_robot_solver_target(s, 0, pe, NULL) == QUAMO_ERR_INVALID, "no target before a step");
+    quamo_robot_solver_step(s, &pose, 0.01, &sol);
+    quamo_robot_solver_target(s, 0, pe, NULL);
+    quamo_robot_solver_target(s, 1, ph, NULL);
+    int le = map.bodies[0].link, lh = map.bodies[1].link;
+    for (int k = 0; k < 3; k++) {
+        CHECK_NEAR(pe[k], s_frest.pos[le][k], 1e-12);
+        CHECK_NEAR(ph[k], s_frest.pos[lh][k], 1e-12);
+    }
+    for (int d = 0; d < sol.dof; d++) CHECK_NEAR(sol.q[d], q_rest[d], 1e-9);
+    double yax[3] = {0, 1, 0}, before[QUAMO_SMPL_JOINTS][3], after[QUAMO_SMPL_JOINTS][3];
+    quamo_smpl_fk(NULL, &pose, before, NULL);
+    quamo_quat_from_axis_angle(yax, 1.0, pose.rot[QUAMO_LEFT_ELBOW]); /* forearm swings */
+    quamo_smpl_fk(NULL, &pose, after, NULL);
+    quamo_robot_solver_step(s, &pose, 0.01, &sol);
+    quamo_robot_solver_target(s, 0, pe2, NULL);
+    quamo_robot_solver_target(s, 1, ph2, NULL);
+    double dh[3], dr[3];
+    for (int k = 0; k < 3; k++) dh[k] = after[QUAMO_LEFT_HAND][k] - before[QUAMO_LEFT_HAND][k];
+    quamo_robot_from_smpl_point(dh, dr);
+    for (int k = 0; k < 3; k++) {
+        CHECK_NEAR(pe2[k], pe[k], 1e-12);
+        CHECK_NEAR(ph2[k] - ph[k], 0.5 * dr[k], 1e-12);
+    }
+    quamo_robot_solver_destroy(&s);
+}
+
 /* ---- mapping-file refusals ---- */
 
-#define HEAD "robot: toy\nurdf: toy\nroot: pelvis\nbase: floating\n"
 
 static void s_refuse(const quamo_robot *robot, const char *text, size_t size, quamo_err code,
                      const char *needle)
@@ -482,6 +534,9 @@ static void test_map_refusals(void)
         {HEAD "bodies:\n  - {link: l_hand, smpl: left_hand, offset: [0, 1]}\n", QUAMO_ERR_PARSE, "bodies: offset: 2 values, expected 3"},
         {HEAD "bodies:\n  - {link: l_hand}\n", QUAMO_ERR_PARSE, "bodies entry: no 'smpl'"},
         {HEAD "bodies:\n  - {link: l_hand, smpl: left_hand, weight: 1}\n", QUAMO_ERR_PARSE, "bodies entry: unknown key 'weight'"},
+        {HEAD "bodies:\n  - {link: l_hand, smpl: left_hand, anchor: l_elbow}\n  - {link: l_elbow, smpl: left_elbow}\n", QUAMO_ERR_PARSE, "t.yaml:6: bodies: anchor: 'l_elbow' is not a body listed before this one"},
+        {HEAD "bodies:\n  - {link: l_knee, smpl: left_knee}\n  - {link: l_hand, smpl: left_hand, anchor: l_knee}\n", QUAMO_ERR_PARSE, "t.yaml:7: bodies: anchor: 'l_knee' follows 'left_knee', which is not above 'left_hand'"},
+        {HEAD "bodies:\n  - {link: l_hand, smpl: left_hand, anchor: [x]}\n", QUAMO_ERR_PARSE, "bodies: anchor: a list, expected a value"},
         {"robot: &a toy\nurdf: *a\n", QUAMO_ERR_PARSE, "t.yaml:2: a YAML alias"},
         {HEAD "---\nrobot: again\n", QUAMO_ERR_PARSE, "t.yaml:5: a second YAML document"},
         {"robot: [[[[[[[[[[[[[[[[[[[[1]]]]]]]]]]]]]]]]]]]]\n", QUAMO_ERR_TOO_BIG, "t.yaml:1: nested deeper than 16"},
@@ -633,6 +688,7 @@ int main(void)
     test_allocation_free();
     test_fixed_base();
     test_step_refusals();
+    test_targets();
     test_map_refusals();
     test_map_refusals_generated();
     test_resolve();

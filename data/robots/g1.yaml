@@ -2,7 +2,8 @@
 # Correspondences after GMR's smplx_to_g1 table (body pairs and weights as a reference); the
 # rest angles are the G1 posture of the SMPL T-pose: arms out sideways (shoulder roll ±90°),
 # elbows straight (the G1's zero pose has them bent 90° forward, straight is +90°), palms down.
-# Scales are robot / SMPL-neutral segment lengths, from the URDF's zero-pose kinematics.
+# A keypoint is built on its anchor's (the pelvis without one), its scale the robot / SMPL-
+# neutral length of that segment, from the URDF's zero-pose kinematics.
 robot: g1
 urdf: g1_29dof_rev_1_0
 root: pelvis
@@ -37,16 +38,28 @@ chains:
   - {joints: [right_wrist_roll_joint, right_wrist_pitch_joint, right_wrist_yaw_joint], smpl: right_wrist}
 
 bodies:
-  - {link: torso_link, smpl: spine3, orientation_weight: 1}
-  - {link: left_hip_yaw_link, smpl: left_hip, orientation_weight: 1}
-  - {link: left_knee_link, smpl: left_knee, position_weight: 1, orientation_weight: 1, scale: 0.87}
-  - {link: left_ankle_roll_link, smpl: left_ankle, position_weight: 4, orientation_weight: 1, scale: 0.78}
-  - {link: right_hip_yaw_link, smpl: right_hip, orientation_weight: 1}
-  - {link: right_knee_link, smpl: right_knee, position_weight: 1, orientation_weight: 1, scale: 0.87}
-  - {link: right_ankle_roll_link, smpl: right_ankle, position_weight: 4, orientation_weight: 1, scale: 0.78}
-  - {link: left_shoulder_yaw_link, smpl: left_shoulder, orientation_weight: 1}
-  - {link: left_elbow_link, smpl: left_elbow, position_weight: 1, orientation_weight: 1, scale: 0.72}
-  - {link: left_rubber_hand, smpl: left_hand, position_weight: 1, orientation_weight: 1, scale: 0.67}
-  - {link: right_shoulder_yaw_link, smpl: right_shoulder, orientation_weight: 1}
-  - {link: right_elbow_link, smpl: right_elbow, position_weight: 1, orientation_weight: 1, scale: 0.72}
-  - {link: right_rubber_hand, smpl: right_hand, position_weight: 1, orientation_weight: 1, scale: 0.67}
+  # a body's point (offset, link frame) is where the robot has the SMPL joint: torso at the
+  # chest (SMPL spine3 height, scaled), hips at the hip pitch joint, shoulders at the roll joint
+  - {link: torso_link, smpl: spine3, orientation_weight: 1, scale: 0.8, offset: [0, 0, 0.21]}
+  - {link: left_hip_yaw_link, smpl: left_hip, orientation_weight: 1, offset: [-0.0197, -0.052, 0.1541]}
+  - {link: left_knee_link, smpl: left_knee, position_weight: 2, orientation_weight: 1, scale: 0.88,
+     anchor: left_hip_yaw_link}
+  - {link: left_ankle_roll_link, smpl: left_ankle, position_weight: 20, orientation_weight: 1,
+     scale: 0.74, anchor: left_knee_link}
+  - {link: right_hip_yaw_link, smpl: right_hip, orientation_weight: 1, offset: [-0.0197, 0.052, 0.1541]}
+  - {link: right_knee_link, smpl: right_knee, position_weight: 2, orientation_weight: 1, scale: 0.88,
+     anchor: right_hip_yaw_link}
+  - {link: right_ankle_roll_link, smpl: right_ankle, position_weight: 20, orientation_weight: 1,
+     scale: 0.74, anchor: right_knee_link}
+  - {link: left_shoulder_yaw_link, smpl: left_shoulder, orientation_weight: 1, scale: 0.57,
+     anchor: torso_link, offset: [0, -0.0062, 0.1032]}
+  - {link: left_elbow_link, smpl: left_elbow, position_weight: 2, orientation_weight: 1, scale: 0.72,
+     anchor: left_shoulder_yaw_link}
+  - {link: left_rubber_hand, smpl: left_hand, position_weight: 4, orientation_weight: 1, scale: 0.64,
+     anchor: left_elbow_link}
+  - {link: right_shoulder_yaw_link, smpl: right_shoulder, orientation_weight: 1, scale: 0.57,
+     anchor: torso_link, offset: [0, 0.0062, 0.1032]}
+  - {link: right_elbow_link, smpl: right_elbow, position_weight: 2, orientation_weight: 1, scale: 0.72,
+     anchor: right_shoulder_yaw_link}
+  - {link: right_rubber_hand, smpl: right_hand, position_weight: 4, orientation_weight: 1, scale: 0.64,
+     anchor: right_elbow_link}

@@ -2,7 +2,8 @@
 # The H1 has no wrists and one-axis ankles and torso: those chains keep the part of the human
 # rotation about their axis (the twist). Rest angles: the H1 posture of the SMPL T-pose, arms
 # out sideways (shoulder roll ±90°), elbows straight (+90°: at zero they are bent forward).
-# Scales are robot / SMPL-neutral segment lengths, from the URDF's zero-pose kinematics.
+# A keypoint is built on its anchor's (the pelvis without one), its scale the robot / SMPL-
+# neutral length of that segment, from the URDF's zero-pose kinematics.
 robot: h1
 urdf: h1_description
 root: pelvis
@@ -34,14 +35,24 @@ chains:
   - {joints: [right_elbow_joint], smpl: right_elbow, rest_deg: [90]}
 
 bodies:
-  - {link: torso_link, smpl: spine3, orientation_weight: 1}
+  # a body's point (offset, link frame) is where the robot has the SMPL joint: torso at the
+  # chest (SMPL spine3 height, scaled), shoulders at the roll joint
+  - {link: torso_link, smpl: spine3, orientation_weight: 1, scale: 0.95, offset: [0, 0, 0.3]}
   - {link: left_hip_pitch_link, smpl: left_hip, orientation_weight: 1}
-  - {link: left_knee_link, smpl: left_knee, position_weight: 1, orientation_weight: 1, scale: 1.03}
-  - {link: left_ankle_link, smpl: left_ankle, position_weight: 4, orientation_weight: 1, scale: 0.98}
+  - {link: left_knee_link, smpl: left_knee, position_weight: 2, orientation_weight: 1, scale: 1.03,
+     anchor: left_hip_pitch_link}
+  - {link: left_ankle_link, smpl: left_ankle, position_weight: 20, orientation_weight: 1, scale: 0.93,
+     anchor: left_knee_link}
   - {link: right_hip_pitch_link, smpl: right_hip, orientation_weight: 1}
-  - {link: right_knee_link, smpl: right_knee, position_weight: 1, orientation_weight: 1, scale: 1.03}
-  - {link: right_ankle_link, smpl: right_ankle, position_weight: 4, orientation_weight: 1, scale: 0.98}
-  - {link: left_shoulder_yaw_link, smpl: left_shoulder, orientation_weight: 1}
-  - {link: left_elbow_link, smpl: left_elbow, position_weight: 1, orientation_weight: 1, scale: 1.3}
-  - {link: right_shoulder_yaw_link, smpl: right_shoulder, orientation_weight: 1}
-  - {link: right_elbow_link, smpl: right_elbow, position_weight: 1, orientation_weight: 1, scale: 1.3}
+  - {link: right_knee_link, smpl: right_knee, position_weight: 2, orientation_weight: 1, scale: 1.03,
+     anchor: right_hip_pitch_link}
+  - {link: right_ankle_link, smpl: right_ankle, position_weight: 20, orientation_weight: 1, scale: 0.93,
+     anchor: right_knee_link}
+  - {link: left_shoulder_yaw_link, smpl: left_shoulder, orientation_weight: 1, scale: 1.0,
+     anchor: torso_link, offset: [0, 0, 0.1343]}
+  - {link: left_elbow_link, smpl: left_elbow, position_weight: 2, orientation_weight: 1, scale: 1.29,
+     anchor: left_shoulder_yaw_link}
+  - {link: right_shoulder_yaw_link, smpl: right_shoulder, orientation_weight: 1, scale: 1.0,
+     anchor: torso_link, offset: [0, 0, 0.1343]}
+  - {link: right_elbow_link, smpl: right_elbow, position_weight: 2, orientation_weight: 1, scale: 1.29,
+     anchor: right_shoulder_yaw_link}

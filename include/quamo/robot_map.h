@@ -9,8 +9,9 @@
  *     the human stands in the SMPL rest pose (T-pose): the rest-pose rotation offset between
  *     the SMPL bone frame and the robot's, written on the chain's own axes so it is always
  *     reachable;
- *   - bodies: a robot link that follows an SMPL joint as a keypoint (position relative to the
- *     pelvis, scaled by the body's per-limb scale) and an orientation target, with weights;
+ *   - bodies: a robot link that follows an SMPL joint as a keypoint (the human's displacement
+ *     from the rest pose, relative to the pelvis or to an anchor body listed before it, scaled
+ *     by the body's per-limb scale) and an orientation target, with weights;
  *   - the root link, floating or fixed base, the root translation scale, the home pose and
  *     the joint-limit margin.
  * Every name is checked against the robot and the SMPL joint names; a refusal names
@@ -42,8 +43,11 @@ typedef struct {
     int smpl;                  /* SMPL joint it follows */
     double position_weight;    /* >= 0, on the squared keypoint error (m^2) */
     double orientation_weight; /* >= 0, on the squared rotation error (rad^2) */
-    double scale;              /* > 0: the human position relative to the pelvis is scaled */
+    double scale;              /* > 0: the human displacement (from rest, relative to the anchor)
+                                  is scaled by it: the segment's robot / human length ratio */
     double offset_m[3];        /* the point on the link (link frame) that meets the target */
+    int anchor;                /* body entry (an earlier one, following an SMPL ancestor) whose
+                                  target this one's is built on; -1 = the pelvis */
     int line;
 } quamo_robot_map_body;
 
@@ -64,7 +68,8 @@ typedef struct {
 /* Parses the YAML text (size bytes, need not be NUL-terminated) into map, checking it against
  * robot: robot name, root link, chains (joint names, each joint in at most one chain, chain
  * joints consecutive on one branch, no two neighbouring axes parallel, SMPL names, from an
- * ancestor of smpl), bodies (link and SMPL names, weights >= 0, scale > 0), home (joint
+ * ancestor of smpl), bodies (link and SMPL names, weights >= 0, scale > 0, an anchor that is an
+ * earlier body following an SMPL ancestor), home (joint
  * names, within limits minus margin) and limit margin. where names the input in messages
  * ("g1.yaml"). Returns QUAMO_OK, or QUAMO_ERR_PARSE (bad YAML, unknown key, wrong type, a
  * name the robot or SMPL does not have: "where:LINE: ... expected ..."), QUAMO_ERR_INVALID

@@ -35,7 +35,7 @@ typedef struct {
     int ik_iterations;      /* damped-least-squares iterations per step; 0 = decomposition only
                                (default 3) */
     double damping;         /* λ of the damped least squares (default 0.05) */
-    double posture_weight;  /* weight of the pull to the decomposition (default 0.1) */
+    double posture_weight;  /* weight of the pull to the decomposition (default 0.02) */
     double velocity_scale;  /* fraction of each URDF velocity limit allowed, (0, 1] (default 1) */
     double lock_deg;        /* gimbal-lock band: the first angle of a 3-axis chain fades to
                                holding within this angle of the singular pose (default 3) */

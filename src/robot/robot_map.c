@@ -350,12 +350,33 @@ static quamo_err s_chain(const s_tree *t, int i, const quamo_robot *robot,
     return QUAMO_OK;
 }
 
+/* The anchor of body b: a link of an earlier body entry, following an SMPL ancestor of b's. */
+static quamo_err s_anchor(const s_tree *t, int i, const quamo_robot *robot,
+                          const quamo_robot_map *map, quamo_robot_map_body *b)
+{
+    quamo_err err = s_expect(t, i, S_SCALAR, "bodies: anchor");
+    if (err) return err;
+    int link = quamo_robot_link_index(robot, s_str(t, i));
+    for (int k = 0; k < map->n_bodies; k++)
+        if (map->bodies[k].link == link && link >= 0) b->anchor = k;
+    if (b->anchor < 0)
+        return quamo_fail(QUAMO_ERR_PARSE, "%s:%d: bodies: anchor: '%s' is not a body listed "
+                          "before this one: expected the link of an earlier bodies entry",
+                          t->where, t->nodes[i].line, s_str(t, i));
+    if (!s_smpl_ancestor(map->bodies[b->anchor].smpl, b->smpl))
+        return quamo_fail(QUAMO_ERR_PARSE, "%s:%d: bodies: anchor: '%s' follows '%s', which is "
+                          "not above '%s' in the SMPL tree: expected an ancestor's body",
+                          t->where, t->nodes[i].line, s_str(t, i),
+                          quamo_smpl_names[map->bodies[b->anchor].smpl], quamo_smpl_names[b->smpl]);
+    return QUAMO_OK;
+}
+
 static quamo_err s_body(const s_tree *t, int i, const quamo_robot *robot,
                         const quamo_robot_map *map, quamo_robot_map_body *b)
 {
     static const char *const keys[] = {"link", "smpl", "position_weight", "orientation_weight",
-                                       "scale", "offset", NULL};
-    int v[6];
+                                       "scale", "offset", "anchor", NULL};
+    int v[7];
     quamo_err err = s_keys(t, i, "bodies entry", keys, v);
     for (int k = 0; k < 2 && !err; k++) err = s_required(t, i, v[k], "bodies entry", keys[k]);
     if (!err) err = s_expect(t, v[0], S_SCALAR, "bodies: link");
@@ -385,7 +406,8 @@ static quamo_err s_body(const s_tree *t, int i, const quamo_robot *robot,
     if (v[4] >= 0 && (err = s_number(t, v[4], "bodies: scale", 0.01, 100, &b->scale))) return err;
     if (v[5] >= 0 && (err = s_numbers(t, v[5], "bodies: offset", &three, 3, -10, 10, b->offset_m)))
         return err;
-    return QUAMO_OK;
+    b->anchor = -1;
+    return v[6] >= 0 ? s_anchor(t, v[6], robot, map, b) : QUAMO_OK;
 }
 
 static quamo_err s_home(const s_tree *t, int i, const quamo_robot *robot, quamo_robot_map *map)

@@ -29,8 +29,9 @@ typedef struct {
     int n_path;
     int path[S_MAX];       /* dofs on the chain root -> link */
     double rest_rot[4];    /* A_e: the link's rotation at the rest-matched pose */
-    double rest_pos[3];    /* the body point at the rest-matched pose (root frame) */
-    double human_rest[3];  /* the SMPL joint at rest relative to the pelvis, robot frame */
+    double rest_rel[3];    /* the body point at the rest-matched pose (root frame), relative to
+                              its anchor's */
+    double human_rest[3];  /* the SMPL joint at rest relative to its anchor's, robot frame */
     double target_pos[3], target_rot[4];
     int active;            /* 0: a leg body of a fixed-base mapping */
 } s_body;
@@ -208,7 +209,9 @@ static int s_decompose(quamo_robot_solver *s, const double grot[QUAMO_SMPL_JOINT
 
 /* ---- targets and the damped least squares ---- */
 
-/* Each body's keypoint and orientation in the root frame, from the SMPL FK. */
+/* Each body's keypoint and orientation in the root frame, from the SMPL FK. A keypoint is its
+ * anchor's (the pelvis: the origin) plus its rest-matched offset from it plus the human's
+ * displacement from rest, relative to the anchor's joint, times the body's scale. */
 static void s_targets(quamo_robot_solver *s, const double pos[QUAMO_SMPL_JOINTS][3],
                       const double grot[QUAMO_SMPL_JOINTS][4])
 {
@@ -217,12 +220,14 @@ static void s_targets(quamo_robot_solver *s, const double pos[QUAMO_SMPL_JOINTS]
     for (int b = 0; b < s->map->n_bodies; b++) {
         const quamo_robot_map_body *mb = &s->map->bodies[b];
         s_body *sb = &s->bodies[b];
+        int a = mb->anchor, ja = a >= 0 ? s->map->bodies[a].smpl : 0;
         double d[3], r[4];
-        for (int k = 0; k < 3; k++) d[k] = pos[mb->smpl][k] - pos[0][k];
+        for (int k = 0; k < 3; k++) d[k] = pos[mb->smpl][k] - pos[ja][k];
         quamo_quat_rotate(root_inv, d, d);
         quamo_robot_from_smpl_point(d, d);
         for (int k = 0; k < 3; k++)
-            sb->target_pos[k] = sb->rest_pos[k] + mb->scale * (d[k] - sb->human_rest[k]);
+            sb->target_pos[k] = (a >= 0 ? s->bodies[a].target_pos[k] : 0.0) + sb->rest_rel[k] +
+                                mb->scale * (d[k] - sb->human_rest[k]);
         quamo_quat_mul(root_inv, grot[mb->smpl], r);
         quamo_robot_from_smpl_quat(r, r);
         quamo_quat_mul(r, sb->rest_rot, sb->target_rot);
@@ -393,6 +398,13 @@ static void s_setup_chain(quamo_robot_solver *s, int c, const quamo_robot_frames
     s->chain_active[c] = !(s->map->fixed_base && s_is_leg(mc->smpl));
 }
 
+/* The body's point (link origin + offset) in the root frame, at frames f. */
+static void s_body_point(const quamo_robot_frames *f, const quamo_robot_map_body *mb, double p[3])
+{
+    quamo_quat_rotate(f->rot[mb->link], mb->offset_m, p);
+    for (int k = 0; k < 3; k++) p[k] += f->pos[mb->link][k];
+}
+
 static void s_setup_body(quamo_robot_solver *s, int b, const quamo_robot_frames *frest,
                          const double smpl_rest[QUAMO_SMPL_JOINTS][3])
 {
@@ -401,17 +413,21 @@ static void s_setup_body(quamo_robot_solver *s, int b, const quamo_robot_frames 
     sb->n_path = quamo_robot_chain(s->robot, mb->link, sb->path, S_MAX);
     if (sb->n_path < 0) sb->n_path = 0;
     quamo_quat_copy(frest->rot[mb->link], sb->rest_rot);
-    quamo_quat_rotate(frest->rot[mb->link], mb->offset_m, sb->rest_pos);
-    for (int k = 0; k < 3; k++) sb->rest_pos[k] += frest->pos[mb->link][k];
-    double d[3];
-    for (int k = 0; k < 3; k++) d[k] = smpl_rest[mb->smpl][k] - smpl_rest[0][k];
+    double p[3], pa[3] = {0, 0, 0}, d[3];
+    s_body_point(frest, mb, p);
+    int a = mb->anchor, ja = a >= 0 ? s->map->bodies[a].smpl : 0;
+    if (a >= 0) s_body_point(frest, &s->map->bodies[a], pa);
+    for (int k = 0; k < 3; k++) {
+        sb->rest_rel[k] = p[k] - pa[k];
+        d[k] = smpl_rest[mb->smpl][k] - smpl_rest[ja][k];
+    }
     quamo_robot_from_smpl_point(d, sb->human_rest);
     sb->active = !(s->map->fixed_base && s_is_leg(mb->smpl));
 }
 
 void quamo_robot_solver_options_default(quamo_robot_solver_options *options)
 {
-    *options = (quamo_robot_solver_options){3, 0.05, 0.1, 1.0, 3.0};
+    *options = (quamo_robot_solver_options){3, 0.05, 0.02, 1.0, 3.0};
 }
 
 static quamo_err s_check_options(const quamo_robot_solver_options *o)
@@ -445,7 +461,8 @@ static quamo_err s_check_map(const quamo_robot *robot, const quamo_robot_map *ma
     }
     for (int b = 0; !bad && b < map->n_bodies; b++)
         bad = map->bodies[b].link < 1 || map->bodies[b].link >= quamo_robot_links(robot) ||
-              map->bodies[b].smpl < 0 || map->bodies[b].smpl >= QUAMO_SMPL_JOINTS;
+              map->bodies[b].smpl < 0 || map->bodies[b].smpl >= QUAMO_SMPL_JOINTS ||
+              map->bodies[b].anchor < -1 || map->bodies[b].anchor >= b;
     if (bad)
         return quamo_fail(QUAMO_ERR_INVALID, "solver: the map's joint, link or SMPL indices are "
                           "outside robot '%s': expected a map loaded for it", robot->name);
