@@ -70,9 +70,16 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     const uint8_t *urdf, *yaml;
     size_t nu, ny;
     fuzz_split(data, size, &urdf, &nu, &yaml, &ny);
-    if (nu == 0 || quamo_robot_parse(&s_robot, (const char *)urdf, nu, "fuzz.urdf") != QUAMO_OK)
-        if (quamo_robot_parse(&s_robot, toy_urdf, sizeof toy_urdf - 1, "toy.urdf") != QUAMO_OK)
-            abort();
+    /* the URDF part is parsed again only when it changed (most mutations touch the YAML) */
+    static uint8_t last[1 << 16];
+    static size_t n_last = (size_t)-1;
+    if (nu != n_last || nu > sizeof last || memcmp(last, urdf, nu)) {
+        if (nu == 0 || quamo_robot_parse(&s_robot, (const char *)urdf, nu, "fuzz.urdf") != QUAMO_OK)
+            if (quamo_robot_parse(&s_robot, toy_urdf, sizeof toy_urdf - 1, "toy.urdf") != QUAMO_OK)
+                abort();
+        n_last = nu <= sizeof last ? nu : (size_t)-1;
+        if (nu <= sizeof last) memcpy(last, urdf, nu);
+    }
     if (quamo_robot_map_parse(&s_map, &s_robot, (const char *)yaml, ny, "fuzz.yaml") != QUAMO_OK)
         return 0;
     s_check_map(&s_robot, &s_map);
