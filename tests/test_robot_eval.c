@@ -10,6 +10,7 @@
 #include "quamo/smpl.h"
 
 #include <string.h>
+#include <sys/stat.h>
 
 static quamo_robot s_robot;
 static quamo_robot_map s_map;
@@ -196,10 +197,27 @@ static void test_svg_and_refusals(void)
               !quamo_robot_eval_is_end_effector(QUAMO_LEFT_ELBOW), "end effectors");
 }
 
-/* the whole run: G1 and H1 on 5 s of the embedded motion, with their mappings */
-static void test_run(void)
+/* The shared data directory when sub exists under it, else NULL after a SKIP line: the
+ * data-free checks above still count (a failure among them is not hidden by the skip). */
+static const char *s_data_dir(const char *sub)
 {
-    const char *data = check_data_dir_or_skip("robots/unitree_g1/g1_29dof_rev_1_0.urdf");
+    static char buf[4096];
+    const char *env = getenv("QUAMO_DATA");
+    const char *dir = env && env[0] ? env : QUAMO_SOURCE_DIR "/../shared/data";
+    snprintf(buf, sizeof buf, "%s/%s", dir, sub);
+    struct stat st;
+    if (stat(buf, &st) == 0)
+        return dir;
+    printf("SKIP: shared data not found at %s (set QUAMO_DATA or place ../shared/data)\n", buf);
+    return NULL;
+}
+
+/* the whole run: G1 and H1 on 5 s of the embedded motion, with their mappings */
+static int test_run(void)
+{
+    const char *data = s_data_dir("robots/unitree_h1/h1.urdf");
+    if (!data || !s_data_dir("robots/unitree_g1/g1_29dof_rev_1_0.urdf"))
+        return 0;
     const char *robots[2] = {"g1", "h1"};
     for (int i = 0; i < 2; i++) {
         quamo_robot_eval_spec spec = {.robot = robots[i], .data_dir = data, .rate_hz = 30,
@@ -226,6 +244,7 @@ static void test_run(void)
     quamo_robot_eval_spec bad = {.robot = "t1", .rate_hz = 30, .embedded_seconds = 5};
     quamo_robot_eval_result r;
     CHECK(quamo_robot_eval_run(&bad, &s_robot, &r, NULL, NULL) == QUAMO_ERR_NOT_FOUND, "t1");
+    return 1;
 }
 
 int main(void)
@@ -234,6 +253,7 @@ int main(void)
     test_limits_velocity_accel();
     test_keypoints_and_times();
     test_svg_and_refusals();
-    test_run();
-    return check_report();
+    const int ran = test_run();
+    const int rc = check_report();
+    return rc ? rc : ran ? 0 : 77;
 }
