@@ -43,9 +43,10 @@ static inline int check_report(void)
     return check_failed_ ? 1 : 0;
 }
 
-/* Returns the shared data directory, or exits 77 (skipped) with a message naming what is
- * missing. sub is a path under the data directory that the test needs. */
-static inline const char *check_data_dir_or_skip(const char *sub)
+/* Returns the shared data directory when sub (a path under it) exists, else NULL after a
+ * "SKIP: ..." line naming what is missing: for a test whose data-free checks must still decide
+ * (main then returns check_report()'s failure, or 77 when everything that ran passed). */
+static inline const char *check_data_dir_or_null(const char *sub)
 {
     const char *env = getenv("QUAMO_DATA");
     static char buf[4096];
@@ -54,8 +55,18 @@ static inline const char *check_data_dir_or_skip(const char *sub)
     struct stat st;
     if (stat(buf, &st) != 0) {
         printf("SKIP: shared data not found at %s (set QUAMO_DATA or place ../shared/data)\n", buf);
-        exit(77);
+        return NULL;
     }
+    return dir;
+}
+
+/* Returns the shared data directory, or exits 77 (skipped) with a message naming what is
+ * missing. sub is a path under the data directory that the test needs. */
+static inline const char *check_data_dir_or_skip(const char *sub)
+{
+    const char *dir = check_data_dir_or_null(sub);
+    if (!dir)
+        exit(77);
     return dir;
 }
 

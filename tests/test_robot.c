@@ -480,24 +480,9 @@ static void s_check_against_text(const char *file, int want_dof)
     CHECK(dof == want_dof, "%s: %d revolute joints in the text", file, dof);
 }
 
-/* The shared data directory when sub exists under it, else NULL after a SKIP line: the
- * data-free checks above still count (a failure among them is not hidden by the skip). */
-static const char *s_data_dir(const char *sub)
-{
-    static char buf[4096];
-    const char *env = getenv("QUAMO_DATA");
-    const char *dir = env && env[0] ? env : QUAMO_SOURCE_DIR "/../shared/data";
-    snprintf(buf, sizeof buf, "%s/%s", dir, sub);
-    struct stat st;
-    if (stat(buf, &st) == 0)
-        return dir;
-    printf("SKIP: shared data not found at %s (set QUAMO_DATA or place ../shared/data)\n", buf);
-    return NULL;
-}
-
 static int test_shared_robots(void)
 {
-    const char *data = s_data_dir("robots/unitree_g1/g1_29dof_rev_1_0.urdf");
+    const char *data = check_data_dir_or_null("robots/unitree_g1/g1_29dof_rev_1_0.urdf");
     if (!data)
         return 0;
     char path[512];
@@ -521,7 +506,7 @@ static int test_shared_robots(void)
     CHECK(quamo_robot_link_index(&s_robot, "head_link") > 0, "fixed-joint links are kept");
     s_check_jacobian("G1", 99);
 
-    if (!(data = s_data_dir("robots/unitree_h1/h1.urdf")))
+    if (!(data = check_data_dir_or_null("robots/unitree_h1/h1.urdf")))
         return 0;
     CHECK(quamo_robot_resolve("h1", data, path, sizeof path) == QUAMO_OK, "resolve");
     CHECK(quamo_robot_load(&s_robot, path) == QUAMO_OK, "%s", quamo_last_error());

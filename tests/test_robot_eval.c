@@ -197,26 +197,11 @@ static void test_svg_and_refusals(void)
               !quamo_robot_eval_is_end_effector(QUAMO_LEFT_ELBOW), "end effectors");
 }
 
-/* The shared data directory when sub exists under it, else NULL after a SKIP line: the
- * data-free checks above still count (a failure among them is not hidden by the skip). */
-static const char *s_data_dir(const char *sub)
-{
-    static char buf[4096];
-    const char *env = getenv("QUAMO_DATA");
-    const char *dir = env && env[0] ? env : QUAMO_SOURCE_DIR "/../shared/data";
-    snprintf(buf, sizeof buf, "%s/%s", dir, sub);
-    struct stat st;
-    if (stat(buf, &st) == 0)
-        return dir;
-    printf("SKIP: shared data not found at %s (set QUAMO_DATA or place ../shared/data)\n", buf);
-    return NULL;
-}
-
 /* the whole run: G1 and H1 on 5 s of the embedded motion, with their mappings */
 static int test_run(void)
 {
-    const char *data = s_data_dir("robots/unitree_h1/h1.urdf");
-    if (!data || !s_data_dir("robots/unitree_g1/g1_29dof_rev_1_0.urdf"))
+    const char *data = check_data_dir_or_null("robots/unitree_h1/h1.urdf");
+    if (!data || !check_data_dir_or_null("robots/unitree_g1/g1_29dof_rev_1_0.urdf"))
         return 0;
     const char *robots[2] = {"g1", "h1"};
     for (int i = 0; i < 2; i++) {
