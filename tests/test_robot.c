@@ -335,6 +335,21 @@ static void s_refused(const char *xml, quamo_err want, const char *needle)
     CHECK(quamo_robot_dof(&s_robot) == 0 && quamo_robot_links(&s_robot) == 0, "zeroed on error");
 }
 
+/* links l0..l(links-1), the first `joints` of them chained by continuous joints j1.. */
+static const char *s_chain_urdf(int links, int joints)
+{
+    static char big[64 * 1024];
+    size_t o = (size_t)snprintf(big, sizeof big, "<robot>");
+    for (int i = 0; i < links; i++)
+        o += (size_t)snprintf(big + o, sizeof big - o, "<link name='l%d'/>", i);
+    for (int i = 1; i <= joints; i++)
+        o += (size_t)snprintf(big + o, sizeof big - o,
+                              "<joint name='j%d' type='continuous'><parent link='l%d'/>"
+                              "<child link='l%d'/></joint>", i, i - 1, i);
+    snprintf(big + o, sizeof big - o, "</robot>");
+    return big;
+}
+
 static void test_refusals(void)
 {
     const quamo_err P = QUAMO_ERR_PARSE;
@@ -397,35 +412,16 @@ static void test_refusals(void)
               QUAMO_ERR_UNSUPPORTED, "t.urdf:2: <!DOCTYPE: a URDF needs no DTD");
     s_refused("<robot><!ENTITY a 'b'></robot>", QUAMO_ERR_UNSUPPORTED, "<!ENTITY");
 
-    /* capacity: 129 links; 65 movable joints */
-    static char big[64 * 1024];
-    size_t o = (size_t)snprintf(big, sizeof big, "<robot>");
-    for (int i = 0; i <= QUAMO_ROBOT_MAX_LINKS; i++)
-        o += (size_t)snprintf(big + o, sizeof big - o, "<link name='l%d'/>", i);
-    snprintf(big + o, sizeof big - o, "</robot>");
-    s_refused(big, QUAMO_ERR_TOO_BIG, "more than 128 links");
-    o = (size_t)snprintf(big, sizeof big, "<robot>");
-    for (int i = 0; i <= QUAMO_ROBOT_MAX_DOF + 1; i++)
-        o += (size_t)snprintf(big + o, sizeof big - o, "<link name='l%d'/>", i);
-    for (int i = 1; i <= QUAMO_ROBOT_MAX_DOF + 1; i++)
-        o += (size_t)snprintf(big + o, sizeof big - o,
-                              "<joint name='j%d' type='continuous'><parent link='l%d'/>"
-                              "<child link='l%d'/></joint>", i, i - 1, i);
-    snprintf(big + o, sizeof big - o, "</robot>");
-    s_refused(big, QUAMO_ERR_TOO_BIG, "joint 'j65': more than 64 movable joints");
-    quamo_err err = quamo_robot_parse(&s_robot, big, QUAMO_ROBOT_MAX_FILE_BYTES + 1u, "cap");
+    /* capacity: 129 links; 65 movable joints; exactly 64 is fine */
+    s_refused(s_chain_urdf(QUAMO_ROBOT_MAX_LINKS + 1, 0), QUAMO_ERR_TOO_BIG, "more than 128 links");
+    s_refused(s_chain_urdf(QUAMO_ROBOT_MAX_DOF + 2, QUAMO_ROBOT_MAX_DOF + 1), QUAMO_ERR_TOO_BIG,
+              "joint 'j65': more than 64 movable joints");
+    const char *full = s_chain_urdf(QUAMO_ROBOT_MAX_DOF + 1, QUAMO_ROBOT_MAX_DOF);
+    CHECK(s_parse(full) == QUAMO_OK && quamo_robot_dof(&s_robot) == 64, "%s", quamo_last_error());
+    static char huge[QUAMO_ROBOT_MAX_FILE_BYTES + 1u];
+    quamo_err err = quamo_robot_parse(&s_robot, huge, sizeof huge, "cap");
     CHECK(err == QUAMO_ERR_TOO_BIG && strstr(quamo_last_error(), "cap: 4194305 bytes"), "%s",
           quamo_last_error());
-    /* exactly at capacity is fine */
-    o = (size_t)snprintf(big, sizeof big, "<robot>");
-    for (int i = 0; i <= QUAMO_ROBOT_MAX_DOF; i++)
-        o += (size_t)snprintf(big + o, sizeof big - o, "<link name='l%d'/>", i);
-    for (int i = 1; i <= QUAMO_ROBOT_MAX_DOF; i++)
-        o += (size_t)snprintf(big + o, sizeof big - o,
-                              "<joint name='j%d' type='continuous'><parent link='l%d'/>"
-                              "<child link='l%d'/></joint>", i, i - 1, i);
-    snprintf(big + o, sizeof big - o, "</robot>");
-    CHECK(s_parse(big) == QUAMO_OK && quamo_robot_dof(&s_robot) == 64, "%s", quamo_last_error());
 
     CHECK(quamo_robot_load(&s_robot, "/nonexistent/x.urdf") == QUAMO_ERR_NOT_FOUND, "missing");
     CHECK(quamo_robot_load(&s_robot, "/dev/null") == QUAMO_ERR_INVALID, "device: %s",
