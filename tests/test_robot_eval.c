@@ -226,6 +226,10 @@ static int test_run(void)
                   r.solve_us.p99 > 0, "%s: figures", robots[i]);
         quamo_robot_eval_trace_free(&tr);
     }
+    quamo_robot_eval_spec none = {.robot = "g1", .data_dir = data, .rate_hz = 30};
+    quamo_robot_eval_result r0;
+    CHECK(quamo_robot_eval_run(&none, &s_robot, &r0, NULL, NULL) == QUAMO_ERR_INVALID &&
+              strstr(quamo_last_error(), "embedded motion"), "0 s: %s", quamo_last_error());
     quamo_robot_eval_spec bad = {.robot = "t1", .rate_hz = 30, .embedded_seconds = 5};
     quamo_robot_eval_result r;
     CHECK(quamo_robot_eval_run(&bad, &s_robot, &r, NULL, NULL) == QUAMO_ERR_NOT_FOUND, "t1");

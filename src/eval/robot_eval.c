@@ -423,9 +423,11 @@ static quamo_err s_load_clips(const quamo_robot_eval_spec *spec, quamo_clip_set 
     quamo_clip_set_init(set, spec->rate_hz);
     if (spec->max_clip_seconds > 0)
         set->limits.max_seconds = spec->max_clip_seconds;
-    if (spec->nclips == 0)
-        return quamo_clip_set_add(set, quamo_synth_motion(spec->rate_hz, spec->embedded_seconds,
-                                                          spec->seed), 0);
+    if (spec->nclips == 0) {
+        quamo_clip *c = quamo_synth_motion(spec->rate_hz, spec->embedded_seconds, spec->seed);
+        return c ? quamo_clip_set_add(set, c, 0)
+                 : quamo_fail(QUAMO_ERR_INVALID, "embedded motion: %s", quamo_last_error());
+    }
     char **paths = NULL;
     int n = 0;
     quamo_err err = quamo_protocol_list(NULL, 0, spec->clips, spec->nclips, &paths, &n, NULL);
