@@ -37,8 +37,9 @@ awk -F, 'NR > 1 && ($4 != 0 || $6 != 0) { exit 1 }' "$tmp/r.csv" ||
 
 clip=$data/mocap/cmu/bvh/01_01_fairmotion.bvh
 if [ -f "$clip" ]; then
-  "$ev" --data "$data" --robot h1 --csv "$tmp/c.csv" "$clip" >"$tmp/out" || fail "clip run"
+  "$ev" --data "$data" --robot h1 --joints "$clip" >"$tmp/out" || fail "clip run"
   grep -q '^h1 (h1_description, 19 dof): 1 clip(s), ' "$tmp/out" || fail "clip header"
+  [ "$(grep -c '_joint  *\[' "$tmp/out")" -eq 19 ] || fail "--joints: not 19 joint lines"
 fi
 
 "$bench" --data "$data" --seconds 2 --passes 1 >"$tmp/b" || fail "bench"

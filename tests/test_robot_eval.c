@@ -65,6 +65,10 @@ static void test_limits_velocity_accel(void)
     CHECK_NEAR(r.peak_accel, -360.0, 1e-7);
     CHECK_NEAR(r.peak_accel_ratio, 18.0, 1e-9);
     CHECK(r.peak_accel_dof == 0, "peak accel dof %d", r.peak_accel_dof);
+    CHECK(r.joint_min[0] == -3.5 && r.joint_max[0] == 0.1 && r.joint_min[1] == 0.0 &&
+              r.joint_max[1] == 2.6, "joint ranges");
+    CHECK_NEAR(r.joint_velocity_ratio[0], 18.0, 1e-9);
+    CHECK_NEAR(r.joint_velocity_ratio[1], 26.0 / 3.0, 1e-9);
     CHECK(r.keypoint_n[0] == 0 && isnan(r.keypoint_mm[0]) && isnan(r.ee_deg),
           "no targets given: no keypoint figures");
     CHECK(r.solve_us.n == 0, "untimed");

@@ -36,7 +36,7 @@ static void s_notice(void *user, const char *message)
 int main(int argc, char **argv)
 {
     const char *robots[MAX_ROBOTS], *mappings[MAX_ROBOTS];
-    int nrobots = 0, nmappings = 0, nclips = 0, quiet = 0;
+    int nrobots = 0, nmappings = 0, nclips = 0, quiet = 0, joints = 0;
     const char *data_dir = NULL, *csv_path = NULL, *svg_path = NULL;
     double rate = 30.0, max_clip_seconds = 0.0;
     uint64_t seed = 1;
@@ -76,6 +76,8 @@ int main(int argc, char **argv)
                              "ee_max_deg,solve_p50_us,solve_p99_us,solve_max_us"),
         QUAMO_CLI_OPT_STRING("--svg", &svg_path, "FILE.svg",
                              "draw the first clip's joint angles against the limits (first robot)"),
+        QUAMO_CLI_OPT_FLAG("--joints", &joints,
+                           "also one line per joint: limits, range used, margins, peak v/limit"),
         QUAMO_CLI_OPT_FLAG("--quiet", &quiet, "no notices about skipped clips",
                            .short_name = 'q'),
         QUAMO_CLI_END,
@@ -117,6 +119,8 @@ int main(int argc, char **argv)
         }
         failures += skipped;
         quamo_robot_eval_write_report(stdout, robots[i], &robot, &results[i]);
+        if (joints)
+            quamo_robot_eval_write_joints(stdout, &robot, &results[i]);
         if (svg_path && i == 0) {
             err = quamo_robot_eval_write_svg(svg_path, &robot, &trace);
             quamo_robot_eval_trace_free(&trace);

@@ -73,6 +73,9 @@ typedef struct {
     double ee_deg, ee_max_deg;                 /* mean and max end-effector angle error */
     long ee_n;
     quamo_stats solve_us;                      /* p50, p99, max of the solve times, µs */
+    /* per joint (dof order): the range of q used and the peak |v| / velocity limit */
+    double joint_min[QUAMO_ROBOT_MAX_DOF], joint_max[QUAMO_ROBOT_MAX_DOF];
+    double joint_velocity_ratio[QUAMO_ROBOT_MAX_DOF];
 } quamo_robot_eval_result;
 
 /* The accumulator. Holds pointers to robot and map (both must outlive it) and the solve-time
@@ -138,6 +141,11 @@ quamo_err quamo_robot_eval_clip(quamo_robot_eval *ev, quamo_robot_solver *solver
 
 /* The report: one block per robot (its name, clips, frames) with every figure above, to f. */
 void quamo_robot_eval_write_report(FILE *f, const char *robot_name, const quamo_robot *robot,
+                                   const quamo_robot_eval_result *r);
+
+/* --joints: one line per joint: its limits, the range the solutions used, how close they came
+ * to each limit and the peak |v| / velocity limit, to f. */
+void quamo_robot_eval_write_joints(FILE *f, const quamo_robot *robot,
                                    const quamo_robot_eval_result *r);
 
 /* --csv: a header line and one row per result (robot_names[i], results[i]):

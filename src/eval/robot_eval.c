@@ -77,6 +77,10 @@ static void s_add_joints(quamo_robot_eval *ev, const double *q, double dt)
     quamo_robot_eval_result *r = &ev->r;
     for (int d = 0; d < ev->robot->n_dof; d++) {
         const quamo_robot_limits *l = &ev->robot->limits[d];
+        if (r->frames == 1 || q[d] < r->joint_min[d])
+            r->joint_min[d] = q[d];
+        if (r->frames == 1 || q[d] > r->joint_max[d])
+            r->joint_max[d] = q[d];
         const double over = q[d] < l->lower ? l->lower - q[d] : q[d] - l->upper;
         if (over > QUAMO_ROBOT_EVAL_TOL) {
             r->limit_violations++;
@@ -91,6 +95,8 @@ static void s_add_joints(quamo_robot_eval *ev, const double *q, double dt)
         if (fabs(step) > l->velocity * dt + QUAMO_ROBOT_EVAL_TOL)
             r->velocity_violations++;
         const double vr = fabs(v) / l->velocity;
+        if (vr > r->joint_velocity_ratio[d])
+            r->joint_velocity_ratio[d] = vr;
         if (r->peak_velocity_dof < 0 || vr > r->peak_velocity_ratio) {
             r->peak_velocity_ratio = vr;
             r->peak_velocity = v;
@@ -295,6 +301,21 @@ void quamo_robot_eval_write_report(FILE *f, const char *robot_name, const quamo_
             r->ee_deg, r->ee_max_deg, r->ee_n);
     fprintf(f, "  solve time          p50 %.1f us, p99 %.1f us, max %.1f us (%zu solves)\n",
             r->solve_us.p50, r->solve_us.p99, r->solve_us.max, r->solve_us.n);
+}
+
+void quamo_robot_eval_write_joints(FILE *f, const quamo_robot *robot,
+                                   const quamo_robot_eval_result *r)
+{
+    fprintf(f, "  %-28s %17s %17s %8s %8s %6s\n", "joint (deg)", "limits", "used", "to lower",
+            "to upper", "v/lim");
+    for (int d = 0; r->frames > 0 && d < robot->n_dof; d++) {
+        const quamo_robot_limits *l = &robot->limits[d];
+        const double k = 180.0 / M_PI;
+        fprintf(f, "  %-28s [%7.1f, %7.1f] [%7.1f, %7.1f] %8.1f %8.1f %6.3f\n",
+                s_dof_name(robot, d), l->lower * k, l->upper * k, r->joint_min[d] * k,
+                r->joint_max[d] * k, (r->joint_min[d] - l->lower) * k,
+                (l->upper - r->joint_max[d]) * k, r->joint_velocity_ratio[d]);
+    }
 }
 
 /* %g, or nothing for NaN */
