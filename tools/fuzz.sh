@@ -2,7 +2,9 @@
 # Builds the libFuzzer targets of tests/fuzz/ (clang, ASan+UBSan, its own build dir) and runs
 # each for SECONDS (default 30), then prints a report: per target the executions, seconds,
 # coverage (libFuzzer's final cov:), corpus size and crashes. docs/fuzzing.md explains it.
-#   tools/fuzz.sh [SECONDS] [--report FILE] [--only a,b] [--build DIR] [--keep]
+#   tools/fuzz.sh [SECONDS] [--runs N] [--report FILE] [--only a,b] [--build DIR] [--keep]
+# --runs N also stops a target after N executions, whichever comes first (the release run:
+# `tools/fuzz.sh 600 --runs 2000000`, i.e. 2 M executions or 10 minutes per target).
 # The corpus of each target lives in BUILD/corpus/NAME (kept between runs: a second run starts
 # where the first stopped; --keep is implied, delete the folder to start over); seeds are made
 # at run time in BUILD/seeds/NAME from ../shared/data (or $QUAMO_DATA) when present, the golden
@@ -10,15 +12,17 @@
 # Exit status: 0 when every target ran without a crash, 1 when one crashed, 2 on a setup error.
 set -euo pipefail
 here=$(cd "$(dirname "$0")/.." && pwd)
-secs=30 report="" only="" build="$here/build-fuzz"
+secs=30 runs="" report="" only="" build="$here/build-fuzz"
 while [ $# -gt 0 ]; do
   case "$1" in
     --report) report=$2; shift 2 ;;
     --only) only=$2; shift 2 ;;
+    --runs) runs=$2; shift 2
+            [[ "$runs" =~ ^[1-9][0-9]*$ ]] || { echo "fuzz.sh: --runs '$runs': expected a positive count" >&2; exit 2; } ;;
     --build) build=$2; shift 2 ;;
     --keep) shift ;;
     [0-9]*) secs=$1; shift ;;
-    *) echo "fuzz.sh: unknown argument '$1' (expected SECONDS, --report FILE, --only a,b, --build DIR)" >&2; exit 2 ;;
+    *) echo "fuzz.sh: unknown argument '$1' (expected SECONDS, --runs N, --report FILE, --only a,b, --build DIR)" >&2; exit 2 ;;
   esac
 done
 command -v clang >/dev/null 2>&1 || { echo "fuzz.sh: clang not found (tools/deps.sh installs it)" >&2; exit 2; }
@@ -129,7 +133,7 @@ for t in "$build"/fuzz/fuzz_*; do
   start=$(date +%s)
   set +e
   UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
-  "$t" -max_total_time="$secs" -max_len="$(max_len "$name")" -timeout=25 -rss_limit_mb=2048 \
+  "$t" -max_total_time="$secs" ${runs:+-runs="$runs"} -max_len="$(max_len "$name")" -timeout=25 -rss_limit_mb=2048 \
        -print_final_stats=1 -artifact_prefix="$art/" "$corpus" "$seeds/$name" >"$log" 2>&1
   rc=$?
   set -e
@@ -159,7 +163,8 @@ if [ -n "$report" ]; then
     echo "# Fuzz report"
     echo
     echo "$(date -u +'%Y-%m-%d %H:%M UTC'), commit $(git -C "$here" rev-parse --short HEAD 2>/dev/null || echo '?'),"
-    echo "\`tools/fuzz.sh $secs\` on $(nproc) cores, clang $(clang -dumpversion), ASan+UBSan; cov = libFuzzer's"
+    echo "machine: $(uname -sm), $(sed -n 's/^model name[[:space:]]*: //p' /proc/cpuinfo 2>/dev/null | head -1),"
+    echo "\`tools/fuzz.sh $secs${runs:+ --runs $runs}\` on $(nproc) cores, clang $(clang -dumpversion), ASan+UBSan; cov = libFuzzer's"
     echo "final \`cov:\` (edges reached), ft = features, corpus = inputs kept."
     echo
     echo "$out"
