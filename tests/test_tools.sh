@@ -118,6 +118,17 @@ wait "$e2" || fail "echo --type exited $?"
 [ "$(grep -c '"error":"malformed protobuf payload"' "$tmp/echo2.out")" -eq 3 ] \
   || fail "wrong type should print errors: $(head -c 300 "$tmp/echo2.out")"
 
+# echo with a payload bound and several topics: the bound is set before attaching, so the
+# later subscriptions do not re-attach the socket and the producer loses nothing (raising
+# ZMQ_MAXMSGSIZE per subscription re-bound it: 2 of 3 arrived)
+timeout 20 "$BIN/quamo-echo" --sub "@ipc://$tmp/e3" --count 3 --duration 15 --max-payload 4194304 \
+  pose/raw other/a other/b > "$tmp/echo3.out" 2>"$tmp/echo3.err" &
+e3=$!; pids+=($e3)
+timeout 20 "$BIN/quamo-pose-pub" --pub ">ipc://$tmp/e3" --count 3 --rate 100 --wait-sub 10 2>/dev/null
+wait "$e3" || fail "echo with three topics exited $?: $(cat "$tmp/echo3.err")"
+[ "$(grep -c '"type":"quamo.BodyPose"' "$tmp/echo3.out")" -eq 3 ] \
+  || fail "echo with three topics got $(grep -c BodyPose "$tmp/echo3.out") of 3"
+
 # hz over ipc: 100 frames at 100 Hz, every 5th seq left out -> 80 messages and 19 gaps (the
 # 20th, seq 99, is last: no later message reveals it)
 timeout 20 "$BIN/quamo-hz" --sub "@ipc://$tmp/hz" --json --count 80 --duration 15 \

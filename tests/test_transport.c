@@ -6,6 +6,7 @@
 #include <pthread.h>
 #include <signal.h>
 #include <string.h>
+#include <sys/wait.h>
 #include <unistd.h>
 #include <zmq.h>
 
@@ -524,6 +525,182 @@ static void test_memory_flat(void)
     quamo_pub_destroy(&pub);
 }
 
+/* The resident high-water mark (VmHWM) in kB, reset to the current VmRSS first when reset is
+ * set (Linux clear_refs 5). */
+static long hwm_kb(int reset)
+{
+    if (reset) {
+        FILE *c = fopen("/proc/self/clear_refs", "w");
+        if (c) fputs("5", c), fclose(c);
+    }
+    FILE *f = fopen("/proc/self/status", "r");
+    char line[256];
+    long kb = 0;
+    while (f && fgets(line, sizeof line, f))
+        if (sscanf(line, "VmHWM: %ld kB", &kb) == 1) break;
+    if (f) fclose(f);
+    return kb;
+}
+
+/* The child of test_oversized: two peers of its own context connect to ep; "steady" sends
+ * "s NN" every 25 ms (80 in all), "big" sends 1.5 MiB (within the slack), "b 0", then 64 MiB
+ * (far over), then "b NN" after it; both stay connected until hold_fd has a byte. */
+static void s_oversized_peers(const char *ep, int hold_fd)
+{
+    void *ctx = zmq_ctx_new();
+    void *steady = zmq_socket(ctx, ZMQ_PUB), *big = zmq_socket(ctx, ZMQ_PUB);
+    int linger = 0;
+    zmq_setsockopt(steady, ZMQ_LINGER, &linger, sizeof linger);
+    zmq_setsockopt(big, ZMQ_LINGER, &linger, sizeof linger);
+    if (zmq_connect(steady, ep) != 0 || zmq_connect(big, ep) != 0) _exit(2);
+    usleep(300000); /* the subscription reaches both */
+    size_t huge = 64u << 20, slightly = (3u << 20) / 2;
+    char *payload = calloc(1, huge), text[32];
+    if (!payload) _exit(3);
+    for (int i = 0; i < 80; i++) {
+        snprintf(text, sizeof text, "s %02d", i);
+        zmq_send(steady, "pose/raw", 8, ZMQ_SNDMORE);
+        zmq_send(steady, text, strlen(text), 0);
+        if (i == 10) {
+            zmq_send(big, "pose/raw", 8, ZMQ_SNDMORE);
+            zmq_send(big, payload, slightly, 0);
+            zmq_send(big, "pose/raw", 8, ZMQ_SNDMORE);
+            zmq_send(big, "b 00", 4, 0);
+        } else if (i == 30) {
+            zmq_send(big, "pose/raw", 8, ZMQ_SNDMORE);
+            zmq_send(big, payload, huge, 0);
+        } else if (i > 40) {
+            snprintf(text, sizeof text, "b %02d", i);
+            zmq_send(big, "pose/raw", 8, ZMQ_SNDMORE);
+            zmq_send(big, text, strlen(text), 0);
+        }
+        usleep(25000);
+    }
+    free(payload);
+    char go;
+    if (read(hold_fd, &go, 1) != 1) _exit(4); /* the peers stay until the parent has counted */
+    zmq_close(steady);
+    zmq_close(big);
+    zmq_ctx_term(ctx);
+    _exit(0);
+}
+
+/* A 64 MiB message to a subscriber bound to 1 MiB (set before attaching, over tcp): ZeroMQ
+ * refuses it as its size arrives, so the resident peak barely moves; that peer's connection
+ * drops (counted) and comes back, and another peer's 80 messages all arrive meanwhile. A
+ * payload of 1.5 MiB (within the slack) is taken in, counted as oversized, the connection
+ * kept. */
+static void test_oversized(void)
+{
+    quamo_sub *sub = quamo_sub_new(NULL);
+    CHECK(sub && quamo_sub_set_max_payload(sub, 1u << 20) == QUAMO_OK &&
+              quamo_sub_attach(sub, "@tcp://127.0.0.1:*") == QUAMO_OK &&
+              quamo_sub_subscribe(sub, "pose/raw", NULL) == QUAMO_OK,
+          "bounded subscriber: %s", quamo_last_error());
+    if (!sub) return;
+    CHECK(quamo_sub_set_max_payload(sub, 2u << 20) == QUAMO_ERR_INVALID &&
+              strstr(quamo_last_error(), "before the first bind or connect"),
+          "the bound is not changed once attached: %s", quamo_last_error());
+    char ep[QUAMO_ENDPOINT_MAX];
+    snprintf(ep, sizeof ep, "%s", quamo_sub_endpoint(sub));
+    long rss_before = rss_kb(), hwm_before = hwm_kb(1);
+    int hold[2];
+    CHECK(pipe(hold) == 0, "pipe");
+    pid_t pid = fork();
+    if (pid == 0) s_oversized_peers(ep, hold[0]); /* its own context: the parent's untouched */
+    int steady[80] = {0}, steady_got = 0, b0 = 0, b_after = 0, other = 0;
+    quamo_sub_msg m;
+    int64_t t0 = quamo_clock_monotonic_ns();
+    while (steady_got < 80 && quamo_clock_monotonic_ns() - t0 < 15 * 1000000000LL) {
+        if (quamo_sub_recv(sub, 100, &m) != QUAMO_OK) continue;
+        int k = -1;
+        if (m.size == 4 && sscanf((const char *)m.data, "s %2d", &k) == 1 && k >= 0 && k < 80)
+            steady_got += !steady[k]++;
+        else if (m.size == 4 && !memcmp(m.data, "b 00", 4))
+            b0++;
+        else if (m.size == 4 && m.data[0] == 'b')
+            b_after++;
+        else
+            other++;
+    }
+    while (quamo_sub_recv(sub, 300, &m) == QUAMO_OK) /* the big peer's last ones */
+        b_after += m.size == 4 && m.data[0] == 'b';
+    long rss_grew = rss_kb() - rss_before, hwm_grew = hwm_kb(0) - hwm_before;
+    uint64_t disc = quamo_sub_disconnects(sub); /* both peers still connected */
+    CHECK(write(hold[1], "x", 1) == 1, "release the peers");
+    close(hold[0]);
+    close(hold[1]);
+    int status = 0;
+    waitpid(pid, &status, 0);
+    const quamo_topic_stats *st = quamo_sub_stats(sub, "pose/raw");
+    printf("oversized: 64 MiB against a 1 MiB bound: VmRSS %+ld kB, peak (VmHWM) %+ld kB; "
+           "steady peer %d of 80, 1.5 MiB counted oversized %llu, then %d; big peer after "
+           "the drop %d; %llu disconnect(s)\n",
+           rss_grew, hwm_grew, steady_got, (unsigned long long)st->oversized, b0, b_after,
+           (unsigned long long)disc);
+    CHECK(WIFEXITED(status) && WEXITSTATUS(status) == 0, "peers' status %d", status);
+    CHECK(steady_got == 80 && other == 0, "the other peer's messages: %d of 80 (%d unexpected)",
+          steady_got, other);
+    CHECK(st->oversized == 1 && b0 == 1,
+          "1.5 MiB within the slack: oversized %llu (expected 1), the next message on that "
+          "connection %d (expected 1)",
+          (unsigned long long)st->oversized, b0);
+    CHECK(disc >= 1, "the dropped connection counted (%llu)", (unsigned long long)disc);
+    CHECK(b_after >= 1, "the big peer reconnected and was heard again (%d)", b_after);
+#if !defined(__SANITIZE_ADDRESS__) && !defined(QUAMO_SANITIZE)
+    CHECK(hwm_grew < 8 * 1024 && rss_grew < 8 * 1024,
+          "a 64 MiB message raised the resident peak by %ld kB (VmRSS by %ld kB)", hwm_grew,
+          rss_grew);
+#endif
+    quamo_sub_destroy(&sub);
+}
+
+/* The bound is set once, before attaching: subscribing to more topics later (with larger
+ * max_payloads up to the bound) changes nothing on the socket, so a peer that already sends
+ * on the first topic loses nothing (raising ZMQ_MAXMSGSIZE per subscription re-attached the
+ * socket: quamo-echo got 2 of 3). A topic bound above the subscriber's is refused. */
+static void test_bound_then_topics(void)
+{
+    quamo_pub *pub = quamo_pub_new("@tcp://127.0.0.1:*");
+    quamo_sub *sub = quamo_sub_new(NULL);
+    char conn[QUAMO_ENDPOINT_MAX + 1];
+    snprintf(conn, sizeof conn, ">%s", pub ? quamo_pub_endpoint(pub) : "");
+    CHECK(pub && sub && quamo_sub_set_max_payload(sub, 4u << 20) == QUAMO_OK &&
+              quamo_sub_attach(sub, conn) == QUAMO_OK,
+          "pair: %s", quamo_last_error());
+    if (!pub || !sub) goto out;
+    CHECK(quamo_sub_max_payload(sub) == 4u << 20, "bound %zu", quamo_sub_max_payload(sub));
+    quamo_topic_opts o;
+    quamo_topic_opts_default(&o);
+    o.max_payload = 1024;
+    CHECK(quamo_sub_subscribe(sub, "a", &o) == QUAMO_OK, "subscribe a");
+    CHECK(quamo_pub_wait_subscriber(pub, 5000) == QUAMO_OK, "subscription seen");
+    for (uint64_t s = 0; s < 3; s++) send_pose(pub, "a", "race", 0, s);
+    usleep(100000); /* the three are in the subscriber's pipe */
+    const char *more[] = {"b", "c", "d"};
+    const size_t bounds[] = {64u << 10, 1u << 20, 4u << 20};
+    for (int i = 0; i < 3; i++) {
+        o.max_payload = bounds[i];
+        CHECK(quamo_sub_subscribe(sub, more[i], &o) == QUAMO_OK, "subscribe %s: %s", more[i],
+              quamo_last_error());
+    }
+    o.max_payload = (4u << 20) + 1;
+    CHECK(quamo_sub_subscribe(sub, "e", &o) == QUAMO_ERR_INVALID &&
+              strstr(quamo_last_error(), "above the subscriber's"),
+          "a topic bound above the subscriber's: %s", quamo_last_error());
+    for (uint64_t s = 3; s < 6; s++) send_pose(pub, "a", "race", 0, s);
+    int got = 0, in_order = 1;
+    quamo_sub_msg m;
+    while (got < 6 && quamo_sub_recv(sub, 2000, &m) == QUAMO_OK)
+        in_order &= m.header.seq == (uint64_t)got++;
+    CHECK(got == 6 && in_order, "a peer's messages across later subscriptions: %d of 6", got);
+    CHECK(quamo_sub_disconnects(sub) == 0, "no connection dropped (%llu)",
+          (unsigned long long)quamo_sub_disconnects(sub));
+out:
+    quamo_sub_destroy(&sub);
+    quamo_pub_destroy(&pub);
+}
+
 static void *s_kill_later(void *arg)
 {
     (void)arg;
@@ -552,6 +729,8 @@ static void test_signal(void)
 
 int main(void)
 {
+    test_oversized(); /* first: it forks, best before this process holds other sockets */
+    test_bound_then_topics();
     test_transports();
     test_policies();
     test_queue_ring();

@@ -31,6 +31,7 @@
 #define QUAMO_ENDPOINT_MAX 256  /* bytes with the NUL, per endpoint */
 #define QUAMO_SUB_TOPICS_MAX 32 /* distinct topic subscriptions per subscriber */
 #define QUAMO_DEFAULT_MAX_PAYLOAD (1u << 20) /* 1 MiB */
+#define QUAMO_SUB_SLACK_MIN (64u << 10) /* least slack over a subscriber's bound (docs/msg.md) */
 #define QUAMO_DEFAULT_QUEUE_MAX 1000
 
 /* ---- endpoints ---- */
@@ -152,10 +153,29 @@ typedef struct {
 
 typedef struct quamo_sub quamo_sub;
 
-/* Creates a subscriber on endpoints (default connect) with no subscriptions yet; endpoints =
- * NULL creates it unattached (set options, then quamo_sub_attach). Caller owns the result;
- * NULL on failure with quamo_last_error naming the endpoint. */
+/* Creates a subscriber on endpoints (default connect) with no subscriptions yet and the
+ * default bound (QUAMO_DEFAULT_MAX_PAYLOAD, see quamo_sub_set_max_payload); endpoints = NULL
+ * creates it unattached (set the bound and options, then quamo_sub_attach). Caller owns the
+ * result; NULL on failure with quamo_last_error naming the endpoint. */
 quamo_sub *quamo_sub_new(const char *endpoints);
+
+/* Sets the subscriber's payload bound (1 .. INT64_MAX/4 bytes): no topic may be subscribed
+ * with a larger max_payload, and the socket gets ZMQ_MAXMSGSIZE = max_payload + slack +
+ * QUAMO_TOPIC_MAX, the slack being max_payload itself (at least QUAMO_SUB_SLACK_MIN). ZeroMQ
+ * applies that only to later binds and connects, so it is set once, before the first attach,
+ * and never changed after (changing it would re-attach the socket, and a peer would lose the
+ * messages it sends meanwhile): QUAMO_ERR_INVALID once attached, or below a subscribed topic's
+ * max_payload. What a sender of a payload P over the bound sees (tcp and ipc; inproc is not
+ * checked): P up to the slack over it is taken in, dropped and counted in the topic's
+ * oversized, the connection kept; a larger P is refused by ZeroMQ as its size arrives, before
+ * any of it is held, and ZeroMQ closes that peer's connection (counted in
+ * quamo_sub_disconnects; what was queued on it is lost, the peer reconnects after
+ * ZMQ_RECONNECT_IVL, 100 ms). */
+quamo_err quamo_sub_set_max_payload(quamo_sub *self, size_t max_payload);
+
+/* The subscriber's payload bound (quamo_sub_set_max_payload; QUAMO_DEFAULT_MAX_PAYLOAD unless
+ * set). */
+size_t quamo_sub_max_payload(const quamo_sub *self);
 
 /* Connects / binds to more endpoints (same syntax and defaults as quamo_sub_new). */
 quamo_err quamo_sub_attach(quamo_sub *self, const char *endpoints);
@@ -165,8 +185,10 @@ void quamo_sub_destroy(quamo_sub **self_p);
 
 /* Subscribes to topic with opts (NULL = defaults). Delivery is by exact topic match; topic ""
  * subscribes to every topic (one shared set of opts and stats under ""). Allocates the
- * topic's buffers now. Returns QUAMO_ERR_TOO_BIG beyond QUAMO_SUB_TOPICS_MAX topics,
- * QUAMO_ERR_INVALID for a too-long topic or one already subscribed. */
+ * topic's buffers now; never touches the socket's options or endpoints, so a peer already
+ * sending loses nothing. Returns QUAMO_ERR_TOO_BIG beyond QUAMO_SUB_TOPICS_MAX topics,
+ * QUAMO_ERR_INVALID for a too-long topic, one already subscribed, or an opts.max_payload
+ * above the subscriber's bound (quamo_sub_max_payload). */
 quamo_err quamo_sub_subscribe(quamo_sub *self, const char *topic, const quamo_topic_opts *opts);
 
 /* Receives the oldest buffered message, waiting up to timeout_ms (-1 = forever, 0 = poll)
@@ -192,6 +214,12 @@ const quamo_topic_stats *quamo_sub_stats(const quamo_sub *self, const char *topi
 /* Messages rejected before a topic could be charged: wrong frame count, topic too long, or
  * a topic nobody subscribed (ZeroMQ prefix match wider than our exact match). */
 uint64_t quamo_sub_malformed(const quamo_sub *self);
+
+/* Connections ZeroMQ closed under the subscriber (tcp and ipc), from the socket monitor: a
+ * peer that sent a frame above ZMQ_MAXMSGSIZE (quamo_sub_set_max_payload), and a peer that
+ * went away or reconnected (ZeroMQ reports both the same way, so a count here is not proof
+ * of an oversized frame; a seq gap on that peer's stream tells what it lost). */
+uint64_t quamo_sub_disconnects(quamo_sub *self);
 
 /* The resolved endpoint of the last bind ("" when the subscriber only connects). */
 const char *quamo_sub_endpoint(const quamo_sub *self);

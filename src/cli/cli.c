@@ -484,9 +484,9 @@ void quamo_cli_help(const quamo_cli_spec *spec, FILE *out)
 quamo_sub *quamo_cli_subscribe(const char *prog, const char *url, const char *const *topics,
                                int n_topics, int hwm, size_t queue_max, size_t max_payload)
 {
-    quamo_sub *sub = quamo_sub_new(NULL);
-    int ok =
-        sub && quamo_sub_set_hwm(sub, hwm) == QUAMO_OK && quamo_sub_attach(sub, url) == QUAMO_OK;
+    quamo_sub *sub = quamo_sub_new(NULL); /* the bound and hwm before attaching, once */
+    int ok = sub && quamo_sub_set_max_payload(sub, max_payload) == QUAMO_OK &&
+             quamo_sub_set_hwm(sub, hwm) == QUAMO_OK && quamo_sub_attach(sub, url) == QUAMO_OK;
     quamo_topic_opts opts;
     quamo_topic_opts_default(&opts);
     opts.queue_max = queue_max;

@@ -422,6 +422,10 @@ struct quamo_sub {
     uint64_t seq_window;
     uint64_t order;
     uint64_t malformed;
+    size_t max_payload; /* the subscriber's bound, fixed once attached (quamo_sub_set_max_payload) */
+    void *monitor;      /* PAIR socket getting sock's ZMQ_EVENT_DISCONNECTED events */
+    uint64_t disconnects;
+    int64_t last_monitor_ns;    /* monotonic; when the monitor was last read */
     int64_t last_full_drain_ns; /* monotonic; when a drain last reached an empty socket */
     int forward_hot;            /* quamo_transport_forward_one: the last call forwarded */
     zmq_msg_t cur_payload;
@@ -457,6 +461,53 @@ void quamo_topic_opts_default(quamo_topic_opts *opts)
     opts->max_payload = QUAMO_DEFAULT_MAX_PAYLOAD;
 }
 
+/* The ZMQ_MAXMSGSIZE for a subscriber bound of max_payload: the bound plus its slack (itself,
+ * at least QUAMO_SUB_SLACK_MIN) plus the topic frame; -1 when no int64 holds it. */
+static int64_t s_frame_bound(size_t max_payload)
+{
+    size_t slack = max_payload > QUAMO_SUB_SLACK_MIN ? max_payload : QUAMO_SUB_SLACK_MIN;
+    if (max_payload > (size_t)(INT64_MAX / 4)) return -1;
+    return (int64_t)(max_payload + slack + QUAMO_TOPIC_MAX);
+}
+
+/* Sets the socket's ZMQ_MAXMSGSIZE for max_payload (ZeroMQ applies it to later binds and
+ * connects only: the callers make sure there were none). */
+static quamo_err s_set_bound(quamo_sub *self, size_t max_payload)
+{
+    int64_t bound = s_frame_bound(max_payload);
+    if (max_payload == 0 || bound < 0)
+        return quamo_fail(QUAMO_ERR_INVALID, "subscriber: max_payload %zu: expected 1..%zu",
+                          max_payload, (size_t)(INT64_MAX / 4));
+    if (zmq_setsockopt(self->sock, ZMQ_MAXMSGSIZE, &bound, sizeof bound) != 0)
+        return quamo_fail(QUAMO_ERR_IO, "subscriber ZMQ_MAXMSGSIZE %lld: %s", (long long)bound,
+                          zmq_strerror(zmq_errno()));
+    self->max_payload = max_payload;
+    return QUAMO_OK;
+}
+
+/* Starts the socket monitor that reports the connections ZeroMQ closes (quamo_sub_disconnects).
+ * A fresh inproc name each time: a closed monitor's name is released asynchronously. */
+static quamo_err s_monitor_open(quamo_sub *self)
+{
+    static unsigned long monitors;
+    pthread_mutex_lock(&s_ctx_lock);
+    unsigned long id = ++monitors;
+    pthread_mutex_unlock(&s_ctx_lock);
+    char name[64];
+    snprintf(name, sizeof name, "inproc://quamo-sub-monitor-%lu", id);
+    if (zmq_socket_monitor(self->sock, name, ZMQ_EVENT_DISCONNECTED) != 0 ||
+        !(self->monitor = s_socket_open(ZMQ_PAIR)) || zmq_connect(self->monitor, name) != 0)
+        return quamo_fail(QUAMO_ERR_IO, "subscriber monitor: %s", zmq_strerror(zmq_errno()));
+    return QUAMO_OK;
+}
+
+static void s_monitor_close(quamo_sub *self)
+{
+    if (self->monitor) zmq_socket_monitor(self->sock, NULL, 0);
+    s_socket_close(self->monitor);
+    self->monitor = NULL;
+}
+
 quamo_sub *quamo_sub_new(const char *endpoints)
 {
     quamo_sub *self = calloc(1, sizeof *self);
@@ -471,11 +522,16 @@ quamo_sub *quamo_sub_new(const char *endpoints)
         quamo_fail(QUAMO_ERR_IO, "subscriber socket: %s", zmq_strerror(zmq_errno()));
         goto fail_sock;
     }
+    /* the bound before any attach: ZeroMQ applies it to later binds and connects only */
+    if (s_set_bound(self, QUAMO_DEFAULT_MAX_PAYLOAD) != QUAMO_OK ||
+        s_monitor_open(self) != QUAMO_OK)
+        goto fail_attach;
     if (endpoints &&
         s_attach(self->sock, endpoints, 0, self->endpoint, &self->attached) != QUAMO_OK)
         goto fail_attach;
     return self;
 fail_attach:
+    s_monitor_close(self);
     s_socket_close(self->sock);
 fail_sock:
     free(self);
@@ -500,6 +556,7 @@ void quamo_sub_destroy(quamo_sub **self_p)
         free(ts->slots);
     }
     if (self->has_cur) zmq_msg_close(&self->cur_payload);
+    s_monitor_close(self);
     s_socket_close(self->sock);
     free(self);
     *self_p = NULL;
@@ -526,6 +583,13 @@ quamo_err quamo_sub_subscribe(quamo_sub *self, const char *topic, const quamo_to
                           topic, o.queue_max);
     if (o.max_payload == 0)
         return quamo_fail(QUAMO_ERR_INVALID, "topic '%s': max_payload 0", topic);
+    /* the socket's bound is fixed once attached (changing it re-attaches, losing messages):
+       a topic cannot take more than the subscriber was created for */
+    if (o.max_payload > self->max_payload)
+        return quamo_fail(QUAMO_ERR_INVALID,
+                          "topic '%s': max_payload %zu above the subscriber's %zu (set with "
+                          "quamo_sub_set_max_payload before attaching)",
+                          topic, o.max_payload, self->max_payload);
     topic_state *ts = &self->topics[self->n_topics];
     memset(ts, 0, sizeof *ts);
     memcpy(ts->name, topic, len + 1);
@@ -543,6 +607,26 @@ quamo_err quamo_sub_subscribe(quamo_sub *self, const char *topic, const quamo_to
     if (len == 0) self->all_index = (int)self->n_topics;
     self->n_topics++;
     return QUAMO_OK;
+}
+
+quamo_err quamo_sub_set_max_payload(quamo_sub *self, size_t max_payload)
+{
+    if (self->attached.n > 0)
+        return quamo_fail(QUAMO_ERR_INVALID,
+                          "subscriber: max_payload %zu after attaching '%s': the bound is set "
+                          "before the first bind or connect (create with endpoints = NULL)",
+                          max_payload, self->attached.url[0]);
+    for (size_t t = 0; t < self->n_topics; t++)
+        if (self->topics[t].opts.max_payload > max_payload)
+            return quamo_fail(QUAMO_ERR_INVALID,
+                              "subscriber: max_payload %zu below topic '%s''s %zu", max_payload,
+                              self->topics[t].name, self->topics[t].opts.max_payload);
+    return s_set_bound(self, max_payload);
+}
+
+size_t quamo_sub_max_payload(const quamo_sub *self)
+{
+    return self->max_payload;
 }
 
 void quamo_sub_set_seq_window(quamo_sub *self, uint64_t window)
@@ -719,6 +803,36 @@ static topic_state *s_topic_for(quamo_sub *self, const char *t, size_t len)
     return self->all_index >= 0 ? &self->topics[self->all_index] : NULL;
 }
 
+/* Counts the connections ZeroMQ closed since the last call (the monitor's events: two frames
+ * each, the event id and value first, the endpoint second). */
+static void s_count_disconnects(quamo_sub *self)
+{
+    for (;;) {
+        zmq_msg_t ev;
+        zmq_msg_init(&ev);
+        if (zmq_msg_recv(&ev, self->monitor, ZMQ_DONTWAIT) < 0) {
+            zmq_msg_close(&ev);
+            return;
+        }
+        const uint8_t *d = zmq_msg_data(&ev);
+        if (zmq_msg_size(&ev) >= 2 && (d[0] | d[1] << 8) == ZMQ_EVENT_DISCONNECTED)
+            self->disconnects++;
+        int more = zmq_msg_more(&ev);
+        zmq_msg_close(&ev);
+        while (more) { /* the endpoint frame */
+            zmq_msg_init(&ev);
+            more = zmq_msg_recv(&ev, self->monitor, 0) >= 0 && zmq_msg_more(&ev);
+            zmq_msg_close(&ev);
+        }
+    }
+}
+
+uint64_t quamo_sub_disconnects(quamo_sub *self)
+{
+    s_count_disconnects(self);
+    return self->disconnects;
+}
+
 /* Takes what the socket holds without waiting: everything (max = DRAIN_MAX), or stops after
  * max messages were filed. Returns messages filed, or -1 on a socket error. */
 static int s_drain(quamo_sub *self, int max)
@@ -731,7 +845,16 @@ static int s_drain(quamo_sub *self, int max)
             int e = zmq_errno();
             zmq_msg_close(&t);
             if (e == EAGAIN || e == EINTR) {
-                if (e == EAGAIN) self->last_full_drain_ns = quamo_clock_monotonic_ns();
+                if (e == EAGAIN) {
+                    int64_t mono = quamo_clock_monotonic_ns();
+                    self->last_full_drain_ns = mono;
+                    /* the monitor's queue is read every 100 ms at most (and by
+                       quamo_sub_disconnects): a syscall per receive would cost more */
+                    if (mono - self->last_monitor_ns > 100000000) {
+                        self->last_monitor_ns = mono;
+                        s_count_disconnects(self);
+                    }
+                }
                 return filed;
             }
             quamo_fail(QUAMO_ERR_IO, "receive: %s", zmq_strerror(e));

@@ -223,8 +223,14 @@ quamo_err quamo_filter_node_subscribe(quamo_filter_node *self, const char *endpo
                                       int queue)
 {
     quamo_sub_destroy(&self->sub);
-    self->sub = quamo_sub_new(endpoints);
-    if (!self->sub) return QUAMO_ERR_INVALID; /* the message names the endpoint */
+    /* the payload bound before attaching: ZMQ_MAXMSGSIZE is set once, never re-attached */
+    self->sub = quamo_sub_new(NULL);
+    if (!self->sub) return QUAMO_ERR_IO;
+    if (quamo_sub_set_max_payload(self->sub, self->opt.max_payload) != QUAMO_OK ||
+        (endpoints && quamo_sub_attach(self->sub, endpoints) != QUAMO_OK)) {
+        quamo_sub_destroy(&self->sub);
+        return QUAMO_ERR_INVALID; /* the message names the endpoint */
+    }
     quamo_topic_opts topts;
     quamo_topic_opts_default(&topts);
     topts.policy = latest ? QUAMO_POLICY_LATEST : QUAMO_POLICY_QUEUE;
