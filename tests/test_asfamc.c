@@ -279,6 +279,74 @@ static void test_corrupt(void)
     free(amc);
 }
 
+/* A small CMU-style skeleton (the hips, the legs, the back) and three frames of it, written by
+ * the test: issue 9's ASF/AMC reproducers run without the shared data. */
+static const char s_mini_asf[] =
+    ":units\n  mass 1.0\n  length 0.45\n  angle deg\n"
+    ":root\n  order TX TY TZ RX RY RZ\n  axis XYZ\n  position 0 0 0\n  orientation 0 0 0\n"
+    ":bonedata\n"
+    "  begin\n  id 1\n  name lhipjoint\n  direction 0.566809 -0.746272 0.349008\n"
+    "  length 2.40479\n  axis 0 0 0 XYZ\n  end\n"
+    "  begin\n  id 2\n  name lfemur\n  direction 0.34202 -0.939693 0\n  length 7.1578\n"
+    "  axis 0 0 20 XYZ\n  dof rx ry rz\n  end\n"
+    "  begin\n  id 3\n  name ltibia\n  direction 0.34202 -0.939693 0\n  length 7.49137\n"
+    "  axis 0 0 20 XYZ\n  dof rx\n  end\n"
+    "  begin\n  id 4\n  name rhipjoint\n  direction -0.566809 -0.746272 0.349008\n"
+    "  length 2.40479\n  axis 0 0 0 XYZ\n  end\n"
+    "  begin\n  id 5\n  name rfemur\n  direction -0.34202 -0.939693 0\n  length 7.1578\n"
+    "  axis 0 0 -20 XYZ\n  dof rx ry rz\n  end\n"
+    "  begin\n  id 6\n  name rtibia\n  direction -0.34202 -0.939693 0\n  length 7.49137\n"
+    "  axis 0 0 -20 XYZ\n  dof rx\n  end\n"
+    "  begin\n  id 7\n  name lowerback\n  direction 0 1 0\n  length 2.0\n  axis 0 0 0 XYZ\n"
+    "  dof rx ry rz\n  end\n"
+    ":hierarchy\n  begin\n  root lhipjoint rhipjoint lowerback\n  lhipjoint lfemur\n"
+    "  lfemur ltibia\n  rhipjoint rfemur\n  rfemur rtibia\n  end\n";
+
+static const char *s_mini_frame(int no)
+{
+    static char f[256];
+    snprintf(f, sizeof f,
+             "%d\nroot 0 17 0 0 0 0\nlfemur %d 0 0\nltibia 5\nrfemur 0 0 0\nrtibia 5\n"
+             "lowerback 0 0 0\n",
+             no, no);
+    return f;
+}
+
+/* The AMC of frames numbered no[0..n-1]. */
+static const char *s_mini_amc(const int *no, int n)
+{
+    static char t[4096];
+    char *w = t + sprintf(t, ":FULLY-SPECIFIED\n:DEGREES\n");
+    for (int i = 0; i < n; i++) w += sprintf(w, "%s", s_mini_frame(no[i]));
+    return t;
+}
+
+/* ASF length 1e-308 and a zero bone direction, AMC frame numbers repeated or out of order:
+ * each refused naming file, line and what was expected; the same files with sane values load. */
+static void test_no_data(void)
+{
+    const int good[] = {1, 2, 3}, repeated[] = {1, 1, 2}, backwards[] = {1, 3, 2};
+    synth_write("30.asf", s_mini_asf);
+    quamo_clip *c = quamo_mocap_load(synth_write("30_01.amc", s_mini_amc(good, 3)));
+    CHECK(c && c->frames == 3, "the small skeleton loads: %s", c ? "" : quamo_last_error());
+    quamo_clip_destroy(&c);
+    s_bad("30_02.amc", s_mini_amc(repeated, 3),
+          "30_02.amc:10: frame number 1 after frame 1: expected increasing frame numbers");
+    s_bad("30_03.amc", s_mini_amc(backwards, 3),
+          "30_03.amc:17: frame number 2 after frame 3: expected increasing frame numbers");
+    char *t = malloc(sizeof s_mini_asf + 64);
+    const char *u = strstr(s_mini_asf, "length 0.45");
+    sprintf(t, "%.*slength 1e-308%s", (int)(u - s_mini_asf), s_mini_asf, u + 11);
+    synth_write("31.asf", t);
+    s_bad("31_01.amc", s_mini_amc(good, 3), "31.asf:3: 'length 1e-308' in :units: expected a number in");
+    u = strstr(s_mini_asf, "direction ");
+    sprintf(t, "%.*sdirection 0 0 0%s", (int)(u - s_mini_asf), s_mini_asf, strchr(u, '\n'));
+    synth_write("32.asf", t);
+    s_bad("32_01.amc", s_mini_amc(good, 3),
+          "32.asf:14: bone lhipjoint direction 0 0 0: expected a non-zero vector");
+    free(t);
+}
+
 static int s_load_amc(const char *path)
 {
     quamo_clear_error();
@@ -428,6 +496,9 @@ done:
 
 int main(void)
 {
+    test_no_data(); /* issue 9's reproducers: a failure shows without the shared data too */
+    synth_cleanup();
+    if (check_report()) return 1;
     const char *dir = check_data_dir_or_skip("mocap/cmu/asfamc");
     s_setup(dir);
     test_crlf_and_lookup();

@@ -38,6 +38,42 @@ static double s_angle(const double a[3], const double b[3], const double c[3])
     return acos(d / (nu * nv));
 }
 
+/* The humanoid3d character's skeleton (names, types, parents, attach offsets in metres), as
+ * characters/humanoid3d.txt has it, written by the test so that the hinge and corrupt-input
+ * cases (issue 9's JSON and quaternion reproducers) run without the shared data. */
+static const char *s_write_character(void)
+{
+    static const struct {
+        const char *name, *type;
+        int parent;
+        double x, y, z;
+    } j[15] = {{"root", "none", -1, 0, 0, 0},
+               {"chest", "spherical", 0, 0, 0.236151, 0},
+               {"neck", "spherical", 1, 0, 0.223894, 0},
+               {"right_hip", "spherical", 0, 0, 0, 0.084887},
+               {"right_knee", "revolute", 3, 0, -0.421546, 0},
+               {"right_ankle", "spherical", 4, 0, -0.40987, 0},
+               {"right_shoulder", "spherical", 1, -0.02405, 0.2435, 0.18311},
+               {"right_elbow", "revolute", 6, 0, -0.274788, 0},
+               {"right_wrist", "fixed", 7, 0, -0.258947, 0},
+               {"left_hip", "spherical", 0, 0, 0, -0.084887},
+               {"left_knee", "revolute", 9, 0, -0.421546, 0},
+               {"left_ankle", "spherical", 10, 0, -0.40987, 0},
+               {"left_shoulder", "spherical", 1, -0.02405, 0.2435, -0.18311},
+               {"left_elbow", "revolute", 12, 0, -0.274788, 0},
+               {"left_wrist", "fixed", 13, 0, -0.258947, 0}};
+    static char t[1 << 12];
+    char *w = t + sprintf(t, "{\"Skeleton\": {\"Joints\": [\n");
+    for (int i = 0; i < 15; i++)
+        w += sprintf(w,
+                     "%s{\"ID\": %d, \"Name\": \"%s\", \"Type\": \"%s\", \"Parent\": %d, "
+                     "\"AttachX\": %g, \"AttachY\": %g, \"AttachZ\": %g, \"AttachThetaX\": 0, "
+                     "\"AttachThetaY\": 0, \"AttachThetaZ\": 0}\n",
+                     i ? "," : "", i, j[i].name, j[i].type, j[i].parent, j[i].x, j[i].y, j[i].z);
+    sprintf(w, "]}}\n");
+    return synth_write("character.txt", t); /* not humanoid3d.txt: "lonely" must find none */
+}
+
 static void test_hinges(void)
 {
     static char buf[1 << 14];
@@ -185,10 +221,16 @@ static void test_real(const char *dir)
 
 int main(void)
 {
-    const char *dir = check_data_dir_or_skip("mocap/deepmimic");
-    snprintf(s_char_path, sizeof s_char_path, "%s/mocap/deepmimic/characters/humanoid3d.txt", dir);
+    /* the hinges and the corrupt inputs need a character only: the test writes one, so they
+       run without the shared data too (CI without data still catches issue 9's reproducers) */
+    snprintf(s_char_path, sizeof s_char_path, "%s", s_write_character());
     test_hinges();
     test_corrupt();
+    int rc = check_report(); /* a failure shows without the shared data too */
+    synth_cleanup();
+    if (rc) return rc;
+    const char *dir = check_data_dir_or_skip("mocap/deepmimic");
+    snprintf(s_char_path, sizeof s_char_path, "%s/mocap/deepmimic/characters/humanoid3d.txt", dir);
     test_fuzz(dir);
     test_real(dir);
     synth_cleanup();
