@@ -26,6 +26,9 @@ while [ $# -gt 0 ]; do
   esac
 done
 command -v clang >/dev/null 2>&1 || { echo "fuzz.sh: clang not found (tools/deps.sh installs it)" >&2; exit 2; }
+# the commit the targets are built from (the report names it, not HEAD at the end of the run)
+commit=$(git -C "$here" rev-parse --short HEAD 2>/dev/null || echo '?')
+git -C "$here" diff --quiet HEAD -- 2>/dev/null || commit="$commit + uncommitted changes"
 cmake -S "$here" -B "$build" -DCMAKE_C_COMPILER=clang -DQUAMO_FUZZ=ON -DQUAMO_WERROR=ON \
       -DBUILD_TESTING=OFF >/dev/null
 cmake --build "$build" -j"$(nproc)" --target fuzz >/dev/null
@@ -162,7 +165,7 @@ if [ -n "$report" ]; then
   {
     echo "# Fuzz report"
     echo
-    echo "$(date -u +'%Y-%m-%d %H:%M UTC'), commit $(git -C "$here" rev-parse --short HEAD 2>/dev/null || echo '?'),"
+    echo "$(date -u +'%Y-%m-%d %H:%M UTC'), targets built from commit $commit,"
     echo "machine: $(uname -sm), $(sed -n 's/^model name[[:space:]]*: //p' /proc/cpuinfo 2>/dev/null | head -1),"
     echo "\`tools/fuzz.sh $secs${runs:+ --runs $runs}\` on $(nproc) cores, clang $(clang -dumpversion), ASan+UBSan; cov = libFuzzer's"
     echo "final \`cov:\` (edges reached), ft = features, corpus = inputs kept."
