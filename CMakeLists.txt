@@ -101,6 +101,7 @@ endfunction()
 
 quamo_floor(common FOLDERS common)                                   # 0
 quamo_floor(math FOLDERS math FLOORS common LIBS m)                  # 1
+quamo_floor(tflite FOLDERS tflite FLOORS common LIBS PkgConfig::OPENBLAS m) # 1: beside math
 quamo_floor(body FOLDERS body FLOORS math)                           # 2
 quamo_floor(mocap FOLDERS mocap FLOORS body)                         # 3
 quamo_floor(filter FOLDERS filter FLOORS body)                       # 3
@@ -130,7 +131,7 @@ if(EXISTS ${QUAMO_DEFAULT_WEIGHTS})
 endif()
 # the umbrella every executable and test links: all floors, cli on top
 add_library(quamo INTERFACE)
-target_link_libraries(quamo INTERFACE quamo_cli quamo_pipeline)
+target_link_libraries(quamo INTERFACE quamo_cli quamo_pipeline quamo_tflite)
 
 # --- executables: nodes/*.c and tools/*.c -> build/bin/quamo-<name> ---
 file(GLOB QUAMO_EXE_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/nodes/*.c ${CMAKE_SOURCE_DIR}/tools/*.c)

@@ -1,0 +1,239 @@
+/* kernels.c — the fp32 NHWC kernels. Convolutions are GEMMs through OpenBLAS (1×1 stride 1
+ * directly on the input, other windows after an im2col into the planned scratch); depthwise
+ * convolution, pooling and the rest are direct loops with the channel innermost. */
+#include "tflite/tflite_internal.h"
+
+#include <cblas.h>
+#include <math.h>
+#include <string.h>
+
+float tfl_fp16_to_fp32(uint16_t h)
+{
+    uint32_t sign = (uint32_t)(h >> 15) << 31, exp = (h >> 10) & 0x1f, man = h & 0x3ff, bits;
+    if (exp == 0x1f) {
+        bits = sign | 0x7f800000u | (man << 13); /* inf, NaN */
+    } else if (exp) {
+        bits = sign | ((exp + 112) << 23) | (man << 13);
+    } else if (man) { /* subnormal: normalise */
+        int e = -1;
+        do { man <<= 1; e++; } while (!(man & 0x400));
+        bits = sign | ((uint32_t)(112 - e) << 23) | ((man & 0x3ff) << 13);
+    } else {
+        bits = sign;
+    }
+    float f;
+    memcpy(&f, &bits, 4);
+    return f;
+}
+
+void tfl_k_act(float *x, size_t n, int act)
+{
+    if (act == TFL_ACT_NONE) return;
+    float lo = act == TFL_ACT_RELU_N1_TO_1 ? -1.0f : 0.0f;
+    float hi = act == TFL_ACT_RELU6 ? 6.0f : act == TFL_ACT_RELU_N1_TO_1 ? 1.0f : INFINITY;
+    for (size_t i = 0; i < n; i++) {
+        float v = x[i] < lo ? lo : x[i];
+        x[i] = v > hi ? hi : v;
+    }
+}
+
+static int s_direct_gemm(const tfl_conv *c)
+{
+    return c->kh == 1 && c->kw == 1 && c->sh == 1 && c->sw == 1 && c->pt == 0 && c->pl == 0 &&
+           c->oh == c->ih && c->ow == c->iw;
+}
+
+size_t tfl_k_conv2d_scratch(const tfl_conv *c)
+{
+    if (s_direct_gemm(c)) return 0;
+    return (size_t)c->oh * c->ow * c->kh * c->kw * c->ic;
+}
+
+/* rows of [kh][kw][ic] per output pixel, zeros outside the input */
+static void s_im2col(const tfl_conv *c, const float *in, float *col)
+{
+    size_t krow = (size_t)c->kw * c->ic;
+    for (int oy = 0; oy < c->oh; oy++)
+        for (int ox = 0; ox < c->ow; ox++) {
+            float *dst = col + ((size_t)oy * c->ow + ox) * c->kh * krow;
+            int x0 = ox * c->sw - c->pl;
+            for (int ky = 0; ky < c->kh; ky++, dst += krow) {
+                int iy = oy * c->sh - c->pt + ky;
+                if (iy < 0 || iy >= c->ih) { memset(dst, 0, krow * sizeof *dst); continue; }
+                const float *row = in + (size_t)iy * c->iw * c->ic;
+                if (x0 >= 0 && x0 + c->kw <= c->iw) {
+                    memcpy(dst, row + (size_t)x0 * c->ic, krow * sizeof *dst);
+                    continue;
+                }
+                for (int kx = 0; kx < c->kw; kx++) {
+                    int ix = x0 + kx;
+                    float *d = dst + (size_t)kx * c->ic;
+                    if (ix < 0 || ix >= c->iw) memset(d, 0, (size_t)c->ic * sizeof *d);
+                    else memcpy(d, row + (size_t)ix * c->ic, (size_t)c->ic * sizeof *d);
+                }
+            }
+        }
+}
+
+void tfl_k_conv2d(const tfl_conv *c, const float *in, const float *w, const float *bias,
+                  float *out, float *scratch)
+{
+    int m = c->oh * c->ow, k = c->kh * c->kw * c->ic;
+    size_t in_img = (size_t)c->ih * c->iw * c->ic, out_img = (size_t)m * c->oc;
+    for (int b = 0; b < c->n; b++) {
+        const float *x = in + b * in_img;
+        float *y = out + b * out_img;
+        if (!s_direct_gemm(c)) {
+            s_im2col(c, x, scratch);
+            x = scratch;
+        }
+        if (bias)
+            for (int i = 0; i < m; i++) memcpy(y + (size_t)i * c->oc, bias, (size_t)c->oc * sizeof *y);
+        cblas_sgemm(CblasRowMajor, CblasNoTrans, CblasTrans, m, c->oc, k, 1.0f, x, k, w, k,
+                    bias ? 1.0f : 0.0f, y, c->oc);
+        tfl_k_act(y, out_img, c->act);
+    }
+}
+
+void tfl_k_dwconv(const tfl_conv *c, const float *in, const float *w, const float *bias,
+                  float *out)
+{
+    int C = c->ic;
+    for (int b = 0; b < c->n; b++) {
+        const float *x = in + (size_t)b * c->ih * c->iw * C;
+        for (int oy = 0; oy < c->oh; oy++)
+            for (int ox = 0; ox < c->ow; ox++) {
+                float *y = out + (((size_t)b * c->oh + oy) * c->ow + ox) * C;
+                if (bias) memcpy(y, bias, (size_t)C * sizeof *y);
+                else memset(y, 0, (size_t)C * sizeof *y);
+                for (int ky = 0; ky < c->kh; ky++) {
+                    int iy = oy * c->sh - c->pt + ky;
+                    if (iy < 0 || iy >= c->ih) continue;
+                    for (int kx = 0; kx < c->kw; kx++) {
+                        int ix = ox * c->sw - c->pl + kx;
+                        if (ix < 0 || ix >= c->iw) continue;
+                        const float *xp = x + ((size_t)iy * c->iw + ix) * C;
+                        const float *wp = w + ((size_t)ky * c->kw + kx) * C;
+                        for (int ch = 0; ch < C; ch++) y[ch] += xp[ch] * wp[ch];
+                    }
+                }
+                tfl_k_act(y, (size_t)C, c->act);
+            }
+    }
+}
+
+void tfl_k_maxpool(const tfl_conv *c, const float *in, float *out)
+{
+    int C = c->ic;
+    for (int b = 0; b < c->n; b++)
+        for (int oy = 0; oy < c->oh; oy++)
+            for (int ox = 0; ox < c->ow; ox++) {
+                float *y = out + (((size_t)b * c->oh + oy) * c->ow + ox) * C;
+                for (int ch = 0; ch < C; ch++) y[ch] = -INFINITY;
+                for (int ky = 0; ky < c->kh; ky++) {
+                    int iy = oy * c->sh - c->pt + ky;
+                    if (iy < 0 || iy >= c->ih) continue;
+                    for (int kx = 0; kx < c->kw; kx++) {
+                        int ix = ox * c->sw - c->pl + kx;
+                        if (ix < 0 || ix >= c->iw) continue;
+                        const float *xp = in + (((size_t)b * c->ih + iy) * c->iw + ix) * C;
+                        for (int ch = 0; ch < C; ch++) y[ch] = xp[ch] > y[ch] ? xp[ch] : y[ch];
+                    }
+                }
+                tfl_k_act(y, (size_t)C, c->act);
+            }
+}
+
+void tfl_k_add(const float *a, const float *b, size_t n, int act, float *out)
+{
+    for (size_t i = 0; i < n; i++) out[i] = a[i] + b[i];
+    tfl_k_act(out, n, act);
+}
+
+void tfl_k_pad(const int32_t in4[4], const int32_t pad[4][2], const float *in, float *out)
+{
+    int32_t o[4];
+    for (int i = 0; i < 4; i++) o[i] = in4[i] + pad[i][0] + pad[i][1];
+    size_t total = (size_t)o[0] * o[1] * o[2] * o[3];
+    memset(out, 0, total * sizeof *out);
+    size_t row = (size_t)in4[3];
+    for (int a = 0; a < in4[0]; a++)
+        for (int y = 0; y < in4[1]; y++)
+            for (int x = 0; x < in4[2]; x++) {
+                size_t dst = ((((size_t)(a + pad[0][0]) * o[1] + (y + pad[1][0])) * o[2] +
+                               (x + pad[2][0])) * o[3]) + pad[3][0];
+                memcpy(out + dst, in + (((size_t)a * in4[1] + y) * in4[2] + x) * row,
+                       row * sizeof *out);
+            }
+}
+
+/* TFLite's reference rule: source coordinate, its lower and upper neighbour (clamped) */
+static void s_interp(int v, float scale, int half, int size, float *src, int *lo, int *hi)
+{
+    float s = half ? ((float)v + 0.5f) * scale - 0.5f : (float)v * scale;
+    float f = floorf(s);
+    *src = s;
+    *lo = f < 0 ? 0 : (int)f;
+    int c = (int)ceilf(s);
+    *hi = c > size - 1 ? size - 1 : c;
+    if (*lo > size - 1) *lo = size - 1;
+}
+
+void tfl_k_resize_bilinear(const int32_t in4[4], int oh, int ow, int align_corners,
+                           int half_pixel, const float *in, float *out)
+{
+    int ih = in4[1], iw = in4[2], C = in4[3];
+    float sy = align_corners && oh > 1 ? (float)(ih - 1) / (float)(oh - 1) : (float)ih / (float)oh;
+    float sx = align_corners && ow > 1 ? (float)(iw - 1) / (float)(ow - 1) : (float)iw / (float)ow;
+    for (int b = 0; b < in4[0]; b++)
+        for (int y = 0; y < oh; y++) {
+            float fy;
+            int y0, y1;
+            s_interp(y, sy, half_pixel, ih, &fy, &y0, &y1);
+            float dy = fy - (float)y0;
+            for (int x = 0; x < ow; x++) {
+                float fx;
+                int x0, x1;
+                s_interp(x, sx, half_pixel, iw, &fx, &x0, &x1);
+                float dx = fx - (float)x0;
+                const float *base = in + (size_t)b * ih * iw * C;
+                const float *p00 = base + ((size_t)y0 * iw + x0) * C, *p01 = base + ((size_t)y0 * iw + x1) * C;
+                const float *p10 = base + ((size_t)y1 * iw + x0) * C, *p11 = base + ((size_t)y1 * iw + x1) * C;
+                float *o = out + (((size_t)b * oh + y) * ow + x) * C;
+                for (int ch = 0; ch < C; ch++)
+                    o[ch] = p00[ch] * (1 - dy) * (1 - dx) + p10[ch] * dy * (1 - dx) +
+                            p01[ch] * (1 - dy) * dx + p11[ch] * dy * dx;
+            }
+        }
+}
+
+void tfl_k_logistic(const float *in, size_t n, float *out)
+{
+    for (size_t i = 0; i < n; i++) out[i] = 1.0f / (1.0f + expf(-in[i]));
+}
+
+void tfl_k_depth_to_space(const int32_t in4[4], int block, const float *in, float *out)
+{
+    int ih = in4[1], iw = in4[2], ic = in4[3], oc = ic / (block * block);
+    int ow = iw * block;
+    for (int b = 0; b < in4[0]; b++)
+        for (int y = 0; y < ih; y++)
+            for (int x = 0; x < iw; x++) {
+                const float *src = in + (((size_t)b * ih + y) * iw + x) * ic;
+                for (int dy = 0; dy < block; dy++)
+                    for (int dx = 0; dx < block; dx++) {
+                        size_t oy = (size_t)y * block + dy, ox = (size_t)x * block + dx;
+                        float *dst = out + (((size_t)b * ih * block + oy) * ow + ox) * oc;
+                        memcpy(dst, src + ((size_t)dy * block + dx) * oc, (size_t)oc * sizeof *dst);
+                    }
+            }
+}
+
+void tfl_k_concat(int n_in, const float *const *in, const size_t *len, size_t outer, float *out)
+{
+    for (size_t o = 0; o < outer; o++)
+        for (int i = 0; i < n_in; i++) {
+            memcpy(out, in[i] + o * len[i], len[i] * sizeof *out);
+            out += len[i];
+        }
+}
