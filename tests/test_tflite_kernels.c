@@ -9,6 +9,7 @@
  *     [−1, 1] (a few roundings of products of weights ≤ 1); LOGISTIC: |y − r| ≤ 1e-7;
  *   MAX_POOL_2D, PAD, DEPTH_TO_SPACE, CONCATENATION, RESHAPE (copies and comparisons): exact;
  *   the fused activations NONE / RELU / RELU_N1_TO_1 / RELU6 are applied to the reference too;
+ *   the AVX2+FMA depthwise kernel and the portable one are both checked where the CPU has AVX2;
  *   fp16 → fp32: exact on every one of the 65536 half-precision values (against ldexp).
  */
 #include "check.h"
@@ -286,7 +287,14 @@ static void s_fp16(void)
 int main(void)
 {
     s_conv(0, 60);
+    int simd = tfl_k_simd();
+    printf("AVX2+FMA kernels: %s\n", simd ? "yes (the portable ones are tested too)" : "no");
     s_conv(1, 60);
+    if (simd) {
+        tfl_k_set_simd(0);
+        s_conv(1, 60);
+        tfl_k_set_simd(-1);
+    }
     s_maxpool();
     s_elementwise();
     s_resize();

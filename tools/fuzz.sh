@@ -115,10 +115,15 @@ PY
 # the two binary formats' seeds come from the library itself (the targets' seed writers)
 QUAMO_FUZZ_SEED_OUT=$seeds/weights "$build/fuzz/fuzz_weights" -runs=0 "$seeds/weights" >/dev/null 2>&1
 QUAMO_FUZZ_SEED_OUT=$seeds/msg "$build/fuzz/fuzz_msg" -runs=0 "$seeds/msg" >/dev/null 2>&1
+QUAMO_FUZZ_SEED_OUT=$seeds/tflite "$build/fuzz/fuzz_tflite" -runs=0 "$seeds/tflite" >/dev/null 2>&1
+# the BlazePose models, when they can be fetched (cut to max_len by libFuzzer: still seeds)
+if models=$(bash "$here/tools/fetch_models.sh" --quiet 2>/dev/null | tail -1); then
+  cp "$models"/*.tflite "$seeds/tflite/"
+fi
 
 # --- runs --- (the targets write each input to a file: in memory when /dev/shm is there)
 if [ -z "${TMPDIR:-}" ] && [ -d /dev/shm ] && [ -w /dev/shm ]; then export TMPDIR=/dev/shm; fi
-max_len() { case "$1" in msg) echo 4096 ;; mcap) echo 131072 ;; *) echo 65536 ;; esac; }
+max_len() { case "$1" in msg) echo 4096 ;; mcap) echo 131072 ;; tflite) echo 4194304 ;; *) echo 65536 ;; esac; }
 rows=() crashed=0
 for t in "$build"/fuzz/fuzz_*; do
   name=$(basename "$t" | sed 's/^fuzz_//')

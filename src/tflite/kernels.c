@@ -95,8 +95,8 @@ void tfl_k_conv2d(const tfl_conv *c, const float *in, const float *w, const floa
     }
 }
 
-void tfl_k_dwconv(const tfl_conv *c, const float *in, const float *w, const float *bias,
-                  float *out)
+static void s_dw_generic(const tfl_conv *c, const float *in, const float *w, const float *bias,
+                         float *out)
 {
     int C = c->ic;
     for (int b = 0; b < c->n; b++) {
@@ -120,6 +120,90 @@ void tfl_k_dwconv(const tfl_conv *c, const float *in, const float *w, const floa
                 tfl_k_act(y, (size_t)C, c->act);
             }
     }
+}
+
+#if defined(__x86_64__) && defined(__GNUC__)
+#include <immintrin.h>
+#define S_HAVE_AVX2 1
+/* Channels in blocks of 8 with the block's kernel taps held for a whole output row; the taps of
+ * each output are summed in the same order as s_dw_generic, each with one FMA rounding. */
+__attribute__((target("avx2,fma"))) static void s_dw_avx2(const tfl_conv *c, const float *in,
+                                                           const float *w, const float *bias,
+                                                           float *out)
+{
+    int C = c->ic, C8 = C & ~7, taps = c->kh * c->kw;
+    float lo = c->act == TFL_ACT_RELU_N1_TO_1 ? -1.0f : c->act ? 0.0f : -INFINITY;
+    float hi = c->act == TFL_ACT_RELU6 ? 6.0f : c->act == TFL_ACT_RELU_N1_TO_1 ? 1.0f : INFINITY;
+    __m256 vlo = _mm256_set1_ps(lo), vhi = _mm256_set1_ps(hi);
+    __m256 wv[64];
+    for (int b = 0; b < c->n; b++) {
+        const float *x = in + (size_t)b * c->ih * c->iw * C;
+        for (int oy = 0; oy < c->oh; oy++) {
+            int y0 = oy * c->sh - c->pt;
+            int ky0 = y0 < 0 ? -y0 : 0, ky1 = c->ih - y0 < c->kh ? c->ih - y0 : c->kh;
+            float *yrow = out + ((size_t)b * c->oh + oy) * c->ow * C;
+            for (int ch = 0; ch < C8; ch += 8) {
+                for (int t = 0; t < taps && t < 64; t++) wv[t] = _mm256_loadu_ps(w + (size_t)t * C + ch);
+                __m256 bv = bias ? _mm256_loadu_ps(bias + ch) : _mm256_setzero_ps();
+                for (int ox = 0; ox < c->ow; ox++) {
+                    int x0 = ox * c->sw - c->pl;
+                    int kx0 = x0 < 0 ? -x0 : 0, kx1 = c->iw - x0 < c->kw ? c->iw - x0 : c->kw;
+                    __m256 acc = bv;
+                    for (int ky = ky0; ky < ky1; ky++) {
+                        const float *xr = x + ((size_t)(y0 + ky) * c->iw + x0) * C + ch;
+                        const __m256 *wr = wv + ky * c->kw;
+                        for (int kx = kx0; kx < kx1; kx++)
+                            acc = _mm256_fmadd_ps(_mm256_loadu_ps(xr + (size_t)kx * C), wr[kx], acc);
+                    }
+                    acc = _mm256_min_ps(_mm256_max_ps(acc, vlo), vhi);
+                    _mm256_storeu_ps(yrow + (size_t)ox * C + ch, acc);
+                }
+            }
+            for (int ch = C8; ch < C; ch++) /* the last C % 8 channels */
+                for (int ox = 0; ox < c->ow; ox++) {
+                    int x0 = ox * c->sw - c->pl;
+                    float acc = bias ? bias[ch] : 0.0f;
+                    for (int ky = ky0; ky < ky1; ky++)
+                        for (int kx = 0; kx < c->kw; kx++) {
+                            if (x0 + kx < 0 || x0 + kx >= c->iw) continue;
+                            acc = fmaf(x[((size_t)(y0 + ky) * c->iw + x0 + kx) * C + ch],
+                                       w[((size_t)ky * c->kw + kx) * C + ch], acc);
+                        }
+                    acc = acc < lo ? lo : acc;
+                    yrow[(size_t)ox * C + ch] = acc > hi ? hi : acc;
+                }
+        }
+    }
+}
+#endif
+
+static int s_simd = -1;
+
+void tfl_k_set_simd(int on)
+{
+    s_simd = on;
+}
+
+int tfl_k_simd(void)
+{
+#ifdef S_HAVE_AVX2
+    if (s_simd < 0) s_simd = __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
+    return s_simd;
+#else
+    return 0;
+#endif
+}
+
+void tfl_k_dwconv(const tfl_conv *c, const float *in, const float *w, const float *bias,
+                  float *out)
+{
+#ifdef S_HAVE_AVX2
+    if (tfl_k_simd() && c->kh * c->kw <= 64) {
+        s_dw_avx2(c, in, w, bias, out);
+        return;
+    }
+#endif
+    s_dw_generic(c, in, w, bias, out);
 }
 
 void tfl_k_maxpool(const tfl_conv *c, const float *in, float *out)

@@ -82,6 +82,10 @@ quamo_err tfl_prepare(quamo_tflite *m);
 float *tfl_ptr(const quamo_tflite *m, int tensor);
 
 /* kernels.c */
+/* 1 when the AVX2+FMA kernels run (detected once); tfl_k_set_simd(0) forces the portable ones
+ * (tests compare both), tfl_k_set_simd(-1) detects again. */
+int tfl_k_simd(void);
+void tfl_k_set_simd(int on);
 float tfl_fp16_to_fp32(uint16_t h);
 size_t tfl_k_conv2d_scratch(const tfl_conv *c); /* floats of im2col scratch (0: none needed) */
 void tfl_k_conv2d(const tfl_conv *c, const float *in, const float *w, const float *bias,
