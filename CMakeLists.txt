@@ -102,6 +102,8 @@ endfunction()
 quamo_floor(common FOLDERS common)                                   # 0
 quamo_floor(math FOLDERS math FLOORS common LIBS m)                  # 1
 quamo_floor(tflite FOLDERS tflite FLOORS common LIBS PkgConfig::OPENBLAS m) # 1: beside math
+# the kernels' loops vectorized (-O3: no change to the arithmetic, contraction stays off)
+target_compile_options(quamo_tflite PRIVATE -O3)
 quamo_floor(body FOLDERS body FLOORS math)                           # 2
 quamo_floor(mocap FOLDERS mocap FLOORS body)                         # 3
 quamo_floor(filter FOLDERS filter FLOORS body)                       # 3

@@ -105,6 +105,10 @@ static void s_conv(int dw, int trials)
         }
         c.ic = s_int(1, 24);
         c.oc = dw ? c.ic : s_int(1, 20);
+        if (!dw && t % 4 == 1) { /* few output channels over 8k inputs: the direct AVX2 path */
+            c.ic = 8 * s_int(1, 3);
+            c.oc = s_int(1, 4);
+        }
         size_t nx = (size_t)c.n * c.ih * c.iw * c.ic, ny = (size_t)c.n * c.oh * c.ow * c.oc;
         size_t nw = dw ? (size_t)c.kh * c.kw * c.oc : (size_t)c.oc * c.kh * c.kw * c.ic;
         float *x = s_rand(nx), *w = s_rand(nw), *b = t % 3 ? s_rand((size_t)c.oc) : NULL;
@@ -286,12 +290,13 @@ static void s_fp16(void)
 
 int main(void)
 {
-    s_conv(0, 60);
     int simd = tfl_k_simd();
+    s_conv(0, 60);
     printf("AVX2+FMA kernels: %s\n", simd ? "yes (the portable ones are tested too)" : "no");
     s_conv(1, 60);
     if (simd) {
         tfl_k_set_simd(0);
+        s_conv(0, 60);
         s_conv(1, 60);
         tfl_k_set_simd(-1);
     }

@@ -43,9 +43,55 @@ static int s_direct_gemm(const tfl_conv *c)
            c->oh == c->ih && c->ow == c->iw;
 }
 
+#if defined(__x86_64__) && defined(__GNUC__)
+#include <immintrin.h>
+#define S_HAVE_AVX2 1
+/* A few output channels (the segmentation head's 3x3 conv to 1 channel, where a GEMM of width 1
+ * is a slow matrix-vector product after a large im2col): per output, the taps' dot products over
+ * 8 input channels at a time, in the same tap order as the im2col rows. */
+__attribute__((target("avx2,fma"))) static void s_conv_few_avx2(const tfl_conv *c, const float *x,
+                                                                const float *w, const float *bias,
+                                                                float *y)
+{
+    int C = c->ic;
+    for (int oy = 0; oy < c->oh; oy++) {
+        int y0 = oy * c->sh - c->pt;
+        int ky0 = y0 < 0 ? -y0 : 0, ky1 = c->ih - y0 < c->kh ? c->ih - y0 : c->kh;
+        for (int ox = 0; ox < c->ow; ox++) {
+            int x0 = ox * c->sw - c->pl;
+            int kx0 = x0 < 0 ? -x0 : 0, kx1 = c->iw - x0 < c->kw ? c->iw - x0 : c->kw;
+            float *yo = y + ((size_t)oy * c->ow + ox) * c->oc;
+            for (int o = 0; o < c->oc; o++) {
+                __m256 acc = _mm256_setzero_ps();
+                const float *wo = w + (size_t)o * c->kh * c->kw * C;
+                for (int ky = ky0; ky < ky1; ky++)
+                    for (int kx = kx0; kx < kx1; kx++) {
+                        const float *xp = x + ((size_t)(y0 + ky) * c->iw + x0 + kx) * C;
+                        const float *wp = wo + ((size_t)ky * c->kw + kx) * C;
+                        for (int i = 0; i < C; i += 8)
+                            acc = _mm256_fmadd_ps(_mm256_loadu_ps(xp + i), _mm256_loadu_ps(wp + i), acc);
+                    }
+                __m128 h = _mm_add_ps(_mm256_castps256_ps128(acc), _mm256_extractf128_ps(acc, 1));
+                h = _mm_add_ps(h, _mm_movehl_ps(h, h));
+                h = _mm_add_ss(h, _mm_shuffle_ps(h, h, 1));
+                yo[o] = _mm_cvtss_f32(h) + (bias ? bias[o] : 0.0f);
+            }
+        }
+    }
+    tfl_k_act(y, (size_t)c->oh * c->ow * c->oc, c->act);
+}
+
+static int s_few(const tfl_conv *c)
+{
+    return tfl_k_simd() && c->oc <= 4 && c->ic % 8 == 0 && !s_direct_gemm(c);
+}
+#else
+static int s_few(const tfl_conv *c) { (void)c; return 0; }
+#endif
+
 size_t tfl_k_conv2d_scratch(const tfl_conv *c)
 {
-    if (s_direct_gemm(c)) return 0;
+    if (s_direct_gemm(c)) return 0; /* s_few is decided at run time: its scratch stays planned */
     return (size_t)c->oh * c->ow * c->kh * c->kw * c->ic;
 }
 
@@ -83,6 +129,12 @@ void tfl_k_conv2d(const tfl_conv *c, const float *in, const float *w, const floa
     for (int b = 0; b < c->n; b++) {
         const float *x = in + b * in_img;
         float *y = out + b * out_img;
+#ifdef S_HAVE_AVX2
+        if (s_few(c)) {
+            s_conv_few_avx2(c, x, w, bias, y);
+            continue;
+        }
+#endif
         if (!s_direct_gemm(c)) {
             s_im2col(c, x, scratch);
             x = scratch;
@@ -122,9 +174,7 @@ static void s_dw_generic(const tfl_conv *c, const float *in, const float *w, con
     }
 }
 
-#if defined(__x86_64__) && defined(__GNUC__)
-#include <immintrin.h>
-#define S_HAVE_AVX2 1
+#ifdef S_HAVE_AVX2
 /* Channels in blocks of 8 with the block's kernel taps held for a whole output row; the taps of
  * each output are summed in the same order as s_dw_generic, each with one FMA rounding. */
 __attribute__((target("avx2,fma"))) static void s_dw_avx2(const tfl_conv *c, const float *in,
@@ -228,7 +278,8 @@ void tfl_k_maxpool(const tfl_conv *c, const float *in, float *out)
             }
 }
 
-void tfl_k_add(const float *a, const float *b, size_t n, int act, float *out)
+void tfl_k_add(const float *restrict a, const float *restrict b, size_t n, int act,
+               float *restrict out)
 {
     for (size_t i = 0; i < n; i++) out[i] = a[i] + b[i];
     tfl_k_act(out, n, act);

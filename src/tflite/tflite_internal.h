@@ -93,7 +93,8 @@ void tfl_k_conv2d(const tfl_conv *c, const float *in, const float *w, const floa
 void tfl_k_dwconv(const tfl_conv *c, const float *in, const float *w, const float *bias,
                   float *out);                      /* w: [kh][kw][c], oc == ic */
 void tfl_k_maxpool(const tfl_conv *c, const float *in, float *out);
-void tfl_k_add(const float *a, const float *b, size_t n, int act, float *out);
+void tfl_k_add(const float *restrict a, const float *restrict b, size_t n, int act,
+               float *restrict out);
 void tfl_k_pad(const int32_t in4[4], const int32_t pad[4][2], const float *in, float *out);
 void tfl_k_resize_bilinear(const int32_t in4[4], int oh, int ow, int align_corners,
                            int half_pixel, const float *in, float *out);
