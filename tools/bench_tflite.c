@@ -18,8 +18,8 @@ static const char s_about[] =
     "Times each BlazePose model (the files of tools/fetch_models.sh) on one core: OpenBLAS\n"
     "limited to 1 thread, the process pinned to CPU 0. Prints wall-clock ms per inference\n"
     "(p50, p99, and the thread's CPU time p50: on a shared machine the two differ), GFLOP/s\n"
-    "at the p50, the issue's target, and the GFLOP/s of a 512^3 sgemm on the same core as the\n"
-    "practical peak. The machine's load average is printed before and after.";
+    "at both p50s, the issue's target against both, and the GFLOP/s of a 512^3 sgemm on the\n"
+    "same core (best of 7) as the practical peak. The load average is printed before and after.";
 
 static const char *const s_which[] = {"all", "lite", "full", "heavy", "detector", NULL};
 static const struct {
@@ -87,14 +87,15 @@ static int s_bench(const char *dir, int k, int runs, int warmup)
         quamo_stats w, c;
         quamo_stats_of(wall, (size_t)runs, &w);
         quamo_stats_of(cpu, (size_t)runs, &c);
-        char target[32] = "-";
-        if (s_models[k].target_ms > 0)
-            snprintf(target, sizeof target, "<= %.0f %s", s_models[k].target_ms,
-                     w.p50 <= s_models[k].target_ms ? "met" : "MISSED");
-        printf("%-9s %6.3f GFLOP  %7.2f %7.2f %7.2f ms  %6.2f GFLOP/s  %-11s  arena %.1f MB, "
+        char target[48] = "-";
+        double t = s_models[k].target_ms;
+        if (t > 0)
+            snprintf(target, sizeof target, "<= %.0f: wall %s, cpu %s", t, w.p50 <= t ? "met" : "MISSED",
+                     c.p50 <= t ? "met" : "MISSED");
+        printf("%-9s %6.3f GFLOP  %7.2f %7.2f %7.2f ms  %6.2f %6.2f GFLOP/s  %-28s  arena %.1f MB, "
                "weights %.1f MB, %d ops (%d folded)\n", s_models[k].label, st.flops / 1e9, w.p50,
-               w.p99, c.p50, st.flops / 1e6 / w.p50, target, st.arena_bytes / 1048576.0,
-               st.weight_bytes / 1048576.0, st.operators, st.folded);
+               w.p99, c.p50, st.flops / 1e6 / w.p50, st.flops / 1e6 / c.p50, target,
+               st.arena_bytes / 1048576.0, st.weight_bytes / 1048576.0, st.operators, st.folded);
     }
     free(wall);
     free(cpu);
@@ -134,8 +135,8 @@ int main(int argc, char **argv)
     sched_setaffinity(0, sizeof set, &set);
     s_loadavg("before");
     printf("sgemm 512^3 on this core: %.1f GFLOP/s (the practical peak)\n", s_sgemm_peak());
-    printf("%-9s %12s  %7s %7s %7s     %14s  %-11s\n", "model", "work", "p50", "p99", "cpu50",
-           "at p50", "target");
+    printf("%-9s %12s  %7s %7s %7s     %6s %6s          %-28s\n", "model", "work", "p50", "p99",
+           "cpu50", "p50", "cpu50", "target (ms, p50)");
     rc = 0;
     for (int k = 0; k < 4; k++)
         if (which == 0 || which == k + 1) rc |= s_bench(dir, k, runs, warmup);

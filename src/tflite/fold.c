@@ -160,6 +160,9 @@ static quamo_err s_densify_op(const tfl_fb *f, quamo_tflite *m, tfl_tensor *in, 
     d.n_values = in->count;
     size_t dense_count = 1;
     for (int k = 0; k < in->rank; k++) dense_count *= (size_t)in->dims[k];
+    if (dense_count > TFL_MAX_SPARSE_RATIO * d.n_values + 65536)
+        return quamo_fail(QUAMO_ERR_TOO_BIG, "tflite: %s: %zu dense elements from %zu stored values, "
+                          "at most %d per value", what, dense_count, d.n_values, TFL_MAX_SPARSE_RATIO);
     d.work_cap = 4 * (dense_count + d.n_values) + 16;
     d.dense = calloc(dense_count, d.es);
     if (!d.dense) return quamo_fail(QUAMO_ERR_NOMEM, "tflite: %s: out of memory", what);

@@ -133,6 +133,10 @@ static quamo_err s_conv(s_ctx *c, tfl_op *op)
     double macs = (double)out->count * w->dims[1] * w->dims[2] * (dw ? 1 : in->dims[3]);
     m->flops += 2 * macs;
     if (!dw) {
+        if ((double)op->conv.oh * op->conv.ow * op->conv.kh * op->conv.kw * op->conv.ic * 4 >
+            (double)TFL_MAX_ARENA)
+            return quamo_fail(QUAMO_ERR_TOO_BIG, "tflite: %s: im2col of more than %zu bytes", c->what,
+                              TFL_MAX_ARENA);
         size_t s = tfl_k_conv2d_scratch(&op->conv);
         if (s > c->scratch) c->scratch = s;
     }
@@ -267,44 +271,61 @@ static quamo_err s_check_op(s_ctx *c, tfl_op *op)
     }
 }
 
-static int s_by_size(const void *a, const void *b, void *m_)
+typedef struct {
+    size_t key, off; /* sorting: size (descending) or offset (ascending) */
+    int idx;
+} s_item;
+
+static int s_by_size(const void *a, const void *b)
 {
-    const quamo_tflite *m = m_;
-    size_t x = m->t[*(const int *)a].count, y = m->t[*(const int *)b].count;
-    if (x != y) return x > y ? -1 : 1;
-    return *(const int *)a - *(const int *)b;
+    const s_item *x = a, *y = b;
+    if (x->key != y->key) return x->key > y->key ? -1 : 1;
+    return x->idx - y->idx;
 }
 
+static int s_by_off(const void *a, const void *b)
+{
+    const s_item *x = a, *y = b;
+    return x->off < y->off ? -1 : x->off > y->off;
+}
+
+static size_t s_bytes(const tfl_tensor *t) { return (t->count * 4 + 63) & ~(size_t)63; }
+
 /* Greedy by size: each activation, largest first, goes to the lowest offset free of every
- * already placed activation whose lifetime overlaps its own. */
+ * already placed activation whose lifetime overlaps its own (those sorted by offset and
+ * scanned for the first gap). O(n^2 log n) in the activations, at most TFL_MAX_OPS + 16. */
 static quamo_err s_place(quamo_tflite *m, size_t scratch_floats)
 {
-    int *order = malloc(sizeof(int) * (size_t)m->n_tensors), n = 0;
-    if (!order) return quamo_fail(QUAMO_ERR_NOMEM, "tflite: plan: out of memory");
+    s_item *order = malloc(sizeof *order * (size_t)m->n_tensors);
+    s_item *live = malloc(sizeof *live * (size_t)m->n_tensors);
+    if (!order || !live) {
+        free(order);
+        free(live);
+        return quamo_fail(QUAMO_ERR_NOMEM, "tflite: plan: out of memory");
+    }
+    int n = 0;
     for (int i = 0; i < m->n_tensors; i++)
-        if (!m->t[i].konst && m->t[i].first != -2) order[n++] = i;
-    /* insertion sort (n is a few hundred; qsort_r is not in C11) */
-    for (int i = 1; i < n; i++)
-        for (int j = i; j > 0 && s_by_size(&order[j], &order[j - 1], m) < 0; j--) {
-            int x = order[j]; order[j] = order[j - 1]; order[j - 1] = x;
-        }
+        if (!m->t[i].konst && m->t[i].first != -2)
+            order[n++] = (s_item){.key = s_bytes(&m->t[i]), .idx = i};
+    qsort(order, (size_t)n, sizeof *order, s_by_size);
     size_t end = 0;
     for (int i = 0; i < n; i++) {
-        tfl_tensor *t = &m->t[order[i]];
-        size_t size = (t->count * 4 + 63) & ~(size_t)63, off = 0;
-        for (int moved = 1; moved;) {
-            moved = 0;
-            for (int j = 0; j < i; j++) {
-                const tfl_tensor *u = &m->t[order[j]];
-                size_t usize = (u->count * 4 + 63) & ~(size_t)63;
-                if (u->last < t->first || t->last < u->first) continue;
-                if (off < u->off + usize && u->off < off + size) { off = u->off + usize; moved = 1; }
-            }
+        tfl_tensor *t = &m->t[order[i].idx];
+        int nl = 0;
+        for (int j = 0; j < i; j++) {
+            const tfl_tensor *u = &m->t[order[j].idx];
+            if (u->last < t->first || t->last < u->first) continue;
+            live[nl++] = (s_item){.key = order[j].key, .off = u->off};
         }
+        qsort(live, (size_t)nl, sizeof *live, s_by_off);
+        size_t off = 0;
+        for (int j = 0; j < nl && live[j].off < off + order[i].key; j++)
+            if (live[j].off + live[j].key > off) off = live[j].off + live[j].key;
         t->off = off;
-        if (off + size > end) end = off + size;
+        if (off + order[i].key > end) end = off + order[i].key;
     }
     free(order);
+    free(live);
     m->scratch_off = end;
     m->arena_bytes = end + ((scratch_floats * 4 + 63) & ~(size_t)63);
     if (m->arena_bytes > TFL_MAX_ARENA)

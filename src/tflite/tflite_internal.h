@@ -19,10 +19,11 @@ enum {
 enum { TFL_PAD_SAME = 0, TFL_PAD_VALID = 1 };
 enum { TFL_ACT_NONE = 0, TFL_ACT_RELU = 1, TFL_ACT_RELU_N1_TO_1 = 2, TFL_ACT_RELU6 = 3 };
 
-#define TFL_MAX_TENSORS 65536
-#define TFL_MAX_OPS 65536
+#define TFL_MAX_TENSORS 16384              /* the heavy model has 1098, 689 operators */
+#define TFL_MAX_OPS 4096
 #define TFL_MAX_ELEMS ((size_t)1 << 28)     /* one tensor */
-#define TFL_MAX_ARENA ((size_t)1 << 31)     /* activations + scratch, bytes */
+#define TFL_MAX_ARENA ((size_t)1 << 30)     /* activations + scratch, bytes */
+#define TFL_MAX_SPARSE_RATIO 256            /* DENSIFY: dense elements per stored value */
 
 /* A convolution, depthwise convolution or pool: batch, input and output sizes, kernel, strides,
  * padding before (top, left), fused activation. */
