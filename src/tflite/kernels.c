@@ -175,6 +175,16 @@ static void s_dw_generic(const tfl_conv *c, const float *in, const float *w, con
 }
 
 #ifdef S_HAVE_AVX2
+/* The K x K taps of one output inside the input, ky then kx, K a constant after inlining. */
+__attribute__((target("avx2,fma"), always_inline)) static inline __m256
+s_dw_taps(const float *xr, const __m256 *wv, size_t row, size_t C, int K, __m256 acc)
+{
+    for (int ky = 0; ky < K; ky++)
+        for (int kx = 0; kx < K; kx++)
+            acc = _mm256_fmadd_ps(_mm256_loadu_ps(xr + ky * row + kx * C), wv[ky * K + kx], acc);
+    return acc;
+}
+
 /* Channels in blocks of 8 with the block's kernel taps held for a whole output row; the taps of
  * each output are summed in the same order as s_dw_generic, each with one FMA rounding. */
 __attribute__((target("avx2,fma"))) static void s_dw_avx2(const tfl_conv *c, const float *in,
@@ -195,9 +205,19 @@ __attribute__((target("avx2,fma"))) static void s_dw_avx2(const tfl_conv *c, con
             for (int ch = 0; ch < C8; ch += 8) {
                 for (int t = 0; t < taps && t < 64; t++) wv[t] = _mm256_loadu_ps(w + (size_t)t * C + ch);
                 __m256 bv = bias ? _mm256_loadu_ps(bias + ch) : _mm256_setzero_ps();
+                int full_rows = ky0 == 0 && ky1 == c->kh;
                 for (int ox = 0; ox < c->ow; ox++) {
                     int x0 = ox * c->sw - c->pl;
                     int kx0 = x0 < 0 ? -x0 : 0, kx1 = c->iw - x0 < c->kw ? c->iw - x0 : c->kw;
+                    if (full_rows && kx0 == 0 && kx1 == c->kw && (c->kw == 3 || c->kw == 5) &&
+                        c->kh == c->kw) { /* inside the input: the taps unrolled */
+                        const float *xr = x + ((size_t)y0 * c->iw + x0) * C + ch;
+                        __m256 acc = c->kw == 3 ? s_dw_taps(xr, wv, c->iw * C, C, 3, bv)
+                                                : s_dw_taps(xr, wv, c->iw * C, C, 5, bv);
+                        acc = _mm256_min_ps(_mm256_max_ps(acc, vlo), vhi);
+                        _mm256_storeu_ps(yrow + (size_t)ox * C + ch, acc);
+                        continue;
+                    }
                     __m256 acc = bv;
                     for (int ky = ky0; ky < ky1; ky++) {
                         const float *xr = x + ((size_t)(y0 + ky) * c->iw + x0) * C + ch;
