@@ -21,8 +21,8 @@ enum { TFL_ACT_NONE = 0, TFL_ACT_RELU = 1, TFL_ACT_RELU_N1_TO_1 = 2, TFL_ACT_REL
 
 #define TFL_MAX_TENSORS 16384              /* the heavy model has 1098, 689 operators */
 #define TFL_MAX_OPS 4096
-#define TFL_MAX_ELEMS ((size_t)1 << 28)     /* one tensor */
-#define TFL_MAX_ARENA ((size_t)1 << 30)     /* activations + scratch, bytes */
+#define TFL_MAX_ELEMS ((size_t)1 << 26)     /* one tensor (256 MiB of float32) */
+#define TFL_MAX_ARENA ((size_t)1 << 28)     /* activations + scratch, bytes: 8x the heavy model */
 #define TFL_MAX_SPARSE_RATIO 256            /* DENSIFY: dense elements per stored value */
 
 /* A convolution, depthwise convolution or pool: batch, input and output sizes, kernel, strides,
