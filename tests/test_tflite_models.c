@@ -13,7 +13,9 @@
  *     detector boxes relative to anchors): |ours − Google's| ≤ 1e-3 · (1 + |Google's|) — they
  *     are logits and raw regressions of any size, and fp32 sums in another order differ by a
  *     relative amount.
- * The max absolute error per output tensor is printed.
+ * The max absolute error per output tensor is printed. Then the detector file (its sparse
+ * weights included) cut at 97 lengths and with 40 random bytes overwritten, one at a time: each
+ * is refused with one line naming a table, or loads and runs.
  */
 #include "check.h"
 #include "quamo/tflite.h"
@@ -118,6 +120,54 @@ static void s_run(const char *data, const char *model, const char *input)
     quamo_tflite_destroy(&m);
 }
 
+static void s_damaged(const char *name)
+{
+    char path[8192];
+    snprintf(path, sizeof path, "%s/%s.tflite", s_models, name);
+    FILE *f = fopen(path, "rb");
+    CHECK(f != NULL, "%s", path);
+    if (!f) return;
+    fseek(f, 0, SEEK_END);
+    long n = ftell(f);
+    fseek(f, 0, SEEK_SET);
+    uint8_t *buf = malloc((size_t)n);
+    CHECK(buf && fread(buf, 1, (size_t)n, f) == (size_t)n, "read %s", path);
+    fclose(f);
+    if (!buf) return;
+    int refused = 0, lines = 0, ran = 0;
+    for (int k = 0; k < 97; k++) {
+        size_t len = (size_t)((double)n * k / 97.0);
+        quamo_tflite *m = NULL;
+        if (quamo_tflite_parse(buf, len, &m) == QUAMO_OK) continue;
+        refused++;
+        lines += !strncmp(quamo_last_error(), "tflite: ", 8) && !strchr(quamo_last_error(), '\n');
+    }
+    CHECK(refused == 97 && lines == 97, "%s: %d of 97 truncations refused, %d with one line", name,
+          refused, lines);
+    uint64_t r = 7;
+    int bad_lines = 0;
+    refused = 0;
+    for (int k = 0; k < 40; k++) {
+        size_t at = (size_t)(check_rng_uniform(&r) * (double)n);
+        uint8_t keep = buf[at];
+        buf[at] = (uint8_t)check_rng_next(&r);
+        quamo_tflite *m = NULL;
+        if (quamo_tflite_parse(buf, (size_t)n, &m) == QUAMO_OK) {
+            ran += quamo_tflite_invoke(m) == QUAMO_OK;
+            quamo_tflite_destroy(&m);
+        } else {
+            refused++;
+            bad_lines += strncmp(quamo_last_error(), "tflite: ", 8) != 0;
+        }
+        buf[at] = keep;
+    }
+    printf("%s: 97 truncations refused; 40 overwritten bytes: %d refused, %d loaded and ran\n", name,
+           refused, ran);
+    CHECK(refused + ran == 40 && bad_lines == 0, "%s: corruptions: %d refused, %d ran", name,
+          refused, ran);
+    free(buf);
+}
+
 int main(void)
 {
     const char *data = check_data_dir_or_skip("media/tflite");
@@ -126,5 +176,6 @@ int main(void)
     s_run(data, "pose_landmark_full", "tfjs_pose_256");
     s_run(data, "pose_landmark_heavy", "tfjs_pose_256");
     s_run(data, "pose_detection", "tfjs_pose_224");
+    s_damaged("pose_detection");
     return check_report();
 }
