@@ -220,10 +220,12 @@ __attribute__((target("avx2,fma"))) static void s_dw_avx2(const tfl_conv *c, con
                     }
                     __m256 acc = bv;
                     for (int ky = ky0; ky < ky1; ky++) {
-                        const float *xr = x + ((size_t)(y0 + ky) * c->iw + x0) * C + ch;
+                        /* from the first tap inside the input (x0 may be negative) */
+                        const float *xr = x + ((size_t)(y0 + ky) * c->iw + (size_t)(x0 + kx0)) * C + ch;
                         const __m256 *wr = wv + ky * c->kw;
                         for (int kx = kx0; kx < kx1; kx++)
-                            acc = _mm256_fmadd_ps(_mm256_loadu_ps(xr + (size_t)kx * C), wr[kx], acc);
+                            acc = _mm256_fmadd_ps(_mm256_loadu_ps(xr + (size_t)(kx - kx0) * C), wr[kx],
+                                                  acc);
                     }
                     acc = _mm256_min_ps(_mm256_max_ps(acc, vlo), vhi);
                     _mm256_storeu_ps(yrow + (size_t)ox * C + ch, acc);
