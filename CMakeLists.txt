@@ -44,6 +44,11 @@ pkg_check_modules(LZ4 REQUIRED IMPORTED_TARGET liblz4)
 pkg_check_modules(ZSTD REQUIRED IMPORTED_TARGET libzstd)
 pkg_check_modules(ZLIB REQUIRED IMPORTED_TARGET zlib)
 pkg_check_modules(OPENBLAS REQUIRED IMPORTED_TARGET openblas)
+# image sources (src/image): JPEG, PNG, FFmpeg's demuxers/decoders/scaler, and libcamera (C++)
+pkg_check_modules(JPEG REQUIRED IMPORTED_TARGET libjpeg)
+pkg_check_modules(PNG REQUIRED IMPORTED_TARGET libpng)
+pkg_check_modules(FFMPEG REQUIRED IMPORTED_TARGET libavformat libavcodec libswscale libavutil)
+pkg_check_modules(LIBCAMERA REQUIRED IMPORTED_TARGET libcamera)
 find_program(PROTOC_C protoc-c REQUIRED)
 
 # --- protobuf: generated C code and an embedded FileDescriptorSet, build tree only ---
@@ -101,6 +106,15 @@ endfunction()
 
 quamo_floor(common FOLDERS common)                                   # 0
 quamo_floor(math FOLDERS math FLOORS common LIBS m)                  # 1
+# 1: image sources; C++ only for the libcamera shim (its one .cpp, C++17 as libcamera needs)
+if(CMAKE_C_COMPILER_ID MATCHES "Clang" AND NOT CMAKE_CXX_COMPILER)
+  set(CMAKE_CXX_COMPILER clang++) # the same compiler's sanitizer and fuzzer runtimes
+endif()
+enable_language(CXX)
+quamo_floor(image FOLDERS image FLOORS common SOURCES ${CMAKE_SOURCE_DIR}/src/image/libcamera_shim.cpp
+            LIBS PkgConfig::JPEG PkgConfig::PNG PkgConfig::FFMPEG PkgConfig::LIBCAMERA m)
+set_source_files_properties(${CMAKE_SOURCE_DIR}/src/image/libcamera_shim.cpp PROPERTIES
+                            COMPILE_OPTIONS "-std=c++17")
 quamo_floor(body FOLDERS body FLOORS math)                           # 2
 quamo_floor(mocap FOLDERS mocap FLOORS body)                         # 3
 quamo_floor(filter FOLDERS filter FLOORS body)                       # 3
@@ -109,7 +123,7 @@ quamo_floor(learn FOLDERS learn FLOORS eval LIBS PkgConfig::OPENBLAS PkgConfig::
 quamo_floor(msg FOLDERS msg SOURCES ${QUAMO_GEN_SOURCES} FLOORS body # 3' (body: the pose type)
             LIBS PkgConfig::ZMQ PkgConfig::PROTOBUF_C)
 quamo_floor(log FOLDERS log FLOORS common LIBS PkgConfig::LZ4 PkgConfig::ZSTD PkgConfig::ZLIB m) # 3'
-quamo_floor(pipeline FOLDERS pipeline FLOORS learn msg log)          # 5
+quamo_floor(pipeline FOLDERS pipeline FLOORS learn msg log image)    # 5
 quamo_floor(cli FOLDERS cli FLOORS msg)                              # 6: executables only
 target_include_directories(quamo_msg PUBLIC ${QUAMO_GEN_DIR})
 set_source_files_properties(${QUAMO_GEN_SOURCES} PROPERTIES COMPILE_OPTIONS "-w")
