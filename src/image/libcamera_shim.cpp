@@ -26,6 +26,14 @@ void set_err(char *err, size_t n, const std::string &s)
     if (err && n) std::snprintf(err, n, "%s", s.c_str());
 }
 
+// libcamera logs to stderr by default; the library prints nothing
+void quiet()
+{
+    static bool done = false;
+    if (!done) logSetTarget(LoggingTargetNone);
+    done = true;
+}
+
 struct Mapped {
     void *addr = MAP_FAILED;
     size_t length = 0;
@@ -61,6 +69,7 @@ extern "C" int quamo_lc_list(char *out, size_t size, char *err, size_t err_size)
 {
     if (size) out[0] = 0;
     try {
+        quiet();
         CameraManager cm;
         if (cm.start() != 0) {
             set_err(err, err_size, "the camera manager did not start");
@@ -130,6 +139,7 @@ extern "C" quamo_lc *quamo_lc_open(const char *id, uint32_t width, uint32_t heig
     auto c = std::make_unique<quamo_lc>();
     std::string why;
     try {
+        quiet();
         c->cm = std::make_unique<CameraManager>();
         if (c->cm->start() != 0) return set_err(err, err_size, "the camera manager did not start"), nullptr;
         if (c->cm->cameras().empty()) return set_err(err, err_size, "no camera found"), nullptr;
