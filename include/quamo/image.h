@@ -70,6 +70,9 @@ typedef struct quamo_image_source quamo_image_source;
  * NULL with quamo_last_error: one line naming the source and what was wrong. */
 quamo_image_source *quamo_image_source_open(const quamo_image_source_options *opt);
 
+/* 1 when source names a camera ("libcamera" or "libcamera:ID"): live, no pacing, no loop. */
+int quamo_image_source_is_camera(const char *source);
+
 /* The source's description (valid while it lives). */
 const quamo_image_info *quamo_image_source_info(const quamo_image_source *self);
 

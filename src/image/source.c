@@ -79,6 +79,11 @@ static quamo_err s_open_camera(quamo_image_source *self, const char *id, double 
     return QUAMO_OK;
 }
 
+int quamo_image_source_is_camera(const char *s)
+{
+    return s && (!strcmp(s, "libcamera") || !strncmp(s, "libcamera:", 10));
+}
+
 /* Opens the backend the name asks for and fills info's native part. */
 static quamo_err s_open_backend(quamo_image_source *self, const quamo_image_source_options *opt)
 {
@@ -95,7 +100,7 @@ static quamo_err s_open_backend(quamo_image_source *self, const quamo_image_sour
                  in->max_height);
         return QUAMO_OK;
     }
-    if (!strcmp(s, "libcamera") || !strncmp(s, "libcamera:", 10)) {
+    if (quamo_image_source_is_camera(s)) {
         in->kind = QUAMO_IMAGE_CAMERA;
         in->kind_name = "libcamera";
         if (opt->loop)

@@ -94,11 +94,11 @@ static quamo_err s_setup(quamo_camera_node *self, const quamo_image_source_optio
     memcpy(self->name, self->opt.name, n + 1);
     snprintf(self->topic_image, sizeof self->topic_image, "image/%s", self->name);
     snprintf(self->topic_status, sizeof self->topic_status, "status/%s", self->name);
-    if (!(self->src = quamo_image_source_open(src))) return QUAMO_ERR_INVALID;
-    const quamo_image_info *in = quamo_image_source_info(self->src);
-    if (in->live && self->opt.fast)
+    if (self->opt.fast && quamo_image_source_is_camera(src->source))
         return quamo_fail(QUAMO_ERR_INVALID, "%s: --fast has no effect on a camera (it gives "
                           "frames at its own rate)", src->source);
+    if (!(self->src = quamo_image_source_open(src))) return QUAMO_ERR_INVALID;
+    const quamo_image_info *in = quamo_image_source_info(self->src);
     self->frame_size = in->max_bytes;
     if (!(self->frame = malloc(self->frame_size)))
         return quamo_fail(QUAMO_ERR_NOMEM, "%s: out of memory for a %zu-byte frame",
