@@ -3,11 +3,14 @@
 #ifndef QUAMO_TESTS_IMAGE_SYNTH_H
 #define QUAMO_TESTS_IMAGE_SYNTH_H
 
-#include <jpeglib.h>
-#include <png.h>
+#include <stddef.h>
 #include <stdint.h>
+#include <stdio.h> /* before jpeglib.h, which needs FILE and size_t */
 #include <stdlib.h>
 #include <string.h>
+
+#include <jpeglib.h>
+#include <png.h>
 
 /* A w × h gradient (deterministic in w, h). */
 static inline void synth_rgb(uint32_t w, uint32_t h, uint8_t *rgb)

@@ -79,12 +79,17 @@ static void test_jpegs(void)
         uint32_t w = 0, h = 0;
         size_t cap = (size_t)known[k].w * known[k].h * 3;
         uint8_t *rgb = malloc(cap);
-        int64_t t0 = quamo_clock_monotonic_ns();
-        quamo_err e = quamo_picture_decode(data, size, path, rgb, cap, &w, &h);
-        double ms = s_ms_since(t0);
+        quamo_err e = QUAMO_OK;
+        double ms = 1e9; /* the best of 3: the machine is shared */
+        for (int rep = 0; rep < 3; rep++) {
+            int64_t t0 = quamo_clock_monotonic_ns();
+            e = quamo_picture_decode(data, size, path, rgb, cap, &w, &h);
+            double t = s_ms_since(t0);
+            if (t < ms) ms = t;
+        }
         CHECK(e == QUAMO_OK && w == known[k].w && h == known[k].h, "%s: %ux%u: %s",
               known[k].name, w, h, quamo_last_error());
-        printf("%s %ux%u: decode %.2f ms\n", known[k].name, w, h, ms);
+        printf("%s %ux%u: decode %.2f ms (best of 3)\n", known[k].name, w, h, ms);
         CHECK(quamo_picture_decode(data, size / 2, path, rgb, cap, &w, &h) == QUAMO_ERR_PARSE,
               "%s: half refused", known[k].name);
         free(rgb);

@@ -7,7 +7,9 @@ set -euo pipefail
 here=$(cd "$(dirname "$0")/.." && pwd)
 pkgs=(build-essential cmake pkg-config libzmq3-dev libprotobuf-c-dev protobuf-c-compiler
       liblz4-dev libzstd-dev zlib1g-dev libopenblas-dev libyaml-dev libxml2-dev
-      liblo-dev liblo-tools python3 python3-zmq python3-protobuf)
+      liblo-dev liblo-tools python3 python3-zmq python3-protobuf
+      libjpeg62-turbo-dev libpng-dev libavformat-dev libavcodec-dev libswscale-dev libavutil-dev
+      libcamera-dev g++)
 npm=0
 for a in "$@"; do
   case "$a" in

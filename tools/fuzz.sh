@@ -22,7 +22,7 @@ while [ $# -gt 0 ]; do
   esac
 done
 command -v clang >/dev/null 2>&1 || { echo "fuzz.sh: clang not found (tools/deps.sh installs it)" >&2; exit 2; }
-cmake -S "$here" -B "$build" -DCMAKE_C_COMPILER=clang -DQUAMO_FUZZ=ON -DQUAMO_WERROR=ON \
+cmake -S "$here" -B "$build" -DCMAKE_C_COMPILER=clang -DCMAKE_CXX_COMPILER=clang++ -DQUAMO_FUZZ=ON -DQUAMO_WERROR=ON \
       -DBUILD_TESTING=OFF >/dev/null
 cmake --build "$build" -j"$(nproc)" --target fuzz >/dev/null
 
@@ -107,6 +107,17 @@ cols = ["time_s", "root_x", "root_y", "root_z"] + \
 body = lambda t: ",".join([repr(t), "0", "0.9", "0"] + ["1", "0", "0", "0"] * 24)
 put("posecsv", "tiny.csv", "# seed\n" + ",".join(cols) + "\n" +
     "\n".join(body(t) for t in (0.0, 1 / 30, 3 / 30)) + "\n")
+# images: the shared JPEGs whole; Y4M: the shared clip's header and first two frames
+for p in sorted(glob.glob(os.path.join(data, "media/images/*.jpg"))):
+    with open(p, "rb") as f:
+        put("image", os.path.basename(p), f.read())
+y4m = os.path.join(data, "media/video/pose_1_288x288_60f.y4m")
+if os.path.exists(y4m):
+    with open(y4m, "rb") as f:
+        head = f.readline()
+        fields = dict((t[:1], t[1:]) for t in head.split()[1:])
+        frame = int(fields[b"W"]) * int(fields[b"H"]) * 3 // 2 + len(b"FRAME\n")
+        put("y4m", "pose_1_2f.y4m", head + f.read(2 * frame))
 # MCAP: the golden logs
 for p in sorted(glob.glob(os.path.join(src, "tests/golden/*.mcap"))):
     with open(p, "rb") as f:
@@ -115,10 +126,12 @@ PY
 # the two binary formats' seeds come from the library itself (the targets' seed writers)
 QUAMO_FUZZ_SEED_OUT=$seeds/weights "$build/fuzz/fuzz_weights" -runs=0 "$seeds/weights" >/dev/null 2>&1
 QUAMO_FUZZ_SEED_OUT=$seeds/msg "$build/fuzz/fuzz_msg" -runs=0 "$seeds/msg" >/dev/null 2>&1
+QUAMO_FUZZ_SEED_OUT=$seeds/y4m "$build/fuzz/fuzz_y4m" -runs=0 "$seeds/y4m" >/dev/null 2>&1
+QUAMO_FUZZ_SEED_OUT=$seeds/image "$build/fuzz/fuzz_image" -runs=0 "$seeds/image" >/dev/null 2>&1
 
 # --- runs --- (the targets write each input to a file: in memory when /dev/shm is there)
 if [ -z "${TMPDIR:-}" ] && [ -d /dev/shm ] && [ -w /dev/shm ]; then export TMPDIR=/dev/shm; fi
-max_len() { case "$1" in msg) echo 4096 ;; mcap) echo 131072 ;; *) echo 65536 ;; esac; }
+max_len() { case "$1" in msg) echo 4096 ;; mcap) echo 131072 ;; image|y4m) echo 262144 ;; *) echo 65536 ;; esac; }
 rows=() crashed=0
 for t in "$build"/fuzz/fuzz_*; do
   name=$(basename "$t" | sed 's/^fuzz_//')

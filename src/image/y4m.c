@@ -155,8 +155,6 @@ quamo_y4m *quamo_y4m_open_stream(FILE *f, const char *name)
                                  n == -2 ? "header line longer than 1024 bytes, expected "
                                            "'YUV4MPEG2 ...\\n'"
                                          : "empty or cut before the header's end of line");
-    if (!err && !(self->planes = malloc(self->h.frame_bytes)))
-        err = quamo_fail(QUAMO_ERR_NOMEM, "%s: out of memory for one frame", self->name);
     if (err) {
         quamo_y4m_close(&self);
         return NULL;
@@ -192,6 +190,26 @@ static void s_convert(const quamo_y4m_header *h, const uint8_t *p, uint8_t *rgb)
     }
 }
 
+/* The frame buffer, allocated when a seekable stream has a whole frame left (a header that
+ * claims 4096 x 4096 on a 100-byte file allocates nothing); streams that cannot seek get it
+ * as they are (the size is capped). */
+static quamo_err s_alloc_planes(quamo_y4m *self, long at)
+{
+    long here = ftell(self->f), end = -1;
+    if (here >= 0 && fseek(self->f, 0, SEEK_END) == 0) {
+        end = ftell(self->f);
+        if (fseek(self->f, here, SEEK_SET) != 0)
+            return quamo_fail(QUAMO_ERR_IO, "%s: cannot seek back", self->name);
+    }
+    if (end >= 0 && (unsigned long)(end - here) < self->h.frame_bytes)
+        return quamo_fail(QUAMO_ERR_TRUNCATED, "%s: frame 0 at offset %ld: %ld of its %zu bytes, "
+                          "the file is truncated", self->name, at, end - here,
+                          self->h.frame_bytes);
+    if (!(self->planes = malloc(self->h.frame_bytes)))
+        return quamo_fail(QUAMO_ERR_NOMEM, "%s: out of memory for one frame", self->name);
+    return QUAMO_OK;
+}
+
 quamo_err quamo_y4m_read(quamo_y4m *self, uint8_t *rgb, size_t capacity)
 {
     size_t need = (size_t)self->h.width * self->h.height * 3;
@@ -207,6 +225,10 @@ quamo_err quamo_y4m_read(quamo_y4m *self, uint8_t *rgb, size_t capacity)
                           "%s: frame %lld at offset %ld: %s", self->name,
                           (long long)self->frames, at,
                           n == -3 ? "cut inside the FRAME line" : "expected 'FRAME' and a newline");
+    if (!self->planes) { /* at the first frame, and only when the stream holds one */
+        quamo_err err = s_alloc_planes(self, at);
+        if (err) return err;
+    }
     size_t got = fread(self->planes, 1, self->h.frame_bytes, self->f);
     self->offset += (long)got;
     if (got != self->h.frame_bytes)

@@ -212,8 +212,7 @@ quamo_err quamo_camera_node_run(quamo_camera_node *self, quamo_camera_node_stats
           self->detail, self->opt.fast ? ", fast" : in->live ? "" : ", real time");
     quamo_clock_sleep_until(self->start_mono + (int64_t)(self->opt.start_delay_s * 1e9), 0);
     int64_t period = (int64_t)llround(1e9 / in->fps);
-    int64_t t0_mono = quamo_clock_monotonic_ns(), t0_real = quamo_clock_realtime_ns();
-    int64_t next_status = t0_mono, first_send = 0, last_send = 0;
+    int64_t t0_mono = 0, t0_real = 0, next_status = 0, first_send = 0, last_send = 0;
     double decode_ms = 0;
     uint64_t decoded = 0;
     quamo_err err = QUAMO_OK;
@@ -223,7 +222,11 @@ quamo_err quamo_camera_node_run(quamo_camera_node *self, quamo_camera_node_stats
         err = s_next(self, &f, &st, &decode_ms);
         if (err == QUAMO_ERR_AGAIN || err == QUAMO_ERR_TRUNCATED) continue;
         if (err) break;
-        decoded++;
+        if (decoded++ == 0) { /* the clock starts with the first frame in hand (no burst to
+                                 catch up a decoder's warm-up) */
+            t0_mono = quamo_clock_monotonic_ns();
+            t0_real = quamo_clock_realtime_ns();
+        }
         int64_t due = t0_mono + f.time_ns;
         if (!self->opt.fast && !in->live) quamo_clock_sleep_until(due, 0);
         int64_t now = quamo_clock_monotonic_ns();
