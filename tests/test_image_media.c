@@ -21,8 +21,8 @@ static void test_y4m_vs_ffmpeg(void)
     char path[4200];
     snprintf(path, sizeof path, "%s/video/pose_1_288x288_60f.y4m", s_media);
     quamo_y4m *y = quamo_y4m_open(path);
-    s_video_info vi;
-    s_video *v = quamo_image_video_open(path, 0, 0, &vi);
+    quamo_video_info vi;
+    quamo_video *v = quamo_image_video_open(path, 0, 0, &vi);
     CHECK(y && v, "open: %s", quamo_last_error());
     if (!y || !v) return;
     const size_t n = 288 * 288 * 3;

@@ -15,7 +15,7 @@ typedef struct {
     int bad; /* unreadable: skipped from then on */
 } s_entry;
 
-struct s_folder {
+struct quamo_folder {
     s_entry *e;
     int64_t n, next;
 };
@@ -33,14 +33,14 @@ static int s_cmp(const void *a, const void *b)
 }
 
 /* The image names of path, sorted; NULL with the reason. */
-static s_folder *s_list(const char *path)
+static quamo_folder *s_list(const char *path)
 {
     DIR *d = opendir(path);
     if (!d) {
         quamo_fail(QUAMO_ERR_IO, "%s: cannot open the folder", path);
         return NULL;
     }
-    s_folder *f = calloc(1, sizeof *f);
+    quamo_folder *f = calloc(1, sizeof *f);
     int64_t cap = 0;
     quamo_err err = f ? QUAMO_OK : QUAMO_ERR_NOMEM;
     for (struct dirent *de; !err && (de = readdir(d));) {
@@ -81,11 +81,11 @@ static s_folder *s_list(const char *path)
     return f;
 }
 
-s_folder *quamo_image_folder_open(const char *path, uint32_t *max_w, uint32_t *max_h,
+quamo_folder *quamo_image_folder_open(const char *path, uint32_t *max_w, uint32_t *max_h,
                                   int64_t *images, uint64_t *skipped, char *detail,
                                   size_t detail_size)
 {
-    s_folder *f = s_list(path);
+    quamo_folder *f = s_list(path);
     if (!f) return NULL;
     uint64_t max_px = 0, bad = 0;
     char first[512] = "";
@@ -121,7 +121,7 @@ s_folder *quamo_image_folder_open(const char *path, uint32_t *max_w, uint32_t *m
     return f;
 }
 
-quamo_err quamo_image_folder_next(s_folder *f, uint8_t *rgb, size_t capacity, uint32_t *w,
+quamo_err quamo_image_folder_next(quamo_folder *f, uint8_t *rgb, size_t capacity, uint32_t *w,
                                   uint32_t *h)
 {
     while (f->next < f->n && f->e[f->next].bad) f->next++;
@@ -144,9 +144,9 @@ quamo_err quamo_image_folder_next(s_folder *f, uint8_t *rgb, size_t capacity, ui
     return QUAMO_OK;
 }
 
-void quamo_image_folder_rewind(s_folder *f) { f->next = 0; }
+void quamo_image_folder_rewind(quamo_folder *f) { f->next = 0; }
 
-void quamo_image_folder_close(s_folder **fp)
+void quamo_image_folder_close(quamo_folder **fp)
 {
     if (!fp || !*fp) return;
     for (int64_t i = 0; i < (*fp)->n; i++) free((*fp)->e[i].path);

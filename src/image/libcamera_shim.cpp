@@ -21,13 +21,13 @@ using namespace libcamera;
 
 namespace {
 
-void set_err(char *err, size_t n, const std::string &s)
+void s_set_err(char *err, size_t n, const std::string &s)
 {
     if (err && n) std::snprintf(err, n, "%s", s.c_str());
 }
 
 // libcamera logs to stderr by default; the library prints nothing
-void quiet()
+void s_quiet()
 {
     static bool done = false;
     if (!done) logSetTarget(LoggingTargetNone);
@@ -69,10 +69,10 @@ extern "C" int quamo_lc_list(char *out, size_t size, char *err, size_t err_size)
 {
     if (size) out[0] = 0;
     try {
-        quiet();
+        s_quiet();
         CameraManager cm;
         if (cm.start() != 0) {
-            set_err(err, err_size, "the camera manager did not start");
+            s_set_err(err, err_size, "the camera manager did not start");
             return -1;
         }
         std::string text;
@@ -86,7 +86,7 @@ extern "C" int quamo_lc_list(char *out, size_t size, char *err, size_t err_size)
         if (size) std::snprintf(out, size, "%s", text.c_str());
         return n;
     } catch (const std::exception &e) {
-        set_err(err, err_size, e.what());
+        s_set_err(err, err_size, e.what());
         return -1;
     }
 }
@@ -139,15 +139,15 @@ extern "C" quamo_lc *quamo_lc_open(const char *id, uint32_t width, uint32_t heig
     auto c = std::make_unique<quamo_lc>();
     std::string why;
     try {
-        quiet();
+        s_quiet();
         c->cm = std::make_unique<CameraManager>();
-        if (c->cm->start() != 0) return set_err(err, err_size, "the camera manager did not start"), nullptr;
-        if (c->cm->cameras().empty()) return set_err(err, err_size, "no camera found"), nullptr;
+        if (c->cm->start() != 0) return s_set_err(err, err_size, "the camera manager did not start"), nullptr;
+        if (c->cm->cameras().empty()) return s_set_err(err, err_size, "no camera found"), nullptr;
         c->cam = id && id[0] ? c->cm->get(id) : c->cm->cameras()[0];
-        if (!c->cam) return set_err(err, err_size, std::string("no camera with id ") + id), nullptr;
-        if (c->cam->acquire() != 0) return set_err(err, err_size, "camera busy"), nullptr;
+        if (!c->cam) return s_set_err(err, err_size, std::string("no camera with id ") + id), nullptr;
+        if (c->cam->acquire() != 0) return s_set_err(err, err_size, "camera busy"), nullptr;
         if (!s_configure(c.get(), width, height, why) || !s_buffers(c.get(), why))
-            return set_err(err, err_size, why), quamo_lc_close(c.release()), nullptr;
+            return s_set_err(err, err_size, why), quamo_lc_close(c.release()), nullptr;
         c->cam->requestCompleted.connect(c.get(), &quamo_lc::completed);
         ControlList controls;
         if (fps > 0) {
@@ -155,11 +155,11 @@ extern "C" quamo_lc *quamo_lc_open(const char *id, uint32_t width, uint32_t heig
             controls.set(controls::FrameDurationLimits, Span<const int64_t, 2>({us, us}));
         }
         if (c->cam->start(&controls) != 0)
-            return set_err(err, err_size, "start failed"), quamo_lc_close(c.release()), nullptr;
+            return s_set_err(err, err_size, "start failed"), quamo_lc_close(c.release()), nullptr;
         c->started = true;
         for (auto &r : c->requests) c->cam->queueRequest(r.get());
     } catch (const std::exception &e) {
-        set_err(err, err_size, e.what());
+        s_set_err(err, err_size, e.what());
         return nullptr;
     }
     *w = c->w;
@@ -195,7 +195,7 @@ static void s_copy(const quamo_lc *c, const uint8_t *src, uint8_t *rgb)
 extern "C" int quamo_lc_next(quamo_lc *c, uint8_t *rgb, size_t capacity, int64_t *stamp_ns,
                              int timeout_ms, char *err, size_t err_size)
 {
-    if (capacity < (size_t)c->w * c->h * 3) return set_err(err, err_size, "buffer too small"), -1;
+    if (capacity < (size_t)c->w * c->h * 3) return s_set_err(err, err_size, "buffer too small"), -1;
     Request *r = nullptr;
     {
         std::unique_lock<std::mutex> g(c->lock);

@@ -3,16 +3,16 @@
 
 #include <libswscale/swscale.h>
 
-struct s_scaler {
+struct quamo_scaler {
     struct SwsContext *sws;
 };
 
-quamo_err quamo_image_scale(s_scaler **cache, const uint8_t *src, uint32_t sw, uint32_t sh,
+quamo_err quamo_image_scale(quamo_scaler **cache, const uint8_t *src, uint32_t sw, uint32_t sh,
                             uint8_t *dst, uint32_t dw, uint32_t dh)
 {
     if (!*cache && !(*cache = calloc(1, sizeof **cache)))
         return quamo_fail(QUAMO_ERR_NOMEM, "scaling: out of memory");
-    s_scaler *s = *cache;
+    quamo_scaler *s = *cache;
     s->sws = sws_getCachedContext(s->sws, (int)sw, (int)sh, AV_PIX_FMT_RGB24, (int)dw, (int)dh,
                                   AV_PIX_FMT_RGB24, SWS_BILINEAR, NULL, NULL, NULL);
     if (!s->sws)
@@ -26,7 +26,7 @@ quamo_err quamo_image_scale(s_scaler **cache, const uint8_t *src, uint32_t sw, u
     return QUAMO_OK;
 }
 
-void quamo_image_scaler_free(s_scaler **cache)
+void quamo_image_scaler_free(quamo_scaler **cache)
 {
     if (!cache || !*cache) return;
     sws_freeContext((*cache)->sws);

@@ -20,12 +20,12 @@ struct quamo_image_source {
     int fps_given, loop;
     char name[256];
     quamo_y4m *y4m;
-    s_video *video;
-    s_folder *folder;
+    quamo_video *video;
+    quamo_folder *folder;
     quamo_lc *cam;
     uint8_t *tmp; /* a native frame before scaling */
     size_t tmp_size;
-    s_scaler *scaler;
+    quamo_scaler *scaler;
     int64_t index, pass_frames, pass_offset_ns, last_time_ns;
     uint64_t skipped;
 };
@@ -53,7 +53,7 @@ static quamo_err s_open_y4m(quamo_image_source *self)
 
 static quamo_err s_open_video(quamo_image_source *self)
 {
-    s_video_info vi;
+    quamo_video_info vi;
     if (!(self->video = quamo_image_video_open(self->name, self->out_w, self->out_h, &vi)))
         return QUAMO_ERR_PARSE;
     self->info.max_width = vi.width;
@@ -70,6 +70,7 @@ static quamo_err s_open_camera(quamo_image_source *self, const char *id, double 
     uint32_t w = 0, h = 0;
     self->cam = quamo_lc_open(id, self->out_w, self->out_h, fps, &w, &h, err, sizeof err);
     if (!self->cam) return quamo_fail(QUAMO_ERR_NOT_FOUND, "%s: %s", self->name, err);
+    if (w == self->out_w && h == self->out_h) self->out_w = self->out_h = 0; /* as asked */
     self->info.max_width = w;
     self->info.max_height = h;
     self->info.fps = fps > 0 ? fps : QUAMO_IMAGE_DEFAULT_FPS;

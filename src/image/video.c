@@ -10,7 +10,7 @@
 #include <libavutil/imgutils.h>
 #include <libswscale/swscale.h>
 
-struct s_video {
+struct quamo_video {
     AVFormatContext *fmt;
     AVCodecContext *dec;
     AVFrame *frame;
@@ -42,7 +42,7 @@ static const char *s_av_err(int r)
 }
 
 /* Finds the best video stream, checks its size and opens its decoder. */
-static quamo_err s_open_decoder(s_video *v)
+static quamo_err s_open_decoder(quamo_video *v)
 {
     int r = avformat_find_stream_info(v->fmt, NULL);
     if (r < 0)
@@ -72,12 +72,12 @@ static quamo_err s_open_decoder(s_video *v)
     return QUAMO_OK;
 }
 
-s_video *quamo_image_video_open(const char *path, uint32_t out_w, uint32_t out_h,
-                                s_video_info *info)
+quamo_video *quamo_image_video_open(const char *path, uint32_t out_w, uint32_t out_h,
+                                quamo_video_info *info)
 {
     if (quamo_file_check_regular(path) != QUAMO_OK) return NULL;
     av_log_set_callback(s_av_log);
-    s_video *v = calloc(1, sizeof *v);
+    quamo_video *v = calloc(1, sizeof *v);
     if (!v) {
         quamo_fail(QUAMO_ERR_NOMEM, "%s: out of memory", path);
         return NULL;
@@ -99,7 +99,7 @@ s_video *quamo_image_video_open(const char *path, uint32_t out_w, uint32_t out_h
     v->w = out_w ? out_w : (uint32_t)st->codecpar->width;
     v->h = out_h ? out_h : (uint32_t)st->codecpar->height;
     AVRational fr = av_guess_frame_rate(v->fmt, st, NULL);
-    *info = (s_video_info){.width = (uint32_t)st->codecpar->width,
+    *info = (quamo_video_info){.width = (uint32_t)st->codecpar->width,
                            .height = (uint32_t)st->codecpar->height,
                            .fps = fr.num > 0 && fr.den > 0 ? av_q2d(fr) : 0,
                            .frames = st->nb_frames > 0 ? st->nb_frames : -1};
@@ -110,7 +110,7 @@ s_video *quamo_image_video_open(const char *path, uint32_t out_w, uint32_t out_h
 }
 
 /* The decoded frame to rgb8 at the output size. */
-static quamo_err s_convert(s_video *v, uint8_t *rgb, size_t capacity, int64_t *pts_ns)
+static quamo_err s_convert(quamo_video *v, uint8_t *rgb, size_t capacity, int64_t *pts_ns)
 {
     AVFrame *f = v->frame;
     if ((size_t)v->w * v->h * 3 > capacity)
@@ -139,7 +139,7 @@ static quamo_err s_convert(s_video *v, uint8_t *rgb, size_t capacity, int64_t *p
     return QUAMO_OK;
 }
 
-quamo_err quamo_image_video_next(s_video *v, uint8_t *rgb, size_t capacity, int64_t *pts_ns)
+quamo_err quamo_image_video_next(quamo_video *v, uint8_t *rgb, size_t capacity, int64_t *pts_ns)
 {
     for (;;) {
         int r = avcodec_receive_frame(v->dec, v->frame);
@@ -170,7 +170,7 @@ quamo_err quamo_image_video_next(s_video *v, uint8_t *rgb, size_t capacity, int6
     }
 }
 
-quamo_err quamo_image_video_rewind(s_video *v)
+quamo_err quamo_image_video_rewind(quamo_video *v)
 {
     if (av_seek_frame(v->fmt, v->stream, 0, AVSEEK_FLAG_BACKWARD) < 0 &&
         avformat_seek_file(v->fmt, -1, INT64_MIN, 0, INT64_MAX, 0) < 0)
@@ -180,10 +180,10 @@ quamo_err quamo_image_video_rewind(s_video *v)
     return QUAMO_OK;
 }
 
-void quamo_image_video_close(s_video **vp)
+void quamo_image_video_close(quamo_video **vp)
 {
     if (!vp || !*vp) return;
-    s_video *v = *vp;
+    quamo_video *v = *vp;
     sws_freeContext(v->sws);
     av_packet_free(&v->pkt);
     av_frame_free(&v->frame);
