@@ -95,7 +95,7 @@ quamo_folder *quamo_image_folder_open(const char *path, uint32_t *max_w, uint32_
         s_entry *e = &f->e[i];
         quamo_err err = quamo_picture_read_file(e->path, &data, &size);
         if (!err) err = quamo_picture_probe(data, size, e->path, &e->w, &e->h);
-        if (!err) free(data);
+        free(data); /* NULL when the read failed */
         if (err) {
             e->bad = 1;
             if (!bad++) snprintf(first, sizeof first, "%s", quamo_last_error());
