@@ -46,6 +46,11 @@ pkg_check_modules(ZLIB REQUIRED IMPORTED_TARGET zlib)
 pkg_check_modules(OPENBLAS REQUIRED IMPORTED_TARGET openblas)
 pkg_check_modules(LIBXML2 REQUIRED IMPORTED_TARGET libxml-2.0)
 pkg_check_modules(YAML REQUIRED IMPORTED_TARGET yaml-0.1)
+# image sources (src/image): JPEG, PNG, FFmpeg's demuxers/decoders/scaler, and libcamera (C++)
+pkg_check_modules(JPEG REQUIRED IMPORTED_TARGET libjpeg)
+pkg_check_modules(PNG REQUIRED IMPORTED_TARGET libpng)
+pkg_check_modules(FFMPEG REQUIRED IMPORTED_TARGET libavformat libavcodec libswscale libavutil)
+pkg_check_modules(LIBCAMERA REQUIRED IMPORTED_TARGET libcamera)
 find_program(PROTOC_C protoc-c REQUIRED)
 
 # --- protobuf: generated C code and an embedded FileDescriptorSet, build tree only ---
@@ -106,6 +111,15 @@ quamo_floor(math FOLDERS math FLOORS common LIBS m)                  # 1
 quamo_floor(tflite FOLDERS tflite FLOORS common LIBS PkgConfig::OPENBLAS m) # 1: beside math
 # the kernels' loops vectorized (-O3: no change to the arithmetic, contraction stays off)
 target_compile_options(quamo_tflite PRIVATE -O3)
+# 1: image sources; C++ only for the libcamera shim (its one .cpp, C++17 as libcamera needs)
+if(CMAKE_C_COMPILER_ID MATCHES "Clang" AND NOT CMAKE_CXX_COMPILER)
+  set(CMAKE_CXX_COMPILER clang++) # the same compiler's sanitizer and fuzzer runtimes
+endif()
+enable_language(CXX)
+quamo_floor(image FOLDERS image FLOORS common SOURCES ${CMAKE_SOURCE_DIR}/src/image/libcamera_shim.cpp
+            LIBS PkgConfig::JPEG PkgConfig::PNG PkgConfig::FFMPEG PkgConfig::LIBCAMERA m)
+set_source_files_properties(${CMAKE_SOURCE_DIR}/src/image/libcamera_shim.cpp PROPERTIES
+                            COMPILE_OPTIONS "-std=c++17")
 quamo_floor(body FOLDERS body FLOORS math)                           # 2
 quamo_floor(mocap FOLDERS mocap FLOORS body)                         # 3
 quamo_floor(filter FOLDERS filter FLOORS body)                       # 3
@@ -115,7 +129,7 @@ quamo_floor(learn FOLDERS learn FLOORS eval LIBS PkgConfig::OPENBLAS PkgConfig::
 quamo_floor(msg FOLDERS msg SOURCES ${QUAMO_GEN_SOURCES} FLOORS body # 3' (body: the pose type)
             LIBS PkgConfig::ZMQ PkgConfig::PROTOBUF_C)
 quamo_floor(log FOLDERS log FLOORS common LIBS PkgConfig::LZ4 PkgConfig::ZSTD PkgConfig::ZLIB m) # 3'
-quamo_floor(pipeline FOLDERS pipeline FLOORS learn msg log)          # 5
+quamo_floor(pipeline FOLDERS pipeline FLOORS learn msg log image)    # 5
 quamo_floor(cli FOLDERS cli FLOORS msg)                              # 6: executables only
 target_include_directories(quamo_msg PUBLIC ${QUAMO_GEN_DIR})
 set_source_files_properties(${QUAMO_GEN_SOURCES} PROPERTIES COMPILE_OPTIONS "-w")

@@ -29,7 +29,7 @@ command -v clang >/dev/null 2>&1 || { echo "fuzz.sh: clang not found (tools/deps
 # the commit the targets are built from (the report names it, not HEAD at the end of the run)
 commit=$(git -C "$here" rev-parse --short HEAD 2>/dev/null || echo '?')
 git -C "$here" diff --quiet HEAD -- 2>/dev/null || commit="$commit + uncommitted changes"
-cmake -S "$here" -B "$build" -DCMAKE_C_COMPILER=clang -DQUAMO_FUZZ=ON -DQUAMO_WERROR=ON \
+cmake -S "$here" -B "$build" -DCMAKE_C_COMPILER=clang -DCMAKE_CXX_COMPILER=clang++ -DQUAMO_FUZZ=ON -DQUAMO_WERROR=ON \
       -DBUILD_TESTING=OFF >/dev/null
 cmake --build "$build" -j"$(nproc)" --target fuzz >/dev/null
 
@@ -144,6 +144,17 @@ for name, urdf in (("g1", "unitree_g1/g1_29dof_rev_1_0.urdf"), ("h1", "unitree_h
 toy = read(os.path.join(src, "tests/robot_toy.h")).split("toy_map[] =", 1)[1].split(";", 1)[0]
 put("robot_map", "toy.yaml", "".join(bytes(m, "ascii").decode("unicode_escape")
                                      for m in re.findall(r'"((?:[^"\\]|\\.)*)"', toy)))
+# images: the shared JPEGs whole; Y4M: the shared clip's header and first two frames
+for p in sorted(glob.glob(os.path.join(data, "media/images/*.jpg"))):
+    with open(p, "rb") as f:
+        put("image", os.path.basename(p), f.read())
+y4m = os.path.join(data, "media/video/pose_1_288x288_60f.y4m")
+if os.path.exists(y4m):
+    with open(y4m, "rb") as f:
+        head = f.readline()
+        fields = dict((t[:1], t[1:]) for t in head.split()[1:])
+        frame = int(fields[b"W"]) * int(fields[b"H"]) * 3 // 2 + len(b"FRAME\n")
+        put("y4m", "pose_1_2f.y4m", head + f.read(2 * frame))
 # MCAP: the golden logs
 for p in sorted(glob.glob(os.path.join(src, "tests/golden/*.mcap"))):
     with open(p, "rb") as f:
@@ -158,9 +169,13 @@ if models=$(bash "$here/tools/fetch_models.sh" --quiet 2>/dev/null | tail -1); t
   cp "$models"/*.tflite "$seeds/tflite/"
 fi
 
+QUAMO_FUZZ_SEED_OUT=$seeds/y4m "$build/fuzz/fuzz_y4m" -runs=0 "$seeds/y4m" >/dev/null 2>&1
+QUAMO_FUZZ_SEED_OUT=$seeds/image "$build/fuzz/fuzz_image" -runs=0 "$seeds/image" >/dev/null 2>&1
+
+
 # --- runs --- (the targets write each input to a file: in memory when /dev/shm is there)
 if [ -z "${TMPDIR:-}" ] && [ -d /dev/shm ] && [ -w /dev/shm ]; then export TMPDIR=/dev/shm; fi
-max_len() { case "$1" in msg) echo 4096 ;; mcap) echo 131072 ;; tflite) echo 4194304 ;; *) echo 65536 ;; esac; }
+max_len() { case "$1" in msg) echo 4096 ;; mcap) echo 131072 ;; tflite) echo 4194304 ;; image|y4m) echo 262144 ;; *) echo 65536 ;; esac; }
 rows=() crashed=0
 for t in "$build"/fuzz/fuzz_*; do
   name=$(basename "$t" | sed 's/^fuzz_//')
