@@ -230,6 +230,36 @@ static void test_tpose_singularity(void)
     quamo_robot_solver_destroy(&s);
 }
 
+/* A chain driven next to its limits, then back to the rest pose: it must come back, not stay
+ * on the other branch (which lies outside the limits and would be clamped where it was). */
+static void test_branch_inside_limits(void)
+{
+    quamo_robot_solver *s = s_new(3);
+    if (!s) return;
+    int pitch = s_dof("l_sh_pitch"), roll = s_dof("l_sh_roll"), yaw = s_dof("l_sh_yaw");
+    double q[QUAMO_ROBOT_MAX_DOF], q_rest[QUAMO_ROBOT_MAX_DOF], id[4] = {1, 0, 0, 0};
+    quamo_robot_solver_rest_pose(s, q_rest);
+    memcpy(q, q_rest, sizeof q);
+    quamo_pose pose;
+    quamo_robot_solution sol;
+    for (int f = 0; f <= 30; f++) { /* towards pitch 2.9, roll 2.45, yaw 2.5 */
+        q[pitch] = 2.9 * f / 30, q[roll] = M_PI / 2 + (2.45 - M_PI / 2) * f / 30;
+        q[yaw] = 2.5 * f / 30;
+        s_pose_from_robot(&s_robot, &s_map, q_rest, q, id, &pose);
+        quamo_robot_solver_step(s, &pose, 1.0 / 30, &sol);
+    }
+    CHECK(fabs(sol.q[pitch] - 2.9) < 1e-6 && fabs(sol.q[yaw] - 2.5) < 1e-6, "reached %g %g",
+          sol.q[pitch], sol.q[yaw]);
+    quamo_pose_rest(&pose); /* then the arm 1 rad below the T-pose (which is the lock) */
+    double z[3] = {0, 0, 1};
+    quamo_quat_from_axis_angle(z, -1.0, pose.rot[QUAMO_LEFT_SHOULDER]);
+    for (int f = 0; f < 60; f++) quamo_robot_solver_step(s, &pose, 1.0 / 30, &sol);
+    CHECK_NEAR(sol.q[pitch], 0, 1e-6);
+    CHECK_NEAR(sol.q[roll], M_PI / 2 - 1.0, 1e-6);
+    CHECK_NEAR(sol.q[yaw], 0, 1e-6);
+    quamo_robot_solver_destroy(&s);
+}
+
 /* The pelvis turned about the vertical through 4π and, at the same time, the hand twisted
  * about the forearm through 4π (the toy's continuous forearm joint): the twist joint and the
  * heading go smoothly to 4π, no joint steps by more than a few times the per-frame motion. */
@@ -684,6 +714,7 @@ int main(void)
     test_round_trip_toy();
     test_tpose_singularity();
     test_full_turns();
+    test_branch_inside_limits();
     test_limits_and_velocity();
     test_allocation_free();
     test_fixed_base();

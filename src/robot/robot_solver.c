@@ -23,6 +23,9 @@ typedef struct {
     double rest[4];      /* D_rest: the chain's rotation at its rest angles (parent frame) */
     double parent_rest[4]; /* A_P: the parent link's rotation at the rest-matched pose */
     double virt_prev;    /* the virtual third angle of a 2-axis chain, last step */
+    int bend;            /* a 1-axis chain across its bone (a hinge): the angle that turns the
+                            bone's direction, not the twist */
+    double bone[3];      /* that bone (to the SMPL joint's first child) at the chain's zero */
 } s_chain;
 
 typedef struct {
@@ -122,11 +125,26 @@ static double s_third(const double D[4], const double u[3][3], double t1, double
 
 /* ---- the decomposition of one chain ---- */
 
+/* How far branch t is from prev, plus a heavy price for leaving the limits lo..hi: a branch
+ * outside them would be clamped back to where the previous step was, so a joint held at a
+ * limit would keep choosing it and never come back (the G1's wrist did, after its lock). */
+static double s_branch_cost(const double t[3], const double prev[3], const double lo[3],
+                            const double hi[3])
+{
+    double cost = 0;
+    for (int k = 0; k < 3; k++) {
+        double out = t[k] < lo[k] ? lo[k] - t[k] : t[k] > hi[k] ? t[k] - hi[k] : 0.0;
+        cost += (t[k] - prev[k]) * (t[k] - prev[k]) + 100.0 * out * out;
+    }
+    return cost;
+}
+
 /* Three axes: D = exp(u1 t1) exp(u2 t2) exp(u3 t3). Subproblem 2 on p = u3 (which u3 leaves
- * fixed): exp(u1 t1) exp(u2 t2) u3 = D u3, two branches (±γ), the nearer to prev; then t3.
- * Returns 1 when inside the gimbal-lock band (t1 held or faded to its previous value). */
+ * fixed): exp(u1 t1) exp(u2 t2) u3 = D u3, two branches (±γ), the one nearer prev and inside
+ * the limits lo..hi (s_branch_cost); then t3. Returns 1 when inside the gimbal-lock band (t1
+ * held or faded to its previous value). */
 static int s_decompose3(const double D[4], const double u[3][3], const double prev[3],
-                        double sin_lock, double out[3])
+                        const double lo[3], const double hi[3], double sin_lock, double out[3])
 {
     double d[3], cr[3];
     quamo_quat_rotate(D, u[2], d);
@@ -146,11 +164,8 @@ static int s_decompose3(const double D[4], const double u[3][3], const double pr
         t[1] = s_sub1(u[1], u[2], z);
         t[0] = s_sub1(u[0], z, d);
         t[2] = s_third(D, u, t[0], t[1]);
-        double dist = 0;
-        for (int k = 0; k < 3; k++) {
-            t[k] = s_unwrap(t[k], prev[k]);
-            dist += (t[k] - prev[k]) * (t[k] - prev[k]);
-        }
+        for (int k = 0; k < 3; k++) t[k] = s_unwrap(t[k], prev[k]);
+        double dist = s_branch_cost(t, prev, lo, hi);
         if (dist < best_dist) best_dist = dist, memcpy(best, t, sizeof best);
         if (gamma == 0.0) break;
     }
@@ -182,6 +197,19 @@ static void s_chain_target(const quamo_robot_map_chain *mc, const s_chain *sc,
     quamo_quat_mul(x, sc->rest, D);
 }
 
+/* A hinge (1 axis across the bone): the angle about the axis that turns the bone's zero-pose
+ * direction into its target direction D bone (their parts normal to the axis), so a twist about
+ * the bone, which a hinge cannot make, does not leak into the bend. A bone along the axis
+ * (within sin_lock) holds the previous angle. */
+static double s_bend(const double D[4], const s_chain *sc, double prev, double sin_lock)
+{
+    double b[3], c[3];
+    quamo_quat_rotate(D, sc->bone, b);
+    s_cross(sc->axis[0], b, c);
+    if (sqrt(s_dot(c, c)) < sin_lock) return prev;
+    return s_sub1(sc->axis[0], sc->bone, b);
+}
+
 static int s_decompose(quamo_robot_solver *s, const double grot[QUAMO_SMPL_JOINTS][4])
 {
     const quamo_robot_map *map = s->map;
@@ -192,14 +220,20 @@ static int s_decompose(quamo_robot_solver *s, const double grot[QUAMO_SMPL_JOINT
         if (!s->chain_active[c]) continue;
         const quamo_robot_map_chain *mc = &map->chains[c];
         s_chain *sc = &s->chains[c];
-        double D[4], prev[3], t[3];
+        double D[4], prev[3], t[3], lo[3] = {-INFINITY, -INFINITY, -INFINITY},
+               hi[3] = {INFINITY, INFINITY, INFINITY};
         s_chain_target(mc, sc, grot, D);
-        for (int k = 0; k < mc->n; k++) prev[k] = s->q_prev[mc->dofs[k]];
+        for (int k = 0; k < mc->n; k++) {
+            prev[k] = s->q_prev[mc->dofs[k]];
+            lo[k] = s->lo[mc->dofs[k]], hi[k] = s->hi[mc->dofs[k]];
+        }
         if (mc->n == 1) {
-            t[0] = s_unwrap(s_twist(D, sc->axis[0]), prev[0]);
+            t[0] = s_unwrap(sc->bend ? s_bend(D, sc, prev[0], sin_lock) : s_twist(D, sc->axis[0]),
+                            prev[0]);
         } else {
             if (mc->n == 2) prev[2] = sc->virt_prev;
-            holds += s_decompose3(D, (const double(*)[3])sc->axis, prev, sin_lock, t) && mc->n == 3;
+            holds += s_decompose3(D, (const double(*)[3])sc->axis, prev, lo, hi, sin_lock, t) &&
+                     mc->n == 3;
             if (mc->n == 2) sc->virt_prev = t[2];
         }
         for (int k = 0; k < mc->n; k++) s->q_dec[mc->dofs[k]] = t[k];
@@ -396,6 +430,22 @@ static void s_setup_chain(quamo_robot_solver *s, int c, const quamo_robot_frames
     }
     quamo_quat_copy(frest->rot[sc->parent], sc->parent_rest);
     s->chain_active[c] = !(s->map->fixed_base && s_is_leg(mc->smpl));
+    /* a 1-axis chain whose bone (to the SMPL joint's first child) lies across its axis, by
+     * more than 60°, is a hinge: D_rest* A_P* C o is that bone at the chain's zero pose */
+    int child = -1;
+    for (int j = QUAMO_SMPL_JOINTS - 1; j > mc->smpl; j--)
+        if (quamo_smpl_parents[j] == mc->smpl) child = j;
+    if (mc->n == 1 && child > 0) {
+        double o[3], inv[4], len;
+        quamo_robot_from_smpl_point(quamo_smpl_offsets_m[child], o);
+        quamo_quat_conj(sc->parent_rest, inv);
+        quamo_quat_rotate(inv, o, o);
+        quamo_quat_conj(sc->rest, inv);
+        quamo_quat_rotate(inv, o, o);
+        len = sqrt(s_dot(o, o));
+        for (int k = 0; k < 3; k++) sc->bone[k] = o[k] / len;
+        sc->bend = fabs(s_dot(sc->bone, sc->axis[0])) < 0.5;
+    }
 }
 
 /* The body's point (link origin + offset) in the root frame, at frames f. */
