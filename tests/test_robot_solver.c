@@ -415,7 +415,8 @@ static void test_step_refusals(void)
     bad = pose;
     bad.rot[QUAMO_LEFT_KNEE][2] = NAN;
     CHECK(quamo_robot_solver_step(s, &bad, 0.01, &a) == QUAMO_ERR_INVALID, "NaN refused");
-    CHECK(strstr(quamo_last_error(), "left_knee") != NULL, "names the joint: %s", quamo_last_error());
+    CHECK(strstr(quamo_last_error(), "left_knee") != NULL, "names the joint: %s",
+          quamo_last_error());
     memset(bad.rot[QUAMO_LEFT_KNEE], 0, sizeof bad.rot[0]);
     CHECK(quamo_robot_solver_step(s, &bad, 0.01, &a) == QUAMO_ERR_INVALID, "zero refused");
     bad = pose;
@@ -469,7 +470,7 @@ static void test_targets(void)
     quamo_robot_solver_rest_pose(s, q_rest);
     quamo_robot_fk(&s_robot, q_rest, &s_frest);
     quamo_pose_rest(&pose);
-    CHECK(quamo_robot_solver_target(s, 0, pe, NULL) == QUAMO_ERR_INVALID, "no target before a step");
+    CHECK(quamo_robot_solver_target(s, 0, pe, NULL) == QUAMO_ERR_INVALID, "none before a step");
     quamo_robot_solver_step(s, &pose, 0.01, &sol);
     quamo_robot_solver_target(s, 0, pe, NULL);
     quamo_robot_solver_target(s, 1, ph, NULL);
@@ -521,56 +522,116 @@ static void test_map_refusals(void)
         {"", QUAMO_ERR_PARSE, "t.yaml:1: expected a mapping at the top"},
         {"robot: toy\n  bad: [\n", QUAMO_ERR_PARSE, "t.yaml:2: YAML:"},
         {"- a\n- b\n", QUAMO_ERR_PARSE, "expected a mapping at the top"},
-        {HEAD "colour: red\n", QUAMO_ERR_PARSE, "t.yaml:5: top level: unknown key 'colour', expected robot, urdf"},
+        {HEAD "colour: red\n", QUAMO_ERR_PARSE,
+         "t.yaml:5: top level: unknown key 'colour', expected robot, urdf"},
         {HEAD "robot: again\n", QUAMO_ERR_PARSE, "t.yaml:5: top level: 'robot' given twice"},
-        {"urdf: toy\nroot: pelvis\nbase: floating\n", QUAMO_ERR_PARSE, "t.yaml:1: top level: no 'robot'"},
-        {"robot: Toy!\nurdf: toy\nroot: pelvis\nbase: fixed\n", QUAMO_ERR_PARSE, "t.yaml:1: robot: 'Toy!', expected a name"},
-        {"robot: [toy]\nurdf: toy\nroot: pelvis\nbase: fixed\n", QUAMO_ERR_PARSE, "t.yaml:1: robot: a list, expected a value"},
-        {"robot: toy\nurdf: g1\nroot: pelvis\nbase: fixed\n", QUAMO_ERR_PARSE, "t.yaml:2: urdf: 'g1', but the robot is 'toy'"},
-        {"robot: toy\nurdf: toy\nroot: torso\nbase: fixed\n", QUAMO_ERR_PARSE, "t.yaml:3: root: 'torso' is not the root link of robot 'toy': expected 'pelvis'"},
-        {"robot: toy\nurdf: toy\nroot: pelvis\nbase: wobbly\n", QUAMO_ERR_PARSE, "t.yaml:4: base: 'wobbly', expected floating or fixed"},
-        {HEAD "root_scale: 0\n", QUAMO_ERR_INVALID, "t.yaml:5: root_scale: 0, expected 0.01 to 100"},
-        {HEAD "root_scale: abc\n", QUAMO_ERR_PARSE, "t.yaml:5: root_scale: 'abc', expected a finite number"},
+        {"urdf: toy\nroot: pelvis\nbase: floating\n", QUAMO_ERR_PARSE,
+         "t.yaml:1: top level: no 'robot'"},
+        {"robot: Toy!\nurdf: toy\nroot: pelvis\nbase: fixed\n", QUAMO_ERR_PARSE,
+         "t.yaml:1: robot: 'Toy!', expected a name"},
+        {"robot: [toy]\nurdf: toy\nroot: pelvis\nbase: fixed\n", QUAMO_ERR_PARSE,
+         "t.yaml:1: robot: a list, expected a value"},
+        {"robot: toy\nurdf: g1\nroot: pelvis\nbase: fixed\n", QUAMO_ERR_PARSE,
+         "t.yaml:2: urdf: 'g1', but the robot is 'toy'"},
+        {"robot: toy\nurdf: toy\nroot: torso\nbase: fixed\n", QUAMO_ERR_PARSE,
+         "t.yaml:3: root: 'torso' is not the root link of robot 'toy': expected 'pelvis'"},
+        {"robot: toy\nurdf: toy\nroot: pelvis\nbase: wobbly\n", QUAMO_ERR_PARSE,
+         "t.yaml:4: base: 'wobbly', expected floating or fixed"},
+        {HEAD "root_scale: 0\n", QUAMO_ERR_INVALID,
+         "t.yaml:5: root_scale: 0, expected 0.01 to 100"},
+        {HEAD "root_scale: abc\n", QUAMO_ERR_PARSE,
+         "t.yaml:5: root_scale: 'abc', expected a finite number"},
         {HEAD "root_scale: .nan\n", QUAMO_ERR_PARSE, "expected a finite number"},
-        {HEAD "limit_margin_deg: 90\n", QUAMO_ERR_INVALID, "t.yaml:5: limit_margin_deg: 90, expected 0 to 45"},
-        {HEAD "home_deg: {nope: 1}\n", QUAMO_ERR_PARSE, "t.yaml:5: home_deg: 'nope' is no movable joint of robot 'toy'"},
+        {HEAD "limit_margin_deg: 90\n", QUAMO_ERR_INVALID,
+         "t.yaml:5: limit_margin_deg: 90, expected 0 to 45"},
+        {HEAD "home_deg: {nope: 1}\n", QUAMO_ERR_PARSE,
+         "t.yaml:5: home_deg: 'nope' is no movable joint of robot 'toy'"},
         {HEAD "home_deg: {l_palm: 0}\n", QUAMO_ERR_PARSE, "'l_palm' is no movable joint"},
-        {HEAD "home_deg: {l_knee_j: -30}\n", QUAMO_ERR_INVALID, "t.yaml:5: home_deg: l_knee_j = -0.523599 rad, expected 0 to 2.5 (its limits minus limit_margin_deg)"},
-        {HEAD "home_deg: {l_knee_j: 1, l_knee_j: 2}\n", QUAMO_ERR_PARSE, "home_deg: 'l_knee_j' given twice"},
+        {HEAD "home_deg: {l_knee_j: -30}\n", QUAMO_ERR_INVALID,
+         "t.yaml:5: home_deg: l_knee_j = -0.523599 rad, expected 0 to 2.5 (its limits minus "
+         "limit_margin_deg)"},
+        {HEAD "home_deg: {l_knee_j: 1, l_knee_j: 2}\n", QUAMO_ERR_PARSE,
+         "home_deg: 'l_knee_j' given twice"},
         {HEAD "home_deg: [1]\n", QUAMO_ERR_PARSE, "t.yaml:5: home_deg: a list, expected a mapping"},
         {HEAD "chains: {a: 1}\n", QUAMO_ERR_PARSE, "t.yaml:5: chains: a mapping, expected a list"},
-        {HEAD "chains:\n  - {joints: [l_sh_pitch], smpl: nobody}\n", QUAMO_ERR_PARSE, "t.yaml:6: chains: smpl: 'nobody' is no SMPL joint"},
-        {HEAD "chains:\n  - {joints: [l_sh_pitchx], smpl: left_shoulder}\n", QUAMO_ERR_PARSE, "t.yaml:6: chains: joints: 'l_sh_pitchx' is no movable joint"},
-        {HEAD "chains:\n  - {joints: [waist_yaw, l_sh_pitch, l_sh_roll, l_sh_yaw], smpl: left_shoulder}\n", QUAMO_ERR_PARSE, "chains: joints: 4 joints, expected 1 to 3"},
-        {HEAD "chains:\n  - {joints: [l_sh_pitch], smpl: left_shoulder}\n  - {joints: [l_sh_pitch], smpl: left_elbow}\n", QUAMO_ERR_PARSE, "t.yaml:7: chains: joints: 'l_sh_pitch' is already in the chain of line 6"},
-        {HEAD "chains:\n  - {joints: [l_sh_pitch, l_sh_pitch], smpl: left_shoulder}\n", QUAMO_ERR_PARSE, "'l_sh_pitch' twice"},
-        {HEAD "chains:\n  - {joints: [l_sh_pitch, l_sh_yaw], smpl: left_shoulder}\n", QUAMO_ERR_PARSE, "'l_sh_yaw' does not follow 'l_sh_pitch' directly"},
-        {HEAD "chains:\n  - {joints: [l_elbow_j], smpl: left_elbow, from: right_hip}\n", QUAMO_ERR_PARSE, "chains: from: 'right_hip' is not above 'left_elbow'"},
-        {HEAD "chains:\n  - {joints: [waist_yaw], smpl: pelvis}\n", QUAMO_ERR_PARSE, "chains: smpl: pelvis has no parent"},
-        {HEAD "chains:\n  - {joints: [l_sh_pitch, l_sh_roll], smpl: left_shoulder, rest_deg: [1]}\n", QUAMO_ERR_PARSE, "chains: rest_deg: 1 values, expected 2"},
-        {HEAD "chains:\n  - {joints: [l_sh_pitch], smpl: left_shoulder, rest_deg: [1000]}\n", QUAMO_ERR_INVALID, "chains: rest_deg: 1000, expected -720 to 720"},
-        {HEAD "chains:\n  - {joints: [l_sh_pitch], smpl: left_shoulder, speed: 1}\n", QUAMO_ERR_PARSE, "t.yaml:6: chains entry: unknown key 'speed', expected joints, smpl, from, rest_deg"},
-        {HEAD "chains:\n  - {smpl: left_shoulder}\n", QUAMO_ERR_PARSE, "t.yaml:6: chains entry: no 'joints'"},
+        {HEAD "chains:\n  - {joints: [l_sh_pitch], smpl: nobody}\n", QUAMO_ERR_PARSE,
+         "t.yaml:6: chains: smpl: 'nobody' is no SMPL joint"},
+        {HEAD "chains:\n  - {joints: [l_sh_pitchx], smpl: left_shoulder}\n", QUAMO_ERR_PARSE,
+         "t.yaml:6: chains: joints: 'l_sh_pitchx' is no movable joint"},
+        {HEAD "chains:\n"
+         "  - {joints: [waist_yaw, l_sh_pitch, l_sh_roll, l_sh_yaw], smpl: left_shoulder}\n",
+         QUAMO_ERR_PARSE,
+         "chains: joints: 4 joints, expected 1 to 3"},
+        {HEAD "chains:\n  - {joints: [l_sh_pitch], smpl: left_shoulder}\n"
+         "  - {joints: [l_sh_pitch], smpl: left_elbow}\n",
+         QUAMO_ERR_PARSE,
+         "t.yaml:7: chains: joints: 'l_sh_pitch' is already in the chain of line 6"},
+        {HEAD "chains:\n  - {joints: [l_sh_pitch, l_sh_pitch], smpl: left_shoulder}\n",
+         QUAMO_ERR_PARSE,
+         "'l_sh_pitch' twice"},
+        {HEAD "chains:\n  - {joints: [l_sh_pitch, l_sh_yaw], smpl: left_shoulder}\n",
+         QUAMO_ERR_PARSE,
+         "'l_sh_yaw' does not follow 'l_sh_pitch' directly"},
+        {HEAD "chains:\n  - {joints: [l_elbow_j], smpl: left_elbow, from: right_hip}\n",
+         QUAMO_ERR_PARSE,
+         "chains: from: 'right_hip' is not above 'left_elbow'"},
+        {HEAD "chains:\n  - {joints: [waist_yaw], smpl: pelvis}\n", QUAMO_ERR_PARSE,
+         "chains: smpl: pelvis has no parent"},
+        {HEAD "chains:\n"
+         "  - {joints: [l_sh_pitch, l_sh_roll], smpl: left_shoulder, rest_deg: [1]}\n",
+         QUAMO_ERR_PARSE,
+         "chains: rest_deg: 1 values, expected 2"},
+        {HEAD "chains:\n  - {joints: [l_sh_pitch], smpl: left_shoulder, rest_deg: [1000]}\n",
+         QUAMO_ERR_INVALID,
+         "chains: rest_deg: 1000, expected -720 to 720"},
+        {HEAD "chains:\n  - {joints: [l_sh_pitch], smpl: left_shoulder, speed: 1}\n",
+         QUAMO_ERR_PARSE,
+         "t.yaml:6: chains entry: unknown key 'speed', expected joints, smpl, from, rest_deg"},
+        {HEAD "chains:\n  - {smpl: left_shoulder}\n", QUAMO_ERR_PARSE,
+         "t.yaml:6: chains entry: no 'joints'"},
         {HEAD "chains:\n  - {joints: [l_sh_pitch]}\n", QUAMO_ERR_PARSE, "chains entry: no 'smpl'"},
-        {HEAD "chains:\n  - {joints: [], smpl: left_shoulder}\n", QUAMO_ERR_PARSE, "chains: joints: 0 joints"},
+        {HEAD "chains:\n  - {joints: [], smpl: left_shoulder}\n", QUAMO_ERR_PARSE,
+         "chains: joints: 0 joints"},
         {HEAD "chains:\n  - [a]\n", QUAMO_ERR_PARSE, "chains entry: a list, expected a mapping"},
-        {HEAD "bodies:\n  - {link: hand, smpl: left_hand}\n", QUAMO_ERR_PARSE, "t.yaml:6: bodies: link: 'hand' is no link of robot 'toy'"},
-        {HEAD "bodies:\n  - {link: pelvis, smpl: pelvis}\n", QUAMO_ERR_PARSE, "bodies: link: 'pelvis' is the root link"},
-        {HEAD "bodies:\n  - {link: l_hand, smpl: left_hand}\n  - {link: l_hand, smpl: left_wrist}\n", QUAMO_ERR_PARSE, "t.yaml:7: bodies: link: 'l_hand' already follows a joint (line 6)"},
-        {HEAD "bodies:\n  - {link: l_hand, smpl: lefthand}\n", QUAMO_ERR_PARSE, "bodies: smpl: 'lefthand' is no SMPL joint"},
-        {HEAD "bodies:\n  - {link: l_hand, smpl: left_hand, position_weight: -1}\n", QUAMO_ERR_INVALID, "bodies: position_weight: -1, expected 0 to"},
-        {HEAD "bodies:\n  - {link: l_hand, smpl: left_hand, orientation_weight: x}\n", QUAMO_ERR_PARSE, "bodies: orientation_weight: 'x', expected a finite number"},
-        {HEAD "bodies:\n  - {link: l_hand, smpl: left_hand, scale: 0}\n", QUAMO_ERR_INVALID, "bodies: scale: 0, expected 0.01 to 100"},
-        {HEAD "bodies:\n  - {link: l_hand, smpl: left_hand, offset: [0, 1]}\n", QUAMO_ERR_PARSE, "bodies: offset: 2 values, expected 3"},
+        {HEAD "bodies:\n  - {link: hand, smpl: left_hand}\n", QUAMO_ERR_PARSE,
+         "t.yaml:6: bodies: link: 'hand' is no link of robot 'toy'"},
+        {HEAD "bodies:\n  - {link: pelvis, smpl: pelvis}\n", QUAMO_ERR_PARSE,
+         "bodies: link: 'pelvis' is the root link"},
+        {HEAD "bodies:\n  - {link: l_hand, smpl: left_hand}\n"
+         "  - {link: l_hand, smpl: left_wrist}\n",
+         QUAMO_ERR_PARSE,
+         "t.yaml:7: bodies: link: 'l_hand' already follows a joint (line 6)"},
+        {HEAD "bodies:\n  - {link: l_hand, smpl: lefthand}\n", QUAMO_ERR_PARSE,
+         "bodies: smpl: 'lefthand' is no SMPL joint"},
+        {HEAD "bodies:\n  - {link: l_hand, smpl: left_hand, position_weight: -1}\n",
+         QUAMO_ERR_INVALID,
+         "bodies: position_weight: -1, expected 0 to"},
+        {HEAD "bodies:\n  - {link: l_hand, smpl: left_hand, orientation_weight: x}\n",
+         QUAMO_ERR_PARSE,
+         "bodies: orientation_weight: 'x', expected a finite number"},
+        {HEAD "bodies:\n  - {link: l_hand, smpl: left_hand, scale: 0}\n", QUAMO_ERR_INVALID,
+         "bodies: scale: 0, expected 0.01 to 100"},
+        {HEAD "bodies:\n  - {link: l_hand, smpl: left_hand, offset: [0, 1]}\n", QUAMO_ERR_PARSE,
+         "bodies: offset: 2 values, expected 3"},
         {HEAD "bodies:\n  - {link: l_hand}\n", QUAMO_ERR_PARSE, "bodies entry: no 'smpl'"},
-        {HEAD "bodies:\n  - {link: l_hand, smpl: left_hand, weight: 1}\n", QUAMO_ERR_PARSE, "bodies entry: unknown key 'weight'"},
-        {HEAD "bodies:\n  - {link: l_hand, smpl: left_hand, anchor: l_elbow}\n  - {link: l_elbow, smpl: left_elbow}\n", QUAMO_ERR_PARSE, "t.yaml:6: bodies: anchor: 'l_elbow' is not a body listed before this one"},
-        {HEAD "bodies:\n  - {link: l_knee, smpl: left_knee}\n  - {link: l_hand, smpl: left_hand, anchor: l_knee}\n", QUAMO_ERR_PARSE, "t.yaml:7: bodies: anchor: 'l_knee' follows 'left_knee', which is not above 'left_hand'"},
-        {HEAD "bodies:\n  - {link: l_hand, smpl: left_hand, anchor: [x]}\n", QUAMO_ERR_PARSE, "bodies: anchor: a list, expected a value"},
+        {HEAD "bodies:\n  - {link: l_hand, smpl: left_hand, weight: 1}\n", QUAMO_ERR_PARSE,
+         "bodies entry: unknown key 'weight'"},
+        {HEAD "bodies:\n  - {link: l_hand, smpl: left_hand, anchor: l_elbow}\n"
+         "  - {link: l_elbow, smpl: left_elbow}\n",
+         QUAMO_ERR_PARSE,
+         "t.yaml:6: bodies: anchor: 'l_elbow' is not a body listed before this one"},
+        {HEAD "bodies:\n  - {link: l_knee, smpl: left_knee}\n"
+         "  - {link: l_hand, smpl: left_hand, anchor: l_knee}\n",
+         QUAMO_ERR_PARSE,
+         "t.yaml:7: bodies: anchor: 'l_knee' follows 'left_knee', which is not above 'left_hand'"},
+        {HEAD "bodies:\n  - {link: l_hand, smpl: left_hand, anchor: [x]}\n", QUAMO_ERR_PARSE,
+         "bodies: anchor: a list, expected a value"},
         {"robot: &a toy\nurdf: *a\n", QUAMO_ERR_PARSE, "t.yaml:2: a YAML alias"},
         {HEAD "---\nrobot: again\n", QUAMO_ERR_PARSE, "t.yaml:5: a second YAML document"},
-        {"robot: [[[[[[[[[[[[[[[[[[[[1]]]]]]]]]]]]]]]]]]]]\n", QUAMO_ERR_TOO_BIG, "t.yaml:1: nested deeper than 16"},
-        {"? [a]\n: 1\n", QUAMO_ERR_PARSE, "t.yaml:1: top level: a key that is a list, expected a name"},
+        {"robot: [[[[[[[[[[[[[[[[[[[[1]]]]]]]]]]]]]]]]]]]]\n", QUAMO_ERR_TOO_BIG,
+         "t.yaml:1: nested deeper than 16"},
+        {"? [a]\n: 1\n", QUAMO_ERR_PARSE,
+         "t.yaml:1: top level: a key that is a list, expected a name"},
         {"robot: \"t\\0y\"\n", QUAMO_ERR_PARSE, "t.yaml:1: a value holding a NUL byte"},
     };
     for (size_t i = 0; i < QUAMO_ARRAY_LEN(cases); i++)
@@ -578,17 +639,21 @@ static void test_map_refusals(void)
     /* sizes: a long value, many nodes, a file above the cap */
     static char big[QUAMO_ROBOT_MAP_MAX_BYTES + 2];
     snprintf(big, sizeof big, "robot: %0300d\n", 1);
-    s_refuse(&s_robot, big, strlen(big), QUAMO_ERR_TOO_BIG, "t.yaml:1: a value of 300 bytes: expected at most 255");
+    s_refuse(&s_robot, big, strlen(big), QUAMO_ERR_TOO_BIG,
+             "t.yaml:1: a value of 300 bytes: expected at most 255");
     size_t n = (size_t)snprintf(big, sizeof big, "robot: [");
     for (int k = 0; k < 5000; k++) n += (size_t)snprintf(big + n, sizeof big - n, "1,");
     snprintf(big + n, sizeof big - n, "1]\n");
     s_refuse(&s_robot, big, strlen(big), QUAMO_ERR_TOO_BIG, "more than 4096 YAML nodes");
     memset(big, ' ', QUAMO_ROBOT_MAP_MAX_BYTES + 1);
-    s_refuse(&s_robot, big, QUAMO_ROBOT_MAP_MAX_BYTES + 1, QUAMO_ERR_TOO_BIG, "t.yaml: 1048577 bytes");
+    s_refuse(&s_robot, big, QUAMO_ROBOT_MAP_MAX_BYTES + 1, QUAMO_ERR_TOO_BIG,
+             "t.yaml: 1048577 bytes");
     quamo_robot_map map;
-    CHECK(quamo_robot_map_parse(&map, &s_robot, NULL, 1, "t.yaml") == QUAMO_ERR_INVALID, "NULL text");
-    CHECK(quamo_robot_map_load(&map, &s_robot, "/nonexistent/x.yaml") == QUAMO_ERR_NOT_FOUND, "missing file");
-    CHECK(strstr(quamo_last_error(), "/nonexistent/x.yaml") != NULL, "names it: %s", quamo_last_error());
+    CHECK(quamo_robot_map_parse(&map, &s_robot, NULL, 1, "t.yaml") == QUAMO_ERR_INVALID, "NULL");
+    CHECK(quamo_robot_map_load(&map, &s_robot, "/nonexistent/x.yaml") == QUAMO_ERR_NOT_FOUND,
+          "missing file");
+    CHECK(strstr(quamo_last_error(), "/nonexistent/x.yaml") != NULL, "names it: %s",
+          quamo_last_error());
     CHECK(quamo_robot_map_load(&map, &s_robot, "/tmp") == QUAMO_ERR_INVALID, "a directory");
 }
 
@@ -619,11 +684,17 @@ static void test_map_refusals_generated(void)
     for (int k = 1; k <= 33; k++)
         n += (size_t)snprintf(yaml + n, sizeof yaml - n, "  - {link: l%d, smpl: spine1}\n", k);
     s_refuse(&robot, yaml, n, QUAMO_ERR_TOO_BIG, "t.yaml:38: bodies: more than 32");
-    n = (size_t)snprintf(yaml, sizeof yaml, "%schains:\n  - {joints: [j41, j42], smpl: spine1}\n", head);
-    s_refuse(&robot, yaml, n, QUAMO_ERR_PARSE, "t.yaml:6: chains: joints: 'j42' turns about the same axis as 'j41'");
+    n = (size_t)snprintf(yaml, sizeof yaml, "%schains:\n  - {joints: [j41, j42], smpl: spine1}\n",
+                         head);
+    s_refuse(&robot, yaml, n, QUAMO_ERR_PARSE,
+             "t.yaml:6: chains: joints: 'j42' turns about the same axis as 'j41'");
     n = (size_t)snprintf(yaml, sizeof yaml, "%schains:\n  - {joints: [j43], smpl: spine1}\n", head);
-    s_refuse(&robot, yaml, n, QUAMO_ERR_PARSE, "'j43' is prismatic, expected a revolute or continuous joint");
-    n = (size_t)snprintf(yaml, sizeof yaml, "%shome_deg: {j43: 0.5}\nchains:\n  - {joints: [j1, j2, j3], smpl: spine1}\n", head);
+    s_refuse(&robot, yaml, n, QUAMO_ERR_PARSE,
+             "'j43' is prismatic, expected a revolute or continuous joint");
+    n = (size_t)snprintf(yaml, sizeof yaml,
+                         "%shome_deg: {j43: 0.5}\nchains:\n"
+                         "  - {joints: [j1, j2, j3], smpl: spine1}\n",
+                         head);
     quamo_robot_map map;
     CHECK(quamo_robot_map_parse(&map, &robot, yaml, n, "t.yaml") == QUAMO_OK, "long map: %s",
           quamo_last_error());

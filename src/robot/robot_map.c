@@ -281,7 +281,8 @@ static quamo_err s_chain_joints(const s_tree *t, int i, const quamo_robot *robot
         if ((err = s_dof(t, k, robot, "chains: joints", &d))) return err;
         if (robot->links[robot->dof_link[d]].type == QUAMO_ROBOT_PRISMATIC)
             return quamo_fail(QUAMO_ERR_PARSE, "%s:%d: chains: joints: '%s' is prismatic, "
-                              "expected a revolute or continuous joint", t->where, line, s_str(t, k));
+                              "expected a revolute or continuous joint", t->where, line,
+                              s_str(t, k));
         if (owner[d] >= 0)
             return quamo_fail(QUAMO_ERR_PARSE, "%s:%d: chains: joints: '%s' is already in the "
                               "chain of line %d, expected each joint in one chain", t->where,
@@ -579,7 +580,8 @@ quamo_err quamo_robot_map_resolve(const char *name_or_path, const char *source_d
                                   size_t n)
 {
     if (!name_or_path || !name_or_path[0] || !path || !n)
-        return quamo_fail(QUAMO_ERR_INVALID, "--robot: no robot given: expected g1, h1 or FILE.urdf");
+        return quamo_fail(QUAMO_ERR_INVALID,
+                          "--robot: no robot given: expected g1, h1 or FILE.urdf");
     size_t len = strlen(name_or_path);
     int w;
     if (strspn(name_or_path, "abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789_-")

@@ -270,7 +270,8 @@ static void s_targets(quamo_robot_solver *s, const double pos[QUAMO_SMPL_JOINTS]
 
 static void s_clamp(const quamo_robot_solver *s, double *q)
 {
-    for (int d = 0; d < s->n; d++) q[d] = q[d] < s->lo[d] ? s->lo[d] : q[d] > s->hi[d] ? s->hi[d] : q[d];
+    for (int d = 0; d < s->n; d++)
+        q[d] = q[d] < s->lo[d] ? s->lo[d] : q[d] > s->hi[d] ? s->hi[d] : q[d];
 }
 
 /* In-place Cholesky solve of the symmetric positive definite n x n system H x = g (x in g).
@@ -485,8 +486,9 @@ static quamo_err s_check_options(const quamo_robot_solver_options *o)
     if (o->ik_iterations < 0 || o->ik_iterations > 100)
         return quamo_fail(QUAMO_ERR_INVALID, "solver: ik_iterations %d, expected 0 to 100",
                           o->ik_iterations);
-    if (!(o->damping >= 0 && o->damping < 1e3) || !(o->posture_weight >= 0 && o->posture_weight < 1e6)
-        || (o->damping == 0 && o->posture_weight == 0))
+    if (!(o->damping >= 0 && o->damping < 1e3) ||
+        !(o->posture_weight >= 0 && o->posture_weight < 1e6) ||
+        (o->damping == 0 && o->posture_weight == 0))
         return quamo_fail(QUAMO_ERR_INVALID, "solver: damping %g, posture_weight %g: expected "
                           "finite values >= 0, not both 0", o->damping, o->posture_weight);
     if (!(o->velocity_scale > 0 && o->velocity_scale <= 1))
@@ -531,7 +533,8 @@ quamo_robot_solver *quamo_robot_solver_new(const quamo_robot *robot, const quamo
     }
     if (map->dof != quamo_robot_dof(robot) || map->dof < 1) {
         quamo_fail(QUAMO_ERR_INVALID, "solver: the map was checked on a robot of %d dofs, this one "
-                   "has %d: expected the robot it was loaded for", map->dof, quamo_robot_dof(robot));
+                   "has %d: expected the robot it was loaded for", map->dof,
+                   quamo_robot_dof(robot));
         return NULL;
     }
     if (s_check_options(&opt) || s_check_map(robot, map)) return NULL;
@@ -606,7 +609,8 @@ static quamo_err s_take_pose(quamo_robot_solver *s, const quamo_pose *pose)
 quamo_err quamo_robot_solver_step(quamo_robot_solver *solver, const quamo_pose *pose,
                                   double dt_s, quamo_robot_solution *out)
 {
-    if (!solver || !pose || !out) return quamo_fail(QUAMO_ERR_INVALID, "solver: no solver, pose or out");
+    if (!solver || !pose || !out)
+        return quamo_fail(QUAMO_ERR_INVALID, "solver: no solver, pose or out");
     if (solver->has_prev && !(isfinite(dt_s) && dt_s > 0))
         return quamo_fail(QUAMO_ERR_INVALID, "solver: dt_s %g, expected a finite time > 0", dt_s);
     quamo_err err = s_take_pose(solver, pose);
