@@ -438,6 +438,13 @@ static void test_step_refusals(void)
     quamo_robot_map other = s_map;
     other.dof = 3;
     CHECK(quamo_robot_solver_new(&s_robot, &other, NULL) == NULL, "a map of another robot");
+    other = s_map; /* a map filled by hand: zeroed anchors are no anchors */
+    for (int k = 0; k < other.n_bodies; k++) other.bodies[k].anchor_link = 0;
+    quamo_robot_solver *u = quamo_robot_solver_new(&s_robot, &other, NULL);
+    CHECK(u != NULL, "zeroed anchors: %s", quamo_last_error());
+    quamo_robot_solver_destroy(&u);
+    other.bodies[0].anchor_link = other.bodies[1].link; /* an anchor not listed before */
+    CHECK(quamo_robot_solver_new(&s_robot, &other, NULL) == NULL, "a later anchor");
     other = s_map;
     other.bodies[0].link = 500;
     CHECK(quamo_robot_solver_new(&s_robot, &other, NULL) == NULL, "a link outside the robot");
@@ -461,7 +468,8 @@ static void test_targets(void)
     quamo_robot_map map;
     CHECK(quamo_robot_map_parse(&map, &s_robot, text, strlen(text), "targets.yaml") == QUAMO_OK,
           "%s", quamo_last_error());
-    CHECK(map.bodies[1].anchor == 0 && map.bodies[0].anchor == -1, "anchors");
+    CHECK(map.bodies[1].anchor_link == map.bodies[0].link && map.bodies[0].anchor_link == 0,
+          "anchors");
     quamo_robot_solver *s = quamo_robot_solver_new(&s_robot, &map, NULL);
     if (!s) return;
     quamo_pose pose;

@@ -46,8 +46,9 @@ typedef struct {
     double scale;              /* > 0: the human displacement (from rest, relative to the anchor)
                                   is scaled by it: the segment's robot / human length ratio */
     double offset_m[3];        /* the point on the link (link frame) that meets the target */
-    int anchor;                /* body entry (an earlier one, following an SMPL ancestor) whose
-                                  target this one's is built on; -1 = the pelvis */
+    int anchor_link;           /* the link of an earlier body entry (following an SMPL ancestor)
+                                  whose target this one's is built on; 0 (the root link) = the
+                                  pelvis, so a zeroed entry has no anchor */
     int line;
 } quamo_robot_map_body;
 

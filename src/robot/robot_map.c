@@ -357,18 +357,19 @@ static quamo_err s_anchor(const s_tree *t, int i, const quamo_robot *robot,
 {
     quamo_err err = s_expect(t, i, S_SCALAR, "bodies: anchor");
     if (err) return err;
-    int link = quamo_robot_link_index(robot, s_str(t, i));
+    int link = quamo_robot_link_index(robot, s_str(t, i)), a = -1;
     for (int k = 0; k < map->n_bodies; k++)
-        if (map->bodies[k].link == link && link >= 0) b->anchor = k;
-    if (b->anchor < 0)
+        if (map->bodies[k].link == link && link >= 0) a = k;
+    if (a < 0)
         return quamo_fail(QUAMO_ERR_PARSE, "%s:%d: bodies: anchor: '%s' is not a body listed "
                           "before this one: expected the link of an earlier bodies entry",
                           t->where, t->nodes[i].line, s_str(t, i));
-    if (!s_smpl_ancestor(map->bodies[b->anchor].smpl, b->smpl))
+    if (!s_smpl_ancestor(map->bodies[a].smpl, b->smpl))
         return quamo_fail(QUAMO_ERR_PARSE, "%s:%d: bodies: anchor: '%s' follows '%s', which is "
                           "not above '%s' in the SMPL tree: expected an ancestor's body",
                           t->where, t->nodes[i].line, s_str(t, i),
-                          quamo_smpl_names[map->bodies[b->anchor].smpl], quamo_smpl_names[b->smpl]);
+                          quamo_smpl_names[map->bodies[a].smpl], quamo_smpl_names[b->smpl]);
+    b->anchor_link = link;
     return QUAMO_OK;
 }
 
@@ -407,7 +408,6 @@ static quamo_err s_body(const s_tree *t, int i, const quamo_robot *robot,
     if (v[4] >= 0 && (err = s_number(t, v[4], "bodies: scale", 0.01, 100, &b->scale))) return err;
     if (v[5] >= 0 && (err = s_numbers(t, v[5], "bodies: offset", &three, 3, -10, 10, b->offset_m)))
         return err;
-    b->anchor = -1;
     return v[6] >= 0 ? s_anchor(t, v[6], robot, map, b) : QUAMO_OK;
 }
 

@@ -35,6 +35,7 @@ typedef struct {
     double rest_rel[3];    /* the body point at the rest-matched pose (root frame), relative to
                               its anchor's */
     double human_rest[3];  /* the SMPL joint at rest relative to its anchor's, robot frame */
+    int anchor;            /* the anchor's body entry, -1 = the pelvis */
     double target_pos[3], target_rot[4];
     int active;            /* 0: a leg body of a fixed-base mapping */
 } s_body;
@@ -254,7 +255,7 @@ static void s_targets(quamo_robot_solver *s, const double pos[QUAMO_SMPL_JOINTS]
     for (int b = 0; b < s->map->n_bodies; b++) {
         const quamo_robot_map_body *mb = &s->map->bodies[b];
         s_body *sb = &s->bodies[b];
-        int a = mb->anchor, ja = a >= 0 ? s->map->bodies[a].smpl : 0;
+        int a = sb->anchor, ja = a >= 0 ? s->map->bodies[a].smpl : 0;
         double d[3], r[4];
         for (int k = 0; k < 3; k++) d[k] = pos[mb->smpl][k] - pos[ja][k];
         quamo_quat_rotate(root_inv, d, d);
@@ -449,6 +450,15 @@ static void s_setup_chain(quamo_robot_solver *s, int c, const quamo_robot_frames
     }
 }
 
+/* The body entry before b whose link is b's anchor link, -1 for none (the root link, or none
+ * such). */
+static int s_anchor_of(const quamo_robot_map *map, int b)
+{
+    for (int a = 0; a < b && map->bodies[b].anchor_link != 0; a++)
+        if (map->bodies[a].link == map->bodies[b].anchor_link) return a;
+    return -1;
+}
+
 /* The body's point (link origin + offset) in the root frame, at frames f. */
 static void s_body_point(const quamo_robot_frames *f, const quamo_robot_map_body *mb, double p[3])
 {
@@ -466,7 +476,7 @@ static void s_setup_body(quamo_robot_solver *s, int b, const quamo_robot_frames 
     quamo_quat_copy(frest->rot[mb->link], sb->rest_rot);
     double p[3], pa[3] = {0, 0, 0}, d[3];
     s_body_point(frest, mb, p);
-    int a = mb->anchor, ja = a >= 0 ? s->map->bodies[a].smpl : 0;
+    int a = sb->anchor = s_anchor_of(s->map, b), ja = a >= 0 ? s->map->bodies[a].smpl : 0;
     if (a >= 0) s_body_point(frest, &s->map->bodies[a], pa);
     for (int k = 0; k < 3; k++) {
         sb->rest_rel[k] = p[k] - pa[k];
@@ -514,7 +524,7 @@ static quamo_err s_check_map(const quamo_robot *robot, const quamo_robot_map *ma
     for (int b = 0; !bad && b < map->n_bodies; b++)
         bad = map->bodies[b].link < 1 || map->bodies[b].link >= quamo_robot_links(robot) ||
               map->bodies[b].smpl < 0 || map->bodies[b].smpl >= QUAMO_SMPL_JOINTS ||
-              map->bodies[b].anchor < -1 || map->bodies[b].anchor >= b;
+              (map->bodies[b].anchor_link != 0 && s_anchor_of(map, b) < 0);
     if (bad)
         return quamo_fail(QUAMO_ERR_INVALID, "solver: the map's joint, link or SMPL indices are "
                           "outside robot '%s': expected a map loaded for it", robot->name);

@@ -32,8 +32,8 @@ static void s_check_map(const quamo_robot *r, const quamo_robot_map *m)
         const quamo_robot_map_body *bd = &m->bodies[b];
         if (bd->link <= 0 || bd->link >= r->n_links || bd->smpl < 0 ||
             bd->smpl >= QUAMO_SMPL_JOINTS || !(bd->position_weight >= 0) ||
-            !(bd->orientation_weight >= 0) || !(bd->scale > 0) || bd->anchor < -1 ||
-            bd->anchor >= b)
+            !(bd->orientation_weight >= 0) || !(bd->scale > 0) || bd->anchor_link < 0 ||
+            bd->anchor_link >= r->n_links)
             abort();
     }
     for (int d = 0; d < r->n_dof; d++)
