@@ -23,6 +23,9 @@ typedef struct {
     double rest[4];      /* D_rest: the chain's rotation at its rest angles (parent frame) */
     double parent_rest[4]; /* A_P: the parent link's rotation at the rest-matched pose */
     double virt_prev;    /* the virtual third angle of a 2-axis chain, last step */
+    int bend;            /* a 1-axis chain across its bone (a hinge): the angle that turns the
+                            bone's direction, not the twist */
+    double bone[3];      /* that bone (to the SMPL joint's first child) at the chain's zero */
 } s_chain;
 
 typedef struct {
@@ -32,6 +35,7 @@ typedef struct {
     double rest_rel[3];    /* the body point at the rest-matched pose (root frame), relative to
                               its anchor's */
     double human_rest[3];  /* the SMPL joint at rest relative to its anchor's, robot frame */
+    int anchor;            /* the anchor's body entry, -1 = the pelvis */
     double target_pos[3], target_rot[4];
     int active;            /* 0: a leg body of a fixed-base mapping */
 } s_body;
@@ -122,11 +126,26 @@ static double s_third(const double D[4], const double u[3][3], double t1, double
 
 /* ---- the decomposition of one chain ---- */
 
+/* How far branch t is from prev, plus a heavy price for leaving the limits lo..hi: a branch
+ * outside them would be clamped back to where the previous step was, so a joint held at a
+ * limit would keep choosing it and never come back (the G1's wrist did, after its lock). */
+static double s_branch_cost(const double t[3], const double prev[3], const double lo[3],
+                            const double hi[3])
+{
+    double cost = 0;
+    for (int k = 0; k < 3; k++) {
+        double out = t[k] < lo[k] ? lo[k] - t[k] : t[k] > hi[k] ? t[k] - hi[k] : 0.0;
+        cost += (t[k] - prev[k]) * (t[k] - prev[k]) + 100.0 * out * out;
+    }
+    return cost;
+}
+
 /* Three axes: D = exp(u1 t1) exp(u2 t2) exp(u3 t3). Subproblem 2 on p = u3 (which u3 leaves
- * fixed): exp(u1 t1) exp(u2 t2) u3 = D u3, two branches (±γ), the nearer to prev; then t3.
- * Returns 1 when inside the gimbal-lock band (t1 held or faded to its previous value). */
+ * fixed): exp(u1 t1) exp(u2 t2) u3 = D u3, two branches (±γ), the one nearer prev and inside
+ * the limits lo..hi (s_branch_cost); then t3. Returns 1 when inside the gimbal-lock band (t1
+ * held or faded to its previous value). */
 static int s_decompose3(const double D[4], const double u[3][3], const double prev[3],
-                        double sin_lock, double out[3])
+                        const double lo[3], const double hi[3], double sin_lock, double out[3])
 {
     double d[3], cr[3];
     quamo_quat_rotate(D, u[2], d);
@@ -146,11 +165,8 @@ static int s_decompose3(const double D[4], const double u[3][3], const double pr
         t[1] = s_sub1(u[1], u[2], z);
         t[0] = s_sub1(u[0], z, d);
         t[2] = s_third(D, u, t[0], t[1]);
-        double dist = 0;
-        for (int k = 0; k < 3; k++) {
-            t[k] = s_unwrap(t[k], prev[k]);
-            dist += (t[k] - prev[k]) * (t[k] - prev[k]);
-        }
+        for (int k = 0; k < 3; k++) t[k] = s_unwrap(t[k], prev[k]);
+        double dist = s_branch_cost(t, prev, lo, hi);
         if (dist < best_dist) best_dist = dist, memcpy(best, t, sizeof best);
         if (gamma == 0.0) break;
     }
@@ -182,6 +198,19 @@ static void s_chain_target(const quamo_robot_map_chain *mc, const s_chain *sc,
     quamo_quat_mul(x, sc->rest, D);
 }
 
+/* A hinge (1 axis across the bone): the angle about the axis that turns the bone's zero-pose
+ * direction into its target direction D bone (their parts normal to the axis), so a twist about
+ * the bone, which a hinge cannot make, does not leak into the bend. A bone along the axis
+ * (within sin_lock) holds the previous angle. */
+static double s_bend(const double D[4], const s_chain *sc, double prev, double sin_lock)
+{
+    double b[3], c[3];
+    quamo_quat_rotate(D, sc->bone, b);
+    s_cross(sc->axis[0], b, c);
+    if (sqrt(s_dot(c, c)) < sin_lock) return prev;
+    return s_sub1(sc->axis[0], sc->bone, b);
+}
+
 static int s_decompose(quamo_robot_solver *s, const double grot[QUAMO_SMPL_JOINTS][4])
 {
     const quamo_robot_map *map = s->map;
@@ -192,14 +221,20 @@ static int s_decompose(quamo_robot_solver *s, const double grot[QUAMO_SMPL_JOINT
         if (!s->chain_active[c]) continue;
         const quamo_robot_map_chain *mc = &map->chains[c];
         s_chain *sc = &s->chains[c];
-        double D[4], prev[3], t[3];
+        double D[4], prev[3], t[3], lo[3] = {-INFINITY, -INFINITY, -INFINITY},
+               hi[3] = {INFINITY, INFINITY, INFINITY};
         s_chain_target(mc, sc, grot, D);
-        for (int k = 0; k < mc->n; k++) prev[k] = s->q_prev[mc->dofs[k]];
+        for (int k = 0; k < mc->n; k++) {
+            prev[k] = s->q_prev[mc->dofs[k]];
+            lo[k] = s->lo[mc->dofs[k]], hi[k] = s->hi[mc->dofs[k]];
+        }
         if (mc->n == 1) {
-            t[0] = s_unwrap(s_twist(D, sc->axis[0]), prev[0]);
+            t[0] = s_unwrap(sc->bend ? s_bend(D, sc, prev[0], sin_lock) : s_twist(D, sc->axis[0]),
+                            prev[0]);
         } else {
             if (mc->n == 2) prev[2] = sc->virt_prev;
-            holds += s_decompose3(D, (const double(*)[3])sc->axis, prev, sin_lock, t) && mc->n == 3;
+            holds += s_decompose3(D, (const double(*)[3])sc->axis, prev, lo, hi, sin_lock, t) &&
+                     mc->n == 3;
             if (mc->n == 2) sc->virt_prev = t[2];
         }
         for (int k = 0; k < mc->n; k++) s->q_dec[mc->dofs[k]] = t[k];
@@ -220,7 +255,7 @@ static void s_targets(quamo_robot_solver *s, const double pos[QUAMO_SMPL_JOINTS]
     for (int b = 0; b < s->map->n_bodies; b++) {
         const quamo_robot_map_body *mb = &s->map->bodies[b];
         s_body *sb = &s->bodies[b];
-        int a = mb->anchor, ja = a >= 0 ? s->map->bodies[a].smpl : 0;
+        int a = sb->anchor, ja = a >= 0 ? s->map->bodies[a].smpl : 0;
         double d[3], r[4];
         for (int k = 0; k < 3; k++) d[k] = pos[mb->smpl][k] - pos[ja][k];
         quamo_quat_rotate(root_inv, d, d);
@@ -236,7 +271,8 @@ static void s_targets(quamo_robot_solver *s, const double pos[QUAMO_SMPL_JOINTS]
 
 static void s_clamp(const quamo_robot_solver *s, double *q)
 {
-    for (int d = 0; d < s->n; d++) q[d] = q[d] < s->lo[d] ? s->lo[d] : q[d] > s->hi[d] ? s->hi[d] : q[d];
+    for (int d = 0; d < s->n; d++)
+        q[d] = q[d] < s->lo[d] ? s->lo[d] : q[d] > s->hi[d] ? s->hi[d] : q[d];
 }
 
 /* In-place Cholesky solve of the symmetric positive definite n x n system H x = g (x in g).
@@ -396,6 +432,31 @@ static void s_setup_chain(quamo_robot_solver *s, int c, const quamo_robot_frames
     }
     quamo_quat_copy(frest->rot[sc->parent], sc->parent_rest);
     s->chain_active[c] = !(s->map->fixed_base && s_is_leg(mc->smpl));
+    /* a 1-axis chain whose bone (to the SMPL joint's first child) lies across its axis, by
+     * more than 60°, is a hinge: D_rest* A_P* C o is that bone at the chain's zero pose */
+    int child = -1;
+    for (int j = QUAMO_SMPL_JOINTS - 1; j > mc->smpl; j--)
+        if (quamo_smpl_parents[j] == mc->smpl) child = j;
+    if (mc->n == 1 && child > 0) {
+        double o[3], inv[4], len;
+        quamo_robot_from_smpl_point(quamo_smpl_offsets_m[child], o);
+        quamo_quat_conj(sc->parent_rest, inv);
+        quamo_quat_rotate(inv, o, o);
+        quamo_quat_conj(sc->rest, inv);
+        quamo_quat_rotate(inv, o, o);
+        len = sqrt(s_dot(o, o));
+        for (int k = 0; k < 3; k++) sc->bone[k] = o[k] / len;
+        sc->bend = fabs(s_dot(sc->bone, sc->axis[0])) < 0.5;
+    }
+}
+
+/* The body entry before b whose link is b's anchor link, -1 for none (the root link, or none
+ * such). */
+static int s_anchor_of(const quamo_robot_map *map, int b)
+{
+    for (int a = 0; a < b && map->bodies[b].anchor_link != 0; a++)
+        if (map->bodies[a].link == map->bodies[b].anchor_link) return a;
+    return -1;
 }
 
 /* The body's point (link origin + offset) in the root frame, at frames f. */
@@ -415,7 +476,7 @@ static void s_setup_body(quamo_robot_solver *s, int b, const quamo_robot_frames 
     quamo_quat_copy(frest->rot[mb->link], sb->rest_rot);
     double p[3], pa[3] = {0, 0, 0}, d[3];
     s_body_point(frest, mb, p);
-    int a = mb->anchor, ja = a >= 0 ? s->map->bodies[a].smpl : 0;
+    int a = sb->anchor = s_anchor_of(s->map, b), ja = a >= 0 ? s->map->bodies[a].smpl : 0;
     if (a >= 0) s_body_point(frest, &s->map->bodies[a], pa);
     for (int k = 0; k < 3; k++) {
         sb->rest_rel[k] = p[k] - pa[k];
@@ -435,8 +496,9 @@ static quamo_err s_check_options(const quamo_robot_solver_options *o)
     if (o->ik_iterations < 0 || o->ik_iterations > 100)
         return quamo_fail(QUAMO_ERR_INVALID, "solver: ik_iterations %d, expected 0 to 100",
                           o->ik_iterations);
-    if (!(o->damping >= 0 && o->damping < 1e3) || !(o->posture_weight >= 0 && o->posture_weight < 1e6)
-        || (o->damping == 0 && o->posture_weight == 0))
+    if (!(o->damping >= 0 && o->damping < 1e3) ||
+        !(o->posture_weight >= 0 && o->posture_weight < 1e6) ||
+        (o->damping == 0 && o->posture_weight == 0))
         return quamo_fail(QUAMO_ERR_INVALID, "solver: damping %g, posture_weight %g: expected "
                           "finite values >= 0, not both 0", o->damping, o->posture_weight);
     if (!(o->velocity_scale > 0 && o->velocity_scale <= 1))
@@ -462,7 +524,7 @@ static quamo_err s_check_map(const quamo_robot *robot, const quamo_robot_map *ma
     for (int b = 0; !bad && b < map->n_bodies; b++)
         bad = map->bodies[b].link < 1 || map->bodies[b].link >= quamo_robot_links(robot) ||
               map->bodies[b].smpl < 0 || map->bodies[b].smpl >= QUAMO_SMPL_JOINTS ||
-              map->bodies[b].anchor < -1 || map->bodies[b].anchor >= b;
+              (map->bodies[b].anchor_link != 0 && s_anchor_of(map, b) < 0);
     if (bad)
         return quamo_fail(QUAMO_ERR_INVALID, "solver: the map's joint, link or SMPL indices are "
                           "outside robot '%s': expected a map loaded for it", robot->name);
@@ -481,7 +543,8 @@ quamo_robot_solver *quamo_robot_solver_new(const quamo_robot *robot, const quamo
     }
     if (map->dof != quamo_robot_dof(robot) || map->dof < 1) {
         quamo_fail(QUAMO_ERR_INVALID, "solver: the map was checked on a robot of %d dofs, this one "
-                   "has %d: expected the robot it was loaded for", map->dof, quamo_robot_dof(robot));
+                   "has %d: expected the robot it was loaded for", map->dof,
+                   quamo_robot_dof(robot));
         return NULL;
     }
     if (s_check_options(&opt) || s_check_map(robot, map)) return NULL;
@@ -556,7 +619,8 @@ static quamo_err s_take_pose(quamo_robot_solver *s, const quamo_pose *pose)
 quamo_err quamo_robot_solver_step(quamo_robot_solver *solver, const quamo_pose *pose,
                                   double dt_s, quamo_robot_solution *out)
 {
-    if (!solver || !pose || !out) return quamo_fail(QUAMO_ERR_INVALID, "solver: no solver, pose or out");
+    if (!solver || !pose || !out)
+        return quamo_fail(QUAMO_ERR_INVALID, "solver: no solver, pose or out");
     if (solver->has_prev && !(isfinite(dt_s) && dt_s > 0))
         return quamo_fail(QUAMO_ERR_INVALID, "solver: dt_s %g, expected a finite time > 0", dt_s);
     quamo_err err = s_take_pose(solver, pose);
