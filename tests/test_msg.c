@@ -528,6 +528,8 @@ static void test_json_and_topics(void)
     CHECK(quamo_msg_type_for_topic("diagnostics/filter") == &quamo__filter_diagnostics__descriptor,
           "diagnostics");
     CHECK(quamo_msg_type_for_topic("image/cam0") == &quamo__image__descriptor, "image");
+    CHECK(quamo_msg_type_for_topic(QUAMO_ESTOP_TOPIC) == &quamo__estop__descriptor, "estop");
+    CHECK(quamo_msg_type_by_name("EStop") == &quamo__estop__descriptor, "estop by name");
     CHECK(quamo_msg_type_for_topic("") == NULL && quamo_msg_type_for_topic("x/y") == NULL, "none");
     CHECK(quamo_msg_type_by_name("quamo.BodyPose") == &quamo__body_pose__descriptor, "by name");
     CHECK(quamo_msg_type_by_name("NodeStatus") == &quamo__node_status__descriptor, "short name");
@@ -537,6 +539,59 @@ static void test_json_and_topics(void)
           quamo_descriptor_set_size);
     CHECK(memmem(quamo_descriptor_set, quamo_descriptor_set_size, "quamo.proto", 11) != NULL,
           "descriptor set names quamo.proto");
+}
+
+/* EStop: round trip, then every refusal names its field. */
+static void test_estop(quamo_arena *arena)
+{
+    quamo_estop_msg m, d;
+    memset(&m, 0, sizeof m);
+    quamo_header_init(&m.header, 1700000000000000000LL, 4, "console", 0);
+    quamo_header_append_hop(&m.header, "console", 5, 6);
+    m.engaged = 1;
+    snprintf(m.reason, sizeof m.reason, "operator pressed the button");
+    snprintf(m.target, sizeof m.target, "retarget");
+    uint8_t buf[QUAMO_ESTOP_MSG_MAX_BYTES];
+    size_t n = 0;
+    CHECK(quamo_estop_msg_encode(&m, buf, sizeof buf, &n) == QUAMO_OK && n > 0, "estop encode");
+    CHECK(quamo_estop_msg_decode(buf, n, 4096, arena, &d) == QUAMO_OK, "estop decode: %s",
+          quamo_last_error());
+    CHECK(d.engaged == 1 && d.header.seq == 4 && d.header.n_trace == 1 &&
+              !strcmp(d.reason, m.reason) && !strcmp(d.target, "retarget") &&
+              !strcmp(d.header.source, "console"),
+          "estop fields round trip");
+    CHECK(quamo_estop_msg_decode(buf, n, n - 1, arena, &d) == QUAMO_ERR_TOO_BIG &&
+              strstr(quamo_last_error(), "payload"),
+          "oversized estop: %s", quamo_last_error());
+    m.header.stamp_ns = 0;
+    quamo_estop_msg_encode(&m, buf, sizeof buf, &n);
+    CHECK(quamo_estop_msg_decode(buf, n, 4096, arena, &d) == QUAMO_ERR_INVALID &&
+              strstr(quamo_last_error(), "stamp_ns"),
+          "stamp 0 refused: %s", quamo_last_error());
+    /* a 200-byte reason, packed by hand (the C struct cannot hold it) */
+    char longer[201];
+    memset(longer, 'r', 200);
+    longer[200] = 0;
+    Quamo__Header h;
+    quamo__header__init(&h);
+    h.stamp_ns = 1;
+    Quamo__EStop e;
+    quamo__estop__init(&e);
+    e.header = &h;
+    e.reason = longer;
+    CHECK(quamo_msg_pack(&e.base, buf, sizeof buf, &n) == QUAMO_OK, "pack long reason");
+    CHECK(quamo_estop_msg_decode(buf, n, 4096, arena, &d) == QUAMO_ERR_TOO_BIG &&
+              strstr(quamo_last_error(), "reason has 200 bytes"),
+          "long reason refused: %s", quamo_last_error());
+    e.header = NULL;
+    e.reason = "";
+    CHECK(quamo_msg_pack(&e.base, buf, sizeof buf, &n) == QUAMO_OK, "pack no header");
+    CHECK(quamo_estop_msg_decode(buf, n, 4096, arena, &d) == QUAMO_ERR_INVALID &&
+              strstr(quamo_last_error(), "no header"),
+          "no header refused: %s", quamo_last_error());
+    static const uint8_t garbage[] = {0x0a, 0x7f, 0x01};
+    CHECK(quamo_estop_msg_decode(garbage, sizeof garbage, 4096, arena, &d) != QUAMO_OK,
+          "garbage refused");
 }
 
 int main(void)
@@ -550,6 +605,7 @@ int main(void)
     test_bounds_and_garbage(arena);
     test_peek();
     test_json_and_topics();
+    test_estop(arena);
     quamo_arena_destroy(&arena);
     return check_report();
 }

@@ -185,11 +185,41 @@ quamo_err quamo_pose_msg_encode(const quamo_pose_msg *src, uint8_t *buf, size_t 
  * always suffices for quamo_pose_msg_encode. */
 #define QUAMO_POSE_MSG_MAX_BYTES 4096
 
+/* ---- EStop codec (control/estop) ---- */
+
+#define QUAMO_ESTOP_TOPIC "control/estop"
+#define QUAMO_ESTOP_REASON_MAX 128 /* bytes with the NUL */
+/* Upper bound of an encoded quamo_estop_msg (full trace, longest strings). */
+#define QUAMO_ESTOP_MSG_MAX_BYTES 2048
+
+/* A decoded, validated EStop: engaged = 1 stops and latches, 0 clears; target "" = every node. */
+typedef struct {
+    quamo_header header;
+    int engaged;
+    char reason[QUAMO_ESTOP_REASON_MAX];
+    char target[QUAMO_NODE_NAME_MAX];
+} quamo_estop_msg;
+
+/* Bounds-checks, unpacks into arena and validates an EStop: payload at most max_payload, a
+ * header with stamp_ns > 0 and the header limits, reason shorter than QUAMO_ESTOP_REASON_MAX,
+ * target shorter than QUAMO_NODE_NAME_MAX. Returns QUAMO_OK, or QUAMO_ERR_TOO_BIG (oversized
+ * payload, arena or a field too long), QUAMO_ERR_PARSE (not an EStop) or QUAMO_ERR_INVALID (no
+ * header, bad stamp), with quamo_last_error naming the field ("control/estop: reason has 300
+ * bytes, expected at most 127"). dest is unspecified on failure; the arena is reset. */
+quamo_err quamo_estop_msg_decode(const uint8_t *data, size_t size, size_t max_payload,
+                                 quamo_arena *arena, quamo_estop_msg *dest);
+
+/* Encodes src as an EStop into buf[capacity] (QUAMO_ESTOP_MSG_MAX_BYTES always suffices).
+ * Returns QUAMO_OK with *size_out set, or QUAMO_ERR_TOO_BIG. */
+quamo_err quamo_estop_msg_encode(const quamo_estop_msg *src, uint8_t *buf, size_t capacity,
+                                 size_t *size_out);
+
 /* ---- topics and reflection ---- */
 
 /* The message type carried on topic, by its first path segment (docs/wire.md): "pose/..." ->
  * quamo.BodyPose, "image/..." -> Image, "robot/..." -> RobotJointCommand, "status/..." ->
- * NodeStatus, "diagnostics/..." -> FilterDiagnostics. NULL for unknown topics. */
+ * NodeStatus, "diagnostics/..." -> FilterDiagnostics, "control/..." -> EStop. NULL for unknown
+ * topics. */
 const ProtobufCMessageDescriptor *quamo_msg_type_for_topic(const char *topic);
 
 /* The descriptor of a full message name ("quamo.BodyPose") or short name ("BodyPose"), or

@@ -586,6 +586,89 @@ quamo_err quamo_pose_msg_encode(const quamo_pose_msg *src, uint8_t *buf, size_t 
     return quamo_msg_pack(&pose.base, buf, capacity, size_out);
 }
 
+/* ---- EStop codec ---- */
+
+/* Copies the string field `what` (NULL = "") into dest[cap], refusing cap - 1 bytes or more. */
+static quamo_err s_bounded_string(const char *what, const char *src, char *dest, size_t cap)
+{
+    size_t n = src ? strlen(src) : 0;
+    if (n >= cap)
+        return quamo_fail(QUAMO_ERR_TOO_BIG, QUAMO_ESTOP_TOPIC ": %s has %zu bytes, expected at most %zu",
+                          what, n, cap - 1);
+    s_copy_name(dest, cap, src);
+    return QUAMO_OK;
+}
+
+static quamo_err s_estop_from_proto(const Quamo__EStop *m, quamo_estop_msg *dest)
+{
+    if (!m->header)
+        return quamo_fail(QUAMO_ERR_INVALID, QUAMO_ESTOP_TOPIC ": no header, expected field 1");
+    quamo_err err = quamo_header_from_proto(m->header, &dest->header);
+    if (err != QUAMO_OK) {
+        char why[160];
+        snprintf(why, sizeof why, "%s", quamo_last_error());
+        return quamo_fail(err, QUAMO_ESTOP_TOPIC ": %s", why);
+    }
+    if (dest->header.stamp_ns <= 0)
+        return quamo_fail(QUAMO_ERR_INVALID,
+                          QUAMO_ESTOP_TOPIC ": header.stamp_ns %lld, expected > 0 (realtime ns)",
+                          (long long)dest->header.stamp_ns);
+    dest->engaged = m->engaged ? 1 : 0;
+    err = s_bounded_string("reason", m->reason, dest->reason, sizeof dest->reason);
+    if (err == QUAMO_OK) err = s_bounded_string("target", m->target, dest->target, sizeof dest->target);
+    return err;
+}
+
+quamo_err quamo_estop_msg_decode(const uint8_t *data, size_t size, size_t max_payload,
+                                 quamo_arena *arena, quamo_estop_msg *dest)
+{
+    if (size > max_payload)
+        return quamo_fail(QUAMO_ERR_TOO_BIG,
+                          QUAMO_ESTOP_TOPIC ": payload of %zu bytes, expected at most %zu", size,
+                          max_payload);
+    memset(dest, 0, sizeof *dest);
+    quamo_err err;
+    ProtobufCMessage *m = quamo_msg_unpack(&quamo__estop__descriptor, arena, data, size, &err);
+    if (!m) {
+        char why[128];
+        snprintf(why, sizeof why, "%s", quamo_last_error());
+        return quamo_fail(err, QUAMO_ESTOP_TOPIC ": %s", why);
+    }
+    err = s_estop_from_proto((const Quamo__EStop *)m, dest);
+    quamo_arena_reset(arena);
+    return err;
+}
+
+quamo_err quamo_estop_msg_encode(const quamo_estop_msg *src, uint8_t *buf, size_t capacity,
+                                 size_t *size_out)
+{
+    Quamo__TraceHop hops[QUAMO_TRACE_MAX];
+    Quamo__TraceHop *hop_ptrs[QUAMO_TRACE_MAX];
+    size_t n_trace = src->header.n_trace < QUAMO_TRACE_MAX ? src->header.n_trace : QUAMO_TRACE_MAX;
+    for (size_t i = 0; i < n_trace; i++) {
+        quamo__trace_hop__init(&hops[i]);
+        hops[i].node = (char *)src->header.trace[i].node;
+        hops[i].recv_ns = src->header.trace[i].recv_ns;
+        hops[i].send_ns = src->header.trace[i].send_ns;
+        hop_ptrs[i] = &hops[i];
+    }
+    Quamo__Header h;
+    quamo__header__init(&h);
+    h.stamp_ns = src->header.stamp_ns;
+    h.seq = src->header.seq;
+    h.source = (char *)src->header.source;
+    h.track_id = src->header.track_id;
+    h.n_trace = n_trace;
+    h.trace = hop_ptrs;
+    Quamo__EStop m;
+    quamo__estop__init(&m);
+    m.header = &h;
+    m.engaged = src->engaged ? 1 : 0;
+    m.reason = (char *)src->reason;
+    m.target = (char *)src->target;
+    return quamo_msg_pack(&m.base, buf, capacity, size_out);
+}
+
 /* ---- topics and types ---- */
 
 static const ProtobufCMessageDescriptor *const s_types[] = {
@@ -594,6 +677,7 @@ static const ProtobufCMessageDescriptor *const s_types[] = {
     &quamo__filter_diagnostics__descriptor,  &quamo__header__descriptor,
     &quamo__trace_hop__descriptor,           &quamo__reject_count__descriptor,
     &quamo__track_diagnostics__descriptor,   &quamo__event_count__descriptor,
+    &quamo__estop__descriptor,
 };
 
 static const struct {
@@ -605,6 +689,7 @@ static const struct {
     {"robot", &quamo__robot_joint_command__descriptor},
     {"status", &quamo__node_status__descriptor},
     {"diagnostics", &quamo__filter_diagnostics__descriptor},
+    {"control", &quamo__estop__descriptor},
 };
 
 const ProtobufCMessageDescriptor *quamo_msg_type_for_topic(const char *topic)

@@ -1,6 +1,7 @@
 /* fuzz_msg.c — libFuzzer target for every wire parser of src/msg and the pipeline's decode: the
  * header peek, the BodyPose decode (bound + arena unpack + validation) and its re-encode, the
- * live node's quamo_pipeline_decode (what quamo-filter runs on every payload), and the generic
+ * live node's quamo_pipeline_decode (what quamo-filter runs on every payload), the EStop decode
+ * and its re-encode (what quamo-retarget runs on control/estop), and the generic
  * unpack + JSON printer for every quamo message type. Built with -DQUAMO_FUZZ=ON
  * (docs/fuzzing.md); tools/fuzz.sh runs it. With QUAMO_FUZZ_SEED_OUT=DIR the target first
  * writes a valid BodyPose (identity pose, two-hop trace) to DIR/pose.bin as a seed. */
@@ -61,10 +62,18 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
             __builtin_trap(); /* a decoded pose always fits the maximum message */
     }
     quamo_arena_reset(arena);
+    quamo_estop_msg es;
+    if (quamo_estop_msg_decode(data, size, 1 << 16, arena, &es) == QUAMO_OK) {
+        uint8_t out[QUAMO_ESTOP_MSG_MAX_BYTES];
+        size_t n;
+        if (quamo_estop_msg_encode(&es, out, sizeof out, &n) != QUAMO_OK)
+            __builtin_trap(); /* a decoded EStop always fits the maximum message */
+    }
+    quamo_arena_reset(arena);
     static const char *const types[] = {"BodyPose",         "Image",        "RobotJointCommand",
                                         "NodeStatus",       "FilterDiagnostics", "Header",
                                         "TraceHop",         "RejectCount",  "TrackDiagnostics",
-                                        "EventCount"};
+                                        "EventCount",       "EStop"};
     for (size_t i = 0; i < sizeof types / sizeof types[0]; i++) {
         const ProtobufCMessageDescriptor *d = quamo_msg_type_by_name(types[i]);
         if (!d) __builtin_trap();
