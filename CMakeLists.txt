@@ -44,6 +44,7 @@ pkg_check_modules(LZ4 REQUIRED IMPORTED_TARGET liblz4)
 pkg_check_modules(ZSTD REQUIRED IMPORTED_TARGET libzstd)
 pkg_check_modules(ZLIB REQUIRED IMPORTED_TARGET zlib)
 pkg_check_modules(OPENBLAS REQUIRED IMPORTED_TARGET openblas)
+pkg_check_modules(LIBLO REQUIRED IMPORTED_TARGET liblo)
 find_program(PROTOC_C protoc-c REQUIRED)
 
 # --- protobuf: generated C code and an embedded FileDescriptorSet, build tree only ---
@@ -104,12 +105,14 @@ quamo_floor(math FOLDERS math FLOORS common LIBS m)                  # 1
 quamo_floor(body FOLDERS body FLOORS math)                           # 2
 quamo_floor(mocap FOLDERS mocap FLOORS body)                         # 3
 quamo_floor(filter FOLDERS filter FLOORS body)                       # 3
+quamo_floor(robot FOLDERS robot FLOORS body)                         # 3
 quamo_floor(eval FOLDERS eval FLOORS mocap filter)                   # 4
 quamo_floor(learn FOLDERS learn FLOORS eval LIBS PkgConfig::OPENBLAS PkgConfig::ZLIB) # 4b
 quamo_floor(msg FOLDERS msg SOURCES ${QUAMO_GEN_SOURCES} FLOORS body # 3' (body: the pose type)
             LIBS PkgConfig::ZMQ PkgConfig::PROTOBUF_C)
 quamo_floor(log FOLDERS log FLOORS common LIBS PkgConfig::LZ4 PkgConfig::ZSTD PkgConfig::ZLIB m) # 3'
-quamo_floor(pipeline FOLDERS pipeline FLOORS learn msg log)          # 5
+quamo_floor(pipeline FOLDERS pipeline FLOORS learn msg log robot    # 5 (liblo: VMC over OSC)
+            LIBS PkgConfig::LIBLO)
 quamo_floor(cli FOLDERS cli FLOORS msg)                              # 6: executables only
 target_include_directories(quamo_msg PUBLIC ${QUAMO_GEN_DIR})
 set_source_files_properties(${QUAMO_GEN_SOURCES} PROPERTIES COMPILE_OPTIONS "-w")
