@@ -21,6 +21,7 @@ TOPIC_TYPES = {
     "robot": "quamo.RobotJointCommand",
     "status": "quamo.NodeStatus",
     "diagnostics": "quamo.FilterDiagnostics",
+    "control": "quamo.EStop",
 }
 
 
