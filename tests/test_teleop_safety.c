@@ -181,6 +181,7 @@ static void test_estop(void)
     }
     for (int k = 0; k < 200; k++)
         CHECK(s_out(&r, 10) == QUAMO_TELEOP_ESTOP, "latched in silence");
+    CHECK(quamo_teleop_next_deadline_ns(&r.t) == INT64_MAX, "no staleness deadline while stopped");
     CHECK(quamo_teleop_estop(&r.t, 0) == 1, "clear");
     s_frame(&r);
     CHECK(s_out(&r, 10) == QUAMO_TELEOP_RAMP_IN, "clear -> ramp-in");

@@ -86,7 +86,7 @@ quamo_teleop_state quamo_teleop_output(quamo_teleop *t, int64_t now_ns, double *
 
 /* When the next state change by staleness is due (ns, the caller's clock): the target time plus
  * hold_after_s, or plus home_after_s once holding; INT64_MAX when none is pending (no target,
- * or already homing). A node sleeps until then to hold within one frame of the deadline. */
+ * already homing, or the e-stop latched: staleness changes nothing then). A node sleeps until then to hold within one frame of the deadline. */
 int64_t quamo_teleop_next_deadline_ns(const quamo_teleop *t);
 
 /* "ramp_in", "tracking", "hold", "homing", "estop" ("none" for NONE, "unknown" otherwise). */

@@ -503,7 +503,9 @@ static int64_t s_command_due(const quamo_retarget_node *self)
         int64_t tick = self->last_out_mono + (int64_t)(1e9 / self->opt.rate_hz);
         if (tick < due) due = tick;
     }
-    return due;
+    /* never due again at once: a command that did not move the deadline must not spin */
+    int64_t soonest = self->last_out_mono + 500000;
+    return due > soonest ? due : soonest;
 }
 
 quamo_err quamo_retarget_node_run_live(quamo_retarget_node *self, double duration_s)

@@ -143,7 +143,7 @@ quamo_teleop_state quamo_teleop_output(quamo_teleop *t, int64_t now_ns, double *
 
 int64_t quamo_teleop_next_deadline_ns(const quamo_teleop *t)
 {
-    if (!t->has_target || t->state == QUAMO_TELEOP_HOMING) return INT64_MAX;
+    if (!t->has_target || t->estop || t->state == QUAMO_TELEOP_HOMING) return INT64_MAX;
     double after = t->state == QUAMO_TELEOP_HOLD ? t->opt.home_after_s : t->opt.hold_after_s;
     return t->target_ns + (int64_t)(after * 1e9) + 1;
 }
