@@ -116,7 +116,10 @@ wait $r3 || fail "chain quamo-retarget exited $?: $(cat "$tmp/r3.log")"
 sent=$(sed -n 's/.*played: \([0-9]*\) raw.*/\1/p' "$tmp/p3.log")
 n=$(grep -c '"topic":"robot/' "$tmp/e3.txt" || true)
 hops=$(grep -m1 -o '"trace":\[[^]]*\]' "$tmp/e3.txt" | grep -o '"node":"[a-z-]*"' | tr '\n' ' ' || true)
-echo "chain (${robot[*]}): $sent frames played, $n commands at the consumer; hops $hops"
-[ "${sent:-0}" -gt 200 ] && [ "$n" -ge "$sent" ] || fail "chain: $n commands for $sent frames"
+frames=$(grep -o '"stamp_ns":[0-9]*' "$tmp/e3.txt" | sort -u | wc -l)
+echo "chain (${robot[*]}): $sent frames played, $n commands at the consumer from $frames" \
+  "distinct frames; hops $hops"
+[ "${sent:-0}" -gt 200 ] && [ "$frames" -eq "$sent" ] || fail "chain: $frames frames of $sent"
+grep -q "safety tracking -> hold" "$tmp/r3.log" || fail "chain: no hold after the player stopped"
 [ "$hops" = '"node":"play-mocap" "node":"filter" "node":"retarget" ' ] || fail "chain trace: $hops"
 echo PASS
