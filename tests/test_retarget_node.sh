@@ -103,7 +103,7 @@ if [ -f "$SRC/data/robots/g1.yaml" ] && [ -f "$SRC/../shared/data/robots/unitree
   robot=(--robot g1) topic=robot/g1/command
 fi
 timeout 30 "$B/quamo-filter" --sub ">ipc://$tmp/raw" --pub "@ipc://$tmp/filt" --duration 8 \
-  2> "$tmp/f3.log" & pids+=($!)
+  --summary "$tmp/f3.json" 2> "$tmp/f3.log" & f3=$!; pids+=($f3)
 timeout 30 "$B/quamo-retarget" --sub ">ipc://$tmp/filt" --pub "@ipc://$tmp/cmd" "${robot[@]}" \
   --duration 8 --summary "$tmp/s3.json" 2> "$tmp/r3.log" & r3=$!; pids+=($r3)
 timeout 30 "$B/quamo-echo" --sub ">ipc://$tmp/cmd" --duration 7 "$topic" > "$tmp/e3.txt" \
@@ -113,13 +113,31 @@ timeout 30 "$B/quamo-play-mocap" --pub "@ipc://$tmp/raw" --rate 100 --duration 3
   --seed 3 --start-delay 1 2> "$tmp/p3.log" || fail "player: $(cat "$tmp/p3.log")"
 wait $e3 || true
 wait $r3 || fail "chain quamo-retarget exited $?: $(cat "$tmp/r3.log")"
+wait $f3 || fail "chain quamo-filter exited $?: $(cat "$tmp/f3.log")"
 sent=$(sed -n 's/.*played: \([0-9]*\) raw.*/\1/p' "$tmp/p3.log")
 n=$(grep -c '"topic":"robot/' "$tmp/e3.txt" || true)
 hops=$(grep -m1 -o '"trace":\[[^]]*\]' "$tmp/e3.txt" | grep -o '"node":"[a-z-]*"' | tr '\n' ' ' || true)
 frames=$(grep -o '"stamp_ns":[0-9]*' "$tmp/e3.txt" | sort -u | wc -l)
 echo "chain (${robot[*]}): $sent frames played, $n commands at the consumer from $frames" \
   "distinct frames; hops $hops"
-[ "${sent:-0}" -gt 200 ] && [ "$frames" -eq "$sent" ] || fail "chain: $frames frames of $sent"
+# every filtered frame either gave a command that reached the consumer or, overtaken by the next
+# frame of its track before it was read (latest-only input: teleoperation wants the newest; a
+# loaded machine delays the filter in bursts), was counted as dropped
+jget() { grep -o "\"$2\":[0-9]*" "$1" | head -1 | cut -d: -f2; }
+filtered=$(jget "$tmp/f3.json" messages_out) handled=$(jget "$tmp/s3.json" frames_in)
+dropped=$(jget "$tmp/s3.json" transport_dropped)
+echo "chain: $filtered filtered, $handled retargeted, $dropped overtaken"
+[ "${sent:-0}" -gt 200 ] && [ "$filtered" -eq "$sent" ] && [ "$frames" -eq "$handled" ] &&
+  [ $((handled + dropped)) -eq "$filtered" ] && [ $((handled * 2)) -gt "$sent" ] ||
+  fail "chain: $sent played, $filtered filtered, $handled + $dropped at the retargeter, $frames at the consumer"
 grep -q "safety tracking -> hold" "$tmp/r3.log" || fail "chain: no hold after the player stopped"
+$PY - "$tmp/e3.txt" <<'PYEOF' || fail "chain hop times"
+import json, sys
+d = sorted(h["send_ns"] - h["recv_ns"] for h in
+           (json.loads(l)["message"]["header"]["trace"][-1] for l in open(sys.argv[1]))
+           if h["send_ns"] - h["recv_ns"] < 5e6)  # commands of fresh frames, not hold ticks
+print("chain: retarget hop (solve + safety + encode) p50 %.1f us, p99 %.1f us over %d commands"
+      % (d[len(d) // 2] / 1e3, d[int(len(d) * 0.99)] / 1e3, len(d)))
+PYEOF
 [ "$hops" = '"node":"play-mocap" "node":"filter" "node":"retarget" ' ] || fail "chain trace: $hops"
 echo PASS

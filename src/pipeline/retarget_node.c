@@ -585,12 +585,14 @@ quamo_err quamo_retarget_node_write_summary(const quamo_retarget_node *self, con
     FILE *f = quamo_filecommit_open(&fc, path, "w");
     if (!f) return QUAMO_ERR_IO;
     const quamo_retarget_node_counters *c = &self->c;
+    const quamo_topic_stats *st = self->sub ? quamo_sub_stats(self->sub, self->in_topic) : NULL;
     fprintf(f,
             "{\"node\":\"%s\",\"frames_in\":%llu,\"frames_rejected\":%llu,"
             "\"frames_other_track\":%llu,\"frames_stale\":%llu,\"solve_errors\":%llu,"
             "\"commands_out\":%llu,\"vmc_out\":%llu,\"vmc_errors\":%llu,\"send_errors\":%llu,"
             "\"estop_in\":%llu,\"estop_rejected\":%llu,\"estop_ignored\":%llu,"
-            "\"track_switches\":%llu,\"safety\":\"%s\"",
+            "\"track_switches\":%llu,\"safety\":\"%s\",\"transport_dropped\":%llu,"
+            "\"transport_oversized\":%llu,\"transport_malformed\":%llu",
             self->name, (unsigned long long)c->frames_in, (unsigned long long)c->frames_rejected,
             (unsigned long long)c->frames_other_track, (unsigned long long)c->frames_stale,
             (unsigned long long)c->solve_errors, (unsigned long long)c->commands_out,
@@ -598,7 +600,9 @@ quamo_err quamo_retarget_node_write_summary(const quamo_retarget_node *self, con
             (unsigned long long)c->send_errors, (unsigned long long)c->estop_in,
             (unsigned long long)c->estop_rejected, (unsigned long long)c->estop_ignored,
             (unsigned long long)c->track_switches,
-            quamo_teleop_state_name(quamo_retarget_node_safety(self)));
+            quamo_teleop_state_name(quamo_retarget_node_safety(self)),
+            (unsigned long long)(st ? st->dropped : 0), (unsigned long long)(st ? st->oversized : 0),
+            (unsigned long long)(self->sub ? quamo_sub_malformed(self->sub) : 0));
     for (int r = 1; r < QUAMO_REJECT_KINDS; r++)
         if (c->rejects[r])
             fprintf(f, ",\"reject_%s\":%llu", quamo_reject_name((quamo_reject)r),
