@@ -6,7 +6,7 @@
 # (tests/retarget_drive.py). 2. Avatar only: quamo-pose-pub -> quamo-retarget --vmc -> oscdump
 # (liblo-tools) decoding the VMC stream: one bundle per frame, every bone, finite values.
 # 3. The chain quamo-play-mocap -> quamo-filter -> quamo-retarget -> quamo-echo (G1 when its
-# mapping and the shared data are there, else the test arm).
+# mapping and the shared data are there, else the test arm), stopped by quamo-estop midway.
 set -euo pipefail
 PY=/usr/bin/python3
 B=${QUAMO_BIN:?QUAMO_BIN not set}
@@ -105,10 +105,13 @@ fi
 timeout 30 "$B/quamo-filter" --sub ">ipc://$tmp/raw" --pub "@ipc://$tmp/filt" --duration 8 \
   --summary "$tmp/f3.json" 2> "$tmp/f3.log" & f3=$!; pids+=($f3)
 timeout 30 "$B/quamo-retarget" --sub ">ipc://$tmp/filt" --pub "@ipc://$tmp/cmd" "${robot[@]}" \
-  --duration 8 --summary "$tmp/s3.json" 2> "$tmp/r3.log" & r3=$!; pids+=($r3)
+  --estop "ipc://$tmp/estop" --duration 8 --summary "$tmp/s3.json" 2> "$tmp/r3.log" & r3=$!
+pids+=($r3)
 timeout 30 "$B/quamo-echo" --sub ">ipc://$tmp/cmd" --duration 7 "$topic" > "$tmp/e3.txt" \
   2> "$tmp/e3.err" & e3=$!; pids+=($e3)
 sleep 1
+(sleep 2.5; timeout 10 "$B/quamo-estop" --pub "@ipc://$tmp/estop" --reason "chain test" \
+  --target retarget > /dev/null 2> "$tmp/es.log") & es=$!; pids+=($es)
 timeout 30 "$B/quamo-play-mocap" --pub "@ipc://$tmp/raw" --rate 100 --duration 3 --noise trace \
   --seed 3 --start-delay 1 2> "$tmp/p3.log" || fail "player: $(cat "$tmp/p3.log")"
 wait $e3 || true
@@ -130,12 +133,17 @@ echo "chain: $filtered filtered, $handled retargeted, $dropped overtaken"
 [ "${sent:-0}" -gt 200 ] && [ "$filtered" -eq "$sent" ] && [ "$frames" -eq "$handled" ] &&
   [ $((handled + dropped)) -eq "$filtered" ] && [ $((handled * 2)) -gt "$sent" ] ||
   fail "chain: $sent played, $filtered filtered, $handled + $dropped at the retargeter, $frames at the consumer"
-grep -q "safety tracking -> hold" "$tmp/r3.log" || fail "chain: no hold after the player stopped"
+wait $es || fail "quamo-estop: $(cat "$tmp/es.log")"
+grep -q "e-stop engaged by 'estop': chain test" "$tmp/r3.log" && grep -q -- "-> estop" "$tmp/r3.log" ||
+  fail "chain: quamo-estop not obeyed: $(cat "$tmp/r3.log")"
+[ "$(jget "$tmp/s3.json" estop_in)" = 3 ] || fail "chain: e-stops in: $(cat "$tmp/s3.json")"
 $PY - "$tmp/e3.txt" <<'PYEOF' || fail "chain hop times"
 import json, sys
-d = sorted(h["send_ns"] - h["recv_ns"] for h in
-           (json.loads(l)["message"]["header"]["trace"][-1] for l in open(sys.argv[1]))
-           if h["send_ns"] - h["recv_ns"] < 5e6)  # commands of fresh frames, not hold ticks
+first = {}  # the command each frame gave at once (later ones with its stamp are ticks)
+for l in open(sys.argv[1]):
+    h = json.loads(l)["message"]["header"]
+    first.setdefault(h["stamp_ns"], h["trace"][-1])
+d = sorted(h["send_ns"] - h["recv_ns"] for h in first.values())
 print("chain: retarget hop (solve + safety + encode) p50 %.1f us, p99 %.1f us over %d commands"
       % (d[len(d) // 2] / 1e3, d[int(len(d) * 0.99)] / 1e3, len(d)))
 PYEOF
