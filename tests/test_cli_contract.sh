@@ -77,7 +77,7 @@ done
 for b in quamo-echo quamo-hz quamo-log quamo-log-diff quamo-convert quamo-pose-pub \
          quamo-bench-filter quamo-bench-learn quamo-bench-log quamo-bench-msg \
          quamo-bench-pipeline quamo-mcap-sample quamo-fuzz-pose quamo-train quamo-replay \
-         quamo-play-mocap quamo-filter; do
+         quamo-play-mocap quamo-filter quamo-retarget quamo-estop; do
   src=${b#quamo-}; src=${src//-/_}
   f=$QUAMO_SOURCE_DIR/tools/$src.c; [ -f "$f" ] || f=$QUAMO_SOURCE_DIR/nodes/$src.c
   run "$b" --help
@@ -99,6 +99,16 @@ refused "no effect" "--width has no effect without --random" quamo-bench-learn -
 refused "no effect" "--raw has no effect without COMMAND=cat" quamo-log info x.mcap --raw
 refused "no effect" "--rate has no effect without --hop" quamo-bench-msg --rate 5
 refused "no effect" "--sub has no effect without --forwarder" quamo-bench-pipeline --sub tcp://127.0.0.1:1
+refused "no effect" "--ramp-in has no effect without --robot (robot mode)" \
+  quamo-retarget --sub tcp://127.0.0.1:1 --vmc 127.0.0.1:39539 --ramp-in 2
+refused "nothing to drive" "give --robot, --vmc or both" quamo-retarget --sub tcp://127.0.0.1:1
+refused "robot without --pub" "--pub (none): expected an endpoint URL" \
+  quamo-retarget --sub tcp://127.0.0.1:1 --robot g1
+refused "home before hold" "--home-after 0.05 is before --hold-after 0.1" \
+  quamo-retarget --sub tcp://127.0.0.1:1 --pub tcp://127.0.0.1:2 --robot g1 --home-after 0.05
+refused "bad number" "--hold-after -1: expected a number in [0, 1000000]" \
+  quamo-retarget --sub tcp://127.0.0.1:1 --pub tcp://127.0.0.1:2 --robot g1 --hold-after -1
+refused "missing --pub" "--pub" quamo-estop --clear
 refused "extra argument" "extra argument c: expected at most 2" quamo-log-diff a b c
 refused "stray argument" "unexpected argument x: expected options only" quamo-train x
 refused "missing positional" "missing FILE: expected at least 2" quamo-convert a
