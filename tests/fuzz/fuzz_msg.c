@@ -4,7 +4,8 @@
  * and its re-encode (what quamo-retarget runs on control/estop), and the generic
  * unpack + JSON printer for every quamo message type. Built with -DQUAMO_FUZZ=ON
  * (docs/fuzzing.md); tools/fuzz.sh runs it. With QUAMO_FUZZ_SEED_OUT=DIR the target first
- * writes a valid BodyPose (identity pose, two-hop trace) to DIR/pose.bin as a seed. */
+ * writes a valid BodyPose (identity pose, two-hop trace) to DIR/pose.bin and a valid EStop to
+ * DIR/estop.bin as seeds. */
 #include "fuzz_util.h"
 #include "quamo/msg.h"
 #include "quamo/pipeline.h"
@@ -30,6 +31,17 @@ int LLVMFuzzerInitialize(int *argc, char ***argv)
     snprintf(path, sizeof path, "%s/pose.bin", dir);
     fuzz_file(0, ".bin", buf, n); /* registers the cleanup; the seed goes to path */
     FILE *f = fopen(path, "wb");
+    if (!f || fwrite(buf, 1, n, f) != n || fclose(f) != 0) abort();
+    quamo_estop_msg es; /* and an EStop: engaged, a reason, a target, one hop */
+    memset(&es, 0, sizeof es);
+    quamo_header_init(&es.header, 1000, 2, "console", 0);
+    quamo_header_append_hop(&es.header, "estop", 1000, 1001);
+    es.engaged = 1;
+    snprintf(es.reason, sizeof es.reason, "seed");
+    snprintf(es.target, sizeof es.target, "retarget");
+    snprintf(path, sizeof path, "%s/estop.bin", dir);
+    if (quamo_estop_msg_encode(&es, buf, sizeof buf, &n) != QUAMO_OK) abort();
+    f = fopen(path, "wb");
     if (!f || fwrite(buf, 1, n, f) != n || fclose(f) != 0) abort();
     return 0;
 }
