@@ -16,6 +16,7 @@
 #define QUAMO_RETARGET_NODE_H
 
 #include "quamo/common.h"
+#include "quamo/msg.h"
 #include "quamo/teleop_safety.h"
 
 #include <stddef.h>
@@ -56,7 +57,7 @@ typedef struct {
     uint64_t send_errors;
     uint64_t estop_in, estop_rejected, estop_ignored; /* ignored: another target */
     uint64_t track_switches;
-    uint64_t rejects[16];      /* by quamo_reject */
+    uint64_t rejects[QUAMO_REJECT_KINDS]; /* by quamo_reject */
 } quamo_retarget_node_counters;
 
 /* Fills o with the defaults (name "retarget", pose/filtered, track -1, safety defaults, 50 Hz,

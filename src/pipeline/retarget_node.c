@@ -404,7 +404,7 @@ static void s_handle_pose(quamo_retarget_node *self, const quamo_sub_msg *m)
     if (quamo_pose_msg_decode(m->data, m->size, self->opt.max_payload, self->arena, &self->in,
                               &rep) != QUAMO_OK) {
         c->frames_rejected++;
-        c->rejects[(unsigned)rep.reason % QUAMO_REJECT_KINDS]++;
+        c->rejects[(unsigned)rep.reason % QUAMO_REJECT_KINDS]++; /* reasons are < KINDS */
         s_reject(self, (int)rep.reason, quamo_reject_name(rep.reason), rep.detail);
         return;
     }
