@@ -49,22 +49,27 @@ timeout 40 "$B/quamo-retarget" --sub ">ipc://$tmp/in" --pub "@ipc://$tmp/out" \
   --duration 25 2> "$tmp/r1.log" & rpid=$!; pids+=($rpid)
 timeout 40 $PY "$SRC/tests/retarget_drive.py" "$tmp/quamo.fds" "$SRC/examples/python" \
   "ipc://$tmp/in" "ipc://$tmp/out" "$tmp/drive.json" || { cat "$tmp/r1.log"; fail "safety run"; }
-kill -INT $rpid; wait $rpid || fail "quamo-retarget exited $?: $(cat "$tmp/r1.log")"
+kill -INT $rpid 2>/dev/null || true; wait $rpid || fail "quamo-retarget exited $?: $(cat "$tmp/r1.log")"
 cat "$tmp/r1.log"
 grep -q '"reject_non_finite":1' "$tmp/s1.json" || fail "the NaN frame not counted: $(cat "$tmp/s1.json")"
 grep -q '"reject_malformed":1' "$tmp/s1.json" || fail "the garbage frame not counted: $(cat "$tmp/s1.json")"
 grep -q '"estop_ignored":1' "$tmp/s1.json" || fail "the clear for another node not ignored"
+jget() { grep -o "\"$2\": *[0-9]*" "$1" | head -1 | sed 's/.*: *//'; }
+[ $(( $(jget "$tmp/s1.json" frames_in) + $(jget "$tmp/s1.json" transport_dropped) )) -eq \
+  "$(jget "$tmp/drive.json" sent)" ] || fail "frames sent $(jget "$tmp/drive.json" sent) not all \
+handled or counted: $(cat "$tmp/s1.json")"
 grep -q "non_finite: rotations" "$tmp/r1.log" || fail "no reason line for the NaN frame"
 echo "ok: bad input counted by reason, the node kept running"
 
 # ---- 2. avatar only: VMC decoded by oscdump ----
 port=$(( 20000 + RANDOM % 20000 ))
 timeout 20 oscdump -L "$port" > "$tmp/osc.txt" 2> "$tmp/osc.err" & opid=$!; pids+=($opid)
-timeout 20 "$B/quamo-retarget" --sub ">ipc://$tmp/vin" --vmc "127.0.0.1:$port" --duration 6 \
+timeout 20 "$B/quamo-retarget" --sub ">ipc://$tmp/vin" --vmc "127.0.0.1:$port" --duration 15 \
   --summary "$tmp/s2.json" 2> "$tmp/r2.log" & vpid=$!; pids+=($vpid)
 timeout 20 "$B/quamo-pose-pub" --pub "@ipc://$tmp/vin" --topic pose/filtered --rate 100 \
   --count 60 --wait-sub 10 2> "$tmp/pp.log" || fail "quamo-pose-pub: $(cat "$tmp/pp.log")"
-sleep 0.5; kill -INT $vpid; wait $vpid || fail "avatar-only quamo-retarget exited $?"
+sleep 0.5; kill -INT $vpid 2>/dev/null || true
+wait $vpid || fail "avatar-only quamo-retarget exited $?: $(cat "$tmp/r2.log")"
 sleep 0.2; kill $opid 2>/dev/null || true
 $PY - "$tmp/osc.txt" <<'PYEOF' || fail "VMC stream"
 import math, sys, collections
@@ -126,7 +131,6 @@ echo "chain (${robot[*]}): $sent frames played, $n commands at the consumer from
 # every filtered frame either gave a command that reached the consumer or, overtaken by the next
 # frame of its track before it was read (latest-only input: teleoperation wants the newest; a
 # loaded machine delays the filter in bursts), was counted as dropped
-jget() { grep -o "\"$2\":[0-9]*" "$1" | head -1 | cut -d: -f2; }
 filtered=$(jget "$tmp/f3.json" messages_out) handled=$(jget "$tmp/s3.json" frames_in)
 dropped=$(jget "$tmp/s3.json" transport_dropped)
 echo "chain: $filtered filtered, $handled retargeted, $dropped overtaken"

@@ -304,9 +304,11 @@ static size_t s_trace(const quamo_retarget_node *self, Quamo__TraceHop *hops,
     return n + 1;
 }
 
-/* One command at now (monotonic): the safety machine's output, published. */
-static void s_command(quamo_retarget_node *self, int64_t now)
+/* One command now: the safety machine's output, published. Both clocks are read together, so
+ * the hop's send_ns is the instant the speed bound was applied at (a consumer can check it). */
+static void s_command(quamo_retarget_node *self)
 {
+    const int64_t now = quamo_clock_monotonic_ns(), send_ns = quamo_clock_realtime_ns();
     double q[QUAMO_ROBOT_MAX_DOF], qd[QUAMO_ROBOT_MAX_DOF];
     quamo_teleop_state st = quamo_teleop_output(&self->safety, now, q, qd);
     float pos[QUAMO_ROBOT_MAX_DOF], vel[QUAMO_ROBOT_MAX_DOF];
@@ -331,7 +333,7 @@ static void s_command(quamo_retarget_node *self, int64_t now)
     m.position = pos;
     m.velocity = vel;
     size_t n = 0;
-    h.n_trace = s_trace(self, hops, ptrs, quamo_clock_realtime_ns());
+    h.n_trace = s_trace(self, hops, ptrs, send_ns);
     if (quamo_msg_pack(&m.base, self->cmd_buf, sizeof self->cmd_buf, &n) != QUAMO_OK ||
         quamo_pub_send(self->pub, self->topic_cmd, self->cmd_buf, n) != QUAMO_OK)
         self->c.send_errors++;
@@ -348,6 +350,14 @@ static void s_command(quamo_retarget_node *self, int64_t now)
     }
 }
 
+/* Writes v into an OSC float argument in place. liblo packs arguments at 4-byte offsets, so
+ * the lo_arg union (8-byte alignment) is never dereferenced: memcpy into its bytes. */
+static void s_set_float(lo_arg *arg, double v)
+{
+    float f = (float)v;
+    memcpy((void *)arg, &f, sizeof f);
+}
+
 static void s_vmc_send(quamo_retarget_node *self, const quamo_pose *pose)
 {
     quamo_vmc_frame f;
@@ -356,13 +366,13 @@ static void s_vmc_send(quamo_retarget_node *self, const quamo_pose *pose)
         const double *p = k ? f.pos[k - 1] : f.root_pos, *r = k ? f.rot[k - 1] : f.root_rot;
         lo_arg **a = self->vmc_argv[k]; /* a[0] is the name */
         for (int i = 0; i < 3; i++)
-            a[1 + i]->f = (float)p[i];
+            s_set_float(a[1 + i], p[i]);
         for (int i = 0; i < 3; i++)
-            a[4 + i]->f = (float)r[1 + i]; /* VMC: q.x q.y q.z q.w */
-        a[7]->f = (float)r[0];
+            s_set_float(a[4 + i], r[1 + i]); /* VMC: q.x q.y q.z q.w */
+        s_set_float(a[7], r[0]);
     }
-    self->vmc_argv[QUAMO_VMC_BONES + 2][0]->f =
-        (float)((double)(quamo_clock_monotonic_ns() - self->start_mono) * 1e-9);
+    s_set_float(self->vmc_argv[QUAMO_VMC_BONES + 2][0],
+                (double)(quamo_clock_monotonic_ns() - self->start_mono) * 1e-9);
     if (lo_send_bundle(self->vmc_addr, self->vmc_bundle) < 0)
         self->c.vmc_errors++;
     else
@@ -430,7 +440,7 @@ static void s_handle_pose(quamo_retarget_node *self, const quamo_sub_msg *m)
             c->solve_errors++;
             s_reject(self, QUAMO_REJECT_KINDS + 1, "solver", quamo_last_error());
         } else if (quamo_teleop_target(&self->safety, self->sol.q, now)) {
-            s_command(self, now);
+            s_command(self);
         }
     }
     if (self->vmc_addr) s_vmc_send(self, &self->in.pose);
@@ -454,7 +464,7 @@ static void s_handle_estop(quamo_retarget_node *self, const quamo_sub_msg *m)
     if (changed)
         s_log(self, "e-stop %s by '%s'%s%s", e.engaged ? "engaged" : "cleared", e.header.source,
               e.reason[0] ? ": " : "", e.reason);
-    if (self->solver && self->has_output) s_command(self, quamo_clock_monotonic_ns());
+    if (self->solver && self->has_output) s_command(self);
     s_status(self);
 }
 
@@ -530,7 +540,7 @@ quamo_err quamo_retarget_node_run_live(quamo_retarget_node *self, double duratio
         }
         int64_t due = s_command_due(self);
         if (now >= due) {
-            s_command(self, now);
+            s_command(self);
             continue;
         }
         int64_t wake = due < next_status ? due : next_status;
