@@ -10,6 +10,7 @@
 #include "quamo/smpl.h"
 
 #include <string.h>
+#include <sys/stat.h>
 
 static quamo_robot s_robot;
 static quamo_robot_map s_map;
@@ -64,6 +65,10 @@ static void test_limits_velocity_accel(void)
     CHECK_NEAR(r.peak_accel, -360.0, 1e-7);
     CHECK_NEAR(r.peak_accel_ratio, 18.0, 1e-9);
     CHECK(r.peak_accel_dof == 0, "peak accel dof %d", r.peak_accel_dof);
+    CHECK(r.joint_min[0] == -3.5 && r.joint_max[0] == 0.1 && r.joint_min[1] == 0.0 &&
+              r.joint_max[1] == 2.6, "joint ranges");
+    CHECK_NEAR(r.joint_velocity_ratio[0], 18.0, 1e-9);
+    CHECK_NEAR(r.joint_velocity_ratio[1], 26.0 / 3.0, 1e-9);
     CHECK(r.keypoint_n[0] == 0 && isnan(r.keypoint_mm[0]) && isnan(r.ee_deg),
           "no targets given: no keypoint figures");
     CHECK(r.solve_us.n == 0, "untimed");
@@ -197,9 +202,11 @@ static void test_svg_and_refusals(void)
 }
 
 /* the whole run: G1 and H1 on 5 s of the embedded motion, with their mappings */
-static void test_run(void)
+static int test_run(void)
 {
-    const char *data = check_data_dir_or_skip("robots/unitree_g1/g1_29dof_rev_1_0.urdf");
+    const char *data = check_data_dir_or_null("robots/unitree_h1/h1.urdf");
+    if (!data || !check_data_dir_or_null("robots/unitree_g1/g1_29dof_rev_1_0.urdf"))
+        return 0;
     const char *robots[2] = {"g1", "h1"};
     for (int i = 0; i < 2; i++) {
         quamo_robot_eval_spec spec = {.robot = robots[i], .data_dir = data, .rate_hz = 30,
@@ -223,9 +230,14 @@ static void test_run(void)
                   r.solve_us.p99 > 0, "%s: figures", robots[i]);
         quamo_robot_eval_trace_free(&tr);
     }
+    quamo_robot_eval_spec none = {.robot = "g1", .data_dir = data, .rate_hz = 30};
+    quamo_robot_eval_result r0;
+    CHECK(quamo_robot_eval_run(&none, &s_robot, &r0, NULL, NULL) == QUAMO_ERR_INVALID &&
+              strstr(quamo_last_error(), "embedded motion"), "0 s: %s", quamo_last_error());
     quamo_robot_eval_spec bad = {.robot = "t1", .rate_hz = 30, .embedded_seconds = 5};
     quamo_robot_eval_result r;
     CHECK(quamo_robot_eval_run(&bad, &s_robot, &r, NULL, NULL) == QUAMO_ERR_NOT_FOUND, "t1");
+    return 1;
 }
 
 int main(void)
@@ -234,6 +246,7 @@ int main(void)
     test_limits_velocity_accel();
     test_keypoints_and_times();
     test_svg_and_refusals();
-    test_run();
-    return check_report();
+    const int ran = test_run();
+    const int rc = check_report();
+    return rc ? rc : ran ? 0 : 77;
 }

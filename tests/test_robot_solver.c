@@ -230,6 +230,36 @@ static void test_tpose_singularity(void)
     quamo_robot_solver_destroy(&s);
 }
 
+/* A chain driven next to its limits, then back to the rest pose: it must come back, not stay
+ * on the other branch (which lies outside the limits and would be clamped where it was). */
+static void test_branch_inside_limits(void)
+{
+    quamo_robot_solver *s = s_new(3);
+    if (!s) return;
+    int pitch = s_dof("l_sh_pitch"), roll = s_dof("l_sh_roll"), yaw = s_dof("l_sh_yaw");
+    double q[QUAMO_ROBOT_MAX_DOF], q_rest[QUAMO_ROBOT_MAX_DOF], id[4] = {1, 0, 0, 0};
+    quamo_robot_solver_rest_pose(s, q_rest);
+    memcpy(q, q_rest, sizeof q);
+    quamo_pose pose;
+    quamo_robot_solution sol;
+    for (int f = 0; f <= 30; f++) { /* towards pitch 2.9, roll 2.45, yaw 2.5 */
+        q[pitch] = 2.9 * f / 30, q[roll] = M_PI / 2 + (2.45 - M_PI / 2) * f / 30;
+        q[yaw] = 2.5 * f / 30;
+        s_pose_from_robot(&s_robot, &s_map, q_rest, q, id, &pose);
+        quamo_robot_solver_step(s, &pose, 1.0 / 30, &sol);
+    }
+    CHECK(fabs(sol.q[pitch] - 2.9) < 1e-6 && fabs(sol.q[yaw] - 2.5) < 1e-6, "reached %g %g",
+          sol.q[pitch], sol.q[yaw]);
+    quamo_pose_rest(&pose); /* then the arm 1 rad below the T-pose (which is the lock) */
+    double z[3] = {0, 0, 1};
+    quamo_quat_from_axis_angle(z, -1.0, pose.rot[QUAMO_LEFT_SHOULDER]);
+    for (int f = 0; f < 60; f++) quamo_robot_solver_step(s, &pose, 1.0 / 30, &sol);
+    CHECK_NEAR(sol.q[pitch], 0, 1e-6);
+    CHECK_NEAR(sol.q[roll], M_PI / 2 - 1.0, 1e-6);
+    CHECK_NEAR(sol.q[yaw], 0, 1e-6);
+    quamo_robot_solver_destroy(&s);
+}
+
 /* The pelvis turned about the vertical through 4π and, at the same time, the hand twisted
  * about the forearm through 4π (the toy's continuous forearm joint): the twist joint and the
  * heading go smoothly to 4π, no joint steps by more than a few times the per-frame motion. */
@@ -385,7 +415,8 @@ static void test_step_refusals(void)
     bad = pose;
     bad.rot[QUAMO_LEFT_KNEE][2] = NAN;
     CHECK(quamo_robot_solver_step(s, &bad, 0.01, &a) == QUAMO_ERR_INVALID, "NaN refused");
-    CHECK(strstr(quamo_last_error(), "left_knee") != NULL, "names the joint: %s", quamo_last_error());
+    CHECK(strstr(quamo_last_error(), "left_knee") != NULL, "names the joint: %s",
+          quamo_last_error());
     memset(bad.rot[QUAMO_LEFT_KNEE], 0, sizeof bad.rot[0]);
     CHECK(quamo_robot_solver_step(s, &bad, 0.01, &a) == QUAMO_ERR_INVALID, "zero refused");
     bad = pose;
@@ -439,7 +470,7 @@ static void test_targets(void)
     quamo_robot_solver_rest_pose(s, q_rest);
     quamo_robot_fk(&s_robot, q_rest, &s_frest);
     quamo_pose_rest(&pose);
-    CHECK(quamo_robot_solver_target(s, 0, pe, NULL) == QUAMO_ERR_INVALID, "no target before a step");
+    CHECK(quamo_robot_solver_target(s, 0, pe, NULL) == QUAMO_ERR_INVALID, "none before a step");
     quamo_robot_solver_step(s, &pose, 0.01, &sol);
     quamo_robot_solver_target(s, 0, pe, NULL);
     quamo_robot_solver_target(s, 1, ph, NULL);
@@ -481,84 +512,151 @@ static void s_refuse(const quamo_robot *robot, const char *text, size_t size, qu
     CHECK(map.n_chains == 0 && map.n_bodies == 0 && map.dof == 0, "map zeroed on failure");
 }
 
+/* Each refusal: the text, its code and a part of its message. */
+static const struct {
+    const char *text;
+    quamo_err code;
+    const char *needle;
+} s_map_cases[] = {
+    {"", QUAMO_ERR_PARSE, "t.yaml:1: expected a mapping at the top"},
+    {"robot: toy\n  bad: [\n", QUAMO_ERR_PARSE, "t.yaml:2: YAML:"},
+    {"- a\n- b\n", QUAMO_ERR_PARSE, "expected a mapping at the top"},
+    {HEAD "colour: red\n", QUAMO_ERR_PARSE,
+     "t.yaml:5: top level: unknown key 'colour', expected robot, urdf"},
+    {HEAD "robot: again\n", QUAMO_ERR_PARSE, "t.yaml:5: top level: 'robot' given twice"},
+    {"urdf: toy\nroot: pelvis\nbase: floating\n", QUAMO_ERR_PARSE,
+     "t.yaml:1: top level: no 'robot'"},
+    {"robot: Toy!\nurdf: toy\nroot: pelvis\nbase: fixed\n", QUAMO_ERR_PARSE,
+     "t.yaml:1: robot: 'Toy!', expected a name"},
+    {"robot: [toy]\nurdf: toy\nroot: pelvis\nbase: fixed\n", QUAMO_ERR_PARSE,
+     "t.yaml:1: robot: a list, expected a value"},
+    {"robot: toy\nurdf: g1\nroot: pelvis\nbase: fixed\n", QUAMO_ERR_PARSE,
+     "t.yaml:2: urdf: 'g1', but the robot is 'toy'"},
+    {"robot: toy\nurdf: toy\nroot: torso\nbase: fixed\n", QUAMO_ERR_PARSE,
+     "t.yaml:3: root: 'torso' is not the root link of robot 'toy': expected 'pelvis'"},
+    {"robot: toy\nurdf: toy\nroot: pelvis\nbase: wobbly\n", QUAMO_ERR_PARSE,
+     "t.yaml:4: base: 'wobbly', expected floating or fixed"},
+    {HEAD "root_scale: 0\n", QUAMO_ERR_INVALID,
+     "t.yaml:5: root_scale: 0, expected 0.01 to 100"},
+    {HEAD "root_scale: abc\n", QUAMO_ERR_PARSE,
+     "t.yaml:5: root_scale: 'abc', expected a finite number"},
+    {HEAD "root_scale: .nan\n", QUAMO_ERR_PARSE, "expected a finite number"},
+    {HEAD "limit_margin_deg: 90\n", QUAMO_ERR_INVALID,
+     "t.yaml:5: limit_margin_deg: 90, expected 0 to 45"},
+    {HEAD "home_deg: {nope: 1}\n", QUAMO_ERR_PARSE,
+     "t.yaml:5: home_deg: 'nope' is no movable joint of robot 'toy'"},
+    {HEAD "home_deg: {l_palm: 0}\n", QUAMO_ERR_PARSE, "'l_palm' is no movable joint"},
+    {HEAD "home_deg: {l_knee_j: -30}\n", QUAMO_ERR_INVALID,
+     "t.yaml:5: home_deg: l_knee_j = -0.523599 rad, expected 0 to 2.5 (its limits minus "
+     "limit_margin_deg)"},
+    {HEAD "home_deg: {l_knee_j: 1, l_knee_j: 2}\n", QUAMO_ERR_PARSE,
+     "home_deg: 'l_knee_j' given twice"},
+    {HEAD "home_deg: [1]\n", QUAMO_ERR_PARSE, "t.yaml:5: home_deg: a list, expected a mapping"},
+    {HEAD "chains: {a: 1}\n", QUAMO_ERR_PARSE, "t.yaml:5: chains: a mapping, expected a list"},
+    {HEAD "chains:\n  - {joints: [l_sh_pitch], smpl: nobody}\n", QUAMO_ERR_PARSE,
+     "t.yaml:6: chains: smpl: 'nobody' is no SMPL joint"},
+    {HEAD "chains:\n  - {joints: [l_sh_pitchx], smpl: left_shoulder}\n", QUAMO_ERR_PARSE,
+     "t.yaml:6: chains: joints: 'l_sh_pitchx' is no movable joint"},
+    {HEAD "chains:\n"
+     "  - {joints: [waist_yaw, l_sh_pitch, l_sh_roll, l_sh_yaw], smpl: left_shoulder}\n",
+     QUAMO_ERR_PARSE,
+     "chains: joints: 4 joints, expected 1 to 3"},
+    {HEAD "chains:\n  - {joints: [l_sh_pitch], smpl: left_shoulder}\n"
+     "  - {joints: [l_sh_pitch], smpl: left_elbow}\n",
+     QUAMO_ERR_PARSE,
+     "t.yaml:7: chains: joints: 'l_sh_pitch' is already in the chain of line 6"},
+    {HEAD "chains:\n  - {joints: [l_sh_pitch, l_sh_pitch], smpl: left_shoulder}\n",
+     QUAMO_ERR_PARSE,
+     "'l_sh_pitch' twice"},
+    {HEAD "chains:\n  - {joints: [l_sh_pitch, l_sh_yaw], smpl: left_shoulder}\n",
+     QUAMO_ERR_PARSE,
+     "'l_sh_yaw' does not follow 'l_sh_pitch' directly"},
+    {HEAD "chains:\n  - {joints: [l_elbow_j], smpl: left_elbow, from: right_hip}\n",
+     QUAMO_ERR_PARSE,
+     "chains: from: 'right_hip' is not above 'left_elbow'"},
+    {HEAD "chains:\n  - {joints: [waist_yaw], smpl: pelvis}\n", QUAMO_ERR_PARSE,
+     "chains: smpl: pelvis has no parent"},
+    {HEAD "chains:\n"
+     "  - {joints: [l_sh_pitch, l_sh_roll], smpl: left_shoulder, rest_deg: [1]}\n",
+     QUAMO_ERR_PARSE,
+     "chains: rest_deg: 1 values, expected 2"},
+    {HEAD "chains:\n  - {joints: [l_sh_pitch], smpl: left_shoulder, rest_deg: [1000]}\n",
+     QUAMO_ERR_INVALID,
+     "chains: rest_deg: 1000, expected -720 to 720"},
+    {HEAD "chains:\n  - {joints: [l_sh_pitch], smpl: left_shoulder, speed: 1}\n",
+     QUAMO_ERR_PARSE,
+     "t.yaml:6: chains entry: unknown key 'speed', expected joints, smpl, from, rest_deg"},
+    {HEAD "chains:\n  - {smpl: left_shoulder}\n", QUAMO_ERR_PARSE,
+     "t.yaml:6: chains entry: no 'joints'"},
+    {HEAD "chains:\n  - {joints: [l_sh_pitch]}\n", QUAMO_ERR_PARSE, "chains entry: no 'smpl'"},
+    {HEAD "chains:\n  - {joints: [], smpl: left_shoulder}\n", QUAMO_ERR_PARSE,
+     "chains: joints: 0 joints"},
+    {HEAD "chains:\n  - [a]\n", QUAMO_ERR_PARSE, "chains entry: a list, expected a mapping"},
+    {HEAD "bodies:\n  - {link: hand, smpl: left_hand}\n", QUAMO_ERR_PARSE,
+     "t.yaml:6: bodies: link: 'hand' is no link of robot 'toy'"},
+    {HEAD "bodies:\n  - {link: pelvis, smpl: pelvis}\n", QUAMO_ERR_PARSE,
+     "bodies: link: 'pelvis' is the root link"},
+    {HEAD "bodies:\n  - {link: l_hand, smpl: left_hand}\n"
+     "  - {link: l_hand, smpl: left_wrist}\n",
+     QUAMO_ERR_PARSE,
+     "t.yaml:7: bodies: link: 'l_hand' already follows a joint (line 6)"},
+    {HEAD "bodies:\n  - {link: l_hand, smpl: lefthand}\n", QUAMO_ERR_PARSE,
+     "bodies: smpl: 'lefthand' is no SMPL joint"},
+    {HEAD "bodies:\n  - {link: l_hand, smpl: left_hand, position_weight: -1}\n",
+     QUAMO_ERR_INVALID,
+     "bodies: position_weight: -1, expected 0 to"},
+    {HEAD "bodies:\n  - {link: l_hand, smpl: left_hand, orientation_weight: x}\n",
+     QUAMO_ERR_PARSE,
+     "bodies: orientation_weight: 'x', expected a finite number"},
+    {HEAD "bodies:\n  - {link: l_hand, smpl: left_hand, scale: 0}\n", QUAMO_ERR_INVALID,
+     "bodies: scale: 0, expected 0.01 to 100"},
+    {HEAD "bodies:\n  - {link: l_hand, smpl: left_hand, offset: [0, 1]}\n", QUAMO_ERR_PARSE,
+     "bodies: offset: 2 values, expected 3"},
+    {HEAD "bodies:\n  - {link: l_hand}\n", QUAMO_ERR_PARSE, "bodies entry: no 'smpl'"},
+    {HEAD "bodies:\n  - {link: l_hand, smpl: left_hand, weight: 1}\n", QUAMO_ERR_PARSE,
+     "bodies entry: unknown key 'weight'"},
+    {HEAD "bodies:\n  - {link: l_hand, smpl: left_hand, anchor: l_elbow}\n"
+     "  - {link: l_elbow, smpl: left_elbow}\n",
+     QUAMO_ERR_PARSE,
+     "t.yaml:6: bodies: anchor: 'l_elbow' is not a body listed before this one"},
+    {HEAD "bodies:\n  - {link: l_knee, smpl: left_knee}\n"
+     "  - {link: l_hand, smpl: left_hand, anchor: l_knee}\n",
+     QUAMO_ERR_PARSE,
+     "t.yaml:7: bodies: anchor: 'l_knee' follows 'left_knee', which is not above 'left_hand'"},
+    {HEAD "bodies:\n  - {link: l_hand, smpl: left_hand, anchor: [x]}\n", QUAMO_ERR_PARSE,
+     "bodies: anchor: a list, expected a value"},
+    {"robot: &a toy\nurdf: *a\n", QUAMO_ERR_PARSE, "t.yaml:2: a YAML alias"},
+    {HEAD "---\nrobot: again\n", QUAMO_ERR_PARSE, "t.yaml:5: a second YAML document"},
+    {"robot: [[[[[[[[[[[[[[[[[[[[1]]]]]]]]]]]]]]]]]]]]\n", QUAMO_ERR_TOO_BIG,
+     "t.yaml:1: nested deeper than 16"},
+    {"? [a]\n: 1\n", QUAMO_ERR_PARSE,
+     "t.yaml:1: top level: a key that is a list, expected a name"},
+    {"robot: \"t\\0y\"\n", QUAMO_ERR_PARSE, "t.yaml:1: a value holding a NUL byte"},
+};
+
 static void test_map_refusals(void)
 {
-    static const struct {
-        const char *text;
-        quamo_err code;
-        const char *needle;
-    } cases[] = {
-        {"", QUAMO_ERR_PARSE, "t.yaml:1: expected a mapping at the top"},
-        {"robot: toy\n  bad: [\n", QUAMO_ERR_PARSE, "t.yaml:2: YAML:"},
-        {"- a\n- b\n", QUAMO_ERR_PARSE, "expected a mapping at the top"},
-        {HEAD "colour: red\n", QUAMO_ERR_PARSE, "t.yaml:5: top level: unknown key 'colour', expected robot, urdf"},
-        {HEAD "robot: again\n", QUAMO_ERR_PARSE, "t.yaml:5: top level: 'robot' given twice"},
-        {"urdf: toy\nroot: pelvis\nbase: floating\n", QUAMO_ERR_PARSE, "t.yaml:1: top level: no 'robot'"},
-        {"robot: Toy!\nurdf: toy\nroot: pelvis\nbase: fixed\n", QUAMO_ERR_PARSE, "t.yaml:1: robot: 'Toy!', expected a name"},
-        {"robot: [toy]\nurdf: toy\nroot: pelvis\nbase: fixed\n", QUAMO_ERR_PARSE, "t.yaml:1: robot: a list, expected a value"},
-        {"robot: toy\nurdf: g1\nroot: pelvis\nbase: fixed\n", QUAMO_ERR_PARSE, "t.yaml:2: urdf: 'g1', but the robot is 'toy'"},
-        {"robot: toy\nurdf: toy\nroot: torso\nbase: fixed\n", QUAMO_ERR_PARSE, "t.yaml:3: root: 'torso' is not the root link of robot 'toy': expected 'pelvis'"},
-        {"robot: toy\nurdf: toy\nroot: pelvis\nbase: wobbly\n", QUAMO_ERR_PARSE, "t.yaml:4: base: 'wobbly', expected floating or fixed"},
-        {HEAD "root_scale: 0\n", QUAMO_ERR_INVALID, "t.yaml:5: root_scale: 0, expected 0.01 to 100"},
-        {HEAD "root_scale: abc\n", QUAMO_ERR_PARSE, "t.yaml:5: root_scale: 'abc', expected a finite number"},
-        {HEAD "root_scale: .nan\n", QUAMO_ERR_PARSE, "expected a finite number"},
-        {HEAD "limit_margin_deg: 90\n", QUAMO_ERR_INVALID, "t.yaml:5: limit_margin_deg: 90, expected 0 to 45"},
-        {HEAD "home_deg: {nope: 1}\n", QUAMO_ERR_PARSE, "t.yaml:5: home_deg: 'nope' is no movable joint of robot 'toy'"},
-        {HEAD "home_deg: {l_palm: 0}\n", QUAMO_ERR_PARSE, "'l_palm' is no movable joint"},
-        {HEAD "home_deg: {l_knee_j: -30}\n", QUAMO_ERR_INVALID, "t.yaml:5: home_deg: l_knee_j = -0.523599 rad, expected 0 to 2.5 (its limits minus limit_margin_deg)"},
-        {HEAD "home_deg: {l_knee_j: 1, l_knee_j: 2}\n", QUAMO_ERR_PARSE, "home_deg: 'l_knee_j' given twice"},
-        {HEAD "home_deg: [1]\n", QUAMO_ERR_PARSE, "t.yaml:5: home_deg: a list, expected a mapping"},
-        {HEAD "chains: {a: 1}\n", QUAMO_ERR_PARSE, "t.yaml:5: chains: a mapping, expected a list"},
-        {HEAD "chains:\n  - {joints: [l_sh_pitch], smpl: nobody}\n", QUAMO_ERR_PARSE, "t.yaml:6: chains: smpl: 'nobody' is no SMPL joint"},
-        {HEAD "chains:\n  - {joints: [l_sh_pitchx], smpl: left_shoulder}\n", QUAMO_ERR_PARSE, "t.yaml:6: chains: joints: 'l_sh_pitchx' is no movable joint"},
-        {HEAD "chains:\n  - {joints: [waist_yaw, l_sh_pitch, l_sh_roll, l_sh_yaw], smpl: left_shoulder}\n", QUAMO_ERR_PARSE, "chains: joints: 4 joints, expected 1 to 3"},
-        {HEAD "chains:\n  - {joints: [l_sh_pitch], smpl: left_shoulder}\n  - {joints: [l_sh_pitch], smpl: left_elbow}\n", QUAMO_ERR_PARSE, "t.yaml:7: chains: joints: 'l_sh_pitch' is already in the chain of line 6"},
-        {HEAD "chains:\n  - {joints: [l_sh_pitch, l_sh_pitch], smpl: left_shoulder}\n", QUAMO_ERR_PARSE, "'l_sh_pitch' twice"},
-        {HEAD "chains:\n  - {joints: [l_sh_pitch, l_sh_yaw], smpl: left_shoulder}\n", QUAMO_ERR_PARSE, "'l_sh_yaw' does not follow 'l_sh_pitch' directly"},
-        {HEAD "chains:\n  - {joints: [l_elbow_j], smpl: left_elbow, from: right_hip}\n", QUAMO_ERR_PARSE, "chains: from: 'right_hip' is not above 'left_elbow'"},
-        {HEAD "chains:\n  - {joints: [waist_yaw], smpl: pelvis}\n", QUAMO_ERR_PARSE, "chains: smpl: pelvis has no parent"},
-        {HEAD "chains:\n  - {joints: [l_sh_pitch, l_sh_roll], smpl: left_shoulder, rest_deg: [1]}\n", QUAMO_ERR_PARSE, "chains: rest_deg: 1 values, expected 2"},
-        {HEAD "chains:\n  - {joints: [l_sh_pitch], smpl: left_shoulder, rest_deg: [1000]}\n", QUAMO_ERR_INVALID, "chains: rest_deg: 1000, expected -720 to 720"},
-        {HEAD "chains:\n  - {joints: [l_sh_pitch], smpl: left_shoulder, speed: 1}\n", QUAMO_ERR_PARSE, "t.yaml:6: chains entry: unknown key 'speed', expected joints, smpl, from, rest_deg"},
-        {HEAD "chains:\n  - {smpl: left_shoulder}\n", QUAMO_ERR_PARSE, "t.yaml:6: chains entry: no 'joints'"},
-        {HEAD "chains:\n  - {joints: [l_sh_pitch]}\n", QUAMO_ERR_PARSE, "chains entry: no 'smpl'"},
-        {HEAD "chains:\n  - {joints: [], smpl: left_shoulder}\n", QUAMO_ERR_PARSE, "chains: joints: 0 joints"},
-        {HEAD "chains:\n  - [a]\n", QUAMO_ERR_PARSE, "chains entry: a list, expected a mapping"},
-        {HEAD "bodies:\n  - {link: hand, smpl: left_hand}\n", QUAMO_ERR_PARSE, "t.yaml:6: bodies: link: 'hand' is no link of robot 'toy'"},
-        {HEAD "bodies:\n  - {link: pelvis, smpl: pelvis}\n", QUAMO_ERR_PARSE, "bodies: link: 'pelvis' is the root link"},
-        {HEAD "bodies:\n  - {link: l_hand, smpl: left_hand}\n  - {link: l_hand, smpl: left_wrist}\n", QUAMO_ERR_PARSE, "t.yaml:7: bodies: link: 'l_hand' already follows a joint (line 6)"},
-        {HEAD "bodies:\n  - {link: l_hand, smpl: lefthand}\n", QUAMO_ERR_PARSE, "bodies: smpl: 'lefthand' is no SMPL joint"},
-        {HEAD "bodies:\n  - {link: l_hand, smpl: left_hand, position_weight: -1}\n", QUAMO_ERR_INVALID, "bodies: position_weight: -1, expected 0 to"},
-        {HEAD "bodies:\n  - {link: l_hand, smpl: left_hand, orientation_weight: x}\n", QUAMO_ERR_PARSE, "bodies: orientation_weight: 'x', expected a finite number"},
-        {HEAD "bodies:\n  - {link: l_hand, smpl: left_hand, scale: 0}\n", QUAMO_ERR_INVALID, "bodies: scale: 0, expected 0.01 to 100"},
-        {HEAD "bodies:\n  - {link: l_hand, smpl: left_hand, offset: [0, 1]}\n", QUAMO_ERR_PARSE, "bodies: offset: 2 values, expected 3"},
-        {HEAD "bodies:\n  - {link: l_hand}\n", QUAMO_ERR_PARSE, "bodies entry: no 'smpl'"},
-        {HEAD "bodies:\n  - {link: l_hand, smpl: left_hand, weight: 1}\n", QUAMO_ERR_PARSE, "bodies entry: unknown key 'weight'"},
-        {HEAD "bodies:\n  - {link: l_hand, smpl: left_hand, anchor: l_elbow}\n  - {link: l_elbow, smpl: left_elbow}\n", QUAMO_ERR_PARSE, "t.yaml:6: bodies: anchor: 'l_elbow' is not a body listed before this one"},
-        {HEAD "bodies:\n  - {link: l_knee, smpl: left_knee}\n  - {link: l_hand, smpl: left_hand, anchor: l_knee}\n", QUAMO_ERR_PARSE, "t.yaml:7: bodies: anchor: 'l_knee' follows 'left_knee', which is not above 'left_hand'"},
-        {HEAD "bodies:\n  - {link: l_hand, smpl: left_hand, anchor: [x]}\n", QUAMO_ERR_PARSE, "bodies: anchor: a list, expected a value"},
-        {"robot: &a toy\nurdf: *a\n", QUAMO_ERR_PARSE, "t.yaml:2: a YAML alias"},
-        {HEAD "---\nrobot: again\n", QUAMO_ERR_PARSE, "t.yaml:5: a second YAML document"},
-        {"robot: [[[[[[[[[[[[[[[[[[[[1]]]]]]]]]]]]]]]]]]]]\n", QUAMO_ERR_TOO_BIG, "t.yaml:1: nested deeper than 16"},
-        {"? [a]\n: 1\n", QUAMO_ERR_PARSE, "t.yaml:1: top level: a key that is a list, expected a name"},
-        {"robot: \"t\\0y\"\n", QUAMO_ERR_PARSE, "t.yaml:1: a value holding a NUL byte"},
-    };
-    for (size_t i = 0; i < QUAMO_ARRAY_LEN(cases); i++)
-        s_refuse(&s_robot, cases[i].text, strlen(cases[i].text), cases[i].code, cases[i].needle);
+    for (size_t i = 0; i < QUAMO_ARRAY_LEN(s_map_cases); i++)
+        s_refuse(&s_robot, s_map_cases[i].text, strlen(s_map_cases[i].text), s_map_cases[i].code,
+                 s_map_cases[i].needle);
     /* sizes: a long value, many nodes, a file above the cap */
     static char big[QUAMO_ROBOT_MAP_MAX_BYTES + 2];
     snprintf(big, sizeof big, "robot: %0300d\n", 1);
-    s_refuse(&s_robot, big, strlen(big), QUAMO_ERR_TOO_BIG, "t.yaml:1: a value of 300 bytes: expected at most 255");
+    s_refuse(&s_robot, big, strlen(big), QUAMO_ERR_TOO_BIG,
+             "t.yaml:1: a value of 300 bytes: expected at most 255");
     size_t n = (size_t)snprintf(big, sizeof big, "robot: [");
     for (int k = 0; k < 5000; k++) n += (size_t)snprintf(big + n, sizeof big - n, "1,");
     snprintf(big + n, sizeof big - n, "1]\n");
     s_refuse(&s_robot, big, strlen(big), QUAMO_ERR_TOO_BIG, "more than 4096 YAML nodes");
     memset(big, ' ', QUAMO_ROBOT_MAP_MAX_BYTES + 1);
-    s_refuse(&s_robot, big, QUAMO_ROBOT_MAP_MAX_BYTES + 1, QUAMO_ERR_TOO_BIG, "t.yaml: 1048577 bytes");
+    s_refuse(&s_robot, big, QUAMO_ROBOT_MAP_MAX_BYTES + 1, QUAMO_ERR_TOO_BIG,
+             "t.yaml: 1048577 bytes");
     quamo_robot_map map;
-    CHECK(quamo_robot_map_parse(&map, &s_robot, NULL, 1, "t.yaml") == QUAMO_ERR_INVALID, "NULL text");
-    CHECK(quamo_robot_map_load(&map, &s_robot, "/nonexistent/x.yaml") == QUAMO_ERR_NOT_FOUND, "missing file");
-    CHECK(strstr(quamo_last_error(), "/nonexistent/x.yaml") != NULL, "names it: %s", quamo_last_error());
+    CHECK(quamo_robot_map_parse(&map, &s_robot, NULL, 1, "t.yaml") == QUAMO_ERR_INVALID, "NULL");
+    CHECK(quamo_robot_map_load(&map, &s_robot, "/nonexistent/x.yaml") == QUAMO_ERR_NOT_FOUND,
+          "missing file");
+    CHECK(strstr(quamo_last_error(), "/nonexistent/x.yaml") != NULL, "names it: %s",
+          quamo_last_error());
     CHECK(quamo_robot_map_load(&map, &s_robot, "/tmp") == QUAMO_ERR_INVALID, "a directory");
 }
 
@@ -589,11 +687,17 @@ static void test_map_refusals_generated(void)
     for (int k = 1; k <= 33; k++)
         n += (size_t)snprintf(yaml + n, sizeof yaml - n, "  - {link: l%d, smpl: spine1}\n", k);
     s_refuse(&robot, yaml, n, QUAMO_ERR_TOO_BIG, "t.yaml:38: bodies: more than 32");
-    n = (size_t)snprintf(yaml, sizeof yaml, "%schains:\n  - {joints: [j41, j42], smpl: spine1}\n", head);
-    s_refuse(&robot, yaml, n, QUAMO_ERR_PARSE, "t.yaml:6: chains: joints: 'j42' turns about the same axis as 'j41'");
+    n = (size_t)snprintf(yaml, sizeof yaml, "%schains:\n  - {joints: [j41, j42], smpl: spine1}\n",
+                         head);
+    s_refuse(&robot, yaml, n, QUAMO_ERR_PARSE,
+             "t.yaml:6: chains: joints: 'j42' turns about the same axis as 'j41'");
     n = (size_t)snprintf(yaml, sizeof yaml, "%schains:\n  - {joints: [j43], smpl: spine1}\n", head);
-    s_refuse(&robot, yaml, n, QUAMO_ERR_PARSE, "'j43' is prismatic, expected a revolute or continuous joint");
-    n = (size_t)snprintf(yaml, sizeof yaml, "%shome_deg: {j43: 0.5}\nchains:\n  - {joints: [j1, j2, j3], smpl: spine1}\n", head);
+    s_refuse(&robot, yaml, n, QUAMO_ERR_PARSE,
+             "'j43' is prismatic, expected a revolute or continuous joint");
+    n = (size_t)snprintf(yaml, sizeof yaml,
+                         "%shome_deg: {j43: 0.5}\nchains:\n"
+                         "  - {joints: [j1, j2, j3], smpl: spine1}\n",
+                         head);
     quamo_robot_map map;
     CHECK(quamo_robot_map_parse(&map, &robot, yaml, n, "t.yaml") == QUAMO_OK, "long map: %s",
           quamo_last_error());
@@ -684,6 +788,7 @@ int main(void)
     test_round_trip_toy();
     test_tpose_singularity();
     test_full_turns();
+    test_branch_inside_limits();
     test_limits_and_velocity();
     test_allocation_free();
     test_fixed_base();
