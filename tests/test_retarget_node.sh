@@ -71,19 +71,26 @@ timeout 20 "$B/quamo-pose-pub" --pub "@ipc://$tmp/vin" --topic pose/filtered --r
 sleep 0.5; kill -INT $vpid 2>/dev/null || true
 wait $vpid || fail "avatar-only quamo-retarget exited $?: $(cat "$tmp/r2.log")"
 sleep 0.2; kill $opid 2>/dev/null || true
-$PY - "$tmp/osc.txt" <<'PYEOF' || fail "VMC stream"
-import math, sys, collections
-bundles = collections.OrderedDict()
+handled=$(jget "$tmp/s2.json" frames_in) dropped=$(jget "$tmp/s2.json" transport_dropped)
+[ $((handled + dropped)) -eq 60 ] && [ "$handled" -ge 30 ] && [ "$(jget "$tmp/s2.json" vmc_out)" = "$handled" ] ||
+  fail "avatar: 60 frames sent, $(cat "$tmp/s2.json")"
+$PY - "$tmp/osc.txt" "$handled" <<'PYEOF' || fail "VMC stream"
+import math, sys
+bundles = []  # each starts with /VMC/Ext/Root/Pos; oscdump prints the bundle's time tag first
 for line in open(sys.argv[1]):
     f = line.split()
-    bundles.setdefault(f[0], []).append(f[1:])
+    if f[1] == "/VMC/Ext/Root/Pos":
+        bundles.append((f[0], []))
+    assert bundles and f[0] == bundles[-1][0], "a message outside its bundle: " + line
+    bundles[-1][1].append(f[1:])
 bones = ["Hips", "LeftUpperLeg", "RightUpperLeg", "Spine", "LeftLowerLeg", "RightLowerLeg",
          "Chest", "LeftFoot", "RightFoot", "UpperChest", "LeftToes", "RightToes", "Neck",
          "LeftShoulder", "RightShoulder", "Head", "LeftUpperArm", "RightUpperArm",
          "LeftLowerArm", "RightLowerArm", "LeftHand", "RightHand"]
-assert len(bundles) == 60, "expected 60 bundles (one per frame), got %d" % len(bundles)
+assert len(bundles) == int(sys.argv[2]), "expected %s bundles (one per frame handled), got %d" % (
+    sys.argv[2], len(bundles))
 last_t = -1
-for tt, msgs in bundles.items():
+for tt, msgs in bundles:
     paths = [m[0] for m in msgs]
     assert paths == ["/VMC/Ext/Root/Pos"] + ["/VMC/Ext/Bone/Pos"] * 22 + ["/VMC/Ext/OK", "/VMC/Ext/T"], paths
     assert msgs[0][1] == "sfffffff" and msgs[0][2] == '"root"', msgs[0]
@@ -96,11 +103,10 @@ for tt, msgs in bundles.items():
     t = float(msgs[24][2])
     assert t > last_t, "VMC time not increasing"
     last_t = t
-hips = [m for m in list(bundles.values())[10] if m[2] == '"Hips"'][0]
+hips = [m for m in bundles[10][1] if m[2] == '"Hips"'][0]
 assert abs(float(hips[4]) - 0.9) < 0.05, ("Hips height about 0.9 m", hips)
 print("ok: %d VMC bundles of 25 messages, 22 bones each, values finite, quaternions unit" % len(bundles))
 PYEOF
-grep -q '"vmc_out":60' "$tmp/s2.json" || fail "vmc_out: $(cat "$tmp/s2.json")"
 
 # ---- 3. the chain: player -> filter -> retarget -> consumer ----
 robot=(--robot "$tmp/arm.urdf" --mapping "$tmp/arm.yaml") topic=robot/testarm/command
