@@ -48,10 +48,9 @@ static int s_parse_args(int argc, char **argv, s_options *o)
         QUAMO_CLI_OPT_STRING("--data", &n->data_dir, "DIR", "the data folder of g1 and h1",
                              .def = "$QUAMO_DATA or ../shared/data"),
         QUAMO_CLI_OPT_STRING("--vmc", &n->vmc, "HOST:PORT",
-                             "send the avatar as VMC over OSC/UDP (VMC's port is 39539)",
-                             .min = 3),
-        QUAMO_CLI_OPT_INT("--track", &n->track, 0, 2147483647, "N",
-                          "follow track_id N only", .def = "the first live track"),
+                             "send the avatar as VMC over OSC/UDP (VMC's port is 39539)", .min = 3),
+        QUAMO_CLI_OPT_INT("--track", &n->track, 0, 2147483647, "N", "follow track_id N only",
+                          .def = "the first live track"),
         QUAMO_CLI_OPT_STRING("--in-topic", &n->in_topic, "TOPIC", "the poses followed", .min = 1,
                              .max_len = QUAMO_TOPIC_MAX),
         QUAMO_CLI_OPT_STRING("--name", &n->name, "NAME",
@@ -105,8 +104,9 @@ static int s_parse_args(int argc, char **argv, s_options *o)
         return quamo_cli_bad_value(PROG, "--pub", NULL,
                                    "an endpoint URL for the robot commands, e.g. @ipc:///tmp/cmd");
     if (n->safety.home_after_s < n->safety.hold_after_s)
-        return quamo_cli_error(PROG, "--home-after %g is before --hold-after %g: expected "
-                                     "homing after holding",
+        return quamo_cli_error(PROG,
+                               "--home-after %g is before --hold-after %g: expected "
+                               "homing after holding",
                                n->safety.home_after_s, n->safety.hold_after_s);
     return 0;
 }

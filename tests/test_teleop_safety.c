@@ -15,7 +15,7 @@ typedef struct {
     quamo_teleop t;
     int64_t now;
     double q[DOF], qd[DOF];
-    double worst;   /* largest |step| / (speed bound * dt) seen; <= 1 */
+    double worst; /* largest |step| / (speed bound * dt) seen; <= 1 */
     int zero_dt_moves;
 } s_rig;
 
@@ -107,8 +107,7 @@ static void test_ramp_hold_home(void)
     for (int k = 0; k < 200; k++) { /* 2 s of frames at 100 Hz */
         s_frame(&r);
         quamo_teleop_state s = s_out(&r, k == 0 ? 0 : 10);
-        if (k == 0)
-            CHECK(!memcmp(r.q, s_home, sizeof r.q), "the first command is home (no jump)");
+        if (k == 0) CHECK(!memcmp(r.q, s_home, sizeof r.q), "the first command is home (no jump)");
         if (s == QUAMO_TELEOP_TRACKING && tracking_at < 0) tracking_at = k;
         if (tracking_at < 0) CHECK(s == QUAMO_TELEOP_RAMP_IN, "ramping at frame %d", k);
     }
@@ -175,8 +174,7 @@ static void test_estop(void)
     for (int k = 0; k < 300; k++) { /* 3 s of frames: still stopped */
         s_frame(&r);
         CHECK(s_out(&r, 10) == QUAMO_TELEOP_ESTOP, "latched at %d", k);
-        CHECK(!memcmp(frozen, r.q, sizeof frozen) && r.qd[0] == 0 && r.qd[1] == 0 &&
-                  r.qd[2] == 0,
+        CHECK(!memcmp(frozen, r.q, sizeof frozen) && r.qd[0] == 0 && r.qd[1] == 0 && r.qd[2] == 0,
               "frozen, zero velocity");
     }
     for (int k = 0; k < 200; k++)
@@ -228,10 +226,10 @@ static void test_speed_bound_everywhere(void)
         memcpy(prev, r.q, sizeof prev);
         s_out(&r, dt);
         for (int j = 0; j < DOF && dt > 0; j++)
-            CHECK_NEAR(r.qd[j] * (double)dt * 1e-3, r.t.state == QUAMO_TELEOP_ESTOP ? 0 : r.q[j] - prev[j], 1e-9);
+            CHECK_NEAR(r.qd[j] * (double)dt * 1e-3,
+                       r.t.state == QUAMO_TELEOP_ESTOP ? 0 : r.q[j] - prev[j], 1e-9);
     }
-    CHECK(r.worst <= 1 + 1e-9 && r.worst > 0.99, "bound reached, never passed (worst %g)",
-          r.worst);
+    CHECK(r.worst <= 1 + 1e-9 && r.worst > 0.99, "bound reached, never passed (worst %g)", r.worst);
     CHECK(r.zero_dt_moves == 0, "no move without time");
 }
 

@@ -84,10 +84,11 @@ static void test_bones_and_frame(void)
 {
     int seen[QUAMO_SMPL_JOINTS] = {0};
     static const char *const required[] = {
-        "Hips", "Spine", "Chest", "UpperChest", "Neck", "Head", "LeftShoulder", "LeftUpperArm",
-        "LeftLowerArm", "LeftHand", "LeftUpperLeg", "LeftLowerLeg", "LeftFoot", "LeftToes",
-        "RightShoulder", "RightUpperArm", "RightLowerArm", "RightHand", "RightUpperLeg",
-        "RightLowerLeg", "RightFoot", "RightToes"};
+        "Hips",          "Spine",         "Chest",        "UpperChest",    "Neck",
+        "Head",          "LeftShoulder",  "LeftUpperArm", "LeftLowerArm",  "LeftHand",
+        "LeftUpperLeg",  "LeftLowerLeg",  "LeftFoot",     "LeftToes",      "RightShoulder",
+        "RightUpperArm", "RightLowerArm", "RightHand",    "RightUpperLeg", "RightLowerLeg",
+        "RightFoot",     "RightToes"};
     CHECK(sizeof required / sizeof required[0] == QUAMO_VMC_BONES, "22 bones");
     for (size_t r = 0; r < sizeof required / sizeof required[0]; r++) {
         int found = 0;

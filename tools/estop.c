@@ -31,8 +31,8 @@ int main(int argc, char **argv)
                              .max_len = QUAMO_ESTOP_REASON_MAX),
         QUAMO_CLI_OPT_STRING("--target", &target, "NAME", "only the node called NAME obeys",
                              .def = "every node", .max_len = QUAMO_NODE_NAME_MAX),
-        QUAMO_CLI_OPT_STRING("--source", &source, "NAME", "header.source (who pressed)",
-                             .min = 1, .max_len = QUAMO_SOURCE_MAX),
+        QUAMO_CLI_OPT_STRING("--source", &source, "NAME", "header.source (who pressed)", .min = 1,
+                             .max_len = QUAMO_SOURCE_MAX),
         QUAMO_CLI_OPT_INT("--repeat", &repeat, 1, 1000, "N", "send N times, 0.1 s apart"),
         QUAMO_CLI_OPT_DOUBLE("--wait-sub", &wait_s, 0, 3600, "S",
                              "wait up to S seconds for a subscriber first (0 = do not wait)"),
@@ -57,9 +57,9 @@ int main(int argc, char **argv)
     fprintf(stderr, PROG ": endpoint %s\n", quamo_pub_endpoint(pub));
     rc = 0;
     if (wait_s > 0 && quamo_pub_wait_subscriber(pub, (int)(wait_s * 1000)) != QUAMO_OK) {
-        fprintf(stderr, PROG ": %s\n", quamo_signal_stop_requested()
-                                           ? "stopped while waiting for a subscriber"
-                                           : quamo_last_error());
+        fprintf(stderr, PROG ": %s\n",
+                quamo_signal_stop_requested() ? "stopped while waiting for a subscriber"
+                                              : quamo_last_error());
         rc = 1;
     }
     quamo_estop_msg m;

@@ -28,17 +28,17 @@ typedef struct quamo_retarget_node quamo_retarget_node;
 typedef void (*quamo_retarget_node_log_fn)(void *user, const char *line);
 
 typedef struct {
-    const char *name;      /* trace hops, status/<name>, the e-stop target; < 32 bytes */
-    const char *in_topic;  /* the poses followed (default pose/filtered) */
-    const char *robot;     /* "g1", "h1" or FILE.urdf; NULL = avatar only (needs vmc) */
-    const char *mapping;   /* the mapping file; NULL = the robot's (quamo_robot_map_resolve) */
-    const char *data_dir;  /* where g1/h1 URDFs are; NULL = quamo_default_data_dir() */
-    const char *vmc;       /* "HOST:PORT" of a VMC receiver (marionette); NULL = none */
-    int track;             /* track_id to follow; -1 = the first live one */
-    quamo_teleop_options safety; /* hold, home, ramp-in timings, homing speed */
-    double rate_hz;        /* command rate while stale or stopped (default 50) */
-    double period_s;       /* status period (default 1) */
-    size_t max_payload;    /* larger input messages are dropped and counted */
+    const char *name;     /* trace hops, status/<name>, the e-stop target; < 32 bytes */
+    const char *in_topic; /* the poses followed (default pose/filtered) */
+    const char *robot;    /* "g1", "h1" or FILE.urdf; NULL = avatar only (needs vmc) */
+    const char *mapping;  /* the mapping file; NULL = the robot's (quamo_robot_map_resolve) */
+    const char *data_dir; /* where g1/h1 URDFs are; NULL = quamo_default_data_dir() */
+    const char *vmc;      /* "HOST:PORT" of a VMC receiver (marionette); NULL = none */
+    int track;            /* track_id to follow; -1 = the first live one */
+    quamo_teleop_options safety;    /* hold, home, ramp-in timings, homing speed */
+    double rate_hz;                 /* command rate while stale or stopped (default 50) */
+    double period_s;                /* status period (default 1) */
+    size_t max_payload;             /* larger input messages are dropped and counted */
     quamo_retarget_node_log_fn log; /* NULL = lines are dropped */
     void *log_user;
     const char *log_prefix; /* NULL = "quamo-retarget" */
@@ -46,13 +46,13 @@ typedef struct {
 
 /* The node's counters (also in the summary JSON). */
 typedef struct {
-    uint64_t frames_in;        /* input pose messages handled */
-    uint64_t frames_rejected;  /* refused by validation (by reason in rejects[]) */
+    uint64_t frames_in;          /* input pose messages handled */
+    uint64_t frames_rejected;    /* refused by validation (by reason in rejects[]) */
     uint64_t frames_other_track; /* valid, but not the followed track */
-    uint64_t frames_stale;     /* stamp not after the previous frame of the track */
+    uint64_t frames_stale;       /* stamp not after the previous frame of the track */
     uint64_t solve_errors;
-    uint64_t commands_out;     /* RobotJointCommand sent */
-    uint64_t vmc_out;          /* VMC bundles sent */
+    uint64_t commands_out; /* RobotJointCommand sent */
+    uint64_t vmc_out;      /* VMC bundles sent */
     uint64_t vmc_errors;
     uint64_t send_errors;
     uint64_t estop_in, estop_rejected, estop_ignored; /* ignored: another target */

@@ -49,12 +49,12 @@ typedef struct {
     double home[QUAMO_TELEOP_MAX_DOF];
     double max_speed[QUAMO_TELEOP_MAX_DOF];
     quamo_teleop_state state;
-    int estop;                              /* latched */
-    int ramping;                            /* a ramp-in is under way or due at the next target */
+    int estop;   /* latched */
+    int ramping; /* a ramp-in is under way or due at the next target */
     int has_target, has_out;
-    double target[QUAMO_TELEOP_MAX_DOF];    /* the newest tracking target */
-    int64_t target_ns;                      /* when it was given */
-    double out[QUAMO_TELEOP_MAX_DOF];       /* the previous output */
+    double target[QUAMO_TELEOP_MAX_DOF]; /* the newest tracking target */
+    int64_t target_ns;                   /* when it was given */
+    double out[QUAMO_TELEOP_MAX_DOF];    /* the previous output */
     int64_t out_ns;
     double ramp_from[QUAMO_TELEOP_MAX_DOF]; /* the output where the ramp-in started */
     int64_t ramp_start_ns;                  /* 0: the ramp starts at the next fresh target */
@@ -86,7 +86,8 @@ quamo_teleop_state quamo_teleop_output(quamo_teleop *t, int64_t now_ns, double *
 
 /* When the next state change by staleness is due (ns, the caller's clock): the target time plus
  * hold_after_s, or plus home_after_s once holding; INT64_MAX when none is pending (no target,
- * already homing, or the e-stop latched: staleness changes nothing then). A node sleeps until then to hold within one frame of the deadline. */
+ * already homing, or the e-stop latched: staleness changes nothing then). A node sleeps until then
+ * to hold within one frame of the deadline. */
 int64_t quamo_teleop_next_deadline_ns(const quamo_teleop *t);
 
 /* "ramp_in", "tracking", "hold", "homing", "estop" ("none" for NONE, "unknown" otherwise). */

@@ -15,7 +15,7 @@
 
 #include "quamo/smpl.h"
 
-#define QUAMO_VMC_BONES 22     /* SMPL's 24 without the two hand tips (22, 23) */
+#define QUAMO_VMC_BONES 22 /* SMPL's 24 without the two hand tips (22, 23) */
 #define QUAMO_VMC_DEFAULT_PORT 39539
 
 /* One avatar bone: its Unity HumanBodyBones name and the SMPL joint whose local rotation it

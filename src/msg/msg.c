@@ -593,8 +593,9 @@ static quamo_err s_bounded_string(const char *what, const char *src, char *dest,
 {
     size_t n = src ? strlen(src) : 0;
     if (n >= cap)
-        return quamo_fail(QUAMO_ERR_TOO_BIG, QUAMO_ESTOP_TOPIC ": %s has %zu bytes, expected at most %zu",
-                          what, n, cap - 1);
+        return quamo_fail(QUAMO_ERR_TOO_BIG,
+                          QUAMO_ESTOP_TOPIC ": %s has %zu bytes, expected at most %zu", what, n,
+                          cap - 1);
     s_copy_name(dest, cap, src);
     return QUAMO_OK;
 }
@@ -615,7 +616,8 @@ static quamo_err s_estop_from_proto(const Quamo__EStop *m, quamo_estop_msg *dest
                           (long long)dest->header.stamp_ns);
     dest->engaged = m->engaged ? 1 : 0;
     err = s_bounded_string("reason", m->reason, dest->reason, sizeof dest->reason);
-    if (err == QUAMO_OK) err = s_bounded_string("target", m->target, dest->target, sizeof dest->target);
+    if (err == QUAMO_OK)
+        err = s_bounded_string("target", m->target, dest->target, sizeof dest->target);
     return err;
 }
 

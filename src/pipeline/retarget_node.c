@@ -44,7 +44,7 @@ struct quamo_retarget_node {
     int dof;
     const char *joint_names[QUAMO_ROBOT_MAX_DOF];
     quamo_teleop safety;
-    int has_output;              /* a command was sent: ticks may follow */
+    int has_output; /* a command was sent: ticks may follow */
     int64_t last_out_mono;
     quamo_teleop_state last_state;
     uint64_t out_seq;
@@ -166,8 +166,8 @@ static quamo_err s_setup_vmc(quamo_retarget_node *self)
         return quamo_fail(QUAMO_ERR_INVALID, "--vmc %s: no UDP address for it", self->opt.vmc);
     for (int k = 0; k < S_VMC_MSGS; k++) {
         lo_message m = lo_message_new();
-        const char *path = k == 0 ? "/VMC/Ext/Root/Pos"
-                           : k <= QUAMO_VMC_BONES ? "/VMC/Ext/Bone/Pos"
+        const char *path = k == 0                     ? "/VMC/Ext/Root/Pos"
+                           : k <= QUAMO_VMC_BONES     ? "/VMC/Ext/Bone/Pos"
                            : k == QUAMO_VMC_BONES + 1 ? "/VMC/Ext/OK"
                                                       : "/VMC/Ext/T";
         int bad = !m;
@@ -194,7 +194,8 @@ quamo_retarget_node *quamo_retarget_node_new(const quamo_retarget_node_options *
     if (!opt || !opt->name || strlen(opt->name) >= QUAMO_NODE_NAME_MAX || !opt->in_topic ||
         strlen(opt->in_topic) >= QUAMO_TOPIC_MAX || (!opt->robot && !opt->vmc) ||
         !(opt->rate_hz > 0) || !(opt->period_s > 0) || opt->max_payload < 64) {
-        quamo_fail(QUAMO_ERR_INVALID, "retarget node: a name (< %d bytes), an input topic, a robot "
+        quamo_fail(QUAMO_ERR_INVALID,
+                   "retarget node: a name (< %d bytes), an input topic, a robot "
                    "or a VMC receiver (or both), a rate and a period > 0 are required",
                    QUAMO_NODE_NAME_MAX);
         return NULL;
@@ -259,8 +260,8 @@ static void s_status(quamo_retarget_node *self)
     m.node = self->name;
     int degraded = rejected > self->rejected_at_last || s == QUAMO_TELEOP_HOLD ||
                    s == QUAMO_TELEOP_HOMING || s == QUAMO_TELEOP_ESTOP;
-    m.state = degraded ? QUAMO__NODE_STATE__NODE_STATE_DEGRADED
-                       : QUAMO__NODE_STATE__NODE_STATE_RUNNING;
+    m.state =
+        degraded ? QUAMO__NODE_STATE__NODE_STATE_DEGRADED : QUAMO__NODE_STATE__NODE_STATE_RUNNING;
     m.uptime_ns = quamo_clock_monotonic_ns() - self->start_mono;
     m.messages_in = c->frames_in + c->estop_in;
     m.messages_out = c->commands_out + c->vmc_out;
@@ -287,8 +288,9 @@ static size_t s_trace(const quamo_retarget_node *self, Quamo__TraceHop *hops,
     const quamo_header *in = &self->last_header;
     size_t n = 0;
     for (size_t i = 0; i < in->n_trace; i++) {
-        if (in->n_trace >= QUAMO_TRACE_MAX && i == 1) continue; /* full: drop the oldest after
-                                                                   the producer's */
+        if (in->n_trace >= QUAMO_TRACE_MAX && i == 1)
+            continue; /* full: drop the oldest after
+                         the producer's */
         quamo__trace_hop__init(&hops[n]);
         hops[n].node = (char *)in->trace[i].node;
         hops[n].recv_ns = in->trace[i].recv_ns;
@@ -523,10 +525,11 @@ quamo_err quamo_retarget_node_run_live(quamo_retarget_node *self, double duratio
     if (!self->sub || (self->solver && !self->pub))
         return quamo_fail(QUAMO_ERR_INVALID, "retarget node: subscribe (and publish, with a "
                                              "robot) before running");
-    s_log(self, "%s -> %s%s%s (track %s)", self->in_topic,
-          self->solver ? self->topic_cmd : "", self->solver && self->vmc_addr ? " and " : "",
-          self->vmc_addr ? "VMC" : "", self->opt.track >= 0 ? "given" : "first live");
-    const int64_t start = quamo_clock_monotonic_ns(), period_ns = (int64_t)(self->opt.period_s * 1e9);
+    s_log(self, "%s -> %s%s%s (track %s)", self->in_topic, self->solver ? self->topic_cmd : "",
+          self->solver && self->vmc_addr ? " and " : "", self->vmc_addr ? "VMC" : "",
+          self->opt.track >= 0 ? "given" : "first live");
+    const int64_t start = quamo_clock_monotonic_ns(),
+                  period_ns = (int64_t)(self->opt.period_s * 1e9);
     int64_t next_status = start;
     const int64_t end = duration_s > 0 ? start + (int64_t)(duration_s * 1e9) : 0;
     quamo_err err = QUAMO_OK;
@@ -611,7 +614,8 @@ quamo_err quamo_retarget_node_write_summary(const quamo_retarget_node *self, con
             (unsigned long long)c->estop_rejected, (unsigned long long)c->estop_ignored,
             (unsigned long long)c->track_switches,
             quamo_teleop_state_name(quamo_retarget_node_safety(self)),
-            (unsigned long long)(st ? st->dropped : 0), (unsigned long long)(st ? st->oversized : 0),
+            (unsigned long long)(st ? st->dropped : 0),
+            (unsigned long long)(st ? st->oversized : 0),
             (unsigned long long)(self->sub ? quamo_sub_malformed(self->sub) : 0));
     for (int r = 1; r < QUAMO_REJECT_KINDS; r++)
         if (c->rejects[r])

@@ -24,9 +24,10 @@ quamo_err quamo_teleop_init(quamo_teleop *t, const quamo_teleop_options *o, int 
         return quamo_fail(QUAMO_ERR_INVALID, "teleop safety: %d joints, expected 1..%d", dof,
                           QUAMO_TELEOP_MAX_DOF);
     if (!s_time_ok(o->hold_after_s) || !s_time_ok(o->home_after_s) || !s_time_ok(o->ramp_in_s))
-        return quamo_fail(QUAMO_ERR_INVALID, "teleop safety: hold %g s, home %g s, ramp-in %g s: "
-                          "expected each in [0, 1e6]", o->hold_after_s, o->home_after_s,
-                          o->ramp_in_s);
+        return quamo_fail(QUAMO_ERR_INVALID,
+                          "teleop safety: hold %g s, home %g s, ramp-in %g s: "
+                          "expected each in [0, 1e6]",
+                          o->hold_after_s, o->home_after_s, o->ramp_in_s);
     if (o->home_after_s < o->hold_after_s)
         return quamo_fail(QUAMO_ERR_INVALID,
                           "teleop safety: home after %g s, expected at least hold after (%g s)",
@@ -97,17 +98,17 @@ static void s_fresh(quamo_teleop *t, int64_t now_ns, double dt)
     }
     double goal[QUAMO_TELEOP_MAX_DOF] = {0}, w = 1;
     if (t->ramping) {
-        double s = t->opt.ramp_in_s > 0 ? (double)(now_ns - t->ramp_start_ns) * 1e-9 /
-                                              t->opt.ramp_in_s
-                                        : 1;
+        double s = t->opt.ramp_in_s > 0
+                       ? (double)(now_ns - t->ramp_start_ns) * 1e-9 / t->opt.ramp_in_s
+                       : 1;
         if (s >= 1)
             t->ramping = 0;
         else
             w = s * s * (3 - 2 * s); /* smoothstep: zero slope at both ends */
     }
     for (int j = 0; j < t->dof; j++)
-        goal[j] = t->ramping ? t->ramp_from[j] + w * (t->target[j] - t->ramp_from[j])
-                             : t->target[j];
+        goal[j] =
+            t->ramping ? t->ramp_from[j] + w * (t->target[j] - t->ramp_from[j]) : t->target[j];
     t->state = t->ramping ? QUAMO_TELEOP_RAMP_IN : QUAMO_TELEOP_TRACKING;
     s_approach(t, goal, dt, INFINITY); /* the first output (dt 0) stays where the rig is */
 }

@@ -6,12 +6,12 @@
 #include <string.h>
 
 const quamo_vmc_bone quamo_vmc_bones[QUAMO_VMC_BONES] = {
-    {"Hips", 0},           {"LeftUpperLeg", 1},   {"RightUpperLeg", 2}, {"Spine", 3},
-    {"LeftLowerLeg", 4},   {"RightLowerLeg", 5},  {"Chest", 6},         {"LeftFoot", 7},
-    {"RightFoot", 8},      {"UpperChest", 9},     {"LeftToes", 10},     {"RightToes", 11},
-    {"Neck", 12},          {"LeftShoulder", 13},  {"RightShoulder", 14}, {"Head", 15},
-    {"LeftUpperArm", 16},  {"RightUpperArm", 17}, {"LeftLowerArm", 18}, {"RightLowerArm", 19},
-    {"LeftHand", 20},      {"RightHand", 21},
+    {"Hips", 0},          {"LeftUpperLeg", 1},   {"RightUpperLeg", 2},  {"Spine", 3},
+    {"LeftLowerLeg", 4},  {"RightLowerLeg", 5},  {"Chest", 6},          {"LeftFoot", 7},
+    {"RightFoot", 8},     {"UpperChest", 9},     {"LeftToes", 10},      {"RightToes", 11},
+    {"Neck", 12},         {"LeftShoulder", 13},  {"RightShoulder", 14}, {"Head", 15},
+    {"LeftUpperArm", 16}, {"RightUpperArm", 17}, {"LeftLowerArm", 18},  {"RightLowerArm", 19},
+    {"LeftHand", 20},     {"RightHand", 21},
 };
 
 void quamo_vmc_point_to_unity(const double p[3], double dest[3])
