@@ -51,6 +51,7 @@ pkg_check_modules(JPEG REQUIRED IMPORTED_TARGET libjpeg)
 pkg_check_modules(PNG REQUIRED IMPORTED_TARGET libpng)
 pkg_check_modules(FFMPEG REQUIRED IMPORTED_TARGET libavformat libavcodec libswscale libavutil)
 pkg_check_modules(LIBCAMERA REQUIRED IMPORTED_TARGET libcamera)
+pkg_check_modules(LIBLO REQUIRED IMPORTED_TARGET liblo)
 find_program(PROTOC_C protoc-c REQUIRED)
 
 # --- protobuf: generated C code and an embedded FileDescriptorSet, build tree only ---
@@ -129,7 +130,8 @@ quamo_floor(learn FOLDERS learn FLOORS eval LIBS PkgConfig::OPENBLAS PkgConfig::
 quamo_floor(msg FOLDERS msg SOURCES ${QUAMO_GEN_SOURCES} FLOORS body # 3' (body: the pose type)
             LIBS PkgConfig::ZMQ PkgConfig::PROTOBUF_C)
 quamo_floor(log FOLDERS log FLOORS common LIBS PkgConfig::LZ4 PkgConfig::ZSTD PkgConfig::ZLIB m) # 3'
-quamo_floor(pipeline FOLDERS pipeline FLOORS learn msg log image)    # 5
+quamo_floor(pipeline FOLDERS pipeline FLOORS learn msg log robot image # 5 (liblo: VMC over OSC)
+            LIBS PkgConfig::LIBLO)
 quamo_floor(cli FOLDERS cli FLOORS msg)                              # 6: executables only
 target_include_directories(quamo_msg PUBLIC ${QUAMO_GEN_DIR})
 set_source_files_properties(${QUAMO_GEN_SOURCES} PROPERTIES COMPILE_OPTIONS "-w")

@@ -1,9 +1,11 @@
 /* fuzz_msg.c — libFuzzer target for every wire parser of src/msg and the pipeline's decode: the
  * header peek, the BodyPose decode (bound + arena unpack + validation) and its re-encode, the
- * live node's quamo_pipeline_decode (what quamo-filter runs on every payload), and the generic
+ * live node's quamo_pipeline_decode (what quamo-filter runs on every payload), the EStop decode
+ * and its re-encode (what quamo-retarget runs on control/estop), and the generic
  * unpack + JSON printer for every quamo message type. Built with -DQUAMO_FUZZ=ON
  * (docs/fuzzing.md); tools/fuzz.sh runs it. With QUAMO_FUZZ_SEED_OUT=DIR the target first
- * writes a valid BodyPose (identity pose, two-hop trace) to DIR/pose.bin as a seed. */
+ * writes a valid BodyPose (identity pose, two-hop trace) to DIR/pose.bin and a valid EStop to
+ * DIR/estop.bin as seeds. */
 #include "fuzz_util.h"
 #include "quamo/msg.h"
 #include "quamo/pipeline.h"
@@ -29,6 +31,17 @@ int LLVMFuzzerInitialize(int *argc, char ***argv)
     snprintf(path, sizeof path, "%s/pose.bin", dir);
     fuzz_file(0, ".bin", buf, n); /* registers the cleanup; the seed goes to path */
     FILE *f = fopen(path, "wb");
+    if (!f || fwrite(buf, 1, n, f) != n || fclose(f) != 0) abort();
+    quamo_estop_msg es; /* and an EStop: engaged, a reason, a target, one hop */
+    memset(&es, 0, sizeof es);
+    quamo_header_init(&es.header, 1000, 2, "console", 0);
+    quamo_header_append_hop(&es.header, "estop", 1000, 1001);
+    es.engaged = 1;
+    snprintf(es.reason, sizeof es.reason, "seed");
+    snprintf(es.target, sizeof es.target, "retarget");
+    snprintf(path, sizeof path, "%s/estop.bin", dir);
+    if (quamo_estop_msg_encode(&es, buf, sizeof buf, &n) != QUAMO_OK) abort();
+    f = fopen(path, "wb");
     if (!f || fwrite(buf, 1, n, f) != n || fclose(f) != 0) abort();
     return 0;
 }
@@ -61,10 +74,18 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
             __builtin_trap(); /* a decoded pose always fits the maximum message */
     }
     quamo_arena_reset(arena);
+    quamo_estop_msg es;
+    if (quamo_estop_msg_decode(data, size, 1 << 16, arena, &es) == QUAMO_OK) {
+        uint8_t out[QUAMO_ESTOP_MSG_MAX_BYTES];
+        size_t n;
+        if (quamo_estop_msg_encode(&es, out, sizeof out, &n) != QUAMO_OK)
+            __builtin_trap(); /* a decoded EStop always fits the maximum message */
+    }
+    quamo_arena_reset(arena);
     static const char *const types[] = {"BodyPose",         "Image",        "RobotJointCommand",
                                         "NodeStatus",       "FilterDiagnostics", "Header",
                                         "TraceHop",         "RejectCount",  "TrackDiagnostics",
-                                        "EventCount"};
+                                        "EventCount",       "EStop"};
     for (size_t i = 0; i < sizeof types / sizeof types[0]; i++) {
         const ProtobufCMessageDescriptor *d = quamo_msg_type_by_name(types[i]);
         if (!d) __builtin_trap();
