@@ -2,7 +2,8 @@
 # Builds the libFuzzer targets of tests/fuzz/ (clang, ASan+UBSan, its own build dir) and runs
 # each for SECONDS (default 30), then prints a report: per target the executions, seconds,
 # coverage (libFuzzer's final cov:), corpus size and crashes. docs/fuzzing.md explains it.
-#   tools/fuzz.sh [SECONDS] [--runs N] [--report FILE] [--only a,b] [--build DIR] [--keep]
+#   tools/fuzz.sh [SECONDS] [--runs N] [--jobs N] [--report FILE] [--only a,b] [--build DIR] [--keep]
+# --jobs N runs N targets at a time (default 1; CI uses one per core).
 # --runs N also stops a target after N executions, whichever comes first (the release run:
 # `tools/fuzz.sh 600 --runs 2000000`, i.e. 2 M executions or 10 minutes per target).
 # The corpus of each target lives in BUILD/corpus/NAME (kept between runs: a second run starts
@@ -12,17 +13,19 @@
 # Exit status: 0 when every target ran without a crash, 1 when one crashed, 2 on a setup error.
 set -euo pipefail
 here=$(cd "$(dirname "$0")/.." && pwd)
-secs=30 runs="" report="" only="" build="$here/build-fuzz"
+secs=30 runs="" report="" only="" build="$here/build-fuzz" jobs=1
 while [ $# -gt 0 ]; do
   case "$1" in
     --report) report=$2; shift 2 ;;
     --only) only=$2; shift 2 ;;
     --runs) runs=$2; shift 2
             [[ "$runs" =~ ^[1-9][0-9]*$ ]] || { echo "fuzz.sh: --runs '$runs': expected a positive count" >&2; exit 2; } ;;
+    --jobs) jobs=$2; shift 2
+            [[ "$jobs" =~ ^[1-9][0-9]*$ ]] || { echo "fuzz.sh: --jobs '$jobs': expected a positive count" >&2; exit 2; } ;;
     --build) build=$2; shift 2 ;;
     --keep) shift ;;
     [0-9]*) secs=$1; shift ;;
-    *) echo "fuzz.sh: unknown argument '$1' (expected SECONDS, --runs N, --report FILE, --only a,b, --build DIR)" >&2; exit 2 ;;
+    *) echo "fuzz.sh: unknown argument '$1' (expected SECONDS, --runs N, --jobs N, --report FILE, --only a,b, --build DIR)" >&2; exit 2 ;;
   esac
 done
 command -v clang >/dev/null 2>&1 || { echo "fuzz.sh: clang not found (tools/deps.sh installs it)" >&2; exit 2; }
@@ -176,10 +179,10 @@ QUAMO_FUZZ_SEED_OUT=$seeds/image "$build/fuzz/fuzz_image" -runs=0 "$seeds/image"
 # --- runs --- (the targets write each input to a file: in memory when /dev/shm is there)
 if [ -z "${TMPDIR:-}" ] && [ -d /dev/shm ] && [ -w /dev/shm ]; then export TMPDIR=/dev/shm; fi
 max_len() { case "$1" in msg) echo 4096 ;; mcap) echo 131072 ;; tflite) echo 4194304 ;; image|y4m) echo 262144 ;; *) echo 65536 ;; esac; }
-rows=() crashed=0
-for t in "$build"/fuzz/fuzz_*; do
+# one target: its log, then its report row in logs/NAME.row (exit 1 when it crashed)
+run_one() {
+  local t=$1 name corpus art log before start rc took execs cov ft found what
   name=$(basename "$t" | sed 's/^fuzz_//')
-  if [ -n "$only" ] && ! [[ ",$only," == *",$name,"* ]]; then continue; fi
   corpus=$build/corpus/$name art=$build/crashes/$name log=$build/logs/$name.log
   mkdir -p "$corpus" "$art"
   before=$(ls "$art" | wc -l)
@@ -197,13 +200,29 @@ for t in "$build"/fuzz/fuzz_*; do
   found=$(( $(ls "$art" | wc -l) - before ))
   what=""
   if [ "$rc" -ne 0 ]; then
-    crashed=1
     [ "$found" -gt 0 ] || found=1
     what=$(grep -m1 -oE 'ERROR: (AddressSanitizer|LeakSanitizer|libFuzzer): [a-z-]+( [a-z-]+)?|runtime error: .*' "$log" | head -1)
     what="$what ($(ls -t "$art" | head -1))"
   fi
-  rows+=("| $name | ${execs:-?} | $took | ${cov:-?} | ${ft:-?} | $(ls "$corpus" | wc -l) | $found | $what |")
+  echo "| $name | ${execs:-?} | $took | ${cov:-?} | ${ft:-?} | $(ls "$corpus" | wc -l) | $found | $what |" >"$build/logs/$name.row"
   echo "fuzz: $name: ${execs:-?} executions in ${took} s, cov ${cov:-?}, crashes $found $what" >&2
+  [ "$rc" -eq 0 ]
+}
+# --jobs N targets at once (each libFuzzer process is single-threaded)
+names=() running=0 crashed=0
+for t in "$build"/fuzz/fuzz_*; do
+  name=$(basename "$t" | sed 's/^fuzz_//')
+  if [ -n "$only" ] && ! [[ ",$only," == *",$name,"* ]]; then continue; fi
+  names+=("$name")
+  rm -f "$build/logs/$name.row"
+  if [ "$running" -ge "$jobs" ]; then wait -n || crashed=1; running=$((running - 1)); fi
+  run_one "$t" &
+  running=$((running + 1))
+done
+while [ "$running" -gt 0 ]; do wait -n || crashed=1; running=$((running - 1)); done
+rows=()
+for name in "${names[@]}"; do
+  if [ -f "$build/logs/$name.row" ]; then rows+=("$(cat "$build/logs/$name.row")"); else rows+=("| $name | ? | ? | ? | ? | ? | 1 | no result |"); crashed=1; fi
 done
 out=$(
   echo "| target | executions | seconds | cov | ft | corpus | crashes | first crash (input in crashes/) |"
@@ -217,7 +236,7 @@ if [ -n "$report" ]; then
     echo
     echo "$(date -u +'%Y-%m-%d %H:%M UTC'), targets built from commit $commit,"
     echo "machine: $(uname -sm), $(sed -n 's/^model name[[:space:]]*: //p' /proc/cpuinfo 2>/dev/null | head -1),"
-    echo "\`tools/fuzz.sh $secs${runs:+ --runs $runs}\` on $(nproc) cores, clang $(clang -dumpversion), ASan+UBSan; cov = libFuzzer's"
+    echo "\`tools/fuzz.sh $secs${runs:+ --runs $runs} --jobs $jobs\` on $(nproc) cores, clang $(clang -dumpversion), ASan+UBSan; cov = libFuzzer's"
     echo "final \`cov:\` (edges reached), ft = features, corpus = inputs kept."
     echo
     echo "$out"
