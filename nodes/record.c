@@ -104,6 +104,7 @@ int main(int argc, char **argv)
     int n_topics = 0;
     double split_mb = 0, split_s = 0, snapshot_s = 0, snapshot_mb = 256, duration = 0, count = 0;
     double queue = 100000, chunk = 1 << 20, chunk_ms = 250;
+    uint64_t max_payload = QUAMO_RECORDER_MAX_PAYLOAD;
     int quiet = 0, realtime = 0, comp_k = 1;
     quamo_cli_opt opts[] = {
         QUAMO_CLI_POSITIONAL("TOPIC", topics, &n_topics, 0, "topics to record (default: all)",
@@ -138,6 +139,8 @@ int main(int argc, char **argv)
         QUAMO_CLI_OPT_DOUBLE("--count", &count, 1, 1e15, "N", "stop after N messages", .def = ""),
         QUAMO_CLI_OPT_DOUBLE("--queue", &queue, 1, 1e8, "N",
                              "per-topic receive queue before drops"),
+        QUAMO_CLI_OPT_UINT("--max-payload", &max_payload, 1024, 1 << 30, "BYTES",
+                           "larger messages are refused by the socket (docs/msg.md)"),
         QUAMO_CLI_OPT_FLAG("--realtime", &realtime,
                            "run under SCHED_FIFO (root or CAP_SYS_NICE), so a busy\n"
                            "machine cannot starve the receiving threads"),
@@ -174,7 +177,8 @@ int main(int argc, char **argv)
     s_process_setup(realtime);
 
     if (n_topics == 0) topics[n_topics++] = "";
-    quamo_sub *sub = quamo_recorder_subscribe(subs, n_subs, topics, n_topics, (size_t)queue);
+    quamo_sub *sub = quamo_recorder_subscribe(subs, n_subs, topics, n_topics, (size_t)queue,
+                                              (size_t)max_payload);
     const quamo_recorder_options ro = {
         .path = r.output, .writer = r.wopt, .split_bytes = (uint64_t)(split_mb * 1e6),
         .split_ns = (int64_t)(split_s * 1e9), .snapshot_ns = (uint64_t)(snapshot_s * 1e9),

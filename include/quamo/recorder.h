@@ -111,10 +111,18 @@ const quamo_recorder_topic *quamo_recorder_topic_get(const quamo_recorder *self,
 /* A subscriber for recording: receive high-water mark 10^6 set before any endpoint is attached
  * (ZeroMQ copies it into each connection when it is made, and a recorder must absorb
  * scheduling stalls, not drop), attached to the n_endpoints endpoints (default connect, '@'
- * binds), subscribed to the topics ("" = every topic) with a queue of queue messages each.
- * Returns NULL with quamo_last_error naming the endpoint or topic. Caller owns the result. */
+ * binds), subscribed to the topics ("" = every topic) with a queue of queue messages each and
+ * the payload bound max_payload (set before attaching, quamo_sub_set_max_payload; a recorder
+ * takes images, so its bound is the MCAP reader's record bound, QUAMO_RECORDER_MAX_PAYLOAD, by
+ * default). Returns NULL with quamo_last_error naming the endpoint or topic. Caller owns the
+ * result. */
 quamo_sub *quamo_recorder_subscribe(const char *const *endpoints, int n_endpoints,
-                                    const char *const *topics, int n_topics, size_t queue);
+                                    const char *const *topics, int n_topics, size_t queue,
+                                    size_t max_payload);
+
+/* The recorder's default payload bound: 16 MiB, the MCAP reader's default record bound, so
+ * every message recorded can be read back by default (an rgb8 1920x1080 image is 6.2 MB). */
+#define QUAMO_RECORDER_MAX_PAYLOAD ((size_t)16 << 20)
 
 typedef struct {
     double duration_s;                       /* > 0: stop after this long */

@@ -350,10 +350,13 @@ static quamo_err s_wrap(quamo_err err, const char *what)
 }
 
 quamo_sub *quamo_recorder_subscribe(const char *const *endpoints, int n_endpoints,
-                                    const char *const *topics, int n_topics, size_t queue)
+                                    const char *const *topics, int n_topics, size_t queue,
+                                    size_t max_payload)
 {
     quamo_sub *sub = quamo_sub_new(NULL);
-    if (!sub || quamo_sub_set_hwm(sub, 1000000) != QUAMO_OK) goto fail;
+    if (!sub || quamo_sub_set_hwm(sub, 1000000) != QUAMO_OK ||
+        quamo_sub_set_max_payload(sub, max_payload) != QUAMO_OK)
+        goto fail;
     for (int i = 0; i < n_endpoints; i++)
         if (quamo_sub_attach(sub, endpoints[i]) != QUAMO_OK) {
             char what[QUAMO_ENDPOINT_MAX + 16];
@@ -365,6 +368,7 @@ quamo_sub *quamo_recorder_subscribe(const char *const *endpoints, int n_endpoint
     quamo_topic_opts_default(&topt);
     topt.policy = QUAMO_POLICY_QUEUE;
     topt.queue_max = queue;
+    topt.max_payload = max_payload;
     for (int i = 0; i < n_topics; i++)
         if (quamo_sub_subscribe(sub, topics[i], &topt) != QUAMO_OK) {
             char what[QUAMO_TOPIC_MAX + 16];
