@@ -533,6 +533,29 @@ quamo_err quamo_pose_msg_decode(const uint8_t *data, size_t size, size_t max_pay
     return r;
 }
 
+/* Fills the protobuf-c header dest (pointing into src and into the caller's hops/hop_ptrs, which
+ * must outlive the packing) from src; at most QUAMO_TRACE_MAX hops. */
+static void s_header_to_proto(const quamo_header *src, Quamo__Header *dest,
+                              Quamo__TraceHop hops[QUAMO_TRACE_MAX],
+                              Quamo__TraceHop *hop_ptrs[QUAMO_TRACE_MAX])
+{
+    size_t n_trace = src->n_trace < QUAMO_TRACE_MAX ? src->n_trace : QUAMO_TRACE_MAX;
+    for (size_t i = 0; i < n_trace; i++) {
+        quamo__trace_hop__init(&hops[i]);
+        hops[i].node = (char *)src->trace[i].node;
+        hops[i].recv_ns = src->trace[i].recv_ns;
+        hops[i].send_ns = src->trace[i].send_ns;
+        hop_ptrs[i] = &hops[i];
+    }
+    quamo__header__init(dest);
+    dest->stamp_ns = src->stamp_ns;
+    dest->seq = src->seq;
+    dest->source = (char *)src->source;
+    dest->track_id = src->track_id;
+    dest->n_trace = n_trace;
+    dest->trace = hop_ptrs;
+}
+
 quamo_err quamo_pose_msg_encode(const quamo_pose_msg *src, uint8_t *buf, size_t capacity,
                                 size_t *size_out)
 {
@@ -545,22 +568,8 @@ quamo_err quamo_pose_msg_encode(const quamo_pose_msg *src, uint8_t *buf, size_t 
 
     Quamo__TraceHop hops[QUAMO_TRACE_MAX];
     Quamo__TraceHop *hop_ptrs[QUAMO_TRACE_MAX];
-    size_t n_trace = src->header.n_trace < QUAMO_TRACE_MAX ? src->header.n_trace : QUAMO_TRACE_MAX;
-    for (size_t i = 0; i < n_trace; i++) {
-        quamo__trace_hop__init(&hops[i]);
-        hops[i].node = (char *)src->header.trace[i].node;
-        hops[i].recv_ns = src->header.trace[i].recv_ns;
-        hops[i].send_ns = src->header.trace[i].send_ns;
-        hop_ptrs[i] = &hops[i];
-    }
     Quamo__Header header;
-    quamo__header__init(&header);
-    header.stamp_ns = src->header.stamp_ns;
-    header.seq = src->header.seq;
-    header.source = (char *)src->header.source;
-    header.track_id = src->header.track_id;
-    header.n_trace = n_trace;
-    header.trace = hop_ptrs;
+    s_header_to_proto(&src->header, &header, hops, hop_ptrs);
 
     Quamo__BodyPose pose;
     quamo__body_pose__init(&pose);
@@ -646,22 +655,8 @@ quamo_err quamo_estop_msg_encode(const quamo_estop_msg *src, uint8_t *buf, size_
 {
     Quamo__TraceHop hops[QUAMO_TRACE_MAX];
     Quamo__TraceHop *hop_ptrs[QUAMO_TRACE_MAX];
-    size_t n_trace = src->header.n_trace < QUAMO_TRACE_MAX ? src->header.n_trace : QUAMO_TRACE_MAX;
-    for (size_t i = 0; i < n_trace; i++) {
-        quamo__trace_hop__init(&hops[i]);
-        hops[i].node = (char *)src->header.trace[i].node;
-        hops[i].recv_ns = src->header.trace[i].recv_ns;
-        hops[i].send_ns = src->header.trace[i].send_ns;
-        hop_ptrs[i] = &hops[i];
-    }
     Quamo__Header h;
-    quamo__header__init(&h);
-    h.stamp_ns = src->header.stamp_ns;
-    h.seq = src->header.seq;
-    h.source = (char *)src->header.source;
-    h.track_id = src->header.track_id;
-    h.n_trace = n_trace;
-    h.trace = hop_ptrs;
+    s_header_to_proto(&src->header, &h, hops, hop_ptrs);
     Quamo__EStop m;
     quamo__estop__init(&m);
     m.header = &h;
