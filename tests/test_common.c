@@ -3,7 +3,9 @@
 
 #include "quamo/common.h"
 
+#include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
 /* What a reader does when an inner step fails: prefix the inner message with its context,
  * passing quamo_last_error() (the buffer quamo_fail writes) as an argument. */
@@ -43,9 +45,33 @@ static void test_strerror(void)
     CHECK(!strcmp(quamo_strerror((quamo_err)-99), "unknown error"), "unknown code");
 }
 
+/* quamo_file_read_all: the bytes back with a NUL after them, the size cap refused before any
+ * allocation, a missing path and a folder with their codes. */
+static void test_read_all(void)
+{
+    char path[] = "/tmp/quamo-read-all-XXXXXX";
+    int fd = mkstemp(path);
+    CHECK(fd >= 0 && write(fd, "abc\0def", 7) == 7, "temporary file");
+    if (fd >= 0) close(fd);
+    char *data = NULL;
+    size_t n = 0;
+    CHECK(quamo_file_read_all(path, 7, &data, &n) == QUAMO_OK && n == 7 && data &&
+              !memcmp(data, "abc\0def", 7) && data[7] == '\0',
+          "7 bytes read back: %s", quamo_last_error());
+    free(data);
+    CHECK(quamo_file_read_all(path, 6, &data, &n) == QUAMO_ERR_TOO_BIG && !data && n == 0,
+          "over the cap refused");
+    CHECK(strstr(quamo_last_error(), "7 bytes: expected at most 6") != NULL, "cap named: '%s'",
+          quamo_last_error());
+    unlink(path);
+    CHECK(quamo_file_read_all(path, 100, &data, &n) == QUAMO_ERR_NOT_FOUND && !data, "missing");
+    CHECK(quamo_file_read_all("/tmp", 100, &data, &n) == QUAMO_ERR_INVALID && !data, "a folder");
+}
+
 int main(void)
 {
     test_fail_from_previous_error();
     test_strerror();
+    test_read_all();
     return check_report();
 }

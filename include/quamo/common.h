@@ -81,6 +81,14 @@ quamo_err quamo_file_check_regular(const char *path);
  * open failures). */
 FILE *quamo_file_open_regular(const char *path);
 
+/* Reads the whole regular file path (quamo_file_open_regular) into a new buffer of its size
+ * plus a NUL byte (caller frees *data; *size excludes the NUL). Refused before any allocation
+ * when the file holds more than max_bytes (QUAMO_ERR_TOO_BIG, "path: N bytes: expected at most
+ * M"); a file that grows while it is read is refused, not cut (QUAMO_ERR_IO). An open failure
+ * returns quamo_file_check_regular's code (QUAMO_ERR_NOT_FOUND, QUAMO_ERR_INVALID) or
+ * QUAMO_ERR_IO, the detail naming the path. */
+quamo_err quamo_file_read_all(const char *path, size_t max_bytes, char **data, size_t *size);
+
 #define QUAMO_ARRAY_LEN(a) (sizeof(a) / sizeof((a)[0]))
 
 #endif

@@ -81,7 +81,8 @@ quamo_err quamo_robot_map_parse(quamo_robot_map *map, const quamo_robot *robot, 
 
 /* Reads path (a regular file, at most QUAMO_ROBOT_MAP_MAX_BYTES) and parses it as above, with
  * the file name in messages. Returns as quamo_robot_map_parse, or QUAMO_ERR_NOT_FOUND /
- * QUAMO_ERR_IO when the file cannot be read. */
+ * QUAMO_ERR_INVALID (not a regular file) / QUAMO_ERR_TOO_BIG / QUAMO_ERR_IO when the file cannot be
+ * read (quamo_file_read_all). */
 quamo_err quamo_robot_map_load(quamo_robot_map *map, const quamo_robot *robot, const char *path);
 
 /* Resolves the mapping file of a robot: name_or_path "g1" or "h1" (letters, digits, '_', '-')

@@ -2,6 +2,7 @@
 #include "quamo/common.h"
 
 #include <stdarg.h>
+#include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -154,4 +155,45 @@ FILE *quamo_file_open_regular(const char *path)
         close(fd);
     }
     return f;
+}
+
+quamo_err quamo_file_read_all(const char *path, size_t max_bytes, char **data, size_t *size)
+{
+    *data = NULL;
+    *size = 0;
+    FILE *f = quamo_file_open_regular(path);
+    if (!f) {
+        quamo_err why = quamo_file_check_regular(path);
+        return why != QUAMO_OK ? why : QUAMO_ERR_IO; /* the detail names the path */
+    }
+    struct stat st;
+    quamo_err err = QUAMO_OK;
+    char *buf = NULL;
+    size_t n = 0;
+    if (fstat(fileno(f), &st) != 0 || st.st_size < 0)
+        err = quamo_fail(QUAMO_ERR_IO, "%s: cannot stat: %s", path, strerror(errno));
+    else if ((uintmax_t)st.st_size > max_bytes)
+        err = quamo_fail(QUAMO_ERR_TOO_BIG, "%s: %jd bytes: expected at most %zu", path,
+                         (intmax_t)st.st_size, max_bytes);
+    else if (!(buf = malloc((size_t)st.st_size + 1)))
+        err = quamo_fail(QUAMO_ERR_NOMEM, "%s: out of memory for %jd bytes", path,
+                         (intmax_t)st.st_size);
+    else {
+        /* one byte more than fstat said: a file that grew meanwhile is refused, not cut */
+        n = fread(buf, 1, (size_t)st.st_size + 1, f);
+        if (ferror(f))
+            err = quamo_fail(QUAMO_ERR_IO, "%s: read error: %s", path, strerror(errno));
+        else if (n != (size_t)st.st_size)
+            err = quamo_fail(QUAMO_ERR_IO, "%s: %s while being read", path,
+                             n > (size_t)st.st_size ? "the file grew" : "the file shrank");
+    }
+    fclose(f);
+    if (err != QUAMO_OK) {
+        free(buf);
+        return err;
+    }
+    buf[n] = '\0';
+    *data = buf;
+    *size = n;
+    return QUAMO_OK;
 }

@@ -172,29 +172,13 @@ quamo_err quamo_picture_decode(const uint8_t *data, size_t size, const char *nam
 
 quamo_err quamo_picture_read_file(const char *path, uint8_t **data, size_t *size)
 {
-    *data = NULL;
-    *size = 0;
-    FILE *f = quamo_file_open_regular(path);
-    if (!f) return QUAMO_ERR_IO; /* the detail names the path */
-    quamo_err err = QUAMO_OK;
-    long n = -1;
-    if (fseek(f, 0, SEEK_END) != 0 || (n = ftell(f)) < 0 || fseek(f, 0, SEEK_SET) != 0)
-        err = quamo_fail(QUAMO_ERR_IO, "%s: cannot find its size: %s", path, strerror(errno));
-    else if ((unsigned long)n > QUAMO_IMAGE_FILE_MAX)
-        err = quamo_fail(QUAMO_ERR_TOO_BIG, "%s: %ld bytes, expected at most %u", path, n,
-                         QUAMO_IMAGE_FILE_MAX);
-    else if (n == 0)
-        err = quamo_fail(QUAMO_ERR_TRUNCATED, "%s: empty file", path);
-    else if (!(*data = malloc((size_t)n)))
-        err = quamo_fail(QUAMO_ERR_NOMEM, "%s: out of memory for %ld bytes", path, n);
-    else if (fread(*data, 1, (size_t)n, f) != (size_t)n)
-        err = quamo_fail(QUAMO_ERR_IO, "%s: read failed", path);
-    fclose(f);
-    if (err) {
-        free(*data);
+    char *buf;
+    quamo_err err = quamo_file_read_all(path, QUAMO_IMAGE_FILE_MAX, &buf, size);
+    *data = (uint8_t *)buf;
+    if (err == QUAMO_OK && *size == 0) {
+        free(buf);
         *data = NULL;
-        return err;
+        return quamo_fail(QUAMO_ERR_TRUNCATED, "%s: empty file", path);
     }
-    *size = (size_t)n;
-    return QUAMO_OK;
+    return err;
 }

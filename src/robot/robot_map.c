@@ -554,24 +554,11 @@ quamo_err quamo_robot_map_parse(quamo_robot_map *map, const quamo_robot *robot, 
 quamo_err quamo_robot_map_load(quamo_robot_map *map, const quamo_robot *robot, const char *path)
 {
     if (!path) return quamo_fail(QUAMO_ERR_INVALID, "mapping: no path given");
-    FILE *f = quamo_file_open_regular(path);
-    if (!f) return quamo_fail(quamo_file_check_regular(path) == QUAMO_ERR_INVALID
-                                  ? QUAMO_ERR_INVALID : QUAMO_ERR_NOT_FOUND,
-                              "%s", quamo_last_error());
-    char *buf = malloc(QUAMO_ROBOT_MAP_MAX_BYTES + 1);
-    if (!buf) {
-        fclose(f);
-        return quamo_fail(QUAMO_ERR_NOMEM, "%s: no memory to read it", path);
-    }
-    size_t n = fread(buf, 1, QUAMO_ROBOT_MAP_MAX_BYTES + 1, f);
-    int bad = ferror(f);
-    fclose(f);
-    quamo_err err;
-    if (bad) err = quamo_fail(QUAMO_ERR_IO, "%s: read error", path);
-    else if (n > QUAMO_ROBOT_MAP_MAX_BYTES)
-        err = quamo_fail(QUAMO_ERR_TOO_BIG, "%s: more than %d bytes, expected a mapping file",
-                         path, QUAMO_ROBOT_MAP_MAX_BYTES);
-    else err = quamo_robot_map_parse(map, robot, buf, n, path);
+    char *buf;
+    size_t n;
+    quamo_err err = quamo_file_read_all(path, QUAMO_ROBOT_MAP_MAX_BYTES, &buf, &n);
+    if (err != QUAMO_OK) return err;
+    err = quamo_robot_map_parse(map, robot, buf, n, path);
     free(buf);
     return err;
 }

@@ -8,7 +8,6 @@
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
-#include <sys/stat.h>
 
 #include <libxml/parser.h>
 #include <libxml/tree.h>
@@ -474,33 +473,11 @@ quamo_err quamo_robot_parse(quamo_robot *robot, const char *xml, size_t size, co
 quamo_err quamo_robot_load(quamo_robot *robot, const char *urdf_path)
 {
     memset(robot, 0, sizeof *robot);
-    quamo_err err = quamo_file_check_regular(urdf_path);
-    if (err)
-        return err;
-    FILE *f = quamo_file_open_regular(urdf_path);
-    if (!f)
-        return QUAMO_ERR_IO;
-    struct stat st;
-    char *buf = NULL;
-    size_t n = 0;
-    if (fstat(fileno(f), &st) != 0) {
-        err = quamo_fail(QUAMO_ERR_IO, "%s: cannot stat: %s", urdf_path, strerror(errno));
-    } else if ((uintmax_t)st.st_size > QUAMO_ROBOT_MAX_FILE_BYTES) {
-        err = quamo_fail(QUAMO_ERR_TOO_BIG, "%s: %jd bytes: expected a URDF of at most %u",
-                         urdf_path, (intmax_t)st.st_size, QUAMO_ROBOT_MAX_FILE_BYTES);
-    } else if (!(buf = malloc((size_t)st.st_size + 1))) {
-        err = quamo_fail(QUAMO_ERR_NOMEM, "%s: no memory to read the URDF", urdf_path);
-    } else {
-        /* one byte more than stat said: a file that grew meanwhile is refused, not cut */
-        n = fread(buf, 1, (size_t)st.st_size + 1, f);
-        if (ferror(f))
-            err = quamo_fail(QUAMO_ERR_IO, "%s: read error", urdf_path);
-        else if (n > (size_t)st.st_size)
-            err = quamo_fail(QUAMO_ERR_IO, "%s: the file grew while being read", urdf_path);
-    }
-    fclose(f);
-    if (!err)
-        err = quamo_robot_parse(robot, buf, n, urdf_path);
+    char *buf;
+    size_t n;
+    quamo_err err = quamo_file_read_all(urdf_path, QUAMO_ROBOT_MAX_FILE_BYTES, &buf, &n);
+    if (err != QUAMO_OK) return err;
+    err = quamo_robot_parse(robot, buf, n, urdf_path);
     free(buf);
     return err;
 }

@@ -5,7 +5,6 @@
 #include <errno.h>
 #include <stdlib.h>
 #include <string.h>
-#include <sys/stat.h>
 
 void quamo_tflite_destroy(quamo_tflite **self_p)
 {
@@ -46,27 +45,12 @@ quamo_err quamo_tflite_parse(const uint8_t *buf, size_t len, quamo_tflite **out)
 quamo_err quamo_tflite_load(const char *path, quamo_tflite **out)
 {
     *out = NULL;
-    FILE *fp = quamo_file_open_regular(path);
-    if (!fp) return quamo_fail(QUAMO_ERR_IO, "%s", quamo_last_error());
-    struct stat st;
-    if (fstat(fileno(fp), &st) != 0 || st.st_size < 0 || (uint64_t)st.st_size > QUAMO_TFLITE_MAX_FILE) {
-        fclose(fp);
-        return quamo_fail(QUAMO_ERR_TOO_BIG, "%s: not a file of at most %zu bytes", path,
-                          QUAMO_TFLITE_MAX_FILE);
-    }
-    size_t n = (size_t)st.st_size;
-    uint8_t *buf = malloc(n ? n : 1);
-    if (!buf) {
-        fclose(fp);
-        return quamo_fail(QUAMO_ERR_NOMEM, "%s: out of memory for %zu bytes", path, n);
-    }
-    size_t got = fread(buf, 1, n, fp);
-    int err = ferror(fp) ? errno : 0;
-    fclose(fp);
-    quamo_err e;
-    if (got != n) e = quamo_fail(QUAMO_ERR_IO, "%s: read %zu of %zu bytes: %s", path, got, n,
-                                 err ? strerror(err) : "file shrank");
-    else if ((e = quamo_tflite_parse(buf, n, out)) != QUAMO_OK)
+    char *buf;
+    size_t n;
+    quamo_err e = quamo_file_read_all(path, QUAMO_TFLITE_MAX_FILE, &buf, &n);
+    if (e == QUAMO_ERR_NOT_FOUND || e == QUAMO_ERR_INVALID) return QUAMO_ERR_IO; /* not a file */
+    if (e != QUAMO_OK) return e;
+    if ((e = quamo_tflite_parse((const uint8_t *)buf, n, out)) != QUAMO_OK)
         e = quamo_fail(e, "%s: %s", path, quamo_last_error());
     free(buf);
     return e;
