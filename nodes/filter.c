@@ -25,7 +25,7 @@ static const char s_about[] =
 
 typedef struct {
     const char *sub_url, *pub_url, *in_topic, *out_topic, *name, *gains, *summary;
-    const char *weights; /* --gains learned */
+    const char *weights;                                         /* --gains learned */
     const char *in_arg, *out_arg, *in_topic_arg, *out_topic_arg; /* as given */
     int offline, no_copy, drop_input, live_only_given, compression_given;
     quamo_mcap_compression compression;
@@ -171,29 +171,20 @@ static int s_parse_args(int argc, char **argv, s_options *o)
     return s_mode(o);
 }
 
-static void s_print(void *user, const char *line)
-{
-    (void)user;
-    fprintf(stderr, "%s\n", line);
-}
-
-/* s_print: the library's lines as they come; s_fail: its error after "OPT [VALUE: ]", 1. */
-static int s_fail(const char *opt, const char *value)
-{
-    fprintf(stderr, PROG ": %s%s%s%s%s\n", opt ? opt : "", opt ? " " : "", value ? value : "",
-            value ? ": " : "", quamo_last_error());
-    return 1;
-}
-
 static int s_run(quamo_filter_node *n, const s_options *o)
 {
-    const quamo_offline_options oo = {.in_path = o->in_arg, .out_path = o->out_arg,
-                                      .copy_others = !o->no_copy, .drop_input = o->drop_input, .compression = o->compression};
-    if (o->offline) return quamo_filter_node_run_offline(n, &oo, NULL) ? s_fail(NULL, NULL) : 0;
+    const quamo_offline_options oo = {.in_path = o->in_arg,
+                                      .out_path = o->out_arg,
+                                      .copy_others = !o->no_copy,
+                                      .drop_input = o->drop_input,
+                                      .compression = o->compression};
+    if (o->offline)
+        return quamo_filter_node_run_offline(n, &oo, NULL) ? quamo_cli_fail(PROG, NULL, NULL) : 0;
     if (quamo_filter_node_subscribe(n, o->sub_url, o->latest, o->queue) != QUAMO_OK)
-        return s_fail("--sub", o->sub_url);
-    if (quamo_filter_node_publish(n, o->pub_url) != QUAMO_OK) return s_fail("--pub", o->pub_url);
-    return quamo_filter_node_run_live(n, o->duration) ? s_fail(NULL, NULL) : 0;
+        return quamo_cli_fail(PROG, "--sub", o->sub_url);
+    if (quamo_filter_node_publish(n, o->pub_url) != QUAMO_OK)
+        return quamo_cli_fail(PROG, "--pub", o->pub_url);
+    return quamo_filter_node_run_live(n, o->duration) ? quamo_cli_fail(PROG, NULL, NULL) : 0;
 }
 
 int main(int argc, char **argv)
@@ -201,15 +192,24 @@ int main(int argc, char **argv)
     s_options o;
     if (s_parse_args(argc, argv, &o) != 0) return 2;
     quamo_signal_install();
-    const quamo_filter_node_options fo = {.name = o.name, .gains = o.gains, .weights = o.weights,
-        .in_topic = o.in_topic, .out_topic = o.out_topic, .gap_timeout_s = o.gap_timeout,
-        .max_future_s = o.max_future, .max_age_s = o.max_age, .period_s = o.period, .log = s_print,
-        .new_tracks_per_s = o.new_tracks > 0 ? o.new_tracks : -1,
-        .tracks = o.tracks, .max_payload = (size_t)o.max_payload, .log_prefix = PROG};
+    const quamo_filter_node_options fo = {.name = o.name,
+                                          .gains = o.gains,
+                                          .weights = o.weights,
+                                          .in_topic = o.in_topic,
+                                          .out_topic = o.out_topic,
+                                          .gap_timeout_s = o.gap_timeout,
+                                          .max_future_s = o.max_future,
+                                          .max_age_s = o.max_age,
+                                          .period_s = o.period,
+                                          .log = quamo_cli_print_line,
+                                          .new_tracks_per_s = o.new_tracks > 0 ? o.new_tracks : -1,
+                                          .tracks = o.tracks,
+                                          .max_payload = (size_t)o.max_payload,
+                                          .log_prefix = PROG};
     quamo_filter_node *n = quamo_filter_node_new(&fo);
-    int rc = n ? s_run(n, &o) : s_fail(NULL, NULL);
+    int rc = n ? s_run(n, &o) : quamo_cli_fail(PROG, NULL, NULL);
     if (rc == 0 && o.summary && quamo_filter_node_write_summary(n, o.summary) != QUAMO_OK)
-        rc = s_fail("--summary", NULL);
+        rc = quamo_cli_fail(PROG, "--summary", NULL);
     quamo_filter_node_destroy(&n);
     quamo_transport_shutdown();
     return rc;

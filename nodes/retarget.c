@@ -111,26 +111,13 @@ static int s_parse_args(int argc, char **argv, s_options *o)
     return 0;
 }
 
-static void s_print(void *user, const char *line)
-{
-    (void)user;
-    fprintf(stderr, "%s\n", line);
-}
-
-static int s_fail(const char *opt, const char *value)
-{
-    fprintf(stderr, PROG ": %s%s%s%s%s\n", opt ? opt : "", opt ? " " : "", value ? value : "",
-            value ? ": " : "", quamo_last_error());
-    return 1;
-}
-
 static int s_run(quamo_retarget_node *n, const s_options *o)
 {
     if (quamo_retarget_node_subscribe(n, o->sub_url, o->estop_url) != QUAMO_OK)
-        return s_fail("--sub", o->sub_url);
+        return quamo_cli_fail(PROG, "--sub", o->sub_url);
     if (o->pub_url && quamo_retarget_node_publish(n, o->pub_url) != QUAMO_OK)
-        return s_fail("--pub", o->pub_url);
-    return quamo_retarget_node_run_live(n, o->duration) ? s_fail(NULL, NULL) : 0;
+        return quamo_cli_fail(PROG, "--pub", o->pub_url);
+    return quamo_retarget_node_run_live(n, o->duration) ? quamo_cli_fail(PROG, NULL, NULL) : 0;
 }
 
 int main(int argc, char **argv)
@@ -139,12 +126,12 @@ int main(int argc, char **argv)
     int rc = s_parse_args(argc, argv, &o);
     if (rc != 0) return rc;
     quamo_signal_install();
-    o.node.log = s_print;
+    o.node.log = quamo_cli_print_line;
     o.node.log_prefix = PROG;
     quamo_retarget_node *n = quamo_retarget_node_new(&o.node);
-    rc = n ? s_run(n, &o) : s_fail(NULL, NULL);
+    rc = n ? s_run(n, &o) : quamo_cli_fail(PROG, NULL, NULL);
     if (rc == 0 && o.summary && quamo_retarget_node_write_summary(n, o.summary) != QUAMO_OK)
-        rc = s_fail("--summary", NULL);
+        rc = quamo_cli_fail(PROG, "--summary", NULL);
     quamo_retarget_node_destroy(&n);
     quamo_transport_shutdown();
     return rc;

@@ -170,6 +170,14 @@ int quamo_cli_given(const quamo_cli_spec *spec, const char *name);
  * QUAMO_CLI_BAD_ARGS. prog is the executable's name, e.g. "quamo-record". */
 int quamo_cli_error(const char *prog, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
 
+/* A runtime failure after the arguments were accepted: prints "PROG: OPT VALUE: <the library's
+ * last error>" (opt and value may be NULL and are then left out) on stderr and returns 1. */
+int quamo_cli_fail(const char *prog, const char *opt, const char *value);
+
+/* A node core's log callback for mains: prints line (which carries its own prefix) on stderr;
+ * user is unused. */
+void quamo_cli_print_line(void *user, const char *line);
+
 /* Reports a bad option value: "PROG: OPT VAL: expected EXPECTED (see --help)"; val NULL (the
  * value is missing) prints "(none)". Returns QUAMO_CLI_BAD_ARGS. */
 int quamo_cli_bad_value(const char *prog, const char *opt, const char *val, const char *expected);

@@ -499,3 +499,16 @@ quamo_sub *quamo_cli_subscribe(const char *prog, const char *url, const char *co
     }
     return sub;
 }
+
+int quamo_cli_fail(const char *prog, const char *opt, const char *value)
+{
+    fprintf(stderr, "%s: %s%s%s%s%s\n", prog, opt ? opt : "", opt ? " " : "", value ? value : "",
+            value ? ": " : "", quamo_last_error());
+    return 1;
+}
+
+void quamo_cli_print_line(void *user, const char *line)
+{
+    (void)user;
+    fprintf(stderr, "%s\n", line);
+}
