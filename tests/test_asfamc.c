@@ -279,8 +279,9 @@ static void test_corrupt(void)
     free(amc);
 }
 
-/* A small CMU-style skeleton (the hips, the legs, the back) and three frames of it, written by
- * the test: issue 9's ASF/AMC reproducers run without the shared data. */
+/* A small CMU-style skeleton (the hips, the legs, the back; feet, arms and a head without
+ * dofs, so humanoid enough for the matcher) and three frames of it, written by the test:
+ * issue 9's ASF/AMC reproducers run without the shared data. */
 static const char s_mini_asf[] =
     ":units\n  mass 1.0\n  length 0.45\n  angle deg\n"
     ":root\n  order TX TY TZ RX RY RZ\n  axis XYZ\n  position 0 0 0\n  orientation 0 0 0\n"
@@ -299,8 +300,23 @@ static const char s_mini_asf[] =
     "  axis 0 0 -20 XYZ\n  dof rx\n  end\n"
     "  begin\n  id 7\n  name lowerback\n  direction 0 1 0\n  length 2.0\n  axis 0 0 0 XYZ\n"
     "  dof rx ry rz\n  end\n"
+    "  begin\n  name lfoot\n  direction 0 -0.4 1\n  length 2\n  end\n"
+    "  begin\n  name rfoot\n  direction 0 -0.4 1\n  length 2\n  end\n"
+    "  begin\n  name thorax\n  direction 0 1 0\n  length 4\n  end\n"
+    "  begin\n  name head\n  direction 0 1 0\n  length 3\n  end\n"
+    "  begin\n  name lclavicle\n  direction 1 0.2 0\n  length 3\n  end\n"
+    "  begin\n  name lhumerus\n  direction 1 0 0\n  length 5\n  end\n"
+    "  begin\n  name lradius\n  direction 1 0 0\n  length 4\n  end\n"
+    "  begin\n  name lwrist\n  direction 1 0 0\n  length 1\n  end\n"
+    "  begin\n  name rclavicle\n  direction -1 0.2 0\n  length 3\n  end\n"
+    "  begin\n  name rhumerus\n  direction -1 0 0\n  length 5\n  end\n"
+    "  begin\n  name rradius\n  direction -1 0 0\n  length 4\n  end\n"
+    "  begin\n  name rwrist\n  direction -1 0 0\n  length 1\n  end\n"
     ":hierarchy\n  begin\n  root lhipjoint rhipjoint lowerback\n  lhipjoint lfemur\n"
-    "  lfemur ltibia\n  rhipjoint rfemur\n  rfemur rtibia\n  end\n";
+    "  lfemur ltibia\n  rhipjoint rfemur\n  rfemur rtibia\n  ltibia lfoot\n  rtibia rfoot\n"
+    "  lowerback thorax\n  thorax head lclavicle rclavicle\n  lclavicle lhumerus\n"
+    "  lhumerus lradius\n  lradius lwrist\n  rclavicle rhumerus\n  rhumerus rradius\n"
+    "  rradius rwrist\n  end\n";
 
 static const char *s_mini_frame(int no)
 {

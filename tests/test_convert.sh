@@ -16,8 +16,8 @@ if "$bin" "$tmp/x.bvh" 2>"$tmp/err"; then echo "IN alone accepted"; exit 1; fi
 grep -q "expected IN OUT.csv" "$tmp/err"
 if "$bin" "$tmp/x.bvh" "$tmp/o.csv" --print-map 2>"$tmp/err"; then echo "--print-map with OUT accepted"; exit 1; fi
 grep -q "give IN alone" "$tmp/err"
-if "$bin" "$tmp/x.amc" "$tmp/o.csv" --joint-map "$tmp/m" 2>"$tmp/err"; then echo "--joint-map on .amc accepted"; exit 1; fi
-grep -q "only a .bvh IN takes one" "$tmp/err"
+if "$bin" "$tmp/x.txt" "$tmp/o.csv" --joint-map "$tmp/m" 2>"$tmp/err"; then echo "--joint-map on .txt accepted"; exit 1; fi
+grep -q "only a .bvh or .amc IN takes one" "$tmp/err"
 if "$bin" "$tmp/x.bvh" --info --print-map 2>/dev/null; then echo "--info with --print-map accepted"; exit 1; fi
 data="${QUAMO_DATA:-$QUAMO_SOURCE_DIR/../shared/data}"
 if [ ! -d "$data/mocap/cmu/asfamc" ]; then echo "SKIP: no shared data"; exit 77; fi

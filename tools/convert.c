@@ -40,7 +40,7 @@ int main(int argc, char **argv)
         QUAMO_CLI_OPT_INT("--skip", &opt.skip_frames, 0, 10000000, "N", "drop N leading frames",
                           .def = "detect a T-pose lead-in"),
         QUAMO_CLI_OPT_STRING("--joint-map", &opt.joint_map, "FILE",
-                             "BVH: SMPL joint <- source joint from FILE instead of matching names",
+                             "BVH, ASF/AMC: SMPL joint <- source joint from FILE, not by names",
                              .def = "match by name parts and the tree"),
         QUAMO_CLI_OPT_FLAG("--info", &info_flag, "print the import report on stderr"),
         QUAMO_CLI_OPT_FLAG("--print-map", &print_map,
@@ -68,9 +68,10 @@ int main(int argc, char **argv)
         return quamo_cli_error(PROG, "--print-map writes the map to stdout: give IN alone");
     if (!out && rate > 0) return quamo_cli_error(PROG, "--rate has no effect without OUT.csv");
     size_t in_len = strlen(in);
-    if (opt.joint_map && (in_len < 4 || strcasecmp(in + in_len - 4, ".bvh")))
-        return quamo_cli_error(PROG, "--joint-map has no effect on %s: only a .bvh IN takes one "
-                                     "(the other formats have fixed joint names)", in);
+    const char *ext = in_len >= 4 ? in + in_len - 4 : "";
+    if (opt.joint_map && strcasecmp(ext, ".bvh") && strcasecmp(ext, ".amc"))
+        return quamo_cli_error(PROG, "--joint-map has no effect on %s: only a .bvh or .amc IN "
+                                     "takes one (the other formats have fixed joint names)", in);
     static quamo_mocap_info info;
     quamo_clip *clip = quamo_mocap_load_with(in, &opt, &info);
     if (!clip) {

@@ -11,6 +11,13 @@
  * take the slot their place in the chain leaves. Joints that are no SMPL joint (fingers, face,
  * twist/roll bones, helpers, a root above the hips, a joint at its parent's place) are skipped
  * and counted.
+ *
+ * ASF bones (quamo_skeleton_desc.asf_bones): joint i is where bone i starts (its parent's end;
+ * a leaf's end is its End Site), and three rules follow from ASF's extra bone end: the neck
+ * base, where the first of two or more neck bones starts (CMU lowerneck), is SMPL's spine3 when
+ * the spine leaves it without a joint, and the next neck bone's start the neck; the hand is
+ * where the one bone after the wrist starts (CMU lhand); the collars, which start at that neck
+ * base too, are bridged by the IK instead of following their rotation.
  */
 #ifndef QUAMO_JOINT_MATCH_H
 #define QUAMO_JOINT_MATCH_H
@@ -24,7 +31,7 @@
 extern "C" {
 #endif
 
-/* Joints the matcher takes (the BVH reader's limit). */
+/* Joints the matcher takes (the BVH reader's limit; ASF has at most 255 bones). */
 #define QUAMO_JOINT_MATCH_MAX 1024
 /* Bytes a joint-map file may have. */
 #define QUAMO_JOINT_MAP_MAX_BYTES (256 * 1024)
@@ -37,6 +44,7 @@ typedef struct {
     const double (*offset)[3]; /* rest offset from the parent, source units */
     const int *has_end;        /* 1 = the joint has an End Site (may be NULL: none) */
     const double (*end)[3];    /* its offset in the joint's frame (may be NULL) */
+    int asf_bones;             /* 1 = ASF bones (above); 0 = joints (BVH, humanoids) */
 } quamo_skeleton_desc;
 
 /* Why a source joint is no SMPL position. */

@@ -7,6 +7,8 @@
  * applied: "XYZ" = Rz Ry Rx); its end = start + G (direction * length). CRLF is fine.
  * AMC: ":FULLY-SPECIFIED", ":DEGREES"/":RADIANS", then per frame a frame number and one line per
  * bone with its dof values. The AMC file has no rate: opt->rate_hz, else 120 Hz (CMU).
+ * Bones are matched to SMPL-24 by their names and the tree (quamo/joint_match.h, as ASF bones:
+ * the joint of bone i is where it starts) or read from opt->joint_map (docs/mocap.md).
  */
 #include "mocap/frames.h"
 #include "mocap/retarget.h"
@@ -311,12 +313,12 @@ static int s_parse_asf(asf *a, quamo_text *t)
     return s_asf_check(a, t, root_orient, root_axis);
 }
 
-/* world FK over bones in an order where parents come first */
-static void s_fk(const asf *a, const int *order, int use_values, int degrees, double (*pos)[3],
-                 double (*rot)[4])
+/* World FK (parents come first): each bone's end and world rotation, and its start (its
+ * parent's end; the root's own place), the position the matcher's joint i stands for. */
+static void s_fk(const asf *a, int use_values, int degrees, double (*end)[3], double (*rot)[4],
+                 double (*start)[3])
 {
-    for (int oi = 0; oi < a->n; oi++) {
-        int i = order[oi];
+    for (int i = 0; i < a->n; i++) {
         const asf_bone *b = &a->b[i];
         double m[4];
         quamo_quat_identity(m);
@@ -340,25 +342,17 @@ static void s_fk(const asf *a, const int *order, int use_values, int degrees, do
         quamo_quat_mul(l, b->cinv, l);
         if (i == 0) {
             quamo_quat_copy(l, rot[0]);
-            memcpy(pos[0], tr, sizeof tr);
+            memcpy(end[0], tr, sizeof tr);
+            memcpy(start[0], tr, sizeof tr);
             continue;
         }
         quamo_quat_mul(rot[b->parent], l, rot[i]);
         double d[3], v[3] = {b->dir[0] * b->length, b->dir[1] * b->length, b->dir[2] * b->length};
         quamo_quat_rotate(rot[i], v, d);
-        for (int k = 0; k < 3; k++) pos[i][k] = pos[b->parent][k] + d[k];
+        for (int k = 0; k < 3; k++) end[i][k] = end[b->parent][k] + d[k];
+        memcpy(start[i], end[b->parent], sizeof start[i]);
     }
 }
-
-/* CMU ASF -> SMPL-24 (docs/mocap.md): position = end of the named bone ("root" = root). */
-static const char *const s_pos[QUAMO_SMPL_JOINTS] = {
-    "root", "lhipjoint", "rhipjoint", "lowerback", "lfemur", "rfemur", "upperback", "ltibia",
-    "rtibia", "thorax", "lfoot", "rfoot", "lowerneck", "", "", "upperneck", "lclavicle",
-    "rclavicle", "lhumerus", "rhumerus", "lradius", "rradius", "lwrist", "rwrist"};
-static const char *const s_seg[QUAMO_SMPL_JOINTS] = {
-    "root", "lfemur", "rfemur", "upperback", "ltibia", "rtibia", "thorax", "lfoot", "rfoot",
-    "thorax", "ltoes", "rtoes", "upperneck", "lclavicle", "rclavicle", "head", "lhumerus",
-    "rhumerus", "lradius", "rradius", "lwrist", "rwrist", "lhand", "rhand"};
 
 /* The AMC's skeleton beside it: 02_09.amc -> 02.asf, written into buf; QUAMO_ERR_NOT_FOUND when
  * there is none. */
@@ -378,25 +372,58 @@ static quamo_err s_default_asf(const char *amc_path, char *buf, size_t buf_size)
     return QUAMO_OK;
 }
 
-/* The bones in an order where parents come first (the root first). */
-static void s_parents_first(const asf *a, int *order)
+/* Puts the bones in an order where parents come first, the root first (the FK and the matcher
+ * need it; a file need not have it). Returns 0, or -1 with the error set. */
+static int s_parents_first(asf *a, const char *name)
 {
-    int done[MAX_BONES] = {0}, k = 0;
-    order[k++] = 0;
+    asf_bone *old = malloc((size_t)a->n * sizeof *old);
+    if (!old) return quamo_fail(QUAMO_ERR_NOMEM, "%s: out of memory", name), -1;
+    memcpy(old, a->b, (size_t)a->n * sizeof *old);
+    int at[MAX_BONES], done[MAX_BONES] = {0}, k = 1; /* at[old index] = new index */
+    at[0] = 0;
     done[0] = 1;
     while (k < a->n)
         for (int i = 1; i < a->n; i++)
-            if (!done[i] && done[a->b[i].parent]) {
-                order[k++] = i;
+            if (!done[i] && done[old[i].parent]) {
+                at[i] = k;
+                a->b[k++] = old[i];
                 done[i] = 1;
             }
+    for (int i = 1; i < a->n; i++) a->b[i].parent = at[a->b[i].parent];
+    free(old);
+    return 0;
+}
+
+/* The correspondence from the bone names and the tree (as ASF bones: joint i where bone i
+ * starts, a leaf's end its End Site) or from opt->joint_map. */
+static quamo_err s_match(const asf *a, quamo_retarget *rt, const quamo_mocap_options *opt,
+                         const char *name)
+{
+    const char *names[MAX_BONES];
+    int parent[MAX_BONES], leaf[MAX_BONES];
+    double off[MAX_BONES][3], end[MAX_BONES][3];
+    for (int i = 0; i < a->n; i++) {
+        const asf_bone *b = &a->b[i], *p = i > 0 ? &a->b[b->parent] : NULL;
+        names[i] = b->name;
+        parent[i] = b->parent;
+        leaf[i] = 1;
+        for (int k = 0; k < 3; k++) {
+            end[i][k] = b->dir[k] * b->length;
+            off[i][k] = p ? p->dir[k] * p->length : 0;
+        }
+        if (p) leaf[b->parent] = 0;
+    }
+    quamo_skeleton_desc sk = {.n = a->n, .names = names, .parent = parent,
+                              .offset = (const double(*)[3])off, .has_end = leaf,
+                              .end = (const double(*)[3])end, .asf_bones = 1};
+    return quamo_retarget_match(rt, &sk, opt, name);
 }
 
 /* The AMC reader's state: the skeleton, the retargeter and the frame being read. */
 typedef struct {
     asf *a;
     quamo_retarget *rt;
-    const int *order;
+    double (*end)[3];
     double (*pos)[3];
     double (*rot)[4];
     quamo_frames *fr;
@@ -419,7 +446,7 @@ static int s_amc_finish_frame(amc_reader *r, int line)
                               "%s:%d: frame %ld has no line for bone '%s' (truncated or "
                               "incomplete frame; expected every bone with dofs in %s)",
                               r->name, line, r->frame_no, a->b[i].name, r->asf_name), -1;
-    s_fk(a, r->order, 1, r->degrees, r->pos, r->rot);
+    s_fk(a, 1, r->degrees, r->end, r->rot, r->pos);
     quamo_pose pose;
     double res;
     if (quamo_retarget_frame(r->rt, (const double(*)[3])r->pos, (const double(*)[4])r->rot, &pose,
@@ -532,12 +559,12 @@ quamo_clip *quamo_amc_load(const char *amc_path, const char *asf_path,
     asf *a = malloc(sizeof *a);
     quamo_retarget *rt = malloc(sizeof *rt);
     double(*pos)[3] = malloc(MAX_BONES * sizeof *pos);
+    double(*end)[3] = malloc(MAX_BONES * sizeof *end);
     double(*rot)[4] = malloc(MAX_BONES * sizeof *rot);
-    int *order = malloc(MAX_BONES * sizeof *order);
     quamo_frames fr;
     memset(&fr, 0, sizeof fr);
     char asf_buf[4096];
-    if (!a || !rt || !pos || !rot || !order) {
+    if (!a || !rt || !pos || !end || !rot) {
         quamo_fail(QUAMO_ERR_NOMEM, "%s: out of memory", amc_path);
         goto fail;
     }
@@ -546,21 +573,18 @@ quamo_clip *quamo_amc_load(const char *amc_path, const char *asf_path,
         asf_path = asf_buf;
     }
     if (quamo_text_open(&at, asf_path) != QUAMO_OK) goto fail;
-    if (s_parse_asf(a, &at) != 0) goto fail;
-    s_parents_first(a, order);
+    if (s_parse_asf(a, &at) != 0 || s_parents_first(a, at.name) != 0) goto fail;
     quamo_retarget_init(rt, a->n);
-    rt->unit_m = opt && opt->unit_m > 0 ? opt->unit_m : 0.0254 / a->length_unit;
-    for (int j = 0; j < QUAMO_SMPL_JOINTS; j++) {
-        if (s_pos[j][0]) rt->corr[j].pos = s_find(a, s_pos[j]);
-        rt->corr[j].seg = s_find(a, s_seg[j]);
-    }
-    s_fk(a, order, 0, 1, pos, rot);
+    rt->unit_given = opt && opt->unit_m > 0;
+    rt->unit_m = rt->unit_given ? opt->unit_m : 0.0254 / a->length_unit;
+    if (s_match(a, rt, opt, at.name) != QUAMO_OK) goto fail;
+    s_fk(a, 0, 1, end, rot, pos);
     if (quamo_retarget_calibrate(rt, (const double(*)[3])pos, (const double(*)[4])rot, at.name) !=
         QUAMO_OK)
         goto fail;
 
     if (quamo_text_open(&mt, amc_path) != QUAMO_OK) goto fail;
-    amc_reader r = {.a = a, .rt = rt, .order = order, .pos = pos, .rot = rot, .fr = &fr,
+    amc_reader r = {.a = a, .rt = rt, .end = end, .pos = pos, .rot = rot, .fr = &fr,
                     .name = mt.name, .asf_name = at.name, .degrees = a->degrees,
                     .rate = opt && opt->rate_hz > 0 ? opt->rate_hz : 120.0};
     if (s_amc_frames(&r, &mt) != 0) goto fail;
@@ -573,7 +597,7 @@ fail:
     free(a);
     free(rt);
     free(pos);
+    free(end);
     free(rot);
-    free(order);
     return clip;
 }

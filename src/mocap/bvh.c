@@ -231,15 +231,13 @@ static void s_fk(const bvh_joint *js, int n, const double *v, double (*pos)[3], 
     }
 }
 
-/* The skeleton as the joint matcher sees it (quamo/joint_match.h), and the match. */
+/* The skeleton as the joint matcher sees it (quamo/joint_match.h). */
 typedef struct {
     const char *names[MAX_JOINTS];
     int parent[MAX_JOINTS];
     double offset[MAX_JOINTS][3];
     int has_end[MAX_JOINTS];
     double end[MAX_JOINTS][3];
-    quamo_skeleton_desc sk;
-    quamo_joint_match m;
 } bvh_match;
 
 /* SMPL-24 correspondence from the joint names and tree, or from opt->joint_map. */
@@ -253,14 +251,10 @@ static quamo_err s_map(const bvh_joint *js, int n, const char *name,
         bm->has_end[i] = js[i].has_end;
         memcpy(bm->end[i], js[i].end, sizeof bm->end[i]);
     }
-    bm->sk = (quamo_skeleton_desc){.n = n, .names = bm->names, .parent = bm->parent,
-                                   .offset = (const double(*)[3])bm->offset,
-                                   .has_end = bm->has_end, .end = (const double(*)[3])bm->end};
-    quamo_err err = opt && opt->joint_map ? quamo_joint_map_read(opt->joint_map, &bm->sk, &bm->m)
-                                          : quamo_joint_match_infer(&bm->sk, &bm->m, name);
-    if (err != QUAMO_OK) return err;
-    quamo_retarget_use_match(rt, &bm->m, &bm->sk);
-    return QUAMO_OK;
+    quamo_skeleton_desc sk = {.n = n, .names = bm->names, .parent = bm->parent,
+                              .offset = (const double(*)[3])bm->offset, .has_end = bm->has_end,
+                              .end = (const double(*)[3])bm->end};
+    return quamo_retarget_match(rt, &sk, opt, name);
 }
 
 /* Up axis from the rest-pose legs (hip -> ankle points down) and the length unit from the

@@ -315,6 +315,10 @@ static void s_hand(const tree *t, quamo_joint_match *m, int wrist, int j)
                 ncont++;
             }
         }
+        if (ncont == 1 && depth == 0 && t->sk->asf_bones) { /* ASF: the wrist bone's end */
+            s_set(m, j, cont, cont);
+            return;
+        }
         if (ncont == 1) { /* a palm, finger base or second hand joint: go on below it */
             at = cont;
             continue;
@@ -414,10 +418,13 @@ static void s_torso(const tree *t, quamo_joint_match *m, int pelvis, int top, in
         int p[CHAIN_MAX], np = s_path(t, top, head, p, CHAIN_MAX);
         for (int k = 0; k + 1 < np && nn < CHAIN_MAX; k++) neck[nn++] = p[k];
     }
+    int k0 = 0; /* ASF: the first of two neck bones starts at the neck base, SMPL's spine3 */
+    if (t->sk->asf_bones && nn >= 2 && m->pos[QUAMO_SPINE3] < 0)
+        m->pos[QUAMO_SPINE3] = neck[k0++];
     int nk = -1;
-    for (int k = 0; k < nn && nk < 0; k++)
+    for (int k = k0; k < nn && nk < 0; k++)
         if (!s_norm_zero(t, neck[k])) nk = neck[k];
-    if (nk < 0 && nn > 0) nk = neck[0];
+    if (nk < 0 && nn > k0) nk = neck[k0];
     if (t->pt[head].cls == C_NECK && nk < 0) nk = head, head = -1; /* a neck, no head */
     if (nk >= 0) s_set(m, QUAMO_NECK, nk, nk);
     if (head >= 0) s_set(m, QUAMO_HEAD, head, head);
@@ -525,8 +532,8 @@ quamo_err quamo_joint_match_infer(const quamo_skeleton_desc *sk, quamo_joint_mat
         if (top >= 0 && lw >= 0) s_arm(&t, m, top, lw, 1);
         if (top >= 0 && rw >= 0) s_arm(&t, m, top, rw, 2);
         /* collars: with an upper-chest joint they follow the source collar's rotation; without
-         * one the IK bridges them from the chest */
-        if (m->pos[QUAMO_SPINE3] >= 0)
+         * one (or on ASF, where they start at spine3) the IK bridges them from the chest */
+        if (m->pos[QUAMO_SPINE3] >= 0 && !sk->asf_bones)
             for (int s = 0; s < 2; s++)
                 if (m->seg[QUAMO_LEFT_COLLAR + s] >= 0 &&
                     m->seg[QUAMO_LEFT_COLLAR + s] != top)

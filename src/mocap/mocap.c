@@ -199,9 +199,9 @@ size_t quamo_mocap_info_summary(const quamo_mocap_info *info, double residual_de
                  info->rest_pose, info->arm_drop_deg);
     else
         snprintf(pose, sizeof pose, "rest pose unknown");
-    const char *unit_how = strcmp(info->format, "bvh") ? "from the format"
-                           : info->unit_given          ? "given"
-                                                       : "guessed from the rest-pose height";
+    const char *unit_how = info->unit_given               ? "given"
+                           : strcmp(info->format, "bvh") ? "from the format"
+                                                         : "guessed from the rest-pose height";
     int n = snprintf(buf, cap, "%s, %s; %s; unit %.6g m %s (height %.2f m); residual %.2f deg, "
                                "worst frame %.2f",
                      info->format, joints, pose, info->unit_m, unit_how, info->source_height_m,

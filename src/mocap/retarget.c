@@ -5,6 +5,7 @@
 
 #include <math.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 void quamo_retarget_init(quamo_retarget *rt, int n)
@@ -155,6 +156,18 @@ void quamo_retarget_use_match(quamo_retarget *rt, const quamo_joint_match *m,
     quamo_joint_map_format(m, sk, rt->jm_text, sizeof rt->jm_text);
     rt->jm_matched = m->skipped[QUAMO_JM_USED];
     rt->jm_skipped = m->n - m->skipped[QUAMO_JM_USED];
+}
+
+quamo_err quamo_retarget_match(quamo_retarget *rt, const quamo_skeleton_desc *sk,
+                               const quamo_mocap_options *opt, const char *file)
+{
+    quamo_joint_match *m = malloc(sizeof *m);
+    if (!m) return quamo_fail(QUAMO_ERR_NOMEM, "%s: out of memory", file);
+    quamo_err err = opt && opt->joint_map ? quamo_joint_map_read(opt->joint_map, sk, m)
+                                          : quamo_joint_match_infer(sk, m, file);
+    if (err == QUAMO_OK) quamo_retarget_use_match(rt, m, sk);
+    free(m);
+    return err;
 }
 
 void quamo_retarget_bone_means(const quamo_retarget *rt, double dest[QUAMO_SMPL_JOINTS])

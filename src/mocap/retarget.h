@@ -54,6 +54,13 @@ void quamo_retarget_fill_info(const quamo_retarget *rt, const char *format, int 
 void quamo_retarget_use_match(quamo_retarget *rt, const quamo_joint_match *m,
                               const quamo_skeleton_desc *sk);
 
+/* The one path from a reader's named skeleton to the correspondence: the joint-map file
+ * opt->joint_map when given (opt may be NULL), else the matcher's inference
+ * (quamo/joint_match.h); then as quamo_retarget_use_match. file is for messages. Returns
+ * QUAMO_OK or the reader's or matcher's error (quamo_last_error names the file). */
+quamo_err quamo_retarget_match(quamo_retarget *rt, const quamo_skeleton_desc *sk,
+                               const quamo_mocap_options *opt, const char *file);
+
 /* Sets every SMPL joint unknown; unit 1, axes identity. */
 void quamo_retarget_init(quamo_retarget *rt, int n);
 
