@@ -36,6 +36,14 @@ rows=$(($(wc -l < "$tmp/a.csv") - 1))
 cmp -s "$tmp/a.csv" "$tmp/s.csv" || { echo "CSV on stdout differs: $(grep -v '^[-0-9t]' "$tmp/s.csv")"; exit 1; }
 grep -q "72 frames" "$tmp/info"
 # the import report and the map: IN alone writes no CSV; a bad map is refused naming its line
+"$bin" "$data/mocap/cmu/asfamc/02_01.amc" --info 2> "$tmp/info" > "$tmp/stdout"
+[ ! -s "$tmp/stdout" ] || { echo "--info wrote to stdout"; exit 1; }
+grep -q "amc, 31 joints: 22 matched, 9 skipped; rest pose T" "$tmp/info"
+grep -q "^left_hip *lfemur$" "$tmp/info"
+grep -q "^# skipped, at its parent's place (3): lhipjoint rhipjoint lowerback" "$tmp/info"
+"$bin" "$data/mocap/cmu/asfamc/02_01.amc" --print-map | sed 's/^left_knee .*/left_knee Nope/' > "$tmp/bad.map"
+if "$bin" "$data/mocap/cmu/asfamc/02_01.amc" "$tmp/o.csv" --joint-map "$tmp/bad.map" 2>"$tmp/err"; then echo "bad ASF map accepted"; exit 1; fi
+grep -q "bad.map:6: left_knee: the skeleton has no joint 'Nope'" "$tmp/err"
 b131="$data/mocap/cmu/bvh/131_01_scaled_m.bvh"
 "$bin" "$b131" --info 2> "$tmp/info" > "$tmp/stdout"
 [ ! -s "$tmp/stdout" ] || { echo "--info wrote to stdout"; exit 1; }

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Every shared clip's quamo-convert output, byte for byte, against checksums recorded from
 # main's build before joint matching replaced the fixed name tables (docs/mocap.md); also
-# through the map --print-map writes, read back with --joint-map (BVH).
+# through the map --print-map writes, read back with --joint-map (BVH, ASF/AMC).
 set -euo pipefail
 bin="$QUAMO_BIN/quamo-convert"
 data="${QUAMO_DATA:-$QUAMO_SOURCE_DIR/../shared/data}"
@@ -15,7 +15,7 @@ while read -r sum clip; do
   "$bin" "$f" "$tmp/o.csv" 2>"$tmp/err" || { echo "FAIL $clip: $(cat "$tmp/err")"; bad=1; continue; }
   got=$(sha256sum "$tmp/o.csv" | cut -d' ' -f1)
   [ "$got" = "$sum" ] || { echo "CHANGED $clip"; bad=1; }
-  if [[ "$clip" == *.bvh ]]; then
+  if [[ "$clip" == *.bvh || "$clip" == *.amc ]]; then
     "$bin" "$f" --print-map > "$tmp/map.txt"
     "$bin" "$f" "$tmp/m.csv" --joint-map "$tmp/map.txt" 2>/dev/null
     cmp -s "$tmp/o.csv" "$tmp/m.csv" || { echo "MAP ROUND TRIP CHANGED $clip"; bad=1; }

@@ -516,6 +516,11 @@ quamo_err quamo_joint_match_infer(const quamo_skeleton_desc *sk, quamo_joint_mat
     if (lf < 0) lf = s_first(&t, C_SHIN, 1, -1);
     if (rf < 0) rf = s_first(&t, C_SHIN, 2, -1);
     int pelvis = lf >= 0 && rf >= 0 ? s_lca(&t, lf, rf) : -1;
+    if (pelvis < 0) { /* no legs: a named pelvis (or ASF's root) places the rest, so the refusal
+                         names only what is missing */
+        pelvis = s_first(&t, C_PELVIS, 0, -1);
+        if (pelvis < 0 && pt[0].cls == C_ROOT) pelvis = 0;
+    }
     /* legs under the first spine joint (3ds Max Biped): the pelvis is its parent */
     if (pelvis > 0 && pt[pelvis].cls != C_PELVIS && pt[sk->parent[pelvis]].cls == C_PELVIS)
         pelvis = sk->parent[pelvis];
