@@ -4,7 +4,7 @@
  * without the separator the names are the CMU BVH skeleton's. An accepted map must hold joint
  * indices in range and finite offsets, and its printed form (quamo_joint_map_format) must read
  * back to the same correspondence; the matcher must never crash and its answer keep the same
- * promises. */
+ * promises, on the tree read as joints (BVH) and as ASF bones. */
 #include "fuzz_util.h"
 
 #include "quamo/joint_match.h"
@@ -71,6 +71,9 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     quamo_skeleton_desc sk = {.n = n, .names = names, .parent = parent,
                               .offset = (const double(*)[3])offset};
     if (quamo_joint_match_infer(&sk, &s_m, "fuzz") == QUAMO_OK) s_check(&s_m, n);
+    sk.asf_bones = 1;
+    if (quamo_joint_match_infer(&sk, &s_m, "fuzz") == QUAMO_OK) s_check(&s_m, n);
+    sk.asf_bones = 0;
     if (quamo_joint_map_parse((const char *)map, map_size, "map", &sk, &s_m) != QUAMO_OK)
         return 0;
     s_check(&s_m, n);
