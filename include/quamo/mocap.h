@@ -74,7 +74,8 @@ quamo_clip *quamo_bvh_load(const char *path, const quamo_mocap_options *opt,
                            quamo_mocap_info *info);
 
 /* ASF/AMC: asf_path NULL = the .asf beside amc_path named by the part before the first '_'.
- * Rate opt->rate_hz or 120 Hz. */
+ * Rate opt->rate_hz or 120 Hz. Bones matched to SMPL-24 by name parts and the tree, as ASF bones
+ * (quamo/joint_match.h), or from opt->joint_map (docs/mocap.md). */
 quamo_clip *quamo_amc_load(const char *amc_path, const char *asf_path,
                            const quamo_mocap_options *opt, quamo_mocap_info *info);
 

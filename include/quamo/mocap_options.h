@@ -14,8 +14,8 @@ typedef struct {
     int skip_frames; /* leading frames to drop; -1 = detect a T-pose lead-in (BVH, AMC) */
     double rate_hz;  /* AMC: the take's rate (the file has none; 0 = 120 Hz, CMU); AMP CSV:
                         overrides the '# fps=' comment; ignored elsewhere */
-    const char *joint_map; /* BVH: a joint-map file (quamo/joint_match.h) instead of matching
-                              the names; NULL = match */
+    const char *joint_map; /* BVH, ASF/AMC: a joint-map file (quamo/joint_match.h) instead of
+                              matching the names; NULL = match */
 } quamo_mocap_options;
 
 typedef struct {
