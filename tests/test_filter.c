@@ -209,6 +209,66 @@ static void test_constant_reference_converges(void)
     }
 }
 
+/* A joint turning at a constant 3 rad/s about x. The step aims each of its n sub-steps
+ * (h = Δt/n) at the new reference, so in the steady state the plain PD trails it by
+ * 2 kd ω/kp − (Δt + h) ω/2 (small angles; a negative value leads), and the velocity
+ * feed-forward κV removes the fraction κV of that at every rate. Checked at 15, 30, 60 and
+ * 120 Hz for κV = 0, ½, 1, with one sub-step and with four (max_substep_s). */
+static double s_turn_lag(double dt, double kp, double kd, double vff, double w, double max_sub)
+{
+    quamo_filter_state st;
+    quamo_filter_config cfg;
+    quamo_filter_config_default(&cfg);
+    cfg.use_accel = 0;
+    cfg.velocity_ff = vff;
+    cfg.max_substep_s = max_sub;
+    quamo_gains g;
+    gains_uniform(&g, kp, kd, 0.0, 0.0);
+    quamo_pose ref, out;
+    quamo_pose_rest(&ref);
+    quamo_filter_init(&st, &ref);
+    double ax[3] = {1, 0, 0};
+    int n = (int)(3.0 / dt);
+    for (int k = 1; k <= n; k++) {
+        quamo_quat_from_axis_angle(ax, w * k * dt, ref.rot[5]);
+        CHECK(quamo_filter_step(&st, &ref, &g, dt, &cfg, &out) == 0, "step: %s", quamo_last_error());
+    }
+    const double *q = out.rot[5];
+    return remainder(w * n * dt - 2.0 * atan2(q[1], q[0]), 2.0 * M_PI); /* signed: > 0 trails */
+}
+
+static void test_velocity_feedforward(void)
+{
+    /* kp 300, kd 15: one sub-step is stable even at 15 Hz, so the forced four are the only ones */
+    const double rates[] = {15, 30, 60, 120}, w = 3.0, kp = 300.0, kd = 15.0;
+    for (int ri = 0; ri < 4; ri++)
+        for (int sub = 1; sub <= 4; sub += 3) {
+            const double dt = 1.0 / rates[ri], h = dt / sub;
+            const double plain = 2.0 * kd * w / kp - (dt + h) * w / 2.0;
+            for (int v = 0; v <= 2; v++) {
+                double vff = 0.5 * v, lag = s_turn_lag(dt, kp, kd, vff, w, sub > 1 ? h * 1.000001 : 0.0);
+                double expect = (1.0 - vff) * plain;
+                printf("%g Hz, %d sub-step(s), velocity_ff %.1f: trails a 3 rad/s turn by %+.5f rad "
+                       "(expected %+.5f)\n", rates[ri], sub, vff, lag, expect);
+                /* within 1 % of the plain PD's own trail 2 kd ω/kp: e = sin(Δθ/2), ω̂ a chord */
+                CHECK(fabs(lag - expect) < 1e-2 * 2.0 * kd * w / kp, "%g Hz, %d sub-steps, velocity_ff %g: "
+                      "trail %g, expected %g", rates[ri], sub, vff, lag, expect);
+            }
+        }
+    quamo_filter_state st;
+    quamo_filter_config cfg;
+    quamo_filter_config_default(&cfg);
+    cfg.velocity_ff = 1.5;
+    quamo_gains g;
+    gains_uniform(&g, kp, kd, 0.0, 0.0);
+    quamo_pose ref;
+    quamo_pose_rest(&ref);
+    quamo_filter_init(&st, &ref);
+    CHECK(quamo_filter_step(&st, &ref, &g, 0.01, &cfg, NULL) == QUAMO_ERR_INVALID &&
+              strstr(quamo_last_error(), "velocity_ff = 1.5"),
+          "velocity_ff out of 0..1 refused: %s", quamo_last_error());
+}
+
 static void test_unit_norm_long_run(void)
 {
     quamo_filter_state st;
@@ -959,5 +1019,6 @@ int main(void)
     test_gain_groups();
     test_stability_sweep();
     test_unit_norm_long_run();
+    test_velocity_feedforward();
     return check_report();
 }

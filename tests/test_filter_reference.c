@@ -107,11 +107,19 @@ static void r_step(quamo_filter_state *st, const quamo_pose *ref_in, const quamo
         }
         int n = r_substeps(dt, 0.5 * r_max3(g->kp[j]), r_max3(g->kd[j]), n_min);
         double h = dt / n;
+        /* κV (κD − κP (Δt + h)/4) ω̂, ω̂ the reference's angular velocity over this step */
+        double vff[3] = {0, 0, 0};
+        if (cfg->velocity_ff > 0 && !gated) {
+            double d1[3];
+            r_err(ref[j], st->ref_prev[j], d1);
+            for (int i = 0; i < 3; i++)
+                vff[i] = cfg->velocity_ff * (g->kd[j][i] - g->kp[j][i] * (dt + h) / 4) * 2.0 * d1[i] / dt;
+        }
         for (int s = 0; s < n; s++) {
             if (s > 0) r_err(ref[j], q, e);
             for (int i = 0; i < 3; i++) {
                 double ei = gated ? 0.0 : e[i], b = cfg->use_bias ? g->bias[j][i] : 0.0;
-                w[i] += (g->kp[j][i] * ei - g->kd[j][i] * w[i] + b + g->ka[j][i] * a[i]) * h;
+                w[i] += (g->kp[j][i] * ei - g->kd[j][i] * w[i] + vff[i] + b + g->ka[j][i] * a[i]) * h;
             }
             double wn = sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2]);
             if (wn > QUAMO_FILTER_OMEGA_MAX)
@@ -215,6 +223,7 @@ static void test_reference(void)
         if (kind == 3) cfg.use_bias = 0;
         if (kind == 4) cfg.gate = 0.3, cfg.gate_release_s = 0.0;
         if (kind == 5) cfg.max_substep_s = 0.004 * urand() + 1e-4;
+        if (run % 7 >= 4) cfg.velocity_ff = run % 7 == 4 ? 1.0 : urand(); /* with every kind */
         double sigma = run % 3 == 0 ? 0.02 : run % 3 == 1 ? 0.2 : 1.0;
         quamo_filter_state live, ref;
         quamo_filter_reset(&live);

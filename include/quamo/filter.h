@@ -33,8 +33,8 @@ extern "C" {
 /* The gain ranges the filter accepts (inclusive; anything else makes quamo_filter_step fail).
  * Stability is proven (tests/test_filter.c) for every gain in these ranges at every dt up to
  * QUAMO_FILTER_MAX_DT_S. */
-#define QUAMO_FILTER_KP_MAX 2000.0  /* s⁻² */
-#define QUAMO_FILTER_KD_MAX 60.0    /* s⁻¹ */
+#define QUAMO_FILTER_KP_MAX 10000.0 /* s⁻² */
+#define QUAMO_FILTER_KD_MAX 200.0   /* s⁻¹ */
 #define QUAMO_FILTER_KA_MAX 2000.0  /* s⁻² (at 25 Hz, see â above) */
 #define QUAMO_FILTER_BIAS_MAX 100.0 /* |b| bound, rad/s² */
 #define QUAMO_FILTER_MAX_DT_S 1.0   /* longer gaps: reset the track instead */
@@ -74,6 +74,11 @@ typedef struct {
                               joint forever once it is > ~106° off, e.g. after a long gap) */
     double max_substep_s; /* when > 0, sub-steps are also no longer than this (default 0: only
                              the stability limit of the gains in use, quamo_filter_stable_dt) */
+    double velocity_ff;   /* κV in 0..1 (default 0, the paper's step): the damping acts on
+                             ω − κV ω̂, ω̂ = 2 vec(std(q̂_t ⊗ q̂_{t-1}*)) / Δ_t the reference's own
+                             angular velocity, so a PD that filters does not also lag a steady
+                             motion by 2 κD/κP (docs/filter.md); joints only, and not in the
+                             Euler-angle state ablation */
 } quamo_filter_config;
 
 typedef struct {

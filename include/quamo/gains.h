@@ -37,6 +37,10 @@ typedef struct {
 
 typedef struct {
     quamo_group_gains g[QUAMO_GAIN_GROUPS];
+    double velocity_ff;   /* the filter's κV for this set (quamo_filter_config.velocity_ff) */
+    double max_substep_s; /* and its longest sub-step (quamo_filter_config.max_substep_s; 0:
+                             only the stability limit): a set meant for every rate integrates
+                             in steps short enough that the rate does not change its dynamics */
 } quamo_gain_groups;
 
 /* Group names, as tuning commands and files spell them: "root_orient", "spine", "neck_head",

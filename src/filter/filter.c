@@ -20,6 +20,7 @@ void quamo_filter_config_default(quamo_filter_config *cfg)
     cfg->gate = 0.8;
     cfg->gate_release_s = 0.2;
     cfg->max_substep_s = 0.0;
+    cfg->velocity_ff = 0.0;
 }
 
 void quamo_filter_reset(quamo_filter_state *state)
@@ -365,6 +366,9 @@ quamo_err quamo_filter_step(quamo_filter_state *state, const quamo_pose *ref,
                           "expected finite values and non-zero quaternions");
     }
     if (quamo_gains_check(gains) != QUAMO_OK) return QUAMO_ERR_INVALID;
+    if (!(cfg->velocity_ff >= 0.0 && cfg->velocity_ff <= 1.0))
+        return quamo_fail(QUAMO_ERR_INVALID, "filter step: velocity_ff = %g, expected 0..1",
+                          cfg->velocity_ff);
     int mode = cfg->integrator;
     if (mode != QUAMO_INTEGRATE_EXACT && mode != QUAMO_INTEGRATE_EULER &&
         mode != QUAMO_STATE_EULER_ANGLES) {

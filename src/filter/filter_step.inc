@@ -146,10 +146,10 @@ S_FN void S_N(s_vsubstep)(s_soa *S, int j, int k, int euler)
 
 /* The reference-only differences (e0 at the state, d1 = q̂_t vs q̂_{t-1}, d0 = q̂_{t-1} vs
  * q̂_{t-2}) of all joints, S_W at a time. */
-S_FN void S_N(s_vdiffs)(s_soa *S, const quamo_filter_state *st, int have_accel)
+S_FN void S_N(s_vdiffs)(s_soa *S, const quamo_filter_state *st, int need_diffs)
 {
     double rp[4][QUAMO_SMPL_JOINTS], rp2[4][QUAMO_SMPL_JOINTS];
-    if (have_accel)
+    if (need_diffs)
         for (int j = 0; j < QUAMO_SMPL_JOINTS; j++)
             for (int i = 0; i < 4; i++) {
                 rp[i][j] = st->ref_prev[j][i];
@@ -161,7 +161,7 @@ S_FN void S_N(s_vdiffs)(s_soa *S, const quamo_filter_state *st, int have_accel)
         S_N(s_ld4)(S->q, 4, j, q);
         S_N(s_vstd)(a, q, e);
         for (int i = 0; i < 3; i++) S_N(s_st)(&S->e0[i][j], e[i]);
-        if (!have_accel) continue;
+        if (!need_diffs) continue;
         S_VD b[4], b2[4];
         S_N(s_ld4)(rp, 4, j, b);
         S_N(s_ld4)(rp2, 4, j, b2);
@@ -186,7 +186,8 @@ S_TARGET static void S_N(s_step_quat)(quamo_filter_state *st, double refn[QUAMO_
         }
         for (int i = 0; i < 3; i++) S.w[i][j] = st->omega[j][i];
     }
-    S_N(s_vdiffs)(&S, st, have_accel);
+    const double vff = cfg->velocity_ff, wv = vff > 0.0 ? 2.0 * vff / dt : 0.0; /* κV · 2/Δt */
+    S_N(s_vdiffs)(&S, st, have_accel || vff > 0.0);
     int n_max = 1;
     /* per joint: gate, feed-forward, sub-step count */
     for (int j = 0; j < QUAMO_SMPL_JOINTS; j++) {
@@ -202,6 +203,10 @@ S_TARGET static void S_N(s_step_quat)(quamo_filter_state *st, double refn[QUAMO_
         const double *kp = g->kp[j], *kd = g->kd[j];
         int n = s_substeps(g1, 0.5 * s_max3(kp), s_max3(kd), n_min);
         const double h = dt / n, ge = gated ? 0.0 : 1.0; /* the gate zeroes the error term */
+        /* velocity feed-forward κV (κD − κP (Δt + h)/4) ω̂: the steady trail of a constant turn,
+         * 2 κD ω/κP − (Δt + h) ω/2 for this step (docs/filter.md), times (1 − κV) */
+        if (vff > 0.0 && !gated)
+            for (int i = 0; i < 3; i++) c[i] += (kd[i] - kp[i] * (dt + h) * 0.25) * (wv * S.d1[i][j]);
         for (int i = 0; i < 3; i++) {
             S.p[i][j] = ge * kp[i] * h;
             S.d[i][j] = 1.0 - kd[i] * h;

@@ -78,6 +78,8 @@ void quamo_gain_group_set(quamo_gain_groups *groups, int g, double kp, double kd
 
 void quamo_gain_groups_default(quamo_gain_groups *groups)
 {
+    groups->velocity_ff = 0.0;
+    groups->max_substep_s = 0.0;
     for (int g = 0; g < QUAMO_GAIN_GROUPS; g++)
         quamo_gain_group_set(groups, g, s_default_table[g][0], s_default_table[g][1],
                              s_default_table[g][2], s_default_table[g][3]);

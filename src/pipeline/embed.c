@@ -1,6 +1,7 @@
 /* embed.c — the embedding API (quamo/embed.h): quamo-filter's track manager behind a
  * pose-in, pose-out face, and fixed-gain filtering of skeletons other than SMPL-24. */
 #include "quamo/embed.h"
+#include "quamo/tuned_defaults.h"
 
 #include "quamo/common.h"
 #include "quamo/filter.h"
@@ -73,6 +74,8 @@ static quamo_err s_new_generic(quamo_stream *self)
         for (int j = 0; j < J; j++) self->ref[k].rot[j][0] = 1.0; /* unused slots: identity */
     }
     quamo_filter_config_default(&self->cfg);
+    self->cfg.velocity_ff = quamo_tuned.fixed.velocity_ff;
+    self->cfg.max_substep_s = quamo_tuned.fixed.max_substep_s;
     return s_generic_gains(&self->gains);
 }
 

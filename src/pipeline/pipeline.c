@@ -127,7 +127,15 @@ quamo_pipeline_tracks *quamo_pipeline_tracks_new(const char *gains, const char *
         if (!self->runner) goto fail;
         self->tracks = quamo_tracks_new(cfg, quamo_learn_tracks_gains, self->runner);
     } else {
-        self->tracks = quamo_tracks_new(cfg, quamo_tracks_fixed_gains, &self->gains);
+        /* the tuned set comes with its velocity feed-forward (quamo_filter_config) */
+        quamo_tracks_config c;
+        if (cfg) c = *cfg;
+        else quamo_tracks_config_default(&c);
+        if (gains && !strcmp(gains, "fixed")) {
+            c.filter.velocity_ff = quamo_tuned.fixed.velocity_ff;
+            c.filter.max_substep_s = quamo_tuned.fixed.max_substep_s;
+        }
+        self->tracks = quamo_tracks_new(&c, quamo_tracks_fixed_gains, &self->gains);
     }
     if (self->tracks) return self;
 fail:
