@@ -5,6 +5,7 @@
 
 #include <errno.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 #define PROG "quamo-tune"
@@ -13,14 +14,32 @@ static double LAMBDA = 1.0; /* default weight of the Accel term */
 
 static const char s_about[] =
     "Tunes the parameters of every tunable method on the TRAIN split of the shared data\n"
-    "(docs/evaluation.md) at 25 Hz under both noise presets (hmr2, trace; seeds 1000 + clip),\n"
-    "minimizing  J = mean over presets of  MPJPE/MPJPE_raw + lambda * Accel/Accel_raw\n"
+    "(docs/evaluation.md) at several rates at once (--rates) under every noise preset (hmr2,\n"
+    "trace, blazepose; seeds 1000 + clip), minimizing\n"
+    "  J = mean over rates and presets of  MPJPE/MPJPE_raw + lambda * Accel/Accel_raw\n"
+    "      + penalty * mean excess over raw (max(0, ratio - 1), aggregate and per clip)\n"
     "by coordinate descent with shrinking multiplicative steps, and writes the result as C to\n"
     "FILE (run from the repository root). Rebuild after.\n"
     "  One Euro: rotation min_cutoff and beta; slerp EMA: rotation time constant;\n"
     "  quamo-fixed and each ablation: kp, kd, ka per joint group (9 groups; ka not for noaccel).\n"
     "  Then the root-translation parameters (One Euro root min_cutoff/beta, EMA root tau,\n"
-    "  QuaMo root_trans kp/kd) on J_root = mean over presets of G-MPJPE/G-MPJPE_raw.";
+    "  QuaMo root_trans kp/kd) on J_root = mean over rates and presets of G-MPJPE/G-MPJPE_raw.";
+
+/* "15,25,60,120" into o->rates: 1..QUAMO_TUNE_MAX_RATES numbers in [1, 1000]. */
+static int s_parse_rates(const char *s, quamo_tune_options *o)
+{
+    char buf[256];
+    if (snprintf(buf, sizeof buf, "%s", s) >= (int)sizeof buf) return -1;
+    int n = 0;
+    char *save = NULL;
+    for (char *t = strtok_r(buf, ",", &save); t; t = strtok_r(NULL, ",", &save)) {
+        if (n == QUAMO_TUNE_MAX_RATES || quamo_cli_number(t, 1, 1000, &o->rates[n]) != 0) return -1;
+        n++;
+    }
+    if (n == 0) return -1;
+    o->nrates = n;
+    return 0;
+}
 
 static void s_log(void *user, const char *line)
 {
@@ -30,8 +49,8 @@ static void s_log(void *user, const char *line)
 
 int main(int argc, char **argv)
 {
-    const char *out_path = "src/filter/tuned_defaults.c", *only = NULL;
-    double max_seconds = 60;
+    const char *out_path = "src/filter/tuned_defaults.c", *only = NULL, *rates = NULL;
+    double max_seconds = 60, penalty = 10;
     int passes = 3, synth = 0;
     quamo_cli_opt opts[] = {
         QUAMO_CLI_OPT_STRING("--out", &out_path, "FILE",
@@ -40,6 +59,10 @@ int main(int argc, char **argv)
                              "use at most S seconds of each clip to bound CPU"),
         QUAMO_CLI_OPT_INT("--passes", &passes, 1, 20, "N", "coordinate-descent passes"),
         QUAMO_CLI_OPT_DOUBLE("--lambda", &LAMBDA, 0, 100, "L", "weight of the Accel term"),
+        QUAMO_CLI_OPT_DOUBLE("--penalty", &penalty, 0, 1e6, "P",
+                             "weight of the excess over the raw input"),
+        QUAMO_CLI_OPT_STRING("--rates", &rates, "HZ,HZ,...", "rates tuned at once",
+                             .def = "15,25,30,60,120"),
         QUAMO_CLI_OPT_STRING("--methods", &only, "a,b",
                              "tune only these (others keep their committed values)",
                              .def = "all tunable"),
@@ -50,7 +73,8 @@ int main(int argc, char **argv)
     const quamo_cli_spec spec = {
         .prog = PROG,
         .usage =
-            "[--out FILE] [--max-seconds S] [--passes N] [--lambda L] [--synth] [--methods a,b]",
+            "[--out FILE] [--rates HZ,...] [--max-seconds S] [--passes N] [--lambda L] [--penalty P]\n"
+            "       [--synth] [--methods a,b]",
         .about = s_about,
         .opts = opts,
     };
@@ -62,6 +86,9 @@ int main(int argc, char **argv)
     o.max_seconds = max_seconds;
     o.passes = passes;
     o.lambda = LAMBDA;
+    o.penalty = penalty;
+    if (rates && s_parse_rates(rates, &o) != 0)
+        return quamo_cli_bad_value(PROG, "--rates", rates, "1 to 8 rates in Hz, each in [1, 1000], comma-separated");
     o.methods = only;
     o.log = s_log;
     static quamo_tune_result r;

@@ -69,8 +69,8 @@ typedef struct {
  * BlazePose backend, docs/noise.md). Returns 0, or -1 for an unknown name (p untouched). */
 int quamo_noise_preset(const char *name, quamo_noise_params *p);
 
-/* Returns the names of the presets the learned model trains on (hmr2, trace), NULL-terminated;
- * blazepose is not among them yet (docs/noise.md). */
+/* Returns the names of the presets the learned model trains on and quamo-tune tunes on (hmr2,
+ * trace, blazepose), NULL-terminated. */
 const char *const *quamo_noise_preset_names(void);
 
 /* Starts a stream: copies p, seeds the generator and draws the bias and jitter processes from

@@ -130,7 +130,7 @@ int quamo_noise_preset(const char *name, quamo_noise_params *p)
 
 const char *const *quamo_noise_preset_names(void)
 {
-    static const char *const names[] = {"hmr2", "trace", NULL};
+    static const char *const names[] = {"hmr2", "trace", "blazepose", NULL};
     return names;
 }
 

@@ -11,28 +11,39 @@
 #include <string.h>
 #include <time.h>
 
-#define RATE 25.0
+#define S_PRESETS 3 /* hmr2, trace, blazepose: quamo_noise_preset_names() */
 
-/* The protocol of one tuning run: the clips, the inputs per preset, the raw normalizers. */
+/* One rate of the protocol: the clips resampled to it, the inputs per preset, the raw
+ * figures (aggregate and per clip). */
+typedef struct {
+    quamo_clip_set set;
+    quamo_input_set in[S_PRESETS];
+    double raw_m[S_PRESETS], raw_a[S_PRESETS], raw_g[S_PRESETS];
+    double (*clip_raw)[S_PRESETS][2]; /* per clip: MPJPE, Accel of the raw input */
+    quamo_metrics *per_clip;
+} s_rate;
+
+/* The protocol of one tuning run: every rate's clips and inputs, the raw normalizers. */
 typedef struct {
     const quamo_tune_options *o;
-    quamo_clip_set set;
-    quamo_input_set in[2];
-    double raw_m[2], raw_a[2], raw_g[2];
+    s_rate rate[QUAMO_TUNE_MAX_RATES];
+    int nrates, npresets;
     double last_g;
     int root_objective; /* 1: J = mean G-MPJPE / G_raw (root parameters) */
     long evals;
 } s_tune;
 
-/* Mean MPJPE and Accel of method with params under preset p over all clips (G-MPJPE in
- * t->last_g); PA-MPJPE and FS are not computed. */
-static int s_evaluate(s_tune *t, const quamo_method *m, const void *params, int p, double *mpjpe,
-                    double *accel)
+/* Mean MPJPE and Accel of method with params at rate r under preset p over all clips (G-MPJPE
+ * in t->last_g, per-clip metrics in the rate's per_clip); PA-MPJPE and FS are not computed. */
+static int s_evaluate(s_tune *t, int ri, const quamo_method *m, const void *params, int p,
+                      double *mpjpe, double *accel)
 {
-    quamo_protocol_hooks h = {.skip = QUAMO_METRICS_PA | QUAMO_METRICS_FS};
+    s_rate *R = &t->rate[ri];
+    memset(R->per_clip, 0, (size_t)R->set.n * sizeof *R->per_clip);
+    quamo_protocol_hooks h = {.skip = QUAMO_METRICS_PA | QUAMO_METRICS_FS, .per_clip = R->per_clip};
     quamo_protocol_result r;
     quamo_metrics_result res;
-    if (quamo_protocol_run(&t->set, &t->in[p], m, params, &h, &r) != QUAMO_OK || r.failures)
+    if (quamo_protocol_run(&R->set, &R->in[p], m, params, &h, &r) != QUAMO_OK || r.failures)
         return -1;
     quamo_metrics_finish(&r.metrics, &res);
     *mpjpe = res.mpjpe_mm;
@@ -41,24 +52,51 @@ static int s_evaluate(s_tune *t, const quamo_method *m, const void *params, int 
     return 0;
 }
 
-static double s_objective(s_tune *t, const quamo_method *m, const void *params, double out[4])
+static double s_hinge(double ratio)
 {
-    double j = 0;
-    t->evals++;
-    for (int p = 0; p < 2; p++) {
-        double mm, aa;
-        if (s_evaluate(t, m, params, p, &mm, &aa) != 0)
-            return INFINITY;
-        if (out) {
-            out[2 * p] = mm;
-            out[2 * p + 1] = aa;
-        }
-        if (t->root_objective)
-            j += 0.5 * t->last_g / t->raw_g[p];
-        else
-            j += 0.5 * (mm / t->raw_m[p] + t->o->lambda * aa / t->raw_a[p]);
+    return ratio > 1.0 ? ratio - 1.0 : 0.0;
+}
+
+/* The penalty of one (rate, preset) run: how far the aggregate and each clip (mean over
+ * clips) are above the raw input, on MPJPE and Accel. */
+static double s_penalty(const s_rate *R, int p, double mm, double aa)
+{
+    double pen = s_hinge(mm / R->raw_m[p]) + s_hinge(aa / R->raw_a[p]), pc = 0.0;
+    for (int c = 0; c < R->set.n; c++) {
+        quamo_metrics_result cr;
+        quamo_metrics_finish(&R->per_clip[c], &cr);
+        pc += s_hinge(cr.mpjpe_mm / R->clip_raw[c][p][0]) + s_hinge(cr.accel_mm_f2 / R->clip_raw[c][p][1]);
     }
-    return j;
+    return pen + (R->set.n ? pc / R->set.n : 0.0);
+}
+
+/* J: the mean over rates and presets of the ratios to raw (out: the means over rates of
+ * MPJPE and Accel per preset, may be NULL), plus o->penalty times the mean penalty. */
+static double s_objective(s_tune *t, const quamo_method *m, const void *params, double *out)
+{
+    double j = 0, pen = 0;
+    const int n = t->nrates * t->npresets;
+    t->evals++;
+    if (out)
+        for (int k = 0; k < 2 * t->npresets; k++) out[k] = 0.0;
+    for (int ri = 0; ri < t->nrates; ri++)
+        for (int p = 0; p < t->npresets; p++) {
+            const s_rate *R = &t->rate[ri];
+            double mm, aa;
+            if (s_evaluate(t, ri, m, params, p, &mm, &aa) != 0)
+                return INFINITY;
+            if (out) {
+                out[2 * p] += mm / t->nrates;
+                out[2 * p + 1] += aa / t->nrates;
+            }
+            if (t->root_objective) {
+                j += t->last_g / R->raw_g[p] / n;
+                continue;
+            }
+            j += (mm / R->raw_m[p] + t->o->lambda * aa / R->raw_a[p]) / n;
+            pen += s_penalty(R, p, mm, aa) / n;
+        }
+    return j + t->o->penalty * pen;
 }
 
 /* ---- parameter vectors ---- */
@@ -118,6 +156,8 @@ static double s_descend(s_tune *t, const quamo_method *m, void *params, apply_fn
 static int s_apply_fixed(void *params)
 {
     quamo_fixed_params *p = params;
+    if (p->cfg.integrator != QUAMO_STATE_EULER_ANGLES) p->cfg.velocity_ff = p->groups.velocity_ff;
+    p->cfg.max_substep_s = p->groups.max_substep_s;
     for (int g = 0; g < QUAMO_GAIN_GROUPS; g++)
         for (int k = 1; k < 3; k++) {
             p->groups.g[g].kp[k] = p->groups.g[g].kp[0];
@@ -140,49 +180,89 @@ static int s_selected(const char *list, const char *name)
 
 static void s_write_groups(FILE *f, const char *field, const quamo_gain_groups *g)
 {
-    fprintf(f, "    .%s = {{\n", field);
+    fprintf(f, "    .%s = {.g = {\n", field);
     for (int k = 0; k < QUAMO_GAIN_GROUPS; k++) {
         const quamo_group_gains *x = &g->g[k];
         fprintf(f, "        {{%.6g, %.6g, %.6g}, {%.6g, %.6g, %.6g}, {%.6g, %.6g, %.6g}, {%.6g, %.6g, %.6g}}, /* %s */\n",
                 x->kp[0], x->kp[1], x->kp[2], x->kd[0], x->kd[1], x->kd[2], x->ka[0], x->ka[1], x->ka[2],
                 x->bias[0], x->bias[1], x->bias[2], quamo_gain_group_names[k]);
     }
-    fprintf(f, "    }},\n");
+    fprintf(f, "    }, .velocity_ff = %.6g, .max_substep_s = %.6g},\n", g->velocity_ff, g->max_substep_s);
 }
 
 
-/* The clips (cut to max_seconds), the inputs of both presets, the raw normalizers. */
+/* Rate ri: the clips (cut to max_seconds) resampled to it, the inputs of every preset, the
+ * raw normalizers (aggregate and per clip). */
+static quamo_err s_setup_rate(s_tune *t, int ri, char *const *paths, int n)
+{
+    const quamo_tune_options *o = t->o;
+    s_rate *R = &t->rate[ri];
+    const double hz = o->rates[ri];
+    quamo_clip_set_init(&R->set, hz);
+    quamo_err err = QUAMO_OK;
+    if (o->synth)
+        err = quamo_clip_set_add(&R->set, quamo_synth_motion(hz, 60, 7), o->max_seconds);
+    for (int c = 0; c < n && err == QUAMO_OK; c++)
+        if (quamo_clip_set_load(&R->set, paths[c], o->max_seconds) != QUAMO_OK && ri == 0)
+            quamo_report(o->log, o->user, "quamo-tune: skipping %s", quamo_last_error());
+    if (err == QUAMO_OK && R->set.n == 0)
+        return quamo_fail(QUAMO_ERR_NOT_FOUND, "no TRAIN clips under %s (set QUAMO_DATA, or --synth)",
+                          quamo_default_data_dir());
+    R->per_clip = calloc((size_t)R->set.n, sizeof *R->per_clip);
+    R->clip_raw = calloc((size_t)R->set.n, sizeof *R->clip_raw);
+    if (err == QUAMO_OK && (!R->per_clip || !R->clip_raw))
+        err = quamo_fail(QUAMO_ERR_NOMEM, "quamo-tune: no memory for %d clips", R->set.n);
+    const char *const *presets = quamo_noise_preset_names();
+    const quamo_method *raw = quamo_method_find("raw");
+    for (int p = 0; p < t->npresets && err == QUAMO_OK; p++) {
+        quamo_noise_params np;
+        quamo_noise_preset(presets[p], &np);
+        err = quamo_input_set_noise(&R->in[p], &R->set, &np, QUAMO_TUNE_SEED_BASE, 1);
+        if (err == QUAMO_OK && s_evaluate(t, ri, raw, NULL, p, &R->raw_m[p], &R->raw_a[p]) != 0)
+            err = quamo_fail(QUAMO_ERR_INVALID, "the raw method failed: %s", quamo_last_error());
+        R->raw_g[p] = t->last_g;
+        for (int c = 0; c < R->set.n && err == QUAMO_OK; c++) {
+            quamo_metrics_result cr;
+            quamo_metrics_finish(&R->per_clip[c], &cr);
+            R->clip_raw[c][p][0] = cr.mpjpe_mm;
+            R->clip_raw[c][p][1] = cr.accel_mm_f2;
+        }
+    }
+    return err;
+}
+
+/* Every rate of o->rates (the TRAIN files listed once). */
 static quamo_err s_setup(s_tune *t)
 {
     const quamo_tune_options *o = t->o;
-    quamo_clip_set_init(&t->set, RATE);
+    while (quamo_noise_preset_names()[t->npresets] && t->npresets < S_PRESETS) t->npresets++;
+    if (o->nrates < 1 || o->nrates > QUAMO_TUNE_MAX_RATES)
+        return quamo_fail(QUAMO_ERR_INVALID, "quamo-tune: %d rates, expected 1..%d", o->nrates,
+                          QUAMO_TUNE_MAX_RATES);
+    char **paths = NULL;
+    int n = 0;
     quamo_err err = QUAMO_OK;
-    if (o->synth) {
-        err = quamo_clip_set_add(&t->set, quamo_synth_motion(RATE, 60, 7), o->max_seconds);
-    } else {
+    if (!o->synth) {
         static const quamo_split train = QUAMO_SPLIT_TRAIN;
-        char **paths = NULL;
-        int n = 0;
         err = quamo_protocol_list(&train, 1, NULL, 0, &paths, &n, NULL);
-        for (int c = 0; c < n && err == QUAMO_OK; c++)
-            if (quamo_clip_set_load(&t->set, paths[c], o->max_seconds) != QUAMO_OK)
-                quamo_report(t->o->log, t->o->user, "quamo-tune: skipping %s", quamo_last_error());
-        quamo_mocap_list_free(&paths, n);
     }
-    if (err == QUAMO_OK && t->set.n == 0)
-        err = quamo_fail(QUAMO_ERR_NOT_FOUND, "no TRAIN clips under %s (set QUAMO_DATA, or --synth)",
-                         quamo_default_data_dir());
-    static const char *const presets[2] = {"hmr2", "trace"};
-    const quamo_method *raw = quamo_method_find("raw");
-    for (int p = 0; p < 2 && err == QUAMO_OK; p++) {
-        quamo_noise_params np;
-        quamo_noise_preset(presets[p], &np);
-        err = quamo_input_set_noise(&t->in[p], &t->set, &np, QUAMO_TUNE_SEED_BASE, 1);
-        if (err == QUAMO_OK && s_evaluate(t, raw, NULL, p, &t->raw_m[p], &t->raw_a[p]) != 0)
-            err = quamo_fail(QUAMO_ERR_INVALID, "the raw method failed: %s", quamo_last_error());
-        t->raw_g[p] = t->last_g;
-    }
+    for (int ri = 0; ri < o->nrates && err == QUAMO_OK; ri++, t->nrates++)
+        err = s_setup_rate(t, ri, paths, n);
+    quamo_mocap_list_free(&paths, n);
     return err;
+}
+
+static void s_free(s_tune *t)
+{
+    for (int ri = 0; ri < QUAMO_TUNE_MAX_RATES; ri++) {
+        s_rate *R = &t->rate[ri];
+        for (int p = 0; p < S_PRESETS; p++) quamo_input_set_free(&R->in[p]);
+        quamo_clip_set_free(&R->set);
+        free(R->per_clip);
+        free(R->clip_raw);
+        R->per_clip = NULL;
+        R->clip_raw = NULL;
+    }
 }
 
 #define REPORT(...)                                                                            \
@@ -235,8 +315,10 @@ static quamo_err s_tune_fixed(s_tune *t, quamo_tuned_defaults *d, quamo_tune_res
         if (quamo_fixed_params_init(&fp, fixed_names[v], targets[v]) != 0)
             return quamo_fail(QUAMO_ERR_INVALID, "committed gains of %s out of range: %s", fixed_names[v], quamo_last_error());
         quamo_report(t->o->log, t->o->user, "tuning %s", fixed_names[v]);
-        param ps[3 * QUAMO_GAIN_GROUPS_JOINT];
+        param ps[3 * QUAMO_GAIN_GROUPS_JOINT + 1];
         int np_ = 0;
+        if (v != 1) /* the Euler-angle state has no velocity feed-forward */
+            ps[np_++] = (param){&fp.groups.velocity_ff, 0.0, 1.0, "velocity_ff"};
         for (int g = 0; g < QUAMO_GAIN_GROUPS_JOINT; g++) {
             ps[np_++] = (param){&fp.groups.g[g].kp[0], 1.0, QUAMO_FILTER_KP_MAX, "kp"};
             ps[np_++] = (param){&fp.groups.g[g].kd[0], 0.5, QUAMO_FILTER_KD_MAX, "kd"};
@@ -254,11 +336,11 @@ static quamo_err s_tune_fixed(s_tune *t, quamo_tuned_defaults *d, quamo_tune_res
             quamo_gain_group_set(&fp.groups, g, fp.groups.g[g].kp[0], fp.groups.g[g].kd[0],
                                  v == 3 ? 0.0 : fp.groups.g[g].ka[0], 0.0);
         *targets[v] = fp.groups;
-        double mo[4];
+        double mo[2 * S_PRESETS] = {0};
         s_apply_fixed(&fp);
         s_objective(t, m, &fp, mo);
-        REPORT("%s: J %.4f (train hmr2 %.1f/%.2f, trace %.1f/%.2f), J_root %.4f\n", fixed_names[v], jv, mo[0], mo[1],
-               mo[2], mo[3], jr);
+        REPORT("%s: J %.4f (train, mean over rates: hmr2 %.1f/%.2f, trace %.1f/%.2f, blazepose %.1f/%.2f), J_root %.4f\n",
+               fixed_names[v], jv, mo[0], mo[1], mo[2], mo[3], mo[4], mo[5], jr);
     }
     *rlp = rl;
     return QUAMO_OK;
@@ -266,10 +348,14 @@ static quamo_err s_tune_fixed(s_tune *t, quamo_tuned_defaults *d, quamo_tune_res
 
 void quamo_tune_options_default(quamo_tune_options *o)
 {
+    static const double rates[] = {15, 25, 30, 60, 120};
     memset(o, 0, sizeof *o);
     o->max_seconds = 60;
     o->passes = 3;
     o->lambda = 1.0;
+    o->penalty = 10.0;
+    o->nrates = (int)QUAMO_ARRAY_LEN(rates);
+    memcpy(o->rates, rates, sizeof rates);
 }
 
 quamo_err quamo_tune_run(const quamo_tune_options *o, quamo_tune_result *r)
@@ -279,16 +365,17 @@ quamo_err quamo_tune_run(const quamo_tune_options *o, quamo_tune_result *r)
     s_tune t = {.o = o};
     quamo_err err = s_setup(&t);
     if (err == QUAMO_OK) {
-        r->clips = t.set.n;
-        for (int c = 0; c < t.set.n; c++)
-            r->frames += t.set.gt[c]->frames;
-        for (int p = 0; p < 2; p++) {
-            r->raw_mpjpe_mm[p] = t.raw_m[p];
-            r->raw_accel[p] = t.raw_a[p];
+        r->clips = t.rate[0].set.n;
+        r->presets = t.npresets;
+        for (int ri = 0; ri < t.nrates; ri++)
+            for (int c = 0; c < t.rate[ri].set.n; c++) r->frames += t.rate[ri].set.gt[c]->frames;
+        for (int ri = 0; ri < t.nrates; ri++) {
+            const s_rate *R = &t.rate[ri];
+            quamo_report(o->log, o->user, "quamo-tune: %d TRAIN clips%s at %g Hz (<= %g s each); raw MPJPE/Accel: "
+                         "hmr2 %.1f/%.2f, trace %.1f/%.2f, blazepose %.1f/%.2f", R->set.n,
+                         o->synth ? " (synthetic)" : "", o->rates[ri], o->max_seconds, R->raw_m[0], R->raw_a[0],
+                         R->raw_m[1], R->raw_a[1], R->raw_m[2], R->raw_a[2]);
         }
-        quamo_report(t.o->log, t.o->user, "quamo-tune: %d TRAIN clips%s, %ld frames at 25 Hz (≤ %g s each); raw MPJPE/Accel: "
-                  "hmr2 %.1f/%.2f, trace %.1f/%.2f", r->clips, o->synth ? " (synthetic)" : "", r->frames,
-              o->max_seconds, t.raw_m[0], t.raw_a[0], t.raw_m[1], t.raw_a[1]);
         r->tuned = quamo_tuned;
         size_t rl = 0;
         s_tune_baselines(&t, &r->tuned, r, &rl);
@@ -296,9 +383,7 @@ quamo_err quamo_tune_run(const quamo_tune_options *o, quamo_tune_result *r)
     }
     r->evaluations = t.evals;
     r->cpu_s = (double)(clock() - c0) / CLOCKS_PER_SEC;
-    for (int p = 0; p < 2; p++)
-        quamo_input_set_free(&t.in[p]);
-    quamo_clip_set_free(&t.set);
+    s_free(&t);
     return err;
 }
 
@@ -306,9 +391,15 @@ quamo_err quamo_tune_write_c(FILE *f, const quamo_tune_options *o, const quamo_t
 {
     const quamo_tuned_defaults *t = &r->tuned;
     fprintf(f, "/* tuned_defaults.c — written by quamo-tune; do not edit (re-run quamo-tune, docs/evaluation.md).\n");
-    fprintf(f, " * %d TRAIN clips%s, %ld frames at 25 Hz (<= %g s each), noise hmr2 + trace (seeds 1000 + clip),\n",
-            r->clips, o->synth ? " (SYNTHETIC dry run)" : "", r->frames, o->max_seconds);
-    fprintf(f, " * J = mean over presets of MPJPE/MPJPE_raw + %.2f Accel/Accel_raw, coordinate descent, %d passes,\n", o->lambda, o->passes);
+    char rates[128];
+    size_t rn = 0;
+    for (int i = 0; i < o->nrates; i++)
+        rn += (size_t)snprintf(rates + rn, sizeof rates - rn, "%s%g", i ? ", " : "", o->rates[i]);
+    fprintf(f, " * %d TRAIN clips%s at %s Hz (%ld frames, <= %g s each), noise %s (seeds 1000 + clip),\n",
+            r->clips, o->synth ? " (SYNTHETIC dry run)" : "", rates, r->frames, o->max_seconds,
+            r->presets == 3 ? "hmr2 + trace + blazepose" : "hmr2 + trace");
+    fprintf(f, " * J = mean over rates and presets of MPJPE/MPJPE_raw + %.2f Accel/Accel_raw, + %.3g x the mean\n"
+               " * excess over raw (aggregate and per clip), coordinate descent, %d passes,\n", o->lambda, o->penalty, o->passes);
     fprintf(f, " * %ld evaluations, %.0f s CPU. Results:\n", r->evaluations, r->cpu_s);
     char report[sizeof r->report];
     memcpy(report, r->report, sizeof report);
@@ -324,7 +415,7 @@ quamo_err quamo_tune_write_c(FILE *f, const quamo_tune_options *o, const quamo_t
     s_write_groups(f, "fixed_euler_angles", &t->fixed_euler_angles);
     s_write_groups(f, "fixed_euler_integration", &t->fixed_euler_integration);
     s_write_groups(f, "fixed_noaccel", &t->fixed_noaccel);
-    fprintf(f, "    .provenance = \"tuned by quamo-tune on %s (J = M/M_raw + %.2f A/A_raw, both presets)\",\n};\n",
-            o->synth ? "the synthetic motion" : "the TRAIN split", o->lambda);
+    fprintf(f, "    .provenance = \"tuned by quamo-tune on %s at %s Hz (J = M/M_raw + %.2f A/A_raw + %.3g excess, every preset)\",\n};\n",
+            o->synth ? "the synthetic motion" : "the TRAIN split", rates, o->lambda, o->penalty);
     return ferror(f) ? quamo_fail(QUAMO_ERR_IO, "tuned defaults: write failed") : QUAMO_OK;
 }
