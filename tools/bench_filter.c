@@ -17,7 +17,6 @@
 
 #define SEQ 1024
 #define PROG "quamo-bench-filter"
-
 static const char s_about[] =
     "Times one filter step for a whole SMPL-24 pose (24 joint rotations + root) on a\n"
     "noisy synthetic motion, single-threaded, and prints median and p99 microseconds per\n"
@@ -99,7 +98,7 @@ static void s_run_stream(method m, const quamo_pose *seq, double dt, long frames
 }
 
 static double s_gains[3] = {-1.0, -1.0, -1.0}; /* --gains, or < 0: the defaults */
-static int s_tuned;                              /* --gains tuned: quamo-fixed's gains */
+static int s_tuned;                              /* --gains tuned: quamo-fixed's set (κV, sub-step) */
 
 static void run(method m, const quamo_pose *seq, double dt, long frames, double *samples)
 {
@@ -120,6 +119,7 @@ static void run(method m, const quamo_pose *seq, double dt, long frames, double 
     if (m == M_QUAMO_EI) cfg.integrator = QUAMO_INTEGRATE_EULER;
     if (m == M_QUAMO_EA) cfg.integrator = QUAMO_STATE_EULER_ANGLES;
     if (m == M_QUAMO_NOACC) cfg.use_accel = 0;
+    if (s_tuned) cfg.velocity_ff = m == M_QUAMO_EA ? 0.0 : gg.velocity_ff, cfg.max_substep_s = gg.max_substep_s;
     quamo_filter_state fs;
     quamo_filter_reset(&fs);
     quamo_oneeuro_config oc;
