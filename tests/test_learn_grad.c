@@ -565,6 +565,22 @@ static void test_rollout(void)
         fd_check(coast ? "rollout: InitNet params" : "rollout (hold): InitNet", f_roll, &c, c.ip,
                  ig, (int)is.n_params, 1e-5);
     }
+    { /* the loss relative to each sequence's input: its weights are constants of the data */
+        c.r.input_relative = 1;
+        c.r.coast_drops = 1;
+        memset(cg, 0, cs.n_params * sizeof(double));
+        memset(ig, 0, is.n_params * sizeof(double));
+        learn_loss L = learn_rollout_forward(&c.r, c.cp, c.ip);
+        CHECK(L.kp_weighted > 0.0 && L.kp_weighted != L.kp_mm && c.r.raw_kp_b[0] > 0.0 &&
+                  c.r.raw_acc_b[1] > 0.0,
+              "relative loss active: kp %g vs weighted %g", L.kp_mm, L.kp_weighted);
+        CHECK(learn_rollout_backward(&c.r, c.cp, c.ip, 0, cg, ig) == 0, "backward");
+        c.which = 0;
+        fd_check("rollout (input-relative loss): ControlNet", f_roll, &c, c.cp, cg, (int)cs.n_params, 1e-5);
+        c.which = 1;
+        fd_check("rollout (input-relative loss): InitNet", f_roll, &c, c.ip, ig, (int)is.n_params, 1e-5);
+        c.r.input_relative = 0;
+    }
     /* the rollout's gradient is not trivially zero */
     double n2 = 0;
     for (size_t k = 0; k < cs.n_params; k++) n2 += cg[k] * cg[k];

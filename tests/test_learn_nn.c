@@ -229,7 +229,7 @@ static void test_file(void)
         static const struct {
             int field;
             const char *needle;
-        } lims[] = {{0, "limit kp_max_joint = 1e+300: expected 0..2000"},
+        } lims[] = {{0, "limit kp_max_joint = 1e+300: expected 0..10000"},
                     {7, "limit init_delta_max = 1e+300: expected 0..3.14159"},
                     {8, "limit init_omega_max = 1e+300: expected 0..100"},
                     {9, "limit init_v_max = 1e+300: expected 0..20"},

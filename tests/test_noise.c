@@ -33,8 +33,13 @@ int main(void)
     CHECK(bp.drop_prob == 0 && bp.flip_rate_hz == 0 && bp.jitter_std_rad > 5 * trace.jitter_std_rad &&
               bp.bias_std_rad == hmr2.bias_std_rad && bp.root_bias_std_m[2] == hmr2.root_bias_std_m[2],
           "blazepose preset as measured");
-    for (const char *const *n = quamo_noise_preset_names(); *n; n++)
-        CHECK(strcmp(*n, "blazepose"), "blazepose is not in the training draw yet");
+    int listed = 0; /* the three presets training and tuning draw from, each one a preset */
+    for (const char *const *n = quamo_noise_preset_names(); *n; n++, listed++) {
+        quamo_noise_params q;
+        CHECK(quamo_noise_preset(*n, &q) == 0 && !strcmp(q.name, *n), "listed preset %s", *n);
+    }
+    CHECK(listed == 3 && !strcmp(quamo_noise_preset_names()[2], "blazepose"),
+          "hmr2, trace, blazepose listed (%d)", listed);
 
     quamo_clip *gt = quamo_synth_motion(25.0, 60.0, 3);
     CHECK(gt && gt->frames == 1500, "synth clip");

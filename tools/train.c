@@ -99,6 +99,14 @@ int main(int argc, char **argv)
         QUAMO_CLI_OPT_DOUBLE("--clip", &o.clip_norm, 1e-9, 1e9, "X", "gradient norm clip"),
         QUAMO_CLI_OPT_DOUBLE("--w-acc", &o.w_acc, 0, 1e6, "X",
                              "weight of the L1 acceleration loss"),
+        QUAMO_CLI_OPT_DOUBLE("--w-acc-rate", &o.w_acc_rate_exp, -4, 4, "X",
+                             "weigh the acceleration loss of a sequence at rate f by (f/25 Hz)^X"),
+        QUAMO_CLI_OPT_FLAG("--loss-relative", &o.loss_input_relative,
+                           "each sequence's keypoint and acceleration loss relative to\n"
+                           "its noisy input's own (ratios to raw, as the metrics judge)"),
+        QUAMO_CLI_OPT_INT("--train-presets", &o.train_presets, 1, 3, "N",
+                          "draw the training noise from the first N presets of hmr2, trace,\n"
+                          "blazepose (validation uses all three)"),
         QUAMO_CLI_OPT_DOUBLE("--w-rot", &o.w_rot, 0, 1e6, "X",
                              "weight of the L1 local-rotation loss"),
         QUAMO_CLI_OPT_STRING("--rates", &rates, "LO,HI", "frame-rate range drawn per sequence, Hz",
@@ -165,8 +173,9 @@ int main(int argc, char **argv)
         printf("selected step %ld, before the resume (its validation line is in the log); ",
                rep.best_step);
     else
-        printf("validation MPJPE %.1f mm Accel %.2f mm/f^2 (raw input %.1f / %.2f); ",
-               rep.val_mpjpe_mm, rep.val_accel, rep.val_raw_mpjpe_mm, rep.val_raw_accel);
+        printf("validation MPJPE/raw %.3f, Accel/raw %.3f (means over clips, rates, presets; "
+               "worst %s); ",
+               rep.val_mpjpe_ratio, rep.val_accel_ratio, rep.val_worst_at);
     printf("wrote %s (weights of step %ld)\n", o.out_path,
            rep.best_step > 0 ? rep.best_step : rep.steps);
     rc = 0;

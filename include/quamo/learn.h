@@ -24,6 +24,8 @@
 extern "C" {
 #endif
 
+#define QUAMO_LEARN_MAX_VAL_RATES 6 /* validation rates at most */
+
 /* Ranges of the heads. Joint kp acts on e ≈ θ/2, so the discrete loop of one axis has
  * K = kp/2 · dt² and D = kd · dt (root: K = kp · dt²); the heads cap K ≤ k_disc_max and
  * D ≤ d_disc_max at every dt, a box in which semi-implicit Euler is stable (docs/learn.md). */
@@ -147,12 +149,15 @@ typedef struct {
     const char *const *clips; /* mocap files or folders; n_clips = 0: the TRAIN split */
     int n_clips;
     const char *data_dir;        /* NULL: quamo_default_data_dir() */
-    const char *validation_clip; /* NULL: the VALIDATION split's clip */
-    double validation_rate_hz;   /* 25 */
+    const char *validation_clip; /* NULL: the VALIDATION split's clips */
+    double validation_rates[QUAMO_LEARN_MAX_VAL_RATES]; /* 10, 25, 60, 240 Hz */
+    int validation_nrates;
     int validation_seeds;        /* 4: noise seeds 1..N per preset, pooled (one seed's rare
                                     events made the selection a lottery) */
     int select_on_validation;    /* 1 (default): out_path holds the epoch with the best
-                                    validation score Σ_presets MPJPE/raw + Accel/raw */
+                                    validation score: the mean over rates, presets and
+                                    clips of MPJPE/raw + Accel/raw, plus 4 × the mean excess
+                                    over raw (docs/learn.md) */
     const char *out_path;        /* final weights ("quamo_weights.qmw") */
     const char *checkpoint_path; /* NULL: out_path + ".ckpt"; written after every epoch */
     int resume;                  /* 1: continue from the checkpoint when it exists */
@@ -163,9 +168,17 @@ typedef struct {
     uint64_t seed;               /* 1: everything (init, data, noise) follows from it */
     double lr, weight_decay, clip_norm;   /* AdamW 5e-4 (cosine to 10 %), 0.02, 0.8 */
     double w_kp, w_root, w_acc;           /* loss weights 1, 1, 4 */
+    int loss_input_relative;              /* 1: each sequence's keypoint and acceleration
+                                             terms relative to its noisy input's own
+                                             (docs/learn.md); 0: millimetres */
+    double w_acc_rate_exp;                /* the acceleration term of a sequence at rate f is
+                                             weighed (f / 25 Hz)^x (0: not; docs/learn.md) */
     double w_rot;                         /* rotation loss weight 0.2 (rollout.h) */
-    double rate_min_hz, rate_max_hz;      /* frame rate drawn per sequence: 20..60 */
+    double rate_min_hz, rate_max_hz;      /* frame rate drawn per sequence, log-uniform: 10..240 */
     double mirror_prob;                   /* 0.5 */
+    int train_presets;                    /* sequences draw their noise from the first N of
+                                             quamo_noise_preset_names(): 3 (hmr2, trace,
+                                             blazepose); validation uses them all */
     double weight_ema;                    /* 0.99: validation and the weights file use an
                                              exponential average of the parameters with
                                              this decay per step (0: the raw parameters) */
@@ -182,8 +195,9 @@ typedef struct {
     long steps, resumed_step, best_step; /* best_step: the selected epoch's last step */
     double seconds, seconds_per_batch;
     double final_loss, final_kp_mm, final_acc_mm;
-    double val_mpjpe_mm, val_accel, val_raw_mpjpe_mm, val_raw_accel; /* first preset (of the
-                                                                         selected epoch) */
+    /* the selected epoch's validation: mean ratios to raw, the worst ratio and where */
+    double val_mpjpe_ratio, val_accel_ratio, val_worst_ratio;
+    char val_worst_at[96];
     int val_presets; /* noise presets validated on; 0: no validation data, so the val_ figures
                         were not measured (zero) and out_path holds the last epoch */
 } quamo_learn_train_report;

@@ -13,12 +13,13 @@ static const char *const s_test[] = {
     "mocap/cmu/asfamc/02_01.amc", "mocap/cmu/asfamc/02_03.amc", "mocap/cmu/asfamc/02_05.amc",
     "mocap/cmu/asfamc/02_07.amc", "mocap/cmu/asfamc/11_01.amc", "mocap/cmu/bvh/131_03_scaled_m.bvh",
 };
-static const char *const s_validation[] = {"mocap/cmu/asfamc/02_08.amc"};
+/* one walk and turn (slow) and one salsa take (fast): selection must see both */
+static const char *const s_validation[] = {"mocap/cmu/asfamc/02_08.amc", "mocap/cmu/bvh/61_01_salsa_scaled.bvh"};
 static const char *const s_train_fixed[] = {
     "mocap/cmu/asfamc/01_01.amc",          "mocap/cmu/asfamc/02_02.amc",
     "mocap/cmu/asfamc/02_04.amc",          "mocap/cmu/asfamc/02_06.amc",
     "mocap/cmu/bvh/01_01_fairmotion.bvh",  "mocap/cmu/bvh/131_01_scaled_m.bvh",
-    "mocap/cmu/bvh/60_01_salsa_scaled.bvh", "mocap/cmu/bvh/61_01_salsa_scaled.bvh",
+    "mocap/cmu/bvh/60_01_salsa_scaled.bvh",
 };
 
 int quamo_split_parse(const char *name, quamo_split *split)

@@ -24,9 +24,9 @@
 
 void quamo_learn_limits_default(quamo_learn_limits *lim)
 {
-    lim->kp_max_joint = 1000.0;
-    lim->kp_max_root = 400.0;
-    lim->kd_max = 40.0;
+    lim->kp_max_joint = 4000.0; /* at 60 Hz and above the stability box (K ≤ 1.2) binds later */
+    lim->kp_max_root = 1600.0;
+    lim->kd_max = 120.0;
     lim->ka_max_25hz = 2000.0;
     lim->bias_max = 20.0;
     lim->k_disc_max = 1.2;
@@ -103,16 +103,16 @@ static quamo_learn_model *s_model_alloc(int ctrl_width, int init_width,
     return m;
 }
 
-/* ControlNet's head biases start at gains that already filter: kp ≈ 300, kd ≈ 15 s⁻¹ (root
- * kp ≈ 100), ka ≈ 0.3 · max, b = 0. */
+/* ControlNet's head biases start at gains that already filter, with the default limits: kp ≈
+ * 300, kd ≈ 15 s⁻¹ (root kp ≈ 100), ka ≈ 0.3 · max, b = 0. */
 static void s_init_head_bias(const learn_mlp_shape *s, double *p)
 {
     const int n = QUAMO_GAIN_ROWS * 3;
     for (int i = 0; i < n; i++) {
         int row = i / 3;
-        double fkp = row < QUAMO_SMPL_JOINTS ? 0.3 : 0.25;
+        double fkp = row < QUAMO_SMPL_JOINTS ? 300.0 / 4000.0 : 100.0 / 1600.0, fkd = 15.0 / 120.0;
         p[s->bh + i] = log(fkp / (1.0 - fkp));
-        p[s->bh + n + i] = log(0.375 / 0.625);
+        p[s->bh + n + i] = log(fkd / (1.0 - fkd));
         p[s->bh + 2 * n + i] = log(0.3 / 0.7);
         p[s->bh + 3 * n + i] = 0.0;
     }

@@ -177,6 +177,14 @@ void learn_fk_backward(const quamo_body *body, const double rot[][4], const doub
 #define F_ROOT_SAT 3.0    /* ... saturating at ±3 (30 cm): a large lag stays in-distribution */
 #define F_OMEGA_SCALE 0.1
 
+/* ln(25 Hz · dt), clamped to ±3: the step on a log scale, so that 10 and 240 Hz are as far
+ * apart for the net as they are in the ratio of their steps (−2.3 at 240 Hz, +0.9 at 10 Hz). */
+static double s_log_rate(double dt_s)
+{
+    double x = log(25.0 * dt_s);
+    return x < -3.0 ? -3.0 : x > 3.0 ? 3.0 : x;
+}
+
 void learn_ctrl_features(const quamo_filter_state *st, const quamo_pose *ref, double dt_s,
                          double f[LEARN_CTRL_IN])
 {
@@ -190,6 +198,7 @@ void learn_ctrl_features(const quamo_filter_state *st, const quamo_pose *ref, do
     for (int k = 0; k < 3; k++) f[k] = F_ROOT_SAT * tanh(f[k] * (F_ROOT_SCALE / F_ROOT_SAT));
     s_rotate_inv(q0, st->v, f + 3);
     f[6] = 25.0 * dt_s;
+    f[7] = s_log_rate(dt_s);
     for (int j = 0; j < QUAMO_SMPL_JOINTS; j++) {
         double *b = f + 9 + 11 * j;
         if (j == 0) {

@@ -27,6 +27,8 @@ quamo_err learn_rollout_alloc(learn_rollout *r, const learn_mlp_shape *cs,
     r->w_rot = 0.0;
     quamo_filter_config_default(&r->cfg);
     r->dt = calloc((size_t)B, sizeof *r->dt);
+    r->raw_kp_b = calloc((size_t)B, sizeof *r->raw_kp_b);
+    r->raw_acc_b = calloc((size_t)B, sizeof *r->raw_acc_b);
     r->present = malloc(n);
     r->dte = calloc(n, sizeof *r->dte);
     r->coast = calloc(n, sizeof *r->coast);
@@ -58,7 +60,7 @@ quamo_err learn_rollout_alloc(learn_rollout *r, const learn_mlp_shape *cs,
 
 void learn_rollout_free(learn_rollout *r)
 {
-    free(r->dt); free(r->present); free(r->dte); free(r->ref); free(r->gt_pos); free(r->st); free(r->pos); free(r->dpos);
+    free(r->dt); free(r->raw_kp_b); free(r->raw_acc_b); free(r->present); free(r->dte); free(r->ref); free(r->gt_pos); free(r->st); free(r->pos); free(r->dpos);
     free(r->coast);
     free(r->measured);
     free(r->rot_measured);
@@ -151,6 +153,9 @@ static void s_forward_states(learn_rollout *r, const double *cp, const double *i
     }
 }
 
+#define S_KP_REF_MM 25.0 /* input_relative: the scale the ratios are brought back to */
+#define S_ACC_REF_MM 8.0
+
 /* The keypoint, root and acceleration L1 terms into *L, and their gradient w.r.t. positions
  * into r->dpos (kept for the backward). */
 static void s_loss_positions(learn_rollout *r, learn_loss *L)
@@ -161,6 +166,8 @@ static void s_loss_positions(learn_rollout *r, learn_loss *L)
     const double nkp = (double)B * (T - 1) * (J - 1) * 3, nroot = (double)B * (T - 1) * 3,
                  nacc = (double)B * (T - 2) * (J - 1) * 3;
     for (int b = 0; b < B; b++) {
+        /* per sequence: 1, or (input_relative) the typical input error over this input's own */
+        const double wk = r->input_relative ? S_KP_REF_MM / fmax(r->raw_kp_b[b], 1.0) : 1.0;
         for (int t = 1; t < T; t++) {
             size_t i = (size_t)b * T + (size_t)t;
             for (int k = 0; k < 3; k++) {
@@ -175,11 +182,15 @@ static void s_loss_positions(learn_rollout *r, learn_loss *L)
                                          (r->gt_pos[i][j][k] - r->gt_pos[i][0][k]));
                     double s = d > 0.0 ? 1.0 : (d < 0.0 ? -1.0 : 0.0);
                     L->kp_mm += fabs(d) / nkp;
-                    double gsc = r->w_kp * 1000.0 * s / nkp;
+                    L->kp_weighted += wk * fabs(d) / nkp;
+                    double gsc = r->w_kp * wk * 1000.0 * s / nkp;
                     r->dpos[i][j][k] += gsc;
                     r->dpos[i][0][k] -= gsc;
                 }
         }
+        const double wb = r->input_relative ? S_ACC_REF_MM / fmax(r->raw_acc_b[b], 0.1)
+                          : r->acc_rate_exp != 0.0 ? pow(25.0 * r->dt[b], -r->acc_rate_exp)
+                                                   : 1.0;
         for (int t = 1; t < T - 1; t++) {
             size_t i = (size_t)b * T + (size_t)t;
             for (int j = 1; j < J; j++)
@@ -194,7 +205,8 @@ static void s_loss_positions(learn_rollout *r, learn_loss *L)
                     double d = 1000.0 * (a - ag);
                     double s = d > 0.0 ? 1.0 : (d < 0.0 ? -1.0 : 0.0);
                     L->acc_mm += fabs(d) / nacc;
-                    double gsc = r->w_acc * 1000.0 * s / nacc;
+                    L->acc_weighted += wb * fabs(d) / nacc;
+                    double gsc = r->w_acc * wb * 1000.0 * s / nacc;
                     for (int o = -1; o <= 1; o++) {
                         double c = o == 0 ? -2.0 : 1.0;
                         size_t ii = (size_t)((long)i + o);
@@ -237,14 +249,15 @@ static void s_loss_rotations(learn_rollout *r, learn_loss *L)
     }
 }
 
-/* The noisy input's own keypoint and acceleration errors, for scale. */
-static void s_input_errors(const learn_rollout *r, learn_loss *L)
+/* The noisy input's own keypoint and acceleration errors, for scale: per sequence into
+ * r->raw_kp_b, r->raw_acc_b (means over its frames), and their batch means into *L. */
+static void s_input_errors(learn_rollout *r, learn_loss *L)
 {
     const int B = r->B, T = r->T;
     const double nkp = (double)B * (T - 1) * (J - 1) * 3, nacc = (double)B * (T - 2) * (J - 1) * 3;
     /* the noisy input's own errors, for scale (positions in dpos-free scratch: recomputed) */
     for (int b = 0; b < B; b++) {
-        double prev[2][J][3];
+        double prev[2][J][3], kp_b = 0.0, acc_b = 0.0;
         for (int t = 0; t < T; t++) {
             size_t i = (size_t)b * T + (size_t)t;
             double p[J][3];
@@ -253,7 +266,7 @@ static void s_input_errors(const learn_rollout *r, learn_loss *L)
                 for (int k = 0; k < 3; k++) {
                     double rel = p[j][k] - p[0][k];
                     if (t >= 1)
-                        L->raw_kp_mm += 1000.0 * fabs(rel - (r->gt_pos[i][j][k] - r->gt_pos[i][0][k])) / nkp;
+                        kp_b += 1000.0 * fabs(rel - (r->gt_pos[i][j][k] - r->gt_pos[i][0][k]));
                     if (t >= 2) {
                         double a = prev[0][j][k] - 2.0 * prev[1][j][k] + rel, ag = 0.0;
                         for (int o = -2; o <= 0; o++) {
@@ -261,23 +274,27 @@ static void s_input_errors(const learn_rollout *r, learn_loss *L)
                             size_t ii = (size_t)((long)i + o);
                             ag += c * (r->gt_pos[ii][j][k] - r->gt_pos[ii][0][k]);
                         }
-                        L->raw_acc_mm += 1000.0 * fabs(a - ag) / nacc;
+                        acc_b += 1000.0 * fabs(a - ag);
                     }
                     prev[0][j][k] = prev[1][j][k];
                     prev[1][j][k] = rel;
                 }
         }
+        L->raw_kp_mm += kp_b / nkp;
+        L->raw_acc_mm += acc_b / nacc;
+        r->raw_kp_b[b] = kp_b * B / nkp;
+        r->raw_acc_b[b] = acc_b * B / nacc;
     }
 }
 
 learn_loss learn_rollout_forward(learn_rollout *r, const double *cp, const double *ip)
 {
-    learn_loss L = {0, 0, 0, 0, 0, 0, 0};
+    learn_loss L = {0};
     s_forward_states(r, cp, ip);
+    s_input_errors(r, &L);
     s_loss_positions(r, &L);
     s_loss_rotations(r, &L);
-    s_input_errors(r, &L);
-    L.total = r->w_kp * L.kp_mm + r->w_root * L.root_mm + r->w_acc * L.acc_mm + r->w_rot * L.rot;
+    L.total = r->w_kp * L.kp_weighted + r->w_root * L.root_mm + r->w_acc * L.acc_weighted + r->w_rot * L.rot;
     return L;
 }
 

@@ -41,11 +41,14 @@ void quamo_learn_train_options_default(quamo_learn_train_options *o)
     o->w_root = 1.0;
     o->w_acc = 4.0;
     o->w_rot = 0.2;
-    o->rate_min_hz = 20.0;
-    o->rate_max_hz = 60.0;
+    o->rate_min_hz = 10.0;
+    o->rate_max_hz = 240.0;
     o->mirror_prob = 0.5;
+    o->train_presets = 3;
     o->weight_ema = 0.99;
-    o->validation_rate_hz = 25.0;
+    static const double val_rates[] = {10, 25, 60, 240};
+    o->validation_nrates = (int)QUAMO_ARRAY_LEN(val_rates);
+    memcpy(o->validation_rates, val_rates, sizeof val_rates);
     o->validation_seeds = 4;
     o->select_on_validation = 1;
 }
@@ -172,8 +175,9 @@ static void s_fill_sequence(learn_rollout *r, int b, const s_data *d,
         double u = quamo_rng_splitmix64_uniform(rng) * d->total;
         ci = 0;
         while (ci < d->n - 1 && u >= d->dur[ci]) u -= d->dur[ci++];
-        rate =
-            o->rate_min_hz + (o->rate_max_hz - o->rate_min_hz) * quamo_rng_splitmix64_uniform(rng);
+        /* log-uniform: as many draws per octave at 10–20 Hz as at 120–240 Hz */
+        rate = o->rate_min_hz *
+               exp(log(o->rate_max_hz / o->rate_min_hz) * quamo_rng_splitmix64_uniform(rng));
         double need = (T - 1) / rate;
         if (need > d->dur[ci]) {
             rate = (T - 1) / d->dur[ci] * 1.0001; /* a short clip: the slowest rate that fits */
@@ -186,7 +190,7 @@ static void s_fill_sequence(learn_rollout *r, int b, const s_data *d,
     int mirror = quamo_rng_splitmix64_uniform(rng) < o->mirror_prob;
     const char *const *presets = quamo_noise_preset_names();
     int np = 0;
-    while (presets[np]) np++;
+    while (presets[np] && np < o->train_presets) np++;
     quamo_noise_params np_params;
     quamo_noise_preset(presets[(int)(quamo_rng_splitmix64_uniform(rng) * np) % np], &np_params);
     quamo_noise_state ns;
@@ -215,63 +219,121 @@ static void s_fill_sequence(learn_rollout *r, int b, const s_data *d,
 
 #define VAL_MAX_SEEDS 16
 
-/* The VALIDATION protocol (quamo/protocol.h): one clip at the validation rate, both presets,
- * o->validation_seeds pooled passes from base seed 1 (streams 1..N, quamo-eval's seed 1
- * first). The raw input's figures do not change between epochs, so they are measured once. */
+/* The VALIDATION protocol (quamo/protocol.h): the VALIDATION clips at each validation rate,
+ * every preset, o->validation_seeds pooled passes from base seed 1 (streams 1..N, quamo-eval's
+ * seed 1 first). The raw input's figures do not change between epochs, so they are measured
+ * once, per clip too. */
+#define VAL_PRESETS 3
+#define VAL_MAX_CLIPS 8
 typedef struct {
-    quamo_clip_set set;
-    quamo_input_set in[2];      /* per preset */
-    quamo_metrics_result raw[2];
-    int n;                      /* presets ready */
+    quamo_clip_set set[QUAMO_LEARN_MAX_VAL_RATES];
+    quamo_input_set in[QUAMO_LEARN_MAX_VAL_RATES][VAL_PRESETS];
+    quamo_metrics_result raw[QUAMO_LEARN_MAX_VAL_RATES][VAL_PRESETS][VAL_MAX_CLIPS];
+    char clip_name[VAL_MAX_CLIPS][64];
+    int n;                      /* presets ready (0: nothing to validate on) */
+    int nrates, nclips;
     quamo_learn_runner *runner; /* of the model being trained (borrowed weights) */
 } s_val;
 
+/* One validation pass of the model: the mean over rates, presets and clips of MPJPE/raw +
+ * Accel/raw (score), the worst single ratio and where it was. */
+typedef struct {
+    double score, mean_m, mean_a, excess, worst;
+    char worst_at[96];
+} s_val_result;
+
 static void s_val_free(s_val *v)
 {
-    for (int i = 0; i < 2; i++) quamo_input_set_free(&v->in[i]);
-    quamo_clip_set_free(&v->set);
+    for (int r = 0; r < QUAMO_LEARN_MAX_VAL_RATES; r++) {
+        for (int i = 0; i < VAL_PRESETS; i++) quamo_input_set_free(&v->in[r][i]);
+        quamo_clip_set_free(&v->set[r]);
+    }
     quamo_learn_runner_destroy(&v->runner);
 }
 
-/* Loads the VALIDATION clip (or o->validation_clip; none: nothing to validate on) at the
+/* Runs method (params) on rate r, preset p; per-clip metrics into res[c]. */
+static int s_val_run(const s_val *v, int r, int p, const quamo_method *m, const void *params,
+                     quamo_metrics_result res[VAL_MAX_CLIPS])
+{
+    quamo_metrics pc[VAL_MAX_CLIPS];
+    memset(pc, 0, sizeof pc);
+    quamo_protocol_hooks h = {.skip = QUAMO_METRICS_PA | QUAMO_METRICS_FS, .per_clip = pc};
+    quamo_protocol_result pr;
+    if (quamo_protocol_run(&v->set[r], &v->in[r][p], m, params, &h, &pr) != QUAMO_OK || pr.failures)
+        return -1;
+    for (int c = 0; c < v->set[r].n; c++) quamo_metrics_finish(&pc[c], &res[c]);
+    return 0;
+}
+
+/* Loads the VALIDATION clips (or o->validation_clip; none: nothing to validate on) at each
  * validation rate and makes the inputs and the raw figures. */
 static void s_val_setup(s_val *v, const quamo_learn_train_options *o)
 {
     char **files = NULL;
     int count = 0, missing = 0;
-    const char *path = o->validation_clip;
-    if (!path && quamo_split_list(QUAMO_SPLIT_VALIDATION, o->data_dir, &files, &count, &missing) == 0 &&
-        count > 0)
-        path = files[0];
-    quamo_clip_set_init(&v->set, o->validation_rate_hz);
-    int ok = path && quamo_clip_set_load(&v->set, path, 0) == QUAMO_OK;
-    quamo_split_free(&files, count);
-    if (!ok) return;
+    const char *one = o->validation_clip;
+    if (!one) quamo_split_list(QUAMO_SPLIT_VALIDATION, o->data_dir, &files, &count, &missing);
+    const int nclips = one ? 1 : count < VAL_MAX_CLIPS ? count : VAL_MAX_CLIPS;
     const char *const *presets = quamo_noise_preset_names();
     const quamo_method *raw = quamo_method_find("raw");
-    for (int p = 0; p < 2 && presets[p]; p++) {
-        quamo_noise_params np;
-        quamo_protocol_result r;
-        quamo_noise_preset(presets[p], &np);
-        if (quamo_input_set_noise(&v->in[p], &v->set, &np, 1, o->validation_seeds) != QUAMO_OK ||
-            quamo_protocol_run(&v->set, &v->in[p], raw, NULL, NULL, &r) != QUAMO_OK)
-            return;
-        quamo_metrics_finish(&r.metrics, &v->raw[p]);
-        v->n = p + 1;
+    int ok = nclips > 0;
+    for (int r = 0; r < o->validation_nrates && ok; r++) {
+        quamo_clip_set_init(&v->set[r], o->validation_rates[r]);
+        for (int c = 0; c < nclips && ok; c++)
+            ok = quamo_clip_set_load(&v->set[r], one ? one : files[c], 0) == QUAMO_OK;
+        for (int p = 0; p < VAL_PRESETS && presets[p] && ok; p++) {
+            quamo_noise_params np;
+            quamo_noise_preset(presets[p], &np);
+            ok = quamo_input_set_noise(&v->in[r][p], &v->set[r], &np, 1, o->validation_seeds) == QUAMO_OK &&
+                 s_val_run(v, r, p, raw, NULL, v->raw[r][p]) == 0;
+            if (ok && r == 0) v->n = p + 1;
+        }
     }
+    for (int c = 0; c < nclips; c++) {
+        const char *path = one ? one : files[c], *base = strrchr(path, '/');
+        snprintf(v->clip_name[c], sizeof v->clip_name[c], "%.12s", base ? base + 1 : path);
+    }
+    quamo_split_free(&files, count);
+    if (!ok) {
+        v->n = 0;
+        return;
+    }
+    v->nrates = o->validation_nrates;
+    v->nclips = nclips;
 }
 
-/* The model's metrics on preset `which`, pooled over the noise seeds (frame-weighted, as
- * quamo-eval pools clips), driven as quamo-eval drives the learned method. */
-static int s_val_metrics(const s_val *v, int which, quamo_metrics_result *res)
+/* The model's validation result, driven as quamo-eval drives the learned method. */
+static int s_val_metrics(const s_val *v, s_val_result *out)
 {
     quamo_learn_method_params lp = {.runner = v->runner};
     quamo_filter_config_default(&lp.cfg);
-    quamo_protocol_result r;
-    if (quamo_protocol_run(&v->set, &v->in[which], quamo_learn_method(), &lp, NULL, &r) != QUAMO_OK ||
-        r.failures)
-        return -1;
-    quamo_metrics_finish(&r.metrics, res);
+    const char *const *presets = quamo_noise_preset_names();
+    memset(out, 0, sizeof *out);
+    int n = 0;
+    for (int r = 0; r < v->nrates; r++)
+        for (int p = 0; p < v->n; p++) {
+            quamo_metrics_result res[VAL_MAX_CLIPS];
+            if (s_val_run(v, r, p, quamo_learn_method(), &lp, res) != 0) return -1;
+            for (int c = 0; c < v->nclips; c++, n++) {
+                double rm = res[c].mpjpe_mm / v->raw[r][p][c].mpjpe_mm;
+                double ra = res[c].accel_mm_f2 / v->raw[r][p][c].accel_mm_f2;
+                out->mean_m += rm;
+                out->mean_a += ra;
+                out->excess += (rm > 1 ? rm - 1 : 0) + (ra > 1 ? ra - 1 : 0);
+                double w = rm > ra ? rm : ra;
+                if (w > out->worst) {
+                    out->worst = w;
+                    snprintf(out->worst_at, sizeof out->worst_at, "%s %g Hz %s: MPJPE %.3f Accel %.3f",
+                             v->clip_name[c], v->set[r].rate_hz, presets[p], rm, ra);
+                }
+            }
+        }
+    if (n == 0) return -1;
+    out->mean_m /= n;
+    out->mean_a /= n;
+    out->excess /= n;
+    /* the mean of the two ratios, plus the mean excess over raw weighed 4× */
+    out->score = out->mean_m + out->mean_a + 4.0 * out->excess;
     return 0;
 }
 
@@ -445,7 +507,7 @@ static void s_adamw(s_opt *opt, const double *grad, double sc, double lr, const 
 static int s_options_ok(const quamo_learn_train_options *o)
 {
     return o->epochs >= 1 && o->warmup_epochs >= 0 && o->batches_per_epoch >= 1 && o->batch >= 1 &&
-           o->frames >= 3 && o->lr > 0 && o->rate_min_hz > 0 && o->rate_max_hz >= o->rate_min_hz &&
+           o->frames >= 3 && o->train_presets >= 1 && o->lr > 0 && o->rate_min_hz > 0 && o->rate_max_hz >= o->rate_min_hz &&
            o->out_path && o->validation_seeds >= 1 && o->weight_ema >= 0.0 && o->weight_ema < 1.0 &&
            o->validation_seeds <= VAL_MAX_SEEDS;
 }
@@ -507,6 +569,14 @@ static quamo_err s_load_train_data(const quamo_learn_train_options *o, s_data *d
     return QUAMO_OK;
 }
 
+static void s_report_val(quamo_learn_train_report *rep, const s_val_result *vr)
+{
+    rep->val_mpjpe_ratio = vr->mean_m;
+    rep->val_accel_ratio = vr->mean_a;
+    rep->val_worst_ratio = vr->worst;
+    snprintf(rep->val_worst_at, sizeof rep->val_worst_at, "%s", vr->worst_at);
+}
+
 /* The end of an epoch: validation (the protocol), selection (the weights file holds the best
  * epoch so far), the epoch's line to o->on_epoch, the checkpoint. */
 static quamo_err s_epoch_end(const quamo_learn_train_options *o, s_opt *opt,
@@ -517,22 +587,13 @@ static quamo_err s_epoch_end(const quamo_learn_train_options *o, s_opt *opt,
     int epoch = (int)((opt->step - 1) / (uint64_t)o->batches_per_epoch);
     int detach = epoch < o->warmup_epochs;
     s_export(opt, cs, model);
-    quamo_metrics_result vr[2] = {{0}};
-    const quamo_metrics_result *raw = val->raw;
-    for (int p = 0; p < val->n; p++) s_val_metrics(val, p, &vr[p]);
-    if (val->n > 0 && !o->select_on_validation) {
-        rep->val_mpjpe_mm = vr[0].mpjpe_mm;
-        rep->val_accel = vr[0].accel_mm_f2;
-        rep->val_raw_mpjpe_mm = raw[0].mpjpe_mm;
-        rep->val_raw_accel = raw[0].accel_mm_f2;
-    }
-    /* only the presets measured: without validation data there are no figures */
+    s_val_result vr = {0};
+    int have_val = val->n > 0 && s_val_metrics(val, &vr) == 0;
+    if (have_val && !o->select_on_validation) s_report_val(rep, &vr);
     char val_text[256] = "no validation data";
-    for (int p = 0, vl = 0; p < val->n && vl >= 0 && (size_t)vl < sizeof val_text; p++)
-        vl += snprintf(val_text + vl, sizeof val_text - (size_t)vl,
-                       "%s%s MPJPE %.1f Accel %.2f (raw %.1f / %.2f)", p ? ", " : "val ",
-                       quamo_noise_preset_names()[p], vr[p].mpjpe_mm, vr[p].accel_mm_f2,
-                       raw[p].mpjpe_mm, raw[p].accel_mm_f2);
+    if (have_val)
+        snprintf(val_text, sizeof val_text, "val MPJPE/raw %.3f Accel/raw %.3f excess %.4f, worst %s",
+                 vr.mean_m, vr.mean_a, vr.excess, vr.worst_at);
     char line[768];
     snprintf(line, sizeof line,
              "epoch %d/%d step %llu%s: loss %.3f (batch: kp %.2f root %.2f acc %.3f mm; "
@@ -541,22 +602,17 @@ static quamo_err s_epoch_end(const quamo_learn_train_options *o, s_opt *opt,
              epoch + 1, o->epochs, (unsigned long long)opt->step, detach ? " warm-up" : "",
              ema, last->kp_mm, last->root_mm, last->acc_mm, last->raw_kp_mm, last->raw_acc_mm,
              gn, lr, val_text, elapsed);
-    /* selection on VALIDATION: Σ over presets of MPJPE/raw + Accel/raw, lower is better;
-       the weights file holds the best epoch so far */
+    /* selection on VALIDATION (s_val_metrics' score, lower is better); the weights file
+       holds the best epoch so far */
     double score = NAN;
-    if (o->select_on_validation && val->n > 0) {
-        score = 0;
-        for (int p = 0; p < val->n; p++)
-            score += vr[p].mpjpe_mm / raw[p].mpjpe_mm + vr[p].accel_mm_f2 / raw[p].accel_mm_f2;
+    if (o->select_on_validation && have_val) {
+        score = vr.score;
         if (score < opt->best_score) {
             opt->best_score = score;
             opt->best_step = opt->step;
             quamo_err err = quamo_learn_model_save(model, o->out_path);
             if (err != QUAMO_OK) return err;
-            rep->val_mpjpe_mm = vr[0].mpjpe_mm;
-            rep->val_accel = vr[0].accel_mm_f2;
-            rep->val_raw_mpjpe_mm = raw[0].mpjpe_mm;
-            rep->val_raw_accel = raw[0].accel_mm_f2;
+            s_report_val(rep, &vr);
         }
     }
     size_t ll = strlen(line);
@@ -640,6 +696,8 @@ quamo_err quamo_learn_train(const quamo_learn_train_options *o, quamo_learn_trai
     roll.w_kp = o->w_kp;
     roll.w_root = o->w_root;
     roll.w_acc = o->w_acc;
+    roll.acc_rate_exp = o->w_acc_rate_exp;
+    roll.input_relative = o->loss_input_relative;
     roll.w_rot = o->w_rot;
     if (o->resume && access(ckpt, F_OK) == 0) {
         err = s_ckpt_load(ckpt, o, &opt, &model->lim);
@@ -651,7 +709,7 @@ quamo_err quamo_learn_train(const quamo_learn_train_options *o, quamo_learn_trai
     const uint64_t total = (uint64_t)o->epochs * (uint64_t)o->batches_per_epoch;
     double t_start = s_now(), ema = NAN;
     uint64_t step0 = opt.step;
-    learn_loss last = {0, 0, 0, 0, 0, 0, 0};
+    learn_loss last = {0};
     while (opt.step < total) {
         if (o->stop_after_steps > 0 && opt.step >= (uint64_t)o->stop_after_steps) {
             err = s_ckpt_save(ckpt, o, &opt, &model->lim);
