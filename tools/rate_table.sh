@@ -1,0 +1,89 @@
+#!/usr/bin/env bash
+# The rate table of docs/learn.md: learned and fixed-gain QuaMo against the raw input on the
+# TEST split, as a whole and clip by clip, at every rate and noise preset, with quamo-eval
+# (noise seed 1; clip i of the split has seed 1 + i, as in the split's own run).
+# Usage: tools/rate_table.sh [BUILD_DIR] [--weights FILE] [--rates "10 15 ..."]
+#                            [--noises "hmr2 ..."]
+# Prints a markdown table per preset (MPJPE and Accel as % of raw: the split, then the worst
+# clip and its name) and a last line counting the cells above raw. Needs ../shared/data.
+set -euo pipefail
+here=$(cd "$(dirname "$0")/.." && pwd)
+build=$here/build
+weights=()
+rates="10 15 25 30 60 120 240"
+noises="hmr2 trace blazepose"
+while [ $# -gt 0 ]; do
+    case $1 in
+    --weights) weights=(--weights "$2"); shift 2 ;;
+    --rates) rates=$2; shift 2 ;;
+    --noises) noises=$2; shift 2 ;;
+    -h | --help) sed -n '2,8p' "$0" | cut -c3-; exit 0 ;;
+    -*) echo "rate_table: unknown option $1 (see --help)" >&2; exit 2 ;;
+    *) build=$1; shift ;;
+    esac
+done
+bin=$build/bin
+data=${QUAMO_DATA:-$here/../shared/data}
+[ -x "$bin/quamo-eval" ] || { echo "rate_table: no $bin/quamo-eval (build first)" >&2; exit 1; }
+[ -d "$data/mocap" ] || { echo "rate_table: no shared data at $data" >&2; exit 1; }
+clips=(cmu/asfamc/02_01.amc cmu/asfamc/02_03.amc cmu/asfamc/02_05.amc cmu/asfamc/02_07.amc
+       cmu/asfamc/11_01.amc cmu/bvh/131_03_scaled_m.bvh)
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+eval_csv() { # NAME RATE NOISE [ARGS...]: one row per method into $tmp/rows, tagged NAME
+    local name=$1 rate=$2 noise=$3
+    shift 3
+    QUAMO_DATA=$data "$bin/quamo-eval" "$@" --rate "$rate" --noise "$noise" \
+        --methods raw,quamo-fixed,quamo "${weights[@]}" -q --csv "$tmp/one.csv" >/dev/null
+    sed 1d "$tmp/one.csv" | sed "s|^|$name,|" >>"$tmp/rows"
+}
+for noise in $noises; do
+    for rate in $rates; do
+        eval_csv split "$rate" "$noise" --split test
+        for i in "${!clips[@]}"; do
+            eval_csv "$(basename "${clips[$i]}" | cut -d_ -f1-2 | cut -d. -f1)" "$rate" "$noise" \
+                --seed $((1 + i)) "$data/mocap/${clips[$i]}"
+        done
+    done
+done
+# rows: clip,method,noise,rate_hz,clips,frames,mpjpe,pa,accel,...
+awk -F, '
+{ k = $1 SUBSEP $3 SUBSEP $4; m[k, $2] = $7; a[k, $2] = $9; rates[$3, $4] = 1; clip[$1] = 1 }
+END {
+    n = split("hmr2 trace blazepose", ns, " ")
+    for (ni = 1; ni <= n; ni++) {
+        noise = ns[ni]; have = 0
+        for (r in rates) { split(r, p, SUBSEP); if (p[1] == noise) have = 1 }
+        if (!have) continue
+        printf "\n%s: MPJPE / Accel in %% of raw (TEST split; worst clip)\n\n", noise
+        printf "| rate | raw MPJPE / Accel | learned, split | learned, worst clip | fixed, split | fixed, worst clip |\n"
+        printf "|---:|---:|---:|---|---:|---|\n"
+        nr = 0
+        for (r in rates) { split(r, p, SUBSEP); if (p[1] == noise) hz[++nr] = p[2] + 0 }
+        for (i = 1; i <= nr; i++) for (j = i + 1; j <= nr; j++) if (hz[j] < hz[i]) { t = hz[i]; hz[i] = hz[j]; hz[j] = t }
+        for (i = 1; i <= nr; i++) {
+            rate = hz[i]; ks = "split" SUBSEP noise SUBSEP rate
+            line = sprintf("| %d | %.1f / %.2f", rate, m[ks, "raw"], a[ks, "raw"])
+            split("quamo quamo-fixed", ms, " ")
+            for (mi = 1; mi <= 2; mi++) {
+                me = ms[mi]
+                rm = 100 * m[ks, me] / m[ks, "raw"]; ra = 100 * a[ks, me] / a[ks, "raw"]
+                judged = me == "quamo" || (rate >= 15 && rate <= 120) # fixed: judged at 15-120 Hz
+                cells[me] += 2 * judged; over[me] += judged * ((rm > 100) + (ra > 100))
+                worst = 0; wname = ""
+                for (c in clip) {
+                    if (c == "split") continue
+                    kc = c SUBSEP noise SUBSEP rate
+                    cm = 100 * m[kc, me] / m[kc, "raw"]; ca = 100 * a[kc, me] / a[kc, "raw"]
+                    cells[me] += 2 * judged; over[me] += judged * ((cm > 100) + (ca > 100))
+                    w = cm > ca ? cm : ca
+                    if (w > worst) { worst = w; wname = sprintf("%s %.0f / %.0f", c, cm, ca) }
+                }
+                line = line sprintf(" | %.0f / %.0f | %s", rm, ra, wname)
+            }
+            print line " |"
+        }
+    }
+    printf "\nabove raw (split and clips, MPJPE and Accel): learned %d of %d cells (every rate), fixed %d of %d (15-120 Hz)\n",
+           over["quamo"], cells["quamo"], over["quamo-fixed"], cells["quamo-fixed"]
+}' "$tmp/rows"
