@@ -243,10 +243,23 @@ quamo_err quamo_transport_forward_one(quamo_sub *sub, quamo_pub *pub, int timeou
 /* Every subscriber created after this call spins in quamo_sub_recv instead of sleeping for up
  * to window_ns per message: from window_ns / 2 before the next message is due (the input's
  * period, learned from arrivals) to window_ns / 2 after, right after each message while no
- * period is known yet. Sleeping before the window and after it as without. The receive's
- * timeout and stop requests are honoured. 0 (the default) turns it off. For a node's one
- * latency-critical input (quamo-filter --busy-poll US): the spinning costs a core's time. */
+ * period is known yet. Sleeping before the window and after it as without. A window of at
+ * least the period (e.g. 20000000 for a 60 Hz input) spins continuously: every arrival is
+ * caught, at the price of a whole core. The receive's timeout and stop requests are
+ * honoured. 0 (the default) turns it off. For a node's one latency-critical input
+ * (quamo-filter --busy-poll US): the spinning costs a core's time. */
 void quamo_transport_set_busy_poll(int64_t window_ns);
+
+/* The window of quamo_transport_set_busy_poll in ns (0: off). */
+int64_t quamo_transport_busy_poll(void);
+
+#define QUAMO_SPIN_WARM_NS 100000 /* the warm-up's interval while a spin lasts */
+
+/* While self spins (busy-poll), calls warm(user) when a spin starts and every
+ * QUAMO_SPIN_WARM_NS while it lasts, so that the caller's code and data for the next message
+ * stay in cache (a dummy step on scratch state; quamo_filter_node does one). warm must be
+ * short (a message that arrives meanwhile waits for it) and must not use self. NULL: none. */
+void quamo_sub_set_spin_warm(quamo_sub *self, void (*warm)(void *user), void *user);
 
 /* ---- context ---- */
 

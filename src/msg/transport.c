@@ -9,6 +9,7 @@
 #include <netdb.h>
 #include <poll.h>
 #include <pthread.h>
+#include <sched.h>
 #include <stdatomic.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -443,6 +444,8 @@ struct quamo_sub {
     int64_t last_arrival_ns;    /* monotonic; when the last message came after a wait */
     int64_t period_ns;          /* inter-arrival estimate; 0 = none yet */
     int period_rejects;         /* intervals in a row far from the estimate */
+    void (*warm)(void *user);   /* quamo_sub_set_spin_warm; NULL = none */
+    void *warm_user;
     zmq_msg_t cur_payload;
     int has_cur;
     char cur_topic[QUAMO_TOPIC_MAX];
@@ -1003,16 +1006,49 @@ static int s_readable(void *sock)
     return zmq_getsockopt(sock, ZMQ_EVENTS, &ev, &len) == 0 && (ev & ZMQ_POLLIN);
 }
 
+void quamo_sub_set_spin_warm(quamo_sub *self, void (*warm)(void *user), void *user)
+{
+    self->warm = warm;
+    self->warm_user = user;
+}
+
+int64_t quamo_transport_busy_poll(void)
+{
+    return atomic_load(&s_busy_poll_ns);
+}
+
+/* The spin of the busy-poll until stop: checks the socket, runs the warm-up at the start and
+ * every QUAMO_SPIN_WARM_NS, and yields the CPU each turn (a no-op when nothing else is
+ * runnable there; under SCHED_FIFO it lets ZeroMQ's I/O thread, which inherits the policy and
+ * the CPU, run: without it a spinning FIFO thread starves its own I/O thread). */
+static int s_spin(quamo_sub *self, int64_t now, int64_t stop)
+{
+    int64_t next_warm = now;
+    while (now < stop) {
+        if (s_readable(self->sock) || quamo_signal_stop_requested()) return 1;
+        if (self->warm && now >= next_warm) {
+            self->warm(self->warm_user);
+            next_warm = quamo_clock_monotonic_ns() + QUAMO_SPIN_WARM_NS;
+        }
+        sched_yield();
+        now = quamo_clock_monotonic_ns();
+    }
+    return 0;
+}
+
 /* The busy-poll: spins on the socket for busy_ns, from busy_ns / 2 before the next message is
- * due (the last arrival plus the period estimate), or right away while there is no estimate.
- * Before that window it sleeps on the socket's ZMQ_FD with a nanosecond timeout (zmq_poll
- * has milliseconds), waking early for an early message. Returns 1 when input is there (or a
- * stop was requested), 0 when the window passed empty or is not near (the caller then waits
- * as usual; at most busy_ns of spinning per message). */
+ * due (the last arrival plus the period estimate), or right away while there is no estimate;
+ * a window of at least the period spins continuously (until the deadline). Before the window
+ * it sleeps on the socket's ZMQ_FD with a nanosecond timeout (zmq_poll has milliseconds),
+ * waking early for an early message. Returns 1 when input is there (or a stop was
+ * requested), 0 when the window passed empty or is not near (the caller then waits as usual;
+ * at most busy_ns of spinning per message unless continuous). */
 static int s_busy_wait(quamo_sub *self, int64_t deadline)
 {
+    int64_t now = quamo_clock_monotonic_ns();
+    if (self->period_ns && self->busy_ns >= self->period_ns) return s_spin(self, now, deadline);
     int64_t start = self->last_arrival_ns + self->period_ns - (self->period_ns ? self->busy_ns / 2 : 0);
-    int64_t stop = start + self->busy_ns, now = quamo_clock_monotonic_ns();
+    int64_t stop = start + self->busy_ns;
     if (stop > deadline) stop = deadline;
     if (now >= stop) return 0;
     int fd = -1;
@@ -1027,11 +1063,7 @@ static int s_busy_wait(quamo_sub *self, int64_t deadline)
         ppoll(&p, 1, &ts, NULL); /* the fd signals "events may have changed": check again */
         now = quamo_clock_monotonic_ns();
     }
-    while (now < stop) {
-        if (s_readable(self->sock) || quamo_signal_stop_requested()) return 1;
-        now = quamo_clock_monotonic_ns();
-    }
-    return 0;
+    return s_spin(self, now, stop);
 }
 
 quamo_err quamo_sub_recv(quamo_sub *self, int timeout_ms, quamo_sub_msg *out)

@@ -2,6 +2,7 @@
 #include "quamo/filter_node.h"
 
 #include "quamo/filecommit.h"
+#include "quamo/learn.h"
 #include "quamo/pipeline.h"
 #include "quamo/transport.h"
 
@@ -30,6 +31,13 @@ struct quamo_filter_node {
     char topic_status[QUAMO_TOPIC_MAX], topic_diag[QUAMO_TOPIC_MAX];
     const char *own_topics[3]; /* offline: quamo_offline keeps this pointer until closed */
     char last_detail[160];     /* the track manager's last line: the status detail */
+    /* the busy-poll's warm-up (s_warm): the last input, a scratch track manager */
+    quamo_tracks *warm_tracks;
+    quamo_learn_runner *warm_runner; /* learned gains: the scratch runner of the same model */
+    uint8_t warm_buf[QUAMO_POSE_MSG_MAX_BYTES];
+    size_t warm_size;
+    int64_t warm_stamp_ns;
+    uint64_t warm_seq;
 };
 
 static void s_log(const quamo_filter_node *self, const char *fmt, ...)
@@ -124,6 +132,8 @@ void quamo_filter_node_destroy(quamo_filter_node **self_p)
     free(self->pub_endpoints);
     quamo_offline_close(&self->off); /* after a failed run: removes the partial output */
     quamo_pipeline_tracks_destroy(&self->filter);
+    quamo_tracks_destroy(&self->warm_tracks);
+    quamo_learn_runner_destroy(&self->warm_runner);
     quamo_arena_destroy(&self->arena);
     quamo_latency_destroy(&self->latency);
     quamo_diagnostics_destroy(&self->diag);
@@ -256,6 +266,48 @@ quamo_err quamo_filter_node_publish(quamo_filter_node *self, const char *endpoin
     return quamo_pub_set_max_payload(self->pub, 1 << 20);
 }
 
+/* A scratch track manager for s_warm: one track, no arrival checks, no log, the same gains
+ * (learned: a runner of its own over the same model). */
+static quamo_err s_warm_open(quamo_filter_node *self)
+{
+    quamo_tracks_config cfg;
+    quamo_tracks_config_default(&cfg);
+    cfg.capacity = 1;
+    cfg.max_future_s = cfg.max_age_s = cfg.max_jump_s = cfg.new_tracks_per_s = 0;
+    cfg.gap_timeout_s = self->opt.gap_timeout_s;
+    if (self->filter->model) {
+        self->warm_runner = quamo_learn_runner_new(self->filter->model, 1);
+        if (self->warm_runner)
+            self->warm_tracks = quamo_tracks_new(&cfg, quamo_learn_tracks_gains, self->warm_runner);
+    } else {
+        self->warm_tracks = quamo_tracks_new(&cfg, quamo_tracks_fixed_gains, &self->filter->gains);
+    }
+    return self->warm_tracks ? QUAMO_OK : QUAMO_ERR_NOMEM;
+}
+
+/* The busy-poll's warm-up (quamo_sub_set_spin_warm): the last input once more through the
+ * frame's whole path — decode into the node's decode target, a step of the scratch track
+ * manager, encode into the node's output buffer — so that the frame arriving during the spin
+ * finds the code, the gains and the buffers in cache (measured: ~22 us cold, ~4 us hot). The
+ * real tracks are not touched; nothing is sent. */
+static void s_warm(void *user)
+{
+    quamo_filter_node *self = user;
+    if (!self->warm_size) return;
+    quamo_pose_input *in = &self->in;
+    if (quamo_pipeline_decode(self->arena, self->warm_buf, self->warm_size, self->opt.max_payload,
+                              in, NULL, 0) != QUAMO_TRACK_FRAME_IN)
+        return;
+    in->frame.track_id = 0;
+    in->frame.seq = ++self->warm_seq;
+    in->frame.stamp_ns = self->warm_stamp_ns += 10 * QUAMO_NS_PER_MS;
+    quamo_pose out;
+    size_t n;
+    if (quamo_tracks_push(self->warm_tracks, &in->frame, 0, &out, NULL) == QUAMO_OK)
+        quamo_pipeline_encode_at(in, &out, self->name, 1, 0, self->out_buf, sizeof self->out_buf,
+                                 &n, NULL);
+}
+
 quamo_err quamo_filter_node_run_live(quamo_filter_node *self, double duration_s)
 {
     if (!self->sub || !self->pub)
@@ -265,6 +317,10 @@ quamo_err quamo_filter_node_run_live(quamo_filter_node *self, double duration_s)
     self->start_mono_ns = quamo_clock_monotonic_ns();
     const int64_t period_ns = (int64_t)(self->opt.period_s * 1e9);
     int64_t next_periodic = self->start_mono_ns + period_ns;
+    const int warm = quamo_transport_busy_poll() > 0;
+    if (warm && s_warm_open(self) != QUAMO_OK)
+        return quamo_fail(QUAMO_ERR_NOMEM, "filter node: no memory for the busy-poll's warm-up");
+    if (warm) quamo_sub_set_spin_warm(self->sub, s_warm, self);
     const int64_t end = duration_s > 0 ? self->start_mono_ns + (int64_t)(duration_s * 1e9) : 0;
     quamo_err err = QUAMO_OK;
     while (!quamo_signal_stop_requested()) {
@@ -281,6 +337,10 @@ quamo_err quamo_filter_node_run_live(quamo_filter_node *self, double duration_s)
         err = quamo_sub_recv(self->sub, wait_ms, &m);
         if (err == QUAMO_OK) {
             s_handle(self, m.data, m.size, m.recv_ns);
+            if (warm && m.size <= sizeof self->warm_buf) { /* after the send: not in its time */
+                memcpy(self->warm_buf, m.data, m.size);
+                self->warm_size = m.size;
+            }
         } else if (err != QUAMO_ERR_AGAIN) {
             char why[256];
             snprintf(why, sizeof why, "%s", quamo_last_error());
