@@ -15,6 +15,8 @@ for s in "60 Hz, 1 track" "1000 Hz, 1 track" "maximum rate, 1 track" "maximum ra
     grep -q "$s" "$out" || { echo "FAIL: section '$s' missing"; fail=1; }
 done
 grep -q "frames lost: filter 0 of 20, forwarder 0 of 20" "$out" || { echo "FAIL: loss at 60 Hz"; fail=1; }
+# every 60 Hz frame paired with the forwarder's frame of the same index
+grep -q "per frame, filter hop - forwarder hop: .*(n=20)" "$out" || { echo "FAIL: 60 Hz frames not paired"; fail=1; }
 grep -q "frames lost: filter 0 of 200, forwarder 0 of 200" "$out" || { echo "FAIL: loss at 1 kHz"; fail=1; }
 # At maximum rate the sender outruns a consumer that shares two cores with the rest of the suite,
 # so losses there are a measurement (printed above), not a failure; the line must be there.

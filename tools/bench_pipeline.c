@@ -65,6 +65,9 @@ static void s_paced(quamo_pipeline_bench *b, double rate, long frames)
     int64_t pf = r.hop_filter.p50_ns, pw = r.hop_forwarder.p50_ns;
     printf("  filter hop p50 - forwarder hop p50: %+.1f us (ratio %.2f)\n", (pf - pw) / 1e3,
            pw ? (double)pf / (double)pw : NAN);
+    printf("  per frame, filter hop - forwarder hop: p50 %+.1f us [p25 %+.1f, p75 %+.1f] (n=%llu)\n",
+           r.pair_p50_ns / 1e3, r.pair_p25_ns / 1e3, r.pair_p75_ns / 1e3,
+           (unsigned long long)r.pair_n);
     printf("  frames lost: filter %ld of %ld, forwarder %ld of %ld\n",
            r.sent_filter - (long)r.got_filter, r.sent_filter,
            r.sent_forwarder - (long)r.got_forwarder, r.sent_forwarder);
@@ -117,53 +120,24 @@ static void s_compute(int tracks, long frames)
 
 #define PROG "quamo-bench-pipeline"
 
-/* --realtime-matrix: the 60 Hz phase once per setting of the filter's real-time mode, each
- * with a fresh filter child, all against the same bare forwarder design, in one run */
-static int s_matrix(const char *filter_exe, const char *self, long frames, const char *cpu,
-                    const char *busy)
+/* one row of --realtime-matrix */
+static void s_row(void *user, const char *what, const quamo_pipeline_bench_paced_result *r)
 {
-    const char *const sets[][8] = {
-        {NULL},
-        {"--cpu", cpu, NULL},
-        {"--realtime", "--rt-priority", "0", NULL},
-        {"--realtime", NULL},
-        {"--busy-poll", busy, NULL},
-        {"--realtime", "--busy-poll", busy, NULL},
-        {"--realtime", "--cpu", cpu, "--busy-poll", busy, NULL},
-    };
-    printf("\n60 Hz, 1 track, %ld frames per path, per real-time setting of the filter\n"
-           "(processing = the filter's recv -> send; hop = producer send -> consumer receive):\n",
-           frames);
-    for (size_t k = 0; k < sizeof sets / sizeof sets[0]; k++) {
-        char what[96] = "";
-        for (int a = 0; sets[k][a]; a++)
-            snprintf(what + strlen(what), sizeof what - strlen(what), "%s%s", a ? " " : "",
-                     sets[k][a]);
-        quamo_pipeline_bench *b = quamo_pipeline_bench_new_args(filter_exe, self, sets[k]);
-        if (!b || quamo_pipeline_bench_warm_up(b) != QUAMO_OK) {
-            fprintf(stderr, PROG ": %s: %s\n", what[0] ? what : "(none)", quamo_last_error());
-            quamo_pipeline_bench_destroy(&b);
-            return 1;
-        }
-        quamo_pipeline_bench_paced_result r;
-        quamo_pipeline_bench_paced(b, 60, frames, &r);
-        quamo_pipeline_bench_destroy(&b);
-        printf("  %-44s processing p50 %6.1f p99 %7.1f us | hop p50 filter %6.1f forwarder "
-               "%6.1f: %+6.1f us | lost %ld/%ld\n",
-               what[0] ? what : "(no real-time setting)", r.processing.p50_ns / 1e3,
-               r.processing.p99_ns / 1e3, r.hop_filter.p50_ns / 1e3, r.hop_forwarder.p50_ns / 1e3,
-               (r.hop_filter.p50_ns - r.hop_forwarder.p50_ns) / 1e3,
-               r.sent_filter - (long)r.got_filter, r.sent_filter);
-        fflush(stdout);
-    }
-    return 0;
+    (void)user;
+    printf("  %-40s processing p50 %5.1f p99 %6.1f us | hop p50 filter %6.1f forwarder %6.1f | "
+           "per frame %+6.1f [%+.1f, %+.1f] us | lost %ld/%ld\n",
+           what[0] ? what : "(no real-time setting)", r->processing.p50_ns / 1e3,
+           r->processing.p99_ns / 1e3, r->hop_filter.p50_ns / 1e3, r->hop_forwarder.p50_ns / 1e3,
+           r->pair_p50_ns / 1e3, r->pair_p25_ns / 1e3, r->pair_p75_ns / 1e3,
+           r->sent_filter - (long)r->got_filter, r->sent_filter);
+    fflush(stdout);
 }
 
 int main(int argc, char **argv)
 {
     int n60_i = 300, n1k_i = 3000, nmax_i = 20000, nmem_i = 200000;
     const char *filter_exe = NULL, *fw_sub = NULL, *fw_pub = NULL;
-    int forwarder = 0, matrix = 0;
+    int forwarder = 0, matrix = 0, others_cpu = -1;
     const char *cpu = "1", *busy = "1000";
     quamo_cli_opt opts[] = {
         QUAMO_CLI_OPT_INT("--frames-60hz", &n60_i, 10, 100000, "N",
@@ -183,7 +157,9 @@ int main(int argc, char **argv)
         QUAMO_CLI_OPT_FLAG("--realtime-matrix", &matrix,
                            "only the 60 Hz phase, once per real-time setting of the filter"),
         QUAMO_CLI_OPT_STRING("--matrix-cpu", &cpu, "N", "the CPU of --cpu in the matrix"),
-        QUAMO_CLI_OPT_STRING("--matrix-busy-poll", &busy, "US", "the --busy-poll of the matrix"),
+        QUAMO_CLI_OPT_STRING("--matrix-busy-poll", &busy, "US", "the windowed --busy-poll"),
+        QUAMO_CLI_OPT_INT("--matrix-others-cpu", &others_cpu, 0, 1023, "N",
+                          "pin this process and the forwarder to CPU N (not the filter)"),
         QUAMO_CLI_END,
     };
     const quamo_cli_rel rels[] = {
@@ -195,6 +171,7 @@ int main(int argc, char **argv)
         {QUAMO_CLI_CONFLICT, "--realtime-matrix", "--frames-memory", NULL},
         {QUAMO_CLI_NEEDS, "--matrix-cpu", "--realtime-matrix", NULL},
         {QUAMO_CLI_NEEDS, "--matrix-busy-poll", "--realtime-matrix", NULL},
+        {QUAMO_CLI_NEEDS, "--matrix-others-cpu", "--realtime-matrix", NULL},
         QUAMO_CLI_REL_END,
     };
     const quamo_cli_spec spec = {
@@ -221,7 +198,15 @@ int main(int argc, char **argv)
         return 1;
     }
     if (!filter_exe) filter_exe = filt;
-    if (matrix) return s_matrix(filter_exe, self, n60, cpu, busy);
+    if (matrix) {
+        printf("60 Hz, 1 track, %ld frames per path and setting (processing: the filter's recv ->"
+               " send;\nhop: producer send -> consumer receive; per frame: filter hop - forwarder"
+               " hop of the\nsame frame index, p50 [p25, p75])\n", n60);
+        const quamo_pipeline_bench_matrix_options mo = {filter_exe, self, n60, cpu, busy, others_cpu};
+        if (quamo_pipeline_bench_matrix(&mo, s_row, NULL) == QUAMO_OK) return 0;
+        fprintf(stderr, PROG ": %s\n", quamo_last_error());
+        return 1;
+    }
     quamo_pipeline_bench *b = quamo_pipeline_bench_new(filter_exe, self);
     if (!b) {
         fprintf(stderr, "quamo-bench-pipeline: %s\n", quamo_last_error());

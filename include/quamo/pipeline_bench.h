@@ -38,6 +38,15 @@ quamo_pipeline_bench *quamo_pipeline_bench_new_args(const char *filter_exe,
                                                     const char *forwarder_exe,
                                                     const char *const *filter_args);
 
+/* As quamo_pipeline_bench_new_args; with others_cpu >= 0 this process (producer, consumer and
+ * their ZeroMQ I/O thread) is pinned to CPU others_cpu after the filter started and before the
+ * forwarder starts, so the forwarder runs there too and the filter where it is told (its
+ * --cpu) or anywhere. The pinning stays for the process's life. */
+quamo_pipeline_bench *quamo_pipeline_bench_new_pinned(const char *filter_exe,
+                                                      const char *forwarder_exe,
+                                                      const char *const *filter_args,
+                                                      int others_cpu);
+
 /* Stops both children (SIGTERM, SIGKILL after 1 s), closes the sockets, removes the temp dir.
  * Safe on NULL and *self_p == NULL. */
 void quamo_pipeline_bench_destroy(quamo_pipeline_bench **self_p);
@@ -63,6 +72,10 @@ typedef struct {
     quamo_latency_figures hop_in;        /* producer send -> filter receive */
     quamo_latency_figures hop_out;       /* filter send -> consumer receive */
     quamo_latency_figures hop_forwarder; /* consumer receive - producer send, via the forwarder */
+    /* frame i's filter hop minus frame i's forwarder hop (sent half a period apart), over the
+     * pair_n frames both paths answered: quartiles */
+    int64_t pair_p25_ns, pair_p50_ns, pair_p75_ns;
+    uint64_t pair_n;
 } quamo_pipeline_bench_paced_result;
 
 /* One paced phase, 1 track: each path gets frames at rate_hz, the two interleaved half a
@@ -70,6 +83,30 @@ typedef struct {
  * 50 ms) before the next send. */
 void quamo_pipeline_bench_paced(quamo_pipeline_bench *self, double rate_hz, long frames,
                                 quamo_pipeline_bench_paced_result *dest);
+
+/* ---- the real-time matrix (quamo-bench-pipeline --realtime-matrix) ---- */
+
+#define QUAMO_PIPELINE_BENCH_SPIN "20000" /* --busy-poll of the continuous rows: > 60 Hz's period */
+
+typedef struct {
+    const char *filter_exe, *forwarder_exe; /* as for quamo_pipeline_bench_new */
+    long frames;                            /* per path and setting */
+    const char *cpu;                        /* the filter's --cpu in the rows that pin it */
+    const char *busy_poll;                  /* the --busy-poll of the windowed rows (us) */
+    int others_cpu;                         /* quamo_pipeline_bench_new_pinned's; -1: none */
+} quamo_pipeline_bench_matrix_options;
+
+/* setting: the filter's extra arguments as one string ("" for none) */
+typedef void (*quamo_pipeline_bench_matrix_fn)(void *user, const char *setting,
+                                               const quamo_pipeline_bench_paced_result *r);
+
+/* The 60 Hz paced phase once per real-time setting of the filter, each with fresh children:
+ * none; --cpu; --realtime --rt-priority 0; --realtime; --busy-poll (windowed), alone, with
+ * --realtime, with --realtime --cpu; the same three with QUAMO_PIPELINE_BENCH_SPIN
+ * (continuous spin). fn gets each row as it is measured. Returns QUAMO_OK, or the error of
+ * the setting that could not start ("--cpu 1: no output from the filter"). */
+quamo_err quamo_pipeline_bench_matrix(const quamo_pipeline_bench_matrix_options *opts,
+                                      quamo_pipeline_bench_matrix_fn fn, void *user);
 
 typedef struct {
     int tracks;

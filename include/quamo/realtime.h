@@ -32,6 +32,12 @@ typedef struct {
  * invalid opts (priority outside 0..99, cpu below -1 or at least CPU_SETSIZE). */
 int quamo_realtime_apply(const quamo_realtime_opts *opts, char *warn, size_t n);
 
+/* Pins every thread the calling process has now (ZeroMQ's I/O threads included, unlike
+ * quamo_realtime_apply's pinning, which covers the caller and the threads it starts later) to
+ * cpu, and so the children it starts from now on. Returns QUAMO_OK, QUAMO_ERR_INVALID (cpu
+ * outside 0..CPU_SETSIZE-1) or QUAMO_ERR_IO (a thread refused: the message names it). */
+quamo_err quamo_realtime_pin_process(int cpu);
+
 #ifdef __cplusplus
 }
 #endif

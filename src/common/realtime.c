@@ -3,8 +3,10 @@
 #define _GNU_SOURCE
 #include "quamo/realtime.h"
 
+#include <dirent.h>
 #include <errno.h>
 #include <sched.h>
+#include <stdlib.h>
 #include <stdarg.h>
 #include <stdio.h>
 #include <string.h>
@@ -54,4 +56,24 @@ int quamo_realtime_apply(const quamo_realtime_opts *opts, char *warn, size_t n)
         }
     }
     return refused;
+}
+
+quamo_err quamo_realtime_pin_process(int cpu)
+{
+    if (cpu < 0 || cpu >= CPU_SETSIZE)
+        return quamo_fail(QUAMO_ERR_INVALID, "pin: cpu %d: expected 0..%d", cpu, CPU_SETSIZE - 1);
+    cpu_set_t set;
+    CPU_ZERO(&set);
+    CPU_SET(cpu, &set);
+    DIR *d = opendir("/proc/self/task");
+    if (!d) return quamo_fail(QUAMO_ERR_IO, "/proc/self/task: %s", strerror(errno));
+    quamo_err err = QUAMO_OK;
+    for (struct dirent *e; (e = readdir(d)) != NULL;) {
+        pid_t tid = (pid_t)atoi(e->d_name);
+        if (tid > 0 && sched_setaffinity(tid, sizeof set, &set) != 0 && err == QUAMO_OK)
+            err = quamo_fail(QUAMO_ERR_IO, "pin thread %d to CPU %d: %s", (int)tid, cpu,
+                             strerror(errno));
+    }
+    closedir(d);
+    return err;
 }

@@ -5,6 +5,7 @@
 #include "quamo/msg.h"
 #include "quamo/pipeline.h"
 #include "quamo/process.h"
+#include "quamo/realtime.h"
 #include "quamo/synth.h"
 #include "quamo/tracks.h"
 #include "quamo/transport.h"
@@ -34,6 +35,8 @@ struct quamo_pipeline_bench {
     int64_t last_stamp[2][8]; /* per path and track: each frame advances by one period */
     quamo_pose_input in;
     quamo_pose pose;
+    int64_t *pair_hop[2]; /* paced phase: frame i's hop per path (forwarder, filter); -1 = none */
+    long pair_cap;
     char dir[32];
     pid_t filter_pid, forwarder_pid;
 };
@@ -42,6 +45,41 @@ static void s_figures(quamo_latency *l, quamo_latency_figures *dest)
 {
     dest->n = quamo_latency_count(l);
     quamo_latency_summary(l, &dest->p50_ns, &dest->p99_ns, &dest->max_ns);
+}
+
+/* A paced phase's answer on path (0 forwarder, 1 filter): the paths take turns on one seq
+ * counter (forwarder first), so frame i of the phase is seq floor + 2i on the forwarder and
+ * floor + 2i + 1 on the filter, sent half a period later. */
+static void s_pair_note(quamo_pipeline_bench *b, int path, const quamo_header *h, int64_t recv_ns)
+{
+    if (!b->pair_hop[0] || h->track_id != 0 || h->seq < b->seq_floor[0]) return;
+    uint64_t k = h->seq - b->seq_floor[0];
+    long i = (long)(k / 2);
+    if ((int)(k % 2) == path && i < b->pair_cap)
+        b->pair_hop[path][i] = recv_ns - h->trace[0].send_ns;
+}
+
+static int s_cmp_i64(const void *a, const void *b)
+{
+    int64_t x = *(const int64_t *)a, y = *(const int64_t *)b;
+    return (x > y) - (x < y);
+}
+
+/* The per-frame differences filter hop − forwarder hop of the frames both paths answered:
+ * their quartiles into dest. */
+static void s_pair_figures(quamo_pipeline_bench *b, quamo_pipeline_bench_paced_result *dest)
+{
+    long n = 0;
+    int64_t *d = b->pair_hop[0]; /* reused in place: d[n] from entry i >= n */
+    for (long i = 0; i < b->pair_cap; i++)
+        if (b->pair_hop[0][i] >= 0 && b->pair_hop[1][i] >= 0)
+            d[n++] = b->pair_hop[1][i] - b->pair_hop[0][i];
+    dest->pair_n = (uint64_t)n;
+    if (!n) return;
+    qsort(d, (size_t)n, sizeof *d, s_cmp_i64);
+    dest->pair_p25_ns = d[n / 4];
+    dest->pair_p50_ns = d[n / 2];
+    dest->pair_p75_ns = d[(3 * n) / 4];
 }
 
 /* Drains every message available within timeout_ms (the first wait only). */
@@ -71,9 +109,11 @@ static void s_drain(quamo_pipeline_bench *b, int timeout_ms)
                 quamo_latency_add(b->hop_out, m.recv_ns - f->send_ns);
             }
             quamo_latency_add(b->hop_filter, m.recv_ns - h->trace[0].send_ns);
+            s_pair_note(b, 1, h, m.recv_ns);
         } else {
             b->got_fwd++;
             quamo_latency_add(b->hop_fwd, m.recv_ns - h->trace[0].send_ns);
+            s_pair_note(b, 0, h, m.recv_ns);
         }
     }
 }
@@ -163,7 +203,8 @@ static quamo_err s_open_sockets(quamo_pipeline_bench *b)
 #define S_EXTRA_MAX 16
 
 static quamo_err s_start_children(quamo_pipeline_bench *b, const char *filter_exe,
-                                  const char *forwarder_exe, const char *const *extra)
+                                  const char *forwarder_exe, const char *const *extra,
+                                  int others_cpu)
 {
     char fin[128], fout[128], win[128], wout[128];
     s_url(fin, sizeof fin, ">", b->dir, "fin");
@@ -193,6 +234,9 @@ static quamo_err s_start_children(quamo_pipeline_bench *b, const char *filter_ex
         fargv[17 + k] = (char *)extra[k];
     char *wargv[] = {(char *)forwarder_exe, "--forwarder", "--sub", win, "--pub", wout, NULL};
     quamo_err err = quamo_process_spawn(fargv, &b->filter_pid);
+    /* pinned after the filter started (it keeps the whole machine, or its own --cpu), before
+     * the forwarder (which inherits the pinning) */
+    if (err == QUAMO_OK && others_cpu >= 0) err = quamo_realtime_pin_process(others_cpu);
     if (err == QUAMO_OK) err = quamo_process_spawn(wargv, &b->forwarder_pid);
     return err;
 }
@@ -205,6 +249,14 @@ quamo_pipeline_bench *quamo_pipeline_bench_new(const char *filter_exe, const cha
 quamo_pipeline_bench *quamo_pipeline_bench_new_args(const char *filter_exe,
                                                     const char *forwarder_exe,
                                                     const char *const *filter_args)
+{
+    return quamo_pipeline_bench_new_pinned(filter_exe, forwarder_exe, filter_args, -1);
+}
+
+quamo_pipeline_bench *quamo_pipeline_bench_new_pinned(const char *filter_exe,
+                                                      const char *forwarder_exe,
+                                                      const char *const *filter_args,
+                                                      int others_cpu)
 {
     quamo_pipeline_bench *b = calloc(1, sizeof *b);
     if (!b) {
@@ -221,7 +273,7 @@ quamo_pipeline_bench *quamo_pipeline_bench_new_args(const char *filter_exe,
     }
     quamo_synth_stream_init(&b->synth, 1);
     if (s_open_sockets(b) != QUAMO_OK ||
-        s_start_children(b, filter_exe, forwarder_exe, filter_args) != QUAMO_OK) {
+        s_start_children(b, filter_exe, forwarder_exe, filter_args, others_cpu) != QUAMO_OK) {
         quamo_pipeline_bench_destroy(&b);
         return NULL;
     }
@@ -301,6 +353,16 @@ void quamo_pipeline_bench_paced(quamo_pipeline_bench *b, double rate_hz, long fr
     s_reset(b);
     dest->rate_hz = rate_hz;
     dest->frames = frames;
+    b->pair_hop[0] = malloc((size_t)frames * sizeof(int64_t));
+    b->pair_hop[1] = malloc((size_t)frames * sizeof(int64_t));
+    if (b->pair_hop[0] && b->pair_hop[1]) {
+        b->pair_cap = frames;
+        for (long i = 0; i < frames; i++) b->pair_hop[0][i] = b->pair_hop[1][i] = -1;
+    } else {
+        free(b->pair_hop[0]);
+        free(b->pair_hop[1]);
+        b->pair_hop[0] = b->pair_hop[1] = NULL;
+    }
     long sent[2] = {0, 0};
     int64_t tick = (int64_t)(1e9 / rate_hz / 2), t0 = quamo_clock_monotonic_ns();
     for (long i = 0; i < 2 * frames && !quamo_signal_stop_requested(); i++) {
@@ -327,6 +389,50 @@ void quamo_pipeline_bench_paced(quamo_pipeline_bench *b, double rate_hz, long fr
     s_figures(b->hop_in, &dest->hop_in);
     s_figures(b->hop_out, &dest->hop_out);
     s_figures(b->hop_fwd, &dest->hop_forwarder);
+    if (b->pair_hop[0]) s_pair_figures(b, dest);
+    free(b->pair_hop[0]);
+    free(b->pair_hop[1]);
+    b->pair_hop[0] = b->pair_hop[1] = NULL;
+    b->pair_cap = 0;
+}
+
+/* ---- the real-time matrix ---- */
+
+quamo_err quamo_pipeline_bench_matrix(const quamo_pipeline_bench_matrix_options *o,
+                                      quamo_pipeline_bench_matrix_fn fn, void *user)
+{
+    const char *cpu = o->cpu, *busy = o->busy_poll, *spin = QUAMO_PIPELINE_BENCH_SPIN;
+    const char *const sets[][8] = {
+        {NULL},
+        {"--cpu", cpu, NULL},
+        {"--realtime", "--rt-priority", "0", NULL},
+        {"--realtime", NULL},
+        {"--busy-poll", busy, NULL},
+        {"--realtime", "--busy-poll", busy, NULL},
+        {"--realtime", "--cpu", cpu, "--busy-poll", busy, NULL},
+        {"--busy-poll", spin, NULL},
+        {"--realtime", "--busy-poll", spin, NULL},
+        {"--realtime", "--cpu", cpu, "--busy-poll", spin, NULL},
+    };
+    for (size_t k = 0; k < sizeof sets / sizeof sets[0]; k++) {
+        char what[96] = "";
+        for (int a = 0; sets[k][a]; a++)
+            snprintf(what + strlen(what), sizeof what - strlen(what), "%s%s", a ? " " : "",
+                     sets[k][a]);
+        quamo_pipeline_bench *b =
+            quamo_pipeline_bench_new_pinned(o->filter_exe, o->forwarder_exe, sets[k], o->others_cpu);
+        if (!b || quamo_pipeline_bench_warm_up(b) != QUAMO_OK) {
+            char why[256];
+            snprintf(why, sizeof why, "%s", quamo_last_error());
+            quamo_pipeline_bench_destroy(&b);
+            return quamo_fail(QUAMO_ERR_IO, "%s: %s", what[0] ? what : "(none)", why);
+        }
+        quamo_pipeline_bench_paced_result r;
+        quamo_pipeline_bench_paced(b, 60, o->frames, &r);
+        quamo_pipeline_bench_destroy(&b);
+        fn(user, what, &r);
+    }
+    return QUAMO_OK;
 }
 
 /* Sends as fast as the path drains, keeping at most window frames in flight (a producer that
