@@ -3,7 +3,8 @@
 # running MPJPE and Accel of the raw and the filtered stream against the truth, quamo-record
 # writes everything to ${RUN}/demo.mcap, quamo-bridge serves it live (Foxglove WebSocket on
 # ws://localhost:8765, the live page on http://localhost:8765/). The player plays `seconds`
-# and is required, so the stack stops when it is done. Format: docs/launch.md.
+# and is required, so the stack stops when it is done. Without the shared data (no robot
+# models under ${DATA}) the retargeter is left out with one line. Format: docs/launch.md.
 #   quamo-launch launch/demo.yaml [--set seconds=20] [--set noise=trace] [--set robot=h1]
 vars:
   seconds: "8"     # how long the player plays
@@ -27,6 +28,7 @@ nodes:
     args: [--robot, "${robot}", --period, "0.5"]
     ready: status
     respawn: {delay: 0.5, max: 3, window: 30}
+    when_exists: "${DATA}/robots"   # g1's and h1's models (shared data): without them, left out
   - name: recorder
     exec: quamo-record
     args: [-o, "${RUN}/demo.mcap", --sub, ">ipc://${RUN}/raw", --sub, ">ipc://${RUN}/filtered",

@@ -113,9 +113,15 @@ static int s_run_dir(const s_options *o, char *buf, size_t cap)
     return mkdtemp(buf) ? 0 : -1;
 }
 
-/* --check: the file read and every executable looked at; 0 or 1 */
-static int s_check(const s_options *o, const quamo_launch_file *f)
+static void s_check_line(void *user, const char *line)
 {
+    printf("%s: %s\n", (const char *)user, line);
+}
+
+/* --check: the file read, the nodes left out said, every executable looked at; 0 or 1 */
+static int s_check(const s_options *o, quamo_launch_file *f)
+{
+    quamo_launch_file_leave_out(f, s_check_line, (void *)o->files[0]);
     int missing = 0;
     for (int i = 0; i < f->n_nodes; i++)
         if (quamo_launch_node_check_exec(f, i) != QUAMO_OK) {
@@ -128,7 +134,12 @@ static int s_check(const s_options *o, const quamo_launch_file *f)
     return missing && o->strict ? 1 : 0;
 }
 
-static int s_run(const s_options *o, const quamo_launch_file *f, const char *run_dir)
+static void s_console_line(void *user, const char *line)
+{
+    s_output(user, -1, line);
+}
+
+static int s_run(const s_options *o, quamo_launch_file *f, const char *run_dir)
 {
     char log_dir[PATH_MAX];
     if (snprintf(log_dir, sizeof log_dir, "%s/log", run_dir) >= (int)sizeof log_dir ||
@@ -140,6 +151,10 @@ static int s_run(const s_options *o, const quamo_launch_file *f, const char *run
         .file = f, .width = 6, .color = o->color == 1 || (o->color == 0 && isatty(STDOUT_FILENO))};
     for (int i = 0; i < f->n_nodes; i++)
         if ((int)strlen(f->nodes[i].name) > con.width) con.width = (int)strlen(f->nodes[i].name);
+    if (quamo_launch_file_leave_out(f, s_console_line, &con) && f->n_nodes == 0) {
+        fprintf(stderr, "%s: every node was left out (when_exists): nothing to run\n", PROG);
+        return 1;
+    }
     quamo_supervisor_options so = {
         .file = f, .log_dir = log_dir, .duration_s = o->duration, .output = s_output, .user = &con};
     quamo_supervisor_result res;

@@ -4,7 +4,8 @@
 # quamo-record, compared against the truth by quamo-compare, which prints the running MPJPE and
 # Accel of raw and filtered poses, and served live by quamo-bridge when it is built); it stops
 # by itself after --seconds, then says where to look. The embedded default motion needs no
-# downloaded data (the retargeter needs the shared robot models and is skipped without them).
+# downloaded data; the retargeter needs the shared robot models and is left out without them
+# (one line: its when_exists: in launch/demo.yaml).
 #   tools/demo.sh [--seconds S] [--noise hmr2|trace|none] [--rate HZ] [--tracks N]
 #                 [--robot g1|h1|FILE.urdf] [--bin DIR]
 #   defaults: --seconds 8 --noise hmr2 --rate 60 --tracks 1 --robot g1; --bin DIR runs the
@@ -40,7 +41,7 @@ while [ $# -gt 0 ]; do
         echo "demo: --noise $v: expected hmr2, trace or none (see --help)" >&2; exit 2 ;; esac; shift 2 ;;
     --robot) shift 2 ;;
     --bin) bin=$2; shift 2 ;;
-    -h|--help) sed -n '2,13p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    -h|--help) sed -n '2,14p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
     *) echo "demo: unknown option $1 (see --help)" >&2; exit 2 ;;
     esac
 done
@@ -60,7 +61,8 @@ rc=0
 echo
 echo "demo: where to look"
 echo "  metrics:   the 'compare' lines above (running MPJPE and Accel, raw vs filtered); again in $run/log/compare.log"
-echo "  logs:      $run/log/<node>.log (filter, retarget, recorder, compare, player${live:+, bridge})"
+logs=$(cd "$run/log" 2>/dev/null && ls -- *.log 2>/dev/null | sed 's/[.]log$//' | paste -sd, - | sed 's/,/, /g')
+echo "  logs:      $run/log/<node>.log (${logs:-none})"
 echo "  recording: $run/demo.mcap (quamo-log info, or open it in Foxglove)"
 if [ -n "$live" ]; then
     echo "  live page: $live (Foxglove: ws://localhost:8765) while the demo runs"

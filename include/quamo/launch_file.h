@@ -5,7 +5,8 @@
  * "demo.yaml:14: nodes[2] (filter).respawn.delay: 'soon', expected seconds in [0, 3600]".
  * Sizes are capped before anything is allocated (the file, each value, node, argument and
  * variable counts). Values may hold ${NAME}: a variable of the file's `vars:` (overridable,
- * quamo_launch_options.sets), ${RUN} (the run directory) or ${BIN} (the executables' folder).
+ * quamo_launch_options.sets), ${RUN} (the run directory), ${BIN} (the executables' folder) or
+ * ${DATA} (the shared data folder).
  * Nothing here prints or starts anything. */
 #ifndef QUAMO_LAUNCH_FILE_H
 #define QUAMO_LAUNCH_FILE_H
@@ -47,6 +48,7 @@ typedef struct {
     double respawn_delay_s;
     int respawn_max; /* restarts allowed within respawn_window_s */
     double respawn_window_s;
+    const char *when_exists; /* a path: the node is left out when it does not exist; NULL */
     int line;      /* of the node's entry, for messages */
     int exec_line; /* of its exec: value */
 } quamo_launch_node;
@@ -65,6 +67,7 @@ typedef struct {
     const char *bin_dir;     /* ${BIN} and where bare exec names are found; required */
     const char *const *sets; /* "NAME=VALUE": overrides a variable declared in vars: */
     int n_sets;
+    const char *data_dir; /* ${DATA}; NULL: quamo_default_data_dir() */
 } quamo_launch_options;
 
 /* Parses text[size] (where names it in messages, e.g. the path) into a new *out (caller
@@ -80,6 +83,11 @@ quamo_err quamo_launch_file_load(const char *path, const quamo_launch_options *o
 
 /* Frees *self_p; safe on NULL, sets *self_p = NULL. */
 void quamo_launch_file_destroy(quamo_launch_file **self_p);
+
+/* Removes from file the nodes whose when_exists path does not exist (the others keep their
+ * order) and reports one line per node removed to fn (may be NULL), e.g. "retarget left out:
+ * when_exists /data/robots: No such file or directory". Returns how many were removed. */
+int quamo_launch_file_leave_out(quamo_launch_file *file, quamo_line_fn fn, void *user);
 
 /* QUAMO_OK when node->exec is an executable file, else QUAMO_ERR_NOT_FOUND with
  * "WHERE:LINE: nodes[i] (name).exec: PATH: reason, expected an executable (build it, or give

@@ -175,7 +175,7 @@ typedef struct {
     s_tree t;
     quamo_launch_file *f;
     const quamo_launch_options *opt;
-    s_var vars[QUAMO_LAUNCH_MAX_VARS + 2];
+    s_var vars[QUAMO_LAUNCH_MAX_VARS + 3];
     int n_vars;
     char key[160]; /* the key path being read, for messages */
 } s_ctx;
@@ -271,7 +271,7 @@ static quamo_err s_text(s_ctx *c, int i, const char **out)
                 char what[96];
                 snprintf(what, sizeof what, "unknown variable '${%.*s}'",
                          (int)(close - s - 2 > 60 ? 60 : close - s - 2), s + 2);
-                return s_bad(c, i, what, "one of vars:, ${RUN} or ${BIN}");
+                return s_bad(c, i, what, "one of vars:, ${RUN}, ${BIN} or ${DATA}");
             }
             len = strlen(piece);
         }
@@ -360,7 +360,8 @@ static int s_get(const s_ctx *c, int m, const char *key)
 /* ---- one node ---- */
 
 static const char s_node_keys_expected[] =
-    "name, exec, args, endpoints, env, ready, ready_timeout, status_url, required or respawn";
+    "name, exec, args, endpoints, env, ready, ready_timeout, status_url, required, respawn or "
+    "when_exists";
 
 /* Where the launcher reads status/<name>: the first part of the node's pub endpoint that
  * binds ("@url", or a bare url: a publisher binds by default), a wildcard tcp host read on
@@ -612,7 +613,7 @@ static quamo_err s_node_read(s_ctx *c, int m, int index)
     snprintf(c->key, sizeof c->key, "nodes[%d]", index);
     static const char *const keys[] = {
         "name",          "exec",       "args",     "endpoints", "env", "ready",
-        "ready_timeout", "status_url", "required", "respawn",   NULL};
+        "ready_timeout", "status_url", "required", "respawn",   "when_exists", NULL};
     quamo_err err = s_expect(c, m, S_MAP);
     n->line = s_line(c, m);
     char prefix[160];
@@ -629,9 +630,12 @@ static quamo_err s_node_read(s_ctx *c, int m, int index)
     if (!err) err = s_node_respawn(c, m, prefix, n);
     if (!err) err = s_node_ready(c, m, prefix, n, pub);
     if (err) return err;
-    int r = s_get(c, m, "required");
+    int r = s_get(c, m, "required"), w = s_get(c, m, "when_exists");
+    s_key(c, prefix, "when_exists");
+    if (w >= 0 && !(err = s_text(c, w, &n->when_exists)) && !n->when_exists[0])
+        err = s_bad(c, w, "empty", "a path (the node is left out when it does not exist)");
     s_key(c, prefix, "required");
-    if (r >= 0) err = s_bool(c, r, &n->required);
+    if (r >= 0 && !err) err = s_bool(c, r, &n->required);
     n->argv[n->argc] = NULL;
     n->env[n->n_env] = NULL;
     return err;
@@ -655,7 +659,8 @@ static quamo_err s_vars(s_ctx *c, int top)
 {
     c->vars[0] = (s_var){"RUN", c->opt->run_dir};
     c->vars[1] = (s_var){"BIN", c->opt->bin_dir};
-    c->n_vars = 2;
+    c->vars[2] = (s_var){"DATA", c->opt->data_dir ? c->opt->data_dir : quamo_default_data_dir()};
+    c->n_vars = 3;
     int v = s_get(c, top, "vars");
     quamo_err err = QUAMO_OK;
     if (v >= 0) {
@@ -671,7 +676,7 @@ static quamo_err s_vars(s_ctx *c, int top)
             if (!len || strspn(name, s_word_chars) != len)
                 return s_bad(c, k, "not a variable name", "letters, digits and '_'");
             if (s_var_get(c, name, len))
-                return s_bad(c, k, "declared twice (or RUN, BIN)", "a new name");
+                return s_bad(c, k, "declared twice (or RUN, BIN, DATA)", "a new name");
             const char *value = s_set_for(c, name);
             if (!value && (err = s_text(c, c->t.nodes[k].next, &value))) return err;
             c->vars[c->n_vars++] = (s_var){name, value};
@@ -680,7 +685,8 @@ static quamo_err s_vars(s_ctx *c, int top)
     for (int s = 0; s < c->opt->n_sets; s++) {
         const char *set = c->opt->sets[s], *eq = strchr(set, '=');
         if (!eq || eq == set || !s_var_get(c, set, (size_t)(eq - set)) || eq - set < 1 ||
-            (eq - set == 3 && (!strncmp(set, "RUN", 3) || !strncmp(set, "BIN", 3))))
+            (eq - set == 3 && (!strncmp(set, "RUN", 3) || !strncmp(set, "BIN", 3))) ||
+            (eq - set == 4 && !strncmp(set, "DATA", 4)))
             return quamo_fail(QUAMO_ERR_INVALID,
                               "%s:%d: --set %s: %s, expected NAME=VALUE with a NAME declared "
                               "under vars:",
@@ -786,4 +792,23 @@ quamo_err quamo_launch_node_check_exec(const quamo_launch_file *file, int node)
                       "%s:%d: nodes[%d] (%s).exec: %s: %s, expected an "
                       "executable (build it, or give a path)",
                       file->where, n->exec_line, node, n->name, n->exec, why);
+}
+
+int quamo_launch_file_leave_out(quamo_launch_file *file, quamo_line_fn fn, void *user)
+{
+    int kept = 0, left = 0;
+    for (int i = 0; i < file->n_nodes; i++) {
+        const quamo_launch_node *n = &file->nodes[i];
+        struct stat st;
+        if (n->when_exists && stat(n->when_exists, &st) != 0) {
+            quamo_report(fn, user, "%s left out: when_exists %s: %s", n->name, n->when_exists,
+                         strerror(errno));
+            left++;
+            continue;
+        }
+        if (kept != i) file->nodes[kept] = *n;
+        kept++;
+    }
+    file->n_nodes = kept;
+    return left;
 }
