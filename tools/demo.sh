@@ -41,7 +41,7 @@ while [ $# -gt 0 ]; do
         echo "demo: --noise $v: expected hmr2, trace or none (see --help)" >&2; exit 2 ;; esac; shift 2 ;;
     --robot) shift 2 ;;
     --bin) bin=$2; shift 2 ;;
-    -h|--help) sed -n '2,14p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    -h|--help) sed -n '2,13p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
     *) echo "demo: unknown option $1 (see --help)" >&2; exit 2 ;;
     esac
 done
