@@ -250,6 +250,13 @@ quamo_err quamo_transport_forward_one(quamo_sub *sub, quamo_pub *pub, int timeou
  * (quamo-filter --busy-poll US): the spinning costs a core's time. */
 void quamo_transport_set_busy_poll(int64_t window_ns);
 
+/* ZeroMQ's I/O threads of the shared context, when it is made after this call, run on every
+ * online CPU except cpu (-1: wherever the process may run, the default). For a busy-polling
+ * node pinned to cpu: its I/O thread then does not share the spinning core (measured on the
+ * 2-core VM: sharing it cost ~7 us of processing and ~+70-110 us of hop, docs/measurements.md).
+ * No effect on a one-CPU machine. */
+void quamo_transport_set_io_cpu_exclude(int cpu);
+
 /* The window of quamo_transport_set_busy_poll in ns (0: off). */
 int64_t quamo_transport_busy_poll(void);
 

@@ -537,6 +537,7 @@ int quamo_cli_realtime_apply(const char *prog, const quamo_cli_realtime *rt)
     int refused = quamo_realtime_apply(&o, warn, sizeof warn);
     if (refused < 0) return quamo_cli_fail(prog, NULL, NULL);
     quamo_transport_set_busy_poll((int64_t)rt->busy_poll_us * 1000);
+    if (rt->busy_poll_us && o.cpu >= 0) quamo_transport_set_io_cpu_exclude(o.cpu);
     char sched[32] = "normal scheduler", cpu[32] = "not pinned";
     if (o.priority) snprintf(sched, sizeof sched, "SCHED_FIFO %d", o.priority);
     if (o.cpu >= 0) snprintf(cpu, sizeof cpu, "CPU %d", o.cpu);

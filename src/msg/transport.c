@@ -16,19 +16,26 @@
 #include <sys/socket.h>
 #include <string.h>
 #include <time.h>
+#include <unistd.h>
 #include <zmq.h>
 
 /* ---- shared context ---- */
 
 static pthread_mutex_t s_ctx_lock = PTHREAD_MUTEX_INITIALIZER;
 static atomic_int_fast64_t s_busy_poll_ns; /* for subscribers made from now on */
+static int s_io_exclude = -1;              /* quamo_transport_set_io_cpu_exclude */
 static void *s_ctx;
 static int s_sockets; /* live quamo_pub + quamo_sub */
 
 void *quamo_transport_context(void)
 {
     pthread_mutex_lock(&s_ctx_lock);
-    if (!s_ctx) s_ctx = zmq_ctx_new();
+    if (!s_ctx && (s_ctx = zmq_ctx_new()) != NULL && s_io_exclude >= 0) {
+        /* the I/O threads (started with the first socket) on every other online CPU */
+        long n = sysconf(_SC_NPROCESSORS_ONLN);
+        for (int c = 0; c < n && n > 1; c++)
+            if (c != s_io_exclude) zmq_ctx_set(s_ctx, ZMQ_THREAD_AFFINITY_CPU_ADD, c);
+    }
     void *ctx = s_ctx;
     pthread_mutex_unlock(&s_ctx_lock);
     return ctx;
@@ -972,6 +979,13 @@ static int s_deliver(quamo_sub *self, quamo_sub_msg *out)
     out->seq_state = best->seq_state;
     out->seq_missing = best->seq_missing;
     return 0;
+}
+
+void quamo_transport_set_io_cpu_exclude(int cpu)
+{
+    pthread_mutex_lock(&s_ctx_lock);
+    s_io_exclude = cpu;
+    pthread_mutex_unlock(&s_ctx_lock);
 }
 
 void quamo_transport_set_busy_poll(int64_t window_ns)
