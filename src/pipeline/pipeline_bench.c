@@ -411,6 +411,7 @@ quamo_err quamo_pipeline_bench_matrix(const quamo_pipeline_bench_matrix_options 
         {"--realtime", "--busy-poll", busy, NULL},
         {"--realtime", "--cpu", cpu, "--busy-poll", busy, NULL},
         {"--busy-poll", spin, NULL},
+        {"--realtime", "--rt-priority", "0", "--busy-poll", spin, NULL},
         {"--realtime", "--busy-poll", spin, NULL},
         {"--realtime", "--cpu", cpu, "--busy-poll", spin, NULL},
     };
