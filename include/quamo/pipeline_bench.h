@@ -103,8 +103,9 @@ typedef void (*quamo_pipeline_bench_matrix_fn)(void *user, const char *setting,
 /* The 60 Hz paced phase once per real-time setting of the filter, each with fresh children:
  * none; --cpu; --realtime --rt-priority 0; --realtime; --busy-poll (windowed), alone, with
  * --realtime, with --realtime --cpu; the same three with QUAMO_PIPELINE_BENCH_SPIN
- * (continuous spin) and with it --realtime --rt-priority 0 (memory locked, no FIFO). fn gets each row as it is measured. Returns QUAMO_OK, or the error of
- * the setting that could not start ("--cpu 1: no output from the filter"). */
+ * (continuous spin), and that spin with --realtime --rt-priority 0 (memory locked, no FIFO).
+ * fn gets each row as it is measured. Returns QUAMO_OK, or the error of the setting that
+ * could not start ("--cpu 1: no output from the filter"). */
 quamo_err quamo_pipeline_bench_matrix(const quamo_pipeline_bench_matrix_options *opts,
                                       quamo_pipeline_bench_matrix_fn fn, void *user);
 
