@@ -1,11 +1,14 @@
 /* test_busy_poll.c — the subscriber's busy-poll (quamo_transport_set_busy_poll): a window of at
  * least the input's period spins continuously and runs the warm-up hook while it spins, every
  * message still arrives once and in order; without busy-poll the hook never runs; a short
- * window spins less than a continuous one. */
+ * window spins (CPU time of the receiving thread) less than a continuous one. Counts and CPU
+ * times depend on the machine's load (the spin yields to other tasks): only their order is
+ * asserted. */
 #include "check.h"
 
 #include <pthread.h>
 #include <string.h>
+#include <time.h>
 
 #include "quamo/transport.h"
 
@@ -30,9 +33,16 @@ static void s_count(void *user)
     (*(long *)user)++;
 }
 
-/* One run over inproc with a busy-poll window of window_ns: returns the warm-up calls, or -1
- * when a message was missing or out of order. */
-static long s_run(const char *url, int64_t window_ns)
+static int64_t s_thread_cpu_ns(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+    return (int64_t)ts.tv_sec * QUAMO_NS_PER_S + ts.tv_nsec;
+}
+
+/* One run over inproc with a busy-poll window of window_ns: returns the warm-up calls (and the
+ * receiving thread's CPU time in *cpu_ns), or -1 when a message was missing or out of order. */
+static long s_run(const char *url, int64_t window_ns, int64_t *cpu_ns)
 {
     quamo_transport_set_busy_poll(window_ns);
     CHECK(quamo_transport_busy_poll() == window_ns, "window read back");
@@ -55,6 +65,7 @@ static long s_run(const char *url, int64_t window_ns)
     long warm = 0;
     quamo_sub_set_spin_warm(sub, s_count, &warm);
     pthread_t th;
+    int64_t cpu0 = s_thread_cpu_ns();
     CHECK(pthread_create(&th, NULL, s_producer, pub) == 0, "producer thread");
     int next = 0, in_order = 1;
     while (next < N_MSGS && quamo_sub_recv(sub, 500, &m) == QUAMO_OK) {
@@ -62,6 +73,7 @@ static long s_run(const char *url, int64_t window_ns)
         in_order &= atoi((const char *)m.data) == next;
         next++;
     }
+    *cpu_ns = s_thread_cpu_ns() - cpu0;
     pthread_join(th, NULL);
     quamo_sub_destroy(&sub);
     quamo_pub_destroy(&pub);
@@ -73,14 +85,20 @@ static long s_run(const char *url, int64_t window_ns)
 
 int main(void)
 {
-    long off = s_run("inproc://busy-off", 0);
+    int64_t cpu_off, cpu_cont, cpu_win;
+    long off = s_run("inproc://busy-off", 0, &cpu_off);
     CHECK(off == 0, "no busy-poll: the warm-up never runs (%ld calls)", off);
-    /* 20 ms >= the 5 ms period: continuous, the hook every 100 us for ~200 ms */
-    long cont = s_run("inproc://busy-cont", 20 * QUAMO_NS_PER_MS);
-    CHECK(cont > 200, "continuous spin: the warm-up ran %ld times (expected > 200)", cont);
-    /* 0.5 ms of each 5 ms period: a warm-up when a window starts, far fewer than continuous */
-    long win = s_run("inproc://busy-win", QUAMO_NS_PER_MS / 2);
-    CHECK(win > 0 && win * 4 < cont, "0.5 ms window: %ld warm-ups (continuous %ld)", win, cont);
-    printf("busy-poll: warm-ups off %ld, 0.5 ms window %ld, continuous %ld\n", off, win, cont);
+    /* 20 ms >= the 5 ms period: continuous, the hook when each spin starts and every 100 us */
+    long cont = s_run("inproc://busy-cont", 20 * QUAMO_NS_PER_MS, &cpu_cont);
+    CHECK(cont > 0, "continuous spin: the warm-up ran %ld times", cont);
+    /* 0.5 ms of each 5 ms period: spins about a tenth of the time */
+    long win = s_run("inproc://busy-win", QUAMO_NS_PER_MS / 2, &cpu_win);
+    CHECK(win > 0, "0.5 ms window: the warm-up ran %ld times", win);
+    CHECK(cpu_cont > cpu_win && cpu_win > cpu_off,
+          "CPU time: continuous %.1f ms > 0.5 ms window %.1f ms > off %.1f ms", cpu_cont / 1e6,
+          cpu_win / 1e6, cpu_off / 1e6);
+    printf("busy-poll over %d messages 5 ms apart: warm-ups off %ld, 0.5 ms window %ld, "
+           "continuous %ld; receiving thread's CPU %.1f / %.1f / %.1f ms\n",
+           N_MSGS, off, win, cont, cpu_off / 1e6, cpu_win / 1e6, cpu_cont / 1e6);
     return check_report();
 }

@@ -94,22 +94,32 @@ check "own topics in the input are not copied (warned)" \
   bash -c "test '$(count "$tmp/again.mcap" pose/filtered)' = '$n_raw' && grep -q 'one this node writes' '$tmp/again.err'"
 
 # --- equal to the live node ----------------------------------------------------------------
-"$B/quamo-record" -o "$tmp/live.mcap" --sub "ipc://$tmp/f" --duration 25 --quiet pose/filtered 2>"$tmp/rec.err" &
-rp=$!; pids+=("$rp")
-"$B/quamo-filter" --sub "ipc://$tmp/r" --pub "@ipc://$tmp/f" --max-age 0 --max-future 0 --duration 25 2>"$tmp/live.err" &
-fp=$!; pids+=("$fp")
-sleep 0.5
-timeout 20 "$B/quamo-replay" "$IN" --pub "@ipc://$tmp/r" --fast --topic pose/raw --quiet
-check "quamo-replay --fast exits 0" test $? = 0
-# wait until the filter has sent every pose (its diagnostics would say; its stderr is quiet)
-sleep 1
-sleep 0.5; kill -INT "$fp"; wait "$fp"; sleep 0.3; kill -INT "$rp"; wait "$rp"
-# the live hop's recv/send are wall-clock times and the log times the recorder's: everything
-# else of every filtered pose must be bit-equal
-"$B/quamo-log-diff" "$tmp/a.mcap" "$tmp/live.mcap" --topic pose/filtered --tol 0 \
-  --ignore log_time --ignore header.trace.recv_ns --ignore header.trace.send_ns >"$tmp/live.diff"
-check "live node (replay --fast -> quamo-filter -> quamo-record) = offline, bit for bit: $(cut -c1-110 "$tmp/live.diff")" \
-  test $? = 0
+# live_equal LABEL [FILTER ARGS]: replay --fast -> live quamo-filter ARGS -> quamo-record, then
+# every filtered pose bit-equal to the offline run's (with --busy-poll 20000 the node spins
+# continuously and steps its scratch tracks for the warm-up between frames: the real tracks
+# must not notice)
+live_equal() {
+  local label=$1; shift
+  rm -f "$tmp/live.mcap"
+  "$B/quamo-record" -o "$tmp/live.mcap" --sub "ipc://$tmp/f" --duration 25 --quiet pose/filtered 2>"$tmp/rec.err" &
+  rp=$!; pids+=("$rp")
+  "$B/quamo-filter" --sub "ipc://$tmp/r" --pub "@ipc://$tmp/f" --max-age 0 --max-future 0 --duration 25 "$@" 2>"$tmp/live.err" &
+  fp=$!; pids+=("$fp")
+  sleep 0.5
+  timeout 20 "$B/quamo-replay" "$IN" --pub "@ipc://$tmp/r" --fast --topic pose/raw --quiet
+  check "quamo-replay --fast exits 0 ($label)" test $? = 0
+  # wait until the filter has sent every pose (its diagnostics would say; its stderr is quiet)
+  sleep 1
+  sleep 0.5; kill -INT "$fp"; wait "$fp"; sleep 0.3; kill -INT "$rp"; wait "$rp"
+  # the live hop's recv/send are wall-clock times and the log times the recorder's: everything
+  # else of every filtered pose must be bit-equal
+  "$B/quamo-log-diff" "$tmp/a.mcap" "$tmp/live.mcap" --topic pose/filtered --tol 0 \
+    --ignore log_time --ignore header.trace.recv_ns --ignore header.trace.send_ns >"$tmp/live.diff"
+  check "live node$label (replay --fast -> quamo-filter -> quamo-record) = offline, bit for bit: $(cut -c1-110 "$tmp/live.diff")" \
+    test $? = 0
+}
+live_equal ""
+live_equal " with --busy-poll 20000" --busy-poll 20000
 
 # --- damaged input --------------------------------------------------------------------------
 size=$(stat -c %s "$IN")

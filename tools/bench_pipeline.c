@@ -124,7 +124,7 @@ static void s_compute(int tracks, long frames)
 static void s_row(void *user, const char *what, const quamo_pipeline_bench_paced_result *r)
 {
     (void)user;
-    printf("  %-40s processing p50 %5.1f p99 %6.1f us | hop p50 filter %6.1f forwarder %6.1f | "
+    printf("  %-46s processing p50 %5.1f p99 %6.1f us | hop p50 filter %6.1f forwarder %6.1f | "
            "per frame %+6.1f [%+.1f, %+.1f] us | lost %ld/%ld\n",
            what[0] ? what : "(no real-time setting)", r->processing.p50_ns / 1e3,
            r->processing.p99_ns / 1e3, r->hop_filter.p50_ns / 1e3, r->hop_forwarder.p50_ns / 1e3,

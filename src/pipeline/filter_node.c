@@ -318,7 +318,7 @@ quamo_err quamo_filter_node_run_live(quamo_filter_node *self, double duration_s)
     const int64_t period_ns = (int64_t)(self->opt.period_s * 1e9);
     int64_t next_periodic = self->start_mono_ns + period_ns;
     const int warm = quamo_transport_busy_poll() > 0;
-    if (warm && s_warm_open(self) != QUAMO_OK)
+    if (warm && !self->warm_tracks && s_warm_open(self) != QUAMO_OK)
         return quamo_fail(QUAMO_ERR_NOMEM, "filter node: no memory for the busy-poll's warm-up");
     if (warm) quamo_sub_set_spin_warm(self->sub, s_warm, self);
     const int64_t end = duration_s > 0 ? self->start_mono_ns + (int64_t)(duration_s * 1e9) : 0;
