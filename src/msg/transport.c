@@ -9,25 +9,33 @@
 #include <netdb.h>
 #include <poll.h>
 #include <pthread.h>
+#include <sched.h>
 #include <stdatomic.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <sys/socket.h>
 #include <string.h>
 #include <time.h>
+#include <unistd.h>
 #include <zmq.h>
 
 /* ---- shared context ---- */
 
 static pthread_mutex_t s_ctx_lock = PTHREAD_MUTEX_INITIALIZER;
 static atomic_int_fast64_t s_busy_poll_ns; /* for subscribers made from now on */
+static int s_io_exclude = -1;              /* quamo_transport_set_io_cpu_exclude */
 static void *s_ctx;
 static int s_sockets; /* live quamo_pub + quamo_sub */
 
 void *quamo_transport_context(void)
 {
     pthread_mutex_lock(&s_ctx_lock);
-    if (!s_ctx) s_ctx = zmq_ctx_new();
+    if (!s_ctx && (s_ctx = zmq_ctx_new()) != NULL && s_io_exclude >= 0) {
+        /* the I/O threads (started with the first socket) on every other online CPU */
+        long n = sysconf(_SC_NPROCESSORS_ONLN);
+        for (int c = 0; c < n && n > 1; c++)
+            if (c != s_io_exclude) zmq_ctx_set(s_ctx, ZMQ_THREAD_AFFINITY_CPU_ADD, c);
+    }
     void *ctx = s_ctx;
     pthread_mutex_unlock(&s_ctx_lock);
     return ctx;
@@ -443,6 +451,8 @@ struct quamo_sub {
     int64_t last_arrival_ns;    /* monotonic; when the last message came after a wait */
     int64_t period_ns;          /* inter-arrival estimate; 0 = none yet */
     int period_rejects;         /* intervals in a row far from the estimate */
+    void (*warm)(void *user);   /* quamo_sub_set_spin_warm; NULL = none */
+    void *warm_user;
     zmq_msg_t cur_payload;
     int has_cur;
     char cur_topic[QUAMO_TOPIC_MAX];
@@ -971,6 +981,13 @@ static int s_deliver(quamo_sub *self, quamo_sub_msg *out)
     return 0;
 }
 
+void quamo_transport_set_io_cpu_exclude(int cpu)
+{
+    pthread_mutex_lock(&s_ctx_lock);
+    s_io_exclude = cpu;
+    pthread_mutex_unlock(&s_ctx_lock);
+}
+
 void quamo_transport_set_busy_poll(int64_t window_ns)
 {
     atomic_store(&s_busy_poll_ns, window_ns > 0 ? window_ns : 0);
@@ -1003,16 +1020,49 @@ static int s_readable(void *sock)
     return zmq_getsockopt(sock, ZMQ_EVENTS, &ev, &len) == 0 && (ev & ZMQ_POLLIN);
 }
 
+void quamo_sub_set_spin_warm(quamo_sub *self, void (*warm)(void *user), void *user)
+{
+    self->warm = warm;
+    self->warm_user = user;
+}
+
+int64_t quamo_transport_busy_poll(void)
+{
+    return atomic_load(&s_busy_poll_ns);
+}
+
+/* The spin of the busy-poll until stop: checks the socket, runs the warm-up at the start and
+ * every QUAMO_SPIN_WARM_NS, and yields the CPU each turn (a no-op when nothing else is
+ * runnable there; under SCHED_FIFO it lets ZeroMQ's I/O thread, which inherits the policy and
+ * the CPU, run: without it a spinning FIFO thread starves its own I/O thread). */
+static int s_spin(quamo_sub *self, int64_t now, int64_t stop)
+{
+    int64_t next_warm = now;
+    while (now < stop) {
+        if (s_readable(self->sock) || quamo_signal_stop_requested()) return 1;
+        if (self->warm && now >= next_warm) {
+            self->warm(self->warm_user);
+            next_warm = quamo_clock_monotonic_ns() + QUAMO_SPIN_WARM_NS;
+        }
+        sched_yield();
+        now = quamo_clock_monotonic_ns();
+    }
+    return 0;
+}
+
 /* The busy-poll: spins on the socket for busy_ns, from busy_ns / 2 before the next message is
- * due (the last arrival plus the period estimate), or right away while there is no estimate.
- * Before that window it sleeps on the socket's ZMQ_FD with a nanosecond timeout (zmq_poll
- * has milliseconds), waking early for an early message. Returns 1 when input is there (or a
- * stop was requested), 0 when the window passed empty or is not near (the caller then waits
- * as usual; at most busy_ns of spinning per message). */
+ * due (the last arrival plus the period estimate), or right away while there is no estimate;
+ * a window of at least the period spins continuously (until the deadline). Before the window
+ * it sleeps on the socket's ZMQ_FD with a nanosecond timeout (zmq_poll has milliseconds),
+ * waking early for an early message. Returns 1 when input is there (or a stop was
+ * requested), 0 when the window passed empty or is not near (the caller then waits as usual;
+ * at most busy_ns of spinning per message unless continuous). */
 static int s_busy_wait(quamo_sub *self, int64_t deadline)
 {
+    int64_t now = quamo_clock_monotonic_ns();
+    if (self->period_ns && self->busy_ns >= self->period_ns) return s_spin(self, now, deadline);
     int64_t start = self->last_arrival_ns + self->period_ns - (self->period_ns ? self->busy_ns / 2 : 0);
-    int64_t stop = start + self->busy_ns, now = quamo_clock_monotonic_ns();
+    int64_t stop = start + self->busy_ns;
     if (stop > deadline) stop = deadline;
     if (now >= stop) return 0;
     int fd = -1;
@@ -1027,11 +1077,7 @@ static int s_busy_wait(quamo_sub *self, int64_t deadline)
         ppoll(&p, 1, &ts, NULL); /* the fd signals "events may have changed": check again */
         now = quamo_clock_monotonic_ns();
     }
-    while (now < stop) {
-        if (s_readable(self->sock) || quamo_signal_stop_requested()) return 1;
-        now = quamo_clock_monotonic_ns();
-    }
-    return 0;
+    return s_spin(self, now, stop);
 }
 
 quamo_err quamo_sub_recv(quamo_sub *self, int timeout_ms, quamo_sub_msg *out)
