@@ -119,7 +119,7 @@ static void run(method m, const quamo_pose *seq, double dt, long frames, double 
     if (m == M_QUAMO_EI) cfg.integrator = QUAMO_INTEGRATE_EULER;
     if (m == M_QUAMO_EA) cfg.integrator = QUAMO_STATE_EULER_ANGLES;
     if (m == M_QUAMO_NOACC) cfg.use_accel = 0;
-    if (s_tuned) cfg.velocity_ff = m == M_QUAMO_EA ? 0.0 : gg.velocity_ff, cfg.max_substep_s = gg.max_substep_s;
+    if (s_tuned) quamo_gain_groups_config(&gg, &cfg);
     quamo_filter_state fs;
     quamo_filter_reset(&fs);
     quamo_oneeuro_config oc;

@@ -60,6 +60,10 @@ void quamo_gain_groups_default(quamo_gain_groups *groups);
 void quamo_gain_group_set(quamo_gain_groups *groups, int g, double kp, double kd, double ka,
                           double bias);
 
+/* Copies the set's filter settings, its velocity feed-forward κV and longest sub-step, into
+ * cfg (the rest of cfg untouched). The Euler-angle state ablation ignores κV. */
+void quamo_gain_groups_config(const quamo_gain_groups *groups, quamo_filter_config *cfg);
+
 /* Expands groups to per-joint, per-axis gains: row j takes its joint's group, row 24 the root
  * translation group. Returns QUAMO_OK, or QUAMO_ERR_INVALID (gains still written) when a value
  * falls outside the ranges quamo_filter_step accepts, named as by quamo_gains_check. */

@@ -107,8 +107,7 @@ int quamo_fixed_params_init(quamo_fixed_params *p, const char *name, const quamo
     /* fixed gains carry no bias term (a constant angular acceleration is not a filter) */
     cfg.use_bias = 0;
     p->groups = groups ? *groups : *def;
-    if (cfg.integrator != QUAMO_STATE_EULER_ANGLES) cfg.velocity_ff = p->groups.velocity_ff;
-    cfg.max_substep_s = p->groups.max_substep_s;
+    quamo_gain_groups_config(&p->groups, &cfg);
     p->cfg = cfg;
     return quamo_gains_from_groups(&p->groups, &p->gains);
 }

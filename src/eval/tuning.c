@@ -156,8 +156,7 @@ static double s_descend(s_tune *t, const quamo_method *m, void *params, apply_fn
 static int s_apply_fixed(void *params)
 {
     quamo_fixed_params *p = params;
-    if (p->cfg.integrator != QUAMO_STATE_EULER_ANGLES) p->cfg.velocity_ff = p->groups.velocity_ff;
-    p->cfg.max_substep_s = p->groups.max_substep_s;
+    quamo_gain_groups_config(&p->groups, &p->cfg);
     for (int g = 0; g < QUAMO_GAIN_GROUPS; g++)
         for (int k = 1; k < 3; k++) {
             p->groups.g[g].kp[k] = p->groups.g[g].kp[0];

@@ -85,6 +85,12 @@ void quamo_gain_groups_default(quamo_gain_groups *groups)
                              s_default_table[g][2], s_default_table[g][3]);
 }
 
+void quamo_gain_groups_config(const quamo_gain_groups *groups, quamo_filter_config *cfg)
+{
+    cfg->velocity_ff = groups->velocity_ff;
+    cfg->max_substep_s = groups->max_substep_s;
+}
+
 quamo_err quamo_gains_from_groups(const quamo_gain_groups *groups, quamo_gains *gains)
 {
     for (int r = 0; r < QUAMO_GAIN_ROWS; r++) {

@@ -74,8 +74,7 @@ static quamo_err s_new_generic(quamo_stream *self)
         for (int j = 0; j < J; j++) self->ref[k].rot[j][0] = 1.0; /* unused slots: identity */
     }
     quamo_filter_config_default(&self->cfg);
-    self->cfg.velocity_ff = quamo_tuned.fixed.velocity_ff;
-    self->cfg.max_substep_s = quamo_tuned.fixed.max_substep_s;
+    quamo_gain_groups_config(&quamo_tuned.fixed, &self->cfg);
     return s_generic_gains(&self->gains);
 }
 

@@ -131,10 +131,7 @@ quamo_pipeline_tracks *quamo_pipeline_tracks_new(const char *gains, const char *
         quamo_tracks_config c;
         if (cfg) c = *cfg;
         else quamo_tracks_config_default(&c);
-        if (gains && !strcmp(gains, "fixed")) {
-            c.filter.velocity_ff = quamo_tuned.fixed.velocity_ff;
-            c.filter.max_substep_s = quamo_tuned.fixed.max_substep_s;
-        }
+        if (gains && !strcmp(gains, "fixed")) quamo_gain_groups_config(&quamo_tuned.fixed, &c.filter);
         self->tracks = quamo_tracks_new(&c, quamo_tracks_fixed_gains, &self->gains);
     }
     if (self->tracks) return self;
