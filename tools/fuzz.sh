@@ -203,6 +203,14 @@ if [ -d "$seeds/foxglove_op" ]; then
   printf '%s' '{ "op" : "getParameters", "parameterNames": ["a\u00e9", null, true, -1.5e3], "id": "x" }' > "$seeds/foxglove_op/other"
 fi
 
+# the request paths quamo-bridge's HTTP side checks: the page, a vendor file, a traversal
+if [ -d "$seeds/http_path" ]; then
+  printf '%s' '/' > "$seeds/http_path/root"
+  printf '%s' '/vendor/three.module.js' > "$seeds/http_path/vendor"
+  printf '%s' '/sub/../../outside/secret' > "$seeds/http_path/traversal"
+  printf '%s' '/link' > "$seeds/http_path/link"
+fi
+
 # --- runs --- (the targets write each input to a file: in memory when /dev/shm is there)
 if [ -z "${TMPDIR:-}" ] && [ -d /dev/shm ] && [ -w /dev/shm ]; then export TMPDIR=/dev/shm; fi
 max_len() { case "$1" in msg) echo 4096 ;; mcap) echo 131072 ;; tflite) echo 4194304 ;; image|y4m) echo 262144 ;; *) echo 65536 ;; esac; }
