@@ -99,8 +99,6 @@ int main(int argc, char **argv)
         QUAMO_CLI_OPT_DOUBLE("--clip", &o.clip_norm, 1e-9, 1e9, "X", "gradient norm clip"),
         QUAMO_CLI_OPT_DOUBLE("--w-acc", &o.w_acc, 0, 1e6, "X",
                              "weight of the L1 acceleration loss"),
-        QUAMO_CLI_OPT_DOUBLE("--w-acc-rate", &o.w_acc_rate_exp, -4, 4, "X",
-                             "weigh the acceleration loss of a sequence at rate f by (f/25 Hz)^X"),
         QUAMO_CLI_OPT_FLAG("--loss-relative", &o.loss_input_relative,
                            "each sequence's keypoint and acceleration loss relative to\n"
                            "its noisy input's own (ratios to raw, as the metrics judge)"),

@@ -171,8 +171,6 @@ typedef struct {
     int loss_input_relative;              /* 1: each sequence's keypoint and acceleration
                                              terms relative to its noisy input's own
                                              (docs/learn.md); 0: millimetres */
-    double w_acc_rate_exp;                /* the acceleration term of a sequence at rate f is
-                                             weighed (f / 25 Hz)^x (0: not; docs/learn.md) */
     double w_rot;                         /* rotation loss weight 0.2 (rollout.h) */
     double rate_min_hz, rate_max_hz;      /* frame rate drawn per sequence, log-uniform: 10..240 */
     double mirror_prob;                   /* 0.5 */

@@ -188,9 +188,7 @@ static void s_loss_positions(learn_rollout *r, learn_loss *L)
                     r->dpos[i][0][k] -= gsc;
                 }
         }
-        const double wb = r->input_relative ? S_ACC_REF_MM / fmax(r->raw_acc_b[b], 0.1)
-                          : r->acc_rate_exp != 0.0 ? pow(25.0 * r->dt[b], -r->acc_rate_exp)
-                                                   : 1.0;
+        const double wb = r->input_relative ? S_ACC_REF_MM / fmax(r->raw_acc_b[b], 0.1) : 1.0;
         for (int t = 1; t < T - 1; t++) {
             size_t i = (size_t)b * T + (size_t)t;
             for (int j = 1; j < J; j++)

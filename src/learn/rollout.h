@@ -10,8 +10,8 @@
  * Loss (millimetres), on root-relative positions p = P − P_pelvis as the metrics use them:
  *   w_kp · mean|p − g| over frames 1..T−1 and 24 joints × 3 axes (joints with measured = 0
  *   left out, the mean's count unchanged)
- *   + w_root · mean|r − r_gt| + w_acc · mean of w_b |ΔΔp − ΔΔg| over frames 1..T−2 (w_b the
- *   rate weight of sequence b, acc_rate_exp)
+ *   + w_root · mean|r − r_gt| + w_acc · mean|ΔΔp − ΔΔg| over frames 1..T−2 (the keypoint and
+ *   acceleration terms of each sequence relative to its input's own when input_relative)
  *   + w_rot · 1000 · mean over frames 1..T−1 and joints of Σ_k |s q_k − g_k| (the local
  *   rotation against the truth's, s = ±1 its hemisphere; joints with rot_measured = 0 left
  *   out): positions do not see a joint's twist about its only child's bone (wrists, ankles,
@@ -26,8 +26,7 @@
 typedef struct {
     double total, kp_mm, root_mm, acc_mm;
     double kp_weighted;           /* kp_mm with each sequence's weight (input_relative) */
-    double acc_weighted;          /* acc_mm with each sequence's weight (input_relative or
-                                     acc_rate_exp) */
+    double acc_weighted;          /* acc_mm with each sequence's weight (input_relative) */
     double raw_kp_mm, raw_acc_mm; /* the same terms for the noisy input itself (diagnostic) */
     double rot;                   /* the rotation term, milli-units of |Δq|₁ */
 } learn_loss;
@@ -37,16 +36,12 @@ typedef struct {
     const learn_mlp_shape *cs, *is;
     quamo_learn_limits lim;
     double w_kp, w_root, w_acc, w_rot;
-    double acc_rate_exp; /* sequence b's acceleration term is weighed (1 / (25 Hz · dt_b))^exp:
-                            the per-frame second difference of real motion shrinks as dt², the
-                            noise's far less, so without it 240 Hz windows would teach nothing
-                            about Accel; 0 (default): every sequence weighs 1 */
     int input_relative; /* 1: sequence b's keypoint and acceleration terms are divided by the
                            noisy input's own (raw_kp_b, raw_acc_b; times 25 mm and 8 mm/f²):
                            the loss of ratios to raw, what "never worse than the input"
                            measures, so a preset with 9× the jitter or a 240 Hz window with
-                           a tenth of the per-frame acceleration weighs as much as any other;
-                           overrides acc_rate_exp. 0 (default): plain millimetres */
+                           a tenth of the per-frame acceleration weighs as much as any other.
+                           0 (default): plain millimetres */
     double *raw_kp_b, *raw_acc_b; /* B: the input's own errors per sequence (forward fills) */
     quamo_filter_config cfg; /* the filter's switches (default: quamo_filter_config_default) */
     /* inputs, filled by the caller: row b * T + t */

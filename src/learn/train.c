@@ -696,7 +696,6 @@ quamo_err quamo_learn_train(const quamo_learn_train_options *o, quamo_learn_trai
     roll.w_kp = o->w_kp;
     roll.w_root = o->w_root;
     roll.w_acc = o->w_acc;
-    roll.acc_rate_exp = o->w_acc_rate_exp;
     roll.input_relative = o->loss_input_relative;
     roll.w_rot = o->w_rot;
     if (o->resume && access(ckpt, F_OK) == 0) {
