@@ -365,9 +365,14 @@ static void test_step(void)
         gv[3 * QUAMO_GAIN_ROWS * 3 + i] = 5 * nrand();        /* bias */
     }
     for (int i = 0; i < NS; i++) c_state[i] = nrand();
-    for (int mode = 0; mode < 2; mode++) {
+    static const char *const what[3][2] = {
+        {"filter step: state", "filter step: gains"},
+        {"step (noaccel, nobias): state", "step (noaccel, nobias): gains"},
+        {"step with velocity feed-forward 0.8: state", "step with velocity feed-forward: gains"}};
+    for (int mode = 0; mode < 3; mode++) {
         quamo_filter_config_default(&s_cfg);
-        s_cfg.use_accel = s_cfg.use_bias = mode == 0;
+        s_cfg.use_accel = s_cfg.use_bias = mode != 1;
+        s_cfg.velocity_ff = mode == 2 ? 0.8 : 0.0;
         quamo_filter_state d;
         quamo_gains dg;
         memset(&d, 0, sizeof d);
@@ -378,12 +383,11 @@ static void test_step(void)
         double x[NS], g[NS];
         pack(&s_st, x);
         pack(&d, g);
-        fd_check(mode == 0 ? "filter step: state" : "step (noaccel, nobias): state",
-                 f_step_state, NULL, x, g, NS, 1e-6);
+        fd_check(what[mode][0], f_step_state, NULL, x, g, NS, 1e-6);
         double gx[4 * QUAMO_GAIN_ROWS * 3];
         memcpy(gx, &s_gains, sizeof gx);
-        fd_check(mode == 0 ? "filter step: gains" : "step (noaccel, nobias): gains",
-                 f_step_gains, NULL, gx, &dg.kp[0][0], 4 * QUAMO_GAIN_ROWS * 3, 1e-6);
+        fd_check(what[mode][1], f_step_gains, NULL, gx, &dg.kp[0][0], 4 * QUAMO_GAIN_ROWS * 3,
+                 1e-6);
         /* gated joint: no gradient through the error or acceleration terms */
         for (int k = 0; k < 3; k++) {
             CHECK(dg.kp[7][k] == 0.0, "gated joint kp gradient %g", dg.kp[7][k]);

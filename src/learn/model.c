@@ -18,8 +18,10 @@
 #endif
 
 #define W_MAGIC "QMOW"
-#define W_VERSION 2u
-#define W_HEADER 144u
+#define W_VERSION 3u /* 3 adds velocity_ff; version 2 files (no such field) read as κV = 0 */
+#define W_HEADER 152u
+#define W_HEADER_V2 144u
+#define W_LIMITS 12 /* f64 fields of quamo_learn_limits, in order */
 #define W_MAX_WIDTH 4096
 
 void quamo_learn_limits_default(quamo_learn_limits *lim)
@@ -35,6 +37,7 @@ void quamo_learn_limits_default(quamo_learn_limits *lim)
     lim->init_omega_max = 10.0;
     lim->init_v_max = 3.0;
     lim->root_lag_s = 0.2;
+    lim->velocity_ff = 0.0;
 }
 
 /* The largest value each field of quamo_learn_limits may take (docs/learn.md), in field order:
@@ -43,13 +46,13 @@ void quamo_learn_limits_default(quamo_learn_limits *lim)
 static const struct {
     const char *name;
     double max;
-} s_limit_max[11] = {
+} s_limit_max[W_LIMITS] = {
     {"kp_max_joint", QUAMO_FILTER_KP_MAX}, {"kp_max_root", QUAMO_FILTER_KP_MAX},
     {"kd_max", QUAMO_FILTER_KD_MAX},       {"ka_max_25hz", QUAMO_FILTER_KA_MAX},
     {"bias_max", QUAMO_FILTER_BIAS_MAX},   {"k_disc_max", 4.0},
     {"d_disc_max", 1.0},                   {"init_delta_max", 3.14159265358979323846},
     {"init_omega_max", 100.0},             {"init_v_max", 20.0},
-    {"root_lag_s", 2.0},
+    {"root_lag_s", 2.0},                   {"velocity_ff", 1.0},
 };
 
 /* QUAMO_OK when every limit is in 0..its maximum and (k_disc_max, d_disc_max) in the stability
@@ -57,7 +60,7 @@ static const struct {
 static quamo_err s_check_limits(const quamo_learn_limits *l, const char *who)
 {
     const double *v = &l->kp_max_joint;
-    for (int i = 0; i < 11; i++)
+    for (int i = 0; i < W_LIMITS; i++)
         if (!(v[i] >= 0.0 && v[i] <= s_limit_max[i].max))
             return quamo_fail(QUAMO_ERR_INVALID, "%s: limit %s = %g: expected 0..%g", who,
                               s_limit_max[i].name, v[i], s_limit_max[i].max);
@@ -155,6 +158,11 @@ int quamo_learn_model_width(const quamo_learn_model *m)
     return m->ctrl.width;
 }
 
+void quamo_learn_model_config(const quamo_learn_model *m, quamo_filter_config *cfg)
+{
+    cfg->velocity_ff = m->lim.velocity_ff;
+}
+
 size_t quamo_learn_model_param_count(const quamo_learn_model *m)
 {
     return m->ctrl.n_params + m->init.n_params;
@@ -191,7 +199,7 @@ static void s_header(const quamo_learn_model *m, unsigned char h[W_HEADER])
     s_put64(h + 36, m->ctrl.n_params);
     s_put64(h + 44, m->init.n_params);
     const double *l = &m->lim.kp_max_joint;
-    for (int i = 0; i < 11; i++) {
+    for (int i = 0; i < W_LIMITS; i++) {
         uint64_t u;
         memcpy(&u, &l[i], 8);
         s_put64(h + 52 + 8 * i, u);
@@ -226,9 +234,9 @@ quamo_err quamo_learn_model_save(const quamo_learn_model *m, const char *path)
 /* Parses a weights image of n bytes; name is used in error messages. */
 static quamo_learn_model *s_parse(const unsigned char *b, size_t n, const char *name)
 {
-    if (n < W_HEADER + 4) {
+    if (n < W_HEADER_V2 + 4) {
         quamo_fail(QUAMO_ERR_TRUNCATED, "%s: %zu bytes, shorter than the %u-byte header", name,
-                   n, W_HEADER + 4);
+                   n, W_HEADER_V2 + 4);
         return NULL;
     }
     if (memcmp(b, W_MAGIC, 4) != 0) {
@@ -236,14 +244,21 @@ static quamo_learn_model *s_parse(const unsigned char *b, size_t n, const char *
         return NULL;
     }
     uint32_t version = s_get32(b + 4);
-    if (version != W_VERSION) {
-        quamo_fail(QUAMO_ERR_VERSION, "%s: weights format version %u, this library reads %u",
+    if (version != W_VERSION && version != 2u) {
+        quamo_fail(QUAMO_ERR_VERSION, "%s: weights format version %u, this library reads 2 and %u",
                    name, version, W_VERSION);
         return NULL;
     }
-    if (s_get32(b + 8) != W_HEADER) {
-        quamo_fail(QUAMO_ERR_PARSE, "%s: header size %u, expected %u", name, s_get32(b + 8),
-                   W_HEADER);
+    const uint32_t header = version == 2u ? W_HEADER_V2 : W_HEADER;
+    const int nlim = version == 2u ? W_LIMITS - 1 : W_LIMITS;
+    if (n < header + 4) {
+        quamo_fail(QUAMO_ERR_TRUNCATED, "%s: %zu bytes, shorter than the version %u header of %u",
+                   name, n, version, header + 4);
+        return NULL;
+    }
+    if (s_get32(b + 8) != header) {
+        quamo_fail(QUAMO_ERR_PARSE, "%s: header size %u, expected %u for version %u", name,
+                   s_get32(b + 8), header, version);
         return NULL;
     }
     uint32_t d[6];
@@ -263,8 +278,10 @@ static quamo_learn_model *s_parse(const unsigned char *b, size_t n, const char *
         return NULL;
     }
     quamo_learn_limits lim;
+    quamo_learn_limits_default(&lim);
+    lim.velocity_ff = 0.0; /* version 2 */
     double *l = &lim.kp_max_joint;
-    for (int i = 0; i < 11; i++) {
+    for (int i = 0; i < nlim; i++) {
         uint64_t u = s_get64(b + 52 + 8 * i);
         memcpy(&l[i], &u, 8);
     }
@@ -275,7 +292,7 @@ static quamo_learn_model *s_parse(const unsigned char *b, size_t n, const char *
         quamo_fail(QUAMO_ERR_PARSE, "%s: parameter counts do not match the layer shapes", name);
         return NULL;
     }
-    size_t want = W_HEADER + (cs.n_params + is.n_params) * sizeof(float) + 4;
+    size_t want = header + (cs.n_params + is.n_params) * sizeof(float) + 4;
     if (n != want) {
         quamo_fail(n < want ? QUAMO_ERR_TRUNCATED : QUAMO_ERR_PARSE,
                    "%s: %zu bytes, the header's shapes need exactly %zu", name, n, want);
@@ -289,8 +306,8 @@ static quamo_learn_model *s_parse(const unsigned char *b, size_t n, const char *
     if (s_check_limits(&lim, name) != QUAMO_OK) return NULL;
     quamo_learn_model *m = s_model_alloc((int)d[1], (int)d[4], &lim);
     if (!m) return NULL;
-    memcpy(m->ctrl_w, b + W_HEADER, cs.n_params * sizeof(float));
-    memcpy(m->init_w, b + W_HEADER + cs.n_params * sizeof(float), is.n_params * sizeof(float));
+    memcpy(m->ctrl_w, b + header, cs.n_params * sizeof(float));
+    memcpy(m->init_w, b + header + cs.n_params * sizeof(float), is.n_params * sizeof(float));
     for (size_t k = 0; k < cs.n_params; k++)
         if (!isfinite(m->ctrl_w[k])) {
             quamo_fail(QUAMO_ERR_PARSE, "%s: ControlNet parameter %zu is not finite", name, k);
@@ -517,11 +534,12 @@ static void s_state_output(const quamo_filter_state *st, quamo_pose *out)
 quamo_err quamo_learn_track_step(quamo_learn_runner *r, quamo_learn_track *t, const quamo_pose *ref,
                                  double dt_s, const quamo_filter_config *cfg, quamo_pose *out)
 {
-    quamo_filter_config def;
-    if (!cfg) {
-        quamo_filter_config_default(&def);
-        cfg = &def;
-    }
+    quamo_filter_config c;
+    if (cfg)
+        c = *cfg;
+    else
+        quamo_filter_config_default(&c);
+    quamo_learn_model_config(r->m, &c);
     if (!s_pose_finite(ref))
         return quamo_fail(QUAMO_ERR_INVALID, "learned track: reference pose has a non-finite "
                                              "value, expected finite root and rotations");
@@ -538,7 +556,7 @@ quamo_err quamo_learn_track_step(quamo_learn_runner *r, quamo_learn_track *t, co
     } else {
         quamo_gains g;
         quamo_learn_gains(r, &t->st, ref, dt_s, &g);
-        quamo_err err = quamo_filter_step(&t->st, ref, &g, dt_s, cfg, NULL);
+        quamo_err err = quamo_filter_step(&t->st, ref, &g, dt_s, &c, NULL);
         if (err != QUAMO_OK) return err;
         if (t->frames < 1000000) t->frames++;
     }
