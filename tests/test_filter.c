@@ -21,6 +21,7 @@ static double nrand(void)
 
 static void gains_uniform(quamo_gains *g, double kp, double kd, double ka, double bias)
 {
+    memset(g->kv, 0, sizeof g->kv);
     for (int r = 0; r < QUAMO_GAIN_ROWS; r++)
         for (int i = 0; i < 3; i++) {
             g->kp[r][i] = kp;
@@ -267,6 +268,49 @@ static void test_velocity_feedforward(void)
     CHECK(quamo_filter_step(&st, &ref, &g, 0.01, &cfg, NULL) == QUAMO_ERR_INVALID &&
               strstr(quamo_last_error(), "velocity_ff = 1.5"),
           "velocity_ff out of 0..1 refused: %s", quamo_last_error());
+    cfg.velocity_ff = 0.6;
+    g.kv[5] = 0.5;
+    CHECK(quamo_filter_step(&st, &ref, &g, 0.01, &cfg, NULL) == QUAMO_ERR_INVALID &&
+              strstr(quamo_last_error(), "kv[5] 0.5 = 1.1"),
+          "velocity_ff + kv over 1 refused: %s", quamo_last_error());
+    g.kv[5] = -0.1;
+    CHECK(quamo_gains_check(&g) == QUAMO_ERR_INVALID && strstr(quamo_last_error(), "kv[5] = -0.1"),
+          "negative kv refused: %s", quamo_last_error());
+}
+
+/* One outlier frame in a still reference does not kick the velocity feed-forward: the frame
+ * it arrives on is gated, and the next one (whose reference velocity is a difference from the
+ * outlier) feeds nothing forward, so κV = 1 (from the config, or per joint) gives bit for bit
+ * the output of κV = 0; without the second rule it turned the joint by the outlier's speed. */
+static void test_feedforward_outlier(void)
+{
+    quamo_gains g;
+    gains_uniform(&g, 800.0, 30.0, 0.0, 0.0);
+    quamo_pose still, bad;
+    quamo_pose_rest(&still);
+    bad = still;
+    double v[3] = {2.5, 0.0, 0.0};
+    quamo_quat_from_rotvec(v, bad.rot[3]);
+    quamo_filter_state st[3];
+    quamo_filter_config cfg[3];
+    for (int m = 0; m < 3; m++) {
+        quamo_filter_config_default(&cfg[m]);
+        quamo_filter_init(&st[m], &still);
+    }
+    cfg[1].velocity_ff = 1.0;
+    quamo_gains gk = g;
+    for (int j = 0; j < QUAMO_SMPL_JOINTS; j++) gk.kv[j] = 1.0;
+    int same = 1;
+    for (int f = 0; f < 30; f++) {
+        const quamo_pose *ref = f == 10 ? &bad : &still;
+        quamo_pose out[3];
+        for (int m = 0; m < 3; m++)
+            CHECK(quamo_filter_step(&st[m], ref, m == 2 ? &gk : &g, 0.02, &cfg[m], &out[m]) == 0,
+                  "step: %s", quamo_last_error());
+        same &= memcmp(&out[0], &out[1], sizeof out[0]) == 0 &&
+                memcmp(&out[0], &out[2], sizeof out[0]) == 0;
+    }
+    CHECK(same, "an outlier frame feeds no velocity forward, into it or out of it");
 }
 
 static void test_unit_norm_long_run(void)
@@ -1020,5 +1064,6 @@ int main(void)
     test_stability_sweep();
     test_unit_norm_long_run();
     test_velocity_feedforward();
+    test_feedforward_outlier();
     return check_report();
 }

@@ -92,7 +92,7 @@ static void r_step(quamo_filter_state *st, const quamo_pose *ref_in, const quamo
     for (int j = 0; j < J; j++) {
         double e[3], a[3] = {0, 0, 0}, *q = st->q[j], *w = st->omega[j];
         r_err(ref[j], q, e);
-        int gated = 0;
+        int gated = 0, prev_gated = st->gated_s[j] > 0;
         if (cfg->gate > 0 && (fabs(e[0]) > cfg->gate || fabs(e[1]) > cfg->gate || fabs(e[2]) > cfg->gate)) {
             st->gated_s[j] += dt;
             gated = !(cfg->gate_release_s > 0) || st->gated_s[j] <= cfg->gate_release_s * (1.0 + 1e-9);
@@ -109,11 +109,12 @@ static void r_step(quamo_filter_state *st, const quamo_pose *ref_in, const quamo
         double h = dt / n;
         /* κV (κD − κP (Δt + h)/4) ω̂, ω̂ the reference's angular velocity over this step */
         double vff[3] = {0, 0, 0};
-        if (cfg->velocity_ff > 0 && !gated) {
+        double kv = cfg->velocity_ff + g->kv[j]; /* the config's and the joint's own */
+        if (kv > 0 && !gated && !prev_gated) { /* not from or into a gated reference */
             double d1[3];
             r_err(ref[j], st->ref_prev[j], d1);
             for (int i = 0; i < 3; i++)
-                vff[i] = cfg->velocity_ff * (g->kd[j][i] - g->kp[j][i] * (dt + h) / 4) * 2.0 * d1[i] / dt;
+                vff[i] = kv * (g->kd[j][i] - g->kp[j][i] * (dt + h) / 4) * 2.0 * d1[i] / dt;
         }
         for (int s = 0; s < n; s++) {
             if (s > 0) r_err(ref[j], q, e);
@@ -175,6 +176,7 @@ static double rgain(double max)
 
 static void random_gains(quamo_gains *g, int stiff)
 {
+    memset(g->kv, 0, sizeof g->kv);
     for (int r = 0; r < QUAMO_GAIN_ROWS; r++)
         for (int i = 0; i < 3; i++) {
             g->kp[r][i] = stiff ? QUAMO_FILTER_KP_MAX * (0.7 + 0.3 * urand()) : rgain(QUAMO_FILTER_KP_MAX);
@@ -224,6 +226,9 @@ static void test_reference(void)
         if (kind == 4) cfg.gate = 0.3, cfg.gate_release_s = 0.0;
         if (kind == 5) cfg.max_substep_s = 0.004 * urand() + 1e-4;
         if (run % 7 >= 4) cfg.velocity_ff = run % 7 == 4 ? 1.0 : urand(); /* with every kind */
+        for (int j = 0; j < J && (run % 7 == 3 || run % 7 == 5); j++) /* per-joint kv, alone and
+                                                                        on top of the config's */
+            g.kv[j] = run % 7 == 3 ? (urand() < 0.5 ? 0.0 : urand()) : (1.0 - cfg.velocity_ff) * urand();
         double sigma = run % 3 == 0 ? 0.02 : run % 3 == 1 ? 0.2 : 1.0;
         quamo_filter_state live, ref;
         quamo_filter_reset(&live);

@@ -368,11 +368,12 @@ static void test_step(void)
     static const char *const what[3][2] = {
         {"filter step: state", "filter step: gains"},
         {"step (noaccel, nobias): state", "step (noaccel, nobias): gains"},
-        {"step with velocity feed-forward 0.8: state", "step with velocity feed-forward: gains"}};
+        {"step with velocity feed-forward 0.3 + kv: state", "step with velocity feed-forward: gains"}};
     for (int mode = 0; mode < 3; mode++) {
         quamo_filter_config_default(&s_cfg);
         s_cfg.use_accel = s_cfg.use_bias = mode != 1;
-        s_cfg.velocity_ff = mode == 2 ? 0.8 : 0.0;
+        s_cfg.velocity_ff = mode == 2 ? 0.3 : 0.0;
+        for (int j = 0; j < QUAMO_SMPL_JOINTS; j++) s_gains.kv[j] = mode == 2 ? 0.6 * urand() : 0.0;
         quamo_filter_state d;
         quamo_gains dg;
         memset(&d, 0, sizeof d);
@@ -384,9 +385,9 @@ static void test_step(void)
         pack(&s_st, x);
         pack(&d, g);
         fd_check(what[mode][0], f_step_state, NULL, x, g, NS, 1e-6);
-        double gx[4 * QUAMO_GAIN_ROWS * 3];
+        double gx[sizeof(quamo_gains) / sizeof(double)]; /* kp kd ka bias kv */
         memcpy(gx, &s_gains, sizeof gx);
-        fd_check(what[mode][1], f_step_gains, NULL, gx, &dg.kp[0][0], 4 * QUAMO_GAIN_ROWS * 3,
+        fd_check(what[mode][1], f_step_gains, NULL, gx, &dg.kp[0][0], (int)(sizeof gx / sizeof *gx),
                  1e-6);
         /* gated joint: no gradient through the error or acceleration terms */
         for (int k = 0; k < 3; k++) {
@@ -399,6 +400,7 @@ static void test_step(void)
                 CHECK(dg.bias[2][k] == 0.0 && dg.ka[2][k] == 0.0, "ablation gains get gradient");
     }
     quamo_filter_config_default(&s_cfg);
+    memset(s_gains.kv, 0, sizeof s_gains.kv);
 }
 
 /* ------------------------------------------------------------------ drop coast ---------- */
@@ -626,6 +628,7 @@ static void test_rollout(void)
 int main(void)
 {
     quamo_learn_limits_default(&s_lim);
+    s_lim.kv_max = 0.6; /* the kv head on: its gradient is checked with the rest */
     quamo_filter_config_default(&s_cfg);
     test_quat_ops();
     test_fk();

@@ -48,7 +48,7 @@ static double gains_rel_diff(const quamo_gains *a, const quamo_gains *b)
 {
     const double *x = &a->kp[0][0], *y = &b->kp[0][0];
     double worst = 0;
-    for (int i = 0; i < 4 * QUAMO_GAIN_ROWS * 3; i++)
+    for (int i = 0; i < (int)(sizeof *a / sizeof(double)); i++) /* kp kd ka bias kv */
         worst = fmax(worst, fabs(x[i] - y[i]) / fmax(1.0, fabs(y[i])));
     return worst;
 }
@@ -182,7 +182,7 @@ static void test_file(void)
     snprintf(bad, sizeof bad, "/tmp/test_learn_nn_%ld_bad.qmw", (long)getpid());
     quamo_learn_limits lim0;
     quamo_learn_limits_default(&lim0);
-    lim0.velocity_ff = 0.7;
+    lim0.kv_max = 0.7;
     quamo_learn_model *m = quamo_learn_model_new(64, 32, &lim0, 5);
     CHECK(quamo_learn_model_save(m, path) == QUAMO_OK, "save: %s", quamo_last_error());
     quamo_learn_model *l = quamo_learn_model_load(path);
@@ -216,34 +216,11 @@ static void test_file(void)
     fix_crc(c, n);
     spit(bad, c, n);
     expect_load_error(bad, "version 4", "version 4");
-    /* a version-2 file (no velocity_ff: the 11 limits, 4 reserved bytes, header 144) reads
-       as κV = 0 with the same weights */
-    {
-        size_t n2 = n - 8;
-        unsigned char *v2 = malloc(n);
-        memcpy(v2, b, 140);
-        memset(v2 + 140, 0, 4);
-        memcpy(v2 + 144, b + 152, n - 152);
-        v2[4] = 2;
-        v2[8] = 144;
-        fix_crc(v2, n2);
-        spit(bad, v2, n2);
-        quamo_learn_model *o = quamo_learn_model_load(bad);
-        CHECK(o != NULL, "version-2 file: %s", quamo_last_error());
-        if (o) {
-            CHECK(o->lim.velocity_ff == 0.0 && o->lim.root_lag_s == m->lim.root_lag_s,
-                  "version 2: κV 0, the other limits read");
-            CHECK(memcmp(o->ctrl_w, m->ctrl_w, m->ctrl.n_params * sizeof(float)) == 0 &&
-                      memcmp(o->init_w, m->init_w, m->init.n_params * sizeof(float)) == 0,
-                  "version 2: weights read");
-        }
-        quamo_learn_model_destroy(&o);
-        v2[8] = 152; /* a version-2 file claiming the version-3 header */
-        fix_crc(v2, n2);
-        spit(bad, v2, n2);
-        expect_load_error(bad, "version 2 with header 152", "header size 152, expected 144");
-        free(v2);
-    }
+    memcpy(c, b, n);
+    c[4] = 2; /* the format before the kv head */
+    fix_crc(c, n);
+    spit(bad, c, n);
+    expect_load_error(bad, "version 2", "version 2, this library reads 3");
     memcpy(c, b, n);
     c[12] = 200; /* ControlNet input 200 instead of 273 */
     fix_crc(c, n);
@@ -265,7 +242,7 @@ static void test_file(void)
                     {8, "limit init_omega_max = 1e+300: expected 0..100"},
                     {9, "limit init_v_max = 1e+300: expected 0..20"},
                     {10, "limit root_lag_s = 1e+300: expected 0..2"},
-                    {11, "limit velocity_ff = 1e+300: expected 0..1"}};
+                    {11, "limit kv_max = 1e+300: expected 0..1"}};
         for (size_t i = 0; i < sizeof lims / sizeof lims[0]; i++) {
             memcpy(c, b, n);
             double huge = 1e300;
@@ -364,15 +341,22 @@ static void test_stability(void)
 static void test_step_matches_filter(void)
 {
     quamo_learn_model *m = quamo_learn_model_new(32, 16, NULL, 9);
-    quamo_learn_runner *r = quamo_learn_runner_new(m, 1);
+    quamo_learn_limits lkv;
+    quamo_learn_limits_default(&lkv);
+    lkv.kv_max = 0.6;
+    quamo_learn_model *mkv = quamo_learn_model_new(32, 16, &lkv, 9);
+    quamo_learn_runner *r0 = quamo_learn_runner_new(m, 1), *rkv = quamo_learn_runner_new(mkv, 1);
     const double rates[4] = {20.0, 25.0, 30.0, 60.0};
-    for (int mode = 0; mode < 4; mode++) /* 3: with velocity feed-forward */
+    /* modes 0-2: the paper's step and its ablations; 3: the config's velocity feed-forward;
+       4: the kv head's per-joint feed-forward; 5: both */
+    for (int mode = 0; mode < 6; mode++)
         for (int ri = 0; ri < 4; ri++) {
+            quamo_learn_runner *r = mode >= 4 ? rkv : r0;
             quamo_filter_config cfg;
             quamo_filter_config_default(&cfg);
             cfg.use_accel = mode != 1;
             cfg.use_bias = mode != 2;
-            cfg.velocity_ff = mode == 3 ? 0.8 : 0.0;
+            cfg.velocity_ff = mode == 3 ? 0.8 : mode == 5 ? 0.3 : 0.0;
             quamo_filter_state a, b;
             quamo_pose ref;
             quamo_pose_rest(&ref);
@@ -381,7 +365,7 @@ static void test_step_matches_filter(void)
             double worst = 0;
             int substep_free = 1;
             for (int f = 0; f < 300; f++) {
-                double dt = (1.0 + (mode == 0 || mode == 3 ? 0.2 * sin(f) : 0.0)) / rates[ri];
+                double dt = (1.0 + (mode == 0 || mode >= 3 ? 0.2 * sin(f) : 0.0)) / rates[ri];
                 for (int j = 0; j < QUAMO_SMPL_JOINTS; j++) {
                     double v[3] = {0.5 * sin(0.05 * f + j), 0.3 * cos(0.07 * f), 0.1 * j / 24.0};
                     if (f % 37 == 5 && j % 5 == 0) v[0] += 2.5; /* outliers */
@@ -419,8 +403,10 @@ static void test_step_matches_filter(void)
             for (int k = 0; k < 3; k++) cworst = fmax(cworst, fabs(cl.root[k] - croot[k]));
             CHECK(cworst < 1e-12, "learn_coast vs quamo_filter_coast: %g", cworst);
         }
-    quamo_learn_runner_destroy(&r);
+    quamo_learn_runner_destroy(&r0);
+    quamo_learn_runner_destroy(&rkv);
     quamo_learn_model_destroy(&m);
+    quamo_learn_model_destroy(&mkv);
 }
 
 /* The root's lag bound: kd ≤ root_lag_s · kp for every head output, so a root moving at
@@ -511,53 +497,54 @@ static void test_track(void)
     quamo_learn_model_destroy(&m);
 }
 
-/* A learned track steps with its model's velocity feed-forward (what the nets were trained
- * through), whatever the caller's config says: bit for bit the library step with that κV. */
-static void test_track_velocity_ff(void)
+/* The kv head: each joint's velocity feed-forward in 0..kv_max, a leaf's its parent's, none
+ * with kv_max = 0; and it changes what a learned track outputs. */
+static void test_kv_head(void)
 {
     quamo_learn_limits lim;
     quamo_learn_limits_default(&lim);
-    lim.velocity_ff = 0.8;
+    quamo_learn_model *m0 = quamo_learn_model_new(32, 16, &lim, 4);
+    lim.kv_max = 0.8;
     quamo_learn_model *m = quamo_learn_model_new(32, 16, &lim, 4);
-    quamo_learn_runner *r = quamo_learn_runner_new(m, 1);
-    quamo_filter_config cfg, c0;
-    quamo_filter_config_default(&c0);
-    cfg = c0;
-    quamo_learn_model_config(m, &cfg);
-    CHECK(cfg.velocity_ff == 0.8, "model config carries κV: %g", cfg.velocity_ff);
-    quamo_learn_track t;
+    quamo_learn_runner *r = quamo_learn_runner_new(m, 1), *r0 = quamo_learn_runner_new(m0, 1);
+    quamo_learn_track t, t0;
     quamo_learn_track_reset(&t);
-    quamo_filter_state st, st0;
-    quamo_pose ref, first, out;
-    int same = 1;
-    double moved = 0.0;
-    const double dt = 1.0 / 30;
+    quamo_learn_track_reset(&t0);
+    quamo_pose ref, out, out0;
+    int in_range = 1, tied = 1, zero = 1;
+    double moved = 0.0, lo = 1.0, hi = 0.0;
     for (int f = 0; f < 120; f++) {
         quamo_pose_rest(&ref);
         for (int j = 0; j < QUAMO_SMPL_JOINTS; j++) {
             double v[3] = {0.6 * sin(0.2 * f + j), 0.2 * cos(0.1 * f), 0.1};
             quamo_quat_from_rotvec(v, ref.rot[j]);
         }
-        CHECK(quamo_learn_track_step(r, &t, &ref, dt, &c0, &out) == QUAMO_OK, "track step");
-        if (f == 0) first = ref;
-        if (f == 1) {
-            quamo_learn_init_state(r, &first, &ref, dt, &st);
-            st0 = st;
+        CHECK(quamo_learn_track_step(r, &t, &ref, 1.0 / 30, NULL, &out) == QUAMO_OK &&
+                  quamo_learn_track_step(r0, &t0, &ref, 1.0 / 30, NULL, &out0) == QUAMO_OK,
+              "track steps: %s", quamo_last_error());
+        if (f < 2) continue;
+        quamo_gains g, g0;
+        quamo_learn_gains(r, &t.st, &ref, 1.0 / 30, &g);
+        quamo_learn_gains(r0, &t0.st, &ref, 1.0 / 30, &g0);
+        for (int j = 0; j < QUAMO_SMPL_JOINTS; j++) {
+            in_range &= g.kv[j] >= 0.0 && g.kv[j] <= 0.8;
+            zero &= g0.kv[j] == 0.0;
+            lo = fmin(lo, g.kv[j]);
+            hi = fmax(hi, g.kv[j]);
         }
-        if (f >= 2) {
-            quamo_gains g;
-            quamo_learn_gains(r, &st, &ref, dt, &g);
-            quamo_filter_step(&st, &ref, &g, dt, &cfg, NULL);
-            quamo_learn_gains(r, &st0, &ref, dt, &g);
-            quamo_filter_step(&st0, &ref, &g, dt, &c0, NULL);
-            same &= memcmp(st.q, out.rot, sizeof st.q) == 0;
-            moved = fmax(moved, quamo_quat_angle_between(st.q[3], st0.q[3]));
-        }
+        for (int j = 1; j < QUAMO_SMPL_JOINTS; j++)
+            if (j == 10 || j == 11 || j == 15 || j == 22 || j == 23)
+                tied &= g.kv[j] == g.kv[quamo_smpl_parents[j]];
+        moved = fmax(moved, quamo_quat_angle_between(out.rot[3], out0.rot[3]));
     }
-    CHECK(same, "learned track = library step with the model's κV, bit for bit");
-    CHECK(moved > 1e-3, "κV changes the output (%.3g rad): the check above is not vacuous", moved);
+    CHECK(in_range && lo > 0.0, "kv in (0, kv_max]: %g..%g", lo, hi);
+    CHECK(tied, "a leaf's kv is its parent's");
+    CHECK(zero, "kv_max = 0: no feed-forward (the paper's step)");
+    CHECK(moved > 1e-3, "the kv head changes the output (%.3g rad)", moved);
     quamo_learn_runner_destroy(&r);
+    quamo_learn_runner_destroy(&r0);
     quamo_learn_model_destroy(&m);
+    quamo_learn_model_destroy(&m0);
 }
 
 /* The shipped weights (embedded at build time) load, and QUAMO_WEIGHTS overrides them. */
@@ -697,6 +684,6 @@ int main(void)
     test_step_matches_filter();
     test_root_lag();
     test_track();
-    test_track_velocity_ff();
+    test_kv_head();
     return check_report();
 }

@@ -107,9 +107,9 @@ int main(int argc, char **argv)
                           "blazepose (validation uses all three)"),
         QUAMO_CLI_OPT_DOUBLE("--w-rot", &o.w_rot, 0, 1e6, "X",
                              "weight of the L1 local-rotation loss"),
-        QUAMO_CLI_OPT_DOUBLE("--velocity-ff", &o.velocity_ff, 0, 1, "K",
-                             "train the step with velocity feed-forward K (docs/filter.md),\n"
-                             "stored in the weights; 0 = the paper's step"),
+        QUAMO_CLI_OPT_DOUBLE("--velocity-ff", &o.kv_max, 0, 1, "K",
+                             "ControlNet also sets each joint's velocity feed-forward\n"
+                             "(docs/filter.md) per frame, in 0..K; 0 = the paper's step"),
         QUAMO_CLI_OPT_STRING("--rates", &rates, "LO,HI", "frame-rate range drawn per sequence, Hz",
                              .def = rates_def),
         QUAMO_CLI_OPT_DOUBLE("--weight-ema", &o.weight_ema, 0, 0.999999, "X",

@@ -46,12 +46,15 @@ extern "C" {
 
 /* Gains per joint and per axis (parent-frame axes x, y, z); row 24 is the root translation
  * (x, y, z), whose ka and bias are unused. Units: kp s⁻², kd s⁻¹, ka s⁻² (on the per-frame
- * difference a at 25 Hz, see above), bias rad/s². */
+ * difference a at 25 Hz, see above), bias rad/s². kv is a joint's own velocity feed-forward,
+ * added to quamo_filter_config.velocity_ff (each sum in 0..1; learned gains set it per frame,
+ * fixed sets leave it 0). */
 typedef struct {
     double kp[QUAMO_GAIN_ROWS][3];
     double kd[QUAMO_GAIN_ROWS][3];
     double ka[QUAMO_GAIN_ROWS][3];
     double bias[QUAMO_GAIN_ROWS][3];
+    double kv[QUAMO_SMPL_JOINTS];
 } quamo_gains;
 
 typedef enum {

@@ -26,7 +26,7 @@ extern "C" {
 
 #define QUAMO_LEARN_MAX_VAL_RATES 6 /* validation rates at most */
 
-/* Ranges of the heads, and the step's one constant (velocity_ff). Joint kp acts on e ≈ θ/2, so the discrete loop of one axis has
+/* Ranges of the heads. Joint kp acts on e ≈ θ/2, so the discrete loop of one axis has
  * K = kp/2 · dt² and D = kd · dt (root: K = kp · dt²); the heads cap K ≤ k_disc_max and
  * D ≤ d_disc_max at every dt, a box in which semi-implicit Euler is stable (docs/learn.md). */
 typedef struct {
@@ -42,9 +42,10 @@ typedef struct {
     double init_v_max;     /* m/s: InitNet's largest initial root velocity */
     double root_lag_s;     /* root kd ≤ root_lag_s · kp: bounds the PD's lag behind a moving
                               root (kd/kp · v) to this many seconds of motion; 0 = no tie */
-    double velocity_ff;    /* κV of quamo_filter_config the nets were trained with (0..1): the
-                              fraction of the PD's steady trail the step removes by feeding
-                              forward the reference's angular velocity; 0 = the paper's step */
+    double kv_max;         /* each joint's velocity feed-forward kv (quamo_gains) in 0..kv_max
+                              (≤ 1): the fraction of the PD's steady trail the step removes by
+                              feeding forward the reference's angular velocity, chosen by
+                              ControlNet per frame; 0 = the paper's step */
 } quamo_learn_limits;
 
 typedef struct quamo_learn_model quamo_learn_model;
@@ -79,10 +80,6 @@ void quamo_learn_model_destroy(quamo_learn_model **self_p);
 /* Hidden width of ControlNet and the total number of float parameters of both nets. */
 int quamo_learn_model_width(const quamo_learn_model *model);
 size_t quamo_learn_model_param_count(const quamo_learn_model *model);
-
-/* Copies the step constant the nets were trained with (velocity_ff) into cfg; the learned
- * track and the learned track manager step with it. */
-void quamo_learn_model_config(const quamo_learn_model *model, quamo_filter_config *cfg);
 
 /* Scratch buffers for inference of up to max_tracks (1..4096) tracks at once. The runner
  * borrows model (which must outlive it). NULL with quamo_last_error set on bad arguments or no
@@ -179,8 +176,8 @@ typedef struct {
                                              terms relative to its noisy input's own
                                              (docs/learn.md); 0: millimetres */
     double w_rot;                         /* rotation loss weight 0.2 (rollout.h) */
-    double velocity_ff;                   /* κV of the trained step, 0..1 (0: the paper's
-                                             step); stored in the weights file */
+    double kv_max;                        /* the new model's limit kv_max, 0..1 (0: the
+                                             paper's step; stored in the weights file) */
     double rate_min_hz, rate_max_hz;      /* frame rate drawn per sequence, log-uniform: 10..240 */
     double mirror_prob;                   /* 0.5 */
     int train_presets;                    /* sequences draw their noise from the first N of

@@ -115,7 +115,8 @@ quamo_err quamo_gains_check(const quamo_gains *g)
     if (s_all_in(&g->kp[0][0], n, 0.0, QUAMO_FILTER_KP_MAX) &
         s_all_in(&g->kd[0][0], n, 0.0, QUAMO_FILTER_KD_MAX) &
         s_all_in(&g->ka[0][0], n, 0.0, QUAMO_FILTER_KA_MAX) &
-        s_all_in(&g->bias[0][0], n, -QUAMO_FILTER_BIAS_MAX, QUAMO_FILTER_BIAS_MAX))
+        s_all_in(&g->bias[0][0], n, -QUAMO_FILTER_BIAS_MAX, QUAMO_FILTER_BIAS_MAX) &
+        s_all_in(g->kv, QUAMO_SMPL_JOINTS, 0.0, 1.0))
         return QUAMO_OK;
     /* slow path: name the first offending value */
     for (int r = 0; r < QUAMO_GAIN_ROWS; r++) {
@@ -134,6 +135,9 @@ quamo_err quamo_gains_check(const quamo_gains *g)
                                   g->bias[r][i], QUAMO_FILTER_BIAS_MAX, QUAMO_FILTER_BIAS_MAX);
         }
     }
+    for (int j = 0; j < QUAMO_SMPL_JOINTS; j++)
+        if (!s_in(g->kv[j], 0.0, 1.0))
+            return quamo_fail(QUAMO_ERR_INVALID, "kv[%d] = %g, expected 0..1", j, g->kv[j]);
     return QUAMO_OK;
 }
 
@@ -369,6 +373,13 @@ quamo_err quamo_filter_step(quamo_filter_state *state, const quamo_pose *ref,
     if (!(cfg->velocity_ff >= 0.0 && cfg->velocity_ff <= 1.0))
         return quamo_fail(QUAMO_ERR_INVALID, "filter step: velocity_ff = %g, expected 0..1",
                           cfg->velocity_ff);
+    if (cfg->velocity_ff > 0.0)
+        for (int j = 0; j < QUAMO_SMPL_JOINTS; j++)
+            if (cfg->velocity_ff + gains->kv[j] > 1.0)
+                return quamo_fail(QUAMO_ERR_INVALID,
+                                  "filter step: velocity_ff %g + kv[%d] %g = %g, expected <= 1",
+                                  cfg->velocity_ff, j, gains->kv[j],
+                                  cfg->velocity_ff + gains->kv[j]);
     int mode = cfg->integrator;
     if (mode != QUAMO_INTEGRATE_EXACT && mode != QUAMO_INTEGRATE_EULER &&
         mode != QUAMO_STATE_EULER_ANGLES) {

@@ -186,12 +186,17 @@ S_TARGET static void S_N(s_step_quat)(quamo_filter_state *st, double refn[QUAMO_
         }
         for (int i = 0; i < 3; i++) S.w[i][j] = st->omega[j][i];
     }
-    const double vff = cfg->velocity_ff, wv = vff > 0.0 ? 2.0 * vff / dt : 0.0; /* κV · 2/Δt */
-    S_N(s_vdiffs)(&S, st, have_accel || vff > 0.0);
+    const double vff = cfg->velocity_ff;
+    int any_ff = vff > 0.0;
+    for (int j = 0; j < QUAMO_SMPL_JOINTS; j++) any_ff |= g->kv[j] > 0.0;
+    S_N(s_vdiffs)(&S, st, have_accel || any_ff);
     int n_max = 1;
     /* per joint: gate, feed-forward, sub-step count */
     for (int j = 0; j < QUAMO_SMPL_JOINTS; j++) {
         double e0[3] = {S.e0[0][j], S.e0[1][j], S.e0[2][j]};
+        /* the previous frame gated: its reference was an outlier (or the state was far off),
+         * so the reference velocity of this frame, a difference from it, is not fed forward */
+        const int prev_gated = st->gated_s[j] > 0.0;
         int gated = s_gate(st, j, e0, gate, cfg->gate_release_s, dt);
         /* constant part of ω̇ over the frame: b + κA ⊙ â */
         double c[3] = {0.0, 0.0, 0.0};
@@ -203,9 +208,11 @@ S_TARGET static void S_N(s_step_quat)(quamo_filter_state *st, double refn[QUAMO_
         const double *kp = g->kp[j], *kd = g->kd[j];
         int n = s_substeps(g1, 0.5 * s_max3(kp), s_max3(kd), n_min);
         const double h = dt / n, ge = gated ? 0.0 : 1.0; /* the gate zeroes the error term */
-        /* velocity feed-forward κV (κD − κP (Δt + h)/4) ω̂: the steady trail of a constant turn,
-         * 2 κD ω/κP − (Δt + h) ω/2 for this step (docs/filter.md), times (1 − κV) */
-        if (vff > 0.0 && !gated)
+        /* velocity feed-forward κV (κD − κP (Δt + h)/4) ω̂, κV = velocity_ff + kv_j: the steady
+         * trail of a constant turn, 2 κD ω/κP − (Δt + h) ω/2 for this step (docs/filter.md),
+         * times (1 − κV) */
+        const double vj = vff + g->kv[j], wv = 2.0 * vj / dt; /* κV · 2/Δt */
+        if (vj > 0.0 && !gated && !prev_gated)
             for (int i = 0; i < 3; i++) c[i] += (kd[i] - kp[i] * (dt + h) * 0.25) * (wv * S.d1[i][j]);
         for (int i = 0; i < 3; i++) {
             S.p[i][j] = ge * kp[i] * h;

@@ -93,6 +93,7 @@ void quamo_gain_groups_config(const quamo_gain_groups *groups, quamo_filter_conf
 
 quamo_err quamo_gains_from_groups(const quamo_gain_groups *groups, quamo_gains *gains)
 {
+    memset(gains->kv, 0, sizeof gains->kv); /* a set's κV is quamo_gain_groups_config's */
     for (int r = 0; r < QUAMO_GAIN_ROWS; r++) {
         int g = r < QUAMO_SMPL_JOINTS ? quamo_gain_group_of_joint[r] : QUAMO_GROUP_ROOT_TRANS;
         for (int i = 0; i < 3; i++) {

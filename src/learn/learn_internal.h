@@ -71,7 +71,7 @@ void learn_mlp_backward_d(const learn_mlp_shape *s, const double *params, int n,
 /* --- ControlNet features and heads ------------------------------------------------------ */
 
 #define LEARN_CTRL_IN 273
-#define LEARN_CTRL_OUT (4 * QUAMO_GAIN_ROWS * 3)
+#define LEARN_CTRL_OUT (4 * QUAMO_GAIN_ROWS * 3 + QUAMO_SMPL_JOINTS) /* kp kd ka bias, kv */
 #define LEARN_INIT_IN 195
 #define LEARN_INIT_OUT (QUAMO_SMPL_JOINTS * 6 + 3)
 
@@ -110,7 +110,7 @@ void learn_init_heads_backward(const quamo_learn_limits *lim, const double *out,
  * heads' stability box makes quamo_filter_step take exactly one; tests/test_learn_nn.c checks
  * the two agree), in double: st is advanced in place, with the gate and its release, the
  * reference history and dt_prev_s updated as the library does. cfg's integrator and
- * max_substep_s are ignored, its velocity_ff applies; the |ω| saturation of the library (150 rad/s) is not modelled
+ * max_substep_s are ignored, its velocity_ff adds to the gains' kv; the |ω| saturation of the library (150 rad/s) is not modelled
  * (inactive for human motion). */
 void learn_step(quamo_filter_state *st, const quamo_pose *ref, const quamo_gains *g,
                 double dt_s, const quamo_filter_config *cfg);

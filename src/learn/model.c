@@ -18,9 +18,8 @@
 #endif
 
 #define W_MAGIC "QMOW"
-#define W_VERSION 3u /* 3 adds velocity_ff; version 2 files (no such field) read as κV = 0 */
+#define W_VERSION 3u /* 3 adds the kv head and its limit kv_max */
 #define W_HEADER 152u
-#define W_HEADER_V2 144u
 #define W_LIMITS 12 /* f64 fields of quamo_learn_limits, in order */
 #define W_MAX_WIDTH 4096
 
@@ -37,7 +36,7 @@ void quamo_learn_limits_default(quamo_learn_limits *lim)
     lim->init_omega_max = 10.0;
     lim->init_v_max = 3.0;
     lim->root_lag_s = 0.2;
-    lim->velocity_ff = 0.0;
+    lim->kv_max = 0.0;
 }
 
 /* The largest value each field of quamo_learn_limits may take (docs/learn.md), in field order:
@@ -52,7 +51,7 @@ static const struct {
     {"bias_max", QUAMO_FILTER_BIAS_MAX},   {"k_disc_max", 4.0},
     {"d_disc_max", 1.0},                   {"init_delta_max", 3.14159265358979323846},
     {"init_omega_max", 100.0},             {"init_v_max", 20.0},
-    {"root_lag_s", 2.0},                   {"velocity_ff", 1.0},
+    {"root_lag_s", 2.0},                   {"kv_max", 1.0},
 };
 
 /* QUAMO_OK when every limit is in 0..its maximum and (k_disc_max, d_disc_max) in the stability
@@ -107,7 +106,7 @@ static quamo_learn_model *s_model_alloc(int ctrl_width, int init_width,
 }
 
 /* ControlNet's head biases start at gains that already filter, with the default limits: kp ≈
- * 300, kd ≈ 15 s⁻¹ (root kp ≈ 100), ka ≈ 0.3 · max, b = 0. */
+ * 300, kd ≈ 15 s⁻¹ (root kp ≈ 100), ka ≈ 0.3 · max, b = 0, kv = kv_max / 2. */
 static void s_init_head_bias(const learn_mlp_shape *s, double *p)
 {
     const int n = QUAMO_GAIN_ROWS * 3;
@@ -119,6 +118,7 @@ static void s_init_head_bias(const learn_mlp_shape *s, double *p)
         p[s->bh + 2 * n + i] = log(0.3 / 0.7);
         p[s->bh + 3 * n + i] = 0.0;
     }
+    for (int j = 0; j < QUAMO_SMPL_JOINTS; j++) p[s->bh + 4 * n + j] = 0.0;
 }
 
 quamo_learn_model *quamo_learn_model_new(int ctrl_width, int init_width,
@@ -156,11 +156,6 @@ void quamo_learn_model_destroy(quamo_learn_model **self_p)
 int quamo_learn_model_width(const quamo_learn_model *m)
 {
     return m->ctrl.width;
-}
-
-void quamo_learn_model_config(const quamo_learn_model *m, quamo_filter_config *cfg)
-{
-    cfg->velocity_ff = m->lim.velocity_ff;
 }
 
 size_t quamo_learn_model_param_count(const quamo_learn_model *m)
@@ -234,9 +229,9 @@ quamo_err quamo_learn_model_save(const quamo_learn_model *m, const char *path)
 /* Parses a weights image of n bytes; name is used in error messages. */
 static quamo_learn_model *s_parse(const unsigned char *b, size_t n, const char *name)
 {
-    if (n < W_HEADER_V2 + 4) {
+    if (n < W_HEADER + 4) {
         quamo_fail(QUAMO_ERR_TRUNCATED, "%s: %zu bytes, shorter than the %u-byte header", name,
-                   n, W_HEADER_V2 + 4);
+                   n, W_HEADER + 4);
         return NULL;
     }
     if (memcmp(b, W_MAGIC, 4) != 0) {
@@ -244,21 +239,16 @@ static quamo_learn_model *s_parse(const unsigned char *b, size_t n, const char *
         return NULL;
     }
     uint32_t version = s_get32(b + 4);
-    if (version != W_VERSION && version != 2u) {
-        quamo_fail(QUAMO_ERR_VERSION, "%s: weights format version %u, this library reads 2 and %u",
+    if (version != W_VERSION) {
+        quamo_fail(QUAMO_ERR_VERSION,
+                   "%s: weights format version %u, this library reads %u (version 2 had no kv "
+                   "head: retrain)",
                    name, version, W_VERSION);
         return NULL;
     }
-    const uint32_t header = version == 2u ? W_HEADER_V2 : W_HEADER;
-    const int nlim = version == 2u ? W_LIMITS - 1 : W_LIMITS;
-    if (n < header + 4) {
-        quamo_fail(QUAMO_ERR_TRUNCATED, "%s: %zu bytes, shorter than the version %u header of %u",
-                   name, n, version, header + 4);
-        return NULL;
-    }
-    if (s_get32(b + 8) != header) {
-        quamo_fail(QUAMO_ERR_PARSE, "%s: header size %u, expected %u for version %u", name,
-                   s_get32(b + 8), header, version);
+    if (s_get32(b + 8) != W_HEADER) {
+        quamo_fail(QUAMO_ERR_PARSE, "%s: header size %u, expected %u", name, s_get32(b + 8),
+                   W_HEADER);
         return NULL;
     }
     uint32_t d[6];
@@ -278,10 +268,8 @@ static quamo_learn_model *s_parse(const unsigned char *b, size_t n, const char *
         return NULL;
     }
     quamo_learn_limits lim;
-    quamo_learn_limits_default(&lim);
-    lim.velocity_ff = 0.0; /* version 2 */
     double *l = &lim.kp_max_joint;
-    for (int i = 0; i < nlim; i++) {
+    for (int i = 0; i < W_LIMITS; i++) {
         uint64_t u = s_get64(b + 52 + 8 * i);
         memcpy(&l[i], &u, 8);
     }
@@ -292,7 +280,7 @@ static quamo_learn_model *s_parse(const unsigned char *b, size_t n, const char *
         quamo_fail(QUAMO_ERR_PARSE, "%s: parameter counts do not match the layer shapes", name);
         return NULL;
     }
-    size_t want = header + (cs.n_params + is.n_params) * sizeof(float) + 4;
+    size_t want = W_HEADER + (cs.n_params + is.n_params) * sizeof(float) + 4;
     if (n != want) {
         quamo_fail(n < want ? QUAMO_ERR_TRUNCATED : QUAMO_ERR_PARSE,
                    "%s: %zu bytes, the header's shapes need exactly %zu", name, n, want);
@@ -306,8 +294,8 @@ static quamo_learn_model *s_parse(const unsigned char *b, size_t n, const char *
     if (s_check_limits(&lim, name) != QUAMO_OK) return NULL;
     quamo_learn_model *m = s_model_alloc((int)d[1], (int)d[4], &lim);
     if (!m) return NULL;
-    memcpy(m->ctrl_w, b + header, cs.n_params * sizeof(float));
-    memcpy(m->init_w, b + header + cs.n_params * sizeof(float), is.n_params * sizeof(float));
+    memcpy(m->ctrl_w, b + W_HEADER, cs.n_params * sizeof(float));
+    memcpy(m->init_w, b + W_HEADER + cs.n_params * sizeof(float), is.n_params * sizeof(float));
     for (size_t k = 0; k < cs.n_params; k++)
         if (!isfinite(m->ctrl_w[k])) {
             quamo_fail(QUAMO_ERR_PARSE, "%s: ControlNet parameter %zu is not finite", name, k);
@@ -438,6 +426,8 @@ static void s_heads_from_float(const quamo_learn_limits *lim, const float *o, do
             g->bias[r][k] = bm * (2.0f / (1.0f + expf(-2.0f * o[3 * n + i])) - 1.0f);
         }
     }
+    const float kvm = (float)lim->kv_max;
+    for (int j = 0; j < QUAMO_SMPL_JOINTS; j++) g->kv[j] = kvm / (1.0f + expf(-o[4 * n + j]));
     learn_tie_leaves(g);
 }
 
@@ -534,12 +524,11 @@ static void s_state_output(const quamo_filter_state *st, quamo_pose *out)
 quamo_err quamo_learn_track_step(quamo_learn_runner *r, quamo_learn_track *t, const quamo_pose *ref,
                                  double dt_s, const quamo_filter_config *cfg, quamo_pose *out)
 {
-    quamo_filter_config c;
-    if (cfg)
-        c = *cfg;
-    else
-        quamo_filter_config_default(&c);
-    quamo_learn_model_config(r->m, &c);
+    quamo_filter_config def;
+    if (!cfg) {
+        quamo_filter_config_default(&def);
+        cfg = &def;
+    }
     if (!s_pose_finite(ref))
         return quamo_fail(QUAMO_ERR_INVALID, "learned track: reference pose has a non-finite "
                                              "value, expected finite root and rotations");
@@ -556,7 +545,7 @@ quamo_err quamo_learn_track_step(quamo_learn_runner *r, quamo_learn_track *t, co
     } else {
         quamo_gains g;
         quamo_learn_gains(r, &t->st, ref, dt_s, &g);
-        quamo_err err = quamo_filter_step(&t->st, ref, &g, dt_s, &c, NULL);
+        quamo_err err = quamo_filter_step(&t->st, ref, &g, dt_s, cfg, NULL);
         if (err != QUAMO_OK) return err;
         if (t->frames < 1000000) t->frames++;
     }

@@ -290,6 +290,7 @@ void learn_tie_leaves(quamo_gains *g)
             g->ka[j][k] = g->ka[p][k];
             g->bias[j][k] = 0.0;
         }
+        g->kv[j] = g->kv[p];
     }
 }
 
@@ -304,6 +305,8 @@ void learn_tie_leaves_backward(quamo_gains *dg)
             dg->ka[p][k] += dg->ka[j][k];
             dg->kp[j][k] = dg->kd[j][k] = dg->ka[j][k] = dg->bias[j][k] = 0.0;
         }
+        dg->kv[p] += dg->kv[j];
+        dg->kv[j] = 0.0;
     }
 }
 
@@ -327,6 +330,7 @@ void learn_ctrl_heads(const quamo_learn_limits *lim, const double *out, double d
             g->bias[r][k] = lim->bias_max * tanh(out[3 * n + i]);
         }
     }
+    for (int j = 0; j < QUAMO_SMPL_JOINTS; j++) g->kv[j] = lim->kv_max * s_sigmoid(out[4 * n + j]);
     learn_tie_leaves(g);
 }
 
@@ -357,6 +361,10 @@ void learn_ctrl_heads_backward(const quamo_learn_limits *lim, const double *out,
             double t = tanh(out[3 * n + i]);
             dout[3 * n + i] = dg->bias[r][k] * lim->bias_max * (1.0 - t * t);
         }
+    }
+    for (int j = 0; j < QUAMO_SMPL_JOINTS; j++) {
+        double s = s_sigmoid(out[4 * n + j]);
+        dout[4 * n + j] = dg->kv[j] * lim->kv_max * s * (1.0 - s);
     }
 }
 
@@ -485,19 +493,17 @@ static void s_ref_accel(const quamo_filter_state *st, const double ref[4], int j
     for (int k2 = 0; k2 < 3; k2++) a[k2] = v1[k2] * wt - v2[k2] * wp;
 }
 
-/* The velocity feed-forward's reference angular velocity times κV, w = κV · 2/Δt ·
- * vec(std(q̂_t ⊗ q̂*_{t-1})) (filter.h; zero when κV is 0). With one sub-step (h = Δt) the
- * step adds (κD − κP Δt/2) ⊙ w to ω̇. */
+/* The velocity feed-forward's reference angular velocity ω̂ = 2/Δt · vec(std(q̂_t ⊗ q̂*_{t-1}))
+ * (filter.h). With one sub-step (h = Δt)
+ * the step adds κV (κD − κP Δt/2) ⊙ ω̂ to ω̇. */
 static void s_ref_velocity(const quamo_filter_state *st, const double ref[4], int j, double dt,
-                           double vff, double w[3])
+                           double w[3])
 {
-    w[0] = w[1] = w[2] = 0.0;
-    if (!(vff > 0.0)) return;
     double c[4], t[4], v[3];
     s_conj(st->ref_prev[j], c);
     learn_qmul(ref, c, t);
     s_vec_std(t, v);
-    for (int k = 0; k < 3; k++) w[k] = (2.0 * vff / dt) * v[k];
+    for (int k = 0; k < 3; k++) w[k] = (2.0 / dt) * v[k];
 }
 
 /* The gate of filter.h with its release: closed when some |e_i| > gate, unless the joint has
@@ -561,18 +567,21 @@ void learn_step(quamo_filter_state *st, const quamo_pose *ref, const quamo_gains
     for (int j = 0; j < QUAMO_SMPL_JOINTS; j++) {
         double e[3], a[3], s, u[3], E[4], w[3];
         s_ref_accel(st, ref->rot[j], j, dt, a);
-        s_ref_velocity(st, ref->rot[j], j, dt, cfg->velocity_ff, w);
+        const double kv = cfg->velocity_ff + g->kv[j];
+        s_ref_velocity(st, ref->rot[j], j, dt, w); /* at κV = 0 too: the kv gradient */
         s_error(ref->rot[j], st->q[j], e, &s);
-        if (s_gate(&st->gated_s[j], e, cfg->gate, cfg->gate_release_s, dt)) {
+        const int prev_gated = st->gated_s[j] > 0.0;
+        int gated = s_gate(&st->gated_s[j], e, cfg->gate, cfg->gate_release_s, dt);
+        if (gated) {
             e[0] = e[1] = e[2] = 0.0;
             a[0] = a[1] = a[2] = 0.0;
-            w[0] = w[1] = w[2] = 0.0;
         }
+        if (gated || prev_gated) w[0] = w[1] = w[2] = 0.0;
         for (int k = 0; k < 3; k++) {
             double acc = g->kp[j][k] * e[k] - g->kd[j][k] * st->omega[j][k];
             if (cfg->use_bias) acc += g->bias[j][k];
             if (cfg->use_accel) acc += g->ka[j][k] * a[k];
-            acc += (g->kd[j][k] - g->kp[j][k] * dt * 0.5) * w[k];
+            acc += kv * (g->kd[j][k] - g->kp[j][k] * dt * 0.5) * w[k];
             st->omega[j][k] += acc * dt;
             u[k] = 0.5 * dt * st->omega[j][k];
         }
@@ -600,19 +609,21 @@ void learn_step_backward(const quamo_filter_state *st0, const quamo_pose *ref,
     for (int j = 0; j < QUAMO_SMPL_JOINTS; j++) {
         double e[3], a[3], s, u[3], E[4], w1[3], w[3], gated_s = st0->gated_s[j];
         s_ref_accel(st0, ref->rot[j], j, dt, a);
-        s_ref_velocity(st0, ref->rot[j], j, dt, cfg->velocity_ff, w);
+        const double kv = cfg->velocity_ff + g->kv[j];
+        s_ref_velocity(st0, ref->rot[j], j, dt, w);
         s_error(ref->rot[j], st0->q[j], e, &s);
+        const int prev_gated = gated_s > 0.0;
         int gated = s_gate(&gated_s, e, cfg->gate, cfg->gate_release_s, dt);
         if (gated) {
             e[0] = e[1] = e[2] = 0.0;
             a[0] = a[1] = a[2] = 0.0;
-            w[0] = w[1] = w[2] = 0.0;
         }
+        if (gated || prev_gated) w[0] = w[1] = w[2] = 0.0;
         for (int k = 0; k < 3; k++) {
             double acc = g->kp[j][k] * e[k] - g->kd[j][k] * st0->omega[j][k];
             if (cfg->use_bias) acc += g->bias[j][k];
             if (cfg->use_accel) acc += g->ka[j][k] * a[k];
-            acc += (g->kd[j][k] - g->kp[j][k] * dt * 0.5) * w[k];
+            acc += kv * (g->kd[j][k] - g->kp[j][k] * dt * 0.5) * w[k];
             w1[k] = st0->omega[j][k] + acc * dt;
             u[k] = 0.5 * dt * w1[k];
         }
@@ -625,8 +636,9 @@ void learn_step_backward(const quamo_filter_state *st0, const quamo_pose *ref,
         for (int k = 0; k < 3; k++) {
             double dw1 = domega[j][k] + 0.5 * dt * du[k];
             dacc[k] = dw1 * dt;
-            dg->kp[j][k] += dacc[k] * (e[k] - dt * 0.5 * w[k]);
-            dg->kd[j][k] += dacc[k] * (w[k] - st0->omega[j][k]);
+            dg->kp[j][k] += dacc[k] * (e[k] - kv * dt * 0.5 * w[k]);
+            dg->kd[j][k] += dacc[k] * (kv * w[k] - st0->omega[j][k]);
+            dg->kv[j] += dacc[k] * (g->kd[j][k] - g->kp[j][k] * dt * 0.5) * w[k];
             if (cfg->use_bias) dg->bias[j][k] += dacc[k];
             if (cfg->use_accel) dg->ka[j][k] += dacc[k] * a[k];
             domega[j][k] = dw1 - g->kd[j][k] * dacc[k];

@@ -41,7 +41,7 @@ void quamo_learn_train_options_default(quamo_learn_train_options *o)
     o->w_root = 1.0;
     o->w_acc = 4.0;
     o->w_rot = 0.2;
-    o->velocity_ff = 0.0;
+    o->kv_max = 0.0;
     o->rate_min_hz = 10.0;
     o->rate_max_hz = 240.0;
     o->mirror_prob = 0.5;
@@ -444,9 +444,9 @@ static quamo_err s_ckpt_load(const char *path, const quamo_learn_train_options *
         err = quamo_fail(QUAMO_ERR_CRC, "%s: CRC32 mismatch (file corrupt)", path);
         goto done;
     }
-    if (l.velocity_ff != o->velocity_ff) {
-        err = quamo_fail(QUAMO_ERR_INVALID, "%s: made with velocity_ff %g; this run has %g", path,
-                         l.velocity_ff, o->velocity_ff);
+    if (l.kv_max != o->kv_max) {
+        err = quamo_fail(QUAMO_ERR_INVALID, "%s: made with kv_max %g; this run has %g", path,
+                         l.kv_max, o->kv_max);
         goto done;
     }
     *lim = l;
@@ -515,7 +515,7 @@ static int s_options_ok(const quamo_learn_train_options *o)
     return o->epochs >= 1 && o->warmup_epochs >= 0 && o->batches_per_epoch >= 1 && o->batch >= 1 &&
            o->frames >= 3 && o->train_presets >= 1 && o->lr > 0 && o->rate_min_hz > 0 && o->rate_max_hz >= o->rate_min_hz &&
            o->out_path && o->validation_seeds >= 1 && o->weight_ema >= 0.0 && o->weight_ema < 1.0 &&
-           o->validation_seeds <= VAL_MAX_SEEDS && o->velocity_ff >= 0.0 && o->velocity_ff <= 1.0;
+           o->validation_seeds <= VAL_MAX_SEEDS && o->kv_max >= 0.0 && o->kv_max <= 1.0;
 }
 
 /* The optimizer's arrays for model's parameters (copied into opt->p and the average) and the
@@ -685,7 +685,7 @@ quamo_err quamo_learn_train(const quamo_learn_train_options *o, quamo_learn_trai
     /* model, parameters, optimizer */
     quamo_learn_limits lim;
     quamo_learn_limits_default(&lim);
-    lim.velocity_ff = o->velocity_ff;
+    lim.kv_max = o->kv_max;
     model = quamo_learn_model_new(o->ctrl_width, o->init_width, &lim, o->seed);
     if (!model) {
         err = QUAMO_ERR_INVALID;
@@ -713,7 +713,6 @@ quamo_err quamo_learn_train(const quamo_learn_train_options *o, quamo_learn_trai
         roll.lim = model->lim;
         rep->resumed_step = (long)opt.step;
     }
-    quamo_learn_model_config(model, &roll.cfg); /* the step trained through is the one run */
 
     const uint64_t total = (uint64_t)o->epochs * (uint64_t)o->batches_per_epoch;
     double t_start = s_now(), ema = NAN;
