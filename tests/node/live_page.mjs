@@ -8,9 +8,10 @@
 //        [--expect-mode truth|difference] [--expect-hz HZ] [--shot FILE.png] [--chromium PATH]
 // --expect-hz: every pose/ topic's rate shown within 25 % of HZ. --also-difference: a second
 // tab with ?truth=none (no truth topic) shows the raw-vs-filtered figures ("difference" mode).
-// --compare BIN --compare-sub URL [--window S]: the page's figures start again
-// (window.quamoLive.reset()) as BIN (quamo-compare) starts on URL for S s (default 10); then the
-// page's MPJPE and Accel over those S s must be within 5 % (MPJPE) and 15 % (Accel) of
+// --compare BIN --compare-sub URL [--window S]: BIN (quamo-compare) runs on URL for S s
+// (default 10); the page's figures start again (window.quamoLive.reset()) at its first line
+// with paired frames, and when it exits the page's MPJPE and Accel must be within 5 % (MPJPE)
+// and 15 % (Accel) of
 // quamo-compare's summary: same streams, same window, same definitions; what differs is the
 // frames the page lost to the bridge's queue while it was busy drawing, and a few ms at the ends.
 // --shot writes a screenshot of the whole page. Prints one line per check and
@@ -51,14 +52,27 @@ let pass = 0, fail = 0;
 
 async function compareWindow(page) {
   const w = opt.window || 10, json = path.join(tmpdir(), `live_page_compare_${process.pid}.json`);
-  const child = spawn(opt.compare, ["--sub", opt.compareSub, "--period", "0", "--duration", String(w), "--json", json],
-    { stdio: ["ignore", "ignore", "inherit"] });
+  // quamo-compare prints a line every 0.25 s; the page's window starts at its first line with
+  // paired frames (not at its spawn: under a sanitizer its start-up and connect took seconds,
+  // and the two windows then covered different motion) and ends when it exits
+  const child = spawn(opt.compare, ["--sub", opt.compareSub, "--period", "0.25", "--duration", String(w), "--json", json],
+    { stdio: ["ignore", "pipe", "inherit"] });
   const exited = new Promise((res) => child.on("exit", (code) => res(code)));
+  let buf = "", paired = false;
+  const first = new Promise((res) => {
+    child.stdout.on("data", (d) => {
+      buf += d.toString();
+      if (!paired && /^t=.*raw: MPJPE/m.test(buf)) { paired = true; res(true); }
+    });
+    child.on("exit", () => res(false));
+  });
+  const started = await first;
   await page.evaluate(() => window.quamoLive.reset());
-  await page.waitForTimeout(w * 1000);
-  await page.waitForTimeout(300); // the panel refresh that publishes sinceLoad
-  const p = (await page.evaluate(() => ({ ...window.quamoLive }))).sinceLoad;
   const code = await exited;
+  // the panel's last refresh (every 250 ms) before the exit: the page's window is inside the
+  // tool's, short by at most a refresh at each end
+  const p = (await page.evaluate(() => ({ ...window.quamoLive }))).sinceLoad;
+  check(started, "quamo-compare paired frames with the truth");
   let c = null;
   try {
     c = JSON.parse(readFileSync(json, "utf8"));
