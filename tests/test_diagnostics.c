@@ -48,6 +48,7 @@ int main(void)
 {
     quamo_gains gains;
     CHECK(quamo_pipeline_gains("untuned", &gains) == QUAMO_OK, "gains: %s", quamo_last_error());
+    gains.kv[3] = 0.25; /* a joint's own feed-forward reaches the message */
     quamo_tracks_config cfg;
     quamo_tracks_config_default(&cfg);
     cfg.capacity = 4;
@@ -134,7 +135,8 @@ int main(void)
             CHECK(td->n_kp == 3 * QUAMO_GAIN_ROWS && td->n_error == QUAMO_SMPL_JOINTS &&
                       td->kp[3 * 5 + 1] == (float)gains.kp[5][1] &&
                       td->kd[3 * 24 + 2] == (float)gains.kd[24][2] &&
-                      td->bias[0] == (float)gains.bias[0][0],
+                      td->bias[0] == (float)gains.bias[0][0] &&
+                      td->n_kv == QUAMO_SMPL_JOINTS && td->kv[3] == 0.25f && td->kv[4] == 0.0f,
                   "track %u gains", td->track_id);
             CHECK(td->last_dt_present_case == QUAMO__TRACK_DIAGNOSTICS__LAST_DT_PRESENT_LAST_DT_S &&
                       fabs(td->last_dt_s - 0.033) < 1e-6,

@@ -11,7 +11,7 @@
 
 #define S_STATUS_MAX_BYTES 4096
 #define S_GAIN_FLOATS (3 * QUAMO_GAIN_ROWS)
-#define S_TRACK_FLOATS (4 * S_GAIN_FLOATS + QUAMO_SMPL_JOINTS) /* kp kd ka bias, error */
+#define S_TRACK_FLOATS (4 * S_GAIN_FLOATS + 2 * QUAMO_SMPL_JOINTS) /* kp kd ka bias, error, kv */
 
 static const char *const s_transport_names[QUAMO_DIAG_TRANSPORT_COUNT] = {
     "transport_malformed", "transport_oversized",   "transport_dropped",
@@ -245,6 +245,9 @@ static void s_fill_track(quamo_diagnostics *self, size_t k, const quamo_track_in
             (float)quamo_quat_angle_between(info->state->q[j], info->state->ref_prev[j]);
     td->n_error = QUAMO_SMPL_JOINTS;
     td->error = fl + 4 * G;
+    for (int j = 0; j < QUAMO_SMPL_JOINTS; j++) fl[4 * G + QUAMO_SMPL_JOINTS + j] = (float)g->kv[j];
+    td->n_kv = QUAMO_SMPL_JOINTS;
+    td->kv = fl + 4 * G + QUAMO_SMPL_JOINTS;
     td->last_dt_present_case = QUAMO__TRACK_DIAGNOSTICS__LAST_DT_PRESENT_LAST_DT_S;
     td->last_dt_s = (float)info->last_dt_s;
 }
