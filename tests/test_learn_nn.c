@@ -220,7 +220,7 @@ static void test_file(void)
     c[4] = 2; /* the format before the kv head */
     fix_crc(c, n);
     spit(bad, c, n);
-    expect_load_error(bad, "version 2", "version 2, this library reads 3");
+    expect_load_error(bad, "version 2", "version 2, this library reads 3 (version 2 has no kv head");
     memcpy(c, b, n);
     c[12] = 200; /* ControlNet input 200 instead of 273 */
     fix_crc(c, n);

@@ -240,10 +240,9 @@ static quamo_learn_model *s_parse(const unsigned char *b, size_t n, const char *
     }
     uint32_t version = s_get32(b + 4);
     if (version != W_VERSION) {
-        quamo_fail(QUAMO_ERR_VERSION,
-                   "%s: weights format version %u, this library reads %u (version 2 had no kv "
-                   "head: retrain)",
-                   name, version, W_VERSION);
+        quamo_fail(QUAMO_ERR_VERSION, "%s: weights format version %u, this library reads %u%s",
+                   name, version, W_VERSION,
+                   version == 2u ? " (version 2 has no kv head: retrain with quamo-train)" : "");
         return NULL;
     }
     if (s_get32(b + 8) != W_HEADER) {
