@@ -470,10 +470,21 @@ static void s_vec_std(const double q[4], double v[3])
     v[2] = s * q[3];
 }
 
-/* Reference acceleration â of filter.h (zero until two earlier references exist): the
- * per-frame difference rescaled to the 25 Hz frame the gains are quoted at,
- * â = Δ₀² · 2/(Δ_t + Δ_{t-1}) · (d_t/Δ_t − d_{t-1}/Δ_{t-1}). */
-static void s_ref_accel(const quamo_filter_state *st, const double ref[4], int j, double dt,
+/* The reference's per-frame increment d_t = vec(std(q̂_t ⊗ q̂*_{t-1})) of filter.h: the
+ * velocity feed-forward's ω̂ = 2 d_t/Δt (the step adds κV (κD − κP Δt/2) ⊙ ω̂ to ω̇ with its one
+ * sub-step, h = Δt) and the first difference of â. */
+static void s_ref_increment(const quamo_filter_state *st, const double ref[4], int j, double d[3])
+{
+    double c[4], t[4];
+    s_conj(st->ref_prev[j], c);
+    learn_qmul(ref, c, t);
+    s_vec_std(t, d);
+}
+
+/* Reference acceleration â of filter.h (zero until two earlier references exist) from this
+ * frame's increment d1: the per-frame difference rescaled to the 25 Hz frame the gains are
+ * quoted at, â = Δ₀² · 2/(Δ_t + Δ_{t-1}) · (d_t/Δ_t − d_{t-1}/Δ_{t-1}). */
+static void s_ref_accel(const quamo_filter_state *st, const double d1[3], int j, double dt,
                         double a[3])
 {
     if (st->ref_count < 2) {
@@ -483,27 +494,11 @@ static void s_ref_accel(const quamo_filter_state *st, const double ref[4], int j
     double dtp = st->dt_prev_s > 0.0 ? st->dt_prev_s : dt;
     double k = QUAMO_FILTER_KA_REF_DT_S * QUAMO_FILTER_KA_REF_DT_S * 2.0 / (dt + dtp);
     double wt = k / dt, wp = k / dtp;
-    double c[4], t[4], v1[3], v2[3];
-    s_conj(st->ref_prev[j], c);
-    learn_qmul(ref, c, t);
-    s_vec_std(t, v1);
+    double c[4], t[4], v2[3];
     s_conj(st->ref_prev2[j], c);
     learn_qmul(st->ref_prev[j], c, t);
     s_vec_std(t, v2);
-    for (int k2 = 0; k2 < 3; k2++) a[k2] = v1[k2] * wt - v2[k2] * wp;
-}
-
-/* The velocity feed-forward's reference angular velocity ω̂ = 2/Δt · vec(std(q̂_t ⊗ q̂*_{t-1}))
- * (filter.h). With one sub-step (h = Δt)
- * the step adds κV (κD − κP Δt/2) ⊙ ω̂ to ω̇. */
-static void s_ref_velocity(const quamo_filter_state *st, const double ref[4], int j, double dt,
-                           double w[3])
-{
-    double c[4], t[4], v[3];
-    s_conj(st->ref_prev[j], c);
-    learn_qmul(ref, c, t);
-    s_vec_std(t, v);
-    for (int k = 0; k < 3; k++) w[k] = (2.0 / dt) * v[k];
+    for (int k2 = 0; k2 < 3; k2++) a[k2] = d1[k2] * wt - v2[k2] * wp;
 }
 
 /* The gate of filter.h with its release: closed when some |e_i| > gate, unless the joint has
@@ -566,9 +561,10 @@ void learn_step(quamo_filter_state *st, const quamo_pose *ref, const quamo_gains
 {
     for (int j = 0; j < QUAMO_SMPL_JOINTS; j++) {
         double e[3], a[3], s, u[3], E[4], w[3];
-        s_ref_accel(st, ref->rot[j], j, dt, a);
+        s_ref_increment(st, ref->rot[j], j, w);
+        s_ref_accel(st, w, j, dt, a);
+        for (int k = 0; k < 3; k++) w[k] *= 2.0 / dt; /* ω̂, at κV = 0 too: the kv gradient */
         const double kv = cfg->velocity_ff + g->kv[j];
-        s_ref_velocity(st, ref->rot[j], j, dt, w); /* at κV = 0 too: the kv gradient */
         s_error(ref->rot[j], st->q[j], e, &s);
         const int prev_gated = st->gated_s[j] > 0.0;
         int gated = s_gate(&st->gated_s[j], e, cfg->gate, cfg->gate_release_s, dt);
@@ -608,9 +604,10 @@ void learn_step_backward(const quamo_filter_state *st0, const quamo_pose *ref,
 {
     for (int j = 0; j < QUAMO_SMPL_JOINTS; j++) {
         double e[3], a[3], s, u[3], E[4], w1[3], w[3], gated_s = st0->gated_s[j];
-        s_ref_accel(st0, ref->rot[j], j, dt, a);
+        s_ref_increment(st0, ref->rot[j], j, w);
+        s_ref_accel(st0, w, j, dt, a);
+        for (int k = 0; k < 3; k++) w[k] *= 2.0 / dt; /* ω̂, at κV = 0 too: the kv gradient */
         const double kv = cfg->velocity_ff + g->kv[j];
-        s_ref_velocity(st0, ref->rot[j], j, dt, w);
         s_error(ref->rot[j], st0->q[j], e, &s);
         const int prev_gated = gated_s > 0.0;
         int gated = s_gate(&gated_s, e, cfg->gate, cfg->gate_release_s, dt);

@@ -125,14 +125,12 @@ quamo_pipeline_tracks *quamo_pipeline_tracks_new(const char *gains, const char *
         self->model = weights ? quamo_learn_model_load(weights) : quamo_learn_model_load_default();
         self->runner = self->model ? quamo_learn_runner_new(self->model, 1) : NULL;
         if (!self->runner) goto fail;
-    }
-    /* the tuned set comes with its velocity feed-forward (learned gains carry their own kv) */
-    quamo_tracks_config c;
-    if (cfg) c = *cfg;
-    else quamo_tracks_config_default(&c);
-    if (learned) {
-        self->tracks = quamo_tracks_new(&c, quamo_learn_tracks_gains, self->runner);
+        self->tracks = quamo_tracks_new(cfg, quamo_learn_tracks_gains, self->runner);
     } else {
+        /* the tuned set comes with its velocity feed-forward (learned gains carry their own kv) */
+        quamo_tracks_config c;
+        if (cfg) c = *cfg;
+        else quamo_tracks_config_default(&c);
         if (gains && !strcmp(gains, "fixed")) quamo_gain_groups_config(&quamo_tuned.fixed, &c.filter);
         self->tracks = quamo_tracks_new(&c, quamo_tracks_fixed_gains, &self->gains);
     }
