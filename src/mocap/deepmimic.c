@@ -72,7 +72,9 @@ static int s_character(const char *path, dm_joint *js, int *n)
             s_num(j, "AttachThetaY", &th[1], t.name, j->line) ||
             s_num(j, "AttachThetaZ", &th[2], t.name, j->line))
             goto done;
-        if ((int)id != i || parent < -1 || parent >= i || (i == 0) != (parent < 0)) {
+        /* compared as doubles: a huge or fractional ID or parent is refused, never cast */
+        if (id != (double)i || parent != floor(parent) || parent < -1 || parent >= i ||
+            (i == 0) != (parent < 0)) {
             quamo_fail(QUAMO_ERR_PARSE,
                        "%s:%d: joint %d: expected ID %d and a parent before it (root first)", t.name,
                        j->line, i, i);
