@@ -101,7 +101,9 @@ static int s_oracle(const char *json, const char *key, float out[33][4])
         for (int k = 0; k < 4; k++) {
             p = strstr(p, f[k]);
             if (!p) return -1;
-            p = strchr(p, ':') + 1;
+            const char *colon = strchr(p, ':');
+            if (!colon) return -1;
+            p = colon + 1;
             out[i][k] = strtof(p, NULL);
         }
     return 0;
@@ -345,7 +347,7 @@ static quamo_err s_try_models(const char *dir, const uint8_t *det, size_t dn, co
 static void s_hostile_models(void)
 {
     char p[8192];
-    size_t dn, ln;
+    size_t dn = 0, ln = 0;
     snprintf(p, sizeof p, "%s/pose_detection.tflite", s_models);
     uint8_t *det = (uint8_t *)s_read(p, &dn);
     snprintf(p, sizeof p, "%s/pose_landmark_lite.tflite", s_models);

@@ -235,7 +235,8 @@ const char *quamo_regressor_node_endpoint(const quamo_regressor_node *self)
 static void s_reject(quamo_regressor_node *self, const char *why)
 {
     self->st.rejected++;
-    snprintf(self->detail, sizeof self->detail, "rejected: %s", why);
+    snprintf(self->detail, sizeof self->detail, "rejected: %.*s",
+             (int)(sizeof self->detail - sizeof "rejected: "), why); /* a summary: cut to fit */
     if (self->st.rejected <= S_REJECT_LINES) s_log(self, "rejected: %s", why);
     if (self->st.rejected == S_REJECT_LINES)
         s_log(self, "further rejected images are counted, not shown");

@@ -221,7 +221,7 @@ static int s_decompose(quamo_robot_solver *s, const double grot[QUAMO_SMPL_JOINT
         if (!s->chain_active[c]) continue;
         const quamo_robot_map_chain *mc = &map->chains[c];
         s_chain *sc = &s->chains[c];
-        double D[4], prev[3], t[3], lo[3] = {-INFINITY, -INFINITY, -INFINITY},
+        double D[4], prev[3] = {0, 0, 0}, t[3], lo[3] = {-INFINITY, -INFINITY, -INFINITY},
                hi[3] = {INFINITY, INFINITY, INFINITY};
         s_chain_target(mc, sc, grot, D);
         for (int k = 0; k < mc->n; k++) {
