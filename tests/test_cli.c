@@ -157,6 +157,16 @@ static void s_table_tests(void)
     CHECK(quamo_cli_number_pair("20,60", 5, 240, &a, &b) == 0 && a == 20 && b == 60, "pair");
     CHECK(quamo_cli_number_pair("60,20", 5, 240, &a, &b) == -1 && a == 20, "pair out of order");
     CHECK(quamo_cli_number_pair("20", 5, 240, &a, &b) == -1, "pair without comma");
+    double l[8] = {0};
+    CHECK(quamo_cli_number_list("10,15,240", 5, 240, l, 8) == 3 && l[0] == 10 && l[2] == 240,
+          "list of three");
+    CHECK(quamo_cli_number_list("7", 5, 240, l, 8) == 1 && l[0] == 7 && l[1] == 15, "one");
+    CHECK(quamo_cli_number_list("10,,20", 5, 240, l, 8) == -1 && l[0] == 7, "empty field, untouched");
+    CHECK(quamo_cli_number_list("10,", 5, 240, l, 8) == -1, "trailing comma");
+    CHECK(quamo_cli_number_list("", 5, 240, l, 8) == -1, "empty");
+    CHECK(quamo_cli_number_list("10,300", 5, 240, l, 8) == -1, "out of range");
+    CHECK(quamo_cli_number_list("1,2,3", 1, 9, l, 2) == -1, "more than max");
+    CHECK(quamo_cli_number_list("10,nan", 5, 240, l, 8) == -1, "NaN");
 }
 
 int main(void)

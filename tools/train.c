@@ -72,9 +72,12 @@ int main(int argc, char **argv)
     int threads = 1, rc = 2, quiet = 0, no_select = 0, stop_after = 0;
     char *clips_buf = NULL;
     const char *clips[S_CLIPS_MAX];
-    const char *log_path = NULL, *clips_arg = NULL, *rates = NULL;
-    char rates_def[64];
+    const char *log_path = NULL, *clips_arg = NULL, *rates = NULL, *val_rates = NULL;
+    char rates_def[64], val_rates_def[128];
     snprintf(rates_def, sizeof rates_def, "%g,%g", o.rate_min_hz, o.rate_max_hz);
+    for (int i = 0, n = 0; i < o.validation_nrates; i++)
+        n += snprintf(val_rates_def + n, sizeof val_rates_def - (size_t)n, "%s%g", i ? "," : "",
+                      o.validation_rates[i]);
     quamo_cli_opt opts[] = {
         QUAMO_CLI_OPT_STRING("--clips", &clips_arg, "PATH[,PATH...]",
                              "mocap files or folders instead of the TRAIN split"),
@@ -117,6 +120,9 @@ int main(int argc, char **argv)
                              "decay X per step (0 = the raw weights)"),
         QUAMO_CLI_OPT_INT("--val-seeds", &o.validation_seeds, 1, 16, "N",
                           "validation noise seeds 1..N per preset, pooled"),
+        QUAMO_CLI_OPT_STRING("--val-rates", &val_rates, "HZ,HZ,...",
+                             "validation rates (each clip and preset at each; 1 to 8)",
+                             .def = val_rates_def),
         QUAMO_CLI_OPT_INT("--threads", &threads, 1, 256, "N",
                           "OpenBLAS threads (1: deterministic, polite)"),
         QUAMO_CLI_OPT_STRING("--log", &log_path, "FILE", "append one line per epoch to FILE"),
@@ -137,6 +143,10 @@ int main(int argc, char **argv)
     o.stop_after_steps = stop_after;
     if (rates && quamo_cli_number_pair(rates, 5, 240, &o.rate_min_hz, &o.rate_max_hz))
         return quamo_cli_bad_value(PROG, "--rates", rates, "LO,HI in Hz with 5 <= LO <= HI <= 240");
+    if (val_rates && (o.validation_nrates = quamo_cli_number_list(
+                          val_rates, 5, 240, o.validation_rates, QUAMO_LEARN_MAX_VAL_RATES)) < 0)
+        return quamo_cli_bad_value(PROG, "--val-rates", val_rates,
+                                   "1 to 8 rates in Hz, each in [5, 240], comma-separated");
     if (clips_arg) {
         clips_buf = strdup(clips_arg);
         if (!clips_buf) {

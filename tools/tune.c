@@ -25,22 +25,6 @@ static const char s_about[] =
     "  Then the root-translation parameters (One Euro root min_cutoff/beta, EMA root tau,\n"
     "  QuaMo root_trans kp/kd) on J_root = mean over rates and presets of G-MPJPE/G-MPJPE_raw.";
 
-/* "15,25,60,120" into o->rates: 1..QUAMO_TUNE_MAX_RATES numbers in [1, 1000]. */
-static int s_parse_rates(const char *s, quamo_tune_options *o)
-{
-    char buf[256];
-    if (snprintf(buf, sizeof buf, "%s", s) >= (int)sizeof buf) return -1;
-    int n = 0;
-    char *save = NULL;
-    for (char *t = strtok_r(buf, ",", &save); t; t = strtok_r(NULL, ",", &save)) {
-        if (n == QUAMO_TUNE_MAX_RATES || quamo_cli_number(t, 1, 1000, &o->rates[n]) != 0) return -1;
-        n++;
-    }
-    if (n == 0) return -1;
-    o->nrates = n;
-    return 0;
-}
-
 static void s_log(void *user, const char *line)
 {
     (void)user;
@@ -87,7 +71,7 @@ int main(int argc, char **argv)
     o.passes = passes;
     o.lambda = LAMBDA;
     o.penalty = penalty;
-    if (rates && s_parse_rates(rates, &o) != 0)
+    if (rates && (o.nrates = quamo_cli_number_list(rates, 1, 1000, o.rates, QUAMO_TUNE_MAX_RATES)) < 0)
         return quamo_cli_bad_value(PROG, "--rates", rates, "1 to 8 rates in Hz, each in [1, 1000], comma-separated");
     o.methods = only;
     o.log = s_log;

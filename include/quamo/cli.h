@@ -204,6 +204,10 @@ int quamo_cli_number(const char *s, double lo, double hi, double *v);
  * or -1 with *a, *b untouched. */
 int quamo_cli_number_pair(const char *s, double lo, double hi, double *a, double *b);
 
+/* Parses "X,Y,..." (1..max numbers, each in [lo, hi], no empty field; max <= 64) into out.
+ * No output. Returns the count, or -1 with out untouched. */
+int quamo_cli_number_list(const char *s, double lo, double hi, double *out, int max);
+
 /* ---- real-time mode (quamo/realtime.h, docs/measurements.md) ---- */
 
 /* The options of a latency-critical node: QUAMO_CLI_OPTS_REALTIME(&rt) in its table (four

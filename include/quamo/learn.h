@@ -24,7 +24,7 @@
 extern "C" {
 #endif
 
-#define QUAMO_LEARN_MAX_VAL_RATES 6 /* validation rates at most */
+#define QUAMO_LEARN_MAX_VAL_RATES 8 /* validation rates at most */
 
 /* Ranges of the heads. Joint kp acts on e ≈ θ/2, so the discrete loop of one axis has
  * K = kp/2 · dt² and D = kd · dt (root: K = kp · dt²); the heads cap K ≤ k_disc_max and
@@ -154,7 +154,7 @@ typedef struct {
     int n_clips;
     const char *data_dir;        /* NULL: quamo_default_data_dir() */
     const char *validation_clip; /* NULL: the VALIDATION split's clips */
-    double validation_rates[QUAMO_LEARN_MAX_VAL_RATES]; /* 10, 25, 60, 240 Hz */
+    double validation_rates[QUAMO_LEARN_MAX_VAL_RATES]; /* 10, 15, 25, 30, 60, 120, 240 Hz */
     int validation_nrates;
     int validation_seeds;        /* 4: noise seeds 1..N per preset, pooled (one seed's rare
                                     events made the selection a lottery) */

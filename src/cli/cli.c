@@ -60,6 +60,26 @@ int quamo_cli_number_pair(const char *s, double lo, double hi, double *a, double
     return 0;
 }
 
+int quamo_cli_number_list(const char *s, double lo, double hi, double *out, int max)
+{
+    double v[64];
+    int n = 0;
+    if (!s || max < 1 || max > (int)(sizeof v / sizeof *v)) return -1;
+    for (const char *p = s;; n++) {
+        const char *comma = strchr(p, ',');
+        size_t len = comma ? (size_t)(comma - p) : strlen(p);
+        char one[64];
+        if (n == max || len == 0 || len >= sizeof one) return -1;
+        memcpy(one, p, len);
+        one[len] = '\0';
+        if (quamo_cli_number(one, lo, hi, &v[n])) return -1;
+        if (!comma) break;
+        p = comma + 1;
+    }
+    memcpy(out, v, (size_t)(n + 1) * sizeof *v);
+    return n + 1;
+}
+
 /* ---- the table ---- */
 
 const char *const quamo_cli_compression_names[] = {"none", "lz4", "zstd", NULL};

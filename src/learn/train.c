@@ -47,7 +47,7 @@ void quamo_learn_train_options_default(quamo_learn_train_options *o)
     o->mirror_prob = 0.5;
     o->train_presets = 3;
     o->weight_ema = 0.99;
-    static const double val_rates[] = {10, 25, 60, 240};
+    static const double val_rates[] = {10, 15, 25, 30, 60, 120, 240}; /* the must-show rates */
     o->validation_nrates = (int)QUAMO_ARRAY_LEN(val_rates);
     memcpy(o->validation_rates, val_rates, sizeof val_rates);
     o->validation_seeds = 4;
@@ -510,12 +510,21 @@ static void s_adamw(s_opt *opt, const double *grad, double sc, double lr, const 
     }
 }
 
+static int s_val_rates_ok(const quamo_learn_train_options *o)
+{
+    if (o->validation_nrates < 1 || o->validation_nrates > QUAMO_LEARN_MAX_VAL_RATES) return 0;
+    for (int r = 0; r < o->validation_nrates; r++)
+        if (!(o->validation_rates[r] > 0.0 && o->validation_rates[r] <= 1000.0)) return 0;
+    return 1;
+}
+
 static int s_options_ok(const quamo_learn_train_options *o)
 {
     return o->epochs >= 1 && o->warmup_epochs >= 0 && o->batches_per_epoch >= 1 && o->batch >= 1 &&
            o->frames >= 3 && o->train_presets >= 1 && o->lr > 0 && o->rate_min_hz > 0 && o->rate_max_hz >= o->rate_min_hz &&
            o->out_path && o->validation_seeds >= 1 && o->weight_ema >= 0.0 && o->weight_ema < 1.0 &&
-           o->validation_seeds <= VAL_MAX_SEEDS && o->kv_max >= 0.0 && o->kv_max <= 1.0;
+           o->validation_seeds <= VAL_MAX_SEEDS && o->kv_max >= 0.0 && o->kv_max <= 1.0 &&
+           s_val_rates_ok(o);
 }
 
 /* The optimizer's arrays for model's parameters (copied into opt->p and the average) and the
