@@ -1,9 +1,10 @@
 #!/usr/bin/env bash
 # The rate table of docs/learn.md: learned and fixed-gain QuaMo against the raw input on the
-# TEST split, as a whole and clip by clip, at every rate and noise preset, with quamo-eval
-# (noise seed 1; clip i of the split has seed 1 + i, as in the split's own run).
+# TEST split (or --split validation), as a whole and clip by clip, at every rate and noise
+# preset, with quamo-eval (noise seed 1; clip i of the split has seed 1 + i, as in the split's
+# own run).
 # Usage: tools/rate_table.sh [BUILD_DIR] [--weights FILE] [--rates "10 15 ..."]
-#                            [--noises "hmr2 ..."]
+#                            [--noises "hmr2 ..."] [--split test|validation]
 # Prints a markdown table per preset (MPJPE and Accel as % of raw: the split, then the worst
 # clip and its name) and a last line counting the cells above raw. Needs ../shared/data.
 set -euo pipefail
@@ -12,12 +13,14 @@ build=$here/build
 weights=()
 rates="10 15 25 30 60 120 240"
 noises="hmr2 trace blazepose"
+split=test
 while [ $# -gt 0 ]; do
     case $1 in
     --weights) weights=(--weights "$2"); shift 2 ;;
     --rates) rates=$2; shift 2 ;;
     --noises) noises=$2; shift 2 ;;
-    -h | --help) sed -n '2,8p' "$0" | cut -c3-; exit 0 ;;
+    --split) split=$2; shift 2 ;;
+    -h | --help) sed -n '2,9p' "$0" | cut -c3-; exit 0 ;;
     -*) echo "rate_table: unknown option $1 (see --help)" >&2; exit 2 ;;
     *) build=$1; shift ;;
     esac
@@ -26,8 +29,12 @@ bin=$build/bin
 data=${QUAMO_DATA:-$here/../shared/data}
 [ -x "$bin/quamo-eval" ] || { echo "rate_table: no $bin/quamo-eval (build first)" >&2; exit 1; }
 [ -d "$data/mocap" ] || { echo "rate_table: no shared data at $data" >&2; exit 1; }
-clips=(cmu/asfamc/02_01.amc cmu/asfamc/02_03.amc cmu/asfamc/02_05.amc cmu/asfamc/02_07.amc
-       cmu/asfamc/11_01.amc cmu/bvh/131_03_scaled_m.bvh)
+case $split in # the splits of quamo/splits.h, in their order
+test) clips=(cmu/asfamc/02_01.amc cmu/asfamc/02_03.amc cmu/asfamc/02_05.amc cmu/asfamc/02_07.amc
+             cmu/asfamc/11_01.amc cmu/bvh/131_03_scaled_m.bvh) ;;
+validation) clips=(cmu/asfamc/02_08.amc cmu/bvh/61_01_salsa_scaled.bvh) ;;
+*) echo "rate_table: --split $split: expected test or validation" >&2; exit 2 ;;
+esac
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 eval_csv() { # NAME RATE NOISE [ARGS...]: one row per method into $tmp/rows, tagged NAME
@@ -39,7 +46,7 @@ eval_csv() { # NAME RATE NOISE [ARGS...]: one row per method into $tmp/rows, tag
 }
 for noise in $noises; do
     for rate in $rates; do
-        eval_csv split "$rate" "$noise" --split test
+        eval_csv split "$rate" "$noise" --split "$split"
         for i in "${!clips[@]}"; do
             eval_csv "$(basename "${clips[$i]}" | cut -d_ -f1-2 | cut -d. -f1)" "$rate" "$noise" \
                 --seed $((1 + i)) "$data/mocap/${clips[$i]}"
@@ -47,7 +54,7 @@ for noise in $noises; do
     done
 done
 # rows: clip,method,noise,rate_hz,clips,frames,mpjpe,pa,accel,...
-awk -F, '
+awk -F, -v split_name="$(echo "$split" | tr a-z A-Z)" '
 { k = $1 SUBSEP $3 SUBSEP $4; m[k, $2] = $7; a[k, $2] = $9; rates[$3, $4] = 1; clip[$1] = 1 }
 END {
     n = split("hmr2 trace blazepose", ns, " ")
@@ -55,7 +62,7 @@ END {
         noise = ns[ni]; have = 0
         for (r in rates) { split(r, p, SUBSEP); if (p[1] == noise) have = 1 }
         if (!have) continue
-        printf "\n%s: MPJPE / Accel in %% of raw (TEST split; worst clip)\n\n", noise
+        printf "\n%s: MPJPE / Accel in %% of raw (%s split; worst clip)\n\n", noise, split_name
         printf "| rate | raw MPJPE / Accel | learned, split | learned, worst clip | fixed, split | fixed, worst clip |\n"
         printf "|---:|---:|---:|---|---:|---|\n"
         nr = 0

@@ -34,7 +34,7 @@ static void s_log(void *user, const char *line)
 int main(int argc, char **argv)
 {
     const char *out_path = "src/filter/tuned_defaults.c", *only = NULL, *rates = NULL;
-    double max_seconds = 60, penalty = 10;
+    double max_seconds = 60, penalty = 10, margin = 1;
     int passes = 3, synth = 0;
     quamo_cli_opt opts[] = {
         QUAMO_CLI_OPT_STRING("--out", &out_path, "FILE",
@@ -45,6 +45,9 @@ int main(int argc, char **argv)
         QUAMO_CLI_OPT_DOUBLE("--lambda", &LAMBDA, 0, 100, "L", "weight of the Accel term"),
         QUAMO_CLI_OPT_DOUBLE("--penalty", &penalty, 0, 1e6, "P",
                              "weight of the excess over the raw input"),
+        QUAMO_CLI_OPT_DOUBLE("--margin", &margin, 0.5, 1, "M",
+                             "the excess is counted from M x raw up (M < 1: a margin for\n"
+                             "clips the tuning does not see)"),
         QUAMO_CLI_OPT_STRING("--rates", &rates, "HZ,HZ,...", "rates tuned at once",
                              .def = "15,25,30,60,120"),
         QUAMO_CLI_OPT_STRING("--methods", &only, "a,b",
@@ -58,7 +61,7 @@ int main(int argc, char **argv)
         .prog = PROG,
         .usage =
             "[--out FILE] [--rates HZ,...] [--max-seconds S] [--passes N] [--lambda L] [--penalty P]\n"
-            "       [--synth] [--methods a,b]",
+            "       [--margin M] [--synth] [--methods a,b]",
         .about = s_about,
         .opts = opts,
     };
@@ -71,6 +74,7 @@ int main(int argc, char **argv)
     o.passes = passes;
     o.lambda = LAMBDA;
     o.penalty = penalty;
+    o.margin = margin;
     if (rates && (o.nrates = quamo_cli_number_list(rates, 1, 1000, o.rates, QUAMO_TUNE_MAX_RATES)) < 0)
         return quamo_cli_bad_value(PROG, "--rates", rates, "1 to 8 rates in Hz, each in [1, 1000], comma-separated");
     o.methods = only;

@@ -32,6 +32,8 @@ typedef struct {
     int passes;           /* coordinate-descent passes, 3 */
     double lambda;        /* weight of the Accel term, 1 */
     double penalty;       /* weight of the excess over raw (hinge), 10 */
+    double margin;        /* the hinge's knee as a ratio to raw, 1: a margin < 1 makes TRAIN
+                             pay from (margin × raw) up, so unseen clips land below raw */
     double rates[QUAMO_TUNE_MAX_RATES]; /* the rates tuned at once, Hz: 15, 25, 30, 60, 120 */
     int nrates;
     const char *methods;  /* "a,b": tune only these (others keep their committed values); NULL all */

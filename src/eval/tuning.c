@@ -52,20 +52,21 @@ static int s_evaluate(s_tune *t, int ri, const quamo_method *m, const void *para
     return 0;
 }
 
-static double s_hinge(double ratio)
+static double s_hinge(double ratio, double margin)
 {
-    return ratio > 1.0 ? ratio - 1.0 : 0.0;
+    return ratio > margin ? ratio - margin : 0.0;
 }
 
 /* The penalty of one (rate, preset) run: how far the aggregate and each clip (mean over
  * clips) are above the raw input, on MPJPE and Accel. */
-static double s_penalty(const s_rate *R, int p, double mm, double aa)
+static double s_penalty(const s_rate *R, int p, double mm, double aa, double k)
 {
-    double pen = s_hinge(mm / R->raw_m[p]) + s_hinge(aa / R->raw_a[p]), pc = 0.0;
+    double pen = s_hinge(mm / R->raw_m[p], k) + s_hinge(aa / R->raw_a[p], k), pc = 0.0;
     for (int c = 0; c < R->set.n; c++) {
         quamo_metrics_result cr;
         quamo_metrics_finish(&R->per_clip[c], &cr);
-        pc += s_hinge(cr.mpjpe_mm / R->clip_raw[c][p][0]) + s_hinge(cr.accel_mm_f2 / R->clip_raw[c][p][1]);
+        pc += s_hinge(cr.mpjpe_mm / R->clip_raw[c][p][0], k) +
+              s_hinge(cr.accel_mm_f2 / R->clip_raw[c][p][1], k);
     }
     return pen + (R->set.n ? pc / R->set.n : 0.0);
 }
@@ -94,7 +95,7 @@ static double s_objective(s_tune *t, const quamo_method *m, const void *params, 
                 continue;
             }
             j += (mm / R->raw_m[p] + t->o->lambda * aa / R->raw_a[p]) / n;
-            pen += s_penalty(R, p, mm, aa) / n;
+            pen += s_penalty(R, p, mm, aa, t->o->margin) / n;
         }
     return j + t->o->penalty * pen;
 }
@@ -353,6 +354,7 @@ void quamo_tune_options_default(quamo_tune_options *o)
     o->passes = 3;
     o->lambda = 1.0;
     o->penalty = 10.0;
+    o->margin = 1.0;
     o->nrates = (int)QUAMO_ARRAY_LEN(rates);
     memcpy(o->rates, rates, sizeof rates);
 }
@@ -398,7 +400,8 @@ quamo_err quamo_tune_write_c(FILE *f, const quamo_tune_options *o, const quamo_t
             r->clips, o->synth ? " (SYNTHETIC dry run)" : "", rates, r->frames, o->max_seconds,
             r->presets == 3 ? "hmr2 + trace + blazepose" : "hmr2 + trace");
     fprintf(f, " * J = mean over rates and presets of MPJPE/MPJPE_raw + %.2f Accel/Accel_raw, + %.3g x the mean\n"
-               " * excess over raw (aggregate and per clip), coordinate descent, %d passes,\n", o->lambda, o->penalty, o->passes);
+               " * excess over %g x raw (aggregate and per clip), coordinate descent, %d passes,\n", o->lambda, o->penalty,
+            o->margin, o->passes);
     fprintf(f, " * %ld evaluations, %.0f s CPU. Results:\n", r->evaluations, r->cpu_s);
     char report[sizeof r->report];
     memcpy(report, r->report, sizeof report);
@@ -414,7 +417,7 @@ quamo_err quamo_tune_write_c(FILE *f, const quamo_tune_options *o, const quamo_t
     s_write_groups(f, "fixed_euler_angles", &t->fixed_euler_angles);
     s_write_groups(f, "fixed_euler_integration", &t->fixed_euler_integration);
     s_write_groups(f, "fixed_noaccel", &t->fixed_noaccel);
-    fprintf(f, "    .provenance = \"tuned by quamo-tune on %s at %s Hz (J = M/M_raw + %.2f A/A_raw + %.3g excess, every preset)\",\n};\n",
-            o->synth ? "the synthetic motion" : "the TRAIN split", rates, o->lambda, o->penalty);
+    fprintf(f, "    .provenance = \"tuned by quamo-tune on %s at %s Hz (J = M/M_raw + %.2f A/A_raw + %.3g excess over %g raw, every preset)\",\n};\n",
+            o->synth ? "the synthetic motion" : "the TRAIN split", rates, o->lambda, o->penalty, o->margin);
     return ferror(f) ? quamo_fail(QUAMO_ERR_IO, "tuned defaults: write failed") : QUAMO_OK;
 }
