@@ -83,4 +83,17 @@ fi
 grep -q 'gt_pose.csv: clip spans 29.96 s.*cap of 5 s' "$tmp/err" || fail "--max-clip-seconds: $(cat "$tmp/err")"
 "$bin" -q --methods raw --max-clip-seconds 60 "$gt" > /dev/null || fail "--max-clip-seconds 60"
 check_bad --max-clip-seconds 0
+
+# quamo-tune's dry run on the embedded motion: a C file that compiles and states its objective
+# (the margin too), written where --out says and nowhere else; a margin outside 0.5..1 refused
+tune=${QUAMO_BIN}/quamo-tune
+src=$(cd "$(dirname "$0")/.." && pwd)
+"$tune" --synth --passes 1 --max-seconds 5 --rates 25,60 --methods quamo-fixed --margin 0.99 \
+    --out "$tmp/tuned.c" 2> "$tmp/tune.err" || fail "quamo-tune --synth: $(tail -1 "$tmp/tune.err")"
+grep -q 'excess over 0.99 x raw' "$tmp/tuned.c" || fail "tuned.c does not state the margin"
+grep -q 'excess over 0.99 raw, every preset' "$tmp/tuned.c" || fail "provenance without the margin"
+cc -std=c11 -fsyntax-only -I "$src/include" "$tmp/tuned.c" || fail "tuned.c does not compile"
+if "$tune" --synth --margin 1.5 --out "$tmp/t2.c" 2> "$tmp/err"; then fail "--margin 1.5 accepted"; fi
+[ "$(wc -l < "$tmp/err")" = 1 ] && grep -q -- '--margin 1.5' "$tmp/err" || fail "--margin 1.5: $(cat "$tmp/err")"
+[ ! -e "$tmp/t2.c" ] || fail "a refused run wrote its output"
 echo "test_eval_cli: ok"
