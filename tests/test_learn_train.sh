@@ -1,8 +1,9 @@
 #!/bin/bash
 # quamo-train end to end on the shared clips (skipped without them): a short run trains and
 # writes weights that load; the same seed gives the same bytes; stopping after epoch 1 and
-# resuming from the checkpoint gives the same bytes as running straight through; without
-# validation data it says so (no zero figures); bad arguments exit non-zero with one line.
+# resuming from the checkpoint gives the same bytes as running straight through; --val-rates
+# changes the validation only, --speed-weight the draws; without validation data it says so
+# (no zero figures); bad arguments exit non-zero with one line.
 set -u
 data="${QUAMO_DATA:-$QUAMO_SOURCE_DIR/../shared/data}"
 if [ ! -d "$data/mocap/cmu" ]; then echo "SKIP: shared data not found at $data"; exit 77; fi
@@ -10,7 +11,7 @@ tmp=$(mktemp -d); trap 'rm -rf "$tmp"' EXIT
 train="$QUAMO_BIN/quamo-train"
 fail=0
 check() { if eval "$2"; then echo "ok: $1"; else echo "FAIL: $1"; fail=1; fi; }
-small="--width 32 --init-width 16 --batch 2 --frames 20 --batches 2 --epochs 2 --warmup 1 --seed 7 --quiet --data $data"
+small="--width 32 --init-width 16 --batch 2 --frames 20 --batches 2 --epochs 2 --warmup 1 --seed 7 --quiet --data $data --val-rates 25,60"
 
 "$train" $small --out "$tmp/a.qmw" > "$tmp/a.out" 2>&1
 check "training runs and writes weights" "[ -s '$tmp/a.qmw' ] && grep -q 'validation MPJPE' '$tmp/a.out'"
@@ -36,6 +37,17 @@ mkdir "$tmp/nodata"
 check "no validation data is said, not printed as zeros" "[ \$? -eq 0 ] && [ -s '$tmp/v.qmw' ] &&
   grep -q '| no validation data |' '$tmp/v.out' && ! grep -q 'MPJPE 0.0' '$tmp/v.out' &&
   grep -q 'no validation data (no VALIDATION clip read under $tmp/nodata), so no selection: the last epoch is kept' '$tmp/v.out'"
+"$train" ${small/--val-rates 25,60/--val-rates 30} --no-select --out "$tmp/r.qmw" > "$tmp/r.out" 2>&1
+check "--val-rates changes what is validated, not what is trained" "cmp -s '$tmp/n.qmw' '$tmp/r.qmw' &&
+  grep -q 'worst [^ ]* 30 Hz' '$tmp/r.out' && ! grep -q 'worst [^ ]* 25 Hz' '$tmp/r.out'"
+"$train" $small --speed-weight 1 --out "$tmp/s.qmw" > /dev/null 2>&1
+"$train" $small --speed-weight 1 --out "$tmp/s2.qmw" > /dev/null 2>&1
+check "--speed-weight 1 draws other windows (other weights), the same for the same seed" \
+  "[ -s '$tmp/s.qmw' ] && ! cmp -s '$tmp/a.qmw' '$tmp/s.qmw' && cmp -s '$tmp/s.qmw' '$tmp/s2.qmw'"
+for bad in "--speed-weight 5" "--val-rates 0" "--val-rates 25,,60"; do
+  "$train" $bad > "$tmp/g.out" 2>&1
+  check "$bad refused in one line" "[ \$? -eq 2 ] && [ \$(wc -l < '$tmp/g.out') -eq 1 ]"
+done
 "$train" --epochs 0 > "$tmp/g.out" 2>&1
 check "bad argument exits non-zero with a reason" "[ \$? -ne 0 ] && [ \$(wc -l < '$tmp/g.out') -eq 1 ]"
 "$train" --help > "$tmp/h.out" 2>&1

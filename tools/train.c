@@ -113,6 +113,9 @@ int main(int argc, char **argv)
         QUAMO_CLI_OPT_DOUBLE("--velocity-ff", &o.kv_max, 0, 1, "K",
                              "ControlNet also sets each joint's velocity feed-forward\n"
                              "(docs/filter.md) per frame, in 0..K; 0 = the paper's step"),
+        QUAMO_CLI_OPT_DOUBLE("--speed-weight", &o.speed_weight, 0, 4, "G",
+                             "draw clips in proportion to duration x (mean joint speed /\n"
+                             "the data's)^G: 0 by duration, 1 by rotation travelled"),
         QUAMO_CLI_OPT_STRING("--rates", &rates, "LO,HI", "frame-rate range drawn per sequence, Hz",
                              .def = rates_def),
         QUAMO_CLI_OPT_DOUBLE("--weight-ema", &o.weight_ema, 0, 0.999999, "X",

@@ -180,6 +180,10 @@ typedef struct {
                                              paper's step; stored in the weights file) */
     double rate_min_hz, rate_max_hz;      /* frame rate drawn per sequence, log-uniform: 10..240 */
     double mirror_prob;                   /* 0.5 */
+    double speed_weight;                  /* clips are drawn in proportion to duration ×
+                                             (mean joint speed / the data's)^speed_weight:
+                                             0 = by duration; 1 = by rotation travelled, so
+                                             fast motion is drawn more often */
     int train_presets;                    /* sequences draw their noise from the first N of
                                              quamo_noise_preset_names(): 3 (hmr2, trace,
                                              blazepose); validation uses them all */

@@ -45,6 +45,7 @@ void quamo_learn_train_options_default(quamo_learn_train_options *o)
     o->rate_min_hz = 10.0;
     o->rate_max_hz = 240.0;
     o->mirror_prob = 0.5;
+    o->speed_weight = 0.0;
     o->train_presets = 3;
     o->weight_ema = 0.99;
     static const double val_rates[] = {10, 15, 25, 30, 60, 120, 240}; /* the must-show rates */
@@ -59,10 +60,13 @@ void quamo_learn_train_options_default(quamo_learn_train_options *o)
 typedef struct {
     quamo_clip **clips;
     int n;
-    double *dur; /* seconds */
+    double *dur;    /* seconds */
+    double *travel; /* rotation travelled, summed over joints (rad) */
+    double *weight; /* the clip's share of draws (s_data_weigh) */
     unsigned char (*measured)[QUAMO_SMPL_JOINTS];     /* per clip: see s_measured_joints */
     unsigned char (*rot_measured)[QUAMO_SMPL_JOINTS]; /* per clip: joints whose rotation moves */
-    double total;
+    double total;        /* seconds */
+    double weight_total; /* sum of weight */
 } s_data;
 
 static void s_data_free(s_data *d)
@@ -70,6 +74,8 @@ static void s_data_free(s_data *d)
     for (int i = 0; i < d->n; i++) quamo_clip_destroy(&d->clips[i]);
     free(d->clips);
     free(d->dur);
+    free(d->travel);
+    free(d->weight);
     free(d->measured);
     free(d->rot_measured);
     memset(d, 0, sizeof *d);
@@ -99,6 +105,32 @@ static void s_measured_joints(const quamo_clip *c, unsigned char measured[QUAMO_
     }
 }
 
+/* The rotation clip c travels, summed over joints and frames (rad): its mean joint speed
+ * times its duration. */
+static double s_travel(const quamo_clip *c)
+{
+    double sum = 0.0;
+    for (int t = 1; t < c->frames; t++)
+        for (int j = 0; j < QUAMO_SMPL_JOINTS; j++)
+            sum += quamo_quat_angle_between(c->poses[t - 1].rot[j], c->poses[t].rot[j]);
+    return sum;
+}
+
+/* Each clip's share of the draws: duration × (its mean speed / the data's mean)^g, summed
+ * into d->weight_total (g = 0: by duration; g = 1: by rotation travelled). */
+static void s_data_weigh(s_data *d, double g)
+{
+    double travel = 0.0;
+    for (int i = 0; i < d->n; i++) travel += d->travel[i];
+    const double mean = travel / d->total;
+    d->weight_total = 0.0;
+    for (int i = 0; i < d->n; i++) {
+        double speed = d->travel[i] / d->dur[i];
+        d->weight[i] = d->dur[i] * (g == 0.0 || !(mean > 0.0) ? 1.0 : pow(speed / mean, g));
+        d->weight_total += d->weight[i];
+    }
+}
+
 static quamo_err s_data_add_path(s_data *d, const char *path, double min_dur)
 {
     char **files = NULL;
@@ -119,21 +151,26 @@ static quamo_err s_data_add_path(s_data *d, const char *path, double min_dur)
         }
         quamo_clip **nc = realloc(d->clips, (size_t)(d->n + 1) * sizeof *nc);
         double *nd = realloc(d->dur, (size_t)(d->n + 1) * sizeof *nd);
+        if (nd) d->dur = nd;
+        double *nt = realloc(d->travel, (size_t)(d->n + 1) * sizeof *nt);
+        if (nt) d->travel = nt;
+        double *nw = realloc(d->weight, (size_t)(d->n + 1) * sizeof *nw);
+        if (nw) d->weight = nw;
         unsigned char(*nm)[QUAMO_SMPL_JOINTS] =
             realloc(d->measured, (size_t)(d->n + 1) * sizeof *nm);
         if (nm) d->measured = nm;
         unsigned char(*nr)[QUAMO_SMPL_JOINTS] =
             realloc(d->rot_measured, (size_t)(d->n + 1) * sizeof *nr);
         if (nc) d->clips = nc;
-        if (nd) d->dur = nd;
         if (nr) d->rot_measured = nr;
-        if (!nc || !nd || !nm || !nr) {
+        if (!nc || !nd || !nm || !nr || !nt || !nw) {
             quamo_clip_destroy(&c);
             err = quamo_fail(QUAMO_ERR_NOMEM, "train: no memory for clips");
             break;
         }
         d->clips[d->n] = c;
         d->dur[d->n] = dur;
+        d->travel[d->n] = s_travel(c);
         s_measured_joints(c, d->measured[d->n], d->rot_measured[d->n]);
         d->total += dur;
         d->n++;
@@ -164,7 +201,7 @@ static void s_sample_pose(const quamo_clip *c, double t, quamo_pose *p)
 }
 
 /* Fills sequence b of the rollout from the draw of rng: a window of T frames of a clip
- * (chosen in proportion to duration) at a rate drawn in [rate_min, rate_max], mirrored with
+ * (chosen by its weight, s_data_weigh) at a rate drawn in [rate_min, rate_max], mirrored with
  * mirror_prob, and its noisy version from a preset and seed drawn too. */
 static void s_fill_sequence(learn_rollout *r, int b, const s_data *d,
                             const quamo_learn_train_options *o, uint64_t *rng)
@@ -173,9 +210,9 @@ static void s_fill_sequence(learn_rollout *r, int b, const s_data *d,
     double rate = 0, t0 = 0;
     int ci = 0;
     for (int tries = 0; tries < 1000; tries++) {
-        double u = quamo_rng_splitmix64_uniform(rng) * d->total;
+        double u = quamo_rng_splitmix64_uniform(rng) * d->weight_total;
         ci = 0;
-        while (ci < d->n - 1 && u >= d->dur[ci]) u -= d->dur[ci++];
+        while (ci < d->n - 1 && u >= d->weight[ci]) u -= d->weight[ci++];
         /* log-uniform: as many draws per octave at 10–20 Hz as at 120–240 Hz */
         rate = o->rate_min_hz *
                exp(log(o->rate_max_hz / o->rate_min_hz) * quamo_rng_splitmix64_uniform(rng));
@@ -524,7 +561,7 @@ static int s_options_ok(const quamo_learn_train_options *o)
            o->frames >= 3 && o->train_presets >= 1 && o->lr > 0 && o->rate_min_hz > 0 && o->rate_max_hz >= o->rate_min_hz &&
            o->out_path && o->validation_seeds >= 1 && o->weight_ema >= 0.0 && o->weight_ema < 1.0 &&
            o->validation_seeds <= VAL_MAX_SEEDS && o->kv_max >= 0.0 && o->kv_max <= 1.0 &&
-           s_val_rates_ok(o);
+           o->speed_weight >= 0.0 && o->speed_weight <= 4.0 && s_val_rates_ok(o);
 }
 
 /* The optimizer's arrays for model's parameters (copied into opt->p and the average) and the
@@ -581,6 +618,7 @@ static quamo_err s_load_train_data(const quamo_learn_train_options *o, s_data *d
         rep->clips_unmeasured += !all;
     }
     rep->train_seconds_of_motion = data->total;
+    s_data_weigh(data, o->speed_weight);
     return QUAMO_OK;
 }
 
