@@ -2,7 +2,7 @@
 # quamo-train end to end on the shared clips (skipped without them): a short run trains and
 # writes weights that load; the same seed gives the same bytes; stopping after epoch 1 and
 # resuming from the checkpoint gives the same bytes as running straight through; --val-rates
-# changes the validation only, --speed-weight the draws; without validation data it says so
+# changes the validation only, --speed-weight and --speeds the draws; without validation data it says so
 # (no zero figures); bad arguments exit non-zero with one line.
 set -u
 data="${QUAMO_DATA:-$QUAMO_SOURCE_DIR/../shared/data}"
@@ -44,7 +44,11 @@ check "--val-rates changes what is validated, not what is trained" "cmp -s '$tmp
 "$train" $small --speed-weight 1 --out "$tmp/s2.qmw" > /dev/null 2>&1
 check "--speed-weight 1 draws other windows (other weights), the same for the same seed" \
   "[ -s '$tmp/s.qmw' ] && ! cmp -s '$tmp/a.qmw' '$tmp/s.qmw' && cmp -s '$tmp/s.qmw' '$tmp/s2.qmw'"
-for bad in "--speed-weight 5" "--val-rates 0" "--val-rates 25,,60"; do
+"$train" $small --speeds 1,1.5 --out "$tmp/p.qmw" > /dev/null 2>&1
+check "--speeds 1,1.5 plays the clips faster (other weights)" "[ -s '$tmp/p.qmw' ] && ! cmp -s '$tmp/a.qmw' '$tmp/p.qmw'"
+"$train" $small --speeds 1,1 --out "$tmp/p1.qmw" > /dev/null 2>&1
+check "--speeds 1,1 is the default (same bytes)" "cmp -s '$tmp/a.qmw' '$tmp/p1.qmw'"
+for bad in "--speed-weight 5" "--val-rates 0" "--val-rates 25,,60" "--speeds 2,1" "--speeds 0.1,1"; do
   "$train" $bad > "$tmp/g.out" 2>&1
   check "$bad refused in one line" "[ \$? -eq 2 ] && [ \$(wc -l < '$tmp/g.out') -eq 1 ]"
 done

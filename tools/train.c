@@ -72,7 +72,8 @@ int main(int argc, char **argv)
     int threads = 1, rc = 2, quiet = 0, no_select = 0, stop_after = 0;
     char *clips_buf = NULL;
     const char *clips[S_CLIPS_MAX];
-    const char *log_path = NULL, *clips_arg = NULL, *rates = NULL, *val_rates = NULL;
+    const char *log_path = NULL, *clips_arg = NULL, *rates = NULL, *val_rates = NULL,
+               *speeds = NULL;
     char rates_def[64], val_rates_def[128];
     snprintf(rates_def, sizeof rates_def, "%g,%g", o.rate_min_hz, o.rate_max_hz);
     for (int i = 0, n = 0; i < o.validation_nrates; i++)
@@ -116,6 +117,9 @@ int main(int argc, char **argv)
         QUAMO_CLI_OPT_DOUBLE("--speed-weight", &o.speed_weight, 0, 4, "G",
                              "draw clips in proportion to duration x (mean joint speed /\n"
                              "the data's)^G: 0 by duration, 1 by rotation travelled"),
+        QUAMO_CLI_OPT_STRING("--speeds", &speeds, "LO,HI",
+                             "each window plays its clip at a speed drawn in LO..HI\n"
+                             "(log-uniform; 1.5 = half again as fast)", .def = "1,1"),
         QUAMO_CLI_OPT_STRING("--rates", &rates, "LO,HI", "frame-rate range drawn per sequence, Hz",
                              .def = rates_def),
         QUAMO_CLI_OPT_DOUBLE("--weight-ema", &o.weight_ema, 0, 0.999999, "X",
@@ -146,6 +150,8 @@ int main(int argc, char **argv)
     o.stop_after_steps = stop_after;
     if (rates && quamo_cli_number_pair(rates, 5, 240, &o.rate_min_hz, &o.rate_max_hz))
         return quamo_cli_bad_value(PROG, "--rates", rates, "LO,HI in Hz with 5 <= LO <= HI <= 240");
+    if (speeds && quamo_cli_number_pair(speeds, 0.25, 4, &o.speed_min, &o.speed_max))
+        return quamo_cli_bad_value(PROG, "--speeds", speeds, "LO,HI with 0.25 <= LO <= HI <= 4");
     if (val_rates && (o.validation_nrates = quamo_cli_number_list(
                           val_rates, 5, 240, o.validation_rates, QUAMO_LEARN_MAX_VAL_RATES)) < 0)
         return quamo_cli_bad_value(PROG, "--val-rates", val_rates,

@@ -184,6 +184,8 @@ typedef struct {
                                              (mean joint speed / the data's)^speed_weight:
                                              0 = by duration; 1 = by rotation travelled, so
                                              fast motion is drawn more often */
+    double speed_min, speed_max;          /* each window plays its clip at a speed drawn
+                                             log-uniform in this range: 1..1 (as recorded) */
     int train_presets;                    /* sequences draw their noise from the first N of
                                              quamo_noise_preset_names(): 3 (hmr2, trace,
                                              blazepose); validation uses them all */

@@ -46,6 +46,7 @@ void quamo_learn_train_options_default(quamo_learn_train_options *o)
     o->rate_max_hz = 240.0;
     o->mirror_prob = 0.5;
     o->speed_weight = 0.0;
+    o->speed_min = o->speed_max = 1.0;
     o->train_presets = 3;
     o->weight_ema = 0.99;
     static const double val_rates[] = {10, 15, 25, 30, 60, 120, 240}; /* the must-show rates */
@@ -201,13 +202,14 @@ static void s_sample_pose(const quamo_clip *c, double t, quamo_pose *p)
 }
 
 /* Fills sequence b of the rollout from the draw of rng: a window of T frames of a clip
- * (chosen by its weight, s_data_weigh) at a rate drawn in [rate_min, rate_max], mirrored with
+ * (chosen by its weight, s_data_weigh) at a rate drawn in [rate_min, rate_max], played at a
+ * speed drawn in [speed_min, speed_max] (the truth and its noisy input alike), mirrored with
  * mirror_prob, and its noisy version from a preset and seed drawn too. */
 static void s_fill_sequence(learn_rollout *r, int b, const s_data *d,
                             const quamo_learn_train_options *o, uint64_t *rng)
 {
     const int T = r->T;
-    double rate = 0, t0 = 0;
+    double rate = 0, t0 = 0, speed = 1.0;
     int ci = 0;
     for (int tries = 0; tries < 1000; tries++) {
         double u = quamo_rng_splitmix64_uniform(rng) * d->weight_total;
@@ -216,11 +218,18 @@ static void s_fill_sequence(learn_rollout *r, int b, const s_data *d,
         /* log-uniform: as many draws per octave at 10–20 Hz as at 120–240 Hz */
         rate = o->rate_min_hz *
                exp(log(o->rate_max_hz / o->rate_min_hz) * quamo_rng_splitmix64_uniform(rng));
-        double need = (T - 1) / rate;
+        /* the motion played faster or slower, log-uniform (no draw when the range is 1..1, so
+           that a run without it keeps its bytes) */
+        if (o->speed_max > o->speed_min)
+            speed = o->speed_min *
+                    exp(log(o->speed_max / o->speed_min) * quamo_rng_splitmix64_uniform(rng));
+        else
+            speed = o->speed_min;
+        double need = (T - 1) * speed / rate; /* seconds of the clip the window spans */
         if (need > d->dur[ci]) {
-            rate = (T - 1) / d->dur[ci] * 1.0001; /* a short clip: the slowest rate that fits */
+            rate = (T - 1) * speed / d->dur[ci] * 1.0001; /* short: the slowest rate that fits */
             if (rate > o->rate_max_hz) continue;
-            need = (T - 1) / rate;
+            need = (T - 1) * speed / rate;
         }
         t0 = quamo_rng_splitmix64_uniform(rng) * (d->dur[ci] - need);
         break;
@@ -243,7 +252,7 @@ static void s_fill_sequence(learn_rollout *r, int b, const s_data *d,
     for (int t = 0; t < T; t++) {
         size_t i = (size_t)b * T + (size_t)t;
         quamo_pose gt;
-        s_sample_pose(d->clips[ci], t0 + t * dt, &gt);
+        s_sample_pose(d->clips[ci], t0 + t * dt * speed, &gt);
         if (mirror) quamo_pose_mirror(&gt, &gt);
         learn_fk(NULL, gt.root, gt.rot, r->gt_pos[i]);
         memcpy(r->gt_rot[i], gt.rot, sizeof r->gt_rot[i]);
@@ -561,7 +570,8 @@ static int s_options_ok(const quamo_learn_train_options *o)
            o->frames >= 3 && o->train_presets >= 1 && o->lr > 0 && o->rate_min_hz > 0 && o->rate_max_hz >= o->rate_min_hz &&
            o->out_path && o->validation_seeds >= 1 && o->weight_ema >= 0.0 && o->weight_ema < 1.0 &&
            o->validation_seeds <= VAL_MAX_SEEDS && o->kv_max >= 0.0 && o->kv_max <= 1.0 &&
-           o->speed_weight >= 0.0 && o->speed_weight <= 4.0 && s_val_rates_ok(o);
+           o->speed_weight >= 0.0 && o->speed_weight <= 4.0 && o->speed_min >= 0.25 &&
+           o->speed_max >= o->speed_min && o->speed_max <= 4.0 && s_val_rates_ok(o);
 }
 
 /* The optimizer's arrays for model's parameters (copied into opt->p and the average) and the
