@@ -1,8 +1,9 @@
 /* fuzz_cli.c — libFuzzer target: the option-table parser (quamo_cli_parse) on any command line.
  * The input is split at NUL bytes into up to 30 arguments; the table has one option of every
- * type, a repeatable list, positionals with a count range and both kinds of relation. Every
- * outcome is allowed (parsed, refused with exit 2, --help with exit 0); a crash, a read past an
- * argument or a value stored outside its range is a bug. */
+ * type, a repeatable list, positionals with a count range and both kinds of relation; the
+ * string option's value then goes through quamo_cli_number_list and _pair. Every outcome is
+ * allowed (parsed, refused with exit 2, --help with exit 0); a crash, a read past an argument
+ * or a value stored outside its range is a bug. */
 #include "quamo/cli.h"
 
 #include <stdint.h>
@@ -54,6 +55,14 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         if (n < -5 || n > 5 || !(x >= 0 && x <= 1) || u < 1 || u > 1000 || mode < 0 ||
             mode > 2 || n_list < 0 || n_list > 4 || n_pos < 1 || n_pos > 3 ||
             (s && strlen(s) > 16))
+            abort();
+        /* the number helpers on the string option's value: a count and values in range */
+        double v[8], lo = 0, hi = 0;
+        int k = quamo_cli_number_list(s, 5, 240, v, 8);
+        if (k == 0 || k > 8) abort();
+        for (int i = 0; i < k; i++)
+            if (!(v[i] >= 5 && v[i] <= 240)) abort();
+        if (quamo_cli_number_pair(s, 5, 240, &lo, &hi) == 0 && !(lo >= 5 && lo <= hi && hi <= 240))
             abort();
     } else if (rc != 0 && rc != QUAMO_CLI_BAD_ARGS) {
         abort();
