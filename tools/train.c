@@ -63,6 +63,45 @@ static void s_epoch(void *user, const char *line)
     }
 }
 
+/* --rates, --speeds and --val-rates (each NULL when not given) into o. Returns 0, or 2 with
+ * the one-line reason printed. */
+static int s_parse_lists(const char *rates, const char *speeds, const char *val_rates,
+                         quamo_learn_train_options *o)
+{
+    if (rates && quamo_cli_number_pair(rates, 5, 240, &o->rate_min_hz, &o->rate_max_hz))
+        return quamo_cli_bad_value(PROG, "--rates", rates, "LO,HI in Hz with 5 <= LO <= HI <= 240");
+    if (speeds && quamo_cli_number_pair(speeds, 0.25, 4, &o->speed_min, &o->speed_max))
+        return quamo_cli_bad_value(PROG, "--speeds", speeds, "LO,HI with 0.25 <= LO <= HI <= 4");
+    if (val_rates && (o->validation_nrates = quamo_cli_number_list(
+                          val_rates, 5, 240, o->validation_rates, QUAMO_LEARN_MAX_VAL_RATES)) < 0)
+        return quamo_cli_bad_value(PROG, "--val-rates", val_rates,
+                                   "1 to 8 rates in Hz, each in [5, 240], comma-separated");
+    return 0;
+}
+
+/* The run's one-line summary on stdout: what was trained, what validation said, what was
+ * written. */
+static void s_print_report(const quamo_learn_train_options *o, const quamo_learn_train_report *rep)
+{
+    printf("trained %ld steps (%ld resumed) on %d clips (%.0f s of motion; %d with an "
+           "unmeasured leaf left out of the loss) in %.0f s (%.2f s/batch): loss %.3f; ",
+           rep->steps, rep->resumed_step, rep->clips, rep->train_seconds_of_motion,
+           rep->clips_unmeasured, rep->seconds, rep->seconds_per_batch, rep->final_loss);
+    if (rep->val_presets == 0) /* nothing measured: no figures, and nothing to select on */
+        printf("no validation data (no VALIDATION clip read under %s), so no selection: the "
+               "last epoch is kept; ",
+               o->data_dir ? o->data_dir : quamo_default_data_dir());
+    else if (rep->best_step > 0 && rep->best_step <= rep->resumed_step)
+        printf("selected step %ld, before the resume (its validation line is in the log); ",
+               rep->best_step);
+    else
+        printf("validation MPJPE/raw %.3f, Accel/raw %.3f (means over clips, rates, presets; "
+               "worst %s); ",
+               rep->val_mpjpe_ratio, rep->val_accel_ratio, rep->val_worst_at);
+    printf("wrote %s (weights of step %ld)\n", o->out_path,
+           rep->best_step > 0 ? rep->best_step : rep->steps);
+}
+
 int main(int argc, char **argv)
 {
     quamo_learn_train_options o;
@@ -148,14 +187,7 @@ int main(int argc, char **argv)
     if (quiet) report.bar = 0;
     if (no_select) o.select_on_validation = 0;
     o.stop_after_steps = stop_after;
-    if (rates && quamo_cli_number_pair(rates, 5, 240, &o.rate_min_hz, &o.rate_max_hz))
-        return quamo_cli_bad_value(PROG, "--rates", rates, "LO,HI in Hz with 5 <= LO <= HI <= 240");
-    if (speeds && quamo_cli_number_pair(speeds, 0.25, 4, &o.speed_min, &o.speed_max))
-        return quamo_cli_bad_value(PROG, "--speeds", speeds, "LO,HI with 0.25 <= LO <= HI <= 4");
-    if (val_rates && (o.validation_nrates = quamo_cli_number_list(
-                          val_rates, 5, 240, o.validation_rates, QUAMO_LEARN_MAX_VAL_RATES)) < 0)
-        return quamo_cli_bad_value(PROG, "--val-rates", val_rates,
-                                   "1 to 8 rates in Hz, each in [5, 240], comma-separated");
+    if (s_parse_lists(rates, speeds, val_rates, &o)) return 2;
     if (clips_arg) {
         clips_buf = strdup(clips_arg);
         if (!clips_buf) {
@@ -181,23 +213,7 @@ int main(int argc, char **argv)
         rc = 1;
         goto out;
     }
-    printf("trained %ld steps (%ld resumed) on %d clips (%.0f s of motion; %d with an "
-           "unmeasured leaf left out of the loss) in %.0f s (%.2f s/batch): loss %.3f; ",
-           rep.steps, rep.resumed_step, rep.clips, rep.train_seconds_of_motion,
-           rep.clips_unmeasured, rep.seconds, rep.seconds_per_batch, rep.final_loss);
-    if (rep.val_presets == 0) /* nothing measured: no figures, and nothing to select on */
-        printf("no validation data (no VALIDATION clip read under %s), so no selection: the "
-               "last epoch is kept; ",
-               o.data_dir ? o.data_dir : quamo_default_data_dir());
-    else if (rep.best_step > 0 && rep.best_step <= rep.resumed_step)
-        printf("selected step %ld, before the resume (its validation line is in the log); ",
-               rep.best_step);
-    else
-        printf("validation MPJPE/raw %.3f, Accel/raw %.3f (means over clips, rates, presets; "
-               "worst %s); ",
-               rep.val_mpjpe_ratio, rep.val_accel_ratio, rep.val_worst_at);
-    printf("wrote %s (weights of step %ld)\n", o.out_path,
-           rep.best_step > 0 ? rep.best_step : rep.steps);
+    s_print_report(&o, &rep);
     rc = 0;
 out:
     if (report.log) fclose(report.log);
