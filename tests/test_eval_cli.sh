@@ -91,6 +91,8 @@ src=$(cd "$(dirname "$0")/.." && pwd)
 "$tune" --synth --passes 1 --max-seconds 5 --rates 25,60 --methods quamo-fixed --margin 0.99 \
     --out "$tmp/tuned.c" 2> "$tmp/tune.err" || fail "quamo-tune --synth: $(tail -1 "$tmp/tune.err")"
 grep -q 'excess over 0.99 x raw' "$tmp/tuned.c" || fail "tuned.c does not state the margin"
+grep -q '(only quamo-fixed tuned by this run; every other method keeps the values it had)' "$tmp/tuned.c" ||
+  fail "tuned.c does not say the other methods were not tuned"
 grep -q 'excess over 0.99 raw, every preset' "$tmp/tuned.c" || fail "provenance without the margin"
 cc -std=c11 -fsyntax-only -I "$src/include" "$tmp/tuned.c" || fail "tuned.c does not compile"
 if "$tune" --synth --margin 1.5 --out "$tmp/t2.c" 2> "$tmp/err"; then fail "--margin 1.5 accepted"; fi

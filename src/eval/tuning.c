@@ -403,6 +403,9 @@ quamo_err quamo_tune_write_c(FILE *f, const quamo_tune_options *o, const quamo_t
                " * excess over %g x raw (aggregate and per clip), coordinate descent, %d passes,\n", o->lambda, o->penalty,
             o->margin, o->passes);
     fprintf(f, " * %ld evaluations, %.0f s CPU. Results:\n", r->evaluations, r->cpu_s);
+    if (o->methods) /* the others' figures are not in r: say where their values come from */
+        fprintf(f, " *   (only %s tuned by this run; every other method keeps the values it had)\n",
+                o->methods);
     char report[sizeof r->report];
     memcpy(report, r->report, sizeof report);
     char *save = NULL;
