@@ -1,7 +1,8 @@
 #!/bin/bash
 # quamo-train end to end on the shared clips (skipped without them): a short run trains and
 # writes weights that load; the same seed gives the same bytes; stopping after epoch 1 and
-# resuming from the checkpoint gives the same bytes as running straight through; --val-rates
+# resuming from the checkpoint gives the same bytes as running straight through, and a
+# checkpoint of other options is refused naming the first that differs; --val-rates
 # changes the validation only, --speed-weight and --speeds the draws; without validation data it says so
 # (no zero figures); bad arguments exit non-zero with one line.
 set -u
@@ -28,6 +29,12 @@ check "resumed run equals the straight run" "cmp -s '$tmp/a.qmw' '$tmp/c.qmw' &&
 check "another seed, other weights" "! cmp -s '$tmp/a.qmw' '$tmp/d.qmw'"
 "$train" ${small/--width 32/--width 16} --out "$tmp/c.qmw" --checkpoint "$tmp/c.ckpt" --resume > "$tmp/e.out" 2>&1
 check "a checkpoint of another shape is refused" "[ \$? -ne 0 ] && grep -q 'made with width' '$tmp/e.out'"
+"$train" $small --lr 0.001 --out "$tmp/c.qmw" --checkpoint "$tmp/c.ckpt" --resume > "$tmp/l.out" 2>&1
+check "a checkpoint of another learning rate is refused, naming it" "[ \$? -ne 0 ] &&
+  grep -q 'made with lr=0.0005; this run has lr=0.001' '$tmp/l.out'"
+"$train" ${small/--val-rates 25,60/--val-rates 25} --out "$tmp/c.qmw" --checkpoint "$tmp/c.ckpt" --resume > "$tmp/l.out" 2>&1
+check "a checkpoint of another validation is refused (its best score is not comparable)" "[ \$? -ne 0 ] &&
+  grep -q 'made with val_rates=25,60; this run has val_rates=25' '$tmp/l.out'"
 printf 'garbage' > "$tmp/bad.ckpt"
 "$train" $small --out "$tmp/f.qmw" --checkpoint "$tmp/bad.ckpt" --resume > "$tmp/f.out" 2>&1
 check "a corrupt checkpoint is refused" "[ \$? -ne 0 ] && grep -q 'bad.ckpt' '$tmp/f.out'"

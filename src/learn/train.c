@@ -387,8 +387,43 @@ static int s_val_metrics(const s_val *v, s_val_result *out)
 /* ------------------------------------------------------------------ checkpoint ---------- */
 
 #define C_MAGIC "QMOC"
-#define C_VERSION 1u
+#define C_VERSION 2u /* 2 adds the recipe text after the fixed header */
 #define C_HEADER 80u
+#define C_RECIPE 640u /* bytes of the recipe text, NUL-padded */
+
+/* The options that decide a run's trajectory or its selection, as "name=value" words: a resumed
+ * run must have the same, or it would silently continue another run's schedule and compare
+ * scores of another validation. */
+static void s_recipe(const quamo_learn_train_options *o, char out[C_RECIPE])
+{
+    int n = snprintf(out, C_RECIPE,
+                     "epochs=%d warmup=%d batches=%d lr=%.12g weight_decay=%.12g clip=%.12g "
+                     "w_kp=%.12g w_root=%.12g w_acc=%.12g w_rot=%.12g loss_relative=%d "
+                     "rates=%.12g,%.12g speeds=%.12g,%.12g speed_weight=%.12g mirror=%.12g "
+                     "train_presets=%d clips=%d val_seeds=%d val_rates=",
+                     o->epochs, o->warmup_epochs, o->batches_per_epoch, o->lr, o->weight_decay,
+                     o->clip_norm, o->w_kp, o->w_root, o->w_acc, o->w_rot,
+                     o->loss_input_relative, o->rate_min_hz, o->rate_max_hz, o->speed_min,
+                     o->speed_max, o->speed_weight, o->mirror_prob, o->train_presets, o->n_clips,
+                     o->validation_seeds);
+    for (int r = 0; r < o->validation_nrates && n > 0 && n < (int)C_RECIPE; r++)
+        n += snprintf(out + n, C_RECIPE - (size_t)n, "%s%.12g", r ? "," : "", o->validation_rates[r]);
+}
+
+/* The first word in which two recipes differ, into a and b (each up to 127 bytes). */
+static void s_recipe_diff(const char *x, const char *y, char a[128], char b[128])
+{
+    for (;;) {
+        size_t lx = strcspn(x, " "), ly = strcspn(y, " ");
+        if (lx != ly || strncmp(x, y, lx) != 0 || !x[lx] || !y[ly]) {
+            snprintf(a, 128, "%.*s", (int)lx, x);
+            snprintf(b, 128, "%.*s", (int)ly, y);
+            return;
+        }
+        x += lx + 1;
+        y += ly + 1;
+    }
+}
 
 /* The weight-EMA decay as the checkpoint header stores it (millionths; 0 = off, as in the
  * checkpoints written before the option existed). */
@@ -423,9 +458,13 @@ static quamo_err s_ckpt_save(const char *path, const quamo_learn_train_options *
     FILE *f = quamo_filecommit_open(&fc, path, "wb");
     if (!f) return QUAMO_ERR_IO;
     uLong crc = crc32(0L, Z_NULL, 0);
+    char recipe[C_RECIPE] = {0};
+    s_recipe(o, recipe);
     crc = crc32(crc, h, C_HEADER);
+    crc = crc32(crc, (const Bytef *)recipe, C_RECIPE);
     crc = crc32(crc, (const Bytef *)lim, sizeof *lim);
-    int ok = fwrite(h, 1, C_HEADER, f) == C_HEADER && fwrite(lim, sizeof *lim, 1, f) == 1;
+    int ok = fwrite(h, 1, C_HEADER, f) == C_HEADER && fwrite(recipe, 1, C_RECIPE, f) == C_RECIPE &&
+             fwrite(lim, sizeof *lim, 1, f) == 1;
     const double *arr[4] = {opt->p, opt->m, opt->v, opt->avg};
     for (int a = 0; a < (opt->avg ? 4 : 3) && ok; a++) {
         ok = fwrite(arr[a], sizeof(double), opt->n, f) == opt->n;
@@ -474,7 +513,9 @@ static quamo_err s_ckpt_load(const char *path, const quamo_learn_train_options *
     uLong crc = crc32(crc32(0L, Z_NULL, 0), h, C_HEADER);
     quamo_learn_limits l;
     uint32_t c;
-    int ok = fread(&l, sizeof l, 1, f) == 1;
+    char recipe[C_RECIPE + 1] = {0}, want[C_RECIPE] = {0};
+    int ok = fread(recipe, 1, C_RECIPE, f) == C_RECIPE && fread(&l, sizeof l, 1, f) == 1;
+    crc = crc32(crc, (const Bytef *)recipe, C_RECIPE);
     crc = crc32(crc, (const Bytef *)&l, sizeof l);
     double *arr[4] = {opt->p, opt->m, opt->v, opt->avg};
     for (int a = 0; a < (opt->avg ? 4 : 3) && ok; a++) {
@@ -488,6 +529,14 @@ static quamo_err s_ckpt_load(const char *path, const quamo_learn_train_options *
     }
     if (c != (uint32_t)crc) {
         err = quamo_fail(QUAMO_ERR_CRC, "%s: CRC32 mismatch (file corrupt)", path);
+        goto done;
+    }
+    s_recipe(o, want);
+    if (strncmp(recipe, want, C_RECIPE) != 0) {
+        char a[128], b[128];
+        s_recipe_diff(recipe, want, a, b);
+        err = quamo_fail(QUAMO_ERR_INVALID, "%s: made with %s; this run has %s (resume with the "
+                         "options it was made with)", path, a, b);
         goto done;
     }
     if (l.kv_max != o->kv_max) {
