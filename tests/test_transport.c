@@ -545,6 +545,19 @@ static long hwm_kb(int reset)
 /* The child of test_oversized: two peers of its own context connect to ep; "steady" sends
  * "s NN" every 25 ms (80 in all), "big" sends 1.5 MiB (within the slack), "b 0", then 64 MiB
  * (far over), then "b NN" after it; both stay connected until hold_fd has a byte. */
+/* Waits up to seconds for child pid to exit; kills it after. Returns 1 when it exited by
+ * itself (its status in *status), 0 when it had to be killed. */
+static int s_wait_child(pid_t pid, int seconds, int *status)
+{
+    for (int i = 0; i < seconds * 20; i++) {
+        if (waitpid(pid, status, WNOHANG) == pid) return 1;
+        usleep(50000);
+    }
+    kill(pid, SIGKILL);
+    waitpid(pid, status, 0);
+    return 0;
+}
+
 static void s_oversized_peers(const char *ep, int hold_fd)
 {
     void *ctx = zmq_ctx_new();
@@ -579,9 +592,10 @@ static void s_oversized_peers(const char *ep, int hold_fd)
     free(payload);
     char go;
     if (read(hold_fd, &go, 1) != 1) _exit(4); /* the peers stay until the parent has counted */
-    zmq_close(steady);
-    zmq_close(big);
-    zmq_ctx_term(ctx);
+    /* no zmq_close / zmq_ctx_term: in a child forked from a process with a running ZeroMQ
+       context, the term once waited forever (a CI run under the sanitizer); the exit closes
+       the sockets */
+    (void)ctx;
     _exit(0);
 }
 
@@ -631,7 +645,7 @@ static void test_oversized(void)
     close(hold[0]);
     close(hold[1]);
     int status = 0;
-    waitpid(pid, &status, 0);
+    if (!s_wait_child(pid, 10, &status)) status = -1; /* a hung peer fails, not the suite */
     const quamo_topic_stats *st = quamo_sub_stats(sub, "pose/raw");
     printf("oversized: 64 MiB against a 1 MiB bound: VmRSS %+ld kB, peak (VmHWM) %+ld kB; "
            "steady peer %d of 80, 1.5 MiB counted oversized %llu, then %d; big peer after "
