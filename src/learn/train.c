@@ -62,7 +62,6 @@ typedef struct {
     quamo_clip **clips;
     int n;
     double *dur;    /* seconds */
-    double *travel; /* rotation travelled, summed over joints (rad) */
     double *weight; /* the clip's share of draws (s_data_weigh) */
     unsigned char (*measured)[QUAMO_SMPL_JOINTS];     /* per clip: see s_measured_joints */
     unsigned char (*rot_measured)[QUAMO_SMPL_JOINTS]; /* per clip: joints whose rotation moves */
@@ -75,7 +74,6 @@ static void s_data_free(s_data *d)
     for (int i = 0; i < d->n; i++) quamo_clip_destroy(&d->clips[i]);
     free(d->clips);
     free(d->dur);
-    free(d->travel);
     free(d->weight);
     free(d->measured);
     free(d->rot_measured);
@@ -118,18 +116,26 @@ static double s_travel(const quamo_clip *c)
 }
 
 /* Each clip's share of the draws: duration × (its mean speed / the data's mean)^g, summed
- * into d->weight_total (g = 0: by duration; g = 1: by rotation travelled). */
-static void s_data_weigh(s_data *d, double g)
+ * into d->weight_total (g = 0: by duration, and no clip is measured; g = 1: by rotation
+ * travelled). Returns 0, or -1 on no memory. */
+static int s_data_weigh(s_data *d, double g)
 {
+    d->weight = malloc((size_t)d->n * sizeof *d->weight);
+    if (!d->weight) return -1;
     double travel = 0.0;
-    for (int i = 0; i < d->n; i++) travel += d->travel[i];
+    for (int i = 0; i < d->n; i++) {
+        d->weight[i] = g == 0.0 ? d->dur[i] : s_travel(d->clips[i]); /* travel, for now */
+        travel += d->weight[i];
+    }
     const double mean = travel / d->total;
     d->weight_total = 0.0;
     for (int i = 0; i < d->n; i++) {
-        double speed = d->travel[i] / d->dur[i];
-        d->weight[i] = d->dur[i] * (g == 0.0 || !(mean > 0.0) ? 1.0 : pow(speed / mean, g));
+        if (g != 0.0)
+            d->weight[i] = mean > 0.0 ? d->dur[i] * pow(d->weight[i] / d->dur[i] / mean, g)
+                                      : d->dur[i];
         d->weight_total += d->weight[i];
     }
+    return 0;
 }
 
 static quamo_err s_data_add_path(s_data *d, const char *path, double min_dur)
@@ -152,26 +158,21 @@ static quamo_err s_data_add_path(s_data *d, const char *path, double min_dur)
         }
         quamo_clip **nc = realloc(d->clips, (size_t)(d->n + 1) * sizeof *nc);
         double *nd = realloc(d->dur, (size_t)(d->n + 1) * sizeof *nd);
-        if (nd) d->dur = nd;
-        double *nt = realloc(d->travel, (size_t)(d->n + 1) * sizeof *nt);
-        if (nt) d->travel = nt;
-        double *nw = realloc(d->weight, (size_t)(d->n + 1) * sizeof *nw);
-        if (nw) d->weight = nw;
         unsigned char(*nm)[QUAMO_SMPL_JOINTS] =
             realloc(d->measured, (size_t)(d->n + 1) * sizeof *nm);
         if (nm) d->measured = nm;
         unsigned char(*nr)[QUAMO_SMPL_JOINTS] =
             realloc(d->rot_measured, (size_t)(d->n + 1) * sizeof *nr);
         if (nc) d->clips = nc;
+        if (nd) d->dur = nd;
         if (nr) d->rot_measured = nr;
-        if (!nc || !nd || !nm || !nr || !nt || !nw) {
+        if (!nc || !nd || !nm || !nr) {
             quamo_clip_destroy(&c);
             err = quamo_fail(QUAMO_ERR_NOMEM, "train: no memory for clips");
             break;
         }
         d->clips[d->n] = c;
         d->dur[d->n] = dur;
-        d->travel[d->n] = s_travel(c);
         s_measured_joints(c, d->measured[d->n], d->rot_measured[d->n]);
         d->total += dur;
         d->n++;
@@ -677,7 +678,8 @@ static quamo_err s_load_train_data(const quamo_learn_train_options *o, s_data *d
         rep->clips_unmeasured += !all;
     }
     rep->train_seconds_of_motion = data->total;
-    s_data_weigh(data, o->speed_weight);
+    if (s_data_weigh(data, o->speed_weight) != 0)
+        return quamo_fail(QUAMO_ERR_NOMEM, "train: no memory for the clips' weights");
     return QUAMO_OK;
 }
 
