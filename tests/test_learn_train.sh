@@ -35,6 +35,13 @@ check "a checkpoint of another learning rate is refused, naming it" "[ \$? -ne 0
 "$train" ${small/--val-rates 25,60/--val-rates 25} --out "$tmp/c.qmw" --checkpoint "$tmp/c.ckpt" --resume > "$tmp/l.out" 2>&1
 check "a checkpoint of another validation is refused (its best score is not comparable)" "[ \$? -ne 0 ] &&
   grep -q 'made with val_rates=25,60; this run has val_rates=25' '$tmp/l.out'"
+head -c 500 "$tmp/c.ckpt" > "$tmp/t.ckpt" # inside the recipe text
+"$train" $small --out "$tmp/t.qmw" --checkpoint "$tmp/t.ckpt" --resume > "$tmp/t.out" 2>&1
+check "a truncated checkpoint is refused" "[ \$? -ne 0 ] && grep -q 't.ckpt: truncated' '$tmp/t.out'"
+cp "$tmp/c.ckpt" "$tmp/r.ckpt"
+printf 'X' | dd of="$tmp/r.ckpt" bs=1 seek=90 conv=notrunc 2> /dev/null # a byte of the recipe
+"$train" $small --out "$tmp/t.qmw" --checkpoint "$tmp/r.ckpt" --resume > "$tmp/t.out" 2>&1
+check "a checkpoint with a changed recipe byte fails its CRC" "[ \$? -ne 0 ] && grep -q 'r.ckpt: CRC32 mismatch' '$tmp/t.out'"
 printf 'garbage' > "$tmp/bad.ckpt"
 "$train" $small --out "$tmp/f.qmw" --checkpoint "$tmp/bad.ckpt" --resume > "$tmp/f.out" 2>&1
 check "a corrupt checkpoint is refused" "[ \$? -ne 0 ] && grep -q 'bad.ckpt' '$tmp/f.out'"
