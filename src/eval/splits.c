@@ -13,11 +13,16 @@ static const char *const s_test[] = {
     "mocap/cmu/asfamc/02_01.amc", "mocap/cmu/asfamc/02_03.amc", "mocap/cmu/asfamc/02_05.amc",
     "mocap/cmu/asfamc/02_07.amc", "mocap/cmu/asfamc/11_01.amc", "mocap/cmu/bvh/131_03_scaled_m.bvh",
 };
-/* one walk and turn (slow) and one salsa take (fast): selection must see both */
-static const char *const s_validation[] = {"mocap/cmu/asfamc/02_08.amc", "mocap/cmu/bvh/61_01_salsa_scaled.bvh"};
+/* slow and fast motion, so that selection sees both: swordplay, jump and balance, a salsa
+ * take, and the two DeepMimic clips where the fast-motion table was worst (a spin kick and a
+ * dance spin; VALIDATION v4, docs/learn.md) */
+static const char *const s_validation[] = {
+    "mocap/cmu/asfamc/02_04.amc", "mocap/cmu/asfamc/02_08.amc", "mocap/cmu/bvh/61_01_salsa_scaled.bvh",
+    "mocap/deepmimic/motions/humanoid3d_dance_spin.txt", "mocap/deepmimic/motions/humanoid3d_spinkick.txt",
+};
 static const char *const s_train_fixed[] = {
     "mocap/cmu/asfamc/01_01.amc",          "mocap/cmu/asfamc/02_02.amc",
-    "mocap/cmu/asfamc/02_04.amc",          "mocap/cmu/asfamc/02_06.amc",
+    "mocap/cmu/asfamc/02_06.amc",
     "mocap/cmu/bvh/01_01_fairmotion.bvh",  "mocap/cmu/bvh/131_01_scaled_m.bvh",
     "mocap/cmu/bvh/60_01_salsa_scaled.bvh",
 };
@@ -91,7 +96,7 @@ static int s_exists(const char *dir, const char *rel)
     return stat(buf, &st) == 0 && S_ISREG(st.st_mode);
 }
 
-/* adds every clip the one lister (quamo_mocap_list) finds under data_dir/sub */
+/* adds every TRAIN clip the one lister (quamo_mocap_list) finds under data_dir/sub */
 static int s_push_dir(list *l, const char *data_dir, const char *sub)
 {
     char path[4096];
@@ -100,8 +105,11 @@ static int s_push_dir(list *l, const char *data_dir, const char *sub)
     int n = 0, rc = 0;
     if (!s_exists_dir(path) || quamo_mocap_list(path, &v, &n) != 0)
         return 0; /* a folder that is not there holds no clips of the split */
-    for (int i = 0; i < n && rc == 0; i++)
-        rc = s_push(l, data_dir, v[i] + strlen(data_dir) + 1);
+    for (int i = 0; i < n && rc == 0; i++) {
+        const char *rel = v[i] + strlen(data_dir) + 1;
+        if (quamo_split_of(rel) == QUAMO_SPLIT_TRAIN)
+            rc = s_push(l, data_dir, rel);
+    }
     quamo_mocap_list_free(&v, n);
     return rc;
 }

@@ -339,7 +339,10 @@ static void s_val_setup(s_val *v, const quamo_learn_train_options *o)
     }
     for (int c = 0; c < nclips; c++) {
         const char *path = one ? one : files[c], *base = strrchr(path, '/');
-        snprintf(v->clip_name[c], sizeof v->clip_name[c], "%.12s", base ? base + 1 : path);
+        base = base ? base + 1 : path;
+        const char *dot = strrchr(base, '.');
+        int len = dot && dot > base ? (int)(dot - base) : (int)strlen(base);
+        snprintf(v->clip_name[c], sizeof v->clip_name[c], "%.*s", len < 24 ? len : 24, base);
     }
     quamo_split_free(&files, count);
     if (!ok) {
