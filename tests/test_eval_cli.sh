@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
-# test_eval_cli.sh — quamo-eval end to end on the embedded motion: table, CSV, dump, plot,
-# pose-CSV round trip through --input, and bad arguments exiting non-zero with one line.
+# test_eval_cli.sh — quamo-eval end to end on the embedded motion: table, CSV, per-clip CSV,
+# dump, plot, pose-CSV round trip through --input, and bad arguments exiting non-zero with one
+# line.
 set -euo pipefail
 bin=${QUAMO_BIN:?}/quamo-eval
 tmp=$(mktemp -d)
@@ -48,6 +49,30 @@ done
 "$bin" -q --seed 3 --methods raw,quamo-fixed --csv "$tmp/c.csv" > /dev/null
 [ "$(grep '^raw,' "$tmp/a.csv" | cut -d, -f1-10)" = "$(grep '^raw,' "$tmp/c.csv" | cut -d, -f1-10)" ] || fail "seed determinism"
 
+# --clips-csv: a two-clip run's per-clip rows are each clip's own run (clip i has seed N + i),
+# and the clips' frames add up to the run's
+mkdir -p "$tmp/two"
+cp "$tmp/d/synth-walk/gt_pose.csv" "$tmp/two/a.csv"
+head -401 "$tmp/d/synth-walk/gt_pose.csv" > "$tmp/two/b.csv"
+"$bin" -q --seed 5 --methods raw,quamo-fixed --csv "$tmp/two.csv" --clips-csv "$tmp/clips.csv" \
+  "$tmp/two/a.csv" "$tmp/two/b.csv" > /dev/null
+[ "$(head -1 "$tmp/clips.csv")" = "clip,method,noise,rate_hz,frames,mpjpe_mm,pa_mpjpe_mm,accel_mm_f2,g_mpjpe_mm,fs_mm" ] ||
+  fail "clips csv header: $(head -1 "$tmp/clips.csv")"
+[ "$(($(wc -l < "$tmp/clips.csv") - 1))" -eq 4 ] || fail "clips csv: not 2 clips x 2 methods"
+for clip in a b; do
+  seed=$([ $clip = a ] && echo 5 || echo 6)
+  "$bin" -q --seed $seed --methods raw,quamo-fixed --csv "$tmp/one.csv" "$tmp/two/$clip.csv" > /dev/null
+  for m in raw quamo-fixed; do
+    one=$(grep "^$m," "$tmp/one.csv" | cut -d, -f5-10)
+    per=$(grep "^$clip,$m," "$tmp/clips.csv" | cut -d, -f5-10)
+    [ -n "$one" ] && [ "$one" = "$per" ] || fail "clip $clip, $m: alone '$one', in the run '$per'"
+  done
+done
+for m in raw quamo-fixed; do
+  sum=$(awk -F, -v m=$m '$2 == m { s += $5 } END { print s }' "$tmp/clips.csv")
+  [ "$sum" = "$(grep "^$m," "$tmp/two.csv" | cut -d, -f5)" ] || fail "$m: clip frames $sum"
+done
+
 # bad arguments: non-zero exit, one line naming the problem
 check_bad() {
   if "$bin" "$@" > /dev/null 2> "$tmp/err"; then fail "accepted: $*"; fi
@@ -61,6 +86,7 @@ check_bad --seed -1
 check_bad --split everything
 check_bad --frobnicate
 check_bad --csv
+check_bad --clips-csv
 check_bad "$tmp/no-such-file.bvh"
 check_bad --input "$tmp/d/synth-walk/input_pose.csv" --input "$tmp/d/synth-walk/input_pose.csv"
 

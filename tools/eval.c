@@ -102,7 +102,7 @@ int main(int argc, char **argv)
 {
     double rate = 25.0, max_clip_seconds = QUAMO_CLIP_MAX_SECONDS;
     const char *noise_name = "hmr2", *methods_arg = NULL, *csv_path = NULL, *plot_path = NULL;
-    const char *dump_dir = NULL, *split_arg = NULL;
+    const char *dump_dir = NULL, *split_arg = NULL, *clips_csv_path = NULL;
     unsigned long long seed = 1;
     int quiet = 0;
     const char *inputs[MAX_INPUTS];
@@ -149,6 +149,9 @@ int main(int argc, char **argv)
             "--csv", &csv_path, "FILE",
             "write one row per method: method,noise,rate_hz,clips,frames,mpjpe_mm,\n"
             "pa_mpjpe_mm,accel_mm_f2,g_mpjpe_mm,fs_mm,us_per_frame"),
+        QUAMO_CLI_OPT_STRING("--clips-csv", &clips_csv_path, "FILE",
+                             "write one row per clip and method: clip,method,noise,rate_hz,\n"
+                             "frames,mpjpe_mm,pa_mpjpe_mm,accel_mm_f2,g_mpjpe_mm,fs_mm"),
         QUAMO_CLI_OPT_STRING("--plot", &plot_path, "FILE.svg",
                              "draw the left knee's angle over time (first clip) and the metrics"),
         QUAMO_CLI_OPT_STRING(
@@ -198,6 +201,8 @@ int main(int argc, char **argv)
     quamo_eval_write_table(stdout, s->rows, s->n, !quiet);
     if (csv_path && quamo_eval_write_csv(csv_path, s->rows, s->n, ninputs ? "input" : noise_name, rate) != QUAMO_OK)
         return fprintf(stderr, PROG ": --csv %s\n", quamo_last_error()), 1;
+    if (clips_csv_path && quamo_eval_write_clips_csv(clips_csv_path, s, ninputs ? "input" : noise_name, rate) != QUAMO_OK)
+        return fprintf(stderr, PROG ": --clips-csv %s\n", quamo_last_error()), 1;
     if (plot_path && quamo_eval_write_plot(plot_path, s->set.gt[0], s->input.in[0], s->rows, s->n,
                                            ninputs ? "user" : noise_name, rate) != QUAMO_OK)
         return fprintf(stderr, PROG ": --plot %s\n", quamo_last_error()), 1;

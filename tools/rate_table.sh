@@ -1,8 +1,7 @@
 #!/usr/bin/env bash
 # The rate table of docs/learn.md: learned and fixed-gain QuaMo against the raw input on the
 # TEST split (or --split validation), as a whole and clip by clip, at every rate and noise
-# preset, with quamo-eval (noise seed 1; clip i of the split has seed 1 + i, as in the split's
-# own run).
+# preset, with quamo-eval (noise seed 1; the clips' figures are the split run's own).
 # Usage: tools/rate_table.sh [BUILD_DIR] [--weights FILE] [--rates "10 15 ..."]
 #                            [--noises "hmr2 ..."] [--split test|validation]
 # Prints a markdown table per preset (MPJPE and Accel as % of raw: the split, then the worst
@@ -29,28 +28,22 @@ bin=$build/bin
 data=${QUAMO_DATA:-$here/../shared/data}
 [ -x "$bin/quamo-eval" ] || { echo "rate_table: no $bin/quamo-eval (build first)" >&2; exit 1; }
 [ -d "$data/mocap" ] || { echo "rate_table: no shared data at $data" >&2; exit 1; }
-case $split in # the splits of quamo/splits.h, in their order
-test) clips=(cmu/asfamc/02_01.amc cmu/asfamc/02_03.amc cmu/asfamc/02_05.amc cmu/asfamc/02_07.amc
-             cmu/asfamc/11_01.amc cmu/bvh/131_03_scaled_m.bvh) ;;
-validation) clips=(cmu/asfamc/02_08.amc cmu/bvh/61_01_salsa_scaled.bvh) ;;
+case $split in
+test | validation) ;;
 *) echo "rate_table: --split $split: expected test or validation" >&2; exit 2 ;;
 esac
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
-eval_csv() { # NAME RATE NOISE [ARGS...]: one row per method into $tmp/rows, tagged NAME
-    local name=$1 rate=$2 noise=$3
-    shift 3
-    QUAMO_DATA=$data "$bin/quamo-eval" "$@" --rate "$rate" --noise "$noise" \
-        --methods raw,quamo-fixed,quamo "${weights[@]}" -q --csv "$tmp/one.csv" >/dev/null
-    sed 1d "$tmp/one.csv" | sed "s|^|$name,|" >>"$tmp/rows"
-}
+# one quamo-eval per rate and preset: the split as a whole (--csv) and each of its clips, from
+# the same run (--clips-csv), as rows tagged "split" or the clip's short name
 for noise in $noises; do
     for rate in $rates; do
-        eval_csv split "$rate" "$noise" --split "$split"
-        for i in "${!clips[@]}"; do
-            eval_csv "$(basename "${clips[$i]}" | cut -d_ -f1-2 | cut -d. -f1)" "$rate" "$noise" \
-                --seed $((1 + i)) "$data/mocap/${clips[$i]}"
-        done
+        QUAMO_DATA=$data "$bin/quamo-eval" --split "$split" --rate "$rate" --noise "$noise" \
+            --methods raw,quamo-fixed,quamo "${weights[@]}" -q --csv "$tmp/split.csv" \
+            --clips-csv "$tmp/clips.csv" >/dev/null
+        sed 1d "$tmp/split.csv" | sed "s|^|split,|" >>"$tmp/rows"
+        sed 1d "$tmp/clips.csv" | awk -F, -v OFS=, '{ n = split($1, p, "_"); $1 = n > 1 ? p[1] "_" p[2] : $1;
+                                                      $4 = $4 OFS "1"; print }' >>"$tmp/rows"
     done
 done
 # rows: clip,method,noise,rate_hz,clips,frames,mpjpe,pa,accel,...

@@ -69,6 +69,13 @@ void quamo_eval_write_table(FILE *f, const quamo_eval_row *rows, int n, int summ
 quamo_err quamo_eval_write_csv(const char *path, const quamo_eval_row *rows, int n,
                                const char *noise, double rate_hz);
 
+/* --clips-csv: one row per clip and method of the session (clip,method,noise,rate_hz,frames,
+ * mpjpe_mm,pa_mpjpe_mm,accel_mm_f2,g_mpjpe_mm,fs_mm), clips in the order they were evaluated
+ * (a split's: quamo/splits.h), so a split's per-clip figures come from the split's own run. */
+struct quamo_eval_session;
+quamo_err quamo_eval_write_clips_csv(const char *path, const struct quamo_eval_session *s,
+                                     const char *noise, double rate_hz);
+
 /* --plot: an SVG of the plotted joint's angle over the first 10 s of gt for the truth, the
  * input and each row, and MPJPE/Accel bars per row. Returns QUAMO_OK or QUAMO_ERR_IO. */
 quamo_err quamo_eval_write_plot(const char *path, const quamo_clip *gt, const quamo_clip *input,
@@ -99,12 +106,13 @@ typedef struct {
                                         QUAMO_CLIP_MAX_SECONDS (quamo/clip.h) */
 } quamo_eval_spec;
 
-typedef struct {
+typedef struct quamo_eval_session {
     quamo_clip_set set;
     quamo_input_set input;
     const quamo_method *methods[QUAMO_METHOD_MAX];
     quamo_eval_row rows[QUAMO_METHOD_MAX];
     double *curves[QUAMO_METHOD_MAX]; /* rows[i].angle_deg */
+    quamo_metrics_result *clip_res[QUAMO_METHOD_MAX]; /* method i's per clip, set.n each */
     int n;                            /* methods and rows */
     int failures;                     /* clips not read + failed runs */
     int usage_error;                  /* set when the error was the command line's */

@@ -282,6 +282,27 @@ quamo_err quamo_eval_write_csv(const char *path, const quamo_eval_row *rows, int
     return QUAMO_OK;
 }
 
+quamo_err quamo_eval_write_clips_csv(const char *path, const quamo_eval_session *s, const char *noise,
+                                     double rate_hz)
+{
+    FILE *f = fopen(path, "w");
+    if (!f)
+        return quamo_fail(QUAMO_ERR_IO, "%s: %s", path, strerror(errno));
+    fprintf(f, "clip,method,noise,rate_hz,frames,mpjpe_mm,pa_mpjpe_mm,accel_mm_f2,g_mpjpe_mm,fs_mm\n");
+    for (int c = 0; c < s->set.n; c++)
+        for (int i = 0; i < s->n; i++) {
+            if (!s->clip_res[i])
+                continue; /* the method's run failed: quamo-eval has said so */
+            const quamo_metrics_result *x = &s->clip_res[i][c];
+            fprintf(f, "%s,%s,%s,%g,%ld,%.4f,%.4f,%.4f,%.4f,%.4f\n", s->set.gt[c]->name, s->rows[i].name,
+                    noise, rate_hz, x->frames, x->mpjpe_mm, x->pa_mpjpe_mm, x->accel_mm_f2,
+                    x->g_mpjpe_mm, x->fs_mm);
+        }
+    if (fclose(f) != 0)
+        return quamo_fail(QUAMO_ERR_IO, "%s: write failed", path);
+    return QUAMO_OK;
+}
+
 quamo_err quamo_eval_dump_inputs(const char *dump_dir, const quamo_clip_set *set,
                                  const quamo_input_set *input)
 {
@@ -401,9 +422,13 @@ quamo_err quamo_eval_session_run(quamo_eval_session *s, const quamo_eval_spec *s
         err = s_load(s, spec, paths, n);
     quamo_mocap_list_free(&paths, n);
     s_run_ctx x = {s, spec, 0};
-    quamo_protocol_hooks hooks = {.user = &x, .progress = s_progress, .output = s_output};
+    quamo_metrics *per_clip = err == QUAMO_OK ? calloc((size_t)s->set.n, sizeof *per_clip) : NULL;
+    if (err == QUAMO_OK && !per_clip)
+        err = quamo_fail(QUAMO_ERR_NOMEM, "no memory for %d clips' metrics", s->set.n);
+    quamo_protocol_hooks hooks = {.user = &x, .progress = s_progress, .output = s_output, .per_clip = per_clip};
     for (; err == QUAMO_OK && x.method < s->n; x.method++) {
         quamo_protocol_result r;
+        memset(per_clip, 0, (size_t)s->set.n * sizeof *per_clip);
         err = quamo_protocol_run(&s->set, &s->input, s->methods[x.method], NULL, &hooks, &r);
         if (err == QUAMO_ERR_IO)
             err = quamo_fail(QUAMO_ERR_IO, "--dump: %s", quamo_last_error());
@@ -413,7 +438,11 @@ quamo_err quamo_eval_session_run(quamo_eval_session *s, const quamo_eval_spec *s
         row->us_per_frame = quamo_protocol_us_per_frame(&r);
         row->angle_deg = s->curves[x.method];
         quamo_metrics_finish(&r.metrics, &row->res);
+        s->clip_res[x.method] = malloc((size_t)s->set.n * sizeof *s->clip_res[x.method]);
+        for (int c = 0; c < s->set.n && s->clip_res[x.method]; c++)
+            quamo_metrics_finish(&per_clip[c], &s->clip_res[x.method][c]);
     }
+    free(per_clip);
     return err;
 }
 
@@ -422,6 +451,8 @@ void quamo_eval_session_free(quamo_eval_session *s)
     for (int i = 0; i < QUAMO_METHOD_MAX; i++) {
         free(s->curves[i]);
         s->curves[i] = NULL;
+        free(s->clip_res[i]);
+        s->clip_res[i] = NULL;
     }
     quamo_input_set_free(&s->input);
     quamo_clip_set_free(&s->set);
