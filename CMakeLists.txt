@@ -288,6 +288,7 @@ if(BUILD_TESTING)
     if(IS_DIRECTORY ${dir} AND EXISTS ${CMAKE_SOURCE_DIR}/tests/fuzz/fuzz_${name}.c)
       add_executable(fuzz_replay_${name} ${CMAKE_SOURCE_DIR}/tests/fuzz/fuzz_${name}.c
                      ${CMAKE_SOURCE_DIR}/tests/fuzz/replay_main.c)
+      target_include_directories(fuzz_replay_${name} PRIVATE ${CMAKE_SOURCE_DIR}/src)
       target_link_libraries(fuzz_replay_${name} PRIVATE quamo PkgConfig::ZLIB)
       set_target_properties(fuzz_replay_${name} PROPERTIES
                             RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
@@ -304,6 +305,7 @@ if(QUAMO_FUZZ)
   foreach(src ${QUAMO_FUZZ_SOURCES})
     get_filename_component(name ${src} NAME_WE)
     add_executable(${name} ${src})
+    target_include_directories(${name} PRIVATE ${CMAKE_SOURCE_DIR}/src) # learn/checkpoint.h
     target_link_libraries(${name} PRIVATE quamo PkgConfig::ZLIB)
     target_link_options(${name} PRIVATE -fsanitize=fuzzer)
     set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/fuzz)

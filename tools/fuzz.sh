@@ -184,6 +184,7 @@ for p in sorted(glob.glob(os.path.join(src, "tests/golden/*.mcap"))):
 PY
 # the two binary formats' seeds come from the library itself (the targets' seed writers)
 QUAMO_FUZZ_SEED_OUT=$seeds/weights "$build/fuzz/fuzz_weights" -runs=0 "$seeds/weights" >/dev/null 2>&1
+QUAMO_FUZZ_SEED_OUT=$seeds/checkpoint "$build/fuzz/fuzz_checkpoint" -runs=0 "$seeds/checkpoint" >/dev/null 2>&1
 QUAMO_FUZZ_SEED_OUT=$seeds/msg "$build/fuzz/fuzz_msg" -runs=0 "$seeds/msg" >/dev/null 2>&1
 QUAMO_FUZZ_SEED_OUT=$seeds/tflite "$build/fuzz/fuzz_tflite" -runs=0 "$seeds/tflite" >/dev/null 2>&1
 # the BlazePose models, when they can be fetched (cut to max_len by libFuzzer: still seeds)

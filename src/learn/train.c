@@ -2,11 +2,11 @@
  * filter and forward kinematics, on SMPL-24 windows of the TRAIN clips with the estimator-noise
  * model (preset, seed and frame rate drawn per sequence) and left-right mirroring; AdamW with
  * global-norm gradient clipping; detached warm-up epochs; checkpoints (resumable, deterministic
- * for a seed); validation on the VALIDATION clip. */
+ * for a seed, src/learn/checkpoint.c); validation on the VALIDATION clips. */
+#include "learn/checkpoint.h"
 #include "learn/rollout.h"
 
 #include "quamo/clock.h"
-#include "quamo/filecommit.h"
 #include "quamo/metrics.h"
 #include "quamo/mocap.h"
 #include "quamo/noise.h"
@@ -14,13 +14,11 @@
 #include "quamo/quat.h"
 #include "quamo/splits.h"
 
-#include <errno.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <unistd.h>
-#include <zlib.h>
 
 void quamo_learn_train_options_default(quamo_learn_train_options *o)
 {
@@ -388,175 +386,6 @@ static int s_val_metrics(const s_val *v, s_val_result *out)
     return 0;
 }
 
-/* ------------------------------------------------------------------ checkpoint ---------- */
-
-#define C_MAGIC "QMOC"
-#define C_VERSION 2u /* 2 adds the recipe text after the fixed header */
-#define C_HEADER 80u
-#define C_RECIPE 640u /* bytes of the recipe text, NUL-padded */
-
-/* The options that decide a run's trajectory or its selection, as "name=value" words: a resumed
- * run must have the same, or it would silently continue another run's schedule and compare
- * scores of another validation. */
-static void s_recipe(const quamo_learn_train_options *o, char out[C_RECIPE])
-{
-    int n = snprintf(out, C_RECIPE,
-                     "epochs=%d warmup=%d batches=%d lr=%.12g weight_decay=%.12g clip=%.12g "
-                     "w_kp=%.12g w_root=%.12g w_acc=%.12g w_rot=%.12g loss_relative=%d "
-                     "rates=%.12g,%.12g speeds=%.12g,%.12g speed_weight=%.12g mirror=%.12g "
-                     "train_presets=%d clips=%d val_seeds=%d val_rates=",
-                     o->epochs, o->warmup_epochs, o->batches_per_epoch, o->lr, o->weight_decay,
-                     o->clip_norm, o->w_kp, o->w_root, o->w_acc, o->w_rot,
-                     o->loss_input_relative, o->rate_min_hz, o->rate_max_hz, o->speed_min,
-                     o->speed_max, o->speed_weight, o->mirror_prob, o->train_presets, o->n_clips,
-                     o->validation_seeds);
-    for (int r = 0; r < o->validation_nrates && n > 0 && n < (int)C_RECIPE; r++)
-        n += snprintf(out + n, C_RECIPE - (size_t)n, "%s%.12g", r ? "," : "", o->validation_rates[r]);
-}
-
-/* The first word in which two recipes differ, into a and b (each up to 127 bytes). */
-static void s_recipe_diff(const char *x, const char *y, char a[128], char b[128])
-{
-    for (;;) {
-        size_t lx = strcspn(x, " "), ly = strcspn(y, " ");
-        if (lx != ly || strncmp(x, y, lx) != 0 || !x[lx] || !y[ly]) {
-            snprintf(a, 128, "%.*s", (int)lx, x);
-            snprintf(b, 128, "%.*s", (int)ly, y);
-            return;
-        }
-        x += lx + 1;
-        y += ly + 1;
-    }
-}
-
-/* The weight-EMA decay as the checkpoint header stores it (millionths; 0 = off, as in the
- * checkpoints written before the option existed). */
-static uint32_t s_ema_code(const quamo_learn_train_options *o)
-{
-    return o->weight_ema > 0.0 ? (uint32_t)lround(o->weight_ema * 1e6) : 0u;
-}
-
-typedef struct {
-    uint64_t step;
-    size_t n;
-    double *p, *m, *v;
-    double *avg;       /* exponential average of p (NULL: off) */
-    double best_score; /* validation selection (INFINITY: none yet) */
-    uint64_t best_step;
-} s_opt;
-
-static quamo_err s_ckpt_save(const char *path, const quamo_learn_train_options *o,
-                             const s_opt *opt, const quamo_learn_limits *lim)
-{
-    unsigned char h[C_HEADER];
-    memset(h, 0, sizeof h);
-    memcpy(h, C_MAGIC, 4);
-    uint32_t u32[6] = {C_VERSION,          (uint32_t)o->ctrl_width, (uint32_t)o->init_width,
-                       (uint32_t)o->batch, (uint32_t)o->frames,     s_ema_code(o)};
-    memcpy(h + 4, u32, sizeof u32);
-    uint64_t u64[4] = {o->seed, opt->step, (uint64_t)opt->n, sizeof *lim};
-    memcpy(h + 28, u64, sizeof u64);
-    memcpy(h + 60, &opt->best_score, 8);
-    memcpy(h + 68, &opt->best_step, 8);
-    quamo_filecommit fc;
-    FILE *f = quamo_filecommit_open(&fc, path, "wb");
-    if (!f) return QUAMO_ERR_IO;
-    uLong crc = crc32(0L, Z_NULL, 0);
-    char recipe[C_RECIPE] = {0};
-    s_recipe(o, recipe);
-    crc = crc32(crc, h, C_HEADER);
-    crc = crc32(crc, (const Bytef *)recipe, C_RECIPE);
-    crc = crc32(crc, (const Bytef *)lim, sizeof *lim);
-    int ok = fwrite(h, 1, C_HEADER, f) == C_HEADER && fwrite(recipe, 1, C_RECIPE, f) == C_RECIPE &&
-             fwrite(lim, sizeof *lim, 1, f) == 1;
-    const double *arr[4] = {opt->p, opt->m, opt->v, opt->avg};
-    for (int a = 0; a < (opt->avg ? 4 : 3) && ok; a++) {
-        ok = fwrite(arr[a], sizeof(double), opt->n, f) == opt->n;
-        crc = crc32(crc, (const Bytef *)arr[a], (uInt)(opt->n * sizeof(double)));
-    }
-    uint32_t c = (uint32_t)crc;
-    ok = ok && fwrite(&c, 4, 1, f) == 1;
-    if (!ok) {
-        quamo_filecommit_abort(&fc);
-        return quamo_fail(QUAMO_ERR_IO, "%s: write failed", path);
-    }
-    return quamo_filecommit_finish(&fc);
-}
-
-static quamo_err s_ckpt_load(const char *path, const quamo_learn_train_options *o, s_opt *opt,
-                             quamo_learn_limits *lim)
-{
-    FILE *f = fopen(path, "rb");
-    if (!f) return quamo_fail(QUAMO_ERR_IO, "%s: cannot open: %s", path, strerror(errno));
-    unsigned char h[C_HEADER];
-    quamo_err err = QUAMO_OK;
-    if (fread(h, 1, C_HEADER, f) != C_HEADER) {
-        err = quamo_fail(QUAMO_ERR_TRUNCATED, "%s: truncated header", path);
-        goto done;
-    }
-    uint32_t u32[6];
-    uint64_t u64[4];
-    memcpy(u32, h + 4, sizeof u32);
-    memcpy(u64, h + 28, sizeof u64);
-    if (memcmp(h, C_MAGIC, 4) != 0 || u32[0] != C_VERSION) {
-        err = quamo_fail(QUAMO_ERR_VERSION, "%s: not a version-%u quamo checkpoint", path,
-                         C_VERSION);
-        goto done;
-    }
-    if (u32[1] != (uint32_t)o->ctrl_width || u32[2] != (uint32_t)o->init_width ||
-        u32[3] != (uint32_t)o->batch || u32[4] != (uint32_t)o->frames || u64[0] != o->seed ||
-        u32[5] != s_ema_code(o) || u64[2] != opt->n || u64[3] != sizeof *lim) {
-        err = quamo_fail(QUAMO_ERR_INVALID,
-                         "%s: made with width %u/%u, batch %u, frames %u, seed %llu, weight EMA "
-                         "%g; this run has %d/%d, %d, %d, %llu, %g",
-                         path, u32[1], u32[2], u32[3], u32[4], (unsigned long long)u64[0],
-                         u32[5] * 1e-6, o->ctrl_width, o->init_width, o->batch, o->frames,
-                         (unsigned long long)o->seed, s_ema_code(o) * 1e-6);
-        goto done;
-    }
-    uLong crc = crc32(crc32(0L, Z_NULL, 0), h, C_HEADER);
-    quamo_learn_limits l;
-    uint32_t c;
-    char recipe[C_RECIPE + 1] = {0}, want[C_RECIPE] = {0};
-    int ok = fread(recipe, 1, C_RECIPE, f) == C_RECIPE && fread(&l, sizeof l, 1, f) == 1;
-    crc = crc32(crc, (const Bytef *)recipe, C_RECIPE);
-    crc = crc32(crc, (const Bytef *)&l, sizeof l);
-    double *arr[4] = {opt->p, opt->m, opt->v, opt->avg};
-    for (int a = 0; a < (opt->avg ? 4 : 3) && ok; a++) {
-        ok = fread(arr[a], sizeof(double), opt->n, f) == opt->n;
-        crc = crc32(crc, (const Bytef *)arr[a], (uInt)(opt->n * sizeof(double)));
-    }
-    ok = ok && fread(&c, 4, 1, f) == 1;
-    if (!ok) {
-        err = quamo_fail(QUAMO_ERR_TRUNCATED, "%s: truncated", path);
-        goto done;
-    }
-    if (c != (uint32_t)crc) {
-        err = quamo_fail(QUAMO_ERR_CRC, "%s: CRC32 mismatch (file corrupt)", path);
-        goto done;
-    }
-    s_recipe(o, want);
-    if (strncmp(recipe, want, C_RECIPE) != 0) {
-        char a[128], b[128];
-        s_recipe_diff(recipe, want, a, b);
-        err = quamo_fail(QUAMO_ERR_INVALID, "%s: made with %s; this run has %s (resume with the "
-                         "options it was made with)", path, a, b);
-        goto done;
-    }
-    if (l.kv_max != o->kv_max) {
-        err = quamo_fail(QUAMO_ERR_INVALID, "%s: made with kv_max %g; this run has %g", path,
-                         l.kv_max, o->kv_max);
-        goto done;
-    }
-    *lim = l;
-    opt->step = u64[1];
-    memcpy(&opt->best_score, h + 60, 8);
-    memcpy(&opt->best_step, h + 68, 8);
-done:
-    fclose(f);
-    return err;
-}
-
 /* ------------------------------------------------------------------ the loop ------------ */
 
 static double s_now(void)
@@ -577,7 +406,7 @@ static int s_decayed(const learn_mlp_shape *s, size_t k)
 }
 
 /* The model's float weights from the averaged parameters (or the raw ones without EMA). */
-static void s_export(const s_opt *opt, const learn_mlp_shape *cs, quamo_learn_model *m)
+static void s_export(const learn_opt *opt, const learn_mlp_shape *cs, quamo_learn_model *m)
 {
     const double *p = opt->avg ? opt->avg : opt->p;
     for (size_t k = 0; k < cs->n_params; k++)
@@ -588,7 +417,7 @@ static void s_export(const s_opt *opt, const learn_mlp_shape *cs, quamo_learn_mo
 
 /* One AdamW step (β 0.9, 0.999, ε 1e-8; decoupled weight decay on the weight matrices) on the
  * clipped gradient grad·sc, then the parameter average. opt->step is the step just taken. */
-static void s_adamw(s_opt *opt, const double *grad, double sc, double lr, const learn_mlp_shape *cs,
+static void s_adamw(learn_opt *opt, const double *grad, double sc, double lr, const learn_mlp_shape *cs,
                     const learn_mlp_shape *is, const quamo_learn_train_options *o)
 {
     const double b1 = 0.9, b2 = 0.999, eps = 1e-8;
@@ -617,7 +446,7 @@ static int s_val_rates_ok(const quamo_learn_train_options *o)
     return 1;
 }
 
-static int s_options_ok(const quamo_learn_train_options *o)
+static int learn_options_ok(const quamo_learn_train_options *o)
 {
     return o->epochs >= 1 && o->warmup_epochs >= 0 && o->batches_per_epoch >= 1 && o->batch >= 1 &&
            o->frames >= 3 && o->train_presets >= 1 && o->lr > 0 && o->rate_min_hz > 0 && o->rate_max_hz >= o->rate_min_hz &&
@@ -629,7 +458,7 @@ static int s_options_ok(const quamo_learn_train_options *o)
 
 /* The optimizer's arrays for model's parameters (copied into opt->p and the average) and the
  * gradient buffer. Returns 0, or -1 on no memory (the caller frees what was allocated). */
-static int s_opt_init(s_opt *opt, const quamo_learn_model *model, const quamo_learn_train_options *o,
+static int learn_opt_init(learn_opt *opt, const quamo_learn_model *model, const quamo_learn_train_options *o,
                       double **grad)
 {
     const learn_mlp_shape *cs = &model->ctrl, *is = &model->init;
@@ -696,7 +525,7 @@ static void s_report_val(quamo_learn_train_report *rep, const s_val_result *vr)
 
 /* The end of an epoch: validation (the protocol), selection (the weights file holds the best
  * epoch so far), the epoch's line to o->on_epoch, the checkpoint. */
-static quamo_err s_epoch_end(const quamo_learn_train_options *o, s_opt *opt,
+static quamo_err s_epoch_end(const quamo_learn_train_options *o, learn_opt *opt,
                              const learn_mlp_shape *cs, quamo_learn_model *model, const s_val *val,
                              quamo_learn_train_report *rep, const char *ckpt, double ema,
                              const learn_loss *last, double gn, double lr, const char *elapsed)
@@ -737,13 +566,13 @@ static quamo_err s_epoch_end(const quamo_learn_train_options *o, s_opt *opt,
         snprintf(line + ll, sizeof line - ll, " | score %.3f%s", score,
                  opt->best_step == opt->step ? " (best, saved)" : "");
     if (o->on_epoch) o->on_epoch(o->user, line);
-    return s_ckpt_save(ckpt, o, opt, &model->lim);
+    return learn_ckpt_save(ckpt, o, opt, &model->lim);
 }
 
 /* One optimisation step: the batch of step opt->step (a function of the seed and the step
  * alone, so resuming replays the same data), forward, backward, the clipped AdamW update with
  * the cosine learning rate. Fills *last, *gn (gradient norm) and *lr. */
-static quamo_err s_train_step(const quamo_learn_train_options *o, s_opt *opt, learn_rollout *roll,
+static quamo_err s_train_step(const quamo_learn_train_options *o, learn_opt *opt, learn_rollout *roll,
                               const s_data *data, const learn_mlp_shape *cs,
                               const learn_mlp_shape *is, uint64_t total, int detach, double *grad,
                               learn_loss *last, double *gn, double *lr)
@@ -777,12 +606,12 @@ quamo_err quamo_learn_train(const quamo_learn_train_options *o, quamo_learn_trai
     s_val val = {0};
     learn_rollout roll;
     int roll_ok = 0;
-    s_opt opt = {0};
+    learn_opt opt = {0};
     double *grad = NULL;
     quamo_learn_model *model = NULL;
     char ckpt[4096];
     memset(rep, 0, sizeof *rep);
-    if (!s_options_ok(o))
+    if (!learn_options_ok(o))
         return quamo_fail(QUAMO_ERR_INVALID, "train: bad options");
     snprintf(ckpt, sizeof ckpt, "%s", o->checkpoint_path ? o->checkpoint_path : "");
     if (!o->checkpoint_path) snprintf(ckpt, sizeof ckpt, "%s.ckpt", o->out_path);
@@ -803,7 +632,7 @@ quamo_err quamo_learn_train(const quamo_learn_train_options *o, quamo_learn_trai
         goto done;
     }
     const learn_mlp_shape *cs = &model->ctrl, *is = &model->init;
-    if (s_opt_init(&opt, model, o, &grad) != 0 ||
+    if (learn_opt_init(&opt, model, o, &grad) != 0 ||
         learn_rollout_alloc(&roll, cs, is, &model->lim, o->batch, o->frames) != 0) {
         err = quamo_fail(QUAMO_ERR_NOMEM, "train: no memory");
         goto done;
@@ -819,7 +648,7 @@ quamo_err quamo_learn_train(const quamo_learn_train_options *o, quamo_learn_trai
     roll.input_relative = o->loss_input_relative;
     roll.w_rot = o->w_rot;
     if (o->resume && access(ckpt, F_OK) == 0) {
-        err = s_ckpt_load(ckpt, o, &opt, &model->lim);
+        err = learn_ckpt_load(ckpt, o, &opt, &model->lim);
         if (err != QUAMO_OK) goto done;
         roll.lim = model->lim;
         rep->resumed_step = (long)opt.step;
@@ -831,7 +660,7 @@ quamo_err quamo_learn_train(const quamo_learn_train_options *o, quamo_learn_trai
     learn_loss last = {0};
     while (opt.step < total) {
         if (o->stop_after_steps > 0 && opt.step >= (uint64_t)o->stop_after_steps) {
-            err = s_ckpt_save(ckpt, o, &opt, &model->lim);
+            err = learn_ckpt_save(ckpt, o, &opt, &model->lim);
             if (err != QUAMO_OK) goto done;
             break;
         }

@@ -1,0 +1,40 @@
+/* checkpoint.h — quamo-train's checkpoint (internal to src/learn): written every epoch, read by
+ * --resume. Layout, little-endian: 80-byte header ("QMOC", version 2, ControlNet and InitNet
+ * widths, batch, frames, weight-EMA code; seed, step, parameter count, limits size; best
+ * validation score and its step), 640 bytes of recipe text ("name=value" words, NUL-padded),
+ * quamo_learn_limits, then the parameters, AdamW's two moments and the parameter average (when
+ * the EMA is on) as doubles, and a CRC32 of everything before it. */
+#ifndef QUAMO_LEARN_CHECKPOINT_H
+#define QUAMO_LEARN_CHECKPOINT_H
+
+#include "learn/learn_internal.h"
+
+#include <stddef.h>
+#include <stdint.h>
+
+/* The optimizer's state: parameters p, AdamW moments m and v, the parameter average (NULL: the
+ * EMA is off), n each; the step just taken and the best validation score so far. */
+typedef struct {
+    uint64_t step;
+    size_t n;
+    double *p, *m, *v;
+    double *avg;       /* exponential average of p (NULL: off) */
+    double best_score; /* validation selection (INFINITY: none yet) */
+    uint64_t best_step;
+} learn_opt;
+
+/* Writes opt (for the run o, with limits lim) to path atomically (quamo/filecommit.h). Returns
+ * QUAMO_OK or QUAMO_ERR_IO. */
+quamo_err learn_ckpt_save(const char *path, const quamo_learn_train_options *o, const learn_opt *opt,
+                          const quamo_learn_limits *lim);
+
+/* Reads path into opt (whose arrays the caller allocated for opt->n parameters, opt->avg as the
+ * run o has it) and *lim, when it was made by a run with o's shapes, seed and recipe: a file of
+ * another run is refused (QUAMO_ERR_INVALID, naming the first difference), as are another
+ * version (QUAMO_ERR_VERSION), a short file (QUAMO_ERR_TRUNCATED) and a CRC mismatch
+ * (QUAMO_ERR_CRC). Nothing is read beyond the sizes o gives; on an error opt's step, scores
+ * and *lim are unchanged (its arrays may hold part of the file). */
+quamo_err learn_ckpt_load(const char *path, const quamo_learn_train_options *o, learn_opt *opt,
+                          quamo_learn_limits *lim);
+
+#endif

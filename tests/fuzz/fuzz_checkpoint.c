@@ -1,0 +1,70 @@
+/* fuzz_checkpoint.c — libFuzzer target: quamo-train's checkpoint reader (learn_ckpt_load,
+ * src/learn/checkpoint.h) for one fixed run of 4 parameters with the weight average on. Each
+ * input is read as given and once more with its last four bytes replaced by the CRC32 of the
+ * rest, so that mutations reach the checks behind the CRC (the recipe, kv_max). With
+ * QUAMO_FUZZ_SEED_OUT=DIR the target first writes a valid checkpoint of that run to
+ * DIR/c4.ckpt (tools/fuzz.sh seeds the corpus with it). */
+#include "fuzz_util.h"
+#include "learn/checkpoint.h"
+
+#include <math.h>
+#include <zlib.h>
+
+#define N_PARAMS 4
+
+int LLVMFuzzerInitialize(int *argc, char ***argv);
+
+static quamo_learn_train_options s_run;
+
+static void s_setup(void)
+{
+    quamo_learn_train_options_default(&s_run);
+    s_run.ctrl_width = 1;
+    s_run.init_width = 1;
+    s_run.kv_max = 0.5;
+}
+
+int LLVMFuzzerInitialize(int *argc, char ***argv)
+{
+    (void)argc;
+    (void)argv;
+    s_setup();
+    const char *dir = getenv("QUAMO_FUZZ_SEED_OUT");
+    if (dir && dir[0]) {
+        char path[4096];
+        snprintf(path, sizeof path, "%s/c4.ckpt", dir);
+        double a[4][N_PARAMS] = {{0.5, -1, 2, 0}, {0.1, 0.2, 0.3, 0.4}, {1, 1, 1, 1}, {0, 0, 0, 0}};
+        learn_opt opt = {.step = 7, .n = N_PARAMS, .p = a[0], .m = a[1], .v = a[2], .avg = a[3],
+                         .best_score = 1.5, .best_step = 5};
+        quamo_learn_limits lim;
+        memset(&lim, 0, sizeof lim);
+        lim.kv_max = s_run.kv_max;
+        if (learn_ckpt_save(path, &s_run, &opt, &lim) != QUAMO_OK) abort();
+    }
+    return 0;
+}
+
+static void s_load(const uint8_t *data, size_t size)
+{
+    double a[4][N_PARAMS];
+    learn_opt opt = {.n = N_PARAMS, .p = a[0], .m = a[1], .v = a[2], .avg = a[3], .best_score = INFINITY};
+    quamo_learn_limits lim;
+    memset(&lim, 0, sizeof lim);
+    if (learn_ckpt_load(fuzz_file(0, ".ckpt", data, size), &s_run, &opt, &lim) == QUAMO_OK &&
+        (opt.n != N_PARAMS || lim.kv_max != s_run.kv_max))
+        abort(); /* accepted a checkpoint of another run */
+}
+
+int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
+{
+    s_load(data, size);
+    if (size < 8) return 0;
+    uint8_t *fixed = malloc(size);
+    if (!fixed) return 0;
+    memcpy(fixed, data, size);
+    uint32_t crc = (uint32_t)crc32(crc32(0L, Z_NULL, 0), fixed, (uInt)(size - 4));
+    for (int i = 0; i < 4; i++) fixed[size - 4 + i] = (uint8_t)(crc >> (8 * i));
+    s_load(fixed, size);
+    free(fixed);
+    return 0;
+}
