@@ -3,8 +3,9 @@
  * CHECK(cond, fmt, ...) records a failure with file:line and a message and goes on;
  * CHECK_NEAR(a, b, tol) compares doubles. A test's main() ends with `return check_report();`,
  * which prints "N passed, N failed" and returns 0 or 1. Exit 77 means "skipped" (ctest).
- * Also: a seeded xorshift64 generator (check_rng_*) and fresh temp directories
- * (check_temp_dir / check_remove_tree), so tests do not each carry a copy.
+ * Also: a seeded xorshift64 generator (check_rng_*), fresh temp directories
+ * (check_temp_dir / check_remove_tree) and a bounded wait for a forked child
+ * (check_wait_child), so tests do not each carry a copy.
  */
 #ifndef QUAMO_TESTS_CHECK_H
 #define QUAMO_TESTS_CHECK_H
@@ -14,7 +15,10 @@
 #include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
+#include <signal.h>
 #include <sys/stat.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
 static int check_passed_, check_failed_;
 
@@ -108,6 +112,19 @@ static inline int check_remove_tree(const char *dir)
     if (system(cmd) == 0) return 0;
     fprintf(stderr, "could not remove %s\n", dir);
     return -1;
+}
+
+/* Waits up to seconds for the child pid; *status gets its wait status. Returns 1, or 0 when it
+ * had to be killed (SIGKILL, then reaped): a hung child fails one check, not the whole suite. */
+static inline int check_wait_child(pid_t pid, int seconds, int *status)
+{
+    for (int i = 0; i < seconds * 20; i++) {
+        if (waitpid(pid, status, WNOHANG) == pid) return 1;
+        usleep(50000);
+    }
+    kill(pid, SIGKILL);
+    waitpid(pid, status, 0);
+    return 0;
 }
 
 #endif

@@ -254,8 +254,9 @@ static void end_to_end(void)
     }
     for (int i = 0; i < 4; i++) {
         int st = 0;
-        waitpid(pid[i], &st, 0);
-        CHECK(WIFEXITED(st) && WEXITSTATUS(st) == 0, "%s exited 0 (status %d)", names[i], st);
+        int done = check_wait_child(pid[i], 60, &st); /* a hung peer fails here, not the suite */
+        CHECK(done && WIFEXITED(st) && WEXITSTATUS(st) == 0, "%s exited 0 within 60 s (status %d)",
+              names[i], st);
     }
     long sv[6] = {0}, al[1] = {0}, un[1] = {-1}, pl[1] = {-1};
     CHECK(read_result("server", sv, 6) == 6, "server result");

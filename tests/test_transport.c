@@ -547,17 +547,6 @@ static long hwm_kb(int reset)
  * (far over), then "b NN" after it; both stay connected until hold_fd has a byte. */
 /* Waits up to seconds for child pid to exit; kills it after. Returns 1 when it exited by
  * itself (its status in *status), 0 when it had to be killed. */
-static int s_wait_child(pid_t pid, int seconds, int *status)
-{
-    for (int i = 0; i < seconds * 20; i++) {
-        if (waitpid(pid, status, WNOHANG) == pid) return 1;
-        usleep(50000);
-    }
-    kill(pid, SIGKILL);
-    waitpid(pid, status, 0);
-    return 0;
-}
-
 static void s_oversized_peers(const char *ep, int hold_fd)
 {
     void *ctx = zmq_ctx_new();
@@ -645,7 +634,7 @@ static void test_oversized(void)
     close(hold[0]);
     close(hold[1]);
     int status = 0;
-    if (!s_wait_child(pid, 10, &status)) status = -1; /* a hung peer fails, not the suite */
+    if (!check_wait_child(pid, 10, &status)) status = -1; /* a hung peer fails, not the suite */
     const quamo_topic_stats *st = quamo_sub_stats(sub, "pose/raw");
     printf("oversized: 64 MiB against a 1 MiB bound: VmRSS %+ld kB, peak (VmHWM) %+ld kB; "
            "steady peer %d of 80, 1.5 MiB counted oversized %llu, then %d; big peer after "
