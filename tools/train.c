@@ -68,14 +68,19 @@ static void s_epoch(void *user, const char *line)
 static int s_parse_lists(const char *rates, const char *speeds, const char *val_rates,
                          quamo_learn_train_options *o)
 {
-    if (rates && quamo_cli_number_pair(rates, 5, 240, &o->rate_min_hz, &o->rate_max_hz))
-        return quamo_cli_bad_value(PROG, "--rates", rates, "LO,HI in Hz with 5 <= LO <= HI <= 240");
+    const double lo = QUAMO_LEARN_RATE_MIN_HZ, hi = QUAMO_LEARN_RATE_MAX_HZ;
+    char want[96];
+    snprintf(want, sizeof want, "LO,HI in Hz with %g <= LO <= HI <= %g", lo, hi);
+    if (rates && quamo_cli_number_pair(rates, lo, hi, &o->rate_min_hz, &o->rate_max_hz))
+        return quamo_cli_bad_value(PROG, "--rates", rates, want);
     if (speeds && quamo_cli_number_pair(speeds, 0.25, 4, &o->speed_min, &o->speed_max))
         return quamo_cli_bad_value(PROG, "--speeds", speeds, "LO,HI with 0.25 <= LO <= HI <= 4");
     if (val_rates && (o->validation_nrates = quamo_cli_number_list(
-                          val_rates, 5, 240, o->validation_rates, QUAMO_LEARN_MAX_VAL_RATES)) < 0)
-        return quamo_cli_bad_value(PROG, "--val-rates", val_rates,
-                                   "1 to 8 rates in Hz, each in [5, 240], comma-separated");
+                          val_rates, lo, hi, o->validation_rates, QUAMO_LEARN_MAX_VAL_RATES)) < 0) {
+        snprintf(want, sizeof want, "1 to %d rates in Hz, each in [%g, %g], comma-separated",
+                 QUAMO_LEARN_MAX_VAL_RATES, lo, hi);
+        return quamo_cli_bad_value(PROG, "--val-rates", val_rates, want);
+    }
     return 0;
 }
 

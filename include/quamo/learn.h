@@ -25,6 +25,9 @@ extern "C" {
 #endif
 
 #define QUAMO_LEARN_MAX_VAL_RATES 8 /* validation rates at most */
+/* the frame rates training and validation accept (Hz), the same for both */
+#define QUAMO_LEARN_RATE_MIN_HZ 5.0
+#define QUAMO_LEARN_RATE_MAX_HZ 240.0
 
 /* Ranges of the heads. Joint kp acts on e ≈ θ/2, so the discrete loop of one axis has
  * K = kp/2 · dt² and D = kd · dt (root: K = kp · dt²); the heads cap K ≤ k_disc_max and

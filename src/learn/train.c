@@ -442,14 +442,16 @@ static int s_val_rates_ok(const quamo_learn_train_options *o)
 {
     if (o->validation_nrates < 1 || o->validation_nrates > QUAMO_LEARN_MAX_VAL_RATES) return 0;
     for (int r = 0; r < o->validation_nrates; r++)
-        if (!(o->validation_rates[r] > 0.0 && o->validation_rates[r] <= 1000.0)) return 0;
+        if (!(o->validation_rates[r] >= QUAMO_LEARN_RATE_MIN_HZ && o->validation_rates[r] <= QUAMO_LEARN_RATE_MAX_HZ))
+            return 0;
     return 1;
 }
 
 static int learn_options_ok(const quamo_learn_train_options *o)
 {
     return o->epochs >= 1 && o->warmup_epochs >= 0 && o->batches_per_epoch >= 1 && o->batch >= 1 &&
-           o->frames >= 3 && o->train_presets >= 1 && o->lr > 0 && o->rate_min_hz > 0 && o->rate_max_hz >= o->rate_min_hz &&
+           o->frames >= 3 && o->train_presets >= 1 && o->lr > 0 && o->rate_min_hz >= QUAMO_LEARN_RATE_MIN_HZ && o->rate_max_hz >= o->rate_min_hz &&
+           o->rate_max_hz <= QUAMO_LEARN_RATE_MAX_HZ &&
            o->out_path && o->validation_seeds >= 1 && o->weight_ema >= 0.0 && o->weight_ema < 1.0 &&
            o->validation_seeds <= VAL_MAX_SEEDS && o->kv_max >= 0.0 && o->kv_max <= 1.0 &&
            o->speed_weight >= 0.0 && o->speed_weight <= 4.0 && o->speed_min >= 0.25 &&
