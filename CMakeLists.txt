@@ -150,6 +150,7 @@ quamo_floor(common FOLDERS common)                                   # 0
 configure_file(${CMAKE_SOURCE_DIR}/include/quamo/version.h.in ${QUAMO_GEN_DIR}/quamo/version.h @ONLY)
 target_include_directories(quamo_common PUBLIC ${QUAMO_GEN_DIR})
 quamo_floor(math FOLDERS math FLOORS common LIBS m)                  # 1
+quamo_floor(yaml FOLDERS yaml FLOORS common LIBS PkgConfig::YAML)     # 1: beside math
 quamo_floor(tflite FOLDERS tflite FLOORS common LIBS PkgConfig::OPENBLAS m) # 1: beside math
 # the kernels' loops vectorized (-O3: no change to the arithmetic, contraction stays off)
 target_compile_options(quamo_tflite PRIVATE -O3)
@@ -165,14 +166,14 @@ set_source_files_properties(${CMAKE_SOURCE_DIR}/src/image/libcamera_shim.cpp PRO
 quamo_floor(body FOLDERS body FLOORS math)                           # 2
 quamo_floor(mocap FOLDERS mocap FLOORS body)                         # 3
 quamo_floor(filter FOLDERS filter FLOORS body)                       # 3
-quamo_floor(robot FOLDERS robot FLOORS body LIBS PkgConfig::LIBXML2 PkgConfig::YAML) # 3
+quamo_floor(robot FOLDERS robot FLOORS body yaml LIBS PkgConfig::LIBXML2) # 3
 quamo_floor(vision FOLDERS vision FLOORS body tflite image)          # 3
 quamo_floor(eval FOLDERS eval FLOORS mocap filter robot)             # 4
 quamo_floor(learn FOLDERS learn FLOORS eval LIBS PkgConfig::OPENBLAS PkgConfig::ZLIB) # 4b
 quamo_floor(msg FOLDERS msg SOURCES ${QUAMO_GEN_SOURCES} FLOORS body # 3' (body: the pose type)
             LIBS PkgConfig::ZMQ PkgConfig::PROTOBUF_C)
 quamo_floor(log FOLDERS log FLOORS common LIBS PkgConfig::LZ4 PkgConfig::ZSTD PkgConfig::ZLIB m) # 3'
-quamo_floor(launch FOLDERS launch FLOORS msg LIBS PkgConfig::YAML)       # 4': the launcher
+quamo_floor(launch FOLDERS launch FLOORS msg yaml)                     # 4': the launcher
 quamo_floor(pipeline FOLDERS pipeline FLOORS learn msg log robot image vision # 5 (liblo: VMC over OSC)
             LIBS PkgConfig::LIBLO)
 quamo_floor(cli FOLDERS cli FLOORS msg)                              # 6: executables only

@@ -527,7 +527,7 @@ static const struct {
     const char *needle;
 } s_map_cases[] = {
     {"", QUAMO_ERR_PARSE, "t.yaml:1: expected a mapping at the top"},
-    {"robot: toy\n  bad: [\n", QUAMO_ERR_PARSE, "t.yaml:2: YAML:"},
+    {"robot: toy\n  bad: [\n", QUAMO_ERR_PARSE, "t.yaml:2:6: YAML syntax:"},
     {"- a\n- b\n", QUAMO_ERR_PARSE, "expected a mapping at the top"},
     {HEAD "colour: red\n", QUAMO_ERR_PARSE,
      "t.yaml:5: top level: unknown key 'colour', expected robot, urdf"},

@@ -1,9 +1,10 @@
-/* launch_file.c — launch files (quamo/launch_file.h): libyaml's event parser into a small
- * bounded tree (no aliases, one document), then read key by key into quamo_launch_file. */
+/* launch_file.c — launch files (quamo/launch_file.h): the bounded YAML tree of
+ * quamo/yaml_tree.h, read key by key into quamo_launch_file. */
 #include "quamo/launch_file.h"
 
 #include "quamo/msg.h"
 #include "quamo/transport.h"
+#include "quamo/yaml_tree.h"
 
 #include <errno.h>
 #include <math.h>
@@ -11,155 +12,14 @@
 #include <string.h>
 #include <sys/stat.h>
 #include <unistd.h>
-#include <yaml.h>
 
-/* ---- the bounded tree ---- */
-
-enum { S_SCALAR, S_MAP, S_SEQ };
-#define S_MAX_NODES 8192
-#define S_MAX_DEPTH 8
-#define S_MAX_SCALAR 1023
-#define S_TREE_ARENA (256 * 1024)
+/* the launch file's bounds of quamo/yaml_tree.h, and the bounds of what it keeps */
+static const quamo_yaml_limits s_limits = {
+    .max_nodes = 8192, .max_depth = 8, .max_scalar = 1023, .max_bytes = 256 * 1024,
+    .file = "a launch file", .doc = "docs/launch.md", .alias_hint = "; use vars: and ${NAME}",
+    .top_keys = "vars:, grace:, nodes:"};
 #define S_OUT_ARENA (1024 * 1024)
 #define S_BLOCK (16 * 1024)
-
-typedef struct {
-    int kind, line, first, last, next, count;
-    size_t str;
-} s_node;
-
-typedef struct {
-    s_node *nodes;
-    int n, cap;
-    char *arena;
-    size_t used, arena_cap;
-    const char *where;
-} s_tree;
-
-/* Grows *buf (of *cap elements of size each) to hold need, doubling, at most max. 0 or -1. */
-static int s_grow(void **buf, size_t *cap, size_t need, size_t size, size_t max)
-{
-    if (need <= *cap) return 0;
-    size_t n = *cap ? *cap : 64;
-    while (n < need)
-        n *= 2;
-    if (n > max) n = max;
-    void *p = need <= n ? realloc(*buf, n * size) : NULL;
-    if (!p) return -1;
-    *buf = p;
-    *cap = n;
-    return 0;
-}
-
-static quamo_err s_add(s_tree *t, int kind, int line, int parent, const char *text, size_t len)
-{
-    if (t->n >= S_MAX_NODES)
-        return quamo_fail(QUAMO_ERR_TOO_BIG,
-                          "%s:%d: more than %d YAML nodes: expected a launch "
-                          "file of a few hundred",
-                          t->where, line, S_MAX_NODES);
-    size_t cap = (size_t)t->cap;
-    if (s_grow((void **)&t->nodes, &cap, (size_t)t->n + 1, sizeof *t->nodes, S_MAX_NODES))
-        return quamo_fail(QUAMO_ERR_NOMEM, "%s:%d: out of memory", t->where, line);
-    t->cap = (int)cap;
-    s_node *nd = &t->nodes[t->n];
-    *nd = (s_node){kind, line, -1, -1, -1, 0, 0};
-    if (kind == S_SCALAR) {
-        if (len > S_MAX_SCALAR)
-            return quamo_fail(QUAMO_ERR_TOO_BIG, "%s:%d: a value of %zu bytes: expected at most %d",
-                              t->where, line, len, S_MAX_SCALAR);
-        if (memchr(text, '\0', len))
-            return quamo_fail(QUAMO_ERR_PARSE, "%s:%d: a value holding a NUL byte: expected text",
-                              t->where, line);
-        if (t->used + len + 1 > S_TREE_ARENA)
-            return quamo_fail(QUAMO_ERR_TOO_BIG, "%s:%d: more than %d bytes of values", t->where,
-                              line, S_TREE_ARENA);
-        if (s_grow((void **)&t->arena, &t->arena_cap, t->used + len + 1, 1, S_TREE_ARENA))
-            return quamo_fail(QUAMO_ERR_NOMEM, "%s:%d: out of memory", t->where, line);
-        memcpy(t->arena + t->used, text, len);
-        t->arena[t->used + len] = '\0';
-        nd->str = t->used;
-        t->used += len + 1;
-    }
-    if (parent >= 0) {
-        s_node *p = &t->nodes[parent];
-        if (p->last >= 0)
-            t->nodes[p->last].next = t->n;
-        else
-            p->first = t->n;
-        p->last = t->n;
-        p->count++;
-    }
-    t->n++;
-    return QUAMO_OK;
-}
-
-static quamo_err s_event(s_tree *t, const yaml_event_t *ev, int *stack, int *depth, int *docs)
-{
-    int line = (int)ev->start_mark.line + 1, parent = *depth ? stack[*depth - 1] : -1;
-    quamo_err err;
-    switch (ev->type) {
-    case YAML_DOCUMENT_START_EVENT:
-        if (++*docs > 1)
-            return quamo_fail(QUAMO_ERR_PARSE, "%s:%d: a second YAML document: expected one",
-                              t->where, line);
-        return QUAMO_OK;
-    case YAML_ALIAS_EVENT:
-        return quamo_fail(QUAMO_ERR_PARSE,
-                          "%s:%d: a YAML alias: expected plain values (no anchors "
-                          "or aliases; use vars: and ${NAME})",
-                          t->where, line);
-    case YAML_SCALAR_EVENT:
-        return s_add(t, S_SCALAR, line, parent, (const char *)ev->data.scalar.value,
-                     ev->data.scalar.length);
-    case YAML_SEQUENCE_START_EVENT:
-    case YAML_MAPPING_START_EVENT:
-        if (*depth >= S_MAX_DEPTH)
-            return quamo_fail(QUAMO_ERR_TOO_BIG,
-                              "%s:%d: nested deeper than %d: expected the "
-                              "shape of docs/launch.md",
-                              t->where, line, S_MAX_DEPTH);
-        err = s_add(t, ev->type == YAML_MAPPING_START_EVENT ? S_MAP : S_SEQ, line, parent, NULL, 0);
-        if (!err) stack[(*depth)++] = t->n - 1;
-        return err;
-    case YAML_SEQUENCE_END_EVENT:
-    case YAML_MAPPING_END_EVENT:
-        if (*depth > 0) (*depth)--;
-        return QUAMO_OK;
-    default:
-        return QUAMO_OK;
-    }
-}
-
-static quamo_err s_tree_build(s_tree *t, const char *text, size_t size)
-{
-    yaml_parser_t parser;
-    if (!yaml_parser_initialize(&parser))
-        return quamo_fail(QUAMO_ERR_NOMEM, "%s: cannot start the YAML parser", t->where);
-    yaml_parser_set_input_string(&parser, (const unsigned char *)text, size);
-    int stack[S_MAX_DEPTH], depth = 0, docs = 0, done = 0;
-    quamo_err err = QUAMO_OK;
-    while (!done && !err) {
-        yaml_event_t ev;
-        if (!yaml_parser_parse(&parser, &ev)) {
-            err = quamo_fail(QUAMO_ERR_PARSE, "%s:%d:%d: YAML syntax: %s%s%s", t->where,
-                             (int)parser.problem_mark.line + 1, (int)parser.problem_mark.column + 1,
-                             parser.problem ? parser.problem : "malformed",
-                             parser.context ? " " : "", parser.context ? parser.context : "");
-            break;
-        }
-        done = ev.type == YAML_STREAM_END_EVENT;
-        err = s_event(t, &ev, stack, &depth, &docs);
-        yaml_event_delete(&ev);
-    }
-    yaml_parser_delete(&parser);
-    if (!err && (t->n == 0 || t->nodes[0].kind != S_MAP))
-        err = quamo_fail(QUAMO_ERR_PARSE,
-                         "%s:%d: expected a mapping at the top (vars:, grace:, "
-                         "nodes:)",
-                         t->where, t->n ? t->nodes[0].line : 1);
-    return err;
-}
 
 /* ---- reading: the context of one parse ---- */
 
@@ -172,7 +32,7 @@ typedef struct {
 } s_var;
 
 typedef struct {
-    s_tree t;
+    quamo_yaml_tree t;
     quamo_launch_file *f;
     const quamo_launch_options *opt;
     s_var vars[QUAMO_LAUNCH_MAX_VARS + 3];
@@ -190,11 +50,6 @@ static int s_line(const s_ctx *c, int i)
     return c->t.nodes[i].line;
 }
 
-static const char *s_kind_name(int kind)
-{
-    return kind == S_MAP ? "a mapping" : kind == S_SEQ ? "a list" : "a value";
-}
-
 static quamo_err s_bad(const s_ctx *c, int i, const char *what, const char *expected)
 {
     return quamo_fail(QUAMO_ERR_PARSE, "%s:%d: %s: %s, expected %s", c->t.where, s_line(c, i),
@@ -204,7 +59,7 @@ static quamo_err s_bad(const s_ctx *c, int i, const char *what, const char *expe
 static quamo_err s_expect(const s_ctx *c, int i, int kind)
 {
     if (c->t.nodes[i].kind == kind) return QUAMO_OK;
-    return s_bad(c, i, s_kind_name(c->t.nodes[i].kind), s_kind_name(kind));
+    return s_bad(c, i, quamo_yaml_kind_name(c->t.nodes[i].kind), quamo_yaml_kind_name(kind));
 }
 
 typedef struct s_block {
@@ -255,7 +110,7 @@ static const char *s_var_get(const s_ctx *c, const char *name, size_t len)
 /* The scalar i with every ${NAME} replaced, kept in the output arena. */
 static quamo_err s_text(s_ctx *c, int i, const char **out)
 {
-    quamo_err err = s_expect(c, i, S_SCALAR);
+    quamo_err err = s_expect(c, i, QUAMO_YAML_SCALAR);
     if (err) return err;
     const char *s = s_str(c, i);
     char buf[QUAMO_LAUNCH_VALUE_MAX];
@@ -334,15 +189,15 @@ static quamo_err s_keys(s_ctx *c, int m, const char *prefix, const char *const *
                         const char *expected)
 {
     for (int k = c->t.nodes[m].first; k >= 0; k = c->t.nodes[c->t.nodes[k].next].next) {
-        s_key(c, prefix, c->t.nodes[k].kind == S_SCALAR ? s_str(c, k) : "?");
-        quamo_err err = s_expect(c, k, S_SCALAR);
+        s_key(c, prefix, c->t.nodes[k].kind == QUAMO_YAML_SCALAR ? s_str(c, k) : "?");
+        quamo_err err = s_expect(c, k, QUAMO_YAML_SCALAR);
         if (err) return err;
         int known = 0;
         for (int j = 0; keys[j] && !known; j++)
             known = !strcmp(keys[j], s_str(c, k));
         if (!known) return s_bad(c, k, "unknown key", expected);
         for (int o = c->t.nodes[m].first; o != k; o = c->t.nodes[c->t.nodes[o].next].next)
-            if (c->t.nodes[o].kind == S_SCALAR && !strcmp(s_str(c, o), s_str(c, k)))
+            if (c->t.nodes[o].kind == QUAMO_YAML_SCALAR && !strcmp(s_str(c, o), s_str(c, k)))
                 return s_bad(c, k, "given twice", "each key once");
     }
     return QUAMO_OK;
@@ -351,9 +206,9 @@ static quamo_err s_keys(s_ctx *c, int m, const char *prefix, const char *const *
 /* The value of key in mapping m, or -1. */
 static int s_get(const s_ctx *c, int m, const char *key)
 {
-    if (c->t.nodes[m].kind != S_MAP) return -1;
+    if (c->t.nodes[m].kind != QUAMO_YAML_MAP) return -1;
     for (int k = c->t.nodes[m].first; k >= 0; k = c->t.nodes[c->t.nodes[k].next].next)
-        if (c->t.nodes[k].kind == S_SCALAR && !strcmp(s_str(c, k), key)) return c->t.nodes[k].next;
+        if (c->t.nodes[k].kind == QUAMO_YAML_SCALAR && !strcmp(s_str(c, k), key)) return c->t.nodes[k].next;
     return -1;
 }
 
@@ -445,15 +300,15 @@ static quamo_err s_node_endpoints(s_ctx *c, int m, const char *prefix, quamo_lau
     s_key(c, prefix, "endpoints");
     *pub = NULL;
     if (v < 0) return QUAMO_OK;
-    quamo_err err = s_expect(c, v, S_MAP);
+    quamo_err err = s_expect(c, v, QUAMO_YAML_MAP);
     if (err) return err;
     if (c->t.nodes[v].count / 2 > QUAMO_LAUNCH_MAX_ENDPOINTS)
         return s_bad(c, v, "too many endpoints", "at most 8");
     char base[160];
     snprintf(base, sizeof base, "%s", c->key);
     for (int k = c->t.nodes[v].first; k >= 0; k = c->t.nodes[c->t.nodes[k].next].next) {
-        s_key(c, base, c->t.nodes[k].kind == S_SCALAR ? s_str(c, k) : "?");
-        if ((err = s_expect(c, k, S_SCALAR))) return err;
+        s_key(c, base, c->t.nodes[k].kind == QUAMO_YAML_SCALAR ? s_str(c, k) : "?");
+        if ((err = s_expect(c, k, QUAMO_YAML_SCALAR))) return err;
         const char *opt = s_str(c, k), *url;
         size_t len = strlen(opt);
         if (!len || len > 32 || opt[0] < 'a' || opt[0] > 'z' ||
@@ -495,7 +350,7 @@ static quamo_err s_node_args(s_ctx *c, int m, const char *prefix, quamo_launch_n
     int v = s_get(c, m, "args");
     s_key(c, prefix, "args");
     if (v < 0) return QUAMO_OK;
-    quamo_err err = s_expect(c, v, S_SEQ);
+    quamo_err err = s_expect(c, v, QUAMO_YAML_SEQ);
     if (err) return err;
     if (c->t.nodes[v].count > QUAMO_LAUNCH_MAX_ARGS)
         return s_bad(c, v, "too many arguments", "at most 64");
@@ -514,15 +369,15 @@ static quamo_err s_node_env(s_ctx *c, int m, const char *prefix, quamo_launch_no
     int v = s_get(c, m, "env");
     s_key(c, prefix, "env");
     if (v < 0) return QUAMO_OK;
-    quamo_err err = s_expect(c, v, S_MAP);
+    quamo_err err = s_expect(c, v, QUAMO_YAML_MAP);
     if (err) return err;
     if (c->t.nodes[v].count / 2 > QUAMO_LAUNCH_MAX_ENV)
         return s_bad(c, v, "too many variables", "at most 32");
     char base[160];
     snprintf(base, sizeof base, "%s", c->key);
     for (int k = c->t.nodes[v].first; k >= 0; k = c->t.nodes[c->t.nodes[k].next].next) {
-        s_key(c, base, c->t.nodes[k].kind == S_SCALAR ? s_str(c, k) : "?");
-        if ((err = s_expect(c, k, S_SCALAR))) return err;
+        s_key(c, base, c->t.nodes[k].kind == QUAMO_YAML_SCALAR ? s_str(c, k) : "?");
+        if ((err = s_expect(c, k, QUAMO_YAML_SCALAR))) return err;
         const char *name = s_str(c, k), *value;
         size_t len = strlen(name);
         if (!len || len > 128 || (name[0] >= '0' && name[0] <= '9') ||
@@ -545,8 +400,8 @@ static quamo_err s_node_respawn(s_ctx *c, int m, const char *prefix, quamo_launc
     int v = s_get(c, m, "respawn");
     s_key(c, prefix, "respawn");
     if (v < 0) return QUAMO_OK;
-    if (c->t.nodes[v].kind == S_SCALAR) return s_bool(c, v, &n->respawn);
-    quamo_err err = s_expect(c, v, S_MAP);
+    if (c->t.nodes[v].kind == QUAMO_YAML_SCALAR) return s_bool(c, v, &n->respawn);
+    quamo_err err = s_expect(c, v, QUAMO_YAML_MAP);
     static const char *const keys[] = {"delay", "max", "window", NULL};
     char base[160];
     snprintf(base, sizeof base, "%s", c->key);
@@ -614,7 +469,7 @@ static quamo_err s_node_read(s_ctx *c, int m, int index)
     static const char *const keys[] = {
         "name",          "exec",       "args",     "endpoints", "env", "ready",
         "ready_timeout", "status_url", "required", "respawn",   "when_exists", NULL};
-    quamo_err err = s_expect(c, m, S_MAP);
+    quamo_err err = s_expect(c, m, QUAMO_YAML_MAP);
     n->line = s_line(c, m);
     char prefix[160];
     snprintf(prefix, sizeof prefix, "%s", c->key);
@@ -665,12 +520,12 @@ static quamo_err s_vars(s_ctx *c, int top)
     quamo_err err = QUAMO_OK;
     if (v >= 0) {
         s_key(c, "", "vars");
-        if ((err = s_expect(c, v, S_MAP))) return err;
+        if ((err = s_expect(c, v, QUAMO_YAML_MAP))) return err;
         if (c->t.nodes[v].count / 2 > QUAMO_LAUNCH_MAX_VARS)
             return s_bad(c, v, "too many variables", "at most 32");
         for (int k = c->t.nodes[v].first; k >= 0; k = c->t.nodes[c->t.nodes[k].next].next) {
-            s_key(c, "vars", c->t.nodes[k].kind == S_SCALAR ? s_str(c, k) : "?");
-            if ((err = s_expect(c, k, S_SCALAR))) return err;
+            s_key(c, "vars", c->t.nodes[k].kind == QUAMO_YAML_SCALAR ? s_str(c, k) : "?");
+            if ((err = s_expect(c, k, QUAMO_YAML_SCALAR))) return err;
             const char *name = s_str(c, k);
             size_t len = strlen(name);
             if (!len || strspn(name, s_word_chars) != len)
@@ -709,7 +564,7 @@ static quamo_err s_top(s_ctx *c)
     int nodes = s_get(c, 0, "nodes");
     s_key(c, "", "nodes");
     if (nodes < 0) return s_bad(c, 0, "missing", "a list of nodes (docs/launch.md)");
-    if ((err = s_expect(c, nodes, S_SEQ))) return err;
+    if ((err = s_expect(c, nodes, QUAMO_YAML_SEQ))) return err;
     if (c->t.nodes[nodes].count < 1 || c->t.nodes[nodes].count > QUAMO_LAUNCH_MAX_NODES)
         return s_bad(c, nodes, c->t.nodes[nodes].count ? "too many nodes" : "no node",
                      "1 to 32 nodes");
@@ -734,15 +589,13 @@ quamo_err quamo_launch_file_parse(const char *text, size_t size, const char *whe
     if (!c || !f || !(f->where = s_keep_raw(f, where, strlen(where))))
         err = quamo_fail(QUAMO_ERR_NOMEM, "%s: out of memory", where);
     if (!err) {
-        c->t.where = f->where;
         c->f = f;
         c->opt = opt;
-        err = s_tree_build(&c->t, text, size);
+        err = quamo_yaml_tree_build(&c->t, f->where, text, size, &s_limits);
         if (!err) err = s_top(c);
     }
     if (c) {
-        free(c->t.nodes);
-        free(c->t.arena);
+        quamo_yaml_tree_free(&c->t);
         free(c);
     }
     if (err) quamo_launch_file_destroy(&f);

@@ -1,160 +1,43 @@
-/* robot_map.c — the mapping file (quamo/robot_map.h): YAML through libyaml's event parser into
- * a small bounded tree, then checked name by name against the robot and SMPL. */
+/* robot_map.c — the mapping file (quamo/robot_map.h): the bounded YAML tree of
+ * quamo/yaml_tree.h, checked name by name against the robot and SMPL. */
 #include "quamo/robot_map.h"
 
 #include "quamo/process.h"
 
 #include "quamo/quat.h"
 #include "quamo/smpl.h"
+#include "quamo/yaml_tree.h"
 
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
-#include <yaml.h>
 
-/* ---- a bounded YAML tree: scalars, mappings (key, value, key, value ...), sequences ---- */
+/* the mapping file's bounds of quamo/yaml_tree.h */
+static const quamo_yaml_limits s_limits = {
+    .max_nodes = 4096, .max_depth = 16, .max_scalar = 255, .max_bytes = 64 * 1024,
+    .file = "a mapping file", .doc = "docs/retarget.md", .alias_hint = "",
+    .top_keys = "robot:, urdf:, root:, chains:, bodies: ..."};
 
-enum { S_SCALAR, S_MAP, S_SEQ };
-#define S_MAX_NODES 4096
-#define S_MAX_DEPTH 16
-#define S_MAX_SCALAR 255
-#define S_ARENA (64 * 1024)
-
-typedef struct {
-    int kind, line;
-    int first, last, next; /* children (first, last), next sibling; -1 = none */
-    int count;
-    size_t str;            /* scalar text: offset into the arena */
-} s_node;
-
-typedef struct {
-    s_node *nodes;
-    int n;
-    char *arena;
-    size_t used;
-    const char *where;
-} s_tree;
-
-static quamo_err s_add(s_tree *t, int kind, int line, int parent, const char *text, size_t len,
-                       int *index)
-{
-    if (t->n >= S_MAX_NODES)
-        return quamo_fail(QUAMO_ERR_TOO_BIG, "%s:%d: more than %d YAML nodes: expected a mapping "
-                          "file of a few hundred", t->where, line, S_MAX_NODES);
-    s_node *nd = &t->nodes[t->n];
-    *nd = (s_node){kind, line, -1, -1, -1, 0, 0};
-    if (kind == S_SCALAR) {
-        if (len > S_MAX_SCALAR)
-            return quamo_fail(QUAMO_ERR_TOO_BIG, "%s:%d: a value of %zu bytes: expected at most %d",
-                              t->where, line, len, S_MAX_SCALAR);
-        if (memchr(text, '\0', len))
-            return quamo_fail(QUAMO_ERR_PARSE, "%s:%d: a value holding a NUL byte", t->where, line);
-        if (t->used + len + 1 > S_ARENA)
-            return quamo_fail(QUAMO_ERR_TOO_BIG, "%s:%d: more than %d bytes of values", t->where,
-                              line, S_ARENA);
-        memcpy(t->arena + t->used, text, len);
-        t->arena[t->used + len] = '\0';
-        nd->str = t->used;
-        t->used += len + 1;
-    }
-    if (parent >= 0) {
-        s_node *p = &t->nodes[parent];
-        if (p->last >= 0) t->nodes[p->last].next = t->n;
-        else p->first = t->n;
-        p->last = t->n;
-        p->count++;
-    }
-    *index = t->n++;
-    return QUAMO_OK;
-}
-
-static quamo_err s_event(s_tree *t, const yaml_event_t *ev, int *stack, int *depth, int *docs)
-{
-    int line = (int)ev->start_mark.line + 1, parent = *depth ? stack[*depth - 1] : -1, idx;
-    quamo_err err = QUAMO_OK;
-    switch (ev->type) {
-    case YAML_DOCUMENT_START_EVENT:
-        if (++*docs > 1)
-            return quamo_fail(QUAMO_ERR_PARSE, "%s:%d: a second YAML document: expected one",
-                              t->where, line);
-        return QUAMO_OK;
-    case YAML_ALIAS_EVENT:
-        return quamo_fail(QUAMO_ERR_PARSE, "%s:%d: a YAML alias: expected plain values (no anchors "
-                          "or aliases)", t->where, line);
-    case YAML_SCALAR_EVENT:
-        if (parent < 0 && t->n > 0) return QUAMO_OK;
-        return s_add(t, S_SCALAR, line, parent, (const char *)ev->data.scalar.value,
-                     ev->data.scalar.length, &idx);
-    case YAML_SEQUENCE_START_EVENT:
-    case YAML_MAPPING_START_EVENT:
-        if (*depth >= S_MAX_DEPTH)
-            return quamo_fail(QUAMO_ERR_TOO_BIG, "%s:%d: nested deeper than %d: expected the "
-                              "shape of docs/retarget.md", t->where, line, S_MAX_DEPTH);
-        err = s_add(t, ev->type == YAML_MAPPING_START_EVENT ? S_MAP : S_SEQ, line, parent, NULL, 0,
-                    &idx);
-        if (!err) stack[(*depth)++] = idx;
-        return err;
-    case YAML_SEQUENCE_END_EVENT:
-    case YAML_MAPPING_END_EVENT:
-        if (*depth > 0) (*depth)--;
-        return QUAMO_OK;
-    default:
-        return QUAMO_OK;
-    }
-}
-
-/* Builds the tree of text; node 0 is the document's top node. */
-static quamo_err s_tree_build(s_tree *t, const char *text, size_t size)
-{
-    yaml_parser_t parser;
-    if (!yaml_parser_initialize(&parser))
-        return quamo_fail(QUAMO_ERR_NOMEM, "%s: cannot start the YAML parser", t->where);
-    yaml_parser_set_input_string(&parser, (const unsigned char *)text, size);
-    int stack[S_MAX_DEPTH], depth = 0, docs = 0, done = 0;
-    quamo_err err = QUAMO_OK;
-    while (!done && !err) {
-        yaml_event_t ev;
-        if (!yaml_parser_parse(&parser, &ev)) {
-            err = quamo_fail(QUAMO_ERR_PARSE, "%s:%d: YAML: %s%s%s", t->where,
-                             (int)parser.problem_mark.line + 1,
-                             parser.problem ? parser.problem : "malformed",
-                             parser.context ? " " : "", parser.context ? parser.context : "");
-            break;
-        }
-        done = ev.type == YAML_STREAM_END_EVENT;
-        err = s_event(t, &ev, stack, &depth, &docs);
-        yaml_event_delete(&ev);
-    }
-    yaml_parser_delete(&parser);
-    if (!err && (t->n == 0 || t->nodes[0].kind != S_MAP))
-        err = quamo_fail(QUAMO_ERR_PARSE, "%s:%d: expected a mapping at the top (robot:, urdf:, "
-                         "root:, chains:, bodies: ...)", t->where, t->n ? t->nodes[0].line : 1);
-    return err;
-}
+typedef quamo_yaml_tree s_tree;
 
 static const char *s_str(const s_tree *t, int i)
 {
-    return t->arena + t->nodes[i].str;
+    return quamo_yaml_str(t, i);
 }
 
 /* ---- typed reads ---- */
-
-static const char *s_kind_name(int kind)
-{
-    return kind == S_MAP ? "a mapping" : kind == S_SEQ ? "a list" : "a value";
-}
 
 static quamo_err s_expect(const s_tree *t, int i, int kind, const char *field)
 {
     if (t->nodes[i].kind == kind) return QUAMO_OK;
     return quamo_fail(QUAMO_ERR_PARSE, "%s:%d: %s: %s, expected %s", t->where, t->nodes[i].line,
-                      field, s_kind_name(t->nodes[i].kind), s_kind_name(kind));
+                      field, quamo_yaml_kind_name(t->nodes[i].kind), quamo_yaml_kind_name(kind));
 }
 
 static quamo_err s_number(const s_tree *t, int i, const char *field, double lo, double hi,
                           double *out)
 {
-    quamo_err err = s_expect(t, i, S_SCALAR, field);
+    quamo_err err = s_expect(t, i, QUAMO_YAML_SCALAR, field);
     if (err) return err;
     const char *s = s_str(t, i);
     char *end;
@@ -173,7 +56,7 @@ static quamo_err s_number(const s_tree *t, int i, const char *field, double lo, 
 static quamo_err s_numbers(const s_tree *t, int i, const char *field, int *n, int n_max,
                            double lo, double hi, double *out)
 {
-    quamo_err err = s_expect(t, i, S_SEQ, field);
+    quamo_err err = s_expect(t, i, QUAMO_YAML_SEQ, field);
     if (err) return err;
     int count = t->nodes[i].count;
     if ((*n >= 0 && count != *n) || (*n < 0 && (count < 1 || count > n_max)))
@@ -188,7 +71,7 @@ static quamo_err s_numbers(const s_tree *t, int i, const char *field, int *n, in
 
 static quamo_err s_smpl(const s_tree *t, int i, const char *field, int *out)
 {
-    quamo_err err = s_expect(t, i, S_SCALAR, field);
+    quamo_err err = s_expect(t, i, QUAMO_YAML_SCALAR, field);
     if (err) return err;
     *out = quamo_smpl_joint_index(s_str(t, i));
     if (*out < 0)
@@ -201,7 +84,7 @@ static quamo_err s_smpl(const s_tree *t, int i, const char *field, int *out)
 static quamo_err s_dof(const s_tree *t, int i, const quamo_robot *robot, const char *field,
                        int *out)
 {
-    quamo_err err = s_expect(t, i, S_SCALAR, field);
+    quamo_err err = s_expect(t, i, QUAMO_YAML_SCALAR, field);
     if (err) return err;
     *out = quamo_robot_dof_index(robot, s_str(t, i));
     if (*out < 0)
@@ -216,16 +99,16 @@ static quamo_err s_dof(const s_tree *t, int i, const quamo_robot *robot, const c
 static quamo_err s_keys(const s_tree *t, int i, const char *what, const char *const *keys,
                         int *vals)
 {
-    quamo_err err = s_expect(t, i, S_MAP, what);
+    quamo_err err = s_expect(t, i, QUAMO_YAML_MAP, what);
     if (err) return err;
     int nk = 0;
     while (keys[nk]) vals[nk++] = -1;
     for (int k = t->nodes[i].first; k >= 0 && t->nodes[k].next >= 0;
          k = t->nodes[t->nodes[k].next].next) {
         int v = t->nodes[k].next;
-        if (t->nodes[k].kind != S_SCALAR)
+        if (t->nodes[k].kind != QUAMO_YAML_SCALAR)
             return quamo_fail(QUAMO_ERR_PARSE, "%s:%d: %s: a key that is %s, expected a name",
-                              t->where, t->nodes[k].line, what, s_kind_name(t->nodes[k].kind));
+                              t->where, t->nodes[k].line, what, quamo_yaml_kind_name(t->nodes[k].kind));
         int found = -1;
         for (int j = 0; j < nk && found < 0; j++)
             if (!strcmp(s_str(t, k), keys[j])) found = j;
@@ -268,7 +151,7 @@ static quamo_err s_chain_joints(const s_tree *t, int i, const quamo_robot *robot
                                 const quamo_robot_frames *f0, const int *owner,
                                 quamo_robot_map_chain *c)
 {
-    quamo_err err = s_expect(t, i, S_SEQ, "chains: joints");
+    quamo_err err = s_expect(t, i, QUAMO_YAML_SEQ, "chains: joints");
     if (err) return err;
     if (t->nodes[i].count < 1 || t->nodes[i].count > QUAMO_ROBOT_MAP_CHAIN_DOF)
         return quamo_fail(QUAMO_ERR_PARSE, "%s:%d: chains: joints: %d joints, expected 1 to %d",
@@ -353,7 +236,7 @@ static quamo_err s_chain(const s_tree *t, int i, const quamo_robot *robot,
 static quamo_err s_anchor(const s_tree *t, int i, const quamo_robot *robot,
                           const quamo_robot_map *map, quamo_robot_map_body *b)
 {
-    quamo_err err = s_expect(t, i, S_SCALAR, "bodies: anchor");
+    quamo_err err = s_expect(t, i, QUAMO_YAML_SCALAR, "bodies: anchor");
     if (err) return err;
     int link = quamo_robot_link_index(robot, s_str(t, i)), a = -1;
     for (int k = 0; k < map->n_bodies; k++)
@@ -379,7 +262,7 @@ static quamo_err s_body(const s_tree *t, int i, const quamo_robot *robot,
     int v[7];
     quamo_err err = s_keys(t, i, "bodies entry", keys, v);
     for (int k = 0; k < 2 && !err; k++) err = s_required(t, i, v[k], "bodies entry", keys[k]);
-    if (!err) err = s_expect(t, v[0], S_SCALAR, "bodies: link");
+    if (!err) err = s_expect(t, v[0], QUAMO_YAML_SCALAR, "bodies: link");
     if (err) return err;
     b->line = t->nodes[i].line;
     b->link = quamo_robot_link_index(robot, s_str(t, v[0]));
@@ -411,7 +294,7 @@ static quamo_err s_body(const s_tree *t, int i, const quamo_robot *robot,
 
 static quamo_err s_home(const s_tree *t, int i, const quamo_robot *robot, quamo_robot_map *map)
 {
-    quamo_err err = s_expect(t, i, S_MAP, "home_deg");
+    quamo_err err = s_expect(t, i, QUAMO_YAML_MAP, "home_deg");
     if (err) return err;
     int seen[QUAMO_ROBOT_MAX_DOF] = {0};
     for (int k = t->nodes[i].first; k >= 0 && t->nodes[k].next >= 0 && !err;
@@ -453,8 +336,8 @@ static quamo_err s_names(const s_tree *t, const int *v, const quamo_robot *robot
                          quamo_robot_map *map)
 {
     quamo_err err = QUAMO_OK;
-    for (int k = 0; k < 3 && !err; k++) err = s_expect(t, v[k], S_SCALAR, k ? "urdf" : "robot");
-    if (!err) err = s_expect(t, v[2], S_SCALAR, "root");
+    for (int k = 0; k < 3 && !err; k++) err = s_expect(t, v[k], QUAMO_YAML_SCALAR, k ? "urdf" : "robot");
+    if (!err) err = s_expect(t, v[2], QUAMO_YAML_SCALAR, "root");
     if (err) return err;
     const char *name = s_str(t, v[0]);
     size_t len = strlen(name);
@@ -484,7 +367,7 @@ static quamo_err s_top(const s_tree *t, const quamo_robot *robot, quamo_robot_ma
     quamo_err err = s_keys(t, 0, "top level", keys, v);
     for (int k = 0; k < 4 && !err; k++) err = s_required(t, 0, v[k], "top level", keys[k]);
     if (!err) err = s_names(t, v, robot, map);
-    if (!err) err = s_expect(t, v[3], S_SCALAR, "base");
+    if (!err) err = s_expect(t, v[3], QUAMO_YAML_SCALAR, "base");
     if (err) return err;
     const char *base = s_str(t, v[3]);
     if (strcmp(base, "floating") && strcmp(base, "fixed"))
@@ -507,7 +390,7 @@ static quamo_err s_top(const s_tree *t, const quamo_robot *robot, quamo_robot_ma
     quamo_robot_fk(robot, zero, f0);
     int owner[QUAMO_ROBOT_MAX_DOF];
     for (int d = 0; d < QUAMO_ROBOT_MAX_DOF; d++) owner[d] = -1;
-    if (v[7] >= 0 && !(err = s_expect(t, v[7], S_SEQ, "chains")))
+    if (v[7] >= 0 && !(err = s_expect(t, v[7], QUAMO_YAML_SEQ, "chains")))
         for (int c = t->nodes[v[7]].first; c >= 0 && !err; c = t->nodes[c].next) {
             if (map->n_chains == QUAMO_ROBOT_MAP_MAX_CHAINS)
                 err = quamo_fail(QUAMO_ERR_TOO_BIG, "%s:%d: chains: more than %d", t->where,
@@ -516,7 +399,7 @@ static quamo_err s_top(const s_tree *t, const quamo_robot *robot, quamo_robot_ma
                 err = s_chain(t, c, robot, f0, owner, &map->chains[map->n_chains++]);
         }
     free(f0);
-    if (!err && v[8] >= 0 && !(err = s_expect(t, v[8], S_SEQ, "bodies")))
+    if (!err && v[8] >= 0 && !(err = s_expect(t, v[8], QUAMO_YAML_SEQ, "bodies")))
         for (int b = t->nodes[v[8]].first; b >= 0 && !err; b = t->nodes[b].next) {
             if (map->n_bodies == QUAMO_ROBOT_MAP_MAX_BODIES)
                 err = quamo_fail(QUAMO_ERR_TOO_BIG, "%s:%d: bodies: more than %d", t->where,
@@ -538,13 +421,10 @@ quamo_err quamo_robot_map_parse(quamo_robot_map *map, const quamo_robot *robot, 
         return quamo_fail(QUAMO_ERR_TOO_BIG, "%s: %zu bytes, expected a mapping file of at most %d",
                           where, size, QUAMO_ROBOT_MAP_MAX_BYTES);
     map->dof = quamo_robot_dof(robot);
-    s_tree t = {malloc(S_MAX_NODES * sizeof(s_node)), 0, malloc(S_ARENA), 0, where};
-    quamo_err err = t.nodes && t.arena ? QUAMO_OK
-                                       : quamo_fail(QUAMO_ERR_NOMEM, "%s: no memory", where);
-    if (!err) err = s_tree_build(&t, text ? text : "", size);
+    quamo_yaml_tree t;
+    quamo_err err = quamo_yaml_tree_build(&t, where, text, size, &s_limits);
     if (!err) err = s_top(&t, robot, map);
-    free(t.nodes);
-    free(t.arena);
+    quamo_yaml_tree_free(&t);
     if (err) memset(map, 0, sizeof *map);
     return err;
 }
