@@ -8,7 +8,6 @@
 #include "learn/checkpoint.h"
 
 #include <math.h>
-#include <zlib.h>
 
 #define N_PARAMS 4
 
@@ -59,11 +58,8 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 {
     s_load(data, size);
     if (size < 8) return 0;
-    uint8_t *fixed = malloc(size);
+    uint8_t *fixed = fuzz_with_crc(data, size);
     if (!fixed) return 0;
-    memcpy(fixed, data, size);
-    uint32_t crc = (uint32_t)crc32(crc32(0L, Z_NULL, 0), fixed, (uInt)(size - 4));
-    for (int i = 0; i < 4; i++) fixed[size - 4 + i] = (uint8_t)(crc >> (8 * i));
     s_load(fixed, size);
     free(fixed);
     return 0;

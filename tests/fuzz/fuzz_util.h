@@ -12,6 +12,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <unistd.h>
+#include <zlib.h>
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size);
 
@@ -67,6 +68,19 @@ static inline void fuzz_split(const uint8_t *data, size_t size, const uint8_t **
     *na = 0;
     *b = data;
     *nb = size;
+}
+
+/* A heap copy of data[size] (size >= 4) whose last four bytes are the CRC32 (zlib, little-endian)
+ * of the rest, so that a reader's checks behind its CRC see the mutations; NULL when size < 4
+ * or memory ran out. The caller frees it. */
+static inline uint8_t *fuzz_with_crc(const uint8_t *data, size_t size)
+{
+    uint8_t *fixed = size >= 4 ? malloc(size) : NULL;
+    if (!fixed) return NULL;
+    memcpy(fixed, data, size);
+    uint32_t crc = (uint32_t)crc32(crc32(0L, Z_NULL, 0), fixed, (uInt)(size - 4));
+    for (int i = 0; i < 4; i++) fixed[size - 4 + i] = (uint8_t)(crc >> (8 * i));
+    return fixed;
 }
 
 #endif

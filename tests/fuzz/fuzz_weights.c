@@ -6,7 +6,6 @@
 #include "fuzz_util.h"
 #include "quamo/learn.h"
 
-#include <zlib.h>
 
 int LLVMFuzzerInitialize(int *argc, char ***argv);
 
@@ -30,11 +29,8 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     quamo_learn_model *m = quamo_learn_model_load(fuzz_file(0, ".qmw", data, size));
     quamo_learn_model_destroy(&m);
     if (size < 8) return 0;
-    uint8_t *fixed = malloc(size);
+    uint8_t *fixed = fuzz_with_crc(data, size);
     if (!fixed) return 0;
-    memcpy(fixed, data, size);
-    uint32_t crc = (uint32_t)crc32(crc32(0L, Z_NULL, 0), fixed, (uInt)(size - 4));
-    for (int i = 0; i < 4; i++) fixed[size - 4 + i] = (uint8_t)(crc >> (8 * i));
     m = quamo_learn_model_load(fuzz_file(0, ".qmw", fixed, size));
     quamo_learn_model_destroy(&m);
     free(fixed);
