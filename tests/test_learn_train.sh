@@ -2,7 +2,7 @@
 # quamo-train end to end on the shared clips (skipped without them): a short run trains and
 # writes weights that load; the same seed gives the same bytes; stopping after epoch 1 and
 # resuming from the checkpoint gives the same bytes as running straight through, and a
-# checkpoint of other options is refused naming the first that differs; --val-rates
+# checkpoint of other options or other clips is refused naming the first that differs; --val-rates
 # changes the validation only, --speed-weight and --speeds the draws; without validation data it says so
 # (no zero figures); bad arguments exit non-zero with one line.
 set -u
@@ -35,6 +35,12 @@ check "a checkpoint of another learning rate is refused, naming it" "[ \$? -ne 0
 "$train" ${small/--val-rates 25,60/--val-rates 25} --out "$tmp/c.qmw" --checkpoint "$tmp/c.ckpt" --resume > "$tmp/l.out" 2>&1
 check "a checkpoint of another validation is refused (its best score is not comparable)" "[ \$? -ne 0 ] &&
   grep -q 'made with val_rates=25,60; this run has val_rates=25' '$tmp/l.out'"
+mkdir -p "$tmp/less/mocap" # the same data without the DeepMimic clips
+for d in "$data"/*; do [ "$(basename "$d")" = mocap ] || ln -s "$d" "$tmp/less/"; done
+for d in "$data"/mocap/*; do [ "$(basename "$d")" = deepmimic ] || ln -s "$d" "$tmp/less/mocap/"; done
+"$train" ${small/--data $data/--data $tmp/less} --out "$tmp/c.qmw" --checkpoint "$tmp/c.ckpt" --resume > "$tmp/l.out" 2>&1
+check "a checkpoint made on other clips is refused, naming the count" "[ \$? -ne 0 ] &&
+  grep -q 'made with train_clips=[0-9]*; this run has train_clips=[0-9]*' '$tmp/l.out'"
 head -c 500 "$tmp/c.ckpt" > "$tmp/t.ckpt" # inside the recipe text
 "$train" $small --out "$tmp/t.qmw" --checkpoint "$tmp/t.ckpt" --resume > "$tmp/t.out" 2>&1
 check "a truncated checkpoint is refused" "[ \$? -ne 0 ] && grep -q 't.ckpt: truncated' '$tmp/t.out'"

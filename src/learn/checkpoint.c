@@ -11,25 +11,27 @@
 #include <zlib.h>
 
 #define C_MAGIC "QMOC"
-#define C_VERSION 2u /* 2 adds the recipe text after the fixed header */
+#define C_VERSION 3u /* 2 added the recipe text; 3 moved the shapes, seed and EMA into it, and the data */
 #define C_HEADER 80u
 #define C_RECIPE 640u /* bytes of the recipe text, NUL-padded */
 
-/* The options that decide a run's trajectory or its selection, as "name=value" words: a resumed
- * run must have the same, or it would silently continue another run's schedule and compare
- * scores of another validation. */
-static void s_recipe(const quamo_learn_train_options *o, char out[C_RECIPE])
+/* The options that decide a run's trajectory or its selection, and the data it was given, as
+ * "name=value" words: a resumed run must have the same, or it would silently continue another
+ * run's schedule on other clips and compare scores of another validation. */
+static void s_recipe(const quamo_learn_train_options *o, const char *data, char out[C_RECIPE])
 {
     int n = snprintf(out, C_RECIPE,
+                     "width=%d,%d batch=%d frames=%d seed=%llu weight_ema=%.12g kv_max=%.12g "
                      "epochs=%d warmup=%d batches=%d lr=%.12g weight_decay=%.12g clip=%.12g "
                      "w_kp=%.12g w_root=%.12g w_acc=%.12g w_rot=%.12g loss_relative=%d "
                      "rates=%.12g,%.12g speeds=%.12g,%.12g speed_weight=%.12g mirror=%.12g "
-                     "train_presets=%d clips=%d val_seeds=%d val_rates=",
-                     o->epochs, o->warmup_epochs, o->batches_per_epoch, o->lr, o->weight_decay,
-                     o->clip_norm, o->w_kp, o->w_root, o->w_acc, o->w_rot,
+                     "train_presets=%d clips=%d val_seeds=%d %s val_rates=",
+                     o->ctrl_width, o->init_width, o->batch, o->frames, (unsigned long long)o->seed,
+                     o->weight_ema, o->kv_max, o->epochs, o->warmup_epochs, o->batches_per_epoch,
+                     o->lr, o->weight_decay, o->clip_norm, o->w_kp, o->w_root, o->w_acc, o->w_rot,
                      o->loss_input_relative, o->rate_min_hz, o->rate_max_hz, o->speed_min,
                      o->speed_max, o->speed_weight, o->mirror_prob, o->train_presets, o->n_clips,
-                     o->validation_seeds);
+                     o->validation_seeds, data ? data : "");
     for (int r = 0; r < o->validation_nrates && n > 0 && n < (int)C_RECIPE; r++)
         n += snprintf(out + n, C_RECIPE - (size_t)n, "%s%.12g", r ? "," : "", o->validation_rates[r]);
 }
@@ -49,24 +51,15 @@ static void s_recipe_diff(const char *x, const char *y, char a[128], char b[128]
     }
 }
 
-/* The weight-EMA decay as the checkpoint header stores it (millionths; 0 = off, as in the
- * checkpoints written before the option existed). */
-static uint32_t s_ema_code(const quamo_learn_train_options *o)
-{
-    return o->weight_ema > 0.0 ? (uint32_t)lround(o->weight_ema * 1e6) : 0u;
-}
-
-
-quamo_err learn_ckpt_save(const char *path, const quamo_learn_train_options *o,
+quamo_err learn_ckpt_save(const char *path, const quamo_learn_train_options *o, const char *data,
                           const learn_opt *opt, const quamo_learn_limits *lim)
 {
     unsigned char h[C_HEADER];
     memset(h, 0, sizeof h);
     memcpy(h, C_MAGIC, 4);
-    uint32_t u32[6] = {C_VERSION,          (uint32_t)o->ctrl_width, (uint32_t)o->init_width,
-                       (uint32_t)o->batch, (uint32_t)o->frames,     s_ema_code(o)};
-    memcpy(h + 4, u32, sizeof u32);
-    uint64_t u64[4] = {o->seed, opt->step, (uint64_t)opt->n, sizeof *lim};
+    uint32_t version = C_VERSION;
+    memcpy(h + 4, &version, 4);
+    uint64_t u64[3] = {opt->step, (uint64_t)opt->n, sizeof *lim};
     memcpy(h + 28, u64, sizeof u64);
     memcpy(h + 60, &opt->best_score, 8);
     memcpy(h + 68, &opt->best_step, 8);
@@ -75,7 +68,7 @@ quamo_err learn_ckpt_save(const char *path, const quamo_learn_train_options *o,
     if (!f) return QUAMO_ERR_IO;
     uLong crc = crc32(0L, Z_NULL, 0);
     char recipe[C_RECIPE] = {0};
-    s_recipe(o, recipe);
+    s_recipe(o, data, recipe);
     crc = crc32(crc, h, C_HEADER);
     crc = crc32(crc, (const Bytef *)recipe, C_RECIPE);
     crc = crc32(crc, (const Bytef *)lim, sizeof *lim);
@@ -95,42 +88,55 @@ quamo_err learn_ckpt_save(const char *path, const quamo_learn_train_options *o,
     return quamo_filecommit_finish(&fc);
 }
 
-quamo_err learn_ckpt_load(const char *path, const quamo_learn_train_options *o, learn_opt *opt,
-                          quamo_learn_limits *lim)
+/* "made with X; this run has Y" for the first word in which recipe (the file's) and want
+ * differ; 0 when they are the same. */
+static int s_recipe_refused(const char *path, const char *recipe, const char *want)
+{
+    if (strncmp(recipe, want, C_RECIPE) == 0) return 0;
+    char a[128], b[128];
+    s_recipe_diff(recipe, want, a, b);
+    quamo_fail(QUAMO_ERR_INVALID, "%s: made with %s; this run has %s (resume with the options and "
+               "data it was made with)", path, a, b);
+    return 1;
+}
+
+quamo_err learn_ckpt_load(const char *path, const quamo_learn_train_options *o, const char *data,
+                          learn_opt *opt, quamo_learn_limits *lim)
 {
     FILE *f = fopen(path, "rb");
     if (!f) return quamo_fail(QUAMO_ERR_IO, "%s: cannot open: %s", path, strerror(errno));
     unsigned char h[C_HEADER];
+    char recipe[C_RECIPE + 1] = {0}, want[C_RECIPE] = {0};
     quamo_err err = QUAMO_OK;
     if (fread(h, 1, C_HEADER, f) != C_HEADER) {
         err = quamo_fail(QUAMO_ERR_TRUNCATED, "%s: truncated header", path);
         goto done;
     }
-    uint32_t u32[6];
-    uint64_t u64[4];
-    memcpy(u32, h + 4, sizeof u32);
+    uint32_t version;
+    uint64_t u64[3];
+    memcpy(&version, h + 4, 4);
     memcpy(u64, h + 28, sizeof u64);
-    if (memcmp(h, C_MAGIC, 4) != 0 || u32[0] != C_VERSION) {
+    if (memcmp(h, C_MAGIC, 4) != 0 || version != C_VERSION) {
         err = quamo_fail(QUAMO_ERR_VERSION, "%s: not a version-%u quamo checkpoint", path,
                          C_VERSION);
         goto done;
     }
-    if (u32[1] != (uint32_t)o->ctrl_width || u32[2] != (uint32_t)o->init_width ||
-        u32[3] != (uint32_t)o->batch || u32[4] != (uint32_t)o->frames || u64[0] != o->seed ||
-        u32[5] != s_ema_code(o) || u64[2] != opt->n || u64[3] != sizeof *lim) {
-        err = quamo_fail(QUAMO_ERR_INVALID,
-                         "%s: made with width %u/%u, batch %u, frames %u, seed %llu, weight EMA "
-                         "%g; this run has %d/%d, %d, %d, %llu, %g",
-                         path, u32[1], u32[2], u32[3], u32[4], (unsigned long long)u64[0],
-                         u32[5] * 1e-6, o->ctrl_width, o->init_width, o->batch, o->frames,
-                         (unsigned long long)o->seed, s_ema_code(o) * 1e-6);
+    int ok = fread(recipe, 1, C_RECIPE, f) == C_RECIPE;
+    s_recipe(o, data, want);
+    if (ok && (u64[1] != opt->n || u64[2] != sizeof *lim)) {
+        /* the arrays are of another size: the recipe says why (a width), else the sizes do */
+        if (s_recipe_refused(path, recipe, want))
+            err = QUAMO_ERR_INVALID;
+        else
+            err = quamo_fail(QUAMO_ERR_INVALID, "%s: %llu parameters and %llu bytes of limits; this "
+                             "run has %zu and %zu", path, (unsigned long long)u64[1],
+                             (unsigned long long)u64[2], opt->n, sizeof *lim);
         goto done;
     }
     uLong crc = crc32(crc32(0L, Z_NULL, 0), h, C_HEADER);
     quamo_learn_limits l;
     uint32_t c;
-    char recipe[C_RECIPE + 1] = {0}, want[C_RECIPE] = {0};
-    int ok = fread(recipe, 1, C_RECIPE, f) == C_RECIPE && fread(&l, sizeof l, 1, f) == 1;
+    ok = ok && fread(&l, sizeof l, 1, f) == 1;
     crc = crc32(crc, (const Bytef *)recipe, C_RECIPE);
     crc = crc32(crc, (const Bytef *)&l, sizeof l);
     double *arr[4] = {opt->p, opt->m, opt->v, opt->avg};
@@ -147,21 +153,12 @@ quamo_err learn_ckpt_load(const char *path, const quamo_learn_train_options *o, 
         err = quamo_fail(QUAMO_ERR_CRC, "%s: CRC32 mismatch (file corrupt)", path);
         goto done;
     }
-    s_recipe(o, want);
-    if (strncmp(recipe, want, C_RECIPE) != 0) {
-        char a[128], b[128];
-        s_recipe_diff(recipe, want, a, b);
-        err = quamo_fail(QUAMO_ERR_INVALID, "%s: made with %s; this run has %s (resume with the "
-                         "options it was made with)", path, a, b);
-        goto done;
-    }
-    if (l.kv_max != o->kv_max) {
-        err = quamo_fail(QUAMO_ERR_INVALID, "%s: made with kv_max %g; this run has %g", path,
-                         l.kv_max, o->kv_max);
+    if (s_recipe_refused(path, recipe, want)) {
+        err = QUAMO_ERR_INVALID;
         goto done;
     }
     *lim = l;
-    opt->step = u64[1];
+    opt->step = u64[0];
     memcpy(&opt->best_score, h + 60, 8);
     memcpy(&opt->best_step, h + 68, 8);
 done:

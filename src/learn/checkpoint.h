@@ -1,7 +1,8 @@
 /* checkpoint.h — quamo-train's checkpoint (internal to src/learn): written every epoch, read by
- * --resume. Layout, little-endian: 80-byte header ("QMOC", version 2, ControlNet and InitNet
- * widths, batch, frames, weight-EMA code; seed, step, parameter count, limits size; best
- * validation score and its step), 640 bytes of recipe text ("name=value" words, NUL-padded),
+ * --resume. Layout, little-endian: 80-byte header ("QMOC", u32 version 3 at 4; u64 step,
+ * parameter count, limits size at 28; f64 best validation score at 60 and u64 its step at 68;
+ * the rest zero), 640 bytes of recipe text ("name=value" words, NUL-padded: the options that
+ * decide the run, shapes, seed and EMA included, and the words of its data),
  * quamo_learn_limits, then the parameters, AdamW's two moments and the parameter average (when
  * the EMA is on) as doubles, and a CRC32 of everything before it. */
 #ifndef QUAMO_LEARN_CHECKPOINT_H
@@ -23,18 +24,19 @@ typedef struct {
     uint64_t best_step;
 } learn_opt;
 
-/* Writes opt (for the run o, with limits lim) to path atomically (quamo/filecommit.h). Returns
+/* Writes opt (for the run o on data, with limits lim) to path atomically (quamo/filecommit.h).
+ * data is "name=value" words naming what the run was given (clips, seconds), or NULL. Returns
  * QUAMO_OK or QUAMO_ERR_IO. */
-quamo_err learn_ckpt_save(const char *path, const quamo_learn_train_options *o, const learn_opt *opt,
-                          const quamo_learn_limits *lim);
+quamo_err learn_ckpt_save(const char *path, const quamo_learn_train_options *o, const char *data,
+                          const learn_opt *opt, const quamo_learn_limits *lim);
 
 /* Reads path into opt (whose arrays the caller allocated for opt->n parameters, opt->avg as the
- * run o has it) and *lim, when it was made by a run with o's shapes, seed and recipe: a file of
- * another run is refused (QUAMO_ERR_INVALID, naming the first difference), as are another
+ * run o has it) and *lim, when it was made by a run with o's recipe on the same data words: a
+ * file of another run is refused (QUAMO_ERR_INVALID, naming the first difference), as are another
  * version (QUAMO_ERR_VERSION), a short file (QUAMO_ERR_TRUNCATED) and a CRC mismatch
  * (QUAMO_ERR_CRC). Nothing is read beyond the sizes o gives; on an error opt's step, scores
  * and *lim are unchanged (its arrays may hold part of the file). */
-quamo_err learn_ckpt_load(const char *path, const quamo_learn_train_options *o, learn_opt *opt,
-                          quamo_learn_limits *lim);
+quamo_err learn_ckpt_load(const char *path, const quamo_learn_train_options *o, const char *data,
+                          learn_opt *opt, quamo_learn_limits *lim);
 
 #endif

@@ -447,7 +447,7 @@ static int s_val_rates_ok(const quamo_learn_train_options *o)
     return 1;
 }
 
-static int learn_options_ok(const quamo_learn_train_options *o)
+static int s_options_ok(const quamo_learn_train_options *o)
 {
     return o->epochs >= 1 && o->warmup_epochs >= 0 && o->batches_per_epoch >= 1 && o->batch >= 1 &&
            o->frames >= 3 && o->train_presets >= 1 && o->lr > 0 && o->rate_min_hz >= QUAMO_LEARN_RATE_MIN_HZ && o->rate_max_hz >= o->rate_min_hz &&
@@ -460,7 +460,7 @@ static int learn_options_ok(const quamo_learn_train_options *o)
 
 /* The optimizer's arrays for model's parameters (copied into opt->p and the average) and the
  * gradient buffer. Returns 0, or -1 on no memory (the caller frees what was allocated). */
-static int learn_opt_init(learn_opt *opt, const quamo_learn_model *model, const quamo_learn_train_options *o,
+static int s_opt_init(learn_opt *opt, const quamo_learn_model *model, const quamo_learn_train_options *o,
                       double **grad)
 {
     const learn_mlp_shape *cs = &model->ctrl, *is = &model->init;
@@ -525,11 +525,17 @@ static void s_report_val(quamo_learn_train_report *rep, const s_val_result *vr)
     snprintf(rep->val_worst_at, sizeof rep->val_worst_at, "%s", vr->worst_at);
 }
 
+/* Where the checkpoint goes, and the words of the run's data it records. */
+typedef struct {
+    char path[4096];
+    char data[160];
+} s_ckpt;
+
 /* The end of an epoch: validation (the protocol), selection (the weights file holds the best
  * epoch so far), the epoch's line to o->on_epoch, the checkpoint. */
 static quamo_err s_epoch_end(const quamo_learn_train_options *o, learn_opt *opt,
                              const learn_mlp_shape *cs, quamo_learn_model *model, const s_val *val,
-                             quamo_learn_train_report *rep, const char *ckpt, double ema,
+                             quamo_learn_train_report *rep, const s_ckpt *ckpt, double ema,
                              const learn_loss *last, double gn, double lr, const char *elapsed)
 {
     int epoch = (int)((opt->step - 1) / (uint64_t)o->batches_per_epoch);
@@ -568,7 +574,7 @@ static quamo_err s_epoch_end(const quamo_learn_train_options *o, learn_opt *opt,
         snprintf(line + ll, sizeof line - ll, " | score %.3f%s", score,
                  opt->best_step == opt->step ? " (best, saved)" : "");
     if (o->on_epoch) o->on_epoch(o->user, line);
-    return learn_ckpt_save(ckpt, o, opt, &model->lim);
+    return learn_ckpt_save(ckpt->path, o, ckpt->data, opt, &model->lim);
 }
 
 /* One optimisation step: the batch of step opt->step (a function of the seed and the step
@@ -611,18 +617,20 @@ quamo_err quamo_learn_train(const quamo_learn_train_options *o, quamo_learn_trai
     learn_opt opt = {0};
     double *grad = NULL;
     quamo_learn_model *model = NULL;
-    char ckpt[4096];
+    s_ckpt ckpt;
     memset(rep, 0, sizeof *rep);
-    if (!learn_options_ok(o))
+    if (!s_options_ok(o))
         return quamo_fail(QUAMO_ERR_INVALID, "train: bad options");
-    snprintf(ckpt, sizeof ckpt, "%s", o->checkpoint_path ? o->checkpoint_path : "");
-    if (!o->checkpoint_path) snprintf(ckpt, sizeof ckpt, "%s.ckpt", o->out_path);
+    snprintf(ckpt.path, sizeof ckpt.path, "%s", o->checkpoint_path ? o->checkpoint_path : "");
+    if (!o->checkpoint_path) snprintf(ckpt.path, sizeof ckpt.path, "%s.ckpt", o->out_path);
 
     err = s_load_train_data(o, &data, rep);
     if (err != QUAMO_OK) goto done;
 
-    s_val_setup(&val, o); /* the VALIDATION clip (or o->validation_clip) */
+    s_val_setup(&val, o); /* the VALIDATION clips (or o->validation_clip) */
     rep->val_presets = val.n;
+    snprintf(ckpt.data, sizeof ckpt.data, "train_clips=%d train_seconds=%.6f val_clips=%d val_presets=%d",
+             data.n, data.total, val.nclips, val.n);
 
     /* model, parameters, optimizer */
     quamo_learn_limits lim;
@@ -634,7 +642,7 @@ quamo_err quamo_learn_train(const quamo_learn_train_options *o, quamo_learn_trai
         goto done;
     }
     const learn_mlp_shape *cs = &model->ctrl, *is = &model->init;
-    if (learn_opt_init(&opt, model, o, &grad) != 0 ||
+    if (s_opt_init(&opt, model, o, &grad) != 0 ||
         learn_rollout_alloc(&roll, cs, is, &model->lim, o->batch, o->frames) != 0) {
         err = quamo_fail(QUAMO_ERR_NOMEM, "train: no memory");
         goto done;
@@ -649,8 +657,8 @@ quamo_err quamo_learn_train(const quamo_learn_train_options *o, quamo_learn_trai
     roll.w_acc = o->w_acc;
     roll.input_relative = o->loss_input_relative;
     roll.w_rot = o->w_rot;
-    if (o->resume && access(ckpt, F_OK) == 0) {
-        err = learn_ckpt_load(ckpt, o, &opt, &model->lim);
+    if (o->resume && access(ckpt.path, F_OK) == 0) {
+        err = learn_ckpt_load(ckpt.path, o, ckpt.data, &opt, &model->lim);
         if (err != QUAMO_OK) goto done;
         roll.lim = model->lim;
         rep->resumed_step = (long)opt.step;
@@ -662,7 +670,7 @@ quamo_err quamo_learn_train(const quamo_learn_train_options *o, quamo_learn_trai
     learn_loss last = {0};
     while (opt.step < total) {
         if (o->stop_after_steps > 0 && opt.step >= (uint64_t)o->stop_after_steps) {
-            err = learn_ckpt_save(ckpt, o, &opt, &model->lim);
+            err = learn_ckpt_save(ckpt.path, o, ckpt.data, &opt, &model->lim);
             if (err != QUAMO_OK) goto done;
             break;
         }
@@ -683,7 +691,7 @@ quamo_err quamo_learn_train(const quamo_learn_train_options *o, quamo_learn_trai
             o->on_progress(o->user, &pr);
         }
         if (opt.step % (uint64_t)o->batches_per_epoch == 0 || opt.step == total) {
-            err = s_epoch_end(o, &opt, cs, model, &val, rep, ckpt, ema, &last, gn, lr, elapsed);
+            err = s_epoch_end(o, &opt, cs, model, &val, rep, &ckpt, ema, &last, gn, lr, elapsed);
             if (err != QUAMO_OK) goto done;
         }
     }

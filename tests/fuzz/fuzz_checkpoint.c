@@ -10,6 +10,7 @@
 #include <math.h>
 
 #define N_PARAMS 4
+#define S_DATA "train_clips=2 train_seconds=3.5 val_clips=1 val_presets=3"
 
 int LLVMFuzzerInitialize(int *argc, char ***argv);
 
@@ -38,7 +39,7 @@ int LLVMFuzzerInitialize(int *argc, char ***argv)
         quamo_learn_limits lim;
         memset(&lim, 0, sizeof lim);
         lim.kv_max = s_run.kv_max;
-        if (learn_ckpt_save(path, &s_run, &opt, &lim) != QUAMO_OK) abort();
+        if (learn_ckpt_save(path, &s_run, S_DATA, &opt, &lim) != QUAMO_OK) abort();
     }
     return 0;
 }
@@ -49,7 +50,7 @@ static void s_load(const uint8_t *data, size_t size)
     learn_opt opt = {.n = N_PARAMS, .p = a[0], .m = a[1], .v = a[2], .avg = a[3], .best_score = INFINITY};
     quamo_learn_limits lim;
     memset(&lim, 0, sizeof lim);
-    if (learn_ckpt_load(fuzz_file(0, ".ckpt", data, size), &s_run, &opt, &lim) == QUAMO_OK &&
+    if (learn_ckpt_load(fuzz_file(0, ".ckpt", data, size), &s_run, S_DATA, &opt, &lim) == QUAMO_OK &&
         (opt.n != N_PARAMS || lim.kv_max != s_run.kv_max))
         abort(); /* accepted a checkpoint of another run */
 }
