@@ -32,8 +32,11 @@ static void rand_state(quamo_filter_state *st, quamo_pose *ref)
         double dq[4];
         quamo_quat_from_rotvec(d, dq);
         quamo_quat_mul(dq, st->q[j], ref->rot[j]);
-        memcpy(st->ref_prev[j], ref->rot[j], sizeof st->ref_prev[j]);
-        memcpy(st->ref_prev2[j], ref->rot[j], sizeof st->ref_prev2[j]);
+        /* the previous reference a little behind, so the reference-velocity slots are not 0 */
+        for (int k = 0; k < 3; k++) d[k] = -0.05 * quamo_rng_splitmix64_normal(&s_rng);
+        quamo_quat_from_rotvec(d, dq);
+        quamo_quat_mul(dq, ref->rot[j], st->ref_prev[j]);
+        memcpy(st->ref_prev2[j], st->ref_prev[j], sizeof st->ref_prev2[j]);
     }
     for (int k = 0; k < 3; k++) {
         st->r[k] = quamo_rng_splitmix64_normal(&s_rng);
@@ -58,8 +61,8 @@ static void test_float_vs_double(void)
     quamo_learn_model *m = quamo_learn_model_new(512, 128, NULL, 1);
     CHECK(m != NULL, "model_new: %s", quamo_last_error());
     if (!m) return;
-    CHECK(quamo_learn_model_param_count(m) > 550000 && quamo_learn_model_param_count(m) < 650000,
-          "about 0.56 M ControlNet weights plus InitNet: %zu", quamo_learn_model_param_count(m));
+    CHECK(quamo_learn_model_param_count(m) > 600000 && quamo_learn_model_param_count(m) < 700000,
+          "about 0.6 M ControlNet weights plus InitNet: %zu", quamo_learn_model_param_count(m));
     quamo_learn_runner *r = quamo_learn_runner_new(m, 8);
     CHECK(r != NULL, "runner");
     /* a double copy of the float weights: the reference path */
@@ -212,17 +215,22 @@ static void test_file(void)
     spit(bad, c, n);
     expect_load_error(bad, "bad magic", "magic");
     memcpy(c, b, n);
-    c[4] = 4;
+    c[4] = 5;
     fix_crc(c, n);
     spit(bad, c, n);
-    expect_load_error(bad, "version 4", "version 4");
+    expect_load_error(bad, "version 5", "version 5");
     memcpy(c, b, n);
     c[4] = 2; /* the format before the kv head */
     fix_crc(c, n);
     spit(bad, c, n);
-    expect_load_error(bad, "version 2", "version 2, this library reads 3 (version 2 has no kv head");
+    expect_load_error(bad, "version 2", "version 2, this library reads 4 (version 2 has no kv head");
     memcpy(c, b, n);
-    c[12] = 200; /* ControlNet input 200 instead of 273 */
+    c[4] = 3; /* the format before the reference-velocity input */
+    fix_crc(c, n);
+    spit(bad, c, n);
+    expect_load_error(bad, "version 3", "version 3 has no reference-velocity input");
+    memcpy(c, b, n);
+    c[12] = 200; /* ControlNet input 200 instead of 345 */
     fix_crc(c, n);
     spit(bad, c, n);
     expect_load_error(bad, "shape mismatch", "net shapes");
@@ -458,6 +466,63 @@ static void test_root_lag(void)
     CHECK(fabs(f[0]) <= 3.0 && fabs(f[1]) <= 3.0 && fabs(f[2]) <= 3.0, "root features saturate");
 }
 
+/* The reference-velocity slots: 0.1 ω̂ of a steady turn (saturated toward ±3 by
+ * x/(1 + |x|/3)), joint 0's in the reference pelvis frame so a change of heading leaves it
+ * alone, an outlier's jump bounded, and 0 before a first reference. Tolerance 1e-12 (one increment of an exact turn). */
+static void test_ref_velocity_features(void)
+{
+    const double dt = 1.0 / 30, w[3] = {1.5, -2.0, 0.7};
+    quamo_filter_state st;
+    quamo_pose ref;
+    rand_state(&st, &ref);
+    /* ref_prev = q̂ ⊗ dq* (joint 0, body frame) or dq* ⊗ q̂ (local): the same ω̂ either way */
+    for (int j = 0; j < QUAMO_SMPL_JOINTS; j++) {
+        double dq[4], c[4], d[3] = {w[0] * dt, w[1] * dt, w[2] * dt};
+        quamo_quat_from_rotvec(d, dq);
+        quamo_quat_conj(dq, c);
+        if (j == 0) quamo_quat_mul(ref.rot[0], c, st.ref_prev[0]);
+        else quamo_quat_mul(c, ref.rot[j], st.ref_prev[j]);
+    }
+    double f[LEARN_CTRL_IN];
+    learn_ctrl_features(&st, &ref, dt, f);
+    /* ω̂ = 2 vec(increment)/Δt = 2 sin(θ/2)/(θ Δt) · d: ω to second order in θ = |ω| Δt */
+    const double th = sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2]) * dt;
+    const double chord = 2.0 * sin(0.5 * th) / th;
+    double worst = 0;
+    for (int j = 0; j < QUAMO_SMPL_JOINTS; j++)
+        for (int k = 0; k < 3; k++) {
+            double x = 0.1 * chord * w[k], want = x / (1.0 + fabs(x) / 3.0);
+            worst = fmax(worst, fabs(f[LEARN_CTRL_IN_STATE + 3 * j + k] - want));
+        }
+    CHECK(worst < 1e-12, "a steady turn gives 0.1 ω̂ in every joint's slots: worst %g", worst);
+    /* a new heading: the whole reference and state turned about the vertical */
+    double yaw[4], axis[3] = {0, 0.9, 0}, g[LEARN_CTRL_IN];
+    quamo_quat_from_rotvec(axis, yaw);
+    quamo_filter_state s2 = st;
+    quamo_pose r2 = ref;
+    quamo_quat_mul(yaw, ref.rot[0], r2.rot[0]);
+    quamo_quat_mul(yaw, st.ref_prev[0], s2.ref_prev[0]);
+    quamo_quat_mul(yaw, st.q[0], s2.q[0]);
+    learn_ctrl_features(&s2, &r2, dt, g);
+    worst = 0;
+    for (int i = LEARN_CTRL_IN_STATE; i < LEARN_CTRL_IN; i++) worst = fmax(worst, fabs(f[i] - g[i]));
+    CHECK(worst < 1e-12, "the reference-velocity slots do not see the heading: %g", worst);
+    /* an outlier: joint 5's reference 2.5 rad from the last, 57 rad/s at 30 Hz (0.1 ω̂ = 5.7) */
+    double jump[3] = {2.5, 0, 0};
+    quamo_quat_from_rotvec(jump, r2.rot[5]);
+    quamo_quat_identity(s2.ref_prev[5]);
+    learn_ctrl_features(&s2, &r2, dt, g);
+    double *o = g + LEARN_CTRL_IN_STATE + 3 * 5;
+    const double big = 0.1 * 2.0 * sin(1.25) / dt, big_want = big / (1.0 + big / 3.0);
+    CHECK(fabs(o[0] - big_want) < 1e-12 && o[0] < 3.0 && fabs(o[1]) < 1e-12,
+          "an outlier's slot is bounded: %g (want %g, below 3)", o[0], big_want);
+    s2.ref_count = 0;
+    learn_ctrl_features(&s2, &r2, dt, g);
+    worst = 0;
+    for (int i = LEARN_CTRL_IN_STATE; i < LEARN_CTRL_IN; i++) worst = fmax(worst, fabs(g[i]));
+    CHECK(worst == 0.0, "no previous reference, no reference velocity: %g", worst);
+}
+
 static void test_track(void)
 {
     quamo_learn_model *m = quamo_learn_model_new(128, 64, NULL, 3);
@@ -683,6 +748,7 @@ int main(void)
     test_stability();
     test_step_matches_filter();
     test_root_lag();
+    test_ref_velocity_features();
     test_track();
     test_kv_head();
     return check_report();

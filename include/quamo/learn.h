@@ -3,10 +3,10 @@
  * ControlNet reads the filter state before a step and the step's noisy reference and emits the
  * gains of include/quamo/filter.h for that step (24 joints + root, 3 axes each, kp/kd/ka/bias).
  * InitNet reads the first two references of a track and emits the state at the second one.
- * Architecture (docs/learn.md): Linear(273 → W) → LayerNorm → LeakyReLU → Linear(W → W) →
- * LayerNorm → LeakyReLU → Linear(W → 300) split into four heads: kp = KPmax σ, kd = KDmax σ,
- * ka = KAmax σ, b = Bmax tanh, with maxima bounded so that every gain the heads can emit keeps
- * the discrete closed loop stable at the step's dt (quamo_learn_limits).
+ * Architecture (docs/learn.md): Linear(345 → W) → LayerNorm → LeakyReLU → Linear(W → W) →
+ * LayerNorm → LeakyReLU → Linear(W → 324) split into five heads: kp = KPmax σ, kd = KDmax σ,
+ * ka = KAmax σ, b = Bmax tanh, kv = kv_max σ, with maxima bounded so that every gain the heads
+ * can emit keeps the discrete closed loop stable at the step's dt (quamo_learn_limits).
  * Inference is float32 and allocation-free per frame; weights come from a versioned file
  * (format in docs/learn.md) or from the default weights shipped with the library.
  */
@@ -171,7 +171,7 @@ typedef struct {
     long stop_after_steps;       /* > 0: stop (checkpoint and weights written) at this step */
     int epochs, warmup_epochs, batches_per_epoch; /* 15, 1 (detached state), 100 */
     int batch, frames;           /* sequences per batch, frames per rollout: 16, 100 */
-    int ctrl_width, init_width;  /* 256 (the paper: 512), 128 */
+    int ctrl_width, init_width;  /* 240 (the paper: 512), 128 */
     uint64_t seed;               /* 1: everything (init, data, noise) follows from it */
     double lr, weight_decay, clip_norm;   /* AdamW 5e-4 (cosine to 10 %), 0.02, 0.8 */
     double w_kp, w_root, w_acc;           /* loss weights 1, 1, 4 */

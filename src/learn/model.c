@@ -18,7 +18,7 @@
 #endif
 
 #define W_MAGIC "QMOW"
-#define W_VERSION 3u /* 3 adds the kv head and its limit kv_max */
+#define W_VERSION 4u /* 3 adds the kv head and its limit kv_max; 4 the reference-velocity input */
 #define W_HEADER 152u
 #define W_LIMITS 12 /* f64 fields of quamo_learn_limits, in order */
 #define W_MAX_WIDTH 4096
@@ -242,7 +242,10 @@ static quamo_learn_model *s_parse(const unsigned char *b, size_t n, const char *
     if (version != W_VERSION) {
         quamo_fail(QUAMO_ERR_VERSION, "%s: weights format version %u, this library reads %u%s",
                    name, version, W_VERSION,
-                   version == 2u ? " (version 2 has no kv head: retrain with quamo-train)" : "");
+                   version == 2u   ? " (version 2 has no kv head: retrain with quamo-train)"
+                   : version == 3u ? " (version 3 has no reference-velocity input: retrain with "
+                                     "quamo-train)"
+                                   : "");
         return NULL;
     }
     if (s_get32(b + 8) != W_HEADER) {

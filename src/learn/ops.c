@@ -176,6 +176,9 @@ void learn_fk_backward(const quamo_body *body, const double rot[][4], const doub
 #define F_ROOT_SCALE 10.0 /* r − r̂ in units of 10 cm near 0 ... */
 #define F_ROOT_SAT 3.0    /* ... saturating at ±3 (30 cm): a large lag stays in-distribution */
 #define F_OMEGA_SCALE 0.1
+#define F_REFVEL_SAT 3.0 /* the reference's 0.1 ω̂ saturates toward ±3 (30 rad/s), x/(1 + |x|/3)
+                            (a division: 72 tanh cost 0.8 µs a frame); an outlier's
+                            jump, 150 rad/s at 60 Hz, stays in-distribution */
 
 /* ln(25 Hz · dt), clamped to ±3: the step on a log scale, so that 10 and 240 Hz are as far
  * apart for the net as they are in the ratio of their steps (−2.3 at 240 Hz, +0.9 at 10 Hz). */
@@ -183,6 +186,46 @@ static double s_log_rate(double dt_s)
 {
     double x = log(25.0 * dt_s);
     return x < -3.0 ? -3.0 : x > 3.0 ? 3.0 : x;
+}
+
+static void s_vec_std(const double q[4], double v[3])
+{
+    double s = s_sign_w(q);
+    v[0] = s * q[1];
+    v[1] = s * q[2];
+    v[2] = s * q[3];
+}
+
+/* The reference's per-frame increment d_t = vec(std(q̂_t ⊗ q̂*_{t-1})) of filter.h: the
+ * velocity feed-forward's ω̂ = 2 d_t/Δt (the step adds κV (κD − κP Δt/2) ⊙ ω̂ to ω̇ with its one
+ * sub-step, h = Δt) and the first difference of â. */
+static void s_ref_increment(const quamo_filter_state *st, const double ref[4], int j, double d[3])
+{
+    double c[4], t[4];
+    s_conj(st->ref_prev[j], c);
+    learn_qmul(ref, c, t);
+    s_vec_std(t, d);
+}
+
+/* The reference's own angular velocity ω̂ = 2 vec(std(q̂_t ⊗ q̂*_{t-1}))/Δt (the velocity
+ * feed-forward's), 0.1 ω̂ saturated toward ±3, joint 0's in the reference pelvis frame: with the
+ * state's ω beside it the net can tell a clean reference velocity from a stale or noisy one.
+ * Depends on the references only, so it has no backward; 0 before a first reference. */
+static void s_ref_velocity_features(const quamo_filter_state *st, const quamo_pose *ref,
+                                    double dt_s, double *f)
+{
+    if (st->ref_count < 1) {
+        memset(f, 0, 3 * QUAMO_SMPL_JOINTS * sizeof *f);
+        return;
+    }
+    for (int j = 0; j < QUAMO_SMPL_JOINTS; j++) {
+        double w[3];
+        s_ref_increment(st, ref->rot[j], j, w);
+        for (int k = 0; k < 3; k++) w[k] *= 2.0 * F_OMEGA_SCALE / dt_s;
+        if (j == 0) s_rotate_inv(ref->rot[0], w, f); else memcpy(f, w, sizeof w);
+        for (int k = 0; k < 3; k++) f[k] /= 1.0 + fabs(f[k]) * (1.0 / F_REFVEL_SAT);
+        f += 3;
+    }
 }
 
 void learn_ctrl_features(const quamo_filter_state *st, const quamo_pose *ref, double dt_s,
@@ -220,6 +263,7 @@ void learn_ctrl_features(const quamo_filter_state *st, const quamo_pose *ref, do
             for (int k = 0; k < 3; k++) b[8 + k] = F_OMEGA_SCALE * st->omega[j][k];
         }
     }
+    s_ref_velocity_features(st, ref, dt_s, f + LEARN_CTRL_IN_STATE);
 }
 
 void learn_ctrl_features_backward(const quamo_filter_state *st, const quamo_pose *ref,
@@ -461,25 +505,6 @@ void learn_init_heads_backward(const quamo_learn_limits *lim, const double *out,
 }
 
 /* ------------------------------------------------------------------ the filter step ----- */
-
-static void s_vec_std(const double q[4], double v[3])
-{
-    double s = s_sign_w(q);
-    v[0] = s * q[1];
-    v[1] = s * q[2];
-    v[2] = s * q[3];
-}
-
-/* The reference's per-frame increment d_t = vec(std(q̂_t ⊗ q̂*_{t-1})) of filter.h: the
- * velocity feed-forward's ω̂ = 2 d_t/Δt (the step adds κV (κD − κP Δt/2) ⊙ ω̂ to ω̇ with its one
- * sub-step, h = Δt) and the first difference of â. */
-static void s_ref_increment(const quamo_filter_state *st, const double ref[4], int j, double d[3])
-{
-    double c[4], t[4];
-    s_conj(st->ref_prev[j], c);
-    learn_qmul(ref, c, t);
-    s_vec_std(t, d);
-}
 
 /* Reference acceleration â of filter.h (zero until two earlier references exist) from this
  * frame's increment d1: the per-frame difference rescaled to the 25 Hz frame the gains are
