@@ -1,14 +1,10 @@
 /* tuned_defaults.c — written by quamo-tune; do not edit (re-run quamo-tune, docs/evaluation.md).
- * 33 TRAIN clips at 15, 25, 30, 60, 120 Hz (43020 frames, <= 60 s each), noise hmr2 + trace + blazepose (seeds 1000 + clip),
+ * 30 TRAIN clips at 15, 25, 30, 60, 120 Hz (41434 frames, <= 60 s each), noise hmr2 + trace + blazepose (seeds 1000 + clip),
  * J = mean over rates and presets of MPJPE/MPJPE_raw + 1.00 Accel/Accel_raw, + 10 x the mean
- * excess over raw (aggregate and per clip), coordinate descent, 3 passes,
- * 933 evaluations, 532 s CPU. Results:
- *   oneeuro: min_cutoff 18.9 Hz, beta 34, J 1.8876; root min_cutoff 11.8 Hz, beta 35.6, J_root 0.9952
- *   slerp-ema: tau 0.00598 s, J 1.9573; root tau 0.01092 s, J_root 0.9973
- *   quamo-fixed: J 2.0517 (train, mean over rates: hmr2 47.9/6.22, trace 57.2/12.68, blazepose 55.3/47.20), J_root 0.9981
- *   quamo-fixed-euler-angles: J 9.0105 (train, mean over rates: hmr2 53.0/9.87, trace 61.7/14.52, blazepose 59.2/37.69), J_root 1.0296
- *   quamo-fixed-euler-integration: J 2.0784 (train, mean over rates: hmr2 47.9/6.14, trace 57.2/12.39, blazepose 55.2/45.30), J_root 0.9981
- *   quamo-fixed-noaccel: J 2.1861 (train, mean over rates: hmr2 48.0/6.05, trace 57.3/11.48, blazepose 54.9/39.20), J_root 0.9975
+ * excess over 0.99 x raw (aggregate and per clip), coordinate descent, 3 passes,
+ * 200 evaluations, 67 s CPU. Results:
+ *   (only quamo-fixed tuned by this run; every other method keeps the values it had)
+ *   quamo-fixed: J 2.1290 (train, mean over rates: hmr2 47.7/6.23, trace 57.7/12.76, blazepose 55.0/49.91), J_root 0.9974
  */
 #include "quamo/tuned_defaults.h"
 
@@ -16,16 +12,16 @@ const quamo_tuned_defaults quamo_tuned = {
     .oneeuro = {.rot = {18.8692, 33.9688, 1}, .root = {11.7932, 35.5848, 1}},
     .slerp_ema = {0.00597981, 0.0109199},
     .fixed = {.g = {
-        {{2896.72, 2896.72, 2896.72}, {70.835, 70.835, 70.835}, {488.546, 488.546, 488.546}, {0, 0, 0}}, /* root_orient */
-        {{3664.1, 3664.1, 3664.1}, {97.8546, 97.8546, 97.8546}, {12.0631, 12.0631, 12.0631}, {0, 0, 0}}, /* spine */
-        {{1707.15, 1707.15, 1707.15}, {54.3789, 54.3789, 54.3789}, {0.568434, 0.568434, 0.568434}, {0, 0, 0}}, /* neck_head */
-        {{3773.32, 3773.32, 3773.32}, {113.336, 113.336, 113.336}, {434.385, 434.385, 434.385}, {0, 0, 0}}, /* shoulders */
-        {{5692.83, 5692.83, 5692.83}, {198.043, 198.043, 198.043}, {134.145, 134.145, 134.145}, {0, 0, 0}}, /* arms */
-        {{4120.94, 4120.94, 4120.94}, {79.667, 79.667, 79.667}, {6.70363, 6.70363, 6.70363}, {0, 0, 0}}, /* hands */
-        {{3773.32, 3773.32, 3773.32}, {89.6, 89.6, 89.6}, {447.334, 447.334, 447.334}, {0, 0, 0}}, /* hips */
-        {{3885.81, 3885.81, 3885.81}, {100.772, 100.772, 100.772}, {549.46, 549.46, 549.46}, {0, 0, 0}}, /* knees */
-        {{5692.85, 5692.85, 5692.85}, {181.338, 181.338, 181.338}, {533.552, 533.552, 533.552}, {0, 0, 0}}, /* feet */
-        {{1500.19, 1500.19, 1500.19}, {32.2861, 32.2861, 32.2861}, {0, 0, 0}, {0, 0, 0}}, /* root_trans */
+        {{5212.63, 5212.63, 5212.63}, {127.467, 127.467, 127.467}, {386.23, 386.23, 386.23}, {0, 0, 0}}, /* root_orient */
+        {{2036.19, 2036.19, 2036.19}, {139.21, 139.21, 139.21}, {24.414, 24.414, 24.414}, {0, 0, 0}}, /* spine */
+        {{948.684, 948.684, 948.684}, {61.159, 61.159, 61.159}, {0.568434, 0.568434, 0.568434}, {0, 0, 0}}, /* neck_head */
+        {{4772.91, 4772.91, 4772.91}, {113.336, 113.336, 113.336}, {549.458, 549.458, 549.458}, {0, 0, 0}}, /* shoulders */
+        {{8098.75, 8098.75, 8098.75}, {198.043, 198.043, 198.043}, {6.32113, 6.32113, 6.32113}, {0, 0, 0}}, /* arms */
+        {{3257.89, 3257.89, 3257.89}, {79.667, 79.667, 79.667}, {6.70363, 6.70363, 6.70363}, {0, 0, 0}}, /* hands */
+        {{5368.01, 5368.01, 5368.01}, {143.36, 143.36, 143.36}, {397.742, 397.742, 397.742}, {0, 0, 0}}, /* hips */
+        {{4915.2, 4915.2, 4915.2}, {143.361, 143.361, 143.361}, {549.46, 549.46, 549.46}, {0, 0, 0}}, /* knees */
+        {{9108.56, 9108.56, 9108.56}, {181.338, 181.338, 181.338}, {674.896, 674.896, 674.896}, {0, 0, 0}}, /* feet */
+        {{1789.33, 1789.33, 1789.33}, {38.5089, 38.5089, 38.5089}, {0, 0, 0}, {0, 0, 0}}, /* root_trans */
     }, .velocity_ff = 0.899746, .max_substep_s = 0.004},
     .fixed_euler_angles = {.g = {
         {{2303.35, 2303.35, 2303.35}, {37.9473, 37.9473, 37.9473}, {600.001, 600.001, 600.001}, {0, 0, 0}}, /* root_orient */
@@ -63,5 +59,5 @@ const quamo_tuned_defaults quamo_tuned = {
         {{5898.24, 5898.24, 5898.24}, {186.467, 186.467, 186.467}, {0, 0, 0}, {0, 0, 0}}, /* feet */
         {{1456.77, 1456.77, 1456.77}, {31.8153, 31.8153, 31.8153}, {0, 0, 0}, {0, 0, 0}}, /* root_trans */
     }, .velocity_ff = 0.899746, .max_substep_s = 0.004},
-    .provenance = "tuned by quamo-tune on the TRAIN split at 15, 25, 30, 60, 120 Hz (J = M/M_raw + 1.00 A/A_raw + 10 excess, every preset)",
+    .provenance = "tuned by quamo-tune on the TRAIN split at 15, 25, 30, 60, 120 Hz (J = M/M_raw + 1.00 A/A_raw + 10 excess over 0.99 raw, every preset)",
 };
