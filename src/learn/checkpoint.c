@@ -12,8 +12,8 @@
 
 #define C_MAGIC "QMOC"
 #define C_VERSION 3u /* 2 added the recipe text; 3 moved the shapes, seed and EMA into it, and the data */
-#define C_HEADER 80u
-#define C_RECIPE 640u /* bytes of the recipe text, NUL-padded */
+#define C_HEADER LEARN_CKPT_HEADER_BYTES
+#define C_RECIPE LEARN_CKPT_RECIPE_BYTES
 
 /* The options that decide a run's trajectory or its selection, and the data it was given, as
  * "name=value" words: a resumed run must have the same, or it would silently continue another
@@ -101,7 +101,7 @@ static int s_recipe_refused(const char *path, const char *recipe, const char *wa
 }
 
 quamo_err learn_ckpt_load(const char *path, const quamo_learn_train_options *o, const char *data,
-                          learn_opt *opt, quamo_learn_limits *lim)
+                          learn_opt *opt, const quamo_learn_limits *lim)
 {
     FILE *f = fopen(path, "rb");
     if (!f) return quamo_fail(QUAMO_ERR_IO, "%s: cannot open: %s", path, strerror(errno));
@@ -157,7 +157,11 @@ quamo_err learn_ckpt_load(const char *path, const quamo_learn_train_options *o, 
         err = QUAMO_ERR_INVALID;
         goto done;
     }
-    *lim = l;
+    if (memcmp(&l, lim, sizeof l) != 0) { /* the run makes its limits as the writer did */
+        err = quamo_fail(QUAMO_ERR_INVALID, "%s: its gain limits are not this run's (kv_max %g "
+                         "against %g)", path, l.kv_max, lim->kv_max);
+        goto done;
+    }
     opt->step = u64[0];
     memcpy(&opt->best_score, h + 60, 8);
     memcpy(&opt->best_step, h + 68, 8);

@@ -15,6 +15,9 @@
 
 /* The optimizer's state: parameters p, AdamW moments m and v, the parameter average (NULL: the
  * EMA is off), n each; the step just taken and the best validation score so far. */
+#define LEARN_CKPT_HEADER_BYTES 80u
+#define LEARN_CKPT_RECIPE_BYTES 640u /* NUL-padded */
+
 typedef struct {
     uint64_t step;
     size_t n;
@@ -31,12 +34,13 @@ quamo_err learn_ckpt_save(const char *path, const quamo_learn_train_options *o, 
                           const learn_opt *opt, const quamo_learn_limits *lim);
 
 /* Reads path into opt (whose arrays the caller allocated for opt->n parameters, opt->avg as the
- * run o has it) and *lim, when it was made by a run with o's recipe on the same data words: a
- * file of another run is refused (QUAMO_ERR_INVALID, naming the first difference), as are another
+ * run o has it), when it was made by a run with o's recipe on the same data words and with the
+ * limits *lim (the run's own, which the file must hold exactly): a file of another run is
+ * refused (QUAMO_ERR_INVALID, naming the first difference), as are another
  * version (QUAMO_ERR_VERSION), a short file (QUAMO_ERR_TRUNCATED) and a CRC mismatch
- * (QUAMO_ERR_CRC). Nothing is read beyond the sizes o gives; on an error opt's step, scores
- * and *lim are unchanged (its arrays may hold part of the file). */
+ * (QUAMO_ERR_CRC). Nothing is read beyond the sizes o gives; on an error opt's step and scores
+ * are unchanged (its arrays may hold part of the file). */
 quamo_err learn_ckpt_load(const char *path, const quamo_learn_train_options *o, const char *data,
-                          learn_opt *opt, quamo_learn_limits *lim);
+                          learn_opt *opt, const quamo_learn_limits *lim);
 
 #endif

@@ -660,7 +660,6 @@ quamo_err quamo_learn_train(const quamo_learn_train_options *o, quamo_learn_trai
     if (o->resume && access(ckpt.path, F_OK) == 0) {
         err = learn_ckpt_load(ckpt.path, o, ckpt.data, &opt, &model->lim);
         if (err != QUAMO_OK) goto done;
-        roll.lim = model->lim;
         rep->resumed_step = (long)opt.step;
     }
 
