@@ -6,7 +6,7 @@ set -euo pipefail
 B=${QUAMO_BIN:?QUAMO_BIN not set}
 out=$(mktemp)
 trap 'rm -f "$out"' EXIT
-timeout 60 "$B/quamo-bench-pipeline" --frames-60hz 20 --frames-1khz 200 --frames-max 500 \
+timeout -k 10 60 "$B/quamo-bench-pipeline" --frames-60hz 20 --frames-1khz 200 --frames-max 500 \
     --frames-memory 2000 >"$out" 2>/dev/null
 cat "$out"
 fail=0

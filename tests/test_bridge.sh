@@ -24,7 +24,7 @@ command -v curl >/dev/null || { echo "SKIP: curl not installed (tools/deps.sh in
 if [ ! -d "$node_dir/node_modules/@foxglove/ws-protocol" ] || [ ! -d "$node_dir/node_modules/ws" ]; then
   echo "bridge: node_modules incomplete, trying npm install in $node_dir"
   # one npm install at a time in tests/node (ctest -j runs the Node tests side by side)
-  if ! (cd "$node_dir" && flock /tmp/quamo-tests-node-npm.lock timeout 180 npm install --no-audit --no-fund --silent) >/dev/null 2>&1 \
+  if ! (cd "$node_dir" && flock /tmp/quamo-tests-node-npm.lock timeout -k 10 180 npm install --no-audit --no-fund --silent) >/dev/null 2>&1 \
      || [ ! -d "$node_dir/node_modules/@foxglove/ws-protocol" ]; then
     echo "SKIP: npm packages @foxglove/ws-protocol, ws not installed (run tools/deps.sh --npm)"; exit 77
   fi
@@ -56,7 +56,7 @@ echo 'SECRET-OUTSIDE' > "$tmp/secret.txt"
 ln -s "$tmp/secret.txt" "$tmp/web/escape.txt"
 ln -s "$tmp" "$tmp/web/up"
 echo 'export const THREE = 1;' > "$tmp/vendor/three.module.js"
-timeout 150 "$B/quamo-bridge" --sub ">ipc://$tmp/none" --port 0 --max-clients 2 --web "$tmp/web" \
+timeout -k 10 150 "$B/quamo-bridge" --sub ">ipc://$tmp/none" --port 0 --max-clients 2 --web "$tmp/web" \
   --vendor "$tmp/vendor" --max-file 2048 --duration 120 --summary "$tmp/s1.json" 2> "$tmp/b1.log" &
 b1=$!; pids+=($b1)
 port=$(port_of "$tmp/b1.log")
@@ -101,7 +101,7 @@ expect_get "/$(printf 'a%.0s' $(seq 300))" 403
 r=$(curl -s -o /dev/null -w '%{http_code}' -X POST --data x "$base/") || r=000
 [ "$r" != 200 ] && ok "POST / -> $r" || bad "POST / served"
 # a raw request with a NUL and a space in the path: answered, not crashed
-printf 'GET /a%%00b HTTP/1.1\r\nHost: x\r\n\r\n' | timeout 3 bash -c "exec 3<>/dev/tcp/127.0.0.1/$port; cat >&3; head -c 12 <&3" \
+printf 'GET /a%%00b HTTP/1.1\r\nHost: x\r\n\r\n' | timeout -k 10 3 bash -c "exec 3<>/dev/tcp/127.0.0.1/$port; cat >&3; head -c 12 <&3" \
   > "$tmp/raw.txt" 2>/dev/null || true
 if [ ! -s "$tmp/raw.txt" ] || grep -q "HTTP/1.1 [45]" "$tmp/raw.txt"; then
   ok "NUL in a path refused ($(head -c 12 "$tmp/raw.txt" | tr -d '\r\n' || true)${tmp:+, or the connection closed})"
@@ -110,7 +110,7 @@ expect_get / 200 text/html # still serving
 
 # ---- 2. bad WebSocket clients ----
 echo "[t=${SECONDS}s] section 2: bad clients"
-if (cd "$node_dir" && timeout 90 node bridge_abuse.mjs "ws://127.0.0.1:$port"); then ok "bad clients handled"
+if (cd "$node_dir" && timeout -k 10 90 node bridge_abuse.mjs "ws://127.0.0.1:$port"); then ok "bad clients handled"
 else bad "bad clients"; fi
 expect_get / 200 text/html # still serving
 kill -INT "$b1"; wait "$b1" || bad "bridge 1 exited $?"
@@ -131,19 +131,19 @@ if [ -f "$SRC/data/robots/g1.yaml" ] && [ -f "$SRC/../shared/data/robots/unitree
 else
   echo "note: shared robot data absent: no robot/... topic in this run"
 fi
-timeout 120 "$B/quamo-bridge" --sub ">ipc://$D/raw,>ipc://$D/filt,>ipc://$D/cam,>ipc://$D/cmd,>ipc://$D/bstatus" --port 0 \
+timeout -k 10 120 "$B/quamo-bridge" --sub ">ipc://$D/raw,>ipc://$D/filt,>ipc://$D/cam,>ipc://$D/cmd,>ipc://$D/bstatus" --port 0 \
   --pub "@ipc://$D/bstatus" --client-queue-bytes $((2 << 20)) --duration 100 --summary "$D/s3.json" \
   2> "$D/b3.log" & b3=$!; pids+=($b3)
 port=$(port_of "$D/b3.log")
 # (the bridge's own status/bridge comes back to it: its --sub also connects to its --pub)
-timeout 120 "$B/quamo-filter" --sub ">ipc://$D/raw" --pub "@ipc://$D/filt" --duration 100 2> "$D/f3.log" & pids+=($!)
+timeout -k 10 120 "$B/quamo-filter" --sub ">ipc://$D/raw" --pub "@ipc://$D/filt" --duration 100 2> "$D/f3.log" & pids+=($!)
 if [ ${#robot[@]} -gt 0 ]; then
-  timeout 120 "$B/quamo-retarget" --sub ">ipc://$D/filt" --pub "@ipc://$D/cmd" "${robot[@]}" --duration 100 \
+  timeout -k 10 120 "$B/quamo-retarget" --sub ">ipc://$D/filt" --pub "@ipc://$D/cmd" "${robot[@]}" --duration 100 \
     2> "$D/r3.log" & pids+=($!)
 fi
-timeout 120 "$B/quamo-camera" --pub "@ipc://$D/cam" --source pattern --size 240x180 --fps 30 --name cam \
+timeout -k 10 120 "$B/quamo-camera" --pub "@ipc://$D/cam" --source pattern --size 240x180 --fps 30 --name cam \
   --count 3000 2> "$D/c3.log" & pids+=($!)
-timeout 120 "$B/quamo-play-mocap" --pub "@ipc://$D/raw" --rate 60 --duration 100 --loop --start-delay 0.5 \
+timeout -k 10 120 "$B/quamo-play-mocap" --pub "@ipc://$D/raw" --rate 60 --duration 100 --loop --start-delay 0.5 \
   2> "$D/p3.log" & pids+=($!)
 sleep 2
 tol=${QUAMO_BRIDGE_TOLERANCE:-0.05} slack=50
@@ -154,7 +154,7 @@ if [ "${QUAMO_SANITIZE:-0}" = 1 ] && [ -z "${QUAMO_BRIDGE_TOLERANCE:-}" ]; then
   tol=0.5 slack=2000
   echo "note: sanitizer build: rate tolerance $tol, latency slack $slack ms (gcc builds: 0.05, 50 ms)"
 fi
-if (cd "$node_dir" && timeout 90 node bridge_client.mjs "ws://127.0.0.1:$port" --clients 2 --phase 5 \
+if (cd "$node_dir" && timeout -k 10 90 node bridge_client.mjs "ws://127.0.0.1:$port" --clients 2 --phase 5 \
       --expect "$expect" --tolerance "$tol" --latency-slack "$slack" --json "$D/client.json"); then
   ok "independent clients: every channel decoded, stalled client did not slow the others (tolerance $tol)"
 else

@@ -77,10 +77,10 @@ PYEOF
 
 # --- 1. the Y4M, --fast: 60 frames, every field checked ---
 ep="ipc://$tmp/cam"
-timeout 60 $PY "$tmp/consume.py" "$ep" 60 "$tmp/quamo.fds" "$SRC/examples/python" \
+timeout -k 10 60 $PY "$tmp/consume.py" "$ep" 60 "$tmp/quamo.fds" "$SRC/examples/python" \
   "$MEDIA/video/pose_1_288x288_60f.y4m" > "$tmp/y4m.out" 2> "$tmp/y4m.pyerr" &
 cons=$!; pids+=($cons)
-timeout 60 "$BIN/quamo-camera" --pub "@$ep" --source "$MEDIA/video/pose_1_288x288_60f.y4m" \
+timeout -k 10 60 "$BIN/quamo-camera" --pub "@$ep" --source "$MEDIA/video/pose_1_288x288_60f.y4m" \
   --fast --name cam --hwm 0 --start-delay 1 2> "$tmp/y4m.err" \
   || fail "quamo-camera (y4m) exited $?: $(cat "$tmp/y4m.err")"
 wait "$cons" || fail "consumer: $(cat "$tmp/y4m.pyerr")"
@@ -103,10 +103,10 @@ print("y4m --fast: 60 frames 288x288 rgb8, stamps 1/30 s apart, hop present, pix
 PYEOF
 
 # --- 2. an MP4 in real time, scaled: pacing measured, only gross failure asserted ---
-timeout 60 $PY "$tmp/consume.py" "$ep" 45 "$tmp/quamo.fds" "$SRC/examples/python" \
+timeout -k 10 60 $PY "$tmp/consume.py" "$ep" 45 "$tmp/quamo.fds" "$SRC/examples/python" \
   > "$tmp/mp4.out" 2> "$tmp/mp4.pyerr" &
 cons=$!; pids+=($cons)
-timeout 60 "$BIN/quamo-camera" --pub "@$ep" --source "$MEDIA/video/pose_1.mp4" --size 288x288 \
+timeout -k 10 60 "$BIN/quamo-camera" --pub "@$ep" --source "$MEDIA/video/pose_1.mp4" --size 288x288 \
   --count 45 --name cam --start-delay 1 2> "$tmp/mp4.err" \
   || fail "quamo-camera (mp4) exited $?: $(cat "$tmp/mp4.err")"
 wait "$cons" || fail "consumer: $(cat "$tmp/mp4.pyerr")"
@@ -129,7 +129,7 @@ PYEOF
 refuse() { # expected-rc what args...
   local want=$1 what=$2; shift 2
   set +e
-  timeout 20 "$BIN/quamo-camera" "$@" > "$tmp/r.out" 2> "$tmp/r.err"
+  timeout -k 10 20 "$BIN/quamo-camera" "$@" > "$tmp/r.out" 2> "$tmp/r.err"
   local rc=$?
   set -e
   [ "$rc" = "$want" ] || fail "$what: exit $rc, expected $want: $(cat "$tmp/r.err")"
@@ -156,7 +156,7 @@ mkdir "$tmp/imgs"
 cp "$MEDIA/images/tfjs_pose.jpg" "$tmp/imgs/a.jpg"
 head -c 20000 "$MEDIA/images/mmpose_coco_000000000785.jpg" > "$tmp/imgs/b.jpg"
 printf 'not a png' > "$tmp/imgs/c.png"
-timeout 30 "$BIN/quamo-camera" --pub "@$ep" --source "$tmp/imgs" --fast --start-delay 0 \
+timeout -k 10 30 "$BIN/quamo-camera" --pub "@$ep" --source "$tmp/imgs" --fast --start-delay 0 \
   --max-payload 4000000 \
   2> "$tmp/imgs.err" || fail "folder run: $(cat "$tmp/imgs.err")"
 grep -q "1 frames published.* 2 skipped" "$tmp/imgs.err" || fail "folder: $(cat "$tmp/imgs.err")"

@@ -4,7 +4,7 @@
 # bad number exits 2 with one line on stderr naming the option; for the programs on the option
 # table (quamo/cli.h) --help lists every option of the table, and declared conflicts, options
 # without effect in the mode chosen, bad choices, extra and missing arguments are refused the
-# same way. Nothing here runs long: every call is refused while parsing arguments (timeout 10 s
+# same way. Nothing here runs long: every call is refused while parsing arguments (timeout -k 10 10 s
 # guards against one that starts work).
 set -uo pipefail
 source "$QUAMO_SOURCE_DIR/tests/lib.sh"
@@ -14,7 +14,7 @@ n=0
 
 # run NAME ARGS...: rc in $rc, stdout in $tmp/out, stderr in $tmp/err
 run() {
-  timeout 10 "./$1" "${@:2}" >"$tmp/out" 2>"$tmp/err"
+  timeout -k 10 10 "./$1" "${@:2}" >"$tmp/out" 2>"$tmp/err"
   rc=$?
 }
 # refused WHAT GREP NAME ARGS...: exit 2, exactly one stderr line, containing GREP (fixed text)

@@ -25,7 +25,7 @@ echo "ok   --check: the retargeter left out without the robot models, kept with 
 
 # the whole demo, 2 s of motion; a port of its own so that it runs beside other tests
 port=$(( 20000 + RANDOM % 20000 ))
-QUAMO_DATA="$tmp/empty" timeout 60 "$L" "$SRC/launch/demo.yaml" --run-dir "$tmp/run" --color never \
+QUAMO_DATA="$tmp/empty" timeout -k 10 60 "$L" "$SRC/launch/demo.yaml" --run-dir "$tmp/run" --color never \
   --set seconds=2 --set port="$port" > "$tmp/out" 2>&1; rc=$?
 [ "$rc" -eq 0 ] || fail "demo without data: exit $rc: $(tail -30 "$tmp/out")"
 [ "$(grep -c "left out" "$tmp/out")" -eq 1 ] || fail "not one left-out line: $(cat "$tmp/out")"

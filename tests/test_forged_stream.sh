@@ -17,15 +17,15 @@ expect_eq() { if [ "$2" = "$3" ]; then ok "$1 = $2"; else bad "$1 = $2, expected
 
 port=$(python3 -c 'import socket; s=socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])')
 ep="tcp://127.0.0.1:$port"
-timeout 20 "$B/quamo-filter" --sub "@$ep" --pub "@ipc://$D/out" --duration 6 \
+timeout -k 10 20 "$B/quamo-filter" --sub "@$ep" --pub "@ipc://$D/out" --duration 6 \
     --summary "$D/f.json" 2>"$D/f.log" & pids+=($!)
 fpid=$!
 sleep 0.5
-timeout 20 "$B/quamo-pose-pub" --pub ">$ep" --source cam --rate 60 --count 240 \
+timeout -k 10 20 "$B/quamo-pose-pub" --pub ">$ep" --source cam --rate 60 --count 240 \
     2>"$D/real.log" & pids+=($!)
 rpid=$!
 sleep 1
-timeout 20 "$B/quamo-pose-pub" --pub ">$ep" --source cam --rate 60 --count 120 \
+timeout -k 10 20 "$B/quamo-pose-pub" --pub ">$ep" --source cam --rate 60 --count 120 \
     2>"$D/forger.log" || bad "forger exited non-zero: $(cat "$D/forger.log")"
 wait "$rpid" || bad "real producer exited non-zero: $(cat "$D/real.log")"
 wait "$fpid" || bad "filter exited non-zero: $(cat "$D/f.log")"
@@ -48,15 +48,15 @@ grep -q "track_contested" "$D/f.log" && ok "attempt logged" || bad "no track_con
 # its slot (never evicted, never restarted), the fake ids beyond the free slots are refused
 port=$(python3 -c 'import socket; s=socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])')
 ep="tcp://127.0.0.1:$port"
-timeout 20 "$B/quamo-filter" --sub "@$ep" --pub "@ipc://$D/out2" --duration 5 --tracks 8 \
+timeout -k 10 20 "$B/quamo-filter" --sub "@$ep" --pub "@ipc://$D/out2" --duration 5 --tracks 8 \
     --new-tracks-per-s 0 --summary "$D/f2.json" 2>"$D/f2.log" & pids+=($!)
 fpid=$!
 sleep 0.5
-timeout 20 "$B/quamo-pose-pub" --pub ">$ep" --source cam --rate 60 --count 180 \
+timeout -k 10 20 "$B/quamo-pose-pub" --pub ">$ep" --source cam --rate 60 --count 180 \
     2>"$D/real2.log" & pids+=($!)
 rpid=$!
 sleep 1
-timeout 20 "$B/quamo-pose-pub" --pub ">$ep" --source cam --rate 60 --count 60 --tracks 40 \
+timeout -k 10 20 "$B/quamo-pose-pub" --pub ">$ep" --source cam --rate 60 --count 60 --tracks 40 \
     2>"$D/flood.log" || bad "flooder exited non-zero: $(cat "$D/flood.log")"
 wait "$rpid" || bad "real producer exited non-zero"
 wait "$fpid" || bad "filter exited non-zero: $(cat "$D/f2.log")"

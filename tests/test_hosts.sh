@@ -48,23 +48,23 @@ key() { cut -d' ' -f2 "$D/$1/node.pub"; }
 printf 'producer %s\nconsumer %s\n' "$(key producer)" "$(key consumer)" >"$D/filter/clients"
 for k in producer consumer stranger; do printf '* %s\n' "$(key filter)" >"$D/$k/servers"; done
 
-QUAMO_KEYS=$D/filter on_b timeout 40 "$B/quamo-filter" --sub "@tcp://$host_b:$port_in" \
+QUAMO_KEYS=$D/filter on_b timeout -k 10 40 "$B/quamo-filter" --sub "@tcp://$host_b:$port_in" \
   --pub "@tcp://$host_b:$port_out" --gains fixed --period 0.5 --duration 30 2>"$D/filter.log" &
 pids+=($!)
 sleep 1
-QUAMO_KEYS=$D/consumer on_a timeout 30 "$B/quamo-echo" --sub "tcp://$host_b:$port_out" \
+QUAMO_KEYS=$D/consumer on_a timeout -k 10 30 "$B/quamo-echo" --sub "tcp://$host_b:$port_out" \
   pose/filtered status/filter --duration 12 >"$D/consumer.jsonl" 2>"$D/consumer.log" &
 pids+=($!)
-QUAMO_KEYS=$D/stranger on_a timeout 30 "$B/quamo-echo" --sub "tcp://$host_b:$port_out" \
+QUAMO_KEYS=$D/stranger on_a timeout -k 10 30 "$B/quamo-echo" --sub "tcp://$host_b:$port_out" \
   --duration 8 >"$D/stranger.jsonl" 2>"$D/stranger.log" &
 pids+=($!)
-on_a timeout 30 "$B/quamo-echo" --sub "tcp://$host_b:$port_out" --duration 8 \
+on_a timeout -k 10 30 "$B/quamo-echo" --sub "tcp://$host_b:$port_out" --duration 8 \
   >"$D/plain.jsonl" 2>"$D/plain.log" &
 pids+=($!)
 sleep 1
-QUAMO_KEYS=$D/producer on_a timeout 30 "$B/quamo-pose-pub" --pub ">tcp://$host_b:$port_in" \
+QUAMO_KEYS=$D/producer on_a timeout -k 10 30 "$B/quamo-pose-pub" --pub ">tcp://$host_b:$port_in" \
   --rate 60 --count 360 --wait-sub 10 2>"$D/producer.log" || fail "producer: $(cat "$D/producer.log")"
-QUAMO_KEYS=$D/stranger on_a timeout 30 "$B/quamo-pose-pub" --pub ">tcp://$host_b:$port_in" \
+QUAMO_KEYS=$D/stranger on_a timeout -k 10 30 "$B/quamo-pose-pub" --pub ">tcp://$host_b:$port_in" \
   --source stranger --rate 60 --count 60 --wait-sub 1 2>"$D/inject.log" && \
   fail "the stranger's publisher saw a subscription: $(cat "$D/inject.log")"
 for p in "${pids[@]:1}"; do wait "$p" || true; done

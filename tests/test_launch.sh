@@ -196,7 +196,7 @@ with open(sys.argv[2], "w", buffering=1) as out:
             out.write("%d\n" % time.time_ns())
 PY
 echo_pid=$!; pids+=($echo_pid)
-timeout 60 "$L" "$tmp/stack.yaml" --run-dir "$run" --set arm="$tmp/arm" > "$tmp/l2.out" 2>&1 &
+timeout -k 10 60 "$L" "$tmp/stack.yaml" --run-dir "$run" --set arm="$tmp/arm" > "$tmp/l2.out" 2>&1 &
 lpid=$!; pids+=($lpid)
 wait_line "$tmp/l2.out" "started player" 20 || fail "the stack did not start: $(cat "$tmp/l2.out")"
 grep -qE "filter ready after [0-9]+ ms" "$tmp/l2.out" || fail "filter readiness: $(cat "$tmp/l2.out")"
@@ -336,7 +336,7 @@ nodes:
     respawn: {delay: 0.05, max: 3, window: 10}
     required: true
 YAML
-timeout 20 "$L" "$tmp/r.yaml" --run-dir "$tmp/run5" > "$tmp/l5.out" 2>&1; rc=$?
+timeout -k 10 20 "$L" "$tmp/r.yaml" --run-dir "$tmp/run5" > "$tmp/l5.out" 2>&1; rc=$?
 [ "$rc" -eq 1 ] || fail "required node failing: exit $rc: $(cat "$tmp/l5.out")"
 [ "$(grep -c 'flaky restarted as pid' "$tmp/l5.out")" -eq 3 ] || fail "respawns: $(cat "$tmp/l5.out")"
 grep -q "after 3 restarts within 10 s: not respawned" "$tmp/l5.out" || fail "no give-up line"
@@ -350,20 +350,20 @@ nodes:
     ready_timeout: 0.5
     required: true
 YAML
-timeout 20 "$L" "$tmp/n.yaml" --run-dir "$tmp/run6" > "$tmp/l6.out" 2>&1; rc=$?
+timeout -k 10 20 "$L" "$tmp/n.yaml" --run-dir "$tmp/run6" > "$tmp/l6.out" 2>&1; rc=$?
 [ "$rc" -eq 1 ] || fail "readiness timeout: exit $rc: $(cat "$tmp/l6.out")"
 grep -q "mute not ready within 0.5 s" "$tmp/l6.out" || fail "timeout line: $(cat "$tmp/l6.out")"
 ok "a required node failing stops the stack (exit 1) after respawn.max = 3 restarts; a readiness timeout too"
 
 # ---- 6. the README's main command on this build ----
-timeout 90 bash "$SRC/tools/demo.sh" --bin "$B" --seconds 3 > "$tmp/demo.out" 2>&1; rc=$?
+timeout -k 10 90 bash "$SRC/tools/demo.sh" --bin "$B" --seconds 3 > "$tmp/demo.out" 2>&1; rc=$?
 [ "$rc" -eq 0 ] || fail "tools/demo.sh exited $rc: $(tail -30 "$tmp/demo.out")"
 grep -q "^compare *| summary at 60 Hz: raw MPJPE" "$tmp/demo.out" || fail "no metrics: $(cat "$tmp/demo.out")"
 grep -q "logs: */tmp/quamo-demo" "$tmp/demo.out" || fail "demo does not say where the logs are"
 grep -q "localhost:8765" "$tmp/demo.out" || fail "demo does not name the live page"
 rm -rf "$(sed -n 's/.*run directory \([^,]*\),.*/\1/p' "$tmp/demo.out" | head -1)"
 ok "tools/demo.sh runs launch/demo.yaml end to end: $(grep -o 'summary at.*' "$tmp/demo.out")"
-timeout 60 "$L" "$SRC/launch/replay.yaml" --run-dir "$tmp/run7" --set log="$SRC/tests/golden/walk2.mcap" \
+timeout -k 10 60 "$L" "$SRC/launch/replay.yaml" --run-dir "$tmp/run7" --set log="$SRC/tests/golden/walk2.mcap" \
   > "$tmp/l7.out" 2>&1 || fail "launch/replay.yaml: $(tail -20 "$tmp/l7.out")"
 n_f=$("$B/quamo-log" info "$tmp/run7/replay.mcap" | awk '$2 == "pose/filtered" {print $5}')
 [ "${n_f:-0}" -gt 100 ] || fail "launch/replay.yaml: ${n_f:-no} filtered frames in the file"

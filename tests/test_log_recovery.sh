@@ -73,7 +73,7 @@ check "SIGKILL lost $lost messages <= $bound (rate x 250 ms + $slack_ms ms of sl
 # clock (no later message closes the chunk)
 "$B/quamo-record" -o "$tmp/quiet.mcap" --sub "ipc://$tmp/q" --duration 30 --quiet &
 rq=$!; pids+=("$rq")
-timeout 30 "$B/quamo-replay" "$SRC/tests/golden/walk2.mcap" --pub "ipc://$tmp/q" --rate 10 --quiet
+timeout -k 10 30 "$B/quamo-replay" "$SRC/tests/golden/walk2.mcap" --pub "ipc://$tmp/q" --rate 10 --quiet
 sleep 0.5
 kill -9 "$rq"; wait "$rq" 2>/dev/null
 n=$(count "$tmp/quiet.mcap")
@@ -85,7 +85,7 @@ head -c 60000 "$tmp/w.mcap" >"$tmp/t60k.mcap" # inside the first (and only) chun
 head -c 2000 "$tmp/w.mcap" >"$tmp/t2k.mcap"   # inside the schema: no message can come back
 one_line_exit1() { # WHAT CMD...: exit 1 within 10 s, exactly one line on stderr
   local what=$1; shift
-  timeout 10 "$@" >/dev/null 2>"$tmp/err"; local rc=$?
+  timeout -k 10 10 "$@" >/dev/null 2>"$tmp/err"; local rc=$?
   check "$what: exit 1, one line ($(head -c 110 "$tmp/err"))" \
     bash -c "test $rc = 1 && test \$(wc -l <'$tmp/err') = 1"
 }
@@ -112,7 +112,7 @@ check "quamo-log cut on it: exit 0, the $want messages in an intact file ($n)" \
   bash -c "test $rc = 0 && grep -q 'warning: .*recovered $want' '$tmp/err' && test '$n' = $want"
 "$B/quamo-record" -o "$tmp/r60k.mcap" --sub "ipc://$tmp/r2" --duration 30 --quiet &
 rp=$!; pids+=("$rp")
-timeout 30 "$B/quamo-replay" "$tmp/t60k.mcap" --pub "ipc://$tmp/r2" --fast 2>"$tmp/err"; rc=$?
+timeout -k 10 30 "$B/quamo-replay" "$tmp/t60k.mcap" --pub "ipc://$tmp/r2" --fast 2>"$tmp/err"; rc=$?
 sleep 0.3; kill -INT "$rp"; wait "$rp"
 n=$(count "$tmp/r60k.mcap")
 check "quamo-replay on it: exit 0, a warning line, sent the $want messages ($n recorded)" \
@@ -127,7 +127,7 @@ for f in "$tmp/fifo.mcap" "$tmp/dir.mcap" /dev/zero "$tmp/loop.mcap"; do
   log_each "$name" "$f" "$tmp/o_$name"
   one_line_exit1 "quamo-replay $name" "$B/quamo-replay" "$f" --pub "ipc://$tmp/r3" --wait-sub 0
   one_line_exit1 "quamo-filter --in $name" "$B/quamo-filter" --in "$f" --out "$tmp/f_$name"
-  timeout 10 "$B/quamo-log-diff" "$f" "$SRC/tests/golden/walk2.mcap" >/dev/null 2>"$tmp/err"; rc=$?
+  timeout -k 10 10 "$B/quamo-log-diff" "$f" "$SRC/tests/golden/walk2.mcap" >/dev/null 2>"$tmp/err"; rc=$?
   check "quamo-log-diff $name: refused, no hang (exit $rc)" bash -c "test $rc != 0 -a $rc != 124"
 done
 
@@ -162,7 +162,7 @@ else
     for cmd in "quamo-log info $in" "quamo-log cat $in" "quamo-log cut $in -o $tmp/c_$f.mcap" \
       "quamo-filter --in $in --out $tmp/f_$f.mcap" "quamo-replay $in --pub ipc://$tmp/r4 --wait-sub 0" \
       "quamo-log-diff $in $in"; do
-      /usr/bin/time -o "$tmp/rss" -f %M timeout 60 "$B"/$cmd >/dev/null 2>"$tmp/err"; rc=$?
+      /usr/bin/time -o "$tmp/rss" -f %M timeout -k 10 60 "$B"/$cmd >/dev/null 2>"$tmp/err"; rc=$?
       kb=$(tail -n 1 "$tmp/rss")
       echo "     $f: ${cmd%% /*} ${cmd#* * }: exit $rc, peak RSS $kb KiB"
       if [ "${QUAMO_SANITIZE:-0}" != 1 ]; then

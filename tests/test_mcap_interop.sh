@@ -13,7 +13,7 @@ fi
 if [ ! -d "$node_dir/node_modules/@mcap/core" ]; then
   echo "interop: node_modules missing, trying npm install in $node_dir"
   # one npm install at a time in tests/node (ctest -j runs the Node tests side by side)
-  if ! (cd "$node_dir" && flock /tmp/quamo-tests-node-npm.lock timeout 180 npm install --no-audit --no-fund --silent) >/dev/null 2>&1 \
+  if ! (cd "$node_dir" && flock /tmp/quamo-tests-node-npm.lock timeout -k 10 180 npm install --no-audit --no-fund --silent) >/dev/null 2>&1 \
      || [ ! -d "$node_dir/node_modules/@mcap/core" ]; then
     echo "SKIP: npm packages @mcap/core etc. not installed and npm install failed (run tools/deps.sh --npm)"
     exit 77

@@ -106,7 +106,7 @@ live_equal() {
   "$B/quamo-filter" --sub "ipc://$tmp/r" --pub "@ipc://$tmp/f" --max-age 0 --max-future 0 --duration 25 "$@" 2>"$tmp/live.err" &
   fp=$!; pids+=("$fp")
   sleep 0.5
-  timeout 20 "$B/quamo-replay" "$IN" --pub "@ipc://$tmp/r" --fast --topic pose/raw --quiet
+  timeout -k 10 20 "$B/quamo-replay" "$IN" --pub "@ipc://$tmp/r" --fast --topic pose/raw --quiet
   check "quamo-replay --fast exits 0 ($label)" test $? = 0
   # wait until the filter has sent every pose (its diagnostics would say; its stderr is quiet)
   sleep 1

@@ -27,12 +27,12 @@ wait_for() {
 
 # ---- 1. ipc: counts and live == offline --------------------------------------------------
 echo "[t=${SECONDS}s] section 1"
-timeout 20 "$B/quamo-filter" --sub ">ipc://$D/raw" --pub "@ipc://$D/filt" --duration 6 \
+timeout -k 10 20 "$B/quamo-filter" --sub ">ipc://$D/raw" --pub "@ipc://$D/filt" --duration 6 \
     --summary "$D/f1.json" 2>"$D/f1.log" & pids+=($!)
-timeout 20 "$B/quamo-compare" --sub ">ipc://$D/raw,>ipc://$D/filt" --duration 5.5 --period 0 \
+timeout -k 10 20 "$B/quamo-compare" --sub ">ipc://$D/raw,>ipc://$D/filt" --duration 5.5 --period 0 \
     --check-offline --json "$D/c1.json" >"$D/c1.out" 2>"$D/c1.log" & pids+=($!)
 cpid=$!
-timeout 20 "$B/quamo-play-mocap" --pub "@ipc://$D/raw" --rate 100 --duration 3 --noise trace \
+timeout -k 10 20 "$B/quamo-play-mocap" --pub "@ipc://$D/raw" --rate 100 --duration 3 --noise trace \
     --seed 7 --start-delay 1.5 2>"$D/p1.log"
 wait "$cpid" || bad "compare exited non-zero"
 sleep 0.5
@@ -60,17 +60,17 @@ fi
 
 # ---- 2. tcp ephemeral ports ----------------------------------------------------------------
 echo "[t=${SECONDS}s] section 2"
-timeout 20 "$B/quamo-play-mocap" --pub "@tcp://127.0.0.1:*" --rate 60 --duration 2 \
+timeout -k 10 20 "$B/quamo-play-mocap" --pub "@tcp://127.0.0.1:*" --rate 60 --duration 2 \
     --tracks 3 --start-delay 2 2>"$D/p2.log" & pids+=($!)
 ppid=$!
 wait_for "$D/p2.log" "on tcp://"
 pep=$(sed -n 's/.* on \(tcp:\/\/[0-9.:]*\) .*/\1/p' "$D/p2.log")
-timeout 20 "$B/quamo-filter" --sub ">$pep" --pub "@tcp://127.0.0.1:*" --duration 5 \
+timeout -k 10 20 "$B/quamo-filter" --sub ">$pep" --pub "@tcp://127.0.0.1:*" --duration 5 \
     --summary "$D/f2.json" 2>"$D/f2.log" & pids+=($!)
 wait_for "$D/f2.log" "on tcp://"
 fep=$(sed -n 's/.* on \(tcp:\/\/[0-9.:]*\) .*/\1/p' "$D/f2.log")
 echo "tcp: player $pep, filter $fep"
-timeout 20 "$B/quamo-compare" --sub ">$pep,>$fep" --duration 4 --period 0 --check-offline \
+timeout -k 10 20 "$B/quamo-compare" --sub ">$pep,>$fep" --duration 4 --period 0 --check-offline \
     --json "$D/c2.json" >"$D/c2.out" 2>"$D/c2.log" || bad "tcp compare exited non-zero"
 wait "$ppid" || bad "tcp player exited non-zero"
 raw2=$(sed -n 's/.*played: \([0-9]*\) raw.*/\1/p' "$D/p2.log")
@@ -82,16 +82,16 @@ expect_eq "tcp: tracks in diagnostics" "$(jget "$D/c2.json" diagnostics.tracks)"
 
 # ---- 3. every bad-input kind counted, valid frames all out, node alive (soak) --------------
 echo "[t=${SECONDS}s] section 3"
-timeout 30 "$B/quamo-filter" --sub ">ipc://$D/fz" --pub "@ipc://$D/fzout" --duration 11 \
+timeout -k 10 30 "$B/quamo-filter" --sub ">ipc://$D/fz" --pub "@ipc://$D/fzout" --duration 11 \
     --period 0.5 --summary "$D/f3.json" 2>"$D/f3.log" & pids+=($!)
 fpid=$!
-timeout 30 "$B/quamo-compare" --sub ">ipc://$D/fzout" --duration 10.5 --period 0 \
+timeout -k 10 30 "$B/quamo-compare" --sub ">ipc://$D/fzout" --duration 10.5 --period 0 \
     --json "$D/c3.json" >"$D/c3.out" 2>"$D/c3.log" & pids+=($!)
 cpid=$!
 # --reset-every 0: a producer that sets its seq back to 0 while it goes on sending looks exactly
 # like a second producer claiming its track, and is refused until the old seq is stale
 # (track_contested; test_tracks and test_tracks_forged cover restarts and claimants)
-timeout 30 "$B/quamo-fuzz-pose" --pub "@ipc://$D/fz" --rate 400 --duration 8 --start-delay 1.5 \
+timeout -k 10 30 "$B/quamo-fuzz-pose" --pub "@ipc://$D/fz" --rate 400 --duration 8 --start-delay 1.5 \
     --seed 3 --reset-every 0 >"$D/fz.json" 2>"$D/fz.log"
 kill -0 "$fpid" 2>/dev/null && ok "filter still running after the fuzz soak" \
     || bad "filter died during the fuzz soak"
@@ -155,12 +155,12 @@ echo "[t=${SECONDS}s] section 5"
 data=${QUAMO_DATA:-${QUAMO_SOURCE_DIR:-.}/../shared/data}
 clip=$(ls "$data"/mocap/cmu/bvh/*.bvh 2>/dev/null | head -1 || true)
 if [ -n "$clip" ]; then
-    timeout 20 "$B/quamo-filter" --sub ">ipc://$D/craw" --pub "@ipc://$D/cfilt" --duration 4 \
+    timeout -k 10 20 "$B/quamo-filter" --sub ">ipc://$D/craw" --pub "@ipc://$D/cfilt" --duration 4 \
         2>"$D/f5.log" & pids+=($!)
-    timeout 20 "$B/quamo-compare" --sub ">ipc://$D/craw,>ipc://$D/cfilt" --duration 3.5 --period 0 \
+    timeout -k 10 20 "$B/quamo-compare" --sub ">ipc://$D/craw,>ipc://$D/cfilt" --duration 3.5 --period 0 \
         --check-offline --json "$D/c5.json" >/dev/null 2>"$D/c5.log" & pids+=($!)
     cpid=$!
-    timeout 20 "$B/quamo-play-mocap" --pub "@ipc://$D/craw" --clip "$clip" --rate 60 --duration 1.5 \
+    timeout -k 10 20 "$B/quamo-play-mocap" --pub "@ipc://$D/craw" --clip "$clip" --rate 60 --duration 1.5 \
         --start-delay 1 2>"$D/p5.log" || bad "player --clip $clip failed: $(cat "$D/p5.log")"
     wait "$cpid" || bad "clip compare exited non-zero"
     raw5=$(sed -n 's/.*played: \([0-9]*\) raw.*/\1/p' "$D/p5.log")

@@ -19,10 +19,10 @@ quamo_test_tmp pyinterop
 [ -s "$tmp/quamo.fds" ] || fail "quamo-echo --descriptors wrote nothing"
 
 # --- 1. Python producer -> C quamo-echo over ipc ---
-timeout 30 "$BIN/quamo-echo" --sub "ipc://$tmp/py" --count 20 --duration 25 pose/raw \
+timeout -k 10 30 "$BIN/quamo-echo" --sub "ipc://$tmp/py" --count 20 --duration 25 pose/raw \
   > "$tmp/echo.out" 2> "$tmp/echo.err" &
 echo_pid=$!; pids+=($echo_pid)
-timeout 30 $PY "$EX/producer.py" --pub "@ipc://$tmp/py" --count 20 --rate 200 --wait-sub 20 \
+timeout -k 10 30 $PY "$EX/producer.py" --pub "@ipc://$tmp/py" --count 20 --rate 200 --wait-sub 20 \
   --descriptors "$tmp/quamo.fds" 2> "$tmp/prod.err" || fail "python producer: $(cat "$tmp/prod.err")"
 wait "$echo_pid" || fail "quamo-echo exited $?: $(cat "$tmp/echo.err")"
 $PY - "$tmp/echo.out" "$tmp/quamo.fds" "$EX" <<'PYEOF' || fail "python producer -> quamo-echo"
@@ -46,13 +46,13 @@ print("python -> C: 20 messages decoded by quamo-echo, every field equal")
 PYEOF
 
 # --- 2. C quamo-pose-pub -> Python consumer over tcp (ephemeral port) ---
-timeout 30 "$BIN/quamo-pose-pub" --pub "tcp://127.0.0.1:*" --count 30 --rate 200 --wait-sub 20 \
+timeout -k 10 30 "$BIN/quamo-pose-pub" --pub "tcp://127.0.0.1:*" --count 30 --rate 200 --wait-sub 20 \
   2> "$tmp/cpub.err" &
 pub_pid=$!; pids+=($pub_pid)
 ep=$(endpoint_of "$tmp/cpub.err" "quamo-pose-pub: endpoint ") \
   || fail "quamo-pose-pub did not report its endpoint: $(cat "$tmp/cpub.err")"
 case "$ep" in tcp://127.0.0.1:[0-9]*) ;; *) fail "unexpected endpoint '$ep'";; esac
-timeout 30 $PY "$EX/consumer.py" --sub "$ep" pose/raw --count 30 --timeout 20 --full \
+timeout -k 10 30 $PY "$EX/consumer.py" --sub "$ep" pose/raw --count 30 --timeout 20 --full \
   --descriptors "$tmp/quamo.fds" > "$tmp/cons.out" 2> "$tmp/cons.err" \
   || fail "python consumer: $(cat "$tmp/cons.err")"
 wait "$pub_pid" || fail "quamo-pose-pub exited $?: $(cat "$tmp/cpub.err")"

@@ -31,7 +31,7 @@ done
 # 1. 1 kHz x 8 tracks, 2 s: every message recorded, 0 drops
 "$B/quamo-record" -o "$tmp/rec.mcap" --sub "ipc://$tmp/p1" --duration 20 --realtime pose/raw 2>"$tmp/rec.err" &
 rp=$!; pids+=("$rp")
-timeout 30 "$B/quamo-pose-pub" --pub "ipc://$tmp/p1" --rate 1000 --tracks 8 --count 2000 --wait-sub 10 2>"$tmp/pub.err"
+timeout -k 10 30 "$B/quamo-pose-pub" --pub "ipc://$tmp/p1" --rate 1000 --tracks 8 --count 2000 --wait-sub 10 2>"$tmp/pub.err"
 sleep 0.5; kill -INT "$rp"; wait "$rp"; rc=$?
 check "recorder exits 0 on SIGINT" test "$rc" -eq 0
 n1=$(count "$tmp/rec.mcap")
@@ -56,7 +56,7 @@ fi
 # 2. replay at 1x into a second recorder: same payloads, timing error p99
 "$B/quamo-record" -o "$tmp/rep.mcap" --sub "ipc://$tmp/p2" --duration 20 --quiet &
 rp=$!; pids+=("$rp")
-timeout 30 "$B/quamo-replay" "$tmp/rec.mcap" --pub "ipc://$tmp/p2" --realtime 2>"$tmp/replay.err"
+timeout -k 10 30 "$B/quamo-replay" "$tmp/rec.mcap" --pub "ipc://$tmp/p2" --realtime 2>"$tmp/replay.err"
 check "replay exits 0" test $? -eq 0
 sleep 0.5; kill -INT "$rp"; wait "$rp"
 check "replayed recording has all $n1 messages" test "$(count "$tmp/rep.mcap")" = "$n1"
@@ -67,7 +67,7 @@ p99=$(sed -nE 's/.*p99 ([0-9]+) us.*/\1/p' "$tmp/replay.err")
 echo "     replay timing: $(grep timing "$tmp/replay.err")"
 if [ "${p99:-999999}" -gt 1000 ]; then
   # one more try without a subscriber: a shared 2-core machine can stall any process for ms
-  timeout 30 "$B/quamo-replay" "$tmp/rec.mcap" --pub "ipc://$tmp/p2b" --realtime --wait-sub 0 2>"$tmp/replay.err"
+  timeout -k 10 30 "$B/quamo-replay" "$tmp/rec.mcap" --pub "ipc://$tmp/p2b" --realtime --wait-sub 0 2>"$tmp/replay.err"
   p99=$(sed -nE 's/.*p99 ([0-9]+) us.*/\1/p' "$tmp/replay.err")
   echo "     replay timing, second try: $(grep timing "$tmp/replay.err")"
 fi
@@ -80,13 +80,13 @@ fi
 # 3. --fast with --remap and a topic-filtered recorder; --start/--end selects a range
 "$B/quamo-record" -o "$tmp/fast.mcap" --sub "ipc://$tmp/p3" --duration 20 --quiet pose/x &
 rp=$!; pids+=("$rp")
-timeout 30 "$B/quamo-replay" "$tmp/rec.mcap" --pub "ipc://$tmp/p3" --fast --remap pose/raw=pose/x 2>/dev/null
+timeout -k 10 30 "$B/quamo-replay" "$tmp/rec.mcap" --pub "ipc://$tmp/p3" --fast --remap pose/raw=pose/x 2>/dev/null
 sleep 0.5; kill -INT "$rp"; wait "$rp"
 check "--fast --remap: $n1 messages on pose/x" bash -c "'$B/quamo-log' info '$tmp/fast.mcap' | grep -q 'pose/x .* $n1 '"
 want=$("$B/quamo-log" cat "$tmp/rec.mcap" --raw --start 0.5 --end 1.0 | wc -l)
 "$B/quamo-record" -o "$tmp/range.mcap" --sub "ipc://$tmp/p4" --duration 20 --quiet &
 rp=$!; pids+=("$rp")
-timeout 30 "$B/quamo-replay" "$tmp/rec.mcap" --pub "ipc://$tmp/p4" --rate 4 --start 0.5 --end 1.0 2>/dev/null
+timeout -k 10 30 "$B/quamo-replay" "$tmp/rec.mcap" --pub "ipc://$tmp/p4" --rate 4 --start 0.5 --end 1.0 2>/dev/null
 sleep 0.5; kill -INT "$rp"; wait "$rp"
 check "--start 0.5 --end 1.0 replays the same $want messages cat selects" test "$(count "$tmp/range.mcap")" = "$want"
 check "that range is not empty ($want messages; ~4000 at an even 8 kHz)" test "$want" -gt 1000
@@ -125,7 +125,7 @@ check "no other file written in snapshot mode" test ! -e "$tmp/snap.mcap" -a ! -
 # 6. split by size: several files, every message once
 "$B/quamo-record" -o "$tmp/split.mcap" --sub "ipc://$tmp/p7" --split-size 1 --chunk-size 262144 --duration 20 --quiet &
 rp=$!; pids+=("$rp")
-timeout 30 "$B/quamo-pose-pub" --pub "ipc://$tmp/p7" --rate 4000 --count 8000 --wait-sub 10 2>/dev/null
+timeout -k 10 30 "$B/quamo-pose-pub" --pub "ipc://$tmp/p7" --rate 4000 --count 8000 --wait-sub 10 2>/dev/null
 sleep 0.5; kill -INT "$rp"; wait "$rp"
 files=$(ls "$tmp"/split_*.mcap | wc -l)
 total=0; for f in "$tmp"/split_*.mcap; do total=$((total + $(count "$f"))); done
@@ -143,7 +143,7 @@ check "info on a missing file fails naming it" bash -c "test $rc -eq 1 && grep -
 # 8. split by duration; replay --loop; replay --step
 "$B/quamo-record" -o "$tmp/dur.mcap" --sub "ipc://$tmp/p8" --split-duration 0.5 --duration 20 --quiet &
 rp=$!; pids+=("$rp")
-timeout 30 "$B/quamo-pose-pub" --pub "ipc://$tmp/p8" --rate 1000 --count 1600 --wait-sub 10 2>/dev/null
+timeout -k 10 30 "$B/quamo-pose-pub" --pub "ipc://$tmp/p8" --rate 1000 --count 1600 --wait-sub 10 2>/dev/null
 sleep 0.3; kill -INT "$rp"; wait "$rp"
 files=$(ls "$tmp"/dur_*.mcap | wc -l)
 total=0; for f in "$tmp"/dur_*.mcap; do total=$((total + $(count "$f"))); done
@@ -157,7 +157,7 @@ kill -INT "$lp"; wait "$lp"
 check "--loop replays past the end of a $want-message file (recorder got 10000)" test "$(count "$tmp/loop.mcap")" = 10000
 "$B/quamo-record" -o "$tmp/step.mcap" --sub "ipc://$tmp/p10" --duration 20 --quiet &
 rp=$!; pids+=("$rp")
-printf '\n\n\nq\n' | timeout 30 "$B/quamo-replay" "$tmp/rec.mcap" --pub "ipc://$tmp/p10" --step --quiet 2>/dev/null
+printf '\n\n\nq\n' | timeout -k 10 30 "$B/quamo-replay" "$tmp/rec.mcap" --pub "ipc://$tmp/p10" --step --quiet 2>/dev/null
 sleep 0.3; kill -INT "$rp"; wait "$rp"
 check "--step sends one message per Enter until q (3)" test "$(count "$tmp/step.mcap")" = 3
 

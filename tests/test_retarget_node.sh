@@ -44,10 +44,10 @@ chains:
 YAML
 
 # ---- 1. safety timings, e-stop, trace, speed bound ----
-timeout 40 "$B/quamo-retarget" --sub ">ipc://$tmp/in" --pub "@ipc://$tmp/out" \
+timeout -k 10 40 "$B/quamo-retarget" --sub ">ipc://$tmp/in" --pub "@ipc://$tmp/out" \
   --robot "$tmp/arm.urdf" --mapping "$tmp/arm.yaml" --period 0.2 --summary "$tmp/s1.json" \
   --duration 25 2> "$tmp/r1.log" & rpid=$!; pids+=($rpid)
-timeout 40 $PY "$SRC/tests/retarget_drive.py" "$tmp/quamo.fds" "$SRC/examples/python" \
+timeout -k 10 40 $PY "$SRC/tests/retarget_drive.py" "$tmp/quamo.fds" "$SRC/examples/python" \
   "ipc://$tmp/in" "ipc://$tmp/out" "$tmp/drive.json" || { cat "$tmp/r1.log"; fail "safety run"; }
 kill -INT $rpid 2>/dev/null || true; wait $rpid || fail "quamo-retarget exited $?: $(cat "$tmp/r1.log")"
 cat "$tmp/r1.log"
@@ -63,10 +63,10 @@ echo "ok: bad input counted by reason, the node kept running"
 
 # ---- 2. avatar only: VMC decoded by oscdump ----
 port=$(( 20000 + RANDOM % 20000 ))
-timeout 20 oscdump -L "$port" > "$tmp/osc.txt" 2> "$tmp/osc.err" & opid=$!; pids+=($opid)
-timeout 20 "$B/quamo-retarget" --sub ">ipc://$tmp/vin" --vmc "127.0.0.1:$port" --duration 15 \
+timeout -k 10 20 oscdump -L "$port" > "$tmp/osc.txt" 2> "$tmp/osc.err" & opid=$!; pids+=($opid)
+timeout -k 10 20 "$B/quamo-retarget" --sub ">ipc://$tmp/vin" --vmc "127.0.0.1:$port" --duration 15 \
   --summary "$tmp/s2.json" 2> "$tmp/r2.log" & vpid=$!; pids+=($vpid)
-timeout 20 "$B/quamo-pose-pub" --pub "@ipc://$tmp/vin" --topic pose/filtered --rate 100 \
+timeout -k 10 20 "$B/quamo-pose-pub" --pub "@ipc://$tmp/vin" --topic pose/filtered --rate 100 \
   --count 60 --wait-sub 10 2> "$tmp/pp.log" || fail "quamo-pose-pub: $(cat "$tmp/pp.log")"
 sleep 0.5; kill -INT $vpid 2>/dev/null || true
 wait $vpid || fail "avatar-only quamo-retarget exited $?: $(cat "$tmp/r2.log")"
@@ -113,17 +113,17 @@ robot=(--robot "$tmp/arm.urdf" --mapping "$tmp/arm.yaml") topic=robot/testarm/co
 if [ -f "$SRC/data/robots/g1.yaml" ] && [ -f "$SRC/../shared/data/robots/unitree_g1/g1_29dof_rev_1_0.urdf" ]; then
   robot=(--robot g1) topic=robot/g1/command
 fi
-timeout 30 "$B/quamo-filter" --sub ">ipc://$tmp/raw" --pub "@ipc://$tmp/filt" --duration 8 \
+timeout -k 10 30 "$B/quamo-filter" --sub ">ipc://$tmp/raw" --pub "@ipc://$tmp/filt" --duration 8 \
   --summary "$tmp/f3.json" 2> "$tmp/f3.log" & f3=$!; pids+=($f3)
-timeout 30 "$B/quamo-retarget" --sub ">ipc://$tmp/filt" --pub "@ipc://$tmp/cmd" "${robot[@]}" \
+timeout -k 10 30 "$B/quamo-retarget" --sub ">ipc://$tmp/filt" --pub "@ipc://$tmp/cmd" "${robot[@]}" \
   --estop "ipc://$tmp/estop" --duration 8 --summary "$tmp/s3.json" 2> "$tmp/r3.log" & r3=$!
 pids+=($r3)
-timeout 30 "$B/quamo-echo" --sub ">ipc://$tmp/cmd" --duration 7 "$topic" > "$tmp/e3.txt" \
+timeout -k 10 30 "$B/quamo-echo" --sub ">ipc://$tmp/cmd" --duration 7 "$topic" > "$tmp/e3.txt" \
   2> "$tmp/e3.err" & e3=$!; pids+=($e3)
 sleep 1
-(sleep 2.5; timeout 10 "$B/quamo-estop" --pub "@ipc://$tmp/estop" --reason "chain test" \
+(sleep 2.5; timeout -k 10 10 "$B/quamo-estop" --pub "@ipc://$tmp/estop" --reason "chain test" \
   --target retarget > /dev/null 2> "$tmp/es.log") & es=$!; pids+=($es)
-timeout 30 "$B/quamo-play-mocap" --pub "@ipc://$tmp/raw" --rate 100 --duration 3 --noise trace \
+timeout -k 10 30 "$B/quamo-play-mocap" --pub "@ipc://$tmp/raw" --rate 100 --duration 3 --noise trace \
   --seed 3 --start-delay 1 2> "$tmp/p3.log" || fail "player: $(cat "$tmp/p3.log")"
 wait $e3 || true
 wait $r3 || fail "chain quamo-retarget exited $?: $(cat "$tmp/r3.log")"
