@@ -182,7 +182,7 @@ int main(int argc, char **argv)
     atexit(s_cleanup);
     quamo_eval_spec es = {rate, noise_name, seed, split_arg, (const char *const *)clip_args, nclip_args,
                             inputs, ninputs, methods_arg, dump_dir, SYNTH_SECONDS, NULL, s_notice, s_progress,
-                            max_clip_seconds};
+                            max_clip_seconds, clips_csv_path != NULL};
     quamo_eval_session *s = &s_session;
     quamo_err err = quamo_eval_session_run(s, &es);
     if (isatty(2))

@@ -71,7 +71,8 @@ quamo_err quamo_eval_write_csv(const char *path, const quamo_eval_row *rows, int
 
 /* --clips-csv: one row per clip and method of the session (clip,method,noise,rate_hz,frames,
  * mpjpe_mm,pa_mpjpe_mm,accel_mm_f2,g_mpjpe_mm,fs_mm), clips in the order they were evaluated
- * (a split's: quamo/splits.h), so a split's per-clip figures come from the split's own run. */
+ * (a split's: quamo/splits.h), so a split's per-clip figures come from the split's own run.
+ * The session must have been run with spec->per_clip; without it the file has the header only. */
 struct quamo_eval_session;
 quamo_err quamo_eval_write_clips_csv(const char *path, const struct quamo_eval_session *s,
                                      const char *noise, double rate_hz);
@@ -104,6 +105,7 @@ typedef struct {
     void (*progress)(void *user, const char *clip, const char *method, long done, long total);
     double max_clip_seconds;         /* --max-clip-seconds: a clip's cap; 0 = the default
                                         QUAMO_CLIP_MAX_SECONDS (quamo/clip.h) */
+    int per_clip;                    /* also keep each clip's metrics (clip_res; --clips-csv) */
 } quamo_eval_spec;
 
 typedef struct quamo_eval_session {
@@ -112,7 +114,8 @@ typedef struct quamo_eval_session {
     const quamo_method *methods[QUAMO_METHOD_MAX];
     quamo_eval_row rows[QUAMO_METHOD_MAX];
     double *curves[QUAMO_METHOD_MAX]; /* rows[i].angle_deg */
-    quamo_metrics_result *clip_res[QUAMO_METHOD_MAX]; /* method i's per clip, set.n each */
+    quamo_metrics_result *clip_res[QUAMO_METHOD_MAX]; /* method i's per clip, set.n each (NULL
+                                                         unless spec->per_clip) */
     int n;                            /* methods and rows */
     int failures;                     /* clips not read + failed runs */
     int usage_error;                  /* set when the error was the command line's */

@@ -292,7 +292,7 @@ quamo_err quamo_eval_write_clips_csv(const char *path, const quamo_eval_session 
     for (int c = 0; c < s->set.n; c++)
         for (int i = 0; i < s->n; i++) {
             if (!s->clip_res[i])
-                continue; /* the method's run failed: quamo-eval has said so */
+                continue; /* not kept (spec->per_clip off) */
             const quamo_metrics_result *x = &s->clip_res[i][c];
             fprintf(f, "%s,%s,%s,%g,%ld,%.4f,%.4f,%.4f,%.4f,%.4f\n", s->set.gt[c]->name, s->rows[i].name,
                     noise, rate_hz, x->frames, x->mpjpe_mm, x->pa_mpjpe_mm, x->accel_mm_f2,
@@ -422,13 +422,14 @@ quamo_err quamo_eval_session_run(quamo_eval_session *s, const quamo_eval_spec *s
         err = s_load(s, spec, paths, n);
     quamo_mocap_list_free(&paths, n);
     s_run_ctx x = {s, spec, 0};
-    quamo_metrics *per_clip = err == QUAMO_OK ? calloc((size_t)s->set.n, sizeof *per_clip) : NULL;
-    if (err == QUAMO_OK && !per_clip)
+    /* each clip's metrics only when asked for: the protocol then accumulates every frame twice */
+    quamo_metrics *per_clip = err == QUAMO_OK && spec->per_clip ? calloc((size_t)s->set.n, sizeof *per_clip) : NULL;
+    if (err == QUAMO_OK && spec->per_clip && !per_clip)
         err = quamo_fail(QUAMO_ERR_NOMEM, "no memory for %d clips' metrics", s->set.n);
     quamo_protocol_hooks hooks = {.user = &x, .progress = s_progress, .output = s_output, .per_clip = per_clip};
     for (; err == QUAMO_OK && x.method < s->n; x.method++) {
         quamo_protocol_result r;
-        memset(per_clip, 0, (size_t)s->set.n * sizeof *per_clip);
+        if (per_clip) memset(per_clip, 0, (size_t)s->set.n * sizeof *per_clip);
         err = quamo_protocol_run(&s->set, &s->input, s->methods[x.method], NULL, &hooks, &r);
         if (err == QUAMO_ERR_IO)
             err = quamo_fail(QUAMO_ERR_IO, "--dump: %s", quamo_last_error());
@@ -438,9 +439,12 @@ quamo_err quamo_eval_session_run(quamo_eval_session *s, const quamo_eval_spec *s
         row->us_per_frame = quamo_protocol_us_per_frame(&r);
         row->angle_deg = s->curves[x.method];
         quamo_metrics_finish(&r.metrics, &row->res);
-        s->clip_res[x.method] = malloc((size_t)s->set.n * sizeof *s->clip_res[x.method]);
-        for (int c = 0; c < s->set.n && s->clip_res[x.method]; c++)
-            quamo_metrics_finish(&per_clip[c], &s->clip_res[x.method][c]);
+        if (!per_clip || err != QUAMO_OK) continue;
+        if (!(s->clip_res[x.method] = malloc((size_t)s->set.n * sizeof *s->clip_res[x.method]))) {
+            err = quamo_fail(QUAMO_ERR_NOMEM, "no memory for %d clips' metrics", s->set.n);
+            break;
+        }
+        for (int c = 0; c < s->set.n; c++) quamo_metrics_finish(&per_clip[c], &s->clip_res[x.method][c]);
     }
     free(per_clip);
     return err;
