@@ -218,10 +218,11 @@ static void s_ref_velocity_features(const quamo_filter_state *st, const quamo_po
         memset(f, 0, 3 * QUAMO_SMPL_JOINTS * sizeof *f);
         return;
     }
+    const double scale = 2.0 * F_OMEGA_SCALE / dt_s; /* increment → 0.1 ω̂ */
     for (int j = 0; j < QUAMO_SMPL_JOINTS; j++) {
         double w[3];
         s_ref_increment(st, ref->rot[j], j, w);
-        for (int k = 0; k < 3; k++) w[k] *= 2.0 * F_OMEGA_SCALE / dt_s;
+        for (int k = 0; k < 3; k++) w[k] *= scale;
         if (j == 0) s_rotate_inv(ref->rot[0], w, f); else memcpy(f, w, sizeof w);
         for (int k = 0; k < 3; k++) f[k] /= 1.0 + fabs(f[k]) * (1.0 / F_REFVEL_SAT);
         f += 3;

@@ -335,18 +335,13 @@ static void s_val_setup(s_val *v, const quamo_learn_train_options *o)
             if (ok && r == 0) v->n = p + 1;
         }
     }
-    for (int c = 0; c < nclips; c++) {
-        const char *path = one ? one : files[c], *base = strrchr(path, '/');
-        base = base ? base + 1 : path;
-        const char *dot = strrchr(base, '.');
-        int len = dot && dot > base ? (int)(dot - base) : (int)strlen(base);
-        snprintf(v->clip_name[c], sizeof v->clip_name[c], "%.*s", len < 24 ? len : 24, base);
-    }
     quamo_split_free(&files, count);
     if (!ok) {
         v->n = 0;
         return;
     }
+    for (int c = 0; c < nclips; c++) /* the loader's own short name: the file's stem */
+        snprintf(v->clip_name[c], sizeof v->clip_name[c], "%.24s", v->set[0].gt[c]->name);
     v->nrates = o->validation_nrates;
     v->nclips = nclips;
 }
@@ -438,21 +433,25 @@ static void s_adamw(learn_opt *opt, const double *grad, double sc, double lr, co
     }
 }
 
+/* A frame rate training or validation accepts (quamo/learn.h's bounds). */
+static int s_rate_ok(double hz)
+{
+    return hz >= QUAMO_LEARN_RATE_MIN_HZ && hz <= QUAMO_LEARN_RATE_MAX_HZ;
+}
+
 static int s_val_rates_ok(const quamo_learn_train_options *o)
 {
     if (o->validation_nrates < 1 || o->validation_nrates > QUAMO_LEARN_MAX_VAL_RATES) return 0;
     for (int r = 0; r < o->validation_nrates; r++)
-        if (!(o->validation_rates[r] >= QUAMO_LEARN_RATE_MIN_HZ && o->validation_rates[r] <= QUAMO_LEARN_RATE_MAX_HZ))
-            return 0;
+        if (!s_rate_ok(o->validation_rates[r])) return 0;
     return 1;
 }
 
 static int s_options_ok(const quamo_learn_train_options *o)
 {
     return o->epochs >= 1 && o->warmup_epochs >= 0 && o->batches_per_epoch >= 1 && o->batch >= 1 &&
-           o->frames >= 3 && o->train_presets >= 1 && o->lr > 0 && o->rate_min_hz >= QUAMO_LEARN_RATE_MIN_HZ && o->rate_max_hz >= o->rate_min_hz &&
-           o->rate_max_hz <= QUAMO_LEARN_RATE_MAX_HZ &&
-           o->out_path && o->validation_seeds >= 1 && o->weight_ema >= 0.0 && o->weight_ema < 1.0 &&
+           o->frames >= 3 && o->train_presets >= 1 && o->lr > 0 && s_rate_ok(o->rate_min_hz) &&
+           s_rate_ok(o->rate_max_hz) && o->rate_max_hz >= o->rate_min_hz && o->out_path && o->validation_seeds >= 1 && o->weight_ema >= 0.0 && o->weight_ema < 1.0 &&
            o->validation_seeds <= VAL_MAX_SEEDS && o->kv_max >= 0.0 && o->kv_max <= 1.0 &&
            o->speed_weight >= 0.0 && o->speed_weight <= 4.0 && o->speed_min >= 0.25 &&
            o->speed_max >= o->speed_min && o->speed_max <= 4.0 && s_val_rates_ok(o);
