@@ -156,6 +156,49 @@ int main(void)
         CHECK(lag_corr[0] > 0.5, "the bias should be slowly varying (corr %g at 0.5 s)", lag_corr[0]);
     }
 
+    /* bias_only: the same draws as the full stream (the generator and the biases stay in step
+     * frame by frame), only the smooth biases applied, every frame present; so its angle error
+     * is the full stream's bias part exactly and below the full stream's error */
+    {
+        quamo_noise_params full = trace, floor = trace;
+        full.drop_prob = floor.drop_prob = 0.2; /* drops, flips and outliers all happen */
+        floor.bias_only = 1;
+        quamo_clip *g = quamo_synth_motion(25.0, 120.0, 2);
+        quamo_noise_state sf, sb;
+        quamo_noise_init(&sf, &full, 11);
+        quamo_noise_init(&sb, &floor, 11);
+        int in_step = 1, all_present = 1, composed = 1;
+        double ef = 0, eb = 0;
+        for (int t = 0; t < g->frames; t++) {
+            double dt = t ? g->time_s[t] - g->time_s[t - 1] : 0;
+            quamo_pose of, ob;
+            quamo_noise_next(&sf, &g->poses[t], dt, &of);
+            all_present &= quamo_noise_next(&sb, &g->poses[t], dt, &ob);
+            in_step &= memcmp(&sf.rng, &sb.rng, sizeof sf.rng) == 0 &&
+                       memcmp(sf.bias, sb.bias, sizeof sf.bias) == 0;
+            for (int j = 0; j < QUAMO_SMPL_JOINTS; j++) {
+                double n[3], dq[4], r[4], want[4];
+                for (int k = 0; k < 3; k++) n[k] = trace.joint_scale[j] * sf.bias[j][k];
+                quamo_quat_from_rotvec(n, dq);
+                quamo_quat_mul(dq, g->poses[t].rot[j], r);
+                quamo_quat_normalize(r, want);
+                composed &= quamo_quat_angle_between(want, ob.rot[j]) < 1e-12;
+                ef += quamo_quat_angle_between(g->poses[t].rot[j], of.rot[j]);
+                eb += quamo_quat_angle_between(g->poses[t].rot[j], ob.rot[j]);
+            }
+            for (int k = 0; k < 3; k++)
+                composed &= fabs(ob.root[k] - g->poses[t].root[k] - sf.root_bias[k]) < 1e-12;
+        }
+        CHECK(sf.stats.dropped > 0 && sf.stats.flips > 0 && sf.stats.outliers > 0,
+              "the full stream should drop, flip and jump (%ld, %ld, %ld)", sf.stats.dropped,
+              sf.stats.flips, sf.stats.outliers);
+        CHECK(in_step, "bias_only changed the stream's draws");
+        CHECK(all_present, "bias_only dropped a frame");
+        CHECK(composed, "bias_only is not the full stream's biases applied to the truth");
+        CHECK(eb < ef, "bias-only angle error %g not below the full stream's %g", eb, ef);
+        quamo_clip_destroy(&g);
+    }
+
     /* the root noise is depth-heavy */
     {
         quamo_clip *g = quamo_synth_motion(25.0, 300.0, 1);

@@ -45,6 +45,10 @@ typedef struct {
     double outlier_rate_hz, outlier_min_rad, outlier_max_rad;
     double drop_prob;
     double root_bias_std_m[3], root_bias_tau_s, root_jitter_std_m[3];
+    /* analysis, 0 in every preset: when 1 the stream makes the same draws but outputs only its
+       smooth biases (b_j and the root's), every frame present: what is left after removing
+       every other component exactly, the floor of docs/noise.md */
+    int bias_only;
 } quamo_noise_params;
 
 /* Counters a test or the eval output can read (frames since init). */

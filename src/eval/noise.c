@@ -283,6 +283,19 @@ int quamo_noise_next(quamo_noise_state *st, const quamo_pose *truth, double dt, 
     int present = !(p->drop_prob > 0 && quamo_rng_uniform(s) < p->drop_prob);
     if (!present)
         st->stats.dropped++;
+    if (p->bias_only) {
+        for (int j = 0; j < J; j++) {
+            double n[3], dq[4], r[4];
+            for (int k = 0; k < 3; k++)
+                n[k] = p->joint_scale[j] * st->bias[j][k];
+            quamo_quat_from_rotvec(n, dq);
+            quamo_quat_mul(dq, in.rot[j], r);
+            quamo_quat_normalize(r, out->rot[j]);
+        }
+        for (int k = 0; k < 3; k++)
+            out->root[k] = in.root[k] + st->root_bias[k];
+        return 1;
+    }
     return present;
 }
 
