@@ -73,6 +73,25 @@ for m in raw quamo-fixed; do
   [ "$sum" = "$(grep "^$m," "$tmp/two.csv" | cut -d, -f5)" ] || fail "$m: clip frames $sum"
 done
 
+# --passes 2: pass p, clip i has seed N + p*clips + i, so the pooled run of the two clips from
+# seed 5 is the runs from seeds 5 and 7 together: frames add up, the metrics are their
+# frame-weighted mean (to the CSV's rounding)
+"$bin" -q --seed 5 --passes 2 --methods raw,quamo-fixed --csv "$tmp/pooled.csv" \
+  "$tmp/two/a.csv" "$tmp/two/b.csv" > "$tmp/pooled.md"
+"$bin" -q --seed 7 --methods raw,quamo-fixed --csv "$tmp/two7.csv" "$tmp/two/a.csv" "$tmp/two/b.csv" > /dev/null
+for m in raw quamo-fixed; do
+  p=$(grep "^$m," "$tmp/pooled.csv" | cut -d, -f5,6,8)
+  a=$(grep "^$m," "$tmp/two.csv" | cut -d, -f5,6,8)
+  b=$(grep "^$m," "$tmp/two7.csv" | cut -d, -f5,6,8)
+  awk -v p="$p" -v a="$a" -v b="$b" 'BEGIN { split(p, z, ","); split(a, x, ","); split(b, y, ",");
+    if (z[1] != x[1] + y[1]) exit 1;
+    for (i = 2; i <= 3; i++) { w = (x[i] * x[1] + y[i] * y[1]) / (x[1] + y[1]);
+      if (z[i] - w > 0.011 || w - z[i] > 0.011) exit 1 } }' ||
+    fail "--passes 2, $m: pooled '$p', seed 5 '$a', seed 7 '$b'"
+done
+"$bin" --seed 5 --passes 2 --methods raw "$tmp/two/a.csv" "$tmp/two/b.csv" | head -1 |
+  grep -q '^# quamo-eval: 2 clip(s), .*pooled over 2 noise passes (seeds 5..8)$' || fail "--passes header"
+
 # bad arguments: non-zero exit, one line naming the problem
 check_bad() {
   if "$bin" "$@" > /dev/null 2> "$tmp/err"; then fail "accepted: $*"; fi
@@ -89,6 +108,10 @@ check_bad --csv
 check_bad --clips-csv
 check_bad "$tmp/no-such-file.bvh"
 check_bad --input "$tmp/d/synth-walk/input_pose.csv" --input "$tmp/d/synth-walk/input_pose.csv"
+check_bad --passes 0
+check_bad --passes 2 --dump "$tmp/pd"
+check_bad --passes 2 --plot "$tmp/pp.svg"
+check_bad --passes 2 --input "$tmp/d/synth-walk/input_pose.csv" "$tmp/d/synth-walk/gt_pose.csv"
 
 # clip caps (docs/evaluation.md): three rows then a 100 000 s gap, about 3 KB, once cost 12 GB;
 # now refused before any allocation (under a 1 GiB address-space limit, so a regression fails

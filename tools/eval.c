@@ -104,7 +104,7 @@ int main(int argc, char **argv)
     const char *noise_name = "hmr2", *methods_arg = NULL, *csv_path = NULL, *plot_path = NULL;
     const char *dump_dir = NULL, *split_arg = NULL, *clips_csv_path = NULL;
     unsigned long long seed = 1;
-    int quiet = 0;
+    int quiet = 0, passes = 1;
     const char *inputs[MAX_INPUTS];
     int ninputs = 0;
     /* CLIP arguments are compacted to the front of argv (their index never exceeds i) */
@@ -135,6 +135,8 @@ int main(int argc, char **argv)
         QUAMO_CLI_OPT_STRING("--noise", &noise_name, "NAME", "noise preset: hmr2, trace or blazepose"),
         QUAMO_CLI_OPT_UINT("--seed", &seed_u, 0, UINT64_MAX, "N",
                            "noise seed; clip i uses seed N + i"),
+        QUAMO_CLI_OPT_INT("--passes", &passes, 1, 1000, "P",
+                          "pool P noise passes: pass p, clip i uses seed N + p*clips + i"),
         QUAMO_CLI_OPT_STRING("--methods", &methods_arg, "a,b,...", "methods to run (below)",
                              .def = "all registered"),
         QUAMO_CLI_OPT_STRING("--weights", &weights, "FILE",
@@ -163,6 +165,9 @@ int main(int argc, char **argv)
     };
     const quamo_cli_rel rels[] = {
         {QUAMO_CLI_CONFLICT, "--input", "--noise", "the input replaces the noise model"},
+        {QUAMO_CLI_CONFLICT, "--passes", "--input", "an --input file is one pass"},
+        {QUAMO_CLI_CONFLICT, "--passes", "--dump", "--dump writes one pass"},
+        {QUAMO_CLI_CONFLICT, "--passes", "--plot", "--plot draws one pass"},
         QUAMO_CLI_REL_END,
     };
     const quamo_cli_spec spec = {.prog = PROG,
@@ -182,7 +187,7 @@ int main(int argc, char **argv)
     atexit(s_cleanup);
     quamo_eval_spec es = {rate, noise_name, seed, split_arg, (const char *const *)clip_args, nclip_args,
                             inputs, ninputs, methods_arg, dump_dir, SYNTH_SECONDS, NULL, s_notice, s_progress,
-                            max_clip_seconds, clips_csv_path != NULL};
+                            max_clip_seconds, clips_csv_path != NULL, passes};
     quamo_eval_session *s = &s_session;
     quamo_err err = quamo_eval_session_run(s, &es);
     if (isatty(2))
@@ -192,7 +197,7 @@ int main(int argc, char **argv)
         return s_die("%s", quamo_last_error());
     if (err != QUAMO_OK)
         return fprintf(stderr, PROG ": %s\n", quamo_last_error()), 1;
-    quamo_eval_run_info info = {rate, ninputs ? NULL : noise_name, seed, nclip_args == 0 && !split_arg,
+    quamo_eval_run_info info = {rate, ninputs ? NULL : noise_name, seed, passes, nclip_args == 0 && !split_arg,
                                 SYNTH_SECONDS, &s->set, &s->input};
     if (!quiet) {
         quamo_eval_write_header(stdout, &info);

@@ -1,9 +1,10 @@
 #!/usr/bin/env bash
 # The rate table of docs/learn.md: learned and fixed-gain QuaMo against the raw input on the
 # TEST split (or --split validation), as a whole and clip by clip, at every rate and noise
-# preset, with quamo-eval (noise seed 1; the clips' figures are the split run's own).
+# preset, with quamo-eval (noise seed 1, or --passes P pooled from it; the clips' figures are
+# the split run's own).
 # Usage: tools/rate_table.sh [BUILD_DIR] [--weights FILE] [--rates "10 15 ..."]
-#                            [--noises "hmr2 ..."] [--split test|validation]
+#                            [--noises "hmr2 ..."] [--split test|validation] [--passes P]
 # Prints a markdown table per preset (MPJPE and Accel as % of raw: the split, then the worst
 # clip and its name) and a last line counting the cells above raw. Needs ../shared/data.
 set -euo pipefail
@@ -13,13 +14,15 @@ weights=()
 rates="10 15 25 30 60 120 240"
 noises="hmr2 trace blazepose"
 split=test
+passes=1
 while [ $# -gt 0 ]; do
     case $1 in
     --weights) weights=(--weights "$2"); shift 2 ;;
     --rates) rates=$2; shift 2 ;;
     --noises) noises=$2; shift 2 ;;
     --split) split=$2; shift 2 ;;
-    -h | --help) sed -n '2,9p' "$0" | cut -c3-; exit 0 ;;
+    --passes) passes=$2; shift 2 ;;
+    -h | --help) sed -n '2,10p' "$0" | cut -c3-; exit 0 ;;
     -*) echo "rate_table: unknown option $1 (see --help)" >&2; exit 2 ;;
     *) build=$1; shift ;;
     esac
@@ -39,7 +42,7 @@ trap 'rm -rf "$tmp"' EXIT
 for noise in $noises; do
     for rate in $rates; do
         QUAMO_DATA=$data "$bin/quamo-eval" --split "$split" --rate "$rate" --noise "$noise" \
-            --methods raw,quamo-fixed,quamo "${weights[@]}" -q --csv "$tmp/split.csv" \
+            --passes "$passes" --methods raw,quamo-fixed,quamo "${weights[@]}" -q --csv "$tmp/split.csv" \
             --clips-csv "$tmp/clips.csv" >/dev/null
         sed 1d "$tmp/split.csv" | sed "s|^|split,|" >>"$tmp/rows"
         sed 1d "$tmp/clips.csv" | awk -F, -v OFS=, '{ n = split($1, p, "_"); $1 = n > 1 ? p[1] "_" p[2] : $1;

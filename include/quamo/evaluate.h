@@ -50,6 +50,7 @@ typedef struct {
     double rate_hz;
     const char *noise;            /* preset name, or NULL: the input came from --input */
     unsigned long long seed;
+    int passes;                   /* noise passes pooled (0: 1) */
     int embedded;                 /* the ground truth is the embedded motion */
     double embedded_seconds;
     const quamo_clip_set *set;    /* for the residual and the input's own figures */
@@ -106,6 +107,8 @@ typedef struct {
     double max_clip_seconds;         /* --max-clip-seconds: a clip's cap; 0 = the default
                                         QUAMO_CLIP_MAX_SECONDS (quamo/clip.h) */
     int per_clip;                    /* also keep each clip's metrics (clip_res; --clips-csv) */
+    int passes;                      /* noise passes pooled (quamo/protocol.h seed policy: pass
+                                        p, clip c gets seed + p·clips + c); 0 means 1 */
 } quamo_eval_spec;
 
 typedef struct quamo_eval_session {

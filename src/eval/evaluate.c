@@ -201,8 +201,13 @@ void quamo_eval_write_header(FILE *f, const quamo_eval_run_info *info)
     const quamo_noise_stats *st = &info->input->stats;
     double rate = info->rate_hz, secs = (double)st->frames / rate;
     double fr = (double)(st->frames ? st->frames : 1);
-    fprintf(f, "# quamo-eval: %d clip(s), %ld frames at %g Hz, noise %s, seed %llu\n\n", r.clips,
-            r.frames + m.absent, rate, info->noise ? info->noise : "from --input", info->seed);
+    const int passes = info->passes > 1 ? info->passes : 1;
+    fprintf(f, "# quamo-eval: %d clip(s), %ld frames at %g Hz, noise %s, seed %llu", r.clips / passes,
+            (r.frames + m.absent) / passes, rate, info->noise ? info->noise : "from --input", info->seed);
+    if (passes > 1)
+        fprintf(f, ", pooled over %d noise passes (seeds %llu..%llu)", passes, info->seed,
+                info->seed + (unsigned long long)passes * (unsigned long long)(r.clips / passes) - 1);
+    fprintf(f, "\n\n");
     if (info->embedded)
         fprintf(f, "Ground truth: embedded synthetic walk with a right-arm wave (%g s); give CLIP "
                    "files or --split test for real mocap.\n", info->embedded_seconds);
@@ -405,7 +410,8 @@ static quamo_err s_load(quamo_eval_session *s, const quamo_eval_spec *spec, char
     quamo_noise_params noise;
     quamo_noise_preset(spec->noise, &noise);
     quamo_err err = spec->ninputs ? quamo_input_set_files(&s->input, &s->set, spec->inputs)
-                                  : quamo_input_set_noise(&s->input, &s->set, &noise, spec->seed, 1);
+                                  : quamo_input_set_noise(&s->input, &s->set, &noise, spec->seed,
+                                                          spec->passes > 1 ? spec->passes : 1);
     if (err == QUAMO_OK && spec->dump_dir &&
         quamo_eval_dump_inputs(spec->dump_dir, &s->set, &s->input) != QUAMO_OK)
         err = quamo_fail(QUAMO_ERR_IO, "--dump: %s", quamo_last_error());
