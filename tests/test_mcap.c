@@ -991,7 +991,7 @@ static void test_decompression_budget(void)
     if (read(fds[0], &grew, sizeof grew) != (ssize_t)sizeof grew) grew = -1;
     close(fds[0]);
     int status = 0;
-    CHECK(pid > 0 && waitpid(pid, &status, 0) == pid && WIFEXITED(status) &&
+    CHECK(pid > 0 && check_wait_child(pid, 120, &status) && WIFEXITED(status) &&
               WEXITSTATUS(status) == 0,
           "bomb: six chunks refused by the budget, the 180 MiB message skipped (status %d)",
           status);

@@ -276,7 +276,7 @@ static void test_clip_caps(void)
         _exit(ok ? 0 : 1);
     }
     int status = 0;
-    CHECK(pid > 0 && waitpid(pid, &status, 0) == pid && WIFEXITED(status) &&
+    CHECK(pid > 0 && check_wait_child(pid, 120, &status) && WIFEXITED(status) &&
               WEXITSTATUS(status) == 0,
           "a 100 000 s gap is refused with the file and the span (status %d)", status);
 
