@@ -22,7 +22,7 @@ static const char s_about[] =
 int main(int argc, char **argv)
 {
     const char *weights = NULL;
-    int width = 240, frames = 3000, random = 0; /* the shipped ControlNet width */
+    int width = 224, frames = 3000, random = 0; /* the shipped ControlNet width */
     quamo_cli_opt opts[] = {
         QUAMO_CLI_OPT_STRING("--weights", &weights, "FILE", "weights file",
                              .def = "the default weights"),

@@ -29,7 +29,7 @@ void quamo_learn_train_options_default(quamo_learn_train_options *o)
     o->batches_per_epoch = 100;
     o->batch = 16;
     o->frames = 100;
-    o->ctrl_width = 240; /* the paper: 512; 256 until v2.3; see docs/learn.md, Architecture */
+    o->ctrl_width = 224; /* the paper: 512; 256 until v2.3, 240 in v2.3; docs/learn.md, Architecture */
     o->init_width = 128;
     o->seed = 1;
     o->lr = 5e-4;
