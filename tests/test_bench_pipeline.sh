@@ -5,11 +5,17 @@
 set -euo pipefail
 B=${QUAMO_BIN:?QUAMO_BIN not set}
 out=$(mktemp)
-trap 'rm -f "$out"' EXIT
-timeout -k 10 60 "$B/quamo-bench-pipeline" --frames-60hz 20 --frames-1khz 200 --frames-max 500 \
-    --frames-memory 2000 >"$out" 2>/dev/null
+err=$(mktemp)
+trap 'rm -f "$out" "$err"' EXIT
+# --frames-max above the filter's seq_back_jump (1000): a phase must not jump its track's seq by
+# the other path's frames, or the filter refuses the jump as a second producer
+timeout -k 10 60 "$B/quamo-bench-pipeline" --frames-60hz 20 --frames-1khz 200 --frames-max 1500 \
+    --frames-memory 2000 >"$out" 2>"$err"
 cat "$out"
 fail=0
+if grep -E "track_contested|restart_seq|drop_out_of_order" "$err"; then
+    echo "FAIL: the filter refused or restarted the benchmark's own stream"; fail=1
+fi
 for s in "60 Hz, 1 track" "1000 Hz, 1 track" "maximum rate, 1 track" "maximum rate, 8 tracks" \
          "memory of the filter" "in-process work"; do
     grep -q "$s" "$out" || { echo "FAIL: section '$s' missing"; fail=1; }

@@ -27,8 +27,11 @@ struct quamo_pipeline_bench {
     int64_t first_send, last_recv;
     uint8_t buf[QUAMO_POSE_MSG_MAX_BYTES];
     quamo_arena *arena;
-    uint64_t seq[8];
-    uint64_t seq_floor[8];    /* per track: answers to frames sent before the phase began */
+    /* per path (0 forwarder, 1 filter) and track: each path numbers its own frames, so the
+       filter never sees its track's seq jump by the other path's frames (a jump of more
+       than seq_back_jump reads as a second producer, docs/security.md) */
+    uint64_t seq[2][8];
+    uint64_t seq_floor[2][8]; /* answers to frames sent before the phase began */
     uint64_t stale;           /* such answers seen (and not counted) in this phase */
     quamo_synth_stream synth; /* one motion for every phase: its time only moves forward */
     double synth_t;
@@ -47,16 +50,13 @@ static void s_figures(quamo_latency *l, quamo_latency_figures *dest)
     quamo_latency_summary(l, &dest->p50_ns, &dest->p99_ns, &dest->max_ns);
 }
 
-/* A paced phase's answer on path (0 forwarder, 1 filter): the paths take turns on one seq
- * counter (forwarder first), so frame i of the phase is seq floor + 2i on the forwarder and
- * floor + 2i + 1 on the filter, sent half a period later. */
+/* A paced phase's answer on path (0 forwarder, 1 filter): frame i of the phase is seq
+ * floor + i on each path (the filter's sent half a period after the forwarder's). */
 static void s_pair_note(quamo_pipeline_bench *b, int path, const quamo_header *h, int64_t recv_ns)
 {
-    if (!b->pair_hop[0] || h->track_id != 0 || h->seq < b->seq_floor[0]) return;
-    uint64_t k = h->seq - b->seq_floor[0];
-    long i = (long)(k / 2);
-    if ((int)(k % 2) == path && i < b->pair_cap)
-        b->pair_hop[path][i] = recv_ns - h->trace[0].send_ns;
+    if (!b->pair_hop[0] || h->track_id != 0 || h->seq < b->seq_floor[path][0]) return;
+    uint64_t i = h->seq - b->seq_floor[path][0];
+    if (i < (uint64_t)b->pair_cap) b->pair_hop[path][i] = recv_ns - h->trace[0].send_ns;
 }
 
 static int s_cmp_i64(const void *a, const void *b)
@@ -93,14 +93,15 @@ static void s_drain(quamo_pipeline_bench *b, int timeout_ms)
             continue;
         const quamo_header *h = &b->in.header;
         if (h->n_trace < 1) continue;
-        if (h->track_id < 8 && h->seq < b->seq_floor[h->track_id]) {
+        const int path = !strcmp(m.topic, "pose/filtered");
+        if (h->track_id < 8 && h->seq < b->seq_floor[path][h->track_id]) {
             /* a late answer of an earlier phase (e.g. the warm-up): counting it would put the
              * phase one frame ahead, so each later answer would only be read at the next tick */
             b->stale++;
             continue;
         }
         b->last_recv = m.recv_ns;
-        if (!strcmp(m.topic, "pose/filtered")) {
+        if (path) {
             b->got_filter++;
             if (h->n_trace >= 2) {
                 const quamo_trace_hop *f = &h->trace[h->n_trace - 1];
@@ -127,8 +128,9 @@ static void s_next_pose(quamo_pipeline_bench *b, double rate_hz)
 static int s_send(quamo_pipeline_bench *b, quamo_pub *pub, int track, double rate_hz)
 {
     size_t size;
-    int64_t stamp = b->last_stamp[pub == b->to_filter][track] += (int64_t)(1e9 / rate_hz);
-    if (quamo_pipeline_encode_source("bench", "bench", (uint32_t)track, b->seq[track]++, stamp,
+    const int path = pub == b->to_filter;
+    int64_t stamp = b->last_stamp[path][track] += (int64_t)(1e9 / rate_hz);
+    if (quamo_pipeline_encode_source("bench", "bench", (uint32_t)track, b->seq[path][track]++, stamp,
                                      &b->pose, b->buf, sizeof b->buf, &size) != QUAMO_OK)
         return -1;
     return quamo_pub_send(pub, "pose/raw", b->buf, size) == QUAMO_OK ? 0 : -1;
