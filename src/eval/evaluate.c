@@ -346,10 +346,9 @@ static void s_progress(void *user, const quamo_clip *gt, long done, long total)
                           done + total * x->method, total * x->s->n);
 }
 
-/* Each output: the plot's curve (first clip) and the --dump file. */
+/* Each output: the plot's curve (first clip of the first pass) and the --dump file. */
 static int s_output(void *user, int c, int pass, const quamo_clip *out)
 {
-    (void)pass;
     s_run_ctx *x = user;
     quamo_eval_session *s = x->s;
     const quamo_clip *gt = s->set.gt[c];
@@ -360,7 +359,7 @@ static int s_output(void *user, int c, int pass, const quamo_clip *out)
         s_notice(x->spec, msg);
         return 0;
     }
-    if (c == 0 && (s->curves[x->method] = malloc((size_t)out->frames * sizeof(double))))
+    if (c == 0 && pass == 0 && (s->curves[x->method] = malloc((size_t)out->frames * sizeof(double))))
         for (int t = 0; t < out->frames; t++)
             s->curves[x->method][t] = quamo_eval_plot_angle_deg(&out->poses[t]);
     char dir[4200];
