@@ -48,27 +48,9 @@ static void s_skipped(void *user, const char *message)
 
 /* The floor table: for each rate, the split's clips at that rate, each preset's raw metrics
  * and its bias-only metrics over the same streams (seed base 1, `seeds` passes). */
-static int s_floor(const char *split_name, const char *rate_list, int seeds)
+static int s_floor(quamo_split split, const char *split_name, const double *hz, int nrates,
+                   int seeds)
 {
-    quamo_split split;
-    if (quamo_split_parse(split_name, &split) != 0) {
-        fprintf(stderr, PROG ": --split %s: expected test, train or validation\n", split_name);
-        return 2;
-    }
-    double hz[16];
-    int nrates = 0;
-    for (const char *r = rate_list;; r++) {
-        char *end = NULL;
-        double v = strtod(r, &end);
-        if (end == r || (*end && *end != ',') || !(v >= 5.0 && v <= 1000.0) || nrates == 16) {
-            fprintf(stderr, PROG ": --rates %s: expected up to 16 rates in Hz in [5, 1000], comma-separated\n",
-                    rate_list);
-            return 2;
-        }
-        hz[nrates++] = v;
-        r = end;
-        if (!*r) break;
-    }
     char **paths = NULL;
     int npaths = 0;
     if (quamo_protocol_list(&split, 1, NULL, 0, &paths, &npaths, NULL) != QUAMO_OK || npaths == 0) {
@@ -132,7 +114,17 @@ int main(int argc, char **argv)
                                  .rels = rels};
     int cli_rc;
     if (!quamo_cli_parse(&spec, argc, argv, &cli_rc)) return cli_rc;
-    if (floor_mode) return s_floor(split, rates, seeds);
+    if (floor_mode) {
+        quamo_split sp;
+        double hz[16];
+        int nrates = quamo_cli_number_list(rates, 5.0, 1000.0, hz, 16);
+        if (quamo_split_parse(split, &sp) != 0)
+            return quamo_cli_bad_value(PROG, "--split", split, "test, train or validation");
+        if (nrates < 0)
+            return quamo_cli_bad_value(PROG, "--rates", rates,
+                                       "1 to 16 rates in Hz in [5, 1000], comma-separated");
+        return s_floor(sp, split, hz, nrates, seeds);
+    }
     static const quamo_split all[3] = {QUAMO_SPLIT_TRAIN, QUAMO_SPLIT_VALIDATION, QUAMO_SPLIT_TEST};
     char **paths = NULL;
     int npaths = 0;
