@@ -3,10 +3,10 @@
  * Paths are relative to the data directory (quamo_default_data_dir()):
  *   TEST        mocap/cmu/asfamc/{02_01,02_03,02_05,02_07,11_01}.amc,
  *               mocap/cmu/bvh/131_03_scaled_m.bvh
- *   VALIDATION  mocap/cmu/asfamc/{02_04,02_08}.amc, mocap/cmu/bvh/61_01_salsa_scaled.bvh,
- *               mocap/deepmimic/motions/humanoid3d_{dance_spin,spinkick}.txt
- *   TRAIN       everything else: mocap/cmu/asfamc/{02_02,02_06,01_01}.amc,
- *               mocap/cmu/bvh/{01_01_fairmotion,131_01_scaled_m,60_01_salsa_scaled}.bvh,
+ *   VALIDATION  mocap/cmu/asfamc/{02_02,02_04,02_08}.amc,
+ *               mocap/cmu/bvh/{131_01_scaled_m,61_01_salsa_scaled}.bvh
+ *   TRAIN       everything else: mocap/cmu/asfamc/{02_06,01_01}.amc,
+ *               mocap/cmu/bvh/{01_01_fairmotion,60_01_salsa_scaled}.bvh,
  *               and every other clip in mocap/deepmimic/motions and mocap/amp_cmu/csv
  *               (found by the one clip lister, quamo_mocap_list).
  * Tuning uses TRAIN only; VALIDATION is for choosing among tuned variants; TEST is reported.

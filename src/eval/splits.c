@@ -13,18 +13,16 @@ static const char *const s_test[] = {
     "mocap/cmu/asfamc/02_01.amc", "mocap/cmu/asfamc/02_03.amc", "mocap/cmu/asfamc/02_05.amc",
     "mocap/cmu/asfamc/02_07.amc", "mocap/cmu/asfamc/11_01.amc", "mocap/cmu/bvh/131_03_scaled_m.bvh",
 };
-/* slow and fast motion, so that selection sees both: swordplay, jump and balance, a salsa
- * take, and the two DeepMimic clips where the fast-motion table was worst (a spin kick and a
- * dance spin; VALIDATION v4, docs/learn.md) */
+/* CMU takes drawn like TEST's: a sibling of a TEST take where the data has one (walk 02_02,
+ * swordplay 02_08, 131_01), jump and balance, and a fast salsa take (VALIDATION v5,
+ * docs/learn.md) */
 static const char *const s_validation[] = {
-    "mocap/cmu/asfamc/02_04.amc", "mocap/cmu/asfamc/02_08.amc", "mocap/cmu/bvh/61_01_salsa_scaled.bvh",
-    "mocap/deepmimic/motions/humanoid3d_dance_spin.txt", "mocap/deepmimic/motions/humanoid3d_spinkick.txt",
+    "mocap/cmu/asfamc/02_02.amc", "mocap/cmu/asfamc/02_04.amc", "mocap/cmu/asfamc/02_08.amc",
+    "mocap/cmu/bvh/131_01_scaled_m.bvh", "mocap/cmu/bvh/61_01_salsa_scaled.bvh",
 };
 static const char *const s_train_fixed[] = {
-    "mocap/cmu/asfamc/01_01.amc",          "mocap/cmu/asfamc/02_02.amc",
-    "mocap/cmu/asfamc/02_06.amc",
-    "mocap/cmu/bvh/01_01_fairmotion.bvh",  "mocap/cmu/bvh/131_01_scaled_m.bvh",
-    "mocap/cmu/bvh/60_01_salsa_scaled.bvh",
+    "mocap/cmu/asfamc/01_01.amc",          "mocap/cmu/asfamc/02_06.amc",
+    "mocap/cmu/bvh/01_01_fairmotion.bvh",  "mocap/cmu/bvh/60_01_salsa_scaled.bvh",
 };
 
 int quamo_split_parse(const char *name, quamo_split *split)
