@@ -6,7 +6,9 @@
 # Usage: tools/rate_table.sh [BUILD_DIR] [--weights FILE] [--rates "10 15 ..."]
 #                            [--noises "hmr2 ..."] [--split test|validation] [--passes P]
 # Prints a markdown table per preset (MPJPE and Accel as % of raw: the split, then the worst
-# clip and its name) and a last line counting the cells above raw. Needs ../shared/data.
+# clip and its name), a line counting the cells above raw, the split cells above raw to two
+# decimals, and quamo-train's validation score computed on the split's clips. Needs
+# ../shared/data.
 set -euo pipefail
 here=$(cd "$(dirname "$0")/.." && pwd)
 build=$here/build
@@ -22,7 +24,7 @@ while [ $# -gt 0 ]; do
     --noises) noises=$2; shift 2 ;;
     --split) split=$2; shift 2 ;;
     --passes) passes=$2; shift 2 ;;
-    -h | --help) sed -n '2,10p' "$0" | cut -c3-; exit 0 ;;
+    -h | --help) sed -n '2,11p' "$0" | cut -c3-; exit 0 ;;
     -*) echo "rate_table: unknown option $1 (see --help)" >&2; exit 2 ;;
     *) build=$1; shift ;;
     esac
@@ -89,4 +91,25 @@ END {
     }
     printf "\nabove raw (split and clips, MPJPE and Accel): learned %d of %d cells (every rate), fixed %d of %d (15-120 Hz)\n",
            over["quamo"], cells["quamo"], over["quamo-fixed"], cells["quamo-fixed"]
+    # the split cells above raw to two decimals, and quamo-train'"'"'s validation score computed on
+    # this split'"'"'s clips (mean over clip cells of MPJPE/raw + Accel/raw + 4 x their excess over 1)
+    for (k in m) {
+        split(k, p, SUBSEP); me = p[4]
+        if (me == "raw" || p[1] != "split") continue
+        if (me == "quamo-fixed" && (p[3] < 15 || p[3] > 120)) continue
+        ks = p[1] SUBSEP p[2] SUBSEP p[3]
+        rm = 100 * m[k] / m[ks, "raw"]; ra = 100 * a[k] / a[ks, "raw"]
+        if (rm > 100) printf "split cell above raw: %s %s %d Hz MPJPE %.2f %%\n", me, p[2], p[3], rm
+        if (ra > 100) printf "split cell above raw: %s %s %d Hz Accel %.2f %%\n", me, p[2], p[3], ra
+    }
+    sm = sa = se = nc = 0
+    for (k in m) {
+        split(k, p, SUBSEP)
+        if (p[4] != "quamo" || p[1] == "split") continue
+        ks = p[1] SUBSEP p[2] SUBSEP p[3]
+        rm = m[k] / m[ks, "raw"]; ra = a[k] / a[ks, "raw"]
+        sm += rm; sa += ra; se += (rm > 1 ? rm - 1 : 0) + (ra > 1 ? ra - 1 : 0); nc++
+    }
+    if (nc) printf "learned, the training'"'"'s score on the %d clip cells: %.4f (MPJPE/raw %.4f, Accel/raw %.4f, excess %.4f)\n",
+                   nc, (sm + sa + 4 * se) / nc, sm / nc, sa / nc, se / nc
 }' "$tmp/rows"
