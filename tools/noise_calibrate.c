@@ -48,9 +48,9 @@ static void s_skipped(void *user, const char *message)
 
 /* The floor table: for each rate, the split's clips at that rate, each preset's raw metrics
  * and its bias-only metrics over the same streams (seed base 1, `seeds` passes). */
-static int s_floor(quamo_split split, const char *split_name, const double *hz, int nrates,
-                   int seeds)
+static int s_floor(quamo_split split, const double *hz, int nrates, int seeds)
 {
+    const char *split_name = quamo_split_name(split);
     char **paths = NULL;
     int npaths = 0;
     if (quamo_protocol_list(&split, 1, NULL, 0, &paths, &npaths, NULL) != QUAMO_OK || npaths == 0) {
@@ -123,7 +123,7 @@ int main(int argc, char **argv)
         if (nrates < 0)
             return quamo_cli_bad_value(PROG, "--rates", rates,
                                        "1 to 16 rates in Hz in [5, 1000], comma-separated");
-        return s_floor(sp, split, hz, nrates, seeds);
+        return s_floor(sp, hz, nrates, seeds);
     }
     static const quamo_split all[3] = {QUAMO_SPLIT_TRAIN, QUAMO_SPLIT_VALIDATION, QUAMO_SPLIT_TEST};
     char **paths = NULL;
