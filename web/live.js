@@ -126,6 +126,9 @@ function skeletonFor(kind, h) {
 // --- messages ------------------------------------------------------------------------------
 let metrics = new LiveMetrics();
 live.reset = () => (metrics = new LiveMetrics()); // the figures start again (tests)
+// the means since the page loaded or since reset(), read now rather than at the last panel
+// refresh (tests end their window on another tool's last line)
+live.sinceReset = () => metrics.figures((r) => ({ mean: r.allMean(), count: r.count }));
 const bars = new RobotBars(document.getElementById("robot"));
 const arrivals = new Map(); // topic -> {t: recent message timestamps (ms), last: arrival (ms)}
 const kindOf = new Map(Object.entries(topics).map(([k, t]) => [t, k]));
@@ -190,7 +193,6 @@ function panel() {
   live.connected = client.connected;
   live.mode = metrics.mode;
   live.figures = metrics.figures((r) => r.mean());
-  live.sinceLoad = metrics.figures((r) => ({ mean: r.allMean(), count: r.count }));
   // topic names come from whoever publishes: text nodes only, never HTML
   const body = document.querySelector("#streams tbody");
   body.replaceChildren(...Object.entries(live.topics).sort().map(([topic, n]) => {

@@ -10,9 +10,8 @@
 // tab with ?truth=none (no truth topic) shows the raw-vs-filtered figures ("difference" mode).
 // --compare BIN --compare-sub URL [--window S]: BIN (quamo-compare) runs on URL for S s
 // (default 10); the page's figures start again (window.quamoLive.reset()) at its first line
-// with paired frames, and when it exits the page's MPJPE and Accel must be within 5 % (MPJPE)
-// and 15 % (Accel) of
-// quamo-compare's summary: same streams, same window, same definitions; what differs is the
+// with paired frames, and at its summary line the page's MPJPE and Accel must be within 5 %
+// (MPJPE) and 15 % (Accel) of quamo-compare's summary: same streams, same window, same definitions; what differs is the
 // frames the page lost to the bridge's queue while it was busy drawing, and a few ms at the ends.
 // --shot writes a screenshot of the whole page. Prints one line per check and
 // "N passed, N failed"; exits 1 on any failure, 2 on bad arguments.
@@ -54,31 +53,41 @@ async function compareWindow(page) {
   const w = opt.window || 10, json = path.join(tmpdir(), `live_page_compare_${process.pid}.json`);
   // quamo-compare prints a line every 0.25 s; the page's window starts at its first line with
   // paired frames (not at its spawn: under a sanitizer its start-up and connect took seconds,
-  // and the two windows then covered different motion) and ends when it exits
+  // and the two windows then covered different motion) and ends at its summary line, printed
+  // as its receive loop ends; not at its exit, which comes later (under a sanitizer the page,
+  // read at the exit, once counted 100 frames more than the tool: 1.6 s at 60 Hz)
   const child = spawn(opt.compare, ["--sub", opt.compareSub, "--period", "0.25", "--duration", String(w), "--json", json],
     { stdio: ["ignore", "pipe", "inherit"] });
   const exited = new Promise((res) => child.on("exit", (code) => res(code)));
-  let buf = "", paired = false;
+  let buf = "", paired = false, summarised = false;
+  let last = null;
   const first = new Promise((res) => {
     child.stdout.on("data", (d) => {
       buf += d.toString();
       if (!paired && /^t=.*raw: MPJPE/m.test(buf)) { paired = true; res(true); }
+      if (!summarised && /^summary at /m.test(buf)) {
+        summarised = true;
+        last = page.evaluate(() => window.quamoLive.sinceReset());
+      }
     });
     child.on("exit", () => res(false));
   });
   const started = await first;
   await page.evaluate(() => window.quamoLive.reset());
   const code = await exited;
-  // the panel's last refresh (every 250 ms) before the exit: the page's window is inside the
-  // tool's, short by at most a refresh at each end
-  const p = (await page.evaluate(() => ({ ...window.quamoLive }))).sinceLoad;
   check(started, "quamo-compare paired frames with the truth");
+  check(summarised, "quamo-compare printed its summary");
+  if (!last) return;
+  const p = await last;
   let c = null;
   try {
     c = JSON.parse(readFileSync(json, "utf8"));
   } catch { /* reported below */ }
   check(code === 0 && c, `quamo-compare ran ${w} s beside the page (exit ${code})`);
   if (!c) return;
+  // the page's window lies inside the tool's: it may lose frames, not count more
+  check(p.mpjpe.raw.count <= 1.02 * c.raw_frames,
+    `the page's window is no longer than quamo-compare's: ${p.mpjpe.raw.count} raw frames against ${c.raw_frames}`);
   for (const [name, pg, n, cmp, tol] of [
     ["raw MPJPE", p.mpjpe.raw.mean, p.mpjpe.raw.count, c.raw_mpjpe_mm, 0.05],
     ["filtered MPJPE", p.mpjpe.filtered.mean, p.mpjpe.filtered.count, c.filtered_mpjpe_mm, 0.05],
