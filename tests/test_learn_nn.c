@@ -230,7 +230,7 @@ static void test_file(void)
     spit(bad, c, n);
     expect_load_error(bad, "version 3", "version 3 has no reference-velocity input");
     memcpy(c, b, n);
-    c[12] = 200; /* ControlNet input 200 instead of 345 */
+    c[12] = 200; /* ControlNet input 200 instead of 369 */
     fix_crc(c, n);
     spit(bad, c, n);
     expect_load_error(bad, "shape mismatch", "net shapes");
@@ -505,7 +505,7 @@ static void test_ref_velocity_features(void)
     quamo_quat_mul(yaw, st.q[0], s2.q[0]);
     learn_ctrl_features(&s2, &r2, dt, g);
     worst = 0;
-    for (int i = LEARN_CTRL_IN_STATE; i < LEARN_CTRL_IN; i++) worst = fmax(worst, fabs(f[i] - g[i]));
+    for (int i = LEARN_CTRL_IN_STATE; i < LEARN_CTRL_IN_REFVEL; i++) worst = fmax(worst, fabs(f[i] - g[i]));
     CHECK(worst < 1e-12, "the reference-velocity slots do not see the heading: %g", worst);
     /* an outlier: joint 5's reference 2.5 rad from the last, 57 rad/s at 30 Hz (0.1 ω̂ = 5.7) */
     double jump[3] = {2.5, 0, 0};
@@ -521,6 +521,64 @@ static void test_ref_velocity_features(void)
     worst = 0;
     for (int i = LEARN_CTRL_IN_STATE; i < LEARN_CTRL_IN; i++) worst = fmax(worst, fabs(g[i]));
     CHECK(worst == 0.0, "no previous reference, no reference velocity: %g", worst);
+}
+
+/* The turn slots: c = 2 d_t·d_{t-1}/(|d_t|² + |d_{t-1}|² + ε²) per joint. A steady turn gives
+ * 2|d|²/(2|d|² + ε²) (just under 1), the same turn reversed its negative, a still clean
+ * reference 0, and the heading changes nothing; 0 before two references. Tolerance 1e-12. */
+static void test_ref_turn_features(void)
+{
+    const double dt = 1.0 / 30, w[3] = {1.5, -2.0, 0.7}, eps = 5e-4;
+    quamo_filter_state st;
+    quamo_pose ref;
+    rand_state(&st, &ref);
+    double dq[4], c[4], d[3] = {w[0] * dt, w[1] * dt, w[2] * dt};
+    quamo_quat_from_rotvec(d, dq);
+    quamo_quat_conj(dq, c);
+    /* q̂_{t-1} = dq* ⊗ q̂_t, q̂_{t-2} = dq* ⊗ q̂_{t-1} (the increment in the parent's frame) */
+    for (int j = 0; j < QUAMO_SMPL_JOINTS; j++) {
+        quamo_quat_mul(c, ref.rot[j], st.ref_prev[j]);
+        quamo_quat_mul(c, st.ref_prev[j], st.ref_prev2[j]);
+    }
+    const double th = sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2]) * dt, s2 = pow(sin(0.5 * th), 2);
+    const double want = 2.0 * s2 / (2.0 * s2 + eps * eps);
+    double f[LEARN_CTRL_IN], worst = 0;
+    learn_ctrl_features(&st, &ref, dt, f);
+    for (int j = 0; j < QUAMO_SMPL_JOINTS; j++) worst = fmax(worst, fabs(f[LEARN_CTRL_IN_REFVEL + j] - want));
+    CHECK(worst < 1e-12 && want > 0.999, "a steady turn: every joint's turn slot %.9f: worst %g", want, worst);
+    /* a new heading: the whole reference history turned about the vertical */
+    double yaw[4], axis[3] = {0, 0.9, 0}, g[LEARN_CTRL_IN];
+    quamo_quat_from_rotvec(axis, yaw);
+    quamo_filter_state sy = st;
+    quamo_pose ry = ref;
+    quamo_quat_mul(yaw, ref.rot[0], ry.rot[0]);
+    quamo_quat_mul(yaw, st.ref_prev[0], sy.ref_prev[0]);
+    quamo_quat_mul(yaw, st.ref_prev2[0], sy.ref_prev2[0]);
+    learn_ctrl_features(&sy, &ry, dt, g);
+    worst = 0;
+    for (int i = LEARN_CTRL_IN_REFVEL; i < LEARN_CTRL_IN; i++) worst = fmax(worst, fabs(f[i] - g[i]));
+    CHECK(worst < 1e-12, "the turn slots do not see the heading: %g", worst);
+    /* reversed: q̂_{t-2} = q̂_t (it went out and came back) */
+    for (int j = 0; j < QUAMO_SMPL_JOINTS; j++) memcpy(st.ref_prev2[j], ref.rot[j], sizeof ref.rot[j]);
+    learn_ctrl_features(&st, &ref, dt, f);
+    worst = 0;
+    for (int j = 0; j < QUAMO_SMPL_JOINTS; j++) worst = fmax(worst, fabs(f[LEARN_CTRL_IN_REFVEL + j] + want));
+    CHECK(worst < 1e-12, "a turn reversed: every joint's slot %.9f: worst %g", -want, worst);
+    /* still and clean: three equal references */
+    for (int j = 0; j < QUAMO_SMPL_JOINTS; j++) {
+        memcpy(st.ref_prev[j], ref.rot[j], sizeof ref.rot[j]);
+        memcpy(st.ref_prev2[j], ref.rot[j], sizeof ref.rot[j]);
+    }
+    learn_ctrl_features(&st, &ref, dt, f);
+    worst = 0;
+    for (int j = 0; j < QUAMO_SMPL_JOINTS; j++) worst = fmax(worst, fabs(f[LEARN_CTRL_IN_REFVEL + j]));
+    CHECK(worst < 1e-12, "a still clean reference: turn slots 0: %g", worst);
+    rand_state(&st, &ref);
+    st.ref_count = 1;
+    learn_ctrl_features(&st, &ref, dt, f);
+    worst = 0;
+    for (int i = LEARN_CTRL_IN_REFVEL; i < LEARN_CTRL_IN; i++) worst = fmax(worst, fabs(f[i]));
+    CHECK(worst == 0.0, "one reference so far: no turn: %g", worst);
 }
 
 static void test_track(void)
@@ -749,6 +807,7 @@ int main(void)
     test_step_matches_filter();
     test_root_lag();
     test_ref_velocity_features();
+    test_ref_turn_features();
     test_track();
     test_kv_head();
     return check_report();

@@ -3,7 +3,7 @@
  * ControlNet reads the filter state before a step and the step's noisy reference and emits the
  * gains of include/quamo/filter.h for that step (24 joints + root, 3 axes each, kp/kd/ka/bias).
  * InitNet reads the first two references of a track and emits the state at the second one.
- * Architecture (docs/learn.md): Linear(345 → W) → LayerNorm → LeakyReLU → Linear(W → W) →
+ * Architecture (docs/learn.md): Linear(369 → W) → LayerNorm → LeakyReLU → Linear(W → W) →
  * LayerNorm → LeakyReLU → Linear(W → 324) split into five heads: kp = KPmax σ, kd = KDmax σ,
  * ka = KAmax σ, b = Bmax tanh, kv = kv_max σ, with maxima bounded so that every gain the heads
  * can emit keeps the discrete closed loop stable at the step's dt (quamo_learn_limits).

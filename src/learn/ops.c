@@ -196,36 +196,59 @@ static void s_vec_std(const double q[4], double v[3])
     v[2] = s * q[3];
 }
 
-/* The reference's per-frame increment d_t = vec(std(q̂_t ⊗ q̂*_{t-1})) of filter.h: the
- * velocity feed-forward's ω̂ = 2 d_t/Δt (the step adds κV (κD − κP Δt/2) ⊙ ω̂ to ω̇ with its one
- * sub-step, h = Δt) and the first difference of â. */
-static void s_ref_increment(const quamo_filter_state *st, const double ref[4], int j, double d[3])
+/* The increment vec(std(a ⊗ b*)) from b to a; of q̂_t and q̂_{t-1} the reference's per-frame
+ * increment d_t of filter.h: the velocity feed-forward's ω̂ = 2 d_t/Δt (the step adds
+ * κV (κD − κP Δt/2) ⊙ ω̂ to ω̇ with its one sub-step, h = Δt) and the first difference of â. */
+static void s_increment(const double a[4], const double b[4], double d[3])
 {
     double c[4], t[4];
-    s_conj(st->ref_prev[j], c);
-    learn_qmul(ref, c, t);
+    s_conj(b, c);
+    learn_qmul(a, c, t);
     s_vec_std(t, d);
 }
 
-/* The reference's own angular velocity ω̂ = 2 vec(std(q̂_t ⊗ q̂*_{t-1}))/Δt (the velocity
- * feed-forward's), 0.1 ω̂ saturated toward ±3, joint 0's in the reference pelvis frame: with the
- * state's ω beside it the net can tell a clean reference velocity from a stale or noisy one.
- * Depends on the references only, so it has no backward; 0 before a first reference. */
-static void s_ref_velocity_features(const quamo_filter_state *st, const quamo_pose *ref,
-                                    double dt_s, double *f)
+static void s_ref_increment(const quamo_filter_state *st, const double ref[4], int j, double d[3])
 {
+    s_increment(ref, st->ref_prev[j], d);
+}
+
+#define F_TURN_EPS 5e-4 /* |d| of 0.06° a frame: below every noise preset's jitter */
+
+/* The slots that depend on the references only (no backward), from this frame's increment d_t
+ * and the one before, d_{t-1}:
+ * - fv, 3 per joint: the reference's own angular velocity ω̂ = 2 d_t/Δt (the velocity
+ *   feed-forward's), 0.1 ω̂ saturated toward ±3, joint 0's in the reference pelvis frame: with
+ *   the state's ω beside it the net can tell a clean reference velocity from a stale or noisy
+ *   one; 0 before a first reference.
+ * - fc, 1 per joint: how d_t lines up with d_{t-1}, c = 2 d_t · d_{t-1} / (|d_t|² + |d_{t-1}|²
+ *   + ε²): +1 for a reference that keeps going, −1 for one that turns back (white jitter on a
+ *   still joint averages −1/2), near 0 for a still clean one; 0 before two references. Both
+ *   increments are in one frame (the world's for joint 0, the parent's otherwise), so their
+ *   dot product sees no heading. */
+static void s_ref_motion_features(const quamo_filter_state *st, const quamo_pose *ref,
+                                  double dt_s, double *fv, double *fc)
+{
+    memset(fc, 0, QUAMO_SMPL_JOINTS * sizeof *fc);
     if (st->ref_count < 1) {
-        memset(f, 0, 3 * QUAMO_SMPL_JOINTS * sizeof *f);
+        memset(fv, 0, 3 * QUAMO_SMPL_JOINTS * sizeof *fv);
         return;
     }
     const double scale = 2.0 * F_OMEGA_SCALE / dt_s; /* increment → 0.1 ω̂ */
     for (int j = 0; j < QUAMO_SMPL_JOINTS; j++) {
-        double w[3];
-        s_ref_increment(st, ref->rot[j], j, w);
-        for (int k = 0; k < 3; k++) w[k] *= scale;
-        if (j == 0) s_rotate_inv(ref->rot[0], w, f); else memcpy(f, w, sizeof w);
-        for (int k = 0; k < 3; k++) f[k] /= 1.0 + fabs(f[k]) * (1.0 / F_REFVEL_SAT);
-        f += 3;
+        double d1[3], w[3];
+        s_ref_increment(st, ref->rot[j], j, d1);
+        if (st->ref_count >= 2) {
+            double d0[3];
+            s_increment(st->ref_prev[j], st->ref_prev2[j], d0);
+            double dot = d1[0] * d0[0] + d1[1] * d0[1] + d1[2] * d0[2];
+            double n = d1[0] * d1[0] + d1[1] * d1[1] + d1[2] * d1[2] + d0[0] * d0[0] +
+                       d0[1] * d0[1] + d0[2] * d0[2];
+            fc[j] = 2.0 * dot / (n + F_TURN_EPS * F_TURN_EPS);
+        }
+        for (int k = 0; k < 3; k++) w[k] = d1[k] * scale;
+        if (j == 0) s_rotate_inv(ref->rot[0], w, fv); else memcpy(fv, w, sizeof w);
+        for (int k = 0; k < 3; k++) fv[k] /= 1.0 + fabs(fv[k]) * (1.0 / F_REFVEL_SAT);
+        fv += 3;
     }
 }
 
@@ -264,7 +287,7 @@ void learn_ctrl_features(const quamo_filter_state *st, const quamo_pose *ref, do
             for (int k = 0; k < 3; k++) b[8 + k] = F_OMEGA_SCALE * st->omega[j][k];
         }
     }
-    s_ref_velocity_features(st, ref, dt_s, f + LEARN_CTRL_IN_STATE);
+    s_ref_motion_features(st, ref, dt_s, f + LEARN_CTRL_IN_STATE, f + LEARN_CTRL_IN_REFVEL);
 }
 
 void learn_ctrl_features_backward(const quamo_filter_state *st, const quamo_pose *ref,
@@ -520,10 +543,8 @@ static void s_ref_accel(const quamo_filter_state *st, const double d1[3], int j,
     double dtp = st->dt_prev_s > 0.0 ? st->dt_prev_s : dt;
     double k = QUAMO_FILTER_KA_REF_DT_S * QUAMO_FILTER_KA_REF_DT_S * 2.0 / (dt + dtp);
     double wt = k / dt, wp = k / dtp;
-    double c[4], t[4], v2[3];
-    s_conj(st->ref_prev2[j], c);
-    learn_qmul(st->ref_prev[j], c, t);
-    s_vec_std(t, v2);
+    double v2[3];
+    s_increment(st->ref_prev[j], st->ref_prev2[j], v2);
     for (int k2 = 0; k2 < 3; k2++) a[k2] = d1[k2] * wt - v2[k2] * wp;
 }
 
