@@ -126,9 +126,9 @@ function skeletonFor(kind, h) {
 // --- messages ------------------------------------------------------------------------------
 let metrics = new LiveMetrics();
 live.reset = () => (metrics = new LiveMetrics()); // the figures start again (tests)
-// the means since the page loaded or since reset(), read now rather than at the last panel
-// refresh (tests end their window on another tool's last line)
-live.sinceReset = () => metrics.figures((r) => ({ mean: r.allMean(), count: r.count }));
+// the means over the frames stamped from fromMs to toMs (ms since the epoch) since the page
+// loaded or reset(): a test's window in the streams' own time, whenever its question arrives
+live.between = (fromMs, toMs) => metrics.figures((r) => r.between(fromMs, toMs));
 const bars = new RobotBars(document.getElementById("robot"));
 const arrivals = new Map(); // topic -> {t: recent message timestamps (ms), last: arrival (ms)}
 const kindOf = new Map(Object.entries(topics).map(([k, t]) => [t, k]));

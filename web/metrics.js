@@ -17,6 +17,7 @@ import { JOINTS } from "./smpl.js";
 
 const WINDOW = 120;
 const KEEP = 256;
+const MARKS = 4096; // 68 s at 60 Hz
 
 function rel(pos) {
   const r = new Float64Array(JOINTS * 3);
@@ -46,28 +47,45 @@ function meanAccel(a, b, c, ga, gb, gc) {
   return (1000 * s) / JOINTS;
 }
 
-// The mean of the last WINDOW values (shown), and of all since the page loaded (exposed for
-// tests, which compare it with quamo-compare's whole-run figure).
+// The mean of the last WINDOW values (shown), and of those of frames stamped in a given span
+// (exposed for tests, which compare it with quamo-compare's figure over the same frames): the
+// running sums after each of the last MARKS values, with the value's frame stamp (ms), so a
+// question that comes late, or a backlog drawn late, changes nothing.
 class Rolling {
   constructor() {
     this.v = [];
     this.sum = 0;
     this.allSum = 0;
     this.count = 0;
+    this.marks = []; // [stamp ms, allSum, count] after each of the last MARKS values
   }
-  add(x) {
+  add(x, stampMs) {
     if (!Number.isFinite(x)) return;
     this.v.push(x);
     this.sum += x;
     this.allSum += x;
     this.count++;
     if (this.v.length > WINDOW) this.sum -= this.v.shift();
+    this.marks.push([stampMs, this.allSum, this.count]);
+    if (this.marks.length > MARKS) this.marks.shift();
   }
   mean() {
     return this.v.length ? this.sum / this.v.length : NaN;
   }
-  allMean() {
-    return this.count ? this.allSum / this.count : NaN;
+  // {mean, count} of the values of frames stamped from fromMs to toMs: the running sums after
+  // the last value stamped at or before toMs less those after the last one stamped before
+  // fromMs; NaN and 0 when there is none, or the span reaches back past the values kept
+  between(fromMs, toMs) {
+    const last = (ok) => {
+      let i = this.marks.length - 1;
+      while (i >= 0 && !ok(this.marks[i][0])) i--;
+      return i;
+    };
+    const e = last((t) => t <= toMs), b = last((t) => t < fromMs);
+    if (e < 0 || (b < 0 && this.count > this.marks.length)) return { mean: NaN, count: 0 };
+    const [, s0, n0] = b < 0 ? [0, 0, 0] : this.marks[b];
+    const n = this.marks[e][2] - n0;
+    return n > 0 ? { mean: (this.marks[e][1] - s0) / n, count: n } : { mean: NaN, count: 0 };
   }
 }
 
@@ -105,6 +123,7 @@ export class LiveMetrics {
 
   // kind: "raw" | "filtered" | "truth"; header from wire.js; pos: FK positions (72 numbers).
   add(kind, header, pos) {
+    const ms = Number(header.stampNs / 1000000n);
     const stream = `${header.source}|${header.trackId}`;
     const key = `${stream}|${header.stampNs}`;
     const r = rel(pos);
@@ -113,33 +132,33 @@ export class LiveMetrics {
       this.truth.set(key, { rel: r, seq: header.seq });
       for (const k of ["raw", "filtered"]) {
         const w = this.waiting.get(k + key);
-        if (w) this.waiting.delete(k + key), this.pairTruth(k, stream, w.rel, this.truth.get(key));
+        if (w) this.waiting.delete(k + key), this.pairTruth(k, stream, w.rel, this.truth.get(key), ms);
       }
       return;
     }
     if (this.truthSeen) {
       const t = this.truth.get(key);
-      if (t) this.pairTruth(kind, stream, r, t);
+      if (t) this.pairTruth(kind, stream, r, t, ms);
       else this.waiting.set(kind + key, { rel: r });
       return;
     }
     // difference mode: raw vs filtered of the same stamp, and each stream's own Accel
     const other = this.lastOf[kind === "raw" ? "filtered" : "raw"].get(key);
-    if (other) this.mpjpe.diff.add(meanDist(r, other));
+    if (other) this.mpjpe.diff.add(meanDist(r, other), ms);
     this.lastOf[kind].set(key, r);
-    this.pushAccel(kind, stream, header.seq, r, null);
+    this.pushAccel(kind, stream, header.seq, r, null, ms);
   }
 
-  pairTruth(kind, stream, r, t) {
-    this.mpjpe[kind].add(meanDist(r, t.rel));
-    this.pushAccel(kind, stream, t.seq, r, t.rel);
+  pairTruth(kind, stream, r, t, ms) {
+    this.mpjpe[kind].add(meanDist(r, t.rel), ms);
+    this.pushAccel(kind, stream, t.seq, r, t.rel, ms);
   }
 
-  pushAccel(kind, stream, seq, e, g) {
+  pushAccel(kind, stream, seq, e, g, ms) {
     const hk = kind + "|" + stream;
     const h = this.history.get(hk) || [];
     if (h.length === 2 && h[0].seq + 1 === h[1].seq && h[1].seq + 1 === seq)
-      this.accel[kind].add(meanAccel(h[0].e, h[1].e, e, h[0].g, h[1].g, g));
+      this.accel[kind].add(meanAccel(h[0].e, h[1].e, e, h[0].g, h[1].g, g), ms);
     h.push({ seq, e, g });
     if (h.length > 2) h.shift();
     this.history.set(hk, h);

@@ -30,6 +30,8 @@ typedef struct {
     uint64_t unmatched[2];     /* per kind: never paired with a truth frame, or not finite */
     uint64_t received[3];      /* frames given: raw, filtered, truth */
     double rate_hz;            /* the truth's rate, from track 0's last two stamps (0: unknown) */
+    int64_t paired_first_ns[2], paired_last_ns[2]; /* per kind: the earliest and latest stamp
+                                                      paired with the truth (0: none yet) */
     /* offline replay (zero without a track manager) */
     uint64_t compared, mismatched, unpaired_live, offline_rejected, offline_skipped;
 } quamo_compare_summary;

@@ -132,8 +132,13 @@ static void s_add(quamo_compare *c, int kind, const quamo_track_frame *f)
     quamo_metrics_stream none; /* no slot left: MPJPE only */
     quamo_metrics_stream_reset(&none);
     if (quamo_metrics_stream_add(&c->sum.metrics[kind], s ? &s->hist : &none, (const double (*)[3])t->pos,
-                                 (const double (*)[3])est, (long)t->seq) != 0)
+                                 (const double (*)[3])est, (long)t->seq) != 0) {
         c->sum.unmatched[kind]++;
+        return;
+    }
+    int64_t *first = &c->sum.paired_first_ns[kind], *last = &c->sum.paired_last_ns[kind];
+    if (!*first || f->stamp_ns < *first) *first = f->stamp_ns;
+    if (!*last || f->stamp_ns > *last) *last = f->stamp_ns;
 }
 
 void quamo_compare_truth(quamo_compare *c, const quamo_track_frame *f)
@@ -338,6 +343,9 @@ quamo_err quamo_compare_write_json(const quamo_compare *c, const char *path, con
         s_json_num(f, names[k], v[k]);
     fprintf(f, ",\"raw_unmatched\":%llu,\"filtered_unmatched\":%llu",
             (unsigned long long)s.unmatched[0], (unsigned long long)s.unmatched[1]);
+    fprintf(f, ",\"raw_paired_stamps_ns\":[%lld,%lld],\"filtered_paired_stamps_ns\":[%lld,%lld]",
+            (long long)s.paired_first_ns[0], (long long)s.paired_last_ns[0],
+            (long long)s.paired_first_ns[1], (long long)s.paired_last_ns[1]);
     if (c->offline)
         fprintf(f, ",\"offline_compared\":%llu,\"offline_mismatched\":%llu,"
                    "\"offline_rejected\":%llu,\"offline_skipped_late_join\":%llu",

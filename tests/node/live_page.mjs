@@ -9,10 +9,10 @@
 // --expect-hz: every pose/ topic's rate shown within 25 % of HZ. --also-difference: a second
 // tab with ?truth=none (no truth topic) shows the raw-vs-filtered figures ("difference" mode).
 // --compare BIN --compare-sub URL [--window S]: BIN (quamo-compare) runs on URL for S s
-// (default 10); the page's figures start again (window.quamoLive.reset()) at its first line
-// with paired frames, and at its summary line the page's MPJPE and Accel must be within 5 %
-// (MPJPE) and 15 % (Accel) of quamo-compare's summary: same streams, same window, same definitions; what differs is the
-// frames the page lost to the bridge's queue while it was busy drawing, and a few ms at the ends.
+// (default 10); over the frames it paired (their stamps, from its JSON) the page's MPJPE and
+// Accel (window.quamoLive.between()) must be within 5 % (MPJPE) and 15 % (Accel) of
+// quamo-compare's summary: same streams, same frames, same definitions; what may differ is the
+// frames the page lost to the bridge's queue while it was busy drawing.
 // --shot writes a screenshot of the whole page. Prints one line per check and
 // "N passed, N failed"; exits 1 on any failure, 2 on bad arguments.
 import { chromium } from "playwright-core";
@@ -51,48 +51,35 @@ let pass = 0, fail = 0;
 
 async function compareWindow(page) {
   const w = opt.window || 10, json = path.join(tmpdir(), `live_page_compare_${process.pid}.json`);
-  // quamo-compare prints a line every 0.25 s; the page's window starts at its first line with
-  // paired frames (not at its spawn: under a sanitizer its start-up and connect took seconds,
-  // and the two windows then covered different motion) and ends at its summary line, printed
-  // as its receive loop ends; not at its exit, which comes later (under a sanitizer the page,
-  // read at the exit, once counted 100 frames more than the tool: 1.6 s at 60 Hz)
-  const child = spawn(opt.compare, ["--sub", opt.compareSub, "--period", "0.25", "--duration", String(w), "--json", json],
-    { stdio: ["ignore", "pipe", "inherit"] });
-  const exited = new Promise((res) => child.on("exit", (code) => res(code)));
-  let buf = "", paired = false, summarised = false;
-  let last = null;
-  const first = new Promise((res) => {
-    child.stdout.on("data", (d) => {
-      buf += d.toString();
-      if (!paired && /^t=.*raw: MPJPE/m.test(buf)) { paired = true; res(true); }
-      if (!summarised && /^summary at /m.test(buf)) {
-        summarised = true;
-        last = page.evaluate(() => window.quamoLive.sinceReset());
-      }
-    });
-    child.on("exit", () => res(false));
-  });
-  const started = await first;
+  // The two windows are the same frames: quamo-compare writes the first and last stamps it
+  // paired with the truth (per kind), and the page gives its means over the frames stamped in
+  // that span. Reading either end by the clock did not hold: under a sanitizer the tool's
+  // start-up took seconds, its exit came 1.6 s after its last frame (the page then counted
+  // 100 frames more), and on a loaded machine a question took 0.35 s to reach the page, which
+  // was still drawing a backlog, while the tool itself fell behind the stream.
   await page.evaluate(() => window.quamoLive.reset());
-  const code = await exited;
-  check(started, "quamo-compare paired frames with the truth");
-  check(summarised, "quamo-compare printed its summary");
-  if (!last) return;
-  const p = await last;
+  const child = spawn(opt.compare, ["--sub", opt.compareSub, "--duration", String(w), "--json", json],
+    { stdio: ["ignore", "ignore", "inherit"] });
+  const code = await new Promise((res) => child.on("exit", (c) => res(c)));
   let c = null;
   try {
     c = JSON.parse(readFileSync(json, "utf8"));
   } catch { /* reported below */ }
   check(code === 0 && c, `quamo-compare ran ${w} s beside the page (exit ${code})`);
   if (!c) return;
-  // the page's window lies inside the tool's: it may lose frames, not count more
-  check(p.mpjpe.raw.count <= 1.02 * c.raw_frames,
-    `the page's window is no longer than quamo-compare's: ${p.mpjpe.raw.count} raw frames against ${c.raw_frames}`);
+  const span = (ns) => ns.map((x) => Number(BigInt(x) / 1000000n));
+  const r = span(c.raw_paired_stamps_ns), f = span(c.filtered_paired_stamps_ns);
+  check(r[0] > 0 && f[0] > 0, `quamo-compare paired frames with the truth (raw ${r}, filtered ${f} ms)`);
+  const p = await page.evaluate(([r, f]) => ({ raw: window.quamoLive.between(r[0], r[1]),
+                                               filtered: window.quamoLive.between(f[0], f[1]) }), [r, f]);
+  // the same span: the page may have lost frames, it cannot have more
+  check(p.raw.mpjpe.raw.count <= c.raw_frames,
+    `the page counts no more frames in the span than quamo-compare: ${p.raw.mpjpe.raw.count} raw frames against ${c.raw_frames}`);
   for (const [name, pg, n, cmp, tol] of [
-    ["raw MPJPE", p.mpjpe.raw.mean, p.mpjpe.raw.count, c.raw_mpjpe_mm, 0.05],
-    ["filtered MPJPE", p.mpjpe.filtered.mean, p.mpjpe.filtered.count, c.filtered_mpjpe_mm, 0.05],
-    ["raw Accel", p.accel.raw.mean, p.accel.raw.count, c.raw_accel_mm_f2, 0.15],
-    ["filtered Accel", p.accel.filtered.mean, p.accel.filtered.count, c.filtered_accel_mm_f2, 0.15]])
+    ["raw MPJPE", p.raw.mpjpe.raw.mean, p.raw.mpjpe.raw.count, c.raw_mpjpe_mm, 0.05],
+    ["filtered MPJPE", p.filtered.mpjpe.filtered.mean, p.filtered.mpjpe.filtered.count, c.filtered_mpjpe_mm, 0.05],
+    ["raw Accel", p.raw.accel.raw.mean, p.raw.accel.raw.count, c.raw_accel_mm_f2, 0.15],
+    ["filtered Accel", p.filtered.accel.filtered.mean, p.filtered.accel.filtered.count, c.filtered_accel_mm_f2, 0.15]])
     check(Number.isFinite(pg) && Math.abs(pg - cmp) <= tol * cmp,
       `${name}: page ${Number(pg).toFixed(2)} (${n} frames), quamo-compare ${cmp.toFixed(2)} (${c.raw_frames} frames), within ${tol * 100} %`);
 }
