@@ -466,6 +466,22 @@ static void test_root_lag(void)
     CHECK(fabs(f[0]) <= 3.0 && fabs(f[1]) <= 3.0 && fabs(f[2]) <= 3.0, "root features saturate");
 }
 
+/* ControlNet's input for st and ref with the whole heading turned 0.9 rad about the vertical:
+ * joint 0's reference history and state (the other joints' rotations are local). */
+static void s_features_turned(const quamo_filter_state *st, const quamo_pose *ref, double dt,
+                              double g[LEARN_CTRL_IN])
+{
+    double yaw[4], axis[3] = {0, 0.9, 0};
+    quamo_quat_from_rotvec(axis, yaw);
+    quamo_filter_state s2 = *st;
+    quamo_pose r2 = *ref;
+    quamo_quat_mul(yaw, ref->rot[0], r2.rot[0]);
+    quamo_quat_mul(yaw, st->ref_prev[0], s2.ref_prev[0]);
+    quamo_quat_mul(yaw, st->ref_prev2[0], s2.ref_prev2[0]);
+    quamo_quat_mul(yaw, st->q[0], s2.q[0]);
+    learn_ctrl_features(&s2, &r2, dt, g);
+}
+
 /* The reference-velocity slots: 0.1 ω̂ of a steady turn (saturated toward ±3 by
  * x/(1 + |x|/3)), joint 0's in the reference pelvis frame so a change of heading leaves it
  * alone, an outlier's jump bounded, and 0 before a first reference. Tolerance 1e-12 (one increment of an exact turn). */
@@ -495,18 +511,13 @@ static void test_ref_velocity_features(void)
             worst = fmax(worst, fabs(f[LEARN_CTRL_IN_STATE + 3 * j + k] - want));
         }
     CHECK(worst < 1e-12, "a steady turn gives 0.1 ω̂ in every joint's slots: worst %g", worst);
-    /* a new heading: the whole reference and state turned about the vertical */
-    double yaw[4], axis[3] = {0, 0.9, 0}, g[LEARN_CTRL_IN];
-    quamo_quat_from_rotvec(axis, yaw);
-    quamo_filter_state s2 = st;
-    quamo_pose r2 = ref;
-    quamo_quat_mul(yaw, ref.rot[0], r2.rot[0]);
-    quamo_quat_mul(yaw, st.ref_prev[0], s2.ref_prev[0]);
-    quamo_quat_mul(yaw, st.q[0], s2.q[0]);
-    learn_ctrl_features(&s2, &r2, dt, g);
+    double g[LEARN_CTRL_IN];
+    s_features_turned(&st, &ref, dt, g);
     worst = 0;
     for (int i = LEARN_CTRL_IN_STATE; i < LEARN_CTRL_IN_REFVEL; i++) worst = fmax(worst, fabs(f[i] - g[i]));
     CHECK(worst < 1e-12, "the reference-velocity slots do not see the heading: %g", worst);
+    quamo_filter_state s2 = st;
+    quamo_pose r2 = ref;
     /* an outlier: joint 5's reference 2.5 rad from the last, 57 rad/s at 30 Hz (0.1 ω̂ = 5.7) */
     double jump[3] = {2.5, 0, 0};
     quamo_quat_from_rotvec(jump, r2.rot[5]);
@@ -546,15 +557,8 @@ static void test_ref_turn_features(void)
     learn_ctrl_features(&st, &ref, dt, f);
     for (int j = 0; j < QUAMO_SMPL_JOINTS; j++) worst = fmax(worst, fabs(f[LEARN_CTRL_IN_REFVEL + j] - want));
     CHECK(worst < 1e-12 && want > 0.999, "a steady turn: every joint's turn slot %.9f: worst %g", want, worst);
-    /* a new heading: the whole reference history turned about the vertical */
-    double yaw[4], axis[3] = {0, 0.9, 0}, g[LEARN_CTRL_IN];
-    quamo_quat_from_rotvec(axis, yaw);
-    quamo_filter_state sy = st;
-    quamo_pose ry = ref;
-    quamo_quat_mul(yaw, ref.rot[0], ry.rot[0]);
-    quamo_quat_mul(yaw, st.ref_prev[0], sy.ref_prev[0]);
-    quamo_quat_mul(yaw, st.ref_prev2[0], sy.ref_prev2[0]);
-    learn_ctrl_features(&sy, &ry, dt, g);
+    double g[LEARN_CTRL_IN];
+    s_features_turned(&st, &ref, dt, g);
     worst = 0;
     for (int i = LEARN_CTRL_IN_REFVEL; i < LEARN_CTRL_IN; i++) worst = fmax(worst, fabs(f[i] - g[i]));
     CHECK(worst < 1e-12, "the turn slots do not see the heading: %g", worst);
