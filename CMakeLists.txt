@@ -58,6 +58,7 @@ pkg_check_modules(FFMPEG REQUIRED IMPORTED_TARGET libavformat libavcodec libswsc
 pkg_check_modules(LIBCAMERA REQUIRED IMPORTED_TARGET libcamera)
 pkg_check_modules(LIBLO REQUIRED IMPORTED_TARGET liblo)
 pkg_check_modules(LWS REQUIRED IMPORTED_TARGET libwebsockets) # quamo-bridge (src/bridge)
+pkg_check_modules(JANSSON REQUIRED IMPORTED_TARGET jansson) # its client ops (src/bridge/foxglove.c)
 find_program(PROTOC_C protoc-c REQUIRED)
 
 # --- protobuf: generated C code and an embedded FileDescriptorSet, build tree only ---
@@ -178,7 +179,7 @@ quamo_floor(pipeline FOLDERS pipeline FLOORS learn msg log robot image vision # 
             LIBS PkgConfig::LIBLO)
 quamo_floor(cli FOLDERS cli FLOORS msg)                              # 6: executables only
 quamo_floor(bridge FOLDERS bridge SOURCES ${QUAMO_FOX_GEN_SOURCES} FLOORS msg body # 5': the live view
-            LIBS PkgConfig::LWS)
+            LIBS PkgConfig::LWS PkgConfig::JANSSON)
 target_include_directories(quamo_bridge PRIVATE ${QUAMO_FOX_GEN_DIR})
 set_source_files_properties(${QUAMO_FOX_GEN_SOURCES} PROPERTIES COMPILE_OPTIONS "-w")
 target_include_directories(quamo_msg PUBLIC ${QUAMO_GEN_DIR})
@@ -368,7 +369,7 @@ if(NOT QUAMO_FUZZ)
 
   # quamo.pc: its prefix is found from where it lies (relocatable), LIBDIR/pkgconfig/..
   string(REGEX REPLACE "[^/]+" ".." QUAMO_PC_UP "${CMAKE_INSTALL_LIBDIR}/pkgconfig")
-  set(QUAMO_PC_REQUIRES "libzmq libprotobuf-c liblz4 libzstd zlib openblas libxml-2.0 yaml-0.1 libjpeg libpng libavformat libavcodec libswscale libavutil libcamera liblo libwebsockets")
+  set(QUAMO_PC_REQUIRES "libzmq libprotobuf-c liblz4 libzstd zlib openblas libxml-2.0 yaml-0.1 libjpeg libpng libavformat libavcodec libswscale libavutil libcamera liblo libwebsockets jansson")
   configure_file(${CMAKE_SOURCE_DIR}/packaging/quamo.pc.in ${CMAKE_BINARY_DIR}/quamo.pc @ONLY)
   install(FILES ${CMAKE_BINARY_DIR}/quamo.pc DESTINATION ${CMAKE_INSTALL_LIBDIR}/pkgconfig)
   include(CMakePackageConfigHelpers)

@@ -10,7 +10,7 @@ pkgs=(build-essential cmake pkg-config curl libzmq3-dev libprotobuf-c-dev protob
       liblz4-dev libzstd-dev zlib1g-dev libopenblas-dev libyaml-dev libxml2-dev
       liblo-dev liblo-tools python3 python3-zmq python3-protobuf
       libjpeg62-turbo-dev libpng-dev libavformat-dev libavcodec-dev libswscale-dev libavutil-dev
-      libcamera-dev g++ iproute2 libwebsockets-dev python3-numpy dpkg-dev)
+      libcamera-dev g++ iproute2 libwebsockets-dev libjansson-dev python3-numpy dpkg-dev)
 npm=0
 for a in "$@"; do
   case "$a" in
