@@ -1,7 +1,8 @@
 /* test_foxglove.c — the bridge's pure parts: the Foxglove client-op parser (accepted forms,
- * every refusal with its code and message), the messageData header, base64 and JSON string
- * output, and the HTTP path rules (quamo_bridge_http_resolve: the page, /vendor/, traversal,
- * hidden files, symbolic links out, size bound, Content-Type). */
+ * every refusal with its code and message: jansson's for the JSON, ours for the fields and the
+ * bounds), the messageData header, base64 and JSON string output, and the HTTP path rules
+ * (quamo_bridge_http_resolve: the page, /vendor/, traversal, hidden files, symbolic links out, size
+ * bound, Content-Type). */
 #include "check.h"
 #include "quamo/bridge.h"
 #include "quamo/foxglove.h"
@@ -22,6 +23,19 @@ static void s_expect_fail(const char *text, quamo_err code, const char *needle)
     CHECK(e == code, "'%s': got %d, expected %d (%s)", text, e, code, quamo_last_error());
     CHECK(strstr(quamo_last_error(), needle) != NULL, "'%s': message '%s' lacks '%s'", text,
           quamo_last_error(), needle);
+}
+
+/* text: "{\"x\":" + levels of '[' ... ']' + "}", the op object being one level more */
+static char *s_nested(int levels)
+{
+    size_t n = 5 + 2 * (size_t)levels + 2;
+    char *t = malloc(n);
+    if (!t) return NULL;
+    memcpy(t, "{\"x\":", 5);
+    memset(t + 5, '[', (size_t)levels);
+    memset(t + 5 + levels, ']', (size_t)levels);
+    memcpy(t + 5 + 2 * (size_t)levels, "}", 2);
+    return t;
 }
 
 static void test_parse_ok(void)
@@ -49,53 +63,142 @@ static void test_parse_ok(void)
     const char *t = "{\"op\":\"unsubscribe\",\"subscriptionIds\":[5]}GARBAGE";
     CHECK(quamo_foxglove_parse_op(t, strlen(t) - 7, &s_op) == QUAMO_OK && s_op.subs[0].id == 5,
           "size bounds the text");
+    /* escapes are decoded (the old reader compared them as written) */
+    CHECK(s_parse("{\"op\":\"sub\\u0073cribe\",\"subscriptions\":[]}") == QUAMO_OK &&
+              s_op.kind == QUAMO_FOXGLOVE_SUBSCRIBE,
+          "an escaped op name: %s kind %d", quamo_last_error(), s_op.kind);
+    /* the name as one line: a control character as '?', cut between UTF-8 characters (8 + 2 *
+     * 12 bytes do not fit 31: the last whole character ends at 30) */
+    CHECK(s_parse("{\"op\":\"\\u001b[31mred\\u00e9\\u00e9\\u00e9\\u00e9\\u00e9\\u00e9\\u00e9\\u00e9"
+                  "\\u00e9\\u00e9\\u00e9\\u00e9\"}") == QUAMO_OK,
+          "%s", quamo_last_error());
+    CHECK(s_op.kind == QUAMO_FOXGLOVE_UNSUPPORTED && strlen(s_op.name) == 30 &&
+              strncmp(s_op.name, "?[31mred\xc3\xa9", 10) == 0 &&
+              strcmp(s_op.name + 28, "\xc3\xa9") == 0,
+          "name '%s' (%zu bytes)", s_op.name, strlen(s_op.name));
+    /* QUAMO_FOXGLOVE_DEPTH_MAX levels, the op object counted: accepted */
+    char *deep = s_nested(QUAMO_FOXGLOVE_DEPTH_MAX - 1);
+    CHECK(deep && quamo_foxglove_parse_op(deep, strlen(deep), &s_op) == QUAMO_ERR_INVALID &&
+              strstr(quamo_last_error(), "\"op\" key"),
+          "16 levels pass the depth check: %s", quamo_last_error());
+    free(deep);
+    /* QUAMO_FOXGLOVE_IDS_MAX ids, and an op of exactly QUAMO_FOXGLOVE_OP_MAX bytes */
+    static char big[QUAMO_FOXGLOVE_OP_MAX];
+    size_t n = (size_t)snprintf(big, sizeof big, "{\"op\":\"subscribe\",\"subscriptions\":[");
+    for (int k = 0; k < QUAMO_FOXGLOVE_IDS_MAX; k++)
+        n += (size_t)snprintf(big + n, sizeof big - n, "%s{\"id\":%d,\"channelId\":%d}",
+                              k ? "," : "", k, 1000 + k);
+    n += (size_t)snprintf(big + n, sizeof big - n, "]}");
+    memset(big + n, ' ', sizeof big - n);
+    CHECK(quamo_foxglove_parse_op(big, sizeof big, &s_op) == QUAMO_OK &&
+              s_op.n == QUAMO_FOXGLOVE_IDS_MAX && s_op.subs[255].id == 255 &&
+              s_op.subs[255].channel_id == 1255,
+          "256 subscriptions in %zu bytes: %s", sizeof big, quamo_last_error());
+    /* jansson reads -0 as the integer 0 (the old reader refused it) */
+    CHECK(s_parse("{\"op\":\"unsubscribe\",\"subscriptionIds\":[-0]}") == QUAMO_OK && s_op.n == 1 &&
+              s_op.subs[0].id == 0,
+          "-0: %s", quamo_last_error());
 }
 
 static void test_parse_refused(void)
 {
-    s_expect_fail("", QUAMO_ERR_PARSE, "offset 0: expected a JSON object");
-    s_expect_fail("not json", QUAMO_ERR_PARSE, "offset 0");
+    /* JSON syntax: jansson's reason at the byte offset where it stopped */
+    s_expect_fail("", QUAMO_ERR_PARSE, "client op: offset 0: '[' or '{' expected");
+    s_expect_fail("not json", QUAMO_ERR_PARSE, "client op: offset 3:");
     s_expect_fail("[1]", QUAMO_ERR_PARSE, "a JSON object");
-    s_expect_fail("{\"op\":\"subscribe\"", QUAMO_ERR_PARSE, "offset 17");
-    s_expect_fail("{\"op\":\"subscribe\"} x", QUAMO_ERR_PARSE, "nothing after the object");
-    s_expect_fail("{\"op\":\"a\nb\"}", QUAMO_ERR_PARSE, "no control character");
-    s_expect_fail("{\"op\":\"\\q\"}", QUAMO_ERR_PARSE, "a valid escape");
-    s_expect_fail("{\"op\":\"\\u12g4\"}", QUAMO_ERR_PARSE, "four hex digits");
-    s_expect_fail("{\"x\":01}", QUAMO_ERR_PARSE, "',' or '}'");
-    s_expect_fail("{\"x\":1.}", QUAMO_ERR_PARSE, "digits after the decimal point");
-    s_expect_fail("{\"x\":tru}", QUAMO_ERR_PARSE, "a value");
+    s_expect_fail("{\"op\":\"subscribe\"", QUAMO_ERR_PARSE, "offset 17: '}' expected");
+    s_expect_fail("{\"op\":\"subscribe\"} x", QUAMO_ERR_PARSE, "end of file expected");
+    s_expect_fail("{\"op\":\"a\nb\"}", QUAMO_ERR_PARSE, "offset 8: unexpected newline");
+    s_expect_fail("{\"op\":\"\\q\"}", QUAMO_ERR_PARSE, "invalid escape");
+    s_expect_fail("{\"op\":\"\\u12g4\"}", QUAMO_ERR_PARSE, "invalid escape");
+    s_expect_fail("{\"x\":01}", QUAMO_ERR_PARSE, "invalid token");
+    s_expect_fail("{\"x\":1.}", QUAMO_ERR_PARSE, "invalid token");
+    s_expect_fail("{\"x\":tru}", QUAMO_ERR_PARSE, "invalid token");
+    /* strict: duplicate keys (at the top and inside a subscription), not UTF-8, \u0000, a
+     * lone surrogate, an integer beyond 64 bits */
+    s_expect_fail("{\"op\":\"unsubscribe\",\"op\":\"subscribe\",\"subscriptionIds\":[]}",
+                  QUAMO_ERR_PARSE, "duplicate object key");
+    s_expect_fail("{\"op\":\"subscribe\",\"subscriptions\":[{\"id\":1,\"channelId\":2,\"id\":3}]}",
+                  QUAMO_ERR_PARSE, "duplicate object key");
+    s_expect_fail("{\"op\":\"\xff\"}", QUAMO_ERR_PARSE, "unable to decode byte 0xff");
+    s_expect_fail("{\"op\":\"x\\u0000\"}", QUAMO_ERR_PARSE, "offset 15: \\u0000 is not allowed");
+    s_expect_fail("{\"op\":\"\\ud800\"}", QUAMO_ERR_PARSE, "invalid Unicode");
+    s_expect_fail("{\"op\":\"unsubscribe\",\"subscriptionIds\":[99999999999999999999]}",
+                  QUAMO_ERR_PARSE, "too big integer");
+    /* jansson quotes the client's bytes ("near '...'"): a control character goes out as '?' */
+    s_expect_fail("{\"x\":\x1b[2J}", QUAMO_ERR_PARSE, "offset 6: invalid token near '?'");
+    s_expect_fail("{\"op\":\"\\\x01\"}", QUAMO_ERR_PARSE, "invalid escape near '\"\\?'");
+    /* jansson refuses a NULL buffer; an empty message is the same refusal either way */
+    quamo_err e = quamo_foxglove_parse_op(NULL, 0, &s_op);
+    CHECK(e == QUAMO_ERR_PARSE && strstr(quamo_last_error(), "offset 0: '[' or '{'"),
+          "NULL, 0: %d %s", e, quamo_last_error());
+    /* the fields */
     s_expect_fail("{\"x\":1}", QUAMO_ERR_INVALID, "an \"op\" key");
-    s_expect_fail("{\"op\":3}", QUAMO_ERR_INVALID, "\"op\" to be a string");
+    s_expect_fail("{\"op\":3}", QUAMO_ERR_INVALID, "client op: \"op\": expected a string");
     s_expect_fail("{\"op\":\"subscribe\"}", QUAMO_ERR_INVALID, "\"subscriptions\"");
     s_expect_fail("{\"op\":\"unsubscribe\"}", QUAMO_ERR_INVALID, "\"subscriptionIds\"");
-    s_expect_fail("{\"op\":\"subscribe\",\"subscriptions\":{}}", QUAMO_ERR_INVALID, "an array");
+    s_expect_fail("{\"op\":\"subscribe\",\"subscriptions\":{}}", QUAMO_ERR_INVALID,
+                  "subscriptions: expected an array");
+    s_expect_fail("{\"op\":\"unsubscribe\",\"subscriptionIds\":3}", QUAMO_ERR_INVALID,
+                  "subscriptionIds: expected an array");
+    s_expect_fail("{\"op\":\"subscribe\",\"subscriptions\":[{\"id\":1,\"channelId\":1},7]}",
+                  QUAMO_ERR_INVALID, "subscriptions[1]: expected an object");
     s_expect_fail("{\"op\":\"subscribe\",\"subscriptions\":[{\"id\":1}]}", QUAMO_ERR_INVALID,
-                  "both \"id\" and \"channelId\"");
+                  "subscriptions[0]: expected both \"id\" and \"channelId\"");
     s_expect_fail("{\"op\":\"subscribe\",\"subscriptions\":[{\"id\":-1,\"channelId\":1}]}",
-                  QUAMO_ERR_INVALID, "subscriptions[].id: expected an integer");
+                  QUAMO_ERR_INVALID, "subscriptions[0].id: expected an integer in [0, 2^32)");
     s_expect_fail("{\"op\":\"subscribe\",\"subscriptions\":[{\"id\":4294967296,\"channelId\":1}]}",
-                  QUAMO_ERR_INVALID, "an integer in [0, 4294967295]");
+                  QUAMO_ERR_INVALID, "subscriptions[0].id: expected an integer in [0, 2^32)");
+    /* reals are not ids, even whole ones: jansson gives 1.0 and 1e3 as reals */
+    s_expect_fail("{\"op\":\"subscribe\",\"subscriptions\":[{\"id\":1,\"channelId\":2},"
+                  "{\"id\":2,\"channelId\":1.0}]}",
+                  QUAMO_ERR_INVALID, "client op: subscriptions[1].channelId: expected an integer");
+    s_expect_fail("{\"op\":\"subscribe\",\"subscriptions\":[{\"id\":1e3,\"channelId\":2}]}",
+                  QUAMO_ERR_INVALID, "subscriptions[0].id: expected an integer");
     s_expect_fail("{\"op\":\"unsubscribe\",\"subscriptionIds\":[1.5]}", QUAMO_ERR_INVALID,
-                  "subscriptionIds[]");
+                  "subscriptionIds[0]: expected an integer");
+    s_expect_fail("{\"op\":\"unsubscribe\",\"subscriptionIds\":[4, 2.0]}", QUAMO_ERR_INVALID,
+                  "subscriptionIds[1]: expected an integer in [0, 2^32)");
     s_expect_fail("{\"op\":\"unsubscribe\",\"subscriptionIds\":[\"1\"]}", QUAMO_ERR_INVALID,
-                  "subscriptionIds[]");
-    char deep[200] = "{\"x\":";
-    for (int k = 0; k < 20; k++)
-        strcat(deep, "[");
-    for (int k = 0; k < 20; k++)
-        strcat(deep, "]");
-    strcat(deep, "}");
-    s_expect_fail(deep, QUAMO_ERR_TOO_BIG, "16 levels of nesting");
+                  "subscriptionIds[0]");
+    /* nesting: one level over ours, and past jansson's own 2048 */
+    char *deep = s_nested(QUAMO_FOXGLOVE_DEPTH_MAX);
+    if (deep)
+        s_expect_fail(deep, QUAMO_ERR_TOO_BIG, "\"x\": expected at most 16 levels of nesting");
+    free(deep);
+    deep = s_nested(3000);
+    if (deep) {
+        s_expect_fail(deep, QUAMO_ERR_TOO_BIG, "expected at most 16 levels of nesting");
+        CHECK(strstr(quamo_last_error(), "client op: offset 20") != NULL, "jansson's limit: %s",
+              quamo_last_error());
+    }
+    free(deep);
+    /* too deep inside a subscription: found before the fields are read */
+    s_expect_fail("{\"op\":\"subscribe\",\"subscriptions\":[{\"id\":1,\"channelId\":1,\"p\":"
+                  "[[[[[[[[[[[[[[[]]]]]]]]]]]]]]]}]}",
+                  QUAMO_ERR_TOO_BIG, "\"subscriptions\": expected at most 16 levels");
     /* more ids than one op may carry */
     static char many[8192];
     strcpy(many, "{\"op\":\"unsubscribe\",\"subscriptionIds\":[0");
     for (int k = 1; k <= QUAMO_FOXGLOVE_IDS_MAX; k++)
         strcat(many, ",1");
     strcat(many, "]}");
-    s_expect_fail(many, QUAMO_ERR_TOO_BIG, "at most 256");
-    static char huge[QUAMO_FOXGLOVE_OP_MAX + 2];
+    s_expect_fail(many, QUAMO_ERR_TOO_BIG, "subscriptionIds: 257 ids, expected at most 256");
+    strcpy(many, "{\"op\":\"subscribe\",\"subscriptions\":[{}");
+    for (int k = 1; k <= QUAMO_FOXGLOVE_IDS_MAX; k++)
+        strcat(many, ",{}");
+    strcat(many, "]}");
+    s_expect_fail(many, QUAMO_ERR_TOO_BIG, "subscriptions: 257 entries, expected at most 256");
+    /* over QUAMO_FOXGLOVE_OP_MAX: refused before parsing (a valid op padded by one space) */
+    static char huge[QUAMO_FOXGLOVE_OP_MAX + 1];
     memset(huge, ' ', sizeof huge);
-    CHECK(quamo_foxglove_parse_op(huge, sizeof huge, &s_op) == QUAMO_ERR_TOO_BIG, "over 64 KiB");
+    memcpy(huge, "{\"op\":\"x\"}", 10);
+    e = quamo_foxglove_parse_op(huge, sizeof huge, &s_op);
+    CHECK(e == QUAMO_ERR_TOO_BIG &&
+              strstr(quamo_last_error(), "65537 bytes: expected at most 65536"),
+          "over 64 KiB: %d %s", e, quamo_last_error());
+    CHECK(quamo_foxglove_parse_op(huge, sizeof huge - 1, &s_op) == QUAMO_OK, "64 KiB: %s",
+          quamo_last_error());
 }
 
 static void test_output(void)

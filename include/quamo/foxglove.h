@@ -1,7 +1,8 @@
 /* quamo/foxglove.h — the Foxglove WebSocket protocol's bytes, with no sockets: the client-op
- * JSON parser (what a client may send: subscribe, unsubscribe, and the ops quamo-bridge does
- * not support, recognised by name), the messageData frame header, base64 for the schemas, and
- * JSON string escaping for the server's own messages (serverInfo, advertise, status).
+ * reader (what a client may send: subscribe, unsubscribe, and the ops quamo-bridge does not
+ * support, recognised by name; the JSON read by jansson), the messageData frame header, base64
+ * for the schemas, and JSON string escaping for the server's own messages (serverInfo,
+ * advertise, status).
  *
  * The protocol (ws-protocol spec v1, subprotocols "foxglove.websocket.v1" and
  * "foxglove.sdk.v1"): text frames carry JSON objects with an "op"; binary frames from the
@@ -43,19 +44,23 @@ typedef struct {
 /* One parsed client op. */
 typedef struct {
     quamo_foxglove_op_kind kind;
-    char name[QUAMO_FOXGLOVE_OP_NAME_MAX]; /* the "op" value, cut to fit */
+    char name[QUAMO_FOXGLOVE_OP_NAME_MAX]; /* the "op" value (control characters as '?'), cut
+                                              to fit between UTF-8 characters */
     size_t n;
     quamo_foxglove_sub subs[QUAMO_FOXGLOVE_IDS_MAX];
 } quamo_foxglove_op;
 
 /* Parses one client text message text[size] (not NUL-terminated; at most
- * QUAMO_FOXGLOVE_OP_MAX bytes) into op. Strict JSON (RFC 8259) with bounded nesting; unknown
- * keys are skipped, "op" is required. subscribe needs "subscriptions": [{"id": N,
- * "channelId": N}, ...], unsubscribe "subscriptionIds": [N, ...], ids integers in
- * [0, 2^32). Returns QUAMO_OK, or with quamo_last_error naming the offset and what was
- * expected: QUAMO_ERR_PARSE (not JSON, or not an object), QUAMO_ERR_INVALID (a field missing or
- * of the wrong type), QUAMO_ERR_TOO_BIG (too long, too deep, more than QUAMO_FOXGLOVE_IDS_MAX
- * ids). op is unspecified on failure. Never reads outside text[size], never allocates. */
+ * QUAMO_FOXGLOVE_OP_MAX bytes) into op, with jansson. Strict JSON (RFC 8259: UTF-8, no
+ * duplicate key, no "\u0000", no trailing bytes) nested at most QUAMO_FOXGLOVE_DEPTH_MAX
+ * levels; unknown keys are skipped, "op" is required. subscribe needs "subscriptions":
+ * [{"id": N, "channelId": N}, ...], unsubscribe "subscriptionIds": [N, ...], ids integers in
+ * [0, 2^32) (not 1.0 or 1e3). Returns QUAMO_OK, or with quamo_last_error naming the byte offset
+ * (JSON syntax) or the field and what was expected: QUAMO_ERR_PARSE (not JSON, or not an
+ * object), QUAMO_ERR_INVALID (a field missing or of the wrong type), QUAMO_ERR_TOO_BIG (too
+ * long, too deep, more than QUAMO_FOXGLOVE_IDS_MAX ids). op is unspecified on failure. Never
+ * reads outside text[size]; allocates jansson's tree of the text, so memory bounded by size
+ * (at most QUAMO_FOXGLOVE_OP_MAX bytes of input), all freed before it returns. */
 quamo_err quamo_foxglove_parse_op(const char *text, size_t size, quamo_foxglove_op *op);
 
 /* Writes the messageData header (opcode 1, sub_id, recv_ns; little endian) into out. */

@@ -1,352 +1,181 @@
-/* foxglove.c — the Foxglove WebSocket protocol's bytes (quamo/foxglove.h): a strict, bounded
- * JSON reader for the client ops, the messageData header, base64 and JSON string output. */
+/* foxglove.c — the Foxglove WebSocket protocol's bytes (quamo/foxglove.h): the client ops read
+ * with jansson (strict JSON) and checked field by field, the messageData header, base64 and
+ * JSON string output. */
 #include "quamo/foxglove.h"
 
+#include <jansson.h>
 #include <string.h>
 
-typedef struct {
-    const char *p;
-    size_t n, i;
-    int depth;
-} s_cur;
-
-static quamo_err s_bad(const s_cur *c, quamo_err code, const char *what)
-{
-    return quamo_fail(code, "client op: offset %zu: expected %s", c->i, what);
-}
-
-static void s_ws(s_cur *c)
-{
-    while (c->i < c->n &&
-           (c->p[c->i] == ' ' || c->p[c->i] == '\t' || c->p[c->i] == '\n' || c->p[c->i] == '\r'))
-        c->i++;
-}
-
-static int s_peek(s_cur *c)
-{
-    s_ws(c);
-    return c->i < c->n ? (unsigned char)c->p[c->i] : -1;
-}
-
-static int s_hex(int ch)
-{
-    if (ch >= '0' && ch <= '9') return ch - '0';
-    if (ch >= 'a' && ch <= 'f') return ch - 'a' + 10;
-    if (ch >= 'A' && ch <= 'F') return ch - 'A' + 10;
-    return -1;
-}
-
-/* A string at the cursor; its raw bytes (escapes kept as written, cut to cap - 1) go to out
- * when out is not NULL: the keys and op names compared are plain ASCII. */
-static quamo_err s_string(s_cur *c, char *out, size_t cap)
+/* src[len] into dst[cap] (cap > 0) as one line of text: control characters become '?', and a
+ * cut falls between UTF-8 characters. The client's bytes reach the log and its status message
+ * only through here (the op name, a key, jansson's "near '...'"). */
+static void s_line(char *dst, size_t cap, const char *src, size_t len)
 {
     size_t k = 0;
-    if (s_peek(c) != '"') return s_bad(c, QUAMO_ERR_PARSE, "a string");
-    c->i++;
-    while (c->i < c->n) {
-        unsigned char ch = (unsigned char)c->p[c->i];
-        if (ch == '"') {
-            c->i++;
-            if (out) out[k] = '\0';
-            return QUAMO_OK;
-        }
-        if (ch < 0x20) return s_bad(c, QUAMO_ERR_PARSE, "no control character in a string");
-        if (ch == '\\') {
-            if (c->i + 1 >= c->n) break;
-            char e = c->p[c->i + 1];
-            if (e == 'u') {
-                if (c->i + 6 > c->n) break;
-                for (int h = 2; h < 6; h++)
-                    if (s_hex((unsigned char)c->p[c->i + h]) < 0)
-                        return s_bad(c, QUAMO_ERR_PARSE, "four hex digits after \\u");
-                c->i += 6;
-                continue;
-            }
-            if (!strchr("\"\\/bfnrt", e) || e == '\0')
-                return s_bad(c, QUAMO_ERR_PARSE,
-                             "a valid escape (\\\" \\\\ \\/ \\b \\f \\n \\r \\t \\u)");
-            c->i += 2;
-            continue;
-        }
-        if (out && k + 1 < cap) out[k++] = (char)ch;
-        c->i++;
+    for (; k + 1 < cap && k < len; k++) {
+        unsigned char ch = (unsigned char)src[k];
+        dst[k] = ch < 0x20 || ch == 0x7F ? '?' : (char)ch;
     }
-    return s_bad(c, QUAMO_ERR_PARSE, "the closing quote of a string");
+    if (k < len)
+        while (k > 0 && ((unsigned char)src[k] & 0xC0) == 0x80)
+            k--;
+    dst[k] = '\0';
 }
 
-/* A JSON number; *u receives it when it is a non-negative integer below 2^32 (*is_id = 1). */
-static quamo_err s_number(s_cur *c, uint64_t *u, int *is_id)
+/* jansson's refusal: where (a byte offset) and its reason. Its own nesting limit (2048) is
+ * ours too, as QUAMO_ERR_TOO_BIG. */
+static quamo_err s_syntax(const json_error_t *err)
 {
-    size_t start = c->i;
-    uint64_t v = 0;
-    int digits = 0, plain = 1;
-    if (c->i < c->n && c->p[c->i] == '-') {
-        c->i++;
-        plain = 0;
-    }
-    if (c->i < c->n && c->p[c->i] == '0') {
-        c->i++;
-        digits = 1;
-    } else {
-        while (c->i < c->n && c->p[c->i] >= '0' && c->p[c->i] <= '9') {
-            if (v <= UINT32_MAX) v = v * 10 + (uint64_t)(c->p[c->i] - '0');
-            c->i++;
-            digits++;
-        }
-    }
-    if (!digits) {
-        c->i = start;
-        return s_bad(c, QUAMO_ERR_PARSE,
-                     "a value (object, array, string, number, true, false, null)");
-    }
-    if (c->i < c->n && c->p[c->i] == '.') {
-        c->i++;
-        plain = 0;
-        if (c->i >= c->n || c->p[c->i] < '0' || c->p[c->i] > '9')
-            return s_bad(c, QUAMO_ERR_PARSE, "digits after the decimal point");
-        while (c->i < c->n && c->p[c->i] >= '0' && c->p[c->i] <= '9')
-            c->i++;
-    }
-    if (c->i < c->n && (c->p[c->i] == 'e' || c->p[c->i] == 'E')) {
-        c->i++;
-        plain = 0;
-        if (c->i < c->n && (c->p[c->i] == '+' || c->p[c->i] == '-')) c->i++;
-        if (c->i >= c->n || c->p[c->i] < '0' || c->p[c->i] > '9')
-            return s_bad(c, QUAMO_ERR_PARSE, "digits in the exponent");
-        while (c->i < c->n && c->p[c->i] >= '0' && c->p[c->i] <= '9')
-            c->i++;
-    }
-    *is_id = plain && v <= UINT32_MAX;
-    *u = v;
-    return QUAMO_OK;
+    if (json_error_code(err) == json_error_stack_overflow)
+        return quamo_fail(QUAMO_ERR_TOO_BIG,
+                          "client op: offset %d: expected at most %d levels of nesting",
+                          err->position, QUAMO_FOXGLOVE_DEPTH_MAX);
+    char text[JSON_ERROR_TEXT_LENGTH];
+    s_line(text, sizeof text, err->text, strnlen(err->text, sizeof err->text - 1));
+    return quamo_fail(QUAMO_ERR_PARSE, "client op: offset %d: %s", err->position, text);
 }
 
-static quamo_err s_literal(s_cur *c, const char *word)
+/* Whether v, at nesting level `level` (the op object is level 1), holds a container deeper
+ * than QUAMO_FOXGLOVE_DEPTH_MAX. Checked on the tree jansson built rather than by a scan of the
+ * bytes before parsing: a second reader of the text could disagree with jansson about where a
+ * string ends, the tree cannot. The tree is bounded by the text (QUAMO_FOXGLOVE_OP_MAX bytes),
+ * jansson stops at 2048 levels, and the walk at the first level too deep. */
+static int s_too_deep(json_t *v, int level)
 {
-    size_t len = strlen(word);
-    if (c->n - c->i < len || memcmp(c->p + c->i, word, len) != 0)
-        return s_bad(c, QUAMO_ERR_PARSE,
-                     "a value (object, array, string, number, true, false, null)");
-    c->i += len;
-    return QUAMO_OK;
+    if (!json_is_object(v) && !json_is_array(v)) return 0;
+    if (level > QUAMO_FOXGLOVE_DEPTH_MAX) return 1;
+    if (json_is_array(v)) {
+        for (size_t k = 0; k < json_array_size(v); k++)
+            if (s_too_deep(json_array_get(v, k), level + 1)) return 1;
+        return 0;
+    }
+    for (void *it = json_object_iter(v); it; it = json_object_iter_next(v, it))
+        if (s_too_deep(json_object_iter_value(it), level + 1)) return 1;
+    return 0;
 }
 
-static quamo_err s_skip(s_cur *c);
-
-/* An object or array at the cursor, skipped whole (bounded depth). */
-static quamo_err s_skip_container(s_cur *c, char open)
+/* An id: a JSON integer in [0, 2^32). jansson reads 1.0 and 1e3 as reals: refused. */
+static int s_id(const json_t *v, uint32_t *out)
 {
-    char close = open == '{' ? '}' : ']';
-    if (++c->depth > QUAMO_FOXGLOVE_DEPTH_MAX)
-        return s_bad(c, QUAMO_ERR_TOO_BIG, "at most 16 levels of nesting");
-    c->i++;
-    if (s_peek(c) == close) {
-        c->i++;
-        c->depth--;
-        return QUAMO_OK;
-    }
-    for (;;) {
-        quamo_err e;
-        if (open == '{') {
-            if ((e = s_string(c, NULL, 0)) != QUAMO_OK) return e;
-            if (s_peek(c) != ':') return s_bad(c, QUAMO_ERR_PARSE, "':' after a key");
-            c->i++;
-        }
-        if ((e = s_skip(c)) != QUAMO_OK) return e;
-        int ch = s_peek(c);
-        c->i++;
-        if (ch == close) break;
-        if (ch != ',') {
-            c->i--;
-            return s_bad(c, QUAMO_ERR_PARSE, open == '{' ? "',' or '}'" : "',' or ']'");
-        }
-    }
-    c->depth--;
-    return QUAMO_OK;
-}
-
-static quamo_err s_skip(s_cur *c)
-{
-    uint64_t u;
-    int id;
-    switch (s_peek(c)) {
-    case '{':
-        return s_skip_container(c, '{');
-    case '[':
-        return s_skip_container(c, '[');
-    case '"':
-        return s_string(c, NULL, 0);
-    case 't':
-        return s_literal(c, "true");
-    case 'f':
-        return s_literal(c, "false");
-    case 'n':
-        return s_literal(c, "null");
-    default:
-        return s_number(c, &u, &id);
-    }
-}
-
-/* An id: a JSON integer in [0, 2^32). */
-static quamo_err s_id(s_cur *c, const char *field, uint32_t *out)
-{
-    uint64_t u = 0;
-    int is_id = 0;
-    size_t at = c->i;
-    if (s_peek(c) == '-' || (s_peek(c) >= '0' && s_peek(c) <= '9')) {
-        quamo_err e = s_number(c, &u, &is_id);
-        if (e != QUAMO_OK) return e;
-    }
-    if (!is_id) {
-        c->i = at;
-        return quamo_fail(QUAMO_ERR_INVALID,
-                          "client op: offset %zu: %s: expected an integer in [0, 4294967295]", at,
-                          field);
-    }
-    *out = (uint32_t)u;
-    return QUAMO_OK;
+    if (!json_is_integer(v)) return 0;
+    json_int_t n = json_integer_value(v);
+    if (n < 0 || n > UINT32_MAX) return 0;
+    *out = (uint32_t)n;
+    return 1;
 }
 
 /* subscribe's array: [{"id": N, "channelId": N}, ...] */
-static quamo_err s_subscriptions(s_cur *c, quamo_foxglove_op *op)
+static quamo_err s_subscriptions(const json_t *list, quamo_foxglove_op *op)
 {
-    if (s_peek(c) != '[') return s_bad(c, QUAMO_ERR_INVALID, "\"subscriptions\" to be an array");
-    c->i++;
-    if (s_peek(c) == ']') {
-        c->i++;
-        return QUAMO_OK;
-    }
-    for (;;) {
-        if (op->n >= QUAMO_FOXGLOVE_IDS_MAX)
-            return s_bad(c, QUAMO_ERR_TOO_BIG, "at most 256 subscriptions in one op");
-        if (s_peek(c) != '{')
-            return s_bad(c, QUAMO_ERR_INVALID, "a subscription object {\"id\", \"channelId\"}");
-        size_t at = c->i++;
-        int have_id = 0, have_channel = 0;
-        quamo_foxglove_sub *s = &op->subs[op->n];
-        if (s_peek(c) != '}')
-            for (;;) {
-                char key[16];
-                quamo_err e = s_string(c, key, sizeof key);
-                if (e != QUAMO_OK) return e;
-                if (s_peek(c) != ':') return s_bad(c, QUAMO_ERR_PARSE, "':' after a key");
-                c->i++;
-                if (strcmp(key, "id") == 0) {
-                    e = s_id(c, "subscriptions[].id", &s->id);
-                    have_id = 1;
-                } else if (strcmp(key, "channelId") == 0) {
-                    e = s_id(c, "subscriptions[].channelId", &s->channel_id);
-                    have_channel = 1;
-                } else {
-                    c->depth++;
-                    e = s_skip(c);
-                    c->depth--;
-                }
-                if (e != QUAMO_OK) return e;
-                int ch = s_peek(c);
-                if (ch == '}') break;
-                if (ch != ',') return s_bad(c, QUAMO_ERR_PARSE, "',' or '}'");
-                c->i++;
-            }
-        c->i++;
-        if (!have_id || !have_channel)
+    if (!json_is_array(list))
+        return quamo_fail(QUAMO_ERR_INVALID, "client op: subscriptions: expected an array");
+    size_t n = json_array_size(list);
+    if (n > QUAMO_FOXGLOVE_IDS_MAX)
+        return quamo_fail(QUAMO_ERR_TOO_BIG,
+                          "client op: subscriptions: %zu entries, expected at most %d", n,
+                          QUAMO_FOXGLOVE_IDS_MAX);
+    for (size_t k = 0; k < n; k++) {
+        const json_t *s = json_array_get(list, k);
+        if (!json_is_object(s))
             return quamo_fail(QUAMO_ERR_INVALID,
-                              "client op: offset %zu: subscriptions[%zu]: expected both \"id\" "
-                              "and \"channelId\"",
-                              at, op->n);
-        op->n++;
-        int ch = s_peek(c);
-        c->i++;
-        if (ch == ']') return QUAMO_OK;
-        if (ch != ',') {
-            c->i--;
-            return s_bad(c, QUAMO_ERR_PARSE, "',' or ']'");
-        }
+                              "client op: subscriptions[%zu]: expected an object {\"id\": N, "
+                              "\"channelId\": N}",
+                              k);
+        const json_t *id = json_object_get(s, "id"), *channel = json_object_get(s, "channelId");
+        if (!id || !channel)
+            return quamo_fail(QUAMO_ERR_INVALID,
+                              "client op: subscriptions[%zu]: expected both \"id\" and "
+                              "\"channelId\"",
+                              k);
+        if (!s_id(id, &op->subs[k].id))
+            return quamo_fail(QUAMO_ERR_INVALID,
+                              "client op: subscriptions[%zu].id: expected an integer in "
+                              "[0, 2^32)",
+                              k);
+        if (!s_id(channel, &op->subs[k].channel_id))
+            return quamo_fail(QUAMO_ERR_INVALID,
+                              "client op: subscriptions[%zu].channelId: expected an integer in "
+                              "[0, 2^32)",
+                              k);
     }
+    op->n = n;
+    return QUAMO_OK;
 }
 
 /* unsubscribe's array: [N, ...] */
-static quamo_err s_ids(s_cur *c, quamo_foxglove_op *op)
+static quamo_err s_ids(const json_t *list, quamo_foxglove_op *op)
 {
-    if (s_peek(c) != '[') return s_bad(c, QUAMO_ERR_INVALID, "\"subscriptionIds\" to be an array");
-    c->i++;
-    if (s_peek(c) == ']') {
-        c->i++;
-        return QUAMO_OK;
+    if (!json_is_array(list))
+        return quamo_fail(QUAMO_ERR_INVALID, "client op: subscriptionIds: expected an array");
+    size_t n = json_array_size(list);
+    if (n > QUAMO_FOXGLOVE_IDS_MAX)
+        return quamo_fail(QUAMO_ERR_TOO_BIG,
+                          "client op: subscriptionIds: %zu ids, expected at most %d", n,
+                          QUAMO_FOXGLOVE_IDS_MAX);
+    for (size_t k = 0; k < n; k++) {
+        if (!s_id(json_array_get(list, k), &op->subs[k].id))
+            return quamo_fail(QUAMO_ERR_INVALID,
+                              "client op: subscriptionIds[%zu]: expected an integer in [0, 2^32)",
+                              k);
+        op->subs[k].channel_id = 0;
     }
-    for (;;) {
-        if (op->n >= QUAMO_FOXGLOVE_IDS_MAX)
-            return s_bad(c, QUAMO_ERR_TOO_BIG, "at most 256 subscription ids in one op");
-        quamo_err e = s_id(c, "subscriptionIds[]", &op->subs[op->n].id);
-        if (e != QUAMO_OK) return e;
-        op->subs[op->n++].channel_id = 0;
-        int ch = s_peek(c);
-        c->i++;
-        if (ch == ']') return QUAMO_OK;
-        if (ch != ',') {
-            c->i--;
-            return s_bad(c, QUAMO_ERR_PARSE, "',' or ']'");
+    op->n = n;
+    return QUAMO_OK;
+}
+
+/* The parsed text's checks, in the order the header gives them; root stays the caller's. */
+static quamo_err s_op(json_t *root, quamo_foxglove_op *op)
+{
+    if (!json_is_object(root))
+        return quamo_fail(QUAMO_ERR_PARSE, "client op: expected a JSON object {\"op\": ...}");
+    for (void *it = json_object_iter(root); it; it = json_object_iter_next(root, it))
+        if (s_too_deep(json_object_iter_value(it), 2)) {
+            const char *key = json_object_iter_key(it);
+            char where[QUAMO_FOXGLOVE_OP_NAME_MAX];
+            s_line(where, sizeof where, key, json_object_iter_key_len(it));
+            return quamo_fail(QUAMO_ERR_TOO_BIG,
+                              "client op: \"%s\": expected at most %d levels of nesting", where,
+                              QUAMO_FOXGLOVE_DEPTH_MAX);
         }
+    const json_t *name = json_object_get(root, "op");
+    if (!name) return quamo_fail(QUAMO_ERR_INVALID, "client op: expected an \"op\" key");
+    if (!json_is_string(name))
+        return quamo_fail(QUAMO_ERR_INVALID, "client op: \"op\": expected a string");
+    s_line(op->name, sizeof op->name, json_string_value(name), json_string_length(name));
+    /* the whole value, not the cut copy; it holds no NUL (JSON_ALLOW_NUL is off) */
+    if (strcmp(json_string_value(name), "subscribe") == 0) {
+        const json_t *list = json_object_get(root, "subscriptions");
+        if (!list)
+            return quamo_fail(QUAMO_ERR_INVALID, "client op subscribe: expected \"subscriptions\"");
+        op->kind = QUAMO_FOXGLOVE_SUBSCRIBE;
+        return s_subscriptions(list, op);
     }
+    if (strcmp(json_string_value(name), "unsubscribe") == 0) {
+        const json_t *list = json_object_get(root, "subscriptionIds");
+        if (!list)
+            return quamo_fail(QUAMO_ERR_INVALID,
+                              "client op unsubscribe: expected \"subscriptionIds\"");
+        op->kind = QUAMO_FOXGLOVE_UNSUBSCRIBE;
+        return s_ids(list, op);
+    }
+    return QUAMO_OK;
 }
 
 quamo_err quamo_foxglove_parse_op(const char *text, size_t size, quamo_foxglove_op *op)
 {
-    s_cur c = {.p = text, .n = size};
-    size_t subs_at = 0, ids_at = 0;
-    int have_op = 0;
-    quamo_err e;
     op->n = 0;
     op->name[0] = '\0';
     op->kind = QUAMO_FOXGLOVE_UNSUPPORTED;
     if (size > QUAMO_FOXGLOVE_OP_MAX)
         return quamo_fail(QUAMO_ERR_TOO_BIG, "client op: %zu bytes: expected at most %u", size,
                           QUAMO_FOXGLOVE_OP_MAX);
-    if (s_peek(&c) != '{') return s_bad(&c, QUAMO_ERR_PARSE, "a JSON object {\"op\": ...}");
-    c.i++;
-    c.depth = 1;
-    if (s_peek(&c) != '}')
-        for (;;) {
-            char key[24];
-            if ((e = s_string(&c, key, sizeof key)) != QUAMO_OK) return e;
-            if (s_peek(&c) != ':') return s_bad(&c, QUAMO_ERR_PARSE, "':' after a key");
-            c.i++;
-            s_peek(&c);
-            if (strcmp(key, "op") == 0) {
-                if (s_peek(&c) != '"') return s_bad(&c, QUAMO_ERR_INVALID, "\"op\" to be a string");
-                if ((e = s_string(&c, op->name, sizeof op->name)) != QUAMO_OK) return e;
-                have_op = 1;
-            } else {
-                if (strcmp(key, "subscriptions") == 0) subs_at = c.i + 1;
-                if (strcmp(key, "subscriptionIds") == 0) ids_at = c.i + 1;
-                if ((e = s_skip(&c)) != QUAMO_OK) return e;
-            }
-            int ch = s_peek(&c);
-            if (ch == '}') break;
-            if (ch != ',') return s_bad(&c, QUAMO_ERR_PARSE, "',' or '}'");
-            c.i++;
-        }
-    c.i++;
-    if (s_peek(&c) != -1) return s_bad(&c, QUAMO_ERR_PARSE, "nothing after the object");
-    if (!have_op) return quamo_fail(QUAMO_ERR_INVALID, "client op: expected an \"op\" key");
-    if (strcmp(op->name, "subscribe") == 0) {
-        if (!subs_at)
-            return quamo_fail(QUAMO_ERR_INVALID, "client op subscribe: expected \"subscriptions\"");
-        op->kind = QUAMO_FOXGLOVE_SUBSCRIBE;
-        c.i = subs_at - 1;
-        c.depth = 1;
-        return s_subscriptions(&c, op);
-    }
-    if (strcmp(op->name, "unsubscribe") == 0) {
-        if (!ids_at)
-            return quamo_fail(QUAMO_ERR_INVALID,
-                              "client op unsubscribe: expected \"subscriptionIds\"");
-        op->kind = QUAMO_FOXGLOVE_UNSUBSCRIBE;
-        c.i = ids_at - 1;
-        c.depth = 1;
-        return s_ids(&c, op);
-    }
-    return QUAMO_OK;
+    json_error_t err;
+    /* length-bounded (text is not NUL-terminated); jansson refuses a NULL buffer even empty */
+    json_t *root = json_loadb(size ? text : "", size, JSON_REJECT_DUPLICATES, &err);
+    if (!root) return s_syntax(&err);
+    quamo_err e = s_op(root, op);
+    json_decref(root);
+    return e;
 }
 
 void quamo_foxglove_message_header(uint8_t out[QUAMO_FOXGLOVE_HEADER_BYTES], uint32_t sub_id,
