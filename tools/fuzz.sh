@@ -197,11 +197,13 @@ QUAMO_FUZZ_SEED_OUT=$seeds/image "$build/fuzz/fuzz_image" -runs=0 "$seeds/image"
 QUAMO_FUZZ_SEED_OUT=$seeds/regressor "$build/fuzz/fuzz_regressor" -runs=0 "$seeds/regressor" >/dev/null 2>&1
 
 
-# the Foxglove client ops quamo-bridge parses (docs/bridge.md): each op it knows, one it does not
+# the Foxglove client ops quamo-bridge parses (docs/bridge.md): each op it knows, one it does not,
+# one nested to the limit (jansson is not instrumented: the seeds lead into our checks)
 if [ -d "$seeds/foxglove_op" ]; then
   printf '%s' '{"op":"subscribe","subscriptions":[{"id":1,"channelId":3},{"id":2,"channelId":4}]}' > "$seeds/foxglove_op/subscribe"
   printf '%s' '{"op":"unsubscribe","subscriptionIds":[1,2,4294967295]}' > "$seeds/foxglove_op/unsubscribe"
   printf '%s' '{ "op" : "getParameters", "parameterNames": ["a\u00e9", null, true, -1.5e3], "id": "x" }' > "$seeds/foxglove_op/other"
+  printf '%s' '{"op":"subscribe","subscriptions":[{"id":1,"channelId":2,"x":[[[[[[[[[[[[{}]]]]]]]]]]]]}]}' > "$seeds/foxglove_op/deep"
 fi
 
 # the request paths quamo-bridge's HTTP side checks: the page, a vendor file, a traversal

@@ -2,12 +2,20 @@
  * text message a WebSocket client sends (quamo_foxglove_parse_op), on the bytes exactly as given
  * (not NUL-terminated: a copy of exactly size bytes on the heap, so ASan sees a read past the
  * end). A parsed op is checked against the header's promises (kind, count, a NUL-terminated
- * name); every error must come with a message. */
+ * name without control characters); every error must come with a message of one line (the
+ * bridge logs it and sends it back). */
 #include "quamo/foxglove.h"
 
 #include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
+
+static int s_has_control(const char *s)
+{
+    for (; *s; s++)
+        if ((unsigned char)*s < 0x20 || *s == 0x7F) return 1;
+    return 0;
+}
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 {
@@ -23,7 +31,8 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
             op.kind != QUAMO_FOXGLOVE_UNSUPPORTED)
             abort();
         if (op.kind == QUAMO_FOXGLOVE_UNSUPPORTED && op.n != 0) abort();
-    } else if (quamo_last_error()[0] == '\0') {
+        if (s_has_control(op.name)) abort();
+    } else if (quamo_last_error()[0] == '\0' || s_has_control(quamo_last_error())) {
         abort();
     }
     free(text);
