@@ -58,7 +58,9 @@ pkg_check_modules(FFMPEG REQUIRED IMPORTED_TARGET libavformat libavcodec libswsc
 pkg_check_modules(LIBCAMERA REQUIRED IMPORTED_TARGET libcamera)
 pkg_check_modules(LIBLO REQUIRED IMPORTED_TARGET liblo)
 pkg_check_modules(LWS REQUIRED IMPORTED_TARGET libwebsockets) # quamo-bridge (src/bridge)
-pkg_check_modules(JANSSON REQUIRED IMPORTED_TARGET jansson) # its client ops (src/bridge/foxglove.c)
+# strict JSON: quamo-bridge's client ops (src/bridge/foxglove.c), the DeepMimic and AMP files
+# (src/mocap/deepmimic.c, ampcsv.c)
+pkg_check_modules(JANSSON REQUIRED IMPORTED_TARGET jansson)
 find_program(PROTOC_C protoc-c REQUIRED)
 
 # --- protobuf: generated C code and an embedded FileDescriptorSet, build tree only ---
@@ -165,7 +167,7 @@ quamo_floor(image FOLDERS image FLOORS common SOURCES ${CMAKE_SOURCE_DIR}/src/im
 set_source_files_properties(${CMAKE_SOURCE_DIR}/src/image/libcamera_shim.cpp PROPERTIES
                             COMPILE_OPTIONS "-std=c++17")
 quamo_floor(body FOLDERS body FLOORS math)                           # 2
-quamo_floor(mocap FOLDERS mocap FLOORS body)                         # 3
+quamo_floor(mocap FOLDERS mocap FLOORS body LIBS PkgConfig::JANSSON)  # 3
 quamo_floor(filter FOLDERS filter FLOORS body)                       # 3
 quamo_floor(robot FOLDERS robot FLOORS body yaml LIBS PkgConfig::LIBXML2) # 3
 quamo_floor(vision FOLDERS vision FLOORS body tflite image)          # 3
