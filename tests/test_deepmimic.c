@@ -123,32 +123,35 @@ static void test_corrupt(void)
     char *w = buf + sprintf(buf, "{\"Frames\": [\n");
     w = s_frame(w, 0.05, -1.0, 0.0);
     sprintf(w, ",\n[0.1, 2, 3]]}\n");
-    s_bad("width.txt", buf, "width.txt:3: frame 1 has 3 numbers, expected 44");
-    s_bad("trunc.txt", "{\"Frames\": [[0.03, 1, 2,", "trunc.txt:1: expected a JSON value");
-    s_bad("nonnum.txt", "{\"Frames\": [[0.03, \"x\"]]}", "expected 44");
-    s_bad("noframes.txt", "{\"Loop\": \"wrap\"}", "Frames");
-    s_bad("deep.txt",
+    s_bad("width.txt", buf,
+          "width.txt: Frames[1]: expected 44 numbers (dt, root position, root quaternion, then "
+          "the joints of character.txt), got 3");
+    s_bad("trunc.txt", "{\"Frames\": [[0.03, 1, 2,",
+          "trunc.txt:1:24: ']' expected near end of file");
+    s_bad("nonnum.txt", "{\"Frames\": [[0.03, \"x\"]]}", "nonnum.txt: Frames[0]: expected 44");
+    s_bad("noframes.txt", "{\"Loop\": \"wrap\"}", "noframes.txt: expected a non-empty \"Frames\"");
+    s_bad("unclosed.txt",
           "{\"Frames\": [[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[["
           "[[[[[[[[[[[[[[[[[[[[[[[[[[[]]]]}",
-          "nested deeper");
-    /* a string that ends the file after '\\' or inside '\\u12': the reader stepped past the
-       terminating NUL and read beyond the buffer (a sanitizer build failed, a plain one printed
-       bytes from past the end) */
-    s_bad("esc_eof.txt", "{\"Frames\": \"\\", "expected an escape after '\\', found 'end of file'");
-    s_bad("u12_eof.txt", "{\"Frames\": \"\\u12",
-          "u12_eof.txt:1: expected 4 hex digits after \\u, found 'end of file'");
-    s_bad("u12_bad.txt", "{\"Frames\": \"\\u12zz\"}", "expected 4 hex digits after \\u, found 'zz");
+          "unclosed.txt:1:114: ']' expected near '}'");
+    /* a string that ends the file after '\\' or inside '\\u12' (our own reader once stepped past
+       the terminating NUL there and read beyond the buffer) */
+    s_bad("esc_eof.txt", "{\"Frames\": \"\\", "esc_eof.txt:1:13: invalid escape near '\"\\'");
+    s_bad("u12_eof.txt", "{\"Frames\": \"\\u12", "u12_eof.txt:1:16: invalid escape near '\"\\u12'");
+    s_bad("u12_bad.txt", "{\"Frames\": \"\\u12zz\"}",
+          "u12_bad.txt:1:17: invalid escape near '\"\\u12z'");
     /* an all-zero quaternion is no rotation (the root's, then the chest's) */
     w = buf + sprintf(buf, "{\"Frames\": [\n");
     w = s_frame(w, 0.05, -1.0, 0.0);
     sprintf(w, "]}\n");
     char *q = strstr(buf, "1, 0, 0, 0");
     memcpy(q, "0, 0, 0, 0", 10);
-    s_bad("zero_root_q.txt", buf, "zero_root_q.txt:2: frame 0 value 4: joint root quaternion has norm 0");
+    s_bad("zero_root_q.txt", buf,
+          "zero_root_q.txt: Frames[0][4]: joint root quaternion has norm 0");
     memcpy(q, "1, 0, 0, 0", 10);
     q = strstr(q + 10, "1, 0, 0, 0");
     memcpy(q, "0, 0, 0, 0", 10);
-    s_bad("zero_chest_q.txt", buf, "frame 0 value 8: joint chest quaternion has norm 0");
+    s_bad("zero_chest_q.txt", buf, "Frames[0][8]: joint chest quaternion has norm 0");
     /* frame durations of 1e-300 s: a rate of 1e300 Hz */
     w = buf + sprintf(buf, "{\"Frames\": [\n");
     w = s_frame(w, 1e-300, -1.0, 0.0);

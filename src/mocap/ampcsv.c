@@ -4,16 +4,16 @@
  * root_x,root_y,root_z,<body>_qx,<body>_qy,<body>_qz,<body>_qw,... and one row per frame:
  * root translation (metres, Z-up) and each body's local quaternion in xyzw order (pelvis =
  * global). The skeleton (names, parents, local translations) is amp_humanoid_skeleton.json
- * beside the CSV. Z-up, x forward, y to the left.
+ * beside the CSV, read by jansson (quamo_text_load_json). Z-up, x forward, y to the left.
  */
 #include "mocap/frames.h"
 #include "mocap/humanoid.h"
-#include "mocap/json.h"
 #include "mocap/retarget.h"
 #include "mocap/text.h"
 #include "quamo/mocap.h"
 #include "quamo/quat.h"
 
+#include <jansson.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -29,55 +29,60 @@ typedef struct {
 
 static int s_skeleton(const char *path, amp_body *bs, int *n)
 {
-    quamo_text t;
-    quamo_json_doc doc;
-    memset(&doc, 0, sizeof doc);
+    json_t *root = quamo_text_load_json(path);
     int rc = -1;
-    if (quamo_text_open(&t, path) != QUAMO_OK) return -1;
-    if (quamo_json_parse(t.data, t.name, &doc) != QUAMO_OK) goto done;
-    const quamo_json *nm = quamo_json_get(doc.root, "node_names");
-    const quamo_json *pa = quamo_json_get(doc.root, "parent_indices");
-    const quamo_json *tr = quamo_json_get(doc.root, "local_translation_m");
-    if (!nm || !pa || !tr || nm->type != QJ_ARRAY || pa->type != QJ_ARRAY ||
-        tr->type != QJ_ARRAY || nm->count < 2 || nm->count > MAX_BODIES ||
-        pa->count != nm->count || tr->count != nm->count) {
+    if (!root) return -1;
+    const json_t *nm = json_object_get(root, "node_names");
+    const json_t *pa = json_object_get(root, "parent_indices");
+    const json_t *tr = json_object_get(root, "local_translation_m");
+    size_t count = json_array_size(nm);
+    if (!json_is_array(nm) || !json_is_array(pa) || !json_is_array(tr) || count < 2 ||
+        count > MAX_BODIES || json_array_size(pa) != count || json_array_size(tr) != count) {
         quamo_fail(QUAMO_ERR_PARSE,
                    "%s: expected arrays node_names, parent_indices, local_translation_m of equal "
                    "length 2..%d",
-                   t.name, MAX_BODIES);
+                   path, MAX_BODIES);
         goto done;
     }
-    for (int i = 0; i < nm->count; i++) {
-        const quamo_json *s = quamo_json_at(nm, i), *p = quamo_json_at(pa, i),
-                         *v = quamo_json_at(tr, i);
-        if (s->type != QJ_STRING || p->type != QJ_NUMBER || v->type != QJ_ARRAY || v->count != 3) {
-            quamo_fail(QUAMO_ERR_PARSE, "%s:%d: body %d: expected a name, a parent index and 3 numbers",
-                       t.name, s->line, i);
+    for (int i = 0; i < (int)count; i++) {
+        const json_t *s = json_array_get(nm, (size_t)i), *p = json_array_get(pa, (size_t)i),
+                     *v = json_array_get(tr, (size_t)i);
+        if (!json_is_string(s)) {
+            quamo_fail(QUAMO_ERR_PARSE, "%s: node_names[%d]: expected a string", path, i);
             goto done;
         }
-        int par = p->number >= -1 && p->number < i ? (int)p->number : -2; /* no UB cast */
-        if (par != p->number || par >= i || (i == 0) != (par < 0) || par < -1) {
-            quamo_fail(QUAMO_ERR_PARSE, "%s:%d: body %d: parent %g must come before it (root -1 first)",
-                       t.name, p->line, i, p->number);
+        if (!json_is_number(p)) {
+            quamo_fail(QUAMO_ERR_PARSE, "%s: parent_indices[%d]: expected a number", path, i);
             goto done;
         }
-        snprintf(bs[i].name, sizeof bs[i].name, "%s", s->string);
+        if (!json_is_array(v) || json_array_size(v) != 3) {
+            quamo_fail(QUAMO_ERR_PARSE, "%s: local_translation_m[%d]: expected 3 numbers", path, i);
+            goto done;
+        }
+        double pv = json_number_value(p);
+        int par = pv >= -1 && pv < i ? (int)pv : -2; /* no UB cast */
+        if (par != pv || par >= i || (i == 0) != (par < 0) || par < -1) {
+            quamo_fail(QUAMO_ERR_PARSE,
+                       "%s: parent_indices[%d]: parent %g must come before it (root -1 first)",
+                       path, i, pv);
+            goto done;
+        }
+        snprintf(bs[i].name, sizeof bs[i].name, "%s", json_string_value(s));
         bs[i].parent = par;
         for (int k = 0; k < 3; k++) {
-            const quamo_json *c = quamo_json_at(v, k);
-            if (c->type != QJ_NUMBER) {
-                quamo_fail(QUAMO_ERR_PARSE, "%s:%d: body %d translation: expected numbers", t.name,
-                           c->line, i);
+            const json_t *c = json_array_get(v, (size_t)k);
+            if (!json_is_number(c)) {
+                quamo_fail(QUAMO_ERR_PARSE, "%s: local_translation_m[%d][%d]: expected a number",
+                           path, i, k);
                 goto done;
             }
-            bs[i].t[k] = c->number;
+            bs[i].t[k] = json_number_value(c);
         }
     }
-    *n = nm->count;
+    *n = (int)count;
     rc = 0;
 done:
-    quamo_json_free(&doc);
-    quamo_text_close(&t);
+    json_decref(root);
     return rc;
 }
 

@@ -4,15 +4,17 @@
  * character in ID order: spherical = quaternion wxyz (4), revolute = angle about z (1), fixed =
  * nothing], ...]}; frame i lasts dt_i (the last dt is usually 0). Character: the Skeleton.Joints
  * of characters/humanoid3d.txt (Attach offsets in metres). Y-up, x forward, z to the right.
+ * Both files are JSON, read by jansson (quamo_text_load_json); errors name the member and index
+ * ("Frames[12][5]"), a syntax error its line and column.
  */
 #include "mocap/frames.h"
 #include "mocap/humanoid.h"
-#include "mocap/json.h"
 #include "mocap/retarget.h"
 #include "mocap/text.h"
 #include "quamo/mocap.h"
 #include "quamo/quat.h"
 
+#include <jansson.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -28,82 +30,83 @@ typedef struct {
     double attach[3];
 } dm_joint;
 
-static int s_num(const quamo_json *o, const char *key, double *v, const char *file, int line)
+/* Member key of joint i (the object j) as a number, integer or real, into *v. */
+static int s_num(const json_t *j, int i, const char *key, double *v, const char *file)
 {
-    const quamo_json *n = quamo_json_get(o, key);
-    if (!n || n->type != QJ_NUMBER) {
-        quamo_fail(QUAMO_ERR_PARSE, "%s:%d: expected a number member \"%s\"", file, line, key);
+    const json_t *n = json_object_get(j, key);
+    if (!json_is_number(n)) {
+        quamo_fail(QUAMO_ERR_PARSE, "%s: Skeleton.Joints[%d].%s: expected a number", file, i, key);
         return -1;
     }
-    *v = n->number;
+    *v = json_number_value(n);
     return 0;
 }
 
 static int s_character(const char *path, dm_joint *js, int *n)
 {
-    quamo_text t;
-    quamo_json_doc doc;
-    memset(&doc, 0, sizeof doc);
+    json_t *root = quamo_text_load_json(path);
     int rc = -1;
-    if (quamo_text_open(&t, path) != QUAMO_OK) return -1;
-    if (quamo_json_parse(t.data, t.name, &doc) != QUAMO_OK) goto done;
-    const quamo_json *sk = quamo_json_get(doc.root, "Skeleton");
-    const quamo_json *arr = quamo_json_get(sk, "Joints");
-    if (!arr || arr->type != QJ_ARRAY || arr->count < 2 || arr->count > MAX_JOINTS) {
-        quamo_fail(QUAMO_ERR_PARSE, "%s: expected \"Skeleton\": {\"Joints\": [2..%d joints]}", t.name,
+    if (!root) return -1;
+    const json_t *arr = json_object_get(json_object_get(root, "Skeleton"), "Joints");
+    size_t count = json_array_size(arr);
+    if (!json_is_array(arr) || count < 2 || count > MAX_JOINTS) {
+        quamo_fail(QUAMO_ERR_PARSE, "%s: expected \"Skeleton\": {\"Joints\": [2..%d joints]}", path,
                    MAX_JOINTS);
         goto done;
     }
-    int i = 0;
-    for (const quamo_json *j = arr->child; j; j = j->next, i++) {
+    for (int i = 0; i < (int)count; i++) {
         dm_joint *d = &js[i];
         double id, parent, th[3];
-        const quamo_json *nm = quamo_json_get(j, "Name"), *ty = quamo_json_get(j, "Type");
-        if (j->type != QJ_OBJECT || !nm || nm->type != QJ_STRING || !ty || ty->type != QJ_STRING) {
-            quamo_fail(QUAMO_ERR_PARSE, "%s:%d: joint %d: expected an object with \"Name\" and \"Type\"",
-                       t.name, j->line, i);
+        const json_t *j = json_array_get(arr, (size_t)i);
+        const json_t *nm = json_object_get(j, "Name"), *ty = json_object_get(j, "Type");
+        if (!json_is_string(nm) || !json_is_string(ty)) {
+            quamo_fail(QUAMO_ERR_PARSE,
+                       "%s: Skeleton.Joints[%d]: expected an object with strings \"Name\" and "
+                       "\"Type\"",
+                       path, i);
             goto done;
         }
-        if (s_num(j, "ID", &id, t.name, j->line) || s_num(j, "Parent", &parent, t.name, j->line) ||
-            s_num(j, "AttachX", &d->attach[0], t.name, j->line) ||
-            s_num(j, "AttachY", &d->attach[1], t.name, j->line) ||
-            s_num(j, "AttachZ", &d->attach[2], t.name, j->line) ||
-            s_num(j, "AttachThetaX", &th[0], t.name, j->line) ||
-            s_num(j, "AttachThetaY", &th[1], t.name, j->line) ||
-            s_num(j, "AttachThetaZ", &th[2], t.name, j->line))
+        if (s_num(j, i, "ID", &id, path) || s_num(j, i, "Parent", &parent, path) ||
+            s_num(j, i, "AttachX", &d->attach[0], path) ||
+            s_num(j, i, "AttachY", &d->attach[1], path) ||
+            s_num(j, i, "AttachZ", &d->attach[2], path) ||
+            s_num(j, i, "AttachThetaX", &th[0], path) ||
+            s_num(j, i, "AttachThetaY", &th[1], path) || s_num(j, i, "AttachThetaZ", &th[2], path))
             goto done;
         /* compared as doubles: a huge or fractional ID or parent is refused, never cast */
         if (id != (double)i || parent != floor(parent) || parent < -1 || parent >= i ||
             (i == 0) != (parent < 0)) {
             quamo_fail(QUAMO_ERR_PARSE,
-                       "%s:%d: joint %d: expected ID %d and a parent before it (root first)", t.name,
-                       j->line, i, i);
+                       "%s: Skeleton.Joints[%d]: expected ID %d and a parent before it (root "
+                       "first)",
+                       path, i, i);
             goto done;
         }
         if (th[0] != 0 || th[1] != 0 || th[2] != 0) {
-            quamo_fail(QUAMO_ERR_UNSUPPORTED, "%s:%d: joint %s: non-zero AttachTheta is not supported",
-                       t.name, j->line, nm->string);
+            quamo_fail(QUAMO_ERR_UNSUPPORTED,
+                       "%s: Skeleton.Joints[%d]: joint %s: non-zero AttachTheta is not supported",
+                       path, i, json_string_value(nm));
             goto done;
         }
         d->parent = (int)parent;
-        snprintf(d->name, sizeof d->name, "%s", nm->string);
-        const char *s = ty->string;
+        snprintf(d->name, sizeof d->name, "%s", json_string_value(nm));
+        const char *s = json_string_value(ty);
         d->type = !strcmp(s, "none") ? T_NONE
                   : !strcmp(s, "spherical") ? T_SPHERICAL
                   : !strcmp(s, "revolute") ? T_REVOLUTE
                   : !strcmp(s, "fixed") ? T_FIXED : -1;
         if (d->type < 0 || (i > 0 && d->type == T_NONE)) {
             quamo_fail(QUAMO_ERR_UNSUPPORTED,
-                       "%s:%d: joint %s type '%s': expected spherical, revolute or fixed", t.name,
-                       j->line, d->name, s);
+                       "%s: Skeleton.Joints[%d]: joint %s type '%s': expected spherical, revolute "
+                       "or fixed",
+                       path, i, d->name, s);
             goto done;
         }
     }
-    *n = i;
+    *n = (int)count;
     rc = 0;
 done:
-    quamo_json_free(&doc);
-    quamo_text_close(&t);
+    json_decref(root);
     return rc;
 }
 
@@ -187,35 +190,40 @@ static int s_setup(quamo_retarget *rt, const char *character_path, dm_joint *js,
     return 0;
 }
 
-/* Frame fi (the JSON array f) into vals: width numbers, the first a dt of 0..10 s. */
-static quamo_err s_parse_frame(const quamo_json *f, int fi, int width, const char *name,
+/* Frames[fi] (f) into vals: width numbers, the first a dt of 0..10 s. */
+static quamo_err s_parse_frame(const json_t *f, size_t fi, int width, const char *name,
                                const char *character_path, double *vals)
 {
-    if (f->type != QJ_ARRAY || f->count != width)
-        return quamo_fail(QUAMO_ERR_PARSE, "%s:%d: frame %d has %d numbers, expected %d (dt, root "
-                          "position, root quaternion, then the joints of %s)",
-                          name, f->line, fi, f->type == QJ_ARRAY ? f->count : 0, width,
-                          quamo_text_basename(character_path));
-    int k = 0;
-    for (const quamo_json *v = f->child; v; v = v->next, k++) {
-        if (v->type != QJ_NUMBER)
-            return quamo_fail(QUAMO_ERR_PARSE, "%s:%d: frame %d value %d: expected a number",
-                              name, v->line, fi, k);
-        vals[k] = v->number;
+    if (!json_is_array(f))
+        return quamo_fail(QUAMO_ERR_PARSE,
+                          "%s: Frames[%zu]: expected an array of %d numbers (dt, root position, "
+                          "root quaternion, then the joints of %s)",
+                          name, fi, width, quamo_text_basename(character_path));
+    if (json_array_size(f) != (size_t)width)
+        return quamo_fail(QUAMO_ERR_PARSE,
+                          "%s: Frames[%zu]: expected %d numbers (dt, root position, root "
+                          "quaternion, then the joints of %s), got %zu",
+                          name, fi, width, quamo_text_basename(character_path), json_array_size(f));
+    for (int k = 0; k < width; k++) {
+        const json_t *v = json_array_get(f, (size_t)k);
+        if (!json_is_number(v))
+            return quamo_fail(QUAMO_ERR_PARSE, "%s: Frames[%zu][%d]: expected a number", name, fi,
+                              k);
+        vals[k] = json_number_value(v);
     }
     if (vals[0] < 0 || vals[0] > 10)
-        return quamo_fail(QUAMO_ERR_PARSE, "%s:%d: frame %d: dt %g: expected 0..10 s", name,
-                          f->line, fi, vals[0]);
+        return quamo_fail(QUAMO_ERR_PARSE, "%s: Frames[%zu][0]: dt %g: expected 0..10 s", name, fi,
+                          vals[0]);
     return QUAMO_OK;
 }
 
-/* The quaternions of frame fi (root, then each spherical joint) must be rotations: each is
+/* The quaternions of Frames[fi] (root, then each spherical joint) must be rotations: each is
  * normalized, so any norm in DM_QUAT_NORM_MIN..MAX is accepted (the shared motions have
  * 0.58..1.12), but an all-zero (or absurd) one has no direction. */
 #define DM_QUAT_NORM_MIN 0.1
 #define DM_QUAT_NORM_MAX 10.0
 static quamo_err s_check_quats(const dm_joint *js, int n, const double *vals, const char *name,
-                               int line, int fi)
+                               size_t fi)
 {
     for (int i = 0, k = 4; i < n; i++) {
         if (i > 0 && js[i].type != T_SPHERICAL) {
@@ -225,19 +233,17 @@ static quamo_err s_check_quats(const dm_joint *js, int n, const double *vals, co
         double nq = quamo_quat_norm(vals + k);
         if (!(nq >= DM_QUAT_NORM_MIN && nq <= DM_QUAT_NORM_MAX))
             return quamo_fail(QUAMO_ERR_INVALID,
-                              "%s:%d: frame %d value %d: joint %s quaternion has norm %g: "
-                              "expected a rotation (norm %g..%g, w x y z)",
-                              name, line, fi, k, js[i].name, nq, DM_QUAT_NORM_MIN,
-                              DM_QUAT_NORM_MAX);
+                              "%s: Frames[%zu][%d]: joint %s quaternion has norm %g: expected a "
+                              "rotation (norm %g..%g, w x y z)",
+                              name, fi, k, js[i].name, nq, DM_QUAT_NORM_MIN, DM_QUAT_NORM_MAX);
         k = i == 0 ? 8 : k + 4;
     }
     return QUAMO_OK;
 }
 
-/* Poses frame fi (values vals, at line), retargets it and appends it to fr at time_s. */
+/* Poses Frames[fi] (values vals), retargets it and appends it to fr at time_s. */
 static quamo_err s_push_frame(const dm_joint *js, int n, const double *vals, quamo_retarget *rt,
-                              const char *name, int line, int fi, double time_s,
-                              quamo_frames *fr)
+                              const char *name, size_t fi, double time_s, quamo_frames *fr)
 {
     double pos[MAX_JOINTS][3], rot[MAX_JOINTS][4];
     s_fk(js, n, vals, pos, rot);
@@ -245,23 +251,21 @@ static quamo_err s_push_frame(const dm_joint *js, int n, const double *vals, qua
     double res;
     if (quamo_retarget_frame(rt, (const double(*)[3])pos, (const double(*)[4])rot, &pose, &res) !=
         QUAMO_OK)
-        return quamo_fail(QUAMO_ERR_INVALID, "%s:%d: frame %d: %s", name, line, fi,
-                          quamo_last_error());
+        return quamo_fail(QUAMO_ERR_INVALID, "%s: Frames[%zu]: %s", name, fi, quamo_last_error());
     quamo_err e = quamo_frames_push(fr, &pose, time_s, res, 0.0);
-    if (e != QUAMO_OK)
-        return quamo_fail(e, "%s:%d: frame %d: %s", name, line, fi, quamo_last_error());
+    if (e != QUAMO_OK) return quamo_fail(e, "%s: Frames[%zu]: %s", name, fi, quamo_last_error());
     return QUAMO_OK;
 }
 
 /* The nominal rate: 1 / the median positive dt of the n frames (0 when none is positive).
  * Reorders dts. */
-static double s_nominal_rate(double *dts, int n)
+static double s_nominal_rate(double *dts, size_t n)
 {
-    int m2 = 0;
-    for (int i = 0; i < n; i++)
+    size_t m2 = 0;
+    for (size_t i = 0; i < n; i++)
         if (dts[i] > 0) dts[m2++] = dts[i];
     if (!m2) return 0;
-    qsort(dts, (size_t)m2, sizeof *dts, s_cmp);
+    qsort(dts, m2, sizeof *dts, s_cmp);
     return 1.0 / dts[m2 / 2];
 }
 
@@ -269,10 +273,7 @@ quamo_clip *quamo_deepmimic_load(const char *path, const char *character_path,
                                  const quamo_mocap_options *opt, quamo_mocap_info *info)
 {
     quamo_clip *clip = NULL;
-    quamo_text t;
-    memset(&t, 0, sizeof t);
-    quamo_json_doc doc;
-    memset(&doc, 0, sizeof doc);
+    json_t *root = NULL;
     quamo_frames fr;
     memset(&fr, 0, sizeof fr);
     dm_joint js[MAX_JOINTS];
@@ -291,34 +292,33 @@ quamo_clip *quamo_deepmimic_load(const char *path, const char *character_path,
     }
     if (s_setup(rt, character_path, js, &n, &width) != 0) goto fail;
 
-    if (quamo_text_open(&t, path) != QUAMO_OK) goto fail;
-    const char *name = t.name;
-    if (quamo_json_parse(t.data, name, &doc) != QUAMO_OK) goto fail;
-    const quamo_json *frames = quamo_json_get(doc.root, "Frames");
-    if (!frames || frames->type != QJ_ARRAY || frames->count == 0) {
-        quamo_fail(QUAMO_ERR_PARSE, "%s:%d: expected a non-empty \"Frames\" array", name,
-                   frames ? frames->line : 1);
+    root = quamo_text_load_json(path);
+    if (!root) goto fail;
+    const json_t *frames = json_object_get(root, "Frames");
+    size_t count = json_array_size(frames); /* at most QUAMO_MOCAP_MAX_JSON_VALUES */
+    if (count == 0) {
+        quamo_fail(QUAMO_ERR_PARSE, "%s: expected a non-empty \"Frames\" array", path);
         goto fail;
     }
-    dts = malloc((size_t)frames->count * sizeof *dts);
+    dts = malloc(count * sizeof *dts);
     if (!dts) {
-        quamo_fail(QUAMO_ERR_NOMEM, "%s: out of memory", name);
+        quamo_fail(QUAMO_ERR_NOMEM, "%s: out of memory", path);
         goto fail;
     }
     double time = 0;
-    int fi = 0;
-    for (const quamo_json *f = frames->child; f; f = f->next, fi++) {
-        if (s_parse_frame(f, fi, width, name, character_path, vals) != QUAMO_OK ||
-            s_check_quats(js, n, vals, name, f->line, fi) != QUAMO_OK ||
-            s_push_frame(js, n, vals, rt, name, f->line, fi, time, &fr) != QUAMO_OK)
+    for (size_t fi = 0; fi < count; fi++) {
+        if (s_parse_frame(json_array_get(frames, fi), fi, width, path, character_path, vals) !=
+                QUAMO_OK ||
+            s_check_quats(js, n, vals, path, fi) != QUAMO_OK ||
+            s_push_frame(js, n, vals, rt, path, fi, time, &fr) != QUAMO_OK)
             goto fail;
         dts[fi] = vals[0];
         time += vals[0];
     }
-    double rate = s_nominal_rate(dts, fi);
+    double rate = s_nominal_rate(dts, count);
     if (!(rate > 0)) {
         quamo_fail(QUAMO_ERR_INVALID, "%s: every frame has dt 0: expected positive frame durations",
-                   name);
+                   path);
         goto fail;
     }
     /* a trailing frame with dt 0 of the previous one would duplicate a time: keep order */
@@ -334,7 +334,6 @@ fail:
     free(dts);
     free(rt);
     quamo_frames_free(&fr);
-    quamo_json_free(&doc);
-    quamo_text_close(&t);
+    json_decref(root);
     return clip;
 }

@@ -3,6 +3,7 @@
 
 #include <ctype.h>
 #include <errno.h>
+#include <jansson.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -66,6 +67,44 @@ void quamo_text_close(quamo_text *t)
     free(t->data);
     t->data = NULL;
     t->pos = NULL;
+}
+
+/* An upper bound on the values of the JSON text s[n]: each is the root or an element (or
+ * member) of a container, which holds one more than the commas inside it; so one plus the
+ * '[', '{' and ',' bytes (those in strings too, which only overcount) bounds them before jansson
+ * allocates any. */
+static size_t s_json_values_at_most(const char *s, size_t n)
+{
+    size_t k = 1;
+    for (size_t i = 0; i < n; i++)
+        k += s[i] == ',' || s[i] == '[' || s[i] == '{';
+    return k;
+}
+
+json_t *quamo_text_load_json(const char *path)
+{
+    quamo_text t;
+    json_t *root = NULL;
+    if (quamo_text_open(&t, path) != QUAMO_OK) return NULL;
+    size_t values = s_json_values_at_most(t.data, t.size);
+    if (values > QUAMO_MOCAP_MAX_JSON_VALUES) {
+        quamo_fail(QUAMO_ERR_TOO_BIG,
+                   "%s: up to %zu JSON values (counted by ',', '[' and '{'): expected at most %d",
+                   t.name, values, QUAMO_MOCAP_MAX_JSON_VALUES);
+        goto done;
+    }
+    json_error_t err;
+    root = json_loadb(t.data, t.size, JSON_REJECT_DUPLICATES, &err);
+    if (!root) {
+        enum json_error_code code = json_error_code(&err);
+        quamo_fail(code == json_error_stack_overflow  ? QUAMO_ERR_TOO_BIG
+                   : code == json_error_out_of_memory ? QUAMO_ERR_NOMEM
+                                                      : QUAMO_ERR_PARSE,
+                   "%s:%d:%d: %s", t.name, err.line, err.column, err.text);
+    }
+done:
+    quamo_text_close(&t);
+    return root;
 }
 
 char *quamo_text_next_line(quamo_text *t)
