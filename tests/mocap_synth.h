@@ -49,6 +49,38 @@ static inline const char *synth_write(const char *name, const char *text)
     return p;
 }
 
+/* Copies the JSON text in to out (cap bytes) with every integer written as a real ("-1" as
+ * "-1.0"; strings untouched), for a reader that must take both alike. Returns out, or NULL when
+ * it does not fit. */
+static inline char *synth_reals(const char *in, char *out, size_t cap)
+{
+    size_t k = 0;
+    for (const char *p = in; *p;) {
+        size_t n = 1;
+        int integer = 0;
+        if (*p == '"') { /* a string, escapes included, as it is */
+            while (p[n] && p[n] != '"')
+                n += p[n] == '\\' && p[n + 1] ? 2 : 1;
+            n += p[n] == '"';
+        } else if (*p == '-' || (*p >= '0' && *p <= '9')) {
+            n = strspn(p, "0123456789+-.eE");
+            integer = 1;
+            for (size_t i = 0; i < n; i++)
+                integer &= !strchr(".eE", p[i]);
+        }
+        if (k + n + 3 > cap) return NULL;
+        memcpy(out + k, p, n);
+        k += n;
+        p += n;
+        if (integer) {
+            out[k++] = '.';
+            out[k++] = '0';
+        }
+    }
+    out[k] = '\0';
+    return out;
+}
+
 /* Writes iterations mutated copies of base (random bytes replaced, cut at a random point)
  * to dir/name and calls load on each; a loader must never crash (the sanitizer build checks
  * memory) and must set a message when it refuses. Returns the number of refusals without a

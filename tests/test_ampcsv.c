@@ -1,5 +1,6 @@
 /* AMP humanoid CSV: xyzw quaternions and Z-up, checked against the same motion in DeepMimic's
- * wxyz / Y-up JSON (backflip); real clips; corrupt input. */
+ * wxyz / Y-up JSON (backflip); real clips; corrupt input; corrupt skeletons (without the shared
+ * data too). */
 #include "check.h"
 #include "mocap_synth.h"
 #include "quamo/mocap.h"
@@ -32,8 +33,78 @@ static void s_bad(const char *file, const char *text, const char *expect)
     quamo_clip_destroy(&c);
 }
 
+/* The skeleton text (written to file) must be refused saying expect; the CSV is not reached. */
+static void s_bad_skeleton(const char *file, const char *text, const char *expect)
+{
+    const char *skel = synth_write(file, text);
+    quamo_clip *c = quamo_ampcsv_load(synth_write("any.csv", "root_x\n"), skel, NULL, NULL);
+    CHECK(c == NULL, "%s accepted", file);
+    CHECK(strstr(quamo_last_error(), expect) != NULL, "%s: '%s' lacks '%s'", file,
+          quamo_last_error(), expect);
+    printf("  %-12s -> %s\n", file, quamo_last_error());
+    quamo_clip_destroy(&c);
+}
+
+/* The skeleton JSON read by jansson: syntax errors at line:column, duplicate keys refused, and
+ * the array and index named when a value is wrong. */
+static void test_skeleton(void)
+{
+    s_bad_skeleton("syntax.json", "{\"node_names\": [\"a\", \"b\"],\n \"parent_indices\": [-1 0]}",
+                   "syntax.json:2:24: ']' expected near '0'");
+    s_bad_skeleton("dup.json", "{\"node_names\": [\"a\", \"b\"], \"node_names\": [\"a\", \"b\"]}",
+                   "dup.json:1:39: duplicate object key near '\"node_names\"'");
+    static const struct {
+        const char *name, *parent, *translation, *expect;
+    } bad[] = {
+        {"2", "0", "[0, 0, 0]", "body.json: node_names[1]: expected a string"},
+        {"\"b\"", "\"0\"", "[0, 0, 0]", "body.json: parent_indices[1]: expected a number"},
+        {"\"b\"", "0.5", "[0, 0, 0]",
+         "body.json: parent_indices[1]: parent 0.5 must come before it (root -1 first)"},
+        {"\"b\"", "1", "[0, 0, 0]", "body.json: parent_indices[1]: parent 1 must come before it"},
+        {"\"b\"", "0", "[0, 0]", "body.json: local_translation_m[1]: expected 3 numbers"},
+        {"\"b\"", "0", "[0, 0, null]", "body.json: local_translation_m[1][2]: expected a number"},
+        {"\"b\", \"c\"", "0", "[0, 0, 0]",
+         "body.json: expected arrays node_names, parent_indices, local_translation_m of equal "
+         "length 2..64"},
+    };
+    for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {
+        char t[512];
+        snprintf(t, sizeof t,
+                 "{\"node_names\": [\"a\", %s], \"parent_indices\": [-1, %s],\n"
+                 " \"local_translation_m\": [[0, 0, 1], %s]}\n",
+                 bad[i].name, bad[i].parent, bad[i].translation);
+        s_bad_skeleton("body.json", t, bad[i].expect);
+    }
+}
+
+/* The shared skeleton with its integers (the parent indices) written as reals: the same walk,
+ * bit for bit. */
+static void test_reals(const char *skeleton, const char *csv)
+{
+    static char text[1 << 15], reals[1 << 16];
+    FILE *f = fopen(skeleton, "rb");
+    size_t n = f ? fread(text, 1, sizeof text - 1, f) : 0;
+    if (f) fclose(f);
+    text[n] = '\0';
+    CHECK(n > 100 && n < sizeof text - 1, "%s: %zu bytes read", skeleton, n);
+    CHECK(synth_reals(text, reals, sizeof reals) && strstr(reals, "-1.0,"), "no reals written");
+    quamo_clip *a = quamo_ampcsv_load(csv, skeleton, NULL, NULL);
+    quamo_clip *b = quamo_ampcsv_load(csv, synth_write("reals.json", reals), NULL, NULL);
+    CHECK(a && b, "%s", quamo_last_error());
+    if (a && b)
+        CHECK(a->frames == b->frames &&
+                  memcmp(a->poses, b->poses, (size_t)a->frames * sizeof *a->poses) == 0,
+              "integer and real parent indices read differently");
+    quamo_clip_destroy(&a);
+    quamo_clip_destroy(&b);
+}
+
 int main(void)
 {
+    test_skeleton();
+    int rc = check_report(); /* a failure shows without the shared data too */
+    synth_cleanup();
+    if (rc) return rc;
     const char *dir = check_data_dir_or_skip("mocap/amp_cmu/csv");
     char p[1024], q[1024];
     snprintf(s_skel, sizeof s_skel, "%s/mocap/amp_cmu/csv/amp_humanoid_skeleton.json", dir);
@@ -58,6 +129,8 @@ int main(void)
     }
     quamo_clip_destroy(&a);
     quamo_clip_destroy(&d);
+    snprintf(p, sizeof p, "%s/mocap/amp_cmu/csv/amp_humanoid_walk.csv", dir);
+    test_reals(s_skel, p);
     /* real clips */
     struct {
         const char *clip;

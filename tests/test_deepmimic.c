@@ -39,9 +39,9 @@ static double s_angle(const double a[3], const double b[3], const double c[3])
 }
 
 /* The humanoid3d character's skeleton (names, types, parents, attach offsets in metres), as
- * characters/humanoid3d.txt has it, written by the test so that the hinge and corrupt-input
+ * characters/humanoid3d.txt has it, made by the test so that the hinge and corrupt-input
  * cases (issue 9's JSON and quaternion reproducers) run without the shared data. */
-static const char *s_write_character(void)
+static const char *s_character_text(void)
 {
     static const struct {
         const char *name, *type;
@@ -71,7 +71,13 @@ static const char *s_write_character(void)
                      "\"AttachThetaY\": 0, \"AttachThetaZ\": 0}\n",
                      i ? "," : "", i, j[i].name, j[i].type, j[i].parent, j[i].x, j[i].y, j[i].z);
     sprintf(w, "]}}\n");
-    return synth_write("character.txt", t); /* not humanoid3d.txt: "lonely" must find none */
+    return t;
+}
+
+static const char *s_write_character(void)
+{
+    /* not humanoid3d.txt: "lonely" must find none */
+    return synth_write("character.txt", s_character_text());
 }
 
 static void test_hinges(void)
@@ -107,14 +113,21 @@ static void test_hinges(void)
     quamo_clip_destroy(&c);
 }
 
-static void s_bad(const char *file, const char *text, const char *expect)
+/* The motion text (in file) with the character at char_path must be refused saying expect. */
+static void s_bad_with(const char *char_path, const char *file, const char *text,
+                       const char *expect)
 {
-    quamo_clip *c = quamo_deepmimic_load(synth_write(file, text), s_char_path, NULL, NULL);
+    quamo_clip *c = quamo_deepmimic_load(synth_write(file, text), char_path, NULL, NULL);
     CHECK(c == NULL, "%s accepted", file);
     CHECK(strstr(quamo_last_error(), expect) != NULL, "%s: '%s' lacks '%s'", file,
           quamo_last_error(), expect);
     printf("  %-12s -> %s\n", file, quamo_last_error());
     quamo_clip_destroy(&c);
+}
+
+static void s_bad(const char *file, const char *text, const char *expect)
+{
+    s_bad_with(s_char_path, file, text, expect);
 }
 
 static void test_corrupt(void)
@@ -163,6 +176,92 @@ static void test_corrupt(void)
     quamo_clip *c = quamo_mocap_load(synth_write("lonely.txt", "{\"Frames\": []}"));
     CHECK(c == NULL && strstr(quamo_last_error(), "humanoid3d.txt"), "%s", quamo_last_error());
     printf("  missing character -> %s\n", quamo_last_error());
+}
+
+/* Replaces the first from in s by to (s has room for it). */
+static void s_replace(char *s, const char *from, const char *to)
+{
+    char *at = strstr(s, from);
+    CHECK(at != NULL, "'%s' not found", from);
+    if (!at) return;
+    size_t nf = strlen(from), nt = strlen(to);
+    memmove(at + nt, at + nf, strlen(at + nf) + 1);
+    memcpy(at, to, nt);
+}
+
+/* What jansson brings: duplicate keys refused, syntax errors at line:column, every JSON number
+ * form taken alike; and the fields our checks name when a value has the wrong type. */
+static void test_json(void)
+{
+    static char buf[1 << 14], reals[1 << 15], chr[1 << 13];
+    s_bad("dup.txt", "{\"Frames\": [],\n \"Loop\": \"none\", \"Frames\": []}",
+          "dup.txt:2:25: duplicate object key near '\"Frames\"'");
+    s_bad("line3.txt", "{\"Frames\": [\n  [0.05, 1,\n   2 x]]}",
+          "line3.txt:3:6: ']' expected near 'x'");
+    s_bad("control.txt", "{\"Loop\": \"a\tb\", \"Frames\": []}",
+          "control.txt:1:11: control character 0x9");
+    s_bad("not_array.txt", "{\"Frames\": [5]}",
+          "not_array.txt: Frames[0]: expected an array of 44 numbers");
+    /* the right width, one value a string */
+    char *w = buf + sprintf(buf, "{\"Frames\": [\n");
+    w = s_frame(w, 0.05, -1.0, 0.0);
+    w += sprintf(w, ",\n");
+    w = s_frame(w, 0.05, -1.0, 0.0);
+    sprintf(w, "]}\n");
+    s_replace(strchr(buf + 14, '['), ", 1, 0, 0, 0", ", 1, \"0\", 0, 0"); /* root quaternion x */
+    s_bad("string_value.txt", buf, "string_value.txt: Frames[1][5]: expected a number");
+    /* nesting: jansson's own limit (2048 levels) */
+    static char deep[2100 + 16];
+    w = deep + sprintf(deep, "{\"Frames\": ");
+    for (int i = 0; i < 2100; i++)
+        *w++ = '[';
+    *w = '\0';
+    s_bad("deep.txt", deep, "deep.txt:1:2059: maximum parsing depth reached");
+    /* more values than QUAMO_MOCAP_MAX_JSON_VALUES (2^21), refused before jansson allocates */
+    size_t n = (size_t)2 << 20;
+    char *many = malloc(n * 2 + 32);
+    CHECK(many != NULL, "out of memory");
+    if (many) {
+        w = many + sprintf(many, "{\"Frames\": [[");
+        for (size_t i = 0; i < n; i++)
+            w += sprintf(w, "0,");
+        sprintf(w - 1, "]]}");
+        s_bad("many.txt", many, "many.txt: up to 2097155 JSON values");
+        free(many);
+    }
+    /* the character: a missing or wrong-typed member is named with its joint */
+    snprintf(chr, sizeof chr, "%s", s_character_text());
+    s_replace(chr, "\"AttachY\": -0.421546", "\"AttachY\": \"-0.421546\""); /* right_knee */
+    s_bad_with(synth_write("char_y.txt", chr), "typed.txt", "{\"Frames\": [[0]]}",
+               "char_y.txt: Skeleton.Joints[4].AttachY: expected a number");
+    snprintf(chr, sizeof chr, "%s", s_character_text());
+    s_replace(strstr(chr, "\"neck\""), "\"Parent\"", "\"Parenx\"");
+    s_bad_with(synth_write("char_p.txt", chr), "typed.txt", "{\"Frames\": [[0]]}",
+               "char_p.txt: Skeleton.Joints[2].Parent: expected a number");
+    /* integers written as reals ("1.0", "-1.0"), in the motion and the character: the same clip
+       bit for bit */
+    w = buf + sprintf(buf, "{\"Frames\": [\n");
+    w = s_frame(w, 0.05, -1.0, 0.25);
+    w += sprintf(w, ",\n");
+    w = s_frame(w, 0.05, 1, 0);
+    sprintf(w, "]}\n");
+    quamo_clip *a = quamo_deepmimic_load(synth_write("ints.txt", buf), s_char_path, NULL, NULL);
+    CHECK(a != NULL, "%s", quamo_last_error());
+    quamo_clip *b = NULL;
+    if (synth_reals(s_character_text(), chr, sizeof chr) && synth_reals(buf, reals, sizeof reals))
+        b = quamo_deepmimic_load(synth_write("reals.txt", reals),
+                                 synth_write("char_reals.txt", chr), NULL, NULL);
+    CHECK(b != NULL, "%s", quamo_last_error());
+    CHECK(strstr(reals, "[0.05, 0.0, 0.9, 0.0, 1.0, 0.0") && strstr(chr, "\"ID\": 1.0") &&
+              strstr(chr, "\"Parent\": -1.0"),
+          "no integers turned into reals");
+    if (a && b) {
+        CHECK(a->frames == 2 && b->frames == 2, "frames %d, %d", a->frames, b->frames);
+        CHECK(memcmp(a->poses, b->poses, 2 * sizeof *a->poses) == 0,
+              "integers and reals read differently");
+    }
+    quamo_clip_destroy(&a);
+    quamo_clip_destroy(&b);
 }
 
 static int s_load_dm(const char *path)
@@ -229,6 +328,7 @@ int main(void)
     snprintf(s_char_path, sizeof s_char_path, "%s", s_write_character());
     test_hinges();
     test_corrupt();
+    test_json();
     int rc = check_report(); /* a failure shows without the shared data too */
     synth_cleanup();
     if (rc) return rc;
