@@ -1,5 +1,6 @@
 /* fuzz_ampcsv.c — libFuzzer target: the AMP humanoid CSV reader (quamo_ampcsv_load) on a
- * skeleton JSON and a motion CSV taken from one input split at FUZZ_SEP (skeleton first). */
+ * skeleton JSON (parsed by jansson, not instrumented, then checked by us) and a motion CSV taken
+ * from one input split at FUZZ_SEP (skeleton first). */
 #include "fuzz_util.h"
 #include "quamo/mocap.h"
 

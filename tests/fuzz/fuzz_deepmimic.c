@@ -1,6 +1,6 @@
-/* fuzz_deepmimic.c — libFuzzer target: the DeepMimic reader (quamo_deepmimic_load, and so the
- * JSON reader under it) on a humanoid3d character file and a motion file taken from one input
- * split at FUZZ_SEP (character first). */
+/* fuzz_deepmimic.c — libFuzzer target: the DeepMimic reader (quamo_deepmimic_load: both files
+ * parsed by jansson, which is not instrumented, then our checks of every member) on a humanoid3d
+ * character file and a motion file taken from one input split at FUZZ_SEP (character first). */
 #include "fuzz_util.h"
 #include "quamo/mocap.h"
 
