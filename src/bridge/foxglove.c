@@ -64,16 +64,24 @@ static int s_id(const json_t *v, uint32_t *out)
     return 1;
 }
 
+/* The array member `key` (list) and its size into *n: at most QUAMO_FOXGLOVE_IDS_MAX `unit`. */
+static quamo_err s_array(const json_t *list, const char *key, const char *unit, size_t *n)
+{
+    if (!json_is_array(list))
+        return quamo_fail(QUAMO_ERR_INVALID, "client op: %s: expected an array", key);
+    *n = json_array_size(list);
+    if (*n > QUAMO_FOXGLOVE_IDS_MAX)
+        return quamo_fail(QUAMO_ERR_TOO_BIG, "client op: %s: %zu %s, expected at most %d", key,
+                          *n, unit, QUAMO_FOXGLOVE_IDS_MAX);
+    return QUAMO_OK;
+}
+
 /* subscribe's array: [{"id": N, "channelId": N}, ...] */
 static quamo_err s_subscriptions(const json_t *list, quamo_foxglove_op *op)
 {
-    if (!json_is_array(list))
-        return quamo_fail(QUAMO_ERR_INVALID, "client op: subscriptions: expected an array");
-    size_t n = json_array_size(list);
-    if (n > QUAMO_FOXGLOVE_IDS_MAX)
-        return quamo_fail(QUAMO_ERR_TOO_BIG,
-                          "client op: subscriptions: %zu entries, expected at most %d", n,
-                          QUAMO_FOXGLOVE_IDS_MAX);
+    size_t n = 0;
+    quamo_err e = s_array(list, "subscriptions", "entries", &n);
+    if (e != QUAMO_OK) return e;
     for (size_t k = 0; k < n; k++) {
         const json_t *s = json_array_get(list, k);
         if (!json_is_object(s))
@@ -105,13 +113,9 @@ static quamo_err s_subscriptions(const json_t *list, quamo_foxglove_op *op)
 /* unsubscribe's array: [N, ...] */
 static quamo_err s_ids(const json_t *list, quamo_foxglove_op *op)
 {
-    if (!json_is_array(list))
-        return quamo_fail(QUAMO_ERR_INVALID, "client op: subscriptionIds: expected an array");
-    size_t n = json_array_size(list);
-    if (n > QUAMO_FOXGLOVE_IDS_MAX)
-        return quamo_fail(QUAMO_ERR_TOO_BIG,
-                          "client op: subscriptionIds: %zu ids, expected at most %d", n,
-                          QUAMO_FOXGLOVE_IDS_MAX);
+    size_t n = 0;
+    quamo_err e = s_array(list, "subscriptionIds", "ids", &n);
+    if (e != QUAMO_OK) return e;
     for (size_t k = 0; k < n; k++) {
         if (!s_id(json_array_get(list, k), &op->subs[k].id))
             return quamo_fail(QUAMO_ERR_INVALID,
