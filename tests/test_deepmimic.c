@@ -25,6 +25,19 @@ static char *s_frame(char *w, double dt, double knee, double elbow)
     return w;
 }
 
+/* A motion file's text into buf: {head"Frames": [...]} of n frames (dt, knee, elbow each, as
+ * s_frame). Returns buf. */
+static char *s_motion(char *buf, const char *head, int n, const double f[][3])
+{
+    char *w = buf + sprintf(buf, "{%s\"Frames\": [\n", head);
+    for (int i = 0; i < n; i++) {
+        if (i) w += sprintf(w, ",\n");
+        w = s_frame(w, f[i][0], f[i][1], f[i][2]);
+    }
+    sprintf(w, "]}\n");
+    return buf;
+}
+
 static double s_angle(const double a[3], const double b[3], const double c[3])
 {
     double u[3], v[3];
@@ -83,13 +96,8 @@ static const char *s_write_character(void)
 static void test_hinges(void)
 {
     static char buf[1 << 14];
-    char *w = buf + sprintf(buf, "{\"Loop\": \"none\", \"Frames\": [\n");
-    w = s_frame(w, 0.05, -1.0, 0.0);
-    w += sprintf(w, ",\n");
-    w = s_frame(w, 0.05, -0.5, 1.2);
-    w += sprintf(w, ",\n");
-    w = s_frame(w, 0.0, 0.0, 0.3);
-    sprintf(w, "]}\n");
+    s_motion(buf, "\"Loop\": \"none\", ", 3,
+             (const double[][3]){{0.05, -1.0, 0.0}, {0.05, -0.5, 1.2}, {0.0, 0.0, 0.3}});
     quamo_clip *c = quamo_deepmimic_load(synth_write("hinge.txt", buf), s_char_path, NULL, NULL);
     CHECK(c != NULL, "%s", quamo_last_error());
     if (!c) return;
@@ -154,9 +162,7 @@ static void test_corrupt(void)
     s_bad("u12_bad.txt", "{\"Frames\": \"\\u12zz\"}",
           "u12_bad.txt:1:17: invalid escape near '\"\\u12z'");
     /* an all-zero quaternion is no rotation (the root's, then the chest's) */
-    w = buf + sprintf(buf, "{\"Frames\": [\n");
-    w = s_frame(w, 0.05, -1.0, 0.0);
-    sprintf(w, "]}\n");
+    s_motion(buf, "", 1, (const double[][3]){{0.05, -1.0, 0.0}});
     char *q = strstr(buf, "1, 0, 0, 0");
     memcpy(q, "0, 0, 0, 0", 10);
     s_bad("zero_root_q.txt", buf,
@@ -166,11 +172,7 @@ static void test_corrupt(void)
     memcpy(q, "0, 0, 0, 0", 10);
     s_bad("zero_chest_q.txt", buf, "Frames[0][8]: joint chest quaternion has norm 0");
     /* frame durations of 1e-300 s: a rate of 1e300 Hz */
-    w = buf + sprintf(buf, "{\"Frames\": [\n");
-    w = s_frame(w, 1e-300, -1.0, 0.0);
-    w += sprintf(w, ",\n");
-    w = s_frame(w, 1e-300, -1.0, 0.0);
-    sprintf(w, "]}\n");
+    s_motion(buf, "", 2, (const double[][3]){{1e-300, -1.0, 0.0}, {1e-300, -1.0, 0.0}});
     s_bad("tiny_dt.txt", buf, "Hz: expected 0.1..10000 Hz");
     /* missing character beside the motion */
     quamo_clip *c = quamo_mocap_load(synth_write("lonely.txt", "{\"Frames\": []}"));
@@ -203,16 +205,12 @@ static void test_json(void)
     s_bad("not_array.txt", "{\"Frames\": [5]}",
           "not_array.txt: Frames[0]: expected an array of 44 numbers");
     /* the right width, one value a string */
-    char *w = buf + sprintf(buf, "{\"Frames\": [\n");
-    w = s_frame(w, 0.05, -1.0, 0.0);
-    w += sprintf(w, ",\n");
-    w = s_frame(w, 0.05, -1.0, 0.0);
-    sprintf(w, "]}\n");
+    s_motion(buf, "", 2, (const double[][3]){{0.05, -1.0, 0.0}, {0.05, -1.0, 0.0}});
     s_replace(strchr(buf + 14, '['), ", 1, 0, 0, 0", ", 1, \"0\", 0, 0"); /* root quaternion x */
     s_bad("string_value.txt", buf, "string_value.txt: Frames[1][5]: expected a number");
     /* nesting: jansson's own limit (2048 levels) */
     static char deep[2100 + 16];
-    w = deep + sprintf(deep, "{\"Frames\": ");
+    char *w = deep + sprintf(deep, "{\"Frames\": ");
     for (int i = 0; i < 2100; i++)
         *w++ = '[';
     *w = '\0';
@@ -240,11 +238,7 @@ static void test_json(void)
                "char_p.txt: Skeleton.Joints[2].Parent: expected a number");
     /* integers written as reals ("1.0", "-1.0"), in the motion and the character: the same clip
        bit for bit */
-    w = buf + sprintf(buf, "{\"Frames\": [\n");
-    w = s_frame(w, 0.05, -1.0, 0.25);
-    w += sprintf(w, ",\n");
-    w = s_frame(w, 0.05, 1, 0);
-    sprintf(w, "]}\n");
+    s_motion(buf, "", 2, (const double[][3]){{0.05, -1.0, 0.25}, {0.05, 1, 0}});
     quamo_clip *a = quamo_deepmimic_load(synth_write("ints.txt", buf), s_char_path, NULL, NULL);
     CHECK(a != NULL, "%s", quamo_last_error());
     quamo_clip *b = NULL;
