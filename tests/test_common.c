@@ -68,8 +68,22 @@ static void test_read_all(void)
     CHECK(quamo_file_read_all("/tmp", 100, &data, &n) == QUAMO_ERR_INVALID && !data, "a folder");
 }
 
+/* Control characters and DEL as '?', UTF-8 kept whole and never cut inside a character, the
+ * result always NUL-terminated within cap. */
+static void test_text_one_line(void)
+{
+    char d[16];
+    CHECK(!strcmp(quamo_text_one_line(d, sizeof d, "a\x1b[2J\n\x7f", 7), "a?[2J??"), "'%s'", d);
+    /* "é" is 2 bytes: cap 3 has room for 'x' and é's first byte only, which must not stay */
+    CHECK(!strcmp(quamo_text_one_line(d, 3, "x\xc3\xa9z", 4), "x"), "cut between characters: '%s'", d);
+    CHECK(!strcmp(quamo_text_one_line(d, 4, "x\xc3\xa9z", 4), "x\xc3\xa9"), "'%s'", d);
+    CHECK(!strcmp(quamo_text_one_line(d, sizeof d, "ab\0cd", 2), "ab"), "len bounds it: '%s'", d);
+    CHECK(!strcmp(quamo_text_one_line(d, 1, "abc", 3), ""), "cap 1: '%s'", d);
+}
+
 int main(void)
 {
+    test_text_one_line();
     test_fail_from_previous_error();
     test_strerror();
     test_read_all();

@@ -202,6 +202,10 @@ static void test_json(void)
           "line3.txt:3:6: ']' expected near 'x'");
     s_bad("control.txt", "{\"Loop\": \"a\tb\", \"Frames\": []}",
           "control.txt:1:11: control character 0x9");
+    /* the file's bytes jansson quotes reach the message as one printable line */
+    s_bad("escape.txt", "{\"Frames\": [1, \x1b[2J]}", "escape.txt:1:");
+    CHECK(!strchr(quamo_last_error(), '\x1b') && strstr(quamo_last_error(), "'?'"),
+          "a terminal escape is not passed on: '%s'", quamo_last_error());
     s_bad("not_array.txt", "{\"Frames\": [5]}",
           "not_array.txt: Frames[0]: expected an array of 44 numbers");
     /* the right width, one value a string */

@@ -58,6 +58,12 @@ void quamo_report(quamo_line_fn fn, void *user, const char *fmt, ...)
 /* Clears the thread-local detail. */
 void quamo_clear_error(void);
 
+/* src[len] into dst[cap] (cap > 0) as one line for a message, NUL-terminated: control
+ * characters and DEL become '?', a cut falls between UTF-8 characters. For text a peer or a
+ * file wrote (a name, a parser's quote of the input), so it cannot break or colour a log line.
+ * Returns dst. */
+char *quamo_text_one_line(char *dst, size_t cap, const char *src, size_t len);
+
 /* Returns the library version string, e.g. "0.1.0". */
 const char *quamo_version(void);
 

@@ -6,22 +6,6 @@
 #include <jansson.h>
 #include <string.h>
 
-/* src[len] into dst[cap] (cap > 0) as one line of text: control characters become '?', and a
- * cut falls between UTF-8 characters. The client's bytes reach the log and its status message
- * only through here (the op name, a key, jansson's "near '...'"). */
-static void s_line(char *dst, size_t cap, const char *src, size_t len)
-{
-    size_t k = 0;
-    for (; k + 1 < cap && k < len; k++) {
-        unsigned char ch = (unsigned char)src[k];
-        dst[k] = ch < 0x20 || ch == 0x7F ? '?' : (char)ch;
-    }
-    if (k < len)
-        while (k > 0 && ((unsigned char)src[k] & 0xC0) == 0x80)
-            k--;
-    dst[k] = '\0';
-}
-
 /* jansson's refusal: where (a byte offset) and its reason. Its own nesting limit (2048) is
  * ours too, as QUAMO_ERR_TOO_BIG. */
 static quamo_err s_syntax(const json_error_t *err)
@@ -31,7 +15,7 @@ static quamo_err s_syntax(const json_error_t *err)
                           "client op: offset %d: expected at most %d levels of nesting",
                           err->position, QUAMO_FOXGLOVE_DEPTH_MAX);
     char text[JSON_ERROR_TEXT_LENGTH];
-    s_line(text, sizeof text, err->text, strnlen(err->text, sizeof err->text - 1));
+    quamo_text_one_line(text, sizeof text, err->text, strnlen(err->text, sizeof err->text - 1));
     return quamo_fail(QUAMO_ERR_PARSE, "client op: offset %d: %s", err->position, text);
 }
 
@@ -136,7 +120,7 @@ static quamo_err s_op(json_t *root, quamo_foxglove_op *op)
         if (s_too_deep(json_object_iter_value(it), 2)) {
             const char *key = json_object_iter_key(it);
             char where[QUAMO_FOXGLOVE_OP_NAME_MAX];
-            s_line(where, sizeof where, key, json_object_iter_key_len(it));
+            quamo_text_one_line(where, sizeof where, key, json_object_iter_key_len(it));
             return quamo_fail(QUAMO_ERR_TOO_BIG,
                               "client op: \"%s\": expected at most %d levels of nesting", where,
                               QUAMO_FOXGLOVE_DEPTH_MAX);
@@ -145,7 +129,7 @@ static quamo_err s_op(json_t *root, quamo_foxglove_op *op)
     if (!name) return quamo_fail(QUAMO_ERR_INVALID, "client op: expected an \"op\" key");
     if (!json_is_string(name))
         return quamo_fail(QUAMO_ERR_INVALID, "client op: \"op\": expected a string");
-    s_line(op->name, sizeof op->name, json_string_value(name), json_string_length(name));
+    quamo_text_one_line(op->name, sizeof op->name, json_string_value(name), json_string_length(name));
     /* the whole value, not the cut copy; it holds no NUL (JSON_ALLOW_NUL is off) */
     if (strcmp(json_string_value(name), "subscribe") == 0) {
         const json_t *list = json_object_get(root, "subscriptions");

@@ -206,3 +206,17 @@ quamo_err quamo_path_check_new_output(const char *in_path, const char *out_path)
                           out_path);
     return QUAMO_OK;
 }
+
+char *quamo_text_one_line(char *dst, size_t cap, const char *src, size_t len)
+{
+    size_t k = 0;
+    for (; k + 1 < cap && k < len; k++) {
+        unsigned char ch = (unsigned char)src[k];
+        dst[k] = ch < 0x20 || ch == 0x7F ? '?' : (char)ch;
+    }
+    if (k < len)
+        while (k > 0 && ((unsigned char)src[k] & 0xC0) == 0x80)
+            k--;
+    dst[k] = '\0';
+    return dst;
+}

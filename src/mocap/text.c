@@ -96,11 +96,14 @@ json_t *quamo_text_load_json(const char *path)
     json_error_t err;
     root = json_loadb(t.data, t.size, JSON_REJECT_DUPLICATES, &err);
     if (!root) {
+        char reason[JSON_ERROR_TEXT_LENGTH]; /* jansson quotes the file's bytes */
         enum json_error_code code = json_error_code(&err);
         quamo_fail(code == json_error_stack_overflow  ? QUAMO_ERR_TOO_BIG
                    : code == json_error_out_of_memory ? QUAMO_ERR_NOMEM
                                                       : QUAMO_ERR_PARSE,
-                   "%s:%d:%d: %s", t.name, err.line, err.column, err.text);
+                   "%s:%d:%d: %s", t.name, err.line, err.column,
+                   quamo_text_one_line(reason, sizeof reason, err.text,
+                                       strnlen(err.text, sizeof err.text - 1)));
     }
 done:
     quamo_text_close(&t);
