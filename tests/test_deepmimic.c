@@ -236,6 +236,12 @@ static void test_json(void)
     s_replace(chr, "\"AttachY\": -0.421546", "\"AttachY\": \"-0.421546\""); /* right_knee */
     s_bad_with(synth_write("char_y.txt", chr), "typed.txt", "{\"Frames\": [[0]]}",
                "char_y.txt: Skeleton.Joints[4].AttachY: expected a number");
+    /* a name and a type with escaped control characters: decoded by jansson, printed as '?' */
+    snprintf(chr, sizeof chr, "%s", s_character_text());
+    s_replace(chr, "\"neck\"", "\"ne\\u001bck\"");
+    s_replace(strstr(chr, "ne\\u001bck"), "\"spherical\"", "\"\\u001b[2J\"");
+    s_bad_with(synth_write("char_esc.txt", chr), "typed.txt", "{\"Frames\": [[0]]}",
+               "char_esc.txt: Skeleton.Joints[2]: joint ne?ck type '?[2J'");
     snprintf(chr, sizeof chr, "%s", s_character_text());
     s_replace(strstr(chr, "\"neck\""), "\"Parent\"", "\"Parenx\"");
     s_bad_with(synth_write("char_p.txt", chr), "typed.txt", "{\"Frames\": [[0]]}",

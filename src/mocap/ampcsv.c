@@ -67,7 +67,8 @@ static int s_skeleton(const char *path, amp_body *bs, int *n)
                        path, i, pv);
             goto done;
         }
-        snprintf(bs[i].name, sizeof bs[i].name, "%s", json_string_value(s));
+        /* as one printable line: names reach messages */
+        quamo_text_one_line(bs[i].name, sizeof bs[i].name, json_string_value(s), json_string_length(s));
         bs[i].parent = par;
         for (int k = 0; k < 3; k++) {
             const json_t *c = json_array_get(v, (size_t)k);

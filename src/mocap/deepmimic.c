@@ -82,24 +82,26 @@ static int s_character(const char *path, dm_joint *js, int *n)
                        path, i, i);
             goto done;
         }
+        /* names as one printable line: they reach messages */
+        quamo_text_one_line(d->name, sizeof d->name, json_string_value(nm), json_string_length(nm));
         if (th[0] != 0 || th[1] != 0 || th[2] != 0) {
             quamo_fail(QUAMO_ERR_UNSUPPORTED,
                        "%s: Skeleton.Joints[%d]: joint %s: non-zero AttachTheta is not supported",
-                       path, i, json_string_value(nm));
+                       path, i, d->name);
             goto done;
         }
         d->parent = (int)parent;
-        snprintf(d->name, sizeof d->name, "%s", json_string_value(nm));
         const char *s = json_string_value(ty);
         d->type = !strcmp(s, "none") ? T_NONE
                   : !strcmp(s, "spherical") ? T_SPHERICAL
                   : !strcmp(s, "revolute") ? T_REVOLUTE
                   : !strcmp(s, "fixed") ? T_FIXED : -1;
         if (d->type < 0 || (i > 0 && d->type == T_NONE)) {
+            char type[32];
             quamo_fail(QUAMO_ERR_UNSUPPORTED,
                        "%s: Skeleton.Joints[%d]: joint %s type '%s': expected spherical, revolute "
                        "or fixed",
-                       path, i, d->name, s);
+                       path, i, d->name, quamo_text_one_line(type, sizeof type, s, json_string_length(ty)));
             goto done;
         }
     }

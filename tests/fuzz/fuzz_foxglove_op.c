@@ -4,18 +4,12 @@
  * end). A parsed op is checked against the header's promises (kind, count, a NUL-terminated
  * name without control characters); every error must come with a message of one line (the
  * bridge logs it and sends it back). */
+#include "fuzz_util.h"
 #include "quamo/foxglove.h"
 
 #include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
-
-static int s_has_control(const char *s)
-{
-    for (; *s; s++)
-        if ((unsigned char)*s < 0x20 || *s == 0x7F) return 1;
-    return 0;
-}
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 {
@@ -31,8 +25,8 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
             op.kind != QUAMO_FOXGLOVE_UNSUPPORTED)
             abort();
         if (op.kind == QUAMO_FOXGLOVE_UNSUPPORTED && op.n != 0) abort();
-        if (s_has_control(op.name)) abort();
-    } else if (quamo_last_error()[0] == '\0' || s_has_control(quamo_last_error())) {
+        if (fuzz_has_control(op.name)) abort();
+    } else if (quamo_last_error()[0] == '\0' || fuzz_has_control(quamo_last_error())) {
         abort();
     }
     free(text);

@@ -20,6 +20,14 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size);
  * first is then empty). tools/fuzz.sh writes seeds as FIRST FUZZ_SEP SECOND. */
 #define FUZZ_SEP "\n--quamo-fuzz-split--\n"
 
+/* Whether s holds a control character or DEL: names and messages must be one printable line. */
+static inline int fuzz_has_control(const char *s)
+{
+    for (; *s; s++)
+        if ((unsigned char)*s < 0x20 || *s == 0x7F) return 1;
+    return 0;
+}
+
 #define FUZZ_SLOTS 2
 static char s_fuzz_paths[FUZZ_SLOTS][96];
 
