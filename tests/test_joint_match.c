@@ -397,6 +397,48 @@ static const char *s_chain(const char *file, const char *const *names, int n)
     return path;
 }
 
+/* A joint-map word or a skeleton's root name holding a terminal escape, or 1000 bytes long:
+ * refused with the same code as a plain unknown word, the message one printable line with the
+ * word cut. */
+static void s_hostile(void)
+{
+    static quamo_joint_match m;
+    const char *names[2] = {"Hips", "LeftUpLeg"};
+    const int parent[2] = {-1, 0};
+    const double offset[2][3] = {{0, 0, 0}, {1, -1, 0}};
+    quamo_skeleton_desc sk = {.n = 2, .names = names, .parent = parent, .offset = offset};
+    static const struct {
+        const char *map, *expect;
+    } cases[] = {
+        {"@ Hips\n", "map:1: '@' is no SMPL-24 joint (expected pelvis, left_hip, ... right_hand)"},
+        {"pelvis @\n", "map:1: pelvis: the skeleton has no joint '@'"},
+        {"pelvis Hips twist @\n", "map:1: pelvis: twist: the skeleton has no joint '@'"},
+        {"pelvis Hips @\n", "map:1: pelvis: unexpected '@' (expected offset X Y Z, twist NAME or "
+                            "rotation-only)"},
+    };
+    const char *tok[2] = {SYNTH_ESC_TOKEN, synth_long_token()};
+    for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
+        char *plain = synth_subst(cases[i].map, "Nope");
+        quamo_err want = quamo_joint_map_parse(plain, strlen(plain), "map", &sk, &m);
+        CHECK(want == QUAMO_ERR_PARSE, "'%s': %d", plain, want);
+        free(plain);
+        for (int k = 0; k < 2; k++) {
+            char *map = synth_subst(cases[i].map, tok[k]);
+            quamo_err err = quamo_joint_map_parse(map, strlen(map), "map", &sk, &m);
+            CHECK(err == want, "%s: %d, expected %d", cases[i].expect, err, want);
+            synth_check_quoted(cases[i].expect, quamo_last_error(), cases[i].expect, tok[k]);
+            free(map);
+        }
+    }
+    for (int k = 0; k < 2; k++) {
+        names[0] = tok[k];
+        quamo_err err = quamo_joint_match_infer(&sk, &m, "skel");
+        CHECK(err == QUAMO_ERR_UNSUPPORTED, "root name: %d", err);
+        synth_check_quoted("root name", quamo_last_error(),
+                           "skel: not a humanoid skeleton (root '@', 2 joints)", tok[k]);
+    }
+}
+
 static void s_refusals(void)
 {
     const char *snake[] = {"Head", "Neck", "Body1", "Body2", "Body3", "Body4", "Tail1", "Tail2"};
@@ -426,6 +468,7 @@ static void s_refusals(void)
 int main(void)
 {
     s_refusals();
+    s_hostile();
     const char *data = check_data_dir_or_null("mocap/cmu/bvh");
     if (!data) {
         synth_cleanup();

@@ -1,6 +1,7 @@
 /* Joint matching by parts: names -> tokens -> side + body-part class, resolved against the
  * skeleton's tree (quamo/joint_match.h, docs/mocap.md "Joint matching"). */
 #include "quamo/joint_match.h"
+#include "mocap/text.h"
 
 #include <ctype.h>
 #include <stdarg.h>
@@ -484,10 +485,12 @@ static quamo_err s_require(const quamo_joint_match *m, const quamo_skeleton_desc
         snprintf(miss + l, sizeof miss - l, "%sneck/head", k++ ? ", " : "");
     }
     if (!k) return QUAMO_OK;
+    char q[QUAMO_TEXT_QUOTE_CAP]; /* the names are the file's bytes, kept for matching */
     return quamo_fail(QUAMO_ERR_UNSUPPORTED,
                       "%s: not a humanoid skeleton (root '%s', %d joints): no source joint for "
                       "SMPL %s; name them in a joint-map file (--joint-map, docs/mocap.md)",
-                      file, sk->n > 0 ? sk->names[0] : "?", sk->n, miss);
+                      file, sk->n > 0 ? quamo_text_quote(q, sizeof q, sk->names[0]) : "?", sk->n,
+                      miss);
 }
 
 quamo_err quamo_joint_match_infer(const quamo_skeleton_desc *sk, quamo_joint_match *m,
@@ -658,10 +661,12 @@ static int s_find_name(const quamo_skeleton_desc *sk, const char *s)
 static quamo_err s_map_line(char **w, int n, const char *name, int line,
                             const quamo_skeleton_desc *sk, quamo_joint_match *m, int *seen)
 {
+    char q[QUAMO_TEXT_QUOTE_CAP]; /* a word of the map file; w[0] is an SMPL name once j >= 0 */
     int j = quamo_smpl_joint_index(w[0]);
     if (j < 0)
         return quamo_fail(QUAMO_ERR_PARSE, "%s:%d: '%s' is no SMPL-24 joint (expected pelvis, "
-                          "left_hip, ... right_hand)", name, line, w[0]);
+                          "left_hip, ... right_hand)", name, line,
+                          quamo_text_quote(q, sizeof q, w[0]));
     if (seen[j]) return quamo_fail(QUAMO_ERR_PARSE, "%s:%d: %s twice", name, line, w[0]);
     seen[j] = 1;
     if (n < 2)
@@ -670,7 +675,7 @@ static quamo_err s_map_line(char **w, int n, const char *name, int line,
     int p = s_find_name(sk, w[1]);
     if (p == -2)
         return quamo_fail(QUAMO_ERR_PARSE, "%s:%d: %s: the skeleton has no joint '%s'", name, line,
-                          w[0], w[1]);
+                          w[0], quamo_text_quote(q, sizeof q, w[1]));
     m->pos[j] = m->seg[j] = p;
     for (int k = 2; k < n; k++) {
         if (!strcmp(w[k], "offset")) {
@@ -690,13 +695,14 @@ static quamo_err s_map_line(char **w, int n, const char *name, int line,
             int s = s_find_name(sk, w[++k]);
             if (s == -2)
                 return quamo_fail(QUAMO_ERR_PARSE, "%s:%d: %s: twist: the skeleton has no joint "
-                                  "'%s'", name, line, w[0], w[k]);
+                                  "'%s'", name, line, w[0], quamo_text_quote(q, sizeof q, w[k]));
             m->seg[j] = s;
         } else if (!strcmp(w[k], "rotation-only")) {
             m->rot_only[j] = 1;
         } else {
             return quamo_fail(QUAMO_ERR_PARSE, "%s:%d: %s: unexpected '%s' (expected offset X Y Z, "
-                              "twist NAME or rotation-only)", name, line, w[0], w[k]);
+                              "twist NAME or rotation-only)", name, line, w[0],
+                              quamo_text_quote(q, sizeof q, w[k]));
         }
     }
     if (m->rot_only[j] && (m->pos[j] >= 0 || m->seg[j] < 0))
