@@ -332,6 +332,71 @@ static void test_corrupt(void)
     }
 }
 
+/* A file's token that a message quotes (a keyword, a number, a channel, a joint name) holding a
+ * terminal escape, or 1000 bytes long: refused as before, the message one printable line with
+ * the token cut (the escape reached the terminal; the long token pushed out the reason). */
+static void s_hostile(const char *file, const char *tmpl, const char *expect)
+{
+    const char *tok[2] = {SYNTH_ESC_TOKEN, synth_long_token()};
+    for (int k = 0; k < 2; k++) {
+        char *text = synth_subst(tmpl, tok[k]);
+        quamo_clip *c = quamo_mocap_load(synth_write(file, text));
+        CHECK(c == NULL, "%s accepted", file);
+        const char *e = quamo_last_error();
+        CHECK(strstr(e, file) != NULL, "%s: the message does not name the file", file);
+        synth_check_quoted(file, e, expect, tok[k]);
+        quamo_clip_destroy(&c);
+        free(text);
+    }
+}
+
+static void test_hostile_tokens(void)
+{
+#define H "HIERARCHY\nROOT Hips\n{\nOFFSET 0 0 0\nCHANNELS 3 Zrotation Yrotation Xrotation\n"
+#define M "}\nMOTION\nFrames: 1\n"
+    s_hostile("word.bvh", H "@\n}\n", "word.bvh:6: unexpected '@' in HIERARCHY");
+    s_hostile("offset.bvh", "HIERARCHY\nROOT Hips\n{\nOFFSET 0 @ 0\n}\n",
+              "offset.bvh:4: expected 3 numbers after OFFSET, found '@'");
+    s_hostile("count.bvh", "HIERARCHY\nROOT Hips\n{\nCHANNELS @\n}\n",
+              "count.bvh:4: expected a channel count 0..6 after CHANNELS, found '@'");
+    s_hostile("channel.bvh", "HIERARCHY\nROOT Hips\n{\nCHANNELS 3 Zrotation @ Xrotation\n}\n",
+              "channel.bvh:4: expected a channel name (Xposition..Zrotation), found '@'");
+    s_hostile("brace.bvh", "HIERARCHY\nROOT @\nOFFSET 0 0 0\n",
+              "brace.bvh:3: expected '{' after joint @");
+    s_hostile("channels2.bvh",
+              "HIERARCHY\nROOT @\n{\nCHANNELS 1 Zrotation\nCHANNELS 1 Zrotation\n}\n",
+              "channels2.bvh:5: a second CHANNELS line for joint @");
+    s_hostile("twice.bvh", "HIERARCHY\nROOT @\n{\nCHANNELS 2 Zrotation Zrotation\n}\n",
+              "twice.bvh:4: channel Zrotation twice on joint @");
+    s_hostile("frames.bvh", H "}\nMOTION\nFrames: @\n",
+              "frames.bvh:8: expected a frame count 0..");
+    s_hostile("frames.bvh", H "}\nMOTION\nFrames: @\n", " after 'Frames:', found '@'");
+    s_hostile("dt.bvh", H M "Frame Time: @\n0 0 0\n",
+              "dt.bvh:9: expected 'Frame Time: <seconds in [0.0001, 10]>', found '@'");
+    s_hostile("after_dt.bvh", H M "Frame Time: 0.01 @\n0 0 0\n",
+              "after_dt.bvh:9: unexpected '@' after the frame time");
+    s_hostile("root.bvh",
+              "HIERARCHY\nROOT @\n{\nOFFSET 0 0 0\nCHANNELS 3 Zrotation Yrotation Xrotation\n"
+              "End Site\n{\nOFFSET 0 1 0\n}\n" M "Frame Time: 0.01\n0 0 0\n",
+              "root.bvh: not a humanoid skeleton (root '@', 1 joints)");
+#undef M
+#undef H
+    /* a frame value of a humanoid file (reached after the joint match and the calibration) */
+    synth_opts o = {1.0, 0, 0, 0, 0, 1.0 / 60};
+    FILE *f = fopen(s_write_bvh("hostile_good.bvh", &o), "rb");
+    static char buf[1 << 20], t[1 << 20];
+    size_t n = f ? fread(buf, 1, sizeof buf - 1, f) : 0;
+    if (f) fclose(f);
+    buf[n] = 0;
+    char *row = strstr(buf, "Frame Time");
+    row = row ? strchr(row, '\n') : NULL;
+    CHECK(row != NULL, "no frame row");
+    if (!row) return;
+    row++;
+    snprintf(t, sizeof t, "%.*s@%s", (int)(row - buf), buf, strchr(row, ' '));
+    s_hostile("value.bvh", t, ": frame 0, value 1: expected a number, found '@'");
+}
+
 /* the real files (skipped when the shared data is absent) */
 static void test_real(void)
 {
@@ -389,6 +454,7 @@ int main(void)
     test_units_and_channels();
     test_tpose_lead_in();
     test_corrupt();
+    test_hostile_tokens();
     int rc = check_report();
     synth_cleanup();
     if (rc) return rc;

@@ -69,9 +69,10 @@ static int s_expect_numbers(lexer *lx, double *v, int n, const char *what)
     for (int i = 0; i < n; i++) {
         const char *s = s_next(lx);
         if (!s && lx->too_long) return -1;
+        char q[QUAMO_TEXT_QUOTE_CAP];
         if (!s || quamo_text_parse_double(s, &v[i]) != 0)
             return FAIL(lx, "%s:%d: expected %d numbers after %s, found '%s'", lx->t.name,
-                        lx->t.line, n, what, s ? s : "end of file");
+                        lx->t.line, n, what, s ? quamo_text_quote(q, sizeof q, s) : "end of file");
     }
     return 0;
 }
@@ -93,6 +94,7 @@ static int s_hierarchy(lexer *lx, bvh_joint *js, int *nchannels)
         return FAIL(lx, "%s:%d: expected 'HIERARCHY' at the start", lx->t.name, lx->t.line);
     int n = 0, depth = 0, stack[MAX_DEPTH], total = 0;
     int cur = -1, in_end = 0;
+    char q[QUAMO_TEXT_QUOTE_CAP]; /* a file's token or joint name, as a message quotes it */
     while ((s = s_next(lx))) {
         if (!strcmp(s, "ROOT") || !strcmp(s, "JOINT")) {
             int root = s[0] == 'R';
@@ -118,7 +120,7 @@ static int s_hierarchy(lexer *lx, bvh_joint *js, int *nchannels)
             const char *b = s_next(lx);
             if (!b || strcmp(b, "{"))
                 return FAIL(lx, "%s:%d: expected '{' after joint %s", lx->t.name, lx->t.line,
-                            j->name);
+                            quamo_text_quote(q, sizeof q, j->name));
             if (depth == MAX_DEPTH)
                 return FAIL(lx, "%s:%d: hierarchy deeper than %d", lx->t.name, lx->t.line,
                             MAX_DEPTH);
@@ -149,13 +151,14 @@ static int s_hierarchy(lexer *lx, bvh_joint *js, int *nchannels)
             bvh_joint *j = &js[stack[depth - 1]];
             if (j->has_channels)
                 return FAIL(lx, "%s:%d: a second CHANNELS line for joint %s", lx->t.name,
-                            lx->t.line, j->name);
+                            lx->t.line, quamo_text_quote(q, sizeof q, j->name));
             j->has_channels = 1;
             long c;
             const char *cs = s_next(lx);
             if (!cs || quamo_text_parse_int(cs, 0, 6, &c) != 0)
                 return FAIL(lx, "%s:%d: expected a channel count 0..6 after CHANNELS, found '%s'",
-                            lx->t.name, lx->t.line, cs ? cs : "end of file");
+                            lx->t.name, lx->t.line,
+                            cs ? quamo_text_quote(q, sizeof q, cs) : "end of file");
             j->nch = (int)c;
             j->first = total;
             total += (int)c;
@@ -165,11 +168,12 @@ static int s_hierarchy(lexer *lx, bvh_joint *js, int *nchannels)
                 if (code < 0)
                     return FAIL(lx,
                                 "%s:%d: expected a channel name (Xposition..Zrotation), found '%s'",
-                                lx->t.name, lx->t.line, cn ? cn : "end of file");
+                                lx->t.name, lx->t.line,
+                                cn ? quamo_text_quote(q, sizeof q, cn) : "end of file");
                 for (int k = 0; k < i; k++)
                     if (j->ch[k] == code)
                         return FAIL(lx, "%s:%d: channel %s twice on joint %s", lx->t.name,
-                                    lx->t.line, cn, j->name);
+                                    lx->t.line, cn, quamo_text_quote(q, sizeof q, j->name));
                 j->ch[i] = code;
             }
         } else if (!strcmp(s, "}")) {
@@ -183,7 +187,8 @@ static int s_hierarchy(lexer *lx, bvh_joint *js, int *nchannels)
             *nchannels = total;
             return n;
         } else {
-            return FAIL(lx, "%s:%d: unexpected '%s' in HIERARCHY", lx->t.name, lx->t.line, s);
+            return FAIL(lx, "%s:%d: unexpected '%s' in HIERARCHY", lx->t.name, lx->t.line,
+                        quamo_text_quote(q, sizeof q, s));
         }
     }
     if (lx->too_long) return -1;
@@ -317,6 +322,7 @@ static quamo_err s_axes_and_unit(const bvh_joint *js, int n, const double (*pos)
  * hold N rows of nch numbers. */
 static quamo_err s_motion_header(lexer *lx, const char *name, int nch, long *frames, double *dt)
 {
+    char q[QUAMO_TEXT_QUOTE_CAP];
     const char *s = s_next(lx);
     if (!s || strcmp(s, "Frames:"))
         return quamo_fail(QUAMO_ERR_PARSE, "%s:%d: expected 'Frames:' after MOTION", name,
@@ -325,7 +331,8 @@ static quamo_err s_motion_header(lexer *lx, const char *name, int nch, long *fra
     if (!s || quamo_text_parse_int(s, 0, QUAMO_MOCAP_MAX_FRAMES, frames) != 0)
         return quamo_fail(QUAMO_ERR_PARSE,
                           "%s:%d: expected a frame count 0..%d after 'Frames:', found '%s'", name,
-                          lx->t.line, QUAMO_MOCAP_MAX_FRAMES, s ? s : "end of file");
+                          lx->t.line, QUAMO_MOCAP_MAX_FRAMES,
+                          s ? quamo_text_quote(q, sizeof q, s) : "end of file");
     const char *f1 = s_next(lx), *f2 = f1 ? s_next(lx) : NULL;
     s = f2 ? s_next(lx) : NULL;
     if (!f1 || strcmp(f1, "Frame") || !f2 || strcmp(f2, "Time:") || !s ||
@@ -334,10 +341,11 @@ static quamo_err s_motion_header(lexer *lx, const char *name, int nch, long *fra
         return quamo_fail(QUAMO_ERR_PARSE,
                           "%s:%d: expected 'Frame Time: <seconds in [%g, %g]>', found '%s'", name,
                           lx->t.line, 1.0 / QUAMO_MOCAP_MAX_RATE_HZ,
-                          1.0 / QUAMO_MOCAP_MIN_RATE_HZ, s ? s : "end of line");
+                          1.0 / QUAMO_MOCAP_MIN_RATE_HZ,
+                          s ? quamo_text_quote(q, sizeof q, s) : "end of line");
     if (lx->itok < lx->ntok)
         return quamo_fail(QUAMO_ERR_PARSE, "%s:%d: unexpected '%s' after the frame time", name,
-                          lx->t.line, lx->tok[lx->itok]);
+                          lx->t.line, quamo_text_quote(q, sizeof q, lx->tok[lx->itok]));
     if (*frames == 0)
         return quamo_fail(QUAMO_ERR_INVALID, "%s:%d: 'Frames: 0': expected at least one frame",
                           name, lx->t.line);
@@ -369,11 +377,12 @@ static quamo_err s_read_frame(lexer *lx, const char *name, long f, long frames, 
                           "%s:%d: frame %ld has %s%d numbers, expected %d (the CHANNELS total)",
                           name, lx->t.line, f, m > nch ? "more than " : "", m > nch ? nch : m,
                           nch);
+    char q[QUAMO_TEXT_QUOTE_CAP];
     for (int i = 0; i < nch; i++)
         if (quamo_text_parse_double(tok[i], &vals[i]) != 0)
             return quamo_fail(QUAMO_ERR_PARSE,
                               "%s:%d: frame %ld, value %d: expected a number, found '%s'", name,
-                              lx->t.line, f, i + 1, tok[i]);
+                              lx->t.line, f, i + 1, quamo_text_quote(q, sizeof q, tok[i]));
     return QUAMO_OK;
 }
 
