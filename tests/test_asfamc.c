@@ -363,6 +363,84 @@ static void test_no_data(void)
     free(t);
 }
 
+/* A file's token that a message quotes (a number, a dof, a bone name, a frame line) holding a
+ * terminal escape, or 1000 bytes long: refused as before, the message one printable line with
+ * the token cut. asf and amc are templates ('@' the token; asf NULL: the small skeleton);
+ * esc_only for a bone name that must match another (a long name is kept to 63 bytes, so the
+ * second use no longer matches it and the refusal is another). */
+static void s_hostile(const char *stem, const char *asf, const char *amc, const char *expect,
+                      int esc_only)
+{
+    const char *tok[2] = {SYNTH_ESC_TOKEN, synth_long_token()};
+    char asf_name[64], amc_name[64];
+    snprintf(asf_name, sizeof asf_name, "%s.asf", stem);
+    snprintf(amc_name, sizeof amc_name, "%s.amc", stem);
+    for (int k = 0; k < 2 - esc_only; k++) {
+        char *a = synth_subst(asf ? asf : s_mini_asf, tok[k]), *m = synth_subst(amc, tok[k]);
+        const char *asf_path = synth_write(asf_name, a);
+        quamo_clip *c = quamo_amc_load(synth_write(amc_name, m), asf_path, NULL, NULL);
+        CHECK(c == NULL, "%s accepted", stem);
+        synth_check_quoted(stem, quamo_last_error(), expect, tok[k]);
+        quamo_clip_destroy(&c);
+        free(a);
+        free(m);
+    }
+}
+
+static void test_hostile_tokens(void)
+{
+    s_hostile("u", ":units\n  length @\n", "1\n",
+              "u.asf:2: 'length @' in :units: expected a number in 0.001..1000", 0);
+    s_hostile("o", ":root\n  order TX TY TZ RX @ RZ\n", "1\n",
+              "o.asf:2: root order: expected TX..RZ, found '@'", 0);
+    s_hostile("d", ":bonedata\n begin\n name a\n dof rx @\n", "1\n",
+              "d.asf:4: dof '@' on bone a: only rx, ry, rz are supported", 0);
+    s_hostile("n", ":bonedata\n begin\n name @\n dof rx tx\n", "1\n",
+              "n.asf:4: dof 'tx' on bone @: only rx, ry, rz are supported", 0);
+    s_hostile("z", ":bonedata\n begin\n name @\n direction 0 0 0\n", "1\n",
+              "z.asf:4: bone @ direction 0 0 0: expected a non-zero vector", 0);
+    s_hostile("b", ":bonedata\n @\n", "1\n", "b.asf:2: expected 'begin' in :bonedata, found '@'",
+              0);
+    s_hostile("l", ":bonedata\n begin\n name @\n end\n", "1\n", "l.asf:4: bone @ has no length", 0);
+    s_hostile("t", ":bonedata\n begin\n name @\n length 1\n end\n begin\n name @\n", "1\n",
+              "t.asf:7: bone @ defined twice", 1);
+    s_hostile("p", ":bonedata\n begin\n name a\n length 1\n end\n:hierarchy\n begin\n @ a\n", "1\n",
+              "p.asf:8: hierarchy names unknown bone '@'", 0);
+    s_hostile("c", ":bonedata\n begin\n name a\n length 1\n end\n:hierarchy\n begin\n root @\n",
+              "1\n", "c.asf:8: hierarchy names unknown bone '@'", 0);
+    s_hostile("2p",
+              ":bonedata\n begin\n name @\n length 1\n end\n:hierarchy\n begin\n root @\n root @\n",
+              "1\n", "2p.asf:9: bone @ has two parents", 1);
+    s_hostile("h", ":bonedata\n begin\n name @\n length 1\n end\n:hierarchy\n begin\n end\n", "1\n",
+              "h.asf: bone @ is not in the :hierarchy", 0);
+    /* the root axis: three bytes */
+    synth_write("x.asf", ":root\n  axis X\x1bZ\n:bonedata\n begin\n name a\n length 1\n end\n"
+                         ":hierarchy\n begin\n root a\n end\n");
+    quamo_clip *c = quamo_amc_load(synth_write("x.amc", "1\n"), synth_path("x.asf"), NULL, NULL);
+    CHECK(c == NULL, "x.asf accepted");
+    synth_check_quoted("x.asf", quamo_last_error(), "x.asf: root axis 'X?Z': expected a "
+                       "permutation of XYZ", SYNTH_ESC_TOKEN);
+    quamo_clip_destroy(&c);
+    /* the AMC's lines, on the small skeleton */
+    s_hostile("f", NULL, ":FULLY-SPECIFIED\n@\n",
+              "f.amc:2: expected a frame number or '<bone> <values>', found '@'", 0);
+    s_hostile("e", NULL, "@ 1 2\n", "e.amc:1: expected a frame number before bone '@'", 0);
+    s_hostile("k", NULL, "1\n@ 1 2\n", "k.amc:2: bone '@' is not in ", 0);
+    s_hostile("v", NULL, "1\nroot 0 17 0 0 @ 0\n",
+              "v.amc:2: bone root value 5: expected a number, found '@'", 0);
+    /* a bone of the skeleton named with an escape, quoted from the skeleton by the AMC's
+       messages */
+    char *asf = malloc(sizeof s_mini_asf + 128);
+    const char *h = strstr(s_mini_asf, ":hierarchy"), *end = s_mini_asf + strlen(s_mini_asf) - strlen("  end\n");
+    sprintf(asf, "%.*s  begin\n  name @\n  direction 0 1 0\n  length 1\n  dof rx\n  end\n"
+                 "%.*s  head @\n%s",
+            (int)(h - s_mini_asf), s_mini_asf, (int)(end - h), h, end);
+    const int good[] = {1, 2, 3};
+    s_hostile("m", asf, s_mini_amc(good, 3), "m.amc:10: frame 1 has no line for bone '@'", 1);
+    s_hostile("w", asf, "1\n@ 1 2\n", "w.amc:2: bone @ has 2 values, expected 1", 1);
+    free(asf);
+}
+
 static int s_load_amc(const char *path)
 {
     quamo_clear_error();
@@ -513,6 +591,7 @@ done:
 int main(void)
 {
     test_no_data(); /* issue 9's reproducers: a failure shows without the shared data too */
+    test_hostile_tokens();
     synth_cleanup();
     if (check_report()) return 1;
     const char *dir = check_data_dir_or_skip("mocap/cmu/asfamc");

@@ -103,12 +103,14 @@ static void s_asf_init(asf *a)
 /* A line of :units: length and angle. Returns 0, or -1 with the error set. */
 static int s_asf_units(asf *a, const quamo_text *t, char **tok, int m)
 {
+    char q[QUAMO_TEXT_QUOTE_CAP];
     if (m >= 2 && !strcmp(tok[0], "length")) {
         if (quamo_text_parse_double(tok[1], &a->length_unit) != 0 ||
             !(a->length_unit >= ASF_LENGTH_UNIT_MIN && a->length_unit <= ASF_LENGTH_UNIT_MAX))
             return PFAIL("%s:%d: 'length %s' in :units: expected a number in %g..%g (file units "
                          "per inch; CMU 0.45)",
-                         t->name, t->line, tok[1], ASF_LENGTH_UNIT_MIN, ASF_LENGTH_UNIT_MAX);
+                         t->name, t->line, quamo_text_quote(q, sizeof q, tok[1]),
+                         ASF_LENGTH_UNIT_MIN, ASF_LENGTH_UNIT_MAX);
     } else if (m >= 2 && !strcmp(tok[0], "angle")) {
         if (!strcasecmp(tok[1], "deg")) a->degrees = 1;
         else if (!strcasecmp(tok[1], "rad")) a->degrees = 0;
@@ -126,9 +128,10 @@ static int s_asf_root(asf *a, const quamo_text *t, char **tok, int m, double roo
         if (m != 7) return PFAIL("%s:%d: expected 6 entries after root 'order'", t->name, t->line);
         for (int i = 0; i < 6; i++) {
             int c = s_dof_code(tok[i + 1]);
+            char q[QUAMO_TEXT_QUOTE_CAP];
             if (c < 0)
                 return PFAIL("%s:%d: root order: expected TX..RZ, found '%s'", t->name, t->line,
-                             tok[i + 1]);
+                             quamo_text_quote(q, sizeof q, tok[i + 1]));
             a->b[0].dof[i] = c;
         }
     } else if (!strcmp(tok[0], "axis")) {
@@ -152,10 +155,12 @@ static int s_asf_dof(asf_bone *cur, const quamo_text *t, char **tok, int m)
     cur->ndof = m - 1;
     for (int i = 1; i < m; i++) {
         int c = s_dof_code(tok[i]);
+        char q[QUAMO_TEXT_QUOTE_CAP], qb[QUAMO_TEXT_QUOTE_CAP];
         if (c < 0 || c > 2)
             return quamo_fail(QUAMO_ERR_UNSUPPORTED,
                               "%s:%d: dof '%s' on bone %s: only rx, ry, rz are supported",
-                              t->name, t->line, tok[i], cur->name), -1;
+                              t->name, t->line, quamo_text_quote(q, sizeof q, tok[i]),
+                              quamo_text_quote(qb, sizeof qb, cur->name)), -1;
         for (int k = 1; k < i; k++)
             if (cur->dof[k - 1] == c) return PFAIL("%s:%d: dof %s twice", t->name, t->line, tok[i]);
         cur->dof[i - 1] = c;
@@ -172,10 +177,14 @@ static int s_asf_bone_field(asf_bone *cur, const quamo_text *t, char **tok, int 
             quamo_text_parse_double(tok[2], &v[1]) || quamo_text_parse_double(tok[3], &v[2]))
             return PFAIL("%s:%d: expected 3 numbers after 'direction'", t->name, t->line);
         double nv = sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+        char qb[QUAMO_TEXT_QUOTE_CAP], q[3][QUAMO_TEXT_QUOTE_CAP];
         if (!(nv > 1e-9) || !isfinite(nv))
             return PFAIL("%s:%d: bone %s direction %s %s %s: expected a non-zero vector",
-                         t->name, t->line, cur->name[0] ? cur->name : "(unnamed)", tok[1], tok[2],
-                         tok[3]);
+                         t->name, t->line,
+                         cur->name[0] ? quamo_text_quote(qb, sizeof qb, cur->name) : "(unnamed)",
+                         quamo_text_quote(q[0], sizeof q[0], tok[1]),
+                         quamo_text_quote(q[1], sizeof q[1], tok[2]),
+                         quamo_text_quote(q[2], sizeof q[2], tok[3]));
         for (int k = 0; k < 3; k++) cur->dir[k] = v[k] / nv;
     } else if (!strcmp(tok[0], "length")) {
         if (m != 2 || quamo_text_parse_double(tok[1], &cur->length) || cur->length < 0 ||
@@ -197,6 +206,7 @@ static int s_asf_bone_field(asf_bone *cur, const quamo_text *t, char **tok, int 
  * error set. */
 static int s_asf_bonedata(asf *a, const quamo_text *t, char **tok, int m, asf_bone **cur)
 {
+    char q[QUAMO_TEXT_QUOTE_CAP];
     if (!strcmp(tok[0], "begin")) {
         if (*cur) return PFAIL("%s:%d: 'begin' inside a bone: expected 'end'", t->name, t->line);
         if (a->n == MAX_BONES)
@@ -210,16 +220,19 @@ static int s_asf_bonedata(asf *a, const quamo_text *t, char **tok, int m, asf_bo
         return 0;
     }
     if (!*cur)
-        return PFAIL("%s:%d: expected 'begin' in :bonedata, found '%s'", t->name, t->line, tok[0]);
+        return PFAIL("%s:%d: expected 'begin' in :bonedata, found '%s'", t->name, t->line,
+                     quamo_text_quote(q, sizeof q, tok[0]));
     if (!strcmp(tok[0], "end")) {
         if (!(*cur)->name[0]) return PFAIL("%s:%d: bone without a name", t->name, t->line);
         if ((*cur)->length < 0)
-            return PFAIL("%s:%d: bone %s has no length", t->name, t->line, (*cur)->name);
+            return PFAIL("%s:%d: bone %s has no length", t->name, t->line,
+                         quamo_text_quote(q, sizeof q, (*cur)->name));
         *cur = NULL;
     } else if (!strcmp(tok[0], "name")) {
         if (m != 2) return PFAIL("%s:%d: expected 'name <bone>'", t->name, t->line);
         if (s_find(a, tok[1]) >= 0)
-            return PFAIL("%s:%d: bone %s defined twice", t->name, t->line, tok[1]);
+            return PFAIL("%s:%d: bone %s defined twice", t->name, t->line,
+                         quamo_text_quote(q, sizeof q, tok[1]));
         snprintf((*cur)->name, NAME_LEN, "%s", tok[1]);
     } else if (!strcmp(tok[0], "dof")) {
         return s_asf_dof(*cur, t, tok, m);
@@ -243,14 +256,19 @@ static int s_asf_hierarchy(asf *a, const quamo_text *t, char **tok, int m, int *
         return 0;
     }
     if (!*hier) return PFAIL("%s:%d: expected 'begin' in :hierarchy", t->name, t->line);
+    char q[QUAMO_TEXT_QUOTE_CAP];
     int p = s_find(a, tok[0]);
-    if (p < 0) return PFAIL("%s:%d: hierarchy names unknown bone '%s'", t->name, t->line, tok[0]);
+    if (p < 0)
+        return PFAIL("%s:%d: hierarchy names unknown bone '%s'", t->name, t->line,
+                     quamo_text_quote(q, sizeof q, tok[0]));
     for (int i = 1; i < m; i++) {
         int c = s_find(a, tok[i]);
         if (c <= 0)
-            return PFAIL("%s:%d: hierarchy names unknown bone '%s'", t->name, t->line, tok[i]);
+            return PFAIL("%s:%d: hierarchy names unknown bone '%s'", t->name, t->line,
+                         quamo_text_quote(q, sizeof q, tok[i]));
         if (a->b[c].parent >= 0)
-            return PFAIL("%s:%d: bone %s has two parents", t->name, t->line, tok[i]);
+            return PFAIL("%s:%d: bone %s has two parents", t->name, t->line,
+                         quamo_text_quote(q, sizeof q, tok[i]));
         a->b[c].parent = p;
     }
     return 0;
@@ -261,13 +279,16 @@ static int s_asf_hierarchy(asf *a, const quamo_text *t, char **tok, int m, int *
 static int s_asf_check(asf *a, const quamo_text *t, const double root_orient[3],
                        const char root_axis[4])
 {
+    char q[QUAMO_TEXT_QUOTE_CAP];
     if (s_euler(root_orient, root_axis, a->degrees, a->b[0].c) != 0)
-        return PFAIL("%s: root axis '%s': expected a permutation of XYZ", t->name, root_axis);
+        return PFAIL("%s: root axis '%s': expected a permutation of XYZ", t->name,
+                     quamo_text_quote(q, sizeof q, root_axis));
     quamo_quat_conj(a->b[0].c, a->b[0].cinv);
     /* every bone reached from the root; parents before children is not guaranteed: order check */
     for (int i = 1; i < a->n; i++)
         if (a->b[i].parent < 0)
-            return PFAIL("%s: bone %s is not in the :hierarchy", t->name, a->b[i].name);
+            return PFAIL("%s: bone %s is not in the :hierarchy", t->name,
+                         quamo_text_quote(q, sizeof q, a->b[i].name));
     for (int i = 1; i < a->n; i++) {
         int d = 0;
         for (int p = a->b[i].parent; p > 0; p = a->b[p].parent)
@@ -440,12 +461,14 @@ typedef struct {
 static int s_amc_finish_frame(amc_reader *r, int line)
 {
     const asf *a = r->a;
+    char q[QUAMO_TEXT_QUOTE_CAP];
     for (int i = 0; i < a->n; i++)
         if (a->b[i].ndof > 0 && !a->b[i].seen)
             return quamo_fail(QUAMO_ERR_TRUNCATED,
                               "%s:%d: frame %ld has no line for bone '%s' (truncated or "
                               "incomplete frame; expected every bone with dofs in %s)",
-                              r->name, line, r->frame_no, a->b[i].name, r->asf_name), -1;
+                              r->name, line, r->frame_no,
+                              quamo_text_quote(q, sizeof q, a->b[i].name), r->asf_name), -1;
     s_fk(a, 1, r->degrees, r->end, r->rot, r->pos);
     quamo_pose pose;
     double res;
@@ -467,10 +490,11 @@ static int s_amc_finish_frame(amc_reader *r, int line)
 static int s_amc_frame_start(amc_reader *r, const char *tok0, int line)
 {
     long no;
+    char q[QUAMO_TEXT_QUOTE_CAP];
     if (quamo_text_parse_int(tok0, 0, 1000000000L, &no) != 0)
         return quamo_fail(QUAMO_ERR_PARSE,
                           "%s:%d: expected a frame number or '<bone> <values>', found '%s'",
-                          r->name, line, tok0), -1;
+                          r->name, line, quamo_text_quote(q, sizeof q, tok0)), -1;
     /* times come from the count of frames read: a frame number out of order or repeated
        would put a pose at the wrong time */
     if (r->in_frame && no <= r->frame_no)
@@ -495,25 +519,27 @@ static int s_amc_frame_start(amc_reader *r, const char *tok0, int line)
 static int s_amc_bone_line(amc_reader *r, char **tok, int m, int line)
 {
     const char *name = r->name;
+    char q[QUAMO_TEXT_QUOTE_CAP], qv[QUAMO_TEXT_QUOTE_CAP];
     if (!r->in_frame)
         return quamo_fail(QUAMO_ERR_PARSE, "%s:%d: expected a frame number before bone '%s'",
-                          name, line, tok[0]), -1;
+                          name, line, quamo_text_quote(q, sizeof q, tok[0])), -1;
     int b = s_find(r->a, tok[0]);
     if (b < 0)
-        return quamo_fail(QUAMO_ERR_PARSE, "%s:%d: bone '%s' is not in %s", name, line, tok[0],
-                          r->asf_name), -1;
+        return quamo_fail(QUAMO_ERR_PARSE, "%s:%d: bone '%s' is not in %s", name, line,
+                          quamo_text_quote(q, sizeof q, tok[0]), r->asf_name), -1;
     asf_bone *bone = &r->a->b[b];
     if (m - 1 != bone->ndof)
         return quamo_fail(QUAMO_ERR_PARSE, "%s:%d: bone %s has %d values, expected %d (its dof "
-                          "in %s)", name, line, bone->name, m > 15 ? 15 : m - 1, bone->ndof,
-                          r->asf_name), -1;
+                          "in %s)", name, line, quamo_text_quote(q, sizeof q, bone->name),
+                          m > 15 ? 15 : m - 1, bone->ndof, r->asf_name), -1;
     if (bone->seen)
         return quamo_fail(QUAMO_ERR_PARSE, "%s:%d: bone %s twice in frame %ld", name, line,
-                          bone->name, r->frame_no), -1;
+                          quamo_text_quote(q, sizeof q, bone->name), r->frame_no), -1;
     for (int k = 0; k < bone->ndof; k++)
         if (quamo_text_parse_double(tok[k + 1], &bone->val[k]) != 0)
             return quamo_fail(QUAMO_ERR_PARSE, "%s:%d: bone %s value %d: expected a number, "
-                              "found '%s'", name, line, bone->name, k + 1, tok[k + 1]), -1;
+                              "found '%s'", name, line, quamo_text_quote(q, sizeof q, bone->name),
+                              k + 1, quamo_text_quote(qv, sizeof qv, tok[k + 1])), -1;
     bone->seen = 1;
     if (b > 0) {
         double sq = 0;
