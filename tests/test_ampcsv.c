@@ -33,6 +33,21 @@ static void s_bad(const char *file, const char *text, const char *expect)
     quamo_clip_destroy(&c);
 }
 
+/* A header field or a value holding a terminal escape, or 1000 bytes long (tmpl: '@' the
+ * token): refused as before, the message one printable line with the field cut. */
+static void s_hostile(const char *file, const char *tmpl, const char *expect)
+{
+    const char *tok[2] = {SYNTH_ESC_TOKEN, synth_long_token()};
+    for (int k = 0; k < 2; k++) {
+        char *text = synth_subst(tmpl, tok[k]);
+        quamo_clip *c = quamo_ampcsv_load(synth_write(file, text), s_skel, NULL, NULL);
+        CHECK(c == NULL, "%s accepted", file);
+        synth_check_quoted(file, quamo_last_error(), expect, tok[k]);
+        quamo_clip_destroy(&c);
+        free(text);
+    }
+}
+
 /* The skeleton text (written to file) must be refused saying expect; the CSV is not reached. */
 static void s_bad_skeleton(const char *file, const char *text, const char *expect)
 {
@@ -174,6 +189,15 @@ int main(void)
     char *c = strstr(t, "torso_qx");
     memcpy(c, "torso_qw", 8);
     s_bad("swapped.csv", t, "torso_qx");
+    snprintf(t, sizeof t, "%s", hdr);
+    c = strstr(t, "torso_qx");
+    memmove(c + 1, c + 8, strlen(c + 8) + 1);
+    c[0] = '@';
+    s_hostile("hostile_header.csv", t,
+              "hostile_header.csv:2:8: header: expected column 'torso_qx', found '@'");
+    snprintf(t, sizeof t, "%s0,@,1", hdr);
+    for (int b = 0; b < 15; b++) strcat(t, ",0,0,0,1");
+    s_hostile("hostile_value.csv", t, "hostile_value.csv:3:2: expected a number, found '@'");
     char row[2048], *w = row;
     w += sprintf(w, "0,0,1");
     for (int b = 0; b < 15; b++) w += sprintf(w, ",0,0,0,%s", b == 3 ? "3" : "1");

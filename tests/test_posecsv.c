@@ -194,6 +194,40 @@ static void test_irregular_and_errors(void)
     s_bad("noheader_rows.csv", t, "no rows");
 }
 
+/* A header field or a value holding a terminal escape, or 1000 bytes long: refused as before,
+ * the message one printable line with the field cut. */
+static void s_hostile(const char *file, const char *tmpl, const char *expect)
+{
+    const char *tok[2] = {SYNTH_ESC_TOKEN, synth_long_token()};
+    for (int k = 0; k < 2; k++) {
+        char *text = synth_subst(tmpl, tok[k]);
+        quamo_clip *c = quamo_posecsv_read(synth_write(file, text));
+        CHECK(c == NULL, "%s accepted", file);
+        synth_check_quoted(file, quamo_last_error(), expect, tok[k]);
+        quamo_clip_destroy(&c);
+        free(text);
+    }
+}
+
+static void test_hostile_fields(void)
+{
+    static char t[1 << 14];
+    s_header(t);
+    char *f = strstr(t, "root_x");
+    memmove(f + 1, f + 6, strlen(f + 6) + 1);
+    f[0] = '@';
+    s_hostile("hostile_header.csv", t,
+              "hostile_header.csv:1:2: header: expected column 'root_x', found '@' (the header is "
+              "time_s,root_x,");
+    char *w = s_header(t);
+    s_row(w, 0.0);
+    f = strchr(strchr(w, ',') + 1, ',') + 1; /* root_y */
+    memmove(f + 1, f + 3, strlen(f + 3) + 1);
+    f[0] = '@';
+    s_hostile("hostile_value.csv", t,
+              "hostile_value.csv:2:3: root_y: expected a finite number, found '@'");
+}
+
 static int s_load_csv(const char *path)
 {
     quamo_clear_error();
@@ -337,6 +371,7 @@ int main(void)
     test_write_through_symlink();
     test_write_refuses_nonfinite();
     test_irregular_and_errors();
+    test_hostile_fields();
     test_fuzz();
     test_resample();
     test_clip_caps();

@@ -179,13 +179,14 @@ static quamo_err s_check_header(const char *name, int line, char **field, int nf
     static const char *const root[3] = {"root_x", "root_y", "root_z"};
     static const char comp[4] = {'x', 'y', 'z', 'w'};
     for (int c = 0; c < width; c++) {
-        char want[96];
+        char want[96], q[QUAMO_TEXT_QUOTE_CAP];
         if (c < 3) snprintf(want, sizeof want, "%s", root[c]);
         else
             snprintf(want, sizeof want, "%.63s_q%c", bs[(c - 3) / 4].name, comp[(c - 3) % 4]);
         if (c >= nf || strcmp(field[c], want))
             return quamo_fail(QUAMO_ERR_PARSE, "%s:%d:%d: header: expected column '%s', found '%s'",
-                              name, line, c + 1, want, c < nf ? field[c] : "end of line");
+                              name, line, c + 1, want,
+                              c < nf ? quamo_text_quote(q, sizeof q, field[c]) : "end of line");
     }
     if (nf != width)
         return quamo_fail(QUAMO_ERR_PARSE, "%s:%d: header has %d columns, expected %d", name, line,
@@ -200,10 +201,11 @@ static quamo_err s_parse_row(const char *name, int line, char **field, int nf, i
     if (nf != width)
         return quamo_fail(QUAMO_ERR_PARSE, "%s:%d: row has %d fields, expected %d", name, line, nf,
                           width);
+    char q[QUAMO_TEXT_QUOTE_CAP];
     for (int c = 0; c < width; c++)
         if (quamo_text_parse_double(field[c], &vals[c]) != 0)
             return quamo_fail(QUAMO_ERR_PARSE, "%s:%d:%d: expected a number, found '%s'", name,
-                              line, c + 1, field[c]);
+                              line, c + 1, quamo_text_quote(q, sizeof q, field[c]));
     for (int b = 0; b < n; b++) {
         double nq = quamo_quat_norm(vals + 3 + 4 * b);
         if (fabs(nq - 1) > 0.1)

@@ -52,13 +52,14 @@ static int s_split(char *s, char **field)
 static quamo_err s_check_header(const char *name, int line, char **field, int nf)
 {
     for (int c = 0; c < NCOL; c++) {
-        char want[16];
+        char want[16], q[QUAMO_TEXT_QUOTE_CAP];
         s_column_name(c, want, sizeof want);
         if (c >= nf || strcmp(field[c], want))
             return quamo_fail(QUAMO_ERR_PARSE,
                               "%s:%d:%d: header: expected column '%s', found '%s' (the header is "
                               "time_s,root_x,root_y,root_z,j0_w,...,j23_z)",
-                              name, line, c + 1, want, c < nf ? field[c] : "end of line");
+                              name, line, c + 1, want,
+                              c < nf ? quamo_text_quote(q, sizeof q, field[c]) : "end of line");
     }
     if (nf != NCOL)
         return quamo_fail(QUAMO_ERR_PARSE, "%s:%d:%d: header has %d columns, expected %d", name,
@@ -88,10 +89,10 @@ static quamo_err s_parse_row(const char *name, int line, char **field, double *r
 {
     for (int c = 0; c < NCOL; c++)
         if (quamo_text_parse_double(field[c], &r[c]) != 0) {
-            char col[16];
+            char col[16], q[QUAMO_TEXT_QUOTE_CAP];
             s_column_name(c, col, sizeof col);
             return quamo_fail(QUAMO_ERR_PARSE, "%s:%d:%d: %s: expected a finite number, found '%s'",
-                              name, line, c + 1, col, field[c]);
+                              name, line, c + 1, col, quamo_text_quote(q, sizeof q, field[c]));
         }
     if (prev && r[0] < prev[0])
         return quamo_fail(QUAMO_ERR_PARSE,
