@@ -1,5 +1,6 @@
 /* fuzz_asfamc.c — libFuzzer target: the ASF/AMC reader (quamo_amc_load) on an ASF skeleton and
- * an AMC motion taken from one input split at FUZZ_SEP (ASF first). */
+ * an AMC motion taken from one input split at FUZZ_SEP (ASF first). A refusal's message must be
+ * one printable line (it quotes tokens and bone names of both files). */
 #include "fuzz_util.h"
 #include "quamo/mocap.h"
 
@@ -12,6 +13,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     const char *amc_path = fuzz_file(1, ".amc", amc, n_amc);
     quamo_mocap_info info;
     quamo_clip *c = quamo_amc_load(amc_path, asf_path, NULL, &info);
+    if (!c && fuzz_has_control(quamo_last_error())) abort(); /* one printable line */
     quamo_clip_destroy(&c);
     return 0;
 }

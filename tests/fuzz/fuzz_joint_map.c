@@ -4,7 +4,8 @@
  * without the separator the names are the CMU BVH skeleton's. An accepted map must hold joint
  * indices in range and finite offsets, and its printed form (quamo_joint_map_format) must read
  * back to the same correspondence; the matcher must never crash and its answer keep the same
- * promises, on the tree read as joints (BVH) and as ASF bones. */
+ * promises, on the tree read as joints (BVH) and as ASF bones. A refusal of either must leave a
+ * message of one printable line (it quotes the map's words and the root's name). */
 #include "fuzz_util.h"
 
 #include "quamo/joint_match.h"
@@ -70,12 +71,16 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     }
     quamo_skeleton_desc sk = {.n = n, .names = names, .parent = parent,
                               .offset = (const double(*)[3])offset};
-    if (quamo_joint_match_infer(&sk, &s_m, "fuzz") == QUAMO_OK) s_check(&s_m, n);
-    sk.asf_bones = 1;
-    if (quamo_joint_match_infer(&sk, &s_m, "fuzz") == QUAMO_OK) s_check(&s_m, n);
+    for (int asf = 0; asf < 2; asf++) {
+        sk.asf_bones = asf;
+        if (quamo_joint_match_infer(&sk, &s_m, "fuzz") == QUAMO_OK) s_check(&s_m, n);
+        else if (fuzz_has_control(quamo_last_error())) abort(); /* one printable line */
+    }
     sk.asf_bones = 0;
-    if (quamo_joint_map_parse((const char *)map, map_size, "map", &sk, &s_m) != QUAMO_OK)
+    if (quamo_joint_map_parse((const char *)map, map_size, "map", &sk, &s_m) != QUAMO_OK) {
+        if (fuzz_has_control(quamo_last_error())) abort();
         return 0;
+    }
     s_check(&s_m, n);
     size_t len = quamo_joint_map_format(&s_m, &sk, s_text, sizeof s_text);
     if (len >= sizeof s_text) return 0;
