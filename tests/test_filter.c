@@ -1044,6 +1044,71 @@ static void test_matches_design_transcription(void)
     }
 }
 
+/* The turn's running mean (ref_turn): a joint turning steadily at ω has the turn c =
+ * 2|d|²/(2|d|² + ε²) every frame from the third reference on, so after u such frames of Δt
+ * ref_turn = c (1 − e^{−u Δt/τ}) exactly (tolerance 1e-12): the same fraction of c after the
+ * same time at 10, 25 and 240 Hz. A steady turn reversed every frame (jitter) gives −c's mean;
+ * the Euler-angle state keeps the same mean; a reset clears it. */
+static void test_turn_mean(void)
+{
+    const double rates[3] = {10.0, 25.0, 240.0}, w = 2.0, eps = QUAMO_FILTER_TURN_EPS;
+    double frac[3];
+    for (int ri = 0; ri < 3; ri++) {
+        const double dt = 1.0 / rates[ri];
+        const int n = (int)rates[ri] + 2; /* 1 s of turns after two references */
+        for (int mode = 0; mode < 3; mode++) {
+            quamo_filter_config cfg;
+            quamo_filter_config_default(&cfg);
+            cfg.use_accel = mode != 1;
+            cfg.integrator = mode == 2 ? QUAMO_STATE_EULER_ANGLES : QUAMO_INTEGRATE_EXACT;
+            quamo_gains g;
+            gains_uniform(&g, 100.0, 10.0, 0.0, 0.0);
+            quamo_filter_state st;
+            quamo_filter_reset(&st);
+            for (int k = 0; k < n; k++) {
+                quamo_pose p;
+                quamo_pose_rest(&p);
+                double ax[3] = {0.6, -0.8, 0.0};
+                for (int j = 0; j < QUAMO_SMPL_JOINTS; j++)
+                    quamo_quat_from_axis_angle(ax, (j % 2 ? -1.0 : 1.0) * w * k * dt, p.rot[j]);
+                CHECK(quamo_filter_step(&st, &p, &g, dt, &cfg, NULL) == QUAMO_OK, "step: %s",
+                      quamo_last_error());
+            }
+            const double s2 = pow(sin(0.5 * w * dt), 2), c = 2.0 * s2 / (2.0 * s2 + eps * eps);
+            const double want = c * (1.0 - exp(-(n - 2) * dt / QUAMO_FILTER_TURN_TAU_S));
+            double worst = 0.0;
+            for (int j = 0; j < QUAMO_SMPL_JOINTS; j++) worst = fmax(worst, fabs(st.ref_turn[j] - want));
+            CHECK(worst < 1e-12, "%g Hz, mode %d: ref_turn %.12f, want %.12f: worst %g",
+                  rates[ri], mode, st.ref_turn[0], want, worst);
+            frac[ri] = want / c;
+            quamo_filter_reset(&st);
+            CHECK(st.ref_turn[3] == 0.0, "a reset clears the turn's mean");
+        }
+        /* jitter: the reference goes out and back every frame */
+        quamo_filter_config cfg;
+        quamo_filter_config_default(&cfg);
+        quamo_gains g;
+        gains_uniform(&g, 100.0, 10.0, 0.0, 0.0);
+        quamo_filter_state st;
+        quamo_filter_reset(&st);
+        for (int k = 0; k < 3 * (int)rates[ri]; k++) {
+            quamo_pose p;
+            quamo_pose_rest(&p);
+            double ax[3] = {0.0, 0.0, 1.0};
+            for (int j = 0; j < QUAMO_SMPL_JOINTS; j++)
+                quamo_quat_from_axis_angle(ax, k % 2 ? 0.01 : -0.01, p.rot[j]);
+            quamo_filter_step(&st, &p, &g, dt, &cfg, NULL);
+        }
+        const double s2 = pow(sin(0.01), 2), c = -2.0 * s2 / (2.0 * s2 + eps * eps);
+        CHECK(fabs(st.ref_turn[5] - c) < 1e-6, "%g Hz, jitter: ref_turn %.9f, want %.9f after 3 s",
+              rates[ri], st.ref_turn[5], c);
+    }
+    printf("turn mean after 1 s of a steady turn, fraction of c: 10 Hz %.4f, 25 Hz %.4f, 240 Hz %.4f\n",
+           frac[0], frac[1], frac[2]);
+    CHECK(fabs(frac[0] - frac[2]) < 1e-9 && fabs(frac[1] - frac[2]) < 1e-9,
+          "the same time constant at every rate");
+}
+
 int main(void)
 {
     test_matches_design_transcription();
@@ -1065,5 +1130,6 @@ int main(void)
     test_unit_norm_long_run();
     test_velocity_feedforward();
     test_feedforward_outlier();
+    test_turn_mean();
     return check_report();
 }

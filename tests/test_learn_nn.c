@@ -215,20 +215,25 @@ static void test_file(void)
     spit(bad, c, n);
     expect_load_error(bad, "bad magic", "magic");
     memcpy(c, b, n);
-    c[4] = 5;
+    c[4] = 6;
     fix_crc(c, n);
     spit(bad, c, n);
-    expect_load_error(bad, "version 5", "version 5");
+    expect_load_error(bad, "version 6", "version 6");
     memcpy(c, b, n);
     c[4] = 2; /* the format before the kv head */
     fix_crc(c, n);
     spit(bad, c, n);
-    expect_load_error(bad, "version 2", "version 2, this library reads 4 (version 2 has no kv head");
+    expect_load_error(bad, "version 2", "version 2, this library reads 5 (version 2 has no kv head");
     memcpy(c, b, n);
     c[4] = 3; /* the format before the reference-velocity input */
     fix_crc(c, n);
     spit(bad, c, n);
     expect_load_error(bad, "version 3", "version 3 has no reference-velocity input");
+    memcpy(c, b, n);
+    c[4] = 4; /* v2.3–v2.8: the turn of one frame in the slots that now hold its mean */
+    fix_crc(c, n);
+    spit(bad, c, n);
+    expect_load_error(bad, "version 4", "version 4 reads the turn of one frame");
     memcpy(c, b, n);
     c[12] = 200; /* ControlNet input 200 instead of 369 */
     fix_crc(c, n);
@@ -397,6 +402,8 @@ static void test_step_matches_filter(void)
                         if (k < 3) worst = fmax(worst, fabs(a.omega[j][k] - b.omega[j][k]) * 1e-2);
                     }
                 for (int k = 0; k < 3; k++) worst = fmax(worst, fabs(a.r[k] - b.r[k]));
+                for (int j = 0; j < QUAMO_SMPL_JOINTS; j++)
+                    worst = fmax(worst, fabs(a.ref_turn[j] - b.ref_turn[j]));
             }
             CHECK(substep_free, "heads' gains need no sub-step at %g Hz", rates[ri]);
             CHECK(worst < 1e-9, "learn_step vs quamo_filter_step at %g Hz, mode %d: %g",
@@ -534,7 +541,8 @@ static void test_ref_velocity_features(void)
     CHECK(worst == 0.0, "no previous reference, no reference velocity: %g", worst);
 }
 
-/* The turn slots: c = 2 d_t·d_{t-1}/(|d_t|² + |d_{t-1}|² + ε²) per joint. A steady turn gives
+/* The turn slots: the state's running mean m of c = 2 d_t·d_{t-1}/(|d_t|² + |d_{t-1}|² + ε²)
+ * after this frame's, m + (1 − e^{−Δt/0.2 s}) (c − m), per joint. A steady turn has c =
  * 2|d|²/(2|d|² + ε²) (just under 1), the same turn reversed its negative, a still clean
  * reference 0, and the heading changes nothing; 0 before two references. Tolerance 1e-12. */
 static void test_ref_turn_features(void)
@@ -552,11 +560,16 @@ static void test_ref_turn_features(void)
         quamo_quat_mul(c, st.ref_prev[j], st.ref_prev2[j]);
     }
     const double th = sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2]) * dt, s2 = pow(sin(0.5 * th), 2);
-    const double want = 2.0 * s2 / (2.0 * s2 + eps * eps);
+    const double c1 = 2.0 * s2 / (2.0 * s2 + eps * eps), wt = 1.0 - exp(-dt / 0.2);
+    /* the slot is the running mean after this frame's turn: m + (1 − e^{−Δt/τ}) (c − m) */
+    for (int j = 0; j < QUAMO_SMPL_JOINTS; j++) st.ref_turn[j] = 0.3 - 0.05 * j;
     double f[LEARN_CTRL_IN], worst = 0;
     learn_ctrl_features(&st, &ref, dt, f);
-    for (int j = 0; j < QUAMO_SMPL_JOINTS; j++) worst = fmax(worst, fabs(f[LEARN_CTRL_IN_REFVEL + j] - want));
-    CHECK(worst < 1e-12 && want > 0.999, "a steady turn: every joint's turn slot %.9f: worst %g", want, worst);
+    for (int j = 0; j < QUAMO_SMPL_JOINTS; j++) {
+        double m = 0.3 - 0.05 * j;
+        worst = fmax(worst, fabs(f[LEARN_CTRL_IN_REFVEL + j] - (m + wt * (c1 - m))));
+    }
+    CHECK(worst < 1e-12 && c1 > 0.999, "a steady turn: every joint's slot m + w (%.9f − m): worst %g", c1, worst);
     double g[LEARN_CTRL_IN];
     s_features_turned(&st, &ref, dt, g);
     worst = 0;
@@ -566,8 +579,12 @@ static void test_ref_turn_features(void)
     for (int j = 0; j < QUAMO_SMPL_JOINTS; j++) memcpy(st.ref_prev2[j], ref.rot[j], sizeof ref.rot[j]);
     learn_ctrl_features(&st, &ref, dt, f);
     worst = 0;
-    for (int j = 0; j < QUAMO_SMPL_JOINTS; j++) worst = fmax(worst, fabs(f[LEARN_CTRL_IN_REFVEL + j] + want));
-    CHECK(worst < 1e-12, "a turn reversed: every joint's slot %.9f: worst %g", -want, worst);
+    for (int j = 0; j < QUAMO_SMPL_JOINTS; j++) {
+        double m = 0.3 - 0.05 * j;
+        worst = fmax(worst, fabs(f[LEARN_CTRL_IN_REFVEL + j] - (m + wt * (-c1 - m))));
+    }
+    CHECK(worst < 1e-12, "a turn reversed: every joint's slot m + w (%.9f − m): worst %g", -c1, worst);
+    for (int j = 0; j < QUAMO_SMPL_JOINTS; j++) st.ref_turn[j] = 0.0;
     /* still and clean: three equal references */
     for (int j = 0; j < QUAMO_SMPL_JOINTS; j++) {
         memcpy(st.ref_prev[j], ref.rot[j], sizeof ref.rot[j]);

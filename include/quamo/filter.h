@@ -93,12 +93,26 @@ typedef struct {
     double v[3];
     double ref_prev[QUAMO_SMPL_JOINTS][4];  /* q̂_{t-1} */
     double ref_prev2[QUAMO_SMPL_JOINTS][4]; /* q̂_{t-2} */
+    double ref_turn[QUAMO_SMPL_JOINTS]; /* running mean of each joint's reference turn (below) */
     double dt_prev_s; /* Δ_{t-1}: the interval between q̂_{t-2} and q̂_{t-1} (0: unknown) */
     int ref_count;   /* references seen since init, saturating at 2 */
     int initialized; /* 0 until the first reference */
     int mode;        /* integrator the state was last stepped with (a change converts it) */
     double gated_s[QUAMO_SMPL_JOINTS]; /* how long each joint has been gated in a row */
 } quamo_filter_state;
+
+/* The reference's turn at one joint: c = 2 d1 · d0 / (|d1|² + |d0|² + ε²) of this frame's
+ * increment d1 = vec(std(q̂_t ⊗ q̂*_{t-1})) and the one before, d0: +1 for a reference that keeps
+ * going, −1 for one that turns back (white jitter on a still joint averages −1/2), near 0 for
+ * a still clean one. ε = QUAMO_FILTER_TURN_EPS. */
+#define QUAMO_FILTER_TURN_EPS 5e-4 /* |d| of 0.06° a frame: below every noise preset's jitter */
+double quamo_filter_turn(const double d1[3], const double d0[3]);
+
+/* The weight of a step of dt_s in the state's running mean of the turn, 1 − e^{−dt/τ}: an
+ * exponential mean with time constant QUAMO_FILTER_TURN_TAU_S, m ← m + w (c − m), which the
+ * step keeps in ref_turn (0 until two references precede the current one). */
+#define QUAMO_FILTER_TURN_TAU_S 0.2
+double quamo_filter_turn_weight(double dt_s);
 
 /* Fills cfg with the paper's defaults: exact integrator, accel and bias on, gate 0.8,
  * max_substep_s 0; and our gate release after 0.2 s (set 0 for the paper's gate). */

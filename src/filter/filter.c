@@ -205,6 +205,43 @@ typedef struct {
     double w_t, w_p;
 } s_accel_weights;
 
+double quamo_filter_turn(const double d1[3], const double d0[3])
+{
+    double dot = d1[0] * d0[0] + d1[1] * d0[1] + d1[2] * d0[2];
+    double n = d1[0] * d1[0] + d1[1] * d1[1] + d1[2] * d1[2] + d0[0] * d0[0] + d0[1] * d0[1] +
+               d0[2] * d0[2];
+    return 2.0 * dot / (n + QUAMO_FILTER_TURN_EPS * QUAMO_FILTER_TURN_EPS);
+}
+
+double quamo_filter_turn_weight(double dt_s)
+{
+    return 1.0 - exp(-dt_s / QUAMO_FILTER_TURN_TAU_S);
+}
+
+/* vec(std(a ⊗ b*)): the increment from b to a */
+static void s_increment(const double a[4], const double b[4], double d[3])
+{
+    double c[4], t[4];
+    quamo_quat_conj(b, c);
+    quamo_quat_mul(a, c, t);
+    double s = t[0] < 0.0 ? -1.0 : 1.0;
+    for (int k = 0; k < 3; k++) d[k] = s * t[k + 1];
+}
+
+/* ref_turn after this step's reference refn (before the history shifts), for the Euler-angle
+ * state (the quaternion step updates it from its own increments) */
+static void s_update_turn(quamo_filter_state *st, double refn[QUAMO_SMPL_JOINTS][4], double dt)
+{
+    if (st->ref_count < 2) return;
+    const double w = quamo_filter_turn_weight(dt);
+    for (int j = 0; j < QUAMO_SMPL_JOINTS; j++) {
+        double d1[3], d0[3];
+        s_increment(refn[j], st->ref_prev[j], d1);
+        s_increment(st->ref_prev[j], st->ref_prev2[j], d0);
+        st->ref_turn[j] += w * (quamo_filter_turn(d1, d0) - st->ref_turn[j]);
+    }
+}
+
 static s_accel_weights s_accel_weights_for(double dt, double dt_prev)
 {
     if (!(dt_prev > 0.0)) dt_prev = dt;
@@ -410,9 +447,10 @@ quamo_err quamo_filter_step(quamo_filter_state *state, const quamo_pose *ref,
     }
     int have_accel = cfg->use_accel && state->ref_count >= 2;
     s_accel_weights aw = s_accel_weights_for(dt_s, state->dt_prev_s);
-    if (mode == QUAMO_STATE_EULER_ANGLES)
+    if (mode == QUAMO_STATE_EULER_ANGLES) {
+        s_update_turn(state, refn, dt_s);
         s_step_euler_angles(state, refn, gains, dt_s, cfg, n_min, have_accel, aw);
-    else
+    } else
         s_step_quat(state, refn, gains, dt_s, cfg, n_min, have_accel, aw);
     s_root_step(state, ref->root, gains, dt_s, n_min);
 

@@ -189,7 +189,16 @@ S_TARGET static void S_N(s_step_quat)(quamo_filter_state *st, double refn[QUAMO_
     const double vff = cfg->velocity_ff;
     int any_ff = vff > 0.0;
     for (int j = 0; j < QUAMO_SMPL_JOINTS; j++) any_ff |= g->kv[j] > 0.0;
-    S_N(s_vdiffs)(&S, st, have_accel || any_ff);
+    const int turn = st->ref_count >= 2;
+    S_N(s_vdiffs)(&S, st, have_accel || any_ff || turn);
+    if (turn) { /* the turn's running mean (filter.h), from the same increments as â */
+        const double wt = quamo_filter_turn_weight(dt);
+        for (int j = 0; j < QUAMO_SMPL_JOINTS; j++) {
+            const double d1[3] = {S.d1[0][j], S.d1[1][j], S.d1[2][j]};
+            const double d0[3] = {S.d0[0][j], S.d0[1][j], S.d0[2][j]};
+            st->ref_turn[j] += wt * (quamo_filter_turn(d1, d0) - st->ref_turn[j]);
+        }
+    }
     int n_max = 1;
     /* per joint: gate, feed-forward, sub-step count */
     for (int j = 0; j < QUAMO_SMPL_JOINTS; j++) {

@@ -72,7 +72,7 @@ void learn_mlp_backward_d(const learn_mlp_shape *s, const double *params, int n,
 
 #define LEARN_CTRL_IN_STATE 273 /* the slots that depend on the state (have a backward) */
 #define LEARN_CTRL_IN_REFVEL (LEARN_CTRL_IN_STATE + 3 * QUAMO_SMPL_JOINTS) /* + the reference's ω̂ */
-#define LEARN_CTRL_IN (LEARN_CTRL_IN_REFVEL + QUAMO_SMPL_JOINTS) /* + its turn per joint */
+#define LEARN_CTRL_IN (LEARN_CTRL_IN_REFVEL + QUAMO_SMPL_JOINTS) /* + its turn's running mean */
 #define LEARN_CTRL_OUT (4 * QUAMO_GAIN_ROWS * 3 + QUAMO_SMPL_JOINTS) /* kp kd ka bias, kv */
 #define LEARN_INIT_IN 195
 #define LEARN_INIT_OUT (QUAMO_SMPL_JOINTS * 6 + 3)

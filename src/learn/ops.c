@@ -212,38 +212,36 @@ static void s_ref_increment(const quamo_filter_state *st, const double ref[4], i
     s_increment(ref, st->ref_prev[j], d);
 }
 
-#define F_TURN_EPS 5e-4 /* |d| of 0.06° a frame: below every noise preset's jitter */
-
 /* The slots that depend on the references only (no backward), from this frame's increment d_t
  * and the one before, d_{t-1}:
  * - fv, 3 per joint: the reference's own angular velocity ω̂ = 2 d_t/Δt (the velocity
  *   feed-forward's), 0.1 ω̂ saturated toward ±3, joint 0's in the reference pelvis frame: with
  *   the state's ω beside it the net can tell a clean reference velocity from a stale or noisy
  *   one; 0 before a first reference.
- * - fc, 1 per joint: how d_t lines up with d_{t-1}, c = 2 d_t · d_{t-1} / (|d_t|² + |d_{t-1}|²
- *   + ε²): +1 for a reference that keeps going, −1 for one that turns back (white jitter on a
- *   still joint averages −1/2), near 0 for a still clean one; 0 before two references. Both
- *   increments are in one frame (the world's for joint 0, the parent's otherwise), so their
- *   dot product sees no heading. */
+ * - fc, 1 per joint: the running mean of the reference's turn with this step's, as the step
+ *   will keep it in ref_turn (filter.h: the turn of d_t and d_{t-1} is +1 for a reference that
+ *   keeps going, −1 for one that turns back, and white jitter on a still joint averages −1/2;
+ *   its mean over τ = 0.2 s tells the two apart where one frame cannot); 0 before two
+ *   references. Both increments are in one frame
+ *   (the world's for joint 0, the parent's otherwise), so their dot product sees no heading. */
 static void s_ref_motion_features(const quamo_filter_state *st, const quamo_pose *ref,
                                   double dt_s, double *fv, double *fc)
 {
-    memset(fc, 0, QUAMO_SMPL_JOINTS * sizeof *fc);
+    const int J = QUAMO_SMPL_JOINTS;
+    memset(fc, 0, J * sizeof *fc);
     if (st->ref_count < 1) {
-        memset(fv, 0, 3 * QUAMO_SMPL_JOINTS * sizeof *fv);
+        memset(fv, 0, 3 * J * sizeof *fv);
         return;
     }
     const double scale = 2.0 * F_OMEGA_SCALE / dt_s; /* increment → 0.1 ω̂ */
-    for (int j = 0; j < QUAMO_SMPL_JOINTS; j++) {
+    const double wt = st->ref_count >= 2 ? quamo_filter_turn_weight(dt_s) : 0.0;
+    for (int j = 0; j < J; j++) {
         double d1[3], w[3];
         s_ref_increment(st, ref->rot[j], j, d1);
         if (st->ref_count >= 2) {
             double d0[3];
             s_increment(st->ref_prev[j], st->ref_prev2[j], d0);
-            double dot = d1[0] * d0[0] + d1[1] * d0[1] + d1[2] * d0[2];
-            double n = d1[0] * d1[0] + d1[1] * d1[1] + d1[2] * d1[2] + d0[0] * d0[0] +
-                       d0[1] * d0[1] + d0[2] * d0[2];
-            fc[j] = 2.0 * dot / (n + F_TURN_EPS * F_TURN_EPS);
+            fc[j] = st->ref_turn[j] + wt * (quamo_filter_turn(d1, d0) - st->ref_turn[j]);
         }
         for (int k = 0; k < 3; k++) w[k] = d1[k] * scale;
         if (j == 0) s_rotate_inv(ref->rot[0], w, fv); else memcpy(fv, w, sizeof w);
@@ -636,7 +634,14 @@ void learn_step(quamo_filter_state *st, const quamo_pose *ref, const quamo_gains
         st->v[k] += (g->kp[R][k] * (ref->root[k] - st->r[k]) - g->kd[R][k] * st->v[k]) * dt;
         st->r[k] += st->v[k] * dt;
     }
+    const double wt = st->ref_count >= 2 ? quamo_filter_turn_weight(dt) : 0.0;
     for (int j = 0; j < QUAMO_SMPL_JOINTS; j++) {
+        if (st->ref_count >= 2) {
+            double d1[3], d0[3];
+            s_ref_increment(st, ref->rot[j], j, d1);
+            s_increment(st->ref_prev[j], st->ref_prev2[j], d0);
+            st->ref_turn[j] += wt * (quamo_filter_turn(d1, d0) - st->ref_turn[j]);
+        }
         memcpy(st->ref_prev2[j], st->ref_prev[j], sizeof st->ref_prev2[j]);
         memcpy(st->ref_prev[j], ref->rot[j], sizeof st->ref_prev[j]);
     }
