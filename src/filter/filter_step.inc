@@ -145,8 +145,9 @@ S_FN void S_N(s_vsubstep)(s_soa *S, int j, int k, int euler)
 }
 
 /* The reference-only differences (e0 at the state, d1 = q̂_t vs q̂_{t-1}, d0 = q̂_{t-1} vs
- * q̂_{t-2}) of all joints, S_W at a time. */
-S_FN void S_N(s_vdiffs)(s_soa *S, const quamo_filter_state *st, int need_diffs)
+ * q̂_{t-2}) of all joints, S_W at a time; with turn_w > 0, also the turn's running mean
+ * ref_turn ← ref_turn + turn_w (c − ref_turn), c = quamo_filter_turn(d1, d0) in its order. */
+S_FN void S_N(s_vdiffs)(s_soa *S, quamo_filter_state *st, int need_diffs, double turn_w)
 {
     double rp[4][QUAMO_SMPL_JOINTS], rp2[4][QUAMO_SMPL_JOINTS];
     if (need_diffs)
@@ -167,8 +168,18 @@ S_FN void S_N(s_vdiffs)(s_soa *S, const quamo_filter_state *st, int need_diffs)
         S_N(s_ld4)(rp2, 4, j, b2);
         S_N(s_vstd)(a, b, e);
         for (int i = 0; i < 3; i++) S_N(s_st)(&S->d1[i][j], e[i]);
+        S_VD d1[3] = {e[0], e[1], e[2]};
         S_N(s_vstd)(b, b2, e);
         for (int i = 0; i < 3; i++) S_N(s_st)(&S->d0[i][j], e[i]);
+        if (turn_w > 0.0) {
+            S_VD dot = d1[0] * e[0] + d1[1] * e[1] + d1[2] * e[2];
+            S_VD n = d1[0] * d1[0] + d1[1] * d1[1] + d1[2] * d1[2] + e[0] * e[0] + e[1] * e[1] +
+                     e[2] * e[2];
+            S_VD c = S_N(s_splat)(2.0) * dot /
+                     (n + S_N(s_splat)(QUAMO_FILTER_TURN_EPS * QUAMO_FILTER_TURN_EPS));
+            S_VD m = S_N(s_ld)(&st->ref_turn[j]);
+            S_N(s_st)(&st->ref_turn[j], m + S_N(s_splat)(turn_w) * (c - m));
+        }
     }
 }
 
@@ -189,16 +200,9 @@ S_TARGET static void S_N(s_step_quat)(quamo_filter_state *st, double refn[QUAMO_
     const double vff = cfg->velocity_ff;
     int any_ff = vff > 0.0;
     for (int j = 0; j < QUAMO_SMPL_JOINTS; j++) any_ff |= g->kv[j] > 0.0;
+    /* the turn's running mean (filter.h), from the same increments as â */
     const int turn = st->ref_count >= 2;
-    S_N(s_vdiffs)(&S, st, have_accel || any_ff || turn);
-    if (turn) { /* the turn's running mean (filter.h), from the same increments as â */
-        const double wt = quamo_filter_turn_weight(dt);
-        for (int j = 0; j < QUAMO_SMPL_JOINTS; j++) {
-            const double d1[3] = {S.d1[0][j], S.d1[1][j], S.d1[2][j]};
-            const double d0[3] = {S.d0[0][j], S.d0[1][j], S.d0[2][j]};
-            st->ref_turn[j] += wt * (quamo_filter_turn(d1, d0) - st->ref_turn[j]);
-        }
-    }
+    S_N(s_vdiffs)(&S, st, have_accel || any_ff || turn, turn ? quamo_filter_turn_weight(dt) : 0.0);
     int n_max = 1;
     /* per joint: gate, feed-forward, sub-step count */
     for (int j = 0; j < QUAMO_SMPL_JOINTS; j++) {
