@@ -81,9 +81,34 @@ static void test_text_one_line(void)
     CHECK(!strcmp(quamo_text_one_line(d, 1, "abc", 3), ""), "cap 1: '%s'", d);
 }
 
+/* quamo_text_quote, which every reader's message quoting the file goes through: the token as
+ * it is when short and printable, control characters as '?', a long one cut between UTF-8
+ * characters and marked. */
+static void test_quote(void)
+{
+    char q[QUAMO_TEXT_QUOTE_CAP], t[200];
+    CHECK(!strcmp(quamo_text_quote(q, sizeof q, "Hips"), "Hips"), "'%s'", q);
+    CHECK(!strcmp(quamo_text_quote(q, sizeof q, "a\x1b[2J\t\x7f" "b"), "a?[2J??b"), "'%s'", q);
+    memset(t, 'n', 63);
+    t[63] = '\0';
+    CHECK(!strcmp(quamo_text_quote(q, sizeof q, t), t), "63 bytes kept whole: '%s'", q);
+    t[63] = 'n';
+    t[64] = '\0';
+    quamo_text_quote(q, sizeof q, t);
+    CHECK(strlen(q) == 63 && !strcmp(q + 60, "...") && q[59] == 'n', "64 bytes cut: '%s'", q);
+    memset(t, 'n', 59);
+    strcpy(t + 59, "\xc3\xa9tail"); /* an e-acute across the cut: dropped whole */
+    quamo_text_quote(q, sizeof q, t);
+    CHECK(strlen(q) == 62 && !strcmp(q + 59, "..."), "no half character: '%s'", q);
+    char small[4];
+    CHECK(!strcmp(quamo_text_quote(small, sizeof small, "abcd"), "..."), "'%s'", small);
+    CHECK(!strcmp(quamo_text_quote(small, sizeof small, "abc"), "abc"), "'%s'", small);
+}
+
 int main(void)
 {
     test_text_one_line();
+    test_quote();
     test_fail_from_previous_error();
     test_strerror();
     test_read_all();

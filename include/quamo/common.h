@@ -64,6 +64,17 @@ void quamo_clear_error(void);
  * Returns dst. */
 char *quamo_text_one_line(char *dst, size_t cap, const char *src, size_t len);
 
+/* The size of a buffer for quamo_text_quote in the readers' messages: a joint or
+ * link name of 63 bytes fits whole. */
+#define QUAMO_TEXT_QUOTE_CAP 64
+
+/* The file's token tok (NUL-terminated) as one printable line for a message, in buf[cap]
+ * (cap >= 4, usually QUAMO_TEXT_QUOTE_CAP): control characters and DEL become '?'
+ * (quamo_text_one_line), so a file cannot put a terminal escape into a message, and a token of
+ * cap bytes or more is cut between UTF-8 characters and ends in "...", so the message stays
+ * short. Reads at most cap bytes of tok. Returns buf. */
+const char *quamo_text_quote(char *buf, size_t cap, const char *tok);
+
 /* Returns the library version string, e.g. "0.1.0". */
 const char *quamo_version(void);
 

@@ -220,3 +220,11 @@ char *quamo_text_one_line(char *dst, size_t cap, const char *src, size_t len)
     dst[k] = '\0';
     return dst;
 }
+
+const char *quamo_text_quote(char *buf, size_t cap, const char *tok)
+{
+    size_t len = strnlen(tok, cap);
+    if (len < cap) return quamo_text_one_line(buf, cap, tok, len);
+    quamo_text_one_line(buf, cap - 3, tok, len);
+    return strcat(buf, "...");
+}

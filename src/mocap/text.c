@@ -172,14 +172,6 @@ quamo_err quamo_text_parse_int(const char *tok, long lo, long hi, long *out)
     return QUAMO_OK;
 }
 
-const char *quamo_text_quote(char *buf, size_t cap, const char *tok)
-{
-    size_t len = strnlen(tok, cap);
-    if (len < cap) return quamo_text_one_line(buf, cap, tok, len);
-    quamo_text_one_line(buf, cap - 3, tok, len);
-    return strcat(buf, "...");
-}
-
 void quamo_text_stem(const char *path, char *dest, size_t n)
 {
     const char *b = quamo_text_basename(path);

@@ -65,17 +65,6 @@ quamo_err quamo_text_parse_double(const char *tok, double *out);
  * QUAMO_ERR_PARSE as quamo_text_parse_double. */
 quamo_err quamo_text_parse_int(const char *tok, long lo, long hi, long *out);
 
-/* The size of a buffer for quamo_text_quote in the readers' messages: a joint name (63 bytes)
- * fits whole. */
-#define QUAMO_TEXT_QUOTE_CAP 64
-
-/* The file's token tok (NUL-terminated) as one printable line for a message, in buf[cap]
- * (cap >= 4, usually QUAMO_TEXT_QUOTE_CAP): control characters and DEL become '?'
- * (quamo_text_one_line), so a file cannot put a terminal escape into a message, and a token of
- * cap bytes or more is cut between UTF-8 characters and ends in "...", so the message stays
- * short. Reads at most cap bytes of tok. Returns buf. */
-const char *quamo_text_quote(char *buf, size_t cap, const char *tok);
-
 /* Returns the basename of path without its last extension, copied into dest (size n). */
 void quamo_text_stem(const char *path, char *dest, size_t n);
 
