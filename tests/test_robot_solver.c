@@ -5,6 +5,7 @@
  * robot_toy.h; the G1 and H1 parts skip without ../shared/data. */
 #define _GNU_SOURCE
 #include "check.h"
+#include "quote_check.h"
 #include "robot_toy.h"
 
 #include "quamo/quat.h"
@@ -668,6 +669,102 @@ static void test_map_refusals(void)
     CHECK(quamo_robot_map_load(&map, &s_robot, "/tmp") == QUAMO_ERR_INVALID, "a directory");
 }
 
+/* A value that a message quotes holding an escape ("\e" in a double-quoted YAML scalar is ESC),
+ * or 255 bytes (the longest value the tree keeps): refused as before, the message one printable
+ * line with the value cut (the escape reached the terminal; the value filled the message). */
+static void s_map_hostile(const char *tmpl, quamo_err code, const char *expect)
+{
+    static char longtok[256];
+    memset(longtok, 'A', sizeof longtok - 1);
+    const char *in[2] = {"\"x\\e[2Jy\"", longtok}, *tok[2] = {SYNTH_ESC_TOKEN, longtok};
+    for (int k = 0; k < 2; k++) {
+        char *text = synth_subst(tmpl, in[k]);
+        quamo_robot_map map;
+        quamo_err err = quamo_robot_map_parse(&map, &s_robot, text, strlen(text), "t.yaml");
+        CHECK(err == code, "'%.40s': got %d, expected %d", tmpl, err, code);
+        synth_check_quoted("t.yaml", quamo_last_error(), expect, tok[k]);
+        free(text);
+    }
+}
+
+static void test_map_hostile_values(void)
+{
+    const quamo_err P = QUAMO_ERR_PARSE;
+    s_map_hostile(HEAD "@: 1\n", P, "t.yaml:5: top level: unknown key '@', expected robot");
+    s_map_hostile("robot: @\nurdf: toy\nroot: pelvis\nbase: fixed\n", P,
+                  "t.yaml:1: robot: '@', expected a name");
+    s_map_hostile("robot: toy\nurdf: @\nroot: pelvis\nbase: fixed\n", P,
+                  "t.yaml:2: urdf: '@', but the robot is 'toy'");
+    s_map_hostile("robot: toy\nurdf: toy\nroot: @\nbase: fixed\n", P,
+                  "t.yaml:3: root: '@' is not the root link of robot 'toy'");
+    s_map_hostile("robot: toy\nurdf: toy\nroot: pelvis\nbase: @\n", P,
+                  "t.yaml:4: base: '@', expected floating or fixed");
+    s_map_hostile(HEAD "root_scale: @\n", P, "t.yaml:5: root_scale: '@', expected a finite number");
+    s_map_hostile(HEAD "home_deg: {@: 1}\n", P,
+                  "t.yaml:5: home_deg: '@' is no movable joint of robot 'toy'");
+    s_map_hostile(HEAD "chains:\n  - {joints: [@], smpl: left_shoulder}\n", P,
+                  "t.yaml:6: chains: joints: '@' is no movable joint");
+    s_map_hostile(HEAD "chains:\n  - {joints: [l_elbow_j], smpl: @}\n", P,
+                  "t.yaml:6: chains: smpl: '@' is no SMPL joint");
+    s_map_hostile(HEAD "chains:\n  - {joints: [l_elbow_j], smpl: left_elbow, from: @}\n", P,
+                  "t.yaml:6: chains: from: '@' is no SMPL joint");
+    s_map_hostile(HEAD "chains:\n  - {joints: [l_elbow_j], smpl: left_elbow, @: 1}\n", P,
+                  "t.yaml:6: chains entry: unknown key '@'");
+    s_map_hostile(HEAD "bodies:\n  - {link: @, smpl: left_hand}\n", P,
+                  "t.yaml:6: bodies: link: '@' is no link of robot 'toy'");
+    s_map_hostile(HEAD "bodies:\n  - {link: l_hand, smpl: left_hand, anchor: @}\n", P,
+                  "t.yaml:6: bodies: anchor: '@' is not a body listed before");
+    s_map_hostile(HEAD "bodies:\n  - {link: l_hand, smpl: left_hand, scale: @}\n", P,
+                  "t.yaml:6: bodies: scale: '@', expected a finite number");
+}
+
+/* The robot's own names come from its URDF, where "&#10;" is a newline: a message of the
+ * mapping file that names the robot, its root link or a joint quotes them as one line too. */
+static void test_map_hostile_robot_names(void)
+{
+    static quamo_robot robot;
+    static const char urdf[] =
+        "<robot name='t&#10;y'><link name='p&#10;q'/><link name='c'/><link name='d'/>"
+        "<joint name='j&#10;k' type='revolute'><parent link='p&#10;q'/><child link='c'/>"
+        "<limit lower='0' upper='1' velocity='1' effort='1'/></joint>"
+        "<joint name='m' type='revolute'><parent link='c'/><child link='d'/>"
+        "<limit lower='0' upper='1' velocity='1' effort='1'/></joint></robot>";
+    CHECK(quamo_robot_parse(&robot, urdf, sizeof urdf - 1, "n.urdf") == QUAMO_OK, "%s",
+          quamo_last_error());
+    static const struct {
+        const char *text, *expect;
+    } cases[] = {
+        {"robot: t\nurdf: g1\nroot: c\nbase: fixed\n", "t.yaml:2: urdf: 'g1', but the robot is 't?y'"},
+        {"robot: t\nurdf: \"t\\ny\"\nroot: c\nbase: fixed\n",
+         "t.yaml:3: root: 'c' is not the root link of robot 't?y': expected 'p?q'"},
+        {"robot: t\nurdf: \"t\\ny\"\nroot: \"p\\nq\"\nbase: fixed\nhome_deg: {x: 0}\n",
+         "t.yaml:5: home_deg: 'x' is no movable joint of robot 't?y'"},
+        {"robot: t\nurdf: \"t\\ny\"\nroot: \"p\\nq\"\nbase: fixed\nhome_deg: {\"j\\nk\": -30}\n",
+         "t.yaml:5: home_deg: j?k = "},
+        {"robot: t\nurdf: \"t\\ny\"\nroot: \"p\\nq\"\nbase: fixed\n"
+         "home_deg: {\"j\\nk\": 0, \"j\\nk\": 0}\n", "t.yaml:5: home_deg: 'j?k' given twice"},
+        {"robot: t\nurdf: \"t\\ny\"\nroot: \"p\\nq\"\nbase: fixed\n"
+         "chains:\n  - {joints: [m, \"j\\nk\"], smpl: left_elbow}\n",
+         "t.yaml:6: chains: joints: 'j?k' does not follow 'm' directly"},
+        {"robot: t\nurdf: \"t\\ny\"\nroot: \"p\\nq\"\nbase: fixed\n"
+         "chains:\n  - {joints: [\"j\\nk\", m], smpl: left_elbow}\n",
+         "t.yaml:6: chains: joints: 'm' turns about the same axis as 'j?k'"},
+        {"robot: t\nurdf: \"t\\ny\"\nroot: \"p\\nq\"\nbase: fixed\n"
+         "bodies:\n  - {link: \"p\\nq\", smpl: left_hand}\n",
+         "t.yaml:6: bodies: link: 'p?q' is the root link"},
+        {"robot: t\nurdf: \"t\\ny\"\nroot: \"p\\nq\"\nbase: fixed\n"
+         "bodies:\n  - {link: nope, smpl: left_hand}\n",
+         "t.yaml:6: bodies: link: 'nope' is no link of robot 't?y'"},
+    };
+    for (size_t i = 0; i < QUAMO_ARRAY_LEN(cases); i++) {
+        quamo_robot_map map;
+        CHECK(quamo_robot_map_parse(&map, &robot, cases[i].text, strlen(cases[i].text),
+                                    "t.yaml") == QUAMO_ERR_PARSE || i == 3,
+              "case %zu accepted", i);
+        synth_check_quoted("t.yaml", quamo_last_error(), cases[i].expect, "-");
+    }
+}
+
 /* A generated chain robot of 40 alternating x/y joints, two parallel z joints and a prismatic
  * one: capacities (33 chains, 33 bodies), parallel neighbours, a prismatic chain joint. */
 static void test_map_refusals_generated(void)
@@ -805,6 +902,8 @@ int main(void)
     test_targets();
     test_map_refusals();
     test_map_refusals_generated();
+    test_map_hostile_values();
+    test_map_hostile_robot_names();
     test_resolve();
     test_real_robot("g1", 29);
     test_real_robot("h1", 19);

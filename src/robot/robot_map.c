@@ -25,6 +25,13 @@ static const char *s_str(const s_tree *t, int i)
     return quamo_yaml_str(t, i);
 }
 
+/* A scalar of the file, or a name the robot took from its URDF, as a message quotes it (one
+ * printable line, cut when long): buf is a char[QUAMO_TEXT_QUOTE_CAP]. */
+static const char *s_q(char *buf, const char *s)
+{
+    return quamo_text_quote(buf, QUAMO_TEXT_QUOTE_CAP, s);
+}
+
 /* ---- typed reads ---- */
 
 static quamo_err s_expect(const s_tree *t, int i, int kind, const char *field)
@@ -42,9 +49,10 @@ static quamo_err s_number(const s_tree *t, int i, const char *field, double lo, 
     const char *s = s_str(t, i);
     char *end;
     double v = strtod(s, &end);
+    char q[QUAMO_TEXT_QUOTE_CAP];
     if (end == s || *end || !isfinite(v))
         return quamo_fail(QUAMO_ERR_PARSE, "%s:%d: %s: '%s', expected a finite number", t->where,
-                          t->nodes[i].line, field, s);
+                          t->nodes[i].line, field, s_q(q, s));
     if (v < lo || v > hi)
         return quamo_fail(QUAMO_ERR_INVALID, "%s:%d: %s: %g, expected %g to %g", t->where,
                           t->nodes[i].line, field, v, lo, hi);
@@ -74,10 +82,11 @@ static quamo_err s_smpl(const s_tree *t, int i, const char *field, int *out)
     quamo_err err = s_expect(t, i, QUAMO_YAML_SCALAR, field);
     if (err) return err;
     *out = quamo_smpl_joint_index(s_str(t, i));
+    char q[QUAMO_TEXT_QUOTE_CAP];
     if (*out < 0)
         return quamo_fail(QUAMO_ERR_PARSE, "%s:%d: %s: '%s' is no SMPL joint: expected one of "
                           "pelvis, left_hip, ... right_hand (quamo/smpl.h)", t->where,
-                          t->nodes[i].line, field, s_str(t, i));
+                          t->nodes[i].line, field, s_q(q, s_str(t, i)));
     return QUAMO_OK;
 }
 
@@ -87,10 +96,12 @@ static quamo_err s_dof(const s_tree *t, int i, const quamo_robot *robot, const c
     quamo_err err = s_expect(t, i, QUAMO_YAML_SCALAR, field);
     if (err) return err;
     *out = quamo_robot_dof_index(robot, s_str(t, i));
+    char q[QUAMO_TEXT_QUOTE_CAP], qr[QUAMO_TEXT_QUOTE_CAP];
     if (*out < 0)
         return quamo_fail(QUAMO_ERR_PARSE, "%s:%d: %s: '%s' is no movable joint of robot '%s': "
                           "expected a revolute, continuous or prismatic joint name",
-                          t->where, t->nodes[i].line, field, s_str(t, i), robot->name);
+                          t->where, t->nodes[i].line, field, s_q(q, s_str(t, i)),
+                          s_q(qr, robot->name));
     return QUAMO_OK;
 }
 
@@ -113,12 +124,12 @@ static quamo_err s_keys(const s_tree *t, int i, const char *what, const char *co
         for (int j = 0; j < nk && found < 0; j++)
             if (!strcmp(s_str(t, k), keys[j])) found = j;
         if (found < 0) {
-            char list[256] = "";
+            char list[256] = "", q[QUAMO_TEXT_QUOTE_CAP];
             for (int j = 0; j < nk; j++)
                 snprintf(list + strlen(list), sizeof list - strlen(list), "%s%s", j ? ", " : "",
                          keys[j]);
             return quamo_fail(QUAMO_ERR_PARSE, "%s:%d: %s: unknown key '%s', expected %s",
-                              t->where, t->nodes[k].line, what, s_str(t, k), list);
+                              t->where, t->nodes[k].line, what, s_q(q, s_str(t, k)), list);
         }
         if (vals[found] >= 0)
             return quamo_fail(QUAMO_ERR_PARSE, "%s:%d: %s: '%s' given twice, expected once",
@@ -157,21 +168,22 @@ static quamo_err s_chain_joints(const s_tree *t, int i, const quamo_robot *robot
         return quamo_fail(QUAMO_ERR_PARSE, "%s:%d: chains: joints: %d joints, expected 1 to %d",
                           t->where, t->nodes[i].line, t->nodes[i].count, QUAMO_ROBOT_MAP_CHAIN_DOF);
     c->n = 0;
+    char q[QUAMO_TEXT_QUOTE_CAP], qp[QUAMO_TEXT_QUOTE_CAP];
     for (int k = t->nodes[i].first; k >= 0 && !err; k = t->nodes[k].next) {
         int d, line = t->nodes[k].line;
         if ((err = s_dof(t, k, robot, "chains: joints", &d))) return err;
         if (robot->links[robot->dof_link[d]].type == QUAMO_ROBOT_PRISMATIC)
             return quamo_fail(QUAMO_ERR_PARSE, "%s:%d: chains: joints: '%s' is prismatic, "
                               "expected a revolute or continuous joint", t->where, line,
-                              s_str(t, k));
+                              s_q(q, s_str(t, k)));
         if (owner[d] >= 0)
             return quamo_fail(QUAMO_ERR_PARSE, "%s:%d: chains: joints: '%s' is already in the "
                               "chain of line %d, expected each joint in one chain", t->where,
-                              line, s_str(t, k), owner[d]);
+                              line, s_q(q, s_str(t, k)), owner[d]);
         for (int j = 0; j < c->n; j++)
             if (c->dofs[j] == d)
                 return quamo_fail(QUAMO_ERR_PARSE, "%s:%d: chains: joints: '%s' twice", t->where,
-                                  line, s_str(t, k));
+                                  line, s_q(q, s_str(t, k)));
         if (c->n > 0) {
             int path[QUAMO_ROBOT_MAX_DOF];
             int np = quamo_robot_chain(robot, robot->dof_link[d], path, QUAMO_ROBOT_MAX_DOF);
@@ -179,12 +191,13 @@ static quamo_err s_chain_joints(const s_tree *t, int i, const quamo_robot *robot
                 return quamo_fail(QUAMO_ERR_PARSE, "%s:%d: chains: joints: '%s' does not follow "
                                   "'%s' directly: expected the chain's joints root to tip, each "
                                   "the next movable joint after the previous", t->where, line,
-                                  s_str(t, k), quamo_robot_dof_name(robot, c->dofs[c->n - 1]));
+                                  s_q(q, s_str(t, k)),
+                                  s_q(qp, quamo_robot_dof_name(robot, c->dofs[c->n - 1])));
             if (fabs(s_axis_cos(robot, f0, c->dofs[c->n - 1], d)) > 0.999)
                 return quamo_fail(QUAMO_ERR_PARSE, "%s:%d: chains: joints: '%s' turns about the "
                                   "same axis as '%s': expected neighbouring axes not parallel",
-                                  t->where, line, s_str(t, k),
-                                  quamo_robot_dof_name(robot, c->dofs[c->n - 1]));
+                                  t->where, line, s_q(q, s_str(t, k)),
+                                  s_q(qp, quamo_robot_dof_name(robot, c->dofs[c->n - 1])));
         }
         c->dofs[c->n++] = d;
     }
@@ -213,10 +226,11 @@ static quamo_err s_chain(const s_tree *t, int i, const quamo_robot *robot,
     c->from = quamo_smpl_parents[c->smpl];
     if (v[2] >= 0) {
         if ((err = s_smpl(t, v[2], "chains: from", &c->from))) return err;
+        char q[QUAMO_TEXT_QUOTE_CAP];
         if (!s_smpl_ancestor(c->from, c->smpl))
             return quamo_fail(QUAMO_ERR_PARSE, "%s:%d: chains: from: '%s' is not above '%s' in "
                               "the SMPL tree: expected an ancestor", t->where, t->nodes[v[2]].line,
-                              s_str(t, v[2]), quamo_smpl_names[c->smpl]);
+                              s_q(q, s_str(t, v[2])), quamo_smpl_names[c->smpl]);
     } else if (c->from < 0) {
         return quamo_fail(QUAMO_ERR_PARSE, "%s:%d: chains: smpl: pelvis has no parent: expected a "
                           "joint below it (the root pose is the solution's)", t->where,
@@ -241,14 +255,15 @@ static quamo_err s_anchor(const s_tree *t, int i, const quamo_robot *robot,
     int link = quamo_robot_link_index(robot, s_str(t, i)), a = -1;
     for (int k = 0; k < map->n_bodies; k++)
         if (map->bodies[k].link == link && link >= 0) a = k;
+    char q[QUAMO_TEXT_QUOTE_CAP];
     if (a < 0)
         return quamo_fail(QUAMO_ERR_PARSE, "%s:%d: bodies: anchor: '%s' is not a body listed "
                           "before this one: expected the link of an earlier bodies entry",
-                          t->where, t->nodes[i].line, s_str(t, i));
+                          t->where, t->nodes[i].line, s_q(q, s_str(t, i)));
     if (!s_smpl_ancestor(map->bodies[a].smpl, b->smpl))
         return quamo_fail(QUAMO_ERR_PARSE, "%s:%d: bodies: anchor: '%s' follows '%s', which is "
                           "not above '%s' in the SMPL tree: expected an ancestor's body",
-                          t->where, t->nodes[i].line, s_str(t, i),
+                          t->where, t->nodes[i].line, s_q(q, s_str(t, i)),
                           quamo_smpl_names[map->bodies[a].smpl], quamo_smpl_names[b->smpl]);
     b->anchor_link = link;
     return QUAMO_OK;
@@ -266,19 +281,20 @@ static quamo_err s_body(const s_tree *t, int i, const quamo_robot *robot,
     if (err) return err;
     b->line = t->nodes[i].line;
     b->link = quamo_robot_link_index(robot, s_str(t, v[0]));
+    char q[QUAMO_TEXT_QUOTE_CAP], qr[QUAMO_TEXT_QUOTE_CAP];
     if (b->link < 0)
         return quamo_fail(QUAMO_ERR_PARSE, "%s:%d: bodies: link: '%s' is no link of robot '%s': "
                           "expected a <link name> of the URDF", t->where, t->nodes[v[0]].line,
-                          s_str(t, v[0]), robot->name);
+                          s_q(q, s_str(t, v[0])), s_q(qr, robot->name));
     if (b->link == map->root_link)
         return quamo_fail(QUAMO_ERR_PARSE, "%s:%d: bodies: link: '%s' is the root link, whose pose "
                           "is the solution's root: expected a link below it", t->where,
-                          t->nodes[v[0]].line, s_str(t, v[0]));
+                          t->nodes[v[0]].line, s_q(q, s_str(t, v[0])));
     for (int k = 0; k < map->n_bodies; k++)
         if (map->bodies[k].link == b->link)
             return quamo_fail(QUAMO_ERR_PARSE, "%s:%d: bodies: link: '%s' already follows a joint "
                               "(line %d): expected each link once", t->where, t->nodes[v[0]].line,
-                              s_str(t, v[0]), map->bodies[k].line);
+                              s_q(q, s_str(t, v[0])), map->bodies[k].line);
     if ((err = s_smpl(t, v[1], "bodies: smpl", &b->smpl))) return err;
     b->scale = 1.0;
     int three = 3;
@@ -302,9 +318,10 @@ static quamo_err s_home(const s_tree *t, int i, const quamo_robot *robot, quamo_
         int d;
         double deg;
         if ((err = s_dof(t, k, robot, "home_deg", &d))) return err;
+        char q[QUAMO_TEXT_QUOTE_CAP];
         if (seen[d])
             return quamo_fail(QUAMO_ERR_PARSE, "%s:%d: home_deg: '%s' given twice", t->where,
-                              t->nodes[k].line, s_str(t, k));
+                              t->nodes[k].line, s_q(q, s_str(t, k)));
         seen[d] = 1;
         if ((err = s_number(t, t->nodes[k].next, "home_deg", -1e6, 1e6, &deg))) return err;
         map->home[d] = robot->links[robot->dof_link[d]].type == QUAMO_ROBOT_PRISMATIC
@@ -324,10 +341,11 @@ static quamo_err s_check_home(const quamo_robot *robot, quamo_robot_map *map, in
                        ? 0 : map->limit_margin_rad; /* an angle: not for sliders */
         double lo = l->lower + m, hi = l->upper - m;
         if (lo > hi) lo = hi = 0.5 * (l->lower + l->upper);
+        char q[QUAMO_TEXT_QUOTE_CAP];
         if (map->home[d] < lo - 1e-9 || map->home[d] > hi + 1e-9)
             return quamo_fail(QUAMO_ERR_INVALID, "%s:%d: home_deg: %s = %g rad, expected %g to %g "
                               "(its limits minus limit_margin_deg)", where, line,
-                              quamo_robot_dof_name(robot, d), map->home[d], lo, hi);
+                              s_q(q, quamo_robot_dof_name(robot, d)), map->home[d], lo, hi);
     }
     return QUAMO_OK;
 }
@@ -341,21 +359,22 @@ static quamo_err s_names(const s_tree *t, const int *v, const quamo_robot *robot
     if (err) return err;
     const char *name = s_str(t, v[0]);
     size_t len = strlen(name);
+    char q[QUAMO_TEXT_QUOTE_CAP], qr[QUAMO_TEXT_QUOTE_CAP], ql[QUAMO_TEXT_QUOTE_CAP];
     if (len == 0 || len >= QUAMO_ROBOT_MAP_NAME || strspn(name, "abcdefghijklmnopqrstuvwxyz"
                                                           "0123456789_-") != len)
         return quamo_fail(QUAMO_ERR_PARSE, "%s:%d: robot: '%s', expected a name of 1 to %d "
                           "lower-case letters, digits, '_' or '-' (it names topics)", t->where,
-                          t->nodes[v[0]].line, name, QUAMO_ROBOT_MAP_NAME - 1);
+                          t->nodes[v[0]].line, s_q(q, name), QUAMO_ROBOT_MAP_NAME - 1);
     memcpy(map->robot, name, len + 1);
     if (strcmp(s_str(t, v[1]), robot->name))
         return quamo_fail(QUAMO_ERR_PARSE, "%s:%d: urdf: '%s', but the robot is '%s': expected "
                           "the mapping of this robot (its <robot name>)", t->where,
-                          t->nodes[v[1]].line, s_str(t, v[1]), robot->name);
+                          t->nodes[v[1]].line, s_q(q, s_str(t, v[1])), s_q(qr, robot->name));
     map->root_link = quamo_robot_link_index(robot, s_str(t, v[2]));
     if (map->root_link != 0)
         return quamo_fail(QUAMO_ERR_PARSE, "%s:%d: root: '%s' is not the root link of robot '%s': "
-                          "expected '%s'", t->where, t->nodes[v[2]].line, s_str(t, v[2]),
-                          robot->name, quamo_robot_link_name(robot, 0));
+                          "expected '%s'", t->where, t->nodes[v[2]].line, s_q(q, s_str(t, v[2])),
+                          s_q(qr, robot->name), s_q(ql, quamo_robot_link_name(robot, 0)));
     return QUAMO_OK;
 }
 
@@ -370,9 +389,10 @@ static quamo_err s_top(const s_tree *t, const quamo_robot *robot, quamo_robot_ma
     if (!err) err = s_expect(t, v[3], QUAMO_YAML_SCALAR, "base");
     if (err) return err;
     const char *base = s_str(t, v[3]);
+    char q[QUAMO_TEXT_QUOTE_CAP];
     if (strcmp(base, "floating") && strcmp(base, "fixed"))
         return quamo_fail(QUAMO_ERR_PARSE, "%s:%d: base: '%s', expected floating or fixed",
-                          t->where, t->nodes[v[3]].line, base);
+                          t->where, t->nodes[v[3]].line, s_q(q, base));
     map->fixed_base = !strcmp(base, "fixed");
     map->root_scale = 1.0;
     double margin_deg = 0;
