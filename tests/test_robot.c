@@ -5,6 +5,7 @@
  * lookups, --robot resolution, the robot <-> SMPL frame change, and every refusal with its
  * message. */
 #include "check.h"
+#include "quote_check.h"
 #include "quamo/quat.h"
 #include "quamo/robot.h"
 
@@ -428,6 +429,75 @@ static void test_refusals(void)
           quamo_last_error());
 }
 
+/* A name or value that a message quotes holding a control character (libxml2 refuses "&#27;"
+ * but decodes "&#10;" to a newline: "x&#10;[2Jy" is shown as x?[2Jy like the escape), or 1000
+ * bytes where the reader keeps no bound (a type, a number list, an element name): refused as
+ * before, the message one printable line with the token cut. which: 0 both, 1 the control
+ * character only (a name is at most 63 bytes), 2 the long token only (an element name). */
+static void s_urdf_hostile(const char *tmpl, int which, const char *expect)
+{
+    const char *in[2] = {"x&#10;[2Jy", synth_long_token()}, *tok[2] = {SYNTH_ESC_TOKEN,
+                                                                        synth_long_token()};
+    for (int k = which == 2; k < (which == 1 ? 1 : 2); k++) {
+        char *xml = synth_subst(tmpl, in[k]);
+        quamo_err err = s_parse(xml);
+        CHECK(err == QUAMO_ERR_PARSE, "'%.50s': got %d", tmpl, err);
+        synth_check_quoted("t.urdf", quamo_last_error(), expect, tok[k]);
+        free(xml);
+    }
+}
+
+static void test_hostile_names(void)
+{
+    s_urdf_hostile("<robot>" S_L2 S_J("j", "@", "a", "b", "") "</robot>", 0,
+                   "joint 'j': type '@': expected revolute");
+    s_urdf_hostile("<robot>" S_L2 S_J("j", "revolute", "a", "b", "<origin xyz='@'/>" S_LIM)
+                   "</robot>", 0, "joint 'j': <origin xyz=\"@\">: expected 3 finite numbers");
+    s_urdf_hostile("<robot>" S_L2 S_J("j", "revolute", "a", "b", "<origin xyz='0 0 0 @'/>" S_LIM)
+                   "</robot>", 0, "joint 'j': <origin xyz=\"0 0 0 @\">: expected 3 numbers");
+    s_urdf_hostile("<robot>" S_L2 S_J("j", "revolute", "a", "b", "<limit velocity='@'/>")
+                   "</robot>", 0, "joint 'j': <limit velocity=\"@\">: expected 1 finite number");
+    s_urdf_hostile("<@/>", 2, "t.urdf:1: root element <@>: expected <robot>");
+    /* names: at most 63 bytes, so only the control character */
+    s_urdf_hostile("<robot>" S_L2 S_J("@", "floating", "a", "b", "") "</robot>", 1,
+                   "joint '@': type 'floating'");
+    s_urdf_hostile("<robot>" S_L2 S_J("@", "revolute", "a", "b", "<origin xyz='z'/>") "</robot>",
+                   1, "joint '@': <origin xyz=\"z\">");
+    s_urdf_hostile("<robot>" S_L2 S_J("j", "fixed", "a", "@", "") "</robot>", 1,
+                   "joint 'j': child link '@' is not defined");
+    s_urdf_hostile("<robot>" S_L2 S_J("@", "fixed", "a", "zz", "") "</robot>", 1,
+                   "joint '@': child link 'zz' is not defined");
+    s_urdf_hostile("<robot>" S_L2 S_J("@", "fixed", "a", "b", "<parent link='a'/>") "</robot>", 1,
+                   "joint '@': a second <parent>");
+    s_urdf_hostile("<robot><link name='@'/><link name='@'/></robot>", 1,
+                   "link '@' defined twice");
+    s_urdf_hostile("<robot>" S_L2 S_J("@", "revolute", "a", "b", "") "</robot>", 1,
+                   "joint '@': no <limit>");
+    s_urdf_hostile("<robot>" S_L2 S_J("@", "revolute", "a", "b",
+                                      "<limit lower='1' upper='-1' velocity='1' effort='1'/>")
+                   "</robot>", 1, "joint '@': lower 1 > upper -1");
+    s_urdf_hostile("<robot>" S_L2 S_J("@", "revolute", "a", "b",
+                                      "<axis xyz='0 0 0'/>" S_LIM) "</robot>", 1,
+                   "joint '@': zero axis");
+    s_urdf_hostile("<robot>" S_L2 S_J("@", "fixed", "a", "b", "") S_J("@", "fixed", "a", "b", "")
+                   "</robot>", 1, "joint '@' defined twice");
+    s_urdf_hostile("<robot>" S_L2 "<joint name='@' type='fixed'><parent link='a'/></joint></robot>",
+                   1, "joint '@' without <child");
+    s_urdf_hostile("<robot>" S_L2 S_J("@", "fixed", "b", "b", "") "</robot>", 1,
+                   "joint '@': link 'b' is its own parent");
+    s_urdf_hostile("<robot><link name='a'/><link name='@'/></robot>", 1,
+                   "links '@' and 'a' (line 1) are both roots");
+    s_urdf_hostile("<robot><link name='a'/><link name='b'/><link name='@'/>"
+                   S_J("j1", "fixed", "a", "@", "") S_J("j2", "fixed", "b", "@", "") "</robot>", 1,
+                   "joint 'j2': link '@' has two parents (joint 'j1'");
+    s_urdf_hostile("<robot><link name='a'/><link name='b'/><link name='c'/>"
+                   S_J("@", "fixed", "a", "c", "") S_J("j2", "fixed", "b", "c", "") "</robot>", 1,
+                   "(joint '@' at line 1 already names it");
+    s_urdf_hostile("<robot><link name='a'/><link name='@'/><link name='b'/>"
+                   S_J("j1", "fixed", "b", "@", "") S_J("j2", "fixed", "@", "b", "") "</robot>", 1,
+                   "joint 'j1': link '@' lies on a cycle (not reachable from the root 'a')");
+}
+
 /* ---- G1 and H1 from the shared data, checked against the file text ---- */
 
 /* The value of attribute attr="..." in text[from, to), or NAN. */
@@ -526,6 +596,7 @@ int main(void)
     test_frames();
     test_resolve();
     test_refusals();
+    test_hostile_names();
     const int ran = test_shared_robots();
     const int rc = check_report();
     return rc ? rc : ran ? 0 : 77;

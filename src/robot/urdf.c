@@ -40,6 +40,13 @@ typedef struct {
     int n_links, n_joints;
 } s_tree;
 
+/* A name or value of the file as a message quotes it: one printable line (libxml2 decodes
+ * "&#10;" in an attribute to a newline), cut when long. buf is a char[QUAMO_TEXT_QUOTE_CAP]. */
+static const char *s_q(char *buf, const char *s)
+{
+    return quamo_text_quote(buf, QUAMO_TEXT_QUOTE_CAP, s);
+}
+
 static int s_is(const xmlNode *n, const char *name)
 {
     return n->type == XML_ELEMENT_NODE && strcmp((const char *)n->name, name) == 0;
@@ -80,6 +87,7 @@ static quamo_err s_numbers(const s_tree *t, const xmlNode *n, const char *owner,
     const char *s = (const char *)v;
     quamo_err err = QUAMO_OK;
     double tmp[3];
+    char qo[QUAMO_TEXT_QUOTE_CAP], qv[QUAMO_TEXT_QUOTE_CAP];
     for (int i = 0; i < count && !err; i++) {
         char *end;
         errno = 0;
@@ -88,8 +96,8 @@ static quamo_err s_numbers(const s_tree *t, const xmlNode *n, const char *owner,
             err = quamo_fail(QUAMO_ERR_PARSE,
                              "%s:%ld: joint '%s': <%s %s=\"%s\">: expected %d finite "
                              "number%s of at most %g in magnitude",
-                             t->where, xmlGetLineNo(n), owner, (const char *)n->name, attr,
-                             (const char *)v, count, count > 1 ? "s" : "", bound);
+                             t->where, xmlGetLineNo(n), s_q(qo, owner), (const char *)n->name,
+                             attr, s_q(qv, (const char *)v), count, count > 1 ? "s" : "", bound);
         s = end;
     }
     while (!err && (*s == ' ' || *s == '\t' || *s == '\n' || *s == '\r'))
@@ -97,8 +105,8 @@ static quamo_err s_numbers(const s_tree *t, const xmlNode *n, const char *owner,
     if (!err && *s != '\0')
         err = quamo_fail(QUAMO_ERR_PARSE,
                          "%s:%ld: joint '%s': <%s %s=\"%s\">: expected %d number%s",
-                         t->where, xmlGetLineNo(n), owner, (const char *)n->name, attr,
-                         (const char *)v, count, count > 1 ? "s" : "");
+                         t->where, xmlGetLineNo(n), s_q(qo, owner), (const char *)n->name, attr,
+                         s_q(qv, (const char *)v), count, count > 1 ? "s" : "");
     if (!err)
         memcpy(out, tmp, sizeof(double) * (size_t)count);
     xmlFree(v);
@@ -128,9 +136,10 @@ static quamo_err s_add_link(s_tree *t, const xmlNode *n)
         return quamo_fail(QUAMO_ERR_PARSE, "%s:%ld: <link> without a name: expected name=\"...\"",
                           t->where, xmlGetLineNo(n));
     int other = s_find_link(t, l->name);
+    char q[QUAMO_TEXT_QUOTE_CAP];
     if (other >= 0)
         return quamo_fail(QUAMO_ERR_PARSE, "%s:%ld: link '%s' defined twice (first at line %ld)",
-                          t->where, xmlGetLineNo(n), l->name, t->links[other].line);
+                          t->where, xmlGetLineNo(n), s_q(q, l->name), t->links[other].line);
     l->line = xmlGetLineNo(n);
     l->parent_joint = -1;
     t->n_links++;
@@ -152,11 +161,13 @@ static quamo_err s_joint_type(const s_tree *t, const xmlNode *n, s_joint *j)
             found = 1;
         }
     quamo_err err = QUAMO_OK;
+    char qj[QUAMO_TEXT_QUOTE_CAP], qv[QUAMO_TEXT_QUOTE_CAP];
     if (!found)
         err = quamo_fail(QUAMO_ERR_PARSE,
                          "%s:%ld: joint '%s': type '%s': expected revolute, continuous, "
                          "prismatic or fixed (a floating base is not a joint here)",
-                         t->where, xmlGetLineNo(n), j->name, v ? (const char *)v : "(none)");
+                         t->where, xmlGetLineNo(n), s_q(qj, j->name),
+                         v ? s_q(qv, (const char *)v) : "(none)");
     xmlFree(v);
     return err;
 }
@@ -169,16 +180,18 @@ static quamo_err s_joint_end(const s_tree *t, const xmlNode *n, const s_joint *j
     quamo_err err = s_name_attr(t, n, "link", name, &present);
     if (err)
         return err;
+    char qj[QUAMO_TEXT_QUOTE_CAP], ql[QUAMO_TEXT_QUOTE_CAP];
     if (!present)
         return quamo_fail(QUAMO_ERR_PARSE, "%s:%ld: joint '%s': <%s> without link=\"...\"",
-                          t->where, xmlGetLineNo(n), j->name, (const char *)n->name);
+                          t->where, xmlGetLineNo(n), s_q(qj, j->name), (const char *)n->name);
     if (*index >= 0)
         return quamo_fail(QUAMO_ERR_PARSE, "%s:%ld: joint '%s': a second <%s>: expected one",
-                          t->where, xmlGetLineNo(n), j->name, (const char *)n->name);
+                          t->where, xmlGetLineNo(n), s_q(qj, j->name), (const char *)n->name);
     *index = s_find_link(t, name);
     if (*index < 0)
         return quamo_fail(QUAMO_ERR_PARSE, "%s:%ld: joint '%s': %s link '%s' is not defined",
-                          t->where, xmlGetLineNo(n), j->name, (const char *)n->name, name);
+                          t->where, xmlGetLineNo(n), s_q(qj, j->name), (const char *)n->name,
+                          s_q(ql, name));
     return QUAMO_OK;
 }
 
@@ -194,19 +207,21 @@ static quamo_err s_joint_limit(const s_tree *t, const xmlNode *n, s_joint *j, in
     }
     const long line = xmlGetLineNo(n);
     const int continuous = j->type == QUAMO_ROBOT_CONTINUOUS;
+    char q[QUAMO_TEXT_QUOTE_CAP];
     for (int k = 2; k < 4; k++)
         if (isnan(v[k]) && !continuous)
             return quamo_fail(QUAMO_ERR_PARSE, "%s:%ld: joint '%s': <limit> without %s: expected "
-                              "%s=\"...\"", t->where, line, j->name, attrs[k], attrs[k]);
+                              "%s=\"...\"", t->where, line, s_q(q, j->name), attrs[k],
+                              attrs[k]);
     if (v[0] > v[1] && !continuous)
         return quamo_fail(QUAMO_ERR_PARSE, "%s:%ld: joint '%s': lower %g > upper %g: expected "
-                          "lower <= upper", t->where, line, j->name, v[0], v[1]);
+                          "lower <= upper", t->where, line, s_q(q, j->name), v[0], v[1]);
     if (!isnan(v[2]) && v[2] <= 0.0)
         return quamo_fail(QUAMO_ERR_PARSE, "%s:%ld: joint '%s': velocity %g: expected > 0",
-                          t->where, line, j->name, v[2]);
+                          t->where, line, s_q(q, j->name), v[2]);
     if (!isnan(v[3]) && v[3] < 0.0)
         return quamo_fail(QUAMO_ERR_PARSE, "%s:%ld: joint '%s': effort %g: expected >= 0",
-                          t->where, line, j->name, v[3]);
+                          t->where, line, s_q(q, j->name), v[3]);
     if (!continuous) {
         lim->lower = v[0];
         lim->upper = v[1];
@@ -235,9 +250,11 @@ static quamo_err s_joint_children(const s_tree *t, const xmlNode *n, s_joint *j,
             err = s_numbers(t, c, j->name, "xyz", 3, S_MAX_LIMIT, j->axis);
             const double norm = sqrt(j->axis[0] * j->axis[0] + j->axis[1] * j->axis[1] +
                                      j->axis[2] * j->axis[2]);
+            char q[QUAMO_TEXT_QUOTE_CAP];
             if (!err && !(norm > 1e-9))
                 err = quamo_fail(QUAMO_ERR_PARSE, "%s:%ld: joint '%s': zero axis: expected a "
-                                 "nonzero direction", t->where, xmlGetLineNo(c), j->name);
+                                 "nonzero direction", t->where, xmlGetLineNo(c),
+                                 s_q(q, j->name));
             for (int k = 0; k < 3 && !err; k++)
                 j->axis[k] /= norm;
         } else if (s_is(c, "limit")) {
@@ -266,28 +283,29 @@ static quamo_err s_add_joint(s_tree *t, const xmlNode *n)
     if (!present)
         return quamo_fail(QUAMO_ERR_PARSE, "%s:%ld: <joint> without a name: expected "
                           "name=\"...\"", t->where, line);
+    char qj[QUAMO_TEXT_QUOTE_CAP], ql[QUAMO_TEXT_QUOTE_CAP], qo[QUAMO_TEXT_QUOTE_CAP];
     for (int i = 0; i < t->n_joints; i++)
         if (strcmp(t->joints[i].name, j->name) == 0)
             return quamo_fail(QUAMO_ERR_PARSE, "%s:%ld: joint '%s' defined twice (first at line "
-                              "%ld)", t->where, line, j->name, t->joints[i].line);
+                              "%ld)", t->where, line, s_q(qj, j->name), t->joints[i].line);
     if ((err = s_joint_type(t, n, j)) || (err = s_joint_children(t, n, j, &has_limit)))
         return err;
     if (j->parent < 0 || j->child < 0)
         return quamo_fail(QUAMO_ERR_PARSE, "%s:%ld: joint '%s' without <%s link=\"...\">",
-                          t->where, line, j->name, j->parent < 0 ? "parent" : "child");
+                          t->where, line, s_q(qj, j->name), j->parent < 0 ? "parent" : "child");
     if ((j->type == QUAMO_ROBOT_REVOLUTE || j->type == QUAMO_ROBOT_PRISMATIC) && !has_limit)
         return quamo_fail(QUAMO_ERR_PARSE, "%s:%ld: joint '%s': no <limit>: expected <limit "
-                          "lower upper velocity effort> on a %s joint", t->where, line, j->name,
+                          "lower upper velocity effort> on a %s joint", t->where, line, s_q(qj, j->name),
                           j->type == QUAMO_ROBOT_REVOLUTE ? "revolute" : "prismatic");
     s_link *child = &t->links[j->child];
     if (j->child == j->parent)
         return quamo_fail(QUAMO_ERR_PARSE, "%s:%ld: joint '%s': link '%s' is its own parent (a "
-                          "cycle)", t->where, line, j->name, child->name);
+                          "cycle)", t->where, line, s_q(qj, j->name), s_q(ql, child->name));
     if (child->parent_joint >= 0)
         return quamo_fail(QUAMO_ERR_PARSE, "%s:%ld: joint '%s': link '%s' has two parents (joint "
                           "'%s' at line %ld already names it as child): expected a tree",
-                          t->where, line, j->name, child->name,
-                          t->joints[child->parent_joint].name,
+                          t->where, line, s_q(qj, j->name), s_q(ql, child->name),
+                          s_q(qo, t->joints[child->parent_joint].name),
                           t->joints[child->parent_joint].line);
     child->parent_joint = t->n_joints++;
     return QUAMO_OK;
@@ -314,13 +332,15 @@ static quamo_err s_read_tree(s_tree *t, const xmlNode *root)
 static quamo_err s_build(const s_tree *t, quamo_robot *robot)
 {
     int root = -1, order[QUAMO_ROBOT_MAX_LINKS], placed[QUAMO_ROBOT_MAX_LINKS];
+    char q1[QUAMO_TEXT_QUOTE_CAP], q2[QUAMO_TEXT_QUOTE_CAP], q3[QUAMO_TEXT_QUOTE_CAP];
     for (int i = 0; i < t->n_links; i++) {
         if (t->links[i].parent_joint >= 0)
             continue;
         if (root >= 0)
             return quamo_fail(QUAMO_ERR_PARSE, "%s:%ld: links '%s' and '%s' (line %ld) are both "
                               "roots (no joint's child): expected one tree", t->where,
-                              t->links[i].line, t->links[i].name, t->links[root].name,
+                              t->links[i].line, s_q(q1, t->links[i].name),
+                              s_q(q2, t->links[root].name),
                               t->links[root].line);
         root = i;
     }
@@ -344,7 +364,8 @@ static quamo_err s_build(const s_tree *t, quamo_robot *robot)
             const s_joint *j = &t->joints[t->links[i].parent_joint];
             return quamo_fail(QUAMO_ERR_PARSE, "%s:%ld: joint '%s': link '%s' lies on a cycle "
                               "(not reachable from the root '%s'): expected a tree", t->where,
-                              j->line, j->name, t->links[i].name, t->links[root].name);
+                              j->line, s_q(q1, j->name), s_q(q2, t->links[i].name),
+                              s_q(q3, t->links[root].name));
         }
     int dof_of_joint[QUAMO_ROBOT_MAX_LINKS];
     robot->n_dof = 0;
@@ -355,7 +376,8 @@ static quamo_err s_build(const s_tree *t, quamo_robot *robot)
         if (robot->n_dof == QUAMO_ROBOT_MAX_DOF)
             return quamo_fail(QUAMO_ERR_TOO_BIG, "%s:%ld: joint '%s': more than %d movable "
                               "joints: expected at most %d", t->where, t->joints[j].line,
-                              t->joints[j].name, QUAMO_ROBOT_MAX_DOF, QUAMO_ROBOT_MAX_DOF);
+                              s_q(q1, t->joints[j].name), QUAMO_ROBOT_MAX_DOF,
+                              QUAMO_ROBOT_MAX_DOF);
         robot->limits[robot->n_dof] = t->joints[j].limits;
         robot->dof_link[robot->n_dof] = placed[t->joints[j].child];
         dof_of_joint[j] = robot->n_dof++;
@@ -424,18 +446,20 @@ static quamo_err s_parse_doc(quamo_robot *robot, const char *xml, size_t size, c
     if (!doc) {
         xmlErrorPtr e = xmlCtxtGetLastError(ctxt);
         char msg[200] = "not well-formed";
-        if (e && e->message) {
+        if (e && e->message) { /* may quote the file: a name, a tag */
             snprintf(msg, sizeof msg, "%s", e->message);
             msg[strcspn(msg, "\r\n")] = '\0';
+            quamo_text_one_line(msg, sizeof msg, msg, strlen(msg));
         }
         err = quamo_fail(QUAMO_ERR_PARSE, "%s:%d: XML: %s: expected a URDF document", where,
                          e ? e->line : 0, msg);
     } else {
         const xmlNode *root = xmlDocGetRootElement(doc);
+        char q[QUAMO_TEXT_QUOTE_CAP];
         if (!root || !s_is(root, "robot"))
             err = quamo_fail(QUAMO_ERR_PARSE, "%s:%ld: root element <%s>: expected <robot>",
                              where, root ? xmlGetLineNo(root) : 1L,
-                             root ? (const char *)root->name : "(none)");
+                             root ? s_q(q, (const char *)root->name) : "(none)");
         int present = 0;
         if (!err)
             err = s_name_attr(t, root, "name", robot->name, &present);
