@@ -2,6 +2,7 @@
  * byte offset, corrupt lengths and CRCs, random mutations, and the time-based flush that bounds
  * what a killed recorder loses. */
 #include "check.h"
+#include "quote_check.h"
 #include "quamo/mcap.h"
 
 #include <signal.h>
@@ -585,6 +586,27 @@ static void test_corruption(void)
     b[5] = '1';
     r = quamo_mcap_reader_open_memory(b, size, "x.mcap", NULL);
     CHECK(r == NULL && strstr(quamo_last_error(), "version"), "version: %s", quamo_last_error());
+
+    /* 6. file bytes the messages quote: a version byte that is ESC is given as a number, a
+     * chunk's compression name holding an escape is shown without it */
+    b[5] = 0x1b;
+    r = quamo_mcap_reader_open_memory(b, size, "x.mcap", NULL);
+    CHECK(r == NULL, "ESC version accepted");
+    synth_check_quoted("x.mcap", quamo_last_error(), "offset 5: MCAP major version byte 27", "-");
+    b[5] = '0';
+    CHECK(!memcmp(b + c2.offset + 9 + 28, "\x03\0\0\0lz4", 7), "lz4 name at its place");
+    memcpy(b + c2.offset + 9 + 32, "\x1b[2", 3);
+    r = quamo_mcap_reader_open_memory(b, size, "x.mcap", NULL);
+    CHECK(r != NULL, "open with an escape as compression: %s", quamo_last_error());
+    int unsupported = 0;
+    while (r && (rc = quamo_mcap_reader_next(r, &m)) != 0)
+        if (rc == QUAMO_ERR_UNSUPPORTED) {
+            unsupported++;
+            synth_check_quoted("x.mcap", quamo_last_error(), "unsupported compression '?[2'",
+                               "-");
+        }
+    CHECK(unsupported == 1, "one unsupported chunk (%d)", unsupported);
+    quamo_mcap_reader_destroy(&r);
     free(b);
     free(bytes);
 }

@@ -701,10 +701,12 @@ static quamo_err s_load_chunk_header(quamo_mcap_reader *r, size_t si, uint64_t *
     segment fresh;
     err = s_chunk_header(r, s->offset, length, &fresh, records_at, crc);
     if (err != QUAMO_OK) return err;
-    if (fresh.compression == SEG_UNKNOWN)
+    if (fresh.compression == SEG_UNKNOWN) {
+        char q[QUAMO_TEXT_QUOTE_CAP];
         return quamo_fail(QUAMO_ERR_UNSUPPORTED, "%s: offset %" PRIu64 ": Chunk record: "
                           "unsupported compression '%s' (none, lz4, zstd are)", r->name,
-                          s->offset, fresh.compression_name);
+                          s->offset, quamo_text_quote(q, sizeof q, fresh.compression_name));
+    }
     r->segs[si].compression = fresh.compression;
     r->segs[si].compressed_size = fresh.compressed_size;
     r->segs[si].uncompressed_size = fresh.uncompressed_size;
@@ -856,9 +858,13 @@ static quamo_err s_read_header(quamo_mcap_reader *r)
     if (memcmp(magic, mcap_magic, 5) != 0)
         return quamo_fail(QUAMO_ERR_PARSE, "%s: offset 0: not an MCAP file (magic \\x89MCAP "
                           "expected)", r->name);
-    if (memcmp(magic, mcap_magic, MCAP_MAGIC_SIZE) != 0)
-        return quamo_fail(QUAMO_ERR_VERSION, "%s: offset 5: MCAP major version '%c' (only '0' "
-                          "is supported)", r->name, magic[5]);
+    if (memcmp(magic, mcap_magic, MCAP_MAGIC_SIZE) != 0) {
+        if (magic[5] > 0x20 && magic[5] < 0x7F)
+            return quamo_fail(QUAMO_ERR_VERSION, "%s: offset 5: MCAP major version '%c' (only "
+                              "'0' is supported)", r->name, magic[5]);
+        return quamo_fail(QUAMO_ERR_VERSION, "%s: offset 5: MCAP major version byte %u (only "
+                          "'0' is supported)", r->name, (unsigned)magic[5]);
+    }
     unsigned opcode;
     uint64_t length;
     err = s_record_header(r, MCAP_MAGIC_SIZE, r->size, &opcode, &length);
