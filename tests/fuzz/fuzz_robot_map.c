@@ -80,8 +80,10 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         n_last = nu <= sizeof last ? nu : (size_t)-1;
         if (nu <= sizeof last) memcpy(last, urdf, nu);
     }
-    if (quamo_robot_map_parse(&s_map, &s_robot, (const char *)yaml, ny, "fuzz.yaml") != QUAMO_OK)
+    if (quamo_robot_map_parse(&s_map, &s_robot, (const char *)yaml, ny, "fuzz.yaml") != QUAMO_OK) {
+        if (fuzz_has_control(quamo_last_error())) abort(); /* one printable line */
         return 0;
+    }
     s_check_map(&s_robot, &s_map);
     s_solve(yaml, ny);
     return 0;

@@ -1,7 +1,8 @@
 /* fuzz_urdf.c — libFuzzer target: the URDF reader (quamo_robot_parse) on any bytes. A model it
  * accepts must keep the header's promises (parents first, unit axes, ordered limits, dofs
  * mapped to links), and its forward kinematics and Jacobians at a fixed joint vector must be
- * finite; anything else aborts, which libFuzzer reports as a crash. */
+ * finite, and a refusal's message must be one printable line; anything else aborts, which libFuzzer reports as a crash. */
+#include "fuzz_util.h"
 #include "quamo/robot.h"
 
 #include <math.h>
@@ -34,8 +35,10 @@ static void s_check_model(void)
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 {
-    if (quamo_robot_parse(&s_robot, (const char *)data, size, "fuzz") != QUAMO_OK)
+    if (quamo_robot_parse(&s_robot, (const char *)data, size, "fuzz") != QUAMO_OK) {
+        if (fuzz_has_control(quamo_last_error())) abort(); /* one printable line */
         return 0;
+    }
     s_check_model();
     double q[QUAMO_ROBOT_MAX_DOF], J[6 * QUAMO_ROBOT_MAX_DOF];
     for (int d = 0; d < QUAMO_ROBOT_MAX_DOF; d++)

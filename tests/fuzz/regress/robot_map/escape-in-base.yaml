@@ -1,0 +1,4 @@
+robot: toy
+urdf: toy
+root: pelvis
+base: "\e[2J"
