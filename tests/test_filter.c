@@ -1047,7 +1047,7 @@ static void test_matches_design_transcription(void)
 /* The turn's running mean (ref_turn): a joint turning steadily at ω has the turn c =
  * 2|d|²/(2|d|² + ε²) every frame from the third reference on, so after u such frames of Δt
  * ref_turn = c (1 − e^{−u Δt/τ}) exactly (tolerance 1e-12): the same fraction of c after the
- * same time at 10, 25 and 240 Hz. A steady turn reversed every frame (jitter) gives −c's mean;
+ * same time at 10, 25 and 240 Hz. A turn reversed every frame (jitter) gives the same with −c;
  * the Euler-angle state keeps the same mean; a reset clears it. */
 static void test_turn_mean(void)
 {
@@ -1100,8 +1100,9 @@ static void test_turn_mean(void)
             quamo_filter_step(&st, &p, &g, dt, &cfg, NULL);
         }
         const double s2 = pow(sin(0.01), 2), c = -2.0 * s2 / (2.0 * s2 + eps * eps);
-        CHECK(fabs(st.ref_turn[5] - c) < 1e-6, "%g Hz, jitter: ref_turn %.9f, want %.9f after 3 s",
-              rates[ri], st.ref_turn[5], c);
+        const double want = c * (1.0 - exp(-(3 * rates[ri] - 2) * dt / QUAMO_FILTER_TURN_TAU_S));
+        CHECK(fabs(st.ref_turn[5] - want) < 1e-12, "%g Hz, jitter: ref_turn %.12f, want %.12f after 3 s",
+              rates[ri], st.ref_turn[5], want);
     }
     printf("turn mean after 1 s of a steady turn, fraction of c: 10 Hz %.4f, 25 Hz %.4f, 240 Hz %.4f\n",
            frac[0], frac[1], frac[2]);

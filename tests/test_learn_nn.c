@@ -215,15 +215,15 @@ static void test_file(void)
     spit(bad, c, n);
     expect_load_error(bad, "bad magic", "magic");
     memcpy(c, b, n);
-    c[4] = 6;
+    c[4] = 7;
     fix_crc(c, n);
     spit(bad, c, n);
-    expect_load_error(bad, "version 6", "version 6");
+    expect_load_error(bad, "version 7", "version 7");
     memcpy(c, b, n);
     c[4] = 2; /* the format before the kv head */
     fix_crc(c, n);
     spit(bad, c, n);
-    expect_load_error(bad, "version 2", "version 2, this library reads 5 (version 2 has no kv head");
+    expect_load_error(bad, "version 2", "version 2, this library reads 6 (version 2 has no kv head");
     memcpy(c, b, n);
     c[4] = 3; /* the format before the reference-velocity input */
     fix_crc(c, n);
@@ -234,6 +234,11 @@ static void test_file(void)
     fix_crc(c, n);
     spit(bad, c, n);
     expect_load_error(bad, "version 4", "version 4 reads the turn of one frame");
+    memcpy(c, b, n);
+    c[4] = 5; /* v2.9: the turn's mean over 0.2 s */
+    fix_crc(c, n);
+    spit(bad, c, n);
+    expect_load_error(bad, "version 5", "version 5 averages the turn over 0.2 s");
     memcpy(c, b, n);
     c[12] = 200; /* ControlNet input 200 instead of 369 */
     fix_crc(c, n);
@@ -542,7 +547,7 @@ static void test_ref_velocity_features(void)
 }
 
 /* The turn slots: the state's running mean m of c = 2 d_t·d_{t-1}/(|d_t|² + |d_{t-1}|² + ε²)
- * after this frame's, m + (1 − e^{−Δt/0.2 s}) (c − m), per joint. A steady turn has c =
+ * after this frame's, m + (1 − e^{−Δt/τ}) (c − m), per joint (τ = 0.4 s). A steady turn has c =
  * 2|d|²/(2|d|² + ε²) (just under 1), the same turn reversed its negative, a still clean
  * reference 0, and the heading changes nothing; 0 before two references. Tolerance 1e-12. */
 static void test_ref_turn_features(void)
@@ -560,7 +565,7 @@ static void test_ref_turn_features(void)
         quamo_quat_mul(c, st.ref_prev[j], st.ref_prev2[j]);
     }
     const double th = sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2]) * dt, s2 = pow(sin(0.5 * th), 2);
-    const double c1 = 2.0 * s2 / (2.0 * s2 + eps * eps), wt = 1.0 - exp(-dt / 0.2);
+    const double c1 = 2.0 * s2 / (2.0 * s2 + eps * eps), wt = 1.0 - exp(-dt / QUAMO_FILTER_TURN_TAU_S);
     /* the slot is the running mean after this frame's turn: m + (1 − e^{−Δt/τ}) (c − m) */
     for (int j = 0; j < QUAMO_SMPL_JOINTS; j++) st.ref_turn[j] = 0.3 - 0.05 * j;
     double f[LEARN_CTRL_IN], worst = 0;

@@ -111,7 +111,7 @@ double quamo_filter_turn(const double d1[3], const double d0[3]);
 /* The weight of a step of dt_s in the state's running mean of the turn, 1 − e^{−dt/τ}: an
  * exponential mean with time constant QUAMO_FILTER_TURN_TAU_S, m ← m + w (c − m), which the
  * step keeps in ref_turn (0 until two references precede the current one). */
-#define QUAMO_FILTER_TURN_TAU_S 0.2
+#define QUAMO_FILTER_TURN_TAU_S 0.4 /* v2.9 of the learned model had 0.2 */
 double quamo_filter_turn_weight(double dt_s);
 
 /* Fills cfg with the paper's defaults: exact integrator, accel and bias on, gate 0.8,

@@ -18,8 +18,9 @@
 #endif
 
 #define W_MAGIC "QMOW"
-#define W_VERSION 5u /* 3 adds the kv head and its limit kv_max; 4 the reference-velocity input;
-                        5 the turn's running mean where 4 had the turn */
+#define W_VERSION 6u /* 3 adds the kv head and its limit kv_max; 4 the reference-velocity input;
+                        5 the turn's running mean where 4 had the turn; 6 the mean over 0.4 s
+                        where 5 had 0.2 s */
 #define W_HEADER 152u
 #define W_LIMITS 12 /* f64 fields of quamo_learn_limits, in order */
 #define W_MAX_WIDTH 4096
@@ -246,8 +247,10 @@ static quamo_learn_model *s_parse(const unsigned char *b, size_t n, const char *
                    version == 2u   ? " (version 2 has no kv head: retrain with quamo-train)"
                    : version == 3u ? " (version 3 has no reference-velocity input: retrain with "
                                      "quamo-train)"
-                   : version == 4u ? " (version 4 reads the turn of one frame where 5 reads its "
+                   : version == 4u ? " (version 4 reads the turn of one frame where 6 reads its "
                                      "running mean: retrain with quamo-train)"
+                   : version == 5u ? " (version 5 averages the turn over 0.2 s where 6 does over "
+                                     "0.4 s: retrain with quamo-train)"
                                    : "");
         return NULL;
     }

@@ -221,7 +221,7 @@ static void s_ref_increment(const quamo_filter_state *st, const double ref[4], i
  * - fc, 1 per joint: the running mean of the reference's turn with this step's, as the step
  *   will keep it in ref_turn (filter.h: the turn of d_t and d_{t-1} is +1 for a reference that
  *   keeps going, −1 for one that turns back, and white jitter on a still joint averages −1/2;
- *   its mean over τ = 0.2 s tells the two apart where one frame cannot); 0 before two
+ *   its mean over τ = 0.4 s tells the two apart where one frame cannot); 0 before two
  *   references. Both increments are in one frame
  *   (the world's for joint 0, the parent's otherwise), so their dot product sees no heading. */
 static void s_ref_motion_features(const quamo_filter_state *st, const quamo_pose *ref,
