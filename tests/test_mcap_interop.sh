@@ -36,5 +36,22 @@ done
 f=$tmp/one_chunk.mcap
 "$bin/quamo-mcap-sample" -o "$f" --compression lz4 --count 7
 if node "$node_dir/read_mcap.mjs" "$f" --sample 7; then pass=$((pass+1)); else fail=$((fail+1)); fi
+# a log from a foreign writer whose header, schema, channel and encoding strings hold terminal
+# escapes, and a 2000-byte topic: quamo-log info and quamo-log-diff print them as one printable
+# line each, the long one cut (they reached the terminal as they were)
+f=$tmp/hostile.mcap
+node "$node_dir/write_hostile_mcap.mjs" "$f"
+for out in "$("$bin/quamo-log" info "$f")" "$("$bin/quamo-log-diff" "$f" "$f")"; do
+  if printf '%s' "$out" | tr -d '\n' | LC_ALL=C grep -q '[[:cntrl:]]'; then
+    echo "FAIL: a control character from the file reached the output:"; printf '%s\n' "$out" | cat -v
+    fail=$((fail+1))
+  elif printf '%s' "$out" | grep -q 'AAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAA'; then
+    echo "FAIL: the 2000-byte topic was not cut"; fail=$((fail+1))
+  elif ! printf '%s' "$out" | grep -q 'pose/?\[2J'; then
+    echo "FAIL: the escaped topic is not shown"; printf '%s\n' "$out" | cat -v; fail=$((fail+1))
+  else
+    pass=$((pass+1))
+  fi
+done
 echo "$pass passed, $fail failed"
 [ "$fail" -eq 0 ]

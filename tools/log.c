@@ -44,9 +44,12 @@ static int cmd_info(quamo_mcap_reader *r, const char *file)
     quamo_mcap_summary su;
     quamo_mcap_summarize(r, &su);
     const quamo_mcap_info *in = &su.info;
-    char a[64], b[64];
+    /* the file's strings as one printable line each, cut (a log may come from any writer) */
+    char a[64], b[64], q1[QUAMO_TEXT_QUOTE_CAP * 2], q2[QUAMO_TEXT_QUOTE_CAP * 2],
+        q3[QUAMO_TEXT_QUOTE_CAP];
     printf("file:        %s (%llu bytes)\n", file, (unsigned long long)in->file_size);
-    printf("library:     %s; profile \"%s\"\n", in->library, in->profile);
+    printf("library:     %s; profile \"%s\"\n", quamo_text_quote(q1, sizeof q1, in->library),
+           quamo_text_quote(q2, sizeof q2, in->profile));
     printf("index:       %s\n", quamo_mcap_reader_indexed(r) ? "summary (footer, chunk indexes)"
                                                              : "none used: file scanned");
     if (quamo_mcap_reader_warning(r)[0]) printf("warning:     %s\n", quamo_mcap_reader_warning(r));
@@ -56,7 +59,7 @@ static int cmd_info(quamo_mcap_reader *r, const char *file)
     printf("start:       %s\nend:         %s\nduration:    %.3f s\n", a, b, su.duration_s);
     uint64_t comp = su.chunk_compressed_bytes, uncomp = su.chunk_uncompressed_bytes;
     printf("chunks:      %zu, compression %s, %llu -> %llu bytes (ratio %.3f)\n", in->chunk_count,
-           su.compression, (unsigned long long)uncomp, (unsigned long long)comp,
+           quamo_text_quote(q3, sizeof q3, su.compression), (unsigned long long)uncomp, (unsigned long long)comp,
            uncomp ? (double)comp / (double)uncomp : 0.0);
     printf("schemas:     %zu\nchannels:    %zu\n", in->schema_count, in->channel_count);
     printf("  %-5s %-32s %-24s %-10s %10s %10s\n", "id", "topic", "type", "encoding", "messages",
@@ -64,8 +67,10 @@ static int cmd_info(quamo_mcap_reader *r, const char *file)
     for (size_t i = 0; i < in->channel_count; i++) {
         const quamo_mcap_channel *c = quamo_mcap_reader_channel(r, i);
         uint64_t n = quamo_mcap_reader_channel_message_count(r, c->id);
-        printf("  %-5u %-32s %-24s %-10s %10llu %10.1f\n", (unsigned)c->id, c->topic,
-               c->schema ? c->schema->name : "(no schema)", c->message_encoding,
+        printf("  %-5u %-32s %-24s %-10s %10llu %10.1f\n", (unsigned)c->id,
+               quamo_text_quote(q1, sizeof q1, c->topic),
+               quamo_text_quote(q2, sizeof q2, c->schema ? c->schema->name : "(no schema)"),
+               quamo_text_quote(q3, sizeof q3, c->message_encoding),
                (unsigned long long)n, quamo_mcap_summary_rate_hz(&su, n));
     }
     return 0;

@@ -116,7 +116,9 @@ static int s_topic(quamo_mcap_reader *ra, quamo_mcap_reader *rb, const char *top
     }
     int bad = na != nb || differ;
     if (quiet && !bad) return 0;
-    printf("%s %s: %llu vs %llu messages, %llu differ", bad ? "DIFFERS" : "same   ", topic,
+    char shown[QUAMO_TEXT_QUOTE_CAP * 2]; /* the file's topic as one printable line */
+    printf("%s %s: %llu vs %llu messages, %llu differ", bad ? "DIFFERS" : "same   ",
+           quamo_text_quote(shown, sizeof shown, topic),
            (unsigned long long)na, (unsigned long long)nb, (unsigned long long)differ);
     int any = 0;
     for (int i = 0; i < c->n_paths; i++)
