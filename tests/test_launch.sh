@@ -52,6 +52,9 @@ bad() {
   grep -qF -- "bad.yaml:$2:" "$tmp/err" || fail "$1: line $2 not named: $(cat "$tmp/err")"
   grep -qF -- "$3" "$tmp/err" || fail "$1: key '$3' not named: $(cat "$tmp/err")"
   grep -qF -- "$4" "$tmp/err" || fail "$1: '$4' not said: $(cat "$tmp/err")"
+  tr -d '\n' < "$tmp/err" | LC_ALL=C grep -q '[[:cntrl:]]' &&
+    fail "$1: a control character from the file reached the message: $(cat -v "$tmp/err")"
+  true
 }
 bad "syntax" 4 "YAML syntax" "flow sequence" <<'Y'
 nodes:
@@ -62,6 +65,15 @@ Y
 bad "unknown top key" 2 "colour: unknown key" "expected vars, grace or nodes" <<'Y'
 nodes: [{name: a, exec: /bin/true}]
 colour: red
+Y
+# YAML's "\e" is an ESC: a key or a value holding one is shown as '?' (it reached the terminal)
+bad "escape in a key" 2 "col?[2Jour: unknown key" "expected vars, grace or nodes" <<'Y'
+nodes: [{name: a, exec: /bin/true}]
+"col\e[2Jour": red
+Y
+bad "escape in a value" 2 "grace: 'so?[2Jon'" "expected seconds" <<'Y'
+nodes: [{name: a, exec: /bin/true}]
+grace: "so\e[2Jon"
 Y
 bad "no exec" 2 "nodes[0] (a).exec: missing" "expected the executable" <<'Y'
 nodes:

@@ -50,10 +50,14 @@ static int s_line(const s_ctx *c, int i)
     return c->t.nodes[i].line;
 }
 
+/* The key path and what was found are the file's text (a YAML "\e" is an ESC): the message
+ * shows them as one printable line each. */
 static quamo_err s_bad(const s_ctx *c, int i, const char *what, const char *expected)
 {
+    char key[sizeof c->key], shown[320];
     return quamo_fail(QUAMO_ERR_PARSE, "%s:%d: %s: %s, expected %s", c->t.where, s_line(c, i),
-                      c->key, what, expected);
+                      quamo_text_one_line(key, sizeof key, c->key, strlen(c->key)),
+                      quamo_text_one_line(shown, sizeof shown, what, strlen(what)), expected);
 }
 
 static quamo_err s_expect(const s_ctx *c, int i, int kind)
@@ -641,10 +645,12 @@ quamo_err quamo_launch_node_check_exec(const quamo_launch_file *file, int node)
     else if (access(n->exec, X_OK) != 0)
         why = strerror(errno);
     if (!why) return QUAMO_OK;
+    char exec[QUAMO_TEXT_QUOTE_CAP * 4]; /* the file's path, as one printable line */
     return quamo_fail(QUAMO_ERR_NOT_FOUND,
                       "%s:%d: nodes[%d] (%s).exec: %s: %s, expected an "
                       "executable (build it, or give a path)",
-                      file->where, n->exec_line, node, n->name, n->exec, why);
+                      file->where, n->exec_line, node, n->name,
+                      quamo_text_quote(exec, sizeof exec, n->exec), why);
 }
 
 int quamo_launch_file_leave_out(quamo_launch_file *file, quamo_line_fn fn, void *user)
@@ -654,8 +660,9 @@ int quamo_launch_file_leave_out(quamo_launch_file *file, quamo_line_fn fn, void 
         const quamo_launch_node *n = &file->nodes[i];
         struct stat st;
         if (n->when_exists && stat(n->when_exists, &st) != 0) {
-            quamo_report(fn, user, "%s left out: when_exists %s: %s", n->name, n->when_exists,
-                         strerror(errno));
+            char path[QUAMO_TEXT_QUOTE_CAP * 4];
+            quamo_report(fn, user, "%s left out: when_exists %s: %s", n->name,
+                         quamo_text_quote(path, sizeof path, n->when_exists), strerror(errno));
             left++;
             continue;
         }

@@ -45,7 +45,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
             s_check(f);
             int n = f->n_nodes, left = quamo_launch_file_leave_out(f, NULL, NULL);
             if (left < 0 || f->n_nodes != n - left) abort();
-        } else if (f || !quamo_last_error()[0]) {
+        } else if (f || !quamo_last_error()[0] || fuzz_has_control(quamo_last_error())) {
             abort();
         }
         quamo_launch_file_destroy(&f);

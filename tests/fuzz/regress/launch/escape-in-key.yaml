@@ -1,0 +1,2 @@
+nodes: [{name: a, exec: /bin/true}]
+"col\e[2Jour": red
