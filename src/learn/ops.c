@@ -530,20 +530,21 @@ void learn_init_heads_backward(const quamo_learn_limits *lim, const double *out,
 
 /* Reference acceleration â of filter.h (zero until two earlier references exist) from this
  * frame's increment d1: the per-frame difference rescaled to the 25 Hz frame the gains are
- * quoted at, â = Δ₀² · 2/(Δ_t + Δ_{t-1}) · (d_t/Δ_t − d_{t-1}/Δ_{t-1}). */
+ * quoted at, â = Δ₀² · 2/(Δ_t + Δ_{t-1}) · (d_t/Δ_t − d_{t-1}/Δ_{t-1}). Writes the previous
+ * increment d_{t-1} to d0 (0 before two references). */
 static void s_ref_accel(const quamo_filter_state *st, const double d1[3], int j, double dt,
-                        double a[3])
+                        double a[3], double d0[3])
 {
     if (st->ref_count < 2) {
         a[0] = a[1] = a[2] = 0.0;
+        d0[0] = d0[1] = d0[2] = 0.0;
         return;
     }
     double dtp = st->dt_prev_s > 0.0 ? st->dt_prev_s : dt;
     double k = QUAMO_FILTER_KA_REF_DT_S * QUAMO_FILTER_KA_REF_DT_S * 2.0 / (dt + dtp);
     double wt = k / dt, wp = k / dtp;
-    double v2[3];
-    s_increment(st->ref_prev[j], st->ref_prev2[j], v2);
-    for (int k2 = 0; k2 < 3; k2++) a[k2] = d1[k2] * wt - v2[k2] * wp;
+    s_increment(st->ref_prev[j], st->ref_prev2[j], d0);
+    for (int k2 = 0; k2 < 3; k2++) a[k2] = d1[k2] * wt - d0[k2] * wp;
 }
 
 /* The gate of filter.h with its release: closed when some |e_i| > gate, unless the joint has
@@ -604,10 +605,13 @@ void learn_coast_backward(const quamo_filter_state *st, double h, const double d
 void learn_step(quamo_filter_state *st, const quamo_pose *ref, const quamo_gains *g,
                 double dt, const quamo_filter_config *cfg)
 {
+    const double wt = st->ref_count >= 2 ? quamo_filter_turn_weight(dt) : 0.0;
     for (int j = 0; j < QUAMO_SMPL_JOINTS; j++) {
-        double e[3], a[3], s, u[3], E[4], w[3];
+        double e[3], a[3], s, u[3], E[4], w[3], d0[3];
         s_ref_increment(st, ref->rot[j], j, w);
-        s_ref_accel(st, w, j, dt, a);
+        s_ref_accel(st, w, j, dt, a, d0);
+        if (st->ref_count >= 2) /* the turn's mean, from the increments â uses */
+            st->ref_turn[j] += wt * (quamo_filter_turn(w, d0) - st->ref_turn[j]);
         for (int k = 0; k < 3; k++) w[k] *= 2.0 / dt; /* ω̂, at κV = 0 too: the kv gradient */
         const double kv = cfg->velocity_ff + g->kv[j];
         s_error(ref->rot[j], st->q[j], e, &s);
@@ -634,14 +638,7 @@ void learn_step(quamo_filter_state *st, const quamo_pose *ref, const quamo_gains
         st->v[k] += (g->kp[R][k] * (ref->root[k] - st->r[k]) - g->kd[R][k] * st->v[k]) * dt;
         st->r[k] += st->v[k] * dt;
     }
-    const double wt = st->ref_count >= 2 ? quamo_filter_turn_weight(dt) : 0.0;
     for (int j = 0; j < QUAMO_SMPL_JOINTS; j++) {
-        if (st->ref_count >= 2) {
-            double d1[3], d0[3];
-            s_ref_increment(st, ref->rot[j], j, d1);
-            s_increment(st->ref_prev[j], st->ref_prev2[j], d0);
-            st->ref_turn[j] += wt * (quamo_filter_turn(d1, d0) - st->ref_turn[j]);
-        }
         memcpy(st->ref_prev2[j], st->ref_prev[j], sizeof st->ref_prev2[j]);
         memcpy(st->ref_prev[j], ref->rot[j], sizeof st->ref_prev[j]);
     }
@@ -657,7 +654,8 @@ void learn_step_backward(const quamo_filter_state *st0, const quamo_pose *ref,
     for (int j = 0; j < QUAMO_SMPL_JOINTS; j++) {
         double e[3], a[3], s, u[3], E[4], w1[3], w[3], gated_s = st0->gated_s[j];
         s_ref_increment(st0, ref->rot[j], j, w);
-        s_ref_accel(st0, w, j, dt, a);
+        double d0[3];
+        s_ref_accel(st0, w, j, dt, a, d0);
         for (int k = 0; k < 3; k++) w[k] *= 2.0 / dt; /* ω̂, at κV = 0 too: the kv gradient */
         const double kv = cfg->velocity_ff + g->kv[j];
         s_error(ref->rot[j], st0->q[j], e, &s);
