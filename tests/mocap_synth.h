@@ -106,6 +106,25 @@ static inline int synth_fuzz(const char *name, const char *base, int iterations,
     return silent;
 }
 
+/* A file's token that a message quotes, holding a terminal escape or 1000 bytes long (tmpl:
+ * '@' stands for it), loaded by load: refused as before, the message names the file and shows
+ * the token as one printable line, cut (synth_check_quoted). */
+static inline void synth_hostile(const char *file, const char *tmpl, const char *expect,
+                                 quamo_clip *(*load)(const char *path))
+{
+    const char *tok[2] = {SYNTH_ESC_TOKEN, synth_long_token()};
+    for (int k = 0; k < 2; k++) {
+        char *text = synth_subst(tmpl, tok[k]);
+        quamo_clip *c = load(synth_write(file, text));
+        CHECK(c == NULL, "%s accepted", file);
+        const char *e = quamo_last_error();
+        CHECK(strstr(e, file) != NULL, "%s: the message does not name the file", file);
+        synth_check_quoted(file, e, expect, tok[k]);
+        quamo_clip_destroy(&c);
+        free(text);
+    }
+}
+
 /* Removes the temp directory's files (best effort). */
 static inline void synth_cleanup(void)
 {

@@ -33,19 +33,16 @@ static void s_bad(const char *file, const char *text, const char *expect)
     quamo_clip_destroy(&c);
 }
 
+static quamo_clip *s_load_csv(const char *path)
+{
+    return quamo_ampcsv_load(path, s_skel, NULL, NULL);
+}
+
 /* A header field or a value holding a terminal escape, or 1000 bytes long (tmpl: '@' the
- * token): refused as before, the message one printable line with the field cut. */
+ * token; synth_hostile). */
 static void s_hostile(const char *file, const char *tmpl, const char *expect)
 {
-    const char *tok[2] = {SYNTH_ESC_TOKEN, synth_long_token()};
-    for (int k = 0; k < 2; k++) {
-        char *text = synth_subst(tmpl, tok[k]);
-        quamo_clip *c = quamo_ampcsv_load(synth_write(file, text), s_skel, NULL, NULL);
-        CHECK(c == NULL, "%s accepted", file);
-        synth_check_quoted(file, quamo_last_error(), expect, tok[k]);
-        quamo_clip_destroy(&c);
-        free(text);
-    }
+    synth_hostile(file, tmpl, expect, s_load_csv);
 }
 
 /* The skeleton text (written to file) must be refused saying expect; the CSV is not reached. */

@@ -333,21 +333,11 @@ static void test_corrupt(void)
 }
 
 /* A file's token that a message quotes (a keyword, a number, a channel, a joint name) holding a
- * terminal escape, or 1000 bytes long: refused as before, the message one printable line with
- * the token cut (the escape reached the terminal; the long token pushed out the reason). */
+ * terminal escape, or 1000 bytes long: refused as before (synth_hostile; the escape reached the
+ * terminal, the long token pushed out the reason). */
 static void s_hostile(const char *file, const char *tmpl, const char *expect)
 {
-    const char *tok[2] = {SYNTH_ESC_TOKEN, synth_long_token()};
-    for (int k = 0; k < 2; k++) {
-        char *text = synth_subst(tmpl, tok[k]);
-        quamo_clip *c = quamo_mocap_load(synth_write(file, text));
-        CHECK(c == NULL, "%s accepted", file);
-        const char *e = quamo_last_error();
-        CHECK(strstr(e, file) != NULL, "%s: the message does not name the file", file);
-        synth_check_quoted(file, e, expect, tok[k]);
-        quamo_clip_destroy(&c);
-        free(text);
-    }
+    synth_hostile(file, tmpl, expect, quamo_mocap_load);
 }
 
 static void test_hostile_tokens(void)

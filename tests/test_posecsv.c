@@ -194,19 +194,10 @@ static void test_irregular_and_errors(void)
     s_bad("noheader_rows.csv", t, "no rows");
 }
 
-/* A header field or a value holding a terminal escape, or 1000 bytes long: refused as before,
- * the message one printable line with the field cut. */
+/* A header field or a value holding a terminal escape, or 1000 bytes long (synth_hostile). */
 static void s_hostile(const char *file, const char *tmpl, const char *expect)
 {
-    const char *tok[2] = {SYNTH_ESC_TOKEN, synth_long_token()};
-    for (int k = 0; k < 2; k++) {
-        char *text = synth_subst(tmpl, tok[k]);
-        quamo_clip *c = quamo_posecsv_read(synth_write(file, text));
-        CHECK(c == NULL, "%s accepted", file);
-        synth_check_quoted(file, quamo_last_error(), expect, tok[k]);
-        quamo_clip_destroy(&c);
-        free(text);
-    }
+    synth_hostile(file, tmpl, expect, quamo_posecsv_read);
 }
 
 static void test_hostile_fields(void)
